@@ -112,7 +112,6 @@ const chain_06_params_t chain_06_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -126,6 +125,11 @@ const chain_06_params_t chain_06_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -143,7 +147,6 @@ const chain_06_params_t chain_06_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -157,6 +160,11 @@ const chain_06_params_t chain_06_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -174,7 +182,6 @@ const chain_06_params_t chain_06_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -188,6 +195,11 @@ const chain_06_params_t chain_06_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -205,7 +217,6 @@ const chain_06_params_t chain_06_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -219,6 +230,11 @@ const chain_06_params_t chain_06_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -236,7 +252,6 @@ const chain_06_params_t chain_06_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -250,6 +265,11 @@ const chain_06_params_t chain_06_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -267,7 +287,6 @@ const chain_06_params_t chain_06_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -281,6 +300,11 @@ const chain_06_params_t chain_06_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -473,6 +497,10 @@ static void safe_outputs(chain_06_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_01_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_01_area_a = 0;
   out->theta_hat_cylinder_01_area_b = 0;
+  out->theta_hat_cylinder_01_c_p1 = 0;
+  out->theta_hat_cylinder_01_c_n1 = 0;
+  out->theta_hat_cylinder_01_c_p2 = 0;
+  out->theta_hat_cylinder_01_c_n2 = 0;
   out->u_cylinder_02 = 0;
   out->f_pr_cylinder_02 = 0;
   out->f_p_cylinder_02 = 0;
@@ -483,6 +511,10 @@ static void safe_outputs(chain_06_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_02_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_02_area_a = 0;
   out->theta_hat_cylinder_02_area_b = 0;
+  out->theta_hat_cylinder_02_c_p1 = 0;
+  out->theta_hat_cylinder_02_c_n1 = 0;
+  out->theta_hat_cylinder_02_c_p2 = 0;
+  out->theta_hat_cylinder_02_c_n2 = 0;
   out->u_cylinder_03 = 0;
   out->f_pr_cylinder_03 = 0;
   out->f_p_cylinder_03 = 0;
@@ -493,6 +525,10 @@ static void safe_outputs(chain_06_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_03_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_03_area_a = 0;
   out->theta_hat_cylinder_03_area_b = 0;
+  out->theta_hat_cylinder_03_c_p1 = 0;
+  out->theta_hat_cylinder_03_c_n1 = 0;
+  out->theta_hat_cylinder_03_c_p2 = 0;
+  out->theta_hat_cylinder_03_c_n2 = 0;
   out->u_cylinder_04 = 0;
   out->f_pr_cylinder_04 = 0;
   out->f_p_cylinder_04 = 0;
@@ -503,6 +539,10 @@ static void safe_outputs(chain_06_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_04_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_04_area_a = 0;
   out->theta_hat_cylinder_04_area_b = 0;
+  out->theta_hat_cylinder_04_c_p1 = 0;
+  out->theta_hat_cylinder_04_c_n1 = 0;
+  out->theta_hat_cylinder_04_c_p2 = 0;
+  out->theta_hat_cylinder_04_c_n2 = 0;
   out->u_cylinder_05 = 0;
   out->f_pr_cylinder_05 = 0;
   out->f_p_cylinder_05 = 0;
@@ -513,6 +553,10 @@ static void safe_outputs(chain_06_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_05_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_05_area_a = 0;
   out->theta_hat_cylinder_05_area_b = 0;
+  out->theta_hat_cylinder_05_c_p1 = 0;
+  out->theta_hat_cylinder_05_c_n1 = 0;
+  out->theta_hat_cylinder_05_c_p2 = 0;
+  out->theta_hat_cylinder_05_c_n2 = 0;
   out->u_cylinder_06 = 0;
   out->f_pr_cylinder_06 = 0;
   out->f_p_cylinder_06 = 0;
@@ -523,6 +567,10 @@ static void safe_outputs(chain_06_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_06_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_06_area_a = 0;
   out->theta_hat_cylinder_06_area_b = 0;
+  out->theta_hat_cylinder_06_c_p1 = 0;
+  out->theta_hat_cylinder_06_c_n1 = 0;
+  out->theta_hat_cylinder_06_c_p2 = 0;
+  out->theta_hat_cylinder_06_c_n2 = 0;
   out->status = status;
 }
 
@@ -597,7 +645,6 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_01.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_01.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_01.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_01.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_01.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_01.friction_smoothing, 1)) return 1;
@@ -611,6 +658,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(p->cylinder_01.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_01.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_01.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_01.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_01.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_01.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_01.pressure_margin, 1)) return 1;
@@ -626,7 +678,6 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_02.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_02.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_02.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_02.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_02.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_02.friction_smoothing, 1)) return 1;
@@ -640,6 +691,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(p->cylinder_02.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_02.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_02.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_02.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_02.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_02.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_02.pressure_margin, 1)) return 1;
@@ -655,7 +711,6 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_03.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_03.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_03.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_03.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_03.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_03.friction_smoothing, 1)) return 1;
@@ -669,6 +724,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(p->cylinder_03.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_03.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_03.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_03.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_03.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_03.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_03.pressure_margin, 1)) return 1;
@@ -684,7 +744,6 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_04.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_04.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_04.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_04.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_04.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_04.friction_smoothing, 1)) return 1;
@@ -698,6 +757,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(p->cylinder_04.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_04.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_04.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_04.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_04.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_04.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_04.pressure_margin, 1)) return 1;
@@ -713,7 +777,6 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_05.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_05.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_05.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_05.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_05.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_05.friction_smoothing, 1)) return 1;
@@ -727,6 +790,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(p->cylinder_05.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_05.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_05.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_05.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_05.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_05.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_05.pressure_margin, 1)) return 1;
@@ -742,7 +810,6 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(&p->cylinder_06.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_06.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_06.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_06.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_06.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_06.friction_smoothing, 1)) return 1;
@@ -756,6 +823,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_finite(p->cylinder_06.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_06.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_06.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_06.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_06.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_06.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_06.pressure_margin, 1)) return 1;
@@ -779,10 +851,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_01.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_01.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_01.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_01.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_01.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_01.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_01.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_01.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_01.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_01.stroke_margin, 1)) return 2;
@@ -793,10 +866,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_02.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_02.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_02.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_02.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_02.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_02.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_02.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_02.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_02.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_02.stroke_margin, 1)) return 2;
@@ -807,10 +881,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_03.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_03.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_03.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_03.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_03.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_03.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_03.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_03.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_03.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_03.stroke_margin, 1)) return 2;
@@ -821,10 +896,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_04.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_04.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_04.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_04.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_04.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_04.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_04.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_04.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_04.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_04.stroke_margin, 1)) return 2;
@@ -835,10 +911,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_05.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_05.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_05.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_05.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_05.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_05.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_05.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_05.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_05.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_05.stroke_margin, 1)) return 2;
@@ -849,10 +926,11 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_positive(&p->cylinder_06.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_06.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_06.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_06.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_06.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_06.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_06.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_06.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_06.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_06.stroke_margin, 1)) return 2;
@@ -866,26 +944,32 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_nonnegative(&p->cylinder_01.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_01.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_01.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_02.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_02.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_02.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_02.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_03.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_03.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_03.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_03.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_04.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_04.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_04.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_04.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_05.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_05.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_05.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_05.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_06.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_06.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_06.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_06.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_switches(&p->link_01.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_02.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_03.theta_adapt, 1)) return 4;
@@ -894,16 +978,22 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_switches(&p->link_06.theta_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_01.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_01.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_01.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_02.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_02.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_02.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_03.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_03.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_03.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_04.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_04.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_04.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_05.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_05.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_05.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_06.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_06.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_06.valve_coefficients_adapt, 1)) return 4;
   if (!all_signs(&p->cylinder_01.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->cylinder_02.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->cylinder_03.jacobian_sign, 1)) return 5;
@@ -930,16 +1020,22 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!bounds_ordered(p->link_06.theta_lower, p->link_06.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 8;
   if (!all_within(p->link_01.theta, p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 9;
   if (!all_within(p->link_02.theta, p->link_02.theta_lower, p->link_02.theta_upper, 13)) return 9;
   if (!all_within(p->link_03.theta, p->link_03.theta_lower, p->link_03.theta_upper, 13)) return 9;
@@ -948,16 +1044,22 @@ int chain_06_check_params(const chain_06_params_t *p) {
   if (!all_within(p->link_06.theta, p->link_06.theta_lower, p->link_06.theta_upper, 13)) return 9;
   if (!all_within(p->cylinder_01.friction, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_01.cylinder, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_01.valve_coefficients, p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_02.friction, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_02.cylinder, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_02.valve_coefficients, p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_03.friction, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_03.cylinder, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_03.valve_coefficients, p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_04.friction, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_04.cylinder, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_04.valve_coefficients, p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_05.friction, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_05.cylinder, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_05.valve_coefficients, p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_06.friction, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_06.cylinder, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_06.valve_coefficients, p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 9;
   return 0;
 }
 
@@ -973,26 +1075,32 @@ static void reset_state(const chain_06_params_t *p, chain_06_state_t *s) {
   copy_values(s->link_06.theta_hat, p->link_06.theta, 13);
   copy_values(s->cylinder_01.friction_hat, p->cylinder_01.friction, 4);
   copy_values(s->cylinder_01.cylinder_hat, p->cylinder_01.cylinder, 3);
+  copy_values(s->cylinder_01.valve_coefficients_hat, p->cylinder_01.valve_coefficients, 4);
   s->cylinder_01.f_pr_previous = 0;
   s->cylinder_01.df_pr_previous = 0;
   copy_values(s->cylinder_02.friction_hat, p->cylinder_02.friction, 4);
   copy_values(s->cylinder_02.cylinder_hat, p->cylinder_02.cylinder, 3);
+  copy_values(s->cylinder_02.valve_coefficients_hat, p->cylinder_02.valve_coefficients, 4);
   s->cylinder_02.f_pr_previous = 0;
   s->cylinder_02.df_pr_previous = 0;
   copy_values(s->cylinder_03.friction_hat, p->cylinder_03.friction, 4);
   copy_values(s->cylinder_03.cylinder_hat, p->cylinder_03.cylinder, 3);
+  copy_values(s->cylinder_03.valve_coefficients_hat, p->cylinder_03.valve_coefficients, 4);
   s->cylinder_03.f_pr_previous = 0;
   s->cylinder_03.df_pr_previous = 0;
   copy_values(s->cylinder_04.friction_hat, p->cylinder_04.friction, 4);
   copy_values(s->cylinder_04.cylinder_hat, p->cylinder_04.cylinder, 3);
+  copy_values(s->cylinder_04.valve_coefficients_hat, p->cylinder_04.valve_coefficients, 4);
   s->cylinder_04.f_pr_previous = 0;
   s->cylinder_04.df_pr_previous = 0;
   copy_values(s->cylinder_05.friction_hat, p->cylinder_05.friction, 4);
   copy_values(s->cylinder_05.cylinder_hat, p->cylinder_05.cylinder, 3);
+  copy_values(s->cylinder_05.valve_coefficients_hat, p->cylinder_05.valve_coefficients, 4);
   s->cylinder_05.f_pr_previous = 0;
   s->cylinder_05.df_pr_previous = 0;
   copy_values(s->cylinder_06.friction_hat, p->cylinder_06.friction, 4);
   copy_values(s->cylinder_06.cylinder_hat, p->cylinder_06.cylinder, 3);
+  copy_values(s->cylinder_06.valve_coefficients_hat, p->cylinder_06.valve_coefficients, 4);
   s->cylinder_06.f_pr_previous = 0;
   s->cylinder_06.df_pr_previous = 0;
   s->glue.adapting[0] = 0;
@@ -1013,6 +1121,12 @@ static void reset_state(const chain_06_params_t *p, chain_06_state_t *s) {
   s->glue.adapting[15] = 0;
   s->glue.adapting[16] = 0;
   s->glue.adapting[17] = 0;
+  s->glue.adapting[18] = 0;
+  s->glue.adapting[19] = 0;
+  s->glue.adapting[20] = 0;
+  s->glue.adapting[21] = 0;
+  s->glue.adapting[22] = 0;
+  s->glue.adapting[23] = 0;
   s->buffers.cylinder_01.mount_phi0_trig[0] = p->cylinder_01.mount_phi0;
   s->buffers.cylinder_01.mount_phi0_trig[1] = VDC_SIN(p->cylinder_01.mount_phi0);
   s->buffers.cylinder_01.mount_phi0_trig[2] = VDC_COS(p->cylinder_01.mount_phi0);
@@ -1431,25 +1545,28 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->arg[249] = &p->cylinder_01.stroke;
   s->arg[250] = &p->cylinder_01.dead_volume_a;
   s->arg[251] = &p->cylinder_01.dead_volume_b;
-  s->arg[252] = p->cylinder_01.valve_coefficients;
-  s->arg[253] = &p->cylinder_01.force_gain;
-  s->arg[254] = &p->cylinder_01.velocity_gain;
-  s->arg[255] = &p->cylinder_01.friction_smoothing;
-  s->arg[256] = s->cylinder_01.friction_hat;
-  s->arg[257] = &p->cylinder_01.friction_adapt;
-  s->arg[258] = p->cylinder_01.friction_rate_dt;
-  s->arg[259] = p->cylinder_01.friction_lower;
-  s->arg[260] = p->cylinder_01.friction_upper;
-  s->arg[262] = &p->cylinder_01.cylinder_adapt;
-  s->arg[263] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[264] = p->cylinder_01.cylinder_lower;
-  s->arg[265] = p->cylinder_01.cylinder_upper;
-  s->arg[266] = &p->cylinder_01.sample_time;
-  s->arg[267] = &p->cylinder_01.derivative_filter;
-  s->arg[268] = &p->cylinder_01.pressure_margin;
-  s->arg[269] = &p->cylinder_01.stroke_margin;
-  s->arg[270] = s->buffers.link_01.joint_rotation;
-  s->arg[271] = s->buffers.cylinder_01.mount_phi0_trig;
+  s->arg[252] = &p->cylinder_01.force_gain;
+  s->arg[253] = &p->cylinder_01.velocity_gain;
+  s->arg[254] = &p->cylinder_01.friction_smoothing;
+  s->arg[255] = s->cylinder_01.friction_hat;
+  s->arg[256] = &p->cylinder_01.friction_adapt;
+  s->arg[257] = p->cylinder_01.friction_rate_dt;
+  s->arg[258] = p->cylinder_01.friction_lower;
+  s->arg[259] = p->cylinder_01.friction_upper;
+  s->arg[261] = &p->cylinder_01.cylinder_adapt;
+  s->arg[262] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[263] = p->cylinder_01.cylinder_lower;
+  s->arg[264] = p->cylinder_01.cylinder_upper;
+  s->arg[266] = &p->cylinder_01.valve_coefficients_adapt;
+  s->arg[267] = p->cylinder_01.valve_coefficients_rate_dt;
+  s->arg[268] = p->cylinder_01.valve_coefficients_lower;
+  s->arg[269] = p->cylinder_01.valve_coefficients_upper;
+  s->arg[270] = &p->cylinder_01.sample_time;
+  s->arg[271] = &p->cylinder_01.derivative_filter;
+  s->arg[272] = &p->cylinder_01.pressure_margin;
+  s->arg[273] = &p->cylinder_01.stroke_margin;
+  s->arg[274] = s->buffers.link_01.joint_rotation;
+  s->arg[275] = s->buffers.cylinder_01.mount_phi0_trig;
   s->res[112] = &s->buffers.cylinder_01.u;
   s->res[113] = &s->buffers.cylinder_01.f_pr;
   s->res[114] = &s->buffers.cylinder_01.f_p;
@@ -1460,631 +1577,712 @@ static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
   s->res[119] = &s->buffers.cylinder_01.df_pr_next;
   s->res[120] = s->buffers.cylinder_01.s_friction;
   s->res[121] = s->buffers.cylinder_01.s_cylinder;
-  s->res[122] = s->buffers.cylinder_01.friction_next;
+  s->res[122] = s->buffers.cylinder_01.s_valve_coefficients;
+  s->res[123] = s->buffers.cylinder_01.friction_next;
   /* control kernel of cylinder_01_control_shared_trig */
-  s->arg[272] = &s->glue.sensors.q_joint_01;
-  s->arg[273] = &s->glue.sensors.dq_joint_01;
-  s->arg[274] = &s->buffers.references.dq_r_joint_01;
-  s->arg[275] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[276] = &s->buffers.link_01.tau_r;
-  s->arg[277] = &s->glue.sensors.p_a_cylinder_01;
-  s->arg[278] = &s->glue.sensors.p_b_cylinder_01;
-  s->arg[279] = &s->glue.sensors.p_s;
-  s->arg[280] = &s->glue.sensors.p_t;
-  s->arg[281] = &s->primed;
-  s->arg[282] = &s->cylinder_01.f_pr_previous;
-  s->arg[283] = &s->cylinder_01.df_pr_previous;
-  s->arg[284] = &p->cylinder_01.mount_a;
-  s->arg[285] = &p->cylinder_01.mount_b;
-  s->arg[286] = &p->cylinder_01.mount_phi0;
-  s->arg[287] = &p->cylinder_01.closed_length;
-  s->arg[288] = &p->cylinder_01.jacobian_sign;
-  s->arg[289] = &p->cylinder_01.jacobian_min;
-  s->arg[290] = &p->cylinder_01.area_a;
-  s->arg[291] = &p->cylinder_01.area_b;
-  s->arg[292] = &p->cylinder_01.stroke;
-  s->arg[293] = &p->cylinder_01.dead_volume_a;
-  s->arg[294] = &p->cylinder_01.dead_volume_b;
-  s->arg[295] = p->cylinder_01.valve_coefficients;
-  s->arg[296] = &p->cylinder_01.force_gain;
-  s->arg[297] = &p->cylinder_01.velocity_gain;
-  s->arg[298] = &p->cylinder_01.friction_smoothing;
-  s->arg[299] = p->cylinder_01.friction;
-  s->arg[300] = &p->cylinder_01.friction_adapt;
-  s->arg[301] = p->cylinder_01.friction_rate_dt;
-  s->arg[302] = p->cylinder_01.friction_lower;
-  s->arg[303] = p->cylinder_01.friction_upper;
-  s->arg[305] = &p->cylinder_01.cylinder_adapt;
-  s->arg[306] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[307] = p->cylinder_01.cylinder_lower;
-  s->arg[308] = p->cylinder_01.cylinder_upper;
-  s->arg[309] = &p->cylinder_01.sample_time;
-  s->arg[310] = &p->cylinder_01.derivative_filter;
-  s->arg[311] = &p->cylinder_01.pressure_margin;
-  s->arg[312] = &p->cylinder_01.stroke_margin;
-  s->arg[313] = s->buffers.link_01.joint_rotation;
-  s->arg[314] = s->buffers.cylinder_01.mount_phi0_trig;
-  s->res[123] = &s->buffers.cylinder_01.u;
-  s->res[124] = &s->buffers.cylinder_01.f_pr;
-  s->res[125] = &s->buffers.cylinder_01.f_p;
-  s->res[126] = &s->buffers.cylinder_01.x;
-  s->res[127] = &s->buffers.cylinder_01.dx_r;
-  s->res[128] = s->buffers.cylinder_01.flags;
-  s->res[129] = &s->buffers.cylinder_01.f_pr_next;
-  s->res[130] = &s->buffers.cylinder_01.df_pr_next;
-  s->res[131] = s->buffers.cylinder_01.s_friction;
-  s->res[132] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[276] = &s->glue.sensors.q_joint_01;
+  s->arg[277] = &s->glue.sensors.dq_joint_01;
+  s->arg[278] = &s->buffers.references.dq_r_joint_01;
+  s->arg[279] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[280] = &s->buffers.link_01.tau_r;
+  s->arg[281] = &s->glue.sensors.p_a_cylinder_01;
+  s->arg[282] = &s->glue.sensors.p_b_cylinder_01;
+  s->arg[283] = &s->glue.sensors.p_s;
+  s->arg[284] = &s->glue.sensors.p_t;
+  s->arg[285] = &s->primed;
+  s->arg[286] = &s->cylinder_01.f_pr_previous;
+  s->arg[287] = &s->cylinder_01.df_pr_previous;
+  s->arg[288] = &p->cylinder_01.mount_a;
+  s->arg[289] = &p->cylinder_01.mount_b;
+  s->arg[290] = &p->cylinder_01.mount_phi0;
+  s->arg[291] = &p->cylinder_01.closed_length;
+  s->arg[292] = &p->cylinder_01.jacobian_sign;
+  s->arg[293] = &p->cylinder_01.jacobian_min;
+  s->arg[294] = &p->cylinder_01.area_a;
+  s->arg[295] = &p->cylinder_01.area_b;
+  s->arg[296] = &p->cylinder_01.stroke;
+  s->arg[297] = &p->cylinder_01.dead_volume_a;
+  s->arg[298] = &p->cylinder_01.dead_volume_b;
+  s->arg[299] = &p->cylinder_01.force_gain;
+  s->arg[300] = &p->cylinder_01.velocity_gain;
+  s->arg[301] = &p->cylinder_01.friction_smoothing;
+  s->arg[302] = p->cylinder_01.friction;
+  s->arg[303] = &p->cylinder_01.friction_adapt;
+  s->arg[304] = p->cylinder_01.friction_rate_dt;
+  s->arg[305] = p->cylinder_01.friction_lower;
+  s->arg[306] = p->cylinder_01.friction_upper;
+  s->arg[308] = &p->cylinder_01.cylinder_adapt;
+  s->arg[309] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[310] = p->cylinder_01.cylinder_lower;
+  s->arg[311] = p->cylinder_01.cylinder_upper;
+  s->arg[313] = &p->cylinder_01.valve_coefficients_adapt;
+  s->arg[314] = p->cylinder_01.valve_coefficients_rate_dt;
+  s->arg[315] = p->cylinder_01.valve_coefficients_lower;
+  s->arg[316] = p->cylinder_01.valve_coefficients_upper;
+  s->arg[317] = &p->cylinder_01.sample_time;
+  s->arg[318] = &p->cylinder_01.derivative_filter;
+  s->arg[319] = &p->cylinder_01.pressure_margin;
+  s->arg[320] = &p->cylinder_01.stroke_margin;
+  s->arg[321] = s->buffers.link_01.joint_rotation;
+  s->arg[322] = s->buffers.cylinder_01.mount_phi0_trig;
+  s->res[124] = &s->buffers.cylinder_01.u;
+  s->res[125] = &s->buffers.cylinder_01.f_pr;
+  s->res[126] = &s->buffers.cylinder_01.f_p;
+  s->res[127] = &s->buffers.cylinder_01.x;
+  s->res[128] = &s->buffers.cylinder_01.dx_r;
+  s->res[129] = s->buffers.cylinder_01.flags;
+  s->res[130] = &s->buffers.cylinder_01.f_pr_next;
+  s->res[131] = &s->buffers.cylinder_01.df_pr_next;
+  s->res[132] = s->buffers.cylinder_01.s_friction;
+  s->res[133] = s->buffers.cylinder_01.s_cylinder;
+  s->res[134] = s->buffers.cylinder_01.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[315] = &s->glue.sensors.q_joint_02;
-  s->arg[316] = &s->glue.sensors.dq_joint_02;
-  s->arg[317] = &s->buffers.references.dq_r_joint_02;
-  s->arg[318] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[319] = &s->buffers.link_02.tau_r;
-  s->arg[320] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[321] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[322] = &s->glue.sensors.p_s;
-  s->arg[323] = &s->glue.sensors.p_t;
-  s->arg[324] = &s->primed;
-  s->arg[325] = &s->cylinder_02.f_pr_previous;
-  s->arg[326] = &s->cylinder_02.df_pr_previous;
-  s->arg[327] = &p->cylinder_02.mount_a;
-  s->arg[328] = &p->cylinder_02.mount_b;
-  s->arg[329] = &p->cylinder_02.mount_phi0;
-  s->arg[330] = &p->cylinder_02.closed_length;
-  s->arg[331] = &p->cylinder_02.jacobian_sign;
-  s->arg[332] = &p->cylinder_02.jacobian_min;
-  s->arg[333] = &p->cylinder_02.area_a;
-  s->arg[334] = &p->cylinder_02.area_b;
-  s->arg[335] = &p->cylinder_02.stroke;
-  s->arg[336] = &p->cylinder_02.dead_volume_a;
-  s->arg[337] = &p->cylinder_02.dead_volume_b;
-  s->arg[338] = p->cylinder_02.valve_coefficients;
-  s->arg[339] = &p->cylinder_02.force_gain;
-  s->arg[340] = &p->cylinder_02.velocity_gain;
-  s->arg[341] = &p->cylinder_02.friction_smoothing;
-  s->arg[342] = s->cylinder_02.friction_hat;
-  s->arg[343] = &p->cylinder_02.friction_adapt;
-  s->arg[344] = p->cylinder_02.friction_rate_dt;
-  s->arg[345] = p->cylinder_02.friction_lower;
-  s->arg[346] = p->cylinder_02.friction_upper;
-  s->arg[348] = &p->cylinder_02.cylinder_adapt;
-  s->arg[349] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[350] = p->cylinder_02.cylinder_lower;
-  s->arg[351] = p->cylinder_02.cylinder_upper;
-  s->arg[352] = &p->cylinder_02.sample_time;
-  s->arg[353] = &p->cylinder_02.derivative_filter;
-  s->arg[354] = &p->cylinder_02.pressure_margin;
-  s->arg[355] = &p->cylinder_02.stroke_margin;
-  s->arg[356] = s->buffers.link_02.joint_rotation;
-  s->arg[357] = s->buffers.cylinder_02.mount_phi0_trig;
-  s->res[133] = &s->buffers.cylinder_02.u;
-  s->res[134] = &s->buffers.cylinder_02.f_pr;
-  s->res[135] = &s->buffers.cylinder_02.f_p;
-  s->res[136] = &s->buffers.cylinder_02.x;
-  s->res[137] = &s->buffers.cylinder_02.dx_r;
-  s->res[138] = s->buffers.cylinder_02.flags;
-  s->res[139] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[140] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[141] = s->buffers.cylinder_02.s_friction;
-  s->res[142] = s->buffers.cylinder_02.s_cylinder;
-  s->res[143] = s->buffers.cylinder_02.friction_next;
+  s->arg[323] = &s->glue.sensors.q_joint_02;
+  s->arg[324] = &s->glue.sensors.dq_joint_02;
+  s->arg[325] = &s->buffers.references.dq_r_joint_02;
+  s->arg[326] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[327] = &s->buffers.link_02.tau_r;
+  s->arg[328] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[329] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[330] = &s->glue.sensors.p_s;
+  s->arg[331] = &s->glue.sensors.p_t;
+  s->arg[332] = &s->primed;
+  s->arg[333] = &s->cylinder_02.f_pr_previous;
+  s->arg[334] = &s->cylinder_02.df_pr_previous;
+  s->arg[335] = &p->cylinder_02.mount_a;
+  s->arg[336] = &p->cylinder_02.mount_b;
+  s->arg[337] = &p->cylinder_02.mount_phi0;
+  s->arg[338] = &p->cylinder_02.closed_length;
+  s->arg[339] = &p->cylinder_02.jacobian_sign;
+  s->arg[340] = &p->cylinder_02.jacobian_min;
+  s->arg[341] = &p->cylinder_02.area_a;
+  s->arg[342] = &p->cylinder_02.area_b;
+  s->arg[343] = &p->cylinder_02.stroke;
+  s->arg[344] = &p->cylinder_02.dead_volume_a;
+  s->arg[345] = &p->cylinder_02.dead_volume_b;
+  s->arg[346] = &p->cylinder_02.force_gain;
+  s->arg[347] = &p->cylinder_02.velocity_gain;
+  s->arg[348] = &p->cylinder_02.friction_smoothing;
+  s->arg[349] = s->cylinder_02.friction_hat;
+  s->arg[350] = &p->cylinder_02.friction_adapt;
+  s->arg[351] = p->cylinder_02.friction_rate_dt;
+  s->arg[352] = p->cylinder_02.friction_lower;
+  s->arg[353] = p->cylinder_02.friction_upper;
+  s->arg[355] = &p->cylinder_02.cylinder_adapt;
+  s->arg[356] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[357] = p->cylinder_02.cylinder_lower;
+  s->arg[358] = p->cylinder_02.cylinder_upper;
+  s->arg[360] = &p->cylinder_02.valve_coefficients_adapt;
+  s->arg[361] = p->cylinder_02.valve_coefficients_rate_dt;
+  s->arg[362] = p->cylinder_02.valve_coefficients_lower;
+  s->arg[363] = p->cylinder_02.valve_coefficients_upper;
+  s->arg[364] = &p->cylinder_02.sample_time;
+  s->arg[365] = &p->cylinder_02.derivative_filter;
+  s->arg[366] = &p->cylinder_02.pressure_margin;
+  s->arg[367] = &p->cylinder_02.stroke_margin;
+  s->arg[368] = s->buffers.link_02.joint_rotation;
+  s->arg[369] = s->buffers.cylinder_02.mount_phi0_trig;
+  s->res[135] = &s->buffers.cylinder_02.u;
+  s->res[136] = &s->buffers.cylinder_02.f_pr;
+  s->res[137] = &s->buffers.cylinder_02.f_p;
+  s->res[138] = &s->buffers.cylinder_02.x;
+  s->res[139] = &s->buffers.cylinder_02.dx_r;
+  s->res[140] = s->buffers.cylinder_02.flags;
+  s->res[141] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[142] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[143] = s->buffers.cylinder_02.s_friction;
+  s->res[144] = s->buffers.cylinder_02.s_cylinder;
+  s->res[145] = s->buffers.cylinder_02.s_valve_coefficients;
+  s->res[146] = s->buffers.cylinder_02.friction_next;
   /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[358] = &s->glue.sensors.q_joint_02;
-  s->arg[359] = &s->glue.sensors.dq_joint_02;
-  s->arg[360] = &s->buffers.references.dq_r_joint_02;
-  s->arg[361] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[362] = &s->buffers.link_02.tau_r;
-  s->arg[363] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[364] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[365] = &s->glue.sensors.p_s;
-  s->arg[366] = &s->glue.sensors.p_t;
-  s->arg[367] = &s->primed;
-  s->arg[368] = &s->cylinder_02.f_pr_previous;
-  s->arg[369] = &s->cylinder_02.df_pr_previous;
-  s->arg[370] = &p->cylinder_02.mount_a;
-  s->arg[371] = &p->cylinder_02.mount_b;
-  s->arg[372] = &p->cylinder_02.mount_phi0;
-  s->arg[373] = &p->cylinder_02.closed_length;
-  s->arg[374] = &p->cylinder_02.jacobian_sign;
-  s->arg[375] = &p->cylinder_02.jacobian_min;
-  s->arg[376] = &p->cylinder_02.area_a;
-  s->arg[377] = &p->cylinder_02.area_b;
-  s->arg[378] = &p->cylinder_02.stroke;
-  s->arg[379] = &p->cylinder_02.dead_volume_a;
-  s->arg[380] = &p->cylinder_02.dead_volume_b;
-  s->arg[381] = p->cylinder_02.valve_coefficients;
-  s->arg[382] = &p->cylinder_02.force_gain;
-  s->arg[383] = &p->cylinder_02.velocity_gain;
-  s->arg[384] = &p->cylinder_02.friction_smoothing;
-  s->arg[385] = p->cylinder_02.friction;
-  s->arg[386] = &p->cylinder_02.friction_adapt;
-  s->arg[387] = p->cylinder_02.friction_rate_dt;
-  s->arg[388] = p->cylinder_02.friction_lower;
-  s->arg[389] = p->cylinder_02.friction_upper;
-  s->arg[391] = &p->cylinder_02.cylinder_adapt;
-  s->arg[392] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[393] = p->cylinder_02.cylinder_lower;
-  s->arg[394] = p->cylinder_02.cylinder_upper;
-  s->arg[395] = &p->cylinder_02.sample_time;
-  s->arg[396] = &p->cylinder_02.derivative_filter;
-  s->arg[397] = &p->cylinder_02.pressure_margin;
-  s->arg[398] = &p->cylinder_02.stroke_margin;
-  s->arg[399] = s->buffers.link_02.joint_rotation;
-  s->arg[400] = s->buffers.cylinder_02.mount_phi0_trig;
-  s->res[144] = &s->buffers.cylinder_02.u;
-  s->res[145] = &s->buffers.cylinder_02.f_pr;
-  s->res[146] = &s->buffers.cylinder_02.f_p;
-  s->res[147] = &s->buffers.cylinder_02.x;
-  s->res[148] = &s->buffers.cylinder_02.dx_r;
-  s->res[149] = s->buffers.cylinder_02.flags;
-  s->res[150] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[151] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[152] = s->buffers.cylinder_02.s_friction;
-  s->res[153] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[370] = &s->glue.sensors.q_joint_02;
+  s->arg[371] = &s->glue.sensors.dq_joint_02;
+  s->arg[372] = &s->buffers.references.dq_r_joint_02;
+  s->arg[373] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[374] = &s->buffers.link_02.tau_r;
+  s->arg[375] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[376] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[377] = &s->glue.sensors.p_s;
+  s->arg[378] = &s->glue.sensors.p_t;
+  s->arg[379] = &s->primed;
+  s->arg[380] = &s->cylinder_02.f_pr_previous;
+  s->arg[381] = &s->cylinder_02.df_pr_previous;
+  s->arg[382] = &p->cylinder_02.mount_a;
+  s->arg[383] = &p->cylinder_02.mount_b;
+  s->arg[384] = &p->cylinder_02.mount_phi0;
+  s->arg[385] = &p->cylinder_02.closed_length;
+  s->arg[386] = &p->cylinder_02.jacobian_sign;
+  s->arg[387] = &p->cylinder_02.jacobian_min;
+  s->arg[388] = &p->cylinder_02.area_a;
+  s->arg[389] = &p->cylinder_02.area_b;
+  s->arg[390] = &p->cylinder_02.stroke;
+  s->arg[391] = &p->cylinder_02.dead_volume_a;
+  s->arg[392] = &p->cylinder_02.dead_volume_b;
+  s->arg[393] = &p->cylinder_02.force_gain;
+  s->arg[394] = &p->cylinder_02.velocity_gain;
+  s->arg[395] = &p->cylinder_02.friction_smoothing;
+  s->arg[396] = p->cylinder_02.friction;
+  s->arg[397] = &p->cylinder_02.friction_adapt;
+  s->arg[398] = p->cylinder_02.friction_rate_dt;
+  s->arg[399] = p->cylinder_02.friction_lower;
+  s->arg[400] = p->cylinder_02.friction_upper;
+  s->arg[402] = &p->cylinder_02.cylinder_adapt;
+  s->arg[403] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[404] = p->cylinder_02.cylinder_lower;
+  s->arg[405] = p->cylinder_02.cylinder_upper;
+  s->arg[407] = &p->cylinder_02.valve_coefficients_adapt;
+  s->arg[408] = p->cylinder_02.valve_coefficients_rate_dt;
+  s->arg[409] = p->cylinder_02.valve_coefficients_lower;
+  s->arg[410] = p->cylinder_02.valve_coefficients_upper;
+  s->arg[411] = &p->cylinder_02.sample_time;
+  s->arg[412] = &p->cylinder_02.derivative_filter;
+  s->arg[413] = &p->cylinder_02.pressure_margin;
+  s->arg[414] = &p->cylinder_02.stroke_margin;
+  s->arg[415] = s->buffers.link_02.joint_rotation;
+  s->arg[416] = s->buffers.cylinder_02.mount_phi0_trig;
+  s->res[147] = &s->buffers.cylinder_02.u;
+  s->res[148] = &s->buffers.cylinder_02.f_pr;
+  s->res[149] = &s->buffers.cylinder_02.f_p;
+  s->res[150] = &s->buffers.cylinder_02.x;
+  s->res[151] = &s->buffers.cylinder_02.dx_r;
+  s->res[152] = s->buffers.cylinder_02.flags;
+  s->res[153] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[154] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[155] = s->buffers.cylinder_02.s_friction;
+  s->res[156] = s->buffers.cylinder_02.s_cylinder;
+  s->res[157] = s->buffers.cylinder_02.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[401] = &s->glue.sensors.q_joint_03;
-  s->arg[402] = &s->glue.sensors.dq_joint_03;
-  s->arg[403] = &s->buffers.references.dq_r_joint_03;
-  s->arg[404] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[405] = &s->buffers.link_03.tau_r;
-  s->arg[406] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[407] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[408] = &s->glue.sensors.p_s;
-  s->arg[409] = &s->glue.sensors.p_t;
-  s->arg[410] = &s->primed;
-  s->arg[411] = &s->cylinder_03.f_pr_previous;
-  s->arg[412] = &s->cylinder_03.df_pr_previous;
-  s->arg[413] = &p->cylinder_03.mount_a;
-  s->arg[414] = &p->cylinder_03.mount_b;
-  s->arg[415] = &p->cylinder_03.mount_phi0;
-  s->arg[416] = &p->cylinder_03.closed_length;
-  s->arg[417] = &p->cylinder_03.jacobian_sign;
-  s->arg[418] = &p->cylinder_03.jacobian_min;
-  s->arg[419] = &p->cylinder_03.area_a;
-  s->arg[420] = &p->cylinder_03.area_b;
-  s->arg[421] = &p->cylinder_03.stroke;
-  s->arg[422] = &p->cylinder_03.dead_volume_a;
-  s->arg[423] = &p->cylinder_03.dead_volume_b;
-  s->arg[424] = p->cylinder_03.valve_coefficients;
-  s->arg[425] = &p->cylinder_03.force_gain;
-  s->arg[426] = &p->cylinder_03.velocity_gain;
-  s->arg[427] = &p->cylinder_03.friction_smoothing;
-  s->arg[428] = s->cylinder_03.friction_hat;
-  s->arg[429] = &p->cylinder_03.friction_adapt;
-  s->arg[430] = p->cylinder_03.friction_rate_dt;
-  s->arg[431] = p->cylinder_03.friction_lower;
-  s->arg[432] = p->cylinder_03.friction_upper;
-  s->arg[434] = &p->cylinder_03.cylinder_adapt;
-  s->arg[435] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[436] = p->cylinder_03.cylinder_lower;
-  s->arg[437] = p->cylinder_03.cylinder_upper;
-  s->arg[438] = &p->cylinder_03.sample_time;
-  s->arg[439] = &p->cylinder_03.derivative_filter;
-  s->arg[440] = &p->cylinder_03.pressure_margin;
-  s->arg[441] = &p->cylinder_03.stroke_margin;
-  s->arg[442] = s->buffers.link_03.joint_rotation;
-  s->arg[443] = s->buffers.cylinder_03.mount_phi0_trig;
-  s->res[154] = &s->buffers.cylinder_03.u;
-  s->res[155] = &s->buffers.cylinder_03.f_pr;
-  s->res[156] = &s->buffers.cylinder_03.f_p;
-  s->res[157] = &s->buffers.cylinder_03.x;
-  s->res[158] = &s->buffers.cylinder_03.dx_r;
-  s->res[159] = s->buffers.cylinder_03.flags;
-  s->res[160] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[161] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[162] = s->buffers.cylinder_03.s_friction;
-  s->res[163] = s->buffers.cylinder_03.s_cylinder;
-  s->res[164] = s->buffers.cylinder_03.friction_next;
+  s->arg[417] = &s->glue.sensors.q_joint_03;
+  s->arg[418] = &s->glue.sensors.dq_joint_03;
+  s->arg[419] = &s->buffers.references.dq_r_joint_03;
+  s->arg[420] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[421] = &s->buffers.link_03.tau_r;
+  s->arg[422] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[423] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[424] = &s->glue.sensors.p_s;
+  s->arg[425] = &s->glue.sensors.p_t;
+  s->arg[426] = &s->primed;
+  s->arg[427] = &s->cylinder_03.f_pr_previous;
+  s->arg[428] = &s->cylinder_03.df_pr_previous;
+  s->arg[429] = &p->cylinder_03.mount_a;
+  s->arg[430] = &p->cylinder_03.mount_b;
+  s->arg[431] = &p->cylinder_03.mount_phi0;
+  s->arg[432] = &p->cylinder_03.closed_length;
+  s->arg[433] = &p->cylinder_03.jacobian_sign;
+  s->arg[434] = &p->cylinder_03.jacobian_min;
+  s->arg[435] = &p->cylinder_03.area_a;
+  s->arg[436] = &p->cylinder_03.area_b;
+  s->arg[437] = &p->cylinder_03.stroke;
+  s->arg[438] = &p->cylinder_03.dead_volume_a;
+  s->arg[439] = &p->cylinder_03.dead_volume_b;
+  s->arg[440] = &p->cylinder_03.force_gain;
+  s->arg[441] = &p->cylinder_03.velocity_gain;
+  s->arg[442] = &p->cylinder_03.friction_smoothing;
+  s->arg[443] = s->cylinder_03.friction_hat;
+  s->arg[444] = &p->cylinder_03.friction_adapt;
+  s->arg[445] = p->cylinder_03.friction_rate_dt;
+  s->arg[446] = p->cylinder_03.friction_lower;
+  s->arg[447] = p->cylinder_03.friction_upper;
+  s->arg[449] = &p->cylinder_03.cylinder_adapt;
+  s->arg[450] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[451] = p->cylinder_03.cylinder_lower;
+  s->arg[452] = p->cylinder_03.cylinder_upper;
+  s->arg[454] = &p->cylinder_03.valve_coefficients_adapt;
+  s->arg[455] = p->cylinder_03.valve_coefficients_rate_dt;
+  s->arg[456] = p->cylinder_03.valve_coefficients_lower;
+  s->arg[457] = p->cylinder_03.valve_coefficients_upper;
+  s->arg[458] = &p->cylinder_03.sample_time;
+  s->arg[459] = &p->cylinder_03.derivative_filter;
+  s->arg[460] = &p->cylinder_03.pressure_margin;
+  s->arg[461] = &p->cylinder_03.stroke_margin;
+  s->arg[462] = s->buffers.link_03.joint_rotation;
+  s->arg[463] = s->buffers.cylinder_03.mount_phi0_trig;
+  s->res[158] = &s->buffers.cylinder_03.u;
+  s->res[159] = &s->buffers.cylinder_03.f_pr;
+  s->res[160] = &s->buffers.cylinder_03.f_p;
+  s->res[161] = &s->buffers.cylinder_03.x;
+  s->res[162] = &s->buffers.cylinder_03.dx_r;
+  s->res[163] = s->buffers.cylinder_03.flags;
+  s->res[164] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[165] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[166] = s->buffers.cylinder_03.s_friction;
+  s->res[167] = s->buffers.cylinder_03.s_cylinder;
+  s->res[168] = s->buffers.cylinder_03.s_valve_coefficients;
+  s->res[169] = s->buffers.cylinder_03.friction_next;
   /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[444] = &s->glue.sensors.q_joint_03;
-  s->arg[445] = &s->glue.sensors.dq_joint_03;
-  s->arg[446] = &s->buffers.references.dq_r_joint_03;
-  s->arg[447] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[448] = &s->buffers.link_03.tau_r;
-  s->arg[449] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[450] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[451] = &s->glue.sensors.p_s;
-  s->arg[452] = &s->glue.sensors.p_t;
-  s->arg[453] = &s->primed;
-  s->arg[454] = &s->cylinder_03.f_pr_previous;
-  s->arg[455] = &s->cylinder_03.df_pr_previous;
-  s->arg[456] = &p->cylinder_03.mount_a;
-  s->arg[457] = &p->cylinder_03.mount_b;
-  s->arg[458] = &p->cylinder_03.mount_phi0;
-  s->arg[459] = &p->cylinder_03.closed_length;
-  s->arg[460] = &p->cylinder_03.jacobian_sign;
-  s->arg[461] = &p->cylinder_03.jacobian_min;
-  s->arg[462] = &p->cylinder_03.area_a;
-  s->arg[463] = &p->cylinder_03.area_b;
-  s->arg[464] = &p->cylinder_03.stroke;
-  s->arg[465] = &p->cylinder_03.dead_volume_a;
-  s->arg[466] = &p->cylinder_03.dead_volume_b;
-  s->arg[467] = p->cylinder_03.valve_coefficients;
-  s->arg[468] = &p->cylinder_03.force_gain;
-  s->arg[469] = &p->cylinder_03.velocity_gain;
-  s->arg[470] = &p->cylinder_03.friction_smoothing;
-  s->arg[471] = p->cylinder_03.friction;
-  s->arg[472] = &p->cylinder_03.friction_adapt;
-  s->arg[473] = p->cylinder_03.friction_rate_dt;
-  s->arg[474] = p->cylinder_03.friction_lower;
-  s->arg[475] = p->cylinder_03.friction_upper;
-  s->arg[477] = &p->cylinder_03.cylinder_adapt;
-  s->arg[478] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[479] = p->cylinder_03.cylinder_lower;
-  s->arg[480] = p->cylinder_03.cylinder_upper;
-  s->arg[481] = &p->cylinder_03.sample_time;
-  s->arg[482] = &p->cylinder_03.derivative_filter;
-  s->arg[483] = &p->cylinder_03.pressure_margin;
-  s->arg[484] = &p->cylinder_03.stroke_margin;
-  s->arg[485] = s->buffers.link_03.joint_rotation;
-  s->arg[486] = s->buffers.cylinder_03.mount_phi0_trig;
-  s->res[165] = &s->buffers.cylinder_03.u;
-  s->res[166] = &s->buffers.cylinder_03.f_pr;
-  s->res[167] = &s->buffers.cylinder_03.f_p;
-  s->res[168] = &s->buffers.cylinder_03.x;
-  s->res[169] = &s->buffers.cylinder_03.dx_r;
-  s->res[170] = s->buffers.cylinder_03.flags;
-  s->res[171] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[172] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[173] = s->buffers.cylinder_03.s_friction;
-  s->res[174] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[464] = &s->glue.sensors.q_joint_03;
+  s->arg[465] = &s->glue.sensors.dq_joint_03;
+  s->arg[466] = &s->buffers.references.dq_r_joint_03;
+  s->arg[467] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[468] = &s->buffers.link_03.tau_r;
+  s->arg[469] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[470] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[471] = &s->glue.sensors.p_s;
+  s->arg[472] = &s->glue.sensors.p_t;
+  s->arg[473] = &s->primed;
+  s->arg[474] = &s->cylinder_03.f_pr_previous;
+  s->arg[475] = &s->cylinder_03.df_pr_previous;
+  s->arg[476] = &p->cylinder_03.mount_a;
+  s->arg[477] = &p->cylinder_03.mount_b;
+  s->arg[478] = &p->cylinder_03.mount_phi0;
+  s->arg[479] = &p->cylinder_03.closed_length;
+  s->arg[480] = &p->cylinder_03.jacobian_sign;
+  s->arg[481] = &p->cylinder_03.jacobian_min;
+  s->arg[482] = &p->cylinder_03.area_a;
+  s->arg[483] = &p->cylinder_03.area_b;
+  s->arg[484] = &p->cylinder_03.stroke;
+  s->arg[485] = &p->cylinder_03.dead_volume_a;
+  s->arg[486] = &p->cylinder_03.dead_volume_b;
+  s->arg[487] = &p->cylinder_03.force_gain;
+  s->arg[488] = &p->cylinder_03.velocity_gain;
+  s->arg[489] = &p->cylinder_03.friction_smoothing;
+  s->arg[490] = p->cylinder_03.friction;
+  s->arg[491] = &p->cylinder_03.friction_adapt;
+  s->arg[492] = p->cylinder_03.friction_rate_dt;
+  s->arg[493] = p->cylinder_03.friction_lower;
+  s->arg[494] = p->cylinder_03.friction_upper;
+  s->arg[496] = &p->cylinder_03.cylinder_adapt;
+  s->arg[497] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[498] = p->cylinder_03.cylinder_lower;
+  s->arg[499] = p->cylinder_03.cylinder_upper;
+  s->arg[501] = &p->cylinder_03.valve_coefficients_adapt;
+  s->arg[502] = p->cylinder_03.valve_coefficients_rate_dt;
+  s->arg[503] = p->cylinder_03.valve_coefficients_lower;
+  s->arg[504] = p->cylinder_03.valve_coefficients_upper;
+  s->arg[505] = &p->cylinder_03.sample_time;
+  s->arg[506] = &p->cylinder_03.derivative_filter;
+  s->arg[507] = &p->cylinder_03.pressure_margin;
+  s->arg[508] = &p->cylinder_03.stroke_margin;
+  s->arg[509] = s->buffers.link_03.joint_rotation;
+  s->arg[510] = s->buffers.cylinder_03.mount_phi0_trig;
+  s->res[170] = &s->buffers.cylinder_03.u;
+  s->res[171] = &s->buffers.cylinder_03.f_pr;
+  s->res[172] = &s->buffers.cylinder_03.f_p;
+  s->res[173] = &s->buffers.cylinder_03.x;
+  s->res[174] = &s->buffers.cylinder_03.dx_r;
+  s->res[175] = s->buffers.cylinder_03.flags;
+  s->res[176] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[177] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[178] = s->buffers.cylinder_03.s_friction;
+  s->res[179] = s->buffers.cylinder_03.s_cylinder;
+  s->res[180] = s->buffers.cylinder_03.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[487] = &s->glue.sensors.q_joint_04;
-  s->arg[488] = &s->glue.sensors.dq_joint_04;
-  s->arg[489] = &s->buffers.references.dq_r_joint_04;
-  s->arg[490] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[491] = &s->buffers.link_04.tau_r;
-  s->arg[492] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[493] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[494] = &s->glue.sensors.p_s;
-  s->arg[495] = &s->glue.sensors.p_t;
-  s->arg[496] = &s->primed;
-  s->arg[497] = &s->cylinder_04.f_pr_previous;
-  s->arg[498] = &s->cylinder_04.df_pr_previous;
-  s->arg[499] = &p->cylinder_04.mount_a;
-  s->arg[500] = &p->cylinder_04.mount_b;
-  s->arg[501] = &p->cylinder_04.mount_phi0;
-  s->arg[502] = &p->cylinder_04.closed_length;
-  s->arg[503] = &p->cylinder_04.jacobian_sign;
-  s->arg[504] = &p->cylinder_04.jacobian_min;
-  s->arg[505] = &p->cylinder_04.area_a;
-  s->arg[506] = &p->cylinder_04.area_b;
-  s->arg[507] = &p->cylinder_04.stroke;
-  s->arg[508] = &p->cylinder_04.dead_volume_a;
-  s->arg[509] = &p->cylinder_04.dead_volume_b;
-  s->arg[510] = p->cylinder_04.valve_coefficients;
-  s->arg[511] = &p->cylinder_04.force_gain;
-  s->arg[512] = &p->cylinder_04.velocity_gain;
-  s->arg[513] = &p->cylinder_04.friction_smoothing;
-  s->arg[514] = s->cylinder_04.friction_hat;
-  s->arg[515] = &p->cylinder_04.friction_adapt;
-  s->arg[516] = p->cylinder_04.friction_rate_dt;
-  s->arg[517] = p->cylinder_04.friction_lower;
-  s->arg[518] = p->cylinder_04.friction_upper;
-  s->arg[520] = &p->cylinder_04.cylinder_adapt;
-  s->arg[521] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[522] = p->cylinder_04.cylinder_lower;
-  s->arg[523] = p->cylinder_04.cylinder_upper;
-  s->arg[524] = &p->cylinder_04.sample_time;
-  s->arg[525] = &p->cylinder_04.derivative_filter;
-  s->arg[526] = &p->cylinder_04.pressure_margin;
-  s->arg[527] = &p->cylinder_04.stroke_margin;
-  s->arg[528] = s->buffers.link_04.joint_rotation;
-  s->arg[529] = s->buffers.cylinder_04.mount_phi0_trig;
-  s->res[175] = &s->buffers.cylinder_04.u;
-  s->res[176] = &s->buffers.cylinder_04.f_pr;
-  s->res[177] = &s->buffers.cylinder_04.f_p;
-  s->res[178] = &s->buffers.cylinder_04.x;
-  s->res[179] = &s->buffers.cylinder_04.dx_r;
-  s->res[180] = s->buffers.cylinder_04.flags;
-  s->res[181] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[182] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[183] = s->buffers.cylinder_04.s_friction;
-  s->res[184] = s->buffers.cylinder_04.s_cylinder;
-  s->res[185] = s->buffers.cylinder_04.friction_next;
+  s->arg[511] = &s->glue.sensors.q_joint_04;
+  s->arg[512] = &s->glue.sensors.dq_joint_04;
+  s->arg[513] = &s->buffers.references.dq_r_joint_04;
+  s->arg[514] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[515] = &s->buffers.link_04.tau_r;
+  s->arg[516] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[517] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[518] = &s->glue.sensors.p_s;
+  s->arg[519] = &s->glue.sensors.p_t;
+  s->arg[520] = &s->primed;
+  s->arg[521] = &s->cylinder_04.f_pr_previous;
+  s->arg[522] = &s->cylinder_04.df_pr_previous;
+  s->arg[523] = &p->cylinder_04.mount_a;
+  s->arg[524] = &p->cylinder_04.mount_b;
+  s->arg[525] = &p->cylinder_04.mount_phi0;
+  s->arg[526] = &p->cylinder_04.closed_length;
+  s->arg[527] = &p->cylinder_04.jacobian_sign;
+  s->arg[528] = &p->cylinder_04.jacobian_min;
+  s->arg[529] = &p->cylinder_04.area_a;
+  s->arg[530] = &p->cylinder_04.area_b;
+  s->arg[531] = &p->cylinder_04.stroke;
+  s->arg[532] = &p->cylinder_04.dead_volume_a;
+  s->arg[533] = &p->cylinder_04.dead_volume_b;
+  s->arg[534] = &p->cylinder_04.force_gain;
+  s->arg[535] = &p->cylinder_04.velocity_gain;
+  s->arg[536] = &p->cylinder_04.friction_smoothing;
+  s->arg[537] = s->cylinder_04.friction_hat;
+  s->arg[538] = &p->cylinder_04.friction_adapt;
+  s->arg[539] = p->cylinder_04.friction_rate_dt;
+  s->arg[540] = p->cylinder_04.friction_lower;
+  s->arg[541] = p->cylinder_04.friction_upper;
+  s->arg[543] = &p->cylinder_04.cylinder_adapt;
+  s->arg[544] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[545] = p->cylinder_04.cylinder_lower;
+  s->arg[546] = p->cylinder_04.cylinder_upper;
+  s->arg[548] = &p->cylinder_04.valve_coefficients_adapt;
+  s->arg[549] = p->cylinder_04.valve_coefficients_rate_dt;
+  s->arg[550] = p->cylinder_04.valve_coefficients_lower;
+  s->arg[551] = p->cylinder_04.valve_coefficients_upper;
+  s->arg[552] = &p->cylinder_04.sample_time;
+  s->arg[553] = &p->cylinder_04.derivative_filter;
+  s->arg[554] = &p->cylinder_04.pressure_margin;
+  s->arg[555] = &p->cylinder_04.stroke_margin;
+  s->arg[556] = s->buffers.link_04.joint_rotation;
+  s->arg[557] = s->buffers.cylinder_04.mount_phi0_trig;
+  s->res[181] = &s->buffers.cylinder_04.u;
+  s->res[182] = &s->buffers.cylinder_04.f_pr;
+  s->res[183] = &s->buffers.cylinder_04.f_p;
+  s->res[184] = &s->buffers.cylinder_04.x;
+  s->res[185] = &s->buffers.cylinder_04.dx_r;
+  s->res[186] = s->buffers.cylinder_04.flags;
+  s->res[187] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[188] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[189] = s->buffers.cylinder_04.s_friction;
+  s->res[190] = s->buffers.cylinder_04.s_cylinder;
+  s->res[191] = s->buffers.cylinder_04.s_valve_coefficients;
+  s->res[192] = s->buffers.cylinder_04.friction_next;
   /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[530] = &s->glue.sensors.q_joint_04;
-  s->arg[531] = &s->glue.sensors.dq_joint_04;
-  s->arg[532] = &s->buffers.references.dq_r_joint_04;
-  s->arg[533] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[534] = &s->buffers.link_04.tau_r;
-  s->arg[535] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[536] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[537] = &s->glue.sensors.p_s;
-  s->arg[538] = &s->glue.sensors.p_t;
-  s->arg[539] = &s->primed;
-  s->arg[540] = &s->cylinder_04.f_pr_previous;
-  s->arg[541] = &s->cylinder_04.df_pr_previous;
-  s->arg[542] = &p->cylinder_04.mount_a;
-  s->arg[543] = &p->cylinder_04.mount_b;
-  s->arg[544] = &p->cylinder_04.mount_phi0;
-  s->arg[545] = &p->cylinder_04.closed_length;
-  s->arg[546] = &p->cylinder_04.jacobian_sign;
-  s->arg[547] = &p->cylinder_04.jacobian_min;
-  s->arg[548] = &p->cylinder_04.area_a;
-  s->arg[549] = &p->cylinder_04.area_b;
-  s->arg[550] = &p->cylinder_04.stroke;
-  s->arg[551] = &p->cylinder_04.dead_volume_a;
-  s->arg[552] = &p->cylinder_04.dead_volume_b;
-  s->arg[553] = p->cylinder_04.valve_coefficients;
-  s->arg[554] = &p->cylinder_04.force_gain;
-  s->arg[555] = &p->cylinder_04.velocity_gain;
-  s->arg[556] = &p->cylinder_04.friction_smoothing;
-  s->arg[557] = p->cylinder_04.friction;
-  s->arg[558] = &p->cylinder_04.friction_adapt;
-  s->arg[559] = p->cylinder_04.friction_rate_dt;
-  s->arg[560] = p->cylinder_04.friction_lower;
-  s->arg[561] = p->cylinder_04.friction_upper;
-  s->arg[563] = &p->cylinder_04.cylinder_adapt;
-  s->arg[564] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[565] = p->cylinder_04.cylinder_lower;
-  s->arg[566] = p->cylinder_04.cylinder_upper;
-  s->arg[567] = &p->cylinder_04.sample_time;
-  s->arg[568] = &p->cylinder_04.derivative_filter;
-  s->arg[569] = &p->cylinder_04.pressure_margin;
-  s->arg[570] = &p->cylinder_04.stroke_margin;
-  s->arg[571] = s->buffers.link_04.joint_rotation;
-  s->arg[572] = s->buffers.cylinder_04.mount_phi0_trig;
-  s->res[186] = &s->buffers.cylinder_04.u;
-  s->res[187] = &s->buffers.cylinder_04.f_pr;
-  s->res[188] = &s->buffers.cylinder_04.f_p;
-  s->res[189] = &s->buffers.cylinder_04.x;
-  s->res[190] = &s->buffers.cylinder_04.dx_r;
-  s->res[191] = s->buffers.cylinder_04.flags;
-  s->res[192] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[193] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[194] = s->buffers.cylinder_04.s_friction;
-  s->res[195] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[558] = &s->glue.sensors.q_joint_04;
+  s->arg[559] = &s->glue.sensors.dq_joint_04;
+  s->arg[560] = &s->buffers.references.dq_r_joint_04;
+  s->arg[561] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[562] = &s->buffers.link_04.tau_r;
+  s->arg[563] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[564] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[565] = &s->glue.sensors.p_s;
+  s->arg[566] = &s->glue.sensors.p_t;
+  s->arg[567] = &s->primed;
+  s->arg[568] = &s->cylinder_04.f_pr_previous;
+  s->arg[569] = &s->cylinder_04.df_pr_previous;
+  s->arg[570] = &p->cylinder_04.mount_a;
+  s->arg[571] = &p->cylinder_04.mount_b;
+  s->arg[572] = &p->cylinder_04.mount_phi0;
+  s->arg[573] = &p->cylinder_04.closed_length;
+  s->arg[574] = &p->cylinder_04.jacobian_sign;
+  s->arg[575] = &p->cylinder_04.jacobian_min;
+  s->arg[576] = &p->cylinder_04.area_a;
+  s->arg[577] = &p->cylinder_04.area_b;
+  s->arg[578] = &p->cylinder_04.stroke;
+  s->arg[579] = &p->cylinder_04.dead_volume_a;
+  s->arg[580] = &p->cylinder_04.dead_volume_b;
+  s->arg[581] = &p->cylinder_04.force_gain;
+  s->arg[582] = &p->cylinder_04.velocity_gain;
+  s->arg[583] = &p->cylinder_04.friction_smoothing;
+  s->arg[584] = p->cylinder_04.friction;
+  s->arg[585] = &p->cylinder_04.friction_adapt;
+  s->arg[586] = p->cylinder_04.friction_rate_dt;
+  s->arg[587] = p->cylinder_04.friction_lower;
+  s->arg[588] = p->cylinder_04.friction_upper;
+  s->arg[590] = &p->cylinder_04.cylinder_adapt;
+  s->arg[591] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[592] = p->cylinder_04.cylinder_lower;
+  s->arg[593] = p->cylinder_04.cylinder_upper;
+  s->arg[595] = &p->cylinder_04.valve_coefficients_adapt;
+  s->arg[596] = p->cylinder_04.valve_coefficients_rate_dt;
+  s->arg[597] = p->cylinder_04.valve_coefficients_lower;
+  s->arg[598] = p->cylinder_04.valve_coefficients_upper;
+  s->arg[599] = &p->cylinder_04.sample_time;
+  s->arg[600] = &p->cylinder_04.derivative_filter;
+  s->arg[601] = &p->cylinder_04.pressure_margin;
+  s->arg[602] = &p->cylinder_04.stroke_margin;
+  s->arg[603] = s->buffers.link_04.joint_rotation;
+  s->arg[604] = s->buffers.cylinder_04.mount_phi0_trig;
+  s->res[193] = &s->buffers.cylinder_04.u;
+  s->res[194] = &s->buffers.cylinder_04.f_pr;
+  s->res[195] = &s->buffers.cylinder_04.f_p;
+  s->res[196] = &s->buffers.cylinder_04.x;
+  s->res[197] = &s->buffers.cylinder_04.dx_r;
+  s->res[198] = s->buffers.cylinder_04.flags;
+  s->res[199] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[200] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[201] = s->buffers.cylinder_04.s_friction;
+  s->res[202] = s->buffers.cylinder_04.s_cylinder;
+  s->res[203] = s->buffers.cylinder_04.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[573] = &s->glue.sensors.q_joint_05;
-  s->arg[574] = &s->glue.sensors.dq_joint_05;
-  s->arg[575] = &s->buffers.references.dq_r_joint_05;
-  s->arg[576] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[577] = &s->buffers.link_05.tau_r;
-  s->arg[578] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[579] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[580] = &s->glue.sensors.p_s;
-  s->arg[581] = &s->glue.sensors.p_t;
-  s->arg[582] = &s->primed;
-  s->arg[583] = &s->cylinder_05.f_pr_previous;
-  s->arg[584] = &s->cylinder_05.df_pr_previous;
-  s->arg[585] = &p->cylinder_05.mount_a;
-  s->arg[586] = &p->cylinder_05.mount_b;
-  s->arg[587] = &p->cylinder_05.mount_phi0;
-  s->arg[588] = &p->cylinder_05.closed_length;
-  s->arg[589] = &p->cylinder_05.jacobian_sign;
-  s->arg[590] = &p->cylinder_05.jacobian_min;
-  s->arg[591] = &p->cylinder_05.area_a;
-  s->arg[592] = &p->cylinder_05.area_b;
-  s->arg[593] = &p->cylinder_05.stroke;
-  s->arg[594] = &p->cylinder_05.dead_volume_a;
-  s->arg[595] = &p->cylinder_05.dead_volume_b;
-  s->arg[596] = p->cylinder_05.valve_coefficients;
-  s->arg[597] = &p->cylinder_05.force_gain;
-  s->arg[598] = &p->cylinder_05.velocity_gain;
-  s->arg[599] = &p->cylinder_05.friction_smoothing;
-  s->arg[600] = s->cylinder_05.friction_hat;
-  s->arg[601] = &p->cylinder_05.friction_adapt;
-  s->arg[602] = p->cylinder_05.friction_rate_dt;
-  s->arg[603] = p->cylinder_05.friction_lower;
-  s->arg[604] = p->cylinder_05.friction_upper;
-  s->arg[606] = &p->cylinder_05.cylinder_adapt;
-  s->arg[607] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[608] = p->cylinder_05.cylinder_lower;
-  s->arg[609] = p->cylinder_05.cylinder_upper;
-  s->arg[610] = &p->cylinder_05.sample_time;
-  s->arg[611] = &p->cylinder_05.derivative_filter;
-  s->arg[612] = &p->cylinder_05.pressure_margin;
-  s->arg[613] = &p->cylinder_05.stroke_margin;
-  s->arg[614] = s->buffers.link_05.joint_rotation;
-  s->arg[615] = s->buffers.cylinder_05.mount_phi0_trig;
-  s->res[196] = &s->buffers.cylinder_05.u;
-  s->res[197] = &s->buffers.cylinder_05.f_pr;
-  s->res[198] = &s->buffers.cylinder_05.f_p;
-  s->res[199] = &s->buffers.cylinder_05.x;
-  s->res[200] = &s->buffers.cylinder_05.dx_r;
-  s->res[201] = s->buffers.cylinder_05.flags;
-  s->res[202] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[203] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[204] = s->buffers.cylinder_05.s_friction;
-  s->res[205] = s->buffers.cylinder_05.s_cylinder;
-  s->res[206] = s->buffers.cylinder_05.friction_next;
+  s->arg[605] = &s->glue.sensors.q_joint_05;
+  s->arg[606] = &s->glue.sensors.dq_joint_05;
+  s->arg[607] = &s->buffers.references.dq_r_joint_05;
+  s->arg[608] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[609] = &s->buffers.link_05.tau_r;
+  s->arg[610] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[611] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[612] = &s->glue.sensors.p_s;
+  s->arg[613] = &s->glue.sensors.p_t;
+  s->arg[614] = &s->primed;
+  s->arg[615] = &s->cylinder_05.f_pr_previous;
+  s->arg[616] = &s->cylinder_05.df_pr_previous;
+  s->arg[617] = &p->cylinder_05.mount_a;
+  s->arg[618] = &p->cylinder_05.mount_b;
+  s->arg[619] = &p->cylinder_05.mount_phi0;
+  s->arg[620] = &p->cylinder_05.closed_length;
+  s->arg[621] = &p->cylinder_05.jacobian_sign;
+  s->arg[622] = &p->cylinder_05.jacobian_min;
+  s->arg[623] = &p->cylinder_05.area_a;
+  s->arg[624] = &p->cylinder_05.area_b;
+  s->arg[625] = &p->cylinder_05.stroke;
+  s->arg[626] = &p->cylinder_05.dead_volume_a;
+  s->arg[627] = &p->cylinder_05.dead_volume_b;
+  s->arg[628] = &p->cylinder_05.force_gain;
+  s->arg[629] = &p->cylinder_05.velocity_gain;
+  s->arg[630] = &p->cylinder_05.friction_smoothing;
+  s->arg[631] = s->cylinder_05.friction_hat;
+  s->arg[632] = &p->cylinder_05.friction_adapt;
+  s->arg[633] = p->cylinder_05.friction_rate_dt;
+  s->arg[634] = p->cylinder_05.friction_lower;
+  s->arg[635] = p->cylinder_05.friction_upper;
+  s->arg[637] = &p->cylinder_05.cylinder_adapt;
+  s->arg[638] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[639] = p->cylinder_05.cylinder_lower;
+  s->arg[640] = p->cylinder_05.cylinder_upper;
+  s->arg[642] = &p->cylinder_05.valve_coefficients_adapt;
+  s->arg[643] = p->cylinder_05.valve_coefficients_rate_dt;
+  s->arg[644] = p->cylinder_05.valve_coefficients_lower;
+  s->arg[645] = p->cylinder_05.valve_coefficients_upper;
+  s->arg[646] = &p->cylinder_05.sample_time;
+  s->arg[647] = &p->cylinder_05.derivative_filter;
+  s->arg[648] = &p->cylinder_05.pressure_margin;
+  s->arg[649] = &p->cylinder_05.stroke_margin;
+  s->arg[650] = s->buffers.link_05.joint_rotation;
+  s->arg[651] = s->buffers.cylinder_05.mount_phi0_trig;
+  s->res[204] = &s->buffers.cylinder_05.u;
+  s->res[205] = &s->buffers.cylinder_05.f_pr;
+  s->res[206] = &s->buffers.cylinder_05.f_p;
+  s->res[207] = &s->buffers.cylinder_05.x;
+  s->res[208] = &s->buffers.cylinder_05.dx_r;
+  s->res[209] = s->buffers.cylinder_05.flags;
+  s->res[210] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[211] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[212] = s->buffers.cylinder_05.s_friction;
+  s->res[213] = s->buffers.cylinder_05.s_cylinder;
+  s->res[214] = s->buffers.cylinder_05.s_valve_coefficients;
+  s->res[215] = s->buffers.cylinder_05.friction_next;
   /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[616] = &s->glue.sensors.q_joint_05;
-  s->arg[617] = &s->glue.sensors.dq_joint_05;
-  s->arg[618] = &s->buffers.references.dq_r_joint_05;
-  s->arg[619] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[620] = &s->buffers.link_05.tau_r;
-  s->arg[621] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[622] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[623] = &s->glue.sensors.p_s;
-  s->arg[624] = &s->glue.sensors.p_t;
-  s->arg[625] = &s->primed;
-  s->arg[626] = &s->cylinder_05.f_pr_previous;
-  s->arg[627] = &s->cylinder_05.df_pr_previous;
-  s->arg[628] = &p->cylinder_05.mount_a;
-  s->arg[629] = &p->cylinder_05.mount_b;
-  s->arg[630] = &p->cylinder_05.mount_phi0;
-  s->arg[631] = &p->cylinder_05.closed_length;
-  s->arg[632] = &p->cylinder_05.jacobian_sign;
-  s->arg[633] = &p->cylinder_05.jacobian_min;
-  s->arg[634] = &p->cylinder_05.area_a;
-  s->arg[635] = &p->cylinder_05.area_b;
-  s->arg[636] = &p->cylinder_05.stroke;
-  s->arg[637] = &p->cylinder_05.dead_volume_a;
-  s->arg[638] = &p->cylinder_05.dead_volume_b;
-  s->arg[639] = p->cylinder_05.valve_coefficients;
-  s->arg[640] = &p->cylinder_05.force_gain;
-  s->arg[641] = &p->cylinder_05.velocity_gain;
-  s->arg[642] = &p->cylinder_05.friction_smoothing;
-  s->arg[643] = p->cylinder_05.friction;
-  s->arg[644] = &p->cylinder_05.friction_adapt;
-  s->arg[645] = p->cylinder_05.friction_rate_dt;
-  s->arg[646] = p->cylinder_05.friction_lower;
-  s->arg[647] = p->cylinder_05.friction_upper;
-  s->arg[649] = &p->cylinder_05.cylinder_adapt;
-  s->arg[650] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[651] = p->cylinder_05.cylinder_lower;
-  s->arg[652] = p->cylinder_05.cylinder_upper;
-  s->arg[653] = &p->cylinder_05.sample_time;
-  s->arg[654] = &p->cylinder_05.derivative_filter;
-  s->arg[655] = &p->cylinder_05.pressure_margin;
-  s->arg[656] = &p->cylinder_05.stroke_margin;
-  s->arg[657] = s->buffers.link_05.joint_rotation;
-  s->arg[658] = s->buffers.cylinder_05.mount_phi0_trig;
-  s->res[207] = &s->buffers.cylinder_05.u;
-  s->res[208] = &s->buffers.cylinder_05.f_pr;
-  s->res[209] = &s->buffers.cylinder_05.f_p;
-  s->res[210] = &s->buffers.cylinder_05.x;
-  s->res[211] = &s->buffers.cylinder_05.dx_r;
-  s->res[212] = s->buffers.cylinder_05.flags;
-  s->res[213] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[214] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[215] = s->buffers.cylinder_05.s_friction;
-  s->res[216] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[652] = &s->glue.sensors.q_joint_05;
+  s->arg[653] = &s->glue.sensors.dq_joint_05;
+  s->arg[654] = &s->buffers.references.dq_r_joint_05;
+  s->arg[655] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[656] = &s->buffers.link_05.tau_r;
+  s->arg[657] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[658] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[659] = &s->glue.sensors.p_s;
+  s->arg[660] = &s->glue.sensors.p_t;
+  s->arg[661] = &s->primed;
+  s->arg[662] = &s->cylinder_05.f_pr_previous;
+  s->arg[663] = &s->cylinder_05.df_pr_previous;
+  s->arg[664] = &p->cylinder_05.mount_a;
+  s->arg[665] = &p->cylinder_05.mount_b;
+  s->arg[666] = &p->cylinder_05.mount_phi0;
+  s->arg[667] = &p->cylinder_05.closed_length;
+  s->arg[668] = &p->cylinder_05.jacobian_sign;
+  s->arg[669] = &p->cylinder_05.jacobian_min;
+  s->arg[670] = &p->cylinder_05.area_a;
+  s->arg[671] = &p->cylinder_05.area_b;
+  s->arg[672] = &p->cylinder_05.stroke;
+  s->arg[673] = &p->cylinder_05.dead_volume_a;
+  s->arg[674] = &p->cylinder_05.dead_volume_b;
+  s->arg[675] = &p->cylinder_05.force_gain;
+  s->arg[676] = &p->cylinder_05.velocity_gain;
+  s->arg[677] = &p->cylinder_05.friction_smoothing;
+  s->arg[678] = p->cylinder_05.friction;
+  s->arg[679] = &p->cylinder_05.friction_adapt;
+  s->arg[680] = p->cylinder_05.friction_rate_dt;
+  s->arg[681] = p->cylinder_05.friction_lower;
+  s->arg[682] = p->cylinder_05.friction_upper;
+  s->arg[684] = &p->cylinder_05.cylinder_adapt;
+  s->arg[685] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[686] = p->cylinder_05.cylinder_lower;
+  s->arg[687] = p->cylinder_05.cylinder_upper;
+  s->arg[689] = &p->cylinder_05.valve_coefficients_adapt;
+  s->arg[690] = p->cylinder_05.valve_coefficients_rate_dt;
+  s->arg[691] = p->cylinder_05.valve_coefficients_lower;
+  s->arg[692] = p->cylinder_05.valve_coefficients_upper;
+  s->arg[693] = &p->cylinder_05.sample_time;
+  s->arg[694] = &p->cylinder_05.derivative_filter;
+  s->arg[695] = &p->cylinder_05.pressure_margin;
+  s->arg[696] = &p->cylinder_05.stroke_margin;
+  s->arg[697] = s->buffers.link_05.joint_rotation;
+  s->arg[698] = s->buffers.cylinder_05.mount_phi0_trig;
+  s->res[216] = &s->buffers.cylinder_05.u;
+  s->res[217] = &s->buffers.cylinder_05.f_pr;
+  s->res[218] = &s->buffers.cylinder_05.f_p;
+  s->res[219] = &s->buffers.cylinder_05.x;
+  s->res[220] = &s->buffers.cylinder_05.dx_r;
+  s->res[221] = s->buffers.cylinder_05.flags;
+  s->res[222] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[223] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[224] = s->buffers.cylinder_05.s_friction;
+  s->res[225] = s->buffers.cylinder_05.s_cylinder;
+  s->res[226] = s->buffers.cylinder_05.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[659] = &s->glue.sensors.q_joint_06;
-  s->arg[660] = &s->glue.sensors.dq_joint_06;
-  s->arg[661] = &s->buffers.references.dq_r_joint_06;
-  s->arg[662] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[663] = &s->buffers.link_06.tau_r;
-  s->arg[664] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[665] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[666] = &s->glue.sensors.p_s;
-  s->arg[667] = &s->glue.sensors.p_t;
-  s->arg[668] = &s->primed;
-  s->arg[669] = &s->cylinder_06.f_pr_previous;
-  s->arg[670] = &s->cylinder_06.df_pr_previous;
-  s->arg[671] = &p->cylinder_06.mount_a;
-  s->arg[672] = &p->cylinder_06.mount_b;
-  s->arg[673] = &p->cylinder_06.mount_phi0;
-  s->arg[674] = &p->cylinder_06.closed_length;
-  s->arg[675] = &p->cylinder_06.jacobian_sign;
-  s->arg[676] = &p->cylinder_06.jacobian_min;
-  s->arg[677] = &p->cylinder_06.area_a;
-  s->arg[678] = &p->cylinder_06.area_b;
-  s->arg[679] = &p->cylinder_06.stroke;
-  s->arg[680] = &p->cylinder_06.dead_volume_a;
-  s->arg[681] = &p->cylinder_06.dead_volume_b;
-  s->arg[682] = p->cylinder_06.valve_coefficients;
-  s->arg[683] = &p->cylinder_06.force_gain;
-  s->arg[684] = &p->cylinder_06.velocity_gain;
-  s->arg[685] = &p->cylinder_06.friction_smoothing;
-  s->arg[686] = s->cylinder_06.friction_hat;
-  s->arg[687] = &p->cylinder_06.friction_adapt;
-  s->arg[688] = p->cylinder_06.friction_rate_dt;
-  s->arg[689] = p->cylinder_06.friction_lower;
-  s->arg[690] = p->cylinder_06.friction_upper;
-  s->arg[692] = &p->cylinder_06.cylinder_adapt;
-  s->arg[693] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[694] = p->cylinder_06.cylinder_lower;
-  s->arg[695] = p->cylinder_06.cylinder_upper;
-  s->arg[696] = &p->cylinder_06.sample_time;
-  s->arg[697] = &p->cylinder_06.derivative_filter;
-  s->arg[698] = &p->cylinder_06.pressure_margin;
-  s->arg[699] = &p->cylinder_06.stroke_margin;
-  s->arg[700] = s->buffers.link_06.joint_rotation;
-  s->arg[701] = s->buffers.cylinder_06.mount_phi0_trig;
-  s->res[217] = &s->buffers.cylinder_06.u;
-  s->res[218] = &s->buffers.cylinder_06.f_pr;
-  s->res[219] = &s->buffers.cylinder_06.f_p;
-  s->res[220] = &s->buffers.cylinder_06.x;
-  s->res[221] = &s->buffers.cylinder_06.dx_r;
-  s->res[222] = s->buffers.cylinder_06.flags;
-  s->res[223] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[224] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[225] = s->buffers.cylinder_06.s_friction;
-  s->res[226] = s->buffers.cylinder_06.s_cylinder;
-  s->res[227] = s->buffers.cylinder_06.friction_next;
+  s->arg[699] = &s->glue.sensors.q_joint_06;
+  s->arg[700] = &s->glue.sensors.dq_joint_06;
+  s->arg[701] = &s->buffers.references.dq_r_joint_06;
+  s->arg[702] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[703] = &s->buffers.link_06.tau_r;
+  s->arg[704] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[705] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[706] = &s->glue.sensors.p_s;
+  s->arg[707] = &s->glue.sensors.p_t;
+  s->arg[708] = &s->primed;
+  s->arg[709] = &s->cylinder_06.f_pr_previous;
+  s->arg[710] = &s->cylinder_06.df_pr_previous;
+  s->arg[711] = &p->cylinder_06.mount_a;
+  s->arg[712] = &p->cylinder_06.mount_b;
+  s->arg[713] = &p->cylinder_06.mount_phi0;
+  s->arg[714] = &p->cylinder_06.closed_length;
+  s->arg[715] = &p->cylinder_06.jacobian_sign;
+  s->arg[716] = &p->cylinder_06.jacobian_min;
+  s->arg[717] = &p->cylinder_06.area_a;
+  s->arg[718] = &p->cylinder_06.area_b;
+  s->arg[719] = &p->cylinder_06.stroke;
+  s->arg[720] = &p->cylinder_06.dead_volume_a;
+  s->arg[721] = &p->cylinder_06.dead_volume_b;
+  s->arg[722] = &p->cylinder_06.force_gain;
+  s->arg[723] = &p->cylinder_06.velocity_gain;
+  s->arg[724] = &p->cylinder_06.friction_smoothing;
+  s->arg[725] = s->cylinder_06.friction_hat;
+  s->arg[726] = &p->cylinder_06.friction_adapt;
+  s->arg[727] = p->cylinder_06.friction_rate_dt;
+  s->arg[728] = p->cylinder_06.friction_lower;
+  s->arg[729] = p->cylinder_06.friction_upper;
+  s->arg[731] = &p->cylinder_06.cylinder_adapt;
+  s->arg[732] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[733] = p->cylinder_06.cylinder_lower;
+  s->arg[734] = p->cylinder_06.cylinder_upper;
+  s->arg[736] = &p->cylinder_06.valve_coefficients_adapt;
+  s->arg[737] = p->cylinder_06.valve_coefficients_rate_dt;
+  s->arg[738] = p->cylinder_06.valve_coefficients_lower;
+  s->arg[739] = p->cylinder_06.valve_coefficients_upper;
+  s->arg[740] = &p->cylinder_06.sample_time;
+  s->arg[741] = &p->cylinder_06.derivative_filter;
+  s->arg[742] = &p->cylinder_06.pressure_margin;
+  s->arg[743] = &p->cylinder_06.stroke_margin;
+  s->arg[744] = s->buffers.link_06.joint_rotation;
+  s->arg[745] = s->buffers.cylinder_06.mount_phi0_trig;
+  s->res[227] = &s->buffers.cylinder_06.u;
+  s->res[228] = &s->buffers.cylinder_06.f_pr;
+  s->res[229] = &s->buffers.cylinder_06.f_p;
+  s->res[230] = &s->buffers.cylinder_06.x;
+  s->res[231] = &s->buffers.cylinder_06.dx_r;
+  s->res[232] = s->buffers.cylinder_06.flags;
+  s->res[233] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[234] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[235] = s->buffers.cylinder_06.s_friction;
+  s->res[236] = s->buffers.cylinder_06.s_cylinder;
+  s->res[237] = s->buffers.cylinder_06.s_valve_coefficients;
+  s->res[238] = s->buffers.cylinder_06.friction_next;
   /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[702] = &s->glue.sensors.q_joint_06;
-  s->arg[703] = &s->glue.sensors.dq_joint_06;
-  s->arg[704] = &s->buffers.references.dq_r_joint_06;
-  s->arg[705] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[706] = &s->buffers.link_06.tau_r;
-  s->arg[707] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[708] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[709] = &s->glue.sensors.p_s;
-  s->arg[710] = &s->glue.sensors.p_t;
-  s->arg[711] = &s->primed;
-  s->arg[712] = &s->cylinder_06.f_pr_previous;
-  s->arg[713] = &s->cylinder_06.df_pr_previous;
-  s->arg[714] = &p->cylinder_06.mount_a;
-  s->arg[715] = &p->cylinder_06.mount_b;
-  s->arg[716] = &p->cylinder_06.mount_phi0;
-  s->arg[717] = &p->cylinder_06.closed_length;
-  s->arg[718] = &p->cylinder_06.jacobian_sign;
-  s->arg[719] = &p->cylinder_06.jacobian_min;
-  s->arg[720] = &p->cylinder_06.area_a;
-  s->arg[721] = &p->cylinder_06.area_b;
-  s->arg[722] = &p->cylinder_06.stroke;
-  s->arg[723] = &p->cylinder_06.dead_volume_a;
-  s->arg[724] = &p->cylinder_06.dead_volume_b;
-  s->arg[725] = p->cylinder_06.valve_coefficients;
-  s->arg[726] = &p->cylinder_06.force_gain;
-  s->arg[727] = &p->cylinder_06.velocity_gain;
-  s->arg[728] = &p->cylinder_06.friction_smoothing;
-  s->arg[729] = p->cylinder_06.friction;
-  s->arg[730] = &p->cylinder_06.friction_adapt;
-  s->arg[731] = p->cylinder_06.friction_rate_dt;
-  s->arg[732] = p->cylinder_06.friction_lower;
-  s->arg[733] = p->cylinder_06.friction_upper;
-  s->arg[735] = &p->cylinder_06.cylinder_adapt;
-  s->arg[736] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[737] = p->cylinder_06.cylinder_lower;
-  s->arg[738] = p->cylinder_06.cylinder_upper;
-  s->arg[739] = &p->cylinder_06.sample_time;
-  s->arg[740] = &p->cylinder_06.derivative_filter;
-  s->arg[741] = &p->cylinder_06.pressure_margin;
-  s->arg[742] = &p->cylinder_06.stroke_margin;
-  s->arg[743] = s->buffers.link_06.joint_rotation;
-  s->arg[744] = s->buffers.cylinder_06.mount_phi0_trig;
-  s->res[228] = &s->buffers.cylinder_06.u;
-  s->res[229] = &s->buffers.cylinder_06.f_pr;
-  s->res[230] = &s->buffers.cylinder_06.f_p;
-  s->res[231] = &s->buffers.cylinder_06.x;
-  s->res[232] = &s->buffers.cylinder_06.dx_r;
-  s->res[233] = s->buffers.cylinder_06.flags;
-  s->res[234] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[235] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[236] = s->buffers.cylinder_06.s_friction;
-  s->res[237] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[746] = &s->glue.sensors.q_joint_06;
+  s->arg[747] = &s->glue.sensors.dq_joint_06;
+  s->arg[748] = &s->buffers.references.dq_r_joint_06;
+  s->arg[749] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[750] = &s->buffers.link_06.tau_r;
+  s->arg[751] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[752] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[753] = &s->glue.sensors.p_s;
+  s->arg[754] = &s->glue.sensors.p_t;
+  s->arg[755] = &s->primed;
+  s->arg[756] = &s->cylinder_06.f_pr_previous;
+  s->arg[757] = &s->cylinder_06.df_pr_previous;
+  s->arg[758] = &p->cylinder_06.mount_a;
+  s->arg[759] = &p->cylinder_06.mount_b;
+  s->arg[760] = &p->cylinder_06.mount_phi0;
+  s->arg[761] = &p->cylinder_06.closed_length;
+  s->arg[762] = &p->cylinder_06.jacobian_sign;
+  s->arg[763] = &p->cylinder_06.jacobian_min;
+  s->arg[764] = &p->cylinder_06.area_a;
+  s->arg[765] = &p->cylinder_06.area_b;
+  s->arg[766] = &p->cylinder_06.stroke;
+  s->arg[767] = &p->cylinder_06.dead_volume_a;
+  s->arg[768] = &p->cylinder_06.dead_volume_b;
+  s->arg[769] = &p->cylinder_06.force_gain;
+  s->arg[770] = &p->cylinder_06.velocity_gain;
+  s->arg[771] = &p->cylinder_06.friction_smoothing;
+  s->arg[772] = p->cylinder_06.friction;
+  s->arg[773] = &p->cylinder_06.friction_adapt;
+  s->arg[774] = p->cylinder_06.friction_rate_dt;
+  s->arg[775] = p->cylinder_06.friction_lower;
+  s->arg[776] = p->cylinder_06.friction_upper;
+  s->arg[778] = &p->cylinder_06.cylinder_adapt;
+  s->arg[779] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[780] = p->cylinder_06.cylinder_lower;
+  s->arg[781] = p->cylinder_06.cylinder_upper;
+  s->arg[783] = &p->cylinder_06.valve_coefficients_adapt;
+  s->arg[784] = p->cylinder_06.valve_coefficients_rate_dt;
+  s->arg[785] = p->cylinder_06.valve_coefficients_lower;
+  s->arg[786] = p->cylinder_06.valve_coefficients_upper;
+  s->arg[787] = &p->cylinder_06.sample_time;
+  s->arg[788] = &p->cylinder_06.derivative_filter;
+  s->arg[789] = &p->cylinder_06.pressure_margin;
+  s->arg[790] = &p->cylinder_06.stroke_margin;
+  s->arg[791] = s->buffers.link_06.joint_rotation;
+  s->arg[792] = s->buffers.cylinder_06.mount_phi0_trig;
+  s->res[239] = &s->buffers.cylinder_06.u;
+  s->res[240] = &s->buffers.cylinder_06.f_pr;
+  s->res[241] = &s->buffers.cylinder_06.f_p;
+  s->res[242] = &s->buffers.cylinder_06.x;
+  s->res[243] = &s->buffers.cylinder_06.dx_r;
+  s->res[244] = s->buffers.cylinder_06.flags;
+  s->res[245] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[246] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[247] = s->buffers.cylinder_06.s_friction;
+  s->res[248] = s->buffers.cylinder_06.s_cylinder;
+  s->res[249] = s->buffers.cylinder_06.s_valve_coefficients;
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
-  s->arg[746] = s->buffers.cylinder_01.s_cylinder;
-  s->arg[747] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[748] = p->cylinder_01.cylinder_lower;
-  s->arg[749] = p->cylinder_01.cylinder_upper;
-  s->res[238] = s->buffers.cylinder_01.cylinder_next;
+  s->arg[794] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[795] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[796] = p->cylinder_01.cylinder_lower;
+  s->arg[797] = p->cylinder_01.cylinder_upper;
+  s->res[250] = s->buffers.cylinder_01.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[799] = s->buffers.cylinder_01.s_valve_coefficients;
+  s->arg[800] = p->cylinder_01.valve_coefficients_rate_dt;
+  s->arg[801] = p->cylinder_01.valve_coefficients_lower;
+  s->arg[802] = p->cylinder_01.valve_coefficients_upper;
+  s->res[251] = s->buffers.cylinder_01.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[751] = s->buffers.cylinder_02.s_cylinder;
-  s->arg[752] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[753] = p->cylinder_02.cylinder_lower;
-  s->arg[754] = p->cylinder_02.cylinder_upper;
-  s->res[239] = s->buffers.cylinder_02.cylinder_next;
+  s->arg[804] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[805] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[806] = p->cylinder_02.cylinder_lower;
+  s->arg[807] = p->cylinder_02.cylinder_upper;
+  s->res[252] = s->buffers.cylinder_02.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[809] = s->buffers.cylinder_02.s_valve_coefficients;
+  s->arg[810] = p->cylinder_02.valve_coefficients_rate_dt;
+  s->arg[811] = p->cylinder_02.valve_coefficients_lower;
+  s->arg[812] = p->cylinder_02.valve_coefficients_upper;
+  s->res[253] = s->buffers.cylinder_02.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[756] = s->buffers.cylinder_03.s_cylinder;
-  s->arg[757] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[758] = p->cylinder_03.cylinder_lower;
-  s->arg[759] = p->cylinder_03.cylinder_upper;
-  s->res[240] = s->buffers.cylinder_03.cylinder_next;
+  s->arg[814] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[815] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[816] = p->cylinder_03.cylinder_lower;
+  s->arg[817] = p->cylinder_03.cylinder_upper;
+  s->res[254] = s->buffers.cylinder_03.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[819] = s->buffers.cylinder_03.s_valve_coefficients;
+  s->arg[820] = p->cylinder_03.valve_coefficients_rate_dt;
+  s->arg[821] = p->cylinder_03.valve_coefficients_lower;
+  s->arg[822] = p->cylinder_03.valve_coefficients_upper;
+  s->res[255] = s->buffers.cylinder_03.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[761] = s->buffers.cylinder_04.s_cylinder;
-  s->arg[762] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[763] = p->cylinder_04.cylinder_lower;
-  s->arg[764] = p->cylinder_04.cylinder_upper;
-  s->res[241] = s->buffers.cylinder_04.cylinder_next;
+  s->arg[824] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[825] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[826] = p->cylinder_04.cylinder_lower;
+  s->arg[827] = p->cylinder_04.cylinder_upper;
+  s->res[256] = s->buffers.cylinder_04.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[829] = s->buffers.cylinder_04.s_valve_coefficients;
+  s->arg[830] = p->cylinder_04.valve_coefficients_rate_dt;
+  s->arg[831] = p->cylinder_04.valve_coefficients_lower;
+  s->arg[832] = p->cylinder_04.valve_coefficients_upper;
+  s->res[257] = s->buffers.cylinder_04.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[766] = s->buffers.cylinder_05.s_cylinder;
-  s->arg[767] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[768] = p->cylinder_05.cylinder_lower;
-  s->arg[769] = p->cylinder_05.cylinder_upper;
-  s->res[242] = s->buffers.cylinder_05.cylinder_next;
+  s->arg[834] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[835] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[836] = p->cylinder_05.cylinder_lower;
+  s->arg[837] = p->cylinder_05.cylinder_upper;
+  s->res[258] = s->buffers.cylinder_05.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[839] = s->buffers.cylinder_05.s_valve_coefficients;
+  s->arg[840] = p->cylinder_05.valve_coefficients_rate_dt;
+  s->arg[841] = p->cylinder_05.valve_coefficients_lower;
+  s->arg[842] = p->cylinder_05.valve_coefficients_upper;
+  s->res[259] = s->buffers.cylinder_05.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[771] = s->buffers.cylinder_06.s_cylinder;
-  s->arg[772] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[773] = p->cylinder_06.cylinder_lower;
-  s->arg[774] = p->cylinder_06.cylinder_upper;
-  s->res[243] = s->buffers.cylinder_06.cylinder_next;
+  s->arg[844] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[845] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[846] = p->cylinder_06.cylinder_lower;
+  s->arg[847] = p->cylinder_06.cylinder_upper;
+  s->res[260] = s->buffers.cylinder_06.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[849] = s->buffers.cylinder_06.s_valve_coefficients;
+  s->arg[850] = p->cylinder_06.valve_coefficients_rate_dt;
+  s->arg[851] = p->cylinder_06.valve_coefficients_lower;
+  s->arg[852] = p->cylinder_06.valve_coefficients_upper;
+  s->res[261] = s->buffers.cylinder_06.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -2264,85 +2462,133 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   } else {
     s->glue.adapting[7] = 0;
   }
-  if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[8]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.friction_hat[i] = p->cylinder_02.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_01.valve_coefficients_hat[i] = p->cylinder_01.valve_coefficients[i]; }
       s->glue.adapting[8] = 1;
     }
   } else {
     s->glue.adapting[8] = 0;
   }
-  if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_02.cylinder_hat[i] = p->cylinder_02.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.friction_hat[i] = p->cylinder_02.friction[i]; }
       s->glue.adapting[9] = 1;
     }
   } else {
     s->glue.adapting[9] = 0;
   }
-  if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.friction_hat[i] = p->cylinder_03.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_02.cylinder_hat[i] = p->cylinder_02.cylinder[i]; }
       s->glue.adapting[10] = 1;
     }
   } else {
     s->glue.adapting[10] = 0;
   }
-  if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_03.cylinder_hat[i] = p->cylinder_03.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.valve_coefficients_hat[i] = p->cylinder_02.valve_coefficients[i]; }
       s->glue.adapting[11] = 1;
     }
   } else {
     s->glue.adapting[11] = 0;
   }
-  if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[12]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.friction_hat[i] = p->cylinder_04.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.friction_hat[i] = p->cylinder_03.friction[i]; }
       s->glue.adapting[12] = 1;
     }
   } else {
     s->glue.adapting[12] = 0;
   }
-  if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[13]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_04.cylinder_hat[i] = p->cylinder_04.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_03.cylinder_hat[i] = p->cylinder_03.cylinder[i]; }
       s->glue.adapting[13] = 1;
     }
   } else {
     s->glue.adapting[13] = 0;
   }
-  if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[14]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.friction_hat[i] = p->cylinder_05.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.valve_coefficients_hat[i] = p->cylinder_03.valve_coefficients[i]; }
       s->glue.adapting[14] = 1;
     }
   } else {
     s->glue.adapting[14] = 0;
   }
-  if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[15]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_05.cylinder_hat[i] = p->cylinder_05.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.friction_hat[i] = p->cylinder_04.friction[i]; }
       s->glue.adapting[15] = 1;
     }
   } else {
     s->glue.adapting[15] = 0;
   }
-  if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[16]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.friction_hat[i] = p->cylinder_06.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_04.cylinder_hat[i] = p->cylinder_04.cylinder[i]; }
       s->glue.adapting[16] = 1;
     }
   } else {
     s->glue.adapting[16] = 0;
   }
-  if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) {
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF) {
     if (!s->glue.adapting[17]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_06.cylinder_hat[i] = p->cylinder_06.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.valve_coefficients_hat[i] = p->cylinder_04.valve_coefficients[i]; }
       s->glue.adapting[17] = 1;
     }
   } else {
     s->glue.adapting[17] = 0;
+  }
+  if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[18]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.friction_hat[i] = p->cylinder_05.friction[i]; }
+      s->glue.adapting[18] = 1;
+    }
+  } else {
+    s->glue.adapting[18] = 0;
+  }
+  if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[19]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_05.cylinder_hat[i] = p->cylinder_05.cylinder[i]; }
+      s->glue.adapting[19] = 1;
+    }
+  } else {
+    s->glue.adapting[19] = 0;
+  }
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[20]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.valve_coefficients_hat[i] = p->cylinder_05.valve_coefficients[i]; }
+      s->glue.adapting[20] = 1;
+    }
+  } else {
+    s->glue.adapting[20] = 0;
+  }
+  if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[21]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.friction_hat[i] = p->cylinder_06.friction[i]; }
+      s->glue.adapting[21] = 1;
+    }
+  } else {
+    s->glue.adapting[21] = 0;
+  }
+  if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[22]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_06.cylinder_hat[i] = p->cylinder_06.cylinder[i]; }
+      s->glue.adapting[22] = 1;
+    }
+  } else {
+    s->glue.adapting[22] = 0;
+  }
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF) {
+    if (!s->glue.adapting[23]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.valve_coefficients_hat[i] = p->cylinder_06.valve_coefficients[i]; }
+      s->glue.adapting[23] = 1;
+    }
+  } else {
+    s->glue.adapting[23] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] = 0; }
@@ -2462,93 +2708,135 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   chain_06_link_01_backward(s->arg + 224, s->res + 109, s->iw, s->w, 0);
   /* control+adapt_friction kernel of cylinder_01_control_shared_trig_adapting */
   if (p->cylinder_01.friction_adapt > CHAIN_06_HALF) {
-  s->arg[261] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[260] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[265] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
   chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 229, s->res + 112, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_01_control_shared_trig */
   if (!(p->cylinder_01.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[304] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_06_cylinder_01_control_shared_trig(s->arg + 272, s->res + 123, s->iw, s->w, 0);
+  s->arg[307] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[312] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  chain_06_cylinder_01_control_shared_trig(s->arg + 276, s->res + 124, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
-  s->arg[347] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 315, s->res + 133, s->iw, s->w, 0);
+  s->arg[354] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  s->arg[359] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 323, s->res + 135, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_02.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[390] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_06_cylinder_01_control_shared_trig(s->arg + 358, s->res + 144, s->iw, s->w, 0);
+  s->arg[401] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  s->arg[406] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  chain_06_cylinder_01_control_shared_trig(s->arg + 370, s->res + 147, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) {
-  s->arg[433] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 401, s->res + 154, s->iw, s->w, 0);
+  s->arg[448] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  s->arg[453] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 417, s->res + 158, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_03.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[476] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_06_cylinder_01_control_shared_trig(s->arg + 444, s->res + 165, s->iw, s->w, 0);
+  s->arg[495] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  s->arg[500] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  chain_06_cylinder_01_control_shared_trig(s->arg + 464, s->res + 170, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
-  s->arg[519] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 487, s->res + 175, s->iw, s->w, 0);
+  s->arg[542] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  s->arg[547] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 511, s->res + 181, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_04.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[562] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_06_cylinder_01_control_shared_trig(s->arg + 530, s->res + 186, s->iw, s->w, 0);
+  s->arg[589] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  s->arg[594] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  chain_06_cylinder_01_control_shared_trig(s->arg + 558, s->res + 193, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) {
-  s->arg[605] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 573, s->res + 196, s->iw, s->w, 0);
+  s->arg[636] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  s->arg[641] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 605, s->res + 204, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_05.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[648] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_06_cylinder_01_control_shared_trig(s->arg + 616, s->res + 207, s->iw, s->w, 0);
+  s->arg[683] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  s->arg[688] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  chain_06_cylinder_01_control_shared_trig(s->arg + 652, s->res + 216, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
-  s->arg[691] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 659, s->res + 217, s->iw, s->w, 0);
+  s->arg[730] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  s->arg[735] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 699, s->res + 227, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_06.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[734] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_06_cylinder_01_control_shared_trig(s->arg + 702, s->res + 228, s->iw, s->w, 0);
+  s->arg[777] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  s->arg[782] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  chain_06_cylinder_01_control_shared_trig(s->arg + 746, s->res + 239, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
   if (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[745] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 745, s->res + 238, s->iw, s->w, 0);
+  s->arg[793] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 793, s->res + 250, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->arg[798] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  chain_06_cylinder_01_adapt_friction(s->arg + 798, s->res + 251, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[750] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 750, s->res + 239, s->iw, s->w, 0);
+  s->arg[803] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 803, s->res + 252, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->arg[808] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  chain_06_cylinder_01_adapt_friction(s->arg + 808, s->res + 253, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[755] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 755, s->res + 240, s->iw, s->w, 0);
+  s->arg[813] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 813, s->res + 254, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->arg[818] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  chain_06_cylinder_01_adapt_friction(s->arg + 818, s->res + 255, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[760] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 760, s->res + 241, s->iw, s->w, 0);
+  s->arg[823] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 823, s->res + 256, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->arg[828] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  chain_06_cylinder_01_adapt_friction(s->arg + 828, s->res + 257, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[765] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 765, s->res + 242, s->iw, s->w, 0);
+  s->arg[833] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 833, s->res + 258, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->arg[838] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  chain_06_cylinder_01_adapt_friction(s->arg + 838, s->res + 259, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[770] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_06_cylinder_01_adapt_cylinder(s->arg + 770, s->res + 243, s->iw, s->w, 0);
+  s->arg[843] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_06_cylinder_01_adapt_cylinder(s->arg + 843, s->res + 260, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->arg[848] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  chain_06_cylinder_01_adapt_friction(s->arg + 848, s->res + 261, s->iw, s->w, 0);
   }
 
   status |= s->buffers.cylinder_01.flags[0] > CHAIN_06_HALF ? CHAIN_06_STATUS_PRESSURE_RANGE : 0u;
@@ -2891,6 +3179,21 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     out->theta_hat_cylinder_01_area_b = p->cylinder_01.cylinder[2];
     probe += out->theta_hat_cylinder_01_area_b - out->theta_hat_cylinder_01_area_b;
   }
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_01_c_p1 = s->buffers.cylinder_01.valve_coefficients_next[0];
+    out->theta_hat_cylinder_01_c_n1 = s->buffers.cylinder_01.valve_coefficients_next[1];
+    out->theta_hat_cylinder_01_c_p2 = s->buffers.cylinder_01.valve_coefficients_next[2];
+    out->theta_hat_cylinder_01_c_n2 = s->buffers.cylinder_01.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_c_p1 = p->cylinder_01.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_01_c_p1 - out->theta_hat_cylinder_01_c_p1;
+    out->theta_hat_cylinder_01_c_n1 = p->cylinder_01.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_01_c_n1 - out->theta_hat_cylinder_01_c_n1;
+    out->theta_hat_cylinder_01_c_p2 = p->cylinder_01.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_01_c_p2 - out->theta_hat_cylinder_01_c_p2;
+    out->theta_hat_cylinder_01_c_n2 = p->cylinder_01.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_01_c_n2 - out->theta_hat_cylinder_01_c_n2;
+  }
   out->u_cylinder_02 = s->buffers.cylinder_02.u;
   out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
   out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
@@ -2920,6 +3223,21 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     probe += out->theta_hat_cylinder_02_area_a - out->theta_hat_cylinder_02_area_a;
     out->theta_hat_cylinder_02_area_b = p->cylinder_02.cylinder[2];
     probe += out->theta_hat_cylinder_02_area_b - out->theta_hat_cylinder_02_area_b;
+  }
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_02_c_p1 = s->buffers.cylinder_02.valve_coefficients_next[0];
+    out->theta_hat_cylinder_02_c_n1 = s->buffers.cylinder_02.valve_coefficients_next[1];
+    out->theta_hat_cylinder_02_c_p2 = s->buffers.cylinder_02.valve_coefficients_next[2];
+    out->theta_hat_cylinder_02_c_n2 = s->buffers.cylinder_02.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_c_p1 = p->cylinder_02.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_02_c_p1 - out->theta_hat_cylinder_02_c_p1;
+    out->theta_hat_cylinder_02_c_n1 = p->cylinder_02.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_02_c_n1 - out->theta_hat_cylinder_02_c_n1;
+    out->theta_hat_cylinder_02_c_p2 = p->cylinder_02.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_02_c_p2 - out->theta_hat_cylinder_02_c_p2;
+    out->theta_hat_cylinder_02_c_n2 = p->cylinder_02.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_02_c_n2 - out->theta_hat_cylinder_02_c_n2;
   }
   out->u_cylinder_03 = s->buffers.cylinder_03.u;
   out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
@@ -2951,6 +3269,21 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     out->theta_hat_cylinder_03_area_b = p->cylinder_03.cylinder[2];
     probe += out->theta_hat_cylinder_03_area_b - out->theta_hat_cylinder_03_area_b;
   }
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_03_c_p1 = s->buffers.cylinder_03.valve_coefficients_next[0];
+    out->theta_hat_cylinder_03_c_n1 = s->buffers.cylinder_03.valve_coefficients_next[1];
+    out->theta_hat_cylinder_03_c_p2 = s->buffers.cylinder_03.valve_coefficients_next[2];
+    out->theta_hat_cylinder_03_c_n2 = s->buffers.cylinder_03.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_c_p1 = p->cylinder_03.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_03_c_p1 - out->theta_hat_cylinder_03_c_p1;
+    out->theta_hat_cylinder_03_c_n1 = p->cylinder_03.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_03_c_n1 - out->theta_hat_cylinder_03_c_n1;
+    out->theta_hat_cylinder_03_c_p2 = p->cylinder_03.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_03_c_p2 - out->theta_hat_cylinder_03_c_p2;
+    out->theta_hat_cylinder_03_c_n2 = p->cylinder_03.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_03_c_n2 - out->theta_hat_cylinder_03_c_n2;
+  }
   out->u_cylinder_04 = s->buffers.cylinder_04.u;
   out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
   out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
@@ -2980,6 +3313,21 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     probe += out->theta_hat_cylinder_04_area_a - out->theta_hat_cylinder_04_area_a;
     out->theta_hat_cylinder_04_area_b = p->cylinder_04.cylinder[2];
     probe += out->theta_hat_cylinder_04_area_b - out->theta_hat_cylinder_04_area_b;
+  }
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_04_c_p1 = s->buffers.cylinder_04.valve_coefficients_next[0];
+    out->theta_hat_cylinder_04_c_n1 = s->buffers.cylinder_04.valve_coefficients_next[1];
+    out->theta_hat_cylinder_04_c_p2 = s->buffers.cylinder_04.valve_coefficients_next[2];
+    out->theta_hat_cylinder_04_c_n2 = s->buffers.cylinder_04.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_c_p1 = p->cylinder_04.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_04_c_p1 - out->theta_hat_cylinder_04_c_p1;
+    out->theta_hat_cylinder_04_c_n1 = p->cylinder_04.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_04_c_n1 - out->theta_hat_cylinder_04_c_n1;
+    out->theta_hat_cylinder_04_c_p2 = p->cylinder_04.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_04_c_p2 - out->theta_hat_cylinder_04_c_p2;
+    out->theta_hat_cylinder_04_c_n2 = p->cylinder_04.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_04_c_n2 - out->theta_hat_cylinder_04_c_n2;
   }
   out->u_cylinder_05 = s->buffers.cylinder_05.u;
   out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
@@ -3011,6 +3359,21 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     out->theta_hat_cylinder_05_area_b = p->cylinder_05.cylinder[2];
     probe += out->theta_hat_cylinder_05_area_b - out->theta_hat_cylinder_05_area_b;
   }
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_05_c_p1 = s->buffers.cylinder_05.valve_coefficients_next[0];
+    out->theta_hat_cylinder_05_c_n1 = s->buffers.cylinder_05.valve_coefficients_next[1];
+    out->theta_hat_cylinder_05_c_p2 = s->buffers.cylinder_05.valve_coefficients_next[2];
+    out->theta_hat_cylinder_05_c_n2 = s->buffers.cylinder_05.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_c_p1 = p->cylinder_05.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_05_c_p1 - out->theta_hat_cylinder_05_c_p1;
+    out->theta_hat_cylinder_05_c_n1 = p->cylinder_05.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_05_c_n1 - out->theta_hat_cylinder_05_c_n1;
+    out->theta_hat_cylinder_05_c_p2 = p->cylinder_05.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_05_c_p2 - out->theta_hat_cylinder_05_c_p2;
+    out->theta_hat_cylinder_05_c_n2 = p->cylinder_05.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_05_c_n2 - out->theta_hat_cylinder_05_c_n2;
+  }
   out->u_cylinder_06 = s->buffers.cylinder_06.u;
   out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
   out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
@@ -3040,6 +3403,21 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     probe += out->theta_hat_cylinder_06_area_a - out->theta_hat_cylinder_06_area_a;
     out->theta_hat_cylinder_06_area_b = p->cylinder_06.cylinder[2];
     probe += out->theta_hat_cylinder_06_area_b - out->theta_hat_cylinder_06_area_b;
+  }
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_06_c_p1 = s->buffers.cylinder_06.valve_coefficients_next[0];
+    out->theta_hat_cylinder_06_c_n1 = s->buffers.cylinder_06.valve_coefficients_next[1];
+    out->theta_hat_cylinder_06_c_p2 = s->buffers.cylinder_06.valve_coefficients_next[2];
+    out->theta_hat_cylinder_06_c_n2 = s->buffers.cylinder_06.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_c_p1 = p->cylinder_06.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_06_c_p1 - out->theta_hat_cylinder_06_c_p1;
+    out->theta_hat_cylinder_06_c_n1 = p->cylinder_06.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_06_c_n1 - out->theta_hat_cylinder_06_c_n1;
+    out->theta_hat_cylinder_06_c_p2 = p->cylinder_06.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_06_c_p2 - out->theta_hat_cylinder_06_c_p2;
+    out->theta_hat_cylinder_06_c_n2 = p->cylinder_06.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_06_c_n2 - out->theta_hat_cylinder_06_c_n2;
   }
   if (
       !(probe == 0) ||
@@ -3128,6 +3506,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
       !(!(p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_01.cylinder_next[0] >= p->cylinder_01.cylinder_lower[0]) & (s->buffers.cylinder_01.cylinder_next[0] <= p->cylinder_01.cylinder_upper[0]) &
         (s->buffers.cylinder_01.cylinder_next[1] >= p->cylinder_01.cylinder_lower[1]) & (s->buffers.cylinder_01.cylinder_next[1] <= p->cylinder_01.cylinder_upper[1]) &
         (s->buffers.cylinder_01.cylinder_next[2] >= p->cylinder_01.cylinder_lower[2]) & (s->buffers.cylinder_01.cylinder_next[2] <= p->cylinder_01.cylinder_upper[2]))) ||
+      !(!(p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_01.valve_coefficients_next[0] >= p->cylinder_01.valve_coefficients_lower[0]) & (s->buffers.cylinder_01.valve_coefficients_next[0] <= p->cylinder_01.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[1] >= p->cylinder_01.valve_coefficients_lower[1]) & (s->buffers.cylinder_01.valve_coefficients_next[1] <= p->cylinder_01.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[2] >= p->cylinder_01.valve_coefficients_lower[2]) & (s->buffers.cylinder_01.valve_coefficients_next[2] <= p->cylinder_01.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[3] >= p->cylinder_01.valve_coefficients_lower[3]) & (s->buffers.cylinder_01.valve_coefficients_next[3] <= p->cylinder_01.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_01.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_01.df_pr_next, 1) ||
       !(!(p->cylinder_02.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_02.friction_next[0] >= p->cylinder_02.friction_lower[0]) & (s->buffers.cylinder_02.friction_next[0] <= p->cylinder_02.friction_upper[0]) &
@@ -3137,6 +3519,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
       !(!(p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_02.cylinder_next[0] >= p->cylinder_02.cylinder_lower[0]) & (s->buffers.cylinder_02.cylinder_next[0] <= p->cylinder_02.cylinder_upper[0]) &
         (s->buffers.cylinder_02.cylinder_next[1] >= p->cylinder_02.cylinder_lower[1]) & (s->buffers.cylinder_02.cylinder_next[1] <= p->cylinder_02.cylinder_upper[1]) &
         (s->buffers.cylinder_02.cylinder_next[2] >= p->cylinder_02.cylinder_lower[2]) & (s->buffers.cylinder_02.cylinder_next[2] <= p->cylinder_02.cylinder_upper[2]))) ||
+      !(!(p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_02.valve_coefficients_next[0] >= p->cylinder_02.valve_coefficients_lower[0]) & (s->buffers.cylinder_02.valve_coefficients_next[0] <= p->cylinder_02.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[1] >= p->cylinder_02.valve_coefficients_lower[1]) & (s->buffers.cylinder_02.valve_coefficients_next[1] <= p->cylinder_02.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[2] >= p->cylinder_02.valve_coefficients_lower[2]) & (s->buffers.cylinder_02.valve_coefficients_next[2] <= p->cylinder_02.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[3] >= p->cylinder_02.valve_coefficients_lower[3]) & (s->buffers.cylinder_02.valve_coefficients_next[3] <= p->cylinder_02.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_02.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_02.df_pr_next, 1) ||
       !(!(p->cylinder_03.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_03.friction_next[0] >= p->cylinder_03.friction_lower[0]) & (s->buffers.cylinder_03.friction_next[0] <= p->cylinder_03.friction_upper[0]) &
@@ -3146,6 +3532,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
       !(!(p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_03.cylinder_next[0] >= p->cylinder_03.cylinder_lower[0]) & (s->buffers.cylinder_03.cylinder_next[0] <= p->cylinder_03.cylinder_upper[0]) &
         (s->buffers.cylinder_03.cylinder_next[1] >= p->cylinder_03.cylinder_lower[1]) & (s->buffers.cylinder_03.cylinder_next[1] <= p->cylinder_03.cylinder_upper[1]) &
         (s->buffers.cylinder_03.cylinder_next[2] >= p->cylinder_03.cylinder_lower[2]) & (s->buffers.cylinder_03.cylinder_next[2] <= p->cylinder_03.cylinder_upper[2]))) ||
+      !(!(p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_03.valve_coefficients_next[0] >= p->cylinder_03.valve_coefficients_lower[0]) & (s->buffers.cylinder_03.valve_coefficients_next[0] <= p->cylinder_03.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[1] >= p->cylinder_03.valve_coefficients_lower[1]) & (s->buffers.cylinder_03.valve_coefficients_next[1] <= p->cylinder_03.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[2] >= p->cylinder_03.valve_coefficients_lower[2]) & (s->buffers.cylinder_03.valve_coefficients_next[2] <= p->cylinder_03.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[3] >= p->cylinder_03.valve_coefficients_lower[3]) & (s->buffers.cylinder_03.valve_coefficients_next[3] <= p->cylinder_03.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_03.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_03.df_pr_next, 1) ||
       !(!(p->cylinder_04.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_04.friction_next[0] >= p->cylinder_04.friction_lower[0]) & (s->buffers.cylinder_04.friction_next[0] <= p->cylinder_04.friction_upper[0]) &
@@ -3155,6 +3545,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
       !(!(p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_04.cylinder_next[0] >= p->cylinder_04.cylinder_lower[0]) & (s->buffers.cylinder_04.cylinder_next[0] <= p->cylinder_04.cylinder_upper[0]) &
         (s->buffers.cylinder_04.cylinder_next[1] >= p->cylinder_04.cylinder_lower[1]) & (s->buffers.cylinder_04.cylinder_next[1] <= p->cylinder_04.cylinder_upper[1]) &
         (s->buffers.cylinder_04.cylinder_next[2] >= p->cylinder_04.cylinder_lower[2]) & (s->buffers.cylinder_04.cylinder_next[2] <= p->cylinder_04.cylinder_upper[2]))) ||
+      !(!(p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_04.valve_coefficients_next[0] >= p->cylinder_04.valve_coefficients_lower[0]) & (s->buffers.cylinder_04.valve_coefficients_next[0] <= p->cylinder_04.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[1] >= p->cylinder_04.valve_coefficients_lower[1]) & (s->buffers.cylinder_04.valve_coefficients_next[1] <= p->cylinder_04.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[2] >= p->cylinder_04.valve_coefficients_lower[2]) & (s->buffers.cylinder_04.valve_coefficients_next[2] <= p->cylinder_04.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[3] >= p->cylinder_04.valve_coefficients_lower[3]) & (s->buffers.cylinder_04.valve_coefficients_next[3] <= p->cylinder_04.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_04.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_04.df_pr_next, 1) ||
       !(!(p->cylinder_05.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_05.friction_next[0] >= p->cylinder_05.friction_lower[0]) & (s->buffers.cylinder_05.friction_next[0] <= p->cylinder_05.friction_upper[0]) &
@@ -3164,6 +3558,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
       !(!(p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_05.cylinder_next[0] >= p->cylinder_05.cylinder_lower[0]) & (s->buffers.cylinder_05.cylinder_next[0] <= p->cylinder_05.cylinder_upper[0]) &
         (s->buffers.cylinder_05.cylinder_next[1] >= p->cylinder_05.cylinder_lower[1]) & (s->buffers.cylinder_05.cylinder_next[1] <= p->cylinder_05.cylinder_upper[1]) &
         (s->buffers.cylinder_05.cylinder_next[2] >= p->cylinder_05.cylinder_lower[2]) & (s->buffers.cylinder_05.cylinder_next[2] <= p->cylinder_05.cylinder_upper[2]))) ||
+      !(!(p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_05.valve_coefficients_next[0] >= p->cylinder_05.valve_coefficients_lower[0]) & (s->buffers.cylinder_05.valve_coefficients_next[0] <= p->cylinder_05.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[1] >= p->cylinder_05.valve_coefficients_lower[1]) & (s->buffers.cylinder_05.valve_coefficients_next[1] <= p->cylinder_05.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[2] >= p->cylinder_05.valve_coefficients_lower[2]) & (s->buffers.cylinder_05.valve_coefficients_next[2] <= p->cylinder_05.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[3] >= p->cylinder_05.valve_coefficients_lower[3]) & (s->buffers.cylinder_05.valve_coefficients_next[3] <= p->cylinder_05.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_05.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_05.df_pr_next, 1) ||
       !(!(p->cylinder_06.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_06.friction_next[0] >= p->cylinder_06.friction_lower[0]) & (s->buffers.cylinder_06.friction_next[0] <= p->cylinder_06.friction_upper[0]) &
@@ -3173,6 +3571,10 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
       !(!(p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_06.cylinder_next[0] >= p->cylinder_06.cylinder_lower[0]) & (s->buffers.cylinder_06.cylinder_next[0] <= p->cylinder_06.cylinder_upper[0]) &
         (s->buffers.cylinder_06.cylinder_next[1] >= p->cylinder_06.cylinder_lower[1]) & (s->buffers.cylinder_06.cylinder_next[1] <= p->cylinder_06.cylinder_upper[1]) &
         (s->buffers.cylinder_06.cylinder_next[2] >= p->cylinder_06.cylinder_lower[2]) & (s->buffers.cylinder_06.cylinder_next[2] <= p->cylinder_06.cylinder_upper[2]))) ||
+      !(!(p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_06.valve_coefficients_next[0] >= p->cylinder_06.valve_coefficients_lower[0]) & (s->buffers.cylinder_06.valve_coefficients_next[0] <= p->cylinder_06.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[1] >= p->cylinder_06.valve_coefficients_lower[1]) & (s->buffers.cylinder_06.valve_coefficients_next[1] <= p->cylinder_06.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[2] >= p->cylinder_06.valve_coefficients_lower[2]) & (s->buffers.cylinder_06.valve_coefficients_next[2] <= p->cylinder_06.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[3] >= p->cylinder_06.valve_coefficients_lower[3]) & (s->buffers.cylinder_06.valve_coefficients_next[3] <= p->cylinder_06.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_06.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_06.df_pr_next, 1)
   ) {
@@ -3185,26 +3587,32 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     finite = finite && (p->link_06.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_06.theta_next, 13) : all_finite(p->link_06.theta, 13));
     finite = finite && (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
     finite = finite && (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
+    finite = finite && (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_01.valve_coefficients_next, 4) : all_finite(p->cylinder_01.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
     finite = finite && (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
     finite = finite && (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
+    finite = finite && (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_02.valve_coefficients_next, 4) : all_finite(p->cylinder_02.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
     finite = finite && (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
     finite = finite && (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
+    finite = finite && (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_03.valve_coefficients_next, 4) : all_finite(p->cylinder_03.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
     finite = finite && (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
     finite = finite && (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
+    finite = finite && (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_04.valve_coefficients_next, 4) : all_finite(p->cylinder_04.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
     finite = finite && (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
     finite = finite && (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
+    finite = finite && (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_05.valve_coefficients_next, 4) : all_finite(p->cylinder_05.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
     finite = finite && (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
     finite = finite && (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
+    finite = finite && (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_06.valve_coefficients_next, 4) : all_finite(p->cylinder_06.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
@@ -3337,6 +3745,12 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->cylinder_01.cylinder_hat[1] = s->buffers.cylinder_01.cylinder_next[1];
   s->cylinder_01.cylinder_hat[2] = s->buffers.cylinder_01.cylinder_next[2];
   }
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->cylinder_01.valve_coefficients_hat[0] = s->buffers.cylinder_01.valve_coefficients_next[0];
+  s->cylinder_01.valve_coefficients_hat[1] = s->buffers.cylinder_01.valve_coefficients_next[1];
+  s->cylinder_01.valve_coefficients_hat[2] = s->buffers.cylinder_01.valve_coefficients_next[2];
+  s->cylinder_01.valve_coefficients_hat[3] = s->buffers.cylinder_01.valve_coefficients_next[3];
+  }
   s->cylinder_01.f_pr_previous = s->buffers.cylinder_01.f_pr_next;
   s->cylinder_01.df_pr_previous = s->buffers.cylinder_01.df_pr_next;
   if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
@@ -3349,6 +3763,12 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->cylinder_02.cylinder_hat[0] = s->buffers.cylinder_02.cylinder_next[0];
   s->cylinder_02.cylinder_hat[1] = s->buffers.cylinder_02.cylinder_next[1];
   s->cylinder_02.cylinder_hat[2] = s->buffers.cylinder_02.cylinder_next[2];
+  }
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->cylinder_02.valve_coefficients_hat[0] = s->buffers.cylinder_02.valve_coefficients_next[0];
+  s->cylinder_02.valve_coefficients_hat[1] = s->buffers.cylinder_02.valve_coefficients_next[1];
+  s->cylinder_02.valve_coefficients_hat[2] = s->buffers.cylinder_02.valve_coefficients_next[2];
+  s->cylinder_02.valve_coefficients_hat[3] = s->buffers.cylinder_02.valve_coefficients_next[3];
   }
   s->cylinder_02.f_pr_previous = s->buffers.cylinder_02.f_pr_next;
   s->cylinder_02.df_pr_previous = s->buffers.cylinder_02.df_pr_next;
@@ -3363,6 +3783,12 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->cylinder_03.cylinder_hat[1] = s->buffers.cylinder_03.cylinder_next[1];
   s->cylinder_03.cylinder_hat[2] = s->buffers.cylinder_03.cylinder_next[2];
   }
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->cylinder_03.valve_coefficients_hat[0] = s->buffers.cylinder_03.valve_coefficients_next[0];
+  s->cylinder_03.valve_coefficients_hat[1] = s->buffers.cylinder_03.valve_coefficients_next[1];
+  s->cylinder_03.valve_coefficients_hat[2] = s->buffers.cylinder_03.valve_coefficients_next[2];
+  s->cylinder_03.valve_coefficients_hat[3] = s->buffers.cylinder_03.valve_coefficients_next[3];
+  }
   s->cylinder_03.f_pr_previous = s->buffers.cylinder_03.f_pr_next;
   s->cylinder_03.df_pr_previous = s->buffers.cylinder_03.df_pr_next;
   if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
@@ -3375,6 +3801,12 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->cylinder_04.cylinder_hat[0] = s->buffers.cylinder_04.cylinder_next[0];
   s->cylinder_04.cylinder_hat[1] = s->buffers.cylinder_04.cylinder_next[1];
   s->cylinder_04.cylinder_hat[2] = s->buffers.cylinder_04.cylinder_next[2];
+  }
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->cylinder_04.valve_coefficients_hat[0] = s->buffers.cylinder_04.valve_coefficients_next[0];
+  s->cylinder_04.valve_coefficients_hat[1] = s->buffers.cylinder_04.valve_coefficients_next[1];
+  s->cylinder_04.valve_coefficients_hat[2] = s->buffers.cylinder_04.valve_coefficients_next[2];
+  s->cylinder_04.valve_coefficients_hat[3] = s->buffers.cylinder_04.valve_coefficients_next[3];
   }
   s->cylinder_04.f_pr_previous = s->buffers.cylinder_04.f_pr_next;
   s->cylinder_04.df_pr_previous = s->buffers.cylinder_04.df_pr_next;
@@ -3389,6 +3821,12 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->cylinder_05.cylinder_hat[1] = s->buffers.cylinder_05.cylinder_next[1];
   s->cylinder_05.cylinder_hat[2] = s->buffers.cylinder_05.cylinder_next[2];
   }
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->cylinder_05.valve_coefficients_hat[0] = s->buffers.cylinder_05.valve_coefficients_next[0];
+  s->cylinder_05.valve_coefficients_hat[1] = s->buffers.cylinder_05.valve_coefficients_next[1];
+  s->cylinder_05.valve_coefficients_hat[2] = s->buffers.cylinder_05.valve_coefficients_next[2];
+  s->cylinder_05.valve_coefficients_hat[3] = s->buffers.cylinder_05.valve_coefficients_next[3];
+  }
   s->cylinder_05.f_pr_previous = s->buffers.cylinder_05.f_pr_next;
   s->cylinder_05.df_pr_previous = s->buffers.cylinder_05.df_pr_next;
   if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
@@ -3401,6 +3839,12 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->cylinder_06.cylinder_hat[0] = s->buffers.cylinder_06.cylinder_next[0];
   s->cylinder_06.cylinder_hat[1] = s->buffers.cylinder_06.cylinder_next[1];
   s->cylinder_06.cylinder_hat[2] = s->buffers.cylinder_06.cylinder_next[2];
+  }
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF) {
+  s->cylinder_06.valve_coefficients_hat[0] = s->buffers.cylinder_06.valve_coefficients_next[0];
+  s->cylinder_06.valve_coefficients_hat[1] = s->buffers.cylinder_06.valve_coefficients_next[1];
+  s->cylinder_06.valve_coefficients_hat[2] = s->buffers.cylinder_06.valve_coefficients_next[2];
+  s->cylinder_06.valve_coefficients_hat[3] = s->buffers.cylinder_06.valve_coefficients_next[3];
   }
   s->cylinder_06.f_pr_previous = s->buffers.cylinder_06.f_pr_next;
   s->cylinder_06.df_pr_previous = s->buffers.cylinder_06.df_pr_next;

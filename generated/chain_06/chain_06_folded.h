@@ -78,8 +78,8 @@ const casadi_int* chain_06_cylinder_01_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_06_cylinder_01_control_shared_trig_sparsity_out(casadi_int i);
 int chain_06_cylinder_01_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_06_cylinder_01_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_06_cylinder_01_control_shared_trig_SZ_ARG 43
-#define chain_06_cylinder_01_control_shared_trig_SZ_RES 10
+#define chain_06_cylinder_01_control_shared_trig_SZ_ARG 47
+#define chain_06_cylinder_01_control_shared_trig_SZ_RES 11
 #define chain_06_cylinder_01_control_shared_trig_SZ_IW 0
 #define chain_06_cylinder_01_control_shared_trig_SZ_W 0
 int chain_06_cylinder_02_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -99,8 +99,8 @@ const casadi_int* chain_06_cylinder_02_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_06_cylinder_02_control_shared_trig_sparsity_out(casadi_int i);
 int chain_06_cylinder_02_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_06_cylinder_02_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_06_cylinder_02_control_shared_trig_SZ_ARG 43
-#define chain_06_cylinder_02_control_shared_trig_SZ_RES 10
+#define chain_06_cylinder_02_control_shared_trig_SZ_ARG 47
+#define chain_06_cylinder_02_control_shared_trig_SZ_RES 11
 #define chain_06_cylinder_02_control_shared_trig_SZ_IW 0
 #define chain_06_cylinder_02_control_shared_trig_SZ_W 0
 int chain_06_cylinder_03_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -120,8 +120,8 @@ const casadi_int* chain_06_cylinder_03_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_06_cylinder_03_control_shared_trig_sparsity_out(casadi_int i);
 int chain_06_cylinder_03_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_06_cylinder_03_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_06_cylinder_03_control_shared_trig_SZ_ARG 43
-#define chain_06_cylinder_03_control_shared_trig_SZ_RES 10
+#define chain_06_cylinder_03_control_shared_trig_SZ_ARG 47
+#define chain_06_cylinder_03_control_shared_trig_SZ_RES 11
 #define chain_06_cylinder_03_control_shared_trig_SZ_IW 0
 #define chain_06_cylinder_03_control_shared_trig_SZ_W 0
 int chain_06_cylinder_04_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -141,8 +141,8 @@ const casadi_int* chain_06_cylinder_04_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_06_cylinder_04_control_shared_trig_sparsity_out(casadi_int i);
 int chain_06_cylinder_04_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_06_cylinder_04_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_06_cylinder_04_control_shared_trig_SZ_ARG 43
-#define chain_06_cylinder_04_control_shared_trig_SZ_RES 10
+#define chain_06_cylinder_04_control_shared_trig_SZ_ARG 47
+#define chain_06_cylinder_04_control_shared_trig_SZ_RES 11
 #define chain_06_cylinder_04_control_shared_trig_SZ_IW 0
 #define chain_06_cylinder_04_control_shared_trig_SZ_W 0
 int chain_06_cylinder_05_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -162,8 +162,8 @@ const casadi_int* chain_06_cylinder_05_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_06_cylinder_05_control_shared_trig_sparsity_out(casadi_int i);
 int chain_06_cylinder_05_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_06_cylinder_05_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_06_cylinder_05_control_shared_trig_SZ_ARG 43
-#define chain_06_cylinder_05_control_shared_trig_SZ_RES 10
+#define chain_06_cylinder_05_control_shared_trig_SZ_ARG 47
+#define chain_06_cylinder_05_control_shared_trig_SZ_RES 11
 #define chain_06_cylinder_05_control_shared_trig_SZ_IW 0
 #define chain_06_cylinder_05_control_shared_trig_SZ_W 0
 int chain_06_cylinder_06_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -183,8 +183,8 @@ const casadi_int* chain_06_cylinder_06_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_06_cylinder_06_control_shared_trig_sparsity_out(casadi_int i);
 int chain_06_cylinder_06_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_06_cylinder_06_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_06_cylinder_06_control_shared_trig_SZ_ARG 43
-#define chain_06_cylinder_06_control_shared_trig_SZ_RES 10
+#define chain_06_cylinder_06_control_shared_trig_SZ_ARG 47
+#define chain_06_cylinder_06_control_shared_trig_SZ_RES 11
 #define chain_06_cylinder_06_control_shared_trig_SZ_IW 0
 #define chain_06_cylinder_06_control_shared_trig_SZ_W 0
 int chain_06_link_01_forward_folded_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -330,8 +330,8 @@ const casadi_int* chain_06_cylinder_01_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_06_cylinder_01_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_06_cylinder_01_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_06_cylinder_01_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_06_cylinder_01_control_shared_trig_adapting_SZ_ARG 43
-#define chain_06_cylinder_01_control_shared_trig_adapting_SZ_RES 11
+#define chain_06_cylinder_01_control_shared_trig_adapting_SZ_ARG 47
+#define chain_06_cylinder_01_control_shared_trig_adapting_SZ_RES 12
 #define chain_06_cylinder_01_control_shared_trig_adapting_SZ_IW 0
 #define chain_06_cylinder_01_control_shared_trig_adapting_SZ_W 0
 int chain_06_cylinder_02_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -351,8 +351,8 @@ const casadi_int* chain_06_cylinder_02_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_06_cylinder_02_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_06_cylinder_02_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_06_cylinder_02_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_06_cylinder_02_control_shared_trig_adapting_SZ_ARG 43
-#define chain_06_cylinder_02_control_shared_trig_adapting_SZ_RES 11
+#define chain_06_cylinder_02_control_shared_trig_adapting_SZ_ARG 47
+#define chain_06_cylinder_02_control_shared_trig_adapting_SZ_RES 12
 #define chain_06_cylinder_02_control_shared_trig_adapting_SZ_IW 0
 #define chain_06_cylinder_02_control_shared_trig_adapting_SZ_W 0
 int chain_06_cylinder_03_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -372,8 +372,8 @@ const casadi_int* chain_06_cylinder_03_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_06_cylinder_03_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_06_cylinder_03_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_06_cylinder_03_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_06_cylinder_03_control_shared_trig_adapting_SZ_ARG 43
-#define chain_06_cylinder_03_control_shared_trig_adapting_SZ_RES 11
+#define chain_06_cylinder_03_control_shared_trig_adapting_SZ_ARG 47
+#define chain_06_cylinder_03_control_shared_trig_adapting_SZ_RES 12
 #define chain_06_cylinder_03_control_shared_trig_adapting_SZ_IW 0
 #define chain_06_cylinder_03_control_shared_trig_adapting_SZ_W 0
 int chain_06_cylinder_04_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -393,8 +393,8 @@ const casadi_int* chain_06_cylinder_04_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_06_cylinder_04_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_06_cylinder_04_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_06_cylinder_04_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_06_cylinder_04_control_shared_trig_adapting_SZ_ARG 43
-#define chain_06_cylinder_04_control_shared_trig_adapting_SZ_RES 11
+#define chain_06_cylinder_04_control_shared_trig_adapting_SZ_ARG 47
+#define chain_06_cylinder_04_control_shared_trig_adapting_SZ_RES 12
 #define chain_06_cylinder_04_control_shared_trig_adapting_SZ_IW 0
 #define chain_06_cylinder_04_control_shared_trig_adapting_SZ_W 0
 int chain_06_cylinder_05_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -414,8 +414,8 @@ const casadi_int* chain_06_cylinder_05_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_06_cylinder_05_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_06_cylinder_05_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_06_cylinder_05_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_06_cylinder_05_control_shared_trig_adapting_SZ_ARG 43
-#define chain_06_cylinder_05_control_shared_trig_adapting_SZ_RES 11
+#define chain_06_cylinder_05_control_shared_trig_adapting_SZ_ARG 47
+#define chain_06_cylinder_05_control_shared_trig_adapting_SZ_RES 12
 #define chain_06_cylinder_05_control_shared_trig_adapting_SZ_IW 0
 #define chain_06_cylinder_05_control_shared_trig_adapting_SZ_W 0
 int chain_06_cylinder_06_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -435,8 +435,8 @@ const casadi_int* chain_06_cylinder_06_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_06_cylinder_06_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_06_cylinder_06_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_06_cylinder_06_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_06_cylinder_06_control_shared_trig_adapting_SZ_ARG 43
-#define chain_06_cylinder_06_control_shared_trig_adapting_SZ_RES 11
+#define chain_06_cylinder_06_control_shared_trig_adapting_SZ_ARG 47
+#define chain_06_cylinder_06_control_shared_trig_adapting_SZ_RES 12
 #define chain_06_cylinder_06_control_shared_trig_adapting_SZ_IW 0
 #define chain_06_cylinder_06_control_shared_trig_adapting_SZ_W 0
 #ifdef __cplusplus

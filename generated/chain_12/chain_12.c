@@ -190,7 +190,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -204,6 +203,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -221,7 +225,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -235,6 +238,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -252,7 +260,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -266,6 +273,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -283,7 +295,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -297,6 +308,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -314,7 +330,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -328,6 +343,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -345,7 +365,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -359,6 +378,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -376,7 +400,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -390,6 +413,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -407,7 +435,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -421,6 +448,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -438,7 +470,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -452,6 +483,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -469,7 +505,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -483,6 +518,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -500,7 +540,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -514,6 +553,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -531,7 +575,6 @@ const chain_12_params_t chain_12_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -545,6 +588,11 @@ const chain_12_params_t chain_12_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -821,6 +869,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_01_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_01_area_a = 0;
   out->theta_hat_cylinder_01_area_b = 0;
+  out->theta_hat_cylinder_01_c_p1 = 0;
+  out->theta_hat_cylinder_01_c_n1 = 0;
+  out->theta_hat_cylinder_01_c_p2 = 0;
+  out->theta_hat_cylinder_01_c_n2 = 0;
   out->u_cylinder_02 = 0;
   out->f_pr_cylinder_02 = 0;
   out->f_p_cylinder_02 = 0;
@@ -831,6 +883,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_02_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_02_area_a = 0;
   out->theta_hat_cylinder_02_area_b = 0;
+  out->theta_hat_cylinder_02_c_p1 = 0;
+  out->theta_hat_cylinder_02_c_n1 = 0;
+  out->theta_hat_cylinder_02_c_p2 = 0;
+  out->theta_hat_cylinder_02_c_n2 = 0;
   out->u_cylinder_03 = 0;
   out->f_pr_cylinder_03 = 0;
   out->f_p_cylinder_03 = 0;
@@ -841,6 +897,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_03_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_03_area_a = 0;
   out->theta_hat_cylinder_03_area_b = 0;
+  out->theta_hat_cylinder_03_c_p1 = 0;
+  out->theta_hat_cylinder_03_c_n1 = 0;
+  out->theta_hat_cylinder_03_c_p2 = 0;
+  out->theta_hat_cylinder_03_c_n2 = 0;
   out->u_cylinder_04 = 0;
   out->f_pr_cylinder_04 = 0;
   out->f_p_cylinder_04 = 0;
@@ -851,6 +911,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_04_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_04_area_a = 0;
   out->theta_hat_cylinder_04_area_b = 0;
+  out->theta_hat_cylinder_04_c_p1 = 0;
+  out->theta_hat_cylinder_04_c_n1 = 0;
+  out->theta_hat_cylinder_04_c_p2 = 0;
+  out->theta_hat_cylinder_04_c_n2 = 0;
   out->u_cylinder_05 = 0;
   out->f_pr_cylinder_05 = 0;
   out->f_p_cylinder_05 = 0;
@@ -861,6 +925,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_05_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_05_area_a = 0;
   out->theta_hat_cylinder_05_area_b = 0;
+  out->theta_hat_cylinder_05_c_p1 = 0;
+  out->theta_hat_cylinder_05_c_n1 = 0;
+  out->theta_hat_cylinder_05_c_p2 = 0;
+  out->theta_hat_cylinder_05_c_n2 = 0;
   out->u_cylinder_06 = 0;
   out->f_pr_cylinder_06 = 0;
   out->f_p_cylinder_06 = 0;
@@ -871,6 +939,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_06_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_06_area_a = 0;
   out->theta_hat_cylinder_06_area_b = 0;
+  out->theta_hat_cylinder_06_c_p1 = 0;
+  out->theta_hat_cylinder_06_c_n1 = 0;
+  out->theta_hat_cylinder_06_c_p2 = 0;
+  out->theta_hat_cylinder_06_c_n2 = 0;
   out->u_cylinder_07 = 0;
   out->f_pr_cylinder_07 = 0;
   out->f_p_cylinder_07 = 0;
@@ -881,6 +953,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_07_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_07_area_a = 0;
   out->theta_hat_cylinder_07_area_b = 0;
+  out->theta_hat_cylinder_07_c_p1 = 0;
+  out->theta_hat_cylinder_07_c_n1 = 0;
+  out->theta_hat_cylinder_07_c_p2 = 0;
+  out->theta_hat_cylinder_07_c_n2 = 0;
   out->u_cylinder_08 = 0;
   out->f_pr_cylinder_08 = 0;
   out->f_p_cylinder_08 = 0;
@@ -891,6 +967,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_08_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_08_area_a = 0;
   out->theta_hat_cylinder_08_area_b = 0;
+  out->theta_hat_cylinder_08_c_p1 = 0;
+  out->theta_hat_cylinder_08_c_n1 = 0;
+  out->theta_hat_cylinder_08_c_p2 = 0;
+  out->theta_hat_cylinder_08_c_n2 = 0;
   out->u_cylinder_09 = 0;
   out->f_pr_cylinder_09 = 0;
   out->f_p_cylinder_09 = 0;
@@ -901,6 +981,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_09_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_09_area_a = 0;
   out->theta_hat_cylinder_09_area_b = 0;
+  out->theta_hat_cylinder_09_c_p1 = 0;
+  out->theta_hat_cylinder_09_c_n1 = 0;
+  out->theta_hat_cylinder_09_c_p2 = 0;
+  out->theta_hat_cylinder_09_c_n2 = 0;
   out->u_cylinder_10 = 0;
   out->f_pr_cylinder_10 = 0;
   out->f_p_cylinder_10 = 0;
@@ -911,6 +995,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_10_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_10_area_a = 0;
   out->theta_hat_cylinder_10_area_b = 0;
+  out->theta_hat_cylinder_10_c_p1 = 0;
+  out->theta_hat_cylinder_10_c_n1 = 0;
+  out->theta_hat_cylinder_10_c_p2 = 0;
+  out->theta_hat_cylinder_10_c_n2 = 0;
   out->u_cylinder_11 = 0;
   out->f_pr_cylinder_11 = 0;
   out->f_p_cylinder_11 = 0;
@@ -921,6 +1009,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_11_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_11_area_a = 0;
   out->theta_hat_cylinder_11_area_b = 0;
+  out->theta_hat_cylinder_11_c_p1 = 0;
+  out->theta_hat_cylinder_11_c_n1 = 0;
+  out->theta_hat_cylinder_11_c_p2 = 0;
+  out->theta_hat_cylinder_11_c_n2 = 0;
   out->u_cylinder_12 = 0;
   out->f_pr_cylinder_12 = 0;
   out->f_p_cylinder_12 = 0;
@@ -931,6 +1023,10 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_12_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_12_area_a = 0;
   out->theta_hat_cylinder_12_area_b = 0;
+  out->theta_hat_cylinder_12_c_p1 = 0;
+  out->theta_hat_cylinder_12_c_n1 = 0;
+  out->theta_hat_cylinder_12_c_p2 = 0;
+  out->theta_hat_cylinder_12_c_n2 = 0;
   out->status = status;
 }
 
@@ -1059,7 +1155,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_01.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_01.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_01.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_01.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_01.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_01.friction_smoothing, 1)) return 1;
@@ -1073,6 +1168,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_01.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_01.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_01.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_01.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_01.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_01.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_01.pressure_margin, 1)) return 1;
@@ -1088,7 +1188,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_02.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_02.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_02.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_02.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_02.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_02.friction_smoothing, 1)) return 1;
@@ -1102,6 +1201,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_02.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_02.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_02.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_02.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_02.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_02.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_02.pressure_margin, 1)) return 1;
@@ -1117,7 +1221,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_03.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_03.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_03.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_03.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_03.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_03.friction_smoothing, 1)) return 1;
@@ -1131,6 +1234,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_03.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_03.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_03.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_03.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_03.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_03.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_03.pressure_margin, 1)) return 1;
@@ -1146,7 +1254,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_04.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_04.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_04.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_04.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_04.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_04.friction_smoothing, 1)) return 1;
@@ -1160,6 +1267,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_04.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_04.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_04.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_04.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_04.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_04.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_04.pressure_margin, 1)) return 1;
@@ -1175,7 +1287,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_05.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_05.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_05.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_05.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_05.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_05.friction_smoothing, 1)) return 1;
@@ -1189,6 +1300,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_05.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_05.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_05.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_05.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_05.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_05.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_05.pressure_margin, 1)) return 1;
@@ -1204,7 +1320,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_06.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_06.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_06.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_06.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_06.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_06.friction_smoothing, 1)) return 1;
@@ -1218,6 +1333,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_06.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_06.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_06.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_06.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_06.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_06.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_06.pressure_margin, 1)) return 1;
@@ -1233,7 +1353,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_07.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_07.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_07.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_07.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_07.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_07.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_07.friction_smoothing, 1)) return 1;
@@ -1247,6 +1366,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_07.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_07.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_07.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_07.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_07.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_07.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_07.pressure_margin, 1)) return 1;
@@ -1262,7 +1386,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_08.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_08.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_08.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_08.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_08.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_08.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_08.friction_smoothing, 1)) return 1;
@@ -1276,6 +1399,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_08.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_08.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_08.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_08.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_08.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_08.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_08.pressure_margin, 1)) return 1;
@@ -1291,7 +1419,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_09.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_09.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_09.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_09.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_09.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_09.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_09.friction_smoothing, 1)) return 1;
@@ -1305,6 +1432,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_09.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_09.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_09.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_09.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_09.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_09.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_09.pressure_margin, 1)) return 1;
@@ -1320,7 +1452,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_10.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_10.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_10.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_10.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_10.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_10.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_10.friction_smoothing, 1)) return 1;
@@ -1334,6 +1465,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_10.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_10.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_10.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_10.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_10.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_10.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_10.pressure_margin, 1)) return 1;
@@ -1349,7 +1485,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_11.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_11.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_11.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_11.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_11.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_11.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_11.friction_smoothing, 1)) return 1;
@@ -1363,6 +1498,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_11.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_11.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_11.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_11.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_11.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_11.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_11.pressure_margin, 1)) return 1;
@@ -1378,7 +1518,6 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(&p->cylinder_12.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_12.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_12.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_12.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_12.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_12.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_12.friction_smoothing, 1)) return 1;
@@ -1392,6 +1531,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_finite(p->cylinder_12.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_12.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_12.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_12.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_12.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_12.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_12.pressure_margin, 1)) return 1;
@@ -1427,10 +1571,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_01.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_01.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_01.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_01.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_01.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_01.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_01.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_01.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_01.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_01.stroke_margin, 1)) return 2;
@@ -1441,10 +1586,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_02.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_02.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_02.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_02.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_02.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_02.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_02.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_02.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_02.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_02.stroke_margin, 1)) return 2;
@@ -1455,10 +1601,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_03.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_03.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_03.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_03.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_03.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_03.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_03.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_03.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_03.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_03.stroke_margin, 1)) return 2;
@@ -1469,10 +1616,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_04.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_04.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_04.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_04.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_04.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_04.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_04.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_04.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_04.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_04.stroke_margin, 1)) return 2;
@@ -1483,10 +1631,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_05.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_05.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_05.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_05.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_05.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_05.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_05.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_05.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_05.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_05.stroke_margin, 1)) return 2;
@@ -1497,10 +1646,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_06.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_06.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_06.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_06.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_06.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_06.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_06.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_06.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_06.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_06.stroke_margin, 1)) return 2;
@@ -1511,10 +1661,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_07.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_07.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_07.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_07.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_07.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_07.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_07.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_07.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_07.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_07.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_07.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_07.stroke_margin, 1)) return 2;
@@ -1525,10 +1676,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_08.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_08.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_08.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_08.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_08.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_08.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_08.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_08.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_08.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_08.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_08.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_08.stroke_margin, 1)) return 2;
@@ -1539,10 +1691,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_09.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_09.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_09.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_09.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_09.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_09.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_09.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_09.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_09.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_09.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_09.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_09.stroke_margin, 1)) return 2;
@@ -1553,10 +1706,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_10.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_10.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_10.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_10.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_10.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_10.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_10.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_10.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_10.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_10.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_10.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_10.stroke_margin, 1)) return 2;
@@ -1567,10 +1721,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_11.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_11.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_11.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_11.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_11.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_11.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_11.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_11.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_11.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_11.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_11.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_11.stroke_margin, 1)) return 2;
@@ -1581,10 +1736,11 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_positive(&p->cylinder_12.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_12.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_12.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_12.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_12.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_12.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_12.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_12.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_12.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_12.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_12.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_12.stroke_margin, 1)) return 2;
@@ -1604,50 +1760,62 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_nonnegative(&p->cylinder_01.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_01.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_01.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_02.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_02.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_02.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_02.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_03.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_03.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_03.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_03.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_04.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_04.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_04.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_04.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_05.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_05.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_05.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_05.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_06.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_06.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_06.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_06.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_07.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_07.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_07.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_07.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_07.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_08.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_08.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_08.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_08.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_08.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_09.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_09.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_09.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_09.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_09.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_10.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_10.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_10.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_10.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_10.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_11.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_11.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_11.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_11.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_11.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_12.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_12.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_12.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_12.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_12.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_switches(&p->link_01.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_02.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_03.theta_adapt, 1)) return 4;
@@ -1662,28 +1830,40 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_switches(&p->link_12.theta_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_01.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_01.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_01.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_02.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_02.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_02.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_03.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_03.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_03.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_04.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_04.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_04.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_05.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_05.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_05.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_06.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_06.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_06.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_07.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_07.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_07.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_08.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_08.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_08.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_09.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_09.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_09.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_10.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_10.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_10.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_11.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_11.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_11.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_12.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_12.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_12.valve_coefficients_adapt, 1)) return 4;
   if (!all_signs(&p->cylinder_01.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->cylinder_02.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->cylinder_03.jacobian_sign, 1)) return 5;
@@ -1734,28 +1914,40 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!bounds_ordered(p->link_12.theta_lower, p->link_12.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_07.valve_coefficients_lower, p->cylinder_07.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_08.valve_coefficients_lower, p->cylinder_08.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_09.valve_coefficients_lower, p->cylinder_09.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_10.valve_coefficients_lower, p->cylinder_10.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_11.valve_coefficients_lower, p->cylinder_11.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_12.valve_coefficients_lower, p->cylinder_12.valve_coefficients_upper, 4)) return 8;
   if (!all_within(p->link_01.theta, p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 9;
   if (!all_within(p->link_02.theta, p->link_02.theta_lower, p->link_02.theta_upper, 13)) return 9;
   if (!all_within(p->link_03.theta, p->link_03.theta_lower, p->link_03.theta_upper, 13)) return 9;
@@ -1770,28 +1962,40 @@ int chain_12_check_params(const chain_12_params_t *p) {
   if (!all_within(p->link_12.theta, p->link_12.theta_lower, p->link_12.theta_upper, 13)) return 9;
   if (!all_within(p->cylinder_01.friction, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_01.cylinder, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_01.valve_coefficients, p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_02.friction, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_02.cylinder, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_02.valve_coefficients, p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_03.friction, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_03.cylinder, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_03.valve_coefficients, p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_04.friction, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_04.cylinder, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_04.valve_coefficients, p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_05.friction, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_05.cylinder, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_05.valve_coefficients, p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_06.friction, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_06.cylinder, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_06.valve_coefficients, p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_07.friction, p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_07.cylinder, p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_07.valve_coefficients, p->cylinder_07.valve_coefficients_lower, p->cylinder_07.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_08.friction, p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_08.cylinder, p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_08.valve_coefficients, p->cylinder_08.valve_coefficients_lower, p->cylinder_08.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_09.friction, p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_09.cylinder, p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_09.valve_coefficients, p->cylinder_09.valve_coefficients_lower, p->cylinder_09.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_10.friction, p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_10.cylinder, p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_10.valve_coefficients, p->cylinder_10.valve_coefficients_lower, p->cylinder_10.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_11.friction, p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_11.cylinder, p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_11.valve_coefficients, p->cylinder_11.valve_coefficients_lower, p->cylinder_11.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_12.friction, p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_12.cylinder, p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_12.valve_coefficients, p->cylinder_12.valve_coefficients_lower, p->cylinder_12.valve_coefficients_upper, 4)) return 9;
   return 0;
 }
 
@@ -1813,50 +2017,62 @@ static void reset_state(const chain_12_params_t *p, chain_12_state_t *s) {
   copy_values(s->link_12.theta_hat, p->link_12.theta, 13);
   copy_values(s->cylinder_01.friction_hat, p->cylinder_01.friction, 4);
   copy_values(s->cylinder_01.cylinder_hat, p->cylinder_01.cylinder, 3);
+  copy_values(s->cylinder_01.valve_coefficients_hat, p->cylinder_01.valve_coefficients, 4);
   s->cylinder_01.f_pr_previous = 0;
   s->cylinder_01.df_pr_previous = 0;
   copy_values(s->cylinder_02.friction_hat, p->cylinder_02.friction, 4);
   copy_values(s->cylinder_02.cylinder_hat, p->cylinder_02.cylinder, 3);
+  copy_values(s->cylinder_02.valve_coefficients_hat, p->cylinder_02.valve_coefficients, 4);
   s->cylinder_02.f_pr_previous = 0;
   s->cylinder_02.df_pr_previous = 0;
   copy_values(s->cylinder_03.friction_hat, p->cylinder_03.friction, 4);
   copy_values(s->cylinder_03.cylinder_hat, p->cylinder_03.cylinder, 3);
+  copy_values(s->cylinder_03.valve_coefficients_hat, p->cylinder_03.valve_coefficients, 4);
   s->cylinder_03.f_pr_previous = 0;
   s->cylinder_03.df_pr_previous = 0;
   copy_values(s->cylinder_04.friction_hat, p->cylinder_04.friction, 4);
   copy_values(s->cylinder_04.cylinder_hat, p->cylinder_04.cylinder, 3);
+  copy_values(s->cylinder_04.valve_coefficients_hat, p->cylinder_04.valve_coefficients, 4);
   s->cylinder_04.f_pr_previous = 0;
   s->cylinder_04.df_pr_previous = 0;
   copy_values(s->cylinder_05.friction_hat, p->cylinder_05.friction, 4);
   copy_values(s->cylinder_05.cylinder_hat, p->cylinder_05.cylinder, 3);
+  copy_values(s->cylinder_05.valve_coefficients_hat, p->cylinder_05.valve_coefficients, 4);
   s->cylinder_05.f_pr_previous = 0;
   s->cylinder_05.df_pr_previous = 0;
   copy_values(s->cylinder_06.friction_hat, p->cylinder_06.friction, 4);
   copy_values(s->cylinder_06.cylinder_hat, p->cylinder_06.cylinder, 3);
+  copy_values(s->cylinder_06.valve_coefficients_hat, p->cylinder_06.valve_coefficients, 4);
   s->cylinder_06.f_pr_previous = 0;
   s->cylinder_06.df_pr_previous = 0;
   copy_values(s->cylinder_07.friction_hat, p->cylinder_07.friction, 4);
   copy_values(s->cylinder_07.cylinder_hat, p->cylinder_07.cylinder, 3);
+  copy_values(s->cylinder_07.valve_coefficients_hat, p->cylinder_07.valve_coefficients, 4);
   s->cylinder_07.f_pr_previous = 0;
   s->cylinder_07.df_pr_previous = 0;
   copy_values(s->cylinder_08.friction_hat, p->cylinder_08.friction, 4);
   copy_values(s->cylinder_08.cylinder_hat, p->cylinder_08.cylinder, 3);
+  copy_values(s->cylinder_08.valve_coefficients_hat, p->cylinder_08.valve_coefficients, 4);
   s->cylinder_08.f_pr_previous = 0;
   s->cylinder_08.df_pr_previous = 0;
   copy_values(s->cylinder_09.friction_hat, p->cylinder_09.friction, 4);
   copy_values(s->cylinder_09.cylinder_hat, p->cylinder_09.cylinder, 3);
+  copy_values(s->cylinder_09.valve_coefficients_hat, p->cylinder_09.valve_coefficients, 4);
   s->cylinder_09.f_pr_previous = 0;
   s->cylinder_09.df_pr_previous = 0;
   copy_values(s->cylinder_10.friction_hat, p->cylinder_10.friction, 4);
   copy_values(s->cylinder_10.cylinder_hat, p->cylinder_10.cylinder, 3);
+  copy_values(s->cylinder_10.valve_coefficients_hat, p->cylinder_10.valve_coefficients, 4);
   s->cylinder_10.f_pr_previous = 0;
   s->cylinder_10.df_pr_previous = 0;
   copy_values(s->cylinder_11.friction_hat, p->cylinder_11.friction, 4);
   copy_values(s->cylinder_11.cylinder_hat, p->cylinder_11.cylinder, 3);
+  copy_values(s->cylinder_11.valve_coefficients_hat, p->cylinder_11.valve_coefficients, 4);
   s->cylinder_11.f_pr_previous = 0;
   s->cylinder_11.df_pr_previous = 0;
   copy_values(s->cylinder_12.friction_hat, p->cylinder_12.friction, 4);
   copy_values(s->cylinder_12.cylinder_hat, p->cylinder_12.cylinder, 3);
+  copy_values(s->cylinder_12.valve_coefficients_hat, p->cylinder_12.valve_coefficients, 4);
   s->cylinder_12.f_pr_previous = 0;
   s->cylinder_12.df_pr_previous = 0;
   s->glue.adapting[0] = 0;
@@ -1895,6 +2111,18 @@ static void reset_state(const chain_12_params_t *p, chain_12_state_t *s) {
   s->glue.adapting[33] = 0;
   s->glue.adapting[34] = 0;
   s->glue.adapting[35] = 0;
+  s->glue.adapting[36] = 0;
+  s->glue.adapting[37] = 0;
+  s->glue.adapting[38] = 0;
+  s->glue.adapting[39] = 0;
+  s->glue.adapting[40] = 0;
+  s->glue.adapting[41] = 0;
+  s->glue.adapting[42] = 0;
+  s->glue.adapting[43] = 0;
+  s->glue.adapting[44] = 0;
+  s->glue.adapting[45] = 0;
+  s->glue.adapting[46] = 0;
+  s->glue.adapting[47] = 0;
   s->buffers.cylinder_01.mount_phi0_trig[0] = p->cylinder_01.mount_phi0;
   s->buffers.cylinder_01.mount_phi0_trig[1] = VDC_SIN(p->cylinder_01.mount_phi0);
   s->buffers.cylinder_01.mount_phi0_trig[2] = VDC_COS(p->cylinder_01.mount_phi0);
@@ -2691,25 +2919,28 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->arg[477] = &p->cylinder_01.stroke;
   s->arg[478] = &p->cylinder_01.dead_volume_a;
   s->arg[479] = &p->cylinder_01.dead_volume_b;
-  s->arg[480] = p->cylinder_01.valve_coefficients;
-  s->arg[481] = &p->cylinder_01.force_gain;
-  s->arg[482] = &p->cylinder_01.velocity_gain;
-  s->arg[483] = &p->cylinder_01.friction_smoothing;
-  s->arg[484] = s->cylinder_01.friction_hat;
-  s->arg[485] = &p->cylinder_01.friction_adapt;
-  s->arg[486] = p->cylinder_01.friction_rate_dt;
-  s->arg[487] = p->cylinder_01.friction_lower;
-  s->arg[488] = p->cylinder_01.friction_upper;
-  s->arg[490] = &p->cylinder_01.cylinder_adapt;
-  s->arg[491] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[492] = p->cylinder_01.cylinder_lower;
-  s->arg[493] = p->cylinder_01.cylinder_upper;
-  s->arg[494] = &p->cylinder_01.sample_time;
-  s->arg[495] = &p->cylinder_01.derivative_filter;
-  s->arg[496] = &p->cylinder_01.pressure_margin;
-  s->arg[497] = &p->cylinder_01.stroke_margin;
-  s->arg[498] = s->buffers.link_01.joint_rotation;
-  s->arg[499] = s->buffers.cylinder_01.mount_phi0_trig;
+  s->arg[480] = &p->cylinder_01.force_gain;
+  s->arg[481] = &p->cylinder_01.velocity_gain;
+  s->arg[482] = &p->cylinder_01.friction_smoothing;
+  s->arg[483] = s->cylinder_01.friction_hat;
+  s->arg[484] = &p->cylinder_01.friction_adapt;
+  s->arg[485] = p->cylinder_01.friction_rate_dt;
+  s->arg[486] = p->cylinder_01.friction_lower;
+  s->arg[487] = p->cylinder_01.friction_upper;
+  s->arg[489] = &p->cylinder_01.cylinder_adapt;
+  s->arg[490] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[491] = p->cylinder_01.cylinder_lower;
+  s->arg[492] = p->cylinder_01.cylinder_upper;
+  s->arg[494] = &p->cylinder_01.valve_coefficients_adapt;
+  s->arg[495] = p->cylinder_01.valve_coefficients_rate_dt;
+  s->arg[496] = p->cylinder_01.valve_coefficients_lower;
+  s->arg[497] = p->cylinder_01.valve_coefficients_upper;
+  s->arg[498] = &p->cylinder_01.sample_time;
+  s->arg[499] = &p->cylinder_01.derivative_filter;
+  s->arg[500] = &p->cylinder_01.pressure_margin;
+  s->arg[501] = &p->cylinder_01.stroke_margin;
+  s->arg[502] = s->buffers.link_01.joint_rotation;
+  s->arg[503] = s->buffers.cylinder_01.mount_phi0_trig;
   s->res[220] = &s->buffers.cylinder_01.u;
   s->res[221] = &s->buffers.cylinder_01.f_pr;
   s->res[222] = &s->buffers.cylinder_01.f_p;
@@ -2720,1309 +2951,1474 @@ static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
   s->res[227] = &s->buffers.cylinder_01.df_pr_next;
   s->res[228] = s->buffers.cylinder_01.s_friction;
   s->res[229] = s->buffers.cylinder_01.s_cylinder;
-  s->res[230] = s->buffers.cylinder_01.friction_next;
+  s->res[230] = s->buffers.cylinder_01.s_valve_coefficients;
+  s->res[231] = s->buffers.cylinder_01.friction_next;
   /* control kernel of cylinder_01_control_shared_trig */
-  s->arg[500] = &s->glue.sensors.q_joint_01;
-  s->arg[501] = &s->glue.sensors.dq_joint_01;
-  s->arg[502] = &s->buffers.references.dq_r_joint_01;
-  s->arg[503] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[504] = &s->buffers.link_01.tau_r;
-  s->arg[505] = &s->glue.sensors.p_a_cylinder_01;
-  s->arg[506] = &s->glue.sensors.p_b_cylinder_01;
-  s->arg[507] = &s->glue.sensors.p_s;
-  s->arg[508] = &s->glue.sensors.p_t;
-  s->arg[509] = &s->primed;
-  s->arg[510] = &s->cylinder_01.f_pr_previous;
-  s->arg[511] = &s->cylinder_01.df_pr_previous;
-  s->arg[512] = &p->cylinder_01.mount_a;
-  s->arg[513] = &p->cylinder_01.mount_b;
-  s->arg[514] = &p->cylinder_01.mount_phi0;
-  s->arg[515] = &p->cylinder_01.closed_length;
-  s->arg[516] = &p->cylinder_01.jacobian_sign;
-  s->arg[517] = &p->cylinder_01.jacobian_min;
-  s->arg[518] = &p->cylinder_01.area_a;
-  s->arg[519] = &p->cylinder_01.area_b;
-  s->arg[520] = &p->cylinder_01.stroke;
-  s->arg[521] = &p->cylinder_01.dead_volume_a;
-  s->arg[522] = &p->cylinder_01.dead_volume_b;
-  s->arg[523] = p->cylinder_01.valve_coefficients;
-  s->arg[524] = &p->cylinder_01.force_gain;
-  s->arg[525] = &p->cylinder_01.velocity_gain;
-  s->arg[526] = &p->cylinder_01.friction_smoothing;
-  s->arg[527] = p->cylinder_01.friction;
-  s->arg[528] = &p->cylinder_01.friction_adapt;
-  s->arg[529] = p->cylinder_01.friction_rate_dt;
-  s->arg[530] = p->cylinder_01.friction_lower;
-  s->arg[531] = p->cylinder_01.friction_upper;
-  s->arg[533] = &p->cylinder_01.cylinder_adapt;
-  s->arg[534] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[535] = p->cylinder_01.cylinder_lower;
-  s->arg[536] = p->cylinder_01.cylinder_upper;
-  s->arg[537] = &p->cylinder_01.sample_time;
-  s->arg[538] = &p->cylinder_01.derivative_filter;
-  s->arg[539] = &p->cylinder_01.pressure_margin;
-  s->arg[540] = &p->cylinder_01.stroke_margin;
-  s->arg[541] = s->buffers.link_01.joint_rotation;
-  s->arg[542] = s->buffers.cylinder_01.mount_phi0_trig;
-  s->res[231] = &s->buffers.cylinder_01.u;
-  s->res[232] = &s->buffers.cylinder_01.f_pr;
-  s->res[233] = &s->buffers.cylinder_01.f_p;
-  s->res[234] = &s->buffers.cylinder_01.x;
-  s->res[235] = &s->buffers.cylinder_01.dx_r;
-  s->res[236] = s->buffers.cylinder_01.flags;
-  s->res[237] = &s->buffers.cylinder_01.f_pr_next;
-  s->res[238] = &s->buffers.cylinder_01.df_pr_next;
-  s->res[239] = s->buffers.cylinder_01.s_friction;
-  s->res[240] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[504] = &s->glue.sensors.q_joint_01;
+  s->arg[505] = &s->glue.sensors.dq_joint_01;
+  s->arg[506] = &s->buffers.references.dq_r_joint_01;
+  s->arg[507] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[508] = &s->buffers.link_01.tau_r;
+  s->arg[509] = &s->glue.sensors.p_a_cylinder_01;
+  s->arg[510] = &s->glue.sensors.p_b_cylinder_01;
+  s->arg[511] = &s->glue.sensors.p_s;
+  s->arg[512] = &s->glue.sensors.p_t;
+  s->arg[513] = &s->primed;
+  s->arg[514] = &s->cylinder_01.f_pr_previous;
+  s->arg[515] = &s->cylinder_01.df_pr_previous;
+  s->arg[516] = &p->cylinder_01.mount_a;
+  s->arg[517] = &p->cylinder_01.mount_b;
+  s->arg[518] = &p->cylinder_01.mount_phi0;
+  s->arg[519] = &p->cylinder_01.closed_length;
+  s->arg[520] = &p->cylinder_01.jacobian_sign;
+  s->arg[521] = &p->cylinder_01.jacobian_min;
+  s->arg[522] = &p->cylinder_01.area_a;
+  s->arg[523] = &p->cylinder_01.area_b;
+  s->arg[524] = &p->cylinder_01.stroke;
+  s->arg[525] = &p->cylinder_01.dead_volume_a;
+  s->arg[526] = &p->cylinder_01.dead_volume_b;
+  s->arg[527] = &p->cylinder_01.force_gain;
+  s->arg[528] = &p->cylinder_01.velocity_gain;
+  s->arg[529] = &p->cylinder_01.friction_smoothing;
+  s->arg[530] = p->cylinder_01.friction;
+  s->arg[531] = &p->cylinder_01.friction_adapt;
+  s->arg[532] = p->cylinder_01.friction_rate_dt;
+  s->arg[533] = p->cylinder_01.friction_lower;
+  s->arg[534] = p->cylinder_01.friction_upper;
+  s->arg[536] = &p->cylinder_01.cylinder_adapt;
+  s->arg[537] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[538] = p->cylinder_01.cylinder_lower;
+  s->arg[539] = p->cylinder_01.cylinder_upper;
+  s->arg[541] = &p->cylinder_01.valve_coefficients_adapt;
+  s->arg[542] = p->cylinder_01.valve_coefficients_rate_dt;
+  s->arg[543] = p->cylinder_01.valve_coefficients_lower;
+  s->arg[544] = p->cylinder_01.valve_coefficients_upper;
+  s->arg[545] = &p->cylinder_01.sample_time;
+  s->arg[546] = &p->cylinder_01.derivative_filter;
+  s->arg[547] = &p->cylinder_01.pressure_margin;
+  s->arg[548] = &p->cylinder_01.stroke_margin;
+  s->arg[549] = s->buffers.link_01.joint_rotation;
+  s->arg[550] = s->buffers.cylinder_01.mount_phi0_trig;
+  s->res[232] = &s->buffers.cylinder_01.u;
+  s->res[233] = &s->buffers.cylinder_01.f_pr;
+  s->res[234] = &s->buffers.cylinder_01.f_p;
+  s->res[235] = &s->buffers.cylinder_01.x;
+  s->res[236] = &s->buffers.cylinder_01.dx_r;
+  s->res[237] = s->buffers.cylinder_01.flags;
+  s->res[238] = &s->buffers.cylinder_01.f_pr_next;
+  s->res[239] = &s->buffers.cylinder_01.df_pr_next;
+  s->res[240] = s->buffers.cylinder_01.s_friction;
+  s->res[241] = s->buffers.cylinder_01.s_cylinder;
+  s->res[242] = s->buffers.cylinder_01.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[543] = &s->glue.sensors.q_joint_02;
-  s->arg[544] = &s->glue.sensors.dq_joint_02;
-  s->arg[545] = &s->buffers.references.dq_r_joint_02;
-  s->arg[546] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[547] = &s->buffers.link_02.tau_r;
-  s->arg[548] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[549] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[550] = &s->glue.sensors.p_s;
-  s->arg[551] = &s->glue.sensors.p_t;
-  s->arg[552] = &s->primed;
-  s->arg[553] = &s->cylinder_02.f_pr_previous;
-  s->arg[554] = &s->cylinder_02.df_pr_previous;
-  s->arg[555] = &p->cylinder_02.mount_a;
-  s->arg[556] = &p->cylinder_02.mount_b;
-  s->arg[557] = &p->cylinder_02.mount_phi0;
-  s->arg[558] = &p->cylinder_02.closed_length;
-  s->arg[559] = &p->cylinder_02.jacobian_sign;
-  s->arg[560] = &p->cylinder_02.jacobian_min;
-  s->arg[561] = &p->cylinder_02.area_a;
-  s->arg[562] = &p->cylinder_02.area_b;
-  s->arg[563] = &p->cylinder_02.stroke;
-  s->arg[564] = &p->cylinder_02.dead_volume_a;
-  s->arg[565] = &p->cylinder_02.dead_volume_b;
-  s->arg[566] = p->cylinder_02.valve_coefficients;
-  s->arg[567] = &p->cylinder_02.force_gain;
-  s->arg[568] = &p->cylinder_02.velocity_gain;
-  s->arg[569] = &p->cylinder_02.friction_smoothing;
-  s->arg[570] = s->cylinder_02.friction_hat;
-  s->arg[571] = &p->cylinder_02.friction_adapt;
-  s->arg[572] = p->cylinder_02.friction_rate_dt;
-  s->arg[573] = p->cylinder_02.friction_lower;
-  s->arg[574] = p->cylinder_02.friction_upper;
-  s->arg[576] = &p->cylinder_02.cylinder_adapt;
-  s->arg[577] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[578] = p->cylinder_02.cylinder_lower;
-  s->arg[579] = p->cylinder_02.cylinder_upper;
-  s->arg[580] = &p->cylinder_02.sample_time;
-  s->arg[581] = &p->cylinder_02.derivative_filter;
-  s->arg[582] = &p->cylinder_02.pressure_margin;
-  s->arg[583] = &p->cylinder_02.stroke_margin;
-  s->arg[584] = s->buffers.link_02.joint_rotation;
-  s->arg[585] = s->buffers.cylinder_02.mount_phi0_trig;
-  s->res[241] = &s->buffers.cylinder_02.u;
-  s->res[242] = &s->buffers.cylinder_02.f_pr;
-  s->res[243] = &s->buffers.cylinder_02.f_p;
-  s->res[244] = &s->buffers.cylinder_02.x;
-  s->res[245] = &s->buffers.cylinder_02.dx_r;
-  s->res[246] = s->buffers.cylinder_02.flags;
-  s->res[247] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[248] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[249] = s->buffers.cylinder_02.s_friction;
-  s->res[250] = s->buffers.cylinder_02.s_cylinder;
-  s->res[251] = s->buffers.cylinder_02.friction_next;
+  s->arg[551] = &s->glue.sensors.q_joint_02;
+  s->arg[552] = &s->glue.sensors.dq_joint_02;
+  s->arg[553] = &s->buffers.references.dq_r_joint_02;
+  s->arg[554] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[555] = &s->buffers.link_02.tau_r;
+  s->arg[556] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[557] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[558] = &s->glue.sensors.p_s;
+  s->arg[559] = &s->glue.sensors.p_t;
+  s->arg[560] = &s->primed;
+  s->arg[561] = &s->cylinder_02.f_pr_previous;
+  s->arg[562] = &s->cylinder_02.df_pr_previous;
+  s->arg[563] = &p->cylinder_02.mount_a;
+  s->arg[564] = &p->cylinder_02.mount_b;
+  s->arg[565] = &p->cylinder_02.mount_phi0;
+  s->arg[566] = &p->cylinder_02.closed_length;
+  s->arg[567] = &p->cylinder_02.jacobian_sign;
+  s->arg[568] = &p->cylinder_02.jacobian_min;
+  s->arg[569] = &p->cylinder_02.area_a;
+  s->arg[570] = &p->cylinder_02.area_b;
+  s->arg[571] = &p->cylinder_02.stroke;
+  s->arg[572] = &p->cylinder_02.dead_volume_a;
+  s->arg[573] = &p->cylinder_02.dead_volume_b;
+  s->arg[574] = &p->cylinder_02.force_gain;
+  s->arg[575] = &p->cylinder_02.velocity_gain;
+  s->arg[576] = &p->cylinder_02.friction_smoothing;
+  s->arg[577] = s->cylinder_02.friction_hat;
+  s->arg[578] = &p->cylinder_02.friction_adapt;
+  s->arg[579] = p->cylinder_02.friction_rate_dt;
+  s->arg[580] = p->cylinder_02.friction_lower;
+  s->arg[581] = p->cylinder_02.friction_upper;
+  s->arg[583] = &p->cylinder_02.cylinder_adapt;
+  s->arg[584] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[585] = p->cylinder_02.cylinder_lower;
+  s->arg[586] = p->cylinder_02.cylinder_upper;
+  s->arg[588] = &p->cylinder_02.valve_coefficients_adapt;
+  s->arg[589] = p->cylinder_02.valve_coefficients_rate_dt;
+  s->arg[590] = p->cylinder_02.valve_coefficients_lower;
+  s->arg[591] = p->cylinder_02.valve_coefficients_upper;
+  s->arg[592] = &p->cylinder_02.sample_time;
+  s->arg[593] = &p->cylinder_02.derivative_filter;
+  s->arg[594] = &p->cylinder_02.pressure_margin;
+  s->arg[595] = &p->cylinder_02.stroke_margin;
+  s->arg[596] = s->buffers.link_02.joint_rotation;
+  s->arg[597] = s->buffers.cylinder_02.mount_phi0_trig;
+  s->res[243] = &s->buffers.cylinder_02.u;
+  s->res[244] = &s->buffers.cylinder_02.f_pr;
+  s->res[245] = &s->buffers.cylinder_02.f_p;
+  s->res[246] = &s->buffers.cylinder_02.x;
+  s->res[247] = &s->buffers.cylinder_02.dx_r;
+  s->res[248] = s->buffers.cylinder_02.flags;
+  s->res[249] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[250] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[251] = s->buffers.cylinder_02.s_friction;
+  s->res[252] = s->buffers.cylinder_02.s_cylinder;
+  s->res[253] = s->buffers.cylinder_02.s_valve_coefficients;
+  s->res[254] = s->buffers.cylinder_02.friction_next;
   /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[586] = &s->glue.sensors.q_joint_02;
-  s->arg[587] = &s->glue.sensors.dq_joint_02;
-  s->arg[588] = &s->buffers.references.dq_r_joint_02;
-  s->arg[589] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[590] = &s->buffers.link_02.tau_r;
-  s->arg[591] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[592] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[593] = &s->glue.sensors.p_s;
-  s->arg[594] = &s->glue.sensors.p_t;
-  s->arg[595] = &s->primed;
-  s->arg[596] = &s->cylinder_02.f_pr_previous;
-  s->arg[597] = &s->cylinder_02.df_pr_previous;
-  s->arg[598] = &p->cylinder_02.mount_a;
-  s->arg[599] = &p->cylinder_02.mount_b;
-  s->arg[600] = &p->cylinder_02.mount_phi0;
-  s->arg[601] = &p->cylinder_02.closed_length;
-  s->arg[602] = &p->cylinder_02.jacobian_sign;
-  s->arg[603] = &p->cylinder_02.jacobian_min;
-  s->arg[604] = &p->cylinder_02.area_a;
-  s->arg[605] = &p->cylinder_02.area_b;
-  s->arg[606] = &p->cylinder_02.stroke;
-  s->arg[607] = &p->cylinder_02.dead_volume_a;
-  s->arg[608] = &p->cylinder_02.dead_volume_b;
-  s->arg[609] = p->cylinder_02.valve_coefficients;
-  s->arg[610] = &p->cylinder_02.force_gain;
-  s->arg[611] = &p->cylinder_02.velocity_gain;
-  s->arg[612] = &p->cylinder_02.friction_smoothing;
-  s->arg[613] = p->cylinder_02.friction;
-  s->arg[614] = &p->cylinder_02.friction_adapt;
-  s->arg[615] = p->cylinder_02.friction_rate_dt;
-  s->arg[616] = p->cylinder_02.friction_lower;
-  s->arg[617] = p->cylinder_02.friction_upper;
-  s->arg[619] = &p->cylinder_02.cylinder_adapt;
-  s->arg[620] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[621] = p->cylinder_02.cylinder_lower;
-  s->arg[622] = p->cylinder_02.cylinder_upper;
-  s->arg[623] = &p->cylinder_02.sample_time;
-  s->arg[624] = &p->cylinder_02.derivative_filter;
-  s->arg[625] = &p->cylinder_02.pressure_margin;
-  s->arg[626] = &p->cylinder_02.stroke_margin;
-  s->arg[627] = s->buffers.link_02.joint_rotation;
-  s->arg[628] = s->buffers.cylinder_02.mount_phi0_trig;
-  s->res[252] = &s->buffers.cylinder_02.u;
-  s->res[253] = &s->buffers.cylinder_02.f_pr;
-  s->res[254] = &s->buffers.cylinder_02.f_p;
-  s->res[255] = &s->buffers.cylinder_02.x;
-  s->res[256] = &s->buffers.cylinder_02.dx_r;
-  s->res[257] = s->buffers.cylinder_02.flags;
-  s->res[258] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[259] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[260] = s->buffers.cylinder_02.s_friction;
-  s->res[261] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[598] = &s->glue.sensors.q_joint_02;
+  s->arg[599] = &s->glue.sensors.dq_joint_02;
+  s->arg[600] = &s->buffers.references.dq_r_joint_02;
+  s->arg[601] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[602] = &s->buffers.link_02.tau_r;
+  s->arg[603] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[604] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[605] = &s->glue.sensors.p_s;
+  s->arg[606] = &s->glue.sensors.p_t;
+  s->arg[607] = &s->primed;
+  s->arg[608] = &s->cylinder_02.f_pr_previous;
+  s->arg[609] = &s->cylinder_02.df_pr_previous;
+  s->arg[610] = &p->cylinder_02.mount_a;
+  s->arg[611] = &p->cylinder_02.mount_b;
+  s->arg[612] = &p->cylinder_02.mount_phi0;
+  s->arg[613] = &p->cylinder_02.closed_length;
+  s->arg[614] = &p->cylinder_02.jacobian_sign;
+  s->arg[615] = &p->cylinder_02.jacobian_min;
+  s->arg[616] = &p->cylinder_02.area_a;
+  s->arg[617] = &p->cylinder_02.area_b;
+  s->arg[618] = &p->cylinder_02.stroke;
+  s->arg[619] = &p->cylinder_02.dead_volume_a;
+  s->arg[620] = &p->cylinder_02.dead_volume_b;
+  s->arg[621] = &p->cylinder_02.force_gain;
+  s->arg[622] = &p->cylinder_02.velocity_gain;
+  s->arg[623] = &p->cylinder_02.friction_smoothing;
+  s->arg[624] = p->cylinder_02.friction;
+  s->arg[625] = &p->cylinder_02.friction_adapt;
+  s->arg[626] = p->cylinder_02.friction_rate_dt;
+  s->arg[627] = p->cylinder_02.friction_lower;
+  s->arg[628] = p->cylinder_02.friction_upper;
+  s->arg[630] = &p->cylinder_02.cylinder_adapt;
+  s->arg[631] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[632] = p->cylinder_02.cylinder_lower;
+  s->arg[633] = p->cylinder_02.cylinder_upper;
+  s->arg[635] = &p->cylinder_02.valve_coefficients_adapt;
+  s->arg[636] = p->cylinder_02.valve_coefficients_rate_dt;
+  s->arg[637] = p->cylinder_02.valve_coefficients_lower;
+  s->arg[638] = p->cylinder_02.valve_coefficients_upper;
+  s->arg[639] = &p->cylinder_02.sample_time;
+  s->arg[640] = &p->cylinder_02.derivative_filter;
+  s->arg[641] = &p->cylinder_02.pressure_margin;
+  s->arg[642] = &p->cylinder_02.stroke_margin;
+  s->arg[643] = s->buffers.link_02.joint_rotation;
+  s->arg[644] = s->buffers.cylinder_02.mount_phi0_trig;
+  s->res[255] = &s->buffers.cylinder_02.u;
+  s->res[256] = &s->buffers.cylinder_02.f_pr;
+  s->res[257] = &s->buffers.cylinder_02.f_p;
+  s->res[258] = &s->buffers.cylinder_02.x;
+  s->res[259] = &s->buffers.cylinder_02.dx_r;
+  s->res[260] = s->buffers.cylinder_02.flags;
+  s->res[261] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[262] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[263] = s->buffers.cylinder_02.s_friction;
+  s->res[264] = s->buffers.cylinder_02.s_cylinder;
+  s->res[265] = s->buffers.cylinder_02.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[629] = &s->glue.sensors.q_joint_03;
-  s->arg[630] = &s->glue.sensors.dq_joint_03;
-  s->arg[631] = &s->buffers.references.dq_r_joint_03;
-  s->arg[632] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[633] = &s->buffers.link_03.tau_r;
-  s->arg[634] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[635] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[636] = &s->glue.sensors.p_s;
-  s->arg[637] = &s->glue.sensors.p_t;
-  s->arg[638] = &s->primed;
-  s->arg[639] = &s->cylinder_03.f_pr_previous;
-  s->arg[640] = &s->cylinder_03.df_pr_previous;
-  s->arg[641] = &p->cylinder_03.mount_a;
-  s->arg[642] = &p->cylinder_03.mount_b;
-  s->arg[643] = &p->cylinder_03.mount_phi0;
-  s->arg[644] = &p->cylinder_03.closed_length;
-  s->arg[645] = &p->cylinder_03.jacobian_sign;
-  s->arg[646] = &p->cylinder_03.jacobian_min;
-  s->arg[647] = &p->cylinder_03.area_a;
-  s->arg[648] = &p->cylinder_03.area_b;
-  s->arg[649] = &p->cylinder_03.stroke;
-  s->arg[650] = &p->cylinder_03.dead_volume_a;
-  s->arg[651] = &p->cylinder_03.dead_volume_b;
-  s->arg[652] = p->cylinder_03.valve_coefficients;
-  s->arg[653] = &p->cylinder_03.force_gain;
-  s->arg[654] = &p->cylinder_03.velocity_gain;
-  s->arg[655] = &p->cylinder_03.friction_smoothing;
-  s->arg[656] = s->cylinder_03.friction_hat;
-  s->arg[657] = &p->cylinder_03.friction_adapt;
-  s->arg[658] = p->cylinder_03.friction_rate_dt;
-  s->arg[659] = p->cylinder_03.friction_lower;
-  s->arg[660] = p->cylinder_03.friction_upper;
-  s->arg[662] = &p->cylinder_03.cylinder_adapt;
-  s->arg[663] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[664] = p->cylinder_03.cylinder_lower;
-  s->arg[665] = p->cylinder_03.cylinder_upper;
-  s->arg[666] = &p->cylinder_03.sample_time;
-  s->arg[667] = &p->cylinder_03.derivative_filter;
-  s->arg[668] = &p->cylinder_03.pressure_margin;
-  s->arg[669] = &p->cylinder_03.stroke_margin;
-  s->arg[670] = s->buffers.link_03.joint_rotation;
-  s->arg[671] = s->buffers.cylinder_03.mount_phi0_trig;
-  s->res[262] = &s->buffers.cylinder_03.u;
-  s->res[263] = &s->buffers.cylinder_03.f_pr;
-  s->res[264] = &s->buffers.cylinder_03.f_p;
-  s->res[265] = &s->buffers.cylinder_03.x;
-  s->res[266] = &s->buffers.cylinder_03.dx_r;
-  s->res[267] = s->buffers.cylinder_03.flags;
-  s->res[268] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[269] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[270] = s->buffers.cylinder_03.s_friction;
-  s->res[271] = s->buffers.cylinder_03.s_cylinder;
-  s->res[272] = s->buffers.cylinder_03.friction_next;
+  s->arg[645] = &s->glue.sensors.q_joint_03;
+  s->arg[646] = &s->glue.sensors.dq_joint_03;
+  s->arg[647] = &s->buffers.references.dq_r_joint_03;
+  s->arg[648] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[649] = &s->buffers.link_03.tau_r;
+  s->arg[650] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[651] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[652] = &s->glue.sensors.p_s;
+  s->arg[653] = &s->glue.sensors.p_t;
+  s->arg[654] = &s->primed;
+  s->arg[655] = &s->cylinder_03.f_pr_previous;
+  s->arg[656] = &s->cylinder_03.df_pr_previous;
+  s->arg[657] = &p->cylinder_03.mount_a;
+  s->arg[658] = &p->cylinder_03.mount_b;
+  s->arg[659] = &p->cylinder_03.mount_phi0;
+  s->arg[660] = &p->cylinder_03.closed_length;
+  s->arg[661] = &p->cylinder_03.jacobian_sign;
+  s->arg[662] = &p->cylinder_03.jacobian_min;
+  s->arg[663] = &p->cylinder_03.area_a;
+  s->arg[664] = &p->cylinder_03.area_b;
+  s->arg[665] = &p->cylinder_03.stroke;
+  s->arg[666] = &p->cylinder_03.dead_volume_a;
+  s->arg[667] = &p->cylinder_03.dead_volume_b;
+  s->arg[668] = &p->cylinder_03.force_gain;
+  s->arg[669] = &p->cylinder_03.velocity_gain;
+  s->arg[670] = &p->cylinder_03.friction_smoothing;
+  s->arg[671] = s->cylinder_03.friction_hat;
+  s->arg[672] = &p->cylinder_03.friction_adapt;
+  s->arg[673] = p->cylinder_03.friction_rate_dt;
+  s->arg[674] = p->cylinder_03.friction_lower;
+  s->arg[675] = p->cylinder_03.friction_upper;
+  s->arg[677] = &p->cylinder_03.cylinder_adapt;
+  s->arg[678] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[679] = p->cylinder_03.cylinder_lower;
+  s->arg[680] = p->cylinder_03.cylinder_upper;
+  s->arg[682] = &p->cylinder_03.valve_coefficients_adapt;
+  s->arg[683] = p->cylinder_03.valve_coefficients_rate_dt;
+  s->arg[684] = p->cylinder_03.valve_coefficients_lower;
+  s->arg[685] = p->cylinder_03.valve_coefficients_upper;
+  s->arg[686] = &p->cylinder_03.sample_time;
+  s->arg[687] = &p->cylinder_03.derivative_filter;
+  s->arg[688] = &p->cylinder_03.pressure_margin;
+  s->arg[689] = &p->cylinder_03.stroke_margin;
+  s->arg[690] = s->buffers.link_03.joint_rotation;
+  s->arg[691] = s->buffers.cylinder_03.mount_phi0_trig;
+  s->res[266] = &s->buffers.cylinder_03.u;
+  s->res[267] = &s->buffers.cylinder_03.f_pr;
+  s->res[268] = &s->buffers.cylinder_03.f_p;
+  s->res[269] = &s->buffers.cylinder_03.x;
+  s->res[270] = &s->buffers.cylinder_03.dx_r;
+  s->res[271] = s->buffers.cylinder_03.flags;
+  s->res[272] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[273] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[274] = s->buffers.cylinder_03.s_friction;
+  s->res[275] = s->buffers.cylinder_03.s_cylinder;
+  s->res[276] = s->buffers.cylinder_03.s_valve_coefficients;
+  s->res[277] = s->buffers.cylinder_03.friction_next;
   /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[672] = &s->glue.sensors.q_joint_03;
-  s->arg[673] = &s->glue.sensors.dq_joint_03;
-  s->arg[674] = &s->buffers.references.dq_r_joint_03;
-  s->arg[675] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[676] = &s->buffers.link_03.tau_r;
-  s->arg[677] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[678] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[679] = &s->glue.sensors.p_s;
-  s->arg[680] = &s->glue.sensors.p_t;
-  s->arg[681] = &s->primed;
-  s->arg[682] = &s->cylinder_03.f_pr_previous;
-  s->arg[683] = &s->cylinder_03.df_pr_previous;
-  s->arg[684] = &p->cylinder_03.mount_a;
-  s->arg[685] = &p->cylinder_03.mount_b;
-  s->arg[686] = &p->cylinder_03.mount_phi0;
-  s->arg[687] = &p->cylinder_03.closed_length;
-  s->arg[688] = &p->cylinder_03.jacobian_sign;
-  s->arg[689] = &p->cylinder_03.jacobian_min;
-  s->arg[690] = &p->cylinder_03.area_a;
-  s->arg[691] = &p->cylinder_03.area_b;
-  s->arg[692] = &p->cylinder_03.stroke;
-  s->arg[693] = &p->cylinder_03.dead_volume_a;
-  s->arg[694] = &p->cylinder_03.dead_volume_b;
-  s->arg[695] = p->cylinder_03.valve_coefficients;
-  s->arg[696] = &p->cylinder_03.force_gain;
-  s->arg[697] = &p->cylinder_03.velocity_gain;
-  s->arg[698] = &p->cylinder_03.friction_smoothing;
-  s->arg[699] = p->cylinder_03.friction;
-  s->arg[700] = &p->cylinder_03.friction_adapt;
-  s->arg[701] = p->cylinder_03.friction_rate_dt;
-  s->arg[702] = p->cylinder_03.friction_lower;
-  s->arg[703] = p->cylinder_03.friction_upper;
-  s->arg[705] = &p->cylinder_03.cylinder_adapt;
-  s->arg[706] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[707] = p->cylinder_03.cylinder_lower;
-  s->arg[708] = p->cylinder_03.cylinder_upper;
-  s->arg[709] = &p->cylinder_03.sample_time;
-  s->arg[710] = &p->cylinder_03.derivative_filter;
-  s->arg[711] = &p->cylinder_03.pressure_margin;
-  s->arg[712] = &p->cylinder_03.stroke_margin;
-  s->arg[713] = s->buffers.link_03.joint_rotation;
-  s->arg[714] = s->buffers.cylinder_03.mount_phi0_trig;
-  s->res[273] = &s->buffers.cylinder_03.u;
-  s->res[274] = &s->buffers.cylinder_03.f_pr;
-  s->res[275] = &s->buffers.cylinder_03.f_p;
-  s->res[276] = &s->buffers.cylinder_03.x;
-  s->res[277] = &s->buffers.cylinder_03.dx_r;
-  s->res[278] = s->buffers.cylinder_03.flags;
-  s->res[279] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[280] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[281] = s->buffers.cylinder_03.s_friction;
-  s->res[282] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[692] = &s->glue.sensors.q_joint_03;
+  s->arg[693] = &s->glue.sensors.dq_joint_03;
+  s->arg[694] = &s->buffers.references.dq_r_joint_03;
+  s->arg[695] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[696] = &s->buffers.link_03.tau_r;
+  s->arg[697] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[698] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[699] = &s->glue.sensors.p_s;
+  s->arg[700] = &s->glue.sensors.p_t;
+  s->arg[701] = &s->primed;
+  s->arg[702] = &s->cylinder_03.f_pr_previous;
+  s->arg[703] = &s->cylinder_03.df_pr_previous;
+  s->arg[704] = &p->cylinder_03.mount_a;
+  s->arg[705] = &p->cylinder_03.mount_b;
+  s->arg[706] = &p->cylinder_03.mount_phi0;
+  s->arg[707] = &p->cylinder_03.closed_length;
+  s->arg[708] = &p->cylinder_03.jacobian_sign;
+  s->arg[709] = &p->cylinder_03.jacobian_min;
+  s->arg[710] = &p->cylinder_03.area_a;
+  s->arg[711] = &p->cylinder_03.area_b;
+  s->arg[712] = &p->cylinder_03.stroke;
+  s->arg[713] = &p->cylinder_03.dead_volume_a;
+  s->arg[714] = &p->cylinder_03.dead_volume_b;
+  s->arg[715] = &p->cylinder_03.force_gain;
+  s->arg[716] = &p->cylinder_03.velocity_gain;
+  s->arg[717] = &p->cylinder_03.friction_smoothing;
+  s->arg[718] = p->cylinder_03.friction;
+  s->arg[719] = &p->cylinder_03.friction_adapt;
+  s->arg[720] = p->cylinder_03.friction_rate_dt;
+  s->arg[721] = p->cylinder_03.friction_lower;
+  s->arg[722] = p->cylinder_03.friction_upper;
+  s->arg[724] = &p->cylinder_03.cylinder_adapt;
+  s->arg[725] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[726] = p->cylinder_03.cylinder_lower;
+  s->arg[727] = p->cylinder_03.cylinder_upper;
+  s->arg[729] = &p->cylinder_03.valve_coefficients_adapt;
+  s->arg[730] = p->cylinder_03.valve_coefficients_rate_dt;
+  s->arg[731] = p->cylinder_03.valve_coefficients_lower;
+  s->arg[732] = p->cylinder_03.valve_coefficients_upper;
+  s->arg[733] = &p->cylinder_03.sample_time;
+  s->arg[734] = &p->cylinder_03.derivative_filter;
+  s->arg[735] = &p->cylinder_03.pressure_margin;
+  s->arg[736] = &p->cylinder_03.stroke_margin;
+  s->arg[737] = s->buffers.link_03.joint_rotation;
+  s->arg[738] = s->buffers.cylinder_03.mount_phi0_trig;
+  s->res[278] = &s->buffers.cylinder_03.u;
+  s->res[279] = &s->buffers.cylinder_03.f_pr;
+  s->res[280] = &s->buffers.cylinder_03.f_p;
+  s->res[281] = &s->buffers.cylinder_03.x;
+  s->res[282] = &s->buffers.cylinder_03.dx_r;
+  s->res[283] = s->buffers.cylinder_03.flags;
+  s->res[284] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[285] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[286] = s->buffers.cylinder_03.s_friction;
+  s->res[287] = s->buffers.cylinder_03.s_cylinder;
+  s->res[288] = s->buffers.cylinder_03.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[715] = &s->glue.sensors.q_joint_04;
-  s->arg[716] = &s->glue.sensors.dq_joint_04;
-  s->arg[717] = &s->buffers.references.dq_r_joint_04;
-  s->arg[718] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[719] = &s->buffers.link_04.tau_r;
-  s->arg[720] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[721] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[722] = &s->glue.sensors.p_s;
-  s->arg[723] = &s->glue.sensors.p_t;
-  s->arg[724] = &s->primed;
-  s->arg[725] = &s->cylinder_04.f_pr_previous;
-  s->arg[726] = &s->cylinder_04.df_pr_previous;
-  s->arg[727] = &p->cylinder_04.mount_a;
-  s->arg[728] = &p->cylinder_04.mount_b;
-  s->arg[729] = &p->cylinder_04.mount_phi0;
-  s->arg[730] = &p->cylinder_04.closed_length;
-  s->arg[731] = &p->cylinder_04.jacobian_sign;
-  s->arg[732] = &p->cylinder_04.jacobian_min;
-  s->arg[733] = &p->cylinder_04.area_a;
-  s->arg[734] = &p->cylinder_04.area_b;
-  s->arg[735] = &p->cylinder_04.stroke;
-  s->arg[736] = &p->cylinder_04.dead_volume_a;
-  s->arg[737] = &p->cylinder_04.dead_volume_b;
-  s->arg[738] = p->cylinder_04.valve_coefficients;
-  s->arg[739] = &p->cylinder_04.force_gain;
-  s->arg[740] = &p->cylinder_04.velocity_gain;
-  s->arg[741] = &p->cylinder_04.friction_smoothing;
-  s->arg[742] = s->cylinder_04.friction_hat;
-  s->arg[743] = &p->cylinder_04.friction_adapt;
-  s->arg[744] = p->cylinder_04.friction_rate_dt;
-  s->arg[745] = p->cylinder_04.friction_lower;
-  s->arg[746] = p->cylinder_04.friction_upper;
-  s->arg[748] = &p->cylinder_04.cylinder_adapt;
-  s->arg[749] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[750] = p->cylinder_04.cylinder_lower;
-  s->arg[751] = p->cylinder_04.cylinder_upper;
-  s->arg[752] = &p->cylinder_04.sample_time;
-  s->arg[753] = &p->cylinder_04.derivative_filter;
-  s->arg[754] = &p->cylinder_04.pressure_margin;
-  s->arg[755] = &p->cylinder_04.stroke_margin;
-  s->arg[756] = s->buffers.link_04.joint_rotation;
-  s->arg[757] = s->buffers.cylinder_04.mount_phi0_trig;
-  s->res[283] = &s->buffers.cylinder_04.u;
-  s->res[284] = &s->buffers.cylinder_04.f_pr;
-  s->res[285] = &s->buffers.cylinder_04.f_p;
-  s->res[286] = &s->buffers.cylinder_04.x;
-  s->res[287] = &s->buffers.cylinder_04.dx_r;
-  s->res[288] = s->buffers.cylinder_04.flags;
-  s->res[289] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[290] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[291] = s->buffers.cylinder_04.s_friction;
-  s->res[292] = s->buffers.cylinder_04.s_cylinder;
-  s->res[293] = s->buffers.cylinder_04.friction_next;
+  s->arg[739] = &s->glue.sensors.q_joint_04;
+  s->arg[740] = &s->glue.sensors.dq_joint_04;
+  s->arg[741] = &s->buffers.references.dq_r_joint_04;
+  s->arg[742] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[743] = &s->buffers.link_04.tau_r;
+  s->arg[744] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[745] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[746] = &s->glue.sensors.p_s;
+  s->arg[747] = &s->glue.sensors.p_t;
+  s->arg[748] = &s->primed;
+  s->arg[749] = &s->cylinder_04.f_pr_previous;
+  s->arg[750] = &s->cylinder_04.df_pr_previous;
+  s->arg[751] = &p->cylinder_04.mount_a;
+  s->arg[752] = &p->cylinder_04.mount_b;
+  s->arg[753] = &p->cylinder_04.mount_phi0;
+  s->arg[754] = &p->cylinder_04.closed_length;
+  s->arg[755] = &p->cylinder_04.jacobian_sign;
+  s->arg[756] = &p->cylinder_04.jacobian_min;
+  s->arg[757] = &p->cylinder_04.area_a;
+  s->arg[758] = &p->cylinder_04.area_b;
+  s->arg[759] = &p->cylinder_04.stroke;
+  s->arg[760] = &p->cylinder_04.dead_volume_a;
+  s->arg[761] = &p->cylinder_04.dead_volume_b;
+  s->arg[762] = &p->cylinder_04.force_gain;
+  s->arg[763] = &p->cylinder_04.velocity_gain;
+  s->arg[764] = &p->cylinder_04.friction_smoothing;
+  s->arg[765] = s->cylinder_04.friction_hat;
+  s->arg[766] = &p->cylinder_04.friction_adapt;
+  s->arg[767] = p->cylinder_04.friction_rate_dt;
+  s->arg[768] = p->cylinder_04.friction_lower;
+  s->arg[769] = p->cylinder_04.friction_upper;
+  s->arg[771] = &p->cylinder_04.cylinder_adapt;
+  s->arg[772] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[773] = p->cylinder_04.cylinder_lower;
+  s->arg[774] = p->cylinder_04.cylinder_upper;
+  s->arg[776] = &p->cylinder_04.valve_coefficients_adapt;
+  s->arg[777] = p->cylinder_04.valve_coefficients_rate_dt;
+  s->arg[778] = p->cylinder_04.valve_coefficients_lower;
+  s->arg[779] = p->cylinder_04.valve_coefficients_upper;
+  s->arg[780] = &p->cylinder_04.sample_time;
+  s->arg[781] = &p->cylinder_04.derivative_filter;
+  s->arg[782] = &p->cylinder_04.pressure_margin;
+  s->arg[783] = &p->cylinder_04.stroke_margin;
+  s->arg[784] = s->buffers.link_04.joint_rotation;
+  s->arg[785] = s->buffers.cylinder_04.mount_phi0_trig;
+  s->res[289] = &s->buffers.cylinder_04.u;
+  s->res[290] = &s->buffers.cylinder_04.f_pr;
+  s->res[291] = &s->buffers.cylinder_04.f_p;
+  s->res[292] = &s->buffers.cylinder_04.x;
+  s->res[293] = &s->buffers.cylinder_04.dx_r;
+  s->res[294] = s->buffers.cylinder_04.flags;
+  s->res[295] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[296] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[297] = s->buffers.cylinder_04.s_friction;
+  s->res[298] = s->buffers.cylinder_04.s_cylinder;
+  s->res[299] = s->buffers.cylinder_04.s_valve_coefficients;
+  s->res[300] = s->buffers.cylinder_04.friction_next;
   /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[758] = &s->glue.sensors.q_joint_04;
-  s->arg[759] = &s->glue.sensors.dq_joint_04;
-  s->arg[760] = &s->buffers.references.dq_r_joint_04;
-  s->arg[761] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[762] = &s->buffers.link_04.tau_r;
-  s->arg[763] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[764] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[765] = &s->glue.sensors.p_s;
-  s->arg[766] = &s->glue.sensors.p_t;
-  s->arg[767] = &s->primed;
-  s->arg[768] = &s->cylinder_04.f_pr_previous;
-  s->arg[769] = &s->cylinder_04.df_pr_previous;
-  s->arg[770] = &p->cylinder_04.mount_a;
-  s->arg[771] = &p->cylinder_04.mount_b;
-  s->arg[772] = &p->cylinder_04.mount_phi0;
-  s->arg[773] = &p->cylinder_04.closed_length;
-  s->arg[774] = &p->cylinder_04.jacobian_sign;
-  s->arg[775] = &p->cylinder_04.jacobian_min;
-  s->arg[776] = &p->cylinder_04.area_a;
-  s->arg[777] = &p->cylinder_04.area_b;
-  s->arg[778] = &p->cylinder_04.stroke;
-  s->arg[779] = &p->cylinder_04.dead_volume_a;
-  s->arg[780] = &p->cylinder_04.dead_volume_b;
-  s->arg[781] = p->cylinder_04.valve_coefficients;
-  s->arg[782] = &p->cylinder_04.force_gain;
-  s->arg[783] = &p->cylinder_04.velocity_gain;
-  s->arg[784] = &p->cylinder_04.friction_smoothing;
-  s->arg[785] = p->cylinder_04.friction;
-  s->arg[786] = &p->cylinder_04.friction_adapt;
-  s->arg[787] = p->cylinder_04.friction_rate_dt;
-  s->arg[788] = p->cylinder_04.friction_lower;
-  s->arg[789] = p->cylinder_04.friction_upper;
-  s->arg[791] = &p->cylinder_04.cylinder_adapt;
-  s->arg[792] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[793] = p->cylinder_04.cylinder_lower;
-  s->arg[794] = p->cylinder_04.cylinder_upper;
-  s->arg[795] = &p->cylinder_04.sample_time;
-  s->arg[796] = &p->cylinder_04.derivative_filter;
-  s->arg[797] = &p->cylinder_04.pressure_margin;
-  s->arg[798] = &p->cylinder_04.stroke_margin;
-  s->arg[799] = s->buffers.link_04.joint_rotation;
-  s->arg[800] = s->buffers.cylinder_04.mount_phi0_trig;
-  s->res[294] = &s->buffers.cylinder_04.u;
-  s->res[295] = &s->buffers.cylinder_04.f_pr;
-  s->res[296] = &s->buffers.cylinder_04.f_p;
-  s->res[297] = &s->buffers.cylinder_04.x;
-  s->res[298] = &s->buffers.cylinder_04.dx_r;
-  s->res[299] = s->buffers.cylinder_04.flags;
-  s->res[300] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[301] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[302] = s->buffers.cylinder_04.s_friction;
-  s->res[303] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[786] = &s->glue.sensors.q_joint_04;
+  s->arg[787] = &s->glue.sensors.dq_joint_04;
+  s->arg[788] = &s->buffers.references.dq_r_joint_04;
+  s->arg[789] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[790] = &s->buffers.link_04.tau_r;
+  s->arg[791] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[792] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[793] = &s->glue.sensors.p_s;
+  s->arg[794] = &s->glue.sensors.p_t;
+  s->arg[795] = &s->primed;
+  s->arg[796] = &s->cylinder_04.f_pr_previous;
+  s->arg[797] = &s->cylinder_04.df_pr_previous;
+  s->arg[798] = &p->cylinder_04.mount_a;
+  s->arg[799] = &p->cylinder_04.mount_b;
+  s->arg[800] = &p->cylinder_04.mount_phi0;
+  s->arg[801] = &p->cylinder_04.closed_length;
+  s->arg[802] = &p->cylinder_04.jacobian_sign;
+  s->arg[803] = &p->cylinder_04.jacobian_min;
+  s->arg[804] = &p->cylinder_04.area_a;
+  s->arg[805] = &p->cylinder_04.area_b;
+  s->arg[806] = &p->cylinder_04.stroke;
+  s->arg[807] = &p->cylinder_04.dead_volume_a;
+  s->arg[808] = &p->cylinder_04.dead_volume_b;
+  s->arg[809] = &p->cylinder_04.force_gain;
+  s->arg[810] = &p->cylinder_04.velocity_gain;
+  s->arg[811] = &p->cylinder_04.friction_smoothing;
+  s->arg[812] = p->cylinder_04.friction;
+  s->arg[813] = &p->cylinder_04.friction_adapt;
+  s->arg[814] = p->cylinder_04.friction_rate_dt;
+  s->arg[815] = p->cylinder_04.friction_lower;
+  s->arg[816] = p->cylinder_04.friction_upper;
+  s->arg[818] = &p->cylinder_04.cylinder_adapt;
+  s->arg[819] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[820] = p->cylinder_04.cylinder_lower;
+  s->arg[821] = p->cylinder_04.cylinder_upper;
+  s->arg[823] = &p->cylinder_04.valve_coefficients_adapt;
+  s->arg[824] = p->cylinder_04.valve_coefficients_rate_dt;
+  s->arg[825] = p->cylinder_04.valve_coefficients_lower;
+  s->arg[826] = p->cylinder_04.valve_coefficients_upper;
+  s->arg[827] = &p->cylinder_04.sample_time;
+  s->arg[828] = &p->cylinder_04.derivative_filter;
+  s->arg[829] = &p->cylinder_04.pressure_margin;
+  s->arg[830] = &p->cylinder_04.stroke_margin;
+  s->arg[831] = s->buffers.link_04.joint_rotation;
+  s->arg[832] = s->buffers.cylinder_04.mount_phi0_trig;
+  s->res[301] = &s->buffers.cylinder_04.u;
+  s->res[302] = &s->buffers.cylinder_04.f_pr;
+  s->res[303] = &s->buffers.cylinder_04.f_p;
+  s->res[304] = &s->buffers.cylinder_04.x;
+  s->res[305] = &s->buffers.cylinder_04.dx_r;
+  s->res[306] = s->buffers.cylinder_04.flags;
+  s->res[307] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[308] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[309] = s->buffers.cylinder_04.s_friction;
+  s->res[310] = s->buffers.cylinder_04.s_cylinder;
+  s->res[311] = s->buffers.cylinder_04.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[801] = &s->glue.sensors.q_joint_05;
-  s->arg[802] = &s->glue.sensors.dq_joint_05;
-  s->arg[803] = &s->buffers.references.dq_r_joint_05;
-  s->arg[804] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[805] = &s->buffers.link_05.tau_r;
-  s->arg[806] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[807] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[808] = &s->glue.sensors.p_s;
-  s->arg[809] = &s->glue.sensors.p_t;
-  s->arg[810] = &s->primed;
-  s->arg[811] = &s->cylinder_05.f_pr_previous;
-  s->arg[812] = &s->cylinder_05.df_pr_previous;
-  s->arg[813] = &p->cylinder_05.mount_a;
-  s->arg[814] = &p->cylinder_05.mount_b;
-  s->arg[815] = &p->cylinder_05.mount_phi0;
-  s->arg[816] = &p->cylinder_05.closed_length;
-  s->arg[817] = &p->cylinder_05.jacobian_sign;
-  s->arg[818] = &p->cylinder_05.jacobian_min;
-  s->arg[819] = &p->cylinder_05.area_a;
-  s->arg[820] = &p->cylinder_05.area_b;
-  s->arg[821] = &p->cylinder_05.stroke;
-  s->arg[822] = &p->cylinder_05.dead_volume_a;
-  s->arg[823] = &p->cylinder_05.dead_volume_b;
-  s->arg[824] = p->cylinder_05.valve_coefficients;
-  s->arg[825] = &p->cylinder_05.force_gain;
-  s->arg[826] = &p->cylinder_05.velocity_gain;
-  s->arg[827] = &p->cylinder_05.friction_smoothing;
-  s->arg[828] = s->cylinder_05.friction_hat;
-  s->arg[829] = &p->cylinder_05.friction_adapt;
-  s->arg[830] = p->cylinder_05.friction_rate_dt;
-  s->arg[831] = p->cylinder_05.friction_lower;
-  s->arg[832] = p->cylinder_05.friction_upper;
-  s->arg[834] = &p->cylinder_05.cylinder_adapt;
-  s->arg[835] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[836] = p->cylinder_05.cylinder_lower;
-  s->arg[837] = p->cylinder_05.cylinder_upper;
-  s->arg[838] = &p->cylinder_05.sample_time;
-  s->arg[839] = &p->cylinder_05.derivative_filter;
-  s->arg[840] = &p->cylinder_05.pressure_margin;
-  s->arg[841] = &p->cylinder_05.stroke_margin;
-  s->arg[842] = s->buffers.link_05.joint_rotation;
-  s->arg[843] = s->buffers.cylinder_05.mount_phi0_trig;
-  s->res[304] = &s->buffers.cylinder_05.u;
-  s->res[305] = &s->buffers.cylinder_05.f_pr;
-  s->res[306] = &s->buffers.cylinder_05.f_p;
-  s->res[307] = &s->buffers.cylinder_05.x;
-  s->res[308] = &s->buffers.cylinder_05.dx_r;
-  s->res[309] = s->buffers.cylinder_05.flags;
-  s->res[310] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[311] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[312] = s->buffers.cylinder_05.s_friction;
-  s->res[313] = s->buffers.cylinder_05.s_cylinder;
-  s->res[314] = s->buffers.cylinder_05.friction_next;
+  s->arg[833] = &s->glue.sensors.q_joint_05;
+  s->arg[834] = &s->glue.sensors.dq_joint_05;
+  s->arg[835] = &s->buffers.references.dq_r_joint_05;
+  s->arg[836] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[837] = &s->buffers.link_05.tau_r;
+  s->arg[838] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[839] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[840] = &s->glue.sensors.p_s;
+  s->arg[841] = &s->glue.sensors.p_t;
+  s->arg[842] = &s->primed;
+  s->arg[843] = &s->cylinder_05.f_pr_previous;
+  s->arg[844] = &s->cylinder_05.df_pr_previous;
+  s->arg[845] = &p->cylinder_05.mount_a;
+  s->arg[846] = &p->cylinder_05.mount_b;
+  s->arg[847] = &p->cylinder_05.mount_phi0;
+  s->arg[848] = &p->cylinder_05.closed_length;
+  s->arg[849] = &p->cylinder_05.jacobian_sign;
+  s->arg[850] = &p->cylinder_05.jacobian_min;
+  s->arg[851] = &p->cylinder_05.area_a;
+  s->arg[852] = &p->cylinder_05.area_b;
+  s->arg[853] = &p->cylinder_05.stroke;
+  s->arg[854] = &p->cylinder_05.dead_volume_a;
+  s->arg[855] = &p->cylinder_05.dead_volume_b;
+  s->arg[856] = &p->cylinder_05.force_gain;
+  s->arg[857] = &p->cylinder_05.velocity_gain;
+  s->arg[858] = &p->cylinder_05.friction_smoothing;
+  s->arg[859] = s->cylinder_05.friction_hat;
+  s->arg[860] = &p->cylinder_05.friction_adapt;
+  s->arg[861] = p->cylinder_05.friction_rate_dt;
+  s->arg[862] = p->cylinder_05.friction_lower;
+  s->arg[863] = p->cylinder_05.friction_upper;
+  s->arg[865] = &p->cylinder_05.cylinder_adapt;
+  s->arg[866] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[867] = p->cylinder_05.cylinder_lower;
+  s->arg[868] = p->cylinder_05.cylinder_upper;
+  s->arg[870] = &p->cylinder_05.valve_coefficients_adapt;
+  s->arg[871] = p->cylinder_05.valve_coefficients_rate_dt;
+  s->arg[872] = p->cylinder_05.valve_coefficients_lower;
+  s->arg[873] = p->cylinder_05.valve_coefficients_upper;
+  s->arg[874] = &p->cylinder_05.sample_time;
+  s->arg[875] = &p->cylinder_05.derivative_filter;
+  s->arg[876] = &p->cylinder_05.pressure_margin;
+  s->arg[877] = &p->cylinder_05.stroke_margin;
+  s->arg[878] = s->buffers.link_05.joint_rotation;
+  s->arg[879] = s->buffers.cylinder_05.mount_phi0_trig;
+  s->res[312] = &s->buffers.cylinder_05.u;
+  s->res[313] = &s->buffers.cylinder_05.f_pr;
+  s->res[314] = &s->buffers.cylinder_05.f_p;
+  s->res[315] = &s->buffers.cylinder_05.x;
+  s->res[316] = &s->buffers.cylinder_05.dx_r;
+  s->res[317] = s->buffers.cylinder_05.flags;
+  s->res[318] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[319] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[320] = s->buffers.cylinder_05.s_friction;
+  s->res[321] = s->buffers.cylinder_05.s_cylinder;
+  s->res[322] = s->buffers.cylinder_05.s_valve_coefficients;
+  s->res[323] = s->buffers.cylinder_05.friction_next;
   /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[844] = &s->glue.sensors.q_joint_05;
-  s->arg[845] = &s->glue.sensors.dq_joint_05;
-  s->arg[846] = &s->buffers.references.dq_r_joint_05;
-  s->arg[847] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[848] = &s->buffers.link_05.tau_r;
-  s->arg[849] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[850] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[851] = &s->glue.sensors.p_s;
-  s->arg[852] = &s->glue.sensors.p_t;
-  s->arg[853] = &s->primed;
-  s->arg[854] = &s->cylinder_05.f_pr_previous;
-  s->arg[855] = &s->cylinder_05.df_pr_previous;
-  s->arg[856] = &p->cylinder_05.mount_a;
-  s->arg[857] = &p->cylinder_05.mount_b;
-  s->arg[858] = &p->cylinder_05.mount_phi0;
-  s->arg[859] = &p->cylinder_05.closed_length;
-  s->arg[860] = &p->cylinder_05.jacobian_sign;
-  s->arg[861] = &p->cylinder_05.jacobian_min;
-  s->arg[862] = &p->cylinder_05.area_a;
-  s->arg[863] = &p->cylinder_05.area_b;
-  s->arg[864] = &p->cylinder_05.stroke;
-  s->arg[865] = &p->cylinder_05.dead_volume_a;
-  s->arg[866] = &p->cylinder_05.dead_volume_b;
-  s->arg[867] = p->cylinder_05.valve_coefficients;
-  s->arg[868] = &p->cylinder_05.force_gain;
-  s->arg[869] = &p->cylinder_05.velocity_gain;
-  s->arg[870] = &p->cylinder_05.friction_smoothing;
-  s->arg[871] = p->cylinder_05.friction;
-  s->arg[872] = &p->cylinder_05.friction_adapt;
-  s->arg[873] = p->cylinder_05.friction_rate_dt;
-  s->arg[874] = p->cylinder_05.friction_lower;
-  s->arg[875] = p->cylinder_05.friction_upper;
-  s->arg[877] = &p->cylinder_05.cylinder_adapt;
-  s->arg[878] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[879] = p->cylinder_05.cylinder_lower;
-  s->arg[880] = p->cylinder_05.cylinder_upper;
-  s->arg[881] = &p->cylinder_05.sample_time;
-  s->arg[882] = &p->cylinder_05.derivative_filter;
-  s->arg[883] = &p->cylinder_05.pressure_margin;
-  s->arg[884] = &p->cylinder_05.stroke_margin;
-  s->arg[885] = s->buffers.link_05.joint_rotation;
-  s->arg[886] = s->buffers.cylinder_05.mount_phi0_trig;
-  s->res[315] = &s->buffers.cylinder_05.u;
-  s->res[316] = &s->buffers.cylinder_05.f_pr;
-  s->res[317] = &s->buffers.cylinder_05.f_p;
-  s->res[318] = &s->buffers.cylinder_05.x;
-  s->res[319] = &s->buffers.cylinder_05.dx_r;
-  s->res[320] = s->buffers.cylinder_05.flags;
-  s->res[321] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[322] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[323] = s->buffers.cylinder_05.s_friction;
-  s->res[324] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[880] = &s->glue.sensors.q_joint_05;
+  s->arg[881] = &s->glue.sensors.dq_joint_05;
+  s->arg[882] = &s->buffers.references.dq_r_joint_05;
+  s->arg[883] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[884] = &s->buffers.link_05.tau_r;
+  s->arg[885] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[886] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[887] = &s->glue.sensors.p_s;
+  s->arg[888] = &s->glue.sensors.p_t;
+  s->arg[889] = &s->primed;
+  s->arg[890] = &s->cylinder_05.f_pr_previous;
+  s->arg[891] = &s->cylinder_05.df_pr_previous;
+  s->arg[892] = &p->cylinder_05.mount_a;
+  s->arg[893] = &p->cylinder_05.mount_b;
+  s->arg[894] = &p->cylinder_05.mount_phi0;
+  s->arg[895] = &p->cylinder_05.closed_length;
+  s->arg[896] = &p->cylinder_05.jacobian_sign;
+  s->arg[897] = &p->cylinder_05.jacobian_min;
+  s->arg[898] = &p->cylinder_05.area_a;
+  s->arg[899] = &p->cylinder_05.area_b;
+  s->arg[900] = &p->cylinder_05.stroke;
+  s->arg[901] = &p->cylinder_05.dead_volume_a;
+  s->arg[902] = &p->cylinder_05.dead_volume_b;
+  s->arg[903] = &p->cylinder_05.force_gain;
+  s->arg[904] = &p->cylinder_05.velocity_gain;
+  s->arg[905] = &p->cylinder_05.friction_smoothing;
+  s->arg[906] = p->cylinder_05.friction;
+  s->arg[907] = &p->cylinder_05.friction_adapt;
+  s->arg[908] = p->cylinder_05.friction_rate_dt;
+  s->arg[909] = p->cylinder_05.friction_lower;
+  s->arg[910] = p->cylinder_05.friction_upper;
+  s->arg[912] = &p->cylinder_05.cylinder_adapt;
+  s->arg[913] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[914] = p->cylinder_05.cylinder_lower;
+  s->arg[915] = p->cylinder_05.cylinder_upper;
+  s->arg[917] = &p->cylinder_05.valve_coefficients_adapt;
+  s->arg[918] = p->cylinder_05.valve_coefficients_rate_dt;
+  s->arg[919] = p->cylinder_05.valve_coefficients_lower;
+  s->arg[920] = p->cylinder_05.valve_coefficients_upper;
+  s->arg[921] = &p->cylinder_05.sample_time;
+  s->arg[922] = &p->cylinder_05.derivative_filter;
+  s->arg[923] = &p->cylinder_05.pressure_margin;
+  s->arg[924] = &p->cylinder_05.stroke_margin;
+  s->arg[925] = s->buffers.link_05.joint_rotation;
+  s->arg[926] = s->buffers.cylinder_05.mount_phi0_trig;
+  s->res[324] = &s->buffers.cylinder_05.u;
+  s->res[325] = &s->buffers.cylinder_05.f_pr;
+  s->res[326] = &s->buffers.cylinder_05.f_p;
+  s->res[327] = &s->buffers.cylinder_05.x;
+  s->res[328] = &s->buffers.cylinder_05.dx_r;
+  s->res[329] = s->buffers.cylinder_05.flags;
+  s->res[330] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[331] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[332] = s->buffers.cylinder_05.s_friction;
+  s->res[333] = s->buffers.cylinder_05.s_cylinder;
+  s->res[334] = s->buffers.cylinder_05.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[887] = &s->glue.sensors.q_joint_06;
-  s->arg[888] = &s->glue.sensors.dq_joint_06;
-  s->arg[889] = &s->buffers.references.dq_r_joint_06;
-  s->arg[890] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[891] = &s->buffers.link_06.tau_r;
-  s->arg[892] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[893] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[894] = &s->glue.sensors.p_s;
-  s->arg[895] = &s->glue.sensors.p_t;
-  s->arg[896] = &s->primed;
-  s->arg[897] = &s->cylinder_06.f_pr_previous;
-  s->arg[898] = &s->cylinder_06.df_pr_previous;
-  s->arg[899] = &p->cylinder_06.mount_a;
-  s->arg[900] = &p->cylinder_06.mount_b;
-  s->arg[901] = &p->cylinder_06.mount_phi0;
-  s->arg[902] = &p->cylinder_06.closed_length;
-  s->arg[903] = &p->cylinder_06.jacobian_sign;
-  s->arg[904] = &p->cylinder_06.jacobian_min;
-  s->arg[905] = &p->cylinder_06.area_a;
-  s->arg[906] = &p->cylinder_06.area_b;
-  s->arg[907] = &p->cylinder_06.stroke;
-  s->arg[908] = &p->cylinder_06.dead_volume_a;
-  s->arg[909] = &p->cylinder_06.dead_volume_b;
-  s->arg[910] = p->cylinder_06.valve_coefficients;
-  s->arg[911] = &p->cylinder_06.force_gain;
-  s->arg[912] = &p->cylinder_06.velocity_gain;
-  s->arg[913] = &p->cylinder_06.friction_smoothing;
-  s->arg[914] = s->cylinder_06.friction_hat;
-  s->arg[915] = &p->cylinder_06.friction_adapt;
-  s->arg[916] = p->cylinder_06.friction_rate_dt;
-  s->arg[917] = p->cylinder_06.friction_lower;
-  s->arg[918] = p->cylinder_06.friction_upper;
-  s->arg[920] = &p->cylinder_06.cylinder_adapt;
-  s->arg[921] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[922] = p->cylinder_06.cylinder_lower;
-  s->arg[923] = p->cylinder_06.cylinder_upper;
-  s->arg[924] = &p->cylinder_06.sample_time;
-  s->arg[925] = &p->cylinder_06.derivative_filter;
-  s->arg[926] = &p->cylinder_06.pressure_margin;
-  s->arg[927] = &p->cylinder_06.stroke_margin;
-  s->arg[928] = s->buffers.link_06.joint_rotation;
-  s->arg[929] = s->buffers.cylinder_06.mount_phi0_trig;
-  s->res[325] = &s->buffers.cylinder_06.u;
-  s->res[326] = &s->buffers.cylinder_06.f_pr;
-  s->res[327] = &s->buffers.cylinder_06.f_p;
-  s->res[328] = &s->buffers.cylinder_06.x;
-  s->res[329] = &s->buffers.cylinder_06.dx_r;
-  s->res[330] = s->buffers.cylinder_06.flags;
-  s->res[331] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[332] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[333] = s->buffers.cylinder_06.s_friction;
-  s->res[334] = s->buffers.cylinder_06.s_cylinder;
-  s->res[335] = s->buffers.cylinder_06.friction_next;
+  s->arg[927] = &s->glue.sensors.q_joint_06;
+  s->arg[928] = &s->glue.sensors.dq_joint_06;
+  s->arg[929] = &s->buffers.references.dq_r_joint_06;
+  s->arg[930] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[931] = &s->buffers.link_06.tau_r;
+  s->arg[932] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[933] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[934] = &s->glue.sensors.p_s;
+  s->arg[935] = &s->glue.sensors.p_t;
+  s->arg[936] = &s->primed;
+  s->arg[937] = &s->cylinder_06.f_pr_previous;
+  s->arg[938] = &s->cylinder_06.df_pr_previous;
+  s->arg[939] = &p->cylinder_06.mount_a;
+  s->arg[940] = &p->cylinder_06.mount_b;
+  s->arg[941] = &p->cylinder_06.mount_phi0;
+  s->arg[942] = &p->cylinder_06.closed_length;
+  s->arg[943] = &p->cylinder_06.jacobian_sign;
+  s->arg[944] = &p->cylinder_06.jacobian_min;
+  s->arg[945] = &p->cylinder_06.area_a;
+  s->arg[946] = &p->cylinder_06.area_b;
+  s->arg[947] = &p->cylinder_06.stroke;
+  s->arg[948] = &p->cylinder_06.dead_volume_a;
+  s->arg[949] = &p->cylinder_06.dead_volume_b;
+  s->arg[950] = &p->cylinder_06.force_gain;
+  s->arg[951] = &p->cylinder_06.velocity_gain;
+  s->arg[952] = &p->cylinder_06.friction_smoothing;
+  s->arg[953] = s->cylinder_06.friction_hat;
+  s->arg[954] = &p->cylinder_06.friction_adapt;
+  s->arg[955] = p->cylinder_06.friction_rate_dt;
+  s->arg[956] = p->cylinder_06.friction_lower;
+  s->arg[957] = p->cylinder_06.friction_upper;
+  s->arg[959] = &p->cylinder_06.cylinder_adapt;
+  s->arg[960] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[961] = p->cylinder_06.cylinder_lower;
+  s->arg[962] = p->cylinder_06.cylinder_upper;
+  s->arg[964] = &p->cylinder_06.valve_coefficients_adapt;
+  s->arg[965] = p->cylinder_06.valve_coefficients_rate_dt;
+  s->arg[966] = p->cylinder_06.valve_coefficients_lower;
+  s->arg[967] = p->cylinder_06.valve_coefficients_upper;
+  s->arg[968] = &p->cylinder_06.sample_time;
+  s->arg[969] = &p->cylinder_06.derivative_filter;
+  s->arg[970] = &p->cylinder_06.pressure_margin;
+  s->arg[971] = &p->cylinder_06.stroke_margin;
+  s->arg[972] = s->buffers.link_06.joint_rotation;
+  s->arg[973] = s->buffers.cylinder_06.mount_phi0_trig;
+  s->res[335] = &s->buffers.cylinder_06.u;
+  s->res[336] = &s->buffers.cylinder_06.f_pr;
+  s->res[337] = &s->buffers.cylinder_06.f_p;
+  s->res[338] = &s->buffers.cylinder_06.x;
+  s->res[339] = &s->buffers.cylinder_06.dx_r;
+  s->res[340] = s->buffers.cylinder_06.flags;
+  s->res[341] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[342] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[343] = s->buffers.cylinder_06.s_friction;
+  s->res[344] = s->buffers.cylinder_06.s_cylinder;
+  s->res[345] = s->buffers.cylinder_06.s_valve_coefficients;
+  s->res[346] = s->buffers.cylinder_06.friction_next;
   /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[930] = &s->glue.sensors.q_joint_06;
-  s->arg[931] = &s->glue.sensors.dq_joint_06;
-  s->arg[932] = &s->buffers.references.dq_r_joint_06;
-  s->arg[933] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[934] = &s->buffers.link_06.tau_r;
-  s->arg[935] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[936] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[937] = &s->glue.sensors.p_s;
-  s->arg[938] = &s->glue.sensors.p_t;
-  s->arg[939] = &s->primed;
-  s->arg[940] = &s->cylinder_06.f_pr_previous;
-  s->arg[941] = &s->cylinder_06.df_pr_previous;
-  s->arg[942] = &p->cylinder_06.mount_a;
-  s->arg[943] = &p->cylinder_06.mount_b;
-  s->arg[944] = &p->cylinder_06.mount_phi0;
-  s->arg[945] = &p->cylinder_06.closed_length;
-  s->arg[946] = &p->cylinder_06.jacobian_sign;
-  s->arg[947] = &p->cylinder_06.jacobian_min;
-  s->arg[948] = &p->cylinder_06.area_a;
-  s->arg[949] = &p->cylinder_06.area_b;
-  s->arg[950] = &p->cylinder_06.stroke;
-  s->arg[951] = &p->cylinder_06.dead_volume_a;
-  s->arg[952] = &p->cylinder_06.dead_volume_b;
-  s->arg[953] = p->cylinder_06.valve_coefficients;
-  s->arg[954] = &p->cylinder_06.force_gain;
-  s->arg[955] = &p->cylinder_06.velocity_gain;
-  s->arg[956] = &p->cylinder_06.friction_smoothing;
-  s->arg[957] = p->cylinder_06.friction;
-  s->arg[958] = &p->cylinder_06.friction_adapt;
-  s->arg[959] = p->cylinder_06.friction_rate_dt;
-  s->arg[960] = p->cylinder_06.friction_lower;
-  s->arg[961] = p->cylinder_06.friction_upper;
-  s->arg[963] = &p->cylinder_06.cylinder_adapt;
-  s->arg[964] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[965] = p->cylinder_06.cylinder_lower;
-  s->arg[966] = p->cylinder_06.cylinder_upper;
-  s->arg[967] = &p->cylinder_06.sample_time;
-  s->arg[968] = &p->cylinder_06.derivative_filter;
-  s->arg[969] = &p->cylinder_06.pressure_margin;
-  s->arg[970] = &p->cylinder_06.stroke_margin;
-  s->arg[971] = s->buffers.link_06.joint_rotation;
-  s->arg[972] = s->buffers.cylinder_06.mount_phi0_trig;
-  s->res[336] = &s->buffers.cylinder_06.u;
-  s->res[337] = &s->buffers.cylinder_06.f_pr;
-  s->res[338] = &s->buffers.cylinder_06.f_p;
-  s->res[339] = &s->buffers.cylinder_06.x;
-  s->res[340] = &s->buffers.cylinder_06.dx_r;
-  s->res[341] = s->buffers.cylinder_06.flags;
-  s->res[342] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[343] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[344] = s->buffers.cylinder_06.s_friction;
-  s->res[345] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[974] = &s->glue.sensors.q_joint_06;
+  s->arg[975] = &s->glue.sensors.dq_joint_06;
+  s->arg[976] = &s->buffers.references.dq_r_joint_06;
+  s->arg[977] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[978] = &s->buffers.link_06.tau_r;
+  s->arg[979] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[980] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[981] = &s->glue.sensors.p_s;
+  s->arg[982] = &s->glue.sensors.p_t;
+  s->arg[983] = &s->primed;
+  s->arg[984] = &s->cylinder_06.f_pr_previous;
+  s->arg[985] = &s->cylinder_06.df_pr_previous;
+  s->arg[986] = &p->cylinder_06.mount_a;
+  s->arg[987] = &p->cylinder_06.mount_b;
+  s->arg[988] = &p->cylinder_06.mount_phi0;
+  s->arg[989] = &p->cylinder_06.closed_length;
+  s->arg[990] = &p->cylinder_06.jacobian_sign;
+  s->arg[991] = &p->cylinder_06.jacobian_min;
+  s->arg[992] = &p->cylinder_06.area_a;
+  s->arg[993] = &p->cylinder_06.area_b;
+  s->arg[994] = &p->cylinder_06.stroke;
+  s->arg[995] = &p->cylinder_06.dead_volume_a;
+  s->arg[996] = &p->cylinder_06.dead_volume_b;
+  s->arg[997] = &p->cylinder_06.force_gain;
+  s->arg[998] = &p->cylinder_06.velocity_gain;
+  s->arg[999] = &p->cylinder_06.friction_smoothing;
+  s->arg[1000] = p->cylinder_06.friction;
+  s->arg[1001] = &p->cylinder_06.friction_adapt;
+  s->arg[1002] = p->cylinder_06.friction_rate_dt;
+  s->arg[1003] = p->cylinder_06.friction_lower;
+  s->arg[1004] = p->cylinder_06.friction_upper;
+  s->arg[1006] = &p->cylinder_06.cylinder_adapt;
+  s->arg[1007] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[1008] = p->cylinder_06.cylinder_lower;
+  s->arg[1009] = p->cylinder_06.cylinder_upper;
+  s->arg[1011] = &p->cylinder_06.valve_coefficients_adapt;
+  s->arg[1012] = p->cylinder_06.valve_coefficients_rate_dt;
+  s->arg[1013] = p->cylinder_06.valve_coefficients_lower;
+  s->arg[1014] = p->cylinder_06.valve_coefficients_upper;
+  s->arg[1015] = &p->cylinder_06.sample_time;
+  s->arg[1016] = &p->cylinder_06.derivative_filter;
+  s->arg[1017] = &p->cylinder_06.pressure_margin;
+  s->arg[1018] = &p->cylinder_06.stroke_margin;
+  s->arg[1019] = s->buffers.link_06.joint_rotation;
+  s->arg[1020] = s->buffers.cylinder_06.mount_phi0_trig;
+  s->res[347] = &s->buffers.cylinder_06.u;
+  s->res[348] = &s->buffers.cylinder_06.f_pr;
+  s->res[349] = &s->buffers.cylinder_06.f_p;
+  s->res[350] = &s->buffers.cylinder_06.x;
+  s->res[351] = &s->buffers.cylinder_06.dx_r;
+  s->res[352] = s->buffers.cylinder_06.flags;
+  s->res[353] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[354] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[355] = s->buffers.cylinder_06.s_friction;
+  s->res[356] = s->buffers.cylinder_06.s_cylinder;
+  s->res[357] = s->buffers.cylinder_06.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_07_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[973] = &s->glue.sensors.q_joint_07;
-  s->arg[974] = &s->glue.sensors.dq_joint_07;
-  s->arg[975] = &s->buffers.references.dq_r_joint_07;
-  s->arg[976] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[977] = &s->buffers.link_07.tau_r;
-  s->arg[978] = &s->glue.sensors.p_a_cylinder_07;
-  s->arg[979] = &s->glue.sensors.p_b_cylinder_07;
-  s->arg[980] = &s->glue.sensors.p_s;
-  s->arg[981] = &s->glue.sensors.p_t;
-  s->arg[982] = &s->primed;
-  s->arg[983] = &s->cylinder_07.f_pr_previous;
-  s->arg[984] = &s->cylinder_07.df_pr_previous;
-  s->arg[985] = &p->cylinder_07.mount_a;
-  s->arg[986] = &p->cylinder_07.mount_b;
-  s->arg[987] = &p->cylinder_07.mount_phi0;
-  s->arg[988] = &p->cylinder_07.closed_length;
-  s->arg[989] = &p->cylinder_07.jacobian_sign;
-  s->arg[990] = &p->cylinder_07.jacobian_min;
-  s->arg[991] = &p->cylinder_07.area_a;
-  s->arg[992] = &p->cylinder_07.area_b;
-  s->arg[993] = &p->cylinder_07.stroke;
-  s->arg[994] = &p->cylinder_07.dead_volume_a;
-  s->arg[995] = &p->cylinder_07.dead_volume_b;
-  s->arg[996] = p->cylinder_07.valve_coefficients;
-  s->arg[997] = &p->cylinder_07.force_gain;
-  s->arg[998] = &p->cylinder_07.velocity_gain;
-  s->arg[999] = &p->cylinder_07.friction_smoothing;
-  s->arg[1000] = s->cylinder_07.friction_hat;
-  s->arg[1001] = &p->cylinder_07.friction_adapt;
-  s->arg[1002] = p->cylinder_07.friction_rate_dt;
-  s->arg[1003] = p->cylinder_07.friction_lower;
-  s->arg[1004] = p->cylinder_07.friction_upper;
-  s->arg[1006] = &p->cylinder_07.cylinder_adapt;
-  s->arg[1007] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[1008] = p->cylinder_07.cylinder_lower;
-  s->arg[1009] = p->cylinder_07.cylinder_upper;
-  s->arg[1010] = &p->cylinder_07.sample_time;
-  s->arg[1011] = &p->cylinder_07.derivative_filter;
-  s->arg[1012] = &p->cylinder_07.pressure_margin;
-  s->arg[1013] = &p->cylinder_07.stroke_margin;
-  s->arg[1014] = s->buffers.link_07.joint_rotation;
-  s->arg[1015] = s->buffers.cylinder_07.mount_phi0_trig;
-  s->res[346] = &s->buffers.cylinder_07.u;
-  s->res[347] = &s->buffers.cylinder_07.f_pr;
-  s->res[348] = &s->buffers.cylinder_07.f_p;
-  s->res[349] = &s->buffers.cylinder_07.x;
-  s->res[350] = &s->buffers.cylinder_07.dx_r;
-  s->res[351] = s->buffers.cylinder_07.flags;
-  s->res[352] = &s->buffers.cylinder_07.f_pr_next;
-  s->res[353] = &s->buffers.cylinder_07.df_pr_next;
-  s->res[354] = s->buffers.cylinder_07.s_friction;
-  s->res[355] = s->buffers.cylinder_07.s_cylinder;
-  s->res[356] = s->buffers.cylinder_07.friction_next;
+  s->arg[1021] = &s->glue.sensors.q_joint_07;
+  s->arg[1022] = &s->glue.sensors.dq_joint_07;
+  s->arg[1023] = &s->buffers.references.dq_r_joint_07;
+  s->arg[1024] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[1025] = &s->buffers.link_07.tau_r;
+  s->arg[1026] = &s->glue.sensors.p_a_cylinder_07;
+  s->arg[1027] = &s->glue.sensors.p_b_cylinder_07;
+  s->arg[1028] = &s->glue.sensors.p_s;
+  s->arg[1029] = &s->glue.sensors.p_t;
+  s->arg[1030] = &s->primed;
+  s->arg[1031] = &s->cylinder_07.f_pr_previous;
+  s->arg[1032] = &s->cylinder_07.df_pr_previous;
+  s->arg[1033] = &p->cylinder_07.mount_a;
+  s->arg[1034] = &p->cylinder_07.mount_b;
+  s->arg[1035] = &p->cylinder_07.mount_phi0;
+  s->arg[1036] = &p->cylinder_07.closed_length;
+  s->arg[1037] = &p->cylinder_07.jacobian_sign;
+  s->arg[1038] = &p->cylinder_07.jacobian_min;
+  s->arg[1039] = &p->cylinder_07.area_a;
+  s->arg[1040] = &p->cylinder_07.area_b;
+  s->arg[1041] = &p->cylinder_07.stroke;
+  s->arg[1042] = &p->cylinder_07.dead_volume_a;
+  s->arg[1043] = &p->cylinder_07.dead_volume_b;
+  s->arg[1044] = &p->cylinder_07.force_gain;
+  s->arg[1045] = &p->cylinder_07.velocity_gain;
+  s->arg[1046] = &p->cylinder_07.friction_smoothing;
+  s->arg[1047] = s->cylinder_07.friction_hat;
+  s->arg[1048] = &p->cylinder_07.friction_adapt;
+  s->arg[1049] = p->cylinder_07.friction_rate_dt;
+  s->arg[1050] = p->cylinder_07.friction_lower;
+  s->arg[1051] = p->cylinder_07.friction_upper;
+  s->arg[1053] = &p->cylinder_07.cylinder_adapt;
+  s->arg[1054] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[1055] = p->cylinder_07.cylinder_lower;
+  s->arg[1056] = p->cylinder_07.cylinder_upper;
+  s->arg[1058] = &p->cylinder_07.valve_coefficients_adapt;
+  s->arg[1059] = p->cylinder_07.valve_coefficients_rate_dt;
+  s->arg[1060] = p->cylinder_07.valve_coefficients_lower;
+  s->arg[1061] = p->cylinder_07.valve_coefficients_upper;
+  s->arg[1062] = &p->cylinder_07.sample_time;
+  s->arg[1063] = &p->cylinder_07.derivative_filter;
+  s->arg[1064] = &p->cylinder_07.pressure_margin;
+  s->arg[1065] = &p->cylinder_07.stroke_margin;
+  s->arg[1066] = s->buffers.link_07.joint_rotation;
+  s->arg[1067] = s->buffers.cylinder_07.mount_phi0_trig;
+  s->res[358] = &s->buffers.cylinder_07.u;
+  s->res[359] = &s->buffers.cylinder_07.f_pr;
+  s->res[360] = &s->buffers.cylinder_07.f_p;
+  s->res[361] = &s->buffers.cylinder_07.x;
+  s->res[362] = &s->buffers.cylinder_07.dx_r;
+  s->res[363] = s->buffers.cylinder_07.flags;
+  s->res[364] = &s->buffers.cylinder_07.f_pr_next;
+  s->res[365] = &s->buffers.cylinder_07.df_pr_next;
+  s->res[366] = s->buffers.cylinder_07.s_friction;
+  s->res[367] = s->buffers.cylinder_07.s_cylinder;
+  s->res[368] = s->buffers.cylinder_07.s_valve_coefficients;
+  s->res[369] = s->buffers.cylinder_07.friction_next;
   /* control kernel of cylinder_07_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1016] = &s->glue.sensors.q_joint_07;
-  s->arg[1017] = &s->glue.sensors.dq_joint_07;
-  s->arg[1018] = &s->buffers.references.dq_r_joint_07;
-  s->arg[1019] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[1020] = &s->buffers.link_07.tau_r;
-  s->arg[1021] = &s->glue.sensors.p_a_cylinder_07;
-  s->arg[1022] = &s->glue.sensors.p_b_cylinder_07;
-  s->arg[1023] = &s->glue.sensors.p_s;
-  s->arg[1024] = &s->glue.sensors.p_t;
-  s->arg[1025] = &s->primed;
-  s->arg[1026] = &s->cylinder_07.f_pr_previous;
-  s->arg[1027] = &s->cylinder_07.df_pr_previous;
-  s->arg[1028] = &p->cylinder_07.mount_a;
-  s->arg[1029] = &p->cylinder_07.mount_b;
-  s->arg[1030] = &p->cylinder_07.mount_phi0;
-  s->arg[1031] = &p->cylinder_07.closed_length;
-  s->arg[1032] = &p->cylinder_07.jacobian_sign;
-  s->arg[1033] = &p->cylinder_07.jacobian_min;
-  s->arg[1034] = &p->cylinder_07.area_a;
-  s->arg[1035] = &p->cylinder_07.area_b;
-  s->arg[1036] = &p->cylinder_07.stroke;
-  s->arg[1037] = &p->cylinder_07.dead_volume_a;
-  s->arg[1038] = &p->cylinder_07.dead_volume_b;
-  s->arg[1039] = p->cylinder_07.valve_coefficients;
-  s->arg[1040] = &p->cylinder_07.force_gain;
-  s->arg[1041] = &p->cylinder_07.velocity_gain;
-  s->arg[1042] = &p->cylinder_07.friction_smoothing;
-  s->arg[1043] = p->cylinder_07.friction;
-  s->arg[1044] = &p->cylinder_07.friction_adapt;
-  s->arg[1045] = p->cylinder_07.friction_rate_dt;
-  s->arg[1046] = p->cylinder_07.friction_lower;
-  s->arg[1047] = p->cylinder_07.friction_upper;
-  s->arg[1049] = &p->cylinder_07.cylinder_adapt;
-  s->arg[1050] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[1051] = p->cylinder_07.cylinder_lower;
-  s->arg[1052] = p->cylinder_07.cylinder_upper;
-  s->arg[1053] = &p->cylinder_07.sample_time;
-  s->arg[1054] = &p->cylinder_07.derivative_filter;
-  s->arg[1055] = &p->cylinder_07.pressure_margin;
-  s->arg[1056] = &p->cylinder_07.stroke_margin;
-  s->arg[1057] = s->buffers.link_07.joint_rotation;
-  s->arg[1058] = s->buffers.cylinder_07.mount_phi0_trig;
-  s->res[357] = &s->buffers.cylinder_07.u;
-  s->res[358] = &s->buffers.cylinder_07.f_pr;
-  s->res[359] = &s->buffers.cylinder_07.f_p;
-  s->res[360] = &s->buffers.cylinder_07.x;
-  s->res[361] = &s->buffers.cylinder_07.dx_r;
-  s->res[362] = s->buffers.cylinder_07.flags;
-  s->res[363] = &s->buffers.cylinder_07.f_pr_next;
-  s->res[364] = &s->buffers.cylinder_07.df_pr_next;
-  s->res[365] = s->buffers.cylinder_07.s_friction;
-  s->res[366] = s->buffers.cylinder_07.s_cylinder;
+  s->arg[1068] = &s->glue.sensors.q_joint_07;
+  s->arg[1069] = &s->glue.sensors.dq_joint_07;
+  s->arg[1070] = &s->buffers.references.dq_r_joint_07;
+  s->arg[1071] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[1072] = &s->buffers.link_07.tau_r;
+  s->arg[1073] = &s->glue.sensors.p_a_cylinder_07;
+  s->arg[1074] = &s->glue.sensors.p_b_cylinder_07;
+  s->arg[1075] = &s->glue.sensors.p_s;
+  s->arg[1076] = &s->glue.sensors.p_t;
+  s->arg[1077] = &s->primed;
+  s->arg[1078] = &s->cylinder_07.f_pr_previous;
+  s->arg[1079] = &s->cylinder_07.df_pr_previous;
+  s->arg[1080] = &p->cylinder_07.mount_a;
+  s->arg[1081] = &p->cylinder_07.mount_b;
+  s->arg[1082] = &p->cylinder_07.mount_phi0;
+  s->arg[1083] = &p->cylinder_07.closed_length;
+  s->arg[1084] = &p->cylinder_07.jacobian_sign;
+  s->arg[1085] = &p->cylinder_07.jacobian_min;
+  s->arg[1086] = &p->cylinder_07.area_a;
+  s->arg[1087] = &p->cylinder_07.area_b;
+  s->arg[1088] = &p->cylinder_07.stroke;
+  s->arg[1089] = &p->cylinder_07.dead_volume_a;
+  s->arg[1090] = &p->cylinder_07.dead_volume_b;
+  s->arg[1091] = &p->cylinder_07.force_gain;
+  s->arg[1092] = &p->cylinder_07.velocity_gain;
+  s->arg[1093] = &p->cylinder_07.friction_smoothing;
+  s->arg[1094] = p->cylinder_07.friction;
+  s->arg[1095] = &p->cylinder_07.friction_adapt;
+  s->arg[1096] = p->cylinder_07.friction_rate_dt;
+  s->arg[1097] = p->cylinder_07.friction_lower;
+  s->arg[1098] = p->cylinder_07.friction_upper;
+  s->arg[1100] = &p->cylinder_07.cylinder_adapt;
+  s->arg[1101] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[1102] = p->cylinder_07.cylinder_lower;
+  s->arg[1103] = p->cylinder_07.cylinder_upper;
+  s->arg[1105] = &p->cylinder_07.valve_coefficients_adapt;
+  s->arg[1106] = p->cylinder_07.valve_coefficients_rate_dt;
+  s->arg[1107] = p->cylinder_07.valve_coefficients_lower;
+  s->arg[1108] = p->cylinder_07.valve_coefficients_upper;
+  s->arg[1109] = &p->cylinder_07.sample_time;
+  s->arg[1110] = &p->cylinder_07.derivative_filter;
+  s->arg[1111] = &p->cylinder_07.pressure_margin;
+  s->arg[1112] = &p->cylinder_07.stroke_margin;
+  s->arg[1113] = s->buffers.link_07.joint_rotation;
+  s->arg[1114] = s->buffers.cylinder_07.mount_phi0_trig;
+  s->res[370] = &s->buffers.cylinder_07.u;
+  s->res[371] = &s->buffers.cylinder_07.f_pr;
+  s->res[372] = &s->buffers.cylinder_07.f_p;
+  s->res[373] = &s->buffers.cylinder_07.x;
+  s->res[374] = &s->buffers.cylinder_07.dx_r;
+  s->res[375] = s->buffers.cylinder_07.flags;
+  s->res[376] = &s->buffers.cylinder_07.f_pr_next;
+  s->res[377] = &s->buffers.cylinder_07.df_pr_next;
+  s->res[378] = s->buffers.cylinder_07.s_friction;
+  s->res[379] = s->buffers.cylinder_07.s_cylinder;
+  s->res[380] = s->buffers.cylinder_07.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_08_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1059] = &s->glue.sensors.q_joint_08;
-  s->arg[1060] = &s->glue.sensors.dq_joint_08;
-  s->arg[1061] = &s->buffers.references.dq_r_joint_08;
-  s->arg[1062] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[1063] = &s->buffers.link_08.tau_r;
-  s->arg[1064] = &s->glue.sensors.p_a_cylinder_08;
-  s->arg[1065] = &s->glue.sensors.p_b_cylinder_08;
-  s->arg[1066] = &s->glue.sensors.p_s;
-  s->arg[1067] = &s->glue.sensors.p_t;
-  s->arg[1068] = &s->primed;
-  s->arg[1069] = &s->cylinder_08.f_pr_previous;
-  s->arg[1070] = &s->cylinder_08.df_pr_previous;
-  s->arg[1071] = &p->cylinder_08.mount_a;
-  s->arg[1072] = &p->cylinder_08.mount_b;
-  s->arg[1073] = &p->cylinder_08.mount_phi0;
-  s->arg[1074] = &p->cylinder_08.closed_length;
-  s->arg[1075] = &p->cylinder_08.jacobian_sign;
-  s->arg[1076] = &p->cylinder_08.jacobian_min;
-  s->arg[1077] = &p->cylinder_08.area_a;
-  s->arg[1078] = &p->cylinder_08.area_b;
-  s->arg[1079] = &p->cylinder_08.stroke;
-  s->arg[1080] = &p->cylinder_08.dead_volume_a;
-  s->arg[1081] = &p->cylinder_08.dead_volume_b;
-  s->arg[1082] = p->cylinder_08.valve_coefficients;
-  s->arg[1083] = &p->cylinder_08.force_gain;
-  s->arg[1084] = &p->cylinder_08.velocity_gain;
-  s->arg[1085] = &p->cylinder_08.friction_smoothing;
-  s->arg[1086] = s->cylinder_08.friction_hat;
-  s->arg[1087] = &p->cylinder_08.friction_adapt;
-  s->arg[1088] = p->cylinder_08.friction_rate_dt;
-  s->arg[1089] = p->cylinder_08.friction_lower;
-  s->arg[1090] = p->cylinder_08.friction_upper;
-  s->arg[1092] = &p->cylinder_08.cylinder_adapt;
-  s->arg[1093] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[1094] = p->cylinder_08.cylinder_lower;
-  s->arg[1095] = p->cylinder_08.cylinder_upper;
-  s->arg[1096] = &p->cylinder_08.sample_time;
-  s->arg[1097] = &p->cylinder_08.derivative_filter;
-  s->arg[1098] = &p->cylinder_08.pressure_margin;
-  s->arg[1099] = &p->cylinder_08.stroke_margin;
-  s->arg[1100] = s->buffers.link_08.joint_rotation;
-  s->arg[1101] = s->buffers.cylinder_08.mount_phi0_trig;
-  s->res[367] = &s->buffers.cylinder_08.u;
-  s->res[368] = &s->buffers.cylinder_08.f_pr;
-  s->res[369] = &s->buffers.cylinder_08.f_p;
-  s->res[370] = &s->buffers.cylinder_08.x;
-  s->res[371] = &s->buffers.cylinder_08.dx_r;
-  s->res[372] = s->buffers.cylinder_08.flags;
-  s->res[373] = &s->buffers.cylinder_08.f_pr_next;
-  s->res[374] = &s->buffers.cylinder_08.df_pr_next;
-  s->res[375] = s->buffers.cylinder_08.s_friction;
-  s->res[376] = s->buffers.cylinder_08.s_cylinder;
-  s->res[377] = s->buffers.cylinder_08.friction_next;
+  s->arg[1115] = &s->glue.sensors.q_joint_08;
+  s->arg[1116] = &s->glue.sensors.dq_joint_08;
+  s->arg[1117] = &s->buffers.references.dq_r_joint_08;
+  s->arg[1118] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[1119] = &s->buffers.link_08.tau_r;
+  s->arg[1120] = &s->glue.sensors.p_a_cylinder_08;
+  s->arg[1121] = &s->glue.sensors.p_b_cylinder_08;
+  s->arg[1122] = &s->glue.sensors.p_s;
+  s->arg[1123] = &s->glue.sensors.p_t;
+  s->arg[1124] = &s->primed;
+  s->arg[1125] = &s->cylinder_08.f_pr_previous;
+  s->arg[1126] = &s->cylinder_08.df_pr_previous;
+  s->arg[1127] = &p->cylinder_08.mount_a;
+  s->arg[1128] = &p->cylinder_08.mount_b;
+  s->arg[1129] = &p->cylinder_08.mount_phi0;
+  s->arg[1130] = &p->cylinder_08.closed_length;
+  s->arg[1131] = &p->cylinder_08.jacobian_sign;
+  s->arg[1132] = &p->cylinder_08.jacobian_min;
+  s->arg[1133] = &p->cylinder_08.area_a;
+  s->arg[1134] = &p->cylinder_08.area_b;
+  s->arg[1135] = &p->cylinder_08.stroke;
+  s->arg[1136] = &p->cylinder_08.dead_volume_a;
+  s->arg[1137] = &p->cylinder_08.dead_volume_b;
+  s->arg[1138] = &p->cylinder_08.force_gain;
+  s->arg[1139] = &p->cylinder_08.velocity_gain;
+  s->arg[1140] = &p->cylinder_08.friction_smoothing;
+  s->arg[1141] = s->cylinder_08.friction_hat;
+  s->arg[1142] = &p->cylinder_08.friction_adapt;
+  s->arg[1143] = p->cylinder_08.friction_rate_dt;
+  s->arg[1144] = p->cylinder_08.friction_lower;
+  s->arg[1145] = p->cylinder_08.friction_upper;
+  s->arg[1147] = &p->cylinder_08.cylinder_adapt;
+  s->arg[1148] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[1149] = p->cylinder_08.cylinder_lower;
+  s->arg[1150] = p->cylinder_08.cylinder_upper;
+  s->arg[1152] = &p->cylinder_08.valve_coefficients_adapt;
+  s->arg[1153] = p->cylinder_08.valve_coefficients_rate_dt;
+  s->arg[1154] = p->cylinder_08.valve_coefficients_lower;
+  s->arg[1155] = p->cylinder_08.valve_coefficients_upper;
+  s->arg[1156] = &p->cylinder_08.sample_time;
+  s->arg[1157] = &p->cylinder_08.derivative_filter;
+  s->arg[1158] = &p->cylinder_08.pressure_margin;
+  s->arg[1159] = &p->cylinder_08.stroke_margin;
+  s->arg[1160] = s->buffers.link_08.joint_rotation;
+  s->arg[1161] = s->buffers.cylinder_08.mount_phi0_trig;
+  s->res[381] = &s->buffers.cylinder_08.u;
+  s->res[382] = &s->buffers.cylinder_08.f_pr;
+  s->res[383] = &s->buffers.cylinder_08.f_p;
+  s->res[384] = &s->buffers.cylinder_08.x;
+  s->res[385] = &s->buffers.cylinder_08.dx_r;
+  s->res[386] = s->buffers.cylinder_08.flags;
+  s->res[387] = &s->buffers.cylinder_08.f_pr_next;
+  s->res[388] = &s->buffers.cylinder_08.df_pr_next;
+  s->res[389] = s->buffers.cylinder_08.s_friction;
+  s->res[390] = s->buffers.cylinder_08.s_cylinder;
+  s->res[391] = s->buffers.cylinder_08.s_valve_coefficients;
+  s->res[392] = s->buffers.cylinder_08.friction_next;
   /* control kernel of cylinder_08_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1102] = &s->glue.sensors.q_joint_08;
-  s->arg[1103] = &s->glue.sensors.dq_joint_08;
-  s->arg[1104] = &s->buffers.references.dq_r_joint_08;
-  s->arg[1105] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[1106] = &s->buffers.link_08.tau_r;
-  s->arg[1107] = &s->glue.sensors.p_a_cylinder_08;
-  s->arg[1108] = &s->glue.sensors.p_b_cylinder_08;
-  s->arg[1109] = &s->glue.sensors.p_s;
-  s->arg[1110] = &s->glue.sensors.p_t;
-  s->arg[1111] = &s->primed;
-  s->arg[1112] = &s->cylinder_08.f_pr_previous;
-  s->arg[1113] = &s->cylinder_08.df_pr_previous;
-  s->arg[1114] = &p->cylinder_08.mount_a;
-  s->arg[1115] = &p->cylinder_08.mount_b;
-  s->arg[1116] = &p->cylinder_08.mount_phi0;
-  s->arg[1117] = &p->cylinder_08.closed_length;
-  s->arg[1118] = &p->cylinder_08.jacobian_sign;
-  s->arg[1119] = &p->cylinder_08.jacobian_min;
-  s->arg[1120] = &p->cylinder_08.area_a;
-  s->arg[1121] = &p->cylinder_08.area_b;
-  s->arg[1122] = &p->cylinder_08.stroke;
-  s->arg[1123] = &p->cylinder_08.dead_volume_a;
-  s->arg[1124] = &p->cylinder_08.dead_volume_b;
-  s->arg[1125] = p->cylinder_08.valve_coefficients;
-  s->arg[1126] = &p->cylinder_08.force_gain;
-  s->arg[1127] = &p->cylinder_08.velocity_gain;
-  s->arg[1128] = &p->cylinder_08.friction_smoothing;
-  s->arg[1129] = p->cylinder_08.friction;
-  s->arg[1130] = &p->cylinder_08.friction_adapt;
-  s->arg[1131] = p->cylinder_08.friction_rate_dt;
-  s->arg[1132] = p->cylinder_08.friction_lower;
-  s->arg[1133] = p->cylinder_08.friction_upper;
-  s->arg[1135] = &p->cylinder_08.cylinder_adapt;
-  s->arg[1136] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[1137] = p->cylinder_08.cylinder_lower;
-  s->arg[1138] = p->cylinder_08.cylinder_upper;
-  s->arg[1139] = &p->cylinder_08.sample_time;
-  s->arg[1140] = &p->cylinder_08.derivative_filter;
-  s->arg[1141] = &p->cylinder_08.pressure_margin;
-  s->arg[1142] = &p->cylinder_08.stroke_margin;
-  s->arg[1143] = s->buffers.link_08.joint_rotation;
-  s->arg[1144] = s->buffers.cylinder_08.mount_phi0_trig;
-  s->res[378] = &s->buffers.cylinder_08.u;
-  s->res[379] = &s->buffers.cylinder_08.f_pr;
-  s->res[380] = &s->buffers.cylinder_08.f_p;
-  s->res[381] = &s->buffers.cylinder_08.x;
-  s->res[382] = &s->buffers.cylinder_08.dx_r;
-  s->res[383] = s->buffers.cylinder_08.flags;
-  s->res[384] = &s->buffers.cylinder_08.f_pr_next;
-  s->res[385] = &s->buffers.cylinder_08.df_pr_next;
-  s->res[386] = s->buffers.cylinder_08.s_friction;
-  s->res[387] = s->buffers.cylinder_08.s_cylinder;
+  s->arg[1162] = &s->glue.sensors.q_joint_08;
+  s->arg[1163] = &s->glue.sensors.dq_joint_08;
+  s->arg[1164] = &s->buffers.references.dq_r_joint_08;
+  s->arg[1165] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[1166] = &s->buffers.link_08.tau_r;
+  s->arg[1167] = &s->glue.sensors.p_a_cylinder_08;
+  s->arg[1168] = &s->glue.sensors.p_b_cylinder_08;
+  s->arg[1169] = &s->glue.sensors.p_s;
+  s->arg[1170] = &s->glue.sensors.p_t;
+  s->arg[1171] = &s->primed;
+  s->arg[1172] = &s->cylinder_08.f_pr_previous;
+  s->arg[1173] = &s->cylinder_08.df_pr_previous;
+  s->arg[1174] = &p->cylinder_08.mount_a;
+  s->arg[1175] = &p->cylinder_08.mount_b;
+  s->arg[1176] = &p->cylinder_08.mount_phi0;
+  s->arg[1177] = &p->cylinder_08.closed_length;
+  s->arg[1178] = &p->cylinder_08.jacobian_sign;
+  s->arg[1179] = &p->cylinder_08.jacobian_min;
+  s->arg[1180] = &p->cylinder_08.area_a;
+  s->arg[1181] = &p->cylinder_08.area_b;
+  s->arg[1182] = &p->cylinder_08.stroke;
+  s->arg[1183] = &p->cylinder_08.dead_volume_a;
+  s->arg[1184] = &p->cylinder_08.dead_volume_b;
+  s->arg[1185] = &p->cylinder_08.force_gain;
+  s->arg[1186] = &p->cylinder_08.velocity_gain;
+  s->arg[1187] = &p->cylinder_08.friction_smoothing;
+  s->arg[1188] = p->cylinder_08.friction;
+  s->arg[1189] = &p->cylinder_08.friction_adapt;
+  s->arg[1190] = p->cylinder_08.friction_rate_dt;
+  s->arg[1191] = p->cylinder_08.friction_lower;
+  s->arg[1192] = p->cylinder_08.friction_upper;
+  s->arg[1194] = &p->cylinder_08.cylinder_adapt;
+  s->arg[1195] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[1196] = p->cylinder_08.cylinder_lower;
+  s->arg[1197] = p->cylinder_08.cylinder_upper;
+  s->arg[1199] = &p->cylinder_08.valve_coefficients_adapt;
+  s->arg[1200] = p->cylinder_08.valve_coefficients_rate_dt;
+  s->arg[1201] = p->cylinder_08.valve_coefficients_lower;
+  s->arg[1202] = p->cylinder_08.valve_coefficients_upper;
+  s->arg[1203] = &p->cylinder_08.sample_time;
+  s->arg[1204] = &p->cylinder_08.derivative_filter;
+  s->arg[1205] = &p->cylinder_08.pressure_margin;
+  s->arg[1206] = &p->cylinder_08.stroke_margin;
+  s->arg[1207] = s->buffers.link_08.joint_rotation;
+  s->arg[1208] = s->buffers.cylinder_08.mount_phi0_trig;
+  s->res[393] = &s->buffers.cylinder_08.u;
+  s->res[394] = &s->buffers.cylinder_08.f_pr;
+  s->res[395] = &s->buffers.cylinder_08.f_p;
+  s->res[396] = &s->buffers.cylinder_08.x;
+  s->res[397] = &s->buffers.cylinder_08.dx_r;
+  s->res[398] = s->buffers.cylinder_08.flags;
+  s->res[399] = &s->buffers.cylinder_08.f_pr_next;
+  s->res[400] = &s->buffers.cylinder_08.df_pr_next;
+  s->res[401] = s->buffers.cylinder_08.s_friction;
+  s->res[402] = s->buffers.cylinder_08.s_cylinder;
+  s->res[403] = s->buffers.cylinder_08.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_09_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1145] = &s->glue.sensors.q_joint_09;
-  s->arg[1146] = &s->glue.sensors.dq_joint_09;
-  s->arg[1147] = &s->buffers.references.dq_r_joint_09;
-  s->arg[1148] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[1149] = &s->buffers.link_09.tau_r;
-  s->arg[1150] = &s->glue.sensors.p_a_cylinder_09;
-  s->arg[1151] = &s->glue.sensors.p_b_cylinder_09;
-  s->arg[1152] = &s->glue.sensors.p_s;
-  s->arg[1153] = &s->glue.sensors.p_t;
-  s->arg[1154] = &s->primed;
-  s->arg[1155] = &s->cylinder_09.f_pr_previous;
-  s->arg[1156] = &s->cylinder_09.df_pr_previous;
-  s->arg[1157] = &p->cylinder_09.mount_a;
-  s->arg[1158] = &p->cylinder_09.mount_b;
-  s->arg[1159] = &p->cylinder_09.mount_phi0;
-  s->arg[1160] = &p->cylinder_09.closed_length;
-  s->arg[1161] = &p->cylinder_09.jacobian_sign;
-  s->arg[1162] = &p->cylinder_09.jacobian_min;
-  s->arg[1163] = &p->cylinder_09.area_a;
-  s->arg[1164] = &p->cylinder_09.area_b;
-  s->arg[1165] = &p->cylinder_09.stroke;
-  s->arg[1166] = &p->cylinder_09.dead_volume_a;
-  s->arg[1167] = &p->cylinder_09.dead_volume_b;
-  s->arg[1168] = p->cylinder_09.valve_coefficients;
-  s->arg[1169] = &p->cylinder_09.force_gain;
-  s->arg[1170] = &p->cylinder_09.velocity_gain;
-  s->arg[1171] = &p->cylinder_09.friction_smoothing;
-  s->arg[1172] = s->cylinder_09.friction_hat;
-  s->arg[1173] = &p->cylinder_09.friction_adapt;
-  s->arg[1174] = p->cylinder_09.friction_rate_dt;
-  s->arg[1175] = p->cylinder_09.friction_lower;
-  s->arg[1176] = p->cylinder_09.friction_upper;
-  s->arg[1178] = &p->cylinder_09.cylinder_adapt;
-  s->arg[1179] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[1180] = p->cylinder_09.cylinder_lower;
-  s->arg[1181] = p->cylinder_09.cylinder_upper;
-  s->arg[1182] = &p->cylinder_09.sample_time;
-  s->arg[1183] = &p->cylinder_09.derivative_filter;
-  s->arg[1184] = &p->cylinder_09.pressure_margin;
-  s->arg[1185] = &p->cylinder_09.stroke_margin;
-  s->arg[1186] = s->buffers.link_09.joint_rotation;
-  s->arg[1187] = s->buffers.cylinder_09.mount_phi0_trig;
-  s->res[388] = &s->buffers.cylinder_09.u;
-  s->res[389] = &s->buffers.cylinder_09.f_pr;
-  s->res[390] = &s->buffers.cylinder_09.f_p;
-  s->res[391] = &s->buffers.cylinder_09.x;
-  s->res[392] = &s->buffers.cylinder_09.dx_r;
-  s->res[393] = s->buffers.cylinder_09.flags;
-  s->res[394] = &s->buffers.cylinder_09.f_pr_next;
-  s->res[395] = &s->buffers.cylinder_09.df_pr_next;
-  s->res[396] = s->buffers.cylinder_09.s_friction;
-  s->res[397] = s->buffers.cylinder_09.s_cylinder;
-  s->res[398] = s->buffers.cylinder_09.friction_next;
+  s->arg[1209] = &s->glue.sensors.q_joint_09;
+  s->arg[1210] = &s->glue.sensors.dq_joint_09;
+  s->arg[1211] = &s->buffers.references.dq_r_joint_09;
+  s->arg[1212] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[1213] = &s->buffers.link_09.tau_r;
+  s->arg[1214] = &s->glue.sensors.p_a_cylinder_09;
+  s->arg[1215] = &s->glue.sensors.p_b_cylinder_09;
+  s->arg[1216] = &s->glue.sensors.p_s;
+  s->arg[1217] = &s->glue.sensors.p_t;
+  s->arg[1218] = &s->primed;
+  s->arg[1219] = &s->cylinder_09.f_pr_previous;
+  s->arg[1220] = &s->cylinder_09.df_pr_previous;
+  s->arg[1221] = &p->cylinder_09.mount_a;
+  s->arg[1222] = &p->cylinder_09.mount_b;
+  s->arg[1223] = &p->cylinder_09.mount_phi0;
+  s->arg[1224] = &p->cylinder_09.closed_length;
+  s->arg[1225] = &p->cylinder_09.jacobian_sign;
+  s->arg[1226] = &p->cylinder_09.jacobian_min;
+  s->arg[1227] = &p->cylinder_09.area_a;
+  s->arg[1228] = &p->cylinder_09.area_b;
+  s->arg[1229] = &p->cylinder_09.stroke;
+  s->arg[1230] = &p->cylinder_09.dead_volume_a;
+  s->arg[1231] = &p->cylinder_09.dead_volume_b;
+  s->arg[1232] = &p->cylinder_09.force_gain;
+  s->arg[1233] = &p->cylinder_09.velocity_gain;
+  s->arg[1234] = &p->cylinder_09.friction_smoothing;
+  s->arg[1235] = s->cylinder_09.friction_hat;
+  s->arg[1236] = &p->cylinder_09.friction_adapt;
+  s->arg[1237] = p->cylinder_09.friction_rate_dt;
+  s->arg[1238] = p->cylinder_09.friction_lower;
+  s->arg[1239] = p->cylinder_09.friction_upper;
+  s->arg[1241] = &p->cylinder_09.cylinder_adapt;
+  s->arg[1242] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[1243] = p->cylinder_09.cylinder_lower;
+  s->arg[1244] = p->cylinder_09.cylinder_upper;
+  s->arg[1246] = &p->cylinder_09.valve_coefficients_adapt;
+  s->arg[1247] = p->cylinder_09.valve_coefficients_rate_dt;
+  s->arg[1248] = p->cylinder_09.valve_coefficients_lower;
+  s->arg[1249] = p->cylinder_09.valve_coefficients_upper;
+  s->arg[1250] = &p->cylinder_09.sample_time;
+  s->arg[1251] = &p->cylinder_09.derivative_filter;
+  s->arg[1252] = &p->cylinder_09.pressure_margin;
+  s->arg[1253] = &p->cylinder_09.stroke_margin;
+  s->arg[1254] = s->buffers.link_09.joint_rotation;
+  s->arg[1255] = s->buffers.cylinder_09.mount_phi0_trig;
+  s->res[404] = &s->buffers.cylinder_09.u;
+  s->res[405] = &s->buffers.cylinder_09.f_pr;
+  s->res[406] = &s->buffers.cylinder_09.f_p;
+  s->res[407] = &s->buffers.cylinder_09.x;
+  s->res[408] = &s->buffers.cylinder_09.dx_r;
+  s->res[409] = s->buffers.cylinder_09.flags;
+  s->res[410] = &s->buffers.cylinder_09.f_pr_next;
+  s->res[411] = &s->buffers.cylinder_09.df_pr_next;
+  s->res[412] = s->buffers.cylinder_09.s_friction;
+  s->res[413] = s->buffers.cylinder_09.s_cylinder;
+  s->res[414] = s->buffers.cylinder_09.s_valve_coefficients;
+  s->res[415] = s->buffers.cylinder_09.friction_next;
   /* control kernel of cylinder_09_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1188] = &s->glue.sensors.q_joint_09;
-  s->arg[1189] = &s->glue.sensors.dq_joint_09;
-  s->arg[1190] = &s->buffers.references.dq_r_joint_09;
-  s->arg[1191] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[1192] = &s->buffers.link_09.tau_r;
-  s->arg[1193] = &s->glue.sensors.p_a_cylinder_09;
-  s->arg[1194] = &s->glue.sensors.p_b_cylinder_09;
-  s->arg[1195] = &s->glue.sensors.p_s;
-  s->arg[1196] = &s->glue.sensors.p_t;
-  s->arg[1197] = &s->primed;
-  s->arg[1198] = &s->cylinder_09.f_pr_previous;
-  s->arg[1199] = &s->cylinder_09.df_pr_previous;
-  s->arg[1200] = &p->cylinder_09.mount_a;
-  s->arg[1201] = &p->cylinder_09.mount_b;
-  s->arg[1202] = &p->cylinder_09.mount_phi0;
-  s->arg[1203] = &p->cylinder_09.closed_length;
-  s->arg[1204] = &p->cylinder_09.jacobian_sign;
-  s->arg[1205] = &p->cylinder_09.jacobian_min;
-  s->arg[1206] = &p->cylinder_09.area_a;
-  s->arg[1207] = &p->cylinder_09.area_b;
-  s->arg[1208] = &p->cylinder_09.stroke;
-  s->arg[1209] = &p->cylinder_09.dead_volume_a;
-  s->arg[1210] = &p->cylinder_09.dead_volume_b;
-  s->arg[1211] = p->cylinder_09.valve_coefficients;
-  s->arg[1212] = &p->cylinder_09.force_gain;
-  s->arg[1213] = &p->cylinder_09.velocity_gain;
-  s->arg[1214] = &p->cylinder_09.friction_smoothing;
-  s->arg[1215] = p->cylinder_09.friction;
-  s->arg[1216] = &p->cylinder_09.friction_adapt;
-  s->arg[1217] = p->cylinder_09.friction_rate_dt;
-  s->arg[1218] = p->cylinder_09.friction_lower;
-  s->arg[1219] = p->cylinder_09.friction_upper;
-  s->arg[1221] = &p->cylinder_09.cylinder_adapt;
-  s->arg[1222] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[1223] = p->cylinder_09.cylinder_lower;
-  s->arg[1224] = p->cylinder_09.cylinder_upper;
-  s->arg[1225] = &p->cylinder_09.sample_time;
-  s->arg[1226] = &p->cylinder_09.derivative_filter;
-  s->arg[1227] = &p->cylinder_09.pressure_margin;
-  s->arg[1228] = &p->cylinder_09.stroke_margin;
-  s->arg[1229] = s->buffers.link_09.joint_rotation;
-  s->arg[1230] = s->buffers.cylinder_09.mount_phi0_trig;
-  s->res[399] = &s->buffers.cylinder_09.u;
-  s->res[400] = &s->buffers.cylinder_09.f_pr;
-  s->res[401] = &s->buffers.cylinder_09.f_p;
-  s->res[402] = &s->buffers.cylinder_09.x;
-  s->res[403] = &s->buffers.cylinder_09.dx_r;
-  s->res[404] = s->buffers.cylinder_09.flags;
-  s->res[405] = &s->buffers.cylinder_09.f_pr_next;
-  s->res[406] = &s->buffers.cylinder_09.df_pr_next;
-  s->res[407] = s->buffers.cylinder_09.s_friction;
-  s->res[408] = s->buffers.cylinder_09.s_cylinder;
+  s->arg[1256] = &s->glue.sensors.q_joint_09;
+  s->arg[1257] = &s->glue.sensors.dq_joint_09;
+  s->arg[1258] = &s->buffers.references.dq_r_joint_09;
+  s->arg[1259] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[1260] = &s->buffers.link_09.tau_r;
+  s->arg[1261] = &s->glue.sensors.p_a_cylinder_09;
+  s->arg[1262] = &s->glue.sensors.p_b_cylinder_09;
+  s->arg[1263] = &s->glue.sensors.p_s;
+  s->arg[1264] = &s->glue.sensors.p_t;
+  s->arg[1265] = &s->primed;
+  s->arg[1266] = &s->cylinder_09.f_pr_previous;
+  s->arg[1267] = &s->cylinder_09.df_pr_previous;
+  s->arg[1268] = &p->cylinder_09.mount_a;
+  s->arg[1269] = &p->cylinder_09.mount_b;
+  s->arg[1270] = &p->cylinder_09.mount_phi0;
+  s->arg[1271] = &p->cylinder_09.closed_length;
+  s->arg[1272] = &p->cylinder_09.jacobian_sign;
+  s->arg[1273] = &p->cylinder_09.jacobian_min;
+  s->arg[1274] = &p->cylinder_09.area_a;
+  s->arg[1275] = &p->cylinder_09.area_b;
+  s->arg[1276] = &p->cylinder_09.stroke;
+  s->arg[1277] = &p->cylinder_09.dead_volume_a;
+  s->arg[1278] = &p->cylinder_09.dead_volume_b;
+  s->arg[1279] = &p->cylinder_09.force_gain;
+  s->arg[1280] = &p->cylinder_09.velocity_gain;
+  s->arg[1281] = &p->cylinder_09.friction_smoothing;
+  s->arg[1282] = p->cylinder_09.friction;
+  s->arg[1283] = &p->cylinder_09.friction_adapt;
+  s->arg[1284] = p->cylinder_09.friction_rate_dt;
+  s->arg[1285] = p->cylinder_09.friction_lower;
+  s->arg[1286] = p->cylinder_09.friction_upper;
+  s->arg[1288] = &p->cylinder_09.cylinder_adapt;
+  s->arg[1289] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[1290] = p->cylinder_09.cylinder_lower;
+  s->arg[1291] = p->cylinder_09.cylinder_upper;
+  s->arg[1293] = &p->cylinder_09.valve_coefficients_adapt;
+  s->arg[1294] = p->cylinder_09.valve_coefficients_rate_dt;
+  s->arg[1295] = p->cylinder_09.valve_coefficients_lower;
+  s->arg[1296] = p->cylinder_09.valve_coefficients_upper;
+  s->arg[1297] = &p->cylinder_09.sample_time;
+  s->arg[1298] = &p->cylinder_09.derivative_filter;
+  s->arg[1299] = &p->cylinder_09.pressure_margin;
+  s->arg[1300] = &p->cylinder_09.stroke_margin;
+  s->arg[1301] = s->buffers.link_09.joint_rotation;
+  s->arg[1302] = s->buffers.cylinder_09.mount_phi0_trig;
+  s->res[416] = &s->buffers.cylinder_09.u;
+  s->res[417] = &s->buffers.cylinder_09.f_pr;
+  s->res[418] = &s->buffers.cylinder_09.f_p;
+  s->res[419] = &s->buffers.cylinder_09.x;
+  s->res[420] = &s->buffers.cylinder_09.dx_r;
+  s->res[421] = s->buffers.cylinder_09.flags;
+  s->res[422] = &s->buffers.cylinder_09.f_pr_next;
+  s->res[423] = &s->buffers.cylinder_09.df_pr_next;
+  s->res[424] = s->buffers.cylinder_09.s_friction;
+  s->res[425] = s->buffers.cylinder_09.s_cylinder;
+  s->res[426] = s->buffers.cylinder_09.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_10_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1231] = &s->glue.sensors.q_joint_10;
-  s->arg[1232] = &s->glue.sensors.dq_joint_10;
-  s->arg[1233] = &s->buffers.references.dq_r_joint_10;
-  s->arg[1234] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[1235] = &s->buffers.link_10.tau_r;
-  s->arg[1236] = &s->glue.sensors.p_a_cylinder_10;
-  s->arg[1237] = &s->glue.sensors.p_b_cylinder_10;
-  s->arg[1238] = &s->glue.sensors.p_s;
-  s->arg[1239] = &s->glue.sensors.p_t;
-  s->arg[1240] = &s->primed;
-  s->arg[1241] = &s->cylinder_10.f_pr_previous;
-  s->arg[1242] = &s->cylinder_10.df_pr_previous;
-  s->arg[1243] = &p->cylinder_10.mount_a;
-  s->arg[1244] = &p->cylinder_10.mount_b;
-  s->arg[1245] = &p->cylinder_10.mount_phi0;
-  s->arg[1246] = &p->cylinder_10.closed_length;
-  s->arg[1247] = &p->cylinder_10.jacobian_sign;
-  s->arg[1248] = &p->cylinder_10.jacobian_min;
-  s->arg[1249] = &p->cylinder_10.area_a;
-  s->arg[1250] = &p->cylinder_10.area_b;
-  s->arg[1251] = &p->cylinder_10.stroke;
-  s->arg[1252] = &p->cylinder_10.dead_volume_a;
-  s->arg[1253] = &p->cylinder_10.dead_volume_b;
-  s->arg[1254] = p->cylinder_10.valve_coefficients;
-  s->arg[1255] = &p->cylinder_10.force_gain;
-  s->arg[1256] = &p->cylinder_10.velocity_gain;
-  s->arg[1257] = &p->cylinder_10.friction_smoothing;
-  s->arg[1258] = s->cylinder_10.friction_hat;
-  s->arg[1259] = &p->cylinder_10.friction_adapt;
-  s->arg[1260] = p->cylinder_10.friction_rate_dt;
-  s->arg[1261] = p->cylinder_10.friction_lower;
-  s->arg[1262] = p->cylinder_10.friction_upper;
-  s->arg[1264] = &p->cylinder_10.cylinder_adapt;
-  s->arg[1265] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[1266] = p->cylinder_10.cylinder_lower;
-  s->arg[1267] = p->cylinder_10.cylinder_upper;
-  s->arg[1268] = &p->cylinder_10.sample_time;
-  s->arg[1269] = &p->cylinder_10.derivative_filter;
-  s->arg[1270] = &p->cylinder_10.pressure_margin;
-  s->arg[1271] = &p->cylinder_10.stroke_margin;
-  s->arg[1272] = s->buffers.link_10.joint_rotation;
-  s->arg[1273] = s->buffers.cylinder_10.mount_phi0_trig;
-  s->res[409] = &s->buffers.cylinder_10.u;
-  s->res[410] = &s->buffers.cylinder_10.f_pr;
-  s->res[411] = &s->buffers.cylinder_10.f_p;
-  s->res[412] = &s->buffers.cylinder_10.x;
-  s->res[413] = &s->buffers.cylinder_10.dx_r;
-  s->res[414] = s->buffers.cylinder_10.flags;
-  s->res[415] = &s->buffers.cylinder_10.f_pr_next;
-  s->res[416] = &s->buffers.cylinder_10.df_pr_next;
-  s->res[417] = s->buffers.cylinder_10.s_friction;
-  s->res[418] = s->buffers.cylinder_10.s_cylinder;
-  s->res[419] = s->buffers.cylinder_10.friction_next;
+  s->arg[1303] = &s->glue.sensors.q_joint_10;
+  s->arg[1304] = &s->glue.sensors.dq_joint_10;
+  s->arg[1305] = &s->buffers.references.dq_r_joint_10;
+  s->arg[1306] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[1307] = &s->buffers.link_10.tau_r;
+  s->arg[1308] = &s->glue.sensors.p_a_cylinder_10;
+  s->arg[1309] = &s->glue.sensors.p_b_cylinder_10;
+  s->arg[1310] = &s->glue.sensors.p_s;
+  s->arg[1311] = &s->glue.sensors.p_t;
+  s->arg[1312] = &s->primed;
+  s->arg[1313] = &s->cylinder_10.f_pr_previous;
+  s->arg[1314] = &s->cylinder_10.df_pr_previous;
+  s->arg[1315] = &p->cylinder_10.mount_a;
+  s->arg[1316] = &p->cylinder_10.mount_b;
+  s->arg[1317] = &p->cylinder_10.mount_phi0;
+  s->arg[1318] = &p->cylinder_10.closed_length;
+  s->arg[1319] = &p->cylinder_10.jacobian_sign;
+  s->arg[1320] = &p->cylinder_10.jacobian_min;
+  s->arg[1321] = &p->cylinder_10.area_a;
+  s->arg[1322] = &p->cylinder_10.area_b;
+  s->arg[1323] = &p->cylinder_10.stroke;
+  s->arg[1324] = &p->cylinder_10.dead_volume_a;
+  s->arg[1325] = &p->cylinder_10.dead_volume_b;
+  s->arg[1326] = &p->cylinder_10.force_gain;
+  s->arg[1327] = &p->cylinder_10.velocity_gain;
+  s->arg[1328] = &p->cylinder_10.friction_smoothing;
+  s->arg[1329] = s->cylinder_10.friction_hat;
+  s->arg[1330] = &p->cylinder_10.friction_adapt;
+  s->arg[1331] = p->cylinder_10.friction_rate_dt;
+  s->arg[1332] = p->cylinder_10.friction_lower;
+  s->arg[1333] = p->cylinder_10.friction_upper;
+  s->arg[1335] = &p->cylinder_10.cylinder_adapt;
+  s->arg[1336] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[1337] = p->cylinder_10.cylinder_lower;
+  s->arg[1338] = p->cylinder_10.cylinder_upper;
+  s->arg[1340] = &p->cylinder_10.valve_coefficients_adapt;
+  s->arg[1341] = p->cylinder_10.valve_coefficients_rate_dt;
+  s->arg[1342] = p->cylinder_10.valve_coefficients_lower;
+  s->arg[1343] = p->cylinder_10.valve_coefficients_upper;
+  s->arg[1344] = &p->cylinder_10.sample_time;
+  s->arg[1345] = &p->cylinder_10.derivative_filter;
+  s->arg[1346] = &p->cylinder_10.pressure_margin;
+  s->arg[1347] = &p->cylinder_10.stroke_margin;
+  s->arg[1348] = s->buffers.link_10.joint_rotation;
+  s->arg[1349] = s->buffers.cylinder_10.mount_phi0_trig;
+  s->res[427] = &s->buffers.cylinder_10.u;
+  s->res[428] = &s->buffers.cylinder_10.f_pr;
+  s->res[429] = &s->buffers.cylinder_10.f_p;
+  s->res[430] = &s->buffers.cylinder_10.x;
+  s->res[431] = &s->buffers.cylinder_10.dx_r;
+  s->res[432] = s->buffers.cylinder_10.flags;
+  s->res[433] = &s->buffers.cylinder_10.f_pr_next;
+  s->res[434] = &s->buffers.cylinder_10.df_pr_next;
+  s->res[435] = s->buffers.cylinder_10.s_friction;
+  s->res[436] = s->buffers.cylinder_10.s_cylinder;
+  s->res[437] = s->buffers.cylinder_10.s_valve_coefficients;
+  s->res[438] = s->buffers.cylinder_10.friction_next;
   /* control kernel of cylinder_10_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1274] = &s->glue.sensors.q_joint_10;
-  s->arg[1275] = &s->glue.sensors.dq_joint_10;
-  s->arg[1276] = &s->buffers.references.dq_r_joint_10;
-  s->arg[1277] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[1278] = &s->buffers.link_10.tau_r;
-  s->arg[1279] = &s->glue.sensors.p_a_cylinder_10;
-  s->arg[1280] = &s->glue.sensors.p_b_cylinder_10;
-  s->arg[1281] = &s->glue.sensors.p_s;
-  s->arg[1282] = &s->glue.sensors.p_t;
-  s->arg[1283] = &s->primed;
-  s->arg[1284] = &s->cylinder_10.f_pr_previous;
-  s->arg[1285] = &s->cylinder_10.df_pr_previous;
-  s->arg[1286] = &p->cylinder_10.mount_a;
-  s->arg[1287] = &p->cylinder_10.mount_b;
-  s->arg[1288] = &p->cylinder_10.mount_phi0;
-  s->arg[1289] = &p->cylinder_10.closed_length;
-  s->arg[1290] = &p->cylinder_10.jacobian_sign;
-  s->arg[1291] = &p->cylinder_10.jacobian_min;
-  s->arg[1292] = &p->cylinder_10.area_a;
-  s->arg[1293] = &p->cylinder_10.area_b;
-  s->arg[1294] = &p->cylinder_10.stroke;
-  s->arg[1295] = &p->cylinder_10.dead_volume_a;
-  s->arg[1296] = &p->cylinder_10.dead_volume_b;
-  s->arg[1297] = p->cylinder_10.valve_coefficients;
-  s->arg[1298] = &p->cylinder_10.force_gain;
-  s->arg[1299] = &p->cylinder_10.velocity_gain;
-  s->arg[1300] = &p->cylinder_10.friction_smoothing;
-  s->arg[1301] = p->cylinder_10.friction;
-  s->arg[1302] = &p->cylinder_10.friction_adapt;
-  s->arg[1303] = p->cylinder_10.friction_rate_dt;
-  s->arg[1304] = p->cylinder_10.friction_lower;
-  s->arg[1305] = p->cylinder_10.friction_upper;
-  s->arg[1307] = &p->cylinder_10.cylinder_adapt;
-  s->arg[1308] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[1309] = p->cylinder_10.cylinder_lower;
-  s->arg[1310] = p->cylinder_10.cylinder_upper;
-  s->arg[1311] = &p->cylinder_10.sample_time;
-  s->arg[1312] = &p->cylinder_10.derivative_filter;
-  s->arg[1313] = &p->cylinder_10.pressure_margin;
-  s->arg[1314] = &p->cylinder_10.stroke_margin;
-  s->arg[1315] = s->buffers.link_10.joint_rotation;
-  s->arg[1316] = s->buffers.cylinder_10.mount_phi0_trig;
-  s->res[420] = &s->buffers.cylinder_10.u;
-  s->res[421] = &s->buffers.cylinder_10.f_pr;
-  s->res[422] = &s->buffers.cylinder_10.f_p;
-  s->res[423] = &s->buffers.cylinder_10.x;
-  s->res[424] = &s->buffers.cylinder_10.dx_r;
-  s->res[425] = s->buffers.cylinder_10.flags;
-  s->res[426] = &s->buffers.cylinder_10.f_pr_next;
-  s->res[427] = &s->buffers.cylinder_10.df_pr_next;
-  s->res[428] = s->buffers.cylinder_10.s_friction;
-  s->res[429] = s->buffers.cylinder_10.s_cylinder;
+  s->arg[1350] = &s->glue.sensors.q_joint_10;
+  s->arg[1351] = &s->glue.sensors.dq_joint_10;
+  s->arg[1352] = &s->buffers.references.dq_r_joint_10;
+  s->arg[1353] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[1354] = &s->buffers.link_10.tau_r;
+  s->arg[1355] = &s->glue.sensors.p_a_cylinder_10;
+  s->arg[1356] = &s->glue.sensors.p_b_cylinder_10;
+  s->arg[1357] = &s->glue.sensors.p_s;
+  s->arg[1358] = &s->glue.sensors.p_t;
+  s->arg[1359] = &s->primed;
+  s->arg[1360] = &s->cylinder_10.f_pr_previous;
+  s->arg[1361] = &s->cylinder_10.df_pr_previous;
+  s->arg[1362] = &p->cylinder_10.mount_a;
+  s->arg[1363] = &p->cylinder_10.mount_b;
+  s->arg[1364] = &p->cylinder_10.mount_phi0;
+  s->arg[1365] = &p->cylinder_10.closed_length;
+  s->arg[1366] = &p->cylinder_10.jacobian_sign;
+  s->arg[1367] = &p->cylinder_10.jacobian_min;
+  s->arg[1368] = &p->cylinder_10.area_a;
+  s->arg[1369] = &p->cylinder_10.area_b;
+  s->arg[1370] = &p->cylinder_10.stroke;
+  s->arg[1371] = &p->cylinder_10.dead_volume_a;
+  s->arg[1372] = &p->cylinder_10.dead_volume_b;
+  s->arg[1373] = &p->cylinder_10.force_gain;
+  s->arg[1374] = &p->cylinder_10.velocity_gain;
+  s->arg[1375] = &p->cylinder_10.friction_smoothing;
+  s->arg[1376] = p->cylinder_10.friction;
+  s->arg[1377] = &p->cylinder_10.friction_adapt;
+  s->arg[1378] = p->cylinder_10.friction_rate_dt;
+  s->arg[1379] = p->cylinder_10.friction_lower;
+  s->arg[1380] = p->cylinder_10.friction_upper;
+  s->arg[1382] = &p->cylinder_10.cylinder_adapt;
+  s->arg[1383] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[1384] = p->cylinder_10.cylinder_lower;
+  s->arg[1385] = p->cylinder_10.cylinder_upper;
+  s->arg[1387] = &p->cylinder_10.valve_coefficients_adapt;
+  s->arg[1388] = p->cylinder_10.valve_coefficients_rate_dt;
+  s->arg[1389] = p->cylinder_10.valve_coefficients_lower;
+  s->arg[1390] = p->cylinder_10.valve_coefficients_upper;
+  s->arg[1391] = &p->cylinder_10.sample_time;
+  s->arg[1392] = &p->cylinder_10.derivative_filter;
+  s->arg[1393] = &p->cylinder_10.pressure_margin;
+  s->arg[1394] = &p->cylinder_10.stroke_margin;
+  s->arg[1395] = s->buffers.link_10.joint_rotation;
+  s->arg[1396] = s->buffers.cylinder_10.mount_phi0_trig;
+  s->res[439] = &s->buffers.cylinder_10.u;
+  s->res[440] = &s->buffers.cylinder_10.f_pr;
+  s->res[441] = &s->buffers.cylinder_10.f_p;
+  s->res[442] = &s->buffers.cylinder_10.x;
+  s->res[443] = &s->buffers.cylinder_10.dx_r;
+  s->res[444] = s->buffers.cylinder_10.flags;
+  s->res[445] = &s->buffers.cylinder_10.f_pr_next;
+  s->res[446] = &s->buffers.cylinder_10.df_pr_next;
+  s->res[447] = s->buffers.cylinder_10.s_friction;
+  s->res[448] = s->buffers.cylinder_10.s_cylinder;
+  s->res[449] = s->buffers.cylinder_10.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_11_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1317] = &s->glue.sensors.q_joint_11;
-  s->arg[1318] = &s->glue.sensors.dq_joint_11;
-  s->arg[1319] = &s->buffers.references.dq_r_joint_11;
-  s->arg[1320] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[1321] = &s->buffers.link_11.tau_r;
-  s->arg[1322] = &s->glue.sensors.p_a_cylinder_11;
-  s->arg[1323] = &s->glue.sensors.p_b_cylinder_11;
-  s->arg[1324] = &s->glue.sensors.p_s;
-  s->arg[1325] = &s->glue.sensors.p_t;
-  s->arg[1326] = &s->primed;
-  s->arg[1327] = &s->cylinder_11.f_pr_previous;
-  s->arg[1328] = &s->cylinder_11.df_pr_previous;
-  s->arg[1329] = &p->cylinder_11.mount_a;
-  s->arg[1330] = &p->cylinder_11.mount_b;
-  s->arg[1331] = &p->cylinder_11.mount_phi0;
-  s->arg[1332] = &p->cylinder_11.closed_length;
-  s->arg[1333] = &p->cylinder_11.jacobian_sign;
-  s->arg[1334] = &p->cylinder_11.jacobian_min;
-  s->arg[1335] = &p->cylinder_11.area_a;
-  s->arg[1336] = &p->cylinder_11.area_b;
-  s->arg[1337] = &p->cylinder_11.stroke;
-  s->arg[1338] = &p->cylinder_11.dead_volume_a;
-  s->arg[1339] = &p->cylinder_11.dead_volume_b;
-  s->arg[1340] = p->cylinder_11.valve_coefficients;
-  s->arg[1341] = &p->cylinder_11.force_gain;
-  s->arg[1342] = &p->cylinder_11.velocity_gain;
-  s->arg[1343] = &p->cylinder_11.friction_smoothing;
-  s->arg[1344] = s->cylinder_11.friction_hat;
-  s->arg[1345] = &p->cylinder_11.friction_adapt;
-  s->arg[1346] = p->cylinder_11.friction_rate_dt;
-  s->arg[1347] = p->cylinder_11.friction_lower;
-  s->arg[1348] = p->cylinder_11.friction_upper;
-  s->arg[1350] = &p->cylinder_11.cylinder_adapt;
-  s->arg[1351] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[1352] = p->cylinder_11.cylinder_lower;
-  s->arg[1353] = p->cylinder_11.cylinder_upper;
-  s->arg[1354] = &p->cylinder_11.sample_time;
-  s->arg[1355] = &p->cylinder_11.derivative_filter;
-  s->arg[1356] = &p->cylinder_11.pressure_margin;
-  s->arg[1357] = &p->cylinder_11.stroke_margin;
-  s->arg[1358] = s->buffers.link_11.joint_rotation;
-  s->arg[1359] = s->buffers.cylinder_11.mount_phi0_trig;
-  s->res[430] = &s->buffers.cylinder_11.u;
-  s->res[431] = &s->buffers.cylinder_11.f_pr;
-  s->res[432] = &s->buffers.cylinder_11.f_p;
-  s->res[433] = &s->buffers.cylinder_11.x;
-  s->res[434] = &s->buffers.cylinder_11.dx_r;
-  s->res[435] = s->buffers.cylinder_11.flags;
-  s->res[436] = &s->buffers.cylinder_11.f_pr_next;
-  s->res[437] = &s->buffers.cylinder_11.df_pr_next;
-  s->res[438] = s->buffers.cylinder_11.s_friction;
-  s->res[439] = s->buffers.cylinder_11.s_cylinder;
-  s->res[440] = s->buffers.cylinder_11.friction_next;
+  s->arg[1397] = &s->glue.sensors.q_joint_11;
+  s->arg[1398] = &s->glue.sensors.dq_joint_11;
+  s->arg[1399] = &s->buffers.references.dq_r_joint_11;
+  s->arg[1400] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[1401] = &s->buffers.link_11.tau_r;
+  s->arg[1402] = &s->glue.sensors.p_a_cylinder_11;
+  s->arg[1403] = &s->glue.sensors.p_b_cylinder_11;
+  s->arg[1404] = &s->glue.sensors.p_s;
+  s->arg[1405] = &s->glue.sensors.p_t;
+  s->arg[1406] = &s->primed;
+  s->arg[1407] = &s->cylinder_11.f_pr_previous;
+  s->arg[1408] = &s->cylinder_11.df_pr_previous;
+  s->arg[1409] = &p->cylinder_11.mount_a;
+  s->arg[1410] = &p->cylinder_11.mount_b;
+  s->arg[1411] = &p->cylinder_11.mount_phi0;
+  s->arg[1412] = &p->cylinder_11.closed_length;
+  s->arg[1413] = &p->cylinder_11.jacobian_sign;
+  s->arg[1414] = &p->cylinder_11.jacobian_min;
+  s->arg[1415] = &p->cylinder_11.area_a;
+  s->arg[1416] = &p->cylinder_11.area_b;
+  s->arg[1417] = &p->cylinder_11.stroke;
+  s->arg[1418] = &p->cylinder_11.dead_volume_a;
+  s->arg[1419] = &p->cylinder_11.dead_volume_b;
+  s->arg[1420] = &p->cylinder_11.force_gain;
+  s->arg[1421] = &p->cylinder_11.velocity_gain;
+  s->arg[1422] = &p->cylinder_11.friction_smoothing;
+  s->arg[1423] = s->cylinder_11.friction_hat;
+  s->arg[1424] = &p->cylinder_11.friction_adapt;
+  s->arg[1425] = p->cylinder_11.friction_rate_dt;
+  s->arg[1426] = p->cylinder_11.friction_lower;
+  s->arg[1427] = p->cylinder_11.friction_upper;
+  s->arg[1429] = &p->cylinder_11.cylinder_adapt;
+  s->arg[1430] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[1431] = p->cylinder_11.cylinder_lower;
+  s->arg[1432] = p->cylinder_11.cylinder_upper;
+  s->arg[1434] = &p->cylinder_11.valve_coefficients_adapt;
+  s->arg[1435] = p->cylinder_11.valve_coefficients_rate_dt;
+  s->arg[1436] = p->cylinder_11.valve_coefficients_lower;
+  s->arg[1437] = p->cylinder_11.valve_coefficients_upper;
+  s->arg[1438] = &p->cylinder_11.sample_time;
+  s->arg[1439] = &p->cylinder_11.derivative_filter;
+  s->arg[1440] = &p->cylinder_11.pressure_margin;
+  s->arg[1441] = &p->cylinder_11.stroke_margin;
+  s->arg[1442] = s->buffers.link_11.joint_rotation;
+  s->arg[1443] = s->buffers.cylinder_11.mount_phi0_trig;
+  s->res[450] = &s->buffers.cylinder_11.u;
+  s->res[451] = &s->buffers.cylinder_11.f_pr;
+  s->res[452] = &s->buffers.cylinder_11.f_p;
+  s->res[453] = &s->buffers.cylinder_11.x;
+  s->res[454] = &s->buffers.cylinder_11.dx_r;
+  s->res[455] = s->buffers.cylinder_11.flags;
+  s->res[456] = &s->buffers.cylinder_11.f_pr_next;
+  s->res[457] = &s->buffers.cylinder_11.df_pr_next;
+  s->res[458] = s->buffers.cylinder_11.s_friction;
+  s->res[459] = s->buffers.cylinder_11.s_cylinder;
+  s->res[460] = s->buffers.cylinder_11.s_valve_coefficients;
+  s->res[461] = s->buffers.cylinder_11.friction_next;
   /* control kernel of cylinder_11_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1360] = &s->glue.sensors.q_joint_11;
-  s->arg[1361] = &s->glue.sensors.dq_joint_11;
-  s->arg[1362] = &s->buffers.references.dq_r_joint_11;
-  s->arg[1363] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[1364] = &s->buffers.link_11.tau_r;
-  s->arg[1365] = &s->glue.sensors.p_a_cylinder_11;
-  s->arg[1366] = &s->glue.sensors.p_b_cylinder_11;
-  s->arg[1367] = &s->glue.sensors.p_s;
-  s->arg[1368] = &s->glue.sensors.p_t;
-  s->arg[1369] = &s->primed;
-  s->arg[1370] = &s->cylinder_11.f_pr_previous;
-  s->arg[1371] = &s->cylinder_11.df_pr_previous;
-  s->arg[1372] = &p->cylinder_11.mount_a;
-  s->arg[1373] = &p->cylinder_11.mount_b;
-  s->arg[1374] = &p->cylinder_11.mount_phi0;
-  s->arg[1375] = &p->cylinder_11.closed_length;
-  s->arg[1376] = &p->cylinder_11.jacobian_sign;
-  s->arg[1377] = &p->cylinder_11.jacobian_min;
-  s->arg[1378] = &p->cylinder_11.area_a;
-  s->arg[1379] = &p->cylinder_11.area_b;
-  s->arg[1380] = &p->cylinder_11.stroke;
-  s->arg[1381] = &p->cylinder_11.dead_volume_a;
-  s->arg[1382] = &p->cylinder_11.dead_volume_b;
-  s->arg[1383] = p->cylinder_11.valve_coefficients;
-  s->arg[1384] = &p->cylinder_11.force_gain;
-  s->arg[1385] = &p->cylinder_11.velocity_gain;
-  s->arg[1386] = &p->cylinder_11.friction_smoothing;
-  s->arg[1387] = p->cylinder_11.friction;
-  s->arg[1388] = &p->cylinder_11.friction_adapt;
-  s->arg[1389] = p->cylinder_11.friction_rate_dt;
-  s->arg[1390] = p->cylinder_11.friction_lower;
-  s->arg[1391] = p->cylinder_11.friction_upper;
-  s->arg[1393] = &p->cylinder_11.cylinder_adapt;
-  s->arg[1394] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[1395] = p->cylinder_11.cylinder_lower;
-  s->arg[1396] = p->cylinder_11.cylinder_upper;
-  s->arg[1397] = &p->cylinder_11.sample_time;
-  s->arg[1398] = &p->cylinder_11.derivative_filter;
-  s->arg[1399] = &p->cylinder_11.pressure_margin;
-  s->arg[1400] = &p->cylinder_11.stroke_margin;
-  s->arg[1401] = s->buffers.link_11.joint_rotation;
-  s->arg[1402] = s->buffers.cylinder_11.mount_phi0_trig;
-  s->res[441] = &s->buffers.cylinder_11.u;
-  s->res[442] = &s->buffers.cylinder_11.f_pr;
-  s->res[443] = &s->buffers.cylinder_11.f_p;
-  s->res[444] = &s->buffers.cylinder_11.x;
-  s->res[445] = &s->buffers.cylinder_11.dx_r;
-  s->res[446] = s->buffers.cylinder_11.flags;
-  s->res[447] = &s->buffers.cylinder_11.f_pr_next;
-  s->res[448] = &s->buffers.cylinder_11.df_pr_next;
-  s->res[449] = s->buffers.cylinder_11.s_friction;
-  s->res[450] = s->buffers.cylinder_11.s_cylinder;
+  s->arg[1444] = &s->glue.sensors.q_joint_11;
+  s->arg[1445] = &s->glue.sensors.dq_joint_11;
+  s->arg[1446] = &s->buffers.references.dq_r_joint_11;
+  s->arg[1447] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[1448] = &s->buffers.link_11.tau_r;
+  s->arg[1449] = &s->glue.sensors.p_a_cylinder_11;
+  s->arg[1450] = &s->glue.sensors.p_b_cylinder_11;
+  s->arg[1451] = &s->glue.sensors.p_s;
+  s->arg[1452] = &s->glue.sensors.p_t;
+  s->arg[1453] = &s->primed;
+  s->arg[1454] = &s->cylinder_11.f_pr_previous;
+  s->arg[1455] = &s->cylinder_11.df_pr_previous;
+  s->arg[1456] = &p->cylinder_11.mount_a;
+  s->arg[1457] = &p->cylinder_11.mount_b;
+  s->arg[1458] = &p->cylinder_11.mount_phi0;
+  s->arg[1459] = &p->cylinder_11.closed_length;
+  s->arg[1460] = &p->cylinder_11.jacobian_sign;
+  s->arg[1461] = &p->cylinder_11.jacobian_min;
+  s->arg[1462] = &p->cylinder_11.area_a;
+  s->arg[1463] = &p->cylinder_11.area_b;
+  s->arg[1464] = &p->cylinder_11.stroke;
+  s->arg[1465] = &p->cylinder_11.dead_volume_a;
+  s->arg[1466] = &p->cylinder_11.dead_volume_b;
+  s->arg[1467] = &p->cylinder_11.force_gain;
+  s->arg[1468] = &p->cylinder_11.velocity_gain;
+  s->arg[1469] = &p->cylinder_11.friction_smoothing;
+  s->arg[1470] = p->cylinder_11.friction;
+  s->arg[1471] = &p->cylinder_11.friction_adapt;
+  s->arg[1472] = p->cylinder_11.friction_rate_dt;
+  s->arg[1473] = p->cylinder_11.friction_lower;
+  s->arg[1474] = p->cylinder_11.friction_upper;
+  s->arg[1476] = &p->cylinder_11.cylinder_adapt;
+  s->arg[1477] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[1478] = p->cylinder_11.cylinder_lower;
+  s->arg[1479] = p->cylinder_11.cylinder_upper;
+  s->arg[1481] = &p->cylinder_11.valve_coefficients_adapt;
+  s->arg[1482] = p->cylinder_11.valve_coefficients_rate_dt;
+  s->arg[1483] = p->cylinder_11.valve_coefficients_lower;
+  s->arg[1484] = p->cylinder_11.valve_coefficients_upper;
+  s->arg[1485] = &p->cylinder_11.sample_time;
+  s->arg[1486] = &p->cylinder_11.derivative_filter;
+  s->arg[1487] = &p->cylinder_11.pressure_margin;
+  s->arg[1488] = &p->cylinder_11.stroke_margin;
+  s->arg[1489] = s->buffers.link_11.joint_rotation;
+  s->arg[1490] = s->buffers.cylinder_11.mount_phi0_trig;
+  s->res[462] = &s->buffers.cylinder_11.u;
+  s->res[463] = &s->buffers.cylinder_11.f_pr;
+  s->res[464] = &s->buffers.cylinder_11.f_p;
+  s->res[465] = &s->buffers.cylinder_11.x;
+  s->res[466] = &s->buffers.cylinder_11.dx_r;
+  s->res[467] = s->buffers.cylinder_11.flags;
+  s->res[468] = &s->buffers.cylinder_11.f_pr_next;
+  s->res[469] = &s->buffers.cylinder_11.df_pr_next;
+  s->res[470] = s->buffers.cylinder_11.s_friction;
+  s->res[471] = s->buffers.cylinder_11.s_cylinder;
+  s->res[472] = s->buffers.cylinder_11.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_12_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1403] = &s->glue.sensors.q_joint_12;
-  s->arg[1404] = &s->glue.sensors.dq_joint_12;
-  s->arg[1405] = &s->buffers.references.dq_r_joint_12;
-  s->arg[1406] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[1407] = &s->buffers.link_12.tau_r;
-  s->arg[1408] = &s->glue.sensors.p_a_cylinder_12;
-  s->arg[1409] = &s->glue.sensors.p_b_cylinder_12;
-  s->arg[1410] = &s->glue.sensors.p_s;
-  s->arg[1411] = &s->glue.sensors.p_t;
-  s->arg[1412] = &s->primed;
-  s->arg[1413] = &s->cylinder_12.f_pr_previous;
-  s->arg[1414] = &s->cylinder_12.df_pr_previous;
-  s->arg[1415] = &p->cylinder_12.mount_a;
-  s->arg[1416] = &p->cylinder_12.mount_b;
-  s->arg[1417] = &p->cylinder_12.mount_phi0;
-  s->arg[1418] = &p->cylinder_12.closed_length;
-  s->arg[1419] = &p->cylinder_12.jacobian_sign;
-  s->arg[1420] = &p->cylinder_12.jacobian_min;
-  s->arg[1421] = &p->cylinder_12.area_a;
-  s->arg[1422] = &p->cylinder_12.area_b;
-  s->arg[1423] = &p->cylinder_12.stroke;
-  s->arg[1424] = &p->cylinder_12.dead_volume_a;
-  s->arg[1425] = &p->cylinder_12.dead_volume_b;
-  s->arg[1426] = p->cylinder_12.valve_coefficients;
-  s->arg[1427] = &p->cylinder_12.force_gain;
-  s->arg[1428] = &p->cylinder_12.velocity_gain;
-  s->arg[1429] = &p->cylinder_12.friction_smoothing;
-  s->arg[1430] = s->cylinder_12.friction_hat;
-  s->arg[1431] = &p->cylinder_12.friction_adapt;
-  s->arg[1432] = p->cylinder_12.friction_rate_dt;
-  s->arg[1433] = p->cylinder_12.friction_lower;
-  s->arg[1434] = p->cylinder_12.friction_upper;
-  s->arg[1436] = &p->cylinder_12.cylinder_adapt;
-  s->arg[1437] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[1438] = p->cylinder_12.cylinder_lower;
-  s->arg[1439] = p->cylinder_12.cylinder_upper;
-  s->arg[1440] = &p->cylinder_12.sample_time;
-  s->arg[1441] = &p->cylinder_12.derivative_filter;
-  s->arg[1442] = &p->cylinder_12.pressure_margin;
-  s->arg[1443] = &p->cylinder_12.stroke_margin;
-  s->arg[1444] = s->buffers.link_12.joint_rotation;
-  s->arg[1445] = s->buffers.cylinder_12.mount_phi0_trig;
-  s->res[451] = &s->buffers.cylinder_12.u;
-  s->res[452] = &s->buffers.cylinder_12.f_pr;
-  s->res[453] = &s->buffers.cylinder_12.f_p;
-  s->res[454] = &s->buffers.cylinder_12.x;
-  s->res[455] = &s->buffers.cylinder_12.dx_r;
-  s->res[456] = s->buffers.cylinder_12.flags;
-  s->res[457] = &s->buffers.cylinder_12.f_pr_next;
-  s->res[458] = &s->buffers.cylinder_12.df_pr_next;
-  s->res[459] = s->buffers.cylinder_12.s_friction;
-  s->res[460] = s->buffers.cylinder_12.s_cylinder;
-  s->res[461] = s->buffers.cylinder_12.friction_next;
+  s->arg[1491] = &s->glue.sensors.q_joint_12;
+  s->arg[1492] = &s->glue.sensors.dq_joint_12;
+  s->arg[1493] = &s->buffers.references.dq_r_joint_12;
+  s->arg[1494] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[1495] = &s->buffers.link_12.tau_r;
+  s->arg[1496] = &s->glue.sensors.p_a_cylinder_12;
+  s->arg[1497] = &s->glue.sensors.p_b_cylinder_12;
+  s->arg[1498] = &s->glue.sensors.p_s;
+  s->arg[1499] = &s->glue.sensors.p_t;
+  s->arg[1500] = &s->primed;
+  s->arg[1501] = &s->cylinder_12.f_pr_previous;
+  s->arg[1502] = &s->cylinder_12.df_pr_previous;
+  s->arg[1503] = &p->cylinder_12.mount_a;
+  s->arg[1504] = &p->cylinder_12.mount_b;
+  s->arg[1505] = &p->cylinder_12.mount_phi0;
+  s->arg[1506] = &p->cylinder_12.closed_length;
+  s->arg[1507] = &p->cylinder_12.jacobian_sign;
+  s->arg[1508] = &p->cylinder_12.jacobian_min;
+  s->arg[1509] = &p->cylinder_12.area_a;
+  s->arg[1510] = &p->cylinder_12.area_b;
+  s->arg[1511] = &p->cylinder_12.stroke;
+  s->arg[1512] = &p->cylinder_12.dead_volume_a;
+  s->arg[1513] = &p->cylinder_12.dead_volume_b;
+  s->arg[1514] = &p->cylinder_12.force_gain;
+  s->arg[1515] = &p->cylinder_12.velocity_gain;
+  s->arg[1516] = &p->cylinder_12.friction_smoothing;
+  s->arg[1517] = s->cylinder_12.friction_hat;
+  s->arg[1518] = &p->cylinder_12.friction_adapt;
+  s->arg[1519] = p->cylinder_12.friction_rate_dt;
+  s->arg[1520] = p->cylinder_12.friction_lower;
+  s->arg[1521] = p->cylinder_12.friction_upper;
+  s->arg[1523] = &p->cylinder_12.cylinder_adapt;
+  s->arg[1524] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[1525] = p->cylinder_12.cylinder_lower;
+  s->arg[1526] = p->cylinder_12.cylinder_upper;
+  s->arg[1528] = &p->cylinder_12.valve_coefficients_adapt;
+  s->arg[1529] = p->cylinder_12.valve_coefficients_rate_dt;
+  s->arg[1530] = p->cylinder_12.valve_coefficients_lower;
+  s->arg[1531] = p->cylinder_12.valve_coefficients_upper;
+  s->arg[1532] = &p->cylinder_12.sample_time;
+  s->arg[1533] = &p->cylinder_12.derivative_filter;
+  s->arg[1534] = &p->cylinder_12.pressure_margin;
+  s->arg[1535] = &p->cylinder_12.stroke_margin;
+  s->arg[1536] = s->buffers.link_12.joint_rotation;
+  s->arg[1537] = s->buffers.cylinder_12.mount_phi0_trig;
+  s->res[473] = &s->buffers.cylinder_12.u;
+  s->res[474] = &s->buffers.cylinder_12.f_pr;
+  s->res[475] = &s->buffers.cylinder_12.f_p;
+  s->res[476] = &s->buffers.cylinder_12.x;
+  s->res[477] = &s->buffers.cylinder_12.dx_r;
+  s->res[478] = s->buffers.cylinder_12.flags;
+  s->res[479] = &s->buffers.cylinder_12.f_pr_next;
+  s->res[480] = &s->buffers.cylinder_12.df_pr_next;
+  s->res[481] = s->buffers.cylinder_12.s_friction;
+  s->res[482] = s->buffers.cylinder_12.s_cylinder;
+  s->res[483] = s->buffers.cylinder_12.s_valve_coefficients;
+  s->res[484] = s->buffers.cylinder_12.friction_next;
   /* control kernel of cylinder_12_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1446] = &s->glue.sensors.q_joint_12;
-  s->arg[1447] = &s->glue.sensors.dq_joint_12;
-  s->arg[1448] = &s->buffers.references.dq_r_joint_12;
-  s->arg[1449] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[1450] = &s->buffers.link_12.tau_r;
-  s->arg[1451] = &s->glue.sensors.p_a_cylinder_12;
-  s->arg[1452] = &s->glue.sensors.p_b_cylinder_12;
-  s->arg[1453] = &s->glue.sensors.p_s;
-  s->arg[1454] = &s->glue.sensors.p_t;
-  s->arg[1455] = &s->primed;
-  s->arg[1456] = &s->cylinder_12.f_pr_previous;
-  s->arg[1457] = &s->cylinder_12.df_pr_previous;
-  s->arg[1458] = &p->cylinder_12.mount_a;
-  s->arg[1459] = &p->cylinder_12.mount_b;
-  s->arg[1460] = &p->cylinder_12.mount_phi0;
-  s->arg[1461] = &p->cylinder_12.closed_length;
-  s->arg[1462] = &p->cylinder_12.jacobian_sign;
-  s->arg[1463] = &p->cylinder_12.jacobian_min;
-  s->arg[1464] = &p->cylinder_12.area_a;
-  s->arg[1465] = &p->cylinder_12.area_b;
-  s->arg[1466] = &p->cylinder_12.stroke;
-  s->arg[1467] = &p->cylinder_12.dead_volume_a;
-  s->arg[1468] = &p->cylinder_12.dead_volume_b;
-  s->arg[1469] = p->cylinder_12.valve_coefficients;
-  s->arg[1470] = &p->cylinder_12.force_gain;
-  s->arg[1471] = &p->cylinder_12.velocity_gain;
-  s->arg[1472] = &p->cylinder_12.friction_smoothing;
-  s->arg[1473] = p->cylinder_12.friction;
-  s->arg[1474] = &p->cylinder_12.friction_adapt;
-  s->arg[1475] = p->cylinder_12.friction_rate_dt;
-  s->arg[1476] = p->cylinder_12.friction_lower;
-  s->arg[1477] = p->cylinder_12.friction_upper;
-  s->arg[1479] = &p->cylinder_12.cylinder_adapt;
-  s->arg[1480] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[1481] = p->cylinder_12.cylinder_lower;
-  s->arg[1482] = p->cylinder_12.cylinder_upper;
-  s->arg[1483] = &p->cylinder_12.sample_time;
-  s->arg[1484] = &p->cylinder_12.derivative_filter;
-  s->arg[1485] = &p->cylinder_12.pressure_margin;
-  s->arg[1486] = &p->cylinder_12.stroke_margin;
-  s->arg[1487] = s->buffers.link_12.joint_rotation;
-  s->arg[1488] = s->buffers.cylinder_12.mount_phi0_trig;
-  s->res[462] = &s->buffers.cylinder_12.u;
-  s->res[463] = &s->buffers.cylinder_12.f_pr;
-  s->res[464] = &s->buffers.cylinder_12.f_p;
-  s->res[465] = &s->buffers.cylinder_12.x;
-  s->res[466] = &s->buffers.cylinder_12.dx_r;
-  s->res[467] = s->buffers.cylinder_12.flags;
-  s->res[468] = &s->buffers.cylinder_12.f_pr_next;
-  s->res[469] = &s->buffers.cylinder_12.df_pr_next;
-  s->res[470] = s->buffers.cylinder_12.s_friction;
-  s->res[471] = s->buffers.cylinder_12.s_cylinder;
+  s->arg[1538] = &s->glue.sensors.q_joint_12;
+  s->arg[1539] = &s->glue.sensors.dq_joint_12;
+  s->arg[1540] = &s->buffers.references.dq_r_joint_12;
+  s->arg[1541] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[1542] = &s->buffers.link_12.tau_r;
+  s->arg[1543] = &s->glue.sensors.p_a_cylinder_12;
+  s->arg[1544] = &s->glue.sensors.p_b_cylinder_12;
+  s->arg[1545] = &s->glue.sensors.p_s;
+  s->arg[1546] = &s->glue.sensors.p_t;
+  s->arg[1547] = &s->primed;
+  s->arg[1548] = &s->cylinder_12.f_pr_previous;
+  s->arg[1549] = &s->cylinder_12.df_pr_previous;
+  s->arg[1550] = &p->cylinder_12.mount_a;
+  s->arg[1551] = &p->cylinder_12.mount_b;
+  s->arg[1552] = &p->cylinder_12.mount_phi0;
+  s->arg[1553] = &p->cylinder_12.closed_length;
+  s->arg[1554] = &p->cylinder_12.jacobian_sign;
+  s->arg[1555] = &p->cylinder_12.jacobian_min;
+  s->arg[1556] = &p->cylinder_12.area_a;
+  s->arg[1557] = &p->cylinder_12.area_b;
+  s->arg[1558] = &p->cylinder_12.stroke;
+  s->arg[1559] = &p->cylinder_12.dead_volume_a;
+  s->arg[1560] = &p->cylinder_12.dead_volume_b;
+  s->arg[1561] = &p->cylinder_12.force_gain;
+  s->arg[1562] = &p->cylinder_12.velocity_gain;
+  s->arg[1563] = &p->cylinder_12.friction_smoothing;
+  s->arg[1564] = p->cylinder_12.friction;
+  s->arg[1565] = &p->cylinder_12.friction_adapt;
+  s->arg[1566] = p->cylinder_12.friction_rate_dt;
+  s->arg[1567] = p->cylinder_12.friction_lower;
+  s->arg[1568] = p->cylinder_12.friction_upper;
+  s->arg[1570] = &p->cylinder_12.cylinder_adapt;
+  s->arg[1571] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[1572] = p->cylinder_12.cylinder_lower;
+  s->arg[1573] = p->cylinder_12.cylinder_upper;
+  s->arg[1575] = &p->cylinder_12.valve_coefficients_adapt;
+  s->arg[1576] = p->cylinder_12.valve_coefficients_rate_dt;
+  s->arg[1577] = p->cylinder_12.valve_coefficients_lower;
+  s->arg[1578] = p->cylinder_12.valve_coefficients_upper;
+  s->arg[1579] = &p->cylinder_12.sample_time;
+  s->arg[1580] = &p->cylinder_12.derivative_filter;
+  s->arg[1581] = &p->cylinder_12.pressure_margin;
+  s->arg[1582] = &p->cylinder_12.stroke_margin;
+  s->arg[1583] = s->buffers.link_12.joint_rotation;
+  s->arg[1584] = s->buffers.cylinder_12.mount_phi0_trig;
+  s->res[485] = &s->buffers.cylinder_12.u;
+  s->res[486] = &s->buffers.cylinder_12.f_pr;
+  s->res[487] = &s->buffers.cylinder_12.f_p;
+  s->res[488] = &s->buffers.cylinder_12.x;
+  s->res[489] = &s->buffers.cylinder_12.dx_r;
+  s->res[490] = s->buffers.cylinder_12.flags;
+  s->res[491] = &s->buffers.cylinder_12.f_pr_next;
+  s->res[492] = &s->buffers.cylinder_12.df_pr_next;
+  s->res[493] = s->buffers.cylinder_12.s_friction;
+  s->res[494] = s->buffers.cylinder_12.s_cylinder;
+  s->res[495] = s->buffers.cylinder_12.s_valve_coefficients;
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
-  s->arg[1490] = s->buffers.cylinder_01.s_cylinder;
-  s->arg[1491] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[1492] = p->cylinder_01.cylinder_lower;
-  s->arg[1493] = p->cylinder_01.cylinder_upper;
-  s->res[472] = s->buffers.cylinder_01.cylinder_next;
+  s->arg[1586] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[1587] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[1588] = p->cylinder_01.cylinder_lower;
+  s->arg[1589] = p->cylinder_01.cylinder_upper;
+  s->res[496] = s->buffers.cylinder_01.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1591] = s->buffers.cylinder_01.s_valve_coefficients;
+  s->arg[1592] = p->cylinder_01.valve_coefficients_rate_dt;
+  s->arg[1593] = p->cylinder_01.valve_coefficients_lower;
+  s->arg[1594] = p->cylinder_01.valve_coefficients_upper;
+  s->res[497] = s->buffers.cylinder_01.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1495] = s->buffers.cylinder_02.s_cylinder;
-  s->arg[1496] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[1497] = p->cylinder_02.cylinder_lower;
-  s->arg[1498] = p->cylinder_02.cylinder_upper;
-  s->res[473] = s->buffers.cylinder_02.cylinder_next;
+  s->arg[1596] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[1597] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[1598] = p->cylinder_02.cylinder_lower;
+  s->arg[1599] = p->cylinder_02.cylinder_upper;
+  s->res[498] = s->buffers.cylinder_02.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1601] = s->buffers.cylinder_02.s_valve_coefficients;
+  s->arg[1602] = p->cylinder_02.valve_coefficients_rate_dt;
+  s->arg[1603] = p->cylinder_02.valve_coefficients_lower;
+  s->arg[1604] = p->cylinder_02.valve_coefficients_upper;
+  s->res[499] = s->buffers.cylinder_02.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1500] = s->buffers.cylinder_03.s_cylinder;
-  s->arg[1501] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[1502] = p->cylinder_03.cylinder_lower;
-  s->arg[1503] = p->cylinder_03.cylinder_upper;
-  s->res[474] = s->buffers.cylinder_03.cylinder_next;
+  s->arg[1606] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[1607] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[1608] = p->cylinder_03.cylinder_lower;
+  s->arg[1609] = p->cylinder_03.cylinder_upper;
+  s->res[500] = s->buffers.cylinder_03.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1611] = s->buffers.cylinder_03.s_valve_coefficients;
+  s->arg[1612] = p->cylinder_03.valve_coefficients_rate_dt;
+  s->arg[1613] = p->cylinder_03.valve_coefficients_lower;
+  s->arg[1614] = p->cylinder_03.valve_coefficients_upper;
+  s->res[501] = s->buffers.cylinder_03.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1505] = s->buffers.cylinder_04.s_cylinder;
-  s->arg[1506] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[1507] = p->cylinder_04.cylinder_lower;
-  s->arg[1508] = p->cylinder_04.cylinder_upper;
-  s->res[475] = s->buffers.cylinder_04.cylinder_next;
+  s->arg[1616] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[1617] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[1618] = p->cylinder_04.cylinder_lower;
+  s->arg[1619] = p->cylinder_04.cylinder_upper;
+  s->res[502] = s->buffers.cylinder_04.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1621] = s->buffers.cylinder_04.s_valve_coefficients;
+  s->arg[1622] = p->cylinder_04.valve_coefficients_rate_dt;
+  s->arg[1623] = p->cylinder_04.valve_coefficients_lower;
+  s->arg[1624] = p->cylinder_04.valve_coefficients_upper;
+  s->res[503] = s->buffers.cylinder_04.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1510] = s->buffers.cylinder_05.s_cylinder;
-  s->arg[1511] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[1512] = p->cylinder_05.cylinder_lower;
-  s->arg[1513] = p->cylinder_05.cylinder_upper;
-  s->res[476] = s->buffers.cylinder_05.cylinder_next;
+  s->arg[1626] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[1627] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[1628] = p->cylinder_05.cylinder_lower;
+  s->arg[1629] = p->cylinder_05.cylinder_upper;
+  s->res[504] = s->buffers.cylinder_05.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1631] = s->buffers.cylinder_05.s_valve_coefficients;
+  s->arg[1632] = p->cylinder_05.valve_coefficients_rate_dt;
+  s->arg[1633] = p->cylinder_05.valve_coefficients_lower;
+  s->arg[1634] = p->cylinder_05.valve_coefficients_upper;
+  s->res[505] = s->buffers.cylinder_05.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1515] = s->buffers.cylinder_06.s_cylinder;
-  s->arg[1516] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[1517] = p->cylinder_06.cylinder_lower;
-  s->arg[1518] = p->cylinder_06.cylinder_upper;
-  s->res[477] = s->buffers.cylinder_06.cylinder_next;
+  s->arg[1636] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[1637] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[1638] = p->cylinder_06.cylinder_lower;
+  s->arg[1639] = p->cylinder_06.cylinder_upper;
+  s->res[506] = s->buffers.cylinder_06.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1641] = s->buffers.cylinder_06.s_valve_coefficients;
+  s->arg[1642] = p->cylinder_06.valve_coefficients_rate_dt;
+  s->arg[1643] = p->cylinder_06.valve_coefficients_lower;
+  s->arg[1644] = p->cylinder_06.valve_coefficients_upper;
+  s->res[507] = s->buffers.cylinder_06.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1520] = s->buffers.cylinder_07.s_cylinder;
-  s->arg[1521] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[1522] = p->cylinder_07.cylinder_lower;
-  s->arg[1523] = p->cylinder_07.cylinder_upper;
-  s->res[478] = s->buffers.cylinder_07.cylinder_next;
+  s->arg[1646] = s->buffers.cylinder_07.s_cylinder;
+  s->arg[1647] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[1648] = p->cylinder_07.cylinder_lower;
+  s->arg[1649] = p->cylinder_07.cylinder_upper;
+  s->res[508] = s->buffers.cylinder_07.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_07_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1651] = s->buffers.cylinder_07.s_valve_coefficients;
+  s->arg[1652] = p->cylinder_07.valve_coefficients_rate_dt;
+  s->arg[1653] = p->cylinder_07.valve_coefficients_lower;
+  s->arg[1654] = p->cylinder_07.valve_coefficients_upper;
+  s->res[509] = s->buffers.cylinder_07.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1525] = s->buffers.cylinder_08.s_cylinder;
-  s->arg[1526] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[1527] = p->cylinder_08.cylinder_lower;
-  s->arg[1528] = p->cylinder_08.cylinder_upper;
-  s->res[479] = s->buffers.cylinder_08.cylinder_next;
+  s->arg[1656] = s->buffers.cylinder_08.s_cylinder;
+  s->arg[1657] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[1658] = p->cylinder_08.cylinder_lower;
+  s->arg[1659] = p->cylinder_08.cylinder_upper;
+  s->res[510] = s->buffers.cylinder_08.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_08_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1661] = s->buffers.cylinder_08.s_valve_coefficients;
+  s->arg[1662] = p->cylinder_08.valve_coefficients_rate_dt;
+  s->arg[1663] = p->cylinder_08.valve_coefficients_lower;
+  s->arg[1664] = p->cylinder_08.valve_coefficients_upper;
+  s->res[511] = s->buffers.cylinder_08.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1530] = s->buffers.cylinder_09.s_cylinder;
-  s->arg[1531] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[1532] = p->cylinder_09.cylinder_lower;
-  s->arg[1533] = p->cylinder_09.cylinder_upper;
-  s->res[480] = s->buffers.cylinder_09.cylinder_next;
+  s->arg[1666] = s->buffers.cylinder_09.s_cylinder;
+  s->arg[1667] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[1668] = p->cylinder_09.cylinder_lower;
+  s->arg[1669] = p->cylinder_09.cylinder_upper;
+  s->res[512] = s->buffers.cylinder_09.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_09_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1671] = s->buffers.cylinder_09.s_valve_coefficients;
+  s->arg[1672] = p->cylinder_09.valve_coefficients_rate_dt;
+  s->arg[1673] = p->cylinder_09.valve_coefficients_lower;
+  s->arg[1674] = p->cylinder_09.valve_coefficients_upper;
+  s->res[513] = s->buffers.cylinder_09.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1535] = s->buffers.cylinder_10.s_cylinder;
-  s->arg[1536] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[1537] = p->cylinder_10.cylinder_lower;
-  s->arg[1538] = p->cylinder_10.cylinder_upper;
-  s->res[481] = s->buffers.cylinder_10.cylinder_next;
+  s->arg[1676] = s->buffers.cylinder_10.s_cylinder;
+  s->arg[1677] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[1678] = p->cylinder_10.cylinder_lower;
+  s->arg[1679] = p->cylinder_10.cylinder_upper;
+  s->res[514] = s->buffers.cylinder_10.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_10_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1681] = s->buffers.cylinder_10.s_valve_coefficients;
+  s->arg[1682] = p->cylinder_10.valve_coefficients_rate_dt;
+  s->arg[1683] = p->cylinder_10.valve_coefficients_lower;
+  s->arg[1684] = p->cylinder_10.valve_coefficients_upper;
+  s->res[515] = s->buffers.cylinder_10.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1540] = s->buffers.cylinder_11.s_cylinder;
-  s->arg[1541] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[1542] = p->cylinder_11.cylinder_lower;
-  s->arg[1543] = p->cylinder_11.cylinder_upper;
-  s->res[482] = s->buffers.cylinder_11.cylinder_next;
+  s->arg[1686] = s->buffers.cylinder_11.s_cylinder;
+  s->arg[1687] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[1688] = p->cylinder_11.cylinder_lower;
+  s->arg[1689] = p->cylinder_11.cylinder_upper;
+  s->res[516] = s->buffers.cylinder_11.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_11_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1691] = s->buffers.cylinder_11.s_valve_coefficients;
+  s->arg[1692] = p->cylinder_11.valve_coefficients_rate_dt;
+  s->arg[1693] = p->cylinder_11.valve_coefficients_lower;
+  s->arg[1694] = p->cylinder_11.valve_coefficients_upper;
+  s->res[517] = s->buffers.cylinder_11.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1545] = s->buffers.cylinder_12.s_cylinder;
-  s->arg[1546] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[1547] = p->cylinder_12.cylinder_lower;
-  s->arg[1548] = p->cylinder_12.cylinder_upper;
-  s->res[483] = s->buffers.cylinder_12.cylinder_next;
+  s->arg[1696] = s->buffers.cylinder_12.s_cylinder;
+  s->arg[1697] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[1698] = p->cylinder_12.cylinder_lower;
+  s->arg[1699] = p->cylinder_12.cylinder_upper;
+  s->res[518] = s->buffers.cylinder_12.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_12_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[1701] = s->buffers.cylinder_12.s_valve_coefficients;
+  s->arg[1702] = p->cylinder_12.valve_coefficients_rate_dt;
+  s->arg[1703] = p->cylinder_12.valve_coefficients_lower;
+  s->arg[1704] = p->cylinder_12.valve_coefficients_upper;
+  s->res[519] = s->buffers.cylinder_12.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -4316,181 +4712,277 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   } else {
     s->glue.adapting[13] = 0;
   }
-  if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[14]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.friction_hat[i] = p->cylinder_02.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_01.valve_coefficients_hat[i] = p->cylinder_01.valve_coefficients[i]; }
       s->glue.adapting[14] = 1;
     }
   } else {
     s->glue.adapting[14] = 0;
   }
-  if (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[15]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_02.cylinder_hat[i] = p->cylinder_02.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.friction_hat[i] = p->cylinder_02.friction[i]; }
       s->glue.adapting[15] = 1;
     }
   } else {
     s->glue.adapting[15] = 0;
   }
-  if (p->cylinder_03.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[16]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.friction_hat[i] = p->cylinder_03.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_02.cylinder_hat[i] = p->cylinder_02.cylinder[i]; }
       s->glue.adapting[16] = 1;
     }
   } else {
     s->glue.adapting[16] = 0;
   }
-  if (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[17]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_03.cylinder_hat[i] = p->cylinder_03.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.valve_coefficients_hat[i] = p->cylinder_02.valve_coefficients[i]; }
       s->glue.adapting[17] = 1;
     }
   } else {
     s->glue.adapting[17] = 0;
   }
-  if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_03.friction_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[18]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.friction_hat[i] = p->cylinder_04.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.friction_hat[i] = p->cylinder_03.friction[i]; }
       s->glue.adapting[18] = 1;
     }
   } else {
     s->glue.adapting[18] = 0;
   }
-  if (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[19]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_04.cylinder_hat[i] = p->cylinder_04.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_03.cylinder_hat[i] = p->cylinder_03.cylinder[i]; }
       s->glue.adapting[19] = 1;
     }
   } else {
     s->glue.adapting[19] = 0;
   }
-  if (p->cylinder_05.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[20]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.friction_hat[i] = p->cylinder_05.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.valve_coefficients_hat[i] = p->cylinder_03.valve_coefficients[i]; }
       s->glue.adapting[20] = 1;
     }
   } else {
     s->glue.adapting[20] = 0;
   }
-  if (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[21]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_05.cylinder_hat[i] = p->cylinder_05.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.friction_hat[i] = p->cylinder_04.friction[i]; }
       s->glue.adapting[21] = 1;
     }
   } else {
     s->glue.adapting[21] = 0;
   }
-  if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[22]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.friction_hat[i] = p->cylinder_06.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_04.cylinder_hat[i] = p->cylinder_04.cylinder[i]; }
       s->glue.adapting[22] = 1;
     }
   } else {
     s->glue.adapting[22] = 0;
   }
-  if (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[23]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_06.cylinder_hat[i] = p->cylinder_06.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.valve_coefficients_hat[i] = p->cylinder_04.valve_coefficients[i]; }
       s->glue.adapting[23] = 1;
     }
   } else {
     s->glue.adapting[23] = 0;
   }
-  if (p->cylinder_07.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_05.friction_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[24]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_07.friction_hat[i] = p->cylinder_07.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.friction_hat[i] = p->cylinder_05.friction[i]; }
       s->glue.adapting[24] = 1;
     }
   } else {
     s->glue.adapting[24] = 0;
   }
-  if (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[25]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_07.cylinder_hat[i] = p->cylinder_07.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_05.cylinder_hat[i] = p->cylinder_05.cylinder[i]; }
       s->glue.adapting[25] = 1;
     }
   } else {
     s->glue.adapting[25] = 0;
   }
-  if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[26]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_08.friction_hat[i] = p->cylinder_08.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.valve_coefficients_hat[i] = p->cylinder_05.valve_coefficients[i]; }
       s->glue.adapting[26] = 1;
     }
   } else {
     s->glue.adapting[26] = 0;
   }
-  if (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[27]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_08.cylinder_hat[i] = p->cylinder_08.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.friction_hat[i] = p->cylinder_06.friction[i]; }
       s->glue.adapting[27] = 1;
     }
   } else {
     s->glue.adapting[27] = 0;
   }
-  if (p->cylinder_09.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[28]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_09.friction_hat[i] = p->cylinder_09.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_06.cylinder_hat[i] = p->cylinder_06.cylinder[i]; }
       s->glue.adapting[28] = 1;
     }
   } else {
     s->glue.adapting[28] = 0;
   }
-  if (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[29]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_09.cylinder_hat[i] = p->cylinder_09.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.valve_coefficients_hat[i] = p->cylinder_06.valve_coefficients[i]; }
       s->glue.adapting[29] = 1;
     }
   } else {
     s->glue.adapting[29] = 0;
   }
-  if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_07.friction_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[30]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_10.friction_hat[i] = p->cylinder_10.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_07.friction_hat[i] = p->cylinder_07.friction[i]; }
       s->glue.adapting[30] = 1;
     }
   } else {
     s->glue.adapting[30] = 0;
   }
-  if (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[31]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_10.cylinder_hat[i] = p->cylinder_10.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_07.cylinder_hat[i] = p->cylinder_07.cylinder[i]; }
       s->glue.adapting[31] = 1;
     }
   } else {
     s->glue.adapting[31] = 0;
   }
-  if (p->cylinder_11.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[32]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_11.friction_hat[i] = p->cylinder_11.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_07.valve_coefficients_hat[i] = p->cylinder_07.valve_coefficients[i]; }
       s->glue.adapting[32] = 1;
     }
   } else {
     s->glue.adapting[32] = 0;
   }
-  if (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[33]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_11.cylinder_hat[i] = p->cylinder_11.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_08.friction_hat[i] = p->cylinder_08.friction[i]; }
       s->glue.adapting[33] = 1;
     }
   } else {
     s->glue.adapting[33] = 0;
   }
-  if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[34]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_12.friction_hat[i] = p->cylinder_12.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_08.cylinder_hat[i] = p->cylinder_08.cylinder[i]; }
       s->glue.adapting[34] = 1;
     }
   } else {
     s->glue.adapting[34] = 0;
   }
-  if (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) {
+  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF) {
     if (!s->glue.adapting[35]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_12.cylinder_hat[i] = p->cylinder_12.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_08.valve_coefficients_hat[i] = p->cylinder_08.valve_coefficients[i]; }
       s->glue.adapting[35] = 1;
     }
   } else {
     s->glue.adapting[35] = 0;
+  }
+  if (p->cylinder_09.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[36]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_09.friction_hat[i] = p->cylinder_09.friction[i]; }
+      s->glue.adapting[36] = 1;
+    }
+  } else {
+    s->glue.adapting[36] = 0;
+  }
+  if (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[37]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_09.cylinder_hat[i] = p->cylinder_09.cylinder[i]; }
+      s->glue.adapting[37] = 1;
+    }
+  } else {
+    s->glue.adapting[37] = 0;
+  }
+  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[38]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_09.valve_coefficients_hat[i] = p->cylinder_09.valve_coefficients[i]; }
+      s->glue.adapting[38] = 1;
+    }
+  } else {
+    s->glue.adapting[38] = 0;
+  }
+  if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[39]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_10.friction_hat[i] = p->cylinder_10.friction[i]; }
+      s->glue.adapting[39] = 1;
+    }
+  } else {
+    s->glue.adapting[39] = 0;
+  }
+  if (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[40]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_10.cylinder_hat[i] = p->cylinder_10.cylinder[i]; }
+      s->glue.adapting[40] = 1;
+    }
+  } else {
+    s->glue.adapting[40] = 0;
+  }
+  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[41]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_10.valve_coefficients_hat[i] = p->cylinder_10.valve_coefficients[i]; }
+      s->glue.adapting[41] = 1;
+    }
+  } else {
+    s->glue.adapting[41] = 0;
+  }
+  if (p->cylinder_11.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[42]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_11.friction_hat[i] = p->cylinder_11.friction[i]; }
+      s->glue.adapting[42] = 1;
+    }
+  } else {
+    s->glue.adapting[42] = 0;
+  }
+  if (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[43]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_11.cylinder_hat[i] = p->cylinder_11.cylinder[i]; }
+      s->glue.adapting[43] = 1;
+    }
+  } else {
+    s->glue.adapting[43] = 0;
+  }
+  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[44]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_11.valve_coefficients_hat[i] = p->cylinder_11.valve_coefficients[i]; }
+      s->glue.adapting[44] = 1;
+    }
+  } else {
+    s->glue.adapting[44] = 0;
+  }
+  if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[45]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_12.friction_hat[i] = p->cylinder_12.friction[i]; }
+      s->glue.adapting[45] = 1;
+    }
+  } else {
+    s->glue.adapting[45] = 0;
+  }
+  if (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[46]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_12.cylinder_hat[i] = p->cylinder_12.cylinder[i]; }
+      s->glue.adapting[46] = 1;
+    }
+  } else {
+    s->glue.adapting[46] = 0;
+  }
+  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF) {
+    if (!s->glue.adapting[47]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_12.valve_coefficients_hat[i] = p->cylinder_12.valve_coefficients[i]; }
+      s->glue.adapting[47] = 1;
+    }
+  } else {
+    s->glue.adapting[47] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] = 0; }
@@ -4724,183 +5216,267 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   chain_12_link_01_backward(s->arg + 452, s->res + 217, s->iw, s->w, 0);
   /* control+adapt_friction kernel of cylinder_01_control_shared_trig_adapting */
   if (p->cylinder_01.friction_adapt > CHAIN_12_HALF) {
-  s->arg[489] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[488] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[493] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 457, s->res + 220, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_01_control_shared_trig */
   if (!(p->cylinder_01.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[532] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_12_cylinder_01_control_shared_trig(s->arg + 500, s->res + 231, s->iw, s->w, 0);
+  s->arg[535] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[540] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig(s->arg + 504, s->res + 232, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) {
-  s->arg[575] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 543, s->res + 241, s->iw, s->w, 0);
+  s->arg[582] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  s->arg[587] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 551, s->res + 243, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_02.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[618] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_12_cylinder_01_control_shared_trig(s->arg + 586, s->res + 252, s->iw, s->w, 0);
+  s->arg[629] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  s->arg[634] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig(s->arg + 598, s->res + 255, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_03.friction_adapt > CHAIN_12_HALF) {
-  s->arg[661] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 629, s->res + 262, s->iw, s->w, 0);
+  s->arg[676] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  s->arg[681] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 645, s->res + 266, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_03.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[704] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_12_cylinder_01_control_shared_trig(s->arg + 672, s->res + 273, s->iw, s->w, 0);
+  s->arg[723] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  s->arg[728] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig(s->arg + 692, s->res + 278, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) {
-  s->arg[747] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 715, s->res + 283, s->iw, s->w, 0);
+  s->arg[770] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  s->arg[775] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 739, s->res + 289, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_04.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[790] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_12_cylinder_01_control_shared_trig(s->arg + 758, s->res + 294, s->iw, s->w, 0);
+  s->arg[817] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  s->arg[822] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig(s->arg + 786, s->res + 301, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_05.friction_adapt > CHAIN_12_HALF) {
-  s->arg[833] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 801, s->res + 304, s->iw, s->w, 0);
+  s->arg[864] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  s->arg[869] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 833, s->res + 312, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_05.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[876] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_12_cylinder_01_control_shared_trig(s->arg + 844, s->res + 315, s->iw, s->w, 0);
+  s->arg[911] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  s->arg[916] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig(s->arg + 880, s->res + 324, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) {
-  s->arg[919] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 887, s->res + 325, s->iw, s->w, 0);
+  s->arg[958] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  s->arg[963] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 927, s->res + 335, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_06.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[962] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_12_cylinder_01_control_shared_trig(s->arg + 930, s->res + 336, s->iw, s->w, 0);
+  s->arg[1005] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  s->arg[1010] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig(s->arg + 974, s->res + 347, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_07_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_07.friction_adapt > CHAIN_12_HALF) {
-  s->arg[1005] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 973, s->res + 346, s->iw, s->w, 0);
+  s->arg[1052] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  s->arg[1057] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 1021, s->res + 358, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_07_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_07.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[1048] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  chain_12_cylinder_01_control_shared_trig(s->arg + 1016, s->res + 357, s->iw, s->w, 0);
+  s->arg[1099] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  s->arg[1104] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig(s->arg + 1068, s->res + 370, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_08_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) {
-  s->arg[1091] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 1059, s->res + 367, s->iw, s->w, 0);
+  s->arg[1146] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  s->arg[1151] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 1115, s->res + 381, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_08_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_08.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[1134] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  chain_12_cylinder_01_control_shared_trig(s->arg + 1102, s->res + 378, s->iw, s->w, 0);
+  s->arg[1193] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  s->arg[1198] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig(s->arg + 1162, s->res + 393, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_09_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_09.friction_adapt > CHAIN_12_HALF) {
-  s->arg[1177] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 1145, s->res + 388, s->iw, s->w, 0);
+  s->arg[1240] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  s->arg[1245] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 1209, s->res + 404, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_09_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_09.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[1220] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  chain_12_cylinder_01_control_shared_trig(s->arg + 1188, s->res + 399, s->iw, s->w, 0);
+  s->arg[1287] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  s->arg[1292] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig(s->arg + 1256, s->res + 416, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_10_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) {
-  s->arg[1263] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 1231, s->res + 409, s->iw, s->w, 0);
+  s->arg[1334] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  s->arg[1339] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 1303, s->res + 427, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_10_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_10.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[1306] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  chain_12_cylinder_01_control_shared_trig(s->arg + 1274, s->res + 420, s->iw, s->w, 0);
+  s->arg[1381] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  s->arg[1386] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig(s->arg + 1350, s->res + 439, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_11_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_11.friction_adapt > CHAIN_12_HALF) {
-  s->arg[1349] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 1317, s->res + 430, s->iw, s->w, 0);
+  s->arg[1428] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  s->arg[1433] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 1397, s->res + 450, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_11_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_11.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[1392] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  chain_12_cylinder_01_control_shared_trig(s->arg + 1360, s->res + 441, s->iw, s->w, 0);
+  s->arg[1475] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  s->arg[1480] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig(s->arg + 1444, s->res + 462, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_12_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) {
-  s->arg[1435] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 1403, s->res + 451, s->iw, s->w, 0);
+  s->arg[1522] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  s->arg[1527] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 1491, s->res + 473, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_12_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_12.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[1478] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  chain_12_cylinder_01_control_shared_trig(s->arg + 1446, s->res + 462, s->iw, s->w, 0);
+  s->arg[1569] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  s->arg[1574] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
+  chain_12_cylinder_01_control_shared_trig(s->arg + 1538, s->res + 485, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
   if (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1489] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 1489, s->res + 472, s->iw, s->w, 0);
+  s->arg[1585] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1585, s->res + 496, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1590] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1590, s->res + 497, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1494] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 1494, s->res + 473, s->iw, s->w, 0);
+  s->arg[1595] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1595, s->res + 498, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1600] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1600, s->res + 499, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1499] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 1499, s->res + 474, s->iw, s->w, 0);
+  s->arg[1605] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1605, s->res + 500, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1610] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1610, s->res + 501, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1504] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 1504, s->res + 475, s->iw, s->w, 0);
+  s->arg[1615] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1615, s->res + 502, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1620] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1620, s->res + 503, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1509] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 1509, s->res + 476, s->iw, s->w, 0);
+  s->arg[1625] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1625, s->res + 504, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1630] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1630, s->res + 505, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1514] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 1514, s->res + 477, s->iw, s->w, 0);
+  s->arg[1635] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1635, s->res + 506, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1640] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1640, s->res + 507, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1519] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 1519, s->res + 478, s->iw, s->w, 0);
+  s->arg[1645] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1645, s->res + 508, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_07_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1650] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1650, s->res + 509, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1524] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 1524, s->res + 479, s->iw, s->w, 0);
+  s->arg[1655] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1655, s->res + 510, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_08_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1660] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1660, s->res + 511, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1529] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 1529, s->res + 480, s->iw, s->w, 0);
+  s->arg[1665] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1665, s->res + 512, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_09_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1670] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1670, s->res + 513, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1534] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 1534, s->res + 481, s->iw, s->w, 0);
+  s->arg[1675] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1675, s->res + 514, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_10_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1680] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1680, s->res + 515, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1539] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 1539, s->res + 482, s->iw, s->w, 0);
+  s->arg[1685] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1685, s->res + 516, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_11_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1690] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1690, s->res + 517, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1544] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  chain_12_cylinder_01_adapt_cylinder(s->arg + 1544, s->res + 483, s->iw, s->w, 0);
+  s->arg[1695] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  chain_12_cylinder_01_adapt_cylinder(s->arg + 1695, s->res + 518, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_12_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->arg[1700] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
+  chain_12_cylinder_01_adapt_friction(s->arg + 1700, s->res + 519, s->iw, s->w, 0);
   }
 
   status |= s->buffers.cylinder_01.flags[0] > CHAIN_12_HALF ? CHAIN_12_STATUS_PRESSURE_RANGE : 0u;
@@ -5549,6 +6125,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     out->theta_hat_cylinder_01_area_b = p->cylinder_01.cylinder[2];
     probe += out->theta_hat_cylinder_01_area_b - out->theta_hat_cylinder_01_area_b;
   }
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_01_c_p1 = s->buffers.cylinder_01.valve_coefficients_next[0];
+    out->theta_hat_cylinder_01_c_n1 = s->buffers.cylinder_01.valve_coefficients_next[1];
+    out->theta_hat_cylinder_01_c_p2 = s->buffers.cylinder_01.valve_coefficients_next[2];
+    out->theta_hat_cylinder_01_c_n2 = s->buffers.cylinder_01.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_c_p1 = p->cylinder_01.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_01_c_p1 - out->theta_hat_cylinder_01_c_p1;
+    out->theta_hat_cylinder_01_c_n1 = p->cylinder_01.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_01_c_n1 - out->theta_hat_cylinder_01_c_n1;
+    out->theta_hat_cylinder_01_c_p2 = p->cylinder_01.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_01_c_p2 - out->theta_hat_cylinder_01_c_p2;
+    out->theta_hat_cylinder_01_c_n2 = p->cylinder_01.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_01_c_n2 - out->theta_hat_cylinder_01_c_n2;
+  }
   out->u_cylinder_02 = s->buffers.cylinder_02.u;
   out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
   out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
@@ -5578,6 +6169,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     probe += out->theta_hat_cylinder_02_area_a - out->theta_hat_cylinder_02_area_a;
     out->theta_hat_cylinder_02_area_b = p->cylinder_02.cylinder[2];
     probe += out->theta_hat_cylinder_02_area_b - out->theta_hat_cylinder_02_area_b;
+  }
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_02_c_p1 = s->buffers.cylinder_02.valve_coefficients_next[0];
+    out->theta_hat_cylinder_02_c_n1 = s->buffers.cylinder_02.valve_coefficients_next[1];
+    out->theta_hat_cylinder_02_c_p2 = s->buffers.cylinder_02.valve_coefficients_next[2];
+    out->theta_hat_cylinder_02_c_n2 = s->buffers.cylinder_02.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_c_p1 = p->cylinder_02.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_02_c_p1 - out->theta_hat_cylinder_02_c_p1;
+    out->theta_hat_cylinder_02_c_n1 = p->cylinder_02.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_02_c_n1 - out->theta_hat_cylinder_02_c_n1;
+    out->theta_hat_cylinder_02_c_p2 = p->cylinder_02.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_02_c_p2 - out->theta_hat_cylinder_02_c_p2;
+    out->theta_hat_cylinder_02_c_n2 = p->cylinder_02.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_02_c_n2 - out->theta_hat_cylinder_02_c_n2;
   }
   out->u_cylinder_03 = s->buffers.cylinder_03.u;
   out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
@@ -5609,6 +6215,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     out->theta_hat_cylinder_03_area_b = p->cylinder_03.cylinder[2];
     probe += out->theta_hat_cylinder_03_area_b - out->theta_hat_cylinder_03_area_b;
   }
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_03_c_p1 = s->buffers.cylinder_03.valve_coefficients_next[0];
+    out->theta_hat_cylinder_03_c_n1 = s->buffers.cylinder_03.valve_coefficients_next[1];
+    out->theta_hat_cylinder_03_c_p2 = s->buffers.cylinder_03.valve_coefficients_next[2];
+    out->theta_hat_cylinder_03_c_n2 = s->buffers.cylinder_03.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_c_p1 = p->cylinder_03.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_03_c_p1 - out->theta_hat_cylinder_03_c_p1;
+    out->theta_hat_cylinder_03_c_n1 = p->cylinder_03.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_03_c_n1 - out->theta_hat_cylinder_03_c_n1;
+    out->theta_hat_cylinder_03_c_p2 = p->cylinder_03.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_03_c_p2 - out->theta_hat_cylinder_03_c_p2;
+    out->theta_hat_cylinder_03_c_n2 = p->cylinder_03.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_03_c_n2 - out->theta_hat_cylinder_03_c_n2;
+  }
   out->u_cylinder_04 = s->buffers.cylinder_04.u;
   out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
   out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
@@ -5638,6 +6259,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     probe += out->theta_hat_cylinder_04_area_a - out->theta_hat_cylinder_04_area_a;
     out->theta_hat_cylinder_04_area_b = p->cylinder_04.cylinder[2];
     probe += out->theta_hat_cylinder_04_area_b - out->theta_hat_cylinder_04_area_b;
+  }
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_04_c_p1 = s->buffers.cylinder_04.valve_coefficients_next[0];
+    out->theta_hat_cylinder_04_c_n1 = s->buffers.cylinder_04.valve_coefficients_next[1];
+    out->theta_hat_cylinder_04_c_p2 = s->buffers.cylinder_04.valve_coefficients_next[2];
+    out->theta_hat_cylinder_04_c_n2 = s->buffers.cylinder_04.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_c_p1 = p->cylinder_04.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_04_c_p1 - out->theta_hat_cylinder_04_c_p1;
+    out->theta_hat_cylinder_04_c_n1 = p->cylinder_04.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_04_c_n1 - out->theta_hat_cylinder_04_c_n1;
+    out->theta_hat_cylinder_04_c_p2 = p->cylinder_04.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_04_c_p2 - out->theta_hat_cylinder_04_c_p2;
+    out->theta_hat_cylinder_04_c_n2 = p->cylinder_04.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_04_c_n2 - out->theta_hat_cylinder_04_c_n2;
   }
   out->u_cylinder_05 = s->buffers.cylinder_05.u;
   out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
@@ -5669,6 +6305,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     out->theta_hat_cylinder_05_area_b = p->cylinder_05.cylinder[2];
     probe += out->theta_hat_cylinder_05_area_b - out->theta_hat_cylinder_05_area_b;
   }
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_05_c_p1 = s->buffers.cylinder_05.valve_coefficients_next[0];
+    out->theta_hat_cylinder_05_c_n1 = s->buffers.cylinder_05.valve_coefficients_next[1];
+    out->theta_hat_cylinder_05_c_p2 = s->buffers.cylinder_05.valve_coefficients_next[2];
+    out->theta_hat_cylinder_05_c_n2 = s->buffers.cylinder_05.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_c_p1 = p->cylinder_05.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_05_c_p1 - out->theta_hat_cylinder_05_c_p1;
+    out->theta_hat_cylinder_05_c_n1 = p->cylinder_05.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_05_c_n1 - out->theta_hat_cylinder_05_c_n1;
+    out->theta_hat_cylinder_05_c_p2 = p->cylinder_05.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_05_c_p2 - out->theta_hat_cylinder_05_c_p2;
+    out->theta_hat_cylinder_05_c_n2 = p->cylinder_05.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_05_c_n2 - out->theta_hat_cylinder_05_c_n2;
+  }
   out->u_cylinder_06 = s->buffers.cylinder_06.u;
   out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
   out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
@@ -5698,6 +6349,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     probe += out->theta_hat_cylinder_06_area_a - out->theta_hat_cylinder_06_area_a;
     out->theta_hat_cylinder_06_area_b = p->cylinder_06.cylinder[2];
     probe += out->theta_hat_cylinder_06_area_b - out->theta_hat_cylinder_06_area_b;
+  }
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_06_c_p1 = s->buffers.cylinder_06.valve_coefficients_next[0];
+    out->theta_hat_cylinder_06_c_n1 = s->buffers.cylinder_06.valve_coefficients_next[1];
+    out->theta_hat_cylinder_06_c_p2 = s->buffers.cylinder_06.valve_coefficients_next[2];
+    out->theta_hat_cylinder_06_c_n2 = s->buffers.cylinder_06.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_c_p1 = p->cylinder_06.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_06_c_p1 - out->theta_hat_cylinder_06_c_p1;
+    out->theta_hat_cylinder_06_c_n1 = p->cylinder_06.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_06_c_n1 - out->theta_hat_cylinder_06_c_n1;
+    out->theta_hat_cylinder_06_c_p2 = p->cylinder_06.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_06_c_p2 - out->theta_hat_cylinder_06_c_p2;
+    out->theta_hat_cylinder_06_c_n2 = p->cylinder_06.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_06_c_n2 - out->theta_hat_cylinder_06_c_n2;
   }
   out->u_cylinder_07 = s->buffers.cylinder_07.u;
   out->f_pr_cylinder_07 = s->buffers.cylinder_07.f_pr;
@@ -5729,6 +6395,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     out->theta_hat_cylinder_07_area_b = p->cylinder_07.cylinder[2];
     probe += out->theta_hat_cylinder_07_area_b - out->theta_hat_cylinder_07_area_b;
   }
+  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_07_c_p1 = s->buffers.cylinder_07.valve_coefficients_next[0];
+    out->theta_hat_cylinder_07_c_n1 = s->buffers.cylinder_07.valve_coefficients_next[1];
+    out->theta_hat_cylinder_07_c_p2 = s->buffers.cylinder_07.valve_coefficients_next[2];
+    out->theta_hat_cylinder_07_c_n2 = s->buffers.cylinder_07.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_07_c_p1 = p->cylinder_07.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_07_c_p1 - out->theta_hat_cylinder_07_c_p1;
+    out->theta_hat_cylinder_07_c_n1 = p->cylinder_07.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_07_c_n1 - out->theta_hat_cylinder_07_c_n1;
+    out->theta_hat_cylinder_07_c_p2 = p->cylinder_07.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_07_c_p2 - out->theta_hat_cylinder_07_c_p2;
+    out->theta_hat_cylinder_07_c_n2 = p->cylinder_07.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_07_c_n2 - out->theta_hat_cylinder_07_c_n2;
+  }
   out->u_cylinder_08 = s->buffers.cylinder_08.u;
   out->f_pr_cylinder_08 = s->buffers.cylinder_08.f_pr;
   out->f_p_cylinder_08 = s->buffers.cylinder_08.f_p;
@@ -5758,6 +6439,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     probe += out->theta_hat_cylinder_08_area_a - out->theta_hat_cylinder_08_area_a;
     out->theta_hat_cylinder_08_area_b = p->cylinder_08.cylinder[2];
     probe += out->theta_hat_cylinder_08_area_b - out->theta_hat_cylinder_08_area_b;
+  }
+  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_08_c_p1 = s->buffers.cylinder_08.valve_coefficients_next[0];
+    out->theta_hat_cylinder_08_c_n1 = s->buffers.cylinder_08.valve_coefficients_next[1];
+    out->theta_hat_cylinder_08_c_p2 = s->buffers.cylinder_08.valve_coefficients_next[2];
+    out->theta_hat_cylinder_08_c_n2 = s->buffers.cylinder_08.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_08_c_p1 = p->cylinder_08.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_08_c_p1 - out->theta_hat_cylinder_08_c_p1;
+    out->theta_hat_cylinder_08_c_n1 = p->cylinder_08.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_08_c_n1 - out->theta_hat_cylinder_08_c_n1;
+    out->theta_hat_cylinder_08_c_p2 = p->cylinder_08.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_08_c_p2 - out->theta_hat_cylinder_08_c_p2;
+    out->theta_hat_cylinder_08_c_n2 = p->cylinder_08.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_08_c_n2 - out->theta_hat_cylinder_08_c_n2;
   }
   out->u_cylinder_09 = s->buffers.cylinder_09.u;
   out->f_pr_cylinder_09 = s->buffers.cylinder_09.f_pr;
@@ -5789,6 +6485,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     out->theta_hat_cylinder_09_area_b = p->cylinder_09.cylinder[2];
     probe += out->theta_hat_cylinder_09_area_b - out->theta_hat_cylinder_09_area_b;
   }
+  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_09_c_p1 = s->buffers.cylinder_09.valve_coefficients_next[0];
+    out->theta_hat_cylinder_09_c_n1 = s->buffers.cylinder_09.valve_coefficients_next[1];
+    out->theta_hat_cylinder_09_c_p2 = s->buffers.cylinder_09.valve_coefficients_next[2];
+    out->theta_hat_cylinder_09_c_n2 = s->buffers.cylinder_09.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_09_c_p1 = p->cylinder_09.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_09_c_p1 - out->theta_hat_cylinder_09_c_p1;
+    out->theta_hat_cylinder_09_c_n1 = p->cylinder_09.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_09_c_n1 - out->theta_hat_cylinder_09_c_n1;
+    out->theta_hat_cylinder_09_c_p2 = p->cylinder_09.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_09_c_p2 - out->theta_hat_cylinder_09_c_p2;
+    out->theta_hat_cylinder_09_c_n2 = p->cylinder_09.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_09_c_n2 - out->theta_hat_cylinder_09_c_n2;
+  }
   out->u_cylinder_10 = s->buffers.cylinder_10.u;
   out->f_pr_cylinder_10 = s->buffers.cylinder_10.f_pr;
   out->f_p_cylinder_10 = s->buffers.cylinder_10.f_p;
@@ -5818,6 +6529,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     probe += out->theta_hat_cylinder_10_area_a - out->theta_hat_cylinder_10_area_a;
     out->theta_hat_cylinder_10_area_b = p->cylinder_10.cylinder[2];
     probe += out->theta_hat_cylinder_10_area_b - out->theta_hat_cylinder_10_area_b;
+  }
+  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_10_c_p1 = s->buffers.cylinder_10.valve_coefficients_next[0];
+    out->theta_hat_cylinder_10_c_n1 = s->buffers.cylinder_10.valve_coefficients_next[1];
+    out->theta_hat_cylinder_10_c_p2 = s->buffers.cylinder_10.valve_coefficients_next[2];
+    out->theta_hat_cylinder_10_c_n2 = s->buffers.cylinder_10.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_10_c_p1 = p->cylinder_10.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_10_c_p1 - out->theta_hat_cylinder_10_c_p1;
+    out->theta_hat_cylinder_10_c_n1 = p->cylinder_10.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_10_c_n1 - out->theta_hat_cylinder_10_c_n1;
+    out->theta_hat_cylinder_10_c_p2 = p->cylinder_10.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_10_c_p2 - out->theta_hat_cylinder_10_c_p2;
+    out->theta_hat_cylinder_10_c_n2 = p->cylinder_10.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_10_c_n2 - out->theta_hat_cylinder_10_c_n2;
   }
   out->u_cylinder_11 = s->buffers.cylinder_11.u;
   out->f_pr_cylinder_11 = s->buffers.cylinder_11.f_pr;
@@ -5849,6 +6575,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     out->theta_hat_cylinder_11_area_b = p->cylinder_11.cylinder[2];
     probe += out->theta_hat_cylinder_11_area_b - out->theta_hat_cylinder_11_area_b;
   }
+  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_11_c_p1 = s->buffers.cylinder_11.valve_coefficients_next[0];
+    out->theta_hat_cylinder_11_c_n1 = s->buffers.cylinder_11.valve_coefficients_next[1];
+    out->theta_hat_cylinder_11_c_p2 = s->buffers.cylinder_11.valve_coefficients_next[2];
+    out->theta_hat_cylinder_11_c_n2 = s->buffers.cylinder_11.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_11_c_p1 = p->cylinder_11.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_11_c_p1 - out->theta_hat_cylinder_11_c_p1;
+    out->theta_hat_cylinder_11_c_n1 = p->cylinder_11.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_11_c_n1 - out->theta_hat_cylinder_11_c_n1;
+    out->theta_hat_cylinder_11_c_p2 = p->cylinder_11.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_11_c_p2 - out->theta_hat_cylinder_11_c_p2;
+    out->theta_hat_cylinder_11_c_n2 = p->cylinder_11.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_11_c_n2 - out->theta_hat_cylinder_11_c_n2;
+  }
   out->u_cylinder_12 = s->buffers.cylinder_12.u;
   out->f_pr_cylinder_12 = s->buffers.cylinder_12.f_pr;
   out->f_p_cylinder_12 = s->buffers.cylinder_12.f_p;
@@ -5878,6 +6619,21 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     probe += out->theta_hat_cylinder_12_area_a - out->theta_hat_cylinder_12_area_a;
     out->theta_hat_cylinder_12_area_b = p->cylinder_12.cylinder[2];
     probe += out->theta_hat_cylinder_12_area_b - out->theta_hat_cylinder_12_area_b;
+  }
+  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_12_c_p1 = s->buffers.cylinder_12.valve_coefficients_next[0];
+    out->theta_hat_cylinder_12_c_n1 = s->buffers.cylinder_12.valve_coefficients_next[1];
+    out->theta_hat_cylinder_12_c_p2 = s->buffers.cylinder_12.valve_coefficients_next[2];
+    out->theta_hat_cylinder_12_c_n2 = s->buffers.cylinder_12.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_12_c_p1 = p->cylinder_12.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_12_c_p1 - out->theta_hat_cylinder_12_c_p1;
+    out->theta_hat_cylinder_12_c_n1 = p->cylinder_12.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_12_c_n1 - out->theta_hat_cylinder_12_c_n1;
+    out->theta_hat_cylinder_12_c_p2 = p->cylinder_12.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_12_c_p2 - out->theta_hat_cylinder_12_c_p2;
+    out->theta_hat_cylinder_12_c_n2 = p->cylinder_12.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_12_c_n2 - out->theta_hat_cylinder_12_c_n2;
   }
   if (
       !(probe == 0) ||
@@ -6044,6 +6800,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_01.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_01.cylinder_next[0] >= p->cylinder_01.cylinder_lower[0]) & (s->buffers.cylinder_01.cylinder_next[0] <= p->cylinder_01.cylinder_upper[0]) &
         (s->buffers.cylinder_01.cylinder_next[1] >= p->cylinder_01.cylinder_lower[1]) & (s->buffers.cylinder_01.cylinder_next[1] <= p->cylinder_01.cylinder_upper[1]) &
         (s->buffers.cylinder_01.cylinder_next[2] >= p->cylinder_01.cylinder_lower[2]) & (s->buffers.cylinder_01.cylinder_next[2] <= p->cylinder_01.cylinder_upper[2]))) ||
+      !(!(p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_01.valve_coefficients_next[0] >= p->cylinder_01.valve_coefficients_lower[0]) & (s->buffers.cylinder_01.valve_coefficients_next[0] <= p->cylinder_01.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[1] >= p->cylinder_01.valve_coefficients_lower[1]) & (s->buffers.cylinder_01.valve_coefficients_next[1] <= p->cylinder_01.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[2] >= p->cylinder_01.valve_coefficients_lower[2]) & (s->buffers.cylinder_01.valve_coefficients_next[2] <= p->cylinder_01.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[3] >= p->cylinder_01.valve_coefficients_lower[3]) & (s->buffers.cylinder_01.valve_coefficients_next[3] <= p->cylinder_01.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_01.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_01.df_pr_next, 1) ||
       !(!(p->cylinder_02.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_02.friction_next[0] >= p->cylinder_02.friction_lower[0]) & (s->buffers.cylinder_02.friction_next[0] <= p->cylinder_02.friction_upper[0]) &
@@ -6053,6 +6813,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_02.cylinder_next[0] >= p->cylinder_02.cylinder_lower[0]) & (s->buffers.cylinder_02.cylinder_next[0] <= p->cylinder_02.cylinder_upper[0]) &
         (s->buffers.cylinder_02.cylinder_next[1] >= p->cylinder_02.cylinder_lower[1]) & (s->buffers.cylinder_02.cylinder_next[1] <= p->cylinder_02.cylinder_upper[1]) &
         (s->buffers.cylinder_02.cylinder_next[2] >= p->cylinder_02.cylinder_lower[2]) & (s->buffers.cylinder_02.cylinder_next[2] <= p->cylinder_02.cylinder_upper[2]))) ||
+      !(!(p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_02.valve_coefficients_next[0] >= p->cylinder_02.valve_coefficients_lower[0]) & (s->buffers.cylinder_02.valve_coefficients_next[0] <= p->cylinder_02.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[1] >= p->cylinder_02.valve_coefficients_lower[1]) & (s->buffers.cylinder_02.valve_coefficients_next[1] <= p->cylinder_02.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[2] >= p->cylinder_02.valve_coefficients_lower[2]) & (s->buffers.cylinder_02.valve_coefficients_next[2] <= p->cylinder_02.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[3] >= p->cylinder_02.valve_coefficients_lower[3]) & (s->buffers.cylinder_02.valve_coefficients_next[3] <= p->cylinder_02.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_02.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_02.df_pr_next, 1) ||
       !(!(p->cylinder_03.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_03.friction_next[0] >= p->cylinder_03.friction_lower[0]) & (s->buffers.cylinder_03.friction_next[0] <= p->cylinder_03.friction_upper[0]) &
@@ -6062,6 +6826,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_03.cylinder_next[0] >= p->cylinder_03.cylinder_lower[0]) & (s->buffers.cylinder_03.cylinder_next[0] <= p->cylinder_03.cylinder_upper[0]) &
         (s->buffers.cylinder_03.cylinder_next[1] >= p->cylinder_03.cylinder_lower[1]) & (s->buffers.cylinder_03.cylinder_next[1] <= p->cylinder_03.cylinder_upper[1]) &
         (s->buffers.cylinder_03.cylinder_next[2] >= p->cylinder_03.cylinder_lower[2]) & (s->buffers.cylinder_03.cylinder_next[2] <= p->cylinder_03.cylinder_upper[2]))) ||
+      !(!(p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_03.valve_coefficients_next[0] >= p->cylinder_03.valve_coefficients_lower[0]) & (s->buffers.cylinder_03.valve_coefficients_next[0] <= p->cylinder_03.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[1] >= p->cylinder_03.valve_coefficients_lower[1]) & (s->buffers.cylinder_03.valve_coefficients_next[1] <= p->cylinder_03.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[2] >= p->cylinder_03.valve_coefficients_lower[2]) & (s->buffers.cylinder_03.valve_coefficients_next[2] <= p->cylinder_03.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[3] >= p->cylinder_03.valve_coefficients_lower[3]) & (s->buffers.cylinder_03.valve_coefficients_next[3] <= p->cylinder_03.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_03.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_03.df_pr_next, 1) ||
       !(!(p->cylinder_04.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_04.friction_next[0] >= p->cylinder_04.friction_lower[0]) & (s->buffers.cylinder_04.friction_next[0] <= p->cylinder_04.friction_upper[0]) &
@@ -6071,6 +6839,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_04.cylinder_next[0] >= p->cylinder_04.cylinder_lower[0]) & (s->buffers.cylinder_04.cylinder_next[0] <= p->cylinder_04.cylinder_upper[0]) &
         (s->buffers.cylinder_04.cylinder_next[1] >= p->cylinder_04.cylinder_lower[1]) & (s->buffers.cylinder_04.cylinder_next[1] <= p->cylinder_04.cylinder_upper[1]) &
         (s->buffers.cylinder_04.cylinder_next[2] >= p->cylinder_04.cylinder_lower[2]) & (s->buffers.cylinder_04.cylinder_next[2] <= p->cylinder_04.cylinder_upper[2]))) ||
+      !(!(p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_04.valve_coefficients_next[0] >= p->cylinder_04.valve_coefficients_lower[0]) & (s->buffers.cylinder_04.valve_coefficients_next[0] <= p->cylinder_04.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[1] >= p->cylinder_04.valve_coefficients_lower[1]) & (s->buffers.cylinder_04.valve_coefficients_next[1] <= p->cylinder_04.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[2] >= p->cylinder_04.valve_coefficients_lower[2]) & (s->buffers.cylinder_04.valve_coefficients_next[2] <= p->cylinder_04.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[3] >= p->cylinder_04.valve_coefficients_lower[3]) & (s->buffers.cylinder_04.valve_coefficients_next[3] <= p->cylinder_04.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_04.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_04.df_pr_next, 1) ||
       !(!(p->cylinder_05.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_05.friction_next[0] >= p->cylinder_05.friction_lower[0]) & (s->buffers.cylinder_05.friction_next[0] <= p->cylinder_05.friction_upper[0]) &
@@ -6080,6 +6852,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_05.cylinder_next[0] >= p->cylinder_05.cylinder_lower[0]) & (s->buffers.cylinder_05.cylinder_next[0] <= p->cylinder_05.cylinder_upper[0]) &
         (s->buffers.cylinder_05.cylinder_next[1] >= p->cylinder_05.cylinder_lower[1]) & (s->buffers.cylinder_05.cylinder_next[1] <= p->cylinder_05.cylinder_upper[1]) &
         (s->buffers.cylinder_05.cylinder_next[2] >= p->cylinder_05.cylinder_lower[2]) & (s->buffers.cylinder_05.cylinder_next[2] <= p->cylinder_05.cylinder_upper[2]))) ||
+      !(!(p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_05.valve_coefficients_next[0] >= p->cylinder_05.valve_coefficients_lower[0]) & (s->buffers.cylinder_05.valve_coefficients_next[0] <= p->cylinder_05.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[1] >= p->cylinder_05.valve_coefficients_lower[1]) & (s->buffers.cylinder_05.valve_coefficients_next[1] <= p->cylinder_05.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[2] >= p->cylinder_05.valve_coefficients_lower[2]) & (s->buffers.cylinder_05.valve_coefficients_next[2] <= p->cylinder_05.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[3] >= p->cylinder_05.valve_coefficients_lower[3]) & (s->buffers.cylinder_05.valve_coefficients_next[3] <= p->cylinder_05.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_05.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_05.df_pr_next, 1) ||
       !(!(p->cylinder_06.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_06.friction_next[0] >= p->cylinder_06.friction_lower[0]) & (s->buffers.cylinder_06.friction_next[0] <= p->cylinder_06.friction_upper[0]) &
@@ -6089,6 +6865,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_06.cylinder_next[0] >= p->cylinder_06.cylinder_lower[0]) & (s->buffers.cylinder_06.cylinder_next[0] <= p->cylinder_06.cylinder_upper[0]) &
         (s->buffers.cylinder_06.cylinder_next[1] >= p->cylinder_06.cylinder_lower[1]) & (s->buffers.cylinder_06.cylinder_next[1] <= p->cylinder_06.cylinder_upper[1]) &
         (s->buffers.cylinder_06.cylinder_next[2] >= p->cylinder_06.cylinder_lower[2]) & (s->buffers.cylinder_06.cylinder_next[2] <= p->cylinder_06.cylinder_upper[2]))) ||
+      !(!(p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_06.valve_coefficients_next[0] >= p->cylinder_06.valve_coefficients_lower[0]) & (s->buffers.cylinder_06.valve_coefficients_next[0] <= p->cylinder_06.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[1] >= p->cylinder_06.valve_coefficients_lower[1]) & (s->buffers.cylinder_06.valve_coefficients_next[1] <= p->cylinder_06.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[2] >= p->cylinder_06.valve_coefficients_lower[2]) & (s->buffers.cylinder_06.valve_coefficients_next[2] <= p->cylinder_06.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[3] >= p->cylinder_06.valve_coefficients_lower[3]) & (s->buffers.cylinder_06.valve_coefficients_next[3] <= p->cylinder_06.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_06.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_06.df_pr_next, 1) ||
       !(!(p->cylinder_07.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_07.friction_next[0] >= p->cylinder_07.friction_lower[0]) & (s->buffers.cylinder_07.friction_next[0] <= p->cylinder_07.friction_upper[0]) &
@@ -6098,6 +6878,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_07.cylinder_next[0] >= p->cylinder_07.cylinder_lower[0]) & (s->buffers.cylinder_07.cylinder_next[0] <= p->cylinder_07.cylinder_upper[0]) &
         (s->buffers.cylinder_07.cylinder_next[1] >= p->cylinder_07.cylinder_lower[1]) & (s->buffers.cylinder_07.cylinder_next[1] <= p->cylinder_07.cylinder_upper[1]) &
         (s->buffers.cylinder_07.cylinder_next[2] >= p->cylinder_07.cylinder_lower[2]) & (s->buffers.cylinder_07.cylinder_next[2] <= p->cylinder_07.cylinder_upper[2]))) ||
+      !(!(p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_07.valve_coefficients_next[0] >= p->cylinder_07.valve_coefficients_lower[0]) & (s->buffers.cylinder_07.valve_coefficients_next[0] <= p->cylinder_07.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_07.valve_coefficients_next[1] >= p->cylinder_07.valve_coefficients_lower[1]) & (s->buffers.cylinder_07.valve_coefficients_next[1] <= p->cylinder_07.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_07.valve_coefficients_next[2] >= p->cylinder_07.valve_coefficients_lower[2]) & (s->buffers.cylinder_07.valve_coefficients_next[2] <= p->cylinder_07.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_07.valve_coefficients_next[3] >= p->cylinder_07.valve_coefficients_lower[3]) & (s->buffers.cylinder_07.valve_coefficients_next[3] <= p->cylinder_07.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_07.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_07.df_pr_next, 1) ||
       !(!(p->cylinder_08.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_08.friction_next[0] >= p->cylinder_08.friction_lower[0]) & (s->buffers.cylinder_08.friction_next[0] <= p->cylinder_08.friction_upper[0]) &
@@ -6107,6 +6891,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_08.cylinder_next[0] >= p->cylinder_08.cylinder_lower[0]) & (s->buffers.cylinder_08.cylinder_next[0] <= p->cylinder_08.cylinder_upper[0]) &
         (s->buffers.cylinder_08.cylinder_next[1] >= p->cylinder_08.cylinder_lower[1]) & (s->buffers.cylinder_08.cylinder_next[1] <= p->cylinder_08.cylinder_upper[1]) &
         (s->buffers.cylinder_08.cylinder_next[2] >= p->cylinder_08.cylinder_lower[2]) & (s->buffers.cylinder_08.cylinder_next[2] <= p->cylinder_08.cylinder_upper[2]))) ||
+      !(!(p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_08.valve_coefficients_next[0] >= p->cylinder_08.valve_coefficients_lower[0]) & (s->buffers.cylinder_08.valve_coefficients_next[0] <= p->cylinder_08.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_08.valve_coefficients_next[1] >= p->cylinder_08.valve_coefficients_lower[1]) & (s->buffers.cylinder_08.valve_coefficients_next[1] <= p->cylinder_08.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_08.valve_coefficients_next[2] >= p->cylinder_08.valve_coefficients_lower[2]) & (s->buffers.cylinder_08.valve_coefficients_next[2] <= p->cylinder_08.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_08.valve_coefficients_next[3] >= p->cylinder_08.valve_coefficients_lower[3]) & (s->buffers.cylinder_08.valve_coefficients_next[3] <= p->cylinder_08.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_08.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_08.df_pr_next, 1) ||
       !(!(p->cylinder_09.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_09.friction_next[0] >= p->cylinder_09.friction_lower[0]) & (s->buffers.cylinder_09.friction_next[0] <= p->cylinder_09.friction_upper[0]) &
@@ -6116,6 +6904,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_09.cylinder_next[0] >= p->cylinder_09.cylinder_lower[0]) & (s->buffers.cylinder_09.cylinder_next[0] <= p->cylinder_09.cylinder_upper[0]) &
         (s->buffers.cylinder_09.cylinder_next[1] >= p->cylinder_09.cylinder_lower[1]) & (s->buffers.cylinder_09.cylinder_next[1] <= p->cylinder_09.cylinder_upper[1]) &
         (s->buffers.cylinder_09.cylinder_next[2] >= p->cylinder_09.cylinder_lower[2]) & (s->buffers.cylinder_09.cylinder_next[2] <= p->cylinder_09.cylinder_upper[2]))) ||
+      !(!(p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_09.valve_coefficients_next[0] >= p->cylinder_09.valve_coefficients_lower[0]) & (s->buffers.cylinder_09.valve_coefficients_next[0] <= p->cylinder_09.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_09.valve_coefficients_next[1] >= p->cylinder_09.valve_coefficients_lower[1]) & (s->buffers.cylinder_09.valve_coefficients_next[1] <= p->cylinder_09.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_09.valve_coefficients_next[2] >= p->cylinder_09.valve_coefficients_lower[2]) & (s->buffers.cylinder_09.valve_coefficients_next[2] <= p->cylinder_09.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_09.valve_coefficients_next[3] >= p->cylinder_09.valve_coefficients_lower[3]) & (s->buffers.cylinder_09.valve_coefficients_next[3] <= p->cylinder_09.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_09.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_09.df_pr_next, 1) ||
       !(!(p->cylinder_10.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_10.friction_next[0] >= p->cylinder_10.friction_lower[0]) & (s->buffers.cylinder_10.friction_next[0] <= p->cylinder_10.friction_upper[0]) &
@@ -6125,6 +6917,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_10.cylinder_next[0] >= p->cylinder_10.cylinder_lower[0]) & (s->buffers.cylinder_10.cylinder_next[0] <= p->cylinder_10.cylinder_upper[0]) &
         (s->buffers.cylinder_10.cylinder_next[1] >= p->cylinder_10.cylinder_lower[1]) & (s->buffers.cylinder_10.cylinder_next[1] <= p->cylinder_10.cylinder_upper[1]) &
         (s->buffers.cylinder_10.cylinder_next[2] >= p->cylinder_10.cylinder_lower[2]) & (s->buffers.cylinder_10.cylinder_next[2] <= p->cylinder_10.cylinder_upper[2]))) ||
+      !(!(p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_10.valve_coefficients_next[0] >= p->cylinder_10.valve_coefficients_lower[0]) & (s->buffers.cylinder_10.valve_coefficients_next[0] <= p->cylinder_10.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_10.valve_coefficients_next[1] >= p->cylinder_10.valve_coefficients_lower[1]) & (s->buffers.cylinder_10.valve_coefficients_next[1] <= p->cylinder_10.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_10.valve_coefficients_next[2] >= p->cylinder_10.valve_coefficients_lower[2]) & (s->buffers.cylinder_10.valve_coefficients_next[2] <= p->cylinder_10.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_10.valve_coefficients_next[3] >= p->cylinder_10.valve_coefficients_lower[3]) & (s->buffers.cylinder_10.valve_coefficients_next[3] <= p->cylinder_10.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_10.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_10.df_pr_next, 1) ||
       !(!(p->cylinder_11.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_11.friction_next[0] >= p->cylinder_11.friction_lower[0]) & (s->buffers.cylinder_11.friction_next[0] <= p->cylinder_11.friction_upper[0]) &
@@ -6134,6 +6930,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_11.cylinder_next[0] >= p->cylinder_11.cylinder_lower[0]) & (s->buffers.cylinder_11.cylinder_next[0] <= p->cylinder_11.cylinder_upper[0]) &
         (s->buffers.cylinder_11.cylinder_next[1] >= p->cylinder_11.cylinder_lower[1]) & (s->buffers.cylinder_11.cylinder_next[1] <= p->cylinder_11.cylinder_upper[1]) &
         (s->buffers.cylinder_11.cylinder_next[2] >= p->cylinder_11.cylinder_lower[2]) & (s->buffers.cylinder_11.cylinder_next[2] <= p->cylinder_11.cylinder_upper[2]))) ||
+      !(!(p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_11.valve_coefficients_next[0] >= p->cylinder_11.valve_coefficients_lower[0]) & (s->buffers.cylinder_11.valve_coefficients_next[0] <= p->cylinder_11.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_11.valve_coefficients_next[1] >= p->cylinder_11.valve_coefficients_lower[1]) & (s->buffers.cylinder_11.valve_coefficients_next[1] <= p->cylinder_11.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_11.valve_coefficients_next[2] >= p->cylinder_11.valve_coefficients_lower[2]) & (s->buffers.cylinder_11.valve_coefficients_next[2] <= p->cylinder_11.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_11.valve_coefficients_next[3] >= p->cylinder_11.valve_coefficients_lower[3]) & (s->buffers.cylinder_11.valve_coefficients_next[3] <= p->cylinder_11.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_11.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_11.df_pr_next, 1) ||
       !(!(p->cylinder_12.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_12.friction_next[0] >= p->cylinder_12.friction_lower[0]) & (s->buffers.cylinder_12.friction_next[0] <= p->cylinder_12.friction_upper[0]) &
@@ -6143,6 +6943,10 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
       !(!(p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_12.cylinder_next[0] >= p->cylinder_12.cylinder_lower[0]) & (s->buffers.cylinder_12.cylinder_next[0] <= p->cylinder_12.cylinder_upper[0]) &
         (s->buffers.cylinder_12.cylinder_next[1] >= p->cylinder_12.cylinder_lower[1]) & (s->buffers.cylinder_12.cylinder_next[1] <= p->cylinder_12.cylinder_upper[1]) &
         (s->buffers.cylinder_12.cylinder_next[2] >= p->cylinder_12.cylinder_lower[2]) & (s->buffers.cylinder_12.cylinder_next[2] <= p->cylinder_12.cylinder_upper[2]))) ||
+      !(!(p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_12.valve_coefficients_next[0] >= p->cylinder_12.valve_coefficients_lower[0]) & (s->buffers.cylinder_12.valve_coefficients_next[0] <= p->cylinder_12.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_12.valve_coefficients_next[1] >= p->cylinder_12.valve_coefficients_lower[1]) & (s->buffers.cylinder_12.valve_coefficients_next[1] <= p->cylinder_12.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_12.valve_coefficients_next[2] >= p->cylinder_12.valve_coefficients_lower[2]) & (s->buffers.cylinder_12.valve_coefficients_next[2] <= p->cylinder_12.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_12.valve_coefficients_next[3] >= p->cylinder_12.valve_coefficients_lower[3]) & (s->buffers.cylinder_12.valve_coefficients_next[3] <= p->cylinder_12.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_12.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_12.df_pr_next, 1)
   ) {
@@ -6161,50 +6965,62 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     finite = finite && (p->link_12.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_12.theta_next, 13) : all_finite(p->link_12.theta, 13));
     finite = finite && (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
     finite = finite && (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
+    finite = finite && (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_01.valve_coefficients_next, 4) : all_finite(p->cylinder_01.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
     finite = finite && (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
     finite = finite && (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
+    finite = finite && (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_02.valve_coefficients_next, 4) : all_finite(p->cylinder_02.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
     finite = finite && (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
     finite = finite && (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
+    finite = finite && (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_03.valve_coefficients_next, 4) : all_finite(p->cylinder_03.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
     finite = finite && (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
     finite = finite && (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
+    finite = finite && (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_04.valve_coefficients_next, 4) : all_finite(p->cylinder_04.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
     finite = finite && (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
     finite = finite && (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
+    finite = finite && (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_05.valve_coefficients_next, 4) : all_finite(p->cylinder_05.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
     finite = finite && (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
     finite = finite && (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
+    finite = finite && (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_06.valve_coefficients_next, 4) : all_finite(p->cylinder_06.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
     finite = finite && (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_07.friction_next, 4) : all_finite(p->cylinder_07.friction, 4));
     finite = finite && (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_07.cylinder_next, 3) : all_finite(p->cylinder_07.cylinder, 3));
+    finite = finite && (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_07.valve_coefficients_next, 4) : all_finite(p->cylinder_07.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.df_pr_next);
     finite = finite && (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_08.friction_next, 4) : all_finite(p->cylinder_08.friction, 4));
     finite = finite && (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_08.cylinder_next, 3) : all_finite(p->cylinder_08.cylinder, 3));
+    finite = finite && (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_08.valve_coefficients_next, 4) : all_finite(p->cylinder_08.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.df_pr_next);
     finite = finite && (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_09.friction_next, 4) : all_finite(p->cylinder_09.friction, 4));
     finite = finite && (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_09.cylinder_next, 3) : all_finite(p->cylinder_09.cylinder, 3));
+    finite = finite && (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_09.valve_coefficients_next, 4) : all_finite(p->cylinder_09.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.df_pr_next);
     finite = finite && (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_10.friction_next, 4) : all_finite(p->cylinder_10.friction, 4));
     finite = finite && (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_10.cylinder_next, 3) : all_finite(p->cylinder_10.cylinder, 3));
+    finite = finite && (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_10.valve_coefficients_next, 4) : all_finite(p->cylinder_10.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.df_pr_next);
     finite = finite && (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_11.friction_next, 4) : all_finite(p->cylinder_11.friction, 4));
     finite = finite && (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_11.cylinder_next, 3) : all_finite(p->cylinder_11.cylinder, 3));
+    finite = finite && (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_11.valve_coefficients_next, 4) : all_finite(p->cylinder_11.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.df_pr_next);
     finite = finite && (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_12.friction_next, 4) : all_finite(p->cylinder_12.friction, 4));
     finite = finite && (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_12.cylinder_next, 3) : all_finite(p->cylinder_12.cylinder, 3));
+    finite = finite && (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_12.valve_coefficients_next, 4) : all_finite(p->cylinder_12.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
@@ -6451,6 +7267,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_01.cylinder_hat[1] = s->buffers.cylinder_01.cylinder_next[1];
   s->cylinder_01.cylinder_hat[2] = s->buffers.cylinder_01.cylinder_next[2];
   }
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_01.valve_coefficients_hat[0] = s->buffers.cylinder_01.valve_coefficients_next[0];
+  s->cylinder_01.valve_coefficients_hat[1] = s->buffers.cylinder_01.valve_coefficients_next[1];
+  s->cylinder_01.valve_coefficients_hat[2] = s->buffers.cylinder_01.valve_coefficients_next[2];
+  s->cylinder_01.valve_coefficients_hat[3] = s->buffers.cylinder_01.valve_coefficients_next[3];
+  }
   s->cylinder_01.f_pr_previous = s->buffers.cylinder_01.f_pr_next;
   s->cylinder_01.df_pr_previous = s->buffers.cylinder_01.df_pr_next;
   if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) {
@@ -6463,6 +7285,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_02.cylinder_hat[0] = s->buffers.cylinder_02.cylinder_next[0];
   s->cylinder_02.cylinder_hat[1] = s->buffers.cylinder_02.cylinder_next[1];
   s->cylinder_02.cylinder_hat[2] = s->buffers.cylinder_02.cylinder_next[2];
+  }
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_02.valve_coefficients_hat[0] = s->buffers.cylinder_02.valve_coefficients_next[0];
+  s->cylinder_02.valve_coefficients_hat[1] = s->buffers.cylinder_02.valve_coefficients_next[1];
+  s->cylinder_02.valve_coefficients_hat[2] = s->buffers.cylinder_02.valve_coefficients_next[2];
+  s->cylinder_02.valve_coefficients_hat[3] = s->buffers.cylinder_02.valve_coefficients_next[3];
   }
   s->cylinder_02.f_pr_previous = s->buffers.cylinder_02.f_pr_next;
   s->cylinder_02.df_pr_previous = s->buffers.cylinder_02.df_pr_next;
@@ -6477,6 +7305,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_03.cylinder_hat[1] = s->buffers.cylinder_03.cylinder_next[1];
   s->cylinder_03.cylinder_hat[2] = s->buffers.cylinder_03.cylinder_next[2];
   }
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_03.valve_coefficients_hat[0] = s->buffers.cylinder_03.valve_coefficients_next[0];
+  s->cylinder_03.valve_coefficients_hat[1] = s->buffers.cylinder_03.valve_coefficients_next[1];
+  s->cylinder_03.valve_coefficients_hat[2] = s->buffers.cylinder_03.valve_coefficients_next[2];
+  s->cylinder_03.valve_coefficients_hat[3] = s->buffers.cylinder_03.valve_coefficients_next[3];
+  }
   s->cylinder_03.f_pr_previous = s->buffers.cylinder_03.f_pr_next;
   s->cylinder_03.df_pr_previous = s->buffers.cylinder_03.df_pr_next;
   if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) {
@@ -6489,6 +7323,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_04.cylinder_hat[0] = s->buffers.cylinder_04.cylinder_next[0];
   s->cylinder_04.cylinder_hat[1] = s->buffers.cylinder_04.cylinder_next[1];
   s->cylinder_04.cylinder_hat[2] = s->buffers.cylinder_04.cylinder_next[2];
+  }
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_04.valve_coefficients_hat[0] = s->buffers.cylinder_04.valve_coefficients_next[0];
+  s->cylinder_04.valve_coefficients_hat[1] = s->buffers.cylinder_04.valve_coefficients_next[1];
+  s->cylinder_04.valve_coefficients_hat[2] = s->buffers.cylinder_04.valve_coefficients_next[2];
+  s->cylinder_04.valve_coefficients_hat[3] = s->buffers.cylinder_04.valve_coefficients_next[3];
   }
   s->cylinder_04.f_pr_previous = s->buffers.cylinder_04.f_pr_next;
   s->cylinder_04.df_pr_previous = s->buffers.cylinder_04.df_pr_next;
@@ -6503,6 +7343,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_05.cylinder_hat[1] = s->buffers.cylinder_05.cylinder_next[1];
   s->cylinder_05.cylinder_hat[2] = s->buffers.cylinder_05.cylinder_next[2];
   }
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_05.valve_coefficients_hat[0] = s->buffers.cylinder_05.valve_coefficients_next[0];
+  s->cylinder_05.valve_coefficients_hat[1] = s->buffers.cylinder_05.valve_coefficients_next[1];
+  s->cylinder_05.valve_coefficients_hat[2] = s->buffers.cylinder_05.valve_coefficients_next[2];
+  s->cylinder_05.valve_coefficients_hat[3] = s->buffers.cylinder_05.valve_coefficients_next[3];
+  }
   s->cylinder_05.f_pr_previous = s->buffers.cylinder_05.f_pr_next;
   s->cylinder_05.df_pr_previous = s->buffers.cylinder_05.df_pr_next;
   if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) {
@@ -6515,6 +7361,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_06.cylinder_hat[0] = s->buffers.cylinder_06.cylinder_next[0];
   s->cylinder_06.cylinder_hat[1] = s->buffers.cylinder_06.cylinder_next[1];
   s->cylinder_06.cylinder_hat[2] = s->buffers.cylinder_06.cylinder_next[2];
+  }
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_06.valve_coefficients_hat[0] = s->buffers.cylinder_06.valve_coefficients_next[0];
+  s->cylinder_06.valve_coefficients_hat[1] = s->buffers.cylinder_06.valve_coefficients_next[1];
+  s->cylinder_06.valve_coefficients_hat[2] = s->buffers.cylinder_06.valve_coefficients_next[2];
+  s->cylinder_06.valve_coefficients_hat[3] = s->buffers.cylinder_06.valve_coefficients_next[3];
   }
   s->cylinder_06.f_pr_previous = s->buffers.cylinder_06.f_pr_next;
   s->cylinder_06.df_pr_previous = s->buffers.cylinder_06.df_pr_next;
@@ -6529,6 +7381,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_07.cylinder_hat[1] = s->buffers.cylinder_07.cylinder_next[1];
   s->cylinder_07.cylinder_hat[2] = s->buffers.cylinder_07.cylinder_next[2];
   }
+  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_07.valve_coefficients_hat[0] = s->buffers.cylinder_07.valve_coefficients_next[0];
+  s->cylinder_07.valve_coefficients_hat[1] = s->buffers.cylinder_07.valve_coefficients_next[1];
+  s->cylinder_07.valve_coefficients_hat[2] = s->buffers.cylinder_07.valve_coefficients_next[2];
+  s->cylinder_07.valve_coefficients_hat[3] = s->buffers.cylinder_07.valve_coefficients_next[3];
+  }
   s->cylinder_07.f_pr_previous = s->buffers.cylinder_07.f_pr_next;
   s->cylinder_07.df_pr_previous = s->buffers.cylinder_07.df_pr_next;
   if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) {
@@ -6541,6 +7399,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_08.cylinder_hat[0] = s->buffers.cylinder_08.cylinder_next[0];
   s->cylinder_08.cylinder_hat[1] = s->buffers.cylinder_08.cylinder_next[1];
   s->cylinder_08.cylinder_hat[2] = s->buffers.cylinder_08.cylinder_next[2];
+  }
+  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_08.valve_coefficients_hat[0] = s->buffers.cylinder_08.valve_coefficients_next[0];
+  s->cylinder_08.valve_coefficients_hat[1] = s->buffers.cylinder_08.valve_coefficients_next[1];
+  s->cylinder_08.valve_coefficients_hat[2] = s->buffers.cylinder_08.valve_coefficients_next[2];
+  s->cylinder_08.valve_coefficients_hat[3] = s->buffers.cylinder_08.valve_coefficients_next[3];
   }
   s->cylinder_08.f_pr_previous = s->buffers.cylinder_08.f_pr_next;
   s->cylinder_08.df_pr_previous = s->buffers.cylinder_08.df_pr_next;
@@ -6555,6 +7419,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_09.cylinder_hat[1] = s->buffers.cylinder_09.cylinder_next[1];
   s->cylinder_09.cylinder_hat[2] = s->buffers.cylinder_09.cylinder_next[2];
   }
+  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_09.valve_coefficients_hat[0] = s->buffers.cylinder_09.valve_coefficients_next[0];
+  s->cylinder_09.valve_coefficients_hat[1] = s->buffers.cylinder_09.valve_coefficients_next[1];
+  s->cylinder_09.valve_coefficients_hat[2] = s->buffers.cylinder_09.valve_coefficients_next[2];
+  s->cylinder_09.valve_coefficients_hat[3] = s->buffers.cylinder_09.valve_coefficients_next[3];
+  }
   s->cylinder_09.f_pr_previous = s->buffers.cylinder_09.f_pr_next;
   s->cylinder_09.df_pr_previous = s->buffers.cylinder_09.df_pr_next;
   if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) {
@@ -6567,6 +7437,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_10.cylinder_hat[0] = s->buffers.cylinder_10.cylinder_next[0];
   s->cylinder_10.cylinder_hat[1] = s->buffers.cylinder_10.cylinder_next[1];
   s->cylinder_10.cylinder_hat[2] = s->buffers.cylinder_10.cylinder_next[2];
+  }
+  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_10.valve_coefficients_hat[0] = s->buffers.cylinder_10.valve_coefficients_next[0];
+  s->cylinder_10.valve_coefficients_hat[1] = s->buffers.cylinder_10.valve_coefficients_next[1];
+  s->cylinder_10.valve_coefficients_hat[2] = s->buffers.cylinder_10.valve_coefficients_next[2];
+  s->cylinder_10.valve_coefficients_hat[3] = s->buffers.cylinder_10.valve_coefficients_next[3];
   }
   s->cylinder_10.f_pr_previous = s->buffers.cylinder_10.f_pr_next;
   s->cylinder_10.df_pr_previous = s->buffers.cylinder_10.df_pr_next;
@@ -6581,6 +7457,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_11.cylinder_hat[1] = s->buffers.cylinder_11.cylinder_next[1];
   s->cylinder_11.cylinder_hat[2] = s->buffers.cylinder_11.cylinder_next[2];
   }
+  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_11.valve_coefficients_hat[0] = s->buffers.cylinder_11.valve_coefficients_next[0];
+  s->cylinder_11.valve_coefficients_hat[1] = s->buffers.cylinder_11.valve_coefficients_next[1];
+  s->cylinder_11.valve_coefficients_hat[2] = s->buffers.cylinder_11.valve_coefficients_next[2];
+  s->cylinder_11.valve_coefficients_hat[3] = s->buffers.cylinder_11.valve_coefficients_next[3];
+  }
   s->cylinder_11.f_pr_previous = s->buffers.cylinder_11.f_pr_next;
   s->cylinder_11.df_pr_previous = s->buffers.cylinder_11.df_pr_next;
   if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) {
@@ -6593,6 +7475,12 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->cylinder_12.cylinder_hat[0] = s->buffers.cylinder_12.cylinder_next[0];
   s->cylinder_12.cylinder_hat[1] = s->buffers.cylinder_12.cylinder_next[1];
   s->cylinder_12.cylinder_hat[2] = s->buffers.cylinder_12.cylinder_next[2];
+  }
+  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF) {
+  s->cylinder_12.valve_coefficients_hat[0] = s->buffers.cylinder_12.valve_coefficients_next[0];
+  s->cylinder_12.valve_coefficients_hat[1] = s->buffers.cylinder_12.valve_coefficients_next[1];
+  s->cylinder_12.valve_coefficients_hat[2] = s->buffers.cylinder_12.valve_coefficients_next[2];
+  s->cylinder_12.valve_coefficients_hat[3] = s->buffers.cylinder_12.valve_coefficients_next[3];
   }
   s->cylinder_12.f_pr_previous = s->buffers.cylinder_12.f_pr_next;
   s->cylinder_12.df_pr_previous = s->buffers.cylinder_12.df_pr_next;

@@ -78,8 +78,8 @@ const casadi_int* chain_12_cylinder_01_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_12_cylinder_01_control_shared_trig_sparsity_out(casadi_int i);
 int chain_12_cylinder_01_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_01_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_01_control_shared_trig_SZ_ARG 43
-#define chain_12_cylinder_01_control_shared_trig_SZ_RES 10
+#define chain_12_cylinder_01_control_shared_trig_SZ_ARG 47
+#define chain_12_cylinder_01_control_shared_trig_SZ_RES 11
 #define chain_12_cylinder_01_control_shared_trig_SZ_IW 0
 #define chain_12_cylinder_01_control_shared_trig_SZ_W 0
 int chain_12_cylinder_02_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -99,8 +99,8 @@ const casadi_int* chain_12_cylinder_02_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_12_cylinder_02_control_shared_trig_sparsity_out(casadi_int i);
 int chain_12_cylinder_02_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_02_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_02_control_shared_trig_SZ_ARG 43
-#define chain_12_cylinder_02_control_shared_trig_SZ_RES 10
+#define chain_12_cylinder_02_control_shared_trig_SZ_ARG 47
+#define chain_12_cylinder_02_control_shared_trig_SZ_RES 11
 #define chain_12_cylinder_02_control_shared_trig_SZ_IW 0
 #define chain_12_cylinder_02_control_shared_trig_SZ_W 0
 int chain_12_cylinder_03_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -120,8 +120,8 @@ const casadi_int* chain_12_cylinder_03_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_12_cylinder_03_control_shared_trig_sparsity_out(casadi_int i);
 int chain_12_cylinder_03_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_03_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_03_control_shared_trig_SZ_ARG 43
-#define chain_12_cylinder_03_control_shared_trig_SZ_RES 10
+#define chain_12_cylinder_03_control_shared_trig_SZ_ARG 47
+#define chain_12_cylinder_03_control_shared_trig_SZ_RES 11
 #define chain_12_cylinder_03_control_shared_trig_SZ_IW 0
 #define chain_12_cylinder_03_control_shared_trig_SZ_W 0
 int chain_12_cylinder_04_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -141,8 +141,8 @@ const casadi_int* chain_12_cylinder_04_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_12_cylinder_04_control_shared_trig_sparsity_out(casadi_int i);
 int chain_12_cylinder_04_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_04_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_04_control_shared_trig_SZ_ARG 43
-#define chain_12_cylinder_04_control_shared_trig_SZ_RES 10
+#define chain_12_cylinder_04_control_shared_trig_SZ_ARG 47
+#define chain_12_cylinder_04_control_shared_trig_SZ_RES 11
 #define chain_12_cylinder_04_control_shared_trig_SZ_IW 0
 #define chain_12_cylinder_04_control_shared_trig_SZ_W 0
 int chain_12_cylinder_05_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -162,8 +162,8 @@ const casadi_int* chain_12_cylinder_05_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_12_cylinder_05_control_shared_trig_sparsity_out(casadi_int i);
 int chain_12_cylinder_05_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_05_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_05_control_shared_trig_SZ_ARG 43
-#define chain_12_cylinder_05_control_shared_trig_SZ_RES 10
+#define chain_12_cylinder_05_control_shared_trig_SZ_ARG 47
+#define chain_12_cylinder_05_control_shared_trig_SZ_RES 11
 #define chain_12_cylinder_05_control_shared_trig_SZ_IW 0
 #define chain_12_cylinder_05_control_shared_trig_SZ_W 0
 int chain_12_cylinder_06_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -183,8 +183,8 @@ const casadi_int* chain_12_cylinder_06_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_12_cylinder_06_control_shared_trig_sparsity_out(casadi_int i);
 int chain_12_cylinder_06_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_06_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_06_control_shared_trig_SZ_ARG 43
-#define chain_12_cylinder_06_control_shared_trig_SZ_RES 10
+#define chain_12_cylinder_06_control_shared_trig_SZ_ARG 47
+#define chain_12_cylinder_06_control_shared_trig_SZ_RES 11
 #define chain_12_cylinder_06_control_shared_trig_SZ_IW 0
 #define chain_12_cylinder_06_control_shared_trig_SZ_W 0
 int chain_12_cylinder_07_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -204,8 +204,8 @@ const casadi_int* chain_12_cylinder_07_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_12_cylinder_07_control_shared_trig_sparsity_out(casadi_int i);
 int chain_12_cylinder_07_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_07_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_07_control_shared_trig_SZ_ARG 43
-#define chain_12_cylinder_07_control_shared_trig_SZ_RES 10
+#define chain_12_cylinder_07_control_shared_trig_SZ_ARG 47
+#define chain_12_cylinder_07_control_shared_trig_SZ_RES 11
 #define chain_12_cylinder_07_control_shared_trig_SZ_IW 0
 #define chain_12_cylinder_07_control_shared_trig_SZ_W 0
 int chain_12_cylinder_08_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -225,8 +225,8 @@ const casadi_int* chain_12_cylinder_08_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_12_cylinder_08_control_shared_trig_sparsity_out(casadi_int i);
 int chain_12_cylinder_08_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_08_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_08_control_shared_trig_SZ_ARG 43
-#define chain_12_cylinder_08_control_shared_trig_SZ_RES 10
+#define chain_12_cylinder_08_control_shared_trig_SZ_ARG 47
+#define chain_12_cylinder_08_control_shared_trig_SZ_RES 11
 #define chain_12_cylinder_08_control_shared_trig_SZ_IW 0
 #define chain_12_cylinder_08_control_shared_trig_SZ_W 0
 int chain_12_cylinder_09_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -246,8 +246,8 @@ const casadi_int* chain_12_cylinder_09_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_12_cylinder_09_control_shared_trig_sparsity_out(casadi_int i);
 int chain_12_cylinder_09_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_09_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_09_control_shared_trig_SZ_ARG 43
-#define chain_12_cylinder_09_control_shared_trig_SZ_RES 10
+#define chain_12_cylinder_09_control_shared_trig_SZ_ARG 47
+#define chain_12_cylinder_09_control_shared_trig_SZ_RES 11
 #define chain_12_cylinder_09_control_shared_trig_SZ_IW 0
 #define chain_12_cylinder_09_control_shared_trig_SZ_W 0
 int chain_12_cylinder_10_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -267,8 +267,8 @@ const casadi_int* chain_12_cylinder_10_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_12_cylinder_10_control_shared_trig_sparsity_out(casadi_int i);
 int chain_12_cylinder_10_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_10_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_10_control_shared_trig_SZ_ARG 43
-#define chain_12_cylinder_10_control_shared_trig_SZ_RES 10
+#define chain_12_cylinder_10_control_shared_trig_SZ_ARG 47
+#define chain_12_cylinder_10_control_shared_trig_SZ_RES 11
 #define chain_12_cylinder_10_control_shared_trig_SZ_IW 0
 #define chain_12_cylinder_10_control_shared_trig_SZ_W 0
 int chain_12_cylinder_11_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -288,8 +288,8 @@ const casadi_int* chain_12_cylinder_11_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_12_cylinder_11_control_shared_trig_sparsity_out(casadi_int i);
 int chain_12_cylinder_11_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_11_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_11_control_shared_trig_SZ_ARG 43
-#define chain_12_cylinder_11_control_shared_trig_SZ_RES 10
+#define chain_12_cylinder_11_control_shared_trig_SZ_ARG 47
+#define chain_12_cylinder_11_control_shared_trig_SZ_RES 11
 #define chain_12_cylinder_11_control_shared_trig_SZ_IW 0
 #define chain_12_cylinder_11_control_shared_trig_SZ_W 0
 int chain_12_cylinder_12_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -309,8 +309,8 @@ const casadi_int* chain_12_cylinder_12_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_12_cylinder_12_control_shared_trig_sparsity_out(casadi_int i);
 int chain_12_cylinder_12_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_12_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_12_control_shared_trig_SZ_ARG 43
-#define chain_12_cylinder_12_control_shared_trig_SZ_RES 10
+#define chain_12_cylinder_12_control_shared_trig_SZ_ARG 47
+#define chain_12_cylinder_12_control_shared_trig_SZ_RES 11
 #define chain_12_cylinder_12_control_shared_trig_SZ_IW 0
 #define chain_12_cylinder_12_control_shared_trig_SZ_W 0
 int chain_12_link_01_forward_folded_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -582,8 +582,8 @@ const casadi_int* chain_12_cylinder_01_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_12_cylinder_01_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_12_cylinder_01_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_01_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_01_control_shared_trig_adapting_SZ_ARG 43
-#define chain_12_cylinder_01_control_shared_trig_adapting_SZ_RES 11
+#define chain_12_cylinder_01_control_shared_trig_adapting_SZ_ARG 47
+#define chain_12_cylinder_01_control_shared_trig_adapting_SZ_RES 12
 #define chain_12_cylinder_01_control_shared_trig_adapting_SZ_IW 0
 #define chain_12_cylinder_01_control_shared_trig_adapting_SZ_W 0
 int chain_12_cylinder_02_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -603,8 +603,8 @@ const casadi_int* chain_12_cylinder_02_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_12_cylinder_02_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_12_cylinder_02_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_02_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_02_control_shared_trig_adapting_SZ_ARG 43
-#define chain_12_cylinder_02_control_shared_trig_adapting_SZ_RES 11
+#define chain_12_cylinder_02_control_shared_trig_adapting_SZ_ARG 47
+#define chain_12_cylinder_02_control_shared_trig_adapting_SZ_RES 12
 #define chain_12_cylinder_02_control_shared_trig_adapting_SZ_IW 0
 #define chain_12_cylinder_02_control_shared_trig_adapting_SZ_W 0
 int chain_12_cylinder_03_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -624,8 +624,8 @@ const casadi_int* chain_12_cylinder_03_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_12_cylinder_03_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_12_cylinder_03_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_03_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_03_control_shared_trig_adapting_SZ_ARG 43
-#define chain_12_cylinder_03_control_shared_trig_adapting_SZ_RES 11
+#define chain_12_cylinder_03_control_shared_trig_adapting_SZ_ARG 47
+#define chain_12_cylinder_03_control_shared_trig_adapting_SZ_RES 12
 #define chain_12_cylinder_03_control_shared_trig_adapting_SZ_IW 0
 #define chain_12_cylinder_03_control_shared_trig_adapting_SZ_W 0
 int chain_12_cylinder_04_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -645,8 +645,8 @@ const casadi_int* chain_12_cylinder_04_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_12_cylinder_04_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_12_cylinder_04_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_04_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_04_control_shared_trig_adapting_SZ_ARG 43
-#define chain_12_cylinder_04_control_shared_trig_adapting_SZ_RES 11
+#define chain_12_cylinder_04_control_shared_trig_adapting_SZ_ARG 47
+#define chain_12_cylinder_04_control_shared_trig_adapting_SZ_RES 12
 #define chain_12_cylinder_04_control_shared_trig_adapting_SZ_IW 0
 #define chain_12_cylinder_04_control_shared_trig_adapting_SZ_W 0
 int chain_12_cylinder_05_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -666,8 +666,8 @@ const casadi_int* chain_12_cylinder_05_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_12_cylinder_05_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_12_cylinder_05_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_05_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_05_control_shared_trig_adapting_SZ_ARG 43
-#define chain_12_cylinder_05_control_shared_trig_adapting_SZ_RES 11
+#define chain_12_cylinder_05_control_shared_trig_adapting_SZ_ARG 47
+#define chain_12_cylinder_05_control_shared_trig_adapting_SZ_RES 12
 #define chain_12_cylinder_05_control_shared_trig_adapting_SZ_IW 0
 #define chain_12_cylinder_05_control_shared_trig_adapting_SZ_W 0
 int chain_12_cylinder_06_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -687,8 +687,8 @@ const casadi_int* chain_12_cylinder_06_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_12_cylinder_06_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_12_cylinder_06_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_06_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_06_control_shared_trig_adapting_SZ_ARG 43
-#define chain_12_cylinder_06_control_shared_trig_adapting_SZ_RES 11
+#define chain_12_cylinder_06_control_shared_trig_adapting_SZ_ARG 47
+#define chain_12_cylinder_06_control_shared_trig_adapting_SZ_RES 12
 #define chain_12_cylinder_06_control_shared_trig_adapting_SZ_IW 0
 #define chain_12_cylinder_06_control_shared_trig_adapting_SZ_W 0
 int chain_12_cylinder_07_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -708,8 +708,8 @@ const casadi_int* chain_12_cylinder_07_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_12_cylinder_07_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_12_cylinder_07_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_07_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_07_control_shared_trig_adapting_SZ_ARG 43
-#define chain_12_cylinder_07_control_shared_trig_adapting_SZ_RES 11
+#define chain_12_cylinder_07_control_shared_trig_adapting_SZ_ARG 47
+#define chain_12_cylinder_07_control_shared_trig_adapting_SZ_RES 12
 #define chain_12_cylinder_07_control_shared_trig_adapting_SZ_IW 0
 #define chain_12_cylinder_07_control_shared_trig_adapting_SZ_W 0
 int chain_12_cylinder_08_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -729,8 +729,8 @@ const casadi_int* chain_12_cylinder_08_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_12_cylinder_08_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_12_cylinder_08_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_08_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_08_control_shared_trig_adapting_SZ_ARG 43
-#define chain_12_cylinder_08_control_shared_trig_adapting_SZ_RES 11
+#define chain_12_cylinder_08_control_shared_trig_adapting_SZ_ARG 47
+#define chain_12_cylinder_08_control_shared_trig_adapting_SZ_RES 12
 #define chain_12_cylinder_08_control_shared_trig_adapting_SZ_IW 0
 #define chain_12_cylinder_08_control_shared_trig_adapting_SZ_W 0
 int chain_12_cylinder_09_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -750,8 +750,8 @@ const casadi_int* chain_12_cylinder_09_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_12_cylinder_09_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_12_cylinder_09_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_09_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_09_control_shared_trig_adapting_SZ_ARG 43
-#define chain_12_cylinder_09_control_shared_trig_adapting_SZ_RES 11
+#define chain_12_cylinder_09_control_shared_trig_adapting_SZ_ARG 47
+#define chain_12_cylinder_09_control_shared_trig_adapting_SZ_RES 12
 #define chain_12_cylinder_09_control_shared_trig_adapting_SZ_IW 0
 #define chain_12_cylinder_09_control_shared_trig_adapting_SZ_W 0
 int chain_12_cylinder_10_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -771,8 +771,8 @@ const casadi_int* chain_12_cylinder_10_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_12_cylinder_10_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_12_cylinder_10_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_10_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_10_control_shared_trig_adapting_SZ_ARG 43
-#define chain_12_cylinder_10_control_shared_trig_adapting_SZ_RES 11
+#define chain_12_cylinder_10_control_shared_trig_adapting_SZ_ARG 47
+#define chain_12_cylinder_10_control_shared_trig_adapting_SZ_RES 12
 #define chain_12_cylinder_10_control_shared_trig_adapting_SZ_IW 0
 #define chain_12_cylinder_10_control_shared_trig_adapting_SZ_W 0
 int chain_12_cylinder_11_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -792,8 +792,8 @@ const casadi_int* chain_12_cylinder_11_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_12_cylinder_11_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_12_cylinder_11_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_11_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_11_control_shared_trig_adapting_SZ_ARG 43
-#define chain_12_cylinder_11_control_shared_trig_adapting_SZ_RES 11
+#define chain_12_cylinder_11_control_shared_trig_adapting_SZ_ARG 47
+#define chain_12_cylinder_11_control_shared_trig_adapting_SZ_RES 12
 #define chain_12_cylinder_11_control_shared_trig_adapting_SZ_IW 0
 #define chain_12_cylinder_11_control_shared_trig_adapting_SZ_W 0
 int chain_12_cylinder_12_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -813,8 +813,8 @@ const casadi_int* chain_12_cylinder_12_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_12_cylinder_12_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_12_cylinder_12_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_12_cylinder_12_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_12_cylinder_12_control_shared_trig_adapting_SZ_ARG 43
-#define chain_12_cylinder_12_control_shared_trig_adapting_SZ_RES 11
+#define chain_12_cylinder_12_control_shared_trig_adapting_SZ_ARG 47
+#define chain_12_cylinder_12_control_shared_trig_adapting_SZ_RES 12
 #define chain_12_cylinder_12_control_shared_trig_adapting_SZ_IW 0
 #define chain_12_cylinder_12_control_shared_trig_adapting_SZ_W 0
 #ifdef __cplusplus

@@ -346,7 +346,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -360,6 +359,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -377,7 +381,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -391,6 +394,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -408,7 +416,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -422,6 +429,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -439,7 +451,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -453,6 +464,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -470,7 +486,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -484,6 +499,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -501,7 +521,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -515,6 +534,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -532,7 +556,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -546,6 +569,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -563,7 +591,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -577,6 +604,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -594,7 +626,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -608,6 +639,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -625,7 +661,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -639,6 +674,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -656,7 +696,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -670,6 +709,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -687,7 +731,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -701,6 +744,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -718,7 +766,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -732,6 +779,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -749,7 +801,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -763,6 +814,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -780,7 +836,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -794,6 +849,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -811,7 +871,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -825,6 +884,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -842,7 +906,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -856,6 +919,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -873,7 +941,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -887,6 +954,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -904,7 +976,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -918,6 +989,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -935,7 +1011,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -949,6 +1024,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -966,7 +1046,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -980,6 +1059,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -997,7 +1081,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -1011,6 +1094,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -1028,7 +1116,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -1042,6 +1129,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -1059,7 +1151,6 @@ const chain_24_params_t chain_24_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -1073,6 +1164,11 @@ const chain_24_params_t chain_24_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -1517,6 +1613,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_01_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_01_area_a = 0;
   out->theta_hat_cylinder_01_area_b = 0;
+  out->theta_hat_cylinder_01_c_p1 = 0;
+  out->theta_hat_cylinder_01_c_n1 = 0;
+  out->theta_hat_cylinder_01_c_p2 = 0;
+  out->theta_hat_cylinder_01_c_n2 = 0;
   out->u_cylinder_02 = 0;
   out->f_pr_cylinder_02 = 0;
   out->f_p_cylinder_02 = 0;
@@ -1527,6 +1627,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_02_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_02_area_a = 0;
   out->theta_hat_cylinder_02_area_b = 0;
+  out->theta_hat_cylinder_02_c_p1 = 0;
+  out->theta_hat_cylinder_02_c_n1 = 0;
+  out->theta_hat_cylinder_02_c_p2 = 0;
+  out->theta_hat_cylinder_02_c_n2 = 0;
   out->u_cylinder_03 = 0;
   out->f_pr_cylinder_03 = 0;
   out->f_p_cylinder_03 = 0;
@@ -1537,6 +1641,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_03_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_03_area_a = 0;
   out->theta_hat_cylinder_03_area_b = 0;
+  out->theta_hat_cylinder_03_c_p1 = 0;
+  out->theta_hat_cylinder_03_c_n1 = 0;
+  out->theta_hat_cylinder_03_c_p2 = 0;
+  out->theta_hat_cylinder_03_c_n2 = 0;
   out->u_cylinder_04 = 0;
   out->f_pr_cylinder_04 = 0;
   out->f_p_cylinder_04 = 0;
@@ -1547,6 +1655,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_04_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_04_area_a = 0;
   out->theta_hat_cylinder_04_area_b = 0;
+  out->theta_hat_cylinder_04_c_p1 = 0;
+  out->theta_hat_cylinder_04_c_n1 = 0;
+  out->theta_hat_cylinder_04_c_p2 = 0;
+  out->theta_hat_cylinder_04_c_n2 = 0;
   out->u_cylinder_05 = 0;
   out->f_pr_cylinder_05 = 0;
   out->f_p_cylinder_05 = 0;
@@ -1557,6 +1669,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_05_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_05_area_a = 0;
   out->theta_hat_cylinder_05_area_b = 0;
+  out->theta_hat_cylinder_05_c_p1 = 0;
+  out->theta_hat_cylinder_05_c_n1 = 0;
+  out->theta_hat_cylinder_05_c_p2 = 0;
+  out->theta_hat_cylinder_05_c_n2 = 0;
   out->u_cylinder_06 = 0;
   out->f_pr_cylinder_06 = 0;
   out->f_p_cylinder_06 = 0;
@@ -1567,6 +1683,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_06_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_06_area_a = 0;
   out->theta_hat_cylinder_06_area_b = 0;
+  out->theta_hat_cylinder_06_c_p1 = 0;
+  out->theta_hat_cylinder_06_c_n1 = 0;
+  out->theta_hat_cylinder_06_c_p2 = 0;
+  out->theta_hat_cylinder_06_c_n2 = 0;
   out->u_cylinder_07 = 0;
   out->f_pr_cylinder_07 = 0;
   out->f_p_cylinder_07 = 0;
@@ -1577,6 +1697,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_07_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_07_area_a = 0;
   out->theta_hat_cylinder_07_area_b = 0;
+  out->theta_hat_cylinder_07_c_p1 = 0;
+  out->theta_hat_cylinder_07_c_n1 = 0;
+  out->theta_hat_cylinder_07_c_p2 = 0;
+  out->theta_hat_cylinder_07_c_n2 = 0;
   out->u_cylinder_08 = 0;
   out->f_pr_cylinder_08 = 0;
   out->f_p_cylinder_08 = 0;
@@ -1587,6 +1711,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_08_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_08_area_a = 0;
   out->theta_hat_cylinder_08_area_b = 0;
+  out->theta_hat_cylinder_08_c_p1 = 0;
+  out->theta_hat_cylinder_08_c_n1 = 0;
+  out->theta_hat_cylinder_08_c_p2 = 0;
+  out->theta_hat_cylinder_08_c_n2 = 0;
   out->u_cylinder_09 = 0;
   out->f_pr_cylinder_09 = 0;
   out->f_p_cylinder_09 = 0;
@@ -1597,6 +1725,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_09_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_09_area_a = 0;
   out->theta_hat_cylinder_09_area_b = 0;
+  out->theta_hat_cylinder_09_c_p1 = 0;
+  out->theta_hat_cylinder_09_c_n1 = 0;
+  out->theta_hat_cylinder_09_c_p2 = 0;
+  out->theta_hat_cylinder_09_c_n2 = 0;
   out->u_cylinder_10 = 0;
   out->f_pr_cylinder_10 = 0;
   out->f_p_cylinder_10 = 0;
@@ -1607,6 +1739,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_10_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_10_area_a = 0;
   out->theta_hat_cylinder_10_area_b = 0;
+  out->theta_hat_cylinder_10_c_p1 = 0;
+  out->theta_hat_cylinder_10_c_n1 = 0;
+  out->theta_hat_cylinder_10_c_p2 = 0;
+  out->theta_hat_cylinder_10_c_n2 = 0;
   out->u_cylinder_11 = 0;
   out->f_pr_cylinder_11 = 0;
   out->f_p_cylinder_11 = 0;
@@ -1617,6 +1753,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_11_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_11_area_a = 0;
   out->theta_hat_cylinder_11_area_b = 0;
+  out->theta_hat_cylinder_11_c_p1 = 0;
+  out->theta_hat_cylinder_11_c_n1 = 0;
+  out->theta_hat_cylinder_11_c_p2 = 0;
+  out->theta_hat_cylinder_11_c_n2 = 0;
   out->u_cylinder_12 = 0;
   out->f_pr_cylinder_12 = 0;
   out->f_p_cylinder_12 = 0;
@@ -1627,6 +1767,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_12_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_12_area_a = 0;
   out->theta_hat_cylinder_12_area_b = 0;
+  out->theta_hat_cylinder_12_c_p1 = 0;
+  out->theta_hat_cylinder_12_c_n1 = 0;
+  out->theta_hat_cylinder_12_c_p2 = 0;
+  out->theta_hat_cylinder_12_c_n2 = 0;
   out->u_cylinder_13 = 0;
   out->f_pr_cylinder_13 = 0;
   out->f_p_cylinder_13 = 0;
@@ -1637,6 +1781,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_13_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_13_area_a = 0;
   out->theta_hat_cylinder_13_area_b = 0;
+  out->theta_hat_cylinder_13_c_p1 = 0;
+  out->theta_hat_cylinder_13_c_n1 = 0;
+  out->theta_hat_cylinder_13_c_p2 = 0;
+  out->theta_hat_cylinder_13_c_n2 = 0;
   out->u_cylinder_14 = 0;
   out->f_pr_cylinder_14 = 0;
   out->f_p_cylinder_14 = 0;
@@ -1647,6 +1795,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_14_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_14_area_a = 0;
   out->theta_hat_cylinder_14_area_b = 0;
+  out->theta_hat_cylinder_14_c_p1 = 0;
+  out->theta_hat_cylinder_14_c_n1 = 0;
+  out->theta_hat_cylinder_14_c_p2 = 0;
+  out->theta_hat_cylinder_14_c_n2 = 0;
   out->u_cylinder_15 = 0;
   out->f_pr_cylinder_15 = 0;
   out->f_p_cylinder_15 = 0;
@@ -1657,6 +1809,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_15_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_15_area_a = 0;
   out->theta_hat_cylinder_15_area_b = 0;
+  out->theta_hat_cylinder_15_c_p1 = 0;
+  out->theta_hat_cylinder_15_c_n1 = 0;
+  out->theta_hat_cylinder_15_c_p2 = 0;
+  out->theta_hat_cylinder_15_c_n2 = 0;
   out->u_cylinder_16 = 0;
   out->f_pr_cylinder_16 = 0;
   out->f_p_cylinder_16 = 0;
@@ -1667,6 +1823,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_16_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_16_area_a = 0;
   out->theta_hat_cylinder_16_area_b = 0;
+  out->theta_hat_cylinder_16_c_p1 = 0;
+  out->theta_hat_cylinder_16_c_n1 = 0;
+  out->theta_hat_cylinder_16_c_p2 = 0;
+  out->theta_hat_cylinder_16_c_n2 = 0;
   out->u_cylinder_17 = 0;
   out->f_pr_cylinder_17 = 0;
   out->f_p_cylinder_17 = 0;
@@ -1677,6 +1837,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_17_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_17_area_a = 0;
   out->theta_hat_cylinder_17_area_b = 0;
+  out->theta_hat_cylinder_17_c_p1 = 0;
+  out->theta_hat_cylinder_17_c_n1 = 0;
+  out->theta_hat_cylinder_17_c_p2 = 0;
+  out->theta_hat_cylinder_17_c_n2 = 0;
   out->u_cylinder_18 = 0;
   out->f_pr_cylinder_18 = 0;
   out->f_p_cylinder_18 = 0;
@@ -1687,6 +1851,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_18_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_18_area_a = 0;
   out->theta_hat_cylinder_18_area_b = 0;
+  out->theta_hat_cylinder_18_c_p1 = 0;
+  out->theta_hat_cylinder_18_c_n1 = 0;
+  out->theta_hat_cylinder_18_c_p2 = 0;
+  out->theta_hat_cylinder_18_c_n2 = 0;
   out->u_cylinder_19 = 0;
   out->f_pr_cylinder_19 = 0;
   out->f_p_cylinder_19 = 0;
@@ -1697,6 +1865,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_19_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_19_area_a = 0;
   out->theta_hat_cylinder_19_area_b = 0;
+  out->theta_hat_cylinder_19_c_p1 = 0;
+  out->theta_hat_cylinder_19_c_n1 = 0;
+  out->theta_hat_cylinder_19_c_p2 = 0;
+  out->theta_hat_cylinder_19_c_n2 = 0;
   out->u_cylinder_20 = 0;
   out->f_pr_cylinder_20 = 0;
   out->f_p_cylinder_20 = 0;
@@ -1707,6 +1879,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_20_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_20_area_a = 0;
   out->theta_hat_cylinder_20_area_b = 0;
+  out->theta_hat_cylinder_20_c_p1 = 0;
+  out->theta_hat_cylinder_20_c_n1 = 0;
+  out->theta_hat_cylinder_20_c_p2 = 0;
+  out->theta_hat_cylinder_20_c_n2 = 0;
   out->u_cylinder_21 = 0;
   out->f_pr_cylinder_21 = 0;
   out->f_p_cylinder_21 = 0;
@@ -1717,6 +1893,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_21_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_21_area_a = 0;
   out->theta_hat_cylinder_21_area_b = 0;
+  out->theta_hat_cylinder_21_c_p1 = 0;
+  out->theta_hat_cylinder_21_c_n1 = 0;
+  out->theta_hat_cylinder_21_c_p2 = 0;
+  out->theta_hat_cylinder_21_c_n2 = 0;
   out->u_cylinder_22 = 0;
   out->f_pr_cylinder_22 = 0;
   out->f_p_cylinder_22 = 0;
@@ -1727,6 +1907,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_22_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_22_area_a = 0;
   out->theta_hat_cylinder_22_area_b = 0;
+  out->theta_hat_cylinder_22_c_p1 = 0;
+  out->theta_hat_cylinder_22_c_n1 = 0;
+  out->theta_hat_cylinder_22_c_p2 = 0;
+  out->theta_hat_cylinder_22_c_n2 = 0;
   out->u_cylinder_23 = 0;
   out->f_pr_cylinder_23 = 0;
   out->f_p_cylinder_23 = 0;
@@ -1737,6 +1921,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_23_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_23_area_a = 0;
   out->theta_hat_cylinder_23_area_b = 0;
+  out->theta_hat_cylinder_23_c_p1 = 0;
+  out->theta_hat_cylinder_23_c_n1 = 0;
+  out->theta_hat_cylinder_23_c_p2 = 0;
+  out->theta_hat_cylinder_23_c_n2 = 0;
   out->u_cylinder_24 = 0;
   out->f_pr_cylinder_24 = 0;
   out->f_p_cylinder_24 = 0;
@@ -1747,6 +1935,10 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
   out->theta_hat_cylinder_24_inverse_bulk_modulus = 0;
   out->theta_hat_cylinder_24_area_a = 0;
   out->theta_hat_cylinder_24_area_b = 0;
+  out->theta_hat_cylinder_24_c_p1 = 0;
+  out->theta_hat_cylinder_24_c_n1 = 0;
+  out->theta_hat_cylinder_24_c_p2 = 0;
+  out->theta_hat_cylinder_24_c_n2 = 0;
   out->status = status;
 }
 
@@ -1983,7 +2175,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_01.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_01.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_01.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_01.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_01.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_01.friction_smoothing, 1)) return 1;
@@ -1997,6 +2188,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_01.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_01.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_01.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_01.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_01.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_01.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_01.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_01.pressure_margin, 1)) return 1;
@@ -2012,7 +2208,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_02.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_02.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_02.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_02.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_02.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_02.friction_smoothing, 1)) return 1;
@@ -2026,6 +2221,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_02.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_02.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_02.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_02.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_02.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_02.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_02.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_02.pressure_margin, 1)) return 1;
@@ -2041,7 +2241,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_03.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_03.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_03.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_03.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_03.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_03.friction_smoothing, 1)) return 1;
@@ -2055,6 +2254,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_03.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_03.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_03.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_03.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_03.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_03.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_03.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_03.pressure_margin, 1)) return 1;
@@ -2070,7 +2274,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_04.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_04.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_04.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_04.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_04.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_04.friction_smoothing, 1)) return 1;
@@ -2084,6 +2287,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_04.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_04.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_04.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_04.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_04.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_04.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_04.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_04.pressure_margin, 1)) return 1;
@@ -2099,7 +2307,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_05.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_05.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_05.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_05.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_05.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_05.friction_smoothing, 1)) return 1;
@@ -2113,6 +2320,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_05.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_05.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_05.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_05.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_05.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_05.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_05.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_05.pressure_margin, 1)) return 1;
@@ -2128,7 +2340,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_06.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_06.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_06.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_06.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_06.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_06.friction_smoothing, 1)) return 1;
@@ -2142,6 +2353,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_06.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_06.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_06.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_06.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_06.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_06.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_06.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_06.pressure_margin, 1)) return 1;
@@ -2157,7 +2373,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_07.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_07.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_07.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_07.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_07.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_07.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_07.friction_smoothing, 1)) return 1;
@@ -2171,6 +2386,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_07.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_07.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_07.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_07.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_07.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_07.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_07.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_07.pressure_margin, 1)) return 1;
@@ -2186,7 +2406,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_08.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_08.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_08.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_08.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_08.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_08.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_08.friction_smoothing, 1)) return 1;
@@ -2200,6 +2419,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_08.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_08.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_08.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_08.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_08.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_08.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_08.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_08.pressure_margin, 1)) return 1;
@@ -2215,7 +2439,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_09.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_09.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_09.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_09.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_09.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_09.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_09.friction_smoothing, 1)) return 1;
@@ -2229,6 +2452,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_09.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_09.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_09.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_09.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_09.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_09.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_09.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_09.pressure_margin, 1)) return 1;
@@ -2244,7 +2472,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_10.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_10.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_10.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_10.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_10.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_10.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_10.friction_smoothing, 1)) return 1;
@@ -2258,6 +2485,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_10.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_10.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_10.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_10.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_10.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_10.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_10.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_10.pressure_margin, 1)) return 1;
@@ -2273,7 +2505,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_11.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_11.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_11.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_11.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_11.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_11.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_11.friction_smoothing, 1)) return 1;
@@ -2287,6 +2518,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_11.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_11.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_11.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_11.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_11.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_11.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_11.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_11.pressure_margin, 1)) return 1;
@@ -2302,7 +2538,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_12.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_12.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_12.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_12.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_12.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_12.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_12.friction_smoothing, 1)) return 1;
@@ -2316,6 +2551,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_12.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_12.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_12.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_12.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_12.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_12.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_12.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_12.pressure_margin, 1)) return 1;
@@ -2331,7 +2571,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_13.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_13.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_13.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_13.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_13.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_13.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_13.friction_smoothing, 1)) return 1;
@@ -2345,6 +2584,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_13.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_13.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_13.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_13.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_13.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_13.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_13.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_13.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_13.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_13.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_13.pressure_margin, 1)) return 1;
@@ -2360,7 +2604,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_14.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_14.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_14.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_14.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_14.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_14.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_14.friction_smoothing, 1)) return 1;
@@ -2374,6 +2617,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_14.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_14.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_14.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_14.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_14.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_14.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_14.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_14.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_14.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_14.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_14.pressure_margin, 1)) return 1;
@@ -2389,7 +2637,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_15.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_15.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_15.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_15.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_15.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_15.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_15.friction_smoothing, 1)) return 1;
@@ -2403,6 +2650,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_15.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_15.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_15.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_15.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_15.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_15.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_15.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_15.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_15.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_15.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_15.pressure_margin, 1)) return 1;
@@ -2418,7 +2670,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_16.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_16.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_16.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_16.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_16.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_16.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_16.friction_smoothing, 1)) return 1;
@@ -2432,6 +2683,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_16.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_16.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_16.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_16.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_16.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_16.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_16.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_16.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_16.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_16.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_16.pressure_margin, 1)) return 1;
@@ -2447,7 +2703,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_17.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_17.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_17.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_17.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_17.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_17.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_17.friction_smoothing, 1)) return 1;
@@ -2461,6 +2716,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_17.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_17.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_17.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_17.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_17.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_17.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_17.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_17.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_17.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_17.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_17.pressure_margin, 1)) return 1;
@@ -2476,7 +2736,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_18.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_18.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_18.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_18.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_18.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_18.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_18.friction_smoothing, 1)) return 1;
@@ -2490,6 +2749,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_18.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_18.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_18.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_18.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_18.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_18.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_18.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_18.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_18.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_18.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_18.pressure_margin, 1)) return 1;
@@ -2505,7 +2769,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_19.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_19.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_19.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_19.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_19.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_19.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_19.friction_smoothing, 1)) return 1;
@@ -2519,6 +2782,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_19.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_19.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_19.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_19.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_19.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_19.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_19.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_19.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_19.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_19.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_19.pressure_margin, 1)) return 1;
@@ -2534,7 +2802,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_20.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_20.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_20.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_20.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_20.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_20.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_20.friction_smoothing, 1)) return 1;
@@ -2548,6 +2815,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_20.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_20.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_20.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_20.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_20.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_20.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_20.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_20.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_20.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_20.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_20.pressure_margin, 1)) return 1;
@@ -2563,7 +2835,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_21.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_21.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_21.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_21.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_21.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_21.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_21.friction_smoothing, 1)) return 1;
@@ -2577,6 +2848,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_21.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_21.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_21.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_21.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_21.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_21.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_21.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_21.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_21.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_21.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_21.pressure_margin, 1)) return 1;
@@ -2592,7 +2868,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_22.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_22.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_22.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_22.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_22.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_22.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_22.friction_smoothing, 1)) return 1;
@@ -2606,6 +2881,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_22.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_22.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_22.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_22.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_22.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_22.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_22.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_22.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_22.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_22.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_22.pressure_margin, 1)) return 1;
@@ -2621,7 +2901,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_23.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_23.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_23.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_23.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_23.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_23.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_23.friction_smoothing, 1)) return 1;
@@ -2635,6 +2914,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_23.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_23.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_23.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_23.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_23.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_23.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_23.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_23.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_23.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_23.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_23.pressure_margin, 1)) return 1;
@@ -2650,7 +2934,6 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(&p->cylinder_24.stroke, 1)) return 1;
   if (!all_finite(&p->cylinder_24.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->cylinder_24.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->cylinder_24.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->cylinder_24.force_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_24.velocity_gain, 1)) return 1;
   if (!all_finite(&p->cylinder_24.friction_smoothing, 1)) return 1;
@@ -2664,6 +2947,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_finite(p->cylinder_24.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->cylinder_24.cylinder_lower, 3)) return 1;
   if (!all_finite(p->cylinder_24.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->cylinder_24.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->cylinder_24.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->cylinder_24.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->cylinder_24.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->cylinder_24.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->cylinder_24.sample_time, 1)) return 1;
   if (!all_finite(&p->cylinder_24.derivative_filter, 1)) return 1;
   if (!all_finite(&p->cylinder_24.pressure_margin, 1)) return 1;
@@ -2723,10 +3011,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_01.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_01.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_01.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_01.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_01.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_01.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_01.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_01.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_01.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_01.stroke_margin, 1)) return 2;
@@ -2737,10 +3026,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_02.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_02.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_02.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_02.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_02.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_02.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_02.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_02.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_02.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_02.stroke_margin, 1)) return 2;
@@ -2751,10 +3041,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_03.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_03.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_03.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_03.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_03.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_03.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_03.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_03.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_03.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_03.stroke_margin, 1)) return 2;
@@ -2765,10 +3056,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_04.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_04.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_04.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_04.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_04.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_04.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_04.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_04.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_04.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_04.stroke_margin, 1)) return 2;
@@ -2779,10 +3071,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_05.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_05.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_05.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_05.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_05.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_05.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_05.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_05.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_05.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_05.stroke_margin, 1)) return 2;
@@ -2793,10 +3086,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_06.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_06.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_06.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_06.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_06.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_06.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_06.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_06.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_06.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_06.stroke_margin, 1)) return 2;
@@ -2807,10 +3101,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_07.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_07.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_07.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_07.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_07.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_07.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_07.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_07.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_07.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_07.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_07.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_07.stroke_margin, 1)) return 2;
@@ -2821,10 +3116,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_08.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_08.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_08.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_08.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_08.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_08.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_08.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_08.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_08.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_08.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_08.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_08.stroke_margin, 1)) return 2;
@@ -2835,10 +3131,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_09.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_09.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_09.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_09.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_09.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_09.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_09.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_09.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_09.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_09.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_09.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_09.stroke_margin, 1)) return 2;
@@ -2849,10 +3146,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_10.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_10.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_10.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_10.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_10.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_10.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_10.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_10.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_10.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_10.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_10.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_10.stroke_margin, 1)) return 2;
@@ -2863,10 +3161,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_11.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_11.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_11.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_11.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_11.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_11.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_11.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_11.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_11.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_11.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_11.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_11.stroke_margin, 1)) return 2;
@@ -2877,10 +3176,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_12.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_12.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_12.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_12.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_12.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_12.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_12.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_12.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_12.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_12.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_12.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_12.stroke_margin, 1)) return 2;
@@ -2891,10 +3191,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_13.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_13.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_13.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_13.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_13.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_13.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_13.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_13.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_13.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_13.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_13.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_13.stroke_margin, 1)) return 2;
@@ -2905,10 +3206,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_14.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_14.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_14.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_14.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_14.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_14.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_14.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_14.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_14.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_14.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_14.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_14.stroke_margin, 1)) return 2;
@@ -2919,10 +3221,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_15.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_15.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_15.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_15.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_15.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_15.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_15.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_15.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_15.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_15.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_15.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_15.stroke_margin, 1)) return 2;
@@ -2933,10 +3236,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_16.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_16.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_16.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_16.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_16.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_16.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_16.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_16.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_16.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_16.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_16.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_16.stroke_margin, 1)) return 2;
@@ -2947,10 +3251,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_17.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_17.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_17.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_17.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_17.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_17.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_17.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_17.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_17.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_17.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_17.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_17.stroke_margin, 1)) return 2;
@@ -2961,10 +3266,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_18.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_18.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_18.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_18.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_18.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_18.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_18.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_18.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_18.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_18.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_18.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_18.stroke_margin, 1)) return 2;
@@ -2975,10 +3281,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_19.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_19.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_19.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_19.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_19.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_19.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_19.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_19.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_19.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_19.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_19.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_19.stroke_margin, 1)) return 2;
@@ -2989,10 +3296,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_20.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_20.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_20.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_20.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_20.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_20.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_20.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_20.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_20.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_20.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_20.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_20.stroke_margin, 1)) return 2;
@@ -3003,10 +3311,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_21.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_21.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_21.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_21.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_21.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_21.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_21.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_21.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_21.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_21.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_21.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_21.stroke_margin, 1)) return 2;
@@ -3017,10 +3326,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_22.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_22.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_22.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_22.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_22.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_22.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_22.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_22.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_22.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_22.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_22.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_22.stroke_margin, 1)) return 2;
@@ -3031,10 +3341,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_23.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_23.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_23.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_23.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_23.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_23.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_23.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_23.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_23.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_23.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_23.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_23.stroke_margin, 1)) return 2;
@@ -3045,10 +3356,11 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_positive(&p->cylinder_24.area_a, 1)) return 2;
   if (!all_positive(&p->cylinder_24.area_b, 1)) return 2;
   if (!all_positive(&p->cylinder_24.stroke, 1)) return 2;
-  if (!all_positive(p->cylinder_24.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->cylinder_24.force_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_24.velocity_gain, 1)) return 2;
   if (!all_positive(&p->cylinder_24.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->cylinder_24.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->cylinder_24.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->cylinder_24.sample_time, 1)) return 2;
   if (!all_positive(&p->cylinder_24.pressure_margin, 1)) return 2;
   if (!all_positive(&p->cylinder_24.stroke_margin, 1)) return 2;
@@ -3080,98 +3392,122 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_nonnegative(&p->cylinder_01.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_01.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_01.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_02.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_02.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_02.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_02.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_03.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_03.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_03.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_03.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_04.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_04.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_04.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_04.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_05.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_05.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_05.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_05.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_06.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_06.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_06.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_06.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_07.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_07.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_07.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_07.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_07.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_08.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_08.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_08.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_08.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_08.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_09.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_09.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_09.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_09.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_09.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_10.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_10.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_10.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_10.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_10.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_11.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_11.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_11.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_11.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_11.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_12.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_12.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_12.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_12.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_12.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_13.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_13.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_13.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_13.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_13.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_14.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_14.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_14.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_14.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_14.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_15.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_15.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_15.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_15.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_15.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_16.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_16.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_16.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_16.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_16.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_17.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_17.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_17.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_17.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_17.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_18.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_18.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_18.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_18.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_18.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_19.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_19.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_19.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_19.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_19.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_20.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_20.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_20.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_20.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_20.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_21.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_21.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_21.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_21.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_21.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_22.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_22.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_22.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_22.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_22.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_23.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_23.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_23.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_23.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_23.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->cylinder_24.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->cylinder_24.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->cylinder_24.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->cylinder_24.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->cylinder_24.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_switches(&p->link_01.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_02.theta_adapt, 1)) return 4;
   if (!all_switches(&p->link_03.theta_adapt, 1)) return 4;
@@ -3198,52 +3534,76 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_switches(&p->link_24.theta_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_01.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_01.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_01.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_02.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_02.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_02.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_03.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_03.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_03.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_04.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_04.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_04.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_05.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_05.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_05.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_06.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_06.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_06.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_07.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_07.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_07.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_08.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_08.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_08.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_09.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_09.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_09.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_10.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_10.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_10.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_11.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_11.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_11.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_12.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_12.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_12.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_13.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_13.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_13.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_14.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_14.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_14.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_15.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_15.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_15.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_16.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_16.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_16.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_17.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_17.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_17.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_18.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_18.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_18.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_19.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_19.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_19.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_20.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_20.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_20.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_21.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_21.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_21.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_22.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_22.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_22.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_23.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_23.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_23.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_24.friction_adapt, 1)) return 4;
   if (!all_switches(&p->cylinder_24.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->cylinder_24.valve_coefficients_adapt, 1)) return 4;
   if (!all_signs(&p->cylinder_01.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->cylinder_02.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->cylinder_03.jacobian_sign, 1)) return 5;
@@ -3342,52 +3702,76 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!bounds_ordered(p->link_24.theta_lower, p->link_24.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_07.valve_coefficients_lower, p->cylinder_07.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_08.valve_coefficients_lower, p->cylinder_08.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_09.valve_coefficients_lower, p->cylinder_09.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_10.valve_coefficients_lower, p->cylinder_10.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_11.valve_coefficients_lower, p->cylinder_11.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_12.valve_coefficients_lower, p->cylinder_12.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_13.friction_lower, p->cylinder_13.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_13.cylinder_lower, p->cylinder_13.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_13.valve_coefficients_lower, p->cylinder_13.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_14.friction_lower, p->cylinder_14.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_14.cylinder_lower, p->cylinder_14.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_14.valve_coefficients_lower, p->cylinder_14.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_15.friction_lower, p->cylinder_15.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_15.cylinder_lower, p->cylinder_15.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_15.valve_coefficients_lower, p->cylinder_15.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_16.friction_lower, p->cylinder_16.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_16.cylinder_lower, p->cylinder_16.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_16.valve_coefficients_lower, p->cylinder_16.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_17.friction_lower, p->cylinder_17.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_17.cylinder_lower, p->cylinder_17.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_17.valve_coefficients_lower, p->cylinder_17.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_18.friction_lower, p->cylinder_18.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_18.cylinder_lower, p->cylinder_18.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_18.valve_coefficients_lower, p->cylinder_18.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_19.friction_lower, p->cylinder_19.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_19.cylinder_lower, p->cylinder_19.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_19.valve_coefficients_lower, p->cylinder_19.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_20.friction_lower, p->cylinder_20.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_20.cylinder_lower, p->cylinder_20.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_20.valve_coefficients_lower, p->cylinder_20.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_21.friction_lower, p->cylinder_21.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_21.cylinder_lower, p->cylinder_21.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_21.valve_coefficients_lower, p->cylinder_21.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_22.friction_lower, p->cylinder_22.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_22.cylinder_lower, p->cylinder_22.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_22.valve_coefficients_lower, p->cylinder_22.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_23.friction_lower, p->cylinder_23.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_23.cylinder_lower, p->cylinder_23.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_23.valve_coefficients_lower, p->cylinder_23.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_24.friction_lower, p->cylinder_24.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->cylinder_24.cylinder_lower, p->cylinder_24.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->cylinder_24.valve_coefficients_lower, p->cylinder_24.valve_coefficients_upper, 4)) return 8;
   if (!all_within(p->link_01.theta, p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 9;
   if (!all_within(p->link_02.theta, p->link_02.theta_lower, p->link_02.theta_upper, 13)) return 9;
   if (!all_within(p->link_03.theta, p->link_03.theta_lower, p->link_03.theta_upper, 13)) return 9;
@@ -3414,52 +3798,76 @@ int chain_24_check_params(const chain_24_params_t *p) {
   if (!all_within(p->link_24.theta, p->link_24.theta_lower, p->link_24.theta_upper, 13)) return 9;
   if (!all_within(p->cylinder_01.friction, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_01.cylinder, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_01.valve_coefficients, p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_02.friction, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_02.cylinder, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_02.valve_coefficients, p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_03.friction, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_03.cylinder, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_03.valve_coefficients, p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_04.friction, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_04.cylinder, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_04.valve_coefficients, p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_05.friction, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_05.cylinder, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_05.valve_coefficients, p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_06.friction, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_06.cylinder, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_06.valve_coefficients, p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_07.friction, p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_07.cylinder, p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_07.valve_coefficients, p->cylinder_07.valve_coefficients_lower, p->cylinder_07.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_08.friction, p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_08.cylinder, p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_08.valve_coefficients, p->cylinder_08.valve_coefficients_lower, p->cylinder_08.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_09.friction, p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_09.cylinder, p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_09.valve_coefficients, p->cylinder_09.valve_coefficients_lower, p->cylinder_09.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_10.friction, p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_10.cylinder, p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_10.valve_coefficients, p->cylinder_10.valve_coefficients_lower, p->cylinder_10.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_11.friction, p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_11.cylinder, p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_11.valve_coefficients, p->cylinder_11.valve_coefficients_lower, p->cylinder_11.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_12.friction, p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_12.cylinder, p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_12.valve_coefficients, p->cylinder_12.valve_coefficients_lower, p->cylinder_12.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_13.friction, p->cylinder_13.friction_lower, p->cylinder_13.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_13.cylinder, p->cylinder_13.cylinder_lower, p->cylinder_13.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_13.valve_coefficients, p->cylinder_13.valve_coefficients_lower, p->cylinder_13.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_14.friction, p->cylinder_14.friction_lower, p->cylinder_14.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_14.cylinder, p->cylinder_14.cylinder_lower, p->cylinder_14.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_14.valve_coefficients, p->cylinder_14.valve_coefficients_lower, p->cylinder_14.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_15.friction, p->cylinder_15.friction_lower, p->cylinder_15.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_15.cylinder, p->cylinder_15.cylinder_lower, p->cylinder_15.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_15.valve_coefficients, p->cylinder_15.valve_coefficients_lower, p->cylinder_15.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_16.friction, p->cylinder_16.friction_lower, p->cylinder_16.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_16.cylinder, p->cylinder_16.cylinder_lower, p->cylinder_16.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_16.valve_coefficients, p->cylinder_16.valve_coefficients_lower, p->cylinder_16.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_17.friction, p->cylinder_17.friction_lower, p->cylinder_17.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_17.cylinder, p->cylinder_17.cylinder_lower, p->cylinder_17.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_17.valve_coefficients, p->cylinder_17.valve_coefficients_lower, p->cylinder_17.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_18.friction, p->cylinder_18.friction_lower, p->cylinder_18.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_18.cylinder, p->cylinder_18.cylinder_lower, p->cylinder_18.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_18.valve_coefficients, p->cylinder_18.valve_coefficients_lower, p->cylinder_18.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_19.friction, p->cylinder_19.friction_lower, p->cylinder_19.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_19.cylinder, p->cylinder_19.cylinder_lower, p->cylinder_19.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_19.valve_coefficients, p->cylinder_19.valve_coefficients_lower, p->cylinder_19.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_20.friction, p->cylinder_20.friction_lower, p->cylinder_20.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_20.cylinder, p->cylinder_20.cylinder_lower, p->cylinder_20.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_20.valve_coefficients, p->cylinder_20.valve_coefficients_lower, p->cylinder_20.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_21.friction, p->cylinder_21.friction_lower, p->cylinder_21.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_21.cylinder, p->cylinder_21.cylinder_lower, p->cylinder_21.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_21.valve_coefficients, p->cylinder_21.valve_coefficients_lower, p->cylinder_21.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_22.friction, p->cylinder_22.friction_lower, p->cylinder_22.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_22.cylinder, p->cylinder_22.cylinder_lower, p->cylinder_22.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_22.valve_coefficients, p->cylinder_22.valve_coefficients_lower, p->cylinder_22.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_23.friction, p->cylinder_23.friction_lower, p->cylinder_23.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_23.cylinder, p->cylinder_23.cylinder_lower, p->cylinder_23.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_23.valve_coefficients, p->cylinder_23.valve_coefficients_lower, p->cylinder_23.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->cylinder_24.friction, p->cylinder_24.friction_lower, p->cylinder_24.friction_upper, 4)) return 9;
   if (!all_within(p->cylinder_24.cylinder, p->cylinder_24.cylinder_lower, p->cylinder_24.cylinder_upper, 3)) return 9;
+  if (!all_within(p->cylinder_24.valve_coefficients, p->cylinder_24.valve_coefficients_lower, p->cylinder_24.valve_coefficients_upper, 4)) return 9;
   return 0;
 }
 
@@ -3493,98 +3901,122 @@ static void reset_state(const chain_24_params_t *p, chain_24_state_t *s) {
   copy_values(s->link_24.theta_hat, p->link_24.theta, 13);
   copy_values(s->cylinder_01.friction_hat, p->cylinder_01.friction, 4);
   copy_values(s->cylinder_01.cylinder_hat, p->cylinder_01.cylinder, 3);
+  copy_values(s->cylinder_01.valve_coefficients_hat, p->cylinder_01.valve_coefficients, 4);
   s->cylinder_01.f_pr_previous = 0;
   s->cylinder_01.df_pr_previous = 0;
   copy_values(s->cylinder_02.friction_hat, p->cylinder_02.friction, 4);
   copy_values(s->cylinder_02.cylinder_hat, p->cylinder_02.cylinder, 3);
+  copy_values(s->cylinder_02.valve_coefficients_hat, p->cylinder_02.valve_coefficients, 4);
   s->cylinder_02.f_pr_previous = 0;
   s->cylinder_02.df_pr_previous = 0;
   copy_values(s->cylinder_03.friction_hat, p->cylinder_03.friction, 4);
   copy_values(s->cylinder_03.cylinder_hat, p->cylinder_03.cylinder, 3);
+  copy_values(s->cylinder_03.valve_coefficients_hat, p->cylinder_03.valve_coefficients, 4);
   s->cylinder_03.f_pr_previous = 0;
   s->cylinder_03.df_pr_previous = 0;
   copy_values(s->cylinder_04.friction_hat, p->cylinder_04.friction, 4);
   copy_values(s->cylinder_04.cylinder_hat, p->cylinder_04.cylinder, 3);
+  copy_values(s->cylinder_04.valve_coefficients_hat, p->cylinder_04.valve_coefficients, 4);
   s->cylinder_04.f_pr_previous = 0;
   s->cylinder_04.df_pr_previous = 0;
   copy_values(s->cylinder_05.friction_hat, p->cylinder_05.friction, 4);
   copy_values(s->cylinder_05.cylinder_hat, p->cylinder_05.cylinder, 3);
+  copy_values(s->cylinder_05.valve_coefficients_hat, p->cylinder_05.valve_coefficients, 4);
   s->cylinder_05.f_pr_previous = 0;
   s->cylinder_05.df_pr_previous = 0;
   copy_values(s->cylinder_06.friction_hat, p->cylinder_06.friction, 4);
   copy_values(s->cylinder_06.cylinder_hat, p->cylinder_06.cylinder, 3);
+  copy_values(s->cylinder_06.valve_coefficients_hat, p->cylinder_06.valve_coefficients, 4);
   s->cylinder_06.f_pr_previous = 0;
   s->cylinder_06.df_pr_previous = 0;
   copy_values(s->cylinder_07.friction_hat, p->cylinder_07.friction, 4);
   copy_values(s->cylinder_07.cylinder_hat, p->cylinder_07.cylinder, 3);
+  copy_values(s->cylinder_07.valve_coefficients_hat, p->cylinder_07.valve_coefficients, 4);
   s->cylinder_07.f_pr_previous = 0;
   s->cylinder_07.df_pr_previous = 0;
   copy_values(s->cylinder_08.friction_hat, p->cylinder_08.friction, 4);
   copy_values(s->cylinder_08.cylinder_hat, p->cylinder_08.cylinder, 3);
+  copy_values(s->cylinder_08.valve_coefficients_hat, p->cylinder_08.valve_coefficients, 4);
   s->cylinder_08.f_pr_previous = 0;
   s->cylinder_08.df_pr_previous = 0;
   copy_values(s->cylinder_09.friction_hat, p->cylinder_09.friction, 4);
   copy_values(s->cylinder_09.cylinder_hat, p->cylinder_09.cylinder, 3);
+  copy_values(s->cylinder_09.valve_coefficients_hat, p->cylinder_09.valve_coefficients, 4);
   s->cylinder_09.f_pr_previous = 0;
   s->cylinder_09.df_pr_previous = 0;
   copy_values(s->cylinder_10.friction_hat, p->cylinder_10.friction, 4);
   copy_values(s->cylinder_10.cylinder_hat, p->cylinder_10.cylinder, 3);
+  copy_values(s->cylinder_10.valve_coefficients_hat, p->cylinder_10.valve_coefficients, 4);
   s->cylinder_10.f_pr_previous = 0;
   s->cylinder_10.df_pr_previous = 0;
   copy_values(s->cylinder_11.friction_hat, p->cylinder_11.friction, 4);
   copy_values(s->cylinder_11.cylinder_hat, p->cylinder_11.cylinder, 3);
+  copy_values(s->cylinder_11.valve_coefficients_hat, p->cylinder_11.valve_coefficients, 4);
   s->cylinder_11.f_pr_previous = 0;
   s->cylinder_11.df_pr_previous = 0;
   copy_values(s->cylinder_12.friction_hat, p->cylinder_12.friction, 4);
   copy_values(s->cylinder_12.cylinder_hat, p->cylinder_12.cylinder, 3);
+  copy_values(s->cylinder_12.valve_coefficients_hat, p->cylinder_12.valve_coefficients, 4);
   s->cylinder_12.f_pr_previous = 0;
   s->cylinder_12.df_pr_previous = 0;
   copy_values(s->cylinder_13.friction_hat, p->cylinder_13.friction, 4);
   copy_values(s->cylinder_13.cylinder_hat, p->cylinder_13.cylinder, 3);
+  copy_values(s->cylinder_13.valve_coefficients_hat, p->cylinder_13.valve_coefficients, 4);
   s->cylinder_13.f_pr_previous = 0;
   s->cylinder_13.df_pr_previous = 0;
   copy_values(s->cylinder_14.friction_hat, p->cylinder_14.friction, 4);
   copy_values(s->cylinder_14.cylinder_hat, p->cylinder_14.cylinder, 3);
+  copy_values(s->cylinder_14.valve_coefficients_hat, p->cylinder_14.valve_coefficients, 4);
   s->cylinder_14.f_pr_previous = 0;
   s->cylinder_14.df_pr_previous = 0;
   copy_values(s->cylinder_15.friction_hat, p->cylinder_15.friction, 4);
   copy_values(s->cylinder_15.cylinder_hat, p->cylinder_15.cylinder, 3);
+  copy_values(s->cylinder_15.valve_coefficients_hat, p->cylinder_15.valve_coefficients, 4);
   s->cylinder_15.f_pr_previous = 0;
   s->cylinder_15.df_pr_previous = 0;
   copy_values(s->cylinder_16.friction_hat, p->cylinder_16.friction, 4);
   copy_values(s->cylinder_16.cylinder_hat, p->cylinder_16.cylinder, 3);
+  copy_values(s->cylinder_16.valve_coefficients_hat, p->cylinder_16.valve_coefficients, 4);
   s->cylinder_16.f_pr_previous = 0;
   s->cylinder_16.df_pr_previous = 0;
   copy_values(s->cylinder_17.friction_hat, p->cylinder_17.friction, 4);
   copy_values(s->cylinder_17.cylinder_hat, p->cylinder_17.cylinder, 3);
+  copy_values(s->cylinder_17.valve_coefficients_hat, p->cylinder_17.valve_coefficients, 4);
   s->cylinder_17.f_pr_previous = 0;
   s->cylinder_17.df_pr_previous = 0;
   copy_values(s->cylinder_18.friction_hat, p->cylinder_18.friction, 4);
   copy_values(s->cylinder_18.cylinder_hat, p->cylinder_18.cylinder, 3);
+  copy_values(s->cylinder_18.valve_coefficients_hat, p->cylinder_18.valve_coefficients, 4);
   s->cylinder_18.f_pr_previous = 0;
   s->cylinder_18.df_pr_previous = 0;
   copy_values(s->cylinder_19.friction_hat, p->cylinder_19.friction, 4);
   copy_values(s->cylinder_19.cylinder_hat, p->cylinder_19.cylinder, 3);
+  copy_values(s->cylinder_19.valve_coefficients_hat, p->cylinder_19.valve_coefficients, 4);
   s->cylinder_19.f_pr_previous = 0;
   s->cylinder_19.df_pr_previous = 0;
   copy_values(s->cylinder_20.friction_hat, p->cylinder_20.friction, 4);
   copy_values(s->cylinder_20.cylinder_hat, p->cylinder_20.cylinder, 3);
+  copy_values(s->cylinder_20.valve_coefficients_hat, p->cylinder_20.valve_coefficients, 4);
   s->cylinder_20.f_pr_previous = 0;
   s->cylinder_20.df_pr_previous = 0;
   copy_values(s->cylinder_21.friction_hat, p->cylinder_21.friction, 4);
   copy_values(s->cylinder_21.cylinder_hat, p->cylinder_21.cylinder, 3);
+  copy_values(s->cylinder_21.valve_coefficients_hat, p->cylinder_21.valve_coefficients, 4);
   s->cylinder_21.f_pr_previous = 0;
   s->cylinder_21.df_pr_previous = 0;
   copy_values(s->cylinder_22.friction_hat, p->cylinder_22.friction, 4);
   copy_values(s->cylinder_22.cylinder_hat, p->cylinder_22.cylinder, 3);
+  copy_values(s->cylinder_22.valve_coefficients_hat, p->cylinder_22.valve_coefficients, 4);
   s->cylinder_22.f_pr_previous = 0;
   s->cylinder_22.df_pr_previous = 0;
   copy_values(s->cylinder_23.friction_hat, p->cylinder_23.friction, 4);
   copy_values(s->cylinder_23.cylinder_hat, p->cylinder_23.cylinder, 3);
+  copy_values(s->cylinder_23.valve_coefficients_hat, p->cylinder_23.valve_coefficients, 4);
   s->cylinder_23.f_pr_previous = 0;
   s->cylinder_23.df_pr_previous = 0;
   copy_values(s->cylinder_24.friction_hat, p->cylinder_24.friction, 4);
   copy_values(s->cylinder_24.cylinder_hat, p->cylinder_24.cylinder, 3);
+  copy_values(s->cylinder_24.valve_coefficients_hat, p->cylinder_24.valve_coefficients, 4);
   s->cylinder_24.f_pr_previous = 0;
   s->cylinder_24.df_pr_previous = 0;
   s->glue.adapting[0] = 0;
@@ -3659,6 +4091,30 @@ static void reset_state(const chain_24_params_t *p, chain_24_state_t *s) {
   s->glue.adapting[69] = 0;
   s->glue.adapting[70] = 0;
   s->glue.adapting[71] = 0;
+  s->glue.adapting[72] = 0;
+  s->glue.adapting[73] = 0;
+  s->glue.adapting[74] = 0;
+  s->glue.adapting[75] = 0;
+  s->glue.adapting[76] = 0;
+  s->glue.adapting[77] = 0;
+  s->glue.adapting[78] = 0;
+  s->glue.adapting[79] = 0;
+  s->glue.adapting[80] = 0;
+  s->glue.adapting[81] = 0;
+  s->glue.adapting[82] = 0;
+  s->glue.adapting[83] = 0;
+  s->glue.adapting[84] = 0;
+  s->glue.adapting[85] = 0;
+  s->glue.adapting[86] = 0;
+  s->glue.adapting[87] = 0;
+  s->glue.adapting[88] = 0;
+  s->glue.adapting[89] = 0;
+  s->glue.adapting[90] = 0;
+  s->glue.adapting[91] = 0;
+  s->glue.adapting[92] = 0;
+  s->glue.adapting[93] = 0;
+  s->glue.adapting[94] = 0;
+  s->glue.adapting[95] = 0;
   s->buffers.cylinder_01.mount_phi0_trig[0] = p->cylinder_01.mount_phi0;
   s->buffers.cylinder_01.mount_phi0_trig[1] = VDC_SIN(p->cylinder_01.mount_phi0);
   s->buffers.cylinder_01.mount_phi0_trig[2] = VDC_COS(p->cylinder_01.mount_phi0);
@@ -5211,25 +5667,28 @@ static void bind_tables(chain_24_state_t *s, const chain_24_params_t *p) {
   s->arg[933] = &p->cylinder_01.stroke;
   s->arg[934] = &p->cylinder_01.dead_volume_a;
   s->arg[935] = &p->cylinder_01.dead_volume_b;
-  s->arg[936] = p->cylinder_01.valve_coefficients;
-  s->arg[937] = &p->cylinder_01.force_gain;
-  s->arg[938] = &p->cylinder_01.velocity_gain;
-  s->arg[939] = &p->cylinder_01.friction_smoothing;
-  s->arg[940] = s->cylinder_01.friction_hat;
-  s->arg[941] = &p->cylinder_01.friction_adapt;
-  s->arg[942] = p->cylinder_01.friction_rate_dt;
-  s->arg[943] = p->cylinder_01.friction_lower;
-  s->arg[944] = p->cylinder_01.friction_upper;
-  s->arg[946] = &p->cylinder_01.cylinder_adapt;
-  s->arg[947] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[948] = p->cylinder_01.cylinder_lower;
-  s->arg[949] = p->cylinder_01.cylinder_upper;
-  s->arg[950] = &p->cylinder_01.sample_time;
-  s->arg[951] = &p->cylinder_01.derivative_filter;
-  s->arg[952] = &p->cylinder_01.pressure_margin;
-  s->arg[953] = &p->cylinder_01.stroke_margin;
-  s->arg[954] = s->buffers.link_01.joint_rotation;
-  s->arg[955] = s->buffers.cylinder_01.mount_phi0_trig;
+  s->arg[936] = &p->cylinder_01.force_gain;
+  s->arg[937] = &p->cylinder_01.velocity_gain;
+  s->arg[938] = &p->cylinder_01.friction_smoothing;
+  s->arg[939] = s->cylinder_01.friction_hat;
+  s->arg[940] = &p->cylinder_01.friction_adapt;
+  s->arg[941] = p->cylinder_01.friction_rate_dt;
+  s->arg[942] = p->cylinder_01.friction_lower;
+  s->arg[943] = p->cylinder_01.friction_upper;
+  s->arg[945] = &p->cylinder_01.cylinder_adapt;
+  s->arg[946] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[947] = p->cylinder_01.cylinder_lower;
+  s->arg[948] = p->cylinder_01.cylinder_upper;
+  s->arg[950] = &p->cylinder_01.valve_coefficients_adapt;
+  s->arg[951] = p->cylinder_01.valve_coefficients_rate_dt;
+  s->arg[952] = p->cylinder_01.valve_coefficients_lower;
+  s->arg[953] = p->cylinder_01.valve_coefficients_upper;
+  s->arg[954] = &p->cylinder_01.sample_time;
+  s->arg[955] = &p->cylinder_01.derivative_filter;
+  s->arg[956] = &p->cylinder_01.pressure_margin;
+  s->arg[957] = &p->cylinder_01.stroke_margin;
+  s->arg[958] = s->buffers.link_01.joint_rotation;
+  s->arg[959] = s->buffers.cylinder_01.mount_phi0_trig;
   s->res[436] = &s->buffers.cylinder_01.u;
   s->res[437] = &s->buffers.cylinder_01.f_pr;
   s->res[438] = &s->buffers.cylinder_01.f_p;
@@ -5240,2665 +5699,2998 @@ static void bind_tables(chain_24_state_t *s, const chain_24_params_t *p) {
   s->res[443] = &s->buffers.cylinder_01.df_pr_next;
   s->res[444] = s->buffers.cylinder_01.s_friction;
   s->res[445] = s->buffers.cylinder_01.s_cylinder;
-  s->res[446] = s->buffers.cylinder_01.friction_next;
+  s->res[446] = s->buffers.cylinder_01.s_valve_coefficients;
+  s->res[447] = s->buffers.cylinder_01.friction_next;
   /* control kernel of cylinder_01_control_shared_trig */
-  s->arg[956] = &s->glue.sensors.q_joint_01;
-  s->arg[957] = &s->glue.sensors.dq_joint_01;
-  s->arg[958] = &s->buffers.references.dq_r_joint_01;
-  s->arg[959] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[960] = &s->buffers.link_01.tau_r;
-  s->arg[961] = &s->glue.sensors.p_a_cylinder_01;
-  s->arg[962] = &s->glue.sensors.p_b_cylinder_01;
-  s->arg[963] = &s->glue.sensors.p_s;
-  s->arg[964] = &s->glue.sensors.p_t;
-  s->arg[965] = &s->primed;
-  s->arg[966] = &s->cylinder_01.f_pr_previous;
-  s->arg[967] = &s->cylinder_01.df_pr_previous;
-  s->arg[968] = &p->cylinder_01.mount_a;
-  s->arg[969] = &p->cylinder_01.mount_b;
-  s->arg[970] = &p->cylinder_01.mount_phi0;
-  s->arg[971] = &p->cylinder_01.closed_length;
-  s->arg[972] = &p->cylinder_01.jacobian_sign;
-  s->arg[973] = &p->cylinder_01.jacobian_min;
-  s->arg[974] = &p->cylinder_01.area_a;
-  s->arg[975] = &p->cylinder_01.area_b;
-  s->arg[976] = &p->cylinder_01.stroke;
-  s->arg[977] = &p->cylinder_01.dead_volume_a;
-  s->arg[978] = &p->cylinder_01.dead_volume_b;
-  s->arg[979] = p->cylinder_01.valve_coefficients;
-  s->arg[980] = &p->cylinder_01.force_gain;
-  s->arg[981] = &p->cylinder_01.velocity_gain;
-  s->arg[982] = &p->cylinder_01.friction_smoothing;
-  s->arg[983] = p->cylinder_01.friction;
-  s->arg[984] = &p->cylinder_01.friction_adapt;
-  s->arg[985] = p->cylinder_01.friction_rate_dt;
-  s->arg[986] = p->cylinder_01.friction_lower;
-  s->arg[987] = p->cylinder_01.friction_upper;
-  s->arg[989] = &p->cylinder_01.cylinder_adapt;
-  s->arg[990] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[991] = p->cylinder_01.cylinder_lower;
-  s->arg[992] = p->cylinder_01.cylinder_upper;
-  s->arg[993] = &p->cylinder_01.sample_time;
-  s->arg[994] = &p->cylinder_01.derivative_filter;
-  s->arg[995] = &p->cylinder_01.pressure_margin;
-  s->arg[996] = &p->cylinder_01.stroke_margin;
-  s->arg[997] = s->buffers.link_01.joint_rotation;
-  s->arg[998] = s->buffers.cylinder_01.mount_phi0_trig;
-  s->res[447] = &s->buffers.cylinder_01.u;
-  s->res[448] = &s->buffers.cylinder_01.f_pr;
-  s->res[449] = &s->buffers.cylinder_01.f_p;
-  s->res[450] = &s->buffers.cylinder_01.x;
-  s->res[451] = &s->buffers.cylinder_01.dx_r;
-  s->res[452] = s->buffers.cylinder_01.flags;
-  s->res[453] = &s->buffers.cylinder_01.f_pr_next;
-  s->res[454] = &s->buffers.cylinder_01.df_pr_next;
-  s->res[455] = s->buffers.cylinder_01.s_friction;
-  s->res[456] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[960] = &s->glue.sensors.q_joint_01;
+  s->arg[961] = &s->glue.sensors.dq_joint_01;
+  s->arg[962] = &s->buffers.references.dq_r_joint_01;
+  s->arg[963] = &s->buffers.references.ddq_r_joint_01;
+  s->arg[964] = &s->buffers.link_01.tau_r;
+  s->arg[965] = &s->glue.sensors.p_a_cylinder_01;
+  s->arg[966] = &s->glue.sensors.p_b_cylinder_01;
+  s->arg[967] = &s->glue.sensors.p_s;
+  s->arg[968] = &s->glue.sensors.p_t;
+  s->arg[969] = &s->primed;
+  s->arg[970] = &s->cylinder_01.f_pr_previous;
+  s->arg[971] = &s->cylinder_01.df_pr_previous;
+  s->arg[972] = &p->cylinder_01.mount_a;
+  s->arg[973] = &p->cylinder_01.mount_b;
+  s->arg[974] = &p->cylinder_01.mount_phi0;
+  s->arg[975] = &p->cylinder_01.closed_length;
+  s->arg[976] = &p->cylinder_01.jacobian_sign;
+  s->arg[977] = &p->cylinder_01.jacobian_min;
+  s->arg[978] = &p->cylinder_01.area_a;
+  s->arg[979] = &p->cylinder_01.area_b;
+  s->arg[980] = &p->cylinder_01.stroke;
+  s->arg[981] = &p->cylinder_01.dead_volume_a;
+  s->arg[982] = &p->cylinder_01.dead_volume_b;
+  s->arg[983] = &p->cylinder_01.force_gain;
+  s->arg[984] = &p->cylinder_01.velocity_gain;
+  s->arg[985] = &p->cylinder_01.friction_smoothing;
+  s->arg[986] = p->cylinder_01.friction;
+  s->arg[987] = &p->cylinder_01.friction_adapt;
+  s->arg[988] = p->cylinder_01.friction_rate_dt;
+  s->arg[989] = p->cylinder_01.friction_lower;
+  s->arg[990] = p->cylinder_01.friction_upper;
+  s->arg[992] = &p->cylinder_01.cylinder_adapt;
+  s->arg[993] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[994] = p->cylinder_01.cylinder_lower;
+  s->arg[995] = p->cylinder_01.cylinder_upper;
+  s->arg[997] = &p->cylinder_01.valve_coefficients_adapt;
+  s->arg[998] = p->cylinder_01.valve_coefficients_rate_dt;
+  s->arg[999] = p->cylinder_01.valve_coefficients_lower;
+  s->arg[1000] = p->cylinder_01.valve_coefficients_upper;
+  s->arg[1001] = &p->cylinder_01.sample_time;
+  s->arg[1002] = &p->cylinder_01.derivative_filter;
+  s->arg[1003] = &p->cylinder_01.pressure_margin;
+  s->arg[1004] = &p->cylinder_01.stroke_margin;
+  s->arg[1005] = s->buffers.link_01.joint_rotation;
+  s->arg[1006] = s->buffers.cylinder_01.mount_phi0_trig;
+  s->res[448] = &s->buffers.cylinder_01.u;
+  s->res[449] = &s->buffers.cylinder_01.f_pr;
+  s->res[450] = &s->buffers.cylinder_01.f_p;
+  s->res[451] = &s->buffers.cylinder_01.x;
+  s->res[452] = &s->buffers.cylinder_01.dx_r;
+  s->res[453] = s->buffers.cylinder_01.flags;
+  s->res[454] = &s->buffers.cylinder_01.f_pr_next;
+  s->res[455] = &s->buffers.cylinder_01.df_pr_next;
+  s->res[456] = s->buffers.cylinder_01.s_friction;
+  s->res[457] = s->buffers.cylinder_01.s_cylinder;
+  s->res[458] = s->buffers.cylinder_01.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[999] = &s->glue.sensors.q_joint_02;
-  s->arg[1000] = &s->glue.sensors.dq_joint_02;
-  s->arg[1001] = &s->buffers.references.dq_r_joint_02;
-  s->arg[1002] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[1003] = &s->buffers.link_02.tau_r;
-  s->arg[1004] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[1005] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[1006] = &s->glue.sensors.p_s;
-  s->arg[1007] = &s->glue.sensors.p_t;
-  s->arg[1008] = &s->primed;
-  s->arg[1009] = &s->cylinder_02.f_pr_previous;
-  s->arg[1010] = &s->cylinder_02.df_pr_previous;
-  s->arg[1011] = &p->cylinder_02.mount_a;
-  s->arg[1012] = &p->cylinder_02.mount_b;
-  s->arg[1013] = &p->cylinder_02.mount_phi0;
-  s->arg[1014] = &p->cylinder_02.closed_length;
-  s->arg[1015] = &p->cylinder_02.jacobian_sign;
-  s->arg[1016] = &p->cylinder_02.jacobian_min;
-  s->arg[1017] = &p->cylinder_02.area_a;
-  s->arg[1018] = &p->cylinder_02.area_b;
-  s->arg[1019] = &p->cylinder_02.stroke;
-  s->arg[1020] = &p->cylinder_02.dead_volume_a;
-  s->arg[1021] = &p->cylinder_02.dead_volume_b;
-  s->arg[1022] = p->cylinder_02.valve_coefficients;
-  s->arg[1023] = &p->cylinder_02.force_gain;
-  s->arg[1024] = &p->cylinder_02.velocity_gain;
-  s->arg[1025] = &p->cylinder_02.friction_smoothing;
-  s->arg[1026] = s->cylinder_02.friction_hat;
-  s->arg[1027] = &p->cylinder_02.friction_adapt;
-  s->arg[1028] = p->cylinder_02.friction_rate_dt;
-  s->arg[1029] = p->cylinder_02.friction_lower;
-  s->arg[1030] = p->cylinder_02.friction_upper;
-  s->arg[1032] = &p->cylinder_02.cylinder_adapt;
-  s->arg[1033] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[1034] = p->cylinder_02.cylinder_lower;
-  s->arg[1035] = p->cylinder_02.cylinder_upper;
-  s->arg[1036] = &p->cylinder_02.sample_time;
-  s->arg[1037] = &p->cylinder_02.derivative_filter;
-  s->arg[1038] = &p->cylinder_02.pressure_margin;
-  s->arg[1039] = &p->cylinder_02.stroke_margin;
-  s->arg[1040] = s->buffers.link_02.joint_rotation;
-  s->arg[1041] = s->buffers.cylinder_02.mount_phi0_trig;
-  s->res[457] = &s->buffers.cylinder_02.u;
-  s->res[458] = &s->buffers.cylinder_02.f_pr;
-  s->res[459] = &s->buffers.cylinder_02.f_p;
-  s->res[460] = &s->buffers.cylinder_02.x;
-  s->res[461] = &s->buffers.cylinder_02.dx_r;
-  s->res[462] = s->buffers.cylinder_02.flags;
-  s->res[463] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[464] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[465] = s->buffers.cylinder_02.s_friction;
-  s->res[466] = s->buffers.cylinder_02.s_cylinder;
-  s->res[467] = s->buffers.cylinder_02.friction_next;
+  s->arg[1007] = &s->glue.sensors.q_joint_02;
+  s->arg[1008] = &s->glue.sensors.dq_joint_02;
+  s->arg[1009] = &s->buffers.references.dq_r_joint_02;
+  s->arg[1010] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[1011] = &s->buffers.link_02.tau_r;
+  s->arg[1012] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[1013] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[1014] = &s->glue.sensors.p_s;
+  s->arg[1015] = &s->glue.sensors.p_t;
+  s->arg[1016] = &s->primed;
+  s->arg[1017] = &s->cylinder_02.f_pr_previous;
+  s->arg[1018] = &s->cylinder_02.df_pr_previous;
+  s->arg[1019] = &p->cylinder_02.mount_a;
+  s->arg[1020] = &p->cylinder_02.mount_b;
+  s->arg[1021] = &p->cylinder_02.mount_phi0;
+  s->arg[1022] = &p->cylinder_02.closed_length;
+  s->arg[1023] = &p->cylinder_02.jacobian_sign;
+  s->arg[1024] = &p->cylinder_02.jacobian_min;
+  s->arg[1025] = &p->cylinder_02.area_a;
+  s->arg[1026] = &p->cylinder_02.area_b;
+  s->arg[1027] = &p->cylinder_02.stroke;
+  s->arg[1028] = &p->cylinder_02.dead_volume_a;
+  s->arg[1029] = &p->cylinder_02.dead_volume_b;
+  s->arg[1030] = &p->cylinder_02.force_gain;
+  s->arg[1031] = &p->cylinder_02.velocity_gain;
+  s->arg[1032] = &p->cylinder_02.friction_smoothing;
+  s->arg[1033] = s->cylinder_02.friction_hat;
+  s->arg[1034] = &p->cylinder_02.friction_adapt;
+  s->arg[1035] = p->cylinder_02.friction_rate_dt;
+  s->arg[1036] = p->cylinder_02.friction_lower;
+  s->arg[1037] = p->cylinder_02.friction_upper;
+  s->arg[1039] = &p->cylinder_02.cylinder_adapt;
+  s->arg[1040] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[1041] = p->cylinder_02.cylinder_lower;
+  s->arg[1042] = p->cylinder_02.cylinder_upper;
+  s->arg[1044] = &p->cylinder_02.valve_coefficients_adapt;
+  s->arg[1045] = p->cylinder_02.valve_coefficients_rate_dt;
+  s->arg[1046] = p->cylinder_02.valve_coefficients_lower;
+  s->arg[1047] = p->cylinder_02.valve_coefficients_upper;
+  s->arg[1048] = &p->cylinder_02.sample_time;
+  s->arg[1049] = &p->cylinder_02.derivative_filter;
+  s->arg[1050] = &p->cylinder_02.pressure_margin;
+  s->arg[1051] = &p->cylinder_02.stroke_margin;
+  s->arg[1052] = s->buffers.link_02.joint_rotation;
+  s->arg[1053] = s->buffers.cylinder_02.mount_phi0_trig;
+  s->res[459] = &s->buffers.cylinder_02.u;
+  s->res[460] = &s->buffers.cylinder_02.f_pr;
+  s->res[461] = &s->buffers.cylinder_02.f_p;
+  s->res[462] = &s->buffers.cylinder_02.x;
+  s->res[463] = &s->buffers.cylinder_02.dx_r;
+  s->res[464] = s->buffers.cylinder_02.flags;
+  s->res[465] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[466] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[467] = s->buffers.cylinder_02.s_friction;
+  s->res[468] = s->buffers.cylinder_02.s_cylinder;
+  s->res[469] = s->buffers.cylinder_02.s_valve_coefficients;
+  s->res[470] = s->buffers.cylinder_02.friction_next;
   /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1042] = &s->glue.sensors.q_joint_02;
-  s->arg[1043] = &s->glue.sensors.dq_joint_02;
-  s->arg[1044] = &s->buffers.references.dq_r_joint_02;
-  s->arg[1045] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[1046] = &s->buffers.link_02.tau_r;
-  s->arg[1047] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[1048] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[1049] = &s->glue.sensors.p_s;
-  s->arg[1050] = &s->glue.sensors.p_t;
-  s->arg[1051] = &s->primed;
-  s->arg[1052] = &s->cylinder_02.f_pr_previous;
-  s->arg[1053] = &s->cylinder_02.df_pr_previous;
-  s->arg[1054] = &p->cylinder_02.mount_a;
-  s->arg[1055] = &p->cylinder_02.mount_b;
-  s->arg[1056] = &p->cylinder_02.mount_phi0;
-  s->arg[1057] = &p->cylinder_02.closed_length;
-  s->arg[1058] = &p->cylinder_02.jacobian_sign;
-  s->arg[1059] = &p->cylinder_02.jacobian_min;
-  s->arg[1060] = &p->cylinder_02.area_a;
-  s->arg[1061] = &p->cylinder_02.area_b;
-  s->arg[1062] = &p->cylinder_02.stroke;
-  s->arg[1063] = &p->cylinder_02.dead_volume_a;
-  s->arg[1064] = &p->cylinder_02.dead_volume_b;
-  s->arg[1065] = p->cylinder_02.valve_coefficients;
-  s->arg[1066] = &p->cylinder_02.force_gain;
-  s->arg[1067] = &p->cylinder_02.velocity_gain;
-  s->arg[1068] = &p->cylinder_02.friction_smoothing;
-  s->arg[1069] = p->cylinder_02.friction;
-  s->arg[1070] = &p->cylinder_02.friction_adapt;
-  s->arg[1071] = p->cylinder_02.friction_rate_dt;
-  s->arg[1072] = p->cylinder_02.friction_lower;
-  s->arg[1073] = p->cylinder_02.friction_upper;
-  s->arg[1075] = &p->cylinder_02.cylinder_adapt;
-  s->arg[1076] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[1077] = p->cylinder_02.cylinder_lower;
-  s->arg[1078] = p->cylinder_02.cylinder_upper;
-  s->arg[1079] = &p->cylinder_02.sample_time;
-  s->arg[1080] = &p->cylinder_02.derivative_filter;
-  s->arg[1081] = &p->cylinder_02.pressure_margin;
-  s->arg[1082] = &p->cylinder_02.stroke_margin;
-  s->arg[1083] = s->buffers.link_02.joint_rotation;
-  s->arg[1084] = s->buffers.cylinder_02.mount_phi0_trig;
-  s->res[468] = &s->buffers.cylinder_02.u;
-  s->res[469] = &s->buffers.cylinder_02.f_pr;
-  s->res[470] = &s->buffers.cylinder_02.f_p;
-  s->res[471] = &s->buffers.cylinder_02.x;
-  s->res[472] = &s->buffers.cylinder_02.dx_r;
-  s->res[473] = s->buffers.cylinder_02.flags;
-  s->res[474] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[475] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[476] = s->buffers.cylinder_02.s_friction;
-  s->res[477] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[1054] = &s->glue.sensors.q_joint_02;
+  s->arg[1055] = &s->glue.sensors.dq_joint_02;
+  s->arg[1056] = &s->buffers.references.dq_r_joint_02;
+  s->arg[1057] = &s->buffers.references.ddq_r_joint_02;
+  s->arg[1058] = &s->buffers.link_02.tau_r;
+  s->arg[1059] = &s->glue.sensors.p_a_cylinder_02;
+  s->arg[1060] = &s->glue.sensors.p_b_cylinder_02;
+  s->arg[1061] = &s->glue.sensors.p_s;
+  s->arg[1062] = &s->glue.sensors.p_t;
+  s->arg[1063] = &s->primed;
+  s->arg[1064] = &s->cylinder_02.f_pr_previous;
+  s->arg[1065] = &s->cylinder_02.df_pr_previous;
+  s->arg[1066] = &p->cylinder_02.mount_a;
+  s->arg[1067] = &p->cylinder_02.mount_b;
+  s->arg[1068] = &p->cylinder_02.mount_phi0;
+  s->arg[1069] = &p->cylinder_02.closed_length;
+  s->arg[1070] = &p->cylinder_02.jacobian_sign;
+  s->arg[1071] = &p->cylinder_02.jacobian_min;
+  s->arg[1072] = &p->cylinder_02.area_a;
+  s->arg[1073] = &p->cylinder_02.area_b;
+  s->arg[1074] = &p->cylinder_02.stroke;
+  s->arg[1075] = &p->cylinder_02.dead_volume_a;
+  s->arg[1076] = &p->cylinder_02.dead_volume_b;
+  s->arg[1077] = &p->cylinder_02.force_gain;
+  s->arg[1078] = &p->cylinder_02.velocity_gain;
+  s->arg[1079] = &p->cylinder_02.friction_smoothing;
+  s->arg[1080] = p->cylinder_02.friction;
+  s->arg[1081] = &p->cylinder_02.friction_adapt;
+  s->arg[1082] = p->cylinder_02.friction_rate_dt;
+  s->arg[1083] = p->cylinder_02.friction_lower;
+  s->arg[1084] = p->cylinder_02.friction_upper;
+  s->arg[1086] = &p->cylinder_02.cylinder_adapt;
+  s->arg[1087] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[1088] = p->cylinder_02.cylinder_lower;
+  s->arg[1089] = p->cylinder_02.cylinder_upper;
+  s->arg[1091] = &p->cylinder_02.valve_coefficients_adapt;
+  s->arg[1092] = p->cylinder_02.valve_coefficients_rate_dt;
+  s->arg[1093] = p->cylinder_02.valve_coefficients_lower;
+  s->arg[1094] = p->cylinder_02.valve_coefficients_upper;
+  s->arg[1095] = &p->cylinder_02.sample_time;
+  s->arg[1096] = &p->cylinder_02.derivative_filter;
+  s->arg[1097] = &p->cylinder_02.pressure_margin;
+  s->arg[1098] = &p->cylinder_02.stroke_margin;
+  s->arg[1099] = s->buffers.link_02.joint_rotation;
+  s->arg[1100] = s->buffers.cylinder_02.mount_phi0_trig;
+  s->res[471] = &s->buffers.cylinder_02.u;
+  s->res[472] = &s->buffers.cylinder_02.f_pr;
+  s->res[473] = &s->buffers.cylinder_02.f_p;
+  s->res[474] = &s->buffers.cylinder_02.x;
+  s->res[475] = &s->buffers.cylinder_02.dx_r;
+  s->res[476] = s->buffers.cylinder_02.flags;
+  s->res[477] = &s->buffers.cylinder_02.f_pr_next;
+  s->res[478] = &s->buffers.cylinder_02.df_pr_next;
+  s->res[479] = s->buffers.cylinder_02.s_friction;
+  s->res[480] = s->buffers.cylinder_02.s_cylinder;
+  s->res[481] = s->buffers.cylinder_02.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1085] = &s->glue.sensors.q_joint_03;
-  s->arg[1086] = &s->glue.sensors.dq_joint_03;
-  s->arg[1087] = &s->buffers.references.dq_r_joint_03;
-  s->arg[1088] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[1089] = &s->buffers.link_03.tau_r;
-  s->arg[1090] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[1091] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[1092] = &s->glue.sensors.p_s;
-  s->arg[1093] = &s->glue.sensors.p_t;
-  s->arg[1094] = &s->primed;
-  s->arg[1095] = &s->cylinder_03.f_pr_previous;
-  s->arg[1096] = &s->cylinder_03.df_pr_previous;
-  s->arg[1097] = &p->cylinder_03.mount_a;
-  s->arg[1098] = &p->cylinder_03.mount_b;
-  s->arg[1099] = &p->cylinder_03.mount_phi0;
-  s->arg[1100] = &p->cylinder_03.closed_length;
-  s->arg[1101] = &p->cylinder_03.jacobian_sign;
-  s->arg[1102] = &p->cylinder_03.jacobian_min;
-  s->arg[1103] = &p->cylinder_03.area_a;
-  s->arg[1104] = &p->cylinder_03.area_b;
-  s->arg[1105] = &p->cylinder_03.stroke;
-  s->arg[1106] = &p->cylinder_03.dead_volume_a;
-  s->arg[1107] = &p->cylinder_03.dead_volume_b;
-  s->arg[1108] = p->cylinder_03.valve_coefficients;
-  s->arg[1109] = &p->cylinder_03.force_gain;
-  s->arg[1110] = &p->cylinder_03.velocity_gain;
-  s->arg[1111] = &p->cylinder_03.friction_smoothing;
-  s->arg[1112] = s->cylinder_03.friction_hat;
-  s->arg[1113] = &p->cylinder_03.friction_adapt;
-  s->arg[1114] = p->cylinder_03.friction_rate_dt;
-  s->arg[1115] = p->cylinder_03.friction_lower;
-  s->arg[1116] = p->cylinder_03.friction_upper;
-  s->arg[1118] = &p->cylinder_03.cylinder_adapt;
-  s->arg[1119] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[1120] = p->cylinder_03.cylinder_lower;
-  s->arg[1121] = p->cylinder_03.cylinder_upper;
-  s->arg[1122] = &p->cylinder_03.sample_time;
-  s->arg[1123] = &p->cylinder_03.derivative_filter;
-  s->arg[1124] = &p->cylinder_03.pressure_margin;
-  s->arg[1125] = &p->cylinder_03.stroke_margin;
-  s->arg[1126] = s->buffers.link_03.joint_rotation;
-  s->arg[1127] = s->buffers.cylinder_03.mount_phi0_trig;
-  s->res[478] = &s->buffers.cylinder_03.u;
-  s->res[479] = &s->buffers.cylinder_03.f_pr;
-  s->res[480] = &s->buffers.cylinder_03.f_p;
-  s->res[481] = &s->buffers.cylinder_03.x;
-  s->res[482] = &s->buffers.cylinder_03.dx_r;
-  s->res[483] = s->buffers.cylinder_03.flags;
-  s->res[484] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[485] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[486] = s->buffers.cylinder_03.s_friction;
-  s->res[487] = s->buffers.cylinder_03.s_cylinder;
-  s->res[488] = s->buffers.cylinder_03.friction_next;
+  s->arg[1101] = &s->glue.sensors.q_joint_03;
+  s->arg[1102] = &s->glue.sensors.dq_joint_03;
+  s->arg[1103] = &s->buffers.references.dq_r_joint_03;
+  s->arg[1104] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[1105] = &s->buffers.link_03.tau_r;
+  s->arg[1106] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[1107] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[1108] = &s->glue.sensors.p_s;
+  s->arg[1109] = &s->glue.sensors.p_t;
+  s->arg[1110] = &s->primed;
+  s->arg[1111] = &s->cylinder_03.f_pr_previous;
+  s->arg[1112] = &s->cylinder_03.df_pr_previous;
+  s->arg[1113] = &p->cylinder_03.mount_a;
+  s->arg[1114] = &p->cylinder_03.mount_b;
+  s->arg[1115] = &p->cylinder_03.mount_phi0;
+  s->arg[1116] = &p->cylinder_03.closed_length;
+  s->arg[1117] = &p->cylinder_03.jacobian_sign;
+  s->arg[1118] = &p->cylinder_03.jacobian_min;
+  s->arg[1119] = &p->cylinder_03.area_a;
+  s->arg[1120] = &p->cylinder_03.area_b;
+  s->arg[1121] = &p->cylinder_03.stroke;
+  s->arg[1122] = &p->cylinder_03.dead_volume_a;
+  s->arg[1123] = &p->cylinder_03.dead_volume_b;
+  s->arg[1124] = &p->cylinder_03.force_gain;
+  s->arg[1125] = &p->cylinder_03.velocity_gain;
+  s->arg[1126] = &p->cylinder_03.friction_smoothing;
+  s->arg[1127] = s->cylinder_03.friction_hat;
+  s->arg[1128] = &p->cylinder_03.friction_adapt;
+  s->arg[1129] = p->cylinder_03.friction_rate_dt;
+  s->arg[1130] = p->cylinder_03.friction_lower;
+  s->arg[1131] = p->cylinder_03.friction_upper;
+  s->arg[1133] = &p->cylinder_03.cylinder_adapt;
+  s->arg[1134] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[1135] = p->cylinder_03.cylinder_lower;
+  s->arg[1136] = p->cylinder_03.cylinder_upper;
+  s->arg[1138] = &p->cylinder_03.valve_coefficients_adapt;
+  s->arg[1139] = p->cylinder_03.valve_coefficients_rate_dt;
+  s->arg[1140] = p->cylinder_03.valve_coefficients_lower;
+  s->arg[1141] = p->cylinder_03.valve_coefficients_upper;
+  s->arg[1142] = &p->cylinder_03.sample_time;
+  s->arg[1143] = &p->cylinder_03.derivative_filter;
+  s->arg[1144] = &p->cylinder_03.pressure_margin;
+  s->arg[1145] = &p->cylinder_03.stroke_margin;
+  s->arg[1146] = s->buffers.link_03.joint_rotation;
+  s->arg[1147] = s->buffers.cylinder_03.mount_phi0_trig;
+  s->res[482] = &s->buffers.cylinder_03.u;
+  s->res[483] = &s->buffers.cylinder_03.f_pr;
+  s->res[484] = &s->buffers.cylinder_03.f_p;
+  s->res[485] = &s->buffers.cylinder_03.x;
+  s->res[486] = &s->buffers.cylinder_03.dx_r;
+  s->res[487] = s->buffers.cylinder_03.flags;
+  s->res[488] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[489] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[490] = s->buffers.cylinder_03.s_friction;
+  s->res[491] = s->buffers.cylinder_03.s_cylinder;
+  s->res[492] = s->buffers.cylinder_03.s_valve_coefficients;
+  s->res[493] = s->buffers.cylinder_03.friction_next;
   /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1128] = &s->glue.sensors.q_joint_03;
-  s->arg[1129] = &s->glue.sensors.dq_joint_03;
-  s->arg[1130] = &s->buffers.references.dq_r_joint_03;
-  s->arg[1131] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[1132] = &s->buffers.link_03.tau_r;
-  s->arg[1133] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[1134] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[1135] = &s->glue.sensors.p_s;
-  s->arg[1136] = &s->glue.sensors.p_t;
-  s->arg[1137] = &s->primed;
-  s->arg[1138] = &s->cylinder_03.f_pr_previous;
-  s->arg[1139] = &s->cylinder_03.df_pr_previous;
-  s->arg[1140] = &p->cylinder_03.mount_a;
-  s->arg[1141] = &p->cylinder_03.mount_b;
-  s->arg[1142] = &p->cylinder_03.mount_phi0;
-  s->arg[1143] = &p->cylinder_03.closed_length;
-  s->arg[1144] = &p->cylinder_03.jacobian_sign;
-  s->arg[1145] = &p->cylinder_03.jacobian_min;
-  s->arg[1146] = &p->cylinder_03.area_a;
-  s->arg[1147] = &p->cylinder_03.area_b;
-  s->arg[1148] = &p->cylinder_03.stroke;
-  s->arg[1149] = &p->cylinder_03.dead_volume_a;
-  s->arg[1150] = &p->cylinder_03.dead_volume_b;
-  s->arg[1151] = p->cylinder_03.valve_coefficients;
-  s->arg[1152] = &p->cylinder_03.force_gain;
-  s->arg[1153] = &p->cylinder_03.velocity_gain;
-  s->arg[1154] = &p->cylinder_03.friction_smoothing;
-  s->arg[1155] = p->cylinder_03.friction;
-  s->arg[1156] = &p->cylinder_03.friction_adapt;
-  s->arg[1157] = p->cylinder_03.friction_rate_dt;
-  s->arg[1158] = p->cylinder_03.friction_lower;
-  s->arg[1159] = p->cylinder_03.friction_upper;
-  s->arg[1161] = &p->cylinder_03.cylinder_adapt;
-  s->arg[1162] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[1163] = p->cylinder_03.cylinder_lower;
-  s->arg[1164] = p->cylinder_03.cylinder_upper;
-  s->arg[1165] = &p->cylinder_03.sample_time;
-  s->arg[1166] = &p->cylinder_03.derivative_filter;
-  s->arg[1167] = &p->cylinder_03.pressure_margin;
-  s->arg[1168] = &p->cylinder_03.stroke_margin;
-  s->arg[1169] = s->buffers.link_03.joint_rotation;
-  s->arg[1170] = s->buffers.cylinder_03.mount_phi0_trig;
-  s->res[489] = &s->buffers.cylinder_03.u;
-  s->res[490] = &s->buffers.cylinder_03.f_pr;
-  s->res[491] = &s->buffers.cylinder_03.f_p;
-  s->res[492] = &s->buffers.cylinder_03.x;
-  s->res[493] = &s->buffers.cylinder_03.dx_r;
-  s->res[494] = s->buffers.cylinder_03.flags;
-  s->res[495] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[496] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[497] = s->buffers.cylinder_03.s_friction;
-  s->res[498] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[1148] = &s->glue.sensors.q_joint_03;
+  s->arg[1149] = &s->glue.sensors.dq_joint_03;
+  s->arg[1150] = &s->buffers.references.dq_r_joint_03;
+  s->arg[1151] = &s->buffers.references.ddq_r_joint_03;
+  s->arg[1152] = &s->buffers.link_03.tau_r;
+  s->arg[1153] = &s->glue.sensors.p_a_cylinder_03;
+  s->arg[1154] = &s->glue.sensors.p_b_cylinder_03;
+  s->arg[1155] = &s->glue.sensors.p_s;
+  s->arg[1156] = &s->glue.sensors.p_t;
+  s->arg[1157] = &s->primed;
+  s->arg[1158] = &s->cylinder_03.f_pr_previous;
+  s->arg[1159] = &s->cylinder_03.df_pr_previous;
+  s->arg[1160] = &p->cylinder_03.mount_a;
+  s->arg[1161] = &p->cylinder_03.mount_b;
+  s->arg[1162] = &p->cylinder_03.mount_phi0;
+  s->arg[1163] = &p->cylinder_03.closed_length;
+  s->arg[1164] = &p->cylinder_03.jacobian_sign;
+  s->arg[1165] = &p->cylinder_03.jacobian_min;
+  s->arg[1166] = &p->cylinder_03.area_a;
+  s->arg[1167] = &p->cylinder_03.area_b;
+  s->arg[1168] = &p->cylinder_03.stroke;
+  s->arg[1169] = &p->cylinder_03.dead_volume_a;
+  s->arg[1170] = &p->cylinder_03.dead_volume_b;
+  s->arg[1171] = &p->cylinder_03.force_gain;
+  s->arg[1172] = &p->cylinder_03.velocity_gain;
+  s->arg[1173] = &p->cylinder_03.friction_smoothing;
+  s->arg[1174] = p->cylinder_03.friction;
+  s->arg[1175] = &p->cylinder_03.friction_adapt;
+  s->arg[1176] = p->cylinder_03.friction_rate_dt;
+  s->arg[1177] = p->cylinder_03.friction_lower;
+  s->arg[1178] = p->cylinder_03.friction_upper;
+  s->arg[1180] = &p->cylinder_03.cylinder_adapt;
+  s->arg[1181] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[1182] = p->cylinder_03.cylinder_lower;
+  s->arg[1183] = p->cylinder_03.cylinder_upper;
+  s->arg[1185] = &p->cylinder_03.valve_coefficients_adapt;
+  s->arg[1186] = p->cylinder_03.valve_coefficients_rate_dt;
+  s->arg[1187] = p->cylinder_03.valve_coefficients_lower;
+  s->arg[1188] = p->cylinder_03.valve_coefficients_upper;
+  s->arg[1189] = &p->cylinder_03.sample_time;
+  s->arg[1190] = &p->cylinder_03.derivative_filter;
+  s->arg[1191] = &p->cylinder_03.pressure_margin;
+  s->arg[1192] = &p->cylinder_03.stroke_margin;
+  s->arg[1193] = s->buffers.link_03.joint_rotation;
+  s->arg[1194] = s->buffers.cylinder_03.mount_phi0_trig;
+  s->res[494] = &s->buffers.cylinder_03.u;
+  s->res[495] = &s->buffers.cylinder_03.f_pr;
+  s->res[496] = &s->buffers.cylinder_03.f_p;
+  s->res[497] = &s->buffers.cylinder_03.x;
+  s->res[498] = &s->buffers.cylinder_03.dx_r;
+  s->res[499] = s->buffers.cylinder_03.flags;
+  s->res[500] = &s->buffers.cylinder_03.f_pr_next;
+  s->res[501] = &s->buffers.cylinder_03.df_pr_next;
+  s->res[502] = s->buffers.cylinder_03.s_friction;
+  s->res[503] = s->buffers.cylinder_03.s_cylinder;
+  s->res[504] = s->buffers.cylinder_03.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1171] = &s->glue.sensors.q_joint_04;
-  s->arg[1172] = &s->glue.sensors.dq_joint_04;
-  s->arg[1173] = &s->buffers.references.dq_r_joint_04;
-  s->arg[1174] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[1175] = &s->buffers.link_04.tau_r;
-  s->arg[1176] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[1177] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[1178] = &s->glue.sensors.p_s;
-  s->arg[1179] = &s->glue.sensors.p_t;
-  s->arg[1180] = &s->primed;
-  s->arg[1181] = &s->cylinder_04.f_pr_previous;
-  s->arg[1182] = &s->cylinder_04.df_pr_previous;
-  s->arg[1183] = &p->cylinder_04.mount_a;
-  s->arg[1184] = &p->cylinder_04.mount_b;
-  s->arg[1185] = &p->cylinder_04.mount_phi0;
-  s->arg[1186] = &p->cylinder_04.closed_length;
-  s->arg[1187] = &p->cylinder_04.jacobian_sign;
-  s->arg[1188] = &p->cylinder_04.jacobian_min;
-  s->arg[1189] = &p->cylinder_04.area_a;
-  s->arg[1190] = &p->cylinder_04.area_b;
-  s->arg[1191] = &p->cylinder_04.stroke;
-  s->arg[1192] = &p->cylinder_04.dead_volume_a;
-  s->arg[1193] = &p->cylinder_04.dead_volume_b;
-  s->arg[1194] = p->cylinder_04.valve_coefficients;
-  s->arg[1195] = &p->cylinder_04.force_gain;
-  s->arg[1196] = &p->cylinder_04.velocity_gain;
-  s->arg[1197] = &p->cylinder_04.friction_smoothing;
-  s->arg[1198] = s->cylinder_04.friction_hat;
-  s->arg[1199] = &p->cylinder_04.friction_adapt;
-  s->arg[1200] = p->cylinder_04.friction_rate_dt;
-  s->arg[1201] = p->cylinder_04.friction_lower;
-  s->arg[1202] = p->cylinder_04.friction_upper;
-  s->arg[1204] = &p->cylinder_04.cylinder_adapt;
-  s->arg[1205] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[1206] = p->cylinder_04.cylinder_lower;
-  s->arg[1207] = p->cylinder_04.cylinder_upper;
-  s->arg[1208] = &p->cylinder_04.sample_time;
-  s->arg[1209] = &p->cylinder_04.derivative_filter;
-  s->arg[1210] = &p->cylinder_04.pressure_margin;
-  s->arg[1211] = &p->cylinder_04.stroke_margin;
-  s->arg[1212] = s->buffers.link_04.joint_rotation;
-  s->arg[1213] = s->buffers.cylinder_04.mount_phi0_trig;
-  s->res[499] = &s->buffers.cylinder_04.u;
-  s->res[500] = &s->buffers.cylinder_04.f_pr;
-  s->res[501] = &s->buffers.cylinder_04.f_p;
-  s->res[502] = &s->buffers.cylinder_04.x;
-  s->res[503] = &s->buffers.cylinder_04.dx_r;
-  s->res[504] = s->buffers.cylinder_04.flags;
-  s->res[505] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[506] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[507] = s->buffers.cylinder_04.s_friction;
-  s->res[508] = s->buffers.cylinder_04.s_cylinder;
-  s->res[509] = s->buffers.cylinder_04.friction_next;
+  s->arg[1195] = &s->glue.sensors.q_joint_04;
+  s->arg[1196] = &s->glue.sensors.dq_joint_04;
+  s->arg[1197] = &s->buffers.references.dq_r_joint_04;
+  s->arg[1198] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[1199] = &s->buffers.link_04.tau_r;
+  s->arg[1200] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[1201] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[1202] = &s->glue.sensors.p_s;
+  s->arg[1203] = &s->glue.sensors.p_t;
+  s->arg[1204] = &s->primed;
+  s->arg[1205] = &s->cylinder_04.f_pr_previous;
+  s->arg[1206] = &s->cylinder_04.df_pr_previous;
+  s->arg[1207] = &p->cylinder_04.mount_a;
+  s->arg[1208] = &p->cylinder_04.mount_b;
+  s->arg[1209] = &p->cylinder_04.mount_phi0;
+  s->arg[1210] = &p->cylinder_04.closed_length;
+  s->arg[1211] = &p->cylinder_04.jacobian_sign;
+  s->arg[1212] = &p->cylinder_04.jacobian_min;
+  s->arg[1213] = &p->cylinder_04.area_a;
+  s->arg[1214] = &p->cylinder_04.area_b;
+  s->arg[1215] = &p->cylinder_04.stroke;
+  s->arg[1216] = &p->cylinder_04.dead_volume_a;
+  s->arg[1217] = &p->cylinder_04.dead_volume_b;
+  s->arg[1218] = &p->cylinder_04.force_gain;
+  s->arg[1219] = &p->cylinder_04.velocity_gain;
+  s->arg[1220] = &p->cylinder_04.friction_smoothing;
+  s->arg[1221] = s->cylinder_04.friction_hat;
+  s->arg[1222] = &p->cylinder_04.friction_adapt;
+  s->arg[1223] = p->cylinder_04.friction_rate_dt;
+  s->arg[1224] = p->cylinder_04.friction_lower;
+  s->arg[1225] = p->cylinder_04.friction_upper;
+  s->arg[1227] = &p->cylinder_04.cylinder_adapt;
+  s->arg[1228] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[1229] = p->cylinder_04.cylinder_lower;
+  s->arg[1230] = p->cylinder_04.cylinder_upper;
+  s->arg[1232] = &p->cylinder_04.valve_coefficients_adapt;
+  s->arg[1233] = p->cylinder_04.valve_coefficients_rate_dt;
+  s->arg[1234] = p->cylinder_04.valve_coefficients_lower;
+  s->arg[1235] = p->cylinder_04.valve_coefficients_upper;
+  s->arg[1236] = &p->cylinder_04.sample_time;
+  s->arg[1237] = &p->cylinder_04.derivative_filter;
+  s->arg[1238] = &p->cylinder_04.pressure_margin;
+  s->arg[1239] = &p->cylinder_04.stroke_margin;
+  s->arg[1240] = s->buffers.link_04.joint_rotation;
+  s->arg[1241] = s->buffers.cylinder_04.mount_phi0_trig;
+  s->res[505] = &s->buffers.cylinder_04.u;
+  s->res[506] = &s->buffers.cylinder_04.f_pr;
+  s->res[507] = &s->buffers.cylinder_04.f_p;
+  s->res[508] = &s->buffers.cylinder_04.x;
+  s->res[509] = &s->buffers.cylinder_04.dx_r;
+  s->res[510] = s->buffers.cylinder_04.flags;
+  s->res[511] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[512] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[513] = s->buffers.cylinder_04.s_friction;
+  s->res[514] = s->buffers.cylinder_04.s_cylinder;
+  s->res[515] = s->buffers.cylinder_04.s_valve_coefficients;
+  s->res[516] = s->buffers.cylinder_04.friction_next;
   /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1214] = &s->glue.sensors.q_joint_04;
-  s->arg[1215] = &s->glue.sensors.dq_joint_04;
-  s->arg[1216] = &s->buffers.references.dq_r_joint_04;
-  s->arg[1217] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[1218] = &s->buffers.link_04.tau_r;
-  s->arg[1219] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[1220] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[1221] = &s->glue.sensors.p_s;
-  s->arg[1222] = &s->glue.sensors.p_t;
-  s->arg[1223] = &s->primed;
-  s->arg[1224] = &s->cylinder_04.f_pr_previous;
-  s->arg[1225] = &s->cylinder_04.df_pr_previous;
-  s->arg[1226] = &p->cylinder_04.mount_a;
-  s->arg[1227] = &p->cylinder_04.mount_b;
-  s->arg[1228] = &p->cylinder_04.mount_phi0;
-  s->arg[1229] = &p->cylinder_04.closed_length;
-  s->arg[1230] = &p->cylinder_04.jacobian_sign;
-  s->arg[1231] = &p->cylinder_04.jacobian_min;
-  s->arg[1232] = &p->cylinder_04.area_a;
-  s->arg[1233] = &p->cylinder_04.area_b;
-  s->arg[1234] = &p->cylinder_04.stroke;
-  s->arg[1235] = &p->cylinder_04.dead_volume_a;
-  s->arg[1236] = &p->cylinder_04.dead_volume_b;
-  s->arg[1237] = p->cylinder_04.valve_coefficients;
-  s->arg[1238] = &p->cylinder_04.force_gain;
-  s->arg[1239] = &p->cylinder_04.velocity_gain;
-  s->arg[1240] = &p->cylinder_04.friction_smoothing;
-  s->arg[1241] = p->cylinder_04.friction;
-  s->arg[1242] = &p->cylinder_04.friction_adapt;
-  s->arg[1243] = p->cylinder_04.friction_rate_dt;
-  s->arg[1244] = p->cylinder_04.friction_lower;
-  s->arg[1245] = p->cylinder_04.friction_upper;
-  s->arg[1247] = &p->cylinder_04.cylinder_adapt;
-  s->arg[1248] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[1249] = p->cylinder_04.cylinder_lower;
-  s->arg[1250] = p->cylinder_04.cylinder_upper;
-  s->arg[1251] = &p->cylinder_04.sample_time;
-  s->arg[1252] = &p->cylinder_04.derivative_filter;
-  s->arg[1253] = &p->cylinder_04.pressure_margin;
-  s->arg[1254] = &p->cylinder_04.stroke_margin;
-  s->arg[1255] = s->buffers.link_04.joint_rotation;
-  s->arg[1256] = s->buffers.cylinder_04.mount_phi0_trig;
-  s->res[510] = &s->buffers.cylinder_04.u;
-  s->res[511] = &s->buffers.cylinder_04.f_pr;
-  s->res[512] = &s->buffers.cylinder_04.f_p;
-  s->res[513] = &s->buffers.cylinder_04.x;
-  s->res[514] = &s->buffers.cylinder_04.dx_r;
-  s->res[515] = s->buffers.cylinder_04.flags;
-  s->res[516] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[517] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[518] = s->buffers.cylinder_04.s_friction;
-  s->res[519] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[1242] = &s->glue.sensors.q_joint_04;
+  s->arg[1243] = &s->glue.sensors.dq_joint_04;
+  s->arg[1244] = &s->buffers.references.dq_r_joint_04;
+  s->arg[1245] = &s->buffers.references.ddq_r_joint_04;
+  s->arg[1246] = &s->buffers.link_04.tau_r;
+  s->arg[1247] = &s->glue.sensors.p_a_cylinder_04;
+  s->arg[1248] = &s->glue.sensors.p_b_cylinder_04;
+  s->arg[1249] = &s->glue.sensors.p_s;
+  s->arg[1250] = &s->glue.sensors.p_t;
+  s->arg[1251] = &s->primed;
+  s->arg[1252] = &s->cylinder_04.f_pr_previous;
+  s->arg[1253] = &s->cylinder_04.df_pr_previous;
+  s->arg[1254] = &p->cylinder_04.mount_a;
+  s->arg[1255] = &p->cylinder_04.mount_b;
+  s->arg[1256] = &p->cylinder_04.mount_phi0;
+  s->arg[1257] = &p->cylinder_04.closed_length;
+  s->arg[1258] = &p->cylinder_04.jacobian_sign;
+  s->arg[1259] = &p->cylinder_04.jacobian_min;
+  s->arg[1260] = &p->cylinder_04.area_a;
+  s->arg[1261] = &p->cylinder_04.area_b;
+  s->arg[1262] = &p->cylinder_04.stroke;
+  s->arg[1263] = &p->cylinder_04.dead_volume_a;
+  s->arg[1264] = &p->cylinder_04.dead_volume_b;
+  s->arg[1265] = &p->cylinder_04.force_gain;
+  s->arg[1266] = &p->cylinder_04.velocity_gain;
+  s->arg[1267] = &p->cylinder_04.friction_smoothing;
+  s->arg[1268] = p->cylinder_04.friction;
+  s->arg[1269] = &p->cylinder_04.friction_adapt;
+  s->arg[1270] = p->cylinder_04.friction_rate_dt;
+  s->arg[1271] = p->cylinder_04.friction_lower;
+  s->arg[1272] = p->cylinder_04.friction_upper;
+  s->arg[1274] = &p->cylinder_04.cylinder_adapt;
+  s->arg[1275] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[1276] = p->cylinder_04.cylinder_lower;
+  s->arg[1277] = p->cylinder_04.cylinder_upper;
+  s->arg[1279] = &p->cylinder_04.valve_coefficients_adapt;
+  s->arg[1280] = p->cylinder_04.valve_coefficients_rate_dt;
+  s->arg[1281] = p->cylinder_04.valve_coefficients_lower;
+  s->arg[1282] = p->cylinder_04.valve_coefficients_upper;
+  s->arg[1283] = &p->cylinder_04.sample_time;
+  s->arg[1284] = &p->cylinder_04.derivative_filter;
+  s->arg[1285] = &p->cylinder_04.pressure_margin;
+  s->arg[1286] = &p->cylinder_04.stroke_margin;
+  s->arg[1287] = s->buffers.link_04.joint_rotation;
+  s->arg[1288] = s->buffers.cylinder_04.mount_phi0_trig;
+  s->res[517] = &s->buffers.cylinder_04.u;
+  s->res[518] = &s->buffers.cylinder_04.f_pr;
+  s->res[519] = &s->buffers.cylinder_04.f_p;
+  s->res[520] = &s->buffers.cylinder_04.x;
+  s->res[521] = &s->buffers.cylinder_04.dx_r;
+  s->res[522] = s->buffers.cylinder_04.flags;
+  s->res[523] = &s->buffers.cylinder_04.f_pr_next;
+  s->res[524] = &s->buffers.cylinder_04.df_pr_next;
+  s->res[525] = s->buffers.cylinder_04.s_friction;
+  s->res[526] = s->buffers.cylinder_04.s_cylinder;
+  s->res[527] = s->buffers.cylinder_04.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1257] = &s->glue.sensors.q_joint_05;
-  s->arg[1258] = &s->glue.sensors.dq_joint_05;
-  s->arg[1259] = &s->buffers.references.dq_r_joint_05;
-  s->arg[1260] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[1261] = &s->buffers.link_05.tau_r;
-  s->arg[1262] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[1263] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[1264] = &s->glue.sensors.p_s;
-  s->arg[1265] = &s->glue.sensors.p_t;
-  s->arg[1266] = &s->primed;
-  s->arg[1267] = &s->cylinder_05.f_pr_previous;
-  s->arg[1268] = &s->cylinder_05.df_pr_previous;
-  s->arg[1269] = &p->cylinder_05.mount_a;
-  s->arg[1270] = &p->cylinder_05.mount_b;
-  s->arg[1271] = &p->cylinder_05.mount_phi0;
-  s->arg[1272] = &p->cylinder_05.closed_length;
-  s->arg[1273] = &p->cylinder_05.jacobian_sign;
-  s->arg[1274] = &p->cylinder_05.jacobian_min;
-  s->arg[1275] = &p->cylinder_05.area_a;
-  s->arg[1276] = &p->cylinder_05.area_b;
-  s->arg[1277] = &p->cylinder_05.stroke;
-  s->arg[1278] = &p->cylinder_05.dead_volume_a;
-  s->arg[1279] = &p->cylinder_05.dead_volume_b;
-  s->arg[1280] = p->cylinder_05.valve_coefficients;
-  s->arg[1281] = &p->cylinder_05.force_gain;
-  s->arg[1282] = &p->cylinder_05.velocity_gain;
-  s->arg[1283] = &p->cylinder_05.friction_smoothing;
-  s->arg[1284] = s->cylinder_05.friction_hat;
-  s->arg[1285] = &p->cylinder_05.friction_adapt;
-  s->arg[1286] = p->cylinder_05.friction_rate_dt;
-  s->arg[1287] = p->cylinder_05.friction_lower;
-  s->arg[1288] = p->cylinder_05.friction_upper;
-  s->arg[1290] = &p->cylinder_05.cylinder_adapt;
-  s->arg[1291] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[1292] = p->cylinder_05.cylinder_lower;
-  s->arg[1293] = p->cylinder_05.cylinder_upper;
-  s->arg[1294] = &p->cylinder_05.sample_time;
-  s->arg[1295] = &p->cylinder_05.derivative_filter;
-  s->arg[1296] = &p->cylinder_05.pressure_margin;
-  s->arg[1297] = &p->cylinder_05.stroke_margin;
-  s->arg[1298] = s->buffers.link_05.joint_rotation;
-  s->arg[1299] = s->buffers.cylinder_05.mount_phi0_trig;
-  s->res[520] = &s->buffers.cylinder_05.u;
-  s->res[521] = &s->buffers.cylinder_05.f_pr;
-  s->res[522] = &s->buffers.cylinder_05.f_p;
-  s->res[523] = &s->buffers.cylinder_05.x;
-  s->res[524] = &s->buffers.cylinder_05.dx_r;
-  s->res[525] = s->buffers.cylinder_05.flags;
-  s->res[526] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[527] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[528] = s->buffers.cylinder_05.s_friction;
-  s->res[529] = s->buffers.cylinder_05.s_cylinder;
-  s->res[530] = s->buffers.cylinder_05.friction_next;
+  s->arg[1289] = &s->glue.sensors.q_joint_05;
+  s->arg[1290] = &s->glue.sensors.dq_joint_05;
+  s->arg[1291] = &s->buffers.references.dq_r_joint_05;
+  s->arg[1292] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[1293] = &s->buffers.link_05.tau_r;
+  s->arg[1294] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[1295] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[1296] = &s->glue.sensors.p_s;
+  s->arg[1297] = &s->glue.sensors.p_t;
+  s->arg[1298] = &s->primed;
+  s->arg[1299] = &s->cylinder_05.f_pr_previous;
+  s->arg[1300] = &s->cylinder_05.df_pr_previous;
+  s->arg[1301] = &p->cylinder_05.mount_a;
+  s->arg[1302] = &p->cylinder_05.mount_b;
+  s->arg[1303] = &p->cylinder_05.mount_phi0;
+  s->arg[1304] = &p->cylinder_05.closed_length;
+  s->arg[1305] = &p->cylinder_05.jacobian_sign;
+  s->arg[1306] = &p->cylinder_05.jacobian_min;
+  s->arg[1307] = &p->cylinder_05.area_a;
+  s->arg[1308] = &p->cylinder_05.area_b;
+  s->arg[1309] = &p->cylinder_05.stroke;
+  s->arg[1310] = &p->cylinder_05.dead_volume_a;
+  s->arg[1311] = &p->cylinder_05.dead_volume_b;
+  s->arg[1312] = &p->cylinder_05.force_gain;
+  s->arg[1313] = &p->cylinder_05.velocity_gain;
+  s->arg[1314] = &p->cylinder_05.friction_smoothing;
+  s->arg[1315] = s->cylinder_05.friction_hat;
+  s->arg[1316] = &p->cylinder_05.friction_adapt;
+  s->arg[1317] = p->cylinder_05.friction_rate_dt;
+  s->arg[1318] = p->cylinder_05.friction_lower;
+  s->arg[1319] = p->cylinder_05.friction_upper;
+  s->arg[1321] = &p->cylinder_05.cylinder_adapt;
+  s->arg[1322] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[1323] = p->cylinder_05.cylinder_lower;
+  s->arg[1324] = p->cylinder_05.cylinder_upper;
+  s->arg[1326] = &p->cylinder_05.valve_coefficients_adapt;
+  s->arg[1327] = p->cylinder_05.valve_coefficients_rate_dt;
+  s->arg[1328] = p->cylinder_05.valve_coefficients_lower;
+  s->arg[1329] = p->cylinder_05.valve_coefficients_upper;
+  s->arg[1330] = &p->cylinder_05.sample_time;
+  s->arg[1331] = &p->cylinder_05.derivative_filter;
+  s->arg[1332] = &p->cylinder_05.pressure_margin;
+  s->arg[1333] = &p->cylinder_05.stroke_margin;
+  s->arg[1334] = s->buffers.link_05.joint_rotation;
+  s->arg[1335] = s->buffers.cylinder_05.mount_phi0_trig;
+  s->res[528] = &s->buffers.cylinder_05.u;
+  s->res[529] = &s->buffers.cylinder_05.f_pr;
+  s->res[530] = &s->buffers.cylinder_05.f_p;
+  s->res[531] = &s->buffers.cylinder_05.x;
+  s->res[532] = &s->buffers.cylinder_05.dx_r;
+  s->res[533] = s->buffers.cylinder_05.flags;
+  s->res[534] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[535] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[536] = s->buffers.cylinder_05.s_friction;
+  s->res[537] = s->buffers.cylinder_05.s_cylinder;
+  s->res[538] = s->buffers.cylinder_05.s_valve_coefficients;
+  s->res[539] = s->buffers.cylinder_05.friction_next;
   /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1300] = &s->glue.sensors.q_joint_05;
-  s->arg[1301] = &s->glue.sensors.dq_joint_05;
-  s->arg[1302] = &s->buffers.references.dq_r_joint_05;
-  s->arg[1303] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[1304] = &s->buffers.link_05.tau_r;
-  s->arg[1305] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[1306] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[1307] = &s->glue.sensors.p_s;
-  s->arg[1308] = &s->glue.sensors.p_t;
-  s->arg[1309] = &s->primed;
-  s->arg[1310] = &s->cylinder_05.f_pr_previous;
-  s->arg[1311] = &s->cylinder_05.df_pr_previous;
-  s->arg[1312] = &p->cylinder_05.mount_a;
-  s->arg[1313] = &p->cylinder_05.mount_b;
-  s->arg[1314] = &p->cylinder_05.mount_phi0;
-  s->arg[1315] = &p->cylinder_05.closed_length;
-  s->arg[1316] = &p->cylinder_05.jacobian_sign;
-  s->arg[1317] = &p->cylinder_05.jacobian_min;
-  s->arg[1318] = &p->cylinder_05.area_a;
-  s->arg[1319] = &p->cylinder_05.area_b;
-  s->arg[1320] = &p->cylinder_05.stroke;
-  s->arg[1321] = &p->cylinder_05.dead_volume_a;
-  s->arg[1322] = &p->cylinder_05.dead_volume_b;
-  s->arg[1323] = p->cylinder_05.valve_coefficients;
-  s->arg[1324] = &p->cylinder_05.force_gain;
-  s->arg[1325] = &p->cylinder_05.velocity_gain;
-  s->arg[1326] = &p->cylinder_05.friction_smoothing;
-  s->arg[1327] = p->cylinder_05.friction;
-  s->arg[1328] = &p->cylinder_05.friction_adapt;
-  s->arg[1329] = p->cylinder_05.friction_rate_dt;
-  s->arg[1330] = p->cylinder_05.friction_lower;
-  s->arg[1331] = p->cylinder_05.friction_upper;
-  s->arg[1333] = &p->cylinder_05.cylinder_adapt;
-  s->arg[1334] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[1335] = p->cylinder_05.cylinder_lower;
-  s->arg[1336] = p->cylinder_05.cylinder_upper;
-  s->arg[1337] = &p->cylinder_05.sample_time;
-  s->arg[1338] = &p->cylinder_05.derivative_filter;
-  s->arg[1339] = &p->cylinder_05.pressure_margin;
-  s->arg[1340] = &p->cylinder_05.stroke_margin;
-  s->arg[1341] = s->buffers.link_05.joint_rotation;
-  s->arg[1342] = s->buffers.cylinder_05.mount_phi0_trig;
-  s->res[531] = &s->buffers.cylinder_05.u;
-  s->res[532] = &s->buffers.cylinder_05.f_pr;
-  s->res[533] = &s->buffers.cylinder_05.f_p;
-  s->res[534] = &s->buffers.cylinder_05.x;
-  s->res[535] = &s->buffers.cylinder_05.dx_r;
-  s->res[536] = s->buffers.cylinder_05.flags;
-  s->res[537] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[538] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[539] = s->buffers.cylinder_05.s_friction;
-  s->res[540] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[1336] = &s->glue.sensors.q_joint_05;
+  s->arg[1337] = &s->glue.sensors.dq_joint_05;
+  s->arg[1338] = &s->buffers.references.dq_r_joint_05;
+  s->arg[1339] = &s->buffers.references.ddq_r_joint_05;
+  s->arg[1340] = &s->buffers.link_05.tau_r;
+  s->arg[1341] = &s->glue.sensors.p_a_cylinder_05;
+  s->arg[1342] = &s->glue.sensors.p_b_cylinder_05;
+  s->arg[1343] = &s->glue.sensors.p_s;
+  s->arg[1344] = &s->glue.sensors.p_t;
+  s->arg[1345] = &s->primed;
+  s->arg[1346] = &s->cylinder_05.f_pr_previous;
+  s->arg[1347] = &s->cylinder_05.df_pr_previous;
+  s->arg[1348] = &p->cylinder_05.mount_a;
+  s->arg[1349] = &p->cylinder_05.mount_b;
+  s->arg[1350] = &p->cylinder_05.mount_phi0;
+  s->arg[1351] = &p->cylinder_05.closed_length;
+  s->arg[1352] = &p->cylinder_05.jacobian_sign;
+  s->arg[1353] = &p->cylinder_05.jacobian_min;
+  s->arg[1354] = &p->cylinder_05.area_a;
+  s->arg[1355] = &p->cylinder_05.area_b;
+  s->arg[1356] = &p->cylinder_05.stroke;
+  s->arg[1357] = &p->cylinder_05.dead_volume_a;
+  s->arg[1358] = &p->cylinder_05.dead_volume_b;
+  s->arg[1359] = &p->cylinder_05.force_gain;
+  s->arg[1360] = &p->cylinder_05.velocity_gain;
+  s->arg[1361] = &p->cylinder_05.friction_smoothing;
+  s->arg[1362] = p->cylinder_05.friction;
+  s->arg[1363] = &p->cylinder_05.friction_adapt;
+  s->arg[1364] = p->cylinder_05.friction_rate_dt;
+  s->arg[1365] = p->cylinder_05.friction_lower;
+  s->arg[1366] = p->cylinder_05.friction_upper;
+  s->arg[1368] = &p->cylinder_05.cylinder_adapt;
+  s->arg[1369] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[1370] = p->cylinder_05.cylinder_lower;
+  s->arg[1371] = p->cylinder_05.cylinder_upper;
+  s->arg[1373] = &p->cylinder_05.valve_coefficients_adapt;
+  s->arg[1374] = p->cylinder_05.valve_coefficients_rate_dt;
+  s->arg[1375] = p->cylinder_05.valve_coefficients_lower;
+  s->arg[1376] = p->cylinder_05.valve_coefficients_upper;
+  s->arg[1377] = &p->cylinder_05.sample_time;
+  s->arg[1378] = &p->cylinder_05.derivative_filter;
+  s->arg[1379] = &p->cylinder_05.pressure_margin;
+  s->arg[1380] = &p->cylinder_05.stroke_margin;
+  s->arg[1381] = s->buffers.link_05.joint_rotation;
+  s->arg[1382] = s->buffers.cylinder_05.mount_phi0_trig;
+  s->res[540] = &s->buffers.cylinder_05.u;
+  s->res[541] = &s->buffers.cylinder_05.f_pr;
+  s->res[542] = &s->buffers.cylinder_05.f_p;
+  s->res[543] = &s->buffers.cylinder_05.x;
+  s->res[544] = &s->buffers.cylinder_05.dx_r;
+  s->res[545] = s->buffers.cylinder_05.flags;
+  s->res[546] = &s->buffers.cylinder_05.f_pr_next;
+  s->res[547] = &s->buffers.cylinder_05.df_pr_next;
+  s->res[548] = s->buffers.cylinder_05.s_friction;
+  s->res[549] = s->buffers.cylinder_05.s_cylinder;
+  s->res[550] = s->buffers.cylinder_05.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1343] = &s->glue.sensors.q_joint_06;
-  s->arg[1344] = &s->glue.sensors.dq_joint_06;
-  s->arg[1345] = &s->buffers.references.dq_r_joint_06;
-  s->arg[1346] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[1347] = &s->buffers.link_06.tau_r;
-  s->arg[1348] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[1349] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[1350] = &s->glue.sensors.p_s;
-  s->arg[1351] = &s->glue.sensors.p_t;
-  s->arg[1352] = &s->primed;
-  s->arg[1353] = &s->cylinder_06.f_pr_previous;
-  s->arg[1354] = &s->cylinder_06.df_pr_previous;
-  s->arg[1355] = &p->cylinder_06.mount_a;
-  s->arg[1356] = &p->cylinder_06.mount_b;
-  s->arg[1357] = &p->cylinder_06.mount_phi0;
-  s->arg[1358] = &p->cylinder_06.closed_length;
-  s->arg[1359] = &p->cylinder_06.jacobian_sign;
-  s->arg[1360] = &p->cylinder_06.jacobian_min;
-  s->arg[1361] = &p->cylinder_06.area_a;
-  s->arg[1362] = &p->cylinder_06.area_b;
-  s->arg[1363] = &p->cylinder_06.stroke;
-  s->arg[1364] = &p->cylinder_06.dead_volume_a;
-  s->arg[1365] = &p->cylinder_06.dead_volume_b;
-  s->arg[1366] = p->cylinder_06.valve_coefficients;
-  s->arg[1367] = &p->cylinder_06.force_gain;
-  s->arg[1368] = &p->cylinder_06.velocity_gain;
-  s->arg[1369] = &p->cylinder_06.friction_smoothing;
-  s->arg[1370] = s->cylinder_06.friction_hat;
-  s->arg[1371] = &p->cylinder_06.friction_adapt;
-  s->arg[1372] = p->cylinder_06.friction_rate_dt;
-  s->arg[1373] = p->cylinder_06.friction_lower;
-  s->arg[1374] = p->cylinder_06.friction_upper;
-  s->arg[1376] = &p->cylinder_06.cylinder_adapt;
-  s->arg[1377] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[1378] = p->cylinder_06.cylinder_lower;
-  s->arg[1379] = p->cylinder_06.cylinder_upper;
-  s->arg[1380] = &p->cylinder_06.sample_time;
-  s->arg[1381] = &p->cylinder_06.derivative_filter;
-  s->arg[1382] = &p->cylinder_06.pressure_margin;
-  s->arg[1383] = &p->cylinder_06.stroke_margin;
-  s->arg[1384] = s->buffers.link_06.joint_rotation;
-  s->arg[1385] = s->buffers.cylinder_06.mount_phi0_trig;
-  s->res[541] = &s->buffers.cylinder_06.u;
-  s->res[542] = &s->buffers.cylinder_06.f_pr;
-  s->res[543] = &s->buffers.cylinder_06.f_p;
-  s->res[544] = &s->buffers.cylinder_06.x;
-  s->res[545] = &s->buffers.cylinder_06.dx_r;
-  s->res[546] = s->buffers.cylinder_06.flags;
-  s->res[547] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[548] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[549] = s->buffers.cylinder_06.s_friction;
-  s->res[550] = s->buffers.cylinder_06.s_cylinder;
-  s->res[551] = s->buffers.cylinder_06.friction_next;
+  s->arg[1383] = &s->glue.sensors.q_joint_06;
+  s->arg[1384] = &s->glue.sensors.dq_joint_06;
+  s->arg[1385] = &s->buffers.references.dq_r_joint_06;
+  s->arg[1386] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[1387] = &s->buffers.link_06.tau_r;
+  s->arg[1388] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[1389] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[1390] = &s->glue.sensors.p_s;
+  s->arg[1391] = &s->glue.sensors.p_t;
+  s->arg[1392] = &s->primed;
+  s->arg[1393] = &s->cylinder_06.f_pr_previous;
+  s->arg[1394] = &s->cylinder_06.df_pr_previous;
+  s->arg[1395] = &p->cylinder_06.mount_a;
+  s->arg[1396] = &p->cylinder_06.mount_b;
+  s->arg[1397] = &p->cylinder_06.mount_phi0;
+  s->arg[1398] = &p->cylinder_06.closed_length;
+  s->arg[1399] = &p->cylinder_06.jacobian_sign;
+  s->arg[1400] = &p->cylinder_06.jacobian_min;
+  s->arg[1401] = &p->cylinder_06.area_a;
+  s->arg[1402] = &p->cylinder_06.area_b;
+  s->arg[1403] = &p->cylinder_06.stroke;
+  s->arg[1404] = &p->cylinder_06.dead_volume_a;
+  s->arg[1405] = &p->cylinder_06.dead_volume_b;
+  s->arg[1406] = &p->cylinder_06.force_gain;
+  s->arg[1407] = &p->cylinder_06.velocity_gain;
+  s->arg[1408] = &p->cylinder_06.friction_smoothing;
+  s->arg[1409] = s->cylinder_06.friction_hat;
+  s->arg[1410] = &p->cylinder_06.friction_adapt;
+  s->arg[1411] = p->cylinder_06.friction_rate_dt;
+  s->arg[1412] = p->cylinder_06.friction_lower;
+  s->arg[1413] = p->cylinder_06.friction_upper;
+  s->arg[1415] = &p->cylinder_06.cylinder_adapt;
+  s->arg[1416] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[1417] = p->cylinder_06.cylinder_lower;
+  s->arg[1418] = p->cylinder_06.cylinder_upper;
+  s->arg[1420] = &p->cylinder_06.valve_coefficients_adapt;
+  s->arg[1421] = p->cylinder_06.valve_coefficients_rate_dt;
+  s->arg[1422] = p->cylinder_06.valve_coefficients_lower;
+  s->arg[1423] = p->cylinder_06.valve_coefficients_upper;
+  s->arg[1424] = &p->cylinder_06.sample_time;
+  s->arg[1425] = &p->cylinder_06.derivative_filter;
+  s->arg[1426] = &p->cylinder_06.pressure_margin;
+  s->arg[1427] = &p->cylinder_06.stroke_margin;
+  s->arg[1428] = s->buffers.link_06.joint_rotation;
+  s->arg[1429] = s->buffers.cylinder_06.mount_phi0_trig;
+  s->res[551] = &s->buffers.cylinder_06.u;
+  s->res[552] = &s->buffers.cylinder_06.f_pr;
+  s->res[553] = &s->buffers.cylinder_06.f_p;
+  s->res[554] = &s->buffers.cylinder_06.x;
+  s->res[555] = &s->buffers.cylinder_06.dx_r;
+  s->res[556] = s->buffers.cylinder_06.flags;
+  s->res[557] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[558] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[559] = s->buffers.cylinder_06.s_friction;
+  s->res[560] = s->buffers.cylinder_06.s_cylinder;
+  s->res[561] = s->buffers.cylinder_06.s_valve_coefficients;
+  s->res[562] = s->buffers.cylinder_06.friction_next;
   /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1386] = &s->glue.sensors.q_joint_06;
-  s->arg[1387] = &s->glue.sensors.dq_joint_06;
-  s->arg[1388] = &s->buffers.references.dq_r_joint_06;
-  s->arg[1389] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[1390] = &s->buffers.link_06.tau_r;
-  s->arg[1391] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[1392] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[1393] = &s->glue.sensors.p_s;
-  s->arg[1394] = &s->glue.sensors.p_t;
-  s->arg[1395] = &s->primed;
-  s->arg[1396] = &s->cylinder_06.f_pr_previous;
-  s->arg[1397] = &s->cylinder_06.df_pr_previous;
-  s->arg[1398] = &p->cylinder_06.mount_a;
-  s->arg[1399] = &p->cylinder_06.mount_b;
-  s->arg[1400] = &p->cylinder_06.mount_phi0;
-  s->arg[1401] = &p->cylinder_06.closed_length;
-  s->arg[1402] = &p->cylinder_06.jacobian_sign;
-  s->arg[1403] = &p->cylinder_06.jacobian_min;
-  s->arg[1404] = &p->cylinder_06.area_a;
-  s->arg[1405] = &p->cylinder_06.area_b;
-  s->arg[1406] = &p->cylinder_06.stroke;
-  s->arg[1407] = &p->cylinder_06.dead_volume_a;
-  s->arg[1408] = &p->cylinder_06.dead_volume_b;
-  s->arg[1409] = p->cylinder_06.valve_coefficients;
-  s->arg[1410] = &p->cylinder_06.force_gain;
-  s->arg[1411] = &p->cylinder_06.velocity_gain;
-  s->arg[1412] = &p->cylinder_06.friction_smoothing;
-  s->arg[1413] = p->cylinder_06.friction;
-  s->arg[1414] = &p->cylinder_06.friction_adapt;
-  s->arg[1415] = p->cylinder_06.friction_rate_dt;
-  s->arg[1416] = p->cylinder_06.friction_lower;
-  s->arg[1417] = p->cylinder_06.friction_upper;
-  s->arg[1419] = &p->cylinder_06.cylinder_adapt;
-  s->arg[1420] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[1421] = p->cylinder_06.cylinder_lower;
-  s->arg[1422] = p->cylinder_06.cylinder_upper;
-  s->arg[1423] = &p->cylinder_06.sample_time;
-  s->arg[1424] = &p->cylinder_06.derivative_filter;
-  s->arg[1425] = &p->cylinder_06.pressure_margin;
-  s->arg[1426] = &p->cylinder_06.stroke_margin;
-  s->arg[1427] = s->buffers.link_06.joint_rotation;
-  s->arg[1428] = s->buffers.cylinder_06.mount_phi0_trig;
-  s->res[552] = &s->buffers.cylinder_06.u;
-  s->res[553] = &s->buffers.cylinder_06.f_pr;
-  s->res[554] = &s->buffers.cylinder_06.f_p;
-  s->res[555] = &s->buffers.cylinder_06.x;
-  s->res[556] = &s->buffers.cylinder_06.dx_r;
-  s->res[557] = s->buffers.cylinder_06.flags;
-  s->res[558] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[559] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[560] = s->buffers.cylinder_06.s_friction;
-  s->res[561] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[1430] = &s->glue.sensors.q_joint_06;
+  s->arg[1431] = &s->glue.sensors.dq_joint_06;
+  s->arg[1432] = &s->buffers.references.dq_r_joint_06;
+  s->arg[1433] = &s->buffers.references.ddq_r_joint_06;
+  s->arg[1434] = &s->buffers.link_06.tau_r;
+  s->arg[1435] = &s->glue.sensors.p_a_cylinder_06;
+  s->arg[1436] = &s->glue.sensors.p_b_cylinder_06;
+  s->arg[1437] = &s->glue.sensors.p_s;
+  s->arg[1438] = &s->glue.sensors.p_t;
+  s->arg[1439] = &s->primed;
+  s->arg[1440] = &s->cylinder_06.f_pr_previous;
+  s->arg[1441] = &s->cylinder_06.df_pr_previous;
+  s->arg[1442] = &p->cylinder_06.mount_a;
+  s->arg[1443] = &p->cylinder_06.mount_b;
+  s->arg[1444] = &p->cylinder_06.mount_phi0;
+  s->arg[1445] = &p->cylinder_06.closed_length;
+  s->arg[1446] = &p->cylinder_06.jacobian_sign;
+  s->arg[1447] = &p->cylinder_06.jacobian_min;
+  s->arg[1448] = &p->cylinder_06.area_a;
+  s->arg[1449] = &p->cylinder_06.area_b;
+  s->arg[1450] = &p->cylinder_06.stroke;
+  s->arg[1451] = &p->cylinder_06.dead_volume_a;
+  s->arg[1452] = &p->cylinder_06.dead_volume_b;
+  s->arg[1453] = &p->cylinder_06.force_gain;
+  s->arg[1454] = &p->cylinder_06.velocity_gain;
+  s->arg[1455] = &p->cylinder_06.friction_smoothing;
+  s->arg[1456] = p->cylinder_06.friction;
+  s->arg[1457] = &p->cylinder_06.friction_adapt;
+  s->arg[1458] = p->cylinder_06.friction_rate_dt;
+  s->arg[1459] = p->cylinder_06.friction_lower;
+  s->arg[1460] = p->cylinder_06.friction_upper;
+  s->arg[1462] = &p->cylinder_06.cylinder_adapt;
+  s->arg[1463] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[1464] = p->cylinder_06.cylinder_lower;
+  s->arg[1465] = p->cylinder_06.cylinder_upper;
+  s->arg[1467] = &p->cylinder_06.valve_coefficients_adapt;
+  s->arg[1468] = p->cylinder_06.valve_coefficients_rate_dt;
+  s->arg[1469] = p->cylinder_06.valve_coefficients_lower;
+  s->arg[1470] = p->cylinder_06.valve_coefficients_upper;
+  s->arg[1471] = &p->cylinder_06.sample_time;
+  s->arg[1472] = &p->cylinder_06.derivative_filter;
+  s->arg[1473] = &p->cylinder_06.pressure_margin;
+  s->arg[1474] = &p->cylinder_06.stroke_margin;
+  s->arg[1475] = s->buffers.link_06.joint_rotation;
+  s->arg[1476] = s->buffers.cylinder_06.mount_phi0_trig;
+  s->res[563] = &s->buffers.cylinder_06.u;
+  s->res[564] = &s->buffers.cylinder_06.f_pr;
+  s->res[565] = &s->buffers.cylinder_06.f_p;
+  s->res[566] = &s->buffers.cylinder_06.x;
+  s->res[567] = &s->buffers.cylinder_06.dx_r;
+  s->res[568] = s->buffers.cylinder_06.flags;
+  s->res[569] = &s->buffers.cylinder_06.f_pr_next;
+  s->res[570] = &s->buffers.cylinder_06.df_pr_next;
+  s->res[571] = s->buffers.cylinder_06.s_friction;
+  s->res[572] = s->buffers.cylinder_06.s_cylinder;
+  s->res[573] = s->buffers.cylinder_06.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_07_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1429] = &s->glue.sensors.q_joint_07;
-  s->arg[1430] = &s->glue.sensors.dq_joint_07;
-  s->arg[1431] = &s->buffers.references.dq_r_joint_07;
-  s->arg[1432] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[1433] = &s->buffers.link_07.tau_r;
-  s->arg[1434] = &s->glue.sensors.p_a_cylinder_07;
-  s->arg[1435] = &s->glue.sensors.p_b_cylinder_07;
-  s->arg[1436] = &s->glue.sensors.p_s;
-  s->arg[1437] = &s->glue.sensors.p_t;
-  s->arg[1438] = &s->primed;
-  s->arg[1439] = &s->cylinder_07.f_pr_previous;
-  s->arg[1440] = &s->cylinder_07.df_pr_previous;
-  s->arg[1441] = &p->cylinder_07.mount_a;
-  s->arg[1442] = &p->cylinder_07.mount_b;
-  s->arg[1443] = &p->cylinder_07.mount_phi0;
-  s->arg[1444] = &p->cylinder_07.closed_length;
-  s->arg[1445] = &p->cylinder_07.jacobian_sign;
-  s->arg[1446] = &p->cylinder_07.jacobian_min;
-  s->arg[1447] = &p->cylinder_07.area_a;
-  s->arg[1448] = &p->cylinder_07.area_b;
-  s->arg[1449] = &p->cylinder_07.stroke;
-  s->arg[1450] = &p->cylinder_07.dead_volume_a;
-  s->arg[1451] = &p->cylinder_07.dead_volume_b;
-  s->arg[1452] = p->cylinder_07.valve_coefficients;
-  s->arg[1453] = &p->cylinder_07.force_gain;
-  s->arg[1454] = &p->cylinder_07.velocity_gain;
-  s->arg[1455] = &p->cylinder_07.friction_smoothing;
-  s->arg[1456] = s->cylinder_07.friction_hat;
-  s->arg[1457] = &p->cylinder_07.friction_adapt;
-  s->arg[1458] = p->cylinder_07.friction_rate_dt;
-  s->arg[1459] = p->cylinder_07.friction_lower;
-  s->arg[1460] = p->cylinder_07.friction_upper;
-  s->arg[1462] = &p->cylinder_07.cylinder_adapt;
-  s->arg[1463] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[1464] = p->cylinder_07.cylinder_lower;
-  s->arg[1465] = p->cylinder_07.cylinder_upper;
-  s->arg[1466] = &p->cylinder_07.sample_time;
-  s->arg[1467] = &p->cylinder_07.derivative_filter;
-  s->arg[1468] = &p->cylinder_07.pressure_margin;
-  s->arg[1469] = &p->cylinder_07.stroke_margin;
-  s->arg[1470] = s->buffers.link_07.joint_rotation;
-  s->arg[1471] = s->buffers.cylinder_07.mount_phi0_trig;
-  s->res[562] = &s->buffers.cylinder_07.u;
-  s->res[563] = &s->buffers.cylinder_07.f_pr;
-  s->res[564] = &s->buffers.cylinder_07.f_p;
-  s->res[565] = &s->buffers.cylinder_07.x;
-  s->res[566] = &s->buffers.cylinder_07.dx_r;
-  s->res[567] = s->buffers.cylinder_07.flags;
-  s->res[568] = &s->buffers.cylinder_07.f_pr_next;
-  s->res[569] = &s->buffers.cylinder_07.df_pr_next;
-  s->res[570] = s->buffers.cylinder_07.s_friction;
-  s->res[571] = s->buffers.cylinder_07.s_cylinder;
-  s->res[572] = s->buffers.cylinder_07.friction_next;
+  s->arg[1477] = &s->glue.sensors.q_joint_07;
+  s->arg[1478] = &s->glue.sensors.dq_joint_07;
+  s->arg[1479] = &s->buffers.references.dq_r_joint_07;
+  s->arg[1480] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[1481] = &s->buffers.link_07.tau_r;
+  s->arg[1482] = &s->glue.sensors.p_a_cylinder_07;
+  s->arg[1483] = &s->glue.sensors.p_b_cylinder_07;
+  s->arg[1484] = &s->glue.sensors.p_s;
+  s->arg[1485] = &s->glue.sensors.p_t;
+  s->arg[1486] = &s->primed;
+  s->arg[1487] = &s->cylinder_07.f_pr_previous;
+  s->arg[1488] = &s->cylinder_07.df_pr_previous;
+  s->arg[1489] = &p->cylinder_07.mount_a;
+  s->arg[1490] = &p->cylinder_07.mount_b;
+  s->arg[1491] = &p->cylinder_07.mount_phi0;
+  s->arg[1492] = &p->cylinder_07.closed_length;
+  s->arg[1493] = &p->cylinder_07.jacobian_sign;
+  s->arg[1494] = &p->cylinder_07.jacobian_min;
+  s->arg[1495] = &p->cylinder_07.area_a;
+  s->arg[1496] = &p->cylinder_07.area_b;
+  s->arg[1497] = &p->cylinder_07.stroke;
+  s->arg[1498] = &p->cylinder_07.dead_volume_a;
+  s->arg[1499] = &p->cylinder_07.dead_volume_b;
+  s->arg[1500] = &p->cylinder_07.force_gain;
+  s->arg[1501] = &p->cylinder_07.velocity_gain;
+  s->arg[1502] = &p->cylinder_07.friction_smoothing;
+  s->arg[1503] = s->cylinder_07.friction_hat;
+  s->arg[1504] = &p->cylinder_07.friction_adapt;
+  s->arg[1505] = p->cylinder_07.friction_rate_dt;
+  s->arg[1506] = p->cylinder_07.friction_lower;
+  s->arg[1507] = p->cylinder_07.friction_upper;
+  s->arg[1509] = &p->cylinder_07.cylinder_adapt;
+  s->arg[1510] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[1511] = p->cylinder_07.cylinder_lower;
+  s->arg[1512] = p->cylinder_07.cylinder_upper;
+  s->arg[1514] = &p->cylinder_07.valve_coefficients_adapt;
+  s->arg[1515] = p->cylinder_07.valve_coefficients_rate_dt;
+  s->arg[1516] = p->cylinder_07.valve_coefficients_lower;
+  s->arg[1517] = p->cylinder_07.valve_coefficients_upper;
+  s->arg[1518] = &p->cylinder_07.sample_time;
+  s->arg[1519] = &p->cylinder_07.derivative_filter;
+  s->arg[1520] = &p->cylinder_07.pressure_margin;
+  s->arg[1521] = &p->cylinder_07.stroke_margin;
+  s->arg[1522] = s->buffers.link_07.joint_rotation;
+  s->arg[1523] = s->buffers.cylinder_07.mount_phi0_trig;
+  s->res[574] = &s->buffers.cylinder_07.u;
+  s->res[575] = &s->buffers.cylinder_07.f_pr;
+  s->res[576] = &s->buffers.cylinder_07.f_p;
+  s->res[577] = &s->buffers.cylinder_07.x;
+  s->res[578] = &s->buffers.cylinder_07.dx_r;
+  s->res[579] = s->buffers.cylinder_07.flags;
+  s->res[580] = &s->buffers.cylinder_07.f_pr_next;
+  s->res[581] = &s->buffers.cylinder_07.df_pr_next;
+  s->res[582] = s->buffers.cylinder_07.s_friction;
+  s->res[583] = s->buffers.cylinder_07.s_cylinder;
+  s->res[584] = s->buffers.cylinder_07.s_valve_coefficients;
+  s->res[585] = s->buffers.cylinder_07.friction_next;
   /* control kernel of cylinder_07_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1472] = &s->glue.sensors.q_joint_07;
-  s->arg[1473] = &s->glue.sensors.dq_joint_07;
-  s->arg[1474] = &s->buffers.references.dq_r_joint_07;
-  s->arg[1475] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[1476] = &s->buffers.link_07.tau_r;
-  s->arg[1477] = &s->glue.sensors.p_a_cylinder_07;
-  s->arg[1478] = &s->glue.sensors.p_b_cylinder_07;
-  s->arg[1479] = &s->glue.sensors.p_s;
-  s->arg[1480] = &s->glue.sensors.p_t;
-  s->arg[1481] = &s->primed;
-  s->arg[1482] = &s->cylinder_07.f_pr_previous;
-  s->arg[1483] = &s->cylinder_07.df_pr_previous;
-  s->arg[1484] = &p->cylinder_07.mount_a;
-  s->arg[1485] = &p->cylinder_07.mount_b;
-  s->arg[1486] = &p->cylinder_07.mount_phi0;
-  s->arg[1487] = &p->cylinder_07.closed_length;
-  s->arg[1488] = &p->cylinder_07.jacobian_sign;
-  s->arg[1489] = &p->cylinder_07.jacobian_min;
-  s->arg[1490] = &p->cylinder_07.area_a;
-  s->arg[1491] = &p->cylinder_07.area_b;
-  s->arg[1492] = &p->cylinder_07.stroke;
-  s->arg[1493] = &p->cylinder_07.dead_volume_a;
-  s->arg[1494] = &p->cylinder_07.dead_volume_b;
-  s->arg[1495] = p->cylinder_07.valve_coefficients;
-  s->arg[1496] = &p->cylinder_07.force_gain;
-  s->arg[1497] = &p->cylinder_07.velocity_gain;
-  s->arg[1498] = &p->cylinder_07.friction_smoothing;
-  s->arg[1499] = p->cylinder_07.friction;
-  s->arg[1500] = &p->cylinder_07.friction_adapt;
-  s->arg[1501] = p->cylinder_07.friction_rate_dt;
-  s->arg[1502] = p->cylinder_07.friction_lower;
-  s->arg[1503] = p->cylinder_07.friction_upper;
-  s->arg[1505] = &p->cylinder_07.cylinder_adapt;
-  s->arg[1506] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[1507] = p->cylinder_07.cylinder_lower;
-  s->arg[1508] = p->cylinder_07.cylinder_upper;
-  s->arg[1509] = &p->cylinder_07.sample_time;
-  s->arg[1510] = &p->cylinder_07.derivative_filter;
-  s->arg[1511] = &p->cylinder_07.pressure_margin;
-  s->arg[1512] = &p->cylinder_07.stroke_margin;
-  s->arg[1513] = s->buffers.link_07.joint_rotation;
-  s->arg[1514] = s->buffers.cylinder_07.mount_phi0_trig;
-  s->res[573] = &s->buffers.cylinder_07.u;
-  s->res[574] = &s->buffers.cylinder_07.f_pr;
-  s->res[575] = &s->buffers.cylinder_07.f_p;
-  s->res[576] = &s->buffers.cylinder_07.x;
-  s->res[577] = &s->buffers.cylinder_07.dx_r;
-  s->res[578] = s->buffers.cylinder_07.flags;
-  s->res[579] = &s->buffers.cylinder_07.f_pr_next;
-  s->res[580] = &s->buffers.cylinder_07.df_pr_next;
-  s->res[581] = s->buffers.cylinder_07.s_friction;
-  s->res[582] = s->buffers.cylinder_07.s_cylinder;
+  s->arg[1524] = &s->glue.sensors.q_joint_07;
+  s->arg[1525] = &s->glue.sensors.dq_joint_07;
+  s->arg[1526] = &s->buffers.references.dq_r_joint_07;
+  s->arg[1527] = &s->buffers.references.ddq_r_joint_07;
+  s->arg[1528] = &s->buffers.link_07.tau_r;
+  s->arg[1529] = &s->glue.sensors.p_a_cylinder_07;
+  s->arg[1530] = &s->glue.sensors.p_b_cylinder_07;
+  s->arg[1531] = &s->glue.sensors.p_s;
+  s->arg[1532] = &s->glue.sensors.p_t;
+  s->arg[1533] = &s->primed;
+  s->arg[1534] = &s->cylinder_07.f_pr_previous;
+  s->arg[1535] = &s->cylinder_07.df_pr_previous;
+  s->arg[1536] = &p->cylinder_07.mount_a;
+  s->arg[1537] = &p->cylinder_07.mount_b;
+  s->arg[1538] = &p->cylinder_07.mount_phi0;
+  s->arg[1539] = &p->cylinder_07.closed_length;
+  s->arg[1540] = &p->cylinder_07.jacobian_sign;
+  s->arg[1541] = &p->cylinder_07.jacobian_min;
+  s->arg[1542] = &p->cylinder_07.area_a;
+  s->arg[1543] = &p->cylinder_07.area_b;
+  s->arg[1544] = &p->cylinder_07.stroke;
+  s->arg[1545] = &p->cylinder_07.dead_volume_a;
+  s->arg[1546] = &p->cylinder_07.dead_volume_b;
+  s->arg[1547] = &p->cylinder_07.force_gain;
+  s->arg[1548] = &p->cylinder_07.velocity_gain;
+  s->arg[1549] = &p->cylinder_07.friction_smoothing;
+  s->arg[1550] = p->cylinder_07.friction;
+  s->arg[1551] = &p->cylinder_07.friction_adapt;
+  s->arg[1552] = p->cylinder_07.friction_rate_dt;
+  s->arg[1553] = p->cylinder_07.friction_lower;
+  s->arg[1554] = p->cylinder_07.friction_upper;
+  s->arg[1556] = &p->cylinder_07.cylinder_adapt;
+  s->arg[1557] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[1558] = p->cylinder_07.cylinder_lower;
+  s->arg[1559] = p->cylinder_07.cylinder_upper;
+  s->arg[1561] = &p->cylinder_07.valve_coefficients_adapt;
+  s->arg[1562] = p->cylinder_07.valve_coefficients_rate_dt;
+  s->arg[1563] = p->cylinder_07.valve_coefficients_lower;
+  s->arg[1564] = p->cylinder_07.valve_coefficients_upper;
+  s->arg[1565] = &p->cylinder_07.sample_time;
+  s->arg[1566] = &p->cylinder_07.derivative_filter;
+  s->arg[1567] = &p->cylinder_07.pressure_margin;
+  s->arg[1568] = &p->cylinder_07.stroke_margin;
+  s->arg[1569] = s->buffers.link_07.joint_rotation;
+  s->arg[1570] = s->buffers.cylinder_07.mount_phi0_trig;
+  s->res[586] = &s->buffers.cylinder_07.u;
+  s->res[587] = &s->buffers.cylinder_07.f_pr;
+  s->res[588] = &s->buffers.cylinder_07.f_p;
+  s->res[589] = &s->buffers.cylinder_07.x;
+  s->res[590] = &s->buffers.cylinder_07.dx_r;
+  s->res[591] = s->buffers.cylinder_07.flags;
+  s->res[592] = &s->buffers.cylinder_07.f_pr_next;
+  s->res[593] = &s->buffers.cylinder_07.df_pr_next;
+  s->res[594] = s->buffers.cylinder_07.s_friction;
+  s->res[595] = s->buffers.cylinder_07.s_cylinder;
+  s->res[596] = s->buffers.cylinder_07.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_08_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1515] = &s->glue.sensors.q_joint_08;
-  s->arg[1516] = &s->glue.sensors.dq_joint_08;
-  s->arg[1517] = &s->buffers.references.dq_r_joint_08;
-  s->arg[1518] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[1519] = &s->buffers.link_08.tau_r;
-  s->arg[1520] = &s->glue.sensors.p_a_cylinder_08;
-  s->arg[1521] = &s->glue.sensors.p_b_cylinder_08;
-  s->arg[1522] = &s->glue.sensors.p_s;
-  s->arg[1523] = &s->glue.sensors.p_t;
-  s->arg[1524] = &s->primed;
-  s->arg[1525] = &s->cylinder_08.f_pr_previous;
-  s->arg[1526] = &s->cylinder_08.df_pr_previous;
-  s->arg[1527] = &p->cylinder_08.mount_a;
-  s->arg[1528] = &p->cylinder_08.mount_b;
-  s->arg[1529] = &p->cylinder_08.mount_phi0;
-  s->arg[1530] = &p->cylinder_08.closed_length;
-  s->arg[1531] = &p->cylinder_08.jacobian_sign;
-  s->arg[1532] = &p->cylinder_08.jacobian_min;
-  s->arg[1533] = &p->cylinder_08.area_a;
-  s->arg[1534] = &p->cylinder_08.area_b;
-  s->arg[1535] = &p->cylinder_08.stroke;
-  s->arg[1536] = &p->cylinder_08.dead_volume_a;
-  s->arg[1537] = &p->cylinder_08.dead_volume_b;
-  s->arg[1538] = p->cylinder_08.valve_coefficients;
-  s->arg[1539] = &p->cylinder_08.force_gain;
-  s->arg[1540] = &p->cylinder_08.velocity_gain;
-  s->arg[1541] = &p->cylinder_08.friction_smoothing;
-  s->arg[1542] = s->cylinder_08.friction_hat;
-  s->arg[1543] = &p->cylinder_08.friction_adapt;
-  s->arg[1544] = p->cylinder_08.friction_rate_dt;
-  s->arg[1545] = p->cylinder_08.friction_lower;
-  s->arg[1546] = p->cylinder_08.friction_upper;
-  s->arg[1548] = &p->cylinder_08.cylinder_adapt;
-  s->arg[1549] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[1550] = p->cylinder_08.cylinder_lower;
-  s->arg[1551] = p->cylinder_08.cylinder_upper;
-  s->arg[1552] = &p->cylinder_08.sample_time;
-  s->arg[1553] = &p->cylinder_08.derivative_filter;
-  s->arg[1554] = &p->cylinder_08.pressure_margin;
-  s->arg[1555] = &p->cylinder_08.stroke_margin;
-  s->arg[1556] = s->buffers.link_08.joint_rotation;
-  s->arg[1557] = s->buffers.cylinder_08.mount_phi0_trig;
-  s->res[583] = &s->buffers.cylinder_08.u;
-  s->res[584] = &s->buffers.cylinder_08.f_pr;
-  s->res[585] = &s->buffers.cylinder_08.f_p;
-  s->res[586] = &s->buffers.cylinder_08.x;
-  s->res[587] = &s->buffers.cylinder_08.dx_r;
-  s->res[588] = s->buffers.cylinder_08.flags;
-  s->res[589] = &s->buffers.cylinder_08.f_pr_next;
-  s->res[590] = &s->buffers.cylinder_08.df_pr_next;
-  s->res[591] = s->buffers.cylinder_08.s_friction;
-  s->res[592] = s->buffers.cylinder_08.s_cylinder;
-  s->res[593] = s->buffers.cylinder_08.friction_next;
+  s->arg[1571] = &s->glue.sensors.q_joint_08;
+  s->arg[1572] = &s->glue.sensors.dq_joint_08;
+  s->arg[1573] = &s->buffers.references.dq_r_joint_08;
+  s->arg[1574] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[1575] = &s->buffers.link_08.tau_r;
+  s->arg[1576] = &s->glue.sensors.p_a_cylinder_08;
+  s->arg[1577] = &s->glue.sensors.p_b_cylinder_08;
+  s->arg[1578] = &s->glue.sensors.p_s;
+  s->arg[1579] = &s->glue.sensors.p_t;
+  s->arg[1580] = &s->primed;
+  s->arg[1581] = &s->cylinder_08.f_pr_previous;
+  s->arg[1582] = &s->cylinder_08.df_pr_previous;
+  s->arg[1583] = &p->cylinder_08.mount_a;
+  s->arg[1584] = &p->cylinder_08.mount_b;
+  s->arg[1585] = &p->cylinder_08.mount_phi0;
+  s->arg[1586] = &p->cylinder_08.closed_length;
+  s->arg[1587] = &p->cylinder_08.jacobian_sign;
+  s->arg[1588] = &p->cylinder_08.jacobian_min;
+  s->arg[1589] = &p->cylinder_08.area_a;
+  s->arg[1590] = &p->cylinder_08.area_b;
+  s->arg[1591] = &p->cylinder_08.stroke;
+  s->arg[1592] = &p->cylinder_08.dead_volume_a;
+  s->arg[1593] = &p->cylinder_08.dead_volume_b;
+  s->arg[1594] = &p->cylinder_08.force_gain;
+  s->arg[1595] = &p->cylinder_08.velocity_gain;
+  s->arg[1596] = &p->cylinder_08.friction_smoothing;
+  s->arg[1597] = s->cylinder_08.friction_hat;
+  s->arg[1598] = &p->cylinder_08.friction_adapt;
+  s->arg[1599] = p->cylinder_08.friction_rate_dt;
+  s->arg[1600] = p->cylinder_08.friction_lower;
+  s->arg[1601] = p->cylinder_08.friction_upper;
+  s->arg[1603] = &p->cylinder_08.cylinder_adapt;
+  s->arg[1604] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[1605] = p->cylinder_08.cylinder_lower;
+  s->arg[1606] = p->cylinder_08.cylinder_upper;
+  s->arg[1608] = &p->cylinder_08.valve_coefficients_adapt;
+  s->arg[1609] = p->cylinder_08.valve_coefficients_rate_dt;
+  s->arg[1610] = p->cylinder_08.valve_coefficients_lower;
+  s->arg[1611] = p->cylinder_08.valve_coefficients_upper;
+  s->arg[1612] = &p->cylinder_08.sample_time;
+  s->arg[1613] = &p->cylinder_08.derivative_filter;
+  s->arg[1614] = &p->cylinder_08.pressure_margin;
+  s->arg[1615] = &p->cylinder_08.stroke_margin;
+  s->arg[1616] = s->buffers.link_08.joint_rotation;
+  s->arg[1617] = s->buffers.cylinder_08.mount_phi0_trig;
+  s->res[597] = &s->buffers.cylinder_08.u;
+  s->res[598] = &s->buffers.cylinder_08.f_pr;
+  s->res[599] = &s->buffers.cylinder_08.f_p;
+  s->res[600] = &s->buffers.cylinder_08.x;
+  s->res[601] = &s->buffers.cylinder_08.dx_r;
+  s->res[602] = s->buffers.cylinder_08.flags;
+  s->res[603] = &s->buffers.cylinder_08.f_pr_next;
+  s->res[604] = &s->buffers.cylinder_08.df_pr_next;
+  s->res[605] = s->buffers.cylinder_08.s_friction;
+  s->res[606] = s->buffers.cylinder_08.s_cylinder;
+  s->res[607] = s->buffers.cylinder_08.s_valve_coefficients;
+  s->res[608] = s->buffers.cylinder_08.friction_next;
   /* control kernel of cylinder_08_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1558] = &s->glue.sensors.q_joint_08;
-  s->arg[1559] = &s->glue.sensors.dq_joint_08;
-  s->arg[1560] = &s->buffers.references.dq_r_joint_08;
-  s->arg[1561] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[1562] = &s->buffers.link_08.tau_r;
-  s->arg[1563] = &s->glue.sensors.p_a_cylinder_08;
-  s->arg[1564] = &s->glue.sensors.p_b_cylinder_08;
-  s->arg[1565] = &s->glue.sensors.p_s;
-  s->arg[1566] = &s->glue.sensors.p_t;
-  s->arg[1567] = &s->primed;
-  s->arg[1568] = &s->cylinder_08.f_pr_previous;
-  s->arg[1569] = &s->cylinder_08.df_pr_previous;
-  s->arg[1570] = &p->cylinder_08.mount_a;
-  s->arg[1571] = &p->cylinder_08.mount_b;
-  s->arg[1572] = &p->cylinder_08.mount_phi0;
-  s->arg[1573] = &p->cylinder_08.closed_length;
-  s->arg[1574] = &p->cylinder_08.jacobian_sign;
-  s->arg[1575] = &p->cylinder_08.jacobian_min;
-  s->arg[1576] = &p->cylinder_08.area_a;
-  s->arg[1577] = &p->cylinder_08.area_b;
-  s->arg[1578] = &p->cylinder_08.stroke;
-  s->arg[1579] = &p->cylinder_08.dead_volume_a;
-  s->arg[1580] = &p->cylinder_08.dead_volume_b;
-  s->arg[1581] = p->cylinder_08.valve_coefficients;
-  s->arg[1582] = &p->cylinder_08.force_gain;
-  s->arg[1583] = &p->cylinder_08.velocity_gain;
-  s->arg[1584] = &p->cylinder_08.friction_smoothing;
-  s->arg[1585] = p->cylinder_08.friction;
-  s->arg[1586] = &p->cylinder_08.friction_adapt;
-  s->arg[1587] = p->cylinder_08.friction_rate_dt;
-  s->arg[1588] = p->cylinder_08.friction_lower;
-  s->arg[1589] = p->cylinder_08.friction_upper;
-  s->arg[1591] = &p->cylinder_08.cylinder_adapt;
-  s->arg[1592] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[1593] = p->cylinder_08.cylinder_lower;
-  s->arg[1594] = p->cylinder_08.cylinder_upper;
-  s->arg[1595] = &p->cylinder_08.sample_time;
-  s->arg[1596] = &p->cylinder_08.derivative_filter;
-  s->arg[1597] = &p->cylinder_08.pressure_margin;
-  s->arg[1598] = &p->cylinder_08.stroke_margin;
-  s->arg[1599] = s->buffers.link_08.joint_rotation;
-  s->arg[1600] = s->buffers.cylinder_08.mount_phi0_trig;
-  s->res[594] = &s->buffers.cylinder_08.u;
-  s->res[595] = &s->buffers.cylinder_08.f_pr;
-  s->res[596] = &s->buffers.cylinder_08.f_p;
-  s->res[597] = &s->buffers.cylinder_08.x;
-  s->res[598] = &s->buffers.cylinder_08.dx_r;
-  s->res[599] = s->buffers.cylinder_08.flags;
-  s->res[600] = &s->buffers.cylinder_08.f_pr_next;
-  s->res[601] = &s->buffers.cylinder_08.df_pr_next;
-  s->res[602] = s->buffers.cylinder_08.s_friction;
-  s->res[603] = s->buffers.cylinder_08.s_cylinder;
+  s->arg[1618] = &s->glue.sensors.q_joint_08;
+  s->arg[1619] = &s->glue.sensors.dq_joint_08;
+  s->arg[1620] = &s->buffers.references.dq_r_joint_08;
+  s->arg[1621] = &s->buffers.references.ddq_r_joint_08;
+  s->arg[1622] = &s->buffers.link_08.tau_r;
+  s->arg[1623] = &s->glue.sensors.p_a_cylinder_08;
+  s->arg[1624] = &s->glue.sensors.p_b_cylinder_08;
+  s->arg[1625] = &s->glue.sensors.p_s;
+  s->arg[1626] = &s->glue.sensors.p_t;
+  s->arg[1627] = &s->primed;
+  s->arg[1628] = &s->cylinder_08.f_pr_previous;
+  s->arg[1629] = &s->cylinder_08.df_pr_previous;
+  s->arg[1630] = &p->cylinder_08.mount_a;
+  s->arg[1631] = &p->cylinder_08.mount_b;
+  s->arg[1632] = &p->cylinder_08.mount_phi0;
+  s->arg[1633] = &p->cylinder_08.closed_length;
+  s->arg[1634] = &p->cylinder_08.jacobian_sign;
+  s->arg[1635] = &p->cylinder_08.jacobian_min;
+  s->arg[1636] = &p->cylinder_08.area_a;
+  s->arg[1637] = &p->cylinder_08.area_b;
+  s->arg[1638] = &p->cylinder_08.stroke;
+  s->arg[1639] = &p->cylinder_08.dead_volume_a;
+  s->arg[1640] = &p->cylinder_08.dead_volume_b;
+  s->arg[1641] = &p->cylinder_08.force_gain;
+  s->arg[1642] = &p->cylinder_08.velocity_gain;
+  s->arg[1643] = &p->cylinder_08.friction_smoothing;
+  s->arg[1644] = p->cylinder_08.friction;
+  s->arg[1645] = &p->cylinder_08.friction_adapt;
+  s->arg[1646] = p->cylinder_08.friction_rate_dt;
+  s->arg[1647] = p->cylinder_08.friction_lower;
+  s->arg[1648] = p->cylinder_08.friction_upper;
+  s->arg[1650] = &p->cylinder_08.cylinder_adapt;
+  s->arg[1651] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[1652] = p->cylinder_08.cylinder_lower;
+  s->arg[1653] = p->cylinder_08.cylinder_upper;
+  s->arg[1655] = &p->cylinder_08.valve_coefficients_adapt;
+  s->arg[1656] = p->cylinder_08.valve_coefficients_rate_dt;
+  s->arg[1657] = p->cylinder_08.valve_coefficients_lower;
+  s->arg[1658] = p->cylinder_08.valve_coefficients_upper;
+  s->arg[1659] = &p->cylinder_08.sample_time;
+  s->arg[1660] = &p->cylinder_08.derivative_filter;
+  s->arg[1661] = &p->cylinder_08.pressure_margin;
+  s->arg[1662] = &p->cylinder_08.stroke_margin;
+  s->arg[1663] = s->buffers.link_08.joint_rotation;
+  s->arg[1664] = s->buffers.cylinder_08.mount_phi0_trig;
+  s->res[609] = &s->buffers.cylinder_08.u;
+  s->res[610] = &s->buffers.cylinder_08.f_pr;
+  s->res[611] = &s->buffers.cylinder_08.f_p;
+  s->res[612] = &s->buffers.cylinder_08.x;
+  s->res[613] = &s->buffers.cylinder_08.dx_r;
+  s->res[614] = s->buffers.cylinder_08.flags;
+  s->res[615] = &s->buffers.cylinder_08.f_pr_next;
+  s->res[616] = &s->buffers.cylinder_08.df_pr_next;
+  s->res[617] = s->buffers.cylinder_08.s_friction;
+  s->res[618] = s->buffers.cylinder_08.s_cylinder;
+  s->res[619] = s->buffers.cylinder_08.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_09_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1601] = &s->glue.sensors.q_joint_09;
-  s->arg[1602] = &s->glue.sensors.dq_joint_09;
-  s->arg[1603] = &s->buffers.references.dq_r_joint_09;
-  s->arg[1604] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[1605] = &s->buffers.link_09.tau_r;
-  s->arg[1606] = &s->glue.sensors.p_a_cylinder_09;
-  s->arg[1607] = &s->glue.sensors.p_b_cylinder_09;
-  s->arg[1608] = &s->glue.sensors.p_s;
-  s->arg[1609] = &s->glue.sensors.p_t;
-  s->arg[1610] = &s->primed;
-  s->arg[1611] = &s->cylinder_09.f_pr_previous;
-  s->arg[1612] = &s->cylinder_09.df_pr_previous;
-  s->arg[1613] = &p->cylinder_09.mount_a;
-  s->arg[1614] = &p->cylinder_09.mount_b;
-  s->arg[1615] = &p->cylinder_09.mount_phi0;
-  s->arg[1616] = &p->cylinder_09.closed_length;
-  s->arg[1617] = &p->cylinder_09.jacobian_sign;
-  s->arg[1618] = &p->cylinder_09.jacobian_min;
-  s->arg[1619] = &p->cylinder_09.area_a;
-  s->arg[1620] = &p->cylinder_09.area_b;
-  s->arg[1621] = &p->cylinder_09.stroke;
-  s->arg[1622] = &p->cylinder_09.dead_volume_a;
-  s->arg[1623] = &p->cylinder_09.dead_volume_b;
-  s->arg[1624] = p->cylinder_09.valve_coefficients;
-  s->arg[1625] = &p->cylinder_09.force_gain;
-  s->arg[1626] = &p->cylinder_09.velocity_gain;
-  s->arg[1627] = &p->cylinder_09.friction_smoothing;
-  s->arg[1628] = s->cylinder_09.friction_hat;
-  s->arg[1629] = &p->cylinder_09.friction_adapt;
-  s->arg[1630] = p->cylinder_09.friction_rate_dt;
-  s->arg[1631] = p->cylinder_09.friction_lower;
-  s->arg[1632] = p->cylinder_09.friction_upper;
-  s->arg[1634] = &p->cylinder_09.cylinder_adapt;
-  s->arg[1635] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[1636] = p->cylinder_09.cylinder_lower;
-  s->arg[1637] = p->cylinder_09.cylinder_upper;
-  s->arg[1638] = &p->cylinder_09.sample_time;
-  s->arg[1639] = &p->cylinder_09.derivative_filter;
-  s->arg[1640] = &p->cylinder_09.pressure_margin;
-  s->arg[1641] = &p->cylinder_09.stroke_margin;
-  s->arg[1642] = s->buffers.link_09.joint_rotation;
-  s->arg[1643] = s->buffers.cylinder_09.mount_phi0_trig;
-  s->res[604] = &s->buffers.cylinder_09.u;
-  s->res[605] = &s->buffers.cylinder_09.f_pr;
-  s->res[606] = &s->buffers.cylinder_09.f_p;
-  s->res[607] = &s->buffers.cylinder_09.x;
-  s->res[608] = &s->buffers.cylinder_09.dx_r;
-  s->res[609] = s->buffers.cylinder_09.flags;
-  s->res[610] = &s->buffers.cylinder_09.f_pr_next;
-  s->res[611] = &s->buffers.cylinder_09.df_pr_next;
-  s->res[612] = s->buffers.cylinder_09.s_friction;
-  s->res[613] = s->buffers.cylinder_09.s_cylinder;
-  s->res[614] = s->buffers.cylinder_09.friction_next;
+  s->arg[1665] = &s->glue.sensors.q_joint_09;
+  s->arg[1666] = &s->glue.sensors.dq_joint_09;
+  s->arg[1667] = &s->buffers.references.dq_r_joint_09;
+  s->arg[1668] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[1669] = &s->buffers.link_09.tau_r;
+  s->arg[1670] = &s->glue.sensors.p_a_cylinder_09;
+  s->arg[1671] = &s->glue.sensors.p_b_cylinder_09;
+  s->arg[1672] = &s->glue.sensors.p_s;
+  s->arg[1673] = &s->glue.sensors.p_t;
+  s->arg[1674] = &s->primed;
+  s->arg[1675] = &s->cylinder_09.f_pr_previous;
+  s->arg[1676] = &s->cylinder_09.df_pr_previous;
+  s->arg[1677] = &p->cylinder_09.mount_a;
+  s->arg[1678] = &p->cylinder_09.mount_b;
+  s->arg[1679] = &p->cylinder_09.mount_phi0;
+  s->arg[1680] = &p->cylinder_09.closed_length;
+  s->arg[1681] = &p->cylinder_09.jacobian_sign;
+  s->arg[1682] = &p->cylinder_09.jacobian_min;
+  s->arg[1683] = &p->cylinder_09.area_a;
+  s->arg[1684] = &p->cylinder_09.area_b;
+  s->arg[1685] = &p->cylinder_09.stroke;
+  s->arg[1686] = &p->cylinder_09.dead_volume_a;
+  s->arg[1687] = &p->cylinder_09.dead_volume_b;
+  s->arg[1688] = &p->cylinder_09.force_gain;
+  s->arg[1689] = &p->cylinder_09.velocity_gain;
+  s->arg[1690] = &p->cylinder_09.friction_smoothing;
+  s->arg[1691] = s->cylinder_09.friction_hat;
+  s->arg[1692] = &p->cylinder_09.friction_adapt;
+  s->arg[1693] = p->cylinder_09.friction_rate_dt;
+  s->arg[1694] = p->cylinder_09.friction_lower;
+  s->arg[1695] = p->cylinder_09.friction_upper;
+  s->arg[1697] = &p->cylinder_09.cylinder_adapt;
+  s->arg[1698] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[1699] = p->cylinder_09.cylinder_lower;
+  s->arg[1700] = p->cylinder_09.cylinder_upper;
+  s->arg[1702] = &p->cylinder_09.valve_coefficients_adapt;
+  s->arg[1703] = p->cylinder_09.valve_coefficients_rate_dt;
+  s->arg[1704] = p->cylinder_09.valve_coefficients_lower;
+  s->arg[1705] = p->cylinder_09.valve_coefficients_upper;
+  s->arg[1706] = &p->cylinder_09.sample_time;
+  s->arg[1707] = &p->cylinder_09.derivative_filter;
+  s->arg[1708] = &p->cylinder_09.pressure_margin;
+  s->arg[1709] = &p->cylinder_09.stroke_margin;
+  s->arg[1710] = s->buffers.link_09.joint_rotation;
+  s->arg[1711] = s->buffers.cylinder_09.mount_phi0_trig;
+  s->res[620] = &s->buffers.cylinder_09.u;
+  s->res[621] = &s->buffers.cylinder_09.f_pr;
+  s->res[622] = &s->buffers.cylinder_09.f_p;
+  s->res[623] = &s->buffers.cylinder_09.x;
+  s->res[624] = &s->buffers.cylinder_09.dx_r;
+  s->res[625] = s->buffers.cylinder_09.flags;
+  s->res[626] = &s->buffers.cylinder_09.f_pr_next;
+  s->res[627] = &s->buffers.cylinder_09.df_pr_next;
+  s->res[628] = s->buffers.cylinder_09.s_friction;
+  s->res[629] = s->buffers.cylinder_09.s_cylinder;
+  s->res[630] = s->buffers.cylinder_09.s_valve_coefficients;
+  s->res[631] = s->buffers.cylinder_09.friction_next;
   /* control kernel of cylinder_09_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1644] = &s->glue.sensors.q_joint_09;
-  s->arg[1645] = &s->glue.sensors.dq_joint_09;
-  s->arg[1646] = &s->buffers.references.dq_r_joint_09;
-  s->arg[1647] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[1648] = &s->buffers.link_09.tau_r;
-  s->arg[1649] = &s->glue.sensors.p_a_cylinder_09;
-  s->arg[1650] = &s->glue.sensors.p_b_cylinder_09;
-  s->arg[1651] = &s->glue.sensors.p_s;
-  s->arg[1652] = &s->glue.sensors.p_t;
-  s->arg[1653] = &s->primed;
-  s->arg[1654] = &s->cylinder_09.f_pr_previous;
-  s->arg[1655] = &s->cylinder_09.df_pr_previous;
-  s->arg[1656] = &p->cylinder_09.mount_a;
-  s->arg[1657] = &p->cylinder_09.mount_b;
-  s->arg[1658] = &p->cylinder_09.mount_phi0;
-  s->arg[1659] = &p->cylinder_09.closed_length;
-  s->arg[1660] = &p->cylinder_09.jacobian_sign;
-  s->arg[1661] = &p->cylinder_09.jacobian_min;
-  s->arg[1662] = &p->cylinder_09.area_a;
-  s->arg[1663] = &p->cylinder_09.area_b;
-  s->arg[1664] = &p->cylinder_09.stroke;
-  s->arg[1665] = &p->cylinder_09.dead_volume_a;
-  s->arg[1666] = &p->cylinder_09.dead_volume_b;
-  s->arg[1667] = p->cylinder_09.valve_coefficients;
-  s->arg[1668] = &p->cylinder_09.force_gain;
-  s->arg[1669] = &p->cylinder_09.velocity_gain;
-  s->arg[1670] = &p->cylinder_09.friction_smoothing;
-  s->arg[1671] = p->cylinder_09.friction;
-  s->arg[1672] = &p->cylinder_09.friction_adapt;
-  s->arg[1673] = p->cylinder_09.friction_rate_dt;
-  s->arg[1674] = p->cylinder_09.friction_lower;
-  s->arg[1675] = p->cylinder_09.friction_upper;
-  s->arg[1677] = &p->cylinder_09.cylinder_adapt;
-  s->arg[1678] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[1679] = p->cylinder_09.cylinder_lower;
-  s->arg[1680] = p->cylinder_09.cylinder_upper;
-  s->arg[1681] = &p->cylinder_09.sample_time;
-  s->arg[1682] = &p->cylinder_09.derivative_filter;
-  s->arg[1683] = &p->cylinder_09.pressure_margin;
-  s->arg[1684] = &p->cylinder_09.stroke_margin;
-  s->arg[1685] = s->buffers.link_09.joint_rotation;
-  s->arg[1686] = s->buffers.cylinder_09.mount_phi0_trig;
-  s->res[615] = &s->buffers.cylinder_09.u;
-  s->res[616] = &s->buffers.cylinder_09.f_pr;
-  s->res[617] = &s->buffers.cylinder_09.f_p;
-  s->res[618] = &s->buffers.cylinder_09.x;
-  s->res[619] = &s->buffers.cylinder_09.dx_r;
-  s->res[620] = s->buffers.cylinder_09.flags;
-  s->res[621] = &s->buffers.cylinder_09.f_pr_next;
-  s->res[622] = &s->buffers.cylinder_09.df_pr_next;
-  s->res[623] = s->buffers.cylinder_09.s_friction;
-  s->res[624] = s->buffers.cylinder_09.s_cylinder;
+  s->arg[1712] = &s->glue.sensors.q_joint_09;
+  s->arg[1713] = &s->glue.sensors.dq_joint_09;
+  s->arg[1714] = &s->buffers.references.dq_r_joint_09;
+  s->arg[1715] = &s->buffers.references.ddq_r_joint_09;
+  s->arg[1716] = &s->buffers.link_09.tau_r;
+  s->arg[1717] = &s->glue.sensors.p_a_cylinder_09;
+  s->arg[1718] = &s->glue.sensors.p_b_cylinder_09;
+  s->arg[1719] = &s->glue.sensors.p_s;
+  s->arg[1720] = &s->glue.sensors.p_t;
+  s->arg[1721] = &s->primed;
+  s->arg[1722] = &s->cylinder_09.f_pr_previous;
+  s->arg[1723] = &s->cylinder_09.df_pr_previous;
+  s->arg[1724] = &p->cylinder_09.mount_a;
+  s->arg[1725] = &p->cylinder_09.mount_b;
+  s->arg[1726] = &p->cylinder_09.mount_phi0;
+  s->arg[1727] = &p->cylinder_09.closed_length;
+  s->arg[1728] = &p->cylinder_09.jacobian_sign;
+  s->arg[1729] = &p->cylinder_09.jacobian_min;
+  s->arg[1730] = &p->cylinder_09.area_a;
+  s->arg[1731] = &p->cylinder_09.area_b;
+  s->arg[1732] = &p->cylinder_09.stroke;
+  s->arg[1733] = &p->cylinder_09.dead_volume_a;
+  s->arg[1734] = &p->cylinder_09.dead_volume_b;
+  s->arg[1735] = &p->cylinder_09.force_gain;
+  s->arg[1736] = &p->cylinder_09.velocity_gain;
+  s->arg[1737] = &p->cylinder_09.friction_smoothing;
+  s->arg[1738] = p->cylinder_09.friction;
+  s->arg[1739] = &p->cylinder_09.friction_adapt;
+  s->arg[1740] = p->cylinder_09.friction_rate_dt;
+  s->arg[1741] = p->cylinder_09.friction_lower;
+  s->arg[1742] = p->cylinder_09.friction_upper;
+  s->arg[1744] = &p->cylinder_09.cylinder_adapt;
+  s->arg[1745] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[1746] = p->cylinder_09.cylinder_lower;
+  s->arg[1747] = p->cylinder_09.cylinder_upper;
+  s->arg[1749] = &p->cylinder_09.valve_coefficients_adapt;
+  s->arg[1750] = p->cylinder_09.valve_coefficients_rate_dt;
+  s->arg[1751] = p->cylinder_09.valve_coefficients_lower;
+  s->arg[1752] = p->cylinder_09.valve_coefficients_upper;
+  s->arg[1753] = &p->cylinder_09.sample_time;
+  s->arg[1754] = &p->cylinder_09.derivative_filter;
+  s->arg[1755] = &p->cylinder_09.pressure_margin;
+  s->arg[1756] = &p->cylinder_09.stroke_margin;
+  s->arg[1757] = s->buffers.link_09.joint_rotation;
+  s->arg[1758] = s->buffers.cylinder_09.mount_phi0_trig;
+  s->res[632] = &s->buffers.cylinder_09.u;
+  s->res[633] = &s->buffers.cylinder_09.f_pr;
+  s->res[634] = &s->buffers.cylinder_09.f_p;
+  s->res[635] = &s->buffers.cylinder_09.x;
+  s->res[636] = &s->buffers.cylinder_09.dx_r;
+  s->res[637] = s->buffers.cylinder_09.flags;
+  s->res[638] = &s->buffers.cylinder_09.f_pr_next;
+  s->res[639] = &s->buffers.cylinder_09.df_pr_next;
+  s->res[640] = s->buffers.cylinder_09.s_friction;
+  s->res[641] = s->buffers.cylinder_09.s_cylinder;
+  s->res[642] = s->buffers.cylinder_09.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_10_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1687] = &s->glue.sensors.q_joint_10;
-  s->arg[1688] = &s->glue.sensors.dq_joint_10;
-  s->arg[1689] = &s->buffers.references.dq_r_joint_10;
-  s->arg[1690] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[1691] = &s->buffers.link_10.tau_r;
-  s->arg[1692] = &s->glue.sensors.p_a_cylinder_10;
-  s->arg[1693] = &s->glue.sensors.p_b_cylinder_10;
-  s->arg[1694] = &s->glue.sensors.p_s;
-  s->arg[1695] = &s->glue.sensors.p_t;
-  s->arg[1696] = &s->primed;
-  s->arg[1697] = &s->cylinder_10.f_pr_previous;
-  s->arg[1698] = &s->cylinder_10.df_pr_previous;
-  s->arg[1699] = &p->cylinder_10.mount_a;
-  s->arg[1700] = &p->cylinder_10.mount_b;
-  s->arg[1701] = &p->cylinder_10.mount_phi0;
-  s->arg[1702] = &p->cylinder_10.closed_length;
-  s->arg[1703] = &p->cylinder_10.jacobian_sign;
-  s->arg[1704] = &p->cylinder_10.jacobian_min;
-  s->arg[1705] = &p->cylinder_10.area_a;
-  s->arg[1706] = &p->cylinder_10.area_b;
-  s->arg[1707] = &p->cylinder_10.stroke;
-  s->arg[1708] = &p->cylinder_10.dead_volume_a;
-  s->arg[1709] = &p->cylinder_10.dead_volume_b;
-  s->arg[1710] = p->cylinder_10.valve_coefficients;
-  s->arg[1711] = &p->cylinder_10.force_gain;
-  s->arg[1712] = &p->cylinder_10.velocity_gain;
-  s->arg[1713] = &p->cylinder_10.friction_smoothing;
-  s->arg[1714] = s->cylinder_10.friction_hat;
-  s->arg[1715] = &p->cylinder_10.friction_adapt;
-  s->arg[1716] = p->cylinder_10.friction_rate_dt;
-  s->arg[1717] = p->cylinder_10.friction_lower;
-  s->arg[1718] = p->cylinder_10.friction_upper;
-  s->arg[1720] = &p->cylinder_10.cylinder_adapt;
-  s->arg[1721] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[1722] = p->cylinder_10.cylinder_lower;
-  s->arg[1723] = p->cylinder_10.cylinder_upper;
-  s->arg[1724] = &p->cylinder_10.sample_time;
-  s->arg[1725] = &p->cylinder_10.derivative_filter;
-  s->arg[1726] = &p->cylinder_10.pressure_margin;
-  s->arg[1727] = &p->cylinder_10.stroke_margin;
-  s->arg[1728] = s->buffers.link_10.joint_rotation;
-  s->arg[1729] = s->buffers.cylinder_10.mount_phi0_trig;
-  s->res[625] = &s->buffers.cylinder_10.u;
-  s->res[626] = &s->buffers.cylinder_10.f_pr;
-  s->res[627] = &s->buffers.cylinder_10.f_p;
-  s->res[628] = &s->buffers.cylinder_10.x;
-  s->res[629] = &s->buffers.cylinder_10.dx_r;
-  s->res[630] = s->buffers.cylinder_10.flags;
-  s->res[631] = &s->buffers.cylinder_10.f_pr_next;
-  s->res[632] = &s->buffers.cylinder_10.df_pr_next;
-  s->res[633] = s->buffers.cylinder_10.s_friction;
-  s->res[634] = s->buffers.cylinder_10.s_cylinder;
-  s->res[635] = s->buffers.cylinder_10.friction_next;
+  s->arg[1759] = &s->glue.sensors.q_joint_10;
+  s->arg[1760] = &s->glue.sensors.dq_joint_10;
+  s->arg[1761] = &s->buffers.references.dq_r_joint_10;
+  s->arg[1762] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[1763] = &s->buffers.link_10.tau_r;
+  s->arg[1764] = &s->glue.sensors.p_a_cylinder_10;
+  s->arg[1765] = &s->glue.sensors.p_b_cylinder_10;
+  s->arg[1766] = &s->glue.sensors.p_s;
+  s->arg[1767] = &s->glue.sensors.p_t;
+  s->arg[1768] = &s->primed;
+  s->arg[1769] = &s->cylinder_10.f_pr_previous;
+  s->arg[1770] = &s->cylinder_10.df_pr_previous;
+  s->arg[1771] = &p->cylinder_10.mount_a;
+  s->arg[1772] = &p->cylinder_10.mount_b;
+  s->arg[1773] = &p->cylinder_10.mount_phi0;
+  s->arg[1774] = &p->cylinder_10.closed_length;
+  s->arg[1775] = &p->cylinder_10.jacobian_sign;
+  s->arg[1776] = &p->cylinder_10.jacobian_min;
+  s->arg[1777] = &p->cylinder_10.area_a;
+  s->arg[1778] = &p->cylinder_10.area_b;
+  s->arg[1779] = &p->cylinder_10.stroke;
+  s->arg[1780] = &p->cylinder_10.dead_volume_a;
+  s->arg[1781] = &p->cylinder_10.dead_volume_b;
+  s->arg[1782] = &p->cylinder_10.force_gain;
+  s->arg[1783] = &p->cylinder_10.velocity_gain;
+  s->arg[1784] = &p->cylinder_10.friction_smoothing;
+  s->arg[1785] = s->cylinder_10.friction_hat;
+  s->arg[1786] = &p->cylinder_10.friction_adapt;
+  s->arg[1787] = p->cylinder_10.friction_rate_dt;
+  s->arg[1788] = p->cylinder_10.friction_lower;
+  s->arg[1789] = p->cylinder_10.friction_upper;
+  s->arg[1791] = &p->cylinder_10.cylinder_adapt;
+  s->arg[1792] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[1793] = p->cylinder_10.cylinder_lower;
+  s->arg[1794] = p->cylinder_10.cylinder_upper;
+  s->arg[1796] = &p->cylinder_10.valve_coefficients_adapt;
+  s->arg[1797] = p->cylinder_10.valve_coefficients_rate_dt;
+  s->arg[1798] = p->cylinder_10.valve_coefficients_lower;
+  s->arg[1799] = p->cylinder_10.valve_coefficients_upper;
+  s->arg[1800] = &p->cylinder_10.sample_time;
+  s->arg[1801] = &p->cylinder_10.derivative_filter;
+  s->arg[1802] = &p->cylinder_10.pressure_margin;
+  s->arg[1803] = &p->cylinder_10.stroke_margin;
+  s->arg[1804] = s->buffers.link_10.joint_rotation;
+  s->arg[1805] = s->buffers.cylinder_10.mount_phi0_trig;
+  s->res[643] = &s->buffers.cylinder_10.u;
+  s->res[644] = &s->buffers.cylinder_10.f_pr;
+  s->res[645] = &s->buffers.cylinder_10.f_p;
+  s->res[646] = &s->buffers.cylinder_10.x;
+  s->res[647] = &s->buffers.cylinder_10.dx_r;
+  s->res[648] = s->buffers.cylinder_10.flags;
+  s->res[649] = &s->buffers.cylinder_10.f_pr_next;
+  s->res[650] = &s->buffers.cylinder_10.df_pr_next;
+  s->res[651] = s->buffers.cylinder_10.s_friction;
+  s->res[652] = s->buffers.cylinder_10.s_cylinder;
+  s->res[653] = s->buffers.cylinder_10.s_valve_coefficients;
+  s->res[654] = s->buffers.cylinder_10.friction_next;
   /* control kernel of cylinder_10_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1730] = &s->glue.sensors.q_joint_10;
-  s->arg[1731] = &s->glue.sensors.dq_joint_10;
-  s->arg[1732] = &s->buffers.references.dq_r_joint_10;
-  s->arg[1733] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[1734] = &s->buffers.link_10.tau_r;
-  s->arg[1735] = &s->glue.sensors.p_a_cylinder_10;
-  s->arg[1736] = &s->glue.sensors.p_b_cylinder_10;
-  s->arg[1737] = &s->glue.sensors.p_s;
-  s->arg[1738] = &s->glue.sensors.p_t;
-  s->arg[1739] = &s->primed;
-  s->arg[1740] = &s->cylinder_10.f_pr_previous;
-  s->arg[1741] = &s->cylinder_10.df_pr_previous;
-  s->arg[1742] = &p->cylinder_10.mount_a;
-  s->arg[1743] = &p->cylinder_10.mount_b;
-  s->arg[1744] = &p->cylinder_10.mount_phi0;
-  s->arg[1745] = &p->cylinder_10.closed_length;
-  s->arg[1746] = &p->cylinder_10.jacobian_sign;
-  s->arg[1747] = &p->cylinder_10.jacobian_min;
-  s->arg[1748] = &p->cylinder_10.area_a;
-  s->arg[1749] = &p->cylinder_10.area_b;
-  s->arg[1750] = &p->cylinder_10.stroke;
-  s->arg[1751] = &p->cylinder_10.dead_volume_a;
-  s->arg[1752] = &p->cylinder_10.dead_volume_b;
-  s->arg[1753] = p->cylinder_10.valve_coefficients;
-  s->arg[1754] = &p->cylinder_10.force_gain;
-  s->arg[1755] = &p->cylinder_10.velocity_gain;
-  s->arg[1756] = &p->cylinder_10.friction_smoothing;
-  s->arg[1757] = p->cylinder_10.friction;
-  s->arg[1758] = &p->cylinder_10.friction_adapt;
-  s->arg[1759] = p->cylinder_10.friction_rate_dt;
-  s->arg[1760] = p->cylinder_10.friction_lower;
-  s->arg[1761] = p->cylinder_10.friction_upper;
-  s->arg[1763] = &p->cylinder_10.cylinder_adapt;
-  s->arg[1764] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[1765] = p->cylinder_10.cylinder_lower;
-  s->arg[1766] = p->cylinder_10.cylinder_upper;
-  s->arg[1767] = &p->cylinder_10.sample_time;
-  s->arg[1768] = &p->cylinder_10.derivative_filter;
-  s->arg[1769] = &p->cylinder_10.pressure_margin;
-  s->arg[1770] = &p->cylinder_10.stroke_margin;
-  s->arg[1771] = s->buffers.link_10.joint_rotation;
-  s->arg[1772] = s->buffers.cylinder_10.mount_phi0_trig;
-  s->res[636] = &s->buffers.cylinder_10.u;
-  s->res[637] = &s->buffers.cylinder_10.f_pr;
-  s->res[638] = &s->buffers.cylinder_10.f_p;
-  s->res[639] = &s->buffers.cylinder_10.x;
-  s->res[640] = &s->buffers.cylinder_10.dx_r;
-  s->res[641] = s->buffers.cylinder_10.flags;
-  s->res[642] = &s->buffers.cylinder_10.f_pr_next;
-  s->res[643] = &s->buffers.cylinder_10.df_pr_next;
-  s->res[644] = s->buffers.cylinder_10.s_friction;
-  s->res[645] = s->buffers.cylinder_10.s_cylinder;
+  s->arg[1806] = &s->glue.sensors.q_joint_10;
+  s->arg[1807] = &s->glue.sensors.dq_joint_10;
+  s->arg[1808] = &s->buffers.references.dq_r_joint_10;
+  s->arg[1809] = &s->buffers.references.ddq_r_joint_10;
+  s->arg[1810] = &s->buffers.link_10.tau_r;
+  s->arg[1811] = &s->glue.sensors.p_a_cylinder_10;
+  s->arg[1812] = &s->glue.sensors.p_b_cylinder_10;
+  s->arg[1813] = &s->glue.sensors.p_s;
+  s->arg[1814] = &s->glue.sensors.p_t;
+  s->arg[1815] = &s->primed;
+  s->arg[1816] = &s->cylinder_10.f_pr_previous;
+  s->arg[1817] = &s->cylinder_10.df_pr_previous;
+  s->arg[1818] = &p->cylinder_10.mount_a;
+  s->arg[1819] = &p->cylinder_10.mount_b;
+  s->arg[1820] = &p->cylinder_10.mount_phi0;
+  s->arg[1821] = &p->cylinder_10.closed_length;
+  s->arg[1822] = &p->cylinder_10.jacobian_sign;
+  s->arg[1823] = &p->cylinder_10.jacobian_min;
+  s->arg[1824] = &p->cylinder_10.area_a;
+  s->arg[1825] = &p->cylinder_10.area_b;
+  s->arg[1826] = &p->cylinder_10.stroke;
+  s->arg[1827] = &p->cylinder_10.dead_volume_a;
+  s->arg[1828] = &p->cylinder_10.dead_volume_b;
+  s->arg[1829] = &p->cylinder_10.force_gain;
+  s->arg[1830] = &p->cylinder_10.velocity_gain;
+  s->arg[1831] = &p->cylinder_10.friction_smoothing;
+  s->arg[1832] = p->cylinder_10.friction;
+  s->arg[1833] = &p->cylinder_10.friction_adapt;
+  s->arg[1834] = p->cylinder_10.friction_rate_dt;
+  s->arg[1835] = p->cylinder_10.friction_lower;
+  s->arg[1836] = p->cylinder_10.friction_upper;
+  s->arg[1838] = &p->cylinder_10.cylinder_adapt;
+  s->arg[1839] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[1840] = p->cylinder_10.cylinder_lower;
+  s->arg[1841] = p->cylinder_10.cylinder_upper;
+  s->arg[1843] = &p->cylinder_10.valve_coefficients_adapt;
+  s->arg[1844] = p->cylinder_10.valve_coefficients_rate_dt;
+  s->arg[1845] = p->cylinder_10.valve_coefficients_lower;
+  s->arg[1846] = p->cylinder_10.valve_coefficients_upper;
+  s->arg[1847] = &p->cylinder_10.sample_time;
+  s->arg[1848] = &p->cylinder_10.derivative_filter;
+  s->arg[1849] = &p->cylinder_10.pressure_margin;
+  s->arg[1850] = &p->cylinder_10.stroke_margin;
+  s->arg[1851] = s->buffers.link_10.joint_rotation;
+  s->arg[1852] = s->buffers.cylinder_10.mount_phi0_trig;
+  s->res[655] = &s->buffers.cylinder_10.u;
+  s->res[656] = &s->buffers.cylinder_10.f_pr;
+  s->res[657] = &s->buffers.cylinder_10.f_p;
+  s->res[658] = &s->buffers.cylinder_10.x;
+  s->res[659] = &s->buffers.cylinder_10.dx_r;
+  s->res[660] = s->buffers.cylinder_10.flags;
+  s->res[661] = &s->buffers.cylinder_10.f_pr_next;
+  s->res[662] = &s->buffers.cylinder_10.df_pr_next;
+  s->res[663] = s->buffers.cylinder_10.s_friction;
+  s->res[664] = s->buffers.cylinder_10.s_cylinder;
+  s->res[665] = s->buffers.cylinder_10.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_11_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1773] = &s->glue.sensors.q_joint_11;
-  s->arg[1774] = &s->glue.sensors.dq_joint_11;
-  s->arg[1775] = &s->buffers.references.dq_r_joint_11;
-  s->arg[1776] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[1777] = &s->buffers.link_11.tau_r;
-  s->arg[1778] = &s->glue.sensors.p_a_cylinder_11;
-  s->arg[1779] = &s->glue.sensors.p_b_cylinder_11;
-  s->arg[1780] = &s->glue.sensors.p_s;
-  s->arg[1781] = &s->glue.sensors.p_t;
-  s->arg[1782] = &s->primed;
-  s->arg[1783] = &s->cylinder_11.f_pr_previous;
-  s->arg[1784] = &s->cylinder_11.df_pr_previous;
-  s->arg[1785] = &p->cylinder_11.mount_a;
-  s->arg[1786] = &p->cylinder_11.mount_b;
-  s->arg[1787] = &p->cylinder_11.mount_phi0;
-  s->arg[1788] = &p->cylinder_11.closed_length;
-  s->arg[1789] = &p->cylinder_11.jacobian_sign;
-  s->arg[1790] = &p->cylinder_11.jacobian_min;
-  s->arg[1791] = &p->cylinder_11.area_a;
-  s->arg[1792] = &p->cylinder_11.area_b;
-  s->arg[1793] = &p->cylinder_11.stroke;
-  s->arg[1794] = &p->cylinder_11.dead_volume_a;
-  s->arg[1795] = &p->cylinder_11.dead_volume_b;
-  s->arg[1796] = p->cylinder_11.valve_coefficients;
-  s->arg[1797] = &p->cylinder_11.force_gain;
-  s->arg[1798] = &p->cylinder_11.velocity_gain;
-  s->arg[1799] = &p->cylinder_11.friction_smoothing;
-  s->arg[1800] = s->cylinder_11.friction_hat;
-  s->arg[1801] = &p->cylinder_11.friction_adapt;
-  s->arg[1802] = p->cylinder_11.friction_rate_dt;
-  s->arg[1803] = p->cylinder_11.friction_lower;
-  s->arg[1804] = p->cylinder_11.friction_upper;
-  s->arg[1806] = &p->cylinder_11.cylinder_adapt;
-  s->arg[1807] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[1808] = p->cylinder_11.cylinder_lower;
-  s->arg[1809] = p->cylinder_11.cylinder_upper;
-  s->arg[1810] = &p->cylinder_11.sample_time;
-  s->arg[1811] = &p->cylinder_11.derivative_filter;
-  s->arg[1812] = &p->cylinder_11.pressure_margin;
-  s->arg[1813] = &p->cylinder_11.stroke_margin;
-  s->arg[1814] = s->buffers.link_11.joint_rotation;
-  s->arg[1815] = s->buffers.cylinder_11.mount_phi0_trig;
-  s->res[646] = &s->buffers.cylinder_11.u;
-  s->res[647] = &s->buffers.cylinder_11.f_pr;
-  s->res[648] = &s->buffers.cylinder_11.f_p;
-  s->res[649] = &s->buffers.cylinder_11.x;
-  s->res[650] = &s->buffers.cylinder_11.dx_r;
-  s->res[651] = s->buffers.cylinder_11.flags;
-  s->res[652] = &s->buffers.cylinder_11.f_pr_next;
-  s->res[653] = &s->buffers.cylinder_11.df_pr_next;
-  s->res[654] = s->buffers.cylinder_11.s_friction;
-  s->res[655] = s->buffers.cylinder_11.s_cylinder;
-  s->res[656] = s->buffers.cylinder_11.friction_next;
+  s->arg[1853] = &s->glue.sensors.q_joint_11;
+  s->arg[1854] = &s->glue.sensors.dq_joint_11;
+  s->arg[1855] = &s->buffers.references.dq_r_joint_11;
+  s->arg[1856] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[1857] = &s->buffers.link_11.tau_r;
+  s->arg[1858] = &s->glue.sensors.p_a_cylinder_11;
+  s->arg[1859] = &s->glue.sensors.p_b_cylinder_11;
+  s->arg[1860] = &s->glue.sensors.p_s;
+  s->arg[1861] = &s->glue.sensors.p_t;
+  s->arg[1862] = &s->primed;
+  s->arg[1863] = &s->cylinder_11.f_pr_previous;
+  s->arg[1864] = &s->cylinder_11.df_pr_previous;
+  s->arg[1865] = &p->cylinder_11.mount_a;
+  s->arg[1866] = &p->cylinder_11.mount_b;
+  s->arg[1867] = &p->cylinder_11.mount_phi0;
+  s->arg[1868] = &p->cylinder_11.closed_length;
+  s->arg[1869] = &p->cylinder_11.jacobian_sign;
+  s->arg[1870] = &p->cylinder_11.jacobian_min;
+  s->arg[1871] = &p->cylinder_11.area_a;
+  s->arg[1872] = &p->cylinder_11.area_b;
+  s->arg[1873] = &p->cylinder_11.stroke;
+  s->arg[1874] = &p->cylinder_11.dead_volume_a;
+  s->arg[1875] = &p->cylinder_11.dead_volume_b;
+  s->arg[1876] = &p->cylinder_11.force_gain;
+  s->arg[1877] = &p->cylinder_11.velocity_gain;
+  s->arg[1878] = &p->cylinder_11.friction_smoothing;
+  s->arg[1879] = s->cylinder_11.friction_hat;
+  s->arg[1880] = &p->cylinder_11.friction_adapt;
+  s->arg[1881] = p->cylinder_11.friction_rate_dt;
+  s->arg[1882] = p->cylinder_11.friction_lower;
+  s->arg[1883] = p->cylinder_11.friction_upper;
+  s->arg[1885] = &p->cylinder_11.cylinder_adapt;
+  s->arg[1886] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[1887] = p->cylinder_11.cylinder_lower;
+  s->arg[1888] = p->cylinder_11.cylinder_upper;
+  s->arg[1890] = &p->cylinder_11.valve_coefficients_adapt;
+  s->arg[1891] = p->cylinder_11.valve_coefficients_rate_dt;
+  s->arg[1892] = p->cylinder_11.valve_coefficients_lower;
+  s->arg[1893] = p->cylinder_11.valve_coefficients_upper;
+  s->arg[1894] = &p->cylinder_11.sample_time;
+  s->arg[1895] = &p->cylinder_11.derivative_filter;
+  s->arg[1896] = &p->cylinder_11.pressure_margin;
+  s->arg[1897] = &p->cylinder_11.stroke_margin;
+  s->arg[1898] = s->buffers.link_11.joint_rotation;
+  s->arg[1899] = s->buffers.cylinder_11.mount_phi0_trig;
+  s->res[666] = &s->buffers.cylinder_11.u;
+  s->res[667] = &s->buffers.cylinder_11.f_pr;
+  s->res[668] = &s->buffers.cylinder_11.f_p;
+  s->res[669] = &s->buffers.cylinder_11.x;
+  s->res[670] = &s->buffers.cylinder_11.dx_r;
+  s->res[671] = s->buffers.cylinder_11.flags;
+  s->res[672] = &s->buffers.cylinder_11.f_pr_next;
+  s->res[673] = &s->buffers.cylinder_11.df_pr_next;
+  s->res[674] = s->buffers.cylinder_11.s_friction;
+  s->res[675] = s->buffers.cylinder_11.s_cylinder;
+  s->res[676] = s->buffers.cylinder_11.s_valve_coefficients;
+  s->res[677] = s->buffers.cylinder_11.friction_next;
   /* control kernel of cylinder_11_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1816] = &s->glue.sensors.q_joint_11;
-  s->arg[1817] = &s->glue.sensors.dq_joint_11;
-  s->arg[1818] = &s->buffers.references.dq_r_joint_11;
-  s->arg[1819] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[1820] = &s->buffers.link_11.tau_r;
-  s->arg[1821] = &s->glue.sensors.p_a_cylinder_11;
-  s->arg[1822] = &s->glue.sensors.p_b_cylinder_11;
-  s->arg[1823] = &s->glue.sensors.p_s;
-  s->arg[1824] = &s->glue.sensors.p_t;
-  s->arg[1825] = &s->primed;
-  s->arg[1826] = &s->cylinder_11.f_pr_previous;
-  s->arg[1827] = &s->cylinder_11.df_pr_previous;
-  s->arg[1828] = &p->cylinder_11.mount_a;
-  s->arg[1829] = &p->cylinder_11.mount_b;
-  s->arg[1830] = &p->cylinder_11.mount_phi0;
-  s->arg[1831] = &p->cylinder_11.closed_length;
-  s->arg[1832] = &p->cylinder_11.jacobian_sign;
-  s->arg[1833] = &p->cylinder_11.jacobian_min;
-  s->arg[1834] = &p->cylinder_11.area_a;
-  s->arg[1835] = &p->cylinder_11.area_b;
-  s->arg[1836] = &p->cylinder_11.stroke;
-  s->arg[1837] = &p->cylinder_11.dead_volume_a;
-  s->arg[1838] = &p->cylinder_11.dead_volume_b;
-  s->arg[1839] = p->cylinder_11.valve_coefficients;
-  s->arg[1840] = &p->cylinder_11.force_gain;
-  s->arg[1841] = &p->cylinder_11.velocity_gain;
-  s->arg[1842] = &p->cylinder_11.friction_smoothing;
-  s->arg[1843] = p->cylinder_11.friction;
-  s->arg[1844] = &p->cylinder_11.friction_adapt;
-  s->arg[1845] = p->cylinder_11.friction_rate_dt;
-  s->arg[1846] = p->cylinder_11.friction_lower;
-  s->arg[1847] = p->cylinder_11.friction_upper;
-  s->arg[1849] = &p->cylinder_11.cylinder_adapt;
-  s->arg[1850] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[1851] = p->cylinder_11.cylinder_lower;
-  s->arg[1852] = p->cylinder_11.cylinder_upper;
-  s->arg[1853] = &p->cylinder_11.sample_time;
-  s->arg[1854] = &p->cylinder_11.derivative_filter;
-  s->arg[1855] = &p->cylinder_11.pressure_margin;
-  s->arg[1856] = &p->cylinder_11.stroke_margin;
-  s->arg[1857] = s->buffers.link_11.joint_rotation;
-  s->arg[1858] = s->buffers.cylinder_11.mount_phi0_trig;
-  s->res[657] = &s->buffers.cylinder_11.u;
-  s->res[658] = &s->buffers.cylinder_11.f_pr;
-  s->res[659] = &s->buffers.cylinder_11.f_p;
-  s->res[660] = &s->buffers.cylinder_11.x;
-  s->res[661] = &s->buffers.cylinder_11.dx_r;
-  s->res[662] = s->buffers.cylinder_11.flags;
-  s->res[663] = &s->buffers.cylinder_11.f_pr_next;
-  s->res[664] = &s->buffers.cylinder_11.df_pr_next;
-  s->res[665] = s->buffers.cylinder_11.s_friction;
-  s->res[666] = s->buffers.cylinder_11.s_cylinder;
+  s->arg[1900] = &s->glue.sensors.q_joint_11;
+  s->arg[1901] = &s->glue.sensors.dq_joint_11;
+  s->arg[1902] = &s->buffers.references.dq_r_joint_11;
+  s->arg[1903] = &s->buffers.references.ddq_r_joint_11;
+  s->arg[1904] = &s->buffers.link_11.tau_r;
+  s->arg[1905] = &s->glue.sensors.p_a_cylinder_11;
+  s->arg[1906] = &s->glue.sensors.p_b_cylinder_11;
+  s->arg[1907] = &s->glue.sensors.p_s;
+  s->arg[1908] = &s->glue.sensors.p_t;
+  s->arg[1909] = &s->primed;
+  s->arg[1910] = &s->cylinder_11.f_pr_previous;
+  s->arg[1911] = &s->cylinder_11.df_pr_previous;
+  s->arg[1912] = &p->cylinder_11.mount_a;
+  s->arg[1913] = &p->cylinder_11.mount_b;
+  s->arg[1914] = &p->cylinder_11.mount_phi0;
+  s->arg[1915] = &p->cylinder_11.closed_length;
+  s->arg[1916] = &p->cylinder_11.jacobian_sign;
+  s->arg[1917] = &p->cylinder_11.jacobian_min;
+  s->arg[1918] = &p->cylinder_11.area_a;
+  s->arg[1919] = &p->cylinder_11.area_b;
+  s->arg[1920] = &p->cylinder_11.stroke;
+  s->arg[1921] = &p->cylinder_11.dead_volume_a;
+  s->arg[1922] = &p->cylinder_11.dead_volume_b;
+  s->arg[1923] = &p->cylinder_11.force_gain;
+  s->arg[1924] = &p->cylinder_11.velocity_gain;
+  s->arg[1925] = &p->cylinder_11.friction_smoothing;
+  s->arg[1926] = p->cylinder_11.friction;
+  s->arg[1927] = &p->cylinder_11.friction_adapt;
+  s->arg[1928] = p->cylinder_11.friction_rate_dt;
+  s->arg[1929] = p->cylinder_11.friction_lower;
+  s->arg[1930] = p->cylinder_11.friction_upper;
+  s->arg[1932] = &p->cylinder_11.cylinder_adapt;
+  s->arg[1933] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[1934] = p->cylinder_11.cylinder_lower;
+  s->arg[1935] = p->cylinder_11.cylinder_upper;
+  s->arg[1937] = &p->cylinder_11.valve_coefficients_adapt;
+  s->arg[1938] = p->cylinder_11.valve_coefficients_rate_dt;
+  s->arg[1939] = p->cylinder_11.valve_coefficients_lower;
+  s->arg[1940] = p->cylinder_11.valve_coefficients_upper;
+  s->arg[1941] = &p->cylinder_11.sample_time;
+  s->arg[1942] = &p->cylinder_11.derivative_filter;
+  s->arg[1943] = &p->cylinder_11.pressure_margin;
+  s->arg[1944] = &p->cylinder_11.stroke_margin;
+  s->arg[1945] = s->buffers.link_11.joint_rotation;
+  s->arg[1946] = s->buffers.cylinder_11.mount_phi0_trig;
+  s->res[678] = &s->buffers.cylinder_11.u;
+  s->res[679] = &s->buffers.cylinder_11.f_pr;
+  s->res[680] = &s->buffers.cylinder_11.f_p;
+  s->res[681] = &s->buffers.cylinder_11.x;
+  s->res[682] = &s->buffers.cylinder_11.dx_r;
+  s->res[683] = s->buffers.cylinder_11.flags;
+  s->res[684] = &s->buffers.cylinder_11.f_pr_next;
+  s->res[685] = &s->buffers.cylinder_11.df_pr_next;
+  s->res[686] = s->buffers.cylinder_11.s_friction;
+  s->res[687] = s->buffers.cylinder_11.s_cylinder;
+  s->res[688] = s->buffers.cylinder_11.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_12_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1859] = &s->glue.sensors.q_joint_12;
-  s->arg[1860] = &s->glue.sensors.dq_joint_12;
-  s->arg[1861] = &s->buffers.references.dq_r_joint_12;
-  s->arg[1862] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[1863] = &s->buffers.link_12.tau_r;
-  s->arg[1864] = &s->glue.sensors.p_a_cylinder_12;
-  s->arg[1865] = &s->glue.sensors.p_b_cylinder_12;
-  s->arg[1866] = &s->glue.sensors.p_s;
-  s->arg[1867] = &s->glue.sensors.p_t;
-  s->arg[1868] = &s->primed;
-  s->arg[1869] = &s->cylinder_12.f_pr_previous;
-  s->arg[1870] = &s->cylinder_12.df_pr_previous;
-  s->arg[1871] = &p->cylinder_12.mount_a;
-  s->arg[1872] = &p->cylinder_12.mount_b;
-  s->arg[1873] = &p->cylinder_12.mount_phi0;
-  s->arg[1874] = &p->cylinder_12.closed_length;
-  s->arg[1875] = &p->cylinder_12.jacobian_sign;
-  s->arg[1876] = &p->cylinder_12.jacobian_min;
-  s->arg[1877] = &p->cylinder_12.area_a;
-  s->arg[1878] = &p->cylinder_12.area_b;
-  s->arg[1879] = &p->cylinder_12.stroke;
-  s->arg[1880] = &p->cylinder_12.dead_volume_a;
-  s->arg[1881] = &p->cylinder_12.dead_volume_b;
-  s->arg[1882] = p->cylinder_12.valve_coefficients;
-  s->arg[1883] = &p->cylinder_12.force_gain;
-  s->arg[1884] = &p->cylinder_12.velocity_gain;
-  s->arg[1885] = &p->cylinder_12.friction_smoothing;
-  s->arg[1886] = s->cylinder_12.friction_hat;
-  s->arg[1887] = &p->cylinder_12.friction_adapt;
-  s->arg[1888] = p->cylinder_12.friction_rate_dt;
-  s->arg[1889] = p->cylinder_12.friction_lower;
-  s->arg[1890] = p->cylinder_12.friction_upper;
-  s->arg[1892] = &p->cylinder_12.cylinder_adapt;
-  s->arg[1893] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[1894] = p->cylinder_12.cylinder_lower;
-  s->arg[1895] = p->cylinder_12.cylinder_upper;
-  s->arg[1896] = &p->cylinder_12.sample_time;
-  s->arg[1897] = &p->cylinder_12.derivative_filter;
-  s->arg[1898] = &p->cylinder_12.pressure_margin;
-  s->arg[1899] = &p->cylinder_12.stroke_margin;
-  s->arg[1900] = s->buffers.link_12.joint_rotation;
-  s->arg[1901] = s->buffers.cylinder_12.mount_phi0_trig;
-  s->res[667] = &s->buffers.cylinder_12.u;
-  s->res[668] = &s->buffers.cylinder_12.f_pr;
-  s->res[669] = &s->buffers.cylinder_12.f_p;
-  s->res[670] = &s->buffers.cylinder_12.x;
-  s->res[671] = &s->buffers.cylinder_12.dx_r;
-  s->res[672] = s->buffers.cylinder_12.flags;
-  s->res[673] = &s->buffers.cylinder_12.f_pr_next;
-  s->res[674] = &s->buffers.cylinder_12.df_pr_next;
-  s->res[675] = s->buffers.cylinder_12.s_friction;
-  s->res[676] = s->buffers.cylinder_12.s_cylinder;
-  s->res[677] = s->buffers.cylinder_12.friction_next;
+  s->arg[1947] = &s->glue.sensors.q_joint_12;
+  s->arg[1948] = &s->glue.sensors.dq_joint_12;
+  s->arg[1949] = &s->buffers.references.dq_r_joint_12;
+  s->arg[1950] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[1951] = &s->buffers.link_12.tau_r;
+  s->arg[1952] = &s->glue.sensors.p_a_cylinder_12;
+  s->arg[1953] = &s->glue.sensors.p_b_cylinder_12;
+  s->arg[1954] = &s->glue.sensors.p_s;
+  s->arg[1955] = &s->glue.sensors.p_t;
+  s->arg[1956] = &s->primed;
+  s->arg[1957] = &s->cylinder_12.f_pr_previous;
+  s->arg[1958] = &s->cylinder_12.df_pr_previous;
+  s->arg[1959] = &p->cylinder_12.mount_a;
+  s->arg[1960] = &p->cylinder_12.mount_b;
+  s->arg[1961] = &p->cylinder_12.mount_phi0;
+  s->arg[1962] = &p->cylinder_12.closed_length;
+  s->arg[1963] = &p->cylinder_12.jacobian_sign;
+  s->arg[1964] = &p->cylinder_12.jacobian_min;
+  s->arg[1965] = &p->cylinder_12.area_a;
+  s->arg[1966] = &p->cylinder_12.area_b;
+  s->arg[1967] = &p->cylinder_12.stroke;
+  s->arg[1968] = &p->cylinder_12.dead_volume_a;
+  s->arg[1969] = &p->cylinder_12.dead_volume_b;
+  s->arg[1970] = &p->cylinder_12.force_gain;
+  s->arg[1971] = &p->cylinder_12.velocity_gain;
+  s->arg[1972] = &p->cylinder_12.friction_smoothing;
+  s->arg[1973] = s->cylinder_12.friction_hat;
+  s->arg[1974] = &p->cylinder_12.friction_adapt;
+  s->arg[1975] = p->cylinder_12.friction_rate_dt;
+  s->arg[1976] = p->cylinder_12.friction_lower;
+  s->arg[1977] = p->cylinder_12.friction_upper;
+  s->arg[1979] = &p->cylinder_12.cylinder_adapt;
+  s->arg[1980] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[1981] = p->cylinder_12.cylinder_lower;
+  s->arg[1982] = p->cylinder_12.cylinder_upper;
+  s->arg[1984] = &p->cylinder_12.valve_coefficients_adapt;
+  s->arg[1985] = p->cylinder_12.valve_coefficients_rate_dt;
+  s->arg[1986] = p->cylinder_12.valve_coefficients_lower;
+  s->arg[1987] = p->cylinder_12.valve_coefficients_upper;
+  s->arg[1988] = &p->cylinder_12.sample_time;
+  s->arg[1989] = &p->cylinder_12.derivative_filter;
+  s->arg[1990] = &p->cylinder_12.pressure_margin;
+  s->arg[1991] = &p->cylinder_12.stroke_margin;
+  s->arg[1992] = s->buffers.link_12.joint_rotation;
+  s->arg[1993] = s->buffers.cylinder_12.mount_phi0_trig;
+  s->res[689] = &s->buffers.cylinder_12.u;
+  s->res[690] = &s->buffers.cylinder_12.f_pr;
+  s->res[691] = &s->buffers.cylinder_12.f_p;
+  s->res[692] = &s->buffers.cylinder_12.x;
+  s->res[693] = &s->buffers.cylinder_12.dx_r;
+  s->res[694] = s->buffers.cylinder_12.flags;
+  s->res[695] = &s->buffers.cylinder_12.f_pr_next;
+  s->res[696] = &s->buffers.cylinder_12.df_pr_next;
+  s->res[697] = s->buffers.cylinder_12.s_friction;
+  s->res[698] = s->buffers.cylinder_12.s_cylinder;
+  s->res[699] = s->buffers.cylinder_12.s_valve_coefficients;
+  s->res[700] = s->buffers.cylinder_12.friction_next;
   /* control kernel of cylinder_12_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1902] = &s->glue.sensors.q_joint_12;
-  s->arg[1903] = &s->glue.sensors.dq_joint_12;
-  s->arg[1904] = &s->buffers.references.dq_r_joint_12;
-  s->arg[1905] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[1906] = &s->buffers.link_12.tau_r;
-  s->arg[1907] = &s->glue.sensors.p_a_cylinder_12;
-  s->arg[1908] = &s->glue.sensors.p_b_cylinder_12;
-  s->arg[1909] = &s->glue.sensors.p_s;
-  s->arg[1910] = &s->glue.sensors.p_t;
-  s->arg[1911] = &s->primed;
-  s->arg[1912] = &s->cylinder_12.f_pr_previous;
-  s->arg[1913] = &s->cylinder_12.df_pr_previous;
-  s->arg[1914] = &p->cylinder_12.mount_a;
-  s->arg[1915] = &p->cylinder_12.mount_b;
-  s->arg[1916] = &p->cylinder_12.mount_phi0;
-  s->arg[1917] = &p->cylinder_12.closed_length;
-  s->arg[1918] = &p->cylinder_12.jacobian_sign;
-  s->arg[1919] = &p->cylinder_12.jacobian_min;
-  s->arg[1920] = &p->cylinder_12.area_a;
-  s->arg[1921] = &p->cylinder_12.area_b;
-  s->arg[1922] = &p->cylinder_12.stroke;
-  s->arg[1923] = &p->cylinder_12.dead_volume_a;
-  s->arg[1924] = &p->cylinder_12.dead_volume_b;
-  s->arg[1925] = p->cylinder_12.valve_coefficients;
-  s->arg[1926] = &p->cylinder_12.force_gain;
-  s->arg[1927] = &p->cylinder_12.velocity_gain;
-  s->arg[1928] = &p->cylinder_12.friction_smoothing;
-  s->arg[1929] = p->cylinder_12.friction;
-  s->arg[1930] = &p->cylinder_12.friction_adapt;
-  s->arg[1931] = p->cylinder_12.friction_rate_dt;
-  s->arg[1932] = p->cylinder_12.friction_lower;
-  s->arg[1933] = p->cylinder_12.friction_upper;
-  s->arg[1935] = &p->cylinder_12.cylinder_adapt;
-  s->arg[1936] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[1937] = p->cylinder_12.cylinder_lower;
-  s->arg[1938] = p->cylinder_12.cylinder_upper;
-  s->arg[1939] = &p->cylinder_12.sample_time;
-  s->arg[1940] = &p->cylinder_12.derivative_filter;
-  s->arg[1941] = &p->cylinder_12.pressure_margin;
-  s->arg[1942] = &p->cylinder_12.stroke_margin;
-  s->arg[1943] = s->buffers.link_12.joint_rotation;
-  s->arg[1944] = s->buffers.cylinder_12.mount_phi0_trig;
-  s->res[678] = &s->buffers.cylinder_12.u;
-  s->res[679] = &s->buffers.cylinder_12.f_pr;
-  s->res[680] = &s->buffers.cylinder_12.f_p;
-  s->res[681] = &s->buffers.cylinder_12.x;
-  s->res[682] = &s->buffers.cylinder_12.dx_r;
-  s->res[683] = s->buffers.cylinder_12.flags;
-  s->res[684] = &s->buffers.cylinder_12.f_pr_next;
-  s->res[685] = &s->buffers.cylinder_12.df_pr_next;
-  s->res[686] = s->buffers.cylinder_12.s_friction;
-  s->res[687] = s->buffers.cylinder_12.s_cylinder;
+  s->arg[1994] = &s->glue.sensors.q_joint_12;
+  s->arg[1995] = &s->glue.sensors.dq_joint_12;
+  s->arg[1996] = &s->buffers.references.dq_r_joint_12;
+  s->arg[1997] = &s->buffers.references.ddq_r_joint_12;
+  s->arg[1998] = &s->buffers.link_12.tau_r;
+  s->arg[1999] = &s->glue.sensors.p_a_cylinder_12;
+  s->arg[2000] = &s->glue.sensors.p_b_cylinder_12;
+  s->arg[2001] = &s->glue.sensors.p_s;
+  s->arg[2002] = &s->glue.sensors.p_t;
+  s->arg[2003] = &s->primed;
+  s->arg[2004] = &s->cylinder_12.f_pr_previous;
+  s->arg[2005] = &s->cylinder_12.df_pr_previous;
+  s->arg[2006] = &p->cylinder_12.mount_a;
+  s->arg[2007] = &p->cylinder_12.mount_b;
+  s->arg[2008] = &p->cylinder_12.mount_phi0;
+  s->arg[2009] = &p->cylinder_12.closed_length;
+  s->arg[2010] = &p->cylinder_12.jacobian_sign;
+  s->arg[2011] = &p->cylinder_12.jacobian_min;
+  s->arg[2012] = &p->cylinder_12.area_a;
+  s->arg[2013] = &p->cylinder_12.area_b;
+  s->arg[2014] = &p->cylinder_12.stroke;
+  s->arg[2015] = &p->cylinder_12.dead_volume_a;
+  s->arg[2016] = &p->cylinder_12.dead_volume_b;
+  s->arg[2017] = &p->cylinder_12.force_gain;
+  s->arg[2018] = &p->cylinder_12.velocity_gain;
+  s->arg[2019] = &p->cylinder_12.friction_smoothing;
+  s->arg[2020] = p->cylinder_12.friction;
+  s->arg[2021] = &p->cylinder_12.friction_adapt;
+  s->arg[2022] = p->cylinder_12.friction_rate_dt;
+  s->arg[2023] = p->cylinder_12.friction_lower;
+  s->arg[2024] = p->cylinder_12.friction_upper;
+  s->arg[2026] = &p->cylinder_12.cylinder_adapt;
+  s->arg[2027] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[2028] = p->cylinder_12.cylinder_lower;
+  s->arg[2029] = p->cylinder_12.cylinder_upper;
+  s->arg[2031] = &p->cylinder_12.valve_coefficients_adapt;
+  s->arg[2032] = p->cylinder_12.valve_coefficients_rate_dt;
+  s->arg[2033] = p->cylinder_12.valve_coefficients_lower;
+  s->arg[2034] = p->cylinder_12.valve_coefficients_upper;
+  s->arg[2035] = &p->cylinder_12.sample_time;
+  s->arg[2036] = &p->cylinder_12.derivative_filter;
+  s->arg[2037] = &p->cylinder_12.pressure_margin;
+  s->arg[2038] = &p->cylinder_12.stroke_margin;
+  s->arg[2039] = s->buffers.link_12.joint_rotation;
+  s->arg[2040] = s->buffers.cylinder_12.mount_phi0_trig;
+  s->res[701] = &s->buffers.cylinder_12.u;
+  s->res[702] = &s->buffers.cylinder_12.f_pr;
+  s->res[703] = &s->buffers.cylinder_12.f_p;
+  s->res[704] = &s->buffers.cylinder_12.x;
+  s->res[705] = &s->buffers.cylinder_12.dx_r;
+  s->res[706] = s->buffers.cylinder_12.flags;
+  s->res[707] = &s->buffers.cylinder_12.f_pr_next;
+  s->res[708] = &s->buffers.cylinder_12.df_pr_next;
+  s->res[709] = s->buffers.cylinder_12.s_friction;
+  s->res[710] = s->buffers.cylinder_12.s_cylinder;
+  s->res[711] = s->buffers.cylinder_12.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_13_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1945] = &s->glue.sensors.q_joint_13;
-  s->arg[1946] = &s->glue.sensors.dq_joint_13;
-  s->arg[1947] = &s->buffers.references.dq_r_joint_13;
-  s->arg[1948] = &s->buffers.references.ddq_r_joint_13;
-  s->arg[1949] = &s->buffers.link_13.tau_r;
-  s->arg[1950] = &s->glue.sensors.p_a_cylinder_13;
-  s->arg[1951] = &s->glue.sensors.p_b_cylinder_13;
-  s->arg[1952] = &s->glue.sensors.p_s;
-  s->arg[1953] = &s->glue.sensors.p_t;
-  s->arg[1954] = &s->primed;
-  s->arg[1955] = &s->cylinder_13.f_pr_previous;
-  s->arg[1956] = &s->cylinder_13.df_pr_previous;
-  s->arg[1957] = &p->cylinder_13.mount_a;
-  s->arg[1958] = &p->cylinder_13.mount_b;
-  s->arg[1959] = &p->cylinder_13.mount_phi0;
-  s->arg[1960] = &p->cylinder_13.closed_length;
-  s->arg[1961] = &p->cylinder_13.jacobian_sign;
-  s->arg[1962] = &p->cylinder_13.jacobian_min;
-  s->arg[1963] = &p->cylinder_13.area_a;
-  s->arg[1964] = &p->cylinder_13.area_b;
-  s->arg[1965] = &p->cylinder_13.stroke;
-  s->arg[1966] = &p->cylinder_13.dead_volume_a;
-  s->arg[1967] = &p->cylinder_13.dead_volume_b;
-  s->arg[1968] = p->cylinder_13.valve_coefficients;
-  s->arg[1969] = &p->cylinder_13.force_gain;
-  s->arg[1970] = &p->cylinder_13.velocity_gain;
-  s->arg[1971] = &p->cylinder_13.friction_smoothing;
-  s->arg[1972] = s->cylinder_13.friction_hat;
-  s->arg[1973] = &p->cylinder_13.friction_adapt;
-  s->arg[1974] = p->cylinder_13.friction_rate_dt;
-  s->arg[1975] = p->cylinder_13.friction_lower;
-  s->arg[1976] = p->cylinder_13.friction_upper;
-  s->arg[1978] = &p->cylinder_13.cylinder_adapt;
-  s->arg[1979] = p->cylinder_13.cylinder_rate_dt;
-  s->arg[1980] = p->cylinder_13.cylinder_lower;
-  s->arg[1981] = p->cylinder_13.cylinder_upper;
-  s->arg[1982] = &p->cylinder_13.sample_time;
-  s->arg[1983] = &p->cylinder_13.derivative_filter;
-  s->arg[1984] = &p->cylinder_13.pressure_margin;
-  s->arg[1985] = &p->cylinder_13.stroke_margin;
-  s->arg[1986] = s->buffers.link_13.joint_rotation;
-  s->arg[1987] = s->buffers.cylinder_13.mount_phi0_trig;
-  s->res[688] = &s->buffers.cylinder_13.u;
-  s->res[689] = &s->buffers.cylinder_13.f_pr;
-  s->res[690] = &s->buffers.cylinder_13.f_p;
-  s->res[691] = &s->buffers.cylinder_13.x;
-  s->res[692] = &s->buffers.cylinder_13.dx_r;
-  s->res[693] = s->buffers.cylinder_13.flags;
-  s->res[694] = &s->buffers.cylinder_13.f_pr_next;
-  s->res[695] = &s->buffers.cylinder_13.df_pr_next;
-  s->res[696] = s->buffers.cylinder_13.s_friction;
-  s->res[697] = s->buffers.cylinder_13.s_cylinder;
-  s->res[698] = s->buffers.cylinder_13.friction_next;
+  s->arg[2041] = &s->glue.sensors.q_joint_13;
+  s->arg[2042] = &s->glue.sensors.dq_joint_13;
+  s->arg[2043] = &s->buffers.references.dq_r_joint_13;
+  s->arg[2044] = &s->buffers.references.ddq_r_joint_13;
+  s->arg[2045] = &s->buffers.link_13.tau_r;
+  s->arg[2046] = &s->glue.sensors.p_a_cylinder_13;
+  s->arg[2047] = &s->glue.sensors.p_b_cylinder_13;
+  s->arg[2048] = &s->glue.sensors.p_s;
+  s->arg[2049] = &s->glue.sensors.p_t;
+  s->arg[2050] = &s->primed;
+  s->arg[2051] = &s->cylinder_13.f_pr_previous;
+  s->arg[2052] = &s->cylinder_13.df_pr_previous;
+  s->arg[2053] = &p->cylinder_13.mount_a;
+  s->arg[2054] = &p->cylinder_13.mount_b;
+  s->arg[2055] = &p->cylinder_13.mount_phi0;
+  s->arg[2056] = &p->cylinder_13.closed_length;
+  s->arg[2057] = &p->cylinder_13.jacobian_sign;
+  s->arg[2058] = &p->cylinder_13.jacobian_min;
+  s->arg[2059] = &p->cylinder_13.area_a;
+  s->arg[2060] = &p->cylinder_13.area_b;
+  s->arg[2061] = &p->cylinder_13.stroke;
+  s->arg[2062] = &p->cylinder_13.dead_volume_a;
+  s->arg[2063] = &p->cylinder_13.dead_volume_b;
+  s->arg[2064] = &p->cylinder_13.force_gain;
+  s->arg[2065] = &p->cylinder_13.velocity_gain;
+  s->arg[2066] = &p->cylinder_13.friction_smoothing;
+  s->arg[2067] = s->cylinder_13.friction_hat;
+  s->arg[2068] = &p->cylinder_13.friction_adapt;
+  s->arg[2069] = p->cylinder_13.friction_rate_dt;
+  s->arg[2070] = p->cylinder_13.friction_lower;
+  s->arg[2071] = p->cylinder_13.friction_upper;
+  s->arg[2073] = &p->cylinder_13.cylinder_adapt;
+  s->arg[2074] = p->cylinder_13.cylinder_rate_dt;
+  s->arg[2075] = p->cylinder_13.cylinder_lower;
+  s->arg[2076] = p->cylinder_13.cylinder_upper;
+  s->arg[2078] = &p->cylinder_13.valve_coefficients_adapt;
+  s->arg[2079] = p->cylinder_13.valve_coefficients_rate_dt;
+  s->arg[2080] = p->cylinder_13.valve_coefficients_lower;
+  s->arg[2081] = p->cylinder_13.valve_coefficients_upper;
+  s->arg[2082] = &p->cylinder_13.sample_time;
+  s->arg[2083] = &p->cylinder_13.derivative_filter;
+  s->arg[2084] = &p->cylinder_13.pressure_margin;
+  s->arg[2085] = &p->cylinder_13.stroke_margin;
+  s->arg[2086] = s->buffers.link_13.joint_rotation;
+  s->arg[2087] = s->buffers.cylinder_13.mount_phi0_trig;
+  s->res[712] = &s->buffers.cylinder_13.u;
+  s->res[713] = &s->buffers.cylinder_13.f_pr;
+  s->res[714] = &s->buffers.cylinder_13.f_p;
+  s->res[715] = &s->buffers.cylinder_13.x;
+  s->res[716] = &s->buffers.cylinder_13.dx_r;
+  s->res[717] = s->buffers.cylinder_13.flags;
+  s->res[718] = &s->buffers.cylinder_13.f_pr_next;
+  s->res[719] = &s->buffers.cylinder_13.df_pr_next;
+  s->res[720] = s->buffers.cylinder_13.s_friction;
+  s->res[721] = s->buffers.cylinder_13.s_cylinder;
+  s->res[722] = s->buffers.cylinder_13.s_valve_coefficients;
+  s->res[723] = s->buffers.cylinder_13.friction_next;
   /* control kernel of cylinder_13_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1988] = &s->glue.sensors.q_joint_13;
-  s->arg[1989] = &s->glue.sensors.dq_joint_13;
-  s->arg[1990] = &s->buffers.references.dq_r_joint_13;
-  s->arg[1991] = &s->buffers.references.ddq_r_joint_13;
-  s->arg[1992] = &s->buffers.link_13.tau_r;
-  s->arg[1993] = &s->glue.sensors.p_a_cylinder_13;
-  s->arg[1994] = &s->glue.sensors.p_b_cylinder_13;
-  s->arg[1995] = &s->glue.sensors.p_s;
-  s->arg[1996] = &s->glue.sensors.p_t;
-  s->arg[1997] = &s->primed;
-  s->arg[1998] = &s->cylinder_13.f_pr_previous;
-  s->arg[1999] = &s->cylinder_13.df_pr_previous;
-  s->arg[2000] = &p->cylinder_13.mount_a;
-  s->arg[2001] = &p->cylinder_13.mount_b;
-  s->arg[2002] = &p->cylinder_13.mount_phi0;
-  s->arg[2003] = &p->cylinder_13.closed_length;
-  s->arg[2004] = &p->cylinder_13.jacobian_sign;
-  s->arg[2005] = &p->cylinder_13.jacobian_min;
-  s->arg[2006] = &p->cylinder_13.area_a;
-  s->arg[2007] = &p->cylinder_13.area_b;
-  s->arg[2008] = &p->cylinder_13.stroke;
-  s->arg[2009] = &p->cylinder_13.dead_volume_a;
-  s->arg[2010] = &p->cylinder_13.dead_volume_b;
-  s->arg[2011] = p->cylinder_13.valve_coefficients;
-  s->arg[2012] = &p->cylinder_13.force_gain;
-  s->arg[2013] = &p->cylinder_13.velocity_gain;
-  s->arg[2014] = &p->cylinder_13.friction_smoothing;
-  s->arg[2015] = p->cylinder_13.friction;
-  s->arg[2016] = &p->cylinder_13.friction_adapt;
-  s->arg[2017] = p->cylinder_13.friction_rate_dt;
-  s->arg[2018] = p->cylinder_13.friction_lower;
-  s->arg[2019] = p->cylinder_13.friction_upper;
-  s->arg[2021] = &p->cylinder_13.cylinder_adapt;
-  s->arg[2022] = p->cylinder_13.cylinder_rate_dt;
-  s->arg[2023] = p->cylinder_13.cylinder_lower;
-  s->arg[2024] = p->cylinder_13.cylinder_upper;
-  s->arg[2025] = &p->cylinder_13.sample_time;
-  s->arg[2026] = &p->cylinder_13.derivative_filter;
-  s->arg[2027] = &p->cylinder_13.pressure_margin;
-  s->arg[2028] = &p->cylinder_13.stroke_margin;
-  s->arg[2029] = s->buffers.link_13.joint_rotation;
-  s->arg[2030] = s->buffers.cylinder_13.mount_phi0_trig;
-  s->res[699] = &s->buffers.cylinder_13.u;
-  s->res[700] = &s->buffers.cylinder_13.f_pr;
-  s->res[701] = &s->buffers.cylinder_13.f_p;
-  s->res[702] = &s->buffers.cylinder_13.x;
-  s->res[703] = &s->buffers.cylinder_13.dx_r;
-  s->res[704] = s->buffers.cylinder_13.flags;
-  s->res[705] = &s->buffers.cylinder_13.f_pr_next;
-  s->res[706] = &s->buffers.cylinder_13.df_pr_next;
-  s->res[707] = s->buffers.cylinder_13.s_friction;
-  s->res[708] = s->buffers.cylinder_13.s_cylinder;
+  s->arg[2088] = &s->glue.sensors.q_joint_13;
+  s->arg[2089] = &s->glue.sensors.dq_joint_13;
+  s->arg[2090] = &s->buffers.references.dq_r_joint_13;
+  s->arg[2091] = &s->buffers.references.ddq_r_joint_13;
+  s->arg[2092] = &s->buffers.link_13.tau_r;
+  s->arg[2093] = &s->glue.sensors.p_a_cylinder_13;
+  s->arg[2094] = &s->glue.sensors.p_b_cylinder_13;
+  s->arg[2095] = &s->glue.sensors.p_s;
+  s->arg[2096] = &s->glue.sensors.p_t;
+  s->arg[2097] = &s->primed;
+  s->arg[2098] = &s->cylinder_13.f_pr_previous;
+  s->arg[2099] = &s->cylinder_13.df_pr_previous;
+  s->arg[2100] = &p->cylinder_13.mount_a;
+  s->arg[2101] = &p->cylinder_13.mount_b;
+  s->arg[2102] = &p->cylinder_13.mount_phi0;
+  s->arg[2103] = &p->cylinder_13.closed_length;
+  s->arg[2104] = &p->cylinder_13.jacobian_sign;
+  s->arg[2105] = &p->cylinder_13.jacobian_min;
+  s->arg[2106] = &p->cylinder_13.area_a;
+  s->arg[2107] = &p->cylinder_13.area_b;
+  s->arg[2108] = &p->cylinder_13.stroke;
+  s->arg[2109] = &p->cylinder_13.dead_volume_a;
+  s->arg[2110] = &p->cylinder_13.dead_volume_b;
+  s->arg[2111] = &p->cylinder_13.force_gain;
+  s->arg[2112] = &p->cylinder_13.velocity_gain;
+  s->arg[2113] = &p->cylinder_13.friction_smoothing;
+  s->arg[2114] = p->cylinder_13.friction;
+  s->arg[2115] = &p->cylinder_13.friction_adapt;
+  s->arg[2116] = p->cylinder_13.friction_rate_dt;
+  s->arg[2117] = p->cylinder_13.friction_lower;
+  s->arg[2118] = p->cylinder_13.friction_upper;
+  s->arg[2120] = &p->cylinder_13.cylinder_adapt;
+  s->arg[2121] = p->cylinder_13.cylinder_rate_dt;
+  s->arg[2122] = p->cylinder_13.cylinder_lower;
+  s->arg[2123] = p->cylinder_13.cylinder_upper;
+  s->arg[2125] = &p->cylinder_13.valve_coefficients_adapt;
+  s->arg[2126] = p->cylinder_13.valve_coefficients_rate_dt;
+  s->arg[2127] = p->cylinder_13.valve_coefficients_lower;
+  s->arg[2128] = p->cylinder_13.valve_coefficients_upper;
+  s->arg[2129] = &p->cylinder_13.sample_time;
+  s->arg[2130] = &p->cylinder_13.derivative_filter;
+  s->arg[2131] = &p->cylinder_13.pressure_margin;
+  s->arg[2132] = &p->cylinder_13.stroke_margin;
+  s->arg[2133] = s->buffers.link_13.joint_rotation;
+  s->arg[2134] = s->buffers.cylinder_13.mount_phi0_trig;
+  s->res[724] = &s->buffers.cylinder_13.u;
+  s->res[725] = &s->buffers.cylinder_13.f_pr;
+  s->res[726] = &s->buffers.cylinder_13.f_p;
+  s->res[727] = &s->buffers.cylinder_13.x;
+  s->res[728] = &s->buffers.cylinder_13.dx_r;
+  s->res[729] = s->buffers.cylinder_13.flags;
+  s->res[730] = &s->buffers.cylinder_13.f_pr_next;
+  s->res[731] = &s->buffers.cylinder_13.df_pr_next;
+  s->res[732] = s->buffers.cylinder_13.s_friction;
+  s->res[733] = s->buffers.cylinder_13.s_cylinder;
+  s->res[734] = s->buffers.cylinder_13.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_14_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2031] = &s->glue.sensors.q_joint_14;
-  s->arg[2032] = &s->glue.sensors.dq_joint_14;
-  s->arg[2033] = &s->buffers.references.dq_r_joint_14;
-  s->arg[2034] = &s->buffers.references.ddq_r_joint_14;
-  s->arg[2035] = &s->buffers.link_14.tau_r;
-  s->arg[2036] = &s->glue.sensors.p_a_cylinder_14;
-  s->arg[2037] = &s->glue.sensors.p_b_cylinder_14;
-  s->arg[2038] = &s->glue.sensors.p_s;
-  s->arg[2039] = &s->glue.sensors.p_t;
-  s->arg[2040] = &s->primed;
-  s->arg[2041] = &s->cylinder_14.f_pr_previous;
-  s->arg[2042] = &s->cylinder_14.df_pr_previous;
-  s->arg[2043] = &p->cylinder_14.mount_a;
-  s->arg[2044] = &p->cylinder_14.mount_b;
-  s->arg[2045] = &p->cylinder_14.mount_phi0;
-  s->arg[2046] = &p->cylinder_14.closed_length;
-  s->arg[2047] = &p->cylinder_14.jacobian_sign;
-  s->arg[2048] = &p->cylinder_14.jacobian_min;
-  s->arg[2049] = &p->cylinder_14.area_a;
-  s->arg[2050] = &p->cylinder_14.area_b;
-  s->arg[2051] = &p->cylinder_14.stroke;
-  s->arg[2052] = &p->cylinder_14.dead_volume_a;
-  s->arg[2053] = &p->cylinder_14.dead_volume_b;
-  s->arg[2054] = p->cylinder_14.valve_coefficients;
-  s->arg[2055] = &p->cylinder_14.force_gain;
-  s->arg[2056] = &p->cylinder_14.velocity_gain;
-  s->arg[2057] = &p->cylinder_14.friction_smoothing;
-  s->arg[2058] = s->cylinder_14.friction_hat;
-  s->arg[2059] = &p->cylinder_14.friction_adapt;
-  s->arg[2060] = p->cylinder_14.friction_rate_dt;
-  s->arg[2061] = p->cylinder_14.friction_lower;
-  s->arg[2062] = p->cylinder_14.friction_upper;
-  s->arg[2064] = &p->cylinder_14.cylinder_adapt;
-  s->arg[2065] = p->cylinder_14.cylinder_rate_dt;
-  s->arg[2066] = p->cylinder_14.cylinder_lower;
-  s->arg[2067] = p->cylinder_14.cylinder_upper;
-  s->arg[2068] = &p->cylinder_14.sample_time;
-  s->arg[2069] = &p->cylinder_14.derivative_filter;
-  s->arg[2070] = &p->cylinder_14.pressure_margin;
-  s->arg[2071] = &p->cylinder_14.stroke_margin;
-  s->arg[2072] = s->buffers.link_14.joint_rotation;
-  s->arg[2073] = s->buffers.cylinder_14.mount_phi0_trig;
-  s->res[709] = &s->buffers.cylinder_14.u;
-  s->res[710] = &s->buffers.cylinder_14.f_pr;
-  s->res[711] = &s->buffers.cylinder_14.f_p;
-  s->res[712] = &s->buffers.cylinder_14.x;
-  s->res[713] = &s->buffers.cylinder_14.dx_r;
-  s->res[714] = s->buffers.cylinder_14.flags;
-  s->res[715] = &s->buffers.cylinder_14.f_pr_next;
-  s->res[716] = &s->buffers.cylinder_14.df_pr_next;
-  s->res[717] = s->buffers.cylinder_14.s_friction;
-  s->res[718] = s->buffers.cylinder_14.s_cylinder;
-  s->res[719] = s->buffers.cylinder_14.friction_next;
+  s->arg[2135] = &s->glue.sensors.q_joint_14;
+  s->arg[2136] = &s->glue.sensors.dq_joint_14;
+  s->arg[2137] = &s->buffers.references.dq_r_joint_14;
+  s->arg[2138] = &s->buffers.references.ddq_r_joint_14;
+  s->arg[2139] = &s->buffers.link_14.tau_r;
+  s->arg[2140] = &s->glue.sensors.p_a_cylinder_14;
+  s->arg[2141] = &s->glue.sensors.p_b_cylinder_14;
+  s->arg[2142] = &s->glue.sensors.p_s;
+  s->arg[2143] = &s->glue.sensors.p_t;
+  s->arg[2144] = &s->primed;
+  s->arg[2145] = &s->cylinder_14.f_pr_previous;
+  s->arg[2146] = &s->cylinder_14.df_pr_previous;
+  s->arg[2147] = &p->cylinder_14.mount_a;
+  s->arg[2148] = &p->cylinder_14.mount_b;
+  s->arg[2149] = &p->cylinder_14.mount_phi0;
+  s->arg[2150] = &p->cylinder_14.closed_length;
+  s->arg[2151] = &p->cylinder_14.jacobian_sign;
+  s->arg[2152] = &p->cylinder_14.jacobian_min;
+  s->arg[2153] = &p->cylinder_14.area_a;
+  s->arg[2154] = &p->cylinder_14.area_b;
+  s->arg[2155] = &p->cylinder_14.stroke;
+  s->arg[2156] = &p->cylinder_14.dead_volume_a;
+  s->arg[2157] = &p->cylinder_14.dead_volume_b;
+  s->arg[2158] = &p->cylinder_14.force_gain;
+  s->arg[2159] = &p->cylinder_14.velocity_gain;
+  s->arg[2160] = &p->cylinder_14.friction_smoothing;
+  s->arg[2161] = s->cylinder_14.friction_hat;
+  s->arg[2162] = &p->cylinder_14.friction_adapt;
+  s->arg[2163] = p->cylinder_14.friction_rate_dt;
+  s->arg[2164] = p->cylinder_14.friction_lower;
+  s->arg[2165] = p->cylinder_14.friction_upper;
+  s->arg[2167] = &p->cylinder_14.cylinder_adapt;
+  s->arg[2168] = p->cylinder_14.cylinder_rate_dt;
+  s->arg[2169] = p->cylinder_14.cylinder_lower;
+  s->arg[2170] = p->cylinder_14.cylinder_upper;
+  s->arg[2172] = &p->cylinder_14.valve_coefficients_adapt;
+  s->arg[2173] = p->cylinder_14.valve_coefficients_rate_dt;
+  s->arg[2174] = p->cylinder_14.valve_coefficients_lower;
+  s->arg[2175] = p->cylinder_14.valve_coefficients_upper;
+  s->arg[2176] = &p->cylinder_14.sample_time;
+  s->arg[2177] = &p->cylinder_14.derivative_filter;
+  s->arg[2178] = &p->cylinder_14.pressure_margin;
+  s->arg[2179] = &p->cylinder_14.stroke_margin;
+  s->arg[2180] = s->buffers.link_14.joint_rotation;
+  s->arg[2181] = s->buffers.cylinder_14.mount_phi0_trig;
+  s->res[735] = &s->buffers.cylinder_14.u;
+  s->res[736] = &s->buffers.cylinder_14.f_pr;
+  s->res[737] = &s->buffers.cylinder_14.f_p;
+  s->res[738] = &s->buffers.cylinder_14.x;
+  s->res[739] = &s->buffers.cylinder_14.dx_r;
+  s->res[740] = s->buffers.cylinder_14.flags;
+  s->res[741] = &s->buffers.cylinder_14.f_pr_next;
+  s->res[742] = &s->buffers.cylinder_14.df_pr_next;
+  s->res[743] = s->buffers.cylinder_14.s_friction;
+  s->res[744] = s->buffers.cylinder_14.s_cylinder;
+  s->res[745] = s->buffers.cylinder_14.s_valve_coefficients;
+  s->res[746] = s->buffers.cylinder_14.friction_next;
   /* control kernel of cylinder_14_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2074] = &s->glue.sensors.q_joint_14;
-  s->arg[2075] = &s->glue.sensors.dq_joint_14;
-  s->arg[2076] = &s->buffers.references.dq_r_joint_14;
-  s->arg[2077] = &s->buffers.references.ddq_r_joint_14;
-  s->arg[2078] = &s->buffers.link_14.tau_r;
-  s->arg[2079] = &s->glue.sensors.p_a_cylinder_14;
-  s->arg[2080] = &s->glue.sensors.p_b_cylinder_14;
-  s->arg[2081] = &s->glue.sensors.p_s;
-  s->arg[2082] = &s->glue.sensors.p_t;
-  s->arg[2083] = &s->primed;
-  s->arg[2084] = &s->cylinder_14.f_pr_previous;
-  s->arg[2085] = &s->cylinder_14.df_pr_previous;
-  s->arg[2086] = &p->cylinder_14.mount_a;
-  s->arg[2087] = &p->cylinder_14.mount_b;
-  s->arg[2088] = &p->cylinder_14.mount_phi0;
-  s->arg[2089] = &p->cylinder_14.closed_length;
-  s->arg[2090] = &p->cylinder_14.jacobian_sign;
-  s->arg[2091] = &p->cylinder_14.jacobian_min;
-  s->arg[2092] = &p->cylinder_14.area_a;
-  s->arg[2093] = &p->cylinder_14.area_b;
-  s->arg[2094] = &p->cylinder_14.stroke;
-  s->arg[2095] = &p->cylinder_14.dead_volume_a;
-  s->arg[2096] = &p->cylinder_14.dead_volume_b;
-  s->arg[2097] = p->cylinder_14.valve_coefficients;
-  s->arg[2098] = &p->cylinder_14.force_gain;
-  s->arg[2099] = &p->cylinder_14.velocity_gain;
-  s->arg[2100] = &p->cylinder_14.friction_smoothing;
-  s->arg[2101] = p->cylinder_14.friction;
-  s->arg[2102] = &p->cylinder_14.friction_adapt;
-  s->arg[2103] = p->cylinder_14.friction_rate_dt;
-  s->arg[2104] = p->cylinder_14.friction_lower;
-  s->arg[2105] = p->cylinder_14.friction_upper;
-  s->arg[2107] = &p->cylinder_14.cylinder_adapt;
-  s->arg[2108] = p->cylinder_14.cylinder_rate_dt;
-  s->arg[2109] = p->cylinder_14.cylinder_lower;
-  s->arg[2110] = p->cylinder_14.cylinder_upper;
-  s->arg[2111] = &p->cylinder_14.sample_time;
-  s->arg[2112] = &p->cylinder_14.derivative_filter;
-  s->arg[2113] = &p->cylinder_14.pressure_margin;
-  s->arg[2114] = &p->cylinder_14.stroke_margin;
-  s->arg[2115] = s->buffers.link_14.joint_rotation;
-  s->arg[2116] = s->buffers.cylinder_14.mount_phi0_trig;
-  s->res[720] = &s->buffers.cylinder_14.u;
-  s->res[721] = &s->buffers.cylinder_14.f_pr;
-  s->res[722] = &s->buffers.cylinder_14.f_p;
-  s->res[723] = &s->buffers.cylinder_14.x;
-  s->res[724] = &s->buffers.cylinder_14.dx_r;
-  s->res[725] = s->buffers.cylinder_14.flags;
-  s->res[726] = &s->buffers.cylinder_14.f_pr_next;
-  s->res[727] = &s->buffers.cylinder_14.df_pr_next;
-  s->res[728] = s->buffers.cylinder_14.s_friction;
-  s->res[729] = s->buffers.cylinder_14.s_cylinder;
+  s->arg[2182] = &s->glue.sensors.q_joint_14;
+  s->arg[2183] = &s->glue.sensors.dq_joint_14;
+  s->arg[2184] = &s->buffers.references.dq_r_joint_14;
+  s->arg[2185] = &s->buffers.references.ddq_r_joint_14;
+  s->arg[2186] = &s->buffers.link_14.tau_r;
+  s->arg[2187] = &s->glue.sensors.p_a_cylinder_14;
+  s->arg[2188] = &s->glue.sensors.p_b_cylinder_14;
+  s->arg[2189] = &s->glue.sensors.p_s;
+  s->arg[2190] = &s->glue.sensors.p_t;
+  s->arg[2191] = &s->primed;
+  s->arg[2192] = &s->cylinder_14.f_pr_previous;
+  s->arg[2193] = &s->cylinder_14.df_pr_previous;
+  s->arg[2194] = &p->cylinder_14.mount_a;
+  s->arg[2195] = &p->cylinder_14.mount_b;
+  s->arg[2196] = &p->cylinder_14.mount_phi0;
+  s->arg[2197] = &p->cylinder_14.closed_length;
+  s->arg[2198] = &p->cylinder_14.jacobian_sign;
+  s->arg[2199] = &p->cylinder_14.jacobian_min;
+  s->arg[2200] = &p->cylinder_14.area_a;
+  s->arg[2201] = &p->cylinder_14.area_b;
+  s->arg[2202] = &p->cylinder_14.stroke;
+  s->arg[2203] = &p->cylinder_14.dead_volume_a;
+  s->arg[2204] = &p->cylinder_14.dead_volume_b;
+  s->arg[2205] = &p->cylinder_14.force_gain;
+  s->arg[2206] = &p->cylinder_14.velocity_gain;
+  s->arg[2207] = &p->cylinder_14.friction_smoothing;
+  s->arg[2208] = p->cylinder_14.friction;
+  s->arg[2209] = &p->cylinder_14.friction_adapt;
+  s->arg[2210] = p->cylinder_14.friction_rate_dt;
+  s->arg[2211] = p->cylinder_14.friction_lower;
+  s->arg[2212] = p->cylinder_14.friction_upper;
+  s->arg[2214] = &p->cylinder_14.cylinder_adapt;
+  s->arg[2215] = p->cylinder_14.cylinder_rate_dt;
+  s->arg[2216] = p->cylinder_14.cylinder_lower;
+  s->arg[2217] = p->cylinder_14.cylinder_upper;
+  s->arg[2219] = &p->cylinder_14.valve_coefficients_adapt;
+  s->arg[2220] = p->cylinder_14.valve_coefficients_rate_dt;
+  s->arg[2221] = p->cylinder_14.valve_coefficients_lower;
+  s->arg[2222] = p->cylinder_14.valve_coefficients_upper;
+  s->arg[2223] = &p->cylinder_14.sample_time;
+  s->arg[2224] = &p->cylinder_14.derivative_filter;
+  s->arg[2225] = &p->cylinder_14.pressure_margin;
+  s->arg[2226] = &p->cylinder_14.stroke_margin;
+  s->arg[2227] = s->buffers.link_14.joint_rotation;
+  s->arg[2228] = s->buffers.cylinder_14.mount_phi0_trig;
+  s->res[747] = &s->buffers.cylinder_14.u;
+  s->res[748] = &s->buffers.cylinder_14.f_pr;
+  s->res[749] = &s->buffers.cylinder_14.f_p;
+  s->res[750] = &s->buffers.cylinder_14.x;
+  s->res[751] = &s->buffers.cylinder_14.dx_r;
+  s->res[752] = s->buffers.cylinder_14.flags;
+  s->res[753] = &s->buffers.cylinder_14.f_pr_next;
+  s->res[754] = &s->buffers.cylinder_14.df_pr_next;
+  s->res[755] = s->buffers.cylinder_14.s_friction;
+  s->res[756] = s->buffers.cylinder_14.s_cylinder;
+  s->res[757] = s->buffers.cylinder_14.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_15_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2117] = &s->glue.sensors.q_joint_15;
-  s->arg[2118] = &s->glue.sensors.dq_joint_15;
-  s->arg[2119] = &s->buffers.references.dq_r_joint_15;
-  s->arg[2120] = &s->buffers.references.ddq_r_joint_15;
-  s->arg[2121] = &s->buffers.link_15.tau_r;
-  s->arg[2122] = &s->glue.sensors.p_a_cylinder_15;
-  s->arg[2123] = &s->glue.sensors.p_b_cylinder_15;
-  s->arg[2124] = &s->glue.sensors.p_s;
-  s->arg[2125] = &s->glue.sensors.p_t;
-  s->arg[2126] = &s->primed;
-  s->arg[2127] = &s->cylinder_15.f_pr_previous;
-  s->arg[2128] = &s->cylinder_15.df_pr_previous;
-  s->arg[2129] = &p->cylinder_15.mount_a;
-  s->arg[2130] = &p->cylinder_15.mount_b;
-  s->arg[2131] = &p->cylinder_15.mount_phi0;
-  s->arg[2132] = &p->cylinder_15.closed_length;
-  s->arg[2133] = &p->cylinder_15.jacobian_sign;
-  s->arg[2134] = &p->cylinder_15.jacobian_min;
-  s->arg[2135] = &p->cylinder_15.area_a;
-  s->arg[2136] = &p->cylinder_15.area_b;
-  s->arg[2137] = &p->cylinder_15.stroke;
-  s->arg[2138] = &p->cylinder_15.dead_volume_a;
-  s->arg[2139] = &p->cylinder_15.dead_volume_b;
-  s->arg[2140] = p->cylinder_15.valve_coefficients;
-  s->arg[2141] = &p->cylinder_15.force_gain;
-  s->arg[2142] = &p->cylinder_15.velocity_gain;
-  s->arg[2143] = &p->cylinder_15.friction_smoothing;
-  s->arg[2144] = s->cylinder_15.friction_hat;
-  s->arg[2145] = &p->cylinder_15.friction_adapt;
-  s->arg[2146] = p->cylinder_15.friction_rate_dt;
-  s->arg[2147] = p->cylinder_15.friction_lower;
-  s->arg[2148] = p->cylinder_15.friction_upper;
-  s->arg[2150] = &p->cylinder_15.cylinder_adapt;
-  s->arg[2151] = p->cylinder_15.cylinder_rate_dt;
-  s->arg[2152] = p->cylinder_15.cylinder_lower;
-  s->arg[2153] = p->cylinder_15.cylinder_upper;
-  s->arg[2154] = &p->cylinder_15.sample_time;
-  s->arg[2155] = &p->cylinder_15.derivative_filter;
-  s->arg[2156] = &p->cylinder_15.pressure_margin;
-  s->arg[2157] = &p->cylinder_15.stroke_margin;
-  s->arg[2158] = s->buffers.link_15.joint_rotation;
-  s->arg[2159] = s->buffers.cylinder_15.mount_phi0_trig;
-  s->res[730] = &s->buffers.cylinder_15.u;
-  s->res[731] = &s->buffers.cylinder_15.f_pr;
-  s->res[732] = &s->buffers.cylinder_15.f_p;
-  s->res[733] = &s->buffers.cylinder_15.x;
-  s->res[734] = &s->buffers.cylinder_15.dx_r;
-  s->res[735] = s->buffers.cylinder_15.flags;
-  s->res[736] = &s->buffers.cylinder_15.f_pr_next;
-  s->res[737] = &s->buffers.cylinder_15.df_pr_next;
-  s->res[738] = s->buffers.cylinder_15.s_friction;
-  s->res[739] = s->buffers.cylinder_15.s_cylinder;
-  s->res[740] = s->buffers.cylinder_15.friction_next;
+  s->arg[2229] = &s->glue.sensors.q_joint_15;
+  s->arg[2230] = &s->glue.sensors.dq_joint_15;
+  s->arg[2231] = &s->buffers.references.dq_r_joint_15;
+  s->arg[2232] = &s->buffers.references.ddq_r_joint_15;
+  s->arg[2233] = &s->buffers.link_15.tau_r;
+  s->arg[2234] = &s->glue.sensors.p_a_cylinder_15;
+  s->arg[2235] = &s->glue.sensors.p_b_cylinder_15;
+  s->arg[2236] = &s->glue.sensors.p_s;
+  s->arg[2237] = &s->glue.sensors.p_t;
+  s->arg[2238] = &s->primed;
+  s->arg[2239] = &s->cylinder_15.f_pr_previous;
+  s->arg[2240] = &s->cylinder_15.df_pr_previous;
+  s->arg[2241] = &p->cylinder_15.mount_a;
+  s->arg[2242] = &p->cylinder_15.mount_b;
+  s->arg[2243] = &p->cylinder_15.mount_phi0;
+  s->arg[2244] = &p->cylinder_15.closed_length;
+  s->arg[2245] = &p->cylinder_15.jacobian_sign;
+  s->arg[2246] = &p->cylinder_15.jacobian_min;
+  s->arg[2247] = &p->cylinder_15.area_a;
+  s->arg[2248] = &p->cylinder_15.area_b;
+  s->arg[2249] = &p->cylinder_15.stroke;
+  s->arg[2250] = &p->cylinder_15.dead_volume_a;
+  s->arg[2251] = &p->cylinder_15.dead_volume_b;
+  s->arg[2252] = &p->cylinder_15.force_gain;
+  s->arg[2253] = &p->cylinder_15.velocity_gain;
+  s->arg[2254] = &p->cylinder_15.friction_smoothing;
+  s->arg[2255] = s->cylinder_15.friction_hat;
+  s->arg[2256] = &p->cylinder_15.friction_adapt;
+  s->arg[2257] = p->cylinder_15.friction_rate_dt;
+  s->arg[2258] = p->cylinder_15.friction_lower;
+  s->arg[2259] = p->cylinder_15.friction_upper;
+  s->arg[2261] = &p->cylinder_15.cylinder_adapt;
+  s->arg[2262] = p->cylinder_15.cylinder_rate_dt;
+  s->arg[2263] = p->cylinder_15.cylinder_lower;
+  s->arg[2264] = p->cylinder_15.cylinder_upper;
+  s->arg[2266] = &p->cylinder_15.valve_coefficients_adapt;
+  s->arg[2267] = p->cylinder_15.valve_coefficients_rate_dt;
+  s->arg[2268] = p->cylinder_15.valve_coefficients_lower;
+  s->arg[2269] = p->cylinder_15.valve_coefficients_upper;
+  s->arg[2270] = &p->cylinder_15.sample_time;
+  s->arg[2271] = &p->cylinder_15.derivative_filter;
+  s->arg[2272] = &p->cylinder_15.pressure_margin;
+  s->arg[2273] = &p->cylinder_15.stroke_margin;
+  s->arg[2274] = s->buffers.link_15.joint_rotation;
+  s->arg[2275] = s->buffers.cylinder_15.mount_phi0_trig;
+  s->res[758] = &s->buffers.cylinder_15.u;
+  s->res[759] = &s->buffers.cylinder_15.f_pr;
+  s->res[760] = &s->buffers.cylinder_15.f_p;
+  s->res[761] = &s->buffers.cylinder_15.x;
+  s->res[762] = &s->buffers.cylinder_15.dx_r;
+  s->res[763] = s->buffers.cylinder_15.flags;
+  s->res[764] = &s->buffers.cylinder_15.f_pr_next;
+  s->res[765] = &s->buffers.cylinder_15.df_pr_next;
+  s->res[766] = s->buffers.cylinder_15.s_friction;
+  s->res[767] = s->buffers.cylinder_15.s_cylinder;
+  s->res[768] = s->buffers.cylinder_15.s_valve_coefficients;
+  s->res[769] = s->buffers.cylinder_15.friction_next;
   /* control kernel of cylinder_15_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2160] = &s->glue.sensors.q_joint_15;
-  s->arg[2161] = &s->glue.sensors.dq_joint_15;
-  s->arg[2162] = &s->buffers.references.dq_r_joint_15;
-  s->arg[2163] = &s->buffers.references.ddq_r_joint_15;
-  s->arg[2164] = &s->buffers.link_15.tau_r;
-  s->arg[2165] = &s->glue.sensors.p_a_cylinder_15;
-  s->arg[2166] = &s->glue.sensors.p_b_cylinder_15;
-  s->arg[2167] = &s->glue.sensors.p_s;
-  s->arg[2168] = &s->glue.sensors.p_t;
-  s->arg[2169] = &s->primed;
-  s->arg[2170] = &s->cylinder_15.f_pr_previous;
-  s->arg[2171] = &s->cylinder_15.df_pr_previous;
-  s->arg[2172] = &p->cylinder_15.mount_a;
-  s->arg[2173] = &p->cylinder_15.mount_b;
-  s->arg[2174] = &p->cylinder_15.mount_phi0;
-  s->arg[2175] = &p->cylinder_15.closed_length;
-  s->arg[2176] = &p->cylinder_15.jacobian_sign;
-  s->arg[2177] = &p->cylinder_15.jacobian_min;
-  s->arg[2178] = &p->cylinder_15.area_a;
-  s->arg[2179] = &p->cylinder_15.area_b;
-  s->arg[2180] = &p->cylinder_15.stroke;
-  s->arg[2181] = &p->cylinder_15.dead_volume_a;
-  s->arg[2182] = &p->cylinder_15.dead_volume_b;
-  s->arg[2183] = p->cylinder_15.valve_coefficients;
-  s->arg[2184] = &p->cylinder_15.force_gain;
-  s->arg[2185] = &p->cylinder_15.velocity_gain;
-  s->arg[2186] = &p->cylinder_15.friction_smoothing;
-  s->arg[2187] = p->cylinder_15.friction;
-  s->arg[2188] = &p->cylinder_15.friction_adapt;
-  s->arg[2189] = p->cylinder_15.friction_rate_dt;
-  s->arg[2190] = p->cylinder_15.friction_lower;
-  s->arg[2191] = p->cylinder_15.friction_upper;
-  s->arg[2193] = &p->cylinder_15.cylinder_adapt;
-  s->arg[2194] = p->cylinder_15.cylinder_rate_dt;
-  s->arg[2195] = p->cylinder_15.cylinder_lower;
-  s->arg[2196] = p->cylinder_15.cylinder_upper;
-  s->arg[2197] = &p->cylinder_15.sample_time;
-  s->arg[2198] = &p->cylinder_15.derivative_filter;
-  s->arg[2199] = &p->cylinder_15.pressure_margin;
-  s->arg[2200] = &p->cylinder_15.stroke_margin;
-  s->arg[2201] = s->buffers.link_15.joint_rotation;
-  s->arg[2202] = s->buffers.cylinder_15.mount_phi0_trig;
-  s->res[741] = &s->buffers.cylinder_15.u;
-  s->res[742] = &s->buffers.cylinder_15.f_pr;
-  s->res[743] = &s->buffers.cylinder_15.f_p;
-  s->res[744] = &s->buffers.cylinder_15.x;
-  s->res[745] = &s->buffers.cylinder_15.dx_r;
-  s->res[746] = s->buffers.cylinder_15.flags;
-  s->res[747] = &s->buffers.cylinder_15.f_pr_next;
-  s->res[748] = &s->buffers.cylinder_15.df_pr_next;
-  s->res[749] = s->buffers.cylinder_15.s_friction;
-  s->res[750] = s->buffers.cylinder_15.s_cylinder;
+  s->arg[2276] = &s->glue.sensors.q_joint_15;
+  s->arg[2277] = &s->glue.sensors.dq_joint_15;
+  s->arg[2278] = &s->buffers.references.dq_r_joint_15;
+  s->arg[2279] = &s->buffers.references.ddq_r_joint_15;
+  s->arg[2280] = &s->buffers.link_15.tau_r;
+  s->arg[2281] = &s->glue.sensors.p_a_cylinder_15;
+  s->arg[2282] = &s->glue.sensors.p_b_cylinder_15;
+  s->arg[2283] = &s->glue.sensors.p_s;
+  s->arg[2284] = &s->glue.sensors.p_t;
+  s->arg[2285] = &s->primed;
+  s->arg[2286] = &s->cylinder_15.f_pr_previous;
+  s->arg[2287] = &s->cylinder_15.df_pr_previous;
+  s->arg[2288] = &p->cylinder_15.mount_a;
+  s->arg[2289] = &p->cylinder_15.mount_b;
+  s->arg[2290] = &p->cylinder_15.mount_phi0;
+  s->arg[2291] = &p->cylinder_15.closed_length;
+  s->arg[2292] = &p->cylinder_15.jacobian_sign;
+  s->arg[2293] = &p->cylinder_15.jacobian_min;
+  s->arg[2294] = &p->cylinder_15.area_a;
+  s->arg[2295] = &p->cylinder_15.area_b;
+  s->arg[2296] = &p->cylinder_15.stroke;
+  s->arg[2297] = &p->cylinder_15.dead_volume_a;
+  s->arg[2298] = &p->cylinder_15.dead_volume_b;
+  s->arg[2299] = &p->cylinder_15.force_gain;
+  s->arg[2300] = &p->cylinder_15.velocity_gain;
+  s->arg[2301] = &p->cylinder_15.friction_smoothing;
+  s->arg[2302] = p->cylinder_15.friction;
+  s->arg[2303] = &p->cylinder_15.friction_adapt;
+  s->arg[2304] = p->cylinder_15.friction_rate_dt;
+  s->arg[2305] = p->cylinder_15.friction_lower;
+  s->arg[2306] = p->cylinder_15.friction_upper;
+  s->arg[2308] = &p->cylinder_15.cylinder_adapt;
+  s->arg[2309] = p->cylinder_15.cylinder_rate_dt;
+  s->arg[2310] = p->cylinder_15.cylinder_lower;
+  s->arg[2311] = p->cylinder_15.cylinder_upper;
+  s->arg[2313] = &p->cylinder_15.valve_coefficients_adapt;
+  s->arg[2314] = p->cylinder_15.valve_coefficients_rate_dt;
+  s->arg[2315] = p->cylinder_15.valve_coefficients_lower;
+  s->arg[2316] = p->cylinder_15.valve_coefficients_upper;
+  s->arg[2317] = &p->cylinder_15.sample_time;
+  s->arg[2318] = &p->cylinder_15.derivative_filter;
+  s->arg[2319] = &p->cylinder_15.pressure_margin;
+  s->arg[2320] = &p->cylinder_15.stroke_margin;
+  s->arg[2321] = s->buffers.link_15.joint_rotation;
+  s->arg[2322] = s->buffers.cylinder_15.mount_phi0_trig;
+  s->res[770] = &s->buffers.cylinder_15.u;
+  s->res[771] = &s->buffers.cylinder_15.f_pr;
+  s->res[772] = &s->buffers.cylinder_15.f_p;
+  s->res[773] = &s->buffers.cylinder_15.x;
+  s->res[774] = &s->buffers.cylinder_15.dx_r;
+  s->res[775] = s->buffers.cylinder_15.flags;
+  s->res[776] = &s->buffers.cylinder_15.f_pr_next;
+  s->res[777] = &s->buffers.cylinder_15.df_pr_next;
+  s->res[778] = s->buffers.cylinder_15.s_friction;
+  s->res[779] = s->buffers.cylinder_15.s_cylinder;
+  s->res[780] = s->buffers.cylinder_15.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_16_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2203] = &s->glue.sensors.q_joint_16;
-  s->arg[2204] = &s->glue.sensors.dq_joint_16;
-  s->arg[2205] = &s->buffers.references.dq_r_joint_16;
-  s->arg[2206] = &s->buffers.references.ddq_r_joint_16;
-  s->arg[2207] = &s->buffers.link_16.tau_r;
-  s->arg[2208] = &s->glue.sensors.p_a_cylinder_16;
-  s->arg[2209] = &s->glue.sensors.p_b_cylinder_16;
-  s->arg[2210] = &s->glue.sensors.p_s;
-  s->arg[2211] = &s->glue.sensors.p_t;
-  s->arg[2212] = &s->primed;
-  s->arg[2213] = &s->cylinder_16.f_pr_previous;
-  s->arg[2214] = &s->cylinder_16.df_pr_previous;
-  s->arg[2215] = &p->cylinder_16.mount_a;
-  s->arg[2216] = &p->cylinder_16.mount_b;
-  s->arg[2217] = &p->cylinder_16.mount_phi0;
-  s->arg[2218] = &p->cylinder_16.closed_length;
-  s->arg[2219] = &p->cylinder_16.jacobian_sign;
-  s->arg[2220] = &p->cylinder_16.jacobian_min;
-  s->arg[2221] = &p->cylinder_16.area_a;
-  s->arg[2222] = &p->cylinder_16.area_b;
-  s->arg[2223] = &p->cylinder_16.stroke;
-  s->arg[2224] = &p->cylinder_16.dead_volume_a;
-  s->arg[2225] = &p->cylinder_16.dead_volume_b;
-  s->arg[2226] = p->cylinder_16.valve_coefficients;
-  s->arg[2227] = &p->cylinder_16.force_gain;
-  s->arg[2228] = &p->cylinder_16.velocity_gain;
-  s->arg[2229] = &p->cylinder_16.friction_smoothing;
-  s->arg[2230] = s->cylinder_16.friction_hat;
-  s->arg[2231] = &p->cylinder_16.friction_adapt;
-  s->arg[2232] = p->cylinder_16.friction_rate_dt;
-  s->arg[2233] = p->cylinder_16.friction_lower;
-  s->arg[2234] = p->cylinder_16.friction_upper;
-  s->arg[2236] = &p->cylinder_16.cylinder_adapt;
-  s->arg[2237] = p->cylinder_16.cylinder_rate_dt;
-  s->arg[2238] = p->cylinder_16.cylinder_lower;
-  s->arg[2239] = p->cylinder_16.cylinder_upper;
-  s->arg[2240] = &p->cylinder_16.sample_time;
-  s->arg[2241] = &p->cylinder_16.derivative_filter;
-  s->arg[2242] = &p->cylinder_16.pressure_margin;
-  s->arg[2243] = &p->cylinder_16.stroke_margin;
-  s->arg[2244] = s->buffers.link_16.joint_rotation;
-  s->arg[2245] = s->buffers.cylinder_16.mount_phi0_trig;
-  s->res[751] = &s->buffers.cylinder_16.u;
-  s->res[752] = &s->buffers.cylinder_16.f_pr;
-  s->res[753] = &s->buffers.cylinder_16.f_p;
-  s->res[754] = &s->buffers.cylinder_16.x;
-  s->res[755] = &s->buffers.cylinder_16.dx_r;
-  s->res[756] = s->buffers.cylinder_16.flags;
-  s->res[757] = &s->buffers.cylinder_16.f_pr_next;
-  s->res[758] = &s->buffers.cylinder_16.df_pr_next;
-  s->res[759] = s->buffers.cylinder_16.s_friction;
-  s->res[760] = s->buffers.cylinder_16.s_cylinder;
-  s->res[761] = s->buffers.cylinder_16.friction_next;
+  s->arg[2323] = &s->glue.sensors.q_joint_16;
+  s->arg[2324] = &s->glue.sensors.dq_joint_16;
+  s->arg[2325] = &s->buffers.references.dq_r_joint_16;
+  s->arg[2326] = &s->buffers.references.ddq_r_joint_16;
+  s->arg[2327] = &s->buffers.link_16.tau_r;
+  s->arg[2328] = &s->glue.sensors.p_a_cylinder_16;
+  s->arg[2329] = &s->glue.sensors.p_b_cylinder_16;
+  s->arg[2330] = &s->glue.sensors.p_s;
+  s->arg[2331] = &s->glue.sensors.p_t;
+  s->arg[2332] = &s->primed;
+  s->arg[2333] = &s->cylinder_16.f_pr_previous;
+  s->arg[2334] = &s->cylinder_16.df_pr_previous;
+  s->arg[2335] = &p->cylinder_16.mount_a;
+  s->arg[2336] = &p->cylinder_16.mount_b;
+  s->arg[2337] = &p->cylinder_16.mount_phi0;
+  s->arg[2338] = &p->cylinder_16.closed_length;
+  s->arg[2339] = &p->cylinder_16.jacobian_sign;
+  s->arg[2340] = &p->cylinder_16.jacobian_min;
+  s->arg[2341] = &p->cylinder_16.area_a;
+  s->arg[2342] = &p->cylinder_16.area_b;
+  s->arg[2343] = &p->cylinder_16.stroke;
+  s->arg[2344] = &p->cylinder_16.dead_volume_a;
+  s->arg[2345] = &p->cylinder_16.dead_volume_b;
+  s->arg[2346] = &p->cylinder_16.force_gain;
+  s->arg[2347] = &p->cylinder_16.velocity_gain;
+  s->arg[2348] = &p->cylinder_16.friction_smoothing;
+  s->arg[2349] = s->cylinder_16.friction_hat;
+  s->arg[2350] = &p->cylinder_16.friction_adapt;
+  s->arg[2351] = p->cylinder_16.friction_rate_dt;
+  s->arg[2352] = p->cylinder_16.friction_lower;
+  s->arg[2353] = p->cylinder_16.friction_upper;
+  s->arg[2355] = &p->cylinder_16.cylinder_adapt;
+  s->arg[2356] = p->cylinder_16.cylinder_rate_dt;
+  s->arg[2357] = p->cylinder_16.cylinder_lower;
+  s->arg[2358] = p->cylinder_16.cylinder_upper;
+  s->arg[2360] = &p->cylinder_16.valve_coefficients_adapt;
+  s->arg[2361] = p->cylinder_16.valve_coefficients_rate_dt;
+  s->arg[2362] = p->cylinder_16.valve_coefficients_lower;
+  s->arg[2363] = p->cylinder_16.valve_coefficients_upper;
+  s->arg[2364] = &p->cylinder_16.sample_time;
+  s->arg[2365] = &p->cylinder_16.derivative_filter;
+  s->arg[2366] = &p->cylinder_16.pressure_margin;
+  s->arg[2367] = &p->cylinder_16.stroke_margin;
+  s->arg[2368] = s->buffers.link_16.joint_rotation;
+  s->arg[2369] = s->buffers.cylinder_16.mount_phi0_trig;
+  s->res[781] = &s->buffers.cylinder_16.u;
+  s->res[782] = &s->buffers.cylinder_16.f_pr;
+  s->res[783] = &s->buffers.cylinder_16.f_p;
+  s->res[784] = &s->buffers.cylinder_16.x;
+  s->res[785] = &s->buffers.cylinder_16.dx_r;
+  s->res[786] = s->buffers.cylinder_16.flags;
+  s->res[787] = &s->buffers.cylinder_16.f_pr_next;
+  s->res[788] = &s->buffers.cylinder_16.df_pr_next;
+  s->res[789] = s->buffers.cylinder_16.s_friction;
+  s->res[790] = s->buffers.cylinder_16.s_cylinder;
+  s->res[791] = s->buffers.cylinder_16.s_valve_coefficients;
+  s->res[792] = s->buffers.cylinder_16.friction_next;
   /* control kernel of cylinder_16_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2246] = &s->glue.sensors.q_joint_16;
-  s->arg[2247] = &s->glue.sensors.dq_joint_16;
-  s->arg[2248] = &s->buffers.references.dq_r_joint_16;
-  s->arg[2249] = &s->buffers.references.ddq_r_joint_16;
-  s->arg[2250] = &s->buffers.link_16.tau_r;
-  s->arg[2251] = &s->glue.sensors.p_a_cylinder_16;
-  s->arg[2252] = &s->glue.sensors.p_b_cylinder_16;
-  s->arg[2253] = &s->glue.sensors.p_s;
-  s->arg[2254] = &s->glue.sensors.p_t;
-  s->arg[2255] = &s->primed;
-  s->arg[2256] = &s->cylinder_16.f_pr_previous;
-  s->arg[2257] = &s->cylinder_16.df_pr_previous;
-  s->arg[2258] = &p->cylinder_16.mount_a;
-  s->arg[2259] = &p->cylinder_16.mount_b;
-  s->arg[2260] = &p->cylinder_16.mount_phi0;
-  s->arg[2261] = &p->cylinder_16.closed_length;
-  s->arg[2262] = &p->cylinder_16.jacobian_sign;
-  s->arg[2263] = &p->cylinder_16.jacobian_min;
-  s->arg[2264] = &p->cylinder_16.area_a;
-  s->arg[2265] = &p->cylinder_16.area_b;
-  s->arg[2266] = &p->cylinder_16.stroke;
-  s->arg[2267] = &p->cylinder_16.dead_volume_a;
-  s->arg[2268] = &p->cylinder_16.dead_volume_b;
-  s->arg[2269] = p->cylinder_16.valve_coefficients;
-  s->arg[2270] = &p->cylinder_16.force_gain;
-  s->arg[2271] = &p->cylinder_16.velocity_gain;
-  s->arg[2272] = &p->cylinder_16.friction_smoothing;
-  s->arg[2273] = p->cylinder_16.friction;
-  s->arg[2274] = &p->cylinder_16.friction_adapt;
-  s->arg[2275] = p->cylinder_16.friction_rate_dt;
-  s->arg[2276] = p->cylinder_16.friction_lower;
-  s->arg[2277] = p->cylinder_16.friction_upper;
-  s->arg[2279] = &p->cylinder_16.cylinder_adapt;
-  s->arg[2280] = p->cylinder_16.cylinder_rate_dt;
-  s->arg[2281] = p->cylinder_16.cylinder_lower;
-  s->arg[2282] = p->cylinder_16.cylinder_upper;
-  s->arg[2283] = &p->cylinder_16.sample_time;
-  s->arg[2284] = &p->cylinder_16.derivative_filter;
-  s->arg[2285] = &p->cylinder_16.pressure_margin;
-  s->arg[2286] = &p->cylinder_16.stroke_margin;
-  s->arg[2287] = s->buffers.link_16.joint_rotation;
-  s->arg[2288] = s->buffers.cylinder_16.mount_phi0_trig;
-  s->res[762] = &s->buffers.cylinder_16.u;
-  s->res[763] = &s->buffers.cylinder_16.f_pr;
-  s->res[764] = &s->buffers.cylinder_16.f_p;
-  s->res[765] = &s->buffers.cylinder_16.x;
-  s->res[766] = &s->buffers.cylinder_16.dx_r;
-  s->res[767] = s->buffers.cylinder_16.flags;
-  s->res[768] = &s->buffers.cylinder_16.f_pr_next;
-  s->res[769] = &s->buffers.cylinder_16.df_pr_next;
-  s->res[770] = s->buffers.cylinder_16.s_friction;
-  s->res[771] = s->buffers.cylinder_16.s_cylinder;
+  s->arg[2370] = &s->glue.sensors.q_joint_16;
+  s->arg[2371] = &s->glue.sensors.dq_joint_16;
+  s->arg[2372] = &s->buffers.references.dq_r_joint_16;
+  s->arg[2373] = &s->buffers.references.ddq_r_joint_16;
+  s->arg[2374] = &s->buffers.link_16.tau_r;
+  s->arg[2375] = &s->glue.sensors.p_a_cylinder_16;
+  s->arg[2376] = &s->glue.sensors.p_b_cylinder_16;
+  s->arg[2377] = &s->glue.sensors.p_s;
+  s->arg[2378] = &s->glue.sensors.p_t;
+  s->arg[2379] = &s->primed;
+  s->arg[2380] = &s->cylinder_16.f_pr_previous;
+  s->arg[2381] = &s->cylinder_16.df_pr_previous;
+  s->arg[2382] = &p->cylinder_16.mount_a;
+  s->arg[2383] = &p->cylinder_16.mount_b;
+  s->arg[2384] = &p->cylinder_16.mount_phi0;
+  s->arg[2385] = &p->cylinder_16.closed_length;
+  s->arg[2386] = &p->cylinder_16.jacobian_sign;
+  s->arg[2387] = &p->cylinder_16.jacobian_min;
+  s->arg[2388] = &p->cylinder_16.area_a;
+  s->arg[2389] = &p->cylinder_16.area_b;
+  s->arg[2390] = &p->cylinder_16.stroke;
+  s->arg[2391] = &p->cylinder_16.dead_volume_a;
+  s->arg[2392] = &p->cylinder_16.dead_volume_b;
+  s->arg[2393] = &p->cylinder_16.force_gain;
+  s->arg[2394] = &p->cylinder_16.velocity_gain;
+  s->arg[2395] = &p->cylinder_16.friction_smoothing;
+  s->arg[2396] = p->cylinder_16.friction;
+  s->arg[2397] = &p->cylinder_16.friction_adapt;
+  s->arg[2398] = p->cylinder_16.friction_rate_dt;
+  s->arg[2399] = p->cylinder_16.friction_lower;
+  s->arg[2400] = p->cylinder_16.friction_upper;
+  s->arg[2402] = &p->cylinder_16.cylinder_adapt;
+  s->arg[2403] = p->cylinder_16.cylinder_rate_dt;
+  s->arg[2404] = p->cylinder_16.cylinder_lower;
+  s->arg[2405] = p->cylinder_16.cylinder_upper;
+  s->arg[2407] = &p->cylinder_16.valve_coefficients_adapt;
+  s->arg[2408] = p->cylinder_16.valve_coefficients_rate_dt;
+  s->arg[2409] = p->cylinder_16.valve_coefficients_lower;
+  s->arg[2410] = p->cylinder_16.valve_coefficients_upper;
+  s->arg[2411] = &p->cylinder_16.sample_time;
+  s->arg[2412] = &p->cylinder_16.derivative_filter;
+  s->arg[2413] = &p->cylinder_16.pressure_margin;
+  s->arg[2414] = &p->cylinder_16.stroke_margin;
+  s->arg[2415] = s->buffers.link_16.joint_rotation;
+  s->arg[2416] = s->buffers.cylinder_16.mount_phi0_trig;
+  s->res[793] = &s->buffers.cylinder_16.u;
+  s->res[794] = &s->buffers.cylinder_16.f_pr;
+  s->res[795] = &s->buffers.cylinder_16.f_p;
+  s->res[796] = &s->buffers.cylinder_16.x;
+  s->res[797] = &s->buffers.cylinder_16.dx_r;
+  s->res[798] = s->buffers.cylinder_16.flags;
+  s->res[799] = &s->buffers.cylinder_16.f_pr_next;
+  s->res[800] = &s->buffers.cylinder_16.df_pr_next;
+  s->res[801] = s->buffers.cylinder_16.s_friction;
+  s->res[802] = s->buffers.cylinder_16.s_cylinder;
+  s->res[803] = s->buffers.cylinder_16.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_17_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2289] = &s->glue.sensors.q_joint_17;
-  s->arg[2290] = &s->glue.sensors.dq_joint_17;
-  s->arg[2291] = &s->buffers.references.dq_r_joint_17;
-  s->arg[2292] = &s->buffers.references.ddq_r_joint_17;
-  s->arg[2293] = &s->buffers.link_17.tau_r;
-  s->arg[2294] = &s->glue.sensors.p_a_cylinder_17;
-  s->arg[2295] = &s->glue.sensors.p_b_cylinder_17;
-  s->arg[2296] = &s->glue.sensors.p_s;
-  s->arg[2297] = &s->glue.sensors.p_t;
-  s->arg[2298] = &s->primed;
-  s->arg[2299] = &s->cylinder_17.f_pr_previous;
-  s->arg[2300] = &s->cylinder_17.df_pr_previous;
-  s->arg[2301] = &p->cylinder_17.mount_a;
-  s->arg[2302] = &p->cylinder_17.mount_b;
-  s->arg[2303] = &p->cylinder_17.mount_phi0;
-  s->arg[2304] = &p->cylinder_17.closed_length;
-  s->arg[2305] = &p->cylinder_17.jacobian_sign;
-  s->arg[2306] = &p->cylinder_17.jacobian_min;
-  s->arg[2307] = &p->cylinder_17.area_a;
-  s->arg[2308] = &p->cylinder_17.area_b;
-  s->arg[2309] = &p->cylinder_17.stroke;
-  s->arg[2310] = &p->cylinder_17.dead_volume_a;
-  s->arg[2311] = &p->cylinder_17.dead_volume_b;
-  s->arg[2312] = p->cylinder_17.valve_coefficients;
-  s->arg[2313] = &p->cylinder_17.force_gain;
-  s->arg[2314] = &p->cylinder_17.velocity_gain;
-  s->arg[2315] = &p->cylinder_17.friction_smoothing;
-  s->arg[2316] = s->cylinder_17.friction_hat;
-  s->arg[2317] = &p->cylinder_17.friction_adapt;
-  s->arg[2318] = p->cylinder_17.friction_rate_dt;
-  s->arg[2319] = p->cylinder_17.friction_lower;
-  s->arg[2320] = p->cylinder_17.friction_upper;
-  s->arg[2322] = &p->cylinder_17.cylinder_adapt;
-  s->arg[2323] = p->cylinder_17.cylinder_rate_dt;
-  s->arg[2324] = p->cylinder_17.cylinder_lower;
-  s->arg[2325] = p->cylinder_17.cylinder_upper;
-  s->arg[2326] = &p->cylinder_17.sample_time;
-  s->arg[2327] = &p->cylinder_17.derivative_filter;
-  s->arg[2328] = &p->cylinder_17.pressure_margin;
-  s->arg[2329] = &p->cylinder_17.stroke_margin;
-  s->arg[2330] = s->buffers.link_17.joint_rotation;
-  s->arg[2331] = s->buffers.cylinder_17.mount_phi0_trig;
-  s->res[772] = &s->buffers.cylinder_17.u;
-  s->res[773] = &s->buffers.cylinder_17.f_pr;
-  s->res[774] = &s->buffers.cylinder_17.f_p;
-  s->res[775] = &s->buffers.cylinder_17.x;
-  s->res[776] = &s->buffers.cylinder_17.dx_r;
-  s->res[777] = s->buffers.cylinder_17.flags;
-  s->res[778] = &s->buffers.cylinder_17.f_pr_next;
-  s->res[779] = &s->buffers.cylinder_17.df_pr_next;
-  s->res[780] = s->buffers.cylinder_17.s_friction;
-  s->res[781] = s->buffers.cylinder_17.s_cylinder;
-  s->res[782] = s->buffers.cylinder_17.friction_next;
+  s->arg[2417] = &s->glue.sensors.q_joint_17;
+  s->arg[2418] = &s->glue.sensors.dq_joint_17;
+  s->arg[2419] = &s->buffers.references.dq_r_joint_17;
+  s->arg[2420] = &s->buffers.references.ddq_r_joint_17;
+  s->arg[2421] = &s->buffers.link_17.tau_r;
+  s->arg[2422] = &s->glue.sensors.p_a_cylinder_17;
+  s->arg[2423] = &s->glue.sensors.p_b_cylinder_17;
+  s->arg[2424] = &s->glue.sensors.p_s;
+  s->arg[2425] = &s->glue.sensors.p_t;
+  s->arg[2426] = &s->primed;
+  s->arg[2427] = &s->cylinder_17.f_pr_previous;
+  s->arg[2428] = &s->cylinder_17.df_pr_previous;
+  s->arg[2429] = &p->cylinder_17.mount_a;
+  s->arg[2430] = &p->cylinder_17.mount_b;
+  s->arg[2431] = &p->cylinder_17.mount_phi0;
+  s->arg[2432] = &p->cylinder_17.closed_length;
+  s->arg[2433] = &p->cylinder_17.jacobian_sign;
+  s->arg[2434] = &p->cylinder_17.jacobian_min;
+  s->arg[2435] = &p->cylinder_17.area_a;
+  s->arg[2436] = &p->cylinder_17.area_b;
+  s->arg[2437] = &p->cylinder_17.stroke;
+  s->arg[2438] = &p->cylinder_17.dead_volume_a;
+  s->arg[2439] = &p->cylinder_17.dead_volume_b;
+  s->arg[2440] = &p->cylinder_17.force_gain;
+  s->arg[2441] = &p->cylinder_17.velocity_gain;
+  s->arg[2442] = &p->cylinder_17.friction_smoothing;
+  s->arg[2443] = s->cylinder_17.friction_hat;
+  s->arg[2444] = &p->cylinder_17.friction_adapt;
+  s->arg[2445] = p->cylinder_17.friction_rate_dt;
+  s->arg[2446] = p->cylinder_17.friction_lower;
+  s->arg[2447] = p->cylinder_17.friction_upper;
+  s->arg[2449] = &p->cylinder_17.cylinder_adapt;
+  s->arg[2450] = p->cylinder_17.cylinder_rate_dt;
+  s->arg[2451] = p->cylinder_17.cylinder_lower;
+  s->arg[2452] = p->cylinder_17.cylinder_upper;
+  s->arg[2454] = &p->cylinder_17.valve_coefficients_adapt;
+  s->arg[2455] = p->cylinder_17.valve_coefficients_rate_dt;
+  s->arg[2456] = p->cylinder_17.valve_coefficients_lower;
+  s->arg[2457] = p->cylinder_17.valve_coefficients_upper;
+  s->arg[2458] = &p->cylinder_17.sample_time;
+  s->arg[2459] = &p->cylinder_17.derivative_filter;
+  s->arg[2460] = &p->cylinder_17.pressure_margin;
+  s->arg[2461] = &p->cylinder_17.stroke_margin;
+  s->arg[2462] = s->buffers.link_17.joint_rotation;
+  s->arg[2463] = s->buffers.cylinder_17.mount_phi0_trig;
+  s->res[804] = &s->buffers.cylinder_17.u;
+  s->res[805] = &s->buffers.cylinder_17.f_pr;
+  s->res[806] = &s->buffers.cylinder_17.f_p;
+  s->res[807] = &s->buffers.cylinder_17.x;
+  s->res[808] = &s->buffers.cylinder_17.dx_r;
+  s->res[809] = s->buffers.cylinder_17.flags;
+  s->res[810] = &s->buffers.cylinder_17.f_pr_next;
+  s->res[811] = &s->buffers.cylinder_17.df_pr_next;
+  s->res[812] = s->buffers.cylinder_17.s_friction;
+  s->res[813] = s->buffers.cylinder_17.s_cylinder;
+  s->res[814] = s->buffers.cylinder_17.s_valve_coefficients;
+  s->res[815] = s->buffers.cylinder_17.friction_next;
   /* control kernel of cylinder_17_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2332] = &s->glue.sensors.q_joint_17;
-  s->arg[2333] = &s->glue.sensors.dq_joint_17;
-  s->arg[2334] = &s->buffers.references.dq_r_joint_17;
-  s->arg[2335] = &s->buffers.references.ddq_r_joint_17;
-  s->arg[2336] = &s->buffers.link_17.tau_r;
-  s->arg[2337] = &s->glue.sensors.p_a_cylinder_17;
-  s->arg[2338] = &s->glue.sensors.p_b_cylinder_17;
-  s->arg[2339] = &s->glue.sensors.p_s;
-  s->arg[2340] = &s->glue.sensors.p_t;
-  s->arg[2341] = &s->primed;
-  s->arg[2342] = &s->cylinder_17.f_pr_previous;
-  s->arg[2343] = &s->cylinder_17.df_pr_previous;
-  s->arg[2344] = &p->cylinder_17.mount_a;
-  s->arg[2345] = &p->cylinder_17.mount_b;
-  s->arg[2346] = &p->cylinder_17.mount_phi0;
-  s->arg[2347] = &p->cylinder_17.closed_length;
-  s->arg[2348] = &p->cylinder_17.jacobian_sign;
-  s->arg[2349] = &p->cylinder_17.jacobian_min;
-  s->arg[2350] = &p->cylinder_17.area_a;
-  s->arg[2351] = &p->cylinder_17.area_b;
-  s->arg[2352] = &p->cylinder_17.stroke;
-  s->arg[2353] = &p->cylinder_17.dead_volume_a;
-  s->arg[2354] = &p->cylinder_17.dead_volume_b;
-  s->arg[2355] = p->cylinder_17.valve_coefficients;
-  s->arg[2356] = &p->cylinder_17.force_gain;
-  s->arg[2357] = &p->cylinder_17.velocity_gain;
-  s->arg[2358] = &p->cylinder_17.friction_smoothing;
-  s->arg[2359] = p->cylinder_17.friction;
-  s->arg[2360] = &p->cylinder_17.friction_adapt;
-  s->arg[2361] = p->cylinder_17.friction_rate_dt;
-  s->arg[2362] = p->cylinder_17.friction_lower;
-  s->arg[2363] = p->cylinder_17.friction_upper;
-  s->arg[2365] = &p->cylinder_17.cylinder_adapt;
-  s->arg[2366] = p->cylinder_17.cylinder_rate_dt;
-  s->arg[2367] = p->cylinder_17.cylinder_lower;
-  s->arg[2368] = p->cylinder_17.cylinder_upper;
-  s->arg[2369] = &p->cylinder_17.sample_time;
-  s->arg[2370] = &p->cylinder_17.derivative_filter;
-  s->arg[2371] = &p->cylinder_17.pressure_margin;
-  s->arg[2372] = &p->cylinder_17.stroke_margin;
-  s->arg[2373] = s->buffers.link_17.joint_rotation;
-  s->arg[2374] = s->buffers.cylinder_17.mount_phi0_trig;
-  s->res[783] = &s->buffers.cylinder_17.u;
-  s->res[784] = &s->buffers.cylinder_17.f_pr;
-  s->res[785] = &s->buffers.cylinder_17.f_p;
-  s->res[786] = &s->buffers.cylinder_17.x;
-  s->res[787] = &s->buffers.cylinder_17.dx_r;
-  s->res[788] = s->buffers.cylinder_17.flags;
-  s->res[789] = &s->buffers.cylinder_17.f_pr_next;
-  s->res[790] = &s->buffers.cylinder_17.df_pr_next;
-  s->res[791] = s->buffers.cylinder_17.s_friction;
-  s->res[792] = s->buffers.cylinder_17.s_cylinder;
+  s->arg[2464] = &s->glue.sensors.q_joint_17;
+  s->arg[2465] = &s->glue.sensors.dq_joint_17;
+  s->arg[2466] = &s->buffers.references.dq_r_joint_17;
+  s->arg[2467] = &s->buffers.references.ddq_r_joint_17;
+  s->arg[2468] = &s->buffers.link_17.tau_r;
+  s->arg[2469] = &s->glue.sensors.p_a_cylinder_17;
+  s->arg[2470] = &s->glue.sensors.p_b_cylinder_17;
+  s->arg[2471] = &s->glue.sensors.p_s;
+  s->arg[2472] = &s->glue.sensors.p_t;
+  s->arg[2473] = &s->primed;
+  s->arg[2474] = &s->cylinder_17.f_pr_previous;
+  s->arg[2475] = &s->cylinder_17.df_pr_previous;
+  s->arg[2476] = &p->cylinder_17.mount_a;
+  s->arg[2477] = &p->cylinder_17.mount_b;
+  s->arg[2478] = &p->cylinder_17.mount_phi0;
+  s->arg[2479] = &p->cylinder_17.closed_length;
+  s->arg[2480] = &p->cylinder_17.jacobian_sign;
+  s->arg[2481] = &p->cylinder_17.jacobian_min;
+  s->arg[2482] = &p->cylinder_17.area_a;
+  s->arg[2483] = &p->cylinder_17.area_b;
+  s->arg[2484] = &p->cylinder_17.stroke;
+  s->arg[2485] = &p->cylinder_17.dead_volume_a;
+  s->arg[2486] = &p->cylinder_17.dead_volume_b;
+  s->arg[2487] = &p->cylinder_17.force_gain;
+  s->arg[2488] = &p->cylinder_17.velocity_gain;
+  s->arg[2489] = &p->cylinder_17.friction_smoothing;
+  s->arg[2490] = p->cylinder_17.friction;
+  s->arg[2491] = &p->cylinder_17.friction_adapt;
+  s->arg[2492] = p->cylinder_17.friction_rate_dt;
+  s->arg[2493] = p->cylinder_17.friction_lower;
+  s->arg[2494] = p->cylinder_17.friction_upper;
+  s->arg[2496] = &p->cylinder_17.cylinder_adapt;
+  s->arg[2497] = p->cylinder_17.cylinder_rate_dt;
+  s->arg[2498] = p->cylinder_17.cylinder_lower;
+  s->arg[2499] = p->cylinder_17.cylinder_upper;
+  s->arg[2501] = &p->cylinder_17.valve_coefficients_adapt;
+  s->arg[2502] = p->cylinder_17.valve_coefficients_rate_dt;
+  s->arg[2503] = p->cylinder_17.valve_coefficients_lower;
+  s->arg[2504] = p->cylinder_17.valve_coefficients_upper;
+  s->arg[2505] = &p->cylinder_17.sample_time;
+  s->arg[2506] = &p->cylinder_17.derivative_filter;
+  s->arg[2507] = &p->cylinder_17.pressure_margin;
+  s->arg[2508] = &p->cylinder_17.stroke_margin;
+  s->arg[2509] = s->buffers.link_17.joint_rotation;
+  s->arg[2510] = s->buffers.cylinder_17.mount_phi0_trig;
+  s->res[816] = &s->buffers.cylinder_17.u;
+  s->res[817] = &s->buffers.cylinder_17.f_pr;
+  s->res[818] = &s->buffers.cylinder_17.f_p;
+  s->res[819] = &s->buffers.cylinder_17.x;
+  s->res[820] = &s->buffers.cylinder_17.dx_r;
+  s->res[821] = s->buffers.cylinder_17.flags;
+  s->res[822] = &s->buffers.cylinder_17.f_pr_next;
+  s->res[823] = &s->buffers.cylinder_17.df_pr_next;
+  s->res[824] = s->buffers.cylinder_17.s_friction;
+  s->res[825] = s->buffers.cylinder_17.s_cylinder;
+  s->res[826] = s->buffers.cylinder_17.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_18_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2375] = &s->glue.sensors.q_joint_18;
-  s->arg[2376] = &s->glue.sensors.dq_joint_18;
-  s->arg[2377] = &s->buffers.references.dq_r_joint_18;
-  s->arg[2378] = &s->buffers.references.ddq_r_joint_18;
-  s->arg[2379] = &s->buffers.link_18.tau_r;
-  s->arg[2380] = &s->glue.sensors.p_a_cylinder_18;
-  s->arg[2381] = &s->glue.sensors.p_b_cylinder_18;
-  s->arg[2382] = &s->glue.sensors.p_s;
-  s->arg[2383] = &s->glue.sensors.p_t;
-  s->arg[2384] = &s->primed;
-  s->arg[2385] = &s->cylinder_18.f_pr_previous;
-  s->arg[2386] = &s->cylinder_18.df_pr_previous;
-  s->arg[2387] = &p->cylinder_18.mount_a;
-  s->arg[2388] = &p->cylinder_18.mount_b;
-  s->arg[2389] = &p->cylinder_18.mount_phi0;
-  s->arg[2390] = &p->cylinder_18.closed_length;
-  s->arg[2391] = &p->cylinder_18.jacobian_sign;
-  s->arg[2392] = &p->cylinder_18.jacobian_min;
-  s->arg[2393] = &p->cylinder_18.area_a;
-  s->arg[2394] = &p->cylinder_18.area_b;
-  s->arg[2395] = &p->cylinder_18.stroke;
-  s->arg[2396] = &p->cylinder_18.dead_volume_a;
-  s->arg[2397] = &p->cylinder_18.dead_volume_b;
-  s->arg[2398] = p->cylinder_18.valve_coefficients;
-  s->arg[2399] = &p->cylinder_18.force_gain;
-  s->arg[2400] = &p->cylinder_18.velocity_gain;
-  s->arg[2401] = &p->cylinder_18.friction_smoothing;
-  s->arg[2402] = s->cylinder_18.friction_hat;
-  s->arg[2403] = &p->cylinder_18.friction_adapt;
-  s->arg[2404] = p->cylinder_18.friction_rate_dt;
-  s->arg[2405] = p->cylinder_18.friction_lower;
-  s->arg[2406] = p->cylinder_18.friction_upper;
-  s->arg[2408] = &p->cylinder_18.cylinder_adapt;
-  s->arg[2409] = p->cylinder_18.cylinder_rate_dt;
-  s->arg[2410] = p->cylinder_18.cylinder_lower;
-  s->arg[2411] = p->cylinder_18.cylinder_upper;
-  s->arg[2412] = &p->cylinder_18.sample_time;
-  s->arg[2413] = &p->cylinder_18.derivative_filter;
-  s->arg[2414] = &p->cylinder_18.pressure_margin;
-  s->arg[2415] = &p->cylinder_18.stroke_margin;
-  s->arg[2416] = s->buffers.link_18.joint_rotation;
-  s->arg[2417] = s->buffers.cylinder_18.mount_phi0_trig;
-  s->res[793] = &s->buffers.cylinder_18.u;
-  s->res[794] = &s->buffers.cylinder_18.f_pr;
-  s->res[795] = &s->buffers.cylinder_18.f_p;
-  s->res[796] = &s->buffers.cylinder_18.x;
-  s->res[797] = &s->buffers.cylinder_18.dx_r;
-  s->res[798] = s->buffers.cylinder_18.flags;
-  s->res[799] = &s->buffers.cylinder_18.f_pr_next;
-  s->res[800] = &s->buffers.cylinder_18.df_pr_next;
-  s->res[801] = s->buffers.cylinder_18.s_friction;
-  s->res[802] = s->buffers.cylinder_18.s_cylinder;
-  s->res[803] = s->buffers.cylinder_18.friction_next;
+  s->arg[2511] = &s->glue.sensors.q_joint_18;
+  s->arg[2512] = &s->glue.sensors.dq_joint_18;
+  s->arg[2513] = &s->buffers.references.dq_r_joint_18;
+  s->arg[2514] = &s->buffers.references.ddq_r_joint_18;
+  s->arg[2515] = &s->buffers.link_18.tau_r;
+  s->arg[2516] = &s->glue.sensors.p_a_cylinder_18;
+  s->arg[2517] = &s->glue.sensors.p_b_cylinder_18;
+  s->arg[2518] = &s->glue.sensors.p_s;
+  s->arg[2519] = &s->glue.sensors.p_t;
+  s->arg[2520] = &s->primed;
+  s->arg[2521] = &s->cylinder_18.f_pr_previous;
+  s->arg[2522] = &s->cylinder_18.df_pr_previous;
+  s->arg[2523] = &p->cylinder_18.mount_a;
+  s->arg[2524] = &p->cylinder_18.mount_b;
+  s->arg[2525] = &p->cylinder_18.mount_phi0;
+  s->arg[2526] = &p->cylinder_18.closed_length;
+  s->arg[2527] = &p->cylinder_18.jacobian_sign;
+  s->arg[2528] = &p->cylinder_18.jacobian_min;
+  s->arg[2529] = &p->cylinder_18.area_a;
+  s->arg[2530] = &p->cylinder_18.area_b;
+  s->arg[2531] = &p->cylinder_18.stroke;
+  s->arg[2532] = &p->cylinder_18.dead_volume_a;
+  s->arg[2533] = &p->cylinder_18.dead_volume_b;
+  s->arg[2534] = &p->cylinder_18.force_gain;
+  s->arg[2535] = &p->cylinder_18.velocity_gain;
+  s->arg[2536] = &p->cylinder_18.friction_smoothing;
+  s->arg[2537] = s->cylinder_18.friction_hat;
+  s->arg[2538] = &p->cylinder_18.friction_adapt;
+  s->arg[2539] = p->cylinder_18.friction_rate_dt;
+  s->arg[2540] = p->cylinder_18.friction_lower;
+  s->arg[2541] = p->cylinder_18.friction_upper;
+  s->arg[2543] = &p->cylinder_18.cylinder_adapt;
+  s->arg[2544] = p->cylinder_18.cylinder_rate_dt;
+  s->arg[2545] = p->cylinder_18.cylinder_lower;
+  s->arg[2546] = p->cylinder_18.cylinder_upper;
+  s->arg[2548] = &p->cylinder_18.valve_coefficients_adapt;
+  s->arg[2549] = p->cylinder_18.valve_coefficients_rate_dt;
+  s->arg[2550] = p->cylinder_18.valve_coefficients_lower;
+  s->arg[2551] = p->cylinder_18.valve_coefficients_upper;
+  s->arg[2552] = &p->cylinder_18.sample_time;
+  s->arg[2553] = &p->cylinder_18.derivative_filter;
+  s->arg[2554] = &p->cylinder_18.pressure_margin;
+  s->arg[2555] = &p->cylinder_18.stroke_margin;
+  s->arg[2556] = s->buffers.link_18.joint_rotation;
+  s->arg[2557] = s->buffers.cylinder_18.mount_phi0_trig;
+  s->res[827] = &s->buffers.cylinder_18.u;
+  s->res[828] = &s->buffers.cylinder_18.f_pr;
+  s->res[829] = &s->buffers.cylinder_18.f_p;
+  s->res[830] = &s->buffers.cylinder_18.x;
+  s->res[831] = &s->buffers.cylinder_18.dx_r;
+  s->res[832] = s->buffers.cylinder_18.flags;
+  s->res[833] = &s->buffers.cylinder_18.f_pr_next;
+  s->res[834] = &s->buffers.cylinder_18.df_pr_next;
+  s->res[835] = s->buffers.cylinder_18.s_friction;
+  s->res[836] = s->buffers.cylinder_18.s_cylinder;
+  s->res[837] = s->buffers.cylinder_18.s_valve_coefficients;
+  s->res[838] = s->buffers.cylinder_18.friction_next;
   /* control kernel of cylinder_18_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2418] = &s->glue.sensors.q_joint_18;
-  s->arg[2419] = &s->glue.sensors.dq_joint_18;
-  s->arg[2420] = &s->buffers.references.dq_r_joint_18;
-  s->arg[2421] = &s->buffers.references.ddq_r_joint_18;
-  s->arg[2422] = &s->buffers.link_18.tau_r;
-  s->arg[2423] = &s->glue.sensors.p_a_cylinder_18;
-  s->arg[2424] = &s->glue.sensors.p_b_cylinder_18;
-  s->arg[2425] = &s->glue.sensors.p_s;
-  s->arg[2426] = &s->glue.sensors.p_t;
-  s->arg[2427] = &s->primed;
-  s->arg[2428] = &s->cylinder_18.f_pr_previous;
-  s->arg[2429] = &s->cylinder_18.df_pr_previous;
-  s->arg[2430] = &p->cylinder_18.mount_a;
-  s->arg[2431] = &p->cylinder_18.mount_b;
-  s->arg[2432] = &p->cylinder_18.mount_phi0;
-  s->arg[2433] = &p->cylinder_18.closed_length;
-  s->arg[2434] = &p->cylinder_18.jacobian_sign;
-  s->arg[2435] = &p->cylinder_18.jacobian_min;
-  s->arg[2436] = &p->cylinder_18.area_a;
-  s->arg[2437] = &p->cylinder_18.area_b;
-  s->arg[2438] = &p->cylinder_18.stroke;
-  s->arg[2439] = &p->cylinder_18.dead_volume_a;
-  s->arg[2440] = &p->cylinder_18.dead_volume_b;
-  s->arg[2441] = p->cylinder_18.valve_coefficients;
-  s->arg[2442] = &p->cylinder_18.force_gain;
-  s->arg[2443] = &p->cylinder_18.velocity_gain;
-  s->arg[2444] = &p->cylinder_18.friction_smoothing;
-  s->arg[2445] = p->cylinder_18.friction;
-  s->arg[2446] = &p->cylinder_18.friction_adapt;
-  s->arg[2447] = p->cylinder_18.friction_rate_dt;
-  s->arg[2448] = p->cylinder_18.friction_lower;
-  s->arg[2449] = p->cylinder_18.friction_upper;
-  s->arg[2451] = &p->cylinder_18.cylinder_adapt;
-  s->arg[2452] = p->cylinder_18.cylinder_rate_dt;
-  s->arg[2453] = p->cylinder_18.cylinder_lower;
-  s->arg[2454] = p->cylinder_18.cylinder_upper;
-  s->arg[2455] = &p->cylinder_18.sample_time;
-  s->arg[2456] = &p->cylinder_18.derivative_filter;
-  s->arg[2457] = &p->cylinder_18.pressure_margin;
-  s->arg[2458] = &p->cylinder_18.stroke_margin;
-  s->arg[2459] = s->buffers.link_18.joint_rotation;
-  s->arg[2460] = s->buffers.cylinder_18.mount_phi0_trig;
-  s->res[804] = &s->buffers.cylinder_18.u;
-  s->res[805] = &s->buffers.cylinder_18.f_pr;
-  s->res[806] = &s->buffers.cylinder_18.f_p;
-  s->res[807] = &s->buffers.cylinder_18.x;
-  s->res[808] = &s->buffers.cylinder_18.dx_r;
-  s->res[809] = s->buffers.cylinder_18.flags;
-  s->res[810] = &s->buffers.cylinder_18.f_pr_next;
-  s->res[811] = &s->buffers.cylinder_18.df_pr_next;
-  s->res[812] = s->buffers.cylinder_18.s_friction;
-  s->res[813] = s->buffers.cylinder_18.s_cylinder;
+  s->arg[2558] = &s->glue.sensors.q_joint_18;
+  s->arg[2559] = &s->glue.sensors.dq_joint_18;
+  s->arg[2560] = &s->buffers.references.dq_r_joint_18;
+  s->arg[2561] = &s->buffers.references.ddq_r_joint_18;
+  s->arg[2562] = &s->buffers.link_18.tau_r;
+  s->arg[2563] = &s->glue.sensors.p_a_cylinder_18;
+  s->arg[2564] = &s->glue.sensors.p_b_cylinder_18;
+  s->arg[2565] = &s->glue.sensors.p_s;
+  s->arg[2566] = &s->glue.sensors.p_t;
+  s->arg[2567] = &s->primed;
+  s->arg[2568] = &s->cylinder_18.f_pr_previous;
+  s->arg[2569] = &s->cylinder_18.df_pr_previous;
+  s->arg[2570] = &p->cylinder_18.mount_a;
+  s->arg[2571] = &p->cylinder_18.mount_b;
+  s->arg[2572] = &p->cylinder_18.mount_phi0;
+  s->arg[2573] = &p->cylinder_18.closed_length;
+  s->arg[2574] = &p->cylinder_18.jacobian_sign;
+  s->arg[2575] = &p->cylinder_18.jacobian_min;
+  s->arg[2576] = &p->cylinder_18.area_a;
+  s->arg[2577] = &p->cylinder_18.area_b;
+  s->arg[2578] = &p->cylinder_18.stroke;
+  s->arg[2579] = &p->cylinder_18.dead_volume_a;
+  s->arg[2580] = &p->cylinder_18.dead_volume_b;
+  s->arg[2581] = &p->cylinder_18.force_gain;
+  s->arg[2582] = &p->cylinder_18.velocity_gain;
+  s->arg[2583] = &p->cylinder_18.friction_smoothing;
+  s->arg[2584] = p->cylinder_18.friction;
+  s->arg[2585] = &p->cylinder_18.friction_adapt;
+  s->arg[2586] = p->cylinder_18.friction_rate_dt;
+  s->arg[2587] = p->cylinder_18.friction_lower;
+  s->arg[2588] = p->cylinder_18.friction_upper;
+  s->arg[2590] = &p->cylinder_18.cylinder_adapt;
+  s->arg[2591] = p->cylinder_18.cylinder_rate_dt;
+  s->arg[2592] = p->cylinder_18.cylinder_lower;
+  s->arg[2593] = p->cylinder_18.cylinder_upper;
+  s->arg[2595] = &p->cylinder_18.valve_coefficients_adapt;
+  s->arg[2596] = p->cylinder_18.valve_coefficients_rate_dt;
+  s->arg[2597] = p->cylinder_18.valve_coefficients_lower;
+  s->arg[2598] = p->cylinder_18.valve_coefficients_upper;
+  s->arg[2599] = &p->cylinder_18.sample_time;
+  s->arg[2600] = &p->cylinder_18.derivative_filter;
+  s->arg[2601] = &p->cylinder_18.pressure_margin;
+  s->arg[2602] = &p->cylinder_18.stroke_margin;
+  s->arg[2603] = s->buffers.link_18.joint_rotation;
+  s->arg[2604] = s->buffers.cylinder_18.mount_phi0_trig;
+  s->res[839] = &s->buffers.cylinder_18.u;
+  s->res[840] = &s->buffers.cylinder_18.f_pr;
+  s->res[841] = &s->buffers.cylinder_18.f_p;
+  s->res[842] = &s->buffers.cylinder_18.x;
+  s->res[843] = &s->buffers.cylinder_18.dx_r;
+  s->res[844] = s->buffers.cylinder_18.flags;
+  s->res[845] = &s->buffers.cylinder_18.f_pr_next;
+  s->res[846] = &s->buffers.cylinder_18.df_pr_next;
+  s->res[847] = s->buffers.cylinder_18.s_friction;
+  s->res[848] = s->buffers.cylinder_18.s_cylinder;
+  s->res[849] = s->buffers.cylinder_18.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_19_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2461] = &s->glue.sensors.q_joint_19;
-  s->arg[2462] = &s->glue.sensors.dq_joint_19;
-  s->arg[2463] = &s->buffers.references.dq_r_joint_19;
-  s->arg[2464] = &s->buffers.references.ddq_r_joint_19;
-  s->arg[2465] = &s->buffers.link_19.tau_r;
-  s->arg[2466] = &s->glue.sensors.p_a_cylinder_19;
-  s->arg[2467] = &s->glue.sensors.p_b_cylinder_19;
-  s->arg[2468] = &s->glue.sensors.p_s;
-  s->arg[2469] = &s->glue.sensors.p_t;
-  s->arg[2470] = &s->primed;
-  s->arg[2471] = &s->cylinder_19.f_pr_previous;
-  s->arg[2472] = &s->cylinder_19.df_pr_previous;
-  s->arg[2473] = &p->cylinder_19.mount_a;
-  s->arg[2474] = &p->cylinder_19.mount_b;
-  s->arg[2475] = &p->cylinder_19.mount_phi0;
-  s->arg[2476] = &p->cylinder_19.closed_length;
-  s->arg[2477] = &p->cylinder_19.jacobian_sign;
-  s->arg[2478] = &p->cylinder_19.jacobian_min;
-  s->arg[2479] = &p->cylinder_19.area_a;
-  s->arg[2480] = &p->cylinder_19.area_b;
-  s->arg[2481] = &p->cylinder_19.stroke;
-  s->arg[2482] = &p->cylinder_19.dead_volume_a;
-  s->arg[2483] = &p->cylinder_19.dead_volume_b;
-  s->arg[2484] = p->cylinder_19.valve_coefficients;
-  s->arg[2485] = &p->cylinder_19.force_gain;
-  s->arg[2486] = &p->cylinder_19.velocity_gain;
-  s->arg[2487] = &p->cylinder_19.friction_smoothing;
-  s->arg[2488] = s->cylinder_19.friction_hat;
-  s->arg[2489] = &p->cylinder_19.friction_adapt;
-  s->arg[2490] = p->cylinder_19.friction_rate_dt;
-  s->arg[2491] = p->cylinder_19.friction_lower;
-  s->arg[2492] = p->cylinder_19.friction_upper;
-  s->arg[2494] = &p->cylinder_19.cylinder_adapt;
-  s->arg[2495] = p->cylinder_19.cylinder_rate_dt;
-  s->arg[2496] = p->cylinder_19.cylinder_lower;
-  s->arg[2497] = p->cylinder_19.cylinder_upper;
-  s->arg[2498] = &p->cylinder_19.sample_time;
-  s->arg[2499] = &p->cylinder_19.derivative_filter;
-  s->arg[2500] = &p->cylinder_19.pressure_margin;
-  s->arg[2501] = &p->cylinder_19.stroke_margin;
-  s->arg[2502] = s->buffers.link_19.joint_rotation;
-  s->arg[2503] = s->buffers.cylinder_19.mount_phi0_trig;
-  s->res[814] = &s->buffers.cylinder_19.u;
-  s->res[815] = &s->buffers.cylinder_19.f_pr;
-  s->res[816] = &s->buffers.cylinder_19.f_p;
-  s->res[817] = &s->buffers.cylinder_19.x;
-  s->res[818] = &s->buffers.cylinder_19.dx_r;
-  s->res[819] = s->buffers.cylinder_19.flags;
-  s->res[820] = &s->buffers.cylinder_19.f_pr_next;
-  s->res[821] = &s->buffers.cylinder_19.df_pr_next;
-  s->res[822] = s->buffers.cylinder_19.s_friction;
-  s->res[823] = s->buffers.cylinder_19.s_cylinder;
-  s->res[824] = s->buffers.cylinder_19.friction_next;
+  s->arg[2605] = &s->glue.sensors.q_joint_19;
+  s->arg[2606] = &s->glue.sensors.dq_joint_19;
+  s->arg[2607] = &s->buffers.references.dq_r_joint_19;
+  s->arg[2608] = &s->buffers.references.ddq_r_joint_19;
+  s->arg[2609] = &s->buffers.link_19.tau_r;
+  s->arg[2610] = &s->glue.sensors.p_a_cylinder_19;
+  s->arg[2611] = &s->glue.sensors.p_b_cylinder_19;
+  s->arg[2612] = &s->glue.sensors.p_s;
+  s->arg[2613] = &s->glue.sensors.p_t;
+  s->arg[2614] = &s->primed;
+  s->arg[2615] = &s->cylinder_19.f_pr_previous;
+  s->arg[2616] = &s->cylinder_19.df_pr_previous;
+  s->arg[2617] = &p->cylinder_19.mount_a;
+  s->arg[2618] = &p->cylinder_19.mount_b;
+  s->arg[2619] = &p->cylinder_19.mount_phi0;
+  s->arg[2620] = &p->cylinder_19.closed_length;
+  s->arg[2621] = &p->cylinder_19.jacobian_sign;
+  s->arg[2622] = &p->cylinder_19.jacobian_min;
+  s->arg[2623] = &p->cylinder_19.area_a;
+  s->arg[2624] = &p->cylinder_19.area_b;
+  s->arg[2625] = &p->cylinder_19.stroke;
+  s->arg[2626] = &p->cylinder_19.dead_volume_a;
+  s->arg[2627] = &p->cylinder_19.dead_volume_b;
+  s->arg[2628] = &p->cylinder_19.force_gain;
+  s->arg[2629] = &p->cylinder_19.velocity_gain;
+  s->arg[2630] = &p->cylinder_19.friction_smoothing;
+  s->arg[2631] = s->cylinder_19.friction_hat;
+  s->arg[2632] = &p->cylinder_19.friction_adapt;
+  s->arg[2633] = p->cylinder_19.friction_rate_dt;
+  s->arg[2634] = p->cylinder_19.friction_lower;
+  s->arg[2635] = p->cylinder_19.friction_upper;
+  s->arg[2637] = &p->cylinder_19.cylinder_adapt;
+  s->arg[2638] = p->cylinder_19.cylinder_rate_dt;
+  s->arg[2639] = p->cylinder_19.cylinder_lower;
+  s->arg[2640] = p->cylinder_19.cylinder_upper;
+  s->arg[2642] = &p->cylinder_19.valve_coefficients_adapt;
+  s->arg[2643] = p->cylinder_19.valve_coefficients_rate_dt;
+  s->arg[2644] = p->cylinder_19.valve_coefficients_lower;
+  s->arg[2645] = p->cylinder_19.valve_coefficients_upper;
+  s->arg[2646] = &p->cylinder_19.sample_time;
+  s->arg[2647] = &p->cylinder_19.derivative_filter;
+  s->arg[2648] = &p->cylinder_19.pressure_margin;
+  s->arg[2649] = &p->cylinder_19.stroke_margin;
+  s->arg[2650] = s->buffers.link_19.joint_rotation;
+  s->arg[2651] = s->buffers.cylinder_19.mount_phi0_trig;
+  s->res[850] = &s->buffers.cylinder_19.u;
+  s->res[851] = &s->buffers.cylinder_19.f_pr;
+  s->res[852] = &s->buffers.cylinder_19.f_p;
+  s->res[853] = &s->buffers.cylinder_19.x;
+  s->res[854] = &s->buffers.cylinder_19.dx_r;
+  s->res[855] = s->buffers.cylinder_19.flags;
+  s->res[856] = &s->buffers.cylinder_19.f_pr_next;
+  s->res[857] = &s->buffers.cylinder_19.df_pr_next;
+  s->res[858] = s->buffers.cylinder_19.s_friction;
+  s->res[859] = s->buffers.cylinder_19.s_cylinder;
+  s->res[860] = s->buffers.cylinder_19.s_valve_coefficients;
+  s->res[861] = s->buffers.cylinder_19.friction_next;
   /* control kernel of cylinder_19_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2504] = &s->glue.sensors.q_joint_19;
-  s->arg[2505] = &s->glue.sensors.dq_joint_19;
-  s->arg[2506] = &s->buffers.references.dq_r_joint_19;
-  s->arg[2507] = &s->buffers.references.ddq_r_joint_19;
-  s->arg[2508] = &s->buffers.link_19.tau_r;
-  s->arg[2509] = &s->glue.sensors.p_a_cylinder_19;
-  s->arg[2510] = &s->glue.sensors.p_b_cylinder_19;
-  s->arg[2511] = &s->glue.sensors.p_s;
-  s->arg[2512] = &s->glue.sensors.p_t;
-  s->arg[2513] = &s->primed;
-  s->arg[2514] = &s->cylinder_19.f_pr_previous;
-  s->arg[2515] = &s->cylinder_19.df_pr_previous;
-  s->arg[2516] = &p->cylinder_19.mount_a;
-  s->arg[2517] = &p->cylinder_19.mount_b;
-  s->arg[2518] = &p->cylinder_19.mount_phi0;
-  s->arg[2519] = &p->cylinder_19.closed_length;
-  s->arg[2520] = &p->cylinder_19.jacobian_sign;
-  s->arg[2521] = &p->cylinder_19.jacobian_min;
-  s->arg[2522] = &p->cylinder_19.area_a;
-  s->arg[2523] = &p->cylinder_19.area_b;
-  s->arg[2524] = &p->cylinder_19.stroke;
-  s->arg[2525] = &p->cylinder_19.dead_volume_a;
-  s->arg[2526] = &p->cylinder_19.dead_volume_b;
-  s->arg[2527] = p->cylinder_19.valve_coefficients;
-  s->arg[2528] = &p->cylinder_19.force_gain;
-  s->arg[2529] = &p->cylinder_19.velocity_gain;
-  s->arg[2530] = &p->cylinder_19.friction_smoothing;
-  s->arg[2531] = p->cylinder_19.friction;
-  s->arg[2532] = &p->cylinder_19.friction_adapt;
-  s->arg[2533] = p->cylinder_19.friction_rate_dt;
-  s->arg[2534] = p->cylinder_19.friction_lower;
-  s->arg[2535] = p->cylinder_19.friction_upper;
-  s->arg[2537] = &p->cylinder_19.cylinder_adapt;
-  s->arg[2538] = p->cylinder_19.cylinder_rate_dt;
-  s->arg[2539] = p->cylinder_19.cylinder_lower;
-  s->arg[2540] = p->cylinder_19.cylinder_upper;
-  s->arg[2541] = &p->cylinder_19.sample_time;
-  s->arg[2542] = &p->cylinder_19.derivative_filter;
-  s->arg[2543] = &p->cylinder_19.pressure_margin;
-  s->arg[2544] = &p->cylinder_19.stroke_margin;
-  s->arg[2545] = s->buffers.link_19.joint_rotation;
-  s->arg[2546] = s->buffers.cylinder_19.mount_phi0_trig;
-  s->res[825] = &s->buffers.cylinder_19.u;
-  s->res[826] = &s->buffers.cylinder_19.f_pr;
-  s->res[827] = &s->buffers.cylinder_19.f_p;
-  s->res[828] = &s->buffers.cylinder_19.x;
-  s->res[829] = &s->buffers.cylinder_19.dx_r;
-  s->res[830] = s->buffers.cylinder_19.flags;
-  s->res[831] = &s->buffers.cylinder_19.f_pr_next;
-  s->res[832] = &s->buffers.cylinder_19.df_pr_next;
-  s->res[833] = s->buffers.cylinder_19.s_friction;
-  s->res[834] = s->buffers.cylinder_19.s_cylinder;
+  s->arg[2652] = &s->glue.sensors.q_joint_19;
+  s->arg[2653] = &s->glue.sensors.dq_joint_19;
+  s->arg[2654] = &s->buffers.references.dq_r_joint_19;
+  s->arg[2655] = &s->buffers.references.ddq_r_joint_19;
+  s->arg[2656] = &s->buffers.link_19.tau_r;
+  s->arg[2657] = &s->glue.sensors.p_a_cylinder_19;
+  s->arg[2658] = &s->glue.sensors.p_b_cylinder_19;
+  s->arg[2659] = &s->glue.sensors.p_s;
+  s->arg[2660] = &s->glue.sensors.p_t;
+  s->arg[2661] = &s->primed;
+  s->arg[2662] = &s->cylinder_19.f_pr_previous;
+  s->arg[2663] = &s->cylinder_19.df_pr_previous;
+  s->arg[2664] = &p->cylinder_19.mount_a;
+  s->arg[2665] = &p->cylinder_19.mount_b;
+  s->arg[2666] = &p->cylinder_19.mount_phi0;
+  s->arg[2667] = &p->cylinder_19.closed_length;
+  s->arg[2668] = &p->cylinder_19.jacobian_sign;
+  s->arg[2669] = &p->cylinder_19.jacobian_min;
+  s->arg[2670] = &p->cylinder_19.area_a;
+  s->arg[2671] = &p->cylinder_19.area_b;
+  s->arg[2672] = &p->cylinder_19.stroke;
+  s->arg[2673] = &p->cylinder_19.dead_volume_a;
+  s->arg[2674] = &p->cylinder_19.dead_volume_b;
+  s->arg[2675] = &p->cylinder_19.force_gain;
+  s->arg[2676] = &p->cylinder_19.velocity_gain;
+  s->arg[2677] = &p->cylinder_19.friction_smoothing;
+  s->arg[2678] = p->cylinder_19.friction;
+  s->arg[2679] = &p->cylinder_19.friction_adapt;
+  s->arg[2680] = p->cylinder_19.friction_rate_dt;
+  s->arg[2681] = p->cylinder_19.friction_lower;
+  s->arg[2682] = p->cylinder_19.friction_upper;
+  s->arg[2684] = &p->cylinder_19.cylinder_adapt;
+  s->arg[2685] = p->cylinder_19.cylinder_rate_dt;
+  s->arg[2686] = p->cylinder_19.cylinder_lower;
+  s->arg[2687] = p->cylinder_19.cylinder_upper;
+  s->arg[2689] = &p->cylinder_19.valve_coefficients_adapt;
+  s->arg[2690] = p->cylinder_19.valve_coefficients_rate_dt;
+  s->arg[2691] = p->cylinder_19.valve_coefficients_lower;
+  s->arg[2692] = p->cylinder_19.valve_coefficients_upper;
+  s->arg[2693] = &p->cylinder_19.sample_time;
+  s->arg[2694] = &p->cylinder_19.derivative_filter;
+  s->arg[2695] = &p->cylinder_19.pressure_margin;
+  s->arg[2696] = &p->cylinder_19.stroke_margin;
+  s->arg[2697] = s->buffers.link_19.joint_rotation;
+  s->arg[2698] = s->buffers.cylinder_19.mount_phi0_trig;
+  s->res[862] = &s->buffers.cylinder_19.u;
+  s->res[863] = &s->buffers.cylinder_19.f_pr;
+  s->res[864] = &s->buffers.cylinder_19.f_p;
+  s->res[865] = &s->buffers.cylinder_19.x;
+  s->res[866] = &s->buffers.cylinder_19.dx_r;
+  s->res[867] = s->buffers.cylinder_19.flags;
+  s->res[868] = &s->buffers.cylinder_19.f_pr_next;
+  s->res[869] = &s->buffers.cylinder_19.df_pr_next;
+  s->res[870] = s->buffers.cylinder_19.s_friction;
+  s->res[871] = s->buffers.cylinder_19.s_cylinder;
+  s->res[872] = s->buffers.cylinder_19.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_20_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2547] = &s->glue.sensors.q_joint_20;
-  s->arg[2548] = &s->glue.sensors.dq_joint_20;
-  s->arg[2549] = &s->buffers.references.dq_r_joint_20;
-  s->arg[2550] = &s->buffers.references.ddq_r_joint_20;
-  s->arg[2551] = &s->buffers.link_20.tau_r;
-  s->arg[2552] = &s->glue.sensors.p_a_cylinder_20;
-  s->arg[2553] = &s->glue.sensors.p_b_cylinder_20;
-  s->arg[2554] = &s->glue.sensors.p_s;
-  s->arg[2555] = &s->glue.sensors.p_t;
-  s->arg[2556] = &s->primed;
-  s->arg[2557] = &s->cylinder_20.f_pr_previous;
-  s->arg[2558] = &s->cylinder_20.df_pr_previous;
-  s->arg[2559] = &p->cylinder_20.mount_a;
-  s->arg[2560] = &p->cylinder_20.mount_b;
-  s->arg[2561] = &p->cylinder_20.mount_phi0;
-  s->arg[2562] = &p->cylinder_20.closed_length;
-  s->arg[2563] = &p->cylinder_20.jacobian_sign;
-  s->arg[2564] = &p->cylinder_20.jacobian_min;
-  s->arg[2565] = &p->cylinder_20.area_a;
-  s->arg[2566] = &p->cylinder_20.area_b;
-  s->arg[2567] = &p->cylinder_20.stroke;
-  s->arg[2568] = &p->cylinder_20.dead_volume_a;
-  s->arg[2569] = &p->cylinder_20.dead_volume_b;
-  s->arg[2570] = p->cylinder_20.valve_coefficients;
-  s->arg[2571] = &p->cylinder_20.force_gain;
-  s->arg[2572] = &p->cylinder_20.velocity_gain;
-  s->arg[2573] = &p->cylinder_20.friction_smoothing;
-  s->arg[2574] = s->cylinder_20.friction_hat;
-  s->arg[2575] = &p->cylinder_20.friction_adapt;
-  s->arg[2576] = p->cylinder_20.friction_rate_dt;
-  s->arg[2577] = p->cylinder_20.friction_lower;
-  s->arg[2578] = p->cylinder_20.friction_upper;
-  s->arg[2580] = &p->cylinder_20.cylinder_adapt;
-  s->arg[2581] = p->cylinder_20.cylinder_rate_dt;
-  s->arg[2582] = p->cylinder_20.cylinder_lower;
-  s->arg[2583] = p->cylinder_20.cylinder_upper;
-  s->arg[2584] = &p->cylinder_20.sample_time;
-  s->arg[2585] = &p->cylinder_20.derivative_filter;
-  s->arg[2586] = &p->cylinder_20.pressure_margin;
-  s->arg[2587] = &p->cylinder_20.stroke_margin;
-  s->arg[2588] = s->buffers.link_20.joint_rotation;
-  s->arg[2589] = s->buffers.cylinder_20.mount_phi0_trig;
-  s->res[835] = &s->buffers.cylinder_20.u;
-  s->res[836] = &s->buffers.cylinder_20.f_pr;
-  s->res[837] = &s->buffers.cylinder_20.f_p;
-  s->res[838] = &s->buffers.cylinder_20.x;
-  s->res[839] = &s->buffers.cylinder_20.dx_r;
-  s->res[840] = s->buffers.cylinder_20.flags;
-  s->res[841] = &s->buffers.cylinder_20.f_pr_next;
-  s->res[842] = &s->buffers.cylinder_20.df_pr_next;
-  s->res[843] = s->buffers.cylinder_20.s_friction;
-  s->res[844] = s->buffers.cylinder_20.s_cylinder;
-  s->res[845] = s->buffers.cylinder_20.friction_next;
+  s->arg[2699] = &s->glue.sensors.q_joint_20;
+  s->arg[2700] = &s->glue.sensors.dq_joint_20;
+  s->arg[2701] = &s->buffers.references.dq_r_joint_20;
+  s->arg[2702] = &s->buffers.references.ddq_r_joint_20;
+  s->arg[2703] = &s->buffers.link_20.tau_r;
+  s->arg[2704] = &s->glue.sensors.p_a_cylinder_20;
+  s->arg[2705] = &s->glue.sensors.p_b_cylinder_20;
+  s->arg[2706] = &s->glue.sensors.p_s;
+  s->arg[2707] = &s->glue.sensors.p_t;
+  s->arg[2708] = &s->primed;
+  s->arg[2709] = &s->cylinder_20.f_pr_previous;
+  s->arg[2710] = &s->cylinder_20.df_pr_previous;
+  s->arg[2711] = &p->cylinder_20.mount_a;
+  s->arg[2712] = &p->cylinder_20.mount_b;
+  s->arg[2713] = &p->cylinder_20.mount_phi0;
+  s->arg[2714] = &p->cylinder_20.closed_length;
+  s->arg[2715] = &p->cylinder_20.jacobian_sign;
+  s->arg[2716] = &p->cylinder_20.jacobian_min;
+  s->arg[2717] = &p->cylinder_20.area_a;
+  s->arg[2718] = &p->cylinder_20.area_b;
+  s->arg[2719] = &p->cylinder_20.stroke;
+  s->arg[2720] = &p->cylinder_20.dead_volume_a;
+  s->arg[2721] = &p->cylinder_20.dead_volume_b;
+  s->arg[2722] = &p->cylinder_20.force_gain;
+  s->arg[2723] = &p->cylinder_20.velocity_gain;
+  s->arg[2724] = &p->cylinder_20.friction_smoothing;
+  s->arg[2725] = s->cylinder_20.friction_hat;
+  s->arg[2726] = &p->cylinder_20.friction_adapt;
+  s->arg[2727] = p->cylinder_20.friction_rate_dt;
+  s->arg[2728] = p->cylinder_20.friction_lower;
+  s->arg[2729] = p->cylinder_20.friction_upper;
+  s->arg[2731] = &p->cylinder_20.cylinder_adapt;
+  s->arg[2732] = p->cylinder_20.cylinder_rate_dt;
+  s->arg[2733] = p->cylinder_20.cylinder_lower;
+  s->arg[2734] = p->cylinder_20.cylinder_upper;
+  s->arg[2736] = &p->cylinder_20.valve_coefficients_adapt;
+  s->arg[2737] = p->cylinder_20.valve_coefficients_rate_dt;
+  s->arg[2738] = p->cylinder_20.valve_coefficients_lower;
+  s->arg[2739] = p->cylinder_20.valve_coefficients_upper;
+  s->arg[2740] = &p->cylinder_20.sample_time;
+  s->arg[2741] = &p->cylinder_20.derivative_filter;
+  s->arg[2742] = &p->cylinder_20.pressure_margin;
+  s->arg[2743] = &p->cylinder_20.stroke_margin;
+  s->arg[2744] = s->buffers.link_20.joint_rotation;
+  s->arg[2745] = s->buffers.cylinder_20.mount_phi0_trig;
+  s->res[873] = &s->buffers.cylinder_20.u;
+  s->res[874] = &s->buffers.cylinder_20.f_pr;
+  s->res[875] = &s->buffers.cylinder_20.f_p;
+  s->res[876] = &s->buffers.cylinder_20.x;
+  s->res[877] = &s->buffers.cylinder_20.dx_r;
+  s->res[878] = s->buffers.cylinder_20.flags;
+  s->res[879] = &s->buffers.cylinder_20.f_pr_next;
+  s->res[880] = &s->buffers.cylinder_20.df_pr_next;
+  s->res[881] = s->buffers.cylinder_20.s_friction;
+  s->res[882] = s->buffers.cylinder_20.s_cylinder;
+  s->res[883] = s->buffers.cylinder_20.s_valve_coefficients;
+  s->res[884] = s->buffers.cylinder_20.friction_next;
   /* control kernel of cylinder_20_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2590] = &s->glue.sensors.q_joint_20;
-  s->arg[2591] = &s->glue.sensors.dq_joint_20;
-  s->arg[2592] = &s->buffers.references.dq_r_joint_20;
-  s->arg[2593] = &s->buffers.references.ddq_r_joint_20;
-  s->arg[2594] = &s->buffers.link_20.tau_r;
-  s->arg[2595] = &s->glue.sensors.p_a_cylinder_20;
-  s->arg[2596] = &s->glue.sensors.p_b_cylinder_20;
-  s->arg[2597] = &s->glue.sensors.p_s;
-  s->arg[2598] = &s->glue.sensors.p_t;
-  s->arg[2599] = &s->primed;
-  s->arg[2600] = &s->cylinder_20.f_pr_previous;
-  s->arg[2601] = &s->cylinder_20.df_pr_previous;
-  s->arg[2602] = &p->cylinder_20.mount_a;
-  s->arg[2603] = &p->cylinder_20.mount_b;
-  s->arg[2604] = &p->cylinder_20.mount_phi0;
-  s->arg[2605] = &p->cylinder_20.closed_length;
-  s->arg[2606] = &p->cylinder_20.jacobian_sign;
-  s->arg[2607] = &p->cylinder_20.jacobian_min;
-  s->arg[2608] = &p->cylinder_20.area_a;
-  s->arg[2609] = &p->cylinder_20.area_b;
-  s->arg[2610] = &p->cylinder_20.stroke;
-  s->arg[2611] = &p->cylinder_20.dead_volume_a;
-  s->arg[2612] = &p->cylinder_20.dead_volume_b;
-  s->arg[2613] = p->cylinder_20.valve_coefficients;
-  s->arg[2614] = &p->cylinder_20.force_gain;
-  s->arg[2615] = &p->cylinder_20.velocity_gain;
-  s->arg[2616] = &p->cylinder_20.friction_smoothing;
-  s->arg[2617] = p->cylinder_20.friction;
-  s->arg[2618] = &p->cylinder_20.friction_adapt;
-  s->arg[2619] = p->cylinder_20.friction_rate_dt;
-  s->arg[2620] = p->cylinder_20.friction_lower;
-  s->arg[2621] = p->cylinder_20.friction_upper;
-  s->arg[2623] = &p->cylinder_20.cylinder_adapt;
-  s->arg[2624] = p->cylinder_20.cylinder_rate_dt;
-  s->arg[2625] = p->cylinder_20.cylinder_lower;
-  s->arg[2626] = p->cylinder_20.cylinder_upper;
-  s->arg[2627] = &p->cylinder_20.sample_time;
-  s->arg[2628] = &p->cylinder_20.derivative_filter;
-  s->arg[2629] = &p->cylinder_20.pressure_margin;
-  s->arg[2630] = &p->cylinder_20.stroke_margin;
-  s->arg[2631] = s->buffers.link_20.joint_rotation;
-  s->arg[2632] = s->buffers.cylinder_20.mount_phi0_trig;
-  s->res[846] = &s->buffers.cylinder_20.u;
-  s->res[847] = &s->buffers.cylinder_20.f_pr;
-  s->res[848] = &s->buffers.cylinder_20.f_p;
-  s->res[849] = &s->buffers.cylinder_20.x;
-  s->res[850] = &s->buffers.cylinder_20.dx_r;
-  s->res[851] = s->buffers.cylinder_20.flags;
-  s->res[852] = &s->buffers.cylinder_20.f_pr_next;
-  s->res[853] = &s->buffers.cylinder_20.df_pr_next;
-  s->res[854] = s->buffers.cylinder_20.s_friction;
-  s->res[855] = s->buffers.cylinder_20.s_cylinder;
+  s->arg[2746] = &s->glue.sensors.q_joint_20;
+  s->arg[2747] = &s->glue.sensors.dq_joint_20;
+  s->arg[2748] = &s->buffers.references.dq_r_joint_20;
+  s->arg[2749] = &s->buffers.references.ddq_r_joint_20;
+  s->arg[2750] = &s->buffers.link_20.tau_r;
+  s->arg[2751] = &s->glue.sensors.p_a_cylinder_20;
+  s->arg[2752] = &s->glue.sensors.p_b_cylinder_20;
+  s->arg[2753] = &s->glue.sensors.p_s;
+  s->arg[2754] = &s->glue.sensors.p_t;
+  s->arg[2755] = &s->primed;
+  s->arg[2756] = &s->cylinder_20.f_pr_previous;
+  s->arg[2757] = &s->cylinder_20.df_pr_previous;
+  s->arg[2758] = &p->cylinder_20.mount_a;
+  s->arg[2759] = &p->cylinder_20.mount_b;
+  s->arg[2760] = &p->cylinder_20.mount_phi0;
+  s->arg[2761] = &p->cylinder_20.closed_length;
+  s->arg[2762] = &p->cylinder_20.jacobian_sign;
+  s->arg[2763] = &p->cylinder_20.jacobian_min;
+  s->arg[2764] = &p->cylinder_20.area_a;
+  s->arg[2765] = &p->cylinder_20.area_b;
+  s->arg[2766] = &p->cylinder_20.stroke;
+  s->arg[2767] = &p->cylinder_20.dead_volume_a;
+  s->arg[2768] = &p->cylinder_20.dead_volume_b;
+  s->arg[2769] = &p->cylinder_20.force_gain;
+  s->arg[2770] = &p->cylinder_20.velocity_gain;
+  s->arg[2771] = &p->cylinder_20.friction_smoothing;
+  s->arg[2772] = p->cylinder_20.friction;
+  s->arg[2773] = &p->cylinder_20.friction_adapt;
+  s->arg[2774] = p->cylinder_20.friction_rate_dt;
+  s->arg[2775] = p->cylinder_20.friction_lower;
+  s->arg[2776] = p->cylinder_20.friction_upper;
+  s->arg[2778] = &p->cylinder_20.cylinder_adapt;
+  s->arg[2779] = p->cylinder_20.cylinder_rate_dt;
+  s->arg[2780] = p->cylinder_20.cylinder_lower;
+  s->arg[2781] = p->cylinder_20.cylinder_upper;
+  s->arg[2783] = &p->cylinder_20.valve_coefficients_adapt;
+  s->arg[2784] = p->cylinder_20.valve_coefficients_rate_dt;
+  s->arg[2785] = p->cylinder_20.valve_coefficients_lower;
+  s->arg[2786] = p->cylinder_20.valve_coefficients_upper;
+  s->arg[2787] = &p->cylinder_20.sample_time;
+  s->arg[2788] = &p->cylinder_20.derivative_filter;
+  s->arg[2789] = &p->cylinder_20.pressure_margin;
+  s->arg[2790] = &p->cylinder_20.stroke_margin;
+  s->arg[2791] = s->buffers.link_20.joint_rotation;
+  s->arg[2792] = s->buffers.cylinder_20.mount_phi0_trig;
+  s->res[885] = &s->buffers.cylinder_20.u;
+  s->res[886] = &s->buffers.cylinder_20.f_pr;
+  s->res[887] = &s->buffers.cylinder_20.f_p;
+  s->res[888] = &s->buffers.cylinder_20.x;
+  s->res[889] = &s->buffers.cylinder_20.dx_r;
+  s->res[890] = s->buffers.cylinder_20.flags;
+  s->res[891] = &s->buffers.cylinder_20.f_pr_next;
+  s->res[892] = &s->buffers.cylinder_20.df_pr_next;
+  s->res[893] = s->buffers.cylinder_20.s_friction;
+  s->res[894] = s->buffers.cylinder_20.s_cylinder;
+  s->res[895] = s->buffers.cylinder_20.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_21_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2633] = &s->glue.sensors.q_joint_21;
-  s->arg[2634] = &s->glue.sensors.dq_joint_21;
-  s->arg[2635] = &s->buffers.references.dq_r_joint_21;
-  s->arg[2636] = &s->buffers.references.ddq_r_joint_21;
-  s->arg[2637] = &s->buffers.link_21.tau_r;
-  s->arg[2638] = &s->glue.sensors.p_a_cylinder_21;
-  s->arg[2639] = &s->glue.sensors.p_b_cylinder_21;
-  s->arg[2640] = &s->glue.sensors.p_s;
-  s->arg[2641] = &s->glue.sensors.p_t;
-  s->arg[2642] = &s->primed;
-  s->arg[2643] = &s->cylinder_21.f_pr_previous;
-  s->arg[2644] = &s->cylinder_21.df_pr_previous;
-  s->arg[2645] = &p->cylinder_21.mount_a;
-  s->arg[2646] = &p->cylinder_21.mount_b;
-  s->arg[2647] = &p->cylinder_21.mount_phi0;
-  s->arg[2648] = &p->cylinder_21.closed_length;
-  s->arg[2649] = &p->cylinder_21.jacobian_sign;
-  s->arg[2650] = &p->cylinder_21.jacobian_min;
-  s->arg[2651] = &p->cylinder_21.area_a;
-  s->arg[2652] = &p->cylinder_21.area_b;
-  s->arg[2653] = &p->cylinder_21.stroke;
-  s->arg[2654] = &p->cylinder_21.dead_volume_a;
-  s->arg[2655] = &p->cylinder_21.dead_volume_b;
-  s->arg[2656] = p->cylinder_21.valve_coefficients;
-  s->arg[2657] = &p->cylinder_21.force_gain;
-  s->arg[2658] = &p->cylinder_21.velocity_gain;
-  s->arg[2659] = &p->cylinder_21.friction_smoothing;
-  s->arg[2660] = s->cylinder_21.friction_hat;
-  s->arg[2661] = &p->cylinder_21.friction_adapt;
-  s->arg[2662] = p->cylinder_21.friction_rate_dt;
-  s->arg[2663] = p->cylinder_21.friction_lower;
-  s->arg[2664] = p->cylinder_21.friction_upper;
-  s->arg[2666] = &p->cylinder_21.cylinder_adapt;
-  s->arg[2667] = p->cylinder_21.cylinder_rate_dt;
-  s->arg[2668] = p->cylinder_21.cylinder_lower;
-  s->arg[2669] = p->cylinder_21.cylinder_upper;
-  s->arg[2670] = &p->cylinder_21.sample_time;
-  s->arg[2671] = &p->cylinder_21.derivative_filter;
-  s->arg[2672] = &p->cylinder_21.pressure_margin;
-  s->arg[2673] = &p->cylinder_21.stroke_margin;
-  s->arg[2674] = s->buffers.link_21.joint_rotation;
-  s->arg[2675] = s->buffers.cylinder_21.mount_phi0_trig;
-  s->res[856] = &s->buffers.cylinder_21.u;
-  s->res[857] = &s->buffers.cylinder_21.f_pr;
-  s->res[858] = &s->buffers.cylinder_21.f_p;
-  s->res[859] = &s->buffers.cylinder_21.x;
-  s->res[860] = &s->buffers.cylinder_21.dx_r;
-  s->res[861] = s->buffers.cylinder_21.flags;
-  s->res[862] = &s->buffers.cylinder_21.f_pr_next;
-  s->res[863] = &s->buffers.cylinder_21.df_pr_next;
-  s->res[864] = s->buffers.cylinder_21.s_friction;
-  s->res[865] = s->buffers.cylinder_21.s_cylinder;
-  s->res[866] = s->buffers.cylinder_21.friction_next;
+  s->arg[2793] = &s->glue.sensors.q_joint_21;
+  s->arg[2794] = &s->glue.sensors.dq_joint_21;
+  s->arg[2795] = &s->buffers.references.dq_r_joint_21;
+  s->arg[2796] = &s->buffers.references.ddq_r_joint_21;
+  s->arg[2797] = &s->buffers.link_21.tau_r;
+  s->arg[2798] = &s->glue.sensors.p_a_cylinder_21;
+  s->arg[2799] = &s->glue.sensors.p_b_cylinder_21;
+  s->arg[2800] = &s->glue.sensors.p_s;
+  s->arg[2801] = &s->glue.sensors.p_t;
+  s->arg[2802] = &s->primed;
+  s->arg[2803] = &s->cylinder_21.f_pr_previous;
+  s->arg[2804] = &s->cylinder_21.df_pr_previous;
+  s->arg[2805] = &p->cylinder_21.mount_a;
+  s->arg[2806] = &p->cylinder_21.mount_b;
+  s->arg[2807] = &p->cylinder_21.mount_phi0;
+  s->arg[2808] = &p->cylinder_21.closed_length;
+  s->arg[2809] = &p->cylinder_21.jacobian_sign;
+  s->arg[2810] = &p->cylinder_21.jacobian_min;
+  s->arg[2811] = &p->cylinder_21.area_a;
+  s->arg[2812] = &p->cylinder_21.area_b;
+  s->arg[2813] = &p->cylinder_21.stroke;
+  s->arg[2814] = &p->cylinder_21.dead_volume_a;
+  s->arg[2815] = &p->cylinder_21.dead_volume_b;
+  s->arg[2816] = &p->cylinder_21.force_gain;
+  s->arg[2817] = &p->cylinder_21.velocity_gain;
+  s->arg[2818] = &p->cylinder_21.friction_smoothing;
+  s->arg[2819] = s->cylinder_21.friction_hat;
+  s->arg[2820] = &p->cylinder_21.friction_adapt;
+  s->arg[2821] = p->cylinder_21.friction_rate_dt;
+  s->arg[2822] = p->cylinder_21.friction_lower;
+  s->arg[2823] = p->cylinder_21.friction_upper;
+  s->arg[2825] = &p->cylinder_21.cylinder_adapt;
+  s->arg[2826] = p->cylinder_21.cylinder_rate_dt;
+  s->arg[2827] = p->cylinder_21.cylinder_lower;
+  s->arg[2828] = p->cylinder_21.cylinder_upper;
+  s->arg[2830] = &p->cylinder_21.valve_coefficients_adapt;
+  s->arg[2831] = p->cylinder_21.valve_coefficients_rate_dt;
+  s->arg[2832] = p->cylinder_21.valve_coefficients_lower;
+  s->arg[2833] = p->cylinder_21.valve_coefficients_upper;
+  s->arg[2834] = &p->cylinder_21.sample_time;
+  s->arg[2835] = &p->cylinder_21.derivative_filter;
+  s->arg[2836] = &p->cylinder_21.pressure_margin;
+  s->arg[2837] = &p->cylinder_21.stroke_margin;
+  s->arg[2838] = s->buffers.link_21.joint_rotation;
+  s->arg[2839] = s->buffers.cylinder_21.mount_phi0_trig;
+  s->res[896] = &s->buffers.cylinder_21.u;
+  s->res[897] = &s->buffers.cylinder_21.f_pr;
+  s->res[898] = &s->buffers.cylinder_21.f_p;
+  s->res[899] = &s->buffers.cylinder_21.x;
+  s->res[900] = &s->buffers.cylinder_21.dx_r;
+  s->res[901] = s->buffers.cylinder_21.flags;
+  s->res[902] = &s->buffers.cylinder_21.f_pr_next;
+  s->res[903] = &s->buffers.cylinder_21.df_pr_next;
+  s->res[904] = s->buffers.cylinder_21.s_friction;
+  s->res[905] = s->buffers.cylinder_21.s_cylinder;
+  s->res[906] = s->buffers.cylinder_21.s_valve_coefficients;
+  s->res[907] = s->buffers.cylinder_21.friction_next;
   /* control kernel of cylinder_21_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2676] = &s->glue.sensors.q_joint_21;
-  s->arg[2677] = &s->glue.sensors.dq_joint_21;
-  s->arg[2678] = &s->buffers.references.dq_r_joint_21;
-  s->arg[2679] = &s->buffers.references.ddq_r_joint_21;
-  s->arg[2680] = &s->buffers.link_21.tau_r;
-  s->arg[2681] = &s->glue.sensors.p_a_cylinder_21;
-  s->arg[2682] = &s->glue.sensors.p_b_cylinder_21;
-  s->arg[2683] = &s->glue.sensors.p_s;
-  s->arg[2684] = &s->glue.sensors.p_t;
-  s->arg[2685] = &s->primed;
-  s->arg[2686] = &s->cylinder_21.f_pr_previous;
-  s->arg[2687] = &s->cylinder_21.df_pr_previous;
-  s->arg[2688] = &p->cylinder_21.mount_a;
-  s->arg[2689] = &p->cylinder_21.mount_b;
-  s->arg[2690] = &p->cylinder_21.mount_phi0;
-  s->arg[2691] = &p->cylinder_21.closed_length;
-  s->arg[2692] = &p->cylinder_21.jacobian_sign;
-  s->arg[2693] = &p->cylinder_21.jacobian_min;
-  s->arg[2694] = &p->cylinder_21.area_a;
-  s->arg[2695] = &p->cylinder_21.area_b;
-  s->arg[2696] = &p->cylinder_21.stroke;
-  s->arg[2697] = &p->cylinder_21.dead_volume_a;
-  s->arg[2698] = &p->cylinder_21.dead_volume_b;
-  s->arg[2699] = p->cylinder_21.valve_coefficients;
-  s->arg[2700] = &p->cylinder_21.force_gain;
-  s->arg[2701] = &p->cylinder_21.velocity_gain;
-  s->arg[2702] = &p->cylinder_21.friction_smoothing;
-  s->arg[2703] = p->cylinder_21.friction;
-  s->arg[2704] = &p->cylinder_21.friction_adapt;
-  s->arg[2705] = p->cylinder_21.friction_rate_dt;
-  s->arg[2706] = p->cylinder_21.friction_lower;
-  s->arg[2707] = p->cylinder_21.friction_upper;
-  s->arg[2709] = &p->cylinder_21.cylinder_adapt;
-  s->arg[2710] = p->cylinder_21.cylinder_rate_dt;
-  s->arg[2711] = p->cylinder_21.cylinder_lower;
-  s->arg[2712] = p->cylinder_21.cylinder_upper;
-  s->arg[2713] = &p->cylinder_21.sample_time;
-  s->arg[2714] = &p->cylinder_21.derivative_filter;
-  s->arg[2715] = &p->cylinder_21.pressure_margin;
-  s->arg[2716] = &p->cylinder_21.stroke_margin;
-  s->arg[2717] = s->buffers.link_21.joint_rotation;
-  s->arg[2718] = s->buffers.cylinder_21.mount_phi0_trig;
-  s->res[867] = &s->buffers.cylinder_21.u;
-  s->res[868] = &s->buffers.cylinder_21.f_pr;
-  s->res[869] = &s->buffers.cylinder_21.f_p;
-  s->res[870] = &s->buffers.cylinder_21.x;
-  s->res[871] = &s->buffers.cylinder_21.dx_r;
-  s->res[872] = s->buffers.cylinder_21.flags;
-  s->res[873] = &s->buffers.cylinder_21.f_pr_next;
-  s->res[874] = &s->buffers.cylinder_21.df_pr_next;
-  s->res[875] = s->buffers.cylinder_21.s_friction;
-  s->res[876] = s->buffers.cylinder_21.s_cylinder;
+  s->arg[2840] = &s->glue.sensors.q_joint_21;
+  s->arg[2841] = &s->glue.sensors.dq_joint_21;
+  s->arg[2842] = &s->buffers.references.dq_r_joint_21;
+  s->arg[2843] = &s->buffers.references.ddq_r_joint_21;
+  s->arg[2844] = &s->buffers.link_21.tau_r;
+  s->arg[2845] = &s->glue.sensors.p_a_cylinder_21;
+  s->arg[2846] = &s->glue.sensors.p_b_cylinder_21;
+  s->arg[2847] = &s->glue.sensors.p_s;
+  s->arg[2848] = &s->glue.sensors.p_t;
+  s->arg[2849] = &s->primed;
+  s->arg[2850] = &s->cylinder_21.f_pr_previous;
+  s->arg[2851] = &s->cylinder_21.df_pr_previous;
+  s->arg[2852] = &p->cylinder_21.mount_a;
+  s->arg[2853] = &p->cylinder_21.mount_b;
+  s->arg[2854] = &p->cylinder_21.mount_phi0;
+  s->arg[2855] = &p->cylinder_21.closed_length;
+  s->arg[2856] = &p->cylinder_21.jacobian_sign;
+  s->arg[2857] = &p->cylinder_21.jacobian_min;
+  s->arg[2858] = &p->cylinder_21.area_a;
+  s->arg[2859] = &p->cylinder_21.area_b;
+  s->arg[2860] = &p->cylinder_21.stroke;
+  s->arg[2861] = &p->cylinder_21.dead_volume_a;
+  s->arg[2862] = &p->cylinder_21.dead_volume_b;
+  s->arg[2863] = &p->cylinder_21.force_gain;
+  s->arg[2864] = &p->cylinder_21.velocity_gain;
+  s->arg[2865] = &p->cylinder_21.friction_smoothing;
+  s->arg[2866] = p->cylinder_21.friction;
+  s->arg[2867] = &p->cylinder_21.friction_adapt;
+  s->arg[2868] = p->cylinder_21.friction_rate_dt;
+  s->arg[2869] = p->cylinder_21.friction_lower;
+  s->arg[2870] = p->cylinder_21.friction_upper;
+  s->arg[2872] = &p->cylinder_21.cylinder_adapt;
+  s->arg[2873] = p->cylinder_21.cylinder_rate_dt;
+  s->arg[2874] = p->cylinder_21.cylinder_lower;
+  s->arg[2875] = p->cylinder_21.cylinder_upper;
+  s->arg[2877] = &p->cylinder_21.valve_coefficients_adapt;
+  s->arg[2878] = p->cylinder_21.valve_coefficients_rate_dt;
+  s->arg[2879] = p->cylinder_21.valve_coefficients_lower;
+  s->arg[2880] = p->cylinder_21.valve_coefficients_upper;
+  s->arg[2881] = &p->cylinder_21.sample_time;
+  s->arg[2882] = &p->cylinder_21.derivative_filter;
+  s->arg[2883] = &p->cylinder_21.pressure_margin;
+  s->arg[2884] = &p->cylinder_21.stroke_margin;
+  s->arg[2885] = s->buffers.link_21.joint_rotation;
+  s->arg[2886] = s->buffers.cylinder_21.mount_phi0_trig;
+  s->res[908] = &s->buffers.cylinder_21.u;
+  s->res[909] = &s->buffers.cylinder_21.f_pr;
+  s->res[910] = &s->buffers.cylinder_21.f_p;
+  s->res[911] = &s->buffers.cylinder_21.x;
+  s->res[912] = &s->buffers.cylinder_21.dx_r;
+  s->res[913] = s->buffers.cylinder_21.flags;
+  s->res[914] = &s->buffers.cylinder_21.f_pr_next;
+  s->res[915] = &s->buffers.cylinder_21.df_pr_next;
+  s->res[916] = s->buffers.cylinder_21.s_friction;
+  s->res[917] = s->buffers.cylinder_21.s_cylinder;
+  s->res[918] = s->buffers.cylinder_21.s_valve_coefficients;
   /* control+adapt_friction kernel of cylinder_22_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2719] = &s->glue.sensors.q_joint_22;
-  s->arg[2720] = &s->glue.sensors.dq_joint_22;
-  s->arg[2721] = &s->buffers.references.dq_r_joint_22;
-  s->arg[2722] = &s->buffers.references.ddq_r_joint_22;
-  s->arg[2723] = &s->buffers.link_22.tau_r;
-  s->arg[2724] = &s->glue.sensors.p_a_cylinder_22;
-  s->arg[2725] = &s->glue.sensors.p_b_cylinder_22;
-  s->arg[2726] = &s->glue.sensors.p_s;
-  s->arg[2727] = &s->glue.sensors.p_t;
-  s->arg[2728] = &s->primed;
-  s->arg[2729] = &s->cylinder_22.f_pr_previous;
-  s->arg[2730] = &s->cylinder_22.df_pr_previous;
-  s->arg[2731] = &p->cylinder_22.mount_a;
-  s->arg[2732] = &p->cylinder_22.mount_b;
-  s->arg[2733] = &p->cylinder_22.mount_phi0;
-  s->arg[2734] = &p->cylinder_22.closed_length;
-  s->arg[2735] = &p->cylinder_22.jacobian_sign;
-  s->arg[2736] = &p->cylinder_22.jacobian_min;
-  s->arg[2737] = &p->cylinder_22.area_a;
-  s->arg[2738] = &p->cylinder_22.area_b;
-  s->arg[2739] = &p->cylinder_22.stroke;
-  s->arg[2740] = &p->cylinder_22.dead_volume_a;
-  s->arg[2741] = &p->cylinder_22.dead_volume_b;
-  s->arg[2742] = p->cylinder_22.valve_coefficients;
-  s->arg[2743] = &p->cylinder_22.force_gain;
-  s->arg[2744] = &p->cylinder_22.velocity_gain;
-  s->arg[2745] = &p->cylinder_22.friction_smoothing;
-  s->arg[2746] = s->cylinder_22.friction_hat;
-  s->arg[2747] = &p->cylinder_22.friction_adapt;
-  s->arg[2748] = p->cylinder_22.friction_rate_dt;
-  s->arg[2749] = p->cylinder_22.friction_lower;
-  s->arg[2750] = p->cylinder_22.friction_upper;
-  s->arg[2752] = &p->cylinder_22.cylinder_adapt;
-  s->arg[2753] = p->cylinder_22.cylinder_rate_dt;
-  s->arg[2754] = p->cylinder_22.cylinder_lower;
-  s->arg[2755] = p->cylinder_22.cylinder_upper;
-  s->arg[2756] = &p->cylinder_22.sample_time;
-  s->arg[2757] = &p->cylinder_22.derivative_filter;
-  s->arg[2758] = &p->cylinder_22.pressure_margin;
-  s->arg[2759] = &p->cylinder_22.stroke_margin;
-  s->arg[2760] = s->buffers.link_22.joint_rotation;
-  s->arg[2761] = s->buffers.cylinder_22.mount_phi0_trig;
-  s->res[877] = &s->buffers.cylinder_22.u;
-  s->res[878] = &s->buffers.cylinder_22.f_pr;
-  s->res[879] = &s->buffers.cylinder_22.f_p;
-  s->res[880] = &s->buffers.cylinder_22.x;
-  s->res[881] = &s->buffers.cylinder_22.dx_r;
-  s->res[882] = s->buffers.cylinder_22.flags;
-  s->res[883] = &s->buffers.cylinder_22.f_pr_next;
-  s->res[884] = &s->buffers.cylinder_22.df_pr_next;
-  s->res[885] = s->buffers.cylinder_22.s_friction;
-  s->res[886] = s->buffers.cylinder_22.s_cylinder;
-  s->res[887] = s->buffers.cylinder_22.friction_next;
+  s->arg[2887] = &s->glue.sensors.q_joint_22;
+  s->arg[2888] = &s->glue.sensors.dq_joint_22;
+  s->arg[2889] = &s->buffers.references.dq_r_joint_22;
+  s->arg[2890] = &s->buffers.references.ddq_r_joint_22;
+  s->arg[2891] = &s->buffers.link_22.tau_r;
+  s->arg[2892] = &s->glue.sensors.p_a_cylinder_22;
+  s->arg[2893] = &s->glue.sensors.p_b_cylinder_22;
+  s->arg[2894] = &s->glue.sensors.p_s;
+  s->arg[2895] = &s->glue.sensors.p_t;
+  s->arg[2896] = &s->primed;
+  s->arg[2897] = &s->cylinder_22.f_pr_previous;
+  s->arg[2898] = &s->cylinder_22.df_pr_previous;
+  s->arg[2899] = &p->cylinder_22.mount_a;
+  s->arg[2900] = &p->cylinder_22.mount_b;
+  s->arg[2901] = &p->cylinder_22.mount_phi0;
+  s->arg[2902] = &p->cylinder_22.closed_length;
+  s->arg[2903] = &p->cylinder_22.jacobian_sign;
+  s->arg[2904] = &p->cylinder_22.jacobian_min;
+  s->arg[2905] = &p->cylinder_22.area_a;
+  s->arg[2906] = &p->cylinder_22.area_b;
+  s->arg[2907] = &p->cylinder_22.stroke;
+  s->arg[2908] = &p->cylinder_22.dead_volume_a;
+  s->arg[2909] = &p->cylinder_22.dead_volume_b;
+  s->arg[2910] = &p->cylinder_22.force_gain;
+  s->arg[2911] = &p->cylinder_22.velocity_gain;
+  s->arg[2912] = &p->cylinder_22.friction_smoothing;
+  s->arg[2913] = s->cylinder_22.friction_hat;
+  s->arg[2914] = &p->cylinder_22.friction_adapt;
+  s->arg[2915] = p->cylinder_22.friction_rate_dt;
+  s->arg[2916] = p->cylinder_22.friction_lower;
+  s->arg[2917] = p->cylinder_22.friction_upper;
+  s->arg[2919] = &p->cylinder_22.cylinder_adapt;
+  s->arg[2920] = p->cylinder_22.cylinder_rate_dt;
+  s->arg[2921] = p->cylinder_22.cylinder_lower;
+  s->arg[2922] = p->cylinder_22.cylinder_upper;
+  s->arg[2924] = &p->cylinder_22.valve_coefficients_adapt;
+  s->arg[2925] = p->cylinder_22.valve_coefficients_rate_dt;
+  s->arg[2926] = p->cylinder_22.valve_coefficients_lower;
+  s->arg[2927] = p->cylinder_22.valve_coefficients_upper;
+  s->arg[2928] = &p->cylinder_22.sample_time;
+  s->arg[2929] = &p->cylinder_22.derivative_filter;
+  s->arg[2930] = &p->cylinder_22.pressure_margin;
+  s->arg[2931] = &p->cylinder_22.stroke_margin;
+  s->arg[2932] = s->buffers.link_22.joint_rotation;
+  s->arg[2933] = s->buffers.cylinder_22.mount_phi0_trig;
+  s->res[919] = &s->buffers.cylinder_22.u;
+  s->res[920] = &s->buffers.cylinder_22.f_pr;
+  s->res[921] = &s->buffers.cylinder_22.f_p;
+  s->res[922] = &s->buffers.cylinder_22.x;
+  s->res[923] = &s->buffers.cylinder_22.dx_r;
+  s->res[924] = s->buffers.cylinder_22.flags;
+  s->res[925] = &s->buffers.cylinder_22.f_pr_next;
+  s->res[926] = &s->buffers.cylinder_22.df_pr_next;
+  s->res[927] = s->buffers.cylinder_22.s_friction;
+  s->res[928] = s->buffers.cylinder_22.s_cylinder;
+  s->res[929] = s->buffers.cylinder_22.s_valve_coefficients;
+  s->res[930] = s->buffers.cylinder_22.friction_next;
   /* control kernel of cylinder_22_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2762] = &s->glue.sensors.q_joint_22;
-  s->arg[2763] = &s->glue.sensors.dq_joint_22;
-  s->arg[2764] = &s->buffers.references.dq_r_joint_22;
-  s->arg[2765] = &s->buffers.references.ddq_r_joint_22;
-  s->arg[2766] = &s->buffers.link_22.tau_r;
-  s->arg[2767] = &s->glue.sensors.p_a_cylinder_22;
-  s->arg[2768] = &s->glue.sensors.p_b_cylinder_22;
-  s->arg[2769] = &s->glue.sensors.p_s;
-  s->arg[2770] = &s->glue.sensors.p_t;
-  s->arg[2771] = &s->primed;
-  s->arg[2772] = &s->cylinder_22.f_pr_previous;
-  s->arg[2773] = &s->cylinder_22.df_pr_previous;
-  s->arg[2774] = &p->cylinder_22.mount_a;
-  s->arg[2775] = &p->cylinder_22.mount_b;
-  s->arg[2776] = &p->cylinder_22.mount_phi0;
-  s->arg[2777] = &p->cylinder_22.closed_length;
-  s->arg[2778] = &p->cylinder_22.jacobian_sign;
-  s->arg[2779] = &p->cylinder_22.jacobian_min;
-  s->arg[2780] = &p->cylinder_22.area_a;
-  s->arg[2781] = &p->cylinder_22.area_b;
-  s->arg[2782] = &p->cylinder_22.stroke;
-  s->arg[2783] = &p->cylinder_22.dead_volume_a;
-  s->arg[2784] = &p->cylinder_22.dead_volume_b;
-  s->arg[2785] = p->cylinder_22.valve_coefficients;
-  s->arg[2786] = &p->cylinder_22.force_gain;
-  s->arg[2787] = &p->cylinder_22.velocity_gain;
-  s->arg[2788] = &p->cylinder_22.friction_smoothing;
-  s->arg[2789] = p->cylinder_22.friction;
-  s->arg[2790] = &p->cylinder_22.friction_adapt;
-  s->arg[2791] = p->cylinder_22.friction_rate_dt;
-  s->arg[2792] = p->cylinder_22.friction_lower;
-  s->arg[2793] = p->cylinder_22.friction_upper;
-  s->arg[2795] = &p->cylinder_22.cylinder_adapt;
-  s->arg[2796] = p->cylinder_22.cylinder_rate_dt;
-  s->arg[2797] = p->cylinder_22.cylinder_lower;
-  s->arg[2798] = p->cylinder_22.cylinder_upper;
-  s->arg[2799] = &p->cylinder_22.sample_time;
-  s->arg[2800] = &p->cylinder_22.derivative_filter;
-  s->arg[2801] = &p->cylinder_22.pressure_margin;
-  s->arg[2802] = &p->cylinder_22.stroke_margin;
-  s->arg[2803] = s->buffers.link_22.joint_rotation;
-  s->arg[2804] = s->buffers.cylinder_22.mount_phi0_trig;
-  s->res[888] = &s->buffers.cylinder_22.u;
-  s->res[889] = &s->buffers.cylinder_22.f_pr;
-  s->res[890] = &s->buffers.cylinder_22.f_p;
-  s->res[891] = &s->buffers.cylinder_22.x;
-  s->res[892] = &s->buffers.cylinder_22.dx_r;
-  s->res[893] = s->buffers.cylinder_22.flags;
-  s->res[894] = &s->buffers.cylinder_22.f_pr_next;
-  s->res[895] = &s->buffers.cylinder_22.df_pr_next;
-  s->res[896] = s->buffers.cylinder_22.s_friction;
-  s->res[897] = s->buffers.cylinder_22.s_cylinder;
-  /* control+adapt_friction kernel of cylinder_23_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2805] = &s->glue.sensors.q_joint_23;
-  s->arg[2806] = &s->glue.sensors.dq_joint_23;
-  s->arg[2807] = &s->buffers.references.dq_r_joint_23;
-  s->arg[2808] = &s->buffers.references.ddq_r_joint_23;
-  s->arg[2809] = &s->buffers.link_23.tau_r;
-  s->arg[2810] = &s->glue.sensors.p_a_cylinder_23;
-  s->arg[2811] = &s->glue.sensors.p_b_cylinder_23;
-  s->arg[2812] = &s->glue.sensors.p_s;
-  s->arg[2813] = &s->glue.sensors.p_t;
-  s->arg[2814] = &s->primed;
-  s->arg[2815] = &s->cylinder_23.f_pr_previous;
-  s->arg[2816] = &s->cylinder_23.df_pr_previous;
-  s->arg[2817] = &p->cylinder_23.mount_a;
-  s->arg[2818] = &p->cylinder_23.mount_b;
-  s->arg[2819] = &p->cylinder_23.mount_phi0;
-  s->arg[2820] = &p->cylinder_23.closed_length;
-  s->arg[2821] = &p->cylinder_23.jacobian_sign;
-  s->arg[2822] = &p->cylinder_23.jacobian_min;
-  s->arg[2823] = &p->cylinder_23.area_a;
-  s->arg[2824] = &p->cylinder_23.area_b;
-  s->arg[2825] = &p->cylinder_23.stroke;
-  s->arg[2826] = &p->cylinder_23.dead_volume_a;
-  s->arg[2827] = &p->cylinder_23.dead_volume_b;
-  s->arg[2828] = p->cylinder_23.valve_coefficients;
-  s->arg[2829] = &p->cylinder_23.force_gain;
-  s->arg[2830] = &p->cylinder_23.velocity_gain;
-  s->arg[2831] = &p->cylinder_23.friction_smoothing;
-  s->arg[2832] = s->cylinder_23.friction_hat;
-  s->arg[2833] = &p->cylinder_23.friction_adapt;
-  s->arg[2834] = p->cylinder_23.friction_rate_dt;
-  s->arg[2835] = p->cylinder_23.friction_lower;
-  s->arg[2836] = p->cylinder_23.friction_upper;
-  s->arg[2838] = &p->cylinder_23.cylinder_adapt;
-  s->arg[2839] = p->cylinder_23.cylinder_rate_dt;
-  s->arg[2840] = p->cylinder_23.cylinder_lower;
-  s->arg[2841] = p->cylinder_23.cylinder_upper;
-  s->arg[2842] = &p->cylinder_23.sample_time;
-  s->arg[2843] = &p->cylinder_23.derivative_filter;
-  s->arg[2844] = &p->cylinder_23.pressure_margin;
-  s->arg[2845] = &p->cylinder_23.stroke_margin;
-  s->arg[2846] = s->buffers.link_23.joint_rotation;
-  s->arg[2847] = s->buffers.cylinder_23.mount_phi0_trig;
-  s->res[898] = &s->buffers.cylinder_23.u;
-  s->res[899] = &s->buffers.cylinder_23.f_pr;
-  s->res[900] = &s->buffers.cylinder_23.f_p;
-  s->res[901] = &s->buffers.cylinder_23.x;
-  s->res[902] = &s->buffers.cylinder_23.dx_r;
-  s->res[903] = s->buffers.cylinder_23.flags;
-  s->res[904] = &s->buffers.cylinder_23.f_pr_next;
-  s->res[905] = &s->buffers.cylinder_23.df_pr_next;
-  s->res[906] = s->buffers.cylinder_23.s_friction;
-  s->res[907] = s->buffers.cylinder_23.s_cylinder;
-  s->res[908] = s->buffers.cylinder_23.friction_next;
-  /* control kernel of cylinder_23_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2848] = &s->glue.sensors.q_joint_23;
-  s->arg[2849] = &s->glue.sensors.dq_joint_23;
-  s->arg[2850] = &s->buffers.references.dq_r_joint_23;
-  s->arg[2851] = &s->buffers.references.ddq_r_joint_23;
-  s->arg[2852] = &s->buffers.link_23.tau_r;
-  s->arg[2853] = &s->glue.sensors.p_a_cylinder_23;
-  s->arg[2854] = &s->glue.sensors.p_b_cylinder_23;
-  s->arg[2855] = &s->glue.sensors.p_s;
-  s->arg[2856] = &s->glue.sensors.p_t;
-  s->arg[2857] = &s->primed;
-  s->arg[2858] = &s->cylinder_23.f_pr_previous;
-  s->arg[2859] = &s->cylinder_23.df_pr_previous;
-  s->arg[2860] = &p->cylinder_23.mount_a;
-  s->arg[2861] = &p->cylinder_23.mount_b;
-  s->arg[2862] = &p->cylinder_23.mount_phi0;
-  s->arg[2863] = &p->cylinder_23.closed_length;
-  s->arg[2864] = &p->cylinder_23.jacobian_sign;
-  s->arg[2865] = &p->cylinder_23.jacobian_min;
-  s->arg[2866] = &p->cylinder_23.area_a;
-  s->arg[2867] = &p->cylinder_23.area_b;
-  s->arg[2868] = &p->cylinder_23.stroke;
-  s->arg[2869] = &p->cylinder_23.dead_volume_a;
-  s->arg[2870] = &p->cylinder_23.dead_volume_b;
-  s->arg[2871] = p->cylinder_23.valve_coefficients;
-  s->arg[2872] = &p->cylinder_23.force_gain;
-  s->arg[2873] = &p->cylinder_23.velocity_gain;
-  s->arg[2874] = &p->cylinder_23.friction_smoothing;
-  s->arg[2875] = p->cylinder_23.friction;
-  s->arg[2876] = &p->cylinder_23.friction_adapt;
-  s->arg[2877] = p->cylinder_23.friction_rate_dt;
-  s->arg[2878] = p->cylinder_23.friction_lower;
-  s->arg[2879] = p->cylinder_23.friction_upper;
-  s->arg[2881] = &p->cylinder_23.cylinder_adapt;
-  s->arg[2882] = p->cylinder_23.cylinder_rate_dt;
-  s->arg[2883] = p->cylinder_23.cylinder_lower;
-  s->arg[2884] = p->cylinder_23.cylinder_upper;
-  s->arg[2885] = &p->cylinder_23.sample_time;
-  s->arg[2886] = &p->cylinder_23.derivative_filter;
-  s->arg[2887] = &p->cylinder_23.pressure_margin;
-  s->arg[2888] = &p->cylinder_23.stroke_margin;
-  s->arg[2889] = s->buffers.link_23.joint_rotation;
-  s->arg[2890] = s->buffers.cylinder_23.mount_phi0_trig;
-  s->res[909] = &s->buffers.cylinder_23.u;
-  s->res[910] = &s->buffers.cylinder_23.f_pr;
-  s->res[911] = &s->buffers.cylinder_23.f_p;
-  s->res[912] = &s->buffers.cylinder_23.x;
-  s->res[913] = &s->buffers.cylinder_23.dx_r;
-  s->res[914] = s->buffers.cylinder_23.flags;
-  s->res[915] = &s->buffers.cylinder_23.f_pr_next;
-  s->res[916] = &s->buffers.cylinder_23.df_pr_next;
-  s->res[917] = s->buffers.cylinder_23.s_friction;
-  s->res[918] = s->buffers.cylinder_23.s_cylinder;
-  /* control+adapt_friction kernel of cylinder_24_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2891] = &s->glue.sensors.q_joint_24;
-  s->arg[2892] = &s->glue.sensors.dq_joint_24;
-  s->arg[2893] = &s->buffers.references.dq_r_joint_24;
-  s->arg[2894] = &s->buffers.references.ddq_r_joint_24;
-  s->arg[2895] = &s->buffers.link_24.tau_r;
-  s->arg[2896] = &s->glue.sensors.p_a_cylinder_24;
-  s->arg[2897] = &s->glue.sensors.p_b_cylinder_24;
-  s->arg[2898] = &s->glue.sensors.p_s;
-  s->arg[2899] = &s->glue.sensors.p_t;
-  s->arg[2900] = &s->primed;
-  s->arg[2901] = &s->cylinder_24.f_pr_previous;
-  s->arg[2902] = &s->cylinder_24.df_pr_previous;
-  s->arg[2903] = &p->cylinder_24.mount_a;
-  s->arg[2904] = &p->cylinder_24.mount_b;
-  s->arg[2905] = &p->cylinder_24.mount_phi0;
-  s->arg[2906] = &p->cylinder_24.closed_length;
-  s->arg[2907] = &p->cylinder_24.jacobian_sign;
-  s->arg[2908] = &p->cylinder_24.jacobian_min;
-  s->arg[2909] = &p->cylinder_24.area_a;
-  s->arg[2910] = &p->cylinder_24.area_b;
-  s->arg[2911] = &p->cylinder_24.stroke;
-  s->arg[2912] = &p->cylinder_24.dead_volume_a;
-  s->arg[2913] = &p->cylinder_24.dead_volume_b;
-  s->arg[2914] = p->cylinder_24.valve_coefficients;
-  s->arg[2915] = &p->cylinder_24.force_gain;
-  s->arg[2916] = &p->cylinder_24.velocity_gain;
-  s->arg[2917] = &p->cylinder_24.friction_smoothing;
-  s->arg[2918] = s->cylinder_24.friction_hat;
-  s->arg[2919] = &p->cylinder_24.friction_adapt;
-  s->arg[2920] = p->cylinder_24.friction_rate_dt;
-  s->arg[2921] = p->cylinder_24.friction_lower;
-  s->arg[2922] = p->cylinder_24.friction_upper;
-  s->arg[2924] = &p->cylinder_24.cylinder_adapt;
-  s->arg[2925] = p->cylinder_24.cylinder_rate_dt;
-  s->arg[2926] = p->cylinder_24.cylinder_lower;
-  s->arg[2927] = p->cylinder_24.cylinder_upper;
-  s->arg[2928] = &p->cylinder_24.sample_time;
-  s->arg[2929] = &p->cylinder_24.derivative_filter;
-  s->arg[2930] = &p->cylinder_24.pressure_margin;
-  s->arg[2931] = &p->cylinder_24.stroke_margin;
-  s->arg[2932] = s->buffers.link_24.joint_rotation;
-  s->arg[2933] = s->buffers.cylinder_24.mount_phi0_trig;
-  s->res[919] = &s->buffers.cylinder_24.u;
-  s->res[920] = &s->buffers.cylinder_24.f_pr;
-  s->res[921] = &s->buffers.cylinder_24.f_p;
-  s->res[922] = &s->buffers.cylinder_24.x;
-  s->res[923] = &s->buffers.cylinder_24.dx_r;
-  s->res[924] = s->buffers.cylinder_24.flags;
-  s->res[925] = &s->buffers.cylinder_24.f_pr_next;
-  s->res[926] = &s->buffers.cylinder_24.df_pr_next;
-  s->res[927] = s->buffers.cylinder_24.s_friction;
-  s->res[928] = s->buffers.cylinder_24.s_cylinder;
-  s->res[929] = s->buffers.cylinder_24.friction_next;
-  /* control kernel of cylinder_24_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2934] = &s->glue.sensors.q_joint_24;
-  s->arg[2935] = &s->glue.sensors.dq_joint_24;
-  s->arg[2936] = &s->buffers.references.dq_r_joint_24;
-  s->arg[2937] = &s->buffers.references.ddq_r_joint_24;
-  s->arg[2938] = &s->buffers.link_24.tau_r;
-  s->arg[2939] = &s->glue.sensors.p_a_cylinder_24;
-  s->arg[2940] = &s->glue.sensors.p_b_cylinder_24;
+  s->arg[2934] = &s->glue.sensors.q_joint_22;
+  s->arg[2935] = &s->glue.sensors.dq_joint_22;
+  s->arg[2936] = &s->buffers.references.dq_r_joint_22;
+  s->arg[2937] = &s->buffers.references.ddq_r_joint_22;
+  s->arg[2938] = &s->buffers.link_22.tau_r;
+  s->arg[2939] = &s->glue.sensors.p_a_cylinder_22;
+  s->arg[2940] = &s->glue.sensors.p_b_cylinder_22;
   s->arg[2941] = &s->glue.sensors.p_s;
   s->arg[2942] = &s->glue.sensors.p_t;
   s->arg[2943] = &s->primed;
-  s->arg[2944] = &s->cylinder_24.f_pr_previous;
-  s->arg[2945] = &s->cylinder_24.df_pr_previous;
-  s->arg[2946] = &p->cylinder_24.mount_a;
-  s->arg[2947] = &p->cylinder_24.mount_b;
-  s->arg[2948] = &p->cylinder_24.mount_phi0;
-  s->arg[2949] = &p->cylinder_24.closed_length;
-  s->arg[2950] = &p->cylinder_24.jacobian_sign;
-  s->arg[2951] = &p->cylinder_24.jacobian_min;
-  s->arg[2952] = &p->cylinder_24.area_a;
-  s->arg[2953] = &p->cylinder_24.area_b;
-  s->arg[2954] = &p->cylinder_24.stroke;
-  s->arg[2955] = &p->cylinder_24.dead_volume_a;
-  s->arg[2956] = &p->cylinder_24.dead_volume_b;
-  s->arg[2957] = p->cylinder_24.valve_coefficients;
-  s->arg[2958] = &p->cylinder_24.force_gain;
-  s->arg[2959] = &p->cylinder_24.velocity_gain;
-  s->arg[2960] = &p->cylinder_24.friction_smoothing;
-  s->arg[2961] = p->cylinder_24.friction;
-  s->arg[2962] = &p->cylinder_24.friction_adapt;
-  s->arg[2963] = p->cylinder_24.friction_rate_dt;
-  s->arg[2964] = p->cylinder_24.friction_lower;
-  s->arg[2965] = p->cylinder_24.friction_upper;
-  s->arg[2967] = &p->cylinder_24.cylinder_adapt;
-  s->arg[2968] = p->cylinder_24.cylinder_rate_dt;
-  s->arg[2969] = p->cylinder_24.cylinder_lower;
-  s->arg[2970] = p->cylinder_24.cylinder_upper;
-  s->arg[2971] = &p->cylinder_24.sample_time;
-  s->arg[2972] = &p->cylinder_24.derivative_filter;
-  s->arg[2973] = &p->cylinder_24.pressure_margin;
-  s->arg[2974] = &p->cylinder_24.stroke_margin;
-  s->arg[2975] = s->buffers.link_24.joint_rotation;
-  s->arg[2976] = s->buffers.cylinder_24.mount_phi0_trig;
-  s->res[930] = &s->buffers.cylinder_24.u;
-  s->res[931] = &s->buffers.cylinder_24.f_pr;
-  s->res[932] = &s->buffers.cylinder_24.f_p;
-  s->res[933] = &s->buffers.cylinder_24.x;
-  s->res[934] = &s->buffers.cylinder_24.dx_r;
-  s->res[935] = s->buffers.cylinder_24.flags;
-  s->res[936] = &s->buffers.cylinder_24.f_pr_next;
-  s->res[937] = &s->buffers.cylinder_24.df_pr_next;
-  s->res[938] = s->buffers.cylinder_24.s_friction;
-  s->res[939] = s->buffers.cylinder_24.s_cylinder;
+  s->arg[2944] = &s->cylinder_22.f_pr_previous;
+  s->arg[2945] = &s->cylinder_22.df_pr_previous;
+  s->arg[2946] = &p->cylinder_22.mount_a;
+  s->arg[2947] = &p->cylinder_22.mount_b;
+  s->arg[2948] = &p->cylinder_22.mount_phi0;
+  s->arg[2949] = &p->cylinder_22.closed_length;
+  s->arg[2950] = &p->cylinder_22.jacobian_sign;
+  s->arg[2951] = &p->cylinder_22.jacobian_min;
+  s->arg[2952] = &p->cylinder_22.area_a;
+  s->arg[2953] = &p->cylinder_22.area_b;
+  s->arg[2954] = &p->cylinder_22.stroke;
+  s->arg[2955] = &p->cylinder_22.dead_volume_a;
+  s->arg[2956] = &p->cylinder_22.dead_volume_b;
+  s->arg[2957] = &p->cylinder_22.force_gain;
+  s->arg[2958] = &p->cylinder_22.velocity_gain;
+  s->arg[2959] = &p->cylinder_22.friction_smoothing;
+  s->arg[2960] = p->cylinder_22.friction;
+  s->arg[2961] = &p->cylinder_22.friction_adapt;
+  s->arg[2962] = p->cylinder_22.friction_rate_dt;
+  s->arg[2963] = p->cylinder_22.friction_lower;
+  s->arg[2964] = p->cylinder_22.friction_upper;
+  s->arg[2966] = &p->cylinder_22.cylinder_adapt;
+  s->arg[2967] = p->cylinder_22.cylinder_rate_dt;
+  s->arg[2968] = p->cylinder_22.cylinder_lower;
+  s->arg[2969] = p->cylinder_22.cylinder_upper;
+  s->arg[2971] = &p->cylinder_22.valve_coefficients_adapt;
+  s->arg[2972] = p->cylinder_22.valve_coefficients_rate_dt;
+  s->arg[2973] = p->cylinder_22.valve_coefficients_lower;
+  s->arg[2974] = p->cylinder_22.valve_coefficients_upper;
+  s->arg[2975] = &p->cylinder_22.sample_time;
+  s->arg[2976] = &p->cylinder_22.derivative_filter;
+  s->arg[2977] = &p->cylinder_22.pressure_margin;
+  s->arg[2978] = &p->cylinder_22.stroke_margin;
+  s->arg[2979] = s->buffers.link_22.joint_rotation;
+  s->arg[2980] = s->buffers.cylinder_22.mount_phi0_trig;
+  s->res[931] = &s->buffers.cylinder_22.u;
+  s->res[932] = &s->buffers.cylinder_22.f_pr;
+  s->res[933] = &s->buffers.cylinder_22.f_p;
+  s->res[934] = &s->buffers.cylinder_22.x;
+  s->res[935] = &s->buffers.cylinder_22.dx_r;
+  s->res[936] = s->buffers.cylinder_22.flags;
+  s->res[937] = &s->buffers.cylinder_22.f_pr_next;
+  s->res[938] = &s->buffers.cylinder_22.df_pr_next;
+  s->res[939] = s->buffers.cylinder_22.s_friction;
+  s->res[940] = s->buffers.cylinder_22.s_cylinder;
+  s->res[941] = s->buffers.cylinder_22.s_valve_coefficients;
+  /* control+adapt_friction kernel of cylinder_23_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  s->arg[2981] = &s->glue.sensors.q_joint_23;
+  s->arg[2982] = &s->glue.sensors.dq_joint_23;
+  s->arg[2983] = &s->buffers.references.dq_r_joint_23;
+  s->arg[2984] = &s->buffers.references.ddq_r_joint_23;
+  s->arg[2985] = &s->buffers.link_23.tau_r;
+  s->arg[2986] = &s->glue.sensors.p_a_cylinder_23;
+  s->arg[2987] = &s->glue.sensors.p_b_cylinder_23;
+  s->arg[2988] = &s->glue.sensors.p_s;
+  s->arg[2989] = &s->glue.sensors.p_t;
+  s->arg[2990] = &s->primed;
+  s->arg[2991] = &s->cylinder_23.f_pr_previous;
+  s->arg[2992] = &s->cylinder_23.df_pr_previous;
+  s->arg[2993] = &p->cylinder_23.mount_a;
+  s->arg[2994] = &p->cylinder_23.mount_b;
+  s->arg[2995] = &p->cylinder_23.mount_phi0;
+  s->arg[2996] = &p->cylinder_23.closed_length;
+  s->arg[2997] = &p->cylinder_23.jacobian_sign;
+  s->arg[2998] = &p->cylinder_23.jacobian_min;
+  s->arg[2999] = &p->cylinder_23.area_a;
+  s->arg[3000] = &p->cylinder_23.area_b;
+  s->arg[3001] = &p->cylinder_23.stroke;
+  s->arg[3002] = &p->cylinder_23.dead_volume_a;
+  s->arg[3003] = &p->cylinder_23.dead_volume_b;
+  s->arg[3004] = &p->cylinder_23.force_gain;
+  s->arg[3005] = &p->cylinder_23.velocity_gain;
+  s->arg[3006] = &p->cylinder_23.friction_smoothing;
+  s->arg[3007] = s->cylinder_23.friction_hat;
+  s->arg[3008] = &p->cylinder_23.friction_adapt;
+  s->arg[3009] = p->cylinder_23.friction_rate_dt;
+  s->arg[3010] = p->cylinder_23.friction_lower;
+  s->arg[3011] = p->cylinder_23.friction_upper;
+  s->arg[3013] = &p->cylinder_23.cylinder_adapt;
+  s->arg[3014] = p->cylinder_23.cylinder_rate_dt;
+  s->arg[3015] = p->cylinder_23.cylinder_lower;
+  s->arg[3016] = p->cylinder_23.cylinder_upper;
+  s->arg[3018] = &p->cylinder_23.valve_coefficients_adapt;
+  s->arg[3019] = p->cylinder_23.valve_coefficients_rate_dt;
+  s->arg[3020] = p->cylinder_23.valve_coefficients_lower;
+  s->arg[3021] = p->cylinder_23.valve_coefficients_upper;
+  s->arg[3022] = &p->cylinder_23.sample_time;
+  s->arg[3023] = &p->cylinder_23.derivative_filter;
+  s->arg[3024] = &p->cylinder_23.pressure_margin;
+  s->arg[3025] = &p->cylinder_23.stroke_margin;
+  s->arg[3026] = s->buffers.link_23.joint_rotation;
+  s->arg[3027] = s->buffers.cylinder_23.mount_phi0_trig;
+  s->res[942] = &s->buffers.cylinder_23.u;
+  s->res[943] = &s->buffers.cylinder_23.f_pr;
+  s->res[944] = &s->buffers.cylinder_23.f_p;
+  s->res[945] = &s->buffers.cylinder_23.x;
+  s->res[946] = &s->buffers.cylinder_23.dx_r;
+  s->res[947] = s->buffers.cylinder_23.flags;
+  s->res[948] = &s->buffers.cylinder_23.f_pr_next;
+  s->res[949] = &s->buffers.cylinder_23.df_pr_next;
+  s->res[950] = s->buffers.cylinder_23.s_friction;
+  s->res[951] = s->buffers.cylinder_23.s_cylinder;
+  s->res[952] = s->buffers.cylinder_23.s_valve_coefficients;
+  s->res[953] = s->buffers.cylinder_23.friction_next;
+  /* control kernel of cylinder_23_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  s->arg[3028] = &s->glue.sensors.q_joint_23;
+  s->arg[3029] = &s->glue.sensors.dq_joint_23;
+  s->arg[3030] = &s->buffers.references.dq_r_joint_23;
+  s->arg[3031] = &s->buffers.references.ddq_r_joint_23;
+  s->arg[3032] = &s->buffers.link_23.tau_r;
+  s->arg[3033] = &s->glue.sensors.p_a_cylinder_23;
+  s->arg[3034] = &s->glue.sensors.p_b_cylinder_23;
+  s->arg[3035] = &s->glue.sensors.p_s;
+  s->arg[3036] = &s->glue.sensors.p_t;
+  s->arg[3037] = &s->primed;
+  s->arg[3038] = &s->cylinder_23.f_pr_previous;
+  s->arg[3039] = &s->cylinder_23.df_pr_previous;
+  s->arg[3040] = &p->cylinder_23.mount_a;
+  s->arg[3041] = &p->cylinder_23.mount_b;
+  s->arg[3042] = &p->cylinder_23.mount_phi0;
+  s->arg[3043] = &p->cylinder_23.closed_length;
+  s->arg[3044] = &p->cylinder_23.jacobian_sign;
+  s->arg[3045] = &p->cylinder_23.jacobian_min;
+  s->arg[3046] = &p->cylinder_23.area_a;
+  s->arg[3047] = &p->cylinder_23.area_b;
+  s->arg[3048] = &p->cylinder_23.stroke;
+  s->arg[3049] = &p->cylinder_23.dead_volume_a;
+  s->arg[3050] = &p->cylinder_23.dead_volume_b;
+  s->arg[3051] = &p->cylinder_23.force_gain;
+  s->arg[3052] = &p->cylinder_23.velocity_gain;
+  s->arg[3053] = &p->cylinder_23.friction_smoothing;
+  s->arg[3054] = p->cylinder_23.friction;
+  s->arg[3055] = &p->cylinder_23.friction_adapt;
+  s->arg[3056] = p->cylinder_23.friction_rate_dt;
+  s->arg[3057] = p->cylinder_23.friction_lower;
+  s->arg[3058] = p->cylinder_23.friction_upper;
+  s->arg[3060] = &p->cylinder_23.cylinder_adapt;
+  s->arg[3061] = p->cylinder_23.cylinder_rate_dt;
+  s->arg[3062] = p->cylinder_23.cylinder_lower;
+  s->arg[3063] = p->cylinder_23.cylinder_upper;
+  s->arg[3065] = &p->cylinder_23.valve_coefficients_adapt;
+  s->arg[3066] = p->cylinder_23.valve_coefficients_rate_dt;
+  s->arg[3067] = p->cylinder_23.valve_coefficients_lower;
+  s->arg[3068] = p->cylinder_23.valve_coefficients_upper;
+  s->arg[3069] = &p->cylinder_23.sample_time;
+  s->arg[3070] = &p->cylinder_23.derivative_filter;
+  s->arg[3071] = &p->cylinder_23.pressure_margin;
+  s->arg[3072] = &p->cylinder_23.stroke_margin;
+  s->arg[3073] = s->buffers.link_23.joint_rotation;
+  s->arg[3074] = s->buffers.cylinder_23.mount_phi0_trig;
+  s->res[954] = &s->buffers.cylinder_23.u;
+  s->res[955] = &s->buffers.cylinder_23.f_pr;
+  s->res[956] = &s->buffers.cylinder_23.f_p;
+  s->res[957] = &s->buffers.cylinder_23.x;
+  s->res[958] = &s->buffers.cylinder_23.dx_r;
+  s->res[959] = s->buffers.cylinder_23.flags;
+  s->res[960] = &s->buffers.cylinder_23.f_pr_next;
+  s->res[961] = &s->buffers.cylinder_23.df_pr_next;
+  s->res[962] = s->buffers.cylinder_23.s_friction;
+  s->res[963] = s->buffers.cylinder_23.s_cylinder;
+  s->res[964] = s->buffers.cylinder_23.s_valve_coefficients;
+  /* control+adapt_friction kernel of cylinder_24_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  s->arg[3075] = &s->glue.sensors.q_joint_24;
+  s->arg[3076] = &s->glue.sensors.dq_joint_24;
+  s->arg[3077] = &s->buffers.references.dq_r_joint_24;
+  s->arg[3078] = &s->buffers.references.ddq_r_joint_24;
+  s->arg[3079] = &s->buffers.link_24.tau_r;
+  s->arg[3080] = &s->glue.sensors.p_a_cylinder_24;
+  s->arg[3081] = &s->glue.sensors.p_b_cylinder_24;
+  s->arg[3082] = &s->glue.sensors.p_s;
+  s->arg[3083] = &s->glue.sensors.p_t;
+  s->arg[3084] = &s->primed;
+  s->arg[3085] = &s->cylinder_24.f_pr_previous;
+  s->arg[3086] = &s->cylinder_24.df_pr_previous;
+  s->arg[3087] = &p->cylinder_24.mount_a;
+  s->arg[3088] = &p->cylinder_24.mount_b;
+  s->arg[3089] = &p->cylinder_24.mount_phi0;
+  s->arg[3090] = &p->cylinder_24.closed_length;
+  s->arg[3091] = &p->cylinder_24.jacobian_sign;
+  s->arg[3092] = &p->cylinder_24.jacobian_min;
+  s->arg[3093] = &p->cylinder_24.area_a;
+  s->arg[3094] = &p->cylinder_24.area_b;
+  s->arg[3095] = &p->cylinder_24.stroke;
+  s->arg[3096] = &p->cylinder_24.dead_volume_a;
+  s->arg[3097] = &p->cylinder_24.dead_volume_b;
+  s->arg[3098] = &p->cylinder_24.force_gain;
+  s->arg[3099] = &p->cylinder_24.velocity_gain;
+  s->arg[3100] = &p->cylinder_24.friction_smoothing;
+  s->arg[3101] = s->cylinder_24.friction_hat;
+  s->arg[3102] = &p->cylinder_24.friction_adapt;
+  s->arg[3103] = p->cylinder_24.friction_rate_dt;
+  s->arg[3104] = p->cylinder_24.friction_lower;
+  s->arg[3105] = p->cylinder_24.friction_upper;
+  s->arg[3107] = &p->cylinder_24.cylinder_adapt;
+  s->arg[3108] = p->cylinder_24.cylinder_rate_dt;
+  s->arg[3109] = p->cylinder_24.cylinder_lower;
+  s->arg[3110] = p->cylinder_24.cylinder_upper;
+  s->arg[3112] = &p->cylinder_24.valve_coefficients_adapt;
+  s->arg[3113] = p->cylinder_24.valve_coefficients_rate_dt;
+  s->arg[3114] = p->cylinder_24.valve_coefficients_lower;
+  s->arg[3115] = p->cylinder_24.valve_coefficients_upper;
+  s->arg[3116] = &p->cylinder_24.sample_time;
+  s->arg[3117] = &p->cylinder_24.derivative_filter;
+  s->arg[3118] = &p->cylinder_24.pressure_margin;
+  s->arg[3119] = &p->cylinder_24.stroke_margin;
+  s->arg[3120] = s->buffers.link_24.joint_rotation;
+  s->arg[3121] = s->buffers.cylinder_24.mount_phi0_trig;
+  s->res[965] = &s->buffers.cylinder_24.u;
+  s->res[966] = &s->buffers.cylinder_24.f_pr;
+  s->res[967] = &s->buffers.cylinder_24.f_p;
+  s->res[968] = &s->buffers.cylinder_24.x;
+  s->res[969] = &s->buffers.cylinder_24.dx_r;
+  s->res[970] = s->buffers.cylinder_24.flags;
+  s->res[971] = &s->buffers.cylinder_24.f_pr_next;
+  s->res[972] = &s->buffers.cylinder_24.df_pr_next;
+  s->res[973] = s->buffers.cylinder_24.s_friction;
+  s->res[974] = s->buffers.cylinder_24.s_cylinder;
+  s->res[975] = s->buffers.cylinder_24.s_valve_coefficients;
+  s->res[976] = s->buffers.cylinder_24.friction_next;
+  /* control kernel of cylinder_24_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  s->arg[3122] = &s->glue.sensors.q_joint_24;
+  s->arg[3123] = &s->glue.sensors.dq_joint_24;
+  s->arg[3124] = &s->buffers.references.dq_r_joint_24;
+  s->arg[3125] = &s->buffers.references.ddq_r_joint_24;
+  s->arg[3126] = &s->buffers.link_24.tau_r;
+  s->arg[3127] = &s->glue.sensors.p_a_cylinder_24;
+  s->arg[3128] = &s->glue.sensors.p_b_cylinder_24;
+  s->arg[3129] = &s->glue.sensors.p_s;
+  s->arg[3130] = &s->glue.sensors.p_t;
+  s->arg[3131] = &s->primed;
+  s->arg[3132] = &s->cylinder_24.f_pr_previous;
+  s->arg[3133] = &s->cylinder_24.df_pr_previous;
+  s->arg[3134] = &p->cylinder_24.mount_a;
+  s->arg[3135] = &p->cylinder_24.mount_b;
+  s->arg[3136] = &p->cylinder_24.mount_phi0;
+  s->arg[3137] = &p->cylinder_24.closed_length;
+  s->arg[3138] = &p->cylinder_24.jacobian_sign;
+  s->arg[3139] = &p->cylinder_24.jacobian_min;
+  s->arg[3140] = &p->cylinder_24.area_a;
+  s->arg[3141] = &p->cylinder_24.area_b;
+  s->arg[3142] = &p->cylinder_24.stroke;
+  s->arg[3143] = &p->cylinder_24.dead_volume_a;
+  s->arg[3144] = &p->cylinder_24.dead_volume_b;
+  s->arg[3145] = &p->cylinder_24.force_gain;
+  s->arg[3146] = &p->cylinder_24.velocity_gain;
+  s->arg[3147] = &p->cylinder_24.friction_smoothing;
+  s->arg[3148] = p->cylinder_24.friction;
+  s->arg[3149] = &p->cylinder_24.friction_adapt;
+  s->arg[3150] = p->cylinder_24.friction_rate_dt;
+  s->arg[3151] = p->cylinder_24.friction_lower;
+  s->arg[3152] = p->cylinder_24.friction_upper;
+  s->arg[3154] = &p->cylinder_24.cylinder_adapt;
+  s->arg[3155] = p->cylinder_24.cylinder_rate_dt;
+  s->arg[3156] = p->cylinder_24.cylinder_lower;
+  s->arg[3157] = p->cylinder_24.cylinder_upper;
+  s->arg[3159] = &p->cylinder_24.valve_coefficients_adapt;
+  s->arg[3160] = p->cylinder_24.valve_coefficients_rate_dt;
+  s->arg[3161] = p->cylinder_24.valve_coefficients_lower;
+  s->arg[3162] = p->cylinder_24.valve_coefficients_upper;
+  s->arg[3163] = &p->cylinder_24.sample_time;
+  s->arg[3164] = &p->cylinder_24.derivative_filter;
+  s->arg[3165] = &p->cylinder_24.pressure_margin;
+  s->arg[3166] = &p->cylinder_24.stroke_margin;
+  s->arg[3167] = s->buffers.link_24.joint_rotation;
+  s->arg[3168] = s->buffers.cylinder_24.mount_phi0_trig;
+  s->res[977] = &s->buffers.cylinder_24.u;
+  s->res[978] = &s->buffers.cylinder_24.f_pr;
+  s->res[979] = &s->buffers.cylinder_24.f_p;
+  s->res[980] = &s->buffers.cylinder_24.x;
+  s->res[981] = &s->buffers.cylinder_24.dx_r;
+  s->res[982] = s->buffers.cylinder_24.flags;
+  s->res[983] = &s->buffers.cylinder_24.f_pr_next;
+  s->res[984] = &s->buffers.cylinder_24.df_pr_next;
+  s->res[985] = s->buffers.cylinder_24.s_friction;
+  s->res[986] = s->buffers.cylinder_24.s_cylinder;
+  s->res[987] = s->buffers.cylinder_24.s_valve_coefficients;
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
-  s->arg[2978] = s->buffers.cylinder_01.s_cylinder;
-  s->arg[2979] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[2980] = p->cylinder_01.cylinder_lower;
-  s->arg[2981] = p->cylinder_01.cylinder_upper;
-  s->res[940] = s->buffers.cylinder_01.cylinder_next;
+  s->arg[3170] = s->buffers.cylinder_01.s_cylinder;
+  s->arg[3171] = p->cylinder_01.cylinder_rate_dt;
+  s->arg[3172] = p->cylinder_01.cylinder_lower;
+  s->arg[3173] = p->cylinder_01.cylinder_upper;
+  s->res[988] = s->buffers.cylinder_01.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3175] = s->buffers.cylinder_01.s_valve_coefficients;
+  s->arg[3176] = p->cylinder_01.valve_coefficients_rate_dt;
+  s->arg[3177] = p->cylinder_01.valve_coefficients_lower;
+  s->arg[3178] = p->cylinder_01.valve_coefficients_upper;
+  s->res[989] = s->buffers.cylinder_01.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[2983] = s->buffers.cylinder_02.s_cylinder;
-  s->arg[2984] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[2985] = p->cylinder_02.cylinder_lower;
-  s->arg[2986] = p->cylinder_02.cylinder_upper;
-  s->res[941] = s->buffers.cylinder_02.cylinder_next;
+  s->arg[3180] = s->buffers.cylinder_02.s_cylinder;
+  s->arg[3181] = p->cylinder_02.cylinder_rate_dt;
+  s->arg[3182] = p->cylinder_02.cylinder_lower;
+  s->arg[3183] = p->cylinder_02.cylinder_upper;
+  s->res[990] = s->buffers.cylinder_02.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3185] = s->buffers.cylinder_02.s_valve_coefficients;
+  s->arg[3186] = p->cylinder_02.valve_coefficients_rate_dt;
+  s->arg[3187] = p->cylinder_02.valve_coefficients_lower;
+  s->arg[3188] = p->cylinder_02.valve_coefficients_upper;
+  s->res[991] = s->buffers.cylinder_02.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[2988] = s->buffers.cylinder_03.s_cylinder;
-  s->arg[2989] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[2990] = p->cylinder_03.cylinder_lower;
-  s->arg[2991] = p->cylinder_03.cylinder_upper;
-  s->res[942] = s->buffers.cylinder_03.cylinder_next;
+  s->arg[3190] = s->buffers.cylinder_03.s_cylinder;
+  s->arg[3191] = p->cylinder_03.cylinder_rate_dt;
+  s->arg[3192] = p->cylinder_03.cylinder_lower;
+  s->arg[3193] = p->cylinder_03.cylinder_upper;
+  s->res[992] = s->buffers.cylinder_03.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3195] = s->buffers.cylinder_03.s_valve_coefficients;
+  s->arg[3196] = p->cylinder_03.valve_coefficients_rate_dt;
+  s->arg[3197] = p->cylinder_03.valve_coefficients_lower;
+  s->arg[3198] = p->cylinder_03.valve_coefficients_upper;
+  s->res[993] = s->buffers.cylinder_03.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[2993] = s->buffers.cylinder_04.s_cylinder;
-  s->arg[2994] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[2995] = p->cylinder_04.cylinder_lower;
-  s->arg[2996] = p->cylinder_04.cylinder_upper;
-  s->res[943] = s->buffers.cylinder_04.cylinder_next;
+  s->arg[3200] = s->buffers.cylinder_04.s_cylinder;
+  s->arg[3201] = p->cylinder_04.cylinder_rate_dt;
+  s->arg[3202] = p->cylinder_04.cylinder_lower;
+  s->arg[3203] = p->cylinder_04.cylinder_upper;
+  s->res[994] = s->buffers.cylinder_04.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3205] = s->buffers.cylinder_04.s_valve_coefficients;
+  s->arg[3206] = p->cylinder_04.valve_coefficients_rate_dt;
+  s->arg[3207] = p->cylinder_04.valve_coefficients_lower;
+  s->arg[3208] = p->cylinder_04.valve_coefficients_upper;
+  s->res[995] = s->buffers.cylinder_04.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[2998] = s->buffers.cylinder_05.s_cylinder;
-  s->arg[2999] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[3000] = p->cylinder_05.cylinder_lower;
-  s->arg[3001] = p->cylinder_05.cylinder_upper;
-  s->res[944] = s->buffers.cylinder_05.cylinder_next;
+  s->arg[3210] = s->buffers.cylinder_05.s_cylinder;
+  s->arg[3211] = p->cylinder_05.cylinder_rate_dt;
+  s->arg[3212] = p->cylinder_05.cylinder_lower;
+  s->arg[3213] = p->cylinder_05.cylinder_upper;
+  s->res[996] = s->buffers.cylinder_05.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3215] = s->buffers.cylinder_05.s_valve_coefficients;
+  s->arg[3216] = p->cylinder_05.valve_coefficients_rate_dt;
+  s->arg[3217] = p->cylinder_05.valve_coefficients_lower;
+  s->arg[3218] = p->cylinder_05.valve_coefficients_upper;
+  s->res[997] = s->buffers.cylinder_05.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3003] = s->buffers.cylinder_06.s_cylinder;
-  s->arg[3004] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[3005] = p->cylinder_06.cylinder_lower;
-  s->arg[3006] = p->cylinder_06.cylinder_upper;
-  s->res[945] = s->buffers.cylinder_06.cylinder_next;
+  s->arg[3220] = s->buffers.cylinder_06.s_cylinder;
+  s->arg[3221] = p->cylinder_06.cylinder_rate_dt;
+  s->arg[3222] = p->cylinder_06.cylinder_lower;
+  s->arg[3223] = p->cylinder_06.cylinder_upper;
+  s->res[998] = s->buffers.cylinder_06.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3225] = s->buffers.cylinder_06.s_valve_coefficients;
+  s->arg[3226] = p->cylinder_06.valve_coefficients_rate_dt;
+  s->arg[3227] = p->cylinder_06.valve_coefficients_lower;
+  s->arg[3228] = p->cylinder_06.valve_coefficients_upper;
+  s->res[999] = s->buffers.cylinder_06.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3008] = s->buffers.cylinder_07.s_cylinder;
-  s->arg[3009] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[3010] = p->cylinder_07.cylinder_lower;
-  s->arg[3011] = p->cylinder_07.cylinder_upper;
-  s->res[946] = s->buffers.cylinder_07.cylinder_next;
+  s->arg[3230] = s->buffers.cylinder_07.s_cylinder;
+  s->arg[3231] = p->cylinder_07.cylinder_rate_dt;
+  s->arg[3232] = p->cylinder_07.cylinder_lower;
+  s->arg[3233] = p->cylinder_07.cylinder_upper;
+  s->res[1000] = s->buffers.cylinder_07.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_07_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3235] = s->buffers.cylinder_07.s_valve_coefficients;
+  s->arg[3236] = p->cylinder_07.valve_coefficients_rate_dt;
+  s->arg[3237] = p->cylinder_07.valve_coefficients_lower;
+  s->arg[3238] = p->cylinder_07.valve_coefficients_upper;
+  s->res[1001] = s->buffers.cylinder_07.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3013] = s->buffers.cylinder_08.s_cylinder;
-  s->arg[3014] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[3015] = p->cylinder_08.cylinder_lower;
-  s->arg[3016] = p->cylinder_08.cylinder_upper;
-  s->res[947] = s->buffers.cylinder_08.cylinder_next;
+  s->arg[3240] = s->buffers.cylinder_08.s_cylinder;
+  s->arg[3241] = p->cylinder_08.cylinder_rate_dt;
+  s->arg[3242] = p->cylinder_08.cylinder_lower;
+  s->arg[3243] = p->cylinder_08.cylinder_upper;
+  s->res[1002] = s->buffers.cylinder_08.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_08_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3245] = s->buffers.cylinder_08.s_valve_coefficients;
+  s->arg[3246] = p->cylinder_08.valve_coefficients_rate_dt;
+  s->arg[3247] = p->cylinder_08.valve_coefficients_lower;
+  s->arg[3248] = p->cylinder_08.valve_coefficients_upper;
+  s->res[1003] = s->buffers.cylinder_08.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3018] = s->buffers.cylinder_09.s_cylinder;
-  s->arg[3019] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[3020] = p->cylinder_09.cylinder_lower;
-  s->arg[3021] = p->cylinder_09.cylinder_upper;
-  s->res[948] = s->buffers.cylinder_09.cylinder_next;
+  s->arg[3250] = s->buffers.cylinder_09.s_cylinder;
+  s->arg[3251] = p->cylinder_09.cylinder_rate_dt;
+  s->arg[3252] = p->cylinder_09.cylinder_lower;
+  s->arg[3253] = p->cylinder_09.cylinder_upper;
+  s->res[1004] = s->buffers.cylinder_09.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_09_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3255] = s->buffers.cylinder_09.s_valve_coefficients;
+  s->arg[3256] = p->cylinder_09.valve_coefficients_rate_dt;
+  s->arg[3257] = p->cylinder_09.valve_coefficients_lower;
+  s->arg[3258] = p->cylinder_09.valve_coefficients_upper;
+  s->res[1005] = s->buffers.cylinder_09.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3023] = s->buffers.cylinder_10.s_cylinder;
-  s->arg[3024] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[3025] = p->cylinder_10.cylinder_lower;
-  s->arg[3026] = p->cylinder_10.cylinder_upper;
-  s->res[949] = s->buffers.cylinder_10.cylinder_next;
+  s->arg[3260] = s->buffers.cylinder_10.s_cylinder;
+  s->arg[3261] = p->cylinder_10.cylinder_rate_dt;
+  s->arg[3262] = p->cylinder_10.cylinder_lower;
+  s->arg[3263] = p->cylinder_10.cylinder_upper;
+  s->res[1006] = s->buffers.cylinder_10.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_10_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3265] = s->buffers.cylinder_10.s_valve_coefficients;
+  s->arg[3266] = p->cylinder_10.valve_coefficients_rate_dt;
+  s->arg[3267] = p->cylinder_10.valve_coefficients_lower;
+  s->arg[3268] = p->cylinder_10.valve_coefficients_upper;
+  s->res[1007] = s->buffers.cylinder_10.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3028] = s->buffers.cylinder_11.s_cylinder;
-  s->arg[3029] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[3030] = p->cylinder_11.cylinder_lower;
-  s->arg[3031] = p->cylinder_11.cylinder_upper;
-  s->res[950] = s->buffers.cylinder_11.cylinder_next;
+  s->arg[3270] = s->buffers.cylinder_11.s_cylinder;
+  s->arg[3271] = p->cylinder_11.cylinder_rate_dt;
+  s->arg[3272] = p->cylinder_11.cylinder_lower;
+  s->arg[3273] = p->cylinder_11.cylinder_upper;
+  s->res[1008] = s->buffers.cylinder_11.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_11_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3275] = s->buffers.cylinder_11.s_valve_coefficients;
+  s->arg[3276] = p->cylinder_11.valve_coefficients_rate_dt;
+  s->arg[3277] = p->cylinder_11.valve_coefficients_lower;
+  s->arg[3278] = p->cylinder_11.valve_coefficients_upper;
+  s->res[1009] = s->buffers.cylinder_11.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3033] = s->buffers.cylinder_12.s_cylinder;
-  s->arg[3034] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[3035] = p->cylinder_12.cylinder_lower;
-  s->arg[3036] = p->cylinder_12.cylinder_upper;
-  s->res[951] = s->buffers.cylinder_12.cylinder_next;
+  s->arg[3280] = s->buffers.cylinder_12.s_cylinder;
+  s->arg[3281] = p->cylinder_12.cylinder_rate_dt;
+  s->arg[3282] = p->cylinder_12.cylinder_lower;
+  s->arg[3283] = p->cylinder_12.cylinder_upper;
+  s->res[1010] = s->buffers.cylinder_12.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_12_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3285] = s->buffers.cylinder_12.s_valve_coefficients;
+  s->arg[3286] = p->cylinder_12.valve_coefficients_rate_dt;
+  s->arg[3287] = p->cylinder_12.valve_coefficients_lower;
+  s->arg[3288] = p->cylinder_12.valve_coefficients_upper;
+  s->res[1011] = s->buffers.cylinder_12.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_13_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3038] = s->buffers.cylinder_13.s_cylinder;
-  s->arg[3039] = p->cylinder_13.cylinder_rate_dt;
-  s->arg[3040] = p->cylinder_13.cylinder_lower;
-  s->arg[3041] = p->cylinder_13.cylinder_upper;
-  s->res[952] = s->buffers.cylinder_13.cylinder_next;
+  s->arg[3290] = s->buffers.cylinder_13.s_cylinder;
+  s->arg[3291] = p->cylinder_13.cylinder_rate_dt;
+  s->arg[3292] = p->cylinder_13.cylinder_lower;
+  s->arg[3293] = p->cylinder_13.cylinder_upper;
+  s->res[1012] = s->buffers.cylinder_13.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_13_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3295] = s->buffers.cylinder_13.s_valve_coefficients;
+  s->arg[3296] = p->cylinder_13.valve_coefficients_rate_dt;
+  s->arg[3297] = p->cylinder_13.valve_coefficients_lower;
+  s->arg[3298] = p->cylinder_13.valve_coefficients_upper;
+  s->res[1013] = s->buffers.cylinder_13.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_14_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3043] = s->buffers.cylinder_14.s_cylinder;
-  s->arg[3044] = p->cylinder_14.cylinder_rate_dt;
-  s->arg[3045] = p->cylinder_14.cylinder_lower;
-  s->arg[3046] = p->cylinder_14.cylinder_upper;
-  s->res[953] = s->buffers.cylinder_14.cylinder_next;
+  s->arg[3300] = s->buffers.cylinder_14.s_cylinder;
+  s->arg[3301] = p->cylinder_14.cylinder_rate_dt;
+  s->arg[3302] = p->cylinder_14.cylinder_lower;
+  s->arg[3303] = p->cylinder_14.cylinder_upper;
+  s->res[1014] = s->buffers.cylinder_14.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_14_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3305] = s->buffers.cylinder_14.s_valve_coefficients;
+  s->arg[3306] = p->cylinder_14.valve_coefficients_rate_dt;
+  s->arg[3307] = p->cylinder_14.valve_coefficients_lower;
+  s->arg[3308] = p->cylinder_14.valve_coefficients_upper;
+  s->res[1015] = s->buffers.cylinder_14.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_15_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3048] = s->buffers.cylinder_15.s_cylinder;
-  s->arg[3049] = p->cylinder_15.cylinder_rate_dt;
-  s->arg[3050] = p->cylinder_15.cylinder_lower;
-  s->arg[3051] = p->cylinder_15.cylinder_upper;
-  s->res[954] = s->buffers.cylinder_15.cylinder_next;
+  s->arg[3310] = s->buffers.cylinder_15.s_cylinder;
+  s->arg[3311] = p->cylinder_15.cylinder_rate_dt;
+  s->arg[3312] = p->cylinder_15.cylinder_lower;
+  s->arg[3313] = p->cylinder_15.cylinder_upper;
+  s->res[1016] = s->buffers.cylinder_15.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_15_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3315] = s->buffers.cylinder_15.s_valve_coefficients;
+  s->arg[3316] = p->cylinder_15.valve_coefficients_rate_dt;
+  s->arg[3317] = p->cylinder_15.valve_coefficients_lower;
+  s->arg[3318] = p->cylinder_15.valve_coefficients_upper;
+  s->res[1017] = s->buffers.cylinder_15.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_16_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3053] = s->buffers.cylinder_16.s_cylinder;
-  s->arg[3054] = p->cylinder_16.cylinder_rate_dt;
-  s->arg[3055] = p->cylinder_16.cylinder_lower;
-  s->arg[3056] = p->cylinder_16.cylinder_upper;
-  s->res[955] = s->buffers.cylinder_16.cylinder_next;
+  s->arg[3320] = s->buffers.cylinder_16.s_cylinder;
+  s->arg[3321] = p->cylinder_16.cylinder_rate_dt;
+  s->arg[3322] = p->cylinder_16.cylinder_lower;
+  s->arg[3323] = p->cylinder_16.cylinder_upper;
+  s->res[1018] = s->buffers.cylinder_16.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_16_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3325] = s->buffers.cylinder_16.s_valve_coefficients;
+  s->arg[3326] = p->cylinder_16.valve_coefficients_rate_dt;
+  s->arg[3327] = p->cylinder_16.valve_coefficients_lower;
+  s->arg[3328] = p->cylinder_16.valve_coefficients_upper;
+  s->res[1019] = s->buffers.cylinder_16.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_17_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3058] = s->buffers.cylinder_17.s_cylinder;
-  s->arg[3059] = p->cylinder_17.cylinder_rate_dt;
-  s->arg[3060] = p->cylinder_17.cylinder_lower;
-  s->arg[3061] = p->cylinder_17.cylinder_upper;
-  s->res[956] = s->buffers.cylinder_17.cylinder_next;
+  s->arg[3330] = s->buffers.cylinder_17.s_cylinder;
+  s->arg[3331] = p->cylinder_17.cylinder_rate_dt;
+  s->arg[3332] = p->cylinder_17.cylinder_lower;
+  s->arg[3333] = p->cylinder_17.cylinder_upper;
+  s->res[1020] = s->buffers.cylinder_17.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_17_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3335] = s->buffers.cylinder_17.s_valve_coefficients;
+  s->arg[3336] = p->cylinder_17.valve_coefficients_rate_dt;
+  s->arg[3337] = p->cylinder_17.valve_coefficients_lower;
+  s->arg[3338] = p->cylinder_17.valve_coefficients_upper;
+  s->res[1021] = s->buffers.cylinder_17.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_18_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3063] = s->buffers.cylinder_18.s_cylinder;
-  s->arg[3064] = p->cylinder_18.cylinder_rate_dt;
-  s->arg[3065] = p->cylinder_18.cylinder_lower;
-  s->arg[3066] = p->cylinder_18.cylinder_upper;
-  s->res[957] = s->buffers.cylinder_18.cylinder_next;
+  s->arg[3340] = s->buffers.cylinder_18.s_cylinder;
+  s->arg[3341] = p->cylinder_18.cylinder_rate_dt;
+  s->arg[3342] = p->cylinder_18.cylinder_lower;
+  s->arg[3343] = p->cylinder_18.cylinder_upper;
+  s->res[1022] = s->buffers.cylinder_18.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_18_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3345] = s->buffers.cylinder_18.s_valve_coefficients;
+  s->arg[3346] = p->cylinder_18.valve_coefficients_rate_dt;
+  s->arg[3347] = p->cylinder_18.valve_coefficients_lower;
+  s->arg[3348] = p->cylinder_18.valve_coefficients_upper;
+  s->res[1023] = s->buffers.cylinder_18.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_19_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3068] = s->buffers.cylinder_19.s_cylinder;
-  s->arg[3069] = p->cylinder_19.cylinder_rate_dt;
-  s->arg[3070] = p->cylinder_19.cylinder_lower;
-  s->arg[3071] = p->cylinder_19.cylinder_upper;
-  s->res[958] = s->buffers.cylinder_19.cylinder_next;
+  s->arg[3350] = s->buffers.cylinder_19.s_cylinder;
+  s->arg[3351] = p->cylinder_19.cylinder_rate_dt;
+  s->arg[3352] = p->cylinder_19.cylinder_lower;
+  s->arg[3353] = p->cylinder_19.cylinder_upper;
+  s->res[1024] = s->buffers.cylinder_19.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_19_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3355] = s->buffers.cylinder_19.s_valve_coefficients;
+  s->arg[3356] = p->cylinder_19.valve_coefficients_rate_dt;
+  s->arg[3357] = p->cylinder_19.valve_coefficients_lower;
+  s->arg[3358] = p->cylinder_19.valve_coefficients_upper;
+  s->res[1025] = s->buffers.cylinder_19.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_20_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3073] = s->buffers.cylinder_20.s_cylinder;
-  s->arg[3074] = p->cylinder_20.cylinder_rate_dt;
-  s->arg[3075] = p->cylinder_20.cylinder_lower;
-  s->arg[3076] = p->cylinder_20.cylinder_upper;
-  s->res[959] = s->buffers.cylinder_20.cylinder_next;
+  s->arg[3360] = s->buffers.cylinder_20.s_cylinder;
+  s->arg[3361] = p->cylinder_20.cylinder_rate_dt;
+  s->arg[3362] = p->cylinder_20.cylinder_lower;
+  s->arg[3363] = p->cylinder_20.cylinder_upper;
+  s->res[1026] = s->buffers.cylinder_20.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_20_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3365] = s->buffers.cylinder_20.s_valve_coefficients;
+  s->arg[3366] = p->cylinder_20.valve_coefficients_rate_dt;
+  s->arg[3367] = p->cylinder_20.valve_coefficients_lower;
+  s->arg[3368] = p->cylinder_20.valve_coefficients_upper;
+  s->res[1027] = s->buffers.cylinder_20.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_21_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3078] = s->buffers.cylinder_21.s_cylinder;
-  s->arg[3079] = p->cylinder_21.cylinder_rate_dt;
-  s->arg[3080] = p->cylinder_21.cylinder_lower;
-  s->arg[3081] = p->cylinder_21.cylinder_upper;
-  s->res[960] = s->buffers.cylinder_21.cylinder_next;
+  s->arg[3370] = s->buffers.cylinder_21.s_cylinder;
+  s->arg[3371] = p->cylinder_21.cylinder_rate_dt;
+  s->arg[3372] = p->cylinder_21.cylinder_lower;
+  s->arg[3373] = p->cylinder_21.cylinder_upper;
+  s->res[1028] = s->buffers.cylinder_21.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_21_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3375] = s->buffers.cylinder_21.s_valve_coefficients;
+  s->arg[3376] = p->cylinder_21.valve_coefficients_rate_dt;
+  s->arg[3377] = p->cylinder_21.valve_coefficients_lower;
+  s->arg[3378] = p->cylinder_21.valve_coefficients_upper;
+  s->res[1029] = s->buffers.cylinder_21.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_22_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3083] = s->buffers.cylinder_22.s_cylinder;
-  s->arg[3084] = p->cylinder_22.cylinder_rate_dt;
-  s->arg[3085] = p->cylinder_22.cylinder_lower;
-  s->arg[3086] = p->cylinder_22.cylinder_upper;
-  s->res[961] = s->buffers.cylinder_22.cylinder_next;
+  s->arg[3380] = s->buffers.cylinder_22.s_cylinder;
+  s->arg[3381] = p->cylinder_22.cylinder_rate_dt;
+  s->arg[3382] = p->cylinder_22.cylinder_lower;
+  s->arg[3383] = p->cylinder_22.cylinder_upper;
+  s->res[1030] = s->buffers.cylinder_22.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_22_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3385] = s->buffers.cylinder_22.s_valve_coefficients;
+  s->arg[3386] = p->cylinder_22.valve_coefficients_rate_dt;
+  s->arg[3387] = p->cylinder_22.valve_coefficients_lower;
+  s->arg[3388] = p->cylinder_22.valve_coefficients_upper;
+  s->res[1031] = s->buffers.cylinder_22.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_23_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3088] = s->buffers.cylinder_23.s_cylinder;
-  s->arg[3089] = p->cylinder_23.cylinder_rate_dt;
-  s->arg[3090] = p->cylinder_23.cylinder_lower;
-  s->arg[3091] = p->cylinder_23.cylinder_upper;
-  s->res[962] = s->buffers.cylinder_23.cylinder_next;
+  s->arg[3390] = s->buffers.cylinder_23.s_cylinder;
+  s->arg[3391] = p->cylinder_23.cylinder_rate_dt;
+  s->arg[3392] = p->cylinder_23.cylinder_lower;
+  s->arg[3393] = p->cylinder_23.cylinder_upper;
+  s->res[1032] = s->buffers.cylinder_23.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_23_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3395] = s->buffers.cylinder_23.s_valve_coefficients;
+  s->arg[3396] = p->cylinder_23.valve_coefficients_rate_dt;
+  s->arg[3397] = p->cylinder_23.valve_coefficients_lower;
+  s->arg[3398] = p->cylinder_23.valve_coefficients_upper;
+  s->res[1033] = s->buffers.cylinder_23.valve_coefficients_next;
   /* adapt_cylinder kernel of cylinder_24_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3093] = s->buffers.cylinder_24.s_cylinder;
-  s->arg[3094] = p->cylinder_24.cylinder_rate_dt;
-  s->arg[3095] = p->cylinder_24.cylinder_lower;
-  s->arg[3096] = p->cylinder_24.cylinder_upper;
-  s->res[963] = s->buffers.cylinder_24.cylinder_next;
+  s->arg[3400] = s->buffers.cylinder_24.s_cylinder;
+  s->arg[3401] = p->cylinder_24.cylinder_rate_dt;
+  s->arg[3402] = p->cylinder_24.cylinder_lower;
+  s->arg[3403] = p->cylinder_24.cylinder_upper;
+  s->res[1034] = s->buffers.cylinder_24.cylinder_next;
+  /* adapt_valve_coefficients kernel of cylinder_24_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  s->arg[3405] = s->buffers.cylinder_24.s_valve_coefficients;
+  s->arg[3406] = p->cylinder_24.valve_coefficients_rate_dt;
+  s->arg[3407] = p->cylinder_24.valve_coefficients_lower;
+  s->arg[3408] = p->cylinder_24.valve_coefficients_upper;
+  s->res[1035] = s->buffers.cylinder_24.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -8420,373 +9212,565 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   } else {
     s->glue.adapting[25] = 0;
   }
-  if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[26]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.friction_hat[i] = p->cylinder_02.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_01.valve_coefficients_hat[i] = p->cylinder_01.valve_coefficients[i]; }
       s->glue.adapting[26] = 1;
     }
   } else {
     s->glue.adapting[26] = 0;
   }
-  if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[27]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_02.cylinder_hat[i] = p->cylinder_02.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.friction_hat[i] = p->cylinder_02.friction[i]; }
       s->glue.adapting[27] = 1;
     }
   } else {
     s->glue.adapting[27] = 0;
   }
-  if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[28]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.friction_hat[i] = p->cylinder_03.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_02.cylinder_hat[i] = p->cylinder_02.cylinder[i]; }
       s->glue.adapting[28] = 1;
     }
   } else {
     s->glue.adapting[28] = 0;
   }
-  if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[29]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_03.cylinder_hat[i] = p->cylinder_03.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_02.valve_coefficients_hat[i] = p->cylinder_02.valve_coefficients[i]; }
       s->glue.adapting[29] = 1;
     }
   } else {
     s->glue.adapting[29] = 0;
   }
-  if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[30]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.friction_hat[i] = p->cylinder_04.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.friction_hat[i] = p->cylinder_03.friction[i]; }
       s->glue.adapting[30] = 1;
     }
   } else {
     s->glue.adapting[30] = 0;
   }
-  if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[31]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_04.cylinder_hat[i] = p->cylinder_04.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_03.cylinder_hat[i] = p->cylinder_03.cylinder[i]; }
       s->glue.adapting[31] = 1;
     }
   } else {
     s->glue.adapting[31] = 0;
   }
-  if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[32]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.friction_hat[i] = p->cylinder_05.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_03.valve_coefficients_hat[i] = p->cylinder_03.valve_coefficients[i]; }
       s->glue.adapting[32] = 1;
     }
   } else {
     s->glue.adapting[32] = 0;
   }
-  if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[33]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_05.cylinder_hat[i] = p->cylinder_05.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.friction_hat[i] = p->cylinder_04.friction[i]; }
       s->glue.adapting[33] = 1;
     }
   } else {
     s->glue.adapting[33] = 0;
   }
-  if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[34]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.friction_hat[i] = p->cylinder_06.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_04.cylinder_hat[i] = p->cylinder_04.cylinder[i]; }
       s->glue.adapting[34] = 1;
     }
   } else {
     s->glue.adapting[34] = 0;
   }
-  if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[35]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_06.cylinder_hat[i] = p->cylinder_06.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_04.valve_coefficients_hat[i] = p->cylinder_04.valve_coefficients[i]; }
       s->glue.adapting[35] = 1;
     }
   } else {
     s->glue.adapting[35] = 0;
   }
-  if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[36]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_07.friction_hat[i] = p->cylinder_07.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.friction_hat[i] = p->cylinder_05.friction[i]; }
       s->glue.adapting[36] = 1;
     }
   } else {
     s->glue.adapting[36] = 0;
   }
-  if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[37]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_07.cylinder_hat[i] = p->cylinder_07.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_05.cylinder_hat[i] = p->cylinder_05.cylinder[i]; }
       s->glue.adapting[37] = 1;
     }
   } else {
     s->glue.adapting[37] = 0;
   }
-  if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[38]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_08.friction_hat[i] = p->cylinder_08.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_05.valve_coefficients_hat[i] = p->cylinder_05.valve_coefficients[i]; }
       s->glue.adapting[38] = 1;
     }
   } else {
     s->glue.adapting[38] = 0;
   }
-  if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[39]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_08.cylinder_hat[i] = p->cylinder_08.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.friction_hat[i] = p->cylinder_06.friction[i]; }
       s->glue.adapting[39] = 1;
     }
   } else {
     s->glue.adapting[39] = 0;
   }
-  if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[40]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_09.friction_hat[i] = p->cylinder_09.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_06.cylinder_hat[i] = p->cylinder_06.cylinder[i]; }
       s->glue.adapting[40] = 1;
     }
   } else {
     s->glue.adapting[40] = 0;
   }
-  if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[41]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_09.cylinder_hat[i] = p->cylinder_09.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_06.valve_coefficients_hat[i] = p->cylinder_06.valve_coefficients[i]; }
       s->glue.adapting[41] = 1;
     }
   } else {
     s->glue.adapting[41] = 0;
   }
-  if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[42]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_10.friction_hat[i] = p->cylinder_10.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_07.friction_hat[i] = p->cylinder_07.friction[i]; }
       s->glue.adapting[42] = 1;
     }
   } else {
     s->glue.adapting[42] = 0;
   }
-  if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[43]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_10.cylinder_hat[i] = p->cylinder_10.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_07.cylinder_hat[i] = p->cylinder_07.cylinder[i]; }
       s->glue.adapting[43] = 1;
     }
   } else {
     s->glue.adapting[43] = 0;
   }
-  if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[44]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_11.friction_hat[i] = p->cylinder_11.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_07.valve_coefficients_hat[i] = p->cylinder_07.valve_coefficients[i]; }
       s->glue.adapting[44] = 1;
     }
   } else {
     s->glue.adapting[44] = 0;
   }
-  if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[45]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_11.cylinder_hat[i] = p->cylinder_11.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_08.friction_hat[i] = p->cylinder_08.friction[i]; }
       s->glue.adapting[45] = 1;
     }
   } else {
     s->glue.adapting[45] = 0;
   }
-  if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[46]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_12.friction_hat[i] = p->cylinder_12.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_08.cylinder_hat[i] = p->cylinder_08.cylinder[i]; }
       s->glue.adapting[46] = 1;
     }
   } else {
     s->glue.adapting[46] = 0;
   }
-  if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[47]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_12.cylinder_hat[i] = p->cylinder_12.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_08.valve_coefficients_hat[i] = p->cylinder_08.valve_coefficients[i]; }
       s->glue.adapting[47] = 1;
     }
   } else {
     s->glue.adapting[47] = 0;
   }
-  if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[48]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_13.friction_hat[i] = p->cylinder_13.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_09.friction_hat[i] = p->cylinder_09.friction[i]; }
       s->glue.adapting[48] = 1;
     }
   } else {
     s->glue.adapting[48] = 0;
   }
-  if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[49]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_13.cylinder_hat[i] = p->cylinder_13.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_09.cylinder_hat[i] = p->cylinder_09.cylinder[i]; }
       s->glue.adapting[49] = 1;
     }
   } else {
     s->glue.adapting[49] = 0;
   }
-  if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[50]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_14.friction_hat[i] = p->cylinder_14.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_09.valve_coefficients_hat[i] = p->cylinder_09.valve_coefficients[i]; }
       s->glue.adapting[50] = 1;
     }
   } else {
     s->glue.adapting[50] = 0;
   }
-  if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[51]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_14.cylinder_hat[i] = p->cylinder_14.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_10.friction_hat[i] = p->cylinder_10.friction[i]; }
       s->glue.adapting[51] = 1;
     }
   } else {
     s->glue.adapting[51] = 0;
   }
-  if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[52]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_15.friction_hat[i] = p->cylinder_15.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_10.cylinder_hat[i] = p->cylinder_10.cylinder[i]; }
       s->glue.adapting[52] = 1;
     }
   } else {
     s->glue.adapting[52] = 0;
   }
-  if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[53]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_15.cylinder_hat[i] = p->cylinder_15.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_10.valve_coefficients_hat[i] = p->cylinder_10.valve_coefficients[i]; }
       s->glue.adapting[53] = 1;
     }
   } else {
     s->glue.adapting[53] = 0;
   }
-  if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[54]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_16.friction_hat[i] = p->cylinder_16.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_11.friction_hat[i] = p->cylinder_11.friction[i]; }
       s->glue.adapting[54] = 1;
     }
   } else {
     s->glue.adapting[54] = 0;
   }
-  if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[55]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_16.cylinder_hat[i] = p->cylinder_16.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_11.cylinder_hat[i] = p->cylinder_11.cylinder[i]; }
       s->glue.adapting[55] = 1;
     }
   } else {
     s->glue.adapting[55] = 0;
   }
-  if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[56]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_17.friction_hat[i] = p->cylinder_17.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_11.valve_coefficients_hat[i] = p->cylinder_11.valve_coefficients[i]; }
       s->glue.adapting[56] = 1;
     }
   } else {
     s->glue.adapting[56] = 0;
   }
-  if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[57]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_17.cylinder_hat[i] = p->cylinder_17.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_12.friction_hat[i] = p->cylinder_12.friction[i]; }
       s->glue.adapting[57] = 1;
     }
   } else {
     s->glue.adapting[57] = 0;
   }
-  if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[58]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_18.friction_hat[i] = p->cylinder_18.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_12.cylinder_hat[i] = p->cylinder_12.cylinder[i]; }
       s->glue.adapting[58] = 1;
     }
   } else {
     s->glue.adapting[58] = 0;
   }
-  if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[59]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_18.cylinder_hat[i] = p->cylinder_18.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_12.valve_coefficients_hat[i] = p->cylinder_12.valve_coefficients[i]; }
       s->glue.adapting[59] = 1;
     }
   } else {
     s->glue.adapting[59] = 0;
   }
-  if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[60]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_19.friction_hat[i] = p->cylinder_19.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_13.friction_hat[i] = p->cylinder_13.friction[i]; }
       s->glue.adapting[60] = 1;
     }
   } else {
     s->glue.adapting[60] = 0;
   }
-  if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[61]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_19.cylinder_hat[i] = p->cylinder_19.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_13.cylinder_hat[i] = p->cylinder_13.cylinder[i]; }
       s->glue.adapting[61] = 1;
     }
   } else {
     s->glue.adapting[61] = 0;
   }
-  if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[62]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_20.friction_hat[i] = p->cylinder_20.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_13.valve_coefficients_hat[i] = p->cylinder_13.valve_coefficients[i]; }
       s->glue.adapting[62] = 1;
     }
   } else {
     s->glue.adapting[62] = 0;
   }
-  if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[63]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_20.cylinder_hat[i] = p->cylinder_20.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_14.friction_hat[i] = p->cylinder_14.friction[i]; }
       s->glue.adapting[63] = 1;
     }
   } else {
     s->glue.adapting[63] = 0;
   }
-  if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[64]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_21.friction_hat[i] = p->cylinder_21.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_14.cylinder_hat[i] = p->cylinder_14.cylinder[i]; }
       s->glue.adapting[64] = 1;
     }
   } else {
     s->glue.adapting[64] = 0;
   }
-  if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[65]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_21.cylinder_hat[i] = p->cylinder_21.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_14.valve_coefficients_hat[i] = p->cylinder_14.valve_coefficients[i]; }
       s->glue.adapting[65] = 1;
     }
   } else {
     s->glue.adapting[65] = 0;
   }
-  if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[66]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_22.friction_hat[i] = p->cylinder_22.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_15.friction_hat[i] = p->cylinder_15.friction[i]; }
       s->glue.adapting[66] = 1;
     }
   } else {
     s->glue.adapting[66] = 0;
   }
-  if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[67]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_22.cylinder_hat[i] = p->cylinder_22.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_15.cylinder_hat[i] = p->cylinder_15.cylinder[i]; }
       s->glue.adapting[67] = 1;
     }
   } else {
     s->glue.adapting[67] = 0;
   }
-  if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[68]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_23.friction_hat[i] = p->cylinder_23.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_15.valve_coefficients_hat[i] = p->cylinder_15.valve_coefficients[i]; }
       s->glue.adapting[68] = 1;
     }
   } else {
     s->glue.adapting[68] = 0;
   }
-  if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[69]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_23.cylinder_hat[i] = p->cylinder_23.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_16.friction_hat[i] = p->cylinder_16.friction[i]; }
       s->glue.adapting[69] = 1;
     }
   } else {
     s->glue.adapting[69] = 0;
   }
-  if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[70]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->cylinder_24.friction_hat[i] = p->cylinder_24.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_16.cylinder_hat[i] = p->cylinder_16.cylinder[i]; }
       s->glue.adapting[70] = 1;
     }
   } else {
     s->glue.adapting[70] = 0;
   }
-  if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) {
+  if (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF) {
     if (!s->glue.adapting[71]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->cylinder_24.cylinder_hat[i] = p->cylinder_24.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_16.valve_coefficients_hat[i] = p->cylinder_16.valve_coefficients[i]; }
       s->glue.adapting[71] = 1;
     }
   } else {
     s->glue.adapting[71] = 0;
+  }
+  if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[72]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_17.friction_hat[i] = p->cylinder_17.friction[i]; }
+      s->glue.adapting[72] = 1;
+    }
+  } else {
+    s->glue.adapting[72] = 0;
+  }
+  if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[73]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_17.cylinder_hat[i] = p->cylinder_17.cylinder[i]; }
+      s->glue.adapting[73] = 1;
+    }
+  } else {
+    s->glue.adapting[73] = 0;
+  }
+  if (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[74]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_17.valve_coefficients_hat[i] = p->cylinder_17.valve_coefficients[i]; }
+      s->glue.adapting[74] = 1;
+    }
+  } else {
+    s->glue.adapting[74] = 0;
+  }
+  if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[75]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_18.friction_hat[i] = p->cylinder_18.friction[i]; }
+      s->glue.adapting[75] = 1;
+    }
+  } else {
+    s->glue.adapting[75] = 0;
+  }
+  if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[76]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_18.cylinder_hat[i] = p->cylinder_18.cylinder[i]; }
+      s->glue.adapting[76] = 1;
+    }
+  } else {
+    s->glue.adapting[76] = 0;
+  }
+  if (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[77]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_18.valve_coefficients_hat[i] = p->cylinder_18.valve_coefficients[i]; }
+      s->glue.adapting[77] = 1;
+    }
+  } else {
+    s->glue.adapting[77] = 0;
+  }
+  if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[78]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_19.friction_hat[i] = p->cylinder_19.friction[i]; }
+      s->glue.adapting[78] = 1;
+    }
+  } else {
+    s->glue.adapting[78] = 0;
+  }
+  if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[79]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_19.cylinder_hat[i] = p->cylinder_19.cylinder[i]; }
+      s->glue.adapting[79] = 1;
+    }
+  } else {
+    s->glue.adapting[79] = 0;
+  }
+  if (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[80]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_19.valve_coefficients_hat[i] = p->cylinder_19.valve_coefficients[i]; }
+      s->glue.adapting[80] = 1;
+    }
+  } else {
+    s->glue.adapting[80] = 0;
+  }
+  if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[81]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_20.friction_hat[i] = p->cylinder_20.friction[i]; }
+      s->glue.adapting[81] = 1;
+    }
+  } else {
+    s->glue.adapting[81] = 0;
+  }
+  if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[82]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_20.cylinder_hat[i] = p->cylinder_20.cylinder[i]; }
+      s->glue.adapting[82] = 1;
+    }
+  } else {
+    s->glue.adapting[82] = 0;
+  }
+  if (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[83]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_20.valve_coefficients_hat[i] = p->cylinder_20.valve_coefficients[i]; }
+      s->glue.adapting[83] = 1;
+    }
+  } else {
+    s->glue.adapting[83] = 0;
+  }
+  if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[84]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_21.friction_hat[i] = p->cylinder_21.friction[i]; }
+      s->glue.adapting[84] = 1;
+    }
+  } else {
+    s->glue.adapting[84] = 0;
+  }
+  if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[85]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_21.cylinder_hat[i] = p->cylinder_21.cylinder[i]; }
+      s->glue.adapting[85] = 1;
+    }
+  } else {
+    s->glue.adapting[85] = 0;
+  }
+  if (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[86]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_21.valve_coefficients_hat[i] = p->cylinder_21.valve_coefficients[i]; }
+      s->glue.adapting[86] = 1;
+    }
+  } else {
+    s->glue.adapting[86] = 0;
+  }
+  if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[87]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_22.friction_hat[i] = p->cylinder_22.friction[i]; }
+      s->glue.adapting[87] = 1;
+    }
+  } else {
+    s->glue.adapting[87] = 0;
+  }
+  if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[88]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_22.cylinder_hat[i] = p->cylinder_22.cylinder[i]; }
+      s->glue.adapting[88] = 1;
+    }
+  } else {
+    s->glue.adapting[88] = 0;
+  }
+  if (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[89]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_22.valve_coefficients_hat[i] = p->cylinder_22.valve_coefficients[i]; }
+      s->glue.adapting[89] = 1;
+    }
+  } else {
+    s->glue.adapting[89] = 0;
+  }
+  if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[90]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_23.friction_hat[i] = p->cylinder_23.friction[i]; }
+      s->glue.adapting[90] = 1;
+    }
+  } else {
+    s->glue.adapting[90] = 0;
+  }
+  if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[91]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_23.cylinder_hat[i] = p->cylinder_23.cylinder[i]; }
+      s->glue.adapting[91] = 1;
+    }
+  } else {
+    s->glue.adapting[91] = 0;
+  }
+  if (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[92]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_23.valve_coefficients_hat[i] = p->cylinder_23.valve_coefficients[i]; }
+      s->glue.adapting[92] = 1;
+    }
+  } else {
+    s->glue.adapting[92] = 0;
+  }
+  if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[93]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_24.friction_hat[i] = p->cylinder_24.friction[i]; }
+      s->glue.adapting[93] = 1;
+    }
+  } else {
+    s->glue.adapting[93] = 0;
+  }
+  if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[94]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->cylinder_24.cylinder_hat[i] = p->cylinder_24.cylinder[i]; }
+      s->glue.adapting[94] = 1;
+    }
+  } else {
+    s->glue.adapting[94] = 0;
+  }
+  if (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF) {
+    if (!s->glue.adapting[95]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->cylinder_24.valve_coefficients_hat[i] = p->cylinder_24.valve_coefficients[i]; }
+      s->glue.adapting[95] = 1;
+    }
+  } else {
+    s->glue.adapting[95] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_01.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.link_02.child_sum[i] = 0; }
@@ -9248,363 +10232,531 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   chain_24_link_01_backward(s->arg + 908, s->res + 433, s->iw, s->w, 0);
   /* control+adapt_friction kernel of cylinder_01_control_shared_trig_adapting */
   if (p->cylinder_01.friction_adapt > CHAIN_24_HALF) {
-  s->arg[945] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[944] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[949] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 913, s->res + 436, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_01_control_shared_trig */
   if (!(p->cylinder_01.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[988] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 956, s->res + 447, s->iw, s->w, 0);
+  s->arg[991] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[996] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 960, s->res + 448, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1031] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 999, s->res + 457, s->iw, s->w, 0);
+  s->arg[1038] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  s->arg[1043] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1007, s->res + 459, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_02.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1074] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 1042, s->res + 468, s->iw, s->w, 0);
+  s->arg[1085] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  s->arg[1090] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 1054, s->res + 471, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1117] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1085, s->res + 478, s->iw, s->w, 0);
+  s->arg[1132] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  s->arg[1137] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1101, s->res + 482, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_03.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1160] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 1128, s->res + 489, s->iw, s->w, 0);
+  s->arg[1179] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  s->arg[1184] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 1148, s->res + 494, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1203] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1171, s->res + 499, s->iw, s->w, 0);
+  s->arg[1226] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  s->arg[1231] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1195, s->res + 505, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_04.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1246] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 1214, s->res + 510, s->iw, s->w, 0);
+  s->arg[1273] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  s->arg[1278] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 1242, s->res + 517, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1289] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1257, s->res + 520, s->iw, s->w, 0);
+  s->arg[1320] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  s->arg[1325] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1289, s->res + 528, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_05.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1332] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 1300, s->res + 531, s->iw, s->w, 0);
+  s->arg[1367] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  s->arg[1372] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 1336, s->res + 540, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1375] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1343, s->res + 541, s->iw, s->w, 0);
+  s->arg[1414] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  s->arg[1419] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1383, s->res + 551, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_06.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1418] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 1386, s->res + 552, s->iw, s->w, 0);
+  s->arg[1461] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  s->arg[1466] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 1430, s->res + 563, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_07_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1461] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1429, s->res + 562, s->iw, s->w, 0);
+  s->arg[1508] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  s->arg[1513] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1477, s->res + 574, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_07_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_07.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1504] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 1472, s->res + 573, s->iw, s->w, 0);
+  s->arg[1555] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  s->arg[1560] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 1524, s->res + 586, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_08_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1547] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1515, s->res + 583, s->iw, s->w, 0);
+  s->arg[1602] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  s->arg[1607] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1571, s->res + 597, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_08_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_08.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1590] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 1558, s->res + 594, s->iw, s->w, 0);
+  s->arg[1649] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  s->arg[1654] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 1618, s->res + 609, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_09_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1633] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1601, s->res + 604, s->iw, s->w, 0);
+  s->arg[1696] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  s->arg[1701] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1665, s->res + 620, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_09_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_09.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1676] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 1644, s->res + 615, s->iw, s->w, 0);
+  s->arg[1743] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  s->arg[1748] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 1712, s->res + 632, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_10_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1719] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1687, s->res + 625, s->iw, s->w, 0);
+  s->arg[1790] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  s->arg[1795] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1759, s->res + 643, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_10_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_10.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1762] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 1730, s->res + 636, s->iw, s->w, 0);
+  s->arg[1837] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  s->arg[1842] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 1806, s->res + 655, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_11_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1805] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1773, s->res + 646, s->iw, s->w, 0);
+  s->arg[1884] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  s->arg[1889] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1853, s->res + 666, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_11_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_11.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1848] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 1816, s->res + 657, s->iw, s->w, 0);
+  s->arg[1931] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  s->arg[1936] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 1900, s->res + 678, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_12_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1891] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1859, s->res + 667, s->iw, s->w, 0);
+  s->arg[1978] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  s->arg[1983] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1947, s->res + 689, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_12_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_12.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1934] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 1902, s->res + 678, s->iw, s->w, 0);
+  s->arg[2025] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  s->arg[2030] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 1994, s->res + 701, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_13_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1977] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1945, s->res + 688, s->iw, s->w, 0);
+  s->arg[2072] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
+  s->arg[2077] = (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_13.valve_coefficients_hat : p->cylinder_13.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2041, s->res + 712, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_13_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_13.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2020] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 1988, s->res + 699, s->iw, s->w, 0);
+  s->arg[2119] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
+  s->arg[2124] = (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_13.valve_coefficients_hat : p->cylinder_13.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 2088, s->res + 724, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_14_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2063] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2031, s->res + 709, s->iw, s->w, 0);
+  s->arg[2166] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
+  s->arg[2171] = (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_14.valve_coefficients_hat : p->cylinder_14.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2135, s->res + 735, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_14_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_14.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2106] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 2074, s->res + 720, s->iw, s->w, 0);
+  s->arg[2213] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
+  s->arg[2218] = (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_14.valve_coefficients_hat : p->cylinder_14.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 2182, s->res + 747, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_15_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2149] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2117, s->res + 730, s->iw, s->w, 0);
+  s->arg[2260] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
+  s->arg[2265] = (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_15.valve_coefficients_hat : p->cylinder_15.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2229, s->res + 758, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_15_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_15.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2192] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 2160, s->res + 741, s->iw, s->w, 0);
+  s->arg[2307] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
+  s->arg[2312] = (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_15.valve_coefficients_hat : p->cylinder_15.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 2276, s->res + 770, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_16_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2235] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2203, s->res + 751, s->iw, s->w, 0);
+  s->arg[2354] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
+  s->arg[2359] = (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_16.valve_coefficients_hat : p->cylinder_16.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2323, s->res + 781, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_16_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_16.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2278] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 2246, s->res + 762, s->iw, s->w, 0);
+  s->arg[2401] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
+  s->arg[2406] = (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_16.valve_coefficients_hat : p->cylinder_16.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 2370, s->res + 793, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_17_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2321] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2289, s->res + 772, s->iw, s->w, 0);
+  s->arg[2448] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
+  s->arg[2453] = (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_17.valve_coefficients_hat : p->cylinder_17.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2417, s->res + 804, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_17_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_17.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2364] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 2332, s->res + 783, s->iw, s->w, 0);
+  s->arg[2495] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
+  s->arg[2500] = (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_17.valve_coefficients_hat : p->cylinder_17.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 2464, s->res + 816, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_18_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2407] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2375, s->res + 793, s->iw, s->w, 0);
+  s->arg[2542] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
+  s->arg[2547] = (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_18.valve_coefficients_hat : p->cylinder_18.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2511, s->res + 827, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_18_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_18.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2450] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 2418, s->res + 804, s->iw, s->w, 0);
+  s->arg[2589] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
+  s->arg[2594] = (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_18.valve_coefficients_hat : p->cylinder_18.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 2558, s->res + 839, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_19_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2493] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2461, s->res + 814, s->iw, s->w, 0);
+  s->arg[2636] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
+  s->arg[2641] = (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_19.valve_coefficients_hat : p->cylinder_19.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2605, s->res + 850, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_19_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_19.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2536] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 2504, s->res + 825, s->iw, s->w, 0);
+  s->arg[2683] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
+  s->arg[2688] = (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_19.valve_coefficients_hat : p->cylinder_19.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 2652, s->res + 862, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_20_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2579] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2547, s->res + 835, s->iw, s->w, 0);
+  s->arg[2730] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
+  s->arg[2735] = (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_20.valve_coefficients_hat : p->cylinder_20.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2699, s->res + 873, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_20_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_20.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2622] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 2590, s->res + 846, s->iw, s->w, 0);
+  s->arg[2777] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
+  s->arg[2782] = (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_20.valve_coefficients_hat : p->cylinder_20.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 2746, s->res + 885, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_21_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2665] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2633, s->res + 856, s->iw, s->w, 0);
+  s->arg[2824] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
+  s->arg[2829] = (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_21.valve_coefficients_hat : p->cylinder_21.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2793, s->res + 896, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_21_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_21.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2708] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 2676, s->res + 867, s->iw, s->w, 0);
+  s->arg[2871] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
+  s->arg[2876] = (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_21.valve_coefficients_hat : p->cylinder_21.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 2840, s->res + 908, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_22_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2751] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2719, s->res + 877, s->iw, s->w, 0);
+  s->arg[2918] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
+  s->arg[2923] = (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_22.valve_coefficients_hat : p->cylinder_22.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2887, s->res + 919, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_22_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_22.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2794] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 2762, s->res + 888, s->iw, s->w, 0);
+  s->arg[2965] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
+  s->arg[2970] = (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_22.valve_coefficients_hat : p->cylinder_22.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 2934, s->res + 931, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_23_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2837] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2805, s->res + 898, s->iw, s->w, 0);
+  s->arg[3012] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
+  s->arg[3017] = (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_23.valve_coefficients_hat : p->cylinder_23.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2981, s->res + 942, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_23_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_23.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2880] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 2848, s->res + 909, s->iw, s->w, 0);
+  s->arg[3059] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
+  s->arg[3064] = (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_23.valve_coefficients_hat : p->cylinder_23.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 3028, s->res + 954, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_24_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
   if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2923] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
-  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2891, s->res + 919, s->iw, s->w, 0);
+  s->arg[3106] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
+  s->arg[3111] = (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_24.valve_coefficients_hat : p->cylinder_24.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 3075, s->res + 965, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_24_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
   if (!(p->cylinder_24.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2966] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
-  chain_24_cylinder_01_control_shared_trig(s->arg + 2934, s->res + 930, s->iw, s->w, 0);
+  s->arg[3153] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
+  s->arg[3158] = (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_24.valve_coefficients_hat : p->cylinder_24.valve_coefficients);
+  chain_24_cylinder_01_control_shared_trig(s->arg + 3122, s->res + 977, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
   if (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[2977] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 2977, s->res + 940, s->iw, s->w, 0);
+  s->arg[3169] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3169, s->res + 988, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3174] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3174, s->res + 989, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[2982] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 2982, s->res + 941, s->iw, s->w, 0);
+  s->arg[3179] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3179, s->res + 990, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3184] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3184, s->res + 991, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[2987] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 2987, s->res + 942, s->iw, s->w, 0);
+  s->arg[3189] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3189, s->res + 992, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3194] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3194, s->res + 993, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[2992] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 2992, s->res + 943, s->iw, s->w, 0);
+  s->arg[3199] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3199, s->res + 994, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3204] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3204, s->res + 995, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[2997] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 2997, s->res + 944, s->iw, s->w, 0);
+  s->arg[3209] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3209, s->res + 996, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3214] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3214, s->res + 997, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3002] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3002, s->res + 945, s->iw, s->w, 0);
+  s->arg[3219] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3219, s->res + 998, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3224] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3224, s->res + 999, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3007] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3007, s->res + 946, s->iw, s->w, 0);
+  s->arg[3229] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3229, s->res + 1000, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_07_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3234] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3234, s->res + 1001, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3012] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3012, s->res + 947, s->iw, s->w, 0);
+  s->arg[3239] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3239, s->res + 1002, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_08_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3244] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3244, s->res + 1003, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3017] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3017, s->res + 948, s->iw, s->w, 0);
+  s->arg[3249] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3249, s->res + 1004, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_09_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3254] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3254, s->res + 1005, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3022] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3022, s->res + 949, s->iw, s->w, 0);
+  s->arg[3259] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3259, s->res + 1006, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_10_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3264] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3264, s->res + 1007, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3027] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3027, s->res + 950, s->iw, s->w, 0);
+  s->arg[3269] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3269, s->res + 1008, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_11_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3274] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3274, s->res + 1009, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3032] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3032, s->res + 951, s->iw, s->w, 0);
+  s->arg[3279] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3279, s->res + 1010, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_12_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3284] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3284, s->res + 1011, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_13_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3037] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3037, s->res + 952, s->iw, s->w, 0);
+  s->arg[3289] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3289, s->res + 1012, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_13_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3294] = (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_13.valve_coefficients_hat : p->cylinder_13.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3294, s->res + 1013, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_14_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3042] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3042, s->res + 953, s->iw, s->w, 0);
+  s->arg[3299] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3299, s->res + 1014, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_14_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3304] = (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_14.valve_coefficients_hat : p->cylinder_14.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3304, s->res + 1015, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_15_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3047] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3047, s->res + 954, s->iw, s->w, 0);
+  s->arg[3309] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3309, s->res + 1016, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_15_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3314] = (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_15.valve_coefficients_hat : p->cylinder_15.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3314, s->res + 1017, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_16_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3052] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3052, s->res + 955, s->iw, s->w, 0);
+  s->arg[3319] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3319, s->res + 1018, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_16_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3324] = (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_16.valve_coefficients_hat : p->cylinder_16.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3324, s->res + 1019, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_17_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3057] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3057, s->res + 956, s->iw, s->w, 0);
+  s->arg[3329] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3329, s->res + 1020, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_17_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3334] = (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_17.valve_coefficients_hat : p->cylinder_17.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3334, s->res + 1021, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_18_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3062] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3062, s->res + 957, s->iw, s->w, 0);
+  s->arg[3339] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3339, s->res + 1022, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_18_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3344] = (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_18.valve_coefficients_hat : p->cylinder_18.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3344, s->res + 1023, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_19_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3067] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3067, s->res + 958, s->iw, s->w, 0);
+  s->arg[3349] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3349, s->res + 1024, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_19_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3354] = (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_19.valve_coefficients_hat : p->cylinder_19.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3354, s->res + 1025, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_20_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3072] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3072, s->res + 959, s->iw, s->w, 0);
+  s->arg[3359] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3359, s->res + 1026, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_20_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3364] = (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_20.valve_coefficients_hat : p->cylinder_20.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3364, s->res + 1027, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_21_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3077] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3077, s->res + 960, s->iw, s->w, 0);
+  s->arg[3369] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3369, s->res + 1028, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_21_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3374] = (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_21.valve_coefficients_hat : p->cylinder_21.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3374, s->res + 1029, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_22_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3082] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3082, s->res + 961, s->iw, s->w, 0);
+  s->arg[3379] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3379, s->res + 1030, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_22_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3384] = (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_22.valve_coefficients_hat : p->cylinder_22.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3384, s->res + 1031, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_23_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3087] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3087, s->res + 962, s->iw, s->w, 0);
+  s->arg[3389] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3389, s->res + 1032, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_23_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3394] = (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_23.valve_coefficients_hat : p->cylinder_23.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3394, s->res + 1033, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_24_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
   if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3092] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
-  chain_24_cylinder_01_adapt_cylinder(s->arg + 3092, s->res + 963, s->iw, s->w, 0);
+  s->arg[3399] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
+  chain_24_cylinder_01_adapt_cylinder(s->arg + 3399, s->res + 1034, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of cylinder_24_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  if (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->arg[3404] = (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_24.valve_coefficients_hat : p->cylinder_24.valve_coefficients);
+  chain_24_cylinder_01_adapt_friction(s->arg + 3404, s->res + 1035, s->iw, s->w, 0);
   }
 
   status |= s->buffers.cylinder_01.flags[0] > CHAIN_24_HALF ? CHAIN_24_STATUS_PRESSURE_RANGE : 0u;
@@ -10865,6 +12017,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_01_area_b = p->cylinder_01.cylinder[2];
     probe += out->theta_hat_cylinder_01_area_b - out->theta_hat_cylinder_01_area_b;
   }
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_01_c_p1 = s->buffers.cylinder_01.valve_coefficients_next[0];
+    out->theta_hat_cylinder_01_c_n1 = s->buffers.cylinder_01.valve_coefficients_next[1];
+    out->theta_hat_cylinder_01_c_p2 = s->buffers.cylinder_01.valve_coefficients_next[2];
+    out->theta_hat_cylinder_01_c_n2 = s->buffers.cylinder_01.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_c_p1 = p->cylinder_01.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_01_c_p1 - out->theta_hat_cylinder_01_c_p1;
+    out->theta_hat_cylinder_01_c_n1 = p->cylinder_01.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_01_c_n1 - out->theta_hat_cylinder_01_c_n1;
+    out->theta_hat_cylinder_01_c_p2 = p->cylinder_01.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_01_c_p2 - out->theta_hat_cylinder_01_c_p2;
+    out->theta_hat_cylinder_01_c_n2 = p->cylinder_01.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_01_c_n2 - out->theta_hat_cylinder_01_c_n2;
+  }
   out->u_cylinder_02 = s->buffers.cylinder_02.u;
   out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
   out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
@@ -10894,6 +12061,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_02_area_a - out->theta_hat_cylinder_02_area_a;
     out->theta_hat_cylinder_02_area_b = p->cylinder_02.cylinder[2];
     probe += out->theta_hat_cylinder_02_area_b - out->theta_hat_cylinder_02_area_b;
+  }
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_02_c_p1 = s->buffers.cylinder_02.valve_coefficients_next[0];
+    out->theta_hat_cylinder_02_c_n1 = s->buffers.cylinder_02.valve_coefficients_next[1];
+    out->theta_hat_cylinder_02_c_p2 = s->buffers.cylinder_02.valve_coefficients_next[2];
+    out->theta_hat_cylinder_02_c_n2 = s->buffers.cylinder_02.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_c_p1 = p->cylinder_02.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_02_c_p1 - out->theta_hat_cylinder_02_c_p1;
+    out->theta_hat_cylinder_02_c_n1 = p->cylinder_02.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_02_c_n1 - out->theta_hat_cylinder_02_c_n1;
+    out->theta_hat_cylinder_02_c_p2 = p->cylinder_02.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_02_c_p2 - out->theta_hat_cylinder_02_c_p2;
+    out->theta_hat_cylinder_02_c_n2 = p->cylinder_02.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_02_c_n2 - out->theta_hat_cylinder_02_c_n2;
   }
   out->u_cylinder_03 = s->buffers.cylinder_03.u;
   out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
@@ -10925,6 +12107,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_03_area_b = p->cylinder_03.cylinder[2];
     probe += out->theta_hat_cylinder_03_area_b - out->theta_hat_cylinder_03_area_b;
   }
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_03_c_p1 = s->buffers.cylinder_03.valve_coefficients_next[0];
+    out->theta_hat_cylinder_03_c_n1 = s->buffers.cylinder_03.valve_coefficients_next[1];
+    out->theta_hat_cylinder_03_c_p2 = s->buffers.cylinder_03.valve_coefficients_next[2];
+    out->theta_hat_cylinder_03_c_n2 = s->buffers.cylinder_03.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_c_p1 = p->cylinder_03.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_03_c_p1 - out->theta_hat_cylinder_03_c_p1;
+    out->theta_hat_cylinder_03_c_n1 = p->cylinder_03.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_03_c_n1 - out->theta_hat_cylinder_03_c_n1;
+    out->theta_hat_cylinder_03_c_p2 = p->cylinder_03.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_03_c_p2 - out->theta_hat_cylinder_03_c_p2;
+    out->theta_hat_cylinder_03_c_n2 = p->cylinder_03.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_03_c_n2 - out->theta_hat_cylinder_03_c_n2;
+  }
   out->u_cylinder_04 = s->buffers.cylinder_04.u;
   out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
   out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
@@ -10954,6 +12151,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_04_area_a - out->theta_hat_cylinder_04_area_a;
     out->theta_hat_cylinder_04_area_b = p->cylinder_04.cylinder[2];
     probe += out->theta_hat_cylinder_04_area_b - out->theta_hat_cylinder_04_area_b;
+  }
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_04_c_p1 = s->buffers.cylinder_04.valve_coefficients_next[0];
+    out->theta_hat_cylinder_04_c_n1 = s->buffers.cylinder_04.valve_coefficients_next[1];
+    out->theta_hat_cylinder_04_c_p2 = s->buffers.cylinder_04.valve_coefficients_next[2];
+    out->theta_hat_cylinder_04_c_n2 = s->buffers.cylinder_04.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_c_p1 = p->cylinder_04.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_04_c_p1 - out->theta_hat_cylinder_04_c_p1;
+    out->theta_hat_cylinder_04_c_n1 = p->cylinder_04.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_04_c_n1 - out->theta_hat_cylinder_04_c_n1;
+    out->theta_hat_cylinder_04_c_p2 = p->cylinder_04.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_04_c_p2 - out->theta_hat_cylinder_04_c_p2;
+    out->theta_hat_cylinder_04_c_n2 = p->cylinder_04.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_04_c_n2 - out->theta_hat_cylinder_04_c_n2;
   }
   out->u_cylinder_05 = s->buffers.cylinder_05.u;
   out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
@@ -10985,6 +12197,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_05_area_b = p->cylinder_05.cylinder[2];
     probe += out->theta_hat_cylinder_05_area_b - out->theta_hat_cylinder_05_area_b;
   }
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_05_c_p1 = s->buffers.cylinder_05.valve_coefficients_next[0];
+    out->theta_hat_cylinder_05_c_n1 = s->buffers.cylinder_05.valve_coefficients_next[1];
+    out->theta_hat_cylinder_05_c_p2 = s->buffers.cylinder_05.valve_coefficients_next[2];
+    out->theta_hat_cylinder_05_c_n2 = s->buffers.cylinder_05.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_c_p1 = p->cylinder_05.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_05_c_p1 - out->theta_hat_cylinder_05_c_p1;
+    out->theta_hat_cylinder_05_c_n1 = p->cylinder_05.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_05_c_n1 - out->theta_hat_cylinder_05_c_n1;
+    out->theta_hat_cylinder_05_c_p2 = p->cylinder_05.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_05_c_p2 - out->theta_hat_cylinder_05_c_p2;
+    out->theta_hat_cylinder_05_c_n2 = p->cylinder_05.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_05_c_n2 - out->theta_hat_cylinder_05_c_n2;
+  }
   out->u_cylinder_06 = s->buffers.cylinder_06.u;
   out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
   out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
@@ -11014,6 +12241,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_06_area_a - out->theta_hat_cylinder_06_area_a;
     out->theta_hat_cylinder_06_area_b = p->cylinder_06.cylinder[2];
     probe += out->theta_hat_cylinder_06_area_b - out->theta_hat_cylinder_06_area_b;
+  }
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_06_c_p1 = s->buffers.cylinder_06.valve_coefficients_next[0];
+    out->theta_hat_cylinder_06_c_n1 = s->buffers.cylinder_06.valve_coefficients_next[1];
+    out->theta_hat_cylinder_06_c_p2 = s->buffers.cylinder_06.valve_coefficients_next[2];
+    out->theta_hat_cylinder_06_c_n2 = s->buffers.cylinder_06.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_c_p1 = p->cylinder_06.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_06_c_p1 - out->theta_hat_cylinder_06_c_p1;
+    out->theta_hat_cylinder_06_c_n1 = p->cylinder_06.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_06_c_n1 - out->theta_hat_cylinder_06_c_n1;
+    out->theta_hat_cylinder_06_c_p2 = p->cylinder_06.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_06_c_p2 - out->theta_hat_cylinder_06_c_p2;
+    out->theta_hat_cylinder_06_c_n2 = p->cylinder_06.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_06_c_n2 - out->theta_hat_cylinder_06_c_n2;
   }
   out->u_cylinder_07 = s->buffers.cylinder_07.u;
   out->f_pr_cylinder_07 = s->buffers.cylinder_07.f_pr;
@@ -11045,6 +12287,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_07_area_b = p->cylinder_07.cylinder[2];
     probe += out->theta_hat_cylinder_07_area_b - out->theta_hat_cylinder_07_area_b;
   }
+  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_07_c_p1 = s->buffers.cylinder_07.valve_coefficients_next[0];
+    out->theta_hat_cylinder_07_c_n1 = s->buffers.cylinder_07.valve_coefficients_next[1];
+    out->theta_hat_cylinder_07_c_p2 = s->buffers.cylinder_07.valve_coefficients_next[2];
+    out->theta_hat_cylinder_07_c_n2 = s->buffers.cylinder_07.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_07_c_p1 = p->cylinder_07.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_07_c_p1 - out->theta_hat_cylinder_07_c_p1;
+    out->theta_hat_cylinder_07_c_n1 = p->cylinder_07.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_07_c_n1 - out->theta_hat_cylinder_07_c_n1;
+    out->theta_hat_cylinder_07_c_p2 = p->cylinder_07.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_07_c_p2 - out->theta_hat_cylinder_07_c_p2;
+    out->theta_hat_cylinder_07_c_n2 = p->cylinder_07.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_07_c_n2 - out->theta_hat_cylinder_07_c_n2;
+  }
   out->u_cylinder_08 = s->buffers.cylinder_08.u;
   out->f_pr_cylinder_08 = s->buffers.cylinder_08.f_pr;
   out->f_p_cylinder_08 = s->buffers.cylinder_08.f_p;
@@ -11074,6 +12331,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_08_area_a - out->theta_hat_cylinder_08_area_a;
     out->theta_hat_cylinder_08_area_b = p->cylinder_08.cylinder[2];
     probe += out->theta_hat_cylinder_08_area_b - out->theta_hat_cylinder_08_area_b;
+  }
+  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_08_c_p1 = s->buffers.cylinder_08.valve_coefficients_next[0];
+    out->theta_hat_cylinder_08_c_n1 = s->buffers.cylinder_08.valve_coefficients_next[1];
+    out->theta_hat_cylinder_08_c_p2 = s->buffers.cylinder_08.valve_coefficients_next[2];
+    out->theta_hat_cylinder_08_c_n2 = s->buffers.cylinder_08.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_08_c_p1 = p->cylinder_08.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_08_c_p1 - out->theta_hat_cylinder_08_c_p1;
+    out->theta_hat_cylinder_08_c_n1 = p->cylinder_08.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_08_c_n1 - out->theta_hat_cylinder_08_c_n1;
+    out->theta_hat_cylinder_08_c_p2 = p->cylinder_08.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_08_c_p2 - out->theta_hat_cylinder_08_c_p2;
+    out->theta_hat_cylinder_08_c_n2 = p->cylinder_08.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_08_c_n2 - out->theta_hat_cylinder_08_c_n2;
   }
   out->u_cylinder_09 = s->buffers.cylinder_09.u;
   out->f_pr_cylinder_09 = s->buffers.cylinder_09.f_pr;
@@ -11105,6 +12377,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_09_area_b = p->cylinder_09.cylinder[2];
     probe += out->theta_hat_cylinder_09_area_b - out->theta_hat_cylinder_09_area_b;
   }
+  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_09_c_p1 = s->buffers.cylinder_09.valve_coefficients_next[0];
+    out->theta_hat_cylinder_09_c_n1 = s->buffers.cylinder_09.valve_coefficients_next[1];
+    out->theta_hat_cylinder_09_c_p2 = s->buffers.cylinder_09.valve_coefficients_next[2];
+    out->theta_hat_cylinder_09_c_n2 = s->buffers.cylinder_09.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_09_c_p1 = p->cylinder_09.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_09_c_p1 - out->theta_hat_cylinder_09_c_p1;
+    out->theta_hat_cylinder_09_c_n1 = p->cylinder_09.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_09_c_n1 - out->theta_hat_cylinder_09_c_n1;
+    out->theta_hat_cylinder_09_c_p2 = p->cylinder_09.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_09_c_p2 - out->theta_hat_cylinder_09_c_p2;
+    out->theta_hat_cylinder_09_c_n2 = p->cylinder_09.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_09_c_n2 - out->theta_hat_cylinder_09_c_n2;
+  }
   out->u_cylinder_10 = s->buffers.cylinder_10.u;
   out->f_pr_cylinder_10 = s->buffers.cylinder_10.f_pr;
   out->f_p_cylinder_10 = s->buffers.cylinder_10.f_p;
@@ -11134,6 +12421,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_10_area_a - out->theta_hat_cylinder_10_area_a;
     out->theta_hat_cylinder_10_area_b = p->cylinder_10.cylinder[2];
     probe += out->theta_hat_cylinder_10_area_b - out->theta_hat_cylinder_10_area_b;
+  }
+  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_10_c_p1 = s->buffers.cylinder_10.valve_coefficients_next[0];
+    out->theta_hat_cylinder_10_c_n1 = s->buffers.cylinder_10.valve_coefficients_next[1];
+    out->theta_hat_cylinder_10_c_p2 = s->buffers.cylinder_10.valve_coefficients_next[2];
+    out->theta_hat_cylinder_10_c_n2 = s->buffers.cylinder_10.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_10_c_p1 = p->cylinder_10.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_10_c_p1 - out->theta_hat_cylinder_10_c_p1;
+    out->theta_hat_cylinder_10_c_n1 = p->cylinder_10.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_10_c_n1 - out->theta_hat_cylinder_10_c_n1;
+    out->theta_hat_cylinder_10_c_p2 = p->cylinder_10.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_10_c_p2 - out->theta_hat_cylinder_10_c_p2;
+    out->theta_hat_cylinder_10_c_n2 = p->cylinder_10.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_10_c_n2 - out->theta_hat_cylinder_10_c_n2;
   }
   out->u_cylinder_11 = s->buffers.cylinder_11.u;
   out->f_pr_cylinder_11 = s->buffers.cylinder_11.f_pr;
@@ -11165,6 +12467,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_11_area_b = p->cylinder_11.cylinder[2];
     probe += out->theta_hat_cylinder_11_area_b - out->theta_hat_cylinder_11_area_b;
   }
+  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_11_c_p1 = s->buffers.cylinder_11.valve_coefficients_next[0];
+    out->theta_hat_cylinder_11_c_n1 = s->buffers.cylinder_11.valve_coefficients_next[1];
+    out->theta_hat_cylinder_11_c_p2 = s->buffers.cylinder_11.valve_coefficients_next[2];
+    out->theta_hat_cylinder_11_c_n2 = s->buffers.cylinder_11.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_11_c_p1 = p->cylinder_11.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_11_c_p1 - out->theta_hat_cylinder_11_c_p1;
+    out->theta_hat_cylinder_11_c_n1 = p->cylinder_11.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_11_c_n1 - out->theta_hat_cylinder_11_c_n1;
+    out->theta_hat_cylinder_11_c_p2 = p->cylinder_11.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_11_c_p2 - out->theta_hat_cylinder_11_c_p2;
+    out->theta_hat_cylinder_11_c_n2 = p->cylinder_11.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_11_c_n2 - out->theta_hat_cylinder_11_c_n2;
+  }
   out->u_cylinder_12 = s->buffers.cylinder_12.u;
   out->f_pr_cylinder_12 = s->buffers.cylinder_12.f_pr;
   out->f_p_cylinder_12 = s->buffers.cylinder_12.f_p;
@@ -11194,6 +12511,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_12_area_a - out->theta_hat_cylinder_12_area_a;
     out->theta_hat_cylinder_12_area_b = p->cylinder_12.cylinder[2];
     probe += out->theta_hat_cylinder_12_area_b - out->theta_hat_cylinder_12_area_b;
+  }
+  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_12_c_p1 = s->buffers.cylinder_12.valve_coefficients_next[0];
+    out->theta_hat_cylinder_12_c_n1 = s->buffers.cylinder_12.valve_coefficients_next[1];
+    out->theta_hat_cylinder_12_c_p2 = s->buffers.cylinder_12.valve_coefficients_next[2];
+    out->theta_hat_cylinder_12_c_n2 = s->buffers.cylinder_12.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_12_c_p1 = p->cylinder_12.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_12_c_p1 - out->theta_hat_cylinder_12_c_p1;
+    out->theta_hat_cylinder_12_c_n1 = p->cylinder_12.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_12_c_n1 - out->theta_hat_cylinder_12_c_n1;
+    out->theta_hat_cylinder_12_c_p2 = p->cylinder_12.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_12_c_p2 - out->theta_hat_cylinder_12_c_p2;
+    out->theta_hat_cylinder_12_c_n2 = p->cylinder_12.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_12_c_n2 - out->theta_hat_cylinder_12_c_n2;
   }
   out->u_cylinder_13 = s->buffers.cylinder_13.u;
   out->f_pr_cylinder_13 = s->buffers.cylinder_13.f_pr;
@@ -11225,6 +12557,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_13_area_b = p->cylinder_13.cylinder[2];
     probe += out->theta_hat_cylinder_13_area_b - out->theta_hat_cylinder_13_area_b;
   }
+  if (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_13_c_p1 = s->buffers.cylinder_13.valve_coefficients_next[0];
+    out->theta_hat_cylinder_13_c_n1 = s->buffers.cylinder_13.valve_coefficients_next[1];
+    out->theta_hat_cylinder_13_c_p2 = s->buffers.cylinder_13.valve_coefficients_next[2];
+    out->theta_hat_cylinder_13_c_n2 = s->buffers.cylinder_13.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_13_c_p1 = p->cylinder_13.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_13_c_p1 - out->theta_hat_cylinder_13_c_p1;
+    out->theta_hat_cylinder_13_c_n1 = p->cylinder_13.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_13_c_n1 - out->theta_hat_cylinder_13_c_n1;
+    out->theta_hat_cylinder_13_c_p2 = p->cylinder_13.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_13_c_p2 - out->theta_hat_cylinder_13_c_p2;
+    out->theta_hat_cylinder_13_c_n2 = p->cylinder_13.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_13_c_n2 - out->theta_hat_cylinder_13_c_n2;
+  }
   out->u_cylinder_14 = s->buffers.cylinder_14.u;
   out->f_pr_cylinder_14 = s->buffers.cylinder_14.f_pr;
   out->f_p_cylinder_14 = s->buffers.cylinder_14.f_p;
@@ -11254,6 +12601,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_14_area_a - out->theta_hat_cylinder_14_area_a;
     out->theta_hat_cylinder_14_area_b = p->cylinder_14.cylinder[2];
     probe += out->theta_hat_cylinder_14_area_b - out->theta_hat_cylinder_14_area_b;
+  }
+  if (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_14_c_p1 = s->buffers.cylinder_14.valve_coefficients_next[0];
+    out->theta_hat_cylinder_14_c_n1 = s->buffers.cylinder_14.valve_coefficients_next[1];
+    out->theta_hat_cylinder_14_c_p2 = s->buffers.cylinder_14.valve_coefficients_next[2];
+    out->theta_hat_cylinder_14_c_n2 = s->buffers.cylinder_14.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_14_c_p1 = p->cylinder_14.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_14_c_p1 - out->theta_hat_cylinder_14_c_p1;
+    out->theta_hat_cylinder_14_c_n1 = p->cylinder_14.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_14_c_n1 - out->theta_hat_cylinder_14_c_n1;
+    out->theta_hat_cylinder_14_c_p2 = p->cylinder_14.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_14_c_p2 - out->theta_hat_cylinder_14_c_p2;
+    out->theta_hat_cylinder_14_c_n2 = p->cylinder_14.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_14_c_n2 - out->theta_hat_cylinder_14_c_n2;
   }
   out->u_cylinder_15 = s->buffers.cylinder_15.u;
   out->f_pr_cylinder_15 = s->buffers.cylinder_15.f_pr;
@@ -11285,6 +12647,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_15_area_b = p->cylinder_15.cylinder[2];
     probe += out->theta_hat_cylinder_15_area_b - out->theta_hat_cylinder_15_area_b;
   }
+  if (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_15_c_p1 = s->buffers.cylinder_15.valve_coefficients_next[0];
+    out->theta_hat_cylinder_15_c_n1 = s->buffers.cylinder_15.valve_coefficients_next[1];
+    out->theta_hat_cylinder_15_c_p2 = s->buffers.cylinder_15.valve_coefficients_next[2];
+    out->theta_hat_cylinder_15_c_n2 = s->buffers.cylinder_15.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_15_c_p1 = p->cylinder_15.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_15_c_p1 - out->theta_hat_cylinder_15_c_p1;
+    out->theta_hat_cylinder_15_c_n1 = p->cylinder_15.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_15_c_n1 - out->theta_hat_cylinder_15_c_n1;
+    out->theta_hat_cylinder_15_c_p2 = p->cylinder_15.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_15_c_p2 - out->theta_hat_cylinder_15_c_p2;
+    out->theta_hat_cylinder_15_c_n2 = p->cylinder_15.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_15_c_n2 - out->theta_hat_cylinder_15_c_n2;
+  }
   out->u_cylinder_16 = s->buffers.cylinder_16.u;
   out->f_pr_cylinder_16 = s->buffers.cylinder_16.f_pr;
   out->f_p_cylinder_16 = s->buffers.cylinder_16.f_p;
@@ -11314,6 +12691,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_16_area_a - out->theta_hat_cylinder_16_area_a;
     out->theta_hat_cylinder_16_area_b = p->cylinder_16.cylinder[2];
     probe += out->theta_hat_cylinder_16_area_b - out->theta_hat_cylinder_16_area_b;
+  }
+  if (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_16_c_p1 = s->buffers.cylinder_16.valve_coefficients_next[0];
+    out->theta_hat_cylinder_16_c_n1 = s->buffers.cylinder_16.valve_coefficients_next[1];
+    out->theta_hat_cylinder_16_c_p2 = s->buffers.cylinder_16.valve_coefficients_next[2];
+    out->theta_hat_cylinder_16_c_n2 = s->buffers.cylinder_16.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_16_c_p1 = p->cylinder_16.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_16_c_p1 - out->theta_hat_cylinder_16_c_p1;
+    out->theta_hat_cylinder_16_c_n1 = p->cylinder_16.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_16_c_n1 - out->theta_hat_cylinder_16_c_n1;
+    out->theta_hat_cylinder_16_c_p2 = p->cylinder_16.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_16_c_p2 - out->theta_hat_cylinder_16_c_p2;
+    out->theta_hat_cylinder_16_c_n2 = p->cylinder_16.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_16_c_n2 - out->theta_hat_cylinder_16_c_n2;
   }
   out->u_cylinder_17 = s->buffers.cylinder_17.u;
   out->f_pr_cylinder_17 = s->buffers.cylinder_17.f_pr;
@@ -11345,6 +12737,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_17_area_b = p->cylinder_17.cylinder[2];
     probe += out->theta_hat_cylinder_17_area_b - out->theta_hat_cylinder_17_area_b;
   }
+  if (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_17_c_p1 = s->buffers.cylinder_17.valve_coefficients_next[0];
+    out->theta_hat_cylinder_17_c_n1 = s->buffers.cylinder_17.valve_coefficients_next[1];
+    out->theta_hat_cylinder_17_c_p2 = s->buffers.cylinder_17.valve_coefficients_next[2];
+    out->theta_hat_cylinder_17_c_n2 = s->buffers.cylinder_17.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_17_c_p1 = p->cylinder_17.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_17_c_p1 - out->theta_hat_cylinder_17_c_p1;
+    out->theta_hat_cylinder_17_c_n1 = p->cylinder_17.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_17_c_n1 - out->theta_hat_cylinder_17_c_n1;
+    out->theta_hat_cylinder_17_c_p2 = p->cylinder_17.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_17_c_p2 - out->theta_hat_cylinder_17_c_p2;
+    out->theta_hat_cylinder_17_c_n2 = p->cylinder_17.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_17_c_n2 - out->theta_hat_cylinder_17_c_n2;
+  }
   out->u_cylinder_18 = s->buffers.cylinder_18.u;
   out->f_pr_cylinder_18 = s->buffers.cylinder_18.f_pr;
   out->f_p_cylinder_18 = s->buffers.cylinder_18.f_p;
@@ -11374,6 +12781,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_18_area_a - out->theta_hat_cylinder_18_area_a;
     out->theta_hat_cylinder_18_area_b = p->cylinder_18.cylinder[2];
     probe += out->theta_hat_cylinder_18_area_b - out->theta_hat_cylinder_18_area_b;
+  }
+  if (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_18_c_p1 = s->buffers.cylinder_18.valve_coefficients_next[0];
+    out->theta_hat_cylinder_18_c_n1 = s->buffers.cylinder_18.valve_coefficients_next[1];
+    out->theta_hat_cylinder_18_c_p2 = s->buffers.cylinder_18.valve_coefficients_next[2];
+    out->theta_hat_cylinder_18_c_n2 = s->buffers.cylinder_18.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_18_c_p1 = p->cylinder_18.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_18_c_p1 - out->theta_hat_cylinder_18_c_p1;
+    out->theta_hat_cylinder_18_c_n1 = p->cylinder_18.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_18_c_n1 - out->theta_hat_cylinder_18_c_n1;
+    out->theta_hat_cylinder_18_c_p2 = p->cylinder_18.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_18_c_p2 - out->theta_hat_cylinder_18_c_p2;
+    out->theta_hat_cylinder_18_c_n2 = p->cylinder_18.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_18_c_n2 - out->theta_hat_cylinder_18_c_n2;
   }
   out->u_cylinder_19 = s->buffers.cylinder_19.u;
   out->f_pr_cylinder_19 = s->buffers.cylinder_19.f_pr;
@@ -11405,6 +12827,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_19_area_b = p->cylinder_19.cylinder[2];
     probe += out->theta_hat_cylinder_19_area_b - out->theta_hat_cylinder_19_area_b;
   }
+  if (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_19_c_p1 = s->buffers.cylinder_19.valve_coefficients_next[0];
+    out->theta_hat_cylinder_19_c_n1 = s->buffers.cylinder_19.valve_coefficients_next[1];
+    out->theta_hat_cylinder_19_c_p2 = s->buffers.cylinder_19.valve_coefficients_next[2];
+    out->theta_hat_cylinder_19_c_n2 = s->buffers.cylinder_19.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_19_c_p1 = p->cylinder_19.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_19_c_p1 - out->theta_hat_cylinder_19_c_p1;
+    out->theta_hat_cylinder_19_c_n1 = p->cylinder_19.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_19_c_n1 - out->theta_hat_cylinder_19_c_n1;
+    out->theta_hat_cylinder_19_c_p2 = p->cylinder_19.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_19_c_p2 - out->theta_hat_cylinder_19_c_p2;
+    out->theta_hat_cylinder_19_c_n2 = p->cylinder_19.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_19_c_n2 - out->theta_hat_cylinder_19_c_n2;
+  }
   out->u_cylinder_20 = s->buffers.cylinder_20.u;
   out->f_pr_cylinder_20 = s->buffers.cylinder_20.f_pr;
   out->f_p_cylinder_20 = s->buffers.cylinder_20.f_p;
@@ -11434,6 +12871,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_20_area_a - out->theta_hat_cylinder_20_area_a;
     out->theta_hat_cylinder_20_area_b = p->cylinder_20.cylinder[2];
     probe += out->theta_hat_cylinder_20_area_b - out->theta_hat_cylinder_20_area_b;
+  }
+  if (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_20_c_p1 = s->buffers.cylinder_20.valve_coefficients_next[0];
+    out->theta_hat_cylinder_20_c_n1 = s->buffers.cylinder_20.valve_coefficients_next[1];
+    out->theta_hat_cylinder_20_c_p2 = s->buffers.cylinder_20.valve_coefficients_next[2];
+    out->theta_hat_cylinder_20_c_n2 = s->buffers.cylinder_20.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_20_c_p1 = p->cylinder_20.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_20_c_p1 - out->theta_hat_cylinder_20_c_p1;
+    out->theta_hat_cylinder_20_c_n1 = p->cylinder_20.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_20_c_n1 - out->theta_hat_cylinder_20_c_n1;
+    out->theta_hat_cylinder_20_c_p2 = p->cylinder_20.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_20_c_p2 - out->theta_hat_cylinder_20_c_p2;
+    out->theta_hat_cylinder_20_c_n2 = p->cylinder_20.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_20_c_n2 - out->theta_hat_cylinder_20_c_n2;
   }
   out->u_cylinder_21 = s->buffers.cylinder_21.u;
   out->f_pr_cylinder_21 = s->buffers.cylinder_21.f_pr;
@@ -11465,6 +12917,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_21_area_b = p->cylinder_21.cylinder[2];
     probe += out->theta_hat_cylinder_21_area_b - out->theta_hat_cylinder_21_area_b;
   }
+  if (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_21_c_p1 = s->buffers.cylinder_21.valve_coefficients_next[0];
+    out->theta_hat_cylinder_21_c_n1 = s->buffers.cylinder_21.valve_coefficients_next[1];
+    out->theta_hat_cylinder_21_c_p2 = s->buffers.cylinder_21.valve_coefficients_next[2];
+    out->theta_hat_cylinder_21_c_n2 = s->buffers.cylinder_21.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_21_c_p1 = p->cylinder_21.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_21_c_p1 - out->theta_hat_cylinder_21_c_p1;
+    out->theta_hat_cylinder_21_c_n1 = p->cylinder_21.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_21_c_n1 - out->theta_hat_cylinder_21_c_n1;
+    out->theta_hat_cylinder_21_c_p2 = p->cylinder_21.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_21_c_p2 - out->theta_hat_cylinder_21_c_p2;
+    out->theta_hat_cylinder_21_c_n2 = p->cylinder_21.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_21_c_n2 - out->theta_hat_cylinder_21_c_n2;
+  }
   out->u_cylinder_22 = s->buffers.cylinder_22.u;
   out->f_pr_cylinder_22 = s->buffers.cylinder_22.f_pr;
   out->f_p_cylinder_22 = s->buffers.cylinder_22.f_p;
@@ -11494,6 +12961,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_22_area_a - out->theta_hat_cylinder_22_area_a;
     out->theta_hat_cylinder_22_area_b = p->cylinder_22.cylinder[2];
     probe += out->theta_hat_cylinder_22_area_b - out->theta_hat_cylinder_22_area_b;
+  }
+  if (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_22_c_p1 = s->buffers.cylinder_22.valve_coefficients_next[0];
+    out->theta_hat_cylinder_22_c_n1 = s->buffers.cylinder_22.valve_coefficients_next[1];
+    out->theta_hat_cylinder_22_c_p2 = s->buffers.cylinder_22.valve_coefficients_next[2];
+    out->theta_hat_cylinder_22_c_n2 = s->buffers.cylinder_22.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_22_c_p1 = p->cylinder_22.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_22_c_p1 - out->theta_hat_cylinder_22_c_p1;
+    out->theta_hat_cylinder_22_c_n1 = p->cylinder_22.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_22_c_n1 - out->theta_hat_cylinder_22_c_n1;
+    out->theta_hat_cylinder_22_c_p2 = p->cylinder_22.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_22_c_p2 - out->theta_hat_cylinder_22_c_p2;
+    out->theta_hat_cylinder_22_c_n2 = p->cylinder_22.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_22_c_n2 - out->theta_hat_cylinder_22_c_n2;
   }
   out->u_cylinder_23 = s->buffers.cylinder_23.u;
   out->f_pr_cylinder_23 = s->buffers.cylinder_23.f_pr;
@@ -11525,6 +13007,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     out->theta_hat_cylinder_23_area_b = p->cylinder_23.cylinder[2];
     probe += out->theta_hat_cylinder_23_area_b - out->theta_hat_cylinder_23_area_b;
   }
+  if (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_23_c_p1 = s->buffers.cylinder_23.valve_coefficients_next[0];
+    out->theta_hat_cylinder_23_c_n1 = s->buffers.cylinder_23.valve_coefficients_next[1];
+    out->theta_hat_cylinder_23_c_p2 = s->buffers.cylinder_23.valve_coefficients_next[2];
+    out->theta_hat_cylinder_23_c_n2 = s->buffers.cylinder_23.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_23_c_p1 = p->cylinder_23.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_23_c_p1 - out->theta_hat_cylinder_23_c_p1;
+    out->theta_hat_cylinder_23_c_n1 = p->cylinder_23.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_23_c_n1 - out->theta_hat_cylinder_23_c_n1;
+    out->theta_hat_cylinder_23_c_p2 = p->cylinder_23.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_23_c_p2 - out->theta_hat_cylinder_23_c_p2;
+    out->theta_hat_cylinder_23_c_n2 = p->cylinder_23.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_23_c_n2 - out->theta_hat_cylinder_23_c_n2;
+  }
   out->u_cylinder_24 = s->buffers.cylinder_24.u;
   out->f_pr_cylinder_24 = s->buffers.cylinder_24.f_pr;
   out->f_p_cylinder_24 = s->buffers.cylinder_24.f_p;
@@ -11554,6 +13051,21 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     probe += out->theta_hat_cylinder_24_area_a - out->theta_hat_cylinder_24_area_a;
     out->theta_hat_cylinder_24_area_b = p->cylinder_24.cylinder[2];
     probe += out->theta_hat_cylinder_24_area_b - out->theta_hat_cylinder_24_area_b;
+  }
+  if (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_cylinder_24_c_p1 = s->buffers.cylinder_24.valve_coefficients_next[0];
+    out->theta_hat_cylinder_24_c_n1 = s->buffers.cylinder_24.valve_coefficients_next[1];
+    out->theta_hat_cylinder_24_c_p2 = s->buffers.cylinder_24.valve_coefficients_next[2];
+    out->theta_hat_cylinder_24_c_n2 = s->buffers.cylinder_24.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_24_c_p1 = p->cylinder_24.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_24_c_p1 - out->theta_hat_cylinder_24_c_p1;
+    out->theta_hat_cylinder_24_c_n1 = p->cylinder_24.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_24_c_n1 - out->theta_hat_cylinder_24_c_n1;
+    out->theta_hat_cylinder_24_c_p2 = p->cylinder_24.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_24_c_p2 - out->theta_hat_cylinder_24_c_p2;
+    out->theta_hat_cylinder_24_c_n2 = p->cylinder_24.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_24_c_n2 - out->theta_hat_cylinder_24_c_n2;
   }
   if (
       !(probe == 0) ||
@@ -11876,6 +13388,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_01.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_01.cylinder_next[0] >= p->cylinder_01.cylinder_lower[0]) & (s->buffers.cylinder_01.cylinder_next[0] <= p->cylinder_01.cylinder_upper[0]) &
         (s->buffers.cylinder_01.cylinder_next[1] >= p->cylinder_01.cylinder_lower[1]) & (s->buffers.cylinder_01.cylinder_next[1] <= p->cylinder_01.cylinder_upper[1]) &
         (s->buffers.cylinder_01.cylinder_next[2] >= p->cylinder_01.cylinder_lower[2]) & (s->buffers.cylinder_01.cylinder_next[2] <= p->cylinder_01.cylinder_upper[2]))) ||
+      !(!(p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_01.valve_coefficients_next[0] >= p->cylinder_01.valve_coefficients_lower[0]) & (s->buffers.cylinder_01.valve_coefficients_next[0] <= p->cylinder_01.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[1] >= p->cylinder_01.valve_coefficients_lower[1]) & (s->buffers.cylinder_01.valve_coefficients_next[1] <= p->cylinder_01.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[2] >= p->cylinder_01.valve_coefficients_lower[2]) & (s->buffers.cylinder_01.valve_coefficients_next[2] <= p->cylinder_01.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_01.valve_coefficients_next[3] >= p->cylinder_01.valve_coefficients_lower[3]) & (s->buffers.cylinder_01.valve_coefficients_next[3] <= p->cylinder_01.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_01.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_01.df_pr_next, 1) ||
       !(!(p->cylinder_02.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_02.friction_next[0] >= p->cylinder_02.friction_lower[0]) & (s->buffers.cylinder_02.friction_next[0] <= p->cylinder_02.friction_upper[0]) &
@@ -11885,6 +13401,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_02.cylinder_next[0] >= p->cylinder_02.cylinder_lower[0]) & (s->buffers.cylinder_02.cylinder_next[0] <= p->cylinder_02.cylinder_upper[0]) &
         (s->buffers.cylinder_02.cylinder_next[1] >= p->cylinder_02.cylinder_lower[1]) & (s->buffers.cylinder_02.cylinder_next[1] <= p->cylinder_02.cylinder_upper[1]) &
         (s->buffers.cylinder_02.cylinder_next[2] >= p->cylinder_02.cylinder_lower[2]) & (s->buffers.cylinder_02.cylinder_next[2] <= p->cylinder_02.cylinder_upper[2]))) ||
+      !(!(p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_02.valve_coefficients_next[0] >= p->cylinder_02.valve_coefficients_lower[0]) & (s->buffers.cylinder_02.valve_coefficients_next[0] <= p->cylinder_02.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[1] >= p->cylinder_02.valve_coefficients_lower[1]) & (s->buffers.cylinder_02.valve_coefficients_next[1] <= p->cylinder_02.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[2] >= p->cylinder_02.valve_coefficients_lower[2]) & (s->buffers.cylinder_02.valve_coefficients_next[2] <= p->cylinder_02.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_02.valve_coefficients_next[3] >= p->cylinder_02.valve_coefficients_lower[3]) & (s->buffers.cylinder_02.valve_coefficients_next[3] <= p->cylinder_02.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_02.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_02.df_pr_next, 1) ||
       !(!(p->cylinder_03.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_03.friction_next[0] >= p->cylinder_03.friction_lower[0]) & (s->buffers.cylinder_03.friction_next[0] <= p->cylinder_03.friction_upper[0]) &
@@ -11894,6 +13414,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_03.cylinder_next[0] >= p->cylinder_03.cylinder_lower[0]) & (s->buffers.cylinder_03.cylinder_next[0] <= p->cylinder_03.cylinder_upper[0]) &
         (s->buffers.cylinder_03.cylinder_next[1] >= p->cylinder_03.cylinder_lower[1]) & (s->buffers.cylinder_03.cylinder_next[1] <= p->cylinder_03.cylinder_upper[1]) &
         (s->buffers.cylinder_03.cylinder_next[2] >= p->cylinder_03.cylinder_lower[2]) & (s->buffers.cylinder_03.cylinder_next[2] <= p->cylinder_03.cylinder_upper[2]))) ||
+      !(!(p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_03.valve_coefficients_next[0] >= p->cylinder_03.valve_coefficients_lower[0]) & (s->buffers.cylinder_03.valve_coefficients_next[0] <= p->cylinder_03.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[1] >= p->cylinder_03.valve_coefficients_lower[1]) & (s->buffers.cylinder_03.valve_coefficients_next[1] <= p->cylinder_03.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[2] >= p->cylinder_03.valve_coefficients_lower[2]) & (s->buffers.cylinder_03.valve_coefficients_next[2] <= p->cylinder_03.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_03.valve_coefficients_next[3] >= p->cylinder_03.valve_coefficients_lower[3]) & (s->buffers.cylinder_03.valve_coefficients_next[3] <= p->cylinder_03.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_03.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_03.df_pr_next, 1) ||
       !(!(p->cylinder_04.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_04.friction_next[0] >= p->cylinder_04.friction_lower[0]) & (s->buffers.cylinder_04.friction_next[0] <= p->cylinder_04.friction_upper[0]) &
@@ -11903,6 +13427,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_04.cylinder_next[0] >= p->cylinder_04.cylinder_lower[0]) & (s->buffers.cylinder_04.cylinder_next[0] <= p->cylinder_04.cylinder_upper[0]) &
         (s->buffers.cylinder_04.cylinder_next[1] >= p->cylinder_04.cylinder_lower[1]) & (s->buffers.cylinder_04.cylinder_next[1] <= p->cylinder_04.cylinder_upper[1]) &
         (s->buffers.cylinder_04.cylinder_next[2] >= p->cylinder_04.cylinder_lower[2]) & (s->buffers.cylinder_04.cylinder_next[2] <= p->cylinder_04.cylinder_upper[2]))) ||
+      !(!(p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_04.valve_coefficients_next[0] >= p->cylinder_04.valve_coefficients_lower[0]) & (s->buffers.cylinder_04.valve_coefficients_next[0] <= p->cylinder_04.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[1] >= p->cylinder_04.valve_coefficients_lower[1]) & (s->buffers.cylinder_04.valve_coefficients_next[1] <= p->cylinder_04.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[2] >= p->cylinder_04.valve_coefficients_lower[2]) & (s->buffers.cylinder_04.valve_coefficients_next[2] <= p->cylinder_04.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_04.valve_coefficients_next[3] >= p->cylinder_04.valve_coefficients_lower[3]) & (s->buffers.cylinder_04.valve_coefficients_next[3] <= p->cylinder_04.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_04.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_04.df_pr_next, 1) ||
       !(!(p->cylinder_05.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_05.friction_next[0] >= p->cylinder_05.friction_lower[0]) & (s->buffers.cylinder_05.friction_next[0] <= p->cylinder_05.friction_upper[0]) &
@@ -11912,6 +13440,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_05.cylinder_next[0] >= p->cylinder_05.cylinder_lower[0]) & (s->buffers.cylinder_05.cylinder_next[0] <= p->cylinder_05.cylinder_upper[0]) &
         (s->buffers.cylinder_05.cylinder_next[1] >= p->cylinder_05.cylinder_lower[1]) & (s->buffers.cylinder_05.cylinder_next[1] <= p->cylinder_05.cylinder_upper[1]) &
         (s->buffers.cylinder_05.cylinder_next[2] >= p->cylinder_05.cylinder_lower[2]) & (s->buffers.cylinder_05.cylinder_next[2] <= p->cylinder_05.cylinder_upper[2]))) ||
+      !(!(p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_05.valve_coefficients_next[0] >= p->cylinder_05.valve_coefficients_lower[0]) & (s->buffers.cylinder_05.valve_coefficients_next[0] <= p->cylinder_05.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[1] >= p->cylinder_05.valve_coefficients_lower[1]) & (s->buffers.cylinder_05.valve_coefficients_next[1] <= p->cylinder_05.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[2] >= p->cylinder_05.valve_coefficients_lower[2]) & (s->buffers.cylinder_05.valve_coefficients_next[2] <= p->cylinder_05.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_05.valve_coefficients_next[3] >= p->cylinder_05.valve_coefficients_lower[3]) & (s->buffers.cylinder_05.valve_coefficients_next[3] <= p->cylinder_05.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_05.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_05.df_pr_next, 1) ||
       !(!(p->cylinder_06.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_06.friction_next[0] >= p->cylinder_06.friction_lower[0]) & (s->buffers.cylinder_06.friction_next[0] <= p->cylinder_06.friction_upper[0]) &
@@ -11921,6 +13453,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_06.cylinder_next[0] >= p->cylinder_06.cylinder_lower[0]) & (s->buffers.cylinder_06.cylinder_next[0] <= p->cylinder_06.cylinder_upper[0]) &
         (s->buffers.cylinder_06.cylinder_next[1] >= p->cylinder_06.cylinder_lower[1]) & (s->buffers.cylinder_06.cylinder_next[1] <= p->cylinder_06.cylinder_upper[1]) &
         (s->buffers.cylinder_06.cylinder_next[2] >= p->cylinder_06.cylinder_lower[2]) & (s->buffers.cylinder_06.cylinder_next[2] <= p->cylinder_06.cylinder_upper[2]))) ||
+      !(!(p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_06.valve_coefficients_next[0] >= p->cylinder_06.valve_coefficients_lower[0]) & (s->buffers.cylinder_06.valve_coefficients_next[0] <= p->cylinder_06.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[1] >= p->cylinder_06.valve_coefficients_lower[1]) & (s->buffers.cylinder_06.valve_coefficients_next[1] <= p->cylinder_06.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[2] >= p->cylinder_06.valve_coefficients_lower[2]) & (s->buffers.cylinder_06.valve_coefficients_next[2] <= p->cylinder_06.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_06.valve_coefficients_next[3] >= p->cylinder_06.valve_coefficients_lower[3]) & (s->buffers.cylinder_06.valve_coefficients_next[3] <= p->cylinder_06.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_06.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_06.df_pr_next, 1) ||
       !(!(p->cylinder_07.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_07.friction_next[0] >= p->cylinder_07.friction_lower[0]) & (s->buffers.cylinder_07.friction_next[0] <= p->cylinder_07.friction_upper[0]) &
@@ -11930,6 +13466,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_07.cylinder_next[0] >= p->cylinder_07.cylinder_lower[0]) & (s->buffers.cylinder_07.cylinder_next[0] <= p->cylinder_07.cylinder_upper[0]) &
         (s->buffers.cylinder_07.cylinder_next[1] >= p->cylinder_07.cylinder_lower[1]) & (s->buffers.cylinder_07.cylinder_next[1] <= p->cylinder_07.cylinder_upper[1]) &
         (s->buffers.cylinder_07.cylinder_next[2] >= p->cylinder_07.cylinder_lower[2]) & (s->buffers.cylinder_07.cylinder_next[2] <= p->cylinder_07.cylinder_upper[2]))) ||
+      !(!(p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_07.valve_coefficients_next[0] >= p->cylinder_07.valve_coefficients_lower[0]) & (s->buffers.cylinder_07.valve_coefficients_next[0] <= p->cylinder_07.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_07.valve_coefficients_next[1] >= p->cylinder_07.valve_coefficients_lower[1]) & (s->buffers.cylinder_07.valve_coefficients_next[1] <= p->cylinder_07.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_07.valve_coefficients_next[2] >= p->cylinder_07.valve_coefficients_lower[2]) & (s->buffers.cylinder_07.valve_coefficients_next[2] <= p->cylinder_07.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_07.valve_coefficients_next[3] >= p->cylinder_07.valve_coefficients_lower[3]) & (s->buffers.cylinder_07.valve_coefficients_next[3] <= p->cylinder_07.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_07.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_07.df_pr_next, 1) ||
       !(!(p->cylinder_08.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_08.friction_next[0] >= p->cylinder_08.friction_lower[0]) & (s->buffers.cylinder_08.friction_next[0] <= p->cylinder_08.friction_upper[0]) &
@@ -11939,6 +13479,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_08.cylinder_next[0] >= p->cylinder_08.cylinder_lower[0]) & (s->buffers.cylinder_08.cylinder_next[0] <= p->cylinder_08.cylinder_upper[0]) &
         (s->buffers.cylinder_08.cylinder_next[1] >= p->cylinder_08.cylinder_lower[1]) & (s->buffers.cylinder_08.cylinder_next[1] <= p->cylinder_08.cylinder_upper[1]) &
         (s->buffers.cylinder_08.cylinder_next[2] >= p->cylinder_08.cylinder_lower[2]) & (s->buffers.cylinder_08.cylinder_next[2] <= p->cylinder_08.cylinder_upper[2]))) ||
+      !(!(p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_08.valve_coefficients_next[0] >= p->cylinder_08.valve_coefficients_lower[0]) & (s->buffers.cylinder_08.valve_coefficients_next[0] <= p->cylinder_08.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_08.valve_coefficients_next[1] >= p->cylinder_08.valve_coefficients_lower[1]) & (s->buffers.cylinder_08.valve_coefficients_next[1] <= p->cylinder_08.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_08.valve_coefficients_next[2] >= p->cylinder_08.valve_coefficients_lower[2]) & (s->buffers.cylinder_08.valve_coefficients_next[2] <= p->cylinder_08.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_08.valve_coefficients_next[3] >= p->cylinder_08.valve_coefficients_lower[3]) & (s->buffers.cylinder_08.valve_coefficients_next[3] <= p->cylinder_08.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_08.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_08.df_pr_next, 1) ||
       !(!(p->cylinder_09.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_09.friction_next[0] >= p->cylinder_09.friction_lower[0]) & (s->buffers.cylinder_09.friction_next[0] <= p->cylinder_09.friction_upper[0]) &
@@ -11948,6 +13492,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_09.cylinder_next[0] >= p->cylinder_09.cylinder_lower[0]) & (s->buffers.cylinder_09.cylinder_next[0] <= p->cylinder_09.cylinder_upper[0]) &
         (s->buffers.cylinder_09.cylinder_next[1] >= p->cylinder_09.cylinder_lower[1]) & (s->buffers.cylinder_09.cylinder_next[1] <= p->cylinder_09.cylinder_upper[1]) &
         (s->buffers.cylinder_09.cylinder_next[2] >= p->cylinder_09.cylinder_lower[2]) & (s->buffers.cylinder_09.cylinder_next[2] <= p->cylinder_09.cylinder_upper[2]))) ||
+      !(!(p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_09.valve_coefficients_next[0] >= p->cylinder_09.valve_coefficients_lower[0]) & (s->buffers.cylinder_09.valve_coefficients_next[0] <= p->cylinder_09.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_09.valve_coefficients_next[1] >= p->cylinder_09.valve_coefficients_lower[1]) & (s->buffers.cylinder_09.valve_coefficients_next[1] <= p->cylinder_09.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_09.valve_coefficients_next[2] >= p->cylinder_09.valve_coefficients_lower[2]) & (s->buffers.cylinder_09.valve_coefficients_next[2] <= p->cylinder_09.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_09.valve_coefficients_next[3] >= p->cylinder_09.valve_coefficients_lower[3]) & (s->buffers.cylinder_09.valve_coefficients_next[3] <= p->cylinder_09.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_09.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_09.df_pr_next, 1) ||
       !(!(p->cylinder_10.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_10.friction_next[0] >= p->cylinder_10.friction_lower[0]) & (s->buffers.cylinder_10.friction_next[0] <= p->cylinder_10.friction_upper[0]) &
@@ -11957,6 +13505,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_10.cylinder_next[0] >= p->cylinder_10.cylinder_lower[0]) & (s->buffers.cylinder_10.cylinder_next[0] <= p->cylinder_10.cylinder_upper[0]) &
         (s->buffers.cylinder_10.cylinder_next[1] >= p->cylinder_10.cylinder_lower[1]) & (s->buffers.cylinder_10.cylinder_next[1] <= p->cylinder_10.cylinder_upper[1]) &
         (s->buffers.cylinder_10.cylinder_next[2] >= p->cylinder_10.cylinder_lower[2]) & (s->buffers.cylinder_10.cylinder_next[2] <= p->cylinder_10.cylinder_upper[2]))) ||
+      !(!(p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_10.valve_coefficients_next[0] >= p->cylinder_10.valve_coefficients_lower[0]) & (s->buffers.cylinder_10.valve_coefficients_next[0] <= p->cylinder_10.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_10.valve_coefficients_next[1] >= p->cylinder_10.valve_coefficients_lower[1]) & (s->buffers.cylinder_10.valve_coefficients_next[1] <= p->cylinder_10.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_10.valve_coefficients_next[2] >= p->cylinder_10.valve_coefficients_lower[2]) & (s->buffers.cylinder_10.valve_coefficients_next[2] <= p->cylinder_10.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_10.valve_coefficients_next[3] >= p->cylinder_10.valve_coefficients_lower[3]) & (s->buffers.cylinder_10.valve_coefficients_next[3] <= p->cylinder_10.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_10.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_10.df_pr_next, 1) ||
       !(!(p->cylinder_11.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_11.friction_next[0] >= p->cylinder_11.friction_lower[0]) & (s->buffers.cylinder_11.friction_next[0] <= p->cylinder_11.friction_upper[0]) &
@@ -11966,6 +13518,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_11.cylinder_next[0] >= p->cylinder_11.cylinder_lower[0]) & (s->buffers.cylinder_11.cylinder_next[0] <= p->cylinder_11.cylinder_upper[0]) &
         (s->buffers.cylinder_11.cylinder_next[1] >= p->cylinder_11.cylinder_lower[1]) & (s->buffers.cylinder_11.cylinder_next[1] <= p->cylinder_11.cylinder_upper[1]) &
         (s->buffers.cylinder_11.cylinder_next[2] >= p->cylinder_11.cylinder_lower[2]) & (s->buffers.cylinder_11.cylinder_next[2] <= p->cylinder_11.cylinder_upper[2]))) ||
+      !(!(p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_11.valve_coefficients_next[0] >= p->cylinder_11.valve_coefficients_lower[0]) & (s->buffers.cylinder_11.valve_coefficients_next[0] <= p->cylinder_11.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_11.valve_coefficients_next[1] >= p->cylinder_11.valve_coefficients_lower[1]) & (s->buffers.cylinder_11.valve_coefficients_next[1] <= p->cylinder_11.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_11.valve_coefficients_next[2] >= p->cylinder_11.valve_coefficients_lower[2]) & (s->buffers.cylinder_11.valve_coefficients_next[2] <= p->cylinder_11.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_11.valve_coefficients_next[3] >= p->cylinder_11.valve_coefficients_lower[3]) & (s->buffers.cylinder_11.valve_coefficients_next[3] <= p->cylinder_11.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_11.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_11.df_pr_next, 1) ||
       !(!(p->cylinder_12.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_12.friction_next[0] >= p->cylinder_12.friction_lower[0]) & (s->buffers.cylinder_12.friction_next[0] <= p->cylinder_12.friction_upper[0]) &
@@ -11975,6 +13531,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_12.cylinder_next[0] >= p->cylinder_12.cylinder_lower[0]) & (s->buffers.cylinder_12.cylinder_next[0] <= p->cylinder_12.cylinder_upper[0]) &
         (s->buffers.cylinder_12.cylinder_next[1] >= p->cylinder_12.cylinder_lower[1]) & (s->buffers.cylinder_12.cylinder_next[1] <= p->cylinder_12.cylinder_upper[1]) &
         (s->buffers.cylinder_12.cylinder_next[2] >= p->cylinder_12.cylinder_lower[2]) & (s->buffers.cylinder_12.cylinder_next[2] <= p->cylinder_12.cylinder_upper[2]))) ||
+      !(!(p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_12.valve_coefficients_next[0] >= p->cylinder_12.valve_coefficients_lower[0]) & (s->buffers.cylinder_12.valve_coefficients_next[0] <= p->cylinder_12.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_12.valve_coefficients_next[1] >= p->cylinder_12.valve_coefficients_lower[1]) & (s->buffers.cylinder_12.valve_coefficients_next[1] <= p->cylinder_12.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_12.valve_coefficients_next[2] >= p->cylinder_12.valve_coefficients_lower[2]) & (s->buffers.cylinder_12.valve_coefficients_next[2] <= p->cylinder_12.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_12.valve_coefficients_next[3] >= p->cylinder_12.valve_coefficients_lower[3]) & (s->buffers.cylinder_12.valve_coefficients_next[3] <= p->cylinder_12.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_12.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_12.df_pr_next, 1) ||
       !(!(p->cylinder_13.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_13.friction_next[0] >= p->cylinder_13.friction_lower[0]) & (s->buffers.cylinder_13.friction_next[0] <= p->cylinder_13.friction_upper[0]) &
@@ -11984,6 +13544,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_13.cylinder_next[0] >= p->cylinder_13.cylinder_lower[0]) & (s->buffers.cylinder_13.cylinder_next[0] <= p->cylinder_13.cylinder_upper[0]) &
         (s->buffers.cylinder_13.cylinder_next[1] >= p->cylinder_13.cylinder_lower[1]) & (s->buffers.cylinder_13.cylinder_next[1] <= p->cylinder_13.cylinder_upper[1]) &
         (s->buffers.cylinder_13.cylinder_next[2] >= p->cylinder_13.cylinder_lower[2]) & (s->buffers.cylinder_13.cylinder_next[2] <= p->cylinder_13.cylinder_upper[2]))) ||
+      !(!(p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_13.valve_coefficients_next[0] >= p->cylinder_13.valve_coefficients_lower[0]) & (s->buffers.cylinder_13.valve_coefficients_next[0] <= p->cylinder_13.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_13.valve_coefficients_next[1] >= p->cylinder_13.valve_coefficients_lower[1]) & (s->buffers.cylinder_13.valve_coefficients_next[1] <= p->cylinder_13.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_13.valve_coefficients_next[2] >= p->cylinder_13.valve_coefficients_lower[2]) & (s->buffers.cylinder_13.valve_coefficients_next[2] <= p->cylinder_13.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_13.valve_coefficients_next[3] >= p->cylinder_13.valve_coefficients_lower[3]) & (s->buffers.cylinder_13.valve_coefficients_next[3] <= p->cylinder_13.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_13.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_13.df_pr_next, 1) ||
       !(!(p->cylinder_14.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_14.friction_next[0] >= p->cylinder_14.friction_lower[0]) & (s->buffers.cylinder_14.friction_next[0] <= p->cylinder_14.friction_upper[0]) &
@@ -11993,6 +13557,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_14.cylinder_next[0] >= p->cylinder_14.cylinder_lower[0]) & (s->buffers.cylinder_14.cylinder_next[0] <= p->cylinder_14.cylinder_upper[0]) &
         (s->buffers.cylinder_14.cylinder_next[1] >= p->cylinder_14.cylinder_lower[1]) & (s->buffers.cylinder_14.cylinder_next[1] <= p->cylinder_14.cylinder_upper[1]) &
         (s->buffers.cylinder_14.cylinder_next[2] >= p->cylinder_14.cylinder_lower[2]) & (s->buffers.cylinder_14.cylinder_next[2] <= p->cylinder_14.cylinder_upper[2]))) ||
+      !(!(p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_14.valve_coefficients_next[0] >= p->cylinder_14.valve_coefficients_lower[0]) & (s->buffers.cylinder_14.valve_coefficients_next[0] <= p->cylinder_14.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_14.valve_coefficients_next[1] >= p->cylinder_14.valve_coefficients_lower[1]) & (s->buffers.cylinder_14.valve_coefficients_next[1] <= p->cylinder_14.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_14.valve_coefficients_next[2] >= p->cylinder_14.valve_coefficients_lower[2]) & (s->buffers.cylinder_14.valve_coefficients_next[2] <= p->cylinder_14.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_14.valve_coefficients_next[3] >= p->cylinder_14.valve_coefficients_lower[3]) & (s->buffers.cylinder_14.valve_coefficients_next[3] <= p->cylinder_14.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_14.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_14.df_pr_next, 1) ||
       !(!(p->cylinder_15.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_15.friction_next[0] >= p->cylinder_15.friction_lower[0]) & (s->buffers.cylinder_15.friction_next[0] <= p->cylinder_15.friction_upper[0]) &
@@ -12002,6 +13570,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_15.cylinder_next[0] >= p->cylinder_15.cylinder_lower[0]) & (s->buffers.cylinder_15.cylinder_next[0] <= p->cylinder_15.cylinder_upper[0]) &
         (s->buffers.cylinder_15.cylinder_next[1] >= p->cylinder_15.cylinder_lower[1]) & (s->buffers.cylinder_15.cylinder_next[1] <= p->cylinder_15.cylinder_upper[1]) &
         (s->buffers.cylinder_15.cylinder_next[2] >= p->cylinder_15.cylinder_lower[2]) & (s->buffers.cylinder_15.cylinder_next[2] <= p->cylinder_15.cylinder_upper[2]))) ||
+      !(!(p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_15.valve_coefficients_next[0] >= p->cylinder_15.valve_coefficients_lower[0]) & (s->buffers.cylinder_15.valve_coefficients_next[0] <= p->cylinder_15.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_15.valve_coefficients_next[1] >= p->cylinder_15.valve_coefficients_lower[1]) & (s->buffers.cylinder_15.valve_coefficients_next[1] <= p->cylinder_15.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_15.valve_coefficients_next[2] >= p->cylinder_15.valve_coefficients_lower[2]) & (s->buffers.cylinder_15.valve_coefficients_next[2] <= p->cylinder_15.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_15.valve_coefficients_next[3] >= p->cylinder_15.valve_coefficients_lower[3]) & (s->buffers.cylinder_15.valve_coefficients_next[3] <= p->cylinder_15.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_15.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_15.df_pr_next, 1) ||
       !(!(p->cylinder_16.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_16.friction_next[0] >= p->cylinder_16.friction_lower[0]) & (s->buffers.cylinder_16.friction_next[0] <= p->cylinder_16.friction_upper[0]) &
@@ -12011,6 +13583,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_16.cylinder_next[0] >= p->cylinder_16.cylinder_lower[0]) & (s->buffers.cylinder_16.cylinder_next[0] <= p->cylinder_16.cylinder_upper[0]) &
         (s->buffers.cylinder_16.cylinder_next[1] >= p->cylinder_16.cylinder_lower[1]) & (s->buffers.cylinder_16.cylinder_next[1] <= p->cylinder_16.cylinder_upper[1]) &
         (s->buffers.cylinder_16.cylinder_next[2] >= p->cylinder_16.cylinder_lower[2]) & (s->buffers.cylinder_16.cylinder_next[2] <= p->cylinder_16.cylinder_upper[2]))) ||
+      !(!(p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_16.valve_coefficients_next[0] >= p->cylinder_16.valve_coefficients_lower[0]) & (s->buffers.cylinder_16.valve_coefficients_next[0] <= p->cylinder_16.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_16.valve_coefficients_next[1] >= p->cylinder_16.valve_coefficients_lower[1]) & (s->buffers.cylinder_16.valve_coefficients_next[1] <= p->cylinder_16.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_16.valve_coefficients_next[2] >= p->cylinder_16.valve_coefficients_lower[2]) & (s->buffers.cylinder_16.valve_coefficients_next[2] <= p->cylinder_16.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_16.valve_coefficients_next[3] >= p->cylinder_16.valve_coefficients_lower[3]) & (s->buffers.cylinder_16.valve_coefficients_next[3] <= p->cylinder_16.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_16.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_16.df_pr_next, 1) ||
       !(!(p->cylinder_17.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_17.friction_next[0] >= p->cylinder_17.friction_lower[0]) & (s->buffers.cylinder_17.friction_next[0] <= p->cylinder_17.friction_upper[0]) &
@@ -12020,6 +13596,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_17.cylinder_next[0] >= p->cylinder_17.cylinder_lower[0]) & (s->buffers.cylinder_17.cylinder_next[0] <= p->cylinder_17.cylinder_upper[0]) &
         (s->buffers.cylinder_17.cylinder_next[1] >= p->cylinder_17.cylinder_lower[1]) & (s->buffers.cylinder_17.cylinder_next[1] <= p->cylinder_17.cylinder_upper[1]) &
         (s->buffers.cylinder_17.cylinder_next[2] >= p->cylinder_17.cylinder_lower[2]) & (s->buffers.cylinder_17.cylinder_next[2] <= p->cylinder_17.cylinder_upper[2]))) ||
+      !(!(p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_17.valve_coefficients_next[0] >= p->cylinder_17.valve_coefficients_lower[0]) & (s->buffers.cylinder_17.valve_coefficients_next[0] <= p->cylinder_17.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_17.valve_coefficients_next[1] >= p->cylinder_17.valve_coefficients_lower[1]) & (s->buffers.cylinder_17.valve_coefficients_next[1] <= p->cylinder_17.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_17.valve_coefficients_next[2] >= p->cylinder_17.valve_coefficients_lower[2]) & (s->buffers.cylinder_17.valve_coefficients_next[2] <= p->cylinder_17.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_17.valve_coefficients_next[3] >= p->cylinder_17.valve_coefficients_lower[3]) & (s->buffers.cylinder_17.valve_coefficients_next[3] <= p->cylinder_17.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_17.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_17.df_pr_next, 1) ||
       !(!(p->cylinder_18.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_18.friction_next[0] >= p->cylinder_18.friction_lower[0]) & (s->buffers.cylinder_18.friction_next[0] <= p->cylinder_18.friction_upper[0]) &
@@ -12029,6 +13609,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_18.cylinder_next[0] >= p->cylinder_18.cylinder_lower[0]) & (s->buffers.cylinder_18.cylinder_next[0] <= p->cylinder_18.cylinder_upper[0]) &
         (s->buffers.cylinder_18.cylinder_next[1] >= p->cylinder_18.cylinder_lower[1]) & (s->buffers.cylinder_18.cylinder_next[1] <= p->cylinder_18.cylinder_upper[1]) &
         (s->buffers.cylinder_18.cylinder_next[2] >= p->cylinder_18.cylinder_lower[2]) & (s->buffers.cylinder_18.cylinder_next[2] <= p->cylinder_18.cylinder_upper[2]))) ||
+      !(!(p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_18.valve_coefficients_next[0] >= p->cylinder_18.valve_coefficients_lower[0]) & (s->buffers.cylinder_18.valve_coefficients_next[0] <= p->cylinder_18.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_18.valve_coefficients_next[1] >= p->cylinder_18.valve_coefficients_lower[1]) & (s->buffers.cylinder_18.valve_coefficients_next[1] <= p->cylinder_18.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_18.valve_coefficients_next[2] >= p->cylinder_18.valve_coefficients_lower[2]) & (s->buffers.cylinder_18.valve_coefficients_next[2] <= p->cylinder_18.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_18.valve_coefficients_next[3] >= p->cylinder_18.valve_coefficients_lower[3]) & (s->buffers.cylinder_18.valve_coefficients_next[3] <= p->cylinder_18.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_18.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_18.df_pr_next, 1) ||
       !(!(p->cylinder_19.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_19.friction_next[0] >= p->cylinder_19.friction_lower[0]) & (s->buffers.cylinder_19.friction_next[0] <= p->cylinder_19.friction_upper[0]) &
@@ -12038,6 +13622,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_19.cylinder_next[0] >= p->cylinder_19.cylinder_lower[0]) & (s->buffers.cylinder_19.cylinder_next[0] <= p->cylinder_19.cylinder_upper[0]) &
         (s->buffers.cylinder_19.cylinder_next[1] >= p->cylinder_19.cylinder_lower[1]) & (s->buffers.cylinder_19.cylinder_next[1] <= p->cylinder_19.cylinder_upper[1]) &
         (s->buffers.cylinder_19.cylinder_next[2] >= p->cylinder_19.cylinder_lower[2]) & (s->buffers.cylinder_19.cylinder_next[2] <= p->cylinder_19.cylinder_upper[2]))) ||
+      !(!(p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_19.valve_coefficients_next[0] >= p->cylinder_19.valve_coefficients_lower[0]) & (s->buffers.cylinder_19.valve_coefficients_next[0] <= p->cylinder_19.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_19.valve_coefficients_next[1] >= p->cylinder_19.valve_coefficients_lower[1]) & (s->buffers.cylinder_19.valve_coefficients_next[1] <= p->cylinder_19.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_19.valve_coefficients_next[2] >= p->cylinder_19.valve_coefficients_lower[2]) & (s->buffers.cylinder_19.valve_coefficients_next[2] <= p->cylinder_19.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_19.valve_coefficients_next[3] >= p->cylinder_19.valve_coefficients_lower[3]) & (s->buffers.cylinder_19.valve_coefficients_next[3] <= p->cylinder_19.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_19.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_19.df_pr_next, 1) ||
       !(!(p->cylinder_20.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_20.friction_next[0] >= p->cylinder_20.friction_lower[0]) & (s->buffers.cylinder_20.friction_next[0] <= p->cylinder_20.friction_upper[0]) &
@@ -12047,6 +13635,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_20.cylinder_next[0] >= p->cylinder_20.cylinder_lower[0]) & (s->buffers.cylinder_20.cylinder_next[0] <= p->cylinder_20.cylinder_upper[0]) &
         (s->buffers.cylinder_20.cylinder_next[1] >= p->cylinder_20.cylinder_lower[1]) & (s->buffers.cylinder_20.cylinder_next[1] <= p->cylinder_20.cylinder_upper[1]) &
         (s->buffers.cylinder_20.cylinder_next[2] >= p->cylinder_20.cylinder_lower[2]) & (s->buffers.cylinder_20.cylinder_next[2] <= p->cylinder_20.cylinder_upper[2]))) ||
+      !(!(p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_20.valve_coefficients_next[0] >= p->cylinder_20.valve_coefficients_lower[0]) & (s->buffers.cylinder_20.valve_coefficients_next[0] <= p->cylinder_20.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_20.valve_coefficients_next[1] >= p->cylinder_20.valve_coefficients_lower[1]) & (s->buffers.cylinder_20.valve_coefficients_next[1] <= p->cylinder_20.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_20.valve_coefficients_next[2] >= p->cylinder_20.valve_coefficients_lower[2]) & (s->buffers.cylinder_20.valve_coefficients_next[2] <= p->cylinder_20.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_20.valve_coefficients_next[3] >= p->cylinder_20.valve_coefficients_lower[3]) & (s->buffers.cylinder_20.valve_coefficients_next[3] <= p->cylinder_20.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_20.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_20.df_pr_next, 1) ||
       !(!(p->cylinder_21.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_21.friction_next[0] >= p->cylinder_21.friction_lower[0]) & (s->buffers.cylinder_21.friction_next[0] <= p->cylinder_21.friction_upper[0]) &
@@ -12056,6 +13648,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_21.cylinder_next[0] >= p->cylinder_21.cylinder_lower[0]) & (s->buffers.cylinder_21.cylinder_next[0] <= p->cylinder_21.cylinder_upper[0]) &
         (s->buffers.cylinder_21.cylinder_next[1] >= p->cylinder_21.cylinder_lower[1]) & (s->buffers.cylinder_21.cylinder_next[1] <= p->cylinder_21.cylinder_upper[1]) &
         (s->buffers.cylinder_21.cylinder_next[2] >= p->cylinder_21.cylinder_lower[2]) & (s->buffers.cylinder_21.cylinder_next[2] <= p->cylinder_21.cylinder_upper[2]))) ||
+      !(!(p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_21.valve_coefficients_next[0] >= p->cylinder_21.valve_coefficients_lower[0]) & (s->buffers.cylinder_21.valve_coefficients_next[0] <= p->cylinder_21.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_21.valve_coefficients_next[1] >= p->cylinder_21.valve_coefficients_lower[1]) & (s->buffers.cylinder_21.valve_coefficients_next[1] <= p->cylinder_21.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_21.valve_coefficients_next[2] >= p->cylinder_21.valve_coefficients_lower[2]) & (s->buffers.cylinder_21.valve_coefficients_next[2] <= p->cylinder_21.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_21.valve_coefficients_next[3] >= p->cylinder_21.valve_coefficients_lower[3]) & (s->buffers.cylinder_21.valve_coefficients_next[3] <= p->cylinder_21.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_21.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_21.df_pr_next, 1) ||
       !(!(p->cylinder_22.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_22.friction_next[0] >= p->cylinder_22.friction_lower[0]) & (s->buffers.cylinder_22.friction_next[0] <= p->cylinder_22.friction_upper[0]) &
@@ -12065,6 +13661,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_22.cylinder_next[0] >= p->cylinder_22.cylinder_lower[0]) & (s->buffers.cylinder_22.cylinder_next[0] <= p->cylinder_22.cylinder_upper[0]) &
         (s->buffers.cylinder_22.cylinder_next[1] >= p->cylinder_22.cylinder_lower[1]) & (s->buffers.cylinder_22.cylinder_next[1] <= p->cylinder_22.cylinder_upper[1]) &
         (s->buffers.cylinder_22.cylinder_next[2] >= p->cylinder_22.cylinder_lower[2]) & (s->buffers.cylinder_22.cylinder_next[2] <= p->cylinder_22.cylinder_upper[2]))) ||
+      !(!(p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_22.valve_coefficients_next[0] >= p->cylinder_22.valve_coefficients_lower[0]) & (s->buffers.cylinder_22.valve_coefficients_next[0] <= p->cylinder_22.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_22.valve_coefficients_next[1] >= p->cylinder_22.valve_coefficients_lower[1]) & (s->buffers.cylinder_22.valve_coefficients_next[1] <= p->cylinder_22.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_22.valve_coefficients_next[2] >= p->cylinder_22.valve_coefficients_lower[2]) & (s->buffers.cylinder_22.valve_coefficients_next[2] <= p->cylinder_22.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_22.valve_coefficients_next[3] >= p->cylinder_22.valve_coefficients_lower[3]) & (s->buffers.cylinder_22.valve_coefficients_next[3] <= p->cylinder_22.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_22.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_22.df_pr_next, 1) ||
       !(!(p->cylinder_23.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_23.friction_next[0] >= p->cylinder_23.friction_lower[0]) & (s->buffers.cylinder_23.friction_next[0] <= p->cylinder_23.friction_upper[0]) &
@@ -12074,6 +13674,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_23.cylinder_next[0] >= p->cylinder_23.cylinder_lower[0]) & (s->buffers.cylinder_23.cylinder_next[0] <= p->cylinder_23.cylinder_upper[0]) &
         (s->buffers.cylinder_23.cylinder_next[1] >= p->cylinder_23.cylinder_lower[1]) & (s->buffers.cylinder_23.cylinder_next[1] <= p->cylinder_23.cylinder_upper[1]) &
         (s->buffers.cylinder_23.cylinder_next[2] >= p->cylinder_23.cylinder_lower[2]) & (s->buffers.cylinder_23.cylinder_next[2] <= p->cylinder_23.cylinder_upper[2]))) ||
+      !(!(p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_23.valve_coefficients_next[0] >= p->cylinder_23.valve_coefficients_lower[0]) & (s->buffers.cylinder_23.valve_coefficients_next[0] <= p->cylinder_23.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_23.valve_coefficients_next[1] >= p->cylinder_23.valve_coefficients_lower[1]) & (s->buffers.cylinder_23.valve_coefficients_next[1] <= p->cylinder_23.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_23.valve_coefficients_next[2] >= p->cylinder_23.valve_coefficients_lower[2]) & (s->buffers.cylinder_23.valve_coefficients_next[2] <= p->cylinder_23.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_23.valve_coefficients_next[3] >= p->cylinder_23.valve_coefficients_lower[3]) & (s->buffers.cylinder_23.valve_coefficients_next[3] <= p->cylinder_23.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_23.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_23.df_pr_next, 1) ||
       !(!(p->cylinder_24.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_24.friction_next[0] >= p->cylinder_24.friction_lower[0]) & (s->buffers.cylinder_24.friction_next[0] <= p->cylinder_24.friction_upper[0]) &
@@ -12083,6 +13687,10 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !(!(p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_24.cylinder_next[0] >= p->cylinder_24.cylinder_lower[0]) & (s->buffers.cylinder_24.cylinder_next[0] <= p->cylinder_24.cylinder_upper[0]) &
         (s->buffers.cylinder_24.cylinder_next[1] >= p->cylinder_24.cylinder_lower[1]) & (s->buffers.cylinder_24.cylinder_next[1] <= p->cylinder_24.cylinder_upper[1]) &
         (s->buffers.cylinder_24.cylinder_next[2] >= p->cylinder_24.cylinder_lower[2]) & (s->buffers.cylinder_24.cylinder_next[2] <= p->cylinder_24.cylinder_upper[2]))) ||
+      !(!(p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_24.valve_coefficients_next[0] >= p->cylinder_24.valve_coefficients_lower[0]) & (s->buffers.cylinder_24.valve_coefficients_next[0] <= p->cylinder_24.valve_coefficients_upper[0]) &
+        (s->buffers.cylinder_24.valve_coefficients_next[1] >= p->cylinder_24.valve_coefficients_lower[1]) & (s->buffers.cylinder_24.valve_coefficients_next[1] <= p->cylinder_24.valve_coefficients_upper[1]) &
+        (s->buffers.cylinder_24.valve_coefficients_next[2] >= p->cylinder_24.valve_coefficients_lower[2]) & (s->buffers.cylinder_24.valve_coefficients_next[2] <= p->cylinder_24.valve_coefficients_upper[2]) &
+        (s->buffers.cylinder_24.valve_coefficients_next[3] >= p->cylinder_24.valve_coefficients_lower[3]) & (s->buffers.cylinder_24.valve_coefficients_next[3] <= p->cylinder_24.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_24.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_24.df_pr_next, 1)
   ) {
@@ -12113,98 +13721,122 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     finite = finite && (p->link_24.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_24.theta_next, 13) : all_finite(p->link_24.theta, 13));
     finite = finite && (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
     finite = finite && (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
+    finite = finite && (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_01.valve_coefficients_next, 4) : all_finite(p->cylinder_01.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
     finite = finite && (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
     finite = finite && (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
+    finite = finite && (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_02.valve_coefficients_next, 4) : all_finite(p->cylinder_02.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
     finite = finite && (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
     finite = finite && (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
+    finite = finite && (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_03.valve_coefficients_next, 4) : all_finite(p->cylinder_03.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
     finite = finite && (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
     finite = finite && (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
+    finite = finite && (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_04.valve_coefficients_next, 4) : all_finite(p->cylinder_04.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
     finite = finite && (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
     finite = finite && (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
+    finite = finite && (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_05.valve_coefficients_next, 4) : all_finite(p->cylinder_05.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
     finite = finite && (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
     finite = finite && (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
+    finite = finite && (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_06.valve_coefficients_next, 4) : all_finite(p->cylinder_06.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
     finite = finite && (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_07.friction_next, 4) : all_finite(p->cylinder_07.friction, 4));
     finite = finite && (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_07.cylinder_next, 3) : all_finite(p->cylinder_07.cylinder, 3));
+    finite = finite && (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_07.valve_coefficients_next, 4) : all_finite(p->cylinder_07.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.df_pr_next);
     finite = finite && (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_08.friction_next, 4) : all_finite(p->cylinder_08.friction, 4));
     finite = finite && (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_08.cylinder_next, 3) : all_finite(p->cylinder_08.cylinder, 3));
+    finite = finite && (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_08.valve_coefficients_next, 4) : all_finite(p->cylinder_08.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.df_pr_next);
     finite = finite && (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_09.friction_next, 4) : all_finite(p->cylinder_09.friction, 4));
     finite = finite && (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_09.cylinder_next, 3) : all_finite(p->cylinder_09.cylinder, 3));
+    finite = finite && (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_09.valve_coefficients_next, 4) : all_finite(p->cylinder_09.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.df_pr_next);
     finite = finite && (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_10.friction_next, 4) : all_finite(p->cylinder_10.friction, 4));
     finite = finite && (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_10.cylinder_next, 3) : all_finite(p->cylinder_10.cylinder, 3));
+    finite = finite && (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_10.valve_coefficients_next, 4) : all_finite(p->cylinder_10.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.df_pr_next);
     finite = finite && (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_11.friction_next, 4) : all_finite(p->cylinder_11.friction, 4));
     finite = finite && (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_11.cylinder_next, 3) : all_finite(p->cylinder_11.cylinder, 3));
+    finite = finite && (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_11.valve_coefficients_next, 4) : all_finite(p->cylinder_11.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.df_pr_next);
     finite = finite && (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_12.friction_next, 4) : all_finite(p->cylinder_12.friction, 4));
     finite = finite && (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_12.cylinder_next, 3) : all_finite(p->cylinder_12.cylinder, 3));
+    finite = finite && (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_12.valve_coefficients_next, 4) : all_finite(p->cylinder_12.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.df_pr_next);
     finite = finite && (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_13.friction_next, 4) : all_finite(p->cylinder_13.friction, 4));
     finite = finite && (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_13.cylinder_next, 3) : all_finite(p->cylinder_13.cylinder, 3));
+    finite = finite && (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_13.valve_coefficients_next, 4) : all_finite(p->cylinder_13.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.df_pr_next);
     finite = finite && (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_14.friction_next, 4) : all_finite(p->cylinder_14.friction, 4));
     finite = finite && (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_14.cylinder_next, 3) : all_finite(p->cylinder_14.cylinder, 3));
+    finite = finite && (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_14.valve_coefficients_next, 4) : all_finite(p->cylinder_14.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.df_pr_next);
     finite = finite && (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_15.friction_next, 4) : all_finite(p->cylinder_15.friction, 4));
     finite = finite && (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_15.cylinder_next, 3) : all_finite(p->cylinder_15.cylinder, 3));
+    finite = finite && (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_15.valve_coefficients_next, 4) : all_finite(p->cylinder_15.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.df_pr_next);
     finite = finite && (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_16.friction_next, 4) : all_finite(p->cylinder_16.friction, 4));
     finite = finite && (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_16.cylinder_next, 3) : all_finite(p->cylinder_16.cylinder, 3));
+    finite = finite && (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_16.valve_coefficients_next, 4) : all_finite(p->cylinder_16.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.df_pr_next);
     finite = finite && (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_17.friction_next, 4) : all_finite(p->cylinder_17.friction, 4));
     finite = finite && (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_17.cylinder_next, 3) : all_finite(p->cylinder_17.cylinder, 3));
+    finite = finite && (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_17.valve_coefficients_next, 4) : all_finite(p->cylinder_17.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.df_pr_next);
     finite = finite && (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_18.friction_next, 4) : all_finite(p->cylinder_18.friction, 4));
     finite = finite && (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_18.cylinder_next, 3) : all_finite(p->cylinder_18.cylinder, 3));
+    finite = finite && (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_18.valve_coefficients_next, 4) : all_finite(p->cylinder_18.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.df_pr_next);
     finite = finite && (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_19.friction_next, 4) : all_finite(p->cylinder_19.friction, 4));
     finite = finite && (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_19.cylinder_next, 3) : all_finite(p->cylinder_19.cylinder, 3));
+    finite = finite && (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_19.valve_coefficients_next, 4) : all_finite(p->cylinder_19.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.df_pr_next);
     finite = finite && (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_20.friction_next, 4) : all_finite(p->cylinder_20.friction, 4));
     finite = finite && (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_20.cylinder_next, 3) : all_finite(p->cylinder_20.cylinder, 3));
+    finite = finite && (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_20.valve_coefficients_next, 4) : all_finite(p->cylinder_20.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.df_pr_next);
     finite = finite && (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_21.friction_next, 4) : all_finite(p->cylinder_21.friction, 4));
     finite = finite && (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_21.cylinder_next, 3) : all_finite(p->cylinder_21.cylinder, 3));
+    finite = finite && (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_21.valve_coefficients_next, 4) : all_finite(p->cylinder_21.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.df_pr_next);
     finite = finite && (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_22.friction_next, 4) : all_finite(p->cylinder_22.friction, 4));
     finite = finite && (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_22.cylinder_next, 3) : all_finite(p->cylinder_22.cylinder, 3));
+    finite = finite && (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_22.valve_coefficients_next, 4) : all_finite(p->cylinder_22.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.df_pr_next);
     finite = finite && (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_23.friction_next, 4) : all_finite(p->cylinder_23.friction, 4));
     finite = finite && (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_23.cylinder_next, 3) : all_finite(p->cylinder_23.cylinder, 3));
+    finite = finite && (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_23.valve_coefficients_next, 4) : all_finite(p->cylinder_23.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.df_pr_next);
     finite = finite && (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_24.friction_next, 4) : all_finite(p->cylinder_24.friction, 4));
     finite = finite && (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_24.cylinder_next, 3) : all_finite(p->cylinder_24.cylinder, 3));
+    finite = finite && (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_24.valve_coefficients_next, 4) : all_finite(p->cylinder_24.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
@@ -12679,6 +14311,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_01.cylinder_hat[1] = s->buffers.cylinder_01.cylinder_next[1];
   s->cylinder_01.cylinder_hat[2] = s->buffers.cylinder_01.cylinder_next[2];
   }
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_01.valve_coefficients_hat[0] = s->buffers.cylinder_01.valve_coefficients_next[0];
+  s->cylinder_01.valve_coefficients_hat[1] = s->buffers.cylinder_01.valve_coefficients_next[1];
+  s->cylinder_01.valve_coefficients_hat[2] = s->buffers.cylinder_01.valve_coefficients_next[2];
+  s->cylinder_01.valve_coefficients_hat[3] = s->buffers.cylinder_01.valve_coefficients_next[3];
+  }
   s->cylinder_01.f_pr_previous = s->buffers.cylinder_01.f_pr_next;
   s->cylinder_01.df_pr_previous = s->buffers.cylinder_01.df_pr_next;
   if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) {
@@ -12691,6 +14329,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_02.cylinder_hat[0] = s->buffers.cylinder_02.cylinder_next[0];
   s->cylinder_02.cylinder_hat[1] = s->buffers.cylinder_02.cylinder_next[1];
   s->cylinder_02.cylinder_hat[2] = s->buffers.cylinder_02.cylinder_next[2];
+  }
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_02.valve_coefficients_hat[0] = s->buffers.cylinder_02.valve_coefficients_next[0];
+  s->cylinder_02.valve_coefficients_hat[1] = s->buffers.cylinder_02.valve_coefficients_next[1];
+  s->cylinder_02.valve_coefficients_hat[2] = s->buffers.cylinder_02.valve_coefficients_next[2];
+  s->cylinder_02.valve_coefficients_hat[3] = s->buffers.cylinder_02.valve_coefficients_next[3];
   }
   s->cylinder_02.f_pr_previous = s->buffers.cylinder_02.f_pr_next;
   s->cylinder_02.df_pr_previous = s->buffers.cylinder_02.df_pr_next;
@@ -12705,6 +14349,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_03.cylinder_hat[1] = s->buffers.cylinder_03.cylinder_next[1];
   s->cylinder_03.cylinder_hat[2] = s->buffers.cylinder_03.cylinder_next[2];
   }
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_03.valve_coefficients_hat[0] = s->buffers.cylinder_03.valve_coefficients_next[0];
+  s->cylinder_03.valve_coefficients_hat[1] = s->buffers.cylinder_03.valve_coefficients_next[1];
+  s->cylinder_03.valve_coefficients_hat[2] = s->buffers.cylinder_03.valve_coefficients_next[2];
+  s->cylinder_03.valve_coefficients_hat[3] = s->buffers.cylinder_03.valve_coefficients_next[3];
+  }
   s->cylinder_03.f_pr_previous = s->buffers.cylinder_03.f_pr_next;
   s->cylinder_03.df_pr_previous = s->buffers.cylinder_03.df_pr_next;
   if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) {
@@ -12717,6 +14367,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_04.cylinder_hat[0] = s->buffers.cylinder_04.cylinder_next[0];
   s->cylinder_04.cylinder_hat[1] = s->buffers.cylinder_04.cylinder_next[1];
   s->cylinder_04.cylinder_hat[2] = s->buffers.cylinder_04.cylinder_next[2];
+  }
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_04.valve_coefficients_hat[0] = s->buffers.cylinder_04.valve_coefficients_next[0];
+  s->cylinder_04.valve_coefficients_hat[1] = s->buffers.cylinder_04.valve_coefficients_next[1];
+  s->cylinder_04.valve_coefficients_hat[2] = s->buffers.cylinder_04.valve_coefficients_next[2];
+  s->cylinder_04.valve_coefficients_hat[3] = s->buffers.cylinder_04.valve_coefficients_next[3];
   }
   s->cylinder_04.f_pr_previous = s->buffers.cylinder_04.f_pr_next;
   s->cylinder_04.df_pr_previous = s->buffers.cylinder_04.df_pr_next;
@@ -12731,6 +14387,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_05.cylinder_hat[1] = s->buffers.cylinder_05.cylinder_next[1];
   s->cylinder_05.cylinder_hat[2] = s->buffers.cylinder_05.cylinder_next[2];
   }
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_05.valve_coefficients_hat[0] = s->buffers.cylinder_05.valve_coefficients_next[0];
+  s->cylinder_05.valve_coefficients_hat[1] = s->buffers.cylinder_05.valve_coefficients_next[1];
+  s->cylinder_05.valve_coefficients_hat[2] = s->buffers.cylinder_05.valve_coefficients_next[2];
+  s->cylinder_05.valve_coefficients_hat[3] = s->buffers.cylinder_05.valve_coefficients_next[3];
+  }
   s->cylinder_05.f_pr_previous = s->buffers.cylinder_05.f_pr_next;
   s->cylinder_05.df_pr_previous = s->buffers.cylinder_05.df_pr_next;
   if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) {
@@ -12743,6 +14405,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_06.cylinder_hat[0] = s->buffers.cylinder_06.cylinder_next[0];
   s->cylinder_06.cylinder_hat[1] = s->buffers.cylinder_06.cylinder_next[1];
   s->cylinder_06.cylinder_hat[2] = s->buffers.cylinder_06.cylinder_next[2];
+  }
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_06.valve_coefficients_hat[0] = s->buffers.cylinder_06.valve_coefficients_next[0];
+  s->cylinder_06.valve_coefficients_hat[1] = s->buffers.cylinder_06.valve_coefficients_next[1];
+  s->cylinder_06.valve_coefficients_hat[2] = s->buffers.cylinder_06.valve_coefficients_next[2];
+  s->cylinder_06.valve_coefficients_hat[3] = s->buffers.cylinder_06.valve_coefficients_next[3];
   }
   s->cylinder_06.f_pr_previous = s->buffers.cylinder_06.f_pr_next;
   s->cylinder_06.df_pr_previous = s->buffers.cylinder_06.df_pr_next;
@@ -12757,6 +14425,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_07.cylinder_hat[1] = s->buffers.cylinder_07.cylinder_next[1];
   s->cylinder_07.cylinder_hat[2] = s->buffers.cylinder_07.cylinder_next[2];
   }
+  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_07.valve_coefficients_hat[0] = s->buffers.cylinder_07.valve_coefficients_next[0];
+  s->cylinder_07.valve_coefficients_hat[1] = s->buffers.cylinder_07.valve_coefficients_next[1];
+  s->cylinder_07.valve_coefficients_hat[2] = s->buffers.cylinder_07.valve_coefficients_next[2];
+  s->cylinder_07.valve_coefficients_hat[3] = s->buffers.cylinder_07.valve_coefficients_next[3];
+  }
   s->cylinder_07.f_pr_previous = s->buffers.cylinder_07.f_pr_next;
   s->cylinder_07.df_pr_previous = s->buffers.cylinder_07.df_pr_next;
   if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) {
@@ -12769,6 +14443,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_08.cylinder_hat[0] = s->buffers.cylinder_08.cylinder_next[0];
   s->cylinder_08.cylinder_hat[1] = s->buffers.cylinder_08.cylinder_next[1];
   s->cylinder_08.cylinder_hat[2] = s->buffers.cylinder_08.cylinder_next[2];
+  }
+  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_08.valve_coefficients_hat[0] = s->buffers.cylinder_08.valve_coefficients_next[0];
+  s->cylinder_08.valve_coefficients_hat[1] = s->buffers.cylinder_08.valve_coefficients_next[1];
+  s->cylinder_08.valve_coefficients_hat[2] = s->buffers.cylinder_08.valve_coefficients_next[2];
+  s->cylinder_08.valve_coefficients_hat[3] = s->buffers.cylinder_08.valve_coefficients_next[3];
   }
   s->cylinder_08.f_pr_previous = s->buffers.cylinder_08.f_pr_next;
   s->cylinder_08.df_pr_previous = s->buffers.cylinder_08.df_pr_next;
@@ -12783,6 +14463,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_09.cylinder_hat[1] = s->buffers.cylinder_09.cylinder_next[1];
   s->cylinder_09.cylinder_hat[2] = s->buffers.cylinder_09.cylinder_next[2];
   }
+  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_09.valve_coefficients_hat[0] = s->buffers.cylinder_09.valve_coefficients_next[0];
+  s->cylinder_09.valve_coefficients_hat[1] = s->buffers.cylinder_09.valve_coefficients_next[1];
+  s->cylinder_09.valve_coefficients_hat[2] = s->buffers.cylinder_09.valve_coefficients_next[2];
+  s->cylinder_09.valve_coefficients_hat[3] = s->buffers.cylinder_09.valve_coefficients_next[3];
+  }
   s->cylinder_09.f_pr_previous = s->buffers.cylinder_09.f_pr_next;
   s->cylinder_09.df_pr_previous = s->buffers.cylinder_09.df_pr_next;
   if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) {
@@ -12795,6 +14481,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_10.cylinder_hat[0] = s->buffers.cylinder_10.cylinder_next[0];
   s->cylinder_10.cylinder_hat[1] = s->buffers.cylinder_10.cylinder_next[1];
   s->cylinder_10.cylinder_hat[2] = s->buffers.cylinder_10.cylinder_next[2];
+  }
+  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_10.valve_coefficients_hat[0] = s->buffers.cylinder_10.valve_coefficients_next[0];
+  s->cylinder_10.valve_coefficients_hat[1] = s->buffers.cylinder_10.valve_coefficients_next[1];
+  s->cylinder_10.valve_coefficients_hat[2] = s->buffers.cylinder_10.valve_coefficients_next[2];
+  s->cylinder_10.valve_coefficients_hat[3] = s->buffers.cylinder_10.valve_coefficients_next[3];
   }
   s->cylinder_10.f_pr_previous = s->buffers.cylinder_10.f_pr_next;
   s->cylinder_10.df_pr_previous = s->buffers.cylinder_10.df_pr_next;
@@ -12809,6 +14501,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_11.cylinder_hat[1] = s->buffers.cylinder_11.cylinder_next[1];
   s->cylinder_11.cylinder_hat[2] = s->buffers.cylinder_11.cylinder_next[2];
   }
+  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_11.valve_coefficients_hat[0] = s->buffers.cylinder_11.valve_coefficients_next[0];
+  s->cylinder_11.valve_coefficients_hat[1] = s->buffers.cylinder_11.valve_coefficients_next[1];
+  s->cylinder_11.valve_coefficients_hat[2] = s->buffers.cylinder_11.valve_coefficients_next[2];
+  s->cylinder_11.valve_coefficients_hat[3] = s->buffers.cylinder_11.valve_coefficients_next[3];
+  }
   s->cylinder_11.f_pr_previous = s->buffers.cylinder_11.f_pr_next;
   s->cylinder_11.df_pr_previous = s->buffers.cylinder_11.df_pr_next;
   if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) {
@@ -12821,6 +14519,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_12.cylinder_hat[0] = s->buffers.cylinder_12.cylinder_next[0];
   s->cylinder_12.cylinder_hat[1] = s->buffers.cylinder_12.cylinder_next[1];
   s->cylinder_12.cylinder_hat[2] = s->buffers.cylinder_12.cylinder_next[2];
+  }
+  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_12.valve_coefficients_hat[0] = s->buffers.cylinder_12.valve_coefficients_next[0];
+  s->cylinder_12.valve_coefficients_hat[1] = s->buffers.cylinder_12.valve_coefficients_next[1];
+  s->cylinder_12.valve_coefficients_hat[2] = s->buffers.cylinder_12.valve_coefficients_next[2];
+  s->cylinder_12.valve_coefficients_hat[3] = s->buffers.cylinder_12.valve_coefficients_next[3];
   }
   s->cylinder_12.f_pr_previous = s->buffers.cylinder_12.f_pr_next;
   s->cylinder_12.df_pr_previous = s->buffers.cylinder_12.df_pr_next;
@@ -12835,6 +14539,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_13.cylinder_hat[1] = s->buffers.cylinder_13.cylinder_next[1];
   s->cylinder_13.cylinder_hat[2] = s->buffers.cylinder_13.cylinder_next[2];
   }
+  if (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_13.valve_coefficients_hat[0] = s->buffers.cylinder_13.valve_coefficients_next[0];
+  s->cylinder_13.valve_coefficients_hat[1] = s->buffers.cylinder_13.valve_coefficients_next[1];
+  s->cylinder_13.valve_coefficients_hat[2] = s->buffers.cylinder_13.valve_coefficients_next[2];
+  s->cylinder_13.valve_coefficients_hat[3] = s->buffers.cylinder_13.valve_coefficients_next[3];
+  }
   s->cylinder_13.f_pr_previous = s->buffers.cylinder_13.f_pr_next;
   s->cylinder_13.df_pr_previous = s->buffers.cylinder_13.df_pr_next;
   if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) {
@@ -12847,6 +14557,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_14.cylinder_hat[0] = s->buffers.cylinder_14.cylinder_next[0];
   s->cylinder_14.cylinder_hat[1] = s->buffers.cylinder_14.cylinder_next[1];
   s->cylinder_14.cylinder_hat[2] = s->buffers.cylinder_14.cylinder_next[2];
+  }
+  if (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_14.valve_coefficients_hat[0] = s->buffers.cylinder_14.valve_coefficients_next[0];
+  s->cylinder_14.valve_coefficients_hat[1] = s->buffers.cylinder_14.valve_coefficients_next[1];
+  s->cylinder_14.valve_coefficients_hat[2] = s->buffers.cylinder_14.valve_coefficients_next[2];
+  s->cylinder_14.valve_coefficients_hat[3] = s->buffers.cylinder_14.valve_coefficients_next[3];
   }
   s->cylinder_14.f_pr_previous = s->buffers.cylinder_14.f_pr_next;
   s->cylinder_14.df_pr_previous = s->buffers.cylinder_14.df_pr_next;
@@ -12861,6 +14577,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_15.cylinder_hat[1] = s->buffers.cylinder_15.cylinder_next[1];
   s->cylinder_15.cylinder_hat[2] = s->buffers.cylinder_15.cylinder_next[2];
   }
+  if (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_15.valve_coefficients_hat[0] = s->buffers.cylinder_15.valve_coefficients_next[0];
+  s->cylinder_15.valve_coefficients_hat[1] = s->buffers.cylinder_15.valve_coefficients_next[1];
+  s->cylinder_15.valve_coefficients_hat[2] = s->buffers.cylinder_15.valve_coefficients_next[2];
+  s->cylinder_15.valve_coefficients_hat[3] = s->buffers.cylinder_15.valve_coefficients_next[3];
+  }
   s->cylinder_15.f_pr_previous = s->buffers.cylinder_15.f_pr_next;
   s->cylinder_15.df_pr_previous = s->buffers.cylinder_15.df_pr_next;
   if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) {
@@ -12873,6 +14595,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_16.cylinder_hat[0] = s->buffers.cylinder_16.cylinder_next[0];
   s->cylinder_16.cylinder_hat[1] = s->buffers.cylinder_16.cylinder_next[1];
   s->cylinder_16.cylinder_hat[2] = s->buffers.cylinder_16.cylinder_next[2];
+  }
+  if (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_16.valve_coefficients_hat[0] = s->buffers.cylinder_16.valve_coefficients_next[0];
+  s->cylinder_16.valve_coefficients_hat[1] = s->buffers.cylinder_16.valve_coefficients_next[1];
+  s->cylinder_16.valve_coefficients_hat[2] = s->buffers.cylinder_16.valve_coefficients_next[2];
+  s->cylinder_16.valve_coefficients_hat[3] = s->buffers.cylinder_16.valve_coefficients_next[3];
   }
   s->cylinder_16.f_pr_previous = s->buffers.cylinder_16.f_pr_next;
   s->cylinder_16.df_pr_previous = s->buffers.cylinder_16.df_pr_next;
@@ -12887,6 +14615,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_17.cylinder_hat[1] = s->buffers.cylinder_17.cylinder_next[1];
   s->cylinder_17.cylinder_hat[2] = s->buffers.cylinder_17.cylinder_next[2];
   }
+  if (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_17.valve_coefficients_hat[0] = s->buffers.cylinder_17.valve_coefficients_next[0];
+  s->cylinder_17.valve_coefficients_hat[1] = s->buffers.cylinder_17.valve_coefficients_next[1];
+  s->cylinder_17.valve_coefficients_hat[2] = s->buffers.cylinder_17.valve_coefficients_next[2];
+  s->cylinder_17.valve_coefficients_hat[3] = s->buffers.cylinder_17.valve_coefficients_next[3];
+  }
   s->cylinder_17.f_pr_previous = s->buffers.cylinder_17.f_pr_next;
   s->cylinder_17.df_pr_previous = s->buffers.cylinder_17.df_pr_next;
   if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) {
@@ -12899,6 +14633,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_18.cylinder_hat[0] = s->buffers.cylinder_18.cylinder_next[0];
   s->cylinder_18.cylinder_hat[1] = s->buffers.cylinder_18.cylinder_next[1];
   s->cylinder_18.cylinder_hat[2] = s->buffers.cylinder_18.cylinder_next[2];
+  }
+  if (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_18.valve_coefficients_hat[0] = s->buffers.cylinder_18.valve_coefficients_next[0];
+  s->cylinder_18.valve_coefficients_hat[1] = s->buffers.cylinder_18.valve_coefficients_next[1];
+  s->cylinder_18.valve_coefficients_hat[2] = s->buffers.cylinder_18.valve_coefficients_next[2];
+  s->cylinder_18.valve_coefficients_hat[3] = s->buffers.cylinder_18.valve_coefficients_next[3];
   }
   s->cylinder_18.f_pr_previous = s->buffers.cylinder_18.f_pr_next;
   s->cylinder_18.df_pr_previous = s->buffers.cylinder_18.df_pr_next;
@@ -12913,6 +14653,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_19.cylinder_hat[1] = s->buffers.cylinder_19.cylinder_next[1];
   s->cylinder_19.cylinder_hat[2] = s->buffers.cylinder_19.cylinder_next[2];
   }
+  if (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_19.valve_coefficients_hat[0] = s->buffers.cylinder_19.valve_coefficients_next[0];
+  s->cylinder_19.valve_coefficients_hat[1] = s->buffers.cylinder_19.valve_coefficients_next[1];
+  s->cylinder_19.valve_coefficients_hat[2] = s->buffers.cylinder_19.valve_coefficients_next[2];
+  s->cylinder_19.valve_coefficients_hat[3] = s->buffers.cylinder_19.valve_coefficients_next[3];
+  }
   s->cylinder_19.f_pr_previous = s->buffers.cylinder_19.f_pr_next;
   s->cylinder_19.df_pr_previous = s->buffers.cylinder_19.df_pr_next;
   if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) {
@@ -12925,6 +14671,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_20.cylinder_hat[0] = s->buffers.cylinder_20.cylinder_next[0];
   s->cylinder_20.cylinder_hat[1] = s->buffers.cylinder_20.cylinder_next[1];
   s->cylinder_20.cylinder_hat[2] = s->buffers.cylinder_20.cylinder_next[2];
+  }
+  if (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_20.valve_coefficients_hat[0] = s->buffers.cylinder_20.valve_coefficients_next[0];
+  s->cylinder_20.valve_coefficients_hat[1] = s->buffers.cylinder_20.valve_coefficients_next[1];
+  s->cylinder_20.valve_coefficients_hat[2] = s->buffers.cylinder_20.valve_coefficients_next[2];
+  s->cylinder_20.valve_coefficients_hat[3] = s->buffers.cylinder_20.valve_coefficients_next[3];
   }
   s->cylinder_20.f_pr_previous = s->buffers.cylinder_20.f_pr_next;
   s->cylinder_20.df_pr_previous = s->buffers.cylinder_20.df_pr_next;
@@ -12939,6 +14691,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_21.cylinder_hat[1] = s->buffers.cylinder_21.cylinder_next[1];
   s->cylinder_21.cylinder_hat[2] = s->buffers.cylinder_21.cylinder_next[2];
   }
+  if (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_21.valve_coefficients_hat[0] = s->buffers.cylinder_21.valve_coefficients_next[0];
+  s->cylinder_21.valve_coefficients_hat[1] = s->buffers.cylinder_21.valve_coefficients_next[1];
+  s->cylinder_21.valve_coefficients_hat[2] = s->buffers.cylinder_21.valve_coefficients_next[2];
+  s->cylinder_21.valve_coefficients_hat[3] = s->buffers.cylinder_21.valve_coefficients_next[3];
+  }
   s->cylinder_21.f_pr_previous = s->buffers.cylinder_21.f_pr_next;
   s->cylinder_21.df_pr_previous = s->buffers.cylinder_21.df_pr_next;
   if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) {
@@ -12951,6 +14709,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_22.cylinder_hat[0] = s->buffers.cylinder_22.cylinder_next[0];
   s->cylinder_22.cylinder_hat[1] = s->buffers.cylinder_22.cylinder_next[1];
   s->cylinder_22.cylinder_hat[2] = s->buffers.cylinder_22.cylinder_next[2];
+  }
+  if (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_22.valve_coefficients_hat[0] = s->buffers.cylinder_22.valve_coefficients_next[0];
+  s->cylinder_22.valve_coefficients_hat[1] = s->buffers.cylinder_22.valve_coefficients_next[1];
+  s->cylinder_22.valve_coefficients_hat[2] = s->buffers.cylinder_22.valve_coefficients_next[2];
+  s->cylinder_22.valve_coefficients_hat[3] = s->buffers.cylinder_22.valve_coefficients_next[3];
   }
   s->cylinder_22.f_pr_previous = s->buffers.cylinder_22.f_pr_next;
   s->cylinder_22.df_pr_previous = s->buffers.cylinder_22.df_pr_next;
@@ -12965,6 +14729,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_23.cylinder_hat[1] = s->buffers.cylinder_23.cylinder_next[1];
   s->cylinder_23.cylinder_hat[2] = s->buffers.cylinder_23.cylinder_next[2];
   }
+  if (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_23.valve_coefficients_hat[0] = s->buffers.cylinder_23.valve_coefficients_next[0];
+  s->cylinder_23.valve_coefficients_hat[1] = s->buffers.cylinder_23.valve_coefficients_next[1];
+  s->cylinder_23.valve_coefficients_hat[2] = s->buffers.cylinder_23.valve_coefficients_next[2];
+  s->cylinder_23.valve_coefficients_hat[3] = s->buffers.cylinder_23.valve_coefficients_next[3];
+  }
   s->cylinder_23.f_pr_previous = s->buffers.cylinder_23.f_pr_next;
   s->cylinder_23.df_pr_previous = s->buffers.cylinder_23.df_pr_next;
   if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) {
@@ -12977,6 +14747,12 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->cylinder_24.cylinder_hat[0] = s->buffers.cylinder_24.cylinder_next[0];
   s->cylinder_24.cylinder_hat[1] = s->buffers.cylinder_24.cylinder_next[1];
   s->cylinder_24.cylinder_hat[2] = s->buffers.cylinder_24.cylinder_next[2];
+  }
+  if (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF) {
+  s->cylinder_24.valve_coefficients_hat[0] = s->buffers.cylinder_24.valve_coefficients_next[0];
+  s->cylinder_24.valve_coefficients_hat[1] = s->buffers.cylinder_24.valve_coefficients_next[1];
+  s->cylinder_24.valve_coefficients_hat[2] = s->buffers.cylinder_24.valve_coefficients_next[2];
+  s->cylinder_24.valve_coefficients_hat[3] = s->buffers.cylinder_24.valve_coefficients_next[3];
   }
   s->cylinder_24.f_pr_previous = s->buffers.cylinder_24.f_pr_next;
   s->cylinder_24.df_pr_previous = s->buffers.cylinder_24.df_pr_next;

@@ -378,7 +378,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -392,6 +391,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -411,7 +415,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -425,6 +428,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -444,7 +452,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -458,6 +465,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -477,7 +489,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -491,6 +502,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -510,7 +526,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -524,6 +539,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -543,7 +563,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -557,6 +576,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -576,7 +600,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -590,6 +613,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -609,7 +637,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -623,6 +650,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -642,7 +674,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -656,6 +687,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -675,7 +711,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -689,6 +724,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -708,7 +748,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -722,6 +761,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -741,7 +785,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -755,6 +798,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -774,7 +822,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -788,6 +835,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -807,7 +859,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -821,6 +872,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -840,7 +896,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -854,6 +909,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -873,7 +933,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -887,6 +946,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -906,7 +970,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -920,6 +983,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -939,7 +1007,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -953,6 +1020,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -972,7 +1044,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -986,6 +1057,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -1005,7 +1081,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -1019,6 +1094,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -1038,7 +1118,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -1052,6 +1131,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -1071,7 +1155,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -1085,6 +1168,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -1104,7 +1192,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -1118,6 +1205,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -1137,7 +1229,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -1151,6 +1242,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -1737,6 +1833,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_01_inverse_bulk_modulus; /* theta_hat.cylinder_01.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_01_area_a; /* theta_hat.cylinder_01.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_01_area_b; /* theta_hat.cylinder_01.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_01_c_p1; /* theta_hat.cylinder_01.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_01_c_n1; /* theta_hat.cylinder_01.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_01_c_p2; /* theta_hat.cylinder_01.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_01_c_n2; /* theta_hat.cylinder_01.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_02; /* u.cylinder_02 [1] valve command of cylinder_02, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_02; /* f_pr.cylinder_02 [N] required piston force of cylinder_02 */
   VDC_REAL f_p_cylinder_02; /* f_p.cylinder_02 [N] measured piston force A_a p_a - A_b p_b of cylinder_02 */
@@ -1747,6 +1847,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_02_inverse_bulk_modulus; /* theta_hat.cylinder_02.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_02_area_a; /* theta_hat.cylinder_02.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_02_area_b; /* theta_hat.cylinder_02.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_02_c_p1; /* theta_hat.cylinder_02.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_02_c_n1; /* theta_hat.cylinder_02.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_02_c_p2; /* theta_hat.cylinder_02.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_02_c_n2; /* theta_hat.cylinder_02.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_03; /* u.cylinder_03 [1] valve command of cylinder_03, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_03; /* f_pr.cylinder_03 [N] required piston force of cylinder_03 */
   VDC_REAL f_p_cylinder_03; /* f_p.cylinder_03 [N] measured piston force A_a p_a - A_b p_b of cylinder_03 */
@@ -1757,6 +1861,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_03_inverse_bulk_modulus; /* theta_hat.cylinder_03.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_03_area_a; /* theta_hat.cylinder_03.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_03_area_b; /* theta_hat.cylinder_03.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_03_c_p1; /* theta_hat.cylinder_03.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_03_c_n1; /* theta_hat.cylinder_03.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_03_c_p2; /* theta_hat.cylinder_03.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_03_c_n2; /* theta_hat.cylinder_03.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_04; /* u.cylinder_04 [1] valve command of cylinder_04, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_04; /* f_pr.cylinder_04 [N] required piston force of cylinder_04 */
   VDC_REAL f_p_cylinder_04; /* f_p.cylinder_04 [N] measured piston force A_a p_a - A_b p_b of cylinder_04 */
@@ -1767,6 +1875,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_04_inverse_bulk_modulus; /* theta_hat.cylinder_04.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_04_area_a; /* theta_hat.cylinder_04.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_04_area_b; /* theta_hat.cylinder_04.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_04_c_p1; /* theta_hat.cylinder_04.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_04_c_n1; /* theta_hat.cylinder_04.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_04_c_p2; /* theta_hat.cylinder_04.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_04_c_n2; /* theta_hat.cylinder_04.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_05; /* u.cylinder_05 [1] valve command of cylinder_05, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_05; /* f_pr.cylinder_05 [N] required piston force of cylinder_05 */
   VDC_REAL f_p_cylinder_05; /* f_p.cylinder_05 [N] measured piston force A_a p_a - A_b p_b of cylinder_05 */
@@ -1777,6 +1889,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_05_inverse_bulk_modulus; /* theta_hat.cylinder_05.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_05_area_a; /* theta_hat.cylinder_05.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_05_area_b; /* theta_hat.cylinder_05.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_05_c_p1; /* theta_hat.cylinder_05.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_05_c_n1; /* theta_hat.cylinder_05.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_05_c_p2; /* theta_hat.cylinder_05.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_05_c_n2; /* theta_hat.cylinder_05.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_06; /* u.cylinder_06 [1] valve command of cylinder_06, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_06; /* f_pr.cylinder_06 [N] required piston force of cylinder_06 */
   VDC_REAL f_p_cylinder_06; /* f_p.cylinder_06 [N] measured piston force A_a p_a - A_b p_b of cylinder_06 */
@@ -1787,6 +1903,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_06_inverse_bulk_modulus; /* theta_hat.cylinder_06.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_06_area_a; /* theta_hat.cylinder_06.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_06_area_b; /* theta_hat.cylinder_06.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_06_c_p1; /* theta_hat.cylinder_06.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_06_c_n1; /* theta_hat.cylinder_06.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_06_c_p2; /* theta_hat.cylinder_06.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_06_c_n2; /* theta_hat.cylinder_06.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_07; /* u.cylinder_07 [1] valve command of cylinder_07, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_07; /* f_pr.cylinder_07 [N] required piston force of cylinder_07 */
   VDC_REAL f_p_cylinder_07; /* f_p.cylinder_07 [N] measured piston force A_a p_a - A_b p_b of cylinder_07 */
@@ -1797,6 +1917,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_07_inverse_bulk_modulus; /* theta_hat.cylinder_07.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_07_area_a; /* theta_hat.cylinder_07.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_07_area_b; /* theta_hat.cylinder_07.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_07_c_p1; /* theta_hat.cylinder_07.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_07_c_n1; /* theta_hat.cylinder_07.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_07_c_p2; /* theta_hat.cylinder_07.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_07_c_n2; /* theta_hat.cylinder_07.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_08; /* u.cylinder_08 [1] valve command of cylinder_08, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_08; /* f_pr.cylinder_08 [N] required piston force of cylinder_08 */
   VDC_REAL f_p_cylinder_08; /* f_p.cylinder_08 [N] measured piston force A_a p_a - A_b p_b of cylinder_08 */
@@ -1807,6 +1931,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_08_inverse_bulk_modulus; /* theta_hat.cylinder_08.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_08_area_a; /* theta_hat.cylinder_08.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_08_area_b; /* theta_hat.cylinder_08.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_08_c_p1; /* theta_hat.cylinder_08.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_08_c_n1; /* theta_hat.cylinder_08.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_08_c_p2; /* theta_hat.cylinder_08.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_08_c_n2; /* theta_hat.cylinder_08.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_09; /* u.cylinder_09 [1] valve command of cylinder_09, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_09; /* f_pr.cylinder_09 [N] required piston force of cylinder_09 */
   VDC_REAL f_p_cylinder_09; /* f_p.cylinder_09 [N] measured piston force A_a p_a - A_b p_b of cylinder_09 */
@@ -1817,6 +1945,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_09_inverse_bulk_modulus; /* theta_hat.cylinder_09.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_09_area_a; /* theta_hat.cylinder_09.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_09_area_b; /* theta_hat.cylinder_09.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_09_c_p1; /* theta_hat.cylinder_09.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_09_c_n1; /* theta_hat.cylinder_09.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_09_c_p2; /* theta_hat.cylinder_09.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_09_c_n2; /* theta_hat.cylinder_09.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_10; /* u.cylinder_10 [1] valve command of cylinder_10, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_10; /* f_pr.cylinder_10 [N] required piston force of cylinder_10 */
   VDC_REAL f_p_cylinder_10; /* f_p.cylinder_10 [N] measured piston force A_a p_a - A_b p_b of cylinder_10 */
@@ -1827,6 +1959,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_10_inverse_bulk_modulus; /* theta_hat.cylinder_10.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_10_area_a; /* theta_hat.cylinder_10.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_10_area_b; /* theta_hat.cylinder_10.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_10_c_p1; /* theta_hat.cylinder_10.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_10_c_n1; /* theta_hat.cylinder_10.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_10_c_p2; /* theta_hat.cylinder_10.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_10_c_n2; /* theta_hat.cylinder_10.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_11; /* u.cylinder_11 [1] valve command of cylinder_11, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_11; /* f_pr.cylinder_11 [N] required piston force of cylinder_11 */
   VDC_REAL f_p_cylinder_11; /* f_p.cylinder_11 [N] measured piston force A_a p_a - A_b p_b of cylinder_11 */
@@ -1837,6 +1973,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_11_inverse_bulk_modulus; /* theta_hat.cylinder_11.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_11_area_a; /* theta_hat.cylinder_11.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_11_area_b; /* theta_hat.cylinder_11.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_11_c_p1; /* theta_hat.cylinder_11.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_11_c_n1; /* theta_hat.cylinder_11.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_11_c_p2; /* theta_hat.cylinder_11.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_11_c_n2; /* theta_hat.cylinder_11.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_12; /* u.cylinder_12 [1] valve command of cylinder_12, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_12; /* f_pr.cylinder_12 [N] required piston force of cylinder_12 */
   VDC_REAL f_p_cylinder_12; /* f_p.cylinder_12 [N] measured piston force A_a p_a - A_b p_b of cylinder_12 */
@@ -1847,6 +1987,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_12_inverse_bulk_modulus; /* theta_hat.cylinder_12.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_12_area_a; /* theta_hat.cylinder_12.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_12_area_b; /* theta_hat.cylinder_12.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_12_c_p1; /* theta_hat.cylinder_12.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_12_c_n1; /* theta_hat.cylinder_12.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_12_c_p2; /* theta_hat.cylinder_12.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_12_c_n2; /* theta_hat.cylinder_12.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_13; /* u.cylinder_13 [1] valve command of cylinder_13, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_13; /* f_pr.cylinder_13 [N] required piston force of cylinder_13 */
   VDC_REAL f_p_cylinder_13; /* f_p.cylinder_13 [N] measured piston force A_a p_a - A_b p_b of cylinder_13 */
@@ -1857,6 +2001,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_13_inverse_bulk_modulus; /* theta_hat.cylinder_13.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_13_area_a; /* theta_hat.cylinder_13.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_13_area_b; /* theta_hat.cylinder_13.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_13_c_p1; /* theta_hat.cylinder_13.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_13_c_n1; /* theta_hat.cylinder_13.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_13_c_p2; /* theta_hat.cylinder_13.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_13_c_n2; /* theta_hat.cylinder_13.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_14; /* u.cylinder_14 [1] valve command of cylinder_14, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_14; /* f_pr.cylinder_14 [N] required piston force of cylinder_14 */
   VDC_REAL f_p_cylinder_14; /* f_p.cylinder_14 [N] measured piston force A_a p_a - A_b p_b of cylinder_14 */
@@ -1867,6 +2015,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_14_inverse_bulk_modulus; /* theta_hat.cylinder_14.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_14_area_a; /* theta_hat.cylinder_14.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_14_area_b; /* theta_hat.cylinder_14.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_14_c_p1; /* theta_hat.cylinder_14.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_14_c_n1; /* theta_hat.cylinder_14.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_14_c_p2; /* theta_hat.cylinder_14.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_14_c_n2; /* theta_hat.cylinder_14.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_15; /* u.cylinder_15 [1] valve command of cylinder_15, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_15; /* f_pr.cylinder_15 [N] required piston force of cylinder_15 */
   VDC_REAL f_p_cylinder_15; /* f_p.cylinder_15 [N] measured piston force A_a p_a - A_b p_b of cylinder_15 */
@@ -1877,6 +2029,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_15_inverse_bulk_modulus; /* theta_hat.cylinder_15.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_15_area_a; /* theta_hat.cylinder_15.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_15_area_b; /* theta_hat.cylinder_15.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_15_c_p1; /* theta_hat.cylinder_15.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_15_c_n1; /* theta_hat.cylinder_15.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_15_c_p2; /* theta_hat.cylinder_15.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_15_c_n2; /* theta_hat.cylinder_15.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_16; /* u.cylinder_16 [1] valve command of cylinder_16, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_16; /* f_pr.cylinder_16 [N] required piston force of cylinder_16 */
   VDC_REAL f_p_cylinder_16; /* f_p.cylinder_16 [N] measured piston force A_a p_a - A_b p_b of cylinder_16 */
@@ -1887,6 +2043,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_16_inverse_bulk_modulus; /* theta_hat.cylinder_16.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_16_area_a; /* theta_hat.cylinder_16.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_16_area_b; /* theta_hat.cylinder_16.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_16_c_p1; /* theta_hat.cylinder_16.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_16_c_n1; /* theta_hat.cylinder_16.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_16_c_p2; /* theta_hat.cylinder_16.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_16_c_n2; /* theta_hat.cylinder_16.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_17; /* u.cylinder_17 [1] valve command of cylinder_17, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_17; /* f_pr.cylinder_17 [N] required piston force of cylinder_17 */
   VDC_REAL f_p_cylinder_17; /* f_p.cylinder_17 [N] measured piston force A_a p_a - A_b p_b of cylinder_17 */
@@ -1897,6 +2057,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_17_inverse_bulk_modulus; /* theta_hat.cylinder_17.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_17_area_a; /* theta_hat.cylinder_17.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_17_area_b; /* theta_hat.cylinder_17.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_17_c_p1; /* theta_hat.cylinder_17.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_17_c_n1; /* theta_hat.cylinder_17.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_17_c_p2; /* theta_hat.cylinder_17.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_17_c_n2; /* theta_hat.cylinder_17.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_18; /* u.cylinder_18 [1] valve command of cylinder_18, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_18; /* f_pr.cylinder_18 [N] required piston force of cylinder_18 */
   VDC_REAL f_p_cylinder_18; /* f_p.cylinder_18 [N] measured piston force A_a p_a - A_b p_b of cylinder_18 */
@@ -1907,6 +2071,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_18_inverse_bulk_modulus; /* theta_hat.cylinder_18.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_18_area_a; /* theta_hat.cylinder_18.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_18_area_b; /* theta_hat.cylinder_18.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_18_c_p1; /* theta_hat.cylinder_18.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_18_c_n1; /* theta_hat.cylinder_18.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_18_c_p2; /* theta_hat.cylinder_18.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_18_c_n2; /* theta_hat.cylinder_18.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_19; /* u.cylinder_19 [1] valve command of cylinder_19, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_19; /* f_pr.cylinder_19 [N] required piston force of cylinder_19 */
   VDC_REAL f_p_cylinder_19; /* f_p.cylinder_19 [N] measured piston force A_a p_a - A_b p_b of cylinder_19 */
@@ -1917,6 +2085,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_19_inverse_bulk_modulus; /* theta_hat.cylinder_19.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_19_area_a; /* theta_hat.cylinder_19.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_19_area_b; /* theta_hat.cylinder_19.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_19_c_p1; /* theta_hat.cylinder_19.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_19_c_n1; /* theta_hat.cylinder_19.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_19_c_p2; /* theta_hat.cylinder_19.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_19_c_n2; /* theta_hat.cylinder_19.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_20; /* u.cylinder_20 [1] valve command of cylinder_20, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_20; /* f_pr.cylinder_20 [N] required piston force of cylinder_20 */
   VDC_REAL f_p_cylinder_20; /* f_p.cylinder_20 [N] measured piston force A_a p_a - A_b p_b of cylinder_20 */
@@ -1927,6 +2099,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_20_inverse_bulk_modulus; /* theta_hat.cylinder_20.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_20_area_a; /* theta_hat.cylinder_20.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_20_area_b; /* theta_hat.cylinder_20.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_20_c_p1; /* theta_hat.cylinder_20.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_20_c_n1; /* theta_hat.cylinder_20.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_20_c_p2; /* theta_hat.cylinder_20.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_20_c_n2; /* theta_hat.cylinder_20.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_21; /* u.cylinder_21 [1] valve command of cylinder_21, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_21; /* f_pr.cylinder_21 [N] required piston force of cylinder_21 */
   VDC_REAL f_p_cylinder_21; /* f_p.cylinder_21 [N] measured piston force A_a p_a - A_b p_b of cylinder_21 */
@@ -1937,6 +2113,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_21_inverse_bulk_modulus; /* theta_hat.cylinder_21.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_21_area_a; /* theta_hat.cylinder_21.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_21_area_b; /* theta_hat.cylinder_21.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_21_c_p1; /* theta_hat.cylinder_21.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_21_c_n1; /* theta_hat.cylinder_21.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_21_c_p2; /* theta_hat.cylinder_21.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_21_c_n2; /* theta_hat.cylinder_21.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_22; /* u.cylinder_22 [1] valve command of cylinder_22, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_22; /* f_pr.cylinder_22 [N] required piston force of cylinder_22 */
   VDC_REAL f_p_cylinder_22; /* f_p.cylinder_22 [N] measured piston force A_a p_a - A_b p_b of cylinder_22 */
@@ -1947,6 +2127,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_22_inverse_bulk_modulus; /* theta_hat.cylinder_22.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_22_area_a; /* theta_hat.cylinder_22.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_22_area_b; /* theta_hat.cylinder_22.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_22_c_p1; /* theta_hat.cylinder_22.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_22_c_n1; /* theta_hat.cylinder_22.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_22_c_p2; /* theta_hat.cylinder_22.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_22_c_n2; /* theta_hat.cylinder_22.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_23; /* u.cylinder_23 [1] valve command of cylinder_23, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_23; /* f_pr.cylinder_23 [N] required piston force of cylinder_23 */
   VDC_REAL f_p_cylinder_23; /* f_p.cylinder_23 [N] measured piston force A_a p_a - A_b p_b of cylinder_23 */
@@ -1957,6 +2141,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_23_inverse_bulk_modulus; /* theta_hat.cylinder_23.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_23_area_a; /* theta_hat.cylinder_23.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_23_area_b; /* theta_hat.cylinder_23.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_23_c_p1; /* theta_hat.cylinder_23.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_23_c_n1; /* theta_hat.cylinder_23.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_23_c_p2; /* theta_hat.cylinder_23.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_23_c_n2; /* theta_hat.cylinder_23.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_cylinder_24; /* u.cylinder_24 [1] valve command of cylinder_24, normalised to [-1, 1] */
   VDC_REAL f_pr_cylinder_24; /* f_pr.cylinder_24 [N] required piston force of cylinder_24 */
   VDC_REAL f_p_cylinder_24; /* f_p.cylinder_24 [N] measured piston force A_a p_a - A_b p_b of cylinder_24 */
@@ -1967,6 +2155,10 @@ typedef struct {
   VDC_REAL theta_hat_cylinder_24_inverse_bulk_modulus; /* theta_hat.cylinder_24.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_cylinder_24_area_a; /* theta_hat.cylinder_24.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_cylinder_24_area_b; /* theta_hat.cylinder_24.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_cylinder_24_c_p1; /* theta_hat.cylinder_24.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_cylinder_24_c_n1; /* theta_hat.cylinder_24.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_cylinder_24_c_p2; /* theta_hat.cylinder_24.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_cylinder_24_c_n2; /* theta_hat.cylinder_24.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   uint32_t status; /* CHAIN_24_STATUS_* bits */
 } chain_24_outputs_t;
 
@@ -2069,6 +2261,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_01_state_t;
@@ -2076,6 +2269,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_02_state_t;
@@ -2083,6 +2277,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_03_state_t;
@@ -2090,6 +2285,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_04_state_t;
@@ -2097,6 +2293,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_05_state_t;
@@ -2104,6 +2301,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_06_state_t;
@@ -2111,6 +2309,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_07_state_t;
@@ -2118,6 +2317,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_08_state_t;
@@ -2125,6 +2325,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_09_state_t;
@@ -2132,6 +2333,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_10_state_t;
@@ -2139,6 +2341,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_11_state_t;
@@ -2146,6 +2349,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_12_state_t;
@@ -2153,6 +2357,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_13_state_t;
@@ -2160,6 +2365,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_14_state_t;
@@ -2167,6 +2373,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_15_state_t;
@@ -2174,6 +2381,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_16_state_t;
@@ -2181,6 +2389,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_17_state_t;
@@ -2188,6 +2397,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_18_state_t;
@@ -2195,6 +2405,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_19_state_t;
@@ -2202,6 +2413,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_20_state_t;
@@ -2209,6 +2421,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_21_state_t;
@@ -2216,6 +2429,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_22_state_t;
@@ -2223,6 +2437,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_23_state_t;
@@ -2230,6 +2445,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } chain_24_cylinder_24_state_t;
@@ -2639,8 +2855,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_01_buffers_t;
 
@@ -2655,8 +2873,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_02_buffers_t;
 
@@ -2671,8 +2891,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_03_buffers_t;
 
@@ -2687,8 +2909,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_04_buffers_t;
 
@@ -2703,8 +2927,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_05_buffers_t;
 
@@ -2719,8 +2945,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_06_buffers_t;
 
@@ -2735,8 +2963,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_07_buffers_t;
 
@@ -2751,8 +2981,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_08_buffers_t;
 
@@ -2767,8 +2999,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_09_buffers_t;
 
@@ -2783,8 +3017,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_10_buffers_t;
 
@@ -2799,8 +3035,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_11_buffers_t;
 
@@ -2815,8 +3053,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_12_buffers_t;
 
@@ -2831,8 +3071,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_13_buffers_t;
 
@@ -2847,8 +3089,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_14_buffers_t;
 
@@ -2863,8 +3107,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_15_buffers_t;
 
@@ -2879,8 +3125,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_16_buffers_t;
 
@@ -2895,8 +3143,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_17_buffers_t;
 
@@ -2911,8 +3161,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_18_buffers_t;
 
@@ -2927,8 +3179,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_19_buffers_t;
 
@@ -2943,8 +3197,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_20_buffers_t;
 
@@ -2959,8 +3215,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_21_buffers_t;
 
@@ -2975,8 +3233,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_22_buffers_t;
 
@@ -2991,8 +3251,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_23_buffers_t;
 
@@ -3007,8 +3269,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } chain_24_cylinder_24_buffers_t;
 
@@ -3071,7 +3335,7 @@ typedef struct {
   const void *bound_params;
   chain_24_sensors_t sensors; /* this step's inputs, as the kernels read them */
   chain_24_references_t references;
-  unsigned char adapting[72]; /* per switched adaptation group: on at the last step */
+  unsigned char adapting[96]; /* per switched adaptation group: on at the last step */
 } chain_24_glue_t;
 
 /* Controller state of one instance: adapted parameters, filters, work buffers. Treat
@@ -3129,8 +3393,8 @@ typedef struct {
   chain_24_cylinder_24_state_t cylinder_24;
   chain_24_buffers_t buffers;
   chain_24_glue_t glue;
-  const VDC_REAL *arg[3097]; /* every kernel call's argument pointers (bind_tables) */
-  VDC_REAL *res[964];
+  const VDC_REAL *arg[3409]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[1036];
   int iw[1];
   VDC_REAL w[58];
 } chain_24_state_t;

@@ -78,8 +78,8 @@ const casadi_int* chain_24_cylinder_01_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_01_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_01_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_01_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_01_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_01_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_01_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_01_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_01_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_01_control_shared_trig_SZ_W 0
 int chain_24_cylinder_02_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -99,8 +99,8 @@ const casadi_int* chain_24_cylinder_02_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_02_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_02_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_02_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_02_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_02_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_02_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_02_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_02_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_02_control_shared_trig_SZ_W 0
 int chain_24_cylinder_03_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -120,8 +120,8 @@ const casadi_int* chain_24_cylinder_03_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_03_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_03_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_03_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_03_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_03_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_03_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_03_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_03_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_03_control_shared_trig_SZ_W 0
 int chain_24_cylinder_04_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -141,8 +141,8 @@ const casadi_int* chain_24_cylinder_04_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_04_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_04_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_04_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_04_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_04_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_04_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_04_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_04_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_04_control_shared_trig_SZ_W 0
 int chain_24_cylinder_05_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -162,8 +162,8 @@ const casadi_int* chain_24_cylinder_05_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_05_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_05_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_05_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_05_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_05_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_05_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_05_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_05_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_05_control_shared_trig_SZ_W 0
 int chain_24_cylinder_06_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -183,8 +183,8 @@ const casadi_int* chain_24_cylinder_06_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_06_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_06_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_06_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_06_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_06_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_06_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_06_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_06_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_06_control_shared_trig_SZ_W 0
 int chain_24_cylinder_07_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -204,8 +204,8 @@ const casadi_int* chain_24_cylinder_07_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_07_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_07_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_07_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_07_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_07_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_07_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_07_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_07_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_07_control_shared_trig_SZ_W 0
 int chain_24_cylinder_08_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -225,8 +225,8 @@ const casadi_int* chain_24_cylinder_08_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_08_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_08_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_08_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_08_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_08_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_08_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_08_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_08_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_08_control_shared_trig_SZ_W 0
 int chain_24_cylinder_09_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -246,8 +246,8 @@ const casadi_int* chain_24_cylinder_09_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_09_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_09_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_09_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_09_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_09_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_09_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_09_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_09_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_09_control_shared_trig_SZ_W 0
 int chain_24_cylinder_10_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -267,8 +267,8 @@ const casadi_int* chain_24_cylinder_10_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_10_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_10_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_10_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_10_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_10_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_10_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_10_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_10_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_10_control_shared_trig_SZ_W 0
 int chain_24_cylinder_11_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -288,8 +288,8 @@ const casadi_int* chain_24_cylinder_11_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_11_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_11_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_11_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_11_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_11_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_11_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_11_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_11_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_11_control_shared_trig_SZ_W 0
 int chain_24_cylinder_12_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -309,8 +309,8 @@ const casadi_int* chain_24_cylinder_12_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_12_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_12_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_12_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_12_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_12_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_12_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_12_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_12_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_12_control_shared_trig_SZ_W 0
 int chain_24_cylinder_13_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -330,8 +330,8 @@ const casadi_int* chain_24_cylinder_13_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_13_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_13_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_13_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_13_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_13_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_13_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_13_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_13_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_13_control_shared_trig_SZ_W 0
 int chain_24_cylinder_14_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -351,8 +351,8 @@ const casadi_int* chain_24_cylinder_14_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_14_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_14_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_14_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_14_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_14_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_14_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_14_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_14_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_14_control_shared_trig_SZ_W 0
 int chain_24_cylinder_15_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -372,8 +372,8 @@ const casadi_int* chain_24_cylinder_15_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_15_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_15_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_15_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_15_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_15_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_15_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_15_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_15_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_15_control_shared_trig_SZ_W 0
 int chain_24_cylinder_16_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -393,8 +393,8 @@ const casadi_int* chain_24_cylinder_16_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_16_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_16_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_16_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_16_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_16_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_16_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_16_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_16_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_16_control_shared_trig_SZ_W 0
 int chain_24_cylinder_17_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -414,8 +414,8 @@ const casadi_int* chain_24_cylinder_17_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_17_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_17_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_17_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_17_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_17_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_17_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_17_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_17_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_17_control_shared_trig_SZ_W 0
 int chain_24_cylinder_18_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -435,8 +435,8 @@ const casadi_int* chain_24_cylinder_18_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_18_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_18_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_18_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_18_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_18_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_18_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_18_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_18_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_18_control_shared_trig_SZ_W 0
 int chain_24_cylinder_19_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -456,8 +456,8 @@ const casadi_int* chain_24_cylinder_19_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_19_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_19_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_19_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_19_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_19_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_19_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_19_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_19_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_19_control_shared_trig_SZ_W 0
 int chain_24_cylinder_20_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -477,8 +477,8 @@ const casadi_int* chain_24_cylinder_20_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_20_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_20_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_20_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_20_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_20_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_20_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_20_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_20_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_20_control_shared_trig_SZ_W 0
 int chain_24_cylinder_21_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -498,8 +498,8 @@ const casadi_int* chain_24_cylinder_21_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_21_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_21_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_21_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_21_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_21_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_21_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_21_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_21_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_21_control_shared_trig_SZ_W 0
 int chain_24_cylinder_22_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -519,8 +519,8 @@ const casadi_int* chain_24_cylinder_22_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_22_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_22_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_22_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_22_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_22_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_22_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_22_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_22_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_22_control_shared_trig_SZ_W 0
 int chain_24_cylinder_23_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -540,8 +540,8 @@ const casadi_int* chain_24_cylinder_23_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_23_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_23_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_23_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_23_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_23_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_23_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_23_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_23_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_23_control_shared_trig_SZ_W 0
 int chain_24_cylinder_24_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -561,8 +561,8 @@ const casadi_int* chain_24_cylinder_24_control_shared_trig_sparsity_in(casadi_in
 const casadi_int* chain_24_cylinder_24_control_shared_trig_sparsity_out(casadi_int i);
 int chain_24_cylinder_24_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_24_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_24_control_shared_trig_SZ_ARG 43
-#define chain_24_cylinder_24_control_shared_trig_SZ_RES 10
+#define chain_24_cylinder_24_control_shared_trig_SZ_ARG 47
+#define chain_24_cylinder_24_control_shared_trig_SZ_RES 11
 #define chain_24_cylinder_24_control_shared_trig_SZ_IW 0
 #define chain_24_cylinder_24_control_shared_trig_SZ_W 0
 int chain_24_link_01_forward_folded_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1086,8 +1086,8 @@ const casadi_int* chain_24_cylinder_01_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_01_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_01_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_01_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_01_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_01_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_01_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_01_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_01_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_01_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_02_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1107,8 +1107,8 @@ const casadi_int* chain_24_cylinder_02_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_02_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_02_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_02_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_02_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_02_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_02_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_02_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_02_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_02_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_03_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1128,8 +1128,8 @@ const casadi_int* chain_24_cylinder_03_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_03_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_03_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_03_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_03_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_03_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_03_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_03_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_03_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_03_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_04_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1149,8 +1149,8 @@ const casadi_int* chain_24_cylinder_04_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_04_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_04_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_04_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_04_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_04_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_04_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_04_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_04_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_04_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_05_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1170,8 +1170,8 @@ const casadi_int* chain_24_cylinder_05_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_05_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_05_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_05_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_05_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_05_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_05_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_05_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_05_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_05_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_06_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1191,8 +1191,8 @@ const casadi_int* chain_24_cylinder_06_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_06_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_06_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_06_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_06_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_06_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_06_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_06_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_06_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_06_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_07_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1212,8 +1212,8 @@ const casadi_int* chain_24_cylinder_07_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_07_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_07_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_07_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_07_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_07_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_07_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_07_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_07_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_07_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_08_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1233,8 +1233,8 @@ const casadi_int* chain_24_cylinder_08_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_08_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_08_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_08_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_08_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_08_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_08_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_08_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_08_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_08_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_09_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1254,8 +1254,8 @@ const casadi_int* chain_24_cylinder_09_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_09_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_09_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_09_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_09_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_09_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_09_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_09_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_09_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_09_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_10_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1275,8 +1275,8 @@ const casadi_int* chain_24_cylinder_10_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_10_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_10_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_10_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_10_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_10_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_10_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_10_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_10_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_10_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_11_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1296,8 +1296,8 @@ const casadi_int* chain_24_cylinder_11_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_11_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_11_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_11_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_11_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_11_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_11_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_11_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_11_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_11_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_12_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1317,8 +1317,8 @@ const casadi_int* chain_24_cylinder_12_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_12_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_12_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_12_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_12_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_12_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_12_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_12_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_12_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_12_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_13_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1338,8 +1338,8 @@ const casadi_int* chain_24_cylinder_13_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_13_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_13_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_13_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_13_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_13_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_13_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_13_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_13_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_13_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_14_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1359,8 +1359,8 @@ const casadi_int* chain_24_cylinder_14_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_14_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_14_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_14_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_14_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_14_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_14_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_14_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_14_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_14_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_15_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1380,8 +1380,8 @@ const casadi_int* chain_24_cylinder_15_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_15_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_15_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_15_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_15_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_15_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_15_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_15_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_15_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_15_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_16_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1401,8 +1401,8 @@ const casadi_int* chain_24_cylinder_16_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_16_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_16_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_16_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_16_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_16_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_16_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_16_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_16_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_16_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_17_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1422,8 +1422,8 @@ const casadi_int* chain_24_cylinder_17_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_17_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_17_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_17_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_17_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_17_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_17_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_17_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_17_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_17_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_18_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1443,8 +1443,8 @@ const casadi_int* chain_24_cylinder_18_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_18_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_18_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_18_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_18_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_18_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_18_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_18_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_18_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_18_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_19_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1464,8 +1464,8 @@ const casadi_int* chain_24_cylinder_19_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_19_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_19_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_19_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_19_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_19_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_19_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_19_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_19_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_19_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_20_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1485,8 +1485,8 @@ const casadi_int* chain_24_cylinder_20_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_20_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_20_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_20_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_20_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_20_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_20_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_20_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_20_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_20_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_21_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1506,8 +1506,8 @@ const casadi_int* chain_24_cylinder_21_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_21_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_21_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_21_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_21_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_21_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_21_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_21_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_21_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_21_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_22_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1527,8 +1527,8 @@ const casadi_int* chain_24_cylinder_22_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_22_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_22_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_22_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_22_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_22_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_22_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_22_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_22_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_22_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_23_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1548,8 +1548,8 @@ const casadi_int* chain_24_cylinder_23_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_23_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_23_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_23_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_23_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_23_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_23_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_23_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_23_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_23_control_shared_trig_adapting_SZ_W 0
 int chain_24_cylinder_24_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -1569,8 +1569,8 @@ const casadi_int* chain_24_cylinder_24_control_shared_trig_adapting_sparsity_in(
 const casadi_int* chain_24_cylinder_24_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int chain_24_cylinder_24_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int chain_24_cylinder_24_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define chain_24_cylinder_24_control_shared_trig_adapting_SZ_ARG 43
-#define chain_24_cylinder_24_control_shared_trig_adapting_SZ_RES 11
+#define chain_24_cylinder_24_control_shared_trig_adapting_SZ_ARG 47
+#define chain_24_cylinder_24_control_shared_trig_adapting_SZ_RES 12
 #define chain_24_cylinder_24_control_shared_trig_adapting_SZ_IW 0
 #define chain_24_cylinder_24_control_shared_trig_adapting_SZ_W 0
 #ifdef __cplusplus

@@ -70,7 +70,6 @@ const hiab033_arm_params_t hiab033_arm_default_params = {
     0.607, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
     5.4e-08, /* force_gain */
     0.036, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -84,6 +83,11 @@ const hiab033_arm_params_t hiab033_arm_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 6.316546816697191e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0025132741228718345}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.007539822368615503}, /* cylinder_upper */
+    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
+    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
+    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -101,7 +105,6 @@ const hiab033_arm_params_t hiab033_arm_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -115,6 +118,11 @@ const hiab033_arm_params_t hiab033_arm_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -132,7 +140,6 @@ const hiab033_arm_params_t hiab033_arm_default_params = {
     0.607, /* stroke */
     0.004, /* dead_volume_a */
     0.004, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -146,6 +153,11 @@ const hiab033_arm_params_t hiab033_arm_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -296,6 +308,10 @@ static void safe_outputs(hiab033_arm_outputs_t *out, uint32_t status) {
   out->theta_hat_slew_actuator_inverse_bulk_modulus = 0;
   out->theta_hat_slew_actuator_area_a = 0;
   out->theta_hat_slew_actuator_area_b = 0;
+  out->theta_hat_slew_actuator_c_p1 = 0;
+  out->theta_hat_slew_actuator_c_n1 = 0;
+  out->theta_hat_slew_actuator_c_p2 = 0;
+  out->theta_hat_slew_actuator_c_n2 = 0;
   out->u_lift_cylinder = 0;
   out->f_pr_lift_cylinder = 0;
   out->f_p_lift_cylinder = 0;
@@ -306,6 +322,10 @@ static void safe_outputs(hiab033_arm_outputs_t *out, uint32_t status) {
   out->theta_hat_lift_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_lift_cylinder_area_a = 0;
   out->theta_hat_lift_cylinder_area_b = 0;
+  out->theta_hat_lift_cylinder_c_p1 = 0;
+  out->theta_hat_lift_cylinder_c_n1 = 0;
+  out->theta_hat_lift_cylinder_c_p2 = 0;
+  out->theta_hat_lift_cylinder_c_n2 = 0;
   out->u_tilt_cylinder = 0;
   out->f_pr_tilt_cylinder = 0;
   out->f_p_tilt_cylinder = 0;
@@ -316,6 +336,10 @@ static void safe_outputs(hiab033_arm_outputs_t *out, uint32_t status) {
   out->theta_hat_tilt_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_tilt_cylinder_area_a = 0;
   out->theta_hat_tilt_cylinder_area_b = 0;
+  out->theta_hat_tilt_cylinder_c_p1 = 0;
+  out->theta_hat_tilt_cylinder_c_n1 = 0;
+  out->theta_hat_tilt_cylinder_c_p2 = 0;
+  out->theta_hat_tilt_cylinder_c_n2 = 0;
   out->status = status;
 }
 
@@ -360,7 +384,6 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!all_finite(&p->slew_actuator.stroke, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
@@ -374,6 +397,11 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.sample_time, 1)) return 1;
   if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 1;
   if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 1;
@@ -389,7 +417,6 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!all_finite(&p->lift_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
@@ -403,6 +430,11 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 1;
@@ -418,7 +450,6 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
@@ -432,6 +463,11 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 1;
@@ -447,10 +483,11 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
   if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.sample_time, 1)) return 2;
   if (!all_positive(&p->slew_actuator.pressure_margin, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke_margin, 1)) return 2;
@@ -461,10 +498,11 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!all_positive(&p->lift_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke_margin, 1)) return 2;
@@ -475,10 +513,11 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!all_positive(&p->tilt_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
@@ -490,23 +529,29 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_switches(&p->column.theta_adapt, 1)) return 4;
   if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->tilt_cylinder.jacobian_sign, 1)) return 5;
   if (!all_poles(&p->slew_actuator.derivative_filter, 1)) return 6;
@@ -520,19 +565,25 @@ int hiab033_arm_check_params(const hiab033_arm_params_t *p) {
   if (!bounds_ordered(p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
   if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
   if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
   if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
   return 0;
 }
 
@@ -545,14 +596,17 @@ static void reset_state(const hiab033_arm_params_t *p, hiab033_arm_state_t *s) {
   copy_values(s->tilt_boom.theta_hat, p->tilt_boom.theta, 13);
   copy_values(s->slew_actuator.friction_hat, p->slew_actuator.friction, 4);
   copy_values(s->slew_actuator.cylinder_hat, p->slew_actuator.cylinder, 3);
+  copy_values(s->slew_actuator.valve_coefficients_hat, p->slew_actuator.valve_coefficients, 4);
   s->slew_actuator.f_pr_previous = 0;
   s->slew_actuator.df_pr_previous = 0;
   copy_values(s->lift_cylinder.friction_hat, p->lift_cylinder.friction, 4);
   copy_values(s->lift_cylinder.cylinder_hat, p->lift_cylinder.cylinder, 3);
+  copy_values(s->lift_cylinder.valve_coefficients_hat, p->lift_cylinder.valve_coefficients, 4);
   s->lift_cylinder.f_pr_previous = 0;
   s->lift_cylinder.df_pr_previous = 0;
   copy_values(s->tilt_cylinder.friction_hat, p->tilt_cylinder.friction, 4);
   copy_values(s->tilt_cylinder.cylinder_hat, p->tilt_cylinder.cylinder, 3);
+  copy_values(s->tilt_cylinder.valve_coefficients_hat, p->tilt_cylinder.valve_coefficients, 4);
   s->tilt_cylinder.f_pr_previous = 0;
   s->tilt_cylinder.df_pr_previous = 0;
   s->glue.adapting[0] = 0;
@@ -564,6 +618,9 @@ static void reset_state(const hiab033_arm_params_t *p, hiab033_arm_state_t *s) {
   s->glue.adapting[6] = 0;
   s->glue.adapting[7] = 0;
   s->glue.adapting[8] = 0;
+  s->glue.adapting[9] = 0;
+  s->glue.adapting[10] = 0;
+  s->glue.adapting[11] = 0;
   s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
   s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
   s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
@@ -787,23 +844,26 @@ static void bind_tables(hiab033_arm_state_t *s, const hiab033_arm_params_t *p) {
   s->arg[132] = &p->slew_actuator.stroke;
   s->arg[133] = &p->slew_actuator.dead_volume_a;
   s->arg[134] = &p->slew_actuator.dead_volume_b;
-  s->arg[135] = p->slew_actuator.valve_coefficients;
-  s->arg[136] = &p->slew_actuator.force_gain;
-  s->arg[137] = &p->slew_actuator.velocity_gain;
-  s->arg[138] = &p->slew_actuator.friction_smoothing;
-  s->arg[139] = s->slew_actuator.friction_hat;
-  s->arg[140] = &p->slew_actuator.friction_adapt;
-  s->arg[141] = p->slew_actuator.friction_rate_dt;
-  s->arg[142] = p->slew_actuator.friction_lower;
-  s->arg[143] = p->slew_actuator.friction_upper;
-  s->arg[145] = &p->slew_actuator.cylinder_adapt;
-  s->arg[146] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[147] = p->slew_actuator.cylinder_lower;
-  s->arg[148] = p->slew_actuator.cylinder_upper;
-  s->arg[149] = &p->slew_actuator.sample_time;
-  s->arg[150] = &p->slew_actuator.derivative_filter;
-  s->arg[151] = &p->slew_actuator.pressure_margin;
-  s->arg[152] = &p->slew_actuator.stroke_margin;
+  s->arg[135] = &p->slew_actuator.force_gain;
+  s->arg[136] = &p->slew_actuator.velocity_gain;
+  s->arg[137] = &p->slew_actuator.friction_smoothing;
+  s->arg[138] = s->slew_actuator.friction_hat;
+  s->arg[139] = &p->slew_actuator.friction_adapt;
+  s->arg[140] = p->slew_actuator.friction_rate_dt;
+  s->arg[141] = p->slew_actuator.friction_lower;
+  s->arg[142] = p->slew_actuator.friction_upper;
+  s->arg[144] = &p->slew_actuator.cylinder_adapt;
+  s->arg[145] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[146] = p->slew_actuator.cylinder_lower;
+  s->arg[147] = p->slew_actuator.cylinder_upper;
+  s->arg[149] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[150] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[151] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[152] = p->slew_actuator.valve_coefficients_upper;
+  s->arg[153] = &p->slew_actuator.sample_time;
+  s->arg[154] = &p->slew_actuator.derivative_filter;
+  s->arg[155] = &p->slew_actuator.pressure_margin;
+  s->arg[156] = &p->slew_actuator.stroke_margin;
   s->res[58] = &s->buffers.slew_actuator.u;
   s->res[59] = &s->buffers.slew_actuator.f_pr;
   s->res[60] = &s->buffers.slew_actuator.f_p;
@@ -814,287 +874,326 @@ static void bind_tables(hiab033_arm_state_t *s, const hiab033_arm_params_t *p) {
   s->res[65] = &s->buffers.slew_actuator.df_pr_next;
   s->res[66] = s->buffers.slew_actuator.s_friction;
   s->res[67] = s->buffers.slew_actuator.s_cylinder;
-  s->res[68] = s->buffers.slew_actuator.friction_next;
+  s->res[68] = s->buffers.slew_actuator.s_valve_coefficients;
+  s->res[69] = s->buffers.slew_actuator.friction_next;
   /* control kernel of slew_actuator_control */
-  s->arg[153] = &s->glue.sensors.q_slew;
-  s->arg[154] = &s->glue.sensors.dq_slew;
-  s->arg[155] = &s->buffers.references.dq_r_slew;
-  s->arg[156] = &s->buffers.references.ddq_r_slew;
-  s->arg[157] = &s->buffers.column.tau_r;
-  s->arg[158] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[159] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[160] = &s->glue.sensors.p_s;
-  s->arg[161] = &s->glue.sensors.p_t;
-  s->arg[162] = &s->primed;
-  s->arg[163] = &s->slew_actuator.f_pr_previous;
-  s->arg[164] = &s->slew_actuator.df_pr_previous;
-  s->arg[165] = &p->slew_actuator.gear_ratio;
-  s->arg[166] = &p->slew_actuator.rack_mass;
-  s->arg[167] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[168] = &p->slew_actuator.area_a;
-  s->arg[169] = &p->slew_actuator.area_b;
-  s->arg[170] = &p->slew_actuator.stroke;
-  s->arg[171] = &p->slew_actuator.dead_volume_a;
-  s->arg[172] = &p->slew_actuator.dead_volume_b;
-  s->arg[173] = p->slew_actuator.valve_coefficients;
-  s->arg[174] = &p->slew_actuator.force_gain;
-  s->arg[175] = &p->slew_actuator.velocity_gain;
-  s->arg[176] = &p->slew_actuator.friction_smoothing;
-  s->arg[177] = p->slew_actuator.friction;
-  s->arg[178] = &p->slew_actuator.friction_adapt;
-  s->arg[179] = p->slew_actuator.friction_rate_dt;
-  s->arg[180] = p->slew_actuator.friction_lower;
-  s->arg[181] = p->slew_actuator.friction_upper;
-  s->arg[183] = &p->slew_actuator.cylinder_adapt;
-  s->arg[184] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[185] = p->slew_actuator.cylinder_lower;
-  s->arg[186] = p->slew_actuator.cylinder_upper;
-  s->arg[187] = &p->slew_actuator.sample_time;
-  s->arg[188] = &p->slew_actuator.derivative_filter;
-  s->arg[189] = &p->slew_actuator.pressure_margin;
-  s->arg[190] = &p->slew_actuator.stroke_margin;
-  s->res[69] = &s->buffers.slew_actuator.u;
-  s->res[70] = &s->buffers.slew_actuator.f_pr;
-  s->res[71] = &s->buffers.slew_actuator.f_p;
-  s->res[72] = &s->buffers.slew_actuator.x;
-  s->res[73] = &s->buffers.slew_actuator.dx_r;
-  s->res[74] = s->buffers.slew_actuator.flags;
-  s->res[75] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[76] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[77] = s->buffers.slew_actuator.s_friction;
-  s->res[78] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[157] = &s->glue.sensors.q_slew;
+  s->arg[158] = &s->glue.sensors.dq_slew;
+  s->arg[159] = &s->buffers.references.dq_r_slew;
+  s->arg[160] = &s->buffers.references.ddq_r_slew;
+  s->arg[161] = &s->buffers.column.tau_r;
+  s->arg[162] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[163] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[164] = &s->glue.sensors.p_s;
+  s->arg[165] = &s->glue.sensors.p_t;
+  s->arg[166] = &s->primed;
+  s->arg[167] = &s->slew_actuator.f_pr_previous;
+  s->arg[168] = &s->slew_actuator.df_pr_previous;
+  s->arg[169] = &p->slew_actuator.gear_ratio;
+  s->arg[170] = &p->slew_actuator.rack_mass;
+  s->arg[171] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[172] = &p->slew_actuator.area_a;
+  s->arg[173] = &p->slew_actuator.area_b;
+  s->arg[174] = &p->slew_actuator.stroke;
+  s->arg[175] = &p->slew_actuator.dead_volume_a;
+  s->arg[176] = &p->slew_actuator.dead_volume_b;
+  s->arg[177] = &p->slew_actuator.force_gain;
+  s->arg[178] = &p->slew_actuator.velocity_gain;
+  s->arg[179] = &p->slew_actuator.friction_smoothing;
+  s->arg[180] = p->slew_actuator.friction;
+  s->arg[181] = &p->slew_actuator.friction_adapt;
+  s->arg[182] = p->slew_actuator.friction_rate_dt;
+  s->arg[183] = p->slew_actuator.friction_lower;
+  s->arg[184] = p->slew_actuator.friction_upper;
+  s->arg[186] = &p->slew_actuator.cylinder_adapt;
+  s->arg[187] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[188] = p->slew_actuator.cylinder_lower;
+  s->arg[189] = p->slew_actuator.cylinder_upper;
+  s->arg[191] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[192] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[193] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[194] = p->slew_actuator.valve_coefficients_upper;
+  s->arg[195] = &p->slew_actuator.sample_time;
+  s->arg[196] = &p->slew_actuator.derivative_filter;
+  s->arg[197] = &p->slew_actuator.pressure_margin;
+  s->arg[198] = &p->slew_actuator.stroke_margin;
+  s->res[70] = &s->buffers.slew_actuator.u;
+  s->res[71] = &s->buffers.slew_actuator.f_pr;
+  s->res[72] = &s->buffers.slew_actuator.f_p;
+  s->res[73] = &s->buffers.slew_actuator.x;
+  s->res[74] = &s->buffers.slew_actuator.dx_r;
+  s->res[75] = s->buffers.slew_actuator.flags;
+  s->res[76] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[77] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[78] = s->buffers.slew_actuator.s_friction;
+  s->res[79] = s->buffers.slew_actuator.s_cylinder;
+  s->res[80] = s->buffers.slew_actuator.s_valve_coefficients;
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  s->arg[191] = &s->glue.sensors.q_lift;
-  s->arg[192] = &s->glue.sensors.dq_lift;
-  s->arg[193] = &s->buffers.references.dq_r_lift;
-  s->arg[194] = &s->buffers.references.ddq_r_lift;
-  s->arg[195] = &s->buffers.lift_boom.tau_r;
-  s->arg[196] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[197] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[198] = &s->glue.sensors.p_s;
-  s->arg[199] = &s->glue.sensors.p_t;
-  s->arg[200] = &s->primed;
-  s->arg[201] = &s->lift_cylinder.f_pr_previous;
-  s->arg[202] = &s->lift_cylinder.df_pr_previous;
-  s->arg[203] = &p->lift_cylinder.mount_a;
-  s->arg[204] = &p->lift_cylinder.mount_b;
-  s->arg[205] = &p->lift_cylinder.mount_phi0;
-  s->arg[206] = &p->lift_cylinder.closed_length;
-  s->arg[207] = &p->lift_cylinder.jacobian_sign;
-  s->arg[208] = &p->lift_cylinder.jacobian_min;
-  s->arg[209] = &p->lift_cylinder.area_a;
-  s->arg[210] = &p->lift_cylinder.area_b;
-  s->arg[211] = &p->lift_cylinder.stroke;
-  s->arg[212] = &p->lift_cylinder.dead_volume_a;
-  s->arg[213] = &p->lift_cylinder.dead_volume_b;
-  s->arg[214] = p->lift_cylinder.valve_coefficients;
-  s->arg[215] = &p->lift_cylinder.force_gain;
-  s->arg[216] = &p->lift_cylinder.velocity_gain;
-  s->arg[217] = &p->lift_cylinder.friction_smoothing;
-  s->arg[218] = s->lift_cylinder.friction_hat;
-  s->arg[219] = &p->lift_cylinder.friction_adapt;
-  s->arg[220] = p->lift_cylinder.friction_rate_dt;
-  s->arg[221] = p->lift_cylinder.friction_lower;
-  s->arg[222] = p->lift_cylinder.friction_upper;
-  s->arg[224] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[225] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[226] = p->lift_cylinder.cylinder_lower;
-  s->arg[227] = p->lift_cylinder.cylinder_upper;
-  s->arg[228] = &p->lift_cylinder.sample_time;
-  s->arg[229] = &p->lift_cylinder.derivative_filter;
-  s->arg[230] = &p->lift_cylinder.pressure_margin;
-  s->arg[231] = &p->lift_cylinder.stroke_margin;
-  s->arg[232] = s->buffers.lift_boom.joint_rotation;
-  s->arg[233] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[79] = &s->buffers.lift_cylinder.u;
-  s->res[80] = &s->buffers.lift_cylinder.f_pr;
-  s->res[81] = &s->buffers.lift_cylinder.f_p;
-  s->res[82] = &s->buffers.lift_cylinder.x;
-  s->res[83] = &s->buffers.lift_cylinder.dx_r;
-  s->res[84] = s->buffers.lift_cylinder.flags;
-  s->res[85] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[86] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[87] = s->buffers.lift_cylinder.s_friction;
-  s->res[88] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[89] = s->buffers.lift_cylinder.friction_next;
+  s->arg[199] = &s->glue.sensors.q_lift;
+  s->arg[200] = &s->glue.sensors.dq_lift;
+  s->arg[201] = &s->buffers.references.dq_r_lift;
+  s->arg[202] = &s->buffers.references.ddq_r_lift;
+  s->arg[203] = &s->buffers.lift_boom.tau_r;
+  s->arg[204] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[205] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[206] = &s->glue.sensors.p_s;
+  s->arg[207] = &s->glue.sensors.p_t;
+  s->arg[208] = &s->primed;
+  s->arg[209] = &s->lift_cylinder.f_pr_previous;
+  s->arg[210] = &s->lift_cylinder.df_pr_previous;
+  s->arg[211] = &p->lift_cylinder.mount_a;
+  s->arg[212] = &p->lift_cylinder.mount_b;
+  s->arg[213] = &p->lift_cylinder.mount_phi0;
+  s->arg[214] = &p->lift_cylinder.closed_length;
+  s->arg[215] = &p->lift_cylinder.jacobian_sign;
+  s->arg[216] = &p->lift_cylinder.jacobian_min;
+  s->arg[217] = &p->lift_cylinder.area_a;
+  s->arg[218] = &p->lift_cylinder.area_b;
+  s->arg[219] = &p->lift_cylinder.stroke;
+  s->arg[220] = &p->lift_cylinder.dead_volume_a;
+  s->arg[221] = &p->lift_cylinder.dead_volume_b;
+  s->arg[222] = &p->lift_cylinder.force_gain;
+  s->arg[223] = &p->lift_cylinder.velocity_gain;
+  s->arg[224] = &p->lift_cylinder.friction_smoothing;
+  s->arg[225] = s->lift_cylinder.friction_hat;
+  s->arg[226] = &p->lift_cylinder.friction_adapt;
+  s->arg[227] = p->lift_cylinder.friction_rate_dt;
+  s->arg[228] = p->lift_cylinder.friction_lower;
+  s->arg[229] = p->lift_cylinder.friction_upper;
+  s->arg[231] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[232] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[233] = p->lift_cylinder.cylinder_lower;
+  s->arg[234] = p->lift_cylinder.cylinder_upper;
+  s->arg[236] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[237] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[238] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[239] = p->lift_cylinder.valve_coefficients_upper;
+  s->arg[240] = &p->lift_cylinder.sample_time;
+  s->arg[241] = &p->lift_cylinder.derivative_filter;
+  s->arg[242] = &p->lift_cylinder.pressure_margin;
+  s->arg[243] = &p->lift_cylinder.stroke_margin;
+  s->arg[244] = s->buffers.lift_boom.joint_rotation;
+  s->arg[245] = s->buffers.lift_cylinder.mount_phi0_trig;
+  s->res[81] = &s->buffers.lift_cylinder.u;
+  s->res[82] = &s->buffers.lift_cylinder.f_pr;
+  s->res[83] = &s->buffers.lift_cylinder.f_p;
+  s->res[84] = &s->buffers.lift_cylinder.x;
+  s->res[85] = &s->buffers.lift_cylinder.dx_r;
+  s->res[86] = s->buffers.lift_cylinder.flags;
+  s->res[87] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[88] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[89] = s->buffers.lift_cylinder.s_friction;
+  s->res[90] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[91] = s->buffers.lift_cylinder.s_valve_coefficients;
+  s->res[92] = s->buffers.lift_cylinder.friction_next;
   /* control kernel of lift_cylinder_control_shared_trig */
-  s->arg[234] = &s->glue.sensors.q_lift;
-  s->arg[235] = &s->glue.sensors.dq_lift;
-  s->arg[236] = &s->buffers.references.dq_r_lift;
-  s->arg[237] = &s->buffers.references.ddq_r_lift;
-  s->arg[238] = &s->buffers.lift_boom.tau_r;
-  s->arg[239] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[240] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[241] = &s->glue.sensors.p_s;
-  s->arg[242] = &s->glue.sensors.p_t;
-  s->arg[243] = &s->primed;
-  s->arg[244] = &s->lift_cylinder.f_pr_previous;
-  s->arg[245] = &s->lift_cylinder.df_pr_previous;
-  s->arg[246] = &p->lift_cylinder.mount_a;
-  s->arg[247] = &p->lift_cylinder.mount_b;
-  s->arg[248] = &p->lift_cylinder.mount_phi0;
-  s->arg[249] = &p->lift_cylinder.closed_length;
-  s->arg[250] = &p->lift_cylinder.jacobian_sign;
-  s->arg[251] = &p->lift_cylinder.jacobian_min;
-  s->arg[252] = &p->lift_cylinder.area_a;
-  s->arg[253] = &p->lift_cylinder.area_b;
-  s->arg[254] = &p->lift_cylinder.stroke;
-  s->arg[255] = &p->lift_cylinder.dead_volume_a;
-  s->arg[256] = &p->lift_cylinder.dead_volume_b;
-  s->arg[257] = p->lift_cylinder.valve_coefficients;
-  s->arg[258] = &p->lift_cylinder.force_gain;
-  s->arg[259] = &p->lift_cylinder.velocity_gain;
-  s->arg[260] = &p->lift_cylinder.friction_smoothing;
-  s->arg[261] = p->lift_cylinder.friction;
-  s->arg[262] = &p->lift_cylinder.friction_adapt;
-  s->arg[263] = p->lift_cylinder.friction_rate_dt;
-  s->arg[264] = p->lift_cylinder.friction_lower;
-  s->arg[265] = p->lift_cylinder.friction_upper;
-  s->arg[267] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[268] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[269] = p->lift_cylinder.cylinder_lower;
-  s->arg[270] = p->lift_cylinder.cylinder_upper;
-  s->arg[271] = &p->lift_cylinder.sample_time;
-  s->arg[272] = &p->lift_cylinder.derivative_filter;
-  s->arg[273] = &p->lift_cylinder.pressure_margin;
-  s->arg[274] = &p->lift_cylinder.stroke_margin;
-  s->arg[275] = s->buffers.lift_boom.joint_rotation;
-  s->arg[276] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[90] = &s->buffers.lift_cylinder.u;
-  s->res[91] = &s->buffers.lift_cylinder.f_pr;
-  s->res[92] = &s->buffers.lift_cylinder.f_p;
-  s->res[93] = &s->buffers.lift_cylinder.x;
-  s->res[94] = &s->buffers.lift_cylinder.dx_r;
-  s->res[95] = s->buffers.lift_cylinder.flags;
-  s->res[96] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[97] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[98] = s->buffers.lift_cylinder.s_friction;
-  s->res[99] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[246] = &s->glue.sensors.q_lift;
+  s->arg[247] = &s->glue.sensors.dq_lift;
+  s->arg[248] = &s->buffers.references.dq_r_lift;
+  s->arg[249] = &s->buffers.references.ddq_r_lift;
+  s->arg[250] = &s->buffers.lift_boom.tau_r;
+  s->arg[251] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[252] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[253] = &s->glue.sensors.p_s;
+  s->arg[254] = &s->glue.sensors.p_t;
+  s->arg[255] = &s->primed;
+  s->arg[256] = &s->lift_cylinder.f_pr_previous;
+  s->arg[257] = &s->lift_cylinder.df_pr_previous;
+  s->arg[258] = &p->lift_cylinder.mount_a;
+  s->arg[259] = &p->lift_cylinder.mount_b;
+  s->arg[260] = &p->lift_cylinder.mount_phi0;
+  s->arg[261] = &p->lift_cylinder.closed_length;
+  s->arg[262] = &p->lift_cylinder.jacobian_sign;
+  s->arg[263] = &p->lift_cylinder.jacobian_min;
+  s->arg[264] = &p->lift_cylinder.area_a;
+  s->arg[265] = &p->lift_cylinder.area_b;
+  s->arg[266] = &p->lift_cylinder.stroke;
+  s->arg[267] = &p->lift_cylinder.dead_volume_a;
+  s->arg[268] = &p->lift_cylinder.dead_volume_b;
+  s->arg[269] = &p->lift_cylinder.force_gain;
+  s->arg[270] = &p->lift_cylinder.velocity_gain;
+  s->arg[271] = &p->lift_cylinder.friction_smoothing;
+  s->arg[272] = p->lift_cylinder.friction;
+  s->arg[273] = &p->lift_cylinder.friction_adapt;
+  s->arg[274] = p->lift_cylinder.friction_rate_dt;
+  s->arg[275] = p->lift_cylinder.friction_lower;
+  s->arg[276] = p->lift_cylinder.friction_upper;
+  s->arg[278] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[279] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[280] = p->lift_cylinder.cylinder_lower;
+  s->arg[281] = p->lift_cylinder.cylinder_upper;
+  s->arg[283] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[284] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[285] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[286] = p->lift_cylinder.valve_coefficients_upper;
+  s->arg[287] = &p->lift_cylinder.sample_time;
+  s->arg[288] = &p->lift_cylinder.derivative_filter;
+  s->arg[289] = &p->lift_cylinder.pressure_margin;
+  s->arg[290] = &p->lift_cylinder.stroke_margin;
+  s->arg[291] = s->buffers.lift_boom.joint_rotation;
+  s->arg[292] = s->buffers.lift_cylinder.mount_phi0_trig;
+  s->res[93] = &s->buffers.lift_cylinder.u;
+  s->res[94] = &s->buffers.lift_cylinder.f_pr;
+  s->res[95] = &s->buffers.lift_cylinder.f_p;
+  s->res[96] = &s->buffers.lift_cylinder.x;
+  s->res[97] = &s->buffers.lift_cylinder.dx_r;
+  s->res[98] = s->buffers.lift_cylinder.flags;
+  s->res[99] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[100] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[101] = s->buffers.lift_cylinder.s_friction;
+  s->res[102] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[103] = s->buffers.lift_cylinder.s_valve_coefficients;
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  s->arg[277] = &s->glue.sensors.q_tilt;
-  s->arg[278] = &s->glue.sensors.dq_tilt;
-  s->arg[279] = &s->buffers.references.dq_r_tilt;
-  s->arg[280] = &s->buffers.references.ddq_r_tilt;
-  s->arg[281] = &s->buffers.tilt_boom.tau_r;
-  s->arg[282] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[283] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[284] = &s->glue.sensors.p_s;
-  s->arg[285] = &s->glue.sensors.p_t;
-  s->arg[286] = &s->primed;
-  s->arg[287] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[288] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[289] = &p->tilt_cylinder.mount_a;
-  s->arg[290] = &p->tilt_cylinder.mount_b;
-  s->arg[291] = &p->tilt_cylinder.mount_phi0;
-  s->arg[292] = &p->tilt_cylinder.closed_length;
-  s->arg[293] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[294] = &p->tilt_cylinder.jacobian_min;
-  s->arg[295] = &p->tilt_cylinder.area_a;
-  s->arg[296] = &p->tilt_cylinder.area_b;
-  s->arg[297] = &p->tilt_cylinder.stroke;
-  s->arg[298] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[299] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[300] = p->tilt_cylinder.valve_coefficients;
-  s->arg[301] = &p->tilt_cylinder.force_gain;
-  s->arg[302] = &p->tilt_cylinder.velocity_gain;
-  s->arg[303] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[304] = s->tilt_cylinder.friction_hat;
-  s->arg[305] = &p->tilt_cylinder.friction_adapt;
-  s->arg[306] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[307] = p->tilt_cylinder.friction_lower;
-  s->arg[308] = p->tilt_cylinder.friction_upper;
-  s->arg[310] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[311] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[312] = p->tilt_cylinder.cylinder_lower;
-  s->arg[313] = p->tilt_cylinder.cylinder_upper;
-  s->arg[314] = &p->tilt_cylinder.sample_time;
-  s->arg[315] = &p->tilt_cylinder.derivative_filter;
-  s->arg[316] = &p->tilt_cylinder.pressure_margin;
-  s->arg[317] = &p->tilt_cylinder.stroke_margin;
-  s->arg[318] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[319] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[100] = &s->buffers.tilt_cylinder.u;
-  s->res[101] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[102] = &s->buffers.tilt_cylinder.f_p;
-  s->res[103] = &s->buffers.tilt_cylinder.x;
-  s->res[104] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[105] = s->buffers.tilt_cylinder.flags;
-  s->res[106] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[107] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[108] = s->buffers.tilt_cylinder.s_friction;
-  s->res[109] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[110] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[293] = &s->glue.sensors.q_tilt;
+  s->arg[294] = &s->glue.sensors.dq_tilt;
+  s->arg[295] = &s->buffers.references.dq_r_tilt;
+  s->arg[296] = &s->buffers.references.ddq_r_tilt;
+  s->arg[297] = &s->buffers.tilt_boom.tau_r;
+  s->arg[298] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[299] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[300] = &s->glue.sensors.p_s;
+  s->arg[301] = &s->glue.sensors.p_t;
+  s->arg[302] = &s->primed;
+  s->arg[303] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[304] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[305] = &p->tilt_cylinder.mount_a;
+  s->arg[306] = &p->tilt_cylinder.mount_b;
+  s->arg[307] = &p->tilt_cylinder.mount_phi0;
+  s->arg[308] = &p->tilt_cylinder.closed_length;
+  s->arg[309] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[310] = &p->tilt_cylinder.jacobian_min;
+  s->arg[311] = &p->tilt_cylinder.area_a;
+  s->arg[312] = &p->tilt_cylinder.area_b;
+  s->arg[313] = &p->tilt_cylinder.stroke;
+  s->arg[314] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[315] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[316] = &p->tilt_cylinder.force_gain;
+  s->arg[317] = &p->tilt_cylinder.velocity_gain;
+  s->arg[318] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[319] = s->tilt_cylinder.friction_hat;
+  s->arg[320] = &p->tilt_cylinder.friction_adapt;
+  s->arg[321] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[322] = p->tilt_cylinder.friction_lower;
+  s->arg[323] = p->tilt_cylinder.friction_upper;
+  s->arg[325] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[326] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[327] = p->tilt_cylinder.cylinder_lower;
+  s->arg[328] = p->tilt_cylinder.cylinder_upper;
+  s->arg[330] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[331] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[332] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[333] = p->tilt_cylinder.valve_coefficients_upper;
+  s->arg[334] = &p->tilt_cylinder.sample_time;
+  s->arg[335] = &p->tilt_cylinder.derivative_filter;
+  s->arg[336] = &p->tilt_cylinder.pressure_margin;
+  s->arg[337] = &p->tilt_cylinder.stroke_margin;
+  s->arg[338] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[339] = s->buffers.tilt_cylinder.mount_phi0_trig;
+  s->res[104] = &s->buffers.tilt_cylinder.u;
+  s->res[105] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[106] = &s->buffers.tilt_cylinder.f_p;
+  s->res[107] = &s->buffers.tilt_cylinder.x;
+  s->res[108] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[109] = s->buffers.tilt_cylinder.flags;
+  s->res[110] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[111] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[112] = s->buffers.tilt_cylinder.s_friction;
+  s->res[113] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[114] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  s->res[115] = s->buffers.tilt_cylinder.friction_next;
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  s->arg[320] = &s->glue.sensors.q_tilt;
-  s->arg[321] = &s->glue.sensors.dq_tilt;
-  s->arg[322] = &s->buffers.references.dq_r_tilt;
-  s->arg[323] = &s->buffers.references.ddq_r_tilt;
-  s->arg[324] = &s->buffers.tilt_boom.tau_r;
-  s->arg[325] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[326] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[327] = &s->glue.sensors.p_s;
-  s->arg[328] = &s->glue.sensors.p_t;
-  s->arg[329] = &s->primed;
-  s->arg[330] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[331] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[332] = &p->tilt_cylinder.mount_a;
-  s->arg[333] = &p->tilt_cylinder.mount_b;
-  s->arg[334] = &p->tilt_cylinder.mount_phi0;
-  s->arg[335] = &p->tilt_cylinder.closed_length;
-  s->arg[336] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[337] = &p->tilt_cylinder.jacobian_min;
-  s->arg[338] = &p->tilt_cylinder.area_a;
-  s->arg[339] = &p->tilt_cylinder.area_b;
-  s->arg[340] = &p->tilt_cylinder.stroke;
-  s->arg[341] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[342] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[343] = p->tilt_cylinder.valve_coefficients;
-  s->arg[344] = &p->tilt_cylinder.force_gain;
-  s->arg[345] = &p->tilt_cylinder.velocity_gain;
-  s->arg[346] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[347] = p->tilt_cylinder.friction;
-  s->arg[348] = &p->tilt_cylinder.friction_adapt;
-  s->arg[349] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[350] = p->tilt_cylinder.friction_lower;
-  s->arg[351] = p->tilt_cylinder.friction_upper;
-  s->arg[353] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[354] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[355] = p->tilt_cylinder.cylinder_lower;
-  s->arg[356] = p->tilt_cylinder.cylinder_upper;
-  s->arg[357] = &p->tilt_cylinder.sample_time;
-  s->arg[358] = &p->tilt_cylinder.derivative_filter;
-  s->arg[359] = &p->tilt_cylinder.pressure_margin;
-  s->arg[360] = &p->tilt_cylinder.stroke_margin;
-  s->arg[361] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[362] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[111] = &s->buffers.tilt_cylinder.u;
-  s->res[112] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[113] = &s->buffers.tilt_cylinder.f_p;
-  s->res[114] = &s->buffers.tilt_cylinder.x;
-  s->res[115] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[116] = s->buffers.tilt_cylinder.flags;
-  s->res[117] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[118] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[119] = s->buffers.tilt_cylinder.s_friction;
-  s->res[120] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[340] = &s->glue.sensors.q_tilt;
+  s->arg[341] = &s->glue.sensors.dq_tilt;
+  s->arg[342] = &s->buffers.references.dq_r_tilt;
+  s->arg[343] = &s->buffers.references.ddq_r_tilt;
+  s->arg[344] = &s->buffers.tilt_boom.tau_r;
+  s->arg[345] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[346] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[347] = &s->glue.sensors.p_s;
+  s->arg[348] = &s->glue.sensors.p_t;
+  s->arg[349] = &s->primed;
+  s->arg[350] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[351] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[352] = &p->tilt_cylinder.mount_a;
+  s->arg[353] = &p->tilt_cylinder.mount_b;
+  s->arg[354] = &p->tilt_cylinder.mount_phi0;
+  s->arg[355] = &p->tilt_cylinder.closed_length;
+  s->arg[356] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[357] = &p->tilt_cylinder.jacobian_min;
+  s->arg[358] = &p->tilt_cylinder.area_a;
+  s->arg[359] = &p->tilt_cylinder.area_b;
+  s->arg[360] = &p->tilt_cylinder.stroke;
+  s->arg[361] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[362] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[363] = &p->tilt_cylinder.force_gain;
+  s->arg[364] = &p->tilt_cylinder.velocity_gain;
+  s->arg[365] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[366] = p->tilt_cylinder.friction;
+  s->arg[367] = &p->tilt_cylinder.friction_adapt;
+  s->arg[368] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[369] = p->tilt_cylinder.friction_lower;
+  s->arg[370] = p->tilt_cylinder.friction_upper;
+  s->arg[372] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[373] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[374] = p->tilt_cylinder.cylinder_lower;
+  s->arg[375] = p->tilt_cylinder.cylinder_upper;
+  s->arg[377] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[378] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[379] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[380] = p->tilt_cylinder.valve_coefficients_upper;
+  s->arg[381] = &p->tilt_cylinder.sample_time;
+  s->arg[382] = &p->tilt_cylinder.derivative_filter;
+  s->arg[383] = &p->tilt_cylinder.pressure_margin;
+  s->arg[384] = &p->tilt_cylinder.stroke_margin;
+  s->arg[385] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[386] = s->buffers.tilt_cylinder.mount_phi0_trig;
+  s->res[116] = &s->buffers.tilt_cylinder.u;
+  s->res[117] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[118] = &s->buffers.tilt_cylinder.f_p;
+  s->res[119] = &s->buffers.tilt_cylinder.x;
+  s->res[120] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[121] = s->buffers.tilt_cylinder.flags;
+  s->res[122] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[123] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[124] = s->buffers.tilt_cylinder.s_friction;
+  s->res[125] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[126] = s->buffers.tilt_cylinder.s_valve_coefficients;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[364] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[365] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[366] = p->slew_actuator.cylinder_lower;
-  s->arg[367] = p->slew_actuator.cylinder_upper;
-  s->res[121] = s->buffers.slew_actuator.cylinder_next;
+  s->arg[388] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[389] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[390] = p->slew_actuator.cylinder_lower;
+  s->arg[391] = p->slew_actuator.cylinder_upper;
+  s->res[127] = s->buffers.slew_actuator.cylinder_next;
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[393] = s->buffers.slew_actuator.s_valve_coefficients;
+  s->arg[394] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[395] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[396] = p->slew_actuator.valve_coefficients_upper;
+  s->res[128] = s->buffers.slew_actuator.valve_coefficients_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[369] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[370] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[371] = p->lift_cylinder.cylinder_lower;
-  s->arg[372] = p->lift_cylinder.cylinder_upper;
-  s->res[122] = s->buffers.lift_cylinder.cylinder_next;
+  s->arg[398] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[399] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[400] = p->lift_cylinder.cylinder_lower;
+  s->arg[401] = p->lift_cylinder.cylinder_upper;
+  s->res[129] = s->buffers.lift_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[403] = s->buffers.lift_cylinder.s_valve_coefficients;
+  s->arg[404] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[405] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[406] = p->lift_cylinder.valve_coefficients_upper;
+  s->res[130] = s->buffers.lift_cylinder.valve_coefficients_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[374] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[375] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[376] = p->tilt_cylinder.cylinder_lower;
-  s->arg[377] = p->tilt_cylinder.cylinder_upper;
-  s->res[123] = s->buffers.tilt_cylinder.cylinder_next;
+  s->arg[408] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[409] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[410] = p->tilt_cylinder.cylinder_lower;
+  s->arg[411] = p->tilt_cylinder.cylinder_upper;
+  s->res[131] = s->buffers.tilt_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[413] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  s->arg[414] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[415] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[416] = p->tilt_cylinder.valve_coefficients_upper;
+  s->res[132] = s->buffers.tilt_cylinder.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1217,37 +1316,61 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   } else {
     s->glue.adapting[4] = 0;
   }
-  if (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) {
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF) {
     if (!s->glue.adapting[5]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.valve_coefficients_hat[i] = p->slew_actuator.valve_coefficients[i]; }
       s->glue.adapting[5] = 1;
     }
   } else {
     s->glue.adapting[5] = 0;
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
+  if (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) {
     if (!s->glue.adapting[6]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
       s->glue.adapting[6] = 1;
     }
   } else {
     s->glue.adapting[6] = 0;
   }
-  if (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) {
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
     if (!s->glue.adapting[7]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
       s->glue.adapting[7] = 1;
     }
   } else {
     s->glue.adapting[7] = 0;
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) {
     if (!s->glue.adapting[8]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.valve_coefficients_hat[i] = p->lift_cylinder.valve_coefficients[i]; }
       s->glue.adapting[8] = 1;
     }
   } else {
     s->glue.adapting[8] = 0;
+  }
+  if (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) {
+    if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      s->glue.adapting[9] = 1;
+    }
+  } else {
+    s->glue.adapting[9] = 0;
+  }
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
+    if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      s->glue.adapting[10] = 1;
+    }
+  } else {
+    s->glue.adapting[10] = 0;
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) {
+    if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.valve_coefficients_hat[i] = p->tilt_cylinder.valve_coefficients[i]; }
+      s->glue.adapting[11] = 1;
+    }
+  } else {
+    s->glue.adapting[11] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
@@ -1305,48 +1428,69 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   hiab033_arm_column_backward(s->arg + 110, s->res + 55, s->iw, s->w, 0);
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
   if (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF) {
-  s->arg[144] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[143] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[148] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_arm_slew_actuator_control_adapting(s->arg + 115, s->res + 58, s->iw, s->w, 0);
   }
   /* control kernel of slew_actuator_control */
   if (!(p->slew_actuator.friction_adapt > HIAB033_ARM_HALF)) {
-  s->arg[182] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_arm_slew_actuator_control(s->arg + 153, s->res + 69, s->iw, s->w, 0);
+  s->arg[185] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[190] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_arm_slew_actuator_control(s->arg + 157, s->res + 70, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   if (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) {
-  s->arg[223] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_arm_lift_cylinder_control_shared_trig_adapting(s->arg + 191, s->res + 79, s->iw, s->w, 0);
+  s->arg[230] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[235] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_arm_lift_cylinder_control_shared_trig_adapting(s->arg + 199, s->res + 81, s->iw, s->w, 0);
   }
   /* control kernel of lift_cylinder_control_shared_trig */
   if (!(p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF)) {
-  s->arg[266] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_arm_lift_cylinder_control_shared_trig(s->arg + 234, s->res + 90, s->iw, s->w, 0);
+  s->arg[277] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[282] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_arm_lift_cylinder_control_shared_trig(s->arg + 246, s->res + 93, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) {
-  s->arg[309] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_arm_lift_cylinder_control_shared_trig_adapting(s->arg + 277, s->res + 100, s->iw, s->w, 0);
+  s->arg[324] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[329] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_arm_lift_cylinder_control_shared_trig_adapting(s->arg + 293, s->res + 104, s->iw, s->w, 0);
   }
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
   if (!(p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF)) {
-  s->arg[352] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_arm_lift_cylinder_control_shared_trig(s->arg + 320, s->res + 111, s->iw, s->w, 0);
+  s->arg[371] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[376] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_arm_lift_cylinder_control_shared_trig(s->arg + 340, s->res + 116, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF) {
-  s->arg[363] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 363, s->res + 121, s->iw, s->w, 0);
+  s->arg[387] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 387, s->res + 127, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF) {
+  s->arg[392] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_arm_slew_actuator_adapt_friction(s->arg + 392, s->res + 128, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
-  s->arg[368] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 368, s->res + 122, s->iw, s->w, 0);
+  s->arg[397] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 397, s->res + 129, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) {
+  s->arg[402] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_arm_slew_actuator_adapt_friction(s->arg + 402, s->res + 130, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
-  s->arg[373] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 373, s->res + 123, s->iw, s->w, 0);
+  s->arg[407] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 407, s->res + 131, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) {
+  s->arg[412] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_arm_slew_actuator_adapt_friction(s->arg + 412, s->res + 132, s->iw, s->w, 0);
   }
 
   status |= s->buffers.slew_actuator.flags[0] > HIAB033_ARM_HALF ? HIAB033_ARM_STATUS_PRESSURE_RANGE : 0u;
@@ -1536,6 +1680,21 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
     out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
     probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
+    out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
+    out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
+    out->theta_hat_slew_actuator_c_n2 = s->buffers.slew_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_c_p1 = p->slew_actuator.valve_coefficients[0];
+    probe += out->theta_hat_slew_actuator_c_p1 - out->theta_hat_slew_actuator_c_p1;
+    out->theta_hat_slew_actuator_c_n1 = p->slew_actuator.valve_coefficients[1];
+    probe += out->theta_hat_slew_actuator_c_n1 - out->theta_hat_slew_actuator_c_n1;
+    out->theta_hat_slew_actuator_c_p2 = p->slew_actuator.valve_coefficients[2];
+    probe += out->theta_hat_slew_actuator_c_p2 - out->theta_hat_slew_actuator_c_p2;
+    out->theta_hat_slew_actuator_c_n2 = p->slew_actuator.valve_coefficients[3];
+    probe += out->theta_hat_slew_actuator_c_n2 - out->theta_hat_slew_actuator_c_n2;
+  }
   out->u_lift_cylinder = s->buffers.lift_cylinder.u;
   out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
   out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
@@ -1566,6 +1725,21 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
     out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
     probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
   }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
+    out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
+    out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
+    out->theta_hat_lift_cylinder_c_n2 = s->buffers.lift_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_c_p1 = p->lift_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_lift_cylinder_c_p1 - out->theta_hat_lift_cylinder_c_p1;
+    out->theta_hat_lift_cylinder_c_n1 = p->lift_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_lift_cylinder_c_n1 - out->theta_hat_lift_cylinder_c_n1;
+    out->theta_hat_lift_cylinder_c_p2 = p->lift_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_lift_cylinder_c_p2 - out->theta_hat_lift_cylinder_c_p2;
+    out->theta_hat_lift_cylinder_c_n2 = p->lift_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_lift_cylinder_c_n2 - out->theta_hat_lift_cylinder_c_n2;
+  }
   out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
   out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
   out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
@@ -1595,6 +1769,21 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
     probe += out->theta_hat_tilt_cylinder_area_a - out->theta_hat_tilt_cylinder_area_a;
     out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
     probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+    out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+    out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+    out->theta_hat_tilt_cylinder_c_n2 = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_c_p1 = p->tilt_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_tilt_cylinder_c_p1 - out->theta_hat_tilt_cylinder_c_p1;
+    out->theta_hat_tilt_cylinder_c_n1 = p->tilt_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_tilt_cylinder_c_n1 - out->theta_hat_tilt_cylinder_c_n1;
+    out->theta_hat_tilt_cylinder_c_p2 = p->tilt_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_tilt_cylinder_c_p2 - out->theta_hat_tilt_cylinder_c_p2;
+    out->theta_hat_tilt_cylinder_c_n2 = p->tilt_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_tilt_cylinder_c_n2 - out->theta_hat_tilt_cylinder_c_n2;
   }
   if (
       !(probe == 0) ||
@@ -1644,6 +1833,10 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
       !(!(p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
         (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
         (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
+      !(!(p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[1] >= p->slew_actuator.valve_coefficients_lower[1]) & (s->buffers.slew_actuator.valve_coefficients_next[1] <= p->slew_actuator.valve_coefficients_upper[1]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[2] >= p->slew_actuator.valve_coefficients_lower[2]) & (s->buffers.slew_actuator.valve_coefficients_next[2] <= p->slew_actuator.valve_coefficients_upper[2]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[3] >= p->slew_actuator.valve_coefficients_lower[3]) & (s->buffers.slew_actuator.valve_coefficients_next[3] <= p->slew_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
       !(!(p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
@@ -1653,6 +1846,10 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
       !(!(p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
         (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
         (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
+      !(!(p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[1] >= p->lift_cylinder.valve_coefficients_lower[1]) & (s->buffers.lift_cylinder.valve_coefficients_next[1] <= p->lift_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[2] >= p->lift_cylinder.valve_coefficients_lower[2]) & (s->buffers.lift_cylinder.valve_coefficients_next[2] <= p->lift_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[3] >= p->lift_cylinder.valve_coefficients_lower[3]) & (s->buffers.lift_cylinder.valve_coefficients_next[3] <= p->lift_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
       !(!(p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
@@ -1662,6 +1859,10 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
       !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
         (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
         (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
+      !(!(p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[1] >= p->tilt_cylinder.valve_coefficients_lower[1]) & (s->buffers.tilt_cylinder.valve_coefficients_next[1] <= p->tilt_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[2] >= p->tilt_cylinder.valve_coefficients_lower[2]) & (s->buffers.tilt_cylinder.valve_coefficients_next[2] <= p->tilt_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[3] >= p->tilt_cylinder.valve_coefficients_lower[3]) & (s->buffers.tilt_cylinder.valve_coefficients_next[3] <= p->tilt_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1)
   ) {
@@ -1671,14 +1872,17 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
     finite = finite && (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
     finite = finite && (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
     finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+    finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
     finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
     finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+    finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
     finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
     finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+    finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.column.tau_r);
@@ -1754,6 +1958,12 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF) {
+  s->slew_actuator.valve_coefficients_hat[0] = s->buffers.slew_actuator.valve_coefficients_next[0];
+  s->slew_actuator.valve_coefficients_hat[1] = s->buffers.slew_actuator.valve_coefficients_next[1];
+  s->slew_actuator.valve_coefficients_hat[2] = s->buffers.slew_actuator.valve_coefficients_next[2];
+  s->slew_actuator.valve_coefficients_hat[3] = s->buffers.slew_actuator.valve_coefficients_next[3];
+  }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
   if (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) {
@@ -1767,6 +1977,12 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
   }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) {
+  s->lift_cylinder.valve_coefficients_hat[0] = s->buffers.lift_cylinder.valve_coefficients_next[0];
+  s->lift_cylinder.valve_coefficients_hat[1] = s->buffers.lift_cylinder.valve_coefficients_next[1];
+  s->lift_cylinder.valve_coefficients_hat[2] = s->buffers.lift_cylinder.valve_coefficients_next[2];
+  s->lift_cylinder.valve_coefficients_hat[3] = s->buffers.lift_cylinder.valve_coefficients_next[3];
+  }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
   if (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) {
@@ -1779,6 +1995,12 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->tilt_cylinder.cylinder_hat[0] = s->buffers.tilt_cylinder.cylinder_next[0];
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) {
+  s->tilt_cylinder.valve_coefficients_hat[0] = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+  s->tilt_cylinder.valve_coefficients_hat[1] = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+  s->tilt_cylinder.valve_coefficients_hat[2] = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+  s->tilt_cylinder.valve_coefficients_hat[3] = s->buffers.tilt_cylinder.valve_coefficients_next[3];
   }
   s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
   s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;

@@ -13,6 +13,7 @@
 #include "hiab033_backlash_column.h"
 #include "hiab033_backlash_lift_boom.h"
 #include "hiab033_backlash_tilt_boom.h"
+#include "hiab033_backlash_gripper.h"
 #include "hiab033_backlash_slew_actuator.h"
 #include "hiab033_backlash_lift_cylinder.h"
 #include "hiab033_backlash_tilt_cylinder.h"
@@ -67,6 +68,16 @@ const hiab033_backlash_params_t hiab033_backlash_default_params = {
     {27.295, 14.826644000000002, 2.876893, -0.5, 8.0538330208, 0.30322452219999996, -0.5, 1.2981282776, -0.5, -0.5, 0.24035, 2.9045, 2.9865}, /* theta_lower */
     {81.885, 44.479932000000005, 8.630679, 0.5, 24.161499062400004, 0.9096735665999999, 0.5, 3.8943848328, 0.5, 0.5, 0.72105, 8.7135, 8.9595}, /* theta_upper */
   },
+  { /* gripper */
+    {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}, /* origin_rotation */
+    {1.2, 0.0, 0.0}, /* origin_translation */
+    {5.0, 5.0, 5.0, 5.0, 5.0, 5.0}, /* velocity_gain */
+    {240.0, 77.553, -61.538999999999994, 0.0, 25.060282537499994, 15.7793688375, 0.0, -20.1590703, 0.0, -0.0, 4.2169230625, 2.3448625625, 4.561785625}, /* theta */
+    0.0, /* theta_adapt */
+    {0.14400000000000002, 0.015036169522499998, 0.0094676213025, 2.5e-06, 0.001570044402148318, 0.0006224712022746652, 2.5e-06, 0.0010159702884008552, 2.5e-06, 2.5e-06, 4.4456100287610955e-05, 1.3745951092535166e-05, 5.20247202211416e-05}, /* theta_rate_dt */
+    {120.0, 38.7765, -92.3085, -0.5, 12.530141268749997, 7.88968441875, -0.5, -30.23860545, -0.5, -0.5, 2.10846153125, 1.17243128125, 2.2808928125}, /* theta_lower */
+    {360.0, 116.3295, -30.769499999999997, 0.5, 37.59042380624999, 23.66905325625, 0.5, -10.07953515, 0.5, 0.5, 6.32538459375, 3.51729384375, 6.8426784375}, /* theta_upper */
+  },
   { /* slew_actuator */
     0.09, /* gear_ratio */
     15.0, /* rack_mass */
@@ -76,7 +87,6 @@ const hiab033_backlash_params_t hiab033_backlash_default_params = {
     0.607, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
     5.4e-08, /* force_gain */
     0.036, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -90,6 +100,11 @@ const hiab033_backlash_params_t hiab033_backlash_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 6.316546816697191e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0025132741228718345}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.007539822368615503}, /* cylinder_upper */
+    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
+    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
+    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -107,7 +122,6 @@ const hiab033_backlash_params_t hiab033_backlash_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -121,6 +135,11 @@ const hiab033_backlash_params_t hiab033_backlash_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -138,7 +157,6 @@ const hiab033_backlash_params_t hiab033_backlash_default_params = {
     0.607, /* stroke */
     0.004, /* dead_volume_a */
     0.004, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -152,6 +170,11 @@ const hiab033_backlash_params_t hiab033_backlash_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -295,6 +318,19 @@ static void safe_outputs(hiab033_backlash_outputs_t *out, uint32_t status) {
   out->theta_hat_tilt_boom_Ixx = 0;
   out->theta_hat_tilt_boom_Iyy = 0;
   out->theta_hat_tilt_boom_Izz = 0;
+  out->theta_hat_gripper_m = 0;
+  out->theta_hat_gripper_m_rx = 0;
+  out->theta_hat_gripper_m_ry = 0;
+  out->theta_hat_gripper_m_rz = 0;
+  out->theta_hat_gripper_m_rx2 = 0;
+  out->theta_hat_gripper_m_ry2 = 0;
+  out->theta_hat_gripper_m_rz2 = 0;
+  out->theta_hat_gripper_m_rxry_minus_Ixy = 0;
+  out->theta_hat_gripper_m_rxrz_minus_Ixz = 0;
+  out->theta_hat_gripper_m_ryrz_minus_Iyz = 0;
+  out->theta_hat_gripper_Ixx = 0;
+  out->theta_hat_gripper_Iyy = 0;
+  out->theta_hat_gripper_Izz = 0;
   out->u_slew_actuator = 0;
   out->f_pr_slew_actuator = 0;
   out->f_p_slew_actuator = 0;
@@ -305,6 +341,10 @@ static void safe_outputs(hiab033_backlash_outputs_t *out, uint32_t status) {
   out->theta_hat_slew_actuator_inverse_bulk_modulus = 0;
   out->theta_hat_slew_actuator_area_a = 0;
   out->theta_hat_slew_actuator_area_b = 0;
+  out->theta_hat_slew_actuator_c_p1 = 0;
+  out->theta_hat_slew_actuator_c_n1 = 0;
+  out->theta_hat_slew_actuator_c_p2 = 0;
+  out->theta_hat_slew_actuator_c_n2 = 0;
   out->u_lift_cylinder = 0;
   out->f_pr_lift_cylinder = 0;
   out->f_p_lift_cylinder = 0;
@@ -315,6 +355,10 @@ static void safe_outputs(hiab033_backlash_outputs_t *out, uint32_t status) {
   out->theta_hat_lift_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_lift_cylinder_area_a = 0;
   out->theta_hat_lift_cylinder_area_b = 0;
+  out->theta_hat_lift_cylinder_c_p1 = 0;
+  out->theta_hat_lift_cylinder_c_n1 = 0;
+  out->theta_hat_lift_cylinder_c_p2 = 0;
+  out->theta_hat_lift_cylinder_c_n2 = 0;
   out->u_tilt_cylinder = 0;
   out->f_pr_tilt_cylinder = 0;
   out->f_p_tilt_cylinder = 0;
@@ -325,6 +369,10 @@ static void safe_outputs(hiab033_backlash_outputs_t *out, uint32_t status) {
   out->theta_hat_tilt_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_tilt_cylinder_area_a = 0;
   out->theta_hat_tilt_cylinder_area_b = 0;
+  out->theta_hat_tilt_cylinder_c_p1 = 0;
+  out->theta_hat_tilt_cylinder_c_n1 = 0;
+  out->theta_hat_tilt_cylinder_c_p2 = 0;
+  out->theta_hat_tilt_cylinder_c_n2 = 0;
   out->status = status;
 }
 
@@ -367,6 +415,14 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_finite(p->tilt_boom.theta_rate_dt, 13)) return 1;
   if (!all_finite(p->tilt_boom.theta_lower, 13)) return 1;
   if (!all_finite(p->tilt_boom.theta_upper, 13)) return 1;
+  if (!all_finite(p->gripper.origin_rotation, 9)) return 1;
+  if (!all_finite(p->gripper.origin_translation, 3)) return 1;
+  if (!all_finite(p->gripper.velocity_gain, 6)) return 1;
+  if (!all_finite(p->gripper.theta, 13)) return 1;
+  if (!all_finite(&p->gripper.theta_adapt, 1)) return 1;
+  if (!all_finite(p->gripper.theta_rate_dt, 13)) return 1;
+  if (!all_finite(p->gripper.theta_lower, 13)) return 1;
+  if (!all_finite(p->gripper.theta_upper, 13)) return 1;
   if (!all_finite(&p->slew_actuator.gear_ratio, 1)) return 1;
   if (!all_finite(&p->slew_actuator.rack_mass, 1)) return 1;
   if (!all_finite(&p->slew_actuator.rack_velocity_gain, 1)) return 1;
@@ -375,7 +431,6 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_finite(&p->slew_actuator.stroke, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
@@ -389,6 +444,11 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.sample_time, 1)) return 1;
   if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 1;
   if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 1;
@@ -404,7 +464,6 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_finite(&p->lift_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
@@ -418,6 +477,11 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 1;
@@ -433,7 +497,6 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
@@ -447,6 +510,11 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 1;
@@ -459,15 +527,17 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_positive(p->column.velocity_gain, 6)) return 2;
   if (!all_positive(p->lift_boom.velocity_gain, 6)) return 2;
   if (!all_positive(p->tilt_boom.velocity_gain, 6)) return 2;
+  if (!all_positive(p->gripper.velocity_gain, 6)) return 2;
   if (!all_positive(&p->slew_actuator.gear_ratio, 1)) return 2;
   if (!all_positive(&p->slew_actuator.rack_velocity_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
   if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.sample_time, 1)) return 2;
   if (!all_positive(&p->slew_actuator.pressure_margin, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke_margin, 1)) return 2;
@@ -478,10 +548,11 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_positive(&p->lift_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke_margin, 1)) return 2;
@@ -492,10 +563,11 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_positive(&p->tilt_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
@@ -505,29 +577,37 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!all_nonnegative(p->column.theta_rate_dt, 13)) return 3;
   if (!all_nonnegative(p->lift_boom.theta_rate_dt, 13)) return 3;
   if (!all_nonnegative(p->tilt_boom.theta_rate_dt, 13)) return 3;
+  if (!all_nonnegative(p->gripper.theta_rate_dt, 13)) return 3;
   if (!all_nonnegative(&p->slew_actuator.rack_mass, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_switches(&p->references.backlash_slew_adapt, 1)) return 4;
   if (!all_switches(&p->column.theta_adapt, 1)) return 4;
   if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
+  if (!all_switches(&p->gripper.theta_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->tilt_cylinder.jacobian_sign, 1)) return 5;
   if (!all_poles(&p->slew_actuator.derivative_filter, 1)) return 6;
@@ -536,26 +616,35 @@ int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
   if (!is_rotation(p->column.origin_rotation)) return 7;
   if (!is_rotation(p->lift_boom.origin_rotation)) return 7;
   if (!is_rotation(p->tilt_boom.origin_rotation)) return 7;
+  if (!is_rotation(p->gripper.origin_rotation)) return 7;
   if (!bounds_ordered(p->references.backlash_slew_lower, p->references.backlash_slew_upper, 3)) return 8;
   if (!bounds_ordered(p->column.theta_lower, p->column.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 8;
+  if (!bounds_ordered(p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!all_within(p->references.backlash_slew, p->references.backlash_slew_lower, p->references.backlash_slew_upper, 3)) return 9;
   if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
   if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
   if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
+  if (!all_within(p->gripper.theta, p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 9;
   if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
   return 0;
 }
 
@@ -567,16 +656,20 @@ static void reset_state(const hiab033_backlash_params_t *p, hiab033_backlash_sta
   copy_values(s->column.theta_hat, p->column.theta, 13);
   copy_values(s->lift_boom.theta_hat, p->lift_boom.theta, 13);
   copy_values(s->tilt_boom.theta_hat, p->tilt_boom.theta, 13);
+  copy_values(s->gripper.theta_hat, p->gripper.theta, 13);
   copy_values(s->slew_actuator.friction_hat, p->slew_actuator.friction, 4);
   copy_values(s->slew_actuator.cylinder_hat, p->slew_actuator.cylinder, 3);
+  copy_values(s->slew_actuator.valve_coefficients_hat, p->slew_actuator.valve_coefficients, 4);
   s->slew_actuator.f_pr_previous = 0;
   s->slew_actuator.df_pr_previous = 0;
   copy_values(s->lift_cylinder.friction_hat, p->lift_cylinder.friction, 4);
   copy_values(s->lift_cylinder.cylinder_hat, p->lift_cylinder.cylinder, 3);
+  copy_values(s->lift_cylinder.valve_coefficients_hat, p->lift_cylinder.valve_coefficients, 4);
   s->lift_cylinder.f_pr_previous = 0;
   s->lift_cylinder.df_pr_previous = 0;
   copy_values(s->tilt_cylinder.friction_hat, p->tilt_cylinder.friction, 4);
   copy_values(s->tilt_cylinder.cylinder_hat, p->tilt_cylinder.cylinder, 3);
+  copy_values(s->tilt_cylinder.valve_coefficients_hat, p->tilt_cylinder.valve_coefficients, 4);
   s->tilt_cylinder.f_pr_previous = 0;
   s->tilt_cylinder.df_pr_previous = 0;
   s->glue.adapting[0] = 0;
@@ -588,6 +681,10 @@ static void reset_state(const hiab033_backlash_params_t *p, hiab033_backlash_sta
   s->glue.adapting[6] = 0;
   s->glue.adapting[7] = 0;
   s->glue.adapting[8] = 0;
+  s->glue.adapting[9] = 0;
+  s->glue.adapting[10] = 0;
+  s->glue.adapting[11] = 0;
+  s->glue.adapting[12] = 0;
   s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
   s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
   s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
@@ -770,362 +867,442 @@ static void bind_tables(hiab033_backlash_state_t *s, const hiab033_backlash_para
   s->res[48] = s->buffers.tilt_boom.g_up;
   s->res[49] = s->buffers.tilt_boom.F_star_r;
   s->res[50] = s->buffers.tilt_boom.joint_rotation;
-  /* backward kernel of tilt_boom_backward_folded */
-  s->arg[106] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[107] = s->buffers.tilt_boom.F_star_r;
-  s->arg[108] = s->buffers.tilt_boom.child_sum;
-  s->arg[109] = p->tilt_boom.origin_rotation;
-  s->arg[110] = p->tilt_boom.origin_translation;
-  s->res[51] = s->buffers.tilt_boom.F_r;
-  s->res[52] = &s->buffers.tilt_boom.tau_r;
-  s->res[53] = s->buffers.tilt_boom.to_parent;
+  /* forward+adapt kernel of gripper_forward_adapting */
+  s->arg[106] = s->buffers.tilt_boom.V;
+  s->arg[107] = s->buffers.tilt_boom.V_r;
+  s->arg[108] = s->buffers.tilt_boom.dV_r;
+  s->arg[109] = s->buffers.tilt_boom.g_up;
+  s->arg[110] = p->gripper.origin_rotation;
+  s->arg[111] = p->gripper.origin_translation;
+  s->arg[112] = p->gripper.velocity_gain;
+  s->arg[113] = s->gripper.theta_hat;
+  s->arg[114] = p->gripper.theta_rate_dt;
+  s->arg[115] = p->gripper.theta_lower;
+  s->arg[116] = p->gripper.theta_upper;
+  s->res[51] = s->buffers.gripper.V;
+  s->res[52] = s->buffers.gripper.V_r;
+  s->res[53] = s->buffers.gripper.dV_r;
+  s->res[54] = s->buffers.gripper.g_up;
+  s->res[55] = s->buffers.gripper.F_star_r;
+  s->res[56] = s->buffers.gripper.theta_next;
+  /* forward kernel of gripper_forward */
+  s->arg[117] = s->buffers.tilt_boom.V;
+  s->arg[118] = s->buffers.tilt_boom.V_r;
+  s->arg[119] = s->buffers.tilt_boom.dV_r;
+  s->arg[120] = s->buffers.tilt_boom.g_up;
+  s->arg[121] = p->gripper.origin_rotation;
+  s->arg[122] = p->gripper.origin_translation;
+  s->arg[123] = p->gripper.velocity_gain;
+  s->arg[124] = p->gripper.theta;
+  s->res[57] = s->buffers.gripper.V;
+  s->res[58] = s->buffers.gripper.V_r;
+  s->res[59] = s->buffers.gripper.dV_r;
+  s->res[60] = s->buffers.gripper.g_up;
+  s->res[61] = s->buffers.gripper.F_star_r;
+  /* backward kernel of gripper_backward */
+  s->arg[125] = s->buffers.gripper.F_star_r;
+  s->arg[126] = p->gripper.origin_rotation;
+  s->arg[127] = p->gripper.origin_translation;
+  s->res[62] = s->buffers.gripper.F_r;
+  s->res[63] = s->buffers.gripper.to_parent;
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
+  s->arg[128] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[129] = s->buffers.tilt_boom.F_star_r;
+  s->arg[130] = s->buffers.tilt_boom.child_sum;
+  s->arg[131] = p->tilt_boom.origin_rotation;
+  s->arg[132] = p->tilt_boom.origin_translation;
+  s->res[64] = s->buffers.tilt_boom.F_r;
+  s->res[65] = &s->buffers.tilt_boom.tau_r;
+  s->res[66] = s->buffers.tilt_boom.to_parent;
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[111] = s->buffers.lift_boom.joint_rotation;
-  s->arg[112] = s->buffers.lift_boom.F_star_r;
-  s->arg[113] = s->buffers.lift_boom.child_sum;
-  s->arg[114] = p->lift_boom.origin_rotation;
-  s->arg[115] = p->lift_boom.origin_translation;
-  s->res[54] = s->buffers.lift_boom.F_r;
-  s->res[55] = &s->buffers.lift_boom.tau_r;
-  s->res[56] = s->buffers.lift_boom.to_parent;
+  s->arg[133] = s->buffers.lift_boom.joint_rotation;
+  s->arg[134] = s->buffers.lift_boom.F_star_r;
+  s->arg[135] = s->buffers.lift_boom.child_sum;
+  s->arg[136] = p->lift_boom.origin_rotation;
+  s->arg[137] = p->lift_boom.origin_translation;
+  s->res[67] = s->buffers.lift_boom.F_r;
+  s->res[68] = &s->buffers.lift_boom.tau_r;
+  s->res[69] = s->buffers.lift_boom.to_parent;
   /* backward kernel of column_backward */
-  s->arg[116] = s->buffers.column.joint_rotation;
-  s->arg[117] = s->buffers.column.F_star_r;
-  s->arg[118] = s->buffers.column.child_sum;
-  s->arg[119] = p->column.origin_rotation;
-  s->arg[120] = p->column.origin_translation;
-  s->res[57] = s->buffers.column.F_r;
-  s->res[58] = &s->buffers.column.tau_r;
-  s->res[59] = s->buffers.column.to_parent;
+  s->arg[138] = s->buffers.column.joint_rotation;
+  s->arg[139] = s->buffers.column.F_star_r;
+  s->arg[140] = s->buffers.column.child_sum;
+  s->arg[141] = p->column.origin_rotation;
+  s->arg[142] = p->column.origin_translation;
+  s->res[70] = s->buffers.column.F_r;
+  s->res[71] = &s->buffers.column.tau_r;
+  s->res[72] = s->buffers.column.to_parent;
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
-  s->arg[121] = &s->glue.sensors.q_slew;
-  s->arg[122] = &s->glue.sensors.dq_slew;
-  s->arg[123] = &s->buffers.references.dq_r_slew;
-  s->arg[124] = &s->buffers.references.ddq_r_slew;
-  s->arg[125] = &s->buffers.column.tau_r;
-  s->arg[126] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[127] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[128] = &s->glue.sensors.p_s;
-  s->arg[129] = &s->glue.sensors.p_t;
-  s->arg[130] = &s->primed;
-  s->arg[131] = &s->slew_actuator.f_pr_previous;
-  s->arg[132] = &s->slew_actuator.df_pr_previous;
-  s->arg[133] = &p->slew_actuator.gear_ratio;
-  s->arg[134] = &p->slew_actuator.rack_mass;
-  s->arg[135] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[136] = &p->slew_actuator.area_a;
-  s->arg[137] = &p->slew_actuator.area_b;
-  s->arg[138] = &p->slew_actuator.stroke;
-  s->arg[139] = &p->slew_actuator.dead_volume_a;
-  s->arg[140] = &p->slew_actuator.dead_volume_b;
-  s->arg[141] = p->slew_actuator.valve_coefficients;
-  s->arg[142] = &p->slew_actuator.force_gain;
-  s->arg[143] = &p->slew_actuator.velocity_gain;
-  s->arg[144] = &p->slew_actuator.friction_smoothing;
-  s->arg[145] = s->slew_actuator.friction_hat;
-  s->arg[146] = &p->slew_actuator.friction_adapt;
-  s->arg[147] = p->slew_actuator.friction_rate_dt;
-  s->arg[148] = p->slew_actuator.friction_lower;
-  s->arg[149] = p->slew_actuator.friction_upper;
-  s->arg[151] = &p->slew_actuator.cylinder_adapt;
-  s->arg[152] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[153] = p->slew_actuator.cylinder_lower;
-  s->arg[154] = p->slew_actuator.cylinder_upper;
-  s->arg[155] = &p->slew_actuator.sample_time;
-  s->arg[156] = &p->slew_actuator.derivative_filter;
-  s->arg[157] = &p->slew_actuator.pressure_margin;
-  s->arg[158] = &p->slew_actuator.stroke_margin;
-  s->res[60] = &s->buffers.slew_actuator.u;
-  s->res[61] = &s->buffers.slew_actuator.f_pr;
-  s->res[62] = &s->buffers.slew_actuator.f_p;
-  s->res[63] = &s->buffers.slew_actuator.x;
-  s->res[64] = &s->buffers.slew_actuator.dx_r;
-  s->res[65] = s->buffers.slew_actuator.flags;
-  s->res[66] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[67] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[68] = s->buffers.slew_actuator.s_friction;
-  s->res[69] = s->buffers.slew_actuator.s_cylinder;
-  s->res[70] = s->buffers.slew_actuator.friction_next;
+  s->arg[143] = &s->glue.sensors.q_slew;
+  s->arg[144] = &s->glue.sensors.dq_slew;
+  s->arg[145] = &s->buffers.references.dq_r_slew;
+  s->arg[146] = &s->buffers.references.ddq_r_slew;
+  s->arg[147] = &s->buffers.column.tau_r;
+  s->arg[148] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[149] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[150] = &s->glue.sensors.p_s;
+  s->arg[151] = &s->glue.sensors.p_t;
+  s->arg[152] = &s->primed;
+  s->arg[153] = &s->slew_actuator.f_pr_previous;
+  s->arg[154] = &s->slew_actuator.df_pr_previous;
+  s->arg[155] = &p->slew_actuator.gear_ratio;
+  s->arg[156] = &p->slew_actuator.rack_mass;
+  s->arg[157] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[158] = &p->slew_actuator.area_a;
+  s->arg[159] = &p->slew_actuator.area_b;
+  s->arg[160] = &p->slew_actuator.stroke;
+  s->arg[161] = &p->slew_actuator.dead_volume_a;
+  s->arg[162] = &p->slew_actuator.dead_volume_b;
+  s->arg[163] = &p->slew_actuator.force_gain;
+  s->arg[164] = &p->slew_actuator.velocity_gain;
+  s->arg[165] = &p->slew_actuator.friction_smoothing;
+  s->arg[166] = s->slew_actuator.friction_hat;
+  s->arg[167] = &p->slew_actuator.friction_adapt;
+  s->arg[168] = p->slew_actuator.friction_rate_dt;
+  s->arg[169] = p->slew_actuator.friction_lower;
+  s->arg[170] = p->slew_actuator.friction_upper;
+  s->arg[172] = &p->slew_actuator.cylinder_adapt;
+  s->arg[173] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[174] = p->slew_actuator.cylinder_lower;
+  s->arg[175] = p->slew_actuator.cylinder_upper;
+  s->arg[177] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[178] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[179] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[180] = p->slew_actuator.valve_coefficients_upper;
+  s->arg[181] = &p->slew_actuator.sample_time;
+  s->arg[182] = &p->slew_actuator.derivative_filter;
+  s->arg[183] = &p->slew_actuator.pressure_margin;
+  s->arg[184] = &p->slew_actuator.stroke_margin;
+  s->res[73] = &s->buffers.slew_actuator.u;
+  s->res[74] = &s->buffers.slew_actuator.f_pr;
+  s->res[75] = &s->buffers.slew_actuator.f_p;
+  s->res[76] = &s->buffers.slew_actuator.x;
+  s->res[77] = &s->buffers.slew_actuator.dx_r;
+  s->res[78] = s->buffers.slew_actuator.flags;
+  s->res[79] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[80] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[81] = s->buffers.slew_actuator.s_friction;
+  s->res[82] = s->buffers.slew_actuator.s_cylinder;
+  s->res[83] = s->buffers.slew_actuator.s_valve_coefficients;
+  s->res[84] = s->buffers.slew_actuator.friction_next;
   /* control kernel of slew_actuator_control */
-  s->arg[159] = &s->glue.sensors.q_slew;
-  s->arg[160] = &s->glue.sensors.dq_slew;
-  s->arg[161] = &s->buffers.references.dq_r_slew;
-  s->arg[162] = &s->buffers.references.ddq_r_slew;
-  s->arg[163] = &s->buffers.column.tau_r;
-  s->arg[164] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[165] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[166] = &s->glue.sensors.p_s;
-  s->arg[167] = &s->glue.sensors.p_t;
-  s->arg[168] = &s->primed;
-  s->arg[169] = &s->slew_actuator.f_pr_previous;
-  s->arg[170] = &s->slew_actuator.df_pr_previous;
-  s->arg[171] = &p->slew_actuator.gear_ratio;
-  s->arg[172] = &p->slew_actuator.rack_mass;
-  s->arg[173] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[174] = &p->slew_actuator.area_a;
-  s->arg[175] = &p->slew_actuator.area_b;
-  s->arg[176] = &p->slew_actuator.stroke;
-  s->arg[177] = &p->slew_actuator.dead_volume_a;
-  s->arg[178] = &p->slew_actuator.dead_volume_b;
-  s->arg[179] = p->slew_actuator.valve_coefficients;
-  s->arg[180] = &p->slew_actuator.force_gain;
-  s->arg[181] = &p->slew_actuator.velocity_gain;
-  s->arg[182] = &p->slew_actuator.friction_smoothing;
-  s->arg[183] = p->slew_actuator.friction;
-  s->arg[184] = &p->slew_actuator.friction_adapt;
-  s->arg[185] = p->slew_actuator.friction_rate_dt;
-  s->arg[186] = p->slew_actuator.friction_lower;
-  s->arg[187] = p->slew_actuator.friction_upper;
-  s->arg[189] = &p->slew_actuator.cylinder_adapt;
-  s->arg[190] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[191] = p->slew_actuator.cylinder_lower;
-  s->arg[192] = p->slew_actuator.cylinder_upper;
-  s->arg[193] = &p->slew_actuator.sample_time;
-  s->arg[194] = &p->slew_actuator.derivative_filter;
-  s->arg[195] = &p->slew_actuator.pressure_margin;
-  s->arg[196] = &p->slew_actuator.stroke_margin;
-  s->res[71] = &s->buffers.slew_actuator.u;
-  s->res[72] = &s->buffers.slew_actuator.f_pr;
-  s->res[73] = &s->buffers.slew_actuator.f_p;
-  s->res[74] = &s->buffers.slew_actuator.x;
-  s->res[75] = &s->buffers.slew_actuator.dx_r;
-  s->res[76] = s->buffers.slew_actuator.flags;
-  s->res[77] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[78] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[79] = s->buffers.slew_actuator.s_friction;
-  s->res[80] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[185] = &s->glue.sensors.q_slew;
+  s->arg[186] = &s->glue.sensors.dq_slew;
+  s->arg[187] = &s->buffers.references.dq_r_slew;
+  s->arg[188] = &s->buffers.references.ddq_r_slew;
+  s->arg[189] = &s->buffers.column.tau_r;
+  s->arg[190] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[191] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[192] = &s->glue.sensors.p_s;
+  s->arg[193] = &s->glue.sensors.p_t;
+  s->arg[194] = &s->primed;
+  s->arg[195] = &s->slew_actuator.f_pr_previous;
+  s->arg[196] = &s->slew_actuator.df_pr_previous;
+  s->arg[197] = &p->slew_actuator.gear_ratio;
+  s->arg[198] = &p->slew_actuator.rack_mass;
+  s->arg[199] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[200] = &p->slew_actuator.area_a;
+  s->arg[201] = &p->slew_actuator.area_b;
+  s->arg[202] = &p->slew_actuator.stroke;
+  s->arg[203] = &p->slew_actuator.dead_volume_a;
+  s->arg[204] = &p->slew_actuator.dead_volume_b;
+  s->arg[205] = &p->slew_actuator.force_gain;
+  s->arg[206] = &p->slew_actuator.velocity_gain;
+  s->arg[207] = &p->slew_actuator.friction_smoothing;
+  s->arg[208] = p->slew_actuator.friction;
+  s->arg[209] = &p->slew_actuator.friction_adapt;
+  s->arg[210] = p->slew_actuator.friction_rate_dt;
+  s->arg[211] = p->slew_actuator.friction_lower;
+  s->arg[212] = p->slew_actuator.friction_upper;
+  s->arg[214] = &p->slew_actuator.cylinder_adapt;
+  s->arg[215] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[216] = p->slew_actuator.cylinder_lower;
+  s->arg[217] = p->slew_actuator.cylinder_upper;
+  s->arg[219] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[220] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[221] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[222] = p->slew_actuator.valve_coefficients_upper;
+  s->arg[223] = &p->slew_actuator.sample_time;
+  s->arg[224] = &p->slew_actuator.derivative_filter;
+  s->arg[225] = &p->slew_actuator.pressure_margin;
+  s->arg[226] = &p->slew_actuator.stroke_margin;
+  s->res[85] = &s->buffers.slew_actuator.u;
+  s->res[86] = &s->buffers.slew_actuator.f_pr;
+  s->res[87] = &s->buffers.slew_actuator.f_p;
+  s->res[88] = &s->buffers.slew_actuator.x;
+  s->res[89] = &s->buffers.slew_actuator.dx_r;
+  s->res[90] = s->buffers.slew_actuator.flags;
+  s->res[91] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[92] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[93] = s->buffers.slew_actuator.s_friction;
+  s->res[94] = s->buffers.slew_actuator.s_cylinder;
+  s->res[95] = s->buffers.slew_actuator.s_valve_coefficients;
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  s->arg[197] = &s->glue.sensors.q_lift;
-  s->arg[198] = &s->glue.sensors.dq_lift;
-  s->arg[199] = &s->buffers.references.dq_r_lift;
-  s->arg[200] = &s->buffers.references.ddq_r_lift;
-  s->arg[201] = &s->buffers.lift_boom.tau_r;
-  s->arg[202] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[203] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[204] = &s->glue.sensors.p_s;
-  s->arg[205] = &s->glue.sensors.p_t;
-  s->arg[206] = &s->primed;
-  s->arg[207] = &s->lift_cylinder.f_pr_previous;
-  s->arg[208] = &s->lift_cylinder.df_pr_previous;
-  s->arg[209] = &p->lift_cylinder.mount_a;
-  s->arg[210] = &p->lift_cylinder.mount_b;
-  s->arg[211] = &p->lift_cylinder.mount_phi0;
-  s->arg[212] = &p->lift_cylinder.closed_length;
-  s->arg[213] = &p->lift_cylinder.jacobian_sign;
-  s->arg[214] = &p->lift_cylinder.jacobian_min;
-  s->arg[215] = &p->lift_cylinder.area_a;
-  s->arg[216] = &p->lift_cylinder.area_b;
-  s->arg[217] = &p->lift_cylinder.stroke;
-  s->arg[218] = &p->lift_cylinder.dead_volume_a;
-  s->arg[219] = &p->lift_cylinder.dead_volume_b;
-  s->arg[220] = p->lift_cylinder.valve_coefficients;
-  s->arg[221] = &p->lift_cylinder.force_gain;
-  s->arg[222] = &p->lift_cylinder.velocity_gain;
-  s->arg[223] = &p->lift_cylinder.friction_smoothing;
-  s->arg[224] = s->lift_cylinder.friction_hat;
-  s->arg[225] = &p->lift_cylinder.friction_adapt;
-  s->arg[226] = p->lift_cylinder.friction_rate_dt;
-  s->arg[227] = p->lift_cylinder.friction_lower;
-  s->arg[228] = p->lift_cylinder.friction_upper;
-  s->arg[230] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[231] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[232] = p->lift_cylinder.cylinder_lower;
-  s->arg[233] = p->lift_cylinder.cylinder_upper;
-  s->arg[234] = &p->lift_cylinder.sample_time;
-  s->arg[235] = &p->lift_cylinder.derivative_filter;
-  s->arg[236] = &p->lift_cylinder.pressure_margin;
-  s->arg[237] = &p->lift_cylinder.stroke_margin;
-  s->arg[238] = s->buffers.lift_boom.joint_rotation;
-  s->arg[239] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[81] = &s->buffers.lift_cylinder.u;
-  s->res[82] = &s->buffers.lift_cylinder.f_pr;
-  s->res[83] = &s->buffers.lift_cylinder.f_p;
-  s->res[84] = &s->buffers.lift_cylinder.x;
-  s->res[85] = &s->buffers.lift_cylinder.dx_r;
-  s->res[86] = s->buffers.lift_cylinder.flags;
-  s->res[87] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[88] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[89] = s->buffers.lift_cylinder.s_friction;
-  s->res[90] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[91] = s->buffers.lift_cylinder.friction_next;
+  s->arg[227] = &s->glue.sensors.q_lift;
+  s->arg[228] = &s->glue.sensors.dq_lift;
+  s->arg[229] = &s->buffers.references.dq_r_lift;
+  s->arg[230] = &s->buffers.references.ddq_r_lift;
+  s->arg[231] = &s->buffers.lift_boom.tau_r;
+  s->arg[232] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[233] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[234] = &s->glue.sensors.p_s;
+  s->arg[235] = &s->glue.sensors.p_t;
+  s->arg[236] = &s->primed;
+  s->arg[237] = &s->lift_cylinder.f_pr_previous;
+  s->arg[238] = &s->lift_cylinder.df_pr_previous;
+  s->arg[239] = &p->lift_cylinder.mount_a;
+  s->arg[240] = &p->lift_cylinder.mount_b;
+  s->arg[241] = &p->lift_cylinder.mount_phi0;
+  s->arg[242] = &p->lift_cylinder.closed_length;
+  s->arg[243] = &p->lift_cylinder.jacobian_sign;
+  s->arg[244] = &p->lift_cylinder.jacobian_min;
+  s->arg[245] = &p->lift_cylinder.area_a;
+  s->arg[246] = &p->lift_cylinder.area_b;
+  s->arg[247] = &p->lift_cylinder.stroke;
+  s->arg[248] = &p->lift_cylinder.dead_volume_a;
+  s->arg[249] = &p->lift_cylinder.dead_volume_b;
+  s->arg[250] = &p->lift_cylinder.force_gain;
+  s->arg[251] = &p->lift_cylinder.velocity_gain;
+  s->arg[252] = &p->lift_cylinder.friction_smoothing;
+  s->arg[253] = s->lift_cylinder.friction_hat;
+  s->arg[254] = &p->lift_cylinder.friction_adapt;
+  s->arg[255] = p->lift_cylinder.friction_rate_dt;
+  s->arg[256] = p->lift_cylinder.friction_lower;
+  s->arg[257] = p->lift_cylinder.friction_upper;
+  s->arg[259] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[260] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[261] = p->lift_cylinder.cylinder_lower;
+  s->arg[262] = p->lift_cylinder.cylinder_upper;
+  s->arg[264] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[265] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[266] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[267] = p->lift_cylinder.valve_coefficients_upper;
+  s->arg[268] = &p->lift_cylinder.sample_time;
+  s->arg[269] = &p->lift_cylinder.derivative_filter;
+  s->arg[270] = &p->lift_cylinder.pressure_margin;
+  s->arg[271] = &p->lift_cylinder.stroke_margin;
+  s->arg[272] = s->buffers.lift_boom.joint_rotation;
+  s->arg[273] = s->buffers.lift_cylinder.mount_phi0_trig;
+  s->res[96] = &s->buffers.lift_cylinder.u;
+  s->res[97] = &s->buffers.lift_cylinder.f_pr;
+  s->res[98] = &s->buffers.lift_cylinder.f_p;
+  s->res[99] = &s->buffers.lift_cylinder.x;
+  s->res[100] = &s->buffers.lift_cylinder.dx_r;
+  s->res[101] = s->buffers.lift_cylinder.flags;
+  s->res[102] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[103] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[104] = s->buffers.lift_cylinder.s_friction;
+  s->res[105] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[106] = s->buffers.lift_cylinder.s_valve_coefficients;
+  s->res[107] = s->buffers.lift_cylinder.friction_next;
   /* control kernel of lift_cylinder_control_shared_trig */
-  s->arg[240] = &s->glue.sensors.q_lift;
-  s->arg[241] = &s->glue.sensors.dq_lift;
-  s->arg[242] = &s->buffers.references.dq_r_lift;
-  s->arg[243] = &s->buffers.references.ddq_r_lift;
-  s->arg[244] = &s->buffers.lift_boom.tau_r;
-  s->arg[245] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[246] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[247] = &s->glue.sensors.p_s;
-  s->arg[248] = &s->glue.sensors.p_t;
-  s->arg[249] = &s->primed;
-  s->arg[250] = &s->lift_cylinder.f_pr_previous;
-  s->arg[251] = &s->lift_cylinder.df_pr_previous;
-  s->arg[252] = &p->lift_cylinder.mount_a;
-  s->arg[253] = &p->lift_cylinder.mount_b;
-  s->arg[254] = &p->lift_cylinder.mount_phi0;
-  s->arg[255] = &p->lift_cylinder.closed_length;
-  s->arg[256] = &p->lift_cylinder.jacobian_sign;
-  s->arg[257] = &p->lift_cylinder.jacobian_min;
-  s->arg[258] = &p->lift_cylinder.area_a;
-  s->arg[259] = &p->lift_cylinder.area_b;
-  s->arg[260] = &p->lift_cylinder.stroke;
-  s->arg[261] = &p->lift_cylinder.dead_volume_a;
-  s->arg[262] = &p->lift_cylinder.dead_volume_b;
-  s->arg[263] = p->lift_cylinder.valve_coefficients;
-  s->arg[264] = &p->lift_cylinder.force_gain;
-  s->arg[265] = &p->lift_cylinder.velocity_gain;
-  s->arg[266] = &p->lift_cylinder.friction_smoothing;
-  s->arg[267] = p->lift_cylinder.friction;
-  s->arg[268] = &p->lift_cylinder.friction_adapt;
-  s->arg[269] = p->lift_cylinder.friction_rate_dt;
-  s->arg[270] = p->lift_cylinder.friction_lower;
-  s->arg[271] = p->lift_cylinder.friction_upper;
-  s->arg[273] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[274] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[275] = p->lift_cylinder.cylinder_lower;
-  s->arg[276] = p->lift_cylinder.cylinder_upper;
-  s->arg[277] = &p->lift_cylinder.sample_time;
-  s->arg[278] = &p->lift_cylinder.derivative_filter;
-  s->arg[279] = &p->lift_cylinder.pressure_margin;
-  s->arg[280] = &p->lift_cylinder.stroke_margin;
-  s->arg[281] = s->buffers.lift_boom.joint_rotation;
-  s->arg[282] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[92] = &s->buffers.lift_cylinder.u;
-  s->res[93] = &s->buffers.lift_cylinder.f_pr;
-  s->res[94] = &s->buffers.lift_cylinder.f_p;
-  s->res[95] = &s->buffers.lift_cylinder.x;
-  s->res[96] = &s->buffers.lift_cylinder.dx_r;
-  s->res[97] = s->buffers.lift_cylinder.flags;
-  s->res[98] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[99] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[100] = s->buffers.lift_cylinder.s_friction;
-  s->res[101] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[274] = &s->glue.sensors.q_lift;
+  s->arg[275] = &s->glue.sensors.dq_lift;
+  s->arg[276] = &s->buffers.references.dq_r_lift;
+  s->arg[277] = &s->buffers.references.ddq_r_lift;
+  s->arg[278] = &s->buffers.lift_boom.tau_r;
+  s->arg[279] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[280] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[281] = &s->glue.sensors.p_s;
+  s->arg[282] = &s->glue.sensors.p_t;
+  s->arg[283] = &s->primed;
+  s->arg[284] = &s->lift_cylinder.f_pr_previous;
+  s->arg[285] = &s->lift_cylinder.df_pr_previous;
+  s->arg[286] = &p->lift_cylinder.mount_a;
+  s->arg[287] = &p->lift_cylinder.mount_b;
+  s->arg[288] = &p->lift_cylinder.mount_phi0;
+  s->arg[289] = &p->lift_cylinder.closed_length;
+  s->arg[290] = &p->lift_cylinder.jacobian_sign;
+  s->arg[291] = &p->lift_cylinder.jacobian_min;
+  s->arg[292] = &p->lift_cylinder.area_a;
+  s->arg[293] = &p->lift_cylinder.area_b;
+  s->arg[294] = &p->lift_cylinder.stroke;
+  s->arg[295] = &p->lift_cylinder.dead_volume_a;
+  s->arg[296] = &p->lift_cylinder.dead_volume_b;
+  s->arg[297] = &p->lift_cylinder.force_gain;
+  s->arg[298] = &p->lift_cylinder.velocity_gain;
+  s->arg[299] = &p->lift_cylinder.friction_smoothing;
+  s->arg[300] = p->lift_cylinder.friction;
+  s->arg[301] = &p->lift_cylinder.friction_adapt;
+  s->arg[302] = p->lift_cylinder.friction_rate_dt;
+  s->arg[303] = p->lift_cylinder.friction_lower;
+  s->arg[304] = p->lift_cylinder.friction_upper;
+  s->arg[306] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[307] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[308] = p->lift_cylinder.cylinder_lower;
+  s->arg[309] = p->lift_cylinder.cylinder_upper;
+  s->arg[311] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[312] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[313] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[314] = p->lift_cylinder.valve_coefficients_upper;
+  s->arg[315] = &p->lift_cylinder.sample_time;
+  s->arg[316] = &p->lift_cylinder.derivative_filter;
+  s->arg[317] = &p->lift_cylinder.pressure_margin;
+  s->arg[318] = &p->lift_cylinder.stroke_margin;
+  s->arg[319] = s->buffers.lift_boom.joint_rotation;
+  s->arg[320] = s->buffers.lift_cylinder.mount_phi0_trig;
+  s->res[108] = &s->buffers.lift_cylinder.u;
+  s->res[109] = &s->buffers.lift_cylinder.f_pr;
+  s->res[110] = &s->buffers.lift_cylinder.f_p;
+  s->res[111] = &s->buffers.lift_cylinder.x;
+  s->res[112] = &s->buffers.lift_cylinder.dx_r;
+  s->res[113] = s->buffers.lift_cylinder.flags;
+  s->res[114] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[115] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[116] = s->buffers.lift_cylinder.s_friction;
+  s->res[117] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[118] = s->buffers.lift_cylinder.s_valve_coefficients;
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  s->arg[283] = &s->glue.sensors.q_tilt;
-  s->arg[284] = &s->glue.sensors.dq_tilt;
-  s->arg[285] = &s->buffers.references.dq_r_tilt;
-  s->arg[286] = &s->buffers.references.ddq_r_tilt;
-  s->arg[287] = &s->buffers.tilt_boom.tau_r;
-  s->arg[288] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[289] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[290] = &s->glue.sensors.p_s;
-  s->arg[291] = &s->glue.sensors.p_t;
-  s->arg[292] = &s->primed;
-  s->arg[293] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[294] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[295] = &p->tilt_cylinder.mount_a;
-  s->arg[296] = &p->tilt_cylinder.mount_b;
-  s->arg[297] = &p->tilt_cylinder.mount_phi0;
-  s->arg[298] = &p->tilt_cylinder.closed_length;
-  s->arg[299] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[300] = &p->tilt_cylinder.jacobian_min;
-  s->arg[301] = &p->tilt_cylinder.area_a;
-  s->arg[302] = &p->tilt_cylinder.area_b;
-  s->arg[303] = &p->tilt_cylinder.stroke;
-  s->arg[304] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[305] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[306] = p->tilt_cylinder.valve_coefficients;
-  s->arg[307] = &p->tilt_cylinder.force_gain;
-  s->arg[308] = &p->tilt_cylinder.velocity_gain;
-  s->arg[309] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[310] = s->tilt_cylinder.friction_hat;
-  s->arg[311] = &p->tilt_cylinder.friction_adapt;
-  s->arg[312] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[313] = p->tilt_cylinder.friction_lower;
-  s->arg[314] = p->tilt_cylinder.friction_upper;
-  s->arg[316] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[317] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[318] = p->tilt_cylinder.cylinder_lower;
-  s->arg[319] = p->tilt_cylinder.cylinder_upper;
-  s->arg[320] = &p->tilt_cylinder.sample_time;
-  s->arg[321] = &p->tilt_cylinder.derivative_filter;
-  s->arg[322] = &p->tilt_cylinder.pressure_margin;
-  s->arg[323] = &p->tilt_cylinder.stroke_margin;
-  s->arg[324] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[325] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[102] = &s->buffers.tilt_cylinder.u;
-  s->res[103] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[104] = &s->buffers.tilt_cylinder.f_p;
-  s->res[105] = &s->buffers.tilt_cylinder.x;
-  s->res[106] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[107] = s->buffers.tilt_cylinder.flags;
-  s->res[108] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[109] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[110] = s->buffers.tilt_cylinder.s_friction;
-  s->res[111] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[112] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[321] = &s->glue.sensors.q_tilt;
+  s->arg[322] = &s->glue.sensors.dq_tilt;
+  s->arg[323] = &s->buffers.references.dq_r_tilt;
+  s->arg[324] = &s->buffers.references.ddq_r_tilt;
+  s->arg[325] = &s->buffers.tilt_boom.tau_r;
+  s->arg[326] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[327] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[328] = &s->glue.sensors.p_s;
+  s->arg[329] = &s->glue.sensors.p_t;
+  s->arg[330] = &s->primed;
+  s->arg[331] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[332] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[333] = &p->tilt_cylinder.mount_a;
+  s->arg[334] = &p->tilt_cylinder.mount_b;
+  s->arg[335] = &p->tilt_cylinder.mount_phi0;
+  s->arg[336] = &p->tilt_cylinder.closed_length;
+  s->arg[337] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[338] = &p->tilt_cylinder.jacobian_min;
+  s->arg[339] = &p->tilt_cylinder.area_a;
+  s->arg[340] = &p->tilt_cylinder.area_b;
+  s->arg[341] = &p->tilt_cylinder.stroke;
+  s->arg[342] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[343] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[344] = &p->tilt_cylinder.force_gain;
+  s->arg[345] = &p->tilt_cylinder.velocity_gain;
+  s->arg[346] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[347] = s->tilt_cylinder.friction_hat;
+  s->arg[348] = &p->tilt_cylinder.friction_adapt;
+  s->arg[349] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[350] = p->tilt_cylinder.friction_lower;
+  s->arg[351] = p->tilt_cylinder.friction_upper;
+  s->arg[353] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[354] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[355] = p->tilt_cylinder.cylinder_lower;
+  s->arg[356] = p->tilt_cylinder.cylinder_upper;
+  s->arg[358] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[359] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[360] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[361] = p->tilt_cylinder.valve_coefficients_upper;
+  s->arg[362] = &p->tilt_cylinder.sample_time;
+  s->arg[363] = &p->tilt_cylinder.derivative_filter;
+  s->arg[364] = &p->tilt_cylinder.pressure_margin;
+  s->arg[365] = &p->tilt_cylinder.stroke_margin;
+  s->arg[366] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[367] = s->buffers.tilt_cylinder.mount_phi0_trig;
+  s->res[119] = &s->buffers.tilt_cylinder.u;
+  s->res[120] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[121] = &s->buffers.tilt_cylinder.f_p;
+  s->res[122] = &s->buffers.tilt_cylinder.x;
+  s->res[123] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[124] = s->buffers.tilt_cylinder.flags;
+  s->res[125] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[126] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[127] = s->buffers.tilt_cylinder.s_friction;
+  s->res[128] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[129] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  s->res[130] = s->buffers.tilt_cylinder.friction_next;
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  s->arg[326] = &s->glue.sensors.q_tilt;
-  s->arg[327] = &s->glue.sensors.dq_tilt;
-  s->arg[328] = &s->buffers.references.dq_r_tilt;
-  s->arg[329] = &s->buffers.references.ddq_r_tilt;
-  s->arg[330] = &s->buffers.tilt_boom.tau_r;
-  s->arg[331] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[332] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[333] = &s->glue.sensors.p_s;
-  s->arg[334] = &s->glue.sensors.p_t;
-  s->arg[335] = &s->primed;
-  s->arg[336] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[337] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[338] = &p->tilt_cylinder.mount_a;
-  s->arg[339] = &p->tilt_cylinder.mount_b;
-  s->arg[340] = &p->tilt_cylinder.mount_phi0;
-  s->arg[341] = &p->tilt_cylinder.closed_length;
-  s->arg[342] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[343] = &p->tilt_cylinder.jacobian_min;
-  s->arg[344] = &p->tilt_cylinder.area_a;
-  s->arg[345] = &p->tilt_cylinder.area_b;
-  s->arg[346] = &p->tilt_cylinder.stroke;
-  s->arg[347] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[348] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[349] = p->tilt_cylinder.valve_coefficients;
-  s->arg[350] = &p->tilt_cylinder.force_gain;
-  s->arg[351] = &p->tilt_cylinder.velocity_gain;
-  s->arg[352] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[353] = p->tilt_cylinder.friction;
-  s->arg[354] = &p->tilt_cylinder.friction_adapt;
-  s->arg[355] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[356] = p->tilt_cylinder.friction_lower;
-  s->arg[357] = p->tilt_cylinder.friction_upper;
-  s->arg[359] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[360] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[361] = p->tilt_cylinder.cylinder_lower;
-  s->arg[362] = p->tilt_cylinder.cylinder_upper;
-  s->arg[363] = &p->tilt_cylinder.sample_time;
-  s->arg[364] = &p->tilt_cylinder.derivative_filter;
-  s->arg[365] = &p->tilt_cylinder.pressure_margin;
-  s->arg[366] = &p->tilt_cylinder.stroke_margin;
-  s->arg[367] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[368] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[113] = &s->buffers.tilt_cylinder.u;
-  s->res[114] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[115] = &s->buffers.tilt_cylinder.f_p;
-  s->res[116] = &s->buffers.tilt_cylinder.x;
-  s->res[117] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[118] = s->buffers.tilt_cylinder.flags;
-  s->res[119] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[120] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[121] = s->buffers.tilt_cylinder.s_friction;
-  s->res[122] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[368] = &s->glue.sensors.q_tilt;
+  s->arg[369] = &s->glue.sensors.dq_tilt;
+  s->arg[370] = &s->buffers.references.dq_r_tilt;
+  s->arg[371] = &s->buffers.references.ddq_r_tilt;
+  s->arg[372] = &s->buffers.tilt_boom.tau_r;
+  s->arg[373] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[374] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[375] = &s->glue.sensors.p_s;
+  s->arg[376] = &s->glue.sensors.p_t;
+  s->arg[377] = &s->primed;
+  s->arg[378] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[379] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[380] = &p->tilt_cylinder.mount_a;
+  s->arg[381] = &p->tilt_cylinder.mount_b;
+  s->arg[382] = &p->tilt_cylinder.mount_phi0;
+  s->arg[383] = &p->tilt_cylinder.closed_length;
+  s->arg[384] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[385] = &p->tilt_cylinder.jacobian_min;
+  s->arg[386] = &p->tilt_cylinder.area_a;
+  s->arg[387] = &p->tilt_cylinder.area_b;
+  s->arg[388] = &p->tilt_cylinder.stroke;
+  s->arg[389] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[390] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[391] = &p->tilt_cylinder.force_gain;
+  s->arg[392] = &p->tilt_cylinder.velocity_gain;
+  s->arg[393] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[394] = p->tilt_cylinder.friction;
+  s->arg[395] = &p->tilt_cylinder.friction_adapt;
+  s->arg[396] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[397] = p->tilt_cylinder.friction_lower;
+  s->arg[398] = p->tilt_cylinder.friction_upper;
+  s->arg[400] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[401] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[402] = p->tilt_cylinder.cylinder_lower;
+  s->arg[403] = p->tilt_cylinder.cylinder_upper;
+  s->arg[405] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[406] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[407] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[408] = p->tilt_cylinder.valve_coefficients_upper;
+  s->arg[409] = &p->tilt_cylinder.sample_time;
+  s->arg[410] = &p->tilt_cylinder.derivative_filter;
+  s->arg[411] = &p->tilt_cylinder.pressure_margin;
+  s->arg[412] = &p->tilt_cylinder.stroke_margin;
+  s->arg[413] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[414] = s->buffers.tilt_cylinder.mount_phi0_trig;
+  s->res[131] = &s->buffers.tilt_cylinder.u;
+  s->res[132] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[133] = &s->buffers.tilt_cylinder.f_p;
+  s->res[134] = &s->buffers.tilt_cylinder.x;
+  s->res[135] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[136] = s->buffers.tilt_cylinder.flags;
+  s->res[137] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[138] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[139] = s->buffers.tilt_cylinder.s_friction;
+  s->res[140] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[141] = s->buffers.tilt_cylinder.s_valve_coefficients;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[370] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[371] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[372] = p->slew_actuator.cylinder_lower;
-  s->arg[373] = p->slew_actuator.cylinder_upper;
-  s->res[123] = s->buffers.slew_actuator.cylinder_next;
+  s->arg[416] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[417] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[418] = p->slew_actuator.cylinder_lower;
+  s->arg[419] = p->slew_actuator.cylinder_upper;
+  s->res[142] = s->buffers.slew_actuator.cylinder_next;
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[421] = s->buffers.slew_actuator.s_valve_coefficients;
+  s->arg[422] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[423] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[424] = p->slew_actuator.valve_coefficients_upper;
+  s->res[143] = s->buffers.slew_actuator.valve_coefficients_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[375] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[376] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[377] = p->lift_cylinder.cylinder_lower;
-  s->arg[378] = p->lift_cylinder.cylinder_upper;
-  s->res[124] = s->buffers.lift_cylinder.cylinder_next;
+  s->arg[426] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[427] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[428] = p->lift_cylinder.cylinder_lower;
+  s->arg[429] = p->lift_cylinder.cylinder_upper;
+  s->res[144] = s->buffers.lift_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[431] = s->buffers.lift_cylinder.s_valve_coefficients;
+  s->arg[432] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[433] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[434] = p->lift_cylinder.valve_coefficients_upper;
+  s->res[145] = s->buffers.lift_cylinder.valve_coefficients_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[380] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[381] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[382] = p->tilt_cylinder.cylinder_lower;
-  s->arg[383] = p->tilt_cylinder.cylinder_upper;
-  s->res[125] = s->buffers.tilt_cylinder.cylinder_next;
+  s->arg[436] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[437] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[438] = p->tilt_cylinder.cylinder_lower;
+  s->arg[439] = p->tilt_cylinder.cylinder_upper;
+  s->res[146] = s->buffers.tilt_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[441] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  s->arg[442] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[443] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[444] = p->tilt_cylinder.valve_coefficients_upper;
+  s->res[147] = s->buffers.tilt_cylinder.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1232,53 +1409,85 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   } else {
     s->glue.adapting[2] = 0;
   }
-  if (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF) {
+  if (p->gripper.theta_adapt > HIAB033_BACKLASH_HALF) {
     if (!s->glue.adapting[3]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.friction_hat[i] = p->slew_actuator.friction[i]; }
+      { int i; for (i = 0; i < 13; ++i) s->gripper.theta_hat[i] = p->gripper.theta[i]; }
       s->glue.adapting[3] = 1;
     }
   } else {
     s->glue.adapting[3] = 0;
   }
-  if (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF) {
+  if (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF) {
     if (!s->glue.adapting[4]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->slew_actuator.cylinder_hat[i] = p->slew_actuator.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.friction_hat[i] = p->slew_actuator.friction[i]; }
       s->glue.adapting[4] = 1;
     }
   } else {
     s->glue.adapting[4] = 0;
   }
-  if (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
+  if (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF) {
     if (!s->glue.adapting[5]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->slew_actuator.cylinder_hat[i] = p->slew_actuator.cylinder[i]; }
       s->glue.adapting[5] = 1;
     }
   } else {
     s->glue.adapting[5] = 0;
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
     if (!s->glue.adapting[6]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.valve_coefficients_hat[i] = p->slew_actuator.valve_coefficients[i]; }
       s->glue.adapting[6] = 1;
     }
   } else {
     s->glue.adapting[6] = 0;
   }
-  if (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
+  if (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
     if (!s->glue.adapting[7]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
       s->glue.adapting[7] = 1;
     }
   } else {
     s->glue.adapting[7] = 0;
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
     if (!s->glue.adapting[8]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
       s->glue.adapting[8] = 1;
     }
   } else {
     s->glue.adapting[8] = 0;
+  }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+    if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.valve_coefficients_hat[i] = p->lift_cylinder.valve_coefficients[i]; }
+      s->glue.adapting[9] = 1;
+    }
+  } else {
+    s->glue.adapting[9] = 0;
+  }
+  if (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
+    if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      s->glue.adapting[10] = 1;
+    }
+  } else {
+    s->glue.adapting[10] = 0;
+  }
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
+    if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      s->glue.adapting[11] = 1;
+    }
+  } else {
+    s->glue.adapting[11] = 0;
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+    if (!s->glue.adapting[12]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.valve_coefficients_hat[i] = p->tilt_cylinder.valve_coefficients[i]; }
+      s->glue.adapting[12] = 1;
+    }
+  } else {
+    s->glue.adapting[12] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
@@ -1327,58 +1536,90 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   if (!(p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF)) {
   hiab033_backlash_column_forward(s->arg + 94, s->res + 45, s->iw, s->w, 0);
   }
-  /* backward kernel of tilt_boom_backward_folded */
-  hiab033_backlash_tilt_boom_backward_folded(s->arg + 106, s->res + 51, s->iw, s->w, 0);
+  /* forward+adapt kernel of gripper_forward_adapting */
+  if (p->gripper.theta_adapt > HIAB033_BACKLASH_HALF) {
+  hiab033_backlash_gripper_forward_adapting(s->arg + 106, s->res + 51, s->iw, s->w, 0);
+  }
+  /* forward kernel of gripper_forward */
+  if (!(p->gripper.theta_adapt > HIAB033_BACKLASH_HALF)) {
+  hiab033_backlash_gripper_forward(s->arg + 117, s->res + 57, s->iw, s->w, 0);
+  }
+  /* backward kernel of gripper_backward */
+  hiab033_backlash_gripper_backward(s->arg + 125, s->res + 62, s->iw, s->w, 0);
+  { int i; for (i = 0; i < 6; ++i) s->buffers.tilt_boom.child_sum[i] += s->buffers.gripper.to_parent[i]; }
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
+  hiab033_backlash_column_backward(s->arg + 128, s->res + 64, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] += s->buffers.tilt_boom.to_parent[i]; }
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  hiab033_backlash_column_backward(s->arg + 111, s->res + 54, s->iw, s->w, 0);
+  hiab033_backlash_column_backward(s->arg + 133, s->res + 67, s->iw, s->w, 0);
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] += s->buffers.lift_boom.to_parent[i]; }
   /* backward kernel of column_backward */
-  hiab033_backlash_column_backward(s->arg + 116, s->res + 57, s->iw, s->w, 0);
+  hiab033_backlash_column_backward(s->arg + 138, s->res + 70, s->iw, s->w, 0);
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
   if (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[150] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_backlash_slew_actuator_control_adapting(s->arg + 121, s->res + 60, s->iw, s->w, 0);
+  s->arg[171] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[176] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_backlash_slew_actuator_control_adapting(s->arg + 143, s->res + 73, s->iw, s->w, 0);
   }
   /* control kernel of slew_actuator_control */
   if (!(p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF)) {
-  s->arg[188] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_backlash_slew_actuator_control(s->arg + 159, s->res + 71, s->iw, s->w, 0);
+  s->arg[213] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[218] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_backlash_slew_actuator_control(s->arg + 185, s->res + 85, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   if (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[229] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_backlash_lift_cylinder_control_shared_trig_adapting(s->arg + 197, s->res + 81, s->iw, s->w, 0);
+  s->arg[258] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[263] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_backlash_lift_cylinder_control_shared_trig_adapting(s->arg + 227, s->res + 96, s->iw, s->w, 0);
   }
   /* control kernel of lift_cylinder_control_shared_trig */
   if (!(p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF)) {
-  s->arg[272] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_backlash_lift_cylinder_control_shared_trig(s->arg + 240, s->res + 92, s->iw, s->w, 0);
+  s->arg[305] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[310] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_backlash_lift_cylinder_control_shared_trig(s->arg + 274, s->res + 108, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[315] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_backlash_lift_cylinder_control_shared_trig_adapting(s->arg + 283, s->res + 102, s->iw, s->w, 0);
+  s->arg[352] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[357] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_backlash_lift_cylinder_control_shared_trig_adapting(s->arg + 321, s->res + 119, s->iw, s->w, 0);
   }
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
   if (!(p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF)) {
-  s->arg[358] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_backlash_lift_cylinder_control_shared_trig(s->arg + 326, s->res + 113, s->iw, s->w, 0);
+  s->arg[399] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[404] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_backlash_lift_cylinder_control_shared_trig(s->arg + 368, s->res + 131, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[369] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 369, s->res + 123, s->iw, s->w, 0);
+  s->arg[415] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 415, s->res + 142, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+  s->arg[420] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_backlash_slew_actuator_adapt_friction(s->arg + 420, s->res + 143, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[374] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 374, s->res + 124, s->iw, s->w, 0);
+  s->arg[425] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 425, s->res + 144, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+  s->arg[430] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_backlash_slew_actuator_adapt_friction(s->arg + 430, s->res + 145, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[379] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 379, s->res + 125, s->iw, s->w, 0);
+  s->arg[435] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 435, s->res + 146, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+  s->arg[440] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_backlash_slew_actuator_adapt_friction(s->arg + 440, s->res + 147, s->iw, s->w, 0);
   }
 
   status |= s->buffers.slew_actuator.flags[0] > HIAB033_BACKLASH_HALF ? HIAB033_BACKLASH_STATUS_PRESSURE_RANGE : 0u;
@@ -1541,6 +1782,48 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
     out->theta_hat_tilt_boom_Izz = p->tilt_boom.theta[12];
     probe += out->theta_hat_tilt_boom_Izz - out->theta_hat_tilt_boom_Izz;
   }
+  if (p->gripper.theta_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_gripper_m = s->buffers.gripper.theta_next[0];
+    out->theta_hat_gripper_m_rx = s->buffers.gripper.theta_next[1];
+    out->theta_hat_gripper_m_ry = s->buffers.gripper.theta_next[2];
+    out->theta_hat_gripper_m_rz = s->buffers.gripper.theta_next[3];
+    out->theta_hat_gripper_m_rx2 = s->buffers.gripper.theta_next[4];
+    out->theta_hat_gripper_m_ry2 = s->buffers.gripper.theta_next[5];
+    out->theta_hat_gripper_m_rz2 = s->buffers.gripper.theta_next[6];
+    out->theta_hat_gripper_m_rxry_minus_Ixy = s->buffers.gripper.theta_next[7];
+    out->theta_hat_gripper_m_rxrz_minus_Ixz = s->buffers.gripper.theta_next[8];
+    out->theta_hat_gripper_m_ryrz_minus_Iyz = s->buffers.gripper.theta_next[9];
+    out->theta_hat_gripper_Ixx = s->buffers.gripper.theta_next[10];
+    out->theta_hat_gripper_Iyy = s->buffers.gripper.theta_next[11];
+    out->theta_hat_gripper_Izz = s->buffers.gripper.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_gripper_m = p->gripper.theta[0];
+    probe += out->theta_hat_gripper_m - out->theta_hat_gripper_m;
+    out->theta_hat_gripper_m_rx = p->gripper.theta[1];
+    probe += out->theta_hat_gripper_m_rx - out->theta_hat_gripper_m_rx;
+    out->theta_hat_gripper_m_ry = p->gripper.theta[2];
+    probe += out->theta_hat_gripper_m_ry - out->theta_hat_gripper_m_ry;
+    out->theta_hat_gripper_m_rz = p->gripper.theta[3];
+    probe += out->theta_hat_gripper_m_rz - out->theta_hat_gripper_m_rz;
+    out->theta_hat_gripper_m_rx2 = p->gripper.theta[4];
+    probe += out->theta_hat_gripper_m_rx2 - out->theta_hat_gripper_m_rx2;
+    out->theta_hat_gripper_m_ry2 = p->gripper.theta[5];
+    probe += out->theta_hat_gripper_m_ry2 - out->theta_hat_gripper_m_ry2;
+    out->theta_hat_gripper_m_rz2 = p->gripper.theta[6];
+    probe += out->theta_hat_gripper_m_rz2 - out->theta_hat_gripper_m_rz2;
+    out->theta_hat_gripper_m_rxry_minus_Ixy = p->gripper.theta[7];
+    probe += out->theta_hat_gripper_m_rxry_minus_Ixy - out->theta_hat_gripper_m_rxry_minus_Ixy;
+    out->theta_hat_gripper_m_rxrz_minus_Ixz = p->gripper.theta[8];
+    probe += out->theta_hat_gripper_m_rxrz_minus_Ixz - out->theta_hat_gripper_m_rxrz_minus_Ixz;
+    out->theta_hat_gripper_m_ryrz_minus_Iyz = p->gripper.theta[9];
+    probe += out->theta_hat_gripper_m_ryrz_minus_Iyz - out->theta_hat_gripper_m_ryrz_minus_Iyz;
+    out->theta_hat_gripper_Ixx = p->gripper.theta[10];
+    probe += out->theta_hat_gripper_Ixx - out->theta_hat_gripper_Ixx;
+    out->theta_hat_gripper_Iyy = p->gripper.theta[11];
+    probe += out->theta_hat_gripper_Iyy - out->theta_hat_gripper_Iyy;
+    out->theta_hat_gripper_Izz = p->gripper.theta[12];
+    probe += out->theta_hat_gripper_Izz - out->theta_hat_gripper_Izz;
+  }
   out->u_slew_actuator = s->buffers.slew_actuator.u;
   out->f_pr_slew_actuator = s->buffers.slew_actuator.f_pr;
   out->f_p_slew_actuator = s->buffers.slew_actuator.f_p;
@@ -1570,6 +1853,21 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
     probe += out->theta_hat_slew_actuator_area_a - out->theta_hat_slew_actuator_area_a;
     out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
     probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
+  }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
+    out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
+    out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
+    out->theta_hat_slew_actuator_c_n2 = s->buffers.slew_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_c_p1 = p->slew_actuator.valve_coefficients[0];
+    probe += out->theta_hat_slew_actuator_c_p1 - out->theta_hat_slew_actuator_c_p1;
+    out->theta_hat_slew_actuator_c_n1 = p->slew_actuator.valve_coefficients[1];
+    probe += out->theta_hat_slew_actuator_c_n1 - out->theta_hat_slew_actuator_c_n1;
+    out->theta_hat_slew_actuator_c_p2 = p->slew_actuator.valve_coefficients[2];
+    probe += out->theta_hat_slew_actuator_c_p2 - out->theta_hat_slew_actuator_c_p2;
+    out->theta_hat_slew_actuator_c_n2 = p->slew_actuator.valve_coefficients[3];
+    probe += out->theta_hat_slew_actuator_c_n2 - out->theta_hat_slew_actuator_c_n2;
   }
   out->u_lift_cylinder = s->buffers.lift_cylinder.u;
   out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
@@ -1601,6 +1899,21 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
     out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
     probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
   }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
+    out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
+    out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
+    out->theta_hat_lift_cylinder_c_n2 = s->buffers.lift_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_c_p1 = p->lift_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_lift_cylinder_c_p1 - out->theta_hat_lift_cylinder_c_p1;
+    out->theta_hat_lift_cylinder_c_n1 = p->lift_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_lift_cylinder_c_n1 - out->theta_hat_lift_cylinder_c_n1;
+    out->theta_hat_lift_cylinder_c_p2 = p->lift_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_lift_cylinder_c_p2 - out->theta_hat_lift_cylinder_c_p2;
+    out->theta_hat_lift_cylinder_c_n2 = p->lift_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_lift_cylinder_c_n2 - out->theta_hat_lift_cylinder_c_n2;
+  }
   out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
   out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
   out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
@@ -1630,6 +1943,21 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
     probe += out->theta_hat_tilt_cylinder_area_a - out->theta_hat_tilt_cylinder_area_a;
     out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
     probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+    out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+    out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+    out->theta_hat_tilt_cylinder_c_n2 = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_c_p1 = p->tilt_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_tilt_cylinder_c_p1 - out->theta_hat_tilt_cylinder_c_p1;
+    out->theta_hat_tilt_cylinder_c_n1 = p->tilt_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_tilt_cylinder_c_n1 - out->theta_hat_tilt_cylinder_c_n1;
+    out->theta_hat_tilt_cylinder_c_p2 = p->tilt_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_tilt_cylinder_c_p2 - out->theta_hat_tilt_cylinder_c_p2;
+    out->theta_hat_tilt_cylinder_c_n2 = p->tilt_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_tilt_cylinder_c_n2 - out->theta_hat_tilt_cylinder_c_n2;
   }
   if (
       !(probe == 0) ||
@@ -1675,6 +2003,19 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
         (s->buffers.tilt_boom.theta_next[10] >= p->tilt_boom.theta_lower[10]) & (s->buffers.tilt_boom.theta_next[10] <= p->tilt_boom.theta_upper[10]) &
         (s->buffers.tilt_boom.theta_next[11] >= p->tilt_boom.theta_lower[11]) & (s->buffers.tilt_boom.theta_next[11] <= p->tilt_boom.theta_upper[11]) &
         (s->buffers.tilt_boom.theta_next[12] >= p->tilt_boom.theta_lower[12]) & (s->buffers.tilt_boom.theta_next[12] <= p->tilt_boom.theta_upper[12]))) ||
+      !(!(p->gripper.theta_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.gripper.theta_next[0] >= p->gripper.theta_lower[0]) & (s->buffers.gripper.theta_next[0] <= p->gripper.theta_upper[0]) &
+        (s->buffers.gripper.theta_next[1] >= p->gripper.theta_lower[1]) & (s->buffers.gripper.theta_next[1] <= p->gripper.theta_upper[1]) &
+        (s->buffers.gripper.theta_next[2] >= p->gripper.theta_lower[2]) & (s->buffers.gripper.theta_next[2] <= p->gripper.theta_upper[2]) &
+        (s->buffers.gripper.theta_next[3] >= p->gripper.theta_lower[3]) & (s->buffers.gripper.theta_next[3] <= p->gripper.theta_upper[3]) &
+        (s->buffers.gripper.theta_next[4] >= p->gripper.theta_lower[4]) & (s->buffers.gripper.theta_next[4] <= p->gripper.theta_upper[4]) &
+        (s->buffers.gripper.theta_next[5] >= p->gripper.theta_lower[5]) & (s->buffers.gripper.theta_next[5] <= p->gripper.theta_upper[5]) &
+        (s->buffers.gripper.theta_next[6] >= p->gripper.theta_lower[6]) & (s->buffers.gripper.theta_next[6] <= p->gripper.theta_upper[6]) &
+        (s->buffers.gripper.theta_next[7] >= p->gripper.theta_lower[7]) & (s->buffers.gripper.theta_next[7] <= p->gripper.theta_upper[7]) &
+        (s->buffers.gripper.theta_next[8] >= p->gripper.theta_lower[8]) & (s->buffers.gripper.theta_next[8] <= p->gripper.theta_upper[8]) &
+        (s->buffers.gripper.theta_next[9] >= p->gripper.theta_lower[9]) & (s->buffers.gripper.theta_next[9] <= p->gripper.theta_upper[9]) &
+        (s->buffers.gripper.theta_next[10] >= p->gripper.theta_lower[10]) & (s->buffers.gripper.theta_next[10] <= p->gripper.theta_upper[10]) &
+        (s->buffers.gripper.theta_next[11] >= p->gripper.theta_lower[11]) & (s->buffers.gripper.theta_next[11] <= p->gripper.theta_upper[11]) &
+        (s->buffers.gripper.theta_next[12] >= p->gripper.theta_lower[12]) & (s->buffers.gripper.theta_next[12] <= p->gripper.theta_upper[12]))) ||
       !(!(p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.slew_actuator.friction_next[0] >= p->slew_actuator.friction_lower[0]) & (s->buffers.slew_actuator.friction_next[0] <= p->slew_actuator.friction_upper[0]) &
         (s->buffers.slew_actuator.friction_next[1] >= p->slew_actuator.friction_lower[1]) & (s->buffers.slew_actuator.friction_next[1] <= p->slew_actuator.friction_upper[1]) &
         (s->buffers.slew_actuator.friction_next[2] >= p->slew_actuator.friction_lower[2]) & (s->buffers.slew_actuator.friction_next[2] <= p->slew_actuator.friction_upper[2]) &
@@ -1682,6 +2023,10 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
       !(!(p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
         (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
         (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
+      !(!(p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[1] >= p->slew_actuator.valve_coefficients_lower[1]) & (s->buffers.slew_actuator.valve_coefficients_next[1] <= p->slew_actuator.valve_coefficients_upper[1]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[2] >= p->slew_actuator.valve_coefficients_lower[2]) & (s->buffers.slew_actuator.valve_coefficients_next[2] <= p->slew_actuator.valve_coefficients_upper[2]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[3] >= p->slew_actuator.valve_coefficients_lower[3]) & (s->buffers.slew_actuator.valve_coefficients_next[3] <= p->slew_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
       !(!(p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
@@ -1691,6 +2036,10 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
       !(!(p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
         (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
         (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
+      !(!(p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[1] >= p->lift_cylinder.valve_coefficients_lower[1]) & (s->buffers.lift_cylinder.valve_coefficients_next[1] <= p->lift_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[2] >= p->lift_cylinder.valve_coefficients_lower[2]) & (s->buffers.lift_cylinder.valve_coefficients_next[2] <= p->lift_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[3] >= p->lift_cylinder.valve_coefficients_lower[3]) & (s->buffers.lift_cylinder.valve_coefficients_next[3] <= p->lift_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
       !(!(p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
@@ -1700,6 +2049,10 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
       !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
         (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
         (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
+      !(!(p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[1] >= p->tilt_cylinder.valve_coefficients_lower[1]) & (s->buffers.tilt_cylinder.valve_coefficients_next[1] <= p->tilt_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[2] >= p->tilt_cylinder.valve_coefficients_lower[2]) & (s->buffers.tilt_cylinder.valve_coefficients_next[2] <= p->tilt_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[3] >= p->tilt_cylinder.valve_coefficients_lower[3]) & (s->buffers.tilt_cylinder.valve_coefficients_next[3] <= p->tilt_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1)
   ) {
@@ -1708,16 +2061,20 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
     finite = finite && (p->column.theta_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
     finite = finite && (p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
     finite = finite && (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
+    finite = finite && (p->gripper.theta_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.gripper.theta_next, 13) : all_finite(p->gripper.theta, 13));
     finite = finite && (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
     finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+    finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
     finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
     finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+    finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
     finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
     finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+    finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.column.tau_r);
@@ -1785,6 +2142,21 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->tilt_boom.theta_hat[11] = s->buffers.tilt_boom.theta_next[11];
   s->tilt_boom.theta_hat[12] = s->buffers.tilt_boom.theta_next[12];
   }
+  if (p->gripper.theta_adapt > HIAB033_BACKLASH_HALF) {
+  s->gripper.theta_hat[0] = s->buffers.gripper.theta_next[0];
+  s->gripper.theta_hat[1] = s->buffers.gripper.theta_next[1];
+  s->gripper.theta_hat[2] = s->buffers.gripper.theta_next[2];
+  s->gripper.theta_hat[3] = s->buffers.gripper.theta_next[3];
+  s->gripper.theta_hat[4] = s->buffers.gripper.theta_next[4];
+  s->gripper.theta_hat[5] = s->buffers.gripper.theta_next[5];
+  s->gripper.theta_hat[6] = s->buffers.gripper.theta_next[6];
+  s->gripper.theta_hat[7] = s->buffers.gripper.theta_next[7];
+  s->gripper.theta_hat[8] = s->buffers.gripper.theta_next[8];
+  s->gripper.theta_hat[9] = s->buffers.gripper.theta_next[9];
+  s->gripper.theta_hat[10] = s->buffers.gripper.theta_next[10];
+  s->gripper.theta_hat[11] = s->buffers.gripper.theta_next[11];
+  s->gripper.theta_hat[12] = s->buffers.gripper.theta_next[12];
+  }
   if (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF) {
   s->slew_actuator.friction_hat[0] = s->buffers.slew_actuator.friction_next[0];
   s->slew_actuator.friction_hat[1] = s->buffers.slew_actuator.friction_next[1];
@@ -1795,6 +2167,12 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->slew_actuator.cylinder_hat[0] = s->buffers.slew_actuator.cylinder_next[0];
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
+  }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+  s->slew_actuator.valve_coefficients_hat[0] = s->buffers.slew_actuator.valve_coefficients_next[0];
+  s->slew_actuator.valve_coefficients_hat[1] = s->buffers.slew_actuator.valve_coefficients_next[1];
+  s->slew_actuator.valve_coefficients_hat[2] = s->buffers.slew_actuator.valve_coefficients_next[2];
+  s->slew_actuator.valve_coefficients_hat[3] = s->buffers.slew_actuator.valve_coefficients_next[3];
   }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
@@ -1809,6 +2187,12 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
   }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+  s->lift_cylinder.valve_coefficients_hat[0] = s->buffers.lift_cylinder.valve_coefficients_next[0];
+  s->lift_cylinder.valve_coefficients_hat[1] = s->buffers.lift_cylinder.valve_coefficients_next[1];
+  s->lift_cylinder.valve_coefficients_hat[2] = s->buffers.lift_cylinder.valve_coefficients_next[2];
+  s->lift_cylinder.valve_coefficients_hat[3] = s->buffers.lift_cylinder.valve_coefficients_next[3];
+  }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
   if (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
@@ -1821,6 +2205,12 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->tilt_cylinder.cylinder_hat[0] = s->buffers.tilt_cylinder.cylinder_next[0];
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+  s->tilt_cylinder.valve_coefficients_hat[0] = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+  s->tilt_cylinder.valve_coefficients_hat[1] = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+  s->tilt_cylinder.valve_coefficients_hat[2] = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+  s->tilt_cylinder.valve_coefficients_hat[3] = s->buffers.tilt_cylinder.valve_coefficients_next[3];
   }
   s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
   s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;

@@ -98,6 +98,18 @@ typedef struct {
   VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters */
 } hiab033_backlash_tilt_boom_params_t;
 
+/* Parameters of subsystem gripper. */
+typedef struct {
+  VDC_REAL origin_rotation[9]; /* [1] rotation of the tool frame in the parent frame, column-major */
+  VDC_REAL origin_translation[3]; /* [m] tool frame origin in the parent frame */
+  VDC_REAL velocity_gain[6]; /* [N s/m, N m s/rad] diagonal of K_O in F*_r = Y theta + K_O (V_r - V) */
+  VDC_REAL theta[13]; /* [kg, kg m, kg m^2] nominal 13 inertial parameters of tool + payload */
+  VDC_REAL theta_adapt; /* [1] 1 = use and adapt the estimate of the 13 inertial parameters of tool + payload, 0 = use the nominal value */
+  VDC_REAL theta_rate_dt[13]; /* [SI] adaptation gain rho_i times the sample time, per element of the 13 inertial parameters of tool + payload (0 freezes it) */
+  VDC_REAL theta_lower[13]; /* [kg, kg m, kg m^2] projection lower bound of the 13 inertial parameters of tool + payload */
+  VDC_REAL theta_upper[13]; /* [kg, kg m, kg m^2] projection upper bound of the 13 inertial parameters of tool + payload */
+} hiab033_backlash_gripper_params_t;
+
 /* Parameters of subsystem slew_actuator. */
 typedef struct {
   VDC_REAL gear_ratio; /* [m/rad] u_p: rack travel per pinion angle */
@@ -108,7 +120,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -122,6 +133,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -141,7 +157,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -155,6 +170,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -174,7 +194,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -188,6 +207,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -201,6 +225,7 @@ typedef struct {
   hiab033_backlash_column_params_t column;
   hiab033_backlash_lift_boom_params_t lift_boom;
   hiab033_backlash_tilt_boom_params_t tilt_boom;
+  hiab033_backlash_gripper_params_t gripper;
   hiab033_backlash_slew_actuator_params_t slew_actuator;
   hiab033_backlash_lift_cylinder_params_t lift_cylinder;
   hiab033_backlash_tilt_cylinder_params_t tilt_cylinder;
@@ -284,6 +309,19 @@ typedef struct {
   VDC_REAL theta_hat_tilt_boom_Ixx; /* theta_hat.tilt_boom.Ixx [SI] adapted Ixx of tilt_boom */
   VDC_REAL theta_hat_tilt_boom_Iyy; /* theta_hat.tilt_boom.Iyy [SI] adapted Iyy of tilt_boom */
   VDC_REAL theta_hat_tilt_boom_Izz; /* theta_hat.tilt_boom.Izz [SI] adapted Izz of tilt_boom */
+  VDC_REAL theta_hat_gripper_m; /* theta_hat.gripper.m [SI] adapted m of gripper */
+  VDC_REAL theta_hat_gripper_m_rx; /* theta_hat.gripper.m_rx [SI] adapted m_rx of gripper */
+  VDC_REAL theta_hat_gripper_m_ry; /* theta_hat.gripper.m_ry [SI] adapted m_ry of gripper */
+  VDC_REAL theta_hat_gripper_m_rz; /* theta_hat.gripper.m_rz [SI] adapted m_rz of gripper */
+  VDC_REAL theta_hat_gripper_m_rx2; /* theta_hat.gripper.m_rx2 [SI] adapted m_rx2 of gripper */
+  VDC_REAL theta_hat_gripper_m_ry2; /* theta_hat.gripper.m_ry2 [SI] adapted m_ry2 of gripper */
+  VDC_REAL theta_hat_gripper_m_rz2; /* theta_hat.gripper.m_rz2 [SI] adapted m_rz2 of gripper */
+  VDC_REAL theta_hat_gripper_m_rxry_minus_Ixy; /* theta_hat.gripper.m_rxry_minus_Ixy [SI] adapted m_rxry_minus_Ixy of gripper */
+  VDC_REAL theta_hat_gripper_m_rxrz_minus_Ixz; /* theta_hat.gripper.m_rxrz_minus_Ixz [SI] adapted m_rxrz_minus_Ixz of gripper */
+  VDC_REAL theta_hat_gripper_m_ryrz_minus_Iyz; /* theta_hat.gripper.m_ryrz_minus_Iyz [SI] adapted m_ryrz_minus_Iyz of gripper */
+  VDC_REAL theta_hat_gripper_Ixx; /* theta_hat.gripper.Ixx [SI] adapted Ixx of gripper */
+  VDC_REAL theta_hat_gripper_Iyy; /* theta_hat.gripper.Iyy [SI] adapted Iyy of gripper */
+  VDC_REAL theta_hat_gripper_Izz; /* theta_hat.gripper.Izz [SI] adapted Izz of gripper */
   VDC_REAL u_slew_actuator; /* u.slew_actuator [1] valve command of slew_actuator, normalised to [-1, 1] */
   VDC_REAL f_pr_slew_actuator; /* f_pr.slew_actuator [N] required piston force of slew_actuator */
   VDC_REAL f_p_slew_actuator; /* f_p.slew_actuator [N] measured piston force A_a p_a - A_b p_b of slew_actuator */
@@ -294,6 +332,10 @@ typedef struct {
   VDC_REAL theta_hat_slew_actuator_inverse_bulk_modulus; /* theta_hat.slew_actuator.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_slew_actuator_area_a; /* theta_hat.slew_actuator.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_slew_actuator_area_b; /* theta_hat.slew_actuator.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_slew_actuator_c_p1; /* theta_hat.slew_actuator.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_slew_actuator_c_n1; /* theta_hat.slew_actuator.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_slew_actuator_c_p2; /* theta_hat.slew_actuator.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_slew_actuator_c_n2; /* theta_hat.slew_actuator.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_lift_cylinder; /* u.lift_cylinder [1] valve command of lift_cylinder, normalised to [-1, 1] */
   VDC_REAL f_pr_lift_cylinder; /* f_pr.lift_cylinder [N] required piston force of lift_cylinder */
   VDC_REAL f_p_lift_cylinder; /* f_p.lift_cylinder [N] measured piston force A_a p_a - A_b p_b of lift_cylinder */
@@ -304,6 +346,10 @@ typedef struct {
   VDC_REAL theta_hat_lift_cylinder_inverse_bulk_modulus; /* theta_hat.lift_cylinder.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_lift_cylinder_area_a; /* theta_hat.lift_cylinder.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_lift_cylinder_area_b; /* theta_hat.lift_cylinder.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_lift_cylinder_c_p1; /* theta_hat.lift_cylinder.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_lift_cylinder_c_n1; /* theta_hat.lift_cylinder.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_lift_cylinder_c_p2; /* theta_hat.lift_cylinder.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_lift_cylinder_c_n2; /* theta_hat.lift_cylinder.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_tilt_cylinder; /* u.tilt_cylinder [1] valve command of tilt_cylinder, normalised to [-1, 1] */
   VDC_REAL f_pr_tilt_cylinder; /* f_pr.tilt_cylinder [N] required piston force of tilt_cylinder */
   VDC_REAL f_p_tilt_cylinder; /* f_p.tilt_cylinder [N] measured piston force A_a p_a - A_b p_b of tilt_cylinder */
@@ -314,6 +360,10 @@ typedef struct {
   VDC_REAL theta_hat_tilt_cylinder_inverse_bulk_modulus; /* theta_hat.tilt_cylinder.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_tilt_cylinder_area_a; /* theta_hat.tilt_cylinder.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_tilt_cylinder_area_b; /* theta_hat.tilt_cylinder.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_tilt_cylinder_c_p1; /* theta_hat.tilt_cylinder.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_tilt_cylinder_c_n1; /* theta_hat.tilt_cylinder.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_tilt_cylinder_c_p2; /* theta_hat.tilt_cylinder.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_tilt_cylinder_c_n2; /* theta_hat.tilt_cylinder.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   uint32_t status; /* HIAB033_BACKLASH_STATUS_* bits */
 } hiab033_backlash_outputs_t;
 
@@ -334,8 +384,13 @@ typedef struct {
 } hiab033_backlash_tilt_boom_state_t;
 
 typedef struct {
+  VDC_REAL theta_hat[13]; /* adapted estimate of the 13 inertial parameters */
+} hiab033_backlash_gripper_state_t;
+
+typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } hiab033_backlash_slew_actuator_state_t;
@@ -343,6 +398,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } hiab033_backlash_lift_cylinder_state_t;
@@ -350,6 +406,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } hiab033_backlash_tilt_cylinder_state_t;
@@ -415,6 +472,17 @@ typedef struct {
 } hiab033_backlash_tilt_boom_buffers_t;
 
 typedef struct {
+  VDC_REAL V[6];
+  VDC_REAL V_r[6];
+  VDC_REAL dV_r[6];
+  VDC_REAL g_up[3];
+  VDC_REAL F_star_r[6];
+  VDC_REAL theta_next[13];
+  VDC_REAL F_r[6];
+  VDC_REAL to_parent[6];
+} hiab033_backlash_gripper_buffers_t;
+
+typedef struct {
   VDC_REAL u;
   VDC_REAL f_pr;
   VDC_REAL f_p;
@@ -425,8 +493,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
 } hiab033_backlash_slew_actuator_buffers_t;
 
 typedef struct {
@@ -440,8 +510,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } hiab033_backlash_lift_cylinder_buffers_t;
 
@@ -456,8 +528,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } hiab033_backlash_tilt_cylinder_buffers_t;
 
@@ -467,6 +541,7 @@ typedef struct {
   hiab033_backlash_column_buffers_t column;
   hiab033_backlash_lift_boom_buffers_t lift_boom;
   hiab033_backlash_tilt_boom_buffers_t tilt_boom;
+  hiab033_backlash_gripper_buffers_t gripper;
   hiab033_backlash_slew_actuator_buffers_t slew_actuator;
   hiab033_backlash_lift_cylinder_buffers_t lift_cylinder;
   hiab033_backlash_tilt_cylinder_buffers_t tilt_cylinder;
@@ -478,7 +553,7 @@ typedef struct {
   const void *bound_params;
   hiab033_backlash_sensors_t sensors; /* this step's inputs, as the kernels read them */
   hiab033_backlash_references_t references;
-  unsigned char adapting[9]; /* per switched adaptation group: on at the last step */
+  unsigned char adapting[13]; /* per switched adaptation group: on at the last step */
 } hiab033_backlash_glue_t;
 
 /* Controller state of one instance: adapted parameters, filters, work buffers. Treat
@@ -490,13 +565,14 @@ typedef struct {
   hiab033_backlash_column_state_t column;
   hiab033_backlash_lift_boom_state_t lift_boom;
   hiab033_backlash_tilt_boom_state_t tilt_boom;
+  hiab033_backlash_gripper_state_t gripper;
   hiab033_backlash_slew_actuator_state_t slew_actuator;
   hiab033_backlash_lift_cylinder_state_t lift_cylinder;
   hiab033_backlash_tilt_cylinder_state_t tilt_cylinder;
   hiab033_backlash_buffers_t buffers;
   hiab033_backlash_glue_t glue;
-  const VDC_REAL *arg[384]; /* every kernel call's argument pointers (bind_tables) */
-  VDC_REAL *res[126];
+  const VDC_REAL *arg[445]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[148];
   int iw[1];
   VDC_REAL w[58];
 } hiab033_backlash_state_t;

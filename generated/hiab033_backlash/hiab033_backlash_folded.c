@@ -356,7 +356,7 @@ int hiab033_backlash_column_forward_folded_work_bytes(casadi_int *sz_arg, casadi
   return 0;
 }
 
-/* hiab033_backlash_tilt_boom_backward_folded:(joint_rotation[9],F_star_r[6],child_sum[6],origin_rotation[9],origin_translation[3])->(F_r[6],tau_r,to_parent[6]) */
+/* hiab033_backlash_lift_cylinder_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],valve_coefficients[4],valve_coefficients_adapt,valve_coefficients_rate_dt[4],valve_coefficients_lower[4],valve_coefficients_upper[4],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],s_valve_coefficients[4]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -365,250 +365,10 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
-  casadi_real a24, a25, a26, a27;
-  a00=arg[1][0];
-  res[0][0]=a00;
-  a01=arg[1][1];
-  res[0][1]=a01;
-  a02=arg[1][2];
-  res[0][2]=a02;
-  a03=arg[1][3];
-  res[0][3]=a03;
-  a04=arg[1][4];
-  res[0][4]=a04;
-  a05=arg[1][5];
-  res[0][5]=a05;
-  res[1][0]=a05;
-  a06=arg[3][0];
-  a07=arg[0][0];
-  a08=(a07*a00);
-  a09=arg[0][3];
-  a10=(a09*a01);
-  a08=(a08+a10);
-  a10=arg[0][6];
-  a11=(a10*a02);
-  a08=(a08+a11);
-  a11=(a06*a08);
-  a12=arg[3][3];
-  a13=arg[0][1];
-  a14=(a13*a00);
-  a15=arg[0][4];
-  a16=(a15*a01);
-  a14=(a14+a16);
-  a16=arg[0][7];
-  a17=(a16*a02);
-  a14=(a14+a17);
-  a17=(a12*a14);
-  a11=(a11+a17);
-  a17=arg[3][6];
-  a18=arg[0][2];
-  a00=(a18*a00);
-  a19=arg[0][5];
-  a01=(a19*a01);
-  a00=(a00+a01);
-  a01=arg[0][8];
-  a02=(a01*a02);
-  a00=(a00+a02);
-  a02=(a17*a00);
-  a11=(a11+a02);
-  res[2][0]=a11;
-  a02=arg[3][1];
-  a20=(a02*a08);
-  a21=arg[3][4];
-  a22=(a21*a14);
-  a20=(a20+a22);
-  a22=arg[3][7];
-  a23=(a22*a00);
-  a20=(a20+a23);
-  res[2][1]=a20;
-  a23=arg[3][2];
-  a08=(a23*a08);
-  a24=arg[3][5];
-  a14=(a24*a14);
-  a08=(a08+a14);
-  a14=arg[3][8];
-  a00=(a14*a00);
-  a08=(a08+a00);
-  res[2][2]=a08;
-  a00=arg[4][1];
-  a25=(a00*a08);
-  a26=arg[4][2];
-  a27=(a26*a20);
-  a25=(a25-a27);
-  a07=(a07*a03);
-  a09=(a09*a04);
-  a07=(a07+a09);
-  a10=(a10*a05);
-  a07=(a07+a10);
-  a06=(a06*a07);
-  a13=(a13*a03);
-  a15=(a15*a04);
-  a13=(a13+a15);
-  a16=(a16*a05);
-  a13=(a13+a16);
-  a12=(a12*a13);
-  a06=(a06+a12);
-  a18=(a18*a03);
-  a19=(a19*a04);
-  a18=(a18+a19);
-  a01=(a01*a05);
-  a18=(a18+a01);
-  a17=(a17*a18);
-  a06=(a06+a17);
-  a25=(a25+a06);
-  res[2][3]=a25;
-  a26=(a26*a11);
-  a25=arg[4][0];
-  a08=(a25*a08);
-  a26=(a26-a08);
-  a02=(a02*a07);
-  a21=(a21*a13);
-  a02=(a02+a21);
-  a22=(a22*a18);
-  a02=(a02+a22);
-  a26=(a26+a02);
-  res[2][4]=a26;
-  a25=(a25*a20);
-  a00=(a00*a11);
-  a25=(a25-a00);
-  a23=(a23*a07);
-  a24=(a24*a13);
-  a23=(a23+a24);
-  a14=(a14*a18);
-  a23=(a23+a14);
-  a25=(a25+a23);
-  res[2][5]=a25;
-  return 0;
-}
-
-int hiab033_backlash_tilt_boom_backward_folded(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  (void)arg;
-  (void)res;
-  (void)iw;
-  (void)w;
-  (void)mem;
-  return casadi_f1(arg, res, iw, w, mem);
-}
-
-int hiab033_backlash_tilt_boom_backward_folded_alloc_mem(void) {
-  return 0;
-}
-
-int hiab033_backlash_tilt_boom_backward_folded_init_mem(int mem) {
-  (void)mem;
-  return 0;
-}
-
-void hiab033_backlash_tilt_boom_backward_folded_free_mem(int mem) {
-  (void)mem;
-}
-
-int hiab033_backlash_tilt_boom_backward_folded_checkout(void) {
-  return 0;
-}
-
-void hiab033_backlash_tilt_boom_backward_folded_release(int mem) {
-  (void)mem;
-}
-
-void hiab033_backlash_tilt_boom_backward_folded_incref(void) {
-}
-
-void hiab033_backlash_tilt_boom_backward_folded_decref(void) {
-}
-
-casadi_int hiab033_backlash_tilt_boom_backward_folded_n_in(void) { return 5;}
-
-casadi_int hiab033_backlash_tilt_boom_backward_folded_n_out(void) { return 3;}
-
-casadi_real hiab033_backlash_tilt_boom_backward_folded_default_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    default: return 0;
-  }
-}
-
-const char* hiab033_backlash_tilt_boom_backward_folded_name_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return "joint_rotation";
-    case 1: return "F_star_r";
-    case 2: return "child_sum";
-    case 3: return "origin_rotation";
-    case 4: return "origin_translation";
-    default: return 0;
-  }
-}
-
-const char* hiab033_backlash_tilt_boom_backward_folded_name_out(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return "F_r";
-    case 1: return "tau_r";
-    case 2: return "to_parent";
-    default: return 0;
-  }
-}
-
-const casadi_int* hiab033_backlash_tilt_boom_backward_folded_sparsity_in(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return casadi_s3;
-    case 1: return casadi_s0;
-    case 2: return casadi_s0;
-    case 3: return casadi_s3;
-    case 4: return casadi_s1;
-    default: return 0;
-  }
-}
-
-const casadi_int* hiab033_backlash_tilt_boom_backward_folded_sparsity_out(casadi_int i) {
-  (void)i;
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s2;
-    case 2: return casadi_s0;
-    default: return 0;
-  }
-}
-
-int hiab033_backlash_tilt_boom_backward_folded_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  (void)sz_arg;
-  (void)sz_res;
-  (void)sz_iw;
-  (void)sz_w;
-  if (sz_arg) *sz_arg = 5;
-  if (sz_res) *sz_res = 3;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-int hiab033_backlash_tilt_boom_backward_folded_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  (void)sz_arg;
-  (void)sz_res;
-  (void)sz_iw;
-  (void)sz_w;
-  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
-
-/* hiab033_backlash_lift_cylinder_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  (void)arg;
-  (void)res;
-  (void)iw;
-  (void)w;
-  (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
-  casadi_real a36;
+  casadi_real a36, a37, a38, a39, a40;
   a00=0.;
-  a01=arg[38][0];
+  a01=arg[42][0];
   a02=arg[11][0];
   a02=(a01*a02);
   a03=5.0000000000000000e-01;
@@ -621,11 +381,11 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[41][1];
-  a11=arg[42][2];
+  a10=arg[45][1];
+  a11=arg[46][2];
   a12=(a10*a11);
-  a13=arg[41][0];
-  a14=arg[42][1];
+  a13=arg[45][0];
+  a14=arg[46][1];
   a15=(a13*a14);
   a12=(a12+a15);
   a09=(a09*a12);
@@ -651,34 +411,34 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a05/a06);
   a06=arg[2][0];
   a06=(a08*a06);
-  a11=arg[26][0];
+  a11=arg[25][0];
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
   a11=(a11/a15);
-  a12=arg[27][0];
+  a12=arg[26][0];
   a12=(a11*a12);
   a13=(a04-a11);
-  a14=arg[27][1];
+  a14=arg[26][1];
   a14=(a13*a14);
   a12=(a12-a14);
   a14=(a06*a11);
-  a15=arg[27][2];
+  a15=arg[26][2];
   a15=(a14*a15);
   a12=(a12+a15);
   a15=(a06*a13);
-  a16=arg[27][3];
+  a16=arg[26][3];
   a16=(a15*a16);
   a12=(a12+a16);
   a05=(a05+a12);
   a12=arg[10][0];
   a12=(a05-a12);
-  a16=arg[37][0];
+  a16=arg[41][0];
   a12=(a12/a16);
   a01=(a01*a12);
   a01=(a03?a01:0);
   a01=(a02+a01);
-  a02=arg[32][0];
+  a02=arg[31][0];
   a02=(a01*a02);
   a03=arg[1][0];
   a03=(a08*a03);
@@ -687,14 +447,14 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a08=(a08/a12);
   a16=arg[15][0];
   a07=(a07-a16);
-  a16=arg[40][0];
+  a16=arg[44][0];
   a17=arg[20][0];
   a18=(a17-a16);
   a19=(a18<a07?a18:a07);
   a19=(a07<a16?a16:a19);
   a08=(a08+a19);
   a20=(a03/a08);
-  a21=arg[32][1];
+  a21=arg[31][1];
   a21=(a20*a21);
   a02=(a02+a21);
   a21=arg[22][0];
@@ -703,10 +463,10 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a17=(a21+a17);
   a17=(a17-a19);
   a21=(a03/a17);
-  a23=arg[32][2];
+  a23=arg[31][2];
   a23=(a21*a23);
   a02=(a02+a23);
-  a23=arg[24][0];
+  a23=arg[23][0];
   a24=arg[5][0];
   a25=arg[8][0];
   a26=(a24<a25);
@@ -725,88 +485,114 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a22=(a05-a12);
   a23=(a23*a22);
   a02=(a02+a23);
-  a23=arg[25][0];
+  a23=arg[24][0];
   a03=(a06-a03);
   a23=(a23*a03);
   a02=(a02+a23);
-  a23=arg[23][0];
+  a23=arg[36][0];
   a32=(a27-a24);
-  a33=arg[39][0];
+  a33=arg[43][0];
   a34=casadi_fmax(a32,a33);
   a34=VDC_SQRT(a34);
   a23=(a23*a34);
   a23=(a23/a08);
-  a34=arg[23][3];
-  a35=(a29-a25);
-  a36=casadi_fmax(a35,a33);
-  a36=VDC_SQRT(a36);
-  a34=(a34*a36);
-  a34=(a34/a17);
-  a23=(a23+a34);
+  a35=arg[36][3];
+  a36=(a29-a25);
+  a37=casadi_fmax(a36,a33);
+  a37=VDC_SQRT(a37);
+  a35=(a35*a37);
+  a35=(a35/a17);
+  a23=(a23+a35);
   a23=(a02/a23);
-  a34=arg[23][1];
+  a35=arg[36][1];
   a24=(a24-a25);
-  a36=casadi_fmax(a24,a33);
-  a36=VDC_SQRT(a36);
-  a34=(a34*a36);
-  a08=(a34/a08);
-  a34=arg[23][2];
+  a38=casadi_fmax(a24,a33);
+  a38=VDC_SQRT(a38);
+  a35=(a35*a38);
+  a35=(a35/a08);
+  a39=arg[36][2];
   a29=(a27-a29);
-  a36=casadi_fmax(a29,a33);
-  a36=VDC_SQRT(a36);
-  a34=(a34*a36);
-  a17=(a34/a17);
-  a08=(a08+a17);
-  a08=(a02/a08);
-  a00=(a00<a02?a23:a08);
-  a02=-1.;
-  a08=(a04<a00?a04:a00);
-  a02=(a00<a02?a02:a08);
-  res[0][0]=a02;
+  a40=casadi_fmax(a29,a33);
+  a40=VDC_SQRT(a40);
+  a39=(a39*a40);
+  a39=(a39/a17);
+  a35=(a35+a39);
+  a35=(a02/a35);
+  a02=(a00<a02?a23:a35);
+  a23=-1.;
+  a35=(a04<a02?a04:a02);
+  a23=(a02<a23?a23:a35);
+  res[0][0]=a23;
   res[1][0]=a05;
   res[2][0]=a12;
   res[3][0]=a19;
   res[4][0]=a06;
-  a02=(a26||a28);
-  a06=(a30||a31);
-  a08=(a27<=a25);
-  a06=(a06||a08);
-  a02=(a02||a06);
-  res[5][0]=a02;
-  a02=(a07<=a16);
-  a06=(a18<=a07);
-  a02=(a02||a06);
-  res[5][1]=a02;
-  a02=(a32<a33);
-  a06=(a24<a33);
-  a02=(a02||a06);
-  a06=(a29<a33);
-  a07=(a35<a33);
+  a06=(a26||a28);
+  a12=(a30||a31);
+  a19=(a27<=a25);
+  a12=(a12||a19);
+  a06=(a06||a12);
+  res[5][0]=a06;
+  a06=(a07<=a16);
+  a07=(a18<=a07);
   a06=(a06||a07);
-  a02=(a02||a06);
-  a06=(a09<a10);
-  a02=(a02||a06);
-  res[5][2]=a02;
-  a00=casadi_fabs(a00);
-  a00=(a04<a00);
-  res[5][3]=a00;
+  res[5][1]=a06;
+  a06=(a32<a33);
+  a07=(a24<a33);
+  a06=(a06||a07);
+  a07=(a29<a33);
+  a12=(a36<a33);
+  a07=(a07||a12);
+  a06=(a06||a07);
+  a07=(a09<a10);
+  a06=(a06||a07);
+  res[5][2]=a06;
+  a02=casadi_fabs(a02);
+  a02=(a04<a02);
+  res[5][3]=a02;
   res[6][0]=a05;
   res[7][0]=a01;
-  a00=(a11*a03);
-  res[8][0]=a00;
-  a00=(a13*a03);
+  a02=(a11*a03);
+  res[8][0]=a02;
+  a02=(a13*a03);
+  a02=(-a02);
+  res[8][1]=a02;
+  a02=(a14*a03);
+  res[8][2]=a02;
+  a02=(a15*a03);
+  res[8][3]=a02;
+  a01=(a01*a22);
+  res[9][0]=a01;
+  a01=(a20*a22);
+  res[9][1]=a01;
+  a01=(a21*a22);
+  res[9][2]=a01;
+  a01=(a00<a23);
+  a02=(a23*a34);
+  a02=(a01?a02:0);
+  a02=(a02/a08);
+  a02=(a02*a22);
+  a02=(-a02);
+  res[10][0]=a02;
+  a00=(a23<a00);
+  a02=(a23*a38);
+  a02=(a00?a02:0);
+  a02=(a02/a08);
+  a02=(a02*a22);
+  a02=(-a02);
+  res[10][1]=a02;
+  a02=(a23*a40);
+  a00=(a00?a02:0);
+  a00=(a00/a17);
+  a00=(a00*a22);
   a00=(-a00);
-  res[8][1]=a00;
-  a00=(a14*a03);
-  res[8][2]=a00;
-  a00=(a15*a03);
-  res[8][3]=a00;
-  a00=(a01*a22);
-  res[9][0]=a00;
-  a00=(a20*a22);
-  res[9][1]=a00;
-  a00=(a21*a22);
-  res[9][2]=a00;
+  res[10][2]=a00;
+  a00=(a23*a37);
+  a00=(a01?a00:0);
+  a00=(a00/a17);
+  a00=(a00*a22);
+  a00=(-a00);
+  res[10][3]=a00;
   return 0;
 }
 
@@ -816,7 +602,7 @@ int hiab033_backlash_lift_cylinder_control_shared_trig(const casadi_real** arg, 
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f2(arg, res, iw, w, mem);
+  return casadi_f1(arg, res, iw, w, mem);
 }
 
 int hiab033_backlash_lift_cylinder_control_shared_trig_alloc_mem(void) {
@@ -846,9 +632,9 @@ void hiab033_backlash_lift_cylinder_control_shared_trig_incref(void) {
 void hiab033_backlash_lift_cylinder_control_shared_trig_decref(void) {
 }
 
-casadi_int hiab033_backlash_lift_cylinder_control_shared_trig_n_in(void) { return 43;}
+casadi_int hiab033_backlash_lift_cylinder_control_shared_trig_n_in(void) { return 47;}
 
-casadi_int hiab033_backlash_lift_cylinder_control_shared_trig_n_out(void) { return 10;}
+casadi_int hiab033_backlash_lift_cylinder_control_shared_trig_n_out(void) { return 11;}
 
 casadi_real hiab033_backlash_lift_cylinder_control_shared_trig_default_in(casadi_int i) {
   (void)i;
@@ -883,26 +669,30 @@ const char* hiab033_backlash_lift_cylinder_control_shared_trig_name_in(casadi_in
     case 20: return "stroke";
     case 21: return "dead_volume_a";
     case 22: return "dead_volume_b";
-    case 23: return "valve_coefficients";
-    case 24: return "force_gain";
-    case 25: return "velocity_gain";
-    case 26: return "friction_smoothing";
-    case 27: return "friction";
-    case 28: return "friction_adapt";
-    case 29: return "friction_rate_dt";
-    case 30: return "friction_lower";
-    case 31: return "friction_upper";
-    case 32: return "cylinder";
-    case 33: return "cylinder_adapt";
-    case 34: return "cylinder_rate_dt";
-    case 35: return "cylinder_lower";
-    case 36: return "cylinder_upper";
-    case 37: return "sample_time";
-    case 38: return "derivative_filter";
-    case 39: return "pressure_margin";
-    case 40: return "stroke_margin";
-    case 41: return "joint_trig";
-    case 42: return "mount_phi0_trig";
+    case 23: return "force_gain";
+    case 24: return "velocity_gain";
+    case 25: return "friction_smoothing";
+    case 26: return "friction";
+    case 27: return "friction_adapt";
+    case 28: return "friction_rate_dt";
+    case 29: return "friction_lower";
+    case 30: return "friction_upper";
+    case 31: return "cylinder";
+    case 32: return "cylinder_adapt";
+    case 33: return "cylinder_rate_dt";
+    case 34: return "cylinder_lower";
+    case 35: return "cylinder_upper";
+    case 36: return "valve_coefficients";
+    case 37: return "valve_coefficients_adapt";
+    case 38: return "valve_coefficients_rate_dt";
+    case 39: return "valve_coefficients_lower";
+    case 40: return "valve_coefficients_upper";
+    case 41: return "sample_time";
+    case 42: return "derivative_filter";
+    case 43: return "pressure_margin";
+    case 44: return "stroke_margin";
+    case 45: return "joint_trig";
+    case 46: return "mount_phi0_trig";
     default: return 0;
   }
 }
@@ -920,6 +710,7 @@ const char* hiab033_backlash_lift_cylinder_control_shared_trig_name_out(casadi_i
     case 7: return "df_pr_next";
     case 8: return "s_friction";
     case 9: return "s_cylinder";
+    case 10: return "s_valve_coefficients";
     default: return 0;
   }
 }
@@ -950,26 +741,30 @@ const casadi_int* hiab033_backlash_lift_cylinder_control_shared_trig_sparsity_in
     case 20: return casadi_s2;
     case 21: return casadi_s2;
     case 22: return casadi_s2;
-    case 23: return casadi_s5;
+    case 23: return casadi_s2;
     case 24: return casadi_s2;
     case 25: return casadi_s2;
-    case 26: return casadi_s2;
-    case 27: return casadi_s5;
-    case 28: return casadi_s2;
+    case 26: return casadi_s5;
+    case 27: return casadi_s2;
+    case 28: return casadi_s5;
     case 29: return casadi_s5;
     case 30: return casadi_s5;
-    case 31: return casadi_s5;
-    case 32: return casadi_s1;
-    case 33: return casadi_s2;
+    case 31: return casadi_s1;
+    case 32: return casadi_s2;
+    case 33: return casadi_s1;
     case 34: return casadi_s1;
     case 35: return casadi_s1;
-    case 36: return casadi_s1;
+    case 36: return casadi_s5;
     case 37: return casadi_s2;
-    case 38: return casadi_s2;
-    case 39: return casadi_s2;
-    case 40: return casadi_s2;
-    case 41: return casadi_s3;
-    case 42: return casadi_s1;
+    case 38: return casadi_s5;
+    case 39: return casadi_s5;
+    case 40: return casadi_s5;
+    case 41: return casadi_s2;
+    case 42: return casadi_s2;
+    case 43: return casadi_s2;
+    case 44: return casadi_s2;
+    case 45: return casadi_s3;
+    case 46: return casadi_s1;
     default: return 0;
   }
 }
@@ -987,6 +782,7 @@ const casadi_int* hiab033_backlash_lift_cylinder_control_shared_trig_sparsity_ou
     case 7: return casadi_s2;
     case 8: return casadi_s5;
     case 9: return casadi_s1;
+    case 10: return casadi_s5;
     default: return 0;
   }
 }
@@ -996,8 +792,8 @@ int hiab033_backlash_lift_cylinder_control_shared_trig_work(casadi_int *sz_arg, 
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 43;
-  if (sz_res) *sz_res = 10;
+  if (sz_arg) *sz_arg = 47;
+  if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -1008,15 +804,15 @@ int hiab033_backlash_lift_cylinder_control_shared_trig_work_bytes(casadi_int *sz
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 47*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* hiab033_backlash_tilt_cylinder_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
-static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* hiab033_backlash_tilt_cylinder_control_shared_trig:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],valve_coefficients[4],valve_coefficients_adapt,valve_coefficients_rate_dt[4],valve_coefficients_lower[4],valve_coefficients_upper[4],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],s_valve_coefficients[4]) */
+static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -1025,9 +821,9 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
-  casadi_real a36;
+  casadi_real a36, a37, a38, a39, a40;
   a00=0.;
-  a01=arg[38][0];
+  a01=arg[42][0];
   a02=arg[11][0];
   a02=(a01*a02);
   a03=5.0000000000000000e-01;
@@ -1040,11 +836,11 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[41][1];
-  a11=arg[42][2];
+  a10=arg[45][1];
+  a11=arg[46][2];
   a12=(a10*a11);
-  a13=arg[41][0];
-  a14=arg[42][1];
+  a13=arg[45][0];
+  a14=arg[46][1];
   a15=(a13*a14);
   a12=(a12+a15);
   a09=(a09*a12);
@@ -1070,34 +866,34 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a05/a06);
   a06=arg[2][0];
   a06=(a08*a06);
-  a11=arg[26][0];
+  a11=arg[25][0];
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
   a11=(a11/a15);
-  a12=arg[27][0];
+  a12=arg[26][0];
   a12=(a11*a12);
   a13=(a04-a11);
-  a14=arg[27][1];
+  a14=arg[26][1];
   a14=(a13*a14);
   a12=(a12-a14);
   a14=(a06*a11);
-  a15=arg[27][2];
+  a15=arg[26][2];
   a15=(a14*a15);
   a12=(a12+a15);
   a15=(a06*a13);
-  a16=arg[27][3];
+  a16=arg[26][3];
   a16=(a15*a16);
   a12=(a12+a16);
   a05=(a05+a12);
   a12=arg[10][0];
   a12=(a05-a12);
-  a16=arg[37][0];
+  a16=arg[41][0];
   a12=(a12/a16);
   a01=(a01*a12);
   a01=(a03?a01:0);
   a01=(a02+a01);
-  a02=arg[32][0];
+  a02=arg[31][0];
   a02=(a01*a02);
   a03=arg[1][0];
   a03=(a08*a03);
@@ -1106,14 +902,14 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a08=(a08/a12);
   a16=arg[15][0];
   a07=(a07-a16);
-  a16=arg[40][0];
+  a16=arg[44][0];
   a17=arg[20][0];
   a18=(a17-a16);
   a19=(a18<a07?a18:a07);
   a19=(a07<a16?a16:a19);
   a08=(a08+a19);
   a20=(a03/a08);
-  a21=arg[32][1];
+  a21=arg[31][1];
   a21=(a20*a21);
   a02=(a02+a21);
   a21=arg[22][0];
@@ -1122,10 +918,10 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a17=(a21+a17);
   a17=(a17-a19);
   a21=(a03/a17);
-  a23=arg[32][2];
+  a23=arg[31][2];
   a23=(a21*a23);
   a02=(a02+a23);
-  a23=arg[24][0];
+  a23=arg[23][0];
   a24=arg[5][0];
   a25=arg[8][0];
   a26=(a24<a25);
@@ -1144,88 +940,114 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a22=(a05-a12);
   a23=(a23*a22);
   a02=(a02+a23);
-  a23=arg[25][0];
+  a23=arg[24][0];
   a03=(a06-a03);
   a23=(a23*a03);
   a02=(a02+a23);
-  a23=arg[23][0];
+  a23=arg[36][0];
   a32=(a27-a24);
-  a33=arg[39][0];
+  a33=arg[43][0];
   a34=casadi_fmax(a32,a33);
   a34=VDC_SQRT(a34);
   a23=(a23*a34);
   a23=(a23/a08);
-  a34=arg[23][3];
-  a35=(a29-a25);
-  a36=casadi_fmax(a35,a33);
-  a36=VDC_SQRT(a36);
-  a34=(a34*a36);
-  a34=(a34/a17);
-  a23=(a23+a34);
+  a35=arg[36][3];
+  a36=(a29-a25);
+  a37=casadi_fmax(a36,a33);
+  a37=VDC_SQRT(a37);
+  a35=(a35*a37);
+  a35=(a35/a17);
+  a23=(a23+a35);
   a23=(a02/a23);
-  a34=arg[23][1];
+  a35=arg[36][1];
   a24=(a24-a25);
-  a36=casadi_fmax(a24,a33);
-  a36=VDC_SQRT(a36);
-  a34=(a34*a36);
-  a08=(a34/a08);
-  a34=arg[23][2];
+  a38=casadi_fmax(a24,a33);
+  a38=VDC_SQRT(a38);
+  a35=(a35*a38);
+  a35=(a35/a08);
+  a39=arg[36][2];
   a29=(a27-a29);
-  a36=casadi_fmax(a29,a33);
-  a36=VDC_SQRT(a36);
-  a34=(a34*a36);
-  a17=(a34/a17);
-  a08=(a08+a17);
-  a08=(a02/a08);
-  a00=(a00<a02?a23:a08);
-  a02=-1.;
-  a08=(a04<a00?a04:a00);
-  a02=(a00<a02?a02:a08);
-  res[0][0]=a02;
+  a40=casadi_fmax(a29,a33);
+  a40=VDC_SQRT(a40);
+  a39=(a39*a40);
+  a39=(a39/a17);
+  a35=(a35+a39);
+  a35=(a02/a35);
+  a02=(a00<a02?a23:a35);
+  a23=-1.;
+  a35=(a04<a02?a04:a02);
+  a23=(a02<a23?a23:a35);
+  res[0][0]=a23;
   res[1][0]=a05;
   res[2][0]=a12;
   res[3][0]=a19;
   res[4][0]=a06;
-  a02=(a26||a28);
-  a06=(a30||a31);
-  a08=(a27<=a25);
-  a06=(a06||a08);
-  a02=(a02||a06);
-  res[5][0]=a02;
-  a02=(a07<=a16);
-  a06=(a18<=a07);
-  a02=(a02||a06);
-  res[5][1]=a02;
-  a02=(a32<a33);
-  a06=(a24<a33);
-  a02=(a02||a06);
-  a06=(a29<a33);
-  a07=(a35<a33);
+  a06=(a26||a28);
+  a12=(a30||a31);
+  a19=(a27<=a25);
+  a12=(a12||a19);
+  a06=(a06||a12);
+  res[5][0]=a06;
+  a06=(a07<=a16);
+  a07=(a18<=a07);
   a06=(a06||a07);
-  a02=(a02||a06);
-  a06=(a09<a10);
-  a02=(a02||a06);
-  res[5][2]=a02;
-  a00=casadi_fabs(a00);
-  a00=(a04<a00);
-  res[5][3]=a00;
+  res[5][1]=a06;
+  a06=(a32<a33);
+  a07=(a24<a33);
+  a06=(a06||a07);
+  a07=(a29<a33);
+  a12=(a36<a33);
+  a07=(a07||a12);
+  a06=(a06||a07);
+  a07=(a09<a10);
+  a06=(a06||a07);
+  res[5][2]=a06;
+  a02=casadi_fabs(a02);
+  a02=(a04<a02);
+  res[5][3]=a02;
   res[6][0]=a05;
   res[7][0]=a01;
-  a00=(a11*a03);
-  res[8][0]=a00;
-  a00=(a13*a03);
+  a02=(a11*a03);
+  res[8][0]=a02;
+  a02=(a13*a03);
+  a02=(-a02);
+  res[8][1]=a02;
+  a02=(a14*a03);
+  res[8][2]=a02;
+  a02=(a15*a03);
+  res[8][3]=a02;
+  a01=(a01*a22);
+  res[9][0]=a01;
+  a01=(a20*a22);
+  res[9][1]=a01;
+  a01=(a21*a22);
+  res[9][2]=a01;
+  a01=(a00<a23);
+  a02=(a23*a34);
+  a02=(a01?a02:0);
+  a02=(a02/a08);
+  a02=(a02*a22);
+  a02=(-a02);
+  res[10][0]=a02;
+  a00=(a23<a00);
+  a02=(a23*a38);
+  a02=(a00?a02:0);
+  a02=(a02/a08);
+  a02=(a02*a22);
+  a02=(-a02);
+  res[10][1]=a02;
+  a02=(a23*a40);
+  a00=(a00?a02:0);
+  a00=(a00/a17);
+  a00=(a00*a22);
   a00=(-a00);
-  res[8][1]=a00;
-  a00=(a14*a03);
-  res[8][2]=a00;
-  a00=(a15*a03);
-  res[8][3]=a00;
-  a00=(a01*a22);
-  res[9][0]=a00;
-  a00=(a20*a22);
-  res[9][1]=a00;
-  a00=(a21*a22);
-  res[9][2]=a00;
+  res[10][2]=a00;
+  a00=(a23*a37);
+  a00=(a01?a00:0);
+  a00=(a00/a17);
+  a00=(a00*a22);
+  a00=(-a00);
+  res[10][3]=a00;
   return 0;
 }
 
@@ -1235,7 +1057,7 @@ int hiab033_backlash_tilt_cylinder_control_shared_trig(const casadi_real** arg, 
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f3(arg, res, iw, w, mem);
+  return casadi_f2(arg, res, iw, w, mem);
 }
 
 int hiab033_backlash_tilt_cylinder_control_shared_trig_alloc_mem(void) {
@@ -1265,9 +1087,9 @@ void hiab033_backlash_tilt_cylinder_control_shared_trig_incref(void) {
 void hiab033_backlash_tilt_cylinder_control_shared_trig_decref(void) {
 }
 
-casadi_int hiab033_backlash_tilt_cylinder_control_shared_trig_n_in(void) { return 43;}
+casadi_int hiab033_backlash_tilt_cylinder_control_shared_trig_n_in(void) { return 47;}
 
-casadi_int hiab033_backlash_tilt_cylinder_control_shared_trig_n_out(void) { return 10;}
+casadi_int hiab033_backlash_tilt_cylinder_control_shared_trig_n_out(void) { return 11;}
 
 casadi_real hiab033_backlash_tilt_cylinder_control_shared_trig_default_in(casadi_int i) {
   (void)i;
@@ -1302,26 +1124,30 @@ const char* hiab033_backlash_tilt_cylinder_control_shared_trig_name_in(casadi_in
     case 20: return "stroke";
     case 21: return "dead_volume_a";
     case 22: return "dead_volume_b";
-    case 23: return "valve_coefficients";
-    case 24: return "force_gain";
-    case 25: return "velocity_gain";
-    case 26: return "friction_smoothing";
-    case 27: return "friction";
-    case 28: return "friction_adapt";
-    case 29: return "friction_rate_dt";
-    case 30: return "friction_lower";
-    case 31: return "friction_upper";
-    case 32: return "cylinder";
-    case 33: return "cylinder_adapt";
-    case 34: return "cylinder_rate_dt";
-    case 35: return "cylinder_lower";
-    case 36: return "cylinder_upper";
-    case 37: return "sample_time";
-    case 38: return "derivative_filter";
-    case 39: return "pressure_margin";
-    case 40: return "stroke_margin";
-    case 41: return "joint_trig";
-    case 42: return "mount_phi0_trig";
+    case 23: return "force_gain";
+    case 24: return "velocity_gain";
+    case 25: return "friction_smoothing";
+    case 26: return "friction";
+    case 27: return "friction_adapt";
+    case 28: return "friction_rate_dt";
+    case 29: return "friction_lower";
+    case 30: return "friction_upper";
+    case 31: return "cylinder";
+    case 32: return "cylinder_adapt";
+    case 33: return "cylinder_rate_dt";
+    case 34: return "cylinder_lower";
+    case 35: return "cylinder_upper";
+    case 36: return "valve_coefficients";
+    case 37: return "valve_coefficients_adapt";
+    case 38: return "valve_coefficients_rate_dt";
+    case 39: return "valve_coefficients_lower";
+    case 40: return "valve_coefficients_upper";
+    case 41: return "sample_time";
+    case 42: return "derivative_filter";
+    case 43: return "pressure_margin";
+    case 44: return "stroke_margin";
+    case 45: return "joint_trig";
+    case 46: return "mount_phi0_trig";
     default: return 0;
   }
 }
@@ -1339,6 +1165,7 @@ const char* hiab033_backlash_tilt_cylinder_control_shared_trig_name_out(casadi_i
     case 7: return "df_pr_next";
     case 8: return "s_friction";
     case 9: return "s_cylinder";
+    case 10: return "s_valve_coefficients";
     default: return 0;
   }
 }
@@ -1369,26 +1196,30 @@ const casadi_int* hiab033_backlash_tilt_cylinder_control_shared_trig_sparsity_in
     case 20: return casadi_s2;
     case 21: return casadi_s2;
     case 22: return casadi_s2;
-    case 23: return casadi_s5;
+    case 23: return casadi_s2;
     case 24: return casadi_s2;
     case 25: return casadi_s2;
-    case 26: return casadi_s2;
-    case 27: return casadi_s5;
-    case 28: return casadi_s2;
+    case 26: return casadi_s5;
+    case 27: return casadi_s2;
+    case 28: return casadi_s5;
     case 29: return casadi_s5;
     case 30: return casadi_s5;
-    case 31: return casadi_s5;
-    case 32: return casadi_s1;
-    case 33: return casadi_s2;
+    case 31: return casadi_s1;
+    case 32: return casadi_s2;
+    case 33: return casadi_s1;
     case 34: return casadi_s1;
     case 35: return casadi_s1;
-    case 36: return casadi_s1;
+    case 36: return casadi_s5;
     case 37: return casadi_s2;
-    case 38: return casadi_s2;
-    case 39: return casadi_s2;
-    case 40: return casadi_s2;
-    case 41: return casadi_s3;
-    case 42: return casadi_s1;
+    case 38: return casadi_s5;
+    case 39: return casadi_s5;
+    case 40: return casadi_s5;
+    case 41: return casadi_s2;
+    case 42: return casadi_s2;
+    case 43: return casadi_s2;
+    case 44: return casadi_s2;
+    case 45: return casadi_s3;
+    case 46: return casadi_s1;
     default: return 0;
   }
 }
@@ -1406,6 +1237,7 @@ const casadi_int* hiab033_backlash_tilt_cylinder_control_shared_trig_sparsity_ou
     case 7: return casadi_s2;
     case 8: return casadi_s5;
     case 9: return casadi_s1;
+    case 10: return casadi_s5;
     default: return 0;
   }
 }
@@ -1415,8 +1247,8 @@ int hiab033_backlash_tilt_cylinder_control_shared_trig_work(casadi_int *sz_arg, 
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 43;
-  if (sz_res) *sz_res = 10;
+  if (sz_arg) *sz_arg = 47;
+  if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -1427,15 +1259,15 @@ int hiab033_backlash_tilt_cylinder_control_shared_trig_work_bytes(casadi_int *sz
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 47*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
 /* hiab033_backlash_column_forward_folded_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -1668,7 +1500,7 @@ int hiab033_backlash_column_forward_folded_adapting(const casadi_real** arg, cas
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f4(arg, res, iw, w, mem);
+  return casadi_f3(arg, res, iw, w, mem);
 }
 
 int hiab033_backlash_column_forward_folded_adapting_alloc_mem(void) {
@@ -1806,7 +1638,7 @@ int hiab033_backlash_column_forward_folded_adapting_work_bytes(casadi_int *sz_ar
 }
 
 /* hiab033_backlash_lift_boom_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -2560,7 +2392,7 @@ int hiab033_backlash_lift_boom_forward_adapting(const casadi_real** arg, casadi_
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f5(arg, res, iw, w, mem);
+  return casadi_f4(arg, res, iw, w, mem);
 }
 
 int hiab033_backlash_lift_boom_forward_adapting_alloc_mem(void) {
@@ -2698,7 +2530,7 @@ int hiab033_backlash_lift_boom_forward_adapting_work_bytes(casadi_int *sz_arg, c
 }
 
 /* hiab033_backlash_tilt_boom_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],q,dq,dq_r,ddq_r,origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],joint_rotation[9],theta_next[13]) */
-static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
   (void)iw;
@@ -3452,7 +3284,7 @@ int hiab033_backlash_tilt_boom_forward_adapting(const casadi_real** arg, casadi_
   (void)iw;
   (void)w;
   (void)mem;
-  return casadi_f6(arg, res, iw, w, mem);
+  return casadi_f5(arg, res, iw, w, mem);
 }
 
 int hiab033_backlash_tilt_boom_forward_adapting_alloc_mem(void) {
@@ -3589,7 +3421,808 @@ int hiab033_backlash_tilt_boom_forward_adapting_work_bytes(casadi_int *sz_arg, c
   return 0;
 }
 
-/* hiab033_backlash_slew_actuator_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,gear_ratio,rack_mass,rack_velocity_gain,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+/* hiab033_backlash_gripper_forward_adapting:(V_parent[6],V_r_parent[6],dV_r_parent[6],g_up_parent[3],origin_rotation[9],origin_translation[3],velocity_gain[6],theta[13],theta_rate_dt[13],theta_lower[13],theta_upper[13])->(V[6],V_r[6],dV_r[6],g_up[3],F_star_r[6],theta_next[13]) */
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55;
+  a00=arg[4][0];
+  a01=arg[0][0];
+  a02=arg[0][4];
+  a03=arg[5][2];
+  a04=(a02*a03);
+  a05=arg[0][5];
+  a06=arg[5][1];
+  a07=(a05*a06);
+  a04=(a04-a07);
+  a01=(a01+a04);
+  a04=(a00*a01);
+  a07=arg[4][1];
+  a08=arg[0][1];
+  a09=arg[5][0];
+  a10=(a05*a09);
+  a11=arg[0][3];
+  a12=(a11*a03);
+  a10=(a10-a12);
+  a08=(a08+a10);
+  a10=(a07*a08);
+  a04=(a04+a10);
+  a10=arg[4][2];
+  a12=arg[0][2];
+  a13=(a11*a06);
+  a14=(a02*a09);
+  a13=(a13-a14);
+  a12=(a12+a13);
+  a13=(a10*a12);
+  a04=(a04+a13);
+  res[0][0]=a04;
+  a13=arg[4][3];
+  a14=(a13*a01);
+  a15=arg[4][4];
+  a16=(a15*a08);
+  a14=(a14+a16);
+  a16=arg[4][5];
+  a17=(a16*a12);
+  a14=(a14+a17);
+  res[0][1]=a14;
+  a17=arg[4][6];
+  a01=(a17*a01);
+  a18=arg[4][7];
+  a08=(a18*a08);
+  a01=(a01+a08);
+  a08=arg[4][8];
+  a12=(a08*a12);
+  a01=(a01+a12);
+  res[0][2]=a01;
+  a12=(a00*a11);
+  a19=(a07*a02);
+  a12=(a12+a19);
+  a19=(a10*a05);
+  a12=(a12+a19);
+  res[0][3]=a12;
+  a19=(a13*a11);
+  a20=(a15*a02);
+  a19=(a19+a20);
+  a20=(a16*a05);
+  a19=(a19+a20);
+  res[0][4]=a19;
+  a11=(a17*a11);
+  a02=(a18*a02);
+  a02=(a11+a02);
+  a05=(a08*a05);
+  a02=(a02+a05);
+  res[0][5]=a02;
+  a05=arg[1][0];
+  a11=arg[1][4];
+  a20=(a11*a03);
+  a21=arg[1][5];
+  a22=(a21*a06);
+  a20=(a20-a22);
+  a05=(a05+a20);
+  a20=(a00*a05);
+  a22=arg[1][1];
+  a23=(a21*a09);
+  a24=arg[1][3];
+  a25=(a24*a03);
+  a23=(a23-a25);
+  a22=(a22+a23);
+  a23=(a07*a22);
+  a20=(a20+a23);
+  a23=arg[1][2];
+  a25=(a24*a06);
+  a26=(a11*a09);
+  a25=(a25-a26);
+  a23=(a23+a25);
+  a25=(a10*a23);
+  a20=(a20+a25);
+  res[1][0]=a20;
+  a25=(a13*a05);
+  a26=(a15*a22);
+  a25=(a25+a26);
+  a26=(a16*a23);
+  a25=(a25+a26);
+  res[1][1]=a25;
+  a05=(a17*a05);
+  a22=(a18*a22);
+  a05=(a05+a22);
+  a22=(a08*a23);
+  a05=(a05+a22);
+  res[1][2]=a05;
+  a22=(a00*a24);
+  a23=(a07*a11);
+  a22=(a22+a23);
+  a23=(a10*a21);
+  a22=(a22+a23);
+  res[1][3]=a22;
+  a23=(a13*a24);
+  a26=(a15*a11);
+  a23=(a23+a26);
+  a26=(a16*a21);
+  a23=(a23+a26);
+  res[1][4]=a23;
+  a24=(a17*a24);
+  a11=(a18*a11);
+  a11=(a24+a11);
+  a21=(a08*a21);
+  a11=(a11+a21);
+  res[1][5]=a11;
+  a21=arg[2][0];
+  a24=arg[2][4];
+  a26=(a24*a03);
+  a27=arg[2][5];
+  a28=(a27*a06);
+  a26=(a26-a28);
+  a21=(a21+a26);
+  a26=(a00*a21);
+  a28=arg[2][1];
+  a29=(a27*a09);
+  a30=arg[2][3];
+  a03=(a30*a03);
+  a03=(a29-a03);
+  a03=(a28+a03);
+  a28=(a07*a03);
+  a26=(a26+a28);
+  a28=arg[2][2];
+  a06=(a30*a06);
+  a09=(a24*a09);
+  a06=(a06-a09);
+  a06=(a28+a06);
+  a09=(a10*a06);
+  a09=(a26+a09);
+  res[2][0]=a09;
+  a26=(a13*a21);
+  a28=(a15*a03);
+  a26=(a26+a28);
+  a28=(a16*a06);
+  a26=(a26+a28);
+  res[2][1]=a26;
+  a21=(a17*a21);
+  a03=(a18*a03);
+  a03=(a21+a03);
+  a06=(a08*a06);
+  a03=(a03+a06);
+  res[2][2]=a03;
+  a06=(a00*a30);
+  a21=(a07*a24);
+  a06=(a06+a21);
+  a21=(a10*a27);
+  a06=(a06+a21);
+  res[2][3]=a06;
+  a21=(a13*a30);
+  a28=(a15*a24);
+  a21=(a21+a28);
+  a28=(a16*a27);
+  a21=(a21+a28);
+  res[2][4]=a21;
+  a28=(a17*a30);
+  a24=(a18*a24);
+  a24=(a28+a24);
+  a27=(a08*a27);
+  a24=(a24+a27);
+  res[2][5]=a24;
+  a27=arg[3][0];
+  a00=(a00*a27);
+  a28=arg[3][1];
+  a07=(a07*a28);
+  a00=(a00+a07);
+  a07=arg[3][2];
+  a10=(a10*a07);
+  a00=(a00+a10);
+  res[3][0]=a00;
+  a10=(a13*a27);
+  a13=(a15*a28);
+  a10=(a10+a13);
+  a13=(a16*a07);
+  a10=(a10+a13);
+  res[3][1]=a10;
+  a13=(a17*a27);
+  a15=(a18*a28);
+  a13=(a13+a15);
+  a07=(a08*a07);
+  a07=(a13+a07);
+  res[3][2]=a07;
+  a08=(a05*a19);
+  a13=(a25*a02);
+  a15=(a08-a13);
+  a15=(a09+a15);
+  a15=(a15+a00);
+  a16=arg[7][0];
+  a17=(a15*a16);
+  a18=(a23*a19);
+  a27=(a11*a02);
+  a28=(a18+a27);
+  a29=arg[7][1];
+  a28=(a28*a29);
+  a17=(a17-a28);
+  a28=(a22*a19);
+  a30=(a28-a24);
+  a31=arg[7][2];
+  a32=(a30*a31);
+  a17=(a17+a32);
+  a32=(a22*a02);
+  a33=(a21+a32);
+  a34=arg[7][3];
+  a35=(a33*a34);
+  a17=(a17+a35);
+  a35=arg[6][0];
+  a36=(a20-a04);
+  a35=(a35*a36);
+  a17=(a17+a35);
+  res[4][0]=a17;
+  a17=(a20*a02);
+  a35=(a05*a12);
+  a36=(a17-a35);
+  a36=(a26+a36);
+  a36=(a36+a10);
+  a37=(a36*a16);
+  a38=(a23*a12);
+  a39=(a24+a38);
+  a40=(a39*a29);
+  a37=(a37+a40);
+  a40=(a22*a12);
+  a41=(a40+a27);
+  a41=(a41*a31);
+  a37=(a37-a41);
+  a41=(a23*a02);
+  a42=(a41-a06);
+  a43=(a42*a34);
+  a37=(a37+a43);
+  a43=arg[6][1];
+  a44=(a25-a14);
+  a43=(a43*a44);
+  a37=(a37+a43);
+  res[4][1]=a37;
+  a37=(a25*a12);
+  a43=(a20*a19);
+  a44=(a37-a43);
+  a44=(a03+a44);
+  a44=(a44+a07);
+  a45=(a44*a16);
+  a46=(a11*a12);
+  a47=(a46-a21);
+  a48=(a47*a29);
+  a45=(a45+a48);
+  a48=(a11*a19);
+  a49=(a06+a48);
+  a50=(a49*a31);
+  a45=(a45+a50);
+  a50=(a40+a18);
+  a50=(a50*a34);
+  a45=(a45-a50);
+  a50=arg[6][2];
+  a51=(a05-a01);
+  a50=(a50*a51);
+  a45=(a45+a50);
+  res[4][2]=a45;
+  a44=(a44*a31);
+  a17=(a35-a17);
+  a17=(a17-a26);
+  a17=(a17-a10);
+  a17=(a17*a34);
+  a17=(a44+a17);
+  a35=(a48-a41);
+  a44=arg[7][4];
+  a45=(a35*a44);
+  a17=(a17+a45);
+  a45=(a19+a19);
+  a50=(a11*a45);
+  a50=(a50-a41);
+  a50=(a06+a50);
+  a51=arg[7][5];
+  a50=(a50*a51);
+  a17=(a17+a50);
+  a50=(a02+a02);
+  a52=(a23*a50);
+  a52=(a48-a52);
+  a52=(a06+a52);
+  a53=arg[7][6];
+  a52=(a52*a53);
+  a17=(a17+a52);
+  a52=arg[7][7];
+  a47=(a47*a52);
+  a17=(a17+a47);
+  a47=arg[7][8];
+  a39=(a39*a47);
+  a17=(a17-a39);
+  a39=(a27-a18);
+  a54=arg[7][9];
+  a39=(a39*a54);
+  a17=(a17+a39);
+  a35=(a06+a35);
+  a39=arg[7][10];
+  a35=(a35*a39);
+  a17=(a17+a35);
+  a35=arg[7][11];
+  a41=(a41*a35);
+  a17=(a17-a41);
+  a41=arg[7][12];
+  a48=(a48*a41);
+  a17=(a17+a48);
+  a48=arg[6][3];
+  a55=(a22-a12);
+  a48=(a48*a55);
+  a17=(a17+a48);
+  res[4][3]=a17;
+  a17=(a43-a37);
+  a17=(a17-a03);
+  a17=(a17-a07);
+  a17=(a17*a29);
+  a15=(a15*a34);
+  a15=(a17+a15);
+  a17=(a12+a12);
+  a37=(a11*a17);
+  a37=(a32-a37);
+  a37=(a21+a37);
+  a37=(a37*a44);
+  a15=(a15+a37);
+  a37=(a32-a46);
+  a43=(a37*a51);
+  a15=(a15+a43);
+  a43=(a22*a50);
+  a43=(a43-a46);
+  a43=(a21+a43);
+  a43=(a43*a53);
+  a15=(a15+a43);
+  a43=(a49*a52);
+  a15=(a15-a43);
+  a27=(a40-a27);
+  a27=(a27*a47);
+  a15=(a15+a27);
+  a27=(a30*a54);
+  a15=(a15+a27);
+  a27=(a32*a39);
+  a15=(a15+a27);
+  a27=(a21+a37);
+  a27=(a27*a35);
+  a15=(a15+a27);
+  a27=(a46*a41);
+  a15=(a15-a27);
+  a27=arg[6][4];
+  a30=(a23-a19);
+  a27=(a27*a30);
+  a15=(a15+a27);
+  res[4][4]=a15;
+  a15=(a36*a29);
+  a08=(a13-a08);
+  a08=(a08-a09);
+  a08=(a08-a00);
+  a08=(a08*a31);
+  a08=(a15+a08);
+  a13=(a23*a17);
+  a13=(a13-a28);
+  a13=(a24+a13);
+  a13=(a13*a44);
+  a08=(a08+a13);
+  a13=(a22*a45);
+  a13=(a38-a13);
+  a13=(a24+a13);
+  a13=(a13*a51);
+  a08=(a08+a13);
+  a13=(a38-a28);
+  a15=(a13*a53);
+  a08=(a08+a15);
+  a15=(a18-a40);
+  a15=(a15*a52);
+  a08=(a08+a15);
+  a15=(a42*a47);
+  a08=(a08+a15);
+  a15=(a33*a54);
+  a08=(a08-a15);
+  a15=(a28*a39);
+  a08=(a08-a15);
+  a15=(a38*a35);
+  a08=(a08+a15);
+  a13=(a24+a13);
+  a13=(a13*a41);
+  a08=(a08+a13);
+  a13=arg[6][5];
+  a15=(a11-a02);
+  a13=(a13*a15);
+  a08=(a08+a13);
+  res[4][5]=a08;
+  a08=arg[8][0];
+  a13=(a05*a19);
+  a15=(a25*a02);
+  a17=(a13-a15);
+  a17=(a09+a17);
+  a17=(a17+a00);
+  a04=(a20-a04);
+  a18=(a17*a04);
+  a27=(a20*a02);
+  a28=(a05*a12);
+  a30=(a27-a28);
+  a30=(a26+a30);
+  a30=(a30+a10);
+  a14=(a25-a14);
+  a32=(a30*a14);
+  a18=(a18+a32);
+  a25=(a25*a12);
+  a20=(a20*a19);
+  a32=(a25-a20);
+  a32=(a03+a32);
+  a32=(a32+a07);
+  a01=(a05-a01);
+  a05=(a32*a01);
+  a05=(a18+a05);
+  a05=(a08*a05);
+  a05=(a16+a05);
+  a08=arg[9][0];
+  a16=arg[10][0];
+  a16=(a16<a05?a16:a05);
+  a05=(a05<a08?a08:a16);
+  res[5][0]=a05;
+  a05=arg[8][1];
+  a08=(a23*a12);
+  a16=(a24+a08);
+  a18=(a16*a14);
+  a33=(a23*a19);
+  a36=(a11*a02);
+  a37=(a33+a36);
+  a37=(a37*a04);
+  a18=(a18-a37);
+  a37=(a11*a12);
+  a38=(a37-a21);
+  a40=(a38*a01);
+  a18=(a18+a40);
+  a20=(a20-a25);
+  a03=(a20-a03);
+  a03=(a03-a07);
+  a07=(a23-a19);
+  a03=(a03*a07);
+  a03=(a18+a03);
+  a18=(a11-a02);
+  a20=(a30*a18);
+  a03=(a03+a20);
+  a03=(a05*a03);
+  a03=(a29+a03);
+  a05=arg[9][1];
+  a20=arg[10][1];
+  a20=(a20<a03?a20:a03);
+  a03=(a03<a05?a05:a20);
+  res[5][1]=a03;
+  a03=arg[8][2];
+  a05=(a22*a19);
+  a20=(a05-a24);
+  a25=(a20*a04);
+  a29=(a22*a12);
+  a30=(a29+a36);
+  a30=(a30*a14);
+  a25=(a25-a30);
+  a30=(a11*a19);
+  a40=(a06+a30);
+  a42=(a40*a01);
+  a25=(a25+a42);
+  a42=(a22-a12);
+  a32=(a32*a42);
+  a25=(a25+a32);
+  a13=(a15-a13);
+  a09=(a13-a09);
+  a00=(a09-a00);
+  a00=(a00*a18);
+  a00=(a25+a00);
+  a00=(a03*a00);
+  a00=(a31+a00);
+  a03=arg[9][2];
+  a09=arg[10][2];
+  a09=(a09<a00?a09:a00);
+  a00=(a00<a03?a03:a09);
+  res[5][2]=a00;
+  a00=arg[8][3];
+  a03=(a22*a02);
+  a09=(a21+a03);
+  a04=(a09*a04);
+  a13=(a23*a02);
+  a15=(a13-a06);
+  a14=(a15*a14);
+  a04=(a04+a14);
+  a14=(a29+a33);
+  a01=(a14*a01);
+  a01=(a04-a01);
+  a04=(a28-a27);
+  a04=(a04-a26);
+  a04=(a04-a10);
+  a04=(a04*a42);
+  a01=(a01+a04);
+  a04=(a17*a07);
+  a01=(a01+a04);
+  a00=(a00*a01);
+  a00=(a34+a00);
+  a01=arg[9][3];
+  a04=arg[10][3];
+  a04=(a04<a00?a04:a00);
+  a00=(a00<a01?a01:a04);
+  res[5][3]=a00;
+  a00=arg[8][4];
+  a01=(a30-a13);
+  a04=(a01*a42);
+  a10=(a12+a12);
+  a12=(a11*a10);
+  a12=(a03-a12);
+  a12=(a21+a12);
+  a12=(a12*a07);
+  a04=(a04+a12);
+  a10=(a23*a10);
+  a10=(a10-a05);
+  a10=(a24+a10);
+  a10=(a10*a18);
+  a04=(a04+a10);
+  a00=(a00*a04);
+  a00=(a44+a00);
+  a04=arg[9][4];
+  a10=arg[10][4];
+  a10=(a10<a00?a10:a00);
+  a00=(a00<a04?a04:a10);
+  res[5][4]=a00;
+  a00=arg[8][5];
+  a04=(a19+a19);
+  a10=(a11*a04);
+  a10=(a10-a13);
+  a10=(a06+a10);
+  a10=(a10*a42);
+  a11=(a03-a37);
+  a12=(a11*a07);
+  a10=(a10+a12);
+  a04=(a22*a04);
+  a04=(a08-a04);
+  a04=(a24+a04);
+  a04=(a04*a18);
+  a04=(a10+a04);
+  a00=(a00*a04);
+  a00=(a51+a00);
+  a04=arg[9][5];
+  a10=arg[10][5];
+  a10=(a10<a00?a10:a00);
+  a00=(a00<a04?a04:a10);
+  res[5][5]=a00;
+  a00=arg[8][6];
+  a02=(a02+a02);
+  a04=(a23*a02);
+  a04=(a30-a04);
+  a04=(a06+a04);
+  a04=(a04*a42);
+  a02=(a22*a02);
+  a02=(a02-a37);
+  a02=(a21+a02);
+  a02=(a02*a07);
+  a02=(a04+a02);
+  a04=(a08-a05);
+  a10=(a04*a18);
+  a02=(a02+a10);
+  a00=(a00*a02);
+  a00=(a53+a00);
+  a02=arg[9][6];
+  a10=arg[10][6];
+  a10=(a10<a00?a10:a00);
+  a00=(a00<a02?a02:a10);
+  res[5][6]=a00;
+  a00=arg[8][7];
+  a02=(a38*a42);
+  a10=(a40*a07);
+  a02=(a02-a10);
+  a10=(a33-a29);
+  a10=(a10*a18);
+  a02=(a02+a10);
+  a00=(a00*a02);
+  a00=(a52+a00);
+  a02=arg[9][7];
+  a10=arg[10][7];
+  a10=(a10<a00?a10:a00);
+  a00=(a00<a02?a02:a10);
+  res[5][7]=a00;
+  a00=arg[8][8];
+  a02=(a29-a36);
+  a02=(a02*a07);
+  a10=(a16*a42);
+  a02=(a02-a10);
+  a10=(a15*a18);
+  a02=(a02+a10);
+  a00=(a00*a02);
+  a00=(a47+a00);
+  a02=arg[9][8];
+  a10=arg[10][8];
+  a10=(a10<a00?a10:a00);
+  a00=(a00<a02?a02:a10);
+  res[5][8]=a00;
+  a00=arg[8][9];
+  a02=(a36-a33);
+  a02=(a02*a42);
+  a10=(a20*a07);
+  a02=(a02+a10);
+  a09=(a09*a18);
+  a02=(a02-a09);
+  a00=(a00*a02);
+  a00=(a54+a00);
+  a02=arg[9][9];
+  a09=arg[10][9];
+  a09=(a09<a00?a09:a00);
+  a00=(a00<a02?a02:a09);
+  res[5][9]=a00;
+  a00=arg[8][10];
+  a01=(a06+a01);
+  a01=(a01*a42);
+  a02=(a03*a07);
+  a01=(a01+a02);
+  a02=(a05*a18);
+  a01=(a01-a02);
+  a00=(a00*a01);
+  a00=(a39+a00);
+  a01=arg[9][10];
+  a02=arg[10][10];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[5][10]=a00;
+  a00=arg[8][11];
+  a01=(a21+a11);
+  a01=(a01*a07);
+  a02=(a13*a42);
+  a01=(a01-a02);
+  a02=(a08*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a35+a00);
+  a01=arg[9][11];
+  a02=arg[10][11];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[5][11]=a00;
+  a00=arg[8][12];
+  a01=(a30*a42);
+  a02=(a37*a07);
+  a01=(a01-a02);
+  a02=(a24+a04);
+  a02=(a02*a18);
+  a01=(a01+a02);
+  a00=(a00*a01);
+  a00=(a41+a00);
+  a01=arg[9][12];
+  a02=arg[10][12];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[5][12]=a00;
+  return 0;
+}
+
+int hiab033_backlash_gripper_forward_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f6(arg, res, iw, w, mem);
+}
+
+int hiab033_backlash_gripper_forward_adapting_alloc_mem(void) {
+  return 0;
+}
+
+int hiab033_backlash_gripper_forward_adapting_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void hiab033_backlash_gripper_forward_adapting_free_mem(int mem) {
+  (void)mem;
+}
+
+int hiab033_backlash_gripper_forward_adapting_checkout(void) {
+  return 0;
+}
+
+void hiab033_backlash_gripper_forward_adapting_release(int mem) {
+  (void)mem;
+}
+
+void hiab033_backlash_gripper_forward_adapting_incref(void) {
+}
+
+void hiab033_backlash_gripper_forward_adapting_decref(void) {
+}
+
+casadi_int hiab033_backlash_gripper_forward_adapting_n_in(void) { return 11;}
+
+casadi_int hiab033_backlash_gripper_forward_adapting_n_out(void) { return 6;}
+
+casadi_real hiab033_backlash_gripper_forward_adapting_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* hiab033_backlash_gripper_forward_adapting_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V_parent";
+    case 1: return "V_r_parent";
+    case 2: return "dV_r_parent";
+    case 3: return "g_up_parent";
+    case 4: return "origin_rotation";
+    case 5: return "origin_translation";
+    case 6: return "velocity_gain";
+    case 7: return "theta";
+    case 8: return "theta_rate_dt";
+    case 9: return "theta_lower";
+    case 10: return "theta_upper";
+    default: return 0;
+  }
+}
+
+const char* hiab033_backlash_gripper_forward_adapting_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "V";
+    case 1: return "V_r";
+    case 2: return "dV_r";
+    case 3: return "g_up";
+    case 4: return "F_star_r";
+    case 5: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* hiab033_backlash_gripper_forward_adapting_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s3;
+    case 5: return casadi_s1;
+    case 6: return casadi_s0;
+    case 7: return casadi_s4;
+    case 8: return casadi_s4;
+    case 9: return casadi_s4;
+    case 10: return casadi_s4;
+    default: return 0;
+  }
+}
+
+const casadi_int* hiab033_backlash_gripper_forward_adapting_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s4;
+    default: return 0;
+  }
+}
+
+int hiab033_backlash_gripper_forward_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 11;
+  if (sz_res) *sz_res = 6;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int hiab033_backlash_gripper_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 6*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* hiab033_backlash_slew_actuator_control_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,gear_ratio,rack_mass,rack_velocity_gain,area_a,area_b,stroke,dead_volume_a,dead_volume_b,force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],valve_coefficients[4],valve_coefficients_adapt,valve_coefficients_rate_dt[4],valve_coefficients_lower[4],valve_coefficients_upper[4],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],s_valve_coefficients[4],theta_next[4]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -3599,9 +4232,9 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
-  casadi_real a36, a37, a38;
+  casadi_real a36, a37, a38, a39, a40, a41, a42;
   a00=0.;
-  a01=arg[35][0];
+  a01=arg[39][0];
   a02=arg[11][0];
   a02=(a01*a02);
   a03=5.0000000000000000e-01;
@@ -3625,35 +4258,35 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a08=(a08*a11);
   a07=(a07+a08);
   a05=(a05+a07);
-  a07=arg[23][0];
+  a07=arg[22][0];
   a07=(a09/a07);
   a07=VDC_TANH(a07);
   a07=(a04+a07);
   a08=2.;
   a07=(a07/a08);
-  a12=arg[24][0];
+  a12=arg[23][0];
   a13=(a07*a12);
   a14=(a04-a07);
-  a15=arg[24][1];
+  a15=arg[23][1];
   a16=(a14*a15);
   a13=(a13-a16);
   a16=(a09*a07);
-  a17=arg[24][2];
+  a17=arg[23][2];
   a18=(a16*a17);
   a13=(a13+a18);
   a18=(a09*a14);
-  a19=arg[24][3];
+  a19=arg[23][3];
   a20=(a18*a19);
   a13=(a13+a20);
   a05=(a05+a13);
   a13=arg[10][0];
   a13=(a05-a13);
-  a20=arg[34][0];
+  a20=arg[38][0];
   a13=(a13/a20);
   a01=(a01*a13);
   a01=(a03?a01:0);
   a01=(a02+a01);
-  a02=arg[29][0];
+  a02=arg[28][0];
   a02=(a01*a02);
   a03=arg[18][0];
   a13=arg[15][0];
@@ -3663,13 +4296,13 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=arg[0][0];
   a06=(a06*a21);
   a06=(a08+a06);
-  a08=arg[37][0];
+  a08=arg[41][0];
   a21=(a20-a08);
   a22=(a21<a06?a21:a06);
   a22=(a06<a08?a08:a22);
   a03=(a03+a22);
   a23=(a10/a03);
-  a24=arg[29][1];
+  a24=arg[28][1];
   a24=(a23*a24);
   a02=(a02+a24);
   a24=arg[19][0];
@@ -3678,10 +4311,10 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a20=(a24+a20);
   a20=(a20-a22);
   a10=(a10/a20);
-  a24=arg[29][2];
+  a24=arg[28][2];
   a24=(a10*a24);
   a02=(a02+a24);
-  a24=arg[21][0];
+  a24=arg[20][0];
   a26=arg[5][0];
   a27=arg[8][0];
   a28=(a26<a27);
@@ -3700,118 +4333,144 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a25=(a05-a13);
   a24=(a24*a25);
   a02=(a02+a24);
-  a24=arg[22][0];
+  a24=arg[21][0];
   a24=(a24*a11);
   a02=(a02+a24);
-  a24=arg[20][0];
+  a24=arg[33][0];
   a34=(a29-a26);
-  a35=arg[36][0];
+  a35=arg[40][0];
   a36=casadi_fmax(a34,a35);
   a36=VDC_SQRT(a36);
   a24=(a24*a36);
   a24=(a24/a03);
-  a36=arg[20][3];
-  a37=(a31-a27);
-  a38=casadi_fmax(a37,a35);
-  a38=VDC_SQRT(a38);
-  a36=(a36*a38);
-  a36=(a36/a20);
-  a24=(a24+a36);
+  a37=arg[33][3];
+  a38=(a31-a27);
+  a39=casadi_fmax(a38,a35);
+  a39=VDC_SQRT(a39);
+  a37=(a37*a39);
+  a37=(a37/a20);
+  a24=(a24+a37);
   a24=(a02/a24);
-  a36=arg[20][1];
+  a37=arg[33][1];
   a26=(a26-a27);
-  a38=casadi_fmax(a26,a35);
-  a38=VDC_SQRT(a38);
-  a36=(a36*a38);
-  a03=(a36/a03);
-  a36=arg[20][2];
+  a40=casadi_fmax(a26,a35);
+  a40=VDC_SQRT(a40);
+  a37=(a37*a40);
+  a37=(a37/a03);
+  a41=arg[33][2];
   a31=(a29-a31);
-  a38=casadi_fmax(a31,a35);
-  a38=VDC_SQRT(a38);
-  a36=(a36*a38);
-  a20=(a36/a20);
-  a03=(a03+a20);
-  a03=(a02/a03);
-  a02=(a00<a02?a24:a03);
-  a03=-1.;
-  a20=(a04<a02?a04:a02);
-  a03=(a02<a03?a03:a20);
-  res[0][0]=a03;
+  a42=casadi_fmax(a31,a35);
+  a42=VDC_SQRT(a42);
+  a41=(a41*a42);
+  a41=(a41/a20);
+  a37=(a37+a41);
+  a37=(a02/a37);
+  a02=(a00<a02?a24:a37);
+  a24=-1.;
+  a37=(a04<a02?a04:a02);
+  a24=(a02<a24?a24:a37);
+  res[0][0]=a24;
   res[1][0]=a05;
   res[2][0]=a13;
   res[3][0]=a22;
   res[4][0]=a09;
-  a03=(a28||a30);
-  a09=(a32||a33);
-  a13=(a29<=a27);
+  a09=(a28||a30);
+  a13=(a32||a33);
+  a22=(a29<=a27);
+  a13=(a13||a22);
   a09=(a09||a13);
-  a03=(a03||a09);
-  res[5][0]=a03;
-  a03=(a06<=a08);
+  res[5][0]=a09;
+  a08=(a06<=a08);
   a06=(a21<=a06);
-  a03=(a03||a06);
-  res[5][1]=a03;
-  a03=(a34<a35);
-  a06=(a26<a35);
-  a03=(a03||a06);
-  a06=(a31<a35);
-  a08=(a37<a35);
+  a06=(a08||a06);
+  res[5][1]=a06;
+  a06=(a34<a35);
+  a08=(a26<a35);
   a06=(a06||a08);
-  a03=(a03||a06);
-  a00=(a03||a00);
-  res[5][2]=a00;
-  a00=casadi_fabs(a02);
-  a00=(a04<a00);
-  res[5][3]=a00;
+  a08=(a31<a35);
+  a09=(a38<a35);
+  a08=(a08||a09);
+  a06=(a06||a08);
+  a06=(a06||a00);
+  res[5][2]=a06;
+  a02=casadi_fabs(a02);
+  a02=(a04<a02);
+  res[5][3]=a02;
   res[6][0]=a05;
   res[7][0]=a01;
-  a00=(a07*a11);
-  res[8][0]=a00;
-  a02=(a14*a11);
-  a03=(-a02);
-  res[8][1]=a03;
-  a03=(a16*a11);
-  res[8][2]=a03;
-  a04=(a18*a11);
-  res[8][3]=a04;
+  a02=(a07*a11);
+  res[8][0]=a02;
+  a04=(a14*a11);
+  a05=(-a04);
+  res[8][1]=a05;
+  a05=(a16*a11);
+  res[8][2]=a05;
+  a06=(a18*a11);
+  res[8][3]=a06;
   a01=(a01*a25);
   res[9][0]=a01;
   a01=(a23*a25);
   res[9][1]=a01;
   a01=(a10*a25);
   res[9][2]=a01;
-  a01=arg[26][0];
-  a00=(a01*a00);
-  a00=(a12+a00);
-  a01=arg[27][0];
-  a05=arg[28][0];
-  a05=(a05<a00?a05:a00);
-  a00=(a00<a01?a01:a05);
-  res[10][0]=a00;
-  a00=arg[26][1];
-  a00=(a00*a02);
-  a00=(a15-a00);
-  a01=arg[27][1];
-  a02=arg[28][1];
-  a02=(a02<a00?a02:a00);
-  a00=(a00<a01?a01:a02);
-  res[10][1]=a00;
-  a00=arg[26][2];
-  a00=(a00*a03);
-  a00=(a17+a00);
-  a01=arg[27][2];
-  a02=arg[28][2];
-  a02=(a02<a00?a02:a00);
-  a00=(a00<a01?a01:a02);
+  a01=(a00<a24);
+  a07=(a24*a36);
+  a07=(a01?a07:0);
+  a07=(a07/a03);
+  a07=(a07*a25);
+  a07=(-a07);
+  res[10][0]=a07;
+  a00=(a24<a00);
+  a07=(a24*a40);
+  a07=(a00?a07:0);
+  a03=(a07/a03);
+  a03=(a03*a25);
+  a03=(-a03);
+  res[10][1]=a03;
+  a03=(a24*a42);
+  a00=(a00?a03:0);
+  a00=(a00/a20);
+  a00=(a00*a25);
+  a00=(-a00);
   res[10][2]=a00;
-  a00=arg[26][3];
-  a00=(a00*a04);
-  a00=(a19+a00);
-  a01=arg[27][3];
-  a02=arg[28][3];
+  a00=(a24*a39);
+  a00=(a01?a00:0);
+  a00=(a00/a20);
+  a00=(a00*a25);
+  a00=(-a00);
+  res[10][3]=a00;
+  a00=arg[25][0];
+  a00=(a00*a02);
+  a00=(a12+a00);
+  a01=arg[26][0];
+  a02=arg[27][0];
   a02=(a02<a00?a02:a00);
   a00=(a00<a01?a01:a02);
-  res[10][3]=a00;
+  res[11][0]=a00;
+  a00=arg[25][1];
+  a00=(a00*a04);
+  a00=(a15-a00);
+  a01=arg[26][1];
+  a02=arg[27][1];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[11][1]=a00;
+  a00=arg[25][2];
+  a00=(a00*a05);
+  a00=(a17+a00);
+  a01=arg[26][2];
+  a02=arg[27][2];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[11][2]=a00;
+  a00=arg[25][3];
+  a00=(a00*a06);
+  a00=(a19+a00);
+  a01=arg[26][3];
+  a02=arg[27][3];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[11][3]=a00;
   return 0;
 }
 
@@ -3851,9 +4510,9 @@ void hiab033_backlash_slew_actuator_control_adapting_incref(void) {
 void hiab033_backlash_slew_actuator_control_adapting_decref(void) {
 }
 
-casadi_int hiab033_backlash_slew_actuator_control_adapting_n_in(void) { return 38;}
+casadi_int hiab033_backlash_slew_actuator_control_adapting_n_in(void) { return 42;}
 
-casadi_int hiab033_backlash_slew_actuator_control_adapting_n_out(void) { return 11;}
+casadi_int hiab033_backlash_slew_actuator_control_adapting_n_out(void) { return 12;}
 
 casadi_real hiab033_backlash_slew_actuator_control_adapting_default_in(casadi_int i) {
   (void)i;
@@ -3885,24 +4544,28 @@ const char* hiab033_backlash_slew_actuator_control_adapting_name_in(casadi_int i
     case 17: return "stroke";
     case 18: return "dead_volume_a";
     case 19: return "dead_volume_b";
-    case 20: return "valve_coefficients";
-    case 21: return "force_gain";
-    case 22: return "velocity_gain";
-    case 23: return "friction_smoothing";
-    case 24: return "friction";
-    case 25: return "friction_adapt";
-    case 26: return "friction_rate_dt";
-    case 27: return "friction_lower";
-    case 28: return "friction_upper";
-    case 29: return "cylinder";
-    case 30: return "cylinder_adapt";
-    case 31: return "cylinder_rate_dt";
-    case 32: return "cylinder_lower";
-    case 33: return "cylinder_upper";
-    case 34: return "sample_time";
-    case 35: return "derivative_filter";
-    case 36: return "pressure_margin";
-    case 37: return "stroke_margin";
+    case 20: return "force_gain";
+    case 21: return "velocity_gain";
+    case 22: return "friction_smoothing";
+    case 23: return "friction";
+    case 24: return "friction_adapt";
+    case 25: return "friction_rate_dt";
+    case 26: return "friction_lower";
+    case 27: return "friction_upper";
+    case 28: return "cylinder";
+    case 29: return "cylinder_adapt";
+    case 30: return "cylinder_rate_dt";
+    case 31: return "cylinder_lower";
+    case 32: return "cylinder_upper";
+    case 33: return "valve_coefficients";
+    case 34: return "valve_coefficients_adapt";
+    case 35: return "valve_coefficients_rate_dt";
+    case 36: return "valve_coefficients_lower";
+    case 37: return "valve_coefficients_upper";
+    case 38: return "sample_time";
+    case 39: return "derivative_filter";
+    case 40: return "pressure_margin";
+    case 41: return "stroke_margin";
     default: return 0;
   }
 }
@@ -3920,7 +4583,8 @@ const char* hiab033_backlash_slew_actuator_control_adapting_name_out(casadi_int 
     case 7: return "df_pr_next";
     case 8: return "s_friction";
     case 9: return "s_cylinder";
-    case 10: return "theta_next";
+    case 10: return "s_valve_coefficients";
+    case 11: return "theta_next";
     default: return 0;
   }
 }
@@ -3948,24 +4612,28 @@ const casadi_int* hiab033_backlash_slew_actuator_control_adapting_sparsity_in(ca
     case 17: return casadi_s2;
     case 18: return casadi_s2;
     case 19: return casadi_s2;
-    case 20: return casadi_s5;
+    case 20: return casadi_s2;
     case 21: return casadi_s2;
     case 22: return casadi_s2;
-    case 23: return casadi_s2;
-    case 24: return casadi_s5;
-    case 25: return casadi_s2;
+    case 23: return casadi_s5;
+    case 24: return casadi_s2;
+    case 25: return casadi_s5;
     case 26: return casadi_s5;
     case 27: return casadi_s5;
-    case 28: return casadi_s5;
-    case 29: return casadi_s1;
-    case 30: return casadi_s2;
+    case 28: return casadi_s1;
+    case 29: return casadi_s2;
+    case 30: return casadi_s1;
     case 31: return casadi_s1;
     case 32: return casadi_s1;
-    case 33: return casadi_s1;
+    case 33: return casadi_s5;
     case 34: return casadi_s2;
-    case 35: return casadi_s2;
-    case 36: return casadi_s2;
-    case 37: return casadi_s2;
+    case 35: return casadi_s5;
+    case 36: return casadi_s5;
+    case 37: return casadi_s5;
+    case 38: return casadi_s2;
+    case 39: return casadi_s2;
+    case 40: return casadi_s2;
+    case 41: return casadi_s2;
     default: return 0;
   }
 }
@@ -3984,6 +4652,7 @@ const casadi_int* hiab033_backlash_slew_actuator_control_adapting_sparsity_out(c
     case 8: return casadi_s5;
     case 9: return casadi_s1;
     case 10: return casadi_s5;
+    case 11: return casadi_s5;
     default: return 0;
   }
 }
@@ -3993,8 +4662,8 @@ int hiab033_backlash_slew_actuator_control_adapting_work(casadi_int *sz_arg, cas
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 38;
-  if (sz_res) *sz_res = 11;
+  if (sz_arg) *sz_arg = 42;
+  if (sz_res) *sz_res = 12;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -4005,14 +4674,14 @@ int hiab033_backlash_slew_actuator_control_adapting_work_bytes(casadi_int *sz_ar
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 38*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 42*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 12*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* hiab033_backlash_lift_cylinder_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+/* hiab033_backlash_lift_cylinder_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],valve_coefficients[4],valve_coefficients_adapt,valve_coefficients_rate_dt[4],valve_coefficients_lower[4],valve_coefficients_upper[4],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],s_valve_coefficients[4],theta_next[4]) */
 static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -4022,9 +4691,9 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
-  casadi_real a36, a37, a38, a39, a40;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44;
   a00=0.;
-  a01=arg[38][0];
+  a01=arg[42][0];
   a02=arg[11][0];
   a02=(a01*a02);
   a03=5.0000000000000000e-01;
@@ -4037,11 +4706,11 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[41][1];
-  a11=arg[42][2];
+  a10=arg[45][1];
+  a11=arg[46][2];
   a12=(a10*a11);
-  a13=arg[41][0];
-  a14=arg[42][1];
+  a13=arg[45][0];
+  a14=arg[46][1];
   a15=(a13*a14);
   a12=(a12+a15);
   a09=(a09*a12);
@@ -4067,34 +4736,34 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a05/a06);
   a06=arg[2][0];
   a06=(a08*a06);
-  a11=arg[26][0];
+  a11=arg[25][0];
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
   a11=(a11/a15);
-  a12=arg[27][0];
+  a12=arg[26][0];
   a13=(a11*a12);
   a14=(a04-a11);
-  a15=arg[27][1];
+  a15=arg[26][1];
   a16=(a14*a15);
   a13=(a13-a16);
   a16=(a06*a11);
-  a17=arg[27][2];
+  a17=arg[26][2];
   a18=(a16*a17);
   a13=(a13+a18);
   a18=(a06*a14);
-  a19=arg[27][3];
+  a19=arg[26][3];
   a20=(a18*a19);
   a13=(a13+a20);
   a05=(a05+a13);
   a13=arg[10][0];
   a13=(a05-a13);
-  a20=arg[37][0];
+  a20=arg[41][0];
   a13=(a13/a20);
   a01=(a01*a13);
   a01=(a03?a01:0);
   a01=(a02+a01);
-  a02=arg[32][0];
+  a02=arg[31][0];
   a02=(a01*a02);
   a03=arg[1][0];
   a03=(a08*a03);
@@ -4103,14 +4772,14 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a08=(a08/a13);
   a20=arg[15][0];
   a07=(a07-a20);
-  a20=arg[40][0];
+  a20=arg[44][0];
   a21=arg[20][0];
   a22=(a21-a20);
   a23=(a22<a07?a22:a07);
   a23=(a07<a20?a20:a23);
   a08=(a08+a23);
   a24=(a03/a08);
-  a25=arg[32][1];
+  a25=arg[31][1];
   a25=(a24*a25);
   a02=(a02+a25);
   a25=arg[22][0];
@@ -4119,10 +4788,10 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a25+a21);
   a21=(a21-a23);
   a25=(a03/a21);
-  a27=arg[32][2];
+  a27=arg[31][2];
   a27=(a25*a27);
   a02=(a02+a27);
-  a27=arg[24][0];
+  a27=arg[23][0];
   a28=arg[5][0];
   a29=arg[8][0];
   a30=(a28<a29);
@@ -4141,80 +4810,80 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a26=(a05-a13);
   a27=(a27*a26);
   a02=(a02+a27);
-  a27=arg[25][0];
+  a27=arg[24][0];
   a03=(a06-a03);
   a27=(a27*a03);
   a02=(a02+a27);
-  a27=arg[23][0];
+  a27=arg[36][0];
   a36=(a31-a28);
-  a37=arg[39][0];
+  a37=arg[43][0];
   a38=casadi_fmax(a36,a37);
   a38=VDC_SQRT(a38);
   a27=(a27*a38);
   a27=(a27/a08);
-  a38=arg[23][3];
-  a39=(a33-a29);
-  a40=casadi_fmax(a39,a37);
-  a40=VDC_SQRT(a40);
-  a38=(a38*a40);
-  a38=(a38/a21);
-  a27=(a27+a38);
+  a39=arg[36][3];
+  a40=(a33-a29);
+  a41=casadi_fmax(a40,a37);
+  a41=VDC_SQRT(a41);
+  a39=(a39*a41);
+  a39=(a39/a21);
+  a27=(a27+a39);
   a27=(a02/a27);
-  a38=arg[23][1];
+  a39=arg[36][1];
   a28=(a28-a29);
-  a40=casadi_fmax(a28,a37);
-  a40=VDC_SQRT(a40);
-  a38=(a38*a40);
-  a08=(a38/a08);
-  a38=arg[23][2];
+  a42=casadi_fmax(a28,a37);
+  a42=VDC_SQRT(a42);
+  a39=(a39*a42);
+  a39=(a39/a08);
+  a43=arg[36][2];
   a33=(a31-a33);
-  a40=casadi_fmax(a33,a37);
-  a40=VDC_SQRT(a40);
-  a38=(a38*a40);
-  a21=(a38/a21);
-  a08=(a08+a21);
-  a08=(a02/a08);
-  a00=(a00<a02?a27:a08);
-  a02=-1.;
-  a08=(a04<a00?a04:a00);
-  a02=(a00<a02?a02:a08);
-  res[0][0]=a02;
+  a44=casadi_fmax(a33,a37);
+  a44=VDC_SQRT(a44);
+  a43=(a43*a44);
+  a43=(a43/a21);
+  a39=(a39+a43);
+  a39=(a02/a39);
+  a02=(a00<a02?a27:a39);
+  a27=-1.;
+  a39=(a04<a02?a04:a02);
+  a27=(a02<a27?a27:a39);
+  res[0][0]=a27;
   res[1][0]=a05;
   res[2][0]=a13;
   res[3][0]=a23;
   res[4][0]=a06;
-  a02=(a30||a32);
-  a06=(a34||a35);
-  a08=(a31<=a29);
-  a06=(a06||a08);
-  a02=(a02||a06);
-  res[5][0]=a02;
-  a02=(a07<=a20);
-  a06=(a22<=a07);
-  a02=(a02||a06);
-  res[5][1]=a02;
-  a02=(a36<a37);
-  a06=(a28<a37);
-  a02=(a02||a06);
-  a06=(a33<a37);
-  a07=(a39<a37);
+  a06=(a30||a32);
+  a13=(a34||a35);
+  a23=(a31<=a29);
+  a13=(a13||a23);
+  a06=(a06||a13);
+  res[5][0]=a06;
+  a06=(a07<=a20);
+  a07=(a22<=a07);
   a06=(a06||a07);
-  a02=(a02||a06);
-  a06=(a09<a10);
-  a02=(a02||a06);
-  res[5][2]=a02;
-  a00=casadi_fabs(a00);
-  a00=(a04<a00);
-  res[5][3]=a00;
+  res[5][1]=a06;
+  a06=(a36<a37);
+  a07=(a28<a37);
+  a06=(a06||a07);
+  a07=(a33<a37);
+  a13=(a40<a37);
+  a07=(a07||a13);
+  a06=(a06||a07);
+  a07=(a09<a10);
+  a06=(a06||a07);
+  res[5][2]=a06;
+  a02=casadi_fabs(a02);
+  a02=(a04<a02);
+  res[5][3]=a02;
   res[6][0]=a05;
   res[7][0]=a01;
-  a00=(a11*a03);
-  res[8][0]=a00;
-  a02=(a14*a03);
-  a04=(-a02);
-  res[8][1]=a04;
-  a04=(a16*a03);
-  res[8][2]=a04;
+  a02=(a11*a03);
+  res[8][0]=a02;
+  a04=(a14*a03);
+  a05=(-a04);
+  res[8][1]=a05;
+  a05=(a16*a03);
+  res[8][2]=a05;
   a03=(a18*a03);
   res[8][3]=a03;
   a01=(a01*a26);
@@ -4223,38 +4892,64 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[9][1]=a01;
   a01=(a25*a26);
   res[9][2]=a01;
-  a01=arg[29][0];
-  a00=(a01*a00);
-  a00=(a12+a00);
-  a01=arg[30][0];
-  a05=arg[31][0];
-  a05=(a05<a00?a05:a00);
-  a00=(a00<a01?a01:a05);
-  res[10][0]=a00;
-  a00=arg[29][1];
-  a00=(a00*a02);
-  a00=(a15-a00);
-  a01=arg[30][1];
-  a02=arg[31][1];
-  a02=(a02<a00?a02:a00);
-  a00=(a00<a01?a01:a02);
-  res[10][1]=a00;
-  a00=arg[29][2];
-  a00=(a00*a04);
-  a00=(a17+a00);
-  a01=arg[30][2];
-  a02=arg[31][2];
-  a02=(a02<a00?a02:a00);
-  a00=(a00<a01?a01:a02);
+  a01=(a00<a27);
+  a06=(a27*a38);
+  a06=(a01?a06:0);
+  a06=(a06/a08);
+  a06=(a06*a26);
+  a06=(-a06);
+  res[10][0]=a06;
+  a00=(a27<a00);
+  a06=(a27*a42);
+  a06=(a00?a06:0);
+  a06=(a06/a08);
+  a06=(a06*a26);
+  a06=(-a06);
+  res[10][1]=a06;
+  a06=(a27*a44);
+  a00=(a00?a06:0);
+  a00=(a00/a21);
+  a00=(a00*a26);
+  a00=(-a00);
   res[10][2]=a00;
-  a00=arg[29][3];
+  a00=(a27*a41);
+  a00=(a01?a00:0);
+  a00=(a00/a21);
+  a00=(a00*a26);
+  a00=(-a00);
+  res[10][3]=a00;
+  a00=arg[28][0];
+  a00=(a00*a02);
+  a00=(a12+a00);
+  a01=arg[29][0];
+  a02=arg[30][0];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[11][0]=a00;
+  a00=arg[28][1];
+  a00=(a00*a04);
+  a00=(a15-a00);
+  a01=arg[29][1];
+  a02=arg[30][1];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[11][1]=a00;
+  a00=arg[28][2];
+  a00=(a00*a05);
+  a00=(a17+a00);
+  a01=arg[29][2];
+  a02=arg[30][2];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[11][2]=a00;
+  a00=arg[28][3];
   a00=(a00*a03);
   a00=(a19+a00);
-  a01=arg[30][3];
-  a02=arg[31][3];
+  a01=arg[29][3];
+  a02=arg[30][3];
   a02=(a02<a00?a02:a00);
   a00=(a00<a01?a01:a02);
-  res[10][3]=a00;
+  res[11][3]=a00;
   return 0;
 }
 
@@ -4294,9 +4989,9 @@ void hiab033_backlash_lift_cylinder_control_shared_trig_adapting_incref(void) {
 void hiab033_backlash_lift_cylinder_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int hiab033_backlash_lift_cylinder_control_shared_trig_adapting_n_in(void) { return 43;}
+casadi_int hiab033_backlash_lift_cylinder_control_shared_trig_adapting_n_in(void) { return 47;}
 
-casadi_int hiab033_backlash_lift_cylinder_control_shared_trig_adapting_n_out(void) { return 11;}
+casadi_int hiab033_backlash_lift_cylinder_control_shared_trig_adapting_n_out(void) { return 12;}
 
 casadi_real hiab033_backlash_lift_cylinder_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
@@ -4331,26 +5026,30 @@ const char* hiab033_backlash_lift_cylinder_control_shared_trig_adapting_name_in(
     case 20: return "stroke";
     case 21: return "dead_volume_a";
     case 22: return "dead_volume_b";
-    case 23: return "valve_coefficients";
-    case 24: return "force_gain";
-    case 25: return "velocity_gain";
-    case 26: return "friction_smoothing";
-    case 27: return "friction";
-    case 28: return "friction_adapt";
-    case 29: return "friction_rate_dt";
-    case 30: return "friction_lower";
-    case 31: return "friction_upper";
-    case 32: return "cylinder";
-    case 33: return "cylinder_adapt";
-    case 34: return "cylinder_rate_dt";
-    case 35: return "cylinder_lower";
-    case 36: return "cylinder_upper";
-    case 37: return "sample_time";
-    case 38: return "derivative_filter";
-    case 39: return "pressure_margin";
-    case 40: return "stroke_margin";
-    case 41: return "joint_trig";
-    case 42: return "mount_phi0_trig";
+    case 23: return "force_gain";
+    case 24: return "velocity_gain";
+    case 25: return "friction_smoothing";
+    case 26: return "friction";
+    case 27: return "friction_adapt";
+    case 28: return "friction_rate_dt";
+    case 29: return "friction_lower";
+    case 30: return "friction_upper";
+    case 31: return "cylinder";
+    case 32: return "cylinder_adapt";
+    case 33: return "cylinder_rate_dt";
+    case 34: return "cylinder_lower";
+    case 35: return "cylinder_upper";
+    case 36: return "valve_coefficients";
+    case 37: return "valve_coefficients_adapt";
+    case 38: return "valve_coefficients_rate_dt";
+    case 39: return "valve_coefficients_lower";
+    case 40: return "valve_coefficients_upper";
+    case 41: return "sample_time";
+    case 42: return "derivative_filter";
+    case 43: return "pressure_margin";
+    case 44: return "stroke_margin";
+    case 45: return "joint_trig";
+    case 46: return "mount_phi0_trig";
     default: return 0;
   }
 }
@@ -4368,7 +5067,8 @@ const char* hiab033_backlash_lift_cylinder_control_shared_trig_adapting_name_out
     case 7: return "df_pr_next";
     case 8: return "s_friction";
     case 9: return "s_cylinder";
-    case 10: return "theta_next";
+    case 10: return "s_valve_coefficients";
+    case 11: return "theta_next";
     default: return 0;
   }
 }
@@ -4399,26 +5099,30 @@ const casadi_int* hiab033_backlash_lift_cylinder_control_shared_trig_adapting_sp
     case 20: return casadi_s2;
     case 21: return casadi_s2;
     case 22: return casadi_s2;
-    case 23: return casadi_s5;
+    case 23: return casadi_s2;
     case 24: return casadi_s2;
     case 25: return casadi_s2;
-    case 26: return casadi_s2;
-    case 27: return casadi_s5;
-    case 28: return casadi_s2;
+    case 26: return casadi_s5;
+    case 27: return casadi_s2;
+    case 28: return casadi_s5;
     case 29: return casadi_s5;
     case 30: return casadi_s5;
-    case 31: return casadi_s5;
-    case 32: return casadi_s1;
-    case 33: return casadi_s2;
+    case 31: return casadi_s1;
+    case 32: return casadi_s2;
+    case 33: return casadi_s1;
     case 34: return casadi_s1;
     case 35: return casadi_s1;
-    case 36: return casadi_s1;
+    case 36: return casadi_s5;
     case 37: return casadi_s2;
-    case 38: return casadi_s2;
-    case 39: return casadi_s2;
-    case 40: return casadi_s2;
-    case 41: return casadi_s3;
-    case 42: return casadi_s1;
+    case 38: return casadi_s5;
+    case 39: return casadi_s5;
+    case 40: return casadi_s5;
+    case 41: return casadi_s2;
+    case 42: return casadi_s2;
+    case 43: return casadi_s2;
+    case 44: return casadi_s2;
+    case 45: return casadi_s3;
+    case 46: return casadi_s1;
     default: return 0;
   }
 }
@@ -4437,6 +5141,7 @@ const casadi_int* hiab033_backlash_lift_cylinder_control_shared_trig_adapting_sp
     case 8: return casadi_s5;
     case 9: return casadi_s1;
     case 10: return casadi_s5;
+    case 11: return casadi_s5;
     default: return 0;
   }
 }
@@ -4446,8 +5151,8 @@ int hiab033_backlash_lift_cylinder_control_shared_trig_adapting_work(casadi_int 
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 43;
-  if (sz_res) *sz_res = 11;
+  if (sz_arg) *sz_arg = 47;
+  if (sz_res) *sz_res = 12;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -4458,14 +5163,14 @@ int hiab033_backlash_lift_cylinder_control_shared_trig_adapting_work_bytes(casad
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 47*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 12*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* hiab033_backlash_tilt_cylinder_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],theta_next[4]) */
+/* hiab033_backlash_tilt_cylinder_control_shared_trig_adapting:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],valve_coefficients[4],valve_coefficients_adapt,valve_coefficients_rate_dt[4],valve_coefficients_lower[4],valve_coefficients_upper[4],sample_time,derivative_filter,pressure_margin,stroke_margin,joint_trig[9],mount_phi0_trig[3])->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],s_valve_coefficients[4],theta_next[4]) */
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -4475,9 +5180,9 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
-  casadi_real a36, a37, a38, a39, a40;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44;
   a00=0.;
-  a01=arg[38][0];
+  a01=arg[42][0];
   a02=arg[11][0];
   a02=(a01*a02);
   a03=5.0000000000000000e-01;
@@ -4490,11 +5195,11 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a07=arg[12][0];
   a08=arg[13][0];
   a09=(a07*a08);
-  a10=arg[41][1];
-  a11=arg[42][2];
+  a10=arg[45][1];
+  a11=arg[46][2];
   a12=(a10*a11);
-  a13=arg[41][0];
-  a14=arg[42][1];
+  a13=arg[45][0];
+  a14=arg[46][1];
   a15=(a13*a14);
   a12=(a12+a15);
   a09=(a09*a12);
@@ -4520,34 +5225,34 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a05/a06);
   a06=arg[2][0];
   a06=(a08*a06);
-  a11=arg[26][0];
+  a11=arg[25][0];
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
   a11=(a11/a15);
-  a12=arg[27][0];
+  a12=arg[26][0];
   a13=(a11*a12);
   a14=(a04-a11);
-  a15=arg[27][1];
+  a15=arg[26][1];
   a16=(a14*a15);
   a13=(a13-a16);
   a16=(a06*a11);
-  a17=arg[27][2];
+  a17=arg[26][2];
   a18=(a16*a17);
   a13=(a13+a18);
   a18=(a06*a14);
-  a19=arg[27][3];
+  a19=arg[26][3];
   a20=(a18*a19);
   a13=(a13+a20);
   a05=(a05+a13);
   a13=arg[10][0];
   a13=(a05-a13);
-  a20=arg[37][0];
+  a20=arg[41][0];
   a13=(a13/a20);
   a01=(a01*a13);
   a01=(a03?a01:0);
   a01=(a02+a01);
-  a02=arg[32][0];
+  a02=arg[31][0];
   a02=(a01*a02);
   a03=arg[1][0];
   a03=(a08*a03);
@@ -4556,14 +5261,14 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a08=(a08/a13);
   a20=arg[15][0];
   a07=(a07-a20);
-  a20=arg[40][0];
+  a20=arg[44][0];
   a21=arg[20][0];
   a22=(a21-a20);
   a23=(a22<a07?a22:a07);
   a23=(a07<a20?a20:a23);
   a08=(a08+a23);
   a24=(a03/a08);
-  a25=arg[32][1];
+  a25=arg[31][1];
   a25=(a24*a25);
   a02=(a02+a25);
   a25=arg[22][0];
@@ -4572,10 +5277,10 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a25+a21);
   a21=(a21-a23);
   a25=(a03/a21);
-  a27=arg[32][2];
+  a27=arg[31][2];
   a27=(a25*a27);
   a02=(a02+a27);
-  a27=arg[24][0];
+  a27=arg[23][0];
   a28=arg[5][0];
   a29=arg[8][0];
   a30=(a28<a29);
@@ -4594,80 +5299,80 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a26=(a05-a13);
   a27=(a27*a26);
   a02=(a02+a27);
-  a27=arg[25][0];
+  a27=arg[24][0];
   a03=(a06-a03);
   a27=(a27*a03);
   a02=(a02+a27);
-  a27=arg[23][0];
+  a27=arg[36][0];
   a36=(a31-a28);
-  a37=arg[39][0];
+  a37=arg[43][0];
   a38=casadi_fmax(a36,a37);
   a38=VDC_SQRT(a38);
   a27=(a27*a38);
   a27=(a27/a08);
-  a38=arg[23][3];
-  a39=(a33-a29);
-  a40=casadi_fmax(a39,a37);
-  a40=VDC_SQRT(a40);
-  a38=(a38*a40);
-  a38=(a38/a21);
-  a27=(a27+a38);
+  a39=arg[36][3];
+  a40=(a33-a29);
+  a41=casadi_fmax(a40,a37);
+  a41=VDC_SQRT(a41);
+  a39=(a39*a41);
+  a39=(a39/a21);
+  a27=(a27+a39);
   a27=(a02/a27);
-  a38=arg[23][1];
+  a39=arg[36][1];
   a28=(a28-a29);
-  a40=casadi_fmax(a28,a37);
-  a40=VDC_SQRT(a40);
-  a38=(a38*a40);
-  a08=(a38/a08);
-  a38=arg[23][2];
+  a42=casadi_fmax(a28,a37);
+  a42=VDC_SQRT(a42);
+  a39=(a39*a42);
+  a39=(a39/a08);
+  a43=arg[36][2];
   a33=(a31-a33);
-  a40=casadi_fmax(a33,a37);
-  a40=VDC_SQRT(a40);
-  a38=(a38*a40);
-  a21=(a38/a21);
-  a08=(a08+a21);
-  a08=(a02/a08);
-  a00=(a00<a02?a27:a08);
-  a02=-1.;
-  a08=(a04<a00?a04:a00);
-  a02=(a00<a02?a02:a08);
-  res[0][0]=a02;
+  a44=casadi_fmax(a33,a37);
+  a44=VDC_SQRT(a44);
+  a43=(a43*a44);
+  a43=(a43/a21);
+  a39=(a39+a43);
+  a39=(a02/a39);
+  a02=(a00<a02?a27:a39);
+  a27=-1.;
+  a39=(a04<a02?a04:a02);
+  a27=(a02<a27?a27:a39);
+  res[0][0]=a27;
   res[1][0]=a05;
   res[2][0]=a13;
   res[3][0]=a23;
   res[4][0]=a06;
-  a02=(a30||a32);
-  a06=(a34||a35);
-  a08=(a31<=a29);
-  a06=(a06||a08);
-  a02=(a02||a06);
-  res[5][0]=a02;
-  a02=(a07<=a20);
-  a06=(a22<=a07);
-  a02=(a02||a06);
-  res[5][1]=a02;
-  a02=(a36<a37);
-  a06=(a28<a37);
-  a02=(a02||a06);
-  a06=(a33<a37);
-  a07=(a39<a37);
+  a06=(a30||a32);
+  a13=(a34||a35);
+  a23=(a31<=a29);
+  a13=(a13||a23);
+  a06=(a06||a13);
+  res[5][0]=a06;
+  a06=(a07<=a20);
+  a07=(a22<=a07);
   a06=(a06||a07);
-  a02=(a02||a06);
-  a06=(a09<a10);
-  a02=(a02||a06);
-  res[5][2]=a02;
-  a00=casadi_fabs(a00);
-  a00=(a04<a00);
-  res[5][3]=a00;
+  res[5][1]=a06;
+  a06=(a36<a37);
+  a07=(a28<a37);
+  a06=(a06||a07);
+  a07=(a33<a37);
+  a13=(a40<a37);
+  a07=(a07||a13);
+  a06=(a06||a07);
+  a07=(a09<a10);
+  a06=(a06||a07);
+  res[5][2]=a06;
+  a02=casadi_fabs(a02);
+  a02=(a04<a02);
+  res[5][3]=a02;
   res[6][0]=a05;
   res[7][0]=a01;
-  a00=(a11*a03);
-  res[8][0]=a00;
-  a02=(a14*a03);
-  a04=(-a02);
-  res[8][1]=a04;
-  a04=(a16*a03);
-  res[8][2]=a04;
+  a02=(a11*a03);
+  res[8][0]=a02;
+  a04=(a14*a03);
+  a05=(-a04);
+  res[8][1]=a05;
+  a05=(a16*a03);
+  res[8][2]=a05;
   a03=(a18*a03);
   res[8][3]=a03;
   a01=(a01*a26);
@@ -4676,38 +5381,64 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[9][1]=a01;
   a01=(a25*a26);
   res[9][2]=a01;
-  a01=arg[29][0];
-  a00=(a01*a00);
-  a00=(a12+a00);
-  a01=arg[30][0];
-  a05=arg[31][0];
-  a05=(a05<a00?a05:a00);
-  a00=(a00<a01?a01:a05);
-  res[10][0]=a00;
-  a00=arg[29][1];
-  a00=(a00*a02);
-  a00=(a15-a00);
-  a01=arg[30][1];
-  a02=arg[31][1];
-  a02=(a02<a00?a02:a00);
-  a00=(a00<a01?a01:a02);
-  res[10][1]=a00;
-  a00=arg[29][2];
-  a00=(a00*a04);
-  a00=(a17+a00);
-  a01=arg[30][2];
-  a02=arg[31][2];
-  a02=(a02<a00?a02:a00);
-  a00=(a00<a01?a01:a02);
+  a01=(a00<a27);
+  a06=(a27*a38);
+  a06=(a01?a06:0);
+  a06=(a06/a08);
+  a06=(a06*a26);
+  a06=(-a06);
+  res[10][0]=a06;
+  a00=(a27<a00);
+  a06=(a27*a42);
+  a06=(a00?a06:0);
+  a06=(a06/a08);
+  a06=(a06*a26);
+  a06=(-a06);
+  res[10][1]=a06;
+  a06=(a27*a44);
+  a00=(a00?a06:0);
+  a00=(a00/a21);
+  a00=(a00*a26);
+  a00=(-a00);
   res[10][2]=a00;
-  a00=arg[29][3];
+  a00=(a27*a41);
+  a00=(a01?a00:0);
+  a00=(a00/a21);
+  a00=(a00*a26);
+  a00=(-a00);
+  res[10][3]=a00;
+  a00=arg[28][0];
+  a00=(a00*a02);
+  a00=(a12+a00);
+  a01=arg[29][0];
+  a02=arg[30][0];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[11][0]=a00;
+  a00=arg[28][1];
+  a00=(a00*a04);
+  a00=(a15-a00);
+  a01=arg[29][1];
+  a02=arg[30][1];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[11][1]=a00;
+  a00=arg[28][2];
+  a00=(a00*a05);
+  a00=(a17+a00);
+  a01=arg[29][2];
+  a02=arg[30][2];
+  a02=(a02<a00?a02:a00);
+  a00=(a00<a01?a01:a02);
+  res[11][2]=a00;
+  a00=arg[28][3];
   a00=(a00*a03);
   a00=(a19+a00);
-  a01=arg[30][3];
-  a02=arg[31][3];
+  a01=arg[29][3];
+  a02=arg[30][3];
   a02=(a02<a00?a02:a00);
   a00=(a00<a01?a01:a02);
-  res[10][3]=a00;
+  res[11][3]=a00;
   return 0;
 }
 
@@ -4747,9 +5478,9 @@ void hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_incref(void) {
 void hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_decref(void) {
 }
 
-casadi_int hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_n_in(void) { return 43;}
+casadi_int hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_n_in(void) { return 47;}
 
-casadi_int hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_n_out(void) { return 11;}
+casadi_int hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_n_out(void) { return 12;}
 
 casadi_real hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_default_in(casadi_int i) {
   (void)i;
@@ -4784,26 +5515,30 @@ const char* hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_name_in(
     case 20: return "stroke";
     case 21: return "dead_volume_a";
     case 22: return "dead_volume_b";
-    case 23: return "valve_coefficients";
-    case 24: return "force_gain";
-    case 25: return "velocity_gain";
-    case 26: return "friction_smoothing";
-    case 27: return "friction";
-    case 28: return "friction_adapt";
-    case 29: return "friction_rate_dt";
-    case 30: return "friction_lower";
-    case 31: return "friction_upper";
-    case 32: return "cylinder";
-    case 33: return "cylinder_adapt";
-    case 34: return "cylinder_rate_dt";
-    case 35: return "cylinder_lower";
-    case 36: return "cylinder_upper";
-    case 37: return "sample_time";
-    case 38: return "derivative_filter";
-    case 39: return "pressure_margin";
-    case 40: return "stroke_margin";
-    case 41: return "joint_trig";
-    case 42: return "mount_phi0_trig";
+    case 23: return "force_gain";
+    case 24: return "velocity_gain";
+    case 25: return "friction_smoothing";
+    case 26: return "friction";
+    case 27: return "friction_adapt";
+    case 28: return "friction_rate_dt";
+    case 29: return "friction_lower";
+    case 30: return "friction_upper";
+    case 31: return "cylinder";
+    case 32: return "cylinder_adapt";
+    case 33: return "cylinder_rate_dt";
+    case 34: return "cylinder_lower";
+    case 35: return "cylinder_upper";
+    case 36: return "valve_coefficients";
+    case 37: return "valve_coefficients_adapt";
+    case 38: return "valve_coefficients_rate_dt";
+    case 39: return "valve_coefficients_lower";
+    case 40: return "valve_coefficients_upper";
+    case 41: return "sample_time";
+    case 42: return "derivative_filter";
+    case 43: return "pressure_margin";
+    case 44: return "stroke_margin";
+    case 45: return "joint_trig";
+    case 46: return "mount_phi0_trig";
     default: return 0;
   }
 }
@@ -4821,7 +5556,8 @@ const char* hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_name_out
     case 7: return "df_pr_next";
     case 8: return "s_friction";
     case 9: return "s_cylinder";
-    case 10: return "theta_next";
+    case 10: return "s_valve_coefficients";
+    case 11: return "theta_next";
     default: return 0;
   }
 }
@@ -4852,26 +5588,30 @@ const casadi_int* hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_sp
     case 20: return casadi_s2;
     case 21: return casadi_s2;
     case 22: return casadi_s2;
-    case 23: return casadi_s5;
+    case 23: return casadi_s2;
     case 24: return casadi_s2;
     case 25: return casadi_s2;
-    case 26: return casadi_s2;
-    case 27: return casadi_s5;
-    case 28: return casadi_s2;
+    case 26: return casadi_s5;
+    case 27: return casadi_s2;
+    case 28: return casadi_s5;
     case 29: return casadi_s5;
     case 30: return casadi_s5;
-    case 31: return casadi_s5;
-    case 32: return casadi_s1;
-    case 33: return casadi_s2;
+    case 31: return casadi_s1;
+    case 32: return casadi_s2;
+    case 33: return casadi_s1;
     case 34: return casadi_s1;
     case 35: return casadi_s1;
-    case 36: return casadi_s1;
+    case 36: return casadi_s5;
     case 37: return casadi_s2;
-    case 38: return casadi_s2;
-    case 39: return casadi_s2;
-    case 40: return casadi_s2;
-    case 41: return casadi_s3;
-    case 42: return casadi_s1;
+    case 38: return casadi_s5;
+    case 39: return casadi_s5;
+    case 40: return casadi_s5;
+    case 41: return casadi_s2;
+    case 42: return casadi_s2;
+    case 43: return casadi_s2;
+    case 44: return casadi_s2;
+    case 45: return casadi_s3;
+    case 46: return casadi_s1;
     default: return 0;
   }
 }
@@ -4890,6 +5630,7 @@ const casadi_int* hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_sp
     case 8: return casadi_s5;
     case 9: return casadi_s1;
     case 10: return casadi_s5;
+    case 11: return casadi_s5;
     default: return 0;
   }
 }
@@ -4899,8 +5640,8 @@ int hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_work(casadi_int 
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 43;
-  if (sz_res) *sz_res = 11;
+  if (sz_arg) *sz_arg = 47;
+  if (sz_res) *sz_res = 12;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -4911,8 +5652,8 @@ int hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_work_bytes(casad
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 47*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 12*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

@@ -40,27 +40,6 @@ int hiab033_backlash_column_forward_folded_work_bytes(casadi_int *sz_arg, casadi
 #define hiab033_backlash_column_forward_folded_SZ_RES 6
 #define hiab033_backlash_column_forward_folded_SZ_IW 0
 #define hiab033_backlash_column_forward_folded_SZ_W 0
-int hiab033_backlash_tilt_boom_backward_folded(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int hiab033_backlash_tilt_boom_backward_folded_alloc_mem(void);
-int hiab033_backlash_tilt_boom_backward_folded_init_mem(int mem);
-void hiab033_backlash_tilt_boom_backward_folded_free_mem(int mem);
-int hiab033_backlash_tilt_boom_backward_folded_checkout(void);
-void hiab033_backlash_tilt_boom_backward_folded_release(int mem);
-void hiab033_backlash_tilt_boom_backward_folded_incref(void);
-void hiab033_backlash_tilt_boom_backward_folded_decref(void);
-casadi_int hiab033_backlash_tilt_boom_backward_folded_n_in(void);
-casadi_int hiab033_backlash_tilt_boom_backward_folded_n_out(void);
-casadi_real hiab033_backlash_tilt_boom_backward_folded_default_in(casadi_int i);
-const char* hiab033_backlash_tilt_boom_backward_folded_name_in(casadi_int i);
-const char* hiab033_backlash_tilt_boom_backward_folded_name_out(casadi_int i);
-const casadi_int* hiab033_backlash_tilt_boom_backward_folded_sparsity_in(casadi_int i);
-const casadi_int* hiab033_backlash_tilt_boom_backward_folded_sparsity_out(casadi_int i);
-int hiab033_backlash_tilt_boom_backward_folded_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int hiab033_backlash_tilt_boom_backward_folded_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_backlash_tilt_boom_backward_folded_SZ_ARG 5
-#define hiab033_backlash_tilt_boom_backward_folded_SZ_RES 3
-#define hiab033_backlash_tilt_boom_backward_folded_SZ_IW 0
-#define hiab033_backlash_tilt_boom_backward_folded_SZ_W 0
 int hiab033_backlash_lift_cylinder_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int hiab033_backlash_lift_cylinder_control_shared_trig_alloc_mem(void);
 int hiab033_backlash_lift_cylinder_control_shared_trig_init_mem(int mem);
@@ -78,8 +57,8 @@ const casadi_int* hiab033_backlash_lift_cylinder_control_shared_trig_sparsity_in
 const casadi_int* hiab033_backlash_lift_cylinder_control_shared_trig_sparsity_out(casadi_int i);
 int hiab033_backlash_lift_cylinder_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_backlash_lift_cylinder_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_backlash_lift_cylinder_control_shared_trig_SZ_ARG 43
-#define hiab033_backlash_lift_cylinder_control_shared_trig_SZ_RES 10
+#define hiab033_backlash_lift_cylinder_control_shared_trig_SZ_ARG 47
+#define hiab033_backlash_lift_cylinder_control_shared_trig_SZ_RES 11
 #define hiab033_backlash_lift_cylinder_control_shared_trig_SZ_IW 0
 #define hiab033_backlash_lift_cylinder_control_shared_trig_SZ_W 0
 int hiab033_backlash_tilt_cylinder_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -99,8 +78,8 @@ const casadi_int* hiab033_backlash_tilt_cylinder_control_shared_trig_sparsity_in
 const casadi_int* hiab033_backlash_tilt_cylinder_control_shared_trig_sparsity_out(casadi_int i);
 int hiab033_backlash_tilt_cylinder_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_backlash_tilt_cylinder_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_backlash_tilt_cylinder_control_shared_trig_SZ_ARG 43
-#define hiab033_backlash_tilt_cylinder_control_shared_trig_SZ_RES 10
+#define hiab033_backlash_tilt_cylinder_control_shared_trig_SZ_ARG 47
+#define hiab033_backlash_tilt_cylinder_control_shared_trig_SZ_RES 11
 #define hiab033_backlash_tilt_cylinder_control_shared_trig_SZ_IW 0
 #define hiab033_backlash_tilt_cylinder_control_shared_trig_SZ_W 0
 int hiab033_backlash_column_forward_folded_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -166,6 +145,27 @@ int hiab033_backlash_tilt_boom_forward_adapting_work_bytes(casadi_int *sz_arg, c
 #define hiab033_backlash_tilt_boom_forward_adapting_SZ_RES 7
 #define hiab033_backlash_tilt_boom_forward_adapting_SZ_IW 0
 #define hiab033_backlash_tilt_boom_forward_adapting_SZ_W 0
+int hiab033_backlash_gripper_forward_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hiab033_backlash_gripper_forward_adapting_alloc_mem(void);
+int hiab033_backlash_gripper_forward_adapting_init_mem(int mem);
+void hiab033_backlash_gripper_forward_adapting_free_mem(int mem);
+int hiab033_backlash_gripper_forward_adapting_checkout(void);
+void hiab033_backlash_gripper_forward_adapting_release(int mem);
+void hiab033_backlash_gripper_forward_adapting_incref(void);
+void hiab033_backlash_gripper_forward_adapting_decref(void);
+casadi_int hiab033_backlash_gripper_forward_adapting_n_in(void);
+casadi_int hiab033_backlash_gripper_forward_adapting_n_out(void);
+casadi_real hiab033_backlash_gripper_forward_adapting_default_in(casadi_int i);
+const char* hiab033_backlash_gripper_forward_adapting_name_in(casadi_int i);
+const char* hiab033_backlash_gripper_forward_adapting_name_out(casadi_int i);
+const casadi_int* hiab033_backlash_gripper_forward_adapting_sparsity_in(casadi_int i);
+const casadi_int* hiab033_backlash_gripper_forward_adapting_sparsity_out(casadi_int i);
+int hiab033_backlash_gripper_forward_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hiab033_backlash_gripper_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hiab033_backlash_gripper_forward_adapting_SZ_ARG 11
+#define hiab033_backlash_gripper_forward_adapting_SZ_RES 6
+#define hiab033_backlash_gripper_forward_adapting_SZ_IW 0
+#define hiab033_backlash_gripper_forward_adapting_SZ_W 0
 int hiab033_backlash_slew_actuator_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int hiab033_backlash_slew_actuator_control_adapting_alloc_mem(void);
 int hiab033_backlash_slew_actuator_control_adapting_init_mem(int mem);
@@ -183,8 +183,8 @@ const casadi_int* hiab033_backlash_slew_actuator_control_adapting_sparsity_in(ca
 const casadi_int* hiab033_backlash_slew_actuator_control_adapting_sparsity_out(casadi_int i);
 int hiab033_backlash_slew_actuator_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_backlash_slew_actuator_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_backlash_slew_actuator_control_adapting_SZ_ARG 38
-#define hiab033_backlash_slew_actuator_control_adapting_SZ_RES 11
+#define hiab033_backlash_slew_actuator_control_adapting_SZ_ARG 42
+#define hiab033_backlash_slew_actuator_control_adapting_SZ_RES 12
 #define hiab033_backlash_slew_actuator_control_adapting_SZ_IW 0
 #define hiab033_backlash_slew_actuator_control_adapting_SZ_W 0
 int hiab033_backlash_lift_cylinder_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -204,8 +204,8 @@ const casadi_int* hiab033_backlash_lift_cylinder_control_shared_trig_adapting_sp
 const casadi_int* hiab033_backlash_lift_cylinder_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int hiab033_backlash_lift_cylinder_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_backlash_lift_cylinder_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_backlash_lift_cylinder_control_shared_trig_adapting_SZ_ARG 43
-#define hiab033_backlash_lift_cylinder_control_shared_trig_adapting_SZ_RES 11
+#define hiab033_backlash_lift_cylinder_control_shared_trig_adapting_SZ_ARG 47
+#define hiab033_backlash_lift_cylinder_control_shared_trig_adapting_SZ_RES 12
 #define hiab033_backlash_lift_cylinder_control_shared_trig_adapting_SZ_IW 0
 #define hiab033_backlash_lift_cylinder_control_shared_trig_adapting_SZ_W 0
 int hiab033_backlash_tilt_cylinder_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -225,8 +225,8 @@ const casadi_int* hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_sp
 const casadi_int* hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_SZ_ARG 43
-#define hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_SZ_RES 11
+#define hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_SZ_ARG 47
+#define hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_SZ_RES 12
 #define hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_SZ_IW 0
 #define hiab033_backlash_tilt_cylinder_control_shared_trig_adapting_SZ_W 0
 #ifdef __cplusplus

@@ -71,7 +71,6 @@ const hiab033_floating_params_t hiab033_floating_default_params = {
     0.607, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
     5.4e-08, /* force_gain */
     0.036, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -85,6 +84,11 @@ const hiab033_floating_params_t hiab033_floating_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 6.316546816697191e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0025132741228718345}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.007539822368615503}, /* cylinder_upper */
+    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
+    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
+    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -102,7 +106,6 @@ const hiab033_floating_params_t hiab033_floating_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -116,6 +119,11 @@ const hiab033_floating_params_t hiab033_floating_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -133,7 +141,6 @@ const hiab033_floating_params_t hiab033_floating_default_params = {
     0.607, /* stroke */
     0.004, /* dead_volume_a */
     0.004, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -147,6 +154,11 @@ const hiab033_floating_params_t hiab033_floating_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -300,6 +312,10 @@ static void safe_outputs(hiab033_floating_outputs_t *out, uint32_t status) {
   out->theta_hat_slew_actuator_inverse_bulk_modulus = 0;
   out->theta_hat_slew_actuator_area_a = 0;
   out->theta_hat_slew_actuator_area_b = 0;
+  out->theta_hat_slew_actuator_c_p1 = 0;
+  out->theta_hat_slew_actuator_c_n1 = 0;
+  out->theta_hat_slew_actuator_c_p2 = 0;
+  out->theta_hat_slew_actuator_c_n2 = 0;
   out->u_lift_cylinder = 0;
   out->f_pr_lift_cylinder = 0;
   out->f_p_lift_cylinder = 0;
@@ -310,6 +326,10 @@ static void safe_outputs(hiab033_floating_outputs_t *out, uint32_t status) {
   out->theta_hat_lift_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_lift_cylinder_area_a = 0;
   out->theta_hat_lift_cylinder_area_b = 0;
+  out->theta_hat_lift_cylinder_c_p1 = 0;
+  out->theta_hat_lift_cylinder_c_n1 = 0;
+  out->theta_hat_lift_cylinder_c_p2 = 0;
+  out->theta_hat_lift_cylinder_c_n2 = 0;
   out->u_tilt_cylinder = 0;
   out->f_pr_tilt_cylinder = 0;
   out->f_p_tilt_cylinder = 0;
@@ -320,6 +340,10 @@ static void safe_outputs(hiab033_floating_outputs_t *out, uint32_t status) {
   out->theta_hat_tilt_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_tilt_cylinder_area_a = 0;
   out->theta_hat_tilt_cylinder_area_b = 0;
+  out->theta_hat_tilt_cylinder_c_p1 = 0;
+  out->theta_hat_tilt_cylinder_c_n1 = 0;
+  out->theta_hat_tilt_cylinder_c_p2 = 0;
+  out->theta_hat_tilt_cylinder_c_n2 = 0;
   out->status = status;
 }
 
@@ -365,7 +389,6 @@ int hiab033_floating_check_params(const hiab033_floating_params_t *p) {
   if (!all_finite(&p->slew_actuator.stroke, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
@@ -379,6 +402,11 @@ int hiab033_floating_check_params(const hiab033_floating_params_t *p) {
   if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.sample_time, 1)) return 1;
   if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 1;
   if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 1;
@@ -394,7 +422,6 @@ int hiab033_floating_check_params(const hiab033_floating_params_t *p) {
   if (!all_finite(&p->lift_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
@@ -408,6 +435,11 @@ int hiab033_floating_check_params(const hiab033_floating_params_t *p) {
   if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 1;
@@ -423,7 +455,6 @@ int hiab033_floating_check_params(const hiab033_floating_params_t *p) {
   if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
@@ -437,6 +468,11 @@ int hiab033_floating_check_params(const hiab033_floating_params_t *p) {
   if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 1;
@@ -452,10 +488,11 @@ int hiab033_floating_check_params(const hiab033_floating_params_t *p) {
   if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
   if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.sample_time, 1)) return 2;
   if (!all_positive(&p->slew_actuator.pressure_margin, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke_margin, 1)) return 2;
@@ -466,10 +503,11 @@ int hiab033_floating_check_params(const hiab033_floating_params_t *p) {
   if (!all_positive(&p->lift_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke_margin, 1)) return 2;
@@ -480,10 +518,11 @@ int hiab033_floating_check_params(const hiab033_floating_params_t *p) {
   if (!all_positive(&p->tilt_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
@@ -495,23 +534,29 @@ int hiab033_floating_check_params(const hiab033_floating_params_t *p) {
   if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_switches(&p->column.theta_adapt, 1)) return 4;
   if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->tilt_cylinder.jacobian_sign, 1)) return 5;
   if (!all_poles(&p->slew_actuator.derivative_filter, 1)) return 6;
@@ -525,19 +570,25 @@ int hiab033_floating_check_params(const hiab033_floating_params_t *p) {
   if (!bounds_ordered(p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
   if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
   if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
   if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
   return 0;
 }
 
@@ -550,14 +601,17 @@ static void reset_state(const hiab033_floating_params_t *p, hiab033_floating_sta
   copy_values(s->tilt_boom.theta_hat, p->tilt_boom.theta, 13);
   copy_values(s->slew_actuator.friction_hat, p->slew_actuator.friction, 4);
   copy_values(s->slew_actuator.cylinder_hat, p->slew_actuator.cylinder, 3);
+  copy_values(s->slew_actuator.valve_coefficients_hat, p->slew_actuator.valve_coefficients, 4);
   s->slew_actuator.f_pr_previous = 0;
   s->slew_actuator.df_pr_previous = 0;
   copy_values(s->lift_cylinder.friction_hat, p->lift_cylinder.friction, 4);
   copy_values(s->lift_cylinder.cylinder_hat, p->lift_cylinder.cylinder, 3);
+  copy_values(s->lift_cylinder.valve_coefficients_hat, p->lift_cylinder.valve_coefficients, 4);
   s->lift_cylinder.f_pr_previous = 0;
   s->lift_cylinder.df_pr_previous = 0;
   copy_values(s->tilt_cylinder.friction_hat, p->tilt_cylinder.friction, 4);
   copy_values(s->tilt_cylinder.cylinder_hat, p->tilt_cylinder.cylinder, 3);
+  copy_values(s->tilt_cylinder.valve_coefficients_hat, p->tilt_cylinder.valve_coefficients, 4);
   s->tilt_cylinder.f_pr_previous = 0;
   s->tilt_cylinder.df_pr_previous = 0;
   s->glue.adapting[0] = 0;
@@ -569,6 +623,9 @@ static void reset_state(const hiab033_floating_params_t *p, hiab033_floating_sta
   s->glue.adapting[6] = 0;
   s->glue.adapting[7] = 0;
   s->glue.adapting[8] = 0;
+  s->glue.adapting[9] = 0;
+  s->glue.adapting[10] = 0;
+  s->glue.adapting[11] = 0;
   s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
   s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
   s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
@@ -791,23 +848,26 @@ static void bind_tables(hiab033_floating_state_t *s, const hiab033_floating_para
   s->arg[135] = &p->slew_actuator.stroke;
   s->arg[136] = &p->slew_actuator.dead_volume_a;
   s->arg[137] = &p->slew_actuator.dead_volume_b;
-  s->arg[138] = p->slew_actuator.valve_coefficients;
-  s->arg[139] = &p->slew_actuator.force_gain;
-  s->arg[140] = &p->slew_actuator.velocity_gain;
-  s->arg[141] = &p->slew_actuator.friction_smoothing;
-  s->arg[142] = s->slew_actuator.friction_hat;
-  s->arg[143] = &p->slew_actuator.friction_adapt;
-  s->arg[144] = p->slew_actuator.friction_rate_dt;
-  s->arg[145] = p->slew_actuator.friction_lower;
-  s->arg[146] = p->slew_actuator.friction_upper;
-  s->arg[148] = &p->slew_actuator.cylinder_adapt;
-  s->arg[149] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[150] = p->slew_actuator.cylinder_lower;
-  s->arg[151] = p->slew_actuator.cylinder_upper;
-  s->arg[152] = &p->slew_actuator.sample_time;
-  s->arg[153] = &p->slew_actuator.derivative_filter;
-  s->arg[154] = &p->slew_actuator.pressure_margin;
-  s->arg[155] = &p->slew_actuator.stroke_margin;
+  s->arg[138] = &p->slew_actuator.force_gain;
+  s->arg[139] = &p->slew_actuator.velocity_gain;
+  s->arg[140] = &p->slew_actuator.friction_smoothing;
+  s->arg[141] = s->slew_actuator.friction_hat;
+  s->arg[142] = &p->slew_actuator.friction_adapt;
+  s->arg[143] = p->slew_actuator.friction_rate_dt;
+  s->arg[144] = p->slew_actuator.friction_lower;
+  s->arg[145] = p->slew_actuator.friction_upper;
+  s->arg[147] = &p->slew_actuator.cylinder_adapt;
+  s->arg[148] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[149] = p->slew_actuator.cylinder_lower;
+  s->arg[150] = p->slew_actuator.cylinder_upper;
+  s->arg[152] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[153] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[154] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[155] = p->slew_actuator.valve_coefficients_upper;
+  s->arg[156] = &p->slew_actuator.sample_time;
+  s->arg[157] = &p->slew_actuator.derivative_filter;
+  s->arg[158] = &p->slew_actuator.pressure_margin;
+  s->arg[159] = &p->slew_actuator.stroke_margin;
   s->res[56] = &s->buffers.slew_actuator.u;
   s->res[57] = &s->buffers.slew_actuator.f_pr;
   s->res[58] = &s->buffers.slew_actuator.f_p;
@@ -818,287 +878,326 @@ static void bind_tables(hiab033_floating_state_t *s, const hiab033_floating_para
   s->res[63] = &s->buffers.slew_actuator.df_pr_next;
   s->res[64] = s->buffers.slew_actuator.s_friction;
   s->res[65] = s->buffers.slew_actuator.s_cylinder;
-  s->res[66] = s->buffers.slew_actuator.friction_next;
+  s->res[66] = s->buffers.slew_actuator.s_valve_coefficients;
+  s->res[67] = s->buffers.slew_actuator.friction_next;
   /* control kernel of slew_actuator_control */
-  s->arg[156] = &s->glue.sensors.q_slew;
-  s->arg[157] = &s->glue.sensors.dq_slew;
-  s->arg[158] = &s->buffers.references.dq_r_slew;
-  s->arg[159] = &s->buffers.references.ddq_r_slew;
-  s->arg[160] = &s->buffers.column.tau_r;
-  s->arg[161] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[162] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[163] = &s->glue.sensors.p_s;
-  s->arg[164] = &s->glue.sensors.p_t;
-  s->arg[165] = &s->primed;
-  s->arg[166] = &s->slew_actuator.f_pr_previous;
-  s->arg[167] = &s->slew_actuator.df_pr_previous;
-  s->arg[168] = &p->slew_actuator.gear_ratio;
-  s->arg[169] = &p->slew_actuator.rack_mass;
-  s->arg[170] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[171] = &p->slew_actuator.area_a;
-  s->arg[172] = &p->slew_actuator.area_b;
-  s->arg[173] = &p->slew_actuator.stroke;
-  s->arg[174] = &p->slew_actuator.dead_volume_a;
-  s->arg[175] = &p->slew_actuator.dead_volume_b;
-  s->arg[176] = p->slew_actuator.valve_coefficients;
-  s->arg[177] = &p->slew_actuator.force_gain;
-  s->arg[178] = &p->slew_actuator.velocity_gain;
-  s->arg[179] = &p->slew_actuator.friction_smoothing;
-  s->arg[180] = p->slew_actuator.friction;
-  s->arg[181] = &p->slew_actuator.friction_adapt;
-  s->arg[182] = p->slew_actuator.friction_rate_dt;
-  s->arg[183] = p->slew_actuator.friction_lower;
-  s->arg[184] = p->slew_actuator.friction_upper;
-  s->arg[186] = &p->slew_actuator.cylinder_adapt;
-  s->arg[187] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[188] = p->slew_actuator.cylinder_lower;
-  s->arg[189] = p->slew_actuator.cylinder_upper;
-  s->arg[190] = &p->slew_actuator.sample_time;
-  s->arg[191] = &p->slew_actuator.derivative_filter;
-  s->arg[192] = &p->slew_actuator.pressure_margin;
-  s->arg[193] = &p->slew_actuator.stroke_margin;
-  s->res[67] = &s->buffers.slew_actuator.u;
-  s->res[68] = &s->buffers.slew_actuator.f_pr;
-  s->res[69] = &s->buffers.slew_actuator.f_p;
-  s->res[70] = &s->buffers.slew_actuator.x;
-  s->res[71] = &s->buffers.slew_actuator.dx_r;
-  s->res[72] = s->buffers.slew_actuator.flags;
-  s->res[73] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[74] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[75] = s->buffers.slew_actuator.s_friction;
-  s->res[76] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[160] = &s->glue.sensors.q_slew;
+  s->arg[161] = &s->glue.sensors.dq_slew;
+  s->arg[162] = &s->buffers.references.dq_r_slew;
+  s->arg[163] = &s->buffers.references.ddq_r_slew;
+  s->arg[164] = &s->buffers.column.tau_r;
+  s->arg[165] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[166] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[167] = &s->glue.sensors.p_s;
+  s->arg[168] = &s->glue.sensors.p_t;
+  s->arg[169] = &s->primed;
+  s->arg[170] = &s->slew_actuator.f_pr_previous;
+  s->arg[171] = &s->slew_actuator.df_pr_previous;
+  s->arg[172] = &p->slew_actuator.gear_ratio;
+  s->arg[173] = &p->slew_actuator.rack_mass;
+  s->arg[174] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[175] = &p->slew_actuator.area_a;
+  s->arg[176] = &p->slew_actuator.area_b;
+  s->arg[177] = &p->slew_actuator.stroke;
+  s->arg[178] = &p->slew_actuator.dead_volume_a;
+  s->arg[179] = &p->slew_actuator.dead_volume_b;
+  s->arg[180] = &p->slew_actuator.force_gain;
+  s->arg[181] = &p->slew_actuator.velocity_gain;
+  s->arg[182] = &p->slew_actuator.friction_smoothing;
+  s->arg[183] = p->slew_actuator.friction;
+  s->arg[184] = &p->slew_actuator.friction_adapt;
+  s->arg[185] = p->slew_actuator.friction_rate_dt;
+  s->arg[186] = p->slew_actuator.friction_lower;
+  s->arg[187] = p->slew_actuator.friction_upper;
+  s->arg[189] = &p->slew_actuator.cylinder_adapt;
+  s->arg[190] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[191] = p->slew_actuator.cylinder_lower;
+  s->arg[192] = p->slew_actuator.cylinder_upper;
+  s->arg[194] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[195] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[196] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[197] = p->slew_actuator.valve_coefficients_upper;
+  s->arg[198] = &p->slew_actuator.sample_time;
+  s->arg[199] = &p->slew_actuator.derivative_filter;
+  s->arg[200] = &p->slew_actuator.pressure_margin;
+  s->arg[201] = &p->slew_actuator.stroke_margin;
+  s->res[68] = &s->buffers.slew_actuator.u;
+  s->res[69] = &s->buffers.slew_actuator.f_pr;
+  s->res[70] = &s->buffers.slew_actuator.f_p;
+  s->res[71] = &s->buffers.slew_actuator.x;
+  s->res[72] = &s->buffers.slew_actuator.dx_r;
+  s->res[73] = s->buffers.slew_actuator.flags;
+  s->res[74] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[75] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[76] = s->buffers.slew_actuator.s_friction;
+  s->res[77] = s->buffers.slew_actuator.s_cylinder;
+  s->res[78] = s->buffers.slew_actuator.s_valve_coefficients;
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  s->arg[194] = &s->glue.sensors.q_lift;
-  s->arg[195] = &s->glue.sensors.dq_lift;
-  s->arg[196] = &s->buffers.references.dq_r_lift;
-  s->arg[197] = &s->buffers.references.ddq_r_lift;
-  s->arg[198] = &s->buffers.lift_boom.tau_r;
-  s->arg[199] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[200] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[201] = &s->glue.sensors.p_s;
-  s->arg[202] = &s->glue.sensors.p_t;
-  s->arg[203] = &s->primed;
-  s->arg[204] = &s->lift_cylinder.f_pr_previous;
-  s->arg[205] = &s->lift_cylinder.df_pr_previous;
-  s->arg[206] = &p->lift_cylinder.mount_a;
-  s->arg[207] = &p->lift_cylinder.mount_b;
-  s->arg[208] = &p->lift_cylinder.mount_phi0;
-  s->arg[209] = &p->lift_cylinder.closed_length;
-  s->arg[210] = &p->lift_cylinder.jacobian_sign;
-  s->arg[211] = &p->lift_cylinder.jacobian_min;
-  s->arg[212] = &p->lift_cylinder.area_a;
-  s->arg[213] = &p->lift_cylinder.area_b;
-  s->arg[214] = &p->lift_cylinder.stroke;
-  s->arg[215] = &p->lift_cylinder.dead_volume_a;
-  s->arg[216] = &p->lift_cylinder.dead_volume_b;
-  s->arg[217] = p->lift_cylinder.valve_coefficients;
-  s->arg[218] = &p->lift_cylinder.force_gain;
-  s->arg[219] = &p->lift_cylinder.velocity_gain;
-  s->arg[220] = &p->lift_cylinder.friction_smoothing;
-  s->arg[221] = s->lift_cylinder.friction_hat;
-  s->arg[222] = &p->lift_cylinder.friction_adapt;
-  s->arg[223] = p->lift_cylinder.friction_rate_dt;
-  s->arg[224] = p->lift_cylinder.friction_lower;
-  s->arg[225] = p->lift_cylinder.friction_upper;
-  s->arg[227] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[228] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[229] = p->lift_cylinder.cylinder_lower;
-  s->arg[230] = p->lift_cylinder.cylinder_upper;
-  s->arg[231] = &p->lift_cylinder.sample_time;
-  s->arg[232] = &p->lift_cylinder.derivative_filter;
-  s->arg[233] = &p->lift_cylinder.pressure_margin;
-  s->arg[234] = &p->lift_cylinder.stroke_margin;
-  s->arg[235] = s->buffers.lift_boom.joint_rotation;
-  s->arg[236] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[77] = &s->buffers.lift_cylinder.u;
-  s->res[78] = &s->buffers.lift_cylinder.f_pr;
-  s->res[79] = &s->buffers.lift_cylinder.f_p;
-  s->res[80] = &s->buffers.lift_cylinder.x;
-  s->res[81] = &s->buffers.lift_cylinder.dx_r;
-  s->res[82] = s->buffers.lift_cylinder.flags;
-  s->res[83] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[84] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[85] = s->buffers.lift_cylinder.s_friction;
-  s->res[86] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[87] = s->buffers.lift_cylinder.friction_next;
+  s->arg[202] = &s->glue.sensors.q_lift;
+  s->arg[203] = &s->glue.sensors.dq_lift;
+  s->arg[204] = &s->buffers.references.dq_r_lift;
+  s->arg[205] = &s->buffers.references.ddq_r_lift;
+  s->arg[206] = &s->buffers.lift_boom.tau_r;
+  s->arg[207] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[208] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[209] = &s->glue.sensors.p_s;
+  s->arg[210] = &s->glue.sensors.p_t;
+  s->arg[211] = &s->primed;
+  s->arg[212] = &s->lift_cylinder.f_pr_previous;
+  s->arg[213] = &s->lift_cylinder.df_pr_previous;
+  s->arg[214] = &p->lift_cylinder.mount_a;
+  s->arg[215] = &p->lift_cylinder.mount_b;
+  s->arg[216] = &p->lift_cylinder.mount_phi0;
+  s->arg[217] = &p->lift_cylinder.closed_length;
+  s->arg[218] = &p->lift_cylinder.jacobian_sign;
+  s->arg[219] = &p->lift_cylinder.jacobian_min;
+  s->arg[220] = &p->lift_cylinder.area_a;
+  s->arg[221] = &p->lift_cylinder.area_b;
+  s->arg[222] = &p->lift_cylinder.stroke;
+  s->arg[223] = &p->lift_cylinder.dead_volume_a;
+  s->arg[224] = &p->lift_cylinder.dead_volume_b;
+  s->arg[225] = &p->lift_cylinder.force_gain;
+  s->arg[226] = &p->lift_cylinder.velocity_gain;
+  s->arg[227] = &p->lift_cylinder.friction_smoothing;
+  s->arg[228] = s->lift_cylinder.friction_hat;
+  s->arg[229] = &p->lift_cylinder.friction_adapt;
+  s->arg[230] = p->lift_cylinder.friction_rate_dt;
+  s->arg[231] = p->lift_cylinder.friction_lower;
+  s->arg[232] = p->lift_cylinder.friction_upper;
+  s->arg[234] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[235] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[236] = p->lift_cylinder.cylinder_lower;
+  s->arg[237] = p->lift_cylinder.cylinder_upper;
+  s->arg[239] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[240] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[241] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[242] = p->lift_cylinder.valve_coefficients_upper;
+  s->arg[243] = &p->lift_cylinder.sample_time;
+  s->arg[244] = &p->lift_cylinder.derivative_filter;
+  s->arg[245] = &p->lift_cylinder.pressure_margin;
+  s->arg[246] = &p->lift_cylinder.stroke_margin;
+  s->arg[247] = s->buffers.lift_boom.joint_rotation;
+  s->arg[248] = s->buffers.lift_cylinder.mount_phi0_trig;
+  s->res[79] = &s->buffers.lift_cylinder.u;
+  s->res[80] = &s->buffers.lift_cylinder.f_pr;
+  s->res[81] = &s->buffers.lift_cylinder.f_p;
+  s->res[82] = &s->buffers.lift_cylinder.x;
+  s->res[83] = &s->buffers.lift_cylinder.dx_r;
+  s->res[84] = s->buffers.lift_cylinder.flags;
+  s->res[85] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[86] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[87] = s->buffers.lift_cylinder.s_friction;
+  s->res[88] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[89] = s->buffers.lift_cylinder.s_valve_coefficients;
+  s->res[90] = s->buffers.lift_cylinder.friction_next;
   /* control kernel of lift_cylinder_control_shared_trig */
-  s->arg[237] = &s->glue.sensors.q_lift;
-  s->arg[238] = &s->glue.sensors.dq_lift;
-  s->arg[239] = &s->buffers.references.dq_r_lift;
-  s->arg[240] = &s->buffers.references.ddq_r_lift;
-  s->arg[241] = &s->buffers.lift_boom.tau_r;
-  s->arg[242] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[243] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[244] = &s->glue.sensors.p_s;
-  s->arg[245] = &s->glue.sensors.p_t;
-  s->arg[246] = &s->primed;
-  s->arg[247] = &s->lift_cylinder.f_pr_previous;
-  s->arg[248] = &s->lift_cylinder.df_pr_previous;
-  s->arg[249] = &p->lift_cylinder.mount_a;
-  s->arg[250] = &p->lift_cylinder.mount_b;
-  s->arg[251] = &p->lift_cylinder.mount_phi0;
-  s->arg[252] = &p->lift_cylinder.closed_length;
-  s->arg[253] = &p->lift_cylinder.jacobian_sign;
-  s->arg[254] = &p->lift_cylinder.jacobian_min;
-  s->arg[255] = &p->lift_cylinder.area_a;
-  s->arg[256] = &p->lift_cylinder.area_b;
-  s->arg[257] = &p->lift_cylinder.stroke;
-  s->arg[258] = &p->lift_cylinder.dead_volume_a;
-  s->arg[259] = &p->lift_cylinder.dead_volume_b;
-  s->arg[260] = p->lift_cylinder.valve_coefficients;
-  s->arg[261] = &p->lift_cylinder.force_gain;
-  s->arg[262] = &p->lift_cylinder.velocity_gain;
-  s->arg[263] = &p->lift_cylinder.friction_smoothing;
-  s->arg[264] = p->lift_cylinder.friction;
-  s->arg[265] = &p->lift_cylinder.friction_adapt;
-  s->arg[266] = p->lift_cylinder.friction_rate_dt;
-  s->arg[267] = p->lift_cylinder.friction_lower;
-  s->arg[268] = p->lift_cylinder.friction_upper;
-  s->arg[270] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[271] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[272] = p->lift_cylinder.cylinder_lower;
-  s->arg[273] = p->lift_cylinder.cylinder_upper;
-  s->arg[274] = &p->lift_cylinder.sample_time;
-  s->arg[275] = &p->lift_cylinder.derivative_filter;
-  s->arg[276] = &p->lift_cylinder.pressure_margin;
-  s->arg[277] = &p->lift_cylinder.stroke_margin;
-  s->arg[278] = s->buffers.lift_boom.joint_rotation;
-  s->arg[279] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[88] = &s->buffers.lift_cylinder.u;
-  s->res[89] = &s->buffers.lift_cylinder.f_pr;
-  s->res[90] = &s->buffers.lift_cylinder.f_p;
-  s->res[91] = &s->buffers.lift_cylinder.x;
-  s->res[92] = &s->buffers.lift_cylinder.dx_r;
-  s->res[93] = s->buffers.lift_cylinder.flags;
-  s->res[94] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[95] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[96] = s->buffers.lift_cylinder.s_friction;
-  s->res[97] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[249] = &s->glue.sensors.q_lift;
+  s->arg[250] = &s->glue.sensors.dq_lift;
+  s->arg[251] = &s->buffers.references.dq_r_lift;
+  s->arg[252] = &s->buffers.references.ddq_r_lift;
+  s->arg[253] = &s->buffers.lift_boom.tau_r;
+  s->arg[254] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[255] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[256] = &s->glue.sensors.p_s;
+  s->arg[257] = &s->glue.sensors.p_t;
+  s->arg[258] = &s->primed;
+  s->arg[259] = &s->lift_cylinder.f_pr_previous;
+  s->arg[260] = &s->lift_cylinder.df_pr_previous;
+  s->arg[261] = &p->lift_cylinder.mount_a;
+  s->arg[262] = &p->lift_cylinder.mount_b;
+  s->arg[263] = &p->lift_cylinder.mount_phi0;
+  s->arg[264] = &p->lift_cylinder.closed_length;
+  s->arg[265] = &p->lift_cylinder.jacobian_sign;
+  s->arg[266] = &p->lift_cylinder.jacobian_min;
+  s->arg[267] = &p->lift_cylinder.area_a;
+  s->arg[268] = &p->lift_cylinder.area_b;
+  s->arg[269] = &p->lift_cylinder.stroke;
+  s->arg[270] = &p->lift_cylinder.dead_volume_a;
+  s->arg[271] = &p->lift_cylinder.dead_volume_b;
+  s->arg[272] = &p->lift_cylinder.force_gain;
+  s->arg[273] = &p->lift_cylinder.velocity_gain;
+  s->arg[274] = &p->lift_cylinder.friction_smoothing;
+  s->arg[275] = p->lift_cylinder.friction;
+  s->arg[276] = &p->lift_cylinder.friction_adapt;
+  s->arg[277] = p->lift_cylinder.friction_rate_dt;
+  s->arg[278] = p->lift_cylinder.friction_lower;
+  s->arg[279] = p->lift_cylinder.friction_upper;
+  s->arg[281] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[282] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[283] = p->lift_cylinder.cylinder_lower;
+  s->arg[284] = p->lift_cylinder.cylinder_upper;
+  s->arg[286] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[287] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[288] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[289] = p->lift_cylinder.valve_coefficients_upper;
+  s->arg[290] = &p->lift_cylinder.sample_time;
+  s->arg[291] = &p->lift_cylinder.derivative_filter;
+  s->arg[292] = &p->lift_cylinder.pressure_margin;
+  s->arg[293] = &p->lift_cylinder.stroke_margin;
+  s->arg[294] = s->buffers.lift_boom.joint_rotation;
+  s->arg[295] = s->buffers.lift_cylinder.mount_phi0_trig;
+  s->res[91] = &s->buffers.lift_cylinder.u;
+  s->res[92] = &s->buffers.lift_cylinder.f_pr;
+  s->res[93] = &s->buffers.lift_cylinder.f_p;
+  s->res[94] = &s->buffers.lift_cylinder.x;
+  s->res[95] = &s->buffers.lift_cylinder.dx_r;
+  s->res[96] = s->buffers.lift_cylinder.flags;
+  s->res[97] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[98] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[99] = s->buffers.lift_cylinder.s_friction;
+  s->res[100] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[101] = s->buffers.lift_cylinder.s_valve_coefficients;
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  s->arg[280] = &s->glue.sensors.q_tilt;
-  s->arg[281] = &s->glue.sensors.dq_tilt;
-  s->arg[282] = &s->buffers.references.dq_r_tilt;
-  s->arg[283] = &s->buffers.references.ddq_r_tilt;
-  s->arg[284] = &s->buffers.tilt_boom.tau_r;
-  s->arg[285] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[286] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[287] = &s->glue.sensors.p_s;
-  s->arg[288] = &s->glue.sensors.p_t;
-  s->arg[289] = &s->primed;
-  s->arg[290] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[291] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[292] = &p->tilt_cylinder.mount_a;
-  s->arg[293] = &p->tilt_cylinder.mount_b;
-  s->arg[294] = &p->tilt_cylinder.mount_phi0;
-  s->arg[295] = &p->tilt_cylinder.closed_length;
-  s->arg[296] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[297] = &p->tilt_cylinder.jacobian_min;
-  s->arg[298] = &p->tilt_cylinder.area_a;
-  s->arg[299] = &p->tilt_cylinder.area_b;
-  s->arg[300] = &p->tilt_cylinder.stroke;
-  s->arg[301] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[302] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[303] = p->tilt_cylinder.valve_coefficients;
-  s->arg[304] = &p->tilt_cylinder.force_gain;
-  s->arg[305] = &p->tilt_cylinder.velocity_gain;
-  s->arg[306] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[307] = s->tilt_cylinder.friction_hat;
-  s->arg[308] = &p->tilt_cylinder.friction_adapt;
-  s->arg[309] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[310] = p->tilt_cylinder.friction_lower;
-  s->arg[311] = p->tilt_cylinder.friction_upper;
-  s->arg[313] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[314] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[315] = p->tilt_cylinder.cylinder_lower;
-  s->arg[316] = p->tilt_cylinder.cylinder_upper;
-  s->arg[317] = &p->tilt_cylinder.sample_time;
-  s->arg[318] = &p->tilt_cylinder.derivative_filter;
-  s->arg[319] = &p->tilt_cylinder.pressure_margin;
-  s->arg[320] = &p->tilt_cylinder.stroke_margin;
-  s->arg[321] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[322] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[98] = &s->buffers.tilt_cylinder.u;
-  s->res[99] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[100] = &s->buffers.tilt_cylinder.f_p;
-  s->res[101] = &s->buffers.tilt_cylinder.x;
-  s->res[102] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[103] = s->buffers.tilt_cylinder.flags;
-  s->res[104] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[105] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[106] = s->buffers.tilt_cylinder.s_friction;
-  s->res[107] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[108] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[296] = &s->glue.sensors.q_tilt;
+  s->arg[297] = &s->glue.sensors.dq_tilt;
+  s->arg[298] = &s->buffers.references.dq_r_tilt;
+  s->arg[299] = &s->buffers.references.ddq_r_tilt;
+  s->arg[300] = &s->buffers.tilt_boom.tau_r;
+  s->arg[301] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[302] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[303] = &s->glue.sensors.p_s;
+  s->arg[304] = &s->glue.sensors.p_t;
+  s->arg[305] = &s->primed;
+  s->arg[306] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[307] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[308] = &p->tilt_cylinder.mount_a;
+  s->arg[309] = &p->tilt_cylinder.mount_b;
+  s->arg[310] = &p->tilt_cylinder.mount_phi0;
+  s->arg[311] = &p->tilt_cylinder.closed_length;
+  s->arg[312] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[313] = &p->tilt_cylinder.jacobian_min;
+  s->arg[314] = &p->tilt_cylinder.area_a;
+  s->arg[315] = &p->tilt_cylinder.area_b;
+  s->arg[316] = &p->tilt_cylinder.stroke;
+  s->arg[317] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[318] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[319] = &p->tilt_cylinder.force_gain;
+  s->arg[320] = &p->tilt_cylinder.velocity_gain;
+  s->arg[321] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[322] = s->tilt_cylinder.friction_hat;
+  s->arg[323] = &p->tilt_cylinder.friction_adapt;
+  s->arg[324] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[325] = p->tilt_cylinder.friction_lower;
+  s->arg[326] = p->tilt_cylinder.friction_upper;
+  s->arg[328] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[329] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[330] = p->tilt_cylinder.cylinder_lower;
+  s->arg[331] = p->tilt_cylinder.cylinder_upper;
+  s->arg[333] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[334] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[335] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[336] = p->tilt_cylinder.valve_coefficients_upper;
+  s->arg[337] = &p->tilt_cylinder.sample_time;
+  s->arg[338] = &p->tilt_cylinder.derivative_filter;
+  s->arg[339] = &p->tilt_cylinder.pressure_margin;
+  s->arg[340] = &p->tilt_cylinder.stroke_margin;
+  s->arg[341] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[342] = s->buffers.tilt_cylinder.mount_phi0_trig;
+  s->res[102] = &s->buffers.tilt_cylinder.u;
+  s->res[103] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[104] = &s->buffers.tilt_cylinder.f_p;
+  s->res[105] = &s->buffers.tilt_cylinder.x;
+  s->res[106] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[107] = s->buffers.tilt_cylinder.flags;
+  s->res[108] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[109] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[110] = s->buffers.tilt_cylinder.s_friction;
+  s->res[111] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[112] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  s->res[113] = s->buffers.tilt_cylinder.friction_next;
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  s->arg[323] = &s->glue.sensors.q_tilt;
-  s->arg[324] = &s->glue.sensors.dq_tilt;
-  s->arg[325] = &s->buffers.references.dq_r_tilt;
-  s->arg[326] = &s->buffers.references.ddq_r_tilt;
-  s->arg[327] = &s->buffers.tilt_boom.tau_r;
-  s->arg[328] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[329] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[330] = &s->glue.sensors.p_s;
-  s->arg[331] = &s->glue.sensors.p_t;
-  s->arg[332] = &s->primed;
-  s->arg[333] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[334] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[335] = &p->tilt_cylinder.mount_a;
-  s->arg[336] = &p->tilt_cylinder.mount_b;
-  s->arg[337] = &p->tilt_cylinder.mount_phi0;
-  s->arg[338] = &p->tilt_cylinder.closed_length;
-  s->arg[339] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[340] = &p->tilt_cylinder.jacobian_min;
-  s->arg[341] = &p->tilt_cylinder.area_a;
-  s->arg[342] = &p->tilt_cylinder.area_b;
-  s->arg[343] = &p->tilt_cylinder.stroke;
-  s->arg[344] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[345] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[346] = p->tilt_cylinder.valve_coefficients;
-  s->arg[347] = &p->tilt_cylinder.force_gain;
-  s->arg[348] = &p->tilt_cylinder.velocity_gain;
-  s->arg[349] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[350] = p->tilt_cylinder.friction;
-  s->arg[351] = &p->tilt_cylinder.friction_adapt;
-  s->arg[352] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[353] = p->tilt_cylinder.friction_lower;
-  s->arg[354] = p->tilt_cylinder.friction_upper;
-  s->arg[356] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[357] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[358] = p->tilt_cylinder.cylinder_lower;
-  s->arg[359] = p->tilt_cylinder.cylinder_upper;
-  s->arg[360] = &p->tilt_cylinder.sample_time;
-  s->arg[361] = &p->tilt_cylinder.derivative_filter;
-  s->arg[362] = &p->tilt_cylinder.pressure_margin;
-  s->arg[363] = &p->tilt_cylinder.stroke_margin;
-  s->arg[364] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[365] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[109] = &s->buffers.tilt_cylinder.u;
-  s->res[110] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[111] = &s->buffers.tilt_cylinder.f_p;
-  s->res[112] = &s->buffers.tilt_cylinder.x;
-  s->res[113] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[114] = s->buffers.tilt_cylinder.flags;
-  s->res[115] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[116] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[117] = s->buffers.tilt_cylinder.s_friction;
-  s->res[118] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[343] = &s->glue.sensors.q_tilt;
+  s->arg[344] = &s->glue.sensors.dq_tilt;
+  s->arg[345] = &s->buffers.references.dq_r_tilt;
+  s->arg[346] = &s->buffers.references.ddq_r_tilt;
+  s->arg[347] = &s->buffers.tilt_boom.tau_r;
+  s->arg[348] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[349] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[350] = &s->glue.sensors.p_s;
+  s->arg[351] = &s->glue.sensors.p_t;
+  s->arg[352] = &s->primed;
+  s->arg[353] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[354] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[355] = &p->tilt_cylinder.mount_a;
+  s->arg[356] = &p->tilt_cylinder.mount_b;
+  s->arg[357] = &p->tilt_cylinder.mount_phi0;
+  s->arg[358] = &p->tilt_cylinder.closed_length;
+  s->arg[359] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[360] = &p->tilt_cylinder.jacobian_min;
+  s->arg[361] = &p->tilt_cylinder.area_a;
+  s->arg[362] = &p->tilt_cylinder.area_b;
+  s->arg[363] = &p->tilt_cylinder.stroke;
+  s->arg[364] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[365] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[366] = &p->tilt_cylinder.force_gain;
+  s->arg[367] = &p->tilt_cylinder.velocity_gain;
+  s->arg[368] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[369] = p->tilt_cylinder.friction;
+  s->arg[370] = &p->tilt_cylinder.friction_adapt;
+  s->arg[371] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[372] = p->tilt_cylinder.friction_lower;
+  s->arg[373] = p->tilt_cylinder.friction_upper;
+  s->arg[375] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[376] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[377] = p->tilt_cylinder.cylinder_lower;
+  s->arg[378] = p->tilt_cylinder.cylinder_upper;
+  s->arg[380] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[381] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[382] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[383] = p->tilt_cylinder.valve_coefficients_upper;
+  s->arg[384] = &p->tilt_cylinder.sample_time;
+  s->arg[385] = &p->tilt_cylinder.derivative_filter;
+  s->arg[386] = &p->tilt_cylinder.pressure_margin;
+  s->arg[387] = &p->tilt_cylinder.stroke_margin;
+  s->arg[388] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[389] = s->buffers.tilt_cylinder.mount_phi0_trig;
+  s->res[114] = &s->buffers.tilt_cylinder.u;
+  s->res[115] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[116] = &s->buffers.tilt_cylinder.f_p;
+  s->res[117] = &s->buffers.tilt_cylinder.x;
+  s->res[118] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[119] = s->buffers.tilt_cylinder.flags;
+  s->res[120] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[121] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[122] = s->buffers.tilt_cylinder.s_friction;
+  s->res[123] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[124] = s->buffers.tilt_cylinder.s_valve_coefficients;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[367] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[368] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[369] = p->slew_actuator.cylinder_lower;
-  s->arg[370] = p->slew_actuator.cylinder_upper;
-  s->res[119] = s->buffers.slew_actuator.cylinder_next;
+  s->arg[391] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[392] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[393] = p->slew_actuator.cylinder_lower;
+  s->arg[394] = p->slew_actuator.cylinder_upper;
+  s->res[125] = s->buffers.slew_actuator.cylinder_next;
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[396] = s->buffers.slew_actuator.s_valve_coefficients;
+  s->arg[397] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[398] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[399] = p->slew_actuator.valve_coefficients_upper;
+  s->res[126] = s->buffers.slew_actuator.valve_coefficients_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[372] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[373] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[374] = p->lift_cylinder.cylinder_lower;
-  s->arg[375] = p->lift_cylinder.cylinder_upper;
-  s->res[120] = s->buffers.lift_cylinder.cylinder_next;
+  s->arg[401] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[402] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[403] = p->lift_cylinder.cylinder_lower;
+  s->arg[404] = p->lift_cylinder.cylinder_upper;
+  s->res[127] = s->buffers.lift_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[406] = s->buffers.lift_cylinder.s_valve_coefficients;
+  s->arg[407] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[408] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[409] = p->lift_cylinder.valve_coefficients_upper;
+  s->res[128] = s->buffers.lift_cylinder.valve_coefficients_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[377] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[378] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[379] = p->tilt_cylinder.cylinder_lower;
-  s->arg[380] = p->tilt_cylinder.cylinder_upper;
-  s->res[121] = s->buffers.tilt_cylinder.cylinder_next;
+  s->arg[411] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[412] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[413] = p->tilt_cylinder.cylinder_lower;
+  s->arg[414] = p->tilt_cylinder.cylinder_upper;
+  s->res[129] = s->buffers.tilt_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[416] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  s->arg[417] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[418] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[419] = p->tilt_cylinder.valve_coefficients_upper;
+  s->res[130] = s->buffers.tilt_cylinder.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1257,37 +1356,61 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   } else {
     s->glue.adapting[4] = 0;
   }
-  if (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_FLOATING_HALF) {
     if (!s->glue.adapting[5]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.valve_coefficients_hat[i] = p->slew_actuator.valve_coefficients[i]; }
       s->glue.adapting[5] = 1;
     }
   } else {
     s->glue.adapting[5] = 0;
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) {
+  if (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
     if (!s->glue.adapting[6]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
       s->glue.adapting[6] = 1;
     }
   } else {
     s->glue.adapting[6] = 0;
   }
-  if (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) {
     if (!s->glue.adapting[7]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
       s->glue.adapting[7] = 1;
     }
   } else {
     s->glue.adapting[7] = 0;
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) {
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) {
     if (!s->glue.adapting[8]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.valve_coefficients_hat[i] = p->lift_cylinder.valve_coefficients[i]; }
       s->glue.adapting[8] = 1;
     }
   } else {
     s->glue.adapting[8] = 0;
+  }
+  if (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
+    if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      s->glue.adapting[9] = 1;
+    }
+  } else {
+    s->glue.adapting[9] = 0;
+  }
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) {
+    if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      s->glue.adapting[10] = 1;
+    }
+  } else {
+    s->glue.adapting[10] = 0;
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) {
+    if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.valve_coefficients_hat[i] = p->tilt_cylinder.valve_coefficients[i]; }
+      s->glue.adapting[11] = 1;
+    }
+  } else {
+    s->glue.adapting[11] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
@@ -1380,48 +1503,69 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   hiab033_floating_column_backward(s->arg + 113, s->res + 53, s->iw, s->w, 0);
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
   if (p->slew_actuator.friction_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[147] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[146] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[151] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_floating_slew_actuator_control_adapting(s->arg + 118, s->res + 56, s->iw, s->w, 0);
   }
   /* control kernel of slew_actuator_control */
   if (!(p->slew_actuator.friction_adapt > HIAB033_FLOATING_HALF)) {
-  s->arg[185] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_floating_slew_actuator_control(s->arg + 156, s->res + 67, s->iw, s->w, 0);
+  s->arg[188] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[193] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_floating_slew_actuator_control(s->arg + 160, s->res + 68, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   if (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[226] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_floating_lift_cylinder_control_shared_trig_adapting(s->arg + 194, s->res + 77, s->iw, s->w, 0);
+  s->arg[233] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[238] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_floating_lift_cylinder_control_shared_trig_adapting(s->arg + 202, s->res + 79, s->iw, s->w, 0);
   }
   /* control kernel of lift_cylinder_control_shared_trig */
   if (!(p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF)) {
-  s->arg[269] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_floating_lift_cylinder_control_shared_trig(s->arg + 237, s->res + 88, s->iw, s->w, 0);
+  s->arg[280] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[285] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_floating_lift_cylinder_control_shared_trig(s->arg + 249, s->res + 91, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[312] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_floating_lift_cylinder_control_shared_trig_adapting(s->arg + 280, s->res + 98, s->iw, s->w, 0);
+  s->arg[327] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[332] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_floating_lift_cylinder_control_shared_trig_adapting(s->arg + 296, s->res + 102, s->iw, s->w, 0);
   }
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
   if (!(p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF)) {
-  s->arg[355] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_floating_lift_cylinder_control_shared_trig(s->arg + 323, s->res + 109, s->iw, s->w, 0);
+  s->arg[374] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[379] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_floating_lift_cylinder_control_shared_trig(s->arg + 343, s->res + 114, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[366] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 366, s->res + 119, s->iw, s->w, 0);
+  s->arg[390] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 390, s->res + 125, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_FLOATING_HALF) {
+  s->arg[395] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_floating_slew_actuator_adapt_friction(s->arg + 395, s->res + 126, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[371] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 371, s->res + 120, s->iw, s->w, 0);
+  s->arg[400] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 400, s->res + 127, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) {
+  s->arg[405] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_floating_slew_actuator_adapt_friction(s->arg + 405, s->res + 128, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[376] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 376, s->res + 121, s->iw, s->w, 0);
+  s->arg[410] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 410, s->res + 129, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) {
+  s->arg[415] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_floating_slew_actuator_adapt_friction(s->arg + 415, s->res + 130, s->iw, s->w, 0);
   }
 
   status |= s->buffers.references.tcp_singular > HIAB033_FLOATING_HALF ? HIAB033_FLOATING_STATUS_DENOMINATOR : 0u;
@@ -1618,6 +1762,21 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
     out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
     probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_FLOATING_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
+    out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
+    out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
+    out->theta_hat_slew_actuator_c_n2 = s->buffers.slew_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_c_p1 = p->slew_actuator.valve_coefficients[0];
+    probe += out->theta_hat_slew_actuator_c_p1 - out->theta_hat_slew_actuator_c_p1;
+    out->theta_hat_slew_actuator_c_n1 = p->slew_actuator.valve_coefficients[1];
+    probe += out->theta_hat_slew_actuator_c_n1 - out->theta_hat_slew_actuator_c_n1;
+    out->theta_hat_slew_actuator_c_p2 = p->slew_actuator.valve_coefficients[2];
+    probe += out->theta_hat_slew_actuator_c_p2 - out->theta_hat_slew_actuator_c_p2;
+    out->theta_hat_slew_actuator_c_n2 = p->slew_actuator.valve_coefficients[3];
+    probe += out->theta_hat_slew_actuator_c_n2 - out->theta_hat_slew_actuator_c_n2;
+  }
   out->u_lift_cylinder = s->buffers.lift_cylinder.u;
   out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
   out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
@@ -1648,6 +1807,21 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
     out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
     probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
   }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
+    out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
+    out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
+    out->theta_hat_lift_cylinder_c_n2 = s->buffers.lift_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_c_p1 = p->lift_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_lift_cylinder_c_p1 - out->theta_hat_lift_cylinder_c_p1;
+    out->theta_hat_lift_cylinder_c_n1 = p->lift_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_lift_cylinder_c_n1 - out->theta_hat_lift_cylinder_c_n1;
+    out->theta_hat_lift_cylinder_c_p2 = p->lift_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_lift_cylinder_c_p2 - out->theta_hat_lift_cylinder_c_p2;
+    out->theta_hat_lift_cylinder_c_n2 = p->lift_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_lift_cylinder_c_n2 - out->theta_hat_lift_cylinder_c_n2;
+  }
   out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
   out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
   out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
@@ -1677,6 +1851,21 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
     probe += out->theta_hat_tilt_cylinder_area_a - out->theta_hat_tilt_cylinder_area_a;
     out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
     probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+    out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+    out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+    out->theta_hat_tilt_cylinder_c_n2 = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_c_p1 = p->tilt_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_tilt_cylinder_c_p1 - out->theta_hat_tilt_cylinder_c_p1;
+    out->theta_hat_tilt_cylinder_c_n1 = p->tilt_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_tilt_cylinder_c_n1 - out->theta_hat_tilt_cylinder_c_n1;
+    out->theta_hat_tilt_cylinder_c_p2 = p->tilt_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_tilt_cylinder_c_p2 - out->theta_hat_tilt_cylinder_c_p2;
+    out->theta_hat_tilt_cylinder_c_n2 = p->tilt_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_tilt_cylinder_c_n2 - out->theta_hat_tilt_cylinder_c_n2;
   }
   if (
       !(probe == 0) ||
@@ -1726,6 +1915,10 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
       !(!(p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
         (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
         (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
+      !(!(p->slew_actuator.valve_coefficients_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[1] >= p->slew_actuator.valve_coefficients_lower[1]) & (s->buffers.slew_actuator.valve_coefficients_next[1] <= p->slew_actuator.valve_coefficients_upper[1]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[2] >= p->slew_actuator.valve_coefficients_lower[2]) & (s->buffers.slew_actuator.valve_coefficients_next[2] <= p->slew_actuator.valve_coefficients_upper[2]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[3] >= p->slew_actuator.valve_coefficients_lower[3]) & (s->buffers.slew_actuator.valve_coefficients_next[3] <= p->slew_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
       !(!(p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
@@ -1735,6 +1928,10 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
       !(!(p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
         (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
         (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
+      !(!(p->lift_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[1] >= p->lift_cylinder.valve_coefficients_lower[1]) & (s->buffers.lift_cylinder.valve_coefficients_next[1] <= p->lift_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[2] >= p->lift_cylinder.valve_coefficients_lower[2]) & (s->buffers.lift_cylinder.valve_coefficients_next[2] <= p->lift_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[3] >= p->lift_cylinder.valve_coefficients_lower[3]) & (s->buffers.lift_cylinder.valve_coefficients_next[3] <= p->lift_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
       !(!(p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
@@ -1744,6 +1941,10 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
       !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
         (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
         (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
+      !(!(p->tilt_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[1] >= p->tilt_cylinder.valve_coefficients_lower[1]) & (s->buffers.tilt_cylinder.valve_coefficients_next[1] <= p->tilt_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[2] >= p->tilt_cylinder.valve_coefficients_lower[2]) & (s->buffers.tilt_cylinder.valve_coefficients_next[2] <= p->tilt_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[3] >= p->tilt_cylinder.valve_coefficients_lower[3]) & (s->buffers.tilt_cylinder.valve_coefficients_next[3] <= p->tilt_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1)
   ) {
@@ -1753,14 +1954,17 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
     finite = finite && (p->tilt_boom.theta_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
     finite = finite && (p->slew_actuator.friction_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
     finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+    finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
     finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
     finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+    finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
     finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
     finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+    finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
     finite = finite && all_finite(s->buffers.references.tcp_position, 3);
@@ -1837,6 +2041,12 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_FLOATING_HALF) {
+  s->slew_actuator.valve_coefficients_hat[0] = s->buffers.slew_actuator.valve_coefficients_next[0];
+  s->slew_actuator.valve_coefficients_hat[1] = s->buffers.slew_actuator.valve_coefficients_next[1];
+  s->slew_actuator.valve_coefficients_hat[2] = s->buffers.slew_actuator.valve_coefficients_next[2];
+  s->slew_actuator.valve_coefficients_hat[3] = s->buffers.slew_actuator.valve_coefficients_next[3];
+  }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
   if (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
@@ -1850,6 +2060,12 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
   }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) {
+  s->lift_cylinder.valve_coefficients_hat[0] = s->buffers.lift_cylinder.valve_coefficients_next[0];
+  s->lift_cylinder.valve_coefficients_hat[1] = s->buffers.lift_cylinder.valve_coefficients_next[1];
+  s->lift_cylinder.valve_coefficients_hat[2] = s->buffers.lift_cylinder.valve_coefficients_next[2];
+  s->lift_cylinder.valve_coefficients_hat[3] = s->buffers.lift_cylinder.valve_coefficients_next[3];
+  }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
   if (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
@@ -1862,6 +2078,12 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->tilt_cylinder.cylinder_hat[0] = s->buffers.tilt_cylinder.cylinder_next[0];
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) {
+  s->tilt_cylinder.valve_coefficients_hat[0] = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+  s->tilt_cylinder.valve_coefficients_hat[1] = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+  s->tilt_cylinder.valve_coefficients_hat[2] = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+  s->tilt_cylinder.valve_coefficients_hat[3] = s->buffers.tilt_cylinder.valve_coefficients_next[3];
   }
   s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
   s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;

@@ -36,6 +36,7 @@ extern "C" {
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
@@ -70,7 +71,7 @@ static const casadi_int casadi_s0[3] = {1, 1, 1};
 static const casadi_int casadi_s1[3] = {4, 1, 1};
 static const casadi_int casadi_s2[3] = {3, 1, 1};
 
-/* hiab033_floating_tilt_cylinder_control:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+/* hiab033_floating_tilt_cylinder_control:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,mount_a,mount_b,mount_phi0,closed_length,jacobian_sign,jacobian_min,area_a,area_b,stroke,dead_volume_a,dead_volume_b,force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],valve_coefficients[4],valve_coefficients_adapt,valve_coefficients_rate_dt[4],valve_coefficients_lower[4],valve_coefficients_upper[4],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],s_valve_coefficients[4]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -80,9 +81,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
-  casadi_real a36;
+  casadi_real a36, a37, a38, a39, a40;
   a00=0.;
-  a01=arg[38][0];
+  a01=arg[42][0];
   a02=arg[11][0];
   a02=(a01*a02);
   a03=5.0000000000000000e-01;
@@ -120,34 +121,34 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a05/a06);
   a06=arg[2][0];
   a06=(a08*a06);
-  a11=arg[26][0];
+  a11=arg[25][0];
   a11=(a06/a11);
   a11=VDC_TANH(a11);
   a11=(a04+a11);
   a11=(a11/a12);
-  a12=arg[27][0];
+  a12=arg[26][0];
   a12=(a11*a12);
   a13=(a04-a11);
-  a14=arg[27][1];
+  a14=arg[26][1];
   a14=(a13*a14);
   a12=(a12-a14);
   a14=(a06*a11);
-  a15=arg[27][2];
+  a15=arg[26][2];
   a15=(a14*a15);
   a12=(a12+a15);
   a15=(a06*a13);
-  a16=arg[27][3];
+  a16=arg[26][3];
   a16=(a15*a16);
   a12=(a12+a16);
   a05=(a05+a12);
   a12=arg[10][0];
   a12=(a05-a12);
-  a16=arg[37][0];
+  a16=arg[41][0];
   a12=(a12/a16);
   a01=(a01*a12);
   a01=(a03?a01:0);
   a01=(a02+a01);
-  a02=arg[32][0];
+  a02=arg[31][0];
   a02=(a01*a02);
   a03=arg[1][0];
   a03=(a08*a03);
@@ -156,14 +157,14 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a08=(a08/a12);
   a16=arg[15][0];
   a07=(a07-a16);
-  a16=arg[40][0];
+  a16=arg[44][0];
   a17=arg[20][0];
   a18=(a17-a16);
   a19=(a18<a07?a18:a07);
   a19=(a07<a16?a16:a19);
   a08=(a08+a19);
   a20=(a03/a08);
-  a21=arg[32][1];
+  a21=arg[31][1];
   a21=(a20*a21);
   a02=(a02+a21);
   a21=arg[22][0];
@@ -172,10 +173,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a17=(a21+a17);
   a17=(a17-a19);
   a21=(a03/a17);
-  a23=arg[32][2];
+  a23=arg[31][2];
   a23=(a21*a23);
   a02=(a02+a23);
-  a23=arg[24][0];
+  a23=arg[23][0];
   a24=arg[5][0];
   a25=arg[8][0];
   a26=(a24<a25);
@@ -194,88 +195,114 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a22=(a05-a12);
   a23=(a23*a22);
   a02=(a02+a23);
-  a23=arg[25][0];
+  a23=arg[24][0];
   a03=(a06-a03);
   a23=(a23*a03);
   a02=(a02+a23);
-  a23=arg[23][0];
+  a23=arg[36][0];
   a32=(a27-a24);
-  a33=arg[39][0];
+  a33=arg[43][0];
   a34=casadi_fmax(a32,a33);
   a34=VDC_SQRT(a34);
   a23=(a23*a34);
   a23=(a23/a08);
-  a34=arg[23][3];
-  a35=(a29-a25);
-  a36=casadi_fmax(a35,a33);
-  a36=VDC_SQRT(a36);
-  a34=(a34*a36);
-  a34=(a34/a17);
-  a23=(a23+a34);
+  a35=arg[36][3];
+  a36=(a29-a25);
+  a37=casadi_fmax(a36,a33);
+  a37=VDC_SQRT(a37);
+  a35=(a35*a37);
+  a35=(a35/a17);
+  a23=(a23+a35);
   a23=(a02/a23);
-  a34=arg[23][1];
+  a35=arg[36][1];
   a24=(a24-a25);
-  a36=casadi_fmax(a24,a33);
-  a36=VDC_SQRT(a36);
-  a34=(a34*a36);
-  a08=(a34/a08);
-  a34=arg[23][2];
+  a38=casadi_fmax(a24,a33);
+  a38=VDC_SQRT(a38);
+  a35=(a35*a38);
+  a35=(a35/a08);
+  a39=arg[36][2];
   a29=(a27-a29);
-  a36=casadi_fmax(a29,a33);
-  a36=VDC_SQRT(a36);
-  a34=(a34*a36);
-  a17=(a34/a17);
-  a08=(a08+a17);
-  a08=(a02/a08);
-  a00=(a00<a02?a23:a08);
-  a02=-1.;
-  a08=(a04<a00?a04:a00);
-  a02=(a00<a02?a02:a08);
-  res[0][0]=a02;
+  a40=casadi_fmax(a29,a33);
+  a40=VDC_SQRT(a40);
+  a39=(a39*a40);
+  a39=(a39/a17);
+  a35=(a35+a39);
+  a35=(a02/a35);
+  a02=(a00<a02?a23:a35);
+  a23=-1.;
+  a35=(a04<a02?a04:a02);
+  a23=(a02<a23?a23:a35);
+  res[0][0]=a23;
   res[1][0]=a05;
   res[2][0]=a12;
   res[3][0]=a19;
   res[4][0]=a06;
-  a02=(a26||a28);
-  a06=(a30||a31);
-  a08=(a27<=a25);
-  a06=(a06||a08);
-  a02=(a02||a06);
-  res[5][0]=a02;
-  a02=(a07<=a16);
-  a06=(a18<=a07);
-  a02=(a02||a06);
-  res[5][1]=a02;
-  a02=(a32<a33);
-  a06=(a24<a33);
-  a02=(a02||a06);
-  a06=(a29<a33);
-  a07=(a35<a33);
+  a06=(a26||a28);
+  a12=(a30||a31);
+  a19=(a27<=a25);
+  a12=(a12||a19);
+  a06=(a06||a12);
+  res[5][0]=a06;
+  a06=(a07<=a16);
+  a07=(a18<=a07);
   a06=(a06||a07);
-  a02=(a02||a06);
-  a06=(a09<a10);
-  a02=(a02||a06);
-  res[5][2]=a02;
-  a00=casadi_fabs(a00);
-  a00=(a04<a00);
-  res[5][3]=a00;
+  res[5][1]=a06;
+  a06=(a32<a33);
+  a07=(a24<a33);
+  a06=(a06||a07);
+  a07=(a29<a33);
+  a12=(a36<a33);
+  a07=(a07||a12);
+  a06=(a06||a07);
+  a07=(a09<a10);
+  a06=(a06||a07);
+  res[5][2]=a06;
+  a02=casadi_fabs(a02);
+  a02=(a04<a02);
+  res[5][3]=a02;
   res[6][0]=a05;
   res[7][0]=a01;
-  a00=(a11*a03);
-  res[8][0]=a00;
-  a00=(a13*a03);
+  a02=(a11*a03);
+  res[8][0]=a02;
+  a02=(a13*a03);
+  a02=(-a02);
+  res[8][1]=a02;
+  a02=(a14*a03);
+  res[8][2]=a02;
+  a02=(a15*a03);
+  res[8][3]=a02;
+  a01=(a01*a22);
+  res[9][0]=a01;
+  a01=(a20*a22);
+  res[9][1]=a01;
+  a01=(a21*a22);
+  res[9][2]=a01;
+  a01=(a00<a23);
+  a02=(a23*a34);
+  a02=(a01?a02:0);
+  a02=(a02/a08);
+  a02=(a02*a22);
+  a02=(-a02);
+  res[10][0]=a02;
+  a00=(a23<a00);
+  a02=(a23*a38);
+  a02=(a00?a02:0);
+  a02=(a02/a08);
+  a02=(a02*a22);
+  a02=(-a02);
+  res[10][1]=a02;
+  a02=(a23*a40);
+  a00=(a00?a02:0);
+  a00=(a00/a17);
+  a00=(a00*a22);
   a00=(-a00);
-  res[8][1]=a00;
-  a00=(a14*a03);
-  res[8][2]=a00;
-  a00=(a15*a03);
-  res[8][3]=a00;
-  a00=(a01*a22);
-  res[9][0]=a00;
-  a00=(a20*a22);
-  res[9][1]=a00;
-  a00=(a21*a22);
-  res[9][2]=a00;
+  res[10][2]=a00;
+  a00=(a23*a37);
+  a00=(a01?a00:0);
+  a00=(a00/a17);
+  a00=(a00*a22);
+  a00=(-a00);
+  res[10][3]=a00;
   return 0;
 }
 
@@ -315,9 +342,9 @@ void hiab033_floating_tilt_cylinder_control_incref(void) {
 void hiab033_floating_tilt_cylinder_control_decref(void) {
 }
 
-casadi_int hiab033_floating_tilt_cylinder_control_n_in(void) { return 41;}
+casadi_int hiab033_floating_tilt_cylinder_control_n_in(void) { return 45;}
 
-casadi_int hiab033_floating_tilt_cylinder_control_n_out(void) { return 10;}
+casadi_int hiab033_floating_tilt_cylinder_control_n_out(void) { return 11;}
 
 casadi_real hiab033_floating_tilt_cylinder_control_default_in(casadi_int i) {
   (void)i;
@@ -352,24 +379,28 @@ const char* hiab033_floating_tilt_cylinder_control_name_in(casadi_int i) {
     case 20: return "stroke";
     case 21: return "dead_volume_a";
     case 22: return "dead_volume_b";
-    case 23: return "valve_coefficients";
-    case 24: return "force_gain";
-    case 25: return "velocity_gain";
-    case 26: return "friction_smoothing";
-    case 27: return "friction";
-    case 28: return "friction_adapt";
-    case 29: return "friction_rate_dt";
-    case 30: return "friction_lower";
-    case 31: return "friction_upper";
-    case 32: return "cylinder";
-    case 33: return "cylinder_adapt";
-    case 34: return "cylinder_rate_dt";
-    case 35: return "cylinder_lower";
-    case 36: return "cylinder_upper";
-    case 37: return "sample_time";
-    case 38: return "derivative_filter";
-    case 39: return "pressure_margin";
-    case 40: return "stroke_margin";
+    case 23: return "force_gain";
+    case 24: return "velocity_gain";
+    case 25: return "friction_smoothing";
+    case 26: return "friction";
+    case 27: return "friction_adapt";
+    case 28: return "friction_rate_dt";
+    case 29: return "friction_lower";
+    case 30: return "friction_upper";
+    case 31: return "cylinder";
+    case 32: return "cylinder_adapt";
+    case 33: return "cylinder_rate_dt";
+    case 34: return "cylinder_lower";
+    case 35: return "cylinder_upper";
+    case 36: return "valve_coefficients";
+    case 37: return "valve_coefficients_adapt";
+    case 38: return "valve_coefficients_rate_dt";
+    case 39: return "valve_coefficients_lower";
+    case 40: return "valve_coefficients_upper";
+    case 41: return "sample_time";
+    case 42: return "derivative_filter";
+    case 43: return "pressure_margin";
+    case 44: return "stroke_margin";
     default: return 0;
   }
 }
@@ -387,6 +418,7 @@ const char* hiab033_floating_tilt_cylinder_control_name_out(casadi_int i) {
     case 7: return "df_pr_next";
     case 8: return "s_friction";
     case 9: return "s_cylinder";
+    case 10: return "s_valve_coefficients";
     default: return 0;
   }
 }
@@ -417,24 +449,28 @@ const casadi_int* hiab033_floating_tilt_cylinder_control_sparsity_in(casadi_int 
     case 20: return casadi_s0;
     case 21: return casadi_s0;
     case 22: return casadi_s0;
-    case 23: return casadi_s1;
+    case 23: return casadi_s0;
     case 24: return casadi_s0;
     case 25: return casadi_s0;
-    case 26: return casadi_s0;
-    case 27: return casadi_s1;
-    case 28: return casadi_s0;
+    case 26: return casadi_s1;
+    case 27: return casadi_s0;
+    case 28: return casadi_s1;
     case 29: return casadi_s1;
     case 30: return casadi_s1;
-    case 31: return casadi_s1;
-    case 32: return casadi_s2;
-    case 33: return casadi_s0;
+    case 31: return casadi_s2;
+    case 32: return casadi_s0;
+    case 33: return casadi_s2;
     case 34: return casadi_s2;
     case 35: return casadi_s2;
-    case 36: return casadi_s2;
+    case 36: return casadi_s1;
     case 37: return casadi_s0;
-    case 38: return casadi_s0;
-    case 39: return casadi_s0;
-    case 40: return casadi_s0;
+    case 38: return casadi_s1;
+    case 39: return casadi_s1;
+    case 40: return casadi_s1;
+    case 41: return casadi_s0;
+    case 42: return casadi_s0;
+    case 43: return casadi_s0;
+    case 44: return casadi_s0;
     default: return 0;
   }
 }
@@ -452,6 +488,7 @@ const casadi_int* hiab033_floating_tilt_cylinder_control_sparsity_out(casadi_int
     case 7: return casadi_s0;
     case 8: return casadi_s1;
     case 9: return casadi_s2;
+    case 10: return casadi_s1;
     default: return 0;
   }
 }
@@ -461,8 +498,8 @@ int hiab033_floating_tilt_cylinder_control_work(casadi_int *sz_arg, casadi_int* 
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41;
-  if (sz_res) *sz_res = 10;
+  if (sz_arg) *sz_arg = 45;
+  if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -473,8 +510,8 @@ int hiab033_floating_tilt_cylinder_control_work_bytes(casadi_int *sz_arg, casadi
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 41*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 45*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
@@ -783,6 +820,168 @@ int hiab033_floating_tilt_cylinder_adapt_cylinder_work(casadi_int *sz_arg, casad
 }
 
 int hiab033_floating_tilt_cylinder_adapt_cylinder_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* hiab033_floating_tilt_cylinder_adapt_valve_coefficients:(theta[4],s[4],rate_dt[4],lower[4],upper[4])->(theta_next[4]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a0, a1, a2;
+  a0=arg[0][0];
+  a1=arg[2][0];
+  a2=arg[1][0];
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3][0];
+  a2=arg[4][0];
+  a2=(a2<a0?a2:a0);
+  a0=(a0<a1?a1:a2);
+  res[0][0]=a0;
+  a0=arg[0][1];
+  a1=arg[2][1];
+  a2=arg[1][1];
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3][1];
+  a2=arg[4][1];
+  a2=(a2<a0?a2:a0);
+  a0=(a0<a1?a1:a2);
+  res[0][1]=a0;
+  a0=arg[0][2];
+  a1=arg[2][2];
+  a2=arg[1][2];
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3][2];
+  a2=arg[4][2];
+  a2=(a2<a0?a2:a0);
+  a0=(a0<a1?a1:a2);
+  res[0][2]=a0;
+  a0=arg[0][3];
+  a1=arg[2][3];
+  a2=arg[1][3];
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3][3];
+  a2=arg[4][3];
+  a2=(a2<a0?a2:a0);
+  a0=(a0<a1?a1:a2);
+  res[0][3]=a0;
+  return 0;
+}
+
+int hiab033_floating_tilt_cylinder_adapt_valve_coefficients(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f3(arg, res, iw, w, mem);
+}
+
+int hiab033_floating_tilt_cylinder_adapt_valve_coefficients_alloc_mem(void) {
+  return 0;
+}
+
+int hiab033_floating_tilt_cylinder_adapt_valve_coefficients_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void hiab033_floating_tilt_cylinder_adapt_valve_coefficients_free_mem(int mem) {
+  (void)mem;
+}
+
+int hiab033_floating_tilt_cylinder_adapt_valve_coefficients_checkout(void) {
+  return 0;
+}
+
+void hiab033_floating_tilt_cylinder_adapt_valve_coefficients_release(int mem) {
+  (void)mem;
+}
+
+void hiab033_floating_tilt_cylinder_adapt_valve_coefficients_incref(void) {
+}
+
+void hiab033_floating_tilt_cylinder_adapt_valve_coefficients_decref(void) {
+}
+
+casadi_int hiab033_floating_tilt_cylinder_adapt_valve_coefficients_n_in(void) { return 5;}
+
+casadi_int hiab033_floating_tilt_cylinder_adapt_valve_coefficients_n_out(void) { return 1;}
+
+casadi_real hiab033_floating_tilt_cylinder_adapt_valve_coefficients_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* hiab033_floating_tilt_cylinder_adapt_valve_coefficients_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "theta";
+    case 1: return "s";
+    case 2: return "rate_dt";
+    case 3: return "lower";
+    case 4: return "upper";
+    default: return 0;
+  }
+}
+
+const char* hiab033_floating_tilt_cylinder_adapt_valve_coefficients_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* hiab033_floating_tilt_cylinder_adapt_valve_coefficients_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s1;
+    case 3: return casadi_s1;
+    case 4: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* hiab033_floating_tilt_cylinder_adapt_valve_coefficients_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int hiab033_floating_tilt_cylinder_adapt_valve_coefficients_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 5;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int hiab033_floating_tilt_cylinder_adapt_valve_coefficients_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;

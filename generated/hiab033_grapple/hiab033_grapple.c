@@ -117,7 +117,6 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     0.607, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
     5.4e-08, /* force_gain */
     0.036, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -131,6 +130,11 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 6.316546816697191e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0025132741228718345}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.007539822368615503}, /* cylinder_upper */
+    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
+    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
+    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -148,7 +152,6 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -162,6 +165,11 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -179,7 +187,6 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     0.607, /* stroke */
     0.004, /* dead_volume_a */
     0.004, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -193,6 +200,11 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -205,7 +217,6 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     1.35, /* stroke */
     0.005, /* dead_volume_a */
     0.005, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     8e-09, /* force_gain */
     0.001, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -219,6 +230,11 @@ const hiab033_grapple_params_t hiab033_grapple_default_params = {
     {3.0864197530864197e-24, 6.323679148002663e-12, 1.951752823457612e-12}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0007952156404399163, 0.0004417864669110646}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.0023856469213197487, 0.001325359400733194}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -427,6 +443,10 @@ static void safe_outputs(hiab033_grapple_outputs_t *out, uint32_t status) {
   out->theta_hat_slew_actuator_inverse_bulk_modulus = 0;
   out->theta_hat_slew_actuator_area_a = 0;
   out->theta_hat_slew_actuator_area_b = 0;
+  out->theta_hat_slew_actuator_c_p1 = 0;
+  out->theta_hat_slew_actuator_c_n1 = 0;
+  out->theta_hat_slew_actuator_c_p2 = 0;
+  out->theta_hat_slew_actuator_c_n2 = 0;
   out->u_lift_cylinder = 0;
   out->f_pr_lift_cylinder = 0;
   out->f_p_lift_cylinder = 0;
@@ -437,6 +457,10 @@ static void safe_outputs(hiab033_grapple_outputs_t *out, uint32_t status) {
   out->theta_hat_lift_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_lift_cylinder_area_a = 0;
   out->theta_hat_lift_cylinder_area_b = 0;
+  out->theta_hat_lift_cylinder_c_p1 = 0;
+  out->theta_hat_lift_cylinder_c_n1 = 0;
+  out->theta_hat_lift_cylinder_c_p2 = 0;
+  out->theta_hat_lift_cylinder_c_n2 = 0;
   out->u_tilt_cylinder = 0;
   out->f_pr_tilt_cylinder = 0;
   out->f_p_tilt_cylinder = 0;
@@ -447,6 +471,10 @@ static void safe_outputs(hiab033_grapple_outputs_t *out, uint32_t status) {
   out->theta_hat_tilt_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_tilt_cylinder_area_a = 0;
   out->theta_hat_tilt_cylinder_area_b = 0;
+  out->theta_hat_tilt_cylinder_c_p1 = 0;
+  out->theta_hat_tilt_cylinder_c_n1 = 0;
+  out->theta_hat_tilt_cylinder_c_p2 = 0;
+  out->theta_hat_tilt_cylinder_c_n2 = 0;
   out->u_extension_cylinder = 0;
   out->f_pr_extension_cylinder = 0;
   out->f_p_extension_cylinder = 0;
@@ -457,6 +485,10 @@ static void safe_outputs(hiab033_grapple_outputs_t *out, uint32_t status) {
   out->theta_hat_extension_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_extension_cylinder_area_a = 0;
   out->theta_hat_extension_cylinder_area_b = 0;
+  out->theta_hat_extension_cylinder_c_p1 = 0;
+  out->theta_hat_extension_cylinder_c_n1 = 0;
+  out->theta_hat_extension_cylinder_c_p2 = 0;
+  out->theta_hat_extension_cylinder_c_n2 = 0;
   out->status = status;
 }
 
@@ -535,7 +567,6 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(&p->slew_actuator.stroke, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
@@ -549,6 +580,11 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.sample_time, 1)) return 1;
   if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 1;
   if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 1;
@@ -564,7 +600,6 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(&p->lift_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
@@ -578,6 +613,11 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 1;
@@ -593,7 +633,6 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
@@ -607,6 +646,11 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 1;
@@ -617,7 +661,6 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(&p->extension_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->extension_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.friction_smoothing, 1)) return 1;
@@ -631,6 +674,11 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_finite(p->extension_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->extension_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->extension_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->extension_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.pressure_margin, 1)) return 1;
@@ -651,10 +699,11 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
   if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.sample_time, 1)) return 2;
   if (!all_positive(&p->slew_actuator.pressure_margin, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke_margin, 1)) return 2;
@@ -665,10 +714,11 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_positive(&p->lift_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke_margin, 1)) return 2;
@@ -679,20 +729,22 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_positive(&p->tilt_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->extension_cylinder.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->extension_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->extension_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->extension_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->extension_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.stroke_margin, 1)) return 2;
@@ -708,18 +760,22 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->extension_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->extension_cylinder.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->extension_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->extension_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_switches(&p->column.theta_adapt, 1)) return 4;
   if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
@@ -729,12 +785,16 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_switches(&p->gripper.theta_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->extension_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->extension_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->tilt_cylinder.jacobian_sign, 1)) return 5;
   if (!all_poles(&p->slew_actuator.derivative_filter, 1)) return 6;
@@ -757,12 +817,16 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!bounds_ordered(p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->extension_cylinder.friction_lower, p->extension_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->extension_cylinder.cylinder_lower, p->extension_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
   if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
   if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
@@ -772,12 +836,16 @@ int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
   if (!all_within(p->gripper.theta, p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 9;
   if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->extension_cylinder.friction, p->extension_cylinder.friction_lower, p->extension_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->extension_cylinder.cylinder, p->extension_cylinder.cylinder_lower, p->extension_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->extension_cylinder.valve_coefficients, p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 9;
   return 0;
 }
 
@@ -794,18 +862,22 @@ static void reset_state(const hiab033_grapple_params_t *p, hiab033_grapple_state
   copy_values(s->gripper.theta_hat, p->gripper.theta, 13);
   copy_values(s->slew_actuator.friction_hat, p->slew_actuator.friction, 4);
   copy_values(s->slew_actuator.cylinder_hat, p->slew_actuator.cylinder, 3);
+  copy_values(s->slew_actuator.valve_coefficients_hat, p->slew_actuator.valve_coefficients, 4);
   s->slew_actuator.f_pr_previous = 0;
   s->slew_actuator.df_pr_previous = 0;
   copy_values(s->lift_cylinder.friction_hat, p->lift_cylinder.friction, 4);
   copy_values(s->lift_cylinder.cylinder_hat, p->lift_cylinder.cylinder, 3);
+  copy_values(s->lift_cylinder.valve_coefficients_hat, p->lift_cylinder.valve_coefficients, 4);
   s->lift_cylinder.f_pr_previous = 0;
   s->lift_cylinder.df_pr_previous = 0;
   copy_values(s->tilt_cylinder.friction_hat, p->tilt_cylinder.friction, 4);
   copy_values(s->tilt_cylinder.cylinder_hat, p->tilt_cylinder.cylinder, 3);
+  copy_values(s->tilt_cylinder.valve_coefficients_hat, p->tilt_cylinder.valve_coefficients, 4);
   s->tilt_cylinder.f_pr_previous = 0;
   s->tilt_cylinder.df_pr_previous = 0;
   copy_values(s->extension_cylinder.friction_hat, p->extension_cylinder.friction, 4);
   copy_values(s->extension_cylinder.cylinder_hat, p->extension_cylinder.cylinder, 3);
+  copy_values(s->extension_cylinder.valve_coefficients_hat, p->extension_cylinder.valve_coefficients, 4);
   s->extension_cylinder.f_pr_previous = 0;
   s->extension_cylinder.df_pr_previous = 0;
   s->glue.adapting[0] = 0;
@@ -823,6 +895,10 @@ static void reset_state(const hiab033_grapple_params_t *p, hiab033_grapple_state
   s->glue.adapting[12] = 0;
   s->glue.adapting[13] = 0;
   s->glue.adapting[14] = 0;
+  s->glue.adapting[15] = 0;
+  s->glue.adapting[16] = 0;
+  s->glue.adapting[17] = 0;
+  s->glue.adapting[18] = 0;
   s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
   s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
   s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
@@ -1261,23 +1337,26 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->arg[278] = &p->slew_actuator.stroke;
   s->arg[279] = &p->slew_actuator.dead_volume_a;
   s->arg[280] = &p->slew_actuator.dead_volume_b;
-  s->arg[281] = p->slew_actuator.valve_coefficients;
-  s->arg[282] = &p->slew_actuator.force_gain;
-  s->arg[283] = &p->slew_actuator.velocity_gain;
-  s->arg[284] = &p->slew_actuator.friction_smoothing;
-  s->arg[285] = s->slew_actuator.friction_hat;
-  s->arg[286] = &p->slew_actuator.friction_adapt;
-  s->arg[287] = p->slew_actuator.friction_rate_dt;
-  s->arg[288] = p->slew_actuator.friction_lower;
-  s->arg[289] = p->slew_actuator.friction_upper;
-  s->arg[291] = &p->slew_actuator.cylinder_adapt;
-  s->arg[292] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[293] = p->slew_actuator.cylinder_lower;
-  s->arg[294] = p->slew_actuator.cylinder_upper;
-  s->arg[295] = &p->slew_actuator.sample_time;
-  s->arg[296] = &p->slew_actuator.derivative_filter;
-  s->arg[297] = &p->slew_actuator.pressure_margin;
-  s->arg[298] = &p->slew_actuator.stroke_margin;
+  s->arg[281] = &p->slew_actuator.force_gain;
+  s->arg[282] = &p->slew_actuator.velocity_gain;
+  s->arg[283] = &p->slew_actuator.friction_smoothing;
+  s->arg[284] = s->slew_actuator.friction_hat;
+  s->arg[285] = &p->slew_actuator.friction_adapt;
+  s->arg[286] = p->slew_actuator.friction_rate_dt;
+  s->arg[287] = p->slew_actuator.friction_lower;
+  s->arg[288] = p->slew_actuator.friction_upper;
+  s->arg[290] = &p->slew_actuator.cylinder_adapt;
+  s->arg[291] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[292] = p->slew_actuator.cylinder_lower;
+  s->arg[293] = p->slew_actuator.cylinder_upper;
+  s->arg[295] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[296] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[297] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[298] = p->slew_actuator.valve_coefficients_upper;
+  s->arg[299] = &p->slew_actuator.sample_time;
+  s->arg[300] = &p->slew_actuator.derivative_filter;
+  s->arg[301] = &p->slew_actuator.pressure_margin;
+  s->arg[302] = &p->slew_actuator.stroke_margin;
   s->res[119] = &s->buffers.slew_actuator.u;
   s->res[120] = &s->buffers.slew_actuator.f_pr;
   s->res[121] = &s->buffers.slew_actuator.f_p;
@@ -1288,386 +1367,439 @@ static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params
   s->res[126] = &s->buffers.slew_actuator.df_pr_next;
   s->res[127] = s->buffers.slew_actuator.s_friction;
   s->res[128] = s->buffers.slew_actuator.s_cylinder;
-  s->res[129] = s->buffers.slew_actuator.friction_next;
+  s->res[129] = s->buffers.slew_actuator.s_valve_coefficients;
+  s->res[130] = s->buffers.slew_actuator.friction_next;
   /* control kernel of slew_actuator_control */
-  s->arg[299] = &s->glue.sensors.q_slew;
-  s->arg[300] = &s->glue.sensors.dq_slew;
-  s->arg[301] = &s->buffers.references.dq_r_slew;
-  s->arg[302] = &s->buffers.references.ddq_r_slew;
-  s->arg[303] = &s->buffers.column.tau_r;
-  s->arg[304] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[305] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[306] = &s->glue.sensors.p_s;
-  s->arg[307] = &s->glue.sensors.p_t;
-  s->arg[308] = &s->primed;
-  s->arg[309] = &s->slew_actuator.f_pr_previous;
-  s->arg[310] = &s->slew_actuator.df_pr_previous;
-  s->arg[311] = &p->slew_actuator.gear_ratio;
-  s->arg[312] = &p->slew_actuator.rack_mass;
-  s->arg[313] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[314] = &p->slew_actuator.area_a;
-  s->arg[315] = &p->slew_actuator.area_b;
-  s->arg[316] = &p->slew_actuator.stroke;
-  s->arg[317] = &p->slew_actuator.dead_volume_a;
-  s->arg[318] = &p->slew_actuator.dead_volume_b;
-  s->arg[319] = p->slew_actuator.valve_coefficients;
-  s->arg[320] = &p->slew_actuator.force_gain;
-  s->arg[321] = &p->slew_actuator.velocity_gain;
-  s->arg[322] = &p->slew_actuator.friction_smoothing;
-  s->arg[323] = p->slew_actuator.friction;
-  s->arg[324] = &p->slew_actuator.friction_adapt;
-  s->arg[325] = p->slew_actuator.friction_rate_dt;
-  s->arg[326] = p->slew_actuator.friction_lower;
-  s->arg[327] = p->slew_actuator.friction_upper;
-  s->arg[329] = &p->slew_actuator.cylinder_adapt;
-  s->arg[330] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[331] = p->slew_actuator.cylinder_lower;
-  s->arg[332] = p->slew_actuator.cylinder_upper;
-  s->arg[333] = &p->slew_actuator.sample_time;
-  s->arg[334] = &p->slew_actuator.derivative_filter;
-  s->arg[335] = &p->slew_actuator.pressure_margin;
-  s->arg[336] = &p->slew_actuator.stroke_margin;
-  s->res[130] = &s->buffers.slew_actuator.u;
-  s->res[131] = &s->buffers.slew_actuator.f_pr;
-  s->res[132] = &s->buffers.slew_actuator.f_p;
-  s->res[133] = &s->buffers.slew_actuator.x;
-  s->res[134] = &s->buffers.slew_actuator.dx_r;
-  s->res[135] = s->buffers.slew_actuator.flags;
-  s->res[136] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[137] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[138] = s->buffers.slew_actuator.s_friction;
-  s->res[139] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[303] = &s->glue.sensors.q_slew;
+  s->arg[304] = &s->glue.sensors.dq_slew;
+  s->arg[305] = &s->buffers.references.dq_r_slew;
+  s->arg[306] = &s->buffers.references.ddq_r_slew;
+  s->arg[307] = &s->buffers.column.tau_r;
+  s->arg[308] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[309] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[310] = &s->glue.sensors.p_s;
+  s->arg[311] = &s->glue.sensors.p_t;
+  s->arg[312] = &s->primed;
+  s->arg[313] = &s->slew_actuator.f_pr_previous;
+  s->arg[314] = &s->slew_actuator.df_pr_previous;
+  s->arg[315] = &p->slew_actuator.gear_ratio;
+  s->arg[316] = &p->slew_actuator.rack_mass;
+  s->arg[317] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[318] = &p->slew_actuator.area_a;
+  s->arg[319] = &p->slew_actuator.area_b;
+  s->arg[320] = &p->slew_actuator.stroke;
+  s->arg[321] = &p->slew_actuator.dead_volume_a;
+  s->arg[322] = &p->slew_actuator.dead_volume_b;
+  s->arg[323] = &p->slew_actuator.force_gain;
+  s->arg[324] = &p->slew_actuator.velocity_gain;
+  s->arg[325] = &p->slew_actuator.friction_smoothing;
+  s->arg[326] = p->slew_actuator.friction;
+  s->arg[327] = &p->slew_actuator.friction_adapt;
+  s->arg[328] = p->slew_actuator.friction_rate_dt;
+  s->arg[329] = p->slew_actuator.friction_lower;
+  s->arg[330] = p->slew_actuator.friction_upper;
+  s->arg[332] = &p->slew_actuator.cylinder_adapt;
+  s->arg[333] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[334] = p->slew_actuator.cylinder_lower;
+  s->arg[335] = p->slew_actuator.cylinder_upper;
+  s->arg[337] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[338] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[339] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[340] = p->slew_actuator.valve_coefficients_upper;
+  s->arg[341] = &p->slew_actuator.sample_time;
+  s->arg[342] = &p->slew_actuator.derivative_filter;
+  s->arg[343] = &p->slew_actuator.pressure_margin;
+  s->arg[344] = &p->slew_actuator.stroke_margin;
+  s->res[131] = &s->buffers.slew_actuator.u;
+  s->res[132] = &s->buffers.slew_actuator.f_pr;
+  s->res[133] = &s->buffers.slew_actuator.f_p;
+  s->res[134] = &s->buffers.slew_actuator.x;
+  s->res[135] = &s->buffers.slew_actuator.dx_r;
+  s->res[136] = s->buffers.slew_actuator.flags;
+  s->res[137] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[138] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[139] = s->buffers.slew_actuator.s_friction;
+  s->res[140] = s->buffers.slew_actuator.s_cylinder;
+  s->res[141] = s->buffers.slew_actuator.s_valve_coefficients;
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  s->arg[337] = &s->glue.sensors.q_lift;
-  s->arg[338] = &s->glue.sensors.dq_lift;
-  s->arg[339] = &s->buffers.references.dq_r_lift;
-  s->arg[340] = &s->buffers.references.ddq_r_lift;
-  s->arg[341] = &s->buffers.lift_boom.tau_r;
-  s->arg[342] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[343] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[344] = &s->glue.sensors.p_s;
-  s->arg[345] = &s->glue.sensors.p_t;
-  s->arg[346] = &s->primed;
-  s->arg[347] = &s->lift_cylinder.f_pr_previous;
-  s->arg[348] = &s->lift_cylinder.df_pr_previous;
-  s->arg[349] = &p->lift_cylinder.mount_a;
-  s->arg[350] = &p->lift_cylinder.mount_b;
-  s->arg[351] = &p->lift_cylinder.mount_phi0;
-  s->arg[352] = &p->lift_cylinder.closed_length;
-  s->arg[353] = &p->lift_cylinder.jacobian_sign;
-  s->arg[354] = &p->lift_cylinder.jacobian_min;
-  s->arg[355] = &p->lift_cylinder.area_a;
-  s->arg[356] = &p->lift_cylinder.area_b;
-  s->arg[357] = &p->lift_cylinder.stroke;
-  s->arg[358] = &p->lift_cylinder.dead_volume_a;
-  s->arg[359] = &p->lift_cylinder.dead_volume_b;
-  s->arg[360] = p->lift_cylinder.valve_coefficients;
-  s->arg[361] = &p->lift_cylinder.force_gain;
-  s->arg[362] = &p->lift_cylinder.velocity_gain;
-  s->arg[363] = &p->lift_cylinder.friction_smoothing;
-  s->arg[364] = s->lift_cylinder.friction_hat;
-  s->arg[365] = &p->lift_cylinder.friction_adapt;
-  s->arg[366] = p->lift_cylinder.friction_rate_dt;
-  s->arg[367] = p->lift_cylinder.friction_lower;
-  s->arg[368] = p->lift_cylinder.friction_upper;
-  s->arg[370] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[371] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[372] = p->lift_cylinder.cylinder_lower;
-  s->arg[373] = p->lift_cylinder.cylinder_upper;
-  s->arg[374] = &p->lift_cylinder.sample_time;
-  s->arg[375] = &p->lift_cylinder.derivative_filter;
-  s->arg[376] = &p->lift_cylinder.pressure_margin;
-  s->arg[377] = &p->lift_cylinder.stroke_margin;
-  s->arg[378] = s->buffers.lift_boom.joint_rotation;
-  s->arg[379] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[140] = &s->buffers.lift_cylinder.u;
-  s->res[141] = &s->buffers.lift_cylinder.f_pr;
-  s->res[142] = &s->buffers.lift_cylinder.f_p;
-  s->res[143] = &s->buffers.lift_cylinder.x;
-  s->res[144] = &s->buffers.lift_cylinder.dx_r;
-  s->res[145] = s->buffers.lift_cylinder.flags;
-  s->res[146] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[147] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[148] = s->buffers.lift_cylinder.s_friction;
-  s->res[149] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[150] = s->buffers.lift_cylinder.friction_next;
+  s->arg[345] = &s->glue.sensors.q_lift;
+  s->arg[346] = &s->glue.sensors.dq_lift;
+  s->arg[347] = &s->buffers.references.dq_r_lift;
+  s->arg[348] = &s->buffers.references.ddq_r_lift;
+  s->arg[349] = &s->buffers.lift_boom.tau_r;
+  s->arg[350] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[351] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[352] = &s->glue.sensors.p_s;
+  s->arg[353] = &s->glue.sensors.p_t;
+  s->arg[354] = &s->primed;
+  s->arg[355] = &s->lift_cylinder.f_pr_previous;
+  s->arg[356] = &s->lift_cylinder.df_pr_previous;
+  s->arg[357] = &p->lift_cylinder.mount_a;
+  s->arg[358] = &p->lift_cylinder.mount_b;
+  s->arg[359] = &p->lift_cylinder.mount_phi0;
+  s->arg[360] = &p->lift_cylinder.closed_length;
+  s->arg[361] = &p->lift_cylinder.jacobian_sign;
+  s->arg[362] = &p->lift_cylinder.jacobian_min;
+  s->arg[363] = &p->lift_cylinder.area_a;
+  s->arg[364] = &p->lift_cylinder.area_b;
+  s->arg[365] = &p->lift_cylinder.stroke;
+  s->arg[366] = &p->lift_cylinder.dead_volume_a;
+  s->arg[367] = &p->lift_cylinder.dead_volume_b;
+  s->arg[368] = &p->lift_cylinder.force_gain;
+  s->arg[369] = &p->lift_cylinder.velocity_gain;
+  s->arg[370] = &p->lift_cylinder.friction_smoothing;
+  s->arg[371] = s->lift_cylinder.friction_hat;
+  s->arg[372] = &p->lift_cylinder.friction_adapt;
+  s->arg[373] = p->lift_cylinder.friction_rate_dt;
+  s->arg[374] = p->lift_cylinder.friction_lower;
+  s->arg[375] = p->lift_cylinder.friction_upper;
+  s->arg[377] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[378] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[379] = p->lift_cylinder.cylinder_lower;
+  s->arg[380] = p->lift_cylinder.cylinder_upper;
+  s->arg[382] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[383] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[384] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[385] = p->lift_cylinder.valve_coefficients_upper;
+  s->arg[386] = &p->lift_cylinder.sample_time;
+  s->arg[387] = &p->lift_cylinder.derivative_filter;
+  s->arg[388] = &p->lift_cylinder.pressure_margin;
+  s->arg[389] = &p->lift_cylinder.stroke_margin;
+  s->arg[390] = s->buffers.lift_boom.joint_rotation;
+  s->arg[391] = s->buffers.lift_cylinder.mount_phi0_trig;
+  s->res[142] = &s->buffers.lift_cylinder.u;
+  s->res[143] = &s->buffers.lift_cylinder.f_pr;
+  s->res[144] = &s->buffers.lift_cylinder.f_p;
+  s->res[145] = &s->buffers.lift_cylinder.x;
+  s->res[146] = &s->buffers.lift_cylinder.dx_r;
+  s->res[147] = s->buffers.lift_cylinder.flags;
+  s->res[148] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[149] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[150] = s->buffers.lift_cylinder.s_friction;
+  s->res[151] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[152] = s->buffers.lift_cylinder.s_valve_coefficients;
+  s->res[153] = s->buffers.lift_cylinder.friction_next;
   /* control kernel of lift_cylinder_control_shared_trig */
-  s->arg[380] = &s->glue.sensors.q_lift;
-  s->arg[381] = &s->glue.sensors.dq_lift;
-  s->arg[382] = &s->buffers.references.dq_r_lift;
-  s->arg[383] = &s->buffers.references.ddq_r_lift;
-  s->arg[384] = &s->buffers.lift_boom.tau_r;
-  s->arg[385] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[386] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[387] = &s->glue.sensors.p_s;
-  s->arg[388] = &s->glue.sensors.p_t;
-  s->arg[389] = &s->primed;
-  s->arg[390] = &s->lift_cylinder.f_pr_previous;
-  s->arg[391] = &s->lift_cylinder.df_pr_previous;
-  s->arg[392] = &p->lift_cylinder.mount_a;
-  s->arg[393] = &p->lift_cylinder.mount_b;
-  s->arg[394] = &p->lift_cylinder.mount_phi0;
-  s->arg[395] = &p->lift_cylinder.closed_length;
-  s->arg[396] = &p->lift_cylinder.jacobian_sign;
-  s->arg[397] = &p->lift_cylinder.jacobian_min;
-  s->arg[398] = &p->lift_cylinder.area_a;
-  s->arg[399] = &p->lift_cylinder.area_b;
-  s->arg[400] = &p->lift_cylinder.stroke;
-  s->arg[401] = &p->lift_cylinder.dead_volume_a;
-  s->arg[402] = &p->lift_cylinder.dead_volume_b;
-  s->arg[403] = p->lift_cylinder.valve_coefficients;
-  s->arg[404] = &p->lift_cylinder.force_gain;
-  s->arg[405] = &p->lift_cylinder.velocity_gain;
-  s->arg[406] = &p->lift_cylinder.friction_smoothing;
-  s->arg[407] = p->lift_cylinder.friction;
-  s->arg[408] = &p->lift_cylinder.friction_adapt;
-  s->arg[409] = p->lift_cylinder.friction_rate_dt;
-  s->arg[410] = p->lift_cylinder.friction_lower;
-  s->arg[411] = p->lift_cylinder.friction_upper;
-  s->arg[413] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[414] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[415] = p->lift_cylinder.cylinder_lower;
-  s->arg[416] = p->lift_cylinder.cylinder_upper;
-  s->arg[417] = &p->lift_cylinder.sample_time;
-  s->arg[418] = &p->lift_cylinder.derivative_filter;
-  s->arg[419] = &p->lift_cylinder.pressure_margin;
-  s->arg[420] = &p->lift_cylinder.stroke_margin;
-  s->arg[421] = s->buffers.lift_boom.joint_rotation;
-  s->arg[422] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[151] = &s->buffers.lift_cylinder.u;
-  s->res[152] = &s->buffers.lift_cylinder.f_pr;
-  s->res[153] = &s->buffers.lift_cylinder.f_p;
-  s->res[154] = &s->buffers.lift_cylinder.x;
-  s->res[155] = &s->buffers.lift_cylinder.dx_r;
-  s->res[156] = s->buffers.lift_cylinder.flags;
-  s->res[157] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[158] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[159] = s->buffers.lift_cylinder.s_friction;
-  s->res[160] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[392] = &s->glue.sensors.q_lift;
+  s->arg[393] = &s->glue.sensors.dq_lift;
+  s->arg[394] = &s->buffers.references.dq_r_lift;
+  s->arg[395] = &s->buffers.references.ddq_r_lift;
+  s->arg[396] = &s->buffers.lift_boom.tau_r;
+  s->arg[397] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[398] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[399] = &s->glue.sensors.p_s;
+  s->arg[400] = &s->glue.sensors.p_t;
+  s->arg[401] = &s->primed;
+  s->arg[402] = &s->lift_cylinder.f_pr_previous;
+  s->arg[403] = &s->lift_cylinder.df_pr_previous;
+  s->arg[404] = &p->lift_cylinder.mount_a;
+  s->arg[405] = &p->lift_cylinder.mount_b;
+  s->arg[406] = &p->lift_cylinder.mount_phi0;
+  s->arg[407] = &p->lift_cylinder.closed_length;
+  s->arg[408] = &p->lift_cylinder.jacobian_sign;
+  s->arg[409] = &p->lift_cylinder.jacobian_min;
+  s->arg[410] = &p->lift_cylinder.area_a;
+  s->arg[411] = &p->lift_cylinder.area_b;
+  s->arg[412] = &p->lift_cylinder.stroke;
+  s->arg[413] = &p->lift_cylinder.dead_volume_a;
+  s->arg[414] = &p->lift_cylinder.dead_volume_b;
+  s->arg[415] = &p->lift_cylinder.force_gain;
+  s->arg[416] = &p->lift_cylinder.velocity_gain;
+  s->arg[417] = &p->lift_cylinder.friction_smoothing;
+  s->arg[418] = p->lift_cylinder.friction;
+  s->arg[419] = &p->lift_cylinder.friction_adapt;
+  s->arg[420] = p->lift_cylinder.friction_rate_dt;
+  s->arg[421] = p->lift_cylinder.friction_lower;
+  s->arg[422] = p->lift_cylinder.friction_upper;
+  s->arg[424] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[425] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[426] = p->lift_cylinder.cylinder_lower;
+  s->arg[427] = p->lift_cylinder.cylinder_upper;
+  s->arg[429] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[430] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[431] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[432] = p->lift_cylinder.valve_coefficients_upper;
+  s->arg[433] = &p->lift_cylinder.sample_time;
+  s->arg[434] = &p->lift_cylinder.derivative_filter;
+  s->arg[435] = &p->lift_cylinder.pressure_margin;
+  s->arg[436] = &p->lift_cylinder.stroke_margin;
+  s->arg[437] = s->buffers.lift_boom.joint_rotation;
+  s->arg[438] = s->buffers.lift_cylinder.mount_phi0_trig;
+  s->res[154] = &s->buffers.lift_cylinder.u;
+  s->res[155] = &s->buffers.lift_cylinder.f_pr;
+  s->res[156] = &s->buffers.lift_cylinder.f_p;
+  s->res[157] = &s->buffers.lift_cylinder.x;
+  s->res[158] = &s->buffers.lift_cylinder.dx_r;
+  s->res[159] = s->buffers.lift_cylinder.flags;
+  s->res[160] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[161] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[162] = s->buffers.lift_cylinder.s_friction;
+  s->res[163] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[164] = s->buffers.lift_cylinder.s_valve_coefficients;
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  s->arg[423] = &s->glue.sensors.q_tilt;
-  s->arg[424] = &s->glue.sensors.dq_tilt;
-  s->arg[425] = &s->buffers.references.dq_r_tilt;
-  s->arg[426] = &s->buffers.references.ddq_r_tilt;
-  s->arg[427] = &s->buffers.tilt_boom.tau_r;
-  s->arg[428] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[429] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[430] = &s->glue.sensors.p_s;
-  s->arg[431] = &s->glue.sensors.p_t;
-  s->arg[432] = &s->primed;
-  s->arg[433] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[434] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[435] = &p->tilt_cylinder.mount_a;
-  s->arg[436] = &p->tilt_cylinder.mount_b;
-  s->arg[437] = &p->tilt_cylinder.mount_phi0;
-  s->arg[438] = &p->tilt_cylinder.closed_length;
-  s->arg[439] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[440] = &p->tilt_cylinder.jacobian_min;
-  s->arg[441] = &p->tilt_cylinder.area_a;
-  s->arg[442] = &p->tilt_cylinder.area_b;
-  s->arg[443] = &p->tilt_cylinder.stroke;
-  s->arg[444] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[445] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[446] = p->tilt_cylinder.valve_coefficients;
-  s->arg[447] = &p->tilt_cylinder.force_gain;
-  s->arg[448] = &p->tilt_cylinder.velocity_gain;
-  s->arg[449] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[450] = s->tilt_cylinder.friction_hat;
-  s->arg[451] = &p->tilt_cylinder.friction_adapt;
-  s->arg[452] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[453] = p->tilt_cylinder.friction_lower;
-  s->arg[454] = p->tilt_cylinder.friction_upper;
-  s->arg[456] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[457] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[458] = p->tilt_cylinder.cylinder_lower;
-  s->arg[459] = p->tilt_cylinder.cylinder_upper;
-  s->arg[460] = &p->tilt_cylinder.sample_time;
-  s->arg[461] = &p->tilt_cylinder.derivative_filter;
-  s->arg[462] = &p->tilt_cylinder.pressure_margin;
-  s->arg[463] = &p->tilt_cylinder.stroke_margin;
-  s->arg[464] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[465] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[161] = &s->buffers.tilt_cylinder.u;
-  s->res[162] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[163] = &s->buffers.tilt_cylinder.f_p;
-  s->res[164] = &s->buffers.tilt_cylinder.x;
-  s->res[165] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[166] = s->buffers.tilt_cylinder.flags;
-  s->res[167] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[168] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[169] = s->buffers.tilt_cylinder.s_friction;
-  s->res[170] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[171] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[439] = &s->glue.sensors.q_tilt;
+  s->arg[440] = &s->glue.sensors.dq_tilt;
+  s->arg[441] = &s->buffers.references.dq_r_tilt;
+  s->arg[442] = &s->buffers.references.ddq_r_tilt;
+  s->arg[443] = &s->buffers.tilt_boom.tau_r;
+  s->arg[444] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[445] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[446] = &s->glue.sensors.p_s;
+  s->arg[447] = &s->glue.sensors.p_t;
+  s->arg[448] = &s->primed;
+  s->arg[449] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[450] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[451] = &p->tilt_cylinder.mount_a;
+  s->arg[452] = &p->tilt_cylinder.mount_b;
+  s->arg[453] = &p->tilt_cylinder.mount_phi0;
+  s->arg[454] = &p->tilt_cylinder.closed_length;
+  s->arg[455] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[456] = &p->tilt_cylinder.jacobian_min;
+  s->arg[457] = &p->tilt_cylinder.area_a;
+  s->arg[458] = &p->tilt_cylinder.area_b;
+  s->arg[459] = &p->tilt_cylinder.stroke;
+  s->arg[460] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[461] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[462] = &p->tilt_cylinder.force_gain;
+  s->arg[463] = &p->tilt_cylinder.velocity_gain;
+  s->arg[464] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[465] = s->tilt_cylinder.friction_hat;
+  s->arg[466] = &p->tilt_cylinder.friction_adapt;
+  s->arg[467] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[468] = p->tilt_cylinder.friction_lower;
+  s->arg[469] = p->tilt_cylinder.friction_upper;
+  s->arg[471] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[472] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[473] = p->tilt_cylinder.cylinder_lower;
+  s->arg[474] = p->tilt_cylinder.cylinder_upper;
+  s->arg[476] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[477] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[478] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[479] = p->tilt_cylinder.valve_coefficients_upper;
+  s->arg[480] = &p->tilt_cylinder.sample_time;
+  s->arg[481] = &p->tilt_cylinder.derivative_filter;
+  s->arg[482] = &p->tilt_cylinder.pressure_margin;
+  s->arg[483] = &p->tilt_cylinder.stroke_margin;
+  s->arg[484] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[485] = s->buffers.tilt_cylinder.mount_phi0_trig;
+  s->res[165] = &s->buffers.tilt_cylinder.u;
+  s->res[166] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[167] = &s->buffers.tilt_cylinder.f_p;
+  s->res[168] = &s->buffers.tilt_cylinder.x;
+  s->res[169] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[170] = s->buffers.tilt_cylinder.flags;
+  s->res[171] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[172] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[173] = s->buffers.tilt_cylinder.s_friction;
+  s->res[174] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[175] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  s->res[176] = s->buffers.tilt_cylinder.friction_next;
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  s->arg[466] = &s->glue.sensors.q_tilt;
-  s->arg[467] = &s->glue.sensors.dq_tilt;
-  s->arg[468] = &s->buffers.references.dq_r_tilt;
-  s->arg[469] = &s->buffers.references.ddq_r_tilt;
-  s->arg[470] = &s->buffers.tilt_boom.tau_r;
-  s->arg[471] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[472] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[473] = &s->glue.sensors.p_s;
-  s->arg[474] = &s->glue.sensors.p_t;
-  s->arg[475] = &s->primed;
-  s->arg[476] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[477] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[478] = &p->tilt_cylinder.mount_a;
-  s->arg[479] = &p->tilt_cylinder.mount_b;
-  s->arg[480] = &p->tilt_cylinder.mount_phi0;
-  s->arg[481] = &p->tilt_cylinder.closed_length;
-  s->arg[482] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[483] = &p->tilt_cylinder.jacobian_min;
-  s->arg[484] = &p->tilt_cylinder.area_a;
-  s->arg[485] = &p->tilt_cylinder.area_b;
-  s->arg[486] = &p->tilt_cylinder.stroke;
-  s->arg[487] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[488] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[489] = p->tilt_cylinder.valve_coefficients;
-  s->arg[490] = &p->tilt_cylinder.force_gain;
-  s->arg[491] = &p->tilt_cylinder.velocity_gain;
-  s->arg[492] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[493] = p->tilt_cylinder.friction;
-  s->arg[494] = &p->tilt_cylinder.friction_adapt;
-  s->arg[495] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[496] = p->tilt_cylinder.friction_lower;
-  s->arg[497] = p->tilt_cylinder.friction_upper;
-  s->arg[499] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[500] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[501] = p->tilt_cylinder.cylinder_lower;
-  s->arg[502] = p->tilt_cylinder.cylinder_upper;
-  s->arg[503] = &p->tilt_cylinder.sample_time;
-  s->arg[504] = &p->tilt_cylinder.derivative_filter;
-  s->arg[505] = &p->tilt_cylinder.pressure_margin;
-  s->arg[506] = &p->tilt_cylinder.stroke_margin;
-  s->arg[507] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[508] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[172] = &s->buffers.tilt_cylinder.u;
-  s->res[173] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[174] = &s->buffers.tilt_cylinder.f_p;
-  s->res[175] = &s->buffers.tilt_cylinder.x;
-  s->res[176] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[177] = s->buffers.tilt_cylinder.flags;
-  s->res[178] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[179] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[180] = s->buffers.tilt_cylinder.s_friction;
-  s->res[181] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[486] = &s->glue.sensors.q_tilt;
+  s->arg[487] = &s->glue.sensors.dq_tilt;
+  s->arg[488] = &s->buffers.references.dq_r_tilt;
+  s->arg[489] = &s->buffers.references.ddq_r_tilt;
+  s->arg[490] = &s->buffers.tilt_boom.tau_r;
+  s->arg[491] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[492] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[493] = &s->glue.sensors.p_s;
+  s->arg[494] = &s->glue.sensors.p_t;
+  s->arg[495] = &s->primed;
+  s->arg[496] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[497] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[498] = &p->tilt_cylinder.mount_a;
+  s->arg[499] = &p->tilt_cylinder.mount_b;
+  s->arg[500] = &p->tilt_cylinder.mount_phi0;
+  s->arg[501] = &p->tilt_cylinder.closed_length;
+  s->arg[502] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[503] = &p->tilt_cylinder.jacobian_min;
+  s->arg[504] = &p->tilt_cylinder.area_a;
+  s->arg[505] = &p->tilt_cylinder.area_b;
+  s->arg[506] = &p->tilt_cylinder.stroke;
+  s->arg[507] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[508] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[509] = &p->tilt_cylinder.force_gain;
+  s->arg[510] = &p->tilt_cylinder.velocity_gain;
+  s->arg[511] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[512] = p->tilt_cylinder.friction;
+  s->arg[513] = &p->tilt_cylinder.friction_adapt;
+  s->arg[514] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[515] = p->tilt_cylinder.friction_lower;
+  s->arg[516] = p->tilt_cylinder.friction_upper;
+  s->arg[518] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[519] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[520] = p->tilt_cylinder.cylinder_lower;
+  s->arg[521] = p->tilt_cylinder.cylinder_upper;
+  s->arg[523] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[524] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[525] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[526] = p->tilt_cylinder.valve_coefficients_upper;
+  s->arg[527] = &p->tilt_cylinder.sample_time;
+  s->arg[528] = &p->tilt_cylinder.derivative_filter;
+  s->arg[529] = &p->tilt_cylinder.pressure_margin;
+  s->arg[530] = &p->tilt_cylinder.stroke_margin;
+  s->arg[531] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[532] = s->buffers.tilt_cylinder.mount_phi0_trig;
+  s->res[177] = &s->buffers.tilt_cylinder.u;
+  s->res[178] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[179] = &s->buffers.tilt_cylinder.f_p;
+  s->res[180] = &s->buffers.tilt_cylinder.x;
+  s->res[181] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[182] = s->buffers.tilt_cylinder.flags;
+  s->res[183] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[184] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[185] = s->buffers.tilt_cylinder.s_friction;
+  s->res[186] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[187] = s->buffers.tilt_cylinder.s_valve_coefficients;
   /* control+adapt_friction kernel of extension_cylinder_control_adapting */
-  s->arg[509] = &s->glue.sensors.q_telescope;
-  s->arg[510] = &s->glue.sensors.dq_telescope;
-  s->arg[511] = &s->buffers.references.dq_r_telescope;
-  s->arg[512] = &s->buffers.references.ddq_r_telescope;
-  s->arg[513] = &s->buffers.extension.tau_r;
-  s->arg[514] = &s->glue.sensors.p_a_extension_cylinder;
-  s->arg[515] = &s->glue.sensors.p_b_extension_cylinder;
-  s->arg[516] = &s->glue.sensors.p_s;
-  s->arg[517] = &s->glue.sensors.p_t;
-  s->arg[518] = &s->primed;
-  s->arg[519] = &s->extension_cylinder.f_pr_previous;
-  s->arg[520] = &s->extension_cylinder.df_pr_previous;
-  s->arg[521] = &p->extension_cylinder.offset;
-  s->arg[522] = &p->extension_cylinder.area_a;
-  s->arg[523] = &p->extension_cylinder.area_b;
-  s->arg[524] = &p->extension_cylinder.stroke;
-  s->arg[525] = &p->extension_cylinder.dead_volume_a;
-  s->arg[526] = &p->extension_cylinder.dead_volume_b;
-  s->arg[527] = p->extension_cylinder.valve_coefficients;
-  s->arg[528] = &p->extension_cylinder.force_gain;
-  s->arg[529] = &p->extension_cylinder.velocity_gain;
-  s->arg[530] = &p->extension_cylinder.friction_smoothing;
-  s->arg[531] = s->extension_cylinder.friction_hat;
-  s->arg[532] = &p->extension_cylinder.friction_adapt;
-  s->arg[533] = p->extension_cylinder.friction_rate_dt;
-  s->arg[534] = p->extension_cylinder.friction_lower;
-  s->arg[535] = p->extension_cylinder.friction_upper;
-  s->arg[537] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[538] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[539] = p->extension_cylinder.cylinder_lower;
-  s->arg[540] = p->extension_cylinder.cylinder_upper;
-  s->arg[541] = &p->extension_cylinder.sample_time;
-  s->arg[542] = &p->extension_cylinder.derivative_filter;
-  s->arg[543] = &p->extension_cylinder.pressure_margin;
-  s->arg[544] = &p->extension_cylinder.stroke_margin;
-  s->res[182] = &s->buffers.extension_cylinder.u;
-  s->res[183] = &s->buffers.extension_cylinder.f_pr;
-  s->res[184] = &s->buffers.extension_cylinder.f_p;
-  s->res[185] = &s->buffers.extension_cylinder.x;
-  s->res[186] = &s->buffers.extension_cylinder.dx_r;
-  s->res[187] = s->buffers.extension_cylinder.flags;
-  s->res[188] = &s->buffers.extension_cylinder.f_pr_next;
-  s->res[189] = &s->buffers.extension_cylinder.df_pr_next;
-  s->res[190] = s->buffers.extension_cylinder.s_friction;
-  s->res[191] = s->buffers.extension_cylinder.s_cylinder;
-  s->res[192] = s->buffers.extension_cylinder.friction_next;
+  s->arg[533] = &s->glue.sensors.q_telescope;
+  s->arg[534] = &s->glue.sensors.dq_telescope;
+  s->arg[535] = &s->buffers.references.dq_r_telescope;
+  s->arg[536] = &s->buffers.references.ddq_r_telescope;
+  s->arg[537] = &s->buffers.extension.tau_r;
+  s->arg[538] = &s->glue.sensors.p_a_extension_cylinder;
+  s->arg[539] = &s->glue.sensors.p_b_extension_cylinder;
+  s->arg[540] = &s->glue.sensors.p_s;
+  s->arg[541] = &s->glue.sensors.p_t;
+  s->arg[542] = &s->primed;
+  s->arg[543] = &s->extension_cylinder.f_pr_previous;
+  s->arg[544] = &s->extension_cylinder.df_pr_previous;
+  s->arg[545] = &p->extension_cylinder.offset;
+  s->arg[546] = &p->extension_cylinder.area_a;
+  s->arg[547] = &p->extension_cylinder.area_b;
+  s->arg[548] = &p->extension_cylinder.stroke;
+  s->arg[549] = &p->extension_cylinder.dead_volume_a;
+  s->arg[550] = &p->extension_cylinder.dead_volume_b;
+  s->arg[551] = &p->extension_cylinder.force_gain;
+  s->arg[552] = &p->extension_cylinder.velocity_gain;
+  s->arg[553] = &p->extension_cylinder.friction_smoothing;
+  s->arg[554] = s->extension_cylinder.friction_hat;
+  s->arg[555] = &p->extension_cylinder.friction_adapt;
+  s->arg[556] = p->extension_cylinder.friction_rate_dt;
+  s->arg[557] = p->extension_cylinder.friction_lower;
+  s->arg[558] = p->extension_cylinder.friction_upper;
+  s->arg[560] = &p->extension_cylinder.cylinder_adapt;
+  s->arg[561] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[562] = p->extension_cylinder.cylinder_lower;
+  s->arg[563] = p->extension_cylinder.cylinder_upper;
+  s->arg[565] = &p->extension_cylinder.valve_coefficients_adapt;
+  s->arg[566] = p->extension_cylinder.valve_coefficients_rate_dt;
+  s->arg[567] = p->extension_cylinder.valve_coefficients_lower;
+  s->arg[568] = p->extension_cylinder.valve_coefficients_upper;
+  s->arg[569] = &p->extension_cylinder.sample_time;
+  s->arg[570] = &p->extension_cylinder.derivative_filter;
+  s->arg[571] = &p->extension_cylinder.pressure_margin;
+  s->arg[572] = &p->extension_cylinder.stroke_margin;
+  s->res[188] = &s->buffers.extension_cylinder.u;
+  s->res[189] = &s->buffers.extension_cylinder.f_pr;
+  s->res[190] = &s->buffers.extension_cylinder.f_p;
+  s->res[191] = &s->buffers.extension_cylinder.x;
+  s->res[192] = &s->buffers.extension_cylinder.dx_r;
+  s->res[193] = s->buffers.extension_cylinder.flags;
+  s->res[194] = &s->buffers.extension_cylinder.f_pr_next;
+  s->res[195] = &s->buffers.extension_cylinder.df_pr_next;
+  s->res[196] = s->buffers.extension_cylinder.s_friction;
+  s->res[197] = s->buffers.extension_cylinder.s_cylinder;
+  s->res[198] = s->buffers.extension_cylinder.s_valve_coefficients;
+  s->res[199] = s->buffers.extension_cylinder.friction_next;
   /* control kernel of extension_cylinder_control */
-  s->arg[545] = &s->glue.sensors.q_telescope;
-  s->arg[546] = &s->glue.sensors.dq_telescope;
-  s->arg[547] = &s->buffers.references.dq_r_telescope;
-  s->arg[548] = &s->buffers.references.ddq_r_telescope;
-  s->arg[549] = &s->buffers.extension.tau_r;
-  s->arg[550] = &s->glue.sensors.p_a_extension_cylinder;
-  s->arg[551] = &s->glue.sensors.p_b_extension_cylinder;
-  s->arg[552] = &s->glue.sensors.p_s;
-  s->arg[553] = &s->glue.sensors.p_t;
-  s->arg[554] = &s->primed;
-  s->arg[555] = &s->extension_cylinder.f_pr_previous;
-  s->arg[556] = &s->extension_cylinder.df_pr_previous;
-  s->arg[557] = &p->extension_cylinder.offset;
-  s->arg[558] = &p->extension_cylinder.area_a;
-  s->arg[559] = &p->extension_cylinder.area_b;
-  s->arg[560] = &p->extension_cylinder.stroke;
-  s->arg[561] = &p->extension_cylinder.dead_volume_a;
-  s->arg[562] = &p->extension_cylinder.dead_volume_b;
-  s->arg[563] = p->extension_cylinder.valve_coefficients;
-  s->arg[564] = &p->extension_cylinder.force_gain;
-  s->arg[565] = &p->extension_cylinder.velocity_gain;
-  s->arg[566] = &p->extension_cylinder.friction_smoothing;
-  s->arg[567] = p->extension_cylinder.friction;
-  s->arg[568] = &p->extension_cylinder.friction_adapt;
-  s->arg[569] = p->extension_cylinder.friction_rate_dt;
-  s->arg[570] = p->extension_cylinder.friction_lower;
-  s->arg[571] = p->extension_cylinder.friction_upper;
-  s->arg[573] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[574] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[575] = p->extension_cylinder.cylinder_lower;
-  s->arg[576] = p->extension_cylinder.cylinder_upper;
-  s->arg[577] = &p->extension_cylinder.sample_time;
-  s->arg[578] = &p->extension_cylinder.derivative_filter;
-  s->arg[579] = &p->extension_cylinder.pressure_margin;
-  s->arg[580] = &p->extension_cylinder.stroke_margin;
-  s->res[193] = &s->buffers.extension_cylinder.u;
-  s->res[194] = &s->buffers.extension_cylinder.f_pr;
-  s->res[195] = &s->buffers.extension_cylinder.f_p;
-  s->res[196] = &s->buffers.extension_cylinder.x;
-  s->res[197] = &s->buffers.extension_cylinder.dx_r;
-  s->res[198] = s->buffers.extension_cylinder.flags;
-  s->res[199] = &s->buffers.extension_cylinder.f_pr_next;
-  s->res[200] = &s->buffers.extension_cylinder.df_pr_next;
-  s->res[201] = s->buffers.extension_cylinder.s_friction;
-  s->res[202] = s->buffers.extension_cylinder.s_cylinder;
+  s->arg[573] = &s->glue.sensors.q_telescope;
+  s->arg[574] = &s->glue.sensors.dq_telescope;
+  s->arg[575] = &s->buffers.references.dq_r_telescope;
+  s->arg[576] = &s->buffers.references.ddq_r_telescope;
+  s->arg[577] = &s->buffers.extension.tau_r;
+  s->arg[578] = &s->glue.sensors.p_a_extension_cylinder;
+  s->arg[579] = &s->glue.sensors.p_b_extension_cylinder;
+  s->arg[580] = &s->glue.sensors.p_s;
+  s->arg[581] = &s->glue.sensors.p_t;
+  s->arg[582] = &s->primed;
+  s->arg[583] = &s->extension_cylinder.f_pr_previous;
+  s->arg[584] = &s->extension_cylinder.df_pr_previous;
+  s->arg[585] = &p->extension_cylinder.offset;
+  s->arg[586] = &p->extension_cylinder.area_a;
+  s->arg[587] = &p->extension_cylinder.area_b;
+  s->arg[588] = &p->extension_cylinder.stroke;
+  s->arg[589] = &p->extension_cylinder.dead_volume_a;
+  s->arg[590] = &p->extension_cylinder.dead_volume_b;
+  s->arg[591] = &p->extension_cylinder.force_gain;
+  s->arg[592] = &p->extension_cylinder.velocity_gain;
+  s->arg[593] = &p->extension_cylinder.friction_smoothing;
+  s->arg[594] = p->extension_cylinder.friction;
+  s->arg[595] = &p->extension_cylinder.friction_adapt;
+  s->arg[596] = p->extension_cylinder.friction_rate_dt;
+  s->arg[597] = p->extension_cylinder.friction_lower;
+  s->arg[598] = p->extension_cylinder.friction_upper;
+  s->arg[600] = &p->extension_cylinder.cylinder_adapt;
+  s->arg[601] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[602] = p->extension_cylinder.cylinder_lower;
+  s->arg[603] = p->extension_cylinder.cylinder_upper;
+  s->arg[605] = &p->extension_cylinder.valve_coefficients_adapt;
+  s->arg[606] = p->extension_cylinder.valve_coefficients_rate_dt;
+  s->arg[607] = p->extension_cylinder.valve_coefficients_lower;
+  s->arg[608] = p->extension_cylinder.valve_coefficients_upper;
+  s->arg[609] = &p->extension_cylinder.sample_time;
+  s->arg[610] = &p->extension_cylinder.derivative_filter;
+  s->arg[611] = &p->extension_cylinder.pressure_margin;
+  s->arg[612] = &p->extension_cylinder.stroke_margin;
+  s->res[200] = &s->buffers.extension_cylinder.u;
+  s->res[201] = &s->buffers.extension_cylinder.f_pr;
+  s->res[202] = &s->buffers.extension_cylinder.f_p;
+  s->res[203] = &s->buffers.extension_cylinder.x;
+  s->res[204] = &s->buffers.extension_cylinder.dx_r;
+  s->res[205] = s->buffers.extension_cylinder.flags;
+  s->res[206] = &s->buffers.extension_cylinder.f_pr_next;
+  s->res[207] = &s->buffers.extension_cylinder.df_pr_next;
+  s->res[208] = s->buffers.extension_cylinder.s_friction;
+  s->res[209] = s->buffers.extension_cylinder.s_cylinder;
+  s->res[210] = s->buffers.extension_cylinder.s_valve_coefficients;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[582] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[583] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[584] = p->slew_actuator.cylinder_lower;
-  s->arg[585] = p->slew_actuator.cylinder_upper;
-  s->res[203] = s->buffers.slew_actuator.cylinder_next;
+  s->arg[614] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[615] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[616] = p->slew_actuator.cylinder_lower;
+  s->arg[617] = p->slew_actuator.cylinder_upper;
+  s->res[211] = s->buffers.slew_actuator.cylinder_next;
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[619] = s->buffers.slew_actuator.s_valve_coefficients;
+  s->arg[620] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[621] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[622] = p->slew_actuator.valve_coefficients_upper;
+  s->res[212] = s->buffers.slew_actuator.valve_coefficients_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[587] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[588] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[589] = p->lift_cylinder.cylinder_lower;
-  s->arg[590] = p->lift_cylinder.cylinder_upper;
-  s->res[204] = s->buffers.lift_cylinder.cylinder_next;
+  s->arg[624] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[625] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[626] = p->lift_cylinder.cylinder_lower;
+  s->arg[627] = p->lift_cylinder.cylinder_upper;
+  s->res[213] = s->buffers.lift_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[629] = s->buffers.lift_cylinder.s_valve_coefficients;
+  s->arg[630] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[631] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[632] = p->lift_cylinder.valve_coefficients_upper;
+  s->res[214] = s->buffers.lift_cylinder.valve_coefficients_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[592] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[593] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[594] = p->tilt_cylinder.cylinder_lower;
-  s->arg[595] = p->tilt_cylinder.cylinder_upper;
-  s->res[205] = s->buffers.tilt_cylinder.cylinder_next;
+  s->arg[634] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[635] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[636] = p->tilt_cylinder.cylinder_lower;
+  s->arg[637] = p->tilt_cylinder.cylinder_upper;
+  s->res[215] = s->buffers.tilt_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[639] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  s->arg[640] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[641] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[642] = p->tilt_cylinder.valve_coefficients_upper;
+  s->res[216] = s->buffers.tilt_cylinder.valve_coefficients_next;
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[597] = s->buffers.extension_cylinder.s_cylinder;
-  s->arg[598] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[599] = p->extension_cylinder.cylinder_lower;
-  s->arg[600] = p->extension_cylinder.cylinder_upper;
-  s->res[206] = s->buffers.extension_cylinder.cylinder_next;
+  s->arg[644] = s->buffers.extension_cylinder.s_cylinder;
+  s->arg[645] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[646] = p->extension_cylinder.cylinder_lower;
+  s->arg[647] = p->extension_cylinder.cylinder_upper;
+  s->res[217] = s->buffers.extension_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of extension_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[649] = s->buffers.extension_cylinder.s_valve_coefficients;
+  s->arg[650] = p->extension_cylinder.valve_coefficients_rate_dt;
+  s->arg[651] = p->extension_cylinder.valve_coefficients_lower;
+  s->arg[652] = p->extension_cylinder.valve_coefficients_upper;
+  s->res[218] = s->buffers.extension_cylinder.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1838,53 +1970,85 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   } else {
     s->glue.adapting[8] = 0;
   }
-  if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
     if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.valve_coefficients_hat[i] = p->slew_actuator.valve_coefficients[i]; }
       s->glue.adapting[9] = 1;
     }
   } else {
     s->glue.adapting[9] = 0;
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
+  if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
     if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
       s->glue.adapting[10] = 1;
     }
   } else {
     s->glue.adapting[10] = 0;
   }
-  if (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
     if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
       s->glue.adapting[11] = 1;
     }
   } else {
     s->glue.adapting[11] = 0;
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
     if (!s->glue.adapting[12]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.valve_coefficients_hat[i] = p->lift_cylinder.valve_coefficients[i]; }
       s->glue.adapting[12] = 1;
     }
   } else {
     s->glue.adapting[12] = 0;
   }
-  if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
+  if (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
     if (!s->glue.adapting[13]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->extension_cylinder.friction_hat[i] = p->extension_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
       s->glue.adapting[13] = 1;
     }
   } else {
     s->glue.adapting[13] = 0;
   }
-  if (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
     if (!s->glue.adapting[14]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->extension_cylinder.cylinder_hat[i] = p->extension_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
       s->glue.adapting[14] = 1;
     }
   } else {
     s->glue.adapting[14] = 0;
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[15]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.valve_coefficients_hat[i] = p->tilt_cylinder.valve_coefficients[i]; }
+      s->glue.adapting[15] = 1;
+    }
+  } else {
+    s->glue.adapting[15] = 0;
+  }
+  if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[16]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->extension_cylinder.friction_hat[i] = p->extension_cylinder.friction[i]; }
+      s->glue.adapting[16] = 1;
+    }
+  } else {
+    s->glue.adapting[16] = 0;
+  }
+  if (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[17]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->extension_cylinder.cylinder_hat[i] = p->extension_cylinder.cylinder[i]; }
+      s->glue.adapting[17] = 1;
+    }
+  } else {
+    s->glue.adapting[17] = 0;
+  }
+  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+    if (!s->glue.adapting[18]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->extension_cylinder.valve_coefficients_hat[i] = p->extension_cylinder.valve_coefficients[i]; }
+      s->glue.adapting[18] = 1;
+    }
+  } else {
+    s->glue.adapting[18] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
@@ -2019,63 +2183,91 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   hiab033_grapple_column_backward(s->arg + 256, s->res + 116, s->iw, s->w, 0);
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
   if (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[290] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[289] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[294] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_grapple_slew_actuator_control_adapting(s->arg + 261, s->res + 119, s->iw, s->w, 0);
   }
   /* control kernel of slew_actuator_control */
   if (!(p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF)) {
-  s->arg[328] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_grapple_slew_actuator_control(s->arg + 299, s->res + 130, s->iw, s->w, 0);
+  s->arg[331] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[336] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_grapple_slew_actuator_control(s->arg + 303, s->res + 131, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[369] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_grapple_lift_cylinder_control_shared_trig_adapting(s->arg + 337, s->res + 140, s->iw, s->w, 0);
+  s->arg[376] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[381] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_grapple_lift_cylinder_control_shared_trig_adapting(s->arg + 345, s->res + 142, s->iw, s->w, 0);
   }
   /* control kernel of lift_cylinder_control_shared_trig */
   if (!(p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF)) {
-  s->arg[412] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_grapple_lift_cylinder_control_shared_trig(s->arg + 380, s->res + 151, s->iw, s->w, 0);
+  s->arg[423] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[428] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_grapple_lift_cylinder_control_shared_trig(s->arg + 392, s->res + 154, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[455] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_grapple_lift_cylinder_control_shared_trig_adapting(s->arg + 423, s->res + 161, s->iw, s->w, 0);
+  s->arg[470] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[475] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_grapple_lift_cylinder_control_shared_trig_adapting(s->arg + 439, s->res + 165, s->iw, s->w, 0);
   }
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
   if (!(p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF)) {
-  s->arg[498] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_grapple_lift_cylinder_control_shared_trig(s->arg + 466, s->res + 172, s->iw, s->w, 0);
+  s->arg[517] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[522] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_grapple_lift_cylinder_control_shared_trig(s->arg + 486, s->res + 177, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of extension_cylinder_control_adapting */
   if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[536] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_grapple_extension_cylinder_control_adapting(s->arg + 509, s->res + 182, s->iw, s->w, 0);
+  s->arg[559] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  s->arg[564] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
+  hiab033_grapple_extension_cylinder_control_adapting(s->arg + 533, s->res + 188, s->iw, s->w, 0);
   }
   /* control kernel of extension_cylinder_control */
   if (!(p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF)) {
-  s->arg[572] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_grapple_extension_cylinder_control(s->arg + 545, s->res + 193, s->iw, s->w, 0);
+  s->arg[599] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  s->arg[604] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
+  hiab033_grapple_extension_cylinder_control(s->arg + 573, s->res + 200, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[581] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 581, s->res + 203, s->iw, s->w, 0);
+  s->arg[613] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 613, s->res + 211, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  s->arg[618] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 618, s->res + 212, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[586] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 586, s->res + 204, s->iw, s->w, 0);
+  s->arg[623] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 623, s->res + 213, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  s->arg[628] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 628, s->res + 214, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[591] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 591, s->res + 205, s->iw, s->w, 0);
+  s->arg[633] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 633, s->res + 215, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  s->arg[638] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 638, s->res + 216, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[596] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 596, s->res + 206, s->iw, s->w, 0);
+  s->arg[643] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 643, s->res + 217, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of extension_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  s->arg[648] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
+  hiab033_grapple_slew_actuator_adapt_friction(s->arg + 648, s->res + 218, s->iw, s->w, 0);
   }
 
   status |= s->buffers.references.tcp_singular > HIAB033_GRAPPLE_HALF ? HIAB033_GRAPPLE_STATUS_DENOMINATOR : 0u;
@@ -2453,6 +2645,21 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
     probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
+    out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
+    out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
+    out->theta_hat_slew_actuator_c_n2 = s->buffers.slew_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_c_p1 = p->slew_actuator.valve_coefficients[0];
+    probe += out->theta_hat_slew_actuator_c_p1 - out->theta_hat_slew_actuator_c_p1;
+    out->theta_hat_slew_actuator_c_n1 = p->slew_actuator.valve_coefficients[1];
+    probe += out->theta_hat_slew_actuator_c_n1 - out->theta_hat_slew_actuator_c_n1;
+    out->theta_hat_slew_actuator_c_p2 = p->slew_actuator.valve_coefficients[2];
+    probe += out->theta_hat_slew_actuator_c_p2 - out->theta_hat_slew_actuator_c_p2;
+    out->theta_hat_slew_actuator_c_n2 = p->slew_actuator.valve_coefficients[3];
+    probe += out->theta_hat_slew_actuator_c_n2 - out->theta_hat_slew_actuator_c_n2;
+  }
   out->u_lift_cylinder = s->buffers.lift_cylinder.u;
   out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
   out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
@@ -2482,6 +2689,21 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     probe += out->theta_hat_lift_cylinder_area_a - out->theta_hat_lift_cylinder_area_a;
     out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
     probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
+  }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
+    out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
+    out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
+    out->theta_hat_lift_cylinder_c_n2 = s->buffers.lift_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_c_p1 = p->lift_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_lift_cylinder_c_p1 - out->theta_hat_lift_cylinder_c_p1;
+    out->theta_hat_lift_cylinder_c_n1 = p->lift_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_lift_cylinder_c_n1 - out->theta_hat_lift_cylinder_c_n1;
+    out->theta_hat_lift_cylinder_c_p2 = p->lift_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_lift_cylinder_c_p2 - out->theta_hat_lift_cylinder_c_p2;
+    out->theta_hat_lift_cylinder_c_n2 = p->lift_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_lift_cylinder_c_n2 - out->theta_hat_lift_cylinder_c_n2;
   }
   out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
   out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
@@ -2513,6 +2735,21 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
     probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
   }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+    out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+    out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+    out->theta_hat_tilt_cylinder_c_n2 = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_c_p1 = p->tilt_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_tilt_cylinder_c_p1 - out->theta_hat_tilt_cylinder_c_p1;
+    out->theta_hat_tilt_cylinder_c_n1 = p->tilt_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_tilt_cylinder_c_n1 - out->theta_hat_tilt_cylinder_c_n1;
+    out->theta_hat_tilt_cylinder_c_p2 = p->tilt_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_tilt_cylinder_c_p2 - out->theta_hat_tilt_cylinder_c_p2;
+    out->theta_hat_tilt_cylinder_c_n2 = p->tilt_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_tilt_cylinder_c_n2 - out->theta_hat_tilt_cylinder_c_n2;
+  }
   out->u_extension_cylinder = s->buffers.extension_cylinder.u;
   out->f_pr_extension_cylinder = s->buffers.extension_cylinder.f_pr;
   out->f_p_extension_cylinder = s->buffers.extension_cylinder.f_p;
@@ -2542,6 +2779,21 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     probe += out->theta_hat_extension_cylinder_area_a - out->theta_hat_extension_cylinder_area_a;
     out->theta_hat_extension_cylinder_area_b = p->extension_cylinder.cylinder[2];
     probe += out->theta_hat_extension_cylinder_area_b - out->theta_hat_extension_cylinder_area_b;
+  }
+  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_extension_cylinder_c_p1 = s->buffers.extension_cylinder.valve_coefficients_next[0];
+    out->theta_hat_extension_cylinder_c_n1 = s->buffers.extension_cylinder.valve_coefficients_next[1];
+    out->theta_hat_extension_cylinder_c_p2 = s->buffers.extension_cylinder.valve_coefficients_next[2];
+    out->theta_hat_extension_cylinder_c_n2 = s->buffers.extension_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_extension_cylinder_c_p1 = p->extension_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_extension_cylinder_c_p1 - out->theta_hat_extension_cylinder_c_p1;
+    out->theta_hat_extension_cylinder_c_n1 = p->extension_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_extension_cylinder_c_n1 - out->theta_hat_extension_cylinder_c_n1;
+    out->theta_hat_extension_cylinder_c_p2 = p->extension_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_extension_cylinder_c_p2 - out->theta_hat_extension_cylinder_c_p2;
+    out->theta_hat_extension_cylinder_c_n2 = p->extension_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_extension_cylinder_c_n2 - out->theta_hat_extension_cylinder_c_n2;
   }
   if (
       !(probe == 0) ||
@@ -2643,6 +2895,10 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
       !(!(p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
         (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
         (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
+      !(!(p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[1] >= p->slew_actuator.valve_coefficients_lower[1]) & (s->buffers.slew_actuator.valve_coefficients_next[1] <= p->slew_actuator.valve_coefficients_upper[1]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[2] >= p->slew_actuator.valve_coefficients_lower[2]) & (s->buffers.slew_actuator.valve_coefficients_next[2] <= p->slew_actuator.valve_coefficients_upper[2]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[3] >= p->slew_actuator.valve_coefficients_lower[3]) & (s->buffers.slew_actuator.valve_coefficients_next[3] <= p->slew_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
       !(!(p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
@@ -2652,6 +2908,10 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
       !(!(p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
         (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
         (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
+      !(!(p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[1] >= p->lift_cylinder.valve_coefficients_lower[1]) & (s->buffers.lift_cylinder.valve_coefficients_next[1] <= p->lift_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[2] >= p->lift_cylinder.valve_coefficients_lower[2]) & (s->buffers.lift_cylinder.valve_coefficients_next[2] <= p->lift_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[3] >= p->lift_cylinder.valve_coefficients_lower[3]) & (s->buffers.lift_cylinder.valve_coefficients_next[3] <= p->lift_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
       !(!(p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
@@ -2661,6 +2921,10 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
       !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
         (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
         (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
+      !(!(p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[1] >= p->tilt_cylinder.valve_coefficients_lower[1]) & (s->buffers.tilt_cylinder.valve_coefficients_next[1] <= p->tilt_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[2] >= p->tilt_cylinder.valve_coefficients_lower[2]) & (s->buffers.tilt_cylinder.valve_coefficients_next[2] <= p->tilt_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[3] >= p->tilt_cylinder.valve_coefficients_lower[3]) & (s->buffers.tilt_cylinder.valve_coefficients_next[3] <= p->tilt_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1) ||
       !(!(p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.extension_cylinder.friction_next[0] >= p->extension_cylinder.friction_lower[0]) & (s->buffers.extension_cylinder.friction_next[0] <= p->extension_cylinder.friction_upper[0]) &
@@ -2670,6 +2934,10 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
       !(!(p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.extension_cylinder.cylinder_next[0] >= p->extension_cylinder.cylinder_lower[0]) & (s->buffers.extension_cylinder.cylinder_next[0] <= p->extension_cylinder.cylinder_upper[0]) &
         (s->buffers.extension_cylinder.cylinder_next[1] >= p->extension_cylinder.cylinder_lower[1]) & (s->buffers.extension_cylinder.cylinder_next[1] <= p->extension_cylinder.cylinder_upper[1]) &
         (s->buffers.extension_cylinder.cylinder_next[2] >= p->extension_cylinder.cylinder_lower[2]) & (s->buffers.extension_cylinder.cylinder_next[2] <= p->extension_cylinder.cylinder_upper[2]))) ||
+      !(!(p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.extension_cylinder.valve_coefficients_next[0] >= p->extension_cylinder.valve_coefficients_lower[0]) & (s->buffers.extension_cylinder.valve_coefficients_next[0] <= p->extension_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.extension_cylinder.valve_coefficients_next[1] >= p->extension_cylinder.valve_coefficients_lower[1]) & (s->buffers.extension_cylinder.valve_coefficients_next[1] <= p->extension_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.extension_cylinder.valve_coefficients_next[2] >= p->extension_cylinder.valve_coefficients_lower[2]) & (s->buffers.extension_cylinder.valve_coefficients_next[2] <= p->extension_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.extension_cylinder.valve_coefficients_next[3] >= p->extension_cylinder.valve_coefficients_lower[3]) & (s->buffers.extension_cylinder.valve_coefficients_next[3] <= p->extension_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.extension_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.extension_cylinder.df_pr_next, 1)
   ) {
@@ -2683,18 +2951,22 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     finite = finite && (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.gripper.theta_next, 13) : all_finite(p->gripper.theta, 13));
     finite = finite && (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
     finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+    finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
     finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
     finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+    finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
     finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
     finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+    finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
     finite = finite && (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.extension_cylinder.friction_next, 4) : all_finite(p->extension_cylinder.friction, 4));
     finite = finite && (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.extension_cylinder.cylinder_next, 3) : all_finite(p->extension_cylinder.cylinder, 3));
+    finite = finite && (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.extension_cylinder.valve_coefficients_next, 4) : all_finite(p->extension_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.df_pr_next);
     finite = finite && all_finite(s->buffers.references.tcp_position, 3);
@@ -2837,6 +3109,12 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  s->slew_actuator.valve_coefficients_hat[0] = s->buffers.slew_actuator.valve_coefficients_next[0];
+  s->slew_actuator.valve_coefficients_hat[1] = s->buffers.slew_actuator.valve_coefficients_next[1];
+  s->slew_actuator.valve_coefficients_hat[2] = s->buffers.slew_actuator.valve_coefficients_next[2];
+  s->slew_actuator.valve_coefficients_hat[3] = s->buffers.slew_actuator.valve_coefficients_next[3];
+  }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
   if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
@@ -2849,6 +3127,12 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->lift_cylinder.cylinder_hat[0] = s->buffers.lift_cylinder.cylinder_next[0];
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
+  }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  s->lift_cylinder.valve_coefficients_hat[0] = s->buffers.lift_cylinder.valve_coefficients_next[0];
+  s->lift_cylinder.valve_coefficients_hat[1] = s->buffers.lift_cylinder.valve_coefficients_next[1];
+  s->lift_cylinder.valve_coefficients_hat[2] = s->buffers.lift_cylinder.valve_coefficients_next[2];
+  s->lift_cylinder.valve_coefficients_hat[3] = s->buffers.lift_cylinder.valve_coefficients_next[3];
   }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
@@ -2863,6 +3147,12 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
   }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  s->tilt_cylinder.valve_coefficients_hat[0] = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+  s->tilt_cylinder.valve_coefficients_hat[1] = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+  s->tilt_cylinder.valve_coefficients_hat[2] = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+  s->tilt_cylinder.valve_coefficients_hat[3] = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  }
   s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
   s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;
   if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
@@ -2875,6 +3165,12 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->extension_cylinder.cylinder_hat[0] = s->buffers.extension_cylinder.cylinder_next[0];
   s->extension_cylinder.cylinder_hat[1] = s->buffers.extension_cylinder.cylinder_next[1];
   s->extension_cylinder.cylinder_hat[2] = s->buffers.extension_cylinder.cylinder_next[2];
+  }
+  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  s->extension_cylinder.valve_coefficients_hat[0] = s->buffers.extension_cylinder.valve_coefficients_next[0];
+  s->extension_cylinder.valve_coefficients_hat[1] = s->buffers.extension_cylinder.valve_coefficients_next[1];
+  s->extension_cylinder.valve_coefficients_hat[2] = s->buffers.extension_cylinder.valve_coefficients_next[2];
+  s->extension_cylinder.valve_coefficients_hat[3] = s->buffers.extension_cylinder.valve_coefficients_next[3];
   }
   s->extension_cylinder.f_pr_previous = s->buffers.extension_cylinder.f_pr_next;
   s->extension_cylinder.df_pr_previous = s->buffers.extension_cylinder.df_pr_next;

@@ -36,6 +36,7 @@ extern "C" {
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
@@ -67,7 +68,7 @@ static const casadi_int casadi_s0[3] = {1, 1, 1};
 static const casadi_int casadi_s1[3] = {4, 1, 1};
 static const casadi_int casadi_s2[3] = {3, 1, 1};
 
-/* hiab033_grapple_extension_cylinder_control:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,offset,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3]) */
+/* hiab033_grapple_extension_cylinder_control:(q,dq,dq_r,ddq_r,tau_r,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,offset,area_a,area_b,stroke,dead_volume_a,dead_volume_b,force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],valve_coefficients[4],valve_coefficients_adapt,valve_coefficients_rate_dt[4],valve_coefficients_lower[4],valve_coefficients_upper[4],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],s_valve_coefficients[4]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -76,9 +77,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
-  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38;
   a00=0.;
-  a01=arg[33][0];
+  a01=arg[37][0];
   a02=arg[11][0];
   a02=(a01*a02);
   a03=5.0000000000000000e-01;
@@ -88,35 +90,35 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a01=(a04-a01);
   a05=arg[4][0];
   a06=arg[2][0];
-  a07=arg[21][0];
+  a07=arg[20][0];
   a07=(a06/a07);
   a07=VDC_TANH(a07);
   a07=(a04+a07);
   a08=2.;
   a07=(a07/a08);
-  a08=arg[22][0];
+  a08=arg[21][0];
   a08=(a07*a08);
   a09=(a04-a07);
-  a10=arg[22][1];
+  a10=arg[21][1];
   a10=(a09*a10);
   a08=(a08-a10);
   a10=(a06*a07);
-  a11=arg[22][2];
+  a11=arg[21][2];
   a11=(a10*a11);
   a08=(a08+a11);
   a11=(a06*a09);
-  a12=arg[22][3];
+  a12=arg[21][3];
   a12=(a11*a12);
   a08=(a08+a12);
   a05=(a05+a08);
   a08=arg[10][0];
   a08=(a05-a08);
-  a12=arg[32][0];
+  a12=arg[36][0];
   a08=(a08/a12);
   a01=(a01*a08);
   a01=(a03?a01:0);
   a01=(a02+a01);
-  a02=arg[27][0];
+  a02=arg[26][0];
   a02=(a01*a02);
   a03=arg[1][0];
   a08=arg[16][0];
@@ -125,14 +127,14 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=arg[12][0];
   a14=arg[0][0];
   a13=(a13+a14);
-  a14=arg[35][0];
+  a14=arg[39][0];
   a15=arg[15][0];
   a16=(a15-a14);
   a17=(a16<a13?a16:a13);
   a17=(a13<a14?a14:a17);
   a08=(a08+a17);
   a18=(a03/a08);
-  a19=arg[27][1];
+  a19=arg[26][1];
   a19=(a18*a19);
   a02=(a02+a19);
   a19=arg[17][0];
@@ -141,10 +143,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a15=(a19+a15);
   a15=(a15-a17);
   a19=(a03/a15);
-  a21=arg[27][2];
+  a21=arg[26][2];
   a21=(a19*a21);
   a02=(a02+a21);
-  a21=arg[19][0];
+  a21=arg[18][0];
   a22=arg[5][0];
   a23=arg[8][0];
   a24=(a22<a23);
@@ -163,87 +165,113 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a20=(a05-a12);
   a21=(a21*a20);
   a02=(a02+a21);
-  a21=arg[20][0];
+  a21=arg[19][0];
   a03=(a06-a03);
   a21=(a21*a03);
   a02=(a02+a21);
-  a21=arg[18][0];
+  a21=arg[31][0];
   a30=(a25-a22);
-  a31=arg[34][0];
+  a31=arg[38][0];
   a32=casadi_fmax(a30,a31);
   a32=VDC_SQRT(a32);
   a21=(a21*a32);
   a21=(a21/a08);
-  a32=arg[18][3];
-  a33=(a27-a23);
-  a34=casadi_fmax(a33,a31);
-  a34=VDC_SQRT(a34);
-  a32=(a32*a34);
-  a32=(a32/a15);
-  a21=(a21+a32);
+  a33=arg[31][3];
+  a34=(a27-a23);
+  a35=casadi_fmax(a34,a31);
+  a35=VDC_SQRT(a35);
+  a33=(a33*a35);
+  a33=(a33/a15);
+  a21=(a21+a33);
   a21=(a02/a21);
-  a32=arg[18][1];
+  a33=arg[31][1];
   a22=(a22-a23);
-  a34=casadi_fmax(a22,a31);
-  a34=VDC_SQRT(a34);
-  a32=(a32*a34);
-  a08=(a32/a08);
-  a32=arg[18][2];
+  a36=casadi_fmax(a22,a31);
+  a36=VDC_SQRT(a36);
+  a33=(a33*a36);
+  a33=(a33/a08);
+  a37=arg[31][2];
   a27=(a25-a27);
-  a34=casadi_fmax(a27,a31);
-  a34=VDC_SQRT(a34);
-  a32=(a32*a34);
-  a15=(a32/a15);
-  a08=(a08+a15);
-  a08=(a02/a08);
-  a02=(a00<a02?a21:a08);
-  a08=-1.;
-  a15=(a04<a02?a04:a02);
-  a08=(a02<a08?a08:a15);
-  res[0][0]=a08;
+  a38=casadi_fmax(a27,a31);
+  a38=VDC_SQRT(a38);
+  a37=(a37*a38);
+  a37=(a37/a15);
+  a33=(a33+a37);
+  a33=(a02/a33);
+  a02=(a00<a02?a21:a33);
+  a21=-1.;
+  a33=(a04<a02?a04:a02);
+  a21=(a02<a21?a21:a33);
+  res[0][0]=a21;
   res[1][0]=a05;
   res[2][0]=a12;
   res[3][0]=a17;
   res[4][0]=a06;
   a06=(a24||a26);
-  a08=(a28||a29);
-  a12=(a25<=a23);
-  a08=(a08||a12);
-  a06=(a06||a08);
+  a12=(a28||a29);
+  a17=(a25<=a23);
+  a12=(a12||a17);
+  a06=(a06||a12);
   res[5][0]=a06;
   a06=(a13<=a14);
-  a08=(a16<=a13);
-  a06=(a06||a08);
+  a12=(a16<=a13);
+  a06=(a06||a12);
   res[5][1]=a06;
   a06=(a30<a31);
-  a08=(a22<a31);
-  a06=(a06||a08);
-  a08=(a27<a31);
-  a12=(a33<a31);
-  a08=(a08||a12);
-  a06=(a06||a08);
-  a00=(a06||a00);
-  res[5][2]=a00;
-  a00=casadi_fabs(a02);
-  a00=(a04<a00);
-  res[5][3]=a00;
+  a12=(a22<a31);
+  a06=(a06||a12);
+  a12=(a27<a31);
+  a13=(a34<a31);
+  a12=(a12||a13);
+  a06=(a06||a12);
+  a06=(a06||a00);
+  res[5][2]=a06;
+  a02=casadi_fabs(a02);
+  a02=(a04<a02);
+  res[5][3]=a02;
   res[6][0]=a05;
   res[7][0]=a01;
-  a00=(a07*a03);
-  res[8][0]=a00;
-  a00=(a09*a03);
+  a02=(a07*a03);
+  res[8][0]=a02;
+  a02=(a09*a03);
+  a02=(-a02);
+  res[8][1]=a02;
+  a02=(a10*a03);
+  res[8][2]=a02;
+  a02=(a11*a03);
+  res[8][3]=a02;
+  a01=(a01*a20);
+  res[9][0]=a01;
+  a01=(a18*a20);
+  res[9][1]=a01;
+  a01=(a19*a20);
+  res[9][2]=a01;
+  a01=(a00<a21);
+  a02=(a21*a32);
+  a02=(a01?a02:0);
+  a02=(a02/a08);
+  a02=(a02*a20);
+  a02=(-a02);
+  res[10][0]=a02;
+  a00=(a21<a00);
+  a02=(a21*a36);
+  a02=(a00?a02:0);
+  a02=(a02/a08);
+  a02=(a02*a20);
+  a02=(-a02);
+  res[10][1]=a02;
+  a02=(a21*a38);
+  a00=(a00?a02:0);
+  a00=(a00/a15);
+  a00=(a00*a20);
   a00=(-a00);
-  res[8][1]=a00;
-  a00=(a10*a03);
-  res[8][2]=a00;
-  a00=(a11*a03);
-  res[8][3]=a00;
-  a00=(a01*a20);
-  res[9][0]=a00;
-  a00=(a18*a20);
-  res[9][1]=a00;
-  a00=(a19*a20);
-  res[9][2]=a00;
+  res[10][2]=a00;
+  a00=(a21*a35);
+  a00=(a01?a00:0);
+  a00=(a00/a15);
+  a00=(a00*a20);
+  a00=(-a00);
+  res[10][3]=a00;
   return 0;
 }
 
@@ -283,9 +311,9 @@ void hiab033_grapple_extension_cylinder_control_incref(void) {
 void hiab033_grapple_extension_cylinder_control_decref(void) {
 }
 
-casadi_int hiab033_grapple_extension_cylinder_control_n_in(void) { return 36;}
+casadi_int hiab033_grapple_extension_cylinder_control_n_in(void) { return 40;}
 
-casadi_int hiab033_grapple_extension_cylinder_control_n_out(void) { return 10;}
+casadi_int hiab033_grapple_extension_cylinder_control_n_out(void) { return 11;}
 
 casadi_real hiab033_grapple_extension_cylinder_control_default_in(casadi_int i) {
   (void)i;
@@ -315,24 +343,28 @@ const char* hiab033_grapple_extension_cylinder_control_name_in(casadi_int i) {
     case 15: return "stroke";
     case 16: return "dead_volume_a";
     case 17: return "dead_volume_b";
-    case 18: return "valve_coefficients";
-    case 19: return "force_gain";
-    case 20: return "velocity_gain";
-    case 21: return "friction_smoothing";
-    case 22: return "friction";
-    case 23: return "friction_adapt";
-    case 24: return "friction_rate_dt";
-    case 25: return "friction_lower";
-    case 26: return "friction_upper";
-    case 27: return "cylinder";
-    case 28: return "cylinder_adapt";
-    case 29: return "cylinder_rate_dt";
-    case 30: return "cylinder_lower";
-    case 31: return "cylinder_upper";
-    case 32: return "sample_time";
-    case 33: return "derivative_filter";
-    case 34: return "pressure_margin";
-    case 35: return "stroke_margin";
+    case 18: return "force_gain";
+    case 19: return "velocity_gain";
+    case 20: return "friction_smoothing";
+    case 21: return "friction";
+    case 22: return "friction_adapt";
+    case 23: return "friction_rate_dt";
+    case 24: return "friction_lower";
+    case 25: return "friction_upper";
+    case 26: return "cylinder";
+    case 27: return "cylinder_adapt";
+    case 28: return "cylinder_rate_dt";
+    case 29: return "cylinder_lower";
+    case 30: return "cylinder_upper";
+    case 31: return "valve_coefficients";
+    case 32: return "valve_coefficients_adapt";
+    case 33: return "valve_coefficients_rate_dt";
+    case 34: return "valve_coefficients_lower";
+    case 35: return "valve_coefficients_upper";
+    case 36: return "sample_time";
+    case 37: return "derivative_filter";
+    case 38: return "pressure_margin";
+    case 39: return "stroke_margin";
     default: return 0;
   }
 }
@@ -350,6 +382,7 @@ const char* hiab033_grapple_extension_cylinder_control_name_out(casadi_int i) {
     case 7: return "df_pr_next";
     case 8: return "s_friction";
     case 9: return "s_cylinder";
+    case 10: return "s_valve_coefficients";
     default: return 0;
   }
 }
@@ -375,24 +408,28 @@ const casadi_int* hiab033_grapple_extension_cylinder_control_sparsity_in(casadi_
     case 15: return casadi_s0;
     case 16: return casadi_s0;
     case 17: return casadi_s0;
-    case 18: return casadi_s1;
+    case 18: return casadi_s0;
     case 19: return casadi_s0;
     case 20: return casadi_s0;
-    case 21: return casadi_s0;
-    case 22: return casadi_s1;
-    case 23: return casadi_s0;
+    case 21: return casadi_s1;
+    case 22: return casadi_s0;
+    case 23: return casadi_s1;
     case 24: return casadi_s1;
     case 25: return casadi_s1;
-    case 26: return casadi_s1;
-    case 27: return casadi_s2;
-    case 28: return casadi_s0;
+    case 26: return casadi_s2;
+    case 27: return casadi_s0;
+    case 28: return casadi_s2;
     case 29: return casadi_s2;
     case 30: return casadi_s2;
-    case 31: return casadi_s2;
+    case 31: return casadi_s1;
     case 32: return casadi_s0;
-    case 33: return casadi_s0;
-    case 34: return casadi_s0;
-    case 35: return casadi_s0;
+    case 33: return casadi_s1;
+    case 34: return casadi_s1;
+    case 35: return casadi_s1;
+    case 36: return casadi_s0;
+    case 37: return casadi_s0;
+    case 38: return casadi_s0;
+    case 39: return casadi_s0;
     default: return 0;
   }
 }
@@ -410,6 +447,7 @@ const casadi_int* hiab033_grapple_extension_cylinder_control_sparsity_out(casadi
     case 7: return casadi_s0;
     case 8: return casadi_s1;
     case 9: return casadi_s2;
+    case 10: return casadi_s1;
     default: return 0;
   }
 }
@@ -419,8 +457,8 @@ int hiab033_grapple_extension_cylinder_control_work(casadi_int *sz_arg, casadi_i
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 36;
-  if (sz_res) *sz_res = 10;
+  if (sz_arg) *sz_arg = 40;
+  if (sz_res) *sz_res = 11;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -431,8 +469,8 @@ int hiab033_grapple_extension_cylinder_control_work_bytes(casadi_int *sz_arg, ca
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 36*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 10*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 40*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 11*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
@@ -741,6 +779,168 @@ int hiab033_grapple_extension_cylinder_adapt_cylinder_work(casadi_int *sz_arg, c
 }
 
 int hiab033_grapple_extension_cylinder_adapt_cylinder_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* hiab033_grapple_extension_cylinder_adapt_valve_coefficients:(theta[4],s[4],rate_dt[4],lower[4],upper[4])->(theta_next[4]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a0, a1, a2;
+  a0=arg[0][0];
+  a1=arg[2][0];
+  a2=arg[1][0];
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3][0];
+  a2=arg[4][0];
+  a2=(a2<a0?a2:a0);
+  a0=(a0<a1?a1:a2);
+  res[0][0]=a0;
+  a0=arg[0][1];
+  a1=arg[2][1];
+  a2=arg[1][1];
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3][1];
+  a2=arg[4][1];
+  a2=(a2<a0?a2:a0);
+  a0=(a0<a1?a1:a2);
+  res[0][1]=a0;
+  a0=arg[0][2];
+  a1=arg[2][2];
+  a2=arg[1][2];
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3][2];
+  a2=arg[4][2];
+  a2=(a2<a0?a2:a0);
+  a0=(a0<a1?a1:a2);
+  res[0][2]=a0;
+  a0=arg[0][3];
+  a1=arg[2][3];
+  a2=arg[1][3];
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3][3];
+  a2=arg[4][3];
+  a2=(a2<a0?a2:a0);
+  a0=(a0<a1?a1:a2);
+  res[0][3]=a0;
+  return 0;
+}
+
+int hiab033_grapple_extension_cylinder_adapt_valve_coefficients(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f3(arg, res, iw, w, mem);
+}
+
+int hiab033_grapple_extension_cylinder_adapt_valve_coefficients_alloc_mem(void) {
+  return 0;
+}
+
+int hiab033_grapple_extension_cylinder_adapt_valve_coefficients_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void hiab033_grapple_extension_cylinder_adapt_valve_coefficients_free_mem(int mem) {
+  (void)mem;
+}
+
+int hiab033_grapple_extension_cylinder_adapt_valve_coefficients_checkout(void) {
+  return 0;
+}
+
+void hiab033_grapple_extension_cylinder_adapt_valve_coefficients_release(int mem) {
+  (void)mem;
+}
+
+void hiab033_grapple_extension_cylinder_adapt_valve_coefficients_incref(void) {
+}
+
+void hiab033_grapple_extension_cylinder_adapt_valve_coefficients_decref(void) {
+}
+
+casadi_int hiab033_grapple_extension_cylinder_adapt_valve_coefficients_n_in(void) { return 5;}
+
+casadi_int hiab033_grapple_extension_cylinder_adapt_valve_coefficients_n_out(void) { return 1;}
+
+casadi_real hiab033_grapple_extension_cylinder_adapt_valve_coefficients_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* hiab033_grapple_extension_cylinder_adapt_valve_coefficients_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "theta";
+    case 1: return "s";
+    case 2: return "rate_dt";
+    case 3: return "lower";
+    case 4: return "upper";
+    default: return 0;
+  }
+}
+
+const char* hiab033_grapple_extension_cylinder_adapt_valve_coefficients_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* hiab033_grapple_extension_cylinder_adapt_valve_coefficients_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s1;
+    case 3: return casadi_s1;
+    case 4: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* hiab033_grapple_extension_cylinder_adapt_valve_coefficients_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int hiab033_grapple_extension_cylinder_adapt_valve_coefficients_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 5;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int hiab033_grapple_extension_cylinder_adapt_valve_coefficients_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;

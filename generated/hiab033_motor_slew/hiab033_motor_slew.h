@@ -101,7 +101,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -115,6 +114,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the motor parameters [1/beta, D/eta_v, D/eta_v] (flow per radian) (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^3/rad] projection lower bound of the motor parameters [1/beta, D/eta_v, D/eta_v] (flow per radian) */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^3/rad] projection upper bound of the motor parameters [1/beta, D/eta_v, D/eta_v] (flow per radian) */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -134,7 +138,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -148,6 +151,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -167,7 +175,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -181,6 +188,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -284,6 +296,10 @@ typedef struct {
   VDC_REAL theta_hat_slew_actuator_inverse_bulk_modulus; /* theta_hat.slew_actuator.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_slew_actuator_area_a; /* theta_hat.slew_actuator.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_slew_actuator_area_b; /* theta_hat.slew_actuator.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_slew_actuator_c_p1; /* theta_hat.slew_actuator.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_slew_actuator_c_n1; /* theta_hat.slew_actuator.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_slew_actuator_c_p2; /* theta_hat.slew_actuator.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_slew_actuator_c_n2; /* theta_hat.slew_actuator.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_lift_cylinder; /* u.lift_cylinder [1] valve command of lift_cylinder, normalised to [-1, 1] */
   VDC_REAL f_pr_lift_cylinder; /* f_pr.lift_cylinder [N] required piston force of lift_cylinder */
   VDC_REAL f_p_lift_cylinder; /* f_p.lift_cylinder [N] measured piston force A_a p_a - A_b p_b of lift_cylinder */
@@ -294,6 +310,10 @@ typedef struct {
   VDC_REAL theta_hat_lift_cylinder_inverse_bulk_modulus; /* theta_hat.lift_cylinder.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_lift_cylinder_area_a; /* theta_hat.lift_cylinder.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_lift_cylinder_area_b; /* theta_hat.lift_cylinder.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_lift_cylinder_c_p1; /* theta_hat.lift_cylinder.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_lift_cylinder_c_n1; /* theta_hat.lift_cylinder.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_lift_cylinder_c_p2; /* theta_hat.lift_cylinder.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_lift_cylinder_c_n2; /* theta_hat.lift_cylinder.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_tilt_cylinder; /* u.tilt_cylinder [1] valve command of tilt_cylinder, normalised to [-1, 1] */
   VDC_REAL f_pr_tilt_cylinder; /* f_pr.tilt_cylinder [N] required piston force of tilt_cylinder */
   VDC_REAL f_p_tilt_cylinder; /* f_p.tilt_cylinder [N] measured piston force A_a p_a - A_b p_b of tilt_cylinder */
@@ -304,6 +324,10 @@ typedef struct {
   VDC_REAL theta_hat_tilt_cylinder_inverse_bulk_modulus; /* theta_hat.tilt_cylinder.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_tilt_cylinder_area_a; /* theta_hat.tilt_cylinder.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_tilt_cylinder_area_b; /* theta_hat.tilt_cylinder.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_tilt_cylinder_c_p1; /* theta_hat.tilt_cylinder.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_tilt_cylinder_c_n1; /* theta_hat.tilt_cylinder.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_tilt_cylinder_c_p2; /* theta_hat.tilt_cylinder.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_tilt_cylinder_c_n2; /* theta_hat.tilt_cylinder.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   uint32_t status; /* HIAB033_MOTOR_SLEW_STATUS_* bits */
 } hiab033_motor_slew_outputs_t;
 
@@ -322,6 +346,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } hiab033_motor_slew_slew_actuator_state_t;
@@ -329,6 +354,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } hiab033_motor_slew_lift_cylinder_state_t;
@@ -336,6 +362,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } hiab033_motor_slew_tilt_cylinder_state_t;
@@ -409,8 +436,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
 } hiab033_motor_slew_slew_actuator_buffers_t;
 
 typedef struct {
@@ -424,8 +453,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } hiab033_motor_slew_lift_cylinder_buffers_t;
 
@@ -440,8 +471,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } hiab033_motor_slew_tilt_cylinder_buffers_t;
 
@@ -462,7 +495,7 @@ typedef struct {
   const void *bound_params;
   hiab033_motor_slew_sensors_t sensors; /* this step's inputs, as the kernels read them */
   hiab033_motor_slew_references_t references;
-  unsigned char adapting[9]; /* per switched adaptation group: on at the last step */
+  unsigned char adapting[12]; /* per switched adaptation group: on at the last step */
 } hiab033_motor_slew_glue_t;
 
 /* Controller state of one instance: adapted parameters, filters, work buffers. Treat
@@ -478,8 +511,8 @@ typedef struct {
   hiab033_motor_slew_tilt_cylinder_state_t tilt_cylinder;
   hiab033_motor_slew_buffers_t buffers;
   hiab033_motor_slew_glue_t glue;
-  const VDC_REAL *arg[376]; /* every kernel call's argument pointers (bind_tables) */
-  VDC_REAL *res[124];
+  const VDC_REAL *arg[415]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[133];
   int iw[1];
   VDC_REAL w[58];
 } hiab033_motor_slew_state_t;

@@ -78,8 +78,8 @@ const casadi_int* hiab033_motor_slew_lift_cylinder_control_shared_trig_sparsity_
 const casadi_int* hiab033_motor_slew_lift_cylinder_control_shared_trig_sparsity_out(casadi_int i);
 int hiab033_motor_slew_lift_cylinder_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_motor_slew_lift_cylinder_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_motor_slew_lift_cylinder_control_shared_trig_SZ_ARG 43
-#define hiab033_motor_slew_lift_cylinder_control_shared_trig_SZ_RES 10
+#define hiab033_motor_slew_lift_cylinder_control_shared_trig_SZ_ARG 47
+#define hiab033_motor_slew_lift_cylinder_control_shared_trig_SZ_RES 11
 #define hiab033_motor_slew_lift_cylinder_control_shared_trig_SZ_IW 0
 #define hiab033_motor_slew_lift_cylinder_control_shared_trig_SZ_W 0
 int hiab033_motor_slew_tilt_cylinder_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -99,8 +99,8 @@ const casadi_int* hiab033_motor_slew_tilt_cylinder_control_shared_trig_sparsity_
 const casadi_int* hiab033_motor_slew_tilt_cylinder_control_shared_trig_sparsity_out(casadi_int i);
 int hiab033_motor_slew_tilt_cylinder_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_motor_slew_tilt_cylinder_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_motor_slew_tilt_cylinder_control_shared_trig_SZ_ARG 43
-#define hiab033_motor_slew_tilt_cylinder_control_shared_trig_SZ_RES 10
+#define hiab033_motor_slew_tilt_cylinder_control_shared_trig_SZ_ARG 47
+#define hiab033_motor_slew_tilt_cylinder_control_shared_trig_SZ_RES 11
 #define hiab033_motor_slew_tilt_cylinder_control_shared_trig_SZ_IW 0
 #define hiab033_motor_slew_tilt_cylinder_control_shared_trig_SZ_W 0
 int hiab033_motor_slew_column_forward_folded_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -183,8 +183,8 @@ const casadi_int* hiab033_motor_slew_slew_actuator_control_adapting_sparsity_in(
 const casadi_int* hiab033_motor_slew_slew_actuator_control_adapting_sparsity_out(casadi_int i);
 int hiab033_motor_slew_slew_actuator_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_motor_slew_slew_actuator_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_motor_slew_slew_actuator_control_adapting_SZ_ARG 37
-#define hiab033_motor_slew_slew_actuator_control_adapting_SZ_RES 11
+#define hiab033_motor_slew_slew_actuator_control_adapting_SZ_ARG 41
+#define hiab033_motor_slew_slew_actuator_control_adapting_SZ_RES 12
 #define hiab033_motor_slew_slew_actuator_control_adapting_SZ_IW 0
 #define hiab033_motor_slew_slew_actuator_control_adapting_SZ_W 0
 int hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -204,8 +204,8 @@ const casadi_int* hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_
 const casadi_int* hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_SZ_ARG 43
-#define hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_SZ_RES 11
+#define hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_SZ_ARG 47
+#define hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_SZ_RES 12
 #define hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_SZ_IW 0
 #define hiab033_motor_slew_lift_cylinder_control_shared_trig_adapting_SZ_W 0
 int hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -225,8 +225,8 @@ const casadi_int* hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_
 const casadi_int* hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_SZ_ARG 43
-#define hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_SZ_RES 11
+#define hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_SZ_ARG 47
+#define hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_SZ_RES 12
 #define hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_SZ_IW 0
 #define hiab033_motor_slew_tilt_cylinder_control_shared_trig_adapting_SZ_W 0
 #ifdef __cplusplus

@@ -83,7 +83,6 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     0.607, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
     5.4e-08, /* force_gain */
     0.036, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -97,6 +96,11 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 6.316546816697191e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0025132741228718345}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.007539822368615503}, /* cylinder_upper */
+    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
+    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
+    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -114,7 +118,6 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -128,6 +131,11 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -145,7 +153,6 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     0.607, /* stroke */
     0.004, /* dead_volume_a */
     0.004, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -159,6 +166,11 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -171,7 +183,6 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     1.35, /* stroke */
     0.005, /* dead_volume_a */
     0.005, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     8e-09, /* force_gain */
     0.001, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -185,6 +196,11 @@ const hiab033_telescope_params_t hiab033_telescope_default_params = {
     {3.0864197530864197e-24, 6.323679148002663e-12, 1.951752823457612e-12}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0007952156404399163, 0.0004417864669110646}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.0023856469213197487, 0.001325359400733194}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -352,6 +368,10 @@ static void safe_outputs(hiab033_telescope_outputs_t *out, uint32_t status) {
   out->theta_hat_slew_actuator_inverse_bulk_modulus = 0;
   out->theta_hat_slew_actuator_area_a = 0;
   out->theta_hat_slew_actuator_area_b = 0;
+  out->theta_hat_slew_actuator_c_p1 = 0;
+  out->theta_hat_slew_actuator_c_n1 = 0;
+  out->theta_hat_slew_actuator_c_p2 = 0;
+  out->theta_hat_slew_actuator_c_n2 = 0;
   out->u_lift_cylinder = 0;
   out->f_pr_lift_cylinder = 0;
   out->f_p_lift_cylinder = 0;
@@ -362,6 +382,10 @@ static void safe_outputs(hiab033_telescope_outputs_t *out, uint32_t status) {
   out->theta_hat_lift_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_lift_cylinder_area_a = 0;
   out->theta_hat_lift_cylinder_area_b = 0;
+  out->theta_hat_lift_cylinder_c_p1 = 0;
+  out->theta_hat_lift_cylinder_c_n1 = 0;
+  out->theta_hat_lift_cylinder_c_p2 = 0;
+  out->theta_hat_lift_cylinder_c_n2 = 0;
   out->u_tilt_cylinder = 0;
   out->f_pr_tilt_cylinder = 0;
   out->f_p_tilt_cylinder = 0;
@@ -372,6 +396,10 @@ static void safe_outputs(hiab033_telescope_outputs_t *out, uint32_t status) {
   out->theta_hat_tilt_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_tilt_cylinder_area_a = 0;
   out->theta_hat_tilt_cylinder_area_b = 0;
+  out->theta_hat_tilt_cylinder_c_p1 = 0;
+  out->theta_hat_tilt_cylinder_c_n1 = 0;
+  out->theta_hat_tilt_cylinder_c_p2 = 0;
+  out->theta_hat_tilt_cylinder_c_n2 = 0;
   out->u_extension_cylinder = 0;
   out->f_pr_extension_cylinder = 0;
   out->f_p_extension_cylinder = 0;
@@ -382,6 +410,10 @@ static void safe_outputs(hiab033_telescope_outputs_t *out, uint32_t status) {
   out->theta_hat_extension_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_extension_cylinder_area_a = 0;
   out->theta_hat_extension_cylinder_area_b = 0;
+  out->theta_hat_extension_cylinder_c_p1 = 0;
+  out->theta_hat_extension_cylinder_c_n1 = 0;
+  out->theta_hat_extension_cylinder_c_p2 = 0;
+  out->theta_hat_extension_cylinder_c_n2 = 0;
   out->status = status;
 }
 
@@ -435,7 +467,6 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(&p->slew_actuator.stroke, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
@@ -449,6 +480,11 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.sample_time, 1)) return 1;
   if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 1;
   if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 1;
@@ -464,7 +500,6 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(&p->lift_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
@@ -478,6 +513,11 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 1;
@@ -493,7 +533,6 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
@@ -507,6 +546,11 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 1;
@@ -517,7 +561,6 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(&p->extension_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->extension_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.friction_smoothing, 1)) return 1;
@@ -531,6 +574,11 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_finite(p->extension_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->extension_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->extension_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->extension_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->extension_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->extension_cylinder.pressure_margin, 1)) return 1;
@@ -547,10 +595,11 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
   if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.sample_time, 1)) return 2;
   if (!all_positive(&p->slew_actuator.pressure_margin, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke_margin, 1)) return 2;
@@ -561,10 +610,11 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_positive(&p->lift_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke_margin, 1)) return 2;
@@ -575,20 +625,22 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_positive(&p->tilt_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->extension_cylinder.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->extension_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->extension_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->extension_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->extension_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->extension_cylinder.stroke_margin, 1)) return 2;
@@ -601,30 +653,38 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->extension_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->extension_cylinder.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->extension_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->extension_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_switches(&p->column.theta_adapt, 1)) return 4;
   if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
   if (!all_switches(&p->extension.theta_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->extension_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->extension_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->tilt_cylinder.jacobian_sign, 1)) return 5;
   if (!all_poles(&p->slew_actuator.derivative_filter, 1)) return 6;
@@ -641,24 +701,32 @@ int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
   if (!bounds_ordered(p->extension.theta_lower, p->extension.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->extension_cylinder.friction_lower, p->extension_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->extension_cylinder.cylinder_lower, p->extension_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
   if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
   if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
   if (!all_within(p->extension.theta, p->extension.theta_lower, p->extension.theta_upper, 13)) return 9;
   if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->extension_cylinder.friction, p->extension_cylinder.friction_lower, p->extension_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->extension_cylinder.cylinder, p->extension_cylinder.cylinder_lower, p->extension_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->extension_cylinder.valve_coefficients, p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 9;
   return 0;
 }
 
@@ -672,18 +740,22 @@ static void reset_state(const hiab033_telescope_params_t *p, hiab033_telescope_s
   copy_values(s->extension.theta_hat, p->extension.theta, 13);
   copy_values(s->slew_actuator.friction_hat, p->slew_actuator.friction, 4);
   copy_values(s->slew_actuator.cylinder_hat, p->slew_actuator.cylinder, 3);
+  copy_values(s->slew_actuator.valve_coefficients_hat, p->slew_actuator.valve_coefficients, 4);
   s->slew_actuator.f_pr_previous = 0;
   s->slew_actuator.df_pr_previous = 0;
   copy_values(s->lift_cylinder.friction_hat, p->lift_cylinder.friction, 4);
   copy_values(s->lift_cylinder.cylinder_hat, p->lift_cylinder.cylinder, 3);
+  copy_values(s->lift_cylinder.valve_coefficients_hat, p->lift_cylinder.valve_coefficients, 4);
   s->lift_cylinder.f_pr_previous = 0;
   s->lift_cylinder.df_pr_previous = 0;
   copy_values(s->tilt_cylinder.friction_hat, p->tilt_cylinder.friction, 4);
   copy_values(s->tilt_cylinder.cylinder_hat, p->tilt_cylinder.cylinder, 3);
+  copy_values(s->tilt_cylinder.valve_coefficients_hat, p->tilt_cylinder.valve_coefficients, 4);
   s->tilt_cylinder.f_pr_previous = 0;
   s->tilt_cylinder.df_pr_previous = 0;
   copy_values(s->extension_cylinder.friction_hat, p->extension_cylinder.friction, 4);
   copy_values(s->extension_cylinder.cylinder_hat, p->extension_cylinder.cylinder, 3);
+  copy_values(s->extension_cylinder.valve_coefficients_hat, p->extension_cylinder.valve_coefficients, 4);
   s->extension_cylinder.f_pr_previous = 0;
   s->extension_cylinder.df_pr_previous = 0;
   s->glue.adapting[0] = 0;
@@ -698,6 +770,10 @@ static void reset_state(const hiab033_telescope_params_t *p, hiab033_telescope_s
   s->glue.adapting[9] = 0;
   s->glue.adapting[10] = 0;
   s->glue.adapting[11] = 0;
+  s->glue.adapting[12] = 0;
+  s->glue.adapting[13] = 0;
+  s->glue.adapting[14] = 0;
+  s->glue.adapting[15] = 0;
   s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
   s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
   s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
@@ -968,23 +1044,26 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->arg[164] = &p->slew_actuator.stroke;
   s->arg[165] = &p->slew_actuator.dead_volume_a;
   s->arg[166] = &p->slew_actuator.dead_volume_b;
-  s->arg[167] = p->slew_actuator.valve_coefficients;
-  s->arg[168] = &p->slew_actuator.force_gain;
-  s->arg[169] = &p->slew_actuator.velocity_gain;
-  s->arg[170] = &p->slew_actuator.friction_smoothing;
-  s->arg[171] = s->slew_actuator.friction_hat;
-  s->arg[172] = &p->slew_actuator.friction_adapt;
-  s->arg[173] = p->slew_actuator.friction_rate_dt;
-  s->arg[174] = p->slew_actuator.friction_lower;
-  s->arg[175] = p->slew_actuator.friction_upper;
-  s->arg[177] = &p->slew_actuator.cylinder_adapt;
-  s->arg[178] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[179] = p->slew_actuator.cylinder_lower;
-  s->arg[180] = p->slew_actuator.cylinder_upper;
-  s->arg[181] = &p->slew_actuator.sample_time;
-  s->arg[182] = &p->slew_actuator.derivative_filter;
-  s->arg[183] = &p->slew_actuator.pressure_margin;
-  s->arg[184] = &p->slew_actuator.stroke_margin;
+  s->arg[167] = &p->slew_actuator.force_gain;
+  s->arg[168] = &p->slew_actuator.velocity_gain;
+  s->arg[169] = &p->slew_actuator.friction_smoothing;
+  s->arg[170] = s->slew_actuator.friction_hat;
+  s->arg[171] = &p->slew_actuator.friction_adapt;
+  s->arg[172] = p->slew_actuator.friction_rate_dt;
+  s->arg[173] = p->slew_actuator.friction_lower;
+  s->arg[174] = p->slew_actuator.friction_upper;
+  s->arg[176] = &p->slew_actuator.cylinder_adapt;
+  s->arg[177] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[178] = p->slew_actuator.cylinder_lower;
+  s->arg[179] = p->slew_actuator.cylinder_upper;
+  s->arg[181] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[182] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[183] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[184] = p->slew_actuator.valve_coefficients_upper;
+  s->arg[185] = &p->slew_actuator.sample_time;
+  s->arg[186] = &p->slew_actuator.derivative_filter;
+  s->arg[187] = &p->slew_actuator.pressure_margin;
+  s->arg[188] = &p->slew_actuator.stroke_margin;
   s->res[72] = &s->buffers.slew_actuator.u;
   s->res[73] = &s->buffers.slew_actuator.f_pr;
   s->res[74] = &s->buffers.slew_actuator.f_p;
@@ -995,386 +1074,439 @@ static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_pa
   s->res[79] = &s->buffers.slew_actuator.df_pr_next;
   s->res[80] = s->buffers.slew_actuator.s_friction;
   s->res[81] = s->buffers.slew_actuator.s_cylinder;
-  s->res[82] = s->buffers.slew_actuator.friction_next;
+  s->res[82] = s->buffers.slew_actuator.s_valve_coefficients;
+  s->res[83] = s->buffers.slew_actuator.friction_next;
   /* control kernel of slew_actuator_control */
-  s->arg[185] = &s->glue.sensors.q_slew;
-  s->arg[186] = &s->glue.sensors.dq_slew;
-  s->arg[187] = &s->buffers.references.dq_r_slew;
-  s->arg[188] = &s->buffers.references.ddq_r_slew;
-  s->arg[189] = &s->buffers.column.tau_r;
-  s->arg[190] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[191] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[192] = &s->glue.sensors.p_s;
-  s->arg[193] = &s->glue.sensors.p_t;
-  s->arg[194] = &s->primed;
-  s->arg[195] = &s->slew_actuator.f_pr_previous;
-  s->arg[196] = &s->slew_actuator.df_pr_previous;
-  s->arg[197] = &p->slew_actuator.gear_ratio;
-  s->arg[198] = &p->slew_actuator.rack_mass;
-  s->arg[199] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[200] = &p->slew_actuator.area_a;
-  s->arg[201] = &p->slew_actuator.area_b;
-  s->arg[202] = &p->slew_actuator.stroke;
-  s->arg[203] = &p->slew_actuator.dead_volume_a;
-  s->arg[204] = &p->slew_actuator.dead_volume_b;
-  s->arg[205] = p->slew_actuator.valve_coefficients;
-  s->arg[206] = &p->slew_actuator.force_gain;
-  s->arg[207] = &p->slew_actuator.velocity_gain;
-  s->arg[208] = &p->slew_actuator.friction_smoothing;
-  s->arg[209] = p->slew_actuator.friction;
-  s->arg[210] = &p->slew_actuator.friction_adapt;
-  s->arg[211] = p->slew_actuator.friction_rate_dt;
-  s->arg[212] = p->slew_actuator.friction_lower;
-  s->arg[213] = p->slew_actuator.friction_upper;
-  s->arg[215] = &p->slew_actuator.cylinder_adapt;
-  s->arg[216] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[217] = p->slew_actuator.cylinder_lower;
-  s->arg[218] = p->slew_actuator.cylinder_upper;
-  s->arg[219] = &p->slew_actuator.sample_time;
-  s->arg[220] = &p->slew_actuator.derivative_filter;
-  s->arg[221] = &p->slew_actuator.pressure_margin;
-  s->arg[222] = &p->slew_actuator.stroke_margin;
-  s->res[83] = &s->buffers.slew_actuator.u;
-  s->res[84] = &s->buffers.slew_actuator.f_pr;
-  s->res[85] = &s->buffers.slew_actuator.f_p;
-  s->res[86] = &s->buffers.slew_actuator.x;
-  s->res[87] = &s->buffers.slew_actuator.dx_r;
-  s->res[88] = s->buffers.slew_actuator.flags;
-  s->res[89] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[90] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[91] = s->buffers.slew_actuator.s_friction;
-  s->res[92] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[189] = &s->glue.sensors.q_slew;
+  s->arg[190] = &s->glue.sensors.dq_slew;
+  s->arg[191] = &s->buffers.references.dq_r_slew;
+  s->arg[192] = &s->buffers.references.ddq_r_slew;
+  s->arg[193] = &s->buffers.column.tau_r;
+  s->arg[194] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[195] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[196] = &s->glue.sensors.p_s;
+  s->arg[197] = &s->glue.sensors.p_t;
+  s->arg[198] = &s->primed;
+  s->arg[199] = &s->slew_actuator.f_pr_previous;
+  s->arg[200] = &s->slew_actuator.df_pr_previous;
+  s->arg[201] = &p->slew_actuator.gear_ratio;
+  s->arg[202] = &p->slew_actuator.rack_mass;
+  s->arg[203] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[204] = &p->slew_actuator.area_a;
+  s->arg[205] = &p->slew_actuator.area_b;
+  s->arg[206] = &p->slew_actuator.stroke;
+  s->arg[207] = &p->slew_actuator.dead_volume_a;
+  s->arg[208] = &p->slew_actuator.dead_volume_b;
+  s->arg[209] = &p->slew_actuator.force_gain;
+  s->arg[210] = &p->slew_actuator.velocity_gain;
+  s->arg[211] = &p->slew_actuator.friction_smoothing;
+  s->arg[212] = p->slew_actuator.friction;
+  s->arg[213] = &p->slew_actuator.friction_adapt;
+  s->arg[214] = p->slew_actuator.friction_rate_dt;
+  s->arg[215] = p->slew_actuator.friction_lower;
+  s->arg[216] = p->slew_actuator.friction_upper;
+  s->arg[218] = &p->slew_actuator.cylinder_adapt;
+  s->arg[219] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[220] = p->slew_actuator.cylinder_lower;
+  s->arg[221] = p->slew_actuator.cylinder_upper;
+  s->arg[223] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[224] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[225] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[226] = p->slew_actuator.valve_coefficients_upper;
+  s->arg[227] = &p->slew_actuator.sample_time;
+  s->arg[228] = &p->slew_actuator.derivative_filter;
+  s->arg[229] = &p->slew_actuator.pressure_margin;
+  s->arg[230] = &p->slew_actuator.stroke_margin;
+  s->res[84] = &s->buffers.slew_actuator.u;
+  s->res[85] = &s->buffers.slew_actuator.f_pr;
+  s->res[86] = &s->buffers.slew_actuator.f_p;
+  s->res[87] = &s->buffers.slew_actuator.x;
+  s->res[88] = &s->buffers.slew_actuator.dx_r;
+  s->res[89] = s->buffers.slew_actuator.flags;
+  s->res[90] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[91] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[92] = s->buffers.slew_actuator.s_friction;
+  s->res[93] = s->buffers.slew_actuator.s_cylinder;
+  s->res[94] = s->buffers.slew_actuator.s_valve_coefficients;
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  s->arg[223] = &s->glue.sensors.q_lift;
-  s->arg[224] = &s->glue.sensors.dq_lift;
-  s->arg[225] = &s->buffers.references.dq_r_lift;
-  s->arg[226] = &s->buffers.references.ddq_r_lift;
-  s->arg[227] = &s->buffers.lift_boom.tau_r;
-  s->arg[228] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[229] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[230] = &s->glue.sensors.p_s;
-  s->arg[231] = &s->glue.sensors.p_t;
-  s->arg[232] = &s->primed;
-  s->arg[233] = &s->lift_cylinder.f_pr_previous;
-  s->arg[234] = &s->lift_cylinder.df_pr_previous;
-  s->arg[235] = &p->lift_cylinder.mount_a;
-  s->arg[236] = &p->lift_cylinder.mount_b;
-  s->arg[237] = &p->lift_cylinder.mount_phi0;
-  s->arg[238] = &p->lift_cylinder.closed_length;
-  s->arg[239] = &p->lift_cylinder.jacobian_sign;
-  s->arg[240] = &p->lift_cylinder.jacobian_min;
-  s->arg[241] = &p->lift_cylinder.area_a;
-  s->arg[242] = &p->lift_cylinder.area_b;
-  s->arg[243] = &p->lift_cylinder.stroke;
-  s->arg[244] = &p->lift_cylinder.dead_volume_a;
-  s->arg[245] = &p->lift_cylinder.dead_volume_b;
-  s->arg[246] = p->lift_cylinder.valve_coefficients;
-  s->arg[247] = &p->lift_cylinder.force_gain;
-  s->arg[248] = &p->lift_cylinder.velocity_gain;
-  s->arg[249] = &p->lift_cylinder.friction_smoothing;
-  s->arg[250] = s->lift_cylinder.friction_hat;
-  s->arg[251] = &p->lift_cylinder.friction_adapt;
-  s->arg[252] = p->lift_cylinder.friction_rate_dt;
-  s->arg[253] = p->lift_cylinder.friction_lower;
-  s->arg[254] = p->lift_cylinder.friction_upper;
-  s->arg[256] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[257] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[258] = p->lift_cylinder.cylinder_lower;
-  s->arg[259] = p->lift_cylinder.cylinder_upper;
-  s->arg[260] = &p->lift_cylinder.sample_time;
-  s->arg[261] = &p->lift_cylinder.derivative_filter;
-  s->arg[262] = &p->lift_cylinder.pressure_margin;
-  s->arg[263] = &p->lift_cylinder.stroke_margin;
-  s->arg[264] = s->buffers.lift_boom.joint_rotation;
-  s->arg[265] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[93] = &s->buffers.lift_cylinder.u;
-  s->res[94] = &s->buffers.lift_cylinder.f_pr;
-  s->res[95] = &s->buffers.lift_cylinder.f_p;
-  s->res[96] = &s->buffers.lift_cylinder.x;
-  s->res[97] = &s->buffers.lift_cylinder.dx_r;
-  s->res[98] = s->buffers.lift_cylinder.flags;
-  s->res[99] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[100] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[101] = s->buffers.lift_cylinder.s_friction;
-  s->res[102] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[103] = s->buffers.lift_cylinder.friction_next;
+  s->arg[231] = &s->glue.sensors.q_lift;
+  s->arg[232] = &s->glue.sensors.dq_lift;
+  s->arg[233] = &s->buffers.references.dq_r_lift;
+  s->arg[234] = &s->buffers.references.ddq_r_lift;
+  s->arg[235] = &s->buffers.lift_boom.tau_r;
+  s->arg[236] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[237] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[238] = &s->glue.sensors.p_s;
+  s->arg[239] = &s->glue.sensors.p_t;
+  s->arg[240] = &s->primed;
+  s->arg[241] = &s->lift_cylinder.f_pr_previous;
+  s->arg[242] = &s->lift_cylinder.df_pr_previous;
+  s->arg[243] = &p->lift_cylinder.mount_a;
+  s->arg[244] = &p->lift_cylinder.mount_b;
+  s->arg[245] = &p->lift_cylinder.mount_phi0;
+  s->arg[246] = &p->lift_cylinder.closed_length;
+  s->arg[247] = &p->lift_cylinder.jacobian_sign;
+  s->arg[248] = &p->lift_cylinder.jacobian_min;
+  s->arg[249] = &p->lift_cylinder.area_a;
+  s->arg[250] = &p->lift_cylinder.area_b;
+  s->arg[251] = &p->lift_cylinder.stroke;
+  s->arg[252] = &p->lift_cylinder.dead_volume_a;
+  s->arg[253] = &p->lift_cylinder.dead_volume_b;
+  s->arg[254] = &p->lift_cylinder.force_gain;
+  s->arg[255] = &p->lift_cylinder.velocity_gain;
+  s->arg[256] = &p->lift_cylinder.friction_smoothing;
+  s->arg[257] = s->lift_cylinder.friction_hat;
+  s->arg[258] = &p->lift_cylinder.friction_adapt;
+  s->arg[259] = p->lift_cylinder.friction_rate_dt;
+  s->arg[260] = p->lift_cylinder.friction_lower;
+  s->arg[261] = p->lift_cylinder.friction_upper;
+  s->arg[263] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[264] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[265] = p->lift_cylinder.cylinder_lower;
+  s->arg[266] = p->lift_cylinder.cylinder_upper;
+  s->arg[268] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[269] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[270] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[271] = p->lift_cylinder.valve_coefficients_upper;
+  s->arg[272] = &p->lift_cylinder.sample_time;
+  s->arg[273] = &p->lift_cylinder.derivative_filter;
+  s->arg[274] = &p->lift_cylinder.pressure_margin;
+  s->arg[275] = &p->lift_cylinder.stroke_margin;
+  s->arg[276] = s->buffers.lift_boom.joint_rotation;
+  s->arg[277] = s->buffers.lift_cylinder.mount_phi0_trig;
+  s->res[95] = &s->buffers.lift_cylinder.u;
+  s->res[96] = &s->buffers.lift_cylinder.f_pr;
+  s->res[97] = &s->buffers.lift_cylinder.f_p;
+  s->res[98] = &s->buffers.lift_cylinder.x;
+  s->res[99] = &s->buffers.lift_cylinder.dx_r;
+  s->res[100] = s->buffers.lift_cylinder.flags;
+  s->res[101] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[102] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[103] = s->buffers.lift_cylinder.s_friction;
+  s->res[104] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[105] = s->buffers.lift_cylinder.s_valve_coefficients;
+  s->res[106] = s->buffers.lift_cylinder.friction_next;
   /* control kernel of lift_cylinder_control_shared_trig */
-  s->arg[266] = &s->glue.sensors.q_lift;
-  s->arg[267] = &s->glue.sensors.dq_lift;
-  s->arg[268] = &s->buffers.references.dq_r_lift;
-  s->arg[269] = &s->buffers.references.ddq_r_lift;
-  s->arg[270] = &s->buffers.lift_boom.tau_r;
-  s->arg[271] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[272] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[273] = &s->glue.sensors.p_s;
-  s->arg[274] = &s->glue.sensors.p_t;
-  s->arg[275] = &s->primed;
-  s->arg[276] = &s->lift_cylinder.f_pr_previous;
-  s->arg[277] = &s->lift_cylinder.df_pr_previous;
-  s->arg[278] = &p->lift_cylinder.mount_a;
-  s->arg[279] = &p->lift_cylinder.mount_b;
-  s->arg[280] = &p->lift_cylinder.mount_phi0;
-  s->arg[281] = &p->lift_cylinder.closed_length;
-  s->arg[282] = &p->lift_cylinder.jacobian_sign;
-  s->arg[283] = &p->lift_cylinder.jacobian_min;
-  s->arg[284] = &p->lift_cylinder.area_a;
-  s->arg[285] = &p->lift_cylinder.area_b;
-  s->arg[286] = &p->lift_cylinder.stroke;
-  s->arg[287] = &p->lift_cylinder.dead_volume_a;
-  s->arg[288] = &p->lift_cylinder.dead_volume_b;
-  s->arg[289] = p->lift_cylinder.valve_coefficients;
-  s->arg[290] = &p->lift_cylinder.force_gain;
-  s->arg[291] = &p->lift_cylinder.velocity_gain;
-  s->arg[292] = &p->lift_cylinder.friction_smoothing;
-  s->arg[293] = p->lift_cylinder.friction;
-  s->arg[294] = &p->lift_cylinder.friction_adapt;
-  s->arg[295] = p->lift_cylinder.friction_rate_dt;
-  s->arg[296] = p->lift_cylinder.friction_lower;
-  s->arg[297] = p->lift_cylinder.friction_upper;
-  s->arg[299] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[300] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[301] = p->lift_cylinder.cylinder_lower;
-  s->arg[302] = p->lift_cylinder.cylinder_upper;
-  s->arg[303] = &p->lift_cylinder.sample_time;
-  s->arg[304] = &p->lift_cylinder.derivative_filter;
-  s->arg[305] = &p->lift_cylinder.pressure_margin;
-  s->arg[306] = &p->lift_cylinder.stroke_margin;
-  s->arg[307] = s->buffers.lift_boom.joint_rotation;
-  s->arg[308] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[104] = &s->buffers.lift_cylinder.u;
-  s->res[105] = &s->buffers.lift_cylinder.f_pr;
-  s->res[106] = &s->buffers.lift_cylinder.f_p;
-  s->res[107] = &s->buffers.lift_cylinder.x;
-  s->res[108] = &s->buffers.lift_cylinder.dx_r;
-  s->res[109] = s->buffers.lift_cylinder.flags;
-  s->res[110] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[111] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[112] = s->buffers.lift_cylinder.s_friction;
-  s->res[113] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[278] = &s->glue.sensors.q_lift;
+  s->arg[279] = &s->glue.sensors.dq_lift;
+  s->arg[280] = &s->buffers.references.dq_r_lift;
+  s->arg[281] = &s->buffers.references.ddq_r_lift;
+  s->arg[282] = &s->buffers.lift_boom.tau_r;
+  s->arg[283] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[284] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[285] = &s->glue.sensors.p_s;
+  s->arg[286] = &s->glue.sensors.p_t;
+  s->arg[287] = &s->primed;
+  s->arg[288] = &s->lift_cylinder.f_pr_previous;
+  s->arg[289] = &s->lift_cylinder.df_pr_previous;
+  s->arg[290] = &p->lift_cylinder.mount_a;
+  s->arg[291] = &p->lift_cylinder.mount_b;
+  s->arg[292] = &p->lift_cylinder.mount_phi0;
+  s->arg[293] = &p->lift_cylinder.closed_length;
+  s->arg[294] = &p->lift_cylinder.jacobian_sign;
+  s->arg[295] = &p->lift_cylinder.jacobian_min;
+  s->arg[296] = &p->lift_cylinder.area_a;
+  s->arg[297] = &p->lift_cylinder.area_b;
+  s->arg[298] = &p->lift_cylinder.stroke;
+  s->arg[299] = &p->lift_cylinder.dead_volume_a;
+  s->arg[300] = &p->lift_cylinder.dead_volume_b;
+  s->arg[301] = &p->lift_cylinder.force_gain;
+  s->arg[302] = &p->lift_cylinder.velocity_gain;
+  s->arg[303] = &p->lift_cylinder.friction_smoothing;
+  s->arg[304] = p->lift_cylinder.friction;
+  s->arg[305] = &p->lift_cylinder.friction_adapt;
+  s->arg[306] = p->lift_cylinder.friction_rate_dt;
+  s->arg[307] = p->lift_cylinder.friction_lower;
+  s->arg[308] = p->lift_cylinder.friction_upper;
+  s->arg[310] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[311] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[312] = p->lift_cylinder.cylinder_lower;
+  s->arg[313] = p->lift_cylinder.cylinder_upper;
+  s->arg[315] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[316] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[317] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[318] = p->lift_cylinder.valve_coefficients_upper;
+  s->arg[319] = &p->lift_cylinder.sample_time;
+  s->arg[320] = &p->lift_cylinder.derivative_filter;
+  s->arg[321] = &p->lift_cylinder.pressure_margin;
+  s->arg[322] = &p->lift_cylinder.stroke_margin;
+  s->arg[323] = s->buffers.lift_boom.joint_rotation;
+  s->arg[324] = s->buffers.lift_cylinder.mount_phi0_trig;
+  s->res[107] = &s->buffers.lift_cylinder.u;
+  s->res[108] = &s->buffers.lift_cylinder.f_pr;
+  s->res[109] = &s->buffers.lift_cylinder.f_p;
+  s->res[110] = &s->buffers.lift_cylinder.x;
+  s->res[111] = &s->buffers.lift_cylinder.dx_r;
+  s->res[112] = s->buffers.lift_cylinder.flags;
+  s->res[113] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[114] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[115] = s->buffers.lift_cylinder.s_friction;
+  s->res[116] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[117] = s->buffers.lift_cylinder.s_valve_coefficients;
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  s->arg[309] = &s->glue.sensors.q_tilt;
-  s->arg[310] = &s->glue.sensors.dq_tilt;
-  s->arg[311] = &s->buffers.references.dq_r_tilt;
-  s->arg[312] = &s->buffers.references.ddq_r_tilt;
-  s->arg[313] = &s->buffers.tilt_boom.tau_r;
-  s->arg[314] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[315] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[316] = &s->glue.sensors.p_s;
-  s->arg[317] = &s->glue.sensors.p_t;
-  s->arg[318] = &s->primed;
-  s->arg[319] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[320] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[321] = &p->tilt_cylinder.mount_a;
-  s->arg[322] = &p->tilt_cylinder.mount_b;
-  s->arg[323] = &p->tilt_cylinder.mount_phi0;
-  s->arg[324] = &p->tilt_cylinder.closed_length;
-  s->arg[325] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[326] = &p->tilt_cylinder.jacobian_min;
-  s->arg[327] = &p->tilt_cylinder.area_a;
-  s->arg[328] = &p->tilt_cylinder.area_b;
-  s->arg[329] = &p->tilt_cylinder.stroke;
-  s->arg[330] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[331] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[332] = p->tilt_cylinder.valve_coefficients;
-  s->arg[333] = &p->tilt_cylinder.force_gain;
-  s->arg[334] = &p->tilt_cylinder.velocity_gain;
-  s->arg[335] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[336] = s->tilt_cylinder.friction_hat;
-  s->arg[337] = &p->tilt_cylinder.friction_adapt;
-  s->arg[338] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[339] = p->tilt_cylinder.friction_lower;
-  s->arg[340] = p->tilt_cylinder.friction_upper;
-  s->arg[342] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[343] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[344] = p->tilt_cylinder.cylinder_lower;
-  s->arg[345] = p->tilt_cylinder.cylinder_upper;
-  s->arg[346] = &p->tilt_cylinder.sample_time;
-  s->arg[347] = &p->tilt_cylinder.derivative_filter;
-  s->arg[348] = &p->tilt_cylinder.pressure_margin;
-  s->arg[349] = &p->tilt_cylinder.stroke_margin;
-  s->arg[350] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[351] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[114] = &s->buffers.tilt_cylinder.u;
-  s->res[115] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[116] = &s->buffers.tilt_cylinder.f_p;
-  s->res[117] = &s->buffers.tilt_cylinder.x;
-  s->res[118] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[119] = s->buffers.tilt_cylinder.flags;
-  s->res[120] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[121] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[122] = s->buffers.tilt_cylinder.s_friction;
-  s->res[123] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[124] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[325] = &s->glue.sensors.q_tilt;
+  s->arg[326] = &s->glue.sensors.dq_tilt;
+  s->arg[327] = &s->buffers.references.dq_r_tilt;
+  s->arg[328] = &s->buffers.references.ddq_r_tilt;
+  s->arg[329] = &s->buffers.tilt_boom.tau_r;
+  s->arg[330] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[331] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[332] = &s->glue.sensors.p_s;
+  s->arg[333] = &s->glue.sensors.p_t;
+  s->arg[334] = &s->primed;
+  s->arg[335] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[336] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[337] = &p->tilt_cylinder.mount_a;
+  s->arg[338] = &p->tilt_cylinder.mount_b;
+  s->arg[339] = &p->tilt_cylinder.mount_phi0;
+  s->arg[340] = &p->tilt_cylinder.closed_length;
+  s->arg[341] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[342] = &p->tilt_cylinder.jacobian_min;
+  s->arg[343] = &p->tilt_cylinder.area_a;
+  s->arg[344] = &p->tilt_cylinder.area_b;
+  s->arg[345] = &p->tilt_cylinder.stroke;
+  s->arg[346] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[347] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[348] = &p->tilt_cylinder.force_gain;
+  s->arg[349] = &p->tilt_cylinder.velocity_gain;
+  s->arg[350] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[351] = s->tilt_cylinder.friction_hat;
+  s->arg[352] = &p->tilt_cylinder.friction_adapt;
+  s->arg[353] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[354] = p->tilt_cylinder.friction_lower;
+  s->arg[355] = p->tilt_cylinder.friction_upper;
+  s->arg[357] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[358] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[359] = p->tilt_cylinder.cylinder_lower;
+  s->arg[360] = p->tilt_cylinder.cylinder_upper;
+  s->arg[362] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[363] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[364] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[365] = p->tilt_cylinder.valve_coefficients_upper;
+  s->arg[366] = &p->tilt_cylinder.sample_time;
+  s->arg[367] = &p->tilt_cylinder.derivative_filter;
+  s->arg[368] = &p->tilt_cylinder.pressure_margin;
+  s->arg[369] = &p->tilt_cylinder.stroke_margin;
+  s->arg[370] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[371] = s->buffers.tilt_cylinder.mount_phi0_trig;
+  s->res[118] = &s->buffers.tilt_cylinder.u;
+  s->res[119] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[120] = &s->buffers.tilt_cylinder.f_p;
+  s->res[121] = &s->buffers.tilt_cylinder.x;
+  s->res[122] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[123] = s->buffers.tilt_cylinder.flags;
+  s->res[124] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[125] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[126] = s->buffers.tilt_cylinder.s_friction;
+  s->res[127] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[128] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  s->res[129] = s->buffers.tilt_cylinder.friction_next;
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  s->arg[352] = &s->glue.sensors.q_tilt;
-  s->arg[353] = &s->glue.sensors.dq_tilt;
-  s->arg[354] = &s->buffers.references.dq_r_tilt;
-  s->arg[355] = &s->buffers.references.ddq_r_tilt;
-  s->arg[356] = &s->buffers.tilt_boom.tau_r;
-  s->arg[357] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[358] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[359] = &s->glue.sensors.p_s;
-  s->arg[360] = &s->glue.sensors.p_t;
-  s->arg[361] = &s->primed;
-  s->arg[362] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[363] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[364] = &p->tilt_cylinder.mount_a;
-  s->arg[365] = &p->tilt_cylinder.mount_b;
-  s->arg[366] = &p->tilt_cylinder.mount_phi0;
-  s->arg[367] = &p->tilt_cylinder.closed_length;
-  s->arg[368] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[369] = &p->tilt_cylinder.jacobian_min;
-  s->arg[370] = &p->tilt_cylinder.area_a;
-  s->arg[371] = &p->tilt_cylinder.area_b;
-  s->arg[372] = &p->tilt_cylinder.stroke;
-  s->arg[373] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[374] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[375] = p->tilt_cylinder.valve_coefficients;
-  s->arg[376] = &p->tilt_cylinder.force_gain;
-  s->arg[377] = &p->tilt_cylinder.velocity_gain;
-  s->arg[378] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[379] = p->tilt_cylinder.friction;
-  s->arg[380] = &p->tilt_cylinder.friction_adapt;
-  s->arg[381] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[382] = p->tilt_cylinder.friction_lower;
-  s->arg[383] = p->tilt_cylinder.friction_upper;
-  s->arg[385] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[386] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[387] = p->tilt_cylinder.cylinder_lower;
-  s->arg[388] = p->tilt_cylinder.cylinder_upper;
-  s->arg[389] = &p->tilt_cylinder.sample_time;
-  s->arg[390] = &p->tilt_cylinder.derivative_filter;
-  s->arg[391] = &p->tilt_cylinder.pressure_margin;
-  s->arg[392] = &p->tilt_cylinder.stroke_margin;
-  s->arg[393] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[394] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[125] = &s->buffers.tilt_cylinder.u;
-  s->res[126] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[127] = &s->buffers.tilt_cylinder.f_p;
-  s->res[128] = &s->buffers.tilt_cylinder.x;
-  s->res[129] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[130] = s->buffers.tilt_cylinder.flags;
-  s->res[131] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[132] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[133] = s->buffers.tilt_cylinder.s_friction;
-  s->res[134] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[372] = &s->glue.sensors.q_tilt;
+  s->arg[373] = &s->glue.sensors.dq_tilt;
+  s->arg[374] = &s->buffers.references.dq_r_tilt;
+  s->arg[375] = &s->buffers.references.ddq_r_tilt;
+  s->arg[376] = &s->buffers.tilt_boom.tau_r;
+  s->arg[377] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[378] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[379] = &s->glue.sensors.p_s;
+  s->arg[380] = &s->glue.sensors.p_t;
+  s->arg[381] = &s->primed;
+  s->arg[382] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[383] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[384] = &p->tilt_cylinder.mount_a;
+  s->arg[385] = &p->tilt_cylinder.mount_b;
+  s->arg[386] = &p->tilt_cylinder.mount_phi0;
+  s->arg[387] = &p->tilt_cylinder.closed_length;
+  s->arg[388] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[389] = &p->tilt_cylinder.jacobian_min;
+  s->arg[390] = &p->tilt_cylinder.area_a;
+  s->arg[391] = &p->tilt_cylinder.area_b;
+  s->arg[392] = &p->tilt_cylinder.stroke;
+  s->arg[393] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[394] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[395] = &p->tilt_cylinder.force_gain;
+  s->arg[396] = &p->tilt_cylinder.velocity_gain;
+  s->arg[397] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[398] = p->tilt_cylinder.friction;
+  s->arg[399] = &p->tilt_cylinder.friction_adapt;
+  s->arg[400] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[401] = p->tilt_cylinder.friction_lower;
+  s->arg[402] = p->tilt_cylinder.friction_upper;
+  s->arg[404] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[405] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[406] = p->tilt_cylinder.cylinder_lower;
+  s->arg[407] = p->tilt_cylinder.cylinder_upper;
+  s->arg[409] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[410] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[411] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[412] = p->tilt_cylinder.valve_coefficients_upper;
+  s->arg[413] = &p->tilt_cylinder.sample_time;
+  s->arg[414] = &p->tilt_cylinder.derivative_filter;
+  s->arg[415] = &p->tilt_cylinder.pressure_margin;
+  s->arg[416] = &p->tilt_cylinder.stroke_margin;
+  s->arg[417] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[418] = s->buffers.tilt_cylinder.mount_phi0_trig;
+  s->res[130] = &s->buffers.tilt_cylinder.u;
+  s->res[131] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[132] = &s->buffers.tilt_cylinder.f_p;
+  s->res[133] = &s->buffers.tilt_cylinder.x;
+  s->res[134] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[135] = s->buffers.tilt_cylinder.flags;
+  s->res[136] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[137] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[138] = s->buffers.tilt_cylinder.s_friction;
+  s->res[139] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[140] = s->buffers.tilt_cylinder.s_valve_coefficients;
   /* control+adapt_friction kernel of extension_cylinder_control_adapting */
-  s->arg[395] = &s->glue.sensors.q_telescope;
-  s->arg[396] = &s->glue.sensors.dq_telescope;
-  s->arg[397] = &s->buffers.references.dq_r_telescope;
-  s->arg[398] = &s->buffers.references.ddq_r_telescope;
-  s->arg[399] = &s->buffers.extension.tau_r;
-  s->arg[400] = &s->glue.sensors.p_a_extension_cylinder;
-  s->arg[401] = &s->glue.sensors.p_b_extension_cylinder;
-  s->arg[402] = &s->glue.sensors.p_s;
-  s->arg[403] = &s->glue.sensors.p_t;
-  s->arg[404] = &s->primed;
-  s->arg[405] = &s->extension_cylinder.f_pr_previous;
-  s->arg[406] = &s->extension_cylinder.df_pr_previous;
-  s->arg[407] = &p->extension_cylinder.offset;
-  s->arg[408] = &p->extension_cylinder.area_a;
-  s->arg[409] = &p->extension_cylinder.area_b;
-  s->arg[410] = &p->extension_cylinder.stroke;
-  s->arg[411] = &p->extension_cylinder.dead_volume_a;
-  s->arg[412] = &p->extension_cylinder.dead_volume_b;
-  s->arg[413] = p->extension_cylinder.valve_coefficients;
-  s->arg[414] = &p->extension_cylinder.force_gain;
-  s->arg[415] = &p->extension_cylinder.velocity_gain;
-  s->arg[416] = &p->extension_cylinder.friction_smoothing;
-  s->arg[417] = s->extension_cylinder.friction_hat;
-  s->arg[418] = &p->extension_cylinder.friction_adapt;
-  s->arg[419] = p->extension_cylinder.friction_rate_dt;
-  s->arg[420] = p->extension_cylinder.friction_lower;
-  s->arg[421] = p->extension_cylinder.friction_upper;
-  s->arg[423] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[424] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[425] = p->extension_cylinder.cylinder_lower;
-  s->arg[426] = p->extension_cylinder.cylinder_upper;
-  s->arg[427] = &p->extension_cylinder.sample_time;
-  s->arg[428] = &p->extension_cylinder.derivative_filter;
-  s->arg[429] = &p->extension_cylinder.pressure_margin;
-  s->arg[430] = &p->extension_cylinder.stroke_margin;
-  s->res[135] = &s->buffers.extension_cylinder.u;
-  s->res[136] = &s->buffers.extension_cylinder.f_pr;
-  s->res[137] = &s->buffers.extension_cylinder.f_p;
-  s->res[138] = &s->buffers.extension_cylinder.x;
-  s->res[139] = &s->buffers.extension_cylinder.dx_r;
-  s->res[140] = s->buffers.extension_cylinder.flags;
-  s->res[141] = &s->buffers.extension_cylinder.f_pr_next;
-  s->res[142] = &s->buffers.extension_cylinder.df_pr_next;
-  s->res[143] = s->buffers.extension_cylinder.s_friction;
-  s->res[144] = s->buffers.extension_cylinder.s_cylinder;
-  s->res[145] = s->buffers.extension_cylinder.friction_next;
+  s->arg[419] = &s->glue.sensors.q_telescope;
+  s->arg[420] = &s->glue.sensors.dq_telescope;
+  s->arg[421] = &s->buffers.references.dq_r_telescope;
+  s->arg[422] = &s->buffers.references.ddq_r_telescope;
+  s->arg[423] = &s->buffers.extension.tau_r;
+  s->arg[424] = &s->glue.sensors.p_a_extension_cylinder;
+  s->arg[425] = &s->glue.sensors.p_b_extension_cylinder;
+  s->arg[426] = &s->glue.sensors.p_s;
+  s->arg[427] = &s->glue.sensors.p_t;
+  s->arg[428] = &s->primed;
+  s->arg[429] = &s->extension_cylinder.f_pr_previous;
+  s->arg[430] = &s->extension_cylinder.df_pr_previous;
+  s->arg[431] = &p->extension_cylinder.offset;
+  s->arg[432] = &p->extension_cylinder.area_a;
+  s->arg[433] = &p->extension_cylinder.area_b;
+  s->arg[434] = &p->extension_cylinder.stroke;
+  s->arg[435] = &p->extension_cylinder.dead_volume_a;
+  s->arg[436] = &p->extension_cylinder.dead_volume_b;
+  s->arg[437] = &p->extension_cylinder.force_gain;
+  s->arg[438] = &p->extension_cylinder.velocity_gain;
+  s->arg[439] = &p->extension_cylinder.friction_smoothing;
+  s->arg[440] = s->extension_cylinder.friction_hat;
+  s->arg[441] = &p->extension_cylinder.friction_adapt;
+  s->arg[442] = p->extension_cylinder.friction_rate_dt;
+  s->arg[443] = p->extension_cylinder.friction_lower;
+  s->arg[444] = p->extension_cylinder.friction_upper;
+  s->arg[446] = &p->extension_cylinder.cylinder_adapt;
+  s->arg[447] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[448] = p->extension_cylinder.cylinder_lower;
+  s->arg[449] = p->extension_cylinder.cylinder_upper;
+  s->arg[451] = &p->extension_cylinder.valve_coefficients_adapt;
+  s->arg[452] = p->extension_cylinder.valve_coefficients_rate_dt;
+  s->arg[453] = p->extension_cylinder.valve_coefficients_lower;
+  s->arg[454] = p->extension_cylinder.valve_coefficients_upper;
+  s->arg[455] = &p->extension_cylinder.sample_time;
+  s->arg[456] = &p->extension_cylinder.derivative_filter;
+  s->arg[457] = &p->extension_cylinder.pressure_margin;
+  s->arg[458] = &p->extension_cylinder.stroke_margin;
+  s->res[141] = &s->buffers.extension_cylinder.u;
+  s->res[142] = &s->buffers.extension_cylinder.f_pr;
+  s->res[143] = &s->buffers.extension_cylinder.f_p;
+  s->res[144] = &s->buffers.extension_cylinder.x;
+  s->res[145] = &s->buffers.extension_cylinder.dx_r;
+  s->res[146] = s->buffers.extension_cylinder.flags;
+  s->res[147] = &s->buffers.extension_cylinder.f_pr_next;
+  s->res[148] = &s->buffers.extension_cylinder.df_pr_next;
+  s->res[149] = s->buffers.extension_cylinder.s_friction;
+  s->res[150] = s->buffers.extension_cylinder.s_cylinder;
+  s->res[151] = s->buffers.extension_cylinder.s_valve_coefficients;
+  s->res[152] = s->buffers.extension_cylinder.friction_next;
   /* control kernel of extension_cylinder_control */
-  s->arg[431] = &s->glue.sensors.q_telescope;
-  s->arg[432] = &s->glue.sensors.dq_telescope;
-  s->arg[433] = &s->buffers.references.dq_r_telescope;
-  s->arg[434] = &s->buffers.references.ddq_r_telescope;
-  s->arg[435] = &s->buffers.extension.tau_r;
-  s->arg[436] = &s->glue.sensors.p_a_extension_cylinder;
-  s->arg[437] = &s->glue.sensors.p_b_extension_cylinder;
-  s->arg[438] = &s->glue.sensors.p_s;
-  s->arg[439] = &s->glue.sensors.p_t;
-  s->arg[440] = &s->primed;
-  s->arg[441] = &s->extension_cylinder.f_pr_previous;
-  s->arg[442] = &s->extension_cylinder.df_pr_previous;
-  s->arg[443] = &p->extension_cylinder.offset;
-  s->arg[444] = &p->extension_cylinder.area_a;
-  s->arg[445] = &p->extension_cylinder.area_b;
-  s->arg[446] = &p->extension_cylinder.stroke;
-  s->arg[447] = &p->extension_cylinder.dead_volume_a;
-  s->arg[448] = &p->extension_cylinder.dead_volume_b;
-  s->arg[449] = p->extension_cylinder.valve_coefficients;
-  s->arg[450] = &p->extension_cylinder.force_gain;
-  s->arg[451] = &p->extension_cylinder.velocity_gain;
-  s->arg[452] = &p->extension_cylinder.friction_smoothing;
-  s->arg[453] = p->extension_cylinder.friction;
-  s->arg[454] = &p->extension_cylinder.friction_adapt;
-  s->arg[455] = p->extension_cylinder.friction_rate_dt;
-  s->arg[456] = p->extension_cylinder.friction_lower;
-  s->arg[457] = p->extension_cylinder.friction_upper;
-  s->arg[459] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[460] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[461] = p->extension_cylinder.cylinder_lower;
-  s->arg[462] = p->extension_cylinder.cylinder_upper;
-  s->arg[463] = &p->extension_cylinder.sample_time;
-  s->arg[464] = &p->extension_cylinder.derivative_filter;
-  s->arg[465] = &p->extension_cylinder.pressure_margin;
-  s->arg[466] = &p->extension_cylinder.stroke_margin;
-  s->res[146] = &s->buffers.extension_cylinder.u;
-  s->res[147] = &s->buffers.extension_cylinder.f_pr;
-  s->res[148] = &s->buffers.extension_cylinder.f_p;
-  s->res[149] = &s->buffers.extension_cylinder.x;
-  s->res[150] = &s->buffers.extension_cylinder.dx_r;
-  s->res[151] = s->buffers.extension_cylinder.flags;
-  s->res[152] = &s->buffers.extension_cylinder.f_pr_next;
-  s->res[153] = &s->buffers.extension_cylinder.df_pr_next;
-  s->res[154] = s->buffers.extension_cylinder.s_friction;
-  s->res[155] = s->buffers.extension_cylinder.s_cylinder;
+  s->arg[459] = &s->glue.sensors.q_telescope;
+  s->arg[460] = &s->glue.sensors.dq_telescope;
+  s->arg[461] = &s->buffers.references.dq_r_telescope;
+  s->arg[462] = &s->buffers.references.ddq_r_telescope;
+  s->arg[463] = &s->buffers.extension.tau_r;
+  s->arg[464] = &s->glue.sensors.p_a_extension_cylinder;
+  s->arg[465] = &s->glue.sensors.p_b_extension_cylinder;
+  s->arg[466] = &s->glue.sensors.p_s;
+  s->arg[467] = &s->glue.sensors.p_t;
+  s->arg[468] = &s->primed;
+  s->arg[469] = &s->extension_cylinder.f_pr_previous;
+  s->arg[470] = &s->extension_cylinder.df_pr_previous;
+  s->arg[471] = &p->extension_cylinder.offset;
+  s->arg[472] = &p->extension_cylinder.area_a;
+  s->arg[473] = &p->extension_cylinder.area_b;
+  s->arg[474] = &p->extension_cylinder.stroke;
+  s->arg[475] = &p->extension_cylinder.dead_volume_a;
+  s->arg[476] = &p->extension_cylinder.dead_volume_b;
+  s->arg[477] = &p->extension_cylinder.force_gain;
+  s->arg[478] = &p->extension_cylinder.velocity_gain;
+  s->arg[479] = &p->extension_cylinder.friction_smoothing;
+  s->arg[480] = p->extension_cylinder.friction;
+  s->arg[481] = &p->extension_cylinder.friction_adapt;
+  s->arg[482] = p->extension_cylinder.friction_rate_dt;
+  s->arg[483] = p->extension_cylinder.friction_lower;
+  s->arg[484] = p->extension_cylinder.friction_upper;
+  s->arg[486] = &p->extension_cylinder.cylinder_adapt;
+  s->arg[487] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[488] = p->extension_cylinder.cylinder_lower;
+  s->arg[489] = p->extension_cylinder.cylinder_upper;
+  s->arg[491] = &p->extension_cylinder.valve_coefficients_adapt;
+  s->arg[492] = p->extension_cylinder.valve_coefficients_rate_dt;
+  s->arg[493] = p->extension_cylinder.valve_coefficients_lower;
+  s->arg[494] = p->extension_cylinder.valve_coefficients_upper;
+  s->arg[495] = &p->extension_cylinder.sample_time;
+  s->arg[496] = &p->extension_cylinder.derivative_filter;
+  s->arg[497] = &p->extension_cylinder.pressure_margin;
+  s->arg[498] = &p->extension_cylinder.stroke_margin;
+  s->res[153] = &s->buffers.extension_cylinder.u;
+  s->res[154] = &s->buffers.extension_cylinder.f_pr;
+  s->res[155] = &s->buffers.extension_cylinder.f_p;
+  s->res[156] = &s->buffers.extension_cylinder.x;
+  s->res[157] = &s->buffers.extension_cylinder.dx_r;
+  s->res[158] = s->buffers.extension_cylinder.flags;
+  s->res[159] = &s->buffers.extension_cylinder.f_pr_next;
+  s->res[160] = &s->buffers.extension_cylinder.df_pr_next;
+  s->res[161] = s->buffers.extension_cylinder.s_friction;
+  s->res[162] = s->buffers.extension_cylinder.s_cylinder;
+  s->res[163] = s->buffers.extension_cylinder.s_valve_coefficients;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[468] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[469] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[470] = p->slew_actuator.cylinder_lower;
-  s->arg[471] = p->slew_actuator.cylinder_upper;
-  s->res[156] = s->buffers.slew_actuator.cylinder_next;
+  s->arg[500] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[501] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[502] = p->slew_actuator.cylinder_lower;
+  s->arg[503] = p->slew_actuator.cylinder_upper;
+  s->res[164] = s->buffers.slew_actuator.cylinder_next;
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[505] = s->buffers.slew_actuator.s_valve_coefficients;
+  s->arg[506] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[507] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[508] = p->slew_actuator.valve_coefficients_upper;
+  s->res[165] = s->buffers.slew_actuator.valve_coefficients_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[473] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[474] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[475] = p->lift_cylinder.cylinder_lower;
-  s->arg[476] = p->lift_cylinder.cylinder_upper;
-  s->res[157] = s->buffers.lift_cylinder.cylinder_next;
+  s->arg[510] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[511] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[512] = p->lift_cylinder.cylinder_lower;
+  s->arg[513] = p->lift_cylinder.cylinder_upper;
+  s->res[166] = s->buffers.lift_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[515] = s->buffers.lift_cylinder.s_valve_coefficients;
+  s->arg[516] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[517] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[518] = p->lift_cylinder.valve_coefficients_upper;
+  s->res[167] = s->buffers.lift_cylinder.valve_coefficients_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[478] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[479] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[480] = p->tilt_cylinder.cylinder_lower;
-  s->arg[481] = p->tilt_cylinder.cylinder_upper;
-  s->res[158] = s->buffers.tilt_cylinder.cylinder_next;
+  s->arg[520] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[521] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[522] = p->tilt_cylinder.cylinder_lower;
+  s->arg[523] = p->tilt_cylinder.cylinder_upper;
+  s->res[168] = s->buffers.tilt_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[525] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  s->arg[526] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[527] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[528] = p->tilt_cylinder.valve_coefficients_upper;
+  s->res[169] = s->buffers.tilt_cylinder.valve_coefficients_next;
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[483] = s->buffers.extension_cylinder.s_cylinder;
-  s->arg[484] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[485] = p->extension_cylinder.cylinder_lower;
-  s->arg[486] = p->extension_cylinder.cylinder_upper;
-  s->res[159] = s->buffers.extension_cylinder.cylinder_next;
+  s->arg[530] = s->buffers.extension_cylinder.s_cylinder;
+  s->arg[531] = p->extension_cylinder.cylinder_rate_dt;
+  s->arg[532] = p->extension_cylinder.cylinder_lower;
+  s->arg[533] = p->extension_cylinder.cylinder_upper;
+  s->res[170] = s->buffers.extension_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of extension_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[535] = s->buffers.extension_cylinder.s_valve_coefficients;
+  s->arg[536] = p->extension_cylinder.valve_coefficients_rate_dt;
+  s->arg[537] = p->extension_cylinder.valve_coefficients_lower;
+  s->arg[538] = p->extension_cylinder.valve_coefficients_upper;
+  s->res[171] = s->buffers.extension_cylinder.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -1513,53 +1645,85 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   } else {
     s->glue.adapting[5] = 0;
   }
-  if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
     if (!s->glue.adapting[6]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.valve_coefficients_hat[i] = p->slew_actuator.valve_coefficients[i]; }
       s->glue.adapting[6] = 1;
     }
   } else {
     s->glue.adapting[6] = 0;
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
+  if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
     if (!s->glue.adapting[7]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
       s->glue.adapting[7] = 1;
     }
   } else {
     s->glue.adapting[7] = 0;
   }
-  if (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
     if (!s->glue.adapting[8]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
       s->glue.adapting[8] = 1;
     }
   } else {
     s->glue.adapting[8] = 0;
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
     if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.valve_coefficients_hat[i] = p->lift_cylinder.valve_coefficients[i]; }
       s->glue.adapting[9] = 1;
     }
   } else {
     s->glue.adapting[9] = 0;
   }
-  if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
+  if (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
     if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->extension_cylinder.friction_hat[i] = p->extension_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
       s->glue.adapting[10] = 1;
     }
   } else {
     s->glue.adapting[10] = 0;
   }
-  if (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
     if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->extension_cylinder.cylinder_hat[i] = p->extension_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
       s->glue.adapting[11] = 1;
     }
   } else {
     s->glue.adapting[11] = 0;
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+    if (!s->glue.adapting[12]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.valve_coefficients_hat[i] = p->tilt_cylinder.valve_coefficients[i]; }
+      s->glue.adapting[12] = 1;
+    }
+  } else {
+    s->glue.adapting[12] = 0;
+  }
+  if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
+    if (!s->glue.adapting[13]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->extension_cylinder.friction_hat[i] = p->extension_cylinder.friction[i]; }
+      s->glue.adapting[13] = 1;
+    }
+  } else {
+    s->glue.adapting[13] = 0;
+  }
+  if (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
+    if (!s->glue.adapting[14]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->extension_cylinder.cylinder_hat[i] = p->extension_cylinder.cylinder[i]; }
+      s->glue.adapting[14] = 1;
+    }
+  } else {
+    s->glue.adapting[14] = 0;
+  }
+  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+    if (!s->glue.adapting[15]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->extension_cylinder.valve_coefficients_hat[i] = p->extension_cylinder.valve_coefficients[i]; }
+      s->glue.adapting[15] = 1;
+    }
+  } else {
+    s->glue.adapting[15] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
@@ -1650,63 +1814,91 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   hiab033_telescope_column_backward(s->arg + 142, s->res + 69, s->iw, s->w, 0);
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
   if (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[176] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[175] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[180] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_telescope_slew_actuator_control_adapting(s->arg + 147, s->res + 72, s->iw, s->w, 0);
   }
   /* control kernel of slew_actuator_control */
   if (!(p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF)) {
-  s->arg[214] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_telescope_slew_actuator_control(s->arg + 185, s->res + 83, s->iw, s->w, 0);
+  s->arg[217] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[222] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_telescope_slew_actuator_control(s->arg + 189, s->res + 84, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[255] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_telescope_lift_cylinder_control_shared_trig_adapting(s->arg + 223, s->res + 93, s->iw, s->w, 0);
+  s->arg[262] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[267] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_telescope_lift_cylinder_control_shared_trig_adapting(s->arg + 231, s->res + 95, s->iw, s->w, 0);
   }
   /* control kernel of lift_cylinder_control_shared_trig */
   if (!(p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF)) {
-  s->arg[298] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_telescope_lift_cylinder_control_shared_trig(s->arg + 266, s->res + 104, s->iw, s->w, 0);
+  s->arg[309] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[314] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_telescope_lift_cylinder_control_shared_trig(s->arg + 278, s->res + 107, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[341] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_telescope_lift_cylinder_control_shared_trig_adapting(s->arg + 309, s->res + 114, s->iw, s->w, 0);
+  s->arg[356] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[361] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_telescope_lift_cylinder_control_shared_trig_adapting(s->arg + 325, s->res + 118, s->iw, s->w, 0);
   }
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
   if (!(p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF)) {
-  s->arg[384] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_telescope_lift_cylinder_control_shared_trig(s->arg + 352, s->res + 125, s->iw, s->w, 0);
+  s->arg[403] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[408] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_telescope_lift_cylinder_control_shared_trig(s->arg + 372, s->res + 130, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of extension_cylinder_control_adapting */
   if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[422] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_telescope_extension_cylinder_control_adapting(s->arg + 395, s->res + 135, s->iw, s->w, 0);
+  s->arg[445] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  s->arg[450] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
+  hiab033_telescope_extension_cylinder_control_adapting(s->arg + 419, s->res + 141, s->iw, s->w, 0);
   }
   /* control kernel of extension_cylinder_control */
   if (!(p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF)) {
-  s->arg[458] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_telescope_extension_cylinder_control(s->arg + 431, s->res + 146, s->iw, s->w, 0);
+  s->arg[485] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  s->arg[490] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
+  hiab033_telescope_extension_cylinder_control(s->arg + 459, s->res + 153, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[467] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 467, s->res + 156, s->iw, s->w, 0);
+  s->arg[499] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 499, s->res + 164, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[504] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 504, s->res + 165, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[472] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 472, s->res + 157, s->iw, s->w, 0);
+  s->arg[509] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 509, s->res + 166, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[514] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 514, s->res + 167, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[477] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 477, s->res + 158, s->iw, s->w, 0);
+  s->arg[519] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 519, s->res + 168, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[524] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 524, s->res + 169, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[482] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 482, s->res + 159, s->iw, s->w, 0);
+  s->arg[529] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 529, s->res + 170, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of extension_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  s->arg[534] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
+  hiab033_telescope_slew_actuator_adapt_friction(s->arg + 534, s->res + 171, s->iw, s->w, 0);
   }
 
   status |= s->buffers.references.tcp_singular > HIAB033_TELESCOPE_HALF ? HIAB033_TELESCOPE_STATUS_DENOMINATOR : 0u;
@@ -1954,6 +2146,21 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
     out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
     probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
+    out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
+    out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
+    out->theta_hat_slew_actuator_c_n2 = s->buffers.slew_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_c_p1 = p->slew_actuator.valve_coefficients[0];
+    probe += out->theta_hat_slew_actuator_c_p1 - out->theta_hat_slew_actuator_c_p1;
+    out->theta_hat_slew_actuator_c_n1 = p->slew_actuator.valve_coefficients[1];
+    probe += out->theta_hat_slew_actuator_c_n1 - out->theta_hat_slew_actuator_c_n1;
+    out->theta_hat_slew_actuator_c_p2 = p->slew_actuator.valve_coefficients[2];
+    probe += out->theta_hat_slew_actuator_c_p2 - out->theta_hat_slew_actuator_c_p2;
+    out->theta_hat_slew_actuator_c_n2 = p->slew_actuator.valve_coefficients[3];
+    probe += out->theta_hat_slew_actuator_c_n2 - out->theta_hat_slew_actuator_c_n2;
+  }
   out->u_lift_cylinder = s->buffers.lift_cylinder.u;
   out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
   out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
@@ -1983,6 +2190,21 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
     probe += out->theta_hat_lift_cylinder_area_a - out->theta_hat_lift_cylinder_area_a;
     out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
     probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
+  }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
+    out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
+    out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
+    out->theta_hat_lift_cylinder_c_n2 = s->buffers.lift_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_c_p1 = p->lift_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_lift_cylinder_c_p1 - out->theta_hat_lift_cylinder_c_p1;
+    out->theta_hat_lift_cylinder_c_n1 = p->lift_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_lift_cylinder_c_n1 - out->theta_hat_lift_cylinder_c_n1;
+    out->theta_hat_lift_cylinder_c_p2 = p->lift_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_lift_cylinder_c_p2 - out->theta_hat_lift_cylinder_c_p2;
+    out->theta_hat_lift_cylinder_c_n2 = p->lift_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_lift_cylinder_c_n2 - out->theta_hat_lift_cylinder_c_n2;
   }
   out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
   out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
@@ -2014,6 +2236,21 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
     out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
     probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
   }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+    out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+    out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+    out->theta_hat_tilt_cylinder_c_n2 = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_c_p1 = p->tilt_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_tilt_cylinder_c_p1 - out->theta_hat_tilt_cylinder_c_p1;
+    out->theta_hat_tilt_cylinder_c_n1 = p->tilt_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_tilt_cylinder_c_n1 - out->theta_hat_tilt_cylinder_c_n1;
+    out->theta_hat_tilt_cylinder_c_p2 = p->tilt_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_tilt_cylinder_c_p2 - out->theta_hat_tilt_cylinder_c_p2;
+    out->theta_hat_tilt_cylinder_c_n2 = p->tilt_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_tilt_cylinder_c_n2 - out->theta_hat_tilt_cylinder_c_n2;
+  }
   out->u_extension_cylinder = s->buffers.extension_cylinder.u;
   out->f_pr_extension_cylinder = s->buffers.extension_cylinder.f_pr;
   out->f_p_extension_cylinder = s->buffers.extension_cylinder.f_p;
@@ -2043,6 +2280,21 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
     probe += out->theta_hat_extension_cylinder_area_a - out->theta_hat_extension_cylinder_area_a;
     out->theta_hat_extension_cylinder_area_b = p->extension_cylinder.cylinder[2];
     probe += out->theta_hat_extension_cylinder_area_b - out->theta_hat_extension_cylinder_area_b;
+  }
+  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_extension_cylinder_c_p1 = s->buffers.extension_cylinder.valve_coefficients_next[0];
+    out->theta_hat_extension_cylinder_c_n1 = s->buffers.extension_cylinder.valve_coefficients_next[1];
+    out->theta_hat_extension_cylinder_c_p2 = s->buffers.extension_cylinder.valve_coefficients_next[2];
+    out->theta_hat_extension_cylinder_c_n2 = s->buffers.extension_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_extension_cylinder_c_p1 = p->extension_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_extension_cylinder_c_p1 - out->theta_hat_extension_cylinder_c_p1;
+    out->theta_hat_extension_cylinder_c_n1 = p->extension_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_extension_cylinder_c_n1 - out->theta_hat_extension_cylinder_c_n1;
+    out->theta_hat_extension_cylinder_c_p2 = p->extension_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_extension_cylinder_c_p2 - out->theta_hat_extension_cylinder_c_p2;
+    out->theta_hat_extension_cylinder_c_n2 = p->extension_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_extension_cylinder_c_n2 - out->theta_hat_extension_cylinder_c_n2;
   }
   if (
       !(probe == 0) ||
@@ -2105,6 +2357,10 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
       !(!(p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
         (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
         (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
+      !(!(p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[1] >= p->slew_actuator.valve_coefficients_lower[1]) & (s->buffers.slew_actuator.valve_coefficients_next[1] <= p->slew_actuator.valve_coefficients_upper[1]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[2] >= p->slew_actuator.valve_coefficients_lower[2]) & (s->buffers.slew_actuator.valve_coefficients_next[2] <= p->slew_actuator.valve_coefficients_upper[2]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[3] >= p->slew_actuator.valve_coefficients_lower[3]) & (s->buffers.slew_actuator.valve_coefficients_next[3] <= p->slew_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
       !(!(p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
@@ -2114,6 +2370,10 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
       !(!(p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
         (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
         (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
+      !(!(p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[1] >= p->lift_cylinder.valve_coefficients_lower[1]) & (s->buffers.lift_cylinder.valve_coefficients_next[1] <= p->lift_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[2] >= p->lift_cylinder.valve_coefficients_lower[2]) & (s->buffers.lift_cylinder.valve_coefficients_next[2] <= p->lift_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[3] >= p->lift_cylinder.valve_coefficients_lower[3]) & (s->buffers.lift_cylinder.valve_coefficients_next[3] <= p->lift_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
       !(!(p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
@@ -2123,6 +2383,10 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
       !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
         (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
         (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
+      !(!(p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[1] >= p->tilt_cylinder.valve_coefficients_lower[1]) & (s->buffers.tilt_cylinder.valve_coefficients_next[1] <= p->tilt_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[2] >= p->tilt_cylinder.valve_coefficients_lower[2]) & (s->buffers.tilt_cylinder.valve_coefficients_next[2] <= p->tilt_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[3] >= p->tilt_cylinder.valve_coefficients_lower[3]) & (s->buffers.tilt_cylinder.valve_coefficients_next[3] <= p->tilt_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1) ||
       !(!(p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.extension_cylinder.friction_next[0] >= p->extension_cylinder.friction_lower[0]) & (s->buffers.extension_cylinder.friction_next[0] <= p->extension_cylinder.friction_upper[0]) &
@@ -2132,6 +2396,10 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
       !(!(p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.extension_cylinder.cylinder_next[0] >= p->extension_cylinder.cylinder_lower[0]) & (s->buffers.extension_cylinder.cylinder_next[0] <= p->extension_cylinder.cylinder_upper[0]) &
         (s->buffers.extension_cylinder.cylinder_next[1] >= p->extension_cylinder.cylinder_lower[1]) & (s->buffers.extension_cylinder.cylinder_next[1] <= p->extension_cylinder.cylinder_upper[1]) &
         (s->buffers.extension_cylinder.cylinder_next[2] >= p->extension_cylinder.cylinder_lower[2]) & (s->buffers.extension_cylinder.cylinder_next[2] <= p->extension_cylinder.cylinder_upper[2]))) ||
+      !(!(p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.extension_cylinder.valve_coefficients_next[0] >= p->extension_cylinder.valve_coefficients_lower[0]) & (s->buffers.extension_cylinder.valve_coefficients_next[0] <= p->extension_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.extension_cylinder.valve_coefficients_next[1] >= p->extension_cylinder.valve_coefficients_lower[1]) & (s->buffers.extension_cylinder.valve_coefficients_next[1] <= p->extension_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.extension_cylinder.valve_coefficients_next[2] >= p->extension_cylinder.valve_coefficients_lower[2]) & (s->buffers.extension_cylinder.valve_coefficients_next[2] <= p->extension_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.extension_cylinder.valve_coefficients_next[3] >= p->extension_cylinder.valve_coefficients_lower[3]) & (s->buffers.extension_cylinder.valve_coefficients_next[3] <= p->extension_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.extension_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.extension_cylinder.df_pr_next, 1)
   ) {
@@ -2142,18 +2410,22 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
     finite = finite && (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension.theta_next, 13) : all_finite(p->extension.theta, 13));
     finite = finite && (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
     finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+    finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
     finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
     finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+    finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
     finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
     finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+    finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
     finite = finite && (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension_cylinder.friction_next, 4) : all_finite(p->extension_cylinder.friction, 4));
     finite = finite && (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension_cylinder.cylinder_next, 3) : all_finite(p->extension_cylinder.cylinder, 3));
+    finite = finite && (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension_cylinder.valve_coefficients_next, 4) : all_finite(p->extension_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.df_pr_next);
     finite = finite && all_finite(s->buffers.references.tcp_position, 3);
@@ -2249,6 +2521,12 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  s->slew_actuator.valve_coefficients_hat[0] = s->buffers.slew_actuator.valve_coefficients_next[0];
+  s->slew_actuator.valve_coefficients_hat[1] = s->buffers.slew_actuator.valve_coefficients_next[1];
+  s->slew_actuator.valve_coefficients_hat[2] = s->buffers.slew_actuator.valve_coefficients_next[2];
+  s->slew_actuator.valve_coefficients_hat[3] = s->buffers.slew_actuator.valve_coefficients_next[3];
+  }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
   if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
@@ -2261,6 +2539,12 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->lift_cylinder.cylinder_hat[0] = s->buffers.lift_cylinder.cylinder_next[0];
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
+  }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  s->lift_cylinder.valve_coefficients_hat[0] = s->buffers.lift_cylinder.valve_coefficients_next[0];
+  s->lift_cylinder.valve_coefficients_hat[1] = s->buffers.lift_cylinder.valve_coefficients_next[1];
+  s->lift_cylinder.valve_coefficients_hat[2] = s->buffers.lift_cylinder.valve_coefficients_next[2];
+  s->lift_cylinder.valve_coefficients_hat[3] = s->buffers.lift_cylinder.valve_coefficients_next[3];
   }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
@@ -2275,6 +2559,12 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
   }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  s->tilt_cylinder.valve_coefficients_hat[0] = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+  s->tilt_cylinder.valve_coefficients_hat[1] = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+  s->tilt_cylinder.valve_coefficients_hat[2] = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+  s->tilt_cylinder.valve_coefficients_hat[3] = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  }
   s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
   s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;
   if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
@@ -2287,6 +2577,12 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->extension_cylinder.cylinder_hat[0] = s->buffers.extension_cylinder.cylinder_next[0];
   s->extension_cylinder.cylinder_hat[1] = s->buffers.extension_cylinder.cylinder_next[1];
   s->extension_cylinder.cylinder_hat[2] = s->buffers.extension_cylinder.cylinder_next[2];
+  }
+  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  s->extension_cylinder.valve_coefficients_hat[0] = s->buffers.extension_cylinder.valve_coefficients_next[0];
+  s->extension_cylinder.valve_coefficients_hat[1] = s->buffers.extension_cylinder.valve_coefficients_next[1];
+  s->extension_cylinder.valve_coefficients_hat[2] = s->buffers.extension_cylinder.valve_coefficients_next[2];
+  s->extension_cylinder.valve_coefficients_hat[3] = s->buffers.extension_cylinder.valve_coefficients_next[3];
   }
   s->extension_cylinder.f_pr_previous = s->buffers.extension_cylinder.f_pr_next;
   s->extension_cylinder.df_pr_previous = s->buffers.extension_cylinder.df_pr_next;

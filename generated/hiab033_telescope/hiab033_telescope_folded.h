@@ -78,8 +78,8 @@ const casadi_int* hiab033_telescope_lift_cylinder_control_shared_trig_sparsity_i
 const casadi_int* hiab033_telescope_lift_cylinder_control_shared_trig_sparsity_out(casadi_int i);
 int hiab033_telescope_lift_cylinder_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_telescope_lift_cylinder_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_telescope_lift_cylinder_control_shared_trig_SZ_ARG 43
-#define hiab033_telescope_lift_cylinder_control_shared_trig_SZ_RES 10
+#define hiab033_telescope_lift_cylinder_control_shared_trig_SZ_ARG 47
+#define hiab033_telescope_lift_cylinder_control_shared_trig_SZ_RES 11
 #define hiab033_telescope_lift_cylinder_control_shared_trig_SZ_IW 0
 #define hiab033_telescope_lift_cylinder_control_shared_trig_SZ_W 0
 int hiab033_telescope_tilt_cylinder_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -99,8 +99,8 @@ const casadi_int* hiab033_telescope_tilt_cylinder_control_shared_trig_sparsity_i
 const casadi_int* hiab033_telescope_tilt_cylinder_control_shared_trig_sparsity_out(casadi_int i);
 int hiab033_telescope_tilt_cylinder_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_telescope_tilt_cylinder_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_telescope_tilt_cylinder_control_shared_trig_SZ_ARG 43
-#define hiab033_telescope_tilt_cylinder_control_shared_trig_SZ_RES 10
+#define hiab033_telescope_tilt_cylinder_control_shared_trig_SZ_ARG 47
+#define hiab033_telescope_tilt_cylinder_control_shared_trig_SZ_RES 11
 #define hiab033_telescope_tilt_cylinder_control_shared_trig_SZ_IW 0
 #define hiab033_telescope_tilt_cylinder_control_shared_trig_SZ_W 0
 int hiab033_telescope_column_forward_folded_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -204,8 +204,8 @@ const casadi_int* hiab033_telescope_slew_actuator_control_adapting_sparsity_in(c
 const casadi_int* hiab033_telescope_slew_actuator_control_adapting_sparsity_out(casadi_int i);
 int hiab033_telescope_slew_actuator_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_telescope_slew_actuator_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_telescope_slew_actuator_control_adapting_SZ_ARG 38
-#define hiab033_telescope_slew_actuator_control_adapting_SZ_RES 11
+#define hiab033_telescope_slew_actuator_control_adapting_SZ_ARG 42
+#define hiab033_telescope_slew_actuator_control_adapting_SZ_RES 12
 #define hiab033_telescope_slew_actuator_control_adapting_SZ_IW 0
 #define hiab033_telescope_slew_actuator_control_adapting_SZ_W 0
 int hiab033_telescope_lift_cylinder_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -225,8 +225,8 @@ const casadi_int* hiab033_telescope_lift_cylinder_control_shared_trig_adapting_s
 const casadi_int* hiab033_telescope_lift_cylinder_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int hiab033_telescope_lift_cylinder_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_telescope_lift_cylinder_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_telescope_lift_cylinder_control_shared_trig_adapting_SZ_ARG 43
-#define hiab033_telescope_lift_cylinder_control_shared_trig_adapting_SZ_RES 11
+#define hiab033_telescope_lift_cylinder_control_shared_trig_adapting_SZ_ARG 47
+#define hiab033_telescope_lift_cylinder_control_shared_trig_adapting_SZ_RES 12
 #define hiab033_telescope_lift_cylinder_control_shared_trig_adapting_SZ_IW 0
 #define hiab033_telescope_lift_cylinder_control_shared_trig_adapting_SZ_W 0
 int hiab033_telescope_tilt_cylinder_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -246,8 +246,8 @@ const casadi_int* hiab033_telescope_tilt_cylinder_control_shared_trig_adapting_s
 const casadi_int* hiab033_telescope_tilt_cylinder_control_shared_trig_adapting_sparsity_out(casadi_int i);
 int hiab033_telescope_tilt_cylinder_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_telescope_tilt_cylinder_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_telescope_tilt_cylinder_control_shared_trig_adapting_SZ_ARG 43
-#define hiab033_telescope_tilt_cylinder_control_shared_trig_adapting_SZ_RES 11
+#define hiab033_telescope_tilt_cylinder_control_shared_trig_adapting_SZ_ARG 47
+#define hiab033_telescope_tilt_cylinder_control_shared_trig_adapting_SZ_RES 12
 #define hiab033_telescope_tilt_cylinder_control_shared_trig_adapting_SZ_IW 0
 #define hiab033_telescope_tilt_cylinder_control_shared_trig_adapting_SZ_W 0
 int hiab033_telescope_extension_cylinder_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -267,8 +267,8 @@ const casadi_int* hiab033_telescope_extension_cylinder_control_adapting_sparsity
 const casadi_int* hiab033_telescope_extension_cylinder_control_adapting_sparsity_out(casadi_int i);
 int hiab033_telescope_extension_cylinder_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hiab033_telescope_extension_cylinder_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_telescope_extension_cylinder_control_adapting_SZ_ARG 36
-#define hiab033_telescope_extension_cylinder_control_adapting_SZ_RES 11
+#define hiab033_telescope_extension_cylinder_control_adapting_SZ_ARG 40
+#define hiab033_telescope_extension_cylinder_control_adapting_SZ_RES 12
 #define hiab033_telescope_extension_cylinder_control_adapting_SZ_IW 0
 #define hiab033_telescope_extension_cylinder_control_adapting_SZ_W 0
 #ifdef __cplusplus

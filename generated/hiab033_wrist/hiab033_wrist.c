@@ -138,7 +138,6 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.607, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
     5.4e-08, /* force_gain */
     0.036, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -152,6 +151,11 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 6.316546816697191e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0025132741228718345}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.007539822368615503}, /* cylinder_upper */
+    {1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07, 1.0690449676496976e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20, 2.857142857142858e-20}, /* valve_coefficients_rate_dt */
+    {5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08, 5.345224838248488e-08}, /* valve_coefficients_lower */
+    {1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07, 1.6035674514745466e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -169,7 +173,6 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.607, /* stroke */
     0.003, /* dead_volume_a */
     0.003, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -183,6 +186,11 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -200,7 +208,6 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.607, /* stroke */
     0.004, /* dead_volume_a */
     0.004, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -214,6 +221,11 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     {3.0864197530864197e-24, 6.316546816697191e-11, 1.2090265391334469e-11}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0025132741228718345, 0.0010995574287564279}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.007539822368615503, 0.0032986722862692833}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -226,7 +238,6 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.31, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.05, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -240,6 +251,11 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     {3.0864197530864197e-24, 1.5421256876702128e-10, 1.5421256876702128e-10}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.003926990816987242, 0.003926990816987242}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.011780972450961725, 0.011780972450961725}, /* cylinder_upper */
+    {1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {7.936349207142858e-20, 7.936349207142858e-20, 7.936349207142858e-20, 7.936349207142858e-20}, /* valve_coefficients_rate_dt */
+    {8.908618976666843e-08, 8.908618976666843e-08, 8.908618976666843e-08, 8.908618976666843e-08}, /* valve_coefficients_lower */
+    {2.672585693000053e-07, 2.672585693000053e-07, 2.672585693000053e-07, 2.672585693000053e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -252,7 +268,6 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.16, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.05, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -266,6 +281,11 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     {3.0864197530864197e-24, 1.5421256876702128e-10, 1.5421256876702128e-10}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.003926990816987242, 0.003926990816987242}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.011780972450961725, 0.011780972450961725}, /* cylinder_upper */
+    {1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {7.936349207142858e-20, 7.936349207142858e-20, 7.936349207142858e-20, 7.936349207142858e-20}, /* valve_coefficients_rate_dt */
+    {8.908618976666843e-08, 8.908618976666843e-08, 8.908618976666843e-08, 8.908618976666843e-08}, /* valve_coefficients_lower */
+    {2.672585693000053e-07, 2.672585693000053e-07, 2.672585693000053e-07, 2.672585693000053e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -278,7 +298,6 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     0.31, /* stroke */
     0.001, /* dead_volume_a */
     0.001, /* dead_volume_b */
-    {1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07}, /* valve_coefficients */
     2e-08, /* force_gain */
     0.05, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -292,6 +311,11 @@ const hiab033_wrist_params_t hiab033_wrist_default_params = {
     {3.0864197530864197e-24, 1.5421256876702128e-10, 1.5421256876702128e-10}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.003926990816987242, 0.003926990816987242}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.011780972450961725, 0.011780972450961725}, /* cylinder_upper */
+    {1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07, 1.7817237953333685e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {7.936349207142858e-20, 7.936349207142858e-20, 7.936349207142858e-20, 7.936349207142858e-20}, /* valve_coefficients_rate_dt */
+    {8.908618976666843e-08, 8.908618976666843e-08, 8.908618976666843e-08, 8.908618976666843e-08}, /* valve_coefficients_lower */
+    {2.672585693000053e-07, 2.672585693000053e-07, 2.672585693000053e-07, 2.672585693000053e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -506,6 +530,10 @@ static void safe_outputs(hiab033_wrist_outputs_t *out, uint32_t status) {
   out->theta_hat_slew_actuator_inverse_bulk_modulus = 0;
   out->theta_hat_slew_actuator_area_a = 0;
   out->theta_hat_slew_actuator_area_b = 0;
+  out->theta_hat_slew_actuator_c_p1 = 0;
+  out->theta_hat_slew_actuator_c_n1 = 0;
+  out->theta_hat_slew_actuator_c_p2 = 0;
+  out->theta_hat_slew_actuator_c_n2 = 0;
   out->u_lift_cylinder = 0;
   out->f_pr_lift_cylinder = 0;
   out->f_p_lift_cylinder = 0;
@@ -516,6 +544,10 @@ static void safe_outputs(hiab033_wrist_outputs_t *out, uint32_t status) {
   out->theta_hat_lift_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_lift_cylinder_area_a = 0;
   out->theta_hat_lift_cylinder_area_b = 0;
+  out->theta_hat_lift_cylinder_c_p1 = 0;
+  out->theta_hat_lift_cylinder_c_n1 = 0;
+  out->theta_hat_lift_cylinder_c_p2 = 0;
+  out->theta_hat_lift_cylinder_c_n2 = 0;
   out->u_tilt_cylinder = 0;
   out->f_pr_tilt_cylinder = 0;
   out->f_p_tilt_cylinder = 0;
@@ -526,6 +558,10 @@ static void safe_outputs(hiab033_wrist_outputs_t *out, uint32_t status) {
   out->theta_hat_tilt_cylinder_inverse_bulk_modulus = 0;
   out->theta_hat_tilt_cylinder_area_a = 0;
   out->theta_hat_tilt_cylinder_area_b = 0;
+  out->theta_hat_tilt_cylinder_c_p1 = 0;
+  out->theta_hat_tilt_cylinder_c_n1 = 0;
+  out->theta_hat_tilt_cylinder_c_p2 = 0;
+  out->theta_hat_tilt_cylinder_c_n2 = 0;
   out->u_wrist_roll_actuator = 0;
   out->f_pr_wrist_roll_actuator = 0;
   out->f_p_wrist_roll_actuator = 0;
@@ -536,6 +572,10 @@ static void safe_outputs(hiab033_wrist_outputs_t *out, uint32_t status) {
   out->theta_hat_wrist_roll_actuator_inverse_bulk_modulus = 0;
   out->theta_hat_wrist_roll_actuator_area_a = 0;
   out->theta_hat_wrist_roll_actuator_area_b = 0;
+  out->theta_hat_wrist_roll_actuator_c_p1 = 0;
+  out->theta_hat_wrist_roll_actuator_c_n1 = 0;
+  out->theta_hat_wrist_roll_actuator_c_p2 = 0;
+  out->theta_hat_wrist_roll_actuator_c_n2 = 0;
   out->u_wrist_pitch_actuator = 0;
   out->f_pr_wrist_pitch_actuator = 0;
   out->f_p_wrist_pitch_actuator = 0;
@@ -546,6 +586,10 @@ static void safe_outputs(hiab033_wrist_outputs_t *out, uint32_t status) {
   out->theta_hat_wrist_pitch_actuator_inverse_bulk_modulus = 0;
   out->theta_hat_wrist_pitch_actuator_area_a = 0;
   out->theta_hat_wrist_pitch_actuator_area_b = 0;
+  out->theta_hat_wrist_pitch_actuator_c_p1 = 0;
+  out->theta_hat_wrist_pitch_actuator_c_n1 = 0;
+  out->theta_hat_wrist_pitch_actuator_c_p2 = 0;
+  out->theta_hat_wrist_pitch_actuator_c_n2 = 0;
   out->u_wrist_rotate_actuator = 0;
   out->f_pr_wrist_rotate_actuator = 0;
   out->f_p_wrist_rotate_actuator = 0;
@@ -556,6 +600,10 @@ static void safe_outputs(hiab033_wrist_outputs_t *out, uint32_t status) {
   out->theta_hat_wrist_rotate_actuator_inverse_bulk_modulus = 0;
   out->theta_hat_wrist_rotate_actuator_area_a = 0;
   out->theta_hat_wrist_rotate_actuator_area_b = 0;
+  out->theta_hat_wrist_rotate_actuator_c_p1 = 0;
+  out->theta_hat_wrist_rotate_actuator_c_n1 = 0;
+  out->theta_hat_wrist_rotate_actuator_c_p2 = 0;
+  out->theta_hat_wrist_rotate_actuator_c_n2 = 0;
   out->status = status;
 }
 
@@ -653,7 +701,6 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->slew_actuator.stroke, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
@@ -667,6 +714,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 1;
   if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->slew_actuator.sample_time, 1)) return 1;
   if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 1;
   if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 1;
@@ -682,7 +734,6 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->lift_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
@@ -696,6 +747,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 1;
@@ -711,7 +767,6 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
@@ -725,6 +780,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 1;
   if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 1;
   if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 1;
@@ -735,7 +795,6 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->wrist_roll_actuator.stroke, 1)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->wrist_roll_actuator.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.friction_smoothing, 1)) return 1;
@@ -749,6 +808,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(p->wrist_roll_actuator.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->wrist_roll_actuator.cylinder_lower, 3)) return 1;
   if (!all_finite(p->wrist_roll_actuator.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->wrist_roll_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->wrist_roll_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->wrist_roll_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->wrist_roll_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->wrist_roll_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.sample_time, 1)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.derivative_filter, 1)) return 1;
   if (!all_finite(&p->wrist_roll_actuator.pressure_margin, 1)) return 1;
@@ -759,7 +823,6 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->wrist_pitch_actuator.stroke, 1)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.friction_smoothing, 1)) return 1;
@@ -773,6 +836,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(p->wrist_pitch_actuator.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->wrist_pitch_actuator.cylinder_lower, 3)) return 1;
   if (!all_finite(p->wrist_pitch_actuator.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->wrist_pitch_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.sample_time, 1)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.derivative_filter, 1)) return 1;
   if (!all_finite(&p->wrist_pitch_actuator.pressure_margin, 1)) return 1;
@@ -783,7 +851,6 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(&p->wrist_rotate_actuator.stroke, 1)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.force_gain, 1)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.velocity_gain, 1)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.friction_smoothing, 1)) return 1;
@@ -797,6 +864,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_finite(p->wrist_rotate_actuator.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->wrist_rotate_actuator.cylinder_lower, 3)) return 1;
   if (!all_finite(p->wrist_rotate_actuator.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->wrist_rotate_actuator.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.sample_time, 1)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.derivative_filter, 1)) return 1;
   if (!all_finite(&p->wrist_rotate_actuator.pressure_margin, 1)) return 1;
@@ -825,10 +897,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
   if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->slew_actuator.sample_time, 1)) return 2;
   if (!all_positive(&p->slew_actuator.pressure_margin, 1)) return 2;
   if (!all_positive(&p->slew_actuator.stroke_margin, 1)) return 2;
@@ -839,10 +912,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->lift_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->lift_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->lift_cylinder.stroke_margin, 1)) return 2;
@@ -853,10 +927,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->tilt_cylinder.area_a, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->tilt_cylinder.sample_time, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 2;
   if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
@@ -864,10 +939,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->wrist_roll_actuator.area_a, 1)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.stroke, 1)) return 2;
-  if (!all_positive(p->wrist_roll_actuator.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->wrist_roll_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->wrist_roll_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.sample_time, 1)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.pressure_margin, 1)) return 2;
   if (!all_positive(&p->wrist_roll_actuator.stroke_margin, 1)) return 2;
@@ -875,10 +951,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->wrist_pitch_actuator.area_a, 1)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.stroke, 1)) return 2;
-  if (!all_positive(p->wrist_pitch_actuator.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->wrist_pitch_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->wrist_pitch_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.sample_time, 1)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.pressure_margin, 1)) return 2;
   if (!all_positive(&p->wrist_pitch_actuator.stroke_margin, 1)) return 2;
@@ -886,10 +963,11 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_positive(&p->wrist_rotate_actuator.area_a, 1)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.area_b, 1)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.stroke, 1)) return 2;
-  if (!all_positive(p->wrist_rotate_actuator.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.force_gain, 1)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.velocity_gain, 1)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->wrist_rotate_actuator.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->wrist_rotate_actuator.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.sample_time, 1)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.pressure_margin, 1)) return 2;
   if (!all_positive(&p->wrist_rotate_actuator.stroke_margin, 1)) return 2;
@@ -914,26 +992,32 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->wrist_roll_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->wrist_roll_actuator.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->wrist_roll_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->wrist_roll_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->wrist_roll_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->wrist_pitch_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->wrist_pitch_actuator.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->wrist_pitch_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->wrist_pitch_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->wrist_pitch_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_nonnegative(&p->wrist_rotate_actuator.dead_volume_a, 1)) return 3;
   if (!all_nonnegative(&p->wrist_rotate_actuator.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->wrist_rotate_actuator.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->wrist_rotate_actuator.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->wrist_rotate_actuator.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_switches(&p->references.backlash_wrist_roll_adapt, 1)) return 4;
   if (!all_switches(&p->references.backlash_wrist_pitch_adapt, 1)) return 4;
   if (!all_switches(&p->references.backlash_wrist_rotate_adapt, 1)) return 4;
@@ -946,16 +1030,22 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_switches(&p->gripper.theta_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
   if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_roll_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_roll_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->wrist_roll_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_pitch_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_pitch_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->wrist_pitch_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_rotate_actuator.friction_adapt, 1)) return 4;
   if (!all_switches(&p->wrist_rotate_actuator.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->wrist_rotate_actuator.valve_coefficients_adapt, 1)) return 4;
   if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
   if (!all_signs(&p->tilt_cylinder.jacobian_sign, 1)) return 5;
   if (!all_poles(&p->slew_actuator.derivative_filter, 1)) return 6;
@@ -983,16 +1073,22 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!bounds_ordered(p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_roll_actuator.friction_lower, p->wrist_roll_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_roll_actuator.cylinder_lower, p->wrist_roll_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->wrist_roll_actuator.valve_coefficients_lower, p->wrist_roll_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_pitch_actuator.friction_lower, p->wrist_pitch_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_pitch_actuator.cylinder_lower, p->wrist_pitch_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->wrist_pitch_actuator.valve_coefficients_lower, p->wrist_pitch_actuator.valve_coefficients_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_rotate_actuator.friction_lower, p->wrist_rotate_actuator.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->wrist_rotate_actuator.cylinder_lower, p->wrist_rotate_actuator.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->wrist_rotate_actuator.valve_coefficients_lower, p->wrist_rotate_actuator.valve_coefficients_upper, 4)) return 8;
   if (!all_within(p->references.backlash_wrist_roll, p->references.backlash_wrist_roll_lower, p->references.backlash_wrist_roll_upper, 3)) return 9;
   if (!all_within(p->references.backlash_wrist_pitch, p->references.backlash_wrist_pitch_lower, p->references.backlash_wrist_pitch_upper, 3)) return 9;
   if (!all_within(p->references.backlash_wrist_rotate, p->references.backlash_wrist_rotate_lower, p->references.backlash_wrist_rotate_upper, 3)) return 9;
@@ -1005,16 +1101,22 @@ int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
   if (!all_within(p->gripper.theta, p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 9;
   if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
   if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
+  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->wrist_roll_actuator.friction, p->wrist_roll_actuator.friction_lower, p->wrist_roll_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->wrist_roll_actuator.cylinder, p->wrist_roll_actuator.cylinder_lower, p->wrist_roll_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->wrist_roll_actuator.valve_coefficients, p->wrist_roll_actuator.valve_coefficients_lower, p->wrist_roll_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->wrist_pitch_actuator.friction, p->wrist_pitch_actuator.friction_lower, p->wrist_pitch_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->wrist_pitch_actuator.cylinder, p->wrist_pitch_actuator.cylinder_lower, p->wrist_pitch_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->wrist_pitch_actuator.valve_coefficients, p->wrist_pitch_actuator.valve_coefficients_lower, p->wrist_pitch_actuator.valve_coefficients_upper, 4)) return 9;
   if (!all_within(p->wrist_rotate_actuator.friction, p->wrist_rotate_actuator.friction_lower, p->wrist_rotate_actuator.friction_upper, 4)) return 9;
   if (!all_within(p->wrist_rotate_actuator.cylinder, p->wrist_rotate_actuator.cylinder_lower, p->wrist_rotate_actuator.cylinder_upper, 3)) return 9;
+  if (!all_within(p->wrist_rotate_actuator.valve_coefficients, p->wrist_rotate_actuator.valve_coefficients_lower, p->wrist_rotate_actuator.valve_coefficients_upper, 4)) return 9;
   return 0;
 }
 
@@ -1034,26 +1136,32 @@ static void reset_state(const hiab033_wrist_params_t *p, hiab033_wrist_state_t *
   copy_values(s->gripper.theta_hat, p->gripper.theta, 13);
   copy_values(s->slew_actuator.friction_hat, p->slew_actuator.friction, 4);
   copy_values(s->slew_actuator.cylinder_hat, p->slew_actuator.cylinder, 3);
+  copy_values(s->slew_actuator.valve_coefficients_hat, p->slew_actuator.valve_coefficients, 4);
   s->slew_actuator.f_pr_previous = 0;
   s->slew_actuator.df_pr_previous = 0;
   copy_values(s->lift_cylinder.friction_hat, p->lift_cylinder.friction, 4);
   copy_values(s->lift_cylinder.cylinder_hat, p->lift_cylinder.cylinder, 3);
+  copy_values(s->lift_cylinder.valve_coefficients_hat, p->lift_cylinder.valve_coefficients, 4);
   s->lift_cylinder.f_pr_previous = 0;
   s->lift_cylinder.df_pr_previous = 0;
   copy_values(s->tilt_cylinder.friction_hat, p->tilt_cylinder.friction, 4);
   copy_values(s->tilt_cylinder.cylinder_hat, p->tilt_cylinder.cylinder, 3);
+  copy_values(s->tilt_cylinder.valve_coefficients_hat, p->tilt_cylinder.valve_coefficients, 4);
   s->tilt_cylinder.f_pr_previous = 0;
   s->tilt_cylinder.df_pr_previous = 0;
   copy_values(s->wrist_roll_actuator.friction_hat, p->wrist_roll_actuator.friction, 4);
   copy_values(s->wrist_roll_actuator.cylinder_hat, p->wrist_roll_actuator.cylinder, 3);
+  copy_values(s->wrist_roll_actuator.valve_coefficients_hat, p->wrist_roll_actuator.valve_coefficients, 4);
   s->wrist_roll_actuator.f_pr_previous = 0;
   s->wrist_roll_actuator.df_pr_previous = 0;
   copy_values(s->wrist_pitch_actuator.friction_hat, p->wrist_pitch_actuator.friction, 4);
   copy_values(s->wrist_pitch_actuator.cylinder_hat, p->wrist_pitch_actuator.cylinder, 3);
+  copy_values(s->wrist_pitch_actuator.valve_coefficients_hat, p->wrist_pitch_actuator.valve_coefficients, 4);
   s->wrist_pitch_actuator.f_pr_previous = 0;
   s->wrist_pitch_actuator.df_pr_previous = 0;
   copy_values(s->wrist_rotate_actuator.friction_hat, p->wrist_rotate_actuator.friction, 4);
   copy_values(s->wrist_rotate_actuator.cylinder_hat, p->wrist_rotate_actuator.cylinder, 3);
+  copy_values(s->wrist_rotate_actuator.valve_coefficients_hat, p->wrist_rotate_actuator.valve_coefficients, 4);
   s->wrist_rotate_actuator.f_pr_previous = 0;
   s->wrist_rotate_actuator.df_pr_previous = 0;
   s->glue.adapting[0] = 0;
@@ -1075,6 +1183,12 @@ static void reset_state(const hiab033_wrist_params_t *p, hiab033_wrist_state_t *
   s->glue.adapting[16] = 0;
   s->glue.adapting[17] = 0;
   s->glue.adapting[18] = 0;
+  s->glue.adapting[19] = 0;
+  s->glue.adapting[20] = 0;
+  s->glue.adapting[21] = 0;
+  s->glue.adapting[22] = 0;
+  s->glue.adapting[23] = 0;
+  s->glue.adapting[24] = 0;
   s->buffers.lift_cylinder.mount_phi0_trig[0] = p->lift_cylinder.mount_phi0;
   s->buffers.lift_cylinder.mount_phi0_trig[1] = VDC_SIN(p->lift_cylinder.mount_phi0);
   s->buffers.lift_cylinder.mount_phi0_trig[2] = VDC_COS(p->lift_cylinder.mount_phi0);
@@ -1537,23 +1651,26 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->arg[286] = &p->slew_actuator.stroke;
   s->arg[287] = &p->slew_actuator.dead_volume_a;
   s->arg[288] = &p->slew_actuator.dead_volume_b;
-  s->arg[289] = p->slew_actuator.valve_coefficients;
-  s->arg[290] = &p->slew_actuator.force_gain;
-  s->arg[291] = &p->slew_actuator.velocity_gain;
-  s->arg[292] = &p->slew_actuator.friction_smoothing;
-  s->arg[293] = s->slew_actuator.friction_hat;
-  s->arg[294] = &p->slew_actuator.friction_adapt;
-  s->arg[295] = p->slew_actuator.friction_rate_dt;
-  s->arg[296] = p->slew_actuator.friction_lower;
-  s->arg[297] = p->slew_actuator.friction_upper;
-  s->arg[299] = &p->slew_actuator.cylinder_adapt;
-  s->arg[300] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[301] = p->slew_actuator.cylinder_lower;
-  s->arg[302] = p->slew_actuator.cylinder_upper;
-  s->arg[303] = &p->slew_actuator.sample_time;
-  s->arg[304] = &p->slew_actuator.derivative_filter;
-  s->arg[305] = &p->slew_actuator.pressure_margin;
-  s->arg[306] = &p->slew_actuator.stroke_margin;
+  s->arg[289] = &p->slew_actuator.force_gain;
+  s->arg[290] = &p->slew_actuator.velocity_gain;
+  s->arg[291] = &p->slew_actuator.friction_smoothing;
+  s->arg[292] = s->slew_actuator.friction_hat;
+  s->arg[293] = &p->slew_actuator.friction_adapt;
+  s->arg[294] = p->slew_actuator.friction_rate_dt;
+  s->arg[295] = p->slew_actuator.friction_lower;
+  s->arg[296] = p->slew_actuator.friction_upper;
+  s->arg[298] = &p->slew_actuator.cylinder_adapt;
+  s->arg[299] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[300] = p->slew_actuator.cylinder_lower;
+  s->arg[301] = p->slew_actuator.cylinder_upper;
+  s->arg[303] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[304] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[305] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[306] = p->slew_actuator.valve_coefficients_upper;
+  s->arg[307] = &p->slew_actuator.sample_time;
+  s->arg[308] = &p->slew_actuator.derivative_filter;
+  s->arg[309] = &p->slew_actuator.pressure_margin;
+  s->arg[310] = &p->slew_actuator.stroke_margin;
   s->res[131] = &s->buffers.slew_actuator.u;
   s->res[132] = &s->buffers.slew_actuator.f_pr;
   s->res[133] = &s->buffers.slew_actuator.f_p;
@@ -1564,584 +1681,665 @@ static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *
   s->res[138] = &s->buffers.slew_actuator.df_pr_next;
   s->res[139] = s->buffers.slew_actuator.s_friction;
   s->res[140] = s->buffers.slew_actuator.s_cylinder;
-  s->res[141] = s->buffers.slew_actuator.friction_next;
+  s->res[141] = s->buffers.slew_actuator.s_valve_coefficients;
+  s->res[142] = s->buffers.slew_actuator.friction_next;
   /* control kernel of slew_actuator_control */
-  s->arg[307] = &s->glue.sensors.q_slew;
-  s->arg[308] = &s->glue.sensors.dq_slew;
-  s->arg[309] = &s->buffers.references.dq_r_slew;
-  s->arg[310] = &s->buffers.references.ddq_r_slew;
-  s->arg[311] = &s->buffers.column.tau_r;
-  s->arg[312] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[313] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[314] = &s->glue.sensors.p_s;
-  s->arg[315] = &s->glue.sensors.p_t;
-  s->arg[316] = &s->primed;
-  s->arg[317] = &s->slew_actuator.f_pr_previous;
-  s->arg[318] = &s->slew_actuator.df_pr_previous;
-  s->arg[319] = &p->slew_actuator.gear_ratio;
-  s->arg[320] = &p->slew_actuator.rack_mass;
-  s->arg[321] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[322] = &p->slew_actuator.area_a;
-  s->arg[323] = &p->slew_actuator.area_b;
-  s->arg[324] = &p->slew_actuator.stroke;
-  s->arg[325] = &p->slew_actuator.dead_volume_a;
-  s->arg[326] = &p->slew_actuator.dead_volume_b;
-  s->arg[327] = p->slew_actuator.valve_coefficients;
-  s->arg[328] = &p->slew_actuator.force_gain;
-  s->arg[329] = &p->slew_actuator.velocity_gain;
-  s->arg[330] = &p->slew_actuator.friction_smoothing;
-  s->arg[331] = p->slew_actuator.friction;
-  s->arg[332] = &p->slew_actuator.friction_adapt;
-  s->arg[333] = p->slew_actuator.friction_rate_dt;
-  s->arg[334] = p->slew_actuator.friction_lower;
-  s->arg[335] = p->slew_actuator.friction_upper;
-  s->arg[337] = &p->slew_actuator.cylinder_adapt;
-  s->arg[338] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[339] = p->slew_actuator.cylinder_lower;
-  s->arg[340] = p->slew_actuator.cylinder_upper;
-  s->arg[341] = &p->slew_actuator.sample_time;
-  s->arg[342] = &p->slew_actuator.derivative_filter;
-  s->arg[343] = &p->slew_actuator.pressure_margin;
-  s->arg[344] = &p->slew_actuator.stroke_margin;
-  s->res[142] = &s->buffers.slew_actuator.u;
-  s->res[143] = &s->buffers.slew_actuator.f_pr;
-  s->res[144] = &s->buffers.slew_actuator.f_p;
-  s->res[145] = &s->buffers.slew_actuator.x;
-  s->res[146] = &s->buffers.slew_actuator.dx_r;
-  s->res[147] = s->buffers.slew_actuator.flags;
-  s->res[148] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[149] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[150] = s->buffers.slew_actuator.s_friction;
-  s->res[151] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[311] = &s->glue.sensors.q_slew;
+  s->arg[312] = &s->glue.sensors.dq_slew;
+  s->arg[313] = &s->buffers.references.dq_r_slew;
+  s->arg[314] = &s->buffers.references.ddq_r_slew;
+  s->arg[315] = &s->buffers.column.tau_r;
+  s->arg[316] = &s->glue.sensors.p_a_slew_actuator;
+  s->arg[317] = &s->glue.sensors.p_b_slew_actuator;
+  s->arg[318] = &s->glue.sensors.p_s;
+  s->arg[319] = &s->glue.sensors.p_t;
+  s->arg[320] = &s->primed;
+  s->arg[321] = &s->slew_actuator.f_pr_previous;
+  s->arg[322] = &s->slew_actuator.df_pr_previous;
+  s->arg[323] = &p->slew_actuator.gear_ratio;
+  s->arg[324] = &p->slew_actuator.rack_mass;
+  s->arg[325] = &p->slew_actuator.rack_velocity_gain;
+  s->arg[326] = &p->slew_actuator.area_a;
+  s->arg[327] = &p->slew_actuator.area_b;
+  s->arg[328] = &p->slew_actuator.stroke;
+  s->arg[329] = &p->slew_actuator.dead_volume_a;
+  s->arg[330] = &p->slew_actuator.dead_volume_b;
+  s->arg[331] = &p->slew_actuator.force_gain;
+  s->arg[332] = &p->slew_actuator.velocity_gain;
+  s->arg[333] = &p->slew_actuator.friction_smoothing;
+  s->arg[334] = p->slew_actuator.friction;
+  s->arg[335] = &p->slew_actuator.friction_adapt;
+  s->arg[336] = p->slew_actuator.friction_rate_dt;
+  s->arg[337] = p->slew_actuator.friction_lower;
+  s->arg[338] = p->slew_actuator.friction_upper;
+  s->arg[340] = &p->slew_actuator.cylinder_adapt;
+  s->arg[341] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[342] = p->slew_actuator.cylinder_lower;
+  s->arg[343] = p->slew_actuator.cylinder_upper;
+  s->arg[345] = &p->slew_actuator.valve_coefficients_adapt;
+  s->arg[346] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[347] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[348] = p->slew_actuator.valve_coefficients_upper;
+  s->arg[349] = &p->slew_actuator.sample_time;
+  s->arg[350] = &p->slew_actuator.derivative_filter;
+  s->arg[351] = &p->slew_actuator.pressure_margin;
+  s->arg[352] = &p->slew_actuator.stroke_margin;
+  s->res[143] = &s->buffers.slew_actuator.u;
+  s->res[144] = &s->buffers.slew_actuator.f_pr;
+  s->res[145] = &s->buffers.slew_actuator.f_p;
+  s->res[146] = &s->buffers.slew_actuator.x;
+  s->res[147] = &s->buffers.slew_actuator.dx_r;
+  s->res[148] = s->buffers.slew_actuator.flags;
+  s->res[149] = &s->buffers.slew_actuator.f_pr_next;
+  s->res[150] = &s->buffers.slew_actuator.df_pr_next;
+  s->res[151] = s->buffers.slew_actuator.s_friction;
+  s->res[152] = s->buffers.slew_actuator.s_cylinder;
+  s->res[153] = s->buffers.slew_actuator.s_valve_coefficients;
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  s->arg[345] = &s->glue.sensors.q_lift;
-  s->arg[346] = &s->glue.sensors.dq_lift;
-  s->arg[347] = &s->buffers.references.dq_r_lift;
-  s->arg[348] = &s->buffers.references.ddq_r_lift;
-  s->arg[349] = &s->buffers.lift_boom.tau_r;
-  s->arg[350] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[351] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[352] = &s->glue.sensors.p_s;
-  s->arg[353] = &s->glue.sensors.p_t;
-  s->arg[354] = &s->primed;
-  s->arg[355] = &s->lift_cylinder.f_pr_previous;
-  s->arg[356] = &s->lift_cylinder.df_pr_previous;
-  s->arg[357] = &p->lift_cylinder.mount_a;
-  s->arg[358] = &p->lift_cylinder.mount_b;
-  s->arg[359] = &p->lift_cylinder.mount_phi0;
-  s->arg[360] = &p->lift_cylinder.closed_length;
-  s->arg[361] = &p->lift_cylinder.jacobian_sign;
-  s->arg[362] = &p->lift_cylinder.jacobian_min;
-  s->arg[363] = &p->lift_cylinder.area_a;
-  s->arg[364] = &p->lift_cylinder.area_b;
-  s->arg[365] = &p->lift_cylinder.stroke;
-  s->arg[366] = &p->lift_cylinder.dead_volume_a;
-  s->arg[367] = &p->lift_cylinder.dead_volume_b;
-  s->arg[368] = p->lift_cylinder.valve_coefficients;
-  s->arg[369] = &p->lift_cylinder.force_gain;
-  s->arg[370] = &p->lift_cylinder.velocity_gain;
-  s->arg[371] = &p->lift_cylinder.friction_smoothing;
-  s->arg[372] = s->lift_cylinder.friction_hat;
-  s->arg[373] = &p->lift_cylinder.friction_adapt;
-  s->arg[374] = p->lift_cylinder.friction_rate_dt;
-  s->arg[375] = p->lift_cylinder.friction_lower;
-  s->arg[376] = p->lift_cylinder.friction_upper;
-  s->arg[378] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[379] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[380] = p->lift_cylinder.cylinder_lower;
-  s->arg[381] = p->lift_cylinder.cylinder_upper;
-  s->arg[382] = &p->lift_cylinder.sample_time;
-  s->arg[383] = &p->lift_cylinder.derivative_filter;
-  s->arg[384] = &p->lift_cylinder.pressure_margin;
-  s->arg[385] = &p->lift_cylinder.stroke_margin;
-  s->arg[386] = s->buffers.lift_boom.joint_rotation;
-  s->arg[387] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[152] = &s->buffers.lift_cylinder.u;
-  s->res[153] = &s->buffers.lift_cylinder.f_pr;
-  s->res[154] = &s->buffers.lift_cylinder.f_p;
-  s->res[155] = &s->buffers.lift_cylinder.x;
-  s->res[156] = &s->buffers.lift_cylinder.dx_r;
-  s->res[157] = s->buffers.lift_cylinder.flags;
-  s->res[158] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[159] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[160] = s->buffers.lift_cylinder.s_friction;
-  s->res[161] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[162] = s->buffers.lift_cylinder.friction_next;
+  s->arg[353] = &s->glue.sensors.q_lift;
+  s->arg[354] = &s->glue.sensors.dq_lift;
+  s->arg[355] = &s->buffers.references.dq_r_lift;
+  s->arg[356] = &s->buffers.references.ddq_r_lift;
+  s->arg[357] = &s->buffers.lift_boom.tau_r;
+  s->arg[358] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[359] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[360] = &s->glue.sensors.p_s;
+  s->arg[361] = &s->glue.sensors.p_t;
+  s->arg[362] = &s->primed;
+  s->arg[363] = &s->lift_cylinder.f_pr_previous;
+  s->arg[364] = &s->lift_cylinder.df_pr_previous;
+  s->arg[365] = &p->lift_cylinder.mount_a;
+  s->arg[366] = &p->lift_cylinder.mount_b;
+  s->arg[367] = &p->lift_cylinder.mount_phi0;
+  s->arg[368] = &p->lift_cylinder.closed_length;
+  s->arg[369] = &p->lift_cylinder.jacobian_sign;
+  s->arg[370] = &p->lift_cylinder.jacobian_min;
+  s->arg[371] = &p->lift_cylinder.area_a;
+  s->arg[372] = &p->lift_cylinder.area_b;
+  s->arg[373] = &p->lift_cylinder.stroke;
+  s->arg[374] = &p->lift_cylinder.dead_volume_a;
+  s->arg[375] = &p->lift_cylinder.dead_volume_b;
+  s->arg[376] = &p->lift_cylinder.force_gain;
+  s->arg[377] = &p->lift_cylinder.velocity_gain;
+  s->arg[378] = &p->lift_cylinder.friction_smoothing;
+  s->arg[379] = s->lift_cylinder.friction_hat;
+  s->arg[380] = &p->lift_cylinder.friction_adapt;
+  s->arg[381] = p->lift_cylinder.friction_rate_dt;
+  s->arg[382] = p->lift_cylinder.friction_lower;
+  s->arg[383] = p->lift_cylinder.friction_upper;
+  s->arg[385] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[386] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[387] = p->lift_cylinder.cylinder_lower;
+  s->arg[388] = p->lift_cylinder.cylinder_upper;
+  s->arg[390] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[391] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[392] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[393] = p->lift_cylinder.valve_coefficients_upper;
+  s->arg[394] = &p->lift_cylinder.sample_time;
+  s->arg[395] = &p->lift_cylinder.derivative_filter;
+  s->arg[396] = &p->lift_cylinder.pressure_margin;
+  s->arg[397] = &p->lift_cylinder.stroke_margin;
+  s->arg[398] = s->buffers.lift_boom.joint_rotation;
+  s->arg[399] = s->buffers.lift_cylinder.mount_phi0_trig;
+  s->res[154] = &s->buffers.lift_cylinder.u;
+  s->res[155] = &s->buffers.lift_cylinder.f_pr;
+  s->res[156] = &s->buffers.lift_cylinder.f_p;
+  s->res[157] = &s->buffers.lift_cylinder.x;
+  s->res[158] = &s->buffers.lift_cylinder.dx_r;
+  s->res[159] = s->buffers.lift_cylinder.flags;
+  s->res[160] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[161] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[162] = s->buffers.lift_cylinder.s_friction;
+  s->res[163] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[164] = s->buffers.lift_cylinder.s_valve_coefficients;
+  s->res[165] = s->buffers.lift_cylinder.friction_next;
   /* control kernel of lift_cylinder_control_shared_trig */
-  s->arg[388] = &s->glue.sensors.q_lift;
-  s->arg[389] = &s->glue.sensors.dq_lift;
-  s->arg[390] = &s->buffers.references.dq_r_lift;
-  s->arg[391] = &s->buffers.references.ddq_r_lift;
-  s->arg[392] = &s->buffers.lift_boom.tau_r;
-  s->arg[393] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[394] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[395] = &s->glue.sensors.p_s;
-  s->arg[396] = &s->glue.sensors.p_t;
-  s->arg[397] = &s->primed;
-  s->arg[398] = &s->lift_cylinder.f_pr_previous;
-  s->arg[399] = &s->lift_cylinder.df_pr_previous;
-  s->arg[400] = &p->lift_cylinder.mount_a;
-  s->arg[401] = &p->lift_cylinder.mount_b;
-  s->arg[402] = &p->lift_cylinder.mount_phi0;
-  s->arg[403] = &p->lift_cylinder.closed_length;
-  s->arg[404] = &p->lift_cylinder.jacobian_sign;
-  s->arg[405] = &p->lift_cylinder.jacobian_min;
-  s->arg[406] = &p->lift_cylinder.area_a;
-  s->arg[407] = &p->lift_cylinder.area_b;
-  s->arg[408] = &p->lift_cylinder.stroke;
-  s->arg[409] = &p->lift_cylinder.dead_volume_a;
-  s->arg[410] = &p->lift_cylinder.dead_volume_b;
-  s->arg[411] = p->lift_cylinder.valve_coefficients;
-  s->arg[412] = &p->lift_cylinder.force_gain;
-  s->arg[413] = &p->lift_cylinder.velocity_gain;
-  s->arg[414] = &p->lift_cylinder.friction_smoothing;
-  s->arg[415] = p->lift_cylinder.friction;
-  s->arg[416] = &p->lift_cylinder.friction_adapt;
-  s->arg[417] = p->lift_cylinder.friction_rate_dt;
-  s->arg[418] = p->lift_cylinder.friction_lower;
-  s->arg[419] = p->lift_cylinder.friction_upper;
-  s->arg[421] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[422] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[423] = p->lift_cylinder.cylinder_lower;
-  s->arg[424] = p->lift_cylinder.cylinder_upper;
-  s->arg[425] = &p->lift_cylinder.sample_time;
-  s->arg[426] = &p->lift_cylinder.derivative_filter;
-  s->arg[427] = &p->lift_cylinder.pressure_margin;
-  s->arg[428] = &p->lift_cylinder.stroke_margin;
-  s->arg[429] = s->buffers.lift_boom.joint_rotation;
-  s->arg[430] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[163] = &s->buffers.lift_cylinder.u;
-  s->res[164] = &s->buffers.lift_cylinder.f_pr;
-  s->res[165] = &s->buffers.lift_cylinder.f_p;
-  s->res[166] = &s->buffers.lift_cylinder.x;
-  s->res[167] = &s->buffers.lift_cylinder.dx_r;
-  s->res[168] = s->buffers.lift_cylinder.flags;
-  s->res[169] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[170] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[171] = s->buffers.lift_cylinder.s_friction;
-  s->res[172] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[400] = &s->glue.sensors.q_lift;
+  s->arg[401] = &s->glue.sensors.dq_lift;
+  s->arg[402] = &s->buffers.references.dq_r_lift;
+  s->arg[403] = &s->buffers.references.ddq_r_lift;
+  s->arg[404] = &s->buffers.lift_boom.tau_r;
+  s->arg[405] = &s->glue.sensors.p_a_lift_cylinder;
+  s->arg[406] = &s->glue.sensors.p_b_lift_cylinder;
+  s->arg[407] = &s->glue.sensors.p_s;
+  s->arg[408] = &s->glue.sensors.p_t;
+  s->arg[409] = &s->primed;
+  s->arg[410] = &s->lift_cylinder.f_pr_previous;
+  s->arg[411] = &s->lift_cylinder.df_pr_previous;
+  s->arg[412] = &p->lift_cylinder.mount_a;
+  s->arg[413] = &p->lift_cylinder.mount_b;
+  s->arg[414] = &p->lift_cylinder.mount_phi0;
+  s->arg[415] = &p->lift_cylinder.closed_length;
+  s->arg[416] = &p->lift_cylinder.jacobian_sign;
+  s->arg[417] = &p->lift_cylinder.jacobian_min;
+  s->arg[418] = &p->lift_cylinder.area_a;
+  s->arg[419] = &p->lift_cylinder.area_b;
+  s->arg[420] = &p->lift_cylinder.stroke;
+  s->arg[421] = &p->lift_cylinder.dead_volume_a;
+  s->arg[422] = &p->lift_cylinder.dead_volume_b;
+  s->arg[423] = &p->lift_cylinder.force_gain;
+  s->arg[424] = &p->lift_cylinder.velocity_gain;
+  s->arg[425] = &p->lift_cylinder.friction_smoothing;
+  s->arg[426] = p->lift_cylinder.friction;
+  s->arg[427] = &p->lift_cylinder.friction_adapt;
+  s->arg[428] = p->lift_cylinder.friction_rate_dt;
+  s->arg[429] = p->lift_cylinder.friction_lower;
+  s->arg[430] = p->lift_cylinder.friction_upper;
+  s->arg[432] = &p->lift_cylinder.cylinder_adapt;
+  s->arg[433] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[434] = p->lift_cylinder.cylinder_lower;
+  s->arg[435] = p->lift_cylinder.cylinder_upper;
+  s->arg[437] = &p->lift_cylinder.valve_coefficients_adapt;
+  s->arg[438] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[439] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[440] = p->lift_cylinder.valve_coefficients_upper;
+  s->arg[441] = &p->lift_cylinder.sample_time;
+  s->arg[442] = &p->lift_cylinder.derivative_filter;
+  s->arg[443] = &p->lift_cylinder.pressure_margin;
+  s->arg[444] = &p->lift_cylinder.stroke_margin;
+  s->arg[445] = s->buffers.lift_boom.joint_rotation;
+  s->arg[446] = s->buffers.lift_cylinder.mount_phi0_trig;
+  s->res[166] = &s->buffers.lift_cylinder.u;
+  s->res[167] = &s->buffers.lift_cylinder.f_pr;
+  s->res[168] = &s->buffers.lift_cylinder.f_p;
+  s->res[169] = &s->buffers.lift_cylinder.x;
+  s->res[170] = &s->buffers.lift_cylinder.dx_r;
+  s->res[171] = s->buffers.lift_cylinder.flags;
+  s->res[172] = &s->buffers.lift_cylinder.f_pr_next;
+  s->res[173] = &s->buffers.lift_cylinder.df_pr_next;
+  s->res[174] = s->buffers.lift_cylinder.s_friction;
+  s->res[175] = s->buffers.lift_cylinder.s_cylinder;
+  s->res[176] = s->buffers.lift_cylinder.s_valve_coefficients;
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  s->arg[431] = &s->glue.sensors.q_tilt;
-  s->arg[432] = &s->glue.sensors.dq_tilt;
-  s->arg[433] = &s->buffers.references.dq_r_tilt;
-  s->arg[434] = &s->buffers.references.ddq_r_tilt;
-  s->arg[435] = &s->buffers.tilt_boom.tau_r;
-  s->arg[436] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[437] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[438] = &s->glue.sensors.p_s;
-  s->arg[439] = &s->glue.sensors.p_t;
-  s->arg[440] = &s->primed;
-  s->arg[441] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[442] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[443] = &p->tilt_cylinder.mount_a;
-  s->arg[444] = &p->tilt_cylinder.mount_b;
-  s->arg[445] = &p->tilt_cylinder.mount_phi0;
-  s->arg[446] = &p->tilt_cylinder.closed_length;
-  s->arg[447] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[448] = &p->tilt_cylinder.jacobian_min;
-  s->arg[449] = &p->tilt_cylinder.area_a;
-  s->arg[450] = &p->tilt_cylinder.area_b;
-  s->arg[451] = &p->tilt_cylinder.stroke;
-  s->arg[452] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[453] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[454] = p->tilt_cylinder.valve_coefficients;
-  s->arg[455] = &p->tilt_cylinder.force_gain;
-  s->arg[456] = &p->tilt_cylinder.velocity_gain;
-  s->arg[457] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[458] = s->tilt_cylinder.friction_hat;
-  s->arg[459] = &p->tilt_cylinder.friction_adapt;
-  s->arg[460] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[461] = p->tilt_cylinder.friction_lower;
-  s->arg[462] = p->tilt_cylinder.friction_upper;
-  s->arg[464] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[465] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[466] = p->tilt_cylinder.cylinder_lower;
-  s->arg[467] = p->tilt_cylinder.cylinder_upper;
-  s->arg[468] = &p->tilt_cylinder.sample_time;
-  s->arg[469] = &p->tilt_cylinder.derivative_filter;
-  s->arg[470] = &p->tilt_cylinder.pressure_margin;
-  s->arg[471] = &p->tilt_cylinder.stroke_margin;
-  s->arg[472] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[473] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[173] = &s->buffers.tilt_cylinder.u;
-  s->res[174] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[175] = &s->buffers.tilt_cylinder.f_p;
-  s->res[176] = &s->buffers.tilt_cylinder.x;
-  s->res[177] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[178] = s->buffers.tilt_cylinder.flags;
-  s->res[179] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[180] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[181] = s->buffers.tilt_cylinder.s_friction;
-  s->res[182] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[183] = s->buffers.tilt_cylinder.friction_next;
+  s->arg[447] = &s->glue.sensors.q_tilt;
+  s->arg[448] = &s->glue.sensors.dq_tilt;
+  s->arg[449] = &s->buffers.references.dq_r_tilt;
+  s->arg[450] = &s->buffers.references.ddq_r_tilt;
+  s->arg[451] = &s->buffers.tilt_boom.tau_r;
+  s->arg[452] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[453] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[454] = &s->glue.sensors.p_s;
+  s->arg[455] = &s->glue.sensors.p_t;
+  s->arg[456] = &s->primed;
+  s->arg[457] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[458] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[459] = &p->tilt_cylinder.mount_a;
+  s->arg[460] = &p->tilt_cylinder.mount_b;
+  s->arg[461] = &p->tilt_cylinder.mount_phi0;
+  s->arg[462] = &p->tilt_cylinder.closed_length;
+  s->arg[463] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[464] = &p->tilt_cylinder.jacobian_min;
+  s->arg[465] = &p->tilt_cylinder.area_a;
+  s->arg[466] = &p->tilt_cylinder.area_b;
+  s->arg[467] = &p->tilt_cylinder.stroke;
+  s->arg[468] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[469] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[470] = &p->tilt_cylinder.force_gain;
+  s->arg[471] = &p->tilt_cylinder.velocity_gain;
+  s->arg[472] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[473] = s->tilt_cylinder.friction_hat;
+  s->arg[474] = &p->tilt_cylinder.friction_adapt;
+  s->arg[475] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[476] = p->tilt_cylinder.friction_lower;
+  s->arg[477] = p->tilt_cylinder.friction_upper;
+  s->arg[479] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[480] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[481] = p->tilt_cylinder.cylinder_lower;
+  s->arg[482] = p->tilt_cylinder.cylinder_upper;
+  s->arg[484] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[485] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[486] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[487] = p->tilt_cylinder.valve_coefficients_upper;
+  s->arg[488] = &p->tilt_cylinder.sample_time;
+  s->arg[489] = &p->tilt_cylinder.derivative_filter;
+  s->arg[490] = &p->tilt_cylinder.pressure_margin;
+  s->arg[491] = &p->tilt_cylinder.stroke_margin;
+  s->arg[492] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[493] = s->buffers.tilt_cylinder.mount_phi0_trig;
+  s->res[177] = &s->buffers.tilt_cylinder.u;
+  s->res[178] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[179] = &s->buffers.tilt_cylinder.f_p;
+  s->res[180] = &s->buffers.tilt_cylinder.x;
+  s->res[181] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[182] = s->buffers.tilt_cylinder.flags;
+  s->res[183] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[184] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[185] = s->buffers.tilt_cylinder.s_friction;
+  s->res[186] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[187] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  s->res[188] = s->buffers.tilt_cylinder.friction_next;
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  s->arg[474] = &s->glue.sensors.q_tilt;
-  s->arg[475] = &s->glue.sensors.dq_tilt;
-  s->arg[476] = &s->buffers.references.dq_r_tilt;
-  s->arg[477] = &s->buffers.references.ddq_r_tilt;
-  s->arg[478] = &s->buffers.tilt_boom.tau_r;
-  s->arg[479] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[480] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[481] = &s->glue.sensors.p_s;
-  s->arg[482] = &s->glue.sensors.p_t;
-  s->arg[483] = &s->primed;
-  s->arg[484] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[485] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[486] = &p->tilt_cylinder.mount_a;
-  s->arg[487] = &p->tilt_cylinder.mount_b;
-  s->arg[488] = &p->tilt_cylinder.mount_phi0;
-  s->arg[489] = &p->tilt_cylinder.closed_length;
-  s->arg[490] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[491] = &p->tilt_cylinder.jacobian_min;
-  s->arg[492] = &p->tilt_cylinder.area_a;
-  s->arg[493] = &p->tilt_cylinder.area_b;
-  s->arg[494] = &p->tilt_cylinder.stroke;
-  s->arg[495] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[496] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[497] = p->tilt_cylinder.valve_coefficients;
-  s->arg[498] = &p->tilt_cylinder.force_gain;
-  s->arg[499] = &p->tilt_cylinder.velocity_gain;
-  s->arg[500] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[501] = p->tilt_cylinder.friction;
-  s->arg[502] = &p->tilt_cylinder.friction_adapt;
-  s->arg[503] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[504] = p->tilt_cylinder.friction_lower;
-  s->arg[505] = p->tilt_cylinder.friction_upper;
-  s->arg[507] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[508] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[509] = p->tilt_cylinder.cylinder_lower;
-  s->arg[510] = p->tilt_cylinder.cylinder_upper;
-  s->arg[511] = &p->tilt_cylinder.sample_time;
-  s->arg[512] = &p->tilt_cylinder.derivative_filter;
-  s->arg[513] = &p->tilt_cylinder.pressure_margin;
-  s->arg[514] = &p->tilt_cylinder.stroke_margin;
-  s->arg[515] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[516] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[184] = &s->buffers.tilt_cylinder.u;
-  s->res[185] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[186] = &s->buffers.tilt_cylinder.f_p;
-  s->res[187] = &s->buffers.tilt_cylinder.x;
-  s->res[188] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[189] = s->buffers.tilt_cylinder.flags;
-  s->res[190] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[191] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[192] = s->buffers.tilt_cylinder.s_friction;
-  s->res[193] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[494] = &s->glue.sensors.q_tilt;
+  s->arg[495] = &s->glue.sensors.dq_tilt;
+  s->arg[496] = &s->buffers.references.dq_r_tilt;
+  s->arg[497] = &s->buffers.references.ddq_r_tilt;
+  s->arg[498] = &s->buffers.tilt_boom.tau_r;
+  s->arg[499] = &s->glue.sensors.p_a_tilt_cylinder;
+  s->arg[500] = &s->glue.sensors.p_b_tilt_cylinder;
+  s->arg[501] = &s->glue.sensors.p_s;
+  s->arg[502] = &s->glue.sensors.p_t;
+  s->arg[503] = &s->primed;
+  s->arg[504] = &s->tilt_cylinder.f_pr_previous;
+  s->arg[505] = &s->tilt_cylinder.df_pr_previous;
+  s->arg[506] = &p->tilt_cylinder.mount_a;
+  s->arg[507] = &p->tilt_cylinder.mount_b;
+  s->arg[508] = &p->tilt_cylinder.mount_phi0;
+  s->arg[509] = &p->tilt_cylinder.closed_length;
+  s->arg[510] = &p->tilt_cylinder.jacobian_sign;
+  s->arg[511] = &p->tilt_cylinder.jacobian_min;
+  s->arg[512] = &p->tilt_cylinder.area_a;
+  s->arg[513] = &p->tilt_cylinder.area_b;
+  s->arg[514] = &p->tilt_cylinder.stroke;
+  s->arg[515] = &p->tilt_cylinder.dead_volume_a;
+  s->arg[516] = &p->tilt_cylinder.dead_volume_b;
+  s->arg[517] = &p->tilt_cylinder.force_gain;
+  s->arg[518] = &p->tilt_cylinder.velocity_gain;
+  s->arg[519] = &p->tilt_cylinder.friction_smoothing;
+  s->arg[520] = p->tilt_cylinder.friction;
+  s->arg[521] = &p->tilt_cylinder.friction_adapt;
+  s->arg[522] = p->tilt_cylinder.friction_rate_dt;
+  s->arg[523] = p->tilt_cylinder.friction_lower;
+  s->arg[524] = p->tilt_cylinder.friction_upper;
+  s->arg[526] = &p->tilt_cylinder.cylinder_adapt;
+  s->arg[527] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[528] = p->tilt_cylinder.cylinder_lower;
+  s->arg[529] = p->tilt_cylinder.cylinder_upper;
+  s->arg[531] = &p->tilt_cylinder.valve_coefficients_adapt;
+  s->arg[532] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[533] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[534] = p->tilt_cylinder.valve_coefficients_upper;
+  s->arg[535] = &p->tilt_cylinder.sample_time;
+  s->arg[536] = &p->tilt_cylinder.derivative_filter;
+  s->arg[537] = &p->tilt_cylinder.pressure_margin;
+  s->arg[538] = &p->tilt_cylinder.stroke_margin;
+  s->arg[539] = s->buffers.tilt_boom.joint_rotation;
+  s->arg[540] = s->buffers.tilt_cylinder.mount_phi0_trig;
+  s->res[189] = &s->buffers.tilt_cylinder.u;
+  s->res[190] = &s->buffers.tilt_cylinder.f_pr;
+  s->res[191] = &s->buffers.tilt_cylinder.f_p;
+  s->res[192] = &s->buffers.tilt_cylinder.x;
+  s->res[193] = &s->buffers.tilt_cylinder.dx_r;
+  s->res[194] = s->buffers.tilt_cylinder.flags;
+  s->res[195] = &s->buffers.tilt_cylinder.f_pr_next;
+  s->res[196] = &s->buffers.tilt_cylinder.df_pr_next;
+  s->res[197] = s->buffers.tilt_cylinder.s_friction;
+  s->res[198] = s->buffers.tilt_cylinder.s_cylinder;
+  s->res[199] = s->buffers.tilt_cylinder.s_valve_coefficients;
   /* control+adapt_friction kernel of wrist_roll_actuator_control_adapting */
-  s->arg[517] = &s->glue.sensors.q_wrist_roll;
-  s->arg[518] = &s->glue.sensors.dq_wrist_roll;
-  s->arg[519] = &s->buffers.references.dq_r_wrist_roll;
-  s->arg[520] = &s->buffers.references.ddq_r_wrist_roll;
-  s->arg[521] = &s->buffers.wrist_link1.tau_r;
-  s->arg[522] = &s->glue.sensors.p_a_wrist_roll_actuator;
-  s->arg[523] = &s->glue.sensors.p_b_wrist_roll_actuator;
-  s->arg[524] = &s->glue.sensors.p_s;
-  s->arg[525] = &s->glue.sensors.p_t;
-  s->arg[526] = &s->primed;
-  s->arg[527] = &s->wrist_roll_actuator.f_pr_previous;
-  s->arg[528] = &s->wrist_roll_actuator.df_pr_previous;
-  s->arg[529] = &p->wrist_roll_actuator.gear_ratio;
-  s->arg[530] = &p->wrist_roll_actuator.area_a;
-  s->arg[531] = &p->wrist_roll_actuator.area_b;
-  s->arg[532] = &p->wrist_roll_actuator.stroke;
-  s->arg[533] = &p->wrist_roll_actuator.dead_volume_a;
-  s->arg[534] = &p->wrist_roll_actuator.dead_volume_b;
-  s->arg[535] = p->wrist_roll_actuator.valve_coefficients;
-  s->arg[536] = &p->wrist_roll_actuator.force_gain;
-  s->arg[537] = &p->wrist_roll_actuator.velocity_gain;
-  s->arg[538] = &p->wrist_roll_actuator.friction_smoothing;
-  s->arg[539] = s->wrist_roll_actuator.friction_hat;
-  s->arg[540] = &p->wrist_roll_actuator.friction_adapt;
-  s->arg[541] = p->wrist_roll_actuator.friction_rate_dt;
-  s->arg[542] = p->wrist_roll_actuator.friction_lower;
-  s->arg[543] = p->wrist_roll_actuator.friction_upper;
-  s->arg[545] = &p->wrist_roll_actuator.cylinder_adapt;
-  s->arg[546] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[547] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[548] = p->wrist_roll_actuator.cylinder_upper;
-  s->arg[549] = &p->wrist_roll_actuator.sample_time;
-  s->arg[550] = &p->wrist_roll_actuator.derivative_filter;
-  s->arg[551] = &p->wrist_roll_actuator.pressure_margin;
-  s->arg[552] = &p->wrist_roll_actuator.stroke_margin;
-  s->res[194] = &s->buffers.wrist_roll_actuator.u;
-  s->res[195] = &s->buffers.wrist_roll_actuator.f_pr;
-  s->res[196] = &s->buffers.wrist_roll_actuator.f_p;
-  s->res[197] = &s->buffers.wrist_roll_actuator.x;
-  s->res[198] = &s->buffers.wrist_roll_actuator.dx_r;
-  s->res[199] = s->buffers.wrist_roll_actuator.flags;
-  s->res[200] = &s->buffers.wrist_roll_actuator.f_pr_next;
-  s->res[201] = &s->buffers.wrist_roll_actuator.df_pr_next;
-  s->res[202] = s->buffers.wrist_roll_actuator.s_friction;
-  s->res[203] = s->buffers.wrist_roll_actuator.s_cylinder;
-  s->res[204] = s->buffers.wrist_roll_actuator.friction_next;
+  s->arg[541] = &s->glue.sensors.q_wrist_roll;
+  s->arg[542] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[543] = &s->buffers.references.dq_r_wrist_roll;
+  s->arg[544] = &s->buffers.references.ddq_r_wrist_roll;
+  s->arg[545] = &s->buffers.wrist_link1.tau_r;
+  s->arg[546] = &s->glue.sensors.p_a_wrist_roll_actuator;
+  s->arg[547] = &s->glue.sensors.p_b_wrist_roll_actuator;
+  s->arg[548] = &s->glue.sensors.p_s;
+  s->arg[549] = &s->glue.sensors.p_t;
+  s->arg[550] = &s->primed;
+  s->arg[551] = &s->wrist_roll_actuator.f_pr_previous;
+  s->arg[552] = &s->wrist_roll_actuator.df_pr_previous;
+  s->arg[553] = &p->wrist_roll_actuator.gear_ratio;
+  s->arg[554] = &p->wrist_roll_actuator.area_a;
+  s->arg[555] = &p->wrist_roll_actuator.area_b;
+  s->arg[556] = &p->wrist_roll_actuator.stroke;
+  s->arg[557] = &p->wrist_roll_actuator.dead_volume_a;
+  s->arg[558] = &p->wrist_roll_actuator.dead_volume_b;
+  s->arg[559] = &p->wrist_roll_actuator.force_gain;
+  s->arg[560] = &p->wrist_roll_actuator.velocity_gain;
+  s->arg[561] = &p->wrist_roll_actuator.friction_smoothing;
+  s->arg[562] = s->wrist_roll_actuator.friction_hat;
+  s->arg[563] = &p->wrist_roll_actuator.friction_adapt;
+  s->arg[564] = p->wrist_roll_actuator.friction_rate_dt;
+  s->arg[565] = p->wrist_roll_actuator.friction_lower;
+  s->arg[566] = p->wrist_roll_actuator.friction_upper;
+  s->arg[568] = &p->wrist_roll_actuator.cylinder_adapt;
+  s->arg[569] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[570] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[571] = p->wrist_roll_actuator.cylinder_upper;
+  s->arg[573] = &p->wrist_roll_actuator.valve_coefficients_adapt;
+  s->arg[574] = p->wrist_roll_actuator.valve_coefficients_rate_dt;
+  s->arg[575] = p->wrist_roll_actuator.valve_coefficients_lower;
+  s->arg[576] = p->wrist_roll_actuator.valve_coefficients_upper;
+  s->arg[577] = &p->wrist_roll_actuator.sample_time;
+  s->arg[578] = &p->wrist_roll_actuator.derivative_filter;
+  s->arg[579] = &p->wrist_roll_actuator.pressure_margin;
+  s->arg[580] = &p->wrist_roll_actuator.stroke_margin;
+  s->res[200] = &s->buffers.wrist_roll_actuator.u;
+  s->res[201] = &s->buffers.wrist_roll_actuator.f_pr;
+  s->res[202] = &s->buffers.wrist_roll_actuator.f_p;
+  s->res[203] = &s->buffers.wrist_roll_actuator.x;
+  s->res[204] = &s->buffers.wrist_roll_actuator.dx_r;
+  s->res[205] = s->buffers.wrist_roll_actuator.flags;
+  s->res[206] = &s->buffers.wrist_roll_actuator.f_pr_next;
+  s->res[207] = &s->buffers.wrist_roll_actuator.df_pr_next;
+  s->res[208] = s->buffers.wrist_roll_actuator.s_friction;
+  s->res[209] = s->buffers.wrist_roll_actuator.s_cylinder;
+  s->res[210] = s->buffers.wrist_roll_actuator.s_valve_coefficients;
+  s->res[211] = s->buffers.wrist_roll_actuator.friction_next;
   /* control kernel of wrist_roll_actuator_control */
-  s->arg[553] = &s->glue.sensors.q_wrist_roll;
-  s->arg[554] = &s->glue.sensors.dq_wrist_roll;
-  s->arg[555] = &s->buffers.references.dq_r_wrist_roll;
-  s->arg[556] = &s->buffers.references.ddq_r_wrist_roll;
-  s->arg[557] = &s->buffers.wrist_link1.tau_r;
-  s->arg[558] = &s->glue.sensors.p_a_wrist_roll_actuator;
-  s->arg[559] = &s->glue.sensors.p_b_wrist_roll_actuator;
-  s->arg[560] = &s->glue.sensors.p_s;
-  s->arg[561] = &s->glue.sensors.p_t;
-  s->arg[562] = &s->primed;
-  s->arg[563] = &s->wrist_roll_actuator.f_pr_previous;
-  s->arg[564] = &s->wrist_roll_actuator.df_pr_previous;
-  s->arg[565] = &p->wrist_roll_actuator.gear_ratio;
-  s->arg[566] = &p->wrist_roll_actuator.area_a;
-  s->arg[567] = &p->wrist_roll_actuator.area_b;
-  s->arg[568] = &p->wrist_roll_actuator.stroke;
-  s->arg[569] = &p->wrist_roll_actuator.dead_volume_a;
-  s->arg[570] = &p->wrist_roll_actuator.dead_volume_b;
-  s->arg[571] = p->wrist_roll_actuator.valve_coefficients;
-  s->arg[572] = &p->wrist_roll_actuator.force_gain;
-  s->arg[573] = &p->wrist_roll_actuator.velocity_gain;
-  s->arg[574] = &p->wrist_roll_actuator.friction_smoothing;
-  s->arg[575] = p->wrist_roll_actuator.friction;
-  s->arg[576] = &p->wrist_roll_actuator.friction_adapt;
-  s->arg[577] = p->wrist_roll_actuator.friction_rate_dt;
-  s->arg[578] = p->wrist_roll_actuator.friction_lower;
-  s->arg[579] = p->wrist_roll_actuator.friction_upper;
-  s->arg[581] = &p->wrist_roll_actuator.cylinder_adapt;
-  s->arg[582] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[583] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[584] = p->wrist_roll_actuator.cylinder_upper;
-  s->arg[585] = &p->wrist_roll_actuator.sample_time;
-  s->arg[586] = &p->wrist_roll_actuator.derivative_filter;
-  s->arg[587] = &p->wrist_roll_actuator.pressure_margin;
-  s->arg[588] = &p->wrist_roll_actuator.stroke_margin;
-  s->res[205] = &s->buffers.wrist_roll_actuator.u;
-  s->res[206] = &s->buffers.wrist_roll_actuator.f_pr;
-  s->res[207] = &s->buffers.wrist_roll_actuator.f_p;
-  s->res[208] = &s->buffers.wrist_roll_actuator.x;
-  s->res[209] = &s->buffers.wrist_roll_actuator.dx_r;
-  s->res[210] = s->buffers.wrist_roll_actuator.flags;
-  s->res[211] = &s->buffers.wrist_roll_actuator.f_pr_next;
-  s->res[212] = &s->buffers.wrist_roll_actuator.df_pr_next;
-  s->res[213] = s->buffers.wrist_roll_actuator.s_friction;
-  s->res[214] = s->buffers.wrist_roll_actuator.s_cylinder;
+  s->arg[581] = &s->glue.sensors.q_wrist_roll;
+  s->arg[582] = &s->glue.sensors.dq_wrist_roll;
+  s->arg[583] = &s->buffers.references.dq_r_wrist_roll;
+  s->arg[584] = &s->buffers.references.ddq_r_wrist_roll;
+  s->arg[585] = &s->buffers.wrist_link1.tau_r;
+  s->arg[586] = &s->glue.sensors.p_a_wrist_roll_actuator;
+  s->arg[587] = &s->glue.sensors.p_b_wrist_roll_actuator;
+  s->arg[588] = &s->glue.sensors.p_s;
+  s->arg[589] = &s->glue.sensors.p_t;
+  s->arg[590] = &s->primed;
+  s->arg[591] = &s->wrist_roll_actuator.f_pr_previous;
+  s->arg[592] = &s->wrist_roll_actuator.df_pr_previous;
+  s->arg[593] = &p->wrist_roll_actuator.gear_ratio;
+  s->arg[594] = &p->wrist_roll_actuator.area_a;
+  s->arg[595] = &p->wrist_roll_actuator.area_b;
+  s->arg[596] = &p->wrist_roll_actuator.stroke;
+  s->arg[597] = &p->wrist_roll_actuator.dead_volume_a;
+  s->arg[598] = &p->wrist_roll_actuator.dead_volume_b;
+  s->arg[599] = &p->wrist_roll_actuator.force_gain;
+  s->arg[600] = &p->wrist_roll_actuator.velocity_gain;
+  s->arg[601] = &p->wrist_roll_actuator.friction_smoothing;
+  s->arg[602] = p->wrist_roll_actuator.friction;
+  s->arg[603] = &p->wrist_roll_actuator.friction_adapt;
+  s->arg[604] = p->wrist_roll_actuator.friction_rate_dt;
+  s->arg[605] = p->wrist_roll_actuator.friction_lower;
+  s->arg[606] = p->wrist_roll_actuator.friction_upper;
+  s->arg[608] = &p->wrist_roll_actuator.cylinder_adapt;
+  s->arg[609] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[610] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[611] = p->wrist_roll_actuator.cylinder_upper;
+  s->arg[613] = &p->wrist_roll_actuator.valve_coefficients_adapt;
+  s->arg[614] = p->wrist_roll_actuator.valve_coefficients_rate_dt;
+  s->arg[615] = p->wrist_roll_actuator.valve_coefficients_lower;
+  s->arg[616] = p->wrist_roll_actuator.valve_coefficients_upper;
+  s->arg[617] = &p->wrist_roll_actuator.sample_time;
+  s->arg[618] = &p->wrist_roll_actuator.derivative_filter;
+  s->arg[619] = &p->wrist_roll_actuator.pressure_margin;
+  s->arg[620] = &p->wrist_roll_actuator.stroke_margin;
+  s->res[212] = &s->buffers.wrist_roll_actuator.u;
+  s->res[213] = &s->buffers.wrist_roll_actuator.f_pr;
+  s->res[214] = &s->buffers.wrist_roll_actuator.f_p;
+  s->res[215] = &s->buffers.wrist_roll_actuator.x;
+  s->res[216] = &s->buffers.wrist_roll_actuator.dx_r;
+  s->res[217] = s->buffers.wrist_roll_actuator.flags;
+  s->res[218] = &s->buffers.wrist_roll_actuator.f_pr_next;
+  s->res[219] = &s->buffers.wrist_roll_actuator.df_pr_next;
+  s->res[220] = s->buffers.wrist_roll_actuator.s_friction;
+  s->res[221] = s->buffers.wrist_roll_actuator.s_cylinder;
+  s->res[222] = s->buffers.wrist_roll_actuator.s_valve_coefficients;
   /* control+adapt_friction kernel of wrist_pitch_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
-  s->arg[589] = &s->glue.sensors.q_wrist_pitch;
-  s->arg[590] = &s->glue.sensors.dq_wrist_pitch;
-  s->arg[591] = &s->buffers.references.dq_r_wrist_pitch;
-  s->arg[592] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->arg[593] = &s->buffers.wrist_link2.tau_r;
-  s->arg[594] = &s->glue.sensors.p_a_wrist_pitch_actuator;
-  s->arg[595] = &s->glue.sensors.p_b_wrist_pitch_actuator;
-  s->arg[596] = &s->glue.sensors.p_s;
-  s->arg[597] = &s->glue.sensors.p_t;
-  s->arg[598] = &s->primed;
-  s->arg[599] = &s->wrist_pitch_actuator.f_pr_previous;
-  s->arg[600] = &s->wrist_pitch_actuator.df_pr_previous;
-  s->arg[601] = &p->wrist_pitch_actuator.gear_ratio;
-  s->arg[602] = &p->wrist_pitch_actuator.area_a;
-  s->arg[603] = &p->wrist_pitch_actuator.area_b;
-  s->arg[604] = &p->wrist_pitch_actuator.stroke;
-  s->arg[605] = &p->wrist_pitch_actuator.dead_volume_a;
-  s->arg[606] = &p->wrist_pitch_actuator.dead_volume_b;
-  s->arg[607] = p->wrist_pitch_actuator.valve_coefficients;
-  s->arg[608] = &p->wrist_pitch_actuator.force_gain;
-  s->arg[609] = &p->wrist_pitch_actuator.velocity_gain;
-  s->arg[610] = &p->wrist_pitch_actuator.friction_smoothing;
-  s->arg[611] = s->wrist_pitch_actuator.friction_hat;
-  s->arg[612] = &p->wrist_pitch_actuator.friction_adapt;
-  s->arg[613] = p->wrist_pitch_actuator.friction_rate_dt;
-  s->arg[614] = p->wrist_pitch_actuator.friction_lower;
-  s->arg[615] = p->wrist_pitch_actuator.friction_upper;
-  s->arg[617] = &p->wrist_pitch_actuator.cylinder_adapt;
-  s->arg[618] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[619] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[620] = p->wrist_pitch_actuator.cylinder_upper;
-  s->arg[621] = &p->wrist_pitch_actuator.sample_time;
-  s->arg[622] = &p->wrist_pitch_actuator.derivative_filter;
-  s->arg[623] = &p->wrist_pitch_actuator.pressure_margin;
-  s->arg[624] = &p->wrist_pitch_actuator.stroke_margin;
-  s->res[215] = &s->buffers.wrist_pitch_actuator.u;
-  s->res[216] = &s->buffers.wrist_pitch_actuator.f_pr;
-  s->res[217] = &s->buffers.wrist_pitch_actuator.f_p;
-  s->res[218] = &s->buffers.wrist_pitch_actuator.x;
-  s->res[219] = &s->buffers.wrist_pitch_actuator.dx_r;
-  s->res[220] = s->buffers.wrist_pitch_actuator.flags;
-  s->res[221] = &s->buffers.wrist_pitch_actuator.f_pr_next;
-  s->res[222] = &s->buffers.wrist_pitch_actuator.df_pr_next;
-  s->res[223] = s->buffers.wrist_pitch_actuator.s_friction;
-  s->res[224] = s->buffers.wrist_pitch_actuator.s_cylinder;
-  s->res[225] = s->buffers.wrist_pitch_actuator.friction_next;
-  /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[625] = &s->glue.sensors.q_wrist_pitch;
-  s->arg[626] = &s->glue.sensors.dq_wrist_pitch;
-  s->arg[627] = &s->buffers.references.dq_r_wrist_pitch;
-  s->arg[628] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->arg[629] = &s->buffers.wrist_link2.tau_r;
-  s->arg[630] = &s->glue.sensors.p_a_wrist_pitch_actuator;
-  s->arg[631] = &s->glue.sensors.p_b_wrist_pitch_actuator;
-  s->arg[632] = &s->glue.sensors.p_s;
-  s->arg[633] = &s->glue.sensors.p_t;
-  s->arg[634] = &s->primed;
-  s->arg[635] = &s->wrist_pitch_actuator.f_pr_previous;
-  s->arg[636] = &s->wrist_pitch_actuator.df_pr_previous;
-  s->arg[637] = &p->wrist_pitch_actuator.gear_ratio;
-  s->arg[638] = &p->wrist_pitch_actuator.area_a;
-  s->arg[639] = &p->wrist_pitch_actuator.area_b;
-  s->arg[640] = &p->wrist_pitch_actuator.stroke;
-  s->arg[641] = &p->wrist_pitch_actuator.dead_volume_a;
-  s->arg[642] = &p->wrist_pitch_actuator.dead_volume_b;
-  s->arg[643] = p->wrist_pitch_actuator.valve_coefficients;
-  s->arg[644] = &p->wrist_pitch_actuator.force_gain;
-  s->arg[645] = &p->wrist_pitch_actuator.velocity_gain;
-  s->arg[646] = &p->wrist_pitch_actuator.friction_smoothing;
-  s->arg[647] = p->wrist_pitch_actuator.friction;
-  s->arg[648] = &p->wrist_pitch_actuator.friction_adapt;
-  s->arg[649] = p->wrist_pitch_actuator.friction_rate_dt;
-  s->arg[650] = p->wrist_pitch_actuator.friction_lower;
-  s->arg[651] = p->wrist_pitch_actuator.friction_upper;
-  s->arg[653] = &p->wrist_pitch_actuator.cylinder_adapt;
-  s->arg[654] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[655] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[656] = p->wrist_pitch_actuator.cylinder_upper;
+  s->arg[621] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[622] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[623] = &s->buffers.references.dq_r_wrist_pitch;
+  s->arg[624] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->arg[625] = &s->buffers.wrist_link2.tau_r;
+  s->arg[626] = &s->glue.sensors.p_a_wrist_pitch_actuator;
+  s->arg[627] = &s->glue.sensors.p_b_wrist_pitch_actuator;
+  s->arg[628] = &s->glue.sensors.p_s;
+  s->arg[629] = &s->glue.sensors.p_t;
+  s->arg[630] = &s->primed;
+  s->arg[631] = &s->wrist_pitch_actuator.f_pr_previous;
+  s->arg[632] = &s->wrist_pitch_actuator.df_pr_previous;
+  s->arg[633] = &p->wrist_pitch_actuator.gear_ratio;
+  s->arg[634] = &p->wrist_pitch_actuator.area_a;
+  s->arg[635] = &p->wrist_pitch_actuator.area_b;
+  s->arg[636] = &p->wrist_pitch_actuator.stroke;
+  s->arg[637] = &p->wrist_pitch_actuator.dead_volume_a;
+  s->arg[638] = &p->wrist_pitch_actuator.dead_volume_b;
+  s->arg[639] = &p->wrist_pitch_actuator.force_gain;
+  s->arg[640] = &p->wrist_pitch_actuator.velocity_gain;
+  s->arg[641] = &p->wrist_pitch_actuator.friction_smoothing;
+  s->arg[642] = s->wrist_pitch_actuator.friction_hat;
+  s->arg[643] = &p->wrist_pitch_actuator.friction_adapt;
+  s->arg[644] = p->wrist_pitch_actuator.friction_rate_dt;
+  s->arg[645] = p->wrist_pitch_actuator.friction_lower;
+  s->arg[646] = p->wrist_pitch_actuator.friction_upper;
+  s->arg[648] = &p->wrist_pitch_actuator.cylinder_adapt;
+  s->arg[649] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[650] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[651] = p->wrist_pitch_actuator.cylinder_upper;
+  s->arg[653] = &p->wrist_pitch_actuator.valve_coefficients_adapt;
+  s->arg[654] = p->wrist_pitch_actuator.valve_coefficients_rate_dt;
+  s->arg[655] = p->wrist_pitch_actuator.valve_coefficients_lower;
+  s->arg[656] = p->wrist_pitch_actuator.valve_coefficients_upper;
   s->arg[657] = &p->wrist_pitch_actuator.sample_time;
   s->arg[658] = &p->wrist_pitch_actuator.derivative_filter;
   s->arg[659] = &p->wrist_pitch_actuator.pressure_margin;
   s->arg[660] = &p->wrist_pitch_actuator.stroke_margin;
-  s->res[226] = &s->buffers.wrist_pitch_actuator.u;
-  s->res[227] = &s->buffers.wrist_pitch_actuator.f_pr;
-  s->res[228] = &s->buffers.wrist_pitch_actuator.f_p;
-  s->res[229] = &s->buffers.wrist_pitch_actuator.x;
-  s->res[230] = &s->buffers.wrist_pitch_actuator.dx_r;
-  s->res[231] = s->buffers.wrist_pitch_actuator.flags;
-  s->res[232] = &s->buffers.wrist_pitch_actuator.f_pr_next;
-  s->res[233] = &s->buffers.wrist_pitch_actuator.df_pr_next;
-  s->res[234] = s->buffers.wrist_pitch_actuator.s_friction;
-  s->res[235] = s->buffers.wrist_pitch_actuator.s_cylinder;
-  /* control+adapt_friction kernel of wrist_rotate_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
-  s->arg[661] = &s->glue.sensors.q_wrist_rotate;
-  s->arg[662] = &s->glue.sensors.dq_wrist_rotate;
-  s->arg[663] = &s->buffers.references.dq_r_wrist_rotate;
-  s->arg[664] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->arg[665] = &s->buffers.wrist_link3.tau_r;
-  s->arg[666] = &s->glue.sensors.p_a_wrist_rotate_actuator;
-  s->arg[667] = &s->glue.sensors.p_b_wrist_rotate_actuator;
+  s->res[223] = &s->buffers.wrist_pitch_actuator.u;
+  s->res[224] = &s->buffers.wrist_pitch_actuator.f_pr;
+  s->res[225] = &s->buffers.wrist_pitch_actuator.f_p;
+  s->res[226] = &s->buffers.wrist_pitch_actuator.x;
+  s->res[227] = &s->buffers.wrist_pitch_actuator.dx_r;
+  s->res[228] = s->buffers.wrist_pitch_actuator.flags;
+  s->res[229] = &s->buffers.wrist_pitch_actuator.f_pr_next;
+  s->res[230] = &s->buffers.wrist_pitch_actuator.df_pr_next;
+  s->res[231] = s->buffers.wrist_pitch_actuator.s_friction;
+  s->res[232] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  s->res[233] = s->buffers.wrist_pitch_actuator.s_valve_coefficients;
+  s->res[234] = s->buffers.wrist_pitch_actuator.friction_next;
+  /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
+  s->arg[661] = &s->glue.sensors.q_wrist_pitch;
+  s->arg[662] = &s->glue.sensors.dq_wrist_pitch;
+  s->arg[663] = &s->buffers.references.dq_r_wrist_pitch;
+  s->arg[664] = &s->buffers.references.ddq_r_wrist_pitch;
+  s->arg[665] = &s->buffers.wrist_link2.tau_r;
+  s->arg[666] = &s->glue.sensors.p_a_wrist_pitch_actuator;
+  s->arg[667] = &s->glue.sensors.p_b_wrist_pitch_actuator;
   s->arg[668] = &s->glue.sensors.p_s;
   s->arg[669] = &s->glue.sensors.p_t;
   s->arg[670] = &s->primed;
-  s->arg[671] = &s->wrist_rotate_actuator.f_pr_previous;
-  s->arg[672] = &s->wrist_rotate_actuator.df_pr_previous;
-  s->arg[673] = &p->wrist_rotate_actuator.gear_ratio;
-  s->arg[674] = &p->wrist_rotate_actuator.area_a;
-  s->arg[675] = &p->wrist_rotate_actuator.area_b;
-  s->arg[676] = &p->wrist_rotate_actuator.stroke;
-  s->arg[677] = &p->wrist_rotate_actuator.dead_volume_a;
-  s->arg[678] = &p->wrist_rotate_actuator.dead_volume_b;
-  s->arg[679] = p->wrist_rotate_actuator.valve_coefficients;
-  s->arg[680] = &p->wrist_rotate_actuator.force_gain;
-  s->arg[681] = &p->wrist_rotate_actuator.velocity_gain;
-  s->arg[682] = &p->wrist_rotate_actuator.friction_smoothing;
-  s->arg[683] = s->wrist_rotate_actuator.friction_hat;
-  s->arg[684] = &p->wrist_rotate_actuator.friction_adapt;
-  s->arg[685] = p->wrist_rotate_actuator.friction_rate_dt;
-  s->arg[686] = p->wrist_rotate_actuator.friction_lower;
-  s->arg[687] = p->wrist_rotate_actuator.friction_upper;
-  s->arg[689] = &p->wrist_rotate_actuator.cylinder_adapt;
-  s->arg[690] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[691] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[692] = p->wrist_rotate_actuator.cylinder_upper;
-  s->arg[693] = &p->wrist_rotate_actuator.sample_time;
-  s->arg[694] = &p->wrist_rotate_actuator.derivative_filter;
-  s->arg[695] = &p->wrist_rotate_actuator.pressure_margin;
-  s->arg[696] = &p->wrist_rotate_actuator.stroke_margin;
-  s->res[236] = &s->buffers.wrist_rotate_actuator.u;
-  s->res[237] = &s->buffers.wrist_rotate_actuator.f_pr;
-  s->res[238] = &s->buffers.wrist_rotate_actuator.f_p;
-  s->res[239] = &s->buffers.wrist_rotate_actuator.x;
-  s->res[240] = &s->buffers.wrist_rotate_actuator.dx_r;
-  s->res[241] = s->buffers.wrist_rotate_actuator.flags;
-  s->res[242] = &s->buffers.wrist_rotate_actuator.f_pr_next;
-  s->res[243] = &s->buffers.wrist_rotate_actuator.df_pr_next;
-  s->res[244] = s->buffers.wrist_rotate_actuator.s_friction;
-  s->res[245] = s->buffers.wrist_rotate_actuator.s_cylinder;
-  s->res[246] = s->buffers.wrist_rotate_actuator.friction_next;
+  s->arg[671] = &s->wrist_pitch_actuator.f_pr_previous;
+  s->arg[672] = &s->wrist_pitch_actuator.df_pr_previous;
+  s->arg[673] = &p->wrist_pitch_actuator.gear_ratio;
+  s->arg[674] = &p->wrist_pitch_actuator.area_a;
+  s->arg[675] = &p->wrist_pitch_actuator.area_b;
+  s->arg[676] = &p->wrist_pitch_actuator.stroke;
+  s->arg[677] = &p->wrist_pitch_actuator.dead_volume_a;
+  s->arg[678] = &p->wrist_pitch_actuator.dead_volume_b;
+  s->arg[679] = &p->wrist_pitch_actuator.force_gain;
+  s->arg[680] = &p->wrist_pitch_actuator.velocity_gain;
+  s->arg[681] = &p->wrist_pitch_actuator.friction_smoothing;
+  s->arg[682] = p->wrist_pitch_actuator.friction;
+  s->arg[683] = &p->wrist_pitch_actuator.friction_adapt;
+  s->arg[684] = p->wrist_pitch_actuator.friction_rate_dt;
+  s->arg[685] = p->wrist_pitch_actuator.friction_lower;
+  s->arg[686] = p->wrist_pitch_actuator.friction_upper;
+  s->arg[688] = &p->wrist_pitch_actuator.cylinder_adapt;
+  s->arg[689] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[690] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[691] = p->wrist_pitch_actuator.cylinder_upper;
+  s->arg[693] = &p->wrist_pitch_actuator.valve_coefficients_adapt;
+  s->arg[694] = p->wrist_pitch_actuator.valve_coefficients_rate_dt;
+  s->arg[695] = p->wrist_pitch_actuator.valve_coefficients_lower;
+  s->arg[696] = p->wrist_pitch_actuator.valve_coefficients_upper;
+  s->arg[697] = &p->wrist_pitch_actuator.sample_time;
+  s->arg[698] = &p->wrist_pitch_actuator.derivative_filter;
+  s->arg[699] = &p->wrist_pitch_actuator.pressure_margin;
+  s->arg[700] = &p->wrist_pitch_actuator.stroke_margin;
+  s->res[235] = &s->buffers.wrist_pitch_actuator.u;
+  s->res[236] = &s->buffers.wrist_pitch_actuator.f_pr;
+  s->res[237] = &s->buffers.wrist_pitch_actuator.f_p;
+  s->res[238] = &s->buffers.wrist_pitch_actuator.x;
+  s->res[239] = &s->buffers.wrist_pitch_actuator.dx_r;
+  s->res[240] = s->buffers.wrist_pitch_actuator.flags;
+  s->res[241] = &s->buffers.wrist_pitch_actuator.f_pr_next;
+  s->res[242] = &s->buffers.wrist_pitch_actuator.df_pr_next;
+  s->res[243] = s->buffers.wrist_pitch_actuator.s_friction;
+  s->res[244] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  s->res[245] = s->buffers.wrist_pitch_actuator.s_valve_coefficients;
+  /* control+adapt_friction kernel of wrist_rotate_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
+  s->arg[701] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[702] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[703] = &s->buffers.references.dq_r_wrist_rotate;
+  s->arg[704] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->arg[705] = &s->buffers.wrist_link3.tau_r;
+  s->arg[706] = &s->glue.sensors.p_a_wrist_rotate_actuator;
+  s->arg[707] = &s->glue.sensors.p_b_wrist_rotate_actuator;
+  s->arg[708] = &s->glue.sensors.p_s;
+  s->arg[709] = &s->glue.sensors.p_t;
+  s->arg[710] = &s->primed;
+  s->arg[711] = &s->wrist_rotate_actuator.f_pr_previous;
+  s->arg[712] = &s->wrist_rotate_actuator.df_pr_previous;
+  s->arg[713] = &p->wrist_rotate_actuator.gear_ratio;
+  s->arg[714] = &p->wrist_rotate_actuator.area_a;
+  s->arg[715] = &p->wrist_rotate_actuator.area_b;
+  s->arg[716] = &p->wrist_rotate_actuator.stroke;
+  s->arg[717] = &p->wrist_rotate_actuator.dead_volume_a;
+  s->arg[718] = &p->wrist_rotate_actuator.dead_volume_b;
+  s->arg[719] = &p->wrist_rotate_actuator.force_gain;
+  s->arg[720] = &p->wrist_rotate_actuator.velocity_gain;
+  s->arg[721] = &p->wrist_rotate_actuator.friction_smoothing;
+  s->arg[722] = s->wrist_rotate_actuator.friction_hat;
+  s->arg[723] = &p->wrist_rotate_actuator.friction_adapt;
+  s->arg[724] = p->wrist_rotate_actuator.friction_rate_dt;
+  s->arg[725] = p->wrist_rotate_actuator.friction_lower;
+  s->arg[726] = p->wrist_rotate_actuator.friction_upper;
+  s->arg[728] = &p->wrist_rotate_actuator.cylinder_adapt;
+  s->arg[729] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[730] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[731] = p->wrist_rotate_actuator.cylinder_upper;
+  s->arg[733] = &p->wrist_rotate_actuator.valve_coefficients_adapt;
+  s->arg[734] = p->wrist_rotate_actuator.valve_coefficients_rate_dt;
+  s->arg[735] = p->wrist_rotate_actuator.valve_coefficients_lower;
+  s->arg[736] = p->wrist_rotate_actuator.valve_coefficients_upper;
+  s->arg[737] = &p->wrist_rotate_actuator.sample_time;
+  s->arg[738] = &p->wrist_rotate_actuator.derivative_filter;
+  s->arg[739] = &p->wrist_rotate_actuator.pressure_margin;
+  s->arg[740] = &p->wrist_rotate_actuator.stroke_margin;
+  s->res[246] = &s->buffers.wrist_rotate_actuator.u;
+  s->res[247] = &s->buffers.wrist_rotate_actuator.f_pr;
+  s->res[248] = &s->buffers.wrist_rotate_actuator.f_p;
+  s->res[249] = &s->buffers.wrist_rotate_actuator.x;
+  s->res[250] = &s->buffers.wrist_rotate_actuator.dx_r;
+  s->res[251] = s->buffers.wrist_rotate_actuator.flags;
+  s->res[252] = &s->buffers.wrist_rotate_actuator.f_pr_next;
+  s->res[253] = &s->buffers.wrist_rotate_actuator.df_pr_next;
+  s->res[254] = s->buffers.wrist_rotate_actuator.s_friction;
+  s->res[255] = s->buffers.wrist_rotate_actuator.s_cylinder;
+  s->res[256] = s->buffers.wrist_rotate_actuator.s_valve_coefficients;
+  s->res[257] = s->buffers.wrist_rotate_actuator.friction_next;
   /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[697] = &s->glue.sensors.q_wrist_rotate;
-  s->arg[698] = &s->glue.sensors.dq_wrist_rotate;
-  s->arg[699] = &s->buffers.references.dq_r_wrist_rotate;
-  s->arg[700] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->arg[701] = &s->buffers.wrist_link3.tau_r;
-  s->arg[702] = &s->glue.sensors.p_a_wrist_rotate_actuator;
-  s->arg[703] = &s->glue.sensors.p_b_wrist_rotate_actuator;
-  s->arg[704] = &s->glue.sensors.p_s;
-  s->arg[705] = &s->glue.sensors.p_t;
-  s->arg[706] = &s->primed;
-  s->arg[707] = &s->wrist_rotate_actuator.f_pr_previous;
-  s->arg[708] = &s->wrist_rotate_actuator.df_pr_previous;
-  s->arg[709] = &p->wrist_rotate_actuator.gear_ratio;
-  s->arg[710] = &p->wrist_rotate_actuator.area_a;
-  s->arg[711] = &p->wrist_rotate_actuator.area_b;
-  s->arg[712] = &p->wrist_rotate_actuator.stroke;
-  s->arg[713] = &p->wrist_rotate_actuator.dead_volume_a;
-  s->arg[714] = &p->wrist_rotate_actuator.dead_volume_b;
-  s->arg[715] = p->wrist_rotate_actuator.valve_coefficients;
-  s->arg[716] = &p->wrist_rotate_actuator.force_gain;
-  s->arg[717] = &p->wrist_rotate_actuator.velocity_gain;
-  s->arg[718] = &p->wrist_rotate_actuator.friction_smoothing;
-  s->arg[719] = p->wrist_rotate_actuator.friction;
-  s->arg[720] = &p->wrist_rotate_actuator.friction_adapt;
-  s->arg[721] = p->wrist_rotate_actuator.friction_rate_dt;
-  s->arg[722] = p->wrist_rotate_actuator.friction_lower;
-  s->arg[723] = p->wrist_rotate_actuator.friction_upper;
-  s->arg[725] = &p->wrist_rotate_actuator.cylinder_adapt;
-  s->arg[726] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[727] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[728] = p->wrist_rotate_actuator.cylinder_upper;
-  s->arg[729] = &p->wrist_rotate_actuator.sample_time;
-  s->arg[730] = &p->wrist_rotate_actuator.derivative_filter;
-  s->arg[731] = &p->wrist_rotate_actuator.pressure_margin;
-  s->arg[732] = &p->wrist_rotate_actuator.stroke_margin;
-  s->res[247] = &s->buffers.wrist_rotate_actuator.u;
-  s->res[248] = &s->buffers.wrist_rotate_actuator.f_pr;
-  s->res[249] = &s->buffers.wrist_rotate_actuator.f_p;
-  s->res[250] = &s->buffers.wrist_rotate_actuator.x;
-  s->res[251] = &s->buffers.wrist_rotate_actuator.dx_r;
-  s->res[252] = s->buffers.wrist_rotate_actuator.flags;
-  s->res[253] = &s->buffers.wrist_rotate_actuator.f_pr_next;
-  s->res[254] = &s->buffers.wrist_rotate_actuator.df_pr_next;
-  s->res[255] = s->buffers.wrist_rotate_actuator.s_friction;
-  s->res[256] = s->buffers.wrist_rotate_actuator.s_cylinder;
+  s->arg[741] = &s->glue.sensors.q_wrist_rotate;
+  s->arg[742] = &s->glue.sensors.dq_wrist_rotate;
+  s->arg[743] = &s->buffers.references.dq_r_wrist_rotate;
+  s->arg[744] = &s->buffers.references.ddq_r_wrist_rotate;
+  s->arg[745] = &s->buffers.wrist_link3.tau_r;
+  s->arg[746] = &s->glue.sensors.p_a_wrist_rotate_actuator;
+  s->arg[747] = &s->glue.sensors.p_b_wrist_rotate_actuator;
+  s->arg[748] = &s->glue.sensors.p_s;
+  s->arg[749] = &s->glue.sensors.p_t;
+  s->arg[750] = &s->primed;
+  s->arg[751] = &s->wrist_rotate_actuator.f_pr_previous;
+  s->arg[752] = &s->wrist_rotate_actuator.df_pr_previous;
+  s->arg[753] = &p->wrist_rotate_actuator.gear_ratio;
+  s->arg[754] = &p->wrist_rotate_actuator.area_a;
+  s->arg[755] = &p->wrist_rotate_actuator.area_b;
+  s->arg[756] = &p->wrist_rotate_actuator.stroke;
+  s->arg[757] = &p->wrist_rotate_actuator.dead_volume_a;
+  s->arg[758] = &p->wrist_rotate_actuator.dead_volume_b;
+  s->arg[759] = &p->wrist_rotate_actuator.force_gain;
+  s->arg[760] = &p->wrist_rotate_actuator.velocity_gain;
+  s->arg[761] = &p->wrist_rotate_actuator.friction_smoothing;
+  s->arg[762] = p->wrist_rotate_actuator.friction;
+  s->arg[763] = &p->wrist_rotate_actuator.friction_adapt;
+  s->arg[764] = p->wrist_rotate_actuator.friction_rate_dt;
+  s->arg[765] = p->wrist_rotate_actuator.friction_lower;
+  s->arg[766] = p->wrist_rotate_actuator.friction_upper;
+  s->arg[768] = &p->wrist_rotate_actuator.cylinder_adapt;
+  s->arg[769] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[770] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[771] = p->wrist_rotate_actuator.cylinder_upper;
+  s->arg[773] = &p->wrist_rotate_actuator.valve_coefficients_adapt;
+  s->arg[774] = p->wrist_rotate_actuator.valve_coefficients_rate_dt;
+  s->arg[775] = p->wrist_rotate_actuator.valve_coefficients_lower;
+  s->arg[776] = p->wrist_rotate_actuator.valve_coefficients_upper;
+  s->arg[777] = &p->wrist_rotate_actuator.sample_time;
+  s->arg[778] = &p->wrist_rotate_actuator.derivative_filter;
+  s->arg[779] = &p->wrist_rotate_actuator.pressure_margin;
+  s->arg[780] = &p->wrist_rotate_actuator.stroke_margin;
+  s->res[258] = &s->buffers.wrist_rotate_actuator.u;
+  s->res[259] = &s->buffers.wrist_rotate_actuator.f_pr;
+  s->res[260] = &s->buffers.wrist_rotate_actuator.f_p;
+  s->res[261] = &s->buffers.wrist_rotate_actuator.x;
+  s->res[262] = &s->buffers.wrist_rotate_actuator.dx_r;
+  s->res[263] = s->buffers.wrist_rotate_actuator.flags;
+  s->res[264] = &s->buffers.wrist_rotate_actuator.f_pr_next;
+  s->res[265] = &s->buffers.wrist_rotate_actuator.df_pr_next;
+  s->res[266] = s->buffers.wrist_rotate_actuator.s_friction;
+  s->res[267] = s->buffers.wrist_rotate_actuator.s_cylinder;
+  s->res[268] = s->buffers.wrist_rotate_actuator.s_valve_coefficients;
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[734] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[735] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[736] = p->slew_actuator.cylinder_lower;
-  s->arg[737] = p->slew_actuator.cylinder_upper;
-  s->res[257] = s->buffers.slew_actuator.cylinder_next;
+  s->arg[782] = s->buffers.slew_actuator.s_cylinder;
+  s->arg[783] = p->slew_actuator.cylinder_rate_dt;
+  s->arg[784] = p->slew_actuator.cylinder_lower;
+  s->arg[785] = p->slew_actuator.cylinder_upper;
+  s->res[269] = s->buffers.slew_actuator.cylinder_next;
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[787] = s->buffers.slew_actuator.s_valve_coefficients;
+  s->arg[788] = p->slew_actuator.valve_coefficients_rate_dt;
+  s->arg[789] = p->slew_actuator.valve_coefficients_lower;
+  s->arg[790] = p->slew_actuator.valve_coefficients_upper;
+  s->res[270] = s->buffers.slew_actuator.valve_coefficients_next;
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[739] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[740] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[741] = p->lift_cylinder.cylinder_lower;
-  s->arg[742] = p->lift_cylinder.cylinder_upper;
-  s->res[258] = s->buffers.lift_cylinder.cylinder_next;
+  s->arg[792] = s->buffers.lift_cylinder.s_cylinder;
+  s->arg[793] = p->lift_cylinder.cylinder_rate_dt;
+  s->arg[794] = p->lift_cylinder.cylinder_lower;
+  s->arg[795] = p->lift_cylinder.cylinder_upper;
+  s->res[271] = s->buffers.lift_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[797] = s->buffers.lift_cylinder.s_valve_coefficients;
+  s->arg[798] = p->lift_cylinder.valve_coefficients_rate_dt;
+  s->arg[799] = p->lift_cylinder.valve_coefficients_lower;
+  s->arg[800] = p->lift_cylinder.valve_coefficients_upper;
+  s->res[272] = s->buffers.lift_cylinder.valve_coefficients_next;
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[744] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[745] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[746] = p->tilt_cylinder.cylinder_lower;
-  s->arg[747] = p->tilt_cylinder.cylinder_upper;
-  s->res[259] = s->buffers.tilt_cylinder.cylinder_next;
+  s->arg[802] = s->buffers.tilt_cylinder.s_cylinder;
+  s->arg[803] = p->tilt_cylinder.cylinder_rate_dt;
+  s->arg[804] = p->tilt_cylinder.cylinder_lower;
+  s->arg[805] = p->tilt_cylinder.cylinder_upper;
+  s->res[273] = s->buffers.tilt_cylinder.cylinder_next;
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[807] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  s->arg[808] = p->tilt_cylinder.valve_coefficients_rate_dt;
+  s->arg[809] = p->tilt_cylinder.valve_coefficients_lower;
+  s->arg[810] = p->tilt_cylinder.valve_coefficients_upper;
+  s->res[274] = s->buffers.tilt_cylinder.valve_coefficients_next;
   /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[749] = s->buffers.wrist_roll_actuator.s_cylinder;
-  s->arg[750] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[751] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[752] = p->wrist_roll_actuator.cylinder_upper;
-  s->res[260] = s->buffers.wrist_roll_actuator.cylinder_next;
+  s->arg[812] = s->buffers.wrist_roll_actuator.s_cylinder;
+  s->arg[813] = p->wrist_roll_actuator.cylinder_rate_dt;
+  s->arg[814] = p->wrist_roll_actuator.cylinder_lower;
+  s->arg[815] = p->wrist_roll_actuator.cylinder_upper;
+  s->res[275] = s->buffers.wrist_roll_actuator.cylinder_next;
+  /* adapt_valve_coefficients kernel of wrist_roll_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[817] = s->buffers.wrist_roll_actuator.s_valve_coefficients;
+  s->arg[818] = p->wrist_roll_actuator.valve_coefficients_rate_dt;
+  s->arg[819] = p->wrist_roll_actuator.valve_coefficients_lower;
+  s->arg[820] = p->wrist_roll_actuator.valve_coefficients_upper;
+  s->res[276] = s->buffers.wrist_roll_actuator.valve_coefficients_next;
   /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[754] = s->buffers.wrist_pitch_actuator.s_cylinder;
-  s->arg[755] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[756] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[757] = p->wrist_pitch_actuator.cylinder_upper;
-  s->res[261] = s->buffers.wrist_pitch_actuator.cylinder_next;
+  s->arg[822] = s->buffers.wrist_pitch_actuator.s_cylinder;
+  s->arg[823] = p->wrist_pitch_actuator.cylinder_rate_dt;
+  s->arg[824] = p->wrist_pitch_actuator.cylinder_lower;
+  s->arg[825] = p->wrist_pitch_actuator.cylinder_upper;
+  s->res[277] = s->buffers.wrist_pitch_actuator.cylinder_next;
+  /* adapt_valve_coefficients kernel of wrist_pitch_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[827] = s->buffers.wrist_pitch_actuator.s_valve_coefficients;
+  s->arg[828] = p->wrist_pitch_actuator.valve_coefficients_rate_dt;
+  s->arg[829] = p->wrist_pitch_actuator.valve_coefficients_lower;
+  s->arg[830] = p->wrist_pitch_actuator.valve_coefficients_upper;
+  s->res[278] = s->buffers.wrist_pitch_actuator.valve_coefficients_next;
   /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[759] = s->buffers.wrist_rotate_actuator.s_cylinder;
-  s->arg[760] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[761] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[762] = p->wrist_rotate_actuator.cylinder_upper;
-  s->res[262] = s->buffers.wrist_rotate_actuator.cylinder_next;
+  s->arg[832] = s->buffers.wrist_rotate_actuator.s_cylinder;
+  s->arg[833] = p->wrist_rotate_actuator.cylinder_rate_dt;
+  s->arg[834] = p->wrist_rotate_actuator.cylinder_lower;
+  s->arg[835] = p->wrist_rotate_actuator.cylinder_upper;
+  s->res[279] = s->buffers.wrist_rotate_actuator.cylinder_next;
+  /* adapt_valve_coefficients kernel of wrist_rotate_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  s->arg[837] = s->buffers.wrist_rotate_actuator.s_valve_coefficients;
+  s->arg[838] = p->wrist_rotate_actuator.valve_coefficients_rate_dt;
+  s->arg[839] = p->wrist_rotate_actuator.valve_coefficients_lower;
+  s->arg[840] = p->wrist_rotate_actuator.valve_coefficients_upper;
+  s->res[280] = s->buffers.wrist_rotate_actuator.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -2329,85 +2527,133 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   } else {
     s->glue.adapting[8] = 0;
   }
-  if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[9]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->slew_actuator.valve_coefficients_hat[i] = p->slew_actuator.valve_coefficients[i]; }
       s->glue.adapting[9] = 1;
     }
   } else {
     s->glue.adapting[9] = 0;
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
+  if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[10]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.friction_hat[i] = p->lift_cylinder.friction[i]; }
       s->glue.adapting[10] = 1;
     }
   } else {
     s->glue.adapting[10] = 0;
   }
-  if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[11]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->lift_cylinder.cylinder_hat[i] = p->lift_cylinder.cylinder[i]; }
       s->glue.adapting[11] = 1;
     }
   } else {
     s->glue.adapting[11] = 0;
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[12]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->lift_cylinder.valve_coefficients_hat[i] = p->lift_cylinder.valve_coefficients[i]; }
       s->glue.adapting[12] = 1;
     }
   } else {
     s->glue.adapting[12] = 0;
   }
-  if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+  if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[13]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->wrist_roll_actuator.friction_hat[i] = p->wrist_roll_actuator.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.friction_hat[i] = p->tilt_cylinder.friction[i]; }
       s->glue.adapting[13] = 1;
     }
   } else {
     s->glue.adapting[13] = 0;
   }
-  if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[14]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->wrist_roll_actuator.cylinder_hat[i] = p->wrist_roll_actuator.cylinder[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->tilt_cylinder.cylinder_hat[i] = p->tilt_cylinder.cylinder[i]; }
       s->glue.adapting[14] = 1;
     }
   } else {
     s->glue.adapting[14] = 0;
   }
-  if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[15]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->wrist_pitch_actuator.friction_hat[i] = p->wrist_pitch_actuator.friction[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->tilt_cylinder.valve_coefficients_hat[i] = p->tilt_cylinder.valve_coefficients[i]; }
       s->glue.adapting[15] = 1;
     }
   } else {
     s->glue.adapting[15] = 0;
   }
-  if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+  if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[16]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->wrist_pitch_actuator.cylinder_hat[i] = p->wrist_pitch_actuator.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->wrist_roll_actuator.friction_hat[i] = p->wrist_roll_actuator.friction[i]; }
       s->glue.adapting[16] = 1;
     }
   } else {
     s->glue.adapting[16] = 0;
   }
-  if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+  if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[17]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 4; ++i) s->wrist_rotate_actuator.friction_hat[i] = p->wrist_rotate_actuator.friction[i]; }
+      { int i; for (i = 0; i < 3; ++i) s->wrist_roll_actuator.cylinder_hat[i] = p->wrist_roll_actuator.cylinder[i]; }
       s->glue.adapting[17] = 1;
     }
   } else {
     s->glue.adapting[17] = 0;
   }
-  if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+  if (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
     if (!s->glue.adapting[18]) { /* switched on: adapt from the nominal value */
-      { int i; for (i = 0; i < 3; ++i) s->wrist_rotate_actuator.cylinder_hat[i] = p->wrist_rotate_actuator.cylinder[i]; }
+      { int i; for (i = 0; i < 4; ++i) s->wrist_roll_actuator.valve_coefficients_hat[i] = p->wrist_roll_actuator.valve_coefficients[i]; }
       s->glue.adapting[18] = 1;
     }
   } else {
     s->glue.adapting[18] = 0;
+  }
+  if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[19]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->wrist_pitch_actuator.friction_hat[i] = p->wrist_pitch_actuator.friction[i]; }
+      s->glue.adapting[19] = 1;
+    }
+  } else {
+    s->glue.adapting[19] = 0;
+  }
+  if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[20]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->wrist_pitch_actuator.cylinder_hat[i] = p->wrist_pitch_actuator.cylinder[i]; }
+      s->glue.adapting[20] = 1;
+    }
+  } else {
+    s->glue.adapting[20] = 0;
+  }
+  if (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[21]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->wrist_pitch_actuator.valve_coefficients_hat[i] = p->wrist_pitch_actuator.valve_coefficients[i]; }
+      s->glue.adapting[21] = 1;
+    }
+  } else {
+    s->glue.adapting[21] = 0;
+  }
+  if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[22]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->wrist_rotate_actuator.friction_hat[i] = p->wrist_rotate_actuator.friction[i]; }
+      s->glue.adapting[22] = 1;
+    }
+  } else {
+    s->glue.adapting[22] = 0;
+  }
+  if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[23]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 3; ++i) s->wrist_rotate_actuator.cylinder_hat[i] = p->wrist_rotate_actuator.cylinder[i]; }
+      s->glue.adapting[23] = 1;
+    }
+  } else {
+    s->glue.adapting[23] = 0;
+  }
+  if (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+    if (!s->glue.adapting[24]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->wrist_rotate_actuator.valve_coefficients_hat[i] = p->wrist_rotate_actuator.valve_coefficients[i]; }
+      s->glue.adapting[24] = 1;
+    }
+  } else {
+    s->glue.adapting[24] = 0;
   }
   { int i; for (i = 0; i < 6; ++i) s->buffers.column.child_sum[i] = 0; }
   { int i; for (i = 0; i < 6; ++i) s->buffers.lift_boom.child_sum[i] = 0; }
@@ -2521,93 +2767,135 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   hiab033_wrist_column_backward(s->arg + 264, s->res + 128, s->iw, s->w, 0);
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
   if (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[298] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[297] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[302] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_wrist_slew_actuator_control_adapting(s->arg + 269, s->res + 131, s->iw, s->w, 0);
   }
   /* control kernel of slew_actuator_control */
   if (!(p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
-  s->arg[336] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_wrist_slew_actuator_control(s->arg + 307, s->res + 142, s->iw, s->w, 0);
+  s->arg[339] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[344] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_wrist_slew_actuator_control(s->arg + 311, s->res + 143, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
   if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[377] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_wrist_lift_cylinder_control_shared_trig_adapting(s->arg + 345, s->res + 152, s->iw, s->w, 0);
+  s->arg[384] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[389] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_wrist_lift_cylinder_control_shared_trig_adapting(s->arg + 353, s->res + 154, s->iw, s->w, 0);
   }
   /* control kernel of lift_cylinder_control_shared_trig */
   if (!(p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF)) {
-  s->arg[420] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_wrist_lift_cylinder_control_shared_trig(s->arg + 388, s->res + 163, s->iw, s->w, 0);
+  s->arg[431] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[436] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_wrist_lift_cylinder_control_shared_trig(s->arg + 400, s->res + 166, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
   if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[463] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_wrist_lift_cylinder_control_shared_trig_adapting(s->arg + 431, s->res + 173, s->iw, s->w, 0);
+  s->arg[478] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[483] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_wrist_lift_cylinder_control_shared_trig_adapting(s->arg + 447, s->res + 177, s->iw, s->w, 0);
   }
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
   if (!(p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF)) {
-  s->arg[506] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_wrist_lift_cylinder_control_shared_trig(s->arg + 474, s->res + 184, s->iw, s->w, 0);
+  s->arg[525] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[530] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_wrist_lift_cylinder_control_shared_trig(s->arg + 494, s->res + 189, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of wrist_roll_actuator_control_adapting */
   if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[544] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 517, s->res + 194, s->iw, s->w, 0);
+  s->arg[567] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  s->arg[572] = (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.valve_coefficients_hat : p->wrist_roll_actuator.valve_coefficients);
+  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 541, s->res + 200, s->iw, s->w, 0);
   }
   /* control kernel of wrist_roll_actuator_control */
   if (!(p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
-  s->arg[580] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 553, s->res + 205, s->iw, s->w, 0);
+  s->arg[607] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  s->arg[612] = (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.valve_coefficients_hat : p->wrist_roll_actuator.valve_coefficients);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 581, s->res + 212, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of wrist_pitch_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
   if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[616] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 589, s->res + 215, s->iw, s->w, 0);
+  s->arg[647] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  s->arg[652] = (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.valve_coefficients_hat : p->wrist_pitch_actuator.valve_coefficients);
+  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 621, s->res + 223, s->iw, s->w, 0);
   }
   /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
   if (!(p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
-  s->arg[652] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 625, s->res + 226, s->iw, s->w, 0);
+  s->arg[687] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  s->arg[692] = (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.valve_coefficients_hat : p->wrist_pitch_actuator.valve_coefficients);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 661, s->res + 235, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of wrist_rotate_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
   if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[688] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 661, s->res + 236, s->iw, s->w, 0);
+  s->arg[727] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  s->arg[732] = (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.valve_coefficients_hat : p->wrist_rotate_actuator.valve_coefficients);
+  hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 701, s->res + 246, s->iw, s->w, 0);
   }
   /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
   if (!(p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
-  s->arg[724] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  hiab033_wrist_wrist_roll_actuator_control(s->arg + 697, s->res + 247, s->iw, s->w, 0);
+  s->arg[767] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  s->arg[772] = (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.valve_coefficients_hat : p->wrist_rotate_actuator.valve_coefficients);
+  hiab033_wrist_wrist_roll_actuator_control(s->arg + 741, s->res + 258, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
   if (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[733] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 733, s->res + 257, s->iw, s->w, 0);
+  s->arg[781] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 781, s->res + 269, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->arg[786] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 786, s->res + 270, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[738] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 738, s->res + 258, s->iw, s->w, 0);
+  s->arg[791] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 791, s->res + 271, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->arg[796] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 796, s->res + 272, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[743] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 743, s->res + 259, s->iw, s->w, 0);
+  s->arg[801] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 801, s->res + 273, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->arg[806] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 806, s->res + 274, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[748] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 748, s->res + 260, s->iw, s->w, 0);
+  s->arg[811] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 811, s->res + 275, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of wrist_roll_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->arg[816] = (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.valve_coefficients_hat : p->wrist_roll_actuator.valve_coefficients);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 816, s->res + 276, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[753] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 753, s->res + 261, s->iw, s->w, 0);
+  s->arg[821] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 821, s->res + 277, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of wrist_pitch_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->arg[826] = (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.valve_coefficients_hat : p->wrist_pitch_actuator.valve_coefficients);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 826, s->res + 278, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
   if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[758] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 758, s->res + 262, s->iw, s->w, 0);
+  s->arg[831] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 831, s->res + 279, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of wrist_rotate_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  if (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->arg[836] = (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.valve_coefficients_hat : p->wrist_rotate_actuator.valve_coefficients);
+  hiab033_wrist_slew_actuator_adapt_friction(s->arg + 836, s->res + 280, s->iw, s->w, 0);
   }
 
   status |= s->buffers.slew_actuator.flags[0] > HIAB033_WRIST_HALF ? HIAB033_WRIST_STATUS_PRESSURE_RANGE : 0u;
@@ -3001,6 +3289,21 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
     probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
+    out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
+    out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
+    out->theta_hat_slew_actuator_c_n2 = s->buffers.slew_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_c_p1 = p->slew_actuator.valve_coefficients[0];
+    probe += out->theta_hat_slew_actuator_c_p1 - out->theta_hat_slew_actuator_c_p1;
+    out->theta_hat_slew_actuator_c_n1 = p->slew_actuator.valve_coefficients[1];
+    probe += out->theta_hat_slew_actuator_c_n1 - out->theta_hat_slew_actuator_c_n1;
+    out->theta_hat_slew_actuator_c_p2 = p->slew_actuator.valve_coefficients[2];
+    probe += out->theta_hat_slew_actuator_c_p2 - out->theta_hat_slew_actuator_c_p2;
+    out->theta_hat_slew_actuator_c_n2 = p->slew_actuator.valve_coefficients[3];
+    probe += out->theta_hat_slew_actuator_c_n2 - out->theta_hat_slew_actuator_c_n2;
+  }
   out->u_lift_cylinder = s->buffers.lift_cylinder.u;
   out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
   out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
@@ -3030,6 +3333,21 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     probe += out->theta_hat_lift_cylinder_area_a - out->theta_hat_lift_cylinder_area_a;
     out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
     probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
+  }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
+    out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
+    out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
+    out->theta_hat_lift_cylinder_c_n2 = s->buffers.lift_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_c_p1 = p->lift_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_lift_cylinder_c_p1 - out->theta_hat_lift_cylinder_c_p1;
+    out->theta_hat_lift_cylinder_c_n1 = p->lift_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_lift_cylinder_c_n1 - out->theta_hat_lift_cylinder_c_n1;
+    out->theta_hat_lift_cylinder_c_p2 = p->lift_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_lift_cylinder_c_p2 - out->theta_hat_lift_cylinder_c_p2;
+    out->theta_hat_lift_cylinder_c_n2 = p->lift_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_lift_cylinder_c_n2 - out->theta_hat_lift_cylinder_c_n2;
   }
   out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
   out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
@@ -3061,6 +3379,21 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
     probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
   }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+    out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+    out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+    out->theta_hat_tilt_cylinder_c_n2 = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_c_p1 = p->tilt_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_tilt_cylinder_c_p1 - out->theta_hat_tilt_cylinder_c_p1;
+    out->theta_hat_tilt_cylinder_c_n1 = p->tilt_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_tilt_cylinder_c_n1 - out->theta_hat_tilt_cylinder_c_n1;
+    out->theta_hat_tilt_cylinder_c_p2 = p->tilt_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_tilt_cylinder_c_p2 - out->theta_hat_tilt_cylinder_c_p2;
+    out->theta_hat_tilt_cylinder_c_n2 = p->tilt_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_tilt_cylinder_c_n2 - out->theta_hat_tilt_cylinder_c_n2;
+  }
   out->u_wrist_roll_actuator = s->buffers.wrist_roll_actuator.u;
   out->f_pr_wrist_roll_actuator = s->buffers.wrist_roll_actuator.f_pr;
   out->f_p_wrist_roll_actuator = s->buffers.wrist_roll_actuator.f_p;
@@ -3090,6 +3423,21 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     probe += out->theta_hat_wrist_roll_actuator_area_a - out->theta_hat_wrist_roll_actuator_area_a;
     out->theta_hat_wrist_roll_actuator_area_b = p->wrist_roll_actuator.cylinder[2];
     probe += out->theta_hat_wrist_roll_actuator_area_b - out->theta_hat_wrist_roll_actuator_area_b;
+  }
+  if (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_wrist_roll_actuator_c_p1 = s->buffers.wrist_roll_actuator.valve_coefficients_next[0];
+    out->theta_hat_wrist_roll_actuator_c_n1 = s->buffers.wrist_roll_actuator.valve_coefficients_next[1];
+    out->theta_hat_wrist_roll_actuator_c_p2 = s->buffers.wrist_roll_actuator.valve_coefficients_next[2];
+    out->theta_hat_wrist_roll_actuator_c_n2 = s->buffers.wrist_roll_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_wrist_roll_actuator_c_p1 = p->wrist_roll_actuator.valve_coefficients[0];
+    probe += out->theta_hat_wrist_roll_actuator_c_p1 - out->theta_hat_wrist_roll_actuator_c_p1;
+    out->theta_hat_wrist_roll_actuator_c_n1 = p->wrist_roll_actuator.valve_coefficients[1];
+    probe += out->theta_hat_wrist_roll_actuator_c_n1 - out->theta_hat_wrist_roll_actuator_c_n1;
+    out->theta_hat_wrist_roll_actuator_c_p2 = p->wrist_roll_actuator.valve_coefficients[2];
+    probe += out->theta_hat_wrist_roll_actuator_c_p2 - out->theta_hat_wrist_roll_actuator_c_p2;
+    out->theta_hat_wrist_roll_actuator_c_n2 = p->wrist_roll_actuator.valve_coefficients[3];
+    probe += out->theta_hat_wrist_roll_actuator_c_n2 - out->theta_hat_wrist_roll_actuator_c_n2;
   }
   out->u_wrist_pitch_actuator = s->buffers.wrist_pitch_actuator.u;
   out->f_pr_wrist_pitch_actuator = s->buffers.wrist_pitch_actuator.f_pr;
@@ -3121,6 +3469,21 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     out->theta_hat_wrist_pitch_actuator_area_b = p->wrist_pitch_actuator.cylinder[2];
     probe += out->theta_hat_wrist_pitch_actuator_area_b - out->theta_hat_wrist_pitch_actuator_area_b;
   }
+  if (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_wrist_pitch_actuator_c_p1 = s->buffers.wrist_pitch_actuator.valve_coefficients_next[0];
+    out->theta_hat_wrist_pitch_actuator_c_n1 = s->buffers.wrist_pitch_actuator.valve_coefficients_next[1];
+    out->theta_hat_wrist_pitch_actuator_c_p2 = s->buffers.wrist_pitch_actuator.valve_coefficients_next[2];
+    out->theta_hat_wrist_pitch_actuator_c_n2 = s->buffers.wrist_pitch_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_wrist_pitch_actuator_c_p1 = p->wrist_pitch_actuator.valve_coefficients[0];
+    probe += out->theta_hat_wrist_pitch_actuator_c_p1 - out->theta_hat_wrist_pitch_actuator_c_p1;
+    out->theta_hat_wrist_pitch_actuator_c_n1 = p->wrist_pitch_actuator.valve_coefficients[1];
+    probe += out->theta_hat_wrist_pitch_actuator_c_n1 - out->theta_hat_wrist_pitch_actuator_c_n1;
+    out->theta_hat_wrist_pitch_actuator_c_p2 = p->wrist_pitch_actuator.valve_coefficients[2];
+    probe += out->theta_hat_wrist_pitch_actuator_c_p2 - out->theta_hat_wrist_pitch_actuator_c_p2;
+    out->theta_hat_wrist_pitch_actuator_c_n2 = p->wrist_pitch_actuator.valve_coefficients[3];
+    probe += out->theta_hat_wrist_pitch_actuator_c_n2 - out->theta_hat_wrist_pitch_actuator_c_n2;
+  }
   out->u_wrist_rotate_actuator = s->buffers.wrist_rotate_actuator.u;
   out->f_pr_wrist_rotate_actuator = s->buffers.wrist_rotate_actuator.f_pr;
   out->f_p_wrist_rotate_actuator = s->buffers.wrist_rotate_actuator.f_p;
@@ -3150,6 +3513,21 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     probe += out->theta_hat_wrist_rotate_actuator_area_a - out->theta_hat_wrist_rotate_actuator_area_a;
     out->theta_hat_wrist_rotate_actuator_area_b = p->wrist_rotate_actuator.cylinder[2];
     probe += out->theta_hat_wrist_rotate_actuator_area_b - out->theta_hat_wrist_rotate_actuator_area_b;
+  }
+  if (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_wrist_rotate_actuator_c_p1 = s->buffers.wrist_rotate_actuator.valve_coefficients_next[0];
+    out->theta_hat_wrist_rotate_actuator_c_n1 = s->buffers.wrist_rotate_actuator.valve_coefficients_next[1];
+    out->theta_hat_wrist_rotate_actuator_c_p2 = s->buffers.wrist_rotate_actuator.valve_coefficients_next[2];
+    out->theta_hat_wrist_rotate_actuator_c_n2 = s->buffers.wrist_rotate_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_wrist_rotate_actuator_c_p1 = p->wrist_rotate_actuator.valve_coefficients[0];
+    probe += out->theta_hat_wrist_rotate_actuator_c_p1 - out->theta_hat_wrist_rotate_actuator_c_p1;
+    out->theta_hat_wrist_rotate_actuator_c_n1 = p->wrist_rotate_actuator.valve_coefficients[1];
+    probe += out->theta_hat_wrist_rotate_actuator_c_n1 - out->theta_hat_wrist_rotate_actuator_c_n1;
+    out->theta_hat_wrist_rotate_actuator_c_p2 = p->wrist_rotate_actuator.valve_coefficients[2];
+    probe += out->theta_hat_wrist_rotate_actuator_c_p2 - out->theta_hat_wrist_rotate_actuator_c_p2;
+    out->theta_hat_wrist_rotate_actuator_c_n2 = p->wrist_rotate_actuator.valve_coefficients[3];
+    probe += out->theta_hat_wrist_rotate_actuator_c_n2 - out->theta_hat_wrist_rotate_actuator_c_n2;
   }
   if (
       !(probe == 0) ||
@@ -3260,6 +3638,10 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
       !(!(p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
         (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
         (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
+      !(!(p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[1] >= p->slew_actuator.valve_coefficients_lower[1]) & (s->buffers.slew_actuator.valve_coefficients_next[1] <= p->slew_actuator.valve_coefficients_upper[1]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[2] >= p->slew_actuator.valve_coefficients_lower[2]) & (s->buffers.slew_actuator.valve_coefficients_next[2] <= p->slew_actuator.valve_coefficients_upper[2]) &
+        (s->buffers.slew_actuator.valve_coefficients_next[3] >= p->slew_actuator.valve_coefficients_lower[3]) & (s->buffers.slew_actuator.valve_coefficients_next[3] <= p->slew_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
       !(!(p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
@@ -3269,6 +3651,10 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
       !(!(p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
         (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
         (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
+      !(!(p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[1] >= p->lift_cylinder.valve_coefficients_lower[1]) & (s->buffers.lift_cylinder.valve_coefficients_next[1] <= p->lift_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[2] >= p->lift_cylinder.valve_coefficients_lower[2]) & (s->buffers.lift_cylinder.valve_coefficients_next[2] <= p->lift_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.lift_cylinder.valve_coefficients_next[3] >= p->lift_cylinder.valve_coefficients_lower[3]) & (s->buffers.lift_cylinder.valve_coefficients_next[3] <= p->lift_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
       !(!(p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
@@ -3278,6 +3664,10 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
       !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
         (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
         (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
+      !(!(p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[1] >= p->tilt_cylinder.valve_coefficients_lower[1]) & (s->buffers.tilt_cylinder.valve_coefficients_next[1] <= p->tilt_cylinder.valve_coefficients_upper[1]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[2] >= p->tilt_cylinder.valve_coefficients_lower[2]) & (s->buffers.tilt_cylinder.valve_coefficients_next[2] <= p->tilt_cylinder.valve_coefficients_upper[2]) &
+        (s->buffers.tilt_cylinder.valve_coefficients_next[3] >= p->tilt_cylinder.valve_coefficients_lower[3]) & (s->buffers.tilt_cylinder.valve_coefficients_next[3] <= p->tilt_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1) ||
       !(!(p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_roll_actuator.friction_next[0] >= p->wrist_roll_actuator.friction_lower[0]) & (s->buffers.wrist_roll_actuator.friction_next[0] <= p->wrist_roll_actuator.friction_upper[0]) &
@@ -3287,6 +3677,10 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
       !(!(p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_roll_actuator.cylinder_next[0] >= p->wrist_roll_actuator.cylinder_lower[0]) & (s->buffers.wrist_roll_actuator.cylinder_next[0] <= p->wrist_roll_actuator.cylinder_upper[0]) &
         (s->buffers.wrist_roll_actuator.cylinder_next[1] >= p->wrist_roll_actuator.cylinder_lower[1]) & (s->buffers.wrist_roll_actuator.cylinder_next[1] <= p->wrist_roll_actuator.cylinder_upper[1]) &
         (s->buffers.wrist_roll_actuator.cylinder_next[2] >= p->wrist_roll_actuator.cylinder_lower[2]) & (s->buffers.wrist_roll_actuator.cylinder_next[2] <= p->wrist_roll_actuator.cylinder_upper[2]))) ||
+      !(!(p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_roll_actuator.valve_coefficients_next[0] >= p->wrist_roll_actuator.valve_coefficients_lower[0]) & (s->buffers.wrist_roll_actuator.valve_coefficients_next[0] <= p->wrist_roll_actuator.valve_coefficients_upper[0]) &
+        (s->buffers.wrist_roll_actuator.valve_coefficients_next[1] >= p->wrist_roll_actuator.valve_coefficients_lower[1]) & (s->buffers.wrist_roll_actuator.valve_coefficients_next[1] <= p->wrist_roll_actuator.valve_coefficients_upper[1]) &
+        (s->buffers.wrist_roll_actuator.valve_coefficients_next[2] >= p->wrist_roll_actuator.valve_coefficients_lower[2]) & (s->buffers.wrist_roll_actuator.valve_coefficients_next[2] <= p->wrist_roll_actuator.valve_coefficients_upper[2]) &
+        (s->buffers.wrist_roll_actuator.valve_coefficients_next[3] >= p->wrist_roll_actuator.valve_coefficients_lower[3]) & (s->buffers.wrist_roll_actuator.valve_coefficients_next[3] <= p->wrist_roll_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.wrist_roll_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.wrist_roll_actuator.df_pr_next, 1) ||
       !(!(p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_pitch_actuator.friction_next[0] >= p->wrist_pitch_actuator.friction_lower[0]) & (s->buffers.wrist_pitch_actuator.friction_next[0] <= p->wrist_pitch_actuator.friction_upper[0]) &
@@ -3296,6 +3690,10 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
       !(!(p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_pitch_actuator.cylinder_next[0] >= p->wrist_pitch_actuator.cylinder_lower[0]) & (s->buffers.wrist_pitch_actuator.cylinder_next[0] <= p->wrist_pitch_actuator.cylinder_upper[0]) &
         (s->buffers.wrist_pitch_actuator.cylinder_next[1] >= p->wrist_pitch_actuator.cylinder_lower[1]) & (s->buffers.wrist_pitch_actuator.cylinder_next[1] <= p->wrist_pitch_actuator.cylinder_upper[1]) &
         (s->buffers.wrist_pitch_actuator.cylinder_next[2] >= p->wrist_pitch_actuator.cylinder_lower[2]) & (s->buffers.wrist_pitch_actuator.cylinder_next[2] <= p->wrist_pitch_actuator.cylinder_upper[2]))) ||
+      !(!(p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_pitch_actuator.valve_coefficients_next[0] >= p->wrist_pitch_actuator.valve_coefficients_lower[0]) & (s->buffers.wrist_pitch_actuator.valve_coefficients_next[0] <= p->wrist_pitch_actuator.valve_coefficients_upper[0]) &
+        (s->buffers.wrist_pitch_actuator.valve_coefficients_next[1] >= p->wrist_pitch_actuator.valve_coefficients_lower[1]) & (s->buffers.wrist_pitch_actuator.valve_coefficients_next[1] <= p->wrist_pitch_actuator.valve_coefficients_upper[1]) &
+        (s->buffers.wrist_pitch_actuator.valve_coefficients_next[2] >= p->wrist_pitch_actuator.valve_coefficients_lower[2]) & (s->buffers.wrist_pitch_actuator.valve_coefficients_next[2] <= p->wrist_pitch_actuator.valve_coefficients_upper[2]) &
+        (s->buffers.wrist_pitch_actuator.valve_coefficients_next[3] >= p->wrist_pitch_actuator.valve_coefficients_lower[3]) & (s->buffers.wrist_pitch_actuator.valve_coefficients_next[3] <= p->wrist_pitch_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.wrist_pitch_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.wrist_pitch_actuator.df_pr_next, 1) ||
       !(!(p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_rotate_actuator.friction_next[0] >= p->wrist_rotate_actuator.friction_lower[0]) & (s->buffers.wrist_rotate_actuator.friction_next[0] <= p->wrist_rotate_actuator.friction_upper[0]) &
@@ -3305,6 +3703,10 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
       !(!(p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_rotate_actuator.cylinder_next[0] >= p->wrist_rotate_actuator.cylinder_lower[0]) & (s->buffers.wrist_rotate_actuator.cylinder_next[0] <= p->wrist_rotate_actuator.cylinder_upper[0]) &
         (s->buffers.wrist_rotate_actuator.cylinder_next[1] >= p->wrist_rotate_actuator.cylinder_lower[1]) & (s->buffers.wrist_rotate_actuator.cylinder_next[1] <= p->wrist_rotate_actuator.cylinder_upper[1]) &
         (s->buffers.wrist_rotate_actuator.cylinder_next[2] >= p->wrist_rotate_actuator.cylinder_lower[2]) & (s->buffers.wrist_rotate_actuator.cylinder_next[2] <= p->wrist_rotate_actuator.cylinder_upper[2]))) ||
+      !(!(p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_rotate_actuator.valve_coefficients_next[0] >= p->wrist_rotate_actuator.valve_coefficients_lower[0]) & (s->buffers.wrist_rotate_actuator.valve_coefficients_next[0] <= p->wrist_rotate_actuator.valve_coefficients_upper[0]) &
+        (s->buffers.wrist_rotate_actuator.valve_coefficients_next[1] >= p->wrist_rotate_actuator.valve_coefficients_lower[1]) & (s->buffers.wrist_rotate_actuator.valve_coefficients_next[1] <= p->wrist_rotate_actuator.valve_coefficients_upper[1]) &
+        (s->buffers.wrist_rotate_actuator.valve_coefficients_next[2] >= p->wrist_rotate_actuator.valve_coefficients_lower[2]) & (s->buffers.wrist_rotate_actuator.valve_coefficients_next[2] <= p->wrist_rotate_actuator.valve_coefficients_upper[2]) &
+        (s->buffers.wrist_rotate_actuator.valve_coefficients_next[3] >= p->wrist_rotate_actuator.valve_coefficients_lower[3]) & (s->buffers.wrist_rotate_actuator.valve_coefficients_next[3] <= p->wrist_rotate_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.wrist_rotate_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.wrist_rotate_actuator.df_pr_next, 1)
   ) {
@@ -3321,26 +3723,32 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
     finite = finite && (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.gripper.theta_next, 13) : all_finite(p->gripper.theta, 13));
     finite = finite && (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
     finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+    finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
     finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
     finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+    finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
     finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
     finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+    finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
     finite = finite && (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_roll_actuator.friction_next, 4) : all_finite(p->wrist_roll_actuator.friction, 4));
     finite = finite && (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_roll_actuator.cylinder_next, 3) : all_finite(p->wrist_roll_actuator.cylinder, 3));
+    finite = finite && (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_roll_actuator.valve_coefficients_next, 4) : all_finite(p->wrist_roll_actuator.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.wrist_roll_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.wrist_roll_actuator.df_pr_next);
     finite = finite && (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_pitch_actuator.friction_next, 4) : all_finite(p->wrist_pitch_actuator.friction, 4));
     finite = finite && (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_pitch_actuator.cylinder_next, 3) : all_finite(p->wrist_pitch_actuator.cylinder, 3));
+    finite = finite && (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_pitch_actuator.valve_coefficients_next, 4) : all_finite(p->wrist_pitch_actuator.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.wrist_pitch_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.wrist_pitch_actuator.df_pr_next);
     finite = finite && (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_rotate_actuator.friction_next, 4) : all_finite(p->wrist_rotate_actuator.friction, 4));
     finite = finite && (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_rotate_actuator.cylinder_next, 3) : all_finite(p->wrist_rotate_actuator.cylinder, 3));
+    finite = finite && (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_rotate_actuator.valve_coefficients_next, 4) : all_finite(p->wrist_rotate_actuator.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.wrist_rotate_actuator.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.wrist_rotate_actuator.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.column.tau_r);
@@ -3497,6 +3905,12 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
   }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->slew_actuator.valve_coefficients_hat[0] = s->buffers.slew_actuator.valve_coefficients_next[0];
+  s->slew_actuator.valve_coefficients_hat[1] = s->buffers.slew_actuator.valve_coefficients_next[1];
+  s->slew_actuator.valve_coefficients_hat[2] = s->buffers.slew_actuator.valve_coefficients_next[2];
+  s->slew_actuator.valve_coefficients_hat[3] = s->buffers.slew_actuator.valve_coefficients_next[3];
+  }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
   if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
@@ -3509,6 +3923,12 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->lift_cylinder.cylinder_hat[0] = s->buffers.lift_cylinder.cylinder_next[0];
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
+  }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->lift_cylinder.valve_coefficients_hat[0] = s->buffers.lift_cylinder.valve_coefficients_next[0];
+  s->lift_cylinder.valve_coefficients_hat[1] = s->buffers.lift_cylinder.valve_coefficients_next[1];
+  s->lift_cylinder.valve_coefficients_hat[2] = s->buffers.lift_cylinder.valve_coefficients_next[2];
+  s->lift_cylinder.valve_coefficients_hat[3] = s->buffers.lift_cylinder.valve_coefficients_next[3];
   }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
@@ -3523,6 +3943,12 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
   }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->tilt_cylinder.valve_coefficients_hat[0] = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+  s->tilt_cylinder.valve_coefficients_hat[1] = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+  s->tilt_cylinder.valve_coefficients_hat[2] = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+  s->tilt_cylinder.valve_coefficients_hat[3] = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  }
   s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
   s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;
   if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
@@ -3535,6 +3961,12 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->wrist_roll_actuator.cylinder_hat[0] = s->buffers.wrist_roll_actuator.cylinder_next[0];
   s->wrist_roll_actuator.cylinder_hat[1] = s->buffers.wrist_roll_actuator.cylinder_next[1];
   s->wrist_roll_actuator.cylinder_hat[2] = s->buffers.wrist_roll_actuator.cylinder_next[2];
+  }
+  if (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->wrist_roll_actuator.valve_coefficients_hat[0] = s->buffers.wrist_roll_actuator.valve_coefficients_next[0];
+  s->wrist_roll_actuator.valve_coefficients_hat[1] = s->buffers.wrist_roll_actuator.valve_coefficients_next[1];
+  s->wrist_roll_actuator.valve_coefficients_hat[2] = s->buffers.wrist_roll_actuator.valve_coefficients_next[2];
+  s->wrist_roll_actuator.valve_coefficients_hat[3] = s->buffers.wrist_roll_actuator.valve_coefficients_next[3];
   }
   s->wrist_roll_actuator.f_pr_previous = s->buffers.wrist_roll_actuator.f_pr_next;
   s->wrist_roll_actuator.df_pr_previous = s->buffers.wrist_roll_actuator.df_pr_next;
@@ -3549,6 +3981,12 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->wrist_pitch_actuator.cylinder_hat[1] = s->buffers.wrist_pitch_actuator.cylinder_next[1];
   s->wrist_pitch_actuator.cylinder_hat[2] = s->buffers.wrist_pitch_actuator.cylinder_next[2];
   }
+  if (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->wrist_pitch_actuator.valve_coefficients_hat[0] = s->buffers.wrist_pitch_actuator.valve_coefficients_next[0];
+  s->wrist_pitch_actuator.valve_coefficients_hat[1] = s->buffers.wrist_pitch_actuator.valve_coefficients_next[1];
+  s->wrist_pitch_actuator.valve_coefficients_hat[2] = s->buffers.wrist_pitch_actuator.valve_coefficients_next[2];
+  s->wrist_pitch_actuator.valve_coefficients_hat[3] = s->buffers.wrist_pitch_actuator.valve_coefficients_next[3];
+  }
   s->wrist_pitch_actuator.f_pr_previous = s->buffers.wrist_pitch_actuator.f_pr_next;
   s->wrist_pitch_actuator.df_pr_previous = s->buffers.wrist_pitch_actuator.df_pr_next;
   if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
@@ -3561,6 +3999,12 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->wrist_rotate_actuator.cylinder_hat[0] = s->buffers.wrist_rotate_actuator.cylinder_next[0];
   s->wrist_rotate_actuator.cylinder_hat[1] = s->buffers.wrist_rotate_actuator.cylinder_next[1];
   s->wrist_rotate_actuator.cylinder_hat[2] = s->buffers.wrist_rotate_actuator.cylinder_next[2];
+  }
+  if (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  s->wrist_rotate_actuator.valve_coefficients_hat[0] = s->buffers.wrist_rotate_actuator.valve_coefficients_next[0];
+  s->wrist_rotate_actuator.valve_coefficients_hat[1] = s->buffers.wrist_rotate_actuator.valve_coefficients_next[1];
+  s->wrist_rotate_actuator.valve_coefficients_hat[2] = s->buffers.wrist_rotate_actuator.valve_coefficients_next[2];
+  s->wrist_rotate_actuator.valve_coefficients_hat[3] = s->buffers.wrist_rotate_actuator.valve_coefficients_next[3];
   }
   s->wrist_rotate_actuator.f_pr_previous = s->buffers.wrist_rotate_actuator.f_pr_next;
   s->wrist_rotate_actuator.df_pr_previous = s->buffers.wrist_rotate_actuator.df_pr_next;

@@ -171,7 +171,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -185,6 +184,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -204,7 +208,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -218,6 +221,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -237,7 +245,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -251,6 +258,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -265,7 +277,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -279,6 +290,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -293,7 +309,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -307,6 +322,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -321,7 +341,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -335,6 +354,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -530,6 +554,10 @@ typedef struct {
   VDC_REAL theta_hat_slew_actuator_inverse_bulk_modulus; /* theta_hat.slew_actuator.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_slew_actuator_area_a; /* theta_hat.slew_actuator.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_slew_actuator_area_b; /* theta_hat.slew_actuator.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_slew_actuator_c_p1; /* theta_hat.slew_actuator.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_slew_actuator_c_n1; /* theta_hat.slew_actuator.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_slew_actuator_c_p2; /* theta_hat.slew_actuator.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_slew_actuator_c_n2; /* theta_hat.slew_actuator.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_lift_cylinder; /* u.lift_cylinder [1] valve command of lift_cylinder, normalised to [-1, 1] */
   VDC_REAL f_pr_lift_cylinder; /* f_pr.lift_cylinder [N] required piston force of lift_cylinder */
   VDC_REAL f_p_lift_cylinder; /* f_p.lift_cylinder [N] measured piston force A_a p_a - A_b p_b of lift_cylinder */
@@ -540,6 +568,10 @@ typedef struct {
   VDC_REAL theta_hat_lift_cylinder_inverse_bulk_modulus; /* theta_hat.lift_cylinder.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_lift_cylinder_area_a; /* theta_hat.lift_cylinder.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_lift_cylinder_area_b; /* theta_hat.lift_cylinder.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_lift_cylinder_c_p1; /* theta_hat.lift_cylinder.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_lift_cylinder_c_n1; /* theta_hat.lift_cylinder.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_lift_cylinder_c_p2; /* theta_hat.lift_cylinder.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_lift_cylinder_c_n2; /* theta_hat.lift_cylinder.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_tilt_cylinder; /* u.tilt_cylinder [1] valve command of tilt_cylinder, normalised to [-1, 1] */
   VDC_REAL f_pr_tilt_cylinder; /* f_pr.tilt_cylinder [N] required piston force of tilt_cylinder */
   VDC_REAL f_p_tilt_cylinder; /* f_p.tilt_cylinder [N] measured piston force A_a p_a - A_b p_b of tilt_cylinder */
@@ -550,6 +582,10 @@ typedef struct {
   VDC_REAL theta_hat_tilt_cylinder_inverse_bulk_modulus; /* theta_hat.tilt_cylinder.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_tilt_cylinder_area_a; /* theta_hat.tilt_cylinder.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_tilt_cylinder_area_b; /* theta_hat.tilt_cylinder.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_tilt_cylinder_c_p1; /* theta_hat.tilt_cylinder.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_tilt_cylinder_c_n1; /* theta_hat.tilt_cylinder.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_tilt_cylinder_c_p2; /* theta_hat.tilt_cylinder.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_tilt_cylinder_c_n2; /* theta_hat.tilt_cylinder.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_wrist_roll_actuator; /* u.wrist_roll_actuator [1] valve command of wrist_roll_actuator, normalised to [-1, 1] */
   VDC_REAL f_pr_wrist_roll_actuator; /* f_pr.wrist_roll_actuator [N] required piston force of wrist_roll_actuator */
   VDC_REAL f_p_wrist_roll_actuator; /* f_p.wrist_roll_actuator [N] measured piston force A_a p_a - A_b p_b of wrist_roll_actuator */
@@ -560,6 +596,10 @@ typedef struct {
   VDC_REAL theta_hat_wrist_roll_actuator_inverse_bulk_modulus; /* theta_hat.wrist_roll_actuator.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_wrist_roll_actuator_area_a; /* theta_hat.wrist_roll_actuator.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_wrist_roll_actuator_area_b; /* theta_hat.wrist_roll_actuator.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_wrist_roll_actuator_c_p1; /* theta_hat.wrist_roll_actuator.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_wrist_roll_actuator_c_n1; /* theta_hat.wrist_roll_actuator.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_wrist_roll_actuator_c_p2; /* theta_hat.wrist_roll_actuator.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_wrist_roll_actuator_c_n2; /* theta_hat.wrist_roll_actuator.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_wrist_pitch_actuator; /* u.wrist_pitch_actuator [1] valve command of wrist_pitch_actuator, normalised to [-1, 1] */
   VDC_REAL f_pr_wrist_pitch_actuator; /* f_pr.wrist_pitch_actuator [N] required piston force of wrist_pitch_actuator */
   VDC_REAL f_p_wrist_pitch_actuator; /* f_p.wrist_pitch_actuator [N] measured piston force A_a p_a - A_b p_b of wrist_pitch_actuator */
@@ -570,6 +610,10 @@ typedef struct {
   VDC_REAL theta_hat_wrist_pitch_actuator_inverse_bulk_modulus; /* theta_hat.wrist_pitch_actuator.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_wrist_pitch_actuator_area_a; /* theta_hat.wrist_pitch_actuator.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_wrist_pitch_actuator_area_b; /* theta_hat.wrist_pitch_actuator.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_wrist_pitch_actuator_c_p1; /* theta_hat.wrist_pitch_actuator.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_wrist_pitch_actuator_c_n1; /* theta_hat.wrist_pitch_actuator.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_wrist_pitch_actuator_c_p2; /* theta_hat.wrist_pitch_actuator.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_wrist_pitch_actuator_c_n2; /* theta_hat.wrist_pitch_actuator.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   VDC_REAL u_wrist_rotate_actuator; /* u.wrist_rotate_actuator [1] valve command of wrist_rotate_actuator, normalised to [-1, 1] */
   VDC_REAL f_pr_wrist_rotate_actuator; /* f_pr.wrist_rotate_actuator [N] required piston force of wrist_rotate_actuator */
   VDC_REAL f_p_wrist_rotate_actuator; /* f_p.wrist_rotate_actuator [N] measured piston force A_a p_a - A_b p_b of wrist_rotate_actuator */
@@ -580,6 +624,10 @@ typedef struct {
   VDC_REAL theta_hat_wrist_rotate_actuator_inverse_bulk_modulus; /* theta_hat.wrist_rotate_actuator.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_wrist_rotate_actuator_area_a; /* theta_hat.wrist_rotate_actuator.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_wrist_rotate_actuator_area_b; /* theta_hat.wrist_rotate_actuator.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_wrist_rotate_actuator_c_p1; /* theta_hat.wrist_rotate_actuator.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_wrist_rotate_actuator_c_n1; /* theta_hat.wrist_rotate_actuator.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_wrist_rotate_actuator_c_p2; /* theta_hat.wrist_rotate_actuator.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_wrist_rotate_actuator_c_n2; /* theta_hat.wrist_rotate_actuator.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   uint32_t status; /* HIAB033_WRIST_STATUS_* bits */
 } hiab033_wrist_outputs_t;
 
@@ -620,6 +668,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } hiab033_wrist_slew_actuator_state_t;
@@ -627,6 +676,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } hiab033_wrist_lift_cylinder_state_t;
@@ -634,6 +684,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } hiab033_wrist_tilt_cylinder_state_t;
@@ -641,6 +692,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } hiab033_wrist_wrist_roll_actuator_state_t;
@@ -648,6 +700,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } hiab033_wrist_wrist_pitch_actuator_state_t;
@@ -655,6 +708,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
 } hiab033_wrist_wrist_rotate_actuator_state_t;
@@ -793,8 +847,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
 } hiab033_wrist_slew_actuator_buffers_t;
 
 typedef struct {
@@ -808,8 +864,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } hiab033_wrist_lift_cylinder_buffers_t;
 
@@ -824,8 +882,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
   VDC_REAL mount_phi0_trig[3];
 } hiab033_wrist_tilt_cylinder_buffers_t;
 
@@ -840,8 +900,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
 } hiab033_wrist_wrist_roll_actuator_buffers_t;
 
 typedef struct {
@@ -855,8 +917,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
 } hiab033_wrist_wrist_pitch_actuator_buffers_t;
 
 typedef struct {
@@ -870,8 +934,10 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
 } hiab033_wrist_wrist_rotate_actuator_buffers_t;
 
 typedef struct {
@@ -898,7 +964,7 @@ typedef struct {
   const void *bound_params;
   hiab033_wrist_sensors_t sensors; /* this step's inputs, as the kernels read them */
   hiab033_wrist_references_t references;
-  unsigned char adapting[19]; /* per switched adaptation group: on at the last step */
+  unsigned char adapting[25]; /* per switched adaptation group: on at the last step */
 } hiab033_wrist_glue_t;
 
 /* Controller state of one instance: adapted parameters, filters, work buffers. Treat
@@ -922,8 +988,8 @@ typedef struct {
   hiab033_wrist_wrist_rotate_actuator_state_t wrist_rotate_actuator;
   hiab033_wrist_buffers_t buffers;
   hiab033_wrist_glue_t glue;
-  const VDC_REAL *arg[763]; /* every kernel call's argument pointers (bind_tables) */
-  VDC_REAL *res[263];
+  const VDC_REAL *arg[841]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[281];
   int iw[1];
   VDC_REAL w[58];
 } hiab033_wrist_state_t;

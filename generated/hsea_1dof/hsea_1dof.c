@@ -53,7 +53,6 @@ const hsea_1dof_params_t hsea_1dof_default_params = {
     0.4, /* stroke */
     2e-05, /* dead_volume_a */
     2e-05, /* dead_volume_b */
-    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
     5e-08, /* force_gain */
     0.0005, /* velocity_gain */
     0.0005, /* friction_smoothing */
@@ -67,6 +66,11 @@ const hsea_1dof_params_t hsea_1dof_default_params = {
     {3.0864197530864197e-24, 1.6170359850744803e-12, 7.55641586958404e-13}, /* cylinder_rate_dt */
     {5.555555555555555e-10, 0.0004021238596594935, 0.0002748893571891069}, /* cylinder_lower */
     {1.6666666666666667e-09, 0.0012063715789784805, 0.0008246680715673207}, /* cylinder_upper */
+    {3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07, 3.5635010429151194e-07}, /* valve_coefficients */
+    0.0, /* valve_coefficients_adapt */
+    {3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19, 3.1746349207142858e-19}, /* valve_coefficients_rate_dt */
+    {1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07, 1.7817505214575597e-07}, /* valve_coefficients_lower */
+    {5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07, 5.34525156437268e-07}, /* valve_coefficients_upper */
     0.001, /* sample_time */
     0.9509769232943149, /* derivative_filter */
     200000.0, /* pressure_margin */
@@ -184,6 +188,10 @@ static void safe_outputs(hsea_1dof_outputs_t *out, uint32_t status) {
   out->theta_hat_hsea_inverse_bulk_modulus = 0;
   out->theta_hat_hsea_area_a = 0;
   out->theta_hat_hsea_area_b = 0;
+  out->theta_hat_hsea_c_p1 = 0;
+  out->theta_hat_hsea_c_n1 = 0;
+  out->theta_hat_hsea_c_p2 = 0;
+  out->theta_hat_hsea_c_n2 = 0;
   out->status = status;
 }
 
@@ -216,7 +224,6 @@ int hsea_1dof_check_params(const hsea_1dof_params_t *p) {
   if (!all_finite(&p->hsea.stroke, 1)) return 1;
   if (!all_finite(&p->hsea.dead_volume_a, 1)) return 1;
   if (!all_finite(&p->hsea.dead_volume_b, 1)) return 1;
-  if (!all_finite(p->hsea.valve_coefficients, 4)) return 1;
   if (!all_finite(&p->hsea.force_gain, 1)) return 1;
   if (!all_finite(&p->hsea.velocity_gain, 1)) return 1;
   if (!all_finite(&p->hsea.friction_smoothing, 1)) return 1;
@@ -230,6 +237,11 @@ int hsea_1dof_check_params(const hsea_1dof_params_t *p) {
   if (!all_finite(p->hsea.cylinder_rate_dt, 3)) return 1;
   if (!all_finite(p->hsea.cylinder_lower, 3)) return 1;
   if (!all_finite(p->hsea.cylinder_upper, 3)) return 1;
+  if (!all_finite(p->hsea.valve_coefficients, 4)) return 1;
+  if (!all_finite(&p->hsea.valve_coefficients_adapt, 1)) return 1;
+  if (!all_finite(p->hsea.valve_coefficients_rate_dt, 4)) return 1;
+  if (!all_finite(p->hsea.valve_coefficients_lower, 4)) return 1;
+  if (!all_finite(p->hsea.valve_coefficients_upper, 4)) return 1;
   if (!all_finite(&p->hsea.sample_time, 1)) return 1;
   if (!all_finite(&p->hsea.derivative_filter, 1)) return 1;
   if (!all_finite(&p->hsea.pressure_margin, 1)) return 1;
@@ -247,10 +259,11 @@ int hsea_1dof_check_params(const hsea_1dof_params_t *p) {
   if (!all_positive(&p->hsea.area_a, 1)) return 2;
   if (!all_positive(&p->hsea.area_b, 1)) return 2;
   if (!all_positive(&p->hsea.stroke, 1)) return 2;
-  if (!all_positive(p->hsea.valve_coefficients, 4)) return 2;
   if (!all_positive(&p->hsea.force_gain, 1)) return 2;
   if (!all_positive(&p->hsea.velocity_gain, 1)) return 2;
   if (!all_positive(&p->hsea.friction_smoothing, 1)) return 2;
+  if (!all_positive(p->hsea.valve_coefficients, 4)) return 2;
+  if (!all_positive(p->hsea.valve_coefficients_lower, 4)) return 2;
   if (!all_positive(&p->hsea.sample_time, 1)) return 2;
   if (!all_positive(&p->hsea.pressure_margin, 1)) return 2;
   if (!all_positive(&p->hsea.stroke_margin, 1)) return 2;
@@ -262,17 +275,21 @@ int hsea_1dof_check_params(const hsea_1dof_params_t *p) {
   if (!all_nonnegative(&p->hsea.dead_volume_b, 1)) return 3;
   if (!all_nonnegative(p->hsea.friction_rate_dt, 4)) return 3;
   if (!all_nonnegative(p->hsea.cylinder_rate_dt, 3)) return 3;
+  if (!all_nonnegative(p->hsea.valve_coefficients_rate_dt, 4)) return 3;
   if (!all_switches(&p->load.theta_adapt, 1)) return 4;
   if (!all_switches(&p->hsea.friction_adapt, 1)) return 4;
   if (!all_switches(&p->hsea.cylinder_adapt, 1)) return 4;
+  if (!all_switches(&p->hsea.valve_coefficients_adapt, 1)) return 4;
   if (!all_poles(&p->hsea.derivative_filter, 1)) return 6;
   if (!is_rotation(p->load.origin_rotation)) return 7;
   if (!bounds_ordered(p->load.theta_lower, p->load.theta_upper, 13)) return 8;
   if (!bounds_ordered(p->hsea.friction_lower, p->hsea.friction_upper, 4)) return 8;
   if (!bounds_ordered(p->hsea.cylinder_lower, p->hsea.cylinder_upper, 3)) return 8;
+  if (!bounds_ordered(p->hsea.valve_coefficients_lower, p->hsea.valve_coefficients_upper, 4)) return 8;
   if (!all_within(p->load.theta, p->load.theta_lower, p->load.theta_upper, 13)) return 9;
   if (!all_within(p->hsea.friction, p->hsea.friction_lower, p->hsea.friction_upper, 4)) return 9;
   if (!all_within(p->hsea.cylinder, p->hsea.cylinder_lower, p->hsea.cylinder_upper, 3)) return 9;
+  if (!all_within(p->hsea.valve_coefficients, p->hsea.valve_coefficients_lower, p->hsea.valve_coefficients_upper, 4)) return 9;
   return 0;
 }
 
@@ -283,6 +300,7 @@ static void reset_state(const hsea_1dof_params_t *p, hsea_1dof_state_t *s) {
   copy_values(s->load.theta_hat, p->load.theta, 13);
   copy_values(s->hsea.friction_hat, p->hsea.friction, 4);
   copy_values(s->hsea.cylinder_hat, p->hsea.cylinder, 3);
+  copy_values(s->hsea.valve_coefficients_hat, p->hsea.valve_coefficients, 4);
   s->hsea.f_pr_previous = 0;
   s->hsea.df_pr_previous = 0;
   s->hsea.f_sr_previous = 0;
@@ -292,6 +310,7 @@ static void reset_state(const hsea_1dof_params_t *p, hsea_1dof_state_t *s) {
   s->glue.adapting[0] = 0;
   s->glue.adapting[1] = 0;
   s->glue.adapting[2] = 0;
+  s->glue.adapting[3] = 0;
   (void)p;
   s->primed = 0;
 }
@@ -409,23 +428,26 @@ static void bind_tables(hsea_1dof_state_t *s, const hsea_1dof_params_t *p) {
   s->arg[72] = &p->hsea.stroke;
   s->arg[73] = &p->hsea.dead_volume_a;
   s->arg[74] = &p->hsea.dead_volume_b;
-  s->arg[75] = p->hsea.valve_coefficients;
-  s->arg[76] = &p->hsea.force_gain;
-  s->arg[77] = &p->hsea.velocity_gain;
-  s->arg[78] = &p->hsea.friction_smoothing;
-  s->arg[79] = s->hsea.friction_hat;
-  s->arg[80] = &p->hsea.friction_adapt;
-  s->arg[81] = p->hsea.friction_rate_dt;
-  s->arg[82] = p->hsea.friction_lower;
-  s->arg[83] = p->hsea.friction_upper;
-  s->arg[85] = &p->hsea.cylinder_adapt;
-  s->arg[86] = p->hsea.cylinder_rate_dt;
-  s->arg[87] = p->hsea.cylinder_lower;
-  s->arg[88] = p->hsea.cylinder_upper;
-  s->arg[89] = &p->hsea.sample_time;
-  s->arg[90] = &p->hsea.derivative_filter;
-  s->arg[91] = &p->hsea.pressure_margin;
-  s->arg[92] = &p->hsea.stroke_margin;
+  s->arg[75] = &p->hsea.force_gain;
+  s->arg[76] = &p->hsea.velocity_gain;
+  s->arg[77] = &p->hsea.friction_smoothing;
+  s->arg[78] = s->hsea.friction_hat;
+  s->arg[79] = &p->hsea.friction_adapt;
+  s->arg[80] = p->hsea.friction_rate_dt;
+  s->arg[81] = p->hsea.friction_lower;
+  s->arg[82] = p->hsea.friction_upper;
+  s->arg[84] = &p->hsea.cylinder_adapt;
+  s->arg[85] = p->hsea.cylinder_rate_dt;
+  s->arg[86] = p->hsea.cylinder_lower;
+  s->arg[87] = p->hsea.cylinder_upper;
+  s->arg[89] = &p->hsea.valve_coefficients_adapt;
+  s->arg[90] = p->hsea.valve_coefficients_rate_dt;
+  s->arg[91] = p->hsea.valve_coefficients_lower;
+  s->arg[92] = p->hsea.valve_coefficients_upper;
+  s->arg[93] = &p->hsea.sample_time;
+  s->arg[94] = &p->hsea.derivative_filter;
+  s->arg[95] = &p->hsea.pressure_margin;
+  s->arg[96] = &p->hsea.stroke_margin;
   s->res[25] = &s->buffers.hsea.u;
   s->res[26] = &s->buffers.hsea.f_pr;
   s->res[27] = &s->buffers.hsea.f_p;
@@ -436,84 +458,95 @@ static void bind_tables(hsea_1dof_state_t *s, const hsea_1dof_params_t *p) {
   s->res[32] = &s->buffers.hsea.df_pr_next;
   s->res[33] = s->buffers.hsea.s_friction;
   s->res[34] = s->buffers.hsea.s_cylinder;
-  s->res[35] = &s->buffers.hsea.dx;
-  s->res[36] = &s->buffers.hsea.f_s;
-  s->res[37] = &s->buffers.hsea.f_sr;
-  s->res[38] = &s->buffers.hsea.f_sr_next;
-  s->res[39] = &s->buffers.hsea.df_sr_next;
-  s->res[40] = &s->buffers.hsea.dx_cr_next;
-  s->res[41] = &s->buffers.hsea.ddx_cr_next;
-  s->res[42] = s->buffers.hsea.friction_next;
+  s->res[35] = s->buffers.hsea.s_valve_coefficients;
+  s->res[36] = &s->buffers.hsea.dx;
+  s->res[37] = &s->buffers.hsea.f_s;
+  s->res[38] = &s->buffers.hsea.f_sr;
+  s->res[39] = &s->buffers.hsea.f_sr_next;
+  s->res[40] = &s->buffers.hsea.df_sr_next;
+  s->res[41] = &s->buffers.hsea.dx_cr_next;
+  s->res[42] = &s->buffers.hsea.ddx_cr_next;
+  s->res[43] = s->buffers.hsea.friction_next;
   /* control kernel of hsea_control */
-  s->arg[93] = &s->glue.sensors.q_load;
-  s->arg[94] = &s->glue.sensors.dq_load;
-  s->arg[95] = &s->buffers.references.dq_r_load;
-  s->arg[96] = &s->buffers.load.tau_r;
-  s->arg[97] = &s->glue.sensors.x_sp_hsea;
-  s->arg[98] = &s->glue.sensors.dx_sp_hsea;
-  s->arg[99] = &s->glue.sensors.p_a_hsea;
-  s->arg[100] = &s->glue.sensors.p_b_hsea;
-  s->arg[101] = &s->glue.sensors.p_s;
-  s->arg[102] = &s->glue.sensors.p_t;
-  s->arg[103] = &s->primed;
-  s->arg[104] = &s->hsea.f_pr_previous;
-  s->arg[105] = &s->hsea.df_pr_previous;
-  s->arg[106] = &s->hsea.f_sr_previous;
-  s->arg[107] = &s->hsea.df_sr_previous;
-  s->arg[108] = &s->hsea.dx_cr_previous;
-  s->arg[109] = &s->hsea.ddx_cr_previous;
-  s->arg[110] = &p->hsea.offset;
-  s->arg[111] = p->hsea.spring;
-  s->arg[112] = &p->hsea.stiffness_floor;
-  s->arg[113] = &p->hsea.spring_gain;
-  s->arg[114] = &p->hsea.piston_mass;
-  s->arg[115] = &p->hsea.piston_velocity_gain;
-  s->arg[116] = &p->hsea.leakage;
-  s->arg[117] = &p->hsea.area_a;
-  s->arg[118] = &p->hsea.area_b;
-  s->arg[119] = &p->hsea.stroke;
-  s->arg[120] = &p->hsea.dead_volume_a;
-  s->arg[121] = &p->hsea.dead_volume_b;
-  s->arg[122] = p->hsea.valve_coefficients;
-  s->arg[123] = &p->hsea.force_gain;
-  s->arg[124] = &p->hsea.velocity_gain;
-  s->arg[125] = &p->hsea.friction_smoothing;
-  s->arg[126] = p->hsea.friction;
-  s->arg[127] = &p->hsea.friction_adapt;
-  s->arg[128] = p->hsea.friction_rate_dt;
-  s->arg[129] = p->hsea.friction_lower;
-  s->arg[130] = p->hsea.friction_upper;
-  s->arg[132] = &p->hsea.cylinder_adapt;
-  s->arg[133] = p->hsea.cylinder_rate_dt;
-  s->arg[134] = p->hsea.cylinder_lower;
-  s->arg[135] = p->hsea.cylinder_upper;
-  s->arg[136] = &p->hsea.sample_time;
-  s->arg[137] = &p->hsea.derivative_filter;
-  s->arg[138] = &p->hsea.pressure_margin;
-  s->arg[139] = &p->hsea.stroke_margin;
-  s->res[43] = &s->buffers.hsea.u;
-  s->res[44] = &s->buffers.hsea.f_pr;
-  s->res[45] = &s->buffers.hsea.f_p;
-  s->res[46] = &s->buffers.hsea.x;
-  s->res[47] = &s->buffers.hsea.dx_r;
-  s->res[48] = s->buffers.hsea.flags;
-  s->res[49] = &s->buffers.hsea.f_pr_next;
-  s->res[50] = &s->buffers.hsea.df_pr_next;
-  s->res[51] = s->buffers.hsea.s_friction;
-  s->res[52] = s->buffers.hsea.s_cylinder;
-  s->res[53] = &s->buffers.hsea.dx;
-  s->res[54] = &s->buffers.hsea.f_s;
-  s->res[55] = &s->buffers.hsea.f_sr;
-  s->res[56] = &s->buffers.hsea.f_sr_next;
-  s->res[57] = &s->buffers.hsea.df_sr_next;
-  s->res[58] = &s->buffers.hsea.dx_cr_next;
-  s->res[59] = &s->buffers.hsea.ddx_cr_next;
+  s->arg[97] = &s->glue.sensors.q_load;
+  s->arg[98] = &s->glue.sensors.dq_load;
+  s->arg[99] = &s->buffers.references.dq_r_load;
+  s->arg[100] = &s->buffers.load.tau_r;
+  s->arg[101] = &s->glue.sensors.x_sp_hsea;
+  s->arg[102] = &s->glue.sensors.dx_sp_hsea;
+  s->arg[103] = &s->glue.sensors.p_a_hsea;
+  s->arg[104] = &s->glue.sensors.p_b_hsea;
+  s->arg[105] = &s->glue.sensors.p_s;
+  s->arg[106] = &s->glue.sensors.p_t;
+  s->arg[107] = &s->primed;
+  s->arg[108] = &s->hsea.f_pr_previous;
+  s->arg[109] = &s->hsea.df_pr_previous;
+  s->arg[110] = &s->hsea.f_sr_previous;
+  s->arg[111] = &s->hsea.df_sr_previous;
+  s->arg[112] = &s->hsea.dx_cr_previous;
+  s->arg[113] = &s->hsea.ddx_cr_previous;
+  s->arg[114] = &p->hsea.offset;
+  s->arg[115] = p->hsea.spring;
+  s->arg[116] = &p->hsea.stiffness_floor;
+  s->arg[117] = &p->hsea.spring_gain;
+  s->arg[118] = &p->hsea.piston_mass;
+  s->arg[119] = &p->hsea.piston_velocity_gain;
+  s->arg[120] = &p->hsea.leakage;
+  s->arg[121] = &p->hsea.area_a;
+  s->arg[122] = &p->hsea.area_b;
+  s->arg[123] = &p->hsea.stroke;
+  s->arg[124] = &p->hsea.dead_volume_a;
+  s->arg[125] = &p->hsea.dead_volume_b;
+  s->arg[126] = &p->hsea.force_gain;
+  s->arg[127] = &p->hsea.velocity_gain;
+  s->arg[128] = &p->hsea.friction_smoothing;
+  s->arg[129] = p->hsea.friction;
+  s->arg[130] = &p->hsea.friction_adapt;
+  s->arg[131] = p->hsea.friction_rate_dt;
+  s->arg[132] = p->hsea.friction_lower;
+  s->arg[133] = p->hsea.friction_upper;
+  s->arg[135] = &p->hsea.cylinder_adapt;
+  s->arg[136] = p->hsea.cylinder_rate_dt;
+  s->arg[137] = p->hsea.cylinder_lower;
+  s->arg[138] = p->hsea.cylinder_upper;
+  s->arg[140] = &p->hsea.valve_coefficients_adapt;
+  s->arg[141] = p->hsea.valve_coefficients_rate_dt;
+  s->arg[142] = p->hsea.valve_coefficients_lower;
+  s->arg[143] = p->hsea.valve_coefficients_upper;
+  s->arg[144] = &p->hsea.sample_time;
+  s->arg[145] = &p->hsea.derivative_filter;
+  s->arg[146] = &p->hsea.pressure_margin;
+  s->arg[147] = &p->hsea.stroke_margin;
+  s->res[44] = &s->buffers.hsea.u;
+  s->res[45] = &s->buffers.hsea.f_pr;
+  s->res[46] = &s->buffers.hsea.f_p;
+  s->res[47] = &s->buffers.hsea.x;
+  s->res[48] = &s->buffers.hsea.dx_r;
+  s->res[49] = s->buffers.hsea.flags;
+  s->res[50] = &s->buffers.hsea.f_pr_next;
+  s->res[51] = &s->buffers.hsea.df_pr_next;
+  s->res[52] = s->buffers.hsea.s_friction;
+  s->res[53] = s->buffers.hsea.s_cylinder;
+  s->res[54] = s->buffers.hsea.s_valve_coefficients;
+  s->res[55] = &s->buffers.hsea.dx;
+  s->res[56] = &s->buffers.hsea.f_s;
+  s->res[57] = &s->buffers.hsea.f_sr;
+  s->res[58] = &s->buffers.hsea.f_sr_next;
+  s->res[59] = &s->buffers.hsea.df_sr_next;
+  s->res[60] = &s->buffers.hsea.dx_cr_next;
+  s->res[61] = &s->buffers.hsea.ddx_cr_next;
   /* adapt_cylinder kernel of hsea_adapt_cylinder */
-  s->arg[141] = s->buffers.hsea.s_cylinder;
-  s->arg[142] = p->hsea.cylinder_rate_dt;
-  s->arg[143] = p->hsea.cylinder_lower;
-  s->arg[144] = p->hsea.cylinder_upper;
-  s->res[60] = s->buffers.hsea.cylinder_next;
+  s->arg[149] = s->buffers.hsea.s_cylinder;
+  s->arg[150] = p->hsea.cylinder_rate_dt;
+  s->arg[151] = p->hsea.cylinder_lower;
+  s->arg[152] = p->hsea.cylinder_upper;
+  s->res[62] = s->buffers.hsea.cylinder_next;
+  /* adapt_valve_coefficients kernel of hsea_adapt_valve_coefficients, running hsea_adapt_friction's code (identical C) */
+  s->arg[154] = s->buffers.hsea.s_valve_coefficients;
+  s->arg[155] = p->hsea.valve_coefficients_rate_dt;
+  s->arg[156] = p->hsea.valve_coefficients_lower;
+  s->arg[157] = p->hsea.valve_coefficients_upper;
+  s->res[63] = s->buffers.hsea.valve_coefficients_next;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
@@ -602,6 +635,14 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   } else {
     s->glue.adapting[2] = 0;
   }
+  if (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF) {
+    if (!s->glue.adapting[3]) { /* switched on: adapt from the nominal value */
+      { int i; for (i = 0; i < 4; ++i) s->hsea.valve_coefficients_hat[i] = p->hsea.valve_coefficients[i]; }
+      s->glue.adapting[3] = 1;
+    }
+  } else {
+    s->glue.adapting[3] = 0;
+  }
   { int i; for (i = 0; i < 6; ++i) s->buffers.load.child_sum[i] = 0; }
 
   /* forward kernel of base_forward */
@@ -623,18 +664,25 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   hsea_1dof_load_backward_folded(s->arg + 40, s->res + 22, s->iw, s->w, 0);
   /* control+adapt_friction kernel of hsea_control_adapting */
   if (p->hsea.friction_adapt > HSEA_1DOF_HALF) {
-  s->arg[84] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
+  s->arg[83] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
+  s->arg[88] = (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF ? s->hsea.valve_coefficients_hat : p->hsea.valve_coefficients);
   hsea_1dof_hsea_control_adapting(s->arg + 46, s->res + 25, s->iw, s->w, 0);
   }
   /* control kernel of hsea_control */
   if (!(p->hsea.friction_adapt > HSEA_1DOF_HALF)) {
-  s->arg[131] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
-  hsea_1dof_hsea_control(s->arg + 93, s->res + 43, s->iw, s->w, 0);
+  s->arg[134] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
+  s->arg[139] = (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF ? s->hsea.valve_coefficients_hat : p->hsea.valve_coefficients);
+  hsea_1dof_hsea_control(s->arg + 97, s->res + 44, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of hsea_adapt_cylinder */
   if (p->hsea.cylinder_adapt > HSEA_1DOF_HALF) {
-  s->arg[140] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
-  hsea_1dof_hsea_adapt_cylinder(s->arg + 140, s->res + 60, s->iw, s->w, 0);
+  s->arg[148] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
+  hsea_1dof_hsea_adapt_cylinder(s->arg + 148, s->res + 62, s->iw, s->w, 0);
+  }
+  /* adapt_valve_coefficients kernel of hsea_adapt_valve_coefficients, running hsea_adapt_friction's code (identical C) */
+  if (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF) {
+  s->arg[153] = (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF ? s->hsea.valve_coefficients_hat : p->hsea.valve_coefficients);
+  hsea_1dof_hsea_adapt_friction(s->arg + 153, s->res + 63, s->iw, s->w, 0);
   }
 
   status |= s->buffers.hsea.flags[0] > HSEA_1DOF_HALF ? HSEA_1DOF_STATUS_PRESSURE_RANGE : 0u;
@@ -728,6 +776,21 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
     out->theta_hat_hsea_area_b = p->hsea.cylinder[2];
     probe += out->theta_hat_hsea_area_b - out->theta_hat_hsea_area_b;
   }
+  if (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF) { /* adapting: the estimate, checked against its bounds below */
+    out->theta_hat_hsea_c_p1 = s->buffers.hsea.valve_coefficients_next[0];
+    out->theta_hat_hsea_c_n1 = s->buffers.hsea.valve_coefficients_next[1];
+    out->theta_hat_hsea_c_p2 = s->buffers.hsea.valve_coefficients_next[2];
+    out->theta_hat_hsea_c_n2 = s->buffers.hsea.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_hsea_c_p1 = p->hsea.valve_coefficients[0];
+    probe += out->theta_hat_hsea_c_p1 - out->theta_hat_hsea_c_p1;
+    out->theta_hat_hsea_c_n1 = p->hsea.valve_coefficients[1];
+    probe += out->theta_hat_hsea_c_n1 - out->theta_hat_hsea_c_n1;
+    out->theta_hat_hsea_c_p2 = p->hsea.valve_coefficients[2];
+    probe += out->theta_hat_hsea_c_p2 - out->theta_hat_hsea_c_p2;
+    out->theta_hat_hsea_c_n2 = p->hsea.valve_coefficients[3];
+    probe += out->theta_hat_hsea_c_n2 - out->theta_hat_hsea_c_n2;
+  }
   if (
       !(probe == 0) ||
       !(!(p->load.theta_adapt > HSEA_1DOF_HALF) || ((s->buffers.load.theta_next[0] >= p->load.theta_lower[0]) & (s->buffers.load.theta_next[0] <= p->load.theta_upper[0]) &
@@ -750,6 +813,10 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
       !(!(p->hsea.cylinder_adapt > HSEA_1DOF_HALF) || ((s->buffers.hsea.cylinder_next[0] >= p->hsea.cylinder_lower[0]) & (s->buffers.hsea.cylinder_next[0] <= p->hsea.cylinder_upper[0]) &
         (s->buffers.hsea.cylinder_next[1] >= p->hsea.cylinder_lower[1]) & (s->buffers.hsea.cylinder_next[1] <= p->hsea.cylinder_upper[1]) &
         (s->buffers.hsea.cylinder_next[2] >= p->hsea.cylinder_lower[2]) & (s->buffers.hsea.cylinder_next[2] <= p->hsea.cylinder_upper[2]))) ||
+      !(!(p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF) || ((s->buffers.hsea.valve_coefficients_next[0] >= p->hsea.valve_coefficients_lower[0]) & (s->buffers.hsea.valve_coefficients_next[0] <= p->hsea.valve_coefficients_upper[0]) &
+        (s->buffers.hsea.valve_coefficients_next[1] >= p->hsea.valve_coefficients_lower[1]) & (s->buffers.hsea.valve_coefficients_next[1] <= p->hsea.valve_coefficients_upper[1]) &
+        (s->buffers.hsea.valve_coefficients_next[2] >= p->hsea.valve_coefficients_lower[2]) & (s->buffers.hsea.valve_coefficients_next[2] <= p->hsea.valve_coefficients_upper[2]) &
+        (s->buffers.hsea.valve_coefficients_next[3] >= p->hsea.valve_coefficients_lower[3]) & (s->buffers.hsea.valve_coefficients_next[3] <= p->hsea.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.hsea.f_pr_next, 1) ||
       !all_bounded(&s->buffers.hsea.df_pr_next, 1) ||
       !all_bounded(&s->buffers.hsea.f_sr_next, 1) ||
@@ -761,6 +828,7 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
     finite = finite && (p->load.theta_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.load.theta_next, 13) : all_finite(p->load.theta, 13));
     finite = finite && (p->hsea.friction_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.hsea.friction_next, 4) : all_finite(p->hsea.friction, 4));
     finite = finite && (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.hsea.cylinder_next, 3) : all_finite(p->hsea.cylinder, 3));
+    finite = finite && (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.hsea.valve_coefficients_next, 4) : all_finite(p->hsea.valve_coefficients, 4));
     finite = finite && VDC_ISFINITE(s->buffers.hsea.f_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.hsea.df_pr_next);
     finite = finite && VDC_ISFINITE(s->buffers.hsea.f_sr_next);
@@ -804,6 +872,12 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   s->hsea.cylinder_hat[0] = s->buffers.hsea.cylinder_next[0];
   s->hsea.cylinder_hat[1] = s->buffers.hsea.cylinder_next[1];
   s->hsea.cylinder_hat[2] = s->buffers.hsea.cylinder_next[2];
+  }
+  if (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF) {
+  s->hsea.valve_coefficients_hat[0] = s->buffers.hsea.valve_coefficients_next[0];
+  s->hsea.valve_coefficients_hat[1] = s->buffers.hsea.valve_coefficients_next[1];
+  s->hsea.valve_coefficients_hat[2] = s->buffers.hsea.valve_coefficients_next[2];
+  s->hsea.valve_coefficients_hat[3] = s->buffers.hsea.valve_coefficients_next[3];
   }
   s->hsea.f_pr_previous = s->buffers.hsea.f_pr_next;
   s->hsea.df_pr_previous = s->buffers.hsea.df_pr_next;

@@ -86,7 +86,6 @@ typedef struct {
   VDC_REAL stroke; /* [m] maximum stroke l0 */
   VDC_REAL dead_volume_a; /* [m^3] dead volume, side A */
   VDC_REAL dead_volume_b; /* [m^3] dead volume, side B */
-  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] orifice coefficients c_p1, c_n1, c_p2, c_n2 (Q_N / sqrt(dp_N)) */
   VDC_REAL force_gain; /* [m^2/(N s)] k_f of P-II eq. 38 */
   VDC_REAL velocity_gain; /* [m] k_x of P-II eq. 38 */
   VDC_REAL friction_smoothing; /* [m/s] v_s of the tanh switch */
@@ -100,6 +99,11 @@ typedef struct {
   VDC_REAL cylinder_rate_dt[3]; /* [SI] adaptation gain rho_i times the sample time, per element of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 (0 freezes it) */
   VDC_REAL cylinder_lower[3]; /* [1/Pa, m^2] projection lower bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
   VDC_REAL cylinder_upper[3]; /* [1/Pa, m^2] projection upper bound of the cylinder parameters [1/beta, A_a, A_b] of P-II eq. 41 */
+  VDC_REAL valve_coefficients[4]; /* [m^3/(s Pa^0.5)] nominal orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_adapt; /* [1] 1 = use and adapt the estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19), 0 = use the nominal value */
+  VDC_REAL valve_coefficients_rate_dt[4]; /* [SI] adaptation gain rho_i times the sample time, per element of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) (0 freezes it) */
+  VDC_REAL valve_coefficients_lower[4]; /* [m^3/(s Pa^0.5)] projection lower bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
+  VDC_REAL valve_coefficients_upper[4]; /* [m^3/(s Pa^0.5)] projection upper bound of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] (Q_N / sqrt(dp_N), P-II eq. 19) */
   VDC_REAL sample_time; /* [s] control period Ts */
   VDC_REAL derivative_filter; /* [1] pole of the first-order filter on the numerical derivative of f_pr */
   VDC_REAL pressure_margin; /* [Pa] smallest pressure drop used in the valve inverse */
@@ -163,6 +167,10 @@ typedef struct {
   VDC_REAL theta_hat_hsea_inverse_bulk_modulus; /* theta_hat.hsea.inverse_bulk_modulus [1/Pa, m^2] adapted cylinder inverse_bulk_modulus */
   VDC_REAL theta_hat_hsea_area_a; /* theta_hat.hsea.area_a [1/Pa, m^2] adapted cylinder area_a */
   VDC_REAL theta_hat_hsea_area_b; /* theta_hat.hsea.area_b [1/Pa, m^2] adapted cylinder area_b */
+  VDC_REAL theta_hat_hsea_c_p1; /* theta_hat.hsea.c_p1 [m^3/(s Pa^0.5)] adapted valve coefficient c_p1 */
+  VDC_REAL theta_hat_hsea_c_n1; /* theta_hat.hsea.c_n1 [m^3/(s Pa^0.5)] adapted valve coefficient c_n1 */
+  VDC_REAL theta_hat_hsea_c_p2; /* theta_hat.hsea.c_p2 [m^3/(s Pa^0.5)] adapted valve coefficient c_p2 */
+  VDC_REAL theta_hat_hsea_c_n2; /* theta_hat.hsea.c_n2 [m^3/(s Pa^0.5)] adapted valve coefficient c_n2 */
   uint32_t status; /* HSEA_1DOF_STATUS_* bits */
 } hsea_1dof_outputs_t;
 
@@ -173,6 +181,7 @@ typedef struct {
 typedef struct {
   VDC_REAL friction_hat[4]; /* adapted estimate of the piston friction parameters */
   VDC_REAL cylinder_hat[3]; /* adapted estimate of the cylinder parameters [1/beta, A_a, A_b] */
+  VDC_REAL valve_coefficients_hat[4]; /* adapted estimate of the orifice coefficients [c_p1, c_n1, c_p2, c_n2] */
   VDC_REAL f_pr_previous; /* required piston force of the previous step */
   VDC_REAL df_pr_previous; /* filtered derivative of the required piston force */
   VDC_REAL f_sr_previous; /* required spring force of the previous step */
@@ -224,6 +233,7 @@ typedef struct {
   VDC_REAL df_pr_next;
   VDC_REAL s_friction[4];
   VDC_REAL s_cylinder[3];
+  VDC_REAL s_valve_coefficients[4];
   VDC_REAL dx;
   VDC_REAL f_s;
   VDC_REAL f_sr;
@@ -233,6 +243,7 @@ typedef struct {
   VDC_REAL ddx_cr_next;
   VDC_REAL friction_next[4];
   VDC_REAL cylinder_next[3];
+  VDC_REAL valve_coefficients_next[4];
 } hsea_1dof_hsea_buffers_t;
 
 typedef struct {
@@ -249,7 +260,7 @@ typedef struct {
   const void *bound_params;
   hsea_1dof_sensors_t sensors; /* this step's inputs, as the kernels read them */
   hsea_1dof_references_t references;
-  unsigned char adapting[3]; /* per switched adaptation group: on at the last step */
+  unsigned char adapting[4]; /* per switched adaptation group: on at the last step */
 } hsea_1dof_glue_t;
 
 /* Controller state of one instance: adapted parameters, filters, work buffers. Treat
@@ -261,10 +272,10 @@ typedef struct {
   hsea_1dof_hsea_state_t hsea;
   hsea_1dof_buffers_t buffers;
   hsea_1dof_glue_t glue;
-  const VDC_REAL *arg[145]; /* every kernel call's argument pointers (bind_tables) */
-  VDC_REAL *res[61];
+  const VDC_REAL *arg[158]; /* every kernel call's argument pointers (bind_tables) */
+  VDC_REAL *res[64];
   int iw[1];
-  VDC_REAL w[46];
+  VDC_REAL w[51];
 } hsea_1dof_state_t;
 
 /* Default parameters, from the variant file (constant data). */

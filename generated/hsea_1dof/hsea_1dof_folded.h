@@ -99,8 +99,8 @@ const casadi_int* hsea_1dof_hsea_control_adapting_sparsity_in(casadi_int i);
 const casadi_int* hsea_1dof_hsea_control_adapting_sparsity_out(casadi_int i);
 int hsea_1dof_hsea_control_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int hsea_1dof_hsea_control_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hsea_1dof_hsea_control_adapting_SZ_ARG 47
-#define hsea_1dof_hsea_control_adapting_SZ_RES 18
+#define hsea_1dof_hsea_control_adapting_SZ_ARG 51
+#define hsea_1dof_hsea_control_adapting_SZ_RES 19
 #define hsea_1dof_hsea_control_adapting_SZ_IW 0
 #define hsea_1dof_hsea_control_adapting_SZ_W 0
 #ifdef __cplusplus

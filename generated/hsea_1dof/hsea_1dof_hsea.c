@@ -36,6 +36,7 @@ extern "C" {
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
@@ -72,7 +73,7 @@ static const casadi_int casadi_s1[3] = {5, 1, 1};
 static const casadi_int casadi_s2[3] = {4, 1, 1};
 static const casadi_int casadi_s3[3] = {3, 1, 1};
 
-/* hsea_1dof_hsea_control:(q,dq,dq_r,tau_r,x_sp,dx_sp,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,f_sr_previous,df_sr_previous,dx_cr_previous,ddx_cr_previous,offset,spring[5],stiffness_floor,spring_gain,piston_mass,piston_velocity_gain,leakage,area_a,area_b,stroke,dead_volume_a,dead_volume_b,valve_coefficients[4],force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],dx,f_s,f_sr,f_sr_next,df_sr_next,dx_cr_next,ddx_cr_next) */
+/* hsea_1dof_hsea_control:(q,dq,dq_r,tau_r,x_sp,dx_sp,p_a,p_b,p_s,p_t,primed,f_pr_previous,df_pr_previous,f_sr_previous,df_sr_previous,dx_cr_previous,ddx_cr_previous,offset,spring[5],stiffness_floor,spring_gain,piston_mass,piston_velocity_gain,leakage,area_a,area_b,stroke,dead_volume_a,dead_volume_b,force_gain,velocity_gain,friction_smoothing,friction[4],friction_adapt,friction_rate_dt[4],friction_lower[4],friction_upper[4],cylinder[3],cylinder_adapt,cylinder_rate_dt[3],cylinder_lower[3],cylinder_upper[3],valve_coefficients[4],valve_coefficients_adapt,valve_coefficients_rate_dt[4],valve_coefficients_lower[4],valve_coefficients_upper[4],sample_time,derivative_filter,pressure_margin,stroke_margin)->(u,f_pr,f_p,x,dx_r,flags[4],f_pr_next,df_pr_next,s_friction[4],s_cylinder[3],s_valve_coefficients[4],dx,f_s,f_sr,f_sr_next,df_sr_next,dx_cr_next,ddx_cr_next) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)arg;
   (void)res;
@@ -82,9 +83,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
-  casadi_real a36, a37, a38, a39, a40, a41;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45;
   a00=0.;
-  a01=arg[44][0];
+  a01=arg[48][0];
   a02=arg[12][0];
   a02=(a01*a02);
   a03=5.0000000000000000e-01;
@@ -101,7 +102,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=arg[3][0];
   a11=arg[13][0];
   a11=(a10-a11);
-  a12=arg[43][0];
+  a12=arg[47][0];
   a11=(a11/a12);
   a11=(a06*a11);
   a11=(a04?a11:0);
@@ -233,23 +234,23 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=(a11*a16);
   a07=(a07+a11);
   a07=(a07+a10);
-  a11=arg[32][0];
+  a11=arg[31][0];
   a11=(a09/a11);
   a11=VDC_TANH(a11);
   a11=(a05+a11);
   a11=(a11/a18);
-  a17=arg[33][0];
+  a17=arg[32][0];
   a17=(a11*a17);
   a18=(a05-a11);
-  a19=arg[33][1];
+  a19=arg[32][1];
   a19=(a18*a19);
   a17=(a17-a19);
   a19=(a09*a11);
-  a20=arg[33][2];
+  a20=arg[32][2];
   a20=(a19*a20);
   a17=(a17+a20);
   a20=(a09*a18);
-  a21=arg[33][3];
+  a21=arg[32][3];
   a21=(a20*a21);
   a17=(a17+a21);
   a07=(a07+a17);
@@ -259,7 +260,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a06=(a06*a12);
   a04=(a04?a06:0);
   a02=(a02+a04);
-  a04=arg[38][0];
+  a04=arg[37][0];
   a04=(a02*a04);
   a06=arg[27][0];
   a12=arg[24][0];
@@ -268,14 +269,14 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=arg[0][0];
   a17=(a17+a21);
   a13=(a17+a13);
-  a17=arg[46][0];
+  a17=arg[50][0];
   a21=arg[26][0];
   a22=(a21-a17);
   a23=(a22<a13?a22:a13);
   a23=(a13<a17?a17:a23);
   a06=(a06+a23);
   a24=(a15/a06);
-  a25=arg[38][1];
+  a25=arg[37][1];
   a25=(a24*a25);
   a04=(a04+a25);
   a25=arg[28][0];
@@ -284,10 +285,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a25+a21);
   a21=(a21-a23);
   a25=(a15/a21);
-  a27=arg[38][2];
+  a27=arg[37][2];
   a27=(a25*a27);
   a04=(a04+a27);
-  a27=arg[30][0];
+  a27=arg[29][0];
   a28=arg[6][0];
   a30=arg[9][0];
   a31=(a28<a30);
@@ -306,7 +307,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a26=(a07-a12);
   a27=(a27*a26);
   a04=(a04+a27);
-  a27=arg[31][0];
+  a27=arg[30][0];
   a27=(a27*a16);
   a04=(a04+a27);
   a27=arg[23][0];
@@ -317,91 +318,117 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a37=(a37+a38);
   a27=(a27*a37);
   a04=(a04+a27);
-  a27=arg[29][0];
+  a27=arg[42][0];
   a37=(a32-a28);
-  a38=arg[45][0];
+  a38=arg[49][0];
   a39=casadi_fmax(a37,a38);
   a39=VDC_SQRT(a39);
   a27=(a27*a39);
   a27=(a27/a06);
-  a39=arg[29][3];
-  a40=(a34-a30);
-  a41=casadi_fmax(a40,a38);
-  a41=VDC_SQRT(a41);
-  a39=(a39*a41);
-  a39=(a39/a21);
-  a27=(a27+a39);
+  a40=arg[42][3];
+  a41=(a34-a30);
+  a42=casadi_fmax(a41,a38);
+  a42=VDC_SQRT(a42);
+  a40=(a40*a42);
+  a40=(a40/a21);
+  a27=(a27+a40);
   a27=(a04/a27);
-  a39=arg[29][1];
+  a40=arg[42][1];
   a28=(a28-a30);
-  a41=casadi_fmax(a28,a38);
-  a41=VDC_SQRT(a41);
-  a39=(a39*a41);
-  a06=(a39/a06);
-  a39=arg[29][2];
+  a43=casadi_fmax(a28,a38);
+  a43=VDC_SQRT(a43);
+  a40=(a40*a43);
+  a40=(a40/a06);
+  a44=arg[42][2];
   a34=(a32-a34);
-  a41=casadi_fmax(a34,a38);
-  a41=VDC_SQRT(a41);
-  a39=(a39*a41);
-  a21=(a39/a21);
-  a06=(a06+a21);
-  a06=(a04/a06);
-  a00=(a00<a04?a27:a06);
-  a04=-1.;
-  a06=(a05<a00?a05:a00);
-  a04=(a00<a04?a04:a06);
-  res[0][0]=a04;
+  a45=casadi_fmax(a34,a38);
+  a45=VDC_SQRT(a45);
+  a44=(a44*a45);
+  a44=(a44/a21);
+  a40=(a40+a44);
+  a40=(a04/a40);
+  a04=(a00<a04?a27:a40);
+  a27=-1.;
+  a40=(a05<a04?a05:a04);
+  a27=(a04<a27?a27:a40);
+  res[0][0]=a27;
   res[1][0]=a07;
   res[2][0]=a12;
   res[3][0]=a23;
   res[4][0]=a09;
-  a04=(a31||a33);
-  a06=(a35||a36);
-  a12=(a32<=a30);
-  a06=(a06||a12);
-  a04=(a04||a06);
-  res[5][0]=a04;
-  a04=(a13<=a17);
-  a06=(a22<=a13);
-  a04=(a04||a06);
-  res[5][1]=a04;
-  a04=(a37<a38);
-  a06=(a28<a38);
-  a04=(a04||a06);
-  a06=(a34<a38);
-  a12=(a40<a38);
-  a06=(a06||a12);
-  a04=(a04||a06);
+  a12=(a31||a33);
+  a23=(a35||a36);
+  a30=(a32<=a30);
+  a23=(a23||a30);
+  a12=(a12||a23);
+  res[5][0]=a12;
+  a12=(a13<=a17);
+  a13=(a22<=a13);
+  a12=(a12||a13);
+  res[5][1]=a12;
+  a12=(a37<a38);
+  a13=(a28<a38);
+  a12=(a12||a13);
+  a13=(a34<a38);
+  a17=(a41<a38);
+  a13=(a13||a17);
+  a12=(a12||a13);
   a03=(a03<a14);
-  a03=(a04||a03);
+  a03=(a12||a03);
   res[5][2]=a03;
-  a00=casadi_fabs(a00);
-  a00=(a05<a00);
-  res[5][3]=a00;
+  a03=casadi_fabs(a04);
+  a03=(a05<a03);
+  res[5][3]=a03;
   res[6][0]=a07;
   res[7][0]=a02;
-  a00=(a11*a16);
-  res[8][0]=a00;
-  a00=(a18*a16);
+  a03=(a11*a16);
+  res[8][0]=a03;
+  a03=(a18*a16);
+  a03=(-a03);
+  res[8][1]=a03;
+  a03=(a19*a16);
+  res[8][2]=a03;
+  a03=(a20*a16);
+  res[8][3]=a03;
+  a02=(a02*a26);
+  res[9][0]=a02;
+  a02=(a24*a26);
+  res[9][1]=a02;
+  a02=(a25*a26);
+  res[9][2]=a02;
+  a02=(a00<a27);
+  a03=(a27*a39);
+  a03=(a02?a03:0);
+  a03=(a03/a06);
+  a03=(a03*a26);
+  a03=(-a03);
+  res[10][0]=a03;
+  a00=(a27<a00);
+  a03=(a27*a43);
+  a03=(a00?a03:0);
+  a03=(a03/a06);
+  a03=(a03*a26);
+  a03=(-a03);
+  res[10][1]=a03;
+  a03=(a27*a45);
+  a00=(a00?a03:0);
+  a00=(a00/a21);
+  a00=(a00*a26);
   a00=(-a00);
-  res[8][1]=a00;
-  a00=(a19*a16);
-  res[8][2]=a00;
-  a00=(a20*a16);
-  res[8][3]=a00;
-  a00=(a02*a26);
-  res[9][0]=a00;
-  a00=(a24*a26);
-  res[9][1]=a00;
-  a00=(a25*a26);
-  res[9][2]=a00;
-  res[10][0]=a15;
-  res[11][0]=a29;
-  res[12][0]=a10;
+  res[10][2]=a00;
+  a00=(a27*a42);
+  a00=(a02?a00:0);
+  a00=(a00/a21);
+  a00=(a00*a26);
+  a00=(-a00);
+  res[10][3]=a00;
+  res[11][0]=a15;
+  res[12][0]=a29;
   res[13][0]=a10;
-  res[14][0]=a01;
-  res[15][0]=a09;
-  res[16][0]=a08;
+  res[14][0]=a10;
+  res[15][0]=a01;
+  res[16][0]=a09;
+  res[17][0]=a08;
   return 0;
 }
 
@@ -441,9 +468,9 @@ void hsea_1dof_hsea_control_incref(void) {
 void hsea_1dof_hsea_control_decref(void) {
 }
 
-casadi_int hsea_1dof_hsea_control_n_in(void) { return 47;}
+casadi_int hsea_1dof_hsea_control_n_in(void) { return 51;}
 
-casadi_int hsea_1dof_hsea_control_n_out(void) { return 17;}
+casadi_int hsea_1dof_hsea_control_n_out(void) { return 18;}
 
 casadi_real hsea_1dof_hsea_control_default_in(casadi_int i) {
   (void)i;
@@ -484,24 +511,28 @@ const char* hsea_1dof_hsea_control_name_in(casadi_int i) {
     case 26: return "stroke";
     case 27: return "dead_volume_a";
     case 28: return "dead_volume_b";
-    case 29: return "valve_coefficients";
-    case 30: return "force_gain";
-    case 31: return "velocity_gain";
-    case 32: return "friction_smoothing";
-    case 33: return "friction";
-    case 34: return "friction_adapt";
-    case 35: return "friction_rate_dt";
-    case 36: return "friction_lower";
-    case 37: return "friction_upper";
-    case 38: return "cylinder";
-    case 39: return "cylinder_adapt";
-    case 40: return "cylinder_rate_dt";
-    case 41: return "cylinder_lower";
-    case 42: return "cylinder_upper";
-    case 43: return "sample_time";
-    case 44: return "derivative_filter";
-    case 45: return "pressure_margin";
-    case 46: return "stroke_margin";
+    case 29: return "force_gain";
+    case 30: return "velocity_gain";
+    case 31: return "friction_smoothing";
+    case 32: return "friction";
+    case 33: return "friction_adapt";
+    case 34: return "friction_rate_dt";
+    case 35: return "friction_lower";
+    case 36: return "friction_upper";
+    case 37: return "cylinder";
+    case 38: return "cylinder_adapt";
+    case 39: return "cylinder_rate_dt";
+    case 40: return "cylinder_lower";
+    case 41: return "cylinder_upper";
+    case 42: return "valve_coefficients";
+    case 43: return "valve_coefficients_adapt";
+    case 44: return "valve_coefficients_rate_dt";
+    case 45: return "valve_coefficients_lower";
+    case 46: return "valve_coefficients_upper";
+    case 47: return "sample_time";
+    case 48: return "derivative_filter";
+    case 49: return "pressure_margin";
+    case 50: return "stroke_margin";
     default: return 0;
   }
 }
@@ -519,13 +550,14 @@ const char* hsea_1dof_hsea_control_name_out(casadi_int i) {
     case 7: return "df_pr_next";
     case 8: return "s_friction";
     case 9: return "s_cylinder";
-    case 10: return "dx";
-    case 11: return "f_s";
-    case 12: return "f_sr";
-    case 13: return "f_sr_next";
-    case 14: return "df_sr_next";
-    case 15: return "dx_cr_next";
-    case 16: return "ddx_cr_next";
+    case 10: return "s_valve_coefficients";
+    case 11: return "dx";
+    case 12: return "f_s";
+    case 13: return "f_sr";
+    case 14: return "f_sr_next";
+    case 15: return "df_sr_next";
+    case 16: return "dx_cr_next";
+    case 17: return "ddx_cr_next";
     default: return 0;
   }
 }
@@ -562,24 +594,28 @@ const casadi_int* hsea_1dof_hsea_control_sparsity_in(casadi_int i) {
     case 26: return casadi_s0;
     case 27: return casadi_s0;
     case 28: return casadi_s0;
-    case 29: return casadi_s2;
+    case 29: return casadi_s0;
     case 30: return casadi_s0;
     case 31: return casadi_s0;
-    case 32: return casadi_s0;
-    case 33: return casadi_s2;
-    case 34: return casadi_s0;
+    case 32: return casadi_s2;
+    case 33: return casadi_s0;
+    case 34: return casadi_s2;
     case 35: return casadi_s2;
     case 36: return casadi_s2;
-    case 37: return casadi_s2;
-    case 38: return casadi_s3;
-    case 39: return casadi_s0;
+    case 37: return casadi_s3;
+    case 38: return casadi_s0;
+    case 39: return casadi_s3;
     case 40: return casadi_s3;
     case 41: return casadi_s3;
-    case 42: return casadi_s3;
+    case 42: return casadi_s2;
     case 43: return casadi_s0;
-    case 44: return casadi_s0;
-    case 45: return casadi_s0;
-    case 46: return casadi_s0;
+    case 44: return casadi_s2;
+    case 45: return casadi_s2;
+    case 46: return casadi_s2;
+    case 47: return casadi_s0;
+    case 48: return casadi_s0;
+    case 49: return casadi_s0;
+    case 50: return casadi_s0;
     default: return 0;
   }
 }
@@ -597,13 +633,14 @@ const casadi_int* hsea_1dof_hsea_control_sparsity_out(casadi_int i) {
     case 7: return casadi_s0;
     case 8: return casadi_s2;
     case 9: return casadi_s3;
-    case 10: return casadi_s0;
+    case 10: return casadi_s2;
     case 11: return casadi_s0;
     case 12: return casadi_s0;
     case 13: return casadi_s0;
     case 14: return casadi_s0;
     case 15: return casadi_s0;
     case 16: return casadi_s0;
+    case 17: return casadi_s0;
     default: return 0;
   }
 }
@@ -613,8 +650,8 @@ int hsea_1dof_hsea_control_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 47;
-  if (sz_res) *sz_res = 17;
+  if (sz_arg) *sz_arg = 51;
+  if (sz_res) *sz_res = 18;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -625,8 +662,8 @@ int hsea_1dof_hsea_control_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, ca
   (void)sz_res;
   (void)sz_iw;
   (void)sz_w;
-  if (sz_arg) *sz_arg = 47*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 17*sizeof(casadi_real*);
+  if (sz_arg) *sz_arg = 51*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 18*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
@@ -935,6 +972,168 @@ int hsea_1dof_hsea_adapt_cylinder_work(casadi_int *sz_arg, casadi_int* sz_res, c
 }
 
 int hsea_1dof_hsea_adapt_cylinder_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* hsea_1dof_hsea_adapt_valve_coefficients:(theta[4],s[4],rate_dt[4],lower[4],upper[4])->(theta_next[4]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  casadi_real a0, a1, a2;
+  a0=arg[0][0];
+  a1=arg[2][0];
+  a2=arg[1][0];
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3][0];
+  a2=arg[4][0];
+  a2=(a2<a0?a2:a0);
+  a0=(a0<a1?a1:a2);
+  res[0][0]=a0;
+  a0=arg[0][1];
+  a1=arg[2][1];
+  a2=arg[1][1];
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3][1];
+  a2=arg[4][1];
+  a2=(a2<a0?a2:a0);
+  a0=(a0<a1?a1:a2);
+  res[0][1]=a0;
+  a0=arg[0][2];
+  a1=arg[2][2];
+  a2=arg[1][2];
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3][2];
+  a2=arg[4][2];
+  a2=(a2<a0?a2:a0);
+  a0=(a0<a1?a1:a2);
+  res[0][2]=a0;
+  a0=arg[0][3];
+  a1=arg[2][3];
+  a2=arg[1][3];
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a1=arg[3][3];
+  a2=arg[4][3];
+  a2=(a2<a0?a2:a0);
+  a0=(a0<a1?a1:a2);
+  res[0][3]=a0;
+  return 0;
+}
+
+int hsea_1dof_hsea_adapt_valve_coefficients(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  (void)arg;
+  (void)res;
+  (void)iw;
+  (void)w;
+  (void)mem;
+  return casadi_f3(arg, res, iw, w, mem);
+}
+
+int hsea_1dof_hsea_adapt_valve_coefficients_alloc_mem(void) {
+  return 0;
+}
+
+int hsea_1dof_hsea_adapt_valve_coefficients_init_mem(int mem) {
+  (void)mem;
+  return 0;
+}
+
+void hsea_1dof_hsea_adapt_valve_coefficients_free_mem(int mem) {
+  (void)mem;
+}
+
+int hsea_1dof_hsea_adapt_valve_coefficients_checkout(void) {
+  return 0;
+}
+
+void hsea_1dof_hsea_adapt_valve_coefficients_release(int mem) {
+  (void)mem;
+}
+
+void hsea_1dof_hsea_adapt_valve_coefficients_incref(void) {
+}
+
+void hsea_1dof_hsea_adapt_valve_coefficients_decref(void) {
+}
+
+casadi_int hsea_1dof_hsea_adapt_valve_coefficients_n_in(void) { return 5;}
+
+casadi_int hsea_1dof_hsea_adapt_valve_coefficients_n_out(void) { return 1;}
+
+casadi_real hsea_1dof_hsea_adapt_valve_coefficients_default_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* hsea_1dof_hsea_adapt_valve_coefficients_name_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "theta";
+    case 1: return "s";
+    case 2: return "rate_dt";
+    case 3: return "lower";
+    case 4: return "upper";
+    default: return 0;
+  }
+}
+
+const char* hsea_1dof_hsea_adapt_valve_coefficients_name_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return "theta_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* hsea_1dof_hsea_adapt_valve_coefficients_sparsity_in(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s2;
+    case 2: return casadi_s2;
+    case 3: return casadi_s2;
+    case 4: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* hsea_1dof_hsea_adapt_valve_coefficients_sparsity_out(casadi_int i) {
+  (void)i;
+  switch (i) {
+    case 0: return casadi_s2;
+    default: return 0;
+  }
+}
+
+int hsea_1dof_hsea_adapt_valve_coefficients_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  (void)sz_arg;
+  (void)sz_res;
+  (void)sz_iw;
+  (void)sz_w;
+  if (sz_arg) *sz_arg = 5;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int hsea_1dof_hsea_adapt_valve_coefficients_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   (void)sz_arg;
   (void)sz_res;
   (void)sz_iw;
