@@ -129,8 +129,13 @@ def test_fuzzer_finds_an_estimate_past_its_bound(tmp_path):
     fused = {f["name"]: f for f in manifest["fused_kernels"]}
     name = next(n for n, f in fused.items() if f["fuses"][1] == "hiab033_arm_tilt_cylinder_adapt_friction")
     kernel = fused[name]["step_runs_code_of"] or name
-    # the first friction element (result 10): "1 < x ? hi : x" made x, no upper bound
-    upper = r"  (a\d+)=\((a\d+)<(a\d+)\?\2:\3\);\n(  (a\d+)=\(\3<(a\d+)\?\6:\1\);\n  res\[10\]\[0\]=\5;)"
+    # the first friction element (the result theta_next, its index read from the kernel's
+    # signature comment): "1 < x ? hi : x" made x, no upper bound
+    text = (GENERATED / "hiab033_arm" / "hiab033_arm_folded.c").read_text()
+    signature = re.search(rf"/\* {re.escape(kernel)}:\(.*?\)->\((.*?)\) \*/", text).group(1)
+    result = [r.split("[")[0] for r in signature.split(",")].index("theta_next")
+    upper = (r"  (a\d+)=\((a\d+)<(a\d+)\?\2:\3\);\n(  (a\d+)=\(\3<(a\d+)\?\6:\1\);\n  res\["
+             + str(result) + r"\]\[0\]=\5;)")
     folder = _sabotaged_copy(tmp_path, "hiab033_arm_folded.c", f"/* {kernel}:", upper, r"  \1=\3;\n\4")
     # The step's own commit check (an estimate outside its bounds restarts the state) would
     # catch the fault before the outputs: drop it too, so that the harness must.
