@@ -8,7 +8,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import FLAGSHIP, SHIPPED
+from conftest import FLAGSHIP, REPO, SHIPPED
 from test_step_matches_plan import execute_plan, random_inputs
 
 from vdc_compose.codegen.folding import fold_plan
@@ -73,13 +73,15 @@ def test_manifest_and_glue_name_the_fused_kernels(arm_generated):
 
 
 @pytest.mark.parametrize("variant_path", SHIPPED, ids=lambda p: p.stem)
-def test_c_step_with_every_group_adapting_equals_the_plan(variant_path, composed_variants):
+def test_c_step_with_every_group_adapting_equals_the_plan(variant_path):
+    """The committed folder (byte-identical to what compose writes, test_compose) stepped with
+    every adaptation group on, against the plan run with the generic kernels."""
     from vdc_compose import Controller
 
     derivation = _derivation(variant_path)
     switches = {(m.name, p.name): 1.0 for m in derivation.subsystems for p in m.params
                 if p.name.endswith("_adapt") and p.size == 1}  # fmt: skip
-    folder = composed_variants[variant_path.stem]
+    folder = REPO / "generated" / variant_path.stem
     rng = np.random.default_rng(22)
     checked = 0
     for _ in range(10):
