@@ -280,6 +280,8 @@ def test_a_python_controller_may_take_a_reference_that_is_not_the_joints(harbour
     assert blocks.q_d.shape == (1200, 2) and blocks.q[-1, 1] > 0.33
 
 
+# slow: two CLI simulations (22 s); the loops' equality is checked in process above
+@pytest.mark.slow
 def test_simulate_python_loop_writes_the_same_files(harbour, tmp_path):
     """``simulate --python-loop``: the reference loop from the command line, the same
     summary metrics and trace as the default C blocks."""

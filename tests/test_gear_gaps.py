@@ -205,6 +205,7 @@ def test_the_scenario_fields_reach_the_plant(tmp_path, variant):
     assert options.backlash_joints == (("twist", 0.004, 9.0e5, 170.0, 0.05), ("turn", 0.0027, 9.0e5, 170.0, 0.0))
 
 
+@pytest.mark.slow
 def test_a_run_reports_every_named_gap(tmp_path, variant):
     """backlash_true.<joint> per named joint, and the gear deflection of both gears, from a
     0.05 s run of the composed controller on the turntable."""

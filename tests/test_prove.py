@@ -284,6 +284,9 @@ def test_refutes_a_residual_planted_at_1e_12_relative(derivation, subsystem, rol
     assert refuted.worst < 1e-9  # the floating-point residual is below today's tolerance
 
 
+# slow: proves chain_24 (18 s wall); tests/test_exact.py checks a fault in one of two identical
+# identities in the default run
+@pytest.mark.slow
 def test_a_fault_in_one_of_24_identical_links_is_refuted_there_only():
     # the prover shares the structure of exact passes between identities with the same
     # instruction list (exact._plan); a planted 1e-12 in link_13 changes its list, so it is decided anew

@@ -240,6 +240,9 @@ def _worst_stack(folder: Path, build: Path) -> tuple[int, list[str]]:
     return deepest(f"{folder.name}_step")
 
 
+# slow: compiles the wrist with -fcallgraph-info (15 s); its manifest's figure is checked by
+# tests/test_docs_figures.py in the default run
+@pytest.mark.slow
 def test_wrist_step_stack_fits_in_8_kib(wrist_generated, tmp_path):
     if shutil.which("gcc") is None:
         pytest.skip("gcc not installed")
