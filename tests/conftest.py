@@ -52,12 +52,17 @@ SHIPPED = sorted(VARIANTS.glob("*.yaml"))
 
 
 @pytest.fixture(scope="session")
-def composed_variants(tmp_path_factory) -> dict[str, Path]:
-    """Every shipped variant composed once: name -> generated folder."""
-    from vdc_compose.pipeline import compose
+def composed_variants() -> dict[str, Path]:
+    """Every shipped variant's committed folder: name -> ``generated/<name>``.
 
-    out = tmp_path_factory.mktemp("all-generated")
-    return {path.stem: compose(path, out).target for path in SHIPPED}
+    tests/test_compose.py composes every shipped variant afresh and requires these folders
+    to be byte-identical to it, so a test reading them reads what compose writes today;
+    composing all of them again in each worker cost about a minute of the default run.
+    The tests only read the folders (libraries are built from a private copy)."""
+    folders = {path.stem: REPO / "generated" / path.stem for path in SHIPPED}
+    missing = [name for name, folder in folders.items() if not (folder / "manifest.json").is_file()]
+    assert not missing, f"generated/ lacks {missing}: run `vdc-compose compose variants/<name>.yaml`"
+    return folders
 
 
 def tcp_kernel_arguments(derivation, given: dict):

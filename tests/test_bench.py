@@ -64,7 +64,13 @@ SHIPPED_FOLDERS = sorted(p.parent.name for p in (REPO / "generated").glob("*/man
                          if not p.parent.name.startswith("chain_"))  # fmt: skip
 
 
-@pytest.mark.parametrize("name", SHIPPED_FOLDERS)
+# the default run builds one folder of each harness case (joint-space, Cartesian, floating
+# base, HSEA, linear law); the other joint-space folders are the slow set's
+DEFAULT_BENCH = {"hiab033_arm", "hiab033_telescope", "hiab033_floating", "hsea_1dof", "hsea_1dof_linear"}
+
+
+@pytest.mark.parametrize("name", [n if n in DEFAULT_BENCH else pytest.param(n, marks=pytest.mark.slow)
+                                  for n in SHIPPED_FOLDERS])  # fmt: skip
 def test_bench_builds_and_runs_on_every_shipped_folder(name):
     """Joint-space, Cartesian, floating-base, HSEA and linear folders alike (the harness fills
     each input by its signal name and takes its RNEA parameters from the variant)."""

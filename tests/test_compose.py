@@ -6,6 +6,7 @@ import filecmp
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from conftest import FLAGSHIP, REPO, SHIPPED
@@ -30,11 +31,19 @@ def test_compose_twice_is_byte_identical(tmp_path):
     assert len(tree(a)) >= 20
 
 
+@pytest.fixture(scope="module")
+def freshly_composed(tmp_path_factory) -> dict[str, Path]:
+    """Every shipped variant composed now (the other tests read the committed folders,
+    which this file's next test holds to these bytes)."""
+    out = tmp_path_factory.mktemp("all-generated")
+    return {path.stem: pipeline.compose(path, out).target for path in SHIPPED}
+
+
 @pytest.mark.parametrize("variant", SHIPPED, ids=lambda p: p.stem)
-def test_committed_generated_folder_is_current(variant, composed_variants):
+def test_committed_generated_folder_is_current(variant, freshly_composed):
     committed = REPO / "generated" / variant.stem
     assert committed.is_dir(), f"generated/{variant.stem} is not committed"
-    fresh = composed_variants[variant.stem]
+    fresh = freshly_composed[variant.stem]
     assert tree(committed) == tree(fresh), filecmp.dircmp(committed, fresh).report()
 
 

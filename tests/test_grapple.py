@@ -13,7 +13,7 @@ import re
 import casadi as ca
 import numpy as np
 import pytest
-from conftest import VARIANTS, tcp_kernel_arguments
+from conftest import REPO, VARIANTS, tcp_kernel_arguments
 from test_prove import failures, rewrite_output
 
 from vdc_compose.kinds.model import Ref
@@ -108,7 +108,7 @@ def test_passive_required_torque_is_zero_at_random_states(tmp_path):
     from vdc_compose import Controller
 
     variant = load_variant(GRAPPLE)
-    controller = Controller(compose(GRAPPLE, tmp_path).target)
+    controller = Controller(REPO / "generated" / GRAPPLE.stem)
     rng = np.random.default_rng(11)
     worst = 0.0
     for _ in range(200):
@@ -285,8 +285,7 @@ def test_anti_sway_scenario_holds_still_before_the_move(tmp_path):
     from conftest import run_shipped_scenario
 
     variant = load_variant(GRAPPLE)
-    target = compose(GRAPPLE, tmp_path).target
-    result = run_shipped_scenario("anti_sway_1_8s", variant, target, duration_s=0.6)
+    result = run_shipped_scenario("anti_sway_1_8s", variant, REPO / "generated" / GRAPPLE.stem, duration_s=0.6)
     for name in ("anti_sway", "baseline"):
         trace = result.runs[name]
         assert np.max(np.abs(trace.q - trace.q[0])) < 2e-3

@@ -8,7 +8,6 @@ import math
 
 import numpy as np
 import pytest
-from conftest import VARIANTS as VARIANT_DIR
 
 VARIANTS = ("hiab033_arm", "hsea_1dof")
 PER_ELEMENT = {"finite": lambda v: True, "> 0": lambda v: v > 0, ">= 0": lambda v: v >= 0,
@@ -17,12 +16,10 @@ PER_ELEMENT = {"finite": lambda v: True, "> 0": lambda v: v > 0, ">= 0": lambda 
 
 
 @pytest.fixture(scope="module")
-def controllers(tmp_path_factory):
+def controllers(composed_variants):
     from vdc_compose import Controller
-    from vdc_compose.pipeline import compose
 
-    out = tmp_path_factory.mktemp("init-requirements")
-    return {name: Controller(compose(VARIANT_DIR / f"{name}.yaml", out).target) for name in VARIANTS}
+    return {name: Controller(composed_variants[name]) for name in VARIANTS}
 
 
 def is_rotation(values) -> bool:

@@ -16,7 +16,8 @@ import pytest
 from conftest import REPO
 
 HOSTILE = REPO / "tests" / "hostile"
-MAX_SECONDS = 10.0  # wall time of the whole CLI, imports included (the refusal itself takes ms)
+MAX_SECONDS = 10.0  # CPU time of the whole CLI, imports included (the refusal itself takes ms);
+# CPU, not wall time: a shared machine at load 8 stretched a 3 s refusal past 10 s of wall time
 MAX_RSS_MB = 400  # the CLI with CasADi and numpy imported peaks near 150 MB
 
 _WRAPPER = textwrap.dedent(
@@ -30,14 +31,16 @@ _WRAPPER = textwrap.dedent(
         code, err = done.returncode, done.stderr
     except subprocess.TimeoutExpired:
         code, err = "timeout", ""
-    rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-    print(json.dumps({"code": code, "stderr": err, "seconds": time.perf_counter() - start, "rss_mb": rss}))
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    print(json.dumps({"code": code, "stderr": err, "wall_s": time.perf_counter() - start,
+                      "seconds": usage.ru_utime + usage.ru_stime, "rss_mb": usage.ru_maxrss / 1024}))
     """
 )
 
 
 def run_measured(*args: str, cwd: Path = REPO) -> dict:
-    """Run ``python -m vdc_compose ARGS``; exit code, stderr, wall seconds and peak RSS (MB)."""
+    """Run ``python -m vdc_compose ARGS``; exit code, stderr, CPU seconds (``seconds``), wall
+    seconds and peak RSS (MB)."""
     command = [sys.executable, "-c", _WRAPPER, sys.executable, "-m", "vdc_compose", *args]
     done = subprocess.run(command, cwd=cwd, capture_output=True, text=True, timeout=120)
     return json.loads(done.stdout)
@@ -120,9 +123,9 @@ def test_error_filter_is_linear() -> None:
 
     errors = [{"type": "extra_forbidden", "loc": ("links", 0, f"k{i}")} for i in range(200_000)]
     errors.append({"type": "too_short", "loc": ("links",)})
-    start = time.perf_counter()
+    start = time.process_time()
     kept = _independent_errors(errors)
-    assert time.perf_counter() - start < 2.0
+    assert time.process_time() - start < 2.0
     assert len(kept) == 200_000 and all(e["type"] == "extra_forbidden" for e in kept)
 
 

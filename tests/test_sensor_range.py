@@ -15,11 +15,8 @@ FAR = 1e308
 
 
 @pytest.fixture(scope="module")
-def folders(tmp_path_factory):
-    from vdc_compose.pipeline import compose
-
-    out = tmp_path_factory.mktemp("sensor-range")
-    return {name: compose(VARIANTS / f"{name}.yaml", out).target for name in ("hiab033_arm", "hiab033_floating")}
+def folders(composed_variants):
+    return {name: composed_variants[name] for name in ("hiab033_arm", "hiab033_floating")}
 
 
 def bad_rows(controller) -> list[tuple[str, dict[str, float]]]:

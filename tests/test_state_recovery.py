@@ -24,11 +24,8 @@ CASES = [
 
 
 @pytest.fixture(scope="module")
-def folders(tmp_path_factory):
-    from vdc_compose.pipeline import compose
-
-    out = tmp_path_factory.mktemp("recovery")
-    return {name: compose(VARIANTS / f"{name}.yaml", out).target for name in {v for v, _ in CASES}}
+def folders(composed_variants):
+    return {name: composed_variants[name] for name in {v for v, _ in CASES}}
 
 
 def inputs_at_rest(controller):

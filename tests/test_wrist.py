@@ -31,8 +31,8 @@ HELICAL = ("wrist_roll_actuator", "wrist_pitch_actuator", "wrist_rotate_actuator
 
 
 @pytest.fixture(scope="module")
-def wrist_generated(tmp_path_factory) -> Path:
-    return compose(WRIST, tmp_path_factory.mktemp("wrist")).target
+def wrist_generated(composed_variants) -> Path:
+    return composed_variants["hiab033_wrist"]
 
 
 @pytest.fixture
