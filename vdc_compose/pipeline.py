@@ -63,22 +63,28 @@ def _up_to_date(target: Path, digest: str) -> bool:
 
 def compose(variant_path: str | Path | Variant, out_dir: str | Path = "generated", force: bool = False,
             testbench: TestbenchRequest | None = None, strict: bool = False,
-            by_hash: bool = False) -> ComposeResult:  # fmt: skip
+            by_hash: bool = False, fuse: bool = False) -> ComposeResult:  # fmt: skip
     """Write ``out_dir/<variant>/``; skip when its input hash is unchanged. With
     ``testbench``, also the C test bench of that scenario (recorded by simulating it);
     with ``strict``, implausible values (variant/plausible.py) are errors; with ``by_hash``,
     into ``out_dir/<variant>-<input hash>/`` (the build cache: two versions of a variant of one
-    name, from two checkouts or two edits, never share a folder)."""
+    name, from two checkouts or two edits, never share a folder); with ``fuse``, the fused
+    emission (codegen/fused_step.py) into ``out_dir/<variant>-fused/``."""
     derivation = derive_variant(variant_path, strict=strict)
     if testbench is not None:
         testbench = check_testbench_request(testbench, derivation.sog.variant)
     digest = input_hash(derivation, testbench)
-    target = Path(out_dir) / (f"{derivation.prefix}-{digest[:16]}" if by_hash else derivation.prefix)
+    name = derivation.prefix
+    if fuse:
+        from vdc_compose.codegen.fused_step import FOLDER_SUFFIX, fused_hash
+
+        digest, name = fused_hash(digest), name + FOLDER_SUFFIX
+    target = Path(out_dir) / (f"{name}-{digest[:16]}" if by_hash else name)
     writer.recover_swap(target)  # a swap cut short by a crash: the complete copy back in place
     writer.user_files(target, "compose")  # refuse a folder of the user's before any work
     if not force and _up_to_date(target, digest):
         return ComposeResult(target, False, 0, digest)
-    emission = render(derivation)
+    emission = render(derivation, fuse=fuse)
     # gcc measures the stack usage of the sources in the background while we prove
     pending = stack_usage.start(emission.files, emission.sources)
     try:

@@ -120,10 +120,16 @@ class Emission:
     fused: list[Fused] = dataclasses.field(default_factory=list)  # in <prefix>_folded.c too (fusion.py)
     shared_trig: list[SharedTrig] = dataclasses.field(default_factory=list)  # and trigonometry.py's
     trig_caches: list[TrigCache] = dataclasses.field(default_factory=list)
+    manifest_patch: object = None  # fused mode (fused_step.py): manifest dict -> manifest dict
 
 
-def render(derivation: Derivation) -> Emission:
-    """Render the C sources, wrapper, pictures and bench harness (pure, in memory)."""
+def render(derivation: Derivation, fuse: bool = False) -> Emission:
+    """Render the C sources, wrapper, pictures and bench harness (pure, in memory); with
+    ``fuse``, the step's kernels as one CasADi function (fused_step.py)."""
+    if fuse:
+        from vdc_compose.codegen.fused_step import render_fused
+
+        return render_fused(derivation)
     prefix = derivation.prefix
     plan, folded = fold_plan(derivation)
     plan, shared_trig, caches = share_trigonometry(plan)
@@ -366,6 +372,8 @@ def _manifest(emission: Emission, stack: StackReport, testbench: TestbenchFiles 
         },
         "stack_usage": _stack_section(stack, derivation.prefix),
     }
+    if emission.manifest_patch is not None:
+        manifest = emission.manifest_patch(manifest)
     if testbench is not None:
         manifest["testbench"] = testbench.manifest
     return _dump(manifest)
