@@ -215,12 +215,23 @@ def compose(
     as_json: Annotated[
         bool, _flag("--json", help="print what was written as JSON (target, files, hash, certificate)")
     ] = False,
+    fuse: Annotated[
+        bool,
+        _flag(
+            "--fuse",
+            help="fused emission into OUT/<variant name>-fused/: every kernel of the step composed into one "
+            "CasADi function (two with adaptation switches), common subexpressions shared across kernels. "
+            "Trades the modularity of the C files (one file per subsystem, a kind's kernel text the same in "
+            "every variant) for speed; same public C API, guards, status bits and safe state",
+        ),
+    ] = False,
 ) -> None:
     """Derive the controller and write C kernels, glue, wrapper and manifest.
 
     Example: vdc-compose compose variants/hiab033_arm.yaml -o generated
     Example: vdc-compose compose variants/hiab033_arm.yaml --testbench arm_tracking
     Example: vdc-compose compose variants/hiab033_arm.yaml --fmu hiab033_arm.fmu
+    Example: vdc-compose compose variants/hiab033_arm.yaml --fuse -o /tmp/out
     """
 
     def run() -> None:
@@ -231,7 +242,7 @@ def compose(
             _fail(EXIT_BAD_INPUT, f"--fmu {fmu_file}: an FMU file name ends in .fmu")
         request = TestbenchRequest(testbench, testbench_ticks) if testbench is not None else None
         start = time.perf_counter()
-        result = compose_variant(variant, out, force=force, testbench=request, strict=strict)
+        result = compose_variant(variant, out, force=force, testbench=request, strict=strict, fuse=fuse)
         elapsed = time.perf_counter() - start
         if as_json:
             certificate = result.certificate.status if result.certificate is not None else None
