@@ -74,12 +74,38 @@ def _symbol_name(ref: Ref) -> str:
     return "".join(c if c.isalnum() else "_" for c in text)
 
 
+# Whole structs read through one pointer each: the parameters, and the step's copy of the
+# sensors and references. Each is a struct of VDC_REAL members only (checked at compile time
+# in <prefix>_fused.c), so a member is the element at its offset.
+PACKED = {"param": "params", "sensor": "sensors", "reference": "references"}
+
+
+def packing(layout: CLayout) -> dict[str, dict[tuple[str, str], int]]:
+    """Source -> (owner, field) -> offset of its first element in the packed struct."""
+    params, offset = {}, 0
+    for struct in layout.param_structs:
+        for f in struct.fields:
+            params[(struct.member, f.name)] = offset
+            offset += f.size
+    return {"param": params,
+            "sensor": {("", s.name): i for i, s in enumerate(layout.sensors)},
+            "reference": {("", s.name): i for i, s in enumerate(layout.references)}}  # fmt: skip
+
+
+def packed_sizes(layout: CLayout) -> dict[str, int]:
+    return {"param": sum(f.size for st in layout.param_structs for f in st.fields), "sensor": len(layout.sensors),
+            "reference": len(layout.references)}  # fmt: skip
+
+
 def compose_plan(derivation: Derivation, plan: tuple, adapting: bool, zero: set, cached: set,
-                 name: str) -> FusedFunction:  # fmt: skip
+                 name: str, packs: dict | None = None, sizes: dict | None = None) -> FusedFunction:  # fmt: skip
     """The plan composed symbolically into one SX function with CSE.
 
     ``zero``: buffers the glue clears every tick (nothing in the plan writes them);
-    ``cached``: buffers the glue fills itself (parameter trigonometry), read as inputs."""
+    ``cached``: buffers the glue fills itself (parameter trigonometry), read as inputs;
+    ``packs``/``sizes`` (packing, packed_sizes): parameters, sensors and references read
+    as one packed input each."""
+    packs, sizes = packs or {}, sizes or {}
     inputs: dict[tuple[str, str, str], tuple[Ref, ca.SX]] = {}
     env: dict[tuple[str, str], ca.SX] = {}
     kernels: list[str] = []
@@ -97,6 +123,13 @@ def compose_plan(derivation: Derivation, plan: tuple, adapting: bool, zero: set,
                                          "plan writes it; the fused mode cannot compose this plan")  # fmt: skip
         if ref.source == "adaptive" and not adapting:
             ref = Ref("param", ref.owner, ref.field, ref.size)  # every group off: the nominal value
+        if ref.source in packs and (ref.owner, ref.field) in packs[ref.source]:
+            pack = ("pack", "", PACKED[ref.source])
+            if pack not in inputs:
+                inputs[pack] = (Ref(ref.source, "", PACKED[ref.source], sizes[ref.source]),
+                                ca.SX.sym(PACKED[ref.source], sizes[ref.source]))  # fmt: skip
+            start = packs[ref.source][(ref.owner, ref.field)]
+            return inputs[pack][1][start : start + ref.size]
         key3 = (ref.source, ref.owner, ref.field)
         if key3 not in inputs:
             inputs[key3] = (ref, ca.SX.sym(_symbol_name(ref), ref.size))
@@ -128,6 +161,11 @@ def compose_plan(derivation: Derivation, plan: tuple, adapting: bool, zero: set,
         elif isinstance(step, Accumulate):
             env[(step.target.owner, step.target.field)] = value(step.target) + value(step.source)
         elif isinstance(step, Copy):
+            key = (step.target.owner, step.target.field)
+            if key not in env and key not in zero and key not in cached:
+                # a gather fills the buffer element by element: an element never filled stays a
+                # free symbol, which the function refuses below if anything reads it
+                env[key] = ca.SX.sym(f"unwritten_{step.target.owner}_{step.target.field}", step.target.size)
             target = ca.SX(value(step.target))
             target[step.target_index] = value(step.source)[step.source_index]
             env[(step.target.owner, step.target.field)] = target
@@ -144,20 +182,26 @@ def compose_plan(derivation: Derivation, plan: tuple, adapting: bool, zero: set,
         outputs.append(env[key])
     refs = [ref for ref, _ in inputs.values()]
     symbols = [symbol for _, symbol in inputs.values()]
-    function = ca.Function(name, symbols, outputs, [_symbol_name(r) for r in refs],
-                           [_symbol_name(r) for r in results], {"cse": True})  # fmt: skip
+    try:
+        function = ca.Function(name, symbols, outputs, [_symbol_name(r) for r in refs],
+                               [_symbol_name(r) for r in results], {"cse": True})  # fmt: skip
+    except RuntimeError as error:  # a free symbol: a buffer element read before the plan writes it
+        raise FusedEmissionError(f"{derivation.prefix}: the fused mode cannot compose this plan ({error})") from None
     return FusedFunction(function, tuple(refs), tuple(results), tuple(kernels), adapting)
 
 
-def fused_functions(derivation: Derivation, plan: tuple, zero: set, cached: set) -> list[FusedFunction]:
-    """The plain function, and the adapting one if the plan has adaptation switches."""
+def fused_functions(derivation: Derivation, plan: tuple, zero: set, cached: set,
+                    layout: CLayout | None = None) -> list[FusedFunction]:  # fmt: skip
+    """The plain function, and the adapting one if the plan has adaptation switches (with
+    ``layout``, parameters, sensors and references packed)."""
     prefix = derivation.prefix
+    extra = (packing(layout), packed_sizes(layout)) if layout is not None else ()
     switched = any(isinstance(s, Kernel) and (s.enabled_by is not None or any(a.source == "adaptive" for a in s.args))
                    for s in plan)  # fmt: skip
     if not switched:
-        return [compose_plan(derivation, plan, False, zero, cached, f"{prefix}_fused_step")]
-    return [compose_plan(derivation, plan, True, zero, cached, f"{prefix}_fused_adapting"),
-            compose_plan(derivation, plan, False, zero, cached, f"{prefix}_fused_plain")]  # fmt: skip
+        return [compose_plan(derivation, plan, False, zero, cached, f"{prefix}_fused_step", *extra)]
+    return [compose_plan(derivation, plan, True, zero, cached, f"{prefix}_fused_adapting", *extra),
+            compose_plan(derivation, plan, False, zero, cached, f"{prefix}_fused_plain", *extra)]  # fmt: skip
 
 
 def switches(derivation: Derivation, plan: tuple, upper: str) -> list[str]:
@@ -186,6 +230,13 @@ def fused_layout(layout: CLayout, derivation: Derivation, functions: list[FusedF
         f = fused.function
         args, dynamic = [], []
         for ref in fused.args:
+            if ref.owner == "" and ref.field in PACKED.values():
+                # the caller's sensors and references in place (set every tick: the step
+                # copies neither into the state in this mode), the parameters bound once
+                args.append({"params": "(const VDC_REAL *)p", "sensors": "(const VDC_REAL *)in",
+                             "references": "(const VDC_REAL *)ref"}[ref.field])  # fmt: skip
+                dynamic.append(ref.field != "params")
+                continue
             args.append(_expr(ref, derivation))  # adaptive: the estimate or the nominal, by its switch
             dynamic.append(ref.source == "adaptive")
         if fused.adapting:
@@ -231,6 +282,19 @@ def patch_manifest(text: str, extra: dict) -> dict:
     return manifest
 
 
+def _packed_check(prefix: str, layout: CLayout) -> str:
+    """Compile-time check that each packed struct is its VDC_REAL members and nothing else."""
+    sizes = packed_sizes(layout)
+    lines = [f"\n/* {prefix}_fused reads the parameters, sensors and references as arrays of VDC_REAL:\n"
+             " * each struct must be its members, without padding (an array of -1 elements otherwise). */\n"
+             f'#include "{prefix}.h"\n']  # fmt: skip
+    for source, c_type in (("param", "params_t"), ("sensor", "sensors_t"), ("reference", "references_t")):
+        if sizes[source]:
+            lines.append(f"typedef char {prefix}_fused_packed_{c_type}[(sizeof({prefix}_{c_type}) == "
+                         f"{sizes[source]} * sizeof(VDC_REAL)) ? 1 : -1];\n")  # fmt: skip
+    return "".join(lines)
+
+
 def _zero_keys(layout: CLayout) -> set[tuple[str, str]]:
     keys = set()
     for lvalue, _ in layout.zero_buffers:
@@ -256,12 +320,13 @@ def render_fused(derivation: Derivation):
     plan, _, caches = share_trigonometry(derivation.plan)
     modular = build_layout(dataclasses.replace(derivation, plan=plan), tuple(caches))
     cached = {(c.buffer.owner, c.buffer.field) for c in caches}
-    functions = fused_functions(derivation, plan, _zero_keys(modular), cached)
+    functions = fused_functions(derivation, plan, _zero_keys(modular), cached, modular)
     layout = fused_layout(modular, derivation, functions, plan)
     layout.subsystem_files = [f"{prefix}_fused"]
     env = _environment()
     variant = derivation.sog.variant
     context = {
+        "glue_copies_inputs": False,  # the fused function reads in and ref directly
         **layout.__dict__,
         "defaults": dict(layout.defaults),
         "version": __version__,
@@ -276,6 +341,7 @@ def render_fused(derivation: Derivation):
     base = f"{prefix}_fused"
     files[f"{base}.c"], files[f"{base}.h"] = generate_subsystem_source(
         base, [f.function for f in functions], f"{prefix}_config.h")
+    files[f"{base}.c"] += _packed_check(prefix, modular)
     files[f"{prefix}_config.h"] = env.get_template("config.h.j2").render(context)
     files[f"{prefix}.h"] = env.get_template("controller.h.j2").render(context)
     files[f"{prefix}.c"] = env.get_template("controller.c.j2").render(context)
