@@ -136,6 +136,7 @@ def _guarded(action: Callable[[], None]) -> None:
     """Run ``action``; turn user mistakes into one-paragraph messages and exit codes."""
     from jinja2 import TemplateNotFound
 
+    from vdc_compose.codegen.fused_step import FusedEmissionError
     from vdc_compose.codegen.stack_usage import StackUsageError
     from vdc_compose.codegen.testbench import TestbenchError
     from vdc_compose.codegen.writer import DiskWriteError, OutputFolderError
@@ -153,6 +154,8 @@ def _guarded(action: Callable[[], None]) -> None:
         _fail(EXIT_BAD_INPUT, str(exc))
     except (GeneratedFolderError, ReplayInputError, TestbenchError, OutputFolderError, CacheSettingError) as exc:
         _fail(EXIT_BAD_INPUT, str(exc))
+    except FusedEmissionError as exc:
+        _fail(EXIT_BAD_INPUT, f"{exc}; compose it without --fuse")
     except ProofRefuted as exc:
         typer.echo(summary(exc.certificate), err=True)
         _fail(EXIT_VERIFICATION, "the stability certificate is refuted; no code was written")

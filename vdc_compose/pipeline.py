@@ -16,6 +16,7 @@ from pathlib import Path
 from vdc_compose.codegen import stack_usage, writer
 from vdc_compose.codegen import testbench as bench
 from vdc_compose.codegen.emit import Emission, finish, input_hash, render
+from vdc_compose.codegen.fused_step import FOLDER_SUFFIX, fused_hash, render_fused
 from vdc_compose.codegen.proof import render_certificate
 from vdc_compose.codegen.testbench import TestbenchError, TestbenchRequest
 from vdc_compose.codegen.writer import write_folder_atomically
@@ -76,15 +77,13 @@ def compose(variant_path: str | Path | Variant, out_dir: str | Path = "generated
     digest = input_hash(derivation, testbench)
     name = derivation.prefix
     if fuse:
-        from vdc_compose.codegen.fused_step import FOLDER_SUFFIX, fused_hash
-
         digest, name = fused_hash(digest), name + FOLDER_SUFFIX
     target = Path(out_dir) / (f"{name}-{digest[:16]}" if by_hash else name)
     writer.recover_swap(target)  # a swap cut short by a crash: the complete copy back in place
     writer.user_files(target, "compose")  # refuse a folder of the user's before any work
     if not force and _up_to_date(target, digest):
         return ComposeResult(target, False, 0, digest)
-    emission = render(derivation, fuse=fuse)
+    emission = render_fused(derivation) if fuse else render(derivation)
     # gcc measures the stack usage of the sources in the background while we prove
     pending = stack_usage.start(emission.files, emission.sources)
     try:

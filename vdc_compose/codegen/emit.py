@@ -123,13 +123,8 @@ class Emission:
     manifest_patch: object = None  # fused mode (fused_step.py): manifest dict -> manifest dict
 
 
-def render(derivation: Derivation, fuse: bool = False) -> Emission:
-    """Render the C sources, wrapper, pictures and bench harness (pure, in memory); with
-    ``fuse``, the step's kernels as one CasADi function (fused_step.py)."""
-    if fuse:
-        from vdc_compose.codegen.fused_step import render_fused
-
-        return render_fused(derivation)
+def render(derivation: Derivation) -> Emission:
+    """Render the C sources, wrapper, pictures and bench harness (pure, in memory)."""
     prefix = derivation.prefix
     plan, folded = fold_plan(derivation)
     plan, shared_trig, caches = share_trigonometry(plan)

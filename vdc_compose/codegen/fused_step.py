@@ -28,7 +28,14 @@ import json
 
 import casadi as ca
 
-from vdc_compose.codegen.layout import Call, CLayout, _expr, _pointer
+from vdc_compose import __version__
+from vdc_compose.codegen import rnea
+from vdc_compose.codegen.emit import Emission, _environment, _variant_file_label
+from vdc_compose.codegen.kernels import MATH_FUNCTIONS, generate_subsystem_source
+from vdc_compose.codegen.layout import SAFE_BITS, Call, CLayout, _expr, _pointer, build_layout
+from vdc_compose.codegen.names import check_generated_names
+from vdc_compose.codegen.trigonometry import share_trigonometry
+from vdc_compose.sog.picture import to_dot, to_svg
 from vdc_compose.derive import Accumulate, Derivation
 from vdc_compose.kinds.model import Copy, Kernel, Ref
 
@@ -305,15 +312,6 @@ def _zero_keys(layout: CLayout) -> set[tuple[str, str]]:
 
 def render_fused(derivation: Derivation):
     """The fused folder's files in memory (an ``emit.Emission``, as ``emit.render`` returns)."""
-    from vdc_compose import __version__
-    from vdc_compose.codegen import rnea
-    from vdc_compose.codegen.emit import Emission, _environment, _variant_file_label
-    from vdc_compose.codegen.kernels import MATH_FUNCTIONS, generate_subsystem_source
-    from vdc_compose.codegen.layout import SAFE_BITS, build_layout
-    from vdc_compose.codegen.names import check_generated_names
-    from vdc_compose.codegen.trigonometry import share_trigonometry
-    from vdc_compose.sog.picture import to_dot, to_svg
-
     prefix = derivation.prefix
     # sin/cos of (joint angle + mounting angle) by angle sums from the link's rotation and
     # a cache the glue keeps: CSE cannot find that identity itself (trigonometry.py)
