@@ -209,3 +209,21 @@ def test_a_variant_written_here_composes_fused_and_matches_its_plan_and_modular_
                 assert _close(out[copy.signal.name], buffers[(copy.ref.owner, copy.ref.field)][copy.index])
     settings = {f"{o}.{n}": 1.0 for o, n in _switches(derivation)}
     assert _run_side_by_side(modular, fused, derivation, settings, 10, 11) > 100
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("variant_path", sorted(VARIANTS.glob("*.yaml")), ids=lambda p: p.stem)
+def test_every_shipped_variant_composes_fused_and_matches_its_plan(variant_path, tmp_path):
+    from vdc_compose import Controller
+
+    fused = compose(variant_path, tmp_path, fuse=True).target
+    derivation = derive_variant(variant_path)
+    rng = np.random.default_rng(17)
+    for _ in range(5):
+        controller = Controller(fused)
+        sensors, references = random_inputs(controller, derivation.sog.variant, rng)
+        buffers = execute_plan(derivation, sensors, references)
+        out = controller.step(sensors, references)
+        for model in derivation.subsystems:
+            for copy in model.outputs:
+                assert _close(out[copy.signal.name], buffers[(copy.ref.owner, copy.ref.field)][copy.index])
