@@ -120,6 +120,7 @@ class Emission:
     fused: list[Fused] = dataclasses.field(default_factory=list)  # in <prefix>_folded.c too (fusion.py)
     shared_trig: list[SharedTrig] = dataclasses.field(default_factory=list)  # and trigonometry.py's
     trig_caches: list[TrigCache] = dataclasses.field(default_factory=list)
+    manifest_patch: object = None  # fused mode (fused_step.py): manifest dict -> manifest dict
 
 
 def render(derivation: Derivation) -> Emission:
@@ -366,6 +367,8 @@ def _manifest(emission: Emission, stack: StackReport, testbench: TestbenchFiles 
         },
         "stack_usage": _stack_section(stack, derivation.prefix),
     }
+    if emission.manifest_patch is not None:
+        manifest = emission.manifest_patch(manifest)
     if testbench is not None:
         manifest["testbench"] = testbench.manifest
     return _dump(manifest)
