@@ -113,6 +113,7 @@ def test_closed_gap_tends_to_the_rigid_transmission(variant):
     assert np.abs(geared - rigid).max() < 0.03 * np.ptp(rigid)
 
 
+@pytest.mark.slow  # 4 open-loop seconds at 140 substeps; the arm's RK4 convergence is in the default run
 def test_rk4_substeps_converge_with_backlash(variant):
     """Open-loop valve excitation through the gap for 1 s: the scenarios' step (20 RK4
     substeps, 0.05 ms) is within 1e-5 rad of an 80-substep reference, and halving the step

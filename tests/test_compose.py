@@ -168,7 +168,12 @@ def test_cli_urdf(tmp_path):
 
 
 def test_help_has_examples():
+    """In one process (six CLI start-ups cost 10 s); the other tests here run the CLI as a process."""
+    from typer.testing import CliRunner
+
+    from vdc_compose.cli import app
+
     for command in ("compose", "graph", "urdf", "replay", "bench", "schema"):
-        result = run_cli(command, "--help")
-        assert result.returncode == 0
-        assert "Example: vdc-compose" in result.stdout, command
+        result = CliRunner().invoke(app, [command, "--help"])
+        assert result.exit_code == 0, result.output
+        assert "Example: vdc-compose" in result.output, command

@@ -158,13 +158,14 @@ def test_bench_api_builds_without_stdio(arm_bench, tmp_path):
     assert "main" not in symbols.split() and "printf" not in symbols
 
 
-def test_floating_base_bench_passes_in_double_and_float(tmp_path):
+# float: the flagship's bench runs in both precisions by default; this one's float leg is slow
+@pytest.mark.parametrize("real", ["double", pytest.param("float", marks=pytest.mark.slow)])
+def test_floating_base_bench_passes(tmp_path, real):
     target = pipeline.compose(VARIANTS / "hiab033_floating.yaml", tmp_path,
                               testbench=TestbenchRequest("floating_base_waves", 150)).target  # fmt: skip
     assert json.loads((target / "manifest.json").read_text())["testbench"]["ticks"] == 150
-    for real in ("double", "float"):
-        result = run(build(target, real))
-        assert result.returncode == 0 and "\nPASS" in result.stdout, result.stdout
+    result = run(build(target, real))
+    assert result.returncode == 0 and "\nPASS" in result.stdout, result.stdout
 
 
 def test_recording_is_the_scenarios_first_vdc_run(arm_generated, arm_variant):
