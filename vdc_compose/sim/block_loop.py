@@ -55,13 +55,57 @@ class _Block(ctypes.Structure):
                                   "slot_q", "slot_dq", "slot_p")],  # fmt: skip
         ("n_extra", _L), ("slot_extra", _P), ("extra", _P),
         ("n_ref", _L), ("slot_ref", _P), ("refs", _P),
-        ("u_index", _P), ("n_rec", _L), ("rec_index", _P), ("gains", _P), ("joint_of", _P),
+        ("u_index", _P), ("n_rec", _L), ("rec_index", _P), ("gains", _P), ("joint_of", _P), ("tip", _P),
         *[(name, _P) for name in ("python", "py_q", "py_dq", "py_p", "py_u", "py_status")],
         *[(name, _P) for name in ("plant", "arg", "res", "iw", "w")],
         ("advance", _L), ("time", _D), ("state", _P),
         *[(name, _P) for name in ("rec_state", "rec_pres", "rec_u", "rec_out", "rec_status")],
         ("failed", _L),
     ]  # fmt: skip
+
+
+class _TipLawStruct(ctypes.Structure):
+    """``tip_law`` of loop_block.c, field by field."""
+
+    _fields_ = [
+        ("n", _L), ("nj", _L),
+        *[(name, _P) for name in ("parent", "q_index", "revolute", "axis", "rotation", "translation", "support")],
+        ("point_joint", _L), ("point", _P), ("n_active", _L), ("active", _P), ("w_inv", _P), ("tcp_from_tip", _P),
+        ("m", _L), ("gains", _P), ("joint_of", _P),
+    ]  # fmt: skip
+
+
+class TipLaw:
+    """P-I's tip baseline (sim/tip_baseline.TipProportionalController) as the C law of the
+    driver (loop_block.c ``vdc_tip_law``): its geometry, weights and gains as run-time data.
+    ``command(q, x_d)`` calls it alone (tests); the block loop runs it as controller kind 3."""
+
+    def __init__(self, data: Mapping):
+        self._keep: list[np.ndarray] = []
+        s = self.struct = _TipLawStruct()
+        s.n, s.nj = int(data["n"]), len(data["parent"])
+        longs = ("parent", "q_index", "revolute", "support", "active", "joint_of")
+        for name in ("parent", "q_index", "revolute", "axis", "rotation", "translation", "support", "point", "active",
+                     "w_inv", "tcp_from_tip", "gains", "joint_of"):  # fmt: skip
+            array = np.ascontiguousarray(np.asarray(data[name]).ravel(), dtype=_LONG if name in longs else float)
+            self._keep.append(array)
+            setattr(s, name, _address(array))
+        s.point_joint, s.n_active, s.m = int(data["point_joint"]), len(data["active"]), len(data["gains"])
+        if max(s.n, s.nj, s.n_active) > MAX_CHANNELS:
+            raise ValueError(f"the C tip law takes at most {MAX_CHANNELS} joints")
+        self.m = s.m
+
+    def command(self, q, x_d) -> np.ndarray:
+        """The valve commands at measured ``q`` for the TCP reference ``x_d``."""
+        lib = driver()
+        q = np.ascontiguousarray(q, dtype=float)
+        x_d = np.ascontiguousarray(x_d, dtype=float)
+        u = np.zeros(self.m)
+        if q.size < self.struct.n or x_d.size != 3:
+            raise ValueError(f"the tip law takes {self.struct.n} joint positions and a 3-vector x_d")
+        if lib.vdc_tip_law(ctypes.byref(self.struct), _address(q), _address(x_d), _address(u)) != 0:
+            raise RuntimeError("the C tip law failed")
+        return u
 
 
 def _driver_key() -> str:
@@ -90,6 +134,8 @@ def driver() -> ctypes.CDLL:
     lib = ctypes.CDLL(str(path))
     lib.vdc_loop_block.restype = ctypes.c_long
     lib.vdc_loop_block.argtypes = [ctypes.POINTER(_Block)]
+    lib.vdc_tip_law.restype = ctypes.c_long
+    lib.vdc_tip_law.argtypes = [ctypes.POINTER(_TipLawStruct), _P, _P, _P]
     _DRIVER["lib"] = lib
     return lib
 
@@ -177,6 +223,9 @@ class BlockLoop:
             b.gains = self._array(self.controller.gains)
             b.joint_of = self._array(self.controller.joint_of_actuator, _LONG)
             b.n_ref = 3 * self.width
+        elif self.kind == 3:
+            b.tip = ctypes.addressof(self.tip_law.struct)
+            b.n_ref = 3  # the TCP's x_d per tick (_ahead)
         else:
             b.n_ref = 3 * self.width
             callback = self._python_controller(b, n_pos, n_pres, m, period, on_tick, outputs)
@@ -323,6 +372,10 @@ class BlockLoop:
         if ref_names is not None:
             tick_refs = np.empty((ticks, len(ref_names)))
         table = getattr(on_tick, "table", None)
+        if self.kind == 3:  # the tip law reads the TCP's x_d the hook's table gives
+            q_d_out[k0:k1] = joint_refs[:, : self.width]
+            refs = on_tick.table(times)[1]
+            return np.column_stack([refs[f"x_d.tcp.{axis}"] for axis in "xyz"]), extra
         if not (extra_names or ref_names):  # the hook sets nothing the C fills (a Python controller: called there)
             pass
         elif table is not None:
@@ -346,7 +399,8 @@ def plan(plant, controller, on_tick, kind: int, width: int) -> BlockLoop | None:
     """The C driver for this run, or None when it needs the Python loop (see the module text).
     ``kind`` (closed_loop.run decides it): 0 the generated controller behind
     ``VdcLoopController`` in double precision, 1 the joint P baseline, 2 another controller,
-    called back in Python every period; ``width``: entries of the reference's ``q_d``."""
+    called back in Python every period, 3 the tip baseline (``controller.tip_law()``, a
+    ``TipLaw``; called back as kind 2 when the hook gives no table of TCP references); ``width``: entries of the reference's ``q_d``."""
     if on_tick is not None and not getattr(on_tick, "time_only", False):
         return None
     if width != plant.n and kind != 2:  # not joint references: only a Python controller reads them
@@ -358,6 +412,13 @@ def plan(plant, controller, on_tick, kind: int, width: int) -> BlockLoop | None:
         return None
     if kind == 1 and on_tick is None:
         return BlockLoop(plant, controller, channels, stepper, 1, False, width)
+    if kind == 3:  # the tip baseline in C: x_d from the hook's table, the joints as the first positions
+        table = getattr(on_tick, "table", None)
+        if table is not None and len(channels.positions) >= plant.n and table(np.zeros(1))[1] is not None:
+            loop = BlockLoop(plant, controller, channels, stepper, 3, True, width)
+            loop.tip_law = controller.tip_law()
+            return loop
+        kind = 2
     slots = _slots(controller, channels, on_tick) if kind == 0 else None
     if slots is None:  # a controller in Python (or one the C cannot fill): called back per period
         return BlockLoop(plant, controller, channels, stepper, 2, on_tick is not None, width)

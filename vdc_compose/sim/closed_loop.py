@@ -199,11 +199,13 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
 
 def _controller_kind(controller) -> int:
     """What the C blocks can do with ``controller``: 0 step the generated C, 1 the joint P
-    baseline, 2 call it back in Python (block_loop.plan)."""
+    baseline, 2 call it back in Python, 3 the tip baseline's C law (block_loop.plan)."""
     from vdc_compose.runtime.controller import Controller
 
     if type(controller) is ProportionalController:
         return 1
+    if callable(getattr(controller, "tip_law", None)):
+        return 3
     inner = getattr(controller, "controller", None)
     if type(controller) is VdcLoopController and type(inner) is Controller and inner.real == "double":
         return 0

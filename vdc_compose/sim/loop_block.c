@@ -10,11 +10,175 @@
  * every double equals the Python loop's.
  */
 #include <math.h>
+#include <stddef.h>
 #include <stdint.h>
 
 typedef int (*plant_fn)(const double **arg, double **res, long long *iw, double *w, int mem);
 typedef uint32_t (*step_fn)(void *state, const void *params, const void *sensors, const void *refs, void *out);
 typedef int (*python_fn)(long tick);
+
+/* P-I's tip baseline (sim/tip_baseline.py TipProportionalController), kind 3 of the driver:
+ * forward kinematics of the chain to the tip (the pivot of the passive chain, or the TCP),
+ * its position Jacobian, the tip error mapped to the actuated joints by the weighted
+ * pseudo-inverse J_W^+ = W^-1 J^T (J W^-1 J^T)^+ (P-I eqs. 27-29; the 3 x 3 inverse as
+ * numpy.linalg.lstsq has it, by eigenvalues with those below 1e-12 of the largest cut), and
+ * u = sat(k_p e_q) per valve. Geometry, weights and gains are run-time data. */
+typedef struct {
+    long n, nj;                 /* variant joints; model joints (1 DOF each, parents first) */
+    const long *parent;         /* nj: model joint index of the parent, -1 at the base */
+    const long *q_index;        /* nj: entry of the variant's q */
+    const long *revolute;       /* nj: 1 revolute, 0 prismatic */
+    const double *axis;         /* nj x 3, joint frame */
+    const double *rotation;     /* nj x 9, placement in the parent's frame (row major) */
+    const double *translation;  /* nj x 3 */
+    const long *support;        /* nj: 1 when the joint moves the point */
+    long point_joint;           /* model joint the point rides on */
+    const double *point;        /* 3, in that joint's frame */
+    long n_active; const long *active; const double *w_inv;   /* actuated joints, 1 / weight */
+    const double *tcp_from_tip; /* 3 */
+    long m; const double *gains; const long *joint_of;        /* valves: gain, joint */
+} tip_law;
+
+#define TIP_MAX_JOINTS 64
+
+/* Eigen-decomposition of a symmetric 3 x 3 by cyclic Jacobi rotations: a = v diag(e) v^T. */
+static void symmetric_eigen3(const double a_in[3][3], double e[3], double v[3][3]) {
+    double a[3][3];
+    int r, c, sweep, p, q, k;
+    for (r = 0; r < 3; ++r)
+        for (c = 0; c < 3; ++c) { a[r][c] = a_in[r][c]; v[r][c] = r == c ? 1.0 : 0.0; }
+    for (sweep = 0; sweep < 60; ++sweep) {
+        double off = fabs(a[0][1]) + fabs(a[0][2]) + fabs(a[1][2]);
+        double scale = fabs(a[0][0]) + fabs(a[1][1]) + fabs(a[2][2]);
+        if (off == 0.0 || off <= 1e-300 || off < 1e-18 * scale) break;
+        for (p = 0; p < 2; ++p)
+            for (q = p + 1; q < 3; ++q) {
+                double theta, t, cs, sn, apq = a[p][q];
+                if (apq == 0.0) continue;
+                theta = (a[q][q] - a[p][p]) / (2.0 * apq);
+                t = (theta >= 0 ? 1.0 : -1.0) / (fabs(theta) + sqrt(theta * theta + 1.0));
+                cs = 1.0 / sqrt(t * t + 1.0);
+                sn = t * cs;
+                for (k = 0; k < 3; ++k) { /* a <- a G */
+                    double akp = a[k][p], akq = a[k][q];
+                    a[k][p] = cs * akp - sn * akq;
+                    a[k][q] = sn * akp + cs * akq;
+                }
+                for (k = 0; k < 3; ++k) { /* a <- G^T a */
+                    double apk = a[p][k], aqk = a[q][k];
+                    a[p][k] = cs * apk - sn * aqk;
+                    a[q][k] = sn * apk + cs * aqk;
+                }
+                for (k = 0; k < 3; ++k) {
+                    double vkp = v[k][p], vkq = v[k][q];
+                    v[k][p] = cs * vkp - sn * vkq;
+                    v[k][q] = sn * vkp + cs * vkq;
+                }
+            }
+    }
+    for (k = 0; k < 3; ++k) e[k] = a[k][k];
+}
+
+/* The tip's position and its 3 x n position Jacobian (variant joint order) at q. */
+static int tip_point(const tip_law *t, const double *q, double tip[3], double *jacobian) {
+    double rot[TIP_MAX_JOINTS][9], pos[TIP_MAX_JOINTS][3];
+    long k, r, c, i;
+    if (t->nj > TIP_MAX_JOINTS) return -1;
+    for (k = 0; k < t->nj; ++k) {
+        const double *r0 = t->rotation + 9 * k, *t0 = t->translation + 3 * k, *ax = t->axis + 3 * k;
+        const double *rp = NULL, *pp = NULL;
+        double local[9], offset[3], angle = q[t->q_index[k]];
+        if (t->parent[k] >= 0) { rp = rot[t->parent[k]]; pp = pos[t->parent[k]]; }
+        for (r = 0; r < 3; ++r) offset[r] = t0[r];
+        if (t->revolute[k]) { /* r0 Rot(axis, angle), Rodrigues */
+            double s = sin(angle), co = cos(angle), kk[9], rq[9];
+            kk[0] = 0; kk[1] = -ax[2]; kk[2] = ax[1];
+            kk[3] = ax[2]; kk[4] = 0; kk[5] = -ax[0];
+            kk[6] = -ax[1]; kk[7] = ax[0]; kk[8] = 0;
+            for (r = 0; r < 3; ++r)
+                for (c = 0; c < 3; ++c) {
+                    double k2 = 0;
+                    for (i = 0; i < 3; ++i) k2 += kk[3 * r + i] * kk[3 * i + c];
+                    rq[3 * r + c] = (r == c ? 1.0 : 0.0) + s * kk[3 * r + c] + (1 - co) * k2;
+                }
+            for (r = 0; r < 3; ++r)
+                for (c = 0; c < 3; ++c) {
+                    double sum = 0;
+                    for (i = 0; i < 3; ++i) sum += r0[3 * r + i] * rq[3 * i + c];
+                    local[3 * r + c] = sum;
+                }
+        } else { /* translation along r0 axis */
+            for (r = 0; r < 9; ++r) local[r] = r0[r];
+            for (r = 0; r < 3; ++r) offset[r] += (r0[3 * r] * ax[0] + r0[3 * r + 1] * ax[1] + r0[3 * r + 2] * ax[2]) * angle;
+        }
+        for (r = 0; r < 3; ++r) {
+            if (rp == NULL) {
+                pos[k][r] = offset[r];
+                for (c = 0; c < 3; ++c) rot[k][3 * r + c] = local[3 * r + c];
+            } else {
+                pos[k][r] = pp[r] + rp[3 * r] * offset[0] + rp[3 * r + 1] * offset[1] + rp[3 * r + 2] * offset[2];
+                for (c = 0; c < 3; ++c)
+                    rot[k][3 * r + c] = rp[3 * r] * local[c] + rp[3 * r + 1] * local[3 + c] + rp[3 * r + 2] * local[6 + c];
+            }
+        }
+    }
+    {
+        const double *rj = rot[t->point_joint], *pj = pos[t->point_joint], *pl = t->point;
+        for (r = 0; r < 3; ++r) tip[r] = pj[r] + rj[3 * r] * pl[0] + rj[3 * r + 1] * pl[1] + rj[3 * r + 2] * pl[2];
+    }
+    for (i = 0; i < 3 * t->n; ++i) jacobian[i] = 0.0;
+    for (k = 0; k < t->nj; ++k) {
+        const double *ax = t->axis + 3 * k;
+        double w[3];
+        long col = t->q_index[k];
+        if (!t->support[k]) continue;
+        for (r = 0; r < 3; ++r) w[r] = rot[k][3 * r] * ax[0] + rot[k][3 * r + 1] * ax[1] + rot[k][3 * r + 2] * ax[2];
+        if (t->revolute[k]) { /* w x (tip - o_k) */
+            double d[3];
+            for (r = 0; r < 3; ++r) d[r] = tip[r] - pos[k][r];
+            jacobian[0 * t->n + col] = w[1] * d[2] - w[2] * d[1];
+            jacobian[1 * t->n + col] = w[2] * d[0] - w[0] * d[2];
+            jacobian[2 * t->n + col] = w[0] * d[1] - w[1] * d[0];
+        } else {
+            for (r = 0; r < 3; ++r) jacobian[r * t->n + col] = w[r];
+        }
+    }
+    return 0;
+}
+
+/* The valve commands of the tip baseline at measured q for the TCP reference x_d. */
+long vdc_tip_law(const tip_law *t, const double *q, const double *x_d, double *u) {
+    double tip[3], jacobian[3 * TIP_MAX_JOINTS], error[3], a[3][3], e[3], v[3][3], s[3], y[3], eq[TIP_MAX_JOINTS];
+    double largest = 0.0;
+    long r, c, k;
+    if (t->n > TIP_MAX_JOINTS || t->n_active > TIP_MAX_JOINTS) return -1;
+    if (tip_point(t, q, tip, jacobian) != 0) return -1;
+    for (r = 0; r < 3; ++r) error[r] = (x_d[r] - t->tcp_from_tip[r]) - tip[r];
+    for (r = 0; r < 3; ++r)
+        for (c = 0; c < 3; ++c) {
+            double sum = 0;
+            for (k = 0; k < t->n_active; ++k) {
+                long j = t->active[k];
+                sum += jacobian[r * t->n + j] * t->w_inv[k] * jacobian[c * t->n + j];
+            }
+            a[r][c] = sum;
+        }
+    symmetric_eigen3((const double(*)[3])a, e, v);
+    for (k = 0; k < 3; ++k) if (fabs(e[k]) > largest) largest = fabs(e[k]);
+    for (k = 0; k < 3; ++k) y[k] = v[0][k] * error[0] + v[1][k] * error[1] + v[2][k] * error[2];
+    for (k = 0; k < 3; ++k) y[k] = (largest > 0 && fabs(e[k]) > 1e-12 * largest) ? y[k] / e[k] : 0.0;
+    for (r = 0; r < 3; ++r) s[r] = v[r][0] * y[0] + v[r][1] * y[1] + v[r][2] * y[2];
+    for (k = 0; k < t->n; ++k) eq[k] = 0.0;
+    for (k = 0; k < t->n_active; ++k) {
+        long j = t->active[k];
+        eq[j] = t->w_inv[k] * (jacobian[j] * s[0] + jacobian[t->n + j] * s[1] + jacobian[2 * t->n + j] * s[2]);
+    }
+    for (k = 0; k < t->m; ++k) {
+        double value = t->gains[k] * eq[t->joint_of[k]];
+        u[k] = value < -1.0 ? -1.0 : (value > 1.0 ? 1.0 : value);
+    }
+    return 0;
+}
 
 typedef struct {
     /* sizes */
@@ -29,7 +193,7 @@ typedef struct {
     double *previous, *vel1, *vel2;         /* n_pos, updated */
     double *pres1, *pres2;                  /* n_pres, updated */
     const double *noise;                    /* ticks x n_pres */
-    /* controller: kind 0 = generated step, 1 = joint P baseline, 2 = a Python callable */
+    /* controller: kind 0 = generated step, 1 = joint P baseline, 2 = a Python callable, 3 = tip baseline */
     long kind;
     step_fn step; void *c_state; const void *c_params;
     double *c_sensors, *c_refs, *c_outputs; const uint32_t *c_status;
@@ -39,6 +203,7 @@ typedef struct {
     const long *u_index;                    /* m */
     long n_rec; const long *rec_index;      /* outputs recorded every period */
     const double *gains; const long *joint_of;   /* P baseline, m */
+    const tip_law *tip;                     /* kind 3: the tip baseline, x_d in refs (ticks x 3) */
     python_fn python; double *py_q, *py_dq, *py_p, *py_u; int64_t *py_status;  /* kind 2 */
     /* plant */
     plant_fn plant; const double **arg; double **res; long long *iw; double *w;
@@ -106,6 +271,9 @@ long vdc_loop_block(loop_block *b) {
             if (b->python(k) != 0) return -4;
             for (i = 0; i < b->m; ++i) u[i] = b->py_u[i];
             b->rec_status[k] = *b->py_status;
+        } else if (b->kind == 3) { /* tip_baseline.TipProportionalController */
+            if (vdc_tip_law(b->tip, q, b->refs + k * b->n_ref, u) != 0) return -5;
+            b->rec_status[k] = 0;
         } else { /* closed_loop.ProportionalController: u = clip(k_p (q_d - q)) */
             for (i = 0; i < b->m; ++i) {
                 long j = b->joint_of[i];

@@ -545,6 +545,12 @@ class _TipLoop:
         except ValueError as error:
             raise scenario_error(self.scenario, ("controllers", self.index), str(error)) from None
 
+    def tip_law(self):
+        """The same law in C for the block loop (sim/block_loop.TipLaw, loop_block.c)."""
+        from vdc_compose.sim.block_loop import TipLaw
+
+        return TipLaw(self.tip.law_data())
+
     def __call__(self, q, dq, pressures, q_d, dq_d, ddq_d):
         refs = self.tick.references
         x_d = [refs[f"x_d.tcp.{axis}"] for axis in AXES]
