@@ -84,6 +84,7 @@ class TipLaw:
         self._keep: list[np.ndarray] = []
         s = self.struct = _TipLawStruct()
         s.n, s.nj = int(data["n"]), len(data["parent"])
+        data = {"active": [], "w_inv": [], "tcp_from_tip": np.zeros(3), "gains": [], "joint_of": [], **data}
         longs = ("parent", "q_index", "revolute", "support", "active", "joint_of")
         for name in ("parent", "q_index", "revolute", "axis", "rotation", "translation", "support", "point", "active",
                      "w_inv", "tcp_from_tip", "gains", "joint_of"):  # fmt: skip
@@ -106,6 +107,20 @@ class TipLaw:
         if lib.vdc_tip_law(ctypes.byref(self.struct), _address(q), _address(x_d), _address(u)) != 0:
             raise RuntimeError("the C tip law failed")
         return u
+
+
+def chain_points(chain: Mapping, qs: np.ndarray) -> np.ndarray:
+    """The point of ``chain`` (kinematics.chain_data) for every row of ``qs`` (rows x n), by
+    the forward kinematics of the C tip law."""
+    law = TipLaw(chain)
+    qs = np.ascontiguousarray(qs, dtype=float)
+    if qs.ndim != 2 or qs.shape[1] < law.struct.n:
+        raise ValueError(f"chain_points takes rows of {law.struct.n} joint positions")
+    out = np.empty((qs.shape[0], 3))
+    lib = driver()
+    if lib.vdc_chain_points(ctypes.byref(law.struct), _address(qs), qs.shape[0], qs.shape[1], _address(out)) != 0:
+        raise RuntimeError("the C forward kinematics failed")
+    return out
 
 
 def _driver_key() -> str:
@@ -136,6 +151,8 @@ def driver() -> ctypes.CDLL:
     lib.vdc_loop_block.argtypes = [ctypes.POINTER(_Block)]
     lib.vdc_tip_law.restype = ctypes.c_long
     lib.vdc_tip_law.argtypes = [ctypes.POINTER(_TipLawStruct), _P, _P, _P]
+    lib.vdc_chain_points.restype = ctypes.c_long
+    lib.vdc_chain_points.argtypes = [ctypes.POINTER(_TipLawStruct), _P, _L, _L, _P]
     _DRIVER["lib"] = lib
     return lib
 

@@ -15,6 +15,32 @@ from vdc_compose.variant.format import Variant
 AXES = ("x", "y", "z")
 
 
+def chain_data(model, q_index: Sequence[int], point_joint: int, point) -> dict:
+    """A point on joint ``point_joint`` of a Pinocchio ``model`` (``point`` in that joint's
+    frame) as data for the C forward kinematics (sim/loop_block.c ``tip_law``): per model
+    joint (Pinocchio's order, parents first) its parent, variant joint (``q_index``: the
+    model's ``idx_q`` of every variant joint), kind, axis and placement, and whether it
+    moves the point."""
+    from vdc_compose.sim.forward_dynamics import _joint_kind
+
+    if model.nq != len(q_index) or model.nv != model.nq:
+        raise NotImplementedError("the C kinematics take one-DOF joints, one per variant joint")
+    by_q = {idx: j for j, idx in enumerate(q_index)}
+    support = set(model.supports[point_joint])
+    rows = {key: [] for key in ("parent", "q_index", "revolute", "axis", "rotation", "translation", "support")}
+    for i in range(1, model.njoints):
+        revolute, axis = _joint_kind(model.joints[i])
+        placement = model.jointPlacements[i]
+        rows["parent"].append(int(model.parents[i]) - 1)
+        rows["q_index"].append(by_q[model.joints[i].idx_q])
+        rows["revolute"].append(int(revolute))
+        rows["axis"].append(np.asarray(axis, dtype=float))
+        rows["rotation"].append(np.asarray(placement.rotation, dtype=float).ravel())
+        rows["translation"].append(np.asarray(placement.translation, dtype=float))
+        rows["support"].append(int(i in support))
+    return {**rows, "n": len(q_index), "point_joint": point_joint - 1, "point": np.asarray(point, dtype=float)}
+
+
 @dataclass(frozen=True)
 class TcpKinematics:
     """A TCP point (``offset`` in the frame of ``link``) of ``variant``; joint vectors in the
@@ -51,6 +77,17 @@ class TcpKinematics:
             pin.updateFramePlacements(model, data)
             out[k] = data.oMf[frame].act(offset)
         return out
+
+    def path(self, qs: np.ndarray) -> np.ndarray:
+        """``positions`` of every row of ``qs`` by the C forward kinematics of the loop driver
+        (sim/block_loop.chain_points; equal to Pinocchio's to rounding, tests/test_tip_law.py):
+        the TCP path of a run, tens of thousands of rows."""
+        from vdc_compose.sim.block_loop import chain_points
+
+        pin, model, data, index = self._model
+        frame = model.frames[model.getFrameId(self.link)]
+        chain = chain_data(model, index, frame.parentJoint, frame.placement.act(np.array(self.offset)))
+        return chain_points(chain, qs)
 
     def hanging(self, q: np.ndarray) -> np.ndarray:
         """``q`` with the passive joints at their hanging rest (gravity torque zero on them),

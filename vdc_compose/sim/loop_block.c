@@ -146,6 +146,16 @@ static int tip_point(const tip_law *t, const double *q, double tip[3], double *j
     return 0;
 }
 
+/* The point of the chain for each of `rows` joint vectors (row r at qs + r * stride): out rows x 3. */
+long vdc_chain_points(const tip_law *t, const double *qs, long rows, long stride, double *out) {
+    double jacobian[3 * TIP_MAX_JOINTS];
+    long r;
+    if (t->n > TIP_MAX_JOINTS) return -1;
+    for (r = 0; r < rows; ++r)
+        if (tip_point(t, qs + r * stride, out + 3 * r, jacobian) != 0) return -1;
+    return 0;
+}
+
 /* The valve commands of the tip baseline at measured q for the TCP reference x_d. */
 long vdc_tip_law(const tip_law *t, const double *q, const double *x_d, double *u) {
     double tip[3], jacobian[3 * TIP_MAX_JOINTS], error[3], a[3][3], e[3], v[3][3], s[3], y[3], eq[TIP_MAX_JOINTS];

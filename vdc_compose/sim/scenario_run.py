@@ -566,7 +566,7 @@ def _tcp_path(plant, kinematics: TcpKinematics, time: np.ndarray, qs: np.ndarray
     """TCP positions along a run: inertial frame on a moving platform, else the base frame."""
     if hasattr(plant, "tcp_inertial_path"):
         return plant.tcp_inertial_path(qs, time, kinematics.link, kinematics.offset)
-    return kinematics.positions(qs)
+    return kinematics.path(qs)
 
 
 def _joint_reference_from_tcp(bound: Bound, scenario: Scenario, x0: np.ndarray):

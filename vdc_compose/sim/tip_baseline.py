@@ -49,33 +49,13 @@ class TipKinematics:
         self.pivot_name = self.model.names[self.pivot_joint] if passive else None
 
     def chain(self) -> dict:
-        """The kinematic chain as data for the C law (sim/loop_block.c ``tip_law``): per model
-        joint (Pinocchio's order, parents first) its parent, variant joint, kind, axis and
-        placement, whether it moves the tip, and the tip's joint and point in its frame."""
-        from vdc_compose.sim.forward_dynamics import _joint_kind
+        """The kinematic chain to the tip as data for the C law (``kinematics.chain_data``)."""
+        from vdc_compose.sim.kinematics import chain_data
 
-        model = self.model
-        if model.nq != len(self.joint_names) or model.nv != model.nq:
-            raise NotImplementedError("the C tip law takes one-DOF joints, one per variant joint")
-        by_q = {idx: j for j, idx in enumerate(self._q_index)}
         if self.pivot_joint is None:
-            frame = model.frames[self._tcp_frame]
-            point_joint, point = frame.parentJoint, frame.placement.act(self._tcp_offset)
-        else:
-            point_joint, point = self.pivot_joint, np.zeros(3)
-        support = set(model.supports[point_joint])
-        rows = {key: [] for key in ("parent", "q_index", "revolute", "axis", "rotation", "translation", "support")}
-        for i in range(1, model.njoints):
-            revolute, axis = _joint_kind(model.joints[i])
-            placement = model.jointPlacements[i]
-            rows["parent"].append(int(model.parents[i]) - 1)
-            rows["q_index"].append(by_q[model.joints[i].idx_q])
-            rows["revolute"].append(int(revolute))
-            rows["axis"].append(np.asarray(axis, dtype=float))
-            rows["rotation"].append(np.asarray(placement.rotation, dtype=float).ravel())
-            rows["translation"].append(np.asarray(placement.translation, dtype=float))
-            rows["support"].append(int(i in support))
-        return {**rows, "point_joint": point_joint - 1, "point": np.asarray(point, dtype=float)}
+            frame = self.model.frames[self._tcp_frame]
+            return chain_data(self.model, self._q_index, frame.parentJoint, frame.placement.act(self._tcp_offset))
+        return chain_data(self.model, self._q_index, self.pivot_joint, np.zeros(3))
 
     def _update(self, q: Sequence[float]) -> None:
         qq = np.zeros(self.model.nq)
