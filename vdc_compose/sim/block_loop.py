@@ -3,17 +3,21 @@
 Python evaluates what depends only on time for a block of ticks ahead (the references, the
 pressure noise of the seeded stream, the signals of a time-only ``on_tick`` hook), then one
 C call runs the block: sensor model, the generated controller step (or the joint P
-baseline), the compiled plant's period step, and the records. The driver does exactly the
-operations of the Python loop (sim/closed_loop.run, the reference), in the same order, so
-the traces are equal to the last bit. Blocks end at event ticks (``run(events=...)``), where
+baseline, or the tip baseline), the compiled plant's period step, and the records. The
+driver does exactly the operations of the Python loop (sim/closed_loop.run, the
+reference), in the same order, so the traces are equal to the last bit (the tip baseline's
+C law to rounding, see below). Blocks end at event ticks (``run(events=...)``), where
 Python changes the plant or its parameters between two periods.
 
 ``plan`` says whether a run can take this path: a compiled plant with a period step, a plant
 whose sensed channels are differences of state entries, and no per-tick hook that reads the
 plant state. The generated controller in double precision and the joint P baseline run in
-C; any other controller (the tip baseline, a test-bench recording) is called back from the
-C every period. The driver library is built once and kept in the build cache beside the
-plants.
+C, and so does P-I's tip baseline, as the small C law ``vdc_tip_law`` of the driver
+(``TipLaw``: the chain's geometry, weights and gains as run-time data; its own kinematics
+and 3 x 3 pseudo-inverse, so its commands equal the Python ``TipProportionalController``'s,
+the reference, to rounding: tests/test_tip_law.py); any other controller (a test-bench
+recording) is called back from the C every period. The driver library is built once and
+kept in the build cache beside the plants.
 """
 
 from __future__ import annotations

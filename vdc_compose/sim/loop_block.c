@@ -4,7 +4,7 @@
  * record the state, read the sensed channels, apply the sensor model (quantised encoders,
  * backward-difference rates, pressure noise given per period, two first-order filter
  * stages), fill the controller's sensor and reference slots, call the generated step (or
- * the joint P baseline, or a controller in Python, called back), record the valve
+ * the joint P baseline, or P-I's tip baseline, or a controller in Python, called back), record the valve
  * commands, status and outputs, advance the plant with its CasADi-generated period step,
  * and stop at a non-finite state. Compiled without contraction of multiplies and adds, so
  * every double equals the Python loop's.
