@@ -8,9 +8,11 @@ both`` runs each scenario in both, one after the other, and prints their ratio.
 Python loop: wall time split into the plant's C (every call of a compiled plant function,
 including its buffer copies), the generated controller (the loop's controller call: the C
 step and its array or dict marshalling) and the rest (sensors, references, traces, metrics).
-Block loop: the C blocks (sensor model, controller step, plant step, records), a controller
-in Python called back from them (the tip baseline: "control"), the references and hook
-signals evaluated ahead in Python, and the rest (set-up, probes, metrics, TCP paths).
+Block loop: the C blocks (sensor model, controller step or the baselines' C laws, the tip
+baseline's included, plant step, records), a controller in Python called back from them
+("control": the tip baseline with ``--loop python`` only, none of the shipped runs in
+blocks), the references and hook signals evaluated ahead in Python, and the rest (set-up,
+probes, metrics, TCP paths).
 
     nice python benchmarks/scenario_realtime.py                       # every shipped scenario
     nice python benchmarks/scenario_realtime.py --loop both arm_tracking
@@ -88,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
     controller_clock.wrap(Controller, "step")
     from vdc_compose.sim import scenario_run
 
-    controller_clock.wrap(scenario_run._TipLoop, "__call__")  # a controller in Python (called back from a block)
+    controller_clock.wrap(scenario_run._TipLoop, "__call__")  # the tip baseline in Python (the Python loop)
     block_clock.wrap(block_loop.BlockLoop, "_drive")
     ahead_clock.wrap(block_loop.BlockLoop, "_ahead")
     clocks = (plant_clock, controller_clock, build_clock, block_clock, ahead_clock)
