@@ -436,9 +436,14 @@ def plan(plant, controller, on_tick, kind: int, width: int) -> BlockLoop | None:
     if kind == 3:  # the tip baseline in C: x_d from the hook's table, the joints as the first positions
         table = getattr(on_tick, "table", None)
         if table is not None and len(channels.positions) >= plant.n and table(np.zeros(1))[1] is not None:
-            loop = BlockLoop(plant, controller, channels, stepper, 3, True, width)
-            loop.tip_law = controller.tip_law()
-            return loop
+            try:
+                law = controller.tip_law()
+            except (NotImplementedError, ValueError):  # a chain the C law does not take: called back
+                law = None
+            if law is not None:
+                loop = BlockLoop(plant, controller, channels, stepper, 3, True, width)
+                loop.tip_law = law
+                return loop
         kind = 2
     slots = _slots(controller, channels, on_tick) if kind == 0 else None
     if slots is None:  # a controller in Python (or one the C cannot fill): called back per period

@@ -86,7 +86,10 @@ class TcpKinematics:
 
         pin, model, data, index = self._model
         frame = model.frames[model.getFrameId(self.link)]
-        chain = chain_data(model, index, frame.parentJoint, frame.placement.act(np.array(self.offset)))
+        try:
+            chain = chain_data(model, index, frame.parentJoint, frame.placement.act(np.array(self.offset)))
+        except NotImplementedError:  # a joint the C kinematics do not take: Pinocchio row by row
+            return self.positions(qs)
         return chain_points(chain, qs)
 
     def hanging(self, q: np.ndarray) -> np.ndarray:
