@@ -48,6 +48,15 @@ class TipKinematics:
         self.pivot_joint = min(self.model.getJointId(self.joint_names[i]) for i in passive) if passive else None
         self.pivot_name = self.model.names[self.pivot_joint] if passive else None
 
+    def chain(self) -> dict:
+        """The kinematic chain to the tip as data for the C law (``kinematics.chain_data``)."""
+        from vdc_compose.sim.kinematics import chain_data
+
+        if self.pivot_joint is None:
+            frame = self.model.frames[self._tcp_frame]
+            return chain_data(self.model, self._q_index, frame.parentJoint, frame.placement.act(self._tcp_offset))
+        return chain_data(self.model, self._q_index, self.pivot_joint, np.zeros(3))
+
     def _update(self, q: Sequence[float]) -> None:
         qq = np.zeros(self.model.nq)
         qq[self._q_index] = q
@@ -120,6 +129,14 @@ class TipProportionalController:
         out = np.zeros(len(q))
         out[active] = w_inv @ j.T @ solution
         return out
+
+    def law_data(self) -> dict:
+        """Everything the C law (sim/loop_block.c ``vdc_tip_law``, sim/block_loop.TipLaw)
+        needs besides ``q`` and ``x_d``: the chain, weights, gains and the tip's offset."""
+        kin = self.kinematics
+        return {**kin.chain(), "n": len(kin.joint_names), "active": list(kin.active), "w_inv": 1.0 / self.weights,
+                "tcp_from_tip": np.asarray(self.tcp_from_tip, dtype=float), "gains": self.gains,
+                "joint_of": list(self.actuator_joint)}  # fmt: skip
 
     def __call__(self, q, dq, pressures, x_d, dx_d, ddx_d):
         error = self.joint_error(q, x_d)
