@@ -46,8 +46,33 @@ def test_a_sweep_cell_is_the_shipped_file_with_its_plant_and_rate(tmp_path):
     assert not baseline.backlash_inverse and "references.backlash_slew_rate_dt" not in baseline.params
     row = bench.row({"friction": 50.0, "gap": 0.0054, "ss_comp": 0.02, "ss_base": 0.04, "ss_last_comp": 0.02,
                      "ss_last_base": 0.04, "rmse_comp": 0.05, "rmse_base": 0.1, "learned": 0.0027,
-                     "per_cycle": [1e-3, 2e-3, 2.5e-3, 2.7e-3], "theta": (1.0, 0.00135, -0.00135)})  # fmt: skip
+                     "per_cycle": [1e-3, 2e-3, 2.5e-3, 2.7e-3], "theta": (1.0, 0.00135, -0.00135),
+                     "peak": 0.0027})  # fmt: skip
     assert row.startswith("| 50 | 5.40 | 0.91 | 1.82 | 0.50 | 0.50 | 0.0500 | 0.1000 | 2.700 | 0.50 |")
+
+
+def test_the_experiment_options_change_what_they_say_in_both_runs(tmp_path):
+    """Short check of the default run: ``--switch`` sets eta_c's width and offset of both runs (the
+    baseline's c_k is zeroed when it runs), ``--bearing-feedforward`` adds the bearing's Coulomb
+    torque over u_p to both controllers' piston Coulomb friction, ``--encoder-counts`` the plant's
+    encoder; nothing else of the shipped file changes."""
+    from vdc_compose.scenario import load_scenario
+
+    bench = _benchmark()
+    shipped = load_scenario(REPO / "scenarios" / "backlash_3s.yaml")
+    path = bench.scenario_file(tmp_path, 3.0, 130.0, 0.0, None, 1.3, (0.001, 0.003), True, 65536)
+    cell = load_scenario(path)
+    assert cell.references == shipped.references and cell.metrics == shipped.metrics
+    assert cell.plant.sensors.encoder_counts == 65536 and cell.plant.backlash.gap == 0.0
+    for run in cell.runs():
+        assert run.params["references.backlash_slew_switch"] == [0.001, 0.003, 1000.0, 0.0005]
+        coulomb = run.params["slew_actuator.friction"]
+        assert coulomb[:2] == pytest.approx([1500.0 + 130.0 / 0.09] * 2) and coulomb[2:] == [2000.0, 2000.0]
+        assert all(u >= v for u, v in zip(run.params["slew_actuator.friction_upper"], coulomb))
+    assert bench.row({"friction": 130.0, "gap": 0.0, "ss_comp": 0.02, "ss_base": 0.04, "ss_last_comp": 0.02,
+                      "ss_last_base": 0.04, "rmse_comp": 0.05, "rmse_base": 0.1, "learned": 0.016,
+                      "per_cycle": [0.011, 0.014, 0.015, 0.016], "theta": (1.0, 0.0086, -0.0078),
+                      "peak": 0.017}).endswith("| inf | 11.00, 14.00, 15.00, 16.00 | [1, 0.0086, -0.0078] | 17.00 |")
 
 
 @pytest.fixture(scope="module")
@@ -86,12 +111,14 @@ def _params(test: str):
         marks = []
         if test == "below" and not (ss_c < ss_b and rmse_c < rmse_b):
             marks = [pytest.mark.xfail(strict=True, reason=(
-                f"frictionless bearing: the compensated slew hunts more at rest than the baseline, steady state "
-                f"{ss_c} vs {ss_b} counts, RMSE {rmse_c} vs {rmse_b} deg (docs/results.md)"))]  # fmt: skip
+                f"frictionless bearing: eta_c(0) = 0.45 keeps 0.45 (c_r + c_l) of the asymmetric offsets in v_bc at "
+                f"rest, steady state {ss_c} vs {ss_b} counts, and the offsets move with the error within the moves, "
+                f"RMSE {rmse_c} vs {rmse_b} deg (docs/results.md)"))]  # fmt: skip
         if test == "gap" and not abs(learned / (gap * 1e3) - 1) <= 0.3:
             marks = [pytest.mark.xfail(strict=True, reason=(
                 f"the offsets learn the friction's stop-short error, not the gap: {learned} mrad against "
-                f"{gap * 1e3:g} mrad true, about the same for both gaps (docs/results.md)"))]  # fmt: skip
+                f"{gap * 1e3:g} mrad true, about the same for both gaps and with no gap at all "
+                f"(test_without_a_gear_gap_the_offsets_learn_as_much_at_p_ii_friction, docs/results.md)"))]  # fmt: skip
         out.append(pytest.param(friction, gap, marks=marks, id=f"friction{friction:g}-gap{gap * 1e3:g}"))
     return out
 
@@ -139,3 +166,33 @@ def test_last_cycle_steady_state_at_most_a_fifth_of_the_baseline(ramp):
     c = _shipped(ramp)
     assert c["ss_last_comp"] <= 0.2 * c["ss_last_base"], c
     assert 0.08 <= c["ss_base"] <= 0.12  # the friction gives P-II's baseline, about 0.1 deg
+
+
+@functools.cache
+def _experiment(friction: float, gap: float, switch: tuple[float, float] | None = None) -> dict:
+    """A cell of the experiments in docs/results.md (3 s file, the file's rate), compiled plant."""
+    return _benchmark().cell(3.0, friction, gap, None, 1.3, switch, plant="compiled")
+
+
+@pytest.mark.slow
+def test_without_a_gear_gap_the_offsets_learn_as_much_at_p_ii_friction():
+    """The experiment behind the learned-gap xfails: at 130 N m with no gear gap at all the offsets
+    learn 16.4 mrad (15.4 with the 2.7 mrad gap) and the compensation still takes the steady state
+    to 0.20x the baseline: it compensates the bearing's stop-short, not a gap (docs/results.md)."""
+    none, gap = _experiment(130.0, 0.0), _experiment(130.0, 0.0027)
+    assert none["learned"] > 0.010, none
+    assert abs(none["learned"] - gap["learned"]) < 0.5 * 0.0027, (none, gap)
+    assert none["ss_comp"] <= 0.25 * none["ss_base"], none
+
+
+@pytest.mark.slow
+def test_with_no_offset_at_rest_the_frictionless_steady_state_is_the_baseline():
+    """At 0 N m the compensated run rests farther off than the baseline because eta_c(0) = 0.45 keeps
+    0.45 (c_r + c_l) in v_bc at rest; with eta_c(0) = 0.002 (P-II eq. 51: no offset at rest, both
+    runs) the offsets end near zero and the steady state is the baseline's (1.01x), while within
+    the moves they still rise to about 2 mrad with the tracking error and the RMSE stays above the
+    baseline's (docs/results.md)."""
+    c = _experiment(0.0, 0.0027, (0.001, 0.003))
+    assert c["learned"] < 2e-4 and c["peak"] > 1e-3, c
+    assert 0.95 <= c["ss_comp"] / c["ss_base"] <= 1.05, c
+    assert c["rmse_comp"] > c["rmse_base"], c
