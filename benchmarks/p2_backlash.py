@@ -33,6 +33,7 @@ compensated run's final theta_bc against the plant's true gap, and the largest c
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import tempfile
 from pathlib import Path
@@ -109,12 +110,13 @@ def friction_feedforward(friction: float) -> dict:
             "slew_actuator.friction_upper": [max(2 * v, 1.0) for v in nominal]}  # fmt: skip
 
 
-def drive_side_position(position: bool = True) -> None:
-    """The experiment ``--drive-side-position``: in this process, the compiled geared plant
-    reports every gear's drive-side angle ``theta_m`` as its joint's position (the joint's rate
-    stays the load's), and the sensors are ideal (no quantisation: the velocity is the rate
+@contextlib.contextmanager
+def drive_side_position(position: bool = True):
+    """The experiment ``--drive-side-position``, while the context lasts: the compiled geared
+    plant reports every gear's drive-side angle ``theta_m`` as its joint's position (the joint's
+    rate stays the load's), and the sensors are ideal (no quantisation: the velocity is the rate
     channel, not the difference of positions). ``position=False``: only the ideal sensors
-    (``--ideal-sensors``, the experiment's control)."""
+    (``--ideal-sensors``, the experiment's control). Both are restored on exit."""
     import dataclasses
 
     import vdc_compose.sim.scenario_run as scenario_run
@@ -128,15 +130,25 @@ def drive_side_position(position: bool = True) -> None:
             positions[self.actuators[k].joint_index] = (i, -1, 0.0)
         return Channels(tuple(positions), arm.rates, arm.pressures)
 
+    options = scenario_run.SensorOptions
+    had = "sensed_channels" in CompiledGearBacklashPlant.__dict__
+    saved = CompiledGearBacklashPlant.__dict__.get("sensed_channels")
+
+    def ideal(**values):
+        return dataclasses.replace(options(**values), ideal=True)
+
     if position:
         CompiledGearBacklashPlant.sensed_channels = sensed_channels
-    options = scenario_run.SensorOptions
-    if not getattr(options, "drive_side_experiment", False):
-        def ideal(**values):
-            return dataclasses.replace(options(**values), ideal=True)
-
-        ideal.drive_side_experiment = True
-        scenario_run.SensorOptions = ideal
+    scenario_run.SensorOptions = ideal
+    try:
+        yield
+    finally:
+        scenario_run.SensorOptions = options
+        if position:
+            if had:
+                CompiledGearBacklashPlant.sensed_channels = saved
+            else:
+                del CompiledGearBacklashPlant.sensed_channels
 
 
 def cell(ramp: float, friction: float, gap: float, rate: list[float] | None, stribeck_ratio: float,
@@ -212,13 +224,15 @@ def main(argv: list[str] | None = None) -> int:
     if args.drive_side_position or args.ideal_sensors:
         if args.plant != "compiled":
             parser.error("--drive-side-position and --ideal-sensors patch the compiled run: add --plant compiled")
-        drive_side_position(args.drive_side_position)
+    experiment = (drive_side_position(args.drive_side_position) if args.drive_side_position or args.ideal_sensors
+                  else contextlib.nullcontext())  # fmt: skip
     rate = None if args.rate is None else [args.slope_rate, args.rate]
     print(HEADER, flush=True)
-    for gap in args.gap:
-        for friction in args.friction:
-            print(row(cell(args.ramp, friction, gap, rate, args.stribeck_ratio, args.switch, args.bearing_feedforward,
-                           args.encoder_counts, args.plant)), flush=True)  # fmt: skip
+    with experiment:
+        for gap in args.gap:
+            for friction in args.friction:
+                print(row(cell(args.ramp, friction, gap, rate, args.stribeck_ratio, args.switch,
+                               args.bearing_feedforward, args.encoder_counts, args.plant)), flush=True)  # fmt: skip
     return 0
 
 

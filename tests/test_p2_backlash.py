@@ -196,3 +196,33 @@ def test_with_no_offset_at_rest_the_frictionless_steady_state_is_the_baseline():
     assert c["learned"] < 2e-4 and c["peak"] > 1e-3, c
     assert 0.95 <= c["ss_comp"] / c["ss_base"] <= 1.05, c
     assert c["rmse_comp"] > c["rmse_base"], c
+
+
+def test_the_drive_side_experiment_restores_the_plant_and_the_sensors():
+    """Short check of the default run: ``--drive-side-position`` patches the compiled geared plant's
+    sensed channels and the run's sensor options only while it lasts."""
+    import vdc_compose.sim.scenario_run as scenario_run
+    from vdc_compose.sim.compiled_gear_backlash import CompiledGearBacklashPlant
+
+    bench = _benchmark()
+    options, channels = scenario_run.SensorOptions, getattr(CompiledGearBacklashPlant, "sensed_channels", None)
+    with bench.drive_side_position():
+        assert scenario_run.SensorOptions(encoder_counts=16384).ideal
+        assert "sensed_channels" in CompiledGearBacklashPlant.__dict__
+    assert scenario_run.SensorOptions is options
+    assert getattr(CompiledGearBacklashPlant, "sensed_channels", None) is channels
+
+
+@pytest.mark.slow
+def test_on_the_drive_side_the_learned_gap_grows_with_the_true_gap_over_an_offset():
+    """The one experiment where the law sees the clearance (docs/results.md): slew position read on the
+    rack's side of the gap, 6 s file (the friction holds the rack on one flank), the bearing's Coulomb
+    friction known, sharp switch: the learned gap grows 1.06 mrad per mrad of true gap (2.03 -> 7.75
+    mrad for 0 -> 5.4) over the 2 mrad it learns with no gap."""
+    bench = _benchmark()
+    with bench.drive_side_position():
+        none, wide = (bench.cell(6.0, 130.0, gap, None, 1.3, (0.001, 0.003), True, plant="compiled")
+                      for gap in (0.0, 0.0054))  # fmt: skip
+    slope = (wide["learned"] - none["learned"]) / 0.0054
+    assert 0.8 <= slope <= 1.3, (none, wide)
+    assert none["learned"] > 1e-3, none
