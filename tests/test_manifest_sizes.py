@@ -39,8 +39,10 @@ def test_stack_figures_are_present_and_consistent(arm_generated):
     assert step["worst_case_bytes"] == sum(frames[name]["bytes"] for name in step["deepest_chain"])
     # the step calls the kernels, which may call CasADi's small helpers (casadi_fabs, ...)
     kernels = [k for s in manifest["subsystems"] for k in s["kernels"]]
-    # and the glue's own copies in <prefix>_folded.c (folded, shared-trigonometry, fused kernels)
-    kernels += [f["name"] for key in ("folded_kernels", "shared_trig_kernels", "fused_kernels") for f in manifest[key]]
+    # and the glue's own copies in <prefix>_folded.c (folded, shared-trigonometry, fused kernels;
+    # a copy identical to an earlier one runs that one's code, written once)
+    kernels += [f.get("step_runs_code_of") or f["name"]
+                for key in ("folded_kernels", "shared_trig_kernels", "fused_kernels") for f in manifest[key]]  # fmt: skip
     assert step["deepest_chain"][1] in kernels
     assert max(frames[k]["bytes"] for k in kernels) <= step["worst_case_bytes"] - step["frame_bytes"]
     assert step["bounded"] and "sincos" in step["external_calls_not_counted"]

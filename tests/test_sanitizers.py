@@ -143,7 +143,7 @@ def test_the_sanitizer_build_catches_an_out_of_bounds_index(arm_generated, tmp_p
     for path in arm_generated.glob("*.[ch]"):
         (tmp_path / path.name).write_bytes(path.read_bytes())
     glue = (tmp_path / f"{prefix}.c").read_text()
-    marker = "  s->arg[0] = "
+    marker = "  s->glue.bound_state = s;\n"  # the end of bind_tables
     assert marker in glue
     size = manifest["work_sizes"]["sz_arg"]
     (tmp_path / f"{prefix}.c").write_text(glue.replace(marker, f"  s->arg[{size}] = 0;\n{marker}", 1))

@@ -17,7 +17,7 @@ import casadi as ca
 import jinja2
 
 from vdc_compose import __version__, escaping
-from vdc_compose.codegen import rnea, sizes, stack_usage
+from vdc_compose.codegen import rnea, sizes, stack_usage, tables
 from vdc_compose.codegen.folding import Folded, fold_plan
 from vdc_compose.codegen.fusion import Fused, fuse_adaptation
 from vdc_compose.codegen.kernels import MATH_FUNCTIONS, generate_subsystem_source
@@ -156,17 +156,24 @@ def render(derivation: Derivation) -> Emission:
         kernel_files[model.name] = [f"{base}.c", f"{base}.h"]
         bodies.update(kernel_bodies(source))
     own = [k.function.name() for m in derivation.subsystems for k in m.kernels]
+    copies = [f.function.name() for f in (*shared_trig, *fused)]
     if folded or fused or shared_trig:  # the glue's own file: kernels specialised to their place in the plan
         base = f"{prefix}_folded"
         functions = [f.function for f in (*folded, *shared_trig, *fused)]
         source, header = generate_subsystem_source(base, functions, f"{prefix}_config.h")
+        bodies.update(kernel_bodies(source))
+        # fused and shared-trig copies of one kind are identical too (never the folded ones:
+        # those are one of a kind); the step runs the first, so the file holds only that one
+        repeated = set(shared_code(bodies, own + copies)) & set(copies)
+        if repeated:
+            functions = [f for f in functions if f.name() not in repeated]
+            source, header = generate_subsystem_source(base, functions, f"{prefix}_config.h")
         files[f"{base}.c"], files[f"{base}.h"] = source, header
         layout.subsystem_files.append(base)
-        bodies.update(kernel_bodies(source))
-    # fused kernels of one kind are identical too (never the folded ones: those are one of a kind)
-    shared = shared_code(bodies, own + [f.function.name() for f in (*shared_trig, *fused)])
+    shared = shared_code(bodies, own + copies)
     layout.steps = [_run_shared(step, shared, prefix) for step in layout.steps]
     context["steps"] = layout.steps
+    context.update(tables.template_context(layout.steps, layout.init_checks))
     files[f"{prefix}_config.h"] = env.get_template("config.h.j2").render(context)
     files[f"{prefix}.h"] = env.get_template("controller.h.j2").render(context)
     files[f"{prefix}.c"] = env.get_template("controller.c.j2").render(context)
@@ -326,7 +333,7 @@ def _manifest(emission: Emission, stack: StackReport, testbench: TestbenchFiles 
         ],  # fmt: skip
         "shared_trig_kernels": [
             {"name": f.function.name(), "specialises": f.generic, "reads_joint_trig_from": f.joint_trig,
-             "file": f"{derivation.prefix}_folded.c", "step_runs_code_of": emission.shared.get(f.function.name())}
+             "file": _folded_file(emission, f.function.name()), "step_runs_code_of": emission.shared.get(f.function.name())}
             for f in emission.shared_trig
         ],  # fmt: skip
         "parameter_trig_caches": [
@@ -335,7 +342,7 @@ def _manifest(emission: Emission, stack: StackReport, testbench: TestbenchFiles 
             for c in emission.trig_caches
         ],  # fmt: skip
         "fused_kernels": [
-            {"name": f.function.name(), "fuses": list(f.kernels), "file": f"{derivation.prefix}_folded.c",
+            {"name": f.function.name(), "fuses": list(f.kernels), "file": _folded_file(emission, f.function.name()),
              "step_runs_code_of": emission.shared.get(f.function.name())}
             for f in emission.fused
         ],  # fmt: skip
@@ -369,6 +376,12 @@ def _manifest(emission: Emission, stack: StackReport, testbench: TestbenchFiles 
     if testbench is not None:
         manifest["testbench"] = testbench.manifest
     return _dump(manifest)
+
+
+def _folded_file(emission: Emission, name: str) -> str | None:
+    """The file of a copy in ``<prefix>_folded.c``; None for one whose identical code the step
+    runs under another name (``step_runs_code_of``): that one is not written twice."""
+    return None if name in emission.shared else f"{emission.derivation.prefix}_folded.c"
 
 
 # Per-function stack entries are many (one per CasADi helper): one line each keeps the

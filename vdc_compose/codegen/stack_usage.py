@@ -6,6 +6,13 @@ function's frame comes from the ``.su`` files; the call edges from the ``.ci`` f
 sources together give the call graph, so the worst case of an entry point is the largest
 sum of frames along any call chain from it. Calls that leave the folder (libm) are listed,
 not counted. Without gcc the report says so and holds no figures; compose still works.
+
+Subsystems of one kind have the same source but for their file's name (``chain_24_link_07.c``
+is ``chain_24_link_01.c`` with every ``chain_24_link_01`` spelled ``chain_24_link_07``, and so
+is its header): gcc compiles such a copy to the same code under other names, so it is not
+compiled again; its reports are the first one's with the name spelled back
+(tests/test_stack_usage.py compiles both and compares). A chain of 24 links compiles 3 kernel
+files instead of 51.
 """
 
 from __future__ import annotations
@@ -27,14 +34,15 @@ from pathlib import Path
 MAKEFILE_CFLAGS = ("-O2", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
 OBJECT_FLAGS = ("-fPIC", "-DVDC_REAL=double")
 MEASURE_FLAGS = ("-fstack-usage", "-fcallgraph-info=su")
-CACHE_FORMAT = "1"
+CACHE_FORMAT = "2"
 
 METHOD = (
     "gcc -fstack-usage and -fcallgraph-info=su on every source, compiled with the Makefile's flags "
     "in double precision for the compiler's target; a function's bytes are its own frame as gcc "
     "reports it (on x86-64 including the return address); the worst case of an entry point is the "
     "largest sum of frames along a call chain from it through the call graph of all sources; "
-    "calls that leave the folder (the math library) are listed and not counted"
+    "calls that leave the folder (the math library) are listed and not counted; a source that is another "
+    "source but for its file's name (a subsystem of the same kind) has that source's figures under its own names"
 )
 NO_COMPILER = ("no gcc (10 or newer) was found when this folder was composed: stack figures omitted "
                "(install gcc and compose again)")  # fmt: skip
@@ -135,9 +143,11 @@ class PendingReport:
         for name, text in sources.items():
             if name.endswith((".c", ".h")) and "/" not in name:
                 (folder / name).write_text(text)
+        self._compiled = sorted(compiled)
+        self._copies = renamed_copies(sources, compiled)  # copy -> the source gcc compiles for it
         self._pool = ThreadPoolExecutor(max_workers=os.cpu_count() or 1)
         # largest first: the step's glue file is the longest compile
-        for name in sorted(compiled, key=lambda n: (-len(sources[n]), n)):
+        for name in sorted(set(compiled) - set(self._copies), key=lambda n: (-len(sources[n]), n)):
             self._jobs.append((name, self._pool.submit(_compile, self._compiler.path, folder, name)))
 
     def result(self) -> StackReport:
@@ -146,7 +156,9 @@ class PendingReport:
                 folder = Path(self._tmp.name)
                 for _, job in self._jobs:
                     job.result()
-                self._report = _read_reports(self._compiler, folder, sorted(n for n, _ in self._jobs))
+                for copy, original in self._copies.items():
+                    _rename_reports(folder, original, copy)
+                self._report = _read_reports(self._compiler, folder, self._compiled)
                 _store_cached(self._key, self._report)
             finally:
                 self.close()
@@ -169,6 +181,44 @@ def start(sources: dict[str, str], compiled: list[str]) -> PendingReport:
 
 def measure(sources: dict[str, str], compiled: list[str]) -> StackReport:
     return start(sources, compiled).result()
+
+
+def renamed_copies(sources: dict[str, str], compiled: list[str]) -> dict[str, str]:
+    """Compiled source -> an earlier one it equals with its stem spelled as that one's, in the
+    .c and in its own .h (the other files it includes are shared). Only when neither stem
+    appears in the other's text, so that spelling the names back is exact."""
+    first: dict[tuple[str, str], str] = {}
+    copies = {}
+    for name in sorted(compiled):
+        stem = name[: -len(".c")]
+        header = sources.get(f"{stem}.h", "")
+        key = (sources[name].replace(stem, "\0"), header.replace(stem, "\0"))
+        original = first.setdefault(key, name)
+        if original == name:
+            continue
+        other = original[: -len(".c")]
+        texts = (sources[name], header, sources[original], sources.get(f"{other}.h", ""))
+        if other in texts[0] or other in texts[1] or stem in texts[2] or stem in texts[3]:
+            continue
+        included = set(_INCLUDE.findall(texts[0] + texts[1])) - {f"{stem}.h"}
+        if any(stem in file for file in included):
+            continue  # a file of its own besides its header: not the same translation unit
+        copies[name] = original
+    return copies
+
+
+def _rename_reports(folder: Path, original: str, copy: str) -> None:
+    """Write the copy's .su and .ci: the original's, with the original's stem spelled as the copy's."""
+    old, new = original[: -len(".c")], copy[: -len(".c")]
+    for suffix in (".su", ".ci"):
+        report = folder / f"{old}{suffix}"
+        if not report.is_file():
+            raise StackUsageError(f"gcc wrote no stack-usage report for {original}")
+        text = report.read_text().replace(f"{folder}/", "\0")  # the folder's name is not renamed
+        (folder / f"{new}{suffix}").write_text(text.replace(old, new).replace("\0", f"{folder}/"))
+
+
+_INCLUDE = re.compile(r'^\s*#\s*include\s*"([^"]+)"', re.M)
 
 
 def _compile(gcc: str, folder: Path, name: str) -> None:
