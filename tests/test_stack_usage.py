@@ -34,7 +34,8 @@ def test_only_a_rename_that_spells_back_exactly_is_a_copy():
                "x_l_1.c": other.format(s="x_l_1"), "x_l_10.c": other.format(s="x_l_10"),  # one stem in the other
                "x_d.c": '#include "x_d_table.h"\n' + body.format(s="x_d"),  # a file of its own
                "x_e.c": '#include "x_e_table.h"\n' + body.format(s="x_e"),
-               "x_f.c": body.format(s="x_f") + "/* x_g */\n", "x_g.c": body.format(s="x_g") + "/* x_g */\n"}  # fmt: skip
+               "x_f.c": body.format(s="x_f") + "/* x_g */\n",
+               "x_g.c": body.format(s="x_g") + "/* x_g */\n"}  # fmt: skip
     copies = stack_usage.renamed_copies(sources, sorted(sources))
     assert copies == {"x_b.c": "x_a.c"}  # x_g spelled back as x_f would turn its comment into x_f
 

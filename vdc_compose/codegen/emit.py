@@ -333,7 +333,8 @@ def _manifest(emission: Emission, stack: StackReport, testbench: TestbenchFiles 
         ],  # fmt: skip
         "shared_trig_kernels": [
             {"name": f.function.name(), "specialises": f.generic, "reads_joint_trig_from": f.joint_trig,
-             "file": _folded_file(emission, f.function.name()), "step_runs_code_of": emission.shared.get(f.function.name())}
+             "file": _folded_file(emission, f.function.name()),
+             "step_runs_code_of": emission.shared.get(f.function.name())}
             for f in emission.shared_trig
         ],  # fmt: skip
         "parameter_trig_caches": [
