@@ -6,6 +6,8 @@
  * torques), actuators (required piston force, valve command), then status, outputs
  * and the state update. No loop depends on data.
  */
+#include <stddef.h> /* offsetof, size_t: the set-up tables' byte offsets */
+
 #include "chain_06.h"
 
 #include "chain_06_base.h"
@@ -23,6 +25,10 @@
 #include "chain_06_cylinder_05.h"
 #include "chain_06_cylinder_06.h"
 #include "chain_06_folded.h"
+
+/* byte offsets of members in the parameters and in the state (the set-up tables) */
+#define IN_PARAMS(member) offsetof(chain_06_params_t, member)
+#define IN_STATE(member) offsetof(chain_06_state_t, member)
 
 #define CHAIN_06_STATE_MAGIC 1447314225u
 #define CHAIN_06_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -577,489 +583,523 @@ static void safe_outputs(chain_06_outputs_t *out, uint32_t status) {
 unsigned long chain_06_sizeof_state(void) { return (unsigned long)sizeof(chain_06_state_t); }
 unsigned long chain_06_sizeof_params(void) { return (unsigned long)sizeof(chain_06_params_t); }
 
+/* init's parameter checks in order, one row each: the first that fails gives init's code
+ * (a table and one loop instead of one inlined loop per check: codegen/tables.py). */
+enum parameter_test { TEST_ALL_FINITE, TEST_ALL_POSITIVE, TEST_ALL_NONNEGATIVE, TEST_ALL_SWITCHES, TEST_ALL_SIGNS, TEST_ALL_POLES, TEST_IS_ROTATION, TEST_BOUNDS_ORDERED, TEST_ALL_WITHIN };
+struct parameter_check {
+  unsigned char test; /* enum parameter_test */
+  unsigned char code;
+  unsigned short count;
+  size_t at[3]; /* byte offsets in the parameters: values, lower, upper */
+};
+static const struct parameter_check parameter_checks[481] = {
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(base.gravity)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_01)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_02)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_03)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_04)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_05)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_06)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_01.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_01.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_01.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_01.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_01.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_01.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_01.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_01.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_02.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_02.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_02.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_02.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_02.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_02.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_02.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_02.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_03.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_03.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_03.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_03.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_03.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_03.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_03.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_03.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_04.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_04.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_04.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_04.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_04.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_04.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_04.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_04.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_05.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_05.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_05.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_05.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_05.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_05.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_05.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_05.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_06.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_06.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_06.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_06.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_06.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_06.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_06.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_06.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_01.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_01.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_01.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_01.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_02.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_02.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_02.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_02.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_03.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_03.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_03.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_03.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_04.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_04.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_04.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_04.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_05.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_05.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_05.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_05.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_06.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_06.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_06.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_06.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_01)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_02)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_03)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_04)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_05)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_06)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_01.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_02.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_03.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_04.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_05.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_06.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_01.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_01.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_02.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_02.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_03.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_03.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_04.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_04.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_05.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_05.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_06.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_06.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.stroke_margin)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_01.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_02.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_03.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_04.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_05.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_06.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_01.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_01.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_01.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_01.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_01.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_02.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_02.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_02.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_02.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_02.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_03.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_03.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_03.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_03.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_03.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_04.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_04.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_04.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_04.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_04.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_05.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_05.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_05.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_05.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_05.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_06.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_06.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_06.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_06.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_06.valve_coefficients_rate_dt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_01.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_02.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_03.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_04.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_05.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_06.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_01.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_01.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_01.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_02.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_02.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_02.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_03.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_03.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_03.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_04.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_04.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_04.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_05.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_05.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_05.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_06.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_06.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_06.valve_coefficients_adapt)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_01.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_02.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_03.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_04.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_05.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_06.jacobian_sign)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_01.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_02.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_03.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_04.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_05.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_06.derivative_filter)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_01.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_02.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_03.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_04.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_05.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_06.origin_rotation)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_01.theta_lower), IN_PARAMS(link_01.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_02.theta_lower), IN_PARAMS(link_02.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_03.theta_lower), IN_PARAMS(link_03.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_04.theta_lower), IN_PARAMS(link_04.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_05.theta_lower), IN_PARAMS(link_05.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_06.theta_lower), IN_PARAMS(link_06.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_01.friction_lower), IN_PARAMS(cylinder_01.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_01.cylinder_lower), IN_PARAMS(cylinder_01.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_01.valve_coefficients_lower), IN_PARAMS(cylinder_01.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_02.friction_lower), IN_PARAMS(cylinder_02.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_02.cylinder_lower), IN_PARAMS(cylinder_02.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_02.valve_coefficients_lower), IN_PARAMS(cylinder_02.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_03.friction_lower), IN_PARAMS(cylinder_03.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_03.cylinder_lower), IN_PARAMS(cylinder_03.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_03.valve_coefficients_lower), IN_PARAMS(cylinder_03.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_04.friction_lower), IN_PARAMS(cylinder_04.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_04.cylinder_lower), IN_PARAMS(cylinder_04.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_04.valve_coefficients_lower), IN_PARAMS(cylinder_04.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_05.friction_lower), IN_PARAMS(cylinder_05.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_05.cylinder_lower), IN_PARAMS(cylinder_05.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_05.valve_coefficients_lower), IN_PARAMS(cylinder_05.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_06.friction_lower), IN_PARAMS(cylinder_06.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_06.cylinder_lower), IN_PARAMS(cylinder_06.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_06.valve_coefficients_lower), IN_PARAMS(cylinder_06.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_01.theta), IN_PARAMS(link_01.theta_lower), IN_PARAMS(link_01.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_02.theta), IN_PARAMS(link_02.theta_lower), IN_PARAMS(link_02.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_03.theta), IN_PARAMS(link_03.theta_lower), IN_PARAMS(link_03.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_04.theta), IN_PARAMS(link_04.theta_lower), IN_PARAMS(link_04.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_05.theta), IN_PARAMS(link_05.theta_lower), IN_PARAMS(link_05.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_06.theta), IN_PARAMS(link_06.theta_lower), IN_PARAMS(link_06.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_01.friction), IN_PARAMS(cylinder_01.friction_lower), IN_PARAMS(cylinder_01.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_01.cylinder), IN_PARAMS(cylinder_01.cylinder_lower), IN_PARAMS(cylinder_01.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_01.valve_coefficients), IN_PARAMS(cylinder_01.valve_coefficients_lower), IN_PARAMS(cylinder_01.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_02.friction), IN_PARAMS(cylinder_02.friction_lower), IN_PARAMS(cylinder_02.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_02.cylinder), IN_PARAMS(cylinder_02.cylinder_lower), IN_PARAMS(cylinder_02.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_02.valve_coefficients), IN_PARAMS(cylinder_02.valve_coefficients_lower), IN_PARAMS(cylinder_02.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_03.friction), IN_PARAMS(cylinder_03.friction_lower), IN_PARAMS(cylinder_03.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_03.cylinder), IN_PARAMS(cylinder_03.cylinder_lower), IN_PARAMS(cylinder_03.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_03.valve_coefficients), IN_PARAMS(cylinder_03.valve_coefficients_lower), IN_PARAMS(cylinder_03.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_04.friction), IN_PARAMS(cylinder_04.friction_lower), IN_PARAMS(cylinder_04.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_04.cylinder), IN_PARAMS(cylinder_04.cylinder_lower), IN_PARAMS(cylinder_04.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_04.valve_coefficients), IN_PARAMS(cylinder_04.valve_coefficients_lower), IN_PARAMS(cylinder_04.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_05.friction), IN_PARAMS(cylinder_05.friction_lower), IN_PARAMS(cylinder_05.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_05.cylinder), IN_PARAMS(cylinder_05.cylinder_lower), IN_PARAMS(cylinder_05.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_05.valve_coefficients), IN_PARAMS(cylinder_05.valve_coefficients_lower), IN_PARAMS(cylinder_05.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_06.friction), IN_PARAMS(cylinder_06.friction_lower), IN_PARAMS(cylinder_06.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_06.cylinder), IN_PARAMS(cylinder_06.cylinder_lower), IN_PARAMS(cylinder_06.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_06.valve_coefficients), IN_PARAMS(cylinder_06.valve_coefficients_lower), IN_PARAMS(cylinder_06.valve_coefficients_upper)}},
+};
+
+static int check_holds(const struct parameter_check *check, const chain_06_params_t *p) {
+  const VDC_REAL *x[3];
+  int i;
+  for (i = 0; i < 3; ++i) x[i] = (const VDC_REAL *)((const char *)p + check->at[i]);
+  switch (check->test) {
+    case TEST_ALL_FINITE: return all_finite(x[0], check->count);
+    case TEST_ALL_POSITIVE: return all_positive(x[0], check->count);
+    case TEST_ALL_NONNEGATIVE: return all_nonnegative(x[0], check->count);
+    case TEST_ALL_SWITCHES: return all_switches(x[0], check->count);
+    case TEST_ALL_SIGNS: return all_signs(x[0], check->count);
+    case TEST_ALL_POLES: return all_poles(x[0], check->count);
+    case TEST_IS_ROTATION: return is_rotation(x[0]);
+    case TEST_BOUNDS_ORDERED: return bounds_ordered(x[0], x[1], check->count);
+    case TEST_ALL_WITHIN: return all_within(x[0], x[1], x[2], check->count);
+    default: return 0;
+  }
+}
+
 int chain_06_check_params(const chain_06_params_t *p) {
+  int i;
   if (p == 0) return -1;
-  if (!all_finite(p->base.gravity, 3)) return 1;
-  if (!all_finite(&p->references.lambda_joint_01, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_02, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_03, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_04, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_05, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_06, 1)) return 1;
-  if (!all_finite(p->link_01.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_01.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_01.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_01.theta, 13)) return 1;
-  if (!all_finite(&p->link_01.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_01.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_01.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_01.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_02.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_02.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_02.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_02.theta, 13)) return 1;
-  if (!all_finite(&p->link_02.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_02.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_02.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_02.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_03.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_03.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_03.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_03.theta, 13)) return 1;
-  if (!all_finite(&p->link_03.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_03.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_03.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_03.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_04.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_04.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_04.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_04.theta, 13)) return 1;
-  if (!all_finite(&p->link_04.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_04.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_04.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_04.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_05.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_05.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_05.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_05.theta, 13)) return 1;
-  if (!all_finite(&p->link_05.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_05.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_05.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_05.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_06.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_06.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_06.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_06.theta, 13)) return 1;
-  if (!all_finite(&p->link_06.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_06.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_06.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_06.theta_upper, 13)) return 1;
-  if (!all_finite(&p->cylinder_01.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_01.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_01.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_01.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_01.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_01.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_01.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_01.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_01.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_01.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_01.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_01.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_01.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_02.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_02.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_02.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_02.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_02.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_02.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_02.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_02.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_02.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_02.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_02.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_02.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_03.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_03.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_03.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_03.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_03.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_03.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_03.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_03.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_03.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_03.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_03.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_03.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_04.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_04.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_04.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_04.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_04.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_04.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_04.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_04.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_04.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_04.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_04.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_04.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_05.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_05.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_05.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_05.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_05.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_05.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_05.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_05.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_05.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_05.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_05.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_05.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_06.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_06.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_06.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_06.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_06.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_06.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_06.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_06.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_06.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_06.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_06.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_06.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.stroke_margin, 1)) return 1;
-  if (!all_positive(&p->references.lambda_joint_01, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_02, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_03, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_04, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_05, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_06, 1)) return 2;
-  if (!all_positive(p->link_01.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_02.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_03.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_04.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_05.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_06.velocity_gain, 6)) return 2;
-  if (!all_positive(&p->cylinder_01.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_01.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_01.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_02.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_02.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_03.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_03.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_04.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_04.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_05.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_05.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_06.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_06.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.stroke_margin, 1)) return 2;
-  if (!all_nonnegative(p->link_01.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_02.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_03.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_04.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_05.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_06.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(&p->cylinder_01.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_01.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_01.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_01.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_02.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_02.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_02.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_02.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_03.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_03.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_03.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_03.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_04.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_04.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_04.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_04.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_05.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_05.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_05.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_05.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_06.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_06.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_06.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_06.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_switches(&p->link_01.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_02.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_03.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_04.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_05.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_06.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_01.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_01.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_01.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_02.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_02.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_02.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_03.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_03.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_03.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_04.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_04.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_04.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_05.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_05.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_05.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_06.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_06.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_06.valve_coefficients_adapt, 1)) return 4;
-  if (!all_signs(&p->cylinder_01.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_02.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_03.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_04.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_05.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_06.jacobian_sign, 1)) return 5;
-  if (!all_poles(&p->cylinder_01.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_02.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_03.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_04.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_05.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_06.derivative_filter, 1)) return 6;
-  if (!is_rotation(p->link_01.origin_rotation)) return 7;
-  if (!is_rotation(p->link_02.origin_rotation)) return 7;
-  if (!is_rotation(p->link_03.origin_rotation)) return 7;
-  if (!is_rotation(p->link_04.origin_rotation)) return 7;
-  if (!is_rotation(p->link_05.origin_rotation)) return 7;
-  if (!is_rotation(p->link_06.origin_rotation)) return 7;
-  if (!bounds_ordered(p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_02.theta_lower, p->link_02.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_03.theta_lower, p->link_03.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_04.theta_lower, p->link_04.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_05.theta_lower, p->link_05.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_06.theta_lower, p->link_06.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 8;
-  if (!all_within(p->link_01.theta, p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 9;
-  if (!all_within(p->link_02.theta, p->link_02.theta_lower, p->link_02.theta_upper, 13)) return 9;
-  if (!all_within(p->link_03.theta, p->link_03.theta_lower, p->link_03.theta_upper, 13)) return 9;
-  if (!all_within(p->link_04.theta, p->link_04.theta_lower, p->link_04.theta_upper, 13)) return 9;
-  if (!all_within(p->link_05.theta, p->link_05.theta_lower, p->link_05.theta_upper, 13)) return 9;
-  if (!all_within(p->link_06.theta, p->link_06.theta_lower, p->link_06.theta_upper, 13)) return 9;
-  if (!all_within(p->cylinder_01.friction, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_01.cylinder, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_01.valve_coefficients, p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_02.friction, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_02.cylinder, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_02.valve_coefficients, p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_03.friction, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_03.cylinder, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_03.valve_coefficients, p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_04.friction, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_04.cylinder, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_04.valve_coefficients, p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_05.friction, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_05.cylinder, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_05.valve_coefficients, p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_06.friction, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_06.cylinder, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_06.valve_coefficients, p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 9;
+  for (i = 0; i < 481; ++i) {
+    if (!check_holds(&parameter_checks[i], p)) return parameter_checks[i].code;
+  }
   return 0;
 }
 
@@ -1154,1135 +1194,1254 @@ static void reset_state(const chain_06_params_t *p, chain_06_state_t *s) {
  * the parameters, so they change only with the address of either. The step calls this
  * when one has moved (init, a copied state, another params struct) and sets the few
  * pointers a live switch selects (an estimate or its nominal value) itself. */
-static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
+struct pointer_binding {
+  unsigned int slot; /* index into s->arg or s->res */
+  size_t offset; /* byte offset in the parameters or the state */
+};
+static const struct pointer_binding arg_in_params[481] = { /* s->arg into the parameters */
   /* forward kernel of base_forward */
-  s->arg[0] = p->base.gravity;
-  s->res[0] = s->buffers.base.V;
-  s->res[1] = s->buffers.base.V_r;
-  s->res[2] = s->buffers.base.dV_r;
-  s->res[3] = s->buffers.base.g_up;
+  {0, IN_PARAMS(base.gravity)},
   /* reference kernel of references_joint_01 */
-  s->arg[1] = &s->glue.sensors.q_joint_01;
-  s->arg[2] = &s->glue.sensors.dq_joint_01;
-  s->arg[3] = &s->glue.references.q_d_joint_01;
-  s->arg[4] = &s->glue.references.dq_d_joint_01;
-  s->arg[5] = &s->glue.references.ddq_d_joint_01;
-  s->arg[6] = &p->references.lambda_joint_01;
-  s->res[4] = &s->buffers.references.dq_r_joint_01;
-  s->res[5] = &s->buffers.references.ddq_r_joint_01;
+  {6, IN_PARAMS(references.lambda_joint_01)},
   /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
-  s->arg[7] = &s->glue.sensors.q_joint_02;
-  s->arg[8] = &s->glue.sensors.dq_joint_02;
-  s->arg[9] = &s->glue.references.q_d_joint_02;
-  s->arg[10] = &s->glue.references.dq_d_joint_02;
-  s->arg[11] = &s->glue.references.ddq_d_joint_02;
-  s->arg[12] = &p->references.lambda_joint_02;
-  s->res[6] = &s->buffers.references.dq_r_joint_02;
-  s->res[7] = &s->buffers.references.ddq_r_joint_02;
+  {12, IN_PARAMS(references.lambda_joint_02)},
   /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
-  s->arg[13] = &s->glue.sensors.q_joint_03;
-  s->arg[14] = &s->glue.sensors.dq_joint_03;
-  s->arg[15] = &s->glue.references.q_d_joint_03;
-  s->arg[16] = &s->glue.references.dq_d_joint_03;
-  s->arg[17] = &s->glue.references.ddq_d_joint_03;
-  s->arg[18] = &p->references.lambda_joint_03;
-  s->res[8] = &s->buffers.references.dq_r_joint_03;
-  s->res[9] = &s->buffers.references.ddq_r_joint_03;
+  {18, IN_PARAMS(references.lambda_joint_03)},
   /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
-  s->arg[19] = &s->glue.sensors.q_joint_04;
-  s->arg[20] = &s->glue.sensors.dq_joint_04;
-  s->arg[21] = &s->glue.references.q_d_joint_04;
-  s->arg[22] = &s->glue.references.dq_d_joint_04;
-  s->arg[23] = &s->glue.references.ddq_d_joint_04;
-  s->arg[24] = &p->references.lambda_joint_04;
-  s->res[10] = &s->buffers.references.dq_r_joint_04;
-  s->res[11] = &s->buffers.references.ddq_r_joint_04;
+  {24, IN_PARAMS(references.lambda_joint_04)},
   /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
-  s->arg[25] = &s->glue.sensors.q_joint_05;
-  s->arg[26] = &s->glue.sensors.dq_joint_05;
-  s->arg[27] = &s->glue.references.q_d_joint_05;
-  s->arg[28] = &s->glue.references.dq_d_joint_05;
-  s->arg[29] = &s->glue.references.ddq_d_joint_05;
-  s->arg[30] = &p->references.lambda_joint_05;
-  s->res[12] = &s->buffers.references.dq_r_joint_05;
-  s->res[13] = &s->buffers.references.ddq_r_joint_05;
+  {30, IN_PARAMS(references.lambda_joint_05)},
   /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
-  s->arg[31] = &s->glue.sensors.q_joint_06;
-  s->arg[32] = &s->glue.sensors.dq_joint_06;
-  s->arg[33] = &s->glue.references.q_d_joint_06;
-  s->arg[34] = &s->glue.references.dq_d_joint_06;
-  s->arg[35] = &s->glue.references.ddq_d_joint_06;
-  s->arg[36] = &p->references.lambda_joint_06;
-  s->res[14] = &s->buffers.references.dq_r_joint_06;
-  s->res[15] = &s->buffers.references.ddq_r_joint_06;
+  {36, IN_PARAMS(references.lambda_joint_06)},
   /* forward+adapt kernel of link_01_forward_folded_adapting */
-  s->arg[37] = s->buffers.base.V;
-  s->arg[38] = s->buffers.base.V_r;
-  s->arg[39] = s->buffers.base.dV_r;
-  s->arg[40] = s->buffers.base.g_up;
-  s->arg[41] = &s->glue.sensors.q_joint_01;
-  s->arg[42] = &s->glue.sensors.dq_joint_01;
-  s->arg[43] = &s->buffers.references.dq_r_joint_01;
-  s->arg[44] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[45] = p->link_01.origin_rotation;
-  s->arg[46] = p->link_01.origin_translation;
-  s->arg[47] = p->link_01.velocity_gain;
-  s->arg[48] = s->link_01.theta_hat;
-  s->arg[49] = p->link_01.theta_rate_dt;
-  s->arg[50] = p->link_01.theta_lower;
-  s->arg[51] = p->link_01.theta_upper;
-  s->res[16] = s->buffers.link_01.V;
-  s->res[17] = s->buffers.link_01.V_r;
-  s->res[18] = s->buffers.link_01.dV_r;
-  s->res[19] = s->buffers.link_01.g_up;
-  s->res[20] = s->buffers.link_01.F_star_r;
-  s->res[21] = s->buffers.link_01.joint_rotation;
-  s->res[22] = s->buffers.link_01.theta_next;
+  {45, IN_PARAMS(link_01.origin_rotation)},
+  {46, IN_PARAMS(link_01.origin_translation)},
+  {47, IN_PARAMS(link_01.velocity_gain)},
+  {49, IN_PARAMS(link_01.theta_rate_dt)},
+  {50, IN_PARAMS(link_01.theta_lower)},
+  {51, IN_PARAMS(link_01.theta_upper)},
   /* forward kernel of link_01_forward_folded */
-  s->arg[52] = s->buffers.base.V;
-  s->arg[53] = s->buffers.base.V_r;
-  s->arg[54] = s->buffers.base.dV_r;
-  s->arg[55] = s->buffers.base.g_up;
-  s->arg[56] = &s->glue.sensors.q_joint_01;
-  s->arg[57] = &s->glue.sensors.dq_joint_01;
-  s->arg[58] = &s->buffers.references.dq_r_joint_01;
-  s->arg[59] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[60] = p->link_01.origin_rotation;
-  s->arg[61] = p->link_01.origin_translation;
-  s->arg[62] = p->link_01.velocity_gain;
-  s->arg[63] = p->link_01.theta;
-  s->res[23] = s->buffers.link_01.V;
-  s->res[24] = s->buffers.link_01.V_r;
-  s->res[25] = s->buffers.link_01.dV_r;
-  s->res[26] = s->buffers.link_01.g_up;
-  s->res[27] = s->buffers.link_01.F_star_r;
-  s->res[28] = s->buffers.link_01.joint_rotation;
+  {60, IN_PARAMS(link_01.origin_rotation)},
+  {61, IN_PARAMS(link_01.origin_translation)},
+  {62, IN_PARAMS(link_01.velocity_gain)},
+  {63, IN_PARAMS(link_01.theta)},
   /* forward+adapt kernel of link_02_forward_adapting */
-  s->arg[64] = s->buffers.link_01.V;
-  s->arg[65] = s->buffers.link_01.V_r;
-  s->arg[66] = s->buffers.link_01.dV_r;
-  s->arg[67] = s->buffers.link_01.g_up;
-  s->arg[68] = &s->glue.sensors.q_joint_02;
-  s->arg[69] = &s->glue.sensors.dq_joint_02;
-  s->arg[70] = &s->buffers.references.dq_r_joint_02;
-  s->arg[71] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[72] = p->link_02.origin_rotation;
-  s->arg[73] = p->link_02.origin_translation;
-  s->arg[74] = p->link_02.velocity_gain;
-  s->arg[75] = s->link_02.theta_hat;
-  s->arg[76] = p->link_02.theta_rate_dt;
-  s->arg[77] = p->link_02.theta_lower;
-  s->arg[78] = p->link_02.theta_upper;
-  s->res[29] = s->buffers.link_02.V;
-  s->res[30] = s->buffers.link_02.V_r;
-  s->res[31] = s->buffers.link_02.dV_r;
-  s->res[32] = s->buffers.link_02.g_up;
-  s->res[33] = s->buffers.link_02.F_star_r;
-  s->res[34] = s->buffers.link_02.joint_rotation;
-  s->res[35] = s->buffers.link_02.theta_next;
+  {72, IN_PARAMS(link_02.origin_rotation)},
+  {73, IN_PARAMS(link_02.origin_translation)},
+  {74, IN_PARAMS(link_02.velocity_gain)},
+  {76, IN_PARAMS(link_02.theta_rate_dt)},
+  {77, IN_PARAMS(link_02.theta_lower)},
+  {78, IN_PARAMS(link_02.theta_upper)},
   /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
-  s->arg[79] = s->buffers.link_01.V;
-  s->arg[80] = s->buffers.link_01.V_r;
-  s->arg[81] = s->buffers.link_01.dV_r;
-  s->arg[82] = s->buffers.link_01.g_up;
-  s->arg[83] = &s->glue.sensors.q_joint_02;
-  s->arg[84] = &s->glue.sensors.dq_joint_02;
-  s->arg[85] = &s->buffers.references.dq_r_joint_02;
-  s->arg[86] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[87] = p->link_02.origin_rotation;
-  s->arg[88] = p->link_02.origin_translation;
-  s->arg[89] = p->link_02.velocity_gain;
-  s->arg[90] = p->link_02.theta;
-  s->res[36] = s->buffers.link_02.V;
-  s->res[37] = s->buffers.link_02.V_r;
-  s->res[38] = s->buffers.link_02.dV_r;
-  s->res[39] = s->buffers.link_02.g_up;
-  s->res[40] = s->buffers.link_02.F_star_r;
-  s->res[41] = s->buffers.link_02.joint_rotation;
+  {87, IN_PARAMS(link_02.origin_rotation)},
+  {88, IN_PARAMS(link_02.origin_translation)},
+  {89, IN_PARAMS(link_02.velocity_gain)},
+  {90, IN_PARAMS(link_02.theta)},
   /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[91] = s->buffers.link_02.V;
-  s->arg[92] = s->buffers.link_02.V_r;
-  s->arg[93] = s->buffers.link_02.dV_r;
-  s->arg[94] = s->buffers.link_02.g_up;
-  s->arg[95] = &s->glue.sensors.q_joint_03;
-  s->arg[96] = &s->glue.sensors.dq_joint_03;
-  s->arg[97] = &s->buffers.references.dq_r_joint_03;
-  s->arg[98] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[99] = p->link_03.origin_rotation;
-  s->arg[100] = p->link_03.origin_translation;
-  s->arg[101] = p->link_03.velocity_gain;
-  s->arg[102] = s->link_03.theta_hat;
-  s->arg[103] = p->link_03.theta_rate_dt;
-  s->arg[104] = p->link_03.theta_lower;
-  s->arg[105] = p->link_03.theta_upper;
-  s->res[42] = s->buffers.link_03.V;
-  s->res[43] = s->buffers.link_03.V_r;
-  s->res[44] = s->buffers.link_03.dV_r;
-  s->res[45] = s->buffers.link_03.g_up;
-  s->res[46] = s->buffers.link_03.F_star_r;
-  s->res[47] = s->buffers.link_03.joint_rotation;
-  s->res[48] = s->buffers.link_03.theta_next;
+  {99, IN_PARAMS(link_03.origin_rotation)},
+  {100, IN_PARAMS(link_03.origin_translation)},
+  {101, IN_PARAMS(link_03.velocity_gain)},
+  {103, IN_PARAMS(link_03.theta_rate_dt)},
+  {104, IN_PARAMS(link_03.theta_lower)},
+  {105, IN_PARAMS(link_03.theta_upper)},
   /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
-  s->arg[106] = s->buffers.link_02.V;
-  s->arg[107] = s->buffers.link_02.V_r;
-  s->arg[108] = s->buffers.link_02.dV_r;
-  s->arg[109] = s->buffers.link_02.g_up;
-  s->arg[110] = &s->glue.sensors.q_joint_03;
-  s->arg[111] = &s->glue.sensors.dq_joint_03;
-  s->arg[112] = &s->buffers.references.dq_r_joint_03;
-  s->arg[113] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[114] = p->link_03.origin_rotation;
-  s->arg[115] = p->link_03.origin_translation;
-  s->arg[116] = p->link_03.velocity_gain;
-  s->arg[117] = p->link_03.theta;
-  s->res[49] = s->buffers.link_03.V;
-  s->res[50] = s->buffers.link_03.V_r;
-  s->res[51] = s->buffers.link_03.dV_r;
-  s->res[52] = s->buffers.link_03.g_up;
-  s->res[53] = s->buffers.link_03.F_star_r;
-  s->res[54] = s->buffers.link_03.joint_rotation;
+  {114, IN_PARAMS(link_03.origin_rotation)},
+  {115, IN_PARAMS(link_03.origin_translation)},
+  {116, IN_PARAMS(link_03.velocity_gain)},
+  {117, IN_PARAMS(link_03.theta)},
   /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[118] = s->buffers.link_03.V;
-  s->arg[119] = s->buffers.link_03.V_r;
-  s->arg[120] = s->buffers.link_03.dV_r;
-  s->arg[121] = s->buffers.link_03.g_up;
-  s->arg[122] = &s->glue.sensors.q_joint_04;
-  s->arg[123] = &s->glue.sensors.dq_joint_04;
-  s->arg[124] = &s->buffers.references.dq_r_joint_04;
-  s->arg[125] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[126] = p->link_04.origin_rotation;
-  s->arg[127] = p->link_04.origin_translation;
-  s->arg[128] = p->link_04.velocity_gain;
-  s->arg[129] = s->link_04.theta_hat;
-  s->arg[130] = p->link_04.theta_rate_dt;
-  s->arg[131] = p->link_04.theta_lower;
-  s->arg[132] = p->link_04.theta_upper;
-  s->res[55] = s->buffers.link_04.V;
-  s->res[56] = s->buffers.link_04.V_r;
-  s->res[57] = s->buffers.link_04.dV_r;
-  s->res[58] = s->buffers.link_04.g_up;
-  s->res[59] = s->buffers.link_04.F_star_r;
-  s->res[60] = s->buffers.link_04.joint_rotation;
-  s->res[61] = s->buffers.link_04.theta_next;
+  {126, IN_PARAMS(link_04.origin_rotation)},
+  {127, IN_PARAMS(link_04.origin_translation)},
+  {128, IN_PARAMS(link_04.velocity_gain)},
+  {130, IN_PARAMS(link_04.theta_rate_dt)},
+  {131, IN_PARAMS(link_04.theta_lower)},
+  {132, IN_PARAMS(link_04.theta_upper)},
   /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
-  s->arg[133] = s->buffers.link_03.V;
-  s->arg[134] = s->buffers.link_03.V_r;
-  s->arg[135] = s->buffers.link_03.dV_r;
-  s->arg[136] = s->buffers.link_03.g_up;
-  s->arg[137] = &s->glue.sensors.q_joint_04;
-  s->arg[138] = &s->glue.sensors.dq_joint_04;
-  s->arg[139] = &s->buffers.references.dq_r_joint_04;
-  s->arg[140] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[141] = p->link_04.origin_rotation;
-  s->arg[142] = p->link_04.origin_translation;
-  s->arg[143] = p->link_04.velocity_gain;
-  s->arg[144] = p->link_04.theta;
-  s->res[62] = s->buffers.link_04.V;
-  s->res[63] = s->buffers.link_04.V_r;
-  s->res[64] = s->buffers.link_04.dV_r;
-  s->res[65] = s->buffers.link_04.g_up;
-  s->res[66] = s->buffers.link_04.F_star_r;
-  s->res[67] = s->buffers.link_04.joint_rotation;
+  {141, IN_PARAMS(link_04.origin_rotation)},
+  {142, IN_PARAMS(link_04.origin_translation)},
+  {143, IN_PARAMS(link_04.velocity_gain)},
+  {144, IN_PARAMS(link_04.theta)},
   /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[145] = s->buffers.link_04.V;
-  s->arg[146] = s->buffers.link_04.V_r;
-  s->arg[147] = s->buffers.link_04.dV_r;
-  s->arg[148] = s->buffers.link_04.g_up;
-  s->arg[149] = &s->glue.sensors.q_joint_05;
-  s->arg[150] = &s->glue.sensors.dq_joint_05;
-  s->arg[151] = &s->buffers.references.dq_r_joint_05;
-  s->arg[152] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[153] = p->link_05.origin_rotation;
-  s->arg[154] = p->link_05.origin_translation;
-  s->arg[155] = p->link_05.velocity_gain;
-  s->arg[156] = s->link_05.theta_hat;
-  s->arg[157] = p->link_05.theta_rate_dt;
-  s->arg[158] = p->link_05.theta_lower;
-  s->arg[159] = p->link_05.theta_upper;
-  s->res[68] = s->buffers.link_05.V;
-  s->res[69] = s->buffers.link_05.V_r;
-  s->res[70] = s->buffers.link_05.dV_r;
-  s->res[71] = s->buffers.link_05.g_up;
-  s->res[72] = s->buffers.link_05.F_star_r;
-  s->res[73] = s->buffers.link_05.joint_rotation;
-  s->res[74] = s->buffers.link_05.theta_next;
+  {153, IN_PARAMS(link_05.origin_rotation)},
+  {154, IN_PARAMS(link_05.origin_translation)},
+  {155, IN_PARAMS(link_05.velocity_gain)},
+  {157, IN_PARAMS(link_05.theta_rate_dt)},
+  {158, IN_PARAMS(link_05.theta_lower)},
+  {159, IN_PARAMS(link_05.theta_upper)},
   /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
-  s->arg[160] = s->buffers.link_04.V;
-  s->arg[161] = s->buffers.link_04.V_r;
-  s->arg[162] = s->buffers.link_04.dV_r;
-  s->arg[163] = s->buffers.link_04.g_up;
-  s->arg[164] = &s->glue.sensors.q_joint_05;
-  s->arg[165] = &s->glue.sensors.dq_joint_05;
-  s->arg[166] = &s->buffers.references.dq_r_joint_05;
-  s->arg[167] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[168] = p->link_05.origin_rotation;
-  s->arg[169] = p->link_05.origin_translation;
-  s->arg[170] = p->link_05.velocity_gain;
-  s->arg[171] = p->link_05.theta;
-  s->res[75] = s->buffers.link_05.V;
-  s->res[76] = s->buffers.link_05.V_r;
-  s->res[77] = s->buffers.link_05.dV_r;
-  s->res[78] = s->buffers.link_05.g_up;
-  s->res[79] = s->buffers.link_05.F_star_r;
-  s->res[80] = s->buffers.link_05.joint_rotation;
+  {168, IN_PARAMS(link_05.origin_rotation)},
+  {169, IN_PARAMS(link_05.origin_translation)},
+  {170, IN_PARAMS(link_05.velocity_gain)},
+  {171, IN_PARAMS(link_05.theta)},
   /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[172] = s->buffers.link_05.V;
-  s->arg[173] = s->buffers.link_05.V_r;
-  s->arg[174] = s->buffers.link_05.dV_r;
-  s->arg[175] = s->buffers.link_05.g_up;
-  s->arg[176] = &s->glue.sensors.q_joint_06;
-  s->arg[177] = &s->glue.sensors.dq_joint_06;
-  s->arg[178] = &s->buffers.references.dq_r_joint_06;
-  s->arg[179] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[180] = p->link_06.origin_rotation;
-  s->arg[181] = p->link_06.origin_translation;
-  s->arg[182] = p->link_06.velocity_gain;
-  s->arg[183] = s->link_06.theta_hat;
-  s->arg[184] = p->link_06.theta_rate_dt;
-  s->arg[185] = p->link_06.theta_lower;
-  s->arg[186] = p->link_06.theta_upper;
-  s->res[81] = s->buffers.link_06.V;
-  s->res[82] = s->buffers.link_06.V_r;
-  s->res[83] = s->buffers.link_06.dV_r;
-  s->res[84] = s->buffers.link_06.g_up;
-  s->res[85] = s->buffers.link_06.F_star_r;
-  s->res[86] = s->buffers.link_06.joint_rotation;
-  s->res[87] = s->buffers.link_06.theta_next;
+  {180, IN_PARAMS(link_06.origin_rotation)},
+  {181, IN_PARAMS(link_06.origin_translation)},
+  {182, IN_PARAMS(link_06.velocity_gain)},
+  {184, IN_PARAMS(link_06.theta_rate_dt)},
+  {185, IN_PARAMS(link_06.theta_lower)},
+  {186, IN_PARAMS(link_06.theta_upper)},
   /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
-  s->arg[187] = s->buffers.link_05.V;
-  s->arg[188] = s->buffers.link_05.V_r;
-  s->arg[189] = s->buffers.link_05.dV_r;
-  s->arg[190] = s->buffers.link_05.g_up;
-  s->arg[191] = &s->glue.sensors.q_joint_06;
-  s->arg[192] = &s->glue.sensors.dq_joint_06;
-  s->arg[193] = &s->buffers.references.dq_r_joint_06;
-  s->arg[194] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[195] = p->link_06.origin_rotation;
-  s->arg[196] = p->link_06.origin_translation;
-  s->arg[197] = p->link_06.velocity_gain;
-  s->arg[198] = p->link_06.theta;
-  s->res[88] = s->buffers.link_06.V;
-  s->res[89] = s->buffers.link_06.V_r;
-  s->res[90] = s->buffers.link_06.dV_r;
-  s->res[91] = s->buffers.link_06.g_up;
-  s->res[92] = s->buffers.link_06.F_star_r;
-  s->res[93] = s->buffers.link_06.joint_rotation;
+  {195, IN_PARAMS(link_06.origin_rotation)},
+  {196, IN_PARAMS(link_06.origin_translation)},
+  {197, IN_PARAMS(link_06.velocity_gain)},
+  {198, IN_PARAMS(link_06.theta)},
   /* backward kernel of link_06_backward_folded */
-  s->arg[199] = s->buffers.link_06.joint_rotation;
-  s->arg[200] = s->buffers.link_06.F_star_r;
-  s->arg[201] = s->buffers.link_06.child_sum;
-  s->arg[202] = p->link_06.origin_rotation;
-  s->arg[203] = p->link_06.origin_translation;
-  s->res[94] = s->buffers.link_06.F_r;
-  s->res[95] = &s->buffers.link_06.tau_r;
-  s->res[96] = s->buffers.link_06.to_parent;
+  {202, IN_PARAMS(link_06.origin_rotation)},
+  {203, IN_PARAMS(link_06.origin_translation)},
   /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
-  s->arg[204] = s->buffers.link_05.joint_rotation;
-  s->arg[205] = s->buffers.link_05.F_star_r;
-  s->arg[206] = s->buffers.link_05.child_sum;
-  s->arg[207] = p->link_05.origin_rotation;
-  s->arg[208] = p->link_05.origin_translation;
-  s->res[97] = s->buffers.link_05.F_r;
-  s->res[98] = &s->buffers.link_05.tau_r;
-  s->res[99] = s->buffers.link_05.to_parent;
+  {207, IN_PARAMS(link_05.origin_rotation)},
+  {208, IN_PARAMS(link_05.origin_translation)},
   /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
-  s->arg[209] = s->buffers.link_04.joint_rotation;
-  s->arg[210] = s->buffers.link_04.F_star_r;
-  s->arg[211] = s->buffers.link_04.child_sum;
-  s->arg[212] = p->link_04.origin_rotation;
-  s->arg[213] = p->link_04.origin_translation;
-  s->res[100] = s->buffers.link_04.F_r;
-  s->res[101] = &s->buffers.link_04.tau_r;
-  s->res[102] = s->buffers.link_04.to_parent;
+  {212, IN_PARAMS(link_04.origin_rotation)},
+  {213, IN_PARAMS(link_04.origin_translation)},
   /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
-  s->arg[214] = s->buffers.link_03.joint_rotation;
-  s->arg[215] = s->buffers.link_03.F_star_r;
-  s->arg[216] = s->buffers.link_03.child_sum;
-  s->arg[217] = p->link_03.origin_rotation;
-  s->arg[218] = p->link_03.origin_translation;
-  s->res[103] = s->buffers.link_03.F_r;
-  s->res[104] = &s->buffers.link_03.tau_r;
-  s->res[105] = s->buffers.link_03.to_parent;
+  {217, IN_PARAMS(link_03.origin_rotation)},
+  {218, IN_PARAMS(link_03.origin_translation)},
   /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
-  s->arg[219] = s->buffers.link_02.joint_rotation;
-  s->arg[220] = s->buffers.link_02.F_star_r;
-  s->arg[221] = s->buffers.link_02.child_sum;
-  s->arg[222] = p->link_02.origin_rotation;
-  s->arg[223] = p->link_02.origin_translation;
-  s->res[106] = s->buffers.link_02.F_r;
-  s->res[107] = &s->buffers.link_02.tau_r;
-  s->res[108] = s->buffers.link_02.to_parent;
+  {222, IN_PARAMS(link_02.origin_rotation)},
+  {223, IN_PARAMS(link_02.origin_translation)},
   /* backward kernel of link_01_backward */
-  s->arg[224] = s->buffers.link_01.joint_rotation;
-  s->arg[225] = s->buffers.link_01.F_star_r;
-  s->arg[226] = s->buffers.link_01.child_sum;
-  s->arg[227] = p->link_01.origin_rotation;
-  s->arg[228] = p->link_01.origin_translation;
-  s->res[109] = s->buffers.link_01.F_r;
-  s->res[110] = &s->buffers.link_01.tau_r;
-  s->res[111] = s->buffers.link_01.to_parent;
+  {227, IN_PARAMS(link_01.origin_rotation)},
+  {228, IN_PARAMS(link_01.origin_translation)},
   /* control+adapt_friction kernel of cylinder_01_control_shared_trig_adapting */
-  s->arg[229] = &s->glue.sensors.q_joint_01;
-  s->arg[230] = &s->glue.sensors.dq_joint_01;
-  s->arg[231] = &s->buffers.references.dq_r_joint_01;
-  s->arg[232] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[233] = &s->buffers.link_01.tau_r;
-  s->arg[234] = &s->glue.sensors.p_a_cylinder_01;
-  s->arg[235] = &s->glue.sensors.p_b_cylinder_01;
-  s->arg[236] = &s->glue.sensors.p_s;
-  s->arg[237] = &s->glue.sensors.p_t;
-  s->arg[238] = &s->primed;
-  s->arg[239] = &s->cylinder_01.f_pr_previous;
-  s->arg[240] = &s->cylinder_01.df_pr_previous;
-  s->arg[241] = &p->cylinder_01.mount_a;
-  s->arg[242] = &p->cylinder_01.mount_b;
-  s->arg[243] = &p->cylinder_01.mount_phi0;
-  s->arg[244] = &p->cylinder_01.closed_length;
-  s->arg[245] = &p->cylinder_01.jacobian_sign;
-  s->arg[246] = &p->cylinder_01.jacobian_min;
-  s->arg[247] = &p->cylinder_01.area_a;
-  s->arg[248] = &p->cylinder_01.area_b;
-  s->arg[249] = &p->cylinder_01.stroke;
-  s->arg[250] = &p->cylinder_01.dead_volume_a;
-  s->arg[251] = &p->cylinder_01.dead_volume_b;
-  s->arg[252] = &p->cylinder_01.force_gain;
-  s->arg[253] = &p->cylinder_01.velocity_gain;
-  s->arg[254] = &p->cylinder_01.friction_smoothing;
-  s->arg[255] = s->cylinder_01.friction_hat;
-  s->arg[256] = &p->cylinder_01.friction_adapt;
-  s->arg[257] = p->cylinder_01.friction_rate_dt;
-  s->arg[258] = p->cylinder_01.friction_lower;
-  s->arg[259] = p->cylinder_01.friction_upper;
-  s->arg[261] = &p->cylinder_01.cylinder_adapt;
-  s->arg[262] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[263] = p->cylinder_01.cylinder_lower;
-  s->arg[264] = p->cylinder_01.cylinder_upper;
-  s->arg[266] = &p->cylinder_01.valve_coefficients_adapt;
-  s->arg[267] = p->cylinder_01.valve_coefficients_rate_dt;
-  s->arg[268] = p->cylinder_01.valve_coefficients_lower;
-  s->arg[269] = p->cylinder_01.valve_coefficients_upper;
-  s->arg[270] = &p->cylinder_01.sample_time;
-  s->arg[271] = &p->cylinder_01.derivative_filter;
-  s->arg[272] = &p->cylinder_01.pressure_margin;
-  s->arg[273] = &p->cylinder_01.stroke_margin;
-  s->arg[274] = s->buffers.link_01.joint_rotation;
-  s->arg[275] = s->buffers.cylinder_01.mount_phi0_trig;
-  s->res[112] = &s->buffers.cylinder_01.u;
-  s->res[113] = &s->buffers.cylinder_01.f_pr;
-  s->res[114] = &s->buffers.cylinder_01.f_p;
-  s->res[115] = &s->buffers.cylinder_01.x;
-  s->res[116] = &s->buffers.cylinder_01.dx_r;
-  s->res[117] = s->buffers.cylinder_01.flags;
-  s->res[118] = &s->buffers.cylinder_01.f_pr_next;
-  s->res[119] = &s->buffers.cylinder_01.df_pr_next;
-  s->res[120] = s->buffers.cylinder_01.s_friction;
-  s->res[121] = s->buffers.cylinder_01.s_cylinder;
-  s->res[122] = s->buffers.cylinder_01.s_valve_coefficients;
-  s->res[123] = s->buffers.cylinder_01.friction_next;
+  {241, IN_PARAMS(cylinder_01.mount_a)},
+  {242, IN_PARAMS(cylinder_01.mount_b)},
+  {243, IN_PARAMS(cylinder_01.mount_phi0)},
+  {244, IN_PARAMS(cylinder_01.closed_length)},
+  {245, IN_PARAMS(cylinder_01.jacobian_sign)},
+  {246, IN_PARAMS(cylinder_01.jacobian_min)},
+  {247, IN_PARAMS(cylinder_01.area_a)},
+  {248, IN_PARAMS(cylinder_01.area_b)},
+  {249, IN_PARAMS(cylinder_01.stroke)},
+  {250, IN_PARAMS(cylinder_01.dead_volume_a)},
+  {251, IN_PARAMS(cylinder_01.dead_volume_b)},
+  {252, IN_PARAMS(cylinder_01.force_gain)},
+  {253, IN_PARAMS(cylinder_01.velocity_gain)},
+  {254, IN_PARAMS(cylinder_01.friction_smoothing)},
+  {256, IN_PARAMS(cylinder_01.friction_adapt)},
+  {257, IN_PARAMS(cylinder_01.friction_rate_dt)},
+  {258, IN_PARAMS(cylinder_01.friction_lower)},
+  {259, IN_PARAMS(cylinder_01.friction_upper)},
+  {261, IN_PARAMS(cylinder_01.cylinder_adapt)},
+  {262, IN_PARAMS(cylinder_01.cylinder_rate_dt)},
+  {263, IN_PARAMS(cylinder_01.cylinder_lower)},
+  {264, IN_PARAMS(cylinder_01.cylinder_upper)},
+  {266, IN_PARAMS(cylinder_01.valve_coefficients_adapt)},
+  {267, IN_PARAMS(cylinder_01.valve_coefficients_rate_dt)},
+  {268, IN_PARAMS(cylinder_01.valve_coefficients_lower)},
+  {269, IN_PARAMS(cylinder_01.valve_coefficients_upper)},
+  {270, IN_PARAMS(cylinder_01.sample_time)},
+  {271, IN_PARAMS(cylinder_01.derivative_filter)},
+  {272, IN_PARAMS(cylinder_01.pressure_margin)},
+  {273, IN_PARAMS(cylinder_01.stroke_margin)},
   /* control kernel of cylinder_01_control_shared_trig */
-  s->arg[276] = &s->glue.sensors.q_joint_01;
-  s->arg[277] = &s->glue.sensors.dq_joint_01;
-  s->arg[278] = &s->buffers.references.dq_r_joint_01;
-  s->arg[279] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[280] = &s->buffers.link_01.tau_r;
-  s->arg[281] = &s->glue.sensors.p_a_cylinder_01;
-  s->arg[282] = &s->glue.sensors.p_b_cylinder_01;
-  s->arg[283] = &s->glue.sensors.p_s;
-  s->arg[284] = &s->glue.sensors.p_t;
-  s->arg[285] = &s->primed;
-  s->arg[286] = &s->cylinder_01.f_pr_previous;
-  s->arg[287] = &s->cylinder_01.df_pr_previous;
-  s->arg[288] = &p->cylinder_01.mount_a;
-  s->arg[289] = &p->cylinder_01.mount_b;
-  s->arg[290] = &p->cylinder_01.mount_phi0;
-  s->arg[291] = &p->cylinder_01.closed_length;
-  s->arg[292] = &p->cylinder_01.jacobian_sign;
-  s->arg[293] = &p->cylinder_01.jacobian_min;
-  s->arg[294] = &p->cylinder_01.area_a;
-  s->arg[295] = &p->cylinder_01.area_b;
-  s->arg[296] = &p->cylinder_01.stroke;
-  s->arg[297] = &p->cylinder_01.dead_volume_a;
-  s->arg[298] = &p->cylinder_01.dead_volume_b;
-  s->arg[299] = &p->cylinder_01.force_gain;
-  s->arg[300] = &p->cylinder_01.velocity_gain;
-  s->arg[301] = &p->cylinder_01.friction_smoothing;
-  s->arg[302] = p->cylinder_01.friction;
-  s->arg[303] = &p->cylinder_01.friction_adapt;
-  s->arg[304] = p->cylinder_01.friction_rate_dt;
-  s->arg[305] = p->cylinder_01.friction_lower;
-  s->arg[306] = p->cylinder_01.friction_upper;
-  s->arg[308] = &p->cylinder_01.cylinder_adapt;
-  s->arg[309] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[310] = p->cylinder_01.cylinder_lower;
-  s->arg[311] = p->cylinder_01.cylinder_upper;
-  s->arg[313] = &p->cylinder_01.valve_coefficients_adapt;
-  s->arg[314] = p->cylinder_01.valve_coefficients_rate_dt;
-  s->arg[315] = p->cylinder_01.valve_coefficients_lower;
-  s->arg[316] = p->cylinder_01.valve_coefficients_upper;
-  s->arg[317] = &p->cylinder_01.sample_time;
-  s->arg[318] = &p->cylinder_01.derivative_filter;
-  s->arg[319] = &p->cylinder_01.pressure_margin;
-  s->arg[320] = &p->cylinder_01.stroke_margin;
-  s->arg[321] = s->buffers.link_01.joint_rotation;
-  s->arg[322] = s->buffers.cylinder_01.mount_phi0_trig;
-  s->res[124] = &s->buffers.cylinder_01.u;
-  s->res[125] = &s->buffers.cylinder_01.f_pr;
-  s->res[126] = &s->buffers.cylinder_01.f_p;
-  s->res[127] = &s->buffers.cylinder_01.x;
-  s->res[128] = &s->buffers.cylinder_01.dx_r;
-  s->res[129] = s->buffers.cylinder_01.flags;
-  s->res[130] = &s->buffers.cylinder_01.f_pr_next;
-  s->res[131] = &s->buffers.cylinder_01.df_pr_next;
-  s->res[132] = s->buffers.cylinder_01.s_friction;
-  s->res[133] = s->buffers.cylinder_01.s_cylinder;
-  s->res[134] = s->buffers.cylinder_01.s_valve_coefficients;
+  {288, IN_PARAMS(cylinder_01.mount_a)},
+  {289, IN_PARAMS(cylinder_01.mount_b)},
+  {290, IN_PARAMS(cylinder_01.mount_phi0)},
+  {291, IN_PARAMS(cylinder_01.closed_length)},
+  {292, IN_PARAMS(cylinder_01.jacobian_sign)},
+  {293, IN_PARAMS(cylinder_01.jacobian_min)},
+  {294, IN_PARAMS(cylinder_01.area_a)},
+  {295, IN_PARAMS(cylinder_01.area_b)},
+  {296, IN_PARAMS(cylinder_01.stroke)},
+  {297, IN_PARAMS(cylinder_01.dead_volume_a)},
+  {298, IN_PARAMS(cylinder_01.dead_volume_b)},
+  {299, IN_PARAMS(cylinder_01.force_gain)},
+  {300, IN_PARAMS(cylinder_01.velocity_gain)},
+  {301, IN_PARAMS(cylinder_01.friction_smoothing)},
+  {302, IN_PARAMS(cylinder_01.friction)},
+  {303, IN_PARAMS(cylinder_01.friction_adapt)},
+  {304, IN_PARAMS(cylinder_01.friction_rate_dt)},
+  {305, IN_PARAMS(cylinder_01.friction_lower)},
+  {306, IN_PARAMS(cylinder_01.friction_upper)},
+  {308, IN_PARAMS(cylinder_01.cylinder_adapt)},
+  {309, IN_PARAMS(cylinder_01.cylinder_rate_dt)},
+  {310, IN_PARAMS(cylinder_01.cylinder_lower)},
+  {311, IN_PARAMS(cylinder_01.cylinder_upper)},
+  {313, IN_PARAMS(cylinder_01.valve_coefficients_adapt)},
+  {314, IN_PARAMS(cylinder_01.valve_coefficients_rate_dt)},
+  {315, IN_PARAMS(cylinder_01.valve_coefficients_lower)},
+  {316, IN_PARAMS(cylinder_01.valve_coefficients_upper)},
+  {317, IN_PARAMS(cylinder_01.sample_time)},
+  {318, IN_PARAMS(cylinder_01.derivative_filter)},
+  {319, IN_PARAMS(cylinder_01.pressure_margin)},
+  {320, IN_PARAMS(cylinder_01.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[323] = &s->glue.sensors.q_joint_02;
-  s->arg[324] = &s->glue.sensors.dq_joint_02;
-  s->arg[325] = &s->buffers.references.dq_r_joint_02;
-  s->arg[326] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[327] = &s->buffers.link_02.tau_r;
-  s->arg[328] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[329] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[330] = &s->glue.sensors.p_s;
-  s->arg[331] = &s->glue.sensors.p_t;
-  s->arg[332] = &s->primed;
-  s->arg[333] = &s->cylinder_02.f_pr_previous;
-  s->arg[334] = &s->cylinder_02.df_pr_previous;
-  s->arg[335] = &p->cylinder_02.mount_a;
-  s->arg[336] = &p->cylinder_02.mount_b;
-  s->arg[337] = &p->cylinder_02.mount_phi0;
-  s->arg[338] = &p->cylinder_02.closed_length;
-  s->arg[339] = &p->cylinder_02.jacobian_sign;
-  s->arg[340] = &p->cylinder_02.jacobian_min;
-  s->arg[341] = &p->cylinder_02.area_a;
-  s->arg[342] = &p->cylinder_02.area_b;
-  s->arg[343] = &p->cylinder_02.stroke;
-  s->arg[344] = &p->cylinder_02.dead_volume_a;
-  s->arg[345] = &p->cylinder_02.dead_volume_b;
-  s->arg[346] = &p->cylinder_02.force_gain;
-  s->arg[347] = &p->cylinder_02.velocity_gain;
-  s->arg[348] = &p->cylinder_02.friction_smoothing;
-  s->arg[349] = s->cylinder_02.friction_hat;
-  s->arg[350] = &p->cylinder_02.friction_adapt;
-  s->arg[351] = p->cylinder_02.friction_rate_dt;
-  s->arg[352] = p->cylinder_02.friction_lower;
-  s->arg[353] = p->cylinder_02.friction_upper;
-  s->arg[355] = &p->cylinder_02.cylinder_adapt;
-  s->arg[356] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[357] = p->cylinder_02.cylinder_lower;
-  s->arg[358] = p->cylinder_02.cylinder_upper;
-  s->arg[360] = &p->cylinder_02.valve_coefficients_adapt;
-  s->arg[361] = p->cylinder_02.valve_coefficients_rate_dt;
-  s->arg[362] = p->cylinder_02.valve_coefficients_lower;
-  s->arg[363] = p->cylinder_02.valve_coefficients_upper;
-  s->arg[364] = &p->cylinder_02.sample_time;
-  s->arg[365] = &p->cylinder_02.derivative_filter;
-  s->arg[366] = &p->cylinder_02.pressure_margin;
-  s->arg[367] = &p->cylinder_02.stroke_margin;
-  s->arg[368] = s->buffers.link_02.joint_rotation;
-  s->arg[369] = s->buffers.cylinder_02.mount_phi0_trig;
-  s->res[135] = &s->buffers.cylinder_02.u;
-  s->res[136] = &s->buffers.cylinder_02.f_pr;
-  s->res[137] = &s->buffers.cylinder_02.f_p;
-  s->res[138] = &s->buffers.cylinder_02.x;
-  s->res[139] = &s->buffers.cylinder_02.dx_r;
-  s->res[140] = s->buffers.cylinder_02.flags;
-  s->res[141] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[142] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[143] = s->buffers.cylinder_02.s_friction;
-  s->res[144] = s->buffers.cylinder_02.s_cylinder;
-  s->res[145] = s->buffers.cylinder_02.s_valve_coefficients;
-  s->res[146] = s->buffers.cylinder_02.friction_next;
+  {335, IN_PARAMS(cylinder_02.mount_a)},
+  {336, IN_PARAMS(cylinder_02.mount_b)},
+  {337, IN_PARAMS(cylinder_02.mount_phi0)},
+  {338, IN_PARAMS(cylinder_02.closed_length)},
+  {339, IN_PARAMS(cylinder_02.jacobian_sign)},
+  {340, IN_PARAMS(cylinder_02.jacobian_min)},
+  {341, IN_PARAMS(cylinder_02.area_a)},
+  {342, IN_PARAMS(cylinder_02.area_b)},
+  {343, IN_PARAMS(cylinder_02.stroke)},
+  {344, IN_PARAMS(cylinder_02.dead_volume_a)},
+  {345, IN_PARAMS(cylinder_02.dead_volume_b)},
+  {346, IN_PARAMS(cylinder_02.force_gain)},
+  {347, IN_PARAMS(cylinder_02.velocity_gain)},
+  {348, IN_PARAMS(cylinder_02.friction_smoothing)},
+  {350, IN_PARAMS(cylinder_02.friction_adapt)},
+  {351, IN_PARAMS(cylinder_02.friction_rate_dt)},
+  {352, IN_PARAMS(cylinder_02.friction_lower)},
+  {353, IN_PARAMS(cylinder_02.friction_upper)},
+  {355, IN_PARAMS(cylinder_02.cylinder_adapt)},
+  {356, IN_PARAMS(cylinder_02.cylinder_rate_dt)},
+  {357, IN_PARAMS(cylinder_02.cylinder_lower)},
+  {358, IN_PARAMS(cylinder_02.cylinder_upper)},
+  {360, IN_PARAMS(cylinder_02.valve_coefficients_adapt)},
+  {361, IN_PARAMS(cylinder_02.valve_coefficients_rate_dt)},
+  {362, IN_PARAMS(cylinder_02.valve_coefficients_lower)},
+  {363, IN_PARAMS(cylinder_02.valve_coefficients_upper)},
+  {364, IN_PARAMS(cylinder_02.sample_time)},
+  {365, IN_PARAMS(cylinder_02.derivative_filter)},
+  {366, IN_PARAMS(cylinder_02.pressure_margin)},
+  {367, IN_PARAMS(cylinder_02.stroke_margin)},
   /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[370] = &s->glue.sensors.q_joint_02;
-  s->arg[371] = &s->glue.sensors.dq_joint_02;
-  s->arg[372] = &s->buffers.references.dq_r_joint_02;
-  s->arg[373] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[374] = &s->buffers.link_02.tau_r;
-  s->arg[375] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[376] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[377] = &s->glue.sensors.p_s;
-  s->arg[378] = &s->glue.sensors.p_t;
-  s->arg[379] = &s->primed;
-  s->arg[380] = &s->cylinder_02.f_pr_previous;
-  s->arg[381] = &s->cylinder_02.df_pr_previous;
-  s->arg[382] = &p->cylinder_02.mount_a;
-  s->arg[383] = &p->cylinder_02.mount_b;
-  s->arg[384] = &p->cylinder_02.mount_phi0;
-  s->arg[385] = &p->cylinder_02.closed_length;
-  s->arg[386] = &p->cylinder_02.jacobian_sign;
-  s->arg[387] = &p->cylinder_02.jacobian_min;
-  s->arg[388] = &p->cylinder_02.area_a;
-  s->arg[389] = &p->cylinder_02.area_b;
-  s->arg[390] = &p->cylinder_02.stroke;
-  s->arg[391] = &p->cylinder_02.dead_volume_a;
-  s->arg[392] = &p->cylinder_02.dead_volume_b;
-  s->arg[393] = &p->cylinder_02.force_gain;
-  s->arg[394] = &p->cylinder_02.velocity_gain;
-  s->arg[395] = &p->cylinder_02.friction_smoothing;
-  s->arg[396] = p->cylinder_02.friction;
-  s->arg[397] = &p->cylinder_02.friction_adapt;
-  s->arg[398] = p->cylinder_02.friction_rate_dt;
-  s->arg[399] = p->cylinder_02.friction_lower;
-  s->arg[400] = p->cylinder_02.friction_upper;
-  s->arg[402] = &p->cylinder_02.cylinder_adapt;
-  s->arg[403] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[404] = p->cylinder_02.cylinder_lower;
-  s->arg[405] = p->cylinder_02.cylinder_upper;
-  s->arg[407] = &p->cylinder_02.valve_coefficients_adapt;
-  s->arg[408] = p->cylinder_02.valve_coefficients_rate_dt;
-  s->arg[409] = p->cylinder_02.valve_coefficients_lower;
-  s->arg[410] = p->cylinder_02.valve_coefficients_upper;
-  s->arg[411] = &p->cylinder_02.sample_time;
-  s->arg[412] = &p->cylinder_02.derivative_filter;
-  s->arg[413] = &p->cylinder_02.pressure_margin;
-  s->arg[414] = &p->cylinder_02.stroke_margin;
-  s->arg[415] = s->buffers.link_02.joint_rotation;
-  s->arg[416] = s->buffers.cylinder_02.mount_phi0_trig;
-  s->res[147] = &s->buffers.cylinder_02.u;
-  s->res[148] = &s->buffers.cylinder_02.f_pr;
-  s->res[149] = &s->buffers.cylinder_02.f_p;
-  s->res[150] = &s->buffers.cylinder_02.x;
-  s->res[151] = &s->buffers.cylinder_02.dx_r;
-  s->res[152] = s->buffers.cylinder_02.flags;
-  s->res[153] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[154] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[155] = s->buffers.cylinder_02.s_friction;
-  s->res[156] = s->buffers.cylinder_02.s_cylinder;
-  s->res[157] = s->buffers.cylinder_02.s_valve_coefficients;
+  {382, IN_PARAMS(cylinder_02.mount_a)},
+  {383, IN_PARAMS(cylinder_02.mount_b)},
+  {384, IN_PARAMS(cylinder_02.mount_phi0)},
+  {385, IN_PARAMS(cylinder_02.closed_length)},
+  {386, IN_PARAMS(cylinder_02.jacobian_sign)},
+  {387, IN_PARAMS(cylinder_02.jacobian_min)},
+  {388, IN_PARAMS(cylinder_02.area_a)},
+  {389, IN_PARAMS(cylinder_02.area_b)},
+  {390, IN_PARAMS(cylinder_02.stroke)},
+  {391, IN_PARAMS(cylinder_02.dead_volume_a)},
+  {392, IN_PARAMS(cylinder_02.dead_volume_b)},
+  {393, IN_PARAMS(cylinder_02.force_gain)},
+  {394, IN_PARAMS(cylinder_02.velocity_gain)},
+  {395, IN_PARAMS(cylinder_02.friction_smoothing)},
+  {396, IN_PARAMS(cylinder_02.friction)},
+  {397, IN_PARAMS(cylinder_02.friction_adapt)},
+  {398, IN_PARAMS(cylinder_02.friction_rate_dt)},
+  {399, IN_PARAMS(cylinder_02.friction_lower)},
+  {400, IN_PARAMS(cylinder_02.friction_upper)},
+  {402, IN_PARAMS(cylinder_02.cylinder_adapt)},
+  {403, IN_PARAMS(cylinder_02.cylinder_rate_dt)},
+  {404, IN_PARAMS(cylinder_02.cylinder_lower)},
+  {405, IN_PARAMS(cylinder_02.cylinder_upper)},
+  {407, IN_PARAMS(cylinder_02.valve_coefficients_adapt)},
+  {408, IN_PARAMS(cylinder_02.valve_coefficients_rate_dt)},
+  {409, IN_PARAMS(cylinder_02.valve_coefficients_lower)},
+  {410, IN_PARAMS(cylinder_02.valve_coefficients_upper)},
+  {411, IN_PARAMS(cylinder_02.sample_time)},
+  {412, IN_PARAMS(cylinder_02.derivative_filter)},
+  {413, IN_PARAMS(cylinder_02.pressure_margin)},
+  {414, IN_PARAMS(cylinder_02.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[417] = &s->glue.sensors.q_joint_03;
-  s->arg[418] = &s->glue.sensors.dq_joint_03;
-  s->arg[419] = &s->buffers.references.dq_r_joint_03;
-  s->arg[420] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[421] = &s->buffers.link_03.tau_r;
-  s->arg[422] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[423] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[424] = &s->glue.sensors.p_s;
-  s->arg[425] = &s->glue.sensors.p_t;
-  s->arg[426] = &s->primed;
-  s->arg[427] = &s->cylinder_03.f_pr_previous;
-  s->arg[428] = &s->cylinder_03.df_pr_previous;
-  s->arg[429] = &p->cylinder_03.mount_a;
-  s->arg[430] = &p->cylinder_03.mount_b;
-  s->arg[431] = &p->cylinder_03.mount_phi0;
-  s->arg[432] = &p->cylinder_03.closed_length;
-  s->arg[433] = &p->cylinder_03.jacobian_sign;
-  s->arg[434] = &p->cylinder_03.jacobian_min;
-  s->arg[435] = &p->cylinder_03.area_a;
-  s->arg[436] = &p->cylinder_03.area_b;
-  s->arg[437] = &p->cylinder_03.stroke;
-  s->arg[438] = &p->cylinder_03.dead_volume_a;
-  s->arg[439] = &p->cylinder_03.dead_volume_b;
-  s->arg[440] = &p->cylinder_03.force_gain;
-  s->arg[441] = &p->cylinder_03.velocity_gain;
-  s->arg[442] = &p->cylinder_03.friction_smoothing;
-  s->arg[443] = s->cylinder_03.friction_hat;
-  s->arg[444] = &p->cylinder_03.friction_adapt;
-  s->arg[445] = p->cylinder_03.friction_rate_dt;
-  s->arg[446] = p->cylinder_03.friction_lower;
-  s->arg[447] = p->cylinder_03.friction_upper;
-  s->arg[449] = &p->cylinder_03.cylinder_adapt;
-  s->arg[450] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[451] = p->cylinder_03.cylinder_lower;
-  s->arg[452] = p->cylinder_03.cylinder_upper;
-  s->arg[454] = &p->cylinder_03.valve_coefficients_adapt;
-  s->arg[455] = p->cylinder_03.valve_coefficients_rate_dt;
-  s->arg[456] = p->cylinder_03.valve_coefficients_lower;
-  s->arg[457] = p->cylinder_03.valve_coefficients_upper;
-  s->arg[458] = &p->cylinder_03.sample_time;
-  s->arg[459] = &p->cylinder_03.derivative_filter;
-  s->arg[460] = &p->cylinder_03.pressure_margin;
-  s->arg[461] = &p->cylinder_03.stroke_margin;
-  s->arg[462] = s->buffers.link_03.joint_rotation;
-  s->arg[463] = s->buffers.cylinder_03.mount_phi0_trig;
-  s->res[158] = &s->buffers.cylinder_03.u;
-  s->res[159] = &s->buffers.cylinder_03.f_pr;
-  s->res[160] = &s->buffers.cylinder_03.f_p;
-  s->res[161] = &s->buffers.cylinder_03.x;
-  s->res[162] = &s->buffers.cylinder_03.dx_r;
-  s->res[163] = s->buffers.cylinder_03.flags;
-  s->res[164] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[165] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[166] = s->buffers.cylinder_03.s_friction;
-  s->res[167] = s->buffers.cylinder_03.s_cylinder;
-  s->res[168] = s->buffers.cylinder_03.s_valve_coefficients;
-  s->res[169] = s->buffers.cylinder_03.friction_next;
+  {429, IN_PARAMS(cylinder_03.mount_a)},
+  {430, IN_PARAMS(cylinder_03.mount_b)},
+  {431, IN_PARAMS(cylinder_03.mount_phi0)},
+  {432, IN_PARAMS(cylinder_03.closed_length)},
+  {433, IN_PARAMS(cylinder_03.jacobian_sign)},
+  {434, IN_PARAMS(cylinder_03.jacobian_min)},
+  {435, IN_PARAMS(cylinder_03.area_a)},
+  {436, IN_PARAMS(cylinder_03.area_b)},
+  {437, IN_PARAMS(cylinder_03.stroke)},
+  {438, IN_PARAMS(cylinder_03.dead_volume_a)},
+  {439, IN_PARAMS(cylinder_03.dead_volume_b)},
+  {440, IN_PARAMS(cylinder_03.force_gain)},
+  {441, IN_PARAMS(cylinder_03.velocity_gain)},
+  {442, IN_PARAMS(cylinder_03.friction_smoothing)},
+  {444, IN_PARAMS(cylinder_03.friction_adapt)},
+  {445, IN_PARAMS(cylinder_03.friction_rate_dt)},
+  {446, IN_PARAMS(cylinder_03.friction_lower)},
+  {447, IN_PARAMS(cylinder_03.friction_upper)},
+  {449, IN_PARAMS(cylinder_03.cylinder_adapt)},
+  {450, IN_PARAMS(cylinder_03.cylinder_rate_dt)},
+  {451, IN_PARAMS(cylinder_03.cylinder_lower)},
+  {452, IN_PARAMS(cylinder_03.cylinder_upper)},
+  {454, IN_PARAMS(cylinder_03.valve_coefficients_adapt)},
+  {455, IN_PARAMS(cylinder_03.valve_coefficients_rate_dt)},
+  {456, IN_PARAMS(cylinder_03.valve_coefficients_lower)},
+  {457, IN_PARAMS(cylinder_03.valve_coefficients_upper)},
+  {458, IN_PARAMS(cylinder_03.sample_time)},
+  {459, IN_PARAMS(cylinder_03.derivative_filter)},
+  {460, IN_PARAMS(cylinder_03.pressure_margin)},
+  {461, IN_PARAMS(cylinder_03.stroke_margin)},
   /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[464] = &s->glue.sensors.q_joint_03;
-  s->arg[465] = &s->glue.sensors.dq_joint_03;
-  s->arg[466] = &s->buffers.references.dq_r_joint_03;
-  s->arg[467] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[468] = &s->buffers.link_03.tau_r;
-  s->arg[469] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[470] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[471] = &s->glue.sensors.p_s;
-  s->arg[472] = &s->glue.sensors.p_t;
-  s->arg[473] = &s->primed;
-  s->arg[474] = &s->cylinder_03.f_pr_previous;
-  s->arg[475] = &s->cylinder_03.df_pr_previous;
-  s->arg[476] = &p->cylinder_03.mount_a;
-  s->arg[477] = &p->cylinder_03.mount_b;
-  s->arg[478] = &p->cylinder_03.mount_phi0;
-  s->arg[479] = &p->cylinder_03.closed_length;
-  s->arg[480] = &p->cylinder_03.jacobian_sign;
-  s->arg[481] = &p->cylinder_03.jacobian_min;
-  s->arg[482] = &p->cylinder_03.area_a;
-  s->arg[483] = &p->cylinder_03.area_b;
-  s->arg[484] = &p->cylinder_03.stroke;
-  s->arg[485] = &p->cylinder_03.dead_volume_a;
-  s->arg[486] = &p->cylinder_03.dead_volume_b;
-  s->arg[487] = &p->cylinder_03.force_gain;
-  s->arg[488] = &p->cylinder_03.velocity_gain;
-  s->arg[489] = &p->cylinder_03.friction_smoothing;
-  s->arg[490] = p->cylinder_03.friction;
-  s->arg[491] = &p->cylinder_03.friction_adapt;
-  s->arg[492] = p->cylinder_03.friction_rate_dt;
-  s->arg[493] = p->cylinder_03.friction_lower;
-  s->arg[494] = p->cylinder_03.friction_upper;
-  s->arg[496] = &p->cylinder_03.cylinder_adapt;
-  s->arg[497] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[498] = p->cylinder_03.cylinder_lower;
-  s->arg[499] = p->cylinder_03.cylinder_upper;
-  s->arg[501] = &p->cylinder_03.valve_coefficients_adapt;
-  s->arg[502] = p->cylinder_03.valve_coefficients_rate_dt;
-  s->arg[503] = p->cylinder_03.valve_coefficients_lower;
-  s->arg[504] = p->cylinder_03.valve_coefficients_upper;
-  s->arg[505] = &p->cylinder_03.sample_time;
-  s->arg[506] = &p->cylinder_03.derivative_filter;
-  s->arg[507] = &p->cylinder_03.pressure_margin;
-  s->arg[508] = &p->cylinder_03.stroke_margin;
-  s->arg[509] = s->buffers.link_03.joint_rotation;
-  s->arg[510] = s->buffers.cylinder_03.mount_phi0_trig;
-  s->res[170] = &s->buffers.cylinder_03.u;
-  s->res[171] = &s->buffers.cylinder_03.f_pr;
-  s->res[172] = &s->buffers.cylinder_03.f_p;
-  s->res[173] = &s->buffers.cylinder_03.x;
-  s->res[174] = &s->buffers.cylinder_03.dx_r;
-  s->res[175] = s->buffers.cylinder_03.flags;
-  s->res[176] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[177] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[178] = s->buffers.cylinder_03.s_friction;
-  s->res[179] = s->buffers.cylinder_03.s_cylinder;
-  s->res[180] = s->buffers.cylinder_03.s_valve_coefficients;
+  {476, IN_PARAMS(cylinder_03.mount_a)},
+  {477, IN_PARAMS(cylinder_03.mount_b)},
+  {478, IN_PARAMS(cylinder_03.mount_phi0)},
+  {479, IN_PARAMS(cylinder_03.closed_length)},
+  {480, IN_PARAMS(cylinder_03.jacobian_sign)},
+  {481, IN_PARAMS(cylinder_03.jacobian_min)},
+  {482, IN_PARAMS(cylinder_03.area_a)},
+  {483, IN_PARAMS(cylinder_03.area_b)},
+  {484, IN_PARAMS(cylinder_03.stroke)},
+  {485, IN_PARAMS(cylinder_03.dead_volume_a)},
+  {486, IN_PARAMS(cylinder_03.dead_volume_b)},
+  {487, IN_PARAMS(cylinder_03.force_gain)},
+  {488, IN_PARAMS(cylinder_03.velocity_gain)},
+  {489, IN_PARAMS(cylinder_03.friction_smoothing)},
+  {490, IN_PARAMS(cylinder_03.friction)},
+  {491, IN_PARAMS(cylinder_03.friction_adapt)},
+  {492, IN_PARAMS(cylinder_03.friction_rate_dt)},
+  {493, IN_PARAMS(cylinder_03.friction_lower)},
+  {494, IN_PARAMS(cylinder_03.friction_upper)},
+  {496, IN_PARAMS(cylinder_03.cylinder_adapt)},
+  {497, IN_PARAMS(cylinder_03.cylinder_rate_dt)},
+  {498, IN_PARAMS(cylinder_03.cylinder_lower)},
+  {499, IN_PARAMS(cylinder_03.cylinder_upper)},
+  {501, IN_PARAMS(cylinder_03.valve_coefficients_adapt)},
+  {502, IN_PARAMS(cylinder_03.valve_coefficients_rate_dt)},
+  {503, IN_PARAMS(cylinder_03.valve_coefficients_lower)},
+  {504, IN_PARAMS(cylinder_03.valve_coefficients_upper)},
+  {505, IN_PARAMS(cylinder_03.sample_time)},
+  {506, IN_PARAMS(cylinder_03.derivative_filter)},
+  {507, IN_PARAMS(cylinder_03.pressure_margin)},
+  {508, IN_PARAMS(cylinder_03.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[511] = &s->glue.sensors.q_joint_04;
-  s->arg[512] = &s->glue.sensors.dq_joint_04;
-  s->arg[513] = &s->buffers.references.dq_r_joint_04;
-  s->arg[514] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[515] = &s->buffers.link_04.tau_r;
-  s->arg[516] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[517] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[518] = &s->glue.sensors.p_s;
-  s->arg[519] = &s->glue.sensors.p_t;
-  s->arg[520] = &s->primed;
-  s->arg[521] = &s->cylinder_04.f_pr_previous;
-  s->arg[522] = &s->cylinder_04.df_pr_previous;
-  s->arg[523] = &p->cylinder_04.mount_a;
-  s->arg[524] = &p->cylinder_04.mount_b;
-  s->arg[525] = &p->cylinder_04.mount_phi0;
-  s->arg[526] = &p->cylinder_04.closed_length;
-  s->arg[527] = &p->cylinder_04.jacobian_sign;
-  s->arg[528] = &p->cylinder_04.jacobian_min;
-  s->arg[529] = &p->cylinder_04.area_a;
-  s->arg[530] = &p->cylinder_04.area_b;
-  s->arg[531] = &p->cylinder_04.stroke;
-  s->arg[532] = &p->cylinder_04.dead_volume_a;
-  s->arg[533] = &p->cylinder_04.dead_volume_b;
-  s->arg[534] = &p->cylinder_04.force_gain;
-  s->arg[535] = &p->cylinder_04.velocity_gain;
-  s->arg[536] = &p->cylinder_04.friction_smoothing;
-  s->arg[537] = s->cylinder_04.friction_hat;
-  s->arg[538] = &p->cylinder_04.friction_adapt;
-  s->arg[539] = p->cylinder_04.friction_rate_dt;
-  s->arg[540] = p->cylinder_04.friction_lower;
-  s->arg[541] = p->cylinder_04.friction_upper;
-  s->arg[543] = &p->cylinder_04.cylinder_adapt;
-  s->arg[544] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[545] = p->cylinder_04.cylinder_lower;
-  s->arg[546] = p->cylinder_04.cylinder_upper;
-  s->arg[548] = &p->cylinder_04.valve_coefficients_adapt;
-  s->arg[549] = p->cylinder_04.valve_coefficients_rate_dt;
-  s->arg[550] = p->cylinder_04.valve_coefficients_lower;
-  s->arg[551] = p->cylinder_04.valve_coefficients_upper;
-  s->arg[552] = &p->cylinder_04.sample_time;
-  s->arg[553] = &p->cylinder_04.derivative_filter;
-  s->arg[554] = &p->cylinder_04.pressure_margin;
-  s->arg[555] = &p->cylinder_04.stroke_margin;
-  s->arg[556] = s->buffers.link_04.joint_rotation;
-  s->arg[557] = s->buffers.cylinder_04.mount_phi0_trig;
-  s->res[181] = &s->buffers.cylinder_04.u;
-  s->res[182] = &s->buffers.cylinder_04.f_pr;
-  s->res[183] = &s->buffers.cylinder_04.f_p;
-  s->res[184] = &s->buffers.cylinder_04.x;
-  s->res[185] = &s->buffers.cylinder_04.dx_r;
-  s->res[186] = s->buffers.cylinder_04.flags;
-  s->res[187] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[188] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[189] = s->buffers.cylinder_04.s_friction;
-  s->res[190] = s->buffers.cylinder_04.s_cylinder;
-  s->res[191] = s->buffers.cylinder_04.s_valve_coefficients;
-  s->res[192] = s->buffers.cylinder_04.friction_next;
+  {523, IN_PARAMS(cylinder_04.mount_a)},
+  {524, IN_PARAMS(cylinder_04.mount_b)},
+  {525, IN_PARAMS(cylinder_04.mount_phi0)},
+  {526, IN_PARAMS(cylinder_04.closed_length)},
+  {527, IN_PARAMS(cylinder_04.jacobian_sign)},
+  {528, IN_PARAMS(cylinder_04.jacobian_min)},
+  {529, IN_PARAMS(cylinder_04.area_a)},
+  {530, IN_PARAMS(cylinder_04.area_b)},
+  {531, IN_PARAMS(cylinder_04.stroke)},
+  {532, IN_PARAMS(cylinder_04.dead_volume_a)},
+  {533, IN_PARAMS(cylinder_04.dead_volume_b)},
+  {534, IN_PARAMS(cylinder_04.force_gain)},
+  {535, IN_PARAMS(cylinder_04.velocity_gain)},
+  {536, IN_PARAMS(cylinder_04.friction_smoothing)},
+  {538, IN_PARAMS(cylinder_04.friction_adapt)},
+  {539, IN_PARAMS(cylinder_04.friction_rate_dt)},
+  {540, IN_PARAMS(cylinder_04.friction_lower)},
+  {541, IN_PARAMS(cylinder_04.friction_upper)},
+  {543, IN_PARAMS(cylinder_04.cylinder_adapt)},
+  {544, IN_PARAMS(cylinder_04.cylinder_rate_dt)},
+  {545, IN_PARAMS(cylinder_04.cylinder_lower)},
+  {546, IN_PARAMS(cylinder_04.cylinder_upper)},
+  {548, IN_PARAMS(cylinder_04.valve_coefficients_adapt)},
+  {549, IN_PARAMS(cylinder_04.valve_coefficients_rate_dt)},
+  {550, IN_PARAMS(cylinder_04.valve_coefficients_lower)},
+  {551, IN_PARAMS(cylinder_04.valve_coefficients_upper)},
+  {552, IN_PARAMS(cylinder_04.sample_time)},
+  {553, IN_PARAMS(cylinder_04.derivative_filter)},
+  {554, IN_PARAMS(cylinder_04.pressure_margin)},
+  {555, IN_PARAMS(cylinder_04.stroke_margin)},
   /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[558] = &s->glue.sensors.q_joint_04;
-  s->arg[559] = &s->glue.sensors.dq_joint_04;
-  s->arg[560] = &s->buffers.references.dq_r_joint_04;
-  s->arg[561] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[562] = &s->buffers.link_04.tau_r;
-  s->arg[563] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[564] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[565] = &s->glue.sensors.p_s;
-  s->arg[566] = &s->glue.sensors.p_t;
-  s->arg[567] = &s->primed;
-  s->arg[568] = &s->cylinder_04.f_pr_previous;
-  s->arg[569] = &s->cylinder_04.df_pr_previous;
-  s->arg[570] = &p->cylinder_04.mount_a;
-  s->arg[571] = &p->cylinder_04.mount_b;
-  s->arg[572] = &p->cylinder_04.mount_phi0;
-  s->arg[573] = &p->cylinder_04.closed_length;
-  s->arg[574] = &p->cylinder_04.jacobian_sign;
-  s->arg[575] = &p->cylinder_04.jacobian_min;
-  s->arg[576] = &p->cylinder_04.area_a;
-  s->arg[577] = &p->cylinder_04.area_b;
-  s->arg[578] = &p->cylinder_04.stroke;
-  s->arg[579] = &p->cylinder_04.dead_volume_a;
-  s->arg[580] = &p->cylinder_04.dead_volume_b;
-  s->arg[581] = &p->cylinder_04.force_gain;
-  s->arg[582] = &p->cylinder_04.velocity_gain;
-  s->arg[583] = &p->cylinder_04.friction_smoothing;
-  s->arg[584] = p->cylinder_04.friction;
-  s->arg[585] = &p->cylinder_04.friction_adapt;
-  s->arg[586] = p->cylinder_04.friction_rate_dt;
-  s->arg[587] = p->cylinder_04.friction_lower;
-  s->arg[588] = p->cylinder_04.friction_upper;
-  s->arg[590] = &p->cylinder_04.cylinder_adapt;
-  s->arg[591] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[592] = p->cylinder_04.cylinder_lower;
-  s->arg[593] = p->cylinder_04.cylinder_upper;
-  s->arg[595] = &p->cylinder_04.valve_coefficients_adapt;
-  s->arg[596] = p->cylinder_04.valve_coefficients_rate_dt;
-  s->arg[597] = p->cylinder_04.valve_coefficients_lower;
-  s->arg[598] = p->cylinder_04.valve_coefficients_upper;
-  s->arg[599] = &p->cylinder_04.sample_time;
-  s->arg[600] = &p->cylinder_04.derivative_filter;
-  s->arg[601] = &p->cylinder_04.pressure_margin;
-  s->arg[602] = &p->cylinder_04.stroke_margin;
-  s->arg[603] = s->buffers.link_04.joint_rotation;
-  s->arg[604] = s->buffers.cylinder_04.mount_phi0_trig;
-  s->res[193] = &s->buffers.cylinder_04.u;
-  s->res[194] = &s->buffers.cylinder_04.f_pr;
-  s->res[195] = &s->buffers.cylinder_04.f_p;
-  s->res[196] = &s->buffers.cylinder_04.x;
-  s->res[197] = &s->buffers.cylinder_04.dx_r;
-  s->res[198] = s->buffers.cylinder_04.flags;
-  s->res[199] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[200] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[201] = s->buffers.cylinder_04.s_friction;
-  s->res[202] = s->buffers.cylinder_04.s_cylinder;
-  s->res[203] = s->buffers.cylinder_04.s_valve_coefficients;
+  {570, IN_PARAMS(cylinder_04.mount_a)},
+  {571, IN_PARAMS(cylinder_04.mount_b)},
+  {572, IN_PARAMS(cylinder_04.mount_phi0)},
+  {573, IN_PARAMS(cylinder_04.closed_length)},
+  {574, IN_PARAMS(cylinder_04.jacobian_sign)},
+  {575, IN_PARAMS(cylinder_04.jacobian_min)},
+  {576, IN_PARAMS(cylinder_04.area_a)},
+  {577, IN_PARAMS(cylinder_04.area_b)},
+  {578, IN_PARAMS(cylinder_04.stroke)},
+  {579, IN_PARAMS(cylinder_04.dead_volume_a)},
+  {580, IN_PARAMS(cylinder_04.dead_volume_b)},
+  {581, IN_PARAMS(cylinder_04.force_gain)},
+  {582, IN_PARAMS(cylinder_04.velocity_gain)},
+  {583, IN_PARAMS(cylinder_04.friction_smoothing)},
+  {584, IN_PARAMS(cylinder_04.friction)},
+  {585, IN_PARAMS(cylinder_04.friction_adapt)},
+  {586, IN_PARAMS(cylinder_04.friction_rate_dt)},
+  {587, IN_PARAMS(cylinder_04.friction_lower)},
+  {588, IN_PARAMS(cylinder_04.friction_upper)},
+  {590, IN_PARAMS(cylinder_04.cylinder_adapt)},
+  {591, IN_PARAMS(cylinder_04.cylinder_rate_dt)},
+  {592, IN_PARAMS(cylinder_04.cylinder_lower)},
+  {593, IN_PARAMS(cylinder_04.cylinder_upper)},
+  {595, IN_PARAMS(cylinder_04.valve_coefficients_adapt)},
+  {596, IN_PARAMS(cylinder_04.valve_coefficients_rate_dt)},
+  {597, IN_PARAMS(cylinder_04.valve_coefficients_lower)},
+  {598, IN_PARAMS(cylinder_04.valve_coefficients_upper)},
+  {599, IN_PARAMS(cylinder_04.sample_time)},
+  {600, IN_PARAMS(cylinder_04.derivative_filter)},
+  {601, IN_PARAMS(cylinder_04.pressure_margin)},
+  {602, IN_PARAMS(cylinder_04.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[605] = &s->glue.sensors.q_joint_05;
-  s->arg[606] = &s->glue.sensors.dq_joint_05;
-  s->arg[607] = &s->buffers.references.dq_r_joint_05;
-  s->arg[608] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[609] = &s->buffers.link_05.tau_r;
-  s->arg[610] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[611] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[612] = &s->glue.sensors.p_s;
-  s->arg[613] = &s->glue.sensors.p_t;
-  s->arg[614] = &s->primed;
-  s->arg[615] = &s->cylinder_05.f_pr_previous;
-  s->arg[616] = &s->cylinder_05.df_pr_previous;
-  s->arg[617] = &p->cylinder_05.mount_a;
-  s->arg[618] = &p->cylinder_05.mount_b;
-  s->arg[619] = &p->cylinder_05.mount_phi0;
-  s->arg[620] = &p->cylinder_05.closed_length;
-  s->arg[621] = &p->cylinder_05.jacobian_sign;
-  s->arg[622] = &p->cylinder_05.jacobian_min;
-  s->arg[623] = &p->cylinder_05.area_a;
-  s->arg[624] = &p->cylinder_05.area_b;
-  s->arg[625] = &p->cylinder_05.stroke;
-  s->arg[626] = &p->cylinder_05.dead_volume_a;
-  s->arg[627] = &p->cylinder_05.dead_volume_b;
-  s->arg[628] = &p->cylinder_05.force_gain;
-  s->arg[629] = &p->cylinder_05.velocity_gain;
-  s->arg[630] = &p->cylinder_05.friction_smoothing;
-  s->arg[631] = s->cylinder_05.friction_hat;
-  s->arg[632] = &p->cylinder_05.friction_adapt;
-  s->arg[633] = p->cylinder_05.friction_rate_dt;
-  s->arg[634] = p->cylinder_05.friction_lower;
-  s->arg[635] = p->cylinder_05.friction_upper;
-  s->arg[637] = &p->cylinder_05.cylinder_adapt;
-  s->arg[638] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[639] = p->cylinder_05.cylinder_lower;
-  s->arg[640] = p->cylinder_05.cylinder_upper;
-  s->arg[642] = &p->cylinder_05.valve_coefficients_adapt;
-  s->arg[643] = p->cylinder_05.valve_coefficients_rate_dt;
-  s->arg[644] = p->cylinder_05.valve_coefficients_lower;
-  s->arg[645] = p->cylinder_05.valve_coefficients_upper;
-  s->arg[646] = &p->cylinder_05.sample_time;
-  s->arg[647] = &p->cylinder_05.derivative_filter;
-  s->arg[648] = &p->cylinder_05.pressure_margin;
-  s->arg[649] = &p->cylinder_05.stroke_margin;
-  s->arg[650] = s->buffers.link_05.joint_rotation;
-  s->arg[651] = s->buffers.cylinder_05.mount_phi0_trig;
-  s->res[204] = &s->buffers.cylinder_05.u;
-  s->res[205] = &s->buffers.cylinder_05.f_pr;
-  s->res[206] = &s->buffers.cylinder_05.f_p;
-  s->res[207] = &s->buffers.cylinder_05.x;
-  s->res[208] = &s->buffers.cylinder_05.dx_r;
-  s->res[209] = s->buffers.cylinder_05.flags;
-  s->res[210] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[211] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[212] = s->buffers.cylinder_05.s_friction;
-  s->res[213] = s->buffers.cylinder_05.s_cylinder;
-  s->res[214] = s->buffers.cylinder_05.s_valve_coefficients;
-  s->res[215] = s->buffers.cylinder_05.friction_next;
+  {617, IN_PARAMS(cylinder_05.mount_a)},
+  {618, IN_PARAMS(cylinder_05.mount_b)},
+  {619, IN_PARAMS(cylinder_05.mount_phi0)},
+  {620, IN_PARAMS(cylinder_05.closed_length)},
+  {621, IN_PARAMS(cylinder_05.jacobian_sign)},
+  {622, IN_PARAMS(cylinder_05.jacobian_min)},
+  {623, IN_PARAMS(cylinder_05.area_a)},
+  {624, IN_PARAMS(cylinder_05.area_b)},
+  {625, IN_PARAMS(cylinder_05.stroke)},
+  {626, IN_PARAMS(cylinder_05.dead_volume_a)},
+  {627, IN_PARAMS(cylinder_05.dead_volume_b)},
+  {628, IN_PARAMS(cylinder_05.force_gain)},
+  {629, IN_PARAMS(cylinder_05.velocity_gain)},
+  {630, IN_PARAMS(cylinder_05.friction_smoothing)},
+  {632, IN_PARAMS(cylinder_05.friction_adapt)},
+  {633, IN_PARAMS(cylinder_05.friction_rate_dt)},
+  {634, IN_PARAMS(cylinder_05.friction_lower)},
+  {635, IN_PARAMS(cylinder_05.friction_upper)},
+  {637, IN_PARAMS(cylinder_05.cylinder_adapt)},
+  {638, IN_PARAMS(cylinder_05.cylinder_rate_dt)},
+  {639, IN_PARAMS(cylinder_05.cylinder_lower)},
+  {640, IN_PARAMS(cylinder_05.cylinder_upper)},
+  {642, IN_PARAMS(cylinder_05.valve_coefficients_adapt)},
+  {643, IN_PARAMS(cylinder_05.valve_coefficients_rate_dt)},
+  {644, IN_PARAMS(cylinder_05.valve_coefficients_lower)},
+  {645, IN_PARAMS(cylinder_05.valve_coefficients_upper)},
+  {646, IN_PARAMS(cylinder_05.sample_time)},
+  {647, IN_PARAMS(cylinder_05.derivative_filter)},
+  {648, IN_PARAMS(cylinder_05.pressure_margin)},
+  {649, IN_PARAMS(cylinder_05.stroke_margin)},
   /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[652] = &s->glue.sensors.q_joint_05;
-  s->arg[653] = &s->glue.sensors.dq_joint_05;
-  s->arg[654] = &s->buffers.references.dq_r_joint_05;
-  s->arg[655] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[656] = &s->buffers.link_05.tau_r;
-  s->arg[657] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[658] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[659] = &s->glue.sensors.p_s;
-  s->arg[660] = &s->glue.sensors.p_t;
-  s->arg[661] = &s->primed;
-  s->arg[662] = &s->cylinder_05.f_pr_previous;
-  s->arg[663] = &s->cylinder_05.df_pr_previous;
-  s->arg[664] = &p->cylinder_05.mount_a;
-  s->arg[665] = &p->cylinder_05.mount_b;
-  s->arg[666] = &p->cylinder_05.mount_phi0;
-  s->arg[667] = &p->cylinder_05.closed_length;
-  s->arg[668] = &p->cylinder_05.jacobian_sign;
-  s->arg[669] = &p->cylinder_05.jacobian_min;
-  s->arg[670] = &p->cylinder_05.area_a;
-  s->arg[671] = &p->cylinder_05.area_b;
-  s->arg[672] = &p->cylinder_05.stroke;
-  s->arg[673] = &p->cylinder_05.dead_volume_a;
-  s->arg[674] = &p->cylinder_05.dead_volume_b;
-  s->arg[675] = &p->cylinder_05.force_gain;
-  s->arg[676] = &p->cylinder_05.velocity_gain;
-  s->arg[677] = &p->cylinder_05.friction_smoothing;
-  s->arg[678] = p->cylinder_05.friction;
-  s->arg[679] = &p->cylinder_05.friction_adapt;
-  s->arg[680] = p->cylinder_05.friction_rate_dt;
-  s->arg[681] = p->cylinder_05.friction_lower;
-  s->arg[682] = p->cylinder_05.friction_upper;
-  s->arg[684] = &p->cylinder_05.cylinder_adapt;
-  s->arg[685] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[686] = p->cylinder_05.cylinder_lower;
-  s->arg[687] = p->cylinder_05.cylinder_upper;
-  s->arg[689] = &p->cylinder_05.valve_coefficients_adapt;
-  s->arg[690] = p->cylinder_05.valve_coefficients_rate_dt;
-  s->arg[691] = p->cylinder_05.valve_coefficients_lower;
-  s->arg[692] = p->cylinder_05.valve_coefficients_upper;
-  s->arg[693] = &p->cylinder_05.sample_time;
-  s->arg[694] = &p->cylinder_05.derivative_filter;
-  s->arg[695] = &p->cylinder_05.pressure_margin;
-  s->arg[696] = &p->cylinder_05.stroke_margin;
-  s->arg[697] = s->buffers.link_05.joint_rotation;
-  s->arg[698] = s->buffers.cylinder_05.mount_phi0_trig;
-  s->res[216] = &s->buffers.cylinder_05.u;
-  s->res[217] = &s->buffers.cylinder_05.f_pr;
-  s->res[218] = &s->buffers.cylinder_05.f_p;
-  s->res[219] = &s->buffers.cylinder_05.x;
-  s->res[220] = &s->buffers.cylinder_05.dx_r;
-  s->res[221] = s->buffers.cylinder_05.flags;
-  s->res[222] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[223] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[224] = s->buffers.cylinder_05.s_friction;
-  s->res[225] = s->buffers.cylinder_05.s_cylinder;
-  s->res[226] = s->buffers.cylinder_05.s_valve_coefficients;
+  {664, IN_PARAMS(cylinder_05.mount_a)},
+  {665, IN_PARAMS(cylinder_05.mount_b)},
+  {666, IN_PARAMS(cylinder_05.mount_phi0)},
+  {667, IN_PARAMS(cylinder_05.closed_length)},
+  {668, IN_PARAMS(cylinder_05.jacobian_sign)},
+  {669, IN_PARAMS(cylinder_05.jacobian_min)},
+  {670, IN_PARAMS(cylinder_05.area_a)},
+  {671, IN_PARAMS(cylinder_05.area_b)},
+  {672, IN_PARAMS(cylinder_05.stroke)},
+  {673, IN_PARAMS(cylinder_05.dead_volume_a)},
+  {674, IN_PARAMS(cylinder_05.dead_volume_b)},
+  {675, IN_PARAMS(cylinder_05.force_gain)},
+  {676, IN_PARAMS(cylinder_05.velocity_gain)},
+  {677, IN_PARAMS(cylinder_05.friction_smoothing)},
+  {678, IN_PARAMS(cylinder_05.friction)},
+  {679, IN_PARAMS(cylinder_05.friction_adapt)},
+  {680, IN_PARAMS(cylinder_05.friction_rate_dt)},
+  {681, IN_PARAMS(cylinder_05.friction_lower)},
+  {682, IN_PARAMS(cylinder_05.friction_upper)},
+  {684, IN_PARAMS(cylinder_05.cylinder_adapt)},
+  {685, IN_PARAMS(cylinder_05.cylinder_rate_dt)},
+  {686, IN_PARAMS(cylinder_05.cylinder_lower)},
+  {687, IN_PARAMS(cylinder_05.cylinder_upper)},
+  {689, IN_PARAMS(cylinder_05.valve_coefficients_adapt)},
+  {690, IN_PARAMS(cylinder_05.valve_coefficients_rate_dt)},
+  {691, IN_PARAMS(cylinder_05.valve_coefficients_lower)},
+  {692, IN_PARAMS(cylinder_05.valve_coefficients_upper)},
+  {693, IN_PARAMS(cylinder_05.sample_time)},
+  {694, IN_PARAMS(cylinder_05.derivative_filter)},
+  {695, IN_PARAMS(cylinder_05.pressure_margin)},
+  {696, IN_PARAMS(cylinder_05.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[699] = &s->glue.sensors.q_joint_06;
-  s->arg[700] = &s->glue.sensors.dq_joint_06;
-  s->arg[701] = &s->buffers.references.dq_r_joint_06;
-  s->arg[702] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[703] = &s->buffers.link_06.tau_r;
-  s->arg[704] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[705] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[706] = &s->glue.sensors.p_s;
-  s->arg[707] = &s->glue.sensors.p_t;
-  s->arg[708] = &s->primed;
-  s->arg[709] = &s->cylinder_06.f_pr_previous;
-  s->arg[710] = &s->cylinder_06.df_pr_previous;
-  s->arg[711] = &p->cylinder_06.mount_a;
-  s->arg[712] = &p->cylinder_06.mount_b;
-  s->arg[713] = &p->cylinder_06.mount_phi0;
-  s->arg[714] = &p->cylinder_06.closed_length;
-  s->arg[715] = &p->cylinder_06.jacobian_sign;
-  s->arg[716] = &p->cylinder_06.jacobian_min;
-  s->arg[717] = &p->cylinder_06.area_a;
-  s->arg[718] = &p->cylinder_06.area_b;
-  s->arg[719] = &p->cylinder_06.stroke;
-  s->arg[720] = &p->cylinder_06.dead_volume_a;
-  s->arg[721] = &p->cylinder_06.dead_volume_b;
-  s->arg[722] = &p->cylinder_06.force_gain;
-  s->arg[723] = &p->cylinder_06.velocity_gain;
-  s->arg[724] = &p->cylinder_06.friction_smoothing;
-  s->arg[725] = s->cylinder_06.friction_hat;
-  s->arg[726] = &p->cylinder_06.friction_adapt;
-  s->arg[727] = p->cylinder_06.friction_rate_dt;
-  s->arg[728] = p->cylinder_06.friction_lower;
-  s->arg[729] = p->cylinder_06.friction_upper;
-  s->arg[731] = &p->cylinder_06.cylinder_adapt;
-  s->arg[732] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[733] = p->cylinder_06.cylinder_lower;
-  s->arg[734] = p->cylinder_06.cylinder_upper;
-  s->arg[736] = &p->cylinder_06.valve_coefficients_adapt;
-  s->arg[737] = p->cylinder_06.valve_coefficients_rate_dt;
-  s->arg[738] = p->cylinder_06.valve_coefficients_lower;
-  s->arg[739] = p->cylinder_06.valve_coefficients_upper;
-  s->arg[740] = &p->cylinder_06.sample_time;
-  s->arg[741] = &p->cylinder_06.derivative_filter;
-  s->arg[742] = &p->cylinder_06.pressure_margin;
-  s->arg[743] = &p->cylinder_06.stroke_margin;
-  s->arg[744] = s->buffers.link_06.joint_rotation;
-  s->arg[745] = s->buffers.cylinder_06.mount_phi0_trig;
-  s->res[227] = &s->buffers.cylinder_06.u;
-  s->res[228] = &s->buffers.cylinder_06.f_pr;
-  s->res[229] = &s->buffers.cylinder_06.f_p;
-  s->res[230] = &s->buffers.cylinder_06.x;
-  s->res[231] = &s->buffers.cylinder_06.dx_r;
-  s->res[232] = s->buffers.cylinder_06.flags;
-  s->res[233] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[234] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[235] = s->buffers.cylinder_06.s_friction;
-  s->res[236] = s->buffers.cylinder_06.s_cylinder;
-  s->res[237] = s->buffers.cylinder_06.s_valve_coefficients;
-  s->res[238] = s->buffers.cylinder_06.friction_next;
+  {711, IN_PARAMS(cylinder_06.mount_a)},
+  {712, IN_PARAMS(cylinder_06.mount_b)},
+  {713, IN_PARAMS(cylinder_06.mount_phi0)},
+  {714, IN_PARAMS(cylinder_06.closed_length)},
+  {715, IN_PARAMS(cylinder_06.jacobian_sign)},
+  {716, IN_PARAMS(cylinder_06.jacobian_min)},
+  {717, IN_PARAMS(cylinder_06.area_a)},
+  {718, IN_PARAMS(cylinder_06.area_b)},
+  {719, IN_PARAMS(cylinder_06.stroke)},
+  {720, IN_PARAMS(cylinder_06.dead_volume_a)},
+  {721, IN_PARAMS(cylinder_06.dead_volume_b)},
+  {722, IN_PARAMS(cylinder_06.force_gain)},
+  {723, IN_PARAMS(cylinder_06.velocity_gain)},
+  {724, IN_PARAMS(cylinder_06.friction_smoothing)},
+  {726, IN_PARAMS(cylinder_06.friction_adapt)},
+  {727, IN_PARAMS(cylinder_06.friction_rate_dt)},
+  {728, IN_PARAMS(cylinder_06.friction_lower)},
+  {729, IN_PARAMS(cylinder_06.friction_upper)},
+  {731, IN_PARAMS(cylinder_06.cylinder_adapt)},
+  {732, IN_PARAMS(cylinder_06.cylinder_rate_dt)},
+  {733, IN_PARAMS(cylinder_06.cylinder_lower)},
+  {734, IN_PARAMS(cylinder_06.cylinder_upper)},
+  {736, IN_PARAMS(cylinder_06.valve_coefficients_adapt)},
+  {737, IN_PARAMS(cylinder_06.valve_coefficients_rate_dt)},
+  {738, IN_PARAMS(cylinder_06.valve_coefficients_lower)},
+  {739, IN_PARAMS(cylinder_06.valve_coefficients_upper)},
+  {740, IN_PARAMS(cylinder_06.sample_time)},
+  {741, IN_PARAMS(cylinder_06.derivative_filter)},
+  {742, IN_PARAMS(cylinder_06.pressure_margin)},
+  {743, IN_PARAMS(cylinder_06.stroke_margin)},
   /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[746] = &s->glue.sensors.q_joint_06;
-  s->arg[747] = &s->glue.sensors.dq_joint_06;
-  s->arg[748] = &s->buffers.references.dq_r_joint_06;
-  s->arg[749] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[750] = &s->buffers.link_06.tau_r;
-  s->arg[751] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[752] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[753] = &s->glue.sensors.p_s;
-  s->arg[754] = &s->glue.sensors.p_t;
-  s->arg[755] = &s->primed;
-  s->arg[756] = &s->cylinder_06.f_pr_previous;
-  s->arg[757] = &s->cylinder_06.df_pr_previous;
-  s->arg[758] = &p->cylinder_06.mount_a;
-  s->arg[759] = &p->cylinder_06.mount_b;
-  s->arg[760] = &p->cylinder_06.mount_phi0;
-  s->arg[761] = &p->cylinder_06.closed_length;
-  s->arg[762] = &p->cylinder_06.jacobian_sign;
-  s->arg[763] = &p->cylinder_06.jacobian_min;
-  s->arg[764] = &p->cylinder_06.area_a;
-  s->arg[765] = &p->cylinder_06.area_b;
-  s->arg[766] = &p->cylinder_06.stroke;
-  s->arg[767] = &p->cylinder_06.dead_volume_a;
-  s->arg[768] = &p->cylinder_06.dead_volume_b;
-  s->arg[769] = &p->cylinder_06.force_gain;
-  s->arg[770] = &p->cylinder_06.velocity_gain;
-  s->arg[771] = &p->cylinder_06.friction_smoothing;
-  s->arg[772] = p->cylinder_06.friction;
-  s->arg[773] = &p->cylinder_06.friction_adapt;
-  s->arg[774] = p->cylinder_06.friction_rate_dt;
-  s->arg[775] = p->cylinder_06.friction_lower;
-  s->arg[776] = p->cylinder_06.friction_upper;
-  s->arg[778] = &p->cylinder_06.cylinder_adapt;
-  s->arg[779] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[780] = p->cylinder_06.cylinder_lower;
-  s->arg[781] = p->cylinder_06.cylinder_upper;
-  s->arg[783] = &p->cylinder_06.valve_coefficients_adapt;
-  s->arg[784] = p->cylinder_06.valve_coefficients_rate_dt;
-  s->arg[785] = p->cylinder_06.valve_coefficients_lower;
-  s->arg[786] = p->cylinder_06.valve_coefficients_upper;
-  s->arg[787] = &p->cylinder_06.sample_time;
-  s->arg[788] = &p->cylinder_06.derivative_filter;
-  s->arg[789] = &p->cylinder_06.pressure_margin;
-  s->arg[790] = &p->cylinder_06.stroke_margin;
-  s->arg[791] = s->buffers.link_06.joint_rotation;
-  s->arg[792] = s->buffers.cylinder_06.mount_phi0_trig;
-  s->res[239] = &s->buffers.cylinder_06.u;
-  s->res[240] = &s->buffers.cylinder_06.f_pr;
-  s->res[241] = &s->buffers.cylinder_06.f_p;
-  s->res[242] = &s->buffers.cylinder_06.x;
-  s->res[243] = &s->buffers.cylinder_06.dx_r;
-  s->res[244] = s->buffers.cylinder_06.flags;
-  s->res[245] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[246] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[247] = s->buffers.cylinder_06.s_friction;
-  s->res[248] = s->buffers.cylinder_06.s_cylinder;
-  s->res[249] = s->buffers.cylinder_06.s_valve_coefficients;
+  {758, IN_PARAMS(cylinder_06.mount_a)},
+  {759, IN_PARAMS(cylinder_06.mount_b)},
+  {760, IN_PARAMS(cylinder_06.mount_phi0)},
+  {761, IN_PARAMS(cylinder_06.closed_length)},
+  {762, IN_PARAMS(cylinder_06.jacobian_sign)},
+  {763, IN_PARAMS(cylinder_06.jacobian_min)},
+  {764, IN_PARAMS(cylinder_06.area_a)},
+  {765, IN_PARAMS(cylinder_06.area_b)},
+  {766, IN_PARAMS(cylinder_06.stroke)},
+  {767, IN_PARAMS(cylinder_06.dead_volume_a)},
+  {768, IN_PARAMS(cylinder_06.dead_volume_b)},
+  {769, IN_PARAMS(cylinder_06.force_gain)},
+  {770, IN_PARAMS(cylinder_06.velocity_gain)},
+  {771, IN_PARAMS(cylinder_06.friction_smoothing)},
+  {772, IN_PARAMS(cylinder_06.friction)},
+  {773, IN_PARAMS(cylinder_06.friction_adapt)},
+  {774, IN_PARAMS(cylinder_06.friction_rate_dt)},
+  {775, IN_PARAMS(cylinder_06.friction_lower)},
+  {776, IN_PARAMS(cylinder_06.friction_upper)},
+  {778, IN_PARAMS(cylinder_06.cylinder_adapt)},
+  {779, IN_PARAMS(cylinder_06.cylinder_rate_dt)},
+  {780, IN_PARAMS(cylinder_06.cylinder_lower)},
+  {781, IN_PARAMS(cylinder_06.cylinder_upper)},
+  {783, IN_PARAMS(cylinder_06.valve_coefficients_adapt)},
+  {784, IN_PARAMS(cylinder_06.valve_coefficients_rate_dt)},
+  {785, IN_PARAMS(cylinder_06.valve_coefficients_lower)},
+  {786, IN_PARAMS(cylinder_06.valve_coefficients_upper)},
+  {787, IN_PARAMS(cylinder_06.sample_time)},
+  {788, IN_PARAMS(cylinder_06.derivative_filter)},
+  {789, IN_PARAMS(cylinder_06.pressure_margin)},
+  {790, IN_PARAMS(cylinder_06.stroke_margin)},
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
-  s->arg[794] = s->buffers.cylinder_01.s_cylinder;
-  s->arg[795] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[796] = p->cylinder_01.cylinder_lower;
-  s->arg[797] = p->cylinder_01.cylinder_upper;
-  s->res[250] = s->buffers.cylinder_01.cylinder_next;
+  {795, IN_PARAMS(cylinder_01.cylinder_rate_dt)},
+  {796, IN_PARAMS(cylinder_01.cylinder_lower)},
+  {797, IN_PARAMS(cylinder_01.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[799] = s->buffers.cylinder_01.s_valve_coefficients;
-  s->arg[800] = p->cylinder_01.valve_coefficients_rate_dt;
-  s->arg[801] = p->cylinder_01.valve_coefficients_lower;
-  s->arg[802] = p->cylinder_01.valve_coefficients_upper;
-  s->res[251] = s->buffers.cylinder_01.valve_coefficients_next;
+  {800, IN_PARAMS(cylinder_01.valve_coefficients_rate_dt)},
+  {801, IN_PARAMS(cylinder_01.valve_coefficients_lower)},
+  {802, IN_PARAMS(cylinder_01.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[804] = s->buffers.cylinder_02.s_cylinder;
-  s->arg[805] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[806] = p->cylinder_02.cylinder_lower;
-  s->arg[807] = p->cylinder_02.cylinder_upper;
-  s->res[252] = s->buffers.cylinder_02.cylinder_next;
+  {805, IN_PARAMS(cylinder_02.cylinder_rate_dt)},
+  {806, IN_PARAMS(cylinder_02.cylinder_lower)},
+  {807, IN_PARAMS(cylinder_02.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[809] = s->buffers.cylinder_02.s_valve_coefficients;
-  s->arg[810] = p->cylinder_02.valve_coefficients_rate_dt;
-  s->arg[811] = p->cylinder_02.valve_coefficients_lower;
-  s->arg[812] = p->cylinder_02.valve_coefficients_upper;
-  s->res[253] = s->buffers.cylinder_02.valve_coefficients_next;
+  {810, IN_PARAMS(cylinder_02.valve_coefficients_rate_dt)},
+  {811, IN_PARAMS(cylinder_02.valve_coefficients_lower)},
+  {812, IN_PARAMS(cylinder_02.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[814] = s->buffers.cylinder_03.s_cylinder;
-  s->arg[815] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[816] = p->cylinder_03.cylinder_lower;
-  s->arg[817] = p->cylinder_03.cylinder_upper;
-  s->res[254] = s->buffers.cylinder_03.cylinder_next;
+  {815, IN_PARAMS(cylinder_03.cylinder_rate_dt)},
+  {816, IN_PARAMS(cylinder_03.cylinder_lower)},
+  {817, IN_PARAMS(cylinder_03.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[819] = s->buffers.cylinder_03.s_valve_coefficients;
-  s->arg[820] = p->cylinder_03.valve_coefficients_rate_dt;
-  s->arg[821] = p->cylinder_03.valve_coefficients_lower;
-  s->arg[822] = p->cylinder_03.valve_coefficients_upper;
-  s->res[255] = s->buffers.cylinder_03.valve_coefficients_next;
+  {820, IN_PARAMS(cylinder_03.valve_coefficients_rate_dt)},
+  {821, IN_PARAMS(cylinder_03.valve_coefficients_lower)},
+  {822, IN_PARAMS(cylinder_03.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[824] = s->buffers.cylinder_04.s_cylinder;
-  s->arg[825] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[826] = p->cylinder_04.cylinder_lower;
-  s->arg[827] = p->cylinder_04.cylinder_upper;
-  s->res[256] = s->buffers.cylinder_04.cylinder_next;
+  {825, IN_PARAMS(cylinder_04.cylinder_rate_dt)},
+  {826, IN_PARAMS(cylinder_04.cylinder_lower)},
+  {827, IN_PARAMS(cylinder_04.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[829] = s->buffers.cylinder_04.s_valve_coefficients;
-  s->arg[830] = p->cylinder_04.valve_coefficients_rate_dt;
-  s->arg[831] = p->cylinder_04.valve_coefficients_lower;
-  s->arg[832] = p->cylinder_04.valve_coefficients_upper;
-  s->res[257] = s->buffers.cylinder_04.valve_coefficients_next;
+  {830, IN_PARAMS(cylinder_04.valve_coefficients_rate_dt)},
+  {831, IN_PARAMS(cylinder_04.valve_coefficients_lower)},
+  {832, IN_PARAMS(cylinder_04.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[834] = s->buffers.cylinder_05.s_cylinder;
-  s->arg[835] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[836] = p->cylinder_05.cylinder_lower;
-  s->arg[837] = p->cylinder_05.cylinder_upper;
-  s->res[258] = s->buffers.cylinder_05.cylinder_next;
+  {835, IN_PARAMS(cylinder_05.cylinder_rate_dt)},
+  {836, IN_PARAMS(cylinder_05.cylinder_lower)},
+  {837, IN_PARAMS(cylinder_05.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[839] = s->buffers.cylinder_05.s_valve_coefficients;
-  s->arg[840] = p->cylinder_05.valve_coefficients_rate_dt;
-  s->arg[841] = p->cylinder_05.valve_coefficients_lower;
-  s->arg[842] = p->cylinder_05.valve_coefficients_upper;
-  s->res[259] = s->buffers.cylinder_05.valve_coefficients_next;
+  {840, IN_PARAMS(cylinder_05.valve_coefficients_rate_dt)},
+  {841, IN_PARAMS(cylinder_05.valve_coefficients_lower)},
+  {842, IN_PARAMS(cylinder_05.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[844] = s->buffers.cylinder_06.s_cylinder;
-  s->arg[845] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[846] = p->cylinder_06.cylinder_lower;
-  s->arg[847] = p->cylinder_06.cylinder_upper;
-  s->res[260] = s->buffers.cylinder_06.cylinder_next;
+  {845, IN_PARAMS(cylinder_06.cylinder_rate_dt)},
+  {846, IN_PARAMS(cylinder_06.cylinder_lower)},
+  {847, IN_PARAMS(cylinder_06.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[849] = s->buffers.cylinder_06.s_valve_coefficients;
-  s->arg[850] = p->cylinder_06.valve_coefficients_rate_dt;
-  s->arg[851] = p->cylinder_06.valve_coefficients_lower;
-  s->arg[852] = p->cylinder_06.valve_coefficients_upper;
-  s->res[261] = s->buffers.cylinder_06.valve_coefficients_next;
+  {850, IN_PARAMS(cylinder_06.valve_coefficients_rate_dt)},
+  {851, IN_PARAMS(cylinder_06.valve_coefficients_lower)},
+  {852, IN_PARAMS(cylinder_06.valve_coefficients_upper)},
+};
+static const struct pointer_binding arg_in_state[336] = { /* s->arg into the state */
+  /* reference kernel of references_joint_01 */
+  {1, IN_STATE(glue.sensors.q_joint_01)},
+  {2, IN_STATE(glue.sensors.dq_joint_01)},
+  {3, IN_STATE(glue.references.q_d_joint_01)},
+  {4, IN_STATE(glue.references.dq_d_joint_01)},
+  {5, IN_STATE(glue.references.ddq_d_joint_01)},
+  /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
+  {7, IN_STATE(glue.sensors.q_joint_02)},
+  {8, IN_STATE(glue.sensors.dq_joint_02)},
+  {9, IN_STATE(glue.references.q_d_joint_02)},
+  {10, IN_STATE(glue.references.dq_d_joint_02)},
+  {11, IN_STATE(glue.references.ddq_d_joint_02)},
+  /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
+  {13, IN_STATE(glue.sensors.q_joint_03)},
+  {14, IN_STATE(glue.sensors.dq_joint_03)},
+  {15, IN_STATE(glue.references.q_d_joint_03)},
+  {16, IN_STATE(glue.references.dq_d_joint_03)},
+  {17, IN_STATE(glue.references.ddq_d_joint_03)},
+  /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
+  {19, IN_STATE(glue.sensors.q_joint_04)},
+  {20, IN_STATE(glue.sensors.dq_joint_04)},
+  {21, IN_STATE(glue.references.q_d_joint_04)},
+  {22, IN_STATE(glue.references.dq_d_joint_04)},
+  {23, IN_STATE(glue.references.ddq_d_joint_04)},
+  /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
+  {25, IN_STATE(glue.sensors.q_joint_05)},
+  {26, IN_STATE(glue.sensors.dq_joint_05)},
+  {27, IN_STATE(glue.references.q_d_joint_05)},
+  {28, IN_STATE(glue.references.dq_d_joint_05)},
+  {29, IN_STATE(glue.references.ddq_d_joint_05)},
+  /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
+  {31, IN_STATE(glue.sensors.q_joint_06)},
+  {32, IN_STATE(glue.sensors.dq_joint_06)},
+  {33, IN_STATE(glue.references.q_d_joint_06)},
+  {34, IN_STATE(glue.references.dq_d_joint_06)},
+  {35, IN_STATE(glue.references.ddq_d_joint_06)},
+  /* forward+adapt kernel of link_01_forward_folded_adapting */
+  {37, IN_STATE(buffers.base.V)},
+  {38, IN_STATE(buffers.base.V_r)},
+  {39, IN_STATE(buffers.base.dV_r)},
+  {40, IN_STATE(buffers.base.g_up)},
+  {41, IN_STATE(glue.sensors.q_joint_01)},
+  {42, IN_STATE(glue.sensors.dq_joint_01)},
+  {43, IN_STATE(buffers.references.dq_r_joint_01)},
+  {44, IN_STATE(buffers.references.ddq_r_joint_01)},
+  {48, IN_STATE(link_01.theta_hat)},
+  /* forward kernel of link_01_forward_folded */
+  {52, IN_STATE(buffers.base.V)},
+  {53, IN_STATE(buffers.base.V_r)},
+  {54, IN_STATE(buffers.base.dV_r)},
+  {55, IN_STATE(buffers.base.g_up)},
+  {56, IN_STATE(glue.sensors.q_joint_01)},
+  {57, IN_STATE(glue.sensors.dq_joint_01)},
+  {58, IN_STATE(buffers.references.dq_r_joint_01)},
+  {59, IN_STATE(buffers.references.ddq_r_joint_01)},
+  /* forward+adapt kernel of link_02_forward_adapting */
+  {64, IN_STATE(buffers.link_01.V)},
+  {65, IN_STATE(buffers.link_01.V_r)},
+  {66, IN_STATE(buffers.link_01.dV_r)},
+  {67, IN_STATE(buffers.link_01.g_up)},
+  {68, IN_STATE(glue.sensors.q_joint_02)},
+  {69, IN_STATE(glue.sensors.dq_joint_02)},
+  {70, IN_STATE(buffers.references.dq_r_joint_02)},
+  {71, IN_STATE(buffers.references.ddq_r_joint_02)},
+  {75, IN_STATE(link_02.theta_hat)},
+  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
+  {79, IN_STATE(buffers.link_01.V)},
+  {80, IN_STATE(buffers.link_01.V_r)},
+  {81, IN_STATE(buffers.link_01.dV_r)},
+  {82, IN_STATE(buffers.link_01.g_up)},
+  {83, IN_STATE(glue.sensors.q_joint_02)},
+  {84, IN_STATE(glue.sensors.dq_joint_02)},
+  {85, IN_STATE(buffers.references.dq_r_joint_02)},
+  {86, IN_STATE(buffers.references.ddq_r_joint_02)},
+  /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {91, IN_STATE(buffers.link_02.V)},
+  {92, IN_STATE(buffers.link_02.V_r)},
+  {93, IN_STATE(buffers.link_02.dV_r)},
+  {94, IN_STATE(buffers.link_02.g_up)},
+  {95, IN_STATE(glue.sensors.q_joint_03)},
+  {96, IN_STATE(glue.sensors.dq_joint_03)},
+  {97, IN_STATE(buffers.references.dq_r_joint_03)},
+  {98, IN_STATE(buffers.references.ddq_r_joint_03)},
+  {102, IN_STATE(link_03.theta_hat)},
+  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
+  {106, IN_STATE(buffers.link_02.V)},
+  {107, IN_STATE(buffers.link_02.V_r)},
+  {108, IN_STATE(buffers.link_02.dV_r)},
+  {109, IN_STATE(buffers.link_02.g_up)},
+  {110, IN_STATE(glue.sensors.q_joint_03)},
+  {111, IN_STATE(glue.sensors.dq_joint_03)},
+  {112, IN_STATE(buffers.references.dq_r_joint_03)},
+  {113, IN_STATE(buffers.references.ddq_r_joint_03)},
+  /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {118, IN_STATE(buffers.link_03.V)},
+  {119, IN_STATE(buffers.link_03.V_r)},
+  {120, IN_STATE(buffers.link_03.dV_r)},
+  {121, IN_STATE(buffers.link_03.g_up)},
+  {122, IN_STATE(glue.sensors.q_joint_04)},
+  {123, IN_STATE(glue.sensors.dq_joint_04)},
+  {124, IN_STATE(buffers.references.dq_r_joint_04)},
+  {125, IN_STATE(buffers.references.ddq_r_joint_04)},
+  {129, IN_STATE(link_04.theta_hat)},
+  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
+  {133, IN_STATE(buffers.link_03.V)},
+  {134, IN_STATE(buffers.link_03.V_r)},
+  {135, IN_STATE(buffers.link_03.dV_r)},
+  {136, IN_STATE(buffers.link_03.g_up)},
+  {137, IN_STATE(glue.sensors.q_joint_04)},
+  {138, IN_STATE(glue.sensors.dq_joint_04)},
+  {139, IN_STATE(buffers.references.dq_r_joint_04)},
+  {140, IN_STATE(buffers.references.ddq_r_joint_04)},
+  /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {145, IN_STATE(buffers.link_04.V)},
+  {146, IN_STATE(buffers.link_04.V_r)},
+  {147, IN_STATE(buffers.link_04.dV_r)},
+  {148, IN_STATE(buffers.link_04.g_up)},
+  {149, IN_STATE(glue.sensors.q_joint_05)},
+  {150, IN_STATE(glue.sensors.dq_joint_05)},
+  {151, IN_STATE(buffers.references.dq_r_joint_05)},
+  {152, IN_STATE(buffers.references.ddq_r_joint_05)},
+  {156, IN_STATE(link_05.theta_hat)},
+  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
+  {160, IN_STATE(buffers.link_04.V)},
+  {161, IN_STATE(buffers.link_04.V_r)},
+  {162, IN_STATE(buffers.link_04.dV_r)},
+  {163, IN_STATE(buffers.link_04.g_up)},
+  {164, IN_STATE(glue.sensors.q_joint_05)},
+  {165, IN_STATE(glue.sensors.dq_joint_05)},
+  {166, IN_STATE(buffers.references.dq_r_joint_05)},
+  {167, IN_STATE(buffers.references.ddq_r_joint_05)},
+  /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {172, IN_STATE(buffers.link_05.V)},
+  {173, IN_STATE(buffers.link_05.V_r)},
+  {174, IN_STATE(buffers.link_05.dV_r)},
+  {175, IN_STATE(buffers.link_05.g_up)},
+  {176, IN_STATE(glue.sensors.q_joint_06)},
+  {177, IN_STATE(glue.sensors.dq_joint_06)},
+  {178, IN_STATE(buffers.references.dq_r_joint_06)},
+  {179, IN_STATE(buffers.references.ddq_r_joint_06)},
+  {183, IN_STATE(link_06.theta_hat)},
+  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
+  {187, IN_STATE(buffers.link_05.V)},
+  {188, IN_STATE(buffers.link_05.V_r)},
+  {189, IN_STATE(buffers.link_05.dV_r)},
+  {190, IN_STATE(buffers.link_05.g_up)},
+  {191, IN_STATE(glue.sensors.q_joint_06)},
+  {192, IN_STATE(glue.sensors.dq_joint_06)},
+  {193, IN_STATE(buffers.references.dq_r_joint_06)},
+  {194, IN_STATE(buffers.references.ddq_r_joint_06)},
+  /* backward kernel of link_06_backward_folded */
+  {199, IN_STATE(buffers.link_06.joint_rotation)},
+  {200, IN_STATE(buffers.link_06.F_star_r)},
+  {201, IN_STATE(buffers.link_06.child_sum)},
+  /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
+  {204, IN_STATE(buffers.link_05.joint_rotation)},
+  {205, IN_STATE(buffers.link_05.F_star_r)},
+  {206, IN_STATE(buffers.link_05.child_sum)},
+  /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
+  {209, IN_STATE(buffers.link_04.joint_rotation)},
+  {210, IN_STATE(buffers.link_04.F_star_r)},
+  {211, IN_STATE(buffers.link_04.child_sum)},
+  /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
+  {214, IN_STATE(buffers.link_03.joint_rotation)},
+  {215, IN_STATE(buffers.link_03.F_star_r)},
+  {216, IN_STATE(buffers.link_03.child_sum)},
+  /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
+  {219, IN_STATE(buffers.link_02.joint_rotation)},
+  {220, IN_STATE(buffers.link_02.F_star_r)},
+  {221, IN_STATE(buffers.link_02.child_sum)},
+  /* backward kernel of link_01_backward */
+  {224, IN_STATE(buffers.link_01.joint_rotation)},
+  {225, IN_STATE(buffers.link_01.F_star_r)},
+  {226, IN_STATE(buffers.link_01.child_sum)},
+  /* control+adapt_friction kernel of cylinder_01_control_shared_trig_adapting */
+  {229, IN_STATE(glue.sensors.q_joint_01)},
+  {230, IN_STATE(glue.sensors.dq_joint_01)},
+  {231, IN_STATE(buffers.references.dq_r_joint_01)},
+  {232, IN_STATE(buffers.references.ddq_r_joint_01)},
+  {233, IN_STATE(buffers.link_01.tau_r)},
+  {234, IN_STATE(glue.sensors.p_a_cylinder_01)},
+  {235, IN_STATE(glue.sensors.p_b_cylinder_01)},
+  {236, IN_STATE(glue.sensors.p_s)},
+  {237, IN_STATE(glue.sensors.p_t)},
+  {238, IN_STATE(primed)},
+  {239, IN_STATE(cylinder_01.f_pr_previous)},
+  {240, IN_STATE(cylinder_01.df_pr_previous)},
+  {255, IN_STATE(cylinder_01.friction_hat)},
+  {274, IN_STATE(buffers.link_01.joint_rotation)},
+  {275, IN_STATE(buffers.cylinder_01.mount_phi0_trig)},
+  /* control kernel of cylinder_01_control_shared_trig */
+  {276, IN_STATE(glue.sensors.q_joint_01)},
+  {277, IN_STATE(glue.sensors.dq_joint_01)},
+  {278, IN_STATE(buffers.references.dq_r_joint_01)},
+  {279, IN_STATE(buffers.references.ddq_r_joint_01)},
+  {280, IN_STATE(buffers.link_01.tau_r)},
+  {281, IN_STATE(glue.sensors.p_a_cylinder_01)},
+  {282, IN_STATE(glue.sensors.p_b_cylinder_01)},
+  {283, IN_STATE(glue.sensors.p_s)},
+  {284, IN_STATE(glue.sensors.p_t)},
+  {285, IN_STATE(primed)},
+  {286, IN_STATE(cylinder_01.f_pr_previous)},
+  {287, IN_STATE(cylinder_01.df_pr_previous)},
+  {321, IN_STATE(buffers.link_01.joint_rotation)},
+  {322, IN_STATE(buffers.cylinder_01.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {323, IN_STATE(glue.sensors.q_joint_02)},
+  {324, IN_STATE(glue.sensors.dq_joint_02)},
+  {325, IN_STATE(buffers.references.dq_r_joint_02)},
+  {326, IN_STATE(buffers.references.ddq_r_joint_02)},
+  {327, IN_STATE(buffers.link_02.tau_r)},
+  {328, IN_STATE(glue.sensors.p_a_cylinder_02)},
+  {329, IN_STATE(glue.sensors.p_b_cylinder_02)},
+  {330, IN_STATE(glue.sensors.p_s)},
+  {331, IN_STATE(glue.sensors.p_t)},
+  {332, IN_STATE(primed)},
+  {333, IN_STATE(cylinder_02.f_pr_previous)},
+  {334, IN_STATE(cylinder_02.df_pr_previous)},
+  {349, IN_STATE(cylinder_02.friction_hat)},
+  {368, IN_STATE(buffers.link_02.joint_rotation)},
+  {369, IN_STATE(buffers.cylinder_02.mount_phi0_trig)},
+  /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {370, IN_STATE(glue.sensors.q_joint_02)},
+  {371, IN_STATE(glue.sensors.dq_joint_02)},
+  {372, IN_STATE(buffers.references.dq_r_joint_02)},
+  {373, IN_STATE(buffers.references.ddq_r_joint_02)},
+  {374, IN_STATE(buffers.link_02.tau_r)},
+  {375, IN_STATE(glue.sensors.p_a_cylinder_02)},
+  {376, IN_STATE(glue.sensors.p_b_cylinder_02)},
+  {377, IN_STATE(glue.sensors.p_s)},
+  {378, IN_STATE(glue.sensors.p_t)},
+  {379, IN_STATE(primed)},
+  {380, IN_STATE(cylinder_02.f_pr_previous)},
+  {381, IN_STATE(cylinder_02.df_pr_previous)},
+  {415, IN_STATE(buffers.link_02.joint_rotation)},
+  {416, IN_STATE(buffers.cylinder_02.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {417, IN_STATE(glue.sensors.q_joint_03)},
+  {418, IN_STATE(glue.sensors.dq_joint_03)},
+  {419, IN_STATE(buffers.references.dq_r_joint_03)},
+  {420, IN_STATE(buffers.references.ddq_r_joint_03)},
+  {421, IN_STATE(buffers.link_03.tau_r)},
+  {422, IN_STATE(glue.sensors.p_a_cylinder_03)},
+  {423, IN_STATE(glue.sensors.p_b_cylinder_03)},
+  {424, IN_STATE(glue.sensors.p_s)},
+  {425, IN_STATE(glue.sensors.p_t)},
+  {426, IN_STATE(primed)},
+  {427, IN_STATE(cylinder_03.f_pr_previous)},
+  {428, IN_STATE(cylinder_03.df_pr_previous)},
+  {443, IN_STATE(cylinder_03.friction_hat)},
+  {462, IN_STATE(buffers.link_03.joint_rotation)},
+  {463, IN_STATE(buffers.cylinder_03.mount_phi0_trig)},
+  /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {464, IN_STATE(glue.sensors.q_joint_03)},
+  {465, IN_STATE(glue.sensors.dq_joint_03)},
+  {466, IN_STATE(buffers.references.dq_r_joint_03)},
+  {467, IN_STATE(buffers.references.ddq_r_joint_03)},
+  {468, IN_STATE(buffers.link_03.tau_r)},
+  {469, IN_STATE(glue.sensors.p_a_cylinder_03)},
+  {470, IN_STATE(glue.sensors.p_b_cylinder_03)},
+  {471, IN_STATE(glue.sensors.p_s)},
+  {472, IN_STATE(glue.sensors.p_t)},
+  {473, IN_STATE(primed)},
+  {474, IN_STATE(cylinder_03.f_pr_previous)},
+  {475, IN_STATE(cylinder_03.df_pr_previous)},
+  {509, IN_STATE(buffers.link_03.joint_rotation)},
+  {510, IN_STATE(buffers.cylinder_03.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {511, IN_STATE(glue.sensors.q_joint_04)},
+  {512, IN_STATE(glue.sensors.dq_joint_04)},
+  {513, IN_STATE(buffers.references.dq_r_joint_04)},
+  {514, IN_STATE(buffers.references.ddq_r_joint_04)},
+  {515, IN_STATE(buffers.link_04.tau_r)},
+  {516, IN_STATE(glue.sensors.p_a_cylinder_04)},
+  {517, IN_STATE(glue.sensors.p_b_cylinder_04)},
+  {518, IN_STATE(glue.sensors.p_s)},
+  {519, IN_STATE(glue.sensors.p_t)},
+  {520, IN_STATE(primed)},
+  {521, IN_STATE(cylinder_04.f_pr_previous)},
+  {522, IN_STATE(cylinder_04.df_pr_previous)},
+  {537, IN_STATE(cylinder_04.friction_hat)},
+  {556, IN_STATE(buffers.link_04.joint_rotation)},
+  {557, IN_STATE(buffers.cylinder_04.mount_phi0_trig)},
+  /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {558, IN_STATE(glue.sensors.q_joint_04)},
+  {559, IN_STATE(glue.sensors.dq_joint_04)},
+  {560, IN_STATE(buffers.references.dq_r_joint_04)},
+  {561, IN_STATE(buffers.references.ddq_r_joint_04)},
+  {562, IN_STATE(buffers.link_04.tau_r)},
+  {563, IN_STATE(glue.sensors.p_a_cylinder_04)},
+  {564, IN_STATE(glue.sensors.p_b_cylinder_04)},
+  {565, IN_STATE(glue.sensors.p_s)},
+  {566, IN_STATE(glue.sensors.p_t)},
+  {567, IN_STATE(primed)},
+  {568, IN_STATE(cylinder_04.f_pr_previous)},
+  {569, IN_STATE(cylinder_04.df_pr_previous)},
+  {603, IN_STATE(buffers.link_04.joint_rotation)},
+  {604, IN_STATE(buffers.cylinder_04.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {605, IN_STATE(glue.sensors.q_joint_05)},
+  {606, IN_STATE(glue.sensors.dq_joint_05)},
+  {607, IN_STATE(buffers.references.dq_r_joint_05)},
+  {608, IN_STATE(buffers.references.ddq_r_joint_05)},
+  {609, IN_STATE(buffers.link_05.tau_r)},
+  {610, IN_STATE(glue.sensors.p_a_cylinder_05)},
+  {611, IN_STATE(glue.sensors.p_b_cylinder_05)},
+  {612, IN_STATE(glue.sensors.p_s)},
+  {613, IN_STATE(glue.sensors.p_t)},
+  {614, IN_STATE(primed)},
+  {615, IN_STATE(cylinder_05.f_pr_previous)},
+  {616, IN_STATE(cylinder_05.df_pr_previous)},
+  {631, IN_STATE(cylinder_05.friction_hat)},
+  {650, IN_STATE(buffers.link_05.joint_rotation)},
+  {651, IN_STATE(buffers.cylinder_05.mount_phi0_trig)},
+  /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {652, IN_STATE(glue.sensors.q_joint_05)},
+  {653, IN_STATE(glue.sensors.dq_joint_05)},
+  {654, IN_STATE(buffers.references.dq_r_joint_05)},
+  {655, IN_STATE(buffers.references.ddq_r_joint_05)},
+  {656, IN_STATE(buffers.link_05.tau_r)},
+  {657, IN_STATE(glue.sensors.p_a_cylinder_05)},
+  {658, IN_STATE(glue.sensors.p_b_cylinder_05)},
+  {659, IN_STATE(glue.sensors.p_s)},
+  {660, IN_STATE(glue.sensors.p_t)},
+  {661, IN_STATE(primed)},
+  {662, IN_STATE(cylinder_05.f_pr_previous)},
+  {663, IN_STATE(cylinder_05.df_pr_previous)},
+  {697, IN_STATE(buffers.link_05.joint_rotation)},
+  {698, IN_STATE(buffers.cylinder_05.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {699, IN_STATE(glue.sensors.q_joint_06)},
+  {700, IN_STATE(glue.sensors.dq_joint_06)},
+  {701, IN_STATE(buffers.references.dq_r_joint_06)},
+  {702, IN_STATE(buffers.references.ddq_r_joint_06)},
+  {703, IN_STATE(buffers.link_06.tau_r)},
+  {704, IN_STATE(glue.sensors.p_a_cylinder_06)},
+  {705, IN_STATE(glue.sensors.p_b_cylinder_06)},
+  {706, IN_STATE(glue.sensors.p_s)},
+  {707, IN_STATE(glue.sensors.p_t)},
+  {708, IN_STATE(primed)},
+  {709, IN_STATE(cylinder_06.f_pr_previous)},
+  {710, IN_STATE(cylinder_06.df_pr_previous)},
+  {725, IN_STATE(cylinder_06.friction_hat)},
+  {744, IN_STATE(buffers.link_06.joint_rotation)},
+  {745, IN_STATE(buffers.cylinder_06.mount_phi0_trig)},
+  /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {746, IN_STATE(glue.sensors.q_joint_06)},
+  {747, IN_STATE(glue.sensors.dq_joint_06)},
+  {748, IN_STATE(buffers.references.dq_r_joint_06)},
+  {749, IN_STATE(buffers.references.ddq_r_joint_06)},
+  {750, IN_STATE(buffers.link_06.tau_r)},
+  {751, IN_STATE(glue.sensors.p_a_cylinder_06)},
+  {752, IN_STATE(glue.sensors.p_b_cylinder_06)},
+  {753, IN_STATE(glue.sensors.p_s)},
+  {754, IN_STATE(glue.sensors.p_t)},
+  {755, IN_STATE(primed)},
+  {756, IN_STATE(cylinder_06.f_pr_previous)},
+  {757, IN_STATE(cylinder_06.df_pr_previous)},
+  {791, IN_STATE(buffers.link_06.joint_rotation)},
+  {792, IN_STATE(buffers.cylinder_06.mount_phi0_trig)},
+  /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
+  {794, IN_STATE(buffers.cylinder_01.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {799, IN_STATE(buffers.cylinder_01.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {804, IN_STATE(buffers.cylinder_02.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {809, IN_STATE(buffers.cylinder_02.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {814, IN_STATE(buffers.cylinder_03.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {819, IN_STATE(buffers.cylinder_03.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {824, IN_STATE(buffers.cylinder_04.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {829, IN_STATE(buffers.cylinder_04.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {834, IN_STATE(buffers.cylinder_05.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {839, IN_STATE(buffers.cylinder_05.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {844, IN_STATE(buffers.cylinder_06.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {849, IN_STATE(buffers.cylinder_06.s_valve_coefficients)},
+};
+static const struct pointer_binding res_in_state[262] = { /* s->res into the state */
+  /* forward kernel of base_forward */
+  {0, IN_STATE(buffers.base.V)},
+  {1, IN_STATE(buffers.base.V_r)},
+  {2, IN_STATE(buffers.base.dV_r)},
+  {3, IN_STATE(buffers.base.g_up)},
+  /* reference kernel of references_joint_01 */
+  {4, IN_STATE(buffers.references.dq_r_joint_01)},
+  {5, IN_STATE(buffers.references.ddq_r_joint_01)},
+  /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
+  {6, IN_STATE(buffers.references.dq_r_joint_02)},
+  {7, IN_STATE(buffers.references.ddq_r_joint_02)},
+  /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
+  {8, IN_STATE(buffers.references.dq_r_joint_03)},
+  {9, IN_STATE(buffers.references.ddq_r_joint_03)},
+  /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
+  {10, IN_STATE(buffers.references.dq_r_joint_04)},
+  {11, IN_STATE(buffers.references.ddq_r_joint_04)},
+  /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
+  {12, IN_STATE(buffers.references.dq_r_joint_05)},
+  {13, IN_STATE(buffers.references.ddq_r_joint_05)},
+  /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
+  {14, IN_STATE(buffers.references.dq_r_joint_06)},
+  {15, IN_STATE(buffers.references.ddq_r_joint_06)},
+  /* forward+adapt kernel of link_01_forward_folded_adapting */
+  {16, IN_STATE(buffers.link_01.V)},
+  {17, IN_STATE(buffers.link_01.V_r)},
+  {18, IN_STATE(buffers.link_01.dV_r)},
+  {19, IN_STATE(buffers.link_01.g_up)},
+  {20, IN_STATE(buffers.link_01.F_star_r)},
+  {21, IN_STATE(buffers.link_01.joint_rotation)},
+  {22, IN_STATE(buffers.link_01.theta_next)},
+  /* forward kernel of link_01_forward_folded */
+  {23, IN_STATE(buffers.link_01.V)},
+  {24, IN_STATE(buffers.link_01.V_r)},
+  {25, IN_STATE(buffers.link_01.dV_r)},
+  {26, IN_STATE(buffers.link_01.g_up)},
+  {27, IN_STATE(buffers.link_01.F_star_r)},
+  {28, IN_STATE(buffers.link_01.joint_rotation)},
+  /* forward+adapt kernel of link_02_forward_adapting */
+  {29, IN_STATE(buffers.link_02.V)},
+  {30, IN_STATE(buffers.link_02.V_r)},
+  {31, IN_STATE(buffers.link_02.dV_r)},
+  {32, IN_STATE(buffers.link_02.g_up)},
+  {33, IN_STATE(buffers.link_02.F_star_r)},
+  {34, IN_STATE(buffers.link_02.joint_rotation)},
+  {35, IN_STATE(buffers.link_02.theta_next)},
+  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
+  {36, IN_STATE(buffers.link_02.V)},
+  {37, IN_STATE(buffers.link_02.V_r)},
+  {38, IN_STATE(buffers.link_02.dV_r)},
+  {39, IN_STATE(buffers.link_02.g_up)},
+  {40, IN_STATE(buffers.link_02.F_star_r)},
+  {41, IN_STATE(buffers.link_02.joint_rotation)},
+  /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {42, IN_STATE(buffers.link_03.V)},
+  {43, IN_STATE(buffers.link_03.V_r)},
+  {44, IN_STATE(buffers.link_03.dV_r)},
+  {45, IN_STATE(buffers.link_03.g_up)},
+  {46, IN_STATE(buffers.link_03.F_star_r)},
+  {47, IN_STATE(buffers.link_03.joint_rotation)},
+  {48, IN_STATE(buffers.link_03.theta_next)},
+  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
+  {49, IN_STATE(buffers.link_03.V)},
+  {50, IN_STATE(buffers.link_03.V_r)},
+  {51, IN_STATE(buffers.link_03.dV_r)},
+  {52, IN_STATE(buffers.link_03.g_up)},
+  {53, IN_STATE(buffers.link_03.F_star_r)},
+  {54, IN_STATE(buffers.link_03.joint_rotation)},
+  /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {55, IN_STATE(buffers.link_04.V)},
+  {56, IN_STATE(buffers.link_04.V_r)},
+  {57, IN_STATE(buffers.link_04.dV_r)},
+  {58, IN_STATE(buffers.link_04.g_up)},
+  {59, IN_STATE(buffers.link_04.F_star_r)},
+  {60, IN_STATE(buffers.link_04.joint_rotation)},
+  {61, IN_STATE(buffers.link_04.theta_next)},
+  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
+  {62, IN_STATE(buffers.link_04.V)},
+  {63, IN_STATE(buffers.link_04.V_r)},
+  {64, IN_STATE(buffers.link_04.dV_r)},
+  {65, IN_STATE(buffers.link_04.g_up)},
+  {66, IN_STATE(buffers.link_04.F_star_r)},
+  {67, IN_STATE(buffers.link_04.joint_rotation)},
+  /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {68, IN_STATE(buffers.link_05.V)},
+  {69, IN_STATE(buffers.link_05.V_r)},
+  {70, IN_STATE(buffers.link_05.dV_r)},
+  {71, IN_STATE(buffers.link_05.g_up)},
+  {72, IN_STATE(buffers.link_05.F_star_r)},
+  {73, IN_STATE(buffers.link_05.joint_rotation)},
+  {74, IN_STATE(buffers.link_05.theta_next)},
+  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
+  {75, IN_STATE(buffers.link_05.V)},
+  {76, IN_STATE(buffers.link_05.V_r)},
+  {77, IN_STATE(buffers.link_05.dV_r)},
+  {78, IN_STATE(buffers.link_05.g_up)},
+  {79, IN_STATE(buffers.link_05.F_star_r)},
+  {80, IN_STATE(buffers.link_05.joint_rotation)},
+  /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {81, IN_STATE(buffers.link_06.V)},
+  {82, IN_STATE(buffers.link_06.V_r)},
+  {83, IN_STATE(buffers.link_06.dV_r)},
+  {84, IN_STATE(buffers.link_06.g_up)},
+  {85, IN_STATE(buffers.link_06.F_star_r)},
+  {86, IN_STATE(buffers.link_06.joint_rotation)},
+  {87, IN_STATE(buffers.link_06.theta_next)},
+  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
+  {88, IN_STATE(buffers.link_06.V)},
+  {89, IN_STATE(buffers.link_06.V_r)},
+  {90, IN_STATE(buffers.link_06.dV_r)},
+  {91, IN_STATE(buffers.link_06.g_up)},
+  {92, IN_STATE(buffers.link_06.F_star_r)},
+  {93, IN_STATE(buffers.link_06.joint_rotation)},
+  /* backward kernel of link_06_backward_folded */
+  {94, IN_STATE(buffers.link_06.F_r)},
+  {95, IN_STATE(buffers.link_06.tau_r)},
+  {96, IN_STATE(buffers.link_06.to_parent)},
+  /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
+  {97, IN_STATE(buffers.link_05.F_r)},
+  {98, IN_STATE(buffers.link_05.tau_r)},
+  {99, IN_STATE(buffers.link_05.to_parent)},
+  /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
+  {100, IN_STATE(buffers.link_04.F_r)},
+  {101, IN_STATE(buffers.link_04.tau_r)},
+  {102, IN_STATE(buffers.link_04.to_parent)},
+  /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
+  {103, IN_STATE(buffers.link_03.F_r)},
+  {104, IN_STATE(buffers.link_03.tau_r)},
+  {105, IN_STATE(buffers.link_03.to_parent)},
+  /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
+  {106, IN_STATE(buffers.link_02.F_r)},
+  {107, IN_STATE(buffers.link_02.tau_r)},
+  {108, IN_STATE(buffers.link_02.to_parent)},
+  /* backward kernel of link_01_backward */
+  {109, IN_STATE(buffers.link_01.F_r)},
+  {110, IN_STATE(buffers.link_01.tau_r)},
+  {111, IN_STATE(buffers.link_01.to_parent)},
+  /* control+adapt_friction kernel of cylinder_01_control_shared_trig_adapting */
+  {112, IN_STATE(buffers.cylinder_01.u)},
+  {113, IN_STATE(buffers.cylinder_01.f_pr)},
+  {114, IN_STATE(buffers.cylinder_01.f_p)},
+  {115, IN_STATE(buffers.cylinder_01.x)},
+  {116, IN_STATE(buffers.cylinder_01.dx_r)},
+  {117, IN_STATE(buffers.cylinder_01.flags)},
+  {118, IN_STATE(buffers.cylinder_01.f_pr_next)},
+  {119, IN_STATE(buffers.cylinder_01.df_pr_next)},
+  {120, IN_STATE(buffers.cylinder_01.s_friction)},
+  {121, IN_STATE(buffers.cylinder_01.s_cylinder)},
+  {122, IN_STATE(buffers.cylinder_01.s_valve_coefficients)},
+  {123, IN_STATE(buffers.cylinder_01.friction_next)},
+  /* control kernel of cylinder_01_control_shared_trig */
+  {124, IN_STATE(buffers.cylinder_01.u)},
+  {125, IN_STATE(buffers.cylinder_01.f_pr)},
+  {126, IN_STATE(buffers.cylinder_01.f_p)},
+  {127, IN_STATE(buffers.cylinder_01.x)},
+  {128, IN_STATE(buffers.cylinder_01.dx_r)},
+  {129, IN_STATE(buffers.cylinder_01.flags)},
+  {130, IN_STATE(buffers.cylinder_01.f_pr_next)},
+  {131, IN_STATE(buffers.cylinder_01.df_pr_next)},
+  {132, IN_STATE(buffers.cylinder_01.s_friction)},
+  {133, IN_STATE(buffers.cylinder_01.s_cylinder)},
+  {134, IN_STATE(buffers.cylinder_01.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {135, IN_STATE(buffers.cylinder_02.u)},
+  {136, IN_STATE(buffers.cylinder_02.f_pr)},
+  {137, IN_STATE(buffers.cylinder_02.f_p)},
+  {138, IN_STATE(buffers.cylinder_02.x)},
+  {139, IN_STATE(buffers.cylinder_02.dx_r)},
+  {140, IN_STATE(buffers.cylinder_02.flags)},
+  {141, IN_STATE(buffers.cylinder_02.f_pr_next)},
+  {142, IN_STATE(buffers.cylinder_02.df_pr_next)},
+  {143, IN_STATE(buffers.cylinder_02.s_friction)},
+  {144, IN_STATE(buffers.cylinder_02.s_cylinder)},
+  {145, IN_STATE(buffers.cylinder_02.s_valve_coefficients)},
+  {146, IN_STATE(buffers.cylinder_02.friction_next)},
+  /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {147, IN_STATE(buffers.cylinder_02.u)},
+  {148, IN_STATE(buffers.cylinder_02.f_pr)},
+  {149, IN_STATE(buffers.cylinder_02.f_p)},
+  {150, IN_STATE(buffers.cylinder_02.x)},
+  {151, IN_STATE(buffers.cylinder_02.dx_r)},
+  {152, IN_STATE(buffers.cylinder_02.flags)},
+  {153, IN_STATE(buffers.cylinder_02.f_pr_next)},
+  {154, IN_STATE(buffers.cylinder_02.df_pr_next)},
+  {155, IN_STATE(buffers.cylinder_02.s_friction)},
+  {156, IN_STATE(buffers.cylinder_02.s_cylinder)},
+  {157, IN_STATE(buffers.cylinder_02.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {158, IN_STATE(buffers.cylinder_03.u)},
+  {159, IN_STATE(buffers.cylinder_03.f_pr)},
+  {160, IN_STATE(buffers.cylinder_03.f_p)},
+  {161, IN_STATE(buffers.cylinder_03.x)},
+  {162, IN_STATE(buffers.cylinder_03.dx_r)},
+  {163, IN_STATE(buffers.cylinder_03.flags)},
+  {164, IN_STATE(buffers.cylinder_03.f_pr_next)},
+  {165, IN_STATE(buffers.cylinder_03.df_pr_next)},
+  {166, IN_STATE(buffers.cylinder_03.s_friction)},
+  {167, IN_STATE(buffers.cylinder_03.s_cylinder)},
+  {168, IN_STATE(buffers.cylinder_03.s_valve_coefficients)},
+  {169, IN_STATE(buffers.cylinder_03.friction_next)},
+  /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {170, IN_STATE(buffers.cylinder_03.u)},
+  {171, IN_STATE(buffers.cylinder_03.f_pr)},
+  {172, IN_STATE(buffers.cylinder_03.f_p)},
+  {173, IN_STATE(buffers.cylinder_03.x)},
+  {174, IN_STATE(buffers.cylinder_03.dx_r)},
+  {175, IN_STATE(buffers.cylinder_03.flags)},
+  {176, IN_STATE(buffers.cylinder_03.f_pr_next)},
+  {177, IN_STATE(buffers.cylinder_03.df_pr_next)},
+  {178, IN_STATE(buffers.cylinder_03.s_friction)},
+  {179, IN_STATE(buffers.cylinder_03.s_cylinder)},
+  {180, IN_STATE(buffers.cylinder_03.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {181, IN_STATE(buffers.cylinder_04.u)},
+  {182, IN_STATE(buffers.cylinder_04.f_pr)},
+  {183, IN_STATE(buffers.cylinder_04.f_p)},
+  {184, IN_STATE(buffers.cylinder_04.x)},
+  {185, IN_STATE(buffers.cylinder_04.dx_r)},
+  {186, IN_STATE(buffers.cylinder_04.flags)},
+  {187, IN_STATE(buffers.cylinder_04.f_pr_next)},
+  {188, IN_STATE(buffers.cylinder_04.df_pr_next)},
+  {189, IN_STATE(buffers.cylinder_04.s_friction)},
+  {190, IN_STATE(buffers.cylinder_04.s_cylinder)},
+  {191, IN_STATE(buffers.cylinder_04.s_valve_coefficients)},
+  {192, IN_STATE(buffers.cylinder_04.friction_next)},
+  /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {193, IN_STATE(buffers.cylinder_04.u)},
+  {194, IN_STATE(buffers.cylinder_04.f_pr)},
+  {195, IN_STATE(buffers.cylinder_04.f_p)},
+  {196, IN_STATE(buffers.cylinder_04.x)},
+  {197, IN_STATE(buffers.cylinder_04.dx_r)},
+  {198, IN_STATE(buffers.cylinder_04.flags)},
+  {199, IN_STATE(buffers.cylinder_04.f_pr_next)},
+  {200, IN_STATE(buffers.cylinder_04.df_pr_next)},
+  {201, IN_STATE(buffers.cylinder_04.s_friction)},
+  {202, IN_STATE(buffers.cylinder_04.s_cylinder)},
+  {203, IN_STATE(buffers.cylinder_04.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {204, IN_STATE(buffers.cylinder_05.u)},
+  {205, IN_STATE(buffers.cylinder_05.f_pr)},
+  {206, IN_STATE(buffers.cylinder_05.f_p)},
+  {207, IN_STATE(buffers.cylinder_05.x)},
+  {208, IN_STATE(buffers.cylinder_05.dx_r)},
+  {209, IN_STATE(buffers.cylinder_05.flags)},
+  {210, IN_STATE(buffers.cylinder_05.f_pr_next)},
+  {211, IN_STATE(buffers.cylinder_05.df_pr_next)},
+  {212, IN_STATE(buffers.cylinder_05.s_friction)},
+  {213, IN_STATE(buffers.cylinder_05.s_cylinder)},
+  {214, IN_STATE(buffers.cylinder_05.s_valve_coefficients)},
+  {215, IN_STATE(buffers.cylinder_05.friction_next)},
+  /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {216, IN_STATE(buffers.cylinder_05.u)},
+  {217, IN_STATE(buffers.cylinder_05.f_pr)},
+  {218, IN_STATE(buffers.cylinder_05.f_p)},
+  {219, IN_STATE(buffers.cylinder_05.x)},
+  {220, IN_STATE(buffers.cylinder_05.dx_r)},
+  {221, IN_STATE(buffers.cylinder_05.flags)},
+  {222, IN_STATE(buffers.cylinder_05.f_pr_next)},
+  {223, IN_STATE(buffers.cylinder_05.df_pr_next)},
+  {224, IN_STATE(buffers.cylinder_05.s_friction)},
+  {225, IN_STATE(buffers.cylinder_05.s_cylinder)},
+  {226, IN_STATE(buffers.cylinder_05.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {227, IN_STATE(buffers.cylinder_06.u)},
+  {228, IN_STATE(buffers.cylinder_06.f_pr)},
+  {229, IN_STATE(buffers.cylinder_06.f_p)},
+  {230, IN_STATE(buffers.cylinder_06.x)},
+  {231, IN_STATE(buffers.cylinder_06.dx_r)},
+  {232, IN_STATE(buffers.cylinder_06.flags)},
+  {233, IN_STATE(buffers.cylinder_06.f_pr_next)},
+  {234, IN_STATE(buffers.cylinder_06.df_pr_next)},
+  {235, IN_STATE(buffers.cylinder_06.s_friction)},
+  {236, IN_STATE(buffers.cylinder_06.s_cylinder)},
+  {237, IN_STATE(buffers.cylinder_06.s_valve_coefficients)},
+  {238, IN_STATE(buffers.cylinder_06.friction_next)},
+  /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {239, IN_STATE(buffers.cylinder_06.u)},
+  {240, IN_STATE(buffers.cylinder_06.f_pr)},
+  {241, IN_STATE(buffers.cylinder_06.f_p)},
+  {242, IN_STATE(buffers.cylinder_06.x)},
+  {243, IN_STATE(buffers.cylinder_06.dx_r)},
+  {244, IN_STATE(buffers.cylinder_06.flags)},
+  {245, IN_STATE(buffers.cylinder_06.f_pr_next)},
+  {246, IN_STATE(buffers.cylinder_06.df_pr_next)},
+  {247, IN_STATE(buffers.cylinder_06.s_friction)},
+  {248, IN_STATE(buffers.cylinder_06.s_cylinder)},
+  {249, IN_STATE(buffers.cylinder_06.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
+  {250, IN_STATE(buffers.cylinder_01.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {251, IN_STATE(buffers.cylinder_01.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {252, IN_STATE(buffers.cylinder_02.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {253, IN_STATE(buffers.cylinder_02.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {254, IN_STATE(buffers.cylinder_03.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {255, IN_STATE(buffers.cylinder_03.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {256, IN_STATE(buffers.cylinder_04.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {257, IN_STATE(buffers.cylinder_04.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {258, IN_STATE(buffers.cylinder_05.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {259, IN_STATE(buffers.cylinder_05.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {260, IN_STATE(buffers.cylinder_06.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {261, IN_STATE(buffers.cylinder_06.valve_coefficients_next)},
+};
+
+static void bind_tables(chain_06_state_t *s, const chain_06_params_t *p) {
+  int i;
+  for (i = 0; i < 481; ++i) {
+    s->arg[arg_in_params[i].slot] = (const VDC_REAL *)((const char *)p + arg_in_params[i].offset);
+  }
+  for (i = 0; i < 336; ++i) {
+    s->arg[arg_in_state[i].slot] = (const VDC_REAL *)((const char *)s + arg_in_state[i].offset);
+  }
+  for (i = 0; i < 262; ++i) {
+    s->res[res_in_state[i].slot] = (VDC_REAL *)((char *)s + res_in_state[i].offset);
+  }
+  (void)i;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }

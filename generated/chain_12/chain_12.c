@@ -6,6 +6,8 @@
  * torques), actuators (required piston force, valve command), then status, outputs
  * and the state update. No loop depends on data.
  */
+#include <stddef.h> /* offsetof, size_t: the set-up tables' byte offsets */
+
 #include "chain_12.h"
 
 #include "chain_12_base.h"
@@ -35,6 +37,10 @@
 #include "chain_12_cylinder_11.h"
 #include "chain_12_cylinder_12.h"
 #include "chain_12_folded.h"
+
+/* byte offsets of members in the parameters and in the state (the set-up tables) */
+#define IN_PARAMS(member) offsetof(chain_12_params_t, member)
+#define IN_STATE(member) offsetof(chain_12_state_t, member)
 
 #define CHAIN_12_STATE_MAGIC 1447314225u
 #define CHAIN_12_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -1033,969 +1039,1003 @@ static void safe_outputs(chain_12_outputs_t *out, uint32_t status) {
 unsigned long chain_12_sizeof_state(void) { return (unsigned long)sizeof(chain_12_state_t); }
 unsigned long chain_12_sizeof_params(void) { return (unsigned long)sizeof(chain_12_params_t); }
 
+/* init's parameter checks in order, one row each: the first that fails gives init's code
+ * (a table and one loop instead of one inlined loop per check: codegen/tables.py). */
+enum parameter_test { TEST_ALL_FINITE, TEST_ALL_POSITIVE, TEST_ALL_NONNEGATIVE, TEST_ALL_SWITCHES, TEST_ALL_SIGNS, TEST_ALL_POLES, TEST_IS_ROTATION, TEST_BOUNDS_ORDERED, TEST_ALL_WITHIN };
+struct parameter_check {
+  unsigned char test; /* enum parameter_test */
+  unsigned char code;
+  unsigned short count;
+  size_t at[3]; /* byte offsets in the parameters: values, lower, upper */
+};
+static const struct parameter_check parameter_checks[961] = {
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(base.gravity)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_01)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_02)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_03)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_04)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_05)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_06)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_07)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_08)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_09)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_10)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_11)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_12)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_01.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_01.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_01.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_01.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_01.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_01.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_01.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_01.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_02.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_02.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_02.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_02.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_02.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_02.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_02.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_02.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_03.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_03.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_03.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_03.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_03.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_03.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_03.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_03.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_04.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_04.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_04.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_04.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_04.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_04.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_04.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_04.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_05.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_05.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_05.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_05.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_05.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_05.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_05.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_05.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_06.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_06.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_06.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_06.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_06.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_06.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_06.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_06.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_07.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_07.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_07.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_07.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_07.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_07.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_07.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_07.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_08.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_08.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_08.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_08.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_08.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_08.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_08.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_08.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_09.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_09.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_09.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_09.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_09.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_09.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_09.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_09.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_10.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_10.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_10.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_10.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_10.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_10.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_10.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_10.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_11.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_11.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_11.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_11.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_11.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_11.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_11.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_11.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_12.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_12.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_12.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_12.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_12.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_12.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_12.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_12.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_01.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_01.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_01.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_01.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_02.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_02.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_02.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_02.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_03.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_03.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_03.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_03.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_04.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_04.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_04.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_04.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_05.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_05.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_05.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_05.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_06.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_06.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_06.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_06.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_07.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_07.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_07.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_07.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_07.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_07.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_07.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_07.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_07.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_07.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_07.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_07.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_08.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_08.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_08.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_08.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_08.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_08.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_08.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_08.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_08.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_08.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_08.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_08.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_09.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_09.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_09.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_09.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_09.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_09.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_09.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_09.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_09.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_09.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_09.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_09.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_10.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_10.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_10.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_10.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_10.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_10.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_10.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_10.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_10.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_10.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_10.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_10.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_11.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_11.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_11.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_11.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_11.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_11.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_11.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_11.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_11.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_11.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_11.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_11.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_12.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_12.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_12.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_12.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_12.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_12.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_12.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_12.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_12.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_12.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_12.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_12.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_01)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_02)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_03)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_04)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_05)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_06)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_07)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_08)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_09)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_10)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_11)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_12)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_01.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_02.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_03.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_04.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_05.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_06.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_07.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_08.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_09.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_10.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_11.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_12.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_01.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_01.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_02.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_02.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_03.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_03.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_04.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_04.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_05.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_05.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_06.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_06.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_07.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_07.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_08.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_08.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_09.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_09.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_10.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_10.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_11.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_11.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_12.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_12.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.stroke_margin)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_01.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_02.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_03.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_04.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_05.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_06.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_07.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_08.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_09.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_10.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_11.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_12.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_01.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_01.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_01.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_01.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_01.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_02.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_02.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_02.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_02.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_02.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_03.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_03.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_03.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_03.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_03.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_04.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_04.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_04.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_04.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_04.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_05.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_05.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_05.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_05.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_05.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_06.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_06.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_06.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_06.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_06.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_07.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_07.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_07.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_07.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_07.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_08.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_08.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_08.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_08.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_08.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_09.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_09.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_09.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_09.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_09.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_10.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_10.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_10.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_10.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_10.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_11.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_11.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_11.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_11.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_11.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_12.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_12.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_12.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_12.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_12.valve_coefficients_rate_dt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_01.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_02.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_03.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_04.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_05.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_06.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_07.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_08.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_09.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_10.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_11.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_12.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_01.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_01.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_01.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_02.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_02.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_02.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_03.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_03.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_03.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_04.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_04.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_04.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_05.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_05.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_05.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_06.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_06.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_06.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_07.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_07.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_07.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_08.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_08.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_08.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_09.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_09.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_09.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_10.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_10.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_10.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_11.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_11.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_11.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_12.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_12.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_12.valve_coefficients_adapt)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_01.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_02.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_03.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_04.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_05.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_06.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_07.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_08.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_09.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_10.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_11.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_12.jacobian_sign)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_01.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_02.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_03.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_04.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_05.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_06.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_07.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_08.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_09.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_10.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_11.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_12.derivative_filter)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_01.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_02.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_03.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_04.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_05.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_06.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_07.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_08.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_09.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_10.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_11.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_12.origin_rotation)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_01.theta_lower), IN_PARAMS(link_01.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_02.theta_lower), IN_PARAMS(link_02.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_03.theta_lower), IN_PARAMS(link_03.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_04.theta_lower), IN_PARAMS(link_04.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_05.theta_lower), IN_PARAMS(link_05.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_06.theta_lower), IN_PARAMS(link_06.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_07.theta_lower), IN_PARAMS(link_07.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_08.theta_lower), IN_PARAMS(link_08.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_09.theta_lower), IN_PARAMS(link_09.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_10.theta_lower), IN_PARAMS(link_10.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_11.theta_lower), IN_PARAMS(link_11.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_12.theta_lower), IN_PARAMS(link_12.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_01.friction_lower), IN_PARAMS(cylinder_01.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_01.cylinder_lower), IN_PARAMS(cylinder_01.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_01.valve_coefficients_lower), IN_PARAMS(cylinder_01.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_02.friction_lower), IN_PARAMS(cylinder_02.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_02.cylinder_lower), IN_PARAMS(cylinder_02.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_02.valve_coefficients_lower), IN_PARAMS(cylinder_02.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_03.friction_lower), IN_PARAMS(cylinder_03.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_03.cylinder_lower), IN_PARAMS(cylinder_03.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_03.valve_coefficients_lower), IN_PARAMS(cylinder_03.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_04.friction_lower), IN_PARAMS(cylinder_04.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_04.cylinder_lower), IN_PARAMS(cylinder_04.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_04.valve_coefficients_lower), IN_PARAMS(cylinder_04.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_05.friction_lower), IN_PARAMS(cylinder_05.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_05.cylinder_lower), IN_PARAMS(cylinder_05.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_05.valve_coefficients_lower), IN_PARAMS(cylinder_05.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_06.friction_lower), IN_PARAMS(cylinder_06.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_06.cylinder_lower), IN_PARAMS(cylinder_06.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_06.valve_coefficients_lower), IN_PARAMS(cylinder_06.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_07.friction_lower), IN_PARAMS(cylinder_07.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_07.cylinder_lower), IN_PARAMS(cylinder_07.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_07.valve_coefficients_lower), IN_PARAMS(cylinder_07.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_08.friction_lower), IN_PARAMS(cylinder_08.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_08.cylinder_lower), IN_PARAMS(cylinder_08.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_08.valve_coefficients_lower), IN_PARAMS(cylinder_08.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_09.friction_lower), IN_PARAMS(cylinder_09.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_09.cylinder_lower), IN_PARAMS(cylinder_09.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_09.valve_coefficients_lower), IN_PARAMS(cylinder_09.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_10.friction_lower), IN_PARAMS(cylinder_10.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_10.cylinder_lower), IN_PARAMS(cylinder_10.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_10.valve_coefficients_lower), IN_PARAMS(cylinder_10.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_11.friction_lower), IN_PARAMS(cylinder_11.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_11.cylinder_lower), IN_PARAMS(cylinder_11.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_11.valve_coefficients_lower), IN_PARAMS(cylinder_11.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_12.friction_lower), IN_PARAMS(cylinder_12.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_12.cylinder_lower), IN_PARAMS(cylinder_12.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_12.valve_coefficients_lower), IN_PARAMS(cylinder_12.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_01.theta), IN_PARAMS(link_01.theta_lower), IN_PARAMS(link_01.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_02.theta), IN_PARAMS(link_02.theta_lower), IN_PARAMS(link_02.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_03.theta), IN_PARAMS(link_03.theta_lower), IN_PARAMS(link_03.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_04.theta), IN_PARAMS(link_04.theta_lower), IN_PARAMS(link_04.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_05.theta), IN_PARAMS(link_05.theta_lower), IN_PARAMS(link_05.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_06.theta), IN_PARAMS(link_06.theta_lower), IN_PARAMS(link_06.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_07.theta), IN_PARAMS(link_07.theta_lower), IN_PARAMS(link_07.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_08.theta), IN_PARAMS(link_08.theta_lower), IN_PARAMS(link_08.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_09.theta), IN_PARAMS(link_09.theta_lower), IN_PARAMS(link_09.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_10.theta), IN_PARAMS(link_10.theta_lower), IN_PARAMS(link_10.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_11.theta), IN_PARAMS(link_11.theta_lower), IN_PARAMS(link_11.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_12.theta), IN_PARAMS(link_12.theta_lower), IN_PARAMS(link_12.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_01.friction), IN_PARAMS(cylinder_01.friction_lower), IN_PARAMS(cylinder_01.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_01.cylinder), IN_PARAMS(cylinder_01.cylinder_lower), IN_PARAMS(cylinder_01.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_01.valve_coefficients), IN_PARAMS(cylinder_01.valve_coefficients_lower), IN_PARAMS(cylinder_01.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_02.friction), IN_PARAMS(cylinder_02.friction_lower), IN_PARAMS(cylinder_02.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_02.cylinder), IN_PARAMS(cylinder_02.cylinder_lower), IN_PARAMS(cylinder_02.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_02.valve_coefficients), IN_PARAMS(cylinder_02.valve_coefficients_lower), IN_PARAMS(cylinder_02.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_03.friction), IN_PARAMS(cylinder_03.friction_lower), IN_PARAMS(cylinder_03.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_03.cylinder), IN_PARAMS(cylinder_03.cylinder_lower), IN_PARAMS(cylinder_03.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_03.valve_coefficients), IN_PARAMS(cylinder_03.valve_coefficients_lower), IN_PARAMS(cylinder_03.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_04.friction), IN_PARAMS(cylinder_04.friction_lower), IN_PARAMS(cylinder_04.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_04.cylinder), IN_PARAMS(cylinder_04.cylinder_lower), IN_PARAMS(cylinder_04.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_04.valve_coefficients), IN_PARAMS(cylinder_04.valve_coefficients_lower), IN_PARAMS(cylinder_04.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_05.friction), IN_PARAMS(cylinder_05.friction_lower), IN_PARAMS(cylinder_05.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_05.cylinder), IN_PARAMS(cylinder_05.cylinder_lower), IN_PARAMS(cylinder_05.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_05.valve_coefficients), IN_PARAMS(cylinder_05.valve_coefficients_lower), IN_PARAMS(cylinder_05.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_06.friction), IN_PARAMS(cylinder_06.friction_lower), IN_PARAMS(cylinder_06.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_06.cylinder), IN_PARAMS(cylinder_06.cylinder_lower), IN_PARAMS(cylinder_06.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_06.valve_coefficients), IN_PARAMS(cylinder_06.valve_coefficients_lower), IN_PARAMS(cylinder_06.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_07.friction), IN_PARAMS(cylinder_07.friction_lower), IN_PARAMS(cylinder_07.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_07.cylinder), IN_PARAMS(cylinder_07.cylinder_lower), IN_PARAMS(cylinder_07.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_07.valve_coefficients), IN_PARAMS(cylinder_07.valve_coefficients_lower), IN_PARAMS(cylinder_07.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_08.friction), IN_PARAMS(cylinder_08.friction_lower), IN_PARAMS(cylinder_08.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_08.cylinder), IN_PARAMS(cylinder_08.cylinder_lower), IN_PARAMS(cylinder_08.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_08.valve_coefficients), IN_PARAMS(cylinder_08.valve_coefficients_lower), IN_PARAMS(cylinder_08.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_09.friction), IN_PARAMS(cylinder_09.friction_lower), IN_PARAMS(cylinder_09.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_09.cylinder), IN_PARAMS(cylinder_09.cylinder_lower), IN_PARAMS(cylinder_09.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_09.valve_coefficients), IN_PARAMS(cylinder_09.valve_coefficients_lower), IN_PARAMS(cylinder_09.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_10.friction), IN_PARAMS(cylinder_10.friction_lower), IN_PARAMS(cylinder_10.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_10.cylinder), IN_PARAMS(cylinder_10.cylinder_lower), IN_PARAMS(cylinder_10.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_10.valve_coefficients), IN_PARAMS(cylinder_10.valve_coefficients_lower), IN_PARAMS(cylinder_10.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_11.friction), IN_PARAMS(cylinder_11.friction_lower), IN_PARAMS(cylinder_11.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_11.cylinder), IN_PARAMS(cylinder_11.cylinder_lower), IN_PARAMS(cylinder_11.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_11.valve_coefficients), IN_PARAMS(cylinder_11.valve_coefficients_lower), IN_PARAMS(cylinder_11.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_12.friction), IN_PARAMS(cylinder_12.friction_lower), IN_PARAMS(cylinder_12.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_12.cylinder), IN_PARAMS(cylinder_12.cylinder_lower), IN_PARAMS(cylinder_12.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_12.valve_coefficients), IN_PARAMS(cylinder_12.valve_coefficients_lower), IN_PARAMS(cylinder_12.valve_coefficients_upper)}},
+};
+
+static int check_holds(const struct parameter_check *check, const chain_12_params_t *p) {
+  const VDC_REAL *x[3];
+  int i;
+  for (i = 0; i < 3; ++i) x[i] = (const VDC_REAL *)((const char *)p + check->at[i]);
+  switch (check->test) {
+    case TEST_ALL_FINITE: return all_finite(x[0], check->count);
+    case TEST_ALL_POSITIVE: return all_positive(x[0], check->count);
+    case TEST_ALL_NONNEGATIVE: return all_nonnegative(x[0], check->count);
+    case TEST_ALL_SWITCHES: return all_switches(x[0], check->count);
+    case TEST_ALL_SIGNS: return all_signs(x[0], check->count);
+    case TEST_ALL_POLES: return all_poles(x[0], check->count);
+    case TEST_IS_ROTATION: return is_rotation(x[0]);
+    case TEST_BOUNDS_ORDERED: return bounds_ordered(x[0], x[1], check->count);
+    case TEST_ALL_WITHIN: return all_within(x[0], x[1], x[2], check->count);
+    default: return 0;
+  }
+}
+
 int chain_12_check_params(const chain_12_params_t *p) {
+  int i;
   if (p == 0) return -1;
-  if (!all_finite(p->base.gravity, 3)) return 1;
-  if (!all_finite(&p->references.lambda_joint_01, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_02, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_03, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_04, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_05, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_06, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_07, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_08, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_09, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_10, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_11, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_12, 1)) return 1;
-  if (!all_finite(p->link_01.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_01.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_01.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_01.theta, 13)) return 1;
-  if (!all_finite(&p->link_01.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_01.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_01.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_01.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_02.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_02.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_02.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_02.theta, 13)) return 1;
-  if (!all_finite(&p->link_02.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_02.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_02.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_02.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_03.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_03.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_03.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_03.theta, 13)) return 1;
-  if (!all_finite(&p->link_03.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_03.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_03.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_03.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_04.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_04.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_04.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_04.theta, 13)) return 1;
-  if (!all_finite(&p->link_04.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_04.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_04.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_04.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_05.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_05.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_05.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_05.theta, 13)) return 1;
-  if (!all_finite(&p->link_05.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_05.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_05.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_05.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_06.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_06.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_06.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_06.theta, 13)) return 1;
-  if (!all_finite(&p->link_06.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_06.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_06.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_06.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_07.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_07.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_07.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_07.theta, 13)) return 1;
-  if (!all_finite(&p->link_07.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_07.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_07.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_07.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_08.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_08.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_08.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_08.theta, 13)) return 1;
-  if (!all_finite(&p->link_08.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_08.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_08.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_08.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_09.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_09.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_09.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_09.theta, 13)) return 1;
-  if (!all_finite(&p->link_09.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_09.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_09.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_09.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_10.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_10.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_10.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_10.theta, 13)) return 1;
-  if (!all_finite(&p->link_10.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_10.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_10.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_10.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_11.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_11.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_11.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_11.theta, 13)) return 1;
-  if (!all_finite(&p->link_11.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_11.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_11.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_11.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_12.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_12.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_12.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_12.theta, 13)) return 1;
-  if (!all_finite(&p->link_12.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_12.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_12.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_12.theta_upper, 13)) return 1;
-  if (!all_finite(&p->cylinder_01.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_01.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_01.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_01.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_01.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_01.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_01.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_01.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_01.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_01.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_01.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_01.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_01.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_02.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_02.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_02.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_02.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_02.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_02.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_02.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_02.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_02.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_02.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_02.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_02.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_03.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_03.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_03.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_03.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_03.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_03.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_03.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_03.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_03.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_03.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_03.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_03.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_04.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_04.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_04.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_04.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_04.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_04.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_04.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_04.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_04.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_04.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_04.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_04.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_05.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_05.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_05.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_05.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_05.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_05.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_05.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_05.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_05.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_05.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_05.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_05.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_06.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_06.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_06.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_06.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_06.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_06.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_06.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_06.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_06.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_06.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_06.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_06.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_07.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_07.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_07.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_07.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_07.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_07.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_07.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_07.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_07.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_07.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_07.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_07.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_07.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_07.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_07.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_07.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_08.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_08.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_08.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_08.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_08.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_08.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_08.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_08.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_08.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_08.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_08.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_08.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_08.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_08.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_08.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_08.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_09.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_09.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_09.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_09.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_09.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_09.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_09.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_09.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_09.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_09.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_09.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_09.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_09.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_09.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_09.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_09.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_10.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_10.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_10.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_10.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_10.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_10.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_10.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_10.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_10.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_10.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_10.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_10.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_10.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_10.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_10.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_10.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_11.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_11.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_11.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_11.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_11.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_11.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_11.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_11.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_11.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_11.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_11.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_11.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_11.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_11.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_11.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_11.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_12.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_12.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_12.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_12.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_12.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_12.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_12.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_12.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_12.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_12.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_12.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_12.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_12.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_12.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_12.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_12.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.stroke_margin, 1)) return 1;
-  if (!all_positive(&p->references.lambda_joint_01, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_02, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_03, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_04, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_05, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_06, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_07, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_08, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_09, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_10, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_11, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_12, 1)) return 2;
-  if (!all_positive(p->link_01.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_02.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_03.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_04.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_05.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_06.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_07.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_08.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_09.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_10.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_11.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_12.velocity_gain, 6)) return 2;
-  if (!all_positive(&p->cylinder_01.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_01.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_01.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_02.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_02.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_03.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_03.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_04.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_04.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_05.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_05.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_06.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_06.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_07.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_07.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_07.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_08.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_08.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_08.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_09.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_09.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_09.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_10.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_10.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_10.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_11.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_11.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_11.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_12.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_12.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_12.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.stroke_margin, 1)) return 2;
-  if (!all_nonnegative(p->link_01.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_02.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_03.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_04.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_05.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_06.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_07.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_08.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_09.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_10.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_11.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_12.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(&p->cylinder_01.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_01.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_01.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_01.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_02.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_02.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_02.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_02.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_03.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_03.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_03.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_03.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_04.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_04.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_04.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_04.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_05.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_05.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_05.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_05.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_06.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_06.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_06.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_06.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_07.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_07.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_07.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_07.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_07.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_08.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_08.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_08.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_08.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_08.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_09.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_09.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_09.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_09.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_09.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_10.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_10.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_10.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_10.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_10.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_11.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_11.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_11.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_11.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_11.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_12.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_12.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_12.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_12.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_12.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_switches(&p->link_01.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_02.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_03.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_04.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_05.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_06.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_07.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_08.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_09.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_10.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_11.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_12.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_01.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_01.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_01.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_02.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_02.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_02.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_03.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_03.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_03.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_04.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_04.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_04.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_05.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_05.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_05.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_06.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_06.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_06.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_07.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_07.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_07.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_08.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_08.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_08.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_09.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_09.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_09.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_10.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_10.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_10.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_11.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_11.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_11.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_12.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_12.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_12.valve_coefficients_adapt, 1)) return 4;
-  if (!all_signs(&p->cylinder_01.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_02.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_03.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_04.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_05.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_06.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_07.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_08.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_09.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_10.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_11.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_12.jacobian_sign, 1)) return 5;
-  if (!all_poles(&p->cylinder_01.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_02.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_03.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_04.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_05.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_06.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_07.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_08.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_09.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_10.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_11.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_12.derivative_filter, 1)) return 6;
-  if (!is_rotation(p->link_01.origin_rotation)) return 7;
-  if (!is_rotation(p->link_02.origin_rotation)) return 7;
-  if (!is_rotation(p->link_03.origin_rotation)) return 7;
-  if (!is_rotation(p->link_04.origin_rotation)) return 7;
-  if (!is_rotation(p->link_05.origin_rotation)) return 7;
-  if (!is_rotation(p->link_06.origin_rotation)) return 7;
-  if (!is_rotation(p->link_07.origin_rotation)) return 7;
-  if (!is_rotation(p->link_08.origin_rotation)) return 7;
-  if (!is_rotation(p->link_09.origin_rotation)) return 7;
-  if (!is_rotation(p->link_10.origin_rotation)) return 7;
-  if (!is_rotation(p->link_11.origin_rotation)) return 7;
-  if (!is_rotation(p->link_12.origin_rotation)) return 7;
-  if (!bounds_ordered(p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_02.theta_lower, p->link_02.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_03.theta_lower, p->link_03.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_04.theta_lower, p->link_04.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_05.theta_lower, p->link_05.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_06.theta_lower, p->link_06.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_07.theta_lower, p->link_07.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_08.theta_lower, p->link_08.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_09.theta_lower, p->link_09.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_10.theta_lower, p->link_10.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_11.theta_lower, p->link_11.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_12.theta_lower, p->link_12.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_07.valve_coefficients_lower, p->cylinder_07.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_08.valve_coefficients_lower, p->cylinder_08.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_09.valve_coefficients_lower, p->cylinder_09.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_10.valve_coefficients_lower, p->cylinder_10.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_11.valve_coefficients_lower, p->cylinder_11.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_12.valve_coefficients_lower, p->cylinder_12.valve_coefficients_upper, 4)) return 8;
-  if (!all_within(p->link_01.theta, p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 9;
-  if (!all_within(p->link_02.theta, p->link_02.theta_lower, p->link_02.theta_upper, 13)) return 9;
-  if (!all_within(p->link_03.theta, p->link_03.theta_lower, p->link_03.theta_upper, 13)) return 9;
-  if (!all_within(p->link_04.theta, p->link_04.theta_lower, p->link_04.theta_upper, 13)) return 9;
-  if (!all_within(p->link_05.theta, p->link_05.theta_lower, p->link_05.theta_upper, 13)) return 9;
-  if (!all_within(p->link_06.theta, p->link_06.theta_lower, p->link_06.theta_upper, 13)) return 9;
-  if (!all_within(p->link_07.theta, p->link_07.theta_lower, p->link_07.theta_upper, 13)) return 9;
-  if (!all_within(p->link_08.theta, p->link_08.theta_lower, p->link_08.theta_upper, 13)) return 9;
-  if (!all_within(p->link_09.theta, p->link_09.theta_lower, p->link_09.theta_upper, 13)) return 9;
-  if (!all_within(p->link_10.theta, p->link_10.theta_lower, p->link_10.theta_upper, 13)) return 9;
-  if (!all_within(p->link_11.theta, p->link_11.theta_lower, p->link_11.theta_upper, 13)) return 9;
-  if (!all_within(p->link_12.theta, p->link_12.theta_lower, p->link_12.theta_upper, 13)) return 9;
-  if (!all_within(p->cylinder_01.friction, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_01.cylinder, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_01.valve_coefficients, p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_02.friction, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_02.cylinder, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_02.valve_coefficients, p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_03.friction, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_03.cylinder, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_03.valve_coefficients, p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_04.friction, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_04.cylinder, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_04.valve_coefficients, p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_05.friction, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_05.cylinder, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_05.valve_coefficients, p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_06.friction, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_06.cylinder, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_06.valve_coefficients, p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_07.friction, p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_07.cylinder, p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_07.valve_coefficients, p->cylinder_07.valve_coefficients_lower, p->cylinder_07.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_08.friction, p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_08.cylinder, p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_08.valve_coefficients, p->cylinder_08.valve_coefficients_lower, p->cylinder_08.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_09.friction, p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_09.cylinder, p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_09.valve_coefficients, p->cylinder_09.valve_coefficients_lower, p->cylinder_09.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_10.friction, p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_10.cylinder, p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_10.valve_coefficients, p->cylinder_10.valve_coefficients_lower, p->cylinder_10.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_11.friction, p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_11.cylinder, p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_11.valve_coefficients, p->cylinder_11.valve_coefficients_lower, p->cylinder_11.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_12.friction, p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_12.cylinder, p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_12.valve_coefficients, p->cylinder_12.valve_coefficients_lower, p->cylinder_12.valve_coefficients_upper, 4)) return 9;
+  for (i = 0; i < 961; ++i) {
+    if (!check_holds(&parameter_checks[i], p)) return parameter_checks[i].code;
+  }
   return 0;
 }
 
@@ -2168,2257 +2208,2472 @@ static void reset_state(const chain_12_params_t *p, chain_12_state_t *s) {
  * the parameters, so they change only with the address of either. The step calls this
  * when one has moved (init, a copied state, another params struct) and sets the few
  * pointers a live switch selects (an estimate or its nominal value) itself. */
-static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
+struct pointer_binding {
+  unsigned int slot; /* index into s->arg or s->res */
+  size_t offset; /* byte offset in the parameters or the state */
+};
+static const struct pointer_binding arg_in_params[961] = { /* s->arg into the parameters */
   /* forward kernel of base_forward */
-  s->arg[0] = p->base.gravity;
-  s->res[0] = s->buffers.base.V;
-  s->res[1] = s->buffers.base.V_r;
-  s->res[2] = s->buffers.base.dV_r;
-  s->res[3] = s->buffers.base.g_up;
+  {0, IN_PARAMS(base.gravity)},
   /* reference kernel of references_joint_01 */
-  s->arg[1] = &s->glue.sensors.q_joint_01;
-  s->arg[2] = &s->glue.sensors.dq_joint_01;
-  s->arg[3] = &s->glue.references.q_d_joint_01;
-  s->arg[4] = &s->glue.references.dq_d_joint_01;
-  s->arg[5] = &s->glue.references.ddq_d_joint_01;
-  s->arg[6] = &p->references.lambda_joint_01;
-  s->res[4] = &s->buffers.references.dq_r_joint_01;
-  s->res[5] = &s->buffers.references.ddq_r_joint_01;
+  {6, IN_PARAMS(references.lambda_joint_01)},
   /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
-  s->arg[7] = &s->glue.sensors.q_joint_02;
-  s->arg[8] = &s->glue.sensors.dq_joint_02;
-  s->arg[9] = &s->glue.references.q_d_joint_02;
-  s->arg[10] = &s->glue.references.dq_d_joint_02;
-  s->arg[11] = &s->glue.references.ddq_d_joint_02;
-  s->arg[12] = &p->references.lambda_joint_02;
-  s->res[6] = &s->buffers.references.dq_r_joint_02;
-  s->res[7] = &s->buffers.references.ddq_r_joint_02;
+  {12, IN_PARAMS(references.lambda_joint_02)},
   /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
-  s->arg[13] = &s->glue.sensors.q_joint_03;
-  s->arg[14] = &s->glue.sensors.dq_joint_03;
-  s->arg[15] = &s->glue.references.q_d_joint_03;
-  s->arg[16] = &s->glue.references.dq_d_joint_03;
-  s->arg[17] = &s->glue.references.ddq_d_joint_03;
-  s->arg[18] = &p->references.lambda_joint_03;
-  s->res[8] = &s->buffers.references.dq_r_joint_03;
-  s->res[9] = &s->buffers.references.ddq_r_joint_03;
+  {18, IN_PARAMS(references.lambda_joint_03)},
   /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
-  s->arg[19] = &s->glue.sensors.q_joint_04;
-  s->arg[20] = &s->glue.sensors.dq_joint_04;
-  s->arg[21] = &s->glue.references.q_d_joint_04;
-  s->arg[22] = &s->glue.references.dq_d_joint_04;
-  s->arg[23] = &s->glue.references.ddq_d_joint_04;
-  s->arg[24] = &p->references.lambda_joint_04;
-  s->res[10] = &s->buffers.references.dq_r_joint_04;
-  s->res[11] = &s->buffers.references.ddq_r_joint_04;
+  {24, IN_PARAMS(references.lambda_joint_04)},
   /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
-  s->arg[25] = &s->glue.sensors.q_joint_05;
-  s->arg[26] = &s->glue.sensors.dq_joint_05;
-  s->arg[27] = &s->glue.references.q_d_joint_05;
-  s->arg[28] = &s->glue.references.dq_d_joint_05;
-  s->arg[29] = &s->glue.references.ddq_d_joint_05;
-  s->arg[30] = &p->references.lambda_joint_05;
-  s->res[12] = &s->buffers.references.dq_r_joint_05;
-  s->res[13] = &s->buffers.references.ddq_r_joint_05;
+  {30, IN_PARAMS(references.lambda_joint_05)},
   /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
-  s->arg[31] = &s->glue.sensors.q_joint_06;
-  s->arg[32] = &s->glue.sensors.dq_joint_06;
-  s->arg[33] = &s->glue.references.q_d_joint_06;
-  s->arg[34] = &s->glue.references.dq_d_joint_06;
-  s->arg[35] = &s->glue.references.ddq_d_joint_06;
-  s->arg[36] = &p->references.lambda_joint_06;
-  s->res[14] = &s->buffers.references.dq_r_joint_06;
-  s->res[15] = &s->buffers.references.ddq_r_joint_06;
+  {36, IN_PARAMS(references.lambda_joint_06)},
   /* reference kernel of references_joint_07, running references_joint_01's code (identical C) */
-  s->arg[37] = &s->glue.sensors.q_joint_07;
-  s->arg[38] = &s->glue.sensors.dq_joint_07;
-  s->arg[39] = &s->glue.references.q_d_joint_07;
-  s->arg[40] = &s->glue.references.dq_d_joint_07;
-  s->arg[41] = &s->glue.references.ddq_d_joint_07;
-  s->arg[42] = &p->references.lambda_joint_07;
-  s->res[16] = &s->buffers.references.dq_r_joint_07;
-  s->res[17] = &s->buffers.references.ddq_r_joint_07;
+  {42, IN_PARAMS(references.lambda_joint_07)},
   /* reference kernel of references_joint_08, running references_joint_01's code (identical C) */
-  s->arg[43] = &s->glue.sensors.q_joint_08;
-  s->arg[44] = &s->glue.sensors.dq_joint_08;
-  s->arg[45] = &s->glue.references.q_d_joint_08;
-  s->arg[46] = &s->glue.references.dq_d_joint_08;
-  s->arg[47] = &s->glue.references.ddq_d_joint_08;
-  s->arg[48] = &p->references.lambda_joint_08;
-  s->res[18] = &s->buffers.references.dq_r_joint_08;
-  s->res[19] = &s->buffers.references.ddq_r_joint_08;
+  {48, IN_PARAMS(references.lambda_joint_08)},
   /* reference kernel of references_joint_09, running references_joint_01's code (identical C) */
-  s->arg[49] = &s->glue.sensors.q_joint_09;
-  s->arg[50] = &s->glue.sensors.dq_joint_09;
-  s->arg[51] = &s->glue.references.q_d_joint_09;
-  s->arg[52] = &s->glue.references.dq_d_joint_09;
-  s->arg[53] = &s->glue.references.ddq_d_joint_09;
-  s->arg[54] = &p->references.lambda_joint_09;
-  s->res[20] = &s->buffers.references.dq_r_joint_09;
-  s->res[21] = &s->buffers.references.ddq_r_joint_09;
+  {54, IN_PARAMS(references.lambda_joint_09)},
   /* reference kernel of references_joint_10, running references_joint_01's code (identical C) */
-  s->arg[55] = &s->glue.sensors.q_joint_10;
-  s->arg[56] = &s->glue.sensors.dq_joint_10;
-  s->arg[57] = &s->glue.references.q_d_joint_10;
-  s->arg[58] = &s->glue.references.dq_d_joint_10;
-  s->arg[59] = &s->glue.references.ddq_d_joint_10;
-  s->arg[60] = &p->references.lambda_joint_10;
-  s->res[22] = &s->buffers.references.dq_r_joint_10;
-  s->res[23] = &s->buffers.references.ddq_r_joint_10;
+  {60, IN_PARAMS(references.lambda_joint_10)},
   /* reference kernel of references_joint_11, running references_joint_01's code (identical C) */
-  s->arg[61] = &s->glue.sensors.q_joint_11;
-  s->arg[62] = &s->glue.sensors.dq_joint_11;
-  s->arg[63] = &s->glue.references.q_d_joint_11;
-  s->arg[64] = &s->glue.references.dq_d_joint_11;
-  s->arg[65] = &s->glue.references.ddq_d_joint_11;
-  s->arg[66] = &p->references.lambda_joint_11;
-  s->res[24] = &s->buffers.references.dq_r_joint_11;
-  s->res[25] = &s->buffers.references.ddq_r_joint_11;
+  {66, IN_PARAMS(references.lambda_joint_11)},
   /* reference kernel of references_joint_12, running references_joint_01's code (identical C) */
-  s->arg[67] = &s->glue.sensors.q_joint_12;
-  s->arg[68] = &s->glue.sensors.dq_joint_12;
-  s->arg[69] = &s->glue.references.q_d_joint_12;
-  s->arg[70] = &s->glue.references.dq_d_joint_12;
-  s->arg[71] = &s->glue.references.ddq_d_joint_12;
-  s->arg[72] = &p->references.lambda_joint_12;
-  s->res[26] = &s->buffers.references.dq_r_joint_12;
-  s->res[27] = &s->buffers.references.ddq_r_joint_12;
+  {72, IN_PARAMS(references.lambda_joint_12)},
   /* forward+adapt kernel of link_01_forward_folded_adapting */
-  s->arg[73] = s->buffers.base.V;
-  s->arg[74] = s->buffers.base.V_r;
-  s->arg[75] = s->buffers.base.dV_r;
-  s->arg[76] = s->buffers.base.g_up;
-  s->arg[77] = &s->glue.sensors.q_joint_01;
-  s->arg[78] = &s->glue.sensors.dq_joint_01;
-  s->arg[79] = &s->buffers.references.dq_r_joint_01;
-  s->arg[80] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[81] = p->link_01.origin_rotation;
-  s->arg[82] = p->link_01.origin_translation;
-  s->arg[83] = p->link_01.velocity_gain;
-  s->arg[84] = s->link_01.theta_hat;
-  s->arg[85] = p->link_01.theta_rate_dt;
-  s->arg[86] = p->link_01.theta_lower;
-  s->arg[87] = p->link_01.theta_upper;
-  s->res[28] = s->buffers.link_01.V;
-  s->res[29] = s->buffers.link_01.V_r;
-  s->res[30] = s->buffers.link_01.dV_r;
-  s->res[31] = s->buffers.link_01.g_up;
-  s->res[32] = s->buffers.link_01.F_star_r;
-  s->res[33] = s->buffers.link_01.joint_rotation;
-  s->res[34] = s->buffers.link_01.theta_next;
+  {81, IN_PARAMS(link_01.origin_rotation)},
+  {82, IN_PARAMS(link_01.origin_translation)},
+  {83, IN_PARAMS(link_01.velocity_gain)},
+  {85, IN_PARAMS(link_01.theta_rate_dt)},
+  {86, IN_PARAMS(link_01.theta_lower)},
+  {87, IN_PARAMS(link_01.theta_upper)},
   /* forward kernel of link_01_forward_folded */
-  s->arg[88] = s->buffers.base.V;
-  s->arg[89] = s->buffers.base.V_r;
-  s->arg[90] = s->buffers.base.dV_r;
-  s->arg[91] = s->buffers.base.g_up;
-  s->arg[92] = &s->glue.sensors.q_joint_01;
-  s->arg[93] = &s->glue.sensors.dq_joint_01;
-  s->arg[94] = &s->buffers.references.dq_r_joint_01;
-  s->arg[95] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[96] = p->link_01.origin_rotation;
-  s->arg[97] = p->link_01.origin_translation;
-  s->arg[98] = p->link_01.velocity_gain;
-  s->arg[99] = p->link_01.theta;
-  s->res[35] = s->buffers.link_01.V;
-  s->res[36] = s->buffers.link_01.V_r;
-  s->res[37] = s->buffers.link_01.dV_r;
-  s->res[38] = s->buffers.link_01.g_up;
-  s->res[39] = s->buffers.link_01.F_star_r;
-  s->res[40] = s->buffers.link_01.joint_rotation;
+  {96, IN_PARAMS(link_01.origin_rotation)},
+  {97, IN_PARAMS(link_01.origin_translation)},
+  {98, IN_PARAMS(link_01.velocity_gain)},
+  {99, IN_PARAMS(link_01.theta)},
   /* forward+adapt kernel of link_02_forward_adapting */
-  s->arg[100] = s->buffers.link_01.V;
-  s->arg[101] = s->buffers.link_01.V_r;
-  s->arg[102] = s->buffers.link_01.dV_r;
-  s->arg[103] = s->buffers.link_01.g_up;
-  s->arg[104] = &s->glue.sensors.q_joint_02;
-  s->arg[105] = &s->glue.sensors.dq_joint_02;
-  s->arg[106] = &s->buffers.references.dq_r_joint_02;
-  s->arg[107] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[108] = p->link_02.origin_rotation;
-  s->arg[109] = p->link_02.origin_translation;
-  s->arg[110] = p->link_02.velocity_gain;
-  s->arg[111] = s->link_02.theta_hat;
-  s->arg[112] = p->link_02.theta_rate_dt;
-  s->arg[113] = p->link_02.theta_lower;
-  s->arg[114] = p->link_02.theta_upper;
-  s->res[41] = s->buffers.link_02.V;
-  s->res[42] = s->buffers.link_02.V_r;
-  s->res[43] = s->buffers.link_02.dV_r;
-  s->res[44] = s->buffers.link_02.g_up;
-  s->res[45] = s->buffers.link_02.F_star_r;
-  s->res[46] = s->buffers.link_02.joint_rotation;
-  s->res[47] = s->buffers.link_02.theta_next;
+  {108, IN_PARAMS(link_02.origin_rotation)},
+  {109, IN_PARAMS(link_02.origin_translation)},
+  {110, IN_PARAMS(link_02.velocity_gain)},
+  {112, IN_PARAMS(link_02.theta_rate_dt)},
+  {113, IN_PARAMS(link_02.theta_lower)},
+  {114, IN_PARAMS(link_02.theta_upper)},
   /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
-  s->arg[115] = s->buffers.link_01.V;
-  s->arg[116] = s->buffers.link_01.V_r;
-  s->arg[117] = s->buffers.link_01.dV_r;
-  s->arg[118] = s->buffers.link_01.g_up;
-  s->arg[119] = &s->glue.sensors.q_joint_02;
-  s->arg[120] = &s->glue.sensors.dq_joint_02;
-  s->arg[121] = &s->buffers.references.dq_r_joint_02;
-  s->arg[122] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[123] = p->link_02.origin_rotation;
-  s->arg[124] = p->link_02.origin_translation;
-  s->arg[125] = p->link_02.velocity_gain;
-  s->arg[126] = p->link_02.theta;
-  s->res[48] = s->buffers.link_02.V;
-  s->res[49] = s->buffers.link_02.V_r;
-  s->res[50] = s->buffers.link_02.dV_r;
-  s->res[51] = s->buffers.link_02.g_up;
-  s->res[52] = s->buffers.link_02.F_star_r;
-  s->res[53] = s->buffers.link_02.joint_rotation;
+  {123, IN_PARAMS(link_02.origin_rotation)},
+  {124, IN_PARAMS(link_02.origin_translation)},
+  {125, IN_PARAMS(link_02.velocity_gain)},
+  {126, IN_PARAMS(link_02.theta)},
   /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[127] = s->buffers.link_02.V;
-  s->arg[128] = s->buffers.link_02.V_r;
-  s->arg[129] = s->buffers.link_02.dV_r;
-  s->arg[130] = s->buffers.link_02.g_up;
-  s->arg[131] = &s->glue.sensors.q_joint_03;
-  s->arg[132] = &s->glue.sensors.dq_joint_03;
-  s->arg[133] = &s->buffers.references.dq_r_joint_03;
-  s->arg[134] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[135] = p->link_03.origin_rotation;
-  s->arg[136] = p->link_03.origin_translation;
-  s->arg[137] = p->link_03.velocity_gain;
-  s->arg[138] = s->link_03.theta_hat;
-  s->arg[139] = p->link_03.theta_rate_dt;
-  s->arg[140] = p->link_03.theta_lower;
-  s->arg[141] = p->link_03.theta_upper;
-  s->res[54] = s->buffers.link_03.V;
-  s->res[55] = s->buffers.link_03.V_r;
-  s->res[56] = s->buffers.link_03.dV_r;
-  s->res[57] = s->buffers.link_03.g_up;
-  s->res[58] = s->buffers.link_03.F_star_r;
-  s->res[59] = s->buffers.link_03.joint_rotation;
-  s->res[60] = s->buffers.link_03.theta_next;
+  {135, IN_PARAMS(link_03.origin_rotation)},
+  {136, IN_PARAMS(link_03.origin_translation)},
+  {137, IN_PARAMS(link_03.velocity_gain)},
+  {139, IN_PARAMS(link_03.theta_rate_dt)},
+  {140, IN_PARAMS(link_03.theta_lower)},
+  {141, IN_PARAMS(link_03.theta_upper)},
   /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
-  s->arg[142] = s->buffers.link_02.V;
-  s->arg[143] = s->buffers.link_02.V_r;
-  s->arg[144] = s->buffers.link_02.dV_r;
-  s->arg[145] = s->buffers.link_02.g_up;
-  s->arg[146] = &s->glue.sensors.q_joint_03;
-  s->arg[147] = &s->glue.sensors.dq_joint_03;
-  s->arg[148] = &s->buffers.references.dq_r_joint_03;
-  s->arg[149] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[150] = p->link_03.origin_rotation;
-  s->arg[151] = p->link_03.origin_translation;
-  s->arg[152] = p->link_03.velocity_gain;
-  s->arg[153] = p->link_03.theta;
-  s->res[61] = s->buffers.link_03.V;
-  s->res[62] = s->buffers.link_03.V_r;
-  s->res[63] = s->buffers.link_03.dV_r;
-  s->res[64] = s->buffers.link_03.g_up;
-  s->res[65] = s->buffers.link_03.F_star_r;
-  s->res[66] = s->buffers.link_03.joint_rotation;
+  {150, IN_PARAMS(link_03.origin_rotation)},
+  {151, IN_PARAMS(link_03.origin_translation)},
+  {152, IN_PARAMS(link_03.velocity_gain)},
+  {153, IN_PARAMS(link_03.theta)},
   /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[154] = s->buffers.link_03.V;
-  s->arg[155] = s->buffers.link_03.V_r;
-  s->arg[156] = s->buffers.link_03.dV_r;
-  s->arg[157] = s->buffers.link_03.g_up;
-  s->arg[158] = &s->glue.sensors.q_joint_04;
-  s->arg[159] = &s->glue.sensors.dq_joint_04;
-  s->arg[160] = &s->buffers.references.dq_r_joint_04;
-  s->arg[161] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[162] = p->link_04.origin_rotation;
-  s->arg[163] = p->link_04.origin_translation;
-  s->arg[164] = p->link_04.velocity_gain;
-  s->arg[165] = s->link_04.theta_hat;
-  s->arg[166] = p->link_04.theta_rate_dt;
-  s->arg[167] = p->link_04.theta_lower;
-  s->arg[168] = p->link_04.theta_upper;
-  s->res[67] = s->buffers.link_04.V;
-  s->res[68] = s->buffers.link_04.V_r;
-  s->res[69] = s->buffers.link_04.dV_r;
-  s->res[70] = s->buffers.link_04.g_up;
-  s->res[71] = s->buffers.link_04.F_star_r;
-  s->res[72] = s->buffers.link_04.joint_rotation;
-  s->res[73] = s->buffers.link_04.theta_next;
+  {162, IN_PARAMS(link_04.origin_rotation)},
+  {163, IN_PARAMS(link_04.origin_translation)},
+  {164, IN_PARAMS(link_04.velocity_gain)},
+  {166, IN_PARAMS(link_04.theta_rate_dt)},
+  {167, IN_PARAMS(link_04.theta_lower)},
+  {168, IN_PARAMS(link_04.theta_upper)},
   /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
-  s->arg[169] = s->buffers.link_03.V;
-  s->arg[170] = s->buffers.link_03.V_r;
-  s->arg[171] = s->buffers.link_03.dV_r;
-  s->arg[172] = s->buffers.link_03.g_up;
-  s->arg[173] = &s->glue.sensors.q_joint_04;
-  s->arg[174] = &s->glue.sensors.dq_joint_04;
-  s->arg[175] = &s->buffers.references.dq_r_joint_04;
-  s->arg[176] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[177] = p->link_04.origin_rotation;
-  s->arg[178] = p->link_04.origin_translation;
-  s->arg[179] = p->link_04.velocity_gain;
-  s->arg[180] = p->link_04.theta;
-  s->res[74] = s->buffers.link_04.V;
-  s->res[75] = s->buffers.link_04.V_r;
-  s->res[76] = s->buffers.link_04.dV_r;
-  s->res[77] = s->buffers.link_04.g_up;
-  s->res[78] = s->buffers.link_04.F_star_r;
-  s->res[79] = s->buffers.link_04.joint_rotation;
+  {177, IN_PARAMS(link_04.origin_rotation)},
+  {178, IN_PARAMS(link_04.origin_translation)},
+  {179, IN_PARAMS(link_04.velocity_gain)},
+  {180, IN_PARAMS(link_04.theta)},
   /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[181] = s->buffers.link_04.V;
-  s->arg[182] = s->buffers.link_04.V_r;
-  s->arg[183] = s->buffers.link_04.dV_r;
-  s->arg[184] = s->buffers.link_04.g_up;
-  s->arg[185] = &s->glue.sensors.q_joint_05;
-  s->arg[186] = &s->glue.sensors.dq_joint_05;
-  s->arg[187] = &s->buffers.references.dq_r_joint_05;
-  s->arg[188] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[189] = p->link_05.origin_rotation;
-  s->arg[190] = p->link_05.origin_translation;
-  s->arg[191] = p->link_05.velocity_gain;
-  s->arg[192] = s->link_05.theta_hat;
-  s->arg[193] = p->link_05.theta_rate_dt;
-  s->arg[194] = p->link_05.theta_lower;
-  s->arg[195] = p->link_05.theta_upper;
-  s->res[80] = s->buffers.link_05.V;
-  s->res[81] = s->buffers.link_05.V_r;
-  s->res[82] = s->buffers.link_05.dV_r;
-  s->res[83] = s->buffers.link_05.g_up;
-  s->res[84] = s->buffers.link_05.F_star_r;
-  s->res[85] = s->buffers.link_05.joint_rotation;
-  s->res[86] = s->buffers.link_05.theta_next;
+  {189, IN_PARAMS(link_05.origin_rotation)},
+  {190, IN_PARAMS(link_05.origin_translation)},
+  {191, IN_PARAMS(link_05.velocity_gain)},
+  {193, IN_PARAMS(link_05.theta_rate_dt)},
+  {194, IN_PARAMS(link_05.theta_lower)},
+  {195, IN_PARAMS(link_05.theta_upper)},
   /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
-  s->arg[196] = s->buffers.link_04.V;
-  s->arg[197] = s->buffers.link_04.V_r;
-  s->arg[198] = s->buffers.link_04.dV_r;
-  s->arg[199] = s->buffers.link_04.g_up;
-  s->arg[200] = &s->glue.sensors.q_joint_05;
-  s->arg[201] = &s->glue.sensors.dq_joint_05;
-  s->arg[202] = &s->buffers.references.dq_r_joint_05;
-  s->arg[203] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[204] = p->link_05.origin_rotation;
-  s->arg[205] = p->link_05.origin_translation;
-  s->arg[206] = p->link_05.velocity_gain;
-  s->arg[207] = p->link_05.theta;
-  s->res[87] = s->buffers.link_05.V;
-  s->res[88] = s->buffers.link_05.V_r;
-  s->res[89] = s->buffers.link_05.dV_r;
-  s->res[90] = s->buffers.link_05.g_up;
-  s->res[91] = s->buffers.link_05.F_star_r;
-  s->res[92] = s->buffers.link_05.joint_rotation;
+  {204, IN_PARAMS(link_05.origin_rotation)},
+  {205, IN_PARAMS(link_05.origin_translation)},
+  {206, IN_PARAMS(link_05.velocity_gain)},
+  {207, IN_PARAMS(link_05.theta)},
   /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[208] = s->buffers.link_05.V;
-  s->arg[209] = s->buffers.link_05.V_r;
-  s->arg[210] = s->buffers.link_05.dV_r;
-  s->arg[211] = s->buffers.link_05.g_up;
-  s->arg[212] = &s->glue.sensors.q_joint_06;
-  s->arg[213] = &s->glue.sensors.dq_joint_06;
-  s->arg[214] = &s->buffers.references.dq_r_joint_06;
-  s->arg[215] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[216] = p->link_06.origin_rotation;
-  s->arg[217] = p->link_06.origin_translation;
-  s->arg[218] = p->link_06.velocity_gain;
-  s->arg[219] = s->link_06.theta_hat;
-  s->arg[220] = p->link_06.theta_rate_dt;
-  s->arg[221] = p->link_06.theta_lower;
-  s->arg[222] = p->link_06.theta_upper;
-  s->res[93] = s->buffers.link_06.V;
-  s->res[94] = s->buffers.link_06.V_r;
-  s->res[95] = s->buffers.link_06.dV_r;
-  s->res[96] = s->buffers.link_06.g_up;
-  s->res[97] = s->buffers.link_06.F_star_r;
-  s->res[98] = s->buffers.link_06.joint_rotation;
-  s->res[99] = s->buffers.link_06.theta_next;
+  {216, IN_PARAMS(link_06.origin_rotation)},
+  {217, IN_PARAMS(link_06.origin_translation)},
+  {218, IN_PARAMS(link_06.velocity_gain)},
+  {220, IN_PARAMS(link_06.theta_rate_dt)},
+  {221, IN_PARAMS(link_06.theta_lower)},
+  {222, IN_PARAMS(link_06.theta_upper)},
   /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
-  s->arg[223] = s->buffers.link_05.V;
-  s->arg[224] = s->buffers.link_05.V_r;
-  s->arg[225] = s->buffers.link_05.dV_r;
-  s->arg[226] = s->buffers.link_05.g_up;
-  s->arg[227] = &s->glue.sensors.q_joint_06;
-  s->arg[228] = &s->glue.sensors.dq_joint_06;
-  s->arg[229] = &s->buffers.references.dq_r_joint_06;
-  s->arg[230] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[231] = p->link_06.origin_rotation;
-  s->arg[232] = p->link_06.origin_translation;
-  s->arg[233] = p->link_06.velocity_gain;
-  s->arg[234] = p->link_06.theta;
-  s->res[100] = s->buffers.link_06.V;
-  s->res[101] = s->buffers.link_06.V_r;
-  s->res[102] = s->buffers.link_06.dV_r;
-  s->res[103] = s->buffers.link_06.g_up;
-  s->res[104] = s->buffers.link_06.F_star_r;
-  s->res[105] = s->buffers.link_06.joint_rotation;
+  {231, IN_PARAMS(link_06.origin_rotation)},
+  {232, IN_PARAMS(link_06.origin_translation)},
+  {233, IN_PARAMS(link_06.velocity_gain)},
+  {234, IN_PARAMS(link_06.theta)},
   /* forward+adapt kernel of link_07_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[235] = s->buffers.link_06.V;
-  s->arg[236] = s->buffers.link_06.V_r;
-  s->arg[237] = s->buffers.link_06.dV_r;
-  s->arg[238] = s->buffers.link_06.g_up;
-  s->arg[239] = &s->glue.sensors.q_joint_07;
-  s->arg[240] = &s->glue.sensors.dq_joint_07;
-  s->arg[241] = &s->buffers.references.dq_r_joint_07;
-  s->arg[242] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[243] = p->link_07.origin_rotation;
-  s->arg[244] = p->link_07.origin_translation;
-  s->arg[245] = p->link_07.velocity_gain;
-  s->arg[246] = s->link_07.theta_hat;
-  s->arg[247] = p->link_07.theta_rate_dt;
-  s->arg[248] = p->link_07.theta_lower;
-  s->arg[249] = p->link_07.theta_upper;
-  s->res[106] = s->buffers.link_07.V;
-  s->res[107] = s->buffers.link_07.V_r;
-  s->res[108] = s->buffers.link_07.dV_r;
-  s->res[109] = s->buffers.link_07.g_up;
-  s->res[110] = s->buffers.link_07.F_star_r;
-  s->res[111] = s->buffers.link_07.joint_rotation;
-  s->res[112] = s->buffers.link_07.theta_next;
+  {243, IN_PARAMS(link_07.origin_rotation)},
+  {244, IN_PARAMS(link_07.origin_translation)},
+  {245, IN_PARAMS(link_07.velocity_gain)},
+  {247, IN_PARAMS(link_07.theta_rate_dt)},
+  {248, IN_PARAMS(link_07.theta_lower)},
+  {249, IN_PARAMS(link_07.theta_upper)},
   /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
-  s->arg[250] = s->buffers.link_06.V;
-  s->arg[251] = s->buffers.link_06.V_r;
-  s->arg[252] = s->buffers.link_06.dV_r;
-  s->arg[253] = s->buffers.link_06.g_up;
-  s->arg[254] = &s->glue.sensors.q_joint_07;
-  s->arg[255] = &s->glue.sensors.dq_joint_07;
-  s->arg[256] = &s->buffers.references.dq_r_joint_07;
-  s->arg[257] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[258] = p->link_07.origin_rotation;
-  s->arg[259] = p->link_07.origin_translation;
-  s->arg[260] = p->link_07.velocity_gain;
-  s->arg[261] = p->link_07.theta;
-  s->res[113] = s->buffers.link_07.V;
-  s->res[114] = s->buffers.link_07.V_r;
-  s->res[115] = s->buffers.link_07.dV_r;
-  s->res[116] = s->buffers.link_07.g_up;
-  s->res[117] = s->buffers.link_07.F_star_r;
-  s->res[118] = s->buffers.link_07.joint_rotation;
+  {258, IN_PARAMS(link_07.origin_rotation)},
+  {259, IN_PARAMS(link_07.origin_translation)},
+  {260, IN_PARAMS(link_07.velocity_gain)},
+  {261, IN_PARAMS(link_07.theta)},
   /* forward+adapt kernel of link_08_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[262] = s->buffers.link_07.V;
-  s->arg[263] = s->buffers.link_07.V_r;
-  s->arg[264] = s->buffers.link_07.dV_r;
-  s->arg[265] = s->buffers.link_07.g_up;
-  s->arg[266] = &s->glue.sensors.q_joint_08;
-  s->arg[267] = &s->glue.sensors.dq_joint_08;
-  s->arg[268] = &s->buffers.references.dq_r_joint_08;
-  s->arg[269] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[270] = p->link_08.origin_rotation;
-  s->arg[271] = p->link_08.origin_translation;
-  s->arg[272] = p->link_08.velocity_gain;
-  s->arg[273] = s->link_08.theta_hat;
-  s->arg[274] = p->link_08.theta_rate_dt;
-  s->arg[275] = p->link_08.theta_lower;
-  s->arg[276] = p->link_08.theta_upper;
-  s->res[119] = s->buffers.link_08.V;
-  s->res[120] = s->buffers.link_08.V_r;
-  s->res[121] = s->buffers.link_08.dV_r;
-  s->res[122] = s->buffers.link_08.g_up;
-  s->res[123] = s->buffers.link_08.F_star_r;
-  s->res[124] = s->buffers.link_08.joint_rotation;
-  s->res[125] = s->buffers.link_08.theta_next;
+  {270, IN_PARAMS(link_08.origin_rotation)},
+  {271, IN_PARAMS(link_08.origin_translation)},
+  {272, IN_PARAMS(link_08.velocity_gain)},
+  {274, IN_PARAMS(link_08.theta_rate_dt)},
+  {275, IN_PARAMS(link_08.theta_lower)},
+  {276, IN_PARAMS(link_08.theta_upper)},
   /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
-  s->arg[277] = s->buffers.link_07.V;
-  s->arg[278] = s->buffers.link_07.V_r;
-  s->arg[279] = s->buffers.link_07.dV_r;
-  s->arg[280] = s->buffers.link_07.g_up;
-  s->arg[281] = &s->glue.sensors.q_joint_08;
-  s->arg[282] = &s->glue.sensors.dq_joint_08;
-  s->arg[283] = &s->buffers.references.dq_r_joint_08;
-  s->arg[284] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[285] = p->link_08.origin_rotation;
-  s->arg[286] = p->link_08.origin_translation;
-  s->arg[287] = p->link_08.velocity_gain;
-  s->arg[288] = p->link_08.theta;
-  s->res[126] = s->buffers.link_08.V;
-  s->res[127] = s->buffers.link_08.V_r;
-  s->res[128] = s->buffers.link_08.dV_r;
-  s->res[129] = s->buffers.link_08.g_up;
-  s->res[130] = s->buffers.link_08.F_star_r;
-  s->res[131] = s->buffers.link_08.joint_rotation;
+  {285, IN_PARAMS(link_08.origin_rotation)},
+  {286, IN_PARAMS(link_08.origin_translation)},
+  {287, IN_PARAMS(link_08.velocity_gain)},
+  {288, IN_PARAMS(link_08.theta)},
   /* forward+adapt kernel of link_09_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[289] = s->buffers.link_08.V;
-  s->arg[290] = s->buffers.link_08.V_r;
-  s->arg[291] = s->buffers.link_08.dV_r;
-  s->arg[292] = s->buffers.link_08.g_up;
-  s->arg[293] = &s->glue.sensors.q_joint_09;
-  s->arg[294] = &s->glue.sensors.dq_joint_09;
-  s->arg[295] = &s->buffers.references.dq_r_joint_09;
-  s->arg[296] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[297] = p->link_09.origin_rotation;
-  s->arg[298] = p->link_09.origin_translation;
-  s->arg[299] = p->link_09.velocity_gain;
-  s->arg[300] = s->link_09.theta_hat;
-  s->arg[301] = p->link_09.theta_rate_dt;
-  s->arg[302] = p->link_09.theta_lower;
-  s->arg[303] = p->link_09.theta_upper;
-  s->res[132] = s->buffers.link_09.V;
-  s->res[133] = s->buffers.link_09.V_r;
-  s->res[134] = s->buffers.link_09.dV_r;
-  s->res[135] = s->buffers.link_09.g_up;
-  s->res[136] = s->buffers.link_09.F_star_r;
-  s->res[137] = s->buffers.link_09.joint_rotation;
-  s->res[138] = s->buffers.link_09.theta_next;
+  {297, IN_PARAMS(link_09.origin_rotation)},
+  {298, IN_PARAMS(link_09.origin_translation)},
+  {299, IN_PARAMS(link_09.velocity_gain)},
+  {301, IN_PARAMS(link_09.theta_rate_dt)},
+  {302, IN_PARAMS(link_09.theta_lower)},
+  {303, IN_PARAMS(link_09.theta_upper)},
   /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
-  s->arg[304] = s->buffers.link_08.V;
-  s->arg[305] = s->buffers.link_08.V_r;
-  s->arg[306] = s->buffers.link_08.dV_r;
-  s->arg[307] = s->buffers.link_08.g_up;
-  s->arg[308] = &s->glue.sensors.q_joint_09;
-  s->arg[309] = &s->glue.sensors.dq_joint_09;
-  s->arg[310] = &s->buffers.references.dq_r_joint_09;
-  s->arg[311] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[312] = p->link_09.origin_rotation;
-  s->arg[313] = p->link_09.origin_translation;
-  s->arg[314] = p->link_09.velocity_gain;
-  s->arg[315] = p->link_09.theta;
-  s->res[139] = s->buffers.link_09.V;
-  s->res[140] = s->buffers.link_09.V_r;
-  s->res[141] = s->buffers.link_09.dV_r;
-  s->res[142] = s->buffers.link_09.g_up;
-  s->res[143] = s->buffers.link_09.F_star_r;
-  s->res[144] = s->buffers.link_09.joint_rotation;
+  {312, IN_PARAMS(link_09.origin_rotation)},
+  {313, IN_PARAMS(link_09.origin_translation)},
+  {314, IN_PARAMS(link_09.velocity_gain)},
+  {315, IN_PARAMS(link_09.theta)},
   /* forward+adapt kernel of link_10_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[316] = s->buffers.link_09.V;
-  s->arg[317] = s->buffers.link_09.V_r;
-  s->arg[318] = s->buffers.link_09.dV_r;
-  s->arg[319] = s->buffers.link_09.g_up;
-  s->arg[320] = &s->glue.sensors.q_joint_10;
-  s->arg[321] = &s->glue.sensors.dq_joint_10;
-  s->arg[322] = &s->buffers.references.dq_r_joint_10;
-  s->arg[323] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[324] = p->link_10.origin_rotation;
-  s->arg[325] = p->link_10.origin_translation;
-  s->arg[326] = p->link_10.velocity_gain;
-  s->arg[327] = s->link_10.theta_hat;
-  s->arg[328] = p->link_10.theta_rate_dt;
-  s->arg[329] = p->link_10.theta_lower;
-  s->arg[330] = p->link_10.theta_upper;
-  s->res[145] = s->buffers.link_10.V;
-  s->res[146] = s->buffers.link_10.V_r;
-  s->res[147] = s->buffers.link_10.dV_r;
-  s->res[148] = s->buffers.link_10.g_up;
-  s->res[149] = s->buffers.link_10.F_star_r;
-  s->res[150] = s->buffers.link_10.joint_rotation;
-  s->res[151] = s->buffers.link_10.theta_next;
+  {324, IN_PARAMS(link_10.origin_rotation)},
+  {325, IN_PARAMS(link_10.origin_translation)},
+  {326, IN_PARAMS(link_10.velocity_gain)},
+  {328, IN_PARAMS(link_10.theta_rate_dt)},
+  {329, IN_PARAMS(link_10.theta_lower)},
+  {330, IN_PARAMS(link_10.theta_upper)},
   /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
-  s->arg[331] = s->buffers.link_09.V;
-  s->arg[332] = s->buffers.link_09.V_r;
-  s->arg[333] = s->buffers.link_09.dV_r;
-  s->arg[334] = s->buffers.link_09.g_up;
-  s->arg[335] = &s->glue.sensors.q_joint_10;
-  s->arg[336] = &s->glue.sensors.dq_joint_10;
-  s->arg[337] = &s->buffers.references.dq_r_joint_10;
-  s->arg[338] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[339] = p->link_10.origin_rotation;
-  s->arg[340] = p->link_10.origin_translation;
-  s->arg[341] = p->link_10.velocity_gain;
-  s->arg[342] = p->link_10.theta;
-  s->res[152] = s->buffers.link_10.V;
-  s->res[153] = s->buffers.link_10.V_r;
-  s->res[154] = s->buffers.link_10.dV_r;
-  s->res[155] = s->buffers.link_10.g_up;
-  s->res[156] = s->buffers.link_10.F_star_r;
-  s->res[157] = s->buffers.link_10.joint_rotation;
+  {339, IN_PARAMS(link_10.origin_rotation)},
+  {340, IN_PARAMS(link_10.origin_translation)},
+  {341, IN_PARAMS(link_10.velocity_gain)},
+  {342, IN_PARAMS(link_10.theta)},
   /* forward+adapt kernel of link_11_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[343] = s->buffers.link_10.V;
-  s->arg[344] = s->buffers.link_10.V_r;
-  s->arg[345] = s->buffers.link_10.dV_r;
-  s->arg[346] = s->buffers.link_10.g_up;
-  s->arg[347] = &s->glue.sensors.q_joint_11;
-  s->arg[348] = &s->glue.sensors.dq_joint_11;
-  s->arg[349] = &s->buffers.references.dq_r_joint_11;
-  s->arg[350] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[351] = p->link_11.origin_rotation;
-  s->arg[352] = p->link_11.origin_translation;
-  s->arg[353] = p->link_11.velocity_gain;
-  s->arg[354] = s->link_11.theta_hat;
-  s->arg[355] = p->link_11.theta_rate_dt;
-  s->arg[356] = p->link_11.theta_lower;
-  s->arg[357] = p->link_11.theta_upper;
-  s->res[158] = s->buffers.link_11.V;
-  s->res[159] = s->buffers.link_11.V_r;
-  s->res[160] = s->buffers.link_11.dV_r;
-  s->res[161] = s->buffers.link_11.g_up;
-  s->res[162] = s->buffers.link_11.F_star_r;
-  s->res[163] = s->buffers.link_11.joint_rotation;
-  s->res[164] = s->buffers.link_11.theta_next;
+  {351, IN_PARAMS(link_11.origin_rotation)},
+  {352, IN_PARAMS(link_11.origin_translation)},
+  {353, IN_PARAMS(link_11.velocity_gain)},
+  {355, IN_PARAMS(link_11.theta_rate_dt)},
+  {356, IN_PARAMS(link_11.theta_lower)},
+  {357, IN_PARAMS(link_11.theta_upper)},
   /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
-  s->arg[358] = s->buffers.link_10.V;
-  s->arg[359] = s->buffers.link_10.V_r;
-  s->arg[360] = s->buffers.link_10.dV_r;
-  s->arg[361] = s->buffers.link_10.g_up;
-  s->arg[362] = &s->glue.sensors.q_joint_11;
-  s->arg[363] = &s->glue.sensors.dq_joint_11;
-  s->arg[364] = &s->buffers.references.dq_r_joint_11;
-  s->arg[365] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[366] = p->link_11.origin_rotation;
-  s->arg[367] = p->link_11.origin_translation;
-  s->arg[368] = p->link_11.velocity_gain;
-  s->arg[369] = p->link_11.theta;
-  s->res[165] = s->buffers.link_11.V;
-  s->res[166] = s->buffers.link_11.V_r;
-  s->res[167] = s->buffers.link_11.dV_r;
-  s->res[168] = s->buffers.link_11.g_up;
-  s->res[169] = s->buffers.link_11.F_star_r;
-  s->res[170] = s->buffers.link_11.joint_rotation;
+  {366, IN_PARAMS(link_11.origin_rotation)},
+  {367, IN_PARAMS(link_11.origin_translation)},
+  {368, IN_PARAMS(link_11.velocity_gain)},
+  {369, IN_PARAMS(link_11.theta)},
   /* forward+adapt kernel of link_12_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[370] = s->buffers.link_11.V;
-  s->arg[371] = s->buffers.link_11.V_r;
-  s->arg[372] = s->buffers.link_11.dV_r;
-  s->arg[373] = s->buffers.link_11.g_up;
-  s->arg[374] = &s->glue.sensors.q_joint_12;
-  s->arg[375] = &s->glue.sensors.dq_joint_12;
-  s->arg[376] = &s->buffers.references.dq_r_joint_12;
-  s->arg[377] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[378] = p->link_12.origin_rotation;
-  s->arg[379] = p->link_12.origin_translation;
-  s->arg[380] = p->link_12.velocity_gain;
-  s->arg[381] = s->link_12.theta_hat;
-  s->arg[382] = p->link_12.theta_rate_dt;
-  s->arg[383] = p->link_12.theta_lower;
-  s->arg[384] = p->link_12.theta_upper;
-  s->res[171] = s->buffers.link_12.V;
-  s->res[172] = s->buffers.link_12.V_r;
-  s->res[173] = s->buffers.link_12.dV_r;
-  s->res[174] = s->buffers.link_12.g_up;
-  s->res[175] = s->buffers.link_12.F_star_r;
-  s->res[176] = s->buffers.link_12.joint_rotation;
-  s->res[177] = s->buffers.link_12.theta_next;
+  {378, IN_PARAMS(link_12.origin_rotation)},
+  {379, IN_PARAMS(link_12.origin_translation)},
+  {380, IN_PARAMS(link_12.velocity_gain)},
+  {382, IN_PARAMS(link_12.theta_rate_dt)},
+  {383, IN_PARAMS(link_12.theta_lower)},
+  {384, IN_PARAMS(link_12.theta_upper)},
   /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
-  s->arg[385] = s->buffers.link_11.V;
-  s->arg[386] = s->buffers.link_11.V_r;
-  s->arg[387] = s->buffers.link_11.dV_r;
-  s->arg[388] = s->buffers.link_11.g_up;
-  s->arg[389] = &s->glue.sensors.q_joint_12;
-  s->arg[390] = &s->glue.sensors.dq_joint_12;
-  s->arg[391] = &s->buffers.references.dq_r_joint_12;
-  s->arg[392] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[393] = p->link_12.origin_rotation;
-  s->arg[394] = p->link_12.origin_translation;
-  s->arg[395] = p->link_12.velocity_gain;
-  s->arg[396] = p->link_12.theta;
-  s->res[178] = s->buffers.link_12.V;
-  s->res[179] = s->buffers.link_12.V_r;
-  s->res[180] = s->buffers.link_12.dV_r;
-  s->res[181] = s->buffers.link_12.g_up;
-  s->res[182] = s->buffers.link_12.F_star_r;
-  s->res[183] = s->buffers.link_12.joint_rotation;
+  {393, IN_PARAMS(link_12.origin_rotation)},
+  {394, IN_PARAMS(link_12.origin_translation)},
+  {395, IN_PARAMS(link_12.velocity_gain)},
+  {396, IN_PARAMS(link_12.theta)},
   /* backward kernel of link_12_backward_folded */
-  s->arg[397] = s->buffers.link_12.joint_rotation;
-  s->arg[398] = s->buffers.link_12.F_star_r;
-  s->arg[399] = s->buffers.link_12.child_sum;
-  s->arg[400] = p->link_12.origin_rotation;
-  s->arg[401] = p->link_12.origin_translation;
-  s->res[184] = s->buffers.link_12.F_r;
-  s->res[185] = &s->buffers.link_12.tau_r;
-  s->res[186] = s->buffers.link_12.to_parent;
+  {400, IN_PARAMS(link_12.origin_rotation)},
+  {401, IN_PARAMS(link_12.origin_translation)},
   /* backward kernel of link_11_backward, running link_01_backward's code (identical C) */
-  s->arg[402] = s->buffers.link_11.joint_rotation;
-  s->arg[403] = s->buffers.link_11.F_star_r;
-  s->arg[404] = s->buffers.link_11.child_sum;
-  s->arg[405] = p->link_11.origin_rotation;
-  s->arg[406] = p->link_11.origin_translation;
-  s->res[187] = s->buffers.link_11.F_r;
-  s->res[188] = &s->buffers.link_11.tau_r;
-  s->res[189] = s->buffers.link_11.to_parent;
+  {405, IN_PARAMS(link_11.origin_rotation)},
+  {406, IN_PARAMS(link_11.origin_translation)},
   /* backward kernel of link_10_backward, running link_01_backward's code (identical C) */
-  s->arg[407] = s->buffers.link_10.joint_rotation;
-  s->arg[408] = s->buffers.link_10.F_star_r;
-  s->arg[409] = s->buffers.link_10.child_sum;
-  s->arg[410] = p->link_10.origin_rotation;
-  s->arg[411] = p->link_10.origin_translation;
-  s->res[190] = s->buffers.link_10.F_r;
-  s->res[191] = &s->buffers.link_10.tau_r;
-  s->res[192] = s->buffers.link_10.to_parent;
+  {410, IN_PARAMS(link_10.origin_rotation)},
+  {411, IN_PARAMS(link_10.origin_translation)},
   /* backward kernel of link_09_backward, running link_01_backward's code (identical C) */
-  s->arg[412] = s->buffers.link_09.joint_rotation;
-  s->arg[413] = s->buffers.link_09.F_star_r;
-  s->arg[414] = s->buffers.link_09.child_sum;
-  s->arg[415] = p->link_09.origin_rotation;
-  s->arg[416] = p->link_09.origin_translation;
-  s->res[193] = s->buffers.link_09.F_r;
-  s->res[194] = &s->buffers.link_09.tau_r;
-  s->res[195] = s->buffers.link_09.to_parent;
+  {415, IN_PARAMS(link_09.origin_rotation)},
+  {416, IN_PARAMS(link_09.origin_translation)},
   /* backward kernel of link_08_backward, running link_01_backward's code (identical C) */
-  s->arg[417] = s->buffers.link_08.joint_rotation;
-  s->arg[418] = s->buffers.link_08.F_star_r;
-  s->arg[419] = s->buffers.link_08.child_sum;
-  s->arg[420] = p->link_08.origin_rotation;
-  s->arg[421] = p->link_08.origin_translation;
-  s->res[196] = s->buffers.link_08.F_r;
-  s->res[197] = &s->buffers.link_08.tau_r;
-  s->res[198] = s->buffers.link_08.to_parent;
+  {420, IN_PARAMS(link_08.origin_rotation)},
+  {421, IN_PARAMS(link_08.origin_translation)},
   /* backward kernel of link_07_backward, running link_01_backward's code (identical C) */
-  s->arg[422] = s->buffers.link_07.joint_rotation;
-  s->arg[423] = s->buffers.link_07.F_star_r;
-  s->arg[424] = s->buffers.link_07.child_sum;
-  s->arg[425] = p->link_07.origin_rotation;
-  s->arg[426] = p->link_07.origin_translation;
-  s->res[199] = s->buffers.link_07.F_r;
-  s->res[200] = &s->buffers.link_07.tau_r;
-  s->res[201] = s->buffers.link_07.to_parent;
+  {425, IN_PARAMS(link_07.origin_rotation)},
+  {426, IN_PARAMS(link_07.origin_translation)},
   /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
-  s->arg[427] = s->buffers.link_06.joint_rotation;
-  s->arg[428] = s->buffers.link_06.F_star_r;
-  s->arg[429] = s->buffers.link_06.child_sum;
-  s->arg[430] = p->link_06.origin_rotation;
-  s->arg[431] = p->link_06.origin_translation;
-  s->res[202] = s->buffers.link_06.F_r;
-  s->res[203] = &s->buffers.link_06.tau_r;
-  s->res[204] = s->buffers.link_06.to_parent;
+  {430, IN_PARAMS(link_06.origin_rotation)},
+  {431, IN_PARAMS(link_06.origin_translation)},
   /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
-  s->arg[432] = s->buffers.link_05.joint_rotation;
-  s->arg[433] = s->buffers.link_05.F_star_r;
-  s->arg[434] = s->buffers.link_05.child_sum;
-  s->arg[435] = p->link_05.origin_rotation;
-  s->arg[436] = p->link_05.origin_translation;
-  s->res[205] = s->buffers.link_05.F_r;
-  s->res[206] = &s->buffers.link_05.tau_r;
-  s->res[207] = s->buffers.link_05.to_parent;
+  {435, IN_PARAMS(link_05.origin_rotation)},
+  {436, IN_PARAMS(link_05.origin_translation)},
   /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
-  s->arg[437] = s->buffers.link_04.joint_rotation;
-  s->arg[438] = s->buffers.link_04.F_star_r;
-  s->arg[439] = s->buffers.link_04.child_sum;
-  s->arg[440] = p->link_04.origin_rotation;
-  s->arg[441] = p->link_04.origin_translation;
-  s->res[208] = s->buffers.link_04.F_r;
-  s->res[209] = &s->buffers.link_04.tau_r;
-  s->res[210] = s->buffers.link_04.to_parent;
+  {440, IN_PARAMS(link_04.origin_rotation)},
+  {441, IN_PARAMS(link_04.origin_translation)},
   /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
-  s->arg[442] = s->buffers.link_03.joint_rotation;
-  s->arg[443] = s->buffers.link_03.F_star_r;
-  s->arg[444] = s->buffers.link_03.child_sum;
-  s->arg[445] = p->link_03.origin_rotation;
-  s->arg[446] = p->link_03.origin_translation;
-  s->res[211] = s->buffers.link_03.F_r;
-  s->res[212] = &s->buffers.link_03.tau_r;
-  s->res[213] = s->buffers.link_03.to_parent;
+  {445, IN_PARAMS(link_03.origin_rotation)},
+  {446, IN_PARAMS(link_03.origin_translation)},
   /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
-  s->arg[447] = s->buffers.link_02.joint_rotation;
-  s->arg[448] = s->buffers.link_02.F_star_r;
-  s->arg[449] = s->buffers.link_02.child_sum;
-  s->arg[450] = p->link_02.origin_rotation;
-  s->arg[451] = p->link_02.origin_translation;
-  s->res[214] = s->buffers.link_02.F_r;
-  s->res[215] = &s->buffers.link_02.tau_r;
-  s->res[216] = s->buffers.link_02.to_parent;
+  {450, IN_PARAMS(link_02.origin_rotation)},
+  {451, IN_PARAMS(link_02.origin_translation)},
   /* backward kernel of link_01_backward */
-  s->arg[452] = s->buffers.link_01.joint_rotation;
-  s->arg[453] = s->buffers.link_01.F_star_r;
-  s->arg[454] = s->buffers.link_01.child_sum;
-  s->arg[455] = p->link_01.origin_rotation;
-  s->arg[456] = p->link_01.origin_translation;
-  s->res[217] = s->buffers.link_01.F_r;
-  s->res[218] = &s->buffers.link_01.tau_r;
-  s->res[219] = s->buffers.link_01.to_parent;
+  {455, IN_PARAMS(link_01.origin_rotation)},
+  {456, IN_PARAMS(link_01.origin_translation)},
   /* control+adapt_friction kernel of cylinder_01_control_shared_trig_adapting */
-  s->arg[457] = &s->glue.sensors.q_joint_01;
-  s->arg[458] = &s->glue.sensors.dq_joint_01;
-  s->arg[459] = &s->buffers.references.dq_r_joint_01;
-  s->arg[460] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[461] = &s->buffers.link_01.tau_r;
-  s->arg[462] = &s->glue.sensors.p_a_cylinder_01;
-  s->arg[463] = &s->glue.sensors.p_b_cylinder_01;
-  s->arg[464] = &s->glue.sensors.p_s;
-  s->arg[465] = &s->glue.sensors.p_t;
-  s->arg[466] = &s->primed;
-  s->arg[467] = &s->cylinder_01.f_pr_previous;
-  s->arg[468] = &s->cylinder_01.df_pr_previous;
-  s->arg[469] = &p->cylinder_01.mount_a;
-  s->arg[470] = &p->cylinder_01.mount_b;
-  s->arg[471] = &p->cylinder_01.mount_phi0;
-  s->arg[472] = &p->cylinder_01.closed_length;
-  s->arg[473] = &p->cylinder_01.jacobian_sign;
-  s->arg[474] = &p->cylinder_01.jacobian_min;
-  s->arg[475] = &p->cylinder_01.area_a;
-  s->arg[476] = &p->cylinder_01.area_b;
-  s->arg[477] = &p->cylinder_01.stroke;
-  s->arg[478] = &p->cylinder_01.dead_volume_a;
-  s->arg[479] = &p->cylinder_01.dead_volume_b;
-  s->arg[480] = &p->cylinder_01.force_gain;
-  s->arg[481] = &p->cylinder_01.velocity_gain;
-  s->arg[482] = &p->cylinder_01.friction_smoothing;
-  s->arg[483] = s->cylinder_01.friction_hat;
-  s->arg[484] = &p->cylinder_01.friction_adapt;
-  s->arg[485] = p->cylinder_01.friction_rate_dt;
-  s->arg[486] = p->cylinder_01.friction_lower;
-  s->arg[487] = p->cylinder_01.friction_upper;
-  s->arg[489] = &p->cylinder_01.cylinder_adapt;
-  s->arg[490] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[491] = p->cylinder_01.cylinder_lower;
-  s->arg[492] = p->cylinder_01.cylinder_upper;
-  s->arg[494] = &p->cylinder_01.valve_coefficients_adapt;
-  s->arg[495] = p->cylinder_01.valve_coefficients_rate_dt;
-  s->arg[496] = p->cylinder_01.valve_coefficients_lower;
-  s->arg[497] = p->cylinder_01.valve_coefficients_upper;
-  s->arg[498] = &p->cylinder_01.sample_time;
-  s->arg[499] = &p->cylinder_01.derivative_filter;
-  s->arg[500] = &p->cylinder_01.pressure_margin;
-  s->arg[501] = &p->cylinder_01.stroke_margin;
-  s->arg[502] = s->buffers.link_01.joint_rotation;
-  s->arg[503] = s->buffers.cylinder_01.mount_phi0_trig;
-  s->res[220] = &s->buffers.cylinder_01.u;
-  s->res[221] = &s->buffers.cylinder_01.f_pr;
-  s->res[222] = &s->buffers.cylinder_01.f_p;
-  s->res[223] = &s->buffers.cylinder_01.x;
-  s->res[224] = &s->buffers.cylinder_01.dx_r;
-  s->res[225] = s->buffers.cylinder_01.flags;
-  s->res[226] = &s->buffers.cylinder_01.f_pr_next;
-  s->res[227] = &s->buffers.cylinder_01.df_pr_next;
-  s->res[228] = s->buffers.cylinder_01.s_friction;
-  s->res[229] = s->buffers.cylinder_01.s_cylinder;
-  s->res[230] = s->buffers.cylinder_01.s_valve_coefficients;
-  s->res[231] = s->buffers.cylinder_01.friction_next;
+  {469, IN_PARAMS(cylinder_01.mount_a)},
+  {470, IN_PARAMS(cylinder_01.mount_b)},
+  {471, IN_PARAMS(cylinder_01.mount_phi0)},
+  {472, IN_PARAMS(cylinder_01.closed_length)},
+  {473, IN_PARAMS(cylinder_01.jacobian_sign)},
+  {474, IN_PARAMS(cylinder_01.jacobian_min)},
+  {475, IN_PARAMS(cylinder_01.area_a)},
+  {476, IN_PARAMS(cylinder_01.area_b)},
+  {477, IN_PARAMS(cylinder_01.stroke)},
+  {478, IN_PARAMS(cylinder_01.dead_volume_a)},
+  {479, IN_PARAMS(cylinder_01.dead_volume_b)},
+  {480, IN_PARAMS(cylinder_01.force_gain)},
+  {481, IN_PARAMS(cylinder_01.velocity_gain)},
+  {482, IN_PARAMS(cylinder_01.friction_smoothing)},
+  {484, IN_PARAMS(cylinder_01.friction_adapt)},
+  {485, IN_PARAMS(cylinder_01.friction_rate_dt)},
+  {486, IN_PARAMS(cylinder_01.friction_lower)},
+  {487, IN_PARAMS(cylinder_01.friction_upper)},
+  {489, IN_PARAMS(cylinder_01.cylinder_adapt)},
+  {490, IN_PARAMS(cylinder_01.cylinder_rate_dt)},
+  {491, IN_PARAMS(cylinder_01.cylinder_lower)},
+  {492, IN_PARAMS(cylinder_01.cylinder_upper)},
+  {494, IN_PARAMS(cylinder_01.valve_coefficients_adapt)},
+  {495, IN_PARAMS(cylinder_01.valve_coefficients_rate_dt)},
+  {496, IN_PARAMS(cylinder_01.valve_coefficients_lower)},
+  {497, IN_PARAMS(cylinder_01.valve_coefficients_upper)},
+  {498, IN_PARAMS(cylinder_01.sample_time)},
+  {499, IN_PARAMS(cylinder_01.derivative_filter)},
+  {500, IN_PARAMS(cylinder_01.pressure_margin)},
+  {501, IN_PARAMS(cylinder_01.stroke_margin)},
   /* control kernel of cylinder_01_control_shared_trig */
-  s->arg[504] = &s->glue.sensors.q_joint_01;
-  s->arg[505] = &s->glue.sensors.dq_joint_01;
-  s->arg[506] = &s->buffers.references.dq_r_joint_01;
-  s->arg[507] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[508] = &s->buffers.link_01.tau_r;
-  s->arg[509] = &s->glue.sensors.p_a_cylinder_01;
-  s->arg[510] = &s->glue.sensors.p_b_cylinder_01;
-  s->arg[511] = &s->glue.sensors.p_s;
-  s->arg[512] = &s->glue.sensors.p_t;
-  s->arg[513] = &s->primed;
-  s->arg[514] = &s->cylinder_01.f_pr_previous;
-  s->arg[515] = &s->cylinder_01.df_pr_previous;
-  s->arg[516] = &p->cylinder_01.mount_a;
-  s->arg[517] = &p->cylinder_01.mount_b;
-  s->arg[518] = &p->cylinder_01.mount_phi0;
-  s->arg[519] = &p->cylinder_01.closed_length;
-  s->arg[520] = &p->cylinder_01.jacobian_sign;
-  s->arg[521] = &p->cylinder_01.jacobian_min;
-  s->arg[522] = &p->cylinder_01.area_a;
-  s->arg[523] = &p->cylinder_01.area_b;
-  s->arg[524] = &p->cylinder_01.stroke;
-  s->arg[525] = &p->cylinder_01.dead_volume_a;
-  s->arg[526] = &p->cylinder_01.dead_volume_b;
-  s->arg[527] = &p->cylinder_01.force_gain;
-  s->arg[528] = &p->cylinder_01.velocity_gain;
-  s->arg[529] = &p->cylinder_01.friction_smoothing;
-  s->arg[530] = p->cylinder_01.friction;
-  s->arg[531] = &p->cylinder_01.friction_adapt;
-  s->arg[532] = p->cylinder_01.friction_rate_dt;
-  s->arg[533] = p->cylinder_01.friction_lower;
-  s->arg[534] = p->cylinder_01.friction_upper;
-  s->arg[536] = &p->cylinder_01.cylinder_adapt;
-  s->arg[537] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[538] = p->cylinder_01.cylinder_lower;
-  s->arg[539] = p->cylinder_01.cylinder_upper;
-  s->arg[541] = &p->cylinder_01.valve_coefficients_adapt;
-  s->arg[542] = p->cylinder_01.valve_coefficients_rate_dt;
-  s->arg[543] = p->cylinder_01.valve_coefficients_lower;
-  s->arg[544] = p->cylinder_01.valve_coefficients_upper;
-  s->arg[545] = &p->cylinder_01.sample_time;
-  s->arg[546] = &p->cylinder_01.derivative_filter;
-  s->arg[547] = &p->cylinder_01.pressure_margin;
-  s->arg[548] = &p->cylinder_01.stroke_margin;
-  s->arg[549] = s->buffers.link_01.joint_rotation;
-  s->arg[550] = s->buffers.cylinder_01.mount_phi0_trig;
-  s->res[232] = &s->buffers.cylinder_01.u;
-  s->res[233] = &s->buffers.cylinder_01.f_pr;
-  s->res[234] = &s->buffers.cylinder_01.f_p;
-  s->res[235] = &s->buffers.cylinder_01.x;
-  s->res[236] = &s->buffers.cylinder_01.dx_r;
-  s->res[237] = s->buffers.cylinder_01.flags;
-  s->res[238] = &s->buffers.cylinder_01.f_pr_next;
-  s->res[239] = &s->buffers.cylinder_01.df_pr_next;
-  s->res[240] = s->buffers.cylinder_01.s_friction;
-  s->res[241] = s->buffers.cylinder_01.s_cylinder;
-  s->res[242] = s->buffers.cylinder_01.s_valve_coefficients;
+  {516, IN_PARAMS(cylinder_01.mount_a)},
+  {517, IN_PARAMS(cylinder_01.mount_b)},
+  {518, IN_PARAMS(cylinder_01.mount_phi0)},
+  {519, IN_PARAMS(cylinder_01.closed_length)},
+  {520, IN_PARAMS(cylinder_01.jacobian_sign)},
+  {521, IN_PARAMS(cylinder_01.jacobian_min)},
+  {522, IN_PARAMS(cylinder_01.area_a)},
+  {523, IN_PARAMS(cylinder_01.area_b)},
+  {524, IN_PARAMS(cylinder_01.stroke)},
+  {525, IN_PARAMS(cylinder_01.dead_volume_a)},
+  {526, IN_PARAMS(cylinder_01.dead_volume_b)},
+  {527, IN_PARAMS(cylinder_01.force_gain)},
+  {528, IN_PARAMS(cylinder_01.velocity_gain)},
+  {529, IN_PARAMS(cylinder_01.friction_smoothing)},
+  {530, IN_PARAMS(cylinder_01.friction)},
+  {531, IN_PARAMS(cylinder_01.friction_adapt)},
+  {532, IN_PARAMS(cylinder_01.friction_rate_dt)},
+  {533, IN_PARAMS(cylinder_01.friction_lower)},
+  {534, IN_PARAMS(cylinder_01.friction_upper)},
+  {536, IN_PARAMS(cylinder_01.cylinder_adapt)},
+  {537, IN_PARAMS(cylinder_01.cylinder_rate_dt)},
+  {538, IN_PARAMS(cylinder_01.cylinder_lower)},
+  {539, IN_PARAMS(cylinder_01.cylinder_upper)},
+  {541, IN_PARAMS(cylinder_01.valve_coefficients_adapt)},
+  {542, IN_PARAMS(cylinder_01.valve_coefficients_rate_dt)},
+  {543, IN_PARAMS(cylinder_01.valve_coefficients_lower)},
+  {544, IN_PARAMS(cylinder_01.valve_coefficients_upper)},
+  {545, IN_PARAMS(cylinder_01.sample_time)},
+  {546, IN_PARAMS(cylinder_01.derivative_filter)},
+  {547, IN_PARAMS(cylinder_01.pressure_margin)},
+  {548, IN_PARAMS(cylinder_01.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[551] = &s->glue.sensors.q_joint_02;
-  s->arg[552] = &s->glue.sensors.dq_joint_02;
-  s->arg[553] = &s->buffers.references.dq_r_joint_02;
-  s->arg[554] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[555] = &s->buffers.link_02.tau_r;
-  s->arg[556] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[557] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[558] = &s->glue.sensors.p_s;
-  s->arg[559] = &s->glue.sensors.p_t;
-  s->arg[560] = &s->primed;
-  s->arg[561] = &s->cylinder_02.f_pr_previous;
-  s->arg[562] = &s->cylinder_02.df_pr_previous;
-  s->arg[563] = &p->cylinder_02.mount_a;
-  s->arg[564] = &p->cylinder_02.mount_b;
-  s->arg[565] = &p->cylinder_02.mount_phi0;
-  s->arg[566] = &p->cylinder_02.closed_length;
-  s->arg[567] = &p->cylinder_02.jacobian_sign;
-  s->arg[568] = &p->cylinder_02.jacobian_min;
-  s->arg[569] = &p->cylinder_02.area_a;
-  s->arg[570] = &p->cylinder_02.area_b;
-  s->arg[571] = &p->cylinder_02.stroke;
-  s->arg[572] = &p->cylinder_02.dead_volume_a;
-  s->arg[573] = &p->cylinder_02.dead_volume_b;
-  s->arg[574] = &p->cylinder_02.force_gain;
-  s->arg[575] = &p->cylinder_02.velocity_gain;
-  s->arg[576] = &p->cylinder_02.friction_smoothing;
-  s->arg[577] = s->cylinder_02.friction_hat;
-  s->arg[578] = &p->cylinder_02.friction_adapt;
-  s->arg[579] = p->cylinder_02.friction_rate_dt;
-  s->arg[580] = p->cylinder_02.friction_lower;
-  s->arg[581] = p->cylinder_02.friction_upper;
-  s->arg[583] = &p->cylinder_02.cylinder_adapt;
-  s->arg[584] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[585] = p->cylinder_02.cylinder_lower;
-  s->arg[586] = p->cylinder_02.cylinder_upper;
-  s->arg[588] = &p->cylinder_02.valve_coefficients_adapt;
-  s->arg[589] = p->cylinder_02.valve_coefficients_rate_dt;
-  s->arg[590] = p->cylinder_02.valve_coefficients_lower;
-  s->arg[591] = p->cylinder_02.valve_coefficients_upper;
-  s->arg[592] = &p->cylinder_02.sample_time;
-  s->arg[593] = &p->cylinder_02.derivative_filter;
-  s->arg[594] = &p->cylinder_02.pressure_margin;
-  s->arg[595] = &p->cylinder_02.stroke_margin;
-  s->arg[596] = s->buffers.link_02.joint_rotation;
-  s->arg[597] = s->buffers.cylinder_02.mount_phi0_trig;
-  s->res[243] = &s->buffers.cylinder_02.u;
-  s->res[244] = &s->buffers.cylinder_02.f_pr;
-  s->res[245] = &s->buffers.cylinder_02.f_p;
-  s->res[246] = &s->buffers.cylinder_02.x;
-  s->res[247] = &s->buffers.cylinder_02.dx_r;
-  s->res[248] = s->buffers.cylinder_02.flags;
-  s->res[249] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[250] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[251] = s->buffers.cylinder_02.s_friction;
-  s->res[252] = s->buffers.cylinder_02.s_cylinder;
-  s->res[253] = s->buffers.cylinder_02.s_valve_coefficients;
-  s->res[254] = s->buffers.cylinder_02.friction_next;
+  {563, IN_PARAMS(cylinder_02.mount_a)},
+  {564, IN_PARAMS(cylinder_02.mount_b)},
+  {565, IN_PARAMS(cylinder_02.mount_phi0)},
+  {566, IN_PARAMS(cylinder_02.closed_length)},
+  {567, IN_PARAMS(cylinder_02.jacobian_sign)},
+  {568, IN_PARAMS(cylinder_02.jacobian_min)},
+  {569, IN_PARAMS(cylinder_02.area_a)},
+  {570, IN_PARAMS(cylinder_02.area_b)},
+  {571, IN_PARAMS(cylinder_02.stroke)},
+  {572, IN_PARAMS(cylinder_02.dead_volume_a)},
+  {573, IN_PARAMS(cylinder_02.dead_volume_b)},
+  {574, IN_PARAMS(cylinder_02.force_gain)},
+  {575, IN_PARAMS(cylinder_02.velocity_gain)},
+  {576, IN_PARAMS(cylinder_02.friction_smoothing)},
+  {578, IN_PARAMS(cylinder_02.friction_adapt)},
+  {579, IN_PARAMS(cylinder_02.friction_rate_dt)},
+  {580, IN_PARAMS(cylinder_02.friction_lower)},
+  {581, IN_PARAMS(cylinder_02.friction_upper)},
+  {583, IN_PARAMS(cylinder_02.cylinder_adapt)},
+  {584, IN_PARAMS(cylinder_02.cylinder_rate_dt)},
+  {585, IN_PARAMS(cylinder_02.cylinder_lower)},
+  {586, IN_PARAMS(cylinder_02.cylinder_upper)},
+  {588, IN_PARAMS(cylinder_02.valve_coefficients_adapt)},
+  {589, IN_PARAMS(cylinder_02.valve_coefficients_rate_dt)},
+  {590, IN_PARAMS(cylinder_02.valve_coefficients_lower)},
+  {591, IN_PARAMS(cylinder_02.valve_coefficients_upper)},
+  {592, IN_PARAMS(cylinder_02.sample_time)},
+  {593, IN_PARAMS(cylinder_02.derivative_filter)},
+  {594, IN_PARAMS(cylinder_02.pressure_margin)},
+  {595, IN_PARAMS(cylinder_02.stroke_margin)},
   /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[598] = &s->glue.sensors.q_joint_02;
-  s->arg[599] = &s->glue.sensors.dq_joint_02;
-  s->arg[600] = &s->buffers.references.dq_r_joint_02;
-  s->arg[601] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[602] = &s->buffers.link_02.tau_r;
-  s->arg[603] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[604] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[605] = &s->glue.sensors.p_s;
-  s->arg[606] = &s->glue.sensors.p_t;
-  s->arg[607] = &s->primed;
-  s->arg[608] = &s->cylinder_02.f_pr_previous;
-  s->arg[609] = &s->cylinder_02.df_pr_previous;
-  s->arg[610] = &p->cylinder_02.mount_a;
-  s->arg[611] = &p->cylinder_02.mount_b;
-  s->arg[612] = &p->cylinder_02.mount_phi0;
-  s->arg[613] = &p->cylinder_02.closed_length;
-  s->arg[614] = &p->cylinder_02.jacobian_sign;
-  s->arg[615] = &p->cylinder_02.jacobian_min;
-  s->arg[616] = &p->cylinder_02.area_a;
-  s->arg[617] = &p->cylinder_02.area_b;
-  s->arg[618] = &p->cylinder_02.stroke;
-  s->arg[619] = &p->cylinder_02.dead_volume_a;
-  s->arg[620] = &p->cylinder_02.dead_volume_b;
-  s->arg[621] = &p->cylinder_02.force_gain;
-  s->arg[622] = &p->cylinder_02.velocity_gain;
-  s->arg[623] = &p->cylinder_02.friction_smoothing;
-  s->arg[624] = p->cylinder_02.friction;
-  s->arg[625] = &p->cylinder_02.friction_adapt;
-  s->arg[626] = p->cylinder_02.friction_rate_dt;
-  s->arg[627] = p->cylinder_02.friction_lower;
-  s->arg[628] = p->cylinder_02.friction_upper;
-  s->arg[630] = &p->cylinder_02.cylinder_adapt;
-  s->arg[631] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[632] = p->cylinder_02.cylinder_lower;
-  s->arg[633] = p->cylinder_02.cylinder_upper;
-  s->arg[635] = &p->cylinder_02.valve_coefficients_adapt;
-  s->arg[636] = p->cylinder_02.valve_coefficients_rate_dt;
-  s->arg[637] = p->cylinder_02.valve_coefficients_lower;
-  s->arg[638] = p->cylinder_02.valve_coefficients_upper;
-  s->arg[639] = &p->cylinder_02.sample_time;
-  s->arg[640] = &p->cylinder_02.derivative_filter;
-  s->arg[641] = &p->cylinder_02.pressure_margin;
-  s->arg[642] = &p->cylinder_02.stroke_margin;
-  s->arg[643] = s->buffers.link_02.joint_rotation;
-  s->arg[644] = s->buffers.cylinder_02.mount_phi0_trig;
-  s->res[255] = &s->buffers.cylinder_02.u;
-  s->res[256] = &s->buffers.cylinder_02.f_pr;
-  s->res[257] = &s->buffers.cylinder_02.f_p;
-  s->res[258] = &s->buffers.cylinder_02.x;
-  s->res[259] = &s->buffers.cylinder_02.dx_r;
-  s->res[260] = s->buffers.cylinder_02.flags;
-  s->res[261] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[262] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[263] = s->buffers.cylinder_02.s_friction;
-  s->res[264] = s->buffers.cylinder_02.s_cylinder;
-  s->res[265] = s->buffers.cylinder_02.s_valve_coefficients;
+  {610, IN_PARAMS(cylinder_02.mount_a)},
+  {611, IN_PARAMS(cylinder_02.mount_b)},
+  {612, IN_PARAMS(cylinder_02.mount_phi0)},
+  {613, IN_PARAMS(cylinder_02.closed_length)},
+  {614, IN_PARAMS(cylinder_02.jacobian_sign)},
+  {615, IN_PARAMS(cylinder_02.jacobian_min)},
+  {616, IN_PARAMS(cylinder_02.area_a)},
+  {617, IN_PARAMS(cylinder_02.area_b)},
+  {618, IN_PARAMS(cylinder_02.stroke)},
+  {619, IN_PARAMS(cylinder_02.dead_volume_a)},
+  {620, IN_PARAMS(cylinder_02.dead_volume_b)},
+  {621, IN_PARAMS(cylinder_02.force_gain)},
+  {622, IN_PARAMS(cylinder_02.velocity_gain)},
+  {623, IN_PARAMS(cylinder_02.friction_smoothing)},
+  {624, IN_PARAMS(cylinder_02.friction)},
+  {625, IN_PARAMS(cylinder_02.friction_adapt)},
+  {626, IN_PARAMS(cylinder_02.friction_rate_dt)},
+  {627, IN_PARAMS(cylinder_02.friction_lower)},
+  {628, IN_PARAMS(cylinder_02.friction_upper)},
+  {630, IN_PARAMS(cylinder_02.cylinder_adapt)},
+  {631, IN_PARAMS(cylinder_02.cylinder_rate_dt)},
+  {632, IN_PARAMS(cylinder_02.cylinder_lower)},
+  {633, IN_PARAMS(cylinder_02.cylinder_upper)},
+  {635, IN_PARAMS(cylinder_02.valve_coefficients_adapt)},
+  {636, IN_PARAMS(cylinder_02.valve_coefficients_rate_dt)},
+  {637, IN_PARAMS(cylinder_02.valve_coefficients_lower)},
+  {638, IN_PARAMS(cylinder_02.valve_coefficients_upper)},
+  {639, IN_PARAMS(cylinder_02.sample_time)},
+  {640, IN_PARAMS(cylinder_02.derivative_filter)},
+  {641, IN_PARAMS(cylinder_02.pressure_margin)},
+  {642, IN_PARAMS(cylinder_02.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[645] = &s->glue.sensors.q_joint_03;
-  s->arg[646] = &s->glue.sensors.dq_joint_03;
-  s->arg[647] = &s->buffers.references.dq_r_joint_03;
-  s->arg[648] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[649] = &s->buffers.link_03.tau_r;
-  s->arg[650] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[651] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[652] = &s->glue.sensors.p_s;
-  s->arg[653] = &s->glue.sensors.p_t;
-  s->arg[654] = &s->primed;
-  s->arg[655] = &s->cylinder_03.f_pr_previous;
-  s->arg[656] = &s->cylinder_03.df_pr_previous;
-  s->arg[657] = &p->cylinder_03.mount_a;
-  s->arg[658] = &p->cylinder_03.mount_b;
-  s->arg[659] = &p->cylinder_03.mount_phi0;
-  s->arg[660] = &p->cylinder_03.closed_length;
-  s->arg[661] = &p->cylinder_03.jacobian_sign;
-  s->arg[662] = &p->cylinder_03.jacobian_min;
-  s->arg[663] = &p->cylinder_03.area_a;
-  s->arg[664] = &p->cylinder_03.area_b;
-  s->arg[665] = &p->cylinder_03.stroke;
-  s->arg[666] = &p->cylinder_03.dead_volume_a;
-  s->arg[667] = &p->cylinder_03.dead_volume_b;
-  s->arg[668] = &p->cylinder_03.force_gain;
-  s->arg[669] = &p->cylinder_03.velocity_gain;
-  s->arg[670] = &p->cylinder_03.friction_smoothing;
-  s->arg[671] = s->cylinder_03.friction_hat;
-  s->arg[672] = &p->cylinder_03.friction_adapt;
-  s->arg[673] = p->cylinder_03.friction_rate_dt;
-  s->arg[674] = p->cylinder_03.friction_lower;
-  s->arg[675] = p->cylinder_03.friction_upper;
-  s->arg[677] = &p->cylinder_03.cylinder_adapt;
-  s->arg[678] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[679] = p->cylinder_03.cylinder_lower;
-  s->arg[680] = p->cylinder_03.cylinder_upper;
-  s->arg[682] = &p->cylinder_03.valve_coefficients_adapt;
-  s->arg[683] = p->cylinder_03.valve_coefficients_rate_dt;
-  s->arg[684] = p->cylinder_03.valve_coefficients_lower;
-  s->arg[685] = p->cylinder_03.valve_coefficients_upper;
-  s->arg[686] = &p->cylinder_03.sample_time;
-  s->arg[687] = &p->cylinder_03.derivative_filter;
-  s->arg[688] = &p->cylinder_03.pressure_margin;
-  s->arg[689] = &p->cylinder_03.stroke_margin;
-  s->arg[690] = s->buffers.link_03.joint_rotation;
-  s->arg[691] = s->buffers.cylinder_03.mount_phi0_trig;
-  s->res[266] = &s->buffers.cylinder_03.u;
-  s->res[267] = &s->buffers.cylinder_03.f_pr;
-  s->res[268] = &s->buffers.cylinder_03.f_p;
-  s->res[269] = &s->buffers.cylinder_03.x;
-  s->res[270] = &s->buffers.cylinder_03.dx_r;
-  s->res[271] = s->buffers.cylinder_03.flags;
-  s->res[272] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[273] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[274] = s->buffers.cylinder_03.s_friction;
-  s->res[275] = s->buffers.cylinder_03.s_cylinder;
-  s->res[276] = s->buffers.cylinder_03.s_valve_coefficients;
-  s->res[277] = s->buffers.cylinder_03.friction_next;
+  {657, IN_PARAMS(cylinder_03.mount_a)},
+  {658, IN_PARAMS(cylinder_03.mount_b)},
+  {659, IN_PARAMS(cylinder_03.mount_phi0)},
+  {660, IN_PARAMS(cylinder_03.closed_length)},
+  {661, IN_PARAMS(cylinder_03.jacobian_sign)},
+  {662, IN_PARAMS(cylinder_03.jacobian_min)},
+  {663, IN_PARAMS(cylinder_03.area_a)},
+  {664, IN_PARAMS(cylinder_03.area_b)},
+  {665, IN_PARAMS(cylinder_03.stroke)},
+  {666, IN_PARAMS(cylinder_03.dead_volume_a)},
+  {667, IN_PARAMS(cylinder_03.dead_volume_b)},
+  {668, IN_PARAMS(cylinder_03.force_gain)},
+  {669, IN_PARAMS(cylinder_03.velocity_gain)},
+  {670, IN_PARAMS(cylinder_03.friction_smoothing)},
+  {672, IN_PARAMS(cylinder_03.friction_adapt)},
+  {673, IN_PARAMS(cylinder_03.friction_rate_dt)},
+  {674, IN_PARAMS(cylinder_03.friction_lower)},
+  {675, IN_PARAMS(cylinder_03.friction_upper)},
+  {677, IN_PARAMS(cylinder_03.cylinder_adapt)},
+  {678, IN_PARAMS(cylinder_03.cylinder_rate_dt)},
+  {679, IN_PARAMS(cylinder_03.cylinder_lower)},
+  {680, IN_PARAMS(cylinder_03.cylinder_upper)},
+  {682, IN_PARAMS(cylinder_03.valve_coefficients_adapt)},
+  {683, IN_PARAMS(cylinder_03.valve_coefficients_rate_dt)},
+  {684, IN_PARAMS(cylinder_03.valve_coefficients_lower)},
+  {685, IN_PARAMS(cylinder_03.valve_coefficients_upper)},
+  {686, IN_PARAMS(cylinder_03.sample_time)},
+  {687, IN_PARAMS(cylinder_03.derivative_filter)},
+  {688, IN_PARAMS(cylinder_03.pressure_margin)},
+  {689, IN_PARAMS(cylinder_03.stroke_margin)},
   /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[692] = &s->glue.sensors.q_joint_03;
-  s->arg[693] = &s->glue.sensors.dq_joint_03;
-  s->arg[694] = &s->buffers.references.dq_r_joint_03;
-  s->arg[695] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[696] = &s->buffers.link_03.tau_r;
-  s->arg[697] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[698] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[699] = &s->glue.sensors.p_s;
-  s->arg[700] = &s->glue.sensors.p_t;
-  s->arg[701] = &s->primed;
-  s->arg[702] = &s->cylinder_03.f_pr_previous;
-  s->arg[703] = &s->cylinder_03.df_pr_previous;
-  s->arg[704] = &p->cylinder_03.mount_a;
-  s->arg[705] = &p->cylinder_03.mount_b;
-  s->arg[706] = &p->cylinder_03.mount_phi0;
-  s->arg[707] = &p->cylinder_03.closed_length;
-  s->arg[708] = &p->cylinder_03.jacobian_sign;
-  s->arg[709] = &p->cylinder_03.jacobian_min;
-  s->arg[710] = &p->cylinder_03.area_a;
-  s->arg[711] = &p->cylinder_03.area_b;
-  s->arg[712] = &p->cylinder_03.stroke;
-  s->arg[713] = &p->cylinder_03.dead_volume_a;
-  s->arg[714] = &p->cylinder_03.dead_volume_b;
-  s->arg[715] = &p->cylinder_03.force_gain;
-  s->arg[716] = &p->cylinder_03.velocity_gain;
-  s->arg[717] = &p->cylinder_03.friction_smoothing;
-  s->arg[718] = p->cylinder_03.friction;
-  s->arg[719] = &p->cylinder_03.friction_adapt;
-  s->arg[720] = p->cylinder_03.friction_rate_dt;
-  s->arg[721] = p->cylinder_03.friction_lower;
-  s->arg[722] = p->cylinder_03.friction_upper;
-  s->arg[724] = &p->cylinder_03.cylinder_adapt;
-  s->arg[725] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[726] = p->cylinder_03.cylinder_lower;
-  s->arg[727] = p->cylinder_03.cylinder_upper;
-  s->arg[729] = &p->cylinder_03.valve_coefficients_adapt;
-  s->arg[730] = p->cylinder_03.valve_coefficients_rate_dt;
-  s->arg[731] = p->cylinder_03.valve_coefficients_lower;
-  s->arg[732] = p->cylinder_03.valve_coefficients_upper;
-  s->arg[733] = &p->cylinder_03.sample_time;
-  s->arg[734] = &p->cylinder_03.derivative_filter;
-  s->arg[735] = &p->cylinder_03.pressure_margin;
-  s->arg[736] = &p->cylinder_03.stroke_margin;
-  s->arg[737] = s->buffers.link_03.joint_rotation;
-  s->arg[738] = s->buffers.cylinder_03.mount_phi0_trig;
-  s->res[278] = &s->buffers.cylinder_03.u;
-  s->res[279] = &s->buffers.cylinder_03.f_pr;
-  s->res[280] = &s->buffers.cylinder_03.f_p;
-  s->res[281] = &s->buffers.cylinder_03.x;
-  s->res[282] = &s->buffers.cylinder_03.dx_r;
-  s->res[283] = s->buffers.cylinder_03.flags;
-  s->res[284] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[285] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[286] = s->buffers.cylinder_03.s_friction;
-  s->res[287] = s->buffers.cylinder_03.s_cylinder;
-  s->res[288] = s->buffers.cylinder_03.s_valve_coefficients;
+  {704, IN_PARAMS(cylinder_03.mount_a)},
+  {705, IN_PARAMS(cylinder_03.mount_b)},
+  {706, IN_PARAMS(cylinder_03.mount_phi0)},
+  {707, IN_PARAMS(cylinder_03.closed_length)},
+  {708, IN_PARAMS(cylinder_03.jacobian_sign)},
+  {709, IN_PARAMS(cylinder_03.jacobian_min)},
+  {710, IN_PARAMS(cylinder_03.area_a)},
+  {711, IN_PARAMS(cylinder_03.area_b)},
+  {712, IN_PARAMS(cylinder_03.stroke)},
+  {713, IN_PARAMS(cylinder_03.dead_volume_a)},
+  {714, IN_PARAMS(cylinder_03.dead_volume_b)},
+  {715, IN_PARAMS(cylinder_03.force_gain)},
+  {716, IN_PARAMS(cylinder_03.velocity_gain)},
+  {717, IN_PARAMS(cylinder_03.friction_smoothing)},
+  {718, IN_PARAMS(cylinder_03.friction)},
+  {719, IN_PARAMS(cylinder_03.friction_adapt)},
+  {720, IN_PARAMS(cylinder_03.friction_rate_dt)},
+  {721, IN_PARAMS(cylinder_03.friction_lower)},
+  {722, IN_PARAMS(cylinder_03.friction_upper)},
+  {724, IN_PARAMS(cylinder_03.cylinder_adapt)},
+  {725, IN_PARAMS(cylinder_03.cylinder_rate_dt)},
+  {726, IN_PARAMS(cylinder_03.cylinder_lower)},
+  {727, IN_PARAMS(cylinder_03.cylinder_upper)},
+  {729, IN_PARAMS(cylinder_03.valve_coefficients_adapt)},
+  {730, IN_PARAMS(cylinder_03.valve_coefficients_rate_dt)},
+  {731, IN_PARAMS(cylinder_03.valve_coefficients_lower)},
+  {732, IN_PARAMS(cylinder_03.valve_coefficients_upper)},
+  {733, IN_PARAMS(cylinder_03.sample_time)},
+  {734, IN_PARAMS(cylinder_03.derivative_filter)},
+  {735, IN_PARAMS(cylinder_03.pressure_margin)},
+  {736, IN_PARAMS(cylinder_03.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[739] = &s->glue.sensors.q_joint_04;
-  s->arg[740] = &s->glue.sensors.dq_joint_04;
-  s->arg[741] = &s->buffers.references.dq_r_joint_04;
-  s->arg[742] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[743] = &s->buffers.link_04.tau_r;
-  s->arg[744] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[745] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[746] = &s->glue.sensors.p_s;
-  s->arg[747] = &s->glue.sensors.p_t;
-  s->arg[748] = &s->primed;
-  s->arg[749] = &s->cylinder_04.f_pr_previous;
-  s->arg[750] = &s->cylinder_04.df_pr_previous;
-  s->arg[751] = &p->cylinder_04.mount_a;
-  s->arg[752] = &p->cylinder_04.mount_b;
-  s->arg[753] = &p->cylinder_04.mount_phi0;
-  s->arg[754] = &p->cylinder_04.closed_length;
-  s->arg[755] = &p->cylinder_04.jacobian_sign;
-  s->arg[756] = &p->cylinder_04.jacobian_min;
-  s->arg[757] = &p->cylinder_04.area_a;
-  s->arg[758] = &p->cylinder_04.area_b;
-  s->arg[759] = &p->cylinder_04.stroke;
-  s->arg[760] = &p->cylinder_04.dead_volume_a;
-  s->arg[761] = &p->cylinder_04.dead_volume_b;
-  s->arg[762] = &p->cylinder_04.force_gain;
-  s->arg[763] = &p->cylinder_04.velocity_gain;
-  s->arg[764] = &p->cylinder_04.friction_smoothing;
-  s->arg[765] = s->cylinder_04.friction_hat;
-  s->arg[766] = &p->cylinder_04.friction_adapt;
-  s->arg[767] = p->cylinder_04.friction_rate_dt;
-  s->arg[768] = p->cylinder_04.friction_lower;
-  s->arg[769] = p->cylinder_04.friction_upper;
-  s->arg[771] = &p->cylinder_04.cylinder_adapt;
-  s->arg[772] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[773] = p->cylinder_04.cylinder_lower;
-  s->arg[774] = p->cylinder_04.cylinder_upper;
-  s->arg[776] = &p->cylinder_04.valve_coefficients_adapt;
-  s->arg[777] = p->cylinder_04.valve_coefficients_rate_dt;
-  s->arg[778] = p->cylinder_04.valve_coefficients_lower;
-  s->arg[779] = p->cylinder_04.valve_coefficients_upper;
-  s->arg[780] = &p->cylinder_04.sample_time;
-  s->arg[781] = &p->cylinder_04.derivative_filter;
-  s->arg[782] = &p->cylinder_04.pressure_margin;
-  s->arg[783] = &p->cylinder_04.stroke_margin;
-  s->arg[784] = s->buffers.link_04.joint_rotation;
-  s->arg[785] = s->buffers.cylinder_04.mount_phi0_trig;
-  s->res[289] = &s->buffers.cylinder_04.u;
-  s->res[290] = &s->buffers.cylinder_04.f_pr;
-  s->res[291] = &s->buffers.cylinder_04.f_p;
-  s->res[292] = &s->buffers.cylinder_04.x;
-  s->res[293] = &s->buffers.cylinder_04.dx_r;
-  s->res[294] = s->buffers.cylinder_04.flags;
-  s->res[295] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[296] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[297] = s->buffers.cylinder_04.s_friction;
-  s->res[298] = s->buffers.cylinder_04.s_cylinder;
-  s->res[299] = s->buffers.cylinder_04.s_valve_coefficients;
-  s->res[300] = s->buffers.cylinder_04.friction_next;
+  {751, IN_PARAMS(cylinder_04.mount_a)},
+  {752, IN_PARAMS(cylinder_04.mount_b)},
+  {753, IN_PARAMS(cylinder_04.mount_phi0)},
+  {754, IN_PARAMS(cylinder_04.closed_length)},
+  {755, IN_PARAMS(cylinder_04.jacobian_sign)},
+  {756, IN_PARAMS(cylinder_04.jacobian_min)},
+  {757, IN_PARAMS(cylinder_04.area_a)},
+  {758, IN_PARAMS(cylinder_04.area_b)},
+  {759, IN_PARAMS(cylinder_04.stroke)},
+  {760, IN_PARAMS(cylinder_04.dead_volume_a)},
+  {761, IN_PARAMS(cylinder_04.dead_volume_b)},
+  {762, IN_PARAMS(cylinder_04.force_gain)},
+  {763, IN_PARAMS(cylinder_04.velocity_gain)},
+  {764, IN_PARAMS(cylinder_04.friction_smoothing)},
+  {766, IN_PARAMS(cylinder_04.friction_adapt)},
+  {767, IN_PARAMS(cylinder_04.friction_rate_dt)},
+  {768, IN_PARAMS(cylinder_04.friction_lower)},
+  {769, IN_PARAMS(cylinder_04.friction_upper)},
+  {771, IN_PARAMS(cylinder_04.cylinder_adapt)},
+  {772, IN_PARAMS(cylinder_04.cylinder_rate_dt)},
+  {773, IN_PARAMS(cylinder_04.cylinder_lower)},
+  {774, IN_PARAMS(cylinder_04.cylinder_upper)},
+  {776, IN_PARAMS(cylinder_04.valve_coefficients_adapt)},
+  {777, IN_PARAMS(cylinder_04.valve_coefficients_rate_dt)},
+  {778, IN_PARAMS(cylinder_04.valve_coefficients_lower)},
+  {779, IN_PARAMS(cylinder_04.valve_coefficients_upper)},
+  {780, IN_PARAMS(cylinder_04.sample_time)},
+  {781, IN_PARAMS(cylinder_04.derivative_filter)},
+  {782, IN_PARAMS(cylinder_04.pressure_margin)},
+  {783, IN_PARAMS(cylinder_04.stroke_margin)},
   /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[786] = &s->glue.sensors.q_joint_04;
-  s->arg[787] = &s->glue.sensors.dq_joint_04;
-  s->arg[788] = &s->buffers.references.dq_r_joint_04;
-  s->arg[789] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[790] = &s->buffers.link_04.tau_r;
-  s->arg[791] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[792] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[793] = &s->glue.sensors.p_s;
-  s->arg[794] = &s->glue.sensors.p_t;
-  s->arg[795] = &s->primed;
-  s->arg[796] = &s->cylinder_04.f_pr_previous;
-  s->arg[797] = &s->cylinder_04.df_pr_previous;
-  s->arg[798] = &p->cylinder_04.mount_a;
-  s->arg[799] = &p->cylinder_04.mount_b;
-  s->arg[800] = &p->cylinder_04.mount_phi0;
-  s->arg[801] = &p->cylinder_04.closed_length;
-  s->arg[802] = &p->cylinder_04.jacobian_sign;
-  s->arg[803] = &p->cylinder_04.jacobian_min;
-  s->arg[804] = &p->cylinder_04.area_a;
-  s->arg[805] = &p->cylinder_04.area_b;
-  s->arg[806] = &p->cylinder_04.stroke;
-  s->arg[807] = &p->cylinder_04.dead_volume_a;
-  s->arg[808] = &p->cylinder_04.dead_volume_b;
-  s->arg[809] = &p->cylinder_04.force_gain;
-  s->arg[810] = &p->cylinder_04.velocity_gain;
-  s->arg[811] = &p->cylinder_04.friction_smoothing;
-  s->arg[812] = p->cylinder_04.friction;
-  s->arg[813] = &p->cylinder_04.friction_adapt;
-  s->arg[814] = p->cylinder_04.friction_rate_dt;
-  s->arg[815] = p->cylinder_04.friction_lower;
-  s->arg[816] = p->cylinder_04.friction_upper;
-  s->arg[818] = &p->cylinder_04.cylinder_adapt;
-  s->arg[819] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[820] = p->cylinder_04.cylinder_lower;
-  s->arg[821] = p->cylinder_04.cylinder_upper;
-  s->arg[823] = &p->cylinder_04.valve_coefficients_adapt;
-  s->arg[824] = p->cylinder_04.valve_coefficients_rate_dt;
-  s->arg[825] = p->cylinder_04.valve_coefficients_lower;
-  s->arg[826] = p->cylinder_04.valve_coefficients_upper;
-  s->arg[827] = &p->cylinder_04.sample_time;
-  s->arg[828] = &p->cylinder_04.derivative_filter;
-  s->arg[829] = &p->cylinder_04.pressure_margin;
-  s->arg[830] = &p->cylinder_04.stroke_margin;
-  s->arg[831] = s->buffers.link_04.joint_rotation;
-  s->arg[832] = s->buffers.cylinder_04.mount_phi0_trig;
-  s->res[301] = &s->buffers.cylinder_04.u;
-  s->res[302] = &s->buffers.cylinder_04.f_pr;
-  s->res[303] = &s->buffers.cylinder_04.f_p;
-  s->res[304] = &s->buffers.cylinder_04.x;
-  s->res[305] = &s->buffers.cylinder_04.dx_r;
-  s->res[306] = s->buffers.cylinder_04.flags;
-  s->res[307] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[308] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[309] = s->buffers.cylinder_04.s_friction;
-  s->res[310] = s->buffers.cylinder_04.s_cylinder;
-  s->res[311] = s->buffers.cylinder_04.s_valve_coefficients;
+  {798, IN_PARAMS(cylinder_04.mount_a)},
+  {799, IN_PARAMS(cylinder_04.mount_b)},
+  {800, IN_PARAMS(cylinder_04.mount_phi0)},
+  {801, IN_PARAMS(cylinder_04.closed_length)},
+  {802, IN_PARAMS(cylinder_04.jacobian_sign)},
+  {803, IN_PARAMS(cylinder_04.jacobian_min)},
+  {804, IN_PARAMS(cylinder_04.area_a)},
+  {805, IN_PARAMS(cylinder_04.area_b)},
+  {806, IN_PARAMS(cylinder_04.stroke)},
+  {807, IN_PARAMS(cylinder_04.dead_volume_a)},
+  {808, IN_PARAMS(cylinder_04.dead_volume_b)},
+  {809, IN_PARAMS(cylinder_04.force_gain)},
+  {810, IN_PARAMS(cylinder_04.velocity_gain)},
+  {811, IN_PARAMS(cylinder_04.friction_smoothing)},
+  {812, IN_PARAMS(cylinder_04.friction)},
+  {813, IN_PARAMS(cylinder_04.friction_adapt)},
+  {814, IN_PARAMS(cylinder_04.friction_rate_dt)},
+  {815, IN_PARAMS(cylinder_04.friction_lower)},
+  {816, IN_PARAMS(cylinder_04.friction_upper)},
+  {818, IN_PARAMS(cylinder_04.cylinder_adapt)},
+  {819, IN_PARAMS(cylinder_04.cylinder_rate_dt)},
+  {820, IN_PARAMS(cylinder_04.cylinder_lower)},
+  {821, IN_PARAMS(cylinder_04.cylinder_upper)},
+  {823, IN_PARAMS(cylinder_04.valve_coefficients_adapt)},
+  {824, IN_PARAMS(cylinder_04.valve_coefficients_rate_dt)},
+  {825, IN_PARAMS(cylinder_04.valve_coefficients_lower)},
+  {826, IN_PARAMS(cylinder_04.valve_coefficients_upper)},
+  {827, IN_PARAMS(cylinder_04.sample_time)},
+  {828, IN_PARAMS(cylinder_04.derivative_filter)},
+  {829, IN_PARAMS(cylinder_04.pressure_margin)},
+  {830, IN_PARAMS(cylinder_04.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[833] = &s->glue.sensors.q_joint_05;
-  s->arg[834] = &s->glue.sensors.dq_joint_05;
-  s->arg[835] = &s->buffers.references.dq_r_joint_05;
-  s->arg[836] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[837] = &s->buffers.link_05.tau_r;
-  s->arg[838] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[839] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[840] = &s->glue.sensors.p_s;
-  s->arg[841] = &s->glue.sensors.p_t;
-  s->arg[842] = &s->primed;
-  s->arg[843] = &s->cylinder_05.f_pr_previous;
-  s->arg[844] = &s->cylinder_05.df_pr_previous;
-  s->arg[845] = &p->cylinder_05.mount_a;
-  s->arg[846] = &p->cylinder_05.mount_b;
-  s->arg[847] = &p->cylinder_05.mount_phi0;
-  s->arg[848] = &p->cylinder_05.closed_length;
-  s->arg[849] = &p->cylinder_05.jacobian_sign;
-  s->arg[850] = &p->cylinder_05.jacobian_min;
-  s->arg[851] = &p->cylinder_05.area_a;
-  s->arg[852] = &p->cylinder_05.area_b;
-  s->arg[853] = &p->cylinder_05.stroke;
-  s->arg[854] = &p->cylinder_05.dead_volume_a;
-  s->arg[855] = &p->cylinder_05.dead_volume_b;
-  s->arg[856] = &p->cylinder_05.force_gain;
-  s->arg[857] = &p->cylinder_05.velocity_gain;
-  s->arg[858] = &p->cylinder_05.friction_smoothing;
-  s->arg[859] = s->cylinder_05.friction_hat;
-  s->arg[860] = &p->cylinder_05.friction_adapt;
-  s->arg[861] = p->cylinder_05.friction_rate_dt;
-  s->arg[862] = p->cylinder_05.friction_lower;
-  s->arg[863] = p->cylinder_05.friction_upper;
-  s->arg[865] = &p->cylinder_05.cylinder_adapt;
-  s->arg[866] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[867] = p->cylinder_05.cylinder_lower;
-  s->arg[868] = p->cylinder_05.cylinder_upper;
-  s->arg[870] = &p->cylinder_05.valve_coefficients_adapt;
-  s->arg[871] = p->cylinder_05.valve_coefficients_rate_dt;
-  s->arg[872] = p->cylinder_05.valve_coefficients_lower;
-  s->arg[873] = p->cylinder_05.valve_coefficients_upper;
-  s->arg[874] = &p->cylinder_05.sample_time;
-  s->arg[875] = &p->cylinder_05.derivative_filter;
-  s->arg[876] = &p->cylinder_05.pressure_margin;
-  s->arg[877] = &p->cylinder_05.stroke_margin;
-  s->arg[878] = s->buffers.link_05.joint_rotation;
-  s->arg[879] = s->buffers.cylinder_05.mount_phi0_trig;
-  s->res[312] = &s->buffers.cylinder_05.u;
-  s->res[313] = &s->buffers.cylinder_05.f_pr;
-  s->res[314] = &s->buffers.cylinder_05.f_p;
-  s->res[315] = &s->buffers.cylinder_05.x;
-  s->res[316] = &s->buffers.cylinder_05.dx_r;
-  s->res[317] = s->buffers.cylinder_05.flags;
-  s->res[318] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[319] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[320] = s->buffers.cylinder_05.s_friction;
-  s->res[321] = s->buffers.cylinder_05.s_cylinder;
-  s->res[322] = s->buffers.cylinder_05.s_valve_coefficients;
-  s->res[323] = s->buffers.cylinder_05.friction_next;
+  {845, IN_PARAMS(cylinder_05.mount_a)},
+  {846, IN_PARAMS(cylinder_05.mount_b)},
+  {847, IN_PARAMS(cylinder_05.mount_phi0)},
+  {848, IN_PARAMS(cylinder_05.closed_length)},
+  {849, IN_PARAMS(cylinder_05.jacobian_sign)},
+  {850, IN_PARAMS(cylinder_05.jacobian_min)},
+  {851, IN_PARAMS(cylinder_05.area_a)},
+  {852, IN_PARAMS(cylinder_05.area_b)},
+  {853, IN_PARAMS(cylinder_05.stroke)},
+  {854, IN_PARAMS(cylinder_05.dead_volume_a)},
+  {855, IN_PARAMS(cylinder_05.dead_volume_b)},
+  {856, IN_PARAMS(cylinder_05.force_gain)},
+  {857, IN_PARAMS(cylinder_05.velocity_gain)},
+  {858, IN_PARAMS(cylinder_05.friction_smoothing)},
+  {860, IN_PARAMS(cylinder_05.friction_adapt)},
+  {861, IN_PARAMS(cylinder_05.friction_rate_dt)},
+  {862, IN_PARAMS(cylinder_05.friction_lower)},
+  {863, IN_PARAMS(cylinder_05.friction_upper)},
+  {865, IN_PARAMS(cylinder_05.cylinder_adapt)},
+  {866, IN_PARAMS(cylinder_05.cylinder_rate_dt)},
+  {867, IN_PARAMS(cylinder_05.cylinder_lower)},
+  {868, IN_PARAMS(cylinder_05.cylinder_upper)},
+  {870, IN_PARAMS(cylinder_05.valve_coefficients_adapt)},
+  {871, IN_PARAMS(cylinder_05.valve_coefficients_rate_dt)},
+  {872, IN_PARAMS(cylinder_05.valve_coefficients_lower)},
+  {873, IN_PARAMS(cylinder_05.valve_coefficients_upper)},
+  {874, IN_PARAMS(cylinder_05.sample_time)},
+  {875, IN_PARAMS(cylinder_05.derivative_filter)},
+  {876, IN_PARAMS(cylinder_05.pressure_margin)},
+  {877, IN_PARAMS(cylinder_05.stroke_margin)},
   /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[880] = &s->glue.sensors.q_joint_05;
-  s->arg[881] = &s->glue.sensors.dq_joint_05;
-  s->arg[882] = &s->buffers.references.dq_r_joint_05;
-  s->arg[883] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[884] = &s->buffers.link_05.tau_r;
-  s->arg[885] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[886] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[887] = &s->glue.sensors.p_s;
-  s->arg[888] = &s->glue.sensors.p_t;
-  s->arg[889] = &s->primed;
-  s->arg[890] = &s->cylinder_05.f_pr_previous;
-  s->arg[891] = &s->cylinder_05.df_pr_previous;
-  s->arg[892] = &p->cylinder_05.mount_a;
-  s->arg[893] = &p->cylinder_05.mount_b;
-  s->arg[894] = &p->cylinder_05.mount_phi0;
-  s->arg[895] = &p->cylinder_05.closed_length;
-  s->arg[896] = &p->cylinder_05.jacobian_sign;
-  s->arg[897] = &p->cylinder_05.jacobian_min;
-  s->arg[898] = &p->cylinder_05.area_a;
-  s->arg[899] = &p->cylinder_05.area_b;
-  s->arg[900] = &p->cylinder_05.stroke;
-  s->arg[901] = &p->cylinder_05.dead_volume_a;
-  s->arg[902] = &p->cylinder_05.dead_volume_b;
-  s->arg[903] = &p->cylinder_05.force_gain;
-  s->arg[904] = &p->cylinder_05.velocity_gain;
-  s->arg[905] = &p->cylinder_05.friction_smoothing;
-  s->arg[906] = p->cylinder_05.friction;
-  s->arg[907] = &p->cylinder_05.friction_adapt;
-  s->arg[908] = p->cylinder_05.friction_rate_dt;
-  s->arg[909] = p->cylinder_05.friction_lower;
-  s->arg[910] = p->cylinder_05.friction_upper;
-  s->arg[912] = &p->cylinder_05.cylinder_adapt;
-  s->arg[913] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[914] = p->cylinder_05.cylinder_lower;
-  s->arg[915] = p->cylinder_05.cylinder_upper;
-  s->arg[917] = &p->cylinder_05.valve_coefficients_adapt;
-  s->arg[918] = p->cylinder_05.valve_coefficients_rate_dt;
-  s->arg[919] = p->cylinder_05.valve_coefficients_lower;
-  s->arg[920] = p->cylinder_05.valve_coefficients_upper;
-  s->arg[921] = &p->cylinder_05.sample_time;
-  s->arg[922] = &p->cylinder_05.derivative_filter;
-  s->arg[923] = &p->cylinder_05.pressure_margin;
-  s->arg[924] = &p->cylinder_05.stroke_margin;
-  s->arg[925] = s->buffers.link_05.joint_rotation;
-  s->arg[926] = s->buffers.cylinder_05.mount_phi0_trig;
-  s->res[324] = &s->buffers.cylinder_05.u;
-  s->res[325] = &s->buffers.cylinder_05.f_pr;
-  s->res[326] = &s->buffers.cylinder_05.f_p;
-  s->res[327] = &s->buffers.cylinder_05.x;
-  s->res[328] = &s->buffers.cylinder_05.dx_r;
-  s->res[329] = s->buffers.cylinder_05.flags;
-  s->res[330] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[331] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[332] = s->buffers.cylinder_05.s_friction;
-  s->res[333] = s->buffers.cylinder_05.s_cylinder;
-  s->res[334] = s->buffers.cylinder_05.s_valve_coefficients;
+  {892, IN_PARAMS(cylinder_05.mount_a)},
+  {893, IN_PARAMS(cylinder_05.mount_b)},
+  {894, IN_PARAMS(cylinder_05.mount_phi0)},
+  {895, IN_PARAMS(cylinder_05.closed_length)},
+  {896, IN_PARAMS(cylinder_05.jacobian_sign)},
+  {897, IN_PARAMS(cylinder_05.jacobian_min)},
+  {898, IN_PARAMS(cylinder_05.area_a)},
+  {899, IN_PARAMS(cylinder_05.area_b)},
+  {900, IN_PARAMS(cylinder_05.stroke)},
+  {901, IN_PARAMS(cylinder_05.dead_volume_a)},
+  {902, IN_PARAMS(cylinder_05.dead_volume_b)},
+  {903, IN_PARAMS(cylinder_05.force_gain)},
+  {904, IN_PARAMS(cylinder_05.velocity_gain)},
+  {905, IN_PARAMS(cylinder_05.friction_smoothing)},
+  {906, IN_PARAMS(cylinder_05.friction)},
+  {907, IN_PARAMS(cylinder_05.friction_adapt)},
+  {908, IN_PARAMS(cylinder_05.friction_rate_dt)},
+  {909, IN_PARAMS(cylinder_05.friction_lower)},
+  {910, IN_PARAMS(cylinder_05.friction_upper)},
+  {912, IN_PARAMS(cylinder_05.cylinder_adapt)},
+  {913, IN_PARAMS(cylinder_05.cylinder_rate_dt)},
+  {914, IN_PARAMS(cylinder_05.cylinder_lower)},
+  {915, IN_PARAMS(cylinder_05.cylinder_upper)},
+  {917, IN_PARAMS(cylinder_05.valve_coefficients_adapt)},
+  {918, IN_PARAMS(cylinder_05.valve_coefficients_rate_dt)},
+  {919, IN_PARAMS(cylinder_05.valve_coefficients_lower)},
+  {920, IN_PARAMS(cylinder_05.valve_coefficients_upper)},
+  {921, IN_PARAMS(cylinder_05.sample_time)},
+  {922, IN_PARAMS(cylinder_05.derivative_filter)},
+  {923, IN_PARAMS(cylinder_05.pressure_margin)},
+  {924, IN_PARAMS(cylinder_05.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[927] = &s->glue.sensors.q_joint_06;
-  s->arg[928] = &s->glue.sensors.dq_joint_06;
-  s->arg[929] = &s->buffers.references.dq_r_joint_06;
-  s->arg[930] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[931] = &s->buffers.link_06.tau_r;
-  s->arg[932] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[933] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[934] = &s->glue.sensors.p_s;
-  s->arg[935] = &s->glue.sensors.p_t;
-  s->arg[936] = &s->primed;
-  s->arg[937] = &s->cylinder_06.f_pr_previous;
-  s->arg[938] = &s->cylinder_06.df_pr_previous;
-  s->arg[939] = &p->cylinder_06.mount_a;
-  s->arg[940] = &p->cylinder_06.mount_b;
-  s->arg[941] = &p->cylinder_06.mount_phi0;
-  s->arg[942] = &p->cylinder_06.closed_length;
-  s->arg[943] = &p->cylinder_06.jacobian_sign;
-  s->arg[944] = &p->cylinder_06.jacobian_min;
-  s->arg[945] = &p->cylinder_06.area_a;
-  s->arg[946] = &p->cylinder_06.area_b;
-  s->arg[947] = &p->cylinder_06.stroke;
-  s->arg[948] = &p->cylinder_06.dead_volume_a;
-  s->arg[949] = &p->cylinder_06.dead_volume_b;
-  s->arg[950] = &p->cylinder_06.force_gain;
-  s->arg[951] = &p->cylinder_06.velocity_gain;
-  s->arg[952] = &p->cylinder_06.friction_smoothing;
-  s->arg[953] = s->cylinder_06.friction_hat;
-  s->arg[954] = &p->cylinder_06.friction_adapt;
-  s->arg[955] = p->cylinder_06.friction_rate_dt;
-  s->arg[956] = p->cylinder_06.friction_lower;
-  s->arg[957] = p->cylinder_06.friction_upper;
-  s->arg[959] = &p->cylinder_06.cylinder_adapt;
-  s->arg[960] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[961] = p->cylinder_06.cylinder_lower;
-  s->arg[962] = p->cylinder_06.cylinder_upper;
-  s->arg[964] = &p->cylinder_06.valve_coefficients_adapt;
-  s->arg[965] = p->cylinder_06.valve_coefficients_rate_dt;
-  s->arg[966] = p->cylinder_06.valve_coefficients_lower;
-  s->arg[967] = p->cylinder_06.valve_coefficients_upper;
-  s->arg[968] = &p->cylinder_06.sample_time;
-  s->arg[969] = &p->cylinder_06.derivative_filter;
-  s->arg[970] = &p->cylinder_06.pressure_margin;
-  s->arg[971] = &p->cylinder_06.stroke_margin;
-  s->arg[972] = s->buffers.link_06.joint_rotation;
-  s->arg[973] = s->buffers.cylinder_06.mount_phi0_trig;
-  s->res[335] = &s->buffers.cylinder_06.u;
-  s->res[336] = &s->buffers.cylinder_06.f_pr;
-  s->res[337] = &s->buffers.cylinder_06.f_p;
-  s->res[338] = &s->buffers.cylinder_06.x;
-  s->res[339] = &s->buffers.cylinder_06.dx_r;
-  s->res[340] = s->buffers.cylinder_06.flags;
-  s->res[341] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[342] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[343] = s->buffers.cylinder_06.s_friction;
-  s->res[344] = s->buffers.cylinder_06.s_cylinder;
-  s->res[345] = s->buffers.cylinder_06.s_valve_coefficients;
-  s->res[346] = s->buffers.cylinder_06.friction_next;
+  {939, IN_PARAMS(cylinder_06.mount_a)},
+  {940, IN_PARAMS(cylinder_06.mount_b)},
+  {941, IN_PARAMS(cylinder_06.mount_phi0)},
+  {942, IN_PARAMS(cylinder_06.closed_length)},
+  {943, IN_PARAMS(cylinder_06.jacobian_sign)},
+  {944, IN_PARAMS(cylinder_06.jacobian_min)},
+  {945, IN_PARAMS(cylinder_06.area_a)},
+  {946, IN_PARAMS(cylinder_06.area_b)},
+  {947, IN_PARAMS(cylinder_06.stroke)},
+  {948, IN_PARAMS(cylinder_06.dead_volume_a)},
+  {949, IN_PARAMS(cylinder_06.dead_volume_b)},
+  {950, IN_PARAMS(cylinder_06.force_gain)},
+  {951, IN_PARAMS(cylinder_06.velocity_gain)},
+  {952, IN_PARAMS(cylinder_06.friction_smoothing)},
+  {954, IN_PARAMS(cylinder_06.friction_adapt)},
+  {955, IN_PARAMS(cylinder_06.friction_rate_dt)},
+  {956, IN_PARAMS(cylinder_06.friction_lower)},
+  {957, IN_PARAMS(cylinder_06.friction_upper)},
+  {959, IN_PARAMS(cylinder_06.cylinder_adapt)},
+  {960, IN_PARAMS(cylinder_06.cylinder_rate_dt)},
+  {961, IN_PARAMS(cylinder_06.cylinder_lower)},
+  {962, IN_PARAMS(cylinder_06.cylinder_upper)},
+  {964, IN_PARAMS(cylinder_06.valve_coefficients_adapt)},
+  {965, IN_PARAMS(cylinder_06.valve_coefficients_rate_dt)},
+  {966, IN_PARAMS(cylinder_06.valve_coefficients_lower)},
+  {967, IN_PARAMS(cylinder_06.valve_coefficients_upper)},
+  {968, IN_PARAMS(cylinder_06.sample_time)},
+  {969, IN_PARAMS(cylinder_06.derivative_filter)},
+  {970, IN_PARAMS(cylinder_06.pressure_margin)},
+  {971, IN_PARAMS(cylinder_06.stroke_margin)},
   /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[974] = &s->glue.sensors.q_joint_06;
-  s->arg[975] = &s->glue.sensors.dq_joint_06;
-  s->arg[976] = &s->buffers.references.dq_r_joint_06;
-  s->arg[977] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[978] = &s->buffers.link_06.tau_r;
-  s->arg[979] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[980] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[981] = &s->glue.sensors.p_s;
-  s->arg[982] = &s->glue.sensors.p_t;
-  s->arg[983] = &s->primed;
-  s->arg[984] = &s->cylinder_06.f_pr_previous;
-  s->arg[985] = &s->cylinder_06.df_pr_previous;
-  s->arg[986] = &p->cylinder_06.mount_a;
-  s->arg[987] = &p->cylinder_06.mount_b;
-  s->arg[988] = &p->cylinder_06.mount_phi0;
-  s->arg[989] = &p->cylinder_06.closed_length;
-  s->arg[990] = &p->cylinder_06.jacobian_sign;
-  s->arg[991] = &p->cylinder_06.jacobian_min;
-  s->arg[992] = &p->cylinder_06.area_a;
-  s->arg[993] = &p->cylinder_06.area_b;
-  s->arg[994] = &p->cylinder_06.stroke;
-  s->arg[995] = &p->cylinder_06.dead_volume_a;
-  s->arg[996] = &p->cylinder_06.dead_volume_b;
-  s->arg[997] = &p->cylinder_06.force_gain;
-  s->arg[998] = &p->cylinder_06.velocity_gain;
-  s->arg[999] = &p->cylinder_06.friction_smoothing;
-  s->arg[1000] = p->cylinder_06.friction;
-  s->arg[1001] = &p->cylinder_06.friction_adapt;
-  s->arg[1002] = p->cylinder_06.friction_rate_dt;
-  s->arg[1003] = p->cylinder_06.friction_lower;
-  s->arg[1004] = p->cylinder_06.friction_upper;
-  s->arg[1006] = &p->cylinder_06.cylinder_adapt;
-  s->arg[1007] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[1008] = p->cylinder_06.cylinder_lower;
-  s->arg[1009] = p->cylinder_06.cylinder_upper;
-  s->arg[1011] = &p->cylinder_06.valve_coefficients_adapt;
-  s->arg[1012] = p->cylinder_06.valve_coefficients_rate_dt;
-  s->arg[1013] = p->cylinder_06.valve_coefficients_lower;
-  s->arg[1014] = p->cylinder_06.valve_coefficients_upper;
-  s->arg[1015] = &p->cylinder_06.sample_time;
-  s->arg[1016] = &p->cylinder_06.derivative_filter;
-  s->arg[1017] = &p->cylinder_06.pressure_margin;
-  s->arg[1018] = &p->cylinder_06.stroke_margin;
-  s->arg[1019] = s->buffers.link_06.joint_rotation;
-  s->arg[1020] = s->buffers.cylinder_06.mount_phi0_trig;
-  s->res[347] = &s->buffers.cylinder_06.u;
-  s->res[348] = &s->buffers.cylinder_06.f_pr;
-  s->res[349] = &s->buffers.cylinder_06.f_p;
-  s->res[350] = &s->buffers.cylinder_06.x;
-  s->res[351] = &s->buffers.cylinder_06.dx_r;
-  s->res[352] = s->buffers.cylinder_06.flags;
-  s->res[353] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[354] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[355] = s->buffers.cylinder_06.s_friction;
-  s->res[356] = s->buffers.cylinder_06.s_cylinder;
-  s->res[357] = s->buffers.cylinder_06.s_valve_coefficients;
+  {986, IN_PARAMS(cylinder_06.mount_a)},
+  {987, IN_PARAMS(cylinder_06.mount_b)},
+  {988, IN_PARAMS(cylinder_06.mount_phi0)},
+  {989, IN_PARAMS(cylinder_06.closed_length)},
+  {990, IN_PARAMS(cylinder_06.jacobian_sign)},
+  {991, IN_PARAMS(cylinder_06.jacobian_min)},
+  {992, IN_PARAMS(cylinder_06.area_a)},
+  {993, IN_PARAMS(cylinder_06.area_b)},
+  {994, IN_PARAMS(cylinder_06.stroke)},
+  {995, IN_PARAMS(cylinder_06.dead_volume_a)},
+  {996, IN_PARAMS(cylinder_06.dead_volume_b)},
+  {997, IN_PARAMS(cylinder_06.force_gain)},
+  {998, IN_PARAMS(cylinder_06.velocity_gain)},
+  {999, IN_PARAMS(cylinder_06.friction_smoothing)},
+  {1000, IN_PARAMS(cylinder_06.friction)},
+  {1001, IN_PARAMS(cylinder_06.friction_adapt)},
+  {1002, IN_PARAMS(cylinder_06.friction_rate_dt)},
+  {1003, IN_PARAMS(cylinder_06.friction_lower)},
+  {1004, IN_PARAMS(cylinder_06.friction_upper)},
+  {1006, IN_PARAMS(cylinder_06.cylinder_adapt)},
+  {1007, IN_PARAMS(cylinder_06.cylinder_rate_dt)},
+  {1008, IN_PARAMS(cylinder_06.cylinder_lower)},
+  {1009, IN_PARAMS(cylinder_06.cylinder_upper)},
+  {1011, IN_PARAMS(cylinder_06.valve_coefficients_adapt)},
+  {1012, IN_PARAMS(cylinder_06.valve_coefficients_rate_dt)},
+  {1013, IN_PARAMS(cylinder_06.valve_coefficients_lower)},
+  {1014, IN_PARAMS(cylinder_06.valve_coefficients_upper)},
+  {1015, IN_PARAMS(cylinder_06.sample_time)},
+  {1016, IN_PARAMS(cylinder_06.derivative_filter)},
+  {1017, IN_PARAMS(cylinder_06.pressure_margin)},
+  {1018, IN_PARAMS(cylinder_06.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_07_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1021] = &s->glue.sensors.q_joint_07;
-  s->arg[1022] = &s->glue.sensors.dq_joint_07;
-  s->arg[1023] = &s->buffers.references.dq_r_joint_07;
-  s->arg[1024] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[1025] = &s->buffers.link_07.tau_r;
-  s->arg[1026] = &s->glue.sensors.p_a_cylinder_07;
-  s->arg[1027] = &s->glue.sensors.p_b_cylinder_07;
-  s->arg[1028] = &s->glue.sensors.p_s;
-  s->arg[1029] = &s->glue.sensors.p_t;
-  s->arg[1030] = &s->primed;
-  s->arg[1031] = &s->cylinder_07.f_pr_previous;
-  s->arg[1032] = &s->cylinder_07.df_pr_previous;
-  s->arg[1033] = &p->cylinder_07.mount_a;
-  s->arg[1034] = &p->cylinder_07.mount_b;
-  s->arg[1035] = &p->cylinder_07.mount_phi0;
-  s->arg[1036] = &p->cylinder_07.closed_length;
-  s->arg[1037] = &p->cylinder_07.jacobian_sign;
-  s->arg[1038] = &p->cylinder_07.jacobian_min;
-  s->arg[1039] = &p->cylinder_07.area_a;
-  s->arg[1040] = &p->cylinder_07.area_b;
-  s->arg[1041] = &p->cylinder_07.stroke;
-  s->arg[1042] = &p->cylinder_07.dead_volume_a;
-  s->arg[1043] = &p->cylinder_07.dead_volume_b;
-  s->arg[1044] = &p->cylinder_07.force_gain;
-  s->arg[1045] = &p->cylinder_07.velocity_gain;
-  s->arg[1046] = &p->cylinder_07.friction_smoothing;
-  s->arg[1047] = s->cylinder_07.friction_hat;
-  s->arg[1048] = &p->cylinder_07.friction_adapt;
-  s->arg[1049] = p->cylinder_07.friction_rate_dt;
-  s->arg[1050] = p->cylinder_07.friction_lower;
-  s->arg[1051] = p->cylinder_07.friction_upper;
-  s->arg[1053] = &p->cylinder_07.cylinder_adapt;
-  s->arg[1054] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[1055] = p->cylinder_07.cylinder_lower;
-  s->arg[1056] = p->cylinder_07.cylinder_upper;
-  s->arg[1058] = &p->cylinder_07.valve_coefficients_adapt;
-  s->arg[1059] = p->cylinder_07.valve_coefficients_rate_dt;
-  s->arg[1060] = p->cylinder_07.valve_coefficients_lower;
-  s->arg[1061] = p->cylinder_07.valve_coefficients_upper;
-  s->arg[1062] = &p->cylinder_07.sample_time;
-  s->arg[1063] = &p->cylinder_07.derivative_filter;
-  s->arg[1064] = &p->cylinder_07.pressure_margin;
-  s->arg[1065] = &p->cylinder_07.stroke_margin;
-  s->arg[1066] = s->buffers.link_07.joint_rotation;
-  s->arg[1067] = s->buffers.cylinder_07.mount_phi0_trig;
-  s->res[358] = &s->buffers.cylinder_07.u;
-  s->res[359] = &s->buffers.cylinder_07.f_pr;
-  s->res[360] = &s->buffers.cylinder_07.f_p;
-  s->res[361] = &s->buffers.cylinder_07.x;
-  s->res[362] = &s->buffers.cylinder_07.dx_r;
-  s->res[363] = s->buffers.cylinder_07.flags;
-  s->res[364] = &s->buffers.cylinder_07.f_pr_next;
-  s->res[365] = &s->buffers.cylinder_07.df_pr_next;
-  s->res[366] = s->buffers.cylinder_07.s_friction;
-  s->res[367] = s->buffers.cylinder_07.s_cylinder;
-  s->res[368] = s->buffers.cylinder_07.s_valve_coefficients;
-  s->res[369] = s->buffers.cylinder_07.friction_next;
+  {1033, IN_PARAMS(cylinder_07.mount_a)},
+  {1034, IN_PARAMS(cylinder_07.mount_b)},
+  {1035, IN_PARAMS(cylinder_07.mount_phi0)},
+  {1036, IN_PARAMS(cylinder_07.closed_length)},
+  {1037, IN_PARAMS(cylinder_07.jacobian_sign)},
+  {1038, IN_PARAMS(cylinder_07.jacobian_min)},
+  {1039, IN_PARAMS(cylinder_07.area_a)},
+  {1040, IN_PARAMS(cylinder_07.area_b)},
+  {1041, IN_PARAMS(cylinder_07.stroke)},
+  {1042, IN_PARAMS(cylinder_07.dead_volume_a)},
+  {1043, IN_PARAMS(cylinder_07.dead_volume_b)},
+  {1044, IN_PARAMS(cylinder_07.force_gain)},
+  {1045, IN_PARAMS(cylinder_07.velocity_gain)},
+  {1046, IN_PARAMS(cylinder_07.friction_smoothing)},
+  {1048, IN_PARAMS(cylinder_07.friction_adapt)},
+  {1049, IN_PARAMS(cylinder_07.friction_rate_dt)},
+  {1050, IN_PARAMS(cylinder_07.friction_lower)},
+  {1051, IN_PARAMS(cylinder_07.friction_upper)},
+  {1053, IN_PARAMS(cylinder_07.cylinder_adapt)},
+  {1054, IN_PARAMS(cylinder_07.cylinder_rate_dt)},
+  {1055, IN_PARAMS(cylinder_07.cylinder_lower)},
+  {1056, IN_PARAMS(cylinder_07.cylinder_upper)},
+  {1058, IN_PARAMS(cylinder_07.valve_coefficients_adapt)},
+  {1059, IN_PARAMS(cylinder_07.valve_coefficients_rate_dt)},
+  {1060, IN_PARAMS(cylinder_07.valve_coefficients_lower)},
+  {1061, IN_PARAMS(cylinder_07.valve_coefficients_upper)},
+  {1062, IN_PARAMS(cylinder_07.sample_time)},
+  {1063, IN_PARAMS(cylinder_07.derivative_filter)},
+  {1064, IN_PARAMS(cylinder_07.pressure_margin)},
+  {1065, IN_PARAMS(cylinder_07.stroke_margin)},
   /* control kernel of cylinder_07_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1068] = &s->glue.sensors.q_joint_07;
-  s->arg[1069] = &s->glue.sensors.dq_joint_07;
-  s->arg[1070] = &s->buffers.references.dq_r_joint_07;
-  s->arg[1071] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[1072] = &s->buffers.link_07.tau_r;
-  s->arg[1073] = &s->glue.sensors.p_a_cylinder_07;
-  s->arg[1074] = &s->glue.sensors.p_b_cylinder_07;
-  s->arg[1075] = &s->glue.sensors.p_s;
-  s->arg[1076] = &s->glue.sensors.p_t;
-  s->arg[1077] = &s->primed;
-  s->arg[1078] = &s->cylinder_07.f_pr_previous;
-  s->arg[1079] = &s->cylinder_07.df_pr_previous;
-  s->arg[1080] = &p->cylinder_07.mount_a;
-  s->arg[1081] = &p->cylinder_07.mount_b;
-  s->arg[1082] = &p->cylinder_07.mount_phi0;
-  s->arg[1083] = &p->cylinder_07.closed_length;
-  s->arg[1084] = &p->cylinder_07.jacobian_sign;
-  s->arg[1085] = &p->cylinder_07.jacobian_min;
-  s->arg[1086] = &p->cylinder_07.area_a;
-  s->arg[1087] = &p->cylinder_07.area_b;
-  s->arg[1088] = &p->cylinder_07.stroke;
-  s->arg[1089] = &p->cylinder_07.dead_volume_a;
-  s->arg[1090] = &p->cylinder_07.dead_volume_b;
-  s->arg[1091] = &p->cylinder_07.force_gain;
-  s->arg[1092] = &p->cylinder_07.velocity_gain;
-  s->arg[1093] = &p->cylinder_07.friction_smoothing;
-  s->arg[1094] = p->cylinder_07.friction;
-  s->arg[1095] = &p->cylinder_07.friction_adapt;
-  s->arg[1096] = p->cylinder_07.friction_rate_dt;
-  s->arg[1097] = p->cylinder_07.friction_lower;
-  s->arg[1098] = p->cylinder_07.friction_upper;
-  s->arg[1100] = &p->cylinder_07.cylinder_adapt;
-  s->arg[1101] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[1102] = p->cylinder_07.cylinder_lower;
-  s->arg[1103] = p->cylinder_07.cylinder_upper;
-  s->arg[1105] = &p->cylinder_07.valve_coefficients_adapt;
-  s->arg[1106] = p->cylinder_07.valve_coefficients_rate_dt;
-  s->arg[1107] = p->cylinder_07.valve_coefficients_lower;
-  s->arg[1108] = p->cylinder_07.valve_coefficients_upper;
-  s->arg[1109] = &p->cylinder_07.sample_time;
-  s->arg[1110] = &p->cylinder_07.derivative_filter;
-  s->arg[1111] = &p->cylinder_07.pressure_margin;
-  s->arg[1112] = &p->cylinder_07.stroke_margin;
-  s->arg[1113] = s->buffers.link_07.joint_rotation;
-  s->arg[1114] = s->buffers.cylinder_07.mount_phi0_trig;
-  s->res[370] = &s->buffers.cylinder_07.u;
-  s->res[371] = &s->buffers.cylinder_07.f_pr;
-  s->res[372] = &s->buffers.cylinder_07.f_p;
-  s->res[373] = &s->buffers.cylinder_07.x;
-  s->res[374] = &s->buffers.cylinder_07.dx_r;
-  s->res[375] = s->buffers.cylinder_07.flags;
-  s->res[376] = &s->buffers.cylinder_07.f_pr_next;
-  s->res[377] = &s->buffers.cylinder_07.df_pr_next;
-  s->res[378] = s->buffers.cylinder_07.s_friction;
-  s->res[379] = s->buffers.cylinder_07.s_cylinder;
-  s->res[380] = s->buffers.cylinder_07.s_valve_coefficients;
+  {1080, IN_PARAMS(cylinder_07.mount_a)},
+  {1081, IN_PARAMS(cylinder_07.mount_b)},
+  {1082, IN_PARAMS(cylinder_07.mount_phi0)},
+  {1083, IN_PARAMS(cylinder_07.closed_length)},
+  {1084, IN_PARAMS(cylinder_07.jacobian_sign)},
+  {1085, IN_PARAMS(cylinder_07.jacobian_min)},
+  {1086, IN_PARAMS(cylinder_07.area_a)},
+  {1087, IN_PARAMS(cylinder_07.area_b)},
+  {1088, IN_PARAMS(cylinder_07.stroke)},
+  {1089, IN_PARAMS(cylinder_07.dead_volume_a)},
+  {1090, IN_PARAMS(cylinder_07.dead_volume_b)},
+  {1091, IN_PARAMS(cylinder_07.force_gain)},
+  {1092, IN_PARAMS(cylinder_07.velocity_gain)},
+  {1093, IN_PARAMS(cylinder_07.friction_smoothing)},
+  {1094, IN_PARAMS(cylinder_07.friction)},
+  {1095, IN_PARAMS(cylinder_07.friction_adapt)},
+  {1096, IN_PARAMS(cylinder_07.friction_rate_dt)},
+  {1097, IN_PARAMS(cylinder_07.friction_lower)},
+  {1098, IN_PARAMS(cylinder_07.friction_upper)},
+  {1100, IN_PARAMS(cylinder_07.cylinder_adapt)},
+  {1101, IN_PARAMS(cylinder_07.cylinder_rate_dt)},
+  {1102, IN_PARAMS(cylinder_07.cylinder_lower)},
+  {1103, IN_PARAMS(cylinder_07.cylinder_upper)},
+  {1105, IN_PARAMS(cylinder_07.valve_coefficients_adapt)},
+  {1106, IN_PARAMS(cylinder_07.valve_coefficients_rate_dt)},
+  {1107, IN_PARAMS(cylinder_07.valve_coefficients_lower)},
+  {1108, IN_PARAMS(cylinder_07.valve_coefficients_upper)},
+  {1109, IN_PARAMS(cylinder_07.sample_time)},
+  {1110, IN_PARAMS(cylinder_07.derivative_filter)},
+  {1111, IN_PARAMS(cylinder_07.pressure_margin)},
+  {1112, IN_PARAMS(cylinder_07.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_08_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1115] = &s->glue.sensors.q_joint_08;
-  s->arg[1116] = &s->glue.sensors.dq_joint_08;
-  s->arg[1117] = &s->buffers.references.dq_r_joint_08;
-  s->arg[1118] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[1119] = &s->buffers.link_08.tau_r;
-  s->arg[1120] = &s->glue.sensors.p_a_cylinder_08;
-  s->arg[1121] = &s->glue.sensors.p_b_cylinder_08;
-  s->arg[1122] = &s->glue.sensors.p_s;
-  s->arg[1123] = &s->glue.sensors.p_t;
-  s->arg[1124] = &s->primed;
-  s->arg[1125] = &s->cylinder_08.f_pr_previous;
-  s->arg[1126] = &s->cylinder_08.df_pr_previous;
-  s->arg[1127] = &p->cylinder_08.mount_a;
-  s->arg[1128] = &p->cylinder_08.mount_b;
-  s->arg[1129] = &p->cylinder_08.mount_phi0;
-  s->arg[1130] = &p->cylinder_08.closed_length;
-  s->arg[1131] = &p->cylinder_08.jacobian_sign;
-  s->arg[1132] = &p->cylinder_08.jacobian_min;
-  s->arg[1133] = &p->cylinder_08.area_a;
-  s->arg[1134] = &p->cylinder_08.area_b;
-  s->arg[1135] = &p->cylinder_08.stroke;
-  s->arg[1136] = &p->cylinder_08.dead_volume_a;
-  s->arg[1137] = &p->cylinder_08.dead_volume_b;
-  s->arg[1138] = &p->cylinder_08.force_gain;
-  s->arg[1139] = &p->cylinder_08.velocity_gain;
-  s->arg[1140] = &p->cylinder_08.friction_smoothing;
-  s->arg[1141] = s->cylinder_08.friction_hat;
-  s->arg[1142] = &p->cylinder_08.friction_adapt;
-  s->arg[1143] = p->cylinder_08.friction_rate_dt;
-  s->arg[1144] = p->cylinder_08.friction_lower;
-  s->arg[1145] = p->cylinder_08.friction_upper;
-  s->arg[1147] = &p->cylinder_08.cylinder_adapt;
-  s->arg[1148] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[1149] = p->cylinder_08.cylinder_lower;
-  s->arg[1150] = p->cylinder_08.cylinder_upper;
-  s->arg[1152] = &p->cylinder_08.valve_coefficients_adapt;
-  s->arg[1153] = p->cylinder_08.valve_coefficients_rate_dt;
-  s->arg[1154] = p->cylinder_08.valve_coefficients_lower;
-  s->arg[1155] = p->cylinder_08.valve_coefficients_upper;
-  s->arg[1156] = &p->cylinder_08.sample_time;
-  s->arg[1157] = &p->cylinder_08.derivative_filter;
-  s->arg[1158] = &p->cylinder_08.pressure_margin;
-  s->arg[1159] = &p->cylinder_08.stroke_margin;
-  s->arg[1160] = s->buffers.link_08.joint_rotation;
-  s->arg[1161] = s->buffers.cylinder_08.mount_phi0_trig;
-  s->res[381] = &s->buffers.cylinder_08.u;
-  s->res[382] = &s->buffers.cylinder_08.f_pr;
-  s->res[383] = &s->buffers.cylinder_08.f_p;
-  s->res[384] = &s->buffers.cylinder_08.x;
-  s->res[385] = &s->buffers.cylinder_08.dx_r;
-  s->res[386] = s->buffers.cylinder_08.flags;
-  s->res[387] = &s->buffers.cylinder_08.f_pr_next;
-  s->res[388] = &s->buffers.cylinder_08.df_pr_next;
-  s->res[389] = s->buffers.cylinder_08.s_friction;
-  s->res[390] = s->buffers.cylinder_08.s_cylinder;
-  s->res[391] = s->buffers.cylinder_08.s_valve_coefficients;
-  s->res[392] = s->buffers.cylinder_08.friction_next;
+  {1127, IN_PARAMS(cylinder_08.mount_a)},
+  {1128, IN_PARAMS(cylinder_08.mount_b)},
+  {1129, IN_PARAMS(cylinder_08.mount_phi0)},
+  {1130, IN_PARAMS(cylinder_08.closed_length)},
+  {1131, IN_PARAMS(cylinder_08.jacobian_sign)},
+  {1132, IN_PARAMS(cylinder_08.jacobian_min)},
+  {1133, IN_PARAMS(cylinder_08.area_a)},
+  {1134, IN_PARAMS(cylinder_08.area_b)},
+  {1135, IN_PARAMS(cylinder_08.stroke)},
+  {1136, IN_PARAMS(cylinder_08.dead_volume_a)},
+  {1137, IN_PARAMS(cylinder_08.dead_volume_b)},
+  {1138, IN_PARAMS(cylinder_08.force_gain)},
+  {1139, IN_PARAMS(cylinder_08.velocity_gain)},
+  {1140, IN_PARAMS(cylinder_08.friction_smoothing)},
+  {1142, IN_PARAMS(cylinder_08.friction_adapt)},
+  {1143, IN_PARAMS(cylinder_08.friction_rate_dt)},
+  {1144, IN_PARAMS(cylinder_08.friction_lower)},
+  {1145, IN_PARAMS(cylinder_08.friction_upper)},
+  {1147, IN_PARAMS(cylinder_08.cylinder_adapt)},
+  {1148, IN_PARAMS(cylinder_08.cylinder_rate_dt)},
+  {1149, IN_PARAMS(cylinder_08.cylinder_lower)},
+  {1150, IN_PARAMS(cylinder_08.cylinder_upper)},
+  {1152, IN_PARAMS(cylinder_08.valve_coefficients_adapt)},
+  {1153, IN_PARAMS(cylinder_08.valve_coefficients_rate_dt)},
+  {1154, IN_PARAMS(cylinder_08.valve_coefficients_lower)},
+  {1155, IN_PARAMS(cylinder_08.valve_coefficients_upper)},
+  {1156, IN_PARAMS(cylinder_08.sample_time)},
+  {1157, IN_PARAMS(cylinder_08.derivative_filter)},
+  {1158, IN_PARAMS(cylinder_08.pressure_margin)},
+  {1159, IN_PARAMS(cylinder_08.stroke_margin)},
   /* control kernel of cylinder_08_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1162] = &s->glue.sensors.q_joint_08;
-  s->arg[1163] = &s->glue.sensors.dq_joint_08;
-  s->arg[1164] = &s->buffers.references.dq_r_joint_08;
-  s->arg[1165] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[1166] = &s->buffers.link_08.tau_r;
-  s->arg[1167] = &s->glue.sensors.p_a_cylinder_08;
-  s->arg[1168] = &s->glue.sensors.p_b_cylinder_08;
-  s->arg[1169] = &s->glue.sensors.p_s;
-  s->arg[1170] = &s->glue.sensors.p_t;
-  s->arg[1171] = &s->primed;
-  s->arg[1172] = &s->cylinder_08.f_pr_previous;
-  s->arg[1173] = &s->cylinder_08.df_pr_previous;
-  s->arg[1174] = &p->cylinder_08.mount_a;
-  s->arg[1175] = &p->cylinder_08.mount_b;
-  s->arg[1176] = &p->cylinder_08.mount_phi0;
-  s->arg[1177] = &p->cylinder_08.closed_length;
-  s->arg[1178] = &p->cylinder_08.jacobian_sign;
-  s->arg[1179] = &p->cylinder_08.jacobian_min;
-  s->arg[1180] = &p->cylinder_08.area_a;
-  s->arg[1181] = &p->cylinder_08.area_b;
-  s->arg[1182] = &p->cylinder_08.stroke;
-  s->arg[1183] = &p->cylinder_08.dead_volume_a;
-  s->arg[1184] = &p->cylinder_08.dead_volume_b;
-  s->arg[1185] = &p->cylinder_08.force_gain;
-  s->arg[1186] = &p->cylinder_08.velocity_gain;
-  s->arg[1187] = &p->cylinder_08.friction_smoothing;
-  s->arg[1188] = p->cylinder_08.friction;
-  s->arg[1189] = &p->cylinder_08.friction_adapt;
-  s->arg[1190] = p->cylinder_08.friction_rate_dt;
-  s->arg[1191] = p->cylinder_08.friction_lower;
-  s->arg[1192] = p->cylinder_08.friction_upper;
-  s->arg[1194] = &p->cylinder_08.cylinder_adapt;
-  s->arg[1195] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[1196] = p->cylinder_08.cylinder_lower;
-  s->arg[1197] = p->cylinder_08.cylinder_upper;
-  s->arg[1199] = &p->cylinder_08.valve_coefficients_adapt;
-  s->arg[1200] = p->cylinder_08.valve_coefficients_rate_dt;
-  s->arg[1201] = p->cylinder_08.valve_coefficients_lower;
-  s->arg[1202] = p->cylinder_08.valve_coefficients_upper;
-  s->arg[1203] = &p->cylinder_08.sample_time;
-  s->arg[1204] = &p->cylinder_08.derivative_filter;
-  s->arg[1205] = &p->cylinder_08.pressure_margin;
-  s->arg[1206] = &p->cylinder_08.stroke_margin;
-  s->arg[1207] = s->buffers.link_08.joint_rotation;
-  s->arg[1208] = s->buffers.cylinder_08.mount_phi0_trig;
-  s->res[393] = &s->buffers.cylinder_08.u;
-  s->res[394] = &s->buffers.cylinder_08.f_pr;
-  s->res[395] = &s->buffers.cylinder_08.f_p;
-  s->res[396] = &s->buffers.cylinder_08.x;
-  s->res[397] = &s->buffers.cylinder_08.dx_r;
-  s->res[398] = s->buffers.cylinder_08.flags;
-  s->res[399] = &s->buffers.cylinder_08.f_pr_next;
-  s->res[400] = &s->buffers.cylinder_08.df_pr_next;
-  s->res[401] = s->buffers.cylinder_08.s_friction;
-  s->res[402] = s->buffers.cylinder_08.s_cylinder;
-  s->res[403] = s->buffers.cylinder_08.s_valve_coefficients;
+  {1174, IN_PARAMS(cylinder_08.mount_a)},
+  {1175, IN_PARAMS(cylinder_08.mount_b)},
+  {1176, IN_PARAMS(cylinder_08.mount_phi0)},
+  {1177, IN_PARAMS(cylinder_08.closed_length)},
+  {1178, IN_PARAMS(cylinder_08.jacobian_sign)},
+  {1179, IN_PARAMS(cylinder_08.jacobian_min)},
+  {1180, IN_PARAMS(cylinder_08.area_a)},
+  {1181, IN_PARAMS(cylinder_08.area_b)},
+  {1182, IN_PARAMS(cylinder_08.stroke)},
+  {1183, IN_PARAMS(cylinder_08.dead_volume_a)},
+  {1184, IN_PARAMS(cylinder_08.dead_volume_b)},
+  {1185, IN_PARAMS(cylinder_08.force_gain)},
+  {1186, IN_PARAMS(cylinder_08.velocity_gain)},
+  {1187, IN_PARAMS(cylinder_08.friction_smoothing)},
+  {1188, IN_PARAMS(cylinder_08.friction)},
+  {1189, IN_PARAMS(cylinder_08.friction_adapt)},
+  {1190, IN_PARAMS(cylinder_08.friction_rate_dt)},
+  {1191, IN_PARAMS(cylinder_08.friction_lower)},
+  {1192, IN_PARAMS(cylinder_08.friction_upper)},
+  {1194, IN_PARAMS(cylinder_08.cylinder_adapt)},
+  {1195, IN_PARAMS(cylinder_08.cylinder_rate_dt)},
+  {1196, IN_PARAMS(cylinder_08.cylinder_lower)},
+  {1197, IN_PARAMS(cylinder_08.cylinder_upper)},
+  {1199, IN_PARAMS(cylinder_08.valve_coefficients_adapt)},
+  {1200, IN_PARAMS(cylinder_08.valve_coefficients_rate_dt)},
+  {1201, IN_PARAMS(cylinder_08.valve_coefficients_lower)},
+  {1202, IN_PARAMS(cylinder_08.valve_coefficients_upper)},
+  {1203, IN_PARAMS(cylinder_08.sample_time)},
+  {1204, IN_PARAMS(cylinder_08.derivative_filter)},
+  {1205, IN_PARAMS(cylinder_08.pressure_margin)},
+  {1206, IN_PARAMS(cylinder_08.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_09_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1209] = &s->glue.sensors.q_joint_09;
-  s->arg[1210] = &s->glue.sensors.dq_joint_09;
-  s->arg[1211] = &s->buffers.references.dq_r_joint_09;
-  s->arg[1212] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[1213] = &s->buffers.link_09.tau_r;
-  s->arg[1214] = &s->glue.sensors.p_a_cylinder_09;
-  s->arg[1215] = &s->glue.sensors.p_b_cylinder_09;
-  s->arg[1216] = &s->glue.sensors.p_s;
-  s->arg[1217] = &s->glue.sensors.p_t;
-  s->arg[1218] = &s->primed;
-  s->arg[1219] = &s->cylinder_09.f_pr_previous;
-  s->arg[1220] = &s->cylinder_09.df_pr_previous;
-  s->arg[1221] = &p->cylinder_09.mount_a;
-  s->arg[1222] = &p->cylinder_09.mount_b;
-  s->arg[1223] = &p->cylinder_09.mount_phi0;
-  s->arg[1224] = &p->cylinder_09.closed_length;
-  s->arg[1225] = &p->cylinder_09.jacobian_sign;
-  s->arg[1226] = &p->cylinder_09.jacobian_min;
-  s->arg[1227] = &p->cylinder_09.area_a;
-  s->arg[1228] = &p->cylinder_09.area_b;
-  s->arg[1229] = &p->cylinder_09.stroke;
-  s->arg[1230] = &p->cylinder_09.dead_volume_a;
-  s->arg[1231] = &p->cylinder_09.dead_volume_b;
-  s->arg[1232] = &p->cylinder_09.force_gain;
-  s->arg[1233] = &p->cylinder_09.velocity_gain;
-  s->arg[1234] = &p->cylinder_09.friction_smoothing;
-  s->arg[1235] = s->cylinder_09.friction_hat;
-  s->arg[1236] = &p->cylinder_09.friction_adapt;
-  s->arg[1237] = p->cylinder_09.friction_rate_dt;
-  s->arg[1238] = p->cylinder_09.friction_lower;
-  s->arg[1239] = p->cylinder_09.friction_upper;
-  s->arg[1241] = &p->cylinder_09.cylinder_adapt;
-  s->arg[1242] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[1243] = p->cylinder_09.cylinder_lower;
-  s->arg[1244] = p->cylinder_09.cylinder_upper;
-  s->arg[1246] = &p->cylinder_09.valve_coefficients_adapt;
-  s->arg[1247] = p->cylinder_09.valve_coefficients_rate_dt;
-  s->arg[1248] = p->cylinder_09.valve_coefficients_lower;
-  s->arg[1249] = p->cylinder_09.valve_coefficients_upper;
-  s->arg[1250] = &p->cylinder_09.sample_time;
-  s->arg[1251] = &p->cylinder_09.derivative_filter;
-  s->arg[1252] = &p->cylinder_09.pressure_margin;
-  s->arg[1253] = &p->cylinder_09.stroke_margin;
-  s->arg[1254] = s->buffers.link_09.joint_rotation;
-  s->arg[1255] = s->buffers.cylinder_09.mount_phi0_trig;
-  s->res[404] = &s->buffers.cylinder_09.u;
-  s->res[405] = &s->buffers.cylinder_09.f_pr;
-  s->res[406] = &s->buffers.cylinder_09.f_p;
-  s->res[407] = &s->buffers.cylinder_09.x;
-  s->res[408] = &s->buffers.cylinder_09.dx_r;
-  s->res[409] = s->buffers.cylinder_09.flags;
-  s->res[410] = &s->buffers.cylinder_09.f_pr_next;
-  s->res[411] = &s->buffers.cylinder_09.df_pr_next;
-  s->res[412] = s->buffers.cylinder_09.s_friction;
-  s->res[413] = s->buffers.cylinder_09.s_cylinder;
-  s->res[414] = s->buffers.cylinder_09.s_valve_coefficients;
-  s->res[415] = s->buffers.cylinder_09.friction_next;
+  {1221, IN_PARAMS(cylinder_09.mount_a)},
+  {1222, IN_PARAMS(cylinder_09.mount_b)},
+  {1223, IN_PARAMS(cylinder_09.mount_phi0)},
+  {1224, IN_PARAMS(cylinder_09.closed_length)},
+  {1225, IN_PARAMS(cylinder_09.jacobian_sign)},
+  {1226, IN_PARAMS(cylinder_09.jacobian_min)},
+  {1227, IN_PARAMS(cylinder_09.area_a)},
+  {1228, IN_PARAMS(cylinder_09.area_b)},
+  {1229, IN_PARAMS(cylinder_09.stroke)},
+  {1230, IN_PARAMS(cylinder_09.dead_volume_a)},
+  {1231, IN_PARAMS(cylinder_09.dead_volume_b)},
+  {1232, IN_PARAMS(cylinder_09.force_gain)},
+  {1233, IN_PARAMS(cylinder_09.velocity_gain)},
+  {1234, IN_PARAMS(cylinder_09.friction_smoothing)},
+  {1236, IN_PARAMS(cylinder_09.friction_adapt)},
+  {1237, IN_PARAMS(cylinder_09.friction_rate_dt)},
+  {1238, IN_PARAMS(cylinder_09.friction_lower)},
+  {1239, IN_PARAMS(cylinder_09.friction_upper)},
+  {1241, IN_PARAMS(cylinder_09.cylinder_adapt)},
+  {1242, IN_PARAMS(cylinder_09.cylinder_rate_dt)},
+  {1243, IN_PARAMS(cylinder_09.cylinder_lower)},
+  {1244, IN_PARAMS(cylinder_09.cylinder_upper)},
+  {1246, IN_PARAMS(cylinder_09.valve_coefficients_adapt)},
+  {1247, IN_PARAMS(cylinder_09.valve_coefficients_rate_dt)},
+  {1248, IN_PARAMS(cylinder_09.valve_coefficients_lower)},
+  {1249, IN_PARAMS(cylinder_09.valve_coefficients_upper)},
+  {1250, IN_PARAMS(cylinder_09.sample_time)},
+  {1251, IN_PARAMS(cylinder_09.derivative_filter)},
+  {1252, IN_PARAMS(cylinder_09.pressure_margin)},
+  {1253, IN_PARAMS(cylinder_09.stroke_margin)},
   /* control kernel of cylinder_09_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1256] = &s->glue.sensors.q_joint_09;
-  s->arg[1257] = &s->glue.sensors.dq_joint_09;
-  s->arg[1258] = &s->buffers.references.dq_r_joint_09;
-  s->arg[1259] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[1260] = &s->buffers.link_09.tau_r;
-  s->arg[1261] = &s->glue.sensors.p_a_cylinder_09;
-  s->arg[1262] = &s->glue.sensors.p_b_cylinder_09;
-  s->arg[1263] = &s->glue.sensors.p_s;
-  s->arg[1264] = &s->glue.sensors.p_t;
-  s->arg[1265] = &s->primed;
-  s->arg[1266] = &s->cylinder_09.f_pr_previous;
-  s->arg[1267] = &s->cylinder_09.df_pr_previous;
-  s->arg[1268] = &p->cylinder_09.mount_a;
-  s->arg[1269] = &p->cylinder_09.mount_b;
-  s->arg[1270] = &p->cylinder_09.mount_phi0;
-  s->arg[1271] = &p->cylinder_09.closed_length;
-  s->arg[1272] = &p->cylinder_09.jacobian_sign;
-  s->arg[1273] = &p->cylinder_09.jacobian_min;
-  s->arg[1274] = &p->cylinder_09.area_a;
-  s->arg[1275] = &p->cylinder_09.area_b;
-  s->arg[1276] = &p->cylinder_09.stroke;
-  s->arg[1277] = &p->cylinder_09.dead_volume_a;
-  s->arg[1278] = &p->cylinder_09.dead_volume_b;
-  s->arg[1279] = &p->cylinder_09.force_gain;
-  s->arg[1280] = &p->cylinder_09.velocity_gain;
-  s->arg[1281] = &p->cylinder_09.friction_smoothing;
-  s->arg[1282] = p->cylinder_09.friction;
-  s->arg[1283] = &p->cylinder_09.friction_adapt;
-  s->arg[1284] = p->cylinder_09.friction_rate_dt;
-  s->arg[1285] = p->cylinder_09.friction_lower;
-  s->arg[1286] = p->cylinder_09.friction_upper;
-  s->arg[1288] = &p->cylinder_09.cylinder_adapt;
-  s->arg[1289] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[1290] = p->cylinder_09.cylinder_lower;
-  s->arg[1291] = p->cylinder_09.cylinder_upper;
-  s->arg[1293] = &p->cylinder_09.valve_coefficients_adapt;
-  s->arg[1294] = p->cylinder_09.valve_coefficients_rate_dt;
-  s->arg[1295] = p->cylinder_09.valve_coefficients_lower;
-  s->arg[1296] = p->cylinder_09.valve_coefficients_upper;
-  s->arg[1297] = &p->cylinder_09.sample_time;
-  s->arg[1298] = &p->cylinder_09.derivative_filter;
-  s->arg[1299] = &p->cylinder_09.pressure_margin;
-  s->arg[1300] = &p->cylinder_09.stroke_margin;
-  s->arg[1301] = s->buffers.link_09.joint_rotation;
-  s->arg[1302] = s->buffers.cylinder_09.mount_phi0_trig;
-  s->res[416] = &s->buffers.cylinder_09.u;
-  s->res[417] = &s->buffers.cylinder_09.f_pr;
-  s->res[418] = &s->buffers.cylinder_09.f_p;
-  s->res[419] = &s->buffers.cylinder_09.x;
-  s->res[420] = &s->buffers.cylinder_09.dx_r;
-  s->res[421] = s->buffers.cylinder_09.flags;
-  s->res[422] = &s->buffers.cylinder_09.f_pr_next;
-  s->res[423] = &s->buffers.cylinder_09.df_pr_next;
-  s->res[424] = s->buffers.cylinder_09.s_friction;
-  s->res[425] = s->buffers.cylinder_09.s_cylinder;
-  s->res[426] = s->buffers.cylinder_09.s_valve_coefficients;
+  {1268, IN_PARAMS(cylinder_09.mount_a)},
+  {1269, IN_PARAMS(cylinder_09.mount_b)},
+  {1270, IN_PARAMS(cylinder_09.mount_phi0)},
+  {1271, IN_PARAMS(cylinder_09.closed_length)},
+  {1272, IN_PARAMS(cylinder_09.jacobian_sign)},
+  {1273, IN_PARAMS(cylinder_09.jacobian_min)},
+  {1274, IN_PARAMS(cylinder_09.area_a)},
+  {1275, IN_PARAMS(cylinder_09.area_b)},
+  {1276, IN_PARAMS(cylinder_09.stroke)},
+  {1277, IN_PARAMS(cylinder_09.dead_volume_a)},
+  {1278, IN_PARAMS(cylinder_09.dead_volume_b)},
+  {1279, IN_PARAMS(cylinder_09.force_gain)},
+  {1280, IN_PARAMS(cylinder_09.velocity_gain)},
+  {1281, IN_PARAMS(cylinder_09.friction_smoothing)},
+  {1282, IN_PARAMS(cylinder_09.friction)},
+  {1283, IN_PARAMS(cylinder_09.friction_adapt)},
+  {1284, IN_PARAMS(cylinder_09.friction_rate_dt)},
+  {1285, IN_PARAMS(cylinder_09.friction_lower)},
+  {1286, IN_PARAMS(cylinder_09.friction_upper)},
+  {1288, IN_PARAMS(cylinder_09.cylinder_adapt)},
+  {1289, IN_PARAMS(cylinder_09.cylinder_rate_dt)},
+  {1290, IN_PARAMS(cylinder_09.cylinder_lower)},
+  {1291, IN_PARAMS(cylinder_09.cylinder_upper)},
+  {1293, IN_PARAMS(cylinder_09.valve_coefficients_adapt)},
+  {1294, IN_PARAMS(cylinder_09.valve_coefficients_rate_dt)},
+  {1295, IN_PARAMS(cylinder_09.valve_coefficients_lower)},
+  {1296, IN_PARAMS(cylinder_09.valve_coefficients_upper)},
+  {1297, IN_PARAMS(cylinder_09.sample_time)},
+  {1298, IN_PARAMS(cylinder_09.derivative_filter)},
+  {1299, IN_PARAMS(cylinder_09.pressure_margin)},
+  {1300, IN_PARAMS(cylinder_09.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_10_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1303] = &s->glue.sensors.q_joint_10;
-  s->arg[1304] = &s->glue.sensors.dq_joint_10;
-  s->arg[1305] = &s->buffers.references.dq_r_joint_10;
-  s->arg[1306] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[1307] = &s->buffers.link_10.tau_r;
-  s->arg[1308] = &s->glue.sensors.p_a_cylinder_10;
-  s->arg[1309] = &s->glue.sensors.p_b_cylinder_10;
-  s->arg[1310] = &s->glue.sensors.p_s;
-  s->arg[1311] = &s->glue.sensors.p_t;
-  s->arg[1312] = &s->primed;
-  s->arg[1313] = &s->cylinder_10.f_pr_previous;
-  s->arg[1314] = &s->cylinder_10.df_pr_previous;
-  s->arg[1315] = &p->cylinder_10.mount_a;
-  s->arg[1316] = &p->cylinder_10.mount_b;
-  s->arg[1317] = &p->cylinder_10.mount_phi0;
-  s->arg[1318] = &p->cylinder_10.closed_length;
-  s->arg[1319] = &p->cylinder_10.jacobian_sign;
-  s->arg[1320] = &p->cylinder_10.jacobian_min;
-  s->arg[1321] = &p->cylinder_10.area_a;
-  s->arg[1322] = &p->cylinder_10.area_b;
-  s->arg[1323] = &p->cylinder_10.stroke;
-  s->arg[1324] = &p->cylinder_10.dead_volume_a;
-  s->arg[1325] = &p->cylinder_10.dead_volume_b;
-  s->arg[1326] = &p->cylinder_10.force_gain;
-  s->arg[1327] = &p->cylinder_10.velocity_gain;
-  s->arg[1328] = &p->cylinder_10.friction_smoothing;
-  s->arg[1329] = s->cylinder_10.friction_hat;
-  s->arg[1330] = &p->cylinder_10.friction_adapt;
-  s->arg[1331] = p->cylinder_10.friction_rate_dt;
-  s->arg[1332] = p->cylinder_10.friction_lower;
-  s->arg[1333] = p->cylinder_10.friction_upper;
-  s->arg[1335] = &p->cylinder_10.cylinder_adapt;
-  s->arg[1336] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[1337] = p->cylinder_10.cylinder_lower;
-  s->arg[1338] = p->cylinder_10.cylinder_upper;
-  s->arg[1340] = &p->cylinder_10.valve_coefficients_adapt;
-  s->arg[1341] = p->cylinder_10.valve_coefficients_rate_dt;
-  s->arg[1342] = p->cylinder_10.valve_coefficients_lower;
-  s->arg[1343] = p->cylinder_10.valve_coefficients_upper;
-  s->arg[1344] = &p->cylinder_10.sample_time;
-  s->arg[1345] = &p->cylinder_10.derivative_filter;
-  s->arg[1346] = &p->cylinder_10.pressure_margin;
-  s->arg[1347] = &p->cylinder_10.stroke_margin;
-  s->arg[1348] = s->buffers.link_10.joint_rotation;
-  s->arg[1349] = s->buffers.cylinder_10.mount_phi0_trig;
-  s->res[427] = &s->buffers.cylinder_10.u;
-  s->res[428] = &s->buffers.cylinder_10.f_pr;
-  s->res[429] = &s->buffers.cylinder_10.f_p;
-  s->res[430] = &s->buffers.cylinder_10.x;
-  s->res[431] = &s->buffers.cylinder_10.dx_r;
-  s->res[432] = s->buffers.cylinder_10.flags;
-  s->res[433] = &s->buffers.cylinder_10.f_pr_next;
-  s->res[434] = &s->buffers.cylinder_10.df_pr_next;
-  s->res[435] = s->buffers.cylinder_10.s_friction;
-  s->res[436] = s->buffers.cylinder_10.s_cylinder;
-  s->res[437] = s->buffers.cylinder_10.s_valve_coefficients;
-  s->res[438] = s->buffers.cylinder_10.friction_next;
+  {1315, IN_PARAMS(cylinder_10.mount_a)},
+  {1316, IN_PARAMS(cylinder_10.mount_b)},
+  {1317, IN_PARAMS(cylinder_10.mount_phi0)},
+  {1318, IN_PARAMS(cylinder_10.closed_length)},
+  {1319, IN_PARAMS(cylinder_10.jacobian_sign)},
+  {1320, IN_PARAMS(cylinder_10.jacobian_min)},
+  {1321, IN_PARAMS(cylinder_10.area_a)},
+  {1322, IN_PARAMS(cylinder_10.area_b)},
+  {1323, IN_PARAMS(cylinder_10.stroke)},
+  {1324, IN_PARAMS(cylinder_10.dead_volume_a)},
+  {1325, IN_PARAMS(cylinder_10.dead_volume_b)},
+  {1326, IN_PARAMS(cylinder_10.force_gain)},
+  {1327, IN_PARAMS(cylinder_10.velocity_gain)},
+  {1328, IN_PARAMS(cylinder_10.friction_smoothing)},
+  {1330, IN_PARAMS(cylinder_10.friction_adapt)},
+  {1331, IN_PARAMS(cylinder_10.friction_rate_dt)},
+  {1332, IN_PARAMS(cylinder_10.friction_lower)},
+  {1333, IN_PARAMS(cylinder_10.friction_upper)},
+  {1335, IN_PARAMS(cylinder_10.cylinder_adapt)},
+  {1336, IN_PARAMS(cylinder_10.cylinder_rate_dt)},
+  {1337, IN_PARAMS(cylinder_10.cylinder_lower)},
+  {1338, IN_PARAMS(cylinder_10.cylinder_upper)},
+  {1340, IN_PARAMS(cylinder_10.valve_coefficients_adapt)},
+  {1341, IN_PARAMS(cylinder_10.valve_coefficients_rate_dt)},
+  {1342, IN_PARAMS(cylinder_10.valve_coefficients_lower)},
+  {1343, IN_PARAMS(cylinder_10.valve_coefficients_upper)},
+  {1344, IN_PARAMS(cylinder_10.sample_time)},
+  {1345, IN_PARAMS(cylinder_10.derivative_filter)},
+  {1346, IN_PARAMS(cylinder_10.pressure_margin)},
+  {1347, IN_PARAMS(cylinder_10.stroke_margin)},
   /* control kernel of cylinder_10_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1350] = &s->glue.sensors.q_joint_10;
-  s->arg[1351] = &s->glue.sensors.dq_joint_10;
-  s->arg[1352] = &s->buffers.references.dq_r_joint_10;
-  s->arg[1353] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[1354] = &s->buffers.link_10.tau_r;
-  s->arg[1355] = &s->glue.sensors.p_a_cylinder_10;
-  s->arg[1356] = &s->glue.sensors.p_b_cylinder_10;
-  s->arg[1357] = &s->glue.sensors.p_s;
-  s->arg[1358] = &s->glue.sensors.p_t;
-  s->arg[1359] = &s->primed;
-  s->arg[1360] = &s->cylinder_10.f_pr_previous;
-  s->arg[1361] = &s->cylinder_10.df_pr_previous;
-  s->arg[1362] = &p->cylinder_10.mount_a;
-  s->arg[1363] = &p->cylinder_10.mount_b;
-  s->arg[1364] = &p->cylinder_10.mount_phi0;
-  s->arg[1365] = &p->cylinder_10.closed_length;
-  s->arg[1366] = &p->cylinder_10.jacobian_sign;
-  s->arg[1367] = &p->cylinder_10.jacobian_min;
-  s->arg[1368] = &p->cylinder_10.area_a;
-  s->arg[1369] = &p->cylinder_10.area_b;
-  s->arg[1370] = &p->cylinder_10.stroke;
-  s->arg[1371] = &p->cylinder_10.dead_volume_a;
-  s->arg[1372] = &p->cylinder_10.dead_volume_b;
-  s->arg[1373] = &p->cylinder_10.force_gain;
-  s->arg[1374] = &p->cylinder_10.velocity_gain;
-  s->arg[1375] = &p->cylinder_10.friction_smoothing;
-  s->arg[1376] = p->cylinder_10.friction;
-  s->arg[1377] = &p->cylinder_10.friction_adapt;
-  s->arg[1378] = p->cylinder_10.friction_rate_dt;
-  s->arg[1379] = p->cylinder_10.friction_lower;
-  s->arg[1380] = p->cylinder_10.friction_upper;
-  s->arg[1382] = &p->cylinder_10.cylinder_adapt;
-  s->arg[1383] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[1384] = p->cylinder_10.cylinder_lower;
-  s->arg[1385] = p->cylinder_10.cylinder_upper;
-  s->arg[1387] = &p->cylinder_10.valve_coefficients_adapt;
-  s->arg[1388] = p->cylinder_10.valve_coefficients_rate_dt;
-  s->arg[1389] = p->cylinder_10.valve_coefficients_lower;
-  s->arg[1390] = p->cylinder_10.valve_coefficients_upper;
-  s->arg[1391] = &p->cylinder_10.sample_time;
-  s->arg[1392] = &p->cylinder_10.derivative_filter;
-  s->arg[1393] = &p->cylinder_10.pressure_margin;
-  s->arg[1394] = &p->cylinder_10.stroke_margin;
-  s->arg[1395] = s->buffers.link_10.joint_rotation;
-  s->arg[1396] = s->buffers.cylinder_10.mount_phi0_trig;
-  s->res[439] = &s->buffers.cylinder_10.u;
-  s->res[440] = &s->buffers.cylinder_10.f_pr;
-  s->res[441] = &s->buffers.cylinder_10.f_p;
-  s->res[442] = &s->buffers.cylinder_10.x;
-  s->res[443] = &s->buffers.cylinder_10.dx_r;
-  s->res[444] = s->buffers.cylinder_10.flags;
-  s->res[445] = &s->buffers.cylinder_10.f_pr_next;
-  s->res[446] = &s->buffers.cylinder_10.df_pr_next;
-  s->res[447] = s->buffers.cylinder_10.s_friction;
-  s->res[448] = s->buffers.cylinder_10.s_cylinder;
-  s->res[449] = s->buffers.cylinder_10.s_valve_coefficients;
+  {1362, IN_PARAMS(cylinder_10.mount_a)},
+  {1363, IN_PARAMS(cylinder_10.mount_b)},
+  {1364, IN_PARAMS(cylinder_10.mount_phi0)},
+  {1365, IN_PARAMS(cylinder_10.closed_length)},
+  {1366, IN_PARAMS(cylinder_10.jacobian_sign)},
+  {1367, IN_PARAMS(cylinder_10.jacobian_min)},
+  {1368, IN_PARAMS(cylinder_10.area_a)},
+  {1369, IN_PARAMS(cylinder_10.area_b)},
+  {1370, IN_PARAMS(cylinder_10.stroke)},
+  {1371, IN_PARAMS(cylinder_10.dead_volume_a)},
+  {1372, IN_PARAMS(cylinder_10.dead_volume_b)},
+  {1373, IN_PARAMS(cylinder_10.force_gain)},
+  {1374, IN_PARAMS(cylinder_10.velocity_gain)},
+  {1375, IN_PARAMS(cylinder_10.friction_smoothing)},
+  {1376, IN_PARAMS(cylinder_10.friction)},
+  {1377, IN_PARAMS(cylinder_10.friction_adapt)},
+  {1378, IN_PARAMS(cylinder_10.friction_rate_dt)},
+  {1379, IN_PARAMS(cylinder_10.friction_lower)},
+  {1380, IN_PARAMS(cylinder_10.friction_upper)},
+  {1382, IN_PARAMS(cylinder_10.cylinder_adapt)},
+  {1383, IN_PARAMS(cylinder_10.cylinder_rate_dt)},
+  {1384, IN_PARAMS(cylinder_10.cylinder_lower)},
+  {1385, IN_PARAMS(cylinder_10.cylinder_upper)},
+  {1387, IN_PARAMS(cylinder_10.valve_coefficients_adapt)},
+  {1388, IN_PARAMS(cylinder_10.valve_coefficients_rate_dt)},
+  {1389, IN_PARAMS(cylinder_10.valve_coefficients_lower)},
+  {1390, IN_PARAMS(cylinder_10.valve_coefficients_upper)},
+  {1391, IN_PARAMS(cylinder_10.sample_time)},
+  {1392, IN_PARAMS(cylinder_10.derivative_filter)},
+  {1393, IN_PARAMS(cylinder_10.pressure_margin)},
+  {1394, IN_PARAMS(cylinder_10.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_11_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1397] = &s->glue.sensors.q_joint_11;
-  s->arg[1398] = &s->glue.sensors.dq_joint_11;
-  s->arg[1399] = &s->buffers.references.dq_r_joint_11;
-  s->arg[1400] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[1401] = &s->buffers.link_11.tau_r;
-  s->arg[1402] = &s->glue.sensors.p_a_cylinder_11;
-  s->arg[1403] = &s->glue.sensors.p_b_cylinder_11;
-  s->arg[1404] = &s->glue.sensors.p_s;
-  s->arg[1405] = &s->glue.sensors.p_t;
-  s->arg[1406] = &s->primed;
-  s->arg[1407] = &s->cylinder_11.f_pr_previous;
-  s->arg[1408] = &s->cylinder_11.df_pr_previous;
-  s->arg[1409] = &p->cylinder_11.mount_a;
-  s->arg[1410] = &p->cylinder_11.mount_b;
-  s->arg[1411] = &p->cylinder_11.mount_phi0;
-  s->arg[1412] = &p->cylinder_11.closed_length;
-  s->arg[1413] = &p->cylinder_11.jacobian_sign;
-  s->arg[1414] = &p->cylinder_11.jacobian_min;
-  s->arg[1415] = &p->cylinder_11.area_a;
-  s->arg[1416] = &p->cylinder_11.area_b;
-  s->arg[1417] = &p->cylinder_11.stroke;
-  s->arg[1418] = &p->cylinder_11.dead_volume_a;
-  s->arg[1419] = &p->cylinder_11.dead_volume_b;
-  s->arg[1420] = &p->cylinder_11.force_gain;
-  s->arg[1421] = &p->cylinder_11.velocity_gain;
-  s->arg[1422] = &p->cylinder_11.friction_smoothing;
-  s->arg[1423] = s->cylinder_11.friction_hat;
-  s->arg[1424] = &p->cylinder_11.friction_adapt;
-  s->arg[1425] = p->cylinder_11.friction_rate_dt;
-  s->arg[1426] = p->cylinder_11.friction_lower;
-  s->arg[1427] = p->cylinder_11.friction_upper;
-  s->arg[1429] = &p->cylinder_11.cylinder_adapt;
-  s->arg[1430] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[1431] = p->cylinder_11.cylinder_lower;
-  s->arg[1432] = p->cylinder_11.cylinder_upper;
-  s->arg[1434] = &p->cylinder_11.valve_coefficients_adapt;
-  s->arg[1435] = p->cylinder_11.valve_coefficients_rate_dt;
-  s->arg[1436] = p->cylinder_11.valve_coefficients_lower;
-  s->arg[1437] = p->cylinder_11.valve_coefficients_upper;
-  s->arg[1438] = &p->cylinder_11.sample_time;
-  s->arg[1439] = &p->cylinder_11.derivative_filter;
-  s->arg[1440] = &p->cylinder_11.pressure_margin;
-  s->arg[1441] = &p->cylinder_11.stroke_margin;
-  s->arg[1442] = s->buffers.link_11.joint_rotation;
-  s->arg[1443] = s->buffers.cylinder_11.mount_phi0_trig;
-  s->res[450] = &s->buffers.cylinder_11.u;
-  s->res[451] = &s->buffers.cylinder_11.f_pr;
-  s->res[452] = &s->buffers.cylinder_11.f_p;
-  s->res[453] = &s->buffers.cylinder_11.x;
-  s->res[454] = &s->buffers.cylinder_11.dx_r;
-  s->res[455] = s->buffers.cylinder_11.flags;
-  s->res[456] = &s->buffers.cylinder_11.f_pr_next;
-  s->res[457] = &s->buffers.cylinder_11.df_pr_next;
-  s->res[458] = s->buffers.cylinder_11.s_friction;
-  s->res[459] = s->buffers.cylinder_11.s_cylinder;
-  s->res[460] = s->buffers.cylinder_11.s_valve_coefficients;
-  s->res[461] = s->buffers.cylinder_11.friction_next;
+  {1409, IN_PARAMS(cylinder_11.mount_a)},
+  {1410, IN_PARAMS(cylinder_11.mount_b)},
+  {1411, IN_PARAMS(cylinder_11.mount_phi0)},
+  {1412, IN_PARAMS(cylinder_11.closed_length)},
+  {1413, IN_PARAMS(cylinder_11.jacobian_sign)},
+  {1414, IN_PARAMS(cylinder_11.jacobian_min)},
+  {1415, IN_PARAMS(cylinder_11.area_a)},
+  {1416, IN_PARAMS(cylinder_11.area_b)},
+  {1417, IN_PARAMS(cylinder_11.stroke)},
+  {1418, IN_PARAMS(cylinder_11.dead_volume_a)},
+  {1419, IN_PARAMS(cylinder_11.dead_volume_b)},
+  {1420, IN_PARAMS(cylinder_11.force_gain)},
+  {1421, IN_PARAMS(cylinder_11.velocity_gain)},
+  {1422, IN_PARAMS(cylinder_11.friction_smoothing)},
+  {1424, IN_PARAMS(cylinder_11.friction_adapt)},
+  {1425, IN_PARAMS(cylinder_11.friction_rate_dt)},
+  {1426, IN_PARAMS(cylinder_11.friction_lower)},
+  {1427, IN_PARAMS(cylinder_11.friction_upper)},
+  {1429, IN_PARAMS(cylinder_11.cylinder_adapt)},
+  {1430, IN_PARAMS(cylinder_11.cylinder_rate_dt)},
+  {1431, IN_PARAMS(cylinder_11.cylinder_lower)},
+  {1432, IN_PARAMS(cylinder_11.cylinder_upper)},
+  {1434, IN_PARAMS(cylinder_11.valve_coefficients_adapt)},
+  {1435, IN_PARAMS(cylinder_11.valve_coefficients_rate_dt)},
+  {1436, IN_PARAMS(cylinder_11.valve_coefficients_lower)},
+  {1437, IN_PARAMS(cylinder_11.valve_coefficients_upper)},
+  {1438, IN_PARAMS(cylinder_11.sample_time)},
+  {1439, IN_PARAMS(cylinder_11.derivative_filter)},
+  {1440, IN_PARAMS(cylinder_11.pressure_margin)},
+  {1441, IN_PARAMS(cylinder_11.stroke_margin)},
   /* control kernel of cylinder_11_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1444] = &s->glue.sensors.q_joint_11;
-  s->arg[1445] = &s->glue.sensors.dq_joint_11;
-  s->arg[1446] = &s->buffers.references.dq_r_joint_11;
-  s->arg[1447] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[1448] = &s->buffers.link_11.tau_r;
-  s->arg[1449] = &s->glue.sensors.p_a_cylinder_11;
-  s->arg[1450] = &s->glue.sensors.p_b_cylinder_11;
-  s->arg[1451] = &s->glue.sensors.p_s;
-  s->arg[1452] = &s->glue.sensors.p_t;
-  s->arg[1453] = &s->primed;
-  s->arg[1454] = &s->cylinder_11.f_pr_previous;
-  s->arg[1455] = &s->cylinder_11.df_pr_previous;
-  s->arg[1456] = &p->cylinder_11.mount_a;
-  s->arg[1457] = &p->cylinder_11.mount_b;
-  s->arg[1458] = &p->cylinder_11.mount_phi0;
-  s->arg[1459] = &p->cylinder_11.closed_length;
-  s->arg[1460] = &p->cylinder_11.jacobian_sign;
-  s->arg[1461] = &p->cylinder_11.jacobian_min;
-  s->arg[1462] = &p->cylinder_11.area_a;
-  s->arg[1463] = &p->cylinder_11.area_b;
-  s->arg[1464] = &p->cylinder_11.stroke;
-  s->arg[1465] = &p->cylinder_11.dead_volume_a;
-  s->arg[1466] = &p->cylinder_11.dead_volume_b;
-  s->arg[1467] = &p->cylinder_11.force_gain;
-  s->arg[1468] = &p->cylinder_11.velocity_gain;
-  s->arg[1469] = &p->cylinder_11.friction_smoothing;
-  s->arg[1470] = p->cylinder_11.friction;
-  s->arg[1471] = &p->cylinder_11.friction_adapt;
-  s->arg[1472] = p->cylinder_11.friction_rate_dt;
-  s->arg[1473] = p->cylinder_11.friction_lower;
-  s->arg[1474] = p->cylinder_11.friction_upper;
-  s->arg[1476] = &p->cylinder_11.cylinder_adapt;
-  s->arg[1477] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[1478] = p->cylinder_11.cylinder_lower;
-  s->arg[1479] = p->cylinder_11.cylinder_upper;
-  s->arg[1481] = &p->cylinder_11.valve_coefficients_adapt;
-  s->arg[1482] = p->cylinder_11.valve_coefficients_rate_dt;
-  s->arg[1483] = p->cylinder_11.valve_coefficients_lower;
-  s->arg[1484] = p->cylinder_11.valve_coefficients_upper;
-  s->arg[1485] = &p->cylinder_11.sample_time;
-  s->arg[1486] = &p->cylinder_11.derivative_filter;
-  s->arg[1487] = &p->cylinder_11.pressure_margin;
-  s->arg[1488] = &p->cylinder_11.stroke_margin;
-  s->arg[1489] = s->buffers.link_11.joint_rotation;
-  s->arg[1490] = s->buffers.cylinder_11.mount_phi0_trig;
-  s->res[462] = &s->buffers.cylinder_11.u;
-  s->res[463] = &s->buffers.cylinder_11.f_pr;
-  s->res[464] = &s->buffers.cylinder_11.f_p;
-  s->res[465] = &s->buffers.cylinder_11.x;
-  s->res[466] = &s->buffers.cylinder_11.dx_r;
-  s->res[467] = s->buffers.cylinder_11.flags;
-  s->res[468] = &s->buffers.cylinder_11.f_pr_next;
-  s->res[469] = &s->buffers.cylinder_11.df_pr_next;
-  s->res[470] = s->buffers.cylinder_11.s_friction;
-  s->res[471] = s->buffers.cylinder_11.s_cylinder;
-  s->res[472] = s->buffers.cylinder_11.s_valve_coefficients;
+  {1456, IN_PARAMS(cylinder_11.mount_a)},
+  {1457, IN_PARAMS(cylinder_11.mount_b)},
+  {1458, IN_PARAMS(cylinder_11.mount_phi0)},
+  {1459, IN_PARAMS(cylinder_11.closed_length)},
+  {1460, IN_PARAMS(cylinder_11.jacobian_sign)},
+  {1461, IN_PARAMS(cylinder_11.jacobian_min)},
+  {1462, IN_PARAMS(cylinder_11.area_a)},
+  {1463, IN_PARAMS(cylinder_11.area_b)},
+  {1464, IN_PARAMS(cylinder_11.stroke)},
+  {1465, IN_PARAMS(cylinder_11.dead_volume_a)},
+  {1466, IN_PARAMS(cylinder_11.dead_volume_b)},
+  {1467, IN_PARAMS(cylinder_11.force_gain)},
+  {1468, IN_PARAMS(cylinder_11.velocity_gain)},
+  {1469, IN_PARAMS(cylinder_11.friction_smoothing)},
+  {1470, IN_PARAMS(cylinder_11.friction)},
+  {1471, IN_PARAMS(cylinder_11.friction_adapt)},
+  {1472, IN_PARAMS(cylinder_11.friction_rate_dt)},
+  {1473, IN_PARAMS(cylinder_11.friction_lower)},
+  {1474, IN_PARAMS(cylinder_11.friction_upper)},
+  {1476, IN_PARAMS(cylinder_11.cylinder_adapt)},
+  {1477, IN_PARAMS(cylinder_11.cylinder_rate_dt)},
+  {1478, IN_PARAMS(cylinder_11.cylinder_lower)},
+  {1479, IN_PARAMS(cylinder_11.cylinder_upper)},
+  {1481, IN_PARAMS(cylinder_11.valve_coefficients_adapt)},
+  {1482, IN_PARAMS(cylinder_11.valve_coefficients_rate_dt)},
+  {1483, IN_PARAMS(cylinder_11.valve_coefficients_lower)},
+  {1484, IN_PARAMS(cylinder_11.valve_coefficients_upper)},
+  {1485, IN_PARAMS(cylinder_11.sample_time)},
+  {1486, IN_PARAMS(cylinder_11.derivative_filter)},
+  {1487, IN_PARAMS(cylinder_11.pressure_margin)},
+  {1488, IN_PARAMS(cylinder_11.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_12_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1491] = &s->glue.sensors.q_joint_12;
-  s->arg[1492] = &s->glue.sensors.dq_joint_12;
-  s->arg[1493] = &s->buffers.references.dq_r_joint_12;
-  s->arg[1494] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[1495] = &s->buffers.link_12.tau_r;
-  s->arg[1496] = &s->glue.sensors.p_a_cylinder_12;
-  s->arg[1497] = &s->glue.sensors.p_b_cylinder_12;
-  s->arg[1498] = &s->glue.sensors.p_s;
-  s->arg[1499] = &s->glue.sensors.p_t;
-  s->arg[1500] = &s->primed;
-  s->arg[1501] = &s->cylinder_12.f_pr_previous;
-  s->arg[1502] = &s->cylinder_12.df_pr_previous;
-  s->arg[1503] = &p->cylinder_12.mount_a;
-  s->arg[1504] = &p->cylinder_12.mount_b;
-  s->arg[1505] = &p->cylinder_12.mount_phi0;
-  s->arg[1506] = &p->cylinder_12.closed_length;
-  s->arg[1507] = &p->cylinder_12.jacobian_sign;
-  s->arg[1508] = &p->cylinder_12.jacobian_min;
-  s->arg[1509] = &p->cylinder_12.area_a;
-  s->arg[1510] = &p->cylinder_12.area_b;
-  s->arg[1511] = &p->cylinder_12.stroke;
-  s->arg[1512] = &p->cylinder_12.dead_volume_a;
-  s->arg[1513] = &p->cylinder_12.dead_volume_b;
-  s->arg[1514] = &p->cylinder_12.force_gain;
-  s->arg[1515] = &p->cylinder_12.velocity_gain;
-  s->arg[1516] = &p->cylinder_12.friction_smoothing;
-  s->arg[1517] = s->cylinder_12.friction_hat;
-  s->arg[1518] = &p->cylinder_12.friction_adapt;
-  s->arg[1519] = p->cylinder_12.friction_rate_dt;
-  s->arg[1520] = p->cylinder_12.friction_lower;
-  s->arg[1521] = p->cylinder_12.friction_upper;
-  s->arg[1523] = &p->cylinder_12.cylinder_adapt;
-  s->arg[1524] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[1525] = p->cylinder_12.cylinder_lower;
-  s->arg[1526] = p->cylinder_12.cylinder_upper;
-  s->arg[1528] = &p->cylinder_12.valve_coefficients_adapt;
-  s->arg[1529] = p->cylinder_12.valve_coefficients_rate_dt;
-  s->arg[1530] = p->cylinder_12.valve_coefficients_lower;
-  s->arg[1531] = p->cylinder_12.valve_coefficients_upper;
-  s->arg[1532] = &p->cylinder_12.sample_time;
-  s->arg[1533] = &p->cylinder_12.derivative_filter;
-  s->arg[1534] = &p->cylinder_12.pressure_margin;
-  s->arg[1535] = &p->cylinder_12.stroke_margin;
-  s->arg[1536] = s->buffers.link_12.joint_rotation;
-  s->arg[1537] = s->buffers.cylinder_12.mount_phi0_trig;
-  s->res[473] = &s->buffers.cylinder_12.u;
-  s->res[474] = &s->buffers.cylinder_12.f_pr;
-  s->res[475] = &s->buffers.cylinder_12.f_p;
-  s->res[476] = &s->buffers.cylinder_12.x;
-  s->res[477] = &s->buffers.cylinder_12.dx_r;
-  s->res[478] = s->buffers.cylinder_12.flags;
-  s->res[479] = &s->buffers.cylinder_12.f_pr_next;
-  s->res[480] = &s->buffers.cylinder_12.df_pr_next;
-  s->res[481] = s->buffers.cylinder_12.s_friction;
-  s->res[482] = s->buffers.cylinder_12.s_cylinder;
-  s->res[483] = s->buffers.cylinder_12.s_valve_coefficients;
-  s->res[484] = s->buffers.cylinder_12.friction_next;
+  {1503, IN_PARAMS(cylinder_12.mount_a)},
+  {1504, IN_PARAMS(cylinder_12.mount_b)},
+  {1505, IN_PARAMS(cylinder_12.mount_phi0)},
+  {1506, IN_PARAMS(cylinder_12.closed_length)},
+  {1507, IN_PARAMS(cylinder_12.jacobian_sign)},
+  {1508, IN_PARAMS(cylinder_12.jacobian_min)},
+  {1509, IN_PARAMS(cylinder_12.area_a)},
+  {1510, IN_PARAMS(cylinder_12.area_b)},
+  {1511, IN_PARAMS(cylinder_12.stroke)},
+  {1512, IN_PARAMS(cylinder_12.dead_volume_a)},
+  {1513, IN_PARAMS(cylinder_12.dead_volume_b)},
+  {1514, IN_PARAMS(cylinder_12.force_gain)},
+  {1515, IN_PARAMS(cylinder_12.velocity_gain)},
+  {1516, IN_PARAMS(cylinder_12.friction_smoothing)},
+  {1518, IN_PARAMS(cylinder_12.friction_adapt)},
+  {1519, IN_PARAMS(cylinder_12.friction_rate_dt)},
+  {1520, IN_PARAMS(cylinder_12.friction_lower)},
+  {1521, IN_PARAMS(cylinder_12.friction_upper)},
+  {1523, IN_PARAMS(cylinder_12.cylinder_adapt)},
+  {1524, IN_PARAMS(cylinder_12.cylinder_rate_dt)},
+  {1525, IN_PARAMS(cylinder_12.cylinder_lower)},
+  {1526, IN_PARAMS(cylinder_12.cylinder_upper)},
+  {1528, IN_PARAMS(cylinder_12.valve_coefficients_adapt)},
+  {1529, IN_PARAMS(cylinder_12.valve_coefficients_rate_dt)},
+  {1530, IN_PARAMS(cylinder_12.valve_coefficients_lower)},
+  {1531, IN_PARAMS(cylinder_12.valve_coefficients_upper)},
+  {1532, IN_PARAMS(cylinder_12.sample_time)},
+  {1533, IN_PARAMS(cylinder_12.derivative_filter)},
+  {1534, IN_PARAMS(cylinder_12.pressure_margin)},
+  {1535, IN_PARAMS(cylinder_12.stroke_margin)},
   /* control kernel of cylinder_12_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1538] = &s->glue.sensors.q_joint_12;
-  s->arg[1539] = &s->glue.sensors.dq_joint_12;
-  s->arg[1540] = &s->buffers.references.dq_r_joint_12;
-  s->arg[1541] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[1542] = &s->buffers.link_12.tau_r;
-  s->arg[1543] = &s->glue.sensors.p_a_cylinder_12;
-  s->arg[1544] = &s->glue.sensors.p_b_cylinder_12;
-  s->arg[1545] = &s->glue.sensors.p_s;
-  s->arg[1546] = &s->glue.sensors.p_t;
-  s->arg[1547] = &s->primed;
-  s->arg[1548] = &s->cylinder_12.f_pr_previous;
-  s->arg[1549] = &s->cylinder_12.df_pr_previous;
-  s->arg[1550] = &p->cylinder_12.mount_a;
-  s->arg[1551] = &p->cylinder_12.mount_b;
-  s->arg[1552] = &p->cylinder_12.mount_phi0;
-  s->arg[1553] = &p->cylinder_12.closed_length;
-  s->arg[1554] = &p->cylinder_12.jacobian_sign;
-  s->arg[1555] = &p->cylinder_12.jacobian_min;
-  s->arg[1556] = &p->cylinder_12.area_a;
-  s->arg[1557] = &p->cylinder_12.area_b;
-  s->arg[1558] = &p->cylinder_12.stroke;
-  s->arg[1559] = &p->cylinder_12.dead_volume_a;
-  s->arg[1560] = &p->cylinder_12.dead_volume_b;
-  s->arg[1561] = &p->cylinder_12.force_gain;
-  s->arg[1562] = &p->cylinder_12.velocity_gain;
-  s->arg[1563] = &p->cylinder_12.friction_smoothing;
-  s->arg[1564] = p->cylinder_12.friction;
-  s->arg[1565] = &p->cylinder_12.friction_adapt;
-  s->arg[1566] = p->cylinder_12.friction_rate_dt;
-  s->arg[1567] = p->cylinder_12.friction_lower;
-  s->arg[1568] = p->cylinder_12.friction_upper;
-  s->arg[1570] = &p->cylinder_12.cylinder_adapt;
-  s->arg[1571] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[1572] = p->cylinder_12.cylinder_lower;
-  s->arg[1573] = p->cylinder_12.cylinder_upper;
-  s->arg[1575] = &p->cylinder_12.valve_coefficients_adapt;
-  s->arg[1576] = p->cylinder_12.valve_coefficients_rate_dt;
-  s->arg[1577] = p->cylinder_12.valve_coefficients_lower;
-  s->arg[1578] = p->cylinder_12.valve_coefficients_upper;
-  s->arg[1579] = &p->cylinder_12.sample_time;
-  s->arg[1580] = &p->cylinder_12.derivative_filter;
-  s->arg[1581] = &p->cylinder_12.pressure_margin;
-  s->arg[1582] = &p->cylinder_12.stroke_margin;
-  s->arg[1583] = s->buffers.link_12.joint_rotation;
-  s->arg[1584] = s->buffers.cylinder_12.mount_phi0_trig;
-  s->res[485] = &s->buffers.cylinder_12.u;
-  s->res[486] = &s->buffers.cylinder_12.f_pr;
-  s->res[487] = &s->buffers.cylinder_12.f_p;
-  s->res[488] = &s->buffers.cylinder_12.x;
-  s->res[489] = &s->buffers.cylinder_12.dx_r;
-  s->res[490] = s->buffers.cylinder_12.flags;
-  s->res[491] = &s->buffers.cylinder_12.f_pr_next;
-  s->res[492] = &s->buffers.cylinder_12.df_pr_next;
-  s->res[493] = s->buffers.cylinder_12.s_friction;
-  s->res[494] = s->buffers.cylinder_12.s_cylinder;
-  s->res[495] = s->buffers.cylinder_12.s_valve_coefficients;
+  {1550, IN_PARAMS(cylinder_12.mount_a)},
+  {1551, IN_PARAMS(cylinder_12.mount_b)},
+  {1552, IN_PARAMS(cylinder_12.mount_phi0)},
+  {1553, IN_PARAMS(cylinder_12.closed_length)},
+  {1554, IN_PARAMS(cylinder_12.jacobian_sign)},
+  {1555, IN_PARAMS(cylinder_12.jacobian_min)},
+  {1556, IN_PARAMS(cylinder_12.area_a)},
+  {1557, IN_PARAMS(cylinder_12.area_b)},
+  {1558, IN_PARAMS(cylinder_12.stroke)},
+  {1559, IN_PARAMS(cylinder_12.dead_volume_a)},
+  {1560, IN_PARAMS(cylinder_12.dead_volume_b)},
+  {1561, IN_PARAMS(cylinder_12.force_gain)},
+  {1562, IN_PARAMS(cylinder_12.velocity_gain)},
+  {1563, IN_PARAMS(cylinder_12.friction_smoothing)},
+  {1564, IN_PARAMS(cylinder_12.friction)},
+  {1565, IN_PARAMS(cylinder_12.friction_adapt)},
+  {1566, IN_PARAMS(cylinder_12.friction_rate_dt)},
+  {1567, IN_PARAMS(cylinder_12.friction_lower)},
+  {1568, IN_PARAMS(cylinder_12.friction_upper)},
+  {1570, IN_PARAMS(cylinder_12.cylinder_adapt)},
+  {1571, IN_PARAMS(cylinder_12.cylinder_rate_dt)},
+  {1572, IN_PARAMS(cylinder_12.cylinder_lower)},
+  {1573, IN_PARAMS(cylinder_12.cylinder_upper)},
+  {1575, IN_PARAMS(cylinder_12.valve_coefficients_adapt)},
+  {1576, IN_PARAMS(cylinder_12.valve_coefficients_rate_dt)},
+  {1577, IN_PARAMS(cylinder_12.valve_coefficients_lower)},
+  {1578, IN_PARAMS(cylinder_12.valve_coefficients_upper)},
+  {1579, IN_PARAMS(cylinder_12.sample_time)},
+  {1580, IN_PARAMS(cylinder_12.derivative_filter)},
+  {1581, IN_PARAMS(cylinder_12.pressure_margin)},
+  {1582, IN_PARAMS(cylinder_12.stroke_margin)},
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
-  s->arg[1586] = s->buffers.cylinder_01.s_cylinder;
-  s->arg[1587] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[1588] = p->cylinder_01.cylinder_lower;
-  s->arg[1589] = p->cylinder_01.cylinder_upper;
-  s->res[496] = s->buffers.cylinder_01.cylinder_next;
+  {1587, IN_PARAMS(cylinder_01.cylinder_rate_dt)},
+  {1588, IN_PARAMS(cylinder_01.cylinder_lower)},
+  {1589, IN_PARAMS(cylinder_01.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1591] = s->buffers.cylinder_01.s_valve_coefficients;
-  s->arg[1592] = p->cylinder_01.valve_coefficients_rate_dt;
-  s->arg[1593] = p->cylinder_01.valve_coefficients_lower;
-  s->arg[1594] = p->cylinder_01.valve_coefficients_upper;
-  s->res[497] = s->buffers.cylinder_01.valve_coefficients_next;
+  {1592, IN_PARAMS(cylinder_01.valve_coefficients_rate_dt)},
+  {1593, IN_PARAMS(cylinder_01.valve_coefficients_lower)},
+  {1594, IN_PARAMS(cylinder_01.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1596] = s->buffers.cylinder_02.s_cylinder;
-  s->arg[1597] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[1598] = p->cylinder_02.cylinder_lower;
-  s->arg[1599] = p->cylinder_02.cylinder_upper;
-  s->res[498] = s->buffers.cylinder_02.cylinder_next;
+  {1597, IN_PARAMS(cylinder_02.cylinder_rate_dt)},
+  {1598, IN_PARAMS(cylinder_02.cylinder_lower)},
+  {1599, IN_PARAMS(cylinder_02.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1601] = s->buffers.cylinder_02.s_valve_coefficients;
-  s->arg[1602] = p->cylinder_02.valve_coefficients_rate_dt;
-  s->arg[1603] = p->cylinder_02.valve_coefficients_lower;
-  s->arg[1604] = p->cylinder_02.valve_coefficients_upper;
-  s->res[499] = s->buffers.cylinder_02.valve_coefficients_next;
+  {1602, IN_PARAMS(cylinder_02.valve_coefficients_rate_dt)},
+  {1603, IN_PARAMS(cylinder_02.valve_coefficients_lower)},
+  {1604, IN_PARAMS(cylinder_02.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1606] = s->buffers.cylinder_03.s_cylinder;
-  s->arg[1607] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[1608] = p->cylinder_03.cylinder_lower;
-  s->arg[1609] = p->cylinder_03.cylinder_upper;
-  s->res[500] = s->buffers.cylinder_03.cylinder_next;
+  {1607, IN_PARAMS(cylinder_03.cylinder_rate_dt)},
+  {1608, IN_PARAMS(cylinder_03.cylinder_lower)},
+  {1609, IN_PARAMS(cylinder_03.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1611] = s->buffers.cylinder_03.s_valve_coefficients;
-  s->arg[1612] = p->cylinder_03.valve_coefficients_rate_dt;
-  s->arg[1613] = p->cylinder_03.valve_coefficients_lower;
-  s->arg[1614] = p->cylinder_03.valve_coefficients_upper;
-  s->res[501] = s->buffers.cylinder_03.valve_coefficients_next;
+  {1612, IN_PARAMS(cylinder_03.valve_coefficients_rate_dt)},
+  {1613, IN_PARAMS(cylinder_03.valve_coefficients_lower)},
+  {1614, IN_PARAMS(cylinder_03.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1616] = s->buffers.cylinder_04.s_cylinder;
-  s->arg[1617] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[1618] = p->cylinder_04.cylinder_lower;
-  s->arg[1619] = p->cylinder_04.cylinder_upper;
-  s->res[502] = s->buffers.cylinder_04.cylinder_next;
+  {1617, IN_PARAMS(cylinder_04.cylinder_rate_dt)},
+  {1618, IN_PARAMS(cylinder_04.cylinder_lower)},
+  {1619, IN_PARAMS(cylinder_04.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1621] = s->buffers.cylinder_04.s_valve_coefficients;
-  s->arg[1622] = p->cylinder_04.valve_coefficients_rate_dt;
-  s->arg[1623] = p->cylinder_04.valve_coefficients_lower;
-  s->arg[1624] = p->cylinder_04.valve_coefficients_upper;
-  s->res[503] = s->buffers.cylinder_04.valve_coefficients_next;
+  {1622, IN_PARAMS(cylinder_04.valve_coefficients_rate_dt)},
+  {1623, IN_PARAMS(cylinder_04.valve_coefficients_lower)},
+  {1624, IN_PARAMS(cylinder_04.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1626] = s->buffers.cylinder_05.s_cylinder;
-  s->arg[1627] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[1628] = p->cylinder_05.cylinder_lower;
-  s->arg[1629] = p->cylinder_05.cylinder_upper;
-  s->res[504] = s->buffers.cylinder_05.cylinder_next;
+  {1627, IN_PARAMS(cylinder_05.cylinder_rate_dt)},
+  {1628, IN_PARAMS(cylinder_05.cylinder_lower)},
+  {1629, IN_PARAMS(cylinder_05.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1631] = s->buffers.cylinder_05.s_valve_coefficients;
-  s->arg[1632] = p->cylinder_05.valve_coefficients_rate_dt;
-  s->arg[1633] = p->cylinder_05.valve_coefficients_lower;
-  s->arg[1634] = p->cylinder_05.valve_coefficients_upper;
-  s->res[505] = s->buffers.cylinder_05.valve_coefficients_next;
+  {1632, IN_PARAMS(cylinder_05.valve_coefficients_rate_dt)},
+  {1633, IN_PARAMS(cylinder_05.valve_coefficients_lower)},
+  {1634, IN_PARAMS(cylinder_05.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1636] = s->buffers.cylinder_06.s_cylinder;
-  s->arg[1637] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[1638] = p->cylinder_06.cylinder_lower;
-  s->arg[1639] = p->cylinder_06.cylinder_upper;
-  s->res[506] = s->buffers.cylinder_06.cylinder_next;
+  {1637, IN_PARAMS(cylinder_06.cylinder_rate_dt)},
+  {1638, IN_PARAMS(cylinder_06.cylinder_lower)},
+  {1639, IN_PARAMS(cylinder_06.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1641] = s->buffers.cylinder_06.s_valve_coefficients;
-  s->arg[1642] = p->cylinder_06.valve_coefficients_rate_dt;
-  s->arg[1643] = p->cylinder_06.valve_coefficients_lower;
-  s->arg[1644] = p->cylinder_06.valve_coefficients_upper;
-  s->res[507] = s->buffers.cylinder_06.valve_coefficients_next;
+  {1642, IN_PARAMS(cylinder_06.valve_coefficients_rate_dt)},
+  {1643, IN_PARAMS(cylinder_06.valve_coefficients_lower)},
+  {1644, IN_PARAMS(cylinder_06.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1646] = s->buffers.cylinder_07.s_cylinder;
-  s->arg[1647] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[1648] = p->cylinder_07.cylinder_lower;
-  s->arg[1649] = p->cylinder_07.cylinder_upper;
-  s->res[508] = s->buffers.cylinder_07.cylinder_next;
+  {1647, IN_PARAMS(cylinder_07.cylinder_rate_dt)},
+  {1648, IN_PARAMS(cylinder_07.cylinder_lower)},
+  {1649, IN_PARAMS(cylinder_07.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_07_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1651] = s->buffers.cylinder_07.s_valve_coefficients;
-  s->arg[1652] = p->cylinder_07.valve_coefficients_rate_dt;
-  s->arg[1653] = p->cylinder_07.valve_coefficients_lower;
-  s->arg[1654] = p->cylinder_07.valve_coefficients_upper;
-  s->res[509] = s->buffers.cylinder_07.valve_coefficients_next;
+  {1652, IN_PARAMS(cylinder_07.valve_coefficients_rate_dt)},
+  {1653, IN_PARAMS(cylinder_07.valve_coefficients_lower)},
+  {1654, IN_PARAMS(cylinder_07.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1656] = s->buffers.cylinder_08.s_cylinder;
-  s->arg[1657] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[1658] = p->cylinder_08.cylinder_lower;
-  s->arg[1659] = p->cylinder_08.cylinder_upper;
-  s->res[510] = s->buffers.cylinder_08.cylinder_next;
+  {1657, IN_PARAMS(cylinder_08.cylinder_rate_dt)},
+  {1658, IN_PARAMS(cylinder_08.cylinder_lower)},
+  {1659, IN_PARAMS(cylinder_08.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_08_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1661] = s->buffers.cylinder_08.s_valve_coefficients;
-  s->arg[1662] = p->cylinder_08.valve_coefficients_rate_dt;
-  s->arg[1663] = p->cylinder_08.valve_coefficients_lower;
-  s->arg[1664] = p->cylinder_08.valve_coefficients_upper;
-  s->res[511] = s->buffers.cylinder_08.valve_coefficients_next;
+  {1662, IN_PARAMS(cylinder_08.valve_coefficients_rate_dt)},
+  {1663, IN_PARAMS(cylinder_08.valve_coefficients_lower)},
+  {1664, IN_PARAMS(cylinder_08.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1666] = s->buffers.cylinder_09.s_cylinder;
-  s->arg[1667] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[1668] = p->cylinder_09.cylinder_lower;
-  s->arg[1669] = p->cylinder_09.cylinder_upper;
-  s->res[512] = s->buffers.cylinder_09.cylinder_next;
+  {1667, IN_PARAMS(cylinder_09.cylinder_rate_dt)},
+  {1668, IN_PARAMS(cylinder_09.cylinder_lower)},
+  {1669, IN_PARAMS(cylinder_09.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_09_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1671] = s->buffers.cylinder_09.s_valve_coefficients;
-  s->arg[1672] = p->cylinder_09.valve_coefficients_rate_dt;
-  s->arg[1673] = p->cylinder_09.valve_coefficients_lower;
-  s->arg[1674] = p->cylinder_09.valve_coefficients_upper;
-  s->res[513] = s->buffers.cylinder_09.valve_coefficients_next;
+  {1672, IN_PARAMS(cylinder_09.valve_coefficients_rate_dt)},
+  {1673, IN_PARAMS(cylinder_09.valve_coefficients_lower)},
+  {1674, IN_PARAMS(cylinder_09.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1676] = s->buffers.cylinder_10.s_cylinder;
-  s->arg[1677] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[1678] = p->cylinder_10.cylinder_lower;
-  s->arg[1679] = p->cylinder_10.cylinder_upper;
-  s->res[514] = s->buffers.cylinder_10.cylinder_next;
+  {1677, IN_PARAMS(cylinder_10.cylinder_rate_dt)},
+  {1678, IN_PARAMS(cylinder_10.cylinder_lower)},
+  {1679, IN_PARAMS(cylinder_10.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_10_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1681] = s->buffers.cylinder_10.s_valve_coefficients;
-  s->arg[1682] = p->cylinder_10.valve_coefficients_rate_dt;
-  s->arg[1683] = p->cylinder_10.valve_coefficients_lower;
-  s->arg[1684] = p->cylinder_10.valve_coefficients_upper;
-  s->res[515] = s->buffers.cylinder_10.valve_coefficients_next;
+  {1682, IN_PARAMS(cylinder_10.valve_coefficients_rate_dt)},
+  {1683, IN_PARAMS(cylinder_10.valve_coefficients_lower)},
+  {1684, IN_PARAMS(cylinder_10.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1686] = s->buffers.cylinder_11.s_cylinder;
-  s->arg[1687] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[1688] = p->cylinder_11.cylinder_lower;
-  s->arg[1689] = p->cylinder_11.cylinder_upper;
-  s->res[516] = s->buffers.cylinder_11.cylinder_next;
+  {1687, IN_PARAMS(cylinder_11.cylinder_rate_dt)},
+  {1688, IN_PARAMS(cylinder_11.cylinder_lower)},
+  {1689, IN_PARAMS(cylinder_11.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_11_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1691] = s->buffers.cylinder_11.s_valve_coefficients;
-  s->arg[1692] = p->cylinder_11.valve_coefficients_rate_dt;
-  s->arg[1693] = p->cylinder_11.valve_coefficients_lower;
-  s->arg[1694] = p->cylinder_11.valve_coefficients_upper;
-  s->res[517] = s->buffers.cylinder_11.valve_coefficients_next;
+  {1692, IN_PARAMS(cylinder_11.valve_coefficients_rate_dt)},
+  {1693, IN_PARAMS(cylinder_11.valve_coefficients_lower)},
+  {1694, IN_PARAMS(cylinder_11.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[1696] = s->buffers.cylinder_12.s_cylinder;
-  s->arg[1697] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[1698] = p->cylinder_12.cylinder_lower;
-  s->arg[1699] = p->cylinder_12.cylinder_upper;
-  s->res[518] = s->buffers.cylinder_12.cylinder_next;
+  {1697, IN_PARAMS(cylinder_12.cylinder_rate_dt)},
+  {1698, IN_PARAMS(cylinder_12.cylinder_lower)},
+  {1699, IN_PARAMS(cylinder_12.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_12_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[1701] = s->buffers.cylinder_12.s_valve_coefficients;
-  s->arg[1702] = p->cylinder_12.valve_coefficients_rate_dt;
-  s->arg[1703] = p->cylinder_12.valve_coefficients_lower;
-  s->arg[1704] = p->cylinder_12.valve_coefficients_upper;
-  s->res[519] = s->buffers.cylinder_12.valve_coefficients_next;
+  {1702, IN_PARAMS(cylinder_12.valve_coefficients_rate_dt)},
+  {1703, IN_PARAMS(cylinder_12.valve_coefficients_lower)},
+  {1704, IN_PARAMS(cylinder_12.valve_coefficients_upper)},
+};
+static const struct pointer_binding arg_in_state[672] = { /* s->arg into the state */
+  /* reference kernel of references_joint_01 */
+  {1, IN_STATE(glue.sensors.q_joint_01)},
+  {2, IN_STATE(glue.sensors.dq_joint_01)},
+  {3, IN_STATE(glue.references.q_d_joint_01)},
+  {4, IN_STATE(glue.references.dq_d_joint_01)},
+  {5, IN_STATE(glue.references.ddq_d_joint_01)},
+  /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
+  {7, IN_STATE(glue.sensors.q_joint_02)},
+  {8, IN_STATE(glue.sensors.dq_joint_02)},
+  {9, IN_STATE(glue.references.q_d_joint_02)},
+  {10, IN_STATE(glue.references.dq_d_joint_02)},
+  {11, IN_STATE(glue.references.ddq_d_joint_02)},
+  /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
+  {13, IN_STATE(glue.sensors.q_joint_03)},
+  {14, IN_STATE(glue.sensors.dq_joint_03)},
+  {15, IN_STATE(glue.references.q_d_joint_03)},
+  {16, IN_STATE(glue.references.dq_d_joint_03)},
+  {17, IN_STATE(glue.references.ddq_d_joint_03)},
+  /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
+  {19, IN_STATE(glue.sensors.q_joint_04)},
+  {20, IN_STATE(glue.sensors.dq_joint_04)},
+  {21, IN_STATE(glue.references.q_d_joint_04)},
+  {22, IN_STATE(glue.references.dq_d_joint_04)},
+  {23, IN_STATE(glue.references.ddq_d_joint_04)},
+  /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
+  {25, IN_STATE(glue.sensors.q_joint_05)},
+  {26, IN_STATE(glue.sensors.dq_joint_05)},
+  {27, IN_STATE(glue.references.q_d_joint_05)},
+  {28, IN_STATE(glue.references.dq_d_joint_05)},
+  {29, IN_STATE(glue.references.ddq_d_joint_05)},
+  /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
+  {31, IN_STATE(glue.sensors.q_joint_06)},
+  {32, IN_STATE(glue.sensors.dq_joint_06)},
+  {33, IN_STATE(glue.references.q_d_joint_06)},
+  {34, IN_STATE(glue.references.dq_d_joint_06)},
+  {35, IN_STATE(glue.references.ddq_d_joint_06)},
+  /* reference kernel of references_joint_07, running references_joint_01's code (identical C) */
+  {37, IN_STATE(glue.sensors.q_joint_07)},
+  {38, IN_STATE(glue.sensors.dq_joint_07)},
+  {39, IN_STATE(glue.references.q_d_joint_07)},
+  {40, IN_STATE(glue.references.dq_d_joint_07)},
+  {41, IN_STATE(glue.references.ddq_d_joint_07)},
+  /* reference kernel of references_joint_08, running references_joint_01's code (identical C) */
+  {43, IN_STATE(glue.sensors.q_joint_08)},
+  {44, IN_STATE(glue.sensors.dq_joint_08)},
+  {45, IN_STATE(glue.references.q_d_joint_08)},
+  {46, IN_STATE(glue.references.dq_d_joint_08)},
+  {47, IN_STATE(glue.references.ddq_d_joint_08)},
+  /* reference kernel of references_joint_09, running references_joint_01's code (identical C) */
+  {49, IN_STATE(glue.sensors.q_joint_09)},
+  {50, IN_STATE(glue.sensors.dq_joint_09)},
+  {51, IN_STATE(glue.references.q_d_joint_09)},
+  {52, IN_STATE(glue.references.dq_d_joint_09)},
+  {53, IN_STATE(glue.references.ddq_d_joint_09)},
+  /* reference kernel of references_joint_10, running references_joint_01's code (identical C) */
+  {55, IN_STATE(glue.sensors.q_joint_10)},
+  {56, IN_STATE(glue.sensors.dq_joint_10)},
+  {57, IN_STATE(glue.references.q_d_joint_10)},
+  {58, IN_STATE(glue.references.dq_d_joint_10)},
+  {59, IN_STATE(glue.references.ddq_d_joint_10)},
+  /* reference kernel of references_joint_11, running references_joint_01's code (identical C) */
+  {61, IN_STATE(glue.sensors.q_joint_11)},
+  {62, IN_STATE(glue.sensors.dq_joint_11)},
+  {63, IN_STATE(glue.references.q_d_joint_11)},
+  {64, IN_STATE(glue.references.dq_d_joint_11)},
+  {65, IN_STATE(glue.references.ddq_d_joint_11)},
+  /* reference kernel of references_joint_12, running references_joint_01's code (identical C) */
+  {67, IN_STATE(glue.sensors.q_joint_12)},
+  {68, IN_STATE(glue.sensors.dq_joint_12)},
+  {69, IN_STATE(glue.references.q_d_joint_12)},
+  {70, IN_STATE(glue.references.dq_d_joint_12)},
+  {71, IN_STATE(glue.references.ddq_d_joint_12)},
+  /* forward+adapt kernel of link_01_forward_folded_adapting */
+  {73, IN_STATE(buffers.base.V)},
+  {74, IN_STATE(buffers.base.V_r)},
+  {75, IN_STATE(buffers.base.dV_r)},
+  {76, IN_STATE(buffers.base.g_up)},
+  {77, IN_STATE(glue.sensors.q_joint_01)},
+  {78, IN_STATE(glue.sensors.dq_joint_01)},
+  {79, IN_STATE(buffers.references.dq_r_joint_01)},
+  {80, IN_STATE(buffers.references.ddq_r_joint_01)},
+  {84, IN_STATE(link_01.theta_hat)},
+  /* forward kernel of link_01_forward_folded */
+  {88, IN_STATE(buffers.base.V)},
+  {89, IN_STATE(buffers.base.V_r)},
+  {90, IN_STATE(buffers.base.dV_r)},
+  {91, IN_STATE(buffers.base.g_up)},
+  {92, IN_STATE(glue.sensors.q_joint_01)},
+  {93, IN_STATE(glue.sensors.dq_joint_01)},
+  {94, IN_STATE(buffers.references.dq_r_joint_01)},
+  {95, IN_STATE(buffers.references.ddq_r_joint_01)},
+  /* forward+adapt kernel of link_02_forward_adapting */
+  {100, IN_STATE(buffers.link_01.V)},
+  {101, IN_STATE(buffers.link_01.V_r)},
+  {102, IN_STATE(buffers.link_01.dV_r)},
+  {103, IN_STATE(buffers.link_01.g_up)},
+  {104, IN_STATE(glue.sensors.q_joint_02)},
+  {105, IN_STATE(glue.sensors.dq_joint_02)},
+  {106, IN_STATE(buffers.references.dq_r_joint_02)},
+  {107, IN_STATE(buffers.references.ddq_r_joint_02)},
+  {111, IN_STATE(link_02.theta_hat)},
+  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
+  {115, IN_STATE(buffers.link_01.V)},
+  {116, IN_STATE(buffers.link_01.V_r)},
+  {117, IN_STATE(buffers.link_01.dV_r)},
+  {118, IN_STATE(buffers.link_01.g_up)},
+  {119, IN_STATE(glue.sensors.q_joint_02)},
+  {120, IN_STATE(glue.sensors.dq_joint_02)},
+  {121, IN_STATE(buffers.references.dq_r_joint_02)},
+  {122, IN_STATE(buffers.references.ddq_r_joint_02)},
+  /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {127, IN_STATE(buffers.link_02.V)},
+  {128, IN_STATE(buffers.link_02.V_r)},
+  {129, IN_STATE(buffers.link_02.dV_r)},
+  {130, IN_STATE(buffers.link_02.g_up)},
+  {131, IN_STATE(glue.sensors.q_joint_03)},
+  {132, IN_STATE(glue.sensors.dq_joint_03)},
+  {133, IN_STATE(buffers.references.dq_r_joint_03)},
+  {134, IN_STATE(buffers.references.ddq_r_joint_03)},
+  {138, IN_STATE(link_03.theta_hat)},
+  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
+  {142, IN_STATE(buffers.link_02.V)},
+  {143, IN_STATE(buffers.link_02.V_r)},
+  {144, IN_STATE(buffers.link_02.dV_r)},
+  {145, IN_STATE(buffers.link_02.g_up)},
+  {146, IN_STATE(glue.sensors.q_joint_03)},
+  {147, IN_STATE(glue.sensors.dq_joint_03)},
+  {148, IN_STATE(buffers.references.dq_r_joint_03)},
+  {149, IN_STATE(buffers.references.ddq_r_joint_03)},
+  /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {154, IN_STATE(buffers.link_03.V)},
+  {155, IN_STATE(buffers.link_03.V_r)},
+  {156, IN_STATE(buffers.link_03.dV_r)},
+  {157, IN_STATE(buffers.link_03.g_up)},
+  {158, IN_STATE(glue.sensors.q_joint_04)},
+  {159, IN_STATE(glue.sensors.dq_joint_04)},
+  {160, IN_STATE(buffers.references.dq_r_joint_04)},
+  {161, IN_STATE(buffers.references.ddq_r_joint_04)},
+  {165, IN_STATE(link_04.theta_hat)},
+  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
+  {169, IN_STATE(buffers.link_03.V)},
+  {170, IN_STATE(buffers.link_03.V_r)},
+  {171, IN_STATE(buffers.link_03.dV_r)},
+  {172, IN_STATE(buffers.link_03.g_up)},
+  {173, IN_STATE(glue.sensors.q_joint_04)},
+  {174, IN_STATE(glue.sensors.dq_joint_04)},
+  {175, IN_STATE(buffers.references.dq_r_joint_04)},
+  {176, IN_STATE(buffers.references.ddq_r_joint_04)},
+  /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {181, IN_STATE(buffers.link_04.V)},
+  {182, IN_STATE(buffers.link_04.V_r)},
+  {183, IN_STATE(buffers.link_04.dV_r)},
+  {184, IN_STATE(buffers.link_04.g_up)},
+  {185, IN_STATE(glue.sensors.q_joint_05)},
+  {186, IN_STATE(glue.sensors.dq_joint_05)},
+  {187, IN_STATE(buffers.references.dq_r_joint_05)},
+  {188, IN_STATE(buffers.references.ddq_r_joint_05)},
+  {192, IN_STATE(link_05.theta_hat)},
+  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
+  {196, IN_STATE(buffers.link_04.V)},
+  {197, IN_STATE(buffers.link_04.V_r)},
+  {198, IN_STATE(buffers.link_04.dV_r)},
+  {199, IN_STATE(buffers.link_04.g_up)},
+  {200, IN_STATE(glue.sensors.q_joint_05)},
+  {201, IN_STATE(glue.sensors.dq_joint_05)},
+  {202, IN_STATE(buffers.references.dq_r_joint_05)},
+  {203, IN_STATE(buffers.references.ddq_r_joint_05)},
+  /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {208, IN_STATE(buffers.link_05.V)},
+  {209, IN_STATE(buffers.link_05.V_r)},
+  {210, IN_STATE(buffers.link_05.dV_r)},
+  {211, IN_STATE(buffers.link_05.g_up)},
+  {212, IN_STATE(glue.sensors.q_joint_06)},
+  {213, IN_STATE(glue.sensors.dq_joint_06)},
+  {214, IN_STATE(buffers.references.dq_r_joint_06)},
+  {215, IN_STATE(buffers.references.ddq_r_joint_06)},
+  {219, IN_STATE(link_06.theta_hat)},
+  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
+  {223, IN_STATE(buffers.link_05.V)},
+  {224, IN_STATE(buffers.link_05.V_r)},
+  {225, IN_STATE(buffers.link_05.dV_r)},
+  {226, IN_STATE(buffers.link_05.g_up)},
+  {227, IN_STATE(glue.sensors.q_joint_06)},
+  {228, IN_STATE(glue.sensors.dq_joint_06)},
+  {229, IN_STATE(buffers.references.dq_r_joint_06)},
+  {230, IN_STATE(buffers.references.ddq_r_joint_06)},
+  /* forward+adapt kernel of link_07_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {235, IN_STATE(buffers.link_06.V)},
+  {236, IN_STATE(buffers.link_06.V_r)},
+  {237, IN_STATE(buffers.link_06.dV_r)},
+  {238, IN_STATE(buffers.link_06.g_up)},
+  {239, IN_STATE(glue.sensors.q_joint_07)},
+  {240, IN_STATE(glue.sensors.dq_joint_07)},
+  {241, IN_STATE(buffers.references.dq_r_joint_07)},
+  {242, IN_STATE(buffers.references.ddq_r_joint_07)},
+  {246, IN_STATE(link_07.theta_hat)},
+  /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
+  {250, IN_STATE(buffers.link_06.V)},
+  {251, IN_STATE(buffers.link_06.V_r)},
+  {252, IN_STATE(buffers.link_06.dV_r)},
+  {253, IN_STATE(buffers.link_06.g_up)},
+  {254, IN_STATE(glue.sensors.q_joint_07)},
+  {255, IN_STATE(glue.sensors.dq_joint_07)},
+  {256, IN_STATE(buffers.references.dq_r_joint_07)},
+  {257, IN_STATE(buffers.references.ddq_r_joint_07)},
+  /* forward+adapt kernel of link_08_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {262, IN_STATE(buffers.link_07.V)},
+  {263, IN_STATE(buffers.link_07.V_r)},
+  {264, IN_STATE(buffers.link_07.dV_r)},
+  {265, IN_STATE(buffers.link_07.g_up)},
+  {266, IN_STATE(glue.sensors.q_joint_08)},
+  {267, IN_STATE(glue.sensors.dq_joint_08)},
+  {268, IN_STATE(buffers.references.dq_r_joint_08)},
+  {269, IN_STATE(buffers.references.ddq_r_joint_08)},
+  {273, IN_STATE(link_08.theta_hat)},
+  /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
+  {277, IN_STATE(buffers.link_07.V)},
+  {278, IN_STATE(buffers.link_07.V_r)},
+  {279, IN_STATE(buffers.link_07.dV_r)},
+  {280, IN_STATE(buffers.link_07.g_up)},
+  {281, IN_STATE(glue.sensors.q_joint_08)},
+  {282, IN_STATE(glue.sensors.dq_joint_08)},
+  {283, IN_STATE(buffers.references.dq_r_joint_08)},
+  {284, IN_STATE(buffers.references.ddq_r_joint_08)},
+  /* forward+adapt kernel of link_09_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {289, IN_STATE(buffers.link_08.V)},
+  {290, IN_STATE(buffers.link_08.V_r)},
+  {291, IN_STATE(buffers.link_08.dV_r)},
+  {292, IN_STATE(buffers.link_08.g_up)},
+  {293, IN_STATE(glue.sensors.q_joint_09)},
+  {294, IN_STATE(glue.sensors.dq_joint_09)},
+  {295, IN_STATE(buffers.references.dq_r_joint_09)},
+  {296, IN_STATE(buffers.references.ddq_r_joint_09)},
+  {300, IN_STATE(link_09.theta_hat)},
+  /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
+  {304, IN_STATE(buffers.link_08.V)},
+  {305, IN_STATE(buffers.link_08.V_r)},
+  {306, IN_STATE(buffers.link_08.dV_r)},
+  {307, IN_STATE(buffers.link_08.g_up)},
+  {308, IN_STATE(glue.sensors.q_joint_09)},
+  {309, IN_STATE(glue.sensors.dq_joint_09)},
+  {310, IN_STATE(buffers.references.dq_r_joint_09)},
+  {311, IN_STATE(buffers.references.ddq_r_joint_09)},
+  /* forward+adapt kernel of link_10_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {316, IN_STATE(buffers.link_09.V)},
+  {317, IN_STATE(buffers.link_09.V_r)},
+  {318, IN_STATE(buffers.link_09.dV_r)},
+  {319, IN_STATE(buffers.link_09.g_up)},
+  {320, IN_STATE(glue.sensors.q_joint_10)},
+  {321, IN_STATE(glue.sensors.dq_joint_10)},
+  {322, IN_STATE(buffers.references.dq_r_joint_10)},
+  {323, IN_STATE(buffers.references.ddq_r_joint_10)},
+  {327, IN_STATE(link_10.theta_hat)},
+  /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
+  {331, IN_STATE(buffers.link_09.V)},
+  {332, IN_STATE(buffers.link_09.V_r)},
+  {333, IN_STATE(buffers.link_09.dV_r)},
+  {334, IN_STATE(buffers.link_09.g_up)},
+  {335, IN_STATE(glue.sensors.q_joint_10)},
+  {336, IN_STATE(glue.sensors.dq_joint_10)},
+  {337, IN_STATE(buffers.references.dq_r_joint_10)},
+  {338, IN_STATE(buffers.references.ddq_r_joint_10)},
+  /* forward+adapt kernel of link_11_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {343, IN_STATE(buffers.link_10.V)},
+  {344, IN_STATE(buffers.link_10.V_r)},
+  {345, IN_STATE(buffers.link_10.dV_r)},
+  {346, IN_STATE(buffers.link_10.g_up)},
+  {347, IN_STATE(glue.sensors.q_joint_11)},
+  {348, IN_STATE(glue.sensors.dq_joint_11)},
+  {349, IN_STATE(buffers.references.dq_r_joint_11)},
+  {350, IN_STATE(buffers.references.ddq_r_joint_11)},
+  {354, IN_STATE(link_11.theta_hat)},
+  /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
+  {358, IN_STATE(buffers.link_10.V)},
+  {359, IN_STATE(buffers.link_10.V_r)},
+  {360, IN_STATE(buffers.link_10.dV_r)},
+  {361, IN_STATE(buffers.link_10.g_up)},
+  {362, IN_STATE(glue.sensors.q_joint_11)},
+  {363, IN_STATE(glue.sensors.dq_joint_11)},
+  {364, IN_STATE(buffers.references.dq_r_joint_11)},
+  {365, IN_STATE(buffers.references.ddq_r_joint_11)},
+  /* forward+adapt kernel of link_12_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {370, IN_STATE(buffers.link_11.V)},
+  {371, IN_STATE(buffers.link_11.V_r)},
+  {372, IN_STATE(buffers.link_11.dV_r)},
+  {373, IN_STATE(buffers.link_11.g_up)},
+  {374, IN_STATE(glue.sensors.q_joint_12)},
+  {375, IN_STATE(glue.sensors.dq_joint_12)},
+  {376, IN_STATE(buffers.references.dq_r_joint_12)},
+  {377, IN_STATE(buffers.references.ddq_r_joint_12)},
+  {381, IN_STATE(link_12.theta_hat)},
+  /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
+  {385, IN_STATE(buffers.link_11.V)},
+  {386, IN_STATE(buffers.link_11.V_r)},
+  {387, IN_STATE(buffers.link_11.dV_r)},
+  {388, IN_STATE(buffers.link_11.g_up)},
+  {389, IN_STATE(glue.sensors.q_joint_12)},
+  {390, IN_STATE(glue.sensors.dq_joint_12)},
+  {391, IN_STATE(buffers.references.dq_r_joint_12)},
+  {392, IN_STATE(buffers.references.ddq_r_joint_12)},
+  /* backward kernel of link_12_backward_folded */
+  {397, IN_STATE(buffers.link_12.joint_rotation)},
+  {398, IN_STATE(buffers.link_12.F_star_r)},
+  {399, IN_STATE(buffers.link_12.child_sum)},
+  /* backward kernel of link_11_backward, running link_01_backward's code (identical C) */
+  {402, IN_STATE(buffers.link_11.joint_rotation)},
+  {403, IN_STATE(buffers.link_11.F_star_r)},
+  {404, IN_STATE(buffers.link_11.child_sum)},
+  /* backward kernel of link_10_backward, running link_01_backward's code (identical C) */
+  {407, IN_STATE(buffers.link_10.joint_rotation)},
+  {408, IN_STATE(buffers.link_10.F_star_r)},
+  {409, IN_STATE(buffers.link_10.child_sum)},
+  /* backward kernel of link_09_backward, running link_01_backward's code (identical C) */
+  {412, IN_STATE(buffers.link_09.joint_rotation)},
+  {413, IN_STATE(buffers.link_09.F_star_r)},
+  {414, IN_STATE(buffers.link_09.child_sum)},
+  /* backward kernel of link_08_backward, running link_01_backward's code (identical C) */
+  {417, IN_STATE(buffers.link_08.joint_rotation)},
+  {418, IN_STATE(buffers.link_08.F_star_r)},
+  {419, IN_STATE(buffers.link_08.child_sum)},
+  /* backward kernel of link_07_backward, running link_01_backward's code (identical C) */
+  {422, IN_STATE(buffers.link_07.joint_rotation)},
+  {423, IN_STATE(buffers.link_07.F_star_r)},
+  {424, IN_STATE(buffers.link_07.child_sum)},
+  /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
+  {427, IN_STATE(buffers.link_06.joint_rotation)},
+  {428, IN_STATE(buffers.link_06.F_star_r)},
+  {429, IN_STATE(buffers.link_06.child_sum)},
+  /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
+  {432, IN_STATE(buffers.link_05.joint_rotation)},
+  {433, IN_STATE(buffers.link_05.F_star_r)},
+  {434, IN_STATE(buffers.link_05.child_sum)},
+  /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
+  {437, IN_STATE(buffers.link_04.joint_rotation)},
+  {438, IN_STATE(buffers.link_04.F_star_r)},
+  {439, IN_STATE(buffers.link_04.child_sum)},
+  /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
+  {442, IN_STATE(buffers.link_03.joint_rotation)},
+  {443, IN_STATE(buffers.link_03.F_star_r)},
+  {444, IN_STATE(buffers.link_03.child_sum)},
+  /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
+  {447, IN_STATE(buffers.link_02.joint_rotation)},
+  {448, IN_STATE(buffers.link_02.F_star_r)},
+  {449, IN_STATE(buffers.link_02.child_sum)},
+  /* backward kernel of link_01_backward */
+  {452, IN_STATE(buffers.link_01.joint_rotation)},
+  {453, IN_STATE(buffers.link_01.F_star_r)},
+  {454, IN_STATE(buffers.link_01.child_sum)},
+  /* control+adapt_friction kernel of cylinder_01_control_shared_trig_adapting */
+  {457, IN_STATE(glue.sensors.q_joint_01)},
+  {458, IN_STATE(glue.sensors.dq_joint_01)},
+  {459, IN_STATE(buffers.references.dq_r_joint_01)},
+  {460, IN_STATE(buffers.references.ddq_r_joint_01)},
+  {461, IN_STATE(buffers.link_01.tau_r)},
+  {462, IN_STATE(glue.sensors.p_a_cylinder_01)},
+  {463, IN_STATE(glue.sensors.p_b_cylinder_01)},
+  {464, IN_STATE(glue.sensors.p_s)},
+  {465, IN_STATE(glue.sensors.p_t)},
+  {466, IN_STATE(primed)},
+  {467, IN_STATE(cylinder_01.f_pr_previous)},
+  {468, IN_STATE(cylinder_01.df_pr_previous)},
+  {483, IN_STATE(cylinder_01.friction_hat)},
+  {502, IN_STATE(buffers.link_01.joint_rotation)},
+  {503, IN_STATE(buffers.cylinder_01.mount_phi0_trig)},
+  /* control kernel of cylinder_01_control_shared_trig */
+  {504, IN_STATE(glue.sensors.q_joint_01)},
+  {505, IN_STATE(glue.sensors.dq_joint_01)},
+  {506, IN_STATE(buffers.references.dq_r_joint_01)},
+  {507, IN_STATE(buffers.references.ddq_r_joint_01)},
+  {508, IN_STATE(buffers.link_01.tau_r)},
+  {509, IN_STATE(glue.sensors.p_a_cylinder_01)},
+  {510, IN_STATE(glue.sensors.p_b_cylinder_01)},
+  {511, IN_STATE(glue.sensors.p_s)},
+  {512, IN_STATE(glue.sensors.p_t)},
+  {513, IN_STATE(primed)},
+  {514, IN_STATE(cylinder_01.f_pr_previous)},
+  {515, IN_STATE(cylinder_01.df_pr_previous)},
+  {549, IN_STATE(buffers.link_01.joint_rotation)},
+  {550, IN_STATE(buffers.cylinder_01.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {551, IN_STATE(glue.sensors.q_joint_02)},
+  {552, IN_STATE(glue.sensors.dq_joint_02)},
+  {553, IN_STATE(buffers.references.dq_r_joint_02)},
+  {554, IN_STATE(buffers.references.ddq_r_joint_02)},
+  {555, IN_STATE(buffers.link_02.tau_r)},
+  {556, IN_STATE(glue.sensors.p_a_cylinder_02)},
+  {557, IN_STATE(glue.sensors.p_b_cylinder_02)},
+  {558, IN_STATE(glue.sensors.p_s)},
+  {559, IN_STATE(glue.sensors.p_t)},
+  {560, IN_STATE(primed)},
+  {561, IN_STATE(cylinder_02.f_pr_previous)},
+  {562, IN_STATE(cylinder_02.df_pr_previous)},
+  {577, IN_STATE(cylinder_02.friction_hat)},
+  {596, IN_STATE(buffers.link_02.joint_rotation)},
+  {597, IN_STATE(buffers.cylinder_02.mount_phi0_trig)},
+  /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {598, IN_STATE(glue.sensors.q_joint_02)},
+  {599, IN_STATE(glue.sensors.dq_joint_02)},
+  {600, IN_STATE(buffers.references.dq_r_joint_02)},
+  {601, IN_STATE(buffers.references.ddq_r_joint_02)},
+  {602, IN_STATE(buffers.link_02.tau_r)},
+  {603, IN_STATE(glue.sensors.p_a_cylinder_02)},
+  {604, IN_STATE(glue.sensors.p_b_cylinder_02)},
+  {605, IN_STATE(glue.sensors.p_s)},
+  {606, IN_STATE(glue.sensors.p_t)},
+  {607, IN_STATE(primed)},
+  {608, IN_STATE(cylinder_02.f_pr_previous)},
+  {609, IN_STATE(cylinder_02.df_pr_previous)},
+  {643, IN_STATE(buffers.link_02.joint_rotation)},
+  {644, IN_STATE(buffers.cylinder_02.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {645, IN_STATE(glue.sensors.q_joint_03)},
+  {646, IN_STATE(glue.sensors.dq_joint_03)},
+  {647, IN_STATE(buffers.references.dq_r_joint_03)},
+  {648, IN_STATE(buffers.references.ddq_r_joint_03)},
+  {649, IN_STATE(buffers.link_03.tau_r)},
+  {650, IN_STATE(glue.sensors.p_a_cylinder_03)},
+  {651, IN_STATE(glue.sensors.p_b_cylinder_03)},
+  {652, IN_STATE(glue.sensors.p_s)},
+  {653, IN_STATE(glue.sensors.p_t)},
+  {654, IN_STATE(primed)},
+  {655, IN_STATE(cylinder_03.f_pr_previous)},
+  {656, IN_STATE(cylinder_03.df_pr_previous)},
+  {671, IN_STATE(cylinder_03.friction_hat)},
+  {690, IN_STATE(buffers.link_03.joint_rotation)},
+  {691, IN_STATE(buffers.cylinder_03.mount_phi0_trig)},
+  /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {692, IN_STATE(glue.sensors.q_joint_03)},
+  {693, IN_STATE(glue.sensors.dq_joint_03)},
+  {694, IN_STATE(buffers.references.dq_r_joint_03)},
+  {695, IN_STATE(buffers.references.ddq_r_joint_03)},
+  {696, IN_STATE(buffers.link_03.tau_r)},
+  {697, IN_STATE(glue.sensors.p_a_cylinder_03)},
+  {698, IN_STATE(glue.sensors.p_b_cylinder_03)},
+  {699, IN_STATE(glue.sensors.p_s)},
+  {700, IN_STATE(glue.sensors.p_t)},
+  {701, IN_STATE(primed)},
+  {702, IN_STATE(cylinder_03.f_pr_previous)},
+  {703, IN_STATE(cylinder_03.df_pr_previous)},
+  {737, IN_STATE(buffers.link_03.joint_rotation)},
+  {738, IN_STATE(buffers.cylinder_03.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {739, IN_STATE(glue.sensors.q_joint_04)},
+  {740, IN_STATE(glue.sensors.dq_joint_04)},
+  {741, IN_STATE(buffers.references.dq_r_joint_04)},
+  {742, IN_STATE(buffers.references.ddq_r_joint_04)},
+  {743, IN_STATE(buffers.link_04.tau_r)},
+  {744, IN_STATE(glue.sensors.p_a_cylinder_04)},
+  {745, IN_STATE(glue.sensors.p_b_cylinder_04)},
+  {746, IN_STATE(glue.sensors.p_s)},
+  {747, IN_STATE(glue.sensors.p_t)},
+  {748, IN_STATE(primed)},
+  {749, IN_STATE(cylinder_04.f_pr_previous)},
+  {750, IN_STATE(cylinder_04.df_pr_previous)},
+  {765, IN_STATE(cylinder_04.friction_hat)},
+  {784, IN_STATE(buffers.link_04.joint_rotation)},
+  {785, IN_STATE(buffers.cylinder_04.mount_phi0_trig)},
+  /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {786, IN_STATE(glue.sensors.q_joint_04)},
+  {787, IN_STATE(glue.sensors.dq_joint_04)},
+  {788, IN_STATE(buffers.references.dq_r_joint_04)},
+  {789, IN_STATE(buffers.references.ddq_r_joint_04)},
+  {790, IN_STATE(buffers.link_04.tau_r)},
+  {791, IN_STATE(glue.sensors.p_a_cylinder_04)},
+  {792, IN_STATE(glue.sensors.p_b_cylinder_04)},
+  {793, IN_STATE(glue.sensors.p_s)},
+  {794, IN_STATE(glue.sensors.p_t)},
+  {795, IN_STATE(primed)},
+  {796, IN_STATE(cylinder_04.f_pr_previous)},
+  {797, IN_STATE(cylinder_04.df_pr_previous)},
+  {831, IN_STATE(buffers.link_04.joint_rotation)},
+  {832, IN_STATE(buffers.cylinder_04.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {833, IN_STATE(glue.sensors.q_joint_05)},
+  {834, IN_STATE(glue.sensors.dq_joint_05)},
+  {835, IN_STATE(buffers.references.dq_r_joint_05)},
+  {836, IN_STATE(buffers.references.ddq_r_joint_05)},
+  {837, IN_STATE(buffers.link_05.tau_r)},
+  {838, IN_STATE(glue.sensors.p_a_cylinder_05)},
+  {839, IN_STATE(glue.sensors.p_b_cylinder_05)},
+  {840, IN_STATE(glue.sensors.p_s)},
+  {841, IN_STATE(glue.sensors.p_t)},
+  {842, IN_STATE(primed)},
+  {843, IN_STATE(cylinder_05.f_pr_previous)},
+  {844, IN_STATE(cylinder_05.df_pr_previous)},
+  {859, IN_STATE(cylinder_05.friction_hat)},
+  {878, IN_STATE(buffers.link_05.joint_rotation)},
+  {879, IN_STATE(buffers.cylinder_05.mount_phi0_trig)},
+  /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {880, IN_STATE(glue.sensors.q_joint_05)},
+  {881, IN_STATE(glue.sensors.dq_joint_05)},
+  {882, IN_STATE(buffers.references.dq_r_joint_05)},
+  {883, IN_STATE(buffers.references.ddq_r_joint_05)},
+  {884, IN_STATE(buffers.link_05.tau_r)},
+  {885, IN_STATE(glue.sensors.p_a_cylinder_05)},
+  {886, IN_STATE(glue.sensors.p_b_cylinder_05)},
+  {887, IN_STATE(glue.sensors.p_s)},
+  {888, IN_STATE(glue.sensors.p_t)},
+  {889, IN_STATE(primed)},
+  {890, IN_STATE(cylinder_05.f_pr_previous)},
+  {891, IN_STATE(cylinder_05.df_pr_previous)},
+  {925, IN_STATE(buffers.link_05.joint_rotation)},
+  {926, IN_STATE(buffers.cylinder_05.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {927, IN_STATE(glue.sensors.q_joint_06)},
+  {928, IN_STATE(glue.sensors.dq_joint_06)},
+  {929, IN_STATE(buffers.references.dq_r_joint_06)},
+  {930, IN_STATE(buffers.references.ddq_r_joint_06)},
+  {931, IN_STATE(buffers.link_06.tau_r)},
+  {932, IN_STATE(glue.sensors.p_a_cylinder_06)},
+  {933, IN_STATE(glue.sensors.p_b_cylinder_06)},
+  {934, IN_STATE(glue.sensors.p_s)},
+  {935, IN_STATE(glue.sensors.p_t)},
+  {936, IN_STATE(primed)},
+  {937, IN_STATE(cylinder_06.f_pr_previous)},
+  {938, IN_STATE(cylinder_06.df_pr_previous)},
+  {953, IN_STATE(cylinder_06.friction_hat)},
+  {972, IN_STATE(buffers.link_06.joint_rotation)},
+  {973, IN_STATE(buffers.cylinder_06.mount_phi0_trig)},
+  /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {974, IN_STATE(glue.sensors.q_joint_06)},
+  {975, IN_STATE(glue.sensors.dq_joint_06)},
+  {976, IN_STATE(buffers.references.dq_r_joint_06)},
+  {977, IN_STATE(buffers.references.ddq_r_joint_06)},
+  {978, IN_STATE(buffers.link_06.tau_r)},
+  {979, IN_STATE(glue.sensors.p_a_cylinder_06)},
+  {980, IN_STATE(glue.sensors.p_b_cylinder_06)},
+  {981, IN_STATE(glue.sensors.p_s)},
+  {982, IN_STATE(glue.sensors.p_t)},
+  {983, IN_STATE(primed)},
+  {984, IN_STATE(cylinder_06.f_pr_previous)},
+  {985, IN_STATE(cylinder_06.df_pr_previous)},
+  {1019, IN_STATE(buffers.link_06.joint_rotation)},
+  {1020, IN_STATE(buffers.cylinder_06.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_07_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {1021, IN_STATE(glue.sensors.q_joint_07)},
+  {1022, IN_STATE(glue.sensors.dq_joint_07)},
+  {1023, IN_STATE(buffers.references.dq_r_joint_07)},
+  {1024, IN_STATE(buffers.references.ddq_r_joint_07)},
+  {1025, IN_STATE(buffers.link_07.tau_r)},
+  {1026, IN_STATE(glue.sensors.p_a_cylinder_07)},
+  {1027, IN_STATE(glue.sensors.p_b_cylinder_07)},
+  {1028, IN_STATE(glue.sensors.p_s)},
+  {1029, IN_STATE(glue.sensors.p_t)},
+  {1030, IN_STATE(primed)},
+  {1031, IN_STATE(cylinder_07.f_pr_previous)},
+  {1032, IN_STATE(cylinder_07.df_pr_previous)},
+  {1047, IN_STATE(cylinder_07.friction_hat)},
+  {1066, IN_STATE(buffers.link_07.joint_rotation)},
+  {1067, IN_STATE(buffers.cylinder_07.mount_phi0_trig)},
+  /* control kernel of cylinder_07_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {1068, IN_STATE(glue.sensors.q_joint_07)},
+  {1069, IN_STATE(glue.sensors.dq_joint_07)},
+  {1070, IN_STATE(buffers.references.dq_r_joint_07)},
+  {1071, IN_STATE(buffers.references.ddq_r_joint_07)},
+  {1072, IN_STATE(buffers.link_07.tau_r)},
+  {1073, IN_STATE(glue.sensors.p_a_cylinder_07)},
+  {1074, IN_STATE(glue.sensors.p_b_cylinder_07)},
+  {1075, IN_STATE(glue.sensors.p_s)},
+  {1076, IN_STATE(glue.sensors.p_t)},
+  {1077, IN_STATE(primed)},
+  {1078, IN_STATE(cylinder_07.f_pr_previous)},
+  {1079, IN_STATE(cylinder_07.df_pr_previous)},
+  {1113, IN_STATE(buffers.link_07.joint_rotation)},
+  {1114, IN_STATE(buffers.cylinder_07.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_08_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {1115, IN_STATE(glue.sensors.q_joint_08)},
+  {1116, IN_STATE(glue.sensors.dq_joint_08)},
+  {1117, IN_STATE(buffers.references.dq_r_joint_08)},
+  {1118, IN_STATE(buffers.references.ddq_r_joint_08)},
+  {1119, IN_STATE(buffers.link_08.tau_r)},
+  {1120, IN_STATE(glue.sensors.p_a_cylinder_08)},
+  {1121, IN_STATE(glue.sensors.p_b_cylinder_08)},
+  {1122, IN_STATE(glue.sensors.p_s)},
+  {1123, IN_STATE(glue.sensors.p_t)},
+  {1124, IN_STATE(primed)},
+  {1125, IN_STATE(cylinder_08.f_pr_previous)},
+  {1126, IN_STATE(cylinder_08.df_pr_previous)},
+  {1141, IN_STATE(cylinder_08.friction_hat)},
+  {1160, IN_STATE(buffers.link_08.joint_rotation)},
+  {1161, IN_STATE(buffers.cylinder_08.mount_phi0_trig)},
+  /* control kernel of cylinder_08_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {1162, IN_STATE(glue.sensors.q_joint_08)},
+  {1163, IN_STATE(glue.sensors.dq_joint_08)},
+  {1164, IN_STATE(buffers.references.dq_r_joint_08)},
+  {1165, IN_STATE(buffers.references.ddq_r_joint_08)},
+  {1166, IN_STATE(buffers.link_08.tau_r)},
+  {1167, IN_STATE(glue.sensors.p_a_cylinder_08)},
+  {1168, IN_STATE(glue.sensors.p_b_cylinder_08)},
+  {1169, IN_STATE(glue.sensors.p_s)},
+  {1170, IN_STATE(glue.sensors.p_t)},
+  {1171, IN_STATE(primed)},
+  {1172, IN_STATE(cylinder_08.f_pr_previous)},
+  {1173, IN_STATE(cylinder_08.df_pr_previous)},
+  {1207, IN_STATE(buffers.link_08.joint_rotation)},
+  {1208, IN_STATE(buffers.cylinder_08.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_09_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {1209, IN_STATE(glue.sensors.q_joint_09)},
+  {1210, IN_STATE(glue.sensors.dq_joint_09)},
+  {1211, IN_STATE(buffers.references.dq_r_joint_09)},
+  {1212, IN_STATE(buffers.references.ddq_r_joint_09)},
+  {1213, IN_STATE(buffers.link_09.tau_r)},
+  {1214, IN_STATE(glue.sensors.p_a_cylinder_09)},
+  {1215, IN_STATE(glue.sensors.p_b_cylinder_09)},
+  {1216, IN_STATE(glue.sensors.p_s)},
+  {1217, IN_STATE(glue.sensors.p_t)},
+  {1218, IN_STATE(primed)},
+  {1219, IN_STATE(cylinder_09.f_pr_previous)},
+  {1220, IN_STATE(cylinder_09.df_pr_previous)},
+  {1235, IN_STATE(cylinder_09.friction_hat)},
+  {1254, IN_STATE(buffers.link_09.joint_rotation)},
+  {1255, IN_STATE(buffers.cylinder_09.mount_phi0_trig)},
+  /* control kernel of cylinder_09_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {1256, IN_STATE(glue.sensors.q_joint_09)},
+  {1257, IN_STATE(glue.sensors.dq_joint_09)},
+  {1258, IN_STATE(buffers.references.dq_r_joint_09)},
+  {1259, IN_STATE(buffers.references.ddq_r_joint_09)},
+  {1260, IN_STATE(buffers.link_09.tau_r)},
+  {1261, IN_STATE(glue.sensors.p_a_cylinder_09)},
+  {1262, IN_STATE(glue.sensors.p_b_cylinder_09)},
+  {1263, IN_STATE(glue.sensors.p_s)},
+  {1264, IN_STATE(glue.sensors.p_t)},
+  {1265, IN_STATE(primed)},
+  {1266, IN_STATE(cylinder_09.f_pr_previous)},
+  {1267, IN_STATE(cylinder_09.df_pr_previous)},
+  {1301, IN_STATE(buffers.link_09.joint_rotation)},
+  {1302, IN_STATE(buffers.cylinder_09.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_10_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {1303, IN_STATE(glue.sensors.q_joint_10)},
+  {1304, IN_STATE(glue.sensors.dq_joint_10)},
+  {1305, IN_STATE(buffers.references.dq_r_joint_10)},
+  {1306, IN_STATE(buffers.references.ddq_r_joint_10)},
+  {1307, IN_STATE(buffers.link_10.tau_r)},
+  {1308, IN_STATE(glue.sensors.p_a_cylinder_10)},
+  {1309, IN_STATE(glue.sensors.p_b_cylinder_10)},
+  {1310, IN_STATE(glue.sensors.p_s)},
+  {1311, IN_STATE(glue.sensors.p_t)},
+  {1312, IN_STATE(primed)},
+  {1313, IN_STATE(cylinder_10.f_pr_previous)},
+  {1314, IN_STATE(cylinder_10.df_pr_previous)},
+  {1329, IN_STATE(cylinder_10.friction_hat)},
+  {1348, IN_STATE(buffers.link_10.joint_rotation)},
+  {1349, IN_STATE(buffers.cylinder_10.mount_phi0_trig)},
+  /* control kernel of cylinder_10_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {1350, IN_STATE(glue.sensors.q_joint_10)},
+  {1351, IN_STATE(glue.sensors.dq_joint_10)},
+  {1352, IN_STATE(buffers.references.dq_r_joint_10)},
+  {1353, IN_STATE(buffers.references.ddq_r_joint_10)},
+  {1354, IN_STATE(buffers.link_10.tau_r)},
+  {1355, IN_STATE(glue.sensors.p_a_cylinder_10)},
+  {1356, IN_STATE(glue.sensors.p_b_cylinder_10)},
+  {1357, IN_STATE(glue.sensors.p_s)},
+  {1358, IN_STATE(glue.sensors.p_t)},
+  {1359, IN_STATE(primed)},
+  {1360, IN_STATE(cylinder_10.f_pr_previous)},
+  {1361, IN_STATE(cylinder_10.df_pr_previous)},
+  {1395, IN_STATE(buffers.link_10.joint_rotation)},
+  {1396, IN_STATE(buffers.cylinder_10.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_11_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {1397, IN_STATE(glue.sensors.q_joint_11)},
+  {1398, IN_STATE(glue.sensors.dq_joint_11)},
+  {1399, IN_STATE(buffers.references.dq_r_joint_11)},
+  {1400, IN_STATE(buffers.references.ddq_r_joint_11)},
+  {1401, IN_STATE(buffers.link_11.tau_r)},
+  {1402, IN_STATE(glue.sensors.p_a_cylinder_11)},
+  {1403, IN_STATE(glue.sensors.p_b_cylinder_11)},
+  {1404, IN_STATE(glue.sensors.p_s)},
+  {1405, IN_STATE(glue.sensors.p_t)},
+  {1406, IN_STATE(primed)},
+  {1407, IN_STATE(cylinder_11.f_pr_previous)},
+  {1408, IN_STATE(cylinder_11.df_pr_previous)},
+  {1423, IN_STATE(cylinder_11.friction_hat)},
+  {1442, IN_STATE(buffers.link_11.joint_rotation)},
+  {1443, IN_STATE(buffers.cylinder_11.mount_phi0_trig)},
+  /* control kernel of cylinder_11_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {1444, IN_STATE(glue.sensors.q_joint_11)},
+  {1445, IN_STATE(glue.sensors.dq_joint_11)},
+  {1446, IN_STATE(buffers.references.dq_r_joint_11)},
+  {1447, IN_STATE(buffers.references.ddq_r_joint_11)},
+  {1448, IN_STATE(buffers.link_11.tau_r)},
+  {1449, IN_STATE(glue.sensors.p_a_cylinder_11)},
+  {1450, IN_STATE(glue.sensors.p_b_cylinder_11)},
+  {1451, IN_STATE(glue.sensors.p_s)},
+  {1452, IN_STATE(glue.sensors.p_t)},
+  {1453, IN_STATE(primed)},
+  {1454, IN_STATE(cylinder_11.f_pr_previous)},
+  {1455, IN_STATE(cylinder_11.df_pr_previous)},
+  {1489, IN_STATE(buffers.link_11.joint_rotation)},
+  {1490, IN_STATE(buffers.cylinder_11.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_12_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {1491, IN_STATE(glue.sensors.q_joint_12)},
+  {1492, IN_STATE(glue.sensors.dq_joint_12)},
+  {1493, IN_STATE(buffers.references.dq_r_joint_12)},
+  {1494, IN_STATE(buffers.references.ddq_r_joint_12)},
+  {1495, IN_STATE(buffers.link_12.tau_r)},
+  {1496, IN_STATE(glue.sensors.p_a_cylinder_12)},
+  {1497, IN_STATE(glue.sensors.p_b_cylinder_12)},
+  {1498, IN_STATE(glue.sensors.p_s)},
+  {1499, IN_STATE(glue.sensors.p_t)},
+  {1500, IN_STATE(primed)},
+  {1501, IN_STATE(cylinder_12.f_pr_previous)},
+  {1502, IN_STATE(cylinder_12.df_pr_previous)},
+  {1517, IN_STATE(cylinder_12.friction_hat)},
+  {1536, IN_STATE(buffers.link_12.joint_rotation)},
+  {1537, IN_STATE(buffers.cylinder_12.mount_phi0_trig)},
+  /* control kernel of cylinder_12_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {1538, IN_STATE(glue.sensors.q_joint_12)},
+  {1539, IN_STATE(glue.sensors.dq_joint_12)},
+  {1540, IN_STATE(buffers.references.dq_r_joint_12)},
+  {1541, IN_STATE(buffers.references.ddq_r_joint_12)},
+  {1542, IN_STATE(buffers.link_12.tau_r)},
+  {1543, IN_STATE(glue.sensors.p_a_cylinder_12)},
+  {1544, IN_STATE(glue.sensors.p_b_cylinder_12)},
+  {1545, IN_STATE(glue.sensors.p_s)},
+  {1546, IN_STATE(glue.sensors.p_t)},
+  {1547, IN_STATE(primed)},
+  {1548, IN_STATE(cylinder_12.f_pr_previous)},
+  {1549, IN_STATE(cylinder_12.df_pr_previous)},
+  {1583, IN_STATE(buffers.link_12.joint_rotation)},
+  {1584, IN_STATE(buffers.cylinder_12.mount_phi0_trig)},
+  /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
+  {1586, IN_STATE(buffers.cylinder_01.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1591, IN_STATE(buffers.cylinder_01.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1596, IN_STATE(buffers.cylinder_02.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1601, IN_STATE(buffers.cylinder_02.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1606, IN_STATE(buffers.cylinder_03.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1611, IN_STATE(buffers.cylinder_03.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1616, IN_STATE(buffers.cylinder_04.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1621, IN_STATE(buffers.cylinder_04.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1626, IN_STATE(buffers.cylinder_05.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1631, IN_STATE(buffers.cylinder_05.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1636, IN_STATE(buffers.cylinder_06.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1641, IN_STATE(buffers.cylinder_06.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1646, IN_STATE(buffers.cylinder_07.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_07_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1651, IN_STATE(buffers.cylinder_07.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1656, IN_STATE(buffers.cylinder_08.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_08_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1661, IN_STATE(buffers.cylinder_08.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1666, IN_STATE(buffers.cylinder_09.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_09_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1671, IN_STATE(buffers.cylinder_09.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1676, IN_STATE(buffers.cylinder_10.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_10_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1681, IN_STATE(buffers.cylinder_10.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1686, IN_STATE(buffers.cylinder_11.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_11_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1691, IN_STATE(buffers.cylinder_11.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1696, IN_STATE(buffers.cylinder_12.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_12_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1701, IN_STATE(buffers.cylinder_12.s_valve_coefficients)},
+};
+static const struct pointer_binding res_in_state[520] = { /* s->res into the state */
+  /* forward kernel of base_forward */
+  {0, IN_STATE(buffers.base.V)},
+  {1, IN_STATE(buffers.base.V_r)},
+  {2, IN_STATE(buffers.base.dV_r)},
+  {3, IN_STATE(buffers.base.g_up)},
+  /* reference kernel of references_joint_01 */
+  {4, IN_STATE(buffers.references.dq_r_joint_01)},
+  {5, IN_STATE(buffers.references.ddq_r_joint_01)},
+  /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
+  {6, IN_STATE(buffers.references.dq_r_joint_02)},
+  {7, IN_STATE(buffers.references.ddq_r_joint_02)},
+  /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
+  {8, IN_STATE(buffers.references.dq_r_joint_03)},
+  {9, IN_STATE(buffers.references.ddq_r_joint_03)},
+  /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
+  {10, IN_STATE(buffers.references.dq_r_joint_04)},
+  {11, IN_STATE(buffers.references.ddq_r_joint_04)},
+  /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
+  {12, IN_STATE(buffers.references.dq_r_joint_05)},
+  {13, IN_STATE(buffers.references.ddq_r_joint_05)},
+  /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
+  {14, IN_STATE(buffers.references.dq_r_joint_06)},
+  {15, IN_STATE(buffers.references.ddq_r_joint_06)},
+  /* reference kernel of references_joint_07, running references_joint_01's code (identical C) */
+  {16, IN_STATE(buffers.references.dq_r_joint_07)},
+  {17, IN_STATE(buffers.references.ddq_r_joint_07)},
+  /* reference kernel of references_joint_08, running references_joint_01's code (identical C) */
+  {18, IN_STATE(buffers.references.dq_r_joint_08)},
+  {19, IN_STATE(buffers.references.ddq_r_joint_08)},
+  /* reference kernel of references_joint_09, running references_joint_01's code (identical C) */
+  {20, IN_STATE(buffers.references.dq_r_joint_09)},
+  {21, IN_STATE(buffers.references.ddq_r_joint_09)},
+  /* reference kernel of references_joint_10, running references_joint_01's code (identical C) */
+  {22, IN_STATE(buffers.references.dq_r_joint_10)},
+  {23, IN_STATE(buffers.references.ddq_r_joint_10)},
+  /* reference kernel of references_joint_11, running references_joint_01's code (identical C) */
+  {24, IN_STATE(buffers.references.dq_r_joint_11)},
+  {25, IN_STATE(buffers.references.ddq_r_joint_11)},
+  /* reference kernel of references_joint_12, running references_joint_01's code (identical C) */
+  {26, IN_STATE(buffers.references.dq_r_joint_12)},
+  {27, IN_STATE(buffers.references.ddq_r_joint_12)},
+  /* forward+adapt kernel of link_01_forward_folded_adapting */
+  {28, IN_STATE(buffers.link_01.V)},
+  {29, IN_STATE(buffers.link_01.V_r)},
+  {30, IN_STATE(buffers.link_01.dV_r)},
+  {31, IN_STATE(buffers.link_01.g_up)},
+  {32, IN_STATE(buffers.link_01.F_star_r)},
+  {33, IN_STATE(buffers.link_01.joint_rotation)},
+  {34, IN_STATE(buffers.link_01.theta_next)},
+  /* forward kernel of link_01_forward_folded */
+  {35, IN_STATE(buffers.link_01.V)},
+  {36, IN_STATE(buffers.link_01.V_r)},
+  {37, IN_STATE(buffers.link_01.dV_r)},
+  {38, IN_STATE(buffers.link_01.g_up)},
+  {39, IN_STATE(buffers.link_01.F_star_r)},
+  {40, IN_STATE(buffers.link_01.joint_rotation)},
+  /* forward+adapt kernel of link_02_forward_adapting */
+  {41, IN_STATE(buffers.link_02.V)},
+  {42, IN_STATE(buffers.link_02.V_r)},
+  {43, IN_STATE(buffers.link_02.dV_r)},
+  {44, IN_STATE(buffers.link_02.g_up)},
+  {45, IN_STATE(buffers.link_02.F_star_r)},
+  {46, IN_STATE(buffers.link_02.joint_rotation)},
+  {47, IN_STATE(buffers.link_02.theta_next)},
+  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
+  {48, IN_STATE(buffers.link_02.V)},
+  {49, IN_STATE(buffers.link_02.V_r)},
+  {50, IN_STATE(buffers.link_02.dV_r)},
+  {51, IN_STATE(buffers.link_02.g_up)},
+  {52, IN_STATE(buffers.link_02.F_star_r)},
+  {53, IN_STATE(buffers.link_02.joint_rotation)},
+  /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {54, IN_STATE(buffers.link_03.V)},
+  {55, IN_STATE(buffers.link_03.V_r)},
+  {56, IN_STATE(buffers.link_03.dV_r)},
+  {57, IN_STATE(buffers.link_03.g_up)},
+  {58, IN_STATE(buffers.link_03.F_star_r)},
+  {59, IN_STATE(buffers.link_03.joint_rotation)},
+  {60, IN_STATE(buffers.link_03.theta_next)},
+  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
+  {61, IN_STATE(buffers.link_03.V)},
+  {62, IN_STATE(buffers.link_03.V_r)},
+  {63, IN_STATE(buffers.link_03.dV_r)},
+  {64, IN_STATE(buffers.link_03.g_up)},
+  {65, IN_STATE(buffers.link_03.F_star_r)},
+  {66, IN_STATE(buffers.link_03.joint_rotation)},
+  /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {67, IN_STATE(buffers.link_04.V)},
+  {68, IN_STATE(buffers.link_04.V_r)},
+  {69, IN_STATE(buffers.link_04.dV_r)},
+  {70, IN_STATE(buffers.link_04.g_up)},
+  {71, IN_STATE(buffers.link_04.F_star_r)},
+  {72, IN_STATE(buffers.link_04.joint_rotation)},
+  {73, IN_STATE(buffers.link_04.theta_next)},
+  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
+  {74, IN_STATE(buffers.link_04.V)},
+  {75, IN_STATE(buffers.link_04.V_r)},
+  {76, IN_STATE(buffers.link_04.dV_r)},
+  {77, IN_STATE(buffers.link_04.g_up)},
+  {78, IN_STATE(buffers.link_04.F_star_r)},
+  {79, IN_STATE(buffers.link_04.joint_rotation)},
+  /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {80, IN_STATE(buffers.link_05.V)},
+  {81, IN_STATE(buffers.link_05.V_r)},
+  {82, IN_STATE(buffers.link_05.dV_r)},
+  {83, IN_STATE(buffers.link_05.g_up)},
+  {84, IN_STATE(buffers.link_05.F_star_r)},
+  {85, IN_STATE(buffers.link_05.joint_rotation)},
+  {86, IN_STATE(buffers.link_05.theta_next)},
+  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
+  {87, IN_STATE(buffers.link_05.V)},
+  {88, IN_STATE(buffers.link_05.V_r)},
+  {89, IN_STATE(buffers.link_05.dV_r)},
+  {90, IN_STATE(buffers.link_05.g_up)},
+  {91, IN_STATE(buffers.link_05.F_star_r)},
+  {92, IN_STATE(buffers.link_05.joint_rotation)},
+  /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {93, IN_STATE(buffers.link_06.V)},
+  {94, IN_STATE(buffers.link_06.V_r)},
+  {95, IN_STATE(buffers.link_06.dV_r)},
+  {96, IN_STATE(buffers.link_06.g_up)},
+  {97, IN_STATE(buffers.link_06.F_star_r)},
+  {98, IN_STATE(buffers.link_06.joint_rotation)},
+  {99, IN_STATE(buffers.link_06.theta_next)},
+  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
+  {100, IN_STATE(buffers.link_06.V)},
+  {101, IN_STATE(buffers.link_06.V_r)},
+  {102, IN_STATE(buffers.link_06.dV_r)},
+  {103, IN_STATE(buffers.link_06.g_up)},
+  {104, IN_STATE(buffers.link_06.F_star_r)},
+  {105, IN_STATE(buffers.link_06.joint_rotation)},
+  /* forward+adapt kernel of link_07_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {106, IN_STATE(buffers.link_07.V)},
+  {107, IN_STATE(buffers.link_07.V_r)},
+  {108, IN_STATE(buffers.link_07.dV_r)},
+  {109, IN_STATE(buffers.link_07.g_up)},
+  {110, IN_STATE(buffers.link_07.F_star_r)},
+  {111, IN_STATE(buffers.link_07.joint_rotation)},
+  {112, IN_STATE(buffers.link_07.theta_next)},
+  /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
+  {113, IN_STATE(buffers.link_07.V)},
+  {114, IN_STATE(buffers.link_07.V_r)},
+  {115, IN_STATE(buffers.link_07.dV_r)},
+  {116, IN_STATE(buffers.link_07.g_up)},
+  {117, IN_STATE(buffers.link_07.F_star_r)},
+  {118, IN_STATE(buffers.link_07.joint_rotation)},
+  /* forward+adapt kernel of link_08_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {119, IN_STATE(buffers.link_08.V)},
+  {120, IN_STATE(buffers.link_08.V_r)},
+  {121, IN_STATE(buffers.link_08.dV_r)},
+  {122, IN_STATE(buffers.link_08.g_up)},
+  {123, IN_STATE(buffers.link_08.F_star_r)},
+  {124, IN_STATE(buffers.link_08.joint_rotation)},
+  {125, IN_STATE(buffers.link_08.theta_next)},
+  /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
+  {126, IN_STATE(buffers.link_08.V)},
+  {127, IN_STATE(buffers.link_08.V_r)},
+  {128, IN_STATE(buffers.link_08.dV_r)},
+  {129, IN_STATE(buffers.link_08.g_up)},
+  {130, IN_STATE(buffers.link_08.F_star_r)},
+  {131, IN_STATE(buffers.link_08.joint_rotation)},
+  /* forward+adapt kernel of link_09_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {132, IN_STATE(buffers.link_09.V)},
+  {133, IN_STATE(buffers.link_09.V_r)},
+  {134, IN_STATE(buffers.link_09.dV_r)},
+  {135, IN_STATE(buffers.link_09.g_up)},
+  {136, IN_STATE(buffers.link_09.F_star_r)},
+  {137, IN_STATE(buffers.link_09.joint_rotation)},
+  {138, IN_STATE(buffers.link_09.theta_next)},
+  /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
+  {139, IN_STATE(buffers.link_09.V)},
+  {140, IN_STATE(buffers.link_09.V_r)},
+  {141, IN_STATE(buffers.link_09.dV_r)},
+  {142, IN_STATE(buffers.link_09.g_up)},
+  {143, IN_STATE(buffers.link_09.F_star_r)},
+  {144, IN_STATE(buffers.link_09.joint_rotation)},
+  /* forward+adapt kernel of link_10_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {145, IN_STATE(buffers.link_10.V)},
+  {146, IN_STATE(buffers.link_10.V_r)},
+  {147, IN_STATE(buffers.link_10.dV_r)},
+  {148, IN_STATE(buffers.link_10.g_up)},
+  {149, IN_STATE(buffers.link_10.F_star_r)},
+  {150, IN_STATE(buffers.link_10.joint_rotation)},
+  {151, IN_STATE(buffers.link_10.theta_next)},
+  /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
+  {152, IN_STATE(buffers.link_10.V)},
+  {153, IN_STATE(buffers.link_10.V_r)},
+  {154, IN_STATE(buffers.link_10.dV_r)},
+  {155, IN_STATE(buffers.link_10.g_up)},
+  {156, IN_STATE(buffers.link_10.F_star_r)},
+  {157, IN_STATE(buffers.link_10.joint_rotation)},
+  /* forward+adapt kernel of link_11_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {158, IN_STATE(buffers.link_11.V)},
+  {159, IN_STATE(buffers.link_11.V_r)},
+  {160, IN_STATE(buffers.link_11.dV_r)},
+  {161, IN_STATE(buffers.link_11.g_up)},
+  {162, IN_STATE(buffers.link_11.F_star_r)},
+  {163, IN_STATE(buffers.link_11.joint_rotation)},
+  {164, IN_STATE(buffers.link_11.theta_next)},
+  /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
+  {165, IN_STATE(buffers.link_11.V)},
+  {166, IN_STATE(buffers.link_11.V_r)},
+  {167, IN_STATE(buffers.link_11.dV_r)},
+  {168, IN_STATE(buffers.link_11.g_up)},
+  {169, IN_STATE(buffers.link_11.F_star_r)},
+  {170, IN_STATE(buffers.link_11.joint_rotation)},
+  /* forward+adapt kernel of link_12_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {171, IN_STATE(buffers.link_12.V)},
+  {172, IN_STATE(buffers.link_12.V_r)},
+  {173, IN_STATE(buffers.link_12.dV_r)},
+  {174, IN_STATE(buffers.link_12.g_up)},
+  {175, IN_STATE(buffers.link_12.F_star_r)},
+  {176, IN_STATE(buffers.link_12.joint_rotation)},
+  {177, IN_STATE(buffers.link_12.theta_next)},
+  /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
+  {178, IN_STATE(buffers.link_12.V)},
+  {179, IN_STATE(buffers.link_12.V_r)},
+  {180, IN_STATE(buffers.link_12.dV_r)},
+  {181, IN_STATE(buffers.link_12.g_up)},
+  {182, IN_STATE(buffers.link_12.F_star_r)},
+  {183, IN_STATE(buffers.link_12.joint_rotation)},
+  /* backward kernel of link_12_backward_folded */
+  {184, IN_STATE(buffers.link_12.F_r)},
+  {185, IN_STATE(buffers.link_12.tau_r)},
+  {186, IN_STATE(buffers.link_12.to_parent)},
+  /* backward kernel of link_11_backward, running link_01_backward's code (identical C) */
+  {187, IN_STATE(buffers.link_11.F_r)},
+  {188, IN_STATE(buffers.link_11.tau_r)},
+  {189, IN_STATE(buffers.link_11.to_parent)},
+  /* backward kernel of link_10_backward, running link_01_backward's code (identical C) */
+  {190, IN_STATE(buffers.link_10.F_r)},
+  {191, IN_STATE(buffers.link_10.tau_r)},
+  {192, IN_STATE(buffers.link_10.to_parent)},
+  /* backward kernel of link_09_backward, running link_01_backward's code (identical C) */
+  {193, IN_STATE(buffers.link_09.F_r)},
+  {194, IN_STATE(buffers.link_09.tau_r)},
+  {195, IN_STATE(buffers.link_09.to_parent)},
+  /* backward kernel of link_08_backward, running link_01_backward's code (identical C) */
+  {196, IN_STATE(buffers.link_08.F_r)},
+  {197, IN_STATE(buffers.link_08.tau_r)},
+  {198, IN_STATE(buffers.link_08.to_parent)},
+  /* backward kernel of link_07_backward, running link_01_backward's code (identical C) */
+  {199, IN_STATE(buffers.link_07.F_r)},
+  {200, IN_STATE(buffers.link_07.tau_r)},
+  {201, IN_STATE(buffers.link_07.to_parent)},
+  /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
+  {202, IN_STATE(buffers.link_06.F_r)},
+  {203, IN_STATE(buffers.link_06.tau_r)},
+  {204, IN_STATE(buffers.link_06.to_parent)},
+  /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
+  {205, IN_STATE(buffers.link_05.F_r)},
+  {206, IN_STATE(buffers.link_05.tau_r)},
+  {207, IN_STATE(buffers.link_05.to_parent)},
+  /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
+  {208, IN_STATE(buffers.link_04.F_r)},
+  {209, IN_STATE(buffers.link_04.tau_r)},
+  {210, IN_STATE(buffers.link_04.to_parent)},
+  /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
+  {211, IN_STATE(buffers.link_03.F_r)},
+  {212, IN_STATE(buffers.link_03.tau_r)},
+  {213, IN_STATE(buffers.link_03.to_parent)},
+  /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
+  {214, IN_STATE(buffers.link_02.F_r)},
+  {215, IN_STATE(buffers.link_02.tau_r)},
+  {216, IN_STATE(buffers.link_02.to_parent)},
+  /* backward kernel of link_01_backward */
+  {217, IN_STATE(buffers.link_01.F_r)},
+  {218, IN_STATE(buffers.link_01.tau_r)},
+  {219, IN_STATE(buffers.link_01.to_parent)},
+  /* control+adapt_friction kernel of cylinder_01_control_shared_trig_adapting */
+  {220, IN_STATE(buffers.cylinder_01.u)},
+  {221, IN_STATE(buffers.cylinder_01.f_pr)},
+  {222, IN_STATE(buffers.cylinder_01.f_p)},
+  {223, IN_STATE(buffers.cylinder_01.x)},
+  {224, IN_STATE(buffers.cylinder_01.dx_r)},
+  {225, IN_STATE(buffers.cylinder_01.flags)},
+  {226, IN_STATE(buffers.cylinder_01.f_pr_next)},
+  {227, IN_STATE(buffers.cylinder_01.df_pr_next)},
+  {228, IN_STATE(buffers.cylinder_01.s_friction)},
+  {229, IN_STATE(buffers.cylinder_01.s_cylinder)},
+  {230, IN_STATE(buffers.cylinder_01.s_valve_coefficients)},
+  {231, IN_STATE(buffers.cylinder_01.friction_next)},
+  /* control kernel of cylinder_01_control_shared_trig */
+  {232, IN_STATE(buffers.cylinder_01.u)},
+  {233, IN_STATE(buffers.cylinder_01.f_pr)},
+  {234, IN_STATE(buffers.cylinder_01.f_p)},
+  {235, IN_STATE(buffers.cylinder_01.x)},
+  {236, IN_STATE(buffers.cylinder_01.dx_r)},
+  {237, IN_STATE(buffers.cylinder_01.flags)},
+  {238, IN_STATE(buffers.cylinder_01.f_pr_next)},
+  {239, IN_STATE(buffers.cylinder_01.df_pr_next)},
+  {240, IN_STATE(buffers.cylinder_01.s_friction)},
+  {241, IN_STATE(buffers.cylinder_01.s_cylinder)},
+  {242, IN_STATE(buffers.cylinder_01.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {243, IN_STATE(buffers.cylinder_02.u)},
+  {244, IN_STATE(buffers.cylinder_02.f_pr)},
+  {245, IN_STATE(buffers.cylinder_02.f_p)},
+  {246, IN_STATE(buffers.cylinder_02.x)},
+  {247, IN_STATE(buffers.cylinder_02.dx_r)},
+  {248, IN_STATE(buffers.cylinder_02.flags)},
+  {249, IN_STATE(buffers.cylinder_02.f_pr_next)},
+  {250, IN_STATE(buffers.cylinder_02.df_pr_next)},
+  {251, IN_STATE(buffers.cylinder_02.s_friction)},
+  {252, IN_STATE(buffers.cylinder_02.s_cylinder)},
+  {253, IN_STATE(buffers.cylinder_02.s_valve_coefficients)},
+  {254, IN_STATE(buffers.cylinder_02.friction_next)},
+  /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {255, IN_STATE(buffers.cylinder_02.u)},
+  {256, IN_STATE(buffers.cylinder_02.f_pr)},
+  {257, IN_STATE(buffers.cylinder_02.f_p)},
+  {258, IN_STATE(buffers.cylinder_02.x)},
+  {259, IN_STATE(buffers.cylinder_02.dx_r)},
+  {260, IN_STATE(buffers.cylinder_02.flags)},
+  {261, IN_STATE(buffers.cylinder_02.f_pr_next)},
+  {262, IN_STATE(buffers.cylinder_02.df_pr_next)},
+  {263, IN_STATE(buffers.cylinder_02.s_friction)},
+  {264, IN_STATE(buffers.cylinder_02.s_cylinder)},
+  {265, IN_STATE(buffers.cylinder_02.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {266, IN_STATE(buffers.cylinder_03.u)},
+  {267, IN_STATE(buffers.cylinder_03.f_pr)},
+  {268, IN_STATE(buffers.cylinder_03.f_p)},
+  {269, IN_STATE(buffers.cylinder_03.x)},
+  {270, IN_STATE(buffers.cylinder_03.dx_r)},
+  {271, IN_STATE(buffers.cylinder_03.flags)},
+  {272, IN_STATE(buffers.cylinder_03.f_pr_next)},
+  {273, IN_STATE(buffers.cylinder_03.df_pr_next)},
+  {274, IN_STATE(buffers.cylinder_03.s_friction)},
+  {275, IN_STATE(buffers.cylinder_03.s_cylinder)},
+  {276, IN_STATE(buffers.cylinder_03.s_valve_coefficients)},
+  {277, IN_STATE(buffers.cylinder_03.friction_next)},
+  /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {278, IN_STATE(buffers.cylinder_03.u)},
+  {279, IN_STATE(buffers.cylinder_03.f_pr)},
+  {280, IN_STATE(buffers.cylinder_03.f_p)},
+  {281, IN_STATE(buffers.cylinder_03.x)},
+  {282, IN_STATE(buffers.cylinder_03.dx_r)},
+  {283, IN_STATE(buffers.cylinder_03.flags)},
+  {284, IN_STATE(buffers.cylinder_03.f_pr_next)},
+  {285, IN_STATE(buffers.cylinder_03.df_pr_next)},
+  {286, IN_STATE(buffers.cylinder_03.s_friction)},
+  {287, IN_STATE(buffers.cylinder_03.s_cylinder)},
+  {288, IN_STATE(buffers.cylinder_03.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {289, IN_STATE(buffers.cylinder_04.u)},
+  {290, IN_STATE(buffers.cylinder_04.f_pr)},
+  {291, IN_STATE(buffers.cylinder_04.f_p)},
+  {292, IN_STATE(buffers.cylinder_04.x)},
+  {293, IN_STATE(buffers.cylinder_04.dx_r)},
+  {294, IN_STATE(buffers.cylinder_04.flags)},
+  {295, IN_STATE(buffers.cylinder_04.f_pr_next)},
+  {296, IN_STATE(buffers.cylinder_04.df_pr_next)},
+  {297, IN_STATE(buffers.cylinder_04.s_friction)},
+  {298, IN_STATE(buffers.cylinder_04.s_cylinder)},
+  {299, IN_STATE(buffers.cylinder_04.s_valve_coefficients)},
+  {300, IN_STATE(buffers.cylinder_04.friction_next)},
+  /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {301, IN_STATE(buffers.cylinder_04.u)},
+  {302, IN_STATE(buffers.cylinder_04.f_pr)},
+  {303, IN_STATE(buffers.cylinder_04.f_p)},
+  {304, IN_STATE(buffers.cylinder_04.x)},
+  {305, IN_STATE(buffers.cylinder_04.dx_r)},
+  {306, IN_STATE(buffers.cylinder_04.flags)},
+  {307, IN_STATE(buffers.cylinder_04.f_pr_next)},
+  {308, IN_STATE(buffers.cylinder_04.df_pr_next)},
+  {309, IN_STATE(buffers.cylinder_04.s_friction)},
+  {310, IN_STATE(buffers.cylinder_04.s_cylinder)},
+  {311, IN_STATE(buffers.cylinder_04.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {312, IN_STATE(buffers.cylinder_05.u)},
+  {313, IN_STATE(buffers.cylinder_05.f_pr)},
+  {314, IN_STATE(buffers.cylinder_05.f_p)},
+  {315, IN_STATE(buffers.cylinder_05.x)},
+  {316, IN_STATE(buffers.cylinder_05.dx_r)},
+  {317, IN_STATE(buffers.cylinder_05.flags)},
+  {318, IN_STATE(buffers.cylinder_05.f_pr_next)},
+  {319, IN_STATE(buffers.cylinder_05.df_pr_next)},
+  {320, IN_STATE(buffers.cylinder_05.s_friction)},
+  {321, IN_STATE(buffers.cylinder_05.s_cylinder)},
+  {322, IN_STATE(buffers.cylinder_05.s_valve_coefficients)},
+  {323, IN_STATE(buffers.cylinder_05.friction_next)},
+  /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {324, IN_STATE(buffers.cylinder_05.u)},
+  {325, IN_STATE(buffers.cylinder_05.f_pr)},
+  {326, IN_STATE(buffers.cylinder_05.f_p)},
+  {327, IN_STATE(buffers.cylinder_05.x)},
+  {328, IN_STATE(buffers.cylinder_05.dx_r)},
+  {329, IN_STATE(buffers.cylinder_05.flags)},
+  {330, IN_STATE(buffers.cylinder_05.f_pr_next)},
+  {331, IN_STATE(buffers.cylinder_05.df_pr_next)},
+  {332, IN_STATE(buffers.cylinder_05.s_friction)},
+  {333, IN_STATE(buffers.cylinder_05.s_cylinder)},
+  {334, IN_STATE(buffers.cylinder_05.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {335, IN_STATE(buffers.cylinder_06.u)},
+  {336, IN_STATE(buffers.cylinder_06.f_pr)},
+  {337, IN_STATE(buffers.cylinder_06.f_p)},
+  {338, IN_STATE(buffers.cylinder_06.x)},
+  {339, IN_STATE(buffers.cylinder_06.dx_r)},
+  {340, IN_STATE(buffers.cylinder_06.flags)},
+  {341, IN_STATE(buffers.cylinder_06.f_pr_next)},
+  {342, IN_STATE(buffers.cylinder_06.df_pr_next)},
+  {343, IN_STATE(buffers.cylinder_06.s_friction)},
+  {344, IN_STATE(buffers.cylinder_06.s_cylinder)},
+  {345, IN_STATE(buffers.cylinder_06.s_valve_coefficients)},
+  {346, IN_STATE(buffers.cylinder_06.friction_next)},
+  /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {347, IN_STATE(buffers.cylinder_06.u)},
+  {348, IN_STATE(buffers.cylinder_06.f_pr)},
+  {349, IN_STATE(buffers.cylinder_06.f_p)},
+  {350, IN_STATE(buffers.cylinder_06.x)},
+  {351, IN_STATE(buffers.cylinder_06.dx_r)},
+  {352, IN_STATE(buffers.cylinder_06.flags)},
+  {353, IN_STATE(buffers.cylinder_06.f_pr_next)},
+  {354, IN_STATE(buffers.cylinder_06.df_pr_next)},
+  {355, IN_STATE(buffers.cylinder_06.s_friction)},
+  {356, IN_STATE(buffers.cylinder_06.s_cylinder)},
+  {357, IN_STATE(buffers.cylinder_06.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_07_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {358, IN_STATE(buffers.cylinder_07.u)},
+  {359, IN_STATE(buffers.cylinder_07.f_pr)},
+  {360, IN_STATE(buffers.cylinder_07.f_p)},
+  {361, IN_STATE(buffers.cylinder_07.x)},
+  {362, IN_STATE(buffers.cylinder_07.dx_r)},
+  {363, IN_STATE(buffers.cylinder_07.flags)},
+  {364, IN_STATE(buffers.cylinder_07.f_pr_next)},
+  {365, IN_STATE(buffers.cylinder_07.df_pr_next)},
+  {366, IN_STATE(buffers.cylinder_07.s_friction)},
+  {367, IN_STATE(buffers.cylinder_07.s_cylinder)},
+  {368, IN_STATE(buffers.cylinder_07.s_valve_coefficients)},
+  {369, IN_STATE(buffers.cylinder_07.friction_next)},
+  /* control kernel of cylinder_07_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {370, IN_STATE(buffers.cylinder_07.u)},
+  {371, IN_STATE(buffers.cylinder_07.f_pr)},
+  {372, IN_STATE(buffers.cylinder_07.f_p)},
+  {373, IN_STATE(buffers.cylinder_07.x)},
+  {374, IN_STATE(buffers.cylinder_07.dx_r)},
+  {375, IN_STATE(buffers.cylinder_07.flags)},
+  {376, IN_STATE(buffers.cylinder_07.f_pr_next)},
+  {377, IN_STATE(buffers.cylinder_07.df_pr_next)},
+  {378, IN_STATE(buffers.cylinder_07.s_friction)},
+  {379, IN_STATE(buffers.cylinder_07.s_cylinder)},
+  {380, IN_STATE(buffers.cylinder_07.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_08_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {381, IN_STATE(buffers.cylinder_08.u)},
+  {382, IN_STATE(buffers.cylinder_08.f_pr)},
+  {383, IN_STATE(buffers.cylinder_08.f_p)},
+  {384, IN_STATE(buffers.cylinder_08.x)},
+  {385, IN_STATE(buffers.cylinder_08.dx_r)},
+  {386, IN_STATE(buffers.cylinder_08.flags)},
+  {387, IN_STATE(buffers.cylinder_08.f_pr_next)},
+  {388, IN_STATE(buffers.cylinder_08.df_pr_next)},
+  {389, IN_STATE(buffers.cylinder_08.s_friction)},
+  {390, IN_STATE(buffers.cylinder_08.s_cylinder)},
+  {391, IN_STATE(buffers.cylinder_08.s_valve_coefficients)},
+  {392, IN_STATE(buffers.cylinder_08.friction_next)},
+  /* control kernel of cylinder_08_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {393, IN_STATE(buffers.cylinder_08.u)},
+  {394, IN_STATE(buffers.cylinder_08.f_pr)},
+  {395, IN_STATE(buffers.cylinder_08.f_p)},
+  {396, IN_STATE(buffers.cylinder_08.x)},
+  {397, IN_STATE(buffers.cylinder_08.dx_r)},
+  {398, IN_STATE(buffers.cylinder_08.flags)},
+  {399, IN_STATE(buffers.cylinder_08.f_pr_next)},
+  {400, IN_STATE(buffers.cylinder_08.df_pr_next)},
+  {401, IN_STATE(buffers.cylinder_08.s_friction)},
+  {402, IN_STATE(buffers.cylinder_08.s_cylinder)},
+  {403, IN_STATE(buffers.cylinder_08.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_09_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {404, IN_STATE(buffers.cylinder_09.u)},
+  {405, IN_STATE(buffers.cylinder_09.f_pr)},
+  {406, IN_STATE(buffers.cylinder_09.f_p)},
+  {407, IN_STATE(buffers.cylinder_09.x)},
+  {408, IN_STATE(buffers.cylinder_09.dx_r)},
+  {409, IN_STATE(buffers.cylinder_09.flags)},
+  {410, IN_STATE(buffers.cylinder_09.f_pr_next)},
+  {411, IN_STATE(buffers.cylinder_09.df_pr_next)},
+  {412, IN_STATE(buffers.cylinder_09.s_friction)},
+  {413, IN_STATE(buffers.cylinder_09.s_cylinder)},
+  {414, IN_STATE(buffers.cylinder_09.s_valve_coefficients)},
+  {415, IN_STATE(buffers.cylinder_09.friction_next)},
+  /* control kernel of cylinder_09_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {416, IN_STATE(buffers.cylinder_09.u)},
+  {417, IN_STATE(buffers.cylinder_09.f_pr)},
+  {418, IN_STATE(buffers.cylinder_09.f_p)},
+  {419, IN_STATE(buffers.cylinder_09.x)},
+  {420, IN_STATE(buffers.cylinder_09.dx_r)},
+  {421, IN_STATE(buffers.cylinder_09.flags)},
+  {422, IN_STATE(buffers.cylinder_09.f_pr_next)},
+  {423, IN_STATE(buffers.cylinder_09.df_pr_next)},
+  {424, IN_STATE(buffers.cylinder_09.s_friction)},
+  {425, IN_STATE(buffers.cylinder_09.s_cylinder)},
+  {426, IN_STATE(buffers.cylinder_09.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_10_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {427, IN_STATE(buffers.cylinder_10.u)},
+  {428, IN_STATE(buffers.cylinder_10.f_pr)},
+  {429, IN_STATE(buffers.cylinder_10.f_p)},
+  {430, IN_STATE(buffers.cylinder_10.x)},
+  {431, IN_STATE(buffers.cylinder_10.dx_r)},
+  {432, IN_STATE(buffers.cylinder_10.flags)},
+  {433, IN_STATE(buffers.cylinder_10.f_pr_next)},
+  {434, IN_STATE(buffers.cylinder_10.df_pr_next)},
+  {435, IN_STATE(buffers.cylinder_10.s_friction)},
+  {436, IN_STATE(buffers.cylinder_10.s_cylinder)},
+  {437, IN_STATE(buffers.cylinder_10.s_valve_coefficients)},
+  {438, IN_STATE(buffers.cylinder_10.friction_next)},
+  /* control kernel of cylinder_10_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {439, IN_STATE(buffers.cylinder_10.u)},
+  {440, IN_STATE(buffers.cylinder_10.f_pr)},
+  {441, IN_STATE(buffers.cylinder_10.f_p)},
+  {442, IN_STATE(buffers.cylinder_10.x)},
+  {443, IN_STATE(buffers.cylinder_10.dx_r)},
+  {444, IN_STATE(buffers.cylinder_10.flags)},
+  {445, IN_STATE(buffers.cylinder_10.f_pr_next)},
+  {446, IN_STATE(buffers.cylinder_10.df_pr_next)},
+  {447, IN_STATE(buffers.cylinder_10.s_friction)},
+  {448, IN_STATE(buffers.cylinder_10.s_cylinder)},
+  {449, IN_STATE(buffers.cylinder_10.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_11_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {450, IN_STATE(buffers.cylinder_11.u)},
+  {451, IN_STATE(buffers.cylinder_11.f_pr)},
+  {452, IN_STATE(buffers.cylinder_11.f_p)},
+  {453, IN_STATE(buffers.cylinder_11.x)},
+  {454, IN_STATE(buffers.cylinder_11.dx_r)},
+  {455, IN_STATE(buffers.cylinder_11.flags)},
+  {456, IN_STATE(buffers.cylinder_11.f_pr_next)},
+  {457, IN_STATE(buffers.cylinder_11.df_pr_next)},
+  {458, IN_STATE(buffers.cylinder_11.s_friction)},
+  {459, IN_STATE(buffers.cylinder_11.s_cylinder)},
+  {460, IN_STATE(buffers.cylinder_11.s_valve_coefficients)},
+  {461, IN_STATE(buffers.cylinder_11.friction_next)},
+  /* control kernel of cylinder_11_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {462, IN_STATE(buffers.cylinder_11.u)},
+  {463, IN_STATE(buffers.cylinder_11.f_pr)},
+  {464, IN_STATE(buffers.cylinder_11.f_p)},
+  {465, IN_STATE(buffers.cylinder_11.x)},
+  {466, IN_STATE(buffers.cylinder_11.dx_r)},
+  {467, IN_STATE(buffers.cylinder_11.flags)},
+  {468, IN_STATE(buffers.cylinder_11.f_pr_next)},
+  {469, IN_STATE(buffers.cylinder_11.df_pr_next)},
+  {470, IN_STATE(buffers.cylinder_11.s_friction)},
+  {471, IN_STATE(buffers.cylinder_11.s_cylinder)},
+  {472, IN_STATE(buffers.cylinder_11.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_12_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {473, IN_STATE(buffers.cylinder_12.u)},
+  {474, IN_STATE(buffers.cylinder_12.f_pr)},
+  {475, IN_STATE(buffers.cylinder_12.f_p)},
+  {476, IN_STATE(buffers.cylinder_12.x)},
+  {477, IN_STATE(buffers.cylinder_12.dx_r)},
+  {478, IN_STATE(buffers.cylinder_12.flags)},
+  {479, IN_STATE(buffers.cylinder_12.f_pr_next)},
+  {480, IN_STATE(buffers.cylinder_12.df_pr_next)},
+  {481, IN_STATE(buffers.cylinder_12.s_friction)},
+  {482, IN_STATE(buffers.cylinder_12.s_cylinder)},
+  {483, IN_STATE(buffers.cylinder_12.s_valve_coefficients)},
+  {484, IN_STATE(buffers.cylinder_12.friction_next)},
+  /* control kernel of cylinder_12_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {485, IN_STATE(buffers.cylinder_12.u)},
+  {486, IN_STATE(buffers.cylinder_12.f_pr)},
+  {487, IN_STATE(buffers.cylinder_12.f_p)},
+  {488, IN_STATE(buffers.cylinder_12.x)},
+  {489, IN_STATE(buffers.cylinder_12.dx_r)},
+  {490, IN_STATE(buffers.cylinder_12.flags)},
+  {491, IN_STATE(buffers.cylinder_12.f_pr_next)},
+  {492, IN_STATE(buffers.cylinder_12.df_pr_next)},
+  {493, IN_STATE(buffers.cylinder_12.s_friction)},
+  {494, IN_STATE(buffers.cylinder_12.s_cylinder)},
+  {495, IN_STATE(buffers.cylinder_12.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
+  {496, IN_STATE(buffers.cylinder_01.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {497, IN_STATE(buffers.cylinder_01.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {498, IN_STATE(buffers.cylinder_02.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {499, IN_STATE(buffers.cylinder_02.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {500, IN_STATE(buffers.cylinder_03.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {501, IN_STATE(buffers.cylinder_03.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {502, IN_STATE(buffers.cylinder_04.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {503, IN_STATE(buffers.cylinder_04.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {504, IN_STATE(buffers.cylinder_05.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {505, IN_STATE(buffers.cylinder_05.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {506, IN_STATE(buffers.cylinder_06.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {507, IN_STATE(buffers.cylinder_06.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {508, IN_STATE(buffers.cylinder_07.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_07_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {509, IN_STATE(buffers.cylinder_07.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {510, IN_STATE(buffers.cylinder_08.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_08_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {511, IN_STATE(buffers.cylinder_08.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {512, IN_STATE(buffers.cylinder_09.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_09_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {513, IN_STATE(buffers.cylinder_09.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {514, IN_STATE(buffers.cylinder_10.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_10_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {515, IN_STATE(buffers.cylinder_10.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {516, IN_STATE(buffers.cylinder_11.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_11_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {517, IN_STATE(buffers.cylinder_11.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {518, IN_STATE(buffers.cylinder_12.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_12_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {519, IN_STATE(buffers.cylinder_12.valve_coefficients_next)},
+};
+
+static void bind_tables(chain_12_state_t *s, const chain_12_params_t *p) {
+  int i;
+  for (i = 0; i < 961; ++i) {
+    s->arg[arg_in_params[i].slot] = (const VDC_REAL *)((const char *)p + arg_in_params[i].offset);
+  }
+  for (i = 0; i < 672; ++i) {
+    s->arg[arg_in_state[i].slot] = (const VDC_REAL *)((const char *)s + arg_in_state[i].offset);
+  }
+  for (i = 0; i < 520; ++i) {
+    s->res[res_in_state[i].slot] = (VDC_REAL *)((char *)s + res_in_state[i].offset);
+  }
+  (void)i;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }

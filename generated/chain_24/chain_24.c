@@ -6,6 +6,8 @@
  * torques), actuators (required piston force, valve command), then status, outputs
  * and the state update. No loop depends on data.
  */
+#include <stddef.h> /* offsetof, size_t: the set-up tables' byte offsets */
+
 #include "chain_24.h"
 
 #include "chain_24_base.h"
@@ -59,6 +61,10 @@
 #include "chain_24_cylinder_23.h"
 #include "chain_24_cylinder_24.h"
 #include "chain_24_folded.h"
+
+/* byte offsets of members in the parameters and in the state (the set-up tables) */
+#define IN_PARAMS(member) offsetof(chain_24_params_t, member)
+#define IN_STATE(member) offsetof(chain_24_state_t, member)
 
 #define CHAIN_24_STATE_MAGIC 1447314225u
 #define CHAIN_24_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -1945,1929 +1951,1963 @@ static void safe_outputs(chain_24_outputs_t *out, uint32_t status) {
 unsigned long chain_24_sizeof_state(void) { return (unsigned long)sizeof(chain_24_state_t); }
 unsigned long chain_24_sizeof_params(void) { return (unsigned long)sizeof(chain_24_params_t); }
 
+/* init's parameter checks in order, one row each: the first that fails gives init's code
+ * (a table and one loop instead of one inlined loop per check: codegen/tables.py). */
+enum parameter_test { TEST_ALL_FINITE, TEST_ALL_POSITIVE, TEST_ALL_NONNEGATIVE, TEST_ALL_SWITCHES, TEST_ALL_SIGNS, TEST_ALL_POLES, TEST_IS_ROTATION, TEST_BOUNDS_ORDERED, TEST_ALL_WITHIN };
+struct parameter_check {
+  unsigned char test; /* enum parameter_test */
+  unsigned char code;
+  unsigned short count;
+  size_t at[3]; /* byte offsets in the parameters: values, lower, upper */
+};
+static const struct parameter_check parameter_checks[1921] = {
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(base.gravity)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_01)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_02)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_03)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_04)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_05)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_06)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_07)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_08)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_09)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_10)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_11)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_12)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_13)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_14)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_15)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_16)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_17)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_18)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_19)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_20)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_21)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_22)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_23)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_joint_24)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_01.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_01.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_01.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_01.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_01.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_01.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_01.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_01.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_02.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_02.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_02.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_02.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_02.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_02.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_02.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_02.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_03.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_03.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_03.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_03.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_03.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_03.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_03.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_03.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_04.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_04.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_04.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_04.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_04.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_04.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_04.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_04.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_05.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_05.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_05.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_05.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_05.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_05.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_05.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_05.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_06.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_06.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_06.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_06.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_06.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_06.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_06.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_06.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_07.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_07.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_07.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_07.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_07.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_07.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_07.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_07.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_08.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_08.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_08.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_08.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_08.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_08.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_08.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_08.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_09.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_09.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_09.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_09.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_09.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_09.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_09.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_09.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_10.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_10.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_10.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_10.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_10.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_10.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_10.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_10.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_11.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_11.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_11.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_11.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_11.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_11.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_11.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_11.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_12.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_12.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_12.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_12.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_12.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_12.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_12.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_12.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_13.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_13.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_13.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_13.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_13.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_13.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_13.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_13.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_14.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_14.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_14.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_14.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_14.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_14.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_14.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_14.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_15.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_15.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_15.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_15.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_15.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_15.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_15.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_15.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_16.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_16.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_16.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_16.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_16.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_16.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_16.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_16.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_17.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_17.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_17.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_17.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_17.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_17.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_17.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_17.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_18.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_18.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_18.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_18.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_18.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_18.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_18.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_18.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_19.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_19.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_19.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_19.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_19.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_19.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_19.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_19.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_20.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_20.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_20.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_20.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_20.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_20.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_20.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_20.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_21.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_21.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_21.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_21.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_21.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_21.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_21.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_21.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_22.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_22.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_22.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_22.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_22.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_22.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_22.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_22.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_23.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_23.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_23.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_23.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_23.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_23.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_23.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_23.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(link_24.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(link_24.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(link_24.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_24.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(link_24.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_24.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_24.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(link_24.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_01.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_01.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_01.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_01.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_01.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_01.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_02.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_02.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_02.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_02.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_02.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_02.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_03.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_03.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_03.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_03.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_03.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_03.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_04.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_04.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_04.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_04.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_04.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_04.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_05.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_05.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_05.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_05.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_05.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_05.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_06.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_06.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_06.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_06.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_06.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_06.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_07.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_07.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_07.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_07.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_07.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_07.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_07.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_07.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_07.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_07.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_07.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_07.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_07.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_08.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_08.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_08.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_08.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_08.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_08.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_08.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_08.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_08.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_08.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_08.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_08.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_08.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_09.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_09.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_09.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_09.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_09.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_09.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_09.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_09.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_09.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_09.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_09.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_09.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_09.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_10.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_10.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_10.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_10.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_10.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_10.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_10.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_10.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_10.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_10.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_10.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_10.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_10.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_11.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_11.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_11.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_11.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_11.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_11.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_11.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_11.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_11.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_11.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_11.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_11.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_11.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_12.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_12.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_12.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_12.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_12.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_12.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_12.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_12.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_12.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_12.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_12.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_12.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_12.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_13.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_13.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_13.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_13.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_13.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_13.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_13.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_13.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_13.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_13.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_13.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_13.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_13.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_14.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_14.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_14.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_14.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_14.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_14.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_14.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_14.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_14.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_14.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_14.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_14.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_14.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_15.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_15.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_15.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_15.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_15.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_15.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_15.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_15.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_15.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_15.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_15.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_15.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_15.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_16.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_16.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_16.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_16.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_16.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_16.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_16.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_16.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_16.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_16.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_16.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_16.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_16.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_17.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_17.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_17.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_17.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_17.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_17.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_17.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_17.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_17.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_17.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_17.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_17.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_17.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_18.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_18.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_18.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_18.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_18.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_18.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_18.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_18.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_18.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_18.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_18.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_18.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_18.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_19.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_19.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_19.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_19.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_19.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_19.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_19.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_19.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_19.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_19.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_19.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_19.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_19.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_20.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_20.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_20.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_20.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_20.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_20.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_20.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_20.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_20.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_20.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_20.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_20.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_20.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_21.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_21.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_21.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_21.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_21.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_21.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_21.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_21.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_21.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_21.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_21.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_21.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_21.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_22.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_22.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_22.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_22.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_22.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_22.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_22.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_22.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_22.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_22.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_22.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_22.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_22.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_23.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_23.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_23.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_23.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_23.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_23.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_23.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_23.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_23.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_23.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_23.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_23.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_23.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_24.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_24.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_24.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_24.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_24.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_24.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_24.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(cylinder_24.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_24.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_24.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_24.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(cylinder_24.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(cylinder_24.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_01)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_02)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_03)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_04)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_05)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_06)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_07)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_08)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_09)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_10)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_11)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_12)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_13)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_14)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_15)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_16)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_17)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_18)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_19)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_20)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_21)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_22)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_23)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_joint_24)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_01.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_02.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_03.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_04.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_05.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_06.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_07.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_08.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_09.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_10.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_11.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_12.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_13.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_14.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_15.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_16.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_17.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_18.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_19.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_20.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_21.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_22.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_23.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(link_24.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_01.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_01.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_01.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_02.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_02.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_02.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_03.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_03.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_03.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_04.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_04.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_04.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_05.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_05.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_05.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_06.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_06.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_06.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_07.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_07.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_07.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_08.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_08.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_08.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_09.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_09.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_09.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_10.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_10.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_10.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_11.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_11.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_11.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_12.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_12.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_12.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_13.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_13.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_13.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_13.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_13.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_13.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_13.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_13.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_13.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_13.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_13.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_13.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_13.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_13.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_13.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_14.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_14.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_14.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_14.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_14.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_14.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_14.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_14.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_14.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_14.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_14.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_14.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_14.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_14.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_14.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_15.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_15.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_15.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_15.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_15.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_15.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_15.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_15.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_15.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_15.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_15.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_15.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_15.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_15.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_15.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_16.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_16.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_16.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_16.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_16.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_16.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_16.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_16.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_16.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_16.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_16.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_16.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_16.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_16.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_16.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_17.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_17.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_17.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_17.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_17.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_17.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_17.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_17.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_17.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_17.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_17.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_17.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_17.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_17.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_17.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_18.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_18.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_18.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_18.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_18.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_18.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_18.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_18.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_18.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_18.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_18.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_18.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_18.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_18.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_18.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_19.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_19.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_19.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_19.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_19.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_19.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_19.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_19.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_19.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_19.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_19.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_19.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_19.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_19.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_19.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_20.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_20.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_20.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_20.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_20.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_20.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_20.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_20.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_20.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_20.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_20.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_20.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_20.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_20.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_20.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_21.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_21.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_21.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_21.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_21.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_21.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_21.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_21.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_21.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_21.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_21.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_21.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_21.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_21.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_21.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_22.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_22.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_22.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_22.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_22.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_22.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_22.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_22.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_22.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_22.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_22.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_22.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_22.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_22.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_22.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_23.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_23.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_23.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_23.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_23.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_23.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_23.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_23.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_23.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_23.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_23.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_23.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_23.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_23.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_23.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_24.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_24.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_24.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_24.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_24.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_24.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_24.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_24.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_24.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_24.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_24.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(cylinder_24.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_24.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_24.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(cylinder_24.stroke_margin)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_01.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_02.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_03.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_04.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_05.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_06.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_07.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_08.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_09.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_10.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_11.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_12.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_13.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_14.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_15.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_16.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_17.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_18.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_19.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_20.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_21.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_22.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_23.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(link_24.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_01.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_01.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_01.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_01.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_01.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_02.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_02.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_02.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_02.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_02.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_03.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_03.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_03.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_03.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_03.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_04.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_04.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_04.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_04.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_04.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_05.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_05.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_05.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_05.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_05.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_06.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_06.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_06.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_06.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_06.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_07.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_07.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_07.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_07.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_07.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_08.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_08.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_08.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_08.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_08.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_09.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_09.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_09.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_09.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_09.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_10.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_10.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_10.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_10.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_10.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_11.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_11.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_11.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_11.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_11.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_12.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_12.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_12.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_12.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_12.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_13.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_13.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_13.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_13.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_13.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_14.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_14.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_14.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_14.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_14.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_15.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_15.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_15.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_15.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_15.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_16.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_16.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_16.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_16.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_16.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_17.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_17.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_17.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_17.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_17.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_18.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_18.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_18.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_18.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_18.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_19.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_19.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_19.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_19.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_19.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_20.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_20.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_20.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_20.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_20.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_21.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_21.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_21.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_21.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_21.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_22.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_22.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_22.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_22.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_22.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_23.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_23.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_23.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_23.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_23.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_24.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(cylinder_24.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_24.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(cylinder_24.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(cylinder_24.valve_coefficients_rate_dt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_01.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_02.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_03.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_04.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_05.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_06.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_07.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_08.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_09.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_10.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_11.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_12.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_13.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_14.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_15.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_16.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_17.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_18.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_19.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_20.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_21.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_22.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_23.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(link_24.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_01.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_01.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_01.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_02.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_02.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_02.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_03.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_03.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_03.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_04.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_04.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_04.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_05.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_05.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_05.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_06.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_06.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_06.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_07.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_07.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_07.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_08.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_08.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_08.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_09.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_09.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_09.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_10.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_10.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_10.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_11.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_11.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_11.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_12.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_12.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_12.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_13.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_13.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_13.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_14.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_14.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_14.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_15.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_15.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_15.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_16.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_16.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_16.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_17.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_17.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_17.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_18.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_18.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_18.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_19.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_19.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_19.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_20.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_20.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_20.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_21.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_21.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_21.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_22.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_22.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_22.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_23.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_23.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_23.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_24.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_24.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(cylinder_24.valve_coefficients_adapt)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_01.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_02.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_03.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_04.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_05.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_06.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_07.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_08.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_09.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_10.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_11.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_12.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_13.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_14.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_15.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_16.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_17.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_18.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_19.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_20.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_21.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_22.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_23.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(cylinder_24.jacobian_sign)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_01.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_02.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_03.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_04.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_05.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_06.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_07.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_08.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_09.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_10.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_11.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_12.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_13.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_14.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_15.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_16.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_17.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_18.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_19.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_20.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_21.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_22.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_23.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(cylinder_24.derivative_filter)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_01.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_02.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_03.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_04.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_05.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_06.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_07.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_08.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_09.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_10.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_11.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_12.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_13.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_14.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_15.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_16.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_17.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_18.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_19.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_20.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_21.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_22.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_23.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(link_24.origin_rotation)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_01.theta_lower), IN_PARAMS(link_01.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_02.theta_lower), IN_PARAMS(link_02.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_03.theta_lower), IN_PARAMS(link_03.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_04.theta_lower), IN_PARAMS(link_04.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_05.theta_lower), IN_PARAMS(link_05.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_06.theta_lower), IN_PARAMS(link_06.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_07.theta_lower), IN_PARAMS(link_07.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_08.theta_lower), IN_PARAMS(link_08.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_09.theta_lower), IN_PARAMS(link_09.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_10.theta_lower), IN_PARAMS(link_10.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_11.theta_lower), IN_PARAMS(link_11.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_12.theta_lower), IN_PARAMS(link_12.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_13.theta_lower), IN_PARAMS(link_13.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_14.theta_lower), IN_PARAMS(link_14.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_15.theta_lower), IN_PARAMS(link_15.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_16.theta_lower), IN_PARAMS(link_16.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_17.theta_lower), IN_PARAMS(link_17.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_18.theta_lower), IN_PARAMS(link_18.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_19.theta_lower), IN_PARAMS(link_19.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_20.theta_lower), IN_PARAMS(link_20.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_21.theta_lower), IN_PARAMS(link_21.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_22.theta_lower), IN_PARAMS(link_22.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_23.theta_lower), IN_PARAMS(link_23.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(link_24.theta_lower), IN_PARAMS(link_24.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_01.friction_lower), IN_PARAMS(cylinder_01.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_01.cylinder_lower), IN_PARAMS(cylinder_01.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_01.valve_coefficients_lower), IN_PARAMS(cylinder_01.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_02.friction_lower), IN_PARAMS(cylinder_02.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_02.cylinder_lower), IN_PARAMS(cylinder_02.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_02.valve_coefficients_lower), IN_PARAMS(cylinder_02.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_03.friction_lower), IN_PARAMS(cylinder_03.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_03.cylinder_lower), IN_PARAMS(cylinder_03.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_03.valve_coefficients_lower), IN_PARAMS(cylinder_03.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_04.friction_lower), IN_PARAMS(cylinder_04.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_04.cylinder_lower), IN_PARAMS(cylinder_04.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_04.valve_coefficients_lower), IN_PARAMS(cylinder_04.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_05.friction_lower), IN_PARAMS(cylinder_05.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_05.cylinder_lower), IN_PARAMS(cylinder_05.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_05.valve_coefficients_lower), IN_PARAMS(cylinder_05.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_06.friction_lower), IN_PARAMS(cylinder_06.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_06.cylinder_lower), IN_PARAMS(cylinder_06.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_06.valve_coefficients_lower), IN_PARAMS(cylinder_06.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_07.friction_lower), IN_PARAMS(cylinder_07.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_07.cylinder_lower), IN_PARAMS(cylinder_07.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_07.valve_coefficients_lower), IN_PARAMS(cylinder_07.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_08.friction_lower), IN_PARAMS(cylinder_08.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_08.cylinder_lower), IN_PARAMS(cylinder_08.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_08.valve_coefficients_lower), IN_PARAMS(cylinder_08.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_09.friction_lower), IN_PARAMS(cylinder_09.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_09.cylinder_lower), IN_PARAMS(cylinder_09.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_09.valve_coefficients_lower), IN_PARAMS(cylinder_09.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_10.friction_lower), IN_PARAMS(cylinder_10.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_10.cylinder_lower), IN_PARAMS(cylinder_10.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_10.valve_coefficients_lower), IN_PARAMS(cylinder_10.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_11.friction_lower), IN_PARAMS(cylinder_11.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_11.cylinder_lower), IN_PARAMS(cylinder_11.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_11.valve_coefficients_lower), IN_PARAMS(cylinder_11.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_12.friction_lower), IN_PARAMS(cylinder_12.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_12.cylinder_lower), IN_PARAMS(cylinder_12.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_12.valve_coefficients_lower), IN_PARAMS(cylinder_12.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_13.friction_lower), IN_PARAMS(cylinder_13.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_13.cylinder_lower), IN_PARAMS(cylinder_13.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_13.valve_coefficients_lower), IN_PARAMS(cylinder_13.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_14.friction_lower), IN_PARAMS(cylinder_14.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_14.cylinder_lower), IN_PARAMS(cylinder_14.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_14.valve_coefficients_lower), IN_PARAMS(cylinder_14.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_15.friction_lower), IN_PARAMS(cylinder_15.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_15.cylinder_lower), IN_PARAMS(cylinder_15.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_15.valve_coefficients_lower), IN_PARAMS(cylinder_15.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_16.friction_lower), IN_PARAMS(cylinder_16.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_16.cylinder_lower), IN_PARAMS(cylinder_16.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_16.valve_coefficients_lower), IN_PARAMS(cylinder_16.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_17.friction_lower), IN_PARAMS(cylinder_17.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_17.cylinder_lower), IN_PARAMS(cylinder_17.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_17.valve_coefficients_lower), IN_PARAMS(cylinder_17.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_18.friction_lower), IN_PARAMS(cylinder_18.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_18.cylinder_lower), IN_PARAMS(cylinder_18.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_18.valve_coefficients_lower), IN_PARAMS(cylinder_18.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_19.friction_lower), IN_PARAMS(cylinder_19.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_19.cylinder_lower), IN_PARAMS(cylinder_19.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_19.valve_coefficients_lower), IN_PARAMS(cylinder_19.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_20.friction_lower), IN_PARAMS(cylinder_20.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_20.cylinder_lower), IN_PARAMS(cylinder_20.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_20.valve_coefficients_lower), IN_PARAMS(cylinder_20.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_21.friction_lower), IN_PARAMS(cylinder_21.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_21.cylinder_lower), IN_PARAMS(cylinder_21.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_21.valve_coefficients_lower), IN_PARAMS(cylinder_21.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_22.friction_lower), IN_PARAMS(cylinder_22.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_22.cylinder_lower), IN_PARAMS(cylinder_22.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_22.valve_coefficients_lower), IN_PARAMS(cylinder_22.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_23.friction_lower), IN_PARAMS(cylinder_23.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_23.cylinder_lower), IN_PARAMS(cylinder_23.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_23.valve_coefficients_lower), IN_PARAMS(cylinder_23.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_24.friction_lower), IN_PARAMS(cylinder_24.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(cylinder_24.cylinder_lower), IN_PARAMS(cylinder_24.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(cylinder_24.valve_coefficients_lower), IN_PARAMS(cylinder_24.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_01.theta), IN_PARAMS(link_01.theta_lower), IN_PARAMS(link_01.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_02.theta), IN_PARAMS(link_02.theta_lower), IN_PARAMS(link_02.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_03.theta), IN_PARAMS(link_03.theta_lower), IN_PARAMS(link_03.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_04.theta), IN_PARAMS(link_04.theta_lower), IN_PARAMS(link_04.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_05.theta), IN_PARAMS(link_05.theta_lower), IN_PARAMS(link_05.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_06.theta), IN_PARAMS(link_06.theta_lower), IN_PARAMS(link_06.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_07.theta), IN_PARAMS(link_07.theta_lower), IN_PARAMS(link_07.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_08.theta), IN_PARAMS(link_08.theta_lower), IN_PARAMS(link_08.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_09.theta), IN_PARAMS(link_09.theta_lower), IN_PARAMS(link_09.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_10.theta), IN_PARAMS(link_10.theta_lower), IN_PARAMS(link_10.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_11.theta), IN_PARAMS(link_11.theta_lower), IN_PARAMS(link_11.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_12.theta), IN_PARAMS(link_12.theta_lower), IN_PARAMS(link_12.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_13.theta), IN_PARAMS(link_13.theta_lower), IN_PARAMS(link_13.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_14.theta), IN_PARAMS(link_14.theta_lower), IN_PARAMS(link_14.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_15.theta), IN_PARAMS(link_15.theta_lower), IN_PARAMS(link_15.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_16.theta), IN_PARAMS(link_16.theta_lower), IN_PARAMS(link_16.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_17.theta), IN_PARAMS(link_17.theta_lower), IN_PARAMS(link_17.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_18.theta), IN_PARAMS(link_18.theta_lower), IN_PARAMS(link_18.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_19.theta), IN_PARAMS(link_19.theta_lower), IN_PARAMS(link_19.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_20.theta), IN_PARAMS(link_20.theta_lower), IN_PARAMS(link_20.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_21.theta), IN_PARAMS(link_21.theta_lower), IN_PARAMS(link_21.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_22.theta), IN_PARAMS(link_22.theta_lower), IN_PARAMS(link_22.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_23.theta), IN_PARAMS(link_23.theta_lower), IN_PARAMS(link_23.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(link_24.theta), IN_PARAMS(link_24.theta_lower), IN_PARAMS(link_24.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_01.friction), IN_PARAMS(cylinder_01.friction_lower), IN_PARAMS(cylinder_01.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_01.cylinder), IN_PARAMS(cylinder_01.cylinder_lower), IN_PARAMS(cylinder_01.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_01.valve_coefficients), IN_PARAMS(cylinder_01.valve_coefficients_lower), IN_PARAMS(cylinder_01.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_02.friction), IN_PARAMS(cylinder_02.friction_lower), IN_PARAMS(cylinder_02.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_02.cylinder), IN_PARAMS(cylinder_02.cylinder_lower), IN_PARAMS(cylinder_02.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_02.valve_coefficients), IN_PARAMS(cylinder_02.valve_coefficients_lower), IN_PARAMS(cylinder_02.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_03.friction), IN_PARAMS(cylinder_03.friction_lower), IN_PARAMS(cylinder_03.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_03.cylinder), IN_PARAMS(cylinder_03.cylinder_lower), IN_PARAMS(cylinder_03.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_03.valve_coefficients), IN_PARAMS(cylinder_03.valve_coefficients_lower), IN_PARAMS(cylinder_03.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_04.friction), IN_PARAMS(cylinder_04.friction_lower), IN_PARAMS(cylinder_04.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_04.cylinder), IN_PARAMS(cylinder_04.cylinder_lower), IN_PARAMS(cylinder_04.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_04.valve_coefficients), IN_PARAMS(cylinder_04.valve_coefficients_lower), IN_PARAMS(cylinder_04.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_05.friction), IN_PARAMS(cylinder_05.friction_lower), IN_PARAMS(cylinder_05.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_05.cylinder), IN_PARAMS(cylinder_05.cylinder_lower), IN_PARAMS(cylinder_05.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_05.valve_coefficients), IN_PARAMS(cylinder_05.valve_coefficients_lower), IN_PARAMS(cylinder_05.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_06.friction), IN_PARAMS(cylinder_06.friction_lower), IN_PARAMS(cylinder_06.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_06.cylinder), IN_PARAMS(cylinder_06.cylinder_lower), IN_PARAMS(cylinder_06.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_06.valve_coefficients), IN_PARAMS(cylinder_06.valve_coefficients_lower), IN_PARAMS(cylinder_06.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_07.friction), IN_PARAMS(cylinder_07.friction_lower), IN_PARAMS(cylinder_07.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_07.cylinder), IN_PARAMS(cylinder_07.cylinder_lower), IN_PARAMS(cylinder_07.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_07.valve_coefficients), IN_PARAMS(cylinder_07.valve_coefficients_lower), IN_PARAMS(cylinder_07.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_08.friction), IN_PARAMS(cylinder_08.friction_lower), IN_PARAMS(cylinder_08.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_08.cylinder), IN_PARAMS(cylinder_08.cylinder_lower), IN_PARAMS(cylinder_08.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_08.valve_coefficients), IN_PARAMS(cylinder_08.valve_coefficients_lower), IN_PARAMS(cylinder_08.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_09.friction), IN_PARAMS(cylinder_09.friction_lower), IN_PARAMS(cylinder_09.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_09.cylinder), IN_PARAMS(cylinder_09.cylinder_lower), IN_PARAMS(cylinder_09.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_09.valve_coefficients), IN_PARAMS(cylinder_09.valve_coefficients_lower), IN_PARAMS(cylinder_09.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_10.friction), IN_PARAMS(cylinder_10.friction_lower), IN_PARAMS(cylinder_10.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_10.cylinder), IN_PARAMS(cylinder_10.cylinder_lower), IN_PARAMS(cylinder_10.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_10.valve_coefficients), IN_PARAMS(cylinder_10.valve_coefficients_lower), IN_PARAMS(cylinder_10.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_11.friction), IN_PARAMS(cylinder_11.friction_lower), IN_PARAMS(cylinder_11.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_11.cylinder), IN_PARAMS(cylinder_11.cylinder_lower), IN_PARAMS(cylinder_11.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_11.valve_coefficients), IN_PARAMS(cylinder_11.valve_coefficients_lower), IN_PARAMS(cylinder_11.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_12.friction), IN_PARAMS(cylinder_12.friction_lower), IN_PARAMS(cylinder_12.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_12.cylinder), IN_PARAMS(cylinder_12.cylinder_lower), IN_PARAMS(cylinder_12.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_12.valve_coefficients), IN_PARAMS(cylinder_12.valve_coefficients_lower), IN_PARAMS(cylinder_12.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_13.friction), IN_PARAMS(cylinder_13.friction_lower), IN_PARAMS(cylinder_13.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_13.cylinder), IN_PARAMS(cylinder_13.cylinder_lower), IN_PARAMS(cylinder_13.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_13.valve_coefficients), IN_PARAMS(cylinder_13.valve_coefficients_lower), IN_PARAMS(cylinder_13.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_14.friction), IN_PARAMS(cylinder_14.friction_lower), IN_PARAMS(cylinder_14.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_14.cylinder), IN_PARAMS(cylinder_14.cylinder_lower), IN_PARAMS(cylinder_14.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_14.valve_coefficients), IN_PARAMS(cylinder_14.valve_coefficients_lower), IN_PARAMS(cylinder_14.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_15.friction), IN_PARAMS(cylinder_15.friction_lower), IN_PARAMS(cylinder_15.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_15.cylinder), IN_PARAMS(cylinder_15.cylinder_lower), IN_PARAMS(cylinder_15.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_15.valve_coefficients), IN_PARAMS(cylinder_15.valve_coefficients_lower), IN_PARAMS(cylinder_15.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_16.friction), IN_PARAMS(cylinder_16.friction_lower), IN_PARAMS(cylinder_16.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_16.cylinder), IN_PARAMS(cylinder_16.cylinder_lower), IN_PARAMS(cylinder_16.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_16.valve_coefficients), IN_PARAMS(cylinder_16.valve_coefficients_lower), IN_PARAMS(cylinder_16.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_17.friction), IN_PARAMS(cylinder_17.friction_lower), IN_PARAMS(cylinder_17.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_17.cylinder), IN_PARAMS(cylinder_17.cylinder_lower), IN_PARAMS(cylinder_17.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_17.valve_coefficients), IN_PARAMS(cylinder_17.valve_coefficients_lower), IN_PARAMS(cylinder_17.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_18.friction), IN_PARAMS(cylinder_18.friction_lower), IN_PARAMS(cylinder_18.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_18.cylinder), IN_PARAMS(cylinder_18.cylinder_lower), IN_PARAMS(cylinder_18.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_18.valve_coefficients), IN_PARAMS(cylinder_18.valve_coefficients_lower), IN_PARAMS(cylinder_18.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_19.friction), IN_PARAMS(cylinder_19.friction_lower), IN_PARAMS(cylinder_19.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_19.cylinder), IN_PARAMS(cylinder_19.cylinder_lower), IN_PARAMS(cylinder_19.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_19.valve_coefficients), IN_PARAMS(cylinder_19.valve_coefficients_lower), IN_PARAMS(cylinder_19.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_20.friction), IN_PARAMS(cylinder_20.friction_lower), IN_PARAMS(cylinder_20.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_20.cylinder), IN_PARAMS(cylinder_20.cylinder_lower), IN_PARAMS(cylinder_20.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_20.valve_coefficients), IN_PARAMS(cylinder_20.valve_coefficients_lower), IN_PARAMS(cylinder_20.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_21.friction), IN_PARAMS(cylinder_21.friction_lower), IN_PARAMS(cylinder_21.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_21.cylinder), IN_PARAMS(cylinder_21.cylinder_lower), IN_PARAMS(cylinder_21.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_21.valve_coefficients), IN_PARAMS(cylinder_21.valve_coefficients_lower), IN_PARAMS(cylinder_21.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_22.friction), IN_PARAMS(cylinder_22.friction_lower), IN_PARAMS(cylinder_22.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_22.cylinder), IN_PARAMS(cylinder_22.cylinder_lower), IN_PARAMS(cylinder_22.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_22.valve_coefficients), IN_PARAMS(cylinder_22.valve_coefficients_lower), IN_PARAMS(cylinder_22.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_23.friction), IN_PARAMS(cylinder_23.friction_lower), IN_PARAMS(cylinder_23.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_23.cylinder), IN_PARAMS(cylinder_23.cylinder_lower), IN_PARAMS(cylinder_23.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_23.valve_coefficients), IN_PARAMS(cylinder_23.valve_coefficients_lower), IN_PARAMS(cylinder_23.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_24.friction), IN_PARAMS(cylinder_24.friction_lower), IN_PARAMS(cylinder_24.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(cylinder_24.cylinder), IN_PARAMS(cylinder_24.cylinder_lower), IN_PARAMS(cylinder_24.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(cylinder_24.valve_coefficients), IN_PARAMS(cylinder_24.valve_coefficients_lower), IN_PARAMS(cylinder_24.valve_coefficients_upper)}},
+};
+
+static int check_holds(const struct parameter_check *check, const chain_24_params_t *p) {
+  const VDC_REAL *x[3];
+  int i;
+  for (i = 0; i < 3; ++i) x[i] = (const VDC_REAL *)((const char *)p + check->at[i]);
+  switch (check->test) {
+    case TEST_ALL_FINITE: return all_finite(x[0], check->count);
+    case TEST_ALL_POSITIVE: return all_positive(x[0], check->count);
+    case TEST_ALL_NONNEGATIVE: return all_nonnegative(x[0], check->count);
+    case TEST_ALL_SWITCHES: return all_switches(x[0], check->count);
+    case TEST_ALL_SIGNS: return all_signs(x[0], check->count);
+    case TEST_ALL_POLES: return all_poles(x[0], check->count);
+    case TEST_IS_ROTATION: return is_rotation(x[0]);
+    case TEST_BOUNDS_ORDERED: return bounds_ordered(x[0], x[1], check->count);
+    case TEST_ALL_WITHIN: return all_within(x[0], x[1], x[2], check->count);
+    default: return 0;
+  }
+}
+
 int chain_24_check_params(const chain_24_params_t *p) {
+  int i;
   if (p == 0) return -1;
-  if (!all_finite(p->base.gravity, 3)) return 1;
-  if (!all_finite(&p->references.lambda_joint_01, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_02, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_03, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_04, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_05, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_06, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_07, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_08, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_09, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_10, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_11, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_12, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_13, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_14, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_15, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_16, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_17, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_18, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_19, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_20, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_21, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_22, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_23, 1)) return 1;
-  if (!all_finite(&p->references.lambda_joint_24, 1)) return 1;
-  if (!all_finite(p->link_01.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_01.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_01.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_01.theta, 13)) return 1;
-  if (!all_finite(&p->link_01.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_01.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_01.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_01.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_02.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_02.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_02.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_02.theta, 13)) return 1;
-  if (!all_finite(&p->link_02.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_02.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_02.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_02.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_03.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_03.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_03.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_03.theta, 13)) return 1;
-  if (!all_finite(&p->link_03.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_03.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_03.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_03.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_04.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_04.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_04.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_04.theta, 13)) return 1;
-  if (!all_finite(&p->link_04.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_04.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_04.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_04.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_05.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_05.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_05.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_05.theta, 13)) return 1;
-  if (!all_finite(&p->link_05.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_05.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_05.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_05.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_06.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_06.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_06.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_06.theta, 13)) return 1;
-  if (!all_finite(&p->link_06.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_06.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_06.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_06.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_07.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_07.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_07.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_07.theta, 13)) return 1;
-  if (!all_finite(&p->link_07.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_07.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_07.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_07.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_08.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_08.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_08.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_08.theta, 13)) return 1;
-  if (!all_finite(&p->link_08.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_08.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_08.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_08.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_09.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_09.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_09.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_09.theta, 13)) return 1;
-  if (!all_finite(&p->link_09.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_09.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_09.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_09.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_10.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_10.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_10.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_10.theta, 13)) return 1;
-  if (!all_finite(&p->link_10.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_10.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_10.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_10.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_11.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_11.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_11.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_11.theta, 13)) return 1;
-  if (!all_finite(&p->link_11.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_11.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_11.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_11.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_12.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_12.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_12.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_12.theta, 13)) return 1;
-  if (!all_finite(&p->link_12.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_12.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_12.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_12.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_13.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_13.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_13.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_13.theta, 13)) return 1;
-  if (!all_finite(&p->link_13.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_13.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_13.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_13.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_14.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_14.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_14.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_14.theta, 13)) return 1;
-  if (!all_finite(&p->link_14.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_14.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_14.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_14.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_15.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_15.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_15.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_15.theta, 13)) return 1;
-  if (!all_finite(&p->link_15.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_15.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_15.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_15.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_16.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_16.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_16.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_16.theta, 13)) return 1;
-  if (!all_finite(&p->link_16.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_16.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_16.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_16.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_17.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_17.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_17.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_17.theta, 13)) return 1;
-  if (!all_finite(&p->link_17.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_17.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_17.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_17.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_18.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_18.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_18.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_18.theta, 13)) return 1;
-  if (!all_finite(&p->link_18.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_18.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_18.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_18.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_19.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_19.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_19.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_19.theta, 13)) return 1;
-  if (!all_finite(&p->link_19.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_19.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_19.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_19.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_20.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_20.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_20.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_20.theta, 13)) return 1;
-  if (!all_finite(&p->link_20.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_20.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_20.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_20.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_21.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_21.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_21.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_21.theta, 13)) return 1;
-  if (!all_finite(&p->link_21.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_21.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_21.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_21.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_22.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_22.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_22.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_22.theta, 13)) return 1;
-  if (!all_finite(&p->link_22.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_22.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_22.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_22.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_23.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_23.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_23.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_23.theta, 13)) return 1;
-  if (!all_finite(&p->link_23.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_23.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_23.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_23.theta_upper, 13)) return 1;
-  if (!all_finite(p->link_24.origin_rotation, 9)) return 1;
-  if (!all_finite(p->link_24.origin_translation, 3)) return 1;
-  if (!all_finite(p->link_24.velocity_gain, 6)) return 1;
-  if (!all_finite(p->link_24.theta, 13)) return 1;
-  if (!all_finite(&p->link_24.theta_adapt, 1)) return 1;
-  if (!all_finite(p->link_24.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->link_24.theta_lower, 13)) return 1;
-  if (!all_finite(p->link_24.theta_upper, 13)) return 1;
-  if (!all_finite(&p->cylinder_01.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_01.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_01.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_01.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_01.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_01.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_01.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_01.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_01.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_01.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_01.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_01.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_01.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_01.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_01.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_02.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_02.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_02.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_02.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_02.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_02.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_02.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_02.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_02.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_02.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_02.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_02.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_02.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_02.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_03.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_03.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_03.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_03.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_03.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_03.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_03.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_03.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_03.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_03.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_03.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_03.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_03.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_03.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_04.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_04.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_04.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_04.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_04.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_04.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_04.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_04.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_04.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_04.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_04.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_04.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_04.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_04.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_05.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_05.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_05.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_05.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_05.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_05.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_05.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_05.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_05.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_05.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_05.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_05.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_05.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_05.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_06.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_06.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_06.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_06.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_06.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_06.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_06.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_06.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_06.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_06.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_06.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_06.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_06.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_06.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_07.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_07.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_07.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_07.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_07.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_07.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_07.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_07.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_07.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_07.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_07.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_07.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_07.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_07.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_07.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_07.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_07.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_08.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_08.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_08.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_08.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_08.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_08.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_08.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_08.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_08.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_08.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_08.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_08.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_08.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_08.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_08.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_08.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_08.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_09.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_09.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_09.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_09.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_09.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_09.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_09.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_09.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_09.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_09.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_09.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_09.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_09.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_09.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_09.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_09.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_09.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_10.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_10.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_10.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_10.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_10.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_10.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_10.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_10.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_10.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_10.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_10.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_10.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_10.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_10.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_10.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_10.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_10.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_11.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_11.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_11.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_11.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_11.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_11.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_11.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_11.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_11.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_11.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_11.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_11.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_11.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_11.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_11.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_11.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_11.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_12.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_12.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_12.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_12.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_12.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_12.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_12.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_12.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_12.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_12.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_12.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_12.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_12.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_12.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_12.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_12.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_12.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_13.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_13.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_13.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_13.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_13.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_13.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_13.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_13.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_13.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_13.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_13.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_13.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_13.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_13.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_13.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_13.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_13.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_13.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_13.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_13.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_13.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_13.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_13.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_13.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_13.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_13.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_13.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_13.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_13.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_13.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_13.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_13.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_13.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_14.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_14.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_14.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_14.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_14.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_14.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_14.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_14.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_14.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_14.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_14.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_14.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_14.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_14.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_14.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_14.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_14.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_14.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_14.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_14.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_14.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_14.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_14.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_14.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_14.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_14.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_14.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_14.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_14.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_14.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_14.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_14.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_14.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_15.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_15.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_15.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_15.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_15.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_15.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_15.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_15.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_15.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_15.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_15.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_15.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_15.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_15.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_15.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_15.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_15.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_15.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_15.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_15.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_15.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_15.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_15.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_15.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_15.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_15.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_15.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_15.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_15.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_15.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_15.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_15.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_15.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_16.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_16.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_16.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_16.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_16.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_16.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_16.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_16.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_16.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_16.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_16.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_16.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_16.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_16.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_16.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_16.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_16.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_16.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_16.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_16.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_16.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_16.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_16.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_16.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_16.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_16.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_16.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_16.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_16.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_16.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_16.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_16.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_16.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_17.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_17.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_17.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_17.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_17.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_17.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_17.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_17.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_17.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_17.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_17.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_17.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_17.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_17.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_17.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_17.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_17.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_17.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_17.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_17.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_17.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_17.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_17.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_17.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_17.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_17.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_17.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_17.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_17.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_17.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_17.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_17.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_17.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_18.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_18.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_18.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_18.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_18.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_18.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_18.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_18.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_18.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_18.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_18.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_18.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_18.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_18.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_18.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_18.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_18.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_18.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_18.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_18.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_18.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_18.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_18.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_18.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_18.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_18.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_18.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_18.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_18.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_18.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_18.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_18.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_18.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_19.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_19.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_19.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_19.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_19.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_19.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_19.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_19.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_19.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_19.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_19.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_19.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_19.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_19.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_19.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_19.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_19.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_19.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_19.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_19.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_19.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_19.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_19.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_19.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_19.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_19.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_19.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_19.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_19.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_19.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_19.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_19.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_19.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_20.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_20.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_20.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_20.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_20.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_20.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_20.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_20.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_20.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_20.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_20.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_20.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_20.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_20.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_20.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_20.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_20.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_20.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_20.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_20.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_20.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_20.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_20.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_20.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_20.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_20.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_20.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_20.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_20.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_20.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_20.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_20.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_20.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_21.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_21.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_21.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_21.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_21.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_21.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_21.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_21.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_21.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_21.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_21.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_21.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_21.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_21.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_21.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_21.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_21.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_21.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_21.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_21.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_21.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_21.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_21.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_21.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_21.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_21.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_21.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_21.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_21.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_21.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_21.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_21.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_21.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_22.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_22.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_22.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_22.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_22.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_22.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_22.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_22.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_22.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_22.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_22.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_22.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_22.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_22.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_22.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_22.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_22.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_22.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_22.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_22.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_22.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_22.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_22.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_22.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_22.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_22.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_22.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_22.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_22.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_22.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_22.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_22.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_22.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_23.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_23.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_23.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_23.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_23.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_23.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_23.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_23.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_23.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_23.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_23.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_23.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_23.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_23.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_23.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_23.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_23.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_23.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_23.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_23.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_23.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_23.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_23.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_23.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_23.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_23.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_23.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_23.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_23.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_23.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_23.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_23.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_23.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_24.mount_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_24.mount_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_24.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->cylinder_24.closed_length, 1)) return 1;
-  if (!all_finite(&p->cylinder_24.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->cylinder_24.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->cylinder_24.area_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_24.area_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_24.stroke, 1)) return 1;
-  if (!all_finite(&p->cylinder_24.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->cylinder_24.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->cylinder_24.force_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_24.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->cylinder_24.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->cylinder_24.friction, 4)) return 1;
-  if (!all_finite(&p->cylinder_24.friction_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_24.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_24.friction_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_24.friction_upper, 4)) return 1;
-  if (!all_finite(p->cylinder_24.cylinder, 3)) return 1;
-  if (!all_finite(&p->cylinder_24.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_24.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->cylinder_24.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->cylinder_24.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->cylinder_24.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->cylinder_24.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->cylinder_24.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->cylinder_24.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->cylinder_24.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->cylinder_24.sample_time, 1)) return 1;
-  if (!all_finite(&p->cylinder_24.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->cylinder_24.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->cylinder_24.stroke_margin, 1)) return 1;
-  if (!all_positive(&p->references.lambda_joint_01, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_02, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_03, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_04, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_05, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_06, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_07, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_08, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_09, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_10, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_11, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_12, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_13, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_14, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_15, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_16, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_17, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_18, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_19, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_20, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_21, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_22, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_23, 1)) return 2;
-  if (!all_positive(&p->references.lambda_joint_24, 1)) return 2;
-  if (!all_positive(p->link_01.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_02.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_03.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_04.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_05.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_06.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_07.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_08.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_09.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_10.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_11.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_12.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_13.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_14.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_15.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_16.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_17.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_18.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_19.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_20.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_21.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_22.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_23.velocity_gain, 6)) return 2;
-  if (!all_positive(p->link_24.velocity_gain, 6)) return 2;
-  if (!all_positive(&p->cylinder_01.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_01.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_01.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_01.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_01.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_02.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_02.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_02.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_02.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_03.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_03.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_03.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_03.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_04.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_04.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_04.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_04.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_05.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_05.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_05.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_05.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_06.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_06.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_06.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_06.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_07.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_07.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_07.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_07.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_08.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_08.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_08.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_08.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_09.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_09.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_09.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_09.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_10.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_10.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_10.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_10.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_11.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_11.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_11.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_11.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_12.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_12.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_12.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_12.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_13.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_13.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_13.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_13.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_13.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_13.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_13.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_13.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_13.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_13.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_13.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_13.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_13.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_13.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_13.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_14.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_14.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_14.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_14.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_14.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_14.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_14.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_14.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_14.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_14.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_14.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_14.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_14.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_14.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_14.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_15.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_15.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_15.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_15.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_15.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_15.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_15.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_15.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_15.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_15.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_15.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_15.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_15.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_15.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_15.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_16.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_16.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_16.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_16.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_16.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_16.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_16.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_16.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_16.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_16.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_16.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_16.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_16.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_16.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_16.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_17.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_17.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_17.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_17.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_17.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_17.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_17.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_17.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_17.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_17.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_17.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_17.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_17.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_17.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_17.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_18.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_18.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_18.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_18.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_18.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_18.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_18.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_18.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_18.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_18.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_18.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_18.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_18.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_18.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_18.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_19.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_19.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_19.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_19.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_19.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_19.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_19.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_19.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_19.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_19.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_19.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_19.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_19.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_19.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_19.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_20.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_20.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_20.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_20.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_20.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_20.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_20.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_20.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_20.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_20.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_20.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_20.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_20.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_20.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_20.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_21.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_21.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_21.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_21.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_21.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_21.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_21.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_21.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_21.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_21.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_21.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_21.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_21.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_21.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_21.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_22.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_22.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_22.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_22.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_22.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_22.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_22.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_22.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_22.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_22.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_22.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_22.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_22.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_22.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_22.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_23.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_23.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_23.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_23.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_23.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_23.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_23.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_23.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_23.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_23.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_23.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_23.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_23.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_23.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_23.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_24.mount_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_24.mount_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_24.closed_length, 1)) return 2;
-  if (!all_positive(&p->cylinder_24.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->cylinder_24.area_a, 1)) return 2;
-  if (!all_positive(&p->cylinder_24.area_b, 1)) return 2;
-  if (!all_positive(&p->cylinder_24.stroke, 1)) return 2;
-  if (!all_positive(&p->cylinder_24.force_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_24.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->cylinder_24.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->cylinder_24.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->cylinder_24.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->cylinder_24.sample_time, 1)) return 2;
-  if (!all_positive(&p->cylinder_24.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->cylinder_24.stroke_margin, 1)) return 2;
-  if (!all_nonnegative(p->link_01.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_02.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_03.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_04.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_05.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_06.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_07.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_08.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_09.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_10.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_11.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_12.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_13.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_14.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_15.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_16.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_17.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_18.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_19.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_20.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_21.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_22.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_23.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->link_24.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(&p->cylinder_01.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_01.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_01.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_01.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_01.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_02.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_02.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_02.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_02.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_02.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_03.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_03.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_03.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_03.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_03.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_04.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_04.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_04.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_04.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_04.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_05.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_05.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_05.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_05.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_05.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_06.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_06.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_06.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_06.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_06.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_07.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_07.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_07.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_07.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_07.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_08.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_08.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_08.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_08.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_08.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_09.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_09.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_09.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_09.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_09.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_10.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_10.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_10.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_10.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_10.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_11.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_11.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_11.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_11.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_11.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_12.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_12.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_12.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_12.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_12.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_13.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_13.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_13.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_13.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_13.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_14.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_14.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_14.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_14.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_14.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_15.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_15.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_15.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_15.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_15.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_16.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_16.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_16.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_16.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_16.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_17.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_17.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_17.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_17.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_17.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_18.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_18.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_18.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_18.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_18.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_19.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_19.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_19.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_19.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_19.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_20.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_20.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_20.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_20.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_20.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_21.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_21.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_21.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_21.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_21.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_22.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_22.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_22.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_22.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_22.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_23.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_23.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_23.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_23.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_23.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->cylinder_24.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->cylinder_24.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->cylinder_24.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->cylinder_24.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->cylinder_24.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_switches(&p->link_01.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_02.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_03.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_04.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_05.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_06.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_07.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_08.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_09.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_10.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_11.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_12.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_13.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_14.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_15.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_16.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_17.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_18.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_19.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_20.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_21.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_22.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_23.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->link_24.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_01.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_01.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_01.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_02.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_02.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_02.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_03.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_03.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_03.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_04.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_04.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_04.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_05.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_05.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_05.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_06.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_06.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_06.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_07.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_07.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_07.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_08.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_08.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_08.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_09.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_09.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_09.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_10.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_10.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_10.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_11.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_11.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_11.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_12.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_12.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_12.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_13.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_13.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_13.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_14.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_14.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_14.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_15.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_15.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_15.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_16.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_16.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_16.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_17.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_17.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_17.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_18.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_18.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_18.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_19.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_19.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_19.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_20.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_20.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_20.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_21.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_21.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_21.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_22.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_22.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_22.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_23.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_23.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_23.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_24.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_24.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->cylinder_24.valve_coefficients_adapt, 1)) return 4;
-  if (!all_signs(&p->cylinder_01.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_02.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_03.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_04.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_05.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_06.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_07.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_08.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_09.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_10.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_11.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_12.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_13.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_14.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_15.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_16.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_17.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_18.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_19.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_20.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_21.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_22.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_23.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->cylinder_24.jacobian_sign, 1)) return 5;
-  if (!all_poles(&p->cylinder_01.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_02.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_03.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_04.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_05.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_06.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_07.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_08.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_09.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_10.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_11.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_12.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_13.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_14.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_15.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_16.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_17.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_18.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_19.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_20.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_21.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_22.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_23.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->cylinder_24.derivative_filter, 1)) return 6;
-  if (!is_rotation(p->link_01.origin_rotation)) return 7;
-  if (!is_rotation(p->link_02.origin_rotation)) return 7;
-  if (!is_rotation(p->link_03.origin_rotation)) return 7;
-  if (!is_rotation(p->link_04.origin_rotation)) return 7;
-  if (!is_rotation(p->link_05.origin_rotation)) return 7;
-  if (!is_rotation(p->link_06.origin_rotation)) return 7;
-  if (!is_rotation(p->link_07.origin_rotation)) return 7;
-  if (!is_rotation(p->link_08.origin_rotation)) return 7;
-  if (!is_rotation(p->link_09.origin_rotation)) return 7;
-  if (!is_rotation(p->link_10.origin_rotation)) return 7;
-  if (!is_rotation(p->link_11.origin_rotation)) return 7;
-  if (!is_rotation(p->link_12.origin_rotation)) return 7;
-  if (!is_rotation(p->link_13.origin_rotation)) return 7;
-  if (!is_rotation(p->link_14.origin_rotation)) return 7;
-  if (!is_rotation(p->link_15.origin_rotation)) return 7;
-  if (!is_rotation(p->link_16.origin_rotation)) return 7;
-  if (!is_rotation(p->link_17.origin_rotation)) return 7;
-  if (!is_rotation(p->link_18.origin_rotation)) return 7;
-  if (!is_rotation(p->link_19.origin_rotation)) return 7;
-  if (!is_rotation(p->link_20.origin_rotation)) return 7;
-  if (!is_rotation(p->link_21.origin_rotation)) return 7;
-  if (!is_rotation(p->link_22.origin_rotation)) return 7;
-  if (!is_rotation(p->link_23.origin_rotation)) return 7;
-  if (!is_rotation(p->link_24.origin_rotation)) return 7;
-  if (!bounds_ordered(p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_02.theta_lower, p->link_02.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_03.theta_lower, p->link_03.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_04.theta_lower, p->link_04.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_05.theta_lower, p->link_05.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_06.theta_lower, p->link_06.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_07.theta_lower, p->link_07.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_08.theta_lower, p->link_08.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_09.theta_lower, p->link_09.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_10.theta_lower, p->link_10.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_11.theta_lower, p->link_11.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_12.theta_lower, p->link_12.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_13.theta_lower, p->link_13.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_14.theta_lower, p->link_14.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_15.theta_lower, p->link_15.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_16.theta_lower, p->link_16.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_17.theta_lower, p->link_17.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_18.theta_lower, p->link_18.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_19.theta_lower, p->link_19.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_20.theta_lower, p->link_20.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_21.theta_lower, p->link_21.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_22.theta_lower, p->link_22.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_23.theta_lower, p->link_23.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->link_24.theta_lower, p->link_24.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_07.valve_coefficients_lower, p->cylinder_07.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_08.valve_coefficients_lower, p->cylinder_08.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_09.valve_coefficients_lower, p->cylinder_09.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_10.valve_coefficients_lower, p->cylinder_10.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_11.valve_coefficients_lower, p->cylinder_11.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_12.valve_coefficients_lower, p->cylinder_12.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_13.friction_lower, p->cylinder_13.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_13.cylinder_lower, p->cylinder_13.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_13.valve_coefficients_lower, p->cylinder_13.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_14.friction_lower, p->cylinder_14.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_14.cylinder_lower, p->cylinder_14.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_14.valve_coefficients_lower, p->cylinder_14.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_15.friction_lower, p->cylinder_15.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_15.cylinder_lower, p->cylinder_15.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_15.valve_coefficients_lower, p->cylinder_15.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_16.friction_lower, p->cylinder_16.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_16.cylinder_lower, p->cylinder_16.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_16.valve_coefficients_lower, p->cylinder_16.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_17.friction_lower, p->cylinder_17.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_17.cylinder_lower, p->cylinder_17.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_17.valve_coefficients_lower, p->cylinder_17.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_18.friction_lower, p->cylinder_18.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_18.cylinder_lower, p->cylinder_18.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_18.valve_coefficients_lower, p->cylinder_18.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_19.friction_lower, p->cylinder_19.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_19.cylinder_lower, p->cylinder_19.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_19.valve_coefficients_lower, p->cylinder_19.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_20.friction_lower, p->cylinder_20.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_20.cylinder_lower, p->cylinder_20.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_20.valve_coefficients_lower, p->cylinder_20.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_21.friction_lower, p->cylinder_21.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_21.cylinder_lower, p->cylinder_21.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_21.valve_coefficients_lower, p->cylinder_21.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_22.friction_lower, p->cylinder_22.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_22.cylinder_lower, p->cylinder_22.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_22.valve_coefficients_lower, p->cylinder_22.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_23.friction_lower, p->cylinder_23.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_23.cylinder_lower, p->cylinder_23.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_23.valve_coefficients_lower, p->cylinder_23.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_24.friction_lower, p->cylinder_24.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->cylinder_24.cylinder_lower, p->cylinder_24.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->cylinder_24.valve_coefficients_lower, p->cylinder_24.valve_coefficients_upper, 4)) return 8;
-  if (!all_within(p->link_01.theta, p->link_01.theta_lower, p->link_01.theta_upper, 13)) return 9;
-  if (!all_within(p->link_02.theta, p->link_02.theta_lower, p->link_02.theta_upper, 13)) return 9;
-  if (!all_within(p->link_03.theta, p->link_03.theta_lower, p->link_03.theta_upper, 13)) return 9;
-  if (!all_within(p->link_04.theta, p->link_04.theta_lower, p->link_04.theta_upper, 13)) return 9;
-  if (!all_within(p->link_05.theta, p->link_05.theta_lower, p->link_05.theta_upper, 13)) return 9;
-  if (!all_within(p->link_06.theta, p->link_06.theta_lower, p->link_06.theta_upper, 13)) return 9;
-  if (!all_within(p->link_07.theta, p->link_07.theta_lower, p->link_07.theta_upper, 13)) return 9;
-  if (!all_within(p->link_08.theta, p->link_08.theta_lower, p->link_08.theta_upper, 13)) return 9;
-  if (!all_within(p->link_09.theta, p->link_09.theta_lower, p->link_09.theta_upper, 13)) return 9;
-  if (!all_within(p->link_10.theta, p->link_10.theta_lower, p->link_10.theta_upper, 13)) return 9;
-  if (!all_within(p->link_11.theta, p->link_11.theta_lower, p->link_11.theta_upper, 13)) return 9;
-  if (!all_within(p->link_12.theta, p->link_12.theta_lower, p->link_12.theta_upper, 13)) return 9;
-  if (!all_within(p->link_13.theta, p->link_13.theta_lower, p->link_13.theta_upper, 13)) return 9;
-  if (!all_within(p->link_14.theta, p->link_14.theta_lower, p->link_14.theta_upper, 13)) return 9;
-  if (!all_within(p->link_15.theta, p->link_15.theta_lower, p->link_15.theta_upper, 13)) return 9;
-  if (!all_within(p->link_16.theta, p->link_16.theta_lower, p->link_16.theta_upper, 13)) return 9;
-  if (!all_within(p->link_17.theta, p->link_17.theta_lower, p->link_17.theta_upper, 13)) return 9;
-  if (!all_within(p->link_18.theta, p->link_18.theta_lower, p->link_18.theta_upper, 13)) return 9;
-  if (!all_within(p->link_19.theta, p->link_19.theta_lower, p->link_19.theta_upper, 13)) return 9;
-  if (!all_within(p->link_20.theta, p->link_20.theta_lower, p->link_20.theta_upper, 13)) return 9;
-  if (!all_within(p->link_21.theta, p->link_21.theta_lower, p->link_21.theta_upper, 13)) return 9;
-  if (!all_within(p->link_22.theta, p->link_22.theta_lower, p->link_22.theta_upper, 13)) return 9;
-  if (!all_within(p->link_23.theta, p->link_23.theta_lower, p->link_23.theta_upper, 13)) return 9;
-  if (!all_within(p->link_24.theta, p->link_24.theta_lower, p->link_24.theta_upper, 13)) return 9;
-  if (!all_within(p->cylinder_01.friction, p->cylinder_01.friction_lower, p->cylinder_01.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_01.cylinder, p->cylinder_01.cylinder_lower, p->cylinder_01.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_01.valve_coefficients, p->cylinder_01.valve_coefficients_lower, p->cylinder_01.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_02.friction, p->cylinder_02.friction_lower, p->cylinder_02.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_02.cylinder, p->cylinder_02.cylinder_lower, p->cylinder_02.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_02.valve_coefficients, p->cylinder_02.valve_coefficients_lower, p->cylinder_02.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_03.friction, p->cylinder_03.friction_lower, p->cylinder_03.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_03.cylinder, p->cylinder_03.cylinder_lower, p->cylinder_03.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_03.valve_coefficients, p->cylinder_03.valve_coefficients_lower, p->cylinder_03.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_04.friction, p->cylinder_04.friction_lower, p->cylinder_04.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_04.cylinder, p->cylinder_04.cylinder_lower, p->cylinder_04.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_04.valve_coefficients, p->cylinder_04.valve_coefficients_lower, p->cylinder_04.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_05.friction, p->cylinder_05.friction_lower, p->cylinder_05.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_05.cylinder, p->cylinder_05.cylinder_lower, p->cylinder_05.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_05.valve_coefficients, p->cylinder_05.valve_coefficients_lower, p->cylinder_05.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_06.friction, p->cylinder_06.friction_lower, p->cylinder_06.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_06.cylinder, p->cylinder_06.cylinder_lower, p->cylinder_06.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_06.valve_coefficients, p->cylinder_06.valve_coefficients_lower, p->cylinder_06.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_07.friction, p->cylinder_07.friction_lower, p->cylinder_07.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_07.cylinder, p->cylinder_07.cylinder_lower, p->cylinder_07.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_07.valve_coefficients, p->cylinder_07.valve_coefficients_lower, p->cylinder_07.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_08.friction, p->cylinder_08.friction_lower, p->cylinder_08.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_08.cylinder, p->cylinder_08.cylinder_lower, p->cylinder_08.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_08.valve_coefficients, p->cylinder_08.valve_coefficients_lower, p->cylinder_08.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_09.friction, p->cylinder_09.friction_lower, p->cylinder_09.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_09.cylinder, p->cylinder_09.cylinder_lower, p->cylinder_09.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_09.valve_coefficients, p->cylinder_09.valve_coefficients_lower, p->cylinder_09.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_10.friction, p->cylinder_10.friction_lower, p->cylinder_10.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_10.cylinder, p->cylinder_10.cylinder_lower, p->cylinder_10.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_10.valve_coefficients, p->cylinder_10.valve_coefficients_lower, p->cylinder_10.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_11.friction, p->cylinder_11.friction_lower, p->cylinder_11.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_11.cylinder, p->cylinder_11.cylinder_lower, p->cylinder_11.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_11.valve_coefficients, p->cylinder_11.valve_coefficients_lower, p->cylinder_11.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_12.friction, p->cylinder_12.friction_lower, p->cylinder_12.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_12.cylinder, p->cylinder_12.cylinder_lower, p->cylinder_12.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_12.valve_coefficients, p->cylinder_12.valve_coefficients_lower, p->cylinder_12.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_13.friction, p->cylinder_13.friction_lower, p->cylinder_13.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_13.cylinder, p->cylinder_13.cylinder_lower, p->cylinder_13.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_13.valve_coefficients, p->cylinder_13.valve_coefficients_lower, p->cylinder_13.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_14.friction, p->cylinder_14.friction_lower, p->cylinder_14.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_14.cylinder, p->cylinder_14.cylinder_lower, p->cylinder_14.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_14.valve_coefficients, p->cylinder_14.valve_coefficients_lower, p->cylinder_14.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_15.friction, p->cylinder_15.friction_lower, p->cylinder_15.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_15.cylinder, p->cylinder_15.cylinder_lower, p->cylinder_15.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_15.valve_coefficients, p->cylinder_15.valve_coefficients_lower, p->cylinder_15.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_16.friction, p->cylinder_16.friction_lower, p->cylinder_16.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_16.cylinder, p->cylinder_16.cylinder_lower, p->cylinder_16.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_16.valve_coefficients, p->cylinder_16.valve_coefficients_lower, p->cylinder_16.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_17.friction, p->cylinder_17.friction_lower, p->cylinder_17.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_17.cylinder, p->cylinder_17.cylinder_lower, p->cylinder_17.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_17.valve_coefficients, p->cylinder_17.valve_coefficients_lower, p->cylinder_17.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_18.friction, p->cylinder_18.friction_lower, p->cylinder_18.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_18.cylinder, p->cylinder_18.cylinder_lower, p->cylinder_18.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_18.valve_coefficients, p->cylinder_18.valve_coefficients_lower, p->cylinder_18.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_19.friction, p->cylinder_19.friction_lower, p->cylinder_19.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_19.cylinder, p->cylinder_19.cylinder_lower, p->cylinder_19.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_19.valve_coefficients, p->cylinder_19.valve_coefficients_lower, p->cylinder_19.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_20.friction, p->cylinder_20.friction_lower, p->cylinder_20.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_20.cylinder, p->cylinder_20.cylinder_lower, p->cylinder_20.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_20.valve_coefficients, p->cylinder_20.valve_coefficients_lower, p->cylinder_20.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_21.friction, p->cylinder_21.friction_lower, p->cylinder_21.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_21.cylinder, p->cylinder_21.cylinder_lower, p->cylinder_21.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_21.valve_coefficients, p->cylinder_21.valve_coefficients_lower, p->cylinder_21.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_22.friction, p->cylinder_22.friction_lower, p->cylinder_22.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_22.cylinder, p->cylinder_22.cylinder_lower, p->cylinder_22.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_22.valve_coefficients, p->cylinder_22.valve_coefficients_lower, p->cylinder_22.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_23.friction, p->cylinder_23.friction_lower, p->cylinder_23.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_23.cylinder, p->cylinder_23.cylinder_lower, p->cylinder_23.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_23.valve_coefficients, p->cylinder_23.valve_coefficients_lower, p->cylinder_23.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->cylinder_24.friction, p->cylinder_24.friction_lower, p->cylinder_24.friction_upper, 4)) return 9;
-  if (!all_within(p->cylinder_24.cylinder, p->cylinder_24.cylinder_lower, p->cylinder_24.cylinder_upper, 3)) return 9;
-  if (!all_within(p->cylinder_24.valve_coefficients, p->cylinder_24.valve_coefficients_lower, p->cylinder_24.valve_coefficients_upper, 4)) return 9;
+  for (i = 0; i < 1921; ++i) {
+    if (!check_holds(&parameter_checks[i], p)) return parameter_checks[i].code;
+  }
   return 0;
 }
 
@@ -4196,4501 +4236,4908 @@ static void reset_state(const chain_24_params_t *p, chain_24_state_t *s) {
  * the parameters, so they change only with the address of either. The step calls this
  * when one has moved (init, a copied state, another params struct) and sets the few
  * pointers a live switch selects (an estimate or its nominal value) itself. */
-static void bind_tables(chain_24_state_t *s, const chain_24_params_t *p) {
+struct pointer_binding {
+  unsigned int slot; /* index into s->arg or s->res */
+  size_t offset; /* byte offset in the parameters or the state */
+};
+static const struct pointer_binding arg_in_params[1921] = { /* s->arg into the parameters */
   /* forward kernel of base_forward */
-  s->arg[0] = p->base.gravity;
-  s->res[0] = s->buffers.base.V;
-  s->res[1] = s->buffers.base.V_r;
-  s->res[2] = s->buffers.base.dV_r;
-  s->res[3] = s->buffers.base.g_up;
+  {0, IN_PARAMS(base.gravity)},
   /* reference kernel of references_joint_01 */
-  s->arg[1] = &s->glue.sensors.q_joint_01;
-  s->arg[2] = &s->glue.sensors.dq_joint_01;
-  s->arg[3] = &s->glue.references.q_d_joint_01;
-  s->arg[4] = &s->glue.references.dq_d_joint_01;
-  s->arg[5] = &s->glue.references.ddq_d_joint_01;
-  s->arg[6] = &p->references.lambda_joint_01;
-  s->res[4] = &s->buffers.references.dq_r_joint_01;
-  s->res[5] = &s->buffers.references.ddq_r_joint_01;
+  {6, IN_PARAMS(references.lambda_joint_01)},
   /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
-  s->arg[7] = &s->glue.sensors.q_joint_02;
-  s->arg[8] = &s->glue.sensors.dq_joint_02;
-  s->arg[9] = &s->glue.references.q_d_joint_02;
-  s->arg[10] = &s->glue.references.dq_d_joint_02;
-  s->arg[11] = &s->glue.references.ddq_d_joint_02;
-  s->arg[12] = &p->references.lambda_joint_02;
-  s->res[6] = &s->buffers.references.dq_r_joint_02;
-  s->res[7] = &s->buffers.references.ddq_r_joint_02;
+  {12, IN_PARAMS(references.lambda_joint_02)},
   /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
-  s->arg[13] = &s->glue.sensors.q_joint_03;
-  s->arg[14] = &s->glue.sensors.dq_joint_03;
-  s->arg[15] = &s->glue.references.q_d_joint_03;
-  s->arg[16] = &s->glue.references.dq_d_joint_03;
-  s->arg[17] = &s->glue.references.ddq_d_joint_03;
-  s->arg[18] = &p->references.lambda_joint_03;
-  s->res[8] = &s->buffers.references.dq_r_joint_03;
-  s->res[9] = &s->buffers.references.ddq_r_joint_03;
+  {18, IN_PARAMS(references.lambda_joint_03)},
   /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
-  s->arg[19] = &s->glue.sensors.q_joint_04;
-  s->arg[20] = &s->glue.sensors.dq_joint_04;
-  s->arg[21] = &s->glue.references.q_d_joint_04;
-  s->arg[22] = &s->glue.references.dq_d_joint_04;
-  s->arg[23] = &s->glue.references.ddq_d_joint_04;
-  s->arg[24] = &p->references.lambda_joint_04;
-  s->res[10] = &s->buffers.references.dq_r_joint_04;
-  s->res[11] = &s->buffers.references.ddq_r_joint_04;
+  {24, IN_PARAMS(references.lambda_joint_04)},
   /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
-  s->arg[25] = &s->glue.sensors.q_joint_05;
-  s->arg[26] = &s->glue.sensors.dq_joint_05;
-  s->arg[27] = &s->glue.references.q_d_joint_05;
-  s->arg[28] = &s->glue.references.dq_d_joint_05;
-  s->arg[29] = &s->glue.references.ddq_d_joint_05;
-  s->arg[30] = &p->references.lambda_joint_05;
-  s->res[12] = &s->buffers.references.dq_r_joint_05;
-  s->res[13] = &s->buffers.references.ddq_r_joint_05;
+  {30, IN_PARAMS(references.lambda_joint_05)},
   /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
-  s->arg[31] = &s->glue.sensors.q_joint_06;
-  s->arg[32] = &s->glue.sensors.dq_joint_06;
-  s->arg[33] = &s->glue.references.q_d_joint_06;
-  s->arg[34] = &s->glue.references.dq_d_joint_06;
-  s->arg[35] = &s->glue.references.ddq_d_joint_06;
-  s->arg[36] = &p->references.lambda_joint_06;
-  s->res[14] = &s->buffers.references.dq_r_joint_06;
-  s->res[15] = &s->buffers.references.ddq_r_joint_06;
+  {36, IN_PARAMS(references.lambda_joint_06)},
   /* reference kernel of references_joint_07, running references_joint_01's code (identical C) */
-  s->arg[37] = &s->glue.sensors.q_joint_07;
-  s->arg[38] = &s->glue.sensors.dq_joint_07;
-  s->arg[39] = &s->glue.references.q_d_joint_07;
-  s->arg[40] = &s->glue.references.dq_d_joint_07;
-  s->arg[41] = &s->glue.references.ddq_d_joint_07;
-  s->arg[42] = &p->references.lambda_joint_07;
-  s->res[16] = &s->buffers.references.dq_r_joint_07;
-  s->res[17] = &s->buffers.references.ddq_r_joint_07;
+  {42, IN_PARAMS(references.lambda_joint_07)},
   /* reference kernel of references_joint_08, running references_joint_01's code (identical C) */
-  s->arg[43] = &s->glue.sensors.q_joint_08;
-  s->arg[44] = &s->glue.sensors.dq_joint_08;
-  s->arg[45] = &s->glue.references.q_d_joint_08;
-  s->arg[46] = &s->glue.references.dq_d_joint_08;
-  s->arg[47] = &s->glue.references.ddq_d_joint_08;
-  s->arg[48] = &p->references.lambda_joint_08;
-  s->res[18] = &s->buffers.references.dq_r_joint_08;
-  s->res[19] = &s->buffers.references.ddq_r_joint_08;
+  {48, IN_PARAMS(references.lambda_joint_08)},
   /* reference kernel of references_joint_09, running references_joint_01's code (identical C) */
-  s->arg[49] = &s->glue.sensors.q_joint_09;
-  s->arg[50] = &s->glue.sensors.dq_joint_09;
-  s->arg[51] = &s->glue.references.q_d_joint_09;
-  s->arg[52] = &s->glue.references.dq_d_joint_09;
-  s->arg[53] = &s->glue.references.ddq_d_joint_09;
-  s->arg[54] = &p->references.lambda_joint_09;
-  s->res[20] = &s->buffers.references.dq_r_joint_09;
-  s->res[21] = &s->buffers.references.ddq_r_joint_09;
+  {54, IN_PARAMS(references.lambda_joint_09)},
   /* reference kernel of references_joint_10, running references_joint_01's code (identical C) */
-  s->arg[55] = &s->glue.sensors.q_joint_10;
-  s->arg[56] = &s->glue.sensors.dq_joint_10;
-  s->arg[57] = &s->glue.references.q_d_joint_10;
-  s->arg[58] = &s->glue.references.dq_d_joint_10;
-  s->arg[59] = &s->glue.references.ddq_d_joint_10;
-  s->arg[60] = &p->references.lambda_joint_10;
-  s->res[22] = &s->buffers.references.dq_r_joint_10;
-  s->res[23] = &s->buffers.references.ddq_r_joint_10;
+  {60, IN_PARAMS(references.lambda_joint_10)},
   /* reference kernel of references_joint_11, running references_joint_01's code (identical C) */
-  s->arg[61] = &s->glue.sensors.q_joint_11;
-  s->arg[62] = &s->glue.sensors.dq_joint_11;
-  s->arg[63] = &s->glue.references.q_d_joint_11;
-  s->arg[64] = &s->glue.references.dq_d_joint_11;
-  s->arg[65] = &s->glue.references.ddq_d_joint_11;
-  s->arg[66] = &p->references.lambda_joint_11;
-  s->res[24] = &s->buffers.references.dq_r_joint_11;
-  s->res[25] = &s->buffers.references.ddq_r_joint_11;
+  {66, IN_PARAMS(references.lambda_joint_11)},
   /* reference kernel of references_joint_12, running references_joint_01's code (identical C) */
-  s->arg[67] = &s->glue.sensors.q_joint_12;
-  s->arg[68] = &s->glue.sensors.dq_joint_12;
-  s->arg[69] = &s->glue.references.q_d_joint_12;
-  s->arg[70] = &s->glue.references.dq_d_joint_12;
-  s->arg[71] = &s->glue.references.ddq_d_joint_12;
-  s->arg[72] = &p->references.lambda_joint_12;
-  s->res[26] = &s->buffers.references.dq_r_joint_12;
-  s->res[27] = &s->buffers.references.ddq_r_joint_12;
+  {72, IN_PARAMS(references.lambda_joint_12)},
   /* reference kernel of references_joint_13, running references_joint_01's code (identical C) */
-  s->arg[73] = &s->glue.sensors.q_joint_13;
-  s->arg[74] = &s->glue.sensors.dq_joint_13;
-  s->arg[75] = &s->glue.references.q_d_joint_13;
-  s->arg[76] = &s->glue.references.dq_d_joint_13;
-  s->arg[77] = &s->glue.references.ddq_d_joint_13;
-  s->arg[78] = &p->references.lambda_joint_13;
-  s->res[28] = &s->buffers.references.dq_r_joint_13;
-  s->res[29] = &s->buffers.references.ddq_r_joint_13;
+  {78, IN_PARAMS(references.lambda_joint_13)},
   /* reference kernel of references_joint_14, running references_joint_01's code (identical C) */
-  s->arg[79] = &s->glue.sensors.q_joint_14;
-  s->arg[80] = &s->glue.sensors.dq_joint_14;
-  s->arg[81] = &s->glue.references.q_d_joint_14;
-  s->arg[82] = &s->glue.references.dq_d_joint_14;
-  s->arg[83] = &s->glue.references.ddq_d_joint_14;
-  s->arg[84] = &p->references.lambda_joint_14;
-  s->res[30] = &s->buffers.references.dq_r_joint_14;
-  s->res[31] = &s->buffers.references.ddq_r_joint_14;
+  {84, IN_PARAMS(references.lambda_joint_14)},
   /* reference kernel of references_joint_15, running references_joint_01's code (identical C) */
-  s->arg[85] = &s->glue.sensors.q_joint_15;
-  s->arg[86] = &s->glue.sensors.dq_joint_15;
-  s->arg[87] = &s->glue.references.q_d_joint_15;
-  s->arg[88] = &s->glue.references.dq_d_joint_15;
-  s->arg[89] = &s->glue.references.ddq_d_joint_15;
-  s->arg[90] = &p->references.lambda_joint_15;
-  s->res[32] = &s->buffers.references.dq_r_joint_15;
-  s->res[33] = &s->buffers.references.ddq_r_joint_15;
+  {90, IN_PARAMS(references.lambda_joint_15)},
   /* reference kernel of references_joint_16, running references_joint_01's code (identical C) */
-  s->arg[91] = &s->glue.sensors.q_joint_16;
-  s->arg[92] = &s->glue.sensors.dq_joint_16;
-  s->arg[93] = &s->glue.references.q_d_joint_16;
-  s->arg[94] = &s->glue.references.dq_d_joint_16;
-  s->arg[95] = &s->glue.references.ddq_d_joint_16;
-  s->arg[96] = &p->references.lambda_joint_16;
-  s->res[34] = &s->buffers.references.dq_r_joint_16;
-  s->res[35] = &s->buffers.references.ddq_r_joint_16;
+  {96, IN_PARAMS(references.lambda_joint_16)},
   /* reference kernel of references_joint_17, running references_joint_01's code (identical C) */
-  s->arg[97] = &s->glue.sensors.q_joint_17;
-  s->arg[98] = &s->glue.sensors.dq_joint_17;
-  s->arg[99] = &s->glue.references.q_d_joint_17;
-  s->arg[100] = &s->glue.references.dq_d_joint_17;
-  s->arg[101] = &s->glue.references.ddq_d_joint_17;
-  s->arg[102] = &p->references.lambda_joint_17;
-  s->res[36] = &s->buffers.references.dq_r_joint_17;
-  s->res[37] = &s->buffers.references.ddq_r_joint_17;
+  {102, IN_PARAMS(references.lambda_joint_17)},
   /* reference kernel of references_joint_18, running references_joint_01's code (identical C) */
-  s->arg[103] = &s->glue.sensors.q_joint_18;
-  s->arg[104] = &s->glue.sensors.dq_joint_18;
-  s->arg[105] = &s->glue.references.q_d_joint_18;
-  s->arg[106] = &s->glue.references.dq_d_joint_18;
-  s->arg[107] = &s->glue.references.ddq_d_joint_18;
-  s->arg[108] = &p->references.lambda_joint_18;
-  s->res[38] = &s->buffers.references.dq_r_joint_18;
-  s->res[39] = &s->buffers.references.ddq_r_joint_18;
+  {108, IN_PARAMS(references.lambda_joint_18)},
   /* reference kernel of references_joint_19, running references_joint_01's code (identical C) */
-  s->arg[109] = &s->glue.sensors.q_joint_19;
-  s->arg[110] = &s->glue.sensors.dq_joint_19;
-  s->arg[111] = &s->glue.references.q_d_joint_19;
-  s->arg[112] = &s->glue.references.dq_d_joint_19;
-  s->arg[113] = &s->glue.references.ddq_d_joint_19;
-  s->arg[114] = &p->references.lambda_joint_19;
-  s->res[40] = &s->buffers.references.dq_r_joint_19;
-  s->res[41] = &s->buffers.references.ddq_r_joint_19;
+  {114, IN_PARAMS(references.lambda_joint_19)},
   /* reference kernel of references_joint_20, running references_joint_01's code (identical C) */
-  s->arg[115] = &s->glue.sensors.q_joint_20;
-  s->arg[116] = &s->glue.sensors.dq_joint_20;
-  s->arg[117] = &s->glue.references.q_d_joint_20;
-  s->arg[118] = &s->glue.references.dq_d_joint_20;
-  s->arg[119] = &s->glue.references.ddq_d_joint_20;
-  s->arg[120] = &p->references.lambda_joint_20;
-  s->res[42] = &s->buffers.references.dq_r_joint_20;
-  s->res[43] = &s->buffers.references.ddq_r_joint_20;
+  {120, IN_PARAMS(references.lambda_joint_20)},
   /* reference kernel of references_joint_21, running references_joint_01's code (identical C) */
-  s->arg[121] = &s->glue.sensors.q_joint_21;
-  s->arg[122] = &s->glue.sensors.dq_joint_21;
-  s->arg[123] = &s->glue.references.q_d_joint_21;
-  s->arg[124] = &s->glue.references.dq_d_joint_21;
-  s->arg[125] = &s->glue.references.ddq_d_joint_21;
-  s->arg[126] = &p->references.lambda_joint_21;
-  s->res[44] = &s->buffers.references.dq_r_joint_21;
-  s->res[45] = &s->buffers.references.ddq_r_joint_21;
+  {126, IN_PARAMS(references.lambda_joint_21)},
   /* reference kernel of references_joint_22, running references_joint_01's code (identical C) */
-  s->arg[127] = &s->glue.sensors.q_joint_22;
-  s->arg[128] = &s->glue.sensors.dq_joint_22;
-  s->arg[129] = &s->glue.references.q_d_joint_22;
-  s->arg[130] = &s->glue.references.dq_d_joint_22;
-  s->arg[131] = &s->glue.references.ddq_d_joint_22;
-  s->arg[132] = &p->references.lambda_joint_22;
-  s->res[46] = &s->buffers.references.dq_r_joint_22;
-  s->res[47] = &s->buffers.references.ddq_r_joint_22;
+  {132, IN_PARAMS(references.lambda_joint_22)},
   /* reference kernel of references_joint_23, running references_joint_01's code (identical C) */
-  s->arg[133] = &s->glue.sensors.q_joint_23;
-  s->arg[134] = &s->glue.sensors.dq_joint_23;
-  s->arg[135] = &s->glue.references.q_d_joint_23;
-  s->arg[136] = &s->glue.references.dq_d_joint_23;
-  s->arg[137] = &s->glue.references.ddq_d_joint_23;
-  s->arg[138] = &p->references.lambda_joint_23;
-  s->res[48] = &s->buffers.references.dq_r_joint_23;
-  s->res[49] = &s->buffers.references.ddq_r_joint_23;
+  {138, IN_PARAMS(references.lambda_joint_23)},
   /* reference kernel of references_joint_24, running references_joint_01's code (identical C) */
-  s->arg[139] = &s->glue.sensors.q_joint_24;
-  s->arg[140] = &s->glue.sensors.dq_joint_24;
-  s->arg[141] = &s->glue.references.q_d_joint_24;
-  s->arg[142] = &s->glue.references.dq_d_joint_24;
-  s->arg[143] = &s->glue.references.ddq_d_joint_24;
-  s->arg[144] = &p->references.lambda_joint_24;
-  s->res[50] = &s->buffers.references.dq_r_joint_24;
-  s->res[51] = &s->buffers.references.ddq_r_joint_24;
+  {144, IN_PARAMS(references.lambda_joint_24)},
   /* forward+adapt kernel of link_01_forward_folded_adapting */
-  s->arg[145] = s->buffers.base.V;
-  s->arg[146] = s->buffers.base.V_r;
-  s->arg[147] = s->buffers.base.dV_r;
-  s->arg[148] = s->buffers.base.g_up;
-  s->arg[149] = &s->glue.sensors.q_joint_01;
-  s->arg[150] = &s->glue.sensors.dq_joint_01;
-  s->arg[151] = &s->buffers.references.dq_r_joint_01;
-  s->arg[152] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[153] = p->link_01.origin_rotation;
-  s->arg[154] = p->link_01.origin_translation;
-  s->arg[155] = p->link_01.velocity_gain;
-  s->arg[156] = s->link_01.theta_hat;
-  s->arg[157] = p->link_01.theta_rate_dt;
-  s->arg[158] = p->link_01.theta_lower;
-  s->arg[159] = p->link_01.theta_upper;
-  s->res[52] = s->buffers.link_01.V;
-  s->res[53] = s->buffers.link_01.V_r;
-  s->res[54] = s->buffers.link_01.dV_r;
-  s->res[55] = s->buffers.link_01.g_up;
-  s->res[56] = s->buffers.link_01.F_star_r;
-  s->res[57] = s->buffers.link_01.joint_rotation;
-  s->res[58] = s->buffers.link_01.theta_next;
+  {153, IN_PARAMS(link_01.origin_rotation)},
+  {154, IN_PARAMS(link_01.origin_translation)},
+  {155, IN_PARAMS(link_01.velocity_gain)},
+  {157, IN_PARAMS(link_01.theta_rate_dt)},
+  {158, IN_PARAMS(link_01.theta_lower)},
+  {159, IN_PARAMS(link_01.theta_upper)},
   /* forward kernel of link_01_forward_folded */
-  s->arg[160] = s->buffers.base.V;
-  s->arg[161] = s->buffers.base.V_r;
-  s->arg[162] = s->buffers.base.dV_r;
-  s->arg[163] = s->buffers.base.g_up;
-  s->arg[164] = &s->glue.sensors.q_joint_01;
-  s->arg[165] = &s->glue.sensors.dq_joint_01;
-  s->arg[166] = &s->buffers.references.dq_r_joint_01;
-  s->arg[167] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[168] = p->link_01.origin_rotation;
-  s->arg[169] = p->link_01.origin_translation;
-  s->arg[170] = p->link_01.velocity_gain;
-  s->arg[171] = p->link_01.theta;
-  s->res[59] = s->buffers.link_01.V;
-  s->res[60] = s->buffers.link_01.V_r;
-  s->res[61] = s->buffers.link_01.dV_r;
-  s->res[62] = s->buffers.link_01.g_up;
-  s->res[63] = s->buffers.link_01.F_star_r;
-  s->res[64] = s->buffers.link_01.joint_rotation;
+  {168, IN_PARAMS(link_01.origin_rotation)},
+  {169, IN_PARAMS(link_01.origin_translation)},
+  {170, IN_PARAMS(link_01.velocity_gain)},
+  {171, IN_PARAMS(link_01.theta)},
   /* forward+adapt kernel of link_02_forward_adapting */
-  s->arg[172] = s->buffers.link_01.V;
-  s->arg[173] = s->buffers.link_01.V_r;
-  s->arg[174] = s->buffers.link_01.dV_r;
-  s->arg[175] = s->buffers.link_01.g_up;
-  s->arg[176] = &s->glue.sensors.q_joint_02;
-  s->arg[177] = &s->glue.sensors.dq_joint_02;
-  s->arg[178] = &s->buffers.references.dq_r_joint_02;
-  s->arg[179] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[180] = p->link_02.origin_rotation;
-  s->arg[181] = p->link_02.origin_translation;
-  s->arg[182] = p->link_02.velocity_gain;
-  s->arg[183] = s->link_02.theta_hat;
-  s->arg[184] = p->link_02.theta_rate_dt;
-  s->arg[185] = p->link_02.theta_lower;
-  s->arg[186] = p->link_02.theta_upper;
-  s->res[65] = s->buffers.link_02.V;
-  s->res[66] = s->buffers.link_02.V_r;
-  s->res[67] = s->buffers.link_02.dV_r;
-  s->res[68] = s->buffers.link_02.g_up;
-  s->res[69] = s->buffers.link_02.F_star_r;
-  s->res[70] = s->buffers.link_02.joint_rotation;
-  s->res[71] = s->buffers.link_02.theta_next;
+  {180, IN_PARAMS(link_02.origin_rotation)},
+  {181, IN_PARAMS(link_02.origin_translation)},
+  {182, IN_PARAMS(link_02.velocity_gain)},
+  {184, IN_PARAMS(link_02.theta_rate_dt)},
+  {185, IN_PARAMS(link_02.theta_lower)},
+  {186, IN_PARAMS(link_02.theta_upper)},
   /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
-  s->arg[187] = s->buffers.link_01.V;
-  s->arg[188] = s->buffers.link_01.V_r;
-  s->arg[189] = s->buffers.link_01.dV_r;
-  s->arg[190] = s->buffers.link_01.g_up;
-  s->arg[191] = &s->glue.sensors.q_joint_02;
-  s->arg[192] = &s->glue.sensors.dq_joint_02;
-  s->arg[193] = &s->buffers.references.dq_r_joint_02;
-  s->arg[194] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[195] = p->link_02.origin_rotation;
-  s->arg[196] = p->link_02.origin_translation;
-  s->arg[197] = p->link_02.velocity_gain;
-  s->arg[198] = p->link_02.theta;
-  s->res[72] = s->buffers.link_02.V;
-  s->res[73] = s->buffers.link_02.V_r;
-  s->res[74] = s->buffers.link_02.dV_r;
-  s->res[75] = s->buffers.link_02.g_up;
-  s->res[76] = s->buffers.link_02.F_star_r;
-  s->res[77] = s->buffers.link_02.joint_rotation;
+  {195, IN_PARAMS(link_02.origin_rotation)},
+  {196, IN_PARAMS(link_02.origin_translation)},
+  {197, IN_PARAMS(link_02.velocity_gain)},
+  {198, IN_PARAMS(link_02.theta)},
   /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[199] = s->buffers.link_02.V;
-  s->arg[200] = s->buffers.link_02.V_r;
-  s->arg[201] = s->buffers.link_02.dV_r;
-  s->arg[202] = s->buffers.link_02.g_up;
-  s->arg[203] = &s->glue.sensors.q_joint_03;
-  s->arg[204] = &s->glue.sensors.dq_joint_03;
-  s->arg[205] = &s->buffers.references.dq_r_joint_03;
-  s->arg[206] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[207] = p->link_03.origin_rotation;
-  s->arg[208] = p->link_03.origin_translation;
-  s->arg[209] = p->link_03.velocity_gain;
-  s->arg[210] = s->link_03.theta_hat;
-  s->arg[211] = p->link_03.theta_rate_dt;
-  s->arg[212] = p->link_03.theta_lower;
-  s->arg[213] = p->link_03.theta_upper;
-  s->res[78] = s->buffers.link_03.V;
-  s->res[79] = s->buffers.link_03.V_r;
-  s->res[80] = s->buffers.link_03.dV_r;
-  s->res[81] = s->buffers.link_03.g_up;
-  s->res[82] = s->buffers.link_03.F_star_r;
-  s->res[83] = s->buffers.link_03.joint_rotation;
-  s->res[84] = s->buffers.link_03.theta_next;
+  {207, IN_PARAMS(link_03.origin_rotation)},
+  {208, IN_PARAMS(link_03.origin_translation)},
+  {209, IN_PARAMS(link_03.velocity_gain)},
+  {211, IN_PARAMS(link_03.theta_rate_dt)},
+  {212, IN_PARAMS(link_03.theta_lower)},
+  {213, IN_PARAMS(link_03.theta_upper)},
   /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
-  s->arg[214] = s->buffers.link_02.V;
-  s->arg[215] = s->buffers.link_02.V_r;
-  s->arg[216] = s->buffers.link_02.dV_r;
-  s->arg[217] = s->buffers.link_02.g_up;
-  s->arg[218] = &s->glue.sensors.q_joint_03;
-  s->arg[219] = &s->glue.sensors.dq_joint_03;
-  s->arg[220] = &s->buffers.references.dq_r_joint_03;
-  s->arg[221] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[222] = p->link_03.origin_rotation;
-  s->arg[223] = p->link_03.origin_translation;
-  s->arg[224] = p->link_03.velocity_gain;
-  s->arg[225] = p->link_03.theta;
-  s->res[85] = s->buffers.link_03.V;
-  s->res[86] = s->buffers.link_03.V_r;
-  s->res[87] = s->buffers.link_03.dV_r;
-  s->res[88] = s->buffers.link_03.g_up;
-  s->res[89] = s->buffers.link_03.F_star_r;
-  s->res[90] = s->buffers.link_03.joint_rotation;
+  {222, IN_PARAMS(link_03.origin_rotation)},
+  {223, IN_PARAMS(link_03.origin_translation)},
+  {224, IN_PARAMS(link_03.velocity_gain)},
+  {225, IN_PARAMS(link_03.theta)},
   /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[226] = s->buffers.link_03.V;
-  s->arg[227] = s->buffers.link_03.V_r;
-  s->arg[228] = s->buffers.link_03.dV_r;
-  s->arg[229] = s->buffers.link_03.g_up;
-  s->arg[230] = &s->glue.sensors.q_joint_04;
-  s->arg[231] = &s->glue.sensors.dq_joint_04;
-  s->arg[232] = &s->buffers.references.dq_r_joint_04;
-  s->arg[233] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[234] = p->link_04.origin_rotation;
-  s->arg[235] = p->link_04.origin_translation;
-  s->arg[236] = p->link_04.velocity_gain;
-  s->arg[237] = s->link_04.theta_hat;
-  s->arg[238] = p->link_04.theta_rate_dt;
-  s->arg[239] = p->link_04.theta_lower;
-  s->arg[240] = p->link_04.theta_upper;
-  s->res[91] = s->buffers.link_04.V;
-  s->res[92] = s->buffers.link_04.V_r;
-  s->res[93] = s->buffers.link_04.dV_r;
-  s->res[94] = s->buffers.link_04.g_up;
-  s->res[95] = s->buffers.link_04.F_star_r;
-  s->res[96] = s->buffers.link_04.joint_rotation;
-  s->res[97] = s->buffers.link_04.theta_next;
+  {234, IN_PARAMS(link_04.origin_rotation)},
+  {235, IN_PARAMS(link_04.origin_translation)},
+  {236, IN_PARAMS(link_04.velocity_gain)},
+  {238, IN_PARAMS(link_04.theta_rate_dt)},
+  {239, IN_PARAMS(link_04.theta_lower)},
+  {240, IN_PARAMS(link_04.theta_upper)},
   /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
-  s->arg[241] = s->buffers.link_03.V;
-  s->arg[242] = s->buffers.link_03.V_r;
-  s->arg[243] = s->buffers.link_03.dV_r;
-  s->arg[244] = s->buffers.link_03.g_up;
-  s->arg[245] = &s->glue.sensors.q_joint_04;
-  s->arg[246] = &s->glue.sensors.dq_joint_04;
-  s->arg[247] = &s->buffers.references.dq_r_joint_04;
-  s->arg[248] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[249] = p->link_04.origin_rotation;
-  s->arg[250] = p->link_04.origin_translation;
-  s->arg[251] = p->link_04.velocity_gain;
-  s->arg[252] = p->link_04.theta;
-  s->res[98] = s->buffers.link_04.V;
-  s->res[99] = s->buffers.link_04.V_r;
-  s->res[100] = s->buffers.link_04.dV_r;
-  s->res[101] = s->buffers.link_04.g_up;
-  s->res[102] = s->buffers.link_04.F_star_r;
-  s->res[103] = s->buffers.link_04.joint_rotation;
+  {249, IN_PARAMS(link_04.origin_rotation)},
+  {250, IN_PARAMS(link_04.origin_translation)},
+  {251, IN_PARAMS(link_04.velocity_gain)},
+  {252, IN_PARAMS(link_04.theta)},
   /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[253] = s->buffers.link_04.V;
-  s->arg[254] = s->buffers.link_04.V_r;
-  s->arg[255] = s->buffers.link_04.dV_r;
-  s->arg[256] = s->buffers.link_04.g_up;
-  s->arg[257] = &s->glue.sensors.q_joint_05;
-  s->arg[258] = &s->glue.sensors.dq_joint_05;
-  s->arg[259] = &s->buffers.references.dq_r_joint_05;
-  s->arg[260] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[261] = p->link_05.origin_rotation;
-  s->arg[262] = p->link_05.origin_translation;
-  s->arg[263] = p->link_05.velocity_gain;
-  s->arg[264] = s->link_05.theta_hat;
-  s->arg[265] = p->link_05.theta_rate_dt;
-  s->arg[266] = p->link_05.theta_lower;
-  s->arg[267] = p->link_05.theta_upper;
-  s->res[104] = s->buffers.link_05.V;
-  s->res[105] = s->buffers.link_05.V_r;
-  s->res[106] = s->buffers.link_05.dV_r;
-  s->res[107] = s->buffers.link_05.g_up;
-  s->res[108] = s->buffers.link_05.F_star_r;
-  s->res[109] = s->buffers.link_05.joint_rotation;
-  s->res[110] = s->buffers.link_05.theta_next;
+  {261, IN_PARAMS(link_05.origin_rotation)},
+  {262, IN_PARAMS(link_05.origin_translation)},
+  {263, IN_PARAMS(link_05.velocity_gain)},
+  {265, IN_PARAMS(link_05.theta_rate_dt)},
+  {266, IN_PARAMS(link_05.theta_lower)},
+  {267, IN_PARAMS(link_05.theta_upper)},
   /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
-  s->arg[268] = s->buffers.link_04.V;
-  s->arg[269] = s->buffers.link_04.V_r;
-  s->arg[270] = s->buffers.link_04.dV_r;
-  s->arg[271] = s->buffers.link_04.g_up;
-  s->arg[272] = &s->glue.sensors.q_joint_05;
-  s->arg[273] = &s->glue.sensors.dq_joint_05;
-  s->arg[274] = &s->buffers.references.dq_r_joint_05;
-  s->arg[275] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[276] = p->link_05.origin_rotation;
-  s->arg[277] = p->link_05.origin_translation;
-  s->arg[278] = p->link_05.velocity_gain;
-  s->arg[279] = p->link_05.theta;
-  s->res[111] = s->buffers.link_05.V;
-  s->res[112] = s->buffers.link_05.V_r;
-  s->res[113] = s->buffers.link_05.dV_r;
-  s->res[114] = s->buffers.link_05.g_up;
-  s->res[115] = s->buffers.link_05.F_star_r;
-  s->res[116] = s->buffers.link_05.joint_rotation;
+  {276, IN_PARAMS(link_05.origin_rotation)},
+  {277, IN_PARAMS(link_05.origin_translation)},
+  {278, IN_PARAMS(link_05.velocity_gain)},
+  {279, IN_PARAMS(link_05.theta)},
   /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[280] = s->buffers.link_05.V;
-  s->arg[281] = s->buffers.link_05.V_r;
-  s->arg[282] = s->buffers.link_05.dV_r;
-  s->arg[283] = s->buffers.link_05.g_up;
-  s->arg[284] = &s->glue.sensors.q_joint_06;
-  s->arg[285] = &s->glue.sensors.dq_joint_06;
-  s->arg[286] = &s->buffers.references.dq_r_joint_06;
-  s->arg[287] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[288] = p->link_06.origin_rotation;
-  s->arg[289] = p->link_06.origin_translation;
-  s->arg[290] = p->link_06.velocity_gain;
-  s->arg[291] = s->link_06.theta_hat;
-  s->arg[292] = p->link_06.theta_rate_dt;
-  s->arg[293] = p->link_06.theta_lower;
-  s->arg[294] = p->link_06.theta_upper;
-  s->res[117] = s->buffers.link_06.V;
-  s->res[118] = s->buffers.link_06.V_r;
-  s->res[119] = s->buffers.link_06.dV_r;
-  s->res[120] = s->buffers.link_06.g_up;
-  s->res[121] = s->buffers.link_06.F_star_r;
-  s->res[122] = s->buffers.link_06.joint_rotation;
-  s->res[123] = s->buffers.link_06.theta_next;
+  {288, IN_PARAMS(link_06.origin_rotation)},
+  {289, IN_PARAMS(link_06.origin_translation)},
+  {290, IN_PARAMS(link_06.velocity_gain)},
+  {292, IN_PARAMS(link_06.theta_rate_dt)},
+  {293, IN_PARAMS(link_06.theta_lower)},
+  {294, IN_PARAMS(link_06.theta_upper)},
   /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
-  s->arg[295] = s->buffers.link_05.V;
-  s->arg[296] = s->buffers.link_05.V_r;
-  s->arg[297] = s->buffers.link_05.dV_r;
-  s->arg[298] = s->buffers.link_05.g_up;
-  s->arg[299] = &s->glue.sensors.q_joint_06;
-  s->arg[300] = &s->glue.sensors.dq_joint_06;
-  s->arg[301] = &s->buffers.references.dq_r_joint_06;
-  s->arg[302] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[303] = p->link_06.origin_rotation;
-  s->arg[304] = p->link_06.origin_translation;
-  s->arg[305] = p->link_06.velocity_gain;
-  s->arg[306] = p->link_06.theta;
-  s->res[124] = s->buffers.link_06.V;
-  s->res[125] = s->buffers.link_06.V_r;
-  s->res[126] = s->buffers.link_06.dV_r;
-  s->res[127] = s->buffers.link_06.g_up;
-  s->res[128] = s->buffers.link_06.F_star_r;
-  s->res[129] = s->buffers.link_06.joint_rotation;
+  {303, IN_PARAMS(link_06.origin_rotation)},
+  {304, IN_PARAMS(link_06.origin_translation)},
+  {305, IN_PARAMS(link_06.velocity_gain)},
+  {306, IN_PARAMS(link_06.theta)},
   /* forward+adapt kernel of link_07_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[307] = s->buffers.link_06.V;
-  s->arg[308] = s->buffers.link_06.V_r;
-  s->arg[309] = s->buffers.link_06.dV_r;
-  s->arg[310] = s->buffers.link_06.g_up;
-  s->arg[311] = &s->glue.sensors.q_joint_07;
-  s->arg[312] = &s->glue.sensors.dq_joint_07;
-  s->arg[313] = &s->buffers.references.dq_r_joint_07;
-  s->arg[314] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[315] = p->link_07.origin_rotation;
-  s->arg[316] = p->link_07.origin_translation;
-  s->arg[317] = p->link_07.velocity_gain;
-  s->arg[318] = s->link_07.theta_hat;
-  s->arg[319] = p->link_07.theta_rate_dt;
-  s->arg[320] = p->link_07.theta_lower;
-  s->arg[321] = p->link_07.theta_upper;
-  s->res[130] = s->buffers.link_07.V;
-  s->res[131] = s->buffers.link_07.V_r;
-  s->res[132] = s->buffers.link_07.dV_r;
-  s->res[133] = s->buffers.link_07.g_up;
-  s->res[134] = s->buffers.link_07.F_star_r;
-  s->res[135] = s->buffers.link_07.joint_rotation;
-  s->res[136] = s->buffers.link_07.theta_next;
+  {315, IN_PARAMS(link_07.origin_rotation)},
+  {316, IN_PARAMS(link_07.origin_translation)},
+  {317, IN_PARAMS(link_07.velocity_gain)},
+  {319, IN_PARAMS(link_07.theta_rate_dt)},
+  {320, IN_PARAMS(link_07.theta_lower)},
+  {321, IN_PARAMS(link_07.theta_upper)},
   /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
-  s->arg[322] = s->buffers.link_06.V;
-  s->arg[323] = s->buffers.link_06.V_r;
-  s->arg[324] = s->buffers.link_06.dV_r;
-  s->arg[325] = s->buffers.link_06.g_up;
-  s->arg[326] = &s->glue.sensors.q_joint_07;
-  s->arg[327] = &s->glue.sensors.dq_joint_07;
-  s->arg[328] = &s->buffers.references.dq_r_joint_07;
-  s->arg[329] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[330] = p->link_07.origin_rotation;
-  s->arg[331] = p->link_07.origin_translation;
-  s->arg[332] = p->link_07.velocity_gain;
-  s->arg[333] = p->link_07.theta;
-  s->res[137] = s->buffers.link_07.V;
-  s->res[138] = s->buffers.link_07.V_r;
-  s->res[139] = s->buffers.link_07.dV_r;
-  s->res[140] = s->buffers.link_07.g_up;
-  s->res[141] = s->buffers.link_07.F_star_r;
-  s->res[142] = s->buffers.link_07.joint_rotation;
+  {330, IN_PARAMS(link_07.origin_rotation)},
+  {331, IN_PARAMS(link_07.origin_translation)},
+  {332, IN_PARAMS(link_07.velocity_gain)},
+  {333, IN_PARAMS(link_07.theta)},
   /* forward+adapt kernel of link_08_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[334] = s->buffers.link_07.V;
-  s->arg[335] = s->buffers.link_07.V_r;
-  s->arg[336] = s->buffers.link_07.dV_r;
-  s->arg[337] = s->buffers.link_07.g_up;
-  s->arg[338] = &s->glue.sensors.q_joint_08;
-  s->arg[339] = &s->glue.sensors.dq_joint_08;
-  s->arg[340] = &s->buffers.references.dq_r_joint_08;
-  s->arg[341] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[342] = p->link_08.origin_rotation;
-  s->arg[343] = p->link_08.origin_translation;
-  s->arg[344] = p->link_08.velocity_gain;
-  s->arg[345] = s->link_08.theta_hat;
-  s->arg[346] = p->link_08.theta_rate_dt;
-  s->arg[347] = p->link_08.theta_lower;
-  s->arg[348] = p->link_08.theta_upper;
-  s->res[143] = s->buffers.link_08.V;
-  s->res[144] = s->buffers.link_08.V_r;
-  s->res[145] = s->buffers.link_08.dV_r;
-  s->res[146] = s->buffers.link_08.g_up;
-  s->res[147] = s->buffers.link_08.F_star_r;
-  s->res[148] = s->buffers.link_08.joint_rotation;
-  s->res[149] = s->buffers.link_08.theta_next;
+  {342, IN_PARAMS(link_08.origin_rotation)},
+  {343, IN_PARAMS(link_08.origin_translation)},
+  {344, IN_PARAMS(link_08.velocity_gain)},
+  {346, IN_PARAMS(link_08.theta_rate_dt)},
+  {347, IN_PARAMS(link_08.theta_lower)},
+  {348, IN_PARAMS(link_08.theta_upper)},
   /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
-  s->arg[349] = s->buffers.link_07.V;
-  s->arg[350] = s->buffers.link_07.V_r;
-  s->arg[351] = s->buffers.link_07.dV_r;
-  s->arg[352] = s->buffers.link_07.g_up;
-  s->arg[353] = &s->glue.sensors.q_joint_08;
-  s->arg[354] = &s->glue.sensors.dq_joint_08;
-  s->arg[355] = &s->buffers.references.dq_r_joint_08;
-  s->arg[356] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[357] = p->link_08.origin_rotation;
-  s->arg[358] = p->link_08.origin_translation;
-  s->arg[359] = p->link_08.velocity_gain;
-  s->arg[360] = p->link_08.theta;
-  s->res[150] = s->buffers.link_08.V;
-  s->res[151] = s->buffers.link_08.V_r;
-  s->res[152] = s->buffers.link_08.dV_r;
-  s->res[153] = s->buffers.link_08.g_up;
-  s->res[154] = s->buffers.link_08.F_star_r;
-  s->res[155] = s->buffers.link_08.joint_rotation;
+  {357, IN_PARAMS(link_08.origin_rotation)},
+  {358, IN_PARAMS(link_08.origin_translation)},
+  {359, IN_PARAMS(link_08.velocity_gain)},
+  {360, IN_PARAMS(link_08.theta)},
   /* forward+adapt kernel of link_09_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[361] = s->buffers.link_08.V;
-  s->arg[362] = s->buffers.link_08.V_r;
-  s->arg[363] = s->buffers.link_08.dV_r;
-  s->arg[364] = s->buffers.link_08.g_up;
-  s->arg[365] = &s->glue.sensors.q_joint_09;
-  s->arg[366] = &s->glue.sensors.dq_joint_09;
-  s->arg[367] = &s->buffers.references.dq_r_joint_09;
-  s->arg[368] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[369] = p->link_09.origin_rotation;
-  s->arg[370] = p->link_09.origin_translation;
-  s->arg[371] = p->link_09.velocity_gain;
-  s->arg[372] = s->link_09.theta_hat;
-  s->arg[373] = p->link_09.theta_rate_dt;
-  s->arg[374] = p->link_09.theta_lower;
-  s->arg[375] = p->link_09.theta_upper;
-  s->res[156] = s->buffers.link_09.V;
-  s->res[157] = s->buffers.link_09.V_r;
-  s->res[158] = s->buffers.link_09.dV_r;
-  s->res[159] = s->buffers.link_09.g_up;
-  s->res[160] = s->buffers.link_09.F_star_r;
-  s->res[161] = s->buffers.link_09.joint_rotation;
-  s->res[162] = s->buffers.link_09.theta_next;
+  {369, IN_PARAMS(link_09.origin_rotation)},
+  {370, IN_PARAMS(link_09.origin_translation)},
+  {371, IN_PARAMS(link_09.velocity_gain)},
+  {373, IN_PARAMS(link_09.theta_rate_dt)},
+  {374, IN_PARAMS(link_09.theta_lower)},
+  {375, IN_PARAMS(link_09.theta_upper)},
   /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
-  s->arg[376] = s->buffers.link_08.V;
-  s->arg[377] = s->buffers.link_08.V_r;
-  s->arg[378] = s->buffers.link_08.dV_r;
-  s->arg[379] = s->buffers.link_08.g_up;
-  s->arg[380] = &s->glue.sensors.q_joint_09;
-  s->arg[381] = &s->glue.sensors.dq_joint_09;
-  s->arg[382] = &s->buffers.references.dq_r_joint_09;
-  s->arg[383] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[384] = p->link_09.origin_rotation;
-  s->arg[385] = p->link_09.origin_translation;
-  s->arg[386] = p->link_09.velocity_gain;
-  s->arg[387] = p->link_09.theta;
-  s->res[163] = s->buffers.link_09.V;
-  s->res[164] = s->buffers.link_09.V_r;
-  s->res[165] = s->buffers.link_09.dV_r;
-  s->res[166] = s->buffers.link_09.g_up;
-  s->res[167] = s->buffers.link_09.F_star_r;
-  s->res[168] = s->buffers.link_09.joint_rotation;
+  {384, IN_PARAMS(link_09.origin_rotation)},
+  {385, IN_PARAMS(link_09.origin_translation)},
+  {386, IN_PARAMS(link_09.velocity_gain)},
+  {387, IN_PARAMS(link_09.theta)},
   /* forward+adapt kernel of link_10_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[388] = s->buffers.link_09.V;
-  s->arg[389] = s->buffers.link_09.V_r;
-  s->arg[390] = s->buffers.link_09.dV_r;
-  s->arg[391] = s->buffers.link_09.g_up;
-  s->arg[392] = &s->glue.sensors.q_joint_10;
-  s->arg[393] = &s->glue.sensors.dq_joint_10;
-  s->arg[394] = &s->buffers.references.dq_r_joint_10;
-  s->arg[395] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[396] = p->link_10.origin_rotation;
-  s->arg[397] = p->link_10.origin_translation;
-  s->arg[398] = p->link_10.velocity_gain;
-  s->arg[399] = s->link_10.theta_hat;
-  s->arg[400] = p->link_10.theta_rate_dt;
-  s->arg[401] = p->link_10.theta_lower;
-  s->arg[402] = p->link_10.theta_upper;
-  s->res[169] = s->buffers.link_10.V;
-  s->res[170] = s->buffers.link_10.V_r;
-  s->res[171] = s->buffers.link_10.dV_r;
-  s->res[172] = s->buffers.link_10.g_up;
-  s->res[173] = s->buffers.link_10.F_star_r;
-  s->res[174] = s->buffers.link_10.joint_rotation;
-  s->res[175] = s->buffers.link_10.theta_next;
+  {396, IN_PARAMS(link_10.origin_rotation)},
+  {397, IN_PARAMS(link_10.origin_translation)},
+  {398, IN_PARAMS(link_10.velocity_gain)},
+  {400, IN_PARAMS(link_10.theta_rate_dt)},
+  {401, IN_PARAMS(link_10.theta_lower)},
+  {402, IN_PARAMS(link_10.theta_upper)},
   /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
-  s->arg[403] = s->buffers.link_09.V;
-  s->arg[404] = s->buffers.link_09.V_r;
-  s->arg[405] = s->buffers.link_09.dV_r;
-  s->arg[406] = s->buffers.link_09.g_up;
-  s->arg[407] = &s->glue.sensors.q_joint_10;
-  s->arg[408] = &s->glue.sensors.dq_joint_10;
-  s->arg[409] = &s->buffers.references.dq_r_joint_10;
-  s->arg[410] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[411] = p->link_10.origin_rotation;
-  s->arg[412] = p->link_10.origin_translation;
-  s->arg[413] = p->link_10.velocity_gain;
-  s->arg[414] = p->link_10.theta;
-  s->res[176] = s->buffers.link_10.V;
-  s->res[177] = s->buffers.link_10.V_r;
-  s->res[178] = s->buffers.link_10.dV_r;
-  s->res[179] = s->buffers.link_10.g_up;
-  s->res[180] = s->buffers.link_10.F_star_r;
-  s->res[181] = s->buffers.link_10.joint_rotation;
+  {411, IN_PARAMS(link_10.origin_rotation)},
+  {412, IN_PARAMS(link_10.origin_translation)},
+  {413, IN_PARAMS(link_10.velocity_gain)},
+  {414, IN_PARAMS(link_10.theta)},
   /* forward+adapt kernel of link_11_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[415] = s->buffers.link_10.V;
-  s->arg[416] = s->buffers.link_10.V_r;
-  s->arg[417] = s->buffers.link_10.dV_r;
-  s->arg[418] = s->buffers.link_10.g_up;
-  s->arg[419] = &s->glue.sensors.q_joint_11;
-  s->arg[420] = &s->glue.sensors.dq_joint_11;
-  s->arg[421] = &s->buffers.references.dq_r_joint_11;
-  s->arg[422] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[423] = p->link_11.origin_rotation;
-  s->arg[424] = p->link_11.origin_translation;
-  s->arg[425] = p->link_11.velocity_gain;
-  s->arg[426] = s->link_11.theta_hat;
-  s->arg[427] = p->link_11.theta_rate_dt;
-  s->arg[428] = p->link_11.theta_lower;
-  s->arg[429] = p->link_11.theta_upper;
-  s->res[182] = s->buffers.link_11.V;
-  s->res[183] = s->buffers.link_11.V_r;
-  s->res[184] = s->buffers.link_11.dV_r;
-  s->res[185] = s->buffers.link_11.g_up;
-  s->res[186] = s->buffers.link_11.F_star_r;
-  s->res[187] = s->buffers.link_11.joint_rotation;
-  s->res[188] = s->buffers.link_11.theta_next;
+  {423, IN_PARAMS(link_11.origin_rotation)},
+  {424, IN_PARAMS(link_11.origin_translation)},
+  {425, IN_PARAMS(link_11.velocity_gain)},
+  {427, IN_PARAMS(link_11.theta_rate_dt)},
+  {428, IN_PARAMS(link_11.theta_lower)},
+  {429, IN_PARAMS(link_11.theta_upper)},
   /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
-  s->arg[430] = s->buffers.link_10.V;
-  s->arg[431] = s->buffers.link_10.V_r;
-  s->arg[432] = s->buffers.link_10.dV_r;
-  s->arg[433] = s->buffers.link_10.g_up;
-  s->arg[434] = &s->glue.sensors.q_joint_11;
-  s->arg[435] = &s->glue.sensors.dq_joint_11;
-  s->arg[436] = &s->buffers.references.dq_r_joint_11;
-  s->arg[437] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[438] = p->link_11.origin_rotation;
-  s->arg[439] = p->link_11.origin_translation;
-  s->arg[440] = p->link_11.velocity_gain;
-  s->arg[441] = p->link_11.theta;
-  s->res[189] = s->buffers.link_11.V;
-  s->res[190] = s->buffers.link_11.V_r;
-  s->res[191] = s->buffers.link_11.dV_r;
-  s->res[192] = s->buffers.link_11.g_up;
-  s->res[193] = s->buffers.link_11.F_star_r;
-  s->res[194] = s->buffers.link_11.joint_rotation;
+  {438, IN_PARAMS(link_11.origin_rotation)},
+  {439, IN_PARAMS(link_11.origin_translation)},
+  {440, IN_PARAMS(link_11.velocity_gain)},
+  {441, IN_PARAMS(link_11.theta)},
   /* forward+adapt kernel of link_12_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[442] = s->buffers.link_11.V;
-  s->arg[443] = s->buffers.link_11.V_r;
-  s->arg[444] = s->buffers.link_11.dV_r;
-  s->arg[445] = s->buffers.link_11.g_up;
-  s->arg[446] = &s->glue.sensors.q_joint_12;
-  s->arg[447] = &s->glue.sensors.dq_joint_12;
-  s->arg[448] = &s->buffers.references.dq_r_joint_12;
-  s->arg[449] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[450] = p->link_12.origin_rotation;
-  s->arg[451] = p->link_12.origin_translation;
-  s->arg[452] = p->link_12.velocity_gain;
-  s->arg[453] = s->link_12.theta_hat;
-  s->arg[454] = p->link_12.theta_rate_dt;
-  s->arg[455] = p->link_12.theta_lower;
-  s->arg[456] = p->link_12.theta_upper;
-  s->res[195] = s->buffers.link_12.V;
-  s->res[196] = s->buffers.link_12.V_r;
-  s->res[197] = s->buffers.link_12.dV_r;
-  s->res[198] = s->buffers.link_12.g_up;
-  s->res[199] = s->buffers.link_12.F_star_r;
-  s->res[200] = s->buffers.link_12.joint_rotation;
-  s->res[201] = s->buffers.link_12.theta_next;
+  {450, IN_PARAMS(link_12.origin_rotation)},
+  {451, IN_PARAMS(link_12.origin_translation)},
+  {452, IN_PARAMS(link_12.velocity_gain)},
+  {454, IN_PARAMS(link_12.theta_rate_dt)},
+  {455, IN_PARAMS(link_12.theta_lower)},
+  {456, IN_PARAMS(link_12.theta_upper)},
   /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
-  s->arg[457] = s->buffers.link_11.V;
-  s->arg[458] = s->buffers.link_11.V_r;
-  s->arg[459] = s->buffers.link_11.dV_r;
-  s->arg[460] = s->buffers.link_11.g_up;
-  s->arg[461] = &s->glue.sensors.q_joint_12;
-  s->arg[462] = &s->glue.sensors.dq_joint_12;
-  s->arg[463] = &s->buffers.references.dq_r_joint_12;
-  s->arg[464] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[465] = p->link_12.origin_rotation;
-  s->arg[466] = p->link_12.origin_translation;
-  s->arg[467] = p->link_12.velocity_gain;
-  s->arg[468] = p->link_12.theta;
-  s->res[202] = s->buffers.link_12.V;
-  s->res[203] = s->buffers.link_12.V_r;
-  s->res[204] = s->buffers.link_12.dV_r;
-  s->res[205] = s->buffers.link_12.g_up;
-  s->res[206] = s->buffers.link_12.F_star_r;
-  s->res[207] = s->buffers.link_12.joint_rotation;
+  {465, IN_PARAMS(link_12.origin_rotation)},
+  {466, IN_PARAMS(link_12.origin_translation)},
+  {467, IN_PARAMS(link_12.velocity_gain)},
+  {468, IN_PARAMS(link_12.theta)},
   /* forward+adapt kernel of link_13_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[469] = s->buffers.link_12.V;
-  s->arg[470] = s->buffers.link_12.V_r;
-  s->arg[471] = s->buffers.link_12.dV_r;
-  s->arg[472] = s->buffers.link_12.g_up;
-  s->arg[473] = &s->glue.sensors.q_joint_13;
-  s->arg[474] = &s->glue.sensors.dq_joint_13;
-  s->arg[475] = &s->buffers.references.dq_r_joint_13;
-  s->arg[476] = &s->buffers.references.ddq_r_joint_13;
-  s->arg[477] = p->link_13.origin_rotation;
-  s->arg[478] = p->link_13.origin_translation;
-  s->arg[479] = p->link_13.velocity_gain;
-  s->arg[480] = s->link_13.theta_hat;
-  s->arg[481] = p->link_13.theta_rate_dt;
-  s->arg[482] = p->link_13.theta_lower;
-  s->arg[483] = p->link_13.theta_upper;
-  s->res[208] = s->buffers.link_13.V;
-  s->res[209] = s->buffers.link_13.V_r;
-  s->res[210] = s->buffers.link_13.dV_r;
-  s->res[211] = s->buffers.link_13.g_up;
-  s->res[212] = s->buffers.link_13.F_star_r;
-  s->res[213] = s->buffers.link_13.joint_rotation;
-  s->res[214] = s->buffers.link_13.theta_next;
+  {477, IN_PARAMS(link_13.origin_rotation)},
+  {478, IN_PARAMS(link_13.origin_translation)},
+  {479, IN_PARAMS(link_13.velocity_gain)},
+  {481, IN_PARAMS(link_13.theta_rate_dt)},
+  {482, IN_PARAMS(link_13.theta_lower)},
+  {483, IN_PARAMS(link_13.theta_upper)},
   /* forward kernel of link_13_forward, running link_01_forward's code (identical C) */
-  s->arg[484] = s->buffers.link_12.V;
-  s->arg[485] = s->buffers.link_12.V_r;
-  s->arg[486] = s->buffers.link_12.dV_r;
-  s->arg[487] = s->buffers.link_12.g_up;
-  s->arg[488] = &s->glue.sensors.q_joint_13;
-  s->arg[489] = &s->glue.sensors.dq_joint_13;
-  s->arg[490] = &s->buffers.references.dq_r_joint_13;
-  s->arg[491] = &s->buffers.references.ddq_r_joint_13;
-  s->arg[492] = p->link_13.origin_rotation;
-  s->arg[493] = p->link_13.origin_translation;
-  s->arg[494] = p->link_13.velocity_gain;
-  s->arg[495] = p->link_13.theta;
-  s->res[215] = s->buffers.link_13.V;
-  s->res[216] = s->buffers.link_13.V_r;
-  s->res[217] = s->buffers.link_13.dV_r;
-  s->res[218] = s->buffers.link_13.g_up;
-  s->res[219] = s->buffers.link_13.F_star_r;
-  s->res[220] = s->buffers.link_13.joint_rotation;
+  {492, IN_PARAMS(link_13.origin_rotation)},
+  {493, IN_PARAMS(link_13.origin_translation)},
+  {494, IN_PARAMS(link_13.velocity_gain)},
+  {495, IN_PARAMS(link_13.theta)},
   /* forward+adapt kernel of link_14_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[496] = s->buffers.link_13.V;
-  s->arg[497] = s->buffers.link_13.V_r;
-  s->arg[498] = s->buffers.link_13.dV_r;
-  s->arg[499] = s->buffers.link_13.g_up;
-  s->arg[500] = &s->glue.sensors.q_joint_14;
-  s->arg[501] = &s->glue.sensors.dq_joint_14;
-  s->arg[502] = &s->buffers.references.dq_r_joint_14;
-  s->arg[503] = &s->buffers.references.ddq_r_joint_14;
-  s->arg[504] = p->link_14.origin_rotation;
-  s->arg[505] = p->link_14.origin_translation;
-  s->arg[506] = p->link_14.velocity_gain;
-  s->arg[507] = s->link_14.theta_hat;
-  s->arg[508] = p->link_14.theta_rate_dt;
-  s->arg[509] = p->link_14.theta_lower;
-  s->arg[510] = p->link_14.theta_upper;
-  s->res[221] = s->buffers.link_14.V;
-  s->res[222] = s->buffers.link_14.V_r;
-  s->res[223] = s->buffers.link_14.dV_r;
-  s->res[224] = s->buffers.link_14.g_up;
-  s->res[225] = s->buffers.link_14.F_star_r;
-  s->res[226] = s->buffers.link_14.joint_rotation;
-  s->res[227] = s->buffers.link_14.theta_next;
+  {504, IN_PARAMS(link_14.origin_rotation)},
+  {505, IN_PARAMS(link_14.origin_translation)},
+  {506, IN_PARAMS(link_14.velocity_gain)},
+  {508, IN_PARAMS(link_14.theta_rate_dt)},
+  {509, IN_PARAMS(link_14.theta_lower)},
+  {510, IN_PARAMS(link_14.theta_upper)},
   /* forward kernel of link_14_forward, running link_01_forward's code (identical C) */
-  s->arg[511] = s->buffers.link_13.V;
-  s->arg[512] = s->buffers.link_13.V_r;
-  s->arg[513] = s->buffers.link_13.dV_r;
-  s->arg[514] = s->buffers.link_13.g_up;
-  s->arg[515] = &s->glue.sensors.q_joint_14;
-  s->arg[516] = &s->glue.sensors.dq_joint_14;
-  s->arg[517] = &s->buffers.references.dq_r_joint_14;
-  s->arg[518] = &s->buffers.references.ddq_r_joint_14;
-  s->arg[519] = p->link_14.origin_rotation;
-  s->arg[520] = p->link_14.origin_translation;
-  s->arg[521] = p->link_14.velocity_gain;
-  s->arg[522] = p->link_14.theta;
-  s->res[228] = s->buffers.link_14.V;
-  s->res[229] = s->buffers.link_14.V_r;
-  s->res[230] = s->buffers.link_14.dV_r;
-  s->res[231] = s->buffers.link_14.g_up;
-  s->res[232] = s->buffers.link_14.F_star_r;
-  s->res[233] = s->buffers.link_14.joint_rotation;
+  {519, IN_PARAMS(link_14.origin_rotation)},
+  {520, IN_PARAMS(link_14.origin_translation)},
+  {521, IN_PARAMS(link_14.velocity_gain)},
+  {522, IN_PARAMS(link_14.theta)},
   /* forward+adapt kernel of link_15_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[523] = s->buffers.link_14.V;
-  s->arg[524] = s->buffers.link_14.V_r;
-  s->arg[525] = s->buffers.link_14.dV_r;
-  s->arg[526] = s->buffers.link_14.g_up;
-  s->arg[527] = &s->glue.sensors.q_joint_15;
-  s->arg[528] = &s->glue.sensors.dq_joint_15;
-  s->arg[529] = &s->buffers.references.dq_r_joint_15;
-  s->arg[530] = &s->buffers.references.ddq_r_joint_15;
-  s->arg[531] = p->link_15.origin_rotation;
-  s->arg[532] = p->link_15.origin_translation;
-  s->arg[533] = p->link_15.velocity_gain;
-  s->arg[534] = s->link_15.theta_hat;
-  s->arg[535] = p->link_15.theta_rate_dt;
-  s->arg[536] = p->link_15.theta_lower;
-  s->arg[537] = p->link_15.theta_upper;
-  s->res[234] = s->buffers.link_15.V;
-  s->res[235] = s->buffers.link_15.V_r;
-  s->res[236] = s->buffers.link_15.dV_r;
-  s->res[237] = s->buffers.link_15.g_up;
-  s->res[238] = s->buffers.link_15.F_star_r;
-  s->res[239] = s->buffers.link_15.joint_rotation;
-  s->res[240] = s->buffers.link_15.theta_next;
+  {531, IN_PARAMS(link_15.origin_rotation)},
+  {532, IN_PARAMS(link_15.origin_translation)},
+  {533, IN_PARAMS(link_15.velocity_gain)},
+  {535, IN_PARAMS(link_15.theta_rate_dt)},
+  {536, IN_PARAMS(link_15.theta_lower)},
+  {537, IN_PARAMS(link_15.theta_upper)},
   /* forward kernel of link_15_forward, running link_01_forward's code (identical C) */
-  s->arg[538] = s->buffers.link_14.V;
-  s->arg[539] = s->buffers.link_14.V_r;
-  s->arg[540] = s->buffers.link_14.dV_r;
-  s->arg[541] = s->buffers.link_14.g_up;
-  s->arg[542] = &s->glue.sensors.q_joint_15;
-  s->arg[543] = &s->glue.sensors.dq_joint_15;
-  s->arg[544] = &s->buffers.references.dq_r_joint_15;
-  s->arg[545] = &s->buffers.references.ddq_r_joint_15;
-  s->arg[546] = p->link_15.origin_rotation;
-  s->arg[547] = p->link_15.origin_translation;
-  s->arg[548] = p->link_15.velocity_gain;
-  s->arg[549] = p->link_15.theta;
-  s->res[241] = s->buffers.link_15.V;
-  s->res[242] = s->buffers.link_15.V_r;
-  s->res[243] = s->buffers.link_15.dV_r;
-  s->res[244] = s->buffers.link_15.g_up;
-  s->res[245] = s->buffers.link_15.F_star_r;
-  s->res[246] = s->buffers.link_15.joint_rotation;
+  {546, IN_PARAMS(link_15.origin_rotation)},
+  {547, IN_PARAMS(link_15.origin_translation)},
+  {548, IN_PARAMS(link_15.velocity_gain)},
+  {549, IN_PARAMS(link_15.theta)},
   /* forward+adapt kernel of link_16_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[550] = s->buffers.link_15.V;
-  s->arg[551] = s->buffers.link_15.V_r;
-  s->arg[552] = s->buffers.link_15.dV_r;
-  s->arg[553] = s->buffers.link_15.g_up;
-  s->arg[554] = &s->glue.sensors.q_joint_16;
-  s->arg[555] = &s->glue.sensors.dq_joint_16;
-  s->arg[556] = &s->buffers.references.dq_r_joint_16;
-  s->arg[557] = &s->buffers.references.ddq_r_joint_16;
-  s->arg[558] = p->link_16.origin_rotation;
-  s->arg[559] = p->link_16.origin_translation;
-  s->arg[560] = p->link_16.velocity_gain;
-  s->arg[561] = s->link_16.theta_hat;
-  s->arg[562] = p->link_16.theta_rate_dt;
-  s->arg[563] = p->link_16.theta_lower;
-  s->arg[564] = p->link_16.theta_upper;
-  s->res[247] = s->buffers.link_16.V;
-  s->res[248] = s->buffers.link_16.V_r;
-  s->res[249] = s->buffers.link_16.dV_r;
-  s->res[250] = s->buffers.link_16.g_up;
-  s->res[251] = s->buffers.link_16.F_star_r;
-  s->res[252] = s->buffers.link_16.joint_rotation;
-  s->res[253] = s->buffers.link_16.theta_next;
+  {558, IN_PARAMS(link_16.origin_rotation)},
+  {559, IN_PARAMS(link_16.origin_translation)},
+  {560, IN_PARAMS(link_16.velocity_gain)},
+  {562, IN_PARAMS(link_16.theta_rate_dt)},
+  {563, IN_PARAMS(link_16.theta_lower)},
+  {564, IN_PARAMS(link_16.theta_upper)},
   /* forward kernel of link_16_forward, running link_01_forward's code (identical C) */
-  s->arg[565] = s->buffers.link_15.V;
-  s->arg[566] = s->buffers.link_15.V_r;
-  s->arg[567] = s->buffers.link_15.dV_r;
-  s->arg[568] = s->buffers.link_15.g_up;
-  s->arg[569] = &s->glue.sensors.q_joint_16;
-  s->arg[570] = &s->glue.sensors.dq_joint_16;
-  s->arg[571] = &s->buffers.references.dq_r_joint_16;
-  s->arg[572] = &s->buffers.references.ddq_r_joint_16;
-  s->arg[573] = p->link_16.origin_rotation;
-  s->arg[574] = p->link_16.origin_translation;
-  s->arg[575] = p->link_16.velocity_gain;
-  s->arg[576] = p->link_16.theta;
-  s->res[254] = s->buffers.link_16.V;
-  s->res[255] = s->buffers.link_16.V_r;
-  s->res[256] = s->buffers.link_16.dV_r;
-  s->res[257] = s->buffers.link_16.g_up;
-  s->res[258] = s->buffers.link_16.F_star_r;
-  s->res[259] = s->buffers.link_16.joint_rotation;
+  {573, IN_PARAMS(link_16.origin_rotation)},
+  {574, IN_PARAMS(link_16.origin_translation)},
+  {575, IN_PARAMS(link_16.velocity_gain)},
+  {576, IN_PARAMS(link_16.theta)},
   /* forward+adapt kernel of link_17_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[577] = s->buffers.link_16.V;
-  s->arg[578] = s->buffers.link_16.V_r;
-  s->arg[579] = s->buffers.link_16.dV_r;
-  s->arg[580] = s->buffers.link_16.g_up;
-  s->arg[581] = &s->glue.sensors.q_joint_17;
-  s->arg[582] = &s->glue.sensors.dq_joint_17;
-  s->arg[583] = &s->buffers.references.dq_r_joint_17;
-  s->arg[584] = &s->buffers.references.ddq_r_joint_17;
-  s->arg[585] = p->link_17.origin_rotation;
-  s->arg[586] = p->link_17.origin_translation;
-  s->arg[587] = p->link_17.velocity_gain;
-  s->arg[588] = s->link_17.theta_hat;
-  s->arg[589] = p->link_17.theta_rate_dt;
-  s->arg[590] = p->link_17.theta_lower;
-  s->arg[591] = p->link_17.theta_upper;
-  s->res[260] = s->buffers.link_17.V;
-  s->res[261] = s->buffers.link_17.V_r;
-  s->res[262] = s->buffers.link_17.dV_r;
-  s->res[263] = s->buffers.link_17.g_up;
-  s->res[264] = s->buffers.link_17.F_star_r;
-  s->res[265] = s->buffers.link_17.joint_rotation;
-  s->res[266] = s->buffers.link_17.theta_next;
+  {585, IN_PARAMS(link_17.origin_rotation)},
+  {586, IN_PARAMS(link_17.origin_translation)},
+  {587, IN_PARAMS(link_17.velocity_gain)},
+  {589, IN_PARAMS(link_17.theta_rate_dt)},
+  {590, IN_PARAMS(link_17.theta_lower)},
+  {591, IN_PARAMS(link_17.theta_upper)},
   /* forward kernel of link_17_forward, running link_01_forward's code (identical C) */
-  s->arg[592] = s->buffers.link_16.V;
-  s->arg[593] = s->buffers.link_16.V_r;
-  s->arg[594] = s->buffers.link_16.dV_r;
-  s->arg[595] = s->buffers.link_16.g_up;
-  s->arg[596] = &s->glue.sensors.q_joint_17;
-  s->arg[597] = &s->glue.sensors.dq_joint_17;
-  s->arg[598] = &s->buffers.references.dq_r_joint_17;
-  s->arg[599] = &s->buffers.references.ddq_r_joint_17;
-  s->arg[600] = p->link_17.origin_rotation;
-  s->arg[601] = p->link_17.origin_translation;
-  s->arg[602] = p->link_17.velocity_gain;
-  s->arg[603] = p->link_17.theta;
-  s->res[267] = s->buffers.link_17.V;
-  s->res[268] = s->buffers.link_17.V_r;
-  s->res[269] = s->buffers.link_17.dV_r;
-  s->res[270] = s->buffers.link_17.g_up;
-  s->res[271] = s->buffers.link_17.F_star_r;
-  s->res[272] = s->buffers.link_17.joint_rotation;
+  {600, IN_PARAMS(link_17.origin_rotation)},
+  {601, IN_PARAMS(link_17.origin_translation)},
+  {602, IN_PARAMS(link_17.velocity_gain)},
+  {603, IN_PARAMS(link_17.theta)},
   /* forward+adapt kernel of link_18_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[604] = s->buffers.link_17.V;
-  s->arg[605] = s->buffers.link_17.V_r;
-  s->arg[606] = s->buffers.link_17.dV_r;
-  s->arg[607] = s->buffers.link_17.g_up;
-  s->arg[608] = &s->glue.sensors.q_joint_18;
-  s->arg[609] = &s->glue.sensors.dq_joint_18;
-  s->arg[610] = &s->buffers.references.dq_r_joint_18;
-  s->arg[611] = &s->buffers.references.ddq_r_joint_18;
-  s->arg[612] = p->link_18.origin_rotation;
-  s->arg[613] = p->link_18.origin_translation;
-  s->arg[614] = p->link_18.velocity_gain;
-  s->arg[615] = s->link_18.theta_hat;
-  s->arg[616] = p->link_18.theta_rate_dt;
-  s->arg[617] = p->link_18.theta_lower;
-  s->arg[618] = p->link_18.theta_upper;
-  s->res[273] = s->buffers.link_18.V;
-  s->res[274] = s->buffers.link_18.V_r;
-  s->res[275] = s->buffers.link_18.dV_r;
-  s->res[276] = s->buffers.link_18.g_up;
-  s->res[277] = s->buffers.link_18.F_star_r;
-  s->res[278] = s->buffers.link_18.joint_rotation;
-  s->res[279] = s->buffers.link_18.theta_next;
+  {612, IN_PARAMS(link_18.origin_rotation)},
+  {613, IN_PARAMS(link_18.origin_translation)},
+  {614, IN_PARAMS(link_18.velocity_gain)},
+  {616, IN_PARAMS(link_18.theta_rate_dt)},
+  {617, IN_PARAMS(link_18.theta_lower)},
+  {618, IN_PARAMS(link_18.theta_upper)},
   /* forward kernel of link_18_forward, running link_01_forward's code (identical C) */
-  s->arg[619] = s->buffers.link_17.V;
-  s->arg[620] = s->buffers.link_17.V_r;
-  s->arg[621] = s->buffers.link_17.dV_r;
-  s->arg[622] = s->buffers.link_17.g_up;
-  s->arg[623] = &s->glue.sensors.q_joint_18;
-  s->arg[624] = &s->glue.sensors.dq_joint_18;
-  s->arg[625] = &s->buffers.references.dq_r_joint_18;
-  s->arg[626] = &s->buffers.references.ddq_r_joint_18;
-  s->arg[627] = p->link_18.origin_rotation;
-  s->arg[628] = p->link_18.origin_translation;
-  s->arg[629] = p->link_18.velocity_gain;
-  s->arg[630] = p->link_18.theta;
-  s->res[280] = s->buffers.link_18.V;
-  s->res[281] = s->buffers.link_18.V_r;
-  s->res[282] = s->buffers.link_18.dV_r;
-  s->res[283] = s->buffers.link_18.g_up;
-  s->res[284] = s->buffers.link_18.F_star_r;
-  s->res[285] = s->buffers.link_18.joint_rotation;
+  {627, IN_PARAMS(link_18.origin_rotation)},
+  {628, IN_PARAMS(link_18.origin_translation)},
+  {629, IN_PARAMS(link_18.velocity_gain)},
+  {630, IN_PARAMS(link_18.theta)},
   /* forward+adapt kernel of link_19_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[631] = s->buffers.link_18.V;
-  s->arg[632] = s->buffers.link_18.V_r;
-  s->arg[633] = s->buffers.link_18.dV_r;
-  s->arg[634] = s->buffers.link_18.g_up;
-  s->arg[635] = &s->glue.sensors.q_joint_19;
-  s->arg[636] = &s->glue.sensors.dq_joint_19;
-  s->arg[637] = &s->buffers.references.dq_r_joint_19;
-  s->arg[638] = &s->buffers.references.ddq_r_joint_19;
-  s->arg[639] = p->link_19.origin_rotation;
-  s->arg[640] = p->link_19.origin_translation;
-  s->arg[641] = p->link_19.velocity_gain;
-  s->arg[642] = s->link_19.theta_hat;
-  s->arg[643] = p->link_19.theta_rate_dt;
-  s->arg[644] = p->link_19.theta_lower;
-  s->arg[645] = p->link_19.theta_upper;
-  s->res[286] = s->buffers.link_19.V;
-  s->res[287] = s->buffers.link_19.V_r;
-  s->res[288] = s->buffers.link_19.dV_r;
-  s->res[289] = s->buffers.link_19.g_up;
-  s->res[290] = s->buffers.link_19.F_star_r;
-  s->res[291] = s->buffers.link_19.joint_rotation;
-  s->res[292] = s->buffers.link_19.theta_next;
+  {639, IN_PARAMS(link_19.origin_rotation)},
+  {640, IN_PARAMS(link_19.origin_translation)},
+  {641, IN_PARAMS(link_19.velocity_gain)},
+  {643, IN_PARAMS(link_19.theta_rate_dt)},
+  {644, IN_PARAMS(link_19.theta_lower)},
+  {645, IN_PARAMS(link_19.theta_upper)},
   /* forward kernel of link_19_forward, running link_01_forward's code (identical C) */
-  s->arg[646] = s->buffers.link_18.V;
-  s->arg[647] = s->buffers.link_18.V_r;
-  s->arg[648] = s->buffers.link_18.dV_r;
-  s->arg[649] = s->buffers.link_18.g_up;
-  s->arg[650] = &s->glue.sensors.q_joint_19;
-  s->arg[651] = &s->glue.sensors.dq_joint_19;
-  s->arg[652] = &s->buffers.references.dq_r_joint_19;
-  s->arg[653] = &s->buffers.references.ddq_r_joint_19;
-  s->arg[654] = p->link_19.origin_rotation;
-  s->arg[655] = p->link_19.origin_translation;
-  s->arg[656] = p->link_19.velocity_gain;
-  s->arg[657] = p->link_19.theta;
-  s->res[293] = s->buffers.link_19.V;
-  s->res[294] = s->buffers.link_19.V_r;
-  s->res[295] = s->buffers.link_19.dV_r;
-  s->res[296] = s->buffers.link_19.g_up;
-  s->res[297] = s->buffers.link_19.F_star_r;
-  s->res[298] = s->buffers.link_19.joint_rotation;
+  {654, IN_PARAMS(link_19.origin_rotation)},
+  {655, IN_PARAMS(link_19.origin_translation)},
+  {656, IN_PARAMS(link_19.velocity_gain)},
+  {657, IN_PARAMS(link_19.theta)},
   /* forward+adapt kernel of link_20_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[658] = s->buffers.link_19.V;
-  s->arg[659] = s->buffers.link_19.V_r;
-  s->arg[660] = s->buffers.link_19.dV_r;
-  s->arg[661] = s->buffers.link_19.g_up;
-  s->arg[662] = &s->glue.sensors.q_joint_20;
-  s->arg[663] = &s->glue.sensors.dq_joint_20;
-  s->arg[664] = &s->buffers.references.dq_r_joint_20;
-  s->arg[665] = &s->buffers.references.ddq_r_joint_20;
-  s->arg[666] = p->link_20.origin_rotation;
-  s->arg[667] = p->link_20.origin_translation;
-  s->arg[668] = p->link_20.velocity_gain;
-  s->arg[669] = s->link_20.theta_hat;
-  s->arg[670] = p->link_20.theta_rate_dt;
-  s->arg[671] = p->link_20.theta_lower;
-  s->arg[672] = p->link_20.theta_upper;
-  s->res[299] = s->buffers.link_20.V;
-  s->res[300] = s->buffers.link_20.V_r;
-  s->res[301] = s->buffers.link_20.dV_r;
-  s->res[302] = s->buffers.link_20.g_up;
-  s->res[303] = s->buffers.link_20.F_star_r;
-  s->res[304] = s->buffers.link_20.joint_rotation;
-  s->res[305] = s->buffers.link_20.theta_next;
+  {666, IN_PARAMS(link_20.origin_rotation)},
+  {667, IN_PARAMS(link_20.origin_translation)},
+  {668, IN_PARAMS(link_20.velocity_gain)},
+  {670, IN_PARAMS(link_20.theta_rate_dt)},
+  {671, IN_PARAMS(link_20.theta_lower)},
+  {672, IN_PARAMS(link_20.theta_upper)},
   /* forward kernel of link_20_forward, running link_01_forward's code (identical C) */
-  s->arg[673] = s->buffers.link_19.V;
-  s->arg[674] = s->buffers.link_19.V_r;
-  s->arg[675] = s->buffers.link_19.dV_r;
-  s->arg[676] = s->buffers.link_19.g_up;
-  s->arg[677] = &s->glue.sensors.q_joint_20;
-  s->arg[678] = &s->glue.sensors.dq_joint_20;
-  s->arg[679] = &s->buffers.references.dq_r_joint_20;
-  s->arg[680] = &s->buffers.references.ddq_r_joint_20;
-  s->arg[681] = p->link_20.origin_rotation;
-  s->arg[682] = p->link_20.origin_translation;
-  s->arg[683] = p->link_20.velocity_gain;
-  s->arg[684] = p->link_20.theta;
-  s->res[306] = s->buffers.link_20.V;
-  s->res[307] = s->buffers.link_20.V_r;
-  s->res[308] = s->buffers.link_20.dV_r;
-  s->res[309] = s->buffers.link_20.g_up;
-  s->res[310] = s->buffers.link_20.F_star_r;
-  s->res[311] = s->buffers.link_20.joint_rotation;
+  {681, IN_PARAMS(link_20.origin_rotation)},
+  {682, IN_PARAMS(link_20.origin_translation)},
+  {683, IN_PARAMS(link_20.velocity_gain)},
+  {684, IN_PARAMS(link_20.theta)},
   /* forward+adapt kernel of link_21_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[685] = s->buffers.link_20.V;
-  s->arg[686] = s->buffers.link_20.V_r;
-  s->arg[687] = s->buffers.link_20.dV_r;
-  s->arg[688] = s->buffers.link_20.g_up;
-  s->arg[689] = &s->glue.sensors.q_joint_21;
-  s->arg[690] = &s->glue.sensors.dq_joint_21;
-  s->arg[691] = &s->buffers.references.dq_r_joint_21;
-  s->arg[692] = &s->buffers.references.ddq_r_joint_21;
-  s->arg[693] = p->link_21.origin_rotation;
-  s->arg[694] = p->link_21.origin_translation;
-  s->arg[695] = p->link_21.velocity_gain;
-  s->arg[696] = s->link_21.theta_hat;
-  s->arg[697] = p->link_21.theta_rate_dt;
-  s->arg[698] = p->link_21.theta_lower;
-  s->arg[699] = p->link_21.theta_upper;
-  s->res[312] = s->buffers.link_21.V;
-  s->res[313] = s->buffers.link_21.V_r;
-  s->res[314] = s->buffers.link_21.dV_r;
-  s->res[315] = s->buffers.link_21.g_up;
-  s->res[316] = s->buffers.link_21.F_star_r;
-  s->res[317] = s->buffers.link_21.joint_rotation;
-  s->res[318] = s->buffers.link_21.theta_next;
+  {693, IN_PARAMS(link_21.origin_rotation)},
+  {694, IN_PARAMS(link_21.origin_translation)},
+  {695, IN_PARAMS(link_21.velocity_gain)},
+  {697, IN_PARAMS(link_21.theta_rate_dt)},
+  {698, IN_PARAMS(link_21.theta_lower)},
+  {699, IN_PARAMS(link_21.theta_upper)},
   /* forward kernel of link_21_forward, running link_01_forward's code (identical C) */
-  s->arg[700] = s->buffers.link_20.V;
-  s->arg[701] = s->buffers.link_20.V_r;
-  s->arg[702] = s->buffers.link_20.dV_r;
-  s->arg[703] = s->buffers.link_20.g_up;
-  s->arg[704] = &s->glue.sensors.q_joint_21;
-  s->arg[705] = &s->glue.sensors.dq_joint_21;
-  s->arg[706] = &s->buffers.references.dq_r_joint_21;
-  s->arg[707] = &s->buffers.references.ddq_r_joint_21;
-  s->arg[708] = p->link_21.origin_rotation;
-  s->arg[709] = p->link_21.origin_translation;
-  s->arg[710] = p->link_21.velocity_gain;
-  s->arg[711] = p->link_21.theta;
-  s->res[319] = s->buffers.link_21.V;
-  s->res[320] = s->buffers.link_21.V_r;
-  s->res[321] = s->buffers.link_21.dV_r;
-  s->res[322] = s->buffers.link_21.g_up;
-  s->res[323] = s->buffers.link_21.F_star_r;
-  s->res[324] = s->buffers.link_21.joint_rotation;
+  {708, IN_PARAMS(link_21.origin_rotation)},
+  {709, IN_PARAMS(link_21.origin_translation)},
+  {710, IN_PARAMS(link_21.velocity_gain)},
+  {711, IN_PARAMS(link_21.theta)},
   /* forward+adapt kernel of link_22_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[712] = s->buffers.link_21.V;
-  s->arg[713] = s->buffers.link_21.V_r;
-  s->arg[714] = s->buffers.link_21.dV_r;
-  s->arg[715] = s->buffers.link_21.g_up;
-  s->arg[716] = &s->glue.sensors.q_joint_22;
-  s->arg[717] = &s->glue.sensors.dq_joint_22;
-  s->arg[718] = &s->buffers.references.dq_r_joint_22;
-  s->arg[719] = &s->buffers.references.ddq_r_joint_22;
-  s->arg[720] = p->link_22.origin_rotation;
-  s->arg[721] = p->link_22.origin_translation;
-  s->arg[722] = p->link_22.velocity_gain;
-  s->arg[723] = s->link_22.theta_hat;
-  s->arg[724] = p->link_22.theta_rate_dt;
-  s->arg[725] = p->link_22.theta_lower;
-  s->arg[726] = p->link_22.theta_upper;
-  s->res[325] = s->buffers.link_22.V;
-  s->res[326] = s->buffers.link_22.V_r;
-  s->res[327] = s->buffers.link_22.dV_r;
-  s->res[328] = s->buffers.link_22.g_up;
-  s->res[329] = s->buffers.link_22.F_star_r;
-  s->res[330] = s->buffers.link_22.joint_rotation;
-  s->res[331] = s->buffers.link_22.theta_next;
+  {720, IN_PARAMS(link_22.origin_rotation)},
+  {721, IN_PARAMS(link_22.origin_translation)},
+  {722, IN_PARAMS(link_22.velocity_gain)},
+  {724, IN_PARAMS(link_22.theta_rate_dt)},
+  {725, IN_PARAMS(link_22.theta_lower)},
+  {726, IN_PARAMS(link_22.theta_upper)},
   /* forward kernel of link_22_forward, running link_01_forward's code (identical C) */
-  s->arg[727] = s->buffers.link_21.V;
-  s->arg[728] = s->buffers.link_21.V_r;
-  s->arg[729] = s->buffers.link_21.dV_r;
-  s->arg[730] = s->buffers.link_21.g_up;
-  s->arg[731] = &s->glue.sensors.q_joint_22;
-  s->arg[732] = &s->glue.sensors.dq_joint_22;
-  s->arg[733] = &s->buffers.references.dq_r_joint_22;
-  s->arg[734] = &s->buffers.references.ddq_r_joint_22;
-  s->arg[735] = p->link_22.origin_rotation;
-  s->arg[736] = p->link_22.origin_translation;
-  s->arg[737] = p->link_22.velocity_gain;
-  s->arg[738] = p->link_22.theta;
-  s->res[332] = s->buffers.link_22.V;
-  s->res[333] = s->buffers.link_22.V_r;
-  s->res[334] = s->buffers.link_22.dV_r;
-  s->res[335] = s->buffers.link_22.g_up;
-  s->res[336] = s->buffers.link_22.F_star_r;
-  s->res[337] = s->buffers.link_22.joint_rotation;
+  {735, IN_PARAMS(link_22.origin_rotation)},
+  {736, IN_PARAMS(link_22.origin_translation)},
+  {737, IN_PARAMS(link_22.velocity_gain)},
+  {738, IN_PARAMS(link_22.theta)},
   /* forward+adapt kernel of link_23_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[739] = s->buffers.link_22.V;
-  s->arg[740] = s->buffers.link_22.V_r;
-  s->arg[741] = s->buffers.link_22.dV_r;
-  s->arg[742] = s->buffers.link_22.g_up;
-  s->arg[743] = &s->glue.sensors.q_joint_23;
-  s->arg[744] = &s->glue.sensors.dq_joint_23;
-  s->arg[745] = &s->buffers.references.dq_r_joint_23;
-  s->arg[746] = &s->buffers.references.ddq_r_joint_23;
-  s->arg[747] = p->link_23.origin_rotation;
-  s->arg[748] = p->link_23.origin_translation;
-  s->arg[749] = p->link_23.velocity_gain;
-  s->arg[750] = s->link_23.theta_hat;
-  s->arg[751] = p->link_23.theta_rate_dt;
-  s->arg[752] = p->link_23.theta_lower;
-  s->arg[753] = p->link_23.theta_upper;
-  s->res[338] = s->buffers.link_23.V;
-  s->res[339] = s->buffers.link_23.V_r;
-  s->res[340] = s->buffers.link_23.dV_r;
-  s->res[341] = s->buffers.link_23.g_up;
-  s->res[342] = s->buffers.link_23.F_star_r;
-  s->res[343] = s->buffers.link_23.joint_rotation;
-  s->res[344] = s->buffers.link_23.theta_next;
+  {747, IN_PARAMS(link_23.origin_rotation)},
+  {748, IN_PARAMS(link_23.origin_translation)},
+  {749, IN_PARAMS(link_23.velocity_gain)},
+  {751, IN_PARAMS(link_23.theta_rate_dt)},
+  {752, IN_PARAMS(link_23.theta_lower)},
+  {753, IN_PARAMS(link_23.theta_upper)},
   /* forward kernel of link_23_forward, running link_01_forward's code (identical C) */
-  s->arg[754] = s->buffers.link_22.V;
-  s->arg[755] = s->buffers.link_22.V_r;
-  s->arg[756] = s->buffers.link_22.dV_r;
-  s->arg[757] = s->buffers.link_22.g_up;
-  s->arg[758] = &s->glue.sensors.q_joint_23;
-  s->arg[759] = &s->glue.sensors.dq_joint_23;
-  s->arg[760] = &s->buffers.references.dq_r_joint_23;
-  s->arg[761] = &s->buffers.references.ddq_r_joint_23;
-  s->arg[762] = p->link_23.origin_rotation;
-  s->arg[763] = p->link_23.origin_translation;
-  s->arg[764] = p->link_23.velocity_gain;
-  s->arg[765] = p->link_23.theta;
-  s->res[345] = s->buffers.link_23.V;
-  s->res[346] = s->buffers.link_23.V_r;
-  s->res[347] = s->buffers.link_23.dV_r;
-  s->res[348] = s->buffers.link_23.g_up;
-  s->res[349] = s->buffers.link_23.F_star_r;
-  s->res[350] = s->buffers.link_23.joint_rotation;
+  {762, IN_PARAMS(link_23.origin_rotation)},
+  {763, IN_PARAMS(link_23.origin_translation)},
+  {764, IN_PARAMS(link_23.velocity_gain)},
+  {765, IN_PARAMS(link_23.theta)},
   /* forward+adapt kernel of link_24_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  s->arg[766] = s->buffers.link_23.V;
-  s->arg[767] = s->buffers.link_23.V_r;
-  s->arg[768] = s->buffers.link_23.dV_r;
-  s->arg[769] = s->buffers.link_23.g_up;
-  s->arg[770] = &s->glue.sensors.q_joint_24;
-  s->arg[771] = &s->glue.sensors.dq_joint_24;
-  s->arg[772] = &s->buffers.references.dq_r_joint_24;
-  s->arg[773] = &s->buffers.references.ddq_r_joint_24;
-  s->arg[774] = p->link_24.origin_rotation;
-  s->arg[775] = p->link_24.origin_translation;
-  s->arg[776] = p->link_24.velocity_gain;
-  s->arg[777] = s->link_24.theta_hat;
-  s->arg[778] = p->link_24.theta_rate_dt;
-  s->arg[779] = p->link_24.theta_lower;
-  s->arg[780] = p->link_24.theta_upper;
-  s->res[351] = s->buffers.link_24.V;
-  s->res[352] = s->buffers.link_24.V_r;
-  s->res[353] = s->buffers.link_24.dV_r;
-  s->res[354] = s->buffers.link_24.g_up;
-  s->res[355] = s->buffers.link_24.F_star_r;
-  s->res[356] = s->buffers.link_24.joint_rotation;
-  s->res[357] = s->buffers.link_24.theta_next;
+  {774, IN_PARAMS(link_24.origin_rotation)},
+  {775, IN_PARAMS(link_24.origin_translation)},
+  {776, IN_PARAMS(link_24.velocity_gain)},
+  {778, IN_PARAMS(link_24.theta_rate_dt)},
+  {779, IN_PARAMS(link_24.theta_lower)},
+  {780, IN_PARAMS(link_24.theta_upper)},
   /* forward kernel of link_24_forward, running link_01_forward's code (identical C) */
-  s->arg[781] = s->buffers.link_23.V;
-  s->arg[782] = s->buffers.link_23.V_r;
-  s->arg[783] = s->buffers.link_23.dV_r;
-  s->arg[784] = s->buffers.link_23.g_up;
-  s->arg[785] = &s->glue.sensors.q_joint_24;
-  s->arg[786] = &s->glue.sensors.dq_joint_24;
-  s->arg[787] = &s->buffers.references.dq_r_joint_24;
-  s->arg[788] = &s->buffers.references.ddq_r_joint_24;
-  s->arg[789] = p->link_24.origin_rotation;
-  s->arg[790] = p->link_24.origin_translation;
-  s->arg[791] = p->link_24.velocity_gain;
-  s->arg[792] = p->link_24.theta;
-  s->res[358] = s->buffers.link_24.V;
-  s->res[359] = s->buffers.link_24.V_r;
-  s->res[360] = s->buffers.link_24.dV_r;
-  s->res[361] = s->buffers.link_24.g_up;
-  s->res[362] = s->buffers.link_24.F_star_r;
-  s->res[363] = s->buffers.link_24.joint_rotation;
+  {789, IN_PARAMS(link_24.origin_rotation)},
+  {790, IN_PARAMS(link_24.origin_translation)},
+  {791, IN_PARAMS(link_24.velocity_gain)},
+  {792, IN_PARAMS(link_24.theta)},
   /* backward kernel of link_24_backward_folded */
-  s->arg[793] = s->buffers.link_24.joint_rotation;
-  s->arg[794] = s->buffers.link_24.F_star_r;
-  s->arg[795] = s->buffers.link_24.child_sum;
-  s->arg[796] = p->link_24.origin_rotation;
-  s->arg[797] = p->link_24.origin_translation;
-  s->res[364] = s->buffers.link_24.F_r;
-  s->res[365] = &s->buffers.link_24.tau_r;
-  s->res[366] = s->buffers.link_24.to_parent;
+  {796, IN_PARAMS(link_24.origin_rotation)},
+  {797, IN_PARAMS(link_24.origin_translation)},
   /* backward kernel of link_23_backward, running link_01_backward's code (identical C) */
-  s->arg[798] = s->buffers.link_23.joint_rotation;
-  s->arg[799] = s->buffers.link_23.F_star_r;
-  s->arg[800] = s->buffers.link_23.child_sum;
-  s->arg[801] = p->link_23.origin_rotation;
-  s->arg[802] = p->link_23.origin_translation;
-  s->res[367] = s->buffers.link_23.F_r;
-  s->res[368] = &s->buffers.link_23.tau_r;
-  s->res[369] = s->buffers.link_23.to_parent;
+  {801, IN_PARAMS(link_23.origin_rotation)},
+  {802, IN_PARAMS(link_23.origin_translation)},
   /* backward kernel of link_22_backward, running link_01_backward's code (identical C) */
-  s->arg[803] = s->buffers.link_22.joint_rotation;
-  s->arg[804] = s->buffers.link_22.F_star_r;
-  s->arg[805] = s->buffers.link_22.child_sum;
-  s->arg[806] = p->link_22.origin_rotation;
-  s->arg[807] = p->link_22.origin_translation;
-  s->res[370] = s->buffers.link_22.F_r;
-  s->res[371] = &s->buffers.link_22.tau_r;
-  s->res[372] = s->buffers.link_22.to_parent;
+  {806, IN_PARAMS(link_22.origin_rotation)},
+  {807, IN_PARAMS(link_22.origin_translation)},
   /* backward kernel of link_21_backward, running link_01_backward's code (identical C) */
-  s->arg[808] = s->buffers.link_21.joint_rotation;
-  s->arg[809] = s->buffers.link_21.F_star_r;
-  s->arg[810] = s->buffers.link_21.child_sum;
-  s->arg[811] = p->link_21.origin_rotation;
-  s->arg[812] = p->link_21.origin_translation;
-  s->res[373] = s->buffers.link_21.F_r;
-  s->res[374] = &s->buffers.link_21.tau_r;
-  s->res[375] = s->buffers.link_21.to_parent;
+  {811, IN_PARAMS(link_21.origin_rotation)},
+  {812, IN_PARAMS(link_21.origin_translation)},
   /* backward kernel of link_20_backward, running link_01_backward's code (identical C) */
-  s->arg[813] = s->buffers.link_20.joint_rotation;
-  s->arg[814] = s->buffers.link_20.F_star_r;
-  s->arg[815] = s->buffers.link_20.child_sum;
-  s->arg[816] = p->link_20.origin_rotation;
-  s->arg[817] = p->link_20.origin_translation;
-  s->res[376] = s->buffers.link_20.F_r;
-  s->res[377] = &s->buffers.link_20.tau_r;
-  s->res[378] = s->buffers.link_20.to_parent;
+  {816, IN_PARAMS(link_20.origin_rotation)},
+  {817, IN_PARAMS(link_20.origin_translation)},
   /* backward kernel of link_19_backward, running link_01_backward's code (identical C) */
-  s->arg[818] = s->buffers.link_19.joint_rotation;
-  s->arg[819] = s->buffers.link_19.F_star_r;
-  s->arg[820] = s->buffers.link_19.child_sum;
-  s->arg[821] = p->link_19.origin_rotation;
-  s->arg[822] = p->link_19.origin_translation;
-  s->res[379] = s->buffers.link_19.F_r;
-  s->res[380] = &s->buffers.link_19.tau_r;
-  s->res[381] = s->buffers.link_19.to_parent;
+  {821, IN_PARAMS(link_19.origin_rotation)},
+  {822, IN_PARAMS(link_19.origin_translation)},
   /* backward kernel of link_18_backward, running link_01_backward's code (identical C) */
-  s->arg[823] = s->buffers.link_18.joint_rotation;
-  s->arg[824] = s->buffers.link_18.F_star_r;
-  s->arg[825] = s->buffers.link_18.child_sum;
-  s->arg[826] = p->link_18.origin_rotation;
-  s->arg[827] = p->link_18.origin_translation;
-  s->res[382] = s->buffers.link_18.F_r;
-  s->res[383] = &s->buffers.link_18.tau_r;
-  s->res[384] = s->buffers.link_18.to_parent;
+  {826, IN_PARAMS(link_18.origin_rotation)},
+  {827, IN_PARAMS(link_18.origin_translation)},
   /* backward kernel of link_17_backward, running link_01_backward's code (identical C) */
-  s->arg[828] = s->buffers.link_17.joint_rotation;
-  s->arg[829] = s->buffers.link_17.F_star_r;
-  s->arg[830] = s->buffers.link_17.child_sum;
-  s->arg[831] = p->link_17.origin_rotation;
-  s->arg[832] = p->link_17.origin_translation;
-  s->res[385] = s->buffers.link_17.F_r;
-  s->res[386] = &s->buffers.link_17.tau_r;
-  s->res[387] = s->buffers.link_17.to_parent;
+  {831, IN_PARAMS(link_17.origin_rotation)},
+  {832, IN_PARAMS(link_17.origin_translation)},
   /* backward kernel of link_16_backward, running link_01_backward's code (identical C) */
-  s->arg[833] = s->buffers.link_16.joint_rotation;
-  s->arg[834] = s->buffers.link_16.F_star_r;
-  s->arg[835] = s->buffers.link_16.child_sum;
-  s->arg[836] = p->link_16.origin_rotation;
-  s->arg[837] = p->link_16.origin_translation;
-  s->res[388] = s->buffers.link_16.F_r;
-  s->res[389] = &s->buffers.link_16.tau_r;
-  s->res[390] = s->buffers.link_16.to_parent;
+  {836, IN_PARAMS(link_16.origin_rotation)},
+  {837, IN_PARAMS(link_16.origin_translation)},
   /* backward kernel of link_15_backward, running link_01_backward's code (identical C) */
-  s->arg[838] = s->buffers.link_15.joint_rotation;
-  s->arg[839] = s->buffers.link_15.F_star_r;
-  s->arg[840] = s->buffers.link_15.child_sum;
-  s->arg[841] = p->link_15.origin_rotation;
-  s->arg[842] = p->link_15.origin_translation;
-  s->res[391] = s->buffers.link_15.F_r;
-  s->res[392] = &s->buffers.link_15.tau_r;
-  s->res[393] = s->buffers.link_15.to_parent;
+  {841, IN_PARAMS(link_15.origin_rotation)},
+  {842, IN_PARAMS(link_15.origin_translation)},
   /* backward kernel of link_14_backward, running link_01_backward's code (identical C) */
-  s->arg[843] = s->buffers.link_14.joint_rotation;
-  s->arg[844] = s->buffers.link_14.F_star_r;
-  s->arg[845] = s->buffers.link_14.child_sum;
-  s->arg[846] = p->link_14.origin_rotation;
-  s->arg[847] = p->link_14.origin_translation;
-  s->res[394] = s->buffers.link_14.F_r;
-  s->res[395] = &s->buffers.link_14.tau_r;
-  s->res[396] = s->buffers.link_14.to_parent;
+  {846, IN_PARAMS(link_14.origin_rotation)},
+  {847, IN_PARAMS(link_14.origin_translation)},
   /* backward kernel of link_13_backward, running link_01_backward's code (identical C) */
-  s->arg[848] = s->buffers.link_13.joint_rotation;
-  s->arg[849] = s->buffers.link_13.F_star_r;
-  s->arg[850] = s->buffers.link_13.child_sum;
-  s->arg[851] = p->link_13.origin_rotation;
-  s->arg[852] = p->link_13.origin_translation;
-  s->res[397] = s->buffers.link_13.F_r;
-  s->res[398] = &s->buffers.link_13.tau_r;
-  s->res[399] = s->buffers.link_13.to_parent;
+  {851, IN_PARAMS(link_13.origin_rotation)},
+  {852, IN_PARAMS(link_13.origin_translation)},
   /* backward kernel of link_12_backward, running link_01_backward's code (identical C) */
-  s->arg[853] = s->buffers.link_12.joint_rotation;
-  s->arg[854] = s->buffers.link_12.F_star_r;
-  s->arg[855] = s->buffers.link_12.child_sum;
-  s->arg[856] = p->link_12.origin_rotation;
-  s->arg[857] = p->link_12.origin_translation;
-  s->res[400] = s->buffers.link_12.F_r;
-  s->res[401] = &s->buffers.link_12.tau_r;
-  s->res[402] = s->buffers.link_12.to_parent;
+  {856, IN_PARAMS(link_12.origin_rotation)},
+  {857, IN_PARAMS(link_12.origin_translation)},
   /* backward kernel of link_11_backward, running link_01_backward's code (identical C) */
-  s->arg[858] = s->buffers.link_11.joint_rotation;
-  s->arg[859] = s->buffers.link_11.F_star_r;
-  s->arg[860] = s->buffers.link_11.child_sum;
-  s->arg[861] = p->link_11.origin_rotation;
-  s->arg[862] = p->link_11.origin_translation;
-  s->res[403] = s->buffers.link_11.F_r;
-  s->res[404] = &s->buffers.link_11.tau_r;
-  s->res[405] = s->buffers.link_11.to_parent;
+  {861, IN_PARAMS(link_11.origin_rotation)},
+  {862, IN_PARAMS(link_11.origin_translation)},
   /* backward kernel of link_10_backward, running link_01_backward's code (identical C) */
-  s->arg[863] = s->buffers.link_10.joint_rotation;
-  s->arg[864] = s->buffers.link_10.F_star_r;
-  s->arg[865] = s->buffers.link_10.child_sum;
-  s->arg[866] = p->link_10.origin_rotation;
-  s->arg[867] = p->link_10.origin_translation;
-  s->res[406] = s->buffers.link_10.F_r;
-  s->res[407] = &s->buffers.link_10.tau_r;
-  s->res[408] = s->buffers.link_10.to_parent;
+  {866, IN_PARAMS(link_10.origin_rotation)},
+  {867, IN_PARAMS(link_10.origin_translation)},
   /* backward kernel of link_09_backward, running link_01_backward's code (identical C) */
-  s->arg[868] = s->buffers.link_09.joint_rotation;
-  s->arg[869] = s->buffers.link_09.F_star_r;
-  s->arg[870] = s->buffers.link_09.child_sum;
-  s->arg[871] = p->link_09.origin_rotation;
-  s->arg[872] = p->link_09.origin_translation;
-  s->res[409] = s->buffers.link_09.F_r;
-  s->res[410] = &s->buffers.link_09.tau_r;
-  s->res[411] = s->buffers.link_09.to_parent;
+  {871, IN_PARAMS(link_09.origin_rotation)},
+  {872, IN_PARAMS(link_09.origin_translation)},
   /* backward kernel of link_08_backward, running link_01_backward's code (identical C) */
-  s->arg[873] = s->buffers.link_08.joint_rotation;
-  s->arg[874] = s->buffers.link_08.F_star_r;
-  s->arg[875] = s->buffers.link_08.child_sum;
-  s->arg[876] = p->link_08.origin_rotation;
-  s->arg[877] = p->link_08.origin_translation;
-  s->res[412] = s->buffers.link_08.F_r;
-  s->res[413] = &s->buffers.link_08.tau_r;
-  s->res[414] = s->buffers.link_08.to_parent;
+  {876, IN_PARAMS(link_08.origin_rotation)},
+  {877, IN_PARAMS(link_08.origin_translation)},
   /* backward kernel of link_07_backward, running link_01_backward's code (identical C) */
-  s->arg[878] = s->buffers.link_07.joint_rotation;
-  s->arg[879] = s->buffers.link_07.F_star_r;
-  s->arg[880] = s->buffers.link_07.child_sum;
-  s->arg[881] = p->link_07.origin_rotation;
-  s->arg[882] = p->link_07.origin_translation;
-  s->res[415] = s->buffers.link_07.F_r;
-  s->res[416] = &s->buffers.link_07.tau_r;
-  s->res[417] = s->buffers.link_07.to_parent;
+  {881, IN_PARAMS(link_07.origin_rotation)},
+  {882, IN_PARAMS(link_07.origin_translation)},
   /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
-  s->arg[883] = s->buffers.link_06.joint_rotation;
-  s->arg[884] = s->buffers.link_06.F_star_r;
-  s->arg[885] = s->buffers.link_06.child_sum;
-  s->arg[886] = p->link_06.origin_rotation;
-  s->arg[887] = p->link_06.origin_translation;
-  s->res[418] = s->buffers.link_06.F_r;
-  s->res[419] = &s->buffers.link_06.tau_r;
-  s->res[420] = s->buffers.link_06.to_parent;
+  {886, IN_PARAMS(link_06.origin_rotation)},
+  {887, IN_PARAMS(link_06.origin_translation)},
   /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
-  s->arg[888] = s->buffers.link_05.joint_rotation;
-  s->arg[889] = s->buffers.link_05.F_star_r;
-  s->arg[890] = s->buffers.link_05.child_sum;
-  s->arg[891] = p->link_05.origin_rotation;
-  s->arg[892] = p->link_05.origin_translation;
-  s->res[421] = s->buffers.link_05.F_r;
-  s->res[422] = &s->buffers.link_05.tau_r;
-  s->res[423] = s->buffers.link_05.to_parent;
+  {891, IN_PARAMS(link_05.origin_rotation)},
+  {892, IN_PARAMS(link_05.origin_translation)},
   /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
-  s->arg[893] = s->buffers.link_04.joint_rotation;
-  s->arg[894] = s->buffers.link_04.F_star_r;
-  s->arg[895] = s->buffers.link_04.child_sum;
-  s->arg[896] = p->link_04.origin_rotation;
-  s->arg[897] = p->link_04.origin_translation;
-  s->res[424] = s->buffers.link_04.F_r;
-  s->res[425] = &s->buffers.link_04.tau_r;
-  s->res[426] = s->buffers.link_04.to_parent;
+  {896, IN_PARAMS(link_04.origin_rotation)},
+  {897, IN_PARAMS(link_04.origin_translation)},
   /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
-  s->arg[898] = s->buffers.link_03.joint_rotation;
-  s->arg[899] = s->buffers.link_03.F_star_r;
-  s->arg[900] = s->buffers.link_03.child_sum;
-  s->arg[901] = p->link_03.origin_rotation;
-  s->arg[902] = p->link_03.origin_translation;
-  s->res[427] = s->buffers.link_03.F_r;
-  s->res[428] = &s->buffers.link_03.tau_r;
-  s->res[429] = s->buffers.link_03.to_parent;
+  {901, IN_PARAMS(link_03.origin_rotation)},
+  {902, IN_PARAMS(link_03.origin_translation)},
   /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
-  s->arg[903] = s->buffers.link_02.joint_rotation;
-  s->arg[904] = s->buffers.link_02.F_star_r;
-  s->arg[905] = s->buffers.link_02.child_sum;
-  s->arg[906] = p->link_02.origin_rotation;
-  s->arg[907] = p->link_02.origin_translation;
-  s->res[430] = s->buffers.link_02.F_r;
-  s->res[431] = &s->buffers.link_02.tau_r;
-  s->res[432] = s->buffers.link_02.to_parent;
+  {906, IN_PARAMS(link_02.origin_rotation)},
+  {907, IN_PARAMS(link_02.origin_translation)},
   /* backward kernel of link_01_backward */
-  s->arg[908] = s->buffers.link_01.joint_rotation;
-  s->arg[909] = s->buffers.link_01.F_star_r;
-  s->arg[910] = s->buffers.link_01.child_sum;
-  s->arg[911] = p->link_01.origin_rotation;
-  s->arg[912] = p->link_01.origin_translation;
-  s->res[433] = s->buffers.link_01.F_r;
-  s->res[434] = &s->buffers.link_01.tau_r;
-  s->res[435] = s->buffers.link_01.to_parent;
+  {911, IN_PARAMS(link_01.origin_rotation)},
+  {912, IN_PARAMS(link_01.origin_translation)},
   /* control+adapt_friction kernel of cylinder_01_control_shared_trig_adapting */
-  s->arg[913] = &s->glue.sensors.q_joint_01;
-  s->arg[914] = &s->glue.sensors.dq_joint_01;
-  s->arg[915] = &s->buffers.references.dq_r_joint_01;
-  s->arg[916] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[917] = &s->buffers.link_01.tau_r;
-  s->arg[918] = &s->glue.sensors.p_a_cylinder_01;
-  s->arg[919] = &s->glue.sensors.p_b_cylinder_01;
-  s->arg[920] = &s->glue.sensors.p_s;
-  s->arg[921] = &s->glue.sensors.p_t;
-  s->arg[922] = &s->primed;
-  s->arg[923] = &s->cylinder_01.f_pr_previous;
-  s->arg[924] = &s->cylinder_01.df_pr_previous;
-  s->arg[925] = &p->cylinder_01.mount_a;
-  s->arg[926] = &p->cylinder_01.mount_b;
-  s->arg[927] = &p->cylinder_01.mount_phi0;
-  s->arg[928] = &p->cylinder_01.closed_length;
-  s->arg[929] = &p->cylinder_01.jacobian_sign;
-  s->arg[930] = &p->cylinder_01.jacobian_min;
-  s->arg[931] = &p->cylinder_01.area_a;
-  s->arg[932] = &p->cylinder_01.area_b;
-  s->arg[933] = &p->cylinder_01.stroke;
-  s->arg[934] = &p->cylinder_01.dead_volume_a;
-  s->arg[935] = &p->cylinder_01.dead_volume_b;
-  s->arg[936] = &p->cylinder_01.force_gain;
-  s->arg[937] = &p->cylinder_01.velocity_gain;
-  s->arg[938] = &p->cylinder_01.friction_smoothing;
-  s->arg[939] = s->cylinder_01.friction_hat;
-  s->arg[940] = &p->cylinder_01.friction_adapt;
-  s->arg[941] = p->cylinder_01.friction_rate_dt;
-  s->arg[942] = p->cylinder_01.friction_lower;
-  s->arg[943] = p->cylinder_01.friction_upper;
-  s->arg[945] = &p->cylinder_01.cylinder_adapt;
-  s->arg[946] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[947] = p->cylinder_01.cylinder_lower;
-  s->arg[948] = p->cylinder_01.cylinder_upper;
-  s->arg[950] = &p->cylinder_01.valve_coefficients_adapt;
-  s->arg[951] = p->cylinder_01.valve_coefficients_rate_dt;
-  s->arg[952] = p->cylinder_01.valve_coefficients_lower;
-  s->arg[953] = p->cylinder_01.valve_coefficients_upper;
-  s->arg[954] = &p->cylinder_01.sample_time;
-  s->arg[955] = &p->cylinder_01.derivative_filter;
-  s->arg[956] = &p->cylinder_01.pressure_margin;
-  s->arg[957] = &p->cylinder_01.stroke_margin;
-  s->arg[958] = s->buffers.link_01.joint_rotation;
-  s->arg[959] = s->buffers.cylinder_01.mount_phi0_trig;
-  s->res[436] = &s->buffers.cylinder_01.u;
-  s->res[437] = &s->buffers.cylinder_01.f_pr;
-  s->res[438] = &s->buffers.cylinder_01.f_p;
-  s->res[439] = &s->buffers.cylinder_01.x;
-  s->res[440] = &s->buffers.cylinder_01.dx_r;
-  s->res[441] = s->buffers.cylinder_01.flags;
-  s->res[442] = &s->buffers.cylinder_01.f_pr_next;
-  s->res[443] = &s->buffers.cylinder_01.df_pr_next;
-  s->res[444] = s->buffers.cylinder_01.s_friction;
-  s->res[445] = s->buffers.cylinder_01.s_cylinder;
-  s->res[446] = s->buffers.cylinder_01.s_valve_coefficients;
-  s->res[447] = s->buffers.cylinder_01.friction_next;
+  {925, IN_PARAMS(cylinder_01.mount_a)},
+  {926, IN_PARAMS(cylinder_01.mount_b)},
+  {927, IN_PARAMS(cylinder_01.mount_phi0)},
+  {928, IN_PARAMS(cylinder_01.closed_length)},
+  {929, IN_PARAMS(cylinder_01.jacobian_sign)},
+  {930, IN_PARAMS(cylinder_01.jacobian_min)},
+  {931, IN_PARAMS(cylinder_01.area_a)},
+  {932, IN_PARAMS(cylinder_01.area_b)},
+  {933, IN_PARAMS(cylinder_01.stroke)},
+  {934, IN_PARAMS(cylinder_01.dead_volume_a)},
+  {935, IN_PARAMS(cylinder_01.dead_volume_b)},
+  {936, IN_PARAMS(cylinder_01.force_gain)},
+  {937, IN_PARAMS(cylinder_01.velocity_gain)},
+  {938, IN_PARAMS(cylinder_01.friction_smoothing)},
+  {940, IN_PARAMS(cylinder_01.friction_adapt)},
+  {941, IN_PARAMS(cylinder_01.friction_rate_dt)},
+  {942, IN_PARAMS(cylinder_01.friction_lower)},
+  {943, IN_PARAMS(cylinder_01.friction_upper)},
+  {945, IN_PARAMS(cylinder_01.cylinder_adapt)},
+  {946, IN_PARAMS(cylinder_01.cylinder_rate_dt)},
+  {947, IN_PARAMS(cylinder_01.cylinder_lower)},
+  {948, IN_PARAMS(cylinder_01.cylinder_upper)},
+  {950, IN_PARAMS(cylinder_01.valve_coefficients_adapt)},
+  {951, IN_PARAMS(cylinder_01.valve_coefficients_rate_dt)},
+  {952, IN_PARAMS(cylinder_01.valve_coefficients_lower)},
+  {953, IN_PARAMS(cylinder_01.valve_coefficients_upper)},
+  {954, IN_PARAMS(cylinder_01.sample_time)},
+  {955, IN_PARAMS(cylinder_01.derivative_filter)},
+  {956, IN_PARAMS(cylinder_01.pressure_margin)},
+  {957, IN_PARAMS(cylinder_01.stroke_margin)},
   /* control kernel of cylinder_01_control_shared_trig */
-  s->arg[960] = &s->glue.sensors.q_joint_01;
-  s->arg[961] = &s->glue.sensors.dq_joint_01;
-  s->arg[962] = &s->buffers.references.dq_r_joint_01;
-  s->arg[963] = &s->buffers.references.ddq_r_joint_01;
-  s->arg[964] = &s->buffers.link_01.tau_r;
-  s->arg[965] = &s->glue.sensors.p_a_cylinder_01;
-  s->arg[966] = &s->glue.sensors.p_b_cylinder_01;
-  s->arg[967] = &s->glue.sensors.p_s;
-  s->arg[968] = &s->glue.sensors.p_t;
-  s->arg[969] = &s->primed;
-  s->arg[970] = &s->cylinder_01.f_pr_previous;
-  s->arg[971] = &s->cylinder_01.df_pr_previous;
-  s->arg[972] = &p->cylinder_01.mount_a;
-  s->arg[973] = &p->cylinder_01.mount_b;
-  s->arg[974] = &p->cylinder_01.mount_phi0;
-  s->arg[975] = &p->cylinder_01.closed_length;
-  s->arg[976] = &p->cylinder_01.jacobian_sign;
-  s->arg[977] = &p->cylinder_01.jacobian_min;
-  s->arg[978] = &p->cylinder_01.area_a;
-  s->arg[979] = &p->cylinder_01.area_b;
-  s->arg[980] = &p->cylinder_01.stroke;
-  s->arg[981] = &p->cylinder_01.dead_volume_a;
-  s->arg[982] = &p->cylinder_01.dead_volume_b;
-  s->arg[983] = &p->cylinder_01.force_gain;
-  s->arg[984] = &p->cylinder_01.velocity_gain;
-  s->arg[985] = &p->cylinder_01.friction_smoothing;
-  s->arg[986] = p->cylinder_01.friction;
-  s->arg[987] = &p->cylinder_01.friction_adapt;
-  s->arg[988] = p->cylinder_01.friction_rate_dt;
-  s->arg[989] = p->cylinder_01.friction_lower;
-  s->arg[990] = p->cylinder_01.friction_upper;
-  s->arg[992] = &p->cylinder_01.cylinder_adapt;
-  s->arg[993] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[994] = p->cylinder_01.cylinder_lower;
-  s->arg[995] = p->cylinder_01.cylinder_upper;
-  s->arg[997] = &p->cylinder_01.valve_coefficients_adapt;
-  s->arg[998] = p->cylinder_01.valve_coefficients_rate_dt;
-  s->arg[999] = p->cylinder_01.valve_coefficients_lower;
-  s->arg[1000] = p->cylinder_01.valve_coefficients_upper;
-  s->arg[1001] = &p->cylinder_01.sample_time;
-  s->arg[1002] = &p->cylinder_01.derivative_filter;
-  s->arg[1003] = &p->cylinder_01.pressure_margin;
-  s->arg[1004] = &p->cylinder_01.stroke_margin;
-  s->arg[1005] = s->buffers.link_01.joint_rotation;
-  s->arg[1006] = s->buffers.cylinder_01.mount_phi0_trig;
-  s->res[448] = &s->buffers.cylinder_01.u;
-  s->res[449] = &s->buffers.cylinder_01.f_pr;
-  s->res[450] = &s->buffers.cylinder_01.f_p;
-  s->res[451] = &s->buffers.cylinder_01.x;
-  s->res[452] = &s->buffers.cylinder_01.dx_r;
-  s->res[453] = s->buffers.cylinder_01.flags;
-  s->res[454] = &s->buffers.cylinder_01.f_pr_next;
-  s->res[455] = &s->buffers.cylinder_01.df_pr_next;
-  s->res[456] = s->buffers.cylinder_01.s_friction;
-  s->res[457] = s->buffers.cylinder_01.s_cylinder;
-  s->res[458] = s->buffers.cylinder_01.s_valve_coefficients;
+  {972, IN_PARAMS(cylinder_01.mount_a)},
+  {973, IN_PARAMS(cylinder_01.mount_b)},
+  {974, IN_PARAMS(cylinder_01.mount_phi0)},
+  {975, IN_PARAMS(cylinder_01.closed_length)},
+  {976, IN_PARAMS(cylinder_01.jacobian_sign)},
+  {977, IN_PARAMS(cylinder_01.jacobian_min)},
+  {978, IN_PARAMS(cylinder_01.area_a)},
+  {979, IN_PARAMS(cylinder_01.area_b)},
+  {980, IN_PARAMS(cylinder_01.stroke)},
+  {981, IN_PARAMS(cylinder_01.dead_volume_a)},
+  {982, IN_PARAMS(cylinder_01.dead_volume_b)},
+  {983, IN_PARAMS(cylinder_01.force_gain)},
+  {984, IN_PARAMS(cylinder_01.velocity_gain)},
+  {985, IN_PARAMS(cylinder_01.friction_smoothing)},
+  {986, IN_PARAMS(cylinder_01.friction)},
+  {987, IN_PARAMS(cylinder_01.friction_adapt)},
+  {988, IN_PARAMS(cylinder_01.friction_rate_dt)},
+  {989, IN_PARAMS(cylinder_01.friction_lower)},
+  {990, IN_PARAMS(cylinder_01.friction_upper)},
+  {992, IN_PARAMS(cylinder_01.cylinder_adapt)},
+  {993, IN_PARAMS(cylinder_01.cylinder_rate_dt)},
+  {994, IN_PARAMS(cylinder_01.cylinder_lower)},
+  {995, IN_PARAMS(cylinder_01.cylinder_upper)},
+  {997, IN_PARAMS(cylinder_01.valve_coefficients_adapt)},
+  {998, IN_PARAMS(cylinder_01.valve_coefficients_rate_dt)},
+  {999, IN_PARAMS(cylinder_01.valve_coefficients_lower)},
+  {1000, IN_PARAMS(cylinder_01.valve_coefficients_upper)},
+  {1001, IN_PARAMS(cylinder_01.sample_time)},
+  {1002, IN_PARAMS(cylinder_01.derivative_filter)},
+  {1003, IN_PARAMS(cylinder_01.pressure_margin)},
+  {1004, IN_PARAMS(cylinder_01.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1007] = &s->glue.sensors.q_joint_02;
-  s->arg[1008] = &s->glue.sensors.dq_joint_02;
-  s->arg[1009] = &s->buffers.references.dq_r_joint_02;
-  s->arg[1010] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[1011] = &s->buffers.link_02.tau_r;
-  s->arg[1012] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[1013] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[1014] = &s->glue.sensors.p_s;
-  s->arg[1015] = &s->glue.sensors.p_t;
-  s->arg[1016] = &s->primed;
-  s->arg[1017] = &s->cylinder_02.f_pr_previous;
-  s->arg[1018] = &s->cylinder_02.df_pr_previous;
-  s->arg[1019] = &p->cylinder_02.mount_a;
-  s->arg[1020] = &p->cylinder_02.mount_b;
-  s->arg[1021] = &p->cylinder_02.mount_phi0;
-  s->arg[1022] = &p->cylinder_02.closed_length;
-  s->arg[1023] = &p->cylinder_02.jacobian_sign;
-  s->arg[1024] = &p->cylinder_02.jacobian_min;
-  s->arg[1025] = &p->cylinder_02.area_a;
-  s->arg[1026] = &p->cylinder_02.area_b;
-  s->arg[1027] = &p->cylinder_02.stroke;
-  s->arg[1028] = &p->cylinder_02.dead_volume_a;
-  s->arg[1029] = &p->cylinder_02.dead_volume_b;
-  s->arg[1030] = &p->cylinder_02.force_gain;
-  s->arg[1031] = &p->cylinder_02.velocity_gain;
-  s->arg[1032] = &p->cylinder_02.friction_smoothing;
-  s->arg[1033] = s->cylinder_02.friction_hat;
-  s->arg[1034] = &p->cylinder_02.friction_adapt;
-  s->arg[1035] = p->cylinder_02.friction_rate_dt;
-  s->arg[1036] = p->cylinder_02.friction_lower;
-  s->arg[1037] = p->cylinder_02.friction_upper;
-  s->arg[1039] = &p->cylinder_02.cylinder_adapt;
-  s->arg[1040] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[1041] = p->cylinder_02.cylinder_lower;
-  s->arg[1042] = p->cylinder_02.cylinder_upper;
-  s->arg[1044] = &p->cylinder_02.valve_coefficients_adapt;
-  s->arg[1045] = p->cylinder_02.valve_coefficients_rate_dt;
-  s->arg[1046] = p->cylinder_02.valve_coefficients_lower;
-  s->arg[1047] = p->cylinder_02.valve_coefficients_upper;
-  s->arg[1048] = &p->cylinder_02.sample_time;
-  s->arg[1049] = &p->cylinder_02.derivative_filter;
-  s->arg[1050] = &p->cylinder_02.pressure_margin;
-  s->arg[1051] = &p->cylinder_02.stroke_margin;
-  s->arg[1052] = s->buffers.link_02.joint_rotation;
-  s->arg[1053] = s->buffers.cylinder_02.mount_phi0_trig;
-  s->res[459] = &s->buffers.cylinder_02.u;
-  s->res[460] = &s->buffers.cylinder_02.f_pr;
-  s->res[461] = &s->buffers.cylinder_02.f_p;
-  s->res[462] = &s->buffers.cylinder_02.x;
-  s->res[463] = &s->buffers.cylinder_02.dx_r;
-  s->res[464] = s->buffers.cylinder_02.flags;
-  s->res[465] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[466] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[467] = s->buffers.cylinder_02.s_friction;
-  s->res[468] = s->buffers.cylinder_02.s_cylinder;
-  s->res[469] = s->buffers.cylinder_02.s_valve_coefficients;
-  s->res[470] = s->buffers.cylinder_02.friction_next;
+  {1019, IN_PARAMS(cylinder_02.mount_a)},
+  {1020, IN_PARAMS(cylinder_02.mount_b)},
+  {1021, IN_PARAMS(cylinder_02.mount_phi0)},
+  {1022, IN_PARAMS(cylinder_02.closed_length)},
+  {1023, IN_PARAMS(cylinder_02.jacobian_sign)},
+  {1024, IN_PARAMS(cylinder_02.jacobian_min)},
+  {1025, IN_PARAMS(cylinder_02.area_a)},
+  {1026, IN_PARAMS(cylinder_02.area_b)},
+  {1027, IN_PARAMS(cylinder_02.stroke)},
+  {1028, IN_PARAMS(cylinder_02.dead_volume_a)},
+  {1029, IN_PARAMS(cylinder_02.dead_volume_b)},
+  {1030, IN_PARAMS(cylinder_02.force_gain)},
+  {1031, IN_PARAMS(cylinder_02.velocity_gain)},
+  {1032, IN_PARAMS(cylinder_02.friction_smoothing)},
+  {1034, IN_PARAMS(cylinder_02.friction_adapt)},
+  {1035, IN_PARAMS(cylinder_02.friction_rate_dt)},
+  {1036, IN_PARAMS(cylinder_02.friction_lower)},
+  {1037, IN_PARAMS(cylinder_02.friction_upper)},
+  {1039, IN_PARAMS(cylinder_02.cylinder_adapt)},
+  {1040, IN_PARAMS(cylinder_02.cylinder_rate_dt)},
+  {1041, IN_PARAMS(cylinder_02.cylinder_lower)},
+  {1042, IN_PARAMS(cylinder_02.cylinder_upper)},
+  {1044, IN_PARAMS(cylinder_02.valve_coefficients_adapt)},
+  {1045, IN_PARAMS(cylinder_02.valve_coefficients_rate_dt)},
+  {1046, IN_PARAMS(cylinder_02.valve_coefficients_lower)},
+  {1047, IN_PARAMS(cylinder_02.valve_coefficients_upper)},
+  {1048, IN_PARAMS(cylinder_02.sample_time)},
+  {1049, IN_PARAMS(cylinder_02.derivative_filter)},
+  {1050, IN_PARAMS(cylinder_02.pressure_margin)},
+  {1051, IN_PARAMS(cylinder_02.stroke_margin)},
   /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1054] = &s->glue.sensors.q_joint_02;
-  s->arg[1055] = &s->glue.sensors.dq_joint_02;
-  s->arg[1056] = &s->buffers.references.dq_r_joint_02;
-  s->arg[1057] = &s->buffers.references.ddq_r_joint_02;
-  s->arg[1058] = &s->buffers.link_02.tau_r;
-  s->arg[1059] = &s->glue.sensors.p_a_cylinder_02;
-  s->arg[1060] = &s->glue.sensors.p_b_cylinder_02;
-  s->arg[1061] = &s->glue.sensors.p_s;
-  s->arg[1062] = &s->glue.sensors.p_t;
-  s->arg[1063] = &s->primed;
-  s->arg[1064] = &s->cylinder_02.f_pr_previous;
-  s->arg[1065] = &s->cylinder_02.df_pr_previous;
-  s->arg[1066] = &p->cylinder_02.mount_a;
-  s->arg[1067] = &p->cylinder_02.mount_b;
-  s->arg[1068] = &p->cylinder_02.mount_phi0;
-  s->arg[1069] = &p->cylinder_02.closed_length;
-  s->arg[1070] = &p->cylinder_02.jacobian_sign;
-  s->arg[1071] = &p->cylinder_02.jacobian_min;
-  s->arg[1072] = &p->cylinder_02.area_a;
-  s->arg[1073] = &p->cylinder_02.area_b;
-  s->arg[1074] = &p->cylinder_02.stroke;
-  s->arg[1075] = &p->cylinder_02.dead_volume_a;
-  s->arg[1076] = &p->cylinder_02.dead_volume_b;
-  s->arg[1077] = &p->cylinder_02.force_gain;
-  s->arg[1078] = &p->cylinder_02.velocity_gain;
-  s->arg[1079] = &p->cylinder_02.friction_smoothing;
-  s->arg[1080] = p->cylinder_02.friction;
-  s->arg[1081] = &p->cylinder_02.friction_adapt;
-  s->arg[1082] = p->cylinder_02.friction_rate_dt;
-  s->arg[1083] = p->cylinder_02.friction_lower;
-  s->arg[1084] = p->cylinder_02.friction_upper;
-  s->arg[1086] = &p->cylinder_02.cylinder_adapt;
-  s->arg[1087] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[1088] = p->cylinder_02.cylinder_lower;
-  s->arg[1089] = p->cylinder_02.cylinder_upper;
-  s->arg[1091] = &p->cylinder_02.valve_coefficients_adapt;
-  s->arg[1092] = p->cylinder_02.valve_coefficients_rate_dt;
-  s->arg[1093] = p->cylinder_02.valve_coefficients_lower;
-  s->arg[1094] = p->cylinder_02.valve_coefficients_upper;
-  s->arg[1095] = &p->cylinder_02.sample_time;
-  s->arg[1096] = &p->cylinder_02.derivative_filter;
-  s->arg[1097] = &p->cylinder_02.pressure_margin;
-  s->arg[1098] = &p->cylinder_02.stroke_margin;
-  s->arg[1099] = s->buffers.link_02.joint_rotation;
-  s->arg[1100] = s->buffers.cylinder_02.mount_phi0_trig;
-  s->res[471] = &s->buffers.cylinder_02.u;
-  s->res[472] = &s->buffers.cylinder_02.f_pr;
-  s->res[473] = &s->buffers.cylinder_02.f_p;
-  s->res[474] = &s->buffers.cylinder_02.x;
-  s->res[475] = &s->buffers.cylinder_02.dx_r;
-  s->res[476] = s->buffers.cylinder_02.flags;
-  s->res[477] = &s->buffers.cylinder_02.f_pr_next;
-  s->res[478] = &s->buffers.cylinder_02.df_pr_next;
-  s->res[479] = s->buffers.cylinder_02.s_friction;
-  s->res[480] = s->buffers.cylinder_02.s_cylinder;
-  s->res[481] = s->buffers.cylinder_02.s_valve_coefficients;
+  {1066, IN_PARAMS(cylinder_02.mount_a)},
+  {1067, IN_PARAMS(cylinder_02.mount_b)},
+  {1068, IN_PARAMS(cylinder_02.mount_phi0)},
+  {1069, IN_PARAMS(cylinder_02.closed_length)},
+  {1070, IN_PARAMS(cylinder_02.jacobian_sign)},
+  {1071, IN_PARAMS(cylinder_02.jacobian_min)},
+  {1072, IN_PARAMS(cylinder_02.area_a)},
+  {1073, IN_PARAMS(cylinder_02.area_b)},
+  {1074, IN_PARAMS(cylinder_02.stroke)},
+  {1075, IN_PARAMS(cylinder_02.dead_volume_a)},
+  {1076, IN_PARAMS(cylinder_02.dead_volume_b)},
+  {1077, IN_PARAMS(cylinder_02.force_gain)},
+  {1078, IN_PARAMS(cylinder_02.velocity_gain)},
+  {1079, IN_PARAMS(cylinder_02.friction_smoothing)},
+  {1080, IN_PARAMS(cylinder_02.friction)},
+  {1081, IN_PARAMS(cylinder_02.friction_adapt)},
+  {1082, IN_PARAMS(cylinder_02.friction_rate_dt)},
+  {1083, IN_PARAMS(cylinder_02.friction_lower)},
+  {1084, IN_PARAMS(cylinder_02.friction_upper)},
+  {1086, IN_PARAMS(cylinder_02.cylinder_adapt)},
+  {1087, IN_PARAMS(cylinder_02.cylinder_rate_dt)},
+  {1088, IN_PARAMS(cylinder_02.cylinder_lower)},
+  {1089, IN_PARAMS(cylinder_02.cylinder_upper)},
+  {1091, IN_PARAMS(cylinder_02.valve_coefficients_adapt)},
+  {1092, IN_PARAMS(cylinder_02.valve_coefficients_rate_dt)},
+  {1093, IN_PARAMS(cylinder_02.valve_coefficients_lower)},
+  {1094, IN_PARAMS(cylinder_02.valve_coefficients_upper)},
+  {1095, IN_PARAMS(cylinder_02.sample_time)},
+  {1096, IN_PARAMS(cylinder_02.derivative_filter)},
+  {1097, IN_PARAMS(cylinder_02.pressure_margin)},
+  {1098, IN_PARAMS(cylinder_02.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1101] = &s->glue.sensors.q_joint_03;
-  s->arg[1102] = &s->glue.sensors.dq_joint_03;
-  s->arg[1103] = &s->buffers.references.dq_r_joint_03;
-  s->arg[1104] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[1105] = &s->buffers.link_03.tau_r;
-  s->arg[1106] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[1107] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[1108] = &s->glue.sensors.p_s;
-  s->arg[1109] = &s->glue.sensors.p_t;
-  s->arg[1110] = &s->primed;
-  s->arg[1111] = &s->cylinder_03.f_pr_previous;
-  s->arg[1112] = &s->cylinder_03.df_pr_previous;
-  s->arg[1113] = &p->cylinder_03.mount_a;
-  s->arg[1114] = &p->cylinder_03.mount_b;
-  s->arg[1115] = &p->cylinder_03.mount_phi0;
-  s->arg[1116] = &p->cylinder_03.closed_length;
-  s->arg[1117] = &p->cylinder_03.jacobian_sign;
-  s->arg[1118] = &p->cylinder_03.jacobian_min;
-  s->arg[1119] = &p->cylinder_03.area_a;
-  s->arg[1120] = &p->cylinder_03.area_b;
-  s->arg[1121] = &p->cylinder_03.stroke;
-  s->arg[1122] = &p->cylinder_03.dead_volume_a;
-  s->arg[1123] = &p->cylinder_03.dead_volume_b;
-  s->arg[1124] = &p->cylinder_03.force_gain;
-  s->arg[1125] = &p->cylinder_03.velocity_gain;
-  s->arg[1126] = &p->cylinder_03.friction_smoothing;
-  s->arg[1127] = s->cylinder_03.friction_hat;
-  s->arg[1128] = &p->cylinder_03.friction_adapt;
-  s->arg[1129] = p->cylinder_03.friction_rate_dt;
-  s->arg[1130] = p->cylinder_03.friction_lower;
-  s->arg[1131] = p->cylinder_03.friction_upper;
-  s->arg[1133] = &p->cylinder_03.cylinder_adapt;
-  s->arg[1134] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[1135] = p->cylinder_03.cylinder_lower;
-  s->arg[1136] = p->cylinder_03.cylinder_upper;
-  s->arg[1138] = &p->cylinder_03.valve_coefficients_adapt;
-  s->arg[1139] = p->cylinder_03.valve_coefficients_rate_dt;
-  s->arg[1140] = p->cylinder_03.valve_coefficients_lower;
-  s->arg[1141] = p->cylinder_03.valve_coefficients_upper;
-  s->arg[1142] = &p->cylinder_03.sample_time;
-  s->arg[1143] = &p->cylinder_03.derivative_filter;
-  s->arg[1144] = &p->cylinder_03.pressure_margin;
-  s->arg[1145] = &p->cylinder_03.stroke_margin;
-  s->arg[1146] = s->buffers.link_03.joint_rotation;
-  s->arg[1147] = s->buffers.cylinder_03.mount_phi0_trig;
-  s->res[482] = &s->buffers.cylinder_03.u;
-  s->res[483] = &s->buffers.cylinder_03.f_pr;
-  s->res[484] = &s->buffers.cylinder_03.f_p;
-  s->res[485] = &s->buffers.cylinder_03.x;
-  s->res[486] = &s->buffers.cylinder_03.dx_r;
-  s->res[487] = s->buffers.cylinder_03.flags;
-  s->res[488] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[489] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[490] = s->buffers.cylinder_03.s_friction;
-  s->res[491] = s->buffers.cylinder_03.s_cylinder;
-  s->res[492] = s->buffers.cylinder_03.s_valve_coefficients;
-  s->res[493] = s->buffers.cylinder_03.friction_next;
+  {1113, IN_PARAMS(cylinder_03.mount_a)},
+  {1114, IN_PARAMS(cylinder_03.mount_b)},
+  {1115, IN_PARAMS(cylinder_03.mount_phi0)},
+  {1116, IN_PARAMS(cylinder_03.closed_length)},
+  {1117, IN_PARAMS(cylinder_03.jacobian_sign)},
+  {1118, IN_PARAMS(cylinder_03.jacobian_min)},
+  {1119, IN_PARAMS(cylinder_03.area_a)},
+  {1120, IN_PARAMS(cylinder_03.area_b)},
+  {1121, IN_PARAMS(cylinder_03.stroke)},
+  {1122, IN_PARAMS(cylinder_03.dead_volume_a)},
+  {1123, IN_PARAMS(cylinder_03.dead_volume_b)},
+  {1124, IN_PARAMS(cylinder_03.force_gain)},
+  {1125, IN_PARAMS(cylinder_03.velocity_gain)},
+  {1126, IN_PARAMS(cylinder_03.friction_smoothing)},
+  {1128, IN_PARAMS(cylinder_03.friction_adapt)},
+  {1129, IN_PARAMS(cylinder_03.friction_rate_dt)},
+  {1130, IN_PARAMS(cylinder_03.friction_lower)},
+  {1131, IN_PARAMS(cylinder_03.friction_upper)},
+  {1133, IN_PARAMS(cylinder_03.cylinder_adapt)},
+  {1134, IN_PARAMS(cylinder_03.cylinder_rate_dt)},
+  {1135, IN_PARAMS(cylinder_03.cylinder_lower)},
+  {1136, IN_PARAMS(cylinder_03.cylinder_upper)},
+  {1138, IN_PARAMS(cylinder_03.valve_coefficients_adapt)},
+  {1139, IN_PARAMS(cylinder_03.valve_coefficients_rate_dt)},
+  {1140, IN_PARAMS(cylinder_03.valve_coefficients_lower)},
+  {1141, IN_PARAMS(cylinder_03.valve_coefficients_upper)},
+  {1142, IN_PARAMS(cylinder_03.sample_time)},
+  {1143, IN_PARAMS(cylinder_03.derivative_filter)},
+  {1144, IN_PARAMS(cylinder_03.pressure_margin)},
+  {1145, IN_PARAMS(cylinder_03.stroke_margin)},
   /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1148] = &s->glue.sensors.q_joint_03;
-  s->arg[1149] = &s->glue.sensors.dq_joint_03;
-  s->arg[1150] = &s->buffers.references.dq_r_joint_03;
-  s->arg[1151] = &s->buffers.references.ddq_r_joint_03;
-  s->arg[1152] = &s->buffers.link_03.tau_r;
-  s->arg[1153] = &s->glue.sensors.p_a_cylinder_03;
-  s->arg[1154] = &s->glue.sensors.p_b_cylinder_03;
-  s->arg[1155] = &s->glue.sensors.p_s;
-  s->arg[1156] = &s->glue.sensors.p_t;
-  s->arg[1157] = &s->primed;
-  s->arg[1158] = &s->cylinder_03.f_pr_previous;
-  s->arg[1159] = &s->cylinder_03.df_pr_previous;
-  s->arg[1160] = &p->cylinder_03.mount_a;
-  s->arg[1161] = &p->cylinder_03.mount_b;
-  s->arg[1162] = &p->cylinder_03.mount_phi0;
-  s->arg[1163] = &p->cylinder_03.closed_length;
-  s->arg[1164] = &p->cylinder_03.jacobian_sign;
-  s->arg[1165] = &p->cylinder_03.jacobian_min;
-  s->arg[1166] = &p->cylinder_03.area_a;
-  s->arg[1167] = &p->cylinder_03.area_b;
-  s->arg[1168] = &p->cylinder_03.stroke;
-  s->arg[1169] = &p->cylinder_03.dead_volume_a;
-  s->arg[1170] = &p->cylinder_03.dead_volume_b;
-  s->arg[1171] = &p->cylinder_03.force_gain;
-  s->arg[1172] = &p->cylinder_03.velocity_gain;
-  s->arg[1173] = &p->cylinder_03.friction_smoothing;
-  s->arg[1174] = p->cylinder_03.friction;
-  s->arg[1175] = &p->cylinder_03.friction_adapt;
-  s->arg[1176] = p->cylinder_03.friction_rate_dt;
-  s->arg[1177] = p->cylinder_03.friction_lower;
-  s->arg[1178] = p->cylinder_03.friction_upper;
-  s->arg[1180] = &p->cylinder_03.cylinder_adapt;
-  s->arg[1181] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[1182] = p->cylinder_03.cylinder_lower;
-  s->arg[1183] = p->cylinder_03.cylinder_upper;
-  s->arg[1185] = &p->cylinder_03.valve_coefficients_adapt;
-  s->arg[1186] = p->cylinder_03.valve_coefficients_rate_dt;
-  s->arg[1187] = p->cylinder_03.valve_coefficients_lower;
-  s->arg[1188] = p->cylinder_03.valve_coefficients_upper;
-  s->arg[1189] = &p->cylinder_03.sample_time;
-  s->arg[1190] = &p->cylinder_03.derivative_filter;
-  s->arg[1191] = &p->cylinder_03.pressure_margin;
-  s->arg[1192] = &p->cylinder_03.stroke_margin;
-  s->arg[1193] = s->buffers.link_03.joint_rotation;
-  s->arg[1194] = s->buffers.cylinder_03.mount_phi0_trig;
-  s->res[494] = &s->buffers.cylinder_03.u;
-  s->res[495] = &s->buffers.cylinder_03.f_pr;
-  s->res[496] = &s->buffers.cylinder_03.f_p;
-  s->res[497] = &s->buffers.cylinder_03.x;
-  s->res[498] = &s->buffers.cylinder_03.dx_r;
-  s->res[499] = s->buffers.cylinder_03.flags;
-  s->res[500] = &s->buffers.cylinder_03.f_pr_next;
-  s->res[501] = &s->buffers.cylinder_03.df_pr_next;
-  s->res[502] = s->buffers.cylinder_03.s_friction;
-  s->res[503] = s->buffers.cylinder_03.s_cylinder;
-  s->res[504] = s->buffers.cylinder_03.s_valve_coefficients;
+  {1160, IN_PARAMS(cylinder_03.mount_a)},
+  {1161, IN_PARAMS(cylinder_03.mount_b)},
+  {1162, IN_PARAMS(cylinder_03.mount_phi0)},
+  {1163, IN_PARAMS(cylinder_03.closed_length)},
+  {1164, IN_PARAMS(cylinder_03.jacobian_sign)},
+  {1165, IN_PARAMS(cylinder_03.jacobian_min)},
+  {1166, IN_PARAMS(cylinder_03.area_a)},
+  {1167, IN_PARAMS(cylinder_03.area_b)},
+  {1168, IN_PARAMS(cylinder_03.stroke)},
+  {1169, IN_PARAMS(cylinder_03.dead_volume_a)},
+  {1170, IN_PARAMS(cylinder_03.dead_volume_b)},
+  {1171, IN_PARAMS(cylinder_03.force_gain)},
+  {1172, IN_PARAMS(cylinder_03.velocity_gain)},
+  {1173, IN_PARAMS(cylinder_03.friction_smoothing)},
+  {1174, IN_PARAMS(cylinder_03.friction)},
+  {1175, IN_PARAMS(cylinder_03.friction_adapt)},
+  {1176, IN_PARAMS(cylinder_03.friction_rate_dt)},
+  {1177, IN_PARAMS(cylinder_03.friction_lower)},
+  {1178, IN_PARAMS(cylinder_03.friction_upper)},
+  {1180, IN_PARAMS(cylinder_03.cylinder_adapt)},
+  {1181, IN_PARAMS(cylinder_03.cylinder_rate_dt)},
+  {1182, IN_PARAMS(cylinder_03.cylinder_lower)},
+  {1183, IN_PARAMS(cylinder_03.cylinder_upper)},
+  {1185, IN_PARAMS(cylinder_03.valve_coefficients_adapt)},
+  {1186, IN_PARAMS(cylinder_03.valve_coefficients_rate_dt)},
+  {1187, IN_PARAMS(cylinder_03.valve_coefficients_lower)},
+  {1188, IN_PARAMS(cylinder_03.valve_coefficients_upper)},
+  {1189, IN_PARAMS(cylinder_03.sample_time)},
+  {1190, IN_PARAMS(cylinder_03.derivative_filter)},
+  {1191, IN_PARAMS(cylinder_03.pressure_margin)},
+  {1192, IN_PARAMS(cylinder_03.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1195] = &s->glue.sensors.q_joint_04;
-  s->arg[1196] = &s->glue.sensors.dq_joint_04;
-  s->arg[1197] = &s->buffers.references.dq_r_joint_04;
-  s->arg[1198] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[1199] = &s->buffers.link_04.tau_r;
-  s->arg[1200] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[1201] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[1202] = &s->glue.sensors.p_s;
-  s->arg[1203] = &s->glue.sensors.p_t;
-  s->arg[1204] = &s->primed;
-  s->arg[1205] = &s->cylinder_04.f_pr_previous;
-  s->arg[1206] = &s->cylinder_04.df_pr_previous;
-  s->arg[1207] = &p->cylinder_04.mount_a;
-  s->arg[1208] = &p->cylinder_04.mount_b;
-  s->arg[1209] = &p->cylinder_04.mount_phi0;
-  s->arg[1210] = &p->cylinder_04.closed_length;
-  s->arg[1211] = &p->cylinder_04.jacobian_sign;
-  s->arg[1212] = &p->cylinder_04.jacobian_min;
-  s->arg[1213] = &p->cylinder_04.area_a;
-  s->arg[1214] = &p->cylinder_04.area_b;
-  s->arg[1215] = &p->cylinder_04.stroke;
-  s->arg[1216] = &p->cylinder_04.dead_volume_a;
-  s->arg[1217] = &p->cylinder_04.dead_volume_b;
-  s->arg[1218] = &p->cylinder_04.force_gain;
-  s->arg[1219] = &p->cylinder_04.velocity_gain;
-  s->arg[1220] = &p->cylinder_04.friction_smoothing;
-  s->arg[1221] = s->cylinder_04.friction_hat;
-  s->arg[1222] = &p->cylinder_04.friction_adapt;
-  s->arg[1223] = p->cylinder_04.friction_rate_dt;
-  s->arg[1224] = p->cylinder_04.friction_lower;
-  s->arg[1225] = p->cylinder_04.friction_upper;
-  s->arg[1227] = &p->cylinder_04.cylinder_adapt;
-  s->arg[1228] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[1229] = p->cylinder_04.cylinder_lower;
-  s->arg[1230] = p->cylinder_04.cylinder_upper;
-  s->arg[1232] = &p->cylinder_04.valve_coefficients_adapt;
-  s->arg[1233] = p->cylinder_04.valve_coefficients_rate_dt;
-  s->arg[1234] = p->cylinder_04.valve_coefficients_lower;
-  s->arg[1235] = p->cylinder_04.valve_coefficients_upper;
-  s->arg[1236] = &p->cylinder_04.sample_time;
-  s->arg[1237] = &p->cylinder_04.derivative_filter;
-  s->arg[1238] = &p->cylinder_04.pressure_margin;
-  s->arg[1239] = &p->cylinder_04.stroke_margin;
-  s->arg[1240] = s->buffers.link_04.joint_rotation;
-  s->arg[1241] = s->buffers.cylinder_04.mount_phi0_trig;
-  s->res[505] = &s->buffers.cylinder_04.u;
-  s->res[506] = &s->buffers.cylinder_04.f_pr;
-  s->res[507] = &s->buffers.cylinder_04.f_p;
-  s->res[508] = &s->buffers.cylinder_04.x;
-  s->res[509] = &s->buffers.cylinder_04.dx_r;
-  s->res[510] = s->buffers.cylinder_04.flags;
-  s->res[511] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[512] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[513] = s->buffers.cylinder_04.s_friction;
-  s->res[514] = s->buffers.cylinder_04.s_cylinder;
-  s->res[515] = s->buffers.cylinder_04.s_valve_coefficients;
-  s->res[516] = s->buffers.cylinder_04.friction_next;
+  {1207, IN_PARAMS(cylinder_04.mount_a)},
+  {1208, IN_PARAMS(cylinder_04.mount_b)},
+  {1209, IN_PARAMS(cylinder_04.mount_phi0)},
+  {1210, IN_PARAMS(cylinder_04.closed_length)},
+  {1211, IN_PARAMS(cylinder_04.jacobian_sign)},
+  {1212, IN_PARAMS(cylinder_04.jacobian_min)},
+  {1213, IN_PARAMS(cylinder_04.area_a)},
+  {1214, IN_PARAMS(cylinder_04.area_b)},
+  {1215, IN_PARAMS(cylinder_04.stroke)},
+  {1216, IN_PARAMS(cylinder_04.dead_volume_a)},
+  {1217, IN_PARAMS(cylinder_04.dead_volume_b)},
+  {1218, IN_PARAMS(cylinder_04.force_gain)},
+  {1219, IN_PARAMS(cylinder_04.velocity_gain)},
+  {1220, IN_PARAMS(cylinder_04.friction_smoothing)},
+  {1222, IN_PARAMS(cylinder_04.friction_adapt)},
+  {1223, IN_PARAMS(cylinder_04.friction_rate_dt)},
+  {1224, IN_PARAMS(cylinder_04.friction_lower)},
+  {1225, IN_PARAMS(cylinder_04.friction_upper)},
+  {1227, IN_PARAMS(cylinder_04.cylinder_adapt)},
+  {1228, IN_PARAMS(cylinder_04.cylinder_rate_dt)},
+  {1229, IN_PARAMS(cylinder_04.cylinder_lower)},
+  {1230, IN_PARAMS(cylinder_04.cylinder_upper)},
+  {1232, IN_PARAMS(cylinder_04.valve_coefficients_adapt)},
+  {1233, IN_PARAMS(cylinder_04.valve_coefficients_rate_dt)},
+  {1234, IN_PARAMS(cylinder_04.valve_coefficients_lower)},
+  {1235, IN_PARAMS(cylinder_04.valve_coefficients_upper)},
+  {1236, IN_PARAMS(cylinder_04.sample_time)},
+  {1237, IN_PARAMS(cylinder_04.derivative_filter)},
+  {1238, IN_PARAMS(cylinder_04.pressure_margin)},
+  {1239, IN_PARAMS(cylinder_04.stroke_margin)},
   /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1242] = &s->glue.sensors.q_joint_04;
-  s->arg[1243] = &s->glue.sensors.dq_joint_04;
-  s->arg[1244] = &s->buffers.references.dq_r_joint_04;
-  s->arg[1245] = &s->buffers.references.ddq_r_joint_04;
-  s->arg[1246] = &s->buffers.link_04.tau_r;
-  s->arg[1247] = &s->glue.sensors.p_a_cylinder_04;
-  s->arg[1248] = &s->glue.sensors.p_b_cylinder_04;
-  s->arg[1249] = &s->glue.sensors.p_s;
-  s->arg[1250] = &s->glue.sensors.p_t;
-  s->arg[1251] = &s->primed;
-  s->arg[1252] = &s->cylinder_04.f_pr_previous;
-  s->arg[1253] = &s->cylinder_04.df_pr_previous;
-  s->arg[1254] = &p->cylinder_04.mount_a;
-  s->arg[1255] = &p->cylinder_04.mount_b;
-  s->arg[1256] = &p->cylinder_04.mount_phi0;
-  s->arg[1257] = &p->cylinder_04.closed_length;
-  s->arg[1258] = &p->cylinder_04.jacobian_sign;
-  s->arg[1259] = &p->cylinder_04.jacobian_min;
-  s->arg[1260] = &p->cylinder_04.area_a;
-  s->arg[1261] = &p->cylinder_04.area_b;
-  s->arg[1262] = &p->cylinder_04.stroke;
-  s->arg[1263] = &p->cylinder_04.dead_volume_a;
-  s->arg[1264] = &p->cylinder_04.dead_volume_b;
-  s->arg[1265] = &p->cylinder_04.force_gain;
-  s->arg[1266] = &p->cylinder_04.velocity_gain;
-  s->arg[1267] = &p->cylinder_04.friction_smoothing;
-  s->arg[1268] = p->cylinder_04.friction;
-  s->arg[1269] = &p->cylinder_04.friction_adapt;
-  s->arg[1270] = p->cylinder_04.friction_rate_dt;
-  s->arg[1271] = p->cylinder_04.friction_lower;
-  s->arg[1272] = p->cylinder_04.friction_upper;
-  s->arg[1274] = &p->cylinder_04.cylinder_adapt;
-  s->arg[1275] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[1276] = p->cylinder_04.cylinder_lower;
-  s->arg[1277] = p->cylinder_04.cylinder_upper;
-  s->arg[1279] = &p->cylinder_04.valve_coefficients_adapt;
-  s->arg[1280] = p->cylinder_04.valve_coefficients_rate_dt;
-  s->arg[1281] = p->cylinder_04.valve_coefficients_lower;
-  s->arg[1282] = p->cylinder_04.valve_coefficients_upper;
-  s->arg[1283] = &p->cylinder_04.sample_time;
-  s->arg[1284] = &p->cylinder_04.derivative_filter;
-  s->arg[1285] = &p->cylinder_04.pressure_margin;
-  s->arg[1286] = &p->cylinder_04.stroke_margin;
-  s->arg[1287] = s->buffers.link_04.joint_rotation;
-  s->arg[1288] = s->buffers.cylinder_04.mount_phi0_trig;
-  s->res[517] = &s->buffers.cylinder_04.u;
-  s->res[518] = &s->buffers.cylinder_04.f_pr;
-  s->res[519] = &s->buffers.cylinder_04.f_p;
-  s->res[520] = &s->buffers.cylinder_04.x;
-  s->res[521] = &s->buffers.cylinder_04.dx_r;
-  s->res[522] = s->buffers.cylinder_04.flags;
-  s->res[523] = &s->buffers.cylinder_04.f_pr_next;
-  s->res[524] = &s->buffers.cylinder_04.df_pr_next;
-  s->res[525] = s->buffers.cylinder_04.s_friction;
-  s->res[526] = s->buffers.cylinder_04.s_cylinder;
-  s->res[527] = s->buffers.cylinder_04.s_valve_coefficients;
+  {1254, IN_PARAMS(cylinder_04.mount_a)},
+  {1255, IN_PARAMS(cylinder_04.mount_b)},
+  {1256, IN_PARAMS(cylinder_04.mount_phi0)},
+  {1257, IN_PARAMS(cylinder_04.closed_length)},
+  {1258, IN_PARAMS(cylinder_04.jacobian_sign)},
+  {1259, IN_PARAMS(cylinder_04.jacobian_min)},
+  {1260, IN_PARAMS(cylinder_04.area_a)},
+  {1261, IN_PARAMS(cylinder_04.area_b)},
+  {1262, IN_PARAMS(cylinder_04.stroke)},
+  {1263, IN_PARAMS(cylinder_04.dead_volume_a)},
+  {1264, IN_PARAMS(cylinder_04.dead_volume_b)},
+  {1265, IN_PARAMS(cylinder_04.force_gain)},
+  {1266, IN_PARAMS(cylinder_04.velocity_gain)},
+  {1267, IN_PARAMS(cylinder_04.friction_smoothing)},
+  {1268, IN_PARAMS(cylinder_04.friction)},
+  {1269, IN_PARAMS(cylinder_04.friction_adapt)},
+  {1270, IN_PARAMS(cylinder_04.friction_rate_dt)},
+  {1271, IN_PARAMS(cylinder_04.friction_lower)},
+  {1272, IN_PARAMS(cylinder_04.friction_upper)},
+  {1274, IN_PARAMS(cylinder_04.cylinder_adapt)},
+  {1275, IN_PARAMS(cylinder_04.cylinder_rate_dt)},
+  {1276, IN_PARAMS(cylinder_04.cylinder_lower)},
+  {1277, IN_PARAMS(cylinder_04.cylinder_upper)},
+  {1279, IN_PARAMS(cylinder_04.valve_coefficients_adapt)},
+  {1280, IN_PARAMS(cylinder_04.valve_coefficients_rate_dt)},
+  {1281, IN_PARAMS(cylinder_04.valve_coefficients_lower)},
+  {1282, IN_PARAMS(cylinder_04.valve_coefficients_upper)},
+  {1283, IN_PARAMS(cylinder_04.sample_time)},
+  {1284, IN_PARAMS(cylinder_04.derivative_filter)},
+  {1285, IN_PARAMS(cylinder_04.pressure_margin)},
+  {1286, IN_PARAMS(cylinder_04.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1289] = &s->glue.sensors.q_joint_05;
-  s->arg[1290] = &s->glue.sensors.dq_joint_05;
-  s->arg[1291] = &s->buffers.references.dq_r_joint_05;
-  s->arg[1292] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[1293] = &s->buffers.link_05.tau_r;
-  s->arg[1294] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[1295] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[1296] = &s->glue.sensors.p_s;
-  s->arg[1297] = &s->glue.sensors.p_t;
-  s->arg[1298] = &s->primed;
-  s->arg[1299] = &s->cylinder_05.f_pr_previous;
-  s->arg[1300] = &s->cylinder_05.df_pr_previous;
-  s->arg[1301] = &p->cylinder_05.mount_a;
-  s->arg[1302] = &p->cylinder_05.mount_b;
-  s->arg[1303] = &p->cylinder_05.mount_phi0;
-  s->arg[1304] = &p->cylinder_05.closed_length;
-  s->arg[1305] = &p->cylinder_05.jacobian_sign;
-  s->arg[1306] = &p->cylinder_05.jacobian_min;
-  s->arg[1307] = &p->cylinder_05.area_a;
-  s->arg[1308] = &p->cylinder_05.area_b;
-  s->arg[1309] = &p->cylinder_05.stroke;
-  s->arg[1310] = &p->cylinder_05.dead_volume_a;
-  s->arg[1311] = &p->cylinder_05.dead_volume_b;
-  s->arg[1312] = &p->cylinder_05.force_gain;
-  s->arg[1313] = &p->cylinder_05.velocity_gain;
-  s->arg[1314] = &p->cylinder_05.friction_smoothing;
-  s->arg[1315] = s->cylinder_05.friction_hat;
-  s->arg[1316] = &p->cylinder_05.friction_adapt;
-  s->arg[1317] = p->cylinder_05.friction_rate_dt;
-  s->arg[1318] = p->cylinder_05.friction_lower;
-  s->arg[1319] = p->cylinder_05.friction_upper;
-  s->arg[1321] = &p->cylinder_05.cylinder_adapt;
-  s->arg[1322] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[1323] = p->cylinder_05.cylinder_lower;
-  s->arg[1324] = p->cylinder_05.cylinder_upper;
-  s->arg[1326] = &p->cylinder_05.valve_coefficients_adapt;
-  s->arg[1327] = p->cylinder_05.valve_coefficients_rate_dt;
-  s->arg[1328] = p->cylinder_05.valve_coefficients_lower;
-  s->arg[1329] = p->cylinder_05.valve_coefficients_upper;
-  s->arg[1330] = &p->cylinder_05.sample_time;
-  s->arg[1331] = &p->cylinder_05.derivative_filter;
-  s->arg[1332] = &p->cylinder_05.pressure_margin;
-  s->arg[1333] = &p->cylinder_05.stroke_margin;
-  s->arg[1334] = s->buffers.link_05.joint_rotation;
-  s->arg[1335] = s->buffers.cylinder_05.mount_phi0_trig;
-  s->res[528] = &s->buffers.cylinder_05.u;
-  s->res[529] = &s->buffers.cylinder_05.f_pr;
-  s->res[530] = &s->buffers.cylinder_05.f_p;
-  s->res[531] = &s->buffers.cylinder_05.x;
-  s->res[532] = &s->buffers.cylinder_05.dx_r;
-  s->res[533] = s->buffers.cylinder_05.flags;
-  s->res[534] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[535] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[536] = s->buffers.cylinder_05.s_friction;
-  s->res[537] = s->buffers.cylinder_05.s_cylinder;
-  s->res[538] = s->buffers.cylinder_05.s_valve_coefficients;
-  s->res[539] = s->buffers.cylinder_05.friction_next;
+  {1301, IN_PARAMS(cylinder_05.mount_a)},
+  {1302, IN_PARAMS(cylinder_05.mount_b)},
+  {1303, IN_PARAMS(cylinder_05.mount_phi0)},
+  {1304, IN_PARAMS(cylinder_05.closed_length)},
+  {1305, IN_PARAMS(cylinder_05.jacobian_sign)},
+  {1306, IN_PARAMS(cylinder_05.jacobian_min)},
+  {1307, IN_PARAMS(cylinder_05.area_a)},
+  {1308, IN_PARAMS(cylinder_05.area_b)},
+  {1309, IN_PARAMS(cylinder_05.stroke)},
+  {1310, IN_PARAMS(cylinder_05.dead_volume_a)},
+  {1311, IN_PARAMS(cylinder_05.dead_volume_b)},
+  {1312, IN_PARAMS(cylinder_05.force_gain)},
+  {1313, IN_PARAMS(cylinder_05.velocity_gain)},
+  {1314, IN_PARAMS(cylinder_05.friction_smoothing)},
+  {1316, IN_PARAMS(cylinder_05.friction_adapt)},
+  {1317, IN_PARAMS(cylinder_05.friction_rate_dt)},
+  {1318, IN_PARAMS(cylinder_05.friction_lower)},
+  {1319, IN_PARAMS(cylinder_05.friction_upper)},
+  {1321, IN_PARAMS(cylinder_05.cylinder_adapt)},
+  {1322, IN_PARAMS(cylinder_05.cylinder_rate_dt)},
+  {1323, IN_PARAMS(cylinder_05.cylinder_lower)},
+  {1324, IN_PARAMS(cylinder_05.cylinder_upper)},
+  {1326, IN_PARAMS(cylinder_05.valve_coefficients_adapt)},
+  {1327, IN_PARAMS(cylinder_05.valve_coefficients_rate_dt)},
+  {1328, IN_PARAMS(cylinder_05.valve_coefficients_lower)},
+  {1329, IN_PARAMS(cylinder_05.valve_coefficients_upper)},
+  {1330, IN_PARAMS(cylinder_05.sample_time)},
+  {1331, IN_PARAMS(cylinder_05.derivative_filter)},
+  {1332, IN_PARAMS(cylinder_05.pressure_margin)},
+  {1333, IN_PARAMS(cylinder_05.stroke_margin)},
   /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1336] = &s->glue.sensors.q_joint_05;
-  s->arg[1337] = &s->glue.sensors.dq_joint_05;
-  s->arg[1338] = &s->buffers.references.dq_r_joint_05;
-  s->arg[1339] = &s->buffers.references.ddq_r_joint_05;
-  s->arg[1340] = &s->buffers.link_05.tau_r;
-  s->arg[1341] = &s->glue.sensors.p_a_cylinder_05;
-  s->arg[1342] = &s->glue.sensors.p_b_cylinder_05;
-  s->arg[1343] = &s->glue.sensors.p_s;
-  s->arg[1344] = &s->glue.sensors.p_t;
-  s->arg[1345] = &s->primed;
-  s->arg[1346] = &s->cylinder_05.f_pr_previous;
-  s->arg[1347] = &s->cylinder_05.df_pr_previous;
-  s->arg[1348] = &p->cylinder_05.mount_a;
-  s->arg[1349] = &p->cylinder_05.mount_b;
-  s->arg[1350] = &p->cylinder_05.mount_phi0;
-  s->arg[1351] = &p->cylinder_05.closed_length;
-  s->arg[1352] = &p->cylinder_05.jacobian_sign;
-  s->arg[1353] = &p->cylinder_05.jacobian_min;
-  s->arg[1354] = &p->cylinder_05.area_a;
-  s->arg[1355] = &p->cylinder_05.area_b;
-  s->arg[1356] = &p->cylinder_05.stroke;
-  s->arg[1357] = &p->cylinder_05.dead_volume_a;
-  s->arg[1358] = &p->cylinder_05.dead_volume_b;
-  s->arg[1359] = &p->cylinder_05.force_gain;
-  s->arg[1360] = &p->cylinder_05.velocity_gain;
-  s->arg[1361] = &p->cylinder_05.friction_smoothing;
-  s->arg[1362] = p->cylinder_05.friction;
-  s->arg[1363] = &p->cylinder_05.friction_adapt;
-  s->arg[1364] = p->cylinder_05.friction_rate_dt;
-  s->arg[1365] = p->cylinder_05.friction_lower;
-  s->arg[1366] = p->cylinder_05.friction_upper;
-  s->arg[1368] = &p->cylinder_05.cylinder_adapt;
-  s->arg[1369] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[1370] = p->cylinder_05.cylinder_lower;
-  s->arg[1371] = p->cylinder_05.cylinder_upper;
-  s->arg[1373] = &p->cylinder_05.valve_coefficients_adapt;
-  s->arg[1374] = p->cylinder_05.valve_coefficients_rate_dt;
-  s->arg[1375] = p->cylinder_05.valve_coefficients_lower;
-  s->arg[1376] = p->cylinder_05.valve_coefficients_upper;
-  s->arg[1377] = &p->cylinder_05.sample_time;
-  s->arg[1378] = &p->cylinder_05.derivative_filter;
-  s->arg[1379] = &p->cylinder_05.pressure_margin;
-  s->arg[1380] = &p->cylinder_05.stroke_margin;
-  s->arg[1381] = s->buffers.link_05.joint_rotation;
-  s->arg[1382] = s->buffers.cylinder_05.mount_phi0_trig;
-  s->res[540] = &s->buffers.cylinder_05.u;
-  s->res[541] = &s->buffers.cylinder_05.f_pr;
-  s->res[542] = &s->buffers.cylinder_05.f_p;
-  s->res[543] = &s->buffers.cylinder_05.x;
-  s->res[544] = &s->buffers.cylinder_05.dx_r;
-  s->res[545] = s->buffers.cylinder_05.flags;
-  s->res[546] = &s->buffers.cylinder_05.f_pr_next;
-  s->res[547] = &s->buffers.cylinder_05.df_pr_next;
-  s->res[548] = s->buffers.cylinder_05.s_friction;
-  s->res[549] = s->buffers.cylinder_05.s_cylinder;
-  s->res[550] = s->buffers.cylinder_05.s_valve_coefficients;
+  {1348, IN_PARAMS(cylinder_05.mount_a)},
+  {1349, IN_PARAMS(cylinder_05.mount_b)},
+  {1350, IN_PARAMS(cylinder_05.mount_phi0)},
+  {1351, IN_PARAMS(cylinder_05.closed_length)},
+  {1352, IN_PARAMS(cylinder_05.jacobian_sign)},
+  {1353, IN_PARAMS(cylinder_05.jacobian_min)},
+  {1354, IN_PARAMS(cylinder_05.area_a)},
+  {1355, IN_PARAMS(cylinder_05.area_b)},
+  {1356, IN_PARAMS(cylinder_05.stroke)},
+  {1357, IN_PARAMS(cylinder_05.dead_volume_a)},
+  {1358, IN_PARAMS(cylinder_05.dead_volume_b)},
+  {1359, IN_PARAMS(cylinder_05.force_gain)},
+  {1360, IN_PARAMS(cylinder_05.velocity_gain)},
+  {1361, IN_PARAMS(cylinder_05.friction_smoothing)},
+  {1362, IN_PARAMS(cylinder_05.friction)},
+  {1363, IN_PARAMS(cylinder_05.friction_adapt)},
+  {1364, IN_PARAMS(cylinder_05.friction_rate_dt)},
+  {1365, IN_PARAMS(cylinder_05.friction_lower)},
+  {1366, IN_PARAMS(cylinder_05.friction_upper)},
+  {1368, IN_PARAMS(cylinder_05.cylinder_adapt)},
+  {1369, IN_PARAMS(cylinder_05.cylinder_rate_dt)},
+  {1370, IN_PARAMS(cylinder_05.cylinder_lower)},
+  {1371, IN_PARAMS(cylinder_05.cylinder_upper)},
+  {1373, IN_PARAMS(cylinder_05.valve_coefficients_adapt)},
+  {1374, IN_PARAMS(cylinder_05.valve_coefficients_rate_dt)},
+  {1375, IN_PARAMS(cylinder_05.valve_coefficients_lower)},
+  {1376, IN_PARAMS(cylinder_05.valve_coefficients_upper)},
+  {1377, IN_PARAMS(cylinder_05.sample_time)},
+  {1378, IN_PARAMS(cylinder_05.derivative_filter)},
+  {1379, IN_PARAMS(cylinder_05.pressure_margin)},
+  {1380, IN_PARAMS(cylinder_05.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1383] = &s->glue.sensors.q_joint_06;
-  s->arg[1384] = &s->glue.sensors.dq_joint_06;
-  s->arg[1385] = &s->buffers.references.dq_r_joint_06;
-  s->arg[1386] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[1387] = &s->buffers.link_06.tau_r;
-  s->arg[1388] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[1389] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[1390] = &s->glue.sensors.p_s;
-  s->arg[1391] = &s->glue.sensors.p_t;
-  s->arg[1392] = &s->primed;
-  s->arg[1393] = &s->cylinder_06.f_pr_previous;
-  s->arg[1394] = &s->cylinder_06.df_pr_previous;
-  s->arg[1395] = &p->cylinder_06.mount_a;
-  s->arg[1396] = &p->cylinder_06.mount_b;
-  s->arg[1397] = &p->cylinder_06.mount_phi0;
-  s->arg[1398] = &p->cylinder_06.closed_length;
-  s->arg[1399] = &p->cylinder_06.jacobian_sign;
-  s->arg[1400] = &p->cylinder_06.jacobian_min;
-  s->arg[1401] = &p->cylinder_06.area_a;
-  s->arg[1402] = &p->cylinder_06.area_b;
-  s->arg[1403] = &p->cylinder_06.stroke;
-  s->arg[1404] = &p->cylinder_06.dead_volume_a;
-  s->arg[1405] = &p->cylinder_06.dead_volume_b;
-  s->arg[1406] = &p->cylinder_06.force_gain;
-  s->arg[1407] = &p->cylinder_06.velocity_gain;
-  s->arg[1408] = &p->cylinder_06.friction_smoothing;
-  s->arg[1409] = s->cylinder_06.friction_hat;
-  s->arg[1410] = &p->cylinder_06.friction_adapt;
-  s->arg[1411] = p->cylinder_06.friction_rate_dt;
-  s->arg[1412] = p->cylinder_06.friction_lower;
-  s->arg[1413] = p->cylinder_06.friction_upper;
-  s->arg[1415] = &p->cylinder_06.cylinder_adapt;
-  s->arg[1416] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[1417] = p->cylinder_06.cylinder_lower;
-  s->arg[1418] = p->cylinder_06.cylinder_upper;
-  s->arg[1420] = &p->cylinder_06.valve_coefficients_adapt;
-  s->arg[1421] = p->cylinder_06.valve_coefficients_rate_dt;
-  s->arg[1422] = p->cylinder_06.valve_coefficients_lower;
-  s->arg[1423] = p->cylinder_06.valve_coefficients_upper;
-  s->arg[1424] = &p->cylinder_06.sample_time;
-  s->arg[1425] = &p->cylinder_06.derivative_filter;
-  s->arg[1426] = &p->cylinder_06.pressure_margin;
-  s->arg[1427] = &p->cylinder_06.stroke_margin;
-  s->arg[1428] = s->buffers.link_06.joint_rotation;
-  s->arg[1429] = s->buffers.cylinder_06.mount_phi0_trig;
-  s->res[551] = &s->buffers.cylinder_06.u;
-  s->res[552] = &s->buffers.cylinder_06.f_pr;
-  s->res[553] = &s->buffers.cylinder_06.f_p;
-  s->res[554] = &s->buffers.cylinder_06.x;
-  s->res[555] = &s->buffers.cylinder_06.dx_r;
-  s->res[556] = s->buffers.cylinder_06.flags;
-  s->res[557] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[558] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[559] = s->buffers.cylinder_06.s_friction;
-  s->res[560] = s->buffers.cylinder_06.s_cylinder;
-  s->res[561] = s->buffers.cylinder_06.s_valve_coefficients;
-  s->res[562] = s->buffers.cylinder_06.friction_next;
+  {1395, IN_PARAMS(cylinder_06.mount_a)},
+  {1396, IN_PARAMS(cylinder_06.mount_b)},
+  {1397, IN_PARAMS(cylinder_06.mount_phi0)},
+  {1398, IN_PARAMS(cylinder_06.closed_length)},
+  {1399, IN_PARAMS(cylinder_06.jacobian_sign)},
+  {1400, IN_PARAMS(cylinder_06.jacobian_min)},
+  {1401, IN_PARAMS(cylinder_06.area_a)},
+  {1402, IN_PARAMS(cylinder_06.area_b)},
+  {1403, IN_PARAMS(cylinder_06.stroke)},
+  {1404, IN_PARAMS(cylinder_06.dead_volume_a)},
+  {1405, IN_PARAMS(cylinder_06.dead_volume_b)},
+  {1406, IN_PARAMS(cylinder_06.force_gain)},
+  {1407, IN_PARAMS(cylinder_06.velocity_gain)},
+  {1408, IN_PARAMS(cylinder_06.friction_smoothing)},
+  {1410, IN_PARAMS(cylinder_06.friction_adapt)},
+  {1411, IN_PARAMS(cylinder_06.friction_rate_dt)},
+  {1412, IN_PARAMS(cylinder_06.friction_lower)},
+  {1413, IN_PARAMS(cylinder_06.friction_upper)},
+  {1415, IN_PARAMS(cylinder_06.cylinder_adapt)},
+  {1416, IN_PARAMS(cylinder_06.cylinder_rate_dt)},
+  {1417, IN_PARAMS(cylinder_06.cylinder_lower)},
+  {1418, IN_PARAMS(cylinder_06.cylinder_upper)},
+  {1420, IN_PARAMS(cylinder_06.valve_coefficients_adapt)},
+  {1421, IN_PARAMS(cylinder_06.valve_coefficients_rate_dt)},
+  {1422, IN_PARAMS(cylinder_06.valve_coefficients_lower)},
+  {1423, IN_PARAMS(cylinder_06.valve_coefficients_upper)},
+  {1424, IN_PARAMS(cylinder_06.sample_time)},
+  {1425, IN_PARAMS(cylinder_06.derivative_filter)},
+  {1426, IN_PARAMS(cylinder_06.pressure_margin)},
+  {1427, IN_PARAMS(cylinder_06.stroke_margin)},
   /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1430] = &s->glue.sensors.q_joint_06;
-  s->arg[1431] = &s->glue.sensors.dq_joint_06;
-  s->arg[1432] = &s->buffers.references.dq_r_joint_06;
-  s->arg[1433] = &s->buffers.references.ddq_r_joint_06;
-  s->arg[1434] = &s->buffers.link_06.tau_r;
-  s->arg[1435] = &s->glue.sensors.p_a_cylinder_06;
-  s->arg[1436] = &s->glue.sensors.p_b_cylinder_06;
-  s->arg[1437] = &s->glue.sensors.p_s;
-  s->arg[1438] = &s->glue.sensors.p_t;
-  s->arg[1439] = &s->primed;
-  s->arg[1440] = &s->cylinder_06.f_pr_previous;
-  s->arg[1441] = &s->cylinder_06.df_pr_previous;
-  s->arg[1442] = &p->cylinder_06.mount_a;
-  s->arg[1443] = &p->cylinder_06.mount_b;
-  s->arg[1444] = &p->cylinder_06.mount_phi0;
-  s->arg[1445] = &p->cylinder_06.closed_length;
-  s->arg[1446] = &p->cylinder_06.jacobian_sign;
-  s->arg[1447] = &p->cylinder_06.jacobian_min;
-  s->arg[1448] = &p->cylinder_06.area_a;
-  s->arg[1449] = &p->cylinder_06.area_b;
-  s->arg[1450] = &p->cylinder_06.stroke;
-  s->arg[1451] = &p->cylinder_06.dead_volume_a;
-  s->arg[1452] = &p->cylinder_06.dead_volume_b;
-  s->arg[1453] = &p->cylinder_06.force_gain;
-  s->arg[1454] = &p->cylinder_06.velocity_gain;
-  s->arg[1455] = &p->cylinder_06.friction_smoothing;
-  s->arg[1456] = p->cylinder_06.friction;
-  s->arg[1457] = &p->cylinder_06.friction_adapt;
-  s->arg[1458] = p->cylinder_06.friction_rate_dt;
-  s->arg[1459] = p->cylinder_06.friction_lower;
-  s->arg[1460] = p->cylinder_06.friction_upper;
-  s->arg[1462] = &p->cylinder_06.cylinder_adapt;
-  s->arg[1463] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[1464] = p->cylinder_06.cylinder_lower;
-  s->arg[1465] = p->cylinder_06.cylinder_upper;
-  s->arg[1467] = &p->cylinder_06.valve_coefficients_adapt;
-  s->arg[1468] = p->cylinder_06.valve_coefficients_rate_dt;
-  s->arg[1469] = p->cylinder_06.valve_coefficients_lower;
-  s->arg[1470] = p->cylinder_06.valve_coefficients_upper;
-  s->arg[1471] = &p->cylinder_06.sample_time;
-  s->arg[1472] = &p->cylinder_06.derivative_filter;
-  s->arg[1473] = &p->cylinder_06.pressure_margin;
-  s->arg[1474] = &p->cylinder_06.stroke_margin;
-  s->arg[1475] = s->buffers.link_06.joint_rotation;
-  s->arg[1476] = s->buffers.cylinder_06.mount_phi0_trig;
-  s->res[563] = &s->buffers.cylinder_06.u;
-  s->res[564] = &s->buffers.cylinder_06.f_pr;
-  s->res[565] = &s->buffers.cylinder_06.f_p;
-  s->res[566] = &s->buffers.cylinder_06.x;
-  s->res[567] = &s->buffers.cylinder_06.dx_r;
-  s->res[568] = s->buffers.cylinder_06.flags;
-  s->res[569] = &s->buffers.cylinder_06.f_pr_next;
-  s->res[570] = &s->buffers.cylinder_06.df_pr_next;
-  s->res[571] = s->buffers.cylinder_06.s_friction;
-  s->res[572] = s->buffers.cylinder_06.s_cylinder;
-  s->res[573] = s->buffers.cylinder_06.s_valve_coefficients;
+  {1442, IN_PARAMS(cylinder_06.mount_a)},
+  {1443, IN_PARAMS(cylinder_06.mount_b)},
+  {1444, IN_PARAMS(cylinder_06.mount_phi0)},
+  {1445, IN_PARAMS(cylinder_06.closed_length)},
+  {1446, IN_PARAMS(cylinder_06.jacobian_sign)},
+  {1447, IN_PARAMS(cylinder_06.jacobian_min)},
+  {1448, IN_PARAMS(cylinder_06.area_a)},
+  {1449, IN_PARAMS(cylinder_06.area_b)},
+  {1450, IN_PARAMS(cylinder_06.stroke)},
+  {1451, IN_PARAMS(cylinder_06.dead_volume_a)},
+  {1452, IN_PARAMS(cylinder_06.dead_volume_b)},
+  {1453, IN_PARAMS(cylinder_06.force_gain)},
+  {1454, IN_PARAMS(cylinder_06.velocity_gain)},
+  {1455, IN_PARAMS(cylinder_06.friction_smoothing)},
+  {1456, IN_PARAMS(cylinder_06.friction)},
+  {1457, IN_PARAMS(cylinder_06.friction_adapt)},
+  {1458, IN_PARAMS(cylinder_06.friction_rate_dt)},
+  {1459, IN_PARAMS(cylinder_06.friction_lower)},
+  {1460, IN_PARAMS(cylinder_06.friction_upper)},
+  {1462, IN_PARAMS(cylinder_06.cylinder_adapt)},
+  {1463, IN_PARAMS(cylinder_06.cylinder_rate_dt)},
+  {1464, IN_PARAMS(cylinder_06.cylinder_lower)},
+  {1465, IN_PARAMS(cylinder_06.cylinder_upper)},
+  {1467, IN_PARAMS(cylinder_06.valve_coefficients_adapt)},
+  {1468, IN_PARAMS(cylinder_06.valve_coefficients_rate_dt)},
+  {1469, IN_PARAMS(cylinder_06.valve_coefficients_lower)},
+  {1470, IN_PARAMS(cylinder_06.valve_coefficients_upper)},
+  {1471, IN_PARAMS(cylinder_06.sample_time)},
+  {1472, IN_PARAMS(cylinder_06.derivative_filter)},
+  {1473, IN_PARAMS(cylinder_06.pressure_margin)},
+  {1474, IN_PARAMS(cylinder_06.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_07_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1477] = &s->glue.sensors.q_joint_07;
-  s->arg[1478] = &s->glue.sensors.dq_joint_07;
-  s->arg[1479] = &s->buffers.references.dq_r_joint_07;
-  s->arg[1480] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[1481] = &s->buffers.link_07.tau_r;
-  s->arg[1482] = &s->glue.sensors.p_a_cylinder_07;
-  s->arg[1483] = &s->glue.sensors.p_b_cylinder_07;
-  s->arg[1484] = &s->glue.sensors.p_s;
-  s->arg[1485] = &s->glue.sensors.p_t;
-  s->arg[1486] = &s->primed;
-  s->arg[1487] = &s->cylinder_07.f_pr_previous;
-  s->arg[1488] = &s->cylinder_07.df_pr_previous;
-  s->arg[1489] = &p->cylinder_07.mount_a;
-  s->arg[1490] = &p->cylinder_07.mount_b;
-  s->arg[1491] = &p->cylinder_07.mount_phi0;
-  s->arg[1492] = &p->cylinder_07.closed_length;
-  s->arg[1493] = &p->cylinder_07.jacobian_sign;
-  s->arg[1494] = &p->cylinder_07.jacobian_min;
-  s->arg[1495] = &p->cylinder_07.area_a;
-  s->arg[1496] = &p->cylinder_07.area_b;
-  s->arg[1497] = &p->cylinder_07.stroke;
-  s->arg[1498] = &p->cylinder_07.dead_volume_a;
-  s->arg[1499] = &p->cylinder_07.dead_volume_b;
-  s->arg[1500] = &p->cylinder_07.force_gain;
-  s->arg[1501] = &p->cylinder_07.velocity_gain;
-  s->arg[1502] = &p->cylinder_07.friction_smoothing;
-  s->arg[1503] = s->cylinder_07.friction_hat;
-  s->arg[1504] = &p->cylinder_07.friction_adapt;
-  s->arg[1505] = p->cylinder_07.friction_rate_dt;
-  s->arg[1506] = p->cylinder_07.friction_lower;
-  s->arg[1507] = p->cylinder_07.friction_upper;
-  s->arg[1509] = &p->cylinder_07.cylinder_adapt;
-  s->arg[1510] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[1511] = p->cylinder_07.cylinder_lower;
-  s->arg[1512] = p->cylinder_07.cylinder_upper;
-  s->arg[1514] = &p->cylinder_07.valve_coefficients_adapt;
-  s->arg[1515] = p->cylinder_07.valve_coefficients_rate_dt;
-  s->arg[1516] = p->cylinder_07.valve_coefficients_lower;
-  s->arg[1517] = p->cylinder_07.valve_coefficients_upper;
-  s->arg[1518] = &p->cylinder_07.sample_time;
-  s->arg[1519] = &p->cylinder_07.derivative_filter;
-  s->arg[1520] = &p->cylinder_07.pressure_margin;
-  s->arg[1521] = &p->cylinder_07.stroke_margin;
-  s->arg[1522] = s->buffers.link_07.joint_rotation;
-  s->arg[1523] = s->buffers.cylinder_07.mount_phi0_trig;
-  s->res[574] = &s->buffers.cylinder_07.u;
-  s->res[575] = &s->buffers.cylinder_07.f_pr;
-  s->res[576] = &s->buffers.cylinder_07.f_p;
-  s->res[577] = &s->buffers.cylinder_07.x;
-  s->res[578] = &s->buffers.cylinder_07.dx_r;
-  s->res[579] = s->buffers.cylinder_07.flags;
-  s->res[580] = &s->buffers.cylinder_07.f_pr_next;
-  s->res[581] = &s->buffers.cylinder_07.df_pr_next;
-  s->res[582] = s->buffers.cylinder_07.s_friction;
-  s->res[583] = s->buffers.cylinder_07.s_cylinder;
-  s->res[584] = s->buffers.cylinder_07.s_valve_coefficients;
-  s->res[585] = s->buffers.cylinder_07.friction_next;
+  {1489, IN_PARAMS(cylinder_07.mount_a)},
+  {1490, IN_PARAMS(cylinder_07.mount_b)},
+  {1491, IN_PARAMS(cylinder_07.mount_phi0)},
+  {1492, IN_PARAMS(cylinder_07.closed_length)},
+  {1493, IN_PARAMS(cylinder_07.jacobian_sign)},
+  {1494, IN_PARAMS(cylinder_07.jacobian_min)},
+  {1495, IN_PARAMS(cylinder_07.area_a)},
+  {1496, IN_PARAMS(cylinder_07.area_b)},
+  {1497, IN_PARAMS(cylinder_07.stroke)},
+  {1498, IN_PARAMS(cylinder_07.dead_volume_a)},
+  {1499, IN_PARAMS(cylinder_07.dead_volume_b)},
+  {1500, IN_PARAMS(cylinder_07.force_gain)},
+  {1501, IN_PARAMS(cylinder_07.velocity_gain)},
+  {1502, IN_PARAMS(cylinder_07.friction_smoothing)},
+  {1504, IN_PARAMS(cylinder_07.friction_adapt)},
+  {1505, IN_PARAMS(cylinder_07.friction_rate_dt)},
+  {1506, IN_PARAMS(cylinder_07.friction_lower)},
+  {1507, IN_PARAMS(cylinder_07.friction_upper)},
+  {1509, IN_PARAMS(cylinder_07.cylinder_adapt)},
+  {1510, IN_PARAMS(cylinder_07.cylinder_rate_dt)},
+  {1511, IN_PARAMS(cylinder_07.cylinder_lower)},
+  {1512, IN_PARAMS(cylinder_07.cylinder_upper)},
+  {1514, IN_PARAMS(cylinder_07.valve_coefficients_adapt)},
+  {1515, IN_PARAMS(cylinder_07.valve_coefficients_rate_dt)},
+  {1516, IN_PARAMS(cylinder_07.valve_coefficients_lower)},
+  {1517, IN_PARAMS(cylinder_07.valve_coefficients_upper)},
+  {1518, IN_PARAMS(cylinder_07.sample_time)},
+  {1519, IN_PARAMS(cylinder_07.derivative_filter)},
+  {1520, IN_PARAMS(cylinder_07.pressure_margin)},
+  {1521, IN_PARAMS(cylinder_07.stroke_margin)},
   /* control kernel of cylinder_07_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1524] = &s->glue.sensors.q_joint_07;
-  s->arg[1525] = &s->glue.sensors.dq_joint_07;
-  s->arg[1526] = &s->buffers.references.dq_r_joint_07;
-  s->arg[1527] = &s->buffers.references.ddq_r_joint_07;
-  s->arg[1528] = &s->buffers.link_07.tau_r;
-  s->arg[1529] = &s->glue.sensors.p_a_cylinder_07;
-  s->arg[1530] = &s->glue.sensors.p_b_cylinder_07;
-  s->arg[1531] = &s->glue.sensors.p_s;
-  s->arg[1532] = &s->glue.sensors.p_t;
-  s->arg[1533] = &s->primed;
-  s->arg[1534] = &s->cylinder_07.f_pr_previous;
-  s->arg[1535] = &s->cylinder_07.df_pr_previous;
-  s->arg[1536] = &p->cylinder_07.mount_a;
-  s->arg[1537] = &p->cylinder_07.mount_b;
-  s->arg[1538] = &p->cylinder_07.mount_phi0;
-  s->arg[1539] = &p->cylinder_07.closed_length;
-  s->arg[1540] = &p->cylinder_07.jacobian_sign;
-  s->arg[1541] = &p->cylinder_07.jacobian_min;
-  s->arg[1542] = &p->cylinder_07.area_a;
-  s->arg[1543] = &p->cylinder_07.area_b;
-  s->arg[1544] = &p->cylinder_07.stroke;
-  s->arg[1545] = &p->cylinder_07.dead_volume_a;
-  s->arg[1546] = &p->cylinder_07.dead_volume_b;
-  s->arg[1547] = &p->cylinder_07.force_gain;
-  s->arg[1548] = &p->cylinder_07.velocity_gain;
-  s->arg[1549] = &p->cylinder_07.friction_smoothing;
-  s->arg[1550] = p->cylinder_07.friction;
-  s->arg[1551] = &p->cylinder_07.friction_adapt;
-  s->arg[1552] = p->cylinder_07.friction_rate_dt;
-  s->arg[1553] = p->cylinder_07.friction_lower;
-  s->arg[1554] = p->cylinder_07.friction_upper;
-  s->arg[1556] = &p->cylinder_07.cylinder_adapt;
-  s->arg[1557] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[1558] = p->cylinder_07.cylinder_lower;
-  s->arg[1559] = p->cylinder_07.cylinder_upper;
-  s->arg[1561] = &p->cylinder_07.valve_coefficients_adapt;
-  s->arg[1562] = p->cylinder_07.valve_coefficients_rate_dt;
-  s->arg[1563] = p->cylinder_07.valve_coefficients_lower;
-  s->arg[1564] = p->cylinder_07.valve_coefficients_upper;
-  s->arg[1565] = &p->cylinder_07.sample_time;
-  s->arg[1566] = &p->cylinder_07.derivative_filter;
-  s->arg[1567] = &p->cylinder_07.pressure_margin;
-  s->arg[1568] = &p->cylinder_07.stroke_margin;
-  s->arg[1569] = s->buffers.link_07.joint_rotation;
-  s->arg[1570] = s->buffers.cylinder_07.mount_phi0_trig;
-  s->res[586] = &s->buffers.cylinder_07.u;
-  s->res[587] = &s->buffers.cylinder_07.f_pr;
-  s->res[588] = &s->buffers.cylinder_07.f_p;
-  s->res[589] = &s->buffers.cylinder_07.x;
-  s->res[590] = &s->buffers.cylinder_07.dx_r;
-  s->res[591] = s->buffers.cylinder_07.flags;
-  s->res[592] = &s->buffers.cylinder_07.f_pr_next;
-  s->res[593] = &s->buffers.cylinder_07.df_pr_next;
-  s->res[594] = s->buffers.cylinder_07.s_friction;
-  s->res[595] = s->buffers.cylinder_07.s_cylinder;
-  s->res[596] = s->buffers.cylinder_07.s_valve_coefficients;
+  {1536, IN_PARAMS(cylinder_07.mount_a)},
+  {1537, IN_PARAMS(cylinder_07.mount_b)},
+  {1538, IN_PARAMS(cylinder_07.mount_phi0)},
+  {1539, IN_PARAMS(cylinder_07.closed_length)},
+  {1540, IN_PARAMS(cylinder_07.jacobian_sign)},
+  {1541, IN_PARAMS(cylinder_07.jacobian_min)},
+  {1542, IN_PARAMS(cylinder_07.area_a)},
+  {1543, IN_PARAMS(cylinder_07.area_b)},
+  {1544, IN_PARAMS(cylinder_07.stroke)},
+  {1545, IN_PARAMS(cylinder_07.dead_volume_a)},
+  {1546, IN_PARAMS(cylinder_07.dead_volume_b)},
+  {1547, IN_PARAMS(cylinder_07.force_gain)},
+  {1548, IN_PARAMS(cylinder_07.velocity_gain)},
+  {1549, IN_PARAMS(cylinder_07.friction_smoothing)},
+  {1550, IN_PARAMS(cylinder_07.friction)},
+  {1551, IN_PARAMS(cylinder_07.friction_adapt)},
+  {1552, IN_PARAMS(cylinder_07.friction_rate_dt)},
+  {1553, IN_PARAMS(cylinder_07.friction_lower)},
+  {1554, IN_PARAMS(cylinder_07.friction_upper)},
+  {1556, IN_PARAMS(cylinder_07.cylinder_adapt)},
+  {1557, IN_PARAMS(cylinder_07.cylinder_rate_dt)},
+  {1558, IN_PARAMS(cylinder_07.cylinder_lower)},
+  {1559, IN_PARAMS(cylinder_07.cylinder_upper)},
+  {1561, IN_PARAMS(cylinder_07.valve_coefficients_adapt)},
+  {1562, IN_PARAMS(cylinder_07.valve_coefficients_rate_dt)},
+  {1563, IN_PARAMS(cylinder_07.valve_coefficients_lower)},
+  {1564, IN_PARAMS(cylinder_07.valve_coefficients_upper)},
+  {1565, IN_PARAMS(cylinder_07.sample_time)},
+  {1566, IN_PARAMS(cylinder_07.derivative_filter)},
+  {1567, IN_PARAMS(cylinder_07.pressure_margin)},
+  {1568, IN_PARAMS(cylinder_07.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_08_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1571] = &s->glue.sensors.q_joint_08;
-  s->arg[1572] = &s->glue.sensors.dq_joint_08;
-  s->arg[1573] = &s->buffers.references.dq_r_joint_08;
-  s->arg[1574] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[1575] = &s->buffers.link_08.tau_r;
-  s->arg[1576] = &s->glue.sensors.p_a_cylinder_08;
-  s->arg[1577] = &s->glue.sensors.p_b_cylinder_08;
-  s->arg[1578] = &s->glue.sensors.p_s;
-  s->arg[1579] = &s->glue.sensors.p_t;
-  s->arg[1580] = &s->primed;
-  s->arg[1581] = &s->cylinder_08.f_pr_previous;
-  s->arg[1582] = &s->cylinder_08.df_pr_previous;
-  s->arg[1583] = &p->cylinder_08.mount_a;
-  s->arg[1584] = &p->cylinder_08.mount_b;
-  s->arg[1585] = &p->cylinder_08.mount_phi0;
-  s->arg[1586] = &p->cylinder_08.closed_length;
-  s->arg[1587] = &p->cylinder_08.jacobian_sign;
-  s->arg[1588] = &p->cylinder_08.jacobian_min;
-  s->arg[1589] = &p->cylinder_08.area_a;
-  s->arg[1590] = &p->cylinder_08.area_b;
-  s->arg[1591] = &p->cylinder_08.stroke;
-  s->arg[1592] = &p->cylinder_08.dead_volume_a;
-  s->arg[1593] = &p->cylinder_08.dead_volume_b;
-  s->arg[1594] = &p->cylinder_08.force_gain;
-  s->arg[1595] = &p->cylinder_08.velocity_gain;
-  s->arg[1596] = &p->cylinder_08.friction_smoothing;
-  s->arg[1597] = s->cylinder_08.friction_hat;
-  s->arg[1598] = &p->cylinder_08.friction_adapt;
-  s->arg[1599] = p->cylinder_08.friction_rate_dt;
-  s->arg[1600] = p->cylinder_08.friction_lower;
-  s->arg[1601] = p->cylinder_08.friction_upper;
-  s->arg[1603] = &p->cylinder_08.cylinder_adapt;
-  s->arg[1604] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[1605] = p->cylinder_08.cylinder_lower;
-  s->arg[1606] = p->cylinder_08.cylinder_upper;
-  s->arg[1608] = &p->cylinder_08.valve_coefficients_adapt;
-  s->arg[1609] = p->cylinder_08.valve_coefficients_rate_dt;
-  s->arg[1610] = p->cylinder_08.valve_coefficients_lower;
-  s->arg[1611] = p->cylinder_08.valve_coefficients_upper;
-  s->arg[1612] = &p->cylinder_08.sample_time;
-  s->arg[1613] = &p->cylinder_08.derivative_filter;
-  s->arg[1614] = &p->cylinder_08.pressure_margin;
-  s->arg[1615] = &p->cylinder_08.stroke_margin;
-  s->arg[1616] = s->buffers.link_08.joint_rotation;
-  s->arg[1617] = s->buffers.cylinder_08.mount_phi0_trig;
-  s->res[597] = &s->buffers.cylinder_08.u;
-  s->res[598] = &s->buffers.cylinder_08.f_pr;
-  s->res[599] = &s->buffers.cylinder_08.f_p;
-  s->res[600] = &s->buffers.cylinder_08.x;
-  s->res[601] = &s->buffers.cylinder_08.dx_r;
-  s->res[602] = s->buffers.cylinder_08.flags;
-  s->res[603] = &s->buffers.cylinder_08.f_pr_next;
-  s->res[604] = &s->buffers.cylinder_08.df_pr_next;
-  s->res[605] = s->buffers.cylinder_08.s_friction;
-  s->res[606] = s->buffers.cylinder_08.s_cylinder;
-  s->res[607] = s->buffers.cylinder_08.s_valve_coefficients;
-  s->res[608] = s->buffers.cylinder_08.friction_next;
+  {1583, IN_PARAMS(cylinder_08.mount_a)},
+  {1584, IN_PARAMS(cylinder_08.mount_b)},
+  {1585, IN_PARAMS(cylinder_08.mount_phi0)},
+  {1586, IN_PARAMS(cylinder_08.closed_length)},
+  {1587, IN_PARAMS(cylinder_08.jacobian_sign)},
+  {1588, IN_PARAMS(cylinder_08.jacobian_min)},
+  {1589, IN_PARAMS(cylinder_08.area_a)},
+  {1590, IN_PARAMS(cylinder_08.area_b)},
+  {1591, IN_PARAMS(cylinder_08.stroke)},
+  {1592, IN_PARAMS(cylinder_08.dead_volume_a)},
+  {1593, IN_PARAMS(cylinder_08.dead_volume_b)},
+  {1594, IN_PARAMS(cylinder_08.force_gain)},
+  {1595, IN_PARAMS(cylinder_08.velocity_gain)},
+  {1596, IN_PARAMS(cylinder_08.friction_smoothing)},
+  {1598, IN_PARAMS(cylinder_08.friction_adapt)},
+  {1599, IN_PARAMS(cylinder_08.friction_rate_dt)},
+  {1600, IN_PARAMS(cylinder_08.friction_lower)},
+  {1601, IN_PARAMS(cylinder_08.friction_upper)},
+  {1603, IN_PARAMS(cylinder_08.cylinder_adapt)},
+  {1604, IN_PARAMS(cylinder_08.cylinder_rate_dt)},
+  {1605, IN_PARAMS(cylinder_08.cylinder_lower)},
+  {1606, IN_PARAMS(cylinder_08.cylinder_upper)},
+  {1608, IN_PARAMS(cylinder_08.valve_coefficients_adapt)},
+  {1609, IN_PARAMS(cylinder_08.valve_coefficients_rate_dt)},
+  {1610, IN_PARAMS(cylinder_08.valve_coefficients_lower)},
+  {1611, IN_PARAMS(cylinder_08.valve_coefficients_upper)},
+  {1612, IN_PARAMS(cylinder_08.sample_time)},
+  {1613, IN_PARAMS(cylinder_08.derivative_filter)},
+  {1614, IN_PARAMS(cylinder_08.pressure_margin)},
+  {1615, IN_PARAMS(cylinder_08.stroke_margin)},
   /* control kernel of cylinder_08_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1618] = &s->glue.sensors.q_joint_08;
-  s->arg[1619] = &s->glue.sensors.dq_joint_08;
-  s->arg[1620] = &s->buffers.references.dq_r_joint_08;
-  s->arg[1621] = &s->buffers.references.ddq_r_joint_08;
-  s->arg[1622] = &s->buffers.link_08.tau_r;
-  s->arg[1623] = &s->glue.sensors.p_a_cylinder_08;
-  s->arg[1624] = &s->glue.sensors.p_b_cylinder_08;
-  s->arg[1625] = &s->glue.sensors.p_s;
-  s->arg[1626] = &s->glue.sensors.p_t;
-  s->arg[1627] = &s->primed;
-  s->arg[1628] = &s->cylinder_08.f_pr_previous;
-  s->arg[1629] = &s->cylinder_08.df_pr_previous;
-  s->arg[1630] = &p->cylinder_08.mount_a;
-  s->arg[1631] = &p->cylinder_08.mount_b;
-  s->arg[1632] = &p->cylinder_08.mount_phi0;
-  s->arg[1633] = &p->cylinder_08.closed_length;
-  s->arg[1634] = &p->cylinder_08.jacobian_sign;
-  s->arg[1635] = &p->cylinder_08.jacobian_min;
-  s->arg[1636] = &p->cylinder_08.area_a;
-  s->arg[1637] = &p->cylinder_08.area_b;
-  s->arg[1638] = &p->cylinder_08.stroke;
-  s->arg[1639] = &p->cylinder_08.dead_volume_a;
-  s->arg[1640] = &p->cylinder_08.dead_volume_b;
-  s->arg[1641] = &p->cylinder_08.force_gain;
-  s->arg[1642] = &p->cylinder_08.velocity_gain;
-  s->arg[1643] = &p->cylinder_08.friction_smoothing;
-  s->arg[1644] = p->cylinder_08.friction;
-  s->arg[1645] = &p->cylinder_08.friction_adapt;
-  s->arg[1646] = p->cylinder_08.friction_rate_dt;
-  s->arg[1647] = p->cylinder_08.friction_lower;
-  s->arg[1648] = p->cylinder_08.friction_upper;
-  s->arg[1650] = &p->cylinder_08.cylinder_adapt;
-  s->arg[1651] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[1652] = p->cylinder_08.cylinder_lower;
-  s->arg[1653] = p->cylinder_08.cylinder_upper;
-  s->arg[1655] = &p->cylinder_08.valve_coefficients_adapt;
-  s->arg[1656] = p->cylinder_08.valve_coefficients_rate_dt;
-  s->arg[1657] = p->cylinder_08.valve_coefficients_lower;
-  s->arg[1658] = p->cylinder_08.valve_coefficients_upper;
-  s->arg[1659] = &p->cylinder_08.sample_time;
-  s->arg[1660] = &p->cylinder_08.derivative_filter;
-  s->arg[1661] = &p->cylinder_08.pressure_margin;
-  s->arg[1662] = &p->cylinder_08.stroke_margin;
-  s->arg[1663] = s->buffers.link_08.joint_rotation;
-  s->arg[1664] = s->buffers.cylinder_08.mount_phi0_trig;
-  s->res[609] = &s->buffers.cylinder_08.u;
-  s->res[610] = &s->buffers.cylinder_08.f_pr;
-  s->res[611] = &s->buffers.cylinder_08.f_p;
-  s->res[612] = &s->buffers.cylinder_08.x;
-  s->res[613] = &s->buffers.cylinder_08.dx_r;
-  s->res[614] = s->buffers.cylinder_08.flags;
-  s->res[615] = &s->buffers.cylinder_08.f_pr_next;
-  s->res[616] = &s->buffers.cylinder_08.df_pr_next;
-  s->res[617] = s->buffers.cylinder_08.s_friction;
-  s->res[618] = s->buffers.cylinder_08.s_cylinder;
-  s->res[619] = s->buffers.cylinder_08.s_valve_coefficients;
+  {1630, IN_PARAMS(cylinder_08.mount_a)},
+  {1631, IN_PARAMS(cylinder_08.mount_b)},
+  {1632, IN_PARAMS(cylinder_08.mount_phi0)},
+  {1633, IN_PARAMS(cylinder_08.closed_length)},
+  {1634, IN_PARAMS(cylinder_08.jacobian_sign)},
+  {1635, IN_PARAMS(cylinder_08.jacobian_min)},
+  {1636, IN_PARAMS(cylinder_08.area_a)},
+  {1637, IN_PARAMS(cylinder_08.area_b)},
+  {1638, IN_PARAMS(cylinder_08.stroke)},
+  {1639, IN_PARAMS(cylinder_08.dead_volume_a)},
+  {1640, IN_PARAMS(cylinder_08.dead_volume_b)},
+  {1641, IN_PARAMS(cylinder_08.force_gain)},
+  {1642, IN_PARAMS(cylinder_08.velocity_gain)},
+  {1643, IN_PARAMS(cylinder_08.friction_smoothing)},
+  {1644, IN_PARAMS(cylinder_08.friction)},
+  {1645, IN_PARAMS(cylinder_08.friction_adapt)},
+  {1646, IN_PARAMS(cylinder_08.friction_rate_dt)},
+  {1647, IN_PARAMS(cylinder_08.friction_lower)},
+  {1648, IN_PARAMS(cylinder_08.friction_upper)},
+  {1650, IN_PARAMS(cylinder_08.cylinder_adapt)},
+  {1651, IN_PARAMS(cylinder_08.cylinder_rate_dt)},
+  {1652, IN_PARAMS(cylinder_08.cylinder_lower)},
+  {1653, IN_PARAMS(cylinder_08.cylinder_upper)},
+  {1655, IN_PARAMS(cylinder_08.valve_coefficients_adapt)},
+  {1656, IN_PARAMS(cylinder_08.valve_coefficients_rate_dt)},
+  {1657, IN_PARAMS(cylinder_08.valve_coefficients_lower)},
+  {1658, IN_PARAMS(cylinder_08.valve_coefficients_upper)},
+  {1659, IN_PARAMS(cylinder_08.sample_time)},
+  {1660, IN_PARAMS(cylinder_08.derivative_filter)},
+  {1661, IN_PARAMS(cylinder_08.pressure_margin)},
+  {1662, IN_PARAMS(cylinder_08.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_09_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1665] = &s->glue.sensors.q_joint_09;
-  s->arg[1666] = &s->glue.sensors.dq_joint_09;
-  s->arg[1667] = &s->buffers.references.dq_r_joint_09;
-  s->arg[1668] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[1669] = &s->buffers.link_09.tau_r;
-  s->arg[1670] = &s->glue.sensors.p_a_cylinder_09;
-  s->arg[1671] = &s->glue.sensors.p_b_cylinder_09;
-  s->arg[1672] = &s->glue.sensors.p_s;
-  s->arg[1673] = &s->glue.sensors.p_t;
-  s->arg[1674] = &s->primed;
-  s->arg[1675] = &s->cylinder_09.f_pr_previous;
-  s->arg[1676] = &s->cylinder_09.df_pr_previous;
-  s->arg[1677] = &p->cylinder_09.mount_a;
-  s->arg[1678] = &p->cylinder_09.mount_b;
-  s->arg[1679] = &p->cylinder_09.mount_phi0;
-  s->arg[1680] = &p->cylinder_09.closed_length;
-  s->arg[1681] = &p->cylinder_09.jacobian_sign;
-  s->arg[1682] = &p->cylinder_09.jacobian_min;
-  s->arg[1683] = &p->cylinder_09.area_a;
-  s->arg[1684] = &p->cylinder_09.area_b;
-  s->arg[1685] = &p->cylinder_09.stroke;
-  s->arg[1686] = &p->cylinder_09.dead_volume_a;
-  s->arg[1687] = &p->cylinder_09.dead_volume_b;
-  s->arg[1688] = &p->cylinder_09.force_gain;
-  s->arg[1689] = &p->cylinder_09.velocity_gain;
-  s->arg[1690] = &p->cylinder_09.friction_smoothing;
-  s->arg[1691] = s->cylinder_09.friction_hat;
-  s->arg[1692] = &p->cylinder_09.friction_adapt;
-  s->arg[1693] = p->cylinder_09.friction_rate_dt;
-  s->arg[1694] = p->cylinder_09.friction_lower;
-  s->arg[1695] = p->cylinder_09.friction_upper;
-  s->arg[1697] = &p->cylinder_09.cylinder_adapt;
-  s->arg[1698] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[1699] = p->cylinder_09.cylinder_lower;
-  s->arg[1700] = p->cylinder_09.cylinder_upper;
-  s->arg[1702] = &p->cylinder_09.valve_coefficients_adapt;
-  s->arg[1703] = p->cylinder_09.valve_coefficients_rate_dt;
-  s->arg[1704] = p->cylinder_09.valve_coefficients_lower;
-  s->arg[1705] = p->cylinder_09.valve_coefficients_upper;
-  s->arg[1706] = &p->cylinder_09.sample_time;
-  s->arg[1707] = &p->cylinder_09.derivative_filter;
-  s->arg[1708] = &p->cylinder_09.pressure_margin;
-  s->arg[1709] = &p->cylinder_09.stroke_margin;
-  s->arg[1710] = s->buffers.link_09.joint_rotation;
-  s->arg[1711] = s->buffers.cylinder_09.mount_phi0_trig;
-  s->res[620] = &s->buffers.cylinder_09.u;
-  s->res[621] = &s->buffers.cylinder_09.f_pr;
-  s->res[622] = &s->buffers.cylinder_09.f_p;
-  s->res[623] = &s->buffers.cylinder_09.x;
-  s->res[624] = &s->buffers.cylinder_09.dx_r;
-  s->res[625] = s->buffers.cylinder_09.flags;
-  s->res[626] = &s->buffers.cylinder_09.f_pr_next;
-  s->res[627] = &s->buffers.cylinder_09.df_pr_next;
-  s->res[628] = s->buffers.cylinder_09.s_friction;
-  s->res[629] = s->buffers.cylinder_09.s_cylinder;
-  s->res[630] = s->buffers.cylinder_09.s_valve_coefficients;
-  s->res[631] = s->buffers.cylinder_09.friction_next;
+  {1677, IN_PARAMS(cylinder_09.mount_a)},
+  {1678, IN_PARAMS(cylinder_09.mount_b)},
+  {1679, IN_PARAMS(cylinder_09.mount_phi0)},
+  {1680, IN_PARAMS(cylinder_09.closed_length)},
+  {1681, IN_PARAMS(cylinder_09.jacobian_sign)},
+  {1682, IN_PARAMS(cylinder_09.jacobian_min)},
+  {1683, IN_PARAMS(cylinder_09.area_a)},
+  {1684, IN_PARAMS(cylinder_09.area_b)},
+  {1685, IN_PARAMS(cylinder_09.stroke)},
+  {1686, IN_PARAMS(cylinder_09.dead_volume_a)},
+  {1687, IN_PARAMS(cylinder_09.dead_volume_b)},
+  {1688, IN_PARAMS(cylinder_09.force_gain)},
+  {1689, IN_PARAMS(cylinder_09.velocity_gain)},
+  {1690, IN_PARAMS(cylinder_09.friction_smoothing)},
+  {1692, IN_PARAMS(cylinder_09.friction_adapt)},
+  {1693, IN_PARAMS(cylinder_09.friction_rate_dt)},
+  {1694, IN_PARAMS(cylinder_09.friction_lower)},
+  {1695, IN_PARAMS(cylinder_09.friction_upper)},
+  {1697, IN_PARAMS(cylinder_09.cylinder_adapt)},
+  {1698, IN_PARAMS(cylinder_09.cylinder_rate_dt)},
+  {1699, IN_PARAMS(cylinder_09.cylinder_lower)},
+  {1700, IN_PARAMS(cylinder_09.cylinder_upper)},
+  {1702, IN_PARAMS(cylinder_09.valve_coefficients_adapt)},
+  {1703, IN_PARAMS(cylinder_09.valve_coefficients_rate_dt)},
+  {1704, IN_PARAMS(cylinder_09.valve_coefficients_lower)},
+  {1705, IN_PARAMS(cylinder_09.valve_coefficients_upper)},
+  {1706, IN_PARAMS(cylinder_09.sample_time)},
+  {1707, IN_PARAMS(cylinder_09.derivative_filter)},
+  {1708, IN_PARAMS(cylinder_09.pressure_margin)},
+  {1709, IN_PARAMS(cylinder_09.stroke_margin)},
   /* control kernel of cylinder_09_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1712] = &s->glue.sensors.q_joint_09;
-  s->arg[1713] = &s->glue.sensors.dq_joint_09;
-  s->arg[1714] = &s->buffers.references.dq_r_joint_09;
-  s->arg[1715] = &s->buffers.references.ddq_r_joint_09;
-  s->arg[1716] = &s->buffers.link_09.tau_r;
-  s->arg[1717] = &s->glue.sensors.p_a_cylinder_09;
-  s->arg[1718] = &s->glue.sensors.p_b_cylinder_09;
-  s->arg[1719] = &s->glue.sensors.p_s;
-  s->arg[1720] = &s->glue.sensors.p_t;
-  s->arg[1721] = &s->primed;
-  s->arg[1722] = &s->cylinder_09.f_pr_previous;
-  s->arg[1723] = &s->cylinder_09.df_pr_previous;
-  s->arg[1724] = &p->cylinder_09.mount_a;
-  s->arg[1725] = &p->cylinder_09.mount_b;
-  s->arg[1726] = &p->cylinder_09.mount_phi0;
-  s->arg[1727] = &p->cylinder_09.closed_length;
-  s->arg[1728] = &p->cylinder_09.jacobian_sign;
-  s->arg[1729] = &p->cylinder_09.jacobian_min;
-  s->arg[1730] = &p->cylinder_09.area_a;
-  s->arg[1731] = &p->cylinder_09.area_b;
-  s->arg[1732] = &p->cylinder_09.stroke;
-  s->arg[1733] = &p->cylinder_09.dead_volume_a;
-  s->arg[1734] = &p->cylinder_09.dead_volume_b;
-  s->arg[1735] = &p->cylinder_09.force_gain;
-  s->arg[1736] = &p->cylinder_09.velocity_gain;
-  s->arg[1737] = &p->cylinder_09.friction_smoothing;
-  s->arg[1738] = p->cylinder_09.friction;
-  s->arg[1739] = &p->cylinder_09.friction_adapt;
-  s->arg[1740] = p->cylinder_09.friction_rate_dt;
-  s->arg[1741] = p->cylinder_09.friction_lower;
-  s->arg[1742] = p->cylinder_09.friction_upper;
-  s->arg[1744] = &p->cylinder_09.cylinder_adapt;
-  s->arg[1745] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[1746] = p->cylinder_09.cylinder_lower;
-  s->arg[1747] = p->cylinder_09.cylinder_upper;
-  s->arg[1749] = &p->cylinder_09.valve_coefficients_adapt;
-  s->arg[1750] = p->cylinder_09.valve_coefficients_rate_dt;
-  s->arg[1751] = p->cylinder_09.valve_coefficients_lower;
-  s->arg[1752] = p->cylinder_09.valve_coefficients_upper;
-  s->arg[1753] = &p->cylinder_09.sample_time;
-  s->arg[1754] = &p->cylinder_09.derivative_filter;
-  s->arg[1755] = &p->cylinder_09.pressure_margin;
-  s->arg[1756] = &p->cylinder_09.stroke_margin;
-  s->arg[1757] = s->buffers.link_09.joint_rotation;
-  s->arg[1758] = s->buffers.cylinder_09.mount_phi0_trig;
-  s->res[632] = &s->buffers.cylinder_09.u;
-  s->res[633] = &s->buffers.cylinder_09.f_pr;
-  s->res[634] = &s->buffers.cylinder_09.f_p;
-  s->res[635] = &s->buffers.cylinder_09.x;
-  s->res[636] = &s->buffers.cylinder_09.dx_r;
-  s->res[637] = s->buffers.cylinder_09.flags;
-  s->res[638] = &s->buffers.cylinder_09.f_pr_next;
-  s->res[639] = &s->buffers.cylinder_09.df_pr_next;
-  s->res[640] = s->buffers.cylinder_09.s_friction;
-  s->res[641] = s->buffers.cylinder_09.s_cylinder;
-  s->res[642] = s->buffers.cylinder_09.s_valve_coefficients;
+  {1724, IN_PARAMS(cylinder_09.mount_a)},
+  {1725, IN_PARAMS(cylinder_09.mount_b)},
+  {1726, IN_PARAMS(cylinder_09.mount_phi0)},
+  {1727, IN_PARAMS(cylinder_09.closed_length)},
+  {1728, IN_PARAMS(cylinder_09.jacobian_sign)},
+  {1729, IN_PARAMS(cylinder_09.jacobian_min)},
+  {1730, IN_PARAMS(cylinder_09.area_a)},
+  {1731, IN_PARAMS(cylinder_09.area_b)},
+  {1732, IN_PARAMS(cylinder_09.stroke)},
+  {1733, IN_PARAMS(cylinder_09.dead_volume_a)},
+  {1734, IN_PARAMS(cylinder_09.dead_volume_b)},
+  {1735, IN_PARAMS(cylinder_09.force_gain)},
+  {1736, IN_PARAMS(cylinder_09.velocity_gain)},
+  {1737, IN_PARAMS(cylinder_09.friction_smoothing)},
+  {1738, IN_PARAMS(cylinder_09.friction)},
+  {1739, IN_PARAMS(cylinder_09.friction_adapt)},
+  {1740, IN_PARAMS(cylinder_09.friction_rate_dt)},
+  {1741, IN_PARAMS(cylinder_09.friction_lower)},
+  {1742, IN_PARAMS(cylinder_09.friction_upper)},
+  {1744, IN_PARAMS(cylinder_09.cylinder_adapt)},
+  {1745, IN_PARAMS(cylinder_09.cylinder_rate_dt)},
+  {1746, IN_PARAMS(cylinder_09.cylinder_lower)},
+  {1747, IN_PARAMS(cylinder_09.cylinder_upper)},
+  {1749, IN_PARAMS(cylinder_09.valve_coefficients_adapt)},
+  {1750, IN_PARAMS(cylinder_09.valve_coefficients_rate_dt)},
+  {1751, IN_PARAMS(cylinder_09.valve_coefficients_lower)},
+  {1752, IN_PARAMS(cylinder_09.valve_coefficients_upper)},
+  {1753, IN_PARAMS(cylinder_09.sample_time)},
+  {1754, IN_PARAMS(cylinder_09.derivative_filter)},
+  {1755, IN_PARAMS(cylinder_09.pressure_margin)},
+  {1756, IN_PARAMS(cylinder_09.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_10_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1759] = &s->glue.sensors.q_joint_10;
-  s->arg[1760] = &s->glue.sensors.dq_joint_10;
-  s->arg[1761] = &s->buffers.references.dq_r_joint_10;
-  s->arg[1762] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[1763] = &s->buffers.link_10.tau_r;
-  s->arg[1764] = &s->glue.sensors.p_a_cylinder_10;
-  s->arg[1765] = &s->glue.sensors.p_b_cylinder_10;
-  s->arg[1766] = &s->glue.sensors.p_s;
-  s->arg[1767] = &s->glue.sensors.p_t;
-  s->arg[1768] = &s->primed;
-  s->arg[1769] = &s->cylinder_10.f_pr_previous;
-  s->arg[1770] = &s->cylinder_10.df_pr_previous;
-  s->arg[1771] = &p->cylinder_10.mount_a;
-  s->arg[1772] = &p->cylinder_10.mount_b;
-  s->arg[1773] = &p->cylinder_10.mount_phi0;
-  s->arg[1774] = &p->cylinder_10.closed_length;
-  s->arg[1775] = &p->cylinder_10.jacobian_sign;
-  s->arg[1776] = &p->cylinder_10.jacobian_min;
-  s->arg[1777] = &p->cylinder_10.area_a;
-  s->arg[1778] = &p->cylinder_10.area_b;
-  s->arg[1779] = &p->cylinder_10.stroke;
-  s->arg[1780] = &p->cylinder_10.dead_volume_a;
-  s->arg[1781] = &p->cylinder_10.dead_volume_b;
-  s->arg[1782] = &p->cylinder_10.force_gain;
-  s->arg[1783] = &p->cylinder_10.velocity_gain;
-  s->arg[1784] = &p->cylinder_10.friction_smoothing;
-  s->arg[1785] = s->cylinder_10.friction_hat;
-  s->arg[1786] = &p->cylinder_10.friction_adapt;
-  s->arg[1787] = p->cylinder_10.friction_rate_dt;
-  s->arg[1788] = p->cylinder_10.friction_lower;
-  s->arg[1789] = p->cylinder_10.friction_upper;
-  s->arg[1791] = &p->cylinder_10.cylinder_adapt;
-  s->arg[1792] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[1793] = p->cylinder_10.cylinder_lower;
-  s->arg[1794] = p->cylinder_10.cylinder_upper;
-  s->arg[1796] = &p->cylinder_10.valve_coefficients_adapt;
-  s->arg[1797] = p->cylinder_10.valve_coefficients_rate_dt;
-  s->arg[1798] = p->cylinder_10.valve_coefficients_lower;
-  s->arg[1799] = p->cylinder_10.valve_coefficients_upper;
-  s->arg[1800] = &p->cylinder_10.sample_time;
-  s->arg[1801] = &p->cylinder_10.derivative_filter;
-  s->arg[1802] = &p->cylinder_10.pressure_margin;
-  s->arg[1803] = &p->cylinder_10.stroke_margin;
-  s->arg[1804] = s->buffers.link_10.joint_rotation;
-  s->arg[1805] = s->buffers.cylinder_10.mount_phi0_trig;
-  s->res[643] = &s->buffers.cylinder_10.u;
-  s->res[644] = &s->buffers.cylinder_10.f_pr;
-  s->res[645] = &s->buffers.cylinder_10.f_p;
-  s->res[646] = &s->buffers.cylinder_10.x;
-  s->res[647] = &s->buffers.cylinder_10.dx_r;
-  s->res[648] = s->buffers.cylinder_10.flags;
-  s->res[649] = &s->buffers.cylinder_10.f_pr_next;
-  s->res[650] = &s->buffers.cylinder_10.df_pr_next;
-  s->res[651] = s->buffers.cylinder_10.s_friction;
-  s->res[652] = s->buffers.cylinder_10.s_cylinder;
-  s->res[653] = s->buffers.cylinder_10.s_valve_coefficients;
-  s->res[654] = s->buffers.cylinder_10.friction_next;
+  {1771, IN_PARAMS(cylinder_10.mount_a)},
+  {1772, IN_PARAMS(cylinder_10.mount_b)},
+  {1773, IN_PARAMS(cylinder_10.mount_phi0)},
+  {1774, IN_PARAMS(cylinder_10.closed_length)},
+  {1775, IN_PARAMS(cylinder_10.jacobian_sign)},
+  {1776, IN_PARAMS(cylinder_10.jacobian_min)},
+  {1777, IN_PARAMS(cylinder_10.area_a)},
+  {1778, IN_PARAMS(cylinder_10.area_b)},
+  {1779, IN_PARAMS(cylinder_10.stroke)},
+  {1780, IN_PARAMS(cylinder_10.dead_volume_a)},
+  {1781, IN_PARAMS(cylinder_10.dead_volume_b)},
+  {1782, IN_PARAMS(cylinder_10.force_gain)},
+  {1783, IN_PARAMS(cylinder_10.velocity_gain)},
+  {1784, IN_PARAMS(cylinder_10.friction_smoothing)},
+  {1786, IN_PARAMS(cylinder_10.friction_adapt)},
+  {1787, IN_PARAMS(cylinder_10.friction_rate_dt)},
+  {1788, IN_PARAMS(cylinder_10.friction_lower)},
+  {1789, IN_PARAMS(cylinder_10.friction_upper)},
+  {1791, IN_PARAMS(cylinder_10.cylinder_adapt)},
+  {1792, IN_PARAMS(cylinder_10.cylinder_rate_dt)},
+  {1793, IN_PARAMS(cylinder_10.cylinder_lower)},
+  {1794, IN_PARAMS(cylinder_10.cylinder_upper)},
+  {1796, IN_PARAMS(cylinder_10.valve_coefficients_adapt)},
+  {1797, IN_PARAMS(cylinder_10.valve_coefficients_rate_dt)},
+  {1798, IN_PARAMS(cylinder_10.valve_coefficients_lower)},
+  {1799, IN_PARAMS(cylinder_10.valve_coefficients_upper)},
+  {1800, IN_PARAMS(cylinder_10.sample_time)},
+  {1801, IN_PARAMS(cylinder_10.derivative_filter)},
+  {1802, IN_PARAMS(cylinder_10.pressure_margin)},
+  {1803, IN_PARAMS(cylinder_10.stroke_margin)},
   /* control kernel of cylinder_10_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1806] = &s->glue.sensors.q_joint_10;
-  s->arg[1807] = &s->glue.sensors.dq_joint_10;
-  s->arg[1808] = &s->buffers.references.dq_r_joint_10;
-  s->arg[1809] = &s->buffers.references.ddq_r_joint_10;
-  s->arg[1810] = &s->buffers.link_10.tau_r;
-  s->arg[1811] = &s->glue.sensors.p_a_cylinder_10;
-  s->arg[1812] = &s->glue.sensors.p_b_cylinder_10;
-  s->arg[1813] = &s->glue.sensors.p_s;
-  s->arg[1814] = &s->glue.sensors.p_t;
-  s->arg[1815] = &s->primed;
-  s->arg[1816] = &s->cylinder_10.f_pr_previous;
-  s->arg[1817] = &s->cylinder_10.df_pr_previous;
-  s->arg[1818] = &p->cylinder_10.mount_a;
-  s->arg[1819] = &p->cylinder_10.mount_b;
-  s->arg[1820] = &p->cylinder_10.mount_phi0;
-  s->arg[1821] = &p->cylinder_10.closed_length;
-  s->arg[1822] = &p->cylinder_10.jacobian_sign;
-  s->arg[1823] = &p->cylinder_10.jacobian_min;
-  s->arg[1824] = &p->cylinder_10.area_a;
-  s->arg[1825] = &p->cylinder_10.area_b;
-  s->arg[1826] = &p->cylinder_10.stroke;
-  s->arg[1827] = &p->cylinder_10.dead_volume_a;
-  s->arg[1828] = &p->cylinder_10.dead_volume_b;
-  s->arg[1829] = &p->cylinder_10.force_gain;
-  s->arg[1830] = &p->cylinder_10.velocity_gain;
-  s->arg[1831] = &p->cylinder_10.friction_smoothing;
-  s->arg[1832] = p->cylinder_10.friction;
-  s->arg[1833] = &p->cylinder_10.friction_adapt;
-  s->arg[1834] = p->cylinder_10.friction_rate_dt;
-  s->arg[1835] = p->cylinder_10.friction_lower;
-  s->arg[1836] = p->cylinder_10.friction_upper;
-  s->arg[1838] = &p->cylinder_10.cylinder_adapt;
-  s->arg[1839] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[1840] = p->cylinder_10.cylinder_lower;
-  s->arg[1841] = p->cylinder_10.cylinder_upper;
-  s->arg[1843] = &p->cylinder_10.valve_coefficients_adapt;
-  s->arg[1844] = p->cylinder_10.valve_coefficients_rate_dt;
-  s->arg[1845] = p->cylinder_10.valve_coefficients_lower;
-  s->arg[1846] = p->cylinder_10.valve_coefficients_upper;
-  s->arg[1847] = &p->cylinder_10.sample_time;
-  s->arg[1848] = &p->cylinder_10.derivative_filter;
-  s->arg[1849] = &p->cylinder_10.pressure_margin;
-  s->arg[1850] = &p->cylinder_10.stroke_margin;
-  s->arg[1851] = s->buffers.link_10.joint_rotation;
-  s->arg[1852] = s->buffers.cylinder_10.mount_phi0_trig;
-  s->res[655] = &s->buffers.cylinder_10.u;
-  s->res[656] = &s->buffers.cylinder_10.f_pr;
-  s->res[657] = &s->buffers.cylinder_10.f_p;
-  s->res[658] = &s->buffers.cylinder_10.x;
-  s->res[659] = &s->buffers.cylinder_10.dx_r;
-  s->res[660] = s->buffers.cylinder_10.flags;
-  s->res[661] = &s->buffers.cylinder_10.f_pr_next;
-  s->res[662] = &s->buffers.cylinder_10.df_pr_next;
-  s->res[663] = s->buffers.cylinder_10.s_friction;
-  s->res[664] = s->buffers.cylinder_10.s_cylinder;
-  s->res[665] = s->buffers.cylinder_10.s_valve_coefficients;
+  {1818, IN_PARAMS(cylinder_10.mount_a)},
+  {1819, IN_PARAMS(cylinder_10.mount_b)},
+  {1820, IN_PARAMS(cylinder_10.mount_phi0)},
+  {1821, IN_PARAMS(cylinder_10.closed_length)},
+  {1822, IN_PARAMS(cylinder_10.jacobian_sign)},
+  {1823, IN_PARAMS(cylinder_10.jacobian_min)},
+  {1824, IN_PARAMS(cylinder_10.area_a)},
+  {1825, IN_PARAMS(cylinder_10.area_b)},
+  {1826, IN_PARAMS(cylinder_10.stroke)},
+  {1827, IN_PARAMS(cylinder_10.dead_volume_a)},
+  {1828, IN_PARAMS(cylinder_10.dead_volume_b)},
+  {1829, IN_PARAMS(cylinder_10.force_gain)},
+  {1830, IN_PARAMS(cylinder_10.velocity_gain)},
+  {1831, IN_PARAMS(cylinder_10.friction_smoothing)},
+  {1832, IN_PARAMS(cylinder_10.friction)},
+  {1833, IN_PARAMS(cylinder_10.friction_adapt)},
+  {1834, IN_PARAMS(cylinder_10.friction_rate_dt)},
+  {1835, IN_PARAMS(cylinder_10.friction_lower)},
+  {1836, IN_PARAMS(cylinder_10.friction_upper)},
+  {1838, IN_PARAMS(cylinder_10.cylinder_adapt)},
+  {1839, IN_PARAMS(cylinder_10.cylinder_rate_dt)},
+  {1840, IN_PARAMS(cylinder_10.cylinder_lower)},
+  {1841, IN_PARAMS(cylinder_10.cylinder_upper)},
+  {1843, IN_PARAMS(cylinder_10.valve_coefficients_adapt)},
+  {1844, IN_PARAMS(cylinder_10.valve_coefficients_rate_dt)},
+  {1845, IN_PARAMS(cylinder_10.valve_coefficients_lower)},
+  {1846, IN_PARAMS(cylinder_10.valve_coefficients_upper)},
+  {1847, IN_PARAMS(cylinder_10.sample_time)},
+  {1848, IN_PARAMS(cylinder_10.derivative_filter)},
+  {1849, IN_PARAMS(cylinder_10.pressure_margin)},
+  {1850, IN_PARAMS(cylinder_10.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_11_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1853] = &s->glue.sensors.q_joint_11;
-  s->arg[1854] = &s->glue.sensors.dq_joint_11;
-  s->arg[1855] = &s->buffers.references.dq_r_joint_11;
-  s->arg[1856] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[1857] = &s->buffers.link_11.tau_r;
-  s->arg[1858] = &s->glue.sensors.p_a_cylinder_11;
-  s->arg[1859] = &s->glue.sensors.p_b_cylinder_11;
-  s->arg[1860] = &s->glue.sensors.p_s;
-  s->arg[1861] = &s->glue.sensors.p_t;
-  s->arg[1862] = &s->primed;
-  s->arg[1863] = &s->cylinder_11.f_pr_previous;
-  s->arg[1864] = &s->cylinder_11.df_pr_previous;
-  s->arg[1865] = &p->cylinder_11.mount_a;
-  s->arg[1866] = &p->cylinder_11.mount_b;
-  s->arg[1867] = &p->cylinder_11.mount_phi0;
-  s->arg[1868] = &p->cylinder_11.closed_length;
-  s->arg[1869] = &p->cylinder_11.jacobian_sign;
-  s->arg[1870] = &p->cylinder_11.jacobian_min;
-  s->arg[1871] = &p->cylinder_11.area_a;
-  s->arg[1872] = &p->cylinder_11.area_b;
-  s->arg[1873] = &p->cylinder_11.stroke;
-  s->arg[1874] = &p->cylinder_11.dead_volume_a;
-  s->arg[1875] = &p->cylinder_11.dead_volume_b;
-  s->arg[1876] = &p->cylinder_11.force_gain;
-  s->arg[1877] = &p->cylinder_11.velocity_gain;
-  s->arg[1878] = &p->cylinder_11.friction_smoothing;
-  s->arg[1879] = s->cylinder_11.friction_hat;
-  s->arg[1880] = &p->cylinder_11.friction_adapt;
-  s->arg[1881] = p->cylinder_11.friction_rate_dt;
-  s->arg[1882] = p->cylinder_11.friction_lower;
-  s->arg[1883] = p->cylinder_11.friction_upper;
-  s->arg[1885] = &p->cylinder_11.cylinder_adapt;
-  s->arg[1886] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[1887] = p->cylinder_11.cylinder_lower;
-  s->arg[1888] = p->cylinder_11.cylinder_upper;
-  s->arg[1890] = &p->cylinder_11.valve_coefficients_adapt;
-  s->arg[1891] = p->cylinder_11.valve_coefficients_rate_dt;
-  s->arg[1892] = p->cylinder_11.valve_coefficients_lower;
-  s->arg[1893] = p->cylinder_11.valve_coefficients_upper;
-  s->arg[1894] = &p->cylinder_11.sample_time;
-  s->arg[1895] = &p->cylinder_11.derivative_filter;
-  s->arg[1896] = &p->cylinder_11.pressure_margin;
-  s->arg[1897] = &p->cylinder_11.stroke_margin;
-  s->arg[1898] = s->buffers.link_11.joint_rotation;
-  s->arg[1899] = s->buffers.cylinder_11.mount_phi0_trig;
-  s->res[666] = &s->buffers.cylinder_11.u;
-  s->res[667] = &s->buffers.cylinder_11.f_pr;
-  s->res[668] = &s->buffers.cylinder_11.f_p;
-  s->res[669] = &s->buffers.cylinder_11.x;
-  s->res[670] = &s->buffers.cylinder_11.dx_r;
-  s->res[671] = s->buffers.cylinder_11.flags;
-  s->res[672] = &s->buffers.cylinder_11.f_pr_next;
-  s->res[673] = &s->buffers.cylinder_11.df_pr_next;
-  s->res[674] = s->buffers.cylinder_11.s_friction;
-  s->res[675] = s->buffers.cylinder_11.s_cylinder;
-  s->res[676] = s->buffers.cylinder_11.s_valve_coefficients;
-  s->res[677] = s->buffers.cylinder_11.friction_next;
+  {1865, IN_PARAMS(cylinder_11.mount_a)},
+  {1866, IN_PARAMS(cylinder_11.mount_b)},
+  {1867, IN_PARAMS(cylinder_11.mount_phi0)},
+  {1868, IN_PARAMS(cylinder_11.closed_length)},
+  {1869, IN_PARAMS(cylinder_11.jacobian_sign)},
+  {1870, IN_PARAMS(cylinder_11.jacobian_min)},
+  {1871, IN_PARAMS(cylinder_11.area_a)},
+  {1872, IN_PARAMS(cylinder_11.area_b)},
+  {1873, IN_PARAMS(cylinder_11.stroke)},
+  {1874, IN_PARAMS(cylinder_11.dead_volume_a)},
+  {1875, IN_PARAMS(cylinder_11.dead_volume_b)},
+  {1876, IN_PARAMS(cylinder_11.force_gain)},
+  {1877, IN_PARAMS(cylinder_11.velocity_gain)},
+  {1878, IN_PARAMS(cylinder_11.friction_smoothing)},
+  {1880, IN_PARAMS(cylinder_11.friction_adapt)},
+  {1881, IN_PARAMS(cylinder_11.friction_rate_dt)},
+  {1882, IN_PARAMS(cylinder_11.friction_lower)},
+  {1883, IN_PARAMS(cylinder_11.friction_upper)},
+  {1885, IN_PARAMS(cylinder_11.cylinder_adapt)},
+  {1886, IN_PARAMS(cylinder_11.cylinder_rate_dt)},
+  {1887, IN_PARAMS(cylinder_11.cylinder_lower)},
+  {1888, IN_PARAMS(cylinder_11.cylinder_upper)},
+  {1890, IN_PARAMS(cylinder_11.valve_coefficients_adapt)},
+  {1891, IN_PARAMS(cylinder_11.valve_coefficients_rate_dt)},
+  {1892, IN_PARAMS(cylinder_11.valve_coefficients_lower)},
+  {1893, IN_PARAMS(cylinder_11.valve_coefficients_upper)},
+  {1894, IN_PARAMS(cylinder_11.sample_time)},
+  {1895, IN_PARAMS(cylinder_11.derivative_filter)},
+  {1896, IN_PARAMS(cylinder_11.pressure_margin)},
+  {1897, IN_PARAMS(cylinder_11.stroke_margin)},
   /* control kernel of cylinder_11_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1900] = &s->glue.sensors.q_joint_11;
-  s->arg[1901] = &s->glue.sensors.dq_joint_11;
-  s->arg[1902] = &s->buffers.references.dq_r_joint_11;
-  s->arg[1903] = &s->buffers.references.ddq_r_joint_11;
-  s->arg[1904] = &s->buffers.link_11.tau_r;
-  s->arg[1905] = &s->glue.sensors.p_a_cylinder_11;
-  s->arg[1906] = &s->glue.sensors.p_b_cylinder_11;
-  s->arg[1907] = &s->glue.sensors.p_s;
-  s->arg[1908] = &s->glue.sensors.p_t;
-  s->arg[1909] = &s->primed;
-  s->arg[1910] = &s->cylinder_11.f_pr_previous;
-  s->arg[1911] = &s->cylinder_11.df_pr_previous;
-  s->arg[1912] = &p->cylinder_11.mount_a;
-  s->arg[1913] = &p->cylinder_11.mount_b;
-  s->arg[1914] = &p->cylinder_11.mount_phi0;
-  s->arg[1915] = &p->cylinder_11.closed_length;
-  s->arg[1916] = &p->cylinder_11.jacobian_sign;
-  s->arg[1917] = &p->cylinder_11.jacobian_min;
-  s->arg[1918] = &p->cylinder_11.area_a;
-  s->arg[1919] = &p->cylinder_11.area_b;
-  s->arg[1920] = &p->cylinder_11.stroke;
-  s->arg[1921] = &p->cylinder_11.dead_volume_a;
-  s->arg[1922] = &p->cylinder_11.dead_volume_b;
-  s->arg[1923] = &p->cylinder_11.force_gain;
-  s->arg[1924] = &p->cylinder_11.velocity_gain;
-  s->arg[1925] = &p->cylinder_11.friction_smoothing;
-  s->arg[1926] = p->cylinder_11.friction;
-  s->arg[1927] = &p->cylinder_11.friction_adapt;
-  s->arg[1928] = p->cylinder_11.friction_rate_dt;
-  s->arg[1929] = p->cylinder_11.friction_lower;
-  s->arg[1930] = p->cylinder_11.friction_upper;
-  s->arg[1932] = &p->cylinder_11.cylinder_adapt;
-  s->arg[1933] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[1934] = p->cylinder_11.cylinder_lower;
-  s->arg[1935] = p->cylinder_11.cylinder_upper;
-  s->arg[1937] = &p->cylinder_11.valve_coefficients_adapt;
-  s->arg[1938] = p->cylinder_11.valve_coefficients_rate_dt;
-  s->arg[1939] = p->cylinder_11.valve_coefficients_lower;
-  s->arg[1940] = p->cylinder_11.valve_coefficients_upper;
-  s->arg[1941] = &p->cylinder_11.sample_time;
-  s->arg[1942] = &p->cylinder_11.derivative_filter;
-  s->arg[1943] = &p->cylinder_11.pressure_margin;
-  s->arg[1944] = &p->cylinder_11.stroke_margin;
-  s->arg[1945] = s->buffers.link_11.joint_rotation;
-  s->arg[1946] = s->buffers.cylinder_11.mount_phi0_trig;
-  s->res[678] = &s->buffers.cylinder_11.u;
-  s->res[679] = &s->buffers.cylinder_11.f_pr;
-  s->res[680] = &s->buffers.cylinder_11.f_p;
-  s->res[681] = &s->buffers.cylinder_11.x;
-  s->res[682] = &s->buffers.cylinder_11.dx_r;
-  s->res[683] = s->buffers.cylinder_11.flags;
-  s->res[684] = &s->buffers.cylinder_11.f_pr_next;
-  s->res[685] = &s->buffers.cylinder_11.df_pr_next;
-  s->res[686] = s->buffers.cylinder_11.s_friction;
-  s->res[687] = s->buffers.cylinder_11.s_cylinder;
-  s->res[688] = s->buffers.cylinder_11.s_valve_coefficients;
+  {1912, IN_PARAMS(cylinder_11.mount_a)},
+  {1913, IN_PARAMS(cylinder_11.mount_b)},
+  {1914, IN_PARAMS(cylinder_11.mount_phi0)},
+  {1915, IN_PARAMS(cylinder_11.closed_length)},
+  {1916, IN_PARAMS(cylinder_11.jacobian_sign)},
+  {1917, IN_PARAMS(cylinder_11.jacobian_min)},
+  {1918, IN_PARAMS(cylinder_11.area_a)},
+  {1919, IN_PARAMS(cylinder_11.area_b)},
+  {1920, IN_PARAMS(cylinder_11.stroke)},
+  {1921, IN_PARAMS(cylinder_11.dead_volume_a)},
+  {1922, IN_PARAMS(cylinder_11.dead_volume_b)},
+  {1923, IN_PARAMS(cylinder_11.force_gain)},
+  {1924, IN_PARAMS(cylinder_11.velocity_gain)},
+  {1925, IN_PARAMS(cylinder_11.friction_smoothing)},
+  {1926, IN_PARAMS(cylinder_11.friction)},
+  {1927, IN_PARAMS(cylinder_11.friction_adapt)},
+  {1928, IN_PARAMS(cylinder_11.friction_rate_dt)},
+  {1929, IN_PARAMS(cylinder_11.friction_lower)},
+  {1930, IN_PARAMS(cylinder_11.friction_upper)},
+  {1932, IN_PARAMS(cylinder_11.cylinder_adapt)},
+  {1933, IN_PARAMS(cylinder_11.cylinder_rate_dt)},
+  {1934, IN_PARAMS(cylinder_11.cylinder_lower)},
+  {1935, IN_PARAMS(cylinder_11.cylinder_upper)},
+  {1937, IN_PARAMS(cylinder_11.valve_coefficients_adapt)},
+  {1938, IN_PARAMS(cylinder_11.valve_coefficients_rate_dt)},
+  {1939, IN_PARAMS(cylinder_11.valve_coefficients_lower)},
+  {1940, IN_PARAMS(cylinder_11.valve_coefficients_upper)},
+  {1941, IN_PARAMS(cylinder_11.sample_time)},
+  {1942, IN_PARAMS(cylinder_11.derivative_filter)},
+  {1943, IN_PARAMS(cylinder_11.pressure_margin)},
+  {1944, IN_PARAMS(cylinder_11.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_12_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[1947] = &s->glue.sensors.q_joint_12;
-  s->arg[1948] = &s->glue.sensors.dq_joint_12;
-  s->arg[1949] = &s->buffers.references.dq_r_joint_12;
-  s->arg[1950] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[1951] = &s->buffers.link_12.tau_r;
-  s->arg[1952] = &s->glue.sensors.p_a_cylinder_12;
-  s->arg[1953] = &s->glue.sensors.p_b_cylinder_12;
-  s->arg[1954] = &s->glue.sensors.p_s;
-  s->arg[1955] = &s->glue.sensors.p_t;
-  s->arg[1956] = &s->primed;
-  s->arg[1957] = &s->cylinder_12.f_pr_previous;
-  s->arg[1958] = &s->cylinder_12.df_pr_previous;
-  s->arg[1959] = &p->cylinder_12.mount_a;
-  s->arg[1960] = &p->cylinder_12.mount_b;
-  s->arg[1961] = &p->cylinder_12.mount_phi0;
-  s->arg[1962] = &p->cylinder_12.closed_length;
-  s->arg[1963] = &p->cylinder_12.jacobian_sign;
-  s->arg[1964] = &p->cylinder_12.jacobian_min;
-  s->arg[1965] = &p->cylinder_12.area_a;
-  s->arg[1966] = &p->cylinder_12.area_b;
-  s->arg[1967] = &p->cylinder_12.stroke;
-  s->arg[1968] = &p->cylinder_12.dead_volume_a;
-  s->arg[1969] = &p->cylinder_12.dead_volume_b;
-  s->arg[1970] = &p->cylinder_12.force_gain;
-  s->arg[1971] = &p->cylinder_12.velocity_gain;
-  s->arg[1972] = &p->cylinder_12.friction_smoothing;
-  s->arg[1973] = s->cylinder_12.friction_hat;
-  s->arg[1974] = &p->cylinder_12.friction_adapt;
-  s->arg[1975] = p->cylinder_12.friction_rate_dt;
-  s->arg[1976] = p->cylinder_12.friction_lower;
-  s->arg[1977] = p->cylinder_12.friction_upper;
-  s->arg[1979] = &p->cylinder_12.cylinder_adapt;
-  s->arg[1980] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[1981] = p->cylinder_12.cylinder_lower;
-  s->arg[1982] = p->cylinder_12.cylinder_upper;
-  s->arg[1984] = &p->cylinder_12.valve_coefficients_adapt;
-  s->arg[1985] = p->cylinder_12.valve_coefficients_rate_dt;
-  s->arg[1986] = p->cylinder_12.valve_coefficients_lower;
-  s->arg[1987] = p->cylinder_12.valve_coefficients_upper;
-  s->arg[1988] = &p->cylinder_12.sample_time;
-  s->arg[1989] = &p->cylinder_12.derivative_filter;
-  s->arg[1990] = &p->cylinder_12.pressure_margin;
-  s->arg[1991] = &p->cylinder_12.stroke_margin;
-  s->arg[1992] = s->buffers.link_12.joint_rotation;
-  s->arg[1993] = s->buffers.cylinder_12.mount_phi0_trig;
-  s->res[689] = &s->buffers.cylinder_12.u;
-  s->res[690] = &s->buffers.cylinder_12.f_pr;
-  s->res[691] = &s->buffers.cylinder_12.f_p;
-  s->res[692] = &s->buffers.cylinder_12.x;
-  s->res[693] = &s->buffers.cylinder_12.dx_r;
-  s->res[694] = s->buffers.cylinder_12.flags;
-  s->res[695] = &s->buffers.cylinder_12.f_pr_next;
-  s->res[696] = &s->buffers.cylinder_12.df_pr_next;
-  s->res[697] = s->buffers.cylinder_12.s_friction;
-  s->res[698] = s->buffers.cylinder_12.s_cylinder;
-  s->res[699] = s->buffers.cylinder_12.s_valve_coefficients;
-  s->res[700] = s->buffers.cylinder_12.friction_next;
+  {1959, IN_PARAMS(cylinder_12.mount_a)},
+  {1960, IN_PARAMS(cylinder_12.mount_b)},
+  {1961, IN_PARAMS(cylinder_12.mount_phi0)},
+  {1962, IN_PARAMS(cylinder_12.closed_length)},
+  {1963, IN_PARAMS(cylinder_12.jacobian_sign)},
+  {1964, IN_PARAMS(cylinder_12.jacobian_min)},
+  {1965, IN_PARAMS(cylinder_12.area_a)},
+  {1966, IN_PARAMS(cylinder_12.area_b)},
+  {1967, IN_PARAMS(cylinder_12.stroke)},
+  {1968, IN_PARAMS(cylinder_12.dead_volume_a)},
+  {1969, IN_PARAMS(cylinder_12.dead_volume_b)},
+  {1970, IN_PARAMS(cylinder_12.force_gain)},
+  {1971, IN_PARAMS(cylinder_12.velocity_gain)},
+  {1972, IN_PARAMS(cylinder_12.friction_smoothing)},
+  {1974, IN_PARAMS(cylinder_12.friction_adapt)},
+  {1975, IN_PARAMS(cylinder_12.friction_rate_dt)},
+  {1976, IN_PARAMS(cylinder_12.friction_lower)},
+  {1977, IN_PARAMS(cylinder_12.friction_upper)},
+  {1979, IN_PARAMS(cylinder_12.cylinder_adapt)},
+  {1980, IN_PARAMS(cylinder_12.cylinder_rate_dt)},
+  {1981, IN_PARAMS(cylinder_12.cylinder_lower)},
+  {1982, IN_PARAMS(cylinder_12.cylinder_upper)},
+  {1984, IN_PARAMS(cylinder_12.valve_coefficients_adapt)},
+  {1985, IN_PARAMS(cylinder_12.valve_coefficients_rate_dt)},
+  {1986, IN_PARAMS(cylinder_12.valve_coefficients_lower)},
+  {1987, IN_PARAMS(cylinder_12.valve_coefficients_upper)},
+  {1988, IN_PARAMS(cylinder_12.sample_time)},
+  {1989, IN_PARAMS(cylinder_12.derivative_filter)},
+  {1990, IN_PARAMS(cylinder_12.pressure_margin)},
+  {1991, IN_PARAMS(cylinder_12.stroke_margin)},
   /* control kernel of cylinder_12_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[1994] = &s->glue.sensors.q_joint_12;
-  s->arg[1995] = &s->glue.sensors.dq_joint_12;
-  s->arg[1996] = &s->buffers.references.dq_r_joint_12;
-  s->arg[1997] = &s->buffers.references.ddq_r_joint_12;
-  s->arg[1998] = &s->buffers.link_12.tau_r;
-  s->arg[1999] = &s->glue.sensors.p_a_cylinder_12;
-  s->arg[2000] = &s->glue.sensors.p_b_cylinder_12;
-  s->arg[2001] = &s->glue.sensors.p_s;
-  s->arg[2002] = &s->glue.sensors.p_t;
-  s->arg[2003] = &s->primed;
-  s->arg[2004] = &s->cylinder_12.f_pr_previous;
-  s->arg[2005] = &s->cylinder_12.df_pr_previous;
-  s->arg[2006] = &p->cylinder_12.mount_a;
-  s->arg[2007] = &p->cylinder_12.mount_b;
-  s->arg[2008] = &p->cylinder_12.mount_phi0;
-  s->arg[2009] = &p->cylinder_12.closed_length;
-  s->arg[2010] = &p->cylinder_12.jacobian_sign;
-  s->arg[2011] = &p->cylinder_12.jacobian_min;
-  s->arg[2012] = &p->cylinder_12.area_a;
-  s->arg[2013] = &p->cylinder_12.area_b;
-  s->arg[2014] = &p->cylinder_12.stroke;
-  s->arg[2015] = &p->cylinder_12.dead_volume_a;
-  s->arg[2016] = &p->cylinder_12.dead_volume_b;
-  s->arg[2017] = &p->cylinder_12.force_gain;
-  s->arg[2018] = &p->cylinder_12.velocity_gain;
-  s->arg[2019] = &p->cylinder_12.friction_smoothing;
-  s->arg[2020] = p->cylinder_12.friction;
-  s->arg[2021] = &p->cylinder_12.friction_adapt;
-  s->arg[2022] = p->cylinder_12.friction_rate_dt;
-  s->arg[2023] = p->cylinder_12.friction_lower;
-  s->arg[2024] = p->cylinder_12.friction_upper;
-  s->arg[2026] = &p->cylinder_12.cylinder_adapt;
-  s->arg[2027] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[2028] = p->cylinder_12.cylinder_lower;
-  s->arg[2029] = p->cylinder_12.cylinder_upper;
-  s->arg[2031] = &p->cylinder_12.valve_coefficients_adapt;
-  s->arg[2032] = p->cylinder_12.valve_coefficients_rate_dt;
-  s->arg[2033] = p->cylinder_12.valve_coefficients_lower;
-  s->arg[2034] = p->cylinder_12.valve_coefficients_upper;
-  s->arg[2035] = &p->cylinder_12.sample_time;
-  s->arg[2036] = &p->cylinder_12.derivative_filter;
-  s->arg[2037] = &p->cylinder_12.pressure_margin;
-  s->arg[2038] = &p->cylinder_12.stroke_margin;
-  s->arg[2039] = s->buffers.link_12.joint_rotation;
-  s->arg[2040] = s->buffers.cylinder_12.mount_phi0_trig;
-  s->res[701] = &s->buffers.cylinder_12.u;
-  s->res[702] = &s->buffers.cylinder_12.f_pr;
-  s->res[703] = &s->buffers.cylinder_12.f_p;
-  s->res[704] = &s->buffers.cylinder_12.x;
-  s->res[705] = &s->buffers.cylinder_12.dx_r;
-  s->res[706] = s->buffers.cylinder_12.flags;
-  s->res[707] = &s->buffers.cylinder_12.f_pr_next;
-  s->res[708] = &s->buffers.cylinder_12.df_pr_next;
-  s->res[709] = s->buffers.cylinder_12.s_friction;
-  s->res[710] = s->buffers.cylinder_12.s_cylinder;
-  s->res[711] = s->buffers.cylinder_12.s_valve_coefficients;
+  {2006, IN_PARAMS(cylinder_12.mount_a)},
+  {2007, IN_PARAMS(cylinder_12.mount_b)},
+  {2008, IN_PARAMS(cylinder_12.mount_phi0)},
+  {2009, IN_PARAMS(cylinder_12.closed_length)},
+  {2010, IN_PARAMS(cylinder_12.jacobian_sign)},
+  {2011, IN_PARAMS(cylinder_12.jacobian_min)},
+  {2012, IN_PARAMS(cylinder_12.area_a)},
+  {2013, IN_PARAMS(cylinder_12.area_b)},
+  {2014, IN_PARAMS(cylinder_12.stroke)},
+  {2015, IN_PARAMS(cylinder_12.dead_volume_a)},
+  {2016, IN_PARAMS(cylinder_12.dead_volume_b)},
+  {2017, IN_PARAMS(cylinder_12.force_gain)},
+  {2018, IN_PARAMS(cylinder_12.velocity_gain)},
+  {2019, IN_PARAMS(cylinder_12.friction_smoothing)},
+  {2020, IN_PARAMS(cylinder_12.friction)},
+  {2021, IN_PARAMS(cylinder_12.friction_adapt)},
+  {2022, IN_PARAMS(cylinder_12.friction_rate_dt)},
+  {2023, IN_PARAMS(cylinder_12.friction_lower)},
+  {2024, IN_PARAMS(cylinder_12.friction_upper)},
+  {2026, IN_PARAMS(cylinder_12.cylinder_adapt)},
+  {2027, IN_PARAMS(cylinder_12.cylinder_rate_dt)},
+  {2028, IN_PARAMS(cylinder_12.cylinder_lower)},
+  {2029, IN_PARAMS(cylinder_12.cylinder_upper)},
+  {2031, IN_PARAMS(cylinder_12.valve_coefficients_adapt)},
+  {2032, IN_PARAMS(cylinder_12.valve_coefficients_rate_dt)},
+  {2033, IN_PARAMS(cylinder_12.valve_coefficients_lower)},
+  {2034, IN_PARAMS(cylinder_12.valve_coefficients_upper)},
+  {2035, IN_PARAMS(cylinder_12.sample_time)},
+  {2036, IN_PARAMS(cylinder_12.derivative_filter)},
+  {2037, IN_PARAMS(cylinder_12.pressure_margin)},
+  {2038, IN_PARAMS(cylinder_12.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_13_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2041] = &s->glue.sensors.q_joint_13;
-  s->arg[2042] = &s->glue.sensors.dq_joint_13;
-  s->arg[2043] = &s->buffers.references.dq_r_joint_13;
-  s->arg[2044] = &s->buffers.references.ddq_r_joint_13;
-  s->arg[2045] = &s->buffers.link_13.tau_r;
-  s->arg[2046] = &s->glue.sensors.p_a_cylinder_13;
-  s->arg[2047] = &s->glue.sensors.p_b_cylinder_13;
-  s->arg[2048] = &s->glue.sensors.p_s;
-  s->arg[2049] = &s->glue.sensors.p_t;
-  s->arg[2050] = &s->primed;
-  s->arg[2051] = &s->cylinder_13.f_pr_previous;
-  s->arg[2052] = &s->cylinder_13.df_pr_previous;
-  s->arg[2053] = &p->cylinder_13.mount_a;
-  s->arg[2054] = &p->cylinder_13.mount_b;
-  s->arg[2055] = &p->cylinder_13.mount_phi0;
-  s->arg[2056] = &p->cylinder_13.closed_length;
-  s->arg[2057] = &p->cylinder_13.jacobian_sign;
-  s->arg[2058] = &p->cylinder_13.jacobian_min;
-  s->arg[2059] = &p->cylinder_13.area_a;
-  s->arg[2060] = &p->cylinder_13.area_b;
-  s->arg[2061] = &p->cylinder_13.stroke;
-  s->arg[2062] = &p->cylinder_13.dead_volume_a;
-  s->arg[2063] = &p->cylinder_13.dead_volume_b;
-  s->arg[2064] = &p->cylinder_13.force_gain;
-  s->arg[2065] = &p->cylinder_13.velocity_gain;
-  s->arg[2066] = &p->cylinder_13.friction_smoothing;
-  s->arg[2067] = s->cylinder_13.friction_hat;
-  s->arg[2068] = &p->cylinder_13.friction_adapt;
-  s->arg[2069] = p->cylinder_13.friction_rate_dt;
-  s->arg[2070] = p->cylinder_13.friction_lower;
-  s->arg[2071] = p->cylinder_13.friction_upper;
-  s->arg[2073] = &p->cylinder_13.cylinder_adapt;
-  s->arg[2074] = p->cylinder_13.cylinder_rate_dt;
-  s->arg[2075] = p->cylinder_13.cylinder_lower;
-  s->arg[2076] = p->cylinder_13.cylinder_upper;
-  s->arg[2078] = &p->cylinder_13.valve_coefficients_adapt;
-  s->arg[2079] = p->cylinder_13.valve_coefficients_rate_dt;
-  s->arg[2080] = p->cylinder_13.valve_coefficients_lower;
-  s->arg[2081] = p->cylinder_13.valve_coefficients_upper;
-  s->arg[2082] = &p->cylinder_13.sample_time;
-  s->arg[2083] = &p->cylinder_13.derivative_filter;
-  s->arg[2084] = &p->cylinder_13.pressure_margin;
-  s->arg[2085] = &p->cylinder_13.stroke_margin;
-  s->arg[2086] = s->buffers.link_13.joint_rotation;
-  s->arg[2087] = s->buffers.cylinder_13.mount_phi0_trig;
-  s->res[712] = &s->buffers.cylinder_13.u;
-  s->res[713] = &s->buffers.cylinder_13.f_pr;
-  s->res[714] = &s->buffers.cylinder_13.f_p;
-  s->res[715] = &s->buffers.cylinder_13.x;
-  s->res[716] = &s->buffers.cylinder_13.dx_r;
-  s->res[717] = s->buffers.cylinder_13.flags;
-  s->res[718] = &s->buffers.cylinder_13.f_pr_next;
-  s->res[719] = &s->buffers.cylinder_13.df_pr_next;
-  s->res[720] = s->buffers.cylinder_13.s_friction;
-  s->res[721] = s->buffers.cylinder_13.s_cylinder;
-  s->res[722] = s->buffers.cylinder_13.s_valve_coefficients;
-  s->res[723] = s->buffers.cylinder_13.friction_next;
+  {2053, IN_PARAMS(cylinder_13.mount_a)},
+  {2054, IN_PARAMS(cylinder_13.mount_b)},
+  {2055, IN_PARAMS(cylinder_13.mount_phi0)},
+  {2056, IN_PARAMS(cylinder_13.closed_length)},
+  {2057, IN_PARAMS(cylinder_13.jacobian_sign)},
+  {2058, IN_PARAMS(cylinder_13.jacobian_min)},
+  {2059, IN_PARAMS(cylinder_13.area_a)},
+  {2060, IN_PARAMS(cylinder_13.area_b)},
+  {2061, IN_PARAMS(cylinder_13.stroke)},
+  {2062, IN_PARAMS(cylinder_13.dead_volume_a)},
+  {2063, IN_PARAMS(cylinder_13.dead_volume_b)},
+  {2064, IN_PARAMS(cylinder_13.force_gain)},
+  {2065, IN_PARAMS(cylinder_13.velocity_gain)},
+  {2066, IN_PARAMS(cylinder_13.friction_smoothing)},
+  {2068, IN_PARAMS(cylinder_13.friction_adapt)},
+  {2069, IN_PARAMS(cylinder_13.friction_rate_dt)},
+  {2070, IN_PARAMS(cylinder_13.friction_lower)},
+  {2071, IN_PARAMS(cylinder_13.friction_upper)},
+  {2073, IN_PARAMS(cylinder_13.cylinder_adapt)},
+  {2074, IN_PARAMS(cylinder_13.cylinder_rate_dt)},
+  {2075, IN_PARAMS(cylinder_13.cylinder_lower)},
+  {2076, IN_PARAMS(cylinder_13.cylinder_upper)},
+  {2078, IN_PARAMS(cylinder_13.valve_coefficients_adapt)},
+  {2079, IN_PARAMS(cylinder_13.valve_coefficients_rate_dt)},
+  {2080, IN_PARAMS(cylinder_13.valve_coefficients_lower)},
+  {2081, IN_PARAMS(cylinder_13.valve_coefficients_upper)},
+  {2082, IN_PARAMS(cylinder_13.sample_time)},
+  {2083, IN_PARAMS(cylinder_13.derivative_filter)},
+  {2084, IN_PARAMS(cylinder_13.pressure_margin)},
+  {2085, IN_PARAMS(cylinder_13.stroke_margin)},
   /* control kernel of cylinder_13_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2088] = &s->glue.sensors.q_joint_13;
-  s->arg[2089] = &s->glue.sensors.dq_joint_13;
-  s->arg[2090] = &s->buffers.references.dq_r_joint_13;
-  s->arg[2091] = &s->buffers.references.ddq_r_joint_13;
-  s->arg[2092] = &s->buffers.link_13.tau_r;
-  s->arg[2093] = &s->glue.sensors.p_a_cylinder_13;
-  s->arg[2094] = &s->glue.sensors.p_b_cylinder_13;
-  s->arg[2095] = &s->glue.sensors.p_s;
-  s->arg[2096] = &s->glue.sensors.p_t;
-  s->arg[2097] = &s->primed;
-  s->arg[2098] = &s->cylinder_13.f_pr_previous;
-  s->arg[2099] = &s->cylinder_13.df_pr_previous;
-  s->arg[2100] = &p->cylinder_13.mount_a;
-  s->arg[2101] = &p->cylinder_13.mount_b;
-  s->arg[2102] = &p->cylinder_13.mount_phi0;
-  s->arg[2103] = &p->cylinder_13.closed_length;
-  s->arg[2104] = &p->cylinder_13.jacobian_sign;
-  s->arg[2105] = &p->cylinder_13.jacobian_min;
-  s->arg[2106] = &p->cylinder_13.area_a;
-  s->arg[2107] = &p->cylinder_13.area_b;
-  s->arg[2108] = &p->cylinder_13.stroke;
-  s->arg[2109] = &p->cylinder_13.dead_volume_a;
-  s->arg[2110] = &p->cylinder_13.dead_volume_b;
-  s->arg[2111] = &p->cylinder_13.force_gain;
-  s->arg[2112] = &p->cylinder_13.velocity_gain;
-  s->arg[2113] = &p->cylinder_13.friction_smoothing;
-  s->arg[2114] = p->cylinder_13.friction;
-  s->arg[2115] = &p->cylinder_13.friction_adapt;
-  s->arg[2116] = p->cylinder_13.friction_rate_dt;
-  s->arg[2117] = p->cylinder_13.friction_lower;
-  s->arg[2118] = p->cylinder_13.friction_upper;
-  s->arg[2120] = &p->cylinder_13.cylinder_adapt;
-  s->arg[2121] = p->cylinder_13.cylinder_rate_dt;
-  s->arg[2122] = p->cylinder_13.cylinder_lower;
-  s->arg[2123] = p->cylinder_13.cylinder_upper;
-  s->arg[2125] = &p->cylinder_13.valve_coefficients_adapt;
-  s->arg[2126] = p->cylinder_13.valve_coefficients_rate_dt;
-  s->arg[2127] = p->cylinder_13.valve_coefficients_lower;
-  s->arg[2128] = p->cylinder_13.valve_coefficients_upper;
-  s->arg[2129] = &p->cylinder_13.sample_time;
-  s->arg[2130] = &p->cylinder_13.derivative_filter;
-  s->arg[2131] = &p->cylinder_13.pressure_margin;
-  s->arg[2132] = &p->cylinder_13.stroke_margin;
-  s->arg[2133] = s->buffers.link_13.joint_rotation;
-  s->arg[2134] = s->buffers.cylinder_13.mount_phi0_trig;
-  s->res[724] = &s->buffers.cylinder_13.u;
-  s->res[725] = &s->buffers.cylinder_13.f_pr;
-  s->res[726] = &s->buffers.cylinder_13.f_p;
-  s->res[727] = &s->buffers.cylinder_13.x;
-  s->res[728] = &s->buffers.cylinder_13.dx_r;
-  s->res[729] = s->buffers.cylinder_13.flags;
-  s->res[730] = &s->buffers.cylinder_13.f_pr_next;
-  s->res[731] = &s->buffers.cylinder_13.df_pr_next;
-  s->res[732] = s->buffers.cylinder_13.s_friction;
-  s->res[733] = s->buffers.cylinder_13.s_cylinder;
-  s->res[734] = s->buffers.cylinder_13.s_valve_coefficients;
+  {2100, IN_PARAMS(cylinder_13.mount_a)},
+  {2101, IN_PARAMS(cylinder_13.mount_b)},
+  {2102, IN_PARAMS(cylinder_13.mount_phi0)},
+  {2103, IN_PARAMS(cylinder_13.closed_length)},
+  {2104, IN_PARAMS(cylinder_13.jacobian_sign)},
+  {2105, IN_PARAMS(cylinder_13.jacobian_min)},
+  {2106, IN_PARAMS(cylinder_13.area_a)},
+  {2107, IN_PARAMS(cylinder_13.area_b)},
+  {2108, IN_PARAMS(cylinder_13.stroke)},
+  {2109, IN_PARAMS(cylinder_13.dead_volume_a)},
+  {2110, IN_PARAMS(cylinder_13.dead_volume_b)},
+  {2111, IN_PARAMS(cylinder_13.force_gain)},
+  {2112, IN_PARAMS(cylinder_13.velocity_gain)},
+  {2113, IN_PARAMS(cylinder_13.friction_smoothing)},
+  {2114, IN_PARAMS(cylinder_13.friction)},
+  {2115, IN_PARAMS(cylinder_13.friction_adapt)},
+  {2116, IN_PARAMS(cylinder_13.friction_rate_dt)},
+  {2117, IN_PARAMS(cylinder_13.friction_lower)},
+  {2118, IN_PARAMS(cylinder_13.friction_upper)},
+  {2120, IN_PARAMS(cylinder_13.cylinder_adapt)},
+  {2121, IN_PARAMS(cylinder_13.cylinder_rate_dt)},
+  {2122, IN_PARAMS(cylinder_13.cylinder_lower)},
+  {2123, IN_PARAMS(cylinder_13.cylinder_upper)},
+  {2125, IN_PARAMS(cylinder_13.valve_coefficients_adapt)},
+  {2126, IN_PARAMS(cylinder_13.valve_coefficients_rate_dt)},
+  {2127, IN_PARAMS(cylinder_13.valve_coefficients_lower)},
+  {2128, IN_PARAMS(cylinder_13.valve_coefficients_upper)},
+  {2129, IN_PARAMS(cylinder_13.sample_time)},
+  {2130, IN_PARAMS(cylinder_13.derivative_filter)},
+  {2131, IN_PARAMS(cylinder_13.pressure_margin)},
+  {2132, IN_PARAMS(cylinder_13.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_14_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2135] = &s->glue.sensors.q_joint_14;
-  s->arg[2136] = &s->glue.sensors.dq_joint_14;
-  s->arg[2137] = &s->buffers.references.dq_r_joint_14;
-  s->arg[2138] = &s->buffers.references.ddq_r_joint_14;
-  s->arg[2139] = &s->buffers.link_14.tau_r;
-  s->arg[2140] = &s->glue.sensors.p_a_cylinder_14;
-  s->arg[2141] = &s->glue.sensors.p_b_cylinder_14;
-  s->arg[2142] = &s->glue.sensors.p_s;
-  s->arg[2143] = &s->glue.sensors.p_t;
-  s->arg[2144] = &s->primed;
-  s->arg[2145] = &s->cylinder_14.f_pr_previous;
-  s->arg[2146] = &s->cylinder_14.df_pr_previous;
-  s->arg[2147] = &p->cylinder_14.mount_a;
-  s->arg[2148] = &p->cylinder_14.mount_b;
-  s->arg[2149] = &p->cylinder_14.mount_phi0;
-  s->arg[2150] = &p->cylinder_14.closed_length;
-  s->arg[2151] = &p->cylinder_14.jacobian_sign;
-  s->arg[2152] = &p->cylinder_14.jacobian_min;
-  s->arg[2153] = &p->cylinder_14.area_a;
-  s->arg[2154] = &p->cylinder_14.area_b;
-  s->arg[2155] = &p->cylinder_14.stroke;
-  s->arg[2156] = &p->cylinder_14.dead_volume_a;
-  s->arg[2157] = &p->cylinder_14.dead_volume_b;
-  s->arg[2158] = &p->cylinder_14.force_gain;
-  s->arg[2159] = &p->cylinder_14.velocity_gain;
-  s->arg[2160] = &p->cylinder_14.friction_smoothing;
-  s->arg[2161] = s->cylinder_14.friction_hat;
-  s->arg[2162] = &p->cylinder_14.friction_adapt;
-  s->arg[2163] = p->cylinder_14.friction_rate_dt;
-  s->arg[2164] = p->cylinder_14.friction_lower;
-  s->arg[2165] = p->cylinder_14.friction_upper;
-  s->arg[2167] = &p->cylinder_14.cylinder_adapt;
-  s->arg[2168] = p->cylinder_14.cylinder_rate_dt;
-  s->arg[2169] = p->cylinder_14.cylinder_lower;
-  s->arg[2170] = p->cylinder_14.cylinder_upper;
-  s->arg[2172] = &p->cylinder_14.valve_coefficients_adapt;
-  s->arg[2173] = p->cylinder_14.valve_coefficients_rate_dt;
-  s->arg[2174] = p->cylinder_14.valve_coefficients_lower;
-  s->arg[2175] = p->cylinder_14.valve_coefficients_upper;
-  s->arg[2176] = &p->cylinder_14.sample_time;
-  s->arg[2177] = &p->cylinder_14.derivative_filter;
-  s->arg[2178] = &p->cylinder_14.pressure_margin;
-  s->arg[2179] = &p->cylinder_14.stroke_margin;
-  s->arg[2180] = s->buffers.link_14.joint_rotation;
-  s->arg[2181] = s->buffers.cylinder_14.mount_phi0_trig;
-  s->res[735] = &s->buffers.cylinder_14.u;
-  s->res[736] = &s->buffers.cylinder_14.f_pr;
-  s->res[737] = &s->buffers.cylinder_14.f_p;
-  s->res[738] = &s->buffers.cylinder_14.x;
-  s->res[739] = &s->buffers.cylinder_14.dx_r;
-  s->res[740] = s->buffers.cylinder_14.flags;
-  s->res[741] = &s->buffers.cylinder_14.f_pr_next;
-  s->res[742] = &s->buffers.cylinder_14.df_pr_next;
-  s->res[743] = s->buffers.cylinder_14.s_friction;
-  s->res[744] = s->buffers.cylinder_14.s_cylinder;
-  s->res[745] = s->buffers.cylinder_14.s_valve_coefficients;
-  s->res[746] = s->buffers.cylinder_14.friction_next;
+  {2147, IN_PARAMS(cylinder_14.mount_a)},
+  {2148, IN_PARAMS(cylinder_14.mount_b)},
+  {2149, IN_PARAMS(cylinder_14.mount_phi0)},
+  {2150, IN_PARAMS(cylinder_14.closed_length)},
+  {2151, IN_PARAMS(cylinder_14.jacobian_sign)},
+  {2152, IN_PARAMS(cylinder_14.jacobian_min)},
+  {2153, IN_PARAMS(cylinder_14.area_a)},
+  {2154, IN_PARAMS(cylinder_14.area_b)},
+  {2155, IN_PARAMS(cylinder_14.stroke)},
+  {2156, IN_PARAMS(cylinder_14.dead_volume_a)},
+  {2157, IN_PARAMS(cylinder_14.dead_volume_b)},
+  {2158, IN_PARAMS(cylinder_14.force_gain)},
+  {2159, IN_PARAMS(cylinder_14.velocity_gain)},
+  {2160, IN_PARAMS(cylinder_14.friction_smoothing)},
+  {2162, IN_PARAMS(cylinder_14.friction_adapt)},
+  {2163, IN_PARAMS(cylinder_14.friction_rate_dt)},
+  {2164, IN_PARAMS(cylinder_14.friction_lower)},
+  {2165, IN_PARAMS(cylinder_14.friction_upper)},
+  {2167, IN_PARAMS(cylinder_14.cylinder_adapt)},
+  {2168, IN_PARAMS(cylinder_14.cylinder_rate_dt)},
+  {2169, IN_PARAMS(cylinder_14.cylinder_lower)},
+  {2170, IN_PARAMS(cylinder_14.cylinder_upper)},
+  {2172, IN_PARAMS(cylinder_14.valve_coefficients_adapt)},
+  {2173, IN_PARAMS(cylinder_14.valve_coefficients_rate_dt)},
+  {2174, IN_PARAMS(cylinder_14.valve_coefficients_lower)},
+  {2175, IN_PARAMS(cylinder_14.valve_coefficients_upper)},
+  {2176, IN_PARAMS(cylinder_14.sample_time)},
+  {2177, IN_PARAMS(cylinder_14.derivative_filter)},
+  {2178, IN_PARAMS(cylinder_14.pressure_margin)},
+  {2179, IN_PARAMS(cylinder_14.stroke_margin)},
   /* control kernel of cylinder_14_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2182] = &s->glue.sensors.q_joint_14;
-  s->arg[2183] = &s->glue.sensors.dq_joint_14;
-  s->arg[2184] = &s->buffers.references.dq_r_joint_14;
-  s->arg[2185] = &s->buffers.references.ddq_r_joint_14;
-  s->arg[2186] = &s->buffers.link_14.tau_r;
-  s->arg[2187] = &s->glue.sensors.p_a_cylinder_14;
-  s->arg[2188] = &s->glue.sensors.p_b_cylinder_14;
-  s->arg[2189] = &s->glue.sensors.p_s;
-  s->arg[2190] = &s->glue.sensors.p_t;
-  s->arg[2191] = &s->primed;
-  s->arg[2192] = &s->cylinder_14.f_pr_previous;
-  s->arg[2193] = &s->cylinder_14.df_pr_previous;
-  s->arg[2194] = &p->cylinder_14.mount_a;
-  s->arg[2195] = &p->cylinder_14.mount_b;
-  s->arg[2196] = &p->cylinder_14.mount_phi0;
-  s->arg[2197] = &p->cylinder_14.closed_length;
-  s->arg[2198] = &p->cylinder_14.jacobian_sign;
-  s->arg[2199] = &p->cylinder_14.jacobian_min;
-  s->arg[2200] = &p->cylinder_14.area_a;
-  s->arg[2201] = &p->cylinder_14.area_b;
-  s->arg[2202] = &p->cylinder_14.stroke;
-  s->arg[2203] = &p->cylinder_14.dead_volume_a;
-  s->arg[2204] = &p->cylinder_14.dead_volume_b;
-  s->arg[2205] = &p->cylinder_14.force_gain;
-  s->arg[2206] = &p->cylinder_14.velocity_gain;
-  s->arg[2207] = &p->cylinder_14.friction_smoothing;
-  s->arg[2208] = p->cylinder_14.friction;
-  s->arg[2209] = &p->cylinder_14.friction_adapt;
-  s->arg[2210] = p->cylinder_14.friction_rate_dt;
-  s->arg[2211] = p->cylinder_14.friction_lower;
-  s->arg[2212] = p->cylinder_14.friction_upper;
-  s->arg[2214] = &p->cylinder_14.cylinder_adapt;
-  s->arg[2215] = p->cylinder_14.cylinder_rate_dt;
-  s->arg[2216] = p->cylinder_14.cylinder_lower;
-  s->arg[2217] = p->cylinder_14.cylinder_upper;
-  s->arg[2219] = &p->cylinder_14.valve_coefficients_adapt;
-  s->arg[2220] = p->cylinder_14.valve_coefficients_rate_dt;
-  s->arg[2221] = p->cylinder_14.valve_coefficients_lower;
-  s->arg[2222] = p->cylinder_14.valve_coefficients_upper;
-  s->arg[2223] = &p->cylinder_14.sample_time;
-  s->arg[2224] = &p->cylinder_14.derivative_filter;
-  s->arg[2225] = &p->cylinder_14.pressure_margin;
-  s->arg[2226] = &p->cylinder_14.stroke_margin;
-  s->arg[2227] = s->buffers.link_14.joint_rotation;
-  s->arg[2228] = s->buffers.cylinder_14.mount_phi0_trig;
-  s->res[747] = &s->buffers.cylinder_14.u;
-  s->res[748] = &s->buffers.cylinder_14.f_pr;
-  s->res[749] = &s->buffers.cylinder_14.f_p;
-  s->res[750] = &s->buffers.cylinder_14.x;
-  s->res[751] = &s->buffers.cylinder_14.dx_r;
-  s->res[752] = s->buffers.cylinder_14.flags;
-  s->res[753] = &s->buffers.cylinder_14.f_pr_next;
-  s->res[754] = &s->buffers.cylinder_14.df_pr_next;
-  s->res[755] = s->buffers.cylinder_14.s_friction;
-  s->res[756] = s->buffers.cylinder_14.s_cylinder;
-  s->res[757] = s->buffers.cylinder_14.s_valve_coefficients;
+  {2194, IN_PARAMS(cylinder_14.mount_a)},
+  {2195, IN_PARAMS(cylinder_14.mount_b)},
+  {2196, IN_PARAMS(cylinder_14.mount_phi0)},
+  {2197, IN_PARAMS(cylinder_14.closed_length)},
+  {2198, IN_PARAMS(cylinder_14.jacobian_sign)},
+  {2199, IN_PARAMS(cylinder_14.jacobian_min)},
+  {2200, IN_PARAMS(cylinder_14.area_a)},
+  {2201, IN_PARAMS(cylinder_14.area_b)},
+  {2202, IN_PARAMS(cylinder_14.stroke)},
+  {2203, IN_PARAMS(cylinder_14.dead_volume_a)},
+  {2204, IN_PARAMS(cylinder_14.dead_volume_b)},
+  {2205, IN_PARAMS(cylinder_14.force_gain)},
+  {2206, IN_PARAMS(cylinder_14.velocity_gain)},
+  {2207, IN_PARAMS(cylinder_14.friction_smoothing)},
+  {2208, IN_PARAMS(cylinder_14.friction)},
+  {2209, IN_PARAMS(cylinder_14.friction_adapt)},
+  {2210, IN_PARAMS(cylinder_14.friction_rate_dt)},
+  {2211, IN_PARAMS(cylinder_14.friction_lower)},
+  {2212, IN_PARAMS(cylinder_14.friction_upper)},
+  {2214, IN_PARAMS(cylinder_14.cylinder_adapt)},
+  {2215, IN_PARAMS(cylinder_14.cylinder_rate_dt)},
+  {2216, IN_PARAMS(cylinder_14.cylinder_lower)},
+  {2217, IN_PARAMS(cylinder_14.cylinder_upper)},
+  {2219, IN_PARAMS(cylinder_14.valve_coefficients_adapt)},
+  {2220, IN_PARAMS(cylinder_14.valve_coefficients_rate_dt)},
+  {2221, IN_PARAMS(cylinder_14.valve_coefficients_lower)},
+  {2222, IN_PARAMS(cylinder_14.valve_coefficients_upper)},
+  {2223, IN_PARAMS(cylinder_14.sample_time)},
+  {2224, IN_PARAMS(cylinder_14.derivative_filter)},
+  {2225, IN_PARAMS(cylinder_14.pressure_margin)},
+  {2226, IN_PARAMS(cylinder_14.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_15_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2229] = &s->glue.sensors.q_joint_15;
-  s->arg[2230] = &s->glue.sensors.dq_joint_15;
-  s->arg[2231] = &s->buffers.references.dq_r_joint_15;
-  s->arg[2232] = &s->buffers.references.ddq_r_joint_15;
-  s->arg[2233] = &s->buffers.link_15.tau_r;
-  s->arg[2234] = &s->glue.sensors.p_a_cylinder_15;
-  s->arg[2235] = &s->glue.sensors.p_b_cylinder_15;
-  s->arg[2236] = &s->glue.sensors.p_s;
-  s->arg[2237] = &s->glue.sensors.p_t;
-  s->arg[2238] = &s->primed;
-  s->arg[2239] = &s->cylinder_15.f_pr_previous;
-  s->arg[2240] = &s->cylinder_15.df_pr_previous;
-  s->arg[2241] = &p->cylinder_15.mount_a;
-  s->arg[2242] = &p->cylinder_15.mount_b;
-  s->arg[2243] = &p->cylinder_15.mount_phi0;
-  s->arg[2244] = &p->cylinder_15.closed_length;
-  s->arg[2245] = &p->cylinder_15.jacobian_sign;
-  s->arg[2246] = &p->cylinder_15.jacobian_min;
-  s->arg[2247] = &p->cylinder_15.area_a;
-  s->arg[2248] = &p->cylinder_15.area_b;
-  s->arg[2249] = &p->cylinder_15.stroke;
-  s->arg[2250] = &p->cylinder_15.dead_volume_a;
-  s->arg[2251] = &p->cylinder_15.dead_volume_b;
-  s->arg[2252] = &p->cylinder_15.force_gain;
-  s->arg[2253] = &p->cylinder_15.velocity_gain;
-  s->arg[2254] = &p->cylinder_15.friction_smoothing;
-  s->arg[2255] = s->cylinder_15.friction_hat;
-  s->arg[2256] = &p->cylinder_15.friction_adapt;
-  s->arg[2257] = p->cylinder_15.friction_rate_dt;
-  s->arg[2258] = p->cylinder_15.friction_lower;
-  s->arg[2259] = p->cylinder_15.friction_upper;
-  s->arg[2261] = &p->cylinder_15.cylinder_adapt;
-  s->arg[2262] = p->cylinder_15.cylinder_rate_dt;
-  s->arg[2263] = p->cylinder_15.cylinder_lower;
-  s->arg[2264] = p->cylinder_15.cylinder_upper;
-  s->arg[2266] = &p->cylinder_15.valve_coefficients_adapt;
-  s->arg[2267] = p->cylinder_15.valve_coefficients_rate_dt;
-  s->arg[2268] = p->cylinder_15.valve_coefficients_lower;
-  s->arg[2269] = p->cylinder_15.valve_coefficients_upper;
-  s->arg[2270] = &p->cylinder_15.sample_time;
-  s->arg[2271] = &p->cylinder_15.derivative_filter;
-  s->arg[2272] = &p->cylinder_15.pressure_margin;
-  s->arg[2273] = &p->cylinder_15.stroke_margin;
-  s->arg[2274] = s->buffers.link_15.joint_rotation;
-  s->arg[2275] = s->buffers.cylinder_15.mount_phi0_trig;
-  s->res[758] = &s->buffers.cylinder_15.u;
-  s->res[759] = &s->buffers.cylinder_15.f_pr;
-  s->res[760] = &s->buffers.cylinder_15.f_p;
-  s->res[761] = &s->buffers.cylinder_15.x;
-  s->res[762] = &s->buffers.cylinder_15.dx_r;
-  s->res[763] = s->buffers.cylinder_15.flags;
-  s->res[764] = &s->buffers.cylinder_15.f_pr_next;
-  s->res[765] = &s->buffers.cylinder_15.df_pr_next;
-  s->res[766] = s->buffers.cylinder_15.s_friction;
-  s->res[767] = s->buffers.cylinder_15.s_cylinder;
-  s->res[768] = s->buffers.cylinder_15.s_valve_coefficients;
-  s->res[769] = s->buffers.cylinder_15.friction_next;
+  {2241, IN_PARAMS(cylinder_15.mount_a)},
+  {2242, IN_PARAMS(cylinder_15.mount_b)},
+  {2243, IN_PARAMS(cylinder_15.mount_phi0)},
+  {2244, IN_PARAMS(cylinder_15.closed_length)},
+  {2245, IN_PARAMS(cylinder_15.jacobian_sign)},
+  {2246, IN_PARAMS(cylinder_15.jacobian_min)},
+  {2247, IN_PARAMS(cylinder_15.area_a)},
+  {2248, IN_PARAMS(cylinder_15.area_b)},
+  {2249, IN_PARAMS(cylinder_15.stroke)},
+  {2250, IN_PARAMS(cylinder_15.dead_volume_a)},
+  {2251, IN_PARAMS(cylinder_15.dead_volume_b)},
+  {2252, IN_PARAMS(cylinder_15.force_gain)},
+  {2253, IN_PARAMS(cylinder_15.velocity_gain)},
+  {2254, IN_PARAMS(cylinder_15.friction_smoothing)},
+  {2256, IN_PARAMS(cylinder_15.friction_adapt)},
+  {2257, IN_PARAMS(cylinder_15.friction_rate_dt)},
+  {2258, IN_PARAMS(cylinder_15.friction_lower)},
+  {2259, IN_PARAMS(cylinder_15.friction_upper)},
+  {2261, IN_PARAMS(cylinder_15.cylinder_adapt)},
+  {2262, IN_PARAMS(cylinder_15.cylinder_rate_dt)},
+  {2263, IN_PARAMS(cylinder_15.cylinder_lower)},
+  {2264, IN_PARAMS(cylinder_15.cylinder_upper)},
+  {2266, IN_PARAMS(cylinder_15.valve_coefficients_adapt)},
+  {2267, IN_PARAMS(cylinder_15.valve_coefficients_rate_dt)},
+  {2268, IN_PARAMS(cylinder_15.valve_coefficients_lower)},
+  {2269, IN_PARAMS(cylinder_15.valve_coefficients_upper)},
+  {2270, IN_PARAMS(cylinder_15.sample_time)},
+  {2271, IN_PARAMS(cylinder_15.derivative_filter)},
+  {2272, IN_PARAMS(cylinder_15.pressure_margin)},
+  {2273, IN_PARAMS(cylinder_15.stroke_margin)},
   /* control kernel of cylinder_15_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2276] = &s->glue.sensors.q_joint_15;
-  s->arg[2277] = &s->glue.sensors.dq_joint_15;
-  s->arg[2278] = &s->buffers.references.dq_r_joint_15;
-  s->arg[2279] = &s->buffers.references.ddq_r_joint_15;
-  s->arg[2280] = &s->buffers.link_15.tau_r;
-  s->arg[2281] = &s->glue.sensors.p_a_cylinder_15;
-  s->arg[2282] = &s->glue.sensors.p_b_cylinder_15;
-  s->arg[2283] = &s->glue.sensors.p_s;
-  s->arg[2284] = &s->glue.sensors.p_t;
-  s->arg[2285] = &s->primed;
-  s->arg[2286] = &s->cylinder_15.f_pr_previous;
-  s->arg[2287] = &s->cylinder_15.df_pr_previous;
-  s->arg[2288] = &p->cylinder_15.mount_a;
-  s->arg[2289] = &p->cylinder_15.mount_b;
-  s->arg[2290] = &p->cylinder_15.mount_phi0;
-  s->arg[2291] = &p->cylinder_15.closed_length;
-  s->arg[2292] = &p->cylinder_15.jacobian_sign;
-  s->arg[2293] = &p->cylinder_15.jacobian_min;
-  s->arg[2294] = &p->cylinder_15.area_a;
-  s->arg[2295] = &p->cylinder_15.area_b;
-  s->arg[2296] = &p->cylinder_15.stroke;
-  s->arg[2297] = &p->cylinder_15.dead_volume_a;
-  s->arg[2298] = &p->cylinder_15.dead_volume_b;
-  s->arg[2299] = &p->cylinder_15.force_gain;
-  s->arg[2300] = &p->cylinder_15.velocity_gain;
-  s->arg[2301] = &p->cylinder_15.friction_smoothing;
-  s->arg[2302] = p->cylinder_15.friction;
-  s->arg[2303] = &p->cylinder_15.friction_adapt;
-  s->arg[2304] = p->cylinder_15.friction_rate_dt;
-  s->arg[2305] = p->cylinder_15.friction_lower;
-  s->arg[2306] = p->cylinder_15.friction_upper;
-  s->arg[2308] = &p->cylinder_15.cylinder_adapt;
-  s->arg[2309] = p->cylinder_15.cylinder_rate_dt;
-  s->arg[2310] = p->cylinder_15.cylinder_lower;
-  s->arg[2311] = p->cylinder_15.cylinder_upper;
-  s->arg[2313] = &p->cylinder_15.valve_coefficients_adapt;
-  s->arg[2314] = p->cylinder_15.valve_coefficients_rate_dt;
-  s->arg[2315] = p->cylinder_15.valve_coefficients_lower;
-  s->arg[2316] = p->cylinder_15.valve_coefficients_upper;
-  s->arg[2317] = &p->cylinder_15.sample_time;
-  s->arg[2318] = &p->cylinder_15.derivative_filter;
-  s->arg[2319] = &p->cylinder_15.pressure_margin;
-  s->arg[2320] = &p->cylinder_15.stroke_margin;
-  s->arg[2321] = s->buffers.link_15.joint_rotation;
-  s->arg[2322] = s->buffers.cylinder_15.mount_phi0_trig;
-  s->res[770] = &s->buffers.cylinder_15.u;
-  s->res[771] = &s->buffers.cylinder_15.f_pr;
-  s->res[772] = &s->buffers.cylinder_15.f_p;
-  s->res[773] = &s->buffers.cylinder_15.x;
-  s->res[774] = &s->buffers.cylinder_15.dx_r;
-  s->res[775] = s->buffers.cylinder_15.flags;
-  s->res[776] = &s->buffers.cylinder_15.f_pr_next;
-  s->res[777] = &s->buffers.cylinder_15.df_pr_next;
-  s->res[778] = s->buffers.cylinder_15.s_friction;
-  s->res[779] = s->buffers.cylinder_15.s_cylinder;
-  s->res[780] = s->buffers.cylinder_15.s_valve_coefficients;
+  {2288, IN_PARAMS(cylinder_15.mount_a)},
+  {2289, IN_PARAMS(cylinder_15.mount_b)},
+  {2290, IN_PARAMS(cylinder_15.mount_phi0)},
+  {2291, IN_PARAMS(cylinder_15.closed_length)},
+  {2292, IN_PARAMS(cylinder_15.jacobian_sign)},
+  {2293, IN_PARAMS(cylinder_15.jacobian_min)},
+  {2294, IN_PARAMS(cylinder_15.area_a)},
+  {2295, IN_PARAMS(cylinder_15.area_b)},
+  {2296, IN_PARAMS(cylinder_15.stroke)},
+  {2297, IN_PARAMS(cylinder_15.dead_volume_a)},
+  {2298, IN_PARAMS(cylinder_15.dead_volume_b)},
+  {2299, IN_PARAMS(cylinder_15.force_gain)},
+  {2300, IN_PARAMS(cylinder_15.velocity_gain)},
+  {2301, IN_PARAMS(cylinder_15.friction_smoothing)},
+  {2302, IN_PARAMS(cylinder_15.friction)},
+  {2303, IN_PARAMS(cylinder_15.friction_adapt)},
+  {2304, IN_PARAMS(cylinder_15.friction_rate_dt)},
+  {2305, IN_PARAMS(cylinder_15.friction_lower)},
+  {2306, IN_PARAMS(cylinder_15.friction_upper)},
+  {2308, IN_PARAMS(cylinder_15.cylinder_adapt)},
+  {2309, IN_PARAMS(cylinder_15.cylinder_rate_dt)},
+  {2310, IN_PARAMS(cylinder_15.cylinder_lower)},
+  {2311, IN_PARAMS(cylinder_15.cylinder_upper)},
+  {2313, IN_PARAMS(cylinder_15.valve_coefficients_adapt)},
+  {2314, IN_PARAMS(cylinder_15.valve_coefficients_rate_dt)},
+  {2315, IN_PARAMS(cylinder_15.valve_coefficients_lower)},
+  {2316, IN_PARAMS(cylinder_15.valve_coefficients_upper)},
+  {2317, IN_PARAMS(cylinder_15.sample_time)},
+  {2318, IN_PARAMS(cylinder_15.derivative_filter)},
+  {2319, IN_PARAMS(cylinder_15.pressure_margin)},
+  {2320, IN_PARAMS(cylinder_15.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_16_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2323] = &s->glue.sensors.q_joint_16;
-  s->arg[2324] = &s->glue.sensors.dq_joint_16;
-  s->arg[2325] = &s->buffers.references.dq_r_joint_16;
-  s->arg[2326] = &s->buffers.references.ddq_r_joint_16;
-  s->arg[2327] = &s->buffers.link_16.tau_r;
-  s->arg[2328] = &s->glue.sensors.p_a_cylinder_16;
-  s->arg[2329] = &s->glue.sensors.p_b_cylinder_16;
-  s->arg[2330] = &s->glue.sensors.p_s;
-  s->arg[2331] = &s->glue.sensors.p_t;
-  s->arg[2332] = &s->primed;
-  s->arg[2333] = &s->cylinder_16.f_pr_previous;
-  s->arg[2334] = &s->cylinder_16.df_pr_previous;
-  s->arg[2335] = &p->cylinder_16.mount_a;
-  s->arg[2336] = &p->cylinder_16.mount_b;
-  s->arg[2337] = &p->cylinder_16.mount_phi0;
-  s->arg[2338] = &p->cylinder_16.closed_length;
-  s->arg[2339] = &p->cylinder_16.jacobian_sign;
-  s->arg[2340] = &p->cylinder_16.jacobian_min;
-  s->arg[2341] = &p->cylinder_16.area_a;
-  s->arg[2342] = &p->cylinder_16.area_b;
-  s->arg[2343] = &p->cylinder_16.stroke;
-  s->arg[2344] = &p->cylinder_16.dead_volume_a;
-  s->arg[2345] = &p->cylinder_16.dead_volume_b;
-  s->arg[2346] = &p->cylinder_16.force_gain;
-  s->arg[2347] = &p->cylinder_16.velocity_gain;
-  s->arg[2348] = &p->cylinder_16.friction_smoothing;
-  s->arg[2349] = s->cylinder_16.friction_hat;
-  s->arg[2350] = &p->cylinder_16.friction_adapt;
-  s->arg[2351] = p->cylinder_16.friction_rate_dt;
-  s->arg[2352] = p->cylinder_16.friction_lower;
-  s->arg[2353] = p->cylinder_16.friction_upper;
-  s->arg[2355] = &p->cylinder_16.cylinder_adapt;
-  s->arg[2356] = p->cylinder_16.cylinder_rate_dt;
-  s->arg[2357] = p->cylinder_16.cylinder_lower;
-  s->arg[2358] = p->cylinder_16.cylinder_upper;
-  s->arg[2360] = &p->cylinder_16.valve_coefficients_adapt;
-  s->arg[2361] = p->cylinder_16.valve_coefficients_rate_dt;
-  s->arg[2362] = p->cylinder_16.valve_coefficients_lower;
-  s->arg[2363] = p->cylinder_16.valve_coefficients_upper;
-  s->arg[2364] = &p->cylinder_16.sample_time;
-  s->arg[2365] = &p->cylinder_16.derivative_filter;
-  s->arg[2366] = &p->cylinder_16.pressure_margin;
-  s->arg[2367] = &p->cylinder_16.stroke_margin;
-  s->arg[2368] = s->buffers.link_16.joint_rotation;
-  s->arg[2369] = s->buffers.cylinder_16.mount_phi0_trig;
-  s->res[781] = &s->buffers.cylinder_16.u;
-  s->res[782] = &s->buffers.cylinder_16.f_pr;
-  s->res[783] = &s->buffers.cylinder_16.f_p;
-  s->res[784] = &s->buffers.cylinder_16.x;
-  s->res[785] = &s->buffers.cylinder_16.dx_r;
-  s->res[786] = s->buffers.cylinder_16.flags;
-  s->res[787] = &s->buffers.cylinder_16.f_pr_next;
-  s->res[788] = &s->buffers.cylinder_16.df_pr_next;
-  s->res[789] = s->buffers.cylinder_16.s_friction;
-  s->res[790] = s->buffers.cylinder_16.s_cylinder;
-  s->res[791] = s->buffers.cylinder_16.s_valve_coefficients;
-  s->res[792] = s->buffers.cylinder_16.friction_next;
+  {2335, IN_PARAMS(cylinder_16.mount_a)},
+  {2336, IN_PARAMS(cylinder_16.mount_b)},
+  {2337, IN_PARAMS(cylinder_16.mount_phi0)},
+  {2338, IN_PARAMS(cylinder_16.closed_length)},
+  {2339, IN_PARAMS(cylinder_16.jacobian_sign)},
+  {2340, IN_PARAMS(cylinder_16.jacobian_min)},
+  {2341, IN_PARAMS(cylinder_16.area_a)},
+  {2342, IN_PARAMS(cylinder_16.area_b)},
+  {2343, IN_PARAMS(cylinder_16.stroke)},
+  {2344, IN_PARAMS(cylinder_16.dead_volume_a)},
+  {2345, IN_PARAMS(cylinder_16.dead_volume_b)},
+  {2346, IN_PARAMS(cylinder_16.force_gain)},
+  {2347, IN_PARAMS(cylinder_16.velocity_gain)},
+  {2348, IN_PARAMS(cylinder_16.friction_smoothing)},
+  {2350, IN_PARAMS(cylinder_16.friction_adapt)},
+  {2351, IN_PARAMS(cylinder_16.friction_rate_dt)},
+  {2352, IN_PARAMS(cylinder_16.friction_lower)},
+  {2353, IN_PARAMS(cylinder_16.friction_upper)},
+  {2355, IN_PARAMS(cylinder_16.cylinder_adapt)},
+  {2356, IN_PARAMS(cylinder_16.cylinder_rate_dt)},
+  {2357, IN_PARAMS(cylinder_16.cylinder_lower)},
+  {2358, IN_PARAMS(cylinder_16.cylinder_upper)},
+  {2360, IN_PARAMS(cylinder_16.valve_coefficients_adapt)},
+  {2361, IN_PARAMS(cylinder_16.valve_coefficients_rate_dt)},
+  {2362, IN_PARAMS(cylinder_16.valve_coefficients_lower)},
+  {2363, IN_PARAMS(cylinder_16.valve_coefficients_upper)},
+  {2364, IN_PARAMS(cylinder_16.sample_time)},
+  {2365, IN_PARAMS(cylinder_16.derivative_filter)},
+  {2366, IN_PARAMS(cylinder_16.pressure_margin)},
+  {2367, IN_PARAMS(cylinder_16.stroke_margin)},
   /* control kernel of cylinder_16_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2370] = &s->glue.sensors.q_joint_16;
-  s->arg[2371] = &s->glue.sensors.dq_joint_16;
-  s->arg[2372] = &s->buffers.references.dq_r_joint_16;
-  s->arg[2373] = &s->buffers.references.ddq_r_joint_16;
-  s->arg[2374] = &s->buffers.link_16.tau_r;
-  s->arg[2375] = &s->glue.sensors.p_a_cylinder_16;
-  s->arg[2376] = &s->glue.sensors.p_b_cylinder_16;
-  s->arg[2377] = &s->glue.sensors.p_s;
-  s->arg[2378] = &s->glue.sensors.p_t;
-  s->arg[2379] = &s->primed;
-  s->arg[2380] = &s->cylinder_16.f_pr_previous;
-  s->arg[2381] = &s->cylinder_16.df_pr_previous;
-  s->arg[2382] = &p->cylinder_16.mount_a;
-  s->arg[2383] = &p->cylinder_16.mount_b;
-  s->arg[2384] = &p->cylinder_16.mount_phi0;
-  s->arg[2385] = &p->cylinder_16.closed_length;
-  s->arg[2386] = &p->cylinder_16.jacobian_sign;
-  s->arg[2387] = &p->cylinder_16.jacobian_min;
-  s->arg[2388] = &p->cylinder_16.area_a;
-  s->arg[2389] = &p->cylinder_16.area_b;
-  s->arg[2390] = &p->cylinder_16.stroke;
-  s->arg[2391] = &p->cylinder_16.dead_volume_a;
-  s->arg[2392] = &p->cylinder_16.dead_volume_b;
-  s->arg[2393] = &p->cylinder_16.force_gain;
-  s->arg[2394] = &p->cylinder_16.velocity_gain;
-  s->arg[2395] = &p->cylinder_16.friction_smoothing;
-  s->arg[2396] = p->cylinder_16.friction;
-  s->arg[2397] = &p->cylinder_16.friction_adapt;
-  s->arg[2398] = p->cylinder_16.friction_rate_dt;
-  s->arg[2399] = p->cylinder_16.friction_lower;
-  s->arg[2400] = p->cylinder_16.friction_upper;
-  s->arg[2402] = &p->cylinder_16.cylinder_adapt;
-  s->arg[2403] = p->cylinder_16.cylinder_rate_dt;
-  s->arg[2404] = p->cylinder_16.cylinder_lower;
-  s->arg[2405] = p->cylinder_16.cylinder_upper;
-  s->arg[2407] = &p->cylinder_16.valve_coefficients_adapt;
-  s->arg[2408] = p->cylinder_16.valve_coefficients_rate_dt;
-  s->arg[2409] = p->cylinder_16.valve_coefficients_lower;
-  s->arg[2410] = p->cylinder_16.valve_coefficients_upper;
-  s->arg[2411] = &p->cylinder_16.sample_time;
-  s->arg[2412] = &p->cylinder_16.derivative_filter;
-  s->arg[2413] = &p->cylinder_16.pressure_margin;
-  s->arg[2414] = &p->cylinder_16.stroke_margin;
-  s->arg[2415] = s->buffers.link_16.joint_rotation;
-  s->arg[2416] = s->buffers.cylinder_16.mount_phi0_trig;
-  s->res[793] = &s->buffers.cylinder_16.u;
-  s->res[794] = &s->buffers.cylinder_16.f_pr;
-  s->res[795] = &s->buffers.cylinder_16.f_p;
-  s->res[796] = &s->buffers.cylinder_16.x;
-  s->res[797] = &s->buffers.cylinder_16.dx_r;
-  s->res[798] = s->buffers.cylinder_16.flags;
-  s->res[799] = &s->buffers.cylinder_16.f_pr_next;
-  s->res[800] = &s->buffers.cylinder_16.df_pr_next;
-  s->res[801] = s->buffers.cylinder_16.s_friction;
-  s->res[802] = s->buffers.cylinder_16.s_cylinder;
-  s->res[803] = s->buffers.cylinder_16.s_valve_coefficients;
+  {2382, IN_PARAMS(cylinder_16.mount_a)},
+  {2383, IN_PARAMS(cylinder_16.mount_b)},
+  {2384, IN_PARAMS(cylinder_16.mount_phi0)},
+  {2385, IN_PARAMS(cylinder_16.closed_length)},
+  {2386, IN_PARAMS(cylinder_16.jacobian_sign)},
+  {2387, IN_PARAMS(cylinder_16.jacobian_min)},
+  {2388, IN_PARAMS(cylinder_16.area_a)},
+  {2389, IN_PARAMS(cylinder_16.area_b)},
+  {2390, IN_PARAMS(cylinder_16.stroke)},
+  {2391, IN_PARAMS(cylinder_16.dead_volume_a)},
+  {2392, IN_PARAMS(cylinder_16.dead_volume_b)},
+  {2393, IN_PARAMS(cylinder_16.force_gain)},
+  {2394, IN_PARAMS(cylinder_16.velocity_gain)},
+  {2395, IN_PARAMS(cylinder_16.friction_smoothing)},
+  {2396, IN_PARAMS(cylinder_16.friction)},
+  {2397, IN_PARAMS(cylinder_16.friction_adapt)},
+  {2398, IN_PARAMS(cylinder_16.friction_rate_dt)},
+  {2399, IN_PARAMS(cylinder_16.friction_lower)},
+  {2400, IN_PARAMS(cylinder_16.friction_upper)},
+  {2402, IN_PARAMS(cylinder_16.cylinder_adapt)},
+  {2403, IN_PARAMS(cylinder_16.cylinder_rate_dt)},
+  {2404, IN_PARAMS(cylinder_16.cylinder_lower)},
+  {2405, IN_PARAMS(cylinder_16.cylinder_upper)},
+  {2407, IN_PARAMS(cylinder_16.valve_coefficients_adapt)},
+  {2408, IN_PARAMS(cylinder_16.valve_coefficients_rate_dt)},
+  {2409, IN_PARAMS(cylinder_16.valve_coefficients_lower)},
+  {2410, IN_PARAMS(cylinder_16.valve_coefficients_upper)},
+  {2411, IN_PARAMS(cylinder_16.sample_time)},
+  {2412, IN_PARAMS(cylinder_16.derivative_filter)},
+  {2413, IN_PARAMS(cylinder_16.pressure_margin)},
+  {2414, IN_PARAMS(cylinder_16.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_17_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2417] = &s->glue.sensors.q_joint_17;
-  s->arg[2418] = &s->glue.sensors.dq_joint_17;
-  s->arg[2419] = &s->buffers.references.dq_r_joint_17;
-  s->arg[2420] = &s->buffers.references.ddq_r_joint_17;
-  s->arg[2421] = &s->buffers.link_17.tau_r;
-  s->arg[2422] = &s->glue.sensors.p_a_cylinder_17;
-  s->arg[2423] = &s->glue.sensors.p_b_cylinder_17;
-  s->arg[2424] = &s->glue.sensors.p_s;
-  s->arg[2425] = &s->glue.sensors.p_t;
-  s->arg[2426] = &s->primed;
-  s->arg[2427] = &s->cylinder_17.f_pr_previous;
-  s->arg[2428] = &s->cylinder_17.df_pr_previous;
-  s->arg[2429] = &p->cylinder_17.mount_a;
-  s->arg[2430] = &p->cylinder_17.mount_b;
-  s->arg[2431] = &p->cylinder_17.mount_phi0;
-  s->arg[2432] = &p->cylinder_17.closed_length;
-  s->arg[2433] = &p->cylinder_17.jacobian_sign;
-  s->arg[2434] = &p->cylinder_17.jacobian_min;
-  s->arg[2435] = &p->cylinder_17.area_a;
-  s->arg[2436] = &p->cylinder_17.area_b;
-  s->arg[2437] = &p->cylinder_17.stroke;
-  s->arg[2438] = &p->cylinder_17.dead_volume_a;
-  s->arg[2439] = &p->cylinder_17.dead_volume_b;
-  s->arg[2440] = &p->cylinder_17.force_gain;
-  s->arg[2441] = &p->cylinder_17.velocity_gain;
-  s->arg[2442] = &p->cylinder_17.friction_smoothing;
-  s->arg[2443] = s->cylinder_17.friction_hat;
-  s->arg[2444] = &p->cylinder_17.friction_adapt;
-  s->arg[2445] = p->cylinder_17.friction_rate_dt;
-  s->arg[2446] = p->cylinder_17.friction_lower;
-  s->arg[2447] = p->cylinder_17.friction_upper;
-  s->arg[2449] = &p->cylinder_17.cylinder_adapt;
-  s->arg[2450] = p->cylinder_17.cylinder_rate_dt;
-  s->arg[2451] = p->cylinder_17.cylinder_lower;
-  s->arg[2452] = p->cylinder_17.cylinder_upper;
-  s->arg[2454] = &p->cylinder_17.valve_coefficients_adapt;
-  s->arg[2455] = p->cylinder_17.valve_coefficients_rate_dt;
-  s->arg[2456] = p->cylinder_17.valve_coefficients_lower;
-  s->arg[2457] = p->cylinder_17.valve_coefficients_upper;
-  s->arg[2458] = &p->cylinder_17.sample_time;
-  s->arg[2459] = &p->cylinder_17.derivative_filter;
-  s->arg[2460] = &p->cylinder_17.pressure_margin;
-  s->arg[2461] = &p->cylinder_17.stroke_margin;
-  s->arg[2462] = s->buffers.link_17.joint_rotation;
-  s->arg[2463] = s->buffers.cylinder_17.mount_phi0_trig;
-  s->res[804] = &s->buffers.cylinder_17.u;
-  s->res[805] = &s->buffers.cylinder_17.f_pr;
-  s->res[806] = &s->buffers.cylinder_17.f_p;
-  s->res[807] = &s->buffers.cylinder_17.x;
-  s->res[808] = &s->buffers.cylinder_17.dx_r;
-  s->res[809] = s->buffers.cylinder_17.flags;
-  s->res[810] = &s->buffers.cylinder_17.f_pr_next;
-  s->res[811] = &s->buffers.cylinder_17.df_pr_next;
-  s->res[812] = s->buffers.cylinder_17.s_friction;
-  s->res[813] = s->buffers.cylinder_17.s_cylinder;
-  s->res[814] = s->buffers.cylinder_17.s_valve_coefficients;
-  s->res[815] = s->buffers.cylinder_17.friction_next;
+  {2429, IN_PARAMS(cylinder_17.mount_a)},
+  {2430, IN_PARAMS(cylinder_17.mount_b)},
+  {2431, IN_PARAMS(cylinder_17.mount_phi0)},
+  {2432, IN_PARAMS(cylinder_17.closed_length)},
+  {2433, IN_PARAMS(cylinder_17.jacobian_sign)},
+  {2434, IN_PARAMS(cylinder_17.jacobian_min)},
+  {2435, IN_PARAMS(cylinder_17.area_a)},
+  {2436, IN_PARAMS(cylinder_17.area_b)},
+  {2437, IN_PARAMS(cylinder_17.stroke)},
+  {2438, IN_PARAMS(cylinder_17.dead_volume_a)},
+  {2439, IN_PARAMS(cylinder_17.dead_volume_b)},
+  {2440, IN_PARAMS(cylinder_17.force_gain)},
+  {2441, IN_PARAMS(cylinder_17.velocity_gain)},
+  {2442, IN_PARAMS(cylinder_17.friction_smoothing)},
+  {2444, IN_PARAMS(cylinder_17.friction_adapt)},
+  {2445, IN_PARAMS(cylinder_17.friction_rate_dt)},
+  {2446, IN_PARAMS(cylinder_17.friction_lower)},
+  {2447, IN_PARAMS(cylinder_17.friction_upper)},
+  {2449, IN_PARAMS(cylinder_17.cylinder_adapt)},
+  {2450, IN_PARAMS(cylinder_17.cylinder_rate_dt)},
+  {2451, IN_PARAMS(cylinder_17.cylinder_lower)},
+  {2452, IN_PARAMS(cylinder_17.cylinder_upper)},
+  {2454, IN_PARAMS(cylinder_17.valve_coefficients_adapt)},
+  {2455, IN_PARAMS(cylinder_17.valve_coefficients_rate_dt)},
+  {2456, IN_PARAMS(cylinder_17.valve_coefficients_lower)},
+  {2457, IN_PARAMS(cylinder_17.valve_coefficients_upper)},
+  {2458, IN_PARAMS(cylinder_17.sample_time)},
+  {2459, IN_PARAMS(cylinder_17.derivative_filter)},
+  {2460, IN_PARAMS(cylinder_17.pressure_margin)},
+  {2461, IN_PARAMS(cylinder_17.stroke_margin)},
   /* control kernel of cylinder_17_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2464] = &s->glue.sensors.q_joint_17;
-  s->arg[2465] = &s->glue.sensors.dq_joint_17;
-  s->arg[2466] = &s->buffers.references.dq_r_joint_17;
-  s->arg[2467] = &s->buffers.references.ddq_r_joint_17;
-  s->arg[2468] = &s->buffers.link_17.tau_r;
-  s->arg[2469] = &s->glue.sensors.p_a_cylinder_17;
-  s->arg[2470] = &s->glue.sensors.p_b_cylinder_17;
-  s->arg[2471] = &s->glue.sensors.p_s;
-  s->arg[2472] = &s->glue.sensors.p_t;
-  s->arg[2473] = &s->primed;
-  s->arg[2474] = &s->cylinder_17.f_pr_previous;
-  s->arg[2475] = &s->cylinder_17.df_pr_previous;
-  s->arg[2476] = &p->cylinder_17.mount_a;
-  s->arg[2477] = &p->cylinder_17.mount_b;
-  s->arg[2478] = &p->cylinder_17.mount_phi0;
-  s->arg[2479] = &p->cylinder_17.closed_length;
-  s->arg[2480] = &p->cylinder_17.jacobian_sign;
-  s->arg[2481] = &p->cylinder_17.jacobian_min;
-  s->arg[2482] = &p->cylinder_17.area_a;
-  s->arg[2483] = &p->cylinder_17.area_b;
-  s->arg[2484] = &p->cylinder_17.stroke;
-  s->arg[2485] = &p->cylinder_17.dead_volume_a;
-  s->arg[2486] = &p->cylinder_17.dead_volume_b;
-  s->arg[2487] = &p->cylinder_17.force_gain;
-  s->arg[2488] = &p->cylinder_17.velocity_gain;
-  s->arg[2489] = &p->cylinder_17.friction_smoothing;
-  s->arg[2490] = p->cylinder_17.friction;
-  s->arg[2491] = &p->cylinder_17.friction_adapt;
-  s->arg[2492] = p->cylinder_17.friction_rate_dt;
-  s->arg[2493] = p->cylinder_17.friction_lower;
-  s->arg[2494] = p->cylinder_17.friction_upper;
-  s->arg[2496] = &p->cylinder_17.cylinder_adapt;
-  s->arg[2497] = p->cylinder_17.cylinder_rate_dt;
-  s->arg[2498] = p->cylinder_17.cylinder_lower;
-  s->arg[2499] = p->cylinder_17.cylinder_upper;
-  s->arg[2501] = &p->cylinder_17.valve_coefficients_adapt;
-  s->arg[2502] = p->cylinder_17.valve_coefficients_rate_dt;
-  s->arg[2503] = p->cylinder_17.valve_coefficients_lower;
-  s->arg[2504] = p->cylinder_17.valve_coefficients_upper;
-  s->arg[2505] = &p->cylinder_17.sample_time;
-  s->arg[2506] = &p->cylinder_17.derivative_filter;
-  s->arg[2507] = &p->cylinder_17.pressure_margin;
-  s->arg[2508] = &p->cylinder_17.stroke_margin;
-  s->arg[2509] = s->buffers.link_17.joint_rotation;
-  s->arg[2510] = s->buffers.cylinder_17.mount_phi0_trig;
-  s->res[816] = &s->buffers.cylinder_17.u;
-  s->res[817] = &s->buffers.cylinder_17.f_pr;
-  s->res[818] = &s->buffers.cylinder_17.f_p;
-  s->res[819] = &s->buffers.cylinder_17.x;
-  s->res[820] = &s->buffers.cylinder_17.dx_r;
-  s->res[821] = s->buffers.cylinder_17.flags;
-  s->res[822] = &s->buffers.cylinder_17.f_pr_next;
-  s->res[823] = &s->buffers.cylinder_17.df_pr_next;
-  s->res[824] = s->buffers.cylinder_17.s_friction;
-  s->res[825] = s->buffers.cylinder_17.s_cylinder;
-  s->res[826] = s->buffers.cylinder_17.s_valve_coefficients;
+  {2476, IN_PARAMS(cylinder_17.mount_a)},
+  {2477, IN_PARAMS(cylinder_17.mount_b)},
+  {2478, IN_PARAMS(cylinder_17.mount_phi0)},
+  {2479, IN_PARAMS(cylinder_17.closed_length)},
+  {2480, IN_PARAMS(cylinder_17.jacobian_sign)},
+  {2481, IN_PARAMS(cylinder_17.jacobian_min)},
+  {2482, IN_PARAMS(cylinder_17.area_a)},
+  {2483, IN_PARAMS(cylinder_17.area_b)},
+  {2484, IN_PARAMS(cylinder_17.stroke)},
+  {2485, IN_PARAMS(cylinder_17.dead_volume_a)},
+  {2486, IN_PARAMS(cylinder_17.dead_volume_b)},
+  {2487, IN_PARAMS(cylinder_17.force_gain)},
+  {2488, IN_PARAMS(cylinder_17.velocity_gain)},
+  {2489, IN_PARAMS(cylinder_17.friction_smoothing)},
+  {2490, IN_PARAMS(cylinder_17.friction)},
+  {2491, IN_PARAMS(cylinder_17.friction_adapt)},
+  {2492, IN_PARAMS(cylinder_17.friction_rate_dt)},
+  {2493, IN_PARAMS(cylinder_17.friction_lower)},
+  {2494, IN_PARAMS(cylinder_17.friction_upper)},
+  {2496, IN_PARAMS(cylinder_17.cylinder_adapt)},
+  {2497, IN_PARAMS(cylinder_17.cylinder_rate_dt)},
+  {2498, IN_PARAMS(cylinder_17.cylinder_lower)},
+  {2499, IN_PARAMS(cylinder_17.cylinder_upper)},
+  {2501, IN_PARAMS(cylinder_17.valve_coefficients_adapt)},
+  {2502, IN_PARAMS(cylinder_17.valve_coefficients_rate_dt)},
+  {2503, IN_PARAMS(cylinder_17.valve_coefficients_lower)},
+  {2504, IN_PARAMS(cylinder_17.valve_coefficients_upper)},
+  {2505, IN_PARAMS(cylinder_17.sample_time)},
+  {2506, IN_PARAMS(cylinder_17.derivative_filter)},
+  {2507, IN_PARAMS(cylinder_17.pressure_margin)},
+  {2508, IN_PARAMS(cylinder_17.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_18_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2511] = &s->glue.sensors.q_joint_18;
-  s->arg[2512] = &s->glue.sensors.dq_joint_18;
-  s->arg[2513] = &s->buffers.references.dq_r_joint_18;
-  s->arg[2514] = &s->buffers.references.ddq_r_joint_18;
-  s->arg[2515] = &s->buffers.link_18.tau_r;
-  s->arg[2516] = &s->glue.sensors.p_a_cylinder_18;
-  s->arg[2517] = &s->glue.sensors.p_b_cylinder_18;
-  s->arg[2518] = &s->glue.sensors.p_s;
-  s->arg[2519] = &s->glue.sensors.p_t;
-  s->arg[2520] = &s->primed;
-  s->arg[2521] = &s->cylinder_18.f_pr_previous;
-  s->arg[2522] = &s->cylinder_18.df_pr_previous;
-  s->arg[2523] = &p->cylinder_18.mount_a;
-  s->arg[2524] = &p->cylinder_18.mount_b;
-  s->arg[2525] = &p->cylinder_18.mount_phi0;
-  s->arg[2526] = &p->cylinder_18.closed_length;
-  s->arg[2527] = &p->cylinder_18.jacobian_sign;
-  s->arg[2528] = &p->cylinder_18.jacobian_min;
-  s->arg[2529] = &p->cylinder_18.area_a;
-  s->arg[2530] = &p->cylinder_18.area_b;
-  s->arg[2531] = &p->cylinder_18.stroke;
-  s->arg[2532] = &p->cylinder_18.dead_volume_a;
-  s->arg[2533] = &p->cylinder_18.dead_volume_b;
-  s->arg[2534] = &p->cylinder_18.force_gain;
-  s->arg[2535] = &p->cylinder_18.velocity_gain;
-  s->arg[2536] = &p->cylinder_18.friction_smoothing;
-  s->arg[2537] = s->cylinder_18.friction_hat;
-  s->arg[2538] = &p->cylinder_18.friction_adapt;
-  s->arg[2539] = p->cylinder_18.friction_rate_dt;
-  s->arg[2540] = p->cylinder_18.friction_lower;
-  s->arg[2541] = p->cylinder_18.friction_upper;
-  s->arg[2543] = &p->cylinder_18.cylinder_adapt;
-  s->arg[2544] = p->cylinder_18.cylinder_rate_dt;
-  s->arg[2545] = p->cylinder_18.cylinder_lower;
-  s->arg[2546] = p->cylinder_18.cylinder_upper;
-  s->arg[2548] = &p->cylinder_18.valve_coefficients_adapt;
-  s->arg[2549] = p->cylinder_18.valve_coefficients_rate_dt;
-  s->arg[2550] = p->cylinder_18.valve_coefficients_lower;
-  s->arg[2551] = p->cylinder_18.valve_coefficients_upper;
-  s->arg[2552] = &p->cylinder_18.sample_time;
-  s->arg[2553] = &p->cylinder_18.derivative_filter;
-  s->arg[2554] = &p->cylinder_18.pressure_margin;
-  s->arg[2555] = &p->cylinder_18.stroke_margin;
-  s->arg[2556] = s->buffers.link_18.joint_rotation;
-  s->arg[2557] = s->buffers.cylinder_18.mount_phi0_trig;
-  s->res[827] = &s->buffers.cylinder_18.u;
-  s->res[828] = &s->buffers.cylinder_18.f_pr;
-  s->res[829] = &s->buffers.cylinder_18.f_p;
-  s->res[830] = &s->buffers.cylinder_18.x;
-  s->res[831] = &s->buffers.cylinder_18.dx_r;
-  s->res[832] = s->buffers.cylinder_18.flags;
-  s->res[833] = &s->buffers.cylinder_18.f_pr_next;
-  s->res[834] = &s->buffers.cylinder_18.df_pr_next;
-  s->res[835] = s->buffers.cylinder_18.s_friction;
-  s->res[836] = s->buffers.cylinder_18.s_cylinder;
-  s->res[837] = s->buffers.cylinder_18.s_valve_coefficients;
-  s->res[838] = s->buffers.cylinder_18.friction_next;
+  {2523, IN_PARAMS(cylinder_18.mount_a)},
+  {2524, IN_PARAMS(cylinder_18.mount_b)},
+  {2525, IN_PARAMS(cylinder_18.mount_phi0)},
+  {2526, IN_PARAMS(cylinder_18.closed_length)},
+  {2527, IN_PARAMS(cylinder_18.jacobian_sign)},
+  {2528, IN_PARAMS(cylinder_18.jacobian_min)},
+  {2529, IN_PARAMS(cylinder_18.area_a)},
+  {2530, IN_PARAMS(cylinder_18.area_b)},
+  {2531, IN_PARAMS(cylinder_18.stroke)},
+  {2532, IN_PARAMS(cylinder_18.dead_volume_a)},
+  {2533, IN_PARAMS(cylinder_18.dead_volume_b)},
+  {2534, IN_PARAMS(cylinder_18.force_gain)},
+  {2535, IN_PARAMS(cylinder_18.velocity_gain)},
+  {2536, IN_PARAMS(cylinder_18.friction_smoothing)},
+  {2538, IN_PARAMS(cylinder_18.friction_adapt)},
+  {2539, IN_PARAMS(cylinder_18.friction_rate_dt)},
+  {2540, IN_PARAMS(cylinder_18.friction_lower)},
+  {2541, IN_PARAMS(cylinder_18.friction_upper)},
+  {2543, IN_PARAMS(cylinder_18.cylinder_adapt)},
+  {2544, IN_PARAMS(cylinder_18.cylinder_rate_dt)},
+  {2545, IN_PARAMS(cylinder_18.cylinder_lower)},
+  {2546, IN_PARAMS(cylinder_18.cylinder_upper)},
+  {2548, IN_PARAMS(cylinder_18.valve_coefficients_adapt)},
+  {2549, IN_PARAMS(cylinder_18.valve_coefficients_rate_dt)},
+  {2550, IN_PARAMS(cylinder_18.valve_coefficients_lower)},
+  {2551, IN_PARAMS(cylinder_18.valve_coefficients_upper)},
+  {2552, IN_PARAMS(cylinder_18.sample_time)},
+  {2553, IN_PARAMS(cylinder_18.derivative_filter)},
+  {2554, IN_PARAMS(cylinder_18.pressure_margin)},
+  {2555, IN_PARAMS(cylinder_18.stroke_margin)},
   /* control kernel of cylinder_18_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2558] = &s->glue.sensors.q_joint_18;
-  s->arg[2559] = &s->glue.sensors.dq_joint_18;
-  s->arg[2560] = &s->buffers.references.dq_r_joint_18;
-  s->arg[2561] = &s->buffers.references.ddq_r_joint_18;
-  s->arg[2562] = &s->buffers.link_18.tau_r;
-  s->arg[2563] = &s->glue.sensors.p_a_cylinder_18;
-  s->arg[2564] = &s->glue.sensors.p_b_cylinder_18;
-  s->arg[2565] = &s->glue.sensors.p_s;
-  s->arg[2566] = &s->glue.sensors.p_t;
-  s->arg[2567] = &s->primed;
-  s->arg[2568] = &s->cylinder_18.f_pr_previous;
-  s->arg[2569] = &s->cylinder_18.df_pr_previous;
-  s->arg[2570] = &p->cylinder_18.mount_a;
-  s->arg[2571] = &p->cylinder_18.mount_b;
-  s->arg[2572] = &p->cylinder_18.mount_phi0;
-  s->arg[2573] = &p->cylinder_18.closed_length;
-  s->arg[2574] = &p->cylinder_18.jacobian_sign;
-  s->arg[2575] = &p->cylinder_18.jacobian_min;
-  s->arg[2576] = &p->cylinder_18.area_a;
-  s->arg[2577] = &p->cylinder_18.area_b;
-  s->arg[2578] = &p->cylinder_18.stroke;
-  s->arg[2579] = &p->cylinder_18.dead_volume_a;
-  s->arg[2580] = &p->cylinder_18.dead_volume_b;
-  s->arg[2581] = &p->cylinder_18.force_gain;
-  s->arg[2582] = &p->cylinder_18.velocity_gain;
-  s->arg[2583] = &p->cylinder_18.friction_smoothing;
-  s->arg[2584] = p->cylinder_18.friction;
-  s->arg[2585] = &p->cylinder_18.friction_adapt;
-  s->arg[2586] = p->cylinder_18.friction_rate_dt;
-  s->arg[2587] = p->cylinder_18.friction_lower;
-  s->arg[2588] = p->cylinder_18.friction_upper;
-  s->arg[2590] = &p->cylinder_18.cylinder_adapt;
-  s->arg[2591] = p->cylinder_18.cylinder_rate_dt;
-  s->arg[2592] = p->cylinder_18.cylinder_lower;
-  s->arg[2593] = p->cylinder_18.cylinder_upper;
-  s->arg[2595] = &p->cylinder_18.valve_coefficients_adapt;
-  s->arg[2596] = p->cylinder_18.valve_coefficients_rate_dt;
-  s->arg[2597] = p->cylinder_18.valve_coefficients_lower;
-  s->arg[2598] = p->cylinder_18.valve_coefficients_upper;
-  s->arg[2599] = &p->cylinder_18.sample_time;
-  s->arg[2600] = &p->cylinder_18.derivative_filter;
-  s->arg[2601] = &p->cylinder_18.pressure_margin;
-  s->arg[2602] = &p->cylinder_18.stroke_margin;
-  s->arg[2603] = s->buffers.link_18.joint_rotation;
-  s->arg[2604] = s->buffers.cylinder_18.mount_phi0_trig;
-  s->res[839] = &s->buffers.cylinder_18.u;
-  s->res[840] = &s->buffers.cylinder_18.f_pr;
-  s->res[841] = &s->buffers.cylinder_18.f_p;
-  s->res[842] = &s->buffers.cylinder_18.x;
-  s->res[843] = &s->buffers.cylinder_18.dx_r;
-  s->res[844] = s->buffers.cylinder_18.flags;
-  s->res[845] = &s->buffers.cylinder_18.f_pr_next;
-  s->res[846] = &s->buffers.cylinder_18.df_pr_next;
-  s->res[847] = s->buffers.cylinder_18.s_friction;
-  s->res[848] = s->buffers.cylinder_18.s_cylinder;
-  s->res[849] = s->buffers.cylinder_18.s_valve_coefficients;
+  {2570, IN_PARAMS(cylinder_18.mount_a)},
+  {2571, IN_PARAMS(cylinder_18.mount_b)},
+  {2572, IN_PARAMS(cylinder_18.mount_phi0)},
+  {2573, IN_PARAMS(cylinder_18.closed_length)},
+  {2574, IN_PARAMS(cylinder_18.jacobian_sign)},
+  {2575, IN_PARAMS(cylinder_18.jacobian_min)},
+  {2576, IN_PARAMS(cylinder_18.area_a)},
+  {2577, IN_PARAMS(cylinder_18.area_b)},
+  {2578, IN_PARAMS(cylinder_18.stroke)},
+  {2579, IN_PARAMS(cylinder_18.dead_volume_a)},
+  {2580, IN_PARAMS(cylinder_18.dead_volume_b)},
+  {2581, IN_PARAMS(cylinder_18.force_gain)},
+  {2582, IN_PARAMS(cylinder_18.velocity_gain)},
+  {2583, IN_PARAMS(cylinder_18.friction_smoothing)},
+  {2584, IN_PARAMS(cylinder_18.friction)},
+  {2585, IN_PARAMS(cylinder_18.friction_adapt)},
+  {2586, IN_PARAMS(cylinder_18.friction_rate_dt)},
+  {2587, IN_PARAMS(cylinder_18.friction_lower)},
+  {2588, IN_PARAMS(cylinder_18.friction_upper)},
+  {2590, IN_PARAMS(cylinder_18.cylinder_adapt)},
+  {2591, IN_PARAMS(cylinder_18.cylinder_rate_dt)},
+  {2592, IN_PARAMS(cylinder_18.cylinder_lower)},
+  {2593, IN_PARAMS(cylinder_18.cylinder_upper)},
+  {2595, IN_PARAMS(cylinder_18.valve_coefficients_adapt)},
+  {2596, IN_PARAMS(cylinder_18.valve_coefficients_rate_dt)},
+  {2597, IN_PARAMS(cylinder_18.valve_coefficients_lower)},
+  {2598, IN_PARAMS(cylinder_18.valve_coefficients_upper)},
+  {2599, IN_PARAMS(cylinder_18.sample_time)},
+  {2600, IN_PARAMS(cylinder_18.derivative_filter)},
+  {2601, IN_PARAMS(cylinder_18.pressure_margin)},
+  {2602, IN_PARAMS(cylinder_18.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_19_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2605] = &s->glue.sensors.q_joint_19;
-  s->arg[2606] = &s->glue.sensors.dq_joint_19;
-  s->arg[2607] = &s->buffers.references.dq_r_joint_19;
-  s->arg[2608] = &s->buffers.references.ddq_r_joint_19;
-  s->arg[2609] = &s->buffers.link_19.tau_r;
-  s->arg[2610] = &s->glue.sensors.p_a_cylinder_19;
-  s->arg[2611] = &s->glue.sensors.p_b_cylinder_19;
-  s->arg[2612] = &s->glue.sensors.p_s;
-  s->arg[2613] = &s->glue.sensors.p_t;
-  s->arg[2614] = &s->primed;
-  s->arg[2615] = &s->cylinder_19.f_pr_previous;
-  s->arg[2616] = &s->cylinder_19.df_pr_previous;
-  s->arg[2617] = &p->cylinder_19.mount_a;
-  s->arg[2618] = &p->cylinder_19.mount_b;
-  s->arg[2619] = &p->cylinder_19.mount_phi0;
-  s->arg[2620] = &p->cylinder_19.closed_length;
-  s->arg[2621] = &p->cylinder_19.jacobian_sign;
-  s->arg[2622] = &p->cylinder_19.jacobian_min;
-  s->arg[2623] = &p->cylinder_19.area_a;
-  s->arg[2624] = &p->cylinder_19.area_b;
-  s->arg[2625] = &p->cylinder_19.stroke;
-  s->arg[2626] = &p->cylinder_19.dead_volume_a;
-  s->arg[2627] = &p->cylinder_19.dead_volume_b;
-  s->arg[2628] = &p->cylinder_19.force_gain;
-  s->arg[2629] = &p->cylinder_19.velocity_gain;
-  s->arg[2630] = &p->cylinder_19.friction_smoothing;
-  s->arg[2631] = s->cylinder_19.friction_hat;
-  s->arg[2632] = &p->cylinder_19.friction_adapt;
-  s->arg[2633] = p->cylinder_19.friction_rate_dt;
-  s->arg[2634] = p->cylinder_19.friction_lower;
-  s->arg[2635] = p->cylinder_19.friction_upper;
-  s->arg[2637] = &p->cylinder_19.cylinder_adapt;
-  s->arg[2638] = p->cylinder_19.cylinder_rate_dt;
-  s->arg[2639] = p->cylinder_19.cylinder_lower;
-  s->arg[2640] = p->cylinder_19.cylinder_upper;
-  s->arg[2642] = &p->cylinder_19.valve_coefficients_adapt;
-  s->arg[2643] = p->cylinder_19.valve_coefficients_rate_dt;
-  s->arg[2644] = p->cylinder_19.valve_coefficients_lower;
-  s->arg[2645] = p->cylinder_19.valve_coefficients_upper;
-  s->arg[2646] = &p->cylinder_19.sample_time;
-  s->arg[2647] = &p->cylinder_19.derivative_filter;
-  s->arg[2648] = &p->cylinder_19.pressure_margin;
-  s->arg[2649] = &p->cylinder_19.stroke_margin;
-  s->arg[2650] = s->buffers.link_19.joint_rotation;
-  s->arg[2651] = s->buffers.cylinder_19.mount_phi0_trig;
-  s->res[850] = &s->buffers.cylinder_19.u;
-  s->res[851] = &s->buffers.cylinder_19.f_pr;
-  s->res[852] = &s->buffers.cylinder_19.f_p;
-  s->res[853] = &s->buffers.cylinder_19.x;
-  s->res[854] = &s->buffers.cylinder_19.dx_r;
-  s->res[855] = s->buffers.cylinder_19.flags;
-  s->res[856] = &s->buffers.cylinder_19.f_pr_next;
-  s->res[857] = &s->buffers.cylinder_19.df_pr_next;
-  s->res[858] = s->buffers.cylinder_19.s_friction;
-  s->res[859] = s->buffers.cylinder_19.s_cylinder;
-  s->res[860] = s->buffers.cylinder_19.s_valve_coefficients;
-  s->res[861] = s->buffers.cylinder_19.friction_next;
+  {2617, IN_PARAMS(cylinder_19.mount_a)},
+  {2618, IN_PARAMS(cylinder_19.mount_b)},
+  {2619, IN_PARAMS(cylinder_19.mount_phi0)},
+  {2620, IN_PARAMS(cylinder_19.closed_length)},
+  {2621, IN_PARAMS(cylinder_19.jacobian_sign)},
+  {2622, IN_PARAMS(cylinder_19.jacobian_min)},
+  {2623, IN_PARAMS(cylinder_19.area_a)},
+  {2624, IN_PARAMS(cylinder_19.area_b)},
+  {2625, IN_PARAMS(cylinder_19.stroke)},
+  {2626, IN_PARAMS(cylinder_19.dead_volume_a)},
+  {2627, IN_PARAMS(cylinder_19.dead_volume_b)},
+  {2628, IN_PARAMS(cylinder_19.force_gain)},
+  {2629, IN_PARAMS(cylinder_19.velocity_gain)},
+  {2630, IN_PARAMS(cylinder_19.friction_smoothing)},
+  {2632, IN_PARAMS(cylinder_19.friction_adapt)},
+  {2633, IN_PARAMS(cylinder_19.friction_rate_dt)},
+  {2634, IN_PARAMS(cylinder_19.friction_lower)},
+  {2635, IN_PARAMS(cylinder_19.friction_upper)},
+  {2637, IN_PARAMS(cylinder_19.cylinder_adapt)},
+  {2638, IN_PARAMS(cylinder_19.cylinder_rate_dt)},
+  {2639, IN_PARAMS(cylinder_19.cylinder_lower)},
+  {2640, IN_PARAMS(cylinder_19.cylinder_upper)},
+  {2642, IN_PARAMS(cylinder_19.valve_coefficients_adapt)},
+  {2643, IN_PARAMS(cylinder_19.valve_coefficients_rate_dt)},
+  {2644, IN_PARAMS(cylinder_19.valve_coefficients_lower)},
+  {2645, IN_PARAMS(cylinder_19.valve_coefficients_upper)},
+  {2646, IN_PARAMS(cylinder_19.sample_time)},
+  {2647, IN_PARAMS(cylinder_19.derivative_filter)},
+  {2648, IN_PARAMS(cylinder_19.pressure_margin)},
+  {2649, IN_PARAMS(cylinder_19.stroke_margin)},
   /* control kernel of cylinder_19_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2652] = &s->glue.sensors.q_joint_19;
-  s->arg[2653] = &s->glue.sensors.dq_joint_19;
-  s->arg[2654] = &s->buffers.references.dq_r_joint_19;
-  s->arg[2655] = &s->buffers.references.ddq_r_joint_19;
-  s->arg[2656] = &s->buffers.link_19.tau_r;
-  s->arg[2657] = &s->glue.sensors.p_a_cylinder_19;
-  s->arg[2658] = &s->glue.sensors.p_b_cylinder_19;
-  s->arg[2659] = &s->glue.sensors.p_s;
-  s->arg[2660] = &s->glue.sensors.p_t;
-  s->arg[2661] = &s->primed;
-  s->arg[2662] = &s->cylinder_19.f_pr_previous;
-  s->arg[2663] = &s->cylinder_19.df_pr_previous;
-  s->arg[2664] = &p->cylinder_19.mount_a;
-  s->arg[2665] = &p->cylinder_19.mount_b;
-  s->arg[2666] = &p->cylinder_19.mount_phi0;
-  s->arg[2667] = &p->cylinder_19.closed_length;
-  s->arg[2668] = &p->cylinder_19.jacobian_sign;
-  s->arg[2669] = &p->cylinder_19.jacobian_min;
-  s->arg[2670] = &p->cylinder_19.area_a;
-  s->arg[2671] = &p->cylinder_19.area_b;
-  s->arg[2672] = &p->cylinder_19.stroke;
-  s->arg[2673] = &p->cylinder_19.dead_volume_a;
-  s->arg[2674] = &p->cylinder_19.dead_volume_b;
-  s->arg[2675] = &p->cylinder_19.force_gain;
-  s->arg[2676] = &p->cylinder_19.velocity_gain;
-  s->arg[2677] = &p->cylinder_19.friction_smoothing;
-  s->arg[2678] = p->cylinder_19.friction;
-  s->arg[2679] = &p->cylinder_19.friction_adapt;
-  s->arg[2680] = p->cylinder_19.friction_rate_dt;
-  s->arg[2681] = p->cylinder_19.friction_lower;
-  s->arg[2682] = p->cylinder_19.friction_upper;
-  s->arg[2684] = &p->cylinder_19.cylinder_adapt;
-  s->arg[2685] = p->cylinder_19.cylinder_rate_dt;
-  s->arg[2686] = p->cylinder_19.cylinder_lower;
-  s->arg[2687] = p->cylinder_19.cylinder_upper;
-  s->arg[2689] = &p->cylinder_19.valve_coefficients_adapt;
-  s->arg[2690] = p->cylinder_19.valve_coefficients_rate_dt;
-  s->arg[2691] = p->cylinder_19.valve_coefficients_lower;
-  s->arg[2692] = p->cylinder_19.valve_coefficients_upper;
-  s->arg[2693] = &p->cylinder_19.sample_time;
-  s->arg[2694] = &p->cylinder_19.derivative_filter;
-  s->arg[2695] = &p->cylinder_19.pressure_margin;
-  s->arg[2696] = &p->cylinder_19.stroke_margin;
-  s->arg[2697] = s->buffers.link_19.joint_rotation;
-  s->arg[2698] = s->buffers.cylinder_19.mount_phi0_trig;
-  s->res[862] = &s->buffers.cylinder_19.u;
-  s->res[863] = &s->buffers.cylinder_19.f_pr;
-  s->res[864] = &s->buffers.cylinder_19.f_p;
-  s->res[865] = &s->buffers.cylinder_19.x;
-  s->res[866] = &s->buffers.cylinder_19.dx_r;
-  s->res[867] = s->buffers.cylinder_19.flags;
-  s->res[868] = &s->buffers.cylinder_19.f_pr_next;
-  s->res[869] = &s->buffers.cylinder_19.df_pr_next;
-  s->res[870] = s->buffers.cylinder_19.s_friction;
-  s->res[871] = s->buffers.cylinder_19.s_cylinder;
-  s->res[872] = s->buffers.cylinder_19.s_valve_coefficients;
+  {2664, IN_PARAMS(cylinder_19.mount_a)},
+  {2665, IN_PARAMS(cylinder_19.mount_b)},
+  {2666, IN_PARAMS(cylinder_19.mount_phi0)},
+  {2667, IN_PARAMS(cylinder_19.closed_length)},
+  {2668, IN_PARAMS(cylinder_19.jacobian_sign)},
+  {2669, IN_PARAMS(cylinder_19.jacobian_min)},
+  {2670, IN_PARAMS(cylinder_19.area_a)},
+  {2671, IN_PARAMS(cylinder_19.area_b)},
+  {2672, IN_PARAMS(cylinder_19.stroke)},
+  {2673, IN_PARAMS(cylinder_19.dead_volume_a)},
+  {2674, IN_PARAMS(cylinder_19.dead_volume_b)},
+  {2675, IN_PARAMS(cylinder_19.force_gain)},
+  {2676, IN_PARAMS(cylinder_19.velocity_gain)},
+  {2677, IN_PARAMS(cylinder_19.friction_smoothing)},
+  {2678, IN_PARAMS(cylinder_19.friction)},
+  {2679, IN_PARAMS(cylinder_19.friction_adapt)},
+  {2680, IN_PARAMS(cylinder_19.friction_rate_dt)},
+  {2681, IN_PARAMS(cylinder_19.friction_lower)},
+  {2682, IN_PARAMS(cylinder_19.friction_upper)},
+  {2684, IN_PARAMS(cylinder_19.cylinder_adapt)},
+  {2685, IN_PARAMS(cylinder_19.cylinder_rate_dt)},
+  {2686, IN_PARAMS(cylinder_19.cylinder_lower)},
+  {2687, IN_PARAMS(cylinder_19.cylinder_upper)},
+  {2689, IN_PARAMS(cylinder_19.valve_coefficients_adapt)},
+  {2690, IN_PARAMS(cylinder_19.valve_coefficients_rate_dt)},
+  {2691, IN_PARAMS(cylinder_19.valve_coefficients_lower)},
+  {2692, IN_PARAMS(cylinder_19.valve_coefficients_upper)},
+  {2693, IN_PARAMS(cylinder_19.sample_time)},
+  {2694, IN_PARAMS(cylinder_19.derivative_filter)},
+  {2695, IN_PARAMS(cylinder_19.pressure_margin)},
+  {2696, IN_PARAMS(cylinder_19.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_20_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2699] = &s->glue.sensors.q_joint_20;
-  s->arg[2700] = &s->glue.sensors.dq_joint_20;
-  s->arg[2701] = &s->buffers.references.dq_r_joint_20;
-  s->arg[2702] = &s->buffers.references.ddq_r_joint_20;
-  s->arg[2703] = &s->buffers.link_20.tau_r;
-  s->arg[2704] = &s->glue.sensors.p_a_cylinder_20;
-  s->arg[2705] = &s->glue.sensors.p_b_cylinder_20;
-  s->arg[2706] = &s->glue.sensors.p_s;
-  s->arg[2707] = &s->glue.sensors.p_t;
-  s->arg[2708] = &s->primed;
-  s->arg[2709] = &s->cylinder_20.f_pr_previous;
-  s->arg[2710] = &s->cylinder_20.df_pr_previous;
-  s->arg[2711] = &p->cylinder_20.mount_a;
-  s->arg[2712] = &p->cylinder_20.mount_b;
-  s->arg[2713] = &p->cylinder_20.mount_phi0;
-  s->arg[2714] = &p->cylinder_20.closed_length;
-  s->arg[2715] = &p->cylinder_20.jacobian_sign;
-  s->arg[2716] = &p->cylinder_20.jacobian_min;
-  s->arg[2717] = &p->cylinder_20.area_a;
-  s->arg[2718] = &p->cylinder_20.area_b;
-  s->arg[2719] = &p->cylinder_20.stroke;
-  s->arg[2720] = &p->cylinder_20.dead_volume_a;
-  s->arg[2721] = &p->cylinder_20.dead_volume_b;
-  s->arg[2722] = &p->cylinder_20.force_gain;
-  s->arg[2723] = &p->cylinder_20.velocity_gain;
-  s->arg[2724] = &p->cylinder_20.friction_smoothing;
-  s->arg[2725] = s->cylinder_20.friction_hat;
-  s->arg[2726] = &p->cylinder_20.friction_adapt;
-  s->arg[2727] = p->cylinder_20.friction_rate_dt;
-  s->arg[2728] = p->cylinder_20.friction_lower;
-  s->arg[2729] = p->cylinder_20.friction_upper;
-  s->arg[2731] = &p->cylinder_20.cylinder_adapt;
-  s->arg[2732] = p->cylinder_20.cylinder_rate_dt;
-  s->arg[2733] = p->cylinder_20.cylinder_lower;
-  s->arg[2734] = p->cylinder_20.cylinder_upper;
-  s->arg[2736] = &p->cylinder_20.valve_coefficients_adapt;
-  s->arg[2737] = p->cylinder_20.valve_coefficients_rate_dt;
-  s->arg[2738] = p->cylinder_20.valve_coefficients_lower;
-  s->arg[2739] = p->cylinder_20.valve_coefficients_upper;
-  s->arg[2740] = &p->cylinder_20.sample_time;
-  s->arg[2741] = &p->cylinder_20.derivative_filter;
-  s->arg[2742] = &p->cylinder_20.pressure_margin;
-  s->arg[2743] = &p->cylinder_20.stroke_margin;
-  s->arg[2744] = s->buffers.link_20.joint_rotation;
-  s->arg[2745] = s->buffers.cylinder_20.mount_phi0_trig;
-  s->res[873] = &s->buffers.cylinder_20.u;
-  s->res[874] = &s->buffers.cylinder_20.f_pr;
-  s->res[875] = &s->buffers.cylinder_20.f_p;
-  s->res[876] = &s->buffers.cylinder_20.x;
-  s->res[877] = &s->buffers.cylinder_20.dx_r;
-  s->res[878] = s->buffers.cylinder_20.flags;
-  s->res[879] = &s->buffers.cylinder_20.f_pr_next;
-  s->res[880] = &s->buffers.cylinder_20.df_pr_next;
-  s->res[881] = s->buffers.cylinder_20.s_friction;
-  s->res[882] = s->buffers.cylinder_20.s_cylinder;
-  s->res[883] = s->buffers.cylinder_20.s_valve_coefficients;
-  s->res[884] = s->buffers.cylinder_20.friction_next;
+  {2711, IN_PARAMS(cylinder_20.mount_a)},
+  {2712, IN_PARAMS(cylinder_20.mount_b)},
+  {2713, IN_PARAMS(cylinder_20.mount_phi0)},
+  {2714, IN_PARAMS(cylinder_20.closed_length)},
+  {2715, IN_PARAMS(cylinder_20.jacobian_sign)},
+  {2716, IN_PARAMS(cylinder_20.jacobian_min)},
+  {2717, IN_PARAMS(cylinder_20.area_a)},
+  {2718, IN_PARAMS(cylinder_20.area_b)},
+  {2719, IN_PARAMS(cylinder_20.stroke)},
+  {2720, IN_PARAMS(cylinder_20.dead_volume_a)},
+  {2721, IN_PARAMS(cylinder_20.dead_volume_b)},
+  {2722, IN_PARAMS(cylinder_20.force_gain)},
+  {2723, IN_PARAMS(cylinder_20.velocity_gain)},
+  {2724, IN_PARAMS(cylinder_20.friction_smoothing)},
+  {2726, IN_PARAMS(cylinder_20.friction_adapt)},
+  {2727, IN_PARAMS(cylinder_20.friction_rate_dt)},
+  {2728, IN_PARAMS(cylinder_20.friction_lower)},
+  {2729, IN_PARAMS(cylinder_20.friction_upper)},
+  {2731, IN_PARAMS(cylinder_20.cylinder_adapt)},
+  {2732, IN_PARAMS(cylinder_20.cylinder_rate_dt)},
+  {2733, IN_PARAMS(cylinder_20.cylinder_lower)},
+  {2734, IN_PARAMS(cylinder_20.cylinder_upper)},
+  {2736, IN_PARAMS(cylinder_20.valve_coefficients_adapt)},
+  {2737, IN_PARAMS(cylinder_20.valve_coefficients_rate_dt)},
+  {2738, IN_PARAMS(cylinder_20.valve_coefficients_lower)},
+  {2739, IN_PARAMS(cylinder_20.valve_coefficients_upper)},
+  {2740, IN_PARAMS(cylinder_20.sample_time)},
+  {2741, IN_PARAMS(cylinder_20.derivative_filter)},
+  {2742, IN_PARAMS(cylinder_20.pressure_margin)},
+  {2743, IN_PARAMS(cylinder_20.stroke_margin)},
   /* control kernel of cylinder_20_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2746] = &s->glue.sensors.q_joint_20;
-  s->arg[2747] = &s->glue.sensors.dq_joint_20;
-  s->arg[2748] = &s->buffers.references.dq_r_joint_20;
-  s->arg[2749] = &s->buffers.references.ddq_r_joint_20;
-  s->arg[2750] = &s->buffers.link_20.tau_r;
-  s->arg[2751] = &s->glue.sensors.p_a_cylinder_20;
-  s->arg[2752] = &s->glue.sensors.p_b_cylinder_20;
-  s->arg[2753] = &s->glue.sensors.p_s;
-  s->arg[2754] = &s->glue.sensors.p_t;
-  s->arg[2755] = &s->primed;
-  s->arg[2756] = &s->cylinder_20.f_pr_previous;
-  s->arg[2757] = &s->cylinder_20.df_pr_previous;
-  s->arg[2758] = &p->cylinder_20.mount_a;
-  s->arg[2759] = &p->cylinder_20.mount_b;
-  s->arg[2760] = &p->cylinder_20.mount_phi0;
-  s->arg[2761] = &p->cylinder_20.closed_length;
-  s->arg[2762] = &p->cylinder_20.jacobian_sign;
-  s->arg[2763] = &p->cylinder_20.jacobian_min;
-  s->arg[2764] = &p->cylinder_20.area_a;
-  s->arg[2765] = &p->cylinder_20.area_b;
-  s->arg[2766] = &p->cylinder_20.stroke;
-  s->arg[2767] = &p->cylinder_20.dead_volume_a;
-  s->arg[2768] = &p->cylinder_20.dead_volume_b;
-  s->arg[2769] = &p->cylinder_20.force_gain;
-  s->arg[2770] = &p->cylinder_20.velocity_gain;
-  s->arg[2771] = &p->cylinder_20.friction_smoothing;
-  s->arg[2772] = p->cylinder_20.friction;
-  s->arg[2773] = &p->cylinder_20.friction_adapt;
-  s->arg[2774] = p->cylinder_20.friction_rate_dt;
-  s->arg[2775] = p->cylinder_20.friction_lower;
-  s->arg[2776] = p->cylinder_20.friction_upper;
-  s->arg[2778] = &p->cylinder_20.cylinder_adapt;
-  s->arg[2779] = p->cylinder_20.cylinder_rate_dt;
-  s->arg[2780] = p->cylinder_20.cylinder_lower;
-  s->arg[2781] = p->cylinder_20.cylinder_upper;
-  s->arg[2783] = &p->cylinder_20.valve_coefficients_adapt;
-  s->arg[2784] = p->cylinder_20.valve_coefficients_rate_dt;
-  s->arg[2785] = p->cylinder_20.valve_coefficients_lower;
-  s->arg[2786] = p->cylinder_20.valve_coefficients_upper;
-  s->arg[2787] = &p->cylinder_20.sample_time;
-  s->arg[2788] = &p->cylinder_20.derivative_filter;
-  s->arg[2789] = &p->cylinder_20.pressure_margin;
-  s->arg[2790] = &p->cylinder_20.stroke_margin;
-  s->arg[2791] = s->buffers.link_20.joint_rotation;
-  s->arg[2792] = s->buffers.cylinder_20.mount_phi0_trig;
-  s->res[885] = &s->buffers.cylinder_20.u;
-  s->res[886] = &s->buffers.cylinder_20.f_pr;
-  s->res[887] = &s->buffers.cylinder_20.f_p;
-  s->res[888] = &s->buffers.cylinder_20.x;
-  s->res[889] = &s->buffers.cylinder_20.dx_r;
-  s->res[890] = s->buffers.cylinder_20.flags;
-  s->res[891] = &s->buffers.cylinder_20.f_pr_next;
-  s->res[892] = &s->buffers.cylinder_20.df_pr_next;
-  s->res[893] = s->buffers.cylinder_20.s_friction;
-  s->res[894] = s->buffers.cylinder_20.s_cylinder;
-  s->res[895] = s->buffers.cylinder_20.s_valve_coefficients;
+  {2758, IN_PARAMS(cylinder_20.mount_a)},
+  {2759, IN_PARAMS(cylinder_20.mount_b)},
+  {2760, IN_PARAMS(cylinder_20.mount_phi0)},
+  {2761, IN_PARAMS(cylinder_20.closed_length)},
+  {2762, IN_PARAMS(cylinder_20.jacobian_sign)},
+  {2763, IN_PARAMS(cylinder_20.jacobian_min)},
+  {2764, IN_PARAMS(cylinder_20.area_a)},
+  {2765, IN_PARAMS(cylinder_20.area_b)},
+  {2766, IN_PARAMS(cylinder_20.stroke)},
+  {2767, IN_PARAMS(cylinder_20.dead_volume_a)},
+  {2768, IN_PARAMS(cylinder_20.dead_volume_b)},
+  {2769, IN_PARAMS(cylinder_20.force_gain)},
+  {2770, IN_PARAMS(cylinder_20.velocity_gain)},
+  {2771, IN_PARAMS(cylinder_20.friction_smoothing)},
+  {2772, IN_PARAMS(cylinder_20.friction)},
+  {2773, IN_PARAMS(cylinder_20.friction_adapt)},
+  {2774, IN_PARAMS(cylinder_20.friction_rate_dt)},
+  {2775, IN_PARAMS(cylinder_20.friction_lower)},
+  {2776, IN_PARAMS(cylinder_20.friction_upper)},
+  {2778, IN_PARAMS(cylinder_20.cylinder_adapt)},
+  {2779, IN_PARAMS(cylinder_20.cylinder_rate_dt)},
+  {2780, IN_PARAMS(cylinder_20.cylinder_lower)},
+  {2781, IN_PARAMS(cylinder_20.cylinder_upper)},
+  {2783, IN_PARAMS(cylinder_20.valve_coefficients_adapt)},
+  {2784, IN_PARAMS(cylinder_20.valve_coefficients_rate_dt)},
+  {2785, IN_PARAMS(cylinder_20.valve_coefficients_lower)},
+  {2786, IN_PARAMS(cylinder_20.valve_coefficients_upper)},
+  {2787, IN_PARAMS(cylinder_20.sample_time)},
+  {2788, IN_PARAMS(cylinder_20.derivative_filter)},
+  {2789, IN_PARAMS(cylinder_20.pressure_margin)},
+  {2790, IN_PARAMS(cylinder_20.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_21_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2793] = &s->glue.sensors.q_joint_21;
-  s->arg[2794] = &s->glue.sensors.dq_joint_21;
-  s->arg[2795] = &s->buffers.references.dq_r_joint_21;
-  s->arg[2796] = &s->buffers.references.ddq_r_joint_21;
-  s->arg[2797] = &s->buffers.link_21.tau_r;
-  s->arg[2798] = &s->glue.sensors.p_a_cylinder_21;
-  s->arg[2799] = &s->glue.sensors.p_b_cylinder_21;
-  s->arg[2800] = &s->glue.sensors.p_s;
-  s->arg[2801] = &s->glue.sensors.p_t;
-  s->arg[2802] = &s->primed;
-  s->arg[2803] = &s->cylinder_21.f_pr_previous;
-  s->arg[2804] = &s->cylinder_21.df_pr_previous;
-  s->arg[2805] = &p->cylinder_21.mount_a;
-  s->arg[2806] = &p->cylinder_21.mount_b;
-  s->arg[2807] = &p->cylinder_21.mount_phi0;
-  s->arg[2808] = &p->cylinder_21.closed_length;
-  s->arg[2809] = &p->cylinder_21.jacobian_sign;
-  s->arg[2810] = &p->cylinder_21.jacobian_min;
-  s->arg[2811] = &p->cylinder_21.area_a;
-  s->arg[2812] = &p->cylinder_21.area_b;
-  s->arg[2813] = &p->cylinder_21.stroke;
-  s->arg[2814] = &p->cylinder_21.dead_volume_a;
-  s->arg[2815] = &p->cylinder_21.dead_volume_b;
-  s->arg[2816] = &p->cylinder_21.force_gain;
-  s->arg[2817] = &p->cylinder_21.velocity_gain;
-  s->arg[2818] = &p->cylinder_21.friction_smoothing;
-  s->arg[2819] = s->cylinder_21.friction_hat;
-  s->arg[2820] = &p->cylinder_21.friction_adapt;
-  s->arg[2821] = p->cylinder_21.friction_rate_dt;
-  s->arg[2822] = p->cylinder_21.friction_lower;
-  s->arg[2823] = p->cylinder_21.friction_upper;
-  s->arg[2825] = &p->cylinder_21.cylinder_adapt;
-  s->arg[2826] = p->cylinder_21.cylinder_rate_dt;
-  s->arg[2827] = p->cylinder_21.cylinder_lower;
-  s->arg[2828] = p->cylinder_21.cylinder_upper;
-  s->arg[2830] = &p->cylinder_21.valve_coefficients_adapt;
-  s->arg[2831] = p->cylinder_21.valve_coefficients_rate_dt;
-  s->arg[2832] = p->cylinder_21.valve_coefficients_lower;
-  s->arg[2833] = p->cylinder_21.valve_coefficients_upper;
-  s->arg[2834] = &p->cylinder_21.sample_time;
-  s->arg[2835] = &p->cylinder_21.derivative_filter;
-  s->arg[2836] = &p->cylinder_21.pressure_margin;
-  s->arg[2837] = &p->cylinder_21.stroke_margin;
-  s->arg[2838] = s->buffers.link_21.joint_rotation;
-  s->arg[2839] = s->buffers.cylinder_21.mount_phi0_trig;
-  s->res[896] = &s->buffers.cylinder_21.u;
-  s->res[897] = &s->buffers.cylinder_21.f_pr;
-  s->res[898] = &s->buffers.cylinder_21.f_p;
-  s->res[899] = &s->buffers.cylinder_21.x;
-  s->res[900] = &s->buffers.cylinder_21.dx_r;
-  s->res[901] = s->buffers.cylinder_21.flags;
-  s->res[902] = &s->buffers.cylinder_21.f_pr_next;
-  s->res[903] = &s->buffers.cylinder_21.df_pr_next;
-  s->res[904] = s->buffers.cylinder_21.s_friction;
-  s->res[905] = s->buffers.cylinder_21.s_cylinder;
-  s->res[906] = s->buffers.cylinder_21.s_valve_coefficients;
-  s->res[907] = s->buffers.cylinder_21.friction_next;
+  {2805, IN_PARAMS(cylinder_21.mount_a)},
+  {2806, IN_PARAMS(cylinder_21.mount_b)},
+  {2807, IN_PARAMS(cylinder_21.mount_phi0)},
+  {2808, IN_PARAMS(cylinder_21.closed_length)},
+  {2809, IN_PARAMS(cylinder_21.jacobian_sign)},
+  {2810, IN_PARAMS(cylinder_21.jacobian_min)},
+  {2811, IN_PARAMS(cylinder_21.area_a)},
+  {2812, IN_PARAMS(cylinder_21.area_b)},
+  {2813, IN_PARAMS(cylinder_21.stroke)},
+  {2814, IN_PARAMS(cylinder_21.dead_volume_a)},
+  {2815, IN_PARAMS(cylinder_21.dead_volume_b)},
+  {2816, IN_PARAMS(cylinder_21.force_gain)},
+  {2817, IN_PARAMS(cylinder_21.velocity_gain)},
+  {2818, IN_PARAMS(cylinder_21.friction_smoothing)},
+  {2820, IN_PARAMS(cylinder_21.friction_adapt)},
+  {2821, IN_PARAMS(cylinder_21.friction_rate_dt)},
+  {2822, IN_PARAMS(cylinder_21.friction_lower)},
+  {2823, IN_PARAMS(cylinder_21.friction_upper)},
+  {2825, IN_PARAMS(cylinder_21.cylinder_adapt)},
+  {2826, IN_PARAMS(cylinder_21.cylinder_rate_dt)},
+  {2827, IN_PARAMS(cylinder_21.cylinder_lower)},
+  {2828, IN_PARAMS(cylinder_21.cylinder_upper)},
+  {2830, IN_PARAMS(cylinder_21.valve_coefficients_adapt)},
+  {2831, IN_PARAMS(cylinder_21.valve_coefficients_rate_dt)},
+  {2832, IN_PARAMS(cylinder_21.valve_coefficients_lower)},
+  {2833, IN_PARAMS(cylinder_21.valve_coefficients_upper)},
+  {2834, IN_PARAMS(cylinder_21.sample_time)},
+  {2835, IN_PARAMS(cylinder_21.derivative_filter)},
+  {2836, IN_PARAMS(cylinder_21.pressure_margin)},
+  {2837, IN_PARAMS(cylinder_21.stroke_margin)},
   /* control kernel of cylinder_21_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2840] = &s->glue.sensors.q_joint_21;
-  s->arg[2841] = &s->glue.sensors.dq_joint_21;
-  s->arg[2842] = &s->buffers.references.dq_r_joint_21;
-  s->arg[2843] = &s->buffers.references.ddq_r_joint_21;
-  s->arg[2844] = &s->buffers.link_21.tau_r;
-  s->arg[2845] = &s->glue.sensors.p_a_cylinder_21;
-  s->arg[2846] = &s->glue.sensors.p_b_cylinder_21;
-  s->arg[2847] = &s->glue.sensors.p_s;
-  s->arg[2848] = &s->glue.sensors.p_t;
-  s->arg[2849] = &s->primed;
-  s->arg[2850] = &s->cylinder_21.f_pr_previous;
-  s->arg[2851] = &s->cylinder_21.df_pr_previous;
-  s->arg[2852] = &p->cylinder_21.mount_a;
-  s->arg[2853] = &p->cylinder_21.mount_b;
-  s->arg[2854] = &p->cylinder_21.mount_phi0;
-  s->arg[2855] = &p->cylinder_21.closed_length;
-  s->arg[2856] = &p->cylinder_21.jacobian_sign;
-  s->arg[2857] = &p->cylinder_21.jacobian_min;
-  s->arg[2858] = &p->cylinder_21.area_a;
-  s->arg[2859] = &p->cylinder_21.area_b;
-  s->arg[2860] = &p->cylinder_21.stroke;
-  s->arg[2861] = &p->cylinder_21.dead_volume_a;
-  s->arg[2862] = &p->cylinder_21.dead_volume_b;
-  s->arg[2863] = &p->cylinder_21.force_gain;
-  s->arg[2864] = &p->cylinder_21.velocity_gain;
-  s->arg[2865] = &p->cylinder_21.friction_smoothing;
-  s->arg[2866] = p->cylinder_21.friction;
-  s->arg[2867] = &p->cylinder_21.friction_adapt;
-  s->arg[2868] = p->cylinder_21.friction_rate_dt;
-  s->arg[2869] = p->cylinder_21.friction_lower;
-  s->arg[2870] = p->cylinder_21.friction_upper;
-  s->arg[2872] = &p->cylinder_21.cylinder_adapt;
-  s->arg[2873] = p->cylinder_21.cylinder_rate_dt;
-  s->arg[2874] = p->cylinder_21.cylinder_lower;
-  s->arg[2875] = p->cylinder_21.cylinder_upper;
-  s->arg[2877] = &p->cylinder_21.valve_coefficients_adapt;
-  s->arg[2878] = p->cylinder_21.valve_coefficients_rate_dt;
-  s->arg[2879] = p->cylinder_21.valve_coefficients_lower;
-  s->arg[2880] = p->cylinder_21.valve_coefficients_upper;
-  s->arg[2881] = &p->cylinder_21.sample_time;
-  s->arg[2882] = &p->cylinder_21.derivative_filter;
-  s->arg[2883] = &p->cylinder_21.pressure_margin;
-  s->arg[2884] = &p->cylinder_21.stroke_margin;
-  s->arg[2885] = s->buffers.link_21.joint_rotation;
-  s->arg[2886] = s->buffers.cylinder_21.mount_phi0_trig;
-  s->res[908] = &s->buffers.cylinder_21.u;
-  s->res[909] = &s->buffers.cylinder_21.f_pr;
-  s->res[910] = &s->buffers.cylinder_21.f_p;
-  s->res[911] = &s->buffers.cylinder_21.x;
-  s->res[912] = &s->buffers.cylinder_21.dx_r;
-  s->res[913] = s->buffers.cylinder_21.flags;
-  s->res[914] = &s->buffers.cylinder_21.f_pr_next;
-  s->res[915] = &s->buffers.cylinder_21.df_pr_next;
-  s->res[916] = s->buffers.cylinder_21.s_friction;
-  s->res[917] = s->buffers.cylinder_21.s_cylinder;
-  s->res[918] = s->buffers.cylinder_21.s_valve_coefficients;
+  {2852, IN_PARAMS(cylinder_21.mount_a)},
+  {2853, IN_PARAMS(cylinder_21.mount_b)},
+  {2854, IN_PARAMS(cylinder_21.mount_phi0)},
+  {2855, IN_PARAMS(cylinder_21.closed_length)},
+  {2856, IN_PARAMS(cylinder_21.jacobian_sign)},
+  {2857, IN_PARAMS(cylinder_21.jacobian_min)},
+  {2858, IN_PARAMS(cylinder_21.area_a)},
+  {2859, IN_PARAMS(cylinder_21.area_b)},
+  {2860, IN_PARAMS(cylinder_21.stroke)},
+  {2861, IN_PARAMS(cylinder_21.dead_volume_a)},
+  {2862, IN_PARAMS(cylinder_21.dead_volume_b)},
+  {2863, IN_PARAMS(cylinder_21.force_gain)},
+  {2864, IN_PARAMS(cylinder_21.velocity_gain)},
+  {2865, IN_PARAMS(cylinder_21.friction_smoothing)},
+  {2866, IN_PARAMS(cylinder_21.friction)},
+  {2867, IN_PARAMS(cylinder_21.friction_adapt)},
+  {2868, IN_PARAMS(cylinder_21.friction_rate_dt)},
+  {2869, IN_PARAMS(cylinder_21.friction_lower)},
+  {2870, IN_PARAMS(cylinder_21.friction_upper)},
+  {2872, IN_PARAMS(cylinder_21.cylinder_adapt)},
+  {2873, IN_PARAMS(cylinder_21.cylinder_rate_dt)},
+  {2874, IN_PARAMS(cylinder_21.cylinder_lower)},
+  {2875, IN_PARAMS(cylinder_21.cylinder_upper)},
+  {2877, IN_PARAMS(cylinder_21.valve_coefficients_adapt)},
+  {2878, IN_PARAMS(cylinder_21.valve_coefficients_rate_dt)},
+  {2879, IN_PARAMS(cylinder_21.valve_coefficients_lower)},
+  {2880, IN_PARAMS(cylinder_21.valve_coefficients_upper)},
+  {2881, IN_PARAMS(cylinder_21.sample_time)},
+  {2882, IN_PARAMS(cylinder_21.derivative_filter)},
+  {2883, IN_PARAMS(cylinder_21.pressure_margin)},
+  {2884, IN_PARAMS(cylinder_21.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_22_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2887] = &s->glue.sensors.q_joint_22;
-  s->arg[2888] = &s->glue.sensors.dq_joint_22;
-  s->arg[2889] = &s->buffers.references.dq_r_joint_22;
-  s->arg[2890] = &s->buffers.references.ddq_r_joint_22;
-  s->arg[2891] = &s->buffers.link_22.tau_r;
-  s->arg[2892] = &s->glue.sensors.p_a_cylinder_22;
-  s->arg[2893] = &s->glue.sensors.p_b_cylinder_22;
-  s->arg[2894] = &s->glue.sensors.p_s;
-  s->arg[2895] = &s->glue.sensors.p_t;
-  s->arg[2896] = &s->primed;
-  s->arg[2897] = &s->cylinder_22.f_pr_previous;
-  s->arg[2898] = &s->cylinder_22.df_pr_previous;
-  s->arg[2899] = &p->cylinder_22.mount_a;
-  s->arg[2900] = &p->cylinder_22.mount_b;
-  s->arg[2901] = &p->cylinder_22.mount_phi0;
-  s->arg[2902] = &p->cylinder_22.closed_length;
-  s->arg[2903] = &p->cylinder_22.jacobian_sign;
-  s->arg[2904] = &p->cylinder_22.jacobian_min;
-  s->arg[2905] = &p->cylinder_22.area_a;
-  s->arg[2906] = &p->cylinder_22.area_b;
-  s->arg[2907] = &p->cylinder_22.stroke;
-  s->arg[2908] = &p->cylinder_22.dead_volume_a;
-  s->arg[2909] = &p->cylinder_22.dead_volume_b;
-  s->arg[2910] = &p->cylinder_22.force_gain;
-  s->arg[2911] = &p->cylinder_22.velocity_gain;
-  s->arg[2912] = &p->cylinder_22.friction_smoothing;
-  s->arg[2913] = s->cylinder_22.friction_hat;
-  s->arg[2914] = &p->cylinder_22.friction_adapt;
-  s->arg[2915] = p->cylinder_22.friction_rate_dt;
-  s->arg[2916] = p->cylinder_22.friction_lower;
-  s->arg[2917] = p->cylinder_22.friction_upper;
-  s->arg[2919] = &p->cylinder_22.cylinder_adapt;
-  s->arg[2920] = p->cylinder_22.cylinder_rate_dt;
-  s->arg[2921] = p->cylinder_22.cylinder_lower;
-  s->arg[2922] = p->cylinder_22.cylinder_upper;
-  s->arg[2924] = &p->cylinder_22.valve_coefficients_adapt;
-  s->arg[2925] = p->cylinder_22.valve_coefficients_rate_dt;
-  s->arg[2926] = p->cylinder_22.valve_coefficients_lower;
-  s->arg[2927] = p->cylinder_22.valve_coefficients_upper;
-  s->arg[2928] = &p->cylinder_22.sample_time;
-  s->arg[2929] = &p->cylinder_22.derivative_filter;
-  s->arg[2930] = &p->cylinder_22.pressure_margin;
-  s->arg[2931] = &p->cylinder_22.stroke_margin;
-  s->arg[2932] = s->buffers.link_22.joint_rotation;
-  s->arg[2933] = s->buffers.cylinder_22.mount_phi0_trig;
-  s->res[919] = &s->buffers.cylinder_22.u;
-  s->res[920] = &s->buffers.cylinder_22.f_pr;
-  s->res[921] = &s->buffers.cylinder_22.f_p;
-  s->res[922] = &s->buffers.cylinder_22.x;
-  s->res[923] = &s->buffers.cylinder_22.dx_r;
-  s->res[924] = s->buffers.cylinder_22.flags;
-  s->res[925] = &s->buffers.cylinder_22.f_pr_next;
-  s->res[926] = &s->buffers.cylinder_22.df_pr_next;
-  s->res[927] = s->buffers.cylinder_22.s_friction;
-  s->res[928] = s->buffers.cylinder_22.s_cylinder;
-  s->res[929] = s->buffers.cylinder_22.s_valve_coefficients;
-  s->res[930] = s->buffers.cylinder_22.friction_next;
+  {2899, IN_PARAMS(cylinder_22.mount_a)},
+  {2900, IN_PARAMS(cylinder_22.mount_b)},
+  {2901, IN_PARAMS(cylinder_22.mount_phi0)},
+  {2902, IN_PARAMS(cylinder_22.closed_length)},
+  {2903, IN_PARAMS(cylinder_22.jacobian_sign)},
+  {2904, IN_PARAMS(cylinder_22.jacobian_min)},
+  {2905, IN_PARAMS(cylinder_22.area_a)},
+  {2906, IN_PARAMS(cylinder_22.area_b)},
+  {2907, IN_PARAMS(cylinder_22.stroke)},
+  {2908, IN_PARAMS(cylinder_22.dead_volume_a)},
+  {2909, IN_PARAMS(cylinder_22.dead_volume_b)},
+  {2910, IN_PARAMS(cylinder_22.force_gain)},
+  {2911, IN_PARAMS(cylinder_22.velocity_gain)},
+  {2912, IN_PARAMS(cylinder_22.friction_smoothing)},
+  {2914, IN_PARAMS(cylinder_22.friction_adapt)},
+  {2915, IN_PARAMS(cylinder_22.friction_rate_dt)},
+  {2916, IN_PARAMS(cylinder_22.friction_lower)},
+  {2917, IN_PARAMS(cylinder_22.friction_upper)},
+  {2919, IN_PARAMS(cylinder_22.cylinder_adapt)},
+  {2920, IN_PARAMS(cylinder_22.cylinder_rate_dt)},
+  {2921, IN_PARAMS(cylinder_22.cylinder_lower)},
+  {2922, IN_PARAMS(cylinder_22.cylinder_upper)},
+  {2924, IN_PARAMS(cylinder_22.valve_coefficients_adapt)},
+  {2925, IN_PARAMS(cylinder_22.valve_coefficients_rate_dt)},
+  {2926, IN_PARAMS(cylinder_22.valve_coefficients_lower)},
+  {2927, IN_PARAMS(cylinder_22.valve_coefficients_upper)},
+  {2928, IN_PARAMS(cylinder_22.sample_time)},
+  {2929, IN_PARAMS(cylinder_22.derivative_filter)},
+  {2930, IN_PARAMS(cylinder_22.pressure_margin)},
+  {2931, IN_PARAMS(cylinder_22.stroke_margin)},
   /* control kernel of cylinder_22_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[2934] = &s->glue.sensors.q_joint_22;
-  s->arg[2935] = &s->glue.sensors.dq_joint_22;
-  s->arg[2936] = &s->buffers.references.dq_r_joint_22;
-  s->arg[2937] = &s->buffers.references.ddq_r_joint_22;
-  s->arg[2938] = &s->buffers.link_22.tau_r;
-  s->arg[2939] = &s->glue.sensors.p_a_cylinder_22;
-  s->arg[2940] = &s->glue.sensors.p_b_cylinder_22;
-  s->arg[2941] = &s->glue.sensors.p_s;
-  s->arg[2942] = &s->glue.sensors.p_t;
-  s->arg[2943] = &s->primed;
-  s->arg[2944] = &s->cylinder_22.f_pr_previous;
-  s->arg[2945] = &s->cylinder_22.df_pr_previous;
-  s->arg[2946] = &p->cylinder_22.mount_a;
-  s->arg[2947] = &p->cylinder_22.mount_b;
-  s->arg[2948] = &p->cylinder_22.mount_phi0;
-  s->arg[2949] = &p->cylinder_22.closed_length;
-  s->arg[2950] = &p->cylinder_22.jacobian_sign;
-  s->arg[2951] = &p->cylinder_22.jacobian_min;
-  s->arg[2952] = &p->cylinder_22.area_a;
-  s->arg[2953] = &p->cylinder_22.area_b;
-  s->arg[2954] = &p->cylinder_22.stroke;
-  s->arg[2955] = &p->cylinder_22.dead_volume_a;
-  s->arg[2956] = &p->cylinder_22.dead_volume_b;
-  s->arg[2957] = &p->cylinder_22.force_gain;
-  s->arg[2958] = &p->cylinder_22.velocity_gain;
-  s->arg[2959] = &p->cylinder_22.friction_smoothing;
-  s->arg[2960] = p->cylinder_22.friction;
-  s->arg[2961] = &p->cylinder_22.friction_adapt;
-  s->arg[2962] = p->cylinder_22.friction_rate_dt;
-  s->arg[2963] = p->cylinder_22.friction_lower;
-  s->arg[2964] = p->cylinder_22.friction_upper;
-  s->arg[2966] = &p->cylinder_22.cylinder_adapt;
-  s->arg[2967] = p->cylinder_22.cylinder_rate_dt;
-  s->arg[2968] = p->cylinder_22.cylinder_lower;
-  s->arg[2969] = p->cylinder_22.cylinder_upper;
-  s->arg[2971] = &p->cylinder_22.valve_coefficients_adapt;
-  s->arg[2972] = p->cylinder_22.valve_coefficients_rate_dt;
-  s->arg[2973] = p->cylinder_22.valve_coefficients_lower;
-  s->arg[2974] = p->cylinder_22.valve_coefficients_upper;
-  s->arg[2975] = &p->cylinder_22.sample_time;
-  s->arg[2976] = &p->cylinder_22.derivative_filter;
-  s->arg[2977] = &p->cylinder_22.pressure_margin;
-  s->arg[2978] = &p->cylinder_22.stroke_margin;
-  s->arg[2979] = s->buffers.link_22.joint_rotation;
-  s->arg[2980] = s->buffers.cylinder_22.mount_phi0_trig;
-  s->res[931] = &s->buffers.cylinder_22.u;
-  s->res[932] = &s->buffers.cylinder_22.f_pr;
-  s->res[933] = &s->buffers.cylinder_22.f_p;
-  s->res[934] = &s->buffers.cylinder_22.x;
-  s->res[935] = &s->buffers.cylinder_22.dx_r;
-  s->res[936] = s->buffers.cylinder_22.flags;
-  s->res[937] = &s->buffers.cylinder_22.f_pr_next;
-  s->res[938] = &s->buffers.cylinder_22.df_pr_next;
-  s->res[939] = s->buffers.cylinder_22.s_friction;
-  s->res[940] = s->buffers.cylinder_22.s_cylinder;
-  s->res[941] = s->buffers.cylinder_22.s_valve_coefficients;
+  {2946, IN_PARAMS(cylinder_22.mount_a)},
+  {2947, IN_PARAMS(cylinder_22.mount_b)},
+  {2948, IN_PARAMS(cylinder_22.mount_phi0)},
+  {2949, IN_PARAMS(cylinder_22.closed_length)},
+  {2950, IN_PARAMS(cylinder_22.jacobian_sign)},
+  {2951, IN_PARAMS(cylinder_22.jacobian_min)},
+  {2952, IN_PARAMS(cylinder_22.area_a)},
+  {2953, IN_PARAMS(cylinder_22.area_b)},
+  {2954, IN_PARAMS(cylinder_22.stroke)},
+  {2955, IN_PARAMS(cylinder_22.dead_volume_a)},
+  {2956, IN_PARAMS(cylinder_22.dead_volume_b)},
+  {2957, IN_PARAMS(cylinder_22.force_gain)},
+  {2958, IN_PARAMS(cylinder_22.velocity_gain)},
+  {2959, IN_PARAMS(cylinder_22.friction_smoothing)},
+  {2960, IN_PARAMS(cylinder_22.friction)},
+  {2961, IN_PARAMS(cylinder_22.friction_adapt)},
+  {2962, IN_PARAMS(cylinder_22.friction_rate_dt)},
+  {2963, IN_PARAMS(cylinder_22.friction_lower)},
+  {2964, IN_PARAMS(cylinder_22.friction_upper)},
+  {2966, IN_PARAMS(cylinder_22.cylinder_adapt)},
+  {2967, IN_PARAMS(cylinder_22.cylinder_rate_dt)},
+  {2968, IN_PARAMS(cylinder_22.cylinder_lower)},
+  {2969, IN_PARAMS(cylinder_22.cylinder_upper)},
+  {2971, IN_PARAMS(cylinder_22.valve_coefficients_adapt)},
+  {2972, IN_PARAMS(cylinder_22.valve_coefficients_rate_dt)},
+  {2973, IN_PARAMS(cylinder_22.valve_coefficients_lower)},
+  {2974, IN_PARAMS(cylinder_22.valve_coefficients_upper)},
+  {2975, IN_PARAMS(cylinder_22.sample_time)},
+  {2976, IN_PARAMS(cylinder_22.derivative_filter)},
+  {2977, IN_PARAMS(cylinder_22.pressure_margin)},
+  {2978, IN_PARAMS(cylinder_22.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_23_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[2981] = &s->glue.sensors.q_joint_23;
-  s->arg[2982] = &s->glue.sensors.dq_joint_23;
-  s->arg[2983] = &s->buffers.references.dq_r_joint_23;
-  s->arg[2984] = &s->buffers.references.ddq_r_joint_23;
-  s->arg[2985] = &s->buffers.link_23.tau_r;
-  s->arg[2986] = &s->glue.sensors.p_a_cylinder_23;
-  s->arg[2987] = &s->glue.sensors.p_b_cylinder_23;
-  s->arg[2988] = &s->glue.sensors.p_s;
-  s->arg[2989] = &s->glue.sensors.p_t;
-  s->arg[2990] = &s->primed;
-  s->arg[2991] = &s->cylinder_23.f_pr_previous;
-  s->arg[2992] = &s->cylinder_23.df_pr_previous;
-  s->arg[2993] = &p->cylinder_23.mount_a;
-  s->arg[2994] = &p->cylinder_23.mount_b;
-  s->arg[2995] = &p->cylinder_23.mount_phi0;
-  s->arg[2996] = &p->cylinder_23.closed_length;
-  s->arg[2997] = &p->cylinder_23.jacobian_sign;
-  s->arg[2998] = &p->cylinder_23.jacobian_min;
-  s->arg[2999] = &p->cylinder_23.area_a;
-  s->arg[3000] = &p->cylinder_23.area_b;
-  s->arg[3001] = &p->cylinder_23.stroke;
-  s->arg[3002] = &p->cylinder_23.dead_volume_a;
-  s->arg[3003] = &p->cylinder_23.dead_volume_b;
-  s->arg[3004] = &p->cylinder_23.force_gain;
-  s->arg[3005] = &p->cylinder_23.velocity_gain;
-  s->arg[3006] = &p->cylinder_23.friction_smoothing;
-  s->arg[3007] = s->cylinder_23.friction_hat;
-  s->arg[3008] = &p->cylinder_23.friction_adapt;
-  s->arg[3009] = p->cylinder_23.friction_rate_dt;
-  s->arg[3010] = p->cylinder_23.friction_lower;
-  s->arg[3011] = p->cylinder_23.friction_upper;
-  s->arg[3013] = &p->cylinder_23.cylinder_adapt;
-  s->arg[3014] = p->cylinder_23.cylinder_rate_dt;
-  s->arg[3015] = p->cylinder_23.cylinder_lower;
-  s->arg[3016] = p->cylinder_23.cylinder_upper;
-  s->arg[3018] = &p->cylinder_23.valve_coefficients_adapt;
-  s->arg[3019] = p->cylinder_23.valve_coefficients_rate_dt;
-  s->arg[3020] = p->cylinder_23.valve_coefficients_lower;
-  s->arg[3021] = p->cylinder_23.valve_coefficients_upper;
-  s->arg[3022] = &p->cylinder_23.sample_time;
-  s->arg[3023] = &p->cylinder_23.derivative_filter;
-  s->arg[3024] = &p->cylinder_23.pressure_margin;
-  s->arg[3025] = &p->cylinder_23.stroke_margin;
-  s->arg[3026] = s->buffers.link_23.joint_rotation;
-  s->arg[3027] = s->buffers.cylinder_23.mount_phi0_trig;
-  s->res[942] = &s->buffers.cylinder_23.u;
-  s->res[943] = &s->buffers.cylinder_23.f_pr;
-  s->res[944] = &s->buffers.cylinder_23.f_p;
-  s->res[945] = &s->buffers.cylinder_23.x;
-  s->res[946] = &s->buffers.cylinder_23.dx_r;
-  s->res[947] = s->buffers.cylinder_23.flags;
-  s->res[948] = &s->buffers.cylinder_23.f_pr_next;
-  s->res[949] = &s->buffers.cylinder_23.df_pr_next;
-  s->res[950] = s->buffers.cylinder_23.s_friction;
-  s->res[951] = s->buffers.cylinder_23.s_cylinder;
-  s->res[952] = s->buffers.cylinder_23.s_valve_coefficients;
-  s->res[953] = s->buffers.cylinder_23.friction_next;
+  {2993, IN_PARAMS(cylinder_23.mount_a)},
+  {2994, IN_PARAMS(cylinder_23.mount_b)},
+  {2995, IN_PARAMS(cylinder_23.mount_phi0)},
+  {2996, IN_PARAMS(cylinder_23.closed_length)},
+  {2997, IN_PARAMS(cylinder_23.jacobian_sign)},
+  {2998, IN_PARAMS(cylinder_23.jacobian_min)},
+  {2999, IN_PARAMS(cylinder_23.area_a)},
+  {3000, IN_PARAMS(cylinder_23.area_b)},
+  {3001, IN_PARAMS(cylinder_23.stroke)},
+  {3002, IN_PARAMS(cylinder_23.dead_volume_a)},
+  {3003, IN_PARAMS(cylinder_23.dead_volume_b)},
+  {3004, IN_PARAMS(cylinder_23.force_gain)},
+  {3005, IN_PARAMS(cylinder_23.velocity_gain)},
+  {3006, IN_PARAMS(cylinder_23.friction_smoothing)},
+  {3008, IN_PARAMS(cylinder_23.friction_adapt)},
+  {3009, IN_PARAMS(cylinder_23.friction_rate_dt)},
+  {3010, IN_PARAMS(cylinder_23.friction_lower)},
+  {3011, IN_PARAMS(cylinder_23.friction_upper)},
+  {3013, IN_PARAMS(cylinder_23.cylinder_adapt)},
+  {3014, IN_PARAMS(cylinder_23.cylinder_rate_dt)},
+  {3015, IN_PARAMS(cylinder_23.cylinder_lower)},
+  {3016, IN_PARAMS(cylinder_23.cylinder_upper)},
+  {3018, IN_PARAMS(cylinder_23.valve_coefficients_adapt)},
+  {3019, IN_PARAMS(cylinder_23.valve_coefficients_rate_dt)},
+  {3020, IN_PARAMS(cylinder_23.valve_coefficients_lower)},
+  {3021, IN_PARAMS(cylinder_23.valve_coefficients_upper)},
+  {3022, IN_PARAMS(cylinder_23.sample_time)},
+  {3023, IN_PARAMS(cylinder_23.derivative_filter)},
+  {3024, IN_PARAMS(cylinder_23.pressure_margin)},
+  {3025, IN_PARAMS(cylinder_23.stroke_margin)},
   /* control kernel of cylinder_23_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[3028] = &s->glue.sensors.q_joint_23;
-  s->arg[3029] = &s->glue.sensors.dq_joint_23;
-  s->arg[3030] = &s->buffers.references.dq_r_joint_23;
-  s->arg[3031] = &s->buffers.references.ddq_r_joint_23;
-  s->arg[3032] = &s->buffers.link_23.tau_r;
-  s->arg[3033] = &s->glue.sensors.p_a_cylinder_23;
-  s->arg[3034] = &s->glue.sensors.p_b_cylinder_23;
-  s->arg[3035] = &s->glue.sensors.p_s;
-  s->arg[3036] = &s->glue.sensors.p_t;
-  s->arg[3037] = &s->primed;
-  s->arg[3038] = &s->cylinder_23.f_pr_previous;
-  s->arg[3039] = &s->cylinder_23.df_pr_previous;
-  s->arg[3040] = &p->cylinder_23.mount_a;
-  s->arg[3041] = &p->cylinder_23.mount_b;
-  s->arg[3042] = &p->cylinder_23.mount_phi0;
-  s->arg[3043] = &p->cylinder_23.closed_length;
-  s->arg[3044] = &p->cylinder_23.jacobian_sign;
-  s->arg[3045] = &p->cylinder_23.jacobian_min;
-  s->arg[3046] = &p->cylinder_23.area_a;
-  s->arg[3047] = &p->cylinder_23.area_b;
-  s->arg[3048] = &p->cylinder_23.stroke;
-  s->arg[3049] = &p->cylinder_23.dead_volume_a;
-  s->arg[3050] = &p->cylinder_23.dead_volume_b;
-  s->arg[3051] = &p->cylinder_23.force_gain;
-  s->arg[3052] = &p->cylinder_23.velocity_gain;
-  s->arg[3053] = &p->cylinder_23.friction_smoothing;
-  s->arg[3054] = p->cylinder_23.friction;
-  s->arg[3055] = &p->cylinder_23.friction_adapt;
-  s->arg[3056] = p->cylinder_23.friction_rate_dt;
-  s->arg[3057] = p->cylinder_23.friction_lower;
-  s->arg[3058] = p->cylinder_23.friction_upper;
-  s->arg[3060] = &p->cylinder_23.cylinder_adapt;
-  s->arg[3061] = p->cylinder_23.cylinder_rate_dt;
-  s->arg[3062] = p->cylinder_23.cylinder_lower;
-  s->arg[3063] = p->cylinder_23.cylinder_upper;
-  s->arg[3065] = &p->cylinder_23.valve_coefficients_adapt;
-  s->arg[3066] = p->cylinder_23.valve_coefficients_rate_dt;
-  s->arg[3067] = p->cylinder_23.valve_coefficients_lower;
-  s->arg[3068] = p->cylinder_23.valve_coefficients_upper;
-  s->arg[3069] = &p->cylinder_23.sample_time;
-  s->arg[3070] = &p->cylinder_23.derivative_filter;
-  s->arg[3071] = &p->cylinder_23.pressure_margin;
-  s->arg[3072] = &p->cylinder_23.stroke_margin;
-  s->arg[3073] = s->buffers.link_23.joint_rotation;
-  s->arg[3074] = s->buffers.cylinder_23.mount_phi0_trig;
-  s->res[954] = &s->buffers.cylinder_23.u;
-  s->res[955] = &s->buffers.cylinder_23.f_pr;
-  s->res[956] = &s->buffers.cylinder_23.f_p;
-  s->res[957] = &s->buffers.cylinder_23.x;
-  s->res[958] = &s->buffers.cylinder_23.dx_r;
-  s->res[959] = s->buffers.cylinder_23.flags;
-  s->res[960] = &s->buffers.cylinder_23.f_pr_next;
-  s->res[961] = &s->buffers.cylinder_23.df_pr_next;
-  s->res[962] = s->buffers.cylinder_23.s_friction;
-  s->res[963] = s->buffers.cylinder_23.s_cylinder;
-  s->res[964] = s->buffers.cylinder_23.s_valve_coefficients;
+  {3040, IN_PARAMS(cylinder_23.mount_a)},
+  {3041, IN_PARAMS(cylinder_23.mount_b)},
+  {3042, IN_PARAMS(cylinder_23.mount_phi0)},
+  {3043, IN_PARAMS(cylinder_23.closed_length)},
+  {3044, IN_PARAMS(cylinder_23.jacobian_sign)},
+  {3045, IN_PARAMS(cylinder_23.jacobian_min)},
+  {3046, IN_PARAMS(cylinder_23.area_a)},
+  {3047, IN_PARAMS(cylinder_23.area_b)},
+  {3048, IN_PARAMS(cylinder_23.stroke)},
+  {3049, IN_PARAMS(cylinder_23.dead_volume_a)},
+  {3050, IN_PARAMS(cylinder_23.dead_volume_b)},
+  {3051, IN_PARAMS(cylinder_23.force_gain)},
+  {3052, IN_PARAMS(cylinder_23.velocity_gain)},
+  {3053, IN_PARAMS(cylinder_23.friction_smoothing)},
+  {3054, IN_PARAMS(cylinder_23.friction)},
+  {3055, IN_PARAMS(cylinder_23.friction_adapt)},
+  {3056, IN_PARAMS(cylinder_23.friction_rate_dt)},
+  {3057, IN_PARAMS(cylinder_23.friction_lower)},
+  {3058, IN_PARAMS(cylinder_23.friction_upper)},
+  {3060, IN_PARAMS(cylinder_23.cylinder_adapt)},
+  {3061, IN_PARAMS(cylinder_23.cylinder_rate_dt)},
+  {3062, IN_PARAMS(cylinder_23.cylinder_lower)},
+  {3063, IN_PARAMS(cylinder_23.cylinder_upper)},
+  {3065, IN_PARAMS(cylinder_23.valve_coefficients_adapt)},
+  {3066, IN_PARAMS(cylinder_23.valve_coefficients_rate_dt)},
+  {3067, IN_PARAMS(cylinder_23.valve_coefficients_lower)},
+  {3068, IN_PARAMS(cylinder_23.valve_coefficients_upper)},
+  {3069, IN_PARAMS(cylinder_23.sample_time)},
+  {3070, IN_PARAMS(cylinder_23.derivative_filter)},
+  {3071, IN_PARAMS(cylinder_23.pressure_margin)},
+  {3072, IN_PARAMS(cylinder_23.stroke_margin)},
   /* control+adapt_friction kernel of cylinder_24_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  s->arg[3075] = &s->glue.sensors.q_joint_24;
-  s->arg[3076] = &s->glue.sensors.dq_joint_24;
-  s->arg[3077] = &s->buffers.references.dq_r_joint_24;
-  s->arg[3078] = &s->buffers.references.ddq_r_joint_24;
-  s->arg[3079] = &s->buffers.link_24.tau_r;
-  s->arg[3080] = &s->glue.sensors.p_a_cylinder_24;
-  s->arg[3081] = &s->glue.sensors.p_b_cylinder_24;
-  s->arg[3082] = &s->glue.sensors.p_s;
-  s->arg[3083] = &s->glue.sensors.p_t;
-  s->arg[3084] = &s->primed;
-  s->arg[3085] = &s->cylinder_24.f_pr_previous;
-  s->arg[3086] = &s->cylinder_24.df_pr_previous;
-  s->arg[3087] = &p->cylinder_24.mount_a;
-  s->arg[3088] = &p->cylinder_24.mount_b;
-  s->arg[3089] = &p->cylinder_24.mount_phi0;
-  s->arg[3090] = &p->cylinder_24.closed_length;
-  s->arg[3091] = &p->cylinder_24.jacobian_sign;
-  s->arg[3092] = &p->cylinder_24.jacobian_min;
-  s->arg[3093] = &p->cylinder_24.area_a;
-  s->arg[3094] = &p->cylinder_24.area_b;
-  s->arg[3095] = &p->cylinder_24.stroke;
-  s->arg[3096] = &p->cylinder_24.dead_volume_a;
-  s->arg[3097] = &p->cylinder_24.dead_volume_b;
-  s->arg[3098] = &p->cylinder_24.force_gain;
-  s->arg[3099] = &p->cylinder_24.velocity_gain;
-  s->arg[3100] = &p->cylinder_24.friction_smoothing;
-  s->arg[3101] = s->cylinder_24.friction_hat;
-  s->arg[3102] = &p->cylinder_24.friction_adapt;
-  s->arg[3103] = p->cylinder_24.friction_rate_dt;
-  s->arg[3104] = p->cylinder_24.friction_lower;
-  s->arg[3105] = p->cylinder_24.friction_upper;
-  s->arg[3107] = &p->cylinder_24.cylinder_adapt;
-  s->arg[3108] = p->cylinder_24.cylinder_rate_dt;
-  s->arg[3109] = p->cylinder_24.cylinder_lower;
-  s->arg[3110] = p->cylinder_24.cylinder_upper;
-  s->arg[3112] = &p->cylinder_24.valve_coefficients_adapt;
-  s->arg[3113] = p->cylinder_24.valve_coefficients_rate_dt;
-  s->arg[3114] = p->cylinder_24.valve_coefficients_lower;
-  s->arg[3115] = p->cylinder_24.valve_coefficients_upper;
-  s->arg[3116] = &p->cylinder_24.sample_time;
-  s->arg[3117] = &p->cylinder_24.derivative_filter;
-  s->arg[3118] = &p->cylinder_24.pressure_margin;
-  s->arg[3119] = &p->cylinder_24.stroke_margin;
-  s->arg[3120] = s->buffers.link_24.joint_rotation;
-  s->arg[3121] = s->buffers.cylinder_24.mount_phi0_trig;
-  s->res[965] = &s->buffers.cylinder_24.u;
-  s->res[966] = &s->buffers.cylinder_24.f_pr;
-  s->res[967] = &s->buffers.cylinder_24.f_p;
-  s->res[968] = &s->buffers.cylinder_24.x;
-  s->res[969] = &s->buffers.cylinder_24.dx_r;
-  s->res[970] = s->buffers.cylinder_24.flags;
-  s->res[971] = &s->buffers.cylinder_24.f_pr_next;
-  s->res[972] = &s->buffers.cylinder_24.df_pr_next;
-  s->res[973] = s->buffers.cylinder_24.s_friction;
-  s->res[974] = s->buffers.cylinder_24.s_cylinder;
-  s->res[975] = s->buffers.cylinder_24.s_valve_coefficients;
-  s->res[976] = s->buffers.cylinder_24.friction_next;
+  {3087, IN_PARAMS(cylinder_24.mount_a)},
+  {3088, IN_PARAMS(cylinder_24.mount_b)},
+  {3089, IN_PARAMS(cylinder_24.mount_phi0)},
+  {3090, IN_PARAMS(cylinder_24.closed_length)},
+  {3091, IN_PARAMS(cylinder_24.jacobian_sign)},
+  {3092, IN_PARAMS(cylinder_24.jacobian_min)},
+  {3093, IN_PARAMS(cylinder_24.area_a)},
+  {3094, IN_PARAMS(cylinder_24.area_b)},
+  {3095, IN_PARAMS(cylinder_24.stroke)},
+  {3096, IN_PARAMS(cylinder_24.dead_volume_a)},
+  {3097, IN_PARAMS(cylinder_24.dead_volume_b)},
+  {3098, IN_PARAMS(cylinder_24.force_gain)},
+  {3099, IN_PARAMS(cylinder_24.velocity_gain)},
+  {3100, IN_PARAMS(cylinder_24.friction_smoothing)},
+  {3102, IN_PARAMS(cylinder_24.friction_adapt)},
+  {3103, IN_PARAMS(cylinder_24.friction_rate_dt)},
+  {3104, IN_PARAMS(cylinder_24.friction_lower)},
+  {3105, IN_PARAMS(cylinder_24.friction_upper)},
+  {3107, IN_PARAMS(cylinder_24.cylinder_adapt)},
+  {3108, IN_PARAMS(cylinder_24.cylinder_rate_dt)},
+  {3109, IN_PARAMS(cylinder_24.cylinder_lower)},
+  {3110, IN_PARAMS(cylinder_24.cylinder_upper)},
+  {3112, IN_PARAMS(cylinder_24.valve_coefficients_adapt)},
+  {3113, IN_PARAMS(cylinder_24.valve_coefficients_rate_dt)},
+  {3114, IN_PARAMS(cylinder_24.valve_coefficients_lower)},
+  {3115, IN_PARAMS(cylinder_24.valve_coefficients_upper)},
+  {3116, IN_PARAMS(cylinder_24.sample_time)},
+  {3117, IN_PARAMS(cylinder_24.derivative_filter)},
+  {3118, IN_PARAMS(cylinder_24.pressure_margin)},
+  {3119, IN_PARAMS(cylinder_24.stroke_margin)},
   /* control kernel of cylinder_24_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  s->arg[3122] = &s->glue.sensors.q_joint_24;
-  s->arg[3123] = &s->glue.sensors.dq_joint_24;
-  s->arg[3124] = &s->buffers.references.dq_r_joint_24;
-  s->arg[3125] = &s->buffers.references.ddq_r_joint_24;
-  s->arg[3126] = &s->buffers.link_24.tau_r;
-  s->arg[3127] = &s->glue.sensors.p_a_cylinder_24;
-  s->arg[3128] = &s->glue.sensors.p_b_cylinder_24;
-  s->arg[3129] = &s->glue.sensors.p_s;
-  s->arg[3130] = &s->glue.sensors.p_t;
-  s->arg[3131] = &s->primed;
-  s->arg[3132] = &s->cylinder_24.f_pr_previous;
-  s->arg[3133] = &s->cylinder_24.df_pr_previous;
-  s->arg[3134] = &p->cylinder_24.mount_a;
-  s->arg[3135] = &p->cylinder_24.mount_b;
-  s->arg[3136] = &p->cylinder_24.mount_phi0;
-  s->arg[3137] = &p->cylinder_24.closed_length;
-  s->arg[3138] = &p->cylinder_24.jacobian_sign;
-  s->arg[3139] = &p->cylinder_24.jacobian_min;
-  s->arg[3140] = &p->cylinder_24.area_a;
-  s->arg[3141] = &p->cylinder_24.area_b;
-  s->arg[3142] = &p->cylinder_24.stroke;
-  s->arg[3143] = &p->cylinder_24.dead_volume_a;
-  s->arg[3144] = &p->cylinder_24.dead_volume_b;
-  s->arg[3145] = &p->cylinder_24.force_gain;
-  s->arg[3146] = &p->cylinder_24.velocity_gain;
-  s->arg[3147] = &p->cylinder_24.friction_smoothing;
-  s->arg[3148] = p->cylinder_24.friction;
-  s->arg[3149] = &p->cylinder_24.friction_adapt;
-  s->arg[3150] = p->cylinder_24.friction_rate_dt;
-  s->arg[3151] = p->cylinder_24.friction_lower;
-  s->arg[3152] = p->cylinder_24.friction_upper;
-  s->arg[3154] = &p->cylinder_24.cylinder_adapt;
-  s->arg[3155] = p->cylinder_24.cylinder_rate_dt;
-  s->arg[3156] = p->cylinder_24.cylinder_lower;
-  s->arg[3157] = p->cylinder_24.cylinder_upper;
-  s->arg[3159] = &p->cylinder_24.valve_coefficients_adapt;
-  s->arg[3160] = p->cylinder_24.valve_coefficients_rate_dt;
-  s->arg[3161] = p->cylinder_24.valve_coefficients_lower;
-  s->arg[3162] = p->cylinder_24.valve_coefficients_upper;
-  s->arg[3163] = &p->cylinder_24.sample_time;
-  s->arg[3164] = &p->cylinder_24.derivative_filter;
-  s->arg[3165] = &p->cylinder_24.pressure_margin;
-  s->arg[3166] = &p->cylinder_24.stroke_margin;
-  s->arg[3167] = s->buffers.link_24.joint_rotation;
-  s->arg[3168] = s->buffers.cylinder_24.mount_phi0_trig;
-  s->res[977] = &s->buffers.cylinder_24.u;
-  s->res[978] = &s->buffers.cylinder_24.f_pr;
-  s->res[979] = &s->buffers.cylinder_24.f_p;
-  s->res[980] = &s->buffers.cylinder_24.x;
-  s->res[981] = &s->buffers.cylinder_24.dx_r;
-  s->res[982] = s->buffers.cylinder_24.flags;
-  s->res[983] = &s->buffers.cylinder_24.f_pr_next;
-  s->res[984] = &s->buffers.cylinder_24.df_pr_next;
-  s->res[985] = s->buffers.cylinder_24.s_friction;
-  s->res[986] = s->buffers.cylinder_24.s_cylinder;
-  s->res[987] = s->buffers.cylinder_24.s_valve_coefficients;
+  {3134, IN_PARAMS(cylinder_24.mount_a)},
+  {3135, IN_PARAMS(cylinder_24.mount_b)},
+  {3136, IN_PARAMS(cylinder_24.mount_phi0)},
+  {3137, IN_PARAMS(cylinder_24.closed_length)},
+  {3138, IN_PARAMS(cylinder_24.jacobian_sign)},
+  {3139, IN_PARAMS(cylinder_24.jacobian_min)},
+  {3140, IN_PARAMS(cylinder_24.area_a)},
+  {3141, IN_PARAMS(cylinder_24.area_b)},
+  {3142, IN_PARAMS(cylinder_24.stroke)},
+  {3143, IN_PARAMS(cylinder_24.dead_volume_a)},
+  {3144, IN_PARAMS(cylinder_24.dead_volume_b)},
+  {3145, IN_PARAMS(cylinder_24.force_gain)},
+  {3146, IN_PARAMS(cylinder_24.velocity_gain)},
+  {3147, IN_PARAMS(cylinder_24.friction_smoothing)},
+  {3148, IN_PARAMS(cylinder_24.friction)},
+  {3149, IN_PARAMS(cylinder_24.friction_adapt)},
+  {3150, IN_PARAMS(cylinder_24.friction_rate_dt)},
+  {3151, IN_PARAMS(cylinder_24.friction_lower)},
+  {3152, IN_PARAMS(cylinder_24.friction_upper)},
+  {3154, IN_PARAMS(cylinder_24.cylinder_adapt)},
+  {3155, IN_PARAMS(cylinder_24.cylinder_rate_dt)},
+  {3156, IN_PARAMS(cylinder_24.cylinder_lower)},
+  {3157, IN_PARAMS(cylinder_24.cylinder_upper)},
+  {3159, IN_PARAMS(cylinder_24.valve_coefficients_adapt)},
+  {3160, IN_PARAMS(cylinder_24.valve_coefficients_rate_dt)},
+  {3161, IN_PARAMS(cylinder_24.valve_coefficients_lower)},
+  {3162, IN_PARAMS(cylinder_24.valve_coefficients_upper)},
+  {3163, IN_PARAMS(cylinder_24.sample_time)},
+  {3164, IN_PARAMS(cylinder_24.derivative_filter)},
+  {3165, IN_PARAMS(cylinder_24.pressure_margin)},
+  {3166, IN_PARAMS(cylinder_24.stroke_margin)},
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
-  s->arg[3170] = s->buffers.cylinder_01.s_cylinder;
-  s->arg[3171] = p->cylinder_01.cylinder_rate_dt;
-  s->arg[3172] = p->cylinder_01.cylinder_lower;
-  s->arg[3173] = p->cylinder_01.cylinder_upper;
-  s->res[988] = s->buffers.cylinder_01.cylinder_next;
+  {3171, IN_PARAMS(cylinder_01.cylinder_rate_dt)},
+  {3172, IN_PARAMS(cylinder_01.cylinder_lower)},
+  {3173, IN_PARAMS(cylinder_01.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3175] = s->buffers.cylinder_01.s_valve_coefficients;
-  s->arg[3176] = p->cylinder_01.valve_coefficients_rate_dt;
-  s->arg[3177] = p->cylinder_01.valve_coefficients_lower;
-  s->arg[3178] = p->cylinder_01.valve_coefficients_upper;
-  s->res[989] = s->buffers.cylinder_01.valve_coefficients_next;
+  {3176, IN_PARAMS(cylinder_01.valve_coefficients_rate_dt)},
+  {3177, IN_PARAMS(cylinder_01.valve_coefficients_lower)},
+  {3178, IN_PARAMS(cylinder_01.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3180] = s->buffers.cylinder_02.s_cylinder;
-  s->arg[3181] = p->cylinder_02.cylinder_rate_dt;
-  s->arg[3182] = p->cylinder_02.cylinder_lower;
-  s->arg[3183] = p->cylinder_02.cylinder_upper;
-  s->res[990] = s->buffers.cylinder_02.cylinder_next;
+  {3181, IN_PARAMS(cylinder_02.cylinder_rate_dt)},
+  {3182, IN_PARAMS(cylinder_02.cylinder_lower)},
+  {3183, IN_PARAMS(cylinder_02.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3185] = s->buffers.cylinder_02.s_valve_coefficients;
-  s->arg[3186] = p->cylinder_02.valve_coefficients_rate_dt;
-  s->arg[3187] = p->cylinder_02.valve_coefficients_lower;
-  s->arg[3188] = p->cylinder_02.valve_coefficients_upper;
-  s->res[991] = s->buffers.cylinder_02.valve_coefficients_next;
+  {3186, IN_PARAMS(cylinder_02.valve_coefficients_rate_dt)},
+  {3187, IN_PARAMS(cylinder_02.valve_coefficients_lower)},
+  {3188, IN_PARAMS(cylinder_02.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3190] = s->buffers.cylinder_03.s_cylinder;
-  s->arg[3191] = p->cylinder_03.cylinder_rate_dt;
-  s->arg[3192] = p->cylinder_03.cylinder_lower;
-  s->arg[3193] = p->cylinder_03.cylinder_upper;
-  s->res[992] = s->buffers.cylinder_03.cylinder_next;
+  {3191, IN_PARAMS(cylinder_03.cylinder_rate_dt)},
+  {3192, IN_PARAMS(cylinder_03.cylinder_lower)},
+  {3193, IN_PARAMS(cylinder_03.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3195] = s->buffers.cylinder_03.s_valve_coefficients;
-  s->arg[3196] = p->cylinder_03.valve_coefficients_rate_dt;
-  s->arg[3197] = p->cylinder_03.valve_coefficients_lower;
-  s->arg[3198] = p->cylinder_03.valve_coefficients_upper;
-  s->res[993] = s->buffers.cylinder_03.valve_coefficients_next;
+  {3196, IN_PARAMS(cylinder_03.valve_coefficients_rate_dt)},
+  {3197, IN_PARAMS(cylinder_03.valve_coefficients_lower)},
+  {3198, IN_PARAMS(cylinder_03.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3200] = s->buffers.cylinder_04.s_cylinder;
-  s->arg[3201] = p->cylinder_04.cylinder_rate_dt;
-  s->arg[3202] = p->cylinder_04.cylinder_lower;
-  s->arg[3203] = p->cylinder_04.cylinder_upper;
-  s->res[994] = s->buffers.cylinder_04.cylinder_next;
+  {3201, IN_PARAMS(cylinder_04.cylinder_rate_dt)},
+  {3202, IN_PARAMS(cylinder_04.cylinder_lower)},
+  {3203, IN_PARAMS(cylinder_04.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3205] = s->buffers.cylinder_04.s_valve_coefficients;
-  s->arg[3206] = p->cylinder_04.valve_coefficients_rate_dt;
-  s->arg[3207] = p->cylinder_04.valve_coefficients_lower;
-  s->arg[3208] = p->cylinder_04.valve_coefficients_upper;
-  s->res[995] = s->buffers.cylinder_04.valve_coefficients_next;
+  {3206, IN_PARAMS(cylinder_04.valve_coefficients_rate_dt)},
+  {3207, IN_PARAMS(cylinder_04.valve_coefficients_lower)},
+  {3208, IN_PARAMS(cylinder_04.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3210] = s->buffers.cylinder_05.s_cylinder;
-  s->arg[3211] = p->cylinder_05.cylinder_rate_dt;
-  s->arg[3212] = p->cylinder_05.cylinder_lower;
-  s->arg[3213] = p->cylinder_05.cylinder_upper;
-  s->res[996] = s->buffers.cylinder_05.cylinder_next;
+  {3211, IN_PARAMS(cylinder_05.cylinder_rate_dt)},
+  {3212, IN_PARAMS(cylinder_05.cylinder_lower)},
+  {3213, IN_PARAMS(cylinder_05.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3215] = s->buffers.cylinder_05.s_valve_coefficients;
-  s->arg[3216] = p->cylinder_05.valve_coefficients_rate_dt;
-  s->arg[3217] = p->cylinder_05.valve_coefficients_lower;
-  s->arg[3218] = p->cylinder_05.valve_coefficients_upper;
-  s->res[997] = s->buffers.cylinder_05.valve_coefficients_next;
+  {3216, IN_PARAMS(cylinder_05.valve_coefficients_rate_dt)},
+  {3217, IN_PARAMS(cylinder_05.valve_coefficients_lower)},
+  {3218, IN_PARAMS(cylinder_05.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3220] = s->buffers.cylinder_06.s_cylinder;
-  s->arg[3221] = p->cylinder_06.cylinder_rate_dt;
-  s->arg[3222] = p->cylinder_06.cylinder_lower;
-  s->arg[3223] = p->cylinder_06.cylinder_upper;
-  s->res[998] = s->buffers.cylinder_06.cylinder_next;
+  {3221, IN_PARAMS(cylinder_06.cylinder_rate_dt)},
+  {3222, IN_PARAMS(cylinder_06.cylinder_lower)},
+  {3223, IN_PARAMS(cylinder_06.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3225] = s->buffers.cylinder_06.s_valve_coefficients;
-  s->arg[3226] = p->cylinder_06.valve_coefficients_rate_dt;
-  s->arg[3227] = p->cylinder_06.valve_coefficients_lower;
-  s->arg[3228] = p->cylinder_06.valve_coefficients_upper;
-  s->res[999] = s->buffers.cylinder_06.valve_coefficients_next;
+  {3226, IN_PARAMS(cylinder_06.valve_coefficients_rate_dt)},
+  {3227, IN_PARAMS(cylinder_06.valve_coefficients_lower)},
+  {3228, IN_PARAMS(cylinder_06.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3230] = s->buffers.cylinder_07.s_cylinder;
-  s->arg[3231] = p->cylinder_07.cylinder_rate_dt;
-  s->arg[3232] = p->cylinder_07.cylinder_lower;
-  s->arg[3233] = p->cylinder_07.cylinder_upper;
-  s->res[1000] = s->buffers.cylinder_07.cylinder_next;
+  {3231, IN_PARAMS(cylinder_07.cylinder_rate_dt)},
+  {3232, IN_PARAMS(cylinder_07.cylinder_lower)},
+  {3233, IN_PARAMS(cylinder_07.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_07_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3235] = s->buffers.cylinder_07.s_valve_coefficients;
-  s->arg[3236] = p->cylinder_07.valve_coefficients_rate_dt;
-  s->arg[3237] = p->cylinder_07.valve_coefficients_lower;
-  s->arg[3238] = p->cylinder_07.valve_coefficients_upper;
-  s->res[1001] = s->buffers.cylinder_07.valve_coefficients_next;
+  {3236, IN_PARAMS(cylinder_07.valve_coefficients_rate_dt)},
+  {3237, IN_PARAMS(cylinder_07.valve_coefficients_lower)},
+  {3238, IN_PARAMS(cylinder_07.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3240] = s->buffers.cylinder_08.s_cylinder;
-  s->arg[3241] = p->cylinder_08.cylinder_rate_dt;
-  s->arg[3242] = p->cylinder_08.cylinder_lower;
-  s->arg[3243] = p->cylinder_08.cylinder_upper;
-  s->res[1002] = s->buffers.cylinder_08.cylinder_next;
+  {3241, IN_PARAMS(cylinder_08.cylinder_rate_dt)},
+  {3242, IN_PARAMS(cylinder_08.cylinder_lower)},
+  {3243, IN_PARAMS(cylinder_08.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_08_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3245] = s->buffers.cylinder_08.s_valve_coefficients;
-  s->arg[3246] = p->cylinder_08.valve_coefficients_rate_dt;
-  s->arg[3247] = p->cylinder_08.valve_coefficients_lower;
-  s->arg[3248] = p->cylinder_08.valve_coefficients_upper;
-  s->res[1003] = s->buffers.cylinder_08.valve_coefficients_next;
+  {3246, IN_PARAMS(cylinder_08.valve_coefficients_rate_dt)},
+  {3247, IN_PARAMS(cylinder_08.valve_coefficients_lower)},
+  {3248, IN_PARAMS(cylinder_08.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3250] = s->buffers.cylinder_09.s_cylinder;
-  s->arg[3251] = p->cylinder_09.cylinder_rate_dt;
-  s->arg[3252] = p->cylinder_09.cylinder_lower;
-  s->arg[3253] = p->cylinder_09.cylinder_upper;
-  s->res[1004] = s->buffers.cylinder_09.cylinder_next;
+  {3251, IN_PARAMS(cylinder_09.cylinder_rate_dt)},
+  {3252, IN_PARAMS(cylinder_09.cylinder_lower)},
+  {3253, IN_PARAMS(cylinder_09.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_09_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3255] = s->buffers.cylinder_09.s_valve_coefficients;
-  s->arg[3256] = p->cylinder_09.valve_coefficients_rate_dt;
-  s->arg[3257] = p->cylinder_09.valve_coefficients_lower;
-  s->arg[3258] = p->cylinder_09.valve_coefficients_upper;
-  s->res[1005] = s->buffers.cylinder_09.valve_coefficients_next;
+  {3256, IN_PARAMS(cylinder_09.valve_coefficients_rate_dt)},
+  {3257, IN_PARAMS(cylinder_09.valve_coefficients_lower)},
+  {3258, IN_PARAMS(cylinder_09.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3260] = s->buffers.cylinder_10.s_cylinder;
-  s->arg[3261] = p->cylinder_10.cylinder_rate_dt;
-  s->arg[3262] = p->cylinder_10.cylinder_lower;
-  s->arg[3263] = p->cylinder_10.cylinder_upper;
-  s->res[1006] = s->buffers.cylinder_10.cylinder_next;
+  {3261, IN_PARAMS(cylinder_10.cylinder_rate_dt)},
+  {3262, IN_PARAMS(cylinder_10.cylinder_lower)},
+  {3263, IN_PARAMS(cylinder_10.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_10_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3265] = s->buffers.cylinder_10.s_valve_coefficients;
-  s->arg[3266] = p->cylinder_10.valve_coefficients_rate_dt;
-  s->arg[3267] = p->cylinder_10.valve_coefficients_lower;
-  s->arg[3268] = p->cylinder_10.valve_coefficients_upper;
-  s->res[1007] = s->buffers.cylinder_10.valve_coefficients_next;
+  {3266, IN_PARAMS(cylinder_10.valve_coefficients_rate_dt)},
+  {3267, IN_PARAMS(cylinder_10.valve_coefficients_lower)},
+  {3268, IN_PARAMS(cylinder_10.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3270] = s->buffers.cylinder_11.s_cylinder;
-  s->arg[3271] = p->cylinder_11.cylinder_rate_dt;
-  s->arg[3272] = p->cylinder_11.cylinder_lower;
-  s->arg[3273] = p->cylinder_11.cylinder_upper;
-  s->res[1008] = s->buffers.cylinder_11.cylinder_next;
+  {3271, IN_PARAMS(cylinder_11.cylinder_rate_dt)},
+  {3272, IN_PARAMS(cylinder_11.cylinder_lower)},
+  {3273, IN_PARAMS(cylinder_11.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_11_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3275] = s->buffers.cylinder_11.s_valve_coefficients;
-  s->arg[3276] = p->cylinder_11.valve_coefficients_rate_dt;
-  s->arg[3277] = p->cylinder_11.valve_coefficients_lower;
-  s->arg[3278] = p->cylinder_11.valve_coefficients_upper;
-  s->res[1009] = s->buffers.cylinder_11.valve_coefficients_next;
+  {3276, IN_PARAMS(cylinder_11.valve_coefficients_rate_dt)},
+  {3277, IN_PARAMS(cylinder_11.valve_coefficients_lower)},
+  {3278, IN_PARAMS(cylinder_11.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3280] = s->buffers.cylinder_12.s_cylinder;
-  s->arg[3281] = p->cylinder_12.cylinder_rate_dt;
-  s->arg[3282] = p->cylinder_12.cylinder_lower;
-  s->arg[3283] = p->cylinder_12.cylinder_upper;
-  s->res[1010] = s->buffers.cylinder_12.cylinder_next;
+  {3281, IN_PARAMS(cylinder_12.cylinder_rate_dt)},
+  {3282, IN_PARAMS(cylinder_12.cylinder_lower)},
+  {3283, IN_PARAMS(cylinder_12.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_12_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3285] = s->buffers.cylinder_12.s_valve_coefficients;
-  s->arg[3286] = p->cylinder_12.valve_coefficients_rate_dt;
-  s->arg[3287] = p->cylinder_12.valve_coefficients_lower;
-  s->arg[3288] = p->cylinder_12.valve_coefficients_upper;
-  s->res[1011] = s->buffers.cylinder_12.valve_coefficients_next;
+  {3286, IN_PARAMS(cylinder_12.valve_coefficients_rate_dt)},
+  {3287, IN_PARAMS(cylinder_12.valve_coefficients_lower)},
+  {3288, IN_PARAMS(cylinder_12.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_13_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3290] = s->buffers.cylinder_13.s_cylinder;
-  s->arg[3291] = p->cylinder_13.cylinder_rate_dt;
-  s->arg[3292] = p->cylinder_13.cylinder_lower;
-  s->arg[3293] = p->cylinder_13.cylinder_upper;
-  s->res[1012] = s->buffers.cylinder_13.cylinder_next;
+  {3291, IN_PARAMS(cylinder_13.cylinder_rate_dt)},
+  {3292, IN_PARAMS(cylinder_13.cylinder_lower)},
+  {3293, IN_PARAMS(cylinder_13.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_13_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3295] = s->buffers.cylinder_13.s_valve_coefficients;
-  s->arg[3296] = p->cylinder_13.valve_coefficients_rate_dt;
-  s->arg[3297] = p->cylinder_13.valve_coefficients_lower;
-  s->arg[3298] = p->cylinder_13.valve_coefficients_upper;
-  s->res[1013] = s->buffers.cylinder_13.valve_coefficients_next;
+  {3296, IN_PARAMS(cylinder_13.valve_coefficients_rate_dt)},
+  {3297, IN_PARAMS(cylinder_13.valve_coefficients_lower)},
+  {3298, IN_PARAMS(cylinder_13.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_14_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3300] = s->buffers.cylinder_14.s_cylinder;
-  s->arg[3301] = p->cylinder_14.cylinder_rate_dt;
-  s->arg[3302] = p->cylinder_14.cylinder_lower;
-  s->arg[3303] = p->cylinder_14.cylinder_upper;
-  s->res[1014] = s->buffers.cylinder_14.cylinder_next;
+  {3301, IN_PARAMS(cylinder_14.cylinder_rate_dt)},
+  {3302, IN_PARAMS(cylinder_14.cylinder_lower)},
+  {3303, IN_PARAMS(cylinder_14.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_14_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3305] = s->buffers.cylinder_14.s_valve_coefficients;
-  s->arg[3306] = p->cylinder_14.valve_coefficients_rate_dt;
-  s->arg[3307] = p->cylinder_14.valve_coefficients_lower;
-  s->arg[3308] = p->cylinder_14.valve_coefficients_upper;
-  s->res[1015] = s->buffers.cylinder_14.valve_coefficients_next;
+  {3306, IN_PARAMS(cylinder_14.valve_coefficients_rate_dt)},
+  {3307, IN_PARAMS(cylinder_14.valve_coefficients_lower)},
+  {3308, IN_PARAMS(cylinder_14.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_15_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3310] = s->buffers.cylinder_15.s_cylinder;
-  s->arg[3311] = p->cylinder_15.cylinder_rate_dt;
-  s->arg[3312] = p->cylinder_15.cylinder_lower;
-  s->arg[3313] = p->cylinder_15.cylinder_upper;
-  s->res[1016] = s->buffers.cylinder_15.cylinder_next;
+  {3311, IN_PARAMS(cylinder_15.cylinder_rate_dt)},
+  {3312, IN_PARAMS(cylinder_15.cylinder_lower)},
+  {3313, IN_PARAMS(cylinder_15.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_15_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3315] = s->buffers.cylinder_15.s_valve_coefficients;
-  s->arg[3316] = p->cylinder_15.valve_coefficients_rate_dt;
-  s->arg[3317] = p->cylinder_15.valve_coefficients_lower;
-  s->arg[3318] = p->cylinder_15.valve_coefficients_upper;
-  s->res[1017] = s->buffers.cylinder_15.valve_coefficients_next;
+  {3316, IN_PARAMS(cylinder_15.valve_coefficients_rate_dt)},
+  {3317, IN_PARAMS(cylinder_15.valve_coefficients_lower)},
+  {3318, IN_PARAMS(cylinder_15.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_16_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3320] = s->buffers.cylinder_16.s_cylinder;
-  s->arg[3321] = p->cylinder_16.cylinder_rate_dt;
-  s->arg[3322] = p->cylinder_16.cylinder_lower;
-  s->arg[3323] = p->cylinder_16.cylinder_upper;
-  s->res[1018] = s->buffers.cylinder_16.cylinder_next;
+  {3321, IN_PARAMS(cylinder_16.cylinder_rate_dt)},
+  {3322, IN_PARAMS(cylinder_16.cylinder_lower)},
+  {3323, IN_PARAMS(cylinder_16.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_16_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3325] = s->buffers.cylinder_16.s_valve_coefficients;
-  s->arg[3326] = p->cylinder_16.valve_coefficients_rate_dt;
-  s->arg[3327] = p->cylinder_16.valve_coefficients_lower;
-  s->arg[3328] = p->cylinder_16.valve_coefficients_upper;
-  s->res[1019] = s->buffers.cylinder_16.valve_coefficients_next;
+  {3326, IN_PARAMS(cylinder_16.valve_coefficients_rate_dt)},
+  {3327, IN_PARAMS(cylinder_16.valve_coefficients_lower)},
+  {3328, IN_PARAMS(cylinder_16.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_17_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3330] = s->buffers.cylinder_17.s_cylinder;
-  s->arg[3331] = p->cylinder_17.cylinder_rate_dt;
-  s->arg[3332] = p->cylinder_17.cylinder_lower;
-  s->arg[3333] = p->cylinder_17.cylinder_upper;
-  s->res[1020] = s->buffers.cylinder_17.cylinder_next;
+  {3331, IN_PARAMS(cylinder_17.cylinder_rate_dt)},
+  {3332, IN_PARAMS(cylinder_17.cylinder_lower)},
+  {3333, IN_PARAMS(cylinder_17.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_17_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3335] = s->buffers.cylinder_17.s_valve_coefficients;
-  s->arg[3336] = p->cylinder_17.valve_coefficients_rate_dt;
-  s->arg[3337] = p->cylinder_17.valve_coefficients_lower;
-  s->arg[3338] = p->cylinder_17.valve_coefficients_upper;
-  s->res[1021] = s->buffers.cylinder_17.valve_coefficients_next;
+  {3336, IN_PARAMS(cylinder_17.valve_coefficients_rate_dt)},
+  {3337, IN_PARAMS(cylinder_17.valve_coefficients_lower)},
+  {3338, IN_PARAMS(cylinder_17.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_18_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3340] = s->buffers.cylinder_18.s_cylinder;
-  s->arg[3341] = p->cylinder_18.cylinder_rate_dt;
-  s->arg[3342] = p->cylinder_18.cylinder_lower;
-  s->arg[3343] = p->cylinder_18.cylinder_upper;
-  s->res[1022] = s->buffers.cylinder_18.cylinder_next;
+  {3341, IN_PARAMS(cylinder_18.cylinder_rate_dt)},
+  {3342, IN_PARAMS(cylinder_18.cylinder_lower)},
+  {3343, IN_PARAMS(cylinder_18.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_18_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3345] = s->buffers.cylinder_18.s_valve_coefficients;
-  s->arg[3346] = p->cylinder_18.valve_coefficients_rate_dt;
-  s->arg[3347] = p->cylinder_18.valve_coefficients_lower;
-  s->arg[3348] = p->cylinder_18.valve_coefficients_upper;
-  s->res[1023] = s->buffers.cylinder_18.valve_coefficients_next;
+  {3346, IN_PARAMS(cylinder_18.valve_coefficients_rate_dt)},
+  {3347, IN_PARAMS(cylinder_18.valve_coefficients_lower)},
+  {3348, IN_PARAMS(cylinder_18.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_19_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3350] = s->buffers.cylinder_19.s_cylinder;
-  s->arg[3351] = p->cylinder_19.cylinder_rate_dt;
-  s->arg[3352] = p->cylinder_19.cylinder_lower;
-  s->arg[3353] = p->cylinder_19.cylinder_upper;
-  s->res[1024] = s->buffers.cylinder_19.cylinder_next;
+  {3351, IN_PARAMS(cylinder_19.cylinder_rate_dt)},
+  {3352, IN_PARAMS(cylinder_19.cylinder_lower)},
+  {3353, IN_PARAMS(cylinder_19.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_19_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3355] = s->buffers.cylinder_19.s_valve_coefficients;
-  s->arg[3356] = p->cylinder_19.valve_coefficients_rate_dt;
-  s->arg[3357] = p->cylinder_19.valve_coefficients_lower;
-  s->arg[3358] = p->cylinder_19.valve_coefficients_upper;
-  s->res[1025] = s->buffers.cylinder_19.valve_coefficients_next;
+  {3356, IN_PARAMS(cylinder_19.valve_coefficients_rate_dt)},
+  {3357, IN_PARAMS(cylinder_19.valve_coefficients_lower)},
+  {3358, IN_PARAMS(cylinder_19.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_20_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3360] = s->buffers.cylinder_20.s_cylinder;
-  s->arg[3361] = p->cylinder_20.cylinder_rate_dt;
-  s->arg[3362] = p->cylinder_20.cylinder_lower;
-  s->arg[3363] = p->cylinder_20.cylinder_upper;
-  s->res[1026] = s->buffers.cylinder_20.cylinder_next;
+  {3361, IN_PARAMS(cylinder_20.cylinder_rate_dt)},
+  {3362, IN_PARAMS(cylinder_20.cylinder_lower)},
+  {3363, IN_PARAMS(cylinder_20.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_20_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3365] = s->buffers.cylinder_20.s_valve_coefficients;
-  s->arg[3366] = p->cylinder_20.valve_coefficients_rate_dt;
-  s->arg[3367] = p->cylinder_20.valve_coefficients_lower;
-  s->arg[3368] = p->cylinder_20.valve_coefficients_upper;
-  s->res[1027] = s->buffers.cylinder_20.valve_coefficients_next;
+  {3366, IN_PARAMS(cylinder_20.valve_coefficients_rate_dt)},
+  {3367, IN_PARAMS(cylinder_20.valve_coefficients_lower)},
+  {3368, IN_PARAMS(cylinder_20.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_21_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3370] = s->buffers.cylinder_21.s_cylinder;
-  s->arg[3371] = p->cylinder_21.cylinder_rate_dt;
-  s->arg[3372] = p->cylinder_21.cylinder_lower;
-  s->arg[3373] = p->cylinder_21.cylinder_upper;
-  s->res[1028] = s->buffers.cylinder_21.cylinder_next;
+  {3371, IN_PARAMS(cylinder_21.cylinder_rate_dt)},
+  {3372, IN_PARAMS(cylinder_21.cylinder_lower)},
+  {3373, IN_PARAMS(cylinder_21.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_21_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3375] = s->buffers.cylinder_21.s_valve_coefficients;
-  s->arg[3376] = p->cylinder_21.valve_coefficients_rate_dt;
-  s->arg[3377] = p->cylinder_21.valve_coefficients_lower;
-  s->arg[3378] = p->cylinder_21.valve_coefficients_upper;
-  s->res[1029] = s->buffers.cylinder_21.valve_coefficients_next;
+  {3376, IN_PARAMS(cylinder_21.valve_coefficients_rate_dt)},
+  {3377, IN_PARAMS(cylinder_21.valve_coefficients_lower)},
+  {3378, IN_PARAMS(cylinder_21.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_22_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3380] = s->buffers.cylinder_22.s_cylinder;
-  s->arg[3381] = p->cylinder_22.cylinder_rate_dt;
-  s->arg[3382] = p->cylinder_22.cylinder_lower;
-  s->arg[3383] = p->cylinder_22.cylinder_upper;
-  s->res[1030] = s->buffers.cylinder_22.cylinder_next;
+  {3381, IN_PARAMS(cylinder_22.cylinder_rate_dt)},
+  {3382, IN_PARAMS(cylinder_22.cylinder_lower)},
+  {3383, IN_PARAMS(cylinder_22.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_22_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3385] = s->buffers.cylinder_22.s_valve_coefficients;
-  s->arg[3386] = p->cylinder_22.valve_coefficients_rate_dt;
-  s->arg[3387] = p->cylinder_22.valve_coefficients_lower;
-  s->arg[3388] = p->cylinder_22.valve_coefficients_upper;
-  s->res[1031] = s->buffers.cylinder_22.valve_coefficients_next;
+  {3386, IN_PARAMS(cylinder_22.valve_coefficients_rate_dt)},
+  {3387, IN_PARAMS(cylinder_22.valve_coefficients_lower)},
+  {3388, IN_PARAMS(cylinder_22.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_23_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3390] = s->buffers.cylinder_23.s_cylinder;
-  s->arg[3391] = p->cylinder_23.cylinder_rate_dt;
-  s->arg[3392] = p->cylinder_23.cylinder_lower;
-  s->arg[3393] = p->cylinder_23.cylinder_upper;
-  s->res[1032] = s->buffers.cylinder_23.cylinder_next;
+  {3391, IN_PARAMS(cylinder_23.cylinder_rate_dt)},
+  {3392, IN_PARAMS(cylinder_23.cylinder_lower)},
+  {3393, IN_PARAMS(cylinder_23.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_23_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3395] = s->buffers.cylinder_23.s_valve_coefficients;
-  s->arg[3396] = p->cylinder_23.valve_coefficients_rate_dt;
-  s->arg[3397] = p->cylinder_23.valve_coefficients_lower;
-  s->arg[3398] = p->cylinder_23.valve_coefficients_upper;
-  s->res[1033] = s->buffers.cylinder_23.valve_coefficients_next;
+  {3396, IN_PARAMS(cylinder_23.valve_coefficients_rate_dt)},
+  {3397, IN_PARAMS(cylinder_23.valve_coefficients_lower)},
+  {3398, IN_PARAMS(cylinder_23.valve_coefficients_upper)},
   /* adapt_cylinder kernel of cylinder_24_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  s->arg[3400] = s->buffers.cylinder_24.s_cylinder;
-  s->arg[3401] = p->cylinder_24.cylinder_rate_dt;
-  s->arg[3402] = p->cylinder_24.cylinder_lower;
-  s->arg[3403] = p->cylinder_24.cylinder_upper;
-  s->res[1034] = s->buffers.cylinder_24.cylinder_next;
+  {3401, IN_PARAMS(cylinder_24.cylinder_rate_dt)},
+  {3402, IN_PARAMS(cylinder_24.cylinder_lower)},
+  {3403, IN_PARAMS(cylinder_24.cylinder_upper)},
   /* adapt_valve_coefficients kernel of cylinder_24_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  s->arg[3405] = s->buffers.cylinder_24.s_valve_coefficients;
-  s->arg[3406] = p->cylinder_24.valve_coefficients_rate_dt;
-  s->arg[3407] = p->cylinder_24.valve_coefficients_lower;
-  s->arg[3408] = p->cylinder_24.valve_coefficients_upper;
-  s->res[1035] = s->buffers.cylinder_24.valve_coefficients_next;
+  {3406, IN_PARAMS(cylinder_24.valve_coefficients_rate_dt)},
+  {3407, IN_PARAMS(cylinder_24.valve_coefficients_lower)},
+  {3408, IN_PARAMS(cylinder_24.valve_coefficients_upper)},
+};
+static const struct pointer_binding arg_in_state[1344] = { /* s->arg into the state */
+  /* reference kernel of references_joint_01 */
+  {1, IN_STATE(glue.sensors.q_joint_01)},
+  {2, IN_STATE(glue.sensors.dq_joint_01)},
+  {3, IN_STATE(glue.references.q_d_joint_01)},
+  {4, IN_STATE(glue.references.dq_d_joint_01)},
+  {5, IN_STATE(glue.references.ddq_d_joint_01)},
+  /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
+  {7, IN_STATE(glue.sensors.q_joint_02)},
+  {8, IN_STATE(glue.sensors.dq_joint_02)},
+  {9, IN_STATE(glue.references.q_d_joint_02)},
+  {10, IN_STATE(glue.references.dq_d_joint_02)},
+  {11, IN_STATE(glue.references.ddq_d_joint_02)},
+  /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
+  {13, IN_STATE(glue.sensors.q_joint_03)},
+  {14, IN_STATE(glue.sensors.dq_joint_03)},
+  {15, IN_STATE(glue.references.q_d_joint_03)},
+  {16, IN_STATE(glue.references.dq_d_joint_03)},
+  {17, IN_STATE(glue.references.ddq_d_joint_03)},
+  /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
+  {19, IN_STATE(glue.sensors.q_joint_04)},
+  {20, IN_STATE(glue.sensors.dq_joint_04)},
+  {21, IN_STATE(glue.references.q_d_joint_04)},
+  {22, IN_STATE(glue.references.dq_d_joint_04)},
+  {23, IN_STATE(glue.references.ddq_d_joint_04)},
+  /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
+  {25, IN_STATE(glue.sensors.q_joint_05)},
+  {26, IN_STATE(glue.sensors.dq_joint_05)},
+  {27, IN_STATE(glue.references.q_d_joint_05)},
+  {28, IN_STATE(glue.references.dq_d_joint_05)},
+  {29, IN_STATE(glue.references.ddq_d_joint_05)},
+  /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
+  {31, IN_STATE(glue.sensors.q_joint_06)},
+  {32, IN_STATE(glue.sensors.dq_joint_06)},
+  {33, IN_STATE(glue.references.q_d_joint_06)},
+  {34, IN_STATE(glue.references.dq_d_joint_06)},
+  {35, IN_STATE(glue.references.ddq_d_joint_06)},
+  /* reference kernel of references_joint_07, running references_joint_01's code (identical C) */
+  {37, IN_STATE(glue.sensors.q_joint_07)},
+  {38, IN_STATE(glue.sensors.dq_joint_07)},
+  {39, IN_STATE(glue.references.q_d_joint_07)},
+  {40, IN_STATE(glue.references.dq_d_joint_07)},
+  {41, IN_STATE(glue.references.ddq_d_joint_07)},
+  /* reference kernel of references_joint_08, running references_joint_01's code (identical C) */
+  {43, IN_STATE(glue.sensors.q_joint_08)},
+  {44, IN_STATE(glue.sensors.dq_joint_08)},
+  {45, IN_STATE(glue.references.q_d_joint_08)},
+  {46, IN_STATE(glue.references.dq_d_joint_08)},
+  {47, IN_STATE(glue.references.ddq_d_joint_08)},
+  /* reference kernel of references_joint_09, running references_joint_01's code (identical C) */
+  {49, IN_STATE(glue.sensors.q_joint_09)},
+  {50, IN_STATE(glue.sensors.dq_joint_09)},
+  {51, IN_STATE(glue.references.q_d_joint_09)},
+  {52, IN_STATE(glue.references.dq_d_joint_09)},
+  {53, IN_STATE(glue.references.ddq_d_joint_09)},
+  /* reference kernel of references_joint_10, running references_joint_01's code (identical C) */
+  {55, IN_STATE(glue.sensors.q_joint_10)},
+  {56, IN_STATE(glue.sensors.dq_joint_10)},
+  {57, IN_STATE(glue.references.q_d_joint_10)},
+  {58, IN_STATE(glue.references.dq_d_joint_10)},
+  {59, IN_STATE(glue.references.ddq_d_joint_10)},
+  /* reference kernel of references_joint_11, running references_joint_01's code (identical C) */
+  {61, IN_STATE(glue.sensors.q_joint_11)},
+  {62, IN_STATE(glue.sensors.dq_joint_11)},
+  {63, IN_STATE(glue.references.q_d_joint_11)},
+  {64, IN_STATE(glue.references.dq_d_joint_11)},
+  {65, IN_STATE(glue.references.ddq_d_joint_11)},
+  /* reference kernel of references_joint_12, running references_joint_01's code (identical C) */
+  {67, IN_STATE(glue.sensors.q_joint_12)},
+  {68, IN_STATE(glue.sensors.dq_joint_12)},
+  {69, IN_STATE(glue.references.q_d_joint_12)},
+  {70, IN_STATE(glue.references.dq_d_joint_12)},
+  {71, IN_STATE(glue.references.ddq_d_joint_12)},
+  /* reference kernel of references_joint_13, running references_joint_01's code (identical C) */
+  {73, IN_STATE(glue.sensors.q_joint_13)},
+  {74, IN_STATE(glue.sensors.dq_joint_13)},
+  {75, IN_STATE(glue.references.q_d_joint_13)},
+  {76, IN_STATE(glue.references.dq_d_joint_13)},
+  {77, IN_STATE(glue.references.ddq_d_joint_13)},
+  /* reference kernel of references_joint_14, running references_joint_01's code (identical C) */
+  {79, IN_STATE(glue.sensors.q_joint_14)},
+  {80, IN_STATE(glue.sensors.dq_joint_14)},
+  {81, IN_STATE(glue.references.q_d_joint_14)},
+  {82, IN_STATE(glue.references.dq_d_joint_14)},
+  {83, IN_STATE(glue.references.ddq_d_joint_14)},
+  /* reference kernel of references_joint_15, running references_joint_01's code (identical C) */
+  {85, IN_STATE(glue.sensors.q_joint_15)},
+  {86, IN_STATE(glue.sensors.dq_joint_15)},
+  {87, IN_STATE(glue.references.q_d_joint_15)},
+  {88, IN_STATE(glue.references.dq_d_joint_15)},
+  {89, IN_STATE(glue.references.ddq_d_joint_15)},
+  /* reference kernel of references_joint_16, running references_joint_01's code (identical C) */
+  {91, IN_STATE(glue.sensors.q_joint_16)},
+  {92, IN_STATE(glue.sensors.dq_joint_16)},
+  {93, IN_STATE(glue.references.q_d_joint_16)},
+  {94, IN_STATE(glue.references.dq_d_joint_16)},
+  {95, IN_STATE(glue.references.ddq_d_joint_16)},
+  /* reference kernel of references_joint_17, running references_joint_01's code (identical C) */
+  {97, IN_STATE(glue.sensors.q_joint_17)},
+  {98, IN_STATE(glue.sensors.dq_joint_17)},
+  {99, IN_STATE(glue.references.q_d_joint_17)},
+  {100, IN_STATE(glue.references.dq_d_joint_17)},
+  {101, IN_STATE(glue.references.ddq_d_joint_17)},
+  /* reference kernel of references_joint_18, running references_joint_01's code (identical C) */
+  {103, IN_STATE(glue.sensors.q_joint_18)},
+  {104, IN_STATE(glue.sensors.dq_joint_18)},
+  {105, IN_STATE(glue.references.q_d_joint_18)},
+  {106, IN_STATE(glue.references.dq_d_joint_18)},
+  {107, IN_STATE(glue.references.ddq_d_joint_18)},
+  /* reference kernel of references_joint_19, running references_joint_01's code (identical C) */
+  {109, IN_STATE(glue.sensors.q_joint_19)},
+  {110, IN_STATE(glue.sensors.dq_joint_19)},
+  {111, IN_STATE(glue.references.q_d_joint_19)},
+  {112, IN_STATE(glue.references.dq_d_joint_19)},
+  {113, IN_STATE(glue.references.ddq_d_joint_19)},
+  /* reference kernel of references_joint_20, running references_joint_01's code (identical C) */
+  {115, IN_STATE(glue.sensors.q_joint_20)},
+  {116, IN_STATE(glue.sensors.dq_joint_20)},
+  {117, IN_STATE(glue.references.q_d_joint_20)},
+  {118, IN_STATE(glue.references.dq_d_joint_20)},
+  {119, IN_STATE(glue.references.ddq_d_joint_20)},
+  /* reference kernel of references_joint_21, running references_joint_01's code (identical C) */
+  {121, IN_STATE(glue.sensors.q_joint_21)},
+  {122, IN_STATE(glue.sensors.dq_joint_21)},
+  {123, IN_STATE(glue.references.q_d_joint_21)},
+  {124, IN_STATE(glue.references.dq_d_joint_21)},
+  {125, IN_STATE(glue.references.ddq_d_joint_21)},
+  /* reference kernel of references_joint_22, running references_joint_01's code (identical C) */
+  {127, IN_STATE(glue.sensors.q_joint_22)},
+  {128, IN_STATE(glue.sensors.dq_joint_22)},
+  {129, IN_STATE(glue.references.q_d_joint_22)},
+  {130, IN_STATE(glue.references.dq_d_joint_22)},
+  {131, IN_STATE(glue.references.ddq_d_joint_22)},
+  /* reference kernel of references_joint_23, running references_joint_01's code (identical C) */
+  {133, IN_STATE(glue.sensors.q_joint_23)},
+  {134, IN_STATE(glue.sensors.dq_joint_23)},
+  {135, IN_STATE(glue.references.q_d_joint_23)},
+  {136, IN_STATE(glue.references.dq_d_joint_23)},
+  {137, IN_STATE(glue.references.ddq_d_joint_23)},
+  /* reference kernel of references_joint_24, running references_joint_01's code (identical C) */
+  {139, IN_STATE(glue.sensors.q_joint_24)},
+  {140, IN_STATE(glue.sensors.dq_joint_24)},
+  {141, IN_STATE(glue.references.q_d_joint_24)},
+  {142, IN_STATE(glue.references.dq_d_joint_24)},
+  {143, IN_STATE(glue.references.ddq_d_joint_24)},
+  /* forward+adapt kernel of link_01_forward_folded_adapting */
+  {145, IN_STATE(buffers.base.V)},
+  {146, IN_STATE(buffers.base.V_r)},
+  {147, IN_STATE(buffers.base.dV_r)},
+  {148, IN_STATE(buffers.base.g_up)},
+  {149, IN_STATE(glue.sensors.q_joint_01)},
+  {150, IN_STATE(glue.sensors.dq_joint_01)},
+  {151, IN_STATE(buffers.references.dq_r_joint_01)},
+  {152, IN_STATE(buffers.references.ddq_r_joint_01)},
+  {156, IN_STATE(link_01.theta_hat)},
+  /* forward kernel of link_01_forward_folded */
+  {160, IN_STATE(buffers.base.V)},
+  {161, IN_STATE(buffers.base.V_r)},
+  {162, IN_STATE(buffers.base.dV_r)},
+  {163, IN_STATE(buffers.base.g_up)},
+  {164, IN_STATE(glue.sensors.q_joint_01)},
+  {165, IN_STATE(glue.sensors.dq_joint_01)},
+  {166, IN_STATE(buffers.references.dq_r_joint_01)},
+  {167, IN_STATE(buffers.references.ddq_r_joint_01)},
+  /* forward+adapt kernel of link_02_forward_adapting */
+  {172, IN_STATE(buffers.link_01.V)},
+  {173, IN_STATE(buffers.link_01.V_r)},
+  {174, IN_STATE(buffers.link_01.dV_r)},
+  {175, IN_STATE(buffers.link_01.g_up)},
+  {176, IN_STATE(glue.sensors.q_joint_02)},
+  {177, IN_STATE(glue.sensors.dq_joint_02)},
+  {178, IN_STATE(buffers.references.dq_r_joint_02)},
+  {179, IN_STATE(buffers.references.ddq_r_joint_02)},
+  {183, IN_STATE(link_02.theta_hat)},
+  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
+  {187, IN_STATE(buffers.link_01.V)},
+  {188, IN_STATE(buffers.link_01.V_r)},
+  {189, IN_STATE(buffers.link_01.dV_r)},
+  {190, IN_STATE(buffers.link_01.g_up)},
+  {191, IN_STATE(glue.sensors.q_joint_02)},
+  {192, IN_STATE(glue.sensors.dq_joint_02)},
+  {193, IN_STATE(buffers.references.dq_r_joint_02)},
+  {194, IN_STATE(buffers.references.ddq_r_joint_02)},
+  /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {199, IN_STATE(buffers.link_02.V)},
+  {200, IN_STATE(buffers.link_02.V_r)},
+  {201, IN_STATE(buffers.link_02.dV_r)},
+  {202, IN_STATE(buffers.link_02.g_up)},
+  {203, IN_STATE(glue.sensors.q_joint_03)},
+  {204, IN_STATE(glue.sensors.dq_joint_03)},
+  {205, IN_STATE(buffers.references.dq_r_joint_03)},
+  {206, IN_STATE(buffers.references.ddq_r_joint_03)},
+  {210, IN_STATE(link_03.theta_hat)},
+  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
+  {214, IN_STATE(buffers.link_02.V)},
+  {215, IN_STATE(buffers.link_02.V_r)},
+  {216, IN_STATE(buffers.link_02.dV_r)},
+  {217, IN_STATE(buffers.link_02.g_up)},
+  {218, IN_STATE(glue.sensors.q_joint_03)},
+  {219, IN_STATE(glue.sensors.dq_joint_03)},
+  {220, IN_STATE(buffers.references.dq_r_joint_03)},
+  {221, IN_STATE(buffers.references.ddq_r_joint_03)},
+  /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {226, IN_STATE(buffers.link_03.V)},
+  {227, IN_STATE(buffers.link_03.V_r)},
+  {228, IN_STATE(buffers.link_03.dV_r)},
+  {229, IN_STATE(buffers.link_03.g_up)},
+  {230, IN_STATE(glue.sensors.q_joint_04)},
+  {231, IN_STATE(glue.sensors.dq_joint_04)},
+  {232, IN_STATE(buffers.references.dq_r_joint_04)},
+  {233, IN_STATE(buffers.references.ddq_r_joint_04)},
+  {237, IN_STATE(link_04.theta_hat)},
+  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
+  {241, IN_STATE(buffers.link_03.V)},
+  {242, IN_STATE(buffers.link_03.V_r)},
+  {243, IN_STATE(buffers.link_03.dV_r)},
+  {244, IN_STATE(buffers.link_03.g_up)},
+  {245, IN_STATE(glue.sensors.q_joint_04)},
+  {246, IN_STATE(glue.sensors.dq_joint_04)},
+  {247, IN_STATE(buffers.references.dq_r_joint_04)},
+  {248, IN_STATE(buffers.references.ddq_r_joint_04)},
+  /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {253, IN_STATE(buffers.link_04.V)},
+  {254, IN_STATE(buffers.link_04.V_r)},
+  {255, IN_STATE(buffers.link_04.dV_r)},
+  {256, IN_STATE(buffers.link_04.g_up)},
+  {257, IN_STATE(glue.sensors.q_joint_05)},
+  {258, IN_STATE(glue.sensors.dq_joint_05)},
+  {259, IN_STATE(buffers.references.dq_r_joint_05)},
+  {260, IN_STATE(buffers.references.ddq_r_joint_05)},
+  {264, IN_STATE(link_05.theta_hat)},
+  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
+  {268, IN_STATE(buffers.link_04.V)},
+  {269, IN_STATE(buffers.link_04.V_r)},
+  {270, IN_STATE(buffers.link_04.dV_r)},
+  {271, IN_STATE(buffers.link_04.g_up)},
+  {272, IN_STATE(glue.sensors.q_joint_05)},
+  {273, IN_STATE(glue.sensors.dq_joint_05)},
+  {274, IN_STATE(buffers.references.dq_r_joint_05)},
+  {275, IN_STATE(buffers.references.ddq_r_joint_05)},
+  /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {280, IN_STATE(buffers.link_05.V)},
+  {281, IN_STATE(buffers.link_05.V_r)},
+  {282, IN_STATE(buffers.link_05.dV_r)},
+  {283, IN_STATE(buffers.link_05.g_up)},
+  {284, IN_STATE(glue.sensors.q_joint_06)},
+  {285, IN_STATE(glue.sensors.dq_joint_06)},
+  {286, IN_STATE(buffers.references.dq_r_joint_06)},
+  {287, IN_STATE(buffers.references.ddq_r_joint_06)},
+  {291, IN_STATE(link_06.theta_hat)},
+  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
+  {295, IN_STATE(buffers.link_05.V)},
+  {296, IN_STATE(buffers.link_05.V_r)},
+  {297, IN_STATE(buffers.link_05.dV_r)},
+  {298, IN_STATE(buffers.link_05.g_up)},
+  {299, IN_STATE(glue.sensors.q_joint_06)},
+  {300, IN_STATE(glue.sensors.dq_joint_06)},
+  {301, IN_STATE(buffers.references.dq_r_joint_06)},
+  {302, IN_STATE(buffers.references.ddq_r_joint_06)},
+  /* forward+adapt kernel of link_07_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {307, IN_STATE(buffers.link_06.V)},
+  {308, IN_STATE(buffers.link_06.V_r)},
+  {309, IN_STATE(buffers.link_06.dV_r)},
+  {310, IN_STATE(buffers.link_06.g_up)},
+  {311, IN_STATE(glue.sensors.q_joint_07)},
+  {312, IN_STATE(glue.sensors.dq_joint_07)},
+  {313, IN_STATE(buffers.references.dq_r_joint_07)},
+  {314, IN_STATE(buffers.references.ddq_r_joint_07)},
+  {318, IN_STATE(link_07.theta_hat)},
+  /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
+  {322, IN_STATE(buffers.link_06.V)},
+  {323, IN_STATE(buffers.link_06.V_r)},
+  {324, IN_STATE(buffers.link_06.dV_r)},
+  {325, IN_STATE(buffers.link_06.g_up)},
+  {326, IN_STATE(glue.sensors.q_joint_07)},
+  {327, IN_STATE(glue.sensors.dq_joint_07)},
+  {328, IN_STATE(buffers.references.dq_r_joint_07)},
+  {329, IN_STATE(buffers.references.ddq_r_joint_07)},
+  /* forward+adapt kernel of link_08_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {334, IN_STATE(buffers.link_07.V)},
+  {335, IN_STATE(buffers.link_07.V_r)},
+  {336, IN_STATE(buffers.link_07.dV_r)},
+  {337, IN_STATE(buffers.link_07.g_up)},
+  {338, IN_STATE(glue.sensors.q_joint_08)},
+  {339, IN_STATE(glue.sensors.dq_joint_08)},
+  {340, IN_STATE(buffers.references.dq_r_joint_08)},
+  {341, IN_STATE(buffers.references.ddq_r_joint_08)},
+  {345, IN_STATE(link_08.theta_hat)},
+  /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
+  {349, IN_STATE(buffers.link_07.V)},
+  {350, IN_STATE(buffers.link_07.V_r)},
+  {351, IN_STATE(buffers.link_07.dV_r)},
+  {352, IN_STATE(buffers.link_07.g_up)},
+  {353, IN_STATE(glue.sensors.q_joint_08)},
+  {354, IN_STATE(glue.sensors.dq_joint_08)},
+  {355, IN_STATE(buffers.references.dq_r_joint_08)},
+  {356, IN_STATE(buffers.references.ddq_r_joint_08)},
+  /* forward+adapt kernel of link_09_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {361, IN_STATE(buffers.link_08.V)},
+  {362, IN_STATE(buffers.link_08.V_r)},
+  {363, IN_STATE(buffers.link_08.dV_r)},
+  {364, IN_STATE(buffers.link_08.g_up)},
+  {365, IN_STATE(glue.sensors.q_joint_09)},
+  {366, IN_STATE(glue.sensors.dq_joint_09)},
+  {367, IN_STATE(buffers.references.dq_r_joint_09)},
+  {368, IN_STATE(buffers.references.ddq_r_joint_09)},
+  {372, IN_STATE(link_09.theta_hat)},
+  /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
+  {376, IN_STATE(buffers.link_08.V)},
+  {377, IN_STATE(buffers.link_08.V_r)},
+  {378, IN_STATE(buffers.link_08.dV_r)},
+  {379, IN_STATE(buffers.link_08.g_up)},
+  {380, IN_STATE(glue.sensors.q_joint_09)},
+  {381, IN_STATE(glue.sensors.dq_joint_09)},
+  {382, IN_STATE(buffers.references.dq_r_joint_09)},
+  {383, IN_STATE(buffers.references.ddq_r_joint_09)},
+  /* forward+adapt kernel of link_10_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {388, IN_STATE(buffers.link_09.V)},
+  {389, IN_STATE(buffers.link_09.V_r)},
+  {390, IN_STATE(buffers.link_09.dV_r)},
+  {391, IN_STATE(buffers.link_09.g_up)},
+  {392, IN_STATE(glue.sensors.q_joint_10)},
+  {393, IN_STATE(glue.sensors.dq_joint_10)},
+  {394, IN_STATE(buffers.references.dq_r_joint_10)},
+  {395, IN_STATE(buffers.references.ddq_r_joint_10)},
+  {399, IN_STATE(link_10.theta_hat)},
+  /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
+  {403, IN_STATE(buffers.link_09.V)},
+  {404, IN_STATE(buffers.link_09.V_r)},
+  {405, IN_STATE(buffers.link_09.dV_r)},
+  {406, IN_STATE(buffers.link_09.g_up)},
+  {407, IN_STATE(glue.sensors.q_joint_10)},
+  {408, IN_STATE(glue.sensors.dq_joint_10)},
+  {409, IN_STATE(buffers.references.dq_r_joint_10)},
+  {410, IN_STATE(buffers.references.ddq_r_joint_10)},
+  /* forward+adapt kernel of link_11_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {415, IN_STATE(buffers.link_10.V)},
+  {416, IN_STATE(buffers.link_10.V_r)},
+  {417, IN_STATE(buffers.link_10.dV_r)},
+  {418, IN_STATE(buffers.link_10.g_up)},
+  {419, IN_STATE(glue.sensors.q_joint_11)},
+  {420, IN_STATE(glue.sensors.dq_joint_11)},
+  {421, IN_STATE(buffers.references.dq_r_joint_11)},
+  {422, IN_STATE(buffers.references.ddq_r_joint_11)},
+  {426, IN_STATE(link_11.theta_hat)},
+  /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
+  {430, IN_STATE(buffers.link_10.V)},
+  {431, IN_STATE(buffers.link_10.V_r)},
+  {432, IN_STATE(buffers.link_10.dV_r)},
+  {433, IN_STATE(buffers.link_10.g_up)},
+  {434, IN_STATE(glue.sensors.q_joint_11)},
+  {435, IN_STATE(glue.sensors.dq_joint_11)},
+  {436, IN_STATE(buffers.references.dq_r_joint_11)},
+  {437, IN_STATE(buffers.references.ddq_r_joint_11)},
+  /* forward+adapt kernel of link_12_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {442, IN_STATE(buffers.link_11.V)},
+  {443, IN_STATE(buffers.link_11.V_r)},
+  {444, IN_STATE(buffers.link_11.dV_r)},
+  {445, IN_STATE(buffers.link_11.g_up)},
+  {446, IN_STATE(glue.sensors.q_joint_12)},
+  {447, IN_STATE(glue.sensors.dq_joint_12)},
+  {448, IN_STATE(buffers.references.dq_r_joint_12)},
+  {449, IN_STATE(buffers.references.ddq_r_joint_12)},
+  {453, IN_STATE(link_12.theta_hat)},
+  /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
+  {457, IN_STATE(buffers.link_11.V)},
+  {458, IN_STATE(buffers.link_11.V_r)},
+  {459, IN_STATE(buffers.link_11.dV_r)},
+  {460, IN_STATE(buffers.link_11.g_up)},
+  {461, IN_STATE(glue.sensors.q_joint_12)},
+  {462, IN_STATE(glue.sensors.dq_joint_12)},
+  {463, IN_STATE(buffers.references.dq_r_joint_12)},
+  {464, IN_STATE(buffers.references.ddq_r_joint_12)},
+  /* forward+adapt kernel of link_13_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {469, IN_STATE(buffers.link_12.V)},
+  {470, IN_STATE(buffers.link_12.V_r)},
+  {471, IN_STATE(buffers.link_12.dV_r)},
+  {472, IN_STATE(buffers.link_12.g_up)},
+  {473, IN_STATE(glue.sensors.q_joint_13)},
+  {474, IN_STATE(glue.sensors.dq_joint_13)},
+  {475, IN_STATE(buffers.references.dq_r_joint_13)},
+  {476, IN_STATE(buffers.references.ddq_r_joint_13)},
+  {480, IN_STATE(link_13.theta_hat)},
+  /* forward kernel of link_13_forward, running link_01_forward's code (identical C) */
+  {484, IN_STATE(buffers.link_12.V)},
+  {485, IN_STATE(buffers.link_12.V_r)},
+  {486, IN_STATE(buffers.link_12.dV_r)},
+  {487, IN_STATE(buffers.link_12.g_up)},
+  {488, IN_STATE(glue.sensors.q_joint_13)},
+  {489, IN_STATE(glue.sensors.dq_joint_13)},
+  {490, IN_STATE(buffers.references.dq_r_joint_13)},
+  {491, IN_STATE(buffers.references.ddq_r_joint_13)},
+  /* forward+adapt kernel of link_14_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {496, IN_STATE(buffers.link_13.V)},
+  {497, IN_STATE(buffers.link_13.V_r)},
+  {498, IN_STATE(buffers.link_13.dV_r)},
+  {499, IN_STATE(buffers.link_13.g_up)},
+  {500, IN_STATE(glue.sensors.q_joint_14)},
+  {501, IN_STATE(glue.sensors.dq_joint_14)},
+  {502, IN_STATE(buffers.references.dq_r_joint_14)},
+  {503, IN_STATE(buffers.references.ddq_r_joint_14)},
+  {507, IN_STATE(link_14.theta_hat)},
+  /* forward kernel of link_14_forward, running link_01_forward's code (identical C) */
+  {511, IN_STATE(buffers.link_13.V)},
+  {512, IN_STATE(buffers.link_13.V_r)},
+  {513, IN_STATE(buffers.link_13.dV_r)},
+  {514, IN_STATE(buffers.link_13.g_up)},
+  {515, IN_STATE(glue.sensors.q_joint_14)},
+  {516, IN_STATE(glue.sensors.dq_joint_14)},
+  {517, IN_STATE(buffers.references.dq_r_joint_14)},
+  {518, IN_STATE(buffers.references.ddq_r_joint_14)},
+  /* forward+adapt kernel of link_15_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {523, IN_STATE(buffers.link_14.V)},
+  {524, IN_STATE(buffers.link_14.V_r)},
+  {525, IN_STATE(buffers.link_14.dV_r)},
+  {526, IN_STATE(buffers.link_14.g_up)},
+  {527, IN_STATE(glue.sensors.q_joint_15)},
+  {528, IN_STATE(glue.sensors.dq_joint_15)},
+  {529, IN_STATE(buffers.references.dq_r_joint_15)},
+  {530, IN_STATE(buffers.references.ddq_r_joint_15)},
+  {534, IN_STATE(link_15.theta_hat)},
+  /* forward kernel of link_15_forward, running link_01_forward's code (identical C) */
+  {538, IN_STATE(buffers.link_14.V)},
+  {539, IN_STATE(buffers.link_14.V_r)},
+  {540, IN_STATE(buffers.link_14.dV_r)},
+  {541, IN_STATE(buffers.link_14.g_up)},
+  {542, IN_STATE(glue.sensors.q_joint_15)},
+  {543, IN_STATE(glue.sensors.dq_joint_15)},
+  {544, IN_STATE(buffers.references.dq_r_joint_15)},
+  {545, IN_STATE(buffers.references.ddq_r_joint_15)},
+  /* forward+adapt kernel of link_16_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {550, IN_STATE(buffers.link_15.V)},
+  {551, IN_STATE(buffers.link_15.V_r)},
+  {552, IN_STATE(buffers.link_15.dV_r)},
+  {553, IN_STATE(buffers.link_15.g_up)},
+  {554, IN_STATE(glue.sensors.q_joint_16)},
+  {555, IN_STATE(glue.sensors.dq_joint_16)},
+  {556, IN_STATE(buffers.references.dq_r_joint_16)},
+  {557, IN_STATE(buffers.references.ddq_r_joint_16)},
+  {561, IN_STATE(link_16.theta_hat)},
+  /* forward kernel of link_16_forward, running link_01_forward's code (identical C) */
+  {565, IN_STATE(buffers.link_15.V)},
+  {566, IN_STATE(buffers.link_15.V_r)},
+  {567, IN_STATE(buffers.link_15.dV_r)},
+  {568, IN_STATE(buffers.link_15.g_up)},
+  {569, IN_STATE(glue.sensors.q_joint_16)},
+  {570, IN_STATE(glue.sensors.dq_joint_16)},
+  {571, IN_STATE(buffers.references.dq_r_joint_16)},
+  {572, IN_STATE(buffers.references.ddq_r_joint_16)},
+  /* forward+adapt kernel of link_17_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {577, IN_STATE(buffers.link_16.V)},
+  {578, IN_STATE(buffers.link_16.V_r)},
+  {579, IN_STATE(buffers.link_16.dV_r)},
+  {580, IN_STATE(buffers.link_16.g_up)},
+  {581, IN_STATE(glue.sensors.q_joint_17)},
+  {582, IN_STATE(glue.sensors.dq_joint_17)},
+  {583, IN_STATE(buffers.references.dq_r_joint_17)},
+  {584, IN_STATE(buffers.references.ddq_r_joint_17)},
+  {588, IN_STATE(link_17.theta_hat)},
+  /* forward kernel of link_17_forward, running link_01_forward's code (identical C) */
+  {592, IN_STATE(buffers.link_16.V)},
+  {593, IN_STATE(buffers.link_16.V_r)},
+  {594, IN_STATE(buffers.link_16.dV_r)},
+  {595, IN_STATE(buffers.link_16.g_up)},
+  {596, IN_STATE(glue.sensors.q_joint_17)},
+  {597, IN_STATE(glue.sensors.dq_joint_17)},
+  {598, IN_STATE(buffers.references.dq_r_joint_17)},
+  {599, IN_STATE(buffers.references.ddq_r_joint_17)},
+  /* forward+adapt kernel of link_18_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {604, IN_STATE(buffers.link_17.V)},
+  {605, IN_STATE(buffers.link_17.V_r)},
+  {606, IN_STATE(buffers.link_17.dV_r)},
+  {607, IN_STATE(buffers.link_17.g_up)},
+  {608, IN_STATE(glue.sensors.q_joint_18)},
+  {609, IN_STATE(glue.sensors.dq_joint_18)},
+  {610, IN_STATE(buffers.references.dq_r_joint_18)},
+  {611, IN_STATE(buffers.references.ddq_r_joint_18)},
+  {615, IN_STATE(link_18.theta_hat)},
+  /* forward kernel of link_18_forward, running link_01_forward's code (identical C) */
+  {619, IN_STATE(buffers.link_17.V)},
+  {620, IN_STATE(buffers.link_17.V_r)},
+  {621, IN_STATE(buffers.link_17.dV_r)},
+  {622, IN_STATE(buffers.link_17.g_up)},
+  {623, IN_STATE(glue.sensors.q_joint_18)},
+  {624, IN_STATE(glue.sensors.dq_joint_18)},
+  {625, IN_STATE(buffers.references.dq_r_joint_18)},
+  {626, IN_STATE(buffers.references.ddq_r_joint_18)},
+  /* forward+adapt kernel of link_19_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {631, IN_STATE(buffers.link_18.V)},
+  {632, IN_STATE(buffers.link_18.V_r)},
+  {633, IN_STATE(buffers.link_18.dV_r)},
+  {634, IN_STATE(buffers.link_18.g_up)},
+  {635, IN_STATE(glue.sensors.q_joint_19)},
+  {636, IN_STATE(glue.sensors.dq_joint_19)},
+  {637, IN_STATE(buffers.references.dq_r_joint_19)},
+  {638, IN_STATE(buffers.references.ddq_r_joint_19)},
+  {642, IN_STATE(link_19.theta_hat)},
+  /* forward kernel of link_19_forward, running link_01_forward's code (identical C) */
+  {646, IN_STATE(buffers.link_18.V)},
+  {647, IN_STATE(buffers.link_18.V_r)},
+  {648, IN_STATE(buffers.link_18.dV_r)},
+  {649, IN_STATE(buffers.link_18.g_up)},
+  {650, IN_STATE(glue.sensors.q_joint_19)},
+  {651, IN_STATE(glue.sensors.dq_joint_19)},
+  {652, IN_STATE(buffers.references.dq_r_joint_19)},
+  {653, IN_STATE(buffers.references.ddq_r_joint_19)},
+  /* forward+adapt kernel of link_20_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {658, IN_STATE(buffers.link_19.V)},
+  {659, IN_STATE(buffers.link_19.V_r)},
+  {660, IN_STATE(buffers.link_19.dV_r)},
+  {661, IN_STATE(buffers.link_19.g_up)},
+  {662, IN_STATE(glue.sensors.q_joint_20)},
+  {663, IN_STATE(glue.sensors.dq_joint_20)},
+  {664, IN_STATE(buffers.references.dq_r_joint_20)},
+  {665, IN_STATE(buffers.references.ddq_r_joint_20)},
+  {669, IN_STATE(link_20.theta_hat)},
+  /* forward kernel of link_20_forward, running link_01_forward's code (identical C) */
+  {673, IN_STATE(buffers.link_19.V)},
+  {674, IN_STATE(buffers.link_19.V_r)},
+  {675, IN_STATE(buffers.link_19.dV_r)},
+  {676, IN_STATE(buffers.link_19.g_up)},
+  {677, IN_STATE(glue.sensors.q_joint_20)},
+  {678, IN_STATE(glue.sensors.dq_joint_20)},
+  {679, IN_STATE(buffers.references.dq_r_joint_20)},
+  {680, IN_STATE(buffers.references.ddq_r_joint_20)},
+  /* forward+adapt kernel of link_21_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {685, IN_STATE(buffers.link_20.V)},
+  {686, IN_STATE(buffers.link_20.V_r)},
+  {687, IN_STATE(buffers.link_20.dV_r)},
+  {688, IN_STATE(buffers.link_20.g_up)},
+  {689, IN_STATE(glue.sensors.q_joint_21)},
+  {690, IN_STATE(glue.sensors.dq_joint_21)},
+  {691, IN_STATE(buffers.references.dq_r_joint_21)},
+  {692, IN_STATE(buffers.references.ddq_r_joint_21)},
+  {696, IN_STATE(link_21.theta_hat)},
+  /* forward kernel of link_21_forward, running link_01_forward's code (identical C) */
+  {700, IN_STATE(buffers.link_20.V)},
+  {701, IN_STATE(buffers.link_20.V_r)},
+  {702, IN_STATE(buffers.link_20.dV_r)},
+  {703, IN_STATE(buffers.link_20.g_up)},
+  {704, IN_STATE(glue.sensors.q_joint_21)},
+  {705, IN_STATE(glue.sensors.dq_joint_21)},
+  {706, IN_STATE(buffers.references.dq_r_joint_21)},
+  {707, IN_STATE(buffers.references.ddq_r_joint_21)},
+  /* forward+adapt kernel of link_22_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {712, IN_STATE(buffers.link_21.V)},
+  {713, IN_STATE(buffers.link_21.V_r)},
+  {714, IN_STATE(buffers.link_21.dV_r)},
+  {715, IN_STATE(buffers.link_21.g_up)},
+  {716, IN_STATE(glue.sensors.q_joint_22)},
+  {717, IN_STATE(glue.sensors.dq_joint_22)},
+  {718, IN_STATE(buffers.references.dq_r_joint_22)},
+  {719, IN_STATE(buffers.references.ddq_r_joint_22)},
+  {723, IN_STATE(link_22.theta_hat)},
+  /* forward kernel of link_22_forward, running link_01_forward's code (identical C) */
+  {727, IN_STATE(buffers.link_21.V)},
+  {728, IN_STATE(buffers.link_21.V_r)},
+  {729, IN_STATE(buffers.link_21.dV_r)},
+  {730, IN_STATE(buffers.link_21.g_up)},
+  {731, IN_STATE(glue.sensors.q_joint_22)},
+  {732, IN_STATE(glue.sensors.dq_joint_22)},
+  {733, IN_STATE(buffers.references.dq_r_joint_22)},
+  {734, IN_STATE(buffers.references.ddq_r_joint_22)},
+  /* forward+adapt kernel of link_23_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {739, IN_STATE(buffers.link_22.V)},
+  {740, IN_STATE(buffers.link_22.V_r)},
+  {741, IN_STATE(buffers.link_22.dV_r)},
+  {742, IN_STATE(buffers.link_22.g_up)},
+  {743, IN_STATE(glue.sensors.q_joint_23)},
+  {744, IN_STATE(glue.sensors.dq_joint_23)},
+  {745, IN_STATE(buffers.references.dq_r_joint_23)},
+  {746, IN_STATE(buffers.references.ddq_r_joint_23)},
+  {750, IN_STATE(link_23.theta_hat)},
+  /* forward kernel of link_23_forward, running link_01_forward's code (identical C) */
+  {754, IN_STATE(buffers.link_22.V)},
+  {755, IN_STATE(buffers.link_22.V_r)},
+  {756, IN_STATE(buffers.link_22.dV_r)},
+  {757, IN_STATE(buffers.link_22.g_up)},
+  {758, IN_STATE(glue.sensors.q_joint_23)},
+  {759, IN_STATE(glue.sensors.dq_joint_23)},
+  {760, IN_STATE(buffers.references.dq_r_joint_23)},
+  {761, IN_STATE(buffers.references.ddq_r_joint_23)},
+  /* forward+adapt kernel of link_24_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {766, IN_STATE(buffers.link_23.V)},
+  {767, IN_STATE(buffers.link_23.V_r)},
+  {768, IN_STATE(buffers.link_23.dV_r)},
+  {769, IN_STATE(buffers.link_23.g_up)},
+  {770, IN_STATE(glue.sensors.q_joint_24)},
+  {771, IN_STATE(glue.sensors.dq_joint_24)},
+  {772, IN_STATE(buffers.references.dq_r_joint_24)},
+  {773, IN_STATE(buffers.references.ddq_r_joint_24)},
+  {777, IN_STATE(link_24.theta_hat)},
+  /* forward kernel of link_24_forward, running link_01_forward's code (identical C) */
+  {781, IN_STATE(buffers.link_23.V)},
+  {782, IN_STATE(buffers.link_23.V_r)},
+  {783, IN_STATE(buffers.link_23.dV_r)},
+  {784, IN_STATE(buffers.link_23.g_up)},
+  {785, IN_STATE(glue.sensors.q_joint_24)},
+  {786, IN_STATE(glue.sensors.dq_joint_24)},
+  {787, IN_STATE(buffers.references.dq_r_joint_24)},
+  {788, IN_STATE(buffers.references.ddq_r_joint_24)},
+  /* backward kernel of link_24_backward_folded */
+  {793, IN_STATE(buffers.link_24.joint_rotation)},
+  {794, IN_STATE(buffers.link_24.F_star_r)},
+  {795, IN_STATE(buffers.link_24.child_sum)},
+  /* backward kernel of link_23_backward, running link_01_backward's code (identical C) */
+  {798, IN_STATE(buffers.link_23.joint_rotation)},
+  {799, IN_STATE(buffers.link_23.F_star_r)},
+  {800, IN_STATE(buffers.link_23.child_sum)},
+  /* backward kernel of link_22_backward, running link_01_backward's code (identical C) */
+  {803, IN_STATE(buffers.link_22.joint_rotation)},
+  {804, IN_STATE(buffers.link_22.F_star_r)},
+  {805, IN_STATE(buffers.link_22.child_sum)},
+  /* backward kernel of link_21_backward, running link_01_backward's code (identical C) */
+  {808, IN_STATE(buffers.link_21.joint_rotation)},
+  {809, IN_STATE(buffers.link_21.F_star_r)},
+  {810, IN_STATE(buffers.link_21.child_sum)},
+  /* backward kernel of link_20_backward, running link_01_backward's code (identical C) */
+  {813, IN_STATE(buffers.link_20.joint_rotation)},
+  {814, IN_STATE(buffers.link_20.F_star_r)},
+  {815, IN_STATE(buffers.link_20.child_sum)},
+  /* backward kernel of link_19_backward, running link_01_backward's code (identical C) */
+  {818, IN_STATE(buffers.link_19.joint_rotation)},
+  {819, IN_STATE(buffers.link_19.F_star_r)},
+  {820, IN_STATE(buffers.link_19.child_sum)},
+  /* backward kernel of link_18_backward, running link_01_backward's code (identical C) */
+  {823, IN_STATE(buffers.link_18.joint_rotation)},
+  {824, IN_STATE(buffers.link_18.F_star_r)},
+  {825, IN_STATE(buffers.link_18.child_sum)},
+  /* backward kernel of link_17_backward, running link_01_backward's code (identical C) */
+  {828, IN_STATE(buffers.link_17.joint_rotation)},
+  {829, IN_STATE(buffers.link_17.F_star_r)},
+  {830, IN_STATE(buffers.link_17.child_sum)},
+  /* backward kernel of link_16_backward, running link_01_backward's code (identical C) */
+  {833, IN_STATE(buffers.link_16.joint_rotation)},
+  {834, IN_STATE(buffers.link_16.F_star_r)},
+  {835, IN_STATE(buffers.link_16.child_sum)},
+  /* backward kernel of link_15_backward, running link_01_backward's code (identical C) */
+  {838, IN_STATE(buffers.link_15.joint_rotation)},
+  {839, IN_STATE(buffers.link_15.F_star_r)},
+  {840, IN_STATE(buffers.link_15.child_sum)},
+  /* backward kernel of link_14_backward, running link_01_backward's code (identical C) */
+  {843, IN_STATE(buffers.link_14.joint_rotation)},
+  {844, IN_STATE(buffers.link_14.F_star_r)},
+  {845, IN_STATE(buffers.link_14.child_sum)},
+  /* backward kernel of link_13_backward, running link_01_backward's code (identical C) */
+  {848, IN_STATE(buffers.link_13.joint_rotation)},
+  {849, IN_STATE(buffers.link_13.F_star_r)},
+  {850, IN_STATE(buffers.link_13.child_sum)},
+  /* backward kernel of link_12_backward, running link_01_backward's code (identical C) */
+  {853, IN_STATE(buffers.link_12.joint_rotation)},
+  {854, IN_STATE(buffers.link_12.F_star_r)},
+  {855, IN_STATE(buffers.link_12.child_sum)},
+  /* backward kernel of link_11_backward, running link_01_backward's code (identical C) */
+  {858, IN_STATE(buffers.link_11.joint_rotation)},
+  {859, IN_STATE(buffers.link_11.F_star_r)},
+  {860, IN_STATE(buffers.link_11.child_sum)},
+  /* backward kernel of link_10_backward, running link_01_backward's code (identical C) */
+  {863, IN_STATE(buffers.link_10.joint_rotation)},
+  {864, IN_STATE(buffers.link_10.F_star_r)},
+  {865, IN_STATE(buffers.link_10.child_sum)},
+  /* backward kernel of link_09_backward, running link_01_backward's code (identical C) */
+  {868, IN_STATE(buffers.link_09.joint_rotation)},
+  {869, IN_STATE(buffers.link_09.F_star_r)},
+  {870, IN_STATE(buffers.link_09.child_sum)},
+  /* backward kernel of link_08_backward, running link_01_backward's code (identical C) */
+  {873, IN_STATE(buffers.link_08.joint_rotation)},
+  {874, IN_STATE(buffers.link_08.F_star_r)},
+  {875, IN_STATE(buffers.link_08.child_sum)},
+  /* backward kernel of link_07_backward, running link_01_backward's code (identical C) */
+  {878, IN_STATE(buffers.link_07.joint_rotation)},
+  {879, IN_STATE(buffers.link_07.F_star_r)},
+  {880, IN_STATE(buffers.link_07.child_sum)},
+  /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
+  {883, IN_STATE(buffers.link_06.joint_rotation)},
+  {884, IN_STATE(buffers.link_06.F_star_r)},
+  {885, IN_STATE(buffers.link_06.child_sum)},
+  /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
+  {888, IN_STATE(buffers.link_05.joint_rotation)},
+  {889, IN_STATE(buffers.link_05.F_star_r)},
+  {890, IN_STATE(buffers.link_05.child_sum)},
+  /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
+  {893, IN_STATE(buffers.link_04.joint_rotation)},
+  {894, IN_STATE(buffers.link_04.F_star_r)},
+  {895, IN_STATE(buffers.link_04.child_sum)},
+  /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
+  {898, IN_STATE(buffers.link_03.joint_rotation)},
+  {899, IN_STATE(buffers.link_03.F_star_r)},
+  {900, IN_STATE(buffers.link_03.child_sum)},
+  /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
+  {903, IN_STATE(buffers.link_02.joint_rotation)},
+  {904, IN_STATE(buffers.link_02.F_star_r)},
+  {905, IN_STATE(buffers.link_02.child_sum)},
+  /* backward kernel of link_01_backward */
+  {908, IN_STATE(buffers.link_01.joint_rotation)},
+  {909, IN_STATE(buffers.link_01.F_star_r)},
+  {910, IN_STATE(buffers.link_01.child_sum)},
+  /* control+adapt_friction kernel of cylinder_01_control_shared_trig_adapting */
+  {913, IN_STATE(glue.sensors.q_joint_01)},
+  {914, IN_STATE(glue.sensors.dq_joint_01)},
+  {915, IN_STATE(buffers.references.dq_r_joint_01)},
+  {916, IN_STATE(buffers.references.ddq_r_joint_01)},
+  {917, IN_STATE(buffers.link_01.tau_r)},
+  {918, IN_STATE(glue.sensors.p_a_cylinder_01)},
+  {919, IN_STATE(glue.sensors.p_b_cylinder_01)},
+  {920, IN_STATE(glue.sensors.p_s)},
+  {921, IN_STATE(glue.sensors.p_t)},
+  {922, IN_STATE(primed)},
+  {923, IN_STATE(cylinder_01.f_pr_previous)},
+  {924, IN_STATE(cylinder_01.df_pr_previous)},
+  {939, IN_STATE(cylinder_01.friction_hat)},
+  {958, IN_STATE(buffers.link_01.joint_rotation)},
+  {959, IN_STATE(buffers.cylinder_01.mount_phi0_trig)},
+  /* control kernel of cylinder_01_control_shared_trig */
+  {960, IN_STATE(glue.sensors.q_joint_01)},
+  {961, IN_STATE(glue.sensors.dq_joint_01)},
+  {962, IN_STATE(buffers.references.dq_r_joint_01)},
+  {963, IN_STATE(buffers.references.ddq_r_joint_01)},
+  {964, IN_STATE(buffers.link_01.tau_r)},
+  {965, IN_STATE(glue.sensors.p_a_cylinder_01)},
+  {966, IN_STATE(glue.sensors.p_b_cylinder_01)},
+  {967, IN_STATE(glue.sensors.p_s)},
+  {968, IN_STATE(glue.sensors.p_t)},
+  {969, IN_STATE(primed)},
+  {970, IN_STATE(cylinder_01.f_pr_previous)},
+  {971, IN_STATE(cylinder_01.df_pr_previous)},
+  {1005, IN_STATE(buffers.link_01.joint_rotation)},
+  {1006, IN_STATE(buffers.cylinder_01.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {1007, IN_STATE(glue.sensors.q_joint_02)},
+  {1008, IN_STATE(glue.sensors.dq_joint_02)},
+  {1009, IN_STATE(buffers.references.dq_r_joint_02)},
+  {1010, IN_STATE(buffers.references.ddq_r_joint_02)},
+  {1011, IN_STATE(buffers.link_02.tau_r)},
+  {1012, IN_STATE(glue.sensors.p_a_cylinder_02)},
+  {1013, IN_STATE(glue.sensors.p_b_cylinder_02)},
+  {1014, IN_STATE(glue.sensors.p_s)},
+  {1015, IN_STATE(glue.sensors.p_t)},
+  {1016, IN_STATE(primed)},
+  {1017, IN_STATE(cylinder_02.f_pr_previous)},
+  {1018, IN_STATE(cylinder_02.df_pr_previous)},
+  {1033, IN_STATE(cylinder_02.friction_hat)},
+  {1052, IN_STATE(buffers.link_02.joint_rotation)},
+  {1053, IN_STATE(buffers.cylinder_02.mount_phi0_trig)},
+  /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {1054, IN_STATE(glue.sensors.q_joint_02)},
+  {1055, IN_STATE(glue.sensors.dq_joint_02)},
+  {1056, IN_STATE(buffers.references.dq_r_joint_02)},
+  {1057, IN_STATE(buffers.references.ddq_r_joint_02)},
+  {1058, IN_STATE(buffers.link_02.tau_r)},
+  {1059, IN_STATE(glue.sensors.p_a_cylinder_02)},
+  {1060, IN_STATE(glue.sensors.p_b_cylinder_02)},
+  {1061, IN_STATE(glue.sensors.p_s)},
+  {1062, IN_STATE(glue.sensors.p_t)},
+  {1063, IN_STATE(primed)},
+  {1064, IN_STATE(cylinder_02.f_pr_previous)},
+  {1065, IN_STATE(cylinder_02.df_pr_previous)},
+  {1099, IN_STATE(buffers.link_02.joint_rotation)},
+  {1100, IN_STATE(buffers.cylinder_02.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {1101, IN_STATE(glue.sensors.q_joint_03)},
+  {1102, IN_STATE(glue.sensors.dq_joint_03)},
+  {1103, IN_STATE(buffers.references.dq_r_joint_03)},
+  {1104, IN_STATE(buffers.references.ddq_r_joint_03)},
+  {1105, IN_STATE(buffers.link_03.tau_r)},
+  {1106, IN_STATE(glue.sensors.p_a_cylinder_03)},
+  {1107, IN_STATE(glue.sensors.p_b_cylinder_03)},
+  {1108, IN_STATE(glue.sensors.p_s)},
+  {1109, IN_STATE(glue.sensors.p_t)},
+  {1110, IN_STATE(primed)},
+  {1111, IN_STATE(cylinder_03.f_pr_previous)},
+  {1112, IN_STATE(cylinder_03.df_pr_previous)},
+  {1127, IN_STATE(cylinder_03.friction_hat)},
+  {1146, IN_STATE(buffers.link_03.joint_rotation)},
+  {1147, IN_STATE(buffers.cylinder_03.mount_phi0_trig)},
+  /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {1148, IN_STATE(glue.sensors.q_joint_03)},
+  {1149, IN_STATE(glue.sensors.dq_joint_03)},
+  {1150, IN_STATE(buffers.references.dq_r_joint_03)},
+  {1151, IN_STATE(buffers.references.ddq_r_joint_03)},
+  {1152, IN_STATE(buffers.link_03.tau_r)},
+  {1153, IN_STATE(glue.sensors.p_a_cylinder_03)},
+  {1154, IN_STATE(glue.sensors.p_b_cylinder_03)},
+  {1155, IN_STATE(glue.sensors.p_s)},
+  {1156, IN_STATE(glue.sensors.p_t)},
+  {1157, IN_STATE(primed)},
+  {1158, IN_STATE(cylinder_03.f_pr_previous)},
+  {1159, IN_STATE(cylinder_03.df_pr_previous)},
+  {1193, IN_STATE(buffers.link_03.joint_rotation)},
+  {1194, IN_STATE(buffers.cylinder_03.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {1195, IN_STATE(glue.sensors.q_joint_04)},
+  {1196, IN_STATE(glue.sensors.dq_joint_04)},
+  {1197, IN_STATE(buffers.references.dq_r_joint_04)},
+  {1198, IN_STATE(buffers.references.ddq_r_joint_04)},
+  {1199, IN_STATE(buffers.link_04.tau_r)},
+  {1200, IN_STATE(glue.sensors.p_a_cylinder_04)},
+  {1201, IN_STATE(glue.sensors.p_b_cylinder_04)},
+  {1202, IN_STATE(glue.sensors.p_s)},
+  {1203, IN_STATE(glue.sensors.p_t)},
+  {1204, IN_STATE(primed)},
+  {1205, IN_STATE(cylinder_04.f_pr_previous)},
+  {1206, IN_STATE(cylinder_04.df_pr_previous)},
+  {1221, IN_STATE(cylinder_04.friction_hat)},
+  {1240, IN_STATE(buffers.link_04.joint_rotation)},
+  {1241, IN_STATE(buffers.cylinder_04.mount_phi0_trig)},
+  /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {1242, IN_STATE(glue.sensors.q_joint_04)},
+  {1243, IN_STATE(glue.sensors.dq_joint_04)},
+  {1244, IN_STATE(buffers.references.dq_r_joint_04)},
+  {1245, IN_STATE(buffers.references.ddq_r_joint_04)},
+  {1246, IN_STATE(buffers.link_04.tau_r)},
+  {1247, IN_STATE(glue.sensors.p_a_cylinder_04)},
+  {1248, IN_STATE(glue.sensors.p_b_cylinder_04)},
+  {1249, IN_STATE(glue.sensors.p_s)},
+  {1250, IN_STATE(glue.sensors.p_t)},
+  {1251, IN_STATE(primed)},
+  {1252, IN_STATE(cylinder_04.f_pr_previous)},
+  {1253, IN_STATE(cylinder_04.df_pr_previous)},
+  {1287, IN_STATE(buffers.link_04.joint_rotation)},
+  {1288, IN_STATE(buffers.cylinder_04.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {1289, IN_STATE(glue.sensors.q_joint_05)},
+  {1290, IN_STATE(glue.sensors.dq_joint_05)},
+  {1291, IN_STATE(buffers.references.dq_r_joint_05)},
+  {1292, IN_STATE(buffers.references.ddq_r_joint_05)},
+  {1293, IN_STATE(buffers.link_05.tau_r)},
+  {1294, IN_STATE(glue.sensors.p_a_cylinder_05)},
+  {1295, IN_STATE(glue.sensors.p_b_cylinder_05)},
+  {1296, IN_STATE(glue.sensors.p_s)},
+  {1297, IN_STATE(glue.sensors.p_t)},
+  {1298, IN_STATE(primed)},
+  {1299, IN_STATE(cylinder_05.f_pr_previous)},
+  {1300, IN_STATE(cylinder_05.df_pr_previous)},
+  {1315, IN_STATE(cylinder_05.friction_hat)},
+  {1334, IN_STATE(buffers.link_05.joint_rotation)},
+  {1335, IN_STATE(buffers.cylinder_05.mount_phi0_trig)},
+  /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {1336, IN_STATE(glue.sensors.q_joint_05)},
+  {1337, IN_STATE(glue.sensors.dq_joint_05)},
+  {1338, IN_STATE(buffers.references.dq_r_joint_05)},
+  {1339, IN_STATE(buffers.references.ddq_r_joint_05)},
+  {1340, IN_STATE(buffers.link_05.tau_r)},
+  {1341, IN_STATE(glue.sensors.p_a_cylinder_05)},
+  {1342, IN_STATE(glue.sensors.p_b_cylinder_05)},
+  {1343, IN_STATE(glue.sensors.p_s)},
+  {1344, IN_STATE(glue.sensors.p_t)},
+  {1345, IN_STATE(primed)},
+  {1346, IN_STATE(cylinder_05.f_pr_previous)},
+  {1347, IN_STATE(cylinder_05.df_pr_previous)},
+  {1381, IN_STATE(buffers.link_05.joint_rotation)},
+  {1382, IN_STATE(buffers.cylinder_05.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {1383, IN_STATE(glue.sensors.q_joint_06)},
+  {1384, IN_STATE(glue.sensors.dq_joint_06)},
+  {1385, IN_STATE(buffers.references.dq_r_joint_06)},
+  {1386, IN_STATE(buffers.references.ddq_r_joint_06)},
+  {1387, IN_STATE(buffers.link_06.tau_r)},
+  {1388, IN_STATE(glue.sensors.p_a_cylinder_06)},
+  {1389, IN_STATE(glue.sensors.p_b_cylinder_06)},
+  {1390, IN_STATE(glue.sensors.p_s)},
+  {1391, IN_STATE(glue.sensors.p_t)},
+  {1392, IN_STATE(primed)},
+  {1393, IN_STATE(cylinder_06.f_pr_previous)},
+  {1394, IN_STATE(cylinder_06.df_pr_previous)},
+  {1409, IN_STATE(cylinder_06.friction_hat)},
+  {1428, IN_STATE(buffers.link_06.joint_rotation)},
+  {1429, IN_STATE(buffers.cylinder_06.mount_phi0_trig)},
+  /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {1430, IN_STATE(glue.sensors.q_joint_06)},
+  {1431, IN_STATE(glue.sensors.dq_joint_06)},
+  {1432, IN_STATE(buffers.references.dq_r_joint_06)},
+  {1433, IN_STATE(buffers.references.ddq_r_joint_06)},
+  {1434, IN_STATE(buffers.link_06.tau_r)},
+  {1435, IN_STATE(glue.sensors.p_a_cylinder_06)},
+  {1436, IN_STATE(glue.sensors.p_b_cylinder_06)},
+  {1437, IN_STATE(glue.sensors.p_s)},
+  {1438, IN_STATE(glue.sensors.p_t)},
+  {1439, IN_STATE(primed)},
+  {1440, IN_STATE(cylinder_06.f_pr_previous)},
+  {1441, IN_STATE(cylinder_06.df_pr_previous)},
+  {1475, IN_STATE(buffers.link_06.joint_rotation)},
+  {1476, IN_STATE(buffers.cylinder_06.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_07_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {1477, IN_STATE(glue.sensors.q_joint_07)},
+  {1478, IN_STATE(glue.sensors.dq_joint_07)},
+  {1479, IN_STATE(buffers.references.dq_r_joint_07)},
+  {1480, IN_STATE(buffers.references.ddq_r_joint_07)},
+  {1481, IN_STATE(buffers.link_07.tau_r)},
+  {1482, IN_STATE(glue.sensors.p_a_cylinder_07)},
+  {1483, IN_STATE(glue.sensors.p_b_cylinder_07)},
+  {1484, IN_STATE(glue.sensors.p_s)},
+  {1485, IN_STATE(glue.sensors.p_t)},
+  {1486, IN_STATE(primed)},
+  {1487, IN_STATE(cylinder_07.f_pr_previous)},
+  {1488, IN_STATE(cylinder_07.df_pr_previous)},
+  {1503, IN_STATE(cylinder_07.friction_hat)},
+  {1522, IN_STATE(buffers.link_07.joint_rotation)},
+  {1523, IN_STATE(buffers.cylinder_07.mount_phi0_trig)},
+  /* control kernel of cylinder_07_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {1524, IN_STATE(glue.sensors.q_joint_07)},
+  {1525, IN_STATE(glue.sensors.dq_joint_07)},
+  {1526, IN_STATE(buffers.references.dq_r_joint_07)},
+  {1527, IN_STATE(buffers.references.ddq_r_joint_07)},
+  {1528, IN_STATE(buffers.link_07.tau_r)},
+  {1529, IN_STATE(glue.sensors.p_a_cylinder_07)},
+  {1530, IN_STATE(glue.sensors.p_b_cylinder_07)},
+  {1531, IN_STATE(glue.sensors.p_s)},
+  {1532, IN_STATE(glue.sensors.p_t)},
+  {1533, IN_STATE(primed)},
+  {1534, IN_STATE(cylinder_07.f_pr_previous)},
+  {1535, IN_STATE(cylinder_07.df_pr_previous)},
+  {1569, IN_STATE(buffers.link_07.joint_rotation)},
+  {1570, IN_STATE(buffers.cylinder_07.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_08_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {1571, IN_STATE(glue.sensors.q_joint_08)},
+  {1572, IN_STATE(glue.sensors.dq_joint_08)},
+  {1573, IN_STATE(buffers.references.dq_r_joint_08)},
+  {1574, IN_STATE(buffers.references.ddq_r_joint_08)},
+  {1575, IN_STATE(buffers.link_08.tau_r)},
+  {1576, IN_STATE(glue.sensors.p_a_cylinder_08)},
+  {1577, IN_STATE(glue.sensors.p_b_cylinder_08)},
+  {1578, IN_STATE(glue.sensors.p_s)},
+  {1579, IN_STATE(glue.sensors.p_t)},
+  {1580, IN_STATE(primed)},
+  {1581, IN_STATE(cylinder_08.f_pr_previous)},
+  {1582, IN_STATE(cylinder_08.df_pr_previous)},
+  {1597, IN_STATE(cylinder_08.friction_hat)},
+  {1616, IN_STATE(buffers.link_08.joint_rotation)},
+  {1617, IN_STATE(buffers.cylinder_08.mount_phi0_trig)},
+  /* control kernel of cylinder_08_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {1618, IN_STATE(glue.sensors.q_joint_08)},
+  {1619, IN_STATE(glue.sensors.dq_joint_08)},
+  {1620, IN_STATE(buffers.references.dq_r_joint_08)},
+  {1621, IN_STATE(buffers.references.ddq_r_joint_08)},
+  {1622, IN_STATE(buffers.link_08.tau_r)},
+  {1623, IN_STATE(glue.sensors.p_a_cylinder_08)},
+  {1624, IN_STATE(glue.sensors.p_b_cylinder_08)},
+  {1625, IN_STATE(glue.sensors.p_s)},
+  {1626, IN_STATE(glue.sensors.p_t)},
+  {1627, IN_STATE(primed)},
+  {1628, IN_STATE(cylinder_08.f_pr_previous)},
+  {1629, IN_STATE(cylinder_08.df_pr_previous)},
+  {1663, IN_STATE(buffers.link_08.joint_rotation)},
+  {1664, IN_STATE(buffers.cylinder_08.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_09_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {1665, IN_STATE(glue.sensors.q_joint_09)},
+  {1666, IN_STATE(glue.sensors.dq_joint_09)},
+  {1667, IN_STATE(buffers.references.dq_r_joint_09)},
+  {1668, IN_STATE(buffers.references.ddq_r_joint_09)},
+  {1669, IN_STATE(buffers.link_09.tau_r)},
+  {1670, IN_STATE(glue.sensors.p_a_cylinder_09)},
+  {1671, IN_STATE(glue.sensors.p_b_cylinder_09)},
+  {1672, IN_STATE(glue.sensors.p_s)},
+  {1673, IN_STATE(glue.sensors.p_t)},
+  {1674, IN_STATE(primed)},
+  {1675, IN_STATE(cylinder_09.f_pr_previous)},
+  {1676, IN_STATE(cylinder_09.df_pr_previous)},
+  {1691, IN_STATE(cylinder_09.friction_hat)},
+  {1710, IN_STATE(buffers.link_09.joint_rotation)},
+  {1711, IN_STATE(buffers.cylinder_09.mount_phi0_trig)},
+  /* control kernel of cylinder_09_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {1712, IN_STATE(glue.sensors.q_joint_09)},
+  {1713, IN_STATE(glue.sensors.dq_joint_09)},
+  {1714, IN_STATE(buffers.references.dq_r_joint_09)},
+  {1715, IN_STATE(buffers.references.ddq_r_joint_09)},
+  {1716, IN_STATE(buffers.link_09.tau_r)},
+  {1717, IN_STATE(glue.sensors.p_a_cylinder_09)},
+  {1718, IN_STATE(glue.sensors.p_b_cylinder_09)},
+  {1719, IN_STATE(glue.sensors.p_s)},
+  {1720, IN_STATE(glue.sensors.p_t)},
+  {1721, IN_STATE(primed)},
+  {1722, IN_STATE(cylinder_09.f_pr_previous)},
+  {1723, IN_STATE(cylinder_09.df_pr_previous)},
+  {1757, IN_STATE(buffers.link_09.joint_rotation)},
+  {1758, IN_STATE(buffers.cylinder_09.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_10_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {1759, IN_STATE(glue.sensors.q_joint_10)},
+  {1760, IN_STATE(glue.sensors.dq_joint_10)},
+  {1761, IN_STATE(buffers.references.dq_r_joint_10)},
+  {1762, IN_STATE(buffers.references.ddq_r_joint_10)},
+  {1763, IN_STATE(buffers.link_10.tau_r)},
+  {1764, IN_STATE(glue.sensors.p_a_cylinder_10)},
+  {1765, IN_STATE(glue.sensors.p_b_cylinder_10)},
+  {1766, IN_STATE(glue.sensors.p_s)},
+  {1767, IN_STATE(glue.sensors.p_t)},
+  {1768, IN_STATE(primed)},
+  {1769, IN_STATE(cylinder_10.f_pr_previous)},
+  {1770, IN_STATE(cylinder_10.df_pr_previous)},
+  {1785, IN_STATE(cylinder_10.friction_hat)},
+  {1804, IN_STATE(buffers.link_10.joint_rotation)},
+  {1805, IN_STATE(buffers.cylinder_10.mount_phi0_trig)},
+  /* control kernel of cylinder_10_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {1806, IN_STATE(glue.sensors.q_joint_10)},
+  {1807, IN_STATE(glue.sensors.dq_joint_10)},
+  {1808, IN_STATE(buffers.references.dq_r_joint_10)},
+  {1809, IN_STATE(buffers.references.ddq_r_joint_10)},
+  {1810, IN_STATE(buffers.link_10.tau_r)},
+  {1811, IN_STATE(glue.sensors.p_a_cylinder_10)},
+  {1812, IN_STATE(glue.sensors.p_b_cylinder_10)},
+  {1813, IN_STATE(glue.sensors.p_s)},
+  {1814, IN_STATE(glue.sensors.p_t)},
+  {1815, IN_STATE(primed)},
+  {1816, IN_STATE(cylinder_10.f_pr_previous)},
+  {1817, IN_STATE(cylinder_10.df_pr_previous)},
+  {1851, IN_STATE(buffers.link_10.joint_rotation)},
+  {1852, IN_STATE(buffers.cylinder_10.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_11_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {1853, IN_STATE(glue.sensors.q_joint_11)},
+  {1854, IN_STATE(glue.sensors.dq_joint_11)},
+  {1855, IN_STATE(buffers.references.dq_r_joint_11)},
+  {1856, IN_STATE(buffers.references.ddq_r_joint_11)},
+  {1857, IN_STATE(buffers.link_11.tau_r)},
+  {1858, IN_STATE(glue.sensors.p_a_cylinder_11)},
+  {1859, IN_STATE(glue.sensors.p_b_cylinder_11)},
+  {1860, IN_STATE(glue.sensors.p_s)},
+  {1861, IN_STATE(glue.sensors.p_t)},
+  {1862, IN_STATE(primed)},
+  {1863, IN_STATE(cylinder_11.f_pr_previous)},
+  {1864, IN_STATE(cylinder_11.df_pr_previous)},
+  {1879, IN_STATE(cylinder_11.friction_hat)},
+  {1898, IN_STATE(buffers.link_11.joint_rotation)},
+  {1899, IN_STATE(buffers.cylinder_11.mount_phi0_trig)},
+  /* control kernel of cylinder_11_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {1900, IN_STATE(glue.sensors.q_joint_11)},
+  {1901, IN_STATE(glue.sensors.dq_joint_11)},
+  {1902, IN_STATE(buffers.references.dq_r_joint_11)},
+  {1903, IN_STATE(buffers.references.ddq_r_joint_11)},
+  {1904, IN_STATE(buffers.link_11.tau_r)},
+  {1905, IN_STATE(glue.sensors.p_a_cylinder_11)},
+  {1906, IN_STATE(glue.sensors.p_b_cylinder_11)},
+  {1907, IN_STATE(glue.sensors.p_s)},
+  {1908, IN_STATE(glue.sensors.p_t)},
+  {1909, IN_STATE(primed)},
+  {1910, IN_STATE(cylinder_11.f_pr_previous)},
+  {1911, IN_STATE(cylinder_11.df_pr_previous)},
+  {1945, IN_STATE(buffers.link_11.joint_rotation)},
+  {1946, IN_STATE(buffers.cylinder_11.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_12_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {1947, IN_STATE(glue.sensors.q_joint_12)},
+  {1948, IN_STATE(glue.sensors.dq_joint_12)},
+  {1949, IN_STATE(buffers.references.dq_r_joint_12)},
+  {1950, IN_STATE(buffers.references.ddq_r_joint_12)},
+  {1951, IN_STATE(buffers.link_12.tau_r)},
+  {1952, IN_STATE(glue.sensors.p_a_cylinder_12)},
+  {1953, IN_STATE(glue.sensors.p_b_cylinder_12)},
+  {1954, IN_STATE(glue.sensors.p_s)},
+  {1955, IN_STATE(glue.sensors.p_t)},
+  {1956, IN_STATE(primed)},
+  {1957, IN_STATE(cylinder_12.f_pr_previous)},
+  {1958, IN_STATE(cylinder_12.df_pr_previous)},
+  {1973, IN_STATE(cylinder_12.friction_hat)},
+  {1992, IN_STATE(buffers.link_12.joint_rotation)},
+  {1993, IN_STATE(buffers.cylinder_12.mount_phi0_trig)},
+  /* control kernel of cylinder_12_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {1994, IN_STATE(glue.sensors.q_joint_12)},
+  {1995, IN_STATE(glue.sensors.dq_joint_12)},
+  {1996, IN_STATE(buffers.references.dq_r_joint_12)},
+  {1997, IN_STATE(buffers.references.ddq_r_joint_12)},
+  {1998, IN_STATE(buffers.link_12.tau_r)},
+  {1999, IN_STATE(glue.sensors.p_a_cylinder_12)},
+  {2000, IN_STATE(glue.sensors.p_b_cylinder_12)},
+  {2001, IN_STATE(glue.sensors.p_s)},
+  {2002, IN_STATE(glue.sensors.p_t)},
+  {2003, IN_STATE(primed)},
+  {2004, IN_STATE(cylinder_12.f_pr_previous)},
+  {2005, IN_STATE(cylinder_12.df_pr_previous)},
+  {2039, IN_STATE(buffers.link_12.joint_rotation)},
+  {2040, IN_STATE(buffers.cylinder_12.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_13_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {2041, IN_STATE(glue.sensors.q_joint_13)},
+  {2042, IN_STATE(glue.sensors.dq_joint_13)},
+  {2043, IN_STATE(buffers.references.dq_r_joint_13)},
+  {2044, IN_STATE(buffers.references.ddq_r_joint_13)},
+  {2045, IN_STATE(buffers.link_13.tau_r)},
+  {2046, IN_STATE(glue.sensors.p_a_cylinder_13)},
+  {2047, IN_STATE(glue.sensors.p_b_cylinder_13)},
+  {2048, IN_STATE(glue.sensors.p_s)},
+  {2049, IN_STATE(glue.sensors.p_t)},
+  {2050, IN_STATE(primed)},
+  {2051, IN_STATE(cylinder_13.f_pr_previous)},
+  {2052, IN_STATE(cylinder_13.df_pr_previous)},
+  {2067, IN_STATE(cylinder_13.friction_hat)},
+  {2086, IN_STATE(buffers.link_13.joint_rotation)},
+  {2087, IN_STATE(buffers.cylinder_13.mount_phi0_trig)},
+  /* control kernel of cylinder_13_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {2088, IN_STATE(glue.sensors.q_joint_13)},
+  {2089, IN_STATE(glue.sensors.dq_joint_13)},
+  {2090, IN_STATE(buffers.references.dq_r_joint_13)},
+  {2091, IN_STATE(buffers.references.ddq_r_joint_13)},
+  {2092, IN_STATE(buffers.link_13.tau_r)},
+  {2093, IN_STATE(glue.sensors.p_a_cylinder_13)},
+  {2094, IN_STATE(glue.sensors.p_b_cylinder_13)},
+  {2095, IN_STATE(glue.sensors.p_s)},
+  {2096, IN_STATE(glue.sensors.p_t)},
+  {2097, IN_STATE(primed)},
+  {2098, IN_STATE(cylinder_13.f_pr_previous)},
+  {2099, IN_STATE(cylinder_13.df_pr_previous)},
+  {2133, IN_STATE(buffers.link_13.joint_rotation)},
+  {2134, IN_STATE(buffers.cylinder_13.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_14_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {2135, IN_STATE(glue.sensors.q_joint_14)},
+  {2136, IN_STATE(glue.sensors.dq_joint_14)},
+  {2137, IN_STATE(buffers.references.dq_r_joint_14)},
+  {2138, IN_STATE(buffers.references.ddq_r_joint_14)},
+  {2139, IN_STATE(buffers.link_14.tau_r)},
+  {2140, IN_STATE(glue.sensors.p_a_cylinder_14)},
+  {2141, IN_STATE(glue.sensors.p_b_cylinder_14)},
+  {2142, IN_STATE(glue.sensors.p_s)},
+  {2143, IN_STATE(glue.sensors.p_t)},
+  {2144, IN_STATE(primed)},
+  {2145, IN_STATE(cylinder_14.f_pr_previous)},
+  {2146, IN_STATE(cylinder_14.df_pr_previous)},
+  {2161, IN_STATE(cylinder_14.friction_hat)},
+  {2180, IN_STATE(buffers.link_14.joint_rotation)},
+  {2181, IN_STATE(buffers.cylinder_14.mount_phi0_trig)},
+  /* control kernel of cylinder_14_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {2182, IN_STATE(glue.sensors.q_joint_14)},
+  {2183, IN_STATE(glue.sensors.dq_joint_14)},
+  {2184, IN_STATE(buffers.references.dq_r_joint_14)},
+  {2185, IN_STATE(buffers.references.ddq_r_joint_14)},
+  {2186, IN_STATE(buffers.link_14.tau_r)},
+  {2187, IN_STATE(glue.sensors.p_a_cylinder_14)},
+  {2188, IN_STATE(glue.sensors.p_b_cylinder_14)},
+  {2189, IN_STATE(glue.sensors.p_s)},
+  {2190, IN_STATE(glue.sensors.p_t)},
+  {2191, IN_STATE(primed)},
+  {2192, IN_STATE(cylinder_14.f_pr_previous)},
+  {2193, IN_STATE(cylinder_14.df_pr_previous)},
+  {2227, IN_STATE(buffers.link_14.joint_rotation)},
+  {2228, IN_STATE(buffers.cylinder_14.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_15_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {2229, IN_STATE(glue.sensors.q_joint_15)},
+  {2230, IN_STATE(glue.sensors.dq_joint_15)},
+  {2231, IN_STATE(buffers.references.dq_r_joint_15)},
+  {2232, IN_STATE(buffers.references.ddq_r_joint_15)},
+  {2233, IN_STATE(buffers.link_15.tau_r)},
+  {2234, IN_STATE(glue.sensors.p_a_cylinder_15)},
+  {2235, IN_STATE(glue.sensors.p_b_cylinder_15)},
+  {2236, IN_STATE(glue.sensors.p_s)},
+  {2237, IN_STATE(glue.sensors.p_t)},
+  {2238, IN_STATE(primed)},
+  {2239, IN_STATE(cylinder_15.f_pr_previous)},
+  {2240, IN_STATE(cylinder_15.df_pr_previous)},
+  {2255, IN_STATE(cylinder_15.friction_hat)},
+  {2274, IN_STATE(buffers.link_15.joint_rotation)},
+  {2275, IN_STATE(buffers.cylinder_15.mount_phi0_trig)},
+  /* control kernel of cylinder_15_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {2276, IN_STATE(glue.sensors.q_joint_15)},
+  {2277, IN_STATE(glue.sensors.dq_joint_15)},
+  {2278, IN_STATE(buffers.references.dq_r_joint_15)},
+  {2279, IN_STATE(buffers.references.ddq_r_joint_15)},
+  {2280, IN_STATE(buffers.link_15.tau_r)},
+  {2281, IN_STATE(glue.sensors.p_a_cylinder_15)},
+  {2282, IN_STATE(glue.sensors.p_b_cylinder_15)},
+  {2283, IN_STATE(glue.sensors.p_s)},
+  {2284, IN_STATE(glue.sensors.p_t)},
+  {2285, IN_STATE(primed)},
+  {2286, IN_STATE(cylinder_15.f_pr_previous)},
+  {2287, IN_STATE(cylinder_15.df_pr_previous)},
+  {2321, IN_STATE(buffers.link_15.joint_rotation)},
+  {2322, IN_STATE(buffers.cylinder_15.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_16_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {2323, IN_STATE(glue.sensors.q_joint_16)},
+  {2324, IN_STATE(glue.sensors.dq_joint_16)},
+  {2325, IN_STATE(buffers.references.dq_r_joint_16)},
+  {2326, IN_STATE(buffers.references.ddq_r_joint_16)},
+  {2327, IN_STATE(buffers.link_16.tau_r)},
+  {2328, IN_STATE(glue.sensors.p_a_cylinder_16)},
+  {2329, IN_STATE(glue.sensors.p_b_cylinder_16)},
+  {2330, IN_STATE(glue.sensors.p_s)},
+  {2331, IN_STATE(glue.sensors.p_t)},
+  {2332, IN_STATE(primed)},
+  {2333, IN_STATE(cylinder_16.f_pr_previous)},
+  {2334, IN_STATE(cylinder_16.df_pr_previous)},
+  {2349, IN_STATE(cylinder_16.friction_hat)},
+  {2368, IN_STATE(buffers.link_16.joint_rotation)},
+  {2369, IN_STATE(buffers.cylinder_16.mount_phi0_trig)},
+  /* control kernel of cylinder_16_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {2370, IN_STATE(glue.sensors.q_joint_16)},
+  {2371, IN_STATE(glue.sensors.dq_joint_16)},
+  {2372, IN_STATE(buffers.references.dq_r_joint_16)},
+  {2373, IN_STATE(buffers.references.ddq_r_joint_16)},
+  {2374, IN_STATE(buffers.link_16.tau_r)},
+  {2375, IN_STATE(glue.sensors.p_a_cylinder_16)},
+  {2376, IN_STATE(glue.sensors.p_b_cylinder_16)},
+  {2377, IN_STATE(glue.sensors.p_s)},
+  {2378, IN_STATE(glue.sensors.p_t)},
+  {2379, IN_STATE(primed)},
+  {2380, IN_STATE(cylinder_16.f_pr_previous)},
+  {2381, IN_STATE(cylinder_16.df_pr_previous)},
+  {2415, IN_STATE(buffers.link_16.joint_rotation)},
+  {2416, IN_STATE(buffers.cylinder_16.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_17_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {2417, IN_STATE(glue.sensors.q_joint_17)},
+  {2418, IN_STATE(glue.sensors.dq_joint_17)},
+  {2419, IN_STATE(buffers.references.dq_r_joint_17)},
+  {2420, IN_STATE(buffers.references.ddq_r_joint_17)},
+  {2421, IN_STATE(buffers.link_17.tau_r)},
+  {2422, IN_STATE(glue.sensors.p_a_cylinder_17)},
+  {2423, IN_STATE(glue.sensors.p_b_cylinder_17)},
+  {2424, IN_STATE(glue.sensors.p_s)},
+  {2425, IN_STATE(glue.sensors.p_t)},
+  {2426, IN_STATE(primed)},
+  {2427, IN_STATE(cylinder_17.f_pr_previous)},
+  {2428, IN_STATE(cylinder_17.df_pr_previous)},
+  {2443, IN_STATE(cylinder_17.friction_hat)},
+  {2462, IN_STATE(buffers.link_17.joint_rotation)},
+  {2463, IN_STATE(buffers.cylinder_17.mount_phi0_trig)},
+  /* control kernel of cylinder_17_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {2464, IN_STATE(glue.sensors.q_joint_17)},
+  {2465, IN_STATE(glue.sensors.dq_joint_17)},
+  {2466, IN_STATE(buffers.references.dq_r_joint_17)},
+  {2467, IN_STATE(buffers.references.ddq_r_joint_17)},
+  {2468, IN_STATE(buffers.link_17.tau_r)},
+  {2469, IN_STATE(glue.sensors.p_a_cylinder_17)},
+  {2470, IN_STATE(glue.sensors.p_b_cylinder_17)},
+  {2471, IN_STATE(glue.sensors.p_s)},
+  {2472, IN_STATE(glue.sensors.p_t)},
+  {2473, IN_STATE(primed)},
+  {2474, IN_STATE(cylinder_17.f_pr_previous)},
+  {2475, IN_STATE(cylinder_17.df_pr_previous)},
+  {2509, IN_STATE(buffers.link_17.joint_rotation)},
+  {2510, IN_STATE(buffers.cylinder_17.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_18_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {2511, IN_STATE(glue.sensors.q_joint_18)},
+  {2512, IN_STATE(glue.sensors.dq_joint_18)},
+  {2513, IN_STATE(buffers.references.dq_r_joint_18)},
+  {2514, IN_STATE(buffers.references.ddq_r_joint_18)},
+  {2515, IN_STATE(buffers.link_18.tau_r)},
+  {2516, IN_STATE(glue.sensors.p_a_cylinder_18)},
+  {2517, IN_STATE(glue.sensors.p_b_cylinder_18)},
+  {2518, IN_STATE(glue.sensors.p_s)},
+  {2519, IN_STATE(glue.sensors.p_t)},
+  {2520, IN_STATE(primed)},
+  {2521, IN_STATE(cylinder_18.f_pr_previous)},
+  {2522, IN_STATE(cylinder_18.df_pr_previous)},
+  {2537, IN_STATE(cylinder_18.friction_hat)},
+  {2556, IN_STATE(buffers.link_18.joint_rotation)},
+  {2557, IN_STATE(buffers.cylinder_18.mount_phi0_trig)},
+  /* control kernel of cylinder_18_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {2558, IN_STATE(glue.sensors.q_joint_18)},
+  {2559, IN_STATE(glue.sensors.dq_joint_18)},
+  {2560, IN_STATE(buffers.references.dq_r_joint_18)},
+  {2561, IN_STATE(buffers.references.ddq_r_joint_18)},
+  {2562, IN_STATE(buffers.link_18.tau_r)},
+  {2563, IN_STATE(glue.sensors.p_a_cylinder_18)},
+  {2564, IN_STATE(glue.sensors.p_b_cylinder_18)},
+  {2565, IN_STATE(glue.sensors.p_s)},
+  {2566, IN_STATE(glue.sensors.p_t)},
+  {2567, IN_STATE(primed)},
+  {2568, IN_STATE(cylinder_18.f_pr_previous)},
+  {2569, IN_STATE(cylinder_18.df_pr_previous)},
+  {2603, IN_STATE(buffers.link_18.joint_rotation)},
+  {2604, IN_STATE(buffers.cylinder_18.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_19_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {2605, IN_STATE(glue.sensors.q_joint_19)},
+  {2606, IN_STATE(glue.sensors.dq_joint_19)},
+  {2607, IN_STATE(buffers.references.dq_r_joint_19)},
+  {2608, IN_STATE(buffers.references.ddq_r_joint_19)},
+  {2609, IN_STATE(buffers.link_19.tau_r)},
+  {2610, IN_STATE(glue.sensors.p_a_cylinder_19)},
+  {2611, IN_STATE(glue.sensors.p_b_cylinder_19)},
+  {2612, IN_STATE(glue.sensors.p_s)},
+  {2613, IN_STATE(glue.sensors.p_t)},
+  {2614, IN_STATE(primed)},
+  {2615, IN_STATE(cylinder_19.f_pr_previous)},
+  {2616, IN_STATE(cylinder_19.df_pr_previous)},
+  {2631, IN_STATE(cylinder_19.friction_hat)},
+  {2650, IN_STATE(buffers.link_19.joint_rotation)},
+  {2651, IN_STATE(buffers.cylinder_19.mount_phi0_trig)},
+  /* control kernel of cylinder_19_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {2652, IN_STATE(glue.sensors.q_joint_19)},
+  {2653, IN_STATE(glue.sensors.dq_joint_19)},
+  {2654, IN_STATE(buffers.references.dq_r_joint_19)},
+  {2655, IN_STATE(buffers.references.ddq_r_joint_19)},
+  {2656, IN_STATE(buffers.link_19.tau_r)},
+  {2657, IN_STATE(glue.sensors.p_a_cylinder_19)},
+  {2658, IN_STATE(glue.sensors.p_b_cylinder_19)},
+  {2659, IN_STATE(glue.sensors.p_s)},
+  {2660, IN_STATE(glue.sensors.p_t)},
+  {2661, IN_STATE(primed)},
+  {2662, IN_STATE(cylinder_19.f_pr_previous)},
+  {2663, IN_STATE(cylinder_19.df_pr_previous)},
+  {2697, IN_STATE(buffers.link_19.joint_rotation)},
+  {2698, IN_STATE(buffers.cylinder_19.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_20_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {2699, IN_STATE(glue.sensors.q_joint_20)},
+  {2700, IN_STATE(glue.sensors.dq_joint_20)},
+  {2701, IN_STATE(buffers.references.dq_r_joint_20)},
+  {2702, IN_STATE(buffers.references.ddq_r_joint_20)},
+  {2703, IN_STATE(buffers.link_20.tau_r)},
+  {2704, IN_STATE(glue.sensors.p_a_cylinder_20)},
+  {2705, IN_STATE(glue.sensors.p_b_cylinder_20)},
+  {2706, IN_STATE(glue.sensors.p_s)},
+  {2707, IN_STATE(glue.sensors.p_t)},
+  {2708, IN_STATE(primed)},
+  {2709, IN_STATE(cylinder_20.f_pr_previous)},
+  {2710, IN_STATE(cylinder_20.df_pr_previous)},
+  {2725, IN_STATE(cylinder_20.friction_hat)},
+  {2744, IN_STATE(buffers.link_20.joint_rotation)},
+  {2745, IN_STATE(buffers.cylinder_20.mount_phi0_trig)},
+  /* control kernel of cylinder_20_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {2746, IN_STATE(glue.sensors.q_joint_20)},
+  {2747, IN_STATE(glue.sensors.dq_joint_20)},
+  {2748, IN_STATE(buffers.references.dq_r_joint_20)},
+  {2749, IN_STATE(buffers.references.ddq_r_joint_20)},
+  {2750, IN_STATE(buffers.link_20.tau_r)},
+  {2751, IN_STATE(glue.sensors.p_a_cylinder_20)},
+  {2752, IN_STATE(glue.sensors.p_b_cylinder_20)},
+  {2753, IN_STATE(glue.sensors.p_s)},
+  {2754, IN_STATE(glue.sensors.p_t)},
+  {2755, IN_STATE(primed)},
+  {2756, IN_STATE(cylinder_20.f_pr_previous)},
+  {2757, IN_STATE(cylinder_20.df_pr_previous)},
+  {2791, IN_STATE(buffers.link_20.joint_rotation)},
+  {2792, IN_STATE(buffers.cylinder_20.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_21_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {2793, IN_STATE(glue.sensors.q_joint_21)},
+  {2794, IN_STATE(glue.sensors.dq_joint_21)},
+  {2795, IN_STATE(buffers.references.dq_r_joint_21)},
+  {2796, IN_STATE(buffers.references.ddq_r_joint_21)},
+  {2797, IN_STATE(buffers.link_21.tau_r)},
+  {2798, IN_STATE(glue.sensors.p_a_cylinder_21)},
+  {2799, IN_STATE(glue.sensors.p_b_cylinder_21)},
+  {2800, IN_STATE(glue.sensors.p_s)},
+  {2801, IN_STATE(glue.sensors.p_t)},
+  {2802, IN_STATE(primed)},
+  {2803, IN_STATE(cylinder_21.f_pr_previous)},
+  {2804, IN_STATE(cylinder_21.df_pr_previous)},
+  {2819, IN_STATE(cylinder_21.friction_hat)},
+  {2838, IN_STATE(buffers.link_21.joint_rotation)},
+  {2839, IN_STATE(buffers.cylinder_21.mount_phi0_trig)},
+  /* control kernel of cylinder_21_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {2840, IN_STATE(glue.sensors.q_joint_21)},
+  {2841, IN_STATE(glue.sensors.dq_joint_21)},
+  {2842, IN_STATE(buffers.references.dq_r_joint_21)},
+  {2843, IN_STATE(buffers.references.ddq_r_joint_21)},
+  {2844, IN_STATE(buffers.link_21.tau_r)},
+  {2845, IN_STATE(glue.sensors.p_a_cylinder_21)},
+  {2846, IN_STATE(glue.sensors.p_b_cylinder_21)},
+  {2847, IN_STATE(glue.sensors.p_s)},
+  {2848, IN_STATE(glue.sensors.p_t)},
+  {2849, IN_STATE(primed)},
+  {2850, IN_STATE(cylinder_21.f_pr_previous)},
+  {2851, IN_STATE(cylinder_21.df_pr_previous)},
+  {2885, IN_STATE(buffers.link_21.joint_rotation)},
+  {2886, IN_STATE(buffers.cylinder_21.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_22_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {2887, IN_STATE(glue.sensors.q_joint_22)},
+  {2888, IN_STATE(glue.sensors.dq_joint_22)},
+  {2889, IN_STATE(buffers.references.dq_r_joint_22)},
+  {2890, IN_STATE(buffers.references.ddq_r_joint_22)},
+  {2891, IN_STATE(buffers.link_22.tau_r)},
+  {2892, IN_STATE(glue.sensors.p_a_cylinder_22)},
+  {2893, IN_STATE(glue.sensors.p_b_cylinder_22)},
+  {2894, IN_STATE(glue.sensors.p_s)},
+  {2895, IN_STATE(glue.sensors.p_t)},
+  {2896, IN_STATE(primed)},
+  {2897, IN_STATE(cylinder_22.f_pr_previous)},
+  {2898, IN_STATE(cylinder_22.df_pr_previous)},
+  {2913, IN_STATE(cylinder_22.friction_hat)},
+  {2932, IN_STATE(buffers.link_22.joint_rotation)},
+  {2933, IN_STATE(buffers.cylinder_22.mount_phi0_trig)},
+  /* control kernel of cylinder_22_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {2934, IN_STATE(glue.sensors.q_joint_22)},
+  {2935, IN_STATE(glue.sensors.dq_joint_22)},
+  {2936, IN_STATE(buffers.references.dq_r_joint_22)},
+  {2937, IN_STATE(buffers.references.ddq_r_joint_22)},
+  {2938, IN_STATE(buffers.link_22.tau_r)},
+  {2939, IN_STATE(glue.sensors.p_a_cylinder_22)},
+  {2940, IN_STATE(glue.sensors.p_b_cylinder_22)},
+  {2941, IN_STATE(glue.sensors.p_s)},
+  {2942, IN_STATE(glue.sensors.p_t)},
+  {2943, IN_STATE(primed)},
+  {2944, IN_STATE(cylinder_22.f_pr_previous)},
+  {2945, IN_STATE(cylinder_22.df_pr_previous)},
+  {2979, IN_STATE(buffers.link_22.joint_rotation)},
+  {2980, IN_STATE(buffers.cylinder_22.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_23_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {2981, IN_STATE(glue.sensors.q_joint_23)},
+  {2982, IN_STATE(glue.sensors.dq_joint_23)},
+  {2983, IN_STATE(buffers.references.dq_r_joint_23)},
+  {2984, IN_STATE(buffers.references.ddq_r_joint_23)},
+  {2985, IN_STATE(buffers.link_23.tau_r)},
+  {2986, IN_STATE(glue.sensors.p_a_cylinder_23)},
+  {2987, IN_STATE(glue.sensors.p_b_cylinder_23)},
+  {2988, IN_STATE(glue.sensors.p_s)},
+  {2989, IN_STATE(glue.sensors.p_t)},
+  {2990, IN_STATE(primed)},
+  {2991, IN_STATE(cylinder_23.f_pr_previous)},
+  {2992, IN_STATE(cylinder_23.df_pr_previous)},
+  {3007, IN_STATE(cylinder_23.friction_hat)},
+  {3026, IN_STATE(buffers.link_23.joint_rotation)},
+  {3027, IN_STATE(buffers.cylinder_23.mount_phi0_trig)},
+  /* control kernel of cylinder_23_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {3028, IN_STATE(glue.sensors.q_joint_23)},
+  {3029, IN_STATE(glue.sensors.dq_joint_23)},
+  {3030, IN_STATE(buffers.references.dq_r_joint_23)},
+  {3031, IN_STATE(buffers.references.ddq_r_joint_23)},
+  {3032, IN_STATE(buffers.link_23.tau_r)},
+  {3033, IN_STATE(glue.sensors.p_a_cylinder_23)},
+  {3034, IN_STATE(glue.sensors.p_b_cylinder_23)},
+  {3035, IN_STATE(glue.sensors.p_s)},
+  {3036, IN_STATE(glue.sensors.p_t)},
+  {3037, IN_STATE(primed)},
+  {3038, IN_STATE(cylinder_23.f_pr_previous)},
+  {3039, IN_STATE(cylinder_23.df_pr_previous)},
+  {3073, IN_STATE(buffers.link_23.joint_rotation)},
+  {3074, IN_STATE(buffers.cylinder_23.mount_phi0_trig)},
+  /* control+adapt_friction kernel of cylinder_24_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {3075, IN_STATE(glue.sensors.q_joint_24)},
+  {3076, IN_STATE(glue.sensors.dq_joint_24)},
+  {3077, IN_STATE(buffers.references.dq_r_joint_24)},
+  {3078, IN_STATE(buffers.references.ddq_r_joint_24)},
+  {3079, IN_STATE(buffers.link_24.tau_r)},
+  {3080, IN_STATE(glue.sensors.p_a_cylinder_24)},
+  {3081, IN_STATE(glue.sensors.p_b_cylinder_24)},
+  {3082, IN_STATE(glue.sensors.p_s)},
+  {3083, IN_STATE(glue.sensors.p_t)},
+  {3084, IN_STATE(primed)},
+  {3085, IN_STATE(cylinder_24.f_pr_previous)},
+  {3086, IN_STATE(cylinder_24.df_pr_previous)},
+  {3101, IN_STATE(cylinder_24.friction_hat)},
+  {3120, IN_STATE(buffers.link_24.joint_rotation)},
+  {3121, IN_STATE(buffers.cylinder_24.mount_phi0_trig)},
+  /* control kernel of cylinder_24_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {3122, IN_STATE(glue.sensors.q_joint_24)},
+  {3123, IN_STATE(glue.sensors.dq_joint_24)},
+  {3124, IN_STATE(buffers.references.dq_r_joint_24)},
+  {3125, IN_STATE(buffers.references.ddq_r_joint_24)},
+  {3126, IN_STATE(buffers.link_24.tau_r)},
+  {3127, IN_STATE(glue.sensors.p_a_cylinder_24)},
+  {3128, IN_STATE(glue.sensors.p_b_cylinder_24)},
+  {3129, IN_STATE(glue.sensors.p_s)},
+  {3130, IN_STATE(glue.sensors.p_t)},
+  {3131, IN_STATE(primed)},
+  {3132, IN_STATE(cylinder_24.f_pr_previous)},
+  {3133, IN_STATE(cylinder_24.df_pr_previous)},
+  {3167, IN_STATE(buffers.link_24.joint_rotation)},
+  {3168, IN_STATE(buffers.cylinder_24.mount_phi0_trig)},
+  /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
+  {3170, IN_STATE(buffers.cylinder_01.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3175, IN_STATE(buffers.cylinder_01.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3180, IN_STATE(buffers.cylinder_02.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3185, IN_STATE(buffers.cylinder_02.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3190, IN_STATE(buffers.cylinder_03.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3195, IN_STATE(buffers.cylinder_03.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3200, IN_STATE(buffers.cylinder_04.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3205, IN_STATE(buffers.cylinder_04.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3210, IN_STATE(buffers.cylinder_05.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3215, IN_STATE(buffers.cylinder_05.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3220, IN_STATE(buffers.cylinder_06.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3225, IN_STATE(buffers.cylinder_06.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3230, IN_STATE(buffers.cylinder_07.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_07_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3235, IN_STATE(buffers.cylinder_07.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3240, IN_STATE(buffers.cylinder_08.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_08_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3245, IN_STATE(buffers.cylinder_08.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3250, IN_STATE(buffers.cylinder_09.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_09_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3255, IN_STATE(buffers.cylinder_09.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3260, IN_STATE(buffers.cylinder_10.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_10_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3265, IN_STATE(buffers.cylinder_10.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3270, IN_STATE(buffers.cylinder_11.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_11_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3275, IN_STATE(buffers.cylinder_11.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3280, IN_STATE(buffers.cylinder_12.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_12_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3285, IN_STATE(buffers.cylinder_12.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_13_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3290, IN_STATE(buffers.cylinder_13.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_13_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3295, IN_STATE(buffers.cylinder_13.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_14_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3300, IN_STATE(buffers.cylinder_14.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_14_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3305, IN_STATE(buffers.cylinder_14.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_15_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3310, IN_STATE(buffers.cylinder_15.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_15_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3315, IN_STATE(buffers.cylinder_15.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_16_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3320, IN_STATE(buffers.cylinder_16.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_16_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3325, IN_STATE(buffers.cylinder_16.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_17_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3330, IN_STATE(buffers.cylinder_17.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_17_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3335, IN_STATE(buffers.cylinder_17.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_18_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3340, IN_STATE(buffers.cylinder_18.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_18_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3345, IN_STATE(buffers.cylinder_18.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_19_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3350, IN_STATE(buffers.cylinder_19.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_19_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3355, IN_STATE(buffers.cylinder_19.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_20_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3360, IN_STATE(buffers.cylinder_20.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_20_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3365, IN_STATE(buffers.cylinder_20.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_21_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3370, IN_STATE(buffers.cylinder_21.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_21_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3375, IN_STATE(buffers.cylinder_21.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_22_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3380, IN_STATE(buffers.cylinder_22.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_22_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3385, IN_STATE(buffers.cylinder_22.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_23_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3390, IN_STATE(buffers.cylinder_23.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_23_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3395, IN_STATE(buffers.cylinder_23.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_24_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {3400, IN_STATE(buffers.cylinder_24.s_cylinder)},
+  /* adapt_valve_coefficients kernel of cylinder_24_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {3405, IN_STATE(buffers.cylinder_24.s_valve_coefficients)},
+};
+static const struct pointer_binding res_in_state[1036] = { /* s->res into the state */
+  /* forward kernel of base_forward */
+  {0, IN_STATE(buffers.base.V)},
+  {1, IN_STATE(buffers.base.V_r)},
+  {2, IN_STATE(buffers.base.dV_r)},
+  {3, IN_STATE(buffers.base.g_up)},
+  /* reference kernel of references_joint_01 */
+  {4, IN_STATE(buffers.references.dq_r_joint_01)},
+  {5, IN_STATE(buffers.references.ddq_r_joint_01)},
+  /* reference kernel of references_joint_02, running references_joint_01's code (identical C) */
+  {6, IN_STATE(buffers.references.dq_r_joint_02)},
+  {7, IN_STATE(buffers.references.ddq_r_joint_02)},
+  /* reference kernel of references_joint_03, running references_joint_01's code (identical C) */
+  {8, IN_STATE(buffers.references.dq_r_joint_03)},
+  {9, IN_STATE(buffers.references.ddq_r_joint_03)},
+  /* reference kernel of references_joint_04, running references_joint_01's code (identical C) */
+  {10, IN_STATE(buffers.references.dq_r_joint_04)},
+  {11, IN_STATE(buffers.references.ddq_r_joint_04)},
+  /* reference kernel of references_joint_05, running references_joint_01's code (identical C) */
+  {12, IN_STATE(buffers.references.dq_r_joint_05)},
+  {13, IN_STATE(buffers.references.ddq_r_joint_05)},
+  /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
+  {14, IN_STATE(buffers.references.dq_r_joint_06)},
+  {15, IN_STATE(buffers.references.ddq_r_joint_06)},
+  /* reference kernel of references_joint_07, running references_joint_01's code (identical C) */
+  {16, IN_STATE(buffers.references.dq_r_joint_07)},
+  {17, IN_STATE(buffers.references.ddq_r_joint_07)},
+  /* reference kernel of references_joint_08, running references_joint_01's code (identical C) */
+  {18, IN_STATE(buffers.references.dq_r_joint_08)},
+  {19, IN_STATE(buffers.references.ddq_r_joint_08)},
+  /* reference kernel of references_joint_09, running references_joint_01's code (identical C) */
+  {20, IN_STATE(buffers.references.dq_r_joint_09)},
+  {21, IN_STATE(buffers.references.ddq_r_joint_09)},
+  /* reference kernel of references_joint_10, running references_joint_01's code (identical C) */
+  {22, IN_STATE(buffers.references.dq_r_joint_10)},
+  {23, IN_STATE(buffers.references.ddq_r_joint_10)},
+  /* reference kernel of references_joint_11, running references_joint_01's code (identical C) */
+  {24, IN_STATE(buffers.references.dq_r_joint_11)},
+  {25, IN_STATE(buffers.references.ddq_r_joint_11)},
+  /* reference kernel of references_joint_12, running references_joint_01's code (identical C) */
+  {26, IN_STATE(buffers.references.dq_r_joint_12)},
+  {27, IN_STATE(buffers.references.ddq_r_joint_12)},
+  /* reference kernel of references_joint_13, running references_joint_01's code (identical C) */
+  {28, IN_STATE(buffers.references.dq_r_joint_13)},
+  {29, IN_STATE(buffers.references.ddq_r_joint_13)},
+  /* reference kernel of references_joint_14, running references_joint_01's code (identical C) */
+  {30, IN_STATE(buffers.references.dq_r_joint_14)},
+  {31, IN_STATE(buffers.references.ddq_r_joint_14)},
+  /* reference kernel of references_joint_15, running references_joint_01's code (identical C) */
+  {32, IN_STATE(buffers.references.dq_r_joint_15)},
+  {33, IN_STATE(buffers.references.ddq_r_joint_15)},
+  /* reference kernel of references_joint_16, running references_joint_01's code (identical C) */
+  {34, IN_STATE(buffers.references.dq_r_joint_16)},
+  {35, IN_STATE(buffers.references.ddq_r_joint_16)},
+  /* reference kernel of references_joint_17, running references_joint_01's code (identical C) */
+  {36, IN_STATE(buffers.references.dq_r_joint_17)},
+  {37, IN_STATE(buffers.references.ddq_r_joint_17)},
+  /* reference kernel of references_joint_18, running references_joint_01's code (identical C) */
+  {38, IN_STATE(buffers.references.dq_r_joint_18)},
+  {39, IN_STATE(buffers.references.ddq_r_joint_18)},
+  /* reference kernel of references_joint_19, running references_joint_01's code (identical C) */
+  {40, IN_STATE(buffers.references.dq_r_joint_19)},
+  {41, IN_STATE(buffers.references.ddq_r_joint_19)},
+  /* reference kernel of references_joint_20, running references_joint_01's code (identical C) */
+  {42, IN_STATE(buffers.references.dq_r_joint_20)},
+  {43, IN_STATE(buffers.references.ddq_r_joint_20)},
+  /* reference kernel of references_joint_21, running references_joint_01's code (identical C) */
+  {44, IN_STATE(buffers.references.dq_r_joint_21)},
+  {45, IN_STATE(buffers.references.ddq_r_joint_21)},
+  /* reference kernel of references_joint_22, running references_joint_01's code (identical C) */
+  {46, IN_STATE(buffers.references.dq_r_joint_22)},
+  {47, IN_STATE(buffers.references.ddq_r_joint_22)},
+  /* reference kernel of references_joint_23, running references_joint_01's code (identical C) */
+  {48, IN_STATE(buffers.references.dq_r_joint_23)},
+  {49, IN_STATE(buffers.references.ddq_r_joint_23)},
+  /* reference kernel of references_joint_24, running references_joint_01's code (identical C) */
+  {50, IN_STATE(buffers.references.dq_r_joint_24)},
+  {51, IN_STATE(buffers.references.ddq_r_joint_24)},
+  /* forward+adapt kernel of link_01_forward_folded_adapting */
+  {52, IN_STATE(buffers.link_01.V)},
+  {53, IN_STATE(buffers.link_01.V_r)},
+  {54, IN_STATE(buffers.link_01.dV_r)},
+  {55, IN_STATE(buffers.link_01.g_up)},
+  {56, IN_STATE(buffers.link_01.F_star_r)},
+  {57, IN_STATE(buffers.link_01.joint_rotation)},
+  {58, IN_STATE(buffers.link_01.theta_next)},
+  /* forward kernel of link_01_forward_folded */
+  {59, IN_STATE(buffers.link_01.V)},
+  {60, IN_STATE(buffers.link_01.V_r)},
+  {61, IN_STATE(buffers.link_01.dV_r)},
+  {62, IN_STATE(buffers.link_01.g_up)},
+  {63, IN_STATE(buffers.link_01.F_star_r)},
+  {64, IN_STATE(buffers.link_01.joint_rotation)},
+  /* forward+adapt kernel of link_02_forward_adapting */
+  {65, IN_STATE(buffers.link_02.V)},
+  {66, IN_STATE(buffers.link_02.V_r)},
+  {67, IN_STATE(buffers.link_02.dV_r)},
+  {68, IN_STATE(buffers.link_02.g_up)},
+  {69, IN_STATE(buffers.link_02.F_star_r)},
+  {70, IN_STATE(buffers.link_02.joint_rotation)},
+  {71, IN_STATE(buffers.link_02.theta_next)},
+  /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
+  {72, IN_STATE(buffers.link_02.V)},
+  {73, IN_STATE(buffers.link_02.V_r)},
+  {74, IN_STATE(buffers.link_02.dV_r)},
+  {75, IN_STATE(buffers.link_02.g_up)},
+  {76, IN_STATE(buffers.link_02.F_star_r)},
+  {77, IN_STATE(buffers.link_02.joint_rotation)},
+  /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {78, IN_STATE(buffers.link_03.V)},
+  {79, IN_STATE(buffers.link_03.V_r)},
+  {80, IN_STATE(buffers.link_03.dV_r)},
+  {81, IN_STATE(buffers.link_03.g_up)},
+  {82, IN_STATE(buffers.link_03.F_star_r)},
+  {83, IN_STATE(buffers.link_03.joint_rotation)},
+  {84, IN_STATE(buffers.link_03.theta_next)},
+  /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
+  {85, IN_STATE(buffers.link_03.V)},
+  {86, IN_STATE(buffers.link_03.V_r)},
+  {87, IN_STATE(buffers.link_03.dV_r)},
+  {88, IN_STATE(buffers.link_03.g_up)},
+  {89, IN_STATE(buffers.link_03.F_star_r)},
+  {90, IN_STATE(buffers.link_03.joint_rotation)},
+  /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {91, IN_STATE(buffers.link_04.V)},
+  {92, IN_STATE(buffers.link_04.V_r)},
+  {93, IN_STATE(buffers.link_04.dV_r)},
+  {94, IN_STATE(buffers.link_04.g_up)},
+  {95, IN_STATE(buffers.link_04.F_star_r)},
+  {96, IN_STATE(buffers.link_04.joint_rotation)},
+  {97, IN_STATE(buffers.link_04.theta_next)},
+  /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
+  {98, IN_STATE(buffers.link_04.V)},
+  {99, IN_STATE(buffers.link_04.V_r)},
+  {100, IN_STATE(buffers.link_04.dV_r)},
+  {101, IN_STATE(buffers.link_04.g_up)},
+  {102, IN_STATE(buffers.link_04.F_star_r)},
+  {103, IN_STATE(buffers.link_04.joint_rotation)},
+  /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {104, IN_STATE(buffers.link_05.V)},
+  {105, IN_STATE(buffers.link_05.V_r)},
+  {106, IN_STATE(buffers.link_05.dV_r)},
+  {107, IN_STATE(buffers.link_05.g_up)},
+  {108, IN_STATE(buffers.link_05.F_star_r)},
+  {109, IN_STATE(buffers.link_05.joint_rotation)},
+  {110, IN_STATE(buffers.link_05.theta_next)},
+  /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
+  {111, IN_STATE(buffers.link_05.V)},
+  {112, IN_STATE(buffers.link_05.V_r)},
+  {113, IN_STATE(buffers.link_05.dV_r)},
+  {114, IN_STATE(buffers.link_05.g_up)},
+  {115, IN_STATE(buffers.link_05.F_star_r)},
+  {116, IN_STATE(buffers.link_05.joint_rotation)},
+  /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {117, IN_STATE(buffers.link_06.V)},
+  {118, IN_STATE(buffers.link_06.V_r)},
+  {119, IN_STATE(buffers.link_06.dV_r)},
+  {120, IN_STATE(buffers.link_06.g_up)},
+  {121, IN_STATE(buffers.link_06.F_star_r)},
+  {122, IN_STATE(buffers.link_06.joint_rotation)},
+  {123, IN_STATE(buffers.link_06.theta_next)},
+  /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
+  {124, IN_STATE(buffers.link_06.V)},
+  {125, IN_STATE(buffers.link_06.V_r)},
+  {126, IN_STATE(buffers.link_06.dV_r)},
+  {127, IN_STATE(buffers.link_06.g_up)},
+  {128, IN_STATE(buffers.link_06.F_star_r)},
+  {129, IN_STATE(buffers.link_06.joint_rotation)},
+  /* forward+adapt kernel of link_07_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {130, IN_STATE(buffers.link_07.V)},
+  {131, IN_STATE(buffers.link_07.V_r)},
+  {132, IN_STATE(buffers.link_07.dV_r)},
+  {133, IN_STATE(buffers.link_07.g_up)},
+  {134, IN_STATE(buffers.link_07.F_star_r)},
+  {135, IN_STATE(buffers.link_07.joint_rotation)},
+  {136, IN_STATE(buffers.link_07.theta_next)},
+  /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
+  {137, IN_STATE(buffers.link_07.V)},
+  {138, IN_STATE(buffers.link_07.V_r)},
+  {139, IN_STATE(buffers.link_07.dV_r)},
+  {140, IN_STATE(buffers.link_07.g_up)},
+  {141, IN_STATE(buffers.link_07.F_star_r)},
+  {142, IN_STATE(buffers.link_07.joint_rotation)},
+  /* forward+adapt kernel of link_08_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {143, IN_STATE(buffers.link_08.V)},
+  {144, IN_STATE(buffers.link_08.V_r)},
+  {145, IN_STATE(buffers.link_08.dV_r)},
+  {146, IN_STATE(buffers.link_08.g_up)},
+  {147, IN_STATE(buffers.link_08.F_star_r)},
+  {148, IN_STATE(buffers.link_08.joint_rotation)},
+  {149, IN_STATE(buffers.link_08.theta_next)},
+  /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
+  {150, IN_STATE(buffers.link_08.V)},
+  {151, IN_STATE(buffers.link_08.V_r)},
+  {152, IN_STATE(buffers.link_08.dV_r)},
+  {153, IN_STATE(buffers.link_08.g_up)},
+  {154, IN_STATE(buffers.link_08.F_star_r)},
+  {155, IN_STATE(buffers.link_08.joint_rotation)},
+  /* forward+adapt kernel of link_09_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {156, IN_STATE(buffers.link_09.V)},
+  {157, IN_STATE(buffers.link_09.V_r)},
+  {158, IN_STATE(buffers.link_09.dV_r)},
+  {159, IN_STATE(buffers.link_09.g_up)},
+  {160, IN_STATE(buffers.link_09.F_star_r)},
+  {161, IN_STATE(buffers.link_09.joint_rotation)},
+  {162, IN_STATE(buffers.link_09.theta_next)},
+  /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
+  {163, IN_STATE(buffers.link_09.V)},
+  {164, IN_STATE(buffers.link_09.V_r)},
+  {165, IN_STATE(buffers.link_09.dV_r)},
+  {166, IN_STATE(buffers.link_09.g_up)},
+  {167, IN_STATE(buffers.link_09.F_star_r)},
+  {168, IN_STATE(buffers.link_09.joint_rotation)},
+  /* forward+adapt kernel of link_10_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {169, IN_STATE(buffers.link_10.V)},
+  {170, IN_STATE(buffers.link_10.V_r)},
+  {171, IN_STATE(buffers.link_10.dV_r)},
+  {172, IN_STATE(buffers.link_10.g_up)},
+  {173, IN_STATE(buffers.link_10.F_star_r)},
+  {174, IN_STATE(buffers.link_10.joint_rotation)},
+  {175, IN_STATE(buffers.link_10.theta_next)},
+  /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
+  {176, IN_STATE(buffers.link_10.V)},
+  {177, IN_STATE(buffers.link_10.V_r)},
+  {178, IN_STATE(buffers.link_10.dV_r)},
+  {179, IN_STATE(buffers.link_10.g_up)},
+  {180, IN_STATE(buffers.link_10.F_star_r)},
+  {181, IN_STATE(buffers.link_10.joint_rotation)},
+  /* forward+adapt kernel of link_11_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {182, IN_STATE(buffers.link_11.V)},
+  {183, IN_STATE(buffers.link_11.V_r)},
+  {184, IN_STATE(buffers.link_11.dV_r)},
+  {185, IN_STATE(buffers.link_11.g_up)},
+  {186, IN_STATE(buffers.link_11.F_star_r)},
+  {187, IN_STATE(buffers.link_11.joint_rotation)},
+  {188, IN_STATE(buffers.link_11.theta_next)},
+  /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
+  {189, IN_STATE(buffers.link_11.V)},
+  {190, IN_STATE(buffers.link_11.V_r)},
+  {191, IN_STATE(buffers.link_11.dV_r)},
+  {192, IN_STATE(buffers.link_11.g_up)},
+  {193, IN_STATE(buffers.link_11.F_star_r)},
+  {194, IN_STATE(buffers.link_11.joint_rotation)},
+  /* forward+adapt kernel of link_12_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {195, IN_STATE(buffers.link_12.V)},
+  {196, IN_STATE(buffers.link_12.V_r)},
+  {197, IN_STATE(buffers.link_12.dV_r)},
+  {198, IN_STATE(buffers.link_12.g_up)},
+  {199, IN_STATE(buffers.link_12.F_star_r)},
+  {200, IN_STATE(buffers.link_12.joint_rotation)},
+  {201, IN_STATE(buffers.link_12.theta_next)},
+  /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
+  {202, IN_STATE(buffers.link_12.V)},
+  {203, IN_STATE(buffers.link_12.V_r)},
+  {204, IN_STATE(buffers.link_12.dV_r)},
+  {205, IN_STATE(buffers.link_12.g_up)},
+  {206, IN_STATE(buffers.link_12.F_star_r)},
+  {207, IN_STATE(buffers.link_12.joint_rotation)},
+  /* forward+adapt kernel of link_13_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {208, IN_STATE(buffers.link_13.V)},
+  {209, IN_STATE(buffers.link_13.V_r)},
+  {210, IN_STATE(buffers.link_13.dV_r)},
+  {211, IN_STATE(buffers.link_13.g_up)},
+  {212, IN_STATE(buffers.link_13.F_star_r)},
+  {213, IN_STATE(buffers.link_13.joint_rotation)},
+  {214, IN_STATE(buffers.link_13.theta_next)},
+  /* forward kernel of link_13_forward, running link_01_forward's code (identical C) */
+  {215, IN_STATE(buffers.link_13.V)},
+  {216, IN_STATE(buffers.link_13.V_r)},
+  {217, IN_STATE(buffers.link_13.dV_r)},
+  {218, IN_STATE(buffers.link_13.g_up)},
+  {219, IN_STATE(buffers.link_13.F_star_r)},
+  {220, IN_STATE(buffers.link_13.joint_rotation)},
+  /* forward+adapt kernel of link_14_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {221, IN_STATE(buffers.link_14.V)},
+  {222, IN_STATE(buffers.link_14.V_r)},
+  {223, IN_STATE(buffers.link_14.dV_r)},
+  {224, IN_STATE(buffers.link_14.g_up)},
+  {225, IN_STATE(buffers.link_14.F_star_r)},
+  {226, IN_STATE(buffers.link_14.joint_rotation)},
+  {227, IN_STATE(buffers.link_14.theta_next)},
+  /* forward kernel of link_14_forward, running link_01_forward's code (identical C) */
+  {228, IN_STATE(buffers.link_14.V)},
+  {229, IN_STATE(buffers.link_14.V_r)},
+  {230, IN_STATE(buffers.link_14.dV_r)},
+  {231, IN_STATE(buffers.link_14.g_up)},
+  {232, IN_STATE(buffers.link_14.F_star_r)},
+  {233, IN_STATE(buffers.link_14.joint_rotation)},
+  /* forward+adapt kernel of link_15_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {234, IN_STATE(buffers.link_15.V)},
+  {235, IN_STATE(buffers.link_15.V_r)},
+  {236, IN_STATE(buffers.link_15.dV_r)},
+  {237, IN_STATE(buffers.link_15.g_up)},
+  {238, IN_STATE(buffers.link_15.F_star_r)},
+  {239, IN_STATE(buffers.link_15.joint_rotation)},
+  {240, IN_STATE(buffers.link_15.theta_next)},
+  /* forward kernel of link_15_forward, running link_01_forward's code (identical C) */
+  {241, IN_STATE(buffers.link_15.V)},
+  {242, IN_STATE(buffers.link_15.V_r)},
+  {243, IN_STATE(buffers.link_15.dV_r)},
+  {244, IN_STATE(buffers.link_15.g_up)},
+  {245, IN_STATE(buffers.link_15.F_star_r)},
+  {246, IN_STATE(buffers.link_15.joint_rotation)},
+  /* forward+adapt kernel of link_16_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {247, IN_STATE(buffers.link_16.V)},
+  {248, IN_STATE(buffers.link_16.V_r)},
+  {249, IN_STATE(buffers.link_16.dV_r)},
+  {250, IN_STATE(buffers.link_16.g_up)},
+  {251, IN_STATE(buffers.link_16.F_star_r)},
+  {252, IN_STATE(buffers.link_16.joint_rotation)},
+  {253, IN_STATE(buffers.link_16.theta_next)},
+  /* forward kernel of link_16_forward, running link_01_forward's code (identical C) */
+  {254, IN_STATE(buffers.link_16.V)},
+  {255, IN_STATE(buffers.link_16.V_r)},
+  {256, IN_STATE(buffers.link_16.dV_r)},
+  {257, IN_STATE(buffers.link_16.g_up)},
+  {258, IN_STATE(buffers.link_16.F_star_r)},
+  {259, IN_STATE(buffers.link_16.joint_rotation)},
+  /* forward+adapt kernel of link_17_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {260, IN_STATE(buffers.link_17.V)},
+  {261, IN_STATE(buffers.link_17.V_r)},
+  {262, IN_STATE(buffers.link_17.dV_r)},
+  {263, IN_STATE(buffers.link_17.g_up)},
+  {264, IN_STATE(buffers.link_17.F_star_r)},
+  {265, IN_STATE(buffers.link_17.joint_rotation)},
+  {266, IN_STATE(buffers.link_17.theta_next)},
+  /* forward kernel of link_17_forward, running link_01_forward's code (identical C) */
+  {267, IN_STATE(buffers.link_17.V)},
+  {268, IN_STATE(buffers.link_17.V_r)},
+  {269, IN_STATE(buffers.link_17.dV_r)},
+  {270, IN_STATE(buffers.link_17.g_up)},
+  {271, IN_STATE(buffers.link_17.F_star_r)},
+  {272, IN_STATE(buffers.link_17.joint_rotation)},
+  /* forward+adapt kernel of link_18_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {273, IN_STATE(buffers.link_18.V)},
+  {274, IN_STATE(buffers.link_18.V_r)},
+  {275, IN_STATE(buffers.link_18.dV_r)},
+  {276, IN_STATE(buffers.link_18.g_up)},
+  {277, IN_STATE(buffers.link_18.F_star_r)},
+  {278, IN_STATE(buffers.link_18.joint_rotation)},
+  {279, IN_STATE(buffers.link_18.theta_next)},
+  /* forward kernel of link_18_forward, running link_01_forward's code (identical C) */
+  {280, IN_STATE(buffers.link_18.V)},
+  {281, IN_STATE(buffers.link_18.V_r)},
+  {282, IN_STATE(buffers.link_18.dV_r)},
+  {283, IN_STATE(buffers.link_18.g_up)},
+  {284, IN_STATE(buffers.link_18.F_star_r)},
+  {285, IN_STATE(buffers.link_18.joint_rotation)},
+  /* forward+adapt kernel of link_19_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {286, IN_STATE(buffers.link_19.V)},
+  {287, IN_STATE(buffers.link_19.V_r)},
+  {288, IN_STATE(buffers.link_19.dV_r)},
+  {289, IN_STATE(buffers.link_19.g_up)},
+  {290, IN_STATE(buffers.link_19.F_star_r)},
+  {291, IN_STATE(buffers.link_19.joint_rotation)},
+  {292, IN_STATE(buffers.link_19.theta_next)},
+  /* forward kernel of link_19_forward, running link_01_forward's code (identical C) */
+  {293, IN_STATE(buffers.link_19.V)},
+  {294, IN_STATE(buffers.link_19.V_r)},
+  {295, IN_STATE(buffers.link_19.dV_r)},
+  {296, IN_STATE(buffers.link_19.g_up)},
+  {297, IN_STATE(buffers.link_19.F_star_r)},
+  {298, IN_STATE(buffers.link_19.joint_rotation)},
+  /* forward+adapt kernel of link_20_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {299, IN_STATE(buffers.link_20.V)},
+  {300, IN_STATE(buffers.link_20.V_r)},
+  {301, IN_STATE(buffers.link_20.dV_r)},
+  {302, IN_STATE(buffers.link_20.g_up)},
+  {303, IN_STATE(buffers.link_20.F_star_r)},
+  {304, IN_STATE(buffers.link_20.joint_rotation)},
+  {305, IN_STATE(buffers.link_20.theta_next)},
+  /* forward kernel of link_20_forward, running link_01_forward's code (identical C) */
+  {306, IN_STATE(buffers.link_20.V)},
+  {307, IN_STATE(buffers.link_20.V_r)},
+  {308, IN_STATE(buffers.link_20.dV_r)},
+  {309, IN_STATE(buffers.link_20.g_up)},
+  {310, IN_STATE(buffers.link_20.F_star_r)},
+  {311, IN_STATE(buffers.link_20.joint_rotation)},
+  /* forward+adapt kernel of link_21_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {312, IN_STATE(buffers.link_21.V)},
+  {313, IN_STATE(buffers.link_21.V_r)},
+  {314, IN_STATE(buffers.link_21.dV_r)},
+  {315, IN_STATE(buffers.link_21.g_up)},
+  {316, IN_STATE(buffers.link_21.F_star_r)},
+  {317, IN_STATE(buffers.link_21.joint_rotation)},
+  {318, IN_STATE(buffers.link_21.theta_next)},
+  /* forward kernel of link_21_forward, running link_01_forward's code (identical C) */
+  {319, IN_STATE(buffers.link_21.V)},
+  {320, IN_STATE(buffers.link_21.V_r)},
+  {321, IN_STATE(buffers.link_21.dV_r)},
+  {322, IN_STATE(buffers.link_21.g_up)},
+  {323, IN_STATE(buffers.link_21.F_star_r)},
+  {324, IN_STATE(buffers.link_21.joint_rotation)},
+  /* forward+adapt kernel of link_22_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {325, IN_STATE(buffers.link_22.V)},
+  {326, IN_STATE(buffers.link_22.V_r)},
+  {327, IN_STATE(buffers.link_22.dV_r)},
+  {328, IN_STATE(buffers.link_22.g_up)},
+  {329, IN_STATE(buffers.link_22.F_star_r)},
+  {330, IN_STATE(buffers.link_22.joint_rotation)},
+  {331, IN_STATE(buffers.link_22.theta_next)},
+  /* forward kernel of link_22_forward, running link_01_forward's code (identical C) */
+  {332, IN_STATE(buffers.link_22.V)},
+  {333, IN_STATE(buffers.link_22.V_r)},
+  {334, IN_STATE(buffers.link_22.dV_r)},
+  {335, IN_STATE(buffers.link_22.g_up)},
+  {336, IN_STATE(buffers.link_22.F_star_r)},
+  {337, IN_STATE(buffers.link_22.joint_rotation)},
+  /* forward+adapt kernel of link_23_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {338, IN_STATE(buffers.link_23.V)},
+  {339, IN_STATE(buffers.link_23.V_r)},
+  {340, IN_STATE(buffers.link_23.dV_r)},
+  {341, IN_STATE(buffers.link_23.g_up)},
+  {342, IN_STATE(buffers.link_23.F_star_r)},
+  {343, IN_STATE(buffers.link_23.joint_rotation)},
+  {344, IN_STATE(buffers.link_23.theta_next)},
+  /* forward kernel of link_23_forward, running link_01_forward's code (identical C) */
+  {345, IN_STATE(buffers.link_23.V)},
+  {346, IN_STATE(buffers.link_23.V_r)},
+  {347, IN_STATE(buffers.link_23.dV_r)},
+  {348, IN_STATE(buffers.link_23.g_up)},
+  {349, IN_STATE(buffers.link_23.F_star_r)},
+  {350, IN_STATE(buffers.link_23.joint_rotation)},
+  /* forward+adapt kernel of link_24_forward_adapting, running link_02_forward_adapting's code (identical C) */
+  {351, IN_STATE(buffers.link_24.V)},
+  {352, IN_STATE(buffers.link_24.V_r)},
+  {353, IN_STATE(buffers.link_24.dV_r)},
+  {354, IN_STATE(buffers.link_24.g_up)},
+  {355, IN_STATE(buffers.link_24.F_star_r)},
+  {356, IN_STATE(buffers.link_24.joint_rotation)},
+  {357, IN_STATE(buffers.link_24.theta_next)},
+  /* forward kernel of link_24_forward, running link_01_forward's code (identical C) */
+  {358, IN_STATE(buffers.link_24.V)},
+  {359, IN_STATE(buffers.link_24.V_r)},
+  {360, IN_STATE(buffers.link_24.dV_r)},
+  {361, IN_STATE(buffers.link_24.g_up)},
+  {362, IN_STATE(buffers.link_24.F_star_r)},
+  {363, IN_STATE(buffers.link_24.joint_rotation)},
+  /* backward kernel of link_24_backward_folded */
+  {364, IN_STATE(buffers.link_24.F_r)},
+  {365, IN_STATE(buffers.link_24.tau_r)},
+  {366, IN_STATE(buffers.link_24.to_parent)},
+  /* backward kernel of link_23_backward, running link_01_backward's code (identical C) */
+  {367, IN_STATE(buffers.link_23.F_r)},
+  {368, IN_STATE(buffers.link_23.tau_r)},
+  {369, IN_STATE(buffers.link_23.to_parent)},
+  /* backward kernel of link_22_backward, running link_01_backward's code (identical C) */
+  {370, IN_STATE(buffers.link_22.F_r)},
+  {371, IN_STATE(buffers.link_22.tau_r)},
+  {372, IN_STATE(buffers.link_22.to_parent)},
+  /* backward kernel of link_21_backward, running link_01_backward's code (identical C) */
+  {373, IN_STATE(buffers.link_21.F_r)},
+  {374, IN_STATE(buffers.link_21.tau_r)},
+  {375, IN_STATE(buffers.link_21.to_parent)},
+  /* backward kernel of link_20_backward, running link_01_backward's code (identical C) */
+  {376, IN_STATE(buffers.link_20.F_r)},
+  {377, IN_STATE(buffers.link_20.tau_r)},
+  {378, IN_STATE(buffers.link_20.to_parent)},
+  /* backward kernel of link_19_backward, running link_01_backward's code (identical C) */
+  {379, IN_STATE(buffers.link_19.F_r)},
+  {380, IN_STATE(buffers.link_19.tau_r)},
+  {381, IN_STATE(buffers.link_19.to_parent)},
+  /* backward kernel of link_18_backward, running link_01_backward's code (identical C) */
+  {382, IN_STATE(buffers.link_18.F_r)},
+  {383, IN_STATE(buffers.link_18.tau_r)},
+  {384, IN_STATE(buffers.link_18.to_parent)},
+  /* backward kernel of link_17_backward, running link_01_backward's code (identical C) */
+  {385, IN_STATE(buffers.link_17.F_r)},
+  {386, IN_STATE(buffers.link_17.tau_r)},
+  {387, IN_STATE(buffers.link_17.to_parent)},
+  /* backward kernel of link_16_backward, running link_01_backward's code (identical C) */
+  {388, IN_STATE(buffers.link_16.F_r)},
+  {389, IN_STATE(buffers.link_16.tau_r)},
+  {390, IN_STATE(buffers.link_16.to_parent)},
+  /* backward kernel of link_15_backward, running link_01_backward's code (identical C) */
+  {391, IN_STATE(buffers.link_15.F_r)},
+  {392, IN_STATE(buffers.link_15.tau_r)},
+  {393, IN_STATE(buffers.link_15.to_parent)},
+  /* backward kernel of link_14_backward, running link_01_backward's code (identical C) */
+  {394, IN_STATE(buffers.link_14.F_r)},
+  {395, IN_STATE(buffers.link_14.tau_r)},
+  {396, IN_STATE(buffers.link_14.to_parent)},
+  /* backward kernel of link_13_backward, running link_01_backward's code (identical C) */
+  {397, IN_STATE(buffers.link_13.F_r)},
+  {398, IN_STATE(buffers.link_13.tau_r)},
+  {399, IN_STATE(buffers.link_13.to_parent)},
+  /* backward kernel of link_12_backward, running link_01_backward's code (identical C) */
+  {400, IN_STATE(buffers.link_12.F_r)},
+  {401, IN_STATE(buffers.link_12.tau_r)},
+  {402, IN_STATE(buffers.link_12.to_parent)},
+  /* backward kernel of link_11_backward, running link_01_backward's code (identical C) */
+  {403, IN_STATE(buffers.link_11.F_r)},
+  {404, IN_STATE(buffers.link_11.tau_r)},
+  {405, IN_STATE(buffers.link_11.to_parent)},
+  /* backward kernel of link_10_backward, running link_01_backward's code (identical C) */
+  {406, IN_STATE(buffers.link_10.F_r)},
+  {407, IN_STATE(buffers.link_10.tau_r)},
+  {408, IN_STATE(buffers.link_10.to_parent)},
+  /* backward kernel of link_09_backward, running link_01_backward's code (identical C) */
+  {409, IN_STATE(buffers.link_09.F_r)},
+  {410, IN_STATE(buffers.link_09.tau_r)},
+  {411, IN_STATE(buffers.link_09.to_parent)},
+  /* backward kernel of link_08_backward, running link_01_backward's code (identical C) */
+  {412, IN_STATE(buffers.link_08.F_r)},
+  {413, IN_STATE(buffers.link_08.tau_r)},
+  {414, IN_STATE(buffers.link_08.to_parent)},
+  /* backward kernel of link_07_backward, running link_01_backward's code (identical C) */
+  {415, IN_STATE(buffers.link_07.F_r)},
+  {416, IN_STATE(buffers.link_07.tau_r)},
+  {417, IN_STATE(buffers.link_07.to_parent)},
+  /* backward kernel of link_06_backward, running link_01_backward's code (identical C) */
+  {418, IN_STATE(buffers.link_06.F_r)},
+  {419, IN_STATE(buffers.link_06.tau_r)},
+  {420, IN_STATE(buffers.link_06.to_parent)},
+  /* backward kernel of link_05_backward, running link_01_backward's code (identical C) */
+  {421, IN_STATE(buffers.link_05.F_r)},
+  {422, IN_STATE(buffers.link_05.tau_r)},
+  {423, IN_STATE(buffers.link_05.to_parent)},
+  /* backward kernel of link_04_backward, running link_01_backward's code (identical C) */
+  {424, IN_STATE(buffers.link_04.F_r)},
+  {425, IN_STATE(buffers.link_04.tau_r)},
+  {426, IN_STATE(buffers.link_04.to_parent)},
+  /* backward kernel of link_03_backward, running link_01_backward's code (identical C) */
+  {427, IN_STATE(buffers.link_03.F_r)},
+  {428, IN_STATE(buffers.link_03.tau_r)},
+  {429, IN_STATE(buffers.link_03.to_parent)},
+  /* backward kernel of link_02_backward, running link_01_backward's code (identical C) */
+  {430, IN_STATE(buffers.link_02.F_r)},
+  {431, IN_STATE(buffers.link_02.tau_r)},
+  {432, IN_STATE(buffers.link_02.to_parent)},
+  /* backward kernel of link_01_backward */
+  {433, IN_STATE(buffers.link_01.F_r)},
+  {434, IN_STATE(buffers.link_01.tau_r)},
+  {435, IN_STATE(buffers.link_01.to_parent)},
+  /* control+adapt_friction kernel of cylinder_01_control_shared_trig_adapting */
+  {436, IN_STATE(buffers.cylinder_01.u)},
+  {437, IN_STATE(buffers.cylinder_01.f_pr)},
+  {438, IN_STATE(buffers.cylinder_01.f_p)},
+  {439, IN_STATE(buffers.cylinder_01.x)},
+  {440, IN_STATE(buffers.cylinder_01.dx_r)},
+  {441, IN_STATE(buffers.cylinder_01.flags)},
+  {442, IN_STATE(buffers.cylinder_01.f_pr_next)},
+  {443, IN_STATE(buffers.cylinder_01.df_pr_next)},
+  {444, IN_STATE(buffers.cylinder_01.s_friction)},
+  {445, IN_STATE(buffers.cylinder_01.s_cylinder)},
+  {446, IN_STATE(buffers.cylinder_01.s_valve_coefficients)},
+  {447, IN_STATE(buffers.cylinder_01.friction_next)},
+  /* control kernel of cylinder_01_control_shared_trig */
+  {448, IN_STATE(buffers.cylinder_01.u)},
+  {449, IN_STATE(buffers.cylinder_01.f_pr)},
+  {450, IN_STATE(buffers.cylinder_01.f_p)},
+  {451, IN_STATE(buffers.cylinder_01.x)},
+  {452, IN_STATE(buffers.cylinder_01.dx_r)},
+  {453, IN_STATE(buffers.cylinder_01.flags)},
+  {454, IN_STATE(buffers.cylinder_01.f_pr_next)},
+  {455, IN_STATE(buffers.cylinder_01.df_pr_next)},
+  {456, IN_STATE(buffers.cylinder_01.s_friction)},
+  {457, IN_STATE(buffers.cylinder_01.s_cylinder)},
+  {458, IN_STATE(buffers.cylinder_01.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {459, IN_STATE(buffers.cylinder_02.u)},
+  {460, IN_STATE(buffers.cylinder_02.f_pr)},
+  {461, IN_STATE(buffers.cylinder_02.f_p)},
+  {462, IN_STATE(buffers.cylinder_02.x)},
+  {463, IN_STATE(buffers.cylinder_02.dx_r)},
+  {464, IN_STATE(buffers.cylinder_02.flags)},
+  {465, IN_STATE(buffers.cylinder_02.f_pr_next)},
+  {466, IN_STATE(buffers.cylinder_02.df_pr_next)},
+  {467, IN_STATE(buffers.cylinder_02.s_friction)},
+  {468, IN_STATE(buffers.cylinder_02.s_cylinder)},
+  {469, IN_STATE(buffers.cylinder_02.s_valve_coefficients)},
+  {470, IN_STATE(buffers.cylinder_02.friction_next)},
+  /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {471, IN_STATE(buffers.cylinder_02.u)},
+  {472, IN_STATE(buffers.cylinder_02.f_pr)},
+  {473, IN_STATE(buffers.cylinder_02.f_p)},
+  {474, IN_STATE(buffers.cylinder_02.x)},
+  {475, IN_STATE(buffers.cylinder_02.dx_r)},
+  {476, IN_STATE(buffers.cylinder_02.flags)},
+  {477, IN_STATE(buffers.cylinder_02.f_pr_next)},
+  {478, IN_STATE(buffers.cylinder_02.df_pr_next)},
+  {479, IN_STATE(buffers.cylinder_02.s_friction)},
+  {480, IN_STATE(buffers.cylinder_02.s_cylinder)},
+  {481, IN_STATE(buffers.cylinder_02.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {482, IN_STATE(buffers.cylinder_03.u)},
+  {483, IN_STATE(buffers.cylinder_03.f_pr)},
+  {484, IN_STATE(buffers.cylinder_03.f_p)},
+  {485, IN_STATE(buffers.cylinder_03.x)},
+  {486, IN_STATE(buffers.cylinder_03.dx_r)},
+  {487, IN_STATE(buffers.cylinder_03.flags)},
+  {488, IN_STATE(buffers.cylinder_03.f_pr_next)},
+  {489, IN_STATE(buffers.cylinder_03.df_pr_next)},
+  {490, IN_STATE(buffers.cylinder_03.s_friction)},
+  {491, IN_STATE(buffers.cylinder_03.s_cylinder)},
+  {492, IN_STATE(buffers.cylinder_03.s_valve_coefficients)},
+  {493, IN_STATE(buffers.cylinder_03.friction_next)},
+  /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {494, IN_STATE(buffers.cylinder_03.u)},
+  {495, IN_STATE(buffers.cylinder_03.f_pr)},
+  {496, IN_STATE(buffers.cylinder_03.f_p)},
+  {497, IN_STATE(buffers.cylinder_03.x)},
+  {498, IN_STATE(buffers.cylinder_03.dx_r)},
+  {499, IN_STATE(buffers.cylinder_03.flags)},
+  {500, IN_STATE(buffers.cylinder_03.f_pr_next)},
+  {501, IN_STATE(buffers.cylinder_03.df_pr_next)},
+  {502, IN_STATE(buffers.cylinder_03.s_friction)},
+  {503, IN_STATE(buffers.cylinder_03.s_cylinder)},
+  {504, IN_STATE(buffers.cylinder_03.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {505, IN_STATE(buffers.cylinder_04.u)},
+  {506, IN_STATE(buffers.cylinder_04.f_pr)},
+  {507, IN_STATE(buffers.cylinder_04.f_p)},
+  {508, IN_STATE(buffers.cylinder_04.x)},
+  {509, IN_STATE(buffers.cylinder_04.dx_r)},
+  {510, IN_STATE(buffers.cylinder_04.flags)},
+  {511, IN_STATE(buffers.cylinder_04.f_pr_next)},
+  {512, IN_STATE(buffers.cylinder_04.df_pr_next)},
+  {513, IN_STATE(buffers.cylinder_04.s_friction)},
+  {514, IN_STATE(buffers.cylinder_04.s_cylinder)},
+  {515, IN_STATE(buffers.cylinder_04.s_valve_coefficients)},
+  {516, IN_STATE(buffers.cylinder_04.friction_next)},
+  /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {517, IN_STATE(buffers.cylinder_04.u)},
+  {518, IN_STATE(buffers.cylinder_04.f_pr)},
+  {519, IN_STATE(buffers.cylinder_04.f_p)},
+  {520, IN_STATE(buffers.cylinder_04.x)},
+  {521, IN_STATE(buffers.cylinder_04.dx_r)},
+  {522, IN_STATE(buffers.cylinder_04.flags)},
+  {523, IN_STATE(buffers.cylinder_04.f_pr_next)},
+  {524, IN_STATE(buffers.cylinder_04.df_pr_next)},
+  {525, IN_STATE(buffers.cylinder_04.s_friction)},
+  {526, IN_STATE(buffers.cylinder_04.s_cylinder)},
+  {527, IN_STATE(buffers.cylinder_04.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {528, IN_STATE(buffers.cylinder_05.u)},
+  {529, IN_STATE(buffers.cylinder_05.f_pr)},
+  {530, IN_STATE(buffers.cylinder_05.f_p)},
+  {531, IN_STATE(buffers.cylinder_05.x)},
+  {532, IN_STATE(buffers.cylinder_05.dx_r)},
+  {533, IN_STATE(buffers.cylinder_05.flags)},
+  {534, IN_STATE(buffers.cylinder_05.f_pr_next)},
+  {535, IN_STATE(buffers.cylinder_05.df_pr_next)},
+  {536, IN_STATE(buffers.cylinder_05.s_friction)},
+  {537, IN_STATE(buffers.cylinder_05.s_cylinder)},
+  {538, IN_STATE(buffers.cylinder_05.s_valve_coefficients)},
+  {539, IN_STATE(buffers.cylinder_05.friction_next)},
+  /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {540, IN_STATE(buffers.cylinder_05.u)},
+  {541, IN_STATE(buffers.cylinder_05.f_pr)},
+  {542, IN_STATE(buffers.cylinder_05.f_p)},
+  {543, IN_STATE(buffers.cylinder_05.x)},
+  {544, IN_STATE(buffers.cylinder_05.dx_r)},
+  {545, IN_STATE(buffers.cylinder_05.flags)},
+  {546, IN_STATE(buffers.cylinder_05.f_pr_next)},
+  {547, IN_STATE(buffers.cylinder_05.df_pr_next)},
+  {548, IN_STATE(buffers.cylinder_05.s_friction)},
+  {549, IN_STATE(buffers.cylinder_05.s_cylinder)},
+  {550, IN_STATE(buffers.cylinder_05.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {551, IN_STATE(buffers.cylinder_06.u)},
+  {552, IN_STATE(buffers.cylinder_06.f_pr)},
+  {553, IN_STATE(buffers.cylinder_06.f_p)},
+  {554, IN_STATE(buffers.cylinder_06.x)},
+  {555, IN_STATE(buffers.cylinder_06.dx_r)},
+  {556, IN_STATE(buffers.cylinder_06.flags)},
+  {557, IN_STATE(buffers.cylinder_06.f_pr_next)},
+  {558, IN_STATE(buffers.cylinder_06.df_pr_next)},
+  {559, IN_STATE(buffers.cylinder_06.s_friction)},
+  {560, IN_STATE(buffers.cylinder_06.s_cylinder)},
+  {561, IN_STATE(buffers.cylinder_06.s_valve_coefficients)},
+  {562, IN_STATE(buffers.cylinder_06.friction_next)},
+  /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {563, IN_STATE(buffers.cylinder_06.u)},
+  {564, IN_STATE(buffers.cylinder_06.f_pr)},
+  {565, IN_STATE(buffers.cylinder_06.f_p)},
+  {566, IN_STATE(buffers.cylinder_06.x)},
+  {567, IN_STATE(buffers.cylinder_06.dx_r)},
+  {568, IN_STATE(buffers.cylinder_06.flags)},
+  {569, IN_STATE(buffers.cylinder_06.f_pr_next)},
+  {570, IN_STATE(buffers.cylinder_06.df_pr_next)},
+  {571, IN_STATE(buffers.cylinder_06.s_friction)},
+  {572, IN_STATE(buffers.cylinder_06.s_cylinder)},
+  {573, IN_STATE(buffers.cylinder_06.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_07_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {574, IN_STATE(buffers.cylinder_07.u)},
+  {575, IN_STATE(buffers.cylinder_07.f_pr)},
+  {576, IN_STATE(buffers.cylinder_07.f_p)},
+  {577, IN_STATE(buffers.cylinder_07.x)},
+  {578, IN_STATE(buffers.cylinder_07.dx_r)},
+  {579, IN_STATE(buffers.cylinder_07.flags)},
+  {580, IN_STATE(buffers.cylinder_07.f_pr_next)},
+  {581, IN_STATE(buffers.cylinder_07.df_pr_next)},
+  {582, IN_STATE(buffers.cylinder_07.s_friction)},
+  {583, IN_STATE(buffers.cylinder_07.s_cylinder)},
+  {584, IN_STATE(buffers.cylinder_07.s_valve_coefficients)},
+  {585, IN_STATE(buffers.cylinder_07.friction_next)},
+  /* control kernel of cylinder_07_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {586, IN_STATE(buffers.cylinder_07.u)},
+  {587, IN_STATE(buffers.cylinder_07.f_pr)},
+  {588, IN_STATE(buffers.cylinder_07.f_p)},
+  {589, IN_STATE(buffers.cylinder_07.x)},
+  {590, IN_STATE(buffers.cylinder_07.dx_r)},
+  {591, IN_STATE(buffers.cylinder_07.flags)},
+  {592, IN_STATE(buffers.cylinder_07.f_pr_next)},
+  {593, IN_STATE(buffers.cylinder_07.df_pr_next)},
+  {594, IN_STATE(buffers.cylinder_07.s_friction)},
+  {595, IN_STATE(buffers.cylinder_07.s_cylinder)},
+  {596, IN_STATE(buffers.cylinder_07.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_08_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {597, IN_STATE(buffers.cylinder_08.u)},
+  {598, IN_STATE(buffers.cylinder_08.f_pr)},
+  {599, IN_STATE(buffers.cylinder_08.f_p)},
+  {600, IN_STATE(buffers.cylinder_08.x)},
+  {601, IN_STATE(buffers.cylinder_08.dx_r)},
+  {602, IN_STATE(buffers.cylinder_08.flags)},
+  {603, IN_STATE(buffers.cylinder_08.f_pr_next)},
+  {604, IN_STATE(buffers.cylinder_08.df_pr_next)},
+  {605, IN_STATE(buffers.cylinder_08.s_friction)},
+  {606, IN_STATE(buffers.cylinder_08.s_cylinder)},
+  {607, IN_STATE(buffers.cylinder_08.s_valve_coefficients)},
+  {608, IN_STATE(buffers.cylinder_08.friction_next)},
+  /* control kernel of cylinder_08_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {609, IN_STATE(buffers.cylinder_08.u)},
+  {610, IN_STATE(buffers.cylinder_08.f_pr)},
+  {611, IN_STATE(buffers.cylinder_08.f_p)},
+  {612, IN_STATE(buffers.cylinder_08.x)},
+  {613, IN_STATE(buffers.cylinder_08.dx_r)},
+  {614, IN_STATE(buffers.cylinder_08.flags)},
+  {615, IN_STATE(buffers.cylinder_08.f_pr_next)},
+  {616, IN_STATE(buffers.cylinder_08.df_pr_next)},
+  {617, IN_STATE(buffers.cylinder_08.s_friction)},
+  {618, IN_STATE(buffers.cylinder_08.s_cylinder)},
+  {619, IN_STATE(buffers.cylinder_08.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_09_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {620, IN_STATE(buffers.cylinder_09.u)},
+  {621, IN_STATE(buffers.cylinder_09.f_pr)},
+  {622, IN_STATE(buffers.cylinder_09.f_p)},
+  {623, IN_STATE(buffers.cylinder_09.x)},
+  {624, IN_STATE(buffers.cylinder_09.dx_r)},
+  {625, IN_STATE(buffers.cylinder_09.flags)},
+  {626, IN_STATE(buffers.cylinder_09.f_pr_next)},
+  {627, IN_STATE(buffers.cylinder_09.df_pr_next)},
+  {628, IN_STATE(buffers.cylinder_09.s_friction)},
+  {629, IN_STATE(buffers.cylinder_09.s_cylinder)},
+  {630, IN_STATE(buffers.cylinder_09.s_valve_coefficients)},
+  {631, IN_STATE(buffers.cylinder_09.friction_next)},
+  /* control kernel of cylinder_09_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {632, IN_STATE(buffers.cylinder_09.u)},
+  {633, IN_STATE(buffers.cylinder_09.f_pr)},
+  {634, IN_STATE(buffers.cylinder_09.f_p)},
+  {635, IN_STATE(buffers.cylinder_09.x)},
+  {636, IN_STATE(buffers.cylinder_09.dx_r)},
+  {637, IN_STATE(buffers.cylinder_09.flags)},
+  {638, IN_STATE(buffers.cylinder_09.f_pr_next)},
+  {639, IN_STATE(buffers.cylinder_09.df_pr_next)},
+  {640, IN_STATE(buffers.cylinder_09.s_friction)},
+  {641, IN_STATE(buffers.cylinder_09.s_cylinder)},
+  {642, IN_STATE(buffers.cylinder_09.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_10_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {643, IN_STATE(buffers.cylinder_10.u)},
+  {644, IN_STATE(buffers.cylinder_10.f_pr)},
+  {645, IN_STATE(buffers.cylinder_10.f_p)},
+  {646, IN_STATE(buffers.cylinder_10.x)},
+  {647, IN_STATE(buffers.cylinder_10.dx_r)},
+  {648, IN_STATE(buffers.cylinder_10.flags)},
+  {649, IN_STATE(buffers.cylinder_10.f_pr_next)},
+  {650, IN_STATE(buffers.cylinder_10.df_pr_next)},
+  {651, IN_STATE(buffers.cylinder_10.s_friction)},
+  {652, IN_STATE(buffers.cylinder_10.s_cylinder)},
+  {653, IN_STATE(buffers.cylinder_10.s_valve_coefficients)},
+  {654, IN_STATE(buffers.cylinder_10.friction_next)},
+  /* control kernel of cylinder_10_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {655, IN_STATE(buffers.cylinder_10.u)},
+  {656, IN_STATE(buffers.cylinder_10.f_pr)},
+  {657, IN_STATE(buffers.cylinder_10.f_p)},
+  {658, IN_STATE(buffers.cylinder_10.x)},
+  {659, IN_STATE(buffers.cylinder_10.dx_r)},
+  {660, IN_STATE(buffers.cylinder_10.flags)},
+  {661, IN_STATE(buffers.cylinder_10.f_pr_next)},
+  {662, IN_STATE(buffers.cylinder_10.df_pr_next)},
+  {663, IN_STATE(buffers.cylinder_10.s_friction)},
+  {664, IN_STATE(buffers.cylinder_10.s_cylinder)},
+  {665, IN_STATE(buffers.cylinder_10.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_11_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {666, IN_STATE(buffers.cylinder_11.u)},
+  {667, IN_STATE(buffers.cylinder_11.f_pr)},
+  {668, IN_STATE(buffers.cylinder_11.f_p)},
+  {669, IN_STATE(buffers.cylinder_11.x)},
+  {670, IN_STATE(buffers.cylinder_11.dx_r)},
+  {671, IN_STATE(buffers.cylinder_11.flags)},
+  {672, IN_STATE(buffers.cylinder_11.f_pr_next)},
+  {673, IN_STATE(buffers.cylinder_11.df_pr_next)},
+  {674, IN_STATE(buffers.cylinder_11.s_friction)},
+  {675, IN_STATE(buffers.cylinder_11.s_cylinder)},
+  {676, IN_STATE(buffers.cylinder_11.s_valve_coefficients)},
+  {677, IN_STATE(buffers.cylinder_11.friction_next)},
+  /* control kernel of cylinder_11_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {678, IN_STATE(buffers.cylinder_11.u)},
+  {679, IN_STATE(buffers.cylinder_11.f_pr)},
+  {680, IN_STATE(buffers.cylinder_11.f_p)},
+  {681, IN_STATE(buffers.cylinder_11.x)},
+  {682, IN_STATE(buffers.cylinder_11.dx_r)},
+  {683, IN_STATE(buffers.cylinder_11.flags)},
+  {684, IN_STATE(buffers.cylinder_11.f_pr_next)},
+  {685, IN_STATE(buffers.cylinder_11.df_pr_next)},
+  {686, IN_STATE(buffers.cylinder_11.s_friction)},
+  {687, IN_STATE(buffers.cylinder_11.s_cylinder)},
+  {688, IN_STATE(buffers.cylinder_11.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_12_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {689, IN_STATE(buffers.cylinder_12.u)},
+  {690, IN_STATE(buffers.cylinder_12.f_pr)},
+  {691, IN_STATE(buffers.cylinder_12.f_p)},
+  {692, IN_STATE(buffers.cylinder_12.x)},
+  {693, IN_STATE(buffers.cylinder_12.dx_r)},
+  {694, IN_STATE(buffers.cylinder_12.flags)},
+  {695, IN_STATE(buffers.cylinder_12.f_pr_next)},
+  {696, IN_STATE(buffers.cylinder_12.df_pr_next)},
+  {697, IN_STATE(buffers.cylinder_12.s_friction)},
+  {698, IN_STATE(buffers.cylinder_12.s_cylinder)},
+  {699, IN_STATE(buffers.cylinder_12.s_valve_coefficients)},
+  {700, IN_STATE(buffers.cylinder_12.friction_next)},
+  /* control kernel of cylinder_12_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {701, IN_STATE(buffers.cylinder_12.u)},
+  {702, IN_STATE(buffers.cylinder_12.f_pr)},
+  {703, IN_STATE(buffers.cylinder_12.f_p)},
+  {704, IN_STATE(buffers.cylinder_12.x)},
+  {705, IN_STATE(buffers.cylinder_12.dx_r)},
+  {706, IN_STATE(buffers.cylinder_12.flags)},
+  {707, IN_STATE(buffers.cylinder_12.f_pr_next)},
+  {708, IN_STATE(buffers.cylinder_12.df_pr_next)},
+  {709, IN_STATE(buffers.cylinder_12.s_friction)},
+  {710, IN_STATE(buffers.cylinder_12.s_cylinder)},
+  {711, IN_STATE(buffers.cylinder_12.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_13_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {712, IN_STATE(buffers.cylinder_13.u)},
+  {713, IN_STATE(buffers.cylinder_13.f_pr)},
+  {714, IN_STATE(buffers.cylinder_13.f_p)},
+  {715, IN_STATE(buffers.cylinder_13.x)},
+  {716, IN_STATE(buffers.cylinder_13.dx_r)},
+  {717, IN_STATE(buffers.cylinder_13.flags)},
+  {718, IN_STATE(buffers.cylinder_13.f_pr_next)},
+  {719, IN_STATE(buffers.cylinder_13.df_pr_next)},
+  {720, IN_STATE(buffers.cylinder_13.s_friction)},
+  {721, IN_STATE(buffers.cylinder_13.s_cylinder)},
+  {722, IN_STATE(buffers.cylinder_13.s_valve_coefficients)},
+  {723, IN_STATE(buffers.cylinder_13.friction_next)},
+  /* control kernel of cylinder_13_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {724, IN_STATE(buffers.cylinder_13.u)},
+  {725, IN_STATE(buffers.cylinder_13.f_pr)},
+  {726, IN_STATE(buffers.cylinder_13.f_p)},
+  {727, IN_STATE(buffers.cylinder_13.x)},
+  {728, IN_STATE(buffers.cylinder_13.dx_r)},
+  {729, IN_STATE(buffers.cylinder_13.flags)},
+  {730, IN_STATE(buffers.cylinder_13.f_pr_next)},
+  {731, IN_STATE(buffers.cylinder_13.df_pr_next)},
+  {732, IN_STATE(buffers.cylinder_13.s_friction)},
+  {733, IN_STATE(buffers.cylinder_13.s_cylinder)},
+  {734, IN_STATE(buffers.cylinder_13.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_14_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {735, IN_STATE(buffers.cylinder_14.u)},
+  {736, IN_STATE(buffers.cylinder_14.f_pr)},
+  {737, IN_STATE(buffers.cylinder_14.f_p)},
+  {738, IN_STATE(buffers.cylinder_14.x)},
+  {739, IN_STATE(buffers.cylinder_14.dx_r)},
+  {740, IN_STATE(buffers.cylinder_14.flags)},
+  {741, IN_STATE(buffers.cylinder_14.f_pr_next)},
+  {742, IN_STATE(buffers.cylinder_14.df_pr_next)},
+  {743, IN_STATE(buffers.cylinder_14.s_friction)},
+  {744, IN_STATE(buffers.cylinder_14.s_cylinder)},
+  {745, IN_STATE(buffers.cylinder_14.s_valve_coefficients)},
+  {746, IN_STATE(buffers.cylinder_14.friction_next)},
+  /* control kernel of cylinder_14_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {747, IN_STATE(buffers.cylinder_14.u)},
+  {748, IN_STATE(buffers.cylinder_14.f_pr)},
+  {749, IN_STATE(buffers.cylinder_14.f_p)},
+  {750, IN_STATE(buffers.cylinder_14.x)},
+  {751, IN_STATE(buffers.cylinder_14.dx_r)},
+  {752, IN_STATE(buffers.cylinder_14.flags)},
+  {753, IN_STATE(buffers.cylinder_14.f_pr_next)},
+  {754, IN_STATE(buffers.cylinder_14.df_pr_next)},
+  {755, IN_STATE(buffers.cylinder_14.s_friction)},
+  {756, IN_STATE(buffers.cylinder_14.s_cylinder)},
+  {757, IN_STATE(buffers.cylinder_14.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_15_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {758, IN_STATE(buffers.cylinder_15.u)},
+  {759, IN_STATE(buffers.cylinder_15.f_pr)},
+  {760, IN_STATE(buffers.cylinder_15.f_p)},
+  {761, IN_STATE(buffers.cylinder_15.x)},
+  {762, IN_STATE(buffers.cylinder_15.dx_r)},
+  {763, IN_STATE(buffers.cylinder_15.flags)},
+  {764, IN_STATE(buffers.cylinder_15.f_pr_next)},
+  {765, IN_STATE(buffers.cylinder_15.df_pr_next)},
+  {766, IN_STATE(buffers.cylinder_15.s_friction)},
+  {767, IN_STATE(buffers.cylinder_15.s_cylinder)},
+  {768, IN_STATE(buffers.cylinder_15.s_valve_coefficients)},
+  {769, IN_STATE(buffers.cylinder_15.friction_next)},
+  /* control kernel of cylinder_15_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {770, IN_STATE(buffers.cylinder_15.u)},
+  {771, IN_STATE(buffers.cylinder_15.f_pr)},
+  {772, IN_STATE(buffers.cylinder_15.f_p)},
+  {773, IN_STATE(buffers.cylinder_15.x)},
+  {774, IN_STATE(buffers.cylinder_15.dx_r)},
+  {775, IN_STATE(buffers.cylinder_15.flags)},
+  {776, IN_STATE(buffers.cylinder_15.f_pr_next)},
+  {777, IN_STATE(buffers.cylinder_15.df_pr_next)},
+  {778, IN_STATE(buffers.cylinder_15.s_friction)},
+  {779, IN_STATE(buffers.cylinder_15.s_cylinder)},
+  {780, IN_STATE(buffers.cylinder_15.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_16_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {781, IN_STATE(buffers.cylinder_16.u)},
+  {782, IN_STATE(buffers.cylinder_16.f_pr)},
+  {783, IN_STATE(buffers.cylinder_16.f_p)},
+  {784, IN_STATE(buffers.cylinder_16.x)},
+  {785, IN_STATE(buffers.cylinder_16.dx_r)},
+  {786, IN_STATE(buffers.cylinder_16.flags)},
+  {787, IN_STATE(buffers.cylinder_16.f_pr_next)},
+  {788, IN_STATE(buffers.cylinder_16.df_pr_next)},
+  {789, IN_STATE(buffers.cylinder_16.s_friction)},
+  {790, IN_STATE(buffers.cylinder_16.s_cylinder)},
+  {791, IN_STATE(buffers.cylinder_16.s_valve_coefficients)},
+  {792, IN_STATE(buffers.cylinder_16.friction_next)},
+  /* control kernel of cylinder_16_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {793, IN_STATE(buffers.cylinder_16.u)},
+  {794, IN_STATE(buffers.cylinder_16.f_pr)},
+  {795, IN_STATE(buffers.cylinder_16.f_p)},
+  {796, IN_STATE(buffers.cylinder_16.x)},
+  {797, IN_STATE(buffers.cylinder_16.dx_r)},
+  {798, IN_STATE(buffers.cylinder_16.flags)},
+  {799, IN_STATE(buffers.cylinder_16.f_pr_next)},
+  {800, IN_STATE(buffers.cylinder_16.df_pr_next)},
+  {801, IN_STATE(buffers.cylinder_16.s_friction)},
+  {802, IN_STATE(buffers.cylinder_16.s_cylinder)},
+  {803, IN_STATE(buffers.cylinder_16.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_17_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {804, IN_STATE(buffers.cylinder_17.u)},
+  {805, IN_STATE(buffers.cylinder_17.f_pr)},
+  {806, IN_STATE(buffers.cylinder_17.f_p)},
+  {807, IN_STATE(buffers.cylinder_17.x)},
+  {808, IN_STATE(buffers.cylinder_17.dx_r)},
+  {809, IN_STATE(buffers.cylinder_17.flags)},
+  {810, IN_STATE(buffers.cylinder_17.f_pr_next)},
+  {811, IN_STATE(buffers.cylinder_17.df_pr_next)},
+  {812, IN_STATE(buffers.cylinder_17.s_friction)},
+  {813, IN_STATE(buffers.cylinder_17.s_cylinder)},
+  {814, IN_STATE(buffers.cylinder_17.s_valve_coefficients)},
+  {815, IN_STATE(buffers.cylinder_17.friction_next)},
+  /* control kernel of cylinder_17_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {816, IN_STATE(buffers.cylinder_17.u)},
+  {817, IN_STATE(buffers.cylinder_17.f_pr)},
+  {818, IN_STATE(buffers.cylinder_17.f_p)},
+  {819, IN_STATE(buffers.cylinder_17.x)},
+  {820, IN_STATE(buffers.cylinder_17.dx_r)},
+  {821, IN_STATE(buffers.cylinder_17.flags)},
+  {822, IN_STATE(buffers.cylinder_17.f_pr_next)},
+  {823, IN_STATE(buffers.cylinder_17.df_pr_next)},
+  {824, IN_STATE(buffers.cylinder_17.s_friction)},
+  {825, IN_STATE(buffers.cylinder_17.s_cylinder)},
+  {826, IN_STATE(buffers.cylinder_17.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_18_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {827, IN_STATE(buffers.cylinder_18.u)},
+  {828, IN_STATE(buffers.cylinder_18.f_pr)},
+  {829, IN_STATE(buffers.cylinder_18.f_p)},
+  {830, IN_STATE(buffers.cylinder_18.x)},
+  {831, IN_STATE(buffers.cylinder_18.dx_r)},
+  {832, IN_STATE(buffers.cylinder_18.flags)},
+  {833, IN_STATE(buffers.cylinder_18.f_pr_next)},
+  {834, IN_STATE(buffers.cylinder_18.df_pr_next)},
+  {835, IN_STATE(buffers.cylinder_18.s_friction)},
+  {836, IN_STATE(buffers.cylinder_18.s_cylinder)},
+  {837, IN_STATE(buffers.cylinder_18.s_valve_coefficients)},
+  {838, IN_STATE(buffers.cylinder_18.friction_next)},
+  /* control kernel of cylinder_18_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {839, IN_STATE(buffers.cylinder_18.u)},
+  {840, IN_STATE(buffers.cylinder_18.f_pr)},
+  {841, IN_STATE(buffers.cylinder_18.f_p)},
+  {842, IN_STATE(buffers.cylinder_18.x)},
+  {843, IN_STATE(buffers.cylinder_18.dx_r)},
+  {844, IN_STATE(buffers.cylinder_18.flags)},
+  {845, IN_STATE(buffers.cylinder_18.f_pr_next)},
+  {846, IN_STATE(buffers.cylinder_18.df_pr_next)},
+  {847, IN_STATE(buffers.cylinder_18.s_friction)},
+  {848, IN_STATE(buffers.cylinder_18.s_cylinder)},
+  {849, IN_STATE(buffers.cylinder_18.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_19_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {850, IN_STATE(buffers.cylinder_19.u)},
+  {851, IN_STATE(buffers.cylinder_19.f_pr)},
+  {852, IN_STATE(buffers.cylinder_19.f_p)},
+  {853, IN_STATE(buffers.cylinder_19.x)},
+  {854, IN_STATE(buffers.cylinder_19.dx_r)},
+  {855, IN_STATE(buffers.cylinder_19.flags)},
+  {856, IN_STATE(buffers.cylinder_19.f_pr_next)},
+  {857, IN_STATE(buffers.cylinder_19.df_pr_next)},
+  {858, IN_STATE(buffers.cylinder_19.s_friction)},
+  {859, IN_STATE(buffers.cylinder_19.s_cylinder)},
+  {860, IN_STATE(buffers.cylinder_19.s_valve_coefficients)},
+  {861, IN_STATE(buffers.cylinder_19.friction_next)},
+  /* control kernel of cylinder_19_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {862, IN_STATE(buffers.cylinder_19.u)},
+  {863, IN_STATE(buffers.cylinder_19.f_pr)},
+  {864, IN_STATE(buffers.cylinder_19.f_p)},
+  {865, IN_STATE(buffers.cylinder_19.x)},
+  {866, IN_STATE(buffers.cylinder_19.dx_r)},
+  {867, IN_STATE(buffers.cylinder_19.flags)},
+  {868, IN_STATE(buffers.cylinder_19.f_pr_next)},
+  {869, IN_STATE(buffers.cylinder_19.df_pr_next)},
+  {870, IN_STATE(buffers.cylinder_19.s_friction)},
+  {871, IN_STATE(buffers.cylinder_19.s_cylinder)},
+  {872, IN_STATE(buffers.cylinder_19.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_20_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {873, IN_STATE(buffers.cylinder_20.u)},
+  {874, IN_STATE(buffers.cylinder_20.f_pr)},
+  {875, IN_STATE(buffers.cylinder_20.f_p)},
+  {876, IN_STATE(buffers.cylinder_20.x)},
+  {877, IN_STATE(buffers.cylinder_20.dx_r)},
+  {878, IN_STATE(buffers.cylinder_20.flags)},
+  {879, IN_STATE(buffers.cylinder_20.f_pr_next)},
+  {880, IN_STATE(buffers.cylinder_20.df_pr_next)},
+  {881, IN_STATE(buffers.cylinder_20.s_friction)},
+  {882, IN_STATE(buffers.cylinder_20.s_cylinder)},
+  {883, IN_STATE(buffers.cylinder_20.s_valve_coefficients)},
+  {884, IN_STATE(buffers.cylinder_20.friction_next)},
+  /* control kernel of cylinder_20_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {885, IN_STATE(buffers.cylinder_20.u)},
+  {886, IN_STATE(buffers.cylinder_20.f_pr)},
+  {887, IN_STATE(buffers.cylinder_20.f_p)},
+  {888, IN_STATE(buffers.cylinder_20.x)},
+  {889, IN_STATE(buffers.cylinder_20.dx_r)},
+  {890, IN_STATE(buffers.cylinder_20.flags)},
+  {891, IN_STATE(buffers.cylinder_20.f_pr_next)},
+  {892, IN_STATE(buffers.cylinder_20.df_pr_next)},
+  {893, IN_STATE(buffers.cylinder_20.s_friction)},
+  {894, IN_STATE(buffers.cylinder_20.s_cylinder)},
+  {895, IN_STATE(buffers.cylinder_20.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_21_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {896, IN_STATE(buffers.cylinder_21.u)},
+  {897, IN_STATE(buffers.cylinder_21.f_pr)},
+  {898, IN_STATE(buffers.cylinder_21.f_p)},
+  {899, IN_STATE(buffers.cylinder_21.x)},
+  {900, IN_STATE(buffers.cylinder_21.dx_r)},
+  {901, IN_STATE(buffers.cylinder_21.flags)},
+  {902, IN_STATE(buffers.cylinder_21.f_pr_next)},
+  {903, IN_STATE(buffers.cylinder_21.df_pr_next)},
+  {904, IN_STATE(buffers.cylinder_21.s_friction)},
+  {905, IN_STATE(buffers.cylinder_21.s_cylinder)},
+  {906, IN_STATE(buffers.cylinder_21.s_valve_coefficients)},
+  {907, IN_STATE(buffers.cylinder_21.friction_next)},
+  /* control kernel of cylinder_21_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {908, IN_STATE(buffers.cylinder_21.u)},
+  {909, IN_STATE(buffers.cylinder_21.f_pr)},
+  {910, IN_STATE(buffers.cylinder_21.f_p)},
+  {911, IN_STATE(buffers.cylinder_21.x)},
+  {912, IN_STATE(buffers.cylinder_21.dx_r)},
+  {913, IN_STATE(buffers.cylinder_21.flags)},
+  {914, IN_STATE(buffers.cylinder_21.f_pr_next)},
+  {915, IN_STATE(buffers.cylinder_21.df_pr_next)},
+  {916, IN_STATE(buffers.cylinder_21.s_friction)},
+  {917, IN_STATE(buffers.cylinder_21.s_cylinder)},
+  {918, IN_STATE(buffers.cylinder_21.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_22_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {919, IN_STATE(buffers.cylinder_22.u)},
+  {920, IN_STATE(buffers.cylinder_22.f_pr)},
+  {921, IN_STATE(buffers.cylinder_22.f_p)},
+  {922, IN_STATE(buffers.cylinder_22.x)},
+  {923, IN_STATE(buffers.cylinder_22.dx_r)},
+  {924, IN_STATE(buffers.cylinder_22.flags)},
+  {925, IN_STATE(buffers.cylinder_22.f_pr_next)},
+  {926, IN_STATE(buffers.cylinder_22.df_pr_next)},
+  {927, IN_STATE(buffers.cylinder_22.s_friction)},
+  {928, IN_STATE(buffers.cylinder_22.s_cylinder)},
+  {929, IN_STATE(buffers.cylinder_22.s_valve_coefficients)},
+  {930, IN_STATE(buffers.cylinder_22.friction_next)},
+  /* control kernel of cylinder_22_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {931, IN_STATE(buffers.cylinder_22.u)},
+  {932, IN_STATE(buffers.cylinder_22.f_pr)},
+  {933, IN_STATE(buffers.cylinder_22.f_p)},
+  {934, IN_STATE(buffers.cylinder_22.x)},
+  {935, IN_STATE(buffers.cylinder_22.dx_r)},
+  {936, IN_STATE(buffers.cylinder_22.flags)},
+  {937, IN_STATE(buffers.cylinder_22.f_pr_next)},
+  {938, IN_STATE(buffers.cylinder_22.df_pr_next)},
+  {939, IN_STATE(buffers.cylinder_22.s_friction)},
+  {940, IN_STATE(buffers.cylinder_22.s_cylinder)},
+  {941, IN_STATE(buffers.cylinder_22.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_23_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {942, IN_STATE(buffers.cylinder_23.u)},
+  {943, IN_STATE(buffers.cylinder_23.f_pr)},
+  {944, IN_STATE(buffers.cylinder_23.f_p)},
+  {945, IN_STATE(buffers.cylinder_23.x)},
+  {946, IN_STATE(buffers.cylinder_23.dx_r)},
+  {947, IN_STATE(buffers.cylinder_23.flags)},
+  {948, IN_STATE(buffers.cylinder_23.f_pr_next)},
+  {949, IN_STATE(buffers.cylinder_23.df_pr_next)},
+  {950, IN_STATE(buffers.cylinder_23.s_friction)},
+  {951, IN_STATE(buffers.cylinder_23.s_cylinder)},
+  {952, IN_STATE(buffers.cylinder_23.s_valve_coefficients)},
+  {953, IN_STATE(buffers.cylinder_23.friction_next)},
+  /* control kernel of cylinder_23_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {954, IN_STATE(buffers.cylinder_23.u)},
+  {955, IN_STATE(buffers.cylinder_23.f_pr)},
+  {956, IN_STATE(buffers.cylinder_23.f_p)},
+  {957, IN_STATE(buffers.cylinder_23.x)},
+  {958, IN_STATE(buffers.cylinder_23.dx_r)},
+  {959, IN_STATE(buffers.cylinder_23.flags)},
+  {960, IN_STATE(buffers.cylinder_23.f_pr_next)},
+  {961, IN_STATE(buffers.cylinder_23.df_pr_next)},
+  {962, IN_STATE(buffers.cylinder_23.s_friction)},
+  {963, IN_STATE(buffers.cylinder_23.s_cylinder)},
+  {964, IN_STATE(buffers.cylinder_23.s_valve_coefficients)},
+  /* control+adapt_friction kernel of cylinder_24_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
+  {965, IN_STATE(buffers.cylinder_24.u)},
+  {966, IN_STATE(buffers.cylinder_24.f_pr)},
+  {967, IN_STATE(buffers.cylinder_24.f_p)},
+  {968, IN_STATE(buffers.cylinder_24.x)},
+  {969, IN_STATE(buffers.cylinder_24.dx_r)},
+  {970, IN_STATE(buffers.cylinder_24.flags)},
+  {971, IN_STATE(buffers.cylinder_24.f_pr_next)},
+  {972, IN_STATE(buffers.cylinder_24.df_pr_next)},
+  {973, IN_STATE(buffers.cylinder_24.s_friction)},
+  {974, IN_STATE(buffers.cylinder_24.s_cylinder)},
+  {975, IN_STATE(buffers.cylinder_24.s_valve_coefficients)},
+  {976, IN_STATE(buffers.cylinder_24.friction_next)},
+  /* control kernel of cylinder_24_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
+  {977, IN_STATE(buffers.cylinder_24.u)},
+  {978, IN_STATE(buffers.cylinder_24.f_pr)},
+  {979, IN_STATE(buffers.cylinder_24.f_p)},
+  {980, IN_STATE(buffers.cylinder_24.x)},
+  {981, IN_STATE(buffers.cylinder_24.dx_r)},
+  {982, IN_STATE(buffers.cylinder_24.flags)},
+  {983, IN_STATE(buffers.cylinder_24.f_pr_next)},
+  {984, IN_STATE(buffers.cylinder_24.df_pr_next)},
+  {985, IN_STATE(buffers.cylinder_24.s_friction)},
+  {986, IN_STATE(buffers.cylinder_24.s_cylinder)},
+  {987, IN_STATE(buffers.cylinder_24.s_valve_coefficients)},
+  /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
+  {988, IN_STATE(buffers.cylinder_01.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {989, IN_STATE(buffers.cylinder_01.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {990, IN_STATE(buffers.cylinder_02.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {991, IN_STATE(buffers.cylinder_02.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {992, IN_STATE(buffers.cylinder_03.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {993, IN_STATE(buffers.cylinder_03.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {994, IN_STATE(buffers.cylinder_04.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {995, IN_STATE(buffers.cylinder_04.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {996, IN_STATE(buffers.cylinder_05.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {997, IN_STATE(buffers.cylinder_05.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {998, IN_STATE(buffers.cylinder_06.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {999, IN_STATE(buffers.cylinder_06.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1000, IN_STATE(buffers.cylinder_07.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_07_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1001, IN_STATE(buffers.cylinder_07.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1002, IN_STATE(buffers.cylinder_08.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_08_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1003, IN_STATE(buffers.cylinder_08.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1004, IN_STATE(buffers.cylinder_09.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_09_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1005, IN_STATE(buffers.cylinder_09.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1006, IN_STATE(buffers.cylinder_10.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_10_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1007, IN_STATE(buffers.cylinder_10.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1008, IN_STATE(buffers.cylinder_11.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_11_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1009, IN_STATE(buffers.cylinder_11.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1010, IN_STATE(buffers.cylinder_12.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_12_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1011, IN_STATE(buffers.cylinder_12.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_13_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1012, IN_STATE(buffers.cylinder_13.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_13_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1013, IN_STATE(buffers.cylinder_13.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_14_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1014, IN_STATE(buffers.cylinder_14.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_14_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1015, IN_STATE(buffers.cylinder_14.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_15_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1016, IN_STATE(buffers.cylinder_15.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_15_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1017, IN_STATE(buffers.cylinder_15.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_16_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1018, IN_STATE(buffers.cylinder_16.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_16_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1019, IN_STATE(buffers.cylinder_16.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_17_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1020, IN_STATE(buffers.cylinder_17.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_17_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1021, IN_STATE(buffers.cylinder_17.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_18_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1022, IN_STATE(buffers.cylinder_18.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_18_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1023, IN_STATE(buffers.cylinder_18.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_19_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1024, IN_STATE(buffers.cylinder_19.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_19_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1025, IN_STATE(buffers.cylinder_19.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_20_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1026, IN_STATE(buffers.cylinder_20.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_20_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1027, IN_STATE(buffers.cylinder_20.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_21_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1028, IN_STATE(buffers.cylinder_21.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_21_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1029, IN_STATE(buffers.cylinder_21.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_22_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1030, IN_STATE(buffers.cylinder_22.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_22_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1031, IN_STATE(buffers.cylinder_22.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_23_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1032, IN_STATE(buffers.cylinder_23.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_23_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1033, IN_STATE(buffers.cylinder_23.valve_coefficients_next)},
+  /* adapt_cylinder kernel of cylinder_24_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
+  {1034, IN_STATE(buffers.cylinder_24.cylinder_next)},
+  /* adapt_valve_coefficients kernel of cylinder_24_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
+  {1035, IN_STATE(buffers.cylinder_24.valve_coefficients_next)},
+};
+
+static void bind_tables(chain_24_state_t *s, const chain_24_params_t *p) {
+  int i;
+  for (i = 0; i < 1921; ++i) {
+    s->arg[arg_in_params[i].slot] = (const VDC_REAL *)((const char *)p + arg_in_params[i].offset);
+  }
+  for (i = 0; i < 1344; ++i) {
+    s->arg[arg_in_state[i].slot] = (const VDC_REAL *)((const char *)s + arg_in_state[i].offset);
+  }
+  for (i = 0; i < 1036; ++i) {
+    s->res[res_in_state[i].slot] = (VDC_REAL *)((char *)s + res_in_state[i].offset);
+  }
+  (void)i;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }

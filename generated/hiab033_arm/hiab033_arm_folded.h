@@ -82,27 +82,6 @@ int hiab033_arm_lift_cylinder_control_shared_trig_work_bytes(casadi_int *sz_arg,
 #define hiab033_arm_lift_cylinder_control_shared_trig_SZ_RES 11
 #define hiab033_arm_lift_cylinder_control_shared_trig_SZ_IW 0
 #define hiab033_arm_lift_cylinder_control_shared_trig_SZ_W 0
-int hiab033_arm_tilt_cylinder_control_shared_trig(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int hiab033_arm_tilt_cylinder_control_shared_trig_alloc_mem(void);
-int hiab033_arm_tilt_cylinder_control_shared_trig_init_mem(int mem);
-void hiab033_arm_tilt_cylinder_control_shared_trig_free_mem(int mem);
-int hiab033_arm_tilt_cylinder_control_shared_trig_checkout(void);
-void hiab033_arm_tilt_cylinder_control_shared_trig_release(int mem);
-void hiab033_arm_tilt_cylinder_control_shared_trig_incref(void);
-void hiab033_arm_tilt_cylinder_control_shared_trig_decref(void);
-casadi_int hiab033_arm_tilt_cylinder_control_shared_trig_n_in(void);
-casadi_int hiab033_arm_tilt_cylinder_control_shared_trig_n_out(void);
-casadi_real hiab033_arm_tilt_cylinder_control_shared_trig_default_in(casadi_int i);
-const char* hiab033_arm_tilt_cylinder_control_shared_trig_name_in(casadi_int i);
-const char* hiab033_arm_tilt_cylinder_control_shared_trig_name_out(casadi_int i);
-const casadi_int* hiab033_arm_tilt_cylinder_control_shared_trig_sparsity_in(casadi_int i);
-const casadi_int* hiab033_arm_tilt_cylinder_control_shared_trig_sparsity_out(casadi_int i);
-int hiab033_arm_tilt_cylinder_control_shared_trig_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int hiab033_arm_tilt_cylinder_control_shared_trig_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_arm_tilt_cylinder_control_shared_trig_SZ_ARG 47
-#define hiab033_arm_tilt_cylinder_control_shared_trig_SZ_RES 11
-#define hiab033_arm_tilt_cylinder_control_shared_trig_SZ_IW 0
-#define hiab033_arm_tilt_cylinder_control_shared_trig_SZ_W 0
 int hiab033_arm_column_forward_folded_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int hiab033_arm_column_forward_folded_adapting_alloc_mem(void);
 int hiab033_arm_column_forward_folded_adapting_init_mem(int mem);
@@ -145,27 +124,6 @@ int hiab033_arm_lift_boom_forward_adapting_work_bytes(casadi_int *sz_arg, casadi
 #define hiab033_arm_lift_boom_forward_adapting_SZ_RES 7
 #define hiab033_arm_lift_boom_forward_adapting_SZ_IW 0
 #define hiab033_arm_lift_boom_forward_adapting_SZ_W 0
-int hiab033_arm_tilt_boom_forward_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int hiab033_arm_tilt_boom_forward_adapting_alloc_mem(void);
-int hiab033_arm_tilt_boom_forward_adapting_init_mem(int mem);
-void hiab033_arm_tilt_boom_forward_adapting_free_mem(int mem);
-int hiab033_arm_tilt_boom_forward_adapting_checkout(void);
-void hiab033_arm_tilt_boom_forward_adapting_release(int mem);
-void hiab033_arm_tilt_boom_forward_adapting_incref(void);
-void hiab033_arm_tilt_boom_forward_adapting_decref(void);
-casadi_int hiab033_arm_tilt_boom_forward_adapting_n_in(void);
-casadi_int hiab033_arm_tilt_boom_forward_adapting_n_out(void);
-casadi_real hiab033_arm_tilt_boom_forward_adapting_default_in(casadi_int i);
-const char* hiab033_arm_tilt_boom_forward_adapting_name_in(casadi_int i);
-const char* hiab033_arm_tilt_boom_forward_adapting_name_out(casadi_int i);
-const casadi_int* hiab033_arm_tilt_boom_forward_adapting_sparsity_in(casadi_int i);
-const casadi_int* hiab033_arm_tilt_boom_forward_adapting_sparsity_out(casadi_int i);
-int hiab033_arm_tilt_boom_forward_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int hiab033_arm_tilt_boom_forward_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_arm_tilt_boom_forward_adapting_SZ_ARG 15
-#define hiab033_arm_tilt_boom_forward_adapting_SZ_RES 7
-#define hiab033_arm_tilt_boom_forward_adapting_SZ_IW 0
-#define hiab033_arm_tilt_boom_forward_adapting_SZ_W 0
 int hiab033_arm_slew_actuator_control_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int hiab033_arm_slew_actuator_control_adapting_alloc_mem(void);
 int hiab033_arm_slew_actuator_control_adapting_init_mem(int mem);
@@ -208,27 +166,6 @@ int hiab033_arm_lift_cylinder_control_shared_trig_adapting_work_bytes(casadi_int
 #define hiab033_arm_lift_cylinder_control_shared_trig_adapting_SZ_RES 12
 #define hiab033_arm_lift_cylinder_control_shared_trig_adapting_SZ_IW 0
 #define hiab033_arm_lift_cylinder_control_shared_trig_adapting_SZ_W 0
-int hiab033_arm_tilt_cylinder_control_shared_trig_adapting(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int hiab033_arm_tilt_cylinder_control_shared_trig_adapting_alloc_mem(void);
-int hiab033_arm_tilt_cylinder_control_shared_trig_adapting_init_mem(int mem);
-void hiab033_arm_tilt_cylinder_control_shared_trig_adapting_free_mem(int mem);
-int hiab033_arm_tilt_cylinder_control_shared_trig_adapting_checkout(void);
-void hiab033_arm_tilt_cylinder_control_shared_trig_adapting_release(int mem);
-void hiab033_arm_tilt_cylinder_control_shared_trig_adapting_incref(void);
-void hiab033_arm_tilt_cylinder_control_shared_trig_adapting_decref(void);
-casadi_int hiab033_arm_tilt_cylinder_control_shared_trig_adapting_n_in(void);
-casadi_int hiab033_arm_tilt_cylinder_control_shared_trig_adapting_n_out(void);
-casadi_real hiab033_arm_tilt_cylinder_control_shared_trig_adapting_default_in(casadi_int i);
-const char* hiab033_arm_tilt_cylinder_control_shared_trig_adapting_name_in(casadi_int i);
-const char* hiab033_arm_tilt_cylinder_control_shared_trig_adapting_name_out(casadi_int i);
-const casadi_int* hiab033_arm_tilt_cylinder_control_shared_trig_adapting_sparsity_in(casadi_int i);
-const casadi_int* hiab033_arm_tilt_cylinder_control_shared_trig_adapting_sparsity_out(casadi_int i);
-int hiab033_arm_tilt_cylinder_control_shared_trig_adapting_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int hiab033_arm_tilt_cylinder_control_shared_trig_adapting_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hiab033_arm_tilt_cylinder_control_shared_trig_adapting_SZ_ARG 47
-#define hiab033_arm_tilt_cylinder_control_shared_trig_adapting_SZ_RES 12
-#define hiab033_arm_tilt_cylinder_control_shared_trig_adapting_SZ_IW 0
-#define hiab033_arm_tilt_cylinder_control_shared_trig_adapting_SZ_W 0
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

@@ -6,6 +6,8 @@
  * torques), actuators (required piston force, valve command), then status, outputs
  * and the state update. No loop depends on data.
  */
+#include <stddef.h> /* offsetof, size_t: the set-up tables' byte offsets */
+
 #include "hiab033_backlash.h"
 
 #include "hiab033_backlash_base.h"
@@ -18,6 +20,10 @@
 #include "hiab033_backlash_lift_cylinder.h"
 #include "hiab033_backlash_tilt_cylinder.h"
 #include "hiab033_backlash_folded.h"
+
+/* byte offsets of members in the parameters and in the state (the set-up tables) */
+#define IN_PARAMS(member) offsetof(hiab033_backlash_params_t, member)
+#define IN_STATE(member) offsetof(hiab033_backlash_state_t, member)
 
 #define HIAB033_BACKLASH_STATE_MAGIC 1447314225u
 #define HIAB033_BACKLASH_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -379,272 +385,306 @@ static void safe_outputs(hiab033_backlash_outputs_t *out, uint32_t status) {
 unsigned long hiab033_backlash_sizeof_state(void) { return (unsigned long)sizeof(hiab033_backlash_state_t); }
 unsigned long hiab033_backlash_sizeof_params(void) { return (unsigned long)sizeof(hiab033_backlash_params_t); }
 
+/* init's parameter checks in order, one row each: the first that fails gives init's code
+ * (a table and one loop instead of one inlined loop per check: codegen/tables.py). */
+enum parameter_test { TEST_ALL_FINITE, TEST_ALL_POSITIVE, TEST_ALL_NONNEGATIVE, TEST_ALL_SWITCHES, TEST_ALL_SIGNS, TEST_ALL_POLES, TEST_IS_ROTATION, TEST_BOUNDS_ORDERED, TEST_ALL_WITHIN };
+struct parameter_check {
+  unsigned char test; /* enum parameter_test */
+  unsigned char code;
+  unsigned short count;
+  size_t at[3]; /* byte offsets in the parameters: values, lower, upper */
+};
+static const struct parameter_check parameter_checks[264] = {
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(base.gravity)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_slew)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.backlash_slew)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.backlash_slew_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.backlash_slew_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.backlash_slew_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.backlash_slew_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(references.backlash_slew_switch)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_lift)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_tilt)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(column.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(column.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(column.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(column.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(lift_boom.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_boom.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(lift_boom.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_boom.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(tilt_boom.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_boom.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(tilt_boom.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_boom.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(gripper.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(gripper.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(gripper.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(gripper.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(gripper.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(gripper.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(gripper.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(gripper.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.gear_ratio)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.rack_mass)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.rack_velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_slew)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.backlash_slew_switch[0])}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.backlash_slew_switch[2])}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_lift)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_tilt)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(column.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(lift_boom.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(tilt_boom.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(gripper.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.gear_ratio)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.rack_velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(slew_actuator.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(lift_cylinder.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.stroke_margin)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(references.backlash_slew_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(references.backlash_slew_switch[1])}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(references.backlash_slew_switch[3])}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(column.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(lift_boom.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(tilt_boom.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(gripper.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.rack_mass)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(slew_actuator.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(slew_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(lift_cylinder.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(lift_cylinder.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(lift_cylinder.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(lift_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(tilt_cylinder.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(tilt_cylinder.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(tilt_cylinder.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(tilt_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(references.backlash_slew_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(column.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_boom.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_boom.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(gripper.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(lift_cylinder.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(tilt_cylinder.jacobian_sign)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(slew_actuator.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(lift_cylinder.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(tilt_cylinder.derivative_filter)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(column.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(lift_boom.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(tilt_boom.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(gripper.origin_rotation)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(references.backlash_slew_lower), IN_PARAMS(references.backlash_slew_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(column.theta_lower), IN_PARAMS(column.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(lift_boom.theta_lower), IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(tilt_boom.theta_lower), IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(gripper.theta_lower), IN_PARAMS(gripper.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(slew_actuator.friction_lower), IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(slew_actuator.cylinder_lower), IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower), IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(lift_cylinder.friction_lower), IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(lift_cylinder.cylinder_lower), IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower), IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(tilt_cylinder.friction_lower), IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(tilt_cylinder.cylinder_lower), IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower), IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(references.backlash_slew), IN_PARAMS(references.backlash_slew_lower), IN_PARAMS(references.backlash_slew_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(column.theta), IN_PARAMS(column.theta_lower), IN_PARAMS(column.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(lift_boom.theta), IN_PARAMS(lift_boom.theta_lower), IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(tilt_boom.theta), IN_PARAMS(tilt_boom.theta_lower), IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(gripper.theta), IN_PARAMS(gripper.theta_lower), IN_PARAMS(gripper.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(slew_actuator.friction), IN_PARAMS(slew_actuator.friction_lower), IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(slew_actuator.cylinder), IN_PARAMS(slew_actuator.cylinder_lower), IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(slew_actuator.valve_coefficients), IN_PARAMS(slew_actuator.valve_coefficients_lower), IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(lift_cylinder.friction), IN_PARAMS(lift_cylinder.friction_lower), IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(lift_cylinder.cylinder), IN_PARAMS(lift_cylinder.cylinder_lower), IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(lift_cylinder.valve_coefficients), IN_PARAMS(lift_cylinder.valve_coefficients_lower), IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(tilt_cylinder.friction), IN_PARAMS(tilt_cylinder.friction_lower), IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(tilt_cylinder.cylinder), IN_PARAMS(tilt_cylinder.cylinder_lower), IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients), IN_PARAMS(tilt_cylinder.valve_coefficients_lower), IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+};
+
+static int check_holds(const struct parameter_check *check, const hiab033_backlash_params_t *p) {
+  const VDC_REAL *x[3];
+  int i;
+  for (i = 0; i < 3; ++i) x[i] = (const VDC_REAL *)((const char *)p + check->at[i]);
+  switch (check->test) {
+    case TEST_ALL_FINITE: return all_finite(x[0], check->count);
+    case TEST_ALL_POSITIVE: return all_positive(x[0], check->count);
+    case TEST_ALL_NONNEGATIVE: return all_nonnegative(x[0], check->count);
+    case TEST_ALL_SWITCHES: return all_switches(x[0], check->count);
+    case TEST_ALL_SIGNS: return all_signs(x[0], check->count);
+    case TEST_ALL_POLES: return all_poles(x[0], check->count);
+    case TEST_IS_ROTATION: return is_rotation(x[0]);
+    case TEST_BOUNDS_ORDERED: return bounds_ordered(x[0], x[1], check->count);
+    case TEST_ALL_WITHIN: return all_within(x[0], x[1], x[2], check->count);
+    default: return 0;
+  }
+}
+
 int hiab033_backlash_check_params(const hiab033_backlash_params_t *p) {
+  int i;
   if (p == 0) return -1;
-  if (!all_finite(p->base.gravity, 3)) return 1;
-  if (!all_finite(&p->references.lambda_slew, 1)) return 1;
-  if (!all_finite(p->references.backlash_slew, 3)) return 1;
-  if (!all_finite(&p->references.backlash_slew_adapt, 1)) return 1;
-  if (!all_finite(p->references.backlash_slew_rate_dt, 3)) return 1;
-  if (!all_finite(p->references.backlash_slew_lower, 3)) return 1;
-  if (!all_finite(p->references.backlash_slew_upper, 3)) return 1;
-  if (!all_finite(p->references.backlash_slew_switch, 4)) return 1;
-  if (!all_finite(&p->references.lambda_lift, 1)) return 1;
-  if (!all_finite(&p->references.lambda_tilt, 1)) return 1;
-  if (!all_finite(p->column.origin_rotation, 9)) return 1;
-  if (!all_finite(p->column.origin_translation, 3)) return 1;
-  if (!all_finite(p->column.velocity_gain, 6)) return 1;
-  if (!all_finite(p->column.theta, 13)) return 1;
-  if (!all_finite(&p->column.theta_adapt, 1)) return 1;
-  if (!all_finite(p->column.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->column.theta_lower, 13)) return 1;
-  if (!all_finite(p->column.theta_upper, 13)) return 1;
-  if (!all_finite(p->lift_boom.origin_rotation, 9)) return 1;
-  if (!all_finite(p->lift_boom.origin_translation, 3)) return 1;
-  if (!all_finite(p->lift_boom.velocity_gain, 6)) return 1;
-  if (!all_finite(p->lift_boom.theta, 13)) return 1;
-  if (!all_finite(&p->lift_boom.theta_adapt, 1)) return 1;
-  if (!all_finite(p->lift_boom.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->lift_boom.theta_lower, 13)) return 1;
-  if (!all_finite(p->lift_boom.theta_upper, 13)) return 1;
-  if (!all_finite(p->tilt_boom.origin_rotation, 9)) return 1;
-  if (!all_finite(p->tilt_boom.origin_translation, 3)) return 1;
-  if (!all_finite(p->tilt_boom.velocity_gain, 6)) return 1;
-  if (!all_finite(p->tilt_boom.theta, 13)) return 1;
-  if (!all_finite(&p->tilt_boom.theta_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_boom.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->tilt_boom.theta_lower, 13)) return 1;
-  if (!all_finite(p->tilt_boom.theta_upper, 13)) return 1;
-  if (!all_finite(p->gripper.origin_rotation, 9)) return 1;
-  if (!all_finite(p->gripper.origin_translation, 3)) return 1;
-  if (!all_finite(p->gripper.velocity_gain, 6)) return 1;
-  if (!all_finite(p->gripper.theta, 13)) return 1;
-  if (!all_finite(&p->gripper.theta_adapt, 1)) return 1;
-  if (!all_finite(p->gripper.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->gripper.theta_lower, 13)) return 1;
-  if (!all_finite(p->gripper.theta_upper, 13)) return 1;
-  if (!all_finite(&p->slew_actuator.gear_ratio, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.rack_mass, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.rack_velocity_gain, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.area_a, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.area_b, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.stroke, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->slew_actuator.friction, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.friction_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->slew_actuator.friction_lower, 4)) return 1;
-  if (!all_finite(p->slew_actuator.friction_upper, 4)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder, 3)) return 1;
-  if (!all_finite(&p->slew_actuator.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.sample_time, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.closed_length, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.area_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.area_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.stroke, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.friction, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.friction_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_lower, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_upper, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder, 3)) return 1;
-  if (!all_finite(&p->lift_cylinder.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.closed_length, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.area_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.area_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.friction_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_lower, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_upper, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder, 3)) return 1;
-  if (!all_finite(&p->tilt_cylinder.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.stroke_margin, 1)) return 1;
-  if (!all_positive(&p->references.lambda_slew, 1)) return 2;
-  if (!all_positive(&p->references.backlash_slew_switch[0], 1)) return 2;
-  if (!all_positive(&p->references.backlash_slew_switch[2], 1)) return 2;
-  if (!all_positive(&p->references.lambda_lift, 1)) return 2;
-  if (!all_positive(&p->references.lambda_tilt, 1)) return 2;
-  if (!all_positive(p->column.velocity_gain, 6)) return 2;
-  if (!all_positive(p->lift_boom.velocity_gain, 6)) return 2;
-  if (!all_positive(p->tilt_boom.velocity_gain, 6)) return 2;
-  if (!all_positive(p->gripper.velocity_gain, 6)) return 2;
-  if (!all_positive(&p->slew_actuator.gear_ratio, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.rack_velocity_gain, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->slew_actuator.sample_time, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.mount_a, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.mount_b, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.closed_length, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.area_a, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->lift_cylinder.sample_time, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.mount_a, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.mount_b, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.closed_length, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.area_a, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->tilt_cylinder.sample_time, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
-  if (!all_nonnegative(p->references.backlash_slew_rate_dt, 3)) return 3;
-  if (!all_nonnegative(&p->references.backlash_slew_switch[1], 1)) return 3;
-  if (!all_nonnegative(&p->references.backlash_slew_switch[3], 1)) return 3;
-  if (!all_nonnegative(p->column.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->lift_boom.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->tilt_boom.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->gripper.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.rack_mass, 1)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_switches(&p->references.backlash_slew_adapt, 1)) return 4;
-  if (!all_switches(&p->column.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->gripper.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
-  if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->tilt_cylinder.jacobian_sign, 1)) return 5;
-  if (!all_poles(&p->slew_actuator.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->lift_cylinder.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->tilt_cylinder.derivative_filter, 1)) return 6;
-  if (!is_rotation(p->column.origin_rotation)) return 7;
-  if (!is_rotation(p->lift_boom.origin_rotation)) return 7;
-  if (!is_rotation(p->tilt_boom.origin_rotation)) return 7;
-  if (!is_rotation(p->gripper.origin_rotation)) return 7;
-  if (!bounds_ordered(p->references.backlash_slew_lower, p->references.backlash_slew_upper, 3)) return 8;
-  if (!bounds_ordered(p->column.theta_lower, p->column.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
-  if (!all_within(p->references.backlash_slew, p->references.backlash_slew_lower, p->references.backlash_slew_upper, 3)) return 9;
-  if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
-  if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
-  if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
-  if (!all_within(p->gripper.theta, p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 9;
-  if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
-  if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
-  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
-  if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
-  if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
+  for (i = 0; i < 264; ++i) {
+    if (!check_holds(&parameter_checks[i], p)) return parameter_checks[i].code;
+  }
   return 0;
 }
 
@@ -700,609 +740,686 @@ static void reset_state(const hiab033_backlash_params_t *p, hiab033_backlash_sta
  * the parameters, so they change only with the address of either. The step calls this
  * when one has moved (init, a copied state, another params struct) and sets the few
  * pointers a live switch selects (an estimate or its nominal value) itself. */
-static void bind_tables(hiab033_backlash_state_t *s, const hiab033_backlash_params_t *p) {
+struct pointer_binding {
+  unsigned int slot; /* index into s->arg or s->res */
+  size_t offset; /* byte offset in the parameters or the state */
+};
+static const struct pointer_binding arg_in_params[252] = { /* s->arg into the parameters */
   /* forward kernel of base_forward */
-  s->arg[0] = p->base.gravity;
-  s->res[0] = s->buffers.base.V;
-  s->res[1] = s->buffers.base.V_r;
-  s->res[2] = s->buffers.base.dV_r;
-  s->res[3] = s->buffers.base.g_up;
+  {0, IN_PARAMS(base.gravity)},
   /* reference kernel of references_slew_backlash */
-  s->arg[1] = &s->glue.sensors.q_slew;
-  s->arg[2] = &s->glue.sensors.dq_slew;
-  s->arg[3] = &s->glue.references.q_d_slew;
-  s->arg[4] = &s->glue.references.dq_d_slew;
-  s->arg[5] = &s->glue.references.ddq_d_slew;
-  s->arg[6] = &p->references.lambda_slew;
-  s->arg[8] = p->references.backlash_slew_switch;
-  s->arg[9] = &p->references.backlash_slew_adapt;
-  s->arg[10] = p->references.backlash_slew_rate_dt;
-  s->arg[11] = p->references.backlash_slew_lower;
-  s->arg[12] = p->references.backlash_slew_upper;
-  s->res[4] = &s->buffers.references.dq_r_slew;
-  s->res[5] = &s->buffers.references.ddq_r_slew;
-  s->res[6] = s->buffers.references.backlash_slew_next;
-  s->res[7] = &s->buffers.references.backlash_slew_v_bc;
+  {6, IN_PARAMS(references.lambda_slew)},
+  {8, IN_PARAMS(references.backlash_slew_switch)},
+  {9, IN_PARAMS(references.backlash_slew_adapt)},
+  {10, IN_PARAMS(references.backlash_slew_rate_dt)},
+  {11, IN_PARAMS(references.backlash_slew_lower)},
+  {12, IN_PARAMS(references.backlash_slew_upper)},
   /* reference kernel of references_lift */
-  s->arg[13] = &s->glue.sensors.q_lift;
-  s->arg[14] = &s->glue.sensors.dq_lift;
-  s->arg[15] = &s->glue.references.q_d_lift;
-  s->arg[16] = &s->glue.references.dq_d_lift;
-  s->arg[17] = &s->glue.references.ddq_d_lift;
-  s->arg[18] = &p->references.lambda_lift;
-  s->res[8] = &s->buffers.references.dq_r_lift;
-  s->res[9] = &s->buffers.references.ddq_r_lift;
+  {18, IN_PARAMS(references.lambda_lift)},
   /* reference kernel of references_tilt, running references_lift's code (identical C) */
-  s->arg[19] = &s->glue.sensors.q_tilt;
-  s->arg[20] = &s->glue.sensors.dq_tilt;
-  s->arg[21] = &s->glue.references.q_d_tilt;
-  s->arg[22] = &s->glue.references.dq_d_tilt;
-  s->arg[23] = &s->glue.references.ddq_d_tilt;
-  s->arg[24] = &p->references.lambda_tilt;
-  s->res[10] = &s->buffers.references.dq_r_tilt;
-  s->res[11] = &s->buffers.references.ddq_r_tilt;
+  {24, IN_PARAMS(references.lambda_tilt)},
   /* forward+adapt kernel of column_forward_folded_adapting */
-  s->arg[25] = s->buffers.base.V;
-  s->arg[26] = s->buffers.base.V_r;
-  s->arg[27] = s->buffers.base.dV_r;
-  s->arg[28] = s->buffers.base.g_up;
-  s->arg[29] = &s->glue.sensors.q_slew;
-  s->arg[30] = &s->glue.sensors.dq_slew;
-  s->arg[31] = &s->buffers.references.dq_r_slew;
-  s->arg[32] = &s->buffers.references.ddq_r_slew;
-  s->arg[33] = p->column.origin_rotation;
-  s->arg[34] = p->column.origin_translation;
-  s->arg[35] = p->column.velocity_gain;
-  s->arg[36] = s->column.theta_hat;
-  s->arg[37] = p->column.theta_rate_dt;
-  s->arg[38] = p->column.theta_lower;
-  s->arg[39] = p->column.theta_upper;
-  s->res[12] = s->buffers.column.V;
-  s->res[13] = s->buffers.column.V_r;
-  s->res[14] = s->buffers.column.dV_r;
-  s->res[15] = s->buffers.column.g_up;
-  s->res[16] = s->buffers.column.F_star_r;
-  s->res[17] = s->buffers.column.joint_rotation;
-  s->res[18] = s->buffers.column.theta_next;
+  {33, IN_PARAMS(column.origin_rotation)},
+  {34, IN_PARAMS(column.origin_translation)},
+  {35, IN_PARAMS(column.velocity_gain)},
+  {37, IN_PARAMS(column.theta_rate_dt)},
+  {38, IN_PARAMS(column.theta_lower)},
+  {39, IN_PARAMS(column.theta_upper)},
   /* forward kernel of column_forward_folded */
-  s->arg[40] = s->buffers.base.V;
-  s->arg[41] = s->buffers.base.V_r;
-  s->arg[42] = s->buffers.base.dV_r;
-  s->arg[43] = s->buffers.base.g_up;
-  s->arg[44] = &s->glue.sensors.q_slew;
-  s->arg[45] = &s->glue.sensors.dq_slew;
-  s->arg[46] = &s->buffers.references.dq_r_slew;
-  s->arg[47] = &s->buffers.references.ddq_r_slew;
-  s->arg[48] = p->column.origin_rotation;
-  s->arg[49] = p->column.origin_translation;
-  s->arg[50] = p->column.velocity_gain;
-  s->arg[51] = p->column.theta;
-  s->res[19] = s->buffers.column.V;
-  s->res[20] = s->buffers.column.V_r;
-  s->res[21] = s->buffers.column.dV_r;
-  s->res[22] = s->buffers.column.g_up;
-  s->res[23] = s->buffers.column.F_star_r;
-  s->res[24] = s->buffers.column.joint_rotation;
+  {48, IN_PARAMS(column.origin_rotation)},
+  {49, IN_PARAMS(column.origin_translation)},
+  {50, IN_PARAMS(column.velocity_gain)},
+  {51, IN_PARAMS(column.theta)},
   /* forward+adapt kernel of lift_boom_forward_adapting */
-  s->arg[52] = s->buffers.column.V;
-  s->arg[53] = s->buffers.column.V_r;
-  s->arg[54] = s->buffers.column.dV_r;
-  s->arg[55] = s->buffers.column.g_up;
-  s->arg[56] = &s->glue.sensors.q_lift;
-  s->arg[57] = &s->glue.sensors.dq_lift;
-  s->arg[58] = &s->buffers.references.dq_r_lift;
-  s->arg[59] = &s->buffers.references.ddq_r_lift;
-  s->arg[60] = p->lift_boom.origin_rotation;
-  s->arg[61] = p->lift_boom.origin_translation;
-  s->arg[62] = p->lift_boom.velocity_gain;
-  s->arg[63] = s->lift_boom.theta_hat;
-  s->arg[64] = p->lift_boom.theta_rate_dt;
-  s->arg[65] = p->lift_boom.theta_lower;
-  s->arg[66] = p->lift_boom.theta_upper;
-  s->res[25] = s->buffers.lift_boom.V;
-  s->res[26] = s->buffers.lift_boom.V_r;
-  s->res[27] = s->buffers.lift_boom.dV_r;
-  s->res[28] = s->buffers.lift_boom.g_up;
-  s->res[29] = s->buffers.lift_boom.F_star_r;
-  s->res[30] = s->buffers.lift_boom.joint_rotation;
-  s->res[31] = s->buffers.lift_boom.theta_next;
+  {60, IN_PARAMS(lift_boom.origin_rotation)},
+  {61, IN_PARAMS(lift_boom.origin_translation)},
+  {62, IN_PARAMS(lift_boom.velocity_gain)},
+  {64, IN_PARAMS(lift_boom.theta_rate_dt)},
+  {65, IN_PARAMS(lift_boom.theta_lower)},
+  {66, IN_PARAMS(lift_boom.theta_upper)},
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[67] = s->buffers.column.V;
-  s->arg[68] = s->buffers.column.V_r;
-  s->arg[69] = s->buffers.column.dV_r;
-  s->arg[70] = s->buffers.column.g_up;
-  s->arg[71] = &s->glue.sensors.q_lift;
-  s->arg[72] = &s->glue.sensors.dq_lift;
-  s->arg[73] = &s->buffers.references.dq_r_lift;
-  s->arg[74] = &s->buffers.references.ddq_r_lift;
-  s->arg[75] = p->lift_boom.origin_rotation;
-  s->arg[76] = p->lift_boom.origin_translation;
-  s->arg[77] = p->lift_boom.velocity_gain;
-  s->arg[78] = p->lift_boom.theta;
-  s->res[32] = s->buffers.lift_boom.V;
-  s->res[33] = s->buffers.lift_boom.V_r;
-  s->res[34] = s->buffers.lift_boom.dV_r;
-  s->res[35] = s->buffers.lift_boom.g_up;
-  s->res[36] = s->buffers.lift_boom.F_star_r;
-  s->res[37] = s->buffers.lift_boom.joint_rotation;
+  {75, IN_PARAMS(lift_boom.origin_rotation)},
+  {76, IN_PARAMS(lift_boom.origin_translation)},
+  {77, IN_PARAMS(lift_boom.velocity_gain)},
+  {78, IN_PARAMS(lift_boom.theta)},
   /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
-  s->arg[79] = s->buffers.lift_boom.V;
-  s->arg[80] = s->buffers.lift_boom.V_r;
-  s->arg[81] = s->buffers.lift_boom.dV_r;
-  s->arg[82] = s->buffers.lift_boom.g_up;
-  s->arg[83] = &s->glue.sensors.q_tilt;
-  s->arg[84] = &s->glue.sensors.dq_tilt;
-  s->arg[85] = &s->buffers.references.dq_r_tilt;
-  s->arg[86] = &s->buffers.references.ddq_r_tilt;
-  s->arg[87] = p->tilt_boom.origin_rotation;
-  s->arg[88] = p->tilt_boom.origin_translation;
-  s->arg[89] = p->tilt_boom.velocity_gain;
-  s->arg[90] = s->tilt_boom.theta_hat;
-  s->arg[91] = p->tilt_boom.theta_rate_dt;
-  s->arg[92] = p->tilt_boom.theta_lower;
-  s->arg[93] = p->tilt_boom.theta_upper;
-  s->res[38] = s->buffers.tilt_boom.V;
-  s->res[39] = s->buffers.tilt_boom.V_r;
-  s->res[40] = s->buffers.tilt_boom.dV_r;
-  s->res[41] = s->buffers.tilt_boom.g_up;
-  s->res[42] = s->buffers.tilt_boom.F_star_r;
-  s->res[43] = s->buffers.tilt_boom.joint_rotation;
-  s->res[44] = s->buffers.tilt_boom.theta_next;
+  {87, IN_PARAMS(tilt_boom.origin_rotation)},
+  {88, IN_PARAMS(tilt_boom.origin_translation)},
+  {89, IN_PARAMS(tilt_boom.velocity_gain)},
+  {91, IN_PARAMS(tilt_boom.theta_rate_dt)},
+  {92, IN_PARAMS(tilt_boom.theta_lower)},
+  {93, IN_PARAMS(tilt_boom.theta_upper)},
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[94] = s->buffers.lift_boom.V;
-  s->arg[95] = s->buffers.lift_boom.V_r;
-  s->arg[96] = s->buffers.lift_boom.dV_r;
-  s->arg[97] = s->buffers.lift_boom.g_up;
-  s->arg[98] = &s->glue.sensors.q_tilt;
-  s->arg[99] = &s->glue.sensors.dq_tilt;
-  s->arg[100] = &s->buffers.references.dq_r_tilt;
-  s->arg[101] = &s->buffers.references.ddq_r_tilt;
-  s->arg[102] = p->tilt_boom.origin_rotation;
-  s->arg[103] = p->tilt_boom.origin_translation;
-  s->arg[104] = p->tilt_boom.velocity_gain;
-  s->arg[105] = p->tilt_boom.theta;
-  s->res[45] = s->buffers.tilt_boom.V;
-  s->res[46] = s->buffers.tilt_boom.V_r;
-  s->res[47] = s->buffers.tilt_boom.dV_r;
-  s->res[48] = s->buffers.tilt_boom.g_up;
-  s->res[49] = s->buffers.tilt_boom.F_star_r;
-  s->res[50] = s->buffers.tilt_boom.joint_rotation;
+  {102, IN_PARAMS(tilt_boom.origin_rotation)},
+  {103, IN_PARAMS(tilt_boom.origin_translation)},
+  {104, IN_PARAMS(tilt_boom.velocity_gain)},
+  {105, IN_PARAMS(tilt_boom.theta)},
   /* forward+adapt kernel of gripper_forward_adapting */
-  s->arg[106] = s->buffers.tilt_boom.V;
-  s->arg[107] = s->buffers.tilt_boom.V_r;
-  s->arg[108] = s->buffers.tilt_boom.dV_r;
-  s->arg[109] = s->buffers.tilt_boom.g_up;
-  s->arg[110] = p->gripper.origin_rotation;
-  s->arg[111] = p->gripper.origin_translation;
-  s->arg[112] = p->gripper.velocity_gain;
-  s->arg[113] = s->gripper.theta_hat;
-  s->arg[114] = p->gripper.theta_rate_dt;
-  s->arg[115] = p->gripper.theta_lower;
-  s->arg[116] = p->gripper.theta_upper;
-  s->res[51] = s->buffers.gripper.V;
-  s->res[52] = s->buffers.gripper.V_r;
-  s->res[53] = s->buffers.gripper.dV_r;
-  s->res[54] = s->buffers.gripper.g_up;
-  s->res[55] = s->buffers.gripper.F_star_r;
-  s->res[56] = s->buffers.gripper.theta_next;
+  {110, IN_PARAMS(gripper.origin_rotation)},
+  {111, IN_PARAMS(gripper.origin_translation)},
+  {112, IN_PARAMS(gripper.velocity_gain)},
+  {114, IN_PARAMS(gripper.theta_rate_dt)},
+  {115, IN_PARAMS(gripper.theta_lower)},
+  {116, IN_PARAMS(gripper.theta_upper)},
   /* forward kernel of gripper_forward */
-  s->arg[117] = s->buffers.tilt_boom.V;
-  s->arg[118] = s->buffers.tilt_boom.V_r;
-  s->arg[119] = s->buffers.tilt_boom.dV_r;
-  s->arg[120] = s->buffers.tilt_boom.g_up;
-  s->arg[121] = p->gripper.origin_rotation;
-  s->arg[122] = p->gripper.origin_translation;
-  s->arg[123] = p->gripper.velocity_gain;
-  s->arg[124] = p->gripper.theta;
-  s->res[57] = s->buffers.gripper.V;
-  s->res[58] = s->buffers.gripper.V_r;
-  s->res[59] = s->buffers.gripper.dV_r;
-  s->res[60] = s->buffers.gripper.g_up;
-  s->res[61] = s->buffers.gripper.F_star_r;
+  {121, IN_PARAMS(gripper.origin_rotation)},
+  {122, IN_PARAMS(gripper.origin_translation)},
+  {123, IN_PARAMS(gripper.velocity_gain)},
+  {124, IN_PARAMS(gripper.theta)},
   /* backward kernel of gripper_backward */
-  s->arg[125] = s->buffers.gripper.F_star_r;
-  s->arg[126] = p->gripper.origin_rotation;
-  s->arg[127] = p->gripper.origin_translation;
-  s->res[62] = s->buffers.gripper.F_r;
-  s->res[63] = s->buffers.gripper.to_parent;
+  {126, IN_PARAMS(gripper.origin_rotation)},
+  {127, IN_PARAMS(gripper.origin_translation)},
   /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
-  s->arg[128] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[129] = s->buffers.tilt_boom.F_star_r;
-  s->arg[130] = s->buffers.tilt_boom.child_sum;
-  s->arg[131] = p->tilt_boom.origin_rotation;
-  s->arg[132] = p->tilt_boom.origin_translation;
-  s->res[64] = s->buffers.tilt_boom.F_r;
-  s->res[65] = &s->buffers.tilt_boom.tau_r;
-  s->res[66] = s->buffers.tilt_boom.to_parent;
+  {131, IN_PARAMS(tilt_boom.origin_rotation)},
+  {132, IN_PARAMS(tilt_boom.origin_translation)},
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[133] = s->buffers.lift_boom.joint_rotation;
-  s->arg[134] = s->buffers.lift_boom.F_star_r;
-  s->arg[135] = s->buffers.lift_boom.child_sum;
-  s->arg[136] = p->lift_boom.origin_rotation;
-  s->arg[137] = p->lift_boom.origin_translation;
-  s->res[67] = s->buffers.lift_boom.F_r;
-  s->res[68] = &s->buffers.lift_boom.tau_r;
-  s->res[69] = s->buffers.lift_boom.to_parent;
+  {136, IN_PARAMS(lift_boom.origin_rotation)},
+  {137, IN_PARAMS(lift_boom.origin_translation)},
   /* backward kernel of column_backward */
-  s->arg[138] = s->buffers.column.joint_rotation;
-  s->arg[139] = s->buffers.column.F_star_r;
-  s->arg[140] = s->buffers.column.child_sum;
-  s->arg[141] = p->column.origin_rotation;
-  s->arg[142] = p->column.origin_translation;
-  s->res[70] = s->buffers.column.F_r;
-  s->res[71] = &s->buffers.column.tau_r;
-  s->res[72] = s->buffers.column.to_parent;
+  {141, IN_PARAMS(column.origin_rotation)},
+  {142, IN_PARAMS(column.origin_translation)},
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
-  s->arg[143] = &s->glue.sensors.q_slew;
-  s->arg[144] = &s->glue.sensors.dq_slew;
-  s->arg[145] = &s->buffers.references.dq_r_slew;
-  s->arg[146] = &s->buffers.references.ddq_r_slew;
-  s->arg[147] = &s->buffers.column.tau_r;
-  s->arg[148] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[149] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[150] = &s->glue.sensors.p_s;
-  s->arg[151] = &s->glue.sensors.p_t;
-  s->arg[152] = &s->primed;
-  s->arg[153] = &s->slew_actuator.f_pr_previous;
-  s->arg[154] = &s->slew_actuator.df_pr_previous;
-  s->arg[155] = &p->slew_actuator.gear_ratio;
-  s->arg[156] = &p->slew_actuator.rack_mass;
-  s->arg[157] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[158] = &p->slew_actuator.area_a;
-  s->arg[159] = &p->slew_actuator.area_b;
-  s->arg[160] = &p->slew_actuator.stroke;
-  s->arg[161] = &p->slew_actuator.dead_volume_a;
-  s->arg[162] = &p->slew_actuator.dead_volume_b;
-  s->arg[163] = &p->slew_actuator.force_gain;
-  s->arg[164] = &p->slew_actuator.velocity_gain;
-  s->arg[165] = &p->slew_actuator.friction_smoothing;
-  s->arg[166] = s->slew_actuator.friction_hat;
-  s->arg[167] = &p->slew_actuator.friction_adapt;
-  s->arg[168] = p->slew_actuator.friction_rate_dt;
-  s->arg[169] = p->slew_actuator.friction_lower;
-  s->arg[170] = p->slew_actuator.friction_upper;
-  s->arg[172] = &p->slew_actuator.cylinder_adapt;
-  s->arg[173] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[174] = p->slew_actuator.cylinder_lower;
-  s->arg[175] = p->slew_actuator.cylinder_upper;
-  s->arg[177] = &p->slew_actuator.valve_coefficients_adapt;
-  s->arg[178] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[179] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[180] = p->slew_actuator.valve_coefficients_upper;
-  s->arg[181] = &p->slew_actuator.sample_time;
-  s->arg[182] = &p->slew_actuator.derivative_filter;
-  s->arg[183] = &p->slew_actuator.pressure_margin;
-  s->arg[184] = &p->slew_actuator.stroke_margin;
-  s->res[73] = &s->buffers.slew_actuator.u;
-  s->res[74] = &s->buffers.slew_actuator.f_pr;
-  s->res[75] = &s->buffers.slew_actuator.f_p;
-  s->res[76] = &s->buffers.slew_actuator.x;
-  s->res[77] = &s->buffers.slew_actuator.dx_r;
-  s->res[78] = s->buffers.slew_actuator.flags;
-  s->res[79] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[80] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[81] = s->buffers.slew_actuator.s_friction;
-  s->res[82] = s->buffers.slew_actuator.s_cylinder;
-  s->res[83] = s->buffers.slew_actuator.s_valve_coefficients;
-  s->res[84] = s->buffers.slew_actuator.friction_next;
+  {155, IN_PARAMS(slew_actuator.gear_ratio)},
+  {156, IN_PARAMS(slew_actuator.rack_mass)},
+  {157, IN_PARAMS(slew_actuator.rack_velocity_gain)},
+  {158, IN_PARAMS(slew_actuator.area_a)},
+  {159, IN_PARAMS(slew_actuator.area_b)},
+  {160, IN_PARAMS(slew_actuator.stroke)},
+  {161, IN_PARAMS(slew_actuator.dead_volume_a)},
+  {162, IN_PARAMS(slew_actuator.dead_volume_b)},
+  {163, IN_PARAMS(slew_actuator.force_gain)},
+  {164, IN_PARAMS(slew_actuator.velocity_gain)},
+  {165, IN_PARAMS(slew_actuator.friction_smoothing)},
+  {167, IN_PARAMS(slew_actuator.friction_adapt)},
+  {168, IN_PARAMS(slew_actuator.friction_rate_dt)},
+  {169, IN_PARAMS(slew_actuator.friction_lower)},
+  {170, IN_PARAMS(slew_actuator.friction_upper)},
+  {172, IN_PARAMS(slew_actuator.cylinder_adapt)},
+  {173, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {174, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {175, IN_PARAMS(slew_actuator.cylinder_upper)},
+  {177, IN_PARAMS(slew_actuator.valve_coefficients_adapt)},
+  {178, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {179, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {180, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
+  {181, IN_PARAMS(slew_actuator.sample_time)},
+  {182, IN_PARAMS(slew_actuator.derivative_filter)},
+  {183, IN_PARAMS(slew_actuator.pressure_margin)},
+  {184, IN_PARAMS(slew_actuator.stroke_margin)},
   /* control kernel of slew_actuator_control */
-  s->arg[185] = &s->glue.sensors.q_slew;
-  s->arg[186] = &s->glue.sensors.dq_slew;
-  s->arg[187] = &s->buffers.references.dq_r_slew;
-  s->arg[188] = &s->buffers.references.ddq_r_slew;
-  s->arg[189] = &s->buffers.column.tau_r;
-  s->arg[190] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[191] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[192] = &s->glue.sensors.p_s;
-  s->arg[193] = &s->glue.sensors.p_t;
-  s->arg[194] = &s->primed;
-  s->arg[195] = &s->slew_actuator.f_pr_previous;
-  s->arg[196] = &s->slew_actuator.df_pr_previous;
-  s->arg[197] = &p->slew_actuator.gear_ratio;
-  s->arg[198] = &p->slew_actuator.rack_mass;
-  s->arg[199] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[200] = &p->slew_actuator.area_a;
-  s->arg[201] = &p->slew_actuator.area_b;
-  s->arg[202] = &p->slew_actuator.stroke;
-  s->arg[203] = &p->slew_actuator.dead_volume_a;
-  s->arg[204] = &p->slew_actuator.dead_volume_b;
-  s->arg[205] = &p->slew_actuator.force_gain;
-  s->arg[206] = &p->slew_actuator.velocity_gain;
-  s->arg[207] = &p->slew_actuator.friction_smoothing;
-  s->arg[208] = p->slew_actuator.friction;
-  s->arg[209] = &p->slew_actuator.friction_adapt;
-  s->arg[210] = p->slew_actuator.friction_rate_dt;
-  s->arg[211] = p->slew_actuator.friction_lower;
-  s->arg[212] = p->slew_actuator.friction_upper;
-  s->arg[214] = &p->slew_actuator.cylinder_adapt;
-  s->arg[215] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[216] = p->slew_actuator.cylinder_lower;
-  s->arg[217] = p->slew_actuator.cylinder_upper;
-  s->arg[219] = &p->slew_actuator.valve_coefficients_adapt;
-  s->arg[220] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[221] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[222] = p->slew_actuator.valve_coefficients_upper;
-  s->arg[223] = &p->slew_actuator.sample_time;
-  s->arg[224] = &p->slew_actuator.derivative_filter;
-  s->arg[225] = &p->slew_actuator.pressure_margin;
-  s->arg[226] = &p->slew_actuator.stroke_margin;
-  s->res[85] = &s->buffers.slew_actuator.u;
-  s->res[86] = &s->buffers.slew_actuator.f_pr;
-  s->res[87] = &s->buffers.slew_actuator.f_p;
-  s->res[88] = &s->buffers.slew_actuator.x;
-  s->res[89] = &s->buffers.slew_actuator.dx_r;
-  s->res[90] = s->buffers.slew_actuator.flags;
-  s->res[91] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[92] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[93] = s->buffers.slew_actuator.s_friction;
-  s->res[94] = s->buffers.slew_actuator.s_cylinder;
-  s->res[95] = s->buffers.slew_actuator.s_valve_coefficients;
+  {197, IN_PARAMS(slew_actuator.gear_ratio)},
+  {198, IN_PARAMS(slew_actuator.rack_mass)},
+  {199, IN_PARAMS(slew_actuator.rack_velocity_gain)},
+  {200, IN_PARAMS(slew_actuator.area_a)},
+  {201, IN_PARAMS(slew_actuator.area_b)},
+  {202, IN_PARAMS(slew_actuator.stroke)},
+  {203, IN_PARAMS(slew_actuator.dead_volume_a)},
+  {204, IN_PARAMS(slew_actuator.dead_volume_b)},
+  {205, IN_PARAMS(slew_actuator.force_gain)},
+  {206, IN_PARAMS(slew_actuator.velocity_gain)},
+  {207, IN_PARAMS(slew_actuator.friction_smoothing)},
+  {208, IN_PARAMS(slew_actuator.friction)},
+  {209, IN_PARAMS(slew_actuator.friction_adapt)},
+  {210, IN_PARAMS(slew_actuator.friction_rate_dt)},
+  {211, IN_PARAMS(slew_actuator.friction_lower)},
+  {212, IN_PARAMS(slew_actuator.friction_upper)},
+  {214, IN_PARAMS(slew_actuator.cylinder_adapt)},
+  {215, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {216, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {217, IN_PARAMS(slew_actuator.cylinder_upper)},
+  {219, IN_PARAMS(slew_actuator.valve_coefficients_adapt)},
+  {220, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {221, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {222, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
+  {223, IN_PARAMS(slew_actuator.sample_time)},
+  {224, IN_PARAMS(slew_actuator.derivative_filter)},
+  {225, IN_PARAMS(slew_actuator.pressure_margin)},
+  {226, IN_PARAMS(slew_actuator.stroke_margin)},
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  s->arg[227] = &s->glue.sensors.q_lift;
-  s->arg[228] = &s->glue.sensors.dq_lift;
-  s->arg[229] = &s->buffers.references.dq_r_lift;
-  s->arg[230] = &s->buffers.references.ddq_r_lift;
-  s->arg[231] = &s->buffers.lift_boom.tau_r;
-  s->arg[232] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[233] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[234] = &s->glue.sensors.p_s;
-  s->arg[235] = &s->glue.sensors.p_t;
-  s->arg[236] = &s->primed;
-  s->arg[237] = &s->lift_cylinder.f_pr_previous;
-  s->arg[238] = &s->lift_cylinder.df_pr_previous;
-  s->arg[239] = &p->lift_cylinder.mount_a;
-  s->arg[240] = &p->lift_cylinder.mount_b;
-  s->arg[241] = &p->lift_cylinder.mount_phi0;
-  s->arg[242] = &p->lift_cylinder.closed_length;
-  s->arg[243] = &p->lift_cylinder.jacobian_sign;
-  s->arg[244] = &p->lift_cylinder.jacobian_min;
-  s->arg[245] = &p->lift_cylinder.area_a;
-  s->arg[246] = &p->lift_cylinder.area_b;
-  s->arg[247] = &p->lift_cylinder.stroke;
-  s->arg[248] = &p->lift_cylinder.dead_volume_a;
-  s->arg[249] = &p->lift_cylinder.dead_volume_b;
-  s->arg[250] = &p->lift_cylinder.force_gain;
-  s->arg[251] = &p->lift_cylinder.velocity_gain;
-  s->arg[252] = &p->lift_cylinder.friction_smoothing;
-  s->arg[253] = s->lift_cylinder.friction_hat;
-  s->arg[254] = &p->lift_cylinder.friction_adapt;
-  s->arg[255] = p->lift_cylinder.friction_rate_dt;
-  s->arg[256] = p->lift_cylinder.friction_lower;
-  s->arg[257] = p->lift_cylinder.friction_upper;
-  s->arg[259] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[260] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[261] = p->lift_cylinder.cylinder_lower;
-  s->arg[262] = p->lift_cylinder.cylinder_upper;
-  s->arg[264] = &p->lift_cylinder.valve_coefficients_adapt;
-  s->arg[265] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[266] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[267] = p->lift_cylinder.valve_coefficients_upper;
-  s->arg[268] = &p->lift_cylinder.sample_time;
-  s->arg[269] = &p->lift_cylinder.derivative_filter;
-  s->arg[270] = &p->lift_cylinder.pressure_margin;
-  s->arg[271] = &p->lift_cylinder.stroke_margin;
-  s->arg[272] = s->buffers.lift_boom.joint_rotation;
-  s->arg[273] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[96] = &s->buffers.lift_cylinder.u;
-  s->res[97] = &s->buffers.lift_cylinder.f_pr;
-  s->res[98] = &s->buffers.lift_cylinder.f_p;
-  s->res[99] = &s->buffers.lift_cylinder.x;
-  s->res[100] = &s->buffers.lift_cylinder.dx_r;
-  s->res[101] = s->buffers.lift_cylinder.flags;
-  s->res[102] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[103] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[104] = s->buffers.lift_cylinder.s_friction;
-  s->res[105] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[106] = s->buffers.lift_cylinder.s_valve_coefficients;
-  s->res[107] = s->buffers.lift_cylinder.friction_next;
+  {239, IN_PARAMS(lift_cylinder.mount_a)},
+  {240, IN_PARAMS(lift_cylinder.mount_b)},
+  {241, IN_PARAMS(lift_cylinder.mount_phi0)},
+  {242, IN_PARAMS(lift_cylinder.closed_length)},
+  {243, IN_PARAMS(lift_cylinder.jacobian_sign)},
+  {244, IN_PARAMS(lift_cylinder.jacobian_min)},
+  {245, IN_PARAMS(lift_cylinder.area_a)},
+  {246, IN_PARAMS(lift_cylinder.area_b)},
+  {247, IN_PARAMS(lift_cylinder.stroke)},
+  {248, IN_PARAMS(lift_cylinder.dead_volume_a)},
+  {249, IN_PARAMS(lift_cylinder.dead_volume_b)},
+  {250, IN_PARAMS(lift_cylinder.force_gain)},
+  {251, IN_PARAMS(lift_cylinder.velocity_gain)},
+  {252, IN_PARAMS(lift_cylinder.friction_smoothing)},
+  {254, IN_PARAMS(lift_cylinder.friction_adapt)},
+  {255, IN_PARAMS(lift_cylinder.friction_rate_dt)},
+  {256, IN_PARAMS(lift_cylinder.friction_lower)},
+  {257, IN_PARAMS(lift_cylinder.friction_upper)},
+  {259, IN_PARAMS(lift_cylinder.cylinder_adapt)},
+  {260, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {261, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {262, IN_PARAMS(lift_cylinder.cylinder_upper)},
+  {264, IN_PARAMS(lift_cylinder.valve_coefficients_adapt)},
+  {265, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {266, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {267, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
+  {268, IN_PARAMS(lift_cylinder.sample_time)},
+  {269, IN_PARAMS(lift_cylinder.derivative_filter)},
+  {270, IN_PARAMS(lift_cylinder.pressure_margin)},
+  {271, IN_PARAMS(lift_cylinder.stroke_margin)},
   /* control kernel of lift_cylinder_control_shared_trig */
-  s->arg[274] = &s->glue.sensors.q_lift;
-  s->arg[275] = &s->glue.sensors.dq_lift;
-  s->arg[276] = &s->buffers.references.dq_r_lift;
-  s->arg[277] = &s->buffers.references.ddq_r_lift;
-  s->arg[278] = &s->buffers.lift_boom.tau_r;
-  s->arg[279] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[280] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[281] = &s->glue.sensors.p_s;
-  s->arg[282] = &s->glue.sensors.p_t;
-  s->arg[283] = &s->primed;
-  s->arg[284] = &s->lift_cylinder.f_pr_previous;
-  s->arg[285] = &s->lift_cylinder.df_pr_previous;
-  s->arg[286] = &p->lift_cylinder.mount_a;
-  s->arg[287] = &p->lift_cylinder.mount_b;
-  s->arg[288] = &p->lift_cylinder.mount_phi0;
-  s->arg[289] = &p->lift_cylinder.closed_length;
-  s->arg[290] = &p->lift_cylinder.jacobian_sign;
-  s->arg[291] = &p->lift_cylinder.jacobian_min;
-  s->arg[292] = &p->lift_cylinder.area_a;
-  s->arg[293] = &p->lift_cylinder.area_b;
-  s->arg[294] = &p->lift_cylinder.stroke;
-  s->arg[295] = &p->lift_cylinder.dead_volume_a;
-  s->arg[296] = &p->lift_cylinder.dead_volume_b;
-  s->arg[297] = &p->lift_cylinder.force_gain;
-  s->arg[298] = &p->lift_cylinder.velocity_gain;
-  s->arg[299] = &p->lift_cylinder.friction_smoothing;
-  s->arg[300] = p->lift_cylinder.friction;
-  s->arg[301] = &p->lift_cylinder.friction_adapt;
-  s->arg[302] = p->lift_cylinder.friction_rate_dt;
-  s->arg[303] = p->lift_cylinder.friction_lower;
-  s->arg[304] = p->lift_cylinder.friction_upper;
-  s->arg[306] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[307] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[308] = p->lift_cylinder.cylinder_lower;
-  s->arg[309] = p->lift_cylinder.cylinder_upper;
-  s->arg[311] = &p->lift_cylinder.valve_coefficients_adapt;
-  s->arg[312] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[313] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[314] = p->lift_cylinder.valve_coefficients_upper;
-  s->arg[315] = &p->lift_cylinder.sample_time;
-  s->arg[316] = &p->lift_cylinder.derivative_filter;
-  s->arg[317] = &p->lift_cylinder.pressure_margin;
-  s->arg[318] = &p->lift_cylinder.stroke_margin;
-  s->arg[319] = s->buffers.lift_boom.joint_rotation;
-  s->arg[320] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[108] = &s->buffers.lift_cylinder.u;
-  s->res[109] = &s->buffers.lift_cylinder.f_pr;
-  s->res[110] = &s->buffers.lift_cylinder.f_p;
-  s->res[111] = &s->buffers.lift_cylinder.x;
-  s->res[112] = &s->buffers.lift_cylinder.dx_r;
-  s->res[113] = s->buffers.lift_cylinder.flags;
-  s->res[114] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[115] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[116] = s->buffers.lift_cylinder.s_friction;
-  s->res[117] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[118] = s->buffers.lift_cylinder.s_valve_coefficients;
+  {286, IN_PARAMS(lift_cylinder.mount_a)},
+  {287, IN_PARAMS(lift_cylinder.mount_b)},
+  {288, IN_PARAMS(lift_cylinder.mount_phi0)},
+  {289, IN_PARAMS(lift_cylinder.closed_length)},
+  {290, IN_PARAMS(lift_cylinder.jacobian_sign)},
+  {291, IN_PARAMS(lift_cylinder.jacobian_min)},
+  {292, IN_PARAMS(lift_cylinder.area_a)},
+  {293, IN_PARAMS(lift_cylinder.area_b)},
+  {294, IN_PARAMS(lift_cylinder.stroke)},
+  {295, IN_PARAMS(lift_cylinder.dead_volume_a)},
+  {296, IN_PARAMS(lift_cylinder.dead_volume_b)},
+  {297, IN_PARAMS(lift_cylinder.force_gain)},
+  {298, IN_PARAMS(lift_cylinder.velocity_gain)},
+  {299, IN_PARAMS(lift_cylinder.friction_smoothing)},
+  {300, IN_PARAMS(lift_cylinder.friction)},
+  {301, IN_PARAMS(lift_cylinder.friction_adapt)},
+  {302, IN_PARAMS(lift_cylinder.friction_rate_dt)},
+  {303, IN_PARAMS(lift_cylinder.friction_lower)},
+  {304, IN_PARAMS(lift_cylinder.friction_upper)},
+  {306, IN_PARAMS(lift_cylinder.cylinder_adapt)},
+  {307, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {308, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {309, IN_PARAMS(lift_cylinder.cylinder_upper)},
+  {311, IN_PARAMS(lift_cylinder.valve_coefficients_adapt)},
+  {312, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {313, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {314, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
+  {315, IN_PARAMS(lift_cylinder.sample_time)},
+  {316, IN_PARAMS(lift_cylinder.derivative_filter)},
+  {317, IN_PARAMS(lift_cylinder.pressure_margin)},
+  {318, IN_PARAMS(lift_cylinder.stroke_margin)},
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  s->arg[321] = &s->glue.sensors.q_tilt;
-  s->arg[322] = &s->glue.sensors.dq_tilt;
-  s->arg[323] = &s->buffers.references.dq_r_tilt;
-  s->arg[324] = &s->buffers.references.ddq_r_tilt;
-  s->arg[325] = &s->buffers.tilt_boom.tau_r;
-  s->arg[326] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[327] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[328] = &s->glue.sensors.p_s;
-  s->arg[329] = &s->glue.sensors.p_t;
-  s->arg[330] = &s->primed;
-  s->arg[331] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[332] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[333] = &p->tilt_cylinder.mount_a;
-  s->arg[334] = &p->tilt_cylinder.mount_b;
-  s->arg[335] = &p->tilt_cylinder.mount_phi0;
-  s->arg[336] = &p->tilt_cylinder.closed_length;
-  s->arg[337] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[338] = &p->tilt_cylinder.jacobian_min;
-  s->arg[339] = &p->tilt_cylinder.area_a;
-  s->arg[340] = &p->tilt_cylinder.area_b;
-  s->arg[341] = &p->tilt_cylinder.stroke;
-  s->arg[342] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[343] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[344] = &p->tilt_cylinder.force_gain;
-  s->arg[345] = &p->tilt_cylinder.velocity_gain;
-  s->arg[346] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[347] = s->tilt_cylinder.friction_hat;
-  s->arg[348] = &p->tilt_cylinder.friction_adapt;
-  s->arg[349] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[350] = p->tilt_cylinder.friction_lower;
-  s->arg[351] = p->tilt_cylinder.friction_upper;
-  s->arg[353] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[354] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[355] = p->tilt_cylinder.cylinder_lower;
-  s->arg[356] = p->tilt_cylinder.cylinder_upper;
-  s->arg[358] = &p->tilt_cylinder.valve_coefficients_adapt;
-  s->arg[359] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[360] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[361] = p->tilt_cylinder.valve_coefficients_upper;
-  s->arg[362] = &p->tilt_cylinder.sample_time;
-  s->arg[363] = &p->tilt_cylinder.derivative_filter;
-  s->arg[364] = &p->tilt_cylinder.pressure_margin;
-  s->arg[365] = &p->tilt_cylinder.stroke_margin;
-  s->arg[366] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[367] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[119] = &s->buffers.tilt_cylinder.u;
-  s->res[120] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[121] = &s->buffers.tilt_cylinder.f_p;
-  s->res[122] = &s->buffers.tilt_cylinder.x;
-  s->res[123] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[124] = s->buffers.tilt_cylinder.flags;
-  s->res[125] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[126] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[127] = s->buffers.tilt_cylinder.s_friction;
-  s->res[128] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[129] = s->buffers.tilt_cylinder.s_valve_coefficients;
-  s->res[130] = s->buffers.tilt_cylinder.friction_next;
+  {333, IN_PARAMS(tilt_cylinder.mount_a)},
+  {334, IN_PARAMS(tilt_cylinder.mount_b)},
+  {335, IN_PARAMS(tilt_cylinder.mount_phi0)},
+  {336, IN_PARAMS(tilt_cylinder.closed_length)},
+  {337, IN_PARAMS(tilt_cylinder.jacobian_sign)},
+  {338, IN_PARAMS(tilt_cylinder.jacobian_min)},
+  {339, IN_PARAMS(tilt_cylinder.area_a)},
+  {340, IN_PARAMS(tilt_cylinder.area_b)},
+  {341, IN_PARAMS(tilt_cylinder.stroke)},
+  {342, IN_PARAMS(tilt_cylinder.dead_volume_a)},
+  {343, IN_PARAMS(tilt_cylinder.dead_volume_b)},
+  {344, IN_PARAMS(tilt_cylinder.force_gain)},
+  {345, IN_PARAMS(tilt_cylinder.velocity_gain)},
+  {346, IN_PARAMS(tilt_cylinder.friction_smoothing)},
+  {348, IN_PARAMS(tilt_cylinder.friction_adapt)},
+  {349, IN_PARAMS(tilt_cylinder.friction_rate_dt)},
+  {350, IN_PARAMS(tilt_cylinder.friction_lower)},
+  {351, IN_PARAMS(tilt_cylinder.friction_upper)},
+  {353, IN_PARAMS(tilt_cylinder.cylinder_adapt)},
+  {354, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {355, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {356, IN_PARAMS(tilt_cylinder.cylinder_upper)},
+  {358, IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)},
+  {359, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {360, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {361, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
+  {362, IN_PARAMS(tilt_cylinder.sample_time)},
+  {363, IN_PARAMS(tilt_cylinder.derivative_filter)},
+  {364, IN_PARAMS(tilt_cylinder.pressure_margin)},
+  {365, IN_PARAMS(tilt_cylinder.stroke_margin)},
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  s->arg[368] = &s->glue.sensors.q_tilt;
-  s->arg[369] = &s->glue.sensors.dq_tilt;
-  s->arg[370] = &s->buffers.references.dq_r_tilt;
-  s->arg[371] = &s->buffers.references.ddq_r_tilt;
-  s->arg[372] = &s->buffers.tilt_boom.tau_r;
-  s->arg[373] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[374] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[375] = &s->glue.sensors.p_s;
-  s->arg[376] = &s->glue.sensors.p_t;
-  s->arg[377] = &s->primed;
-  s->arg[378] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[379] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[380] = &p->tilt_cylinder.mount_a;
-  s->arg[381] = &p->tilt_cylinder.mount_b;
-  s->arg[382] = &p->tilt_cylinder.mount_phi0;
-  s->arg[383] = &p->tilt_cylinder.closed_length;
-  s->arg[384] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[385] = &p->tilt_cylinder.jacobian_min;
-  s->arg[386] = &p->tilt_cylinder.area_a;
-  s->arg[387] = &p->tilt_cylinder.area_b;
-  s->arg[388] = &p->tilt_cylinder.stroke;
-  s->arg[389] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[390] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[391] = &p->tilt_cylinder.force_gain;
-  s->arg[392] = &p->tilt_cylinder.velocity_gain;
-  s->arg[393] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[394] = p->tilt_cylinder.friction;
-  s->arg[395] = &p->tilt_cylinder.friction_adapt;
-  s->arg[396] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[397] = p->tilt_cylinder.friction_lower;
-  s->arg[398] = p->tilt_cylinder.friction_upper;
-  s->arg[400] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[401] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[402] = p->tilt_cylinder.cylinder_lower;
-  s->arg[403] = p->tilt_cylinder.cylinder_upper;
-  s->arg[405] = &p->tilt_cylinder.valve_coefficients_adapt;
-  s->arg[406] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[407] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[408] = p->tilt_cylinder.valve_coefficients_upper;
-  s->arg[409] = &p->tilt_cylinder.sample_time;
-  s->arg[410] = &p->tilt_cylinder.derivative_filter;
-  s->arg[411] = &p->tilt_cylinder.pressure_margin;
-  s->arg[412] = &p->tilt_cylinder.stroke_margin;
-  s->arg[413] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[414] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[131] = &s->buffers.tilt_cylinder.u;
-  s->res[132] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[133] = &s->buffers.tilt_cylinder.f_p;
-  s->res[134] = &s->buffers.tilt_cylinder.x;
-  s->res[135] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[136] = s->buffers.tilt_cylinder.flags;
-  s->res[137] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[138] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[139] = s->buffers.tilt_cylinder.s_friction;
-  s->res[140] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[141] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  {380, IN_PARAMS(tilt_cylinder.mount_a)},
+  {381, IN_PARAMS(tilt_cylinder.mount_b)},
+  {382, IN_PARAMS(tilt_cylinder.mount_phi0)},
+  {383, IN_PARAMS(tilt_cylinder.closed_length)},
+  {384, IN_PARAMS(tilt_cylinder.jacobian_sign)},
+  {385, IN_PARAMS(tilt_cylinder.jacobian_min)},
+  {386, IN_PARAMS(tilt_cylinder.area_a)},
+  {387, IN_PARAMS(tilt_cylinder.area_b)},
+  {388, IN_PARAMS(tilt_cylinder.stroke)},
+  {389, IN_PARAMS(tilt_cylinder.dead_volume_a)},
+  {390, IN_PARAMS(tilt_cylinder.dead_volume_b)},
+  {391, IN_PARAMS(tilt_cylinder.force_gain)},
+  {392, IN_PARAMS(tilt_cylinder.velocity_gain)},
+  {393, IN_PARAMS(tilt_cylinder.friction_smoothing)},
+  {394, IN_PARAMS(tilt_cylinder.friction)},
+  {395, IN_PARAMS(tilt_cylinder.friction_adapt)},
+  {396, IN_PARAMS(tilt_cylinder.friction_rate_dt)},
+  {397, IN_PARAMS(tilt_cylinder.friction_lower)},
+  {398, IN_PARAMS(tilt_cylinder.friction_upper)},
+  {400, IN_PARAMS(tilt_cylinder.cylinder_adapt)},
+  {401, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {402, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {403, IN_PARAMS(tilt_cylinder.cylinder_upper)},
+  {405, IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)},
+  {406, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {407, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {408, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
+  {409, IN_PARAMS(tilt_cylinder.sample_time)},
+  {410, IN_PARAMS(tilt_cylinder.derivative_filter)},
+  {411, IN_PARAMS(tilt_cylinder.pressure_margin)},
+  {412, IN_PARAMS(tilt_cylinder.stroke_margin)},
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[416] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[417] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[418] = p->slew_actuator.cylinder_lower;
-  s->arg[419] = p->slew_actuator.cylinder_upper;
-  s->res[142] = s->buffers.slew_actuator.cylinder_next;
+  {417, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {418, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {419, IN_PARAMS(slew_actuator.cylinder_upper)},
   /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[421] = s->buffers.slew_actuator.s_valve_coefficients;
-  s->arg[422] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[423] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[424] = p->slew_actuator.valve_coefficients_upper;
-  s->res[143] = s->buffers.slew_actuator.valve_coefficients_next;
+  {422, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {423, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {424, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[426] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[427] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[428] = p->lift_cylinder.cylinder_lower;
-  s->arg[429] = p->lift_cylinder.cylinder_upper;
-  s->res[144] = s->buffers.lift_cylinder.cylinder_next;
+  {427, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {428, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {429, IN_PARAMS(lift_cylinder.cylinder_upper)},
   /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[431] = s->buffers.lift_cylinder.s_valve_coefficients;
-  s->arg[432] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[433] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[434] = p->lift_cylinder.valve_coefficients_upper;
-  s->res[145] = s->buffers.lift_cylinder.valve_coefficients_next;
+  {432, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {433, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {434, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[436] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[437] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[438] = p->tilt_cylinder.cylinder_lower;
-  s->arg[439] = p->tilt_cylinder.cylinder_upper;
-  s->res[146] = s->buffers.tilt_cylinder.cylinder_next;
+  {437, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {438, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {439, IN_PARAMS(tilt_cylinder.cylinder_upper)},
   /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[441] = s->buffers.tilt_cylinder.s_valve_coefficients;
-  s->arg[442] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[443] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[444] = p->tilt_cylinder.valve_coefficients_upper;
-  s->res[147] = s->buffers.tilt_cylinder.valve_coefficients_next;
+  {442, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {443, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {444, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
+};
+static const struct pointer_binding arg_in_state[174] = { /* s->arg into the state */
+  /* reference kernel of references_slew_backlash */
+  {1, IN_STATE(glue.sensors.q_slew)},
+  {2, IN_STATE(glue.sensors.dq_slew)},
+  {3, IN_STATE(glue.references.q_d_slew)},
+  {4, IN_STATE(glue.references.dq_d_slew)},
+  {5, IN_STATE(glue.references.ddq_d_slew)},
+  /* reference kernel of references_lift */
+  {13, IN_STATE(glue.sensors.q_lift)},
+  {14, IN_STATE(glue.sensors.dq_lift)},
+  {15, IN_STATE(glue.references.q_d_lift)},
+  {16, IN_STATE(glue.references.dq_d_lift)},
+  {17, IN_STATE(glue.references.ddq_d_lift)},
+  /* reference kernel of references_tilt, running references_lift's code (identical C) */
+  {19, IN_STATE(glue.sensors.q_tilt)},
+  {20, IN_STATE(glue.sensors.dq_tilt)},
+  {21, IN_STATE(glue.references.q_d_tilt)},
+  {22, IN_STATE(glue.references.dq_d_tilt)},
+  {23, IN_STATE(glue.references.ddq_d_tilt)},
+  /* forward+adapt kernel of column_forward_folded_adapting */
+  {25, IN_STATE(buffers.base.V)},
+  {26, IN_STATE(buffers.base.V_r)},
+  {27, IN_STATE(buffers.base.dV_r)},
+  {28, IN_STATE(buffers.base.g_up)},
+  {29, IN_STATE(glue.sensors.q_slew)},
+  {30, IN_STATE(glue.sensors.dq_slew)},
+  {31, IN_STATE(buffers.references.dq_r_slew)},
+  {32, IN_STATE(buffers.references.ddq_r_slew)},
+  {36, IN_STATE(column.theta_hat)},
+  /* forward kernel of column_forward_folded */
+  {40, IN_STATE(buffers.base.V)},
+  {41, IN_STATE(buffers.base.V_r)},
+  {42, IN_STATE(buffers.base.dV_r)},
+  {43, IN_STATE(buffers.base.g_up)},
+  {44, IN_STATE(glue.sensors.q_slew)},
+  {45, IN_STATE(glue.sensors.dq_slew)},
+  {46, IN_STATE(buffers.references.dq_r_slew)},
+  {47, IN_STATE(buffers.references.ddq_r_slew)},
+  /* forward+adapt kernel of lift_boom_forward_adapting */
+  {52, IN_STATE(buffers.column.V)},
+  {53, IN_STATE(buffers.column.V_r)},
+  {54, IN_STATE(buffers.column.dV_r)},
+  {55, IN_STATE(buffers.column.g_up)},
+  {56, IN_STATE(glue.sensors.q_lift)},
+  {57, IN_STATE(glue.sensors.dq_lift)},
+  {58, IN_STATE(buffers.references.dq_r_lift)},
+  {59, IN_STATE(buffers.references.ddq_r_lift)},
+  {63, IN_STATE(lift_boom.theta_hat)},
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  {67, IN_STATE(buffers.column.V)},
+  {68, IN_STATE(buffers.column.V_r)},
+  {69, IN_STATE(buffers.column.dV_r)},
+  {70, IN_STATE(buffers.column.g_up)},
+  {71, IN_STATE(glue.sensors.q_lift)},
+  {72, IN_STATE(glue.sensors.dq_lift)},
+  {73, IN_STATE(buffers.references.dq_r_lift)},
+  {74, IN_STATE(buffers.references.ddq_r_lift)},
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  {79, IN_STATE(buffers.lift_boom.V)},
+  {80, IN_STATE(buffers.lift_boom.V_r)},
+  {81, IN_STATE(buffers.lift_boom.dV_r)},
+  {82, IN_STATE(buffers.lift_boom.g_up)},
+  {83, IN_STATE(glue.sensors.q_tilt)},
+  {84, IN_STATE(glue.sensors.dq_tilt)},
+  {85, IN_STATE(buffers.references.dq_r_tilt)},
+  {86, IN_STATE(buffers.references.ddq_r_tilt)},
+  {90, IN_STATE(tilt_boom.theta_hat)},
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  {94, IN_STATE(buffers.lift_boom.V)},
+  {95, IN_STATE(buffers.lift_boom.V_r)},
+  {96, IN_STATE(buffers.lift_boom.dV_r)},
+  {97, IN_STATE(buffers.lift_boom.g_up)},
+  {98, IN_STATE(glue.sensors.q_tilt)},
+  {99, IN_STATE(glue.sensors.dq_tilt)},
+  {100, IN_STATE(buffers.references.dq_r_tilt)},
+  {101, IN_STATE(buffers.references.ddq_r_tilt)},
+  /* forward+adapt kernel of gripper_forward_adapting */
+  {106, IN_STATE(buffers.tilt_boom.V)},
+  {107, IN_STATE(buffers.tilt_boom.V_r)},
+  {108, IN_STATE(buffers.tilt_boom.dV_r)},
+  {109, IN_STATE(buffers.tilt_boom.g_up)},
+  {113, IN_STATE(gripper.theta_hat)},
+  /* forward kernel of gripper_forward */
+  {117, IN_STATE(buffers.tilt_boom.V)},
+  {118, IN_STATE(buffers.tilt_boom.V_r)},
+  {119, IN_STATE(buffers.tilt_boom.dV_r)},
+  {120, IN_STATE(buffers.tilt_boom.g_up)},
+  /* backward kernel of gripper_backward */
+  {125, IN_STATE(buffers.gripper.F_star_r)},
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
+  {128, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {129, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {130, IN_STATE(buffers.tilt_boom.child_sum)},
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
+  {133, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {134, IN_STATE(buffers.lift_boom.F_star_r)},
+  {135, IN_STATE(buffers.lift_boom.child_sum)},
+  /* backward kernel of column_backward */
+  {138, IN_STATE(buffers.column.joint_rotation)},
+  {139, IN_STATE(buffers.column.F_star_r)},
+  {140, IN_STATE(buffers.column.child_sum)},
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  {143, IN_STATE(glue.sensors.q_slew)},
+  {144, IN_STATE(glue.sensors.dq_slew)},
+  {145, IN_STATE(buffers.references.dq_r_slew)},
+  {146, IN_STATE(buffers.references.ddq_r_slew)},
+  {147, IN_STATE(buffers.column.tau_r)},
+  {148, IN_STATE(glue.sensors.p_a_slew_actuator)},
+  {149, IN_STATE(glue.sensors.p_b_slew_actuator)},
+  {150, IN_STATE(glue.sensors.p_s)},
+  {151, IN_STATE(glue.sensors.p_t)},
+  {152, IN_STATE(primed)},
+  {153, IN_STATE(slew_actuator.f_pr_previous)},
+  {154, IN_STATE(slew_actuator.df_pr_previous)},
+  {166, IN_STATE(slew_actuator.friction_hat)},
+  /* control kernel of slew_actuator_control */
+  {185, IN_STATE(glue.sensors.q_slew)},
+  {186, IN_STATE(glue.sensors.dq_slew)},
+  {187, IN_STATE(buffers.references.dq_r_slew)},
+  {188, IN_STATE(buffers.references.ddq_r_slew)},
+  {189, IN_STATE(buffers.column.tau_r)},
+  {190, IN_STATE(glue.sensors.p_a_slew_actuator)},
+  {191, IN_STATE(glue.sensors.p_b_slew_actuator)},
+  {192, IN_STATE(glue.sensors.p_s)},
+  {193, IN_STATE(glue.sensors.p_t)},
+  {194, IN_STATE(primed)},
+  {195, IN_STATE(slew_actuator.f_pr_previous)},
+  {196, IN_STATE(slew_actuator.df_pr_previous)},
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
+  {227, IN_STATE(glue.sensors.q_lift)},
+  {228, IN_STATE(glue.sensors.dq_lift)},
+  {229, IN_STATE(buffers.references.dq_r_lift)},
+  {230, IN_STATE(buffers.references.ddq_r_lift)},
+  {231, IN_STATE(buffers.lift_boom.tau_r)},
+  {232, IN_STATE(glue.sensors.p_a_lift_cylinder)},
+  {233, IN_STATE(glue.sensors.p_b_lift_cylinder)},
+  {234, IN_STATE(glue.sensors.p_s)},
+  {235, IN_STATE(glue.sensors.p_t)},
+  {236, IN_STATE(primed)},
+  {237, IN_STATE(lift_cylinder.f_pr_previous)},
+  {238, IN_STATE(lift_cylinder.df_pr_previous)},
+  {253, IN_STATE(lift_cylinder.friction_hat)},
+  {272, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {273, IN_STATE(buffers.lift_cylinder.mount_phi0_trig)},
+  /* control kernel of lift_cylinder_control_shared_trig */
+  {274, IN_STATE(glue.sensors.q_lift)},
+  {275, IN_STATE(glue.sensors.dq_lift)},
+  {276, IN_STATE(buffers.references.dq_r_lift)},
+  {277, IN_STATE(buffers.references.ddq_r_lift)},
+  {278, IN_STATE(buffers.lift_boom.tau_r)},
+  {279, IN_STATE(glue.sensors.p_a_lift_cylinder)},
+  {280, IN_STATE(glue.sensors.p_b_lift_cylinder)},
+  {281, IN_STATE(glue.sensors.p_s)},
+  {282, IN_STATE(glue.sensors.p_t)},
+  {283, IN_STATE(primed)},
+  {284, IN_STATE(lift_cylinder.f_pr_previous)},
+  {285, IN_STATE(lift_cylinder.df_pr_previous)},
+  {319, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {320, IN_STATE(buffers.lift_cylinder.mount_phi0_trig)},
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  {321, IN_STATE(glue.sensors.q_tilt)},
+  {322, IN_STATE(glue.sensors.dq_tilt)},
+  {323, IN_STATE(buffers.references.dq_r_tilt)},
+  {324, IN_STATE(buffers.references.ddq_r_tilt)},
+  {325, IN_STATE(buffers.tilt_boom.tau_r)},
+  {326, IN_STATE(glue.sensors.p_a_tilt_cylinder)},
+  {327, IN_STATE(glue.sensors.p_b_tilt_cylinder)},
+  {328, IN_STATE(glue.sensors.p_s)},
+  {329, IN_STATE(glue.sensors.p_t)},
+  {330, IN_STATE(primed)},
+  {331, IN_STATE(tilt_cylinder.f_pr_previous)},
+  {332, IN_STATE(tilt_cylinder.df_pr_previous)},
+  {347, IN_STATE(tilt_cylinder.friction_hat)},
+  {366, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {367, IN_STATE(buffers.tilt_cylinder.mount_phi0_trig)},
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  {368, IN_STATE(glue.sensors.q_tilt)},
+  {369, IN_STATE(glue.sensors.dq_tilt)},
+  {370, IN_STATE(buffers.references.dq_r_tilt)},
+  {371, IN_STATE(buffers.references.ddq_r_tilt)},
+  {372, IN_STATE(buffers.tilt_boom.tau_r)},
+  {373, IN_STATE(glue.sensors.p_a_tilt_cylinder)},
+  {374, IN_STATE(glue.sensors.p_b_tilt_cylinder)},
+  {375, IN_STATE(glue.sensors.p_s)},
+  {376, IN_STATE(glue.sensors.p_t)},
+  {377, IN_STATE(primed)},
+  {378, IN_STATE(tilt_cylinder.f_pr_previous)},
+  {379, IN_STATE(tilt_cylinder.df_pr_previous)},
+  {413, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {414, IN_STATE(buffers.tilt_cylinder.mount_phi0_trig)},
+  /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
+  {416, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {421, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {426, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {431, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {436, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {441, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+};
+static const struct pointer_binding res_in_state[148] = { /* s->res into the state */
+  /* forward kernel of base_forward */
+  {0, IN_STATE(buffers.base.V)},
+  {1, IN_STATE(buffers.base.V_r)},
+  {2, IN_STATE(buffers.base.dV_r)},
+  {3, IN_STATE(buffers.base.g_up)},
+  /* reference kernel of references_slew_backlash */
+  {4, IN_STATE(buffers.references.dq_r_slew)},
+  {5, IN_STATE(buffers.references.ddq_r_slew)},
+  {6, IN_STATE(buffers.references.backlash_slew_next)},
+  {7, IN_STATE(buffers.references.backlash_slew_v_bc)},
+  /* reference kernel of references_lift */
+  {8, IN_STATE(buffers.references.dq_r_lift)},
+  {9, IN_STATE(buffers.references.ddq_r_lift)},
+  /* reference kernel of references_tilt, running references_lift's code (identical C) */
+  {10, IN_STATE(buffers.references.dq_r_tilt)},
+  {11, IN_STATE(buffers.references.ddq_r_tilt)},
+  /* forward+adapt kernel of column_forward_folded_adapting */
+  {12, IN_STATE(buffers.column.V)},
+  {13, IN_STATE(buffers.column.V_r)},
+  {14, IN_STATE(buffers.column.dV_r)},
+  {15, IN_STATE(buffers.column.g_up)},
+  {16, IN_STATE(buffers.column.F_star_r)},
+  {17, IN_STATE(buffers.column.joint_rotation)},
+  {18, IN_STATE(buffers.column.theta_next)},
+  /* forward kernel of column_forward_folded */
+  {19, IN_STATE(buffers.column.V)},
+  {20, IN_STATE(buffers.column.V_r)},
+  {21, IN_STATE(buffers.column.dV_r)},
+  {22, IN_STATE(buffers.column.g_up)},
+  {23, IN_STATE(buffers.column.F_star_r)},
+  {24, IN_STATE(buffers.column.joint_rotation)},
+  /* forward+adapt kernel of lift_boom_forward_adapting */
+  {25, IN_STATE(buffers.lift_boom.V)},
+  {26, IN_STATE(buffers.lift_boom.V_r)},
+  {27, IN_STATE(buffers.lift_boom.dV_r)},
+  {28, IN_STATE(buffers.lift_boom.g_up)},
+  {29, IN_STATE(buffers.lift_boom.F_star_r)},
+  {30, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {31, IN_STATE(buffers.lift_boom.theta_next)},
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  {32, IN_STATE(buffers.lift_boom.V)},
+  {33, IN_STATE(buffers.lift_boom.V_r)},
+  {34, IN_STATE(buffers.lift_boom.dV_r)},
+  {35, IN_STATE(buffers.lift_boom.g_up)},
+  {36, IN_STATE(buffers.lift_boom.F_star_r)},
+  {37, IN_STATE(buffers.lift_boom.joint_rotation)},
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  {38, IN_STATE(buffers.tilt_boom.V)},
+  {39, IN_STATE(buffers.tilt_boom.V_r)},
+  {40, IN_STATE(buffers.tilt_boom.dV_r)},
+  {41, IN_STATE(buffers.tilt_boom.g_up)},
+  {42, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {43, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {44, IN_STATE(buffers.tilt_boom.theta_next)},
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  {45, IN_STATE(buffers.tilt_boom.V)},
+  {46, IN_STATE(buffers.tilt_boom.V_r)},
+  {47, IN_STATE(buffers.tilt_boom.dV_r)},
+  {48, IN_STATE(buffers.tilt_boom.g_up)},
+  {49, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {50, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  /* forward+adapt kernel of gripper_forward_adapting */
+  {51, IN_STATE(buffers.gripper.V)},
+  {52, IN_STATE(buffers.gripper.V_r)},
+  {53, IN_STATE(buffers.gripper.dV_r)},
+  {54, IN_STATE(buffers.gripper.g_up)},
+  {55, IN_STATE(buffers.gripper.F_star_r)},
+  {56, IN_STATE(buffers.gripper.theta_next)},
+  /* forward kernel of gripper_forward */
+  {57, IN_STATE(buffers.gripper.V)},
+  {58, IN_STATE(buffers.gripper.V_r)},
+  {59, IN_STATE(buffers.gripper.dV_r)},
+  {60, IN_STATE(buffers.gripper.g_up)},
+  {61, IN_STATE(buffers.gripper.F_star_r)},
+  /* backward kernel of gripper_backward */
+  {62, IN_STATE(buffers.gripper.F_r)},
+  {63, IN_STATE(buffers.gripper.to_parent)},
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
+  {64, IN_STATE(buffers.tilt_boom.F_r)},
+  {65, IN_STATE(buffers.tilt_boom.tau_r)},
+  {66, IN_STATE(buffers.tilt_boom.to_parent)},
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
+  {67, IN_STATE(buffers.lift_boom.F_r)},
+  {68, IN_STATE(buffers.lift_boom.tau_r)},
+  {69, IN_STATE(buffers.lift_boom.to_parent)},
+  /* backward kernel of column_backward */
+  {70, IN_STATE(buffers.column.F_r)},
+  {71, IN_STATE(buffers.column.tau_r)},
+  {72, IN_STATE(buffers.column.to_parent)},
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  {73, IN_STATE(buffers.slew_actuator.u)},
+  {74, IN_STATE(buffers.slew_actuator.f_pr)},
+  {75, IN_STATE(buffers.slew_actuator.f_p)},
+  {76, IN_STATE(buffers.slew_actuator.x)},
+  {77, IN_STATE(buffers.slew_actuator.dx_r)},
+  {78, IN_STATE(buffers.slew_actuator.flags)},
+  {79, IN_STATE(buffers.slew_actuator.f_pr_next)},
+  {80, IN_STATE(buffers.slew_actuator.df_pr_next)},
+  {81, IN_STATE(buffers.slew_actuator.s_friction)},
+  {82, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  {83, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  {84, IN_STATE(buffers.slew_actuator.friction_next)},
+  /* control kernel of slew_actuator_control */
+  {85, IN_STATE(buffers.slew_actuator.u)},
+  {86, IN_STATE(buffers.slew_actuator.f_pr)},
+  {87, IN_STATE(buffers.slew_actuator.f_p)},
+  {88, IN_STATE(buffers.slew_actuator.x)},
+  {89, IN_STATE(buffers.slew_actuator.dx_r)},
+  {90, IN_STATE(buffers.slew_actuator.flags)},
+  {91, IN_STATE(buffers.slew_actuator.f_pr_next)},
+  {92, IN_STATE(buffers.slew_actuator.df_pr_next)},
+  {93, IN_STATE(buffers.slew_actuator.s_friction)},
+  {94, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  {95, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
+  {96, IN_STATE(buffers.lift_cylinder.u)},
+  {97, IN_STATE(buffers.lift_cylinder.f_pr)},
+  {98, IN_STATE(buffers.lift_cylinder.f_p)},
+  {99, IN_STATE(buffers.lift_cylinder.x)},
+  {100, IN_STATE(buffers.lift_cylinder.dx_r)},
+  {101, IN_STATE(buffers.lift_cylinder.flags)},
+  {102, IN_STATE(buffers.lift_cylinder.f_pr_next)},
+  {103, IN_STATE(buffers.lift_cylinder.df_pr_next)},
+  {104, IN_STATE(buffers.lift_cylinder.s_friction)},
+  {105, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  {106, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  {107, IN_STATE(buffers.lift_cylinder.friction_next)},
+  /* control kernel of lift_cylinder_control_shared_trig */
+  {108, IN_STATE(buffers.lift_cylinder.u)},
+  {109, IN_STATE(buffers.lift_cylinder.f_pr)},
+  {110, IN_STATE(buffers.lift_cylinder.f_p)},
+  {111, IN_STATE(buffers.lift_cylinder.x)},
+  {112, IN_STATE(buffers.lift_cylinder.dx_r)},
+  {113, IN_STATE(buffers.lift_cylinder.flags)},
+  {114, IN_STATE(buffers.lift_cylinder.f_pr_next)},
+  {115, IN_STATE(buffers.lift_cylinder.df_pr_next)},
+  {116, IN_STATE(buffers.lift_cylinder.s_friction)},
+  {117, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  {118, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  {119, IN_STATE(buffers.tilt_cylinder.u)},
+  {120, IN_STATE(buffers.tilt_cylinder.f_pr)},
+  {121, IN_STATE(buffers.tilt_cylinder.f_p)},
+  {122, IN_STATE(buffers.tilt_cylinder.x)},
+  {123, IN_STATE(buffers.tilt_cylinder.dx_r)},
+  {124, IN_STATE(buffers.tilt_cylinder.flags)},
+  {125, IN_STATE(buffers.tilt_cylinder.f_pr_next)},
+  {126, IN_STATE(buffers.tilt_cylinder.df_pr_next)},
+  {127, IN_STATE(buffers.tilt_cylinder.s_friction)},
+  {128, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  {129, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+  {130, IN_STATE(buffers.tilt_cylinder.friction_next)},
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  {131, IN_STATE(buffers.tilt_cylinder.u)},
+  {132, IN_STATE(buffers.tilt_cylinder.f_pr)},
+  {133, IN_STATE(buffers.tilt_cylinder.f_p)},
+  {134, IN_STATE(buffers.tilt_cylinder.x)},
+  {135, IN_STATE(buffers.tilt_cylinder.dx_r)},
+  {136, IN_STATE(buffers.tilt_cylinder.flags)},
+  {137, IN_STATE(buffers.tilt_cylinder.f_pr_next)},
+  {138, IN_STATE(buffers.tilt_cylinder.df_pr_next)},
+  {139, IN_STATE(buffers.tilt_cylinder.s_friction)},
+  {140, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  {141, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+  /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
+  {142, IN_STATE(buffers.slew_actuator.cylinder_next)},
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {143, IN_STATE(buffers.slew_actuator.valve_coefficients_next)},
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {144, IN_STATE(buffers.lift_cylinder.cylinder_next)},
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {145, IN_STATE(buffers.lift_cylinder.valve_coefficients_next)},
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {146, IN_STATE(buffers.tilt_cylinder.cylinder_next)},
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {147, IN_STATE(buffers.tilt_cylinder.valve_coefficients_next)},
+};
+
+static void bind_tables(hiab033_backlash_state_t *s, const hiab033_backlash_params_t *p) {
+  int i;
+  for (i = 0; i < 252; ++i) {
+    s->arg[arg_in_params[i].slot] = (const VDC_REAL *)((const char *)p + arg_in_params[i].offset);
+  }
+  for (i = 0; i < 174; ++i) {
+    s->arg[arg_in_state[i].slot] = (const VDC_REAL *)((const char *)s + arg_in_state[i].offset);
+  }
+  for (i = 0; i < 148; ++i) {
+    s->res[res_in_state[i].slot] = (VDC_REAL *)((char *)s + res_in_state[i].offset);
+  }
+  (void)i;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }

@@ -6,6 +6,8 @@
  * torques), actuators (required piston force, valve command), then status, outputs
  * and the state update. No loop depends on data.
  */
+#include <stddef.h> /* offsetof, size_t: the set-up tables' byte offsets */
+
 #include "hiab033_floating.h"
 
 #include "hiab033_floating_base.h"
@@ -17,6 +19,10 @@
 #include "hiab033_floating_lift_cylinder.h"
 #include "hiab033_floating_tilt_cylinder.h"
 #include "hiab033_floating_folded.h"
+
+/* byte offsets of members in the parameters and in the state (the set-up tables) */
+#define IN_PARAMS(member) offsetof(hiab033_floating_params_t, member)
+#define IN_STATE(member) offsetof(hiab033_floating_state_t, member)
 
 #define HIAB033_FLOATING_STATE_MAGIC 1447314225u
 #define HIAB033_FLOATING_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -350,245 +356,279 @@ static void safe_outputs(hiab033_floating_outputs_t *out, uint32_t status) {
 unsigned long hiab033_floating_sizeof_state(void) { return (unsigned long)sizeof(hiab033_floating_state_t); }
 unsigned long hiab033_floating_sizeof_params(void) { return (unsigned long)sizeof(hiab033_floating_params_t); }
 
+/* init's parameter checks in order, one row each: the first that fails gives init's code
+ * (a table and one loop instead of one inlined loop per check: codegen/tables.py). */
+enum parameter_test { TEST_ALL_FINITE, TEST_ALL_POSITIVE, TEST_ALL_NONNEGATIVE, TEST_ALL_SWITCHES, TEST_ALL_SIGNS, TEST_ALL_POLES, TEST_IS_ROTATION, TEST_BOUNDS_ORDERED, TEST_ALL_WITHIN };
+struct parameter_check {
+  unsigned char test; /* enum parameter_test */
+  unsigned char code;
+  unsigned short count;
+  size_t at[3]; /* byte offsets in the parameters: values, lower, upper */
+};
+static const struct parameter_check parameter_checks[237] = {
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(base.gravity)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.tcp_gain)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.tcp_weights)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.tcp_offset)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.tcp_singularity_floor)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(column.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(column.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(column.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(column.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(lift_boom.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_boom.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(lift_boom.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_boom.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(tilt_boom.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_boom.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(tilt_boom.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_boom.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.gear_ratio)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.rack_mass)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.rack_velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.tcp_gain)}},
+  {TEST_ALL_POSITIVE, 2, 3, {IN_PARAMS(references.tcp_weights)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.tcp_singularity_floor)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(column.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(lift_boom.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(tilt_boom.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.gear_ratio)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.rack_velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(slew_actuator.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(lift_cylinder.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.stroke_margin)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(column.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(lift_boom.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(tilt_boom.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.rack_mass)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(slew_actuator.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(slew_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(lift_cylinder.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(lift_cylinder.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(lift_cylinder.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(lift_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(tilt_cylinder.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(tilt_cylinder.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(tilt_cylinder.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(tilt_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(column.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_boom.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_boom.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(lift_cylinder.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(tilt_cylinder.jacobian_sign)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(slew_actuator.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(lift_cylinder.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(tilt_cylinder.derivative_filter)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(column.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(lift_boom.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(tilt_boom.origin_rotation)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(column.theta_lower), IN_PARAMS(column.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(lift_boom.theta_lower), IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(tilt_boom.theta_lower), IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(slew_actuator.friction_lower), IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(slew_actuator.cylinder_lower), IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower), IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(lift_cylinder.friction_lower), IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(lift_cylinder.cylinder_lower), IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower), IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(tilt_cylinder.friction_lower), IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(tilt_cylinder.cylinder_lower), IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower), IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(column.theta), IN_PARAMS(column.theta_lower), IN_PARAMS(column.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(lift_boom.theta), IN_PARAMS(lift_boom.theta_lower), IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(tilt_boom.theta), IN_PARAMS(tilt_boom.theta_lower), IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(slew_actuator.friction), IN_PARAMS(slew_actuator.friction_lower), IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(slew_actuator.cylinder), IN_PARAMS(slew_actuator.cylinder_lower), IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(slew_actuator.valve_coefficients), IN_PARAMS(slew_actuator.valve_coefficients_lower), IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(lift_cylinder.friction), IN_PARAMS(lift_cylinder.friction_lower), IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(lift_cylinder.cylinder), IN_PARAMS(lift_cylinder.cylinder_lower), IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(lift_cylinder.valve_coefficients), IN_PARAMS(lift_cylinder.valve_coefficients_lower), IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(tilt_cylinder.friction), IN_PARAMS(tilt_cylinder.friction_lower), IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(tilt_cylinder.cylinder), IN_PARAMS(tilt_cylinder.cylinder_lower), IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients), IN_PARAMS(tilt_cylinder.valve_coefficients_lower), IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+};
+
+static int check_holds(const struct parameter_check *check, const hiab033_floating_params_t *p) {
+  const VDC_REAL *x[3];
+  int i;
+  for (i = 0; i < 3; ++i) x[i] = (const VDC_REAL *)((const char *)p + check->at[i]);
+  switch (check->test) {
+    case TEST_ALL_FINITE: return all_finite(x[0], check->count);
+    case TEST_ALL_POSITIVE: return all_positive(x[0], check->count);
+    case TEST_ALL_NONNEGATIVE: return all_nonnegative(x[0], check->count);
+    case TEST_ALL_SWITCHES: return all_switches(x[0], check->count);
+    case TEST_ALL_SIGNS: return all_signs(x[0], check->count);
+    case TEST_ALL_POLES: return all_poles(x[0], check->count);
+    case TEST_IS_ROTATION: return is_rotation(x[0]);
+    case TEST_BOUNDS_ORDERED: return bounds_ordered(x[0], x[1], check->count);
+    case TEST_ALL_WITHIN: return all_within(x[0], x[1], x[2], check->count);
+    default: return 0;
+  }
+}
+
 int hiab033_floating_check_params(const hiab033_floating_params_t *p) {
+  int i;
   if (p == 0) return -1;
-  if (!all_finite(p->base.gravity, 3)) return 1;
-  if (!all_finite(&p->references.tcp_gain, 1)) return 1;
-  if (!all_finite(p->references.tcp_weights, 3)) return 1;
-  if (!all_finite(p->references.tcp_offset, 3)) return 1;
-  if (!all_finite(&p->references.tcp_singularity_floor, 1)) return 1;
-  if (!all_finite(p->column.origin_rotation, 9)) return 1;
-  if (!all_finite(p->column.origin_translation, 3)) return 1;
-  if (!all_finite(p->column.velocity_gain, 6)) return 1;
-  if (!all_finite(p->column.theta, 13)) return 1;
-  if (!all_finite(&p->column.theta_adapt, 1)) return 1;
-  if (!all_finite(p->column.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->column.theta_lower, 13)) return 1;
-  if (!all_finite(p->column.theta_upper, 13)) return 1;
-  if (!all_finite(p->lift_boom.origin_rotation, 9)) return 1;
-  if (!all_finite(p->lift_boom.origin_translation, 3)) return 1;
-  if (!all_finite(p->lift_boom.velocity_gain, 6)) return 1;
-  if (!all_finite(p->lift_boom.theta, 13)) return 1;
-  if (!all_finite(&p->lift_boom.theta_adapt, 1)) return 1;
-  if (!all_finite(p->lift_boom.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->lift_boom.theta_lower, 13)) return 1;
-  if (!all_finite(p->lift_boom.theta_upper, 13)) return 1;
-  if (!all_finite(p->tilt_boom.origin_rotation, 9)) return 1;
-  if (!all_finite(p->tilt_boom.origin_translation, 3)) return 1;
-  if (!all_finite(p->tilt_boom.velocity_gain, 6)) return 1;
-  if (!all_finite(p->tilt_boom.theta, 13)) return 1;
-  if (!all_finite(&p->tilt_boom.theta_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_boom.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->tilt_boom.theta_lower, 13)) return 1;
-  if (!all_finite(p->tilt_boom.theta_upper, 13)) return 1;
-  if (!all_finite(&p->slew_actuator.gear_ratio, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.rack_mass, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.rack_velocity_gain, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.area_a, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.area_b, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.stroke, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->slew_actuator.friction, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.friction_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->slew_actuator.friction_lower, 4)) return 1;
-  if (!all_finite(p->slew_actuator.friction_upper, 4)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder, 3)) return 1;
-  if (!all_finite(&p->slew_actuator.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.sample_time, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.closed_length, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.area_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.area_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.stroke, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.friction, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.friction_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_lower, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_upper, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder, 3)) return 1;
-  if (!all_finite(&p->lift_cylinder.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.closed_length, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.area_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.area_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.friction_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_lower, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_upper, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder, 3)) return 1;
-  if (!all_finite(&p->tilt_cylinder.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.stroke_margin, 1)) return 1;
-  if (!all_positive(&p->references.tcp_gain, 1)) return 2;
-  if (!all_positive(p->references.tcp_weights, 3)) return 2;
-  if (!all_positive(&p->references.tcp_singularity_floor, 1)) return 2;
-  if (!all_positive(p->column.velocity_gain, 6)) return 2;
-  if (!all_positive(p->lift_boom.velocity_gain, 6)) return 2;
-  if (!all_positive(p->tilt_boom.velocity_gain, 6)) return 2;
-  if (!all_positive(&p->slew_actuator.gear_ratio, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.rack_velocity_gain, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->slew_actuator.sample_time, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.mount_a, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.mount_b, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.closed_length, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.area_a, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->lift_cylinder.sample_time, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.mount_a, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.mount_b, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.closed_length, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.area_a, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->tilt_cylinder.sample_time, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
-  if (!all_nonnegative(p->column.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->lift_boom.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->tilt_boom.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.rack_mass, 1)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_switches(&p->column.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
-  if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->tilt_cylinder.jacobian_sign, 1)) return 5;
-  if (!all_poles(&p->slew_actuator.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->lift_cylinder.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->tilt_cylinder.derivative_filter, 1)) return 6;
-  if (!is_rotation(p->column.origin_rotation)) return 7;
-  if (!is_rotation(p->lift_boom.origin_rotation)) return 7;
-  if (!is_rotation(p->tilt_boom.origin_rotation)) return 7;
-  if (!bounds_ordered(p->column.theta_lower, p->column.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
-  if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
-  if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
-  if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
-  if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
-  if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
-  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
-  if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
-  if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
+  for (i = 0; i < 237; ++i) {
+    if (!check_holds(&parameter_checks[i], p)) return parameter_checks[i].code;
+  }
   return 0;
 }
 
@@ -641,563 +681,631 @@ static void reset_state(const hiab033_floating_params_t *p, hiab033_floating_sta
  * the parameters, so they change only with the address of either. The step calls this
  * when one has moved (init, a copied state, another params struct) and sets the few
  * pointers a live switch selects (an estimate or its nominal value) itself. */
-static void bind_tables(hiab033_floating_state_t *s, const hiab033_floating_params_t *p) {
+struct pointer_binding {
+  unsigned int slot; /* index into s->arg or s->res */
+  size_t offset; /* byte offset in the parameters or the state */
+};
+static const struct pointer_binding arg_in_params[242] = { /* s->arg into the parameters */
   /* forward kernel of base_forward */
-  s->arg[0] = s->buffers.base.velocity;
-  s->arg[1] = s->buffers.base.acceleration;
-  s->arg[2] = s->buffers.base.pose;
-  s->arg[3] = p->base.gravity;
-  s->res[0] = s->buffers.base.V;
-  s->res[1] = s->buffers.base.V_r;
-  s->res[2] = s->buffers.base.dV_r;
-  s->res[3] = s->buffers.base.g_up;
+  {3, IN_PARAMS(base.gravity)},
   /* reference kernel of references_tcp */
-  s->arg[4] = s->buffers.references.tcp_q;
-  s->arg[5] = s->buffers.references.tcp_dq;
-  s->arg[6] = s->buffers.references.tcp_x_d;
-  s->arg[7] = s->buffers.references.tcp_dx_d;
-  s->arg[8] = s->buffers.references.tcp_ddx_d;
-  s->arg[9] = p->column.origin_rotation;
-  s->arg[10] = p->lift_boom.origin_rotation;
-  s->arg[11] = p->tilt_boom.origin_rotation;
-  s->arg[12] = p->column.origin_translation;
-  s->arg[13] = p->lift_boom.origin_translation;
-  s->arg[14] = p->tilt_boom.origin_translation;
-  s->arg[15] = &p->references.tcp_gain;
-  s->arg[16] = p->references.tcp_weights;
-  s->arg[17] = p->references.tcp_offset;
-  s->arg[18] = &p->references.tcp_singularity_floor;
-  s->arg[19] = s->buffers.base.velocity;
-  s->arg[20] = s->buffers.base.acceleration;
-  s->arg[21] = s->buffers.base.pose;
-  s->res[4] = s->buffers.references.tcp_dq_r;
-  s->res[5] = s->buffers.references.tcp_ddq_r;
-  s->res[6] = s->buffers.references.tcp_position;
-  s->res[7] = &s->buffers.references.tcp_singular;
+  {9, IN_PARAMS(column.origin_rotation)},
+  {10, IN_PARAMS(lift_boom.origin_rotation)},
+  {11, IN_PARAMS(tilt_boom.origin_rotation)},
+  {12, IN_PARAMS(column.origin_translation)},
+  {13, IN_PARAMS(lift_boom.origin_translation)},
+  {14, IN_PARAMS(tilt_boom.origin_translation)},
+  {15, IN_PARAMS(references.tcp_gain)},
+  {16, IN_PARAMS(references.tcp_weights)},
+  {17, IN_PARAMS(references.tcp_offset)},
+  {18, IN_PARAMS(references.tcp_singularity_floor)},
   /* forward+adapt kernel of column_forward_adapting */
-  s->arg[22] = s->buffers.base.V;
-  s->arg[23] = s->buffers.base.V_r;
-  s->arg[24] = s->buffers.base.dV_r;
-  s->arg[25] = s->buffers.base.g_up;
-  s->arg[26] = &s->glue.sensors.q_slew;
-  s->arg[27] = &s->glue.sensors.dq_slew;
-  s->arg[28] = &s->buffers.references.dq_r_slew;
-  s->arg[29] = &s->buffers.references.ddq_r_slew;
-  s->arg[30] = p->column.origin_rotation;
-  s->arg[31] = p->column.origin_translation;
-  s->arg[32] = p->column.velocity_gain;
-  s->arg[33] = s->column.theta_hat;
-  s->arg[34] = p->column.theta_rate_dt;
-  s->arg[35] = p->column.theta_lower;
-  s->arg[36] = p->column.theta_upper;
-  s->res[8] = s->buffers.column.V;
-  s->res[9] = s->buffers.column.V_r;
-  s->res[10] = s->buffers.column.dV_r;
-  s->res[11] = s->buffers.column.g_up;
-  s->res[12] = s->buffers.column.F_star_r;
-  s->res[13] = s->buffers.column.joint_rotation;
-  s->res[14] = s->buffers.column.theta_next;
+  {30, IN_PARAMS(column.origin_rotation)},
+  {31, IN_PARAMS(column.origin_translation)},
+  {32, IN_PARAMS(column.velocity_gain)},
+  {34, IN_PARAMS(column.theta_rate_dt)},
+  {35, IN_PARAMS(column.theta_lower)},
+  {36, IN_PARAMS(column.theta_upper)},
   /* forward kernel of column_forward */
-  s->arg[37] = s->buffers.base.V;
-  s->arg[38] = s->buffers.base.V_r;
-  s->arg[39] = s->buffers.base.dV_r;
-  s->arg[40] = s->buffers.base.g_up;
-  s->arg[41] = &s->glue.sensors.q_slew;
-  s->arg[42] = &s->glue.sensors.dq_slew;
-  s->arg[43] = &s->buffers.references.dq_r_slew;
-  s->arg[44] = &s->buffers.references.ddq_r_slew;
-  s->arg[45] = p->column.origin_rotation;
-  s->arg[46] = p->column.origin_translation;
-  s->arg[47] = p->column.velocity_gain;
-  s->arg[48] = p->column.theta;
-  s->res[15] = s->buffers.column.V;
-  s->res[16] = s->buffers.column.V_r;
-  s->res[17] = s->buffers.column.dV_r;
-  s->res[18] = s->buffers.column.g_up;
-  s->res[19] = s->buffers.column.F_star_r;
-  s->res[20] = s->buffers.column.joint_rotation;
+  {45, IN_PARAMS(column.origin_rotation)},
+  {46, IN_PARAMS(column.origin_translation)},
+  {47, IN_PARAMS(column.velocity_gain)},
+  {48, IN_PARAMS(column.theta)},
   /* forward+adapt kernel of lift_boom_forward_adapting, running column_forward_adapting's code (identical C) */
-  s->arg[49] = s->buffers.column.V;
-  s->arg[50] = s->buffers.column.V_r;
-  s->arg[51] = s->buffers.column.dV_r;
-  s->arg[52] = s->buffers.column.g_up;
-  s->arg[53] = &s->glue.sensors.q_lift;
-  s->arg[54] = &s->glue.sensors.dq_lift;
-  s->arg[55] = &s->buffers.references.dq_r_lift;
-  s->arg[56] = &s->buffers.references.ddq_r_lift;
-  s->arg[57] = p->lift_boom.origin_rotation;
-  s->arg[58] = p->lift_boom.origin_translation;
-  s->arg[59] = p->lift_boom.velocity_gain;
-  s->arg[60] = s->lift_boom.theta_hat;
-  s->arg[61] = p->lift_boom.theta_rate_dt;
-  s->arg[62] = p->lift_boom.theta_lower;
-  s->arg[63] = p->lift_boom.theta_upper;
-  s->res[21] = s->buffers.lift_boom.V;
-  s->res[22] = s->buffers.lift_boom.V_r;
-  s->res[23] = s->buffers.lift_boom.dV_r;
-  s->res[24] = s->buffers.lift_boom.g_up;
-  s->res[25] = s->buffers.lift_boom.F_star_r;
-  s->res[26] = s->buffers.lift_boom.joint_rotation;
-  s->res[27] = s->buffers.lift_boom.theta_next;
+  {57, IN_PARAMS(lift_boom.origin_rotation)},
+  {58, IN_PARAMS(lift_boom.origin_translation)},
+  {59, IN_PARAMS(lift_boom.velocity_gain)},
+  {61, IN_PARAMS(lift_boom.theta_rate_dt)},
+  {62, IN_PARAMS(lift_boom.theta_lower)},
+  {63, IN_PARAMS(lift_boom.theta_upper)},
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[64] = s->buffers.column.V;
-  s->arg[65] = s->buffers.column.V_r;
-  s->arg[66] = s->buffers.column.dV_r;
-  s->arg[67] = s->buffers.column.g_up;
-  s->arg[68] = &s->glue.sensors.q_lift;
-  s->arg[69] = &s->glue.sensors.dq_lift;
-  s->arg[70] = &s->buffers.references.dq_r_lift;
-  s->arg[71] = &s->buffers.references.ddq_r_lift;
-  s->arg[72] = p->lift_boom.origin_rotation;
-  s->arg[73] = p->lift_boom.origin_translation;
-  s->arg[74] = p->lift_boom.velocity_gain;
-  s->arg[75] = p->lift_boom.theta;
-  s->res[28] = s->buffers.lift_boom.V;
-  s->res[29] = s->buffers.lift_boom.V_r;
-  s->res[30] = s->buffers.lift_boom.dV_r;
-  s->res[31] = s->buffers.lift_boom.g_up;
-  s->res[32] = s->buffers.lift_boom.F_star_r;
-  s->res[33] = s->buffers.lift_boom.joint_rotation;
+  {72, IN_PARAMS(lift_boom.origin_rotation)},
+  {73, IN_PARAMS(lift_boom.origin_translation)},
+  {74, IN_PARAMS(lift_boom.velocity_gain)},
+  {75, IN_PARAMS(lift_boom.theta)},
   /* forward+adapt kernel of tilt_boom_forward_adapting, running column_forward_adapting's code (identical C) */
-  s->arg[76] = s->buffers.lift_boom.V;
-  s->arg[77] = s->buffers.lift_boom.V_r;
-  s->arg[78] = s->buffers.lift_boom.dV_r;
-  s->arg[79] = s->buffers.lift_boom.g_up;
-  s->arg[80] = &s->glue.sensors.q_tilt;
-  s->arg[81] = &s->glue.sensors.dq_tilt;
-  s->arg[82] = &s->buffers.references.dq_r_tilt;
-  s->arg[83] = &s->buffers.references.ddq_r_tilt;
-  s->arg[84] = p->tilt_boom.origin_rotation;
-  s->arg[85] = p->tilt_boom.origin_translation;
-  s->arg[86] = p->tilt_boom.velocity_gain;
-  s->arg[87] = s->tilt_boom.theta_hat;
-  s->arg[88] = p->tilt_boom.theta_rate_dt;
-  s->arg[89] = p->tilt_boom.theta_lower;
-  s->arg[90] = p->tilt_boom.theta_upper;
-  s->res[34] = s->buffers.tilt_boom.V;
-  s->res[35] = s->buffers.tilt_boom.V_r;
-  s->res[36] = s->buffers.tilt_boom.dV_r;
-  s->res[37] = s->buffers.tilt_boom.g_up;
-  s->res[38] = s->buffers.tilt_boom.F_star_r;
-  s->res[39] = s->buffers.tilt_boom.joint_rotation;
-  s->res[40] = s->buffers.tilt_boom.theta_next;
+  {84, IN_PARAMS(tilt_boom.origin_rotation)},
+  {85, IN_PARAMS(tilt_boom.origin_translation)},
+  {86, IN_PARAMS(tilt_boom.velocity_gain)},
+  {88, IN_PARAMS(tilt_boom.theta_rate_dt)},
+  {89, IN_PARAMS(tilt_boom.theta_lower)},
+  {90, IN_PARAMS(tilt_boom.theta_upper)},
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[91] = s->buffers.lift_boom.V;
-  s->arg[92] = s->buffers.lift_boom.V_r;
-  s->arg[93] = s->buffers.lift_boom.dV_r;
-  s->arg[94] = s->buffers.lift_boom.g_up;
-  s->arg[95] = &s->glue.sensors.q_tilt;
-  s->arg[96] = &s->glue.sensors.dq_tilt;
-  s->arg[97] = &s->buffers.references.dq_r_tilt;
-  s->arg[98] = &s->buffers.references.ddq_r_tilt;
-  s->arg[99] = p->tilt_boom.origin_rotation;
-  s->arg[100] = p->tilt_boom.origin_translation;
-  s->arg[101] = p->tilt_boom.velocity_gain;
-  s->arg[102] = p->tilt_boom.theta;
-  s->res[41] = s->buffers.tilt_boom.V;
-  s->res[42] = s->buffers.tilt_boom.V_r;
-  s->res[43] = s->buffers.tilt_boom.dV_r;
-  s->res[44] = s->buffers.tilt_boom.g_up;
-  s->res[45] = s->buffers.tilt_boom.F_star_r;
-  s->res[46] = s->buffers.tilt_boom.joint_rotation;
+  {99, IN_PARAMS(tilt_boom.origin_rotation)},
+  {100, IN_PARAMS(tilt_boom.origin_translation)},
+  {101, IN_PARAMS(tilt_boom.velocity_gain)},
+  {102, IN_PARAMS(tilt_boom.theta)},
   /* backward kernel of tilt_boom_backward_folded */
-  s->arg[103] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[104] = s->buffers.tilt_boom.F_star_r;
-  s->arg[105] = s->buffers.tilt_boom.child_sum;
-  s->arg[106] = p->tilt_boom.origin_rotation;
-  s->arg[107] = p->tilt_boom.origin_translation;
-  s->res[47] = s->buffers.tilt_boom.F_r;
-  s->res[48] = &s->buffers.tilt_boom.tau_r;
-  s->res[49] = s->buffers.tilt_boom.to_parent;
+  {106, IN_PARAMS(tilt_boom.origin_rotation)},
+  {107, IN_PARAMS(tilt_boom.origin_translation)},
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[108] = s->buffers.lift_boom.joint_rotation;
-  s->arg[109] = s->buffers.lift_boom.F_star_r;
-  s->arg[110] = s->buffers.lift_boom.child_sum;
-  s->arg[111] = p->lift_boom.origin_rotation;
-  s->arg[112] = p->lift_boom.origin_translation;
-  s->res[50] = s->buffers.lift_boom.F_r;
-  s->res[51] = &s->buffers.lift_boom.tau_r;
-  s->res[52] = s->buffers.lift_boom.to_parent;
+  {111, IN_PARAMS(lift_boom.origin_rotation)},
+  {112, IN_PARAMS(lift_boom.origin_translation)},
   /* backward kernel of column_backward */
-  s->arg[113] = s->buffers.column.joint_rotation;
-  s->arg[114] = s->buffers.column.F_star_r;
-  s->arg[115] = s->buffers.column.child_sum;
-  s->arg[116] = p->column.origin_rotation;
-  s->arg[117] = p->column.origin_translation;
-  s->res[53] = s->buffers.column.F_r;
-  s->res[54] = &s->buffers.column.tau_r;
-  s->res[55] = s->buffers.column.to_parent;
+  {116, IN_PARAMS(column.origin_rotation)},
+  {117, IN_PARAMS(column.origin_translation)},
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
-  s->arg[118] = &s->glue.sensors.q_slew;
-  s->arg[119] = &s->glue.sensors.dq_slew;
-  s->arg[120] = &s->buffers.references.dq_r_slew;
-  s->arg[121] = &s->buffers.references.ddq_r_slew;
-  s->arg[122] = &s->buffers.column.tau_r;
-  s->arg[123] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[124] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[125] = &s->glue.sensors.p_s;
-  s->arg[126] = &s->glue.sensors.p_t;
-  s->arg[127] = &s->primed;
-  s->arg[128] = &s->slew_actuator.f_pr_previous;
-  s->arg[129] = &s->slew_actuator.df_pr_previous;
-  s->arg[130] = &p->slew_actuator.gear_ratio;
-  s->arg[131] = &p->slew_actuator.rack_mass;
-  s->arg[132] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[133] = &p->slew_actuator.area_a;
-  s->arg[134] = &p->slew_actuator.area_b;
-  s->arg[135] = &p->slew_actuator.stroke;
-  s->arg[136] = &p->slew_actuator.dead_volume_a;
-  s->arg[137] = &p->slew_actuator.dead_volume_b;
-  s->arg[138] = &p->slew_actuator.force_gain;
-  s->arg[139] = &p->slew_actuator.velocity_gain;
-  s->arg[140] = &p->slew_actuator.friction_smoothing;
-  s->arg[141] = s->slew_actuator.friction_hat;
-  s->arg[142] = &p->slew_actuator.friction_adapt;
-  s->arg[143] = p->slew_actuator.friction_rate_dt;
-  s->arg[144] = p->slew_actuator.friction_lower;
-  s->arg[145] = p->slew_actuator.friction_upper;
-  s->arg[147] = &p->slew_actuator.cylinder_adapt;
-  s->arg[148] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[149] = p->slew_actuator.cylinder_lower;
-  s->arg[150] = p->slew_actuator.cylinder_upper;
-  s->arg[152] = &p->slew_actuator.valve_coefficients_adapt;
-  s->arg[153] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[154] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[155] = p->slew_actuator.valve_coefficients_upper;
-  s->arg[156] = &p->slew_actuator.sample_time;
-  s->arg[157] = &p->slew_actuator.derivative_filter;
-  s->arg[158] = &p->slew_actuator.pressure_margin;
-  s->arg[159] = &p->slew_actuator.stroke_margin;
-  s->res[56] = &s->buffers.slew_actuator.u;
-  s->res[57] = &s->buffers.slew_actuator.f_pr;
-  s->res[58] = &s->buffers.slew_actuator.f_p;
-  s->res[59] = &s->buffers.slew_actuator.x;
-  s->res[60] = &s->buffers.slew_actuator.dx_r;
-  s->res[61] = s->buffers.slew_actuator.flags;
-  s->res[62] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[63] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[64] = s->buffers.slew_actuator.s_friction;
-  s->res[65] = s->buffers.slew_actuator.s_cylinder;
-  s->res[66] = s->buffers.slew_actuator.s_valve_coefficients;
-  s->res[67] = s->buffers.slew_actuator.friction_next;
+  {130, IN_PARAMS(slew_actuator.gear_ratio)},
+  {131, IN_PARAMS(slew_actuator.rack_mass)},
+  {132, IN_PARAMS(slew_actuator.rack_velocity_gain)},
+  {133, IN_PARAMS(slew_actuator.area_a)},
+  {134, IN_PARAMS(slew_actuator.area_b)},
+  {135, IN_PARAMS(slew_actuator.stroke)},
+  {136, IN_PARAMS(slew_actuator.dead_volume_a)},
+  {137, IN_PARAMS(slew_actuator.dead_volume_b)},
+  {138, IN_PARAMS(slew_actuator.force_gain)},
+  {139, IN_PARAMS(slew_actuator.velocity_gain)},
+  {140, IN_PARAMS(slew_actuator.friction_smoothing)},
+  {142, IN_PARAMS(slew_actuator.friction_adapt)},
+  {143, IN_PARAMS(slew_actuator.friction_rate_dt)},
+  {144, IN_PARAMS(slew_actuator.friction_lower)},
+  {145, IN_PARAMS(slew_actuator.friction_upper)},
+  {147, IN_PARAMS(slew_actuator.cylinder_adapt)},
+  {148, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {149, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {150, IN_PARAMS(slew_actuator.cylinder_upper)},
+  {152, IN_PARAMS(slew_actuator.valve_coefficients_adapt)},
+  {153, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {154, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {155, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
+  {156, IN_PARAMS(slew_actuator.sample_time)},
+  {157, IN_PARAMS(slew_actuator.derivative_filter)},
+  {158, IN_PARAMS(slew_actuator.pressure_margin)},
+  {159, IN_PARAMS(slew_actuator.stroke_margin)},
   /* control kernel of slew_actuator_control */
-  s->arg[160] = &s->glue.sensors.q_slew;
-  s->arg[161] = &s->glue.sensors.dq_slew;
-  s->arg[162] = &s->buffers.references.dq_r_slew;
-  s->arg[163] = &s->buffers.references.ddq_r_slew;
-  s->arg[164] = &s->buffers.column.tau_r;
-  s->arg[165] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[166] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[167] = &s->glue.sensors.p_s;
-  s->arg[168] = &s->glue.sensors.p_t;
-  s->arg[169] = &s->primed;
-  s->arg[170] = &s->slew_actuator.f_pr_previous;
-  s->arg[171] = &s->slew_actuator.df_pr_previous;
-  s->arg[172] = &p->slew_actuator.gear_ratio;
-  s->arg[173] = &p->slew_actuator.rack_mass;
-  s->arg[174] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[175] = &p->slew_actuator.area_a;
-  s->arg[176] = &p->slew_actuator.area_b;
-  s->arg[177] = &p->slew_actuator.stroke;
-  s->arg[178] = &p->slew_actuator.dead_volume_a;
-  s->arg[179] = &p->slew_actuator.dead_volume_b;
-  s->arg[180] = &p->slew_actuator.force_gain;
-  s->arg[181] = &p->slew_actuator.velocity_gain;
-  s->arg[182] = &p->slew_actuator.friction_smoothing;
-  s->arg[183] = p->slew_actuator.friction;
-  s->arg[184] = &p->slew_actuator.friction_adapt;
-  s->arg[185] = p->slew_actuator.friction_rate_dt;
-  s->arg[186] = p->slew_actuator.friction_lower;
-  s->arg[187] = p->slew_actuator.friction_upper;
-  s->arg[189] = &p->slew_actuator.cylinder_adapt;
-  s->arg[190] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[191] = p->slew_actuator.cylinder_lower;
-  s->arg[192] = p->slew_actuator.cylinder_upper;
-  s->arg[194] = &p->slew_actuator.valve_coefficients_adapt;
-  s->arg[195] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[196] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[197] = p->slew_actuator.valve_coefficients_upper;
-  s->arg[198] = &p->slew_actuator.sample_time;
-  s->arg[199] = &p->slew_actuator.derivative_filter;
-  s->arg[200] = &p->slew_actuator.pressure_margin;
-  s->arg[201] = &p->slew_actuator.stroke_margin;
-  s->res[68] = &s->buffers.slew_actuator.u;
-  s->res[69] = &s->buffers.slew_actuator.f_pr;
-  s->res[70] = &s->buffers.slew_actuator.f_p;
-  s->res[71] = &s->buffers.slew_actuator.x;
-  s->res[72] = &s->buffers.slew_actuator.dx_r;
-  s->res[73] = s->buffers.slew_actuator.flags;
-  s->res[74] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[75] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[76] = s->buffers.slew_actuator.s_friction;
-  s->res[77] = s->buffers.slew_actuator.s_cylinder;
-  s->res[78] = s->buffers.slew_actuator.s_valve_coefficients;
+  {172, IN_PARAMS(slew_actuator.gear_ratio)},
+  {173, IN_PARAMS(slew_actuator.rack_mass)},
+  {174, IN_PARAMS(slew_actuator.rack_velocity_gain)},
+  {175, IN_PARAMS(slew_actuator.area_a)},
+  {176, IN_PARAMS(slew_actuator.area_b)},
+  {177, IN_PARAMS(slew_actuator.stroke)},
+  {178, IN_PARAMS(slew_actuator.dead_volume_a)},
+  {179, IN_PARAMS(slew_actuator.dead_volume_b)},
+  {180, IN_PARAMS(slew_actuator.force_gain)},
+  {181, IN_PARAMS(slew_actuator.velocity_gain)},
+  {182, IN_PARAMS(slew_actuator.friction_smoothing)},
+  {183, IN_PARAMS(slew_actuator.friction)},
+  {184, IN_PARAMS(slew_actuator.friction_adapt)},
+  {185, IN_PARAMS(slew_actuator.friction_rate_dt)},
+  {186, IN_PARAMS(slew_actuator.friction_lower)},
+  {187, IN_PARAMS(slew_actuator.friction_upper)},
+  {189, IN_PARAMS(slew_actuator.cylinder_adapt)},
+  {190, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {191, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {192, IN_PARAMS(slew_actuator.cylinder_upper)},
+  {194, IN_PARAMS(slew_actuator.valve_coefficients_adapt)},
+  {195, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {196, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {197, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
+  {198, IN_PARAMS(slew_actuator.sample_time)},
+  {199, IN_PARAMS(slew_actuator.derivative_filter)},
+  {200, IN_PARAMS(slew_actuator.pressure_margin)},
+  {201, IN_PARAMS(slew_actuator.stroke_margin)},
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  s->arg[202] = &s->glue.sensors.q_lift;
-  s->arg[203] = &s->glue.sensors.dq_lift;
-  s->arg[204] = &s->buffers.references.dq_r_lift;
-  s->arg[205] = &s->buffers.references.ddq_r_lift;
-  s->arg[206] = &s->buffers.lift_boom.tau_r;
-  s->arg[207] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[208] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[209] = &s->glue.sensors.p_s;
-  s->arg[210] = &s->glue.sensors.p_t;
-  s->arg[211] = &s->primed;
-  s->arg[212] = &s->lift_cylinder.f_pr_previous;
-  s->arg[213] = &s->lift_cylinder.df_pr_previous;
-  s->arg[214] = &p->lift_cylinder.mount_a;
-  s->arg[215] = &p->lift_cylinder.mount_b;
-  s->arg[216] = &p->lift_cylinder.mount_phi0;
-  s->arg[217] = &p->lift_cylinder.closed_length;
-  s->arg[218] = &p->lift_cylinder.jacobian_sign;
-  s->arg[219] = &p->lift_cylinder.jacobian_min;
-  s->arg[220] = &p->lift_cylinder.area_a;
-  s->arg[221] = &p->lift_cylinder.area_b;
-  s->arg[222] = &p->lift_cylinder.stroke;
-  s->arg[223] = &p->lift_cylinder.dead_volume_a;
-  s->arg[224] = &p->lift_cylinder.dead_volume_b;
-  s->arg[225] = &p->lift_cylinder.force_gain;
-  s->arg[226] = &p->lift_cylinder.velocity_gain;
-  s->arg[227] = &p->lift_cylinder.friction_smoothing;
-  s->arg[228] = s->lift_cylinder.friction_hat;
-  s->arg[229] = &p->lift_cylinder.friction_adapt;
-  s->arg[230] = p->lift_cylinder.friction_rate_dt;
-  s->arg[231] = p->lift_cylinder.friction_lower;
-  s->arg[232] = p->lift_cylinder.friction_upper;
-  s->arg[234] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[235] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[236] = p->lift_cylinder.cylinder_lower;
-  s->arg[237] = p->lift_cylinder.cylinder_upper;
-  s->arg[239] = &p->lift_cylinder.valve_coefficients_adapt;
-  s->arg[240] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[241] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[242] = p->lift_cylinder.valve_coefficients_upper;
-  s->arg[243] = &p->lift_cylinder.sample_time;
-  s->arg[244] = &p->lift_cylinder.derivative_filter;
-  s->arg[245] = &p->lift_cylinder.pressure_margin;
-  s->arg[246] = &p->lift_cylinder.stroke_margin;
-  s->arg[247] = s->buffers.lift_boom.joint_rotation;
-  s->arg[248] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[79] = &s->buffers.lift_cylinder.u;
-  s->res[80] = &s->buffers.lift_cylinder.f_pr;
-  s->res[81] = &s->buffers.lift_cylinder.f_p;
-  s->res[82] = &s->buffers.lift_cylinder.x;
-  s->res[83] = &s->buffers.lift_cylinder.dx_r;
-  s->res[84] = s->buffers.lift_cylinder.flags;
-  s->res[85] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[86] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[87] = s->buffers.lift_cylinder.s_friction;
-  s->res[88] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[89] = s->buffers.lift_cylinder.s_valve_coefficients;
-  s->res[90] = s->buffers.lift_cylinder.friction_next;
+  {214, IN_PARAMS(lift_cylinder.mount_a)},
+  {215, IN_PARAMS(lift_cylinder.mount_b)},
+  {216, IN_PARAMS(lift_cylinder.mount_phi0)},
+  {217, IN_PARAMS(lift_cylinder.closed_length)},
+  {218, IN_PARAMS(lift_cylinder.jacobian_sign)},
+  {219, IN_PARAMS(lift_cylinder.jacobian_min)},
+  {220, IN_PARAMS(lift_cylinder.area_a)},
+  {221, IN_PARAMS(lift_cylinder.area_b)},
+  {222, IN_PARAMS(lift_cylinder.stroke)},
+  {223, IN_PARAMS(lift_cylinder.dead_volume_a)},
+  {224, IN_PARAMS(lift_cylinder.dead_volume_b)},
+  {225, IN_PARAMS(lift_cylinder.force_gain)},
+  {226, IN_PARAMS(lift_cylinder.velocity_gain)},
+  {227, IN_PARAMS(lift_cylinder.friction_smoothing)},
+  {229, IN_PARAMS(lift_cylinder.friction_adapt)},
+  {230, IN_PARAMS(lift_cylinder.friction_rate_dt)},
+  {231, IN_PARAMS(lift_cylinder.friction_lower)},
+  {232, IN_PARAMS(lift_cylinder.friction_upper)},
+  {234, IN_PARAMS(lift_cylinder.cylinder_adapt)},
+  {235, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {236, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {237, IN_PARAMS(lift_cylinder.cylinder_upper)},
+  {239, IN_PARAMS(lift_cylinder.valve_coefficients_adapt)},
+  {240, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {241, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {242, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
+  {243, IN_PARAMS(lift_cylinder.sample_time)},
+  {244, IN_PARAMS(lift_cylinder.derivative_filter)},
+  {245, IN_PARAMS(lift_cylinder.pressure_margin)},
+  {246, IN_PARAMS(lift_cylinder.stroke_margin)},
   /* control kernel of lift_cylinder_control_shared_trig */
-  s->arg[249] = &s->glue.sensors.q_lift;
-  s->arg[250] = &s->glue.sensors.dq_lift;
-  s->arg[251] = &s->buffers.references.dq_r_lift;
-  s->arg[252] = &s->buffers.references.ddq_r_lift;
-  s->arg[253] = &s->buffers.lift_boom.tau_r;
-  s->arg[254] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[255] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[256] = &s->glue.sensors.p_s;
-  s->arg[257] = &s->glue.sensors.p_t;
-  s->arg[258] = &s->primed;
-  s->arg[259] = &s->lift_cylinder.f_pr_previous;
-  s->arg[260] = &s->lift_cylinder.df_pr_previous;
-  s->arg[261] = &p->lift_cylinder.mount_a;
-  s->arg[262] = &p->lift_cylinder.mount_b;
-  s->arg[263] = &p->lift_cylinder.mount_phi0;
-  s->arg[264] = &p->lift_cylinder.closed_length;
-  s->arg[265] = &p->lift_cylinder.jacobian_sign;
-  s->arg[266] = &p->lift_cylinder.jacobian_min;
-  s->arg[267] = &p->lift_cylinder.area_a;
-  s->arg[268] = &p->lift_cylinder.area_b;
-  s->arg[269] = &p->lift_cylinder.stroke;
-  s->arg[270] = &p->lift_cylinder.dead_volume_a;
-  s->arg[271] = &p->lift_cylinder.dead_volume_b;
-  s->arg[272] = &p->lift_cylinder.force_gain;
-  s->arg[273] = &p->lift_cylinder.velocity_gain;
-  s->arg[274] = &p->lift_cylinder.friction_smoothing;
-  s->arg[275] = p->lift_cylinder.friction;
-  s->arg[276] = &p->lift_cylinder.friction_adapt;
-  s->arg[277] = p->lift_cylinder.friction_rate_dt;
-  s->arg[278] = p->lift_cylinder.friction_lower;
-  s->arg[279] = p->lift_cylinder.friction_upper;
-  s->arg[281] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[282] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[283] = p->lift_cylinder.cylinder_lower;
-  s->arg[284] = p->lift_cylinder.cylinder_upper;
-  s->arg[286] = &p->lift_cylinder.valve_coefficients_adapt;
-  s->arg[287] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[288] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[289] = p->lift_cylinder.valve_coefficients_upper;
-  s->arg[290] = &p->lift_cylinder.sample_time;
-  s->arg[291] = &p->lift_cylinder.derivative_filter;
-  s->arg[292] = &p->lift_cylinder.pressure_margin;
-  s->arg[293] = &p->lift_cylinder.stroke_margin;
-  s->arg[294] = s->buffers.lift_boom.joint_rotation;
-  s->arg[295] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[91] = &s->buffers.lift_cylinder.u;
-  s->res[92] = &s->buffers.lift_cylinder.f_pr;
-  s->res[93] = &s->buffers.lift_cylinder.f_p;
-  s->res[94] = &s->buffers.lift_cylinder.x;
-  s->res[95] = &s->buffers.lift_cylinder.dx_r;
-  s->res[96] = s->buffers.lift_cylinder.flags;
-  s->res[97] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[98] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[99] = s->buffers.lift_cylinder.s_friction;
-  s->res[100] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[101] = s->buffers.lift_cylinder.s_valve_coefficients;
+  {261, IN_PARAMS(lift_cylinder.mount_a)},
+  {262, IN_PARAMS(lift_cylinder.mount_b)},
+  {263, IN_PARAMS(lift_cylinder.mount_phi0)},
+  {264, IN_PARAMS(lift_cylinder.closed_length)},
+  {265, IN_PARAMS(lift_cylinder.jacobian_sign)},
+  {266, IN_PARAMS(lift_cylinder.jacobian_min)},
+  {267, IN_PARAMS(lift_cylinder.area_a)},
+  {268, IN_PARAMS(lift_cylinder.area_b)},
+  {269, IN_PARAMS(lift_cylinder.stroke)},
+  {270, IN_PARAMS(lift_cylinder.dead_volume_a)},
+  {271, IN_PARAMS(lift_cylinder.dead_volume_b)},
+  {272, IN_PARAMS(lift_cylinder.force_gain)},
+  {273, IN_PARAMS(lift_cylinder.velocity_gain)},
+  {274, IN_PARAMS(lift_cylinder.friction_smoothing)},
+  {275, IN_PARAMS(lift_cylinder.friction)},
+  {276, IN_PARAMS(lift_cylinder.friction_adapt)},
+  {277, IN_PARAMS(lift_cylinder.friction_rate_dt)},
+  {278, IN_PARAMS(lift_cylinder.friction_lower)},
+  {279, IN_PARAMS(lift_cylinder.friction_upper)},
+  {281, IN_PARAMS(lift_cylinder.cylinder_adapt)},
+  {282, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {283, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {284, IN_PARAMS(lift_cylinder.cylinder_upper)},
+  {286, IN_PARAMS(lift_cylinder.valve_coefficients_adapt)},
+  {287, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {288, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {289, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
+  {290, IN_PARAMS(lift_cylinder.sample_time)},
+  {291, IN_PARAMS(lift_cylinder.derivative_filter)},
+  {292, IN_PARAMS(lift_cylinder.pressure_margin)},
+  {293, IN_PARAMS(lift_cylinder.stroke_margin)},
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  s->arg[296] = &s->glue.sensors.q_tilt;
-  s->arg[297] = &s->glue.sensors.dq_tilt;
-  s->arg[298] = &s->buffers.references.dq_r_tilt;
-  s->arg[299] = &s->buffers.references.ddq_r_tilt;
-  s->arg[300] = &s->buffers.tilt_boom.tau_r;
-  s->arg[301] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[302] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[303] = &s->glue.sensors.p_s;
-  s->arg[304] = &s->glue.sensors.p_t;
-  s->arg[305] = &s->primed;
-  s->arg[306] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[307] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[308] = &p->tilt_cylinder.mount_a;
-  s->arg[309] = &p->tilt_cylinder.mount_b;
-  s->arg[310] = &p->tilt_cylinder.mount_phi0;
-  s->arg[311] = &p->tilt_cylinder.closed_length;
-  s->arg[312] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[313] = &p->tilt_cylinder.jacobian_min;
-  s->arg[314] = &p->tilt_cylinder.area_a;
-  s->arg[315] = &p->tilt_cylinder.area_b;
-  s->arg[316] = &p->tilt_cylinder.stroke;
-  s->arg[317] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[318] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[319] = &p->tilt_cylinder.force_gain;
-  s->arg[320] = &p->tilt_cylinder.velocity_gain;
-  s->arg[321] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[322] = s->tilt_cylinder.friction_hat;
-  s->arg[323] = &p->tilt_cylinder.friction_adapt;
-  s->arg[324] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[325] = p->tilt_cylinder.friction_lower;
-  s->arg[326] = p->tilt_cylinder.friction_upper;
-  s->arg[328] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[329] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[330] = p->tilt_cylinder.cylinder_lower;
-  s->arg[331] = p->tilt_cylinder.cylinder_upper;
-  s->arg[333] = &p->tilt_cylinder.valve_coefficients_adapt;
-  s->arg[334] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[335] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[336] = p->tilt_cylinder.valve_coefficients_upper;
-  s->arg[337] = &p->tilt_cylinder.sample_time;
-  s->arg[338] = &p->tilt_cylinder.derivative_filter;
-  s->arg[339] = &p->tilt_cylinder.pressure_margin;
-  s->arg[340] = &p->tilt_cylinder.stroke_margin;
-  s->arg[341] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[342] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[102] = &s->buffers.tilt_cylinder.u;
-  s->res[103] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[104] = &s->buffers.tilt_cylinder.f_p;
-  s->res[105] = &s->buffers.tilt_cylinder.x;
-  s->res[106] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[107] = s->buffers.tilt_cylinder.flags;
-  s->res[108] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[109] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[110] = s->buffers.tilt_cylinder.s_friction;
-  s->res[111] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[112] = s->buffers.tilt_cylinder.s_valve_coefficients;
-  s->res[113] = s->buffers.tilt_cylinder.friction_next;
+  {308, IN_PARAMS(tilt_cylinder.mount_a)},
+  {309, IN_PARAMS(tilt_cylinder.mount_b)},
+  {310, IN_PARAMS(tilt_cylinder.mount_phi0)},
+  {311, IN_PARAMS(tilt_cylinder.closed_length)},
+  {312, IN_PARAMS(tilt_cylinder.jacobian_sign)},
+  {313, IN_PARAMS(tilt_cylinder.jacobian_min)},
+  {314, IN_PARAMS(tilt_cylinder.area_a)},
+  {315, IN_PARAMS(tilt_cylinder.area_b)},
+  {316, IN_PARAMS(tilt_cylinder.stroke)},
+  {317, IN_PARAMS(tilt_cylinder.dead_volume_a)},
+  {318, IN_PARAMS(tilt_cylinder.dead_volume_b)},
+  {319, IN_PARAMS(tilt_cylinder.force_gain)},
+  {320, IN_PARAMS(tilt_cylinder.velocity_gain)},
+  {321, IN_PARAMS(tilt_cylinder.friction_smoothing)},
+  {323, IN_PARAMS(tilt_cylinder.friction_adapt)},
+  {324, IN_PARAMS(tilt_cylinder.friction_rate_dt)},
+  {325, IN_PARAMS(tilt_cylinder.friction_lower)},
+  {326, IN_PARAMS(tilt_cylinder.friction_upper)},
+  {328, IN_PARAMS(tilt_cylinder.cylinder_adapt)},
+  {329, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {330, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {331, IN_PARAMS(tilt_cylinder.cylinder_upper)},
+  {333, IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)},
+  {334, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {335, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {336, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
+  {337, IN_PARAMS(tilt_cylinder.sample_time)},
+  {338, IN_PARAMS(tilt_cylinder.derivative_filter)},
+  {339, IN_PARAMS(tilt_cylinder.pressure_margin)},
+  {340, IN_PARAMS(tilt_cylinder.stroke_margin)},
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  s->arg[343] = &s->glue.sensors.q_tilt;
-  s->arg[344] = &s->glue.sensors.dq_tilt;
-  s->arg[345] = &s->buffers.references.dq_r_tilt;
-  s->arg[346] = &s->buffers.references.ddq_r_tilt;
-  s->arg[347] = &s->buffers.tilt_boom.tau_r;
-  s->arg[348] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[349] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[350] = &s->glue.sensors.p_s;
-  s->arg[351] = &s->glue.sensors.p_t;
-  s->arg[352] = &s->primed;
-  s->arg[353] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[354] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[355] = &p->tilt_cylinder.mount_a;
-  s->arg[356] = &p->tilt_cylinder.mount_b;
-  s->arg[357] = &p->tilt_cylinder.mount_phi0;
-  s->arg[358] = &p->tilt_cylinder.closed_length;
-  s->arg[359] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[360] = &p->tilt_cylinder.jacobian_min;
-  s->arg[361] = &p->tilt_cylinder.area_a;
-  s->arg[362] = &p->tilt_cylinder.area_b;
-  s->arg[363] = &p->tilt_cylinder.stroke;
-  s->arg[364] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[365] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[366] = &p->tilt_cylinder.force_gain;
-  s->arg[367] = &p->tilt_cylinder.velocity_gain;
-  s->arg[368] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[369] = p->tilt_cylinder.friction;
-  s->arg[370] = &p->tilt_cylinder.friction_adapt;
-  s->arg[371] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[372] = p->tilt_cylinder.friction_lower;
-  s->arg[373] = p->tilt_cylinder.friction_upper;
-  s->arg[375] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[376] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[377] = p->tilt_cylinder.cylinder_lower;
-  s->arg[378] = p->tilt_cylinder.cylinder_upper;
-  s->arg[380] = &p->tilt_cylinder.valve_coefficients_adapt;
-  s->arg[381] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[382] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[383] = p->tilt_cylinder.valve_coefficients_upper;
-  s->arg[384] = &p->tilt_cylinder.sample_time;
-  s->arg[385] = &p->tilt_cylinder.derivative_filter;
-  s->arg[386] = &p->tilt_cylinder.pressure_margin;
-  s->arg[387] = &p->tilt_cylinder.stroke_margin;
-  s->arg[388] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[389] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[114] = &s->buffers.tilt_cylinder.u;
-  s->res[115] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[116] = &s->buffers.tilt_cylinder.f_p;
-  s->res[117] = &s->buffers.tilt_cylinder.x;
-  s->res[118] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[119] = s->buffers.tilt_cylinder.flags;
-  s->res[120] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[121] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[122] = s->buffers.tilt_cylinder.s_friction;
-  s->res[123] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[124] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  {355, IN_PARAMS(tilt_cylinder.mount_a)},
+  {356, IN_PARAMS(tilt_cylinder.mount_b)},
+  {357, IN_PARAMS(tilt_cylinder.mount_phi0)},
+  {358, IN_PARAMS(tilt_cylinder.closed_length)},
+  {359, IN_PARAMS(tilt_cylinder.jacobian_sign)},
+  {360, IN_PARAMS(tilt_cylinder.jacobian_min)},
+  {361, IN_PARAMS(tilt_cylinder.area_a)},
+  {362, IN_PARAMS(tilt_cylinder.area_b)},
+  {363, IN_PARAMS(tilt_cylinder.stroke)},
+  {364, IN_PARAMS(tilt_cylinder.dead_volume_a)},
+  {365, IN_PARAMS(tilt_cylinder.dead_volume_b)},
+  {366, IN_PARAMS(tilt_cylinder.force_gain)},
+  {367, IN_PARAMS(tilt_cylinder.velocity_gain)},
+  {368, IN_PARAMS(tilt_cylinder.friction_smoothing)},
+  {369, IN_PARAMS(tilt_cylinder.friction)},
+  {370, IN_PARAMS(tilt_cylinder.friction_adapt)},
+  {371, IN_PARAMS(tilt_cylinder.friction_rate_dt)},
+  {372, IN_PARAMS(tilt_cylinder.friction_lower)},
+  {373, IN_PARAMS(tilt_cylinder.friction_upper)},
+  {375, IN_PARAMS(tilt_cylinder.cylinder_adapt)},
+  {376, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {377, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {378, IN_PARAMS(tilt_cylinder.cylinder_upper)},
+  {380, IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)},
+  {381, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {382, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {383, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
+  {384, IN_PARAMS(tilt_cylinder.sample_time)},
+  {385, IN_PARAMS(tilt_cylinder.derivative_filter)},
+  {386, IN_PARAMS(tilt_cylinder.pressure_margin)},
+  {387, IN_PARAMS(tilt_cylinder.stroke_margin)},
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[391] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[392] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[393] = p->slew_actuator.cylinder_lower;
-  s->arg[394] = p->slew_actuator.cylinder_upper;
-  s->res[125] = s->buffers.slew_actuator.cylinder_next;
+  {392, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {393, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {394, IN_PARAMS(slew_actuator.cylinder_upper)},
   /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[396] = s->buffers.slew_actuator.s_valve_coefficients;
-  s->arg[397] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[398] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[399] = p->slew_actuator.valve_coefficients_upper;
-  s->res[126] = s->buffers.slew_actuator.valve_coefficients_next;
+  {397, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {398, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {399, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[401] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[402] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[403] = p->lift_cylinder.cylinder_lower;
-  s->arg[404] = p->lift_cylinder.cylinder_upper;
-  s->res[127] = s->buffers.lift_cylinder.cylinder_next;
+  {402, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {403, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {404, IN_PARAMS(lift_cylinder.cylinder_upper)},
   /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[406] = s->buffers.lift_cylinder.s_valve_coefficients;
-  s->arg[407] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[408] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[409] = p->lift_cylinder.valve_coefficients_upper;
-  s->res[128] = s->buffers.lift_cylinder.valve_coefficients_next;
+  {407, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {408, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {409, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[411] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[412] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[413] = p->tilt_cylinder.cylinder_lower;
-  s->arg[414] = p->tilt_cylinder.cylinder_upper;
-  s->res[129] = s->buffers.tilt_cylinder.cylinder_next;
+  {412, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {413, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {414, IN_PARAMS(tilt_cylinder.cylinder_upper)},
   /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[416] = s->buffers.tilt_cylinder.s_valve_coefficients;
-  s->arg[417] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[418] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[419] = p->tilt_cylinder.valve_coefficients_upper;
-  s->res[130] = s->buffers.tilt_cylinder.valve_coefficients_next;
+  {417, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {418, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {419, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
+};
+static const struct pointer_binding arg_in_state[160] = { /* s->arg into the state */
+  /* forward kernel of base_forward */
+  {0, IN_STATE(buffers.base.velocity)},
+  {1, IN_STATE(buffers.base.acceleration)},
+  {2, IN_STATE(buffers.base.pose)},
+  /* reference kernel of references_tcp */
+  {4, IN_STATE(buffers.references.tcp_q)},
+  {5, IN_STATE(buffers.references.tcp_dq)},
+  {6, IN_STATE(buffers.references.tcp_x_d)},
+  {7, IN_STATE(buffers.references.tcp_dx_d)},
+  {8, IN_STATE(buffers.references.tcp_ddx_d)},
+  {19, IN_STATE(buffers.base.velocity)},
+  {20, IN_STATE(buffers.base.acceleration)},
+  {21, IN_STATE(buffers.base.pose)},
+  /* forward+adapt kernel of column_forward_adapting */
+  {22, IN_STATE(buffers.base.V)},
+  {23, IN_STATE(buffers.base.V_r)},
+  {24, IN_STATE(buffers.base.dV_r)},
+  {25, IN_STATE(buffers.base.g_up)},
+  {26, IN_STATE(glue.sensors.q_slew)},
+  {27, IN_STATE(glue.sensors.dq_slew)},
+  {28, IN_STATE(buffers.references.dq_r_slew)},
+  {29, IN_STATE(buffers.references.ddq_r_slew)},
+  {33, IN_STATE(column.theta_hat)},
+  /* forward kernel of column_forward */
+  {37, IN_STATE(buffers.base.V)},
+  {38, IN_STATE(buffers.base.V_r)},
+  {39, IN_STATE(buffers.base.dV_r)},
+  {40, IN_STATE(buffers.base.g_up)},
+  {41, IN_STATE(glue.sensors.q_slew)},
+  {42, IN_STATE(glue.sensors.dq_slew)},
+  {43, IN_STATE(buffers.references.dq_r_slew)},
+  {44, IN_STATE(buffers.references.ddq_r_slew)},
+  /* forward+adapt kernel of lift_boom_forward_adapting, running column_forward_adapting's code (identical C) */
+  {49, IN_STATE(buffers.column.V)},
+  {50, IN_STATE(buffers.column.V_r)},
+  {51, IN_STATE(buffers.column.dV_r)},
+  {52, IN_STATE(buffers.column.g_up)},
+  {53, IN_STATE(glue.sensors.q_lift)},
+  {54, IN_STATE(glue.sensors.dq_lift)},
+  {55, IN_STATE(buffers.references.dq_r_lift)},
+  {56, IN_STATE(buffers.references.ddq_r_lift)},
+  {60, IN_STATE(lift_boom.theta_hat)},
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  {64, IN_STATE(buffers.column.V)},
+  {65, IN_STATE(buffers.column.V_r)},
+  {66, IN_STATE(buffers.column.dV_r)},
+  {67, IN_STATE(buffers.column.g_up)},
+  {68, IN_STATE(glue.sensors.q_lift)},
+  {69, IN_STATE(glue.sensors.dq_lift)},
+  {70, IN_STATE(buffers.references.dq_r_lift)},
+  {71, IN_STATE(buffers.references.ddq_r_lift)},
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running column_forward_adapting's code (identical C) */
+  {76, IN_STATE(buffers.lift_boom.V)},
+  {77, IN_STATE(buffers.lift_boom.V_r)},
+  {78, IN_STATE(buffers.lift_boom.dV_r)},
+  {79, IN_STATE(buffers.lift_boom.g_up)},
+  {80, IN_STATE(glue.sensors.q_tilt)},
+  {81, IN_STATE(glue.sensors.dq_tilt)},
+  {82, IN_STATE(buffers.references.dq_r_tilt)},
+  {83, IN_STATE(buffers.references.ddq_r_tilt)},
+  {87, IN_STATE(tilt_boom.theta_hat)},
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  {91, IN_STATE(buffers.lift_boom.V)},
+  {92, IN_STATE(buffers.lift_boom.V_r)},
+  {93, IN_STATE(buffers.lift_boom.dV_r)},
+  {94, IN_STATE(buffers.lift_boom.g_up)},
+  {95, IN_STATE(glue.sensors.q_tilt)},
+  {96, IN_STATE(glue.sensors.dq_tilt)},
+  {97, IN_STATE(buffers.references.dq_r_tilt)},
+  {98, IN_STATE(buffers.references.ddq_r_tilt)},
+  /* backward kernel of tilt_boom_backward_folded */
+  {103, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {104, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {105, IN_STATE(buffers.tilt_boom.child_sum)},
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
+  {108, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {109, IN_STATE(buffers.lift_boom.F_star_r)},
+  {110, IN_STATE(buffers.lift_boom.child_sum)},
+  /* backward kernel of column_backward */
+  {113, IN_STATE(buffers.column.joint_rotation)},
+  {114, IN_STATE(buffers.column.F_star_r)},
+  {115, IN_STATE(buffers.column.child_sum)},
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  {118, IN_STATE(glue.sensors.q_slew)},
+  {119, IN_STATE(glue.sensors.dq_slew)},
+  {120, IN_STATE(buffers.references.dq_r_slew)},
+  {121, IN_STATE(buffers.references.ddq_r_slew)},
+  {122, IN_STATE(buffers.column.tau_r)},
+  {123, IN_STATE(glue.sensors.p_a_slew_actuator)},
+  {124, IN_STATE(glue.sensors.p_b_slew_actuator)},
+  {125, IN_STATE(glue.sensors.p_s)},
+  {126, IN_STATE(glue.sensors.p_t)},
+  {127, IN_STATE(primed)},
+  {128, IN_STATE(slew_actuator.f_pr_previous)},
+  {129, IN_STATE(slew_actuator.df_pr_previous)},
+  {141, IN_STATE(slew_actuator.friction_hat)},
+  /* control kernel of slew_actuator_control */
+  {160, IN_STATE(glue.sensors.q_slew)},
+  {161, IN_STATE(glue.sensors.dq_slew)},
+  {162, IN_STATE(buffers.references.dq_r_slew)},
+  {163, IN_STATE(buffers.references.ddq_r_slew)},
+  {164, IN_STATE(buffers.column.tau_r)},
+  {165, IN_STATE(glue.sensors.p_a_slew_actuator)},
+  {166, IN_STATE(glue.sensors.p_b_slew_actuator)},
+  {167, IN_STATE(glue.sensors.p_s)},
+  {168, IN_STATE(glue.sensors.p_t)},
+  {169, IN_STATE(primed)},
+  {170, IN_STATE(slew_actuator.f_pr_previous)},
+  {171, IN_STATE(slew_actuator.df_pr_previous)},
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
+  {202, IN_STATE(glue.sensors.q_lift)},
+  {203, IN_STATE(glue.sensors.dq_lift)},
+  {204, IN_STATE(buffers.references.dq_r_lift)},
+  {205, IN_STATE(buffers.references.ddq_r_lift)},
+  {206, IN_STATE(buffers.lift_boom.tau_r)},
+  {207, IN_STATE(glue.sensors.p_a_lift_cylinder)},
+  {208, IN_STATE(glue.sensors.p_b_lift_cylinder)},
+  {209, IN_STATE(glue.sensors.p_s)},
+  {210, IN_STATE(glue.sensors.p_t)},
+  {211, IN_STATE(primed)},
+  {212, IN_STATE(lift_cylinder.f_pr_previous)},
+  {213, IN_STATE(lift_cylinder.df_pr_previous)},
+  {228, IN_STATE(lift_cylinder.friction_hat)},
+  {247, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {248, IN_STATE(buffers.lift_cylinder.mount_phi0_trig)},
+  /* control kernel of lift_cylinder_control_shared_trig */
+  {249, IN_STATE(glue.sensors.q_lift)},
+  {250, IN_STATE(glue.sensors.dq_lift)},
+  {251, IN_STATE(buffers.references.dq_r_lift)},
+  {252, IN_STATE(buffers.references.ddq_r_lift)},
+  {253, IN_STATE(buffers.lift_boom.tau_r)},
+  {254, IN_STATE(glue.sensors.p_a_lift_cylinder)},
+  {255, IN_STATE(glue.sensors.p_b_lift_cylinder)},
+  {256, IN_STATE(glue.sensors.p_s)},
+  {257, IN_STATE(glue.sensors.p_t)},
+  {258, IN_STATE(primed)},
+  {259, IN_STATE(lift_cylinder.f_pr_previous)},
+  {260, IN_STATE(lift_cylinder.df_pr_previous)},
+  {294, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {295, IN_STATE(buffers.lift_cylinder.mount_phi0_trig)},
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  {296, IN_STATE(glue.sensors.q_tilt)},
+  {297, IN_STATE(glue.sensors.dq_tilt)},
+  {298, IN_STATE(buffers.references.dq_r_tilt)},
+  {299, IN_STATE(buffers.references.ddq_r_tilt)},
+  {300, IN_STATE(buffers.tilt_boom.tau_r)},
+  {301, IN_STATE(glue.sensors.p_a_tilt_cylinder)},
+  {302, IN_STATE(glue.sensors.p_b_tilt_cylinder)},
+  {303, IN_STATE(glue.sensors.p_s)},
+  {304, IN_STATE(glue.sensors.p_t)},
+  {305, IN_STATE(primed)},
+  {306, IN_STATE(tilt_cylinder.f_pr_previous)},
+  {307, IN_STATE(tilt_cylinder.df_pr_previous)},
+  {322, IN_STATE(tilt_cylinder.friction_hat)},
+  {341, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {342, IN_STATE(buffers.tilt_cylinder.mount_phi0_trig)},
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  {343, IN_STATE(glue.sensors.q_tilt)},
+  {344, IN_STATE(glue.sensors.dq_tilt)},
+  {345, IN_STATE(buffers.references.dq_r_tilt)},
+  {346, IN_STATE(buffers.references.ddq_r_tilt)},
+  {347, IN_STATE(buffers.tilt_boom.tau_r)},
+  {348, IN_STATE(glue.sensors.p_a_tilt_cylinder)},
+  {349, IN_STATE(glue.sensors.p_b_tilt_cylinder)},
+  {350, IN_STATE(glue.sensors.p_s)},
+  {351, IN_STATE(glue.sensors.p_t)},
+  {352, IN_STATE(primed)},
+  {353, IN_STATE(tilt_cylinder.f_pr_previous)},
+  {354, IN_STATE(tilt_cylinder.df_pr_previous)},
+  {388, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {389, IN_STATE(buffers.tilt_cylinder.mount_phi0_trig)},
+  /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
+  {391, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {396, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {401, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {406, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {411, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {416, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+};
+static const struct pointer_binding res_in_state[131] = { /* s->res into the state */
+  /* forward kernel of base_forward */
+  {0, IN_STATE(buffers.base.V)},
+  {1, IN_STATE(buffers.base.V_r)},
+  {2, IN_STATE(buffers.base.dV_r)},
+  {3, IN_STATE(buffers.base.g_up)},
+  /* reference kernel of references_tcp */
+  {4, IN_STATE(buffers.references.tcp_dq_r)},
+  {5, IN_STATE(buffers.references.tcp_ddq_r)},
+  {6, IN_STATE(buffers.references.tcp_position)},
+  {7, IN_STATE(buffers.references.tcp_singular)},
+  /* forward+adapt kernel of column_forward_adapting */
+  {8, IN_STATE(buffers.column.V)},
+  {9, IN_STATE(buffers.column.V_r)},
+  {10, IN_STATE(buffers.column.dV_r)},
+  {11, IN_STATE(buffers.column.g_up)},
+  {12, IN_STATE(buffers.column.F_star_r)},
+  {13, IN_STATE(buffers.column.joint_rotation)},
+  {14, IN_STATE(buffers.column.theta_next)},
+  /* forward kernel of column_forward */
+  {15, IN_STATE(buffers.column.V)},
+  {16, IN_STATE(buffers.column.V_r)},
+  {17, IN_STATE(buffers.column.dV_r)},
+  {18, IN_STATE(buffers.column.g_up)},
+  {19, IN_STATE(buffers.column.F_star_r)},
+  {20, IN_STATE(buffers.column.joint_rotation)},
+  /* forward+adapt kernel of lift_boom_forward_adapting, running column_forward_adapting's code (identical C) */
+  {21, IN_STATE(buffers.lift_boom.V)},
+  {22, IN_STATE(buffers.lift_boom.V_r)},
+  {23, IN_STATE(buffers.lift_boom.dV_r)},
+  {24, IN_STATE(buffers.lift_boom.g_up)},
+  {25, IN_STATE(buffers.lift_boom.F_star_r)},
+  {26, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {27, IN_STATE(buffers.lift_boom.theta_next)},
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  {28, IN_STATE(buffers.lift_boom.V)},
+  {29, IN_STATE(buffers.lift_boom.V_r)},
+  {30, IN_STATE(buffers.lift_boom.dV_r)},
+  {31, IN_STATE(buffers.lift_boom.g_up)},
+  {32, IN_STATE(buffers.lift_boom.F_star_r)},
+  {33, IN_STATE(buffers.lift_boom.joint_rotation)},
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running column_forward_adapting's code (identical C) */
+  {34, IN_STATE(buffers.tilt_boom.V)},
+  {35, IN_STATE(buffers.tilt_boom.V_r)},
+  {36, IN_STATE(buffers.tilt_boom.dV_r)},
+  {37, IN_STATE(buffers.tilt_boom.g_up)},
+  {38, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {39, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {40, IN_STATE(buffers.tilt_boom.theta_next)},
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  {41, IN_STATE(buffers.tilt_boom.V)},
+  {42, IN_STATE(buffers.tilt_boom.V_r)},
+  {43, IN_STATE(buffers.tilt_boom.dV_r)},
+  {44, IN_STATE(buffers.tilt_boom.g_up)},
+  {45, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {46, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  /* backward kernel of tilt_boom_backward_folded */
+  {47, IN_STATE(buffers.tilt_boom.F_r)},
+  {48, IN_STATE(buffers.tilt_boom.tau_r)},
+  {49, IN_STATE(buffers.tilt_boom.to_parent)},
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
+  {50, IN_STATE(buffers.lift_boom.F_r)},
+  {51, IN_STATE(buffers.lift_boom.tau_r)},
+  {52, IN_STATE(buffers.lift_boom.to_parent)},
+  /* backward kernel of column_backward */
+  {53, IN_STATE(buffers.column.F_r)},
+  {54, IN_STATE(buffers.column.tau_r)},
+  {55, IN_STATE(buffers.column.to_parent)},
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  {56, IN_STATE(buffers.slew_actuator.u)},
+  {57, IN_STATE(buffers.slew_actuator.f_pr)},
+  {58, IN_STATE(buffers.slew_actuator.f_p)},
+  {59, IN_STATE(buffers.slew_actuator.x)},
+  {60, IN_STATE(buffers.slew_actuator.dx_r)},
+  {61, IN_STATE(buffers.slew_actuator.flags)},
+  {62, IN_STATE(buffers.slew_actuator.f_pr_next)},
+  {63, IN_STATE(buffers.slew_actuator.df_pr_next)},
+  {64, IN_STATE(buffers.slew_actuator.s_friction)},
+  {65, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  {66, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  {67, IN_STATE(buffers.slew_actuator.friction_next)},
+  /* control kernel of slew_actuator_control */
+  {68, IN_STATE(buffers.slew_actuator.u)},
+  {69, IN_STATE(buffers.slew_actuator.f_pr)},
+  {70, IN_STATE(buffers.slew_actuator.f_p)},
+  {71, IN_STATE(buffers.slew_actuator.x)},
+  {72, IN_STATE(buffers.slew_actuator.dx_r)},
+  {73, IN_STATE(buffers.slew_actuator.flags)},
+  {74, IN_STATE(buffers.slew_actuator.f_pr_next)},
+  {75, IN_STATE(buffers.slew_actuator.df_pr_next)},
+  {76, IN_STATE(buffers.slew_actuator.s_friction)},
+  {77, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  {78, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
+  {79, IN_STATE(buffers.lift_cylinder.u)},
+  {80, IN_STATE(buffers.lift_cylinder.f_pr)},
+  {81, IN_STATE(buffers.lift_cylinder.f_p)},
+  {82, IN_STATE(buffers.lift_cylinder.x)},
+  {83, IN_STATE(buffers.lift_cylinder.dx_r)},
+  {84, IN_STATE(buffers.lift_cylinder.flags)},
+  {85, IN_STATE(buffers.lift_cylinder.f_pr_next)},
+  {86, IN_STATE(buffers.lift_cylinder.df_pr_next)},
+  {87, IN_STATE(buffers.lift_cylinder.s_friction)},
+  {88, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  {89, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  {90, IN_STATE(buffers.lift_cylinder.friction_next)},
+  /* control kernel of lift_cylinder_control_shared_trig */
+  {91, IN_STATE(buffers.lift_cylinder.u)},
+  {92, IN_STATE(buffers.lift_cylinder.f_pr)},
+  {93, IN_STATE(buffers.lift_cylinder.f_p)},
+  {94, IN_STATE(buffers.lift_cylinder.x)},
+  {95, IN_STATE(buffers.lift_cylinder.dx_r)},
+  {96, IN_STATE(buffers.lift_cylinder.flags)},
+  {97, IN_STATE(buffers.lift_cylinder.f_pr_next)},
+  {98, IN_STATE(buffers.lift_cylinder.df_pr_next)},
+  {99, IN_STATE(buffers.lift_cylinder.s_friction)},
+  {100, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  {101, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  {102, IN_STATE(buffers.tilt_cylinder.u)},
+  {103, IN_STATE(buffers.tilt_cylinder.f_pr)},
+  {104, IN_STATE(buffers.tilt_cylinder.f_p)},
+  {105, IN_STATE(buffers.tilt_cylinder.x)},
+  {106, IN_STATE(buffers.tilt_cylinder.dx_r)},
+  {107, IN_STATE(buffers.tilt_cylinder.flags)},
+  {108, IN_STATE(buffers.tilt_cylinder.f_pr_next)},
+  {109, IN_STATE(buffers.tilt_cylinder.df_pr_next)},
+  {110, IN_STATE(buffers.tilt_cylinder.s_friction)},
+  {111, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  {112, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+  {113, IN_STATE(buffers.tilt_cylinder.friction_next)},
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  {114, IN_STATE(buffers.tilt_cylinder.u)},
+  {115, IN_STATE(buffers.tilt_cylinder.f_pr)},
+  {116, IN_STATE(buffers.tilt_cylinder.f_p)},
+  {117, IN_STATE(buffers.tilt_cylinder.x)},
+  {118, IN_STATE(buffers.tilt_cylinder.dx_r)},
+  {119, IN_STATE(buffers.tilt_cylinder.flags)},
+  {120, IN_STATE(buffers.tilt_cylinder.f_pr_next)},
+  {121, IN_STATE(buffers.tilt_cylinder.df_pr_next)},
+  {122, IN_STATE(buffers.tilt_cylinder.s_friction)},
+  {123, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  {124, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+  /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
+  {125, IN_STATE(buffers.slew_actuator.cylinder_next)},
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {126, IN_STATE(buffers.slew_actuator.valve_coefficients_next)},
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {127, IN_STATE(buffers.lift_cylinder.cylinder_next)},
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {128, IN_STATE(buffers.lift_cylinder.valve_coefficients_next)},
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {129, IN_STATE(buffers.tilt_cylinder.cylinder_next)},
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {130, IN_STATE(buffers.tilt_cylinder.valve_coefficients_next)},
+};
+
+static void bind_tables(hiab033_floating_state_t *s, const hiab033_floating_params_t *p) {
+  int i;
+  for (i = 0; i < 242; ++i) {
+    s->arg[arg_in_params[i].slot] = (const VDC_REAL *)((const char *)p + arg_in_params[i].offset);
+  }
+  for (i = 0; i < 160; ++i) {
+    s->arg[arg_in_state[i].slot] = (const VDC_REAL *)((const char *)s + arg_in_state[i].offset);
+  }
+  for (i = 0; i < 131; ++i) {
+    s->res[res_in_state[i].slot] = (VDC_REAL *)((char *)s + res_in_state[i].offset);
+  }
+  (void)i;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }

@@ -6,6 +6,8 @@
  * torques), actuators (required piston force, valve command), then status, outputs
  * and the state update. No loop depends on data.
  */
+#include <stddef.h> /* offsetof, size_t: the set-up tables' byte offsets */
+
 #include "hiab033_grapple.h"
 
 #include "hiab033_grapple_base.h"
@@ -22,6 +24,10 @@
 #include "hiab033_grapple_tilt_cylinder.h"
 #include "hiab033_grapple_extension_cylinder.h"
 #include "hiab033_grapple_folded.h"
+
+/* byte offsets of members in the parameters and in the state (the set-up tables) */
+#define IN_PARAMS(member) offsetof(hiab033_grapple_params_t, member)
+#define IN_STATE(member) offsetof(hiab033_grapple_state_t, member)
 
 #define HIAB033_GRAPPLE_STATE_MAGIC 1447314225u
 #define HIAB033_GRAPPLE_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -495,357 +501,391 @@ static void safe_outputs(hiab033_grapple_outputs_t *out, uint32_t status) {
 unsigned long hiab033_grapple_sizeof_state(void) { return (unsigned long)sizeof(hiab033_grapple_state_t); }
 unsigned long hiab033_grapple_sizeof_params(void) { return (unsigned long)sizeof(hiab033_grapple_params_t); }
 
+/* init's parameter checks in order, one row each: the first that fails gives init's code
+ * (a table and one loop instead of one inlined loop per check: codegen/tables.py). */
+enum parameter_test { TEST_ALL_FINITE, TEST_ALL_POSITIVE, TEST_ALL_NONNEGATIVE, TEST_ALL_SWITCHES, TEST_ALL_SIGNS, TEST_ALL_POLES, TEST_IS_ROTATION, TEST_BOUNDS_ORDERED, TEST_ALL_WITHIN };
+struct parameter_check {
+  unsigned char test; /* enum parameter_test */
+  unsigned char code;
+  unsigned short count;
+  size_t at[3]; /* byte offsets in the parameters: values, lower, upper */
+};
+static const struct parameter_check parameter_checks[349] = {
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(base.gravity)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.tcp_gain)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(references.tcp_weights)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.tcp_offset)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.tcp_singularity_floor)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.tcp_sway_gain)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(column.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(column.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(column.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(column.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(lift_boom.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_boom.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(lift_boom.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_boom.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(tilt_boom.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_boom.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(tilt_boom.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_boom.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(extension.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(extension.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(extension.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(extension.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(extension.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(extension.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(extension.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(grapple_link1.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(grapple_link1.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(grapple_link1.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(grapple_link1.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(grapple_link1.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(grapple_link1.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(grapple_link1.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(grapple_link1.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(grapple_link2.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(grapple_link2.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(grapple_link2.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(grapple_link2.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(grapple_link2.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(grapple_link2.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(grapple_link2.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(grapple_link2.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(gripper.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(gripper.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(gripper.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(gripper.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(gripper.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(gripper.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(gripper.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(gripper.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.gear_ratio)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.rack_mass)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.rack_velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.offset)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(extension_cylinder.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(extension_cylinder.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(extension_cylinder.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(extension_cylinder.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(extension_cylinder.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(extension_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(extension_cylinder.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(extension_cylinder.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(extension_cylinder.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(extension_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(extension_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(extension_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.tcp_gain)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(references.tcp_weights)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.tcp_singularity_floor)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.tcp_sway_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(column.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(lift_boom.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(tilt_boom.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(extension.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(grapple_link1.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(grapple_link2.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(gripper.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.gear_ratio)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.rack_velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(slew_actuator.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(lift_cylinder.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(extension_cylinder.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(extension_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.stroke_margin)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(column.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(lift_boom.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(tilt_boom.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(extension.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(grapple_link1.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(grapple_link2.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(gripper.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.rack_mass)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(slew_actuator.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(slew_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(lift_cylinder.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(lift_cylinder.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(lift_cylinder.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(lift_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(tilt_cylinder.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(tilt_cylinder.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(tilt_cylinder.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(tilt_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(extension_cylinder.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(extension_cylinder.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(extension_cylinder.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(extension_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(extension_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(column.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_boom.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_boom.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(extension.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(grapple_link1.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(grapple_link2.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(gripper.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(extension_cylinder.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(extension_cylinder.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(extension_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(lift_cylinder.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(tilt_cylinder.jacobian_sign)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(slew_actuator.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(lift_cylinder.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(tilt_cylinder.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(extension_cylinder.derivative_filter)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(column.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(lift_boom.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(tilt_boom.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(extension.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(grapple_link1.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(grapple_link2.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(gripper.origin_rotation)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(column.theta_lower), IN_PARAMS(column.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(lift_boom.theta_lower), IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(tilt_boom.theta_lower), IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(extension.theta_lower), IN_PARAMS(extension.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(grapple_link1.theta_lower), IN_PARAMS(grapple_link1.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(grapple_link2.theta_lower), IN_PARAMS(grapple_link2.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(gripper.theta_lower), IN_PARAMS(gripper.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(slew_actuator.friction_lower), IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(slew_actuator.cylinder_lower), IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower), IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(lift_cylinder.friction_lower), IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(lift_cylinder.cylinder_lower), IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower), IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(tilt_cylinder.friction_lower), IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(tilt_cylinder.cylinder_lower), IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower), IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(extension_cylinder.friction_lower), IN_PARAMS(extension_cylinder.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(extension_cylinder.cylinder_lower), IN_PARAMS(extension_cylinder.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(extension_cylinder.valve_coefficients_lower), IN_PARAMS(extension_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(column.theta), IN_PARAMS(column.theta_lower), IN_PARAMS(column.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(lift_boom.theta), IN_PARAMS(lift_boom.theta_lower), IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(tilt_boom.theta), IN_PARAMS(tilt_boom.theta_lower), IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(extension.theta), IN_PARAMS(extension.theta_lower), IN_PARAMS(extension.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(grapple_link1.theta), IN_PARAMS(grapple_link1.theta_lower), IN_PARAMS(grapple_link1.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(grapple_link2.theta), IN_PARAMS(grapple_link2.theta_lower), IN_PARAMS(grapple_link2.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(gripper.theta), IN_PARAMS(gripper.theta_lower), IN_PARAMS(gripper.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(slew_actuator.friction), IN_PARAMS(slew_actuator.friction_lower), IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(slew_actuator.cylinder), IN_PARAMS(slew_actuator.cylinder_lower), IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(slew_actuator.valve_coefficients), IN_PARAMS(slew_actuator.valve_coefficients_lower), IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(lift_cylinder.friction), IN_PARAMS(lift_cylinder.friction_lower), IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(lift_cylinder.cylinder), IN_PARAMS(lift_cylinder.cylinder_lower), IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(lift_cylinder.valve_coefficients), IN_PARAMS(lift_cylinder.valve_coefficients_lower), IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(tilt_cylinder.friction), IN_PARAMS(tilt_cylinder.friction_lower), IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(tilt_cylinder.cylinder), IN_PARAMS(tilt_cylinder.cylinder_lower), IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients), IN_PARAMS(tilt_cylinder.valve_coefficients_lower), IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(extension_cylinder.friction), IN_PARAMS(extension_cylinder.friction_lower), IN_PARAMS(extension_cylinder.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(extension_cylinder.cylinder), IN_PARAMS(extension_cylinder.cylinder_lower), IN_PARAMS(extension_cylinder.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(extension_cylinder.valve_coefficients), IN_PARAMS(extension_cylinder.valve_coefficients_lower), IN_PARAMS(extension_cylinder.valve_coefficients_upper)}},
+};
+
+static int check_holds(const struct parameter_check *check, const hiab033_grapple_params_t *p) {
+  const VDC_REAL *x[3];
+  int i;
+  for (i = 0; i < 3; ++i) x[i] = (const VDC_REAL *)((const char *)p + check->at[i]);
+  switch (check->test) {
+    case TEST_ALL_FINITE: return all_finite(x[0], check->count);
+    case TEST_ALL_POSITIVE: return all_positive(x[0], check->count);
+    case TEST_ALL_NONNEGATIVE: return all_nonnegative(x[0], check->count);
+    case TEST_ALL_SWITCHES: return all_switches(x[0], check->count);
+    case TEST_ALL_SIGNS: return all_signs(x[0], check->count);
+    case TEST_ALL_POLES: return all_poles(x[0], check->count);
+    case TEST_IS_ROTATION: return is_rotation(x[0]);
+    case TEST_BOUNDS_ORDERED: return bounds_ordered(x[0], x[1], check->count);
+    case TEST_ALL_WITHIN: return all_within(x[0], x[1], x[2], check->count);
+    default: return 0;
+  }
+}
+
 int hiab033_grapple_check_params(const hiab033_grapple_params_t *p) {
+  int i;
   if (p == 0) return -1;
-  if (!all_finite(p->base.gravity, 3)) return 1;
-  if (!all_finite(&p->references.tcp_gain, 1)) return 1;
-  if (!all_finite(p->references.tcp_weights, 4)) return 1;
-  if (!all_finite(p->references.tcp_offset, 3)) return 1;
-  if (!all_finite(&p->references.tcp_singularity_floor, 1)) return 1;
-  if (!all_finite(&p->references.tcp_sway_gain, 1)) return 1;
-  if (!all_finite(p->column.origin_rotation, 9)) return 1;
-  if (!all_finite(p->column.origin_translation, 3)) return 1;
-  if (!all_finite(p->column.velocity_gain, 6)) return 1;
-  if (!all_finite(p->column.theta, 13)) return 1;
-  if (!all_finite(&p->column.theta_adapt, 1)) return 1;
-  if (!all_finite(p->column.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->column.theta_lower, 13)) return 1;
-  if (!all_finite(p->column.theta_upper, 13)) return 1;
-  if (!all_finite(p->lift_boom.origin_rotation, 9)) return 1;
-  if (!all_finite(p->lift_boom.origin_translation, 3)) return 1;
-  if (!all_finite(p->lift_boom.velocity_gain, 6)) return 1;
-  if (!all_finite(p->lift_boom.theta, 13)) return 1;
-  if (!all_finite(&p->lift_boom.theta_adapt, 1)) return 1;
-  if (!all_finite(p->lift_boom.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->lift_boom.theta_lower, 13)) return 1;
-  if (!all_finite(p->lift_boom.theta_upper, 13)) return 1;
-  if (!all_finite(p->tilt_boom.origin_rotation, 9)) return 1;
-  if (!all_finite(p->tilt_boom.origin_translation, 3)) return 1;
-  if (!all_finite(p->tilt_boom.velocity_gain, 6)) return 1;
-  if (!all_finite(p->tilt_boom.theta, 13)) return 1;
-  if (!all_finite(&p->tilt_boom.theta_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_boom.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->tilt_boom.theta_lower, 13)) return 1;
-  if (!all_finite(p->tilt_boom.theta_upper, 13)) return 1;
-  if (!all_finite(p->extension.origin_rotation, 9)) return 1;
-  if (!all_finite(p->extension.origin_translation, 3)) return 1;
-  if (!all_finite(p->extension.velocity_gain, 6)) return 1;
-  if (!all_finite(p->extension.theta, 13)) return 1;
-  if (!all_finite(&p->extension.theta_adapt, 1)) return 1;
-  if (!all_finite(p->extension.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->extension.theta_lower, 13)) return 1;
-  if (!all_finite(p->extension.theta_upper, 13)) return 1;
-  if (!all_finite(p->grapple_link1.origin_rotation, 9)) return 1;
-  if (!all_finite(p->grapple_link1.origin_translation, 3)) return 1;
-  if (!all_finite(p->grapple_link1.velocity_gain, 6)) return 1;
-  if (!all_finite(p->grapple_link1.theta, 13)) return 1;
-  if (!all_finite(&p->grapple_link1.theta_adapt, 1)) return 1;
-  if (!all_finite(p->grapple_link1.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->grapple_link1.theta_lower, 13)) return 1;
-  if (!all_finite(p->grapple_link1.theta_upper, 13)) return 1;
-  if (!all_finite(p->grapple_link2.origin_rotation, 9)) return 1;
-  if (!all_finite(p->grapple_link2.origin_translation, 3)) return 1;
-  if (!all_finite(p->grapple_link2.velocity_gain, 6)) return 1;
-  if (!all_finite(p->grapple_link2.theta, 13)) return 1;
-  if (!all_finite(&p->grapple_link2.theta_adapt, 1)) return 1;
-  if (!all_finite(p->grapple_link2.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->grapple_link2.theta_lower, 13)) return 1;
-  if (!all_finite(p->grapple_link2.theta_upper, 13)) return 1;
-  if (!all_finite(p->gripper.origin_rotation, 9)) return 1;
-  if (!all_finite(p->gripper.origin_translation, 3)) return 1;
-  if (!all_finite(p->gripper.velocity_gain, 6)) return 1;
-  if (!all_finite(p->gripper.theta, 13)) return 1;
-  if (!all_finite(&p->gripper.theta_adapt, 1)) return 1;
-  if (!all_finite(p->gripper.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->gripper.theta_lower, 13)) return 1;
-  if (!all_finite(p->gripper.theta_upper, 13)) return 1;
-  if (!all_finite(&p->slew_actuator.gear_ratio, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.rack_mass, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.rack_velocity_gain, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.area_a, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.area_b, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.stroke, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->slew_actuator.friction, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.friction_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->slew_actuator.friction_lower, 4)) return 1;
-  if (!all_finite(p->slew_actuator.friction_upper, 4)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder, 3)) return 1;
-  if (!all_finite(&p->slew_actuator.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.sample_time, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.closed_length, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.area_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.area_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.stroke, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.friction, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.friction_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_lower, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_upper, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder, 3)) return 1;
-  if (!all_finite(&p->lift_cylinder.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.closed_length, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.area_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.area_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.friction_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_lower, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_upper, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder, 3)) return 1;
-  if (!all_finite(&p->tilt_cylinder.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.offset, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.area_a, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.area_b, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.stroke, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.force_gain, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->extension_cylinder.friction, 4)) return 1;
-  if (!all_finite(&p->extension_cylinder.friction_adapt, 1)) return 1;
-  if (!all_finite(p->extension_cylinder.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->extension_cylinder.friction_lower, 4)) return 1;
-  if (!all_finite(p->extension_cylinder.friction_upper, 4)) return 1;
-  if (!all_finite(p->extension_cylinder.cylinder, 3)) return 1;
-  if (!all_finite(&p->extension_cylinder.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->extension_cylinder.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->extension_cylinder.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->extension_cylinder.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->extension_cylinder.sample_time, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.stroke_margin, 1)) return 1;
-  if (!all_positive(&p->references.tcp_gain, 1)) return 2;
-  if (!all_positive(p->references.tcp_weights, 4)) return 2;
-  if (!all_positive(&p->references.tcp_singularity_floor, 1)) return 2;
-  if (!all_positive(&p->references.tcp_sway_gain, 1)) return 2;
-  if (!all_positive(p->column.velocity_gain, 6)) return 2;
-  if (!all_positive(p->lift_boom.velocity_gain, 6)) return 2;
-  if (!all_positive(p->tilt_boom.velocity_gain, 6)) return 2;
-  if (!all_positive(p->extension.velocity_gain, 6)) return 2;
-  if (!all_positive(p->grapple_link1.velocity_gain, 6)) return 2;
-  if (!all_positive(p->grapple_link2.velocity_gain, 6)) return 2;
-  if (!all_positive(p->gripper.velocity_gain, 6)) return 2;
-  if (!all_positive(&p->slew_actuator.gear_ratio, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.rack_velocity_gain, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->slew_actuator.sample_time, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.mount_a, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.mount_b, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.closed_length, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.area_a, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->lift_cylinder.sample_time, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.mount_a, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.mount_b, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.closed_length, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.area_a, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->tilt_cylinder.sample_time, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->extension_cylinder.area_a, 1)) return 2;
-  if (!all_positive(&p->extension_cylinder.area_b, 1)) return 2;
-  if (!all_positive(&p->extension_cylinder.stroke, 1)) return 2;
-  if (!all_positive(&p->extension_cylinder.force_gain, 1)) return 2;
-  if (!all_positive(&p->extension_cylinder.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->extension_cylinder.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->extension_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->extension_cylinder.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->extension_cylinder.sample_time, 1)) return 2;
-  if (!all_positive(&p->extension_cylinder.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->extension_cylinder.stroke_margin, 1)) return 2;
-  if (!all_nonnegative(p->column.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->lift_boom.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->tilt_boom.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->extension.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->grapple_link1.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->grapple_link2.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->gripper.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.rack_mass, 1)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->extension_cylinder.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->extension_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->extension_cylinder.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->extension_cylinder.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_switches(&p->column.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->extension.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->grapple_link1.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->grapple_link2.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->gripper.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->extension_cylinder.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->extension_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 4;
-  if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->tilt_cylinder.jacobian_sign, 1)) return 5;
-  if (!all_poles(&p->slew_actuator.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->lift_cylinder.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->tilt_cylinder.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->extension_cylinder.derivative_filter, 1)) return 6;
-  if (!is_rotation(p->column.origin_rotation)) return 7;
-  if (!is_rotation(p->lift_boom.origin_rotation)) return 7;
-  if (!is_rotation(p->tilt_boom.origin_rotation)) return 7;
-  if (!is_rotation(p->extension.origin_rotation)) return 7;
-  if (!is_rotation(p->grapple_link1.origin_rotation)) return 7;
-  if (!is_rotation(p->grapple_link2.origin_rotation)) return 7;
-  if (!is_rotation(p->gripper.origin_rotation)) return 7;
-  if (!bounds_ordered(p->column.theta_lower, p->column.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->extension.theta_lower, p->extension.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->grapple_link1.theta_lower, p->grapple_link1.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->grapple_link2.theta_lower, p->grapple_link2.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->extension_cylinder.friction_lower, p->extension_cylinder.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->extension_cylinder.cylinder_lower, p->extension_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 8;
-  if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
-  if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
-  if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
-  if (!all_within(p->extension.theta, p->extension.theta_lower, p->extension.theta_upper, 13)) return 9;
-  if (!all_within(p->grapple_link1.theta, p->grapple_link1.theta_lower, p->grapple_link1.theta_upper, 13)) return 9;
-  if (!all_within(p->grapple_link2.theta, p->grapple_link2.theta_lower, p->grapple_link2.theta_upper, 13)) return 9;
-  if (!all_within(p->gripper.theta, p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 9;
-  if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
-  if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
-  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
-  if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
-  if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->extension_cylinder.friction, p->extension_cylinder.friction_lower, p->extension_cylinder.friction_upper, 4)) return 9;
-  if (!all_within(p->extension_cylinder.cylinder, p->extension_cylinder.cylinder_lower, p->extension_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->extension_cylinder.valve_coefficients, p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 9;
+  for (i = 0; i < 349; ++i) {
+    if (!check_holds(&parameter_checks[i], p)) return parameter_checks[i].code;
+  }
   return 0;
 }
 
@@ -914,892 +954,993 @@ static void reset_state(const hiab033_grapple_params_t *p, hiab033_grapple_state
  * the parameters, so they change only with the address of either. The step calls this
  * when one has moved (init, a copied state, another params struct) and sets the few
  * pointers a live switch selects (an estimate or its nominal value) itself. */
-static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params_t *p) {
+struct pointer_binding {
+  unsigned int slot; /* index into s->arg or s->res */
+  size_t offset; /* byte offset in the parameters or the state */
+};
+static const struct pointer_binding arg_in_params[366] = { /* s->arg into the parameters */
   /* forward kernel of base_forward */
-  s->arg[0] = p->base.gravity;
-  s->res[0] = s->buffers.base.V;
-  s->res[1] = s->buffers.base.V_r;
-  s->res[2] = s->buffers.base.dV_r;
-  s->res[3] = s->buffers.base.g_up;
+  {0, IN_PARAMS(base.gravity)},
   /* reference kernel of references_tcp */
-  s->arg[1] = s->buffers.references.tcp_q;
-  s->arg[2] = s->buffers.references.tcp_dq;
-  s->arg[3] = s->buffers.references.tcp_x_d;
-  s->arg[4] = s->buffers.references.tcp_dx_d;
-  s->arg[5] = s->buffers.references.tcp_ddx_d;
-  s->arg[6] = p->column.origin_rotation;
-  s->arg[7] = p->lift_boom.origin_rotation;
-  s->arg[8] = p->tilt_boom.origin_rotation;
-  s->arg[9] = p->extension.origin_rotation;
-  s->arg[10] = p->grapple_link1.origin_rotation;
-  s->arg[11] = p->grapple_link2.origin_rotation;
-  s->arg[12] = p->column.origin_translation;
-  s->arg[13] = p->lift_boom.origin_translation;
-  s->arg[14] = p->tilt_boom.origin_translation;
-  s->arg[15] = p->extension.origin_translation;
-  s->arg[16] = p->grapple_link1.origin_translation;
-  s->arg[17] = p->grapple_link2.origin_translation;
-  s->arg[18] = &p->references.tcp_gain;
-  s->arg[19] = p->references.tcp_weights;
-  s->arg[20] = p->references.tcp_offset;
-  s->arg[21] = &p->references.tcp_singularity_floor;
-  s->arg[22] = p->gripper.origin_rotation;
-  s->arg[23] = p->gripper.origin_translation;
-  s->arg[24] = &p->references.tcp_sway_gain;
-  s->arg[25] = p->base.gravity;
-  s->res[4] = s->buffers.references.tcp_dq_r;
-  s->res[5] = s->buffers.references.tcp_ddq_r;
-  s->res[6] = s->buffers.references.tcp_position;
-  s->res[7] = &s->buffers.references.tcp_singular;
+  {6, IN_PARAMS(column.origin_rotation)},
+  {7, IN_PARAMS(lift_boom.origin_rotation)},
+  {8, IN_PARAMS(tilt_boom.origin_rotation)},
+  {9, IN_PARAMS(extension.origin_rotation)},
+  {10, IN_PARAMS(grapple_link1.origin_rotation)},
+  {11, IN_PARAMS(grapple_link2.origin_rotation)},
+  {12, IN_PARAMS(column.origin_translation)},
+  {13, IN_PARAMS(lift_boom.origin_translation)},
+  {14, IN_PARAMS(tilt_boom.origin_translation)},
+  {15, IN_PARAMS(extension.origin_translation)},
+  {16, IN_PARAMS(grapple_link1.origin_translation)},
+  {17, IN_PARAMS(grapple_link2.origin_translation)},
+  {18, IN_PARAMS(references.tcp_gain)},
+  {19, IN_PARAMS(references.tcp_weights)},
+  {20, IN_PARAMS(references.tcp_offset)},
+  {21, IN_PARAMS(references.tcp_singularity_floor)},
+  {22, IN_PARAMS(gripper.origin_rotation)},
+  {23, IN_PARAMS(gripper.origin_translation)},
+  {24, IN_PARAMS(references.tcp_sway_gain)},
+  {25, IN_PARAMS(base.gravity)},
   /* forward+adapt kernel of column_forward_folded_adapting */
-  s->arg[26] = s->buffers.base.V;
-  s->arg[27] = s->buffers.base.V_r;
-  s->arg[28] = s->buffers.base.dV_r;
-  s->arg[29] = s->buffers.base.g_up;
-  s->arg[30] = &s->glue.sensors.q_slew;
-  s->arg[31] = &s->glue.sensors.dq_slew;
-  s->arg[32] = &s->buffers.references.dq_r_slew;
-  s->arg[33] = &s->buffers.references.ddq_r_slew;
-  s->arg[34] = p->column.origin_rotation;
-  s->arg[35] = p->column.origin_translation;
-  s->arg[36] = p->column.velocity_gain;
-  s->arg[37] = s->column.theta_hat;
-  s->arg[38] = p->column.theta_rate_dt;
-  s->arg[39] = p->column.theta_lower;
-  s->arg[40] = p->column.theta_upper;
-  s->res[8] = s->buffers.column.V;
-  s->res[9] = s->buffers.column.V_r;
-  s->res[10] = s->buffers.column.dV_r;
-  s->res[11] = s->buffers.column.g_up;
-  s->res[12] = s->buffers.column.F_star_r;
-  s->res[13] = s->buffers.column.joint_rotation;
-  s->res[14] = s->buffers.column.theta_next;
+  {34, IN_PARAMS(column.origin_rotation)},
+  {35, IN_PARAMS(column.origin_translation)},
+  {36, IN_PARAMS(column.velocity_gain)},
+  {38, IN_PARAMS(column.theta_rate_dt)},
+  {39, IN_PARAMS(column.theta_lower)},
+  {40, IN_PARAMS(column.theta_upper)},
   /* forward kernel of column_forward_folded */
-  s->arg[41] = s->buffers.base.V;
-  s->arg[42] = s->buffers.base.V_r;
-  s->arg[43] = s->buffers.base.dV_r;
-  s->arg[44] = s->buffers.base.g_up;
-  s->arg[45] = &s->glue.sensors.q_slew;
-  s->arg[46] = &s->glue.sensors.dq_slew;
-  s->arg[47] = &s->buffers.references.dq_r_slew;
-  s->arg[48] = &s->buffers.references.ddq_r_slew;
-  s->arg[49] = p->column.origin_rotation;
-  s->arg[50] = p->column.origin_translation;
-  s->arg[51] = p->column.velocity_gain;
-  s->arg[52] = p->column.theta;
-  s->res[15] = s->buffers.column.V;
-  s->res[16] = s->buffers.column.V_r;
-  s->res[17] = s->buffers.column.dV_r;
-  s->res[18] = s->buffers.column.g_up;
-  s->res[19] = s->buffers.column.F_star_r;
-  s->res[20] = s->buffers.column.joint_rotation;
+  {49, IN_PARAMS(column.origin_rotation)},
+  {50, IN_PARAMS(column.origin_translation)},
+  {51, IN_PARAMS(column.velocity_gain)},
+  {52, IN_PARAMS(column.theta)},
   /* forward+adapt kernel of lift_boom_forward_adapting */
-  s->arg[53] = s->buffers.column.V;
-  s->arg[54] = s->buffers.column.V_r;
-  s->arg[55] = s->buffers.column.dV_r;
-  s->arg[56] = s->buffers.column.g_up;
-  s->arg[57] = &s->glue.sensors.q_lift;
-  s->arg[58] = &s->glue.sensors.dq_lift;
-  s->arg[59] = &s->buffers.references.dq_r_lift;
-  s->arg[60] = &s->buffers.references.ddq_r_lift;
-  s->arg[61] = p->lift_boom.origin_rotation;
-  s->arg[62] = p->lift_boom.origin_translation;
-  s->arg[63] = p->lift_boom.velocity_gain;
-  s->arg[64] = s->lift_boom.theta_hat;
-  s->arg[65] = p->lift_boom.theta_rate_dt;
-  s->arg[66] = p->lift_boom.theta_lower;
-  s->arg[67] = p->lift_boom.theta_upper;
-  s->res[21] = s->buffers.lift_boom.V;
-  s->res[22] = s->buffers.lift_boom.V_r;
-  s->res[23] = s->buffers.lift_boom.dV_r;
-  s->res[24] = s->buffers.lift_boom.g_up;
-  s->res[25] = s->buffers.lift_boom.F_star_r;
-  s->res[26] = s->buffers.lift_boom.joint_rotation;
-  s->res[27] = s->buffers.lift_boom.theta_next;
+  {61, IN_PARAMS(lift_boom.origin_rotation)},
+  {62, IN_PARAMS(lift_boom.origin_translation)},
+  {63, IN_PARAMS(lift_boom.velocity_gain)},
+  {65, IN_PARAMS(lift_boom.theta_rate_dt)},
+  {66, IN_PARAMS(lift_boom.theta_lower)},
+  {67, IN_PARAMS(lift_boom.theta_upper)},
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[68] = s->buffers.column.V;
-  s->arg[69] = s->buffers.column.V_r;
-  s->arg[70] = s->buffers.column.dV_r;
-  s->arg[71] = s->buffers.column.g_up;
-  s->arg[72] = &s->glue.sensors.q_lift;
-  s->arg[73] = &s->glue.sensors.dq_lift;
-  s->arg[74] = &s->buffers.references.dq_r_lift;
-  s->arg[75] = &s->buffers.references.ddq_r_lift;
-  s->arg[76] = p->lift_boom.origin_rotation;
-  s->arg[77] = p->lift_boom.origin_translation;
-  s->arg[78] = p->lift_boom.velocity_gain;
-  s->arg[79] = p->lift_boom.theta;
-  s->res[28] = s->buffers.lift_boom.V;
-  s->res[29] = s->buffers.lift_boom.V_r;
-  s->res[30] = s->buffers.lift_boom.dV_r;
-  s->res[31] = s->buffers.lift_boom.g_up;
-  s->res[32] = s->buffers.lift_boom.F_star_r;
-  s->res[33] = s->buffers.lift_boom.joint_rotation;
+  {76, IN_PARAMS(lift_boom.origin_rotation)},
+  {77, IN_PARAMS(lift_boom.origin_translation)},
+  {78, IN_PARAMS(lift_boom.velocity_gain)},
+  {79, IN_PARAMS(lift_boom.theta)},
   /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
-  s->arg[80] = s->buffers.lift_boom.V;
-  s->arg[81] = s->buffers.lift_boom.V_r;
-  s->arg[82] = s->buffers.lift_boom.dV_r;
-  s->arg[83] = s->buffers.lift_boom.g_up;
-  s->arg[84] = &s->glue.sensors.q_tilt;
-  s->arg[85] = &s->glue.sensors.dq_tilt;
-  s->arg[86] = &s->buffers.references.dq_r_tilt;
-  s->arg[87] = &s->buffers.references.ddq_r_tilt;
-  s->arg[88] = p->tilt_boom.origin_rotation;
-  s->arg[89] = p->tilt_boom.origin_translation;
-  s->arg[90] = p->tilt_boom.velocity_gain;
-  s->arg[91] = s->tilt_boom.theta_hat;
-  s->arg[92] = p->tilt_boom.theta_rate_dt;
-  s->arg[93] = p->tilt_boom.theta_lower;
-  s->arg[94] = p->tilt_boom.theta_upper;
-  s->res[34] = s->buffers.tilt_boom.V;
-  s->res[35] = s->buffers.tilt_boom.V_r;
-  s->res[36] = s->buffers.tilt_boom.dV_r;
-  s->res[37] = s->buffers.tilt_boom.g_up;
-  s->res[38] = s->buffers.tilt_boom.F_star_r;
-  s->res[39] = s->buffers.tilt_boom.joint_rotation;
-  s->res[40] = s->buffers.tilt_boom.theta_next;
+  {88, IN_PARAMS(tilt_boom.origin_rotation)},
+  {89, IN_PARAMS(tilt_boom.origin_translation)},
+  {90, IN_PARAMS(tilt_boom.velocity_gain)},
+  {92, IN_PARAMS(tilt_boom.theta_rate_dt)},
+  {93, IN_PARAMS(tilt_boom.theta_lower)},
+  {94, IN_PARAMS(tilt_boom.theta_upper)},
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[95] = s->buffers.lift_boom.V;
-  s->arg[96] = s->buffers.lift_boom.V_r;
-  s->arg[97] = s->buffers.lift_boom.dV_r;
-  s->arg[98] = s->buffers.lift_boom.g_up;
-  s->arg[99] = &s->glue.sensors.q_tilt;
-  s->arg[100] = &s->glue.sensors.dq_tilt;
-  s->arg[101] = &s->buffers.references.dq_r_tilt;
-  s->arg[102] = &s->buffers.references.ddq_r_tilt;
-  s->arg[103] = p->tilt_boom.origin_rotation;
-  s->arg[104] = p->tilt_boom.origin_translation;
-  s->arg[105] = p->tilt_boom.velocity_gain;
-  s->arg[106] = p->tilt_boom.theta;
-  s->res[41] = s->buffers.tilt_boom.V;
-  s->res[42] = s->buffers.tilt_boom.V_r;
-  s->res[43] = s->buffers.tilt_boom.dV_r;
-  s->res[44] = s->buffers.tilt_boom.g_up;
-  s->res[45] = s->buffers.tilt_boom.F_star_r;
-  s->res[46] = s->buffers.tilt_boom.joint_rotation;
+  {103, IN_PARAMS(tilt_boom.origin_rotation)},
+  {104, IN_PARAMS(tilt_boom.origin_translation)},
+  {105, IN_PARAMS(tilt_boom.velocity_gain)},
+  {106, IN_PARAMS(tilt_boom.theta)},
   /* forward+adapt kernel of extension_forward_adapting */
-  s->arg[107] = s->buffers.tilt_boom.V;
-  s->arg[108] = s->buffers.tilt_boom.V_r;
-  s->arg[109] = s->buffers.tilt_boom.dV_r;
-  s->arg[110] = s->buffers.tilt_boom.g_up;
-  s->arg[111] = &s->glue.sensors.q_telescope;
-  s->arg[112] = &s->glue.sensors.dq_telescope;
-  s->arg[113] = &s->buffers.references.dq_r_telescope;
-  s->arg[114] = &s->buffers.references.ddq_r_telescope;
-  s->arg[115] = p->extension.origin_rotation;
-  s->arg[116] = p->extension.origin_translation;
-  s->arg[117] = p->extension.velocity_gain;
-  s->arg[118] = s->extension.theta_hat;
-  s->arg[119] = p->extension.theta_rate_dt;
-  s->arg[120] = p->extension.theta_lower;
-  s->arg[121] = p->extension.theta_upper;
-  s->res[47] = s->buffers.extension.V;
-  s->res[48] = s->buffers.extension.V_r;
-  s->res[49] = s->buffers.extension.dV_r;
-  s->res[50] = s->buffers.extension.g_up;
-  s->res[51] = s->buffers.extension.F_star_r;
-  s->res[52] = s->buffers.extension.joint_rotation;
-  s->res[53] = s->buffers.extension.theta_next;
+  {115, IN_PARAMS(extension.origin_rotation)},
+  {116, IN_PARAMS(extension.origin_translation)},
+  {117, IN_PARAMS(extension.velocity_gain)},
+  {119, IN_PARAMS(extension.theta_rate_dt)},
+  {120, IN_PARAMS(extension.theta_lower)},
+  {121, IN_PARAMS(extension.theta_upper)},
   /* forward kernel of extension_forward */
-  s->arg[122] = s->buffers.tilt_boom.V;
-  s->arg[123] = s->buffers.tilt_boom.V_r;
-  s->arg[124] = s->buffers.tilt_boom.dV_r;
-  s->arg[125] = s->buffers.tilt_boom.g_up;
-  s->arg[126] = &s->glue.sensors.q_telescope;
-  s->arg[127] = &s->glue.sensors.dq_telescope;
-  s->arg[128] = &s->buffers.references.dq_r_telescope;
-  s->arg[129] = &s->buffers.references.ddq_r_telescope;
-  s->arg[130] = p->extension.origin_rotation;
-  s->arg[131] = p->extension.origin_translation;
-  s->arg[132] = p->extension.velocity_gain;
-  s->arg[133] = p->extension.theta;
-  s->res[54] = s->buffers.extension.V;
-  s->res[55] = s->buffers.extension.V_r;
-  s->res[56] = s->buffers.extension.dV_r;
-  s->res[57] = s->buffers.extension.g_up;
-  s->res[58] = s->buffers.extension.F_star_r;
-  s->res[59] = s->buffers.extension.joint_rotation;
+  {130, IN_PARAMS(extension.origin_rotation)},
+  {131, IN_PARAMS(extension.origin_translation)},
+  {132, IN_PARAMS(extension.velocity_gain)},
+  {133, IN_PARAMS(extension.theta)},
   /* passive_chain kernel of grapple_link1_passive_chain */
-  s->arg[134] = s->buffers.extension.V;
-  s->arg[135] = s->buffers.extension.V_r;
-  s->arg[136] = s->buffers.extension.dV_r;
-  s->arg[137] = s->buffers.extension.g_up;
-  s->arg[138] = &s->glue.sensors.q_sway_1;
-  s->arg[139] = &s->glue.sensors.dq_sway_1;
-  s->arg[140] = p->grapple_link1.origin_rotation;
-  s->arg[141] = p->grapple_link1.origin_translation;
-  s->arg[142] = p->grapple_link1.velocity_gain;
-  s->arg[144] = &s->glue.sensors.q_sway_2;
-  s->arg[145] = &s->glue.sensors.dq_sway_2;
-  s->arg[146] = p->grapple_link2.origin_rotation;
-  s->arg[147] = p->grapple_link2.origin_translation;
-  s->arg[148] = p->grapple_link2.velocity_gain;
-  s->arg[150] = p->gripper.origin_rotation;
-  s->arg[151] = p->gripper.origin_translation;
-  s->arg[152] = p->gripper.velocity_gain;
-  s->res[60] = &s->buffers.grapple_link1.ddq_r_sway_1;
-  s->res[61] = &s->buffers.grapple_link1.ddq_r_sway_2;
+  {140, IN_PARAMS(grapple_link1.origin_rotation)},
+  {141, IN_PARAMS(grapple_link1.origin_translation)},
+  {142, IN_PARAMS(grapple_link1.velocity_gain)},
+  {146, IN_PARAMS(grapple_link2.origin_rotation)},
+  {147, IN_PARAMS(grapple_link2.origin_translation)},
+  {148, IN_PARAMS(grapple_link2.velocity_gain)},
+  {150, IN_PARAMS(gripper.origin_rotation)},
+  {151, IN_PARAMS(gripper.origin_translation)},
+  {152, IN_PARAMS(gripper.velocity_gain)},
   /* forward+adapt kernel of grapple_link1_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
-  s->arg[154] = s->buffers.extension.V;
-  s->arg[155] = s->buffers.extension.V_r;
-  s->arg[156] = s->buffers.extension.dV_r;
-  s->arg[157] = s->buffers.extension.g_up;
-  s->arg[158] = &s->glue.sensors.q_sway_1;
-  s->arg[159] = &s->glue.sensors.dq_sway_1;
-  s->arg[160] = &s->glue.sensors.dq_sway_1;
-  s->arg[161] = &s->buffers.grapple_link1.ddq_r_sway_1;
-  s->arg[162] = p->grapple_link1.origin_rotation;
-  s->arg[163] = p->grapple_link1.origin_translation;
-  s->arg[164] = p->grapple_link1.velocity_gain;
-  s->arg[165] = s->grapple_link1.theta_hat;
-  s->arg[166] = p->grapple_link1.theta_rate_dt;
-  s->arg[167] = p->grapple_link1.theta_lower;
-  s->arg[168] = p->grapple_link1.theta_upper;
-  s->res[62] = s->buffers.grapple_link1.V;
-  s->res[63] = s->buffers.grapple_link1.V_r;
-  s->res[64] = s->buffers.grapple_link1.dV_r;
-  s->res[65] = s->buffers.grapple_link1.g_up;
-  s->res[66] = s->buffers.grapple_link1.F_star_r;
-  s->res[67] = s->buffers.grapple_link1.joint_rotation;
-  s->res[68] = s->buffers.grapple_link1.theta_next;
+  {162, IN_PARAMS(grapple_link1.origin_rotation)},
+  {163, IN_PARAMS(grapple_link1.origin_translation)},
+  {164, IN_PARAMS(grapple_link1.velocity_gain)},
+  {166, IN_PARAMS(grapple_link1.theta_rate_dt)},
+  {167, IN_PARAMS(grapple_link1.theta_lower)},
+  {168, IN_PARAMS(grapple_link1.theta_upper)},
   /* forward kernel of grapple_link1_forward, running column_forward's code (identical C) */
-  s->arg[169] = s->buffers.extension.V;
-  s->arg[170] = s->buffers.extension.V_r;
-  s->arg[171] = s->buffers.extension.dV_r;
-  s->arg[172] = s->buffers.extension.g_up;
-  s->arg[173] = &s->glue.sensors.q_sway_1;
-  s->arg[174] = &s->glue.sensors.dq_sway_1;
-  s->arg[175] = &s->glue.sensors.dq_sway_1;
-  s->arg[176] = &s->buffers.grapple_link1.ddq_r_sway_1;
-  s->arg[177] = p->grapple_link1.origin_rotation;
-  s->arg[178] = p->grapple_link1.origin_translation;
-  s->arg[179] = p->grapple_link1.velocity_gain;
-  s->arg[180] = p->grapple_link1.theta;
-  s->res[69] = s->buffers.grapple_link1.V;
-  s->res[70] = s->buffers.grapple_link1.V_r;
-  s->res[71] = s->buffers.grapple_link1.dV_r;
-  s->res[72] = s->buffers.grapple_link1.g_up;
-  s->res[73] = s->buffers.grapple_link1.F_star_r;
-  s->res[74] = s->buffers.grapple_link1.joint_rotation;
+  {177, IN_PARAMS(grapple_link1.origin_rotation)},
+  {178, IN_PARAMS(grapple_link1.origin_translation)},
+  {179, IN_PARAMS(grapple_link1.velocity_gain)},
+  {180, IN_PARAMS(grapple_link1.theta)},
   /* forward+adapt kernel of grapple_link2_forward_adapting */
-  s->arg[181] = s->buffers.grapple_link1.V;
-  s->arg[182] = s->buffers.grapple_link1.V_r;
-  s->arg[183] = s->buffers.grapple_link1.dV_r;
-  s->arg[184] = s->buffers.grapple_link1.g_up;
-  s->arg[185] = &s->glue.sensors.q_sway_2;
-  s->arg[186] = &s->glue.sensors.dq_sway_2;
-  s->arg[187] = &s->glue.sensors.dq_sway_2;
-  s->arg[188] = &s->buffers.grapple_link1.ddq_r_sway_2;
-  s->arg[189] = p->grapple_link2.origin_rotation;
-  s->arg[190] = p->grapple_link2.origin_translation;
-  s->arg[191] = p->grapple_link2.velocity_gain;
-  s->arg[192] = s->grapple_link2.theta_hat;
-  s->arg[193] = p->grapple_link2.theta_rate_dt;
-  s->arg[194] = p->grapple_link2.theta_lower;
-  s->arg[195] = p->grapple_link2.theta_upper;
-  s->res[75] = s->buffers.grapple_link2.V;
-  s->res[76] = s->buffers.grapple_link2.V_r;
-  s->res[77] = s->buffers.grapple_link2.dV_r;
-  s->res[78] = s->buffers.grapple_link2.g_up;
-  s->res[79] = s->buffers.grapple_link2.F_star_r;
-  s->res[80] = s->buffers.grapple_link2.joint_rotation;
-  s->res[81] = s->buffers.grapple_link2.theta_next;
+  {189, IN_PARAMS(grapple_link2.origin_rotation)},
+  {190, IN_PARAMS(grapple_link2.origin_translation)},
+  {191, IN_PARAMS(grapple_link2.velocity_gain)},
+  {193, IN_PARAMS(grapple_link2.theta_rate_dt)},
+  {194, IN_PARAMS(grapple_link2.theta_lower)},
+  {195, IN_PARAMS(grapple_link2.theta_upper)},
   /* forward kernel of grapple_link2_forward */
-  s->arg[196] = s->buffers.grapple_link1.V;
-  s->arg[197] = s->buffers.grapple_link1.V_r;
-  s->arg[198] = s->buffers.grapple_link1.dV_r;
-  s->arg[199] = s->buffers.grapple_link1.g_up;
-  s->arg[200] = &s->glue.sensors.q_sway_2;
-  s->arg[201] = &s->glue.sensors.dq_sway_2;
-  s->arg[202] = &s->glue.sensors.dq_sway_2;
-  s->arg[203] = &s->buffers.grapple_link1.ddq_r_sway_2;
-  s->arg[204] = p->grapple_link2.origin_rotation;
-  s->arg[205] = p->grapple_link2.origin_translation;
-  s->arg[206] = p->grapple_link2.velocity_gain;
-  s->arg[207] = p->grapple_link2.theta;
-  s->res[82] = s->buffers.grapple_link2.V;
-  s->res[83] = s->buffers.grapple_link2.V_r;
-  s->res[84] = s->buffers.grapple_link2.dV_r;
-  s->res[85] = s->buffers.grapple_link2.g_up;
-  s->res[86] = s->buffers.grapple_link2.F_star_r;
-  s->res[87] = s->buffers.grapple_link2.joint_rotation;
+  {204, IN_PARAMS(grapple_link2.origin_rotation)},
+  {205, IN_PARAMS(grapple_link2.origin_translation)},
+  {206, IN_PARAMS(grapple_link2.velocity_gain)},
+  {207, IN_PARAMS(grapple_link2.theta)},
   /* forward+adapt kernel of gripper_forward_adapting */
-  s->arg[208] = s->buffers.grapple_link2.V;
-  s->arg[209] = s->buffers.grapple_link2.V_r;
-  s->arg[210] = s->buffers.grapple_link2.dV_r;
-  s->arg[211] = s->buffers.grapple_link2.g_up;
-  s->arg[212] = p->gripper.origin_rotation;
-  s->arg[213] = p->gripper.origin_translation;
-  s->arg[214] = p->gripper.velocity_gain;
-  s->arg[215] = s->gripper.theta_hat;
-  s->arg[216] = p->gripper.theta_rate_dt;
-  s->arg[217] = p->gripper.theta_lower;
-  s->arg[218] = p->gripper.theta_upper;
-  s->res[88] = s->buffers.gripper.V;
-  s->res[89] = s->buffers.gripper.V_r;
-  s->res[90] = s->buffers.gripper.dV_r;
-  s->res[91] = s->buffers.gripper.g_up;
-  s->res[92] = s->buffers.gripper.F_star_r;
-  s->res[93] = s->buffers.gripper.theta_next;
+  {212, IN_PARAMS(gripper.origin_rotation)},
+  {213, IN_PARAMS(gripper.origin_translation)},
+  {214, IN_PARAMS(gripper.velocity_gain)},
+  {216, IN_PARAMS(gripper.theta_rate_dt)},
+  {217, IN_PARAMS(gripper.theta_lower)},
+  {218, IN_PARAMS(gripper.theta_upper)},
   /* forward kernel of gripper_forward */
-  s->arg[219] = s->buffers.grapple_link2.V;
-  s->arg[220] = s->buffers.grapple_link2.V_r;
-  s->arg[221] = s->buffers.grapple_link2.dV_r;
-  s->arg[222] = s->buffers.grapple_link2.g_up;
-  s->arg[223] = p->gripper.origin_rotation;
-  s->arg[224] = p->gripper.origin_translation;
-  s->arg[225] = p->gripper.velocity_gain;
-  s->arg[226] = p->gripper.theta;
-  s->res[94] = s->buffers.gripper.V;
-  s->res[95] = s->buffers.gripper.V_r;
-  s->res[96] = s->buffers.gripper.dV_r;
-  s->res[97] = s->buffers.gripper.g_up;
-  s->res[98] = s->buffers.gripper.F_star_r;
+  {223, IN_PARAMS(gripper.origin_rotation)},
+  {224, IN_PARAMS(gripper.origin_translation)},
+  {225, IN_PARAMS(gripper.velocity_gain)},
+  {226, IN_PARAMS(gripper.theta)},
   /* backward kernel of gripper_backward */
-  s->arg[227] = s->buffers.gripper.F_star_r;
-  s->arg[228] = p->gripper.origin_rotation;
-  s->arg[229] = p->gripper.origin_translation;
-  s->res[99] = s->buffers.gripper.F_r;
-  s->res[100] = s->buffers.gripper.to_parent;
+  {228, IN_PARAMS(gripper.origin_rotation)},
+  {229, IN_PARAMS(gripper.origin_translation)},
   /* backward kernel of grapple_link2_backward */
-  s->arg[230] = s->buffers.grapple_link2.joint_rotation;
-  s->arg[231] = s->buffers.grapple_link2.F_star_r;
-  s->arg[232] = s->buffers.grapple_link2.child_sum;
-  s->arg[233] = p->grapple_link2.origin_rotation;
-  s->arg[234] = p->grapple_link2.origin_translation;
-  s->res[101] = s->buffers.grapple_link2.F_r;
-  s->res[102] = &s->buffers.grapple_link2.tau_r;
-  s->res[103] = s->buffers.grapple_link2.to_parent;
+  {233, IN_PARAMS(grapple_link2.origin_rotation)},
+  {234, IN_PARAMS(grapple_link2.origin_translation)},
   /* backward kernel of grapple_link1_backward, running column_backward's code (identical C) */
-  s->arg[235] = s->buffers.grapple_link1.joint_rotation;
-  s->arg[236] = s->buffers.grapple_link1.F_star_r;
-  s->arg[237] = s->buffers.grapple_link1.child_sum;
-  s->arg[238] = p->grapple_link1.origin_rotation;
-  s->arg[239] = p->grapple_link1.origin_translation;
-  s->res[104] = s->buffers.grapple_link1.F_r;
-  s->res[105] = &s->buffers.grapple_link1.tau_r;
-  s->res[106] = s->buffers.grapple_link1.to_parent;
+  {238, IN_PARAMS(grapple_link1.origin_rotation)},
+  {239, IN_PARAMS(grapple_link1.origin_translation)},
   /* backward kernel of extension_backward_folded */
-  s->arg[240] = &s->glue.sensors.q_telescope;
-  s->arg[241] = s->buffers.extension.joint_rotation;
-  s->arg[242] = s->buffers.extension.F_star_r;
-  s->arg[243] = s->buffers.extension.child_sum;
-  s->arg[244] = p->extension.origin_rotation;
-  s->arg[245] = p->extension.origin_translation;
-  s->res[107] = s->buffers.extension.F_r;
-  s->res[108] = &s->buffers.extension.tau_r;
-  s->res[109] = s->buffers.extension.to_parent;
+  {244, IN_PARAMS(extension.origin_rotation)},
+  {245, IN_PARAMS(extension.origin_translation)},
   /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
-  s->arg[246] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[247] = s->buffers.tilt_boom.F_star_r;
-  s->arg[248] = s->buffers.tilt_boom.child_sum;
-  s->arg[249] = p->tilt_boom.origin_rotation;
-  s->arg[250] = p->tilt_boom.origin_translation;
-  s->res[110] = s->buffers.tilt_boom.F_r;
-  s->res[111] = &s->buffers.tilt_boom.tau_r;
-  s->res[112] = s->buffers.tilt_boom.to_parent;
+  {249, IN_PARAMS(tilt_boom.origin_rotation)},
+  {250, IN_PARAMS(tilt_boom.origin_translation)},
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[251] = s->buffers.lift_boom.joint_rotation;
-  s->arg[252] = s->buffers.lift_boom.F_star_r;
-  s->arg[253] = s->buffers.lift_boom.child_sum;
-  s->arg[254] = p->lift_boom.origin_rotation;
-  s->arg[255] = p->lift_boom.origin_translation;
-  s->res[113] = s->buffers.lift_boom.F_r;
-  s->res[114] = &s->buffers.lift_boom.tau_r;
-  s->res[115] = s->buffers.lift_boom.to_parent;
+  {254, IN_PARAMS(lift_boom.origin_rotation)},
+  {255, IN_PARAMS(lift_boom.origin_translation)},
   /* backward kernel of column_backward */
-  s->arg[256] = s->buffers.column.joint_rotation;
-  s->arg[257] = s->buffers.column.F_star_r;
-  s->arg[258] = s->buffers.column.child_sum;
-  s->arg[259] = p->column.origin_rotation;
-  s->arg[260] = p->column.origin_translation;
-  s->res[116] = s->buffers.column.F_r;
-  s->res[117] = &s->buffers.column.tau_r;
-  s->res[118] = s->buffers.column.to_parent;
+  {259, IN_PARAMS(column.origin_rotation)},
+  {260, IN_PARAMS(column.origin_translation)},
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
-  s->arg[261] = &s->glue.sensors.q_slew;
-  s->arg[262] = &s->glue.sensors.dq_slew;
-  s->arg[263] = &s->buffers.references.dq_r_slew;
-  s->arg[264] = &s->buffers.references.ddq_r_slew;
-  s->arg[265] = &s->buffers.column.tau_r;
-  s->arg[266] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[267] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[268] = &s->glue.sensors.p_s;
-  s->arg[269] = &s->glue.sensors.p_t;
-  s->arg[270] = &s->primed;
-  s->arg[271] = &s->slew_actuator.f_pr_previous;
-  s->arg[272] = &s->slew_actuator.df_pr_previous;
-  s->arg[273] = &p->slew_actuator.gear_ratio;
-  s->arg[274] = &p->slew_actuator.rack_mass;
-  s->arg[275] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[276] = &p->slew_actuator.area_a;
-  s->arg[277] = &p->slew_actuator.area_b;
-  s->arg[278] = &p->slew_actuator.stroke;
-  s->arg[279] = &p->slew_actuator.dead_volume_a;
-  s->arg[280] = &p->slew_actuator.dead_volume_b;
-  s->arg[281] = &p->slew_actuator.force_gain;
-  s->arg[282] = &p->slew_actuator.velocity_gain;
-  s->arg[283] = &p->slew_actuator.friction_smoothing;
-  s->arg[284] = s->slew_actuator.friction_hat;
-  s->arg[285] = &p->slew_actuator.friction_adapt;
-  s->arg[286] = p->slew_actuator.friction_rate_dt;
-  s->arg[287] = p->slew_actuator.friction_lower;
-  s->arg[288] = p->slew_actuator.friction_upper;
-  s->arg[290] = &p->slew_actuator.cylinder_adapt;
-  s->arg[291] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[292] = p->slew_actuator.cylinder_lower;
-  s->arg[293] = p->slew_actuator.cylinder_upper;
-  s->arg[295] = &p->slew_actuator.valve_coefficients_adapt;
-  s->arg[296] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[297] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[298] = p->slew_actuator.valve_coefficients_upper;
-  s->arg[299] = &p->slew_actuator.sample_time;
-  s->arg[300] = &p->slew_actuator.derivative_filter;
-  s->arg[301] = &p->slew_actuator.pressure_margin;
-  s->arg[302] = &p->slew_actuator.stroke_margin;
-  s->res[119] = &s->buffers.slew_actuator.u;
-  s->res[120] = &s->buffers.slew_actuator.f_pr;
-  s->res[121] = &s->buffers.slew_actuator.f_p;
-  s->res[122] = &s->buffers.slew_actuator.x;
-  s->res[123] = &s->buffers.slew_actuator.dx_r;
-  s->res[124] = s->buffers.slew_actuator.flags;
-  s->res[125] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[126] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[127] = s->buffers.slew_actuator.s_friction;
-  s->res[128] = s->buffers.slew_actuator.s_cylinder;
-  s->res[129] = s->buffers.slew_actuator.s_valve_coefficients;
-  s->res[130] = s->buffers.slew_actuator.friction_next;
+  {273, IN_PARAMS(slew_actuator.gear_ratio)},
+  {274, IN_PARAMS(slew_actuator.rack_mass)},
+  {275, IN_PARAMS(slew_actuator.rack_velocity_gain)},
+  {276, IN_PARAMS(slew_actuator.area_a)},
+  {277, IN_PARAMS(slew_actuator.area_b)},
+  {278, IN_PARAMS(slew_actuator.stroke)},
+  {279, IN_PARAMS(slew_actuator.dead_volume_a)},
+  {280, IN_PARAMS(slew_actuator.dead_volume_b)},
+  {281, IN_PARAMS(slew_actuator.force_gain)},
+  {282, IN_PARAMS(slew_actuator.velocity_gain)},
+  {283, IN_PARAMS(slew_actuator.friction_smoothing)},
+  {285, IN_PARAMS(slew_actuator.friction_adapt)},
+  {286, IN_PARAMS(slew_actuator.friction_rate_dt)},
+  {287, IN_PARAMS(slew_actuator.friction_lower)},
+  {288, IN_PARAMS(slew_actuator.friction_upper)},
+  {290, IN_PARAMS(slew_actuator.cylinder_adapt)},
+  {291, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {292, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {293, IN_PARAMS(slew_actuator.cylinder_upper)},
+  {295, IN_PARAMS(slew_actuator.valve_coefficients_adapt)},
+  {296, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {297, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {298, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
+  {299, IN_PARAMS(slew_actuator.sample_time)},
+  {300, IN_PARAMS(slew_actuator.derivative_filter)},
+  {301, IN_PARAMS(slew_actuator.pressure_margin)},
+  {302, IN_PARAMS(slew_actuator.stroke_margin)},
   /* control kernel of slew_actuator_control */
-  s->arg[303] = &s->glue.sensors.q_slew;
-  s->arg[304] = &s->glue.sensors.dq_slew;
-  s->arg[305] = &s->buffers.references.dq_r_slew;
-  s->arg[306] = &s->buffers.references.ddq_r_slew;
-  s->arg[307] = &s->buffers.column.tau_r;
-  s->arg[308] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[309] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[310] = &s->glue.sensors.p_s;
-  s->arg[311] = &s->glue.sensors.p_t;
-  s->arg[312] = &s->primed;
-  s->arg[313] = &s->slew_actuator.f_pr_previous;
-  s->arg[314] = &s->slew_actuator.df_pr_previous;
-  s->arg[315] = &p->slew_actuator.gear_ratio;
-  s->arg[316] = &p->slew_actuator.rack_mass;
-  s->arg[317] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[318] = &p->slew_actuator.area_a;
-  s->arg[319] = &p->slew_actuator.area_b;
-  s->arg[320] = &p->slew_actuator.stroke;
-  s->arg[321] = &p->slew_actuator.dead_volume_a;
-  s->arg[322] = &p->slew_actuator.dead_volume_b;
-  s->arg[323] = &p->slew_actuator.force_gain;
-  s->arg[324] = &p->slew_actuator.velocity_gain;
-  s->arg[325] = &p->slew_actuator.friction_smoothing;
-  s->arg[326] = p->slew_actuator.friction;
-  s->arg[327] = &p->slew_actuator.friction_adapt;
-  s->arg[328] = p->slew_actuator.friction_rate_dt;
-  s->arg[329] = p->slew_actuator.friction_lower;
-  s->arg[330] = p->slew_actuator.friction_upper;
-  s->arg[332] = &p->slew_actuator.cylinder_adapt;
-  s->arg[333] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[334] = p->slew_actuator.cylinder_lower;
-  s->arg[335] = p->slew_actuator.cylinder_upper;
-  s->arg[337] = &p->slew_actuator.valve_coefficients_adapt;
-  s->arg[338] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[339] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[340] = p->slew_actuator.valve_coefficients_upper;
-  s->arg[341] = &p->slew_actuator.sample_time;
-  s->arg[342] = &p->slew_actuator.derivative_filter;
-  s->arg[343] = &p->slew_actuator.pressure_margin;
-  s->arg[344] = &p->slew_actuator.stroke_margin;
-  s->res[131] = &s->buffers.slew_actuator.u;
-  s->res[132] = &s->buffers.slew_actuator.f_pr;
-  s->res[133] = &s->buffers.slew_actuator.f_p;
-  s->res[134] = &s->buffers.slew_actuator.x;
-  s->res[135] = &s->buffers.slew_actuator.dx_r;
-  s->res[136] = s->buffers.slew_actuator.flags;
-  s->res[137] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[138] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[139] = s->buffers.slew_actuator.s_friction;
-  s->res[140] = s->buffers.slew_actuator.s_cylinder;
-  s->res[141] = s->buffers.slew_actuator.s_valve_coefficients;
+  {315, IN_PARAMS(slew_actuator.gear_ratio)},
+  {316, IN_PARAMS(slew_actuator.rack_mass)},
+  {317, IN_PARAMS(slew_actuator.rack_velocity_gain)},
+  {318, IN_PARAMS(slew_actuator.area_a)},
+  {319, IN_PARAMS(slew_actuator.area_b)},
+  {320, IN_PARAMS(slew_actuator.stroke)},
+  {321, IN_PARAMS(slew_actuator.dead_volume_a)},
+  {322, IN_PARAMS(slew_actuator.dead_volume_b)},
+  {323, IN_PARAMS(slew_actuator.force_gain)},
+  {324, IN_PARAMS(slew_actuator.velocity_gain)},
+  {325, IN_PARAMS(slew_actuator.friction_smoothing)},
+  {326, IN_PARAMS(slew_actuator.friction)},
+  {327, IN_PARAMS(slew_actuator.friction_adapt)},
+  {328, IN_PARAMS(slew_actuator.friction_rate_dt)},
+  {329, IN_PARAMS(slew_actuator.friction_lower)},
+  {330, IN_PARAMS(slew_actuator.friction_upper)},
+  {332, IN_PARAMS(slew_actuator.cylinder_adapt)},
+  {333, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {334, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {335, IN_PARAMS(slew_actuator.cylinder_upper)},
+  {337, IN_PARAMS(slew_actuator.valve_coefficients_adapt)},
+  {338, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {339, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {340, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
+  {341, IN_PARAMS(slew_actuator.sample_time)},
+  {342, IN_PARAMS(slew_actuator.derivative_filter)},
+  {343, IN_PARAMS(slew_actuator.pressure_margin)},
+  {344, IN_PARAMS(slew_actuator.stroke_margin)},
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  s->arg[345] = &s->glue.sensors.q_lift;
-  s->arg[346] = &s->glue.sensors.dq_lift;
-  s->arg[347] = &s->buffers.references.dq_r_lift;
-  s->arg[348] = &s->buffers.references.ddq_r_lift;
-  s->arg[349] = &s->buffers.lift_boom.tau_r;
-  s->arg[350] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[351] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[352] = &s->glue.sensors.p_s;
-  s->arg[353] = &s->glue.sensors.p_t;
-  s->arg[354] = &s->primed;
-  s->arg[355] = &s->lift_cylinder.f_pr_previous;
-  s->arg[356] = &s->lift_cylinder.df_pr_previous;
-  s->arg[357] = &p->lift_cylinder.mount_a;
-  s->arg[358] = &p->lift_cylinder.mount_b;
-  s->arg[359] = &p->lift_cylinder.mount_phi0;
-  s->arg[360] = &p->lift_cylinder.closed_length;
-  s->arg[361] = &p->lift_cylinder.jacobian_sign;
-  s->arg[362] = &p->lift_cylinder.jacobian_min;
-  s->arg[363] = &p->lift_cylinder.area_a;
-  s->arg[364] = &p->lift_cylinder.area_b;
-  s->arg[365] = &p->lift_cylinder.stroke;
-  s->arg[366] = &p->lift_cylinder.dead_volume_a;
-  s->arg[367] = &p->lift_cylinder.dead_volume_b;
-  s->arg[368] = &p->lift_cylinder.force_gain;
-  s->arg[369] = &p->lift_cylinder.velocity_gain;
-  s->arg[370] = &p->lift_cylinder.friction_smoothing;
-  s->arg[371] = s->lift_cylinder.friction_hat;
-  s->arg[372] = &p->lift_cylinder.friction_adapt;
-  s->arg[373] = p->lift_cylinder.friction_rate_dt;
-  s->arg[374] = p->lift_cylinder.friction_lower;
-  s->arg[375] = p->lift_cylinder.friction_upper;
-  s->arg[377] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[378] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[379] = p->lift_cylinder.cylinder_lower;
-  s->arg[380] = p->lift_cylinder.cylinder_upper;
-  s->arg[382] = &p->lift_cylinder.valve_coefficients_adapt;
-  s->arg[383] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[384] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[385] = p->lift_cylinder.valve_coefficients_upper;
-  s->arg[386] = &p->lift_cylinder.sample_time;
-  s->arg[387] = &p->lift_cylinder.derivative_filter;
-  s->arg[388] = &p->lift_cylinder.pressure_margin;
-  s->arg[389] = &p->lift_cylinder.stroke_margin;
-  s->arg[390] = s->buffers.lift_boom.joint_rotation;
-  s->arg[391] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[142] = &s->buffers.lift_cylinder.u;
-  s->res[143] = &s->buffers.lift_cylinder.f_pr;
-  s->res[144] = &s->buffers.lift_cylinder.f_p;
-  s->res[145] = &s->buffers.lift_cylinder.x;
-  s->res[146] = &s->buffers.lift_cylinder.dx_r;
-  s->res[147] = s->buffers.lift_cylinder.flags;
-  s->res[148] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[149] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[150] = s->buffers.lift_cylinder.s_friction;
-  s->res[151] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[152] = s->buffers.lift_cylinder.s_valve_coefficients;
-  s->res[153] = s->buffers.lift_cylinder.friction_next;
+  {357, IN_PARAMS(lift_cylinder.mount_a)},
+  {358, IN_PARAMS(lift_cylinder.mount_b)},
+  {359, IN_PARAMS(lift_cylinder.mount_phi0)},
+  {360, IN_PARAMS(lift_cylinder.closed_length)},
+  {361, IN_PARAMS(lift_cylinder.jacobian_sign)},
+  {362, IN_PARAMS(lift_cylinder.jacobian_min)},
+  {363, IN_PARAMS(lift_cylinder.area_a)},
+  {364, IN_PARAMS(lift_cylinder.area_b)},
+  {365, IN_PARAMS(lift_cylinder.stroke)},
+  {366, IN_PARAMS(lift_cylinder.dead_volume_a)},
+  {367, IN_PARAMS(lift_cylinder.dead_volume_b)},
+  {368, IN_PARAMS(lift_cylinder.force_gain)},
+  {369, IN_PARAMS(lift_cylinder.velocity_gain)},
+  {370, IN_PARAMS(lift_cylinder.friction_smoothing)},
+  {372, IN_PARAMS(lift_cylinder.friction_adapt)},
+  {373, IN_PARAMS(lift_cylinder.friction_rate_dt)},
+  {374, IN_PARAMS(lift_cylinder.friction_lower)},
+  {375, IN_PARAMS(lift_cylinder.friction_upper)},
+  {377, IN_PARAMS(lift_cylinder.cylinder_adapt)},
+  {378, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {379, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {380, IN_PARAMS(lift_cylinder.cylinder_upper)},
+  {382, IN_PARAMS(lift_cylinder.valve_coefficients_adapt)},
+  {383, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {384, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {385, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
+  {386, IN_PARAMS(lift_cylinder.sample_time)},
+  {387, IN_PARAMS(lift_cylinder.derivative_filter)},
+  {388, IN_PARAMS(lift_cylinder.pressure_margin)},
+  {389, IN_PARAMS(lift_cylinder.stroke_margin)},
   /* control kernel of lift_cylinder_control_shared_trig */
-  s->arg[392] = &s->glue.sensors.q_lift;
-  s->arg[393] = &s->glue.sensors.dq_lift;
-  s->arg[394] = &s->buffers.references.dq_r_lift;
-  s->arg[395] = &s->buffers.references.ddq_r_lift;
-  s->arg[396] = &s->buffers.lift_boom.tau_r;
-  s->arg[397] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[398] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[399] = &s->glue.sensors.p_s;
-  s->arg[400] = &s->glue.sensors.p_t;
-  s->arg[401] = &s->primed;
-  s->arg[402] = &s->lift_cylinder.f_pr_previous;
-  s->arg[403] = &s->lift_cylinder.df_pr_previous;
-  s->arg[404] = &p->lift_cylinder.mount_a;
-  s->arg[405] = &p->lift_cylinder.mount_b;
-  s->arg[406] = &p->lift_cylinder.mount_phi0;
-  s->arg[407] = &p->lift_cylinder.closed_length;
-  s->arg[408] = &p->lift_cylinder.jacobian_sign;
-  s->arg[409] = &p->lift_cylinder.jacobian_min;
-  s->arg[410] = &p->lift_cylinder.area_a;
-  s->arg[411] = &p->lift_cylinder.area_b;
-  s->arg[412] = &p->lift_cylinder.stroke;
-  s->arg[413] = &p->lift_cylinder.dead_volume_a;
-  s->arg[414] = &p->lift_cylinder.dead_volume_b;
-  s->arg[415] = &p->lift_cylinder.force_gain;
-  s->arg[416] = &p->lift_cylinder.velocity_gain;
-  s->arg[417] = &p->lift_cylinder.friction_smoothing;
-  s->arg[418] = p->lift_cylinder.friction;
-  s->arg[419] = &p->lift_cylinder.friction_adapt;
-  s->arg[420] = p->lift_cylinder.friction_rate_dt;
-  s->arg[421] = p->lift_cylinder.friction_lower;
-  s->arg[422] = p->lift_cylinder.friction_upper;
-  s->arg[424] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[425] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[426] = p->lift_cylinder.cylinder_lower;
-  s->arg[427] = p->lift_cylinder.cylinder_upper;
-  s->arg[429] = &p->lift_cylinder.valve_coefficients_adapt;
-  s->arg[430] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[431] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[432] = p->lift_cylinder.valve_coefficients_upper;
-  s->arg[433] = &p->lift_cylinder.sample_time;
-  s->arg[434] = &p->lift_cylinder.derivative_filter;
-  s->arg[435] = &p->lift_cylinder.pressure_margin;
-  s->arg[436] = &p->lift_cylinder.stroke_margin;
-  s->arg[437] = s->buffers.lift_boom.joint_rotation;
-  s->arg[438] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[154] = &s->buffers.lift_cylinder.u;
-  s->res[155] = &s->buffers.lift_cylinder.f_pr;
-  s->res[156] = &s->buffers.lift_cylinder.f_p;
-  s->res[157] = &s->buffers.lift_cylinder.x;
-  s->res[158] = &s->buffers.lift_cylinder.dx_r;
-  s->res[159] = s->buffers.lift_cylinder.flags;
-  s->res[160] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[161] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[162] = s->buffers.lift_cylinder.s_friction;
-  s->res[163] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[164] = s->buffers.lift_cylinder.s_valve_coefficients;
+  {404, IN_PARAMS(lift_cylinder.mount_a)},
+  {405, IN_PARAMS(lift_cylinder.mount_b)},
+  {406, IN_PARAMS(lift_cylinder.mount_phi0)},
+  {407, IN_PARAMS(lift_cylinder.closed_length)},
+  {408, IN_PARAMS(lift_cylinder.jacobian_sign)},
+  {409, IN_PARAMS(lift_cylinder.jacobian_min)},
+  {410, IN_PARAMS(lift_cylinder.area_a)},
+  {411, IN_PARAMS(lift_cylinder.area_b)},
+  {412, IN_PARAMS(lift_cylinder.stroke)},
+  {413, IN_PARAMS(lift_cylinder.dead_volume_a)},
+  {414, IN_PARAMS(lift_cylinder.dead_volume_b)},
+  {415, IN_PARAMS(lift_cylinder.force_gain)},
+  {416, IN_PARAMS(lift_cylinder.velocity_gain)},
+  {417, IN_PARAMS(lift_cylinder.friction_smoothing)},
+  {418, IN_PARAMS(lift_cylinder.friction)},
+  {419, IN_PARAMS(lift_cylinder.friction_adapt)},
+  {420, IN_PARAMS(lift_cylinder.friction_rate_dt)},
+  {421, IN_PARAMS(lift_cylinder.friction_lower)},
+  {422, IN_PARAMS(lift_cylinder.friction_upper)},
+  {424, IN_PARAMS(lift_cylinder.cylinder_adapt)},
+  {425, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {426, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {427, IN_PARAMS(lift_cylinder.cylinder_upper)},
+  {429, IN_PARAMS(lift_cylinder.valve_coefficients_adapt)},
+  {430, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {431, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {432, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
+  {433, IN_PARAMS(lift_cylinder.sample_time)},
+  {434, IN_PARAMS(lift_cylinder.derivative_filter)},
+  {435, IN_PARAMS(lift_cylinder.pressure_margin)},
+  {436, IN_PARAMS(lift_cylinder.stroke_margin)},
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  s->arg[439] = &s->glue.sensors.q_tilt;
-  s->arg[440] = &s->glue.sensors.dq_tilt;
-  s->arg[441] = &s->buffers.references.dq_r_tilt;
-  s->arg[442] = &s->buffers.references.ddq_r_tilt;
-  s->arg[443] = &s->buffers.tilt_boom.tau_r;
-  s->arg[444] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[445] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[446] = &s->glue.sensors.p_s;
-  s->arg[447] = &s->glue.sensors.p_t;
-  s->arg[448] = &s->primed;
-  s->arg[449] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[450] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[451] = &p->tilt_cylinder.mount_a;
-  s->arg[452] = &p->tilt_cylinder.mount_b;
-  s->arg[453] = &p->tilt_cylinder.mount_phi0;
-  s->arg[454] = &p->tilt_cylinder.closed_length;
-  s->arg[455] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[456] = &p->tilt_cylinder.jacobian_min;
-  s->arg[457] = &p->tilt_cylinder.area_a;
-  s->arg[458] = &p->tilt_cylinder.area_b;
-  s->arg[459] = &p->tilt_cylinder.stroke;
-  s->arg[460] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[461] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[462] = &p->tilt_cylinder.force_gain;
-  s->arg[463] = &p->tilt_cylinder.velocity_gain;
-  s->arg[464] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[465] = s->tilt_cylinder.friction_hat;
-  s->arg[466] = &p->tilt_cylinder.friction_adapt;
-  s->arg[467] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[468] = p->tilt_cylinder.friction_lower;
-  s->arg[469] = p->tilt_cylinder.friction_upper;
-  s->arg[471] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[472] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[473] = p->tilt_cylinder.cylinder_lower;
-  s->arg[474] = p->tilt_cylinder.cylinder_upper;
-  s->arg[476] = &p->tilt_cylinder.valve_coefficients_adapt;
-  s->arg[477] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[478] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[479] = p->tilt_cylinder.valve_coefficients_upper;
-  s->arg[480] = &p->tilt_cylinder.sample_time;
-  s->arg[481] = &p->tilt_cylinder.derivative_filter;
-  s->arg[482] = &p->tilt_cylinder.pressure_margin;
-  s->arg[483] = &p->tilt_cylinder.stroke_margin;
-  s->arg[484] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[485] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[165] = &s->buffers.tilt_cylinder.u;
-  s->res[166] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[167] = &s->buffers.tilt_cylinder.f_p;
-  s->res[168] = &s->buffers.tilt_cylinder.x;
-  s->res[169] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[170] = s->buffers.tilt_cylinder.flags;
-  s->res[171] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[172] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[173] = s->buffers.tilt_cylinder.s_friction;
-  s->res[174] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[175] = s->buffers.tilt_cylinder.s_valve_coefficients;
-  s->res[176] = s->buffers.tilt_cylinder.friction_next;
+  {451, IN_PARAMS(tilt_cylinder.mount_a)},
+  {452, IN_PARAMS(tilt_cylinder.mount_b)},
+  {453, IN_PARAMS(tilt_cylinder.mount_phi0)},
+  {454, IN_PARAMS(tilt_cylinder.closed_length)},
+  {455, IN_PARAMS(tilt_cylinder.jacobian_sign)},
+  {456, IN_PARAMS(tilt_cylinder.jacobian_min)},
+  {457, IN_PARAMS(tilt_cylinder.area_a)},
+  {458, IN_PARAMS(tilt_cylinder.area_b)},
+  {459, IN_PARAMS(tilt_cylinder.stroke)},
+  {460, IN_PARAMS(tilt_cylinder.dead_volume_a)},
+  {461, IN_PARAMS(tilt_cylinder.dead_volume_b)},
+  {462, IN_PARAMS(tilt_cylinder.force_gain)},
+  {463, IN_PARAMS(tilt_cylinder.velocity_gain)},
+  {464, IN_PARAMS(tilt_cylinder.friction_smoothing)},
+  {466, IN_PARAMS(tilt_cylinder.friction_adapt)},
+  {467, IN_PARAMS(tilt_cylinder.friction_rate_dt)},
+  {468, IN_PARAMS(tilt_cylinder.friction_lower)},
+  {469, IN_PARAMS(tilt_cylinder.friction_upper)},
+  {471, IN_PARAMS(tilt_cylinder.cylinder_adapt)},
+  {472, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {473, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {474, IN_PARAMS(tilt_cylinder.cylinder_upper)},
+  {476, IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)},
+  {477, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {478, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {479, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
+  {480, IN_PARAMS(tilt_cylinder.sample_time)},
+  {481, IN_PARAMS(tilt_cylinder.derivative_filter)},
+  {482, IN_PARAMS(tilt_cylinder.pressure_margin)},
+  {483, IN_PARAMS(tilt_cylinder.stroke_margin)},
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  s->arg[486] = &s->glue.sensors.q_tilt;
-  s->arg[487] = &s->glue.sensors.dq_tilt;
-  s->arg[488] = &s->buffers.references.dq_r_tilt;
-  s->arg[489] = &s->buffers.references.ddq_r_tilt;
-  s->arg[490] = &s->buffers.tilt_boom.tau_r;
-  s->arg[491] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[492] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[493] = &s->glue.sensors.p_s;
-  s->arg[494] = &s->glue.sensors.p_t;
-  s->arg[495] = &s->primed;
-  s->arg[496] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[497] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[498] = &p->tilt_cylinder.mount_a;
-  s->arg[499] = &p->tilt_cylinder.mount_b;
-  s->arg[500] = &p->tilt_cylinder.mount_phi0;
-  s->arg[501] = &p->tilt_cylinder.closed_length;
-  s->arg[502] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[503] = &p->tilt_cylinder.jacobian_min;
-  s->arg[504] = &p->tilt_cylinder.area_a;
-  s->arg[505] = &p->tilt_cylinder.area_b;
-  s->arg[506] = &p->tilt_cylinder.stroke;
-  s->arg[507] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[508] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[509] = &p->tilt_cylinder.force_gain;
-  s->arg[510] = &p->tilt_cylinder.velocity_gain;
-  s->arg[511] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[512] = p->tilt_cylinder.friction;
-  s->arg[513] = &p->tilt_cylinder.friction_adapt;
-  s->arg[514] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[515] = p->tilt_cylinder.friction_lower;
-  s->arg[516] = p->tilt_cylinder.friction_upper;
-  s->arg[518] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[519] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[520] = p->tilt_cylinder.cylinder_lower;
-  s->arg[521] = p->tilt_cylinder.cylinder_upper;
-  s->arg[523] = &p->tilt_cylinder.valve_coefficients_adapt;
-  s->arg[524] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[525] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[526] = p->tilt_cylinder.valve_coefficients_upper;
-  s->arg[527] = &p->tilt_cylinder.sample_time;
-  s->arg[528] = &p->tilt_cylinder.derivative_filter;
-  s->arg[529] = &p->tilt_cylinder.pressure_margin;
-  s->arg[530] = &p->tilt_cylinder.stroke_margin;
-  s->arg[531] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[532] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[177] = &s->buffers.tilt_cylinder.u;
-  s->res[178] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[179] = &s->buffers.tilt_cylinder.f_p;
-  s->res[180] = &s->buffers.tilt_cylinder.x;
-  s->res[181] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[182] = s->buffers.tilt_cylinder.flags;
-  s->res[183] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[184] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[185] = s->buffers.tilt_cylinder.s_friction;
-  s->res[186] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[187] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  {498, IN_PARAMS(tilt_cylinder.mount_a)},
+  {499, IN_PARAMS(tilt_cylinder.mount_b)},
+  {500, IN_PARAMS(tilt_cylinder.mount_phi0)},
+  {501, IN_PARAMS(tilt_cylinder.closed_length)},
+  {502, IN_PARAMS(tilt_cylinder.jacobian_sign)},
+  {503, IN_PARAMS(tilt_cylinder.jacobian_min)},
+  {504, IN_PARAMS(tilt_cylinder.area_a)},
+  {505, IN_PARAMS(tilt_cylinder.area_b)},
+  {506, IN_PARAMS(tilt_cylinder.stroke)},
+  {507, IN_PARAMS(tilt_cylinder.dead_volume_a)},
+  {508, IN_PARAMS(tilt_cylinder.dead_volume_b)},
+  {509, IN_PARAMS(tilt_cylinder.force_gain)},
+  {510, IN_PARAMS(tilt_cylinder.velocity_gain)},
+  {511, IN_PARAMS(tilt_cylinder.friction_smoothing)},
+  {512, IN_PARAMS(tilt_cylinder.friction)},
+  {513, IN_PARAMS(tilt_cylinder.friction_adapt)},
+  {514, IN_PARAMS(tilt_cylinder.friction_rate_dt)},
+  {515, IN_PARAMS(tilt_cylinder.friction_lower)},
+  {516, IN_PARAMS(tilt_cylinder.friction_upper)},
+  {518, IN_PARAMS(tilt_cylinder.cylinder_adapt)},
+  {519, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {520, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {521, IN_PARAMS(tilt_cylinder.cylinder_upper)},
+  {523, IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)},
+  {524, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {525, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {526, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
+  {527, IN_PARAMS(tilt_cylinder.sample_time)},
+  {528, IN_PARAMS(tilt_cylinder.derivative_filter)},
+  {529, IN_PARAMS(tilt_cylinder.pressure_margin)},
+  {530, IN_PARAMS(tilt_cylinder.stroke_margin)},
   /* control+adapt_friction kernel of extension_cylinder_control_adapting */
-  s->arg[533] = &s->glue.sensors.q_telescope;
-  s->arg[534] = &s->glue.sensors.dq_telescope;
-  s->arg[535] = &s->buffers.references.dq_r_telescope;
-  s->arg[536] = &s->buffers.references.ddq_r_telescope;
-  s->arg[537] = &s->buffers.extension.tau_r;
-  s->arg[538] = &s->glue.sensors.p_a_extension_cylinder;
-  s->arg[539] = &s->glue.sensors.p_b_extension_cylinder;
-  s->arg[540] = &s->glue.sensors.p_s;
-  s->arg[541] = &s->glue.sensors.p_t;
-  s->arg[542] = &s->primed;
-  s->arg[543] = &s->extension_cylinder.f_pr_previous;
-  s->arg[544] = &s->extension_cylinder.df_pr_previous;
-  s->arg[545] = &p->extension_cylinder.offset;
-  s->arg[546] = &p->extension_cylinder.area_a;
-  s->arg[547] = &p->extension_cylinder.area_b;
-  s->arg[548] = &p->extension_cylinder.stroke;
-  s->arg[549] = &p->extension_cylinder.dead_volume_a;
-  s->arg[550] = &p->extension_cylinder.dead_volume_b;
-  s->arg[551] = &p->extension_cylinder.force_gain;
-  s->arg[552] = &p->extension_cylinder.velocity_gain;
-  s->arg[553] = &p->extension_cylinder.friction_smoothing;
-  s->arg[554] = s->extension_cylinder.friction_hat;
-  s->arg[555] = &p->extension_cylinder.friction_adapt;
-  s->arg[556] = p->extension_cylinder.friction_rate_dt;
-  s->arg[557] = p->extension_cylinder.friction_lower;
-  s->arg[558] = p->extension_cylinder.friction_upper;
-  s->arg[560] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[561] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[562] = p->extension_cylinder.cylinder_lower;
-  s->arg[563] = p->extension_cylinder.cylinder_upper;
-  s->arg[565] = &p->extension_cylinder.valve_coefficients_adapt;
-  s->arg[566] = p->extension_cylinder.valve_coefficients_rate_dt;
-  s->arg[567] = p->extension_cylinder.valve_coefficients_lower;
-  s->arg[568] = p->extension_cylinder.valve_coefficients_upper;
-  s->arg[569] = &p->extension_cylinder.sample_time;
-  s->arg[570] = &p->extension_cylinder.derivative_filter;
-  s->arg[571] = &p->extension_cylinder.pressure_margin;
-  s->arg[572] = &p->extension_cylinder.stroke_margin;
-  s->res[188] = &s->buffers.extension_cylinder.u;
-  s->res[189] = &s->buffers.extension_cylinder.f_pr;
-  s->res[190] = &s->buffers.extension_cylinder.f_p;
-  s->res[191] = &s->buffers.extension_cylinder.x;
-  s->res[192] = &s->buffers.extension_cylinder.dx_r;
-  s->res[193] = s->buffers.extension_cylinder.flags;
-  s->res[194] = &s->buffers.extension_cylinder.f_pr_next;
-  s->res[195] = &s->buffers.extension_cylinder.df_pr_next;
-  s->res[196] = s->buffers.extension_cylinder.s_friction;
-  s->res[197] = s->buffers.extension_cylinder.s_cylinder;
-  s->res[198] = s->buffers.extension_cylinder.s_valve_coefficients;
-  s->res[199] = s->buffers.extension_cylinder.friction_next;
+  {545, IN_PARAMS(extension_cylinder.offset)},
+  {546, IN_PARAMS(extension_cylinder.area_a)},
+  {547, IN_PARAMS(extension_cylinder.area_b)},
+  {548, IN_PARAMS(extension_cylinder.stroke)},
+  {549, IN_PARAMS(extension_cylinder.dead_volume_a)},
+  {550, IN_PARAMS(extension_cylinder.dead_volume_b)},
+  {551, IN_PARAMS(extension_cylinder.force_gain)},
+  {552, IN_PARAMS(extension_cylinder.velocity_gain)},
+  {553, IN_PARAMS(extension_cylinder.friction_smoothing)},
+  {555, IN_PARAMS(extension_cylinder.friction_adapt)},
+  {556, IN_PARAMS(extension_cylinder.friction_rate_dt)},
+  {557, IN_PARAMS(extension_cylinder.friction_lower)},
+  {558, IN_PARAMS(extension_cylinder.friction_upper)},
+  {560, IN_PARAMS(extension_cylinder.cylinder_adapt)},
+  {561, IN_PARAMS(extension_cylinder.cylinder_rate_dt)},
+  {562, IN_PARAMS(extension_cylinder.cylinder_lower)},
+  {563, IN_PARAMS(extension_cylinder.cylinder_upper)},
+  {565, IN_PARAMS(extension_cylinder.valve_coefficients_adapt)},
+  {566, IN_PARAMS(extension_cylinder.valve_coefficients_rate_dt)},
+  {567, IN_PARAMS(extension_cylinder.valve_coefficients_lower)},
+  {568, IN_PARAMS(extension_cylinder.valve_coefficients_upper)},
+  {569, IN_PARAMS(extension_cylinder.sample_time)},
+  {570, IN_PARAMS(extension_cylinder.derivative_filter)},
+  {571, IN_PARAMS(extension_cylinder.pressure_margin)},
+  {572, IN_PARAMS(extension_cylinder.stroke_margin)},
   /* control kernel of extension_cylinder_control */
-  s->arg[573] = &s->glue.sensors.q_telescope;
-  s->arg[574] = &s->glue.sensors.dq_telescope;
-  s->arg[575] = &s->buffers.references.dq_r_telescope;
-  s->arg[576] = &s->buffers.references.ddq_r_telescope;
-  s->arg[577] = &s->buffers.extension.tau_r;
-  s->arg[578] = &s->glue.sensors.p_a_extension_cylinder;
-  s->arg[579] = &s->glue.sensors.p_b_extension_cylinder;
-  s->arg[580] = &s->glue.sensors.p_s;
-  s->arg[581] = &s->glue.sensors.p_t;
-  s->arg[582] = &s->primed;
-  s->arg[583] = &s->extension_cylinder.f_pr_previous;
-  s->arg[584] = &s->extension_cylinder.df_pr_previous;
-  s->arg[585] = &p->extension_cylinder.offset;
-  s->arg[586] = &p->extension_cylinder.area_a;
-  s->arg[587] = &p->extension_cylinder.area_b;
-  s->arg[588] = &p->extension_cylinder.stroke;
-  s->arg[589] = &p->extension_cylinder.dead_volume_a;
-  s->arg[590] = &p->extension_cylinder.dead_volume_b;
-  s->arg[591] = &p->extension_cylinder.force_gain;
-  s->arg[592] = &p->extension_cylinder.velocity_gain;
-  s->arg[593] = &p->extension_cylinder.friction_smoothing;
-  s->arg[594] = p->extension_cylinder.friction;
-  s->arg[595] = &p->extension_cylinder.friction_adapt;
-  s->arg[596] = p->extension_cylinder.friction_rate_dt;
-  s->arg[597] = p->extension_cylinder.friction_lower;
-  s->arg[598] = p->extension_cylinder.friction_upper;
-  s->arg[600] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[601] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[602] = p->extension_cylinder.cylinder_lower;
-  s->arg[603] = p->extension_cylinder.cylinder_upper;
-  s->arg[605] = &p->extension_cylinder.valve_coefficients_adapt;
-  s->arg[606] = p->extension_cylinder.valve_coefficients_rate_dt;
-  s->arg[607] = p->extension_cylinder.valve_coefficients_lower;
-  s->arg[608] = p->extension_cylinder.valve_coefficients_upper;
-  s->arg[609] = &p->extension_cylinder.sample_time;
-  s->arg[610] = &p->extension_cylinder.derivative_filter;
-  s->arg[611] = &p->extension_cylinder.pressure_margin;
-  s->arg[612] = &p->extension_cylinder.stroke_margin;
-  s->res[200] = &s->buffers.extension_cylinder.u;
-  s->res[201] = &s->buffers.extension_cylinder.f_pr;
-  s->res[202] = &s->buffers.extension_cylinder.f_p;
-  s->res[203] = &s->buffers.extension_cylinder.x;
-  s->res[204] = &s->buffers.extension_cylinder.dx_r;
-  s->res[205] = s->buffers.extension_cylinder.flags;
-  s->res[206] = &s->buffers.extension_cylinder.f_pr_next;
-  s->res[207] = &s->buffers.extension_cylinder.df_pr_next;
-  s->res[208] = s->buffers.extension_cylinder.s_friction;
-  s->res[209] = s->buffers.extension_cylinder.s_cylinder;
-  s->res[210] = s->buffers.extension_cylinder.s_valve_coefficients;
+  {585, IN_PARAMS(extension_cylinder.offset)},
+  {586, IN_PARAMS(extension_cylinder.area_a)},
+  {587, IN_PARAMS(extension_cylinder.area_b)},
+  {588, IN_PARAMS(extension_cylinder.stroke)},
+  {589, IN_PARAMS(extension_cylinder.dead_volume_a)},
+  {590, IN_PARAMS(extension_cylinder.dead_volume_b)},
+  {591, IN_PARAMS(extension_cylinder.force_gain)},
+  {592, IN_PARAMS(extension_cylinder.velocity_gain)},
+  {593, IN_PARAMS(extension_cylinder.friction_smoothing)},
+  {594, IN_PARAMS(extension_cylinder.friction)},
+  {595, IN_PARAMS(extension_cylinder.friction_adapt)},
+  {596, IN_PARAMS(extension_cylinder.friction_rate_dt)},
+  {597, IN_PARAMS(extension_cylinder.friction_lower)},
+  {598, IN_PARAMS(extension_cylinder.friction_upper)},
+  {600, IN_PARAMS(extension_cylinder.cylinder_adapt)},
+  {601, IN_PARAMS(extension_cylinder.cylinder_rate_dt)},
+  {602, IN_PARAMS(extension_cylinder.cylinder_lower)},
+  {603, IN_PARAMS(extension_cylinder.cylinder_upper)},
+  {605, IN_PARAMS(extension_cylinder.valve_coefficients_adapt)},
+  {606, IN_PARAMS(extension_cylinder.valve_coefficients_rate_dt)},
+  {607, IN_PARAMS(extension_cylinder.valve_coefficients_lower)},
+  {608, IN_PARAMS(extension_cylinder.valve_coefficients_upper)},
+  {609, IN_PARAMS(extension_cylinder.sample_time)},
+  {610, IN_PARAMS(extension_cylinder.derivative_filter)},
+  {611, IN_PARAMS(extension_cylinder.pressure_margin)},
+  {612, IN_PARAMS(extension_cylinder.stroke_margin)},
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[614] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[615] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[616] = p->slew_actuator.cylinder_lower;
-  s->arg[617] = p->slew_actuator.cylinder_upper;
-  s->res[211] = s->buffers.slew_actuator.cylinder_next;
+  {615, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {616, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {617, IN_PARAMS(slew_actuator.cylinder_upper)},
   /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[619] = s->buffers.slew_actuator.s_valve_coefficients;
-  s->arg[620] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[621] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[622] = p->slew_actuator.valve_coefficients_upper;
-  s->res[212] = s->buffers.slew_actuator.valve_coefficients_next;
+  {620, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {621, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {622, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[624] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[625] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[626] = p->lift_cylinder.cylinder_lower;
-  s->arg[627] = p->lift_cylinder.cylinder_upper;
-  s->res[213] = s->buffers.lift_cylinder.cylinder_next;
+  {625, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {626, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {627, IN_PARAMS(lift_cylinder.cylinder_upper)},
   /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[629] = s->buffers.lift_cylinder.s_valve_coefficients;
-  s->arg[630] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[631] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[632] = p->lift_cylinder.valve_coefficients_upper;
-  s->res[214] = s->buffers.lift_cylinder.valve_coefficients_next;
+  {630, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {631, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {632, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[634] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[635] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[636] = p->tilt_cylinder.cylinder_lower;
-  s->arg[637] = p->tilt_cylinder.cylinder_upper;
-  s->res[215] = s->buffers.tilt_cylinder.cylinder_next;
+  {635, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {636, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {637, IN_PARAMS(tilt_cylinder.cylinder_upper)},
   /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[639] = s->buffers.tilt_cylinder.s_valve_coefficients;
-  s->arg[640] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[641] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[642] = p->tilt_cylinder.valve_coefficients_upper;
-  s->res[216] = s->buffers.tilt_cylinder.valve_coefficients_next;
+  {640, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {641, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {642, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[644] = s->buffers.extension_cylinder.s_cylinder;
-  s->arg[645] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[646] = p->extension_cylinder.cylinder_lower;
-  s->arg[647] = p->extension_cylinder.cylinder_upper;
-  s->res[217] = s->buffers.extension_cylinder.cylinder_next;
+  {645, IN_PARAMS(extension_cylinder.cylinder_rate_dt)},
+  {646, IN_PARAMS(extension_cylinder.cylinder_lower)},
+  {647, IN_PARAMS(extension_cylinder.cylinder_upper)},
   /* adapt_valve_coefficients kernel of extension_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[649] = s->buffers.extension_cylinder.s_valve_coefficients;
-  s->arg[650] = p->extension_cylinder.valve_coefficients_rate_dt;
-  s->arg[651] = p->extension_cylinder.valve_coefficients_lower;
-  s->arg[652] = p->extension_cylinder.valve_coefficients_upper;
-  s->res[218] = s->buffers.extension_cylinder.valve_coefficients_next;
+  {650, IN_PARAMS(extension_cylinder.valve_coefficients_rate_dt)},
+  {651, IN_PARAMS(extension_cylinder.valve_coefficients_lower)},
+  {652, IN_PARAMS(extension_cylinder.valve_coefficients_upper)},
+};
+static const struct pointer_binding arg_in_state[260] = { /* s->arg into the state */
+  /* reference kernel of references_tcp */
+  {1, IN_STATE(buffers.references.tcp_q)},
+  {2, IN_STATE(buffers.references.tcp_dq)},
+  {3, IN_STATE(buffers.references.tcp_x_d)},
+  {4, IN_STATE(buffers.references.tcp_dx_d)},
+  {5, IN_STATE(buffers.references.tcp_ddx_d)},
+  /* forward+adapt kernel of column_forward_folded_adapting */
+  {26, IN_STATE(buffers.base.V)},
+  {27, IN_STATE(buffers.base.V_r)},
+  {28, IN_STATE(buffers.base.dV_r)},
+  {29, IN_STATE(buffers.base.g_up)},
+  {30, IN_STATE(glue.sensors.q_slew)},
+  {31, IN_STATE(glue.sensors.dq_slew)},
+  {32, IN_STATE(buffers.references.dq_r_slew)},
+  {33, IN_STATE(buffers.references.ddq_r_slew)},
+  {37, IN_STATE(column.theta_hat)},
+  /* forward kernel of column_forward_folded */
+  {41, IN_STATE(buffers.base.V)},
+  {42, IN_STATE(buffers.base.V_r)},
+  {43, IN_STATE(buffers.base.dV_r)},
+  {44, IN_STATE(buffers.base.g_up)},
+  {45, IN_STATE(glue.sensors.q_slew)},
+  {46, IN_STATE(glue.sensors.dq_slew)},
+  {47, IN_STATE(buffers.references.dq_r_slew)},
+  {48, IN_STATE(buffers.references.ddq_r_slew)},
+  /* forward+adapt kernel of lift_boom_forward_adapting */
+  {53, IN_STATE(buffers.column.V)},
+  {54, IN_STATE(buffers.column.V_r)},
+  {55, IN_STATE(buffers.column.dV_r)},
+  {56, IN_STATE(buffers.column.g_up)},
+  {57, IN_STATE(glue.sensors.q_lift)},
+  {58, IN_STATE(glue.sensors.dq_lift)},
+  {59, IN_STATE(buffers.references.dq_r_lift)},
+  {60, IN_STATE(buffers.references.ddq_r_lift)},
+  {64, IN_STATE(lift_boom.theta_hat)},
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  {68, IN_STATE(buffers.column.V)},
+  {69, IN_STATE(buffers.column.V_r)},
+  {70, IN_STATE(buffers.column.dV_r)},
+  {71, IN_STATE(buffers.column.g_up)},
+  {72, IN_STATE(glue.sensors.q_lift)},
+  {73, IN_STATE(glue.sensors.dq_lift)},
+  {74, IN_STATE(buffers.references.dq_r_lift)},
+  {75, IN_STATE(buffers.references.ddq_r_lift)},
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  {80, IN_STATE(buffers.lift_boom.V)},
+  {81, IN_STATE(buffers.lift_boom.V_r)},
+  {82, IN_STATE(buffers.lift_boom.dV_r)},
+  {83, IN_STATE(buffers.lift_boom.g_up)},
+  {84, IN_STATE(glue.sensors.q_tilt)},
+  {85, IN_STATE(glue.sensors.dq_tilt)},
+  {86, IN_STATE(buffers.references.dq_r_tilt)},
+  {87, IN_STATE(buffers.references.ddq_r_tilt)},
+  {91, IN_STATE(tilt_boom.theta_hat)},
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  {95, IN_STATE(buffers.lift_boom.V)},
+  {96, IN_STATE(buffers.lift_boom.V_r)},
+  {97, IN_STATE(buffers.lift_boom.dV_r)},
+  {98, IN_STATE(buffers.lift_boom.g_up)},
+  {99, IN_STATE(glue.sensors.q_tilt)},
+  {100, IN_STATE(glue.sensors.dq_tilt)},
+  {101, IN_STATE(buffers.references.dq_r_tilt)},
+  {102, IN_STATE(buffers.references.ddq_r_tilt)},
+  /* forward+adapt kernel of extension_forward_adapting */
+  {107, IN_STATE(buffers.tilt_boom.V)},
+  {108, IN_STATE(buffers.tilt_boom.V_r)},
+  {109, IN_STATE(buffers.tilt_boom.dV_r)},
+  {110, IN_STATE(buffers.tilt_boom.g_up)},
+  {111, IN_STATE(glue.sensors.q_telescope)},
+  {112, IN_STATE(glue.sensors.dq_telescope)},
+  {113, IN_STATE(buffers.references.dq_r_telescope)},
+  {114, IN_STATE(buffers.references.ddq_r_telescope)},
+  {118, IN_STATE(extension.theta_hat)},
+  /* forward kernel of extension_forward */
+  {122, IN_STATE(buffers.tilt_boom.V)},
+  {123, IN_STATE(buffers.tilt_boom.V_r)},
+  {124, IN_STATE(buffers.tilt_boom.dV_r)},
+  {125, IN_STATE(buffers.tilt_boom.g_up)},
+  {126, IN_STATE(glue.sensors.q_telescope)},
+  {127, IN_STATE(glue.sensors.dq_telescope)},
+  {128, IN_STATE(buffers.references.dq_r_telescope)},
+  {129, IN_STATE(buffers.references.ddq_r_telescope)},
+  /* passive_chain kernel of grapple_link1_passive_chain */
+  {134, IN_STATE(buffers.extension.V)},
+  {135, IN_STATE(buffers.extension.V_r)},
+  {136, IN_STATE(buffers.extension.dV_r)},
+  {137, IN_STATE(buffers.extension.g_up)},
+  {138, IN_STATE(glue.sensors.q_sway_1)},
+  {139, IN_STATE(glue.sensors.dq_sway_1)},
+  {144, IN_STATE(glue.sensors.q_sway_2)},
+  {145, IN_STATE(glue.sensors.dq_sway_2)},
+  /* forward+adapt kernel of grapple_link1_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  {154, IN_STATE(buffers.extension.V)},
+  {155, IN_STATE(buffers.extension.V_r)},
+  {156, IN_STATE(buffers.extension.dV_r)},
+  {157, IN_STATE(buffers.extension.g_up)},
+  {158, IN_STATE(glue.sensors.q_sway_1)},
+  {159, IN_STATE(glue.sensors.dq_sway_1)},
+  {160, IN_STATE(glue.sensors.dq_sway_1)},
+  {161, IN_STATE(buffers.grapple_link1.ddq_r_sway_1)},
+  {165, IN_STATE(grapple_link1.theta_hat)},
+  /* forward kernel of grapple_link1_forward, running column_forward's code (identical C) */
+  {169, IN_STATE(buffers.extension.V)},
+  {170, IN_STATE(buffers.extension.V_r)},
+  {171, IN_STATE(buffers.extension.dV_r)},
+  {172, IN_STATE(buffers.extension.g_up)},
+  {173, IN_STATE(glue.sensors.q_sway_1)},
+  {174, IN_STATE(glue.sensors.dq_sway_1)},
+  {175, IN_STATE(glue.sensors.dq_sway_1)},
+  {176, IN_STATE(buffers.grapple_link1.ddq_r_sway_1)},
+  /* forward+adapt kernel of grapple_link2_forward_adapting */
+  {181, IN_STATE(buffers.grapple_link1.V)},
+  {182, IN_STATE(buffers.grapple_link1.V_r)},
+  {183, IN_STATE(buffers.grapple_link1.dV_r)},
+  {184, IN_STATE(buffers.grapple_link1.g_up)},
+  {185, IN_STATE(glue.sensors.q_sway_2)},
+  {186, IN_STATE(glue.sensors.dq_sway_2)},
+  {187, IN_STATE(glue.sensors.dq_sway_2)},
+  {188, IN_STATE(buffers.grapple_link1.ddq_r_sway_2)},
+  {192, IN_STATE(grapple_link2.theta_hat)},
+  /* forward kernel of grapple_link2_forward */
+  {196, IN_STATE(buffers.grapple_link1.V)},
+  {197, IN_STATE(buffers.grapple_link1.V_r)},
+  {198, IN_STATE(buffers.grapple_link1.dV_r)},
+  {199, IN_STATE(buffers.grapple_link1.g_up)},
+  {200, IN_STATE(glue.sensors.q_sway_2)},
+  {201, IN_STATE(glue.sensors.dq_sway_2)},
+  {202, IN_STATE(glue.sensors.dq_sway_2)},
+  {203, IN_STATE(buffers.grapple_link1.ddq_r_sway_2)},
+  /* forward+adapt kernel of gripper_forward_adapting */
+  {208, IN_STATE(buffers.grapple_link2.V)},
+  {209, IN_STATE(buffers.grapple_link2.V_r)},
+  {210, IN_STATE(buffers.grapple_link2.dV_r)},
+  {211, IN_STATE(buffers.grapple_link2.g_up)},
+  {215, IN_STATE(gripper.theta_hat)},
+  /* forward kernel of gripper_forward */
+  {219, IN_STATE(buffers.grapple_link2.V)},
+  {220, IN_STATE(buffers.grapple_link2.V_r)},
+  {221, IN_STATE(buffers.grapple_link2.dV_r)},
+  {222, IN_STATE(buffers.grapple_link2.g_up)},
+  /* backward kernel of gripper_backward */
+  {227, IN_STATE(buffers.gripper.F_star_r)},
+  /* backward kernel of grapple_link2_backward */
+  {230, IN_STATE(buffers.grapple_link2.joint_rotation)},
+  {231, IN_STATE(buffers.grapple_link2.F_star_r)},
+  {232, IN_STATE(buffers.grapple_link2.child_sum)},
+  /* backward kernel of grapple_link1_backward, running column_backward's code (identical C) */
+  {235, IN_STATE(buffers.grapple_link1.joint_rotation)},
+  {236, IN_STATE(buffers.grapple_link1.F_star_r)},
+  {237, IN_STATE(buffers.grapple_link1.child_sum)},
+  /* backward kernel of extension_backward_folded */
+  {240, IN_STATE(glue.sensors.q_telescope)},
+  {241, IN_STATE(buffers.extension.joint_rotation)},
+  {242, IN_STATE(buffers.extension.F_star_r)},
+  {243, IN_STATE(buffers.extension.child_sum)},
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
+  {246, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {247, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {248, IN_STATE(buffers.tilt_boom.child_sum)},
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
+  {251, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {252, IN_STATE(buffers.lift_boom.F_star_r)},
+  {253, IN_STATE(buffers.lift_boom.child_sum)},
+  /* backward kernel of column_backward */
+  {256, IN_STATE(buffers.column.joint_rotation)},
+  {257, IN_STATE(buffers.column.F_star_r)},
+  {258, IN_STATE(buffers.column.child_sum)},
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  {261, IN_STATE(glue.sensors.q_slew)},
+  {262, IN_STATE(glue.sensors.dq_slew)},
+  {263, IN_STATE(buffers.references.dq_r_slew)},
+  {264, IN_STATE(buffers.references.ddq_r_slew)},
+  {265, IN_STATE(buffers.column.tau_r)},
+  {266, IN_STATE(glue.sensors.p_a_slew_actuator)},
+  {267, IN_STATE(glue.sensors.p_b_slew_actuator)},
+  {268, IN_STATE(glue.sensors.p_s)},
+  {269, IN_STATE(glue.sensors.p_t)},
+  {270, IN_STATE(primed)},
+  {271, IN_STATE(slew_actuator.f_pr_previous)},
+  {272, IN_STATE(slew_actuator.df_pr_previous)},
+  {284, IN_STATE(slew_actuator.friction_hat)},
+  /* control kernel of slew_actuator_control */
+  {303, IN_STATE(glue.sensors.q_slew)},
+  {304, IN_STATE(glue.sensors.dq_slew)},
+  {305, IN_STATE(buffers.references.dq_r_slew)},
+  {306, IN_STATE(buffers.references.ddq_r_slew)},
+  {307, IN_STATE(buffers.column.tau_r)},
+  {308, IN_STATE(glue.sensors.p_a_slew_actuator)},
+  {309, IN_STATE(glue.sensors.p_b_slew_actuator)},
+  {310, IN_STATE(glue.sensors.p_s)},
+  {311, IN_STATE(glue.sensors.p_t)},
+  {312, IN_STATE(primed)},
+  {313, IN_STATE(slew_actuator.f_pr_previous)},
+  {314, IN_STATE(slew_actuator.df_pr_previous)},
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
+  {345, IN_STATE(glue.sensors.q_lift)},
+  {346, IN_STATE(glue.sensors.dq_lift)},
+  {347, IN_STATE(buffers.references.dq_r_lift)},
+  {348, IN_STATE(buffers.references.ddq_r_lift)},
+  {349, IN_STATE(buffers.lift_boom.tau_r)},
+  {350, IN_STATE(glue.sensors.p_a_lift_cylinder)},
+  {351, IN_STATE(glue.sensors.p_b_lift_cylinder)},
+  {352, IN_STATE(glue.sensors.p_s)},
+  {353, IN_STATE(glue.sensors.p_t)},
+  {354, IN_STATE(primed)},
+  {355, IN_STATE(lift_cylinder.f_pr_previous)},
+  {356, IN_STATE(lift_cylinder.df_pr_previous)},
+  {371, IN_STATE(lift_cylinder.friction_hat)},
+  {390, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {391, IN_STATE(buffers.lift_cylinder.mount_phi0_trig)},
+  /* control kernel of lift_cylinder_control_shared_trig */
+  {392, IN_STATE(glue.sensors.q_lift)},
+  {393, IN_STATE(glue.sensors.dq_lift)},
+  {394, IN_STATE(buffers.references.dq_r_lift)},
+  {395, IN_STATE(buffers.references.ddq_r_lift)},
+  {396, IN_STATE(buffers.lift_boom.tau_r)},
+  {397, IN_STATE(glue.sensors.p_a_lift_cylinder)},
+  {398, IN_STATE(glue.sensors.p_b_lift_cylinder)},
+  {399, IN_STATE(glue.sensors.p_s)},
+  {400, IN_STATE(glue.sensors.p_t)},
+  {401, IN_STATE(primed)},
+  {402, IN_STATE(lift_cylinder.f_pr_previous)},
+  {403, IN_STATE(lift_cylinder.df_pr_previous)},
+  {437, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {438, IN_STATE(buffers.lift_cylinder.mount_phi0_trig)},
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  {439, IN_STATE(glue.sensors.q_tilt)},
+  {440, IN_STATE(glue.sensors.dq_tilt)},
+  {441, IN_STATE(buffers.references.dq_r_tilt)},
+  {442, IN_STATE(buffers.references.ddq_r_tilt)},
+  {443, IN_STATE(buffers.tilt_boom.tau_r)},
+  {444, IN_STATE(glue.sensors.p_a_tilt_cylinder)},
+  {445, IN_STATE(glue.sensors.p_b_tilt_cylinder)},
+  {446, IN_STATE(glue.sensors.p_s)},
+  {447, IN_STATE(glue.sensors.p_t)},
+  {448, IN_STATE(primed)},
+  {449, IN_STATE(tilt_cylinder.f_pr_previous)},
+  {450, IN_STATE(tilt_cylinder.df_pr_previous)},
+  {465, IN_STATE(tilt_cylinder.friction_hat)},
+  {484, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {485, IN_STATE(buffers.tilt_cylinder.mount_phi0_trig)},
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  {486, IN_STATE(glue.sensors.q_tilt)},
+  {487, IN_STATE(glue.sensors.dq_tilt)},
+  {488, IN_STATE(buffers.references.dq_r_tilt)},
+  {489, IN_STATE(buffers.references.ddq_r_tilt)},
+  {490, IN_STATE(buffers.tilt_boom.tau_r)},
+  {491, IN_STATE(glue.sensors.p_a_tilt_cylinder)},
+  {492, IN_STATE(glue.sensors.p_b_tilt_cylinder)},
+  {493, IN_STATE(glue.sensors.p_s)},
+  {494, IN_STATE(glue.sensors.p_t)},
+  {495, IN_STATE(primed)},
+  {496, IN_STATE(tilt_cylinder.f_pr_previous)},
+  {497, IN_STATE(tilt_cylinder.df_pr_previous)},
+  {531, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {532, IN_STATE(buffers.tilt_cylinder.mount_phi0_trig)},
+  /* control+adapt_friction kernel of extension_cylinder_control_adapting */
+  {533, IN_STATE(glue.sensors.q_telescope)},
+  {534, IN_STATE(glue.sensors.dq_telescope)},
+  {535, IN_STATE(buffers.references.dq_r_telescope)},
+  {536, IN_STATE(buffers.references.ddq_r_telescope)},
+  {537, IN_STATE(buffers.extension.tau_r)},
+  {538, IN_STATE(glue.sensors.p_a_extension_cylinder)},
+  {539, IN_STATE(glue.sensors.p_b_extension_cylinder)},
+  {540, IN_STATE(glue.sensors.p_s)},
+  {541, IN_STATE(glue.sensors.p_t)},
+  {542, IN_STATE(primed)},
+  {543, IN_STATE(extension_cylinder.f_pr_previous)},
+  {544, IN_STATE(extension_cylinder.df_pr_previous)},
+  {554, IN_STATE(extension_cylinder.friction_hat)},
+  /* control kernel of extension_cylinder_control */
+  {573, IN_STATE(glue.sensors.q_telescope)},
+  {574, IN_STATE(glue.sensors.dq_telescope)},
+  {575, IN_STATE(buffers.references.dq_r_telescope)},
+  {576, IN_STATE(buffers.references.ddq_r_telescope)},
+  {577, IN_STATE(buffers.extension.tau_r)},
+  {578, IN_STATE(glue.sensors.p_a_extension_cylinder)},
+  {579, IN_STATE(glue.sensors.p_b_extension_cylinder)},
+  {580, IN_STATE(glue.sensors.p_s)},
+  {581, IN_STATE(glue.sensors.p_t)},
+  {582, IN_STATE(primed)},
+  {583, IN_STATE(extension_cylinder.f_pr_previous)},
+  {584, IN_STATE(extension_cylinder.df_pr_previous)},
+  /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
+  {614, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {619, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {624, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {629, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {634, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {639, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+  /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {644, IN_STATE(buffers.extension_cylinder.s_cylinder)},
+  /* adapt_valve_coefficients kernel of extension_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {649, IN_STATE(buffers.extension_cylinder.s_valve_coefficients)},
+};
+static const struct pointer_binding res_in_state[219] = { /* s->res into the state */
+  /* forward kernel of base_forward */
+  {0, IN_STATE(buffers.base.V)},
+  {1, IN_STATE(buffers.base.V_r)},
+  {2, IN_STATE(buffers.base.dV_r)},
+  {3, IN_STATE(buffers.base.g_up)},
+  /* reference kernel of references_tcp */
+  {4, IN_STATE(buffers.references.tcp_dq_r)},
+  {5, IN_STATE(buffers.references.tcp_ddq_r)},
+  {6, IN_STATE(buffers.references.tcp_position)},
+  {7, IN_STATE(buffers.references.tcp_singular)},
+  /* forward+adapt kernel of column_forward_folded_adapting */
+  {8, IN_STATE(buffers.column.V)},
+  {9, IN_STATE(buffers.column.V_r)},
+  {10, IN_STATE(buffers.column.dV_r)},
+  {11, IN_STATE(buffers.column.g_up)},
+  {12, IN_STATE(buffers.column.F_star_r)},
+  {13, IN_STATE(buffers.column.joint_rotation)},
+  {14, IN_STATE(buffers.column.theta_next)},
+  /* forward kernel of column_forward_folded */
+  {15, IN_STATE(buffers.column.V)},
+  {16, IN_STATE(buffers.column.V_r)},
+  {17, IN_STATE(buffers.column.dV_r)},
+  {18, IN_STATE(buffers.column.g_up)},
+  {19, IN_STATE(buffers.column.F_star_r)},
+  {20, IN_STATE(buffers.column.joint_rotation)},
+  /* forward+adapt kernel of lift_boom_forward_adapting */
+  {21, IN_STATE(buffers.lift_boom.V)},
+  {22, IN_STATE(buffers.lift_boom.V_r)},
+  {23, IN_STATE(buffers.lift_boom.dV_r)},
+  {24, IN_STATE(buffers.lift_boom.g_up)},
+  {25, IN_STATE(buffers.lift_boom.F_star_r)},
+  {26, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {27, IN_STATE(buffers.lift_boom.theta_next)},
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  {28, IN_STATE(buffers.lift_boom.V)},
+  {29, IN_STATE(buffers.lift_boom.V_r)},
+  {30, IN_STATE(buffers.lift_boom.dV_r)},
+  {31, IN_STATE(buffers.lift_boom.g_up)},
+  {32, IN_STATE(buffers.lift_boom.F_star_r)},
+  {33, IN_STATE(buffers.lift_boom.joint_rotation)},
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  {34, IN_STATE(buffers.tilt_boom.V)},
+  {35, IN_STATE(buffers.tilt_boom.V_r)},
+  {36, IN_STATE(buffers.tilt_boom.dV_r)},
+  {37, IN_STATE(buffers.tilt_boom.g_up)},
+  {38, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {39, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {40, IN_STATE(buffers.tilt_boom.theta_next)},
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  {41, IN_STATE(buffers.tilt_boom.V)},
+  {42, IN_STATE(buffers.tilt_boom.V_r)},
+  {43, IN_STATE(buffers.tilt_boom.dV_r)},
+  {44, IN_STATE(buffers.tilt_boom.g_up)},
+  {45, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {46, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  /* forward+adapt kernel of extension_forward_adapting */
+  {47, IN_STATE(buffers.extension.V)},
+  {48, IN_STATE(buffers.extension.V_r)},
+  {49, IN_STATE(buffers.extension.dV_r)},
+  {50, IN_STATE(buffers.extension.g_up)},
+  {51, IN_STATE(buffers.extension.F_star_r)},
+  {52, IN_STATE(buffers.extension.joint_rotation)},
+  {53, IN_STATE(buffers.extension.theta_next)},
+  /* forward kernel of extension_forward */
+  {54, IN_STATE(buffers.extension.V)},
+  {55, IN_STATE(buffers.extension.V_r)},
+  {56, IN_STATE(buffers.extension.dV_r)},
+  {57, IN_STATE(buffers.extension.g_up)},
+  {58, IN_STATE(buffers.extension.F_star_r)},
+  {59, IN_STATE(buffers.extension.joint_rotation)},
+  /* passive_chain kernel of grapple_link1_passive_chain */
+  {60, IN_STATE(buffers.grapple_link1.ddq_r_sway_1)},
+  {61, IN_STATE(buffers.grapple_link1.ddq_r_sway_2)},
+  /* forward+adapt kernel of grapple_link1_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  {62, IN_STATE(buffers.grapple_link1.V)},
+  {63, IN_STATE(buffers.grapple_link1.V_r)},
+  {64, IN_STATE(buffers.grapple_link1.dV_r)},
+  {65, IN_STATE(buffers.grapple_link1.g_up)},
+  {66, IN_STATE(buffers.grapple_link1.F_star_r)},
+  {67, IN_STATE(buffers.grapple_link1.joint_rotation)},
+  {68, IN_STATE(buffers.grapple_link1.theta_next)},
+  /* forward kernel of grapple_link1_forward, running column_forward's code (identical C) */
+  {69, IN_STATE(buffers.grapple_link1.V)},
+  {70, IN_STATE(buffers.grapple_link1.V_r)},
+  {71, IN_STATE(buffers.grapple_link1.dV_r)},
+  {72, IN_STATE(buffers.grapple_link1.g_up)},
+  {73, IN_STATE(buffers.grapple_link1.F_star_r)},
+  {74, IN_STATE(buffers.grapple_link1.joint_rotation)},
+  /* forward+adapt kernel of grapple_link2_forward_adapting */
+  {75, IN_STATE(buffers.grapple_link2.V)},
+  {76, IN_STATE(buffers.grapple_link2.V_r)},
+  {77, IN_STATE(buffers.grapple_link2.dV_r)},
+  {78, IN_STATE(buffers.grapple_link2.g_up)},
+  {79, IN_STATE(buffers.grapple_link2.F_star_r)},
+  {80, IN_STATE(buffers.grapple_link2.joint_rotation)},
+  {81, IN_STATE(buffers.grapple_link2.theta_next)},
+  /* forward kernel of grapple_link2_forward */
+  {82, IN_STATE(buffers.grapple_link2.V)},
+  {83, IN_STATE(buffers.grapple_link2.V_r)},
+  {84, IN_STATE(buffers.grapple_link2.dV_r)},
+  {85, IN_STATE(buffers.grapple_link2.g_up)},
+  {86, IN_STATE(buffers.grapple_link2.F_star_r)},
+  {87, IN_STATE(buffers.grapple_link2.joint_rotation)},
+  /* forward+adapt kernel of gripper_forward_adapting */
+  {88, IN_STATE(buffers.gripper.V)},
+  {89, IN_STATE(buffers.gripper.V_r)},
+  {90, IN_STATE(buffers.gripper.dV_r)},
+  {91, IN_STATE(buffers.gripper.g_up)},
+  {92, IN_STATE(buffers.gripper.F_star_r)},
+  {93, IN_STATE(buffers.gripper.theta_next)},
+  /* forward kernel of gripper_forward */
+  {94, IN_STATE(buffers.gripper.V)},
+  {95, IN_STATE(buffers.gripper.V_r)},
+  {96, IN_STATE(buffers.gripper.dV_r)},
+  {97, IN_STATE(buffers.gripper.g_up)},
+  {98, IN_STATE(buffers.gripper.F_star_r)},
+  /* backward kernel of gripper_backward */
+  {99, IN_STATE(buffers.gripper.F_r)},
+  {100, IN_STATE(buffers.gripper.to_parent)},
+  /* backward kernel of grapple_link2_backward */
+  {101, IN_STATE(buffers.grapple_link2.F_r)},
+  {102, IN_STATE(buffers.grapple_link2.tau_r)},
+  {103, IN_STATE(buffers.grapple_link2.to_parent)},
+  /* backward kernel of grapple_link1_backward, running column_backward's code (identical C) */
+  {104, IN_STATE(buffers.grapple_link1.F_r)},
+  {105, IN_STATE(buffers.grapple_link1.tau_r)},
+  {106, IN_STATE(buffers.grapple_link1.to_parent)},
+  /* backward kernel of extension_backward_folded */
+  {107, IN_STATE(buffers.extension.F_r)},
+  {108, IN_STATE(buffers.extension.tau_r)},
+  {109, IN_STATE(buffers.extension.to_parent)},
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
+  {110, IN_STATE(buffers.tilt_boom.F_r)},
+  {111, IN_STATE(buffers.tilt_boom.tau_r)},
+  {112, IN_STATE(buffers.tilt_boom.to_parent)},
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
+  {113, IN_STATE(buffers.lift_boom.F_r)},
+  {114, IN_STATE(buffers.lift_boom.tau_r)},
+  {115, IN_STATE(buffers.lift_boom.to_parent)},
+  /* backward kernel of column_backward */
+  {116, IN_STATE(buffers.column.F_r)},
+  {117, IN_STATE(buffers.column.tau_r)},
+  {118, IN_STATE(buffers.column.to_parent)},
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  {119, IN_STATE(buffers.slew_actuator.u)},
+  {120, IN_STATE(buffers.slew_actuator.f_pr)},
+  {121, IN_STATE(buffers.slew_actuator.f_p)},
+  {122, IN_STATE(buffers.slew_actuator.x)},
+  {123, IN_STATE(buffers.slew_actuator.dx_r)},
+  {124, IN_STATE(buffers.slew_actuator.flags)},
+  {125, IN_STATE(buffers.slew_actuator.f_pr_next)},
+  {126, IN_STATE(buffers.slew_actuator.df_pr_next)},
+  {127, IN_STATE(buffers.slew_actuator.s_friction)},
+  {128, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  {129, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  {130, IN_STATE(buffers.slew_actuator.friction_next)},
+  /* control kernel of slew_actuator_control */
+  {131, IN_STATE(buffers.slew_actuator.u)},
+  {132, IN_STATE(buffers.slew_actuator.f_pr)},
+  {133, IN_STATE(buffers.slew_actuator.f_p)},
+  {134, IN_STATE(buffers.slew_actuator.x)},
+  {135, IN_STATE(buffers.slew_actuator.dx_r)},
+  {136, IN_STATE(buffers.slew_actuator.flags)},
+  {137, IN_STATE(buffers.slew_actuator.f_pr_next)},
+  {138, IN_STATE(buffers.slew_actuator.df_pr_next)},
+  {139, IN_STATE(buffers.slew_actuator.s_friction)},
+  {140, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  {141, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
+  {142, IN_STATE(buffers.lift_cylinder.u)},
+  {143, IN_STATE(buffers.lift_cylinder.f_pr)},
+  {144, IN_STATE(buffers.lift_cylinder.f_p)},
+  {145, IN_STATE(buffers.lift_cylinder.x)},
+  {146, IN_STATE(buffers.lift_cylinder.dx_r)},
+  {147, IN_STATE(buffers.lift_cylinder.flags)},
+  {148, IN_STATE(buffers.lift_cylinder.f_pr_next)},
+  {149, IN_STATE(buffers.lift_cylinder.df_pr_next)},
+  {150, IN_STATE(buffers.lift_cylinder.s_friction)},
+  {151, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  {152, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  {153, IN_STATE(buffers.lift_cylinder.friction_next)},
+  /* control kernel of lift_cylinder_control_shared_trig */
+  {154, IN_STATE(buffers.lift_cylinder.u)},
+  {155, IN_STATE(buffers.lift_cylinder.f_pr)},
+  {156, IN_STATE(buffers.lift_cylinder.f_p)},
+  {157, IN_STATE(buffers.lift_cylinder.x)},
+  {158, IN_STATE(buffers.lift_cylinder.dx_r)},
+  {159, IN_STATE(buffers.lift_cylinder.flags)},
+  {160, IN_STATE(buffers.lift_cylinder.f_pr_next)},
+  {161, IN_STATE(buffers.lift_cylinder.df_pr_next)},
+  {162, IN_STATE(buffers.lift_cylinder.s_friction)},
+  {163, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  {164, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  {165, IN_STATE(buffers.tilt_cylinder.u)},
+  {166, IN_STATE(buffers.tilt_cylinder.f_pr)},
+  {167, IN_STATE(buffers.tilt_cylinder.f_p)},
+  {168, IN_STATE(buffers.tilt_cylinder.x)},
+  {169, IN_STATE(buffers.tilt_cylinder.dx_r)},
+  {170, IN_STATE(buffers.tilt_cylinder.flags)},
+  {171, IN_STATE(buffers.tilt_cylinder.f_pr_next)},
+  {172, IN_STATE(buffers.tilt_cylinder.df_pr_next)},
+  {173, IN_STATE(buffers.tilt_cylinder.s_friction)},
+  {174, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  {175, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+  {176, IN_STATE(buffers.tilt_cylinder.friction_next)},
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  {177, IN_STATE(buffers.tilt_cylinder.u)},
+  {178, IN_STATE(buffers.tilt_cylinder.f_pr)},
+  {179, IN_STATE(buffers.tilt_cylinder.f_p)},
+  {180, IN_STATE(buffers.tilt_cylinder.x)},
+  {181, IN_STATE(buffers.tilt_cylinder.dx_r)},
+  {182, IN_STATE(buffers.tilt_cylinder.flags)},
+  {183, IN_STATE(buffers.tilt_cylinder.f_pr_next)},
+  {184, IN_STATE(buffers.tilt_cylinder.df_pr_next)},
+  {185, IN_STATE(buffers.tilt_cylinder.s_friction)},
+  {186, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  {187, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+  /* control+adapt_friction kernel of extension_cylinder_control_adapting */
+  {188, IN_STATE(buffers.extension_cylinder.u)},
+  {189, IN_STATE(buffers.extension_cylinder.f_pr)},
+  {190, IN_STATE(buffers.extension_cylinder.f_p)},
+  {191, IN_STATE(buffers.extension_cylinder.x)},
+  {192, IN_STATE(buffers.extension_cylinder.dx_r)},
+  {193, IN_STATE(buffers.extension_cylinder.flags)},
+  {194, IN_STATE(buffers.extension_cylinder.f_pr_next)},
+  {195, IN_STATE(buffers.extension_cylinder.df_pr_next)},
+  {196, IN_STATE(buffers.extension_cylinder.s_friction)},
+  {197, IN_STATE(buffers.extension_cylinder.s_cylinder)},
+  {198, IN_STATE(buffers.extension_cylinder.s_valve_coefficients)},
+  {199, IN_STATE(buffers.extension_cylinder.friction_next)},
+  /* control kernel of extension_cylinder_control */
+  {200, IN_STATE(buffers.extension_cylinder.u)},
+  {201, IN_STATE(buffers.extension_cylinder.f_pr)},
+  {202, IN_STATE(buffers.extension_cylinder.f_p)},
+  {203, IN_STATE(buffers.extension_cylinder.x)},
+  {204, IN_STATE(buffers.extension_cylinder.dx_r)},
+  {205, IN_STATE(buffers.extension_cylinder.flags)},
+  {206, IN_STATE(buffers.extension_cylinder.f_pr_next)},
+  {207, IN_STATE(buffers.extension_cylinder.df_pr_next)},
+  {208, IN_STATE(buffers.extension_cylinder.s_friction)},
+  {209, IN_STATE(buffers.extension_cylinder.s_cylinder)},
+  {210, IN_STATE(buffers.extension_cylinder.s_valve_coefficients)},
+  /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
+  {211, IN_STATE(buffers.slew_actuator.cylinder_next)},
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {212, IN_STATE(buffers.slew_actuator.valve_coefficients_next)},
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {213, IN_STATE(buffers.lift_cylinder.cylinder_next)},
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {214, IN_STATE(buffers.lift_cylinder.valve_coefficients_next)},
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {215, IN_STATE(buffers.tilt_cylinder.cylinder_next)},
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {216, IN_STATE(buffers.tilt_cylinder.valve_coefficients_next)},
+  /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {217, IN_STATE(buffers.extension_cylinder.cylinder_next)},
+  /* adapt_valve_coefficients kernel of extension_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {218, IN_STATE(buffers.extension_cylinder.valve_coefficients_next)},
+};
+
+static void bind_tables(hiab033_grapple_state_t *s, const hiab033_grapple_params_t *p) {
+  int i;
+  for (i = 0; i < 366; ++i) {
+    s->arg[arg_in_params[i].slot] = (const VDC_REAL *)((const char *)p + arg_in_params[i].offset);
+  }
+  for (i = 0; i < 260; ++i) {
+    s->arg[arg_in_state[i].slot] = (const VDC_REAL *)((const char *)s + arg_in_state[i].offset);
+  }
+  for (i = 0; i < 219; ++i) {
+    s->res[res_in_state[i].slot] = (VDC_REAL *)((char *)s + res_in_state[i].offset);
+  }
+  (void)i;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }

@@ -6,6 +6,8 @@
  * torques), actuators (required piston force, valve command), then status, outputs
  * and the state update. No loop depends on data.
  */
+#include <stddef.h> /* offsetof, size_t: the set-up tables' byte offsets */
+
 #include "hiab033_motor_slew.h"
 
 #include "hiab033_motor_slew_base.h"
@@ -17,6 +19,10 @@
 #include "hiab033_motor_slew_lift_cylinder.h"
 #include "hiab033_motor_slew_tilt_cylinder.h"
 #include "hiab033_motor_slew_folded.h"
+
+/* byte offsets of members in the parameters and in the state (the set-up tables) */
+#define IN_PARAMS(member) offsetof(hiab033_motor_slew_params_t, member)
+#define IN_STATE(member) offsetof(hiab033_motor_slew_state_t, member)
 
 #define HIAB033_MOTOR_SLEW_STATE_MAGIC 1447314225u
 #define HIAB033_MOTOR_SLEW_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -345,242 +351,276 @@ static void safe_outputs(hiab033_motor_slew_outputs_t *out, uint32_t status) {
 unsigned long hiab033_motor_slew_sizeof_state(void) { return (unsigned long)sizeof(hiab033_motor_slew_state_t); }
 unsigned long hiab033_motor_slew_sizeof_params(void) { return (unsigned long)sizeof(hiab033_motor_slew_params_t); }
 
+/* init's parameter checks in order, one row each: the first that fails gives init's code
+ * (a table and one loop instead of one inlined loop per check: codegen/tables.py). */
+enum parameter_test { TEST_ALL_FINITE, TEST_ALL_POSITIVE, TEST_ALL_NONNEGATIVE, TEST_ALL_SWITCHES, TEST_ALL_SIGNS, TEST_ALL_POLES, TEST_IS_ROTATION, TEST_BOUNDS_ORDERED, TEST_ALL_WITHIN };
+struct parameter_check {
+  unsigned char test; /* enum parameter_test */
+  unsigned char code;
+  unsigned short count;
+  size_t at[3]; /* byte offsets in the parameters: values, lower, upper */
+};
+static const struct parameter_check parameter_checks[234] = {
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(base.gravity)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_slew)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_lift)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_tilt)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(column.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(column.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(column.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(column.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(lift_boom.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_boom.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(lift_boom.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_boom.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(tilt_boom.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_boom.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(tilt_boom.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_boom.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.gear_ratio)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.leakage)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_slew)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_lift)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_tilt)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(column.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(lift_boom.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(tilt_boom.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.gear_ratio)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(slew_actuator.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(lift_cylinder.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.stroke_margin)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(column.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(lift_boom.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(tilt_boom.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.leakage)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(slew_actuator.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(slew_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(lift_cylinder.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(lift_cylinder.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(lift_cylinder.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(lift_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(tilt_cylinder.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(tilt_cylinder.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(tilt_cylinder.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(tilt_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(column.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_boom.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_boom.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(lift_cylinder.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(tilt_cylinder.jacobian_sign)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(slew_actuator.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(lift_cylinder.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(tilt_cylinder.derivative_filter)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(column.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(lift_boom.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(tilt_boom.origin_rotation)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(column.theta_lower), IN_PARAMS(column.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(lift_boom.theta_lower), IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(tilt_boom.theta_lower), IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(slew_actuator.friction_lower), IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(slew_actuator.cylinder_lower), IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower), IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(lift_cylinder.friction_lower), IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(lift_cylinder.cylinder_lower), IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower), IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(tilt_cylinder.friction_lower), IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(tilt_cylinder.cylinder_lower), IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower), IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(column.theta), IN_PARAMS(column.theta_lower), IN_PARAMS(column.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(lift_boom.theta), IN_PARAMS(lift_boom.theta_lower), IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(tilt_boom.theta), IN_PARAMS(tilt_boom.theta_lower), IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(slew_actuator.friction), IN_PARAMS(slew_actuator.friction_lower), IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(slew_actuator.cylinder), IN_PARAMS(slew_actuator.cylinder_lower), IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(slew_actuator.valve_coefficients), IN_PARAMS(slew_actuator.valve_coefficients_lower), IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(lift_cylinder.friction), IN_PARAMS(lift_cylinder.friction_lower), IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(lift_cylinder.cylinder), IN_PARAMS(lift_cylinder.cylinder_lower), IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(lift_cylinder.valve_coefficients), IN_PARAMS(lift_cylinder.valve_coefficients_lower), IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(tilt_cylinder.friction), IN_PARAMS(tilt_cylinder.friction_lower), IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(tilt_cylinder.cylinder), IN_PARAMS(tilt_cylinder.cylinder_lower), IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients), IN_PARAMS(tilt_cylinder.valve_coefficients_lower), IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+};
+
+static int check_holds(const struct parameter_check *check, const hiab033_motor_slew_params_t *p) {
+  const VDC_REAL *x[3];
+  int i;
+  for (i = 0; i < 3; ++i) x[i] = (const VDC_REAL *)((const char *)p + check->at[i]);
+  switch (check->test) {
+    case TEST_ALL_FINITE: return all_finite(x[0], check->count);
+    case TEST_ALL_POSITIVE: return all_positive(x[0], check->count);
+    case TEST_ALL_NONNEGATIVE: return all_nonnegative(x[0], check->count);
+    case TEST_ALL_SWITCHES: return all_switches(x[0], check->count);
+    case TEST_ALL_SIGNS: return all_signs(x[0], check->count);
+    case TEST_ALL_POLES: return all_poles(x[0], check->count);
+    case TEST_IS_ROTATION: return is_rotation(x[0]);
+    case TEST_BOUNDS_ORDERED: return bounds_ordered(x[0], x[1], check->count);
+    case TEST_ALL_WITHIN: return all_within(x[0], x[1], x[2], check->count);
+    default: return 0;
+  }
+}
+
 int hiab033_motor_slew_check_params(const hiab033_motor_slew_params_t *p) {
+  int i;
   if (p == 0) return -1;
-  if (!all_finite(p->base.gravity, 3)) return 1;
-  if (!all_finite(&p->references.lambda_slew, 1)) return 1;
-  if (!all_finite(&p->references.lambda_lift, 1)) return 1;
-  if (!all_finite(&p->references.lambda_tilt, 1)) return 1;
-  if (!all_finite(p->column.origin_rotation, 9)) return 1;
-  if (!all_finite(p->column.origin_translation, 3)) return 1;
-  if (!all_finite(p->column.velocity_gain, 6)) return 1;
-  if (!all_finite(p->column.theta, 13)) return 1;
-  if (!all_finite(&p->column.theta_adapt, 1)) return 1;
-  if (!all_finite(p->column.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->column.theta_lower, 13)) return 1;
-  if (!all_finite(p->column.theta_upper, 13)) return 1;
-  if (!all_finite(p->lift_boom.origin_rotation, 9)) return 1;
-  if (!all_finite(p->lift_boom.origin_translation, 3)) return 1;
-  if (!all_finite(p->lift_boom.velocity_gain, 6)) return 1;
-  if (!all_finite(p->lift_boom.theta, 13)) return 1;
-  if (!all_finite(&p->lift_boom.theta_adapt, 1)) return 1;
-  if (!all_finite(p->lift_boom.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->lift_boom.theta_lower, 13)) return 1;
-  if (!all_finite(p->lift_boom.theta_upper, 13)) return 1;
-  if (!all_finite(p->tilt_boom.origin_rotation, 9)) return 1;
-  if (!all_finite(p->tilt_boom.origin_translation, 3)) return 1;
-  if (!all_finite(p->tilt_boom.velocity_gain, 6)) return 1;
-  if (!all_finite(p->tilt_boom.theta, 13)) return 1;
-  if (!all_finite(&p->tilt_boom.theta_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_boom.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->tilt_boom.theta_lower, 13)) return 1;
-  if (!all_finite(p->tilt_boom.theta_upper, 13)) return 1;
-  if (!all_finite(&p->slew_actuator.gear_ratio, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.leakage, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.area_a, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.area_b, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.stroke, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->slew_actuator.friction, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.friction_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->slew_actuator.friction_lower, 4)) return 1;
-  if (!all_finite(p->slew_actuator.friction_upper, 4)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder, 3)) return 1;
-  if (!all_finite(&p->slew_actuator.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.sample_time, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.closed_length, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.area_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.area_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.stroke, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.friction, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.friction_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_lower, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_upper, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder, 3)) return 1;
-  if (!all_finite(&p->lift_cylinder.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.closed_length, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.area_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.area_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.friction_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_lower, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_upper, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder, 3)) return 1;
-  if (!all_finite(&p->tilt_cylinder.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.stroke_margin, 1)) return 1;
-  if (!all_positive(&p->references.lambda_slew, 1)) return 2;
-  if (!all_positive(&p->references.lambda_lift, 1)) return 2;
-  if (!all_positive(&p->references.lambda_tilt, 1)) return 2;
-  if (!all_positive(p->column.velocity_gain, 6)) return 2;
-  if (!all_positive(p->lift_boom.velocity_gain, 6)) return 2;
-  if (!all_positive(p->tilt_boom.velocity_gain, 6)) return 2;
-  if (!all_positive(&p->slew_actuator.gear_ratio, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->slew_actuator.sample_time, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.mount_a, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.mount_b, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.closed_length, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.area_a, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->lift_cylinder.sample_time, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.mount_a, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.mount_b, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.closed_length, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.area_a, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->tilt_cylinder.sample_time, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
-  if (!all_nonnegative(p->column.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->lift_boom.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->tilt_boom.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.leakage, 1)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_switches(&p->column.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
-  if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->tilt_cylinder.jacobian_sign, 1)) return 5;
-  if (!all_poles(&p->slew_actuator.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->lift_cylinder.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->tilt_cylinder.derivative_filter, 1)) return 6;
-  if (!is_rotation(p->column.origin_rotation)) return 7;
-  if (!is_rotation(p->lift_boom.origin_rotation)) return 7;
-  if (!is_rotation(p->tilt_boom.origin_rotation)) return 7;
-  if (!bounds_ordered(p->column.theta_lower, p->column.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
-  if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
-  if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
-  if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
-  if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
-  if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
-  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
-  if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
-  if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
+  for (i = 0; i < 234; ++i) {
+    if (!check_holds(&parameter_checks[i], p)) return parameter_checks[i].code;
+  }
   return 0;
 }
 
@@ -633,562 +673,633 @@ static void reset_state(const hiab033_motor_slew_params_t *p, hiab033_motor_slew
  * the parameters, so they change only with the address of either. The step calls this
  * when one has moved (init, a copied state, another params struct) and sets the few
  * pointers a live switch selects (an estimate or its nominal value) itself. */
-static void bind_tables(hiab033_motor_slew_state_t *s, const hiab033_motor_slew_params_t *p) {
+struct pointer_binding {
+  unsigned int slot; /* index into s->arg or s->res */
+  size_t offset; /* byte offset in the parameters or the state */
+};
+static const struct pointer_binding arg_in_params[233] = { /* s->arg into the parameters */
   /* forward kernel of base_forward */
-  s->arg[0] = p->base.gravity;
-  s->res[0] = s->buffers.base.V;
-  s->res[1] = s->buffers.base.V_r;
-  s->res[2] = s->buffers.base.dV_r;
-  s->res[3] = s->buffers.base.g_up;
+  {0, IN_PARAMS(base.gravity)},
   /* reference kernel of references_slew */
-  s->arg[1] = &s->glue.sensors.q_slew;
-  s->arg[2] = &s->glue.sensors.dq_slew;
-  s->arg[3] = &s->glue.references.q_d_slew;
-  s->arg[4] = &s->glue.references.dq_d_slew;
-  s->arg[5] = &s->glue.references.ddq_d_slew;
-  s->arg[6] = &p->references.lambda_slew;
-  s->res[4] = &s->buffers.references.dq_r_slew;
-  s->res[5] = &s->buffers.references.ddq_r_slew;
+  {6, IN_PARAMS(references.lambda_slew)},
   /* reference kernel of references_lift, running references_slew's code (identical C) */
-  s->arg[7] = &s->glue.sensors.q_lift;
-  s->arg[8] = &s->glue.sensors.dq_lift;
-  s->arg[9] = &s->glue.references.q_d_lift;
-  s->arg[10] = &s->glue.references.dq_d_lift;
-  s->arg[11] = &s->glue.references.ddq_d_lift;
-  s->arg[12] = &p->references.lambda_lift;
-  s->res[6] = &s->buffers.references.dq_r_lift;
-  s->res[7] = &s->buffers.references.ddq_r_lift;
+  {12, IN_PARAMS(references.lambda_lift)},
   /* reference kernel of references_tilt, running references_slew's code (identical C) */
-  s->arg[13] = &s->glue.sensors.q_tilt;
-  s->arg[14] = &s->glue.sensors.dq_tilt;
-  s->arg[15] = &s->glue.references.q_d_tilt;
-  s->arg[16] = &s->glue.references.dq_d_tilt;
-  s->arg[17] = &s->glue.references.ddq_d_tilt;
-  s->arg[18] = &p->references.lambda_tilt;
-  s->res[8] = &s->buffers.references.dq_r_tilt;
-  s->res[9] = &s->buffers.references.ddq_r_tilt;
+  {18, IN_PARAMS(references.lambda_tilt)},
   /* forward+adapt kernel of column_forward_folded_adapting */
-  s->arg[19] = s->buffers.base.V;
-  s->arg[20] = s->buffers.base.V_r;
-  s->arg[21] = s->buffers.base.dV_r;
-  s->arg[22] = s->buffers.base.g_up;
-  s->arg[23] = &s->glue.sensors.q_slew;
-  s->arg[24] = &s->glue.sensors.dq_slew;
-  s->arg[25] = &s->buffers.references.dq_r_slew;
-  s->arg[26] = &s->buffers.references.ddq_r_slew;
-  s->arg[27] = p->column.origin_rotation;
-  s->arg[28] = p->column.origin_translation;
-  s->arg[29] = p->column.velocity_gain;
-  s->arg[30] = s->column.theta_hat;
-  s->arg[31] = p->column.theta_rate_dt;
-  s->arg[32] = p->column.theta_lower;
-  s->arg[33] = p->column.theta_upper;
-  s->res[10] = s->buffers.column.V;
-  s->res[11] = s->buffers.column.V_r;
-  s->res[12] = s->buffers.column.dV_r;
-  s->res[13] = s->buffers.column.g_up;
-  s->res[14] = s->buffers.column.F_star_r;
-  s->res[15] = s->buffers.column.joint_rotation;
-  s->res[16] = s->buffers.column.theta_next;
+  {27, IN_PARAMS(column.origin_rotation)},
+  {28, IN_PARAMS(column.origin_translation)},
+  {29, IN_PARAMS(column.velocity_gain)},
+  {31, IN_PARAMS(column.theta_rate_dt)},
+  {32, IN_PARAMS(column.theta_lower)},
+  {33, IN_PARAMS(column.theta_upper)},
   /* forward kernel of column_forward_folded */
-  s->arg[34] = s->buffers.base.V;
-  s->arg[35] = s->buffers.base.V_r;
-  s->arg[36] = s->buffers.base.dV_r;
-  s->arg[37] = s->buffers.base.g_up;
-  s->arg[38] = &s->glue.sensors.q_slew;
-  s->arg[39] = &s->glue.sensors.dq_slew;
-  s->arg[40] = &s->buffers.references.dq_r_slew;
-  s->arg[41] = &s->buffers.references.ddq_r_slew;
-  s->arg[42] = p->column.origin_rotation;
-  s->arg[43] = p->column.origin_translation;
-  s->arg[44] = p->column.velocity_gain;
-  s->arg[45] = p->column.theta;
-  s->res[17] = s->buffers.column.V;
-  s->res[18] = s->buffers.column.V_r;
-  s->res[19] = s->buffers.column.dV_r;
-  s->res[20] = s->buffers.column.g_up;
-  s->res[21] = s->buffers.column.F_star_r;
-  s->res[22] = s->buffers.column.joint_rotation;
+  {42, IN_PARAMS(column.origin_rotation)},
+  {43, IN_PARAMS(column.origin_translation)},
+  {44, IN_PARAMS(column.velocity_gain)},
+  {45, IN_PARAMS(column.theta)},
   /* forward+adapt kernel of lift_boom_forward_adapting */
-  s->arg[46] = s->buffers.column.V;
-  s->arg[47] = s->buffers.column.V_r;
-  s->arg[48] = s->buffers.column.dV_r;
-  s->arg[49] = s->buffers.column.g_up;
-  s->arg[50] = &s->glue.sensors.q_lift;
-  s->arg[51] = &s->glue.sensors.dq_lift;
-  s->arg[52] = &s->buffers.references.dq_r_lift;
-  s->arg[53] = &s->buffers.references.ddq_r_lift;
-  s->arg[54] = p->lift_boom.origin_rotation;
-  s->arg[55] = p->lift_boom.origin_translation;
-  s->arg[56] = p->lift_boom.velocity_gain;
-  s->arg[57] = s->lift_boom.theta_hat;
-  s->arg[58] = p->lift_boom.theta_rate_dt;
-  s->arg[59] = p->lift_boom.theta_lower;
-  s->arg[60] = p->lift_boom.theta_upper;
-  s->res[23] = s->buffers.lift_boom.V;
-  s->res[24] = s->buffers.lift_boom.V_r;
-  s->res[25] = s->buffers.lift_boom.dV_r;
-  s->res[26] = s->buffers.lift_boom.g_up;
-  s->res[27] = s->buffers.lift_boom.F_star_r;
-  s->res[28] = s->buffers.lift_boom.joint_rotation;
-  s->res[29] = s->buffers.lift_boom.theta_next;
+  {54, IN_PARAMS(lift_boom.origin_rotation)},
+  {55, IN_PARAMS(lift_boom.origin_translation)},
+  {56, IN_PARAMS(lift_boom.velocity_gain)},
+  {58, IN_PARAMS(lift_boom.theta_rate_dt)},
+  {59, IN_PARAMS(lift_boom.theta_lower)},
+  {60, IN_PARAMS(lift_boom.theta_upper)},
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[61] = s->buffers.column.V;
-  s->arg[62] = s->buffers.column.V_r;
-  s->arg[63] = s->buffers.column.dV_r;
-  s->arg[64] = s->buffers.column.g_up;
-  s->arg[65] = &s->glue.sensors.q_lift;
-  s->arg[66] = &s->glue.sensors.dq_lift;
-  s->arg[67] = &s->buffers.references.dq_r_lift;
-  s->arg[68] = &s->buffers.references.ddq_r_lift;
-  s->arg[69] = p->lift_boom.origin_rotation;
-  s->arg[70] = p->lift_boom.origin_translation;
-  s->arg[71] = p->lift_boom.velocity_gain;
-  s->arg[72] = p->lift_boom.theta;
-  s->res[30] = s->buffers.lift_boom.V;
-  s->res[31] = s->buffers.lift_boom.V_r;
-  s->res[32] = s->buffers.lift_boom.dV_r;
-  s->res[33] = s->buffers.lift_boom.g_up;
-  s->res[34] = s->buffers.lift_boom.F_star_r;
-  s->res[35] = s->buffers.lift_boom.joint_rotation;
+  {69, IN_PARAMS(lift_boom.origin_rotation)},
+  {70, IN_PARAMS(lift_boom.origin_translation)},
+  {71, IN_PARAMS(lift_boom.velocity_gain)},
+  {72, IN_PARAMS(lift_boom.theta)},
   /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
-  s->arg[73] = s->buffers.lift_boom.V;
-  s->arg[74] = s->buffers.lift_boom.V_r;
-  s->arg[75] = s->buffers.lift_boom.dV_r;
-  s->arg[76] = s->buffers.lift_boom.g_up;
-  s->arg[77] = &s->glue.sensors.q_tilt;
-  s->arg[78] = &s->glue.sensors.dq_tilt;
-  s->arg[79] = &s->buffers.references.dq_r_tilt;
-  s->arg[80] = &s->buffers.references.ddq_r_tilt;
-  s->arg[81] = p->tilt_boom.origin_rotation;
-  s->arg[82] = p->tilt_boom.origin_translation;
-  s->arg[83] = p->tilt_boom.velocity_gain;
-  s->arg[84] = s->tilt_boom.theta_hat;
-  s->arg[85] = p->tilt_boom.theta_rate_dt;
-  s->arg[86] = p->tilt_boom.theta_lower;
-  s->arg[87] = p->tilt_boom.theta_upper;
-  s->res[36] = s->buffers.tilt_boom.V;
-  s->res[37] = s->buffers.tilt_boom.V_r;
-  s->res[38] = s->buffers.tilt_boom.dV_r;
-  s->res[39] = s->buffers.tilt_boom.g_up;
-  s->res[40] = s->buffers.tilt_boom.F_star_r;
-  s->res[41] = s->buffers.tilt_boom.joint_rotation;
-  s->res[42] = s->buffers.tilt_boom.theta_next;
+  {81, IN_PARAMS(tilt_boom.origin_rotation)},
+  {82, IN_PARAMS(tilt_boom.origin_translation)},
+  {83, IN_PARAMS(tilt_boom.velocity_gain)},
+  {85, IN_PARAMS(tilt_boom.theta_rate_dt)},
+  {86, IN_PARAMS(tilt_boom.theta_lower)},
+  {87, IN_PARAMS(tilt_boom.theta_upper)},
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[88] = s->buffers.lift_boom.V;
-  s->arg[89] = s->buffers.lift_boom.V_r;
-  s->arg[90] = s->buffers.lift_boom.dV_r;
-  s->arg[91] = s->buffers.lift_boom.g_up;
-  s->arg[92] = &s->glue.sensors.q_tilt;
-  s->arg[93] = &s->glue.sensors.dq_tilt;
-  s->arg[94] = &s->buffers.references.dq_r_tilt;
-  s->arg[95] = &s->buffers.references.ddq_r_tilt;
-  s->arg[96] = p->tilt_boom.origin_rotation;
-  s->arg[97] = p->tilt_boom.origin_translation;
-  s->arg[98] = p->tilt_boom.velocity_gain;
-  s->arg[99] = p->tilt_boom.theta;
-  s->res[43] = s->buffers.tilt_boom.V;
-  s->res[44] = s->buffers.tilt_boom.V_r;
-  s->res[45] = s->buffers.tilt_boom.dV_r;
-  s->res[46] = s->buffers.tilt_boom.g_up;
-  s->res[47] = s->buffers.tilt_boom.F_star_r;
-  s->res[48] = s->buffers.tilt_boom.joint_rotation;
+  {96, IN_PARAMS(tilt_boom.origin_rotation)},
+  {97, IN_PARAMS(tilt_boom.origin_translation)},
+  {98, IN_PARAMS(tilt_boom.velocity_gain)},
+  {99, IN_PARAMS(tilt_boom.theta)},
   /* backward kernel of tilt_boom_backward_folded */
-  s->arg[100] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[101] = s->buffers.tilt_boom.F_star_r;
-  s->arg[102] = s->buffers.tilt_boom.child_sum;
-  s->arg[103] = p->tilt_boom.origin_rotation;
-  s->arg[104] = p->tilt_boom.origin_translation;
-  s->res[49] = s->buffers.tilt_boom.F_r;
-  s->res[50] = &s->buffers.tilt_boom.tau_r;
-  s->res[51] = s->buffers.tilt_boom.to_parent;
+  {103, IN_PARAMS(tilt_boom.origin_rotation)},
+  {104, IN_PARAMS(tilt_boom.origin_translation)},
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[105] = s->buffers.lift_boom.joint_rotation;
-  s->arg[106] = s->buffers.lift_boom.F_star_r;
-  s->arg[107] = s->buffers.lift_boom.child_sum;
-  s->arg[108] = p->lift_boom.origin_rotation;
-  s->arg[109] = p->lift_boom.origin_translation;
-  s->res[52] = s->buffers.lift_boom.F_r;
-  s->res[53] = &s->buffers.lift_boom.tau_r;
-  s->res[54] = s->buffers.lift_boom.to_parent;
+  {108, IN_PARAMS(lift_boom.origin_rotation)},
+  {109, IN_PARAMS(lift_boom.origin_translation)},
   /* backward kernel of column_backward */
-  s->arg[110] = s->buffers.column.joint_rotation;
-  s->arg[111] = s->buffers.column.F_star_r;
-  s->arg[112] = s->buffers.column.child_sum;
-  s->arg[113] = p->column.origin_rotation;
-  s->arg[114] = p->column.origin_translation;
-  s->res[55] = s->buffers.column.F_r;
-  s->res[56] = &s->buffers.column.tau_r;
-  s->res[57] = s->buffers.column.to_parent;
+  {113, IN_PARAMS(column.origin_rotation)},
+  {114, IN_PARAMS(column.origin_translation)},
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
-  s->arg[115] = &s->glue.sensors.q_slew;
-  s->arg[116] = &s->glue.sensors.dq_slew;
-  s->arg[117] = &s->buffers.references.dq_r_slew;
-  s->arg[118] = &s->buffers.references.ddq_r_slew;
-  s->arg[119] = &s->buffers.column.tau_r;
-  s->arg[120] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[121] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[122] = &s->glue.sensors.p_s;
-  s->arg[123] = &s->glue.sensors.p_t;
-  s->arg[124] = &s->primed;
-  s->arg[125] = &s->slew_actuator.f_pr_previous;
-  s->arg[126] = &s->slew_actuator.df_pr_previous;
-  s->arg[127] = &p->slew_actuator.gear_ratio;
-  s->arg[128] = &p->slew_actuator.leakage;
-  s->arg[129] = &p->slew_actuator.area_a;
-  s->arg[130] = &p->slew_actuator.area_b;
-  s->arg[131] = &p->slew_actuator.stroke;
-  s->arg[132] = &p->slew_actuator.dead_volume_a;
-  s->arg[133] = &p->slew_actuator.dead_volume_b;
-  s->arg[134] = &p->slew_actuator.force_gain;
-  s->arg[135] = &p->slew_actuator.velocity_gain;
-  s->arg[136] = &p->slew_actuator.friction_smoothing;
-  s->arg[137] = s->slew_actuator.friction_hat;
-  s->arg[138] = &p->slew_actuator.friction_adapt;
-  s->arg[139] = p->slew_actuator.friction_rate_dt;
-  s->arg[140] = p->slew_actuator.friction_lower;
-  s->arg[141] = p->slew_actuator.friction_upper;
-  s->arg[143] = &p->slew_actuator.cylinder_adapt;
-  s->arg[144] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[145] = p->slew_actuator.cylinder_lower;
-  s->arg[146] = p->slew_actuator.cylinder_upper;
-  s->arg[148] = &p->slew_actuator.valve_coefficients_adapt;
-  s->arg[149] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[150] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[151] = p->slew_actuator.valve_coefficients_upper;
-  s->arg[152] = &p->slew_actuator.sample_time;
-  s->arg[153] = &p->slew_actuator.derivative_filter;
-  s->arg[154] = &p->slew_actuator.pressure_margin;
-  s->arg[155] = &p->slew_actuator.stroke_margin;
-  s->res[58] = &s->buffers.slew_actuator.u;
-  s->res[59] = &s->buffers.slew_actuator.f_pr;
-  s->res[60] = &s->buffers.slew_actuator.f_p;
-  s->res[61] = &s->buffers.slew_actuator.x;
-  s->res[62] = &s->buffers.slew_actuator.dx_r;
-  s->res[63] = s->buffers.slew_actuator.flags;
-  s->res[64] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[65] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[66] = s->buffers.slew_actuator.s_friction;
-  s->res[67] = s->buffers.slew_actuator.s_cylinder;
-  s->res[68] = s->buffers.slew_actuator.s_valve_coefficients;
-  s->res[69] = s->buffers.slew_actuator.friction_next;
+  {127, IN_PARAMS(slew_actuator.gear_ratio)},
+  {128, IN_PARAMS(slew_actuator.leakage)},
+  {129, IN_PARAMS(slew_actuator.area_a)},
+  {130, IN_PARAMS(slew_actuator.area_b)},
+  {131, IN_PARAMS(slew_actuator.stroke)},
+  {132, IN_PARAMS(slew_actuator.dead_volume_a)},
+  {133, IN_PARAMS(slew_actuator.dead_volume_b)},
+  {134, IN_PARAMS(slew_actuator.force_gain)},
+  {135, IN_PARAMS(slew_actuator.velocity_gain)},
+  {136, IN_PARAMS(slew_actuator.friction_smoothing)},
+  {138, IN_PARAMS(slew_actuator.friction_adapt)},
+  {139, IN_PARAMS(slew_actuator.friction_rate_dt)},
+  {140, IN_PARAMS(slew_actuator.friction_lower)},
+  {141, IN_PARAMS(slew_actuator.friction_upper)},
+  {143, IN_PARAMS(slew_actuator.cylinder_adapt)},
+  {144, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {145, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {146, IN_PARAMS(slew_actuator.cylinder_upper)},
+  {148, IN_PARAMS(slew_actuator.valve_coefficients_adapt)},
+  {149, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {150, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {151, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
+  {152, IN_PARAMS(slew_actuator.sample_time)},
+  {153, IN_PARAMS(slew_actuator.derivative_filter)},
+  {154, IN_PARAMS(slew_actuator.pressure_margin)},
+  {155, IN_PARAMS(slew_actuator.stroke_margin)},
   /* control kernel of slew_actuator_control */
-  s->arg[156] = &s->glue.sensors.q_slew;
-  s->arg[157] = &s->glue.sensors.dq_slew;
-  s->arg[158] = &s->buffers.references.dq_r_slew;
-  s->arg[159] = &s->buffers.references.ddq_r_slew;
-  s->arg[160] = &s->buffers.column.tau_r;
-  s->arg[161] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[162] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[163] = &s->glue.sensors.p_s;
-  s->arg[164] = &s->glue.sensors.p_t;
-  s->arg[165] = &s->primed;
-  s->arg[166] = &s->slew_actuator.f_pr_previous;
-  s->arg[167] = &s->slew_actuator.df_pr_previous;
-  s->arg[168] = &p->slew_actuator.gear_ratio;
-  s->arg[169] = &p->slew_actuator.leakage;
-  s->arg[170] = &p->slew_actuator.area_a;
-  s->arg[171] = &p->slew_actuator.area_b;
-  s->arg[172] = &p->slew_actuator.stroke;
-  s->arg[173] = &p->slew_actuator.dead_volume_a;
-  s->arg[174] = &p->slew_actuator.dead_volume_b;
-  s->arg[175] = &p->slew_actuator.force_gain;
-  s->arg[176] = &p->slew_actuator.velocity_gain;
-  s->arg[177] = &p->slew_actuator.friction_smoothing;
-  s->arg[178] = p->slew_actuator.friction;
-  s->arg[179] = &p->slew_actuator.friction_adapt;
-  s->arg[180] = p->slew_actuator.friction_rate_dt;
-  s->arg[181] = p->slew_actuator.friction_lower;
-  s->arg[182] = p->slew_actuator.friction_upper;
-  s->arg[184] = &p->slew_actuator.cylinder_adapt;
-  s->arg[185] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[186] = p->slew_actuator.cylinder_lower;
-  s->arg[187] = p->slew_actuator.cylinder_upper;
-  s->arg[189] = &p->slew_actuator.valve_coefficients_adapt;
-  s->arg[190] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[191] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[192] = p->slew_actuator.valve_coefficients_upper;
-  s->arg[193] = &p->slew_actuator.sample_time;
-  s->arg[194] = &p->slew_actuator.derivative_filter;
-  s->arg[195] = &p->slew_actuator.pressure_margin;
-  s->arg[196] = &p->slew_actuator.stroke_margin;
-  s->res[70] = &s->buffers.slew_actuator.u;
-  s->res[71] = &s->buffers.slew_actuator.f_pr;
-  s->res[72] = &s->buffers.slew_actuator.f_p;
-  s->res[73] = &s->buffers.slew_actuator.x;
-  s->res[74] = &s->buffers.slew_actuator.dx_r;
-  s->res[75] = s->buffers.slew_actuator.flags;
-  s->res[76] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[77] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[78] = s->buffers.slew_actuator.s_friction;
-  s->res[79] = s->buffers.slew_actuator.s_cylinder;
-  s->res[80] = s->buffers.slew_actuator.s_valve_coefficients;
+  {168, IN_PARAMS(slew_actuator.gear_ratio)},
+  {169, IN_PARAMS(slew_actuator.leakage)},
+  {170, IN_PARAMS(slew_actuator.area_a)},
+  {171, IN_PARAMS(slew_actuator.area_b)},
+  {172, IN_PARAMS(slew_actuator.stroke)},
+  {173, IN_PARAMS(slew_actuator.dead_volume_a)},
+  {174, IN_PARAMS(slew_actuator.dead_volume_b)},
+  {175, IN_PARAMS(slew_actuator.force_gain)},
+  {176, IN_PARAMS(slew_actuator.velocity_gain)},
+  {177, IN_PARAMS(slew_actuator.friction_smoothing)},
+  {178, IN_PARAMS(slew_actuator.friction)},
+  {179, IN_PARAMS(slew_actuator.friction_adapt)},
+  {180, IN_PARAMS(slew_actuator.friction_rate_dt)},
+  {181, IN_PARAMS(slew_actuator.friction_lower)},
+  {182, IN_PARAMS(slew_actuator.friction_upper)},
+  {184, IN_PARAMS(slew_actuator.cylinder_adapt)},
+  {185, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {186, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {187, IN_PARAMS(slew_actuator.cylinder_upper)},
+  {189, IN_PARAMS(slew_actuator.valve_coefficients_adapt)},
+  {190, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {191, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {192, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
+  {193, IN_PARAMS(slew_actuator.sample_time)},
+  {194, IN_PARAMS(slew_actuator.derivative_filter)},
+  {195, IN_PARAMS(slew_actuator.pressure_margin)},
+  {196, IN_PARAMS(slew_actuator.stroke_margin)},
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  s->arg[197] = &s->glue.sensors.q_lift;
-  s->arg[198] = &s->glue.sensors.dq_lift;
-  s->arg[199] = &s->buffers.references.dq_r_lift;
-  s->arg[200] = &s->buffers.references.ddq_r_lift;
-  s->arg[201] = &s->buffers.lift_boom.tau_r;
-  s->arg[202] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[203] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[204] = &s->glue.sensors.p_s;
-  s->arg[205] = &s->glue.sensors.p_t;
-  s->arg[206] = &s->primed;
-  s->arg[207] = &s->lift_cylinder.f_pr_previous;
-  s->arg[208] = &s->lift_cylinder.df_pr_previous;
-  s->arg[209] = &p->lift_cylinder.mount_a;
-  s->arg[210] = &p->lift_cylinder.mount_b;
-  s->arg[211] = &p->lift_cylinder.mount_phi0;
-  s->arg[212] = &p->lift_cylinder.closed_length;
-  s->arg[213] = &p->lift_cylinder.jacobian_sign;
-  s->arg[214] = &p->lift_cylinder.jacobian_min;
-  s->arg[215] = &p->lift_cylinder.area_a;
-  s->arg[216] = &p->lift_cylinder.area_b;
-  s->arg[217] = &p->lift_cylinder.stroke;
-  s->arg[218] = &p->lift_cylinder.dead_volume_a;
-  s->arg[219] = &p->lift_cylinder.dead_volume_b;
-  s->arg[220] = &p->lift_cylinder.force_gain;
-  s->arg[221] = &p->lift_cylinder.velocity_gain;
-  s->arg[222] = &p->lift_cylinder.friction_smoothing;
-  s->arg[223] = s->lift_cylinder.friction_hat;
-  s->arg[224] = &p->lift_cylinder.friction_adapt;
-  s->arg[225] = p->lift_cylinder.friction_rate_dt;
-  s->arg[226] = p->lift_cylinder.friction_lower;
-  s->arg[227] = p->lift_cylinder.friction_upper;
-  s->arg[229] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[230] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[231] = p->lift_cylinder.cylinder_lower;
-  s->arg[232] = p->lift_cylinder.cylinder_upper;
-  s->arg[234] = &p->lift_cylinder.valve_coefficients_adapt;
-  s->arg[235] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[236] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[237] = p->lift_cylinder.valve_coefficients_upper;
-  s->arg[238] = &p->lift_cylinder.sample_time;
-  s->arg[239] = &p->lift_cylinder.derivative_filter;
-  s->arg[240] = &p->lift_cylinder.pressure_margin;
-  s->arg[241] = &p->lift_cylinder.stroke_margin;
-  s->arg[242] = s->buffers.lift_boom.joint_rotation;
-  s->arg[243] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[81] = &s->buffers.lift_cylinder.u;
-  s->res[82] = &s->buffers.lift_cylinder.f_pr;
-  s->res[83] = &s->buffers.lift_cylinder.f_p;
-  s->res[84] = &s->buffers.lift_cylinder.x;
-  s->res[85] = &s->buffers.lift_cylinder.dx_r;
-  s->res[86] = s->buffers.lift_cylinder.flags;
-  s->res[87] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[88] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[89] = s->buffers.lift_cylinder.s_friction;
-  s->res[90] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[91] = s->buffers.lift_cylinder.s_valve_coefficients;
-  s->res[92] = s->buffers.lift_cylinder.friction_next;
+  {209, IN_PARAMS(lift_cylinder.mount_a)},
+  {210, IN_PARAMS(lift_cylinder.mount_b)},
+  {211, IN_PARAMS(lift_cylinder.mount_phi0)},
+  {212, IN_PARAMS(lift_cylinder.closed_length)},
+  {213, IN_PARAMS(lift_cylinder.jacobian_sign)},
+  {214, IN_PARAMS(lift_cylinder.jacobian_min)},
+  {215, IN_PARAMS(lift_cylinder.area_a)},
+  {216, IN_PARAMS(lift_cylinder.area_b)},
+  {217, IN_PARAMS(lift_cylinder.stroke)},
+  {218, IN_PARAMS(lift_cylinder.dead_volume_a)},
+  {219, IN_PARAMS(lift_cylinder.dead_volume_b)},
+  {220, IN_PARAMS(lift_cylinder.force_gain)},
+  {221, IN_PARAMS(lift_cylinder.velocity_gain)},
+  {222, IN_PARAMS(lift_cylinder.friction_smoothing)},
+  {224, IN_PARAMS(lift_cylinder.friction_adapt)},
+  {225, IN_PARAMS(lift_cylinder.friction_rate_dt)},
+  {226, IN_PARAMS(lift_cylinder.friction_lower)},
+  {227, IN_PARAMS(lift_cylinder.friction_upper)},
+  {229, IN_PARAMS(lift_cylinder.cylinder_adapt)},
+  {230, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {231, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {232, IN_PARAMS(lift_cylinder.cylinder_upper)},
+  {234, IN_PARAMS(lift_cylinder.valve_coefficients_adapt)},
+  {235, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {236, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {237, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
+  {238, IN_PARAMS(lift_cylinder.sample_time)},
+  {239, IN_PARAMS(lift_cylinder.derivative_filter)},
+  {240, IN_PARAMS(lift_cylinder.pressure_margin)},
+  {241, IN_PARAMS(lift_cylinder.stroke_margin)},
   /* control kernel of lift_cylinder_control_shared_trig */
-  s->arg[244] = &s->glue.sensors.q_lift;
-  s->arg[245] = &s->glue.sensors.dq_lift;
-  s->arg[246] = &s->buffers.references.dq_r_lift;
-  s->arg[247] = &s->buffers.references.ddq_r_lift;
-  s->arg[248] = &s->buffers.lift_boom.tau_r;
-  s->arg[249] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[250] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[251] = &s->glue.sensors.p_s;
-  s->arg[252] = &s->glue.sensors.p_t;
-  s->arg[253] = &s->primed;
-  s->arg[254] = &s->lift_cylinder.f_pr_previous;
-  s->arg[255] = &s->lift_cylinder.df_pr_previous;
-  s->arg[256] = &p->lift_cylinder.mount_a;
-  s->arg[257] = &p->lift_cylinder.mount_b;
-  s->arg[258] = &p->lift_cylinder.mount_phi0;
-  s->arg[259] = &p->lift_cylinder.closed_length;
-  s->arg[260] = &p->lift_cylinder.jacobian_sign;
-  s->arg[261] = &p->lift_cylinder.jacobian_min;
-  s->arg[262] = &p->lift_cylinder.area_a;
-  s->arg[263] = &p->lift_cylinder.area_b;
-  s->arg[264] = &p->lift_cylinder.stroke;
-  s->arg[265] = &p->lift_cylinder.dead_volume_a;
-  s->arg[266] = &p->lift_cylinder.dead_volume_b;
-  s->arg[267] = &p->lift_cylinder.force_gain;
-  s->arg[268] = &p->lift_cylinder.velocity_gain;
-  s->arg[269] = &p->lift_cylinder.friction_smoothing;
-  s->arg[270] = p->lift_cylinder.friction;
-  s->arg[271] = &p->lift_cylinder.friction_adapt;
-  s->arg[272] = p->lift_cylinder.friction_rate_dt;
-  s->arg[273] = p->lift_cylinder.friction_lower;
-  s->arg[274] = p->lift_cylinder.friction_upper;
-  s->arg[276] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[277] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[278] = p->lift_cylinder.cylinder_lower;
-  s->arg[279] = p->lift_cylinder.cylinder_upper;
-  s->arg[281] = &p->lift_cylinder.valve_coefficients_adapt;
-  s->arg[282] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[283] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[284] = p->lift_cylinder.valve_coefficients_upper;
-  s->arg[285] = &p->lift_cylinder.sample_time;
-  s->arg[286] = &p->lift_cylinder.derivative_filter;
-  s->arg[287] = &p->lift_cylinder.pressure_margin;
-  s->arg[288] = &p->lift_cylinder.stroke_margin;
-  s->arg[289] = s->buffers.lift_boom.joint_rotation;
-  s->arg[290] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[93] = &s->buffers.lift_cylinder.u;
-  s->res[94] = &s->buffers.lift_cylinder.f_pr;
-  s->res[95] = &s->buffers.lift_cylinder.f_p;
-  s->res[96] = &s->buffers.lift_cylinder.x;
-  s->res[97] = &s->buffers.lift_cylinder.dx_r;
-  s->res[98] = s->buffers.lift_cylinder.flags;
-  s->res[99] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[100] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[101] = s->buffers.lift_cylinder.s_friction;
-  s->res[102] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[103] = s->buffers.lift_cylinder.s_valve_coefficients;
+  {256, IN_PARAMS(lift_cylinder.mount_a)},
+  {257, IN_PARAMS(lift_cylinder.mount_b)},
+  {258, IN_PARAMS(lift_cylinder.mount_phi0)},
+  {259, IN_PARAMS(lift_cylinder.closed_length)},
+  {260, IN_PARAMS(lift_cylinder.jacobian_sign)},
+  {261, IN_PARAMS(lift_cylinder.jacobian_min)},
+  {262, IN_PARAMS(lift_cylinder.area_a)},
+  {263, IN_PARAMS(lift_cylinder.area_b)},
+  {264, IN_PARAMS(lift_cylinder.stroke)},
+  {265, IN_PARAMS(lift_cylinder.dead_volume_a)},
+  {266, IN_PARAMS(lift_cylinder.dead_volume_b)},
+  {267, IN_PARAMS(lift_cylinder.force_gain)},
+  {268, IN_PARAMS(lift_cylinder.velocity_gain)},
+  {269, IN_PARAMS(lift_cylinder.friction_smoothing)},
+  {270, IN_PARAMS(lift_cylinder.friction)},
+  {271, IN_PARAMS(lift_cylinder.friction_adapt)},
+  {272, IN_PARAMS(lift_cylinder.friction_rate_dt)},
+  {273, IN_PARAMS(lift_cylinder.friction_lower)},
+  {274, IN_PARAMS(lift_cylinder.friction_upper)},
+  {276, IN_PARAMS(lift_cylinder.cylinder_adapt)},
+  {277, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {278, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {279, IN_PARAMS(lift_cylinder.cylinder_upper)},
+  {281, IN_PARAMS(lift_cylinder.valve_coefficients_adapt)},
+  {282, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {283, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {284, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
+  {285, IN_PARAMS(lift_cylinder.sample_time)},
+  {286, IN_PARAMS(lift_cylinder.derivative_filter)},
+  {287, IN_PARAMS(lift_cylinder.pressure_margin)},
+  {288, IN_PARAMS(lift_cylinder.stroke_margin)},
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  s->arg[291] = &s->glue.sensors.q_tilt;
-  s->arg[292] = &s->glue.sensors.dq_tilt;
-  s->arg[293] = &s->buffers.references.dq_r_tilt;
-  s->arg[294] = &s->buffers.references.ddq_r_tilt;
-  s->arg[295] = &s->buffers.tilt_boom.tau_r;
-  s->arg[296] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[297] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[298] = &s->glue.sensors.p_s;
-  s->arg[299] = &s->glue.sensors.p_t;
-  s->arg[300] = &s->primed;
-  s->arg[301] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[302] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[303] = &p->tilt_cylinder.mount_a;
-  s->arg[304] = &p->tilt_cylinder.mount_b;
-  s->arg[305] = &p->tilt_cylinder.mount_phi0;
-  s->arg[306] = &p->tilt_cylinder.closed_length;
-  s->arg[307] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[308] = &p->tilt_cylinder.jacobian_min;
-  s->arg[309] = &p->tilt_cylinder.area_a;
-  s->arg[310] = &p->tilt_cylinder.area_b;
-  s->arg[311] = &p->tilt_cylinder.stroke;
-  s->arg[312] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[313] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[314] = &p->tilt_cylinder.force_gain;
-  s->arg[315] = &p->tilt_cylinder.velocity_gain;
-  s->arg[316] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[317] = s->tilt_cylinder.friction_hat;
-  s->arg[318] = &p->tilt_cylinder.friction_adapt;
-  s->arg[319] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[320] = p->tilt_cylinder.friction_lower;
-  s->arg[321] = p->tilt_cylinder.friction_upper;
-  s->arg[323] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[324] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[325] = p->tilt_cylinder.cylinder_lower;
-  s->arg[326] = p->tilt_cylinder.cylinder_upper;
-  s->arg[328] = &p->tilt_cylinder.valve_coefficients_adapt;
-  s->arg[329] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[330] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[331] = p->tilt_cylinder.valve_coefficients_upper;
-  s->arg[332] = &p->tilt_cylinder.sample_time;
-  s->arg[333] = &p->tilt_cylinder.derivative_filter;
-  s->arg[334] = &p->tilt_cylinder.pressure_margin;
-  s->arg[335] = &p->tilt_cylinder.stroke_margin;
-  s->arg[336] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[337] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[104] = &s->buffers.tilt_cylinder.u;
-  s->res[105] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[106] = &s->buffers.tilt_cylinder.f_p;
-  s->res[107] = &s->buffers.tilt_cylinder.x;
-  s->res[108] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[109] = s->buffers.tilt_cylinder.flags;
-  s->res[110] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[111] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[112] = s->buffers.tilt_cylinder.s_friction;
-  s->res[113] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[114] = s->buffers.tilt_cylinder.s_valve_coefficients;
-  s->res[115] = s->buffers.tilt_cylinder.friction_next;
+  {303, IN_PARAMS(tilt_cylinder.mount_a)},
+  {304, IN_PARAMS(tilt_cylinder.mount_b)},
+  {305, IN_PARAMS(tilt_cylinder.mount_phi0)},
+  {306, IN_PARAMS(tilt_cylinder.closed_length)},
+  {307, IN_PARAMS(tilt_cylinder.jacobian_sign)},
+  {308, IN_PARAMS(tilt_cylinder.jacobian_min)},
+  {309, IN_PARAMS(tilt_cylinder.area_a)},
+  {310, IN_PARAMS(tilt_cylinder.area_b)},
+  {311, IN_PARAMS(tilt_cylinder.stroke)},
+  {312, IN_PARAMS(tilt_cylinder.dead_volume_a)},
+  {313, IN_PARAMS(tilt_cylinder.dead_volume_b)},
+  {314, IN_PARAMS(tilt_cylinder.force_gain)},
+  {315, IN_PARAMS(tilt_cylinder.velocity_gain)},
+  {316, IN_PARAMS(tilt_cylinder.friction_smoothing)},
+  {318, IN_PARAMS(tilt_cylinder.friction_adapt)},
+  {319, IN_PARAMS(tilt_cylinder.friction_rate_dt)},
+  {320, IN_PARAMS(tilt_cylinder.friction_lower)},
+  {321, IN_PARAMS(tilt_cylinder.friction_upper)},
+  {323, IN_PARAMS(tilt_cylinder.cylinder_adapt)},
+  {324, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {325, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {326, IN_PARAMS(tilt_cylinder.cylinder_upper)},
+  {328, IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)},
+  {329, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {330, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {331, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
+  {332, IN_PARAMS(tilt_cylinder.sample_time)},
+  {333, IN_PARAMS(tilt_cylinder.derivative_filter)},
+  {334, IN_PARAMS(tilt_cylinder.pressure_margin)},
+  {335, IN_PARAMS(tilt_cylinder.stroke_margin)},
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  s->arg[338] = &s->glue.sensors.q_tilt;
-  s->arg[339] = &s->glue.sensors.dq_tilt;
-  s->arg[340] = &s->buffers.references.dq_r_tilt;
-  s->arg[341] = &s->buffers.references.ddq_r_tilt;
-  s->arg[342] = &s->buffers.tilt_boom.tau_r;
-  s->arg[343] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[344] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[345] = &s->glue.sensors.p_s;
-  s->arg[346] = &s->glue.sensors.p_t;
-  s->arg[347] = &s->primed;
-  s->arg[348] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[349] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[350] = &p->tilt_cylinder.mount_a;
-  s->arg[351] = &p->tilt_cylinder.mount_b;
-  s->arg[352] = &p->tilt_cylinder.mount_phi0;
-  s->arg[353] = &p->tilt_cylinder.closed_length;
-  s->arg[354] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[355] = &p->tilt_cylinder.jacobian_min;
-  s->arg[356] = &p->tilt_cylinder.area_a;
-  s->arg[357] = &p->tilt_cylinder.area_b;
-  s->arg[358] = &p->tilt_cylinder.stroke;
-  s->arg[359] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[360] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[361] = &p->tilt_cylinder.force_gain;
-  s->arg[362] = &p->tilt_cylinder.velocity_gain;
-  s->arg[363] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[364] = p->tilt_cylinder.friction;
-  s->arg[365] = &p->tilt_cylinder.friction_adapt;
-  s->arg[366] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[367] = p->tilt_cylinder.friction_lower;
-  s->arg[368] = p->tilt_cylinder.friction_upper;
-  s->arg[370] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[371] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[372] = p->tilt_cylinder.cylinder_lower;
-  s->arg[373] = p->tilt_cylinder.cylinder_upper;
-  s->arg[375] = &p->tilt_cylinder.valve_coefficients_adapt;
-  s->arg[376] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[377] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[378] = p->tilt_cylinder.valve_coefficients_upper;
-  s->arg[379] = &p->tilt_cylinder.sample_time;
-  s->arg[380] = &p->tilt_cylinder.derivative_filter;
-  s->arg[381] = &p->tilt_cylinder.pressure_margin;
-  s->arg[382] = &p->tilt_cylinder.stroke_margin;
-  s->arg[383] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[384] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[116] = &s->buffers.tilt_cylinder.u;
-  s->res[117] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[118] = &s->buffers.tilt_cylinder.f_p;
-  s->res[119] = &s->buffers.tilt_cylinder.x;
-  s->res[120] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[121] = s->buffers.tilt_cylinder.flags;
-  s->res[122] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[123] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[124] = s->buffers.tilt_cylinder.s_friction;
-  s->res[125] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[126] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  {350, IN_PARAMS(tilt_cylinder.mount_a)},
+  {351, IN_PARAMS(tilt_cylinder.mount_b)},
+  {352, IN_PARAMS(tilt_cylinder.mount_phi0)},
+  {353, IN_PARAMS(tilt_cylinder.closed_length)},
+  {354, IN_PARAMS(tilt_cylinder.jacobian_sign)},
+  {355, IN_PARAMS(tilt_cylinder.jacobian_min)},
+  {356, IN_PARAMS(tilt_cylinder.area_a)},
+  {357, IN_PARAMS(tilt_cylinder.area_b)},
+  {358, IN_PARAMS(tilt_cylinder.stroke)},
+  {359, IN_PARAMS(tilt_cylinder.dead_volume_a)},
+  {360, IN_PARAMS(tilt_cylinder.dead_volume_b)},
+  {361, IN_PARAMS(tilt_cylinder.force_gain)},
+  {362, IN_PARAMS(tilt_cylinder.velocity_gain)},
+  {363, IN_PARAMS(tilt_cylinder.friction_smoothing)},
+  {364, IN_PARAMS(tilt_cylinder.friction)},
+  {365, IN_PARAMS(tilt_cylinder.friction_adapt)},
+  {366, IN_PARAMS(tilt_cylinder.friction_rate_dt)},
+  {367, IN_PARAMS(tilt_cylinder.friction_lower)},
+  {368, IN_PARAMS(tilt_cylinder.friction_upper)},
+  {370, IN_PARAMS(tilt_cylinder.cylinder_adapt)},
+  {371, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {372, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {373, IN_PARAMS(tilt_cylinder.cylinder_upper)},
+  {375, IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)},
+  {376, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {377, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {378, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
+  {379, IN_PARAMS(tilt_cylinder.sample_time)},
+  {380, IN_PARAMS(tilt_cylinder.derivative_filter)},
+  {381, IN_PARAMS(tilt_cylinder.pressure_margin)},
+  {382, IN_PARAMS(tilt_cylinder.stroke_margin)},
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[386] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[387] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[388] = p->slew_actuator.cylinder_lower;
-  s->arg[389] = p->slew_actuator.cylinder_upper;
-  s->res[127] = s->buffers.slew_actuator.cylinder_next;
+  {387, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {388, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {389, IN_PARAMS(slew_actuator.cylinder_upper)},
   /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[391] = s->buffers.slew_actuator.s_valve_coefficients;
-  s->arg[392] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[393] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[394] = p->slew_actuator.valve_coefficients_upper;
-  s->res[128] = s->buffers.slew_actuator.valve_coefficients_next;
+  {392, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {393, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {394, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[396] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[397] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[398] = p->lift_cylinder.cylinder_lower;
-  s->arg[399] = p->lift_cylinder.cylinder_upper;
-  s->res[129] = s->buffers.lift_cylinder.cylinder_next;
+  {397, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {398, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {399, IN_PARAMS(lift_cylinder.cylinder_upper)},
   /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[401] = s->buffers.lift_cylinder.s_valve_coefficients;
-  s->arg[402] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[403] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[404] = p->lift_cylinder.valve_coefficients_upper;
-  s->res[130] = s->buffers.lift_cylinder.valve_coefficients_next;
+  {402, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {403, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {404, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[406] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[407] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[408] = p->tilt_cylinder.cylinder_lower;
-  s->arg[409] = p->tilt_cylinder.cylinder_upper;
-  s->res[131] = s->buffers.tilt_cylinder.cylinder_next;
+  {407, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {408, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {409, IN_PARAMS(tilt_cylinder.cylinder_upper)},
   /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[411] = s->buffers.tilt_cylinder.s_valve_coefficients;
-  s->arg[412] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[413] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[414] = p->tilt_cylinder.valve_coefficients_upper;
-  s->res[132] = s->buffers.tilt_cylinder.valve_coefficients_next;
+  {412, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {413, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {414, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
+};
+static const struct pointer_binding arg_in_state[164] = { /* s->arg into the state */
+  /* reference kernel of references_slew */
+  {1, IN_STATE(glue.sensors.q_slew)},
+  {2, IN_STATE(glue.sensors.dq_slew)},
+  {3, IN_STATE(glue.references.q_d_slew)},
+  {4, IN_STATE(glue.references.dq_d_slew)},
+  {5, IN_STATE(glue.references.ddq_d_slew)},
+  /* reference kernel of references_lift, running references_slew's code (identical C) */
+  {7, IN_STATE(glue.sensors.q_lift)},
+  {8, IN_STATE(glue.sensors.dq_lift)},
+  {9, IN_STATE(glue.references.q_d_lift)},
+  {10, IN_STATE(glue.references.dq_d_lift)},
+  {11, IN_STATE(glue.references.ddq_d_lift)},
+  /* reference kernel of references_tilt, running references_slew's code (identical C) */
+  {13, IN_STATE(glue.sensors.q_tilt)},
+  {14, IN_STATE(glue.sensors.dq_tilt)},
+  {15, IN_STATE(glue.references.q_d_tilt)},
+  {16, IN_STATE(glue.references.dq_d_tilt)},
+  {17, IN_STATE(glue.references.ddq_d_tilt)},
+  /* forward+adapt kernel of column_forward_folded_adapting */
+  {19, IN_STATE(buffers.base.V)},
+  {20, IN_STATE(buffers.base.V_r)},
+  {21, IN_STATE(buffers.base.dV_r)},
+  {22, IN_STATE(buffers.base.g_up)},
+  {23, IN_STATE(glue.sensors.q_slew)},
+  {24, IN_STATE(glue.sensors.dq_slew)},
+  {25, IN_STATE(buffers.references.dq_r_slew)},
+  {26, IN_STATE(buffers.references.ddq_r_slew)},
+  {30, IN_STATE(column.theta_hat)},
+  /* forward kernel of column_forward_folded */
+  {34, IN_STATE(buffers.base.V)},
+  {35, IN_STATE(buffers.base.V_r)},
+  {36, IN_STATE(buffers.base.dV_r)},
+  {37, IN_STATE(buffers.base.g_up)},
+  {38, IN_STATE(glue.sensors.q_slew)},
+  {39, IN_STATE(glue.sensors.dq_slew)},
+  {40, IN_STATE(buffers.references.dq_r_slew)},
+  {41, IN_STATE(buffers.references.ddq_r_slew)},
+  /* forward+adapt kernel of lift_boom_forward_adapting */
+  {46, IN_STATE(buffers.column.V)},
+  {47, IN_STATE(buffers.column.V_r)},
+  {48, IN_STATE(buffers.column.dV_r)},
+  {49, IN_STATE(buffers.column.g_up)},
+  {50, IN_STATE(glue.sensors.q_lift)},
+  {51, IN_STATE(glue.sensors.dq_lift)},
+  {52, IN_STATE(buffers.references.dq_r_lift)},
+  {53, IN_STATE(buffers.references.ddq_r_lift)},
+  {57, IN_STATE(lift_boom.theta_hat)},
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  {61, IN_STATE(buffers.column.V)},
+  {62, IN_STATE(buffers.column.V_r)},
+  {63, IN_STATE(buffers.column.dV_r)},
+  {64, IN_STATE(buffers.column.g_up)},
+  {65, IN_STATE(glue.sensors.q_lift)},
+  {66, IN_STATE(glue.sensors.dq_lift)},
+  {67, IN_STATE(buffers.references.dq_r_lift)},
+  {68, IN_STATE(buffers.references.ddq_r_lift)},
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  {73, IN_STATE(buffers.lift_boom.V)},
+  {74, IN_STATE(buffers.lift_boom.V_r)},
+  {75, IN_STATE(buffers.lift_boom.dV_r)},
+  {76, IN_STATE(buffers.lift_boom.g_up)},
+  {77, IN_STATE(glue.sensors.q_tilt)},
+  {78, IN_STATE(glue.sensors.dq_tilt)},
+  {79, IN_STATE(buffers.references.dq_r_tilt)},
+  {80, IN_STATE(buffers.references.ddq_r_tilt)},
+  {84, IN_STATE(tilt_boom.theta_hat)},
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  {88, IN_STATE(buffers.lift_boom.V)},
+  {89, IN_STATE(buffers.lift_boom.V_r)},
+  {90, IN_STATE(buffers.lift_boom.dV_r)},
+  {91, IN_STATE(buffers.lift_boom.g_up)},
+  {92, IN_STATE(glue.sensors.q_tilt)},
+  {93, IN_STATE(glue.sensors.dq_tilt)},
+  {94, IN_STATE(buffers.references.dq_r_tilt)},
+  {95, IN_STATE(buffers.references.ddq_r_tilt)},
+  /* backward kernel of tilt_boom_backward_folded */
+  {100, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {101, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {102, IN_STATE(buffers.tilt_boom.child_sum)},
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
+  {105, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {106, IN_STATE(buffers.lift_boom.F_star_r)},
+  {107, IN_STATE(buffers.lift_boom.child_sum)},
+  /* backward kernel of column_backward */
+  {110, IN_STATE(buffers.column.joint_rotation)},
+  {111, IN_STATE(buffers.column.F_star_r)},
+  {112, IN_STATE(buffers.column.child_sum)},
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  {115, IN_STATE(glue.sensors.q_slew)},
+  {116, IN_STATE(glue.sensors.dq_slew)},
+  {117, IN_STATE(buffers.references.dq_r_slew)},
+  {118, IN_STATE(buffers.references.ddq_r_slew)},
+  {119, IN_STATE(buffers.column.tau_r)},
+  {120, IN_STATE(glue.sensors.p_a_slew_actuator)},
+  {121, IN_STATE(glue.sensors.p_b_slew_actuator)},
+  {122, IN_STATE(glue.sensors.p_s)},
+  {123, IN_STATE(glue.sensors.p_t)},
+  {124, IN_STATE(primed)},
+  {125, IN_STATE(slew_actuator.f_pr_previous)},
+  {126, IN_STATE(slew_actuator.df_pr_previous)},
+  {137, IN_STATE(slew_actuator.friction_hat)},
+  /* control kernel of slew_actuator_control */
+  {156, IN_STATE(glue.sensors.q_slew)},
+  {157, IN_STATE(glue.sensors.dq_slew)},
+  {158, IN_STATE(buffers.references.dq_r_slew)},
+  {159, IN_STATE(buffers.references.ddq_r_slew)},
+  {160, IN_STATE(buffers.column.tau_r)},
+  {161, IN_STATE(glue.sensors.p_a_slew_actuator)},
+  {162, IN_STATE(glue.sensors.p_b_slew_actuator)},
+  {163, IN_STATE(glue.sensors.p_s)},
+  {164, IN_STATE(glue.sensors.p_t)},
+  {165, IN_STATE(primed)},
+  {166, IN_STATE(slew_actuator.f_pr_previous)},
+  {167, IN_STATE(slew_actuator.df_pr_previous)},
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
+  {197, IN_STATE(glue.sensors.q_lift)},
+  {198, IN_STATE(glue.sensors.dq_lift)},
+  {199, IN_STATE(buffers.references.dq_r_lift)},
+  {200, IN_STATE(buffers.references.ddq_r_lift)},
+  {201, IN_STATE(buffers.lift_boom.tau_r)},
+  {202, IN_STATE(glue.sensors.p_a_lift_cylinder)},
+  {203, IN_STATE(glue.sensors.p_b_lift_cylinder)},
+  {204, IN_STATE(glue.sensors.p_s)},
+  {205, IN_STATE(glue.sensors.p_t)},
+  {206, IN_STATE(primed)},
+  {207, IN_STATE(lift_cylinder.f_pr_previous)},
+  {208, IN_STATE(lift_cylinder.df_pr_previous)},
+  {223, IN_STATE(lift_cylinder.friction_hat)},
+  {242, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {243, IN_STATE(buffers.lift_cylinder.mount_phi0_trig)},
+  /* control kernel of lift_cylinder_control_shared_trig */
+  {244, IN_STATE(glue.sensors.q_lift)},
+  {245, IN_STATE(glue.sensors.dq_lift)},
+  {246, IN_STATE(buffers.references.dq_r_lift)},
+  {247, IN_STATE(buffers.references.ddq_r_lift)},
+  {248, IN_STATE(buffers.lift_boom.tau_r)},
+  {249, IN_STATE(glue.sensors.p_a_lift_cylinder)},
+  {250, IN_STATE(glue.sensors.p_b_lift_cylinder)},
+  {251, IN_STATE(glue.sensors.p_s)},
+  {252, IN_STATE(glue.sensors.p_t)},
+  {253, IN_STATE(primed)},
+  {254, IN_STATE(lift_cylinder.f_pr_previous)},
+  {255, IN_STATE(lift_cylinder.df_pr_previous)},
+  {289, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {290, IN_STATE(buffers.lift_cylinder.mount_phi0_trig)},
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  {291, IN_STATE(glue.sensors.q_tilt)},
+  {292, IN_STATE(glue.sensors.dq_tilt)},
+  {293, IN_STATE(buffers.references.dq_r_tilt)},
+  {294, IN_STATE(buffers.references.ddq_r_tilt)},
+  {295, IN_STATE(buffers.tilt_boom.tau_r)},
+  {296, IN_STATE(glue.sensors.p_a_tilt_cylinder)},
+  {297, IN_STATE(glue.sensors.p_b_tilt_cylinder)},
+  {298, IN_STATE(glue.sensors.p_s)},
+  {299, IN_STATE(glue.sensors.p_t)},
+  {300, IN_STATE(primed)},
+  {301, IN_STATE(tilt_cylinder.f_pr_previous)},
+  {302, IN_STATE(tilt_cylinder.df_pr_previous)},
+  {317, IN_STATE(tilt_cylinder.friction_hat)},
+  {336, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {337, IN_STATE(buffers.tilt_cylinder.mount_phi0_trig)},
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  {338, IN_STATE(glue.sensors.q_tilt)},
+  {339, IN_STATE(glue.sensors.dq_tilt)},
+  {340, IN_STATE(buffers.references.dq_r_tilt)},
+  {341, IN_STATE(buffers.references.ddq_r_tilt)},
+  {342, IN_STATE(buffers.tilt_boom.tau_r)},
+  {343, IN_STATE(glue.sensors.p_a_tilt_cylinder)},
+  {344, IN_STATE(glue.sensors.p_b_tilt_cylinder)},
+  {345, IN_STATE(glue.sensors.p_s)},
+  {346, IN_STATE(glue.sensors.p_t)},
+  {347, IN_STATE(primed)},
+  {348, IN_STATE(tilt_cylinder.f_pr_previous)},
+  {349, IN_STATE(tilt_cylinder.df_pr_previous)},
+  {383, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {384, IN_STATE(buffers.tilt_cylinder.mount_phi0_trig)},
+  /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
+  {386, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {391, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {396, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {401, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {406, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {411, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+};
+static const struct pointer_binding res_in_state[133] = { /* s->res into the state */
+  /* forward kernel of base_forward */
+  {0, IN_STATE(buffers.base.V)},
+  {1, IN_STATE(buffers.base.V_r)},
+  {2, IN_STATE(buffers.base.dV_r)},
+  {3, IN_STATE(buffers.base.g_up)},
+  /* reference kernel of references_slew */
+  {4, IN_STATE(buffers.references.dq_r_slew)},
+  {5, IN_STATE(buffers.references.ddq_r_slew)},
+  /* reference kernel of references_lift, running references_slew's code (identical C) */
+  {6, IN_STATE(buffers.references.dq_r_lift)},
+  {7, IN_STATE(buffers.references.ddq_r_lift)},
+  /* reference kernel of references_tilt, running references_slew's code (identical C) */
+  {8, IN_STATE(buffers.references.dq_r_tilt)},
+  {9, IN_STATE(buffers.references.ddq_r_tilt)},
+  /* forward+adapt kernel of column_forward_folded_adapting */
+  {10, IN_STATE(buffers.column.V)},
+  {11, IN_STATE(buffers.column.V_r)},
+  {12, IN_STATE(buffers.column.dV_r)},
+  {13, IN_STATE(buffers.column.g_up)},
+  {14, IN_STATE(buffers.column.F_star_r)},
+  {15, IN_STATE(buffers.column.joint_rotation)},
+  {16, IN_STATE(buffers.column.theta_next)},
+  /* forward kernel of column_forward_folded */
+  {17, IN_STATE(buffers.column.V)},
+  {18, IN_STATE(buffers.column.V_r)},
+  {19, IN_STATE(buffers.column.dV_r)},
+  {20, IN_STATE(buffers.column.g_up)},
+  {21, IN_STATE(buffers.column.F_star_r)},
+  {22, IN_STATE(buffers.column.joint_rotation)},
+  /* forward+adapt kernel of lift_boom_forward_adapting */
+  {23, IN_STATE(buffers.lift_boom.V)},
+  {24, IN_STATE(buffers.lift_boom.V_r)},
+  {25, IN_STATE(buffers.lift_boom.dV_r)},
+  {26, IN_STATE(buffers.lift_boom.g_up)},
+  {27, IN_STATE(buffers.lift_boom.F_star_r)},
+  {28, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {29, IN_STATE(buffers.lift_boom.theta_next)},
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  {30, IN_STATE(buffers.lift_boom.V)},
+  {31, IN_STATE(buffers.lift_boom.V_r)},
+  {32, IN_STATE(buffers.lift_boom.dV_r)},
+  {33, IN_STATE(buffers.lift_boom.g_up)},
+  {34, IN_STATE(buffers.lift_boom.F_star_r)},
+  {35, IN_STATE(buffers.lift_boom.joint_rotation)},
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  {36, IN_STATE(buffers.tilt_boom.V)},
+  {37, IN_STATE(buffers.tilt_boom.V_r)},
+  {38, IN_STATE(buffers.tilt_boom.dV_r)},
+  {39, IN_STATE(buffers.tilt_boom.g_up)},
+  {40, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {41, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {42, IN_STATE(buffers.tilt_boom.theta_next)},
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  {43, IN_STATE(buffers.tilt_boom.V)},
+  {44, IN_STATE(buffers.tilt_boom.V_r)},
+  {45, IN_STATE(buffers.tilt_boom.dV_r)},
+  {46, IN_STATE(buffers.tilt_boom.g_up)},
+  {47, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {48, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  /* backward kernel of tilt_boom_backward_folded */
+  {49, IN_STATE(buffers.tilt_boom.F_r)},
+  {50, IN_STATE(buffers.tilt_boom.tau_r)},
+  {51, IN_STATE(buffers.tilt_boom.to_parent)},
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
+  {52, IN_STATE(buffers.lift_boom.F_r)},
+  {53, IN_STATE(buffers.lift_boom.tau_r)},
+  {54, IN_STATE(buffers.lift_boom.to_parent)},
+  /* backward kernel of column_backward */
+  {55, IN_STATE(buffers.column.F_r)},
+  {56, IN_STATE(buffers.column.tau_r)},
+  {57, IN_STATE(buffers.column.to_parent)},
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  {58, IN_STATE(buffers.slew_actuator.u)},
+  {59, IN_STATE(buffers.slew_actuator.f_pr)},
+  {60, IN_STATE(buffers.slew_actuator.f_p)},
+  {61, IN_STATE(buffers.slew_actuator.x)},
+  {62, IN_STATE(buffers.slew_actuator.dx_r)},
+  {63, IN_STATE(buffers.slew_actuator.flags)},
+  {64, IN_STATE(buffers.slew_actuator.f_pr_next)},
+  {65, IN_STATE(buffers.slew_actuator.df_pr_next)},
+  {66, IN_STATE(buffers.slew_actuator.s_friction)},
+  {67, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  {68, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  {69, IN_STATE(buffers.slew_actuator.friction_next)},
+  /* control kernel of slew_actuator_control */
+  {70, IN_STATE(buffers.slew_actuator.u)},
+  {71, IN_STATE(buffers.slew_actuator.f_pr)},
+  {72, IN_STATE(buffers.slew_actuator.f_p)},
+  {73, IN_STATE(buffers.slew_actuator.x)},
+  {74, IN_STATE(buffers.slew_actuator.dx_r)},
+  {75, IN_STATE(buffers.slew_actuator.flags)},
+  {76, IN_STATE(buffers.slew_actuator.f_pr_next)},
+  {77, IN_STATE(buffers.slew_actuator.df_pr_next)},
+  {78, IN_STATE(buffers.slew_actuator.s_friction)},
+  {79, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  {80, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
+  {81, IN_STATE(buffers.lift_cylinder.u)},
+  {82, IN_STATE(buffers.lift_cylinder.f_pr)},
+  {83, IN_STATE(buffers.lift_cylinder.f_p)},
+  {84, IN_STATE(buffers.lift_cylinder.x)},
+  {85, IN_STATE(buffers.lift_cylinder.dx_r)},
+  {86, IN_STATE(buffers.lift_cylinder.flags)},
+  {87, IN_STATE(buffers.lift_cylinder.f_pr_next)},
+  {88, IN_STATE(buffers.lift_cylinder.df_pr_next)},
+  {89, IN_STATE(buffers.lift_cylinder.s_friction)},
+  {90, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  {91, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  {92, IN_STATE(buffers.lift_cylinder.friction_next)},
+  /* control kernel of lift_cylinder_control_shared_trig */
+  {93, IN_STATE(buffers.lift_cylinder.u)},
+  {94, IN_STATE(buffers.lift_cylinder.f_pr)},
+  {95, IN_STATE(buffers.lift_cylinder.f_p)},
+  {96, IN_STATE(buffers.lift_cylinder.x)},
+  {97, IN_STATE(buffers.lift_cylinder.dx_r)},
+  {98, IN_STATE(buffers.lift_cylinder.flags)},
+  {99, IN_STATE(buffers.lift_cylinder.f_pr_next)},
+  {100, IN_STATE(buffers.lift_cylinder.df_pr_next)},
+  {101, IN_STATE(buffers.lift_cylinder.s_friction)},
+  {102, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  {103, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  {104, IN_STATE(buffers.tilt_cylinder.u)},
+  {105, IN_STATE(buffers.tilt_cylinder.f_pr)},
+  {106, IN_STATE(buffers.tilt_cylinder.f_p)},
+  {107, IN_STATE(buffers.tilt_cylinder.x)},
+  {108, IN_STATE(buffers.tilt_cylinder.dx_r)},
+  {109, IN_STATE(buffers.tilt_cylinder.flags)},
+  {110, IN_STATE(buffers.tilt_cylinder.f_pr_next)},
+  {111, IN_STATE(buffers.tilt_cylinder.df_pr_next)},
+  {112, IN_STATE(buffers.tilt_cylinder.s_friction)},
+  {113, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  {114, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+  {115, IN_STATE(buffers.tilt_cylinder.friction_next)},
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  {116, IN_STATE(buffers.tilt_cylinder.u)},
+  {117, IN_STATE(buffers.tilt_cylinder.f_pr)},
+  {118, IN_STATE(buffers.tilt_cylinder.f_p)},
+  {119, IN_STATE(buffers.tilt_cylinder.x)},
+  {120, IN_STATE(buffers.tilt_cylinder.dx_r)},
+  {121, IN_STATE(buffers.tilt_cylinder.flags)},
+  {122, IN_STATE(buffers.tilt_cylinder.f_pr_next)},
+  {123, IN_STATE(buffers.tilt_cylinder.df_pr_next)},
+  {124, IN_STATE(buffers.tilt_cylinder.s_friction)},
+  {125, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  {126, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+  /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
+  {127, IN_STATE(buffers.slew_actuator.cylinder_next)},
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {128, IN_STATE(buffers.slew_actuator.valve_coefficients_next)},
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {129, IN_STATE(buffers.lift_cylinder.cylinder_next)},
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {130, IN_STATE(buffers.lift_cylinder.valve_coefficients_next)},
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {131, IN_STATE(buffers.tilt_cylinder.cylinder_next)},
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {132, IN_STATE(buffers.tilt_cylinder.valve_coefficients_next)},
+};
+
+static void bind_tables(hiab033_motor_slew_state_t *s, const hiab033_motor_slew_params_t *p) {
+  int i;
+  for (i = 0; i < 233; ++i) {
+    s->arg[arg_in_params[i].slot] = (const VDC_REAL *)((const char *)p + arg_in_params[i].offset);
+  }
+  for (i = 0; i < 164; ++i) {
+    s->arg[arg_in_state[i].slot] = (const VDC_REAL *)((const char *)s + arg_in_state[i].offset);
+  }
+  for (i = 0; i < 133; ++i) {
+    s->res[res_in_state[i].slot] = (VDC_REAL *)((char *)s + res_in_state[i].offset);
+  }
+  (void)i;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }

@@ -6,6 +6,8 @@
  * torques), actuators (required piston force, valve command), then status, outputs
  * and the state update. No loop depends on data.
  */
+#include <stddef.h> /* offsetof, size_t: the set-up tables' byte offsets */
+
 #include "hiab033_telescope.h"
 
 #include "hiab033_telescope_base.h"
@@ -19,6 +21,10 @@
 #include "hiab033_telescope_tilt_cylinder.h"
 #include "hiab033_telescope_extension_cylinder.h"
 #include "hiab033_telescope_folded.h"
+
+/* byte offsets of members in the parameters and in the state (the set-up tables) */
+#define IN_PARAMS(member) offsetof(hiab033_telescope_params_t, member)
+#define IN_STATE(member) offsetof(hiab033_telescope_state_t, member)
 
 #define HIAB033_TELESCOPE_STATE_MAGIC 1447314225u
 #define HIAB033_TELESCOPE_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -420,313 +426,347 @@ static void safe_outputs(hiab033_telescope_outputs_t *out, uint32_t status) {
 unsigned long hiab033_telescope_sizeof_state(void) { return (unsigned long)sizeof(hiab033_telescope_state_t); }
 unsigned long hiab033_telescope_sizeof_params(void) { return (unsigned long)sizeof(hiab033_telescope_params_t); }
 
+/* init's parameter checks in order, one row each: the first that fails gives init's code
+ * (a table and one loop instead of one inlined loop per check: codegen/tables.py). */
+enum parameter_test { TEST_ALL_FINITE, TEST_ALL_POSITIVE, TEST_ALL_NONNEGATIVE, TEST_ALL_SWITCHES, TEST_ALL_SIGNS, TEST_ALL_POLES, TEST_IS_ROTATION, TEST_BOUNDS_ORDERED, TEST_ALL_WITHIN };
+struct parameter_check {
+  unsigned char test; /* enum parameter_test */
+  unsigned char code;
+  unsigned short count;
+  size_t at[3]; /* byte offsets in the parameters: values, lower, upper */
+};
+static const struct parameter_check parameter_checks[305] = {
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(base.gravity)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.tcp_gain)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(references.tcp_weights)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.tcp_offset)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.tcp_singularity_floor)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(column.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(column.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(column.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(column.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(lift_boom.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_boom.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(lift_boom.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_boom.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(tilt_boom.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_boom.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(tilt_boom.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_boom.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(extension.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(extension.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(extension.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(extension.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(extension.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(extension.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(extension.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.gear_ratio)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.rack_mass)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.rack_velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.offset)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(extension_cylinder.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(extension_cylinder.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(extension_cylinder.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(extension_cylinder.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(extension_cylinder.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(extension_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(extension_cylinder.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(extension_cylinder.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(extension_cylinder.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(extension_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(extension_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(extension_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(extension_cylinder.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.tcp_gain)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(references.tcp_weights)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.tcp_singularity_floor)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(column.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(lift_boom.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(tilt_boom.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(extension.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.gear_ratio)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.rack_velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(slew_actuator.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(lift_cylinder.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(extension_cylinder.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(extension_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(extension_cylinder.stroke_margin)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(column.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(lift_boom.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(tilt_boom.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(extension.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.rack_mass)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(slew_actuator.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(slew_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(lift_cylinder.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(lift_cylinder.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(lift_cylinder.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(lift_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(tilt_cylinder.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(tilt_cylinder.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(tilt_cylinder.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(tilt_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(extension_cylinder.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(extension_cylinder.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(extension_cylinder.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(extension_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(extension_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(column.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_boom.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_boom.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(extension.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(extension_cylinder.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(extension_cylinder.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(extension_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(lift_cylinder.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(tilt_cylinder.jacobian_sign)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(slew_actuator.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(lift_cylinder.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(tilt_cylinder.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(extension_cylinder.derivative_filter)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(column.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(lift_boom.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(tilt_boom.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(extension.origin_rotation)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(column.theta_lower), IN_PARAMS(column.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(lift_boom.theta_lower), IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(tilt_boom.theta_lower), IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(extension.theta_lower), IN_PARAMS(extension.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(slew_actuator.friction_lower), IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(slew_actuator.cylinder_lower), IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower), IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(lift_cylinder.friction_lower), IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(lift_cylinder.cylinder_lower), IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower), IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(tilt_cylinder.friction_lower), IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(tilt_cylinder.cylinder_lower), IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower), IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(extension_cylinder.friction_lower), IN_PARAMS(extension_cylinder.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(extension_cylinder.cylinder_lower), IN_PARAMS(extension_cylinder.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(extension_cylinder.valve_coefficients_lower), IN_PARAMS(extension_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(column.theta), IN_PARAMS(column.theta_lower), IN_PARAMS(column.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(lift_boom.theta), IN_PARAMS(lift_boom.theta_lower), IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(tilt_boom.theta), IN_PARAMS(tilt_boom.theta_lower), IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(extension.theta), IN_PARAMS(extension.theta_lower), IN_PARAMS(extension.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(slew_actuator.friction), IN_PARAMS(slew_actuator.friction_lower), IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(slew_actuator.cylinder), IN_PARAMS(slew_actuator.cylinder_lower), IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(slew_actuator.valve_coefficients), IN_PARAMS(slew_actuator.valve_coefficients_lower), IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(lift_cylinder.friction), IN_PARAMS(lift_cylinder.friction_lower), IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(lift_cylinder.cylinder), IN_PARAMS(lift_cylinder.cylinder_lower), IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(lift_cylinder.valve_coefficients), IN_PARAMS(lift_cylinder.valve_coefficients_lower), IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(tilt_cylinder.friction), IN_PARAMS(tilt_cylinder.friction_lower), IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(tilt_cylinder.cylinder), IN_PARAMS(tilt_cylinder.cylinder_lower), IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients), IN_PARAMS(tilt_cylinder.valve_coefficients_lower), IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(extension_cylinder.friction), IN_PARAMS(extension_cylinder.friction_lower), IN_PARAMS(extension_cylinder.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(extension_cylinder.cylinder), IN_PARAMS(extension_cylinder.cylinder_lower), IN_PARAMS(extension_cylinder.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(extension_cylinder.valve_coefficients), IN_PARAMS(extension_cylinder.valve_coefficients_lower), IN_PARAMS(extension_cylinder.valve_coefficients_upper)}},
+};
+
+static int check_holds(const struct parameter_check *check, const hiab033_telescope_params_t *p) {
+  const VDC_REAL *x[3];
+  int i;
+  for (i = 0; i < 3; ++i) x[i] = (const VDC_REAL *)((const char *)p + check->at[i]);
+  switch (check->test) {
+    case TEST_ALL_FINITE: return all_finite(x[0], check->count);
+    case TEST_ALL_POSITIVE: return all_positive(x[0], check->count);
+    case TEST_ALL_NONNEGATIVE: return all_nonnegative(x[0], check->count);
+    case TEST_ALL_SWITCHES: return all_switches(x[0], check->count);
+    case TEST_ALL_SIGNS: return all_signs(x[0], check->count);
+    case TEST_ALL_POLES: return all_poles(x[0], check->count);
+    case TEST_IS_ROTATION: return is_rotation(x[0]);
+    case TEST_BOUNDS_ORDERED: return bounds_ordered(x[0], x[1], check->count);
+    case TEST_ALL_WITHIN: return all_within(x[0], x[1], x[2], check->count);
+    default: return 0;
+  }
+}
+
 int hiab033_telescope_check_params(const hiab033_telescope_params_t *p) {
+  int i;
   if (p == 0) return -1;
-  if (!all_finite(p->base.gravity, 3)) return 1;
-  if (!all_finite(&p->references.tcp_gain, 1)) return 1;
-  if (!all_finite(p->references.tcp_weights, 4)) return 1;
-  if (!all_finite(p->references.tcp_offset, 3)) return 1;
-  if (!all_finite(&p->references.tcp_singularity_floor, 1)) return 1;
-  if (!all_finite(p->column.origin_rotation, 9)) return 1;
-  if (!all_finite(p->column.origin_translation, 3)) return 1;
-  if (!all_finite(p->column.velocity_gain, 6)) return 1;
-  if (!all_finite(p->column.theta, 13)) return 1;
-  if (!all_finite(&p->column.theta_adapt, 1)) return 1;
-  if (!all_finite(p->column.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->column.theta_lower, 13)) return 1;
-  if (!all_finite(p->column.theta_upper, 13)) return 1;
-  if (!all_finite(p->lift_boom.origin_rotation, 9)) return 1;
-  if (!all_finite(p->lift_boom.origin_translation, 3)) return 1;
-  if (!all_finite(p->lift_boom.velocity_gain, 6)) return 1;
-  if (!all_finite(p->lift_boom.theta, 13)) return 1;
-  if (!all_finite(&p->lift_boom.theta_adapt, 1)) return 1;
-  if (!all_finite(p->lift_boom.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->lift_boom.theta_lower, 13)) return 1;
-  if (!all_finite(p->lift_boom.theta_upper, 13)) return 1;
-  if (!all_finite(p->tilt_boom.origin_rotation, 9)) return 1;
-  if (!all_finite(p->tilt_boom.origin_translation, 3)) return 1;
-  if (!all_finite(p->tilt_boom.velocity_gain, 6)) return 1;
-  if (!all_finite(p->tilt_boom.theta, 13)) return 1;
-  if (!all_finite(&p->tilt_boom.theta_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_boom.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->tilt_boom.theta_lower, 13)) return 1;
-  if (!all_finite(p->tilt_boom.theta_upper, 13)) return 1;
-  if (!all_finite(p->extension.origin_rotation, 9)) return 1;
-  if (!all_finite(p->extension.origin_translation, 3)) return 1;
-  if (!all_finite(p->extension.velocity_gain, 6)) return 1;
-  if (!all_finite(p->extension.theta, 13)) return 1;
-  if (!all_finite(&p->extension.theta_adapt, 1)) return 1;
-  if (!all_finite(p->extension.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->extension.theta_lower, 13)) return 1;
-  if (!all_finite(p->extension.theta_upper, 13)) return 1;
-  if (!all_finite(&p->slew_actuator.gear_ratio, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.rack_mass, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.rack_velocity_gain, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.area_a, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.area_b, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.stroke, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->slew_actuator.friction, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.friction_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->slew_actuator.friction_lower, 4)) return 1;
-  if (!all_finite(p->slew_actuator.friction_upper, 4)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder, 3)) return 1;
-  if (!all_finite(&p->slew_actuator.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.sample_time, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.closed_length, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.area_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.area_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.stroke, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.friction, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.friction_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_lower, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_upper, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder, 3)) return 1;
-  if (!all_finite(&p->lift_cylinder.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.closed_length, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.area_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.area_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.friction_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_lower, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_upper, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder, 3)) return 1;
-  if (!all_finite(&p->tilt_cylinder.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.offset, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.area_a, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.area_b, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.stroke, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.force_gain, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->extension_cylinder.friction, 4)) return 1;
-  if (!all_finite(&p->extension_cylinder.friction_adapt, 1)) return 1;
-  if (!all_finite(p->extension_cylinder.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->extension_cylinder.friction_lower, 4)) return 1;
-  if (!all_finite(p->extension_cylinder.friction_upper, 4)) return 1;
-  if (!all_finite(p->extension_cylinder.cylinder, 3)) return 1;
-  if (!all_finite(&p->extension_cylinder.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->extension_cylinder.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->extension_cylinder.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->extension_cylinder.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->extension_cylinder.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->extension_cylinder.sample_time, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->extension_cylinder.stroke_margin, 1)) return 1;
-  if (!all_positive(&p->references.tcp_gain, 1)) return 2;
-  if (!all_positive(p->references.tcp_weights, 4)) return 2;
-  if (!all_positive(&p->references.tcp_singularity_floor, 1)) return 2;
-  if (!all_positive(p->column.velocity_gain, 6)) return 2;
-  if (!all_positive(p->lift_boom.velocity_gain, 6)) return 2;
-  if (!all_positive(p->tilt_boom.velocity_gain, 6)) return 2;
-  if (!all_positive(p->extension.velocity_gain, 6)) return 2;
-  if (!all_positive(&p->slew_actuator.gear_ratio, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.rack_velocity_gain, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->slew_actuator.sample_time, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.mount_a, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.mount_b, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.closed_length, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.area_a, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->lift_cylinder.sample_time, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.mount_a, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.mount_b, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.closed_length, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.area_a, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->tilt_cylinder.sample_time, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->extension_cylinder.area_a, 1)) return 2;
-  if (!all_positive(&p->extension_cylinder.area_b, 1)) return 2;
-  if (!all_positive(&p->extension_cylinder.stroke, 1)) return 2;
-  if (!all_positive(&p->extension_cylinder.force_gain, 1)) return 2;
-  if (!all_positive(&p->extension_cylinder.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->extension_cylinder.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->extension_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->extension_cylinder.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->extension_cylinder.sample_time, 1)) return 2;
-  if (!all_positive(&p->extension_cylinder.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->extension_cylinder.stroke_margin, 1)) return 2;
-  if (!all_nonnegative(p->column.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->lift_boom.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->tilt_boom.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->extension.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.rack_mass, 1)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->extension_cylinder.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->extension_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->extension_cylinder.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->extension_cylinder.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->extension_cylinder.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_switches(&p->column.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->extension.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->extension_cylinder.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->extension_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->extension_cylinder.valve_coefficients_adapt, 1)) return 4;
-  if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->tilt_cylinder.jacobian_sign, 1)) return 5;
-  if (!all_poles(&p->slew_actuator.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->lift_cylinder.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->tilt_cylinder.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->extension_cylinder.derivative_filter, 1)) return 6;
-  if (!is_rotation(p->column.origin_rotation)) return 7;
-  if (!is_rotation(p->lift_boom.origin_rotation)) return 7;
-  if (!is_rotation(p->tilt_boom.origin_rotation)) return 7;
-  if (!is_rotation(p->extension.origin_rotation)) return 7;
-  if (!bounds_ordered(p->column.theta_lower, p->column.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->extension.theta_lower, p->extension.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->extension_cylinder.friction_lower, p->extension_cylinder.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->extension_cylinder.cylinder_lower, p->extension_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 8;
-  if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
-  if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
-  if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
-  if (!all_within(p->extension.theta, p->extension.theta_lower, p->extension.theta_upper, 13)) return 9;
-  if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
-  if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
-  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
-  if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
-  if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->extension_cylinder.friction, p->extension_cylinder.friction_lower, p->extension_cylinder.friction_upper, 4)) return 9;
-  if (!all_within(p->extension_cylinder.cylinder, p->extension_cylinder.cylinder_lower, p->extension_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->extension_cylinder.valve_coefficients, p->extension_cylinder.valve_coefficients_lower, p->extension_cylinder.valve_coefficients_upper, 4)) return 9;
+  for (i = 0; i < 305; ++i) {
+    if (!check_holds(&parameter_checks[i], p)) return parameter_checks[i].code;
+  }
   return 0;
 }
 
@@ -789,724 +829,805 @@ static void reset_state(const hiab033_telescope_params_t *p, hiab033_telescope_s
  * the parameters, so they change only with the address of either. The step calls this
  * when one has moved (init, a copied state, another params struct) and sets the few
  * pointers a live switch selects (an estimate or its nominal value) itself. */
-static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_params_t *p) {
+struct pointer_binding {
+  unsigned int slot; /* index into s->arg or s->res */
+  size_t offset; /* byte offset in the parameters or the state */
+};
+static const struct pointer_binding arg_in_params[313] = { /* s->arg into the parameters */
   /* forward kernel of base_forward */
-  s->arg[0] = p->base.gravity;
-  s->res[0] = s->buffers.base.V;
-  s->res[1] = s->buffers.base.V_r;
-  s->res[2] = s->buffers.base.dV_r;
-  s->res[3] = s->buffers.base.g_up;
+  {0, IN_PARAMS(base.gravity)},
   /* reference kernel of references_tcp */
-  s->arg[1] = s->buffers.references.tcp_q;
-  s->arg[2] = s->buffers.references.tcp_dq;
-  s->arg[3] = s->buffers.references.tcp_x_d;
-  s->arg[4] = s->buffers.references.tcp_dx_d;
-  s->arg[5] = s->buffers.references.tcp_ddx_d;
-  s->arg[6] = p->column.origin_rotation;
-  s->arg[7] = p->lift_boom.origin_rotation;
-  s->arg[8] = p->tilt_boom.origin_rotation;
-  s->arg[9] = p->extension.origin_rotation;
-  s->arg[10] = p->column.origin_translation;
-  s->arg[11] = p->lift_boom.origin_translation;
-  s->arg[12] = p->tilt_boom.origin_translation;
-  s->arg[13] = p->extension.origin_translation;
-  s->arg[14] = &p->references.tcp_gain;
-  s->arg[15] = p->references.tcp_weights;
-  s->arg[16] = p->references.tcp_offset;
-  s->arg[17] = &p->references.tcp_singularity_floor;
-  s->res[4] = s->buffers.references.tcp_dq_r;
-  s->res[5] = s->buffers.references.tcp_ddq_r;
-  s->res[6] = s->buffers.references.tcp_position;
-  s->res[7] = &s->buffers.references.tcp_singular;
+  {6, IN_PARAMS(column.origin_rotation)},
+  {7, IN_PARAMS(lift_boom.origin_rotation)},
+  {8, IN_PARAMS(tilt_boom.origin_rotation)},
+  {9, IN_PARAMS(extension.origin_rotation)},
+  {10, IN_PARAMS(column.origin_translation)},
+  {11, IN_PARAMS(lift_boom.origin_translation)},
+  {12, IN_PARAMS(tilt_boom.origin_translation)},
+  {13, IN_PARAMS(extension.origin_translation)},
+  {14, IN_PARAMS(references.tcp_gain)},
+  {15, IN_PARAMS(references.tcp_weights)},
+  {16, IN_PARAMS(references.tcp_offset)},
+  {17, IN_PARAMS(references.tcp_singularity_floor)},
   /* forward+adapt kernel of column_forward_folded_adapting */
-  s->arg[18] = s->buffers.base.V;
-  s->arg[19] = s->buffers.base.V_r;
-  s->arg[20] = s->buffers.base.dV_r;
-  s->arg[21] = s->buffers.base.g_up;
-  s->arg[22] = &s->glue.sensors.q_slew;
-  s->arg[23] = &s->glue.sensors.dq_slew;
-  s->arg[24] = &s->buffers.references.dq_r_slew;
-  s->arg[25] = &s->buffers.references.ddq_r_slew;
-  s->arg[26] = p->column.origin_rotation;
-  s->arg[27] = p->column.origin_translation;
-  s->arg[28] = p->column.velocity_gain;
-  s->arg[29] = s->column.theta_hat;
-  s->arg[30] = p->column.theta_rate_dt;
-  s->arg[31] = p->column.theta_lower;
-  s->arg[32] = p->column.theta_upper;
-  s->res[8] = s->buffers.column.V;
-  s->res[9] = s->buffers.column.V_r;
-  s->res[10] = s->buffers.column.dV_r;
-  s->res[11] = s->buffers.column.g_up;
-  s->res[12] = s->buffers.column.F_star_r;
-  s->res[13] = s->buffers.column.joint_rotation;
-  s->res[14] = s->buffers.column.theta_next;
+  {26, IN_PARAMS(column.origin_rotation)},
+  {27, IN_PARAMS(column.origin_translation)},
+  {28, IN_PARAMS(column.velocity_gain)},
+  {30, IN_PARAMS(column.theta_rate_dt)},
+  {31, IN_PARAMS(column.theta_lower)},
+  {32, IN_PARAMS(column.theta_upper)},
   /* forward kernel of column_forward_folded */
-  s->arg[33] = s->buffers.base.V;
-  s->arg[34] = s->buffers.base.V_r;
-  s->arg[35] = s->buffers.base.dV_r;
-  s->arg[36] = s->buffers.base.g_up;
-  s->arg[37] = &s->glue.sensors.q_slew;
-  s->arg[38] = &s->glue.sensors.dq_slew;
-  s->arg[39] = &s->buffers.references.dq_r_slew;
-  s->arg[40] = &s->buffers.references.ddq_r_slew;
-  s->arg[41] = p->column.origin_rotation;
-  s->arg[42] = p->column.origin_translation;
-  s->arg[43] = p->column.velocity_gain;
-  s->arg[44] = p->column.theta;
-  s->res[15] = s->buffers.column.V;
-  s->res[16] = s->buffers.column.V_r;
-  s->res[17] = s->buffers.column.dV_r;
-  s->res[18] = s->buffers.column.g_up;
-  s->res[19] = s->buffers.column.F_star_r;
-  s->res[20] = s->buffers.column.joint_rotation;
+  {41, IN_PARAMS(column.origin_rotation)},
+  {42, IN_PARAMS(column.origin_translation)},
+  {43, IN_PARAMS(column.velocity_gain)},
+  {44, IN_PARAMS(column.theta)},
   /* forward+adapt kernel of lift_boom_forward_adapting */
-  s->arg[45] = s->buffers.column.V;
-  s->arg[46] = s->buffers.column.V_r;
-  s->arg[47] = s->buffers.column.dV_r;
-  s->arg[48] = s->buffers.column.g_up;
-  s->arg[49] = &s->glue.sensors.q_lift;
-  s->arg[50] = &s->glue.sensors.dq_lift;
-  s->arg[51] = &s->buffers.references.dq_r_lift;
-  s->arg[52] = &s->buffers.references.ddq_r_lift;
-  s->arg[53] = p->lift_boom.origin_rotation;
-  s->arg[54] = p->lift_boom.origin_translation;
-  s->arg[55] = p->lift_boom.velocity_gain;
-  s->arg[56] = s->lift_boom.theta_hat;
-  s->arg[57] = p->lift_boom.theta_rate_dt;
-  s->arg[58] = p->lift_boom.theta_lower;
-  s->arg[59] = p->lift_boom.theta_upper;
-  s->res[21] = s->buffers.lift_boom.V;
-  s->res[22] = s->buffers.lift_boom.V_r;
-  s->res[23] = s->buffers.lift_boom.dV_r;
-  s->res[24] = s->buffers.lift_boom.g_up;
-  s->res[25] = s->buffers.lift_boom.F_star_r;
-  s->res[26] = s->buffers.lift_boom.joint_rotation;
-  s->res[27] = s->buffers.lift_boom.theta_next;
+  {53, IN_PARAMS(lift_boom.origin_rotation)},
+  {54, IN_PARAMS(lift_boom.origin_translation)},
+  {55, IN_PARAMS(lift_boom.velocity_gain)},
+  {57, IN_PARAMS(lift_boom.theta_rate_dt)},
+  {58, IN_PARAMS(lift_boom.theta_lower)},
+  {59, IN_PARAMS(lift_boom.theta_upper)},
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[60] = s->buffers.column.V;
-  s->arg[61] = s->buffers.column.V_r;
-  s->arg[62] = s->buffers.column.dV_r;
-  s->arg[63] = s->buffers.column.g_up;
-  s->arg[64] = &s->glue.sensors.q_lift;
-  s->arg[65] = &s->glue.sensors.dq_lift;
-  s->arg[66] = &s->buffers.references.dq_r_lift;
-  s->arg[67] = &s->buffers.references.ddq_r_lift;
-  s->arg[68] = p->lift_boom.origin_rotation;
-  s->arg[69] = p->lift_boom.origin_translation;
-  s->arg[70] = p->lift_boom.velocity_gain;
-  s->arg[71] = p->lift_boom.theta;
-  s->res[28] = s->buffers.lift_boom.V;
-  s->res[29] = s->buffers.lift_boom.V_r;
-  s->res[30] = s->buffers.lift_boom.dV_r;
-  s->res[31] = s->buffers.lift_boom.g_up;
-  s->res[32] = s->buffers.lift_boom.F_star_r;
-  s->res[33] = s->buffers.lift_boom.joint_rotation;
+  {68, IN_PARAMS(lift_boom.origin_rotation)},
+  {69, IN_PARAMS(lift_boom.origin_translation)},
+  {70, IN_PARAMS(lift_boom.velocity_gain)},
+  {71, IN_PARAMS(lift_boom.theta)},
   /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
-  s->arg[72] = s->buffers.lift_boom.V;
-  s->arg[73] = s->buffers.lift_boom.V_r;
-  s->arg[74] = s->buffers.lift_boom.dV_r;
-  s->arg[75] = s->buffers.lift_boom.g_up;
-  s->arg[76] = &s->glue.sensors.q_tilt;
-  s->arg[77] = &s->glue.sensors.dq_tilt;
-  s->arg[78] = &s->buffers.references.dq_r_tilt;
-  s->arg[79] = &s->buffers.references.ddq_r_tilt;
-  s->arg[80] = p->tilt_boom.origin_rotation;
-  s->arg[81] = p->tilt_boom.origin_translation;
-  s->arg[82] = p->tilt_boom.velocity_gain;
-  s->arg[83] = s->tilt_boom.theta_hat;
-  s->arg[84] = p->tilt_boom.theta_rate_dt;
-  s->arg[85] = p->tilt_boom.theta_lower;
-  s->arg[86] = p->tilt_boom.theta_upper;
-  s->res[34] = s->buffers.tilt_boom.V;
-  s->res[35] = s->buffers.tilt_boom.V_r;
-  s->res[36] = s->buffers.tilt_boom.dV_r;
-  s->res[37] = s->buffers.tilt_boom.g_up;
-  s->res[38] = s->buffers.tilt_boom.F_star_r;
-  s->res[39] = s->buffers.tilt_boom.joint_rotation;
-  s->res[40] = s->buffers.tilt_boom.theta_next;
+  {80, IN_PARAMS(tilt_boom.origin_rotation)},
+  {81, IN_PARAMS(tilt_boom.origin_translation)},
+  {82, IN_PARAMS(tilt_boom.velocity_gain)},
+  {84, IN_PARAMS(tilt_boom.theta_rate_dt)},
+  {85, IN_PARAMS(tilt_boom.theta_lower)},
+  {86, IN_PARAMS(tilt_boom.theta_upper)},
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[87] = s->buffers.lift_boom.V;
-  s->arg[88] = s->buffers.lift_boom.V_r;
-  s->arg[89] = s->buffers.lift_boom.dV_r;
-  s->arg[90] = s->buffers.lift_boom.g_up;
-  s->arg[91] = &s->glue.sensors.q_tilt;
-  s->arg[92] = &s->glue.sensors.dq_tilt;
-  s->arg[93] = &s->buffers.references.dq_r_tilt;
-  s->arg[94] = &s->buffers.references.ddq_r_tilt;
-  s->arg[95] = p->tilt_boom.origin_rotation;
-  s->arg[96] = p->tilt_boom.origin_translation;
-  s->arg[97] = p->tilt_boom.velocity_gain;
-  s->arg[98] = p->tilt_boom.theta;
-  s->res[41] = s->buffers.tilt_boom.V;
-  s->res[42] = s->buffers.tilt_boom.V_r;
-  s->res[43] = s->buffers.tilt_boom.dV_r;
-  s->res[44] = s->buffers.tilt_boom.g_up;
-  s->res[45] = s->buffers.tilt_boom.F_star_r;
-  s->res[46] = s->buffers.tilt_boom.joint_rotation;
+  {95, IN_PARAMS(tilt_boom.origin_rotation)},
+  {96, IN_PARAMS(tilt_boom.origin_translation)},
+  {97, IN_PARAMS(tilt_boom.velocity_gain)},
+  {98, IN_PARAMS(tilt_boom.theta)},
   /* forward+adapt kernel of extension_forward_adapting */
-  s->arg[99] = s->buffers.tilt_boom.V;
-  s->arg[100] = s->buffers.tilt_boom.V_r;
-  s->arg[101] = s->buffers.tilt_boom.dV_r;
-  s->arg[102] = s->buffers.tilt_boom.g_up;
-  s->arg[103] = &s->glue.sensors.q_telescope;
-  s->arg[104] = &s->glue.sensors.dq_telescope;
-  s->arg[105] = &s->buffers.references.dq_r_telescope;
-  s->arg[106] = &s->buffers.references.ddq_r_telescope;
-  s->arg[107] = p->extension.origin_rotation;
-  s->arg[108] = p->extension.origin_translation;
-  s->arg[109] = p->extension.velocity_gain;
-  s->arg[110] = s->extension.theta_hat;
-  s->arg[111] = p->extension.theta_rate_dt;
-  s->arg[112] = p->extension.theta_lower;
-  s->arg[113] = p->extension.theta_upper;
-  s->res[47] = s->buffers.extension.V;
-  s->res[48] = s->buffers.extension.V_r;
-  s->res[49] = s->buffers.extension.dV_r;
-  s->res[50] = s->buffers.extension.g_up;
-  s->res[51] = s->buffers.extension.F_star_r;
-  s->res[52] = s->buffers.extension.joint_rotation;
-  s->res[53] = s->buffers.extension.theta_next;
+  {107, IN_PARAMS(extension.origin_rotation)},
+  {108, IN_PARAMS(extension.origin_translation)},
+  {109, IN_PARAMS(extension.velocity_gain)},
+  {111, IN_PARAMS(extension.theta_rate_dt)},
+  {112, IN_PARAMS(extension.theta_lower)},
+  {113, IN_PARAMS(extension.theta_upper)},
   /* forward kernel of extension_forward */
-  s->arg[114] = s->buffers.tilt_boom.V;
-  s->arg[115] = s->buffers.tilt_boom.V_r;
-  s->arg[116] = s->buffers.tilt_boom.dV_r;
-  s->arg[117] = s->buffers.tilt_boom.g_up;
-  s->arg[118] = &s->glue.sensors.q_telescope;
-  s->arg[119] = &s->glue.sensors.dq_telescope;
-  s->arg[120] = &s->buffers.references.dq_r_telescope;
-  s->arg[121] = &s->buffers.references.ddq_r_telescope;
-  s->arg[122] = p->extension.origin_rotation;
-  s->arg[123] = p->extension.origin_translation;
-  s->arg[124] = p->extension.velocity_gain;
-  s->arg[125] = p->extension.theta;
-  s->res[54] = s->buffers.extension.V;
-  s->res[55] = s->buffers.extension.V_r;
-  s->res[56] = s->buffers.extension.dV_r;
-  s->res[57] = s->buffers.extension.g_up;
-  s->res[58] = s->buffers.extension.F_star_r;
-  s->res[59] = s->buffers.extension.joint_rotation;
+  {122, IN_PARAMS(extension.origin_rotation)},
+  {123, IN_PARAMS(extension.origin_translation)},
+  {124, IN_PARAMS(extension.velocity_gain)},
+  {125, IN_PARAMS(extension.theta)},
   /* backward kernel of extension_backward_folded */
-  s->arg[126] = &s->glue.sensors.q_telescope;
-  s->arg[127] = s->buffers.extension.joint_rotation;
-  s->arg[128] = s->buffers.extension.F_star_r;
-  s->arg[129] = s->buffers.extension.child_sum;
-  s->arg[130] = p->extension.origin_rotation;
-  s->arg[131] = p->extension.origin_translation;
-  s->res[60] = s->buffers.extension.F_r;
-  s->res[61] = &s->buffers.extension.tau_r;
-  s->res[62] = s->buffers.extension.to_parent;
+  {130, IN_PARAMS(extension.origin_rotation)},
+  {131, IN_PARAMS(extension.origin_translation)},
   /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
-  s->arg[132] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[133] = s->buffers.tilt_boom.F_star_r;
-  s->arg[134] = s->buffers.tilt_boom.child_sum;
-  s->arg[135] = p->tilt_boom.origin_rotation;
-  s->arg[136] = p->tilt_boom.origin_translation;
-  s->res[63] = s->buffers.tilt_boom.F_r;
-  s->res[64] = &s->buffers.tilt_boom.tau_r;
-  s->res[65] = s->buffers.tilt_boom.to_parent;
+  {135, IN_PARAMS(tilt_boom.origin_rotation)},
+  {136, IN_PARAMS(tilt_boom.origin_translation)},
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[137] = s->buffers.lift_boom.joint_rotation;
-  s->arg[138] = s->buffers.lift_boom.F_star_r;
-  s->arg[139] = s->buffers.lift_boom.child_sum;
-  s->arg[140] = p->lift_boom.origin_rotation;
-  s->arg[141] = p->lift_boom.origin_translation;
-  s->res[66] = s->buffers.lift_boom.F_r;
-  s->res[67] = &s->buffers.lift_boom.tau_r;
-  s->res[68] = s->buffers.lift_boom.to_parent;
+  {140, IN_PARAMS(lift_boom.origin_rotation)},
+  {141, IN_PARAMS(lift_boom.origin_translation)},
   /* backward kernel of column_backward */
-  s->arg[142] = s->buffers.column.joint_rotation;
-  s->arg[143] = s->buffers.column.F_star_r;
-  s->arg[144] = s->buffers.column.child_sum;
-  s->arg[145] = p->column.origin_rotation;
-  s->arg[146] = p->column.origin_translation;
-  s->res[69] = s->buffers.column.F_r;
-  s->res[70] = &s->buffers.column.tau_r;
-  s->res[71] = s->buffers.column.to_parent;
+  {145, IN_PARAMS(column.origin_rotation)},
+  {146, IN_PARAMS(column.origin_translation)},
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
-  s->arg[147] = &s->glue.sensors.q_slew;
-  s->arg[148] = &s->glue.sensors.dq_slew;
-  s->arg[149] = &s->buffers.references.dq_r_slew;
-  s->arg[150] = &s->buffers.references.ddq_r_slew;
-  s->arg[151] = &s->buffers.column.tau_r;
-  s->arg[152] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[153] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[154] = &s->glue.sensors.p_s;
-  s->arg[155] = &s->glue.sensors.p_t;
-  s->arg[156] = &s->primed;
-  s->arg[157] = &s->slew_actuator.f_pr_previous;
-  s->arg[158] = &s->slew_actuator.df_pr_previous;
-  s->arg[159] = &p->slew_actuator.gear_ratio;
-  s->arg[160] = &p->slew_actuator.rack_mass;
-  s->arg[161] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[162] = &p->slew_actuator.area_a;
-  s->arg[163] = &p->slew_actuator.area_b;
-  s->arg[164] = &p->slew_actuator.stroke;
-  s->arg[165] = &p->slew_actuator.dead_volume_a;
-  s->arg[166] = &p->slew_actuator.dead_volume_b;
-  s->arg[167] = &p->slew_actuator.force_gain;
-  s->arg[168] = &p->slew_actuator.velocity_gain;
-  s->arg[169] = &p->slew_actuator.friction_smoothing;
-  s->arg[170] = s->slew_actuator.friction_hat;
-  s->arg[171] = &p->slew_actuator.friction_adapt;
-  s->arg[172] = p->slew_actuator.friction_rate_dt;
-  s->arg[173] = p->slew_actuator.friction_lower;
-  s->arg[174] = p->slew_actuator.friction_upper;
-  s->arg[176] = &p->slew_actuator.cylinder_adapt;
-  s->arg[177] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[178] = p->slew_actuator.cylinder_lower;
-  s->arg[179] = p->slew_actuator.cylinder_upper;
-  s->arg[181] = &p->slew_actuator.valve_coefficients_adapt;
-  s->arg[182] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[183] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[184] = p->slew_actuator.valve_coefficients_upper;
-  s->arg[185] = &p->slew_actuator.sample_time;
-  s->arg[186] = &p->slew_actuator.derivative_filter;
-  s->arg[187] = &p->slew_actuator.pressure_margin;
-  s->arg[188] = &p->slew_actuator.stroke_margin;
-  s->res[72] = &s->buffers.slew_actuator.u;
-  s->res[73] = &s->buffers.slew_actuator.f_pr;
-  s->res[74] = &s->buffers.slew_actuator.f_p;
-  s->res[75] = &s->buffers.slew_actuator.x;
-  s->res[76] = &s->buffers.slew_actuator.dx_r;
-  s->res[77] = s->buffers.slew_actuator.flags;
-  s->res[78] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[79] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[80] = s->buffers.slew_actuator.s_friction;
-  s->res[81] = s->buffers.slew_actuator.s_cylinder;
-  s->res[82] = s->buffers.slew_actuator.s_valve_coefficients;
-  s->res[83] = s->buffers.slew_actuator.friction_next;
+  {159, IN_PARAMS(slew_actuator.gear_ratio)},
+  {160, IN_PARAMS(slew_actuator.rack_mass)},
+  {161, IN_PARAMS(slew_actuator.rack_velocity_gain)},
+  {162, IN_PARAMS(slew_actuator.area_a)},
+  {163, IN_PARAMS(slew_actuator.area_b)},
+  {164, IN_PARAMS(slew_actuator.stroke)},
+  {165, IN_PARAMS(slew_actuator.dead_volume_a)},
+  {166, IN_PARAMS(slew_actuator.dead_volume_b)},
+  {167, IN_PARAMS(slew_actuator.force_gain)},
+  {168, IN_PARAMS(slew_actuator.velocity_gain)},
+  {169, IN_PARAMS(slew_actuator.friction_smoothing)},
+  {171, IN_PARAMS(slew_actuator.friction_adapt)},
+  {172, IN_PARAMS(slew_actuator.friction_rate_dt)},
+  {173, IN_PARAMS(slew_actuator.friction_lower)},
+  {174, IN_PARAMS(slew_actuator.friction_upper)},
+  {176, IN_PARAMS(slew_actuator.cylinder_adapt)},
+  {177, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {178, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {179, IN_PARAMS(slew_actuator.cylinder_upper)},
+  {181, IN_PARAMS(slew_actuator.valve_coefficients_adapt)},
+  {182, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {183, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {184, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
+  {185, IN_PARAMS(slew_actuator.sample_time)},
+  {186, IN_PARAMS(slew_actuator.derivative_filter)},
+  {187, IN_PARAMS(slew_actuator.pressure_margin)},
+  {188, IN_PARAMS(slew_actuator.stroke_margin)},
   /* control kernel of slew_actuator_control */
-  s->arg[189] = &s->glue.sensors.q_slew;
-  s->arg[190] = &s->glue.sensors.dq_slew;
-  s->arg[191] = &s->buffers.references.dq_r_slew;
-  s->arg[192] = &s->buffers.references.ddq_r_slew;
-  s->arg[193] = &s->buffers.column.tau_r;
-  s->arg[194] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[195] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[196] = &s->glue.sensors.p_s;
-  s->arg[197] = &s->glue.sensors.p_t;
-  s->arg[198] = &s->primed;
-  s->arg[199] = &s->slew_actuator.f_pr_previous;
-  s->arg[200] = &s->slew_actuator.df_pr_previous;
-  s->arg[201] = &p->slew_actuator.gear_ratio;
-  s->arg[202] = &p->slew_actuator.rack_mass;
-  s->arg[203] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[204] = &p->slew_actuator.area_a;
-  s->arg[205] = &p->slew_actuator.area_b;
-  s->arg[206] = &p->slew_actuator.stroke;
-  s->arg[207] = &p->slew_actuator.dead_volume_a;
-  s->arg[208] = &p->slew_actuator.dead_volume_b;
-  s->arg[209] = &p->slew_actuator.force_gain;
-  s->arg[210] = &p->slew_actuator.velocity_gain;
-  s->arg[211] = &p->slew_actuator.friction_smoothing;
-  s->arg[212] = p->slew_actuator.friction;
-  s->arg[213] = &p->slew_actuator.friction_adapt;
-  s->arg[214] = p->slew_actuator.friction_rate_dt;
-  s->arg[215] = p->slew_actuator.friction_lower;
-  s->arg[216] = p->slew_actuator.friction_upper;
-  s->arg[218] = &p->slew_actuator.cylinder_adapt;
-  s->arg[219] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[220] = p->slew_actuator.cylinder_lower;
-  s->arg[221] = p->slew_actuator.cylinder_upper;
-  s->arg[223] = &p->slew_actuator.valve_coefficients_adapt;
-  s->arg[224] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[225] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[226] = p->slew_actuator.valve_coefficients_upper;
-  s->arg[227] = &p->slew_actuator.sample_time;
-  s->arg[228] = &p->slew_actuator.derivative_filter;
-  s->arg[229] = &p->slew_actuator.pressure_margin;
-  s->arg[230] = &p->slew_actuator.stroke_margin;
-  s->res[84] = &s->buffers.slew_actuator.u;
-  s->res[85] = &s->buffers.slew_actuator.f_pr;
-  s->res[86] = &s->buffers.slew_actuator.f_p;
-  s->res[87] = &s->buffers.slew_actuator.x;
-  s->res[88] = &s->buffers.slew_actuator.dx_r;
-  s->res[89] = s->buffers.slew_actuator.flags;
-  s->res[90] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[91] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[92] = s->buffers.slew_actuator.s_friction;
-  s->res[93] = s->buffers.slew_actuator.s_cylinder;
-  s->res[94] = s->buffers.slew_actuator.s_valve_coefficients;
+  {201, IN_PARAMS(slew_actuator.gear_ratio)},
+  {202, IN_PARAMS(slew_actuator.rack_mass)},
+  {203, IN_PARAMS(slew_actuator.rack_velocity_gain)},
+  {204, IN_PARAMS(slew_actuator.area_a)},
+  {205, IN_PARAMS(slew_actuator.area_b)},
+  {206, IN_PARAMS(slew_actuator.stroke)},
+  {207, IN_PARAMS(slew_actuator.dead_volume_a)},
+  {208, IN_PARAMS(slew_actuator.dead_volume_b)},
+  {209, IN_PARAMS(slew_actuator.force_gain)},
+  {210, IN_PARAMS(slew_actuator.velocity_gain)},
+  {211, IN_PARAMS(slew_actuator.friction_smoothing)},
+  {212, IN_PARAMS(slew_actuator.friction)},
+  {213, IN_PARAMS(slew_actuator.friction_adapt)},
+  {214, IN_PARAMS(slew_actuator.friction_rate_dt)},
+  {215, IN_PARAMS(slew_actuator.friction_lower)},
+  {216, IN_PARAMS(slew_actuator.friction_upper)},
+  {218, IN_PARAMS(slew_actuator.cylinder_adapt)},
+  {219, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {220, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {221, IN_PARAMS(slew_actuator.cylinder_upper)},
+  {223, IN_PARAMS(slew_actuator.valve_coefficients_adapt)},
+  {224, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {225, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {226, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
+  {227, IN_PARAMS(slew_actuator.sample_time)},
+  {228, IN_PARAMS(slew_actuator.derivative_filter)},
+  {229, IN_PARAMS(slew_actuator.pressure_margin)},
+  {230, IN_PARAMS(slew_actuator.stroke_margin)},
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  s->arg[231] = &s->glue.sensors.q_lift;
-  s->arg[232] = &s->glue.sensors.dq_lift;
-  s->arg[233] = &s->buffers.references.dq_r_lift;
-  s->arg[234] = &s->buffers.references.ddq_r_lift;
-  s->arg[235] = &s->buffers.lift_boom.tau_r;
-  s->arg[236] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[237] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[238] = &s->glue.sensors.p_s;
-  s->arg[239] = &s->glue.sensors.p_t;
-  s->arg[240] = &s->primed;
-  s->arg[241] = &s->lift_cylinder.f_pr_previous;
-  s->arg[242] = &s->lift_cylinder.df_pr_previous;
-  s->arg[243] = &p->lift_cylinder.mount_a;
-  s->arg[244] = &p->lift_cylinder.mount_b;
-  s->arg[245] = &p->lift_cylinder.mount_phi0;
-  s->arg[246] = &p->lift_cylinder.closed_length;
-  s->arg[247] = &p->lift_cylinder.jacobian_sign;
-  s->arg[248] = &p->lift_cylinder.jacobian_min;
-  s->arg[249] = &p->lift_cylinder.area_a;
-  s->arg[250] = &p->lift_cylinder.area_b;
-  s->arg[251] = &p->lift_cylinder.stroke;
-  s->arg[252] = &p->lift_cylinder.dead_volume_a;
-  s->arg[253] = &p->lift_cylinder.dead_volume_b;
-  s->arg[254] = &p->lift_cylinder.force_gain;
-  s->arg[255] = &p->lift_cylinder.velocity_gain;
-  s->arg[256] = &p->lift_cylinder.friction_smoothing;
-  s->arg[257] = s->lift_cylinder.friction_hat;
-  s->arg[258] = &p->lift_cylinder.friction_adapt;
-  s->arg[259] = p->lift_cylinder.friction_rate_dt;
-  s->arg[260] = p->lift_cylinder.friction_lower;
-  s->arg[261] = p->lift_cylinder.friction_upper;
-  s->arg[263] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[264] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[265] = p->lift_cylinder.cylinder_lower;
-  s->arg[266] = p->lift_cylinder.cylinder_upper;
-  s->arg[268] = &p->lift_cylinder.valve_coefficients_adapt;
-  s->arg[269] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[270] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[271] = p->lift_cylinder.valve_coefficients_upper;
-  s->arg[272] = &p->lift_cylinder.sample_time;
-  s->arg[273] = &p->lift_cylinder.derivative_filter;
-  s->arg[274] = &p->lift_cylinder.pressure_margin;
-  s->arg[275] = &p->lift_cylinder.stroke_margin;
-  s->arg[276] = s->buffers.lift_boom.joint_rotation;
-  s->arg[277] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[95] = &s->buffers.lift_cylinder.u;
-  s->res[96] = &s->buffers.lift_cylinder.f_pr;
-  s->res[97] = &s->buffers.lift_cylinder.f_p;
-  s->res[98] = &s->buffers.lift_cylinder.x;
-  s->res[99] = &s->buffers.lift_cylinder.dx_r;
-  s->res[100] = s->buffers.lift_cylinder.flags;
-  s->res[101] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[102] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[103] = s->buffers.lift_cylinder.s_friction;
-  s->res[104] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[105] = s->buffers.lift_cylinder.s_valve_coefficients;
-  s->res[106] = s->buffers.lift_cylinder.friction_next;
+  {243, IN_PARAMS(lift_cylinder.mount_a)},
+  {244, IN_PARAMS(lift_cylinder.mount_b)},
+  {245, IN_PARAMS(lift_cylinder.mount_phi0)},
+  {246, IN_PARAMS(lift_cylinder.closed_length)},
+  {247, IN_PARAMS(lift_cylinder.jacobian_sign)},
+  {248, IN_PARAMS(lift_cylinder.jacobian_min)},
+  {249, IN_PARAMS(lift_cylinder.area_a)},
+  {250, IN_PARAMS(lift_cylinder.area_b)},
+  {251, IN_PARAMS(lift_cylinder.stroke)},
+  {252, IN_PARAMS(lift_cylinder.dead_volume_a)},
+  {253, IN_PARAMS(lift_cylinder.dead_volume_b)},
+  {254, IN_PARAMS(lift_cylinder.force_gain)},
+  {255, IN_PARAMS(lift_cylinder.velocity_gain)},
+  {256, IN_PARAMS(lift_cylinder.friction_smoothing)},
+  {258, IN_PARAMS(lift_cylinder.friction_adapt)},
+  {259, IN_PARAMS(lift_cylinder.friction_rate_dt)},
+  {260, IN_PARAMS(lift_cylinder.friction_lower)},
+  {261, IN_PARAMS(lift_cylinder.friction_upper)},
+  {263, IN_PARAMS(lift_cylinder.cylinder_adapt)},
+  {264, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {265, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {266, IN_PARAMS(lift_cylinder.cylinder_upper)},
+  {268, IN_PARAMS(lift_cylinder.valve_coefficients_adapt)},
+  {269, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {270, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {271, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
+  {272, IN_PARAMS(lift_cylinder.sample_time)},
+  {273, IN_PARAMS(lift_cylinder.derivative_filter)},
+  {274, IN_PARAMS(lift_cylinder.pressure_margin)},
+  {275, IN_PARAMS(lift_cylinder.stroke_margin)},
   /* control kernel of lift_cylinder_control_shared_trig */
-  s->arg[278] = &s->glue.sensors.q_lift;
-  s->arg[279] = &s->glue.sensors.dq_lift;
-  s->arg[280] = &s->buffers.references.dq_r_lift;
-  s->arg[281] = &s->buffers.references.ddq_r_lift;
-  s->arg[282] = &s->buffers.lift_boom.tau_r;
-  s->arg[283] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[284] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[285] = &s->glue.sensors.p_s;
-  s->arg[286] = &s->glue.sensors.p_t;
-  s->arg[287] = &s->primed;
-  s->arg[288] = &s->lift_cylinder.f_pr_previous;
-  s->arg[289] = &s->lift_cylinder.df_pr_previous;
-  s->arg[290] = &p->lift_cylinder.mount_a;
-  s->arg[291] = &p->lift_cylinder.mount_b;
-  s->arg[292] = &p->lift_cylinder.mount_phi0;
-  s->arg[293] = &p->lift_cylinder.closed_length;
-  s->arg[294] = &p->lift_cylinder.jacobian_sign;
-  s->arg[295] = &p->lift_cylinder.jacobian_min;
-  s->arg[296] = &p->lift_cylinder.area_a;
-  s->arg[297] = &p->lift_cylinder.area_b;
-  s->arg[298] = &p->lift_cylinder.stroke;
-  s->arg[299] = &p->lift_cylinder.dead_volume_a;
-  s->arg[300] = &p->lift_cylinder.dead_volume_b;
-  s->arg[301] = &p->lift_cylinder.force_gain;
-  s->arg[302] = &p->lift_cylinder.velocity_gain;
-  s->arg[303] = &p->lift_cylinder.friction_smoothing;
-  s->arg[304] = p->lift_cylinder.friction;
-  s->arg[305] = &p->lift_cylinder.friction_adapt;
-  s->arg[306] = p->lift_cylinder.friction_rate_dt;
-  s->arg[307] = p->lift_cylinder.friction_lower;
-  s->arg[308] = p->lift_cylinder.friction_upper;
-  s->arg[310] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[311] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[312] = p->lift_cylinder.cylinder_lower;
-  s->arg[313] = p->lift_cylinder.cylinder_upper;
-  s->arg[315] = &p->lift_cylinder.valve_coefficients_adapt;
-  s->arg[316] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[317] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[318] = p->lift_cylinder.valve_coefficients_upper;
-  s->arg[319] = &p->lift_cylinder.sample_time;
-  s->arg[320] = &p->lift_cylinder.derivative_filter;
-  s->arg[321] = &p->lift_cylinder.pressure_margin;
-  s->arg[322] = &p->lift_cylinder.stroke_margin;
-  s->arg[323] = s->buffers.lift_boom.joint_rotation;
-  s->arg[324] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[107] = &s->buffers.lift_cylinder.u;
-  s->res[108] = &s->buffers.lift_cylinder.f_pr;
-  s->res[109] = &s->buffers.lift_cylinder.f_p;
-  s->res[110] = &s->buffers.lift_cylinder.x;
-  s->res[111] = &s->buffers.lift_cylinder.dx_r;
-  s->res[112] = s->buffers.lift_cylinder.flags;
-  s->res[113] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[114] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[115] = s->buffers.lift_cylinder.s_friction;
-  s->res[116] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[117] = s->buffers.lift_cylinder.s_valve_coefficients;
+  {290, IN_PARAMS(lift_cylinder.mount_a)},
+  {291, IN_PARAMS(lift_cylinder.mount_b)},
+  {292, IN_PARAMS(lift_cylinder.mount_phi0)},
+  {293, IN_PARAMS(lift_cylinder.closed_length)},
+  {294, IN_PARAMS(lift_cylinder.jacobian_sign)},
+  {295, IN_PARAMS(lift_cylinder.jacobian_min)},
+  {296, IN_PARAMS(lift_cylinder.area_a)},
+  {297, IN_PARAMS(lift_cylinder.area_b)},
+  {298, IN_PARAMS(lift_cylinder.stroke)},
+  {299, IN_PARAMS(lift_cylinder.dead_volume_a)},
+  {300, IN_PARAMS(lift_cylinder.dead_volume_b)},
+  {301, IN_PARAMS(lift_cylinder.force_gain)},
+  {302, IN_PARAMS(lift_cylinder.velocity_gain)},
+  {303, IN_PARAMS(lift_cylinder.friction_smoothing)},
+  {304, IN_PARAMS(lift_cylinder.friction)},
+  {305, IN_PARAMS(lift_cylinder.friction_adapt)},
+  {306, IN_PARAMS(lift_cylinder.friction_rate_dt)},
+  {307, IN_PARAMS(lift_cylinder.friction_lower)},
+  {308, IN_PARAMS(lift_cylinder.friction_upper)},
+  {310, IN_PARAMS(lift_cylinder.cylinder_adapt)},
+  {311, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {312, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {313, IN_PARAMS(lift_cylinder.cylinder_upper)},
+  {315, IN_PARAMS(lift_cylinder.valve_coefficients_adapt)},
+  {316, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {317, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {318, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
+  {319, IN_PARAMS(lift_cylinder.sample_time)},
+  {320, IN_PARAMS(lift_cylinder.derivative_filter)},
+  {321, IN_PARAMS(lift_cylinder.pressure_margin)},
+  {322, IN_PARAMS(lift_cylinder.stroke_margin)},
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  s->arg[325] = &s->glue.sensors.q_tilt;
-  s->arg[326] = &s->glue.sensors.dq_tilt;
-  s->arg[327] = &s->buffers.references.dq_r_tilt;
-  s->arg[328] = &s->buffers.references.ddq_r_tilt;
-  s->arg[329] = &s->buffers.tilt_boom.tau_r;
-  s->arg[330] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[331] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[332] = &s->glue.sensors.p_s;
-  s->arg[333] = &s->glue.sensors.p_t;
-  s->arg[334] = &s->primed;
-  s->arg[335] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[336] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[337] = &p->tilt_cylinder.mount_a;
-  s->arg[338] = &p->tilt_cylinder.mount_b;
-  s->arg[339] = &p->tilt_cylinder.mount_phi0;
-  s->arg[340] = &p->tilt_cylinder.closed_length;
-  s->arg[341] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[342] = &p->tilt_cylinder.jacobian_min;
-  s->arg[343] = &p->tilt_cylinder.area_a;
-  s->arg[344] = &p->tilt_cylinder.area_b;
-  s->arg[345] = &p->tilt_cylinder.stroke;
-  s->arg[346] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[347] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[348] = &p->tilt_cylinder.force_gain;
-  s->arg[349] = &p->tilt_cylinder.velocity_gain;
-  s->arg[350] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[351] = s->tilt_cylinder.friction_hat;
-  s->arg[352] = &p->tilt_cylinder.friction_adapt;
-  s->arg[353] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[354] = p->tilt_cylinder.friction_lower;
-  s->arg[355] = p->tilt_cylinder.friction_upper;
-  s->arg[357] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[358] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[359] = p->tilt_cylinder.cylinder_lower;
-  s->arg[360] = p->tilt_cylinder.cylinder_upper;
-  s->arg[362] = &p->tilt_cylinder.valve_coefficients_adapt;
-  s->arg[363] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[364] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[365] = p->tilt_cylinder.valve_coefficients_upper;
-  s->arg[366] = &p->tilt_cylinder.sample_time;
-  s->arg[367] = &p->tilt_cylinder.derivative_filter;
-  s->arg[368] = &p->tilt_cylinder.pressure_margin;
-  s->arg[369] = &p->tilt_cylinder.stroke_margin;
-  s->arg[370] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[371] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[118] = &s->buffers.tilt_cylinder.u;
-  s->res[119] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[120] = &s->buffers.tilt_cylinder.f_p;
-  s->res[121] = &s->buffers.tilt_cylinder.x;
-  s->res[122] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[123] = s->buffers.tilt_cylinder.flags;
-  s->res[124] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[125] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[126] = s->buffers.tilt_cylinder.s_friction;
-  s->res[127] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[128] = s->buffers.tilt_cylinder.s_valve_coefficients;
-  s->res[129] = s->buffers.tilt_cylinder.friction_next;
+  {337, IN_PARAMS(tilt_cylinder.mount_a)},
+  {338, IN_PARAMS(tilt_cylinder.mount_b)},
+  {339, IN_PARAMS(tilt_cylinder.mount_phi0)},
+  {340, IN_PARAMS(tilt_cylinder.closed_length)},
+  {341, IN_PARAMS(tilt_cylinder.jacobian_sign)},
+  {342, IN_PARAMS(tilt_cylinder.jacobian_min)},
+  {343, IN_PARAMS(tilt_cylinder.area_a)},
+  {344, IN_PARAMS(tilt_cylinder.area_b)},
+  {345, IN_PARAMS(tilt_cylinder.stroke)},
+  {346, IN_PARAMS(tilt_cylinder.dead_volume_a)},
+  {347, IN_PARAMS(tilt_cylinder.dead_volume_b)},
+  {348, IN_PARAMS(tilt_cylinder.force_gain)},
+  {349, IN_PARAMS(tilt_cylinder.velocity_gain)},
+  {350, IN_PARAMS(tilt_cylinder.friction_smoothing)},
+  {352, IN_PARAMS(tilt_cylinder.friction_adapt)},
+  {353, IN_PARAMS(tilt_cylinder.friction_rate_dt)},
+  {354, IN_PARAMS(tilt_cylinder.friction_lower)},
+  {355, IN_PARAMS(tilt_cylinder.friction_upper)},
+  {357, IN_PARAMS(tilt_cylinder.cylinder_adapt)},
+  {358, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {359, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {360, IN_PARAMS(tilt_cylinder.cylinder_upper)},
+  {362, IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)},
+  {363, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {364, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {365, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
+  {366, IN_PARAMS(tilt_cylinder.sample_time)},
+  {367, IN_PARAMS(tilt_cylinder.derivative_filter)},
+  {368, IN_PARAMS(tilt_cylinder.pressure_margin)},
+  {369, IN_PARAMS(tilt_cylinder.stroke_margin)},
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  s->arg[372] = &s->glue.sensors.q_tilt;
-  s->arg[373] = &s->glue.sensors.dq_tilt;
-  s->arg[374] = &s->buffers.references.dq_r_tilt;
-  s->arg[375] = &s->buffers.references.ddq_r_tilt;
-  s->arg[376] = &s->buffers.tilt_boom.tau_r;
-  s->arg[377] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[378] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[379] = &s->glue.sensors.p_s;
-  s->arg[380] = &s->glue.sensors.p_t;
-  s->arg[381] = &s->primed;
-  s->arg[382] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[383] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[384] = &p->tilt_cylinder.mount_a;
-  s->arg[385] = &p->tilt_cylinder.mount_b;
-  s->arg[386] = &p->tilt_cylinder.mount_phi0;
-  s->arg[387] = &p->tilt_cylinder.closed_length;
-  s->arg[388] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[389] = &p->tilt_cylinder.jacobian_min;
-  s->arg[390] = &p->tilt_cylinder.area_a;
-  s->arg[391] = &p->tilt_cylinder.area_b;
-  s->arg[392] = &p->tilt_cylinder.stroke;
-  s->arg[393] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[394] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[395] = &p->tilt_cylinder.force_gain;
-  s->arg[396] = &p->tilt_cylinder.velocity_gain;
-  s->arg[397] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[398] = p->tilt_cylinder.friction;
-  s->arg[399] = &p->tilt_cylinder.friction_adapt;
-  s->arg[400] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[401] = p->tilt_cylinder.friction_lower;
-  s->arg[402] = p->tilt_cylinder.friction_upper;
-  s->arg[404] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[405] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[406] = p->tilt_cylinder.cylinder_lower;
-  s->arg[407] = p->tilt_cylinder.cylinder_upper;
-  s->arg[409] = &p->tilt_cylinder.valve_coefficients_adapt;
-  s->arg[410] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[411] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[412] = p->tilt_cylinder.valve_coefficients_upper;
-  s->arg[413] = &p->tilt_cylinder.sample_time;
-  s->arg[414] = &p->tilt_cylinder.derivative_filter;
-  s->arg[415] = &p->tilt_cylinder.pressure_margin;
-  s->arg[416] = &p->tilt_cylinder.stroke_margin;
-  s->arg[417] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[418] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[130] = &s->buffers.tilt_cylinder.u;
-  s->res[131] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[132] = &s->buffers.tilt_cylinder.f_p;
-  s->res[133] = &s->buffers.tilt_cylinder.x;
-  s->res[134] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[135] = s->buffers.tilt_cylinder.flags;
-  s->res[136] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[137] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[138] = s->buffers.tilt_cylinder.s_friction;
-  s->res[139] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[140] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  {384, IN_PARAMS(tilt_cylinder.mount_a)},
+  {385, IN_PARAMS(tilt_cylinder.mount_b)},
+  {386, IN_PARAMS(tilt_cylinder.mount_phi0)},
+  {387, IN_PARAMS(tilt_cylinder.closed_length)},
+  {388, IN_PARAMS(tilt_cylinder.jacobian_sign)},
+  {389, IN_PARAMS(tilt_cylinder.jacobian_min)},
+  {390, IN_PARAMS(tilt_cylinder.area_a)},
+  {391, IN_PARAMS(tilt_cylinder.area_b)},
+  {392, IN_PARAMS(tilt_cylinder.stroke)},
+  {393, IN_PARAMS(tilt_cylinder.dead_volume_a)},
+  {394, IN_PARAMS(tilt_cylinder.dead_volume_b)},
+  {395, IN_PARAMS(tilt_cylinder.force_gain)},
+  {396, IN_PARAMS(tilt_cylinder.velocity_gain)},
+  {397, IN_PARAMS(tilt_cylinder.friction_smoothing)},
+  {398, IN_PARAMS(tilt_cylinder.friction)},
+  {399, IN_PARAMS(tilt_cylinder.friction_adapt)},
+  {400, IN_PARAMS(tilt_cylinder.friction_rate_dt)},
+  {401, IN_PARAMS(tilt_cylinder.friction_lower)},
+  {402, IN_PARAMS(tilt_cylinder.friction_upper)},
+  {404, IN_PARAMS(tilt_cylinder.cylinder_adapt)},
+  {405, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {406, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {407, IN_PARAMS(tilt_cylinder.cylinder_upper)},
+  {409, IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)},
+  {410, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {411, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {412, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
+  {413, IN_PARAMS(tilt_cylinder.sample_time)},
+  {414, IN_PARAMS(tilt_cylinder.derivative_filter)},
+  {415, IN_PARAMS(tilt_cylinder.pressure_margin)},
+  {416, IN_PARAMS(tilt_cylinder.stroke_margin)},
   /* control+adapt_friction kernel of extension_cylinder_control_adapting */
-  s->arg[419] = &s->glue.sensors.q_telescope;
-  s->arg[420] = &s->glue.sensors.dq_telescope;
-  s->arg[421] = &s->buffers.references.dq_r_telescope;
-  s->arg[422] = &s->buffers.references.ddq_r_telescope;
-  s->arg[423] = &s->buffers.extension.tau_r;
-  s->arg[424] = &s->glue.sensors.p_a_extension_cylinder;
-  s->arg[425] = &s->glue.sensors.p_b_extension_cylinder;
-  s->arg[426] = &s->glue.sensors.p_s;
-  s->arg[427] = &s->glue.sensors.p_t;
-  s->arg[428] = &s->primed;
-  s->arg[429] = &s->extension_cylinder.f_pr_previous;
-  s->arg[430] = &s->extension_cylinder.df_pr_previous;
-  s->arg[431] = &p->extension_cylinder.offset;
-  s->arg[432] = &p->extension_cylinder.area_a;
-  s->arg[433] = &p->extension_cylinder.area_b;
-  s->arg[434] = &p->extension_cylinder.stroke;
-  s->arg[435] = &p->extension_cylinder.dead_volume_a;
-  s->arg[436] = &p->extension_cylinder.dead_volume_b;
-  s->arg[437] = &p->extension_cylinder.force_gain;
-  s->arg[438] = &p->extension_cylinder.velocity_gain;
-  s->arg[439] = &p->extension_cylinder.friction_smoothing;
-  s->arg[440] = s->extension_cylinder.friction_hat;
-  s->arg[441] = &p->extension_cylinder.friction_adapt;
-  s->arg[442] = p->extension_cylinder.friction_rate_dt;
-  s->arg[443] = p->extension_cylinder.friction_lower;
-  s->arg[444] = p->extension_cylinder.friction_upper;
-  s->arg[446] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[447] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[448] = p->extension_cylinder.cylinder_lower;
-  s->arg[449] = p->extension_cylinder.cylinder_upper;
-  s->arg[451] = &p->extension_cylinder.valve_coefficients_adapt;
-  s->arg[452] = p->extension_cylinder.valve_coefficients_rate_dt;
-  s->arg[453] = p->extension_cylinder.valve_coefficients_lower;
-  s->arg[454] = p->extension_cylinder.valve_coefficients_upper;
-  s->arg[455] = &p->extension_cylinder.sample_time;
-  s->arg[456] = &p->extension_cylinder.derivative_filter;
-  s->arg[457] = &p->extension_cylinder.pressure_margin;
-  s->arg[458] = &p->extension_cylinder.stroke_margin;
-  s->res[141] = &s->buffers.extension_cylinder.u;
-  s->res[142] = &s->buffers.extension_cylinder.f_pr;
-  s->res[143] = &s->buffers.extension_cylinder.f_p;
-  s->res[144] = &s->buffers.extension_cylinder.x;
-  s->res[145] = &s->buffers.extension_cylinder.dx_r;
-  s->res[146] = s->buffers.extension_cylinder.flags;
-  s->res[147] = &s->buffers.extension_cylinder.f_pr_next;
-  s->res[148] = &s->buffers.extension_cylinder.df_pr_next;
-  s->res[149] = s->buffers.extension_cylinder.s_friction;
-  s->res[150] = s->buffers.extension_cylinder.s_cylinder;
-  s->res[151] = s->buffers.extension_cylinder.s_valve_coefficients;
-  s->res[152] = s->buffers.extension_cylinder.friction_next;
+  {431, IN_PARAMS(extension_cylinder.offset)},
+  {432, IN_PARAMS(extension_cylinder.area_a)},
+  {433, IN_PARAMS(extension_cylinder.area_b)},
+  {434, IN_PARAMS(extension_cylinder.stroke)},
+  {435, IN_PARAMS(extension_cylinder.dead_volume_a)},
+  {436, IN_PARAMS(extension_cylinder.dead_volume_b)},
+  {437, IN_PARAMS(extension_cylinder.force_gain)},
+  {438, IN_PARAMS(extension_cylinder.velocity_gain)},
+  {439, IN_PARAMS(extension_cylinder.friction_smoothing)},
+  {441, IN_PARAMS(extension_cylinder.friction_adapt)},
+  {442, IN_PARAMS(extension_cylinder.friction_rate_dt)},
+  {443, IN_PARAMS(extension_cylinder.friction_lower)},
+  {444, IN_PARAMS(extension_cylinder.friction_upper)},
+  {446, IN_PARAMS(extension_cylinder.cylinder_adapt)},
+  {447, IN_PARAMS(extension_cylinder.cylinder_rate_dt)},
+  {448, IN_PARAMS(extension_cylinder.cylinder_lower)},
+  {449, IN_PARAMS(extension_cylinder.cylinder_upper)},
+  {451, IN_PARAMS(extension_cylinder.valve_coefficients_adapt)},
+  {452, IN_PARAMS(extension_cylinder.valve_coefficients_rate_dt)},
+  {453, IN_PARAMS(extension_cylinder.valve_coefficients_lower)},
+  {454, IN_PARAMS(extension_cylinder.valve_coefficients_upper)},
+  {455, IN_PARAMS(extension_cylinder.sample_time)},
+  {456, IN_PARAMS(extension_cylinder.derivative_filter)},
+  {457, IN_PARAMS(extension_cylinder.pressure_margin)},
+  {458, IN_PARAMS(extension_cylinder.stroke_margin)},
   /* control kernel of extension_cylinder_control */
-  s->arg[459] = &s->glue.sensors.q_telescope;
-  s->arg[460] = &s->glue.sensors.dq_telescope;
-  s->arg[461] = &s->buffers.references.dq_r_telescope;
-  s->arg[462] = &s->buffers.references.ddq_r_telescope;
-  s->arg[463] = &s->buffers.extension.tau_r;
-  s->arg[464] = &s->glue.sensors.p_a_extension_cylinder;
-  s->arg[465] = &s->glue.sensors.p_b_extension_cylinder;
-  s->arg[466] = &s->glue.sensors.p_s;
-  s->arg[467] = &s->glue.sensors.p_t;
-  s->arg[468] = &s->primed;
-  s->arg[469] = &s->extension_cylinder.f_pr_previous;
-  s->arg[470] = &s->extension_cylinder.df_pr_previous;
-  s->arg[471] = &p->extension_cylinder.offset;
-  s->arg[472] = &p->extension_cylinder.area_a;
-  s->arg[473] = &p->extension_cylinder.area_b;
-  s->arg[474] = &p->extension_cylinder.stroke;
-  s->arg[475] = &p->extension_cylinder.dead_volume_a;
-  s->arg[476] = &p->extension_cylinder.dead_volume_b;
-  s->arg[477] = &p->extension_cylinder.force_gain;
-  s->arg[478] = &p->extension_cylinder.velocity_gain;
-  s->arg[479] = &p->extension_cylinder.friction_smoothing;
-  s->arg[480] = p->extension_cylinder.friction;
-  s->arg[481] = &p->extension_cylinder.friction_adapt;
-  s->arg[482] = p->extension_cylinder.friction_rate_dt;
-  s->arg[483] = p->extension_cylinder.friction_lower;
-  s->arg[484] = p->extension_cylinder.friction_upper;
-  s->arg[486] = &p->extension_cylinder.cylinder_adapt;
-  s->arg[487] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[488] = p->extension_cylinder.cylinder_lower;
-  s->arg[489] = p->extension_cylinder.cylinder_upper;
-  s->arg[491] = &p->extension_cylinder.valve_coefficients_adapt;
-  s->arg[492] = p->extension_cylinder.valve_coefficients_rate_dt;
-  s->arg[493] = p->extension_cylinder.valve_coefficients_lower;
-  s->arg[494] = p->extension_cylinder.valve_coefficients_upper;
-  s->arg[495] = &p->extension_cylinder.sample_time;
-  s->arg[496] = &p->extension_cylinder.derivative_filter;
-  s->arg[497] = &p->extension_cylinder.pressure_margin;
-  s->arg[498] = &p->extension_cylinder.stroke_margin;
-  s->res[153] = &s->buffers.extension_cylinder.u;
-  s->res[154] = &s->buffers.extension_cylinder.f_pr;
-  s->res[155] = &s->buffers.extension_cylinder.f_p;
-  s->res[156] = &s->buffers.extension_cylinder.x;
-  s->res[157] = &s->buffers.extension_cylinder.dx_r;
-  s->res[158] = s->buffers.extension_cylinder.flags;
-  s->res[159] = &s->buffers.extension_cylinder.f_pr_next;
-  s->res[160] = &s->buffers.extension_cylinder.df_pr_next;
-  s->res[161] = s->buffers.extension_cylinder.s_friction;
-  s->res[162] = s->buffers.extension_cylinder.s_cylinder;
-  s->res[163] = s->buffers.extension_cylinder.s_valve_coefficients;
+  {471, IN_PARAMS(extension_cylinder.offset)},
+  {472, IN_PARAMS(extension_cylinder.area_a)},
+  {473, IN_PARAMS(extension_cylinder.area_b)},
+  {474, IN_PARAMS(extension_cylinder.stroke)},
+  {475, IN_PARAMS(extension_cylinder.dead_volume_a)},
+  {476, IN_PARAMS(extension_cylinder.dead_volume_b)},
+  {477, IN_PARAMS(extension_cylinder.force_gain)},
+  {478, IN_PARAMS(extension_cylinder.velocity_gain)},
+  {479, IN_PARAMS(extension_cylinder.friction_smoothing)},
+  {480, IN_PARAMS(extension_cylinder.friction)},
+  {481, IN_PARAMS(extension_cylinder.friction_adapt)},
+  {482, IN_PARAMS(extension_cylinder.friction_rate_dt)},
+  {483, IN_PARAMS(extension_cylinder.friction_lower)},
+  {484, IN_PARAMS(extension_cylinder.friction_upper)},
+  {486, IN_PARAMS(extension_cylinder.cylinder_adapt)},
+  {487, IN_PARAMS(extension_cylinder.cylinder_rate_dt)},
+  {488, IN_PARAMS(extension_cylinder.cylinder_lower)},
+  {489, IN_PARAMS(extension_cylinder.cylinder_upper)},
+  {491, IN_PARAMS(extension_cylinder.valve_coefficients_adapt)},
+  {492, IN_PARAMS(extension_cylinder.valve_coefficients_rate_dt)},
+  {493, IN_PARAMS(extension_cylinder.valve_coefficients_lower)},
+  {494, IN_PARAMS(extension_cylinder.valve_coefficients_upper)},
+  {495, IN_PARAMS(extension_cylinder.sample_time)},
+  {496, IN_PARAMS(extension_cylinder.derivative_filter)},
+  {497, IN_PARAMS(extension_cylinder.pressure_margin)},
+  {498, IN_PARAMS(extension_cylinder.stroke_margin)},
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[500] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[501] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[502] = p->slew_actuator.cylinder_lower;
-  s->arg[503] = p->slew_actuator.cylinder_upper;
-  s->res[164] = s->buffers.slew_actuator.cylinder_next;
+  {501, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {502, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {503, IN_PARAMS(slew_actuator.cylinder_upper)},
   /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[505] = s->buffers.slew_actuator.s_valve_coefficients;
-  s->arg[506] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[507] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[508] = p->slew_actuator.valve_coefficients_upper;
-  s->res[165] = s->buffers.slew_actuator.valve_coefficients_next;
+  {506, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {507, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {508, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[510] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[511] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[512] = p->lift_cylinder.cylinder_lower;
-  s->arg[513] = p->lift_cylinder.cylinder_upper;
-  s->res[166] = s->buffers.lift_cylinder.cylinder_next;
+  {511, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {512, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {513, IN_PARAMS(lift_cylinder.cylinder_upper)},
   /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[515] = s->buffers.lift_cylinder.s_valve_coefficients;
-  s->arg[516] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[517] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[518] = p->lift_cylinder.valve_coefficients_upper;
-  s->res[167] = s->buffers.lift_cylinder.valve_coefficients_next;
+  {516, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {517, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {518, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[520] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[521] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[522] = p->tilt_cylinder.cylinder_lower;
-  s->arg[523] = p->tilt_cylinder.cylinder_upper;
-  s->res[168] = s->buffers.tilt_cylinder.cylinder_next;
+  {521, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {522, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {523, IN_PARAMS(tilt_cylinder.cylinder_upper)},
   /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[525] = s->buffers.tilt_cylinder.s_valve_coefficients;
-  s->arg[526] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[527] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[528] = p->tilt_cylinder.valve_coefficients_upper;
-  s->res[169] = s->buffers.tilt_cylinder.valve_coefficients_next;
+  {526, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {527, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {528, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[530] = s->buffers.extension_cylinder.s_cylinder;
-  s->arg[531] = p->extension_cylinder.cylinder_rate_dt;
-  s->arg[532] = p->extension_cylinder.cylinder_lower;
-  s->arg[533] = p->extension_cylinder.cylinder_upper;
-  s->res[170] = s->buffers.extension_cylinder.cylinder_next;
+  {531, IN_PARAMS(extension_cylinder.cylinder_rate_dt)},
+  {532, IN_PARAMS(extension_cylinder.cylinder_lower)},
+  {533, IN_PARAMS(extension_cylinder.cylinder_upper)},
   /* adapt_valve_coefficients kernel of extension_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[535] = s->buffers.extension_cylinder.s_valve_coefficients;
-  s->arg[536] = p->extension_cylinder.valve_coefficients_rate_dt;
-  s->arg[537] = p->extension_cylinder.valve_coefficients_lower;
-  s->arg[538] = p->extension_cylinder.valve_coefficients_upper;
-  s->res[171] = s->buffers.extension_cylinder.valve_coefficients_next;
+  {536, IN_PARAMS(extension_cylinder.valve_coefficients_rate_dt)},
+  {537, IN_PARAMS(extension_cylinder.valve_coefficients_lower)},
+  {538, IN_PARAMS(extension_cylinder.valve_coefficients_upper)},
+};
+static const struct pointer_binding arg_in_state[202] = { /* s->arg into the state */
+  /* reference kernel of references_tcp */
+  {1, IN_STATE(buffers.references.tcp_q)},
+  {2, IN_STATE(buffers.references.tcp_dq)},
+  {3, IN_STATE(buffers.references.tcp_x_d)},
+  {4, IN_STATE(buffers.references.tcp_dx_d)},
+  {5, IN_STATE(buffers.references.tcp_ddx_d)},
+  /* forward+adapt kernel of column_forward_folded_adapting */
+  {18, IN_STATE(buffers.base.V)},
+  {19, IN_STATE(buffers.base.V_r)},
+  {20, IN_STATE(buffers.base.dV_r)},
+  {21, IN_STATE(buffers.base.g_up)},
+  {22, IN_STATE(glue.sensors.q_slew)},
+  {23, IN_STATE(glue.sensors.dq_slew)},
+  {24, IN_STATE(buffers.references.dq_r_slew)},
+  {25, IN_STATE(buffers.references.ddq_r_slew)},
+  {29, IN_STATE(column.theta_hat)},
+  /* forward kernel of column_forward_folded */
+  {33, IN_STATE(buffers.base.V)},
+  {34, IN_STATE(buffers.base.V_r)},
+  {35, IN_STATE(buffers.base.dV_r)},
+  {36, IN_STATE(buffers.base.g_up)},
+  {37, IN_STATE(glue.sensors.q_slew)},
+  {38, IN_STATE(glue.sensors.dq_slew)},
+  {39, IN_STATE(buffers.references.dq_r_slew)},
+  {40, IN_STATE(buffers.references.ddq_r_slew)},
+  /* forward+adapt kernel of lift_boom_forward_adapting */
+  {45, IN_STATE(buffers.column.V)},
+  {46, IN_STATE(buffers.column.V_r)},
+  {47, IN_STATE(buffers.column.dV_r)},
+  {48, IN_STATE(buffers.column.g_up)},
+  {49, IN_STATE(glue.sensors.q_lift)},
+  {50, IN_STATE(glue.sensors.dq_lift)},
+  {51, IN_STATE(buffers.references.dq_r_lift)},
+  {52, IN_STATE(buffers.references.ddq_r_lift)},
+  {56, IN_STATE(lift_boom.theta_hat)},
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  {60, IN_STATE(buffers.column.V)},
+  {61, IN_STATE(buffers.column.V_r)},
+  {62, IN_STATE(buffers.column.dV_r)},
+  {63, IN_STATE(buffers.column.g_up)},
+  {64, IN_STATE(glue.sensors.q_lift)},
+  {65, IN_STATE(glue.sensors.dq_lift)},
+  {66, IN_STATE(buffers.references.dq_r_lift)},
+  {67, IN_STATE(buffers.references.ddq_r_lift)},
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  {72, IN_STATE(buffers.lift_boom.V)},
+  {73, IN_STATE(buffers.lift_boom.V_r)},
+  {74, IN_STATE(buffers.lift_boom.dV_r)},
+  {75, IN_STATE(buffers.lift_boom.g_up)},
+  {76, IN_STATE(glue.sensors.q_tilt)},
+  {77, IN_STATE(glue.sensors.dq_tilt)},
+  {78, IN_STATE(buffers.references.dq_r_tilt)},
+  {79, IN_STATE(buffers.references.ddq_r_tilt)},
+  {83, IN_STATE(tilt_boom.theta_hat)},
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  {87, IN_STATE(buffers.lift_boom.V)},
+  {88, IN_STATE(buffers.lift_boom.V_r)},
+  {89, IN_STATE(buffers.lift_boom.dV_r)},
+  {90, IN_STATE(buffers.lift_boom.g_up)},
+  {91, IN_STATE(glue.sensors.q_tilt)},
+  {92, IN_STATE(glue.sensors.dq_tilt)},
+  {93, IN_STATE(buffers.references.dq_r_tilt)},
+  {94, IN_STATE(buffers.references.ddq_r_tilt)},
+  /* forward+adapt kernel of extension_forward_adapting */
+  {99, IN_STATE(buffers.tilt_boom.V)},
+  {100, IN_STATE(buffers.tilt_boom.V_r)},
+  {101, IN_STATE(buffers.tilt_boom.dV_r)},
+  {102, IN_STATE(buffers.tilt_boom.g_up)},
+  {103, IN_STATE(glue.sensors.q_telescope)},
+  {104, IN_STATE(glue.sensors.dq_telescope)},
+  {105, IN_STATE(buffers.references.dq_r_telescope)},
+  {106, IN_STATE(buffers.references.ddq_r_telescope)},
+  {110, IN_STATE(extension.theta_hat)},
+  /* forward kernel of extension_forward */
+  {114, IN_STATE(buffers.tilt_boom.V)},
+  {115, IN_STATE(buffers.tilt_boom.V_r)},
+  {116, IN_STATE(buffers.tilt_boom.dV_r)},
+  {117, IN_STATE(buffers.tilt_boom.g_up)},
+  {118, IN_STATE(glue.sensors.q_telescope)},
+  {119, IN_STATE(glue.sensors.dq_telescope)},
+  {120, IN_STATE(buffers.references.dq_r_telescope)},
+  {121, IN_STATE(buffers.references.ddq_r_telescope)},
+  /* backward kernel of extension_backward_folded */
+  {126, IN_STATE(glue.sensors.q_telescope)},
+  {127, IN_STATE(buffers.extension.joint_rotation)},
+  {128, IN_STATE(buffers.extension.F_star_r)},
+  {129, IN_STATE(buffers.extension.child_sum)},
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
+  {132, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {133, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {134, IN_STATE(buffers.tilt_boom.child_sum)},
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
+  {137, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {138, IN_STATE(buffers.lift_boom.F_star_r)},
+  {139, IN_STATE(buffers.lift_boom.child_sum)},
+  /* backward kernel of column_backward */
+  {142, IN_STATE(buffers.column.joint_rotation)},
+  {143, IN_STATE(buffers.column.F_star_r)},
+  {144, IN_STATE(buffers.column.child_sum)},
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  {147, IN_STATE(glue.sensors.q_slew)},
+  {148, IN_STATE(glue.sensors.dq_slew)},
+  {149, IN_STATE(buffers.references.dq_r_slew)},
+  {150, IN_STATE(buffers.references.ddq_r_slew)},
+  {151, IN_STATE(buffers.column.tau_r)},
+  {152, IN_STATE(glue.sensors.p_a_slew_actuator)},
+  {153, IN_STATE(glue.sensors.p_b_slew_actuator)},
+  {154, IN_STATE(glue.sensors.p_s)},
+  {155, IN_STATE(glue.sensors.p_t)},
+  {156, IN_STATE(primed)},
+  {157, IN_STATE(slew_actuator.f_pr_previous)},
+  {158, IN_STATE(slew_actuator.df_pr_previous)},
+  {170, IN_STATE(slew_actuator.friction_hat)},
+  /* control kernel of slew_actuator_control */
+  {189, IN_STATE(glue.sensors.q_slew)},
+  {190, IN_STATE(glue.sensors.dq_slew)},
+  {191, IN_STATE(buffers.references.dq_r_slew)},
+  {192, IN_STATE(buffers.references.ddq_r_slew)},
+  {193, IN_STATE(buffers.column.tau_r)},
+  {194, IN_STATE(glue.sensors.p_a_slew_actuator)},
+  {195, IN_STATE(glue.sensors.p_b_slew_actuator)},
+  {196, IN_STATE(glue.sensors.p_s)},
+  {197, IN_STATE(glue.sensors.p_t)},
+  {198, IN_STATE(primed)},
+  {199, IN_STATE(slew_actuator.f_pr_previous)},
+  {200, IN_STATE(slew_actuator.df_pr_previous)},
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
+  {231, IN_STATE(glue.sensors.q_lift)},
+  {232, IN_STATE(glue.sensors.dq_lift)},
+  {233, IN_STATE(buffers.references.dq_r_lift)},
+  {234, IN_STATE(buffers.references.ddq_r_lift)},
+  {235, IN_STATE(buffers.lift_boom.tau_r)},
+  {236, IN_STATE(glue.sensors.p_a_lift_cylinder)},
+  {237, IN_STATE(glue.sensors.p_b_lift_cylinder)},
+  {238, IN_STATE(glue.sensors.p_s)},
+  {239, IN_STATE(glue.sensors.p_t)},
+  {240, IN_STATE(primed)},
+  {241, IN_STATE(lift_cylinder.f_pr_previous)},
+  {242, IN_STATE(lift_cylinder.df_pr_previous)},
+  {257, IN_STATE(lift_cylinder.friction_hat)},
+  {276, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {277, IN_STATE(buffers.lift_cylinder.mount_phi0_trig)},
+  /* control kernel of lift_cylinder_control_shared_trig */
+  {278, IN_STATE(glue.sensors.q_lift)},
+  {279, IN_STATE(glue.sensors.dq_lift)},
+  {280, IN_STATE(buffers.references.dq_r_lift)},
+  {281, IN_STATE(buffers.references.ddq_r_lift)},
+  {282, IN_STATE(buffers.lift_boom.tau_r)},
+  {283, IN_STATE(glue.sensors.p_a_lift_cylinder)},
+  {284, IN_STATE(glue.sensors.p_b_lift_cylinder)},
+  {285, IN_STATE(glue.sensors.p_s)},
+  {286, IN_STATE(glue.sensors.p_t)},
+  {287, IN_STATE(primed)},
+  {288, IN_STATE(lift_cylinder.f_pr_previous)},
+  {289, IN_STATE(lift_cylinder.df_pr_previous)},
+  {323, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {324, IN_STATE(buffers.lift_cylinder.mount_phi0_trig)},
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  {325, IN_STATE(glue.sensors.q_tilt)},
+  {326, IN_STATE(glue.sensors.dq_tilt)},
+  {327, IN_STATE(buffers.references.dq_r_tilt)},
+  {328, IN_STATE(buffers.references.ddq_r_tilt)},
+  {329, IN_STATE(buffers.tilt_boom.tau_r)},
+  {330, IN_STATE(glue.sensors.p_a_tilt_cylinder)},
+  {331, IN_STATE(glue.sensors.p_b_tilt_cylinder)},
+  {332, IN_STATE(glue.sensors.p_s)},
+  {333, IN_STATE(glue.sensors.p_t)},
+  {334, IN_STATE(primed)},
+  {335, IN_STATE(tilt_cylinder.f_pr_previous)},
+  {336, IN_STATE(tilt_cylinder.df_pr_previous)},
+  {351, IN_STATE(tilt_cylinder.friction_hat)},
+  {370, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {371, IN_STATE(buffers.tilt_cylinder.mount_phi0_trig)},
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  {372, IN_STATE(glue.sensors.q_tilt)},
+  {373, IN_STATE(glue.sensors.dq_tilt)},
+  {374, IN_STATE(buffers.references.dq_r_tilt)},
+  {375, IN_STATE(buffers.references.ddq_r_tilt)},
+  {376, IN_STATE(buffers.tilt_boom.tau_r)},
+  {377, IN_STATE(glue.sensors.p_a_tilt_cylinder)},
+  {378, IN_STATE(glue.sensors.p_b_tilt_cylinder)},
+  {379, IN_STATE(glue.sensors.p_s)},
+  {380, IN_STATE(glue.sensors.p_t)},
+  {381, IN_STATE(primed)},
+  {382, IN_STATE(tilt_cylinder.f_pr_previous)},
+  {383, IN_STATE(tilt_cylinder.df_pr_previous)},
+  {417, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {418, IN_STATE(buffers.tilt_cylinder.mount_phi0_trig)},
+  /* control+adapt_friction kernel of extension_cylinder_control_adapting */
+  {419, IN_STATE(glue.sensors.q_telescope)},
+  {420, IN_STATE(glue.sensors.dq_telescope)},
+  {421, IN_STATE(buffers.references.dq_r_telescope)},
+  {422, IN_STATE(buffers.references.ddq_r_telescope)},
+  {423, IN_STATE(buffers.extension.tau_r)},
+  {424, IN_STATE(glue.sensors.p_a_extension_cylinder)},
+  {425, IN_STATE(glue.sensors.p_b_extension_cylinder)},
+  {426, IN_STATE(glue.sensors.p_s)},
+  {427, IN_STATE(glue.sensors.p_t)},
+  {428, IN_STATE(primed)},
+  {429, IN_STATE(extension_cylinder.f_pr_previous)},
+  {430, IN_STATE(extension_cylinder.df_pr_previous)},
+  {440, IN_STATE(extension_cylinder.friction_hat)},
+  /* control kernel of extension_cylinder_control */
+  {459, IN_STATE(glue.sensors.q_telescope)},
+  {460, IN_STATE(glue.sensors.dq_telescope)},
+  {461, IN_STATE(buffers.references.dq_r_telescope)},
+  {462, IN_STATE(buffers.references.ddq_r_telescope)},
+  {463, IN_STATE(buffers.extension.tau_r)},
+  {464, IN_STATE(glue.sensors.p_a_extension_cylinder)},
+  {465, IN_STATE(glue.sensors.p_b_extension_cylinder)},
+  {466, IN_STATE(glue.sensors.p_s)},
+  {467, IN_STATE(glue.sensors.p_t)},
+  {468, IN_STATE(primed)},
+  {469, IN_STATE(extension_cylinder.f_pr_previous)},
+  {470, IN_STATE(extension_cylinder.df_pr_previous)},
+  /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
+  {500, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {505, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {510, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {515, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {520, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {525, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+  /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {530, IN_STATE(buffers.extension_cylinder.s_cylinder)},
+  /* adapt_valve_coefficients kernel of extension_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {535, IN_STATE(buffers.extension_cylinder.s_valve_coefficients)},
+};
+static const struct pointer_binding res_in_state[172] = { /* s->res into the state */
+  /* forward kernel of base_forward */
+  {0, IN_STATE(buffers.base.V)},
+  {1, IN_STATE(buffers.base.V_r)},
+  {2, IN_STATE(buffers.base.dV_r)},
+  {3, IN_STATE(buffers.base.g_up)},
+  /* reference kernel of references_tcp */
+  {4, IN_STATE(buffers.references.tcp_dq_r)},
+  {5, IN_STATE(buffers.references.tcp_ddq_r)},
+  {6, IN_STATE(buffers.references.tcp_position)},
+  {7, IN_STATE(buffers.references.tcp_singular)},
+  /* forward+adapt kernel of column_forward_folded_adapting */
+  {8, IN_STATE(buffers.column.V)},
+  {9, IN_STATE(buffers.column.V_r)},
+  {10, IN_STATE(buffers.column.dV_r)},
+  {11, IN_STATE(buffers.column.g_up)},
+  {12, IN_STATE(buffers.column.F_star_r)},
+  {13, IN_STATE(buffers.column.joint_rotation)},
+  {14, IN_STATE(buffers.column.theta_next)},
+  /* forward kernel of column_forward_folded */
+  {15, IN_STATE(buffers.column.V)},
+  {16, IN_STATE(buffers.column.V_r)},
+  {17, IN_STATE(buffers.column.dV_r)},
+  {18, IN_STATE(buffers.column.g_up)},
+  {19, IN_STATE(buffers.column.F_star_r)},
+  {20, IN_STATE(buffers.column.joint_rotation)},
+  /* forward+adapt kernel of lift_boom_forward_adapting */
+  {21, IN_STATE(buffers.lift_boom.V)},
+  {22, IN_STATE(buffers.lift_boom.V_r)},
+  {23, IN_STATE(buffers.lift_boom.dV_r)},
+  {24, IN_STATE(buffers.lift_boom.g_up)},
+  {25, IN_STATE(buffers.lift_boom.F_star_r)},
+  {26, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {27, IN_STATE(buffers.lift_boom.theta_next)},
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  {28, IN_STATE(buffers.lift_boom.V)},
+  {29, IN_STATE(buffers.lift_boom.V_r)},
+  {30, IN_STATE(buffers.lift_boom.dV_r)},
+  {31, IN_STATE(buffers.lift_boom.g_up)},
+  {32, IN_STATE(buffers.lift_boom.F_star_r)},
+  {33, IN_STATE(buffers.lift_boom.joint_rotation)},
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  {34, IN_STATE(buffers.tilt_boom.V)},
+  {35, IN_STATE(buffers.tilt_boom.V_r)},
+  {36, IN_STATE(buffers.tilt_boom.dV_r)},
+  {37, IN_STATE(buffers.tilt_boom.g_up)},
+  {38, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {39, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {40, IN_STATE(buffers.tilt_boom.theta_next)},
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  {41, IN_STATE(buffers.tilt_boom.V)},
+  {42, IN_STATE(buffers.tilt_boom.V_r)},
+  {43, IN_STATE(buffers.tilt_boom.dV_r)},
+  {44, IN_STATE(buffers.tilt_boom.g_up)},
+  {45, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {46, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  /* forward+adapt kernel of extension_forward_adapting */
+  {47, IN_STATE(buffers.extension.V)},
+  {48, IN_STATE(buffers.extension.V_r)},
+  {49, IN_STATE(buffers.extension.dV_r)},
+  {50, IN_STATE(buffers.extension.g_up)},
+  {51, IN_STATE(buffers.extension.F_star_r)},
+  {52, IN_STATE(buffers.extension.joint_rotation)},
+  {53, IN_STATE(buffers.extension.theta_next)},
+  /* forward kernel of extension_forward */
+  {54, IN_STATE(buffers.extension.V)},
+  {55, IN_STATE(buffers.extension.V_r)},
+  {56, IN_STATE(buffers.extension.dV_r)},
+  {57, IN_STATE(buffers.extension.g_up)},
+  {58, IN_STATE(buffers.extension.F_star_r)},
+  {59, IN_STATE(buffers.extension.joint_rotation)},
+  /* backward kernel of extension_backward_folded */
+  {60, IN_STATE(buffers.extension.F_r)},
+  {61, IN_STATE(buffers.extension.tau_r)},
+  {62, IN_STATE(buffers.extension.to_parent)},
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
+  {63, IN_STATE(buffers.tilt_boom.F_r)},
+  {64, IN_STATE(buffers.tilt_boom.tau_r)},
+  {65, IN_STATE(buffers.tilt_boom.to_parent)},
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
+  {66, IN_STATE(buffers.lift_boom.F_r)},
+  {67, IN_STATE(buffers.lift_boom.tau_r)},
+  {68, IN_STATE(buffers.lift_boom.to_parent)},
+  /* backward kernel of column_backward */
+  {69, IN_STATE(buffers.column.F_r)},
+  {70, IN_STATE(buffers.column.tau_r)},
+  {71, IN_STATE(buffers.column.to_parent)},
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  {72, IN_STATE(buffers.slew_actuator.u)},
+  {73, IN_STATE(buffers.slew_actuator.f_pr)},
+  {74, IN_STATE(buffers.slew_actuator.f_p)},
+  {75, IN_STATE(buffers.slew_actuator.x)},
+  {76, IN_STATE(buffers.slew_actuator.dx_r)},
+  {77, IN_STATE(buffers.slew_actuator.flags)},
+  {78, IN_STATE(buffers.slew_actuator.f_pr_next)},
+  {79, IN_STATE(buffers.slew_actuator.df_pr_next)},
+  {80, IN_STATE(buffers.slew_actuator.s_friction)},
+  {81, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  {82, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  {83, IN_STATE(buffers.slew_actuator.friction_next)},
+  /* control kernel of slew_actuator_control */
+  {84, IN_STATE(buffers.slew_actuator.u)},
+  {85, IN_STATE(buffers.slew_actuator.f_pr)},
+  {86, IN_STATE(buffers.slew_actuator.f_p)},
+  {87, IN_STATE(buffers.slew_actuator.x)},
+  {88, IN_STATE(buffers.slew_actuator.dx_r)},
+  {89, IN_STATE(buffers.slew_actuator.flags)},
+  {90, IN_STATE(buffers.slew_actuator.f_pr_next)},
+  {91, IN_STATE(buffers.slew_actuator.df_pr_next)},
+  {92, IN_STATE(buffers.slew_actuator.s_friction)},
+  {93, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  {94, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
+  {95, IN_STATE(buffers.lift_cylinder.u)},
+  {96, IN_STATE(buffers.lift_cylinder.f_pr)},
+  {97, IN_STATE(buffers.lift_cylinder.f_p)},
+  {98, IN_STATE(buffers.lift_cylinder.x)},
+  {99, IN_STATE(buffers.lift_cylinder.dx_r)},
+  {100, IN_STATE(buffers.lift_cylinder.flags)},
+  {101, IN_STATE(buffers.lift_cylinder.f_pr_next)},
+  {102, IN_STATE(buffers.lift_cylinder.df_pr_next)},
+  {103, IN_STATE(buffers.lift_cylinder.s_friction)},
+  {104, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  {105, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  {106, IN_STATE(buffers.lift_cylinder.friction_next)},
+  /* control kernel of lift_cylinder_control_shared_trig */
+  {107, IN_STATE(buffers.lift_cylinder.u)},
+  {108, IN_STATE(buffers.lift_cylinder.f_pr)},
+  {109, IN_STATE(buffers.lift_cylinder.f_p)},
+  {110, IN_STATE(buffers.lift_cylinder.x)},
+  {111, IN_STATE(buffers.lift_cylinder.dx_r)},
+  {112, IN_STATE(buffers.lift_cylinder.flags)},
+  {113, IN_STATE(buffers.lift_cylinder.f_pr_next)},
+  {114, IN_STATE(buffers.lift_cylinder.df_pr_next)},
+  {115, IN_STATE(buffers.lift_cylinder.s_friction)},
+  {116, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  {117, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  {118, IN_STATE(buffers.tilt_cylinder.u)},
+  {119, IN_STATE(buffers.tilt_cylinder.f_pr)},
+  {120, IN_STATE(buffers.tilt_cylinder.f_p)},
+  {121, IN_STATE(buffers.tilt_cylinder.x)},
+  {122, IN_STATE(buffers.tilt_cylinder.dx_r)},
+  {123, IN_STATE(buffers.tilt_cylinder.flags)},
+  {124, IN_STATE(buffers.tilt_cylinder.f_pr_next)},
+  {125, IN_STATE(buffers.tilt_cylinder.df_pr_next)},
+  {126, IN_STATE(buffers.tilt_cylinder.s_friction)},
+  {127, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  {128, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+  {129, IN_STATE(buffers.tilt_cylinder.friction_next)},
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  {130, IN_STATE(buffers.tilt_cylinder.u)},
+  {131, IN_STATE(buffers.tilt_cylinder.f_pr)},
+  {132, IN_STATE(buffers.tilt_cylinder.f_p)},
+  {133, IN_STATE(buffers.tilt_cylinder.x)},
+  {134, IN_STATE(buffers.tilt_cylinder.dx_r)},
+  {135, IN_STATE(buffers.tilt_cylinder.flags)},
+  {136, IN_STATE(buffers.tilt_cylinder.f_pr_next)},
+  {137, IN_STATE(buffers.tilt_cylinder.df_pr_next)},
+  {138, IN_STATE(buffers.tilt_cylinder.s_friction)},
+  {139, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  {140, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+  /* control+adapt_friction kernel of extension_cylinder_control_adapting */
+  {141, IN_STATE(buffers.extension_cylinder.u)},
+  {142, IN_STATE(buffers.extension_cylinder.f_pr)},
+  {143, IN_STATE(buffers.extension_cylinder.f_p)},
+  {144, IN_STATE(buffers.extension_cylinder.x)},
+  {145, IN_STATE(buffers.extension_cylinder.dx_r)},
+  {146, IN_STATE(buffers.extension_cylinder.flags)},
+  {147, IN_STATE(buffers.extension_cylinder.f_pr_next)},
+  {148, IN_STATE(buffers.extension_cylinder.df_pr_next)},
+  {149, IN_STATE(buffers.extension_cylinder.s_friction)},
+  {150, IN_STATE(buffers.extension_cylinder.s_cylinder)},
+  {151, IN_STATE(buffers.extension_cylinder.s_valve_coefficients)},
+  {152, IN_STATE(buffers.extension_cylinder.friction_next)},
+  /* control kernel of extension_cylinder_control */
+  {153, IN_STATE(buffers.extension_cylinder.u)},
+  {154, IN_STATE(buffers.extension_cylinder.f_pr)},
+  {155, IN_STATE(buffers.extension_cylinder.f_p)},
+  {156, IN_STATE(buffers.extension_cylinder.x)},
+  {157, IN_STATE(buffers.extension_cylinder.dx_r)},
+  {158, IN_STATE(buffers.extension_cylinder.flags)},
+  {159, IN_STATE(buffers.extension_cylinder.f_pr_next)},
+  {160, IN_STATE(buffers.extension_cylinder.df_pr_next)},
+  {161, IN_STATE(buffers.extension_cylinder.s_friction)},
+  {162, IN_STATE(buffers.extension_cylinder.s_cylinder)},
+  {163, IN_STATE(buffers.extension_cylinder.s_valve_coefficients)},
+  /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
+  {164, IN_STATE(buffers.slew_actuator.cylinder_next)},
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {165, IN_STATE(buffers.slew_actuator.valve_coefficients_next)},
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {166, IN_STATE(buffers.lift_cylinder.cylinder_next)},
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {167, IN_STATE(buffers.lift_cylinder.valve_coefficients_next)},
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {168, IN_STATE(buffers.tilt_cylinder.cylinder_next)},
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {169, IN_STATE(buffers.tilt_cylinder.valve_coefficients_next)},
+  /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {170, IN_STATE(buffers.extension_cylinder.cylinder_next)},
+  /* adapt_valve_coefficients kernel of extension_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {171, IN_STATE(buffers.extension_cylinder.valve_coefficients_next)},
+};
+
+static void bind_tables(hiab033_telescope_state_t *s, const hiab033_telescope_params_t *p) {
+  int i;
+  for (i = 0; i < 313; ++i) {
+    s->arg[arg_in_params[i].slot] = (const VDC_REAL *)((const char *)p + arg_in_params[i].offset);
+  }
+  for (i = 0; i < 202; ++i) {
+    s->arg[arg_in_state[i].slot] = (const VDC_REAL *)((const char *)s + arg_in_state[i].offset);
+  }
+  for (i = 0; i < 172; ++i) {
+    s->res[res_in_state[i].slot] = (VDC_REAL *)((char *)s + res_in_state[i].offset);
+  }
+  (void)i;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }

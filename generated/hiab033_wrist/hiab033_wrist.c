@@ -6,6 +6,8 @@
  * torques), actuators (required piston force, valve command), then status, outputs
  * and the state update. No loop depends on data.
  */
+#include <stddef.h> /* offsetof, size_t: the set-up tables' byte offsets */
+
 #include "hiab033_wrist.h"
 
 #include "hiab033_wrist_base.h"
@@ -24,6 +26,10 @@
 #include "hiab033_wrist_wrist_pitch_actuator.h"
 #include "hiab033_wrist_wrist_rotate_actuator.h"
 #include "hiab033_wrist_folded.h"
+
+/* byte offsets of members in the parameters and in the state (the set-up tables) */
+#define IN_PARAMS(member) offsetof(hiab033_wrist_params_t, member)
+#define IN_STATE(member) offsetof(hiab033_wrist_state_t, member)
 
 #define HIAB033_WRIST_STATE_MAGIC 1447314225u
 #define HIAB033_WRIST_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -610,513 +616,547 @@ static void safe_outputs(hiab033_wrist_outputs_t *out, uint32_t status) {
 unsigned long hiab033_wrist_sizeof_state(void) { return (unsigned long)sizeof(hiab033_wrist_state_t); }
 unsigned long hiab033_wrist_sizeof_params(void) { return (unsigned long)sizeof(hiab033_wrist_params_t); }
 
+/* init's parameter checks in order, one row each: the first that fails gives init's code
+ * (a table and one loop instead of one inlined loop per check: codegen/tables.py). */
+enum parameter_test { TEST_ALL_FINITE, TEST_ALL_POSITIVE, TEST_ALL_NONNEGATIVE, TEST_ALL_SWITCHES, TEST_ALL_SIGNS, TEST_ALL_POLES, TEST_IS_ROTATION, TEST_BOUNDS_ORDERED, TEST_ALL_WITHIN };
+struct parameter_check {
+  unsigned char test; /* enum parameter_test */
+  unsigned char code;
+  unsigned short count;
+  size_t at[3]; /* byte offsets in the parameters: values, lower, upper */
+};
+static const struct parameter_check parameter_checks[505] = {
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(base.gravity)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_slew)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_lift)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_tilt)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_wrist_roll)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.backlash_wrist_roll)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.backlash_wrist_roll_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.backlash_wrist_roll_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.backlash_wrist_roll_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.backlash_wrist_roll_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(references.backlash_wrist_roll_switch)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_wrist_pitch)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.backlash_wrist_pitch)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.backlash_wrist_pitch_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.backlash_wrist_pitch_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.backlash_wrist_pitch_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.backlash_wrist_pitch_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(references.backlash_wrist_pitch_switch)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_wrist_rotate)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.backlash_wrist_rotate)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.backlash_wrist_rotate_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.backlash_wrist_rotate_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.backlash_wrist_rotate_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(references.backlash_wrist_rotate_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(references.backlash_wrist_rotate_switch)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(column.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(column.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(column.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(column.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(column.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(lift_boom.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_boom.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(lift_boom.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_boom.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(tilt_boom.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_boom.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(tilt_boom.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_boom.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(wrist_link1.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(wrist_link1.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(wrist_link1.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(wrist_link1.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_link1.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(wrist_link1.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(wrist_link1.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(wrist_link1.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(wrist_link2.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(wrist_link2.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(wrist_link2.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(wrist_link2.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_link2.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(wrist_link2.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(wrist_link2.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(wrist_link2.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(wrist_link3.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(wrist_link3.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(wrist_link3.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(wrist_link3.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_link3.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(wrist_link3.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(wrist_link3.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(wrist_link3.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(gripper.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(gripper.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(gripper.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(gripper.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(gripper.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(gripper.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(gripper.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(gripper.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.gear_ratio)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.rack_mass)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.rack_velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(slew_actuator.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(lift_cylinder.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.mount_phi0)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.closed_length)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.jacobian_sign)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.jacobian_min)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(tilt_cylinder.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_roll_actuator.gear_ratio)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_roll_actuator.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_roll_actuator.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_roll_actuator.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_roll_actuator.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_roll_actuator.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_roll_actuator.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_roll_actuator.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_roll_actuator.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_roll_actuator.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_roll_actuator.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_roll_actuator.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_roll_actuator.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_roll_actuator.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(wrist_roll_actuator.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_roll_actuator.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(wrist_roll_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(wrist_roll_actuator.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(wrist_roll_actuator.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_roll_actuator.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_roll_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_roll_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_roll_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_roll_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_roll_actuator.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_roll_actuator.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_roll_actuator.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_roll_actuator.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_pitch_actuator.gear_ratio)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_pitch_actuator.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_pitch_actuator.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_pitch_actuator.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_pitch_actuator.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_pitch_actuator.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_pitch_actuator.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_pitch_actuator.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_pitch_actuator.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_pitch_actuator.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_pitch_actuator.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_pitch_actuator.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_pitch_actuator.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_pitch_actuator.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(wrist_pitch_actuator.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_pitch_actuator.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(wrist_pitch_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(wrist_pitch_actuator.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(wrist_pitch_actuator.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_pitch_actuator.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_pitch_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_pitch_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_pitch_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_pitch_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_pitch_actuator.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_pitch_actuator.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_pitch_actuator.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_pitch_actuator.stroke_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_rotate_actuator.gear_ratio)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_rotate_actuator.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_rotate_actuator.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_rotate_actuator.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_rotate_actuator.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_rotate_actuator.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_rotate_actuator.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_rotate_actuator.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_rotate_actuator.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_rotate_actuator.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_rotate_actuator.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_rotate_actuator.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_rotate_actuator.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_rotate_actuator.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(wrist_rotate_actuator.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_rotate_actuator.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(wrist_rotate_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(wrist_rotate_actuator.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(wrist_rotate_actuator.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_rotate_actuator.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_rotate_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_rotate_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_rotate_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(wrist_rotate_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_rotate_actuator.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_rotate_actuator.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_rotate_actuator.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(wrist_rotate_actuator.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_slew)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_lift)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_tilt)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_wrist_roll)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.backlash_wrist_roll_switch[0])}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.backlash_wrist_roll_switch[2])}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_wrist_pitch)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.backlash_wrist_pitch_switch[0])}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.backlash_wrist_pitch_switch[2])}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_wrist_rotate)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.backlash_wrist_rotate_switch[0])}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.backlash_wrist_rotate_switch[2])}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(column.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(lift_boom.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(tilt_boom.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(wrist_link1.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(wrist_link2.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(wrist_link3.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(gripper.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.gear_ratio)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.rack_velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(slew_actuator.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(slew_actuator.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(lift_cylinder.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(lift_cylinder.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.mount_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.mount_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.closed_length)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.jacobian_min)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(tilt_cylinder.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_roll_actuator.gear_ratio)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_roll_actuator.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_roll_actuator.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_roll_actuator.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_roll_actuator.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_roll_actuator.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_roll_actuator.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(wrist_roll_actuator.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(wrist_roll_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_roll_actuator.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_roll_actuator.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_roll_actuator.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_pitch_actuator.gear_ratio)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_pitch_actuator.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_pitch_actuator.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_pitch_actuator.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_pitch_actuator.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_pitch_actuator.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_pitch_actuator.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(wrist_pitch_actuator.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(wrist_pitch_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_pitch_actuator.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_pitch_actuator.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_pitch_actuator.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_rotate_actuator.gear_ratio)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_rotate_actuator.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_rotate_actuator.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_rotate_actuator.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_rotate_actuator.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_rotate_actuator.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_rotate_actuator.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(wrist_rotate_actuator.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(wrist_rotate_actuator.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_rotate_actuator.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_rotate_actuator.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(wrist_rotate_actuator.stroke_margin)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(references.backlash_wrist_roll_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(references.backlash_wrist_roll_switch[1])}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(references.backlash_wrist_roll_switch[3])}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(references.backlash_wrist_pitch_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(references.backlash_wrist_pitch_switch[1])}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(references.backlash_wrist_pitch_switch[3])}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(references.backlash_wrist_rotate_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(references.backlash_wrist_rotate_switch[1])}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(references.backlash_wrist_rotate_switch[3])}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(column.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(lift_boom.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(tilt_boom.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(wrist_link1.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(wrist_link2.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(wrist_link3.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(gripper.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.rack_mass)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(slew_actuator.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(slew_actuator.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(slew_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(lift_cylinder.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(lift_cylinder.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(lift_cylinder.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(lift_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(tilt_cylinder.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(tilt_cylinder.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(tilt_cylinder.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(tilt_cylinder.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(wrist_roll_actuator.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(wrist_roll_actuator.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(wrist_roll_actuator.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(wrist_roll_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(wrist_roll_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(wrist_pitch_actuator.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(wrist_pitch_actuator.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(wrist_pitch_actuator.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(wrist_pitch_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(wrist_pitch_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(wrist_rotate_actuator.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(wrist_rotate_actuator.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(wrist_rotate_actuator.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(wrist_rotate_actuator.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(wrist_rotate_actuator.valve_coefficients_rate_dt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(references.backlash_wrist_roll_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(references.backlash_wrist_pitch_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(references.backlash_wrist_rotate_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(column.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_boom.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_boom.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(wrist_link1.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(wrist_link2.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(wrist_link3.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(gripper.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(slew_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(lift_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(wrist_roll_actuator.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(wrist_roll_actuator.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(wrist_roll_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(wrist_pitch_actuator.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(wrist_pitch_actuator.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(wrist_pitch_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(wrist_rotate_actuator.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(wrist_rotate_actuator.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(wrist_rotate_actuator.valve_coefficients_adapt)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(lift_cylinder.jacobian_sign)}},
+  {TEST_ALL_SIGNS, 5, 1, {IN_PARAMS(tilt_cylinder.jacobian_sign)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(slew_actuator.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(lift_cylinder.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(tilt_cylinder.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(wrist_roll_actuator.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(wrist_pitch_actuator.derivative_filter)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(wrist_rotate_actuator.derivative_filter)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(column.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(lift_boom.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(tilt_boom.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(wrist_link1.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(wrist_link2.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(wrist_link3.origin_rotation)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(gripper.origin_rotation)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(references.backlash_wrist_roll_lower), IN_PARAMS(references.backlash_wrist_roll_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(references.backlash_wrist_pitch_lower), IN_PARAMS(references.backlash_wrist_pitch_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(references.backlash_wrist_rotate_lower), IN_PARAMS(references.backlash_wrist_rotate_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(column.theta_lower), IN_PARAMS(column.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(lift_boom.theta_lower), IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(tilt_boom.theta_lower), IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(wrist_link1.theta_lower), IN_PARAMS(wrist_link1.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(wrist_link2.theta_lower), IN_PARAMS(wrist_link2.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(wrist_link3.theta_lower), IN_PARAMS(wrist_link3.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(gripper.theta_lower), IN_PARAMS(gripper.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(slew_actuator.friction_lower), IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(slew_actuator.cylinder_lower), IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(slew_actuator.valve_coefficients_lower), IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(lift_cylinder.friction_lower), IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(lift_cylinder.cylinder_lower), IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(lift_cylinder.valve_coefficients_lower), IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(tilt_cylinder.friction_lower), IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(tilt_cylinder.cylinder_lower), IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients_lower), IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(wrist_roll_actuator.friction_lower), IN_PARAMS(wrist_roll_actuator.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(wrist_roll_actuator.cylinder_lower), IN_PARAMS(wrist_roll_actuator.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(wrist_roll_actuator.valve_coefficients_lower), IN_PARAMS(wrist_roll_actuator.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(wrist_pitch_actuator.friction_lower), IN_PARAMS(wrist_pitch_actuator.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(wrist_pitch_actuator.cylinder_lower), IN_PARAMS(wrist_pitch_actuator.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(wrist_pitch_actuator.valve_coefficients_lower), IN_PARAMS(wrist_pitch_actuator.valve_coefficients_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(wrist_rotate_actuator.friction_lower), IN_PARAMS(wrist_rotate_actuator.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(wrist_rotate_actuator.cylinder_lower), IN_PARAMS(wrist_rotate_actuator.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(wrist_rotate_actuator.valve_coefficients_lower), IN_PARAMS(wrist_rotate_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(references.backlash_wrist_roll), IN_PARAMS(references.backlash_wrist_roll_lower), IN_PARAMS(references.backlash_wrist_roll_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(references.backlash_wrist_pitch), IN_PARAMS(references.backlash_wrist_pitch_lower), IN_PARAMS(references.backlash_wrist_pitch_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(references.backlash_wrist_rotate), IN_PARAMS(references.backlash_wrist_rotate_lower), IN_PARAMS(references.backlash_wrist_rotate_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(column.theta), IN_PARAMS(column.theta_lower), IN_PARAMS(column.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(lift_boom.theta), IN_PARAMS(lift_boom.theta_lower), IN_PARAMS(lift_boom.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(tilt_boom.theta), IN_PARAMS(tilt_boom.theta_lower), IN_PARAMS(tilt_boom.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(wrist_link1.theta), IN_PARAMS(wrist_link1.theta_lower), IN_PARAMS(wrist_link1.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(wrist_link2.theta), IN_PARAMS(wrist_link2.theta_lower), IN_PARAMS(wrist_link2.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(wrist_link3.theta), IN_PARAMS(wrist_link3.theta_lower), IN_PARAMS(wrist_link3.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(gripper.theta), IN_PARAMS(gripper.theta_lower), IN_PARAMS(gripper.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(slew_actuator.friction), IN_PARAMS(slew_actuator.friction_lower), IN_PARAMS(slew_actuator.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(slew_actuator.cylinder), IN_PARAMS(slew_actuator.cylinder_lower), IN_PARAMS(slew_actuator.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(slew_actuator.valve_coefficients), IN_PARAMS(slew_actuator.valve_coefficients_lower), IN_PARAMS(slew_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(lift_cylinder.friction), IN_PARAMS(lift_cylinder.friction_lower), IN_PARAMS(lift_cylinder.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(lift_cylinder.cylinder), IN_PARAMS(lift_cylinder.cylinder_lower), IN_PARAMS(lift_cylinder.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(lift_cylinder.valve_coefficients), IN_PARAMS(lift_cylinder.valve_coefficients_lower), IN_PARAMS(lift_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(tilt_cylinder.friction), IN_PARAMS(tilt_cylinder.friction_lower), IN_PARAMS(tilt_cylinder.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(tilt_cylinder.cylinder), IN_PARAMS(tilt_cylinder.cylinder_lower), IN_PARAMS(tilt_cylinder.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(tilt_cylinder.valve_coefficients), IN_PARAMS(tilt_cylinder.valve_coefficients_lower), IN_PARAMS(tilt_cylinder.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(wrist_roll_actuator.friction), IN_PARAMS(wrist_roll_actuator.friction_lower), IN_PARAMS(wrist_roll_actuator.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(wrist_roll_actuator.cylinder), IN_PARAMS(wrist_roll_actuator.cylinder_lower), IN_PARAMS(wrist_roll_actuator.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(wrist_roll_actuator.valve_coefficients), IN_PARAMS(wrist_roll_actuator.valve_coefficients_lower), IN_PARAMS(wrist_roll_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(wrist_pitch_actuator.friction), IN_PARAMS(wrist_pitch_actuator.friction_lower), IN_PARAMS(wrist_pitch_actuator.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(wrist_pitch_actuator.cylinder), IN_PARAMS(wrist_pitch_actuator.cylinder_lower), IN_PARAMS(wrist_pitch_actuator.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(wrist_pitch_actuator.valve_coefficients), IN_PARAMS(wrist_pitch_actuator.valve_coefficients_lower), IN_PARAMS(wrist_pitch_actuator.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(wrist_rotate_actuator.friction), IN_PARAMS(wrist_rotate_actuator.friction_lower), IN_PARAMS(wrist_rotate_actuator.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(wrist_rotate_actuator.cylinder), IN_PARAMS(wrist_rotate_actuator.cylinder_lower), IN_PARAMS(wrist_rotate_actuator.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(wrist_rotate_actuator.valve_coefficients), IN_PARAMS(wrist_rotate_actuator.valve_coefficients_lower), IN_PARAMS(wrist_rotate_actuator.valve_coefficients_upper)}},
+};
+
+static int check_holds(const struct parameter_check *check, const hiab033_wrist_params_t *p) {
+  const VDC_REAL *x[3];
+  int i;
+  for (i = 0; i < 3; ++i) x[i] = (const VDC_REAL *)((const char *)p + check->at[i]);
+  switch (check->test) {
+    case TEST_ALL_FINITE: return all_finite(x[0], check->count);
+    case TEST_ALL_POSITIVE: return all_positive(x[0], check->count);
+    case TEST_ALL_NONNEGATIVE: return all_nonnegative(x[0], check->count);
+    case TEST_ALL_SWITCHES: return all_switches(x[0], check->count);
+    case TEST_ALL_SIGNS: return all_signs(x[0], check->count);
+    case TEST_ALL_POLES: return all_poles(x[0], check->count);
+    case TEST_IS_ROTATION: return is_rotation(x[0]);
+    case TEST_BOUNDS_ORDERED: return bounds_ordered(x[0], x[1], check->count);
+    case TEST_ALL_WITHIN: return all_within(x[0], x[1], x[2], check->count);
+    default: return 0;
+  }
+}
+
 int hiab033_wrist_check_params(const hiab033_wrist_params_t *p) {
+  int i;
   if (p == 0) return -1;
-  if (!all_finite(p->base.gravity, 3)) return 1;
-  if (!all_finite(&p->references.lambda_slew, 1)) return 1;
-  if (!all_finite(&p->references.lambda_lift, 1)) return 1;
-  if (!all_finite(&p->references.lambda_tilt, 1)) return 1;
-  if (!all_finite(&p->references.lambda_wrist_roll, 1)) return 1;
-  if (!all_finite(p->references.backlash_wrist_roll, 3)) return 1;
-  if (!all_finite(&p->references.backlash_wrist_roll_adapt, 1)) return 1;
-  if (!all_finite(p->references.backlash_wrist_roll_rate_dt, 3)) return 1;
-  if (!all_finite(p->references.backlash_wrist_roll_lower, 3)) return 1;
-  if (!all_finite(p->references.backlash_wrist_roll_upper, 3)) return 1;
-  if (!all_finite(p->references.backlash_wrist_roll_switch, 4)) return 1;
-  if (!all_finite(&p->references.lambda_wrist_pitch, 1)) return 1;
-  if (!all_finite(p->references.backlash_wrist_pitch, 3)) return 1;
-  if (!all_finite(&p->references.backlash_wrist_pitch_adapt, 1)) return 1;
-  if (!all_finite(p->references.backlash_wrist_pitch_rate_dt, 3)) return 1;
-  if (!all_finite(p->references.backlash_wrist_pitch_lower, 3)) return 1;
-  if (!all_finite(p->references.backlash_wrist_pitch_upper, 3)) return 1;
-  if (!all_finite(p->references.backlash_wrist_pitch_switch, 4)) return 1;
-  if (!all_finite(&p->references.lambda_wrist_rotate, 1)) return 1;
-  if (!all_finite(p->references.backlash_wrist_rotate, 3)) return 1;
-  if (!all_finite(&p->references.backlash_wrist_rotate_adapt, 1)) return 1;
-  if (!all_finite(p->references.backlash_wrist_rotate_rate_dt, 3)) return 1;
-  if (!all_finite(p->references.backlash_wrist_rotate_lower, 3)) return 1;
-  if (!all_finite(p->references.backlash_wrist_rotate_upper, 3)) return 1;
-  if (!all_finite(p->references.backlash_wrist_rotate_switch, 4)) return 1;
-  if (!all_finite(p->column.origin_rotation, 9)) return 1;
-  if (!all_finite(p->column.origin_translation, 3)) return 1;
-  if (!all_finite(p->column.velocity_gain, 6)) return 1;
-  if (!all_finite(p->column.theta, 13)) return 1;
-  if (!all_finite(&p->column.theta_adapt, 1)) return 1;
-  if (!all_finite(p->column.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->column.theta_lower, 13)) return 1;
-  if (!all_finite(p->column.theta_upper, 13)) return 1;
-  if (!all_finite(p->lift_boom.origin_rotation, 9)) return 1;
-  if (!all_finite(p->lift_boom.origin_translation, 3)) return 1;
-  if (!all_finite(p->lift_boom.velocity_gain, 6)) return 1;
-  if (!all_finite(p->lift_boom.theta, 13)) return 1;
-  if (!all_finite(&p->lift_boom.theta_adapt, 1)) return 1;
-  if (!all_finite(p->lift_boom.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->lift_boom.theta_lower, 13)) return 1;
-  if (!all_finite(p->lift_boom.theta_upper, 13)) return 1;
-  if (!all_finite(p->tilt_boom.origin_rotation, 9)) return 1;
-  if (!all_finite(p->tilt_boom.origin_translation, 3)) return 1;
-  if (!all_finite(p->tilt_boom.velocity_gain, 6)) return 1;
-  if (!all_finite(p->tilt_boom.theta, 13)) return 1;
-  if (!all_finite(&p->tilt_boom.theta_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_boom.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->tilt_boom.theta_lower, 13)) return 1;
-  if (!all_finite(p->tilt_boom.theta_upper, 13)) return 1;
-  if (!all_finite(p->wrist_link1.origin_rotation, 9)) return 1;
-  if (!all_finite(p->wrist_link1.origin_translation, 3)) return 1;
-  if (!all_finite(p->wrist_link1.velocity_gain, 6)) return 1;
-  if (!all_finite(p->wrist_link1.theta, 13)) return 1;
-  if (!all_finite(&p->wrist_link1.theta_adapt, 1)) return 1;
-  if (!all_finite(p->wrist_link1.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->wrist_link1.theta_lower, 13)) return 1;
-  if (!all_finite(p->wrist_link1.theta_upper, 13)) return 1;
-  if (!all_finite(p->wrist_link2.origin_rotation, 9)) return 1;
-  if (!all_finite(p->wrist_link2.origin_translation, 3)) return 1;
-  if (!all_finite(p->wrist_link2.velocity_gain, 6)) return 1;
-  if (!all_finite(p->wrist_link2.theta, 13)) return 1;
-  if (!all_finite(&p->wrist_link2.theta_adapt, 1)) return 1;
-  if (!all_finite(p->wrist_link2.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->wrist_link2.theta_lower, 13)) return 1;
-  if (!all_finite(p->wrist_link2.theta_upper, 13)) return 1;
-  if (!all_finite(p->wrist_link3.origin_rotation, 9)) return 1;
-  if (!all_finite(p->wrist_link3.origin_translation, 3)) return 1;
-  if (!all_finite(p->wrist_link3.velocity_gain, 6)) return 1;
-  if (!all_finite(p->wrist_link3.theta, 13)) return 1;
-  if (!all_finite(&p->wrist_link3.theta_adapt, 1)) return 1;
-  if (!all_finite(p->wrist_link3.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->wrist_link3.theta_lower, 13)) return 1;
-  if (!all_finite(p->wrist_link3.theta_upper, 13)) return 1;
-  if (!all_finite(p->gripper.origin_rotation, 9)) return 1;
-  if (!all_finite(p->gripper.origin_translation, 3)) return 1;
-  if (!all_finite(p->gripper.velocity_gain, 6)) return 1;
-  if (!all_finite(p->gripper.theta, 13)) return 1;
-  if (!all_finite(&p->gripper.theta_adapt, 1)) return 1;
-  if (!all_finite(p->gripper.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->gripper.theta_lower, 13)) return 1;
-  if (!all_finite(p->gripper.theta_upper, 13)) return 1;
-  if (!all_finite(&p->slew_actuator.gear_ratio, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.rack_mass, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.rack_velocity_gain, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.area_a, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.area_b, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.stroke, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.force_gain, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->slew_actuator.friction, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.friction_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->slew_actuator.friction_lower, 4)) return 1;
-  if (!all_finite(p->slew_actuator.friction_upper, 4)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder, 3)) return 1;
-  if (!all_finite(&p->slew_actuator.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->slew_actuator.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->slew_actuator.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->slew_actuator.sample_time, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->slew_actuator.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.closed_length, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.area_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.area_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.stroke, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.force_gain, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.friction, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.friction_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_lower, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.friction_upper, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder, 3)) return 1;
-  if (!all_finite(&p->lift_cylinder.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->lift_cylinder.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->lift_cylinder.sample_time, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->lift_cylinder.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.mount_phi0, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.closed_length, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.jacobian_sign, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.jacobian_min, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.area_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.area_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.stroke, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.force_gain, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.friction_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_lower, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.friction_upper, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder, 3)) return 1;
-  if (!all_finite(&p->tilt_cylinder.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->tilt_cylinder.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->tilt_cylinder.sample_time, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->tilt_cylinder.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->wrist_roll_actuator.gear_ratio, 1)) return 1;
-  if (!all_finite(&p->wrist_roll_actuator.area_a, 1)) return 1;
-  if (!all_finite(&p->wrist_roll_actuator.area_b, 1)) return 1;
-  if (!all_finite(&p->wrist_roll_actuator.stroke, 1)) return 1;
-  if (!all_finite(&p->wrist_roll_actuator.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->wrist_roll_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->wrist_roll_actuator.force_gain, 1)) return 1;
-  if (!all_finite(&p->wrist_roll_actuator.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->wrist_roll_actuator.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->wrist_roll_actuator.friction, 4)) return 1;
-  if (!all_finite(&p->wrist_roll_actuator.friction_adapt, 1)) return 1;
-  if (!all_finite(p->wrist_roll_actuator.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->wrist_roll_actuator.friction_lower, 4)) return 1;
-  if (!all_finite(p->wrist_roll_actuator.friction_upper, 4)) return 1;
-  if (!all_finite(p->wrist_roll_actuator.cylinder, 3)) return 1;
-  if (!all_finite(&p->wrist_roll_actuator.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->wrist_roll_actuator.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->wrist_roll_actuator.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->wrist_roll_actuator.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->wrist_roll_actuator.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->wrist_roll_actuator.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->wrist_roll_actuator.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->wrist_roll_actuator.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->wrist_roll_actuator.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->wrist_roll_actuator.sample_time, 1)) return 1;
-  if (!all_finite(&p->wrist_roll_actuator.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->wrist_roll_actuator.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->wrist_roll_actuator.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->wrist_pitch_actuator.gear_ratio, 1)) return 1;
-  if (!all_finite(&p->wrist_pitch_actuator.area_a, 1)) return 1;
-  if (!all_finite(&p->wrist_pitch_actuator.area_b, 1)) return 1;
-  if (!all_finite(&p->wrist_pitch_actuator.stroke, 1)) return 1;
-  if (!all_finite(&p->wrist_pitch_actuator.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->wrist_pitch_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->wrist_pitch_actuator.force_gain, 1)) return 1;
-  if (!all_finite(&p->wrist_pitch_actuator.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->wrist_pitch_actuator.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->wrist_pitch_actuator.friction, 4)) return 1;
-  if (!all_finite(&p->wrist_pitch_actuator.friction_adapt, 1)) return 1;
-  if (!all_finite(p->wrist_pitch_actuator.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->wrist_pitch_actuator.friction_lower, 4)) return 1;
-  if (!all_finite(p->wrist_pitch_actuator.friction_upper, 4)) return 1;
-  if (!all_finite(p->wrist_pitch_actuator.cylinder, 3)) return 1;
-  if (!all_finite(&p->wrist_pitch_actuator.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->wrist_pitch_actuator.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->wrist_pitch_actuator.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->wrist_pitch_actuator.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->wrist_pitch_actuator.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->wrist_pitch_actuator.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->wrist_pitch_actuator.sample_time, 1)) return 1;
-  if (!all_finite(&p->wrist_pitch_actuator.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->wrist_pitch_actuator.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->wrist_pitch_actuator.stroke_margin, 1)) return 1;
-  if (!all_finite(&p->wrist_rotate_actuator.gear_ratio, 1)) return 1;
-  if (!all_finite(&p->wrist_rotate_actuator.area_a, 1)) return 1;
-  if (!all_finite(&p->wrist_rotate_actuator.area_b, 1)) return 1;
-  if (!all_finite(&p->wrist_rotate_actuator.stroke, 1)) return 1;
-  if (!all_finite(&p->wrist_rotate_actuator.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->wrist_rotate_actuator.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->wrist_rotate_actuator.force_gain, 1)) return 1;
-  if (!all_finite(&p->wrist_rotate_actuator.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->wrist_rotate_actuator.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->wrist_rotate_actuator.friction, 4)) return 1;
-  if (!all_finite(&p->wrist_rotate_actuator.friction_adapt, 1)) return 1;
-  if (!all_finite(p->wrist_rotate_actuator.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->wrist_rotate_actuator.friction_lower, 4)) return 1;
-  if (!all_finite(p->wrist_rotate_actuator.friction_upper, 4)) return 1;
-  if (!all_finite(p->wrist_rotate_actuator.cylinder, 3)) return 1;
-  if (!all_finite(&p->wrist_rotate_actuator.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->wrist_rotate_actuator.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->wrist_rotate_actuator.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->wrist_rotate_actuator.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->wrist_rotate_actuator.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->wrist_rotate_actuator.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->wrist_rotate_actuator.sample_time, 1)) return 1;
-  if (!all_finite(&p->wrist_rotate_actuator.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->wrist_rotate_actuator.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->wrist_rotate_actuator.stroke_margin, 1)) return 1;
-  if (!all_positive(&p->references.lambda_slew, 1)) return 2;
-  if (!all_positive(&p->references.lambda_lift, 1)) return 2;
-  if (!all_positive(&p->references.lambda_tilt, 1)) return 2;
-  if (!all_positive(&p->references.lambda_wrist_roll, 1)) return 2;
-  if (!all_positive(&p->references.backlash_wrist_roll_switch[0], 1)) return 2;
-  if (!all_positive(&p->references.backlash_wrist_roll_switch[2], 1)) return 2;
-  if (!all_positive(&p->references.lambda_wrist_pitch, 1)) return 2;
-  if (!all_positive(&p->references.backlash_wrist_pitch_switch[0], 1)) return 2;
-  if (!all_positive(&p->references.backlash_wrist_pitch_switch[2], 1)) return 2;
-  if (!all_positive(&p->references.lambda_wrist_rotate, 1)) return 2;
-  if (!all_positive(&p->references.backlash_wrist_rotate_switch[0], 1)) return 2;
-  if (!all_positive(&p->references.backlash_wrist_rotate_switch[2], 1)) return 2;
-  if (!all_positive(p->column.velocity_gain, 6)) return 2;
-  if (!all_positive(p->lift_boom.velocity_gain, 6)) return 2;
-  if (!all_positive(p->tilt_boom.velocity_gain, 6)) return 2;
-  if (!all_positive(p->wrist_link1.velocity_gain, 6)) return 2;
-  if (!all_positive(p->wrist_link2.velocity_gain, 6)) return 2;
-  if (!all_positive(p->wrist_link3.velocity_gain, 6)) return 2;
-  if (!all_positive(p->gripper.velocity_gain, 6)) return 2;
-  if (!all_positive(&p->slew_actuator.gear_ratio, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.rack_velocity_gain, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.area_a, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.area_b, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.stroke, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.force_gain, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->slew_actuator.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->slew_actuator.sample_time, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->slew_actuator.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.mount_a, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.mount_b, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.closed_length, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.area_a, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.area_b, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.stroke, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.force_gain, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->lift_cylinder.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->lift_cylinder.sample_time, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->lift_cylinder.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.mount_a, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.mount_b, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.closed_length, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.jacobian_min, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.area_a, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.area_b, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.stroke, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.force_gain, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->tilt_cylinder.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->tilt_cylinder.sample_time, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->tilt_cylinder.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->wrist_roll_actuator.gear_ratio, 1)) return 2;
-  if (!all_positive(&p->wrist_roll_actuator.area_a, 1)) return 2;
-  if (!all_positive(&p->wrist_roll_actuator.area_b, 1)) return 2;
-  if (!all_positive(&p->wrist_roll_actuator.stroke, 1)) return 2;
-  if (!all_positive(&p->wrist_roll_actuator.force_gain, 1)) return 2;
-  if (!all_positive(&p->wrist_roll_actuator.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->wrist_roll_actuator.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->wrist_roll_actuator.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->wrist_roll_actuator.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->wrist_roll_actuator.sample_time, 1)) return 2;
-  if (!all_positive(&p->wrist_roll_actuator.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->wrist_roll_actuator.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->wrist_pitch_actuator.gear_ratio, 1)) return 2;
-  if (!all_positive(&p->wrist_pitch_actuator.area_a, 1)) return 2;
-  if (!all_positive(&p->wrist_pitch_actuator.area_b, 1)) return 2;
-  if (!all_positive(&p->wrist_pitch_actuator.stroke, 1)) return 2;
-  if (!all_positive(&p->wrist_pitch_actuator.force_gain, 1)) return 2;
-  if (!all_positive(&p->wrist_pitch_actuator.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->wrist_pitch_actuator.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->wrist_pitch_actuator.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->wrist_pitch_actuator.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->wrist_pitch_actuator.sample_time, 1)) return 2;
-  if (!all_positive(&p->wrist_pitch_actuator.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->wrist_pitch_actuator.stroke_margin, 1)) return 2;
-  if (!all_positive(&p->wrist_rotate_actuator.gear_ratio, 1)) return 2;
-  if (!all_positive(&p->wrist_rotate_actuator.area_a, 1)) return 2;
-  if (!all_positive(&p->wrist_rotate_actuator.area_b, 1)) return 2;
-  if (!all_positive(&p->wrist_rotate_actuator.stroke, 1)) return 2;
-  if (!all_positive(&p->wrist_rotate_actuator.force_gain, 1)) return 2;
-  if (!all_positive(&p->wrist_rotate_actuator.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->wrist_rotate_actuator.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->wrist_rotate_actuator.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->wrist_rotate_actuator.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->wrist_rotate_actuator.sample_time, 1)) return 2;
-  if (!all_positive(&p->wrist_rotate_actuator.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->wrist_rotate_actuator.stroke_margin, 1)) return 2;
-  if (!all_nonnegative(p->references.backlash_wrist_roll_rate_dt, 3)) return 3;
-  if (!all_nonnegative(&p->references.backlash_wrist_roll_switch[1], 1)) return 3;
-  if (!all_nonnegative(&p->references.backlash_wrist_roll_switch[3], 1)) return 3;
-  if (!all_nonnegative(p->references.backlash_wrist_pitch_rate_dt, 3)) return 3;
-  if (!all_nonnegative(&p->references.backlash_wrist_pitch_switch[1], 1)) return 3;
-  if (!all_nonnegative(&p->references.backlash_wrist_pitch_switch[3], 1)) return 3;
-  if (!all_nonnegative(p->references.backlash_wrist_rotate_rate_dt, 3)) return 3;
-  if (!all_nonnegative(&p->references.backlash_wrist_rotate_switch[1], 1)) return 3;
-  if (!all_nonnegative(&p->references.backlash_wrist_rotate_switch[3], 1)) return 3;
-  if (!all_nonnegative(p->column.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->lift_boom.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->tilt_boom.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->wrist_link1.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->wrist_link2.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->wrist_link3.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(p->gripper.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.rack_mass, 1)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->slew_actuator.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->slew_actuator.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->slew_actuator.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->slew_actuator.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->lift_cylinder.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->lift_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->lift_cylinder.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->tilt_cylinder.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->tilt_cylinder.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->tilt_cylinder.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->wrist_roll_actuator.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->wrist_roll_actuator.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->wrist_roll_actuator.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->wrist_roll_actuator.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->wrist_roll_actuator.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->wrist_pitch_actuator.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->wrist_pitch_actuator.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->wrist_pitch_actuator.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->wrist_pitch_actuator.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->wrist_pitch_actuator.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_nonnegative(&p->wrist_rotate_actuator.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->wrist_rotate_actuator.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->wrist_rotate_actuator.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->wrist_rotate_actuator.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->wrist_rotate_actuator.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_switches(&p->references.backlash_wrist_roll_adapt, 1)) return 4;
-  if (!all_switches(&p->references.backlash_wrist_pitch_adapt, 1)) return 4;
-  if (!all_switches(&p->references.backlash_wrist_rotate_adapt, 1)) return 4;
-  if (!all_switches(&p->column.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_boom.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_boom.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->wrist_link1.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->wrist_link2.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->wrist_link3.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->gripper.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->slew_actuator.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->lift_cylinder.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->tilt_cylinder.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->wrist_roll_actuator.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->wrist_roll_actuator.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->wrist_roll_actuator.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->wrist_pitch_actuator.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->wrist_pitch_actuator.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->wrist_pitch_actuator.valve_coefficients_adapt, 1)) return 4;
-  if (!all_switches(&p->wrist_rotate_actuator.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->wrist_rotate_actuator.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->wrist_rotate_actuator.valve_coefficients_adapt, 1)) return 4;
-  if (!all_signs(&p->lift_cylinder.jacobian_sign, 1)) return 5;
-  if (!all_signs(&p->tilt_cylinder.jacobian_sign, 1)) return 5;
-  if (!all_poles(&p->slew_actuator.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->lift_cylinder.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->tilt_cylinder.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->wrist_roll_actuator.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->wrist_pitch_actuator.derivative_filter, 1)) return 6;
-  if (!all_poles(&p->wrist_rotate_actuator.derivative_filter, 1)) return 6;
-  if (!is_rotation(p->column.origin_rotation)) return 7;
-  if (!is_rotation(p->lift_boom.origin_rotation)) return 7;
-  if (!is_rotation(p->tilt_boom.origin_rotation)) return 7;
-  if (!is_rotation(p->wrist_link1.origin_rotation)) return 7;
-  if (!is_rotation(p->wrist_link2.origin_rotation)) return 7;
-  if (!is_rotation(p->wrist_link3.origin_rotation)) return 7;
-  if (!is_rotation(p->gripper.origin_rotation)) return 7;
-  if (!bounds_ordered(p->references.backlash_wrist_roll_lower, p->references.backlash_wrist_roll_upper, 3)) return 8;
-  if (!bounds_ordered(p->references.backlash_wrist_pitch_lower, p->references.backlash_wrist_pitch_upper, 3)) return 8;
-  if (!bounds_ordered(p->references.backlash_wrist_rotate_lower, p->references.backlash_wrist_rotate_upper, 3)) return 8;
-  if (!bounds_ordered(p->column.theta_lower, p->column.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->wrist_link1.theta_lower, p->wrist_link1.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->wrist_link2.theta_lower, p->wrist_link2.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->wrist_link3.theta_lower, p->wrist_link3.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->wrist_roll_actuator.friction_lower, p->wrist_roll_actuator.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->wrist_roll_actuator.cylinder_lower, p->wrist_roll_actuator.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->wrist_roll_actuator.valve_coefficients_lower, p->wrist_roll_actuator.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->wrist_pitch_actuator.friction_lower, p->wrist_pitch_actuator.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->wrist_pitch_actuator.cylinder_lower, p->wrist_pitch_actuator.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->wrist_pitch_actuator.valve_coefficients_lower, p->wrist_pitch_actuator.valve_coefficients_upper, 4)) return 8;
-  if (!bounds_ordered(p->wrist_rotate_actuator.friction_lower, p->wrist_rotate_actuator.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->wrist_rotate_actuator.cylinder_lower, p->wrist_rotate_actuator.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->wrist_rotate_actuator.valve_coefficients_lower, p->wrist_rotate_actuator.valve_coefficients_upper, 4)) return 8;
-  if (!all_within(p->references.backlash_wrist_roll, p->references.backlash_wrist_roll_lower, p->references.backlash_wrist_roll_upper, 3)) return 9;
-  if (!all_within(p->references.backlash_wrist_pitch, p->references.backlash_wrist_pitch_lower, p->references.backlash_wrist_pitch_upper, 3)) return 9;
-  if (!all_within(p->references.backlash_wrist_rotate, p->references.backlash_wrist_rotate_lower, p->references.backlash_wrist_rotate_upper, 3)) return 9;
-  if (!all_within(p->column.theta, p->column.theta_lower, p->column.theta_upper, 13)) return 9;
-  if (!all_within(p->lift_boom.theta, p->lift_boom.theta_lower, p->lift_boom.theta_upper, 13)) return 9;
-  if (!all_within(p->tilt_boom.theta, p->tilt_boom.theta_lower, p->tilt_boom.theta_upper, 13)) return 9;
-  if (!all_within(p->wrist_link1.theta, p->wrist_link1.theta_lower, p->wrist_link1.theta_upper, 13)) return 9;
-  if (!all_within(p->wrist_link2.theta, p->wrist_link2.theta_lower, p->wrist_link2.theta_upper, 13)) return 9;
-  if (!all_within(p->wrist_link3.theta, p->wrist_link3.theta_lower, p->wrist_link3.theta_upper, 13)) return 9;
-  if (!all_within(p->gripper.theta, p->gripper.theta_lower, p->gripper.theta_upper, 13)) return 9;
-  if (!all_within(p->slew_actuator.friction, p->slew_actuator.friction_lower, p->slew_actuator.friction_upper, 4)) return 9;
-  if (!all_within(p->slew_actuator.cylinder, p->slew_actuator.cylinder_lower, p->slew_actuator.cylinder_upper, 3)) return 9;
-  if (!all_within(p->slew_actuator.valve_coefficients, p->slew_actuator.valve_coefficients_lower, p->slew_actuator.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->lift_cylinder.friction, p->lift_cylinder.friction_lower, p->lift_cylinder.friction_upper, 4)) return 9;
-  if (!all_within(p->lift_cylinder.cylinder, p->lift_cylinder.cylinder_lower, p->lift_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->lift_cylinder.valve_coefficients, p->lift_cylinder.valve_coefficients_lower, p->lift_cylinder.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->tilt_cylinder.friction, p->tilt_cylinder.friction_lower, p->tilt_cylinder.friction_upper, 4)) return 9;
-  if (!all_within(p->tilt_cylinder.cylinder, p->tilt_cylinder.cylinder_lower, p->tilt_cylinder.cylinder_upper, 3)) return 9;
-  if (!all_within(p->tilt_cylinder.valve_coefficients, p->tilt_cylinder.valve_coefficients_lower, p->tilt_cylinder.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->wrist_roll_actuator.friction, p->wrist_roll_actuator.friction_lower, p->wrist_roll_actuator.friction_upper, 4)) return 9;
-  if (!all_within(p->wrist_roll_actuator.cylinder, p->wrist_roll_actuator.cylinder_lower, p->wrist_roll_actuator.cylinder_upper, 3)) return 9;
-  if (!all_within(p->wrist_roll_actuator.valve_coefficients, p->wrist_roll_actuator.valve_coefficients_lower, p->wrist_roll_actuator.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->wrist_pitch_actuator.friction, p->wrist_pitch_actuator.friction_lower, p->wrist_pitch_actuator.friction_upper, 4)) return 9;
-  if (!all_within(p->wrist_pitch_actuator.cylinder, p->wrist_pitch_actuator.cylinder_lower, p->wrist_pitch_actuator.cylinder_upper, 3)) return 9;
-  if (!all_within(p->wrist_pitch_actuator.valve_coefficients, p->wrist_pitch_actuator.valve_coefficients_lower, p->wrist_pitch_actuator.valve_coefficients_upper, 4)) return 9;
-  if (!all_within(p->wrist_rotate_actuator.friction, p->wrist_rotate_actuator.friction_lower, p->wrist_rotate_actuator.friction_upper, 4)) return 9;
-  if (!all_within(p->wrist_rotate_actuator.cylinder, p->wrist_rotate_actuator.cylinder_lower, p->wrist_rotate_actuator.cylinder_upper, 3)) return 9;
-  if (!all_within(p->wrist_rotate_actuator.valve_coefficients, p->wrist_rotate_actuator.valve_coefficients_lower, p->wrist_rotate_actuator.valve_coefficients_upper, 4)) return 9;
+  for (i = 0; i < 505; ++i) {
+    if (!check_holds(&parameter_checks[i], p)) return parameter_checks[i].code;
+  }
   return 0;
 }
 
@@ -1204,1142 +1244,1267 @@ static void reset_state(const hiab033_wrist_params_t *p, hiab033_wrist_state_t *
  * the parameters, so they change only with the address of either. The step calls this
  * when one has moved (init, a copied state, another params struct) and sets the few
  * pointers a live switch selects (an estimate or its nominal value) itself. */
-static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *p) {
+struct pointer_binding {
+  unsigned int slot; /* index into s->arg or s->res */
+  size_t offset; /* byte offset in the parameters or the state */
+};
+static const struct pointer_binding arg_in_params[472] = { /* s->arg into the parameters */
   /* forward kernel of base_forward */
-  s->arg[0] = p->base.gravity;
-  s->res[0] = s->buffers.base.V;
-  s->res[1] = s->buffers.base.V_r;
-  s->res[2] = s->buffers.base.dV_r;
-  s->res[3] = s->buffers.base.g_up;
+  {0, IN_PARAMS(base.gravity)},
   /* reference kernel of references_slew */
-  s->arg[1] = &s->glue.sensors.q_slew;
-  s->arg[2] = &s->glue.sensors.dq_slew;
-  s->arg[3] = &s->glue.references.q_d_slew;
-  s->arg[4] = &s->glue.references.dq_d_slew;
-  s->arg[5] = &s->glue.references.ddq_d_slew;
-  s->arg[6] = &p->references.lambda_slew;
-  s->res[4] = &s->buffers.references.dq_r_slew;
-  s->res[5] = &s->buffers.references.ddq_r_slew;
+  {6, IN_PARAMS(references.lambda_slew)},
   /* reference kernel of references_lift, running references_slew's code (identical C) */
-  s->arg[7] = &s->glue.sensors.q_lift;
-  s->arg[8] = &s->glue.sensors.dq_lift;
-  s->arg[9] = &s->glue.references.q_d_lift;
-  s->arg[10] = &s->glue.references.dq_d_lift;
-  s->arg[11] = &s->glue.references.ddq_d_lift;
-  s->arg[12] = &p->references.lambda_lift;
-  s->res[6] = &s->buffers.references.dq_r_lift;
-  s->res[7] = &s->buffers.references.ddq_r_lift;
+  {12, IN_PARAMS(references.lambda_lift)},
   /* reference kernel of references_tilt, running references_slew's code (identical C) */
-  s->arg[13] = &s->glue.sensors.q_tilt;
-  s->arg[14] = &s->glue.sensors.dq_tilt;
-  s->arg[15] = &s->glue.references.q_d_tilt;
-  s->arg[16] = &s->glue.references.dq_d_tilt;
-  s->arg[17] = &s->glue.references.ddq_d_tilt;
-  s->arg[18] = &p->references.lambda_tilt;
-  s->res[8] = &s->buffers.references.dq_r_tilt;
-  s->res[9] = &s->buffers.references.ddq_r_tilt;
+  {18, IN_PARAMS(references.lambda_tilt)},
   /* reference kernel of references_wrist_roll_backlash */
-  s->arg[19] = &s->glue.sensors.q_wrist_roll;
-  s->arg[20] = &s->glue.sensors.dq_wrist_roll;
-  s->arg[21] = &s->glue.references.q_d_wrist_roll;
-  s->arg[22] = &s->glue.references.dq_d_wrist_roll;
-  s->arg[23] = &s->glue.references.ddq_d_wrist_roll;
-  s->arg[24] = &p->references.lambda_wrist_roll;
-  s->arg[26] = p->references.backlash_wrist_roll_switch;
-  s->arg[27] = &p->references.backlash_wrist_roll_adapt;
-  s->arg[28] = p->references.backlash_wrist_roll_rate_dt;
-  s->arg[29] = p->references.backlash_wrist_roll_lower;
-  s->arg[30] = p->references.backlash_wrist_roll_upper;
-  s->res[10] = &s->buffers.references.dq_r_wrist_roll;
-  s->res[11] = &s->buffers.references.ddq_r_wrist_roll;
-  s->res[12] = s->buffers.references.backlash_wrist_roll_next;
-  s->res[13] = &s->buffers.references.backlash_wrist_roll_v_bc;
+  {24, IN_PARAMS(references.lambda_wrist_roll)},
+  {26, IN_PARAMS(references.backlash_wrist_roll_switch)},
+  {27, IN_PARAMS(references.backlash_wrist_roll_adapt)},
+  {28, IN_PARAMS(references.backlash_wrist_roll_rate_dt)},
+  {29, IN_PARAMS(references.backlash_wrist_roll_lower)},
+  {30, IN_PARAMS(references.backlash_wrist_roll_upper)},
   /* reference kernel of references_wrist_pitch_backlash, running references_wrist_roll_backlash's code (identical C) */
-  s->arg[31] = &s->glue.sensors.q_wrist_pitch;
-  s->arg[32] = &s->glue.sensors.dq_wrist_pitch;
-  s->arg[33] = &s->glue.references.q_d_wrist_pitch;
-  s->arg[34] = &s->glue.references.dq_d_wrist_pitch;
-  s->arg[35] = &s->glue.references.ddq_d_wrist_pitch;
-  s->arg[36] = &p->references.lambda_wrist_pitch;
-  s->arg[38] = p->references.backlash_wrist_pitch_switch;
-  s->arg[39] = &p->references.backlash_wrist_pitch_adapt;
-  s->arg[40] = p->references.backlash_wrist_pitch_rate_dt;
-  s->arg[41] = p->references.backlash_wrist_pitch_lower;
-  s->arg[42] = p->references.backlash_wrist_pitch_upper;
-  s->res[14] = &s->buffers.references.dq_r_wrist_pitch;
-  s->res[15] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->res[16] = s->buffers.references.backlash_wrist_pitch_next;
-  s->res[17] = &s->buffers.references.backlash_wrist_pitch_v_bc;
+  {36, IN_PARAMS(references.lambda_wrist_pitch)},
+  {38, IN_PARAMS(references.backlash_wrist_pitch_switch)},
+  {39, IN_PARAMS(references.backlash_wrist_pitch_adapt)},
+  {40, IN_PARAMS(references.backlash_wrist_pitch_rate_dt)},
+  {41, IN_PARAMS(references.backlash_wrist_pitch_lower)},
+  {42, IN_PARAMS(references.backlash_wrist_pitch_upper)},
   /* reference kernel of references_wrist_rotate_backlash, running references_wrist_roll_backlash's code (identical C) */
-  s->arg[43] = &s->glue.sensors.q_wrist_rotate;
-  s->arg[44] = &s->glue.sensors.dq_wrist_rotate;
-  s->arg[45] = &s->glue.references.q_d_wrist_rotate;
-  s->arg[46] = &s->glue.references.dq_d_wrist_rotate;
-  s->arg[47] = &s->glue.references.ddq_d_wrist_rotate;
-  s->arg[48] = &p->references.lambda_wrist_rotate;
-  s->arg[50] = p->references.backlash_wrist_rotate_switch;
-  s->arg[51] = &p->references.backlash_wrist_rotate_adapt;
-  s->arg[52] = p->references.backlash_wrist_rotate_rate_dt;
-  s->arg[53] = p->references.backlash_wrist_rotate_lower;
-  s->arg[54] = p->references.backlash_wrist_rotate_upper;
-  s->res[18] = &s->buffers.references.dq_r_wrist_rotate;
-  s->res[19] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->res[20] = s->buffers.references.backlash_wrist_rotate_next;
-  s->res[21] = &s->buffers.references.backlash_wrist_rotate_v_bc;
+  {48, IN_PARAMS(references.lambda_wrist_rotate)},
+  {50, IN_PARAMS(references.backlash_wrist_rotate_switch)},
+  {51, IN_PARAMS(references.backlash_wrist_rotate_adapt)},
+  {52, IN_PARAMS(references.backlash_wrist_rotate_rate_dt)},
+  {53, IN_PARAMS(references.backlash_wrist_rotate_lower)},
+  {54, IN_PARAMS(references.backlash_wrist_rotate_upper)},
   /* forward+adapt kernel of column_forward_folded_adapting */
-  s->arg[55] = s->buffers.base.V;
-  s->arg[56] = s->buffers.base.V_r;
-  s->arg[57] = s->buffers.base.dV_r;
-  s->arg[58] = s->buffers.base.g_up;
-  s->arg[59] = &s->glue.sensors.q_slew;
-  s->arg[60] = &s->glue.sensors.dq_slew;
-  s->arg[61] = &s->buffers.references.dq_r_slew;
-  s->arg[62] = &s->buffers.references.ddq_r_slew;
-  s->arg[63] = p->column.origin_rotation;
-  s->arg[64] = p->column.origin_translation;
-  s->arg[65] = p->column.velocity_gain;
-  s->arg[66] = s->column.theta_hat;
-  s->arg[67] = p->column.theta_rate_dt;
-  s->arg[68] = p->column.theta_lower;
-  s->arg[69] = p->column.theta_upper;
-  s->res[22] = s->buffers.column.V;
-  s->res[23] = s->buffers.column.V_r;
-  s->res[24] = s->buffers.column.dV_r;
-  s->res[25] = s->buffers.column.g_up;
-  s->res[26] = s->buffers.column.F_star_r;
-  s->res[27] = s->buffers.column.joint_rotation;
-  s->res[28] = s->buffers.column.theta_next;
+  {63, IN_PARAMS(column.origin_rotation)},
+  {64, IN_PARAMS(column.origin_translation)},
+  {65, IN_PARAMS(column.velocity_gain)},
+  {67, IN_PARAMS(column.theta_rate_dt)},
+  {68, IN_PARAMS(column.theta_lower)},
+  {69, IN_PARAMS(column.theta_upper)},
   /* forward kernel of column_forward_folded */
-  s->arg[70] = s->buffers.base.V;
-  s->arg[71] = s->buffers.base.V_r;
-  s->arg[72] = s->buffers.base.dV_r;
-  s->arg[73] = s->buffers.base.g_up;
-  s->arg[74] = &s->glue.sensors.q_slew;
-  s->arg[75] = &s->glue.sensors.dq_slew;
-  s->arg[76] = &s->buffers.references.dq_r_slew;
-  s->arg[77] = &s->buffers.references.ddq_r_slew;
-  s->arg[78] = p->column.origin_rotation;
-  s->arg[79] = p->column.origin_translation;
-  s->arg[80] = p->column.velocity_gain;
-  s->arg[81] = p->column.theta;
-  s->res[29] = s->buffers.column.V;
-  s->res[30] = s->buffers.column.V_r;
-  s->res[31] = s->buffers.column.dV_r;
-  s->res[32] = s->buffers.column.g_up;
-  s->res[33] = s->buffers.column.F_star_r;
-  s->res[34] = s->buffers.column.joint_rotation;
+  {78, IN_PARAMS(column.origin_rotation)},
+  {79, IN_PARAMS(column.origin_translation)},
+  {80, IN_PARAMS(column.velocity_gain)},
+  {81, IN_PARAMS(column.theta)},
   /* forward+adapt kernel of lift_boom_forward_adapting */
-  s->arg[82] = s->buffers.column.V;
-  s->arg[83] = s->buffers.column.V_r;
-  s->arg[84] = s->buffers.column.dV_r;
-  s->arg[85] = s->buffers.column.g_up;
-  s->arg[86] = &s->glue.sensors.q_lift;
-  s->arg[87] = &s->glue.sensors.dq_lift;
-  s->arg[88] = &s->buffers.references.dq_r_lift;
-  s->arg[89] = &s->buffers.references.ddq_r_lift;
-  s->arg[90] = p->lift_boom.origin_rotation;
-  s->arg[91] = p->lift_boom.origin_translation;
-  s->arg[92] = p->lift_boom.velocity_gain;
-  s->arg[93] = s->lift_boom.theta_hat;
-  s->arg[94] = p->lift_boom.theta_rate_dt;
-  s->arg[95] = p->lift_boom.theta_lower;
-  s->arg[96] = p->lift_boom.theta_upper;
-  s->res[35] = s->buffers.lift_boom.V;
-  s->res[36] = s->buffers.lift_boom.V_r;
-  s->res[37] = s->buffers.lift_boom.dV_r;
-  s->res[38] = s->buffers.lift_boom.g_up;
-  s->res[39] = s->buffers.lift_boom.F_star_r;
-  s->res[40] = s->buffers.lift_boom.joint_rotation;
-  s->res[41] = s->buffers.lift_boom.theta_next;
+  {90, IN_PARAMS(lift_boom.origin_rotation)},
+  {91, IN_PARAMS(lift_boom.origin_translation)},
+  {92, IN_PARAMS(lift_boom.velocity_gain)},
+  {94, IN_PARAMS(lift_boom.theta_rate_dt)},
+  {95, IN_PARAMS(lift_boom.theta_lower)},
+  {96, IN_PARAMS(lift_boom.theta_upper)},
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  s->arg[97] = s->buffers.column.V;
-  s->arg[98] = s->buffers.column.V_r;
-  s->arg[99] = s->buffers.column.dV_r;
-  s->arg[100] = s->buffers.column.g_up;
-  s->arg[101] = &s->glue.sensors.q_lift;
-  s->arg[102] = &s->glue.sensors.dq_lift;
-  s->arg[103] = &s->buffers.references.dq_r_lift;
-  s->arg[104] = &s->buffers.references.ddq_r_lift;
-  s->arg[105] = p->lift_boom.origin_rotation;
-  s->arg[106] = p->lift_boom.origin_translation;
-  s->arg[107] = p->lift_boom.velocity_gain;
-  s->arg[108] = p->lift_boom.theta;
-  s->res[42] = s->buffers.lift_boom.V;
-  s->res[43] = s->buffers.lift_boom.V_r;
-  s->res[44] = s->buffers.lift_boom.dV_r;
-  s->res[45] = s->buffers.lift_boom.g_up;
-  s->res[46] = s->buffers.lift_boom.F_star_r;
-  s->res[47] = s->buffers.lift_boom.joint_rotation;
+  {105, IN_PARAMS(lift_boom.origin_rotation)},
+  {106, IN_PARAMS(lift_boom.origin_translation)},
+  {107, IN_PARAMS(lift_boom.velocity_gain)},
+  {108, IN_PARAMS(lift_boom.theta)},
   /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
-  s->arg[109] = s->buffers.lift_boom.V;
-  s->arg[110] = s->buffers.lift_boom.V_r;
-  s->arg[111] = s->buffers.lift_boom.dV_r;
-  s->arg[112] = s->buffers.lift_boom.g_up;
-  s->arg[113] = &s->glue.sensors.q_tilt;
-  s->arg[114] = &s->glue.sensors.dq_tilt;
-  s->arg[115] = &s->buffers.references.dq_r_tilt;
-  s->arg[116] = &s->buffers.references.ddq_r_tilt;
-  s->arg[117] = p->tilt_boom.origin_rotation;
-  s->arg[118] = p->tilt_boom.origin_translation;
-  s->arg[119] = p->tilt_boom.velocity_gain;
-  s->arg[120] = s->tilt_boom.theta_hat;
-  s->arg[121] = p->tilt_boom.theta_rate_dt;
-  s->arg[122] = p->tilt_boom.theta_lower;
-  s->arg[123] = p->tilt_boom.theta_upper;
-  s->res[48] = s->buffers.tilt_boom.V;
-  s->res[49] = s->buffers.tilt_boom.V_r;
-  s->res[50] = s->buffers.tilt_boom.dV_r;
-  s->res[51] = s->buffers.tilt_boom.g_up;
-  s->res[52] = s->buffers.tilt_boom.F_star_r;
-  s->res[53] = s->buffers.tilt_boom.joint_rotation;
-  s->res[54] = s->buffers.tilt_boom.theta_next;
+  {117, IN_PARAMS(tilt_boom.origin_rotation)},
+  {118, IN_PARAMS(tilt_boom.origin_translation)},
+  {119, IN_PARAMS(tilt_boom.velocity_gain)},
+  {121, IN_PARAMS(tilt_boom.theta_rate_dt)},
+  {122, IN_PARAMS(tilt_boom.theta_lower)},
+  {123, IN_PARAMS(tilt_boom.theta_upper)},
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  s->arg[124] = s->buffers.lift_boom.V;
-  s->arg[125] = s->buffers.lift_boom.V_r;
-  s->arg[126] = s->buffers.lift_boom.dV_r;
-  s->arg[127] = s->buffers.lift_boom.g_up;
-  s->arg[128] = &s->glue.sensors.q_tilt;
-  s->arg[129] = &s->glue.sensors.dq_tilt;
-  s->arg[130] = &s->buffers.references.dq_r_tilt;
-  s->arg[131] = &s->buffers.references.ddq_r_tilt;
-  s->arg[132] = p->tilt_boom.origin_rotation;
-  s->arg[133] = p->tilt_boom.origin_translation;
-  s->arg[134] = p->tilt_boom.velocity_gain;
-  s->arg[135] = p->tilt_boom.theta;
-  s->res[55] = s->buffers.tilt_boom.V;
-  s->res[56] = s->buffers.tilt_boom.V_r;
-  s->res[57] = s->buffers.tilt_boom.dV_r;
-  s->res[58] = s->buffers.tilt_boom.g_up;
-  s->res[59] = s->buffers.tilt_boom.F_star_r;
-  s->res[60] = s->buffers.tilt_boom.joint_rotation;
+  {132, IN_PARAMS(tilt_boom.origin_rotation)},
+  {133, IN_PARAMS(tilt_boom.origin_translation)},
+  {134, IN_PARAMS(tilt_boom.velocity_gain)},
+  {135, IN_PARAMS(tilt_boom.theta)},
   /* forward+adapt kernel of wrist_link1_forward_adapting */
-  s->arg[136] = s->buffers.tilt_boom.V;
-  s->arg[137] = s->buffers.tilt_boom.V_r;
-  s->arg[138] = s->buffers.tilt_boom.dV_r;
-  s->arg[139] = s->buffers.tilt_boom.g_up;
-  s->arg[140] = &s->glue.sensors.q_wrist_roll;
-  s->arg[141] = &s->glue.sensors.dq_wrist_roll;
-  s->arg[142] = &s->buffers.references.dq_r_wrist_roll;
-  s->arg[143] = &s->buffers.references.ddq_r_wrist_roll;
-  s->arg[144] = p->wrist_link1.origin_rotation;
-  s->arg[145] = p->wrist_link1.origin_translation;
-  s->arg[146] = p->wrist_link1.velocity_gain;
-  s->arg[147] = s->wrist_link1.theta_hat;
-  s->arg[148] = p->wrist_link1.theta_rate_dt;
-  s->arg[149] = p->wrist_link1.theta_lower;
-  s->arg[150] = p->wrist_link1.theta_upper;
-  s->res[61] = s->buffers.wrist_link1.V;
-  s->res[62] = s->buffers.wrist_link1.V_r;
-  s->res[63] = s->buffers.wrist_link1.dV_r;
-  s->res[64] = s->buffers.wrist_link1.g_up;
-  s->res[65] = s->buffers.wrist_link1.F_star_r;
-  s->res[66] = s->buffers.wrist_link1.joint_rotation;
-  s->res[67] = s->buffers.wrist_link1.theta_next;
+  {144, IN_PARAMS(wrist_link1.origin_rotation)},
+  {145, IN_PARAMS(wrist_link1.origin_translation)},
+  {146, IN_PARAMS(wrist_link1.velocity_gain)},
+  {148, IN_PARAMS(wrist_link1.theta_rate_dt)},
+  {149, IN_PARAMS(wrist_link1.theta_lower)},
+  {150, IN_PARAMS(wrist_link1.theta_upper)},
   /* forward kernel of wrist_link1_forward */
-  s->arg[151] = s->buffers.tilt_boom.V;
-  s->arg[152] = s->buffers.tilt_boom.V_r;
-  s->arg[153] = s->buffers.tilt_boom.dV_r;
-  s->arg[154] = s->buffers.tilt_boom.g_up;
-  s->arg[155] = &s->glue.sensors.q_wrist_roll;
-  s->arg[156] = &s->glue.sensors.dq_wrist_roll;
-  s->arg[157] = &s->buffers.references.dq_r_wrist_roll;
-  s->arg[158] = &s->buffers.references.ddq_r_wrist_roll;
-  s->arg[159] = p->wrist_link1.origin_rotation;
-  s->arg[160] = p->wrist_link1.origin_translation;
-  s->arg[161] = p->wrist_link1.velocity_gain;
-  s->arg[162] = p->wrist_link1.theta;
-  s->res[68] = s->buffers.wrist_link1.V;
-  s->res[69] = s->buffers.wrist_link1.V_r;
-  s->res[70] = s->buffers.wrist_link1.dV_r;
-  s->res[71] = s->buffers.wrist_link1.g_up;
-  s->res[72] = s->buffers.wrist_link1.F_star_r;
-  s->res[73] = s->buffers.wrist_link1.joint_rotation;
+  {159, IN_PARAMS(wrist_link1.origin_rotation)},
+  {160, IN_PARAMS(wrist_link1.origin_translation)},
+  {161, IN_PARAMS(wrist_link1.velocity_gain)},
+  {162, IN_PARAMS(wrist_link1.theta)},
   /* forward+adapt kernel of wrist_link2_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
-  s->arg[163] = s->buffers.wrist_link1.V;
-  s->arg[164] = s->buffers.wrist_link1.V_r;
-  s->arg[165] = s->buffers.wrist_link1.dV_r;
-  s->arg[166] = s->buffers.wrist_link1.g_up;
-  s->arg[167] = &s->glue.sensors.q_wrist_pitch;
-  s->arg[168] = &s->glue.sensors.dq_wrist_pitch;
-  s->arg[169] = &s->buffers.references.dq_r_wrist_pitch;
-  s->arg[170] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->arg[171] = p->wrist_link2.origin_rotation;
-  s->arg[172] = p->wrist_link2.origin_translation;
-  s->arg[173] = p->wrist_link2.velocity_gain;
-  s->arg[174] = s->wrist_link2.theta_hat;
-  s->arg[175] = p->wrist_link2.theta_rate_dt;
-  s->arg[176] = p->wrist_link2.theta_lower;
-  s->arg[177] = p->wrist_link2.theta_upper;
-  s->res[74] = s->buffers.wrist_link2.V;
-  s->res[75] = s->buffers.wrist_link2.V_r;
-  s->res[76] = s->buffers.wrist_link2.dV_r;
-  s->res[77] = s->buffers.wrist_link2.g_up;
-  s->res[78] = s->buffers.wrist_link2.F_star_r;
-  s->res[79] = s->buffers.wrist_link2.joint_rotation;
-  s->res[80] = s->buffers.wrist_link2.theta_next;
+  {171, IN_PARAMS(wrist_link2.origin_rotation)},
+  {172, IN_PARAMS(wrist_link2.origin_translation)},
+  {173, IN_PARAMS(wrist_link2.velocity_gain)},
+  {175, IN_PARAMS(wrist_link2.theta_rate_dt)},
+  {176, IN_PARAMS(wrist_link2.theta_lower)},
+  {177, IN_PARAMS(wrist_link2.theta_upper)},
   /* forward kernel of wrist_link2_forward, running column_forward's code (identical C) */
-  s->arg[178] = s->buffers.wrist_link1.V;
-  s->arg[179] = s->buffers.wrist_link1.V_r;
-  s->arg[180] = s->buffers.wrist_link1.dV_r;
-  s->arg[181] = s->buffers.wrist_link1.g_up;
-  s->arg[182] = &s->glue.sensors.q_wrist_pitch;
-  s->arg[183] = &s->glue.sensors.dq_wrist_pitch;
-  s->arg[184] = &s->buffers.references.dq_r_wrist_pitch;
-  s->arg[185] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->arg[186] = p->wrist_link2.origin_rotation;
-  s->arg[187] = p->wrist_link2.origin_translation;
-  s->arg[188] = p->wrist_link2.velocity_gain;
-  s->arg[189] = p->wrist_link2.theta;
-  s->res[81] = s->buffers.wrist_link2.V;
-  s->res[82] = s->buffers.wrist_link2.V_r;
-  s->res[83] = s->buffers.wrist_link2.dV_r;
-  s->res[84] = s->buffers.wrist_link2.g_up;
-  s->res[85] = s->buffers.wrist_link2.F_star_r;
-  s->res[86] = s->buffers.wrist_link2.joint_rotation;
+  {186, IN_PARAMS(wrist_link2.origin_rotation)},
+  {187, IN_PARAMS(wrist_link2.origin_translation)},
+  {188, IN_PARAMS(wrist_link2.velocity_gain)},
+  {189, IN_PARAMS(wrist_link2.theta)},
   /* forward+adapt kernel of wrist_link3_forward_adapting, running wrist_link1_forward_adapting's code (identical C) */
-  s->arg[190] = s->buffers.wrist_link2.V;
-  s->arg[191] = s->buffers.wrist_link2.V_r;
-  s->arg[192] = s->buffers.wrist_link2.dV_r;
-  s->arg[193] = s->buffers.wrist_link2.g_up;
-  s->arg[194] = &s->glue.sensors.q_wrist_rotate;
-  s->arg[195] = &s->glue.sensors.dq_wrist_rotate;
-  s->arg[196] = &s->buffers.references.dq_r_wrist_rotate;
-  s->arg[197] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->arg[198] = p->wrist_link3.origin_rotation;
-  s->arg[199] = p->wrist_link3.origin_translation;
-  s->arg[200] = p->wrist_link3.velocity_gain;
-  s->arg[201] = s->wrist_link3.theta_hat;
-  s->arg[202] = p->wrist_link3.theta_rate_dt;
-  s->arg[203] = p->wrist_link3.theta_lower;
-  s->arg[204] = p->wrist_link3.theta_upper;
-  s->res[87] = s->buffers.wrist_link3.V;
-  s->res[88] = s->buffers.wrist_link3.V_r;
-  s->res[89] = s->buffers.wrist_link3.dV_r;
-  s->res[90] = s->buffers.wrist_link3.g_up;
-  s->res[91] = s->buffers.wrist_link3.F_star_r;
-  s->res[92] = s->buffers.wrist_link3.joint_rotation;
-  s->res[93] = s->buffers.wrist_link3.theta_next;
+  {198, IN_PARAMS(wrist_link3.origin_rotation)},
+  {199, IN_PARAMS(wrist_link3.origin_translation)},
+  {200, IN_PARAMS(wrist_link3.velocity_gain)},
+  {202, IN_PARAMS(wrist_link3.theta_rate_dt)},
+  {203, IN_PARAMS(wrist_link3.theta_lower)},
+  {204, IN_PARAMS(wrist_link3.theta_upper)},
   /* forward kernel of wrist_link3_forward, running wrist_link1_forward's code (identical C) */
-  s->arg[205] = s->buffers.wrist_link2.V;
-  s->arg[206] = s->buffers.wrist_link2.V_r;
-  s->arg[207] = s->buffers.wrist_link2.dV_r;
-  s->arg[208] = s->buffers.wrist_link2.g_up;
-  s->arg[209] = &s->glue.sensors.q_wrist_rotate;
-  s->arg[210] = &s->glue.sensors.dq_wrist_rotate;
-  s->arg[211] = &s->buffers.references.dq_r_wrist_rotate;
-  s->arg[212] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->arg[213] = p->wrist_link3.origin_rotation;
-  s->arg[214] = p->wrist_link3.origin_translation;
-  s->arg[215] = p->wrist_link3.velocity_gain;
-  s->arg[216] = p->wrist_link3.theta;
-  s->res[94] = s->buffers.wrist_link3.V;
-  s->res[95] = s->buffers.wrist_link3.V_r;
-  s->res[96] = s->buffers.wrist_link3.dV_r;
-  s->res[97] = s->buffers.wrist_link3.g_up;
-  s->res[98] = s->buffers.wrist_link3.F_star_r;
-  s->res[99] = s->buffers.wrist_link3.joint_rotation;
+  {213, IN_PARAMS(wrist_link3.origin_rotation)},
+  {214, IN_PARAMS(wrist_link3.origin_translation)},
+  {215, IN_PARAMS(wrist_link3.velocity_gain)},
+  {216, IN_PARAMS(wrist_link3.theta)},
   /* forward+adapt kernel of gripper_forward_adapting */
-  s->arg[217] = s->buffers.wrist_link3.V;
-  s->arg[218] = s->buffers.wrist_link3.V_r;
-  s->arg[219] = s->buffers.wrist_link3.dV_r;
-  s->arg[220] = s->buffers.wrist_link3.g_up;
-  s->arg[221] = p->gripper.origin_rotation;
-  s->arg[222] = p->gripper.origin_translation;
-  s->arg[223] = p->gripper.velocity_gain;
-  s->arg[224] = s->gripper.theta_hat;
-  s->arg[225] = p->gripper.theta_rate_dt;
-  s->arg[226] = p->gripper.theta_lower;
-  s->arg[227] = p->gripper.theta_upper;
-  s->res[100] = s->buffers.gripper.V;
-  s->res[101] = s->buffers.gripper.V_r;
-  s->res[102] = s->buffers.gripper.dV_r;
-  s->res[103] = s->buffers.gripper.g_up;
-  s->res[104] = s->buffers.gripper.F_star_r;
-  s->res[105] = s->buffers.gripper.theta_next;
+  {221, IN_PARAMS(gripper.origin_rotation)},
+  {222, IN_PARAMS(gripper.origin_translation)},
+  {223, IN_PARAMS(gripper.velocity_gain)},
+  {225, IN_PARAMS(gripper.theta_rate_dt)},
+  {226, IN_PARAMS(gripper.theta_lower)},
+  {227, IN_PARAMS(gripper.theta_upper)},
   /* forward kernel of gripper_forward */
-  s->arg[228] = s->buffers.wrist_link3.V;
-  s->arg[229] = s->buffers.wrist_link3.V_r;
-  s->arg[230] = s->buffers.wrist_link3.dV_r;
-  s->arg[231] = s->buffers.wrist_link3.g_up;
-  s->arg[232] = p->gripper.origin_rotation;
-  s->arg[233] = p->gripper.origin_translation;
-  s->arg[234] = p->gripper.velocity_gain;
-  s->arg[235] = p->gripper.theta;
-  s->res[106] = s->buffers.gripper.V;
-  s->res[107] = s->buffers.gripper.V_r;
-  s->res[108] = s->buffers.gripper.dV_r;
-  s->res[109] = s->buffers.gripper.g_up;
-  s->res[110] = s->buffers.gripper.F_star_r;
+  {232, IN_PARAMS(gripper.origin_rotation)},
+  {233, IN_PARAMS(gripper.origin_translation)},
+  {234, IN_PARAMS(gripper.velocity_gain)},
+  {235, IN_PARAMS(gripper.theta)},
   /* backward kernel of gripper_backward */
-  s->arg[236] = s->buffers.gripper.F_star_r;
-  s->arg[237] = p->gripper.origin_rotation;
-  s->arg[238] = p->gripper.origin_translation;
-  s->res[111] = s->buffers.gripper.F_r;
-  s->res[112] = s->buffers.gripper.to_parent;
+  {237, IN_PARAMS(gripper.origin_rotation)},
+  {238, IN_PARAMS(gripper.origin_translation)},
   /* backward kernel of wrist_link3_backward, running wrist_link1_backward's code (identical C) */
-  s->arg[239] = s->buffers.wrist_link3.joint_rotation;
-  s->arg[240] = s->buffers.wrist_link3.F_star_r;
-  s->arg[241] = s->buffers.wrist_link3.child_sum;
-  s->arg[242] = p->wrist_link3.origin_rotation;
-  s->arg[243] = p->wrist_link3.origin_translation;
-  s->res[113] = s->buffers.wrist_link3.F_r;
-  s->res[114] = &s->buffers.wrist_link3.tau_r;
-  s->res[115] = s->buffers.wrist_link3.to_parent;
+  {242, IN_PARAMS(wrist_link3.origin_rotation)},
+  {243, IN_PARAMS(wrist_link3.origin_translation)},
   /* backward kernel of wrist_link2_backward, running column_backward's code (identical C) */
-  s->arg[244] = s->buffers.wrist_link2.joint_rotation;
-  s->arg[245] = s->buffers.wrist_link2.F_star_r;
-  s->arg[246] = s->buffers.wrist_link2.child_sum;
-  s->arg[247] = p->wrist_link2.origin_rotation;
-  s->arg[248] = p->wrist_link2.origin_translation;
-  s->res[116] = s->buffers.wrist_link2.F_r;
-  s->res[117] = &s->buffers.wrist_link2.tau_r;
-  s->res[118] = s->buffers.wrist_link2.to_parent;
+  {247, IN_PARAMS(wrist_link2.origin_rotation)},
+  {248, IN_PARAMS(wrist_link2.origin_translation)},
   /* backward kernel of wrist_link1_backward */
-  s->arg[249] = s->buffers.wrist_link1.joint_rotation;
-  s->arg[250] = s->buffers.wrist_link1.F_star_r;
-  s->arg[251] = s->buffers.wrist_link1.child_sum;
-  s->arg[252] = p->wrist_link1.origin_rotation;
-  s->arg[253] = p->wrist_link1.origin_translation;
-  s->res[119] = s->buffers.wrist_link1.F_r;
-  s->res[120] = &s->buffers.wrist_link1.tau_r;
-  s->res[121] = s->buffers.wrist_link1.to_parent;
+  {252, IN_PARAMS(wrist_link1.origin_rotation)},
+  {253, IN_PARAMS(wrist_link1.origin_translation)},
   /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
-  s->arg[254] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[255] = s->buffers.tilt_boom.F_star_r;
-  s->arg[256] = s->buffers.tilt_boom.child_sum;
-  s->arg[257] = p->tilt_boom.origin_rotation;
-  s->arg[258] = p->tilt_boom.origin_translation;
-  s->res[122] = s->buffers.tilt_boom.F_r;
-  s->res[123] = &s->buffers.tilt_boom.tau_r;
-  s->res[124] = s->buffers.tilt_boom.to_parent;
+  {257, IN_PARAMS(tilt_boom.origin_rotation)},
+  {258, IN_PARAMS(tilt_boom.origin_translation)},
   /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
-  s->arg[259] = s->buffers.lift_boom.joint_rotation;
-  s->arg[260] = s->buffers.lift_boom.F_star_r;
-  s->arg[261] = s->buffers.lift_boom.child_sum;
-  s->arg[262] = p->lift_boom.origin_rotation;
-  s->arg[263] = p->lift_boom.origin_translation;
-  s->res[125] = s->buffers.lift_boom.F_r;
-  s->res[126] = &s->buffers.lift_boom.tau_r;
-  s->res[127] = s->buffers.lift_boom.to_parent;
+  {262, IN_PARAMS(lift_boom.origin_rotation)},
+  {263, IN_PARAMS(lift_boom.origin_translation)},
   /* backward kernel of column_backward */
-  s->arg[264] = s->buffers.column.joint_rotation;
-  s->arg[265] = s->buffers.column.F_star_r;
-  s->arg[266] = s->buffers.column.child_sum;
-  s->arg[267] = p->column.origin_rotation;
-  s->arg[268] = p->column.origin_translation;
-  s->res[128] = s->buffers.column.F_r;
-  s->res[129] = &s->buffers.column.tau_r;
-  s->res[130] = s->buffers.column.to_parent;
+  {267, IN_PARAMS(column.origin_rotation)},
+  {268, IN_PARAMS(column.origin_translation)},
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
-  s->arg[269] = &s->glue.sensors.q_slew;
-  s->arg[270] = &s->glue.sensors.dq_slew;
-  s->arg[271] = &s->buffers.references.dq_r_slew;
-  s->arg[272] = &s->buffers.references.ddq_r_slew;
-  s->arg[273] = &s->buffers.column.tau_r;
-  s->arg[274] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[275] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[276] = &s->glue.sensors.p_s;
-  s->arg[277] = &s->glue.sensors.p_t;
-  s->arg[278] = &s->primed;
-  s->arg[279] = &s->slew_actuator.f_pr_previous;
-  s->arg[280] = &s->slew_actuator.df_pr_previous;
-  s->arg[281] = &p->slew_actuator.gear_ratio;
-  s->arg[282] = &p->slew_actuator.rack_mass;
-  s->arg[283] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[284] = &p->slew_actuator.area_a;
-  s->arg[285] = &p->slew_actuator.area_b;
-  s->arg[286] = &p->slew_actuator.stroke;
-  s->arg[287] = &p->slew_actuator.dead_volume_a;
-  s->arg[288] = &p->slew_actuator.dead_volume_b;
-  s->arg[289] = &p->slew_actuator.force_gain;
-  s->arg[290] = &p->slew_actuator.velocity_gain;
-  s->arg[291] = &p->slew_actuator.friction_smoothing;
-  s->arg[292] = s->slew_actuator.friction_hat;
-  s->arg[293] = &p->slew_actuator.friction_adapt;
-  s->arg[294] = p->slew_actuator.friction_rate_dt;
-  s->arg[295] = p->slew_actuator.friction_lower;
-  s->arg[296] = p->slew_actuator.friction_upper;
-  s->arg[298] = &p->slew_actuator.cylinder_adapt;
-  s->arg[299] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[300] = p->slew_actuator.cylinder_lower;
-  s->arg[301] = p->slew_actuator.cylinder_upper;
-  s->arg[303] = &p->slew_actuator.valve_coefficients_adapt;
-  s->arg[304] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[305] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[306] = p->slew_actuator.valve_coefficients_upper;
-  s->arg[307] = &p->slew_actuator.sample_time;
-  s->arg[308] = &p->slew_actuator.derivative_filter;
-  s->arg[309] = &p->slew_actuator.pressure_margin;
-  s->arg[310] = &p->slew_actuator.stroke_margin;
-  s->res[131] = &s->buffers.slew_actuator.u;
-  s->res[132] = &s->buffers.slew_actuator.f_pr;
-  s->res[133] = &s->buffers.slew_actuator.f_p;
-  s->res[134] = &s->buffers.slew_actuator.x;
-  s->res[135] = &s->buffers.slew_actuator.dx_r;
-  s->res[136] = s->buffers.slew_actuator.flags;
-  s->res[137] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[138] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[139] = s->buffers.slew_actuator.s_friction;
-  s->res[140] = s->buffers.slew_actuator.s_cylinder;
-  s->res[141] = s->buffers.slew_actuator.s_valve_coefficients;
-  s->res[142] = s->buffers.slew_actuator.friction_next;
+  {281, IN_PARAMS(slew_actuator.gear_ratio)},
+  {282, IN_PARAMS(slew_actuator.rack_mass)},
+  {283, IN_PARAMS(slew_actuator.rack_velocity_gain)},
+  {284, IN_PARAMS(slew_actuator.area_a)},
+  {285, IN_PARAMS(slew_actuator.area_b)},
+  {286, IN_PARAMS(slew_actuator.stroke)},
+  {287, IN_PARAMS(slew_actuator.dead_volume_a)},
+  {288, IN_PARAMS(slew_actuator.dead_volume_b)},
+  {289, IN_PARAMS(slew_actuator.force_gain)},
+  {290, IN_PARAMS(slew_actuator.velocity_gain)},
+  {291, IN_PARAMS(slew_actuator.friction_smoothing)},
+  {293, IN_PARAMS(slew_actuator.friction_adapt)},
+  {294, IN_PARAMS(slew_actuator.friction_rate_dt)},
+  {295, IN_PARAMS(slew_actuator.friction_lower)},
+  {296, IN_PARAMS(slew_actuator.friction_upper)},
+  {298, IN_PARAMS(slew_actuator.cylinder_adapt)},
+  {299, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {300, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {301, IN_PARAMS(slew_actuator.cylinder_upper)},
+  {303, IN_PARAMS(slew_actuator.valve_coefficients_adapt)},
+  {304, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {305, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {306, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
+  {307, IN_PARAMS(slew_actuator.sample_time)},
+  {308, IN_PARAMS(slew_actuator.derivative_filter)},
+  {309, IN_PARAMS(slew_actuator.pressure_margin)},
+  {310, IN_PARAMS(slew_actuator.stroke_margin)},
   /* control kernel of slew_actuator_control */
-  s->arg[311] = &s->glue.sensors.q_slew;
-  s->arg[312] = &s->glue.sensors.dq_slew;
-  s->arg[313] = &s->buffers.references.dq_r_slew;
-  s->arg[314] = &s->buffers.references.ddq_r_slew;
-  s->arg[315] = &s->buffers.column.tau_r;
-  s->arg[316] = &s->glue.sensors.p_a_slew_actuator;
-  s->arg[317] = &s->glue.sensors.p_b_slew_actuator;
-  s->arg[318] = &s->glue.sensors.p_s;
-  s->arg[319] = &s->glue.sensors.p_t;
-  s->arg[320] = &s->primed;
-  s->arg[321] = &s->slew_actuator.f_pr_previous;
-  s->arg[322] = &s->slew_actuator.df_pr_previous;
-  s->arg[323] = &p->slew_actuator.gear_ratio;
-  s->arg[324] = &p->slew_actuator.rack_mass;
-  s->arg[325] = &p->slew_actuator.rack_velocity_gain;
-  s->arg[326] = &p->slew_actuator.area_a;
-  s->arg[327] = &p->slew_actuator.area_b;
-  s->arg[328] = &p->slew_actuator.stroke;
-  s->arg[329] = &p->slew_actuator.dead_volume_a;
-  s->arg[330] = &p->slew_actuator.dead_volume_b;
-  s->arg[331] = &p->slew_actuator.force_gain;
-  s->arg[332] = &p->slew_actuator.velocity_gain;
-  s->arg[333] = &p->slew_actuator.friction_smoothing;
-  s->arg[334] = p->slew_actuator.friction;
-  s->arg[335] = &p->slew_actuator.friction_adapt;
-  s->arg[336] = p->slew_actuator.friction_rate_dt;
-  s->arg[337] = p->slew_actuator.friction_lower;
-  s->arg[338] = p->slew_actuator.friction_upper;
-  s->arg[340] = &p->slew_actuator.cylinder_adapt;
-  s->arg[341] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[342] = p->slew_actuator.cylinder_lower;
-  s->arg[343] = p->slew_actuator.cylinder_upper;
-  s->arg[345] = &p->slew_actuator.valve_coefficients_adapt;
-  s->arg[346] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[347] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[348] = p->slew_actuator.valve_coefficients_upper;
-  s->arg[349] = &p->slew_actuator.sample_time;
-  s->arg[350] = &p->slew_actuator.derivative_filter;
-  s->arg[351] = &p->slew_actuator.pressure_margin;
-  s->arg[352] = &p->slew_actuator.stroke_margin;
-  s->res[143] = &s->buffers.slew_actuator.u;
-  s->res[144] = &s->buffers.slew_actuator.f_pr;
-  s->res[145] = &s->buffers.slew_actuator.f_p;
-  s->res[146] = &s->buffers.slew_actuator.x;
-  s->res[147] = &s->buffers.slew_actuator.dx_r;
-  s->res[148] = s->buffers.slew_actuator.flags;
-  s->res[149] = &s->buffers.slew_actuator.f_pr_next;
-  s->res[150] = &s->buffers.slew_actuator.df_pr_next;
-  s->res[151] = s->buffers.slew_actuator.s_friction;
-  s->res[152] = s->buffers.slew_actuator.s_cylinder;
-  s->res[153] = s->buffers.slew_actuator.s_valve_coefficients;
+  {323, IN_PARAMS(slew_actuator.gear_ratio)},
+  {324, IN_PARAMS(slew_actuator.rack_mass)},
+  {325, IN_PARAMS(slew_actuator.rack_velocity_gain)},
+  {326, IN_PARAMS(slew_actuator.area_a)},
+  {327, IN_PARAMS(slew_actuator.area_b)},
+  {328, IN_PARAMS(slew_actuator.stroke)},
+  {329, IN_PARAMS(slew_actuator.dead_volume_a)},
+  {330, IN_PARAMS(slew_actuator.dead_volume_b)},
+  {331, IN_PARAMS(slew_actuator.force_gain)},
+  {332, IN_PARAMS(slew_actuator.velocity_gain)},
+  {333, IN_PARAMS(slew_actuator.friction_smoothing)},
+  {334, IN_PARAMS(slew_actuator.friction)},
+  {335, IN_PARAMS(slew_actuator.friction_adapt)},
+  {336, IN_PARAMS(slew_actuator.friction_rate_dt)},
+  {337, IN_PARAMS(slew_actuator.friction_lower)},
+  {338, IN_PARAMS(slew_actuator.friction_upper)},
+  {340, IN_PARAMS(slew_actuator.cylinder_adapt)},
+  {341, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {342, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {343, IN_PARAMS(slew_actuator.cylinder_upper)},
+  {345, IN_PARAMS(slew_actuator.valve_coefficients_adapt)},
+  {346, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {347, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {348, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
+  {349, IN_PARAMS(slew_actuator.sample_time)},
+  {350, IN_PARAMS(slew_actuator.derivative_filter)},
+  {351, IN_PARAMS(slew_actuator.pressure_margin)},
+  {352, IN_PARAMS(slew_actuator.stroke_margin)},
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  s->arg[353] = &s->glue.sensors.q_lift;
-  s->arg[354] = &s->glue.sensors.dq_lift;
-  s->arg[355] = &s->buffers.references.dq_r_lift;
-  s->arg[356] = &s->buffers.references.ddq_r_lift;
-  s->arg[357] = &s->buffers.lift_boom.tau_r;
-  s->arg[358] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[359] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[360] = &s->glue.sensors.p_s;
-  s->arg[361] = &s->glue.sensors.p_t;
-  s->arg[362] = &s->primed;
-  s->arg[363] = &s->lift_cylinder.f_pr_previous;
-  s->arg[364] = &s->lift_cylinder.df_pr_previous;
-  s->arg[365] = &p->lift_cylinder.mount_a;
-  s->arg[366] = &p->lift_cylinder.mount_b;
-  s->arg[367] = &p->lift_cylinder.mount_phi0;
-  s->arg[368] = &p->lift_cylinder.closed_length;
-  s->arg[369] = &p->lift_cylinder.jacobian_sign;
-  s->arg[370] = &p->lift_cylinder.jacobian_min;
-  s->arg[371] = &p->lift_cylinder.area_a;
-  s->arg[372] = &p->lift_cylinder.area_b;
-  s->arg[373] = &p->lift_cylinder.stroke;
-  s->arg[374] = &p->lift_cylinder.dead_volume_a;
-  s->arg[375] = &p->lift_cylinder.dead_volume_b;
-  s->arg[376] = &p->lift_cylinder.force_gain;
-  s->arg[377] = &p->lift_cylinder.velocity_gain;
-  s->arg[378] = &p->lift_cylinder.friction_smoothing;
-  s->arg[379] = s->lift_cylinder.friction_hat;
-  s->arg[380] = &p->lift_cylinder.friction_adapt;
-  s->arg[381] = p->lift_cylinder.friction_rate_dt;
-  s->arg[382] = p->lift_cylinder.friction_lower;
-  s->arg[383] = p->lift_cylinder.friction_upper;
-  s->arg[385] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[386] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[387] = p->lift_cylinder.cylinder_lower;
-  s->arg[388] = p->lift_cylinder.cylinder_upper;
-  s->arg[390] = &p->lift_cylinder.valve_coefficients_adapt;
-  s->arg[391] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[392] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[393] = p->lift_cylinder.valve_coefficients_upper;
-  s->arg[394] = &p->lift_cylinder.sample_time;
-  s->arg[395] = &p->lift_cylinder.derivative_filter;
-  s->arg[396] = &p->lift_cylinder.pressure_margin;
-  s->arg[397] = &p->lift_cylinder.stroke_margin;
-  s->arg[398] = s->buffers.lift_boom.joint_rotation;
-  s->arg[399] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[154] = &s->buffers.lift_cylinder.u;
-  s->res[155] = &s->buffers.lift_cylinder.f_pr;
-  s->res[156] = &s->buffers.lift_cylinder.f_p;
-  s->res[157] = &s->buffers.lift_cylinder.x;
-  s->res[158] = &s->buffers.lift_cylinder.dx_r;
-  s->res[159] = s->buffers.lift_cylinder.flags;
-  s->res[160] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[161] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[162] = s->buffers.lift_cylinder.s_friction;
-  s->res[163] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[164] = s->buffers.lift_cylinder.s_valve_coefficients;
-  s->res[165] = s->buffers.lift_cylinder.friction_next;
+  {365, IN_PARAMS(lift_cylinder.mount_a)},
+  {366, IN_PARAMS(lift_cylinder.mount_b)},
+  {367, IN_PARAMS(lift_cylinder.mount_phi0)},
+  {368, IN_PARAMS(lift_cylinder.closed_length)},
+  {369, IN_PARAMS(lift_cylinder.jacobian_sign)},
+  {370, IN_PARAMS(lift_cylinder.jacobian_min)},
+  {371, IN_PARAMS(lift_cylinder.area_a)},
+  {372, IN_PARAMS(lift_cylinder.area_b)},
+  {373, IN_PARAMS(lift_cylinder.stroke)},
+  {374, IN_PARAMS(lift_cylinder.dead_volume_a)},
+  {375, IN_PARAMS(lift_cylinder.dead_volume_b)},
+  {376, IN_PARAMS(lift_cylinder.force_gain)},
+  {377, IN_PARAMS(lift_cylinder.velocity_gain)},
+  {378, IN_PARAMS(lift_cylinder.friction_smoothing)},
+  {380, IN_PARAMS(lift_cylinder.friction_adapt)},
+  {381, IN_PARAMS(lift_cylinder.friction_rate_dt)},
+  {382, IN_PARAMS(lift_cylinder.friction_lower)},
+  {383, IN_PARAMS(lift_cylinder.friction_upper)},
+  {385, IN_PARAMS(lift_cylinder.cylinder_adapt)},
+  {386, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {387, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {388, IN_PARAMS(lift_cylinder.cylinder_upper)},
+  {390, IN_PARAMS(lift_cylinder.valve_coefficients_adapt)},
+  {391, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {392, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {393, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
+  {394, IN_PARAMS(lift_cylinder.sample_time)},
+  {395, IN_PARAMS(lift_cylinder.derivative_filter)},
+  {396, IN_PARAMS(lift_cylinder.pressure_margin)},
+  {397, IN_PARAMS(lift_cylinder.stroke_margin)},
   /* control kernel of lift_cylinder_control_shared_trig */
-  s->arg[400] = &s->glue.sensors.q_lift;
-  s->arg[401] = &s->glue.sensors.dq_lift;
-  s->arg[402] = &s->buffers.references.dq_r_lift;
-  s->arg[403] = &s->buffers.references.ddq_r_lift;
-  s->arg[404] = &s->buffers.lift_boom.tau_r;
-  s->arg[405] = &s->glue.sensors.p_a_lift_cylinder;
-  s->arg[406] = &s->glue.sensors.p_b_lift_cylinder;
-  s->arg[407] = &s->glue.sensors.p_s;
-  s->arg[408] = &s->glue.sensors.p_t;
-  s->arg[409] = &s->primed;
-  s->arg[410] = &s->lift_cylinder.f_pr_previous;
-  s->arg[411] = &s->lift_cylinder.df_pr_previous;
-  s->arg[412] = &p->lift_cylinder.mount_a;
-  s->arg[413] = &p->lift_cylinder.mount_b;
-  s->arg[414] = &p->lift_cylinder.mount_phi0;
-  s->arg[415] = &p->lift_cylinder.closed_length;
-  s->arg[416] = &p->lift_cylinder.jacobian_sign;
-  s->arg[417] = &p->lift_cylinder.jacobian_min;
-  s->arg[418] = &p->lift_cylinder.area_a;
-  s->arg[419] = &p->lift_cylinder.area_b;
-  s->arg[420] = &p->lift_cylinder.stroke;
-  s->arg[421] = &p->lift_cylinder.dead_volume_a;
-  s->arg[422] = &p->lift_cylinder.dead_volume_b;
-  s->arg[423] = &p->lift_cylinder.force_gain;
-  s->arg[424] = &p->lift_cylinder.velocity_gain;
-  s->arg[425] = &p->lift_cylinder.friction_smoothing;
-  s->arg[426] = p->lift_cylinder.friction;
-  s->arg[427] = &p->lift_cylinder.friction_adapt;
-  s->arg[428] = p->lift_cylinder.friction_rate_dt;
-  s->arg[429] = p->lift_cylinder.friction_lower;
-  s->arg[430] = p->lift_cylinder.friction_upper;
-  s->arg[432] = &p->lift_cylinder.cylinder_adapt;
-  s->arg[433] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[434] = p->lift_cylinder.cylinder_lower;
-  s->arg[435] = p->lift_cylinder.cylinder_upper;
-  s->arg[437] = &p->lift_cylinder.valve_coefficients_adapt;
-  s->arg[438] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[439] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[440] = p->lift_cylinder.valve_coefficients_upper;
-  s->arg[441] = &p->lift_cylinder.sample_time;
-  s->arg[442] = &p->lift_cylinder.derivative_filter;
-  s->arg[443] = &p->lift_cylinder.pressure_margin;
-  s->arg[444] = &p->lift_cylinder.stroke_margin;
-  s->arg[445] = s->buffers.lift_boom.joint_rotation;
-  s->arg[446] = s->buffers.lift_cylinder.mount_phi0_trig;
-  s->res[166] = &s->buffers.lift_cylinder.u;
-  s->res[167] = &s->buffers.lift_cylinder.f_pr;
-  s->res[168] = &s->buffers.lift_cylinder.f_p;
-  s->res[169] = &s->buffers.lift_cylinder.x;
-  s->res[170] = &s->buffers.lift_cylinder.dx_r;
-  s->res[171] = s->buffers.lift_cylinder.flags;
-  s->res[172] = &s->buffers.lift_cylinder.f_pr_next;
-  s->res[173] = &s->buffers.lift_cylinder.df_pr_next;
-  s->res[174] = s->buffers.lift_cylinder.s_friction;
-  s->res[175] = s->buffers.lift_cylinder.s_cylinder;
-  s->res[176] = s->buffers.lift_cylinder.s_valve_coefficients;
+  {412, IN_PARAMS(lift_cylinder.mount_a)},
+  {413, IN_PARAMS(lift_cylinder.mount_b)},
+  {414, IN_PARAMS(lift_cylinder.mount_phi0)},
+  {415, IN_PARAMS(lift_cylinder.closed_length)},
+  {416, IN_PARAMS(lift_cylinder.jacobian_sign)},
+  {417, IN_PARAMS(lift_cylinder.jacobian_min)},
+  {418, IN_PARAMS(lift_cylinder.area_a)},
+  {419, IN_PARAMS(lift_cylinder.area_b)},
+  {420, IN_PARAMS(lift_cylinder.stroke)},
+  {421, IN_PARAMS(lift_cylinder.dead_volume_a)},
+  {422, IN_PARAMS(lift_cylinder.dead_volume_b)},
+  {423, IN_PARAMS(lift_cylinder.force_gain)},
+  {424, IN_PARAMS(lift_cylinder.velocity_gain)},
+  {425, IN_PARAMS(lift_cylinder.friction_smoothing)},
+  {426, IN_PARAMS(lift_cylinder.friction)},
+  {427, IN_PARAMS(lift_cylinder.friction_adapt)},
+  {428, IN_PARAMS(lift_cylinder.friction_rate_dt)},
+  {429, IN_PARAMS(lift_cylinder.friction_lower)},
+  {430, IN_PARAMS(lift_cylinder.friction_upper)},
+  {432, IN_PARAMS(lift_cylinder.cylinder_adapt)},
+  {433, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {434, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {435, IN_PARAMS(lift_cylinder.cylinder_upper)},
+  {437, IN_PARAMS(lift_cylinder.valve_coefficients_adapt)},
+  {438, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {439, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {440, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
+  {441, IN_PARAMS(lift_cylinder.sample_time)},
+  {442, IN_PARAMS(lift_cylinder.derivative_filter)},
+  {443, IN_PARAMS(lift_cylinder.pressure_margin)},
+  {444, IN_PARAMS(lift_cylinder.stroke_margin)},
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  s->arg[447] = &s->glue.sensors.q_tilt;
-  s->arg[448] = &s->glue.sensors.dq_tilt;
-  s->arg[449] = &s->buffers.references.dq_r_tilt;
-  s->arg[450] = &s->buffers.references.ddq_r_tilt;
-  s->arg[451] = &s->buffers.tilt_boom.tau_r;
-  s->arg[452] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[453] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[454] = &s->glue.sensors.p_s;
-  s->arg[455] = &s->glue.sensors.p_t;
-  s->arg[456] = &s->primed;
-  s->arg[457] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[458] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[459] = &p->tilt_cylinder.mount_a;
-  s->arg[460] = &p->tilt_cylinder.mount_b;
-  s->arg[461] = &p->tilt_cylinder.mount_phi0;
-  s->arg[462] = &p->tilt_cylinder.closed_length;
-  s->arg[463] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[464] = &p->tilt_cylinder.jacobian_min;
-  s->arg[465] = &p->tilt_cylinder.area_a;
-  s->arg[466] = &p->tilt_cylinder.area_b;
-  s->arg[467] = &p->tilt_cylinder.stroke;
-  s->arg[468] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[469] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[470] = &p->tilt_cylinder.force_gain;
-  s->arg[471] = &p->tilt_cylinder.velocity_gain;
-  s->arg[472] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[473] = s->tilt_cylinder.friction_hat;
-  s->arg[474] = &p->tilt_cylinder.friction_adapt;
-  s->arg[475] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[476] = p->tilt_cylinder.friction_lower;
-  s->arg[477] = p->tilt_cylinder.friction_upper;
-  s->arg[479] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[480] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[481] = p->tilt_cylinder.cylinder_lower;
-  s->arg[482] = p->tilt_cylinder.cylinder_upper;
-  s->arg[484] = &p->tilt_cylinder.valve_coefficients_adapt;
-  s->arg[485] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[486] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[487] = p->tilt_cylinder.valve_coefficients_upper;
-  s->arg[488] = &p->tilt_cylinder.sample_time;
-  s->arg[489] = &p->tilt_cylinder.derivative_filter;
-  s->arg[490] = &p->tilt_cylinder.pressure_margin;
-  s->arg[491] = &p->tilt_cylinder.stroke_margin;
-  s->arg[492] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[493] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[177] = &s->buffers.tilt_cylinder.u;
-  s->res[178] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[179] = &s->buffers.tilt_cylinder.f_p;
-  s->res[180] = &s->buffers.tilt_cylinder.x;
-  s->res[181] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[182] = s->buffers.tilt_cylinder.flags;
-  s->res[183] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[184] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[185] = s->buffers.tilt_cylinder.s_friction;
-  s->res[186] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[187] = s->buffers.tilt_cylinder.s_valve_coefficients;
-  s->res[188] = s->buffers.tilt_cylinder.friction_next;
+  {459, IN_PARAMS(tilt_cylinder.mount_a)},
+  {460, IN_PARAMS(tilt_cylinder.mount_b)},
+  {461, IN_PARAMS(tilt_cylinder.mount_phi0)},
+  {462, IN_PARAMS(tilt_cylinder.closed_length)},
+  {463, IN_PARAMS(tilt_cylinder.jacobian_sign)},
+  {464, IN_PARAMS(tilt_cylinder.jacobian_min)},
+  {465, IN_PARAMS(tilt_cylinder.area_a)},
+  {466, IN_PARAMS(tilt_cylinder.area_b)},
+  {467, IN_PARAMS(tilt_cylinder.stroke)},
+  {468, IN_PARAMS(tilt_cylinder.dead_volume_a)},
+  {469, IN_PARAMS(tilt_cylinder.dead_volume_b)},
+  {470, IN_PARAMS(tilt_cylinder.force_gain)},
+  {471, IN_PARAMS(tilt_cylinder.velocity_gain)},
+  {472, IN_PARAMS(tilt_cylinder.friction_smoothing)},
+  {474, IN_PARAMS(tilt_cylinder.friction_adapt)},
+  {475, IN_PARAMS(tilt_cylinder.friction_rate_dt)},
+  {476, IN_PARAMS(tilt_cylinder.friction_lower)},
+  {477, IN_PARAMS(tilt_cylinder.friction_upper)},
+  {479, IN_PARAMS(tilt_cylinder.cylinder_adapt)},
+  {480, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {481, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {482, IN_PARAMS(tilt_cylinder.cylinder_upper)},
+  {484, IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)},
+  {485, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {486, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {487, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
+  {488, IN_PARAMS(tilt_cylinder.sample_time)},
+  {489, IN_PARAMS(tilt_cylinder.derivative_filter)},
+  {490, IN_PARAMS(tilt_cylinder.pressure_margin)},
+  {491, IN_PARAMS(tilt_cylinder.stroke_margin)},
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  s->arg[494] = &s->glue.sensors.q_tilt;
-  s->arg[495] = &s->glue.sensors.dq_tilt;
-  s->arg[496] = &s->buffers.references.dq_r_tilt;
-  s->arg[497] = &s->buffers.references.ddq_r_tilt;
-  s->arg[498] = &s->buffers.tilt_boom.tau_r;
-  s->arg[499] = &s->glue.sensors.p_a_tilt_cylinder;
-  s->arg[500] = &s->glue.sensors.p_b_tilt_cylinder;
-  s->arg[501] = &s->glue.sensors.p_s;
-  s->arg[502] = &s->glue.sensors.p_t;
-  s->arg[503] = &s->primed;
-  s->arg[504] = &s->tilt_cylinder.f_pr_previous;
-  s->arg[505] = &s->tilt_cylinder.df_pr_previous;
-  s->arg[506] = &p->tilt_cylinder.mount_a;
-  s->arg[507] = &p->tilt_cylinder.mount_b;
-  s->arg[508] = &p->tilt_cylinder.mount_phi0;
-  s->arg[509] = &p->tilt_cylinder.closed_length;
-  s->arg[510] = &p->tilt_cylinder.jacobian_sign;
-  s->arg[511] = &p->tilt_cylinder.jacobian_min;
-  s->arg[512] = &p->tilt_cylinder.area_a;
-  s->arg[513] = &p->tilt_cylinder.area_b;
-  s->arg[514] = &p->tilt_cylinder.stroke;
-  s->arg[515] = &p->tilt_cylinder.dead_volume_a;
-  s->arg[516] = &p->tilt_cylinder.dead_volume_b;
-  s->arg[517] = &p->tilt_cylinder.force_gain;
-  s->arg[518] = &p->tilt_cylinder.velocity_gain;
-  s->arg[519] = &p->tilt_cylinder.friction_smoothing;
-  s->arg[520] = p->tilt_cylinder.friction;
-  s->arg[521] = &p->tilt_cylinder.friction_adapt;
-  s->arg[522] = p->tilt_cylinder.friction_rate_dt;
-  s->arg[523] = p->tilt_cylinder.friction_lower;
-  s->arg[524] = p->tilt_cylinder.friction_upper;
-  s->arg[526] = &p->tilt_cylinder.cylinder_adapt;
-  s->arg[527] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[528] = p->tilt_cylinder.cylinder_lower;
-  s->arg[529] = p->tilt_cylinder.cylinder_upper;
-  s->arg[531] = &p->tilt_cylinder.valve_coefficients_adapt;
-  s->arg[532] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[533] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[534] = p->tilt_cylinder.valve_coefficients_upper;
-  s->arg[535] = &p->tilt_cylinder.sample_time;
-  s->arg[536] = &p->tilt_cylinder.derivative_filter;
-  s->arg[537] = &p->tilt_cylinder.pressure_margin;
-  s->arg[538] = &p->tilt_cylinder.stroke_margin;
-  s->arg[539] = s->buffers.tilt_boom.joint_rotation;
-  s->arg[540] = s->buffers.tilt_cylinder.mount_phi0_trig;
-  s->res[189] = &s->buffers.tilt_cylinder.u;
-  s->res[190] = &s->buffers.tilt_cylinder.f_pr;
-  s->res[191] = &s->buffers.tilt_cylinder.f_p;
-  s->res[192] = &s->buffers.tilt_cylinder.x;
-  s->res[193] = &s->buffers.tilt_cylinder.dx_r;
-  s->res[194] = s->buffers.tilt_cylinder.flags;
-  s->res[195] = &s->buffers.tilt_cylinder.f_pr_next;
-  s->res[196] = &s->buffers.tilt_cylinder.df_pr_next;
-  s->res[197] = s->buffers.tilt_cylinder.s_friction;
-  s->res[198] = s->buffers.tilt_cylinder.s_cylinder;
-  s->res[199] = s->buffers.tilt_cylinder.s_valve_coefficients;
+  {506, IN_PARAMS(tilt_cylinder.mount_a)},
+  {507, IN_PARAMS(tilt_cylinder.mount_b)},
+  {508, IN_PARAMS(tilt_cylinder.mount_phi0)},
+  {509, IN_PARAMS(tilt_cylinder.closed_length)},
+  {510, IN_PARAMS(tilt_cylinder.jacobian_sign)},
+  {511, IN_PARAMS(tilt_cylinder.jacobian_min)},
+  {512, IN_PARAMS(tilt_cylinder.area_a)},
+  {513, IN_PARAMS(tilt_cylinder.area_b)},
+  {514, IN_PARAMS(tilt_cylinder.stroke)},
+  {515, IN_PARAMS(tilt_cylinder.dead_volume_a)},
+  {516, IN_PARAMS(tilt_cylinder.dead_volume_b)},
+  {517, IN_PARAMS(tilt_cylinder.force_gain)},
+  {518, IN_PARAMS(tilt_cylinder.velocity_gain)},
+  {519, IN_PARAMS(tilt_cylinder.friction_smoothing)},
+  {520, IN_PARAMS(tilt_cylinder.friction)},
+  {521, IN_PARAMS(tilt_cylinder.friction_adapt)},
+  {522, IN_PARAMS(tilt_cylinder.friction_rate_dt)},
+  {523, IN_PARAMS(tilt_cylinder.friction_lower)},
+  {524, IN_PARAMS(tilt_cylinder.friction_upper)},
+  {526, IN_PARAMS(tilt_cylinder.cylinder_adapt)},
+  {527, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {528, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {529, IN_PARAMS(tilt_cylinder.cylinder_upper)},
+  {531, IN_PARAMS(tilt_cylinder.valve_coefficients_adapt)},
+  {532, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {533, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {534, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
+  {535, IN_PARAMS(tilt_cylinder.sample_time)},
+  {536, IN_PARAMS(tilt_cylinder.derivative_filter)},
+  {537, IN_PARAMS(tilt_cylinder.pressure_margin)},
+  {538, IN_PARAMS(tilt_cylinder.stroke_margin)},
   /* control+adapt_friction kernel of wrist_roll_actuator_control_adapting */
-  s->arg[541] = &s->glue.sensors.q_wrist_roll;
-  s->arg[542] = &s->glue.sensors.dq_wrist_roll;
-  s->arg[543] = &s->buffers.references.dq_r_wrist_roll;
-  s->arg[544] = &s->buffers.references.ddq_r_wrist_roll;
-  s->arg[545] = &s->buffers.wrist_link1.tau_r;
-  s->arg[546] = &s->glue.sensors.p_a_wrist_roll_actuator;
-  s->arg[547] = &s->glue.sensors.p_b_wrist_roll_actuator;
-  s->arg[548] = &s->glue.sensors.p_s;
-  s->arg[549] = &s->glue.sensors.p_t;
-  s->arg[550] = &s->primed;
-  s->arg[551] = &s->wrist_roll_actuator.f_pr_previous;
-  s->arg[552] = &s->wrist_roll_actuator.df_pr_previous;
-  s->arg[553] = &p->wrist_roll_actuator.gear_ratio;
-  s->arg[554] = &p->wrist_roll_actuator.area_a;
-  s->arg[555] = &p->wrist_roll_actuator.area_b;
-  s->arg[556] = &p->wrist_roll_actuator.stroke;
-  s->arg[557] = &p->wrist_roll_actuator.dead_volume_a;
-  s->arg[558] = &p->wrist_roll_actuator.dead_volume_b;
-  s->arg[559] = &p->wrist_roll_actuator.force_gain;
-  s->arg[560] = &p->wrist_roll_actuator.velocity_gain;
-  s->arg[561] = &p->wrist_roll_actuator.friction_smoothing;
-  s->arg[562] = s->wrist_roll_actuator.friction_hat;
-  s->arg[563] = &p->wrist_roll_actuator.friction_adapt;
-  s->arg[564] = p->wrist_roll_actuator.friction_rate_dt;
-  s->arg[565] = p->wrist_roll_actuator.friction_lower;
-  s->arg[566] = p->wrist_roll_actuator.friction_upper;
-  s->arg[568] = &p->wrist_roll_actuator.cylinder_adapt;
-  s->arg[569] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[570] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[571] = p->wrist_roll_actuator.cylinder_upper;
-  s->arg[573] = &p->wrist_roll_actuator.valve_coefficients_adapt;
-  s->arg[574] = p->wrist_roll_actuator.valve_coefficients_rate_dt;
-  s->arg[575] = p->wrist_roll_actuator.valve_coefficients_lower;
-  s->arg[576] = p->wrist_roll_actuator.valve_coefficients_upper;
-  s->arg[577] = &p->wrist_roll_actuator.sample_time;
-  s->arg[578] = &p->wrist_roll_actuator.derivative_filter;
-  s->arg[579] = &p->wrist_roll_actuator.pressure_margin;
-  s->arg[580] = &p->wrist_roll_actuator.stroke_margin;
-  s->res[200] = &s->buffers.wrist_roll_actuator.u;
-  s->res[201] = &s->buffers.wrist_roll_actuator.f_pr;
-  s->res[202] = &s->buffers.wrist_roll_actuator.f_p;
-  s->res[203] = &s->buffers.wrist_roll_actuator.x;
-  s->res[204] = &s->buffers.wrist_roll_actuator.dx_r;
-  s->res[205] = s->buffers.wrist_roll_actuator.flags;
-  s->res[206] = &s->buffers.wrist_roll_actuator.f_pr_next;
-  s->res[207] = &s->buffers.wrist_roll_actuator.df_pr_next;
-  s->res[208] = s->buffers.wrist_roll_actuator.s_friction;
-  s->res[209] = s->buffers.wrist_roll_actuator.s_cylinder;
-  s->res[210] = s->buffers.wrist_roll_actuator.s_valve_coefficients;
-  s->res[211] = s->buffers.wrist_roll_actuator.friction_next;
+  {553, IN_PARAMS(wrist_roll_actuator.gear_ratio)},
+  {554, IN_PARAMS(wrist_roll_actuator.area_a)},
+  {555, IN_PARAMS(wrist_roll_actuator.area_b)},
+  {556, IN_PARAMS(wrist_roll_actuator.stroke)},
+  {557, IN_PARAMS(wrist_roll_actuator.dead_volume_a)},
+  {558, IN_PARAMS(wrist_roll_actuator.dead_volume_b)},
+  {559, IN_PARAMS(wrist_roll_actuator.force_gain)},
+  {560, IN_PARAMS(wrist_roll_actuator.velocity_gain)},
+  {561, IN_PARAMS(wrist_roll_actuator.friction_smoothing)},
+  {563, IN_PARAMS(wrist_roll_actuator.friction_adapt)},
+  {564, IN_PARAMS(wrist_roll_actuator.friction_rate_dt)},
+  {565, IN_PARAMS(wrist_roll_actuator.friction_lower)},
+  {566, IN_PARAMS(wrist_roll_actuator.friction_upper)},
+  {568, IN_PARAMS(wrist_roll_actuator.cylinder_adapt)},
+  {569, IN_PARAMS(wrist_roll_actuator.cylinder_rate_dt)},
+  {570, IN_PARAMS(wrist_roll_actuator.cylinder_lower)},
+  {571, IN_PARAMS(wrist_roll_actuator.cylinder_upper)},
+  {573, IN_PARAMS(wrist_roll_actuator.valve_coefficients_adapt)},
+  {574, IN_PARAMS(wrist_roll_actuator.valve_coefficients_rate_dt)},
+  {575, IN_PARAMS(wrist_roll_actuator.valve_coefficients_lower)},
+  {576, IN_PARAMS(wrist_roll_actuator.valve_coefficients_upper)},
+  {577, IN_PARAMS(wrist_roll_actuator.sample_time)},
+  {578, IN_PARAMS(wrist_roll_actuator.derivative_filter)},
+  {579, IN_PARAMS(wrist_roll_actuator.pressure_margin)},
+  {580, IN_PARAMS(wrist_roll_actuator.stroke_margin)},
   /* control kernel of wrist_roll_actuator_control */
-  s->arg[581] = &s->glue.sensors.q_wrist_roll;
-  s->arg[582] = &s->glue.sensors.dq_wrist_roll;
-  s->arg[583] = &s->buffers.references.dq_r_wrist_roll;
-  s->arg[584] = &s->buffers.references.ddq_r_wrist_roll;
-  s->arg[585] = &s->buffers.wrist_link1.tau_r;
-  s->arg[586] = &s->glue.sensors.p_a_wrist_roll_actuator;
-  s->arg[587] = &s->glue.sensors.p_b_wrist_roll_actuator;
-  s->arg[588] = &s->glue.sensors.p_s;
-  s->arg[589] = &s->glue.sensors.p_t;
-  s->arg[590] = &s->primed;
-  s->arg[591] = &s->wrist_roll_actuator.f_pr_previous;
-  s->arg[592] = &s->wrist_roll_actuator.df_pr_previous;
-  s->arg[593] = &p->wrist_roll_actuator.gear_ratio;
-  s->arg[594] = &p->wrist_roll_actuator.area_a;
-  s->arg[595] = &p->wrist_roll_actuator.area_b;
-  s->arg[596] = &p->wrist_roll_actuator.stroke;
-  s->arg[597] = &p->wrist_roll_actuator.dead_volume_a;
-  s->arg[598] = &p->wrist_roll_actuator.dead_volume_b;
-  s->arg[599] = &p->wrist_roll_actuator.force_gain;
-  s->arg[600] = &p->wrist_roll_actuator.velocity_gain;
-  s->arg[601] = &p->wrist_roll_actuator.friction_smoothing;
-  s->arg[602] = p->wrist_roll_actuator.friction;
-  s->arg[603] = &p->wrist_roll_actuator.friction_adapt;
-  s->arg[604] = p->wrist_roll_actuator.friction_rate_dt;
-  s->arg[605] = p->wrist_roll_actuator.friction_lower;
-  s->arg[606] = p->wrist_roll_actuator.friction_upper;
-  s->arg[608] = &p->wrist_roll_actuator.cylinder_adapt;
-  s->arg[609] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[610] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[611] = p->wrist_roll_actuator.cylinder_upper;
-  s->arg[613] = &p->wrist_roll_actuator.valve_coefficients_adapt;
-  s->arg[614] = p->wrist_roll_actuator.valve_coefficients_rate_dt;
-  s->arg[615] = p->wrist_roll_actuator.valve_coefficients_lower;
-  s->arg[616] = p->wrist_roll_actuator.valve_coefficients_upper;
-  s->arg[617] = &p->wrist_roll_actuator.sample_time;
-  s->arg[618] = &p->wrist_roll_actuator.derivative_filter;
-  s->arg[619] = &p->wrist_roll_actuator.pressure_margin;
-  s->arg[620] = &p->wrist_roll_actuator.stroke_margin;
-  s->res[212] = &s->buffers.wrist_roll_actuator.u;
-  s->res[213] = &s->buffers.wrist_roll_actuator.f_pr;
-  s->res[214] = &s->buffers.wrist_roll_actuator.f_p;
-  s->res[215] = &s->buffers.wrist_roll_actuator.x;
-  s->res[216] = &s->buffers.wrist_roll_actuator.dx_r;
-  s->res[217] = s->buffers.wrist_roll_actuator.flags;
-  s->res[218] = &s->buffers.wrist_roll_actuator.f_pr_next;
-  s->res[219] = &s->buffers.wrist_roll_actuator.df_pr_next;
-  s->res[220] = s->buffers.wrist_roll_actuator.s_friction;
-  s->res[221] = s->buffers.wrist_roll_actuator.s_cylinder;
-  s->res[222] = s->buffers.wrist_roll_actuator.s_valve_coefficients;
+  {593, IN_PARAMS(wrist_roll_actuator.gear_ratio)},
+  {594, IN_PARAMS(wrist_roll_actuator.area_a)},
+  {595, IN_PARAMS(wrist_roll_actuator.area_b)},
+  {596, IN_PARAMS(wrist_roll_actuator.stroke)},
+  {597, IN_PARAMS(wrist_roll_actuator.dead_volume_a)},
+  {598, IN_PARAMS(wrist_roll_actuator.dead_volume_b)},
+  {599, IN_PARAMS(wrist_roll_actuator.force_gain)},
+  {600, IN_PARAMS(wrist_roll_actuator.velocity_gain)},
+  {601, IN_PARAMS(wrist_roll_actuator.friction_smoothing)},
+  {602, IN_PARAMS(wrist_roll_actuator.friction)},
+  {603, IN_PARAMS(wrist_roll_actuator.friction_adapt)},
+  {604, IN_PARAMS(wrist_roll_actuator.friction_rate_dt)},
+  {605, IN_PARAMS(wrist_roll_actuator.friction_lower)},
+  {606, IN_PARAMS(wrist_roll_actuator.friction_upper)},
+  {608, IN_PARAMS(wrist_roll_actuator.cylinder_adapt)},
+  {609, IN_PARAMS(wrist_roll_actuator.cylinder_rate_dt)},
+  {610, IN_PARAMS(wrist_roll_actuator.cylinder_lower)},
+  {611, IN_PARAMS(wrist_roll_actuator.cylinder_upper)},
+  {613, IN_PARAMS(wrist_roll_actuator.valve_coefficients_adapt)},
+  {614, IN_PARAMS(wrist_roll_actuator.valve_coefficients_rate_dt)},
+  {615, IN_PARAMS(wrist_roll_actuator.valve_coefficients_lower)},
+  {616, IN_PARAMS(wrist_roll_actuator.valve_coefficients_upper)},
+  {617, IN_PARAMS(wrist_roll_actuator.sample_time)},
+  {618, IN_PARAMS(wrist_roll_actuator.derivative_filter)},
+  {619, IN_PARAMS(wrist_roll_actuator.pressure_margin)},
+  {620, IN_PARAMS(wrist_roll_actuator.stroke_margin)},
   /* control+adapt_friction kernel of wrist_pitch_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
-  s->arg[621] = &s->glue.sensors.q_wrist_pitch;
-  s->arg[622] = &s->glue.sensors.dq_wrist_pitch;
-  s->arg[623] = &s->buffers.references.dq_r_wrist_pitch;
-  s->arg[624] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->arg[625] = &s->buffers.wrist_link2.tau_r;
-  s->arg[626] = &s->glue.sensors.p_a_wrist_pitch_actuator;
-  s->arg[627] = &s->glue.sensors.p_b_wrist_pitch_actuator;
-  s->arg[628] = &s->glue.sensors.p_s;
-  s->arg[629] = &s->glue.sensors.p_t;
-  s->arg[630] = &s->primed;
-  s->arg[631] = &s->wrist_pitch_actuator.f_pr_previous;
-  s->arg[632] = &s->wrist_pitch_actuator.df_pr_previous;
-  s->arg[633] = &p->wrist_pitch_actuator.gear_ratio;
-  s->arg[634] = &p->wrist_pitch_actuator.area_a;
-  s->arg[635] = &p->wrist_pitch_actuator.area_b;
-  s->arg[636] = &p->wrist_pitch_actuator.stroke;
-  s->arg[637] = &p->wrist_pitch_actuator.dead_volume_a;
-  s->arg[638] = &p->wrist_pitch_actuator.dead_volume_b;
-  s->arg[639] = &p->wrist_pitch_actuator.force_gain;
-  s->arg[640] = &p->wrist_pitch_actuator.velocity_gain;
-  s->arg[641] = &p->wrist_pitch_actuator.friction_smoothing;
-  s->arg[642] = s->wrist_pitch_actuator.friction_hat;
-  s->arg[643] = &p->wrist_pitch_actuator.friction_adapt;
-  s->arg[644] = p->wrist_pitch_actuator.friction_rate_dt;
-  s->arg[645] = p->wrist_pitch_actuator.friction_lower;
-  s->arg[646] = p->wrist_pitch_actuator.friction_upper;
-  s->arg[648] = &p->wrist_pitch_actuator.cylinder_adapt;
-  s->arg[649] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[650] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[651] = p->wrist_pitch_actuator.cylinder_upper;
-  s->arg[653] = &p->wrist_pitch_actuator.valve_coefficients_adapt;
-  s->arg[654] = p->wrist_pitch_actuator.valve_coefficients_rate_dt;
-  s->arg[655] = p->wrist_pitch_actuator.valve_coefficients_lower;
-  s->arg[656] = p->wrist_pitch_actuator.valve_coefficients_upper;
-  s->arg[657] = &p->wrist_pitch_actuator.sample_time;
-  s->arg[658] = &p->wrist_pitch_actuator.derivative_filter;
-  s->arg[659] = &p->wrist_pitch_actuator.pressure_margin;
-  s->arg[660] = &p->wrist_pitch_actuator.stroke_margin;
-  s->res[223] = &s->buffers.wrist_pitch_actuator.u;
-  s->res[224] = &s->buffers.wrist_pitch_actuator.f_pr;
-  s->res[225] = &s->buffers.wrist_pitch_actuator.f_p;
-  s->res[226] = &s->buffers.wrist_pitch_actuator.x;
-  s->res[227] = &s->buffers.wrist_pitch_actuator.dx_r;
-  s->res[228] = s->buffers.wrist_pitch_actuator.flags;
-  s->res[229] = &s->buffers.wrist_pitch_actuator.f_pr_next;
-  s->res[230] = &s->buffers.wrist_pitch_actuator.df_pr_next;
-  s->res[231] = s->buffers.wrist_pitch_actuator.s_friction;
-  s->res[232] = s->buffers.wrist_pitch_actuator.s_cylinder;
-  s->res[233] = s->buffers.wrist_pitch_actuator.s_valve_coefficients;
-  s->res[234] = s->buffers.wrist_pitch_actuator.friction_next;
+  {633, IN_PARAMS(wrist_pitch_actuator.gear_ratio)},
+  {634, IN_PARAMS(wrist_pitch_actuator.area_a)},
+  {635, IN_PARAMS(wrist_pitch_actuator.area_b)},
+  {636, IN_PARAMS(wrist_pitch_actuator.stroke)},
+  {637, IN_PARAMS(wrist_pitch_actuator.dead_volume_a)},
+  {638, IN_PARAMS(wrist_pitch_actuator.dead_volume_b)},
+  {639, IN_PARAMS(wrist_pitch_actuator.force_gain)},
+  {640, IN_PARAMS(wrist_pitch_actuator.velocity_gain)},
+  {641, IN_PARAMS(wrist_pitch_actuator.friction_smoothing)},
+  {643, IN_PARAMS(wrist_pitch_actuator.friction_adapt)},
+  {644, IN_PARAMS(wrist_pitch_actuator.friction_rate_dt)},
+  {645, IN_PARAMS(wrist_pitch_actuator.friction_lower)},
+  {646, IN_PARAMS(wrist_pitch_actuator.friction_upper)},
+  {648, IN_PARAMS(wrist_pitch_actuator.cylinder_adapt)},
+  {649, IN_PARAMS(wrist_pitch_actuator.cylinder_rate_dt)},
+  {650, IN_PARAMS(wrist_pitch_actuator.cylinder_lower)},
+  {651, IN_PARAMS(wrist_pitch_actuator.cylinder_upper)},
+  {653, IN_PARAMS(wrist_pitch_actuator.valve_coefficients_adapt)},
+  {654, IN_PARAMS(wrist_pitch_actuator.valve_coefficients_rate_dt)},
+  {655, IN_PARAMS(wrist_pitch_actuator.valve_coefficients_lower)},
+  {656, IN_PARAMS(wrist_pitch_actuator.valve_coefficients_upper)},
+  {657, IN_PARAMS(wrist_pitch_actuator.sample_time)},
+  {658, IN_PARAMS(wrist_pitch_actuator.derivative_filter)},
+  {659, IN_PARAMS(wrist_pitch_actuator.pressure_margin)},
+  {660, IN_PARAMS(wrist_pitch_actuator.stroke_margin)},
   /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[661] = &s->glue.sensors.q_wrist_pitch;
-  s->arg[662] = &s->glue.sensors.dq_wrist_pitch;
-  s->arg[663] = &s->buffers.references.dq_r_wrist_pitch;
-  s->arg[664] = &s->buffers.references.ddq_r_wrist_pitch;
-  s->arg[665] = &s->buffers.wrist_link2.tau_r;
-  s->arg[666] = &s->glue.sensors.p_a_wrist_pitch_actuator;
-  s->arg[667] = &s->glue.sensors.p_b_wrist_pitch_actuator;
-  s->arg[668] = &s->glue.sensors.p_s;
-  s->arg[669] = &s->glue.sensors.p_t;
-  s->arg[670] = &s->primed;
-  s->arg[671] = &s->wrist_pitch_actuator.f_pr_previous;
-  s->arg[672] = &s->wrist_pitch_actuator.df_pr_previous;
-  s->arg[673] = &p->wrist_pitch_actuator.gear_ratio;
-  s->arg[674] = &p->wrist_pitch_actuator.area_a;
-  s->arg[675] = &p->wrist_pitch_actuator.area_b;
-  s->arg[676] = &p->wrist_pitch_actuator.stroke;
-  s->arg[677] = &p->wrist_pitch_actuator.dead_volume_a;
-  s->arg[678] = &p->wrist_pitch_actuator.dead_volume_b;
-  s->arg[679] = &p->wrist_pitch_actuator.force_gain;
-  s->arg[680] = &p->wrist_pitch_actuator.velocity_gain;
-  s->arg[681] = &p->wrist_pitch_actuator.friction_smoothing;
-  s->arg[682] = p->wrist_pitch_actuator.friction;
-  s->arg[683] = &p->wrist_pitch_actuator.friction_adapt;
-  s->arg[684] = p->wrist_pitch_actuator.friction_rate_dt;
-  s->arg[685] = p->wrist_pitch_actuator.friction_lower;
-  s->arg[686] = p->wrist_pitch_actuator.friction_upper;
-  s->arg[688] = &p->wrist_pitch_actuator.cylinder_adapt;
-  s->arg[689] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[690] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[691] = p->wrist_pitch_actuator.cylinder_upper;
-  s->arg[693] = &p->wrist_pitch_actuator.valve_coefficients_adapt;
-  s->arg[694] = p->wrist_pitch_actuator.valve_coefficients_rate_dt;
-  s->arg[695] = p->wrist_pitch_actuator.valve_coefficients_lower;
-  s->arg[696] = p->wrist_pitch_actuator.valve_coefficients_upper;
-  s->arg[697] = &p->wrist_pitch_actuator.sample_time;
-  s->arg[698] = &p->wrist_pitch_actuator.derivative_filter;
-  s->arg[699] = &p->wrist_pitch_actuator.pressure_margin;
-  s->arg[700] = &p->wrist_pitch_actuator.stroke_margin;
-  s->res[235] = &s->buffers.wrist_pitch_actuator.u;
-  s->res[236] = &s->buffers.wrist_pitch_actuator.f_pr;
-  s->res[237] = &s->buffers.wrist_pitch_actuator.f_p;
-  s->res[238] = &s->buffers.wrist_pitch_actuator.x;
-  s->res[239] = &s->buffers.wrist_pitch_actuator.dx_r;
-  s->res[240] = s->buffers.wrist_pitch_actuator.flags;
-  s->res[241] = &s->buffers.wrist_pitch_actuator.f_pr_next;
-  s->res[242] = &s->buffers.wrist_pitch_actuator.df_pr_next;
-  s->res[243] = s->buffers.wrist_pitch_actuator.s_friction;
-  s->res[244] = s->buffers.wrist_pitch_actuator.s_cylinder;
-  s->res[245] = s->buffers.wrist_pitch_actuator.s_valve_coefficients;
+  {673, IN_PARAMS(wrist_pitch_actuator.gear_ratio)},
+  {674, IN_PARAMS(wrist_pitch_actuator.area_a)},
+  {675, IN_PARAMS(wrist_pitch_actuator.area_b)},
+  {676, IN_PARAMS(wrist_pitch_actuator.stroke)},
+  {677, IN_PARAMS(wrist_pitch_actuator.dead_volume_a)},
+  {678, IN_PARAMS(wrist_pitch_actuator.dead_volume_b)},
+  {679, IN_PARAMS(wrist_pitch_actuator.force_gain)},
+  {680, IN_PARAMS(wrist_pitch_actuator.velocity_gain)},
+  {681, IN_PARAMS(wrist_pitch_actuator.friction_smoothing)},
+  {682, IN_PARAMS(wrist_pitch_actuator.friction)},
+  {683, IN_PARAMS(wrist_pitch_actuator.friction_adapt)},
+  {684, IN_PARAMS(wrist_pitch_actuator.friction_rate_dt)},
+  {685, IN_PARAMS(wrist_pitch_actuator.friction_lower)},
+  {686, IN_PARAMS(wrist_pitch_actuator.friction_upper)},
+  {688, IN_PARAMS(wrist_pitch_actuator.cylinder_adapt)},
+  {689, IN_PARAMS(wrist_pitch_actuator.cylinder_rate_dt)},
+  {690, IN_PARAMS(wrist_pitch_actuator.cylinder_lower)},
+  {691, IN_PARAMS(wrist_pitch_actuator.cylinder_upper)},
+  {693, IN_PARAMS(wrist_pitch_actuator.valve_coefficients_adapt)},
+  {694, IN_PARAMS(wrist_pitch_actuator.valve_coefficients_rate_dt)},
+  {695, IN_PARAMS(wrist_pitch_actuator.valve_coefficients_lower)},
+  {696, IN_PARAMS(wrist_pitch_actuator.valve_coefficients_upper)},
+  {697, IN_PARAMS(wrist_pitch_actuator.sample_time)},
+  {698, IN_PARAMS(wrist_pitch_actuator.derivative_filter)},
+  {699, IN_PARAMS(wrist_pitch_actuator.pressure_margin)},
+  {700, IN_PARAMS(wrist_pitch_actuator.stroke_margin)},
   /* control+adapt_friction kernel of wrist_rotate_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
-  s->arg[701] = &s->glue.sensors.q_wrist_rotate;
-  s->arg[702] = &s->glue.sensors.dq_wrist_rotate;
-  s->arg[703] = &s->buffers.references.dq_r_wrist_rotate;
-  s->arg[704] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->arg[705] = &s->buffers.wrist_link3.tau_r;
-  s->arg[706] = &s->glue.sensors.p_a_wrist_rotate_actuator;
-  s->arg[707] = &s->glue.sensors.p_b_wrist_rotate_actuator;
-  s->arg[708] = &s->glue.sensors.p_s;
-  s->arg[709] = &s->glue.sensors.p_t;
-  s->arg[710] = &s->primed;
-  s->arg[711] = &s->wrist_rotate_actuator.f_pr_previous;
-  s->arg[712] = &s->wrist_rotate_actuator.df_pr_previous;
-  s->arg[713] = &p->wrist_rotate_actuator.gear_ratio;
-  s->arg[714] = &p->wrist_rotate_actuator.area_a;
-  s->arg[715] = &p->wrist_rotate_actuator.area_b;
-  s->arg[716] = &p->wrist_rotate_actuator.stroke;
-  s->arg[717] = &p->wrist_rotate_actuator.dead_volume_a;
-  s->arg[718] = &p->wrist_rotate_actuator.dead_volume_b;
-  s->arg[719] = &p->wrist_rotate_actuator.force_gain;
-  s->arg[720] = &p->wrist_rotate_actuator.velocity_gain;
-  s->arg[721] = &p->wrist_rotate_actuator.friction_smoothing;
-  s->arg[722] = s->wrist_rotate_actuator.friction_hat;
-  s->arg[723] = &p->wrist_rotate_actuator.friction_adapt;
-  s->arg[724] = p->wrist_rotate_actuator.friction_rate_dt;
-  s->arg[725] = p->wrist_rotate_actuator.friction_lower;
-  s->arg[726] = p->wrist_rotate_actuator.friction_upper;
-  s->arg[728] = &p->wrist_rotate_actuator.cylinder_adapt;
-  s->arg[729] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[730] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[731] = p->wrist_rotate_actuator.cylinder_upper;
-  s->arg[733] = &p->wrist_rotate_actuator.valve_coefficients_adapt;
-  s->arg[734] = p->wrist_rotate_actuator.valve_coefficients_rate_dt;
-  s->arg[735] = p->wrist_rotate_actuator.valve_coefficients_lower;
-  s->arg[736] = p->wrist_rotate_actuator.valve_coefficients_upper;
-  s->arg[737] = &p->wrist_rotate_actuator.sample_time;
-  s->arg[738] = &p->wrist_rotate_actuator.derivative_filter;
-  s->arg[739] = &p->wrist_rotate_actuator.pressure_margin;
-  s->arg[740] = &p->wrist_rotate_actuator.stroke_margin;
-  s->res[246] = &s->buffers.wrist_rotate_actuator.u;
-  s->res[247] = &s->buffers.wrist_rotate_actuator.f_pr;
-  s->res[248] = &s->buffers.wrist_rotate_actuator.f_p;
-  s->res[249] = &s->buffers.wrist_rotate_actuator.x;
-  s->res[250] = &s->buffers.wrist_rotate_actuator.dx_r;
-  s->res[251] = s->buffers.wrist_rotate_actuator.flags;
-  s->res[252] = &s->buffers.wrist_rotate_actuator.f_pr_next;
-  s->res[253] = &s->buffers.wrist_rotate_actuator.df_pr_next;
-  s->res[254] = s->buffers.wrist_rotate_actuator.s_friction;
-  s->res[255] = s->buffers.wrist_rotate_actuator.s_cylinder;
-  s->res[256] = s->buffers.wrist_rotate_actuator.s_valve_coefficients;
-  s->res[257] = s->buffers.wrist_rotate_actuator.friction_next;
+  {713, IN_PARAMS(wrist_rotate_actuator.gear_ratio)},
+  {714, IN_PARAMS(wrist_rotate_actuator.area_a)},
+  {715, IN_PARAMS(wrist_rotate_actuator.area_b)},
+  {716, IN_PARAMS(wrist_rotate_actuator.stroke)},
+  {717, IN_PARAMS(wrist_rotate_actuator.dead_volume_a)},
+  {718, IN_PARAMS(wrist_rotate_actuator.dead_volume_b)},
+  {719, IN_PARAMS(wrist_rotate_actuator.force_gain)},
+  {720, IN_PARAMS(wrist_rotate_actuator.velocity_gain)},
+  {721, IN_PARAMS(wrist_rotate_actuator.friction_smoothing)},
+  {723, IN_PARAMS(wrist_rotate_actuator.friction_adapt)},
+  {724, IN_PARAMS(wrist_rotate_actuator.friction_rate_dt)},
+  {725, IN_PARAMS(wrist_rotate_actuator.friction_lower)},
+  {726, IN_PARAMS(wrist_rotate_actuator.friction_upper)},
+  {728, IN_PARAMS(wrist_rotate_actuator.cylinder_adapt)},
+  {729, IN_PARAMS(wrist_rotate_actuator.cylinder_rate_dt)},
+  {730, IN_PARAMS(wrist_rotate_actuator.cylinder_lower)},
+  {731, IN_PARAMS(wrist_rotate_actuator.cylinder_upper)},
+  {733, IN_PARAMS(wrist_rotate_actuator.valve_coefficients_adapt)},
+  {734, IN_PARAMS(wrist_rotate_actuator.valve_coefficients_rate_dt)},
+  {735, IN_PARAMS(wrist_rotate_actuator.valve_coefficients_lower)},
+  {736, IN_PARAMS(wrist_rotate_actuator.valve_coefficients_upper)},
+  {737, IN_PARAMS(wrist_rotate_actuator.sample_time)},
+  {738, IN_PARAMS(wrist_rotate_actuator.derivative_filter)},
+  {739, IN_PARAMS(wrist_rotate_actuator.pressure_margin)},
+  {740, IN_PARAMS(wrist_rotate_actuator.stroke_margin)},
   /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  s->arg[741] = &s->glue.sensors.q_wrist_rotate;
-  s->arg[742] = &s->glue.sensors.dq_wrist_rotate;
-  s->arg[743] = &s->buffers.references.dq_r_wrist_rotate;
-  s->arg[744] = &s->buffers.references.ddq_r_wrist_rotate;
-  s->arg[745] = &s->buffers.wrist_link3.tau_r;
-  s->arg[746] = &s->glue.sensors.p_a_wrist_rotate_actuator;
-  s->arg[747] = &s->glue.sensors.p_b_wrist_rotate_actuator;
-  s->arg[748] = &s->glue.sensors.p_s;
-  s->arg[749] = &s->glue.sensors.p_t;
-  s->arg[750] = &s->primed;
-  s->arg[751] = &s->wrist_rotate_actuator.f_pr_previous;
-  s->arg[752] = &s->wrist_rotate_actuator.df_pr_previous;
-  s->arg[753] = &p->wrist_rotate_actuator.gear_ratio;
-  s->arg[754] = &p->wrist_rotate_actuator.area_a;
-  s->arg[755] = &p->wrist_rotate_actuator.area_b;
-  s->arg[756] = &p->wrist_rotate_actuator.stroke;
-  s->arg[757] = &p->wrist_rotate_actuator.dead_volume_a;
-  s->arg[758] = &p->wrist_rotate_actuator.dead_volume_b;
-  s->arg[759] = &p->wrist_rotate_actuator.force_gain;
-  s->arg[760] = &p->wrist_rotate_actuator.velocity_gain;
-  s->arg[761] = &p->wrist_rotate_actuator.friction_smoothing;
-  s->arg[762] = p->wrist_rotate_actuator.friction;
-  s->arg[763] = &p->wrist_rotate_actuator.friction_adapt;
-  s->arg[764] = p->wrist_rotate_actuator.friction_rate_dt;
-  s->arg[765] = p->wrist_rotate_actuator.friction_lower;
-  s->arg[766] = p->wrist_rotate_actuator.friction_upper;
-  s->arg[768] = &p->wrist_rotate_actuator.cylinder_adapt;
-  s->arg[769] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[770] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[771] = p->wrist_rotate_actuator.cylinder_upper;
-  s->arg[773] = &p->wrist_rotate_actuator.valve_coefficients_adapt;
-  s->arg[774] = p->wrist_rotate_actuator.valve_coefficients_rate_dt;
-  s->arg[775] = p->wrist_rotate_actuator.valve_coefficients_lower;
-  s->arg[776] = p->wrist_rotate_actuator.valve_coefficients_upper;
-  s->arg[777] = &p->wrist_rotate_actuator.sample_time;
-  s->arg[778] = &p->wrist_rotate_actuator.derivative_filter;
-  s->arg[779] = &p->wrist_rotate_actuator.pressure_margin;
-  s->arg[780] = &p->wrist_rotate_actuator.stroke_margin;
-  s->res[258] = &s->buffers.wrist_rotate_actuator.u;
-  s->res[259] = &s->buffers.wrist_rotate_actuator.f_pr;
-  s->res[260] = &s->buffers.wrist_rotate_actuator.f_p;
-  s->res[261] = &s->buffers.wrist_rotate_actuator.x;
-  s->res[262] = &s->buffers.wrist_rotate_actuator.dx_r;
-  s->res[263] = s->buffers.wrist_rotate_actuator.flags;
-  s->res[264] = &s->buffers.wrist_rotate_actuator.f_pr_next;
-  s->res[265] = &s->buffers.wrist_rotate_actuator.df_pr_next;
-  s->res[266] = s->buffers.wrist_rotate_actuator.s_friction;
-  s->res[267] = s->buffers.wrist_rotate_actuator.s_cylinder;
-  s->res[268] = s->buffers.wrist_rotate_actuator.s_valve_coefficients;
+  {753, IN_PARAMS(wrist_rotate_actuator.gear_ratio)},
+  {754, IN_PARAMS(wrist_rotate_actuator.area_a)},
+  {755, IN_PARAMS(wrist_rotate_actuator.area_b)},
+  {756, IN_PARAMS(wrist_rotate_actuator.stroke)},
+  {757, IN_PARAMS(wrist_rotate_actuator.dead_volume_a)},
+  {758, IN_PARAMS(wrist_rotate_actuator.dead_volume_b)},
+  {759, IN_PARAMS(wrist_rotate_actuator.force_gain)},
+  {760, IN_PARAMS(wrist_rotate_actuator.velocity_gain)},
+  {761, IN_PARAMS(wrist_rotate_actuator.friction_smoothing)},
+  {762, IN_PARAMS(wrist_rotate_actuator.friction)},
+  {763, IN_PARAMS(wrist_rotate_actuator.friction_adapt)},
+  {764, IN_PARAMS(wrist_rotate_actuator.friction_rate_dt)},
+  {765, IN_PARAMS(wrist_rotate_actuator.friction_lower)},
+  {766, IN_PARAMS(wrist_rotate_actuator.friction_upper)},
+  {768, IN_PARAMS(wrist_rotate_actuator.cylinder_adapt)},
+  {769, IN_PARAMS(wrist_rotate_actuator.cylinder_rate_dt)},
+  {770, IN_PARAMS(wrist_rotate_actuator.cylinder_lower)},
+  {771, IN_PARAMS(wrist_rotate_actuator.cylinder_upper)},
+  {773, IN_PARAMS(wrist_rotate_actuator.valve_coefficients_adapt)},
+  {774, IN_PARAMS(wrist_rotate_actuator.valve_coefficients_rate_dt)},
+  {775, IN_PARAMS(wrist_rotate_actuator.valve_coefficients_lower)},
+  {776, IN_PARAMS(wrist_rotate_actuator.valve_coefficients_upper)},
+  {777, IN_PARAMS(wrist_rotate_actuator.sample_time)},
+  {778, IN_PARAMS(wrist_rotate_actuator.derivative_filter)},
+  {779, IN_PARAMS(wrist_rotate_actuator.pressure_margin)},
+  {780, IN_PARAMS(wrist_rotate_actuator.stroke_margin)},
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  s->arg[782] = s->buffers.slew_actuator.s_cylinder;
-  s->arg[783] = p->slew_actuator.cylinder_rate_dt;
-  s->arg[784] = p->slew_actuator.cylinder_lower;
-  s->arg[785] = p->slew_actuator.cylinder_upper;
-  s->res[269] = s->buffers.slew_actuator.cylinder_next;
+  {783, IN_PARAMS(slew_actuator.cylinder_rate_dt)},
+  {784, IN_PARAMS(slew_actuator.cylinder_lower)},
+  {785, IN_PARAMS(slew_actuator.cylinder_upper)},
   /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[787] = s->buffers.slew_actuator.s_valve_coefficients;
-  s->arg[788] = p->slew_actuator.valve_coefficients_rate_dt;
-  s->arg[789] = p->slew_actuator.valve_coefficients_lower;
-  s->arg[790] = p->slew_actuator.valve_coefficients_upper;
-  s->res[270] = s->buffers.slew_actuator.valve_coefficients_next;
+  {788, IN_PARAMS(slew_actuator.valve_coefficients_rate_dt)},
+  {789, IN_PARAMS(slew_actuator.valve_coefficients_lower)},
+  {790, IN_PARAMS(slew_actuator.valve_coefficients_upper)},
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[792] = s->buffers.lift_cylinder.s_cylinder;
-  s->arg[793] = p->lift_cylinder.cylinder_rate_dt;
-  s->arg[794] = p->lift_cylinder.cylinder_lower;
-  s->arg[795] = p->lift_cylinder.cylinder_upper;
-  s->res[271] = s->buffers.lift_cylinder.cylinder_next;
+  {793, IN_PARAMS(lift_cylinder.cylinder_rate_dt)},
+  {794, IN_PARAMS(lift_cylinder.cylinder_lower)},
+  {795, IN_PARAMS(lift_cylinder.cylinder_upper)},
   /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[797] = s->buffers.lift_cylinder.s_valve_coefficients;
-  s->arg[798] = p->lift_cylinder.valve_coefficients_rate_dt;
-  s->arg[799] = p->lift_cylinder.valve_coefficients_lower;
-  s->arg[800] = p->lift_cylinder.valve_coefficients_upper;
-  s->res[272] = s->buffers.lift_cylinder.valve_coefficients_next;
+  {798, IN_PARAMS(lift_cylinder.valve_coefficients_rate_dt)},
+  {799, IN_PARAMS(lift_cylinder.valve_coefficients_lower)},
+  {800, IN_PARAMS(lift_cylinder.valve_coefficients_upper)},
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[802] = s->buffers.tilt_cylinder.s_cylinder;
-  s->arg[803] = p->tilt_cylinder.cylinder_rate_dt;
-  s->arg[804] = p->tilt_cylinder.cylinder_lower;
-  s->arg[805] = p->tilt_cylinder.cylinder_upper;
-  s->res[273] = s->buffers.tilt_cylinder.cylinder_next;
+  {803, IN_PARAMS(tilt_cylinder.cylinder_rate_dt)},
+  {804, IN_PARAMS(tilt_cylinder.cylinder_lower)},
+  {805, IN_PARAMS(tilt_cylinder.cylinder_upper)},
   /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[807] = s->buffers.tilt_cylinder.s_valve_coefficients;
-  s->arg[808] = p->tilt_cylinder.valve_coefficients_rate_dt;
-  s->arg[809] = p->tilt_cylinder.valve_coefficients_lower;
-  s->arg[810] = p->tilt_cylinder.valve_coefficients_upper;
-  s->res[274] = s->buffers.tilt_cylinder.valve_coefficients_next;
+  {808, IN_PARAMS(tilt_cylinder.valve_coefficients_rate_dt)},
+  {809, IN_PARAMS(tilt_cylinder.valve_coefficients_lower)},
+  {810, IN_PARAMS(tilt_cylinder.valve_coefficients_upper)},
   /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[812] = s->buffers.wrist_roll_actuator.s_cylinder;
-  s->arg[813] = p->wrist_roll_actuator.cylinder_rate_dt;
-  s->arg[814] = p->wrist_roll_actuator.cylinder_lower;
-  s->arg[815] = p->wrist_roll_actuator.cylinder_upper;
-  s->res[275] = s->buffers.wrist_roll_actuator.cylinder_next;
+  {813, IN_PARAMS(wrist_roll_actuator.cylinder_rate_dt)},
+  {814, IN_PARAMS(wrist_roll_actuator.cylinder_lower)},
+  {815, IN_PARAMS(wrist_roll_actuator.cylinder_upper)},
   /* adapt_valve_coefficients kernel of wrist_roll_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[817] = s->buffers.wrist_roll_actuator.s_valve_coefficients;
-  s->arg[818] = p->wrist_roll_actuator.valve_coefficients_rate_dt;
-  s->arg[819] = p->wrist_roll_actuator.valve_coefficients_lower;
-  s->arg[820] = p->wrist_roll_actuator.valve_coefficients_upper;
-  s->res[276] = s->buffers.wrist_roll_actuator.valve_coefficients_next;
+  {818, IN_PARAMS(wrist_roll_actuator.valve_coefficients_rate_dt)},
+  {819, IN_PARAMS(wrist_roll_actuator.valve_coefficients_lower)},
+  {820, IN_PARAMS(wrist_roll_actuator.valve_coefficients_upper)},
   /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[822] = s->buffers.wrist_pitch_actuator.s_cylinder;
-  s->arg[823] = p->wrist_pitch_actuator.cylinder_rate_dt;
-  s->arg[824] = p->wrist_pitch_actuator.cylinder_lower;
-  s->arg[825] = p->wrist_pitch_actuator.cylinder_upper;
-  s->res[277] = s->buffers.wrist_pitch_actuator.cylinder_next;
+  {823, IN_PARAMS(wrist_pitch_actuator.cylinder_rate_dt)},
+  {824, IN_PARAMS(wrist_pitch_actuator.cylinder_lower)},
+  {825, IN_PARAMS(wrist_pitch_actuator.cylinder_upper)},
   /* adapt_valve_coefficients kernel of wrist_pitch_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[827] = s->buffers.wrist_pitch_actuator.s_valve_coefficients;
-  s->arg[828] = p->wrist_pitch_actuator.valve_coefficients_rate_dt;
-  s->arg[829] = p->wrist_pitch_actuator.valve_coefficients_lower;
-  s->arg[830] = p->wrist_pitch_actuator.valve_coefficients_upper;
-  s->res[278] = s->buffers.wrist_pitch_actuator.valve_coefficients_next;
+  {828, IN_PARAMS(wrist_pitch_actuator.valve_coefficients_rate_dt)},
+  {829, IN_PARAMS(wrist_pitch_actuator.valve_coefficients_lower)},
+  {830, IN_PARAMS(wrist_pitch_actuator.valve_coefficients_upper)},
   /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  s->arg[832] = s->buffers.wrist_rotate_actuator.s_cylinder;
-  s->arg[833] = p->wrist_rotate_actuator.cylinder_rate_dt;
-  s->arg[834] = p->wrist_rotate_actuator.cylinder_lower;
-  s->arg[835] = p->wrist_rotate_actuator.cylinder_upper;
-  s->res[279] = s->buffers.wrist_rotate_actuator.cylinder_next;
+  {833, IN_PARAMS(wrist_rotate_actuator.cylinder_rate_dt)},
+  {834, IN_PARAMS(wrist_rotate_actuator.cylinder_lower)},
+  {835, IN_PARAMS(wrist_rotate_actuator.cylinder_upper)},
   /* adapt_valve_coefficients kernel of wrist_rotate_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  s->arg[837] = s->buffers.wrist_rotate_actuator.s_valve_coefficients;
-  s->arg[838] = p->wrist_rotate_actuator.valve_coefficients_rate_dt;
-  s->arg[839] = p->wrist_rotate_actuator.valve_coefficients_lower;
-  s->arg[840] = p->wrist_rotate_actuator.valve_coefficients_upper;
-  s->res[280] = s->buffers.wrist_rotate_actuator.valve_coefficients_next;
+  {838, IN_PARAMS(wrist_rotate_actuator.valve_coefficients_rate_dt)},
+  {839, IN_PARAMS(wrist_rotate_actuator.valve_coefficients_lower)},
+  {840, IN_PARAMS(wrist_rotate_actuator.valve_coefficients_upper)},
+};
+static const struct pointer_binding arg_in_state[330] = { /* s->arg into the state */
+  /* reference kernel of references_slew */
+  {1, IN_STATE(glue.sensors.q_slew)},
+  {2, IN_STATE(glue.sensors.dq_slew)},
+  {3, IN_STATE(glue.references.q_d_slew)},
+  {4, IN_STATE(glue.references.dq_d_slew)},
+  {5, IN_STATE(glue.references.ddq_d_slew)},
+  /* reference kernel of references_lift, running references_slew's code (identical C) */
+  {7, IN_STATE(glue.sensors.q_lift)},
+  {8, IN_STATE(glue.sensors.dq_lift)},
+  {9, IN_STATE(glue.references.q_d_lift)},
+  {10, IN_STATE(glue.references.dq_d_lift)},
+  {11, IN_STATE(glue.references.ddq_d_lift)},
+  /* reference kernel of references_tilt, running references_slew's code (identical C) */
+  {13, IN_STATE(glue.sensors.q_tilt)},
+  {14, IN_STATE(glue.sensors.dq_tilt)},
+  {15, IN_STATE(glue.references.q_d_tilt)},
+  {16, IN_STATE(glue.references.dq_d_tilt)},
+  {17, IN_STATE(glue.references.ddq_d_tilt)},
+  /* reference kernel of references_wrist_roll_backlash */
+  {19, IN_STATE(glue.sensors.q_wrist_roll)},
+  {20, IN_STATE(glue.sensors.dq_wrist_roll)},
+  {21, IN_STATE(glue.references.q_d_wrist_roll)},
+  {22, IN_STATE(glue.references.dq_d_wrist_roll)},
+  {23, IN_STATE(glue.references.ddq_d_wrist_roll)},
+  /* reference kernel of references_wrist_pitch_backlash, running references_wrist_roll_backlash's code (identical C) */
+  {31, IN_STATE(glue.sensors.q_wrist_pitch)},
+  {32, IN_STATE(glue.sensors.dq_wrist_pitch)},
+  {33, IN_STATE(glue.references.q_d_wrist_pitch)},
+  {34, IN_STATE(glue.references.dq_d_wrist_pitch)},
+  {35, IN_STATE(glue.references.ddq_d_wrist_pitch)},
+  /* reference kernel of references_wrist_rotate_backlash, running references_wrist_roll_backlash's code (identical C) */
+  {43, IN_STATE(glue.sensors.q_wrist_rotate)},
+  {44, IN_STATE(glue.sensors.dq_wrist_rotate)},
+  {45, IN_STATE(glue.references.q_d_wrist_rotate)},
+  {46, IN_STATE(glue.references.dq_d_wrist_rotate)},
+  {47, IN_STATE(glue.references.ddq_d_wrist_rotate)},
+  /* forward+adapt kernel of column_forward_folded_adapting */
+  {55, IN_STATE(buffers.base.V)},
+  {56, IN_STATE(buffers.base.V_r)},
+  {57, IN_STATE(buffers.base.dV_r)},
+  {58, IN_STATE(buffers.base.g_up)},
+  {59, IN_STATE(glue.sensors.q_slew)},
+  {60, IN_STATE(glue.sensors.dq_slew)},
+  {61, IN_STATE(buffers.references.dq_r_slew)},
+  {62, IN_STATE(buffers.references.ddq_r_slew)},
+  {66, IN_STATE(column.theta_hat)},
+  /* forward kernel of column_forward_folded */
+  {70, IN_STATE(buffers.base.V)},
+  {71, IN_STATE(buffers.base.V_r)},
+  {72, IN_STATE(buffers.base.dV_r)},
+  {73, IN_STATE(buffers.base.g_up)},
+  {74, IN_STATE(glue.sensors.q_slew)},
+  {75, IN_STATE(glue.sensors.dq_slew)},
+  {76, IN_STATE(buffers.references.dq_r_slew)},
+  {77, IN_STATE(buffers.references.ddq_r_slew)},
+  /* forward+adapt kernel of lift_boom_forward_adapting */
+  {82, IN_STATE(buffers.column.V)},
+  {83, IN_STATE(buffers.column.V_r)},
+  {84, IN_STATE(buffers.column.dV_r)},
+  {85, IN_STATE(buffers.column.g_up)},
+  {86, IN_STATE(glue.sensors.q_lift)},
+  {87, IN_STATE(glue.sensors.dq_lift)},
+  {88, IN_STATE(buffers.references.dq_r_lift)},
+  {89, IN_STATE(buffers.references.ddq_r_lift)},
+  {93, IN_STATE(lift_boom.theta_hat)},
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  {97, IN_STATE(buffers.column.V)},
+  {98, IN_STATE(buffers.column.V_r)},
+  {99, IN_STATE(buffers.column.dV_r)},
+  {100, IN_STATE(buffers.column.g_up)},
+  {101, IN_STATE(glue.sensors.q_lift)},
+  {102, IN_STATE(glue.sensors.dq_lift)},
+  {103, IN_STATE(buffers.references.dq_r_lift)},
+  {104, IN_STATE(buffers.references.ddq_r_lift)},
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  {109, IN_STATE(buffers.lift_boom.V)},
+  {110, IN_STATE(buffers.lift_boom.V_r)},
+  {111, IN_STATE(buffers.lift_boom.dV_r)},
+  {112, IN_STATE(buffers.lift_boom.g_up)},
+  {113, IN_STATE(glue.sensors.q_tilt)},
+  {114, IN_STATE(glue.sensors.dq_tilt)},
+  {115, IN_STATE(buffers.references.dq_r_tilt)},
+  {116, IN_STATE(buffers.references.ddq_r_tilt)},
+  {120, IN_STATE(tilt_boom.theta_hat)},
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  {124, IN_STATE(buffers.lift_boom.V)},
+  {125, IN_STATE(buffers.lift_boom.V_r)},
+  {126, IN_STATE(buffers.lift_boom.dV_r)},
+  {127, IN_STATE(buffers.lift_boom.g_up)},
+  {128, IN_STATE(glue.sensors.q_tilt)},
+  {129, IN_STATE(glue.sensors.dq_tilt)},
+  {130, IN_STATE(buffers.references.dq_r_tilt)},
+  {131, IN_STATE(buffers.references.ddq_r_tilt)},
+  /* forward+adapt kernel of wrist_link1_forward_adapting */
+  {136, IN_STATE(buffers.tilt_boom.V)},
+  {137, IN_STATE(buffers.tilt_boom.V_r)},
+  {138, IN_STATE(buffers.tilt_boom.dV_r)},
+  {139, IN_STATE(buffers.tilt_boom.g_up)},
+  {140, IN_STATE(glue.sensors.q_wrist_roll)},
+  {141, IN_STATE(glue.sensors.dq_wrist_roll)},
+  {142, IN_STATE(buffers.references.dq_r_wrist_roll)},
+  {143, IN_STATE(buffers.references.ddq_r_wrist_roll)},
+  {147, IN_STATE(wrist_link1.theta_hat)},
+  /* forward kernel of wrist_link1_forward */
+  {151, IN_STATE(buffers.tilt_boom.V)},
+  {152, IN_STATE(buffers.tilt_boom.V_r)},
+  {153, IN_STATE(buffers.tilt_boom.dV_r)},
+  {154, IN_STATE(buffers.tilt_boom.g_up)},
+  {155, IN_STATE(glue.sensors.q_wrist_roll)},
+  {156, IN_STATE(glue.sensors.dq_wrist_roll)},
+  {157, IN_STATE(buffers.references.dq_r_wrist_roll)},
+  {158, IN_STATE(buffers.references.ddq_r_wrist_roll)},
+  /* forward+adapt kernel of wrist_link2_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  {163, IN_STATE(buffers.wrist_link1.V)},
+  {164, IN_STATE(buffers.wrist_link1.V_r)},
+  {165, IN_STATE(buffers.wrist_link1.dV_r)},
+  {166, IN_STATE(buffers.wrist_link1.g_up)},
+  {167, IN_STATE(glue.sensors.q_wrist_pitch)},
+  {168, IN_STATE(glue.sensors.dq_wrist_pitch)},
+  {169, IN_STATE(buffers.references.dq_r_wrist_pitch)},
+  {170, IN_STATE(buffers.references.ddq_r_wrist_pitch)},
+  {174, IN_STATE(wrist_link2.theta_hat)},
+  /* forward kernel of wrist_link2_forward, running column_forward's code (identical C) */
+  {178, IN_STATE(buffers.wrist_link1.V)},
+  {179, IN_STATE(buffers.wrist_link1.V_r)},
+  {180, IN_STATE(buffers.wrist_link1.dV_r)},
+  {181, IN_STATE(buffers.wrist_link1.g_up)},
+  {182, IN_STATE(glue.sensors.q_wrist_pitch)},
+  {183, IN_STATE(glue.sensors.dq_wrist_pitch)},
+  {184, IN_STATE(buffers.references.dq_r_wrist_pitch)},
+  {185, IN_STATE(buffers.references.ddq_r_wrist_pitch)},
+  /* forward+adapt kernel of wrist_link3_forward_adapting, running wrist_link1_forward_adapting's code (identical C) */
+  {190, IN_STATE(buffers.wrist_link2.V)},
+  {191, IN_STATE(buffers.wrist_link2.V_r)},
+  {192, IN_STATE(buffers.wrist_link2.dV_r)},
+  {193, IN_STATE(buffers.wrist_link2.g_up)},
+  {194, IN_STATE(glue.sensors.q_wrist_rotate)},
+  {195, IN_STATE(glue.sensors.dq_wrist_rotate)},
+  {196, IN_STATE(buffers.references.dq_r_wrist_rotate)},
+  {197, IN_STATE(buffers.references.ddq_r_wrist_rotate)},
+  {201, IN_STATE(wrist_link3.theta_hat)},
+  /* forward kernel of wrist_link3_forward, running wrist_link1_forward's code (identical C) */
+  {205, IN_STATE(buffers.wrist_link2.V)},
+  {206, IN_STATE(buffers.wrist_link2.V_r)},
+  {207, IN_STATE(buffers.wrist_link2.dV_r)},
+  {208, IN_STATE(buffers.wrist_link2.g_up)},
+  {209, IN_STATE(glue.sensors.q_wrist_rotate)},
+  {210, IN_STATE(glue.sensors.dq_wrist_rotate)},
+  {211, IN_STATE(buffers.references.dq_r_wrist_rotate)},
+  {212, IN_STATE(buffers.references.ddq_r_wrist_rotate)},
+  /* forward+adapt kernel of gripper_forward_adapting */
+  {217, IN_STATE(buffers.wrist_link3.V)},
+  {218, IN_STATE(buffers.wrist_link3.V_r)},
+  {219, IN_STATE(buffers.wrist_link3.dV_r)},
+  {220, IN_STATE(buffers.wrist_link3.g_up)},
+  {224, IN_STATE(gripper.theta_hat)},
+  /* forward kernel of gripper_forward */
+  {228, IN_STATE(buffers.wrist_link3.V)},
+  {229, IN_STATE(buffers.wrist_link3.V_r)},
+  {230, IN_STATE(buffers.wrist_link3.dV_r)},
+  {231, IN_STATE(buffers.wrist_link3.g_up)},
+  /* backward kernel of gripper_backward */
+  {236, IN_STATE(buffers.gripper.F_star_r)},
+  /* backward kernel of wrist_link3_backward, running wrist_link1_backward's code (identical C) */
+  {239, IN_STATE(buffers.wrist_link3.joint_rotation)},
+  {240, IN_STATE(buffers.wrist_link3.F_star_r)},
+  {241, IN_STATE(buffers.wrist_link3.child_sum)},
+  /* backward kernel of wrist_link2_backward, running column_backward's code (identical C) */
+  {244, IN_STATE(buffers.wrist_link2.joint_rotation)},
+  {245, IN_STATE(buffers.wrist_link2.F_star_r)},
+  {246, IN_STATE(buffers.wrist_link2.child_sum)},
+  /* backward kernel of wrist_link1_backward */
+  {249, IN_STATE(buffers.wrist_link1.joint_rotation)},
+  {250, IN_STATE(buffers.wrist_link1.F_star_r)},
+  {251, IN_STATE(buffers.wrist_link1.child_sum)},
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
+  {254, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {255, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {256, IN_STATE(buffers.tilt_boom.child_sum)},
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
+  {259, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {260, IN_STATE(buffers.lift_boom.F_star_r)},
+  {261, IN_STATE(buffers.lift_boom.child_sum)},
+  /* backward kernel of column_backward */
+  {264, IN_STATE(buffers.column.joint_rotation)},
+  {265, IN_STATE(buffers.column.F_star_r)},
+  {266, IN_STATE(buffers.column.child_sum)},
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  {269, IN_STATE(glue.sensors.q_slew)},
+  {270, IN_STATE(glue.sensors.dq_slew)},
+  {271, IN_STATE(buffers.references.dq_r_slew)},
+  {272, IN_STATE(buffers.references.ddq_r_slew)},
+  {273, IN_STATE(buffers.column.tau_r)},
+  {274, IN_STATE(glue.sensors.p_a_slew_actuator)},
+  {275, IN_STATE(glue.sensors.p_b_slew_actuator)},
+  {276, IN_STATE(glue.sensors.p_s)},
+  {277, IN_STATE(glue.sensors.p_t)},
+  {278, IN_STATE(primed)},
+  {279, IN_STATE(slew_actuator.f_pr_previous)},
+  {280, IN_STATE(slew_actuator.df_pr_previous)},
+  {292, IN_STATE(slew_actuator.friction_hat)},
+  /* control kernel of slew_actuator_control */
+  {311, IN_STATE(glue.sensors.q_slew)},
+  {312, IN_STATE(glue.sensors.dq_slew)},
+  {313, IN_STATE(buffers.references.dq_r_slew)},
+  {314, IN_STATE(buffers.references.ddq_r_slew)},
+  {315, IN_STATE(buffers.column.tau_r)},
+  {316, IN_STATE(glue.sensors.p_a_slew_actuator)},
+  {317, IN_STATE(glue.sensors.p_b_slew_actuator)},
+  {318, IN_STATE(glue.sensors.p_s)},
+  {319, IN_STATE(glue.sensors.p_t)},
+  {320, IN_STATE(primed)},
+  {321, IN_STATE(slew_actuator.f_pr_previous)},
+  {322, IN_STATE(slew_actuator.df_pr_previous)},
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
+  {353, IN_STATE(glue.sensors.q_lift)},
+  {354, IN_STATE(glue.sensors.dq_lift)},
+  {355, IN_STATE(buffers.references.dq_r_lift)},
+  {356, IN_STATE(buffers.references.ddq_r_lift)},
+  {357, IN_STATE(buffers.lift_boom.tau_r)},
+  {358, IN_STATE(glue.sensors.p_a_lift_cylinder)},
+  {359, IN_STATE(glue.sensors.p_b_lift_cylinder)},
+  {360, IN_STATE(glue.sensors.p_s)},
+  {361, IN_STATE(glue.sensors.p_t)},
+  {362, IN_STATE(primed)},
+  {363, IN_STATE(lift_cylinder.f_pr_previous)},
+  {364, IN_STATE(lift_cylinder.df_pr_previous)},
+  {379, IN_STATE(lift_cylinder.friction_hat)},
+  {398, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {399, IN_STATE(buffers.lift_cylinder.mount_phi0_trig)},
+  /* control kernel of lift_cylinder_control_shared_trig */
+  {400, IN_STATE(glue.sensors.q_lift)},
+  {401, IN_STATE(glue.sensors.dq_lift)},
+  {402, IN_STATE(buffers.references.dq_r_lift)},
+  {403, IN_STATE(buffers.references.ddq_r_lift)},
+  {404, IN_STATE(buffers.lift_boom.tau_r)},
+  {405, IN_STATE(glue.sensors.p_a_lift_cylinder)},
+  {406, IN_STATE(glue.sensors.p_b_lift_cylinder)},
+  {407, IN_STATE(glue.sensors.p_s)},
+  {408, IN_STATE(glue.sensors.p_t)},
+  {409, IN_STATE(primed)},
+  {410, IN_STATE(lift_cylinder.f_pr_previous)},
+  {411, IN_STATE(lift_cylinder.df_pr_previous)},
+  {445, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {446, IN_STATE(buffers.lift_cylinder.mount_phi0_trig)},
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  {447, IN_STATE(glue.sensors.q_tilt)},
+  {448, IN_STATE(glue.sensors.dq_tilt)},
+  {449, IN_STATE(buffers.references.dq_r_tilt)},
+  {450, IN_STATE(buffers.references.ddq_r_tilt)},
+  {451, IN_STATE(buffers.tilt_boom.tau_r)},
+  {452, IN_STATE(glue.sensors.p_a_tilt_cylinder)},
+  {453, IN_STATE(glue.sensors.p_b_tilt_cylinder)},
+  {454, IN_STATE(glue.sensors.p_s)},
+  {455, IN_STATE(glue.sensors.p_t)},
+  {456, IN_STATE(primed)},
+  {457, IN_STATE(tilt_cylinder.f_pr_previous)},
+  {458, IN_STATE(tilt_cylinder.df_pr_previous)},
+  {473, IN_STATE(tilt_cylinder.friction_hat)},
+  {492, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {493, IN_STATE(buffers.tilt_cylinder.mount_phi0_trig)},
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  {494, IN_STATE(glue.sensors.q_tilt)},
+  {495, IN_STATE(glue.sensors.dq_tilt)},
+  {496, IN_STATE(buffers.references.dq_r_tilt)},
+  {497, IN_STATE(buffers.references.ddq_r_tilt)},
+  {498, IN_STATE(buffers.tilt_boom.tau_r)},
+  {499, IN_STATE(glue.sensors.p_a_tilt_cylinder)},
+  {500, IN_STATE(glue.sensors.p_b_tilt_cylinder)},
+  {501, IN_STATE(glue.sensors.p_s)},
+  {502, IN_STATE(glue.sensors.p_t)},
+  {503, IN_STATE(primed)},
+  {504, IN_STATE(tilt_cylinder.f_pr_previous)},
+  {505, IN_STATE(tilt_cylinder.df_pr_previous)},
+  {539, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {540, IN_STATE(buffers.tilt_cylinder.mount_phi0_trig)},
+  /* control+adapt_friction kernel of wrist_roll_actuator_control_adapting */
+  {541, IN_STATE(glue.sensors.q_wrist_roll)},
+  {542, IN_STATE(glue.sensors.dq_wrist_roll)},
+  {543, IN_STATE(buffers.references.dq_r_wrist_roll)},
+  {544, IN_STATE(buffers.references.ddq_r_wrist_roll)},
+  {545, IN_STATE(buffers.wrist_link1.tau_r)},
+  {546, IN_STATE(glue.sensors.p_a_wrist_roll_actuator)},
+  {547, IN_STATE(glue.sensors.p_b_wrist_roll_actuator)},
+  {548, IN_STATE(glue.sensors.p_s)},
+  {549, IN_STATE(glue.sensors.p_t)},
+  {550, IN_STATE(primed)},
+  {551, IN_STATE(wrist_roll_actuator.f_pr_previous)},
+  {552, IN_STATE(wrist_roll_actuator.df_pr_previous)},
+  {562, IN_STATE(wrist_roll_actuator.friction_hat)},
+  /* control kernel of wrist_roll_actuator_control */
+  {581, IN_STATE(glue.sensors.q_wrist_roll)},
+  {582, IN_STATE(glue.sensors.dq_wrist_roll)},
+  {583, IN_STATE(buffers.references.dq_r_wrist_roll)},
+  {584, IN_STATE(buffers.references.ddq_r_wrist_roll)},
+  {585, IN_STATE(buffers.wrist_link1.tau_r)},
+  {586, IN_STATE(glue.sensors.p_a_wrist_roll_actuator)},
+  {587, IN_STATE(glue.sensors.p_b_wrist_roll_actuator)},
+  {588, IN_STATE(glue.sensors.p_s)},
+  {589, IN_STATE(glue.sensors.p_t)},
+  {590, IN_STATE(primed)},
+  {591, IN_STATE(wrist_roll_actuator.f_pr_previous)},
+  {592, IN_STATE(wrist_roll_actuator.df_pr_previous)},
+  /* control+adapt_friction kernel of wrist_pitch_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
+  {621, IN_STATE(glue.sensors.q_wrist_pitch)},
+  {622, IN_STATE(glue.sensors.dq_wrist_pitch)},
+  {623, IN_STATE(buffers.references.dq_r_wrist_pitch)},
+  {624, IN_STATE(buffers.references.ddq_r_wrist_pitch)},
+  {625, IN_STATE(buffers.wrist_link2.tau_r)},
+  {626, IN_STATE(glue.sensors.p_a_wrist_pitch_actuator)},
+  {627, IN_STATE(glue.sensors.p_b_wrist_pitch_actuator)},
+  {628, IN_STATE(glue.sensors.p_s)},
+  {629, IN_STATE(glue.sensors.p_t)},
+  {630, IN_STATE(primed)},
+  {631, IN_STATE(wrist_pitch_actuator.f_pr_previous)},
+  {632, IN_STATE(wrist_pitch_actuator.df_pr_previous)},
+  {642, IN_STATE(wrist_pitch_actuator.friction_hat)},
+  /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
+  {661, IN_STATE(glue.sensors.q_wrist_pitch)},
+  {662, IN_STATE(glue.sensors.dq_wrist_pitch)},
+  {663, IN_STATE(buffers.references.dq_r_wrist_pitch)},
+  {664, IN_STATE(buffers.references.ddq_r_wrist_pitch)},
+  {665, IN_STATE(buffers.wrist_link2.tau_r)},
+  {666, IN_STATE(glue.sensors.p_a_wrist_pitch_actuator)},
+  {667, IN_STATE(glue.sensors.p_b_wrist_pitch_actuator)},
+  {668, IN_STATE(glue.sensors.p_s)},
+  {669, IN_STATE(glue.sensors.p_t)},
+  {670, IN_STATE(primed)},
+  {671, IN_STATE(wrist_pitch_actuator.f_pr_previous)},
+  {672, IN_STATE(wrist_pitch_actuator.df_pr_previous)},
+  /* control+adapt_friction kernel of wrist_rotate_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
+  {701, IN_STATE(glue.sensors.q_wrist_rotate)},
+  {702, IN_STATE(glue.sensors.dq_wrist_rotate)},
+  {703, IN_STATE(buffers.references.dq_r_wrist_rotate)},
+  {704, IN_STATE(buffers.references.ddq_r_wrist_rotate)},
+  {705, IN_STATE(buffers.wrist_link3.tau_r)},
+  {706, IN_STATE(glue.sensors.p_a_wrist_rotate_actuator)},
+  {707, IN_STATE(glue.sensors.p_b_wrist_rotate_actuator)},
+  {708, IN_STATE(glue.sensors.p_s)},
+  {709, IN_STATE(glue.sensors.p_t)},
+  {710, IN_STATE(primed)},
+  {711, IN_STATE(wrist_rotate_actuator.f_pr_previous)},
+  {712, IN_STATE(wrist_rotate_actuator.df_pr_previous)},
+  {722, IN_STATE(wrist_rotate_actuator.friction_hat)},
+  /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
+  {741, IN_STATE(glue.sensors.q_wrist_rotate)},
+  {742, IN_STATE(glue.sensors.dq_wrist_rotate)},
+  {743, IN_STATE(buffers.references.dq_r_wrist_rotate)},
+  {744, IN_STATE(buffers.references.ddq_r_wrist_rotate)},
+  {745, IN_STATE(buffers.wrist_link3.tau_r)},
+  {746, IN_STATE(glue.sensors.p_a_wrist_rotate_actuator)},
+  {747, IN_STATE(glue.sensors.p_b_wrist_rotate_actuator)},
+  {748, IN_STATE(glue.sensors.p_s)},
+  {749, IN_STATE(glue.sensors.p_t)},
+  {750, IN_STATE(primed)},
+  {751, IN_STATE(wrist_rotate_actuator.f_pr_previous)},
+  {752, IN_STATE(wrist_rotate_actuator.df_pr_previous)},
+  /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
+  {782, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {787, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {792, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {797, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {802, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {807, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+  /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {812, IN_STATE(buffers.wrist_roll_actuator.s_cylinder)},
+  /* adapt_valve_coefficients kernel of wrist_roll_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {817, IN_STATE(buffers.wrist_roll_actuator.s_valve_coefficients)},
+  /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {822, IN_STATE(buffers.wrist_pitch_actuator.s_cylinder)},
+  /* adapt_valve_coefficients kernel of wrist_pitch_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {827, IN_STATE(buffers.wrist_pitch_actuator.s_valve_coefficients)},
+  /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {832, IN_STATE(buffers.wrist_rotate_actuator.s_cylinder)},
+  /* adapt_valve_coefficients kernel of wrist_rotate_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {837, IN_STATE(buffers.wrist_rotate_actuator.s_valve_coefficients)},
+};
+static const struct pointer_binding res_in_state[281] = { /* s->res into the state */
+  /* forward kernel of base_forward */
+  {0, IN_STATE(buffers.base.V)},
+  {1, IN_STATE(buffers.base.V_r)},
+  {2, IN_STATE(buffers.base.dV_r)},
+  {3, IN_STATE(buffers.base.g_up)},
+  /* reference kernel of references_slew */
+  {4, IN_STATE(buffers.references.dq_r_slew)},
+  {5, IN_STATE(buffers.references.ddq_r_slew)},
+  /* reference kernel of references_lift, running references_slew's code (identical C) */
+  {6, IN_STATE(buffers.references.dq_r_lift)},
+  {7, IN_STATE(buffers.references.ddq_r_lift)},
+  /* reference kernel of references_tilt, running references_slew's code (identical C) */
+  {8, IN_STATE(buffers.references.dq_r_tilt)},
+  {9, IN_STATE(buffers.references.ddq_r_tilt)},
+  /* reference kernel of references_wrist_roll_backlash */
+  {10, IN_STATE(buffers.references.dq_r_wrist_roll)},
+  {11, IN_STATE(buffers.references.ddq_r_wrist_roll)},
+  {12, IN_STATE(buffers.references.backlash_wrist_roll_next)},
+  {13, IN_STATE(buffers.references.backlash_wrist_roll_v_bc)},
+  /* reference kernel of references_wrist_pitch_backlash, running references_wrist_roll_backlash's code (identical C) */
+  {14, IN_STATE(buffers.references.dq_r_wrist_pitch)},
+  {15, IN_STATE(buffers.references.ddq_r_wrist_pitch)},
+  {16, IN_STATE(buffers.references.backlash_wrist_pitch_next)},
+  {17, IN_STATE(buffers.references.backlash_wrist_pitch_v_bc)},
+  /* reference kernel of references_wrist_rotate_backlash, running references_wrist_roll_backlash's code (identical C) */
+  {18, IN_STATE(buffers.references.dq_r_wrist_rotate)},
+  {19, IN_STATE(buffers.references.ddq_r_wrist_rotate)},
+  {20, IN_STATE(buffers.references.backlash_wrist_rotate_next)},
+  {21, IN_STATE(buffers.references.backlash_wrist_rotate_v_bc)},
+  /* forward+adapt kernel of column_forward_folded_adapting */
+  {22, IN_STATE(buffers.column.V)},
+  {23, IN_STATE(buffers.column.V_r)},
+  {24, IN_STATE(buffers.column.dV_r)},
+  {25, IN_STATE(buffers.column.g_up)},
+  {26, IN_STATE(buffers.column.F_star_r)},
+  {27, IN_STATE(buffers.column.joint_rotation)},
+  {28, IN_STATE(buffers.column.theta_next)},
+  /* forward kernel of column_forward_folded */
+  {29, IN_STATE(buffers.column.V)},
+  {30, IN_STATE(buffers.column.V_r)},
+  {31, IN_STATE(buffers.column.dV_r)},
+  {32, IN_STATE(buffers.column.g_up)},
+  {33, IN_STATE(buffers.column.F_star_r)},
+  {34, IN_STATE(buffers.column.joint_rotation)},
+  /* forward+adapt kernel of lift_boom_forward_adapting */
+  {35, IN_STATE(buffers.lift_boom.V)},
+  {36, IN_STATE(buffers.lift_boom.V_r)},
+  {37, IN_STATE(buffers.lift_boom.dV_r)},
+  {38, IN_STATE(buffers.lift_boom.g_up)},
+  {39, IN_STATE(buffers.lift_boom.F_star_r)},
+  {40, IN_STATE(buffers.lift_boom.joint_rotation)},
+  {41, IN_STATE(buffers.lift_boom.theta_next)},
+  /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
+  {42, IN_STATE(buffers.lift_boom.V)},
+  {43, IN_STATE(buffers.lift_boom.V_r)},
+  {44, IN_STATE(buffers.lift_boom.dV_r)},
+  {45, IN_STATE(buffers.lift_boom.g_up)},
+  {46, IN_STATE(buffers.lift_boom.F_star_r)},
+  {47, IN_STATE(buffers.lift_boom.joint_rotation)},
+  /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  {48, IN_STATE(buffers.tilt_boom.V)},
+  {49, IN_STATE(buffers.tilt_boom.V_r)},
+  {50, IN_STATE(buffers.tilt_boom.dV_r)},
+  {51, IN_STATE(buffers.tilt_boom.g_up)},
+  {52, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {53, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  {54, IN_STATE(buffers.tilt_boom.theta_next)},
+  /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
+  {55, IN_STATE(buffers.tilt_boom.V)},
+  {56, IN_STATE(buffers.tilt_boom.V_r)},
+  {57, IN_STATE(buffers.tilt_boom.dV_r)},
+  {58, IN_STATE(buffers.tilt_boom.g_up)},
+  {59, IN_STATE(buffers.tilt_boom.F_star_r)},
+  {60, IN_STATE(buffers.tilt_boom.joint_rotation)},
+  /* forward+adapt kernel of wrist_link1_forward_adapting */
+  {61, IN_STATE(buffers.wrist_link1.V)},
+  {62, IN_STATE(buffers.wrist_link1.V_r)},
+  {63, IN_STATE(buffers.wrist_link1.dV_r)},
+  {64, IN_STATE(buffers.wrist_link1.g_up)},
+  {65, IN_STATE(buffers.wrist_link1.F_star_r)},
+  {66, IN_STATE(buffers.wrist_link1.joint_rotation)},
+  {67, IN_STATE(buffers.wrist_link1.theta_next)},
+  /* forward kernel of wrist_link1_forward */
+  {68, IN_STATE(buffers.wrist_link1.V)},
+  {69, IN_STATE(buffers.wrist_link1.V_r)},
+  {70, IN_STATE(buffers.wrist_link1.dV_r)},
+  {71, IN_STATE(buffers.wrist_link1.g_up)},
+  {72, IN_STATE(buffers.wrist_link1.F_star_r)},
+  {73, IN_STATE(buffers.wrist_link1.joint_rotation)},
+  /* forward+adapt kernel of wrist_link2_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
+  {74, IN_STATE(buffers.wrist_link2.V)},
+  {75, IN_STATE(buffers.wrist_link2.V_r)},
+  {76, IN_STATE(buffers.wrist_link2.dV_r)},
+  {77, IN_STATE(buffers.wrist_link2.g_up)},
+  {78, IN_STATE(buffers.wrist_link2.F_star_r)},
+  {79, IN_STATE(buffers.wrist_link2.joint_rotation)},
+  {80, IN_STATE(buffers.wrist_link2.theta_next)},
+  /* forward kernel of wrist_link2_forward, running column_forward's code (identical C) */
+  {81, IN_STATE(buffers.wrist_link2.V)},
+  {82, IN_STATE(buffers.wrist_link2.V_r)},
+  {83, IN_STATE(buffers.wrist_link2.dV_r)},
+  {84, IN_STATE(buffers.wrist_link2.g_up)},
+  {85, IN_STATE(buffers.wrist_link2.F_star_r)},
+  {86, IN_STATE(buffers.wrist_link2.joint_rotation)},
+  /* forward+adapt kernel of wrist_link3_forward_adapting, running wrist_link1_forward_adapting's code (identical C) */
+  {87, IN_STATE(buffers.wrist_link3.V)},
+  {88, IN_STATE(buffers.wrist_link3.V_r)},
+  {89, IN_STATE(buffers.wrist_link3.dV_r)},
+  {90, IN_STATE(buffers.wrist_link3.g_up)},
+  {91, IN_STATE(buffers.wrist_link3.F_star_r)},
+  {92, IN_STATE(buffers.wrist_link3.joint_rotation)},
+  {93, IN_STATE(buffers.wrist_link3.theta_next)},
+  /* forward kernel of wrist_link3_forward, running wrist_link1_forward's code (identical C) */
+  {94, IN_STATE(buffers.wrist_link3.V)},
+  {95, IN_STATE(buffers.wrist_link3.V_r)},
+  {96, IN_STATE(buffers.wrist_link3.dV_r)},
+  {97, IN_STATE(buffers.wrist_link3.g_up)},
+  {98, IN_STATE(buffers.wrist_link3.F_star_r)},
+  {99, IN_STATE(buffers.wrist_link3.joint_rotation)},
+  /* forward+adapt kernel of gripper_forward_adapting */
+  {100, IN_STATE(buffers.gripper.V)},
+  {101, IN_STATE(buffers.gripper.V_r)},
+  {102, IN_STATE(buffers.gripper.dV_r)},
+  {103, IN_STATE(buffers.gripper.g_up)},
+  {104, IN_STATE(buffers.gripper.F_star_r)},
+  {105, IN_STATE(buffers.gripper.theta_next)},
+  /* forward kernel of gripper_forward */
+  {106, IN_STATE(buffers.gripper.V)},
+  {107, IN_STATE(buffers.gripper.V_r)},
+  {108, IN_STATE(buffers.gripper.dV_r)},
+  {109, IN_STATE(buffers.gripper.g_up)},
+  {110, IN_STATE(buffers.gripper.F_star_r)},
+  /* backward kernel of gripper_backward */
+  {111, IN_STATE(buffers.gripper.F_r)},
+  {112, IN_STATE(buffers.gripper.to_parent)},
+  /* backward kernel of wrist_link3_backward, running wrist_link1_backward's code (identical C) */
+  {113, IN_STATE(buffers.wrist_link3.F_r)},
+  {114, IN_STATE(buffers.wrist_link3.tau_r)},
+  {115, IN_STATE(buffers.wrist_link3.to_parent)},
+  /* backward kernel of wrist_link2_backward, running column_backward's code (identical C) */
+  {116, IN_STATE(buffers.wrist_link2.F_r)},
+  {117, IN_STATE(buffers.wrist_link2.tau_r)},
+  {118, IN_STATE(buffers.wrist_link2.to_parent)},
+  /* backward kernel of wrist_link1_backward */
+  {119, IN_STATE(buffers.wrist_link1.F_r)},
+  {120, IN_STATE(buffers.wrist_link1.tau_r)},
+  {121, IN_STATE(buffers.wrist_link1.to_parent)},
+  /* backward kernel of tilt_boom_backward, running column_backward's code (identical C) */
+  {122, IN_STATE(buffers.tilt_boom.F_r)},
+  {123, IN_STATE(buffers.tilt_boom.tau_r)},
+  {124, IN_STATE(buffers.tilt_boom.to_parent)},
+  /* backward kernel of lift_boom_backward, running column_backward's code (identical C) */
+  {125, IN_STATE(buffers.lift_boom.F_r)},
+  {126, IN_STATE(buffers.lift_boom.tau_r)},
+  {127, IN_STATE(buffers.lift_boom.to_parent)},
+  /* backward kernel of column_backward */
+  {128, IN_STATE(buffers.column.F_r)},
+  {129, IN_STATE(buffers.column.tau_r)},
+  {130, IN_STATE(buffers.column.to_parent)},
+  /* control+adapt_friction kernel of slew_actuator_control_adapting */
+  {131, IN_STATE(buffers.slew_actuator.u)},
+  {132, IN_STATE(buffers.slew_actuator.f_pr)},
+  {133, IN_STATE(buffers.slew_actuator.f_p)},
+  {134, IN_STATE(buffers.slew_actuator.x)},
+  {135, IN_STATE(buffers.slew_actuator.dx_r)},
+  {136, IN_STATE(buffers.slew_actuator.flags)},
+  {137, IN_STATE(buffers.slew_actuator.f_pr_next)},
+  {138, IN_STATE(buffers.slew_actuator.df_pr_next)},
+  {139, IN_STATE(buffers.slew_actuator.s_friction)},
+  {140, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  {141, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  {142, IN_STATE(buffers.slew_actuator.friction_next)},
+  /* control kernel of slew_actuator_control */
+  {143, IN_STATE(buffers.slew_actuator.u)},
+  {144, IN_STATE(buffers.slew_actuator.f_pr)},
+  {145, IN_STATE(buffers.slew_actuator.f_p)},
+  {146, IN_STATE(buffers.slew_actuator.x)},
+  {147, IN_STATE(buffers.slew_actuator.dx_r)},
+  {148, IN_STATE(buffers.slew_actuator.flags)},
+  {149, IN_STATE(buffers.slew_actuator.f_pr_next)},
+  {150, IN_STATE(buffers.slew_actuator.df_pr_next)},
+  {151, IN_STATE(buffers.slew_actuator.s_friction)},
+  {152, IN_STATE(buffers.slew_actuator.s_cylinder)},
+  {153, IN_STATE(buffers.slew_actuator.s_valve_coefficients)},
+  /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
+  {154, IN_STATE(buffers.lift_cylinder.u)},
+  {155, IN_STATE(buffers.lift_cylinder.f_pr)},
+  {156, IN_STATE(buffers.lift_cylinder.f_p)},
+  {157, IN_STATE(buffers.lift_cylinder.x)},
+  {158, IN_STATE(buffers.lift_cylinder.dx_r)},
+  {159, IN_STATE(buffers.lift_cylinder.flags)},
+  {160, IN_STATE(buffers.lift_cylinder.f_pr_next)},
+  {161, IN_STATE(buffers.lift_cylinder.df_pr_next)},
+  {162, IN_STATE(buffers.lift_cylinder.s_friction)},
+  {163, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  {164, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  {165, IN_STATE(buffers.lift_cylinder.friction_next)},
+  /* control kernel of lift_cylinder_control_shared_trig */
+  {166, IN_STATE(buffers.lift_cylinder.u)},
+  {167, IN_STATE(buffers.lift_cylinder.f_pr)},
+  {168, IN_STATE(buffers.lift_cylinder.f_p)},
+  {169, IN_STATE(buffers.lift_cylinder.x)},
+  {170, IN_STATE(buffers.lift_cylinder.dx_r)},
+  {171, IN_STATE(buffers.lift_cylinder.flags)},
+  {172, IN_STATE(buffers.lift_cylinder.f_pr_next)},
+  {173, IN_STATE(buffers.lift_cylinder.df_pr_next)},
+  {174, IN_STATE(buffers.lift_cylinder.s_friction)},
+  {175, IN_STATE(buffers.lift_cylinder.s_cylinder)},
+  {176, IN_STATE(buffers.lift_cylinder.s_valve_coefficients)},
+  /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
+  {177, IN_STATE(buffers.tilt_cylinder.u)},
+  {178, IN_STATE(buffers.tilt_cylinder.f_pr)},
+  {179, IN_STATE(buffers.tilt_cylinder.f_p)},
+  {180, IN_STATE(buffers.tilt_cylinder.x)},
+  {181, IN_STATE(buffers.tilt_cylinder.dx_r)},
+  {182, IN_STATE(buffers.tilt_cylinder.flags)},
+  {183, IN_STATE(buffers.tilt_cylinder.f_pr_next)},
+  {184, IN_STATE(buffers.tilt_cylinder.df_pr_next)},
+  {185, IN_STATE(buffers.tilt_cylinder.s_friction)},
+  {186, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  {187, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+  {188, IN_STATE(buffers.tilt_cylinder.friction_next)},
+  /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
+  {189, IN_STATE(buffers.tilt_cylinder.u)},
+  {190, IN_STATE(buffers.tilt_cylinder.f_pr)},
+  {191, IN_STATE(buffers.tilt_cylinder.f_p)},
+  {192, IN_STATE(buffers.tilt_cylinder.x)},
+  {193, IN_STATE(buffers.tilt_cylinder.dx_r)},
+  {194, IN_STATE(buffers.tilt_cylinder.flags)},
+  {195, IN_STATE(buffers.tilt_cylinder.f_pr_next)},
+  {196, IN_STATE(buffers.tilt_cylinder.df_pr_next)},
+  {197, IN_STATE(buffers.tilt_cylinder.s_friction)},
+  {198, IN_STATE(buffers.tilt_cylinder.s_cylinder)},
+  {199, IN_STATE(buffers.tilt_cylinder.s_valve_coefficients)},
+  /* control+adapt_friction kernel of wrist_roll_actuator_control_adapting */
+  {200, IN_STATE(buffers.wrist_roll_actuator.u)},
+  {201, IN_STATE(buffers.wrist_roll_actuator.f_pr)},
+  {202, IN_STATE(buffers.wrist_roll_actuator.f_p)},
+  {203, IN_STATE(buffers.wrist_roll_actuator.x)},
+  {204, IN_STATE(buffers.wrist_roll_actuator.dx_r)},
+  {205, IN_STATE(buffers.wrist_roll_actuator.flags)},
+  {206, IN_STATE(buffers.wrist_roll_actuator.f_pr_next)},
+  {207, IN_STATE(buffers.wrist_roll_actuator.df_pr_next)},
+  {208, IN_STATE(buffers.wrist_roll_actuator.s_friction)},
+  {209, IN_STATE(buffers.wrist_roll_actuator.s_cylinder)},
+  {210, IN_STATE(buffers.wrist_roll_actuator.s_valve_coefficients)},
+  {211, IN_STATE(buffers.wrist_roll_actuator.friction_next)},
+  /* control kernel of wrist_roll_actuator_control */
+  {212, IN_STATE(buffers.wrist_roll_actuator.u)},
+  {213, IN_STATE(buffers.wrist_roll_actuator.f_pr)},
+  {214, IN_STATE(buffers.wrist_roll_actuator.f_p)},
+  {215, IN_STATE(buffers.wrist_roll_actuator.x)},
+  {216, IN_STATE(buffers.wrist_roll_actuator.dx_r)},
+  {217, IN_STATE(buffers.wrist_roll_actuator.flags)},
+  {218, IN_STATE(buffers.wrist_roll_actuator.f_pr_next)},
+  {219, IN_STATE(buffers.wrist_roll_actuator.df_pr_next)},
+  {220, IN_STATE(buffers.wrist_roll_actuator.s_friction)},
+  {221, IN_STATE(buffers.wrist_roll_actuator.s_cylinder)},
+  {222, IN_STATE(buffers.wrist_roll_actuator.s_valve_coefficients)},
+  /* control+adapt_friction kernel of wrist_pitch_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
+  {223, IN_STATE(buffers.wrist_pitch_actuator.u)},
+  {224, IN_STATE(buffers.wrist_pitch_actuator.f_pr)},
+  {225, IN_STATE(buffers.wrist_pitch_actuator.f_p)},
+  {226, IN_STATE(buffers.wrist_pitch_actuator.x)},
+  {227, IN_STATE(buffers.wrist_pitch_actuator.dx_r)},
+  {228, IN_STATE(buffers.wrist_pitch_actuator.flags)},
+  {229, IN_STATE(buffers.wrist_pitch_actuator.f_pr_next)},
+  {230, IN_STATE(buffers.wrist_pitch_actuator.df_pr_next)},
+  {231, IN_STATE(buffers.wrist_pitch_actuator.s_friction)},
+  {232, IN_STATE(buffers.wrist_pitch_actuator.s_cylinder)},
+  {233, IN_STATE(buffers.wrist_pitch_actuator.s_valve_coefficients)},
+  {234, IN_STATE(buffers.wrist_pitch_actuator.friction_next)},
+  /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
+  {235, IN_STATE(buffers.wrist_pitch_actuator.u)},
+  {236, IN_STATE(buffers.wrist_pitch_actuator.f_pr)},
+  {237, IN_STATE(buffers.wrist_pitch_actuator.f_p)},
+  {238, IN_STATE(buffers.wrist_pitch_actuator.x)},
+  {239, IN_STATE(buffers.wrist_pitch_actuator.dx_r)},
+  {240, IN_STATE(buffers.wrist_pitch_actuator.flags)},
+  {241, IN_STATE(buffers.wrist_pitch_actuator.f_pr_next)},
+  {242, IN_STATE(buffers.wrist_pitch_actuator.df_pr_next)},
+  {243, IN_STATE(buffers.wrist_pitch_actuator.s_friction)},
+  {244, IN_STATE(buffers.wrist_pitch_actuator.s_cylinder)},
+  {245, IN_STATE(buffers.wrist_pitch_actuator.s_valve_coefficients)},
+  /* control+adapt_friction kernel of wrist_rotate_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
+  {246, IN_STATE(buffers.wrist_rotate_actuator.u)},
+  {247, IN_STATE(buffers.wrist_rotate_actuator.f_pr)},
+  {248, IN_STATE(buffers.wrist_rotate_actuator.f_p)},
+  {249, IN_STATE(buffers.wrist_rotate_actuator.x)},
+  {250, IN_STATE(buffers.wrist_rotate_actuator.dx_r)},
+  {251, IN_STATE(buffers.wrist_rotate_actuator.flags)},
+  {252, IN_STATE(buffers.wrist_rotate_actuator.f_pr_next)},
+  {253, IN_STATE(buffers.wrist_rotate_actuator.df_pr_next)},
+  {254, IN_STATE(buffers.wrist_rotate_actuator.s_friction)},
+  {255, IN_STATE(buffers.wrist_rotate_actuator.s_cylinder)},
+  {256, IN_STATE(buffers.wrist_rotate_actuator.s_valve_coefficients)},
+  {257, IN_STATE(buffers.wrist_rotate_actuator.friction_next)},
+  /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
+  {258, IN_STATE(buffers.wrist_rotate_actuator.u)},
+  {259, IN_STATE(buffers.wrist_rotate_actuator.f_pr)},
+  {260, IN_STATE(buffers.wrist_rotate_actuator.f_p)},
+  {261, IN_STATE(buffers.wrist_rotate_actuator.x)},
+  {262, IN_STATE(buffers.wrist_rotate_actuator.dx_r)},
+  {263, IN_STATE(buffers.wrist_rotate_actuator.flags)},
+  {264, IN_STATE(buffers.wrist_rotate_actuator.f_pr_next)},
+  {265, IN_STATE(buffers.wrist_rotate_actuator.df_pr_next)},
+  {266, IN_STATE(buffers.wrist_rotate_actuator.s_friction)},
+  {267, IN_STATE(buffers.wrist_rotate_actuator.s_cylinder)},
+  {268, IN_STATE(buffers.wrist_rotate_actuator.s_valve_coefficients)},
+  /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
+  {269, IN_STATE(buffers.slew_actuator.cylinder_next)},
+  /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {270, IN_STATE(buffers.slew_actuator.valve_coefficients_next)},
+  /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {271, IN_STATE(buffers.lift_cylinder.cylinder_next)},
+  /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {272, IN_STATE(buffers.lift_cylinder.valve_coefficients_next)},
+  /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {273, IN_STATE(buffers.tilt_cylinder.cylinder_next)},
+  /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {274, IN_STATE(buffers.tilt_cylinder.valve_coefficients_next)},
+  /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {275, IN_STATE(buffers.wrist_roll_actuator.cylinder_next)},
+  /* adapt_valve_coefficients kernel of wrist_roll_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {276, IN_STATE(buffers.wrist_roll_actuator.valve_coefficients_next)},
+  /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {277, IN_STATE(buffers.wrist_pitch_actuator.cylinder_next)},
+  /* adapt_valve_coefficients kernel of wrist_pitch_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {278, IN_STATE(buffers.wrist_pitch_actuator.valve_coefficients_next)},
+  /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
+  {279, IN_STATE(buffers.wrist_rotate_actuator.cylinder_next)},
+  /* adapt_valve_coefficients kernel of wrist_rotate_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
+  {280, IN_STATE(buffers.wrist_rotate_actuator.valve_coefficients_next)},
+};
+
+static void bind_tables(hiab033_wrist_state_t *s, const hiab033_wrist_params_t *p) {
+  int i;
+  for (i = 0; i < 472; ++i) {
+    s->arg[arg_in_params[i].slot] = (const VDC_REAL *)((const char *)p + arg_in_params[i].offset);
+  }
+  for (i = 0; i < 330; ++i) {
+    s->arg[arg_in_state[i].slot] = (const VDC_REAL *)((const char *)s + arg_in_state[i].offset);
+  }
+  for (i = 0; i < 281; ++i) {
+    s->res[res_in_state[i].slot] = (VDC_REAL *)((char *)s + res_in_state[i].offset);
+  }
+  (void)i;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }

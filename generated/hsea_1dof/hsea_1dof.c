@@ -6,6 +6,8 @@
  * torques), actuators (required piston force, valve command), then status, outputs
  * and the state update. No loop depends on data.
  */
+#include <stddef.h> /* offsetof, size_t: the set-up tables' byte offsets */
+
 #include "hsea_1dof.h"
 
 #include "hsea_1dof_base.h"
@@ -14,6 +16,10 @@
 #include "hsea_1dof_load_environment.h"
 #include "hsea_1dof_hsea.h"
 #include "hsea_1dof_folded.h"
+
+/* byte offsets of members in the parameters and in the state (the set-up tables) */
+#define IN_PARAMS(member) offsetof(hsea_1dof_params_t, member)
+#define IN_STATE(member) offsetof(hsea_1dof_state_t, member)
 
 #define HSEA_1DOF_STATE_MAGIC 1447314225u
 #define HSEA_1DOF_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -198,98 +204,131 @@ static void safe_outputs(hsea_1dof_outputs_t *out, uint32_t status) {
 unsigned long hsea_1dof_sizeof_state(void) { return (unsigned long)sizeof(hsea_1dof_state_t); }
 unsigned long hsea_1dof_sizeof_params(void) { return (unsigned long)sizeof(hsea_1dof_params_t); }
 
+/* init's parameter checks in order, one row each: the first that fails gives init's code
+ * (a table and one loop instead of one inlined loop per check: codegen/tables.py). */
+enum parameter_test { TEST_ALL_FINITE, TEST_ALL_POSITIVE, TEST_ALL_NONNEGATIVE, TEST_ALL_SWITCHES, TEST_ALL_POLES, TEST_IS_ROTATION, TEST_BOUNDS_ORDERED, TEST_ALL_WITHIN };
+struct parameter_check {
+  unsigned char test; /* enum parameter_test */
+  unsigned char code;
+  unsigned short count;
+  size_t at[3]; /* byte offsets in the parameters: values, lower, upper */
+};
+static const struct parameter_check parameter_checks[90] = {
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(base.gravity)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.lambda_load)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(references.impedance_load)}},
+  {TEST_ALL_FINITE, 1, 9, {IN_PARAMS(load.origin_rotation)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(load.origin_translation)}},
+  {TEST_ALL_FINITE, 1, 6, {IN_PARAMS(load.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(load.theta)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(load.theta_adapt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(load.theta_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(load.theta_lower)}},
+  {TEST_ALL_FINITE, 1, 13, {IN_PARAMS(load.theta_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(load_environment.desired_force)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.offset)}},
+  {TEST_ALL_FINITE, 1, 5, {IN_PARAMS(hsea.spring)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.stiffness_floor)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.spring_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.piston_mass)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.piston_velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.leakage)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.area_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.area_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.stroke)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.dead_volume_a)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.dead_volume_b)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.force_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.velocity_gain)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.friction_smoothing)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(hsea.friction)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.friction_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(hsea.friction_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(hsea.friction_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(hsea.friction_upper)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(hsea.cylinder)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.cylinder_adapt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(hsea.cylinder_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(hsea.cylinder_lower)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(hsea.cylinder_upper)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(hsea.valve_coefficients)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.valve_coefficients_adapt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(hsea.valve_coefficients_rate_dt)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(hsea.valve_coefficients_lower)}},
+  {TEST_ALL_FINITE, 1, 4, {IN_PARAMS(hsea.valve_coefficients_upper)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.sample_time)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.derivative_filter)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.pressure_margin)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.stroke_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(references.lambda_load)}},
+  {TEST_ALL_POSITIVE, 2, 6, {IN_PARAMS(load.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.spring[0])}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.spring[1])}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.spring[2])}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.spring[3])}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.stiffness_floor)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.spring_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.piston_mass)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.piston_velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.area_a)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.area_b)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.stroke)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.force_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.velocity_gain)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.friction_smoothing)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(hsea.valve_coefficients)}},
+  {TEST_ALL_POSITIVE, 2, 4, {IN_PARAMS(hsea.valve_coefficients_lower)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.pressure_margin)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.stroke_margin)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(references.impedance_load)}},
+  {TEST_ALL_NONNEGATIVE, 3, 13, {IN_PARAMS(load.theta_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(hsea.spring[4])}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(hsea.leakage)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(hsea.dead_volume_a)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(hsea.dead_volume_b)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(hsea.friction_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 3, {IN_PARAMS(hsea.cylinder_rate_dt)}},
+  {TEST_ALL_NONNEGATIVE, 3, 4, {IN_PARAMS(hsea.valve_coefficients_rate_dt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(load.theta_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(hsea.friction_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(hsea.cylinder_adapt)}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(hsea.valve_coefficients_adapt)}},
+  {TEST_ALL_POLES, 6, 1, {IN_PARAMS(hsea.derivative_filter)}},
+  {TEST_IS_ROTATION, 7, 9, {IN_PARAMS(load.origin_rotation)}},
+  {TEST_BOUNDS_ORDERED, 8, 13, {IN_PARAMS(load.theta_lower), IN_PARAMS(load.theta_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(hsea.friction_lower), IN_PARAMS(hsea.friction_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 3, {IN_PARAMS(hsea.cylinder_lower), IN_PARAMS(hsea.cylinder_upper)}},
+  {TEST_BOUNDS_ORDERED, 8, 4, {IN_PARAMS(hsea.valve_coefficients_lower), IN_PARAMS(hsea.valve_coefficients_upper)}},
+  {TEST_ALL_WITHIN, 9, 13, {IN_PARAMS(load.theta), IN_PARAMS(load.theta_lower), IN_PARAMS(load.theta_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(hsea.friction), IN_PARAMS(hsea.friction_lower), IN_PARAMS(hsea.friction_upper)}},
+  {TEST_ALL_WITHIN, 9, 3, {IN_PARAMS(hsea.cylinder), IN_PARAMS(hsea.cylinder_lower), IN_PARAMS(hsea.cylinder_upper)}},
+  {TEST_ALL_WITHIN, 9, 4, {IN_PARAMS(hsea.valve_coefficients), IN_PARAMS(hsea.valve_coefficients_lower), IN_PARAMS(hsea.valve_coefficients_upper)}},
+};
+
+static int check_holds(const struct parameter_check *check, const hsea_1dof_params_t *p) {
+  const VDC_REAL *x[3];
+  int i;
+  for (i = 0; i < 3; ++i) x[i] = (const VDC_REAL *)((const char *)p + check->at[i]);
+  switch (check->test) {
+    case TEST_ALL_FINITE: return all_finite(x[0], check->count);
+    case TEST_ALL_POSITIVE: return all_positive(x[0], check->count);
+    case TEST_ALL_NONNEGATIVE: return all_nonnegative(x[0], check->count);
+    case TEST_ALL_SWITCHES: return all_switches(x[0], check->count);
+    case TEST_ALL_POLES: return all_poles(x[0], check->count);
+    case TEST_IS_ROTATION: return is_rotation(x[0]);
+    case TEST_BOUNDS_ORDERED: return bounds_ordered(x[0], x[1], check->count);
+    case TEST_ALL_WITHIN: return all_within(x[0], x[1], x[2], check->count);
+    default: return 0;
+  }
+}
+
 int hsea_1dof_check_params(const hsea_1dof_params_t *p) {
+  int i;
   if (p == 0) return -1;
-  if (!all_finite(p->base.gravity, 3)) return 1;
-  if (!all_finite(&p->references.lambda_load, 1)) return 1;
-  if (!all_finite(&p->references.impedance_load, 1)) return 1;
-  if (!all_finite(p->load.origin_rotation, 9)) return 1;
-  if (!all_finite(p->load.origin_translation, 3)) return 1;
-  if (!all_finite(p->load.velocity_gain, 6)) return 1;
-  if (!all_finite(p->load.theta, 13)) return 1;
-  if (!all_finite(&p->load.theta_adapt, 1)) return 1;
-  if (!all_finite(p->load.theta_rate_dt, 13)) return 1;
-  if (!all_finite(p->load.theta_lower, 13)) return 1;
-  if (!all_finite(p->load.theta_upper, 13)) return 1;
-  if (!all_finite(&p->load_environment.desired_force, 1)) return 1;
-  if (!all_finite(&p->hsea.offset, 1)) return 1;
-  if (!all_finite(p->hsea.spring, 5)) return 1;
-  if (!all_finite(&p->hsea.stiffness_floor, 1)) return 1;
-  if (!all_finite(&p->hsea.spring_gain, 1)) return 1;
-  if (!all_finite(&p->hsea.piston_mass, 1)) return 1;
-  if (!all_finite(&p->hsea.piston_velocity_gain, 1)) return 1;
-  if (!all_finite(&p->hsea.leakage, 1)) return 1;
-  if (!all_finite(&p->hsea.area_a, 1)) return 1;
-  if (!all_finite(&p->hsea.area_b, 1)) return 1;
-  if (!all_finite(&p->hsea.stroke, 1)) return 1;
-  if (!all_finite(&p->hsea.dead_volume_a, 1)) return 1;
-  if (!all_finite(&p->hsea.dead_volume_b, 1)) return 1;
-  if (!all_finite(&p->hsea.force_gain, 1)) return 1;
-  if (!all_finite(&p->hsea.velocity_gain, 1)) return 1;
-  if (!all_finite(&p->hsea.friction_smoothing, 1)) return 1;
-  if (!all_finite(p->hsea.friction, 4)) return 1;
-  if (!all_finite(&p->hsea.friction_adapt, 1)) return 1;
-  if (!all_finite(p->hsea.friction_rate_dt, 4)) return 1;
-  if (!all_finite(p->hsea.friction_lower, 4)) return 1;
-  if (!all_finite(p->hsea.friction_upper, 4)) return 1;
-  if (!all_finite(p->hsea.cylinder, 3)) return 1;
-  if (!all_finite(&p->hsea.cylinder_adapt, 1)) return 1;
-  if (!all_finite(p->hsea.cylinder_rate_dt, 3)) return 1;
-  if (!all_finite(p->hsea.cylinder_lower, 3)) return 1;
-  if (!all_finite(p->hsea.cylinder_upper, 3)) return 1;
-  if (!all_finite(p->hsea.valve_coefficients, 4)) return 1;
-  if (!all_finite(&p->hsea.valve_coefficients_adapt, 1)) return 1;
-  if (!all_finite(p->hsea.valve_coefficients_rate_dt, 4)) return 1;
-  if (!all_finite(p->hsea.valve_coefficients_lower, 4)) return 1;
-  if (!all_finite(p->hsea.valve_coefficients_upper, 4)) return 1;
-  if (!all_finite(&p->hsea.sample_time, 1)) return 1;
-  if (!all_finite(&p->hsea.derivative_filter, 1)) return 1;
-  if (!all_finite(&p->hsea.pressure_margin, 1)) return 1;
-  if (!all_finite(&p->hsea.stroke_margin, 1)) return 1;
-  if (!all_positive(&p->references.lambda_load, 1)) return 2;
-  if (!all_positive(p->load.velocity_gain, 6)) return 2;
-  if (!all_positive(&p->hsea.spring[0], 1)) return 2;
-  if (!all_positive(&p->hsea.spring[1], 1)) return 2;
-  if (!all_positive(&p->hsea.spring[2], 1)) return 2;
-  if (!all_positive(&p->hsea.spring[3], 1)) return 2;
-  if (!all_positive(&p->hsea.stiffness_floor, 1)) return 2;
-  if (!all_positive(&p->hsea.spring_gain, 1)) return 2;
-  if (!all_positive(&p->hsea.piston_mass, 1)) return 2;
-  if (!all_positive(&p->hsea.piston_velocity_gain, 1)) return 2;
-  if (!all_positive(&p->hsea.area_a, 1)) return 2;
-  if (!all_positive(&p->hsea.area_b, 1)) return 2;
-  if (!all_positive(&p->hsea.stroke, 1)) return 2;
-  if (!all_positive(&p->hsea.force_gain, 1)) return 2;
-  if (!all_positive(&p->hsea.velocity_gain, 1)) return 2;
-  if (!all_positive(&p->hsea.friction_smoothing, 1)) return 2;
-  if (!all_positive(p->hsea.valve_coefficients, 4)) return 2;
-  if (!all_positive(p->hsea.valve_coefficients_lower, 4)) return 2;
-  if (!all_positive(&p->hsea.sample_time, 1)) return 2;
-  if (!all_positive(&p->hsea.pressure_margin, 1)) return 2;
-  if (!all_positive(&p->hsea.stroke_margin, 1)) return 2;
-  if (!all_nonnegative(&p->references.impedance_load, 1)) return 3;
-  if (!all_nonnegative(p->load.theta_rate_dt, 13)) return 3;
-  if (!all_nonnegative(&p->hsea.spring[4], 1)) return 3;
-  if (!all_nonnegative(&p->hsea.leakage, 1)) return 3;
-  if (!all_nonnegative(&p->hsea.dead_volume_a, 1)) return 3;
-  if (!all_nonnegative(&p->hsea.dead_volume_b, 1)) return 3;
-  if (!all_nonnegative(p->hsea.friction_rate_dt, 4)) return 3;
-  if (!all_nonnegative(p->hsea.cylinder_rate_dt, 3)) return 3;
-  if (!all_nonnegative(p->hsea.valve_coefficients_rate_dt, 4)) return 3;
-  if (!all_switches(&p->load.theta_adapt, 1)) return 4;
-  if (!all_switches(&p->hsea.friction_adapt, 1)) return 4;
-  if (!all_switches(&p->hsea.cylinder_adapt, 1)) return 4;
-  if (!all_switches(&p->hsea.valve_coefficients_adapt, 1)) return 4;
-  if (!all_poles(&p->hsea.derivative_filter, 1)) return 6;
-  if (!is_rotation(p->load.origin_rotation)) return 7;
-  if (!bounds_ordered(p->load.theta_lower, p->load.theta_upper, 13)) return 8;
-  if (!bounds_ordered(p->hsea.friction_lower, p->hsea.friction_upper, 4)) return 8;
-  if (!bounds_ordered(p->hsea.cylinder_lower, p->hsea.cylinder_upper, 3)) return 8;
-  if (!bounds_ordered(p->hsea.valve_coefficients_lower, p->hsea.valve_coefficients_upper, 4)) return 8;
-  if (!all_within(p->load.theta, p->load.theta_lower, p->load.theta_upper, 13)) return 9;
-  if (!all_within(p->hsea.friction, p->hsea.friction_lower, p->hsea.friction_upper, 4)) return 9;
-  if (!all_within(p->hsea.cylinder, p->hsea.cylinder_lower, p->hsea.cylinder_upper, 3)) return 9;
-  if (!all_within(p->hsea.valve_coefficients, p->hsea.valve_coefficients_lower, p->hsea.valve_coefficients_upper, 4)) return 9;
+  for (i = 0; i < 90; ++i) {
+    if (!check_holds(&parameter_checks[i], p)) return parameter_checks[i].code;
+  }
   return 0;
 }
 
@@ -320,233 +359,273 @@ static void reset_state(const hsea_1dof_params_t *p, hsea_1dof_state_t *s) {
  * the parameters, so they change only with the address of either. The step calls this
  * when one has moved (init, a copied state, another params struct) and sets the few
  * pointers a live switch selects (an estimate or its nominal value) itself. */
-static void bind_tables(hsea_1dof_state_t *s, const hsea_1dof_params_t *p) {
+struct pointer_binding {
+  unsigned int slot; /* index into s->arg or s->res */
+  size_t offset; /* byte offset in the parameters or the state */
+};
+static const struct pointer_binding arg_in_params[87] = { /* s->arg into the parameters */
   /* forward kernel of base_forward */
-  s->arg[0] = p->base.gravity;
-  s->res[0] = s->buffers.base.V;
-  s->res[1] = s->buffers.base.V_r;
-  s->res[2] = s->buffers.base.dV_r;
-  s->res[3] = s->buffers.base.g_up;
+  {0, IN_PARAMS(base.gravity)},
   /* reference kernel of references_load_impedance */
-  s->arg[1] = &s->glue.sensors.q_load;
-  s->arg[2] = &s->glue.sensors.dq_load;
-  s->arg[3] = &s->glue.references.q_d_load;
-  s->arg[4] = &s->glue.references.dq_d_load;
-  s->arg[5] = &s->glue.references.ddq_d_load;
-  s->arg[6] = &s->glue.sensors.x_sp_hsea;
-  s->arg[7] = &s->glue.sensors.dx_sp_hsea;
-  s->arg[8] = &p->references.lambda_load;
-  s->arg[9] = &p->references.impedance_load;
-  s->arg[10] = &p->load_environment.desired_force;
-  s->arg[11] = p->hsea.spring;
-  s->res[4] = &s->buffers.references.dq_r_load;
-  s->res[5] = &s->buffers.references.ddq_r_load;
-  s->res[6] = &s->buffers.references.f_e_load;
+  {8, IN_PARAMS(references.lambda_load)},
+  {9, IN_PARAMS(references.impedance_load)},
+  {10, IN_PARAMS(load_environment.desired_force)},
+  {11, IN_PARAMS(hsea.spring)},
   /* forward+adapt kernel of load_forward_folded_adapting */
-  s->arg[12] = s->buffers.base.V;
-  s->arg[13] = s->buffers.base.V_r;
-  s->arg[14] = s->buffers.base.dV_r;
-  s->arg[15] = s->buffers.base.g_up;
-  s->arg[16] = &s->glue.sensors.q_load;
-  s->arg[17] = &s->glue.sensors.dq_load;
-  s->arg[18] = &s->buffers.references.dq_r_load;
-  s->arg[19] = &s->buffers.references.ddq_r_load;
-  s->arg[20] = p->load.origin_rotation;
-  s->arg[21] = p->load.origin_translation;
-  s->arg[22] = p->load.velocity_gain;
-  s->arg[23] = s->load.theta_hat;
-  s->arg[24] = p->load.theta_rate_dt;
-  s->arg[25] = p->load.theta_lower;
-  s->arg[26] = p->load.theta_upper;
-  s->res[7] = s->buffers.load.V;
-  s->res[8] = s->buffers.load.V_r;
-  s->res[9] = s->buffers.load.dV_r;
-  s->res[10] = s->buffers.load.g_up;
-  s->res[11] = s->buffers.load.F_star_r;
-  s->res[12] = s->buffers.load.joint_rotation;
-  s->res[13] = s->buffers.load.theta_next;
+  {20, IN_PARAMS(load.origin_rotation)},
+  {21, IN_PARAMS(load.origin_translation)},
+  {22, IN_PARAMS(load.velocity_gain)},
+  {24, IN_PARAMS(load.theta_rate_dt)},
+  {25, IN_PARAMS(load.theta_lower)},
+  {26, IN_PARAMS(load.theta_upper)},
   /* forward kernel of load_forward_folded */
-  s->arg[27] = s->buffers.base.V;
-  s->arg[28] = s->buffers.base.V_r;
-  s->arg[29] = s->buffers.base.dV_r;
-  s->arg[30] = s->buffers.base.g_up;
-  s->arg[31] = &s->glue.sensors.q_load;
-  s->arg[32] = &s->glue.sensors.dq_load;
-  s->arg[33] = &s->buffers.references.dq_r_load;
-  s->arg[34] = &s->buffers.references.ddq_r_load;
-  s->arg[35] = p->load.origin_rotation;
-  s->arg[36] = p->load.origin_translation;
-  s->arg[37] = p->load.velocity_gain;
-  s->arg[38] = p->load.theta;
-  s->res[14] = s->buffers.load.V;
-  s->res[15] = s->buffers.load.V_r;
-  s->res[16] = s->buffers.load.dV_r;
-  s->res[17] = s->buffers.load.g_up;
-  s->res[18] = s->buffers.load.F_star_r;
-  s->res[19] = s->buffers.load.joint_rotation;
+  {35, IN_PARAMS(load.origin_rotation)},
+  {36, IN_PARAMS(load.origin_translation)},
+  {37, IN_PARAMS(load.velocity_gain)},
+  {38, IN_PARAMS(load.theta)},
   /* backward kernel of load_environment_backward */
-  s->arg[39] = &p->load_environment.desired_force;
-  s->res[20] = s->buffers.load_environment.F_r;
-  s->res[21] = s->buffers.load_environment.to_parent;
+  {39, IN_PARAMS(load_environment.desired_force)},
   /* backward kernel of load_backward_folded */
-  s->arg[40] = &s->glue.sensors.q_load;
-  s->arg[41] = s->buffers.load.joint_rotation;
-  s->arg[42] = s->buffers.load.F_star_r;
-  s->arg[43] = s->buffers.load.child_sum;
-  s->arg[44] = p->load.origin_rotation;
-  s->arg[45] = p->load.origin_translation;
-  s->res[22] = s->buffers.load.F_r;
-  s->res[23] = &s->buffers.load.tau_r;
-  s->res[24] = s->buffers.load.to_parent;
+  {44, IN_PARAMS(load.origin_rotation)},
+  {45, IN_PARAMS(load.origin_translation)},
   /* control+adapt_friction kernel of hsea_control_adapting */
-  s->arg[46] = &s->glue.sensors.q_load;
-  s->arg[47] = &s->glue.sensors.dq_load;
-  s->arg[48] = &s->buffers.references.dq_r_load;
-  s->arg[49] = &s->buffers.load.tau_r;
-  s->arg[50] = &s->glue.sensors.x_sp_hsea;
-  s->arg[51] = &s->glue.sensors.dx_sp_hsea;
-  s->arg[52] = &s->glue.sensors.p_a_hsea;
-  s->arg[53] = &s->glue.sensors.p_b_hsea;
-  s->arg[54] = &s->glue.sensors.p_s;
-  s->arg[55] = &s->glue.sensors.p_t;
-  s->arg[56] = &s->primed;
-  s->arg[57] = &s->hsea.f_pr_previous;
-  s->arg[58] = &s->hsea.df_pr_previous;
-  s->arg[59] = &s->hsea.f_sr_previous;
-  s->arg[60] = &s->hsea.df_sr_previous;
-  s->arg[61] = &s->hsea.dx_cr_previous;
-  s->arg[62] = &s->hsea.ddx_cr_previous;
-  s->arg[63] = &p->hsea.offset;
-  s->arg[64] = p->hsea.spring;
-  s->arg[65] = &p->hsea.stiffness_floor;
-  s->arg[66] = &p->hsea.spring_gain;
-  s->arg[67] = &p->hsea.piston_mass;
-  s->arg[68] = &p->hsea.piston_velocity_gain;
-  s->arg[69] = &p->hsea.leakage;
-  s->arg[70] = &p->hsea.area_a;
-  s->arg[71] = &p->hsea.area_b;
-  s->arg[72] = &p->hsea.stroke;
-  s->arg[73] = &p->hsea.dead_volume_a;
-  s->arg[74] = &p->hsea.dead_volume_b;
-  s->arg[75] = &p->hsea.force_gain;
-  s->arg[76] = &p->hsea.velocity_gain;
-  s->arg[77] = &p->hsea.friction_smoothing;
-  s->arg[78] = s->hsea.friction_hat;
-  s->arg[79] = &p->hsea.friction_adapt;
-  s->arg[80] = p->hsea.friction_rate_dt;
-  s->arg[81] = p->hsea.friction_lower;
-  s->arg[82] = p->hsea.friction_upper;
-  s->arg[84] = &p->hsea.cylinder_adapt;
-  s->arg[85] = p->hsea.cylinder_rate_dt;
-  s->arg[86] = p->hsea.cylinder_lower;
-  s->arg[87] = p->hsea.cylinder_upper;
-  s->arg[89] = &p->hsea.valve_coefficients_adapt;
-  s->arg[90] = p->hsea.valve_coefficients_rate_dt;
-  s->arg[91] = p->hsea.valve_coefficients_lower;
-  s->arg[92] = p->hsea.valve_coefficients_upper;
-  s->arg[93] = &p->hsea.sample_time;
-  s->arg[94] = &p->hsea.derivative_filter;
-  s->arg[95] = &p->hsea.pressure_margin;
-  s->arg[96] = &p->hsea.stroke_margin;
-  s->res[25] = &s->buffers.hsea.u;
-  s->res[26] = &s->buffers.hsea.f_pr;
-  s->res[27] = &s->buffers.hsea.f_p;
-  s->res[28] = &s->buffers.hsea.x;
-  s->res[29] = &s->buffers.hsea.dx_r;
-  s->res[30] = s->buffers.hsea.flags;
-  s->res[31] = &s->buffers.hsea.f_pr_next;
-  s->res[32] = &s->buffers.hsea.df_pr_next;
-  s->res[33] = s->buffers.hsea.s_friction;
-  s->res[34] = s->buffers.hsea.s_cylinder;
-  s->res[35] = s->buffers.hsea.s_valve_coefficients;
-  s->res[36] = &s->buffers.hsea.dx;
-  s->res[37] = &s->buffers.hsea.f_s;
-  s->res[38] = &s->buffers.hsea.f_sr;
-  s->res[39] = &s->buffers.hsea.f_sr_next;
-  s->res[40] = &s->buffers.hsea.df_sr_next;
-  s->res[41] = &s->buffers.hsea.dx_cr_next;
-  s->res[42] = &s->buffers.hsea.ddx_cr_next;
-  s->res[43] = s->buffers.hsea.friction_next;
+  {63, IN_PARAMS(hsea.offset)},
+  {64, IN_PARAMS(hsea.spring)},
+  {65, IN_PARAMS(hsea.stiffness_floor)},
+  {66, IN_PARAMS(hsea.spring_gain)},
+  {67, IN_PARAMS(hsea.piston_mass)},
+  {68, IN_PARAMS(hsea.piston_velocity_gain)},
+  {69, IN_PARAMS(hsea.leakage)},
+  {70, IN_PARAMS(hsea.area_a)},
+  {71, IN_PARAMS(hsea.area_b)},
+  {72, IN_PARAMS(hsea.stroke)},
+  {73, IN_PARAMS(hsea.dead_volume_a)},
+  {74, IN_PARAMS(hsea.dead_volume_b)},
+  {75, IN_PARAMS(hsea.force_gain)},
+  {76, IN_PARAMS(hsea.velocity_gain)},
+  {77, IN_PARAMS(hsea.friction_smoothing)},
+  {79, IN_PARAMS(hsea.friction_adapt)},
+  {80, IN_PARAMS(hsea.friction_rate_dt)},
+  {81, IN_PARAMS(hsea.friction_lower)},
+  {82, IN_PARAMS(hsea.friction_upper)},
+  {84, IN_PARAMS(hsea.cylinder_adapt)},
+  {85, IN_PARAMS(hsea.cylinder_rate_dt)},
+  {86, IN_PARAMS(hsea.cylinder_lower)},
+  {87, IN_PARAMS(hsea.cylinder_upper)},
+  {89, IN_PARAMS(hsea.valve_coefficients_adapt)},
+  {90, IN_PARAMS(hsea.valve_coefficients_rate_dt)},
+  {91, IN_PARAMS(hsea.valve_coefficients_lower)},
+  {92, IN_PARAMS(hsea.valve_coefficients_upper)},
+  {93, IN_PARAMS(hsea.sample_time)},
+  {94, IN_PARAMS(hsea.derivative_filter)},
+  {95, IN_PARAMS(hsea.pressure_margin)},
+  {96, IN_PARAMS(hsea.stroke_margin)},
   /* control kernel of hsea_control */
-  s->arg[97] = &s->glue.sensors.q_load;
-  s->arg[98] = &s->glue.sensors.dq_load;
-  s->arg[99] = &s->buffers.references.dq_r_load;
-  s->arg[100] = &s->buffers.load.tau_r;
-  s->arg[101] = &s->glue.sensors.x_sp_hsea;
-  s->arg[102] = &s->glue.sensors.dx_sp_hsea;
-  s->arg[103] = &s->glue.sensors.p_a_hsea;
-  s->arg[104] = &s->glue.sensors.p_b_hsea;
-  s->arg[105] = &s->glue.sensors.p_s;
-  s->arg[106] = &s->glue.sensors.p_t;
-  s->arg[107] = &s->primed;
-  s->arg[108] = &s->hsea.f_pr_previous;
-  s->arg[109] = &s->hsea.df_pr_previous;
-  s->arg[110] = &s->hsea.f_sr_previous;
-  s->arg[111] = &s->hsea.df_sr_previous;
-  s->arg[112] = &s->hsea.dx_cr_previous;
-  s->arg[113] = &s->hsea.ddx_cr_previous;
-  s->arg[114] = &p->hsea.offset;
-  s->arg[115] = p->hsea.spring;
-  s->arg[116] = &p->hsea.stiffness_floor;
-  s->arg[117] = &p->hsea.spring_gain;
-  s->arg[118] = &p->hsea.piston_mass;
-  s->arg[119] = &p->hsea.piston_velocity_gain;
-  s->arg[120] = &p->hsea.leakage;
-  s->arg[121] = &p->hsea.area_a;
-  s->arg[122] = &p->hsea.area_b;
-  s->arg[123] = &p->hsea.stroke;
-  s->arg[124] = &p->hsea.dead_volume_a;
-  s->arg[125] = &p->hsea.dead_volume_b;
-  s->arg[126] = &p->hsea.force_gain;
-  s->arg[127] = &p->hsea.velocity_gain;
-  s->arg[128] = &p->hsea.friction_smoothing;
-  s->arg[129] = p->hsea.friction;
-  s->arg[130] = &p->hsea.friction_adapt;
-  s->arg[131] = p->hsea.friction_rate_dt;
-  s->arg[132] = p->hsea.friction_lower;
-  s->arg[133] = p->hsea.friction_upper;
-  s->arg[135] = &p->hsea.cylinder_adapt;
-  s->arg[136] = p->hsea.cylinder_rate_dt;
-  s->arg[137] = p->hsea.cylinder_lower;
-  s->arg[138] = p->hsea.cylinder_upper;
-  s->arg[140] = &p->hsea.valve_coefficients_adapt;
-  s->arg[141] = p->hsea.valve_coefficients_rate_dt;
-  s->arg[142] = p->hsea.valve_coefficients_lower;
-  s->arg[143] = p->hsea.valve_coefficients_upper;
-  s->arg[144] = &p->hsea.sample_time;
-  s->arg[145] = &p->hsea.derivative_filter;
-  s->arg[146] = &p->hsea.pressure_margin;
-  s->arg[147] = &p->hsea.stroke_margin;
-  s->res[44] = &s->buffers.hsea.u;
-  s->res[45] = &s->buffers.hsea.f_pr;
-  s->res[46] = &s->buffers.hsea.f_p;
-  s->res[47] = &s->buffers.hsea.x;
-  s->res[48] = &s->buffers.hsea.dx_r;
-  s->res[49] = s->buffers.hsea.flags;
-  s->res[50] = &s->buffers.hsea.f_pr_next;
-  s->res[51] = &s->buffers.hsea.df_pr_next;
-  s->res[52] = s->buffers.hsea.s_friction;
-  s->res[53] = s->buffers.hsea.s_cylinder;
-  s->res[54] = s->buffers.hsea.s_valve_coefficients;
-  s->res[55] = &s->buffers.hsea.dx;
-  s->res[56] = &s->buffers.hsea.f_s;
-  s->res[57] = &s->buffers.hsea.f_sr;
-  s->res[58] = &s->buffers.hsea.f_sr_next;
-  s->res[59] = &s->buffers.hsea.df_sr_next;
-  s->res[60] = &s->buffers.hsea.dx_cr_next;
-  s->res[61] = &s->buffers.hsea.ddx_cr_next;
+  {114, IN_PARAMS(hsea.offset)},
+  {115, IN_PARAMS(hsea.spring)},
+  {116, IN_PARAMS(hsea.stiffness_floor)},
+  {117, IN_PARAMS(hsea.spring_gain)},
+  {118, IN_PARAMS(hsea.piston_mass)},
+  {119, IN_PARAMS(hsea.piston_velocity_gain)},
+  {120, IN_PARAMS(hsea.leakage)},
+  {121, IN_PARAMS(hsea.area_a)},
+  {122, IN_PARAMS(hsea.area_b)},
+  {123, IN_PARAMS(hsea.stroke)},
+  {124, IN_PARAMS(hsea.dead_volume_a)},
+  {125, IN_PARAMS(hsea.dead_volume_b)},
+  {126, IN_PARAMS(hsea.force_gain)},
+  {127, IN_PARAMS(hsea.velocity_gain)},
+  {128, IN_PARAMS(hsea.friction_smoothing)},
+  {129, IN_PARAMS(hsea.friction)},
+  {130, IN_PARAMS(hsea.friction_adapt)},
+  {131, IN_PARAMS(hsea.friction_rate_dt)},
+  {132, IN_PARAMS(hsea.friction_lower)},
+  {133, IN_PARAMS(hsea.friction_upper)},
+  {135, IN_PARAMS(hsea.cylinder_adapt)},
+  {136, IN_PARAMS(hsea.cylinder_rate_dt)},
+  {137, IN_PARAMS(hsea.cylinder_lower)},
+  {138, IN_PARAMS(hsea.cylinder_upper)},
+  {140, IN_PARAMS(hsea.valve_coefficients_adapt)},
+  {141, IN_PARAMS(hsea.valve_coefficients_rate_dt)},
+  {142, IN_PARAMS(hsea.valve_coefficients_lower)},
+  {143, IN_PARAMS(hsea.valve_coefficients_upper)},
+  {144, IN_PARAMS(hsea.sample_time)},
+  {145, IN_PARAMS(hsea.derivative_filter)},
+  {146, IN_PARAMS(hsea.pressure_margin)},
+  {147, IN_PARAMS(hsea.stroke_margin)},
   /* adapt_cylinder kernel of hsea_adapt_cylinder */
-  s->arg[149] = s->buffers.hsea.s_cylinder;
-  s->arg[150] = p->hsea.cylinder_rate_dt;
-  s->arg[151] = p->hsea.cylinder_lower;
-  s->arg[152] = p->hsea.cylinder_upper;
-  s->res[62] = s->buffers.hsea.cylinder_next;
+  {150, IN_PARAMS(hsea.cylinder_rate_dt)},
+  {151, IN_PARAMS(hsea.cylinder_lower)},
+  {152, IN_PARAMS(hsea.cylinder_upper)},
   /* adapt_valve_coefficients kernel of hsea_adapt_valve_coefficients, running hsea_adapt_friction's code (identical C) */
-  s->arg[154] = s->buffers.hsea.s_valve_coefficients;
-  s->arg[155] = p->hsea.valve_coefficients_rate_dt;
-  s->arg[156] = p->hsea.valve_coefficients_lower;
-  s->arg[157] = p->hsea.valve_coefficients_upper;
-  s->res[63] = s->buffers.hsea.valve_coefficients_next;
+  {155, IN_PARAMS(hsea.valve_coefficients_rate_dt)},
+  {156, IN_PARAMS(hsea.valve_coefficients_lower)},
+  {157, IN_PARAMS(hsea.valve_coefficients_upper)},
+};
+static const struct pointer_binding arg_in_state[65] = { /* s->arg into the state */
+  /* reference kernel of references_load_impedance */
+  {1, IN_STATE(glue.sensors.q_load)},
+  {2, IN_STATE(glue.sensors.dq_load)},
+  {3, IN_STATE(glue.references.q_d_load)},
+  {4, IN_STATE(glue.references.dq_d_load)},
+  {5, IN_STATE(glue.references.ddq_d_load)},
+  {6, IN_STATE(glue.sensors.x_sp_hsea)},
+  {7, IN_STATE(glue.sensors.dx_sp_hsea)},
+  /* forward+adapt kernel of load_forward_folded_adapting */
+  {12, IN_STATE(buffers.base.V)},
+  {13, IN_STATE(buffers.base.V_r)},
+  {14, IN_STATE(buffers.base.dV_r)},
+  {15, IN_STATE(buffers.base.g_up)},
+  {16, IN_STATE(glue.sensors.q_load)},
+  {17, IN_STATE(glue.sensors.dq_load)},
+  {18, IN_STATE(buffers.references.dq_r_load)},
+  {19, IN_STATE(buffers.references.ddq_r_load)},
+  {23, IN_STATE(load.theta_hat)},
+  /* forward kernel of load_forward_folded */
+  {27, IN_STATE(buffers.base.V)},
+  {28, IN_STATE(buffers.base.V_r)},
+  {29, IN_STATE(buffers.base.dV_r)},
+  {30, IN_STATE(buffers.base.g_up)},
+  {31, IN_STATE(glue.sensors.q_load)},
+  {32, IN_STATE(glue.sensors.dq_load)},
+  {33, IN_STATE(buffers.references.dq_r_load)},
+  {34, IN_STATE(buffers.references.ddq_r_load)},
+  /* backward kernel of load_backward_folded */
+  {40, IN_STATE(glue.sensors.q_load)},
+  {41, IN_STATE(buffers.load.joint_rotation)},
+  {42, IN_STATE(buffers.load.F_star_r)},
+  {43, IN_STATE(buffers.load.child_sum)},
+  /* control+adapt_friction kernel of hsea_control_adapting */
+  {46, IN_STATE(glue.sensors.q_load)},
+  {47, IN_STATE(glue.sensors.dq_load)},
+  {48, IN_STATE(buffers.references.dq_r_load)},
+  {49, IN_STATE(buffers.load.tau_r)},
+  {50, IN_STATE(glue.sensors.x_sp_hsea)},
+  {51, IN_STATE(glue.sensors.dx_sp_hsea)},
+  {52, IN_STATE(glue.sensors.p_a_hsea)},
+  {53, IN_STATE(glue.sensors.p_b_hsea)},
+  {54, IN_STATE(glue.sensors.p_s)},
+  {55, IN_STATE(glue.sensors.p_t)},
+  {56, IN_STATE(primed)},
+  {57, IN_STATE(hsea.f_pr_previous)},
+  {58, IN_STATE(hsea.df_pr_previous)},
+  {59, IN_STATE(hsea.f_sr_previous)},
+  {60, IN_STATE(hsea.df_sr_previous)},
+  {61, IN_STATE(hsea.dx_cr_previous)},
+  {62, IN_STATE(hsea.ddx_cr_previous)},
+  {78, IN_STATE(hsea.friction_hat)},
+  /* control kernel of hsea_control */
+  {97, IN_STATE(glue.sensors.q_load)},
+  {98, IN_STATE(glue.sensors.dq_load)},
+  {99, IN_STATE(buffers.references.dq_r_load)},
+  {100, IN_STATE(buffers.load.tau_r)},
+  {101, IN_STATE(glue.sensors.x_sp_hsea)},
+  {102, IN_STATE(glue.sensors.dx_sp_hsea)},
+  {103, IN_STATE(glue.sensors.p_a_hsea)},
+  {104, IN_STATE(glue.sensors.p_b_hsea)},
+  {105, IN_STATE(glue.sensors.p_s)},
+  {106, IN_STATE(glue.sensors.p_t)},
+  {107, IN_STATE(primed)},
+  {108, IN_STATE(hsea.f_pr_previous)},
+  {109, IN_STATE(hsea.df_pr_previous)},
+  {110, IN_STATE(hsea.f_sr_previous)},
+  {111, IN_STATE(hsea.df_sr_previous)},
+  {112, IN_STATE(hsea.dx_cr_previous)},
+  {113, IN_STATE(hsea.ddx_cr_previous)},
+  /* adapt_cylinder kernel of hsea_adapt_cylinder */
+  {149, IN_STATE(buffers.hsea.s_cylinder)},
+  /* adapt_valve_coefficients kernel of hsea_adapt_valve_coefficients, running hsea_adapt_friction's code (identical C) */
+  {154, IN_STATE(buffers.hsea.s_valve_coefficients)},
+};
+static const struct pointer_binding res_in_state[64] = { /* s->res into the state */
+  /* forward kernel of base_forward */
+  {0, IN_STATE(buffers.base.V)},
+  {1, IN_STATE(buffers.base.V_r)},
+  {2, IN_STATE(buffers.base.dV_r)},
+  {3, IN_STATE(buffers.base.g_up)},
+  /* reference kernel of references_load_impedance */
+  {4, IN_STATE(buffers.references.dq_r_load)},
+  {5, IN_STATE(buffers.references.ddq_r_load)},
+  {6, IN_STATE(buffers.references.f_e_load)},
+  /* forward+adapt kernel of load_forward_folded_adapting */
+  {7, IN_STATE(buffers.load.V)},
+  {8, IN_STATE(buffers.load.V_r)},
+  {9, IN_STATE(buffers.load.dV_r)},
+  {10, IN_STATE(buffers.load.g_up)},
+  {11, IN_STATE(buffers.load.F_star_r)},
+  {12, IN_STATE(buffers.load.joint_rotation)},
+  {13, IN_STATE(buffers.load.theta_next)},
+  /* forward kernel of load_forward_folded */
+  {14, IN_STATE(buffers.load.V)},
+  {15, IN_STATE(buffers.load.V_r)},
+  {16, IN_STATE(buffers.load.dV_r)},
+  {17, IN_STATE(buffers.load.g_up)},
+  {18, IN_STATE(buffers.load.F_star_r)},
+  {19, IN_STATE(buffers.load.joint_rotation)},
+  /* backward kernel of load_environment_backward */
+  {20, IN_STATE(buffers.load_environment.F_r)},
+  {21, IN_STATE(buffers.load_environment.to_parent)},
+  /* backward kernel of load_backward_folded */
+  {22, IN_STATE(buffers.load.F_r)},
+  {23, IN_STATE(buffers.load.tau_r)},
+  {24, IN_STATE(buffers.load.to_parent)},
+  /* control+adapt_friction kernel of hsea_control_adapting */
+  {25, IN_STATE(buffers.hsea.u)},
+  {26, IN_STATE(buffers.hsea.f_pr)},
+  {27, IN_STATE(buffers.hsea.f_p)},
+  {28, IN_STATE(buffers.hsea.x)},
+  {29, IN_STATE(buffers.hsea.dx_r)},
+  {30, IN_STATE(buffers.hsea.flags)},
+  {31, IN_STATE(buffers.hsea.f_pr_next)},
+  {32, IN_STATE(buffers.hsea.df_pr_next)},
+  {33, IN_STATE(buffers.hsea.s_friction)},
+  {34, IN_STATE(buffers.hsea.s_cylinder)},
+  {35, IN_STATE(buffers.hsea.s_valve_coefficients)},
+  {36, IN_STATE(buffers.hsea.dx)},
+  {37, IN_STATE(buffers.hsea.f_s)},
+  {38, IN_STATE(buffers.hsea.f_sr)},
+  {39, IN_STATE(buffers.hsea.f_sr_next)},
+  {40, IN_STATE(buffers.hsea.df_sr_next)},
+  {41, IN_STATE(buffers.hsea.dx_cr_next)},
+  {42, IN_STATE(buffers.hsea.ddx_cr_next)},
+  {43, IN_STATE(buffers.hsea.friction_next)},
+  /* control kernel of hsea_control */
+  {44, IN_STATE(buffers.hsea.u)},
+  {45, IN_STATE(buffers.hsea.f_pr)},
+  {46, IN_STATE(buffers.hsea.f_p)},
+  {47, IN_STATE(buffers.hsea.x)},
+  {48, IN_STATE(buffers.hsea.dx_r)},
+  {49, IN_STATE(buffers.hsea.flags)},
+  {50, IN_STATE(buffers.hsea.f_pr_next)},
+  {51, IN_STATE(buffers.hsea.df_pr_next)},
+  {52, IN_STATE(buffers.hsea.s_friction)},
+  {53, IN_STATE(buffers.hsea.s_cylinder)},
+  {54, IN_STATE(buffers.hsea.s_valve_coefficients)},
+  {55, IN_STATE(buffers.hsea.dx)},
+  {56, IN_STATE(buffers.hsea.f_s)},
+  {57, IN_STATE(buffers.hsea.f_sr)},
+  {58, IN_STATE(buffers.hsea.f_sr_next)},
+  {59, IN_STATE(buffers.hsea.df_sr_next)},
+  {60, IN_STATE(buffers.hsea.dx_cr_next)},
+  {61, IN_STATE(buffers.hsea.ddx_cr_next)},
+  /* adapt_cylinder kernel of hsea_adapt_cylinder */
+  {62, IN_STATE(buffers.hsea.cylinder_next)},
+  /* adapt_valve_coefficients kernel of hsea_adapt_valve_coefficients, running hsea_adapt_friction's code (identical C) */
+  {63, IN_STATE(buffers.hsea.valve_coefficients_next)},
+};
+
+static void bind_tables(hsea_1dof_state_t *s, const hsea_1dof_params_t *p) {
+  int i;
+  for (i = 0; i < 87; ++i) {
+    s->arg[arg_in_params[i].slot] = (const VDC_REAL *)((const char *)p + arg_in_params[i].offset);
+  }
+  for (i = 0; i < 65; ++i) {
+    s->arg[arg_in_state[i].slot] = (const VDC_REAL *)((const char *)s + arg_in_state[i].offset);
+  }
+  for (i = 0; i < 64; ++i) {
+    s->res[res_in_state[i].slot] = (VDC_REAL *)((char *)s + res_in_state[i].offset);
+  }
+  (void)i;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }

@@ -6,9 +6,15 @@
  * torques), actuators (required piston force, valve command), then status, outputs
  * and the state update. No loop depends on data.
  */
+#include <stddef.h> /* offsetof, size_t: the set-up tables' byte offsets */
+
 #include "hsea_1dof_linear.h"
 
 #include "hsea_1dof_linear_hsea.h"
+
+/* byte offsets of members in the parameters and in the state (the set-up tables) */
+#define IN_PARAMS(member) offsetof(hsea_1dof_linear_params_t, member)
+#define IN_STATE(member) offsetof(hsea_1dof_linear_state_t, member)
 
 #define HSEA_1DOF_LINEAR_STATE_MAGIC 1447314225u
 #define HSEA_1DOF_LINEAR_HALF ((VDC_REAL)0.5) /* threshold of 0/1 switches and flags */
@@ -76,25 +82,54 @@ static void safe_outputs(hsea_1dof_linear_outputs_t *out, uint32_t status) {
 unsigned long hsea_1dof_linear_sizeof_state(void) { return (unsigned long)sizeof(hsea_1dof_linear_state_t); }
 unsigned long hsea_1dof_linear_sizeof_params(void) { return (unsigned long)sizeof(hsea_1dof_linear_params_t); }
 
+/* init's parameter checks in order, one row each: the first that fails gives init's code
+ * (a table and one loop instead of one inlined loop per check: codegen/tables.py). */
+enum parameter_test { TEST_ALL_FINITE, TEST_ALL_POSITIVE, TEST_ALL_NONNEGATIVE, TEST_ALL_SWITCHES };
+struct parameter_check {
+  unsigned char test; /* enum parameter_test */
+  unsigned char code;
+  unsigned short count;
+  size_t at[3]; /* byte offsets in the parameters: values, lower, upper */
+};
+static const struct parameter_check parameter_checks[17] = {
+  {TEST_ALL_FINITE, 1, 5, {IN_PARAMS(hsea.gains)}},
+  {TEST_ALL_FINITE, 1, 3, {IN_PARAMS(hsea.contact)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.desired_force)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.impedance_on)}},
+  {TEST_ALL_FINITE, 1, 5, {IN_PARAMS(hsea.spring)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.area_ratio)}},
+  {TEST_ALL_FINITE, 1, 1, {IN_PARAMS(hsea.sample_time)}},
+  {TEST_ALL_POSITIVE, 2, 3, {IN_PARAMS(hsea.contact)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.spring[0])}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.spring[1])}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.spring[2])}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.spring[3])}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.area_ratio)}},
+  {TEST_ALL_POSITIVE, 2, 1, {IN_PARAMS(hsea.sample_time)}},
+  {TEST_ALL_NONNEGATIVE, 3, 5, {IN_PARAMS(hsea.gains)}},
+  {TEST_ALL_NONNEGATIVE, 3, 1, {IN_PARAMS(hsea.spring[4])}},
+  {TEST_ALL_SWITCHES, 4, 1, {IN_PARAMS(hsea.impedance_on)}},
+};
+
+static int check_holds(const struct parameter_check *check, const hsea_1dof_linear_params_t *p) {
+  const VDC_REAL *x[3];
+  int i;
+  for (i = 0; i < 3; ++i) x[i] = (const VDC_REAL *)((const char *)p + check->at[i]);
+  switch (check->test) {
+    case TEST_ALL_FINITE: return all_finite(x[0], check->count);
+    case TEST_ALL_POSITIVE: return all_positive(x[0], check->count);
+    case TEST_ALL_NONNEGATIVE: return all_nonnegative(x[0], check->count);
+    case TEST_ALL_SWITCHES: return all_switches(x[0], check->count);
+    default: return 0;
+  }
+}
+
 int hsea_1dof_linear_check_params(const hsea_1dof_linear_params_t *p) {
+  int i;
   if (p == 0) return -1;
-  if (!all_finite(p->hsea.gains, 5)) return 1;
-  if (!all_finite(p->hsea.contact, 3)) return 1;
-  if (!all_finite(&p->hsea.desired_force, 1)) return 1;
-  if (!all_finite(&p->hsea.impedance_on, 1)) return 1;
-  if (!all_finite(p->hsea.spring, 5)) return 1;
-  if (!all_finite(&p->hsea.area_ratio, 1)) return 1;
-  if (!all_finite(&p->hsea.sample_time, 1)) return 1;
-  if (!all_positive(p->hsea.contact, 3)) return 2;
-  if (!all_positive(&p->hsea.spring[0], 1)) return 2;
-  if (!all_positive(&p->hsea.spring[1], 1)) return 2;
-  if (!all_positive(&p->hsea.spring[2], 1)) return 2;
-  if (!all_positive(&p->hsea.spring[3], 1)) return 2;
-  if (!all_positive(&p->hsea.area_ratio, 1)) return 2;
-  if (!all_positive(&p->hsea.sample_time, 1)) return 2;
-  if (!all_nonnegative(p->hsea.gains, 5)) return 3;
-  if (!all_nonnegative(&p->hsea.spring[4], 1)) return 3;
-  if (!all_switches(&p->hsea.impedance_on, 1)) return 4;
+  for (i = 0; i < 17; ++i) {
+    if (!check_holds(&parameter_checks[i], p)) return parameter_checks[i].code;
+  }
   return 0;
 }
 
@@ -113,30 +148,54 @@ static void reset_state(const hsea_1dof_linear_params_t *p, hsea_1dof_linear_sta
  * the parameters, so they change only with the address of either. The step calls this
  * when one has moved (init, a copied state, another params struct) and sets the few
  * pointers a live switch selects (an estimate or its nominal value) itself. */
-static void bind_tables(hsea_1dof_linear_state_t *s, const hsea_1dof_linear_params_t *p) {
+struct pointer_binding {
+  unsigned int slot; /* index into s->arg or s->res */
+  size_t offset; /* byte offset in the parameters or the state */
+};
+static const struct pointer_binding arg_in_params[7] = { /* s->arg into the parameters */
   /* control kernel of hsea_linear */
-  s->arg[0] = &s->glue.sensors.q_load;
-  s->arg[1] = &s->glue.sensors.dq_load;
-  s->arg[2] = &s->glue.sensors.x_sp_hsea;
-  s->arg[3] = &s->glue.sensors.dx_sp_hsea;
-  s->arg[4] = &s->glue.sensors.p_a_hsea;
-  s->arg[5] = &s->glue.sensors.p_b_hsea;
-  s->arg[6] = &s->glue.references.q_d_load;
-  s->arg[7] = &s->hsea.x_e;
-  s->arg[8] = &s->hsea.dx_e;
-  s->arg[9] = p->hsea.gains;
-  s->arg[10] = p->hsea.contact;
-  s->arg[11] = &p->hsea.desired_force;
-  s->arg[12] = &p->hsea.impedance_on;
-  s->arg[13] = p->hsea.spring;
-  s->arg[14] = &p->hsea.area_ratio;
-  s->arg[15] = &p->hsea.sample_time;
-  s->res[0] = &s->buffers.hsea.u;
-  s->res[1] = &s->buffers.hsea.x_e_next;
-  s->res[2] = &s->buffers.hsea.dx_e_next;
-  s->res[3] = &s->buffers.hsea.x_ref;
-  s->res[4] = &s->buffers.hsea.f_e;
-  s->res[5] = s->buffers.hsea.flags;
+  {9, IN_PARAMS(hsea.gains)},
+  {10, IN_PARAMS(hsea.contact)},
+  {11, IN_PARAMS(hsea.desired_force)},
+  {12, IN_PARAMS(hsea.impedance_on)},
+  {13, IN_PARAMS(hsea.spring)},
+  {14, IN_PARAMS(hsea.area_ratio)},
+  {15, IN_PARAMS(hsea.sample_time)},
+};
+static const struct pointer_binding arg_in_state[9] = { /* s->arg into the state */
+  /* control kernel of hsea_linear */
+  {0, IN_STATE(glue.sensors.q_load)},
+  {1, IN_STATE(glue.sensors.dq_load)},
+  {2, IN_STATE(glue.sensors.x_sp_hsea)},
+  {3, IN_STATE(glue.sensors.dx_sp_hsea)},
+  {4, IN_STATE(glue.sensors.p_a_hsea)},
+  {5, IN_STATE(glue.sensors.p_b_hsea)},
+  {6, IN_STATE(glue.references.q_d_load)},
+  {7, IN_STATE(hsea.x_e)},
+  {8, IN_STATE(hsea.dx_e)},
+};
+static const struct pointer_binding res_in_state[6] = { /* s->res into the state */
+  /* control kernel of hsea_linear */
+  {0, IN_STATE(buffers.hsea.u)},
+  {1, IN_STATE(buffers.hsea.x_e_next)},
+  {2, IN_STATE(buffers.hsea.dx_e_next)},
+  {3, IN_STATE(buffers.hsea.x_ref)},
+  {4, IN_STATE(buffers.hsea.f_e)},
+  {5, IN_STATE(buffers.hsea.flags)},
+};
+
+static void bind_tables(hsea_1dof_linear_state_t *s, const hsea_1dof_linear_params_t *p) {
+  int i;
+  for (i = 0; i < 7; ++i) {
+    s->arg[arg_in_params[i].slot] = (const VDC_REAL *)((const char *)p + arg_in_params[i].offset);
+  }
+  for (i = 0; i < 9; ++i) {
+    s->arg[arg_in_state[i].slot] = (const VDC_REAL *)((const char *)s + arg_in_state[i].offset);
+  }
+  for (i = 0; i < 6; ++i) {
+    s->res[res_in_state[i].slot] = (VDC_REAL *)((char *)s + res_in_state[i].offset);
+  }
+  (void)i;
   s->glue.bound_state = s;
   s->glue.bound_params = p;
 }
