@@ -29,7 +29,7 @@ import json
 import casadi as ca
 
 from vdc_compose import __version__
-from vdc_compose.codegen import rnea
+from vdc_compose.codegen import rnea, tables
 from vdc_compose.codegen.emit import Emission, _environment, _variant_file_label
 from vdc_compose.codegen.kernels import MATH_FUNCTIONS, generate_subsystem_source
 from vdc_compose.codegen.layout import SAFE_BITS, Call, CLayout, _expr, _pointer, build_layout
@@ -335,6 +335,8 @@ def render_fused(derivation: Derivation):
         "math_functions": MATH_FUNCTIONS,
         "outputs_first_actuator": next((o.c_name[2:] for o in layout.outputs if o.name.startswith("u.")), ""),
     }
+    # the set-up tables (argument bindings, parameter checks) as the modular glue has them
+    context.update(tables.template_context(layout.steps, layout.init_checks))
     files: dict[str, str] = {}
     base = f"{prefix}_fused"
     files[f"{base}.c"], files[f"{base}.h"] = generate_subsystem_source(

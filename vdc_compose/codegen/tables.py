@@ -18,6 +18,7 @@ from vdc_compose.codegen.layout import Call
 
 # the pointer expressions layout.py writes: ``&s->a.b``, ``s->a.b`` (an array), ``&p->a.b[2]``
 _POINTER = re.compile(r"^(?P<address>&?)(?P<base>[sp])->(?P<member>\w+(?:\.\w+|\[\d+\])*)$")
+_WHOLE = re.compile(r"^\(const VDC_REAL \*\)(?P<base>[sp])$")
 _CHECK = re.compile(r"^(?P<test>\w+)\((?P<args>[^()]*)\)$")
 # init's check helpers (controller.c.j2) and the pointer arguments each reads before its count
 CHECK_TESTS = {"all_finite": 1, "all_positive": 1, "all_nonnegative": 1, "all_switches": 1, "all_signs": 1,
@@ -52,6 +53,11 @@ class CheckRow:
 
 
 def _member(pointer: str) -> tuple[str, str]:
+    """``(base, member)``; member ``""`` for a whole struct read as packed values (the
+    fused mode's parameters, codegen/fused_step.py: offset 0)."""
+    whole = _WHOLE.match(pointer)
+    if whole is not None:
+        return whole["base"], ""
     match = _POINTER.match(pointer)
     if match is None:
         raise ValueError(f"unexpected pointer expression in the glue: {pointer!r}")
