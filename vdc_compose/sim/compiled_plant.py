@@ -159,8 +159,10 @@ def symbolic_valve(command, spool, spool_rate, omega, zeta, coefficient, p_a, p_
     u = ca.fmin(ca.fmax(spool, -1.0), 1.0)
     c = coefficient
     opening = u >= 0
-    q_a = ca.if_else(opening, c * u * _root(supply - p_a), c * u * _root(p_a - tank))
-    q_b = ca.if_else(opening, -c * u * _root(p_b - tank), -c * u * _root(supply - p_b))
+    # the branch selects the pressure drop, one root per chamber (SX evaluates both branches
+    # of an if_else: the same flows, half the roots)
+    q_a = c * u * _root(ca.if_else(opening, supply - p_a, p_a - tank))
+    q_b = -c * u * _root(ca.if_else(opening, p_b - tank, supply - p_b))
     return q_a, q_b, spool_rate, spool_acc
 
 
