@@ -244,6 +244,10 @@ def test_backlash_scenario_matches_golden(tmp_path, scenario):
                  "theta_bc_final.right_offset"):  # fmt: skip
         assert name in metrics
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert summary["accepted"] is True and len(summary["acceptance"]) == 4
+    # every acceptance line of the file was evaluated (a fixed count went stale when one was added)
+    from vdc_compose.scenario import load_scenario, shipped_scenarios
+
+    lines = load_scenario(shipped_scenarios()[scenario]).acceptance
+    assert summary["accepted"] is True and len(summary["acceptance"]) == len(lines) >= 4, summary["acceptance"]
     for name in ("summary.json", "trace.csv", "error_slew.png", "theta_bc.png", "gear_deflection.png"):
         assert (tmp_path / "out" / name).is_file()
