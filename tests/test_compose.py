@@ -32,18 +32,29 @@ def test_compose_twice_is_byte_identical(tmp_path):
 
 
 @pytest.fixture(scope="module")
-def freshly_composed(tmp_path_factory) -> dict[str, Path]:
-    """Every shipped variant composed now (the other tests read the committed folders,
-    which this file's next test holds to these bytes)."""
-    out = tmp_path_factory.mktemp("all-generated")
-    return {path.stem: pipeline.compose(path, out).target for path in SHIPPED}
+def freshly_composed(tmp_path_factory):
+    """A shipped variant composed now, once per module (the other tests read the committed
+    folders, which this file's next test holds to these bytes)."""
+    out, done = tmp_path_factory.mktemp("all-generated"), {}
+
+    def compose(path: Path) -> Path:
+        if path.stem not in done:
+            done[path.stem] = pipeline.compose(path, out).target
+        return done[path.stem]
+
+    return compose
 
 
-@pytest.mark.parametrize("variant", SHIPPED, ids=lambda p: p.stem)
+# The flagship in the default run; every other shipped folder in the slow set (25 s of
+# composing), which .ci/run's last step repeats anyway by regenerating every folder and
+# comparing byte for byte.
+@pytest.mark.parametrize(
+    "variant", [v if v == FLAGSHIP else pytest.param(v, marks=pytest.mark.slow) for v in SHIPPED], ids=lambda p: p.stem
+)
 def test_committed_generated_folder_is_current(variant, freshly_composed):
     committed = REPO / "generated" / variant.stem
     assert committed.is_dir(), f"generated/{variant.stem} is not committed"
-    fresh = freshly_composed[variant.stem]
+    fresh = freshly_composed(variant)
     assert tree(committed) == tree(fresh), filecmp.dircmp(committed, fresh).report()
 
 

@@ -71,9 +71,13 @@ TARGETS = (
     Target("armhf", "arm-linux-gnueabihf", "qemu-arm-static", "ARM", "gcc-arm-linux-gnueabihf"),
 )
 VARIANTS = sorted(p.parent.name for p in GENERATED.glob("*/manifest.json"))
-# The synthetic chains repeat the flagship's subsystem kinds (6, 12, 24 times) and take about
-# 3 CPU-minutes of compiling: marked slow here, and run by .ci/run in a step of their own.
-SLOW_VARIANTS = ("chain_06", "chain_12", "chain_24")
+# The default run cross-compiles and replays a representative set: the flagship (rigid
+# links, cylinders, slew actuator), the gear backlash inverse, and the series-elastic
+# actuator with its VDC and its linear law. The others (the synthetic chains repeat the
+# flagship's kinds 6, 12, 24 times; the Cartesian, floating, grapple, wrist and motor
+# folders, about 95 s of one worker) are marked slow and run by .ci/run in a step of their own.
+DEFAULT_VARIANTS = ("hiab033_arm", "hiab033_backlash", "hsea_1dof", "hsea_1dof_linear")
+SLOW_VARIANTS = tuple(v for v in VARIANTS if v not in DEFAULT_VARIANTS)
 
 
 def manifest_of(name: str) -> dict:
@@ -306,6 +310,7 @@ def test_every_shipped_variant_is_covered():
     for folder in ("synthetic", "linear"):  # the scaling chains; the uncertified linear HSEA twin
         shipped |= {p.stem for p in (REPO / "variants" / folder).glob("*.yaml")}
     assert shipped and set(VARIANTS) == shipped, f"generated/ folders {VARIANTS} vs variant files {sorted(shipped)}"
+    assert set(DEFAULT_VARIANTS) <= shipped, f"default cross-target set {DEFAULT_VARIANTS} names a folder not shipped"
 
 
 @variants

@@ -295,7 +295,10 @@ def test_anti_sway_scenario_holds_still_before_the_move(tmp_path):
     assert "speedup" in result.metrics
 
 
-@pytest.mark.parametrize("scenario", ["anti_sway_1_8s", pytest.param("anti_sway_1_6s", marks=pytest.mark.slow)])
+# Both in the slow set (16 s each; .ci/run's golden step runs them): the default run closes
+# the loop on the grapple in test_anti_sway_scenario_holds_still_before_the_move above.
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", ["anti_sway_1_8s", "anti_sway_1_6s"])
 def test_anti_sway_matches_golden_and_settles_at_least_twice_as_fast(tmp_path, scenario):
     """Issue 5 acceptance (P-I: 2 % settling 3 s vs 7.5 s for the 1.8 s ramp, 4 s vs 10.5 s
     for 1.6 s, about 2.5x), and the run matches tests/golden/<scenario> (``simulate --check``;
