@@ -2458,6 +2458,640 @@ int chain_06_init(const chain_06_params_t *p, chain_06_state_t *s) {
   return 0;
 }
 
+/* The step's outputs, written before the end checks (safe_outputs overwrites them if one
+ * fails); returns the sum of x - x over every value read, 0 when all are finite and NaN
+ * otherwise. A function of its own so that gcc compiles it apart from the step: in a long
+ * chain the written-out copies in one function were half the glue's compile time, and the
+ * step's instruction count is unchanged (docs/performance.md, cold compose). */
+static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t *p, chain_06_outputs_t *out) {
+  VDC_REAL probe = 0;
+  (void)s;
+  (void)p;
+  probe += s->buffers.link_01.tau_r - s->buffers.link_01.tau_r;
+  probe += s->buffers.link_02.tau_r - s->buffers.link_02.tau_r;
+  probe += s->buffers.link_03.tau_r - s->buffers.link_03.tau_r;
+  probe += s->buffers.link_04.tau_r - s->buffers.link_04.tau_r;
+  probe += s->buffers.link_05.tau_r - s->buffers.link_05.tau_r;
+  probe += s->buffers.link_06.tau_r - s->buffers.link_06.tau_r;
+  probe += s->buffers.cylinder_01.u - s->buffers.cylinder_01.u;
+  probe += s->buffers.cylinder_01.f_pr - s->buffers.cylinder_01.f_pr;
+  probe += s->buffers.cylinder_01.f_p - s->buffers.cylinder_01.f_p;
+  probe += s->buffers.cylinder_02.u - s->buffers.cylinder_02.u;
+  probe += s->buffers.cylinder_02.f_pr - s->buffers.cylinder_02.f_pr;
+  probe += s->buffers.cylinder_02.f_p - s->buffers.cylinder_02.f_p;
+  probe += s->buffers.cylinder_03.u - s->buffers.cylinder_03.u;
+  probe += s->buffers.cylinder_03.f_pr - s->buffers.cylinder_03.f_pr;
+  probe += s->buffers.cylinder_03.f_p - s->buffers.cylinder_03.f_p;
+  probe += s->buffers.cylinder_04.u - s->buffers.cylinder_04.u;
+  probe += s->buffers.cylinder_04.f_pr - s->buffers.cylinder_04.f_pr;
+  probe += s->buffers.cylinder_04.f_p - s->buffers.cylinder_04.f_p;
+  probe += s->buffers.cylinder_05.u - s->buffers.cylinder_05.u;
+  probe += s->buffers.cylinder_05.f_pr - s->buffers.cylinder_05.f_pr;
+  probe += s->buffers.cylinder_05.f_p - s->buffers.cylinder_05.f_p;
+  probe += s->buffers.cylinder_06.u - s->buffers.cylinder_06.u;
+  probe += s->buffers.cylinder_06.f_pr - s->buffers.cylinder_06.f_pr;
+  probe += s->buffers.cylinder_06.f_p - s->buffers.cylinder_06.f_p;
+  out->tau_r_joint_01 = s->buffers.link_01.tau_r;
+  if (p->link_01.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_01_m = s->buffers.link_01.theta_next[0];
+    out->theta_hat_link_01_m_rx = s->buffers.link_01.theta_next[1];
+    out->theta_hat_link_01_m_ry = s->buffers.link_01.theta_next[2];
+    out->theta_hat_link_01_m_rz = s->buffers.link_01.theta_next[3];
+    out->theta_hat_link_01_m_rx2 = s->buffers.link_01.theta_next[4];
+    out->theta_hat_link_01_m_ry2 = s->buffers.link_01.theta_next[5];
+    out->theta_hat_link_01_m_rz2 = s->buffers.link_01.theta_next[6];
+    out->theta_hat_link_01_m_rxry_minus_Ixy = s->buffers.link_01.theta_next[7];
+    out->theta_hat_link_01_m_rxrz_minus_Ixz = s->buffers.link_01.theta_next[8];
+    out->theta_hat_link_01_m_ryrz_minus_Iyz = s->buffers.link_01.theta_next[9];
+    out->theta_hat_link_01_Ixx = s->buffers.link_01.theta_next[10];
+    out->theta_hat_link_01_Iyy = s->buffers.link_01.theta_next[11];
+    out->theta_hat_link_01_Izz = s->buffers.link_01.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_01_m = p->link_01.theta[0];
+    probe += out->theta_hat_link_01_m - out->theta_hat_link_01_m;
+    out->theta_hat_link_01_m_rx = p->link_01.theta[1];
+    probe += out->theta_hat_link_01_m_rx - out->theta_hat_link_01_m_rx;
+    out->theta_hat_link_01_m_ry = p->link_01.theta[2];
+    probe += out->theta_hat_link_01_m_ry - out->theta_hat_link_01_m_ry;
+    out->theta_hat_link_01_m_rz = p->link_01.theta[3];
+    probe += out->theta_hat_link_01_m_rz - out->theta_hat_link_01_m_rz;
+    out->theta_hat_link_01_m_rx2 = p->link_01.theta[4];
+    probe += out->theta_hat_link_01_m_rx2 - out->theta_hat_link_01_m_rx2;
+    out->theta_hat_link_01_m_ry2 = p->link_01.theta[5];
+    probe += out->theta_hat_link_01_m_ry2 - out->theta_hat_link_01_m_ry2;
+    out->theta_hat_link_01_m_rz2 = p->link_01.theta[6];
+    probe += out->theta_hat_link_01_m_rz2 - out->theta_hat_link_01_m_rz2;
+    out->theta_hat_link_01_m_rxry_minus_Ixy = p->link_01.theta[7];
+    probe += out->theta_hat_link_01_m_rxry_minus_Ixy - out->theta_hat_link_01_m_rxry_minus_Ixy;
+    out->theta_hat_link_01_m_rxrz_minus_Ixz = p->link_01.theta[8];
+    probe += out->theta_hat_link_01_m_rxrz_minus_Ixz - out->theta_hat_link_01_m_rxrz_minus_Ixz;
+    out->theta_hat_link_01_m_ryrz_minus_Iyz = p->link_01.theta[9];
+    probe += out->theta_hat_link_01_m_ryrz_minus_Iyz - out->theta_hat_link_01_m_ryrz_minus_Iyz;
+    out->theta_hat_link_01_Ixx = p->link_01.theta[10];
+    probe += out->theta_hat_link_01_Ixx - out->theta_hat_link_01_Ixx;
+    out->theta_hat_link_01_Iyy = p->link_01.theta[11];
+    probe += out->theta_hat_link_01_Iyy - out->theta_hat_link_01_Iyy;
+    out->theta_hat_link_01_Izz = p->link_01.theta[12];
+    probe += out->theta_hat_link_01_Izz - out->theta_hat_link_01_Izz;
+  }
+  out->tau_r_joint_02 = s->buffers.link_02.tau_r;
+  if (p->link_02.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_02_m = s->buffers.link_02.theta_next[0];
+    out->theta_hat_link_02_m_rx = s->buffers.link_02.theta_next[1];
+    out->theta_hat_link_02_m_ry = s->buffers.link_02.theta_next[2];
+    out->theta_hat_link_02_m_rz = s->buffers.link_02.theta_next[3];
+    out->theta_hat_link_02_m_rx2 = s->buffers.link_02.theta_next[4];
+    out->theta_hat_link_02_m_ry2 = s->buffers.link_02.theta_next[5];
+    out->theta_hat_link_02_m_rz2 = s->buffers.link_02.theta_next[6];
+    out->theta_hat_link_02_m_rxry_minus_Ixy = s->buffers.link_02.theta_next[7];
+    out->theta_hat_link_02_m_rxrz_minus_Ixz = s->buffers.link_02.theta_next[8];
+    out->theta_hat_link_02_m_ryrz_minus_Iyz = s->buffers.link_02.theta_next[9];
+    out->theta_hat_link_02_Ixx = s->buffers.link_02.theta_next[10];
+    out->theta_hat_link_02_Iyy = s->buffers.link_02.theta_next[11];
+    out->theta_hat_link_02_Izz = s->buffers.link_02.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_02_m = p->link_02.theta[0];
+    probe += out->theta_hat_link_02_m - out->theta_hat_link_02_m;
+    out->theta_hat_link_02_m_rx = p->link_02.theta[1];
+    probe += out->theta_hat_link_02_m_rx - out->theta_hat_link_02_m_rx;
+    out->theta_hat_link_02_m_ry = p->link_02.theta[2];
+    probe += out->theta_hat_link_02_m_ry - out->theta_hat_link_02_m_ry;
+    out->theta_hat_link_02_m_rz = p->link_02.theta[3];
+    probe += out->theta_hat_link_02_m_rz - out->theta_hat_link_02_m_rz;
+    out->theta_hat_link_02_m_rx2 = p->link_02.theta[4];
+    probe += out->theta_hat_link_02_m_rx2 - out->theta_hat_link_02_m_rx2;
+    out->theta_hat_link_02_m_ry2 = p->link_02.theta[5];
+    probe += out->theta_hat_link_02_m_ry2 - out->theta_hat_link_02_m_ry2;
+    out->theta_hat_link_02_m_rz2 = p->link_02.theta[6];
+    probe += out->theta_hat_link_02_m_rz2 - out->theta_hat_link_02_m_rz2;
+    out->theta_hat_link_02_m_rxry_minus_Ixy = p->link_02.theta[7];
+    probe += out->theta_hat_link_02_m_rxry_minus_Ixy - out->theta_hat_link_02_m_rxry_minus_Ixy;
+    out->theta_hat_link_02_m_rxrz_minus_Ixz = p->link_02.theta[8];
+    probe += out->theta_hat_link_02_m_rxrz_minus_Ixz - out->theta_hat_link_02_m_rxrz_minus_Ixz;
+    out->theta_hat_link_02_m_ryrz_minus_Iyz = p->link_02.theta[9];
+    probe += out->theta_hat_link_02_m_ryrz_minus_Iyz - out->theta_hat_link_02_m_ryrz_minus_Iyz;
+    out->theta_hat_link_02_Ixx = p->link_02.theta[10];
+    probe += out->theta_hat_link_02_Ixx - out->theta_hat_link_02_Ixx;
+    out->theta_hat_link_02_Iyy = p->link_02.theta[11];
+    probe += out->theta_hat_link_02_Iyy - out->theta_hat_link_02_Iyy;
+    out->theta_hat_link_02_Izz = p->link_02.theta[12];
+    probe += out->theta_hat_link_02_Izz - out->theta_hat_link_02_Izz;
+  }
+  out->tau_r_joint_03 = s->buffers.link_03.tau_r;
+  if (p->link_03.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_03_m = s->buffers.link_03.theta_next[0];
+    out->theta_hat_link_03_m_rx = s->buffers.link_03.theta_next[1];
+    out->theta_hat_link_03_m_ry = s->buffers.link_03.theta_next[2];
+    out->theta_hat_link_03_m_rz = s->buffers.link_03.theta_next[3];
+    out->theta_hat_link_03_m_rx2 = s->buffers.link_03.theta_next[4];
+    out->theta_hat_link_03_m_ry2 = s->buffers.link_03.theta_next[5];
+    out->theta_hat_link_03_m_rz2 = s->buffers.link_03.theta_next[6];
+    out->theta_hat_link_03_m_rxry_minus_Ixy = s->buffers.link_03.theta_next[7];
+    out->theta_hat_link_03_m_rxrz_minus_Ixz = s->buffers.link_03.theta_next[8];
+    out->theta_hat_link_03_m_ryrz_minus_Iyz = s->buffers.link_03.theta_next[9];
+    out->theta_hat_link_03_Ixx = s->buffers.link_03.theta_next[10];
+    out->theta_hat_link_03_Iyy = s->buffers.link_03.theta_next[11];
+    out->theta_hat_link_03_Izz = s->buffers.link_03.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_03_m = p->link_03.theta[0];
+    probe += out->theta_hat_link_03_m - out->theta_hat_link_03_m;
+    out->theta_hat_link_03_m_rx = p->link_03.theta[1];
+    probe += out->theta_hat_link_03_m_rx - out->theta_hat_link_03_m_rx;
+    out->theta_hat_link_03_m_ry = p->link_03.theta[2];
+    probe += out->theta_hat_link_03_m_ry - out->theta_hat_link_03_m_ry;
+    out->theta_hat_link_03_m_rz = p->link_03.theta[3];
+    probe += out->theta_hat_link_03_m_rz - out->theta_hat_link_03_m_rz;
+    out->theta_hat_link_03_m_rx2 = p->link_03.theta[4];
+    probe += out->theta_hat_link_03_m_rx2 - out->theta_hat_link_03_m_rx2;
+    out->theta_hat_link_03_m_ry2 = p->link_03.theta[5];
+    probe += out->theta_hat_link_03_m_ry2 - out->theta_hat_link_03_m_ry2;
+    out->theta_hat_link_03_m_rz2 = p->link_03.theta[6];
+    probe += out->theta_hat_link_03_m_rz2 - out->theta_hat_link_03_m_rz2;
+    out->theta_hat_link_03_m_rxry_minus_Ixy = p->link_03.theta[7];
+    probe += out->theta_hat_link_03_m_rxry_minus_Ixy - out->theta_hat_link_03_m_rxry_minus_Ixy;
+    out->theta_hat_link_03_m_rxrz_minus_Ixz = p->link_03.theta[8];
+    probe += out->theta_hat_link_03_m_rxrz_minus_Ixz - out->theta_hat_link_03_m_rxrz_minus_Ixz;
+    out->theta_hat_link_03_m_ryrz_minus_Iyz = p->link_03.theta[9];
+    probe += out->theta_hat_link_03_m_ryrz_minus_Iyz - out->theta_hat_link_03_m_ryrz_minus_Iyz;
+    out->theta_hat_link_03_Ixx = p->link_03.theta[10];
+    probe += out->theta_hat_link_03_Ixx - out->theta_hat_link_03_Ixx;
+    out->theta_hat_link_03_Iyy = p->link_03.theta[11];
+    probe += out->theta_hat_link_03_Iyy - out->theta_hat_link_03_Iyy;
+    out->theta_hat_link_03_Izz = p->link_03.theta[12];
+    probe += out->theta_hat_link_03_Izz - out->theta_hat_link_03_Izz;
+  }
+  out->tau_r_joint_04 = s->buffers.link_04.tau_r;
+  if (p->link_04.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_04_m = s->buffers.link_04.theta_next[0];
+    out->theta_hat_link_04_m_rx = s->buffers.link_04.theta_next[1];
+    out->theta_hat_link_04_m_ry = s->buffers.link_04.theta_next[2];
+    out->theta_hat_link_04_m_rz = s->buffers.link_04.theta_next[3];
+    out->theta_hat_link_04_m_rx2 = s->buffers.link_04.theta_next[4];
+    out->theta_hat_link_04_m_ry2 = s->buffers.link_04.theta_next[5];
+    out->theta_hat_link_04_m_rz2 = s->buffers.link_04.theta_next[6];
+    out->theta_hat_link_04_m_rxry_minus_Ixy = s->buffers.link_04.theta_next[7];
+    out->theta_hat_link_04_m_rxrz_minus_Ixz = s->buffers.link_04.theta_next[8];
+    out->theta_hat_link_04_m_ryrz_minus_Iyz = s->buffers.link_04.theta_next[9];
+    out->theta_hat_link_04_Ixx = s->buffers.link_04.theta_next[10];
+    out->theta_hat_link_04_Iyy = s->buffers.link_04.theta_next[11];
+    out->theta_hat_link_04_Izz = s->buffers.link_04.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_04_m = p->link_04.theta[0];
+    probe += out->theta_hat_link_04_m - out->theta_hat_link_04_m;
+    out->theta_hat_link_04_m_rx = p->link_04.theta[1];
+    probe += out->theta_hat_link_04_m_rx - out->theta_hat_link_04_m_rx;
+    out->theta_hat_link_04_m_ry = p->link_04.theta[2];
+    probe += out->theta_hat_link_04_m_ry - out->theta_hat_link_04_m_ry;
+    out->theta_hat_link_04_m_rz = p->link_04.theta[3];
+    probe += out->theta_hat_link_04_m_rz - out->theta_hat_link_04_m_rz;
+    out->theta_hat_link_04_m_rx2 = p->link_04.theta[4];
+    probe += out->theta_hat_link_04_m_rx2 - out->theta_hat_link_04_m_rx2;
+    out->theta_hat_link_04_m_ry2 = p->link_04.theta[5];
+    probe += out->theta_hat_link_04_m_ry2 - out->theta_hat_link_04_m_ry2;
+    out->theta_hat_link_04_m_rz2 = p->link_04.theta[6];
+    probe += out->theta_hat_link_04_m_rz2 - out->theta_hat_link_04_m_rz2;
+    out->theta_hat_link_04_m_rxry_minus_Ixy = p->link_04.theta[7];
+    probe += out->theta_hat_link_04_m_rxry_minus_Ixy - out->theta_hat_link_04_m_rxry_minus_Ixy;
+    out->theta_hat_link_04_m_rxrz_minus_Ixz = p->link_04.theta[8];
+    probe += out->theta_hat_link_04_m_rxrz_minus_Ixz - out->theta_hat_link_04_m_rxrz_minus_Ixz;
+    out->theta_hat_link_04_m_ryrz_minus_Iyz = p->link_04.theta[9];
+    probe += out->theta_hat_link_04_m_ryrz_minus_Iyz - out->theta_hat_link_04_m_ryrz_minus_Iyz;
+    out->theta_hat_link_04_Ixx = p->link_04.theta[10];
+    probe += out->theta_hat_link_04_Ixx - out->theta_hat_link_04_Ixx;
+    out->theta_hat_link_04_Iyy = p->link_04.theta[11];
+    probe += out->theta_hat_link_04_Iyy - out->theta_hat_link_04_Iyy;
+    out->theta_hat_link_04_Izz = p->link_04.theta[12];
+    probe += out->theta_hat_link_04_Izz - out->theta_hat_link_04_Izz;
+  }
+  out->tau_r_joint_05 = s->buffers.link_05.tau_r;
+  if (p->link_05.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_05_m = s->buffers.link_05.theta_next[0];
+    out->theta_hat_link_05_m_rx = s->buffers.link_05.theta_next[1];
+    out->theta_hat_link_05_m_ry = s->buffers.link_05.theta_next[2];
+    out->theta_hat_link_05_m_rz = s->buffers.link_05.theta_next[3];
+    out->theta_hat_link_05_m_rx2 = s->buffers.link_05.theta_next[4];
+    out->theta_hat_link_05_m_ry2 = s->buffers.link_05.theta_next[5];
+    out->theta_hat_link_05_m_rz2 = s->buffers.link_05.theta_next[6];
+    out->theta_hat_link_05_m_rxry_minus_Ixy = s->buffers.link_05.theta_next[7];
+    out->theta_hat_link_05_m_rxrz_minus_Ixz = s->buffers.link_05.theta_next[8];
+    out->theta_hat_link_05_m_ryrz_minus_Iyz = s->buffers.link_05.theta_next[9];
+    out->theta_hat_link_05_Ixx = s->buffers.link_05.theta_next[10];
+    out->theta_hat_link_05_Iyy = s->buffers.link_05.theta_next[11];
+    out->theta_hat_link_05_Izz = s->buffers.link_05.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_05_m = p->link_05.theta[0];
+    probe += out->theta_hat_link_05_m - out->theta_hat_link_05_m;
+    out->theta_hat_link_05_m_rx = p->link_05.theta[1];
+    probe += out->theta_hat_link_05_m_rx - out->theta_hat_link_05_m_rx;
+    out->theta_hat_link_05_m_ry = p->link_05.theta[2];
+    probe += out->theta_hat_link_05_m_ry - out->theta_hat_link_05_m_ry;
+    out->theta_hat_link_05_m_rz = p->link_05.theta[3];
+    probe += out->theta_hat_link_05_m_rz - out->theta_hat_link_05_m_rz;
+    out->theta_hat_link_05_m_rx2 = p->link_05.theta[4];
+    probe += out->theta_hat_link_05_m_rx2 - out->theta_hat_link_05_m_rx2;
+    out->theta_hat_link_05_m_ry2 = p->link_05.theta[5];
+    probe += out->theta_hat_link_05_m_ry2 - out->theta_hat_link_05_m_ry2;
+    out->theta_hat_link_05_m_rz2 = p->link_05.theta[6];
+    probe += out->theta_hat_link_05_m_rz2 - out->theta_hat_link_05_m_rz2;
+    out->theta_hat_link_05_m_rxry_minus_Ixy = p->link_05.theta[7];
+    probe += out->theta_hat_link_05_m_rxry_minus_Ixy - out->theta_hat_link_05_m_rxry_minus_Ixy;
+    out->theta_hat_link_05_m_rxrz_minus_Ixz = p->link_05.theta[8];
+    probe += out->theta_hat_link_05_m_rxrz_minus_Ixz - out->theta_hat_link_05_m_rxrz_minus_Ixz;
+    out->theta_hat_link_05_m_ryrz_minus_Iyz = p->link_05.theta[9];
+    probe += out->theta_hat_link_05_m_ryrz_minus_Iyz - out->theta_hat_link_05_m_ryrz_minus_Iyz;
+    out->theta_hat_link_05_Ixx = p->link_05.theta[10];
+    probe += out->theta_hat_link_05_Ixx - out->theta_hat_link_05_Ixx;
+    out->theta_hat_link_05_Iyy = p->link_05.theta[11];
+    probe += out->theta_hat_link_05_Iyy - out->theta_hat_link_05_Iyy;
+    out->theta_hat_link_05_Izz = p->link_05.theta[12];
+    probe += out->theta_hat_link_05_Izz - out->theta_hat_link_05_Izz;
+  }
+  out->tau_r_joint_06 = s->buffers.link_06.tau_r;
+  if (p->link_06.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_06_m = s->buffers.link_06.theta_next[0];
+    out->theta_hat_link_06_m_rx = s->buffers.link_06.theta_next[1];
+    out->theta_hat_link_06_m_ry = s->buffers.link_06.theta_next[2];
+    out->theta_hat_link_06_m_rz = s->buffers.link_06.theta_next[3];
+    out->theta_hat_link_06_m_rx2 = s->buffers.link_06.theta_next[4];
+    out->theta_hat_link_06_m_ry2 = s->buffers.link_06.theta_next[5];
+    out->theta_hat_link_06_m_rz2 = s->buffers.link_06.theta_next[6];
+    out->theta_hat_link_06_m_rxry_minus_Ixy = s->buffers.link_06.theta_next[7];
+    out->theta_hat_link_06_m_rxrz_minus_Ixz = s->buffers.link_06.theta_next[8];
+    out->theta_hat_link_06_m_ryrz_minus_Iyz = s->buffers.link_06.theta_next[9];
+    out->theta_hat_link_06_Ixx = s->buffers.link_06.theta_next[10];
+    out->theta_hat_link_06_Iyy = s->buffers.link_06.theta_next[11];
+    out->theta_hat_link_06_Izz = s->buffers.link_06.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_06_m = p->link_06.theta[0];
+    probe += out->theta_hat_link_06_m - out->theta_hat_link_06_m;
+    out->theta_hat_link_06_m_rx = p->link_06.theta[1];
+    probe += out->theta_hat_link_06_m_rx - out->theta_hat_link_06_m_rx;
+    out->theta_hat_link_06_m_ry = p->link_06.theta[2];
+    probe += out->theta_hat_link_06_m_ry - out->theta_hat_link_06_m_ry;
+    out->theta_hat_link_06_m_rz = p->link_06.theta[3];
+    probe += out->theta_hat_link_06_m_rz - out->theta_hat_link_06_m_rz;
+    out->theta_hat_link_06_m_rx2 = p->link_06.theta[4];
+    probe += out->theta_hat_link_06_m_rx2 - out->theta_hat_link_06_m_rx2;
+    out->theta_hat_link_06_m_ry2 = p->link_06.theta[5];
+    probe += out->theta_hat_link_06_m_ry2 - out->theta_hat_link_06_m_ry2;
+    out->theta_hat_link_06_m_rz2 = p->link_06.theta[6];
+    probe += out->theta_hat_link_06_m_rz2 - out->theta_hat_link_06_m_rz2;
+    out->theta_hat_link_06_m_rxry_minus_Ixy = p->link_06.theta[7];
+    probe += out->theta_hat_link_06_m_rxry_minus_Ixy - out->theta_hat_link_06_m_rxry_minus_Ixy;
+    out->theta_hat_link_06_m_rxrz_minus_Ixz = p->link_06.theta[8];
+    probe += out->theta_hat_link_06_m_rxrz_minus_Ixz - out->theta_hat_link_06_m_rxrz_minus_Ixz;
+    out->theta_hat_link_06_m_ryrz_minus_Iyz = p->link_06.theta[9];
+    probe += out->theta_hat_link_06_m_ryrz_minus_Iyz - out->theta_hat_link_06_m_ryrz_minus_Iyz;
+    out->theta_hat_link_06_Ixx = p->link_06.theta[10];
+    probe += out->theta_hat_link_06_Ixx - out->theta_hat_link_06_Ixx;
+    out->theta_hat_link_06_Iyy = p->link_06.theta[11];
+    probe += out->theta_hat_link_06_Iyy - out->theta_hat_link_06_Iyy;
+    out->theta_hat_link_06_Izz = p->link_06.theta[12];
+    probe += out->theta_hat_link_06_Izz - out->theta_hat_link_06_Izz;
+  }
+  out->u_cylinder_01 = s->buffers.cylinder_01.u;
+  out->f_pr_cylinder_01 = s->buffers.cylinder_01.f_pr;
+  out->f_p_cylinder_01 = s->buffers.cylinder_01.f_p;
+  if (p->cylinder_01.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_01_coulomb_positive = s->buffers.cylinder_01.friction_next[0];
+    out->theta_hat_cylinder_01_coulomb_negative = s->buffers.cylinder_01.friction_next[1];
+    out->theta_hat_cylinder_01_viscous_positive = s->buffers.cylinder_01.friction_next[2];
+    out->theta_hat_cylinder_01_viscous_negative = s->buffers.cylinder_01.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_coulomb_positive = p->cylinder_01.friction[0];
+    probe += out->theta_hat_cylinder_01_coulomb_positive - out->theta_hat_cylinder_01_coulomb_positive;
+    out->theta_hat_cylinder_01_coulomb_negative = p->cylinder_01.friction[1];
+    probe += out->theta_hat_cylinder_01_coulomb_negative - out->theta_hat_cylinder_01_coulomb_negative;
+    out->theta_hat_cylinder_01_viscous_positive = p->cylinder_01.friction[2];
+    probe += out->theta_hat_cylinder_01_viscous_positive - out->theta_hat_cylinder_01_viscous_positive;
+    out->theta_hat_cylinder_01_viscous_negative = p->cylinder_01.friction[3];
+    probe += out->theta_hat_cylinder_01_viscous_negative - out->theta_hat_cylinder_01_viscous_negative;
+  }
+  if (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_01_inverse_bulk_modulus = s->buffers.cylinder_01.cylinder_next[0];
+    out->theta_hat_cylinder_01_area_a = s->buffers.cylinder_01.cylinder_next[1];
+    out->theta_hat_cylinder_01_area_b = s->buffers.cylinder_01.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_inverse_bulk_modulus = p->cylinder_01.cylinder[0];
+    probe += out->theta_hat_cylinder_01_inverse_bulk_modulus - out->theta_hat_cylinder_01_inverse_bulk_modulus;
+    out->theta_hat_cylinder_01_area_a = p->cylinder_01.cylinder[1];
+    probe += out->theta_hat_cylinder_01_area_a - out->theta_hat_cylinder_01_area_a;
+    out->theta_hat_cylinder_01_area_b = p->cylinder_01.cylinder[2];
+    probe += out->theta_hat_cylinder_01_area_b - out->theta_hat_cylinder_01_area_b;
+  }
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_01_c_p1 = s->buffers.cylinder_01.valve_coefficients_next[0];
+    out->theta_hat_cylinder_01_c_n1 = s->buffers.cylinder_01.valve_coefficients_next[1];
+    out->theta_hat_cylinder_01_c_p2 = s->buffers.cylinder_01.valve_coefficients_next[2];
+    out->theta_hat_cylinder_01_c_n2 = s->buffers.cylinder_01.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_c_p1 = p->cylinder_01.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_01_c_p1 - out->theta_hat_cylinder_01_c_p1;
+    out->theta_hat_cylinder_01_c_n1 = p->cylinder_01.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_01_c_n1 - out->theta_hat_cylinder_01_c_n1;
+    out->theta_hat_cylinder_01_c_p2 = p->cylinder_01.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_01_c_p2 - out->theta_hat_cylinder_01_c_p2;
+    out->theta_hat_cylinder_01_c_n2 = p->cylinder_01.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_01_c_n2 - out->theta_hat_cylinder_01_c_n2;
+  }
+  out->u_cylinder_02 = s->buffers.cylinder_02.u;
+  out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
+  out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
+  if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_02_coulomb_positive = s->buffers.cylinder_02.friction_next[0];
+    out->theta_hat_cylinder_02_coulomb_negative = s->buffers.cylinder_02.friction_next[1];
+    out->theta_hat_cylinder_02_viscous_positive = s->buffers.cylinder_02.friction_next[2];
+    out->theta_hat_cylinder_02_viscous_negative = s->buffers.cylinder_02.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_coulomb_positive = p->cylinder_02.friction[0];
+    probe += out->theta_hat_cylinder_02_coulomb_positive - out->theta_hat_cylinder_02_coulomb_positive;
+    out->theta_hat_cylinder_02_coulomb_negative = p->cylinder_02.friction[1];
+    probe += out->theta_hat_cylinder_02_coulomb_negative - out->theta_hat_cylinder_02_coulomb_negative;
+    out->theta_hat_cylinder_02_viscous_positive = p->cylinder_02.friction[2];
+    probe += out->theta_hat_cylinder_02_viscous_positive - out->theta_hat_cylinder_02_viscous_positive;
+    out->theta_hat_cylinder_02_viscous_negative = p->cylinder_02.friction[3];
+    probe += out->theta_hat_cylinder_02_viscous_negative - out->theta_hat_cylinder_02_viscous_negative;
+  }
+  if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_02_inverse_bulk_modulus = s->buffers.cylinder_02.cylinder_next[0];
+    out->theta_hat_cylinder_02_area_a = s->buffers.cylinder_02.cylinder_next[1];
+    out->theta_hat_cylinder_02_area_b = s->buffers.cylinder_02.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_inverse_bulk_modulus = p->cylinder_02.cylinder[0];
+    probe += out->theta_hat_cylinder_02_inverse_bulk_modulus - out->theta_hat_cylinder_02_inverse_bulk_modulus;
+    out->theta_hat_cylinder_02_area_a = p->cylinder_02.cylinder[1];
+    probe += out->theta_hat_cylinder_02_area_a - out->theta_hat_cylinder_02_area_a;
+    out->theta_hat_cylinder_02_area_b = p->cylinder_02.cylinder[2];
+    probe += out->theta_hat_cylinder_02_area_b - out->theta_hat_cylinder_02_area_b;
+  }
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_02_c_p1 = s->buffers.cylinder_02.valve_coefficients_next[0];
+    out->theta_hat_cylinder_02_c_n1 = s->buffers.cylinder_02.valve_coefficients_next[1];
+    out->theta_hat_cylinder_02_c_p2 = s->buffers.cylinder_02.valve_coefficients_next[2];
+    out->theta_hat_cylinder_02_c_n2 = s->buffers.cylinder_02.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_c_p1 = p->cylinder_02.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_02_c_p1 - out->theta_hat_cylinder_02_c_p1;
+    out->theta_hat_cylinder_02_c_n1 = p->cylinder_02.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_02_c_n1 - out->theta_hat_cylinder_02_c_n1;
+    out->theta_hat_cylinder_02_c_p2 = p->cylinder_02.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_02_c_p2 - out->theta_hat_cylinder_02_c_p2;
+    out->theta_hat_cylinder_02_c_n2 = p->cylinder_02.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_02_c_n2 - out->theta_hat_cylinder_02_c_n2;
+  }
+  out->u_cylinder_03 = s->buffers.cylinder_03.u;
+  out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
+  out->f_p_cylinder_03 = s->buffers.cylinder_03.f_p;
+  if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_03_coulomb_positive = s->buffers.cylinder_03.friction_next[0];
+    out->theta_hat_cylinder_03_coulomb_negative = s->buffers.cylinder_03.friction_next[1];
+    out->theta_hat_cylinder_03_viscous_positive = s->buffers.cylinder_03.friction_next[2];
+    out->theta_hat_cylinder_03_viscous_negative = s->buffers.cylinder_03.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_coulomb_positive = p->cylinder_03.friction[0];
+    probe += out->theta_hat_cylinder_03_coulomb_positive - out->theta_hat_cylinder_03_coulomb_positive;
+    out->theta_hat_cylinder_03_coulomb_negative = p->cylinder_03.friction[1];
+    probe += out->theta_hat_cylinder_03_coulomb_negative - out->theta_hat_cylinder_03_coulomb_negative;
+    out->theta_hat_cylinder_03_viscous_positive = p->cylinder_03.friction[2];
+    probe += out->theta_hat_cylinder_03_viscous_positive - out->theta_hat_cylinder_03_viscous_positive;
+    out->theta_hat_cylinder_03_viscous_negative = p->cylinder_03.friction[3];
+    probe += out->theta_hat_cylinder_03_viscous_negative - out->theta_hat_cylinder_03_viscous_negative;
+  }
+  if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_03_inverse_bulk_modulus = s->buffers.cylinder_03.cylinder_next[0];
+    out->theta_hat_cylinder_03_area_a = s->buffers.cylinder_03.cylinder_next[1];
+    out->theta_hat_cylinder_03_area_b = s->buffers.cylinder_03.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_inverse_bulk_modulus = p->cylinder_03.cylinder[0];
+    probe += out->theta_hat_cylinder_03_inverse_bulk_modulus - out->theta_hat_cylinder_03_inverse_bulk_modulus;
+    out->theta_hat_cylinder_03_area_a = p->cylinder_03.cylinder[1];
+    probe += out->theta_hat_cylinder_03_area_a - out->theta_hat_cylinder_03_area_a;
+    out->theta_hat_cylinder_03_area_b = p->cylinder_03.cylinder[2];
+    probe += out->theta_hat_cylinder_03_area_b - out->theta_hat_cylinder_03_area_b;
+  }
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_03_c_p1 = s->buffers.cylinder_03.valve_coefficients_next[0];
+    out->theta_hat_cylinder_03_c_n1 = s->buffers.cylinder_03.valve_coefficients_next[1];
+    out->theta_hat_cylinder_03_c_p2 = s->buffers.cylinder_03.valve_coefficients_next[2];
+    out->theta_hat_cylinder_03_c_n2 = s->buffers.cylinder_03.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_c_p1 = p->cylinder_03.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_03_c_p1 - out->theta_hat_cylinder_03_c_p1;
+    out->theta_hat_cylinder_03_c_n1 = p->cylinder_03.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_03_c_n1 - out->theta_hat_cylinder_03_c_n1;
+    out->theta_hat_cylinder_03_c_p2 = p->cylinder_03.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_03_c_p2 - out->theta_hat_cylinder_03_c_p2;
+    out->theta_hat_cylinder_03_c_n2 = p->cylinder_03.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_03_c_n2 - out->theta_hat_cylinder_03_c_n2;
+  }
+  out->u_cylinder_04 = s->buffers.cylinder_04.u;
+  out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
+  out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
+  if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_04_coulomb_positive = s->buffers.cylinder_04.friction_next[0];
+    out->theta_hat_cylinder_04_coulomb_negative = s->buffers.cylinder_04.friction_next[1];
+    out->theta_hat_cylinder_04_viscous_positive = s->buffers.cylinder_04.friction_next[2];
+    out->theta_hat_cylinder_04_viscous_negative = s->buffers.cylinder_04.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_coulomb_positive = p->cylinder_04.friction[0];
+    probe += out->theta_hat_cylinder_04_coulomb_positive - out->theta_hat_cylinder_04_coulomb_positive;
+    out->theta_hat_cylinder_04_coulomb_negative = p->cylinder_04.friction[1];
+    probe += out->theta_hat_cylinder_04_coulomb_negative - out->theta_hat_cylinder_04_coulomb_negative;
+    out->theta_hat_cylinder_04_viscous_positive = p->cylinder_04.friction[2];
+    probe += out->theta_hat_cylinder_04_viscous_positive - out->theta_hat_cylinder_04_viscous_positive;
+    out->theta_hat_cylinder_04_viscous_negative = p->cylinder_04.friction[3];
+    probe += out->theta_hat_cylinder_04_viscous_negative - out->theta_hat_cylinder_04_viscous_negative;
+  }
+  if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_04_inverse_bulk_modulus = s->buffers.cylinder_04.cylinder_next[0];
+    out->theta_hat_cylinder_04_area_a = s->buffers.cylinder_04.cylinder_next[1];
+    out->theta_hat_cylinder_04_area_b = s->buffers.cylinder_04.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_inverse_bulk_modulus = p->cylinder_04.cylinder[0];
+    probe += out->theta_hat_cylinder_04_inverse_bulk_modulus - out->theta_hat_cylinder_04_inverse_bulk_modulus;
+    out->theta_hat_cylinder_04_area_a = p->cylinder_04.cylinder[1];
+    probe += out->theta_hat_cylinder_04_area_a - out->theta_hat_cylinder_04_area_a;
+    out->theta_hat_cylinder_04_area_b = p->cylinder_04.cylinder[2];
+    probe += out->theta_hat_cylinder_04_area_b - out->theta_hat_cylinder_04_area_b;
+  }
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_04_c_p1 = s->buffers.cylinder_04.valve_coefficients_next[0];
+    out->theta_hat_cylinder_04_c_n1 = s->buffers.cylinder_04.valve_coefficients_next[1];
+    out->theta_hat_cylinder_04_c_p2 = s->buffers.cylinder_04.valve_coefficients_next[2];
+    out->theta_hat_cylinder_04_c_n2 = s->buffers.cylinder_04.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_c_p1 = p->cylinder_04.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_04_c_p1 - out->theta_hat_cylinder_04_c_p1;
+    out->theta_hat_cylinder_04_c_n1 = p->cylinder_04.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_04_c_n1 - out->theta_hat_cylinder_04_c_n1;
+    out->theta_hat_cylinder_04_c_p2 = p->cylinder_04.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_04_c_p2 - out->theta_hat_cylinder_04_c_p2;
+    out->theta_hat_cylinder_04_c_n2 = p->cylinder_04.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_04_c_n2 - out->theta_hat_cylinder_04_c_n2;
+  }
+  out->u_cylinder_05 = s->buffers.cylinder_05.u;
+  out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
+  out->f_p_cylinder_05 = s->buffers.cylinder_05.f_p;
+  if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_05_coulomb_positive = s->buffers.cylinder_05.friction_next[0];
+    out->theta_hat_cylinder_05_coulomb_negative = s->buffers.cylinder_05.friction_next[1];
+    out->theta_hat_cylinder_05_viscous_positive = s->buffers.cylinder_05.friction_next[2];
+    out->theta_hat_cylinder_05_viscous_negative = s->buffers.cylinder_05.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_coulomb_positive = p->cylinder_05.friction[0];
+    probe += out->theta_hat_cylinder_05_coulomb_positive - out->theta_hat_cylinder_05_coulomb_positive;
+    out->theta_hat_cylinder_05_coulomb_negative = p->cylinder_05.friction[1];
+    probe += out->theta_hat_cylinder_05_coulomb_negative - out->theta_hat_cylinder_05_coulomb_negative;
+    out->theta_hat_cylinder_05_viscous_positive = p->cylinder_05.friction[2];
+    probe += out->theta_hat_cylinder_05_viscous_positive - out->theta_hat_cylinder_05_viscous_positive;
+    out->theta_hat_cylinder_05_viscous_negative = p->cylinder_05.friction[3];
+    probe += out->theta_hat_cylinder_05_viscous_negative - out->theta_hat_cylinder_05_viscous_negative;
+  }
+  if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_05_inverse_bulk_modulus = s->buffers.cylinder_05.cylinder_next[0];
+    out->theta_hat_cylinder_05_area_a = s->buffers.cylinder_05.cylinder_next[1];
+    out->theta_hat_cylinder_05_area_b = s->buffers.cylinder_05.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_inverse_bulk_modulus = p->cylinder_05.cylinder[0];
+    probe += out->theta_hat_cylinder_05_inverse_bulk_modulus - out->theta_hat_cylinder_05_inverse_bulk_modulus;
+    out->theta_hat_cylinder_05_area_a = p->cylinder_05.cylinder[1];
+    probe += out->theta_hat_cylinder_05_area_a - out->theta_hat_cylinder_05_area_a;
+    out->theta_hat_cylinder_05_area_b = p->cylinder_05.cylinder[2];
+    probe += out->theta_hat_cylinder_05_area_b - out->theta_hat_cylinder_05_area_b;
+  }
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_05_c_p1 = s->buffers.cylinder_05.valve_coefficients_next[0];
+    out->theta_hat_cylinder_05_c_n1 = s->buffers.cylinder_05.valve_coefficients_next[1];
+    out->theta_hat_cylinder_05_c_p2 = s->buffers.cylinder_05.valve_coefficients_next[2];
+    out->theta_hat_cylinder_05_c_n2 = s->buffers.cylinder_05.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_c_p1 = p->cylinder_05.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_05_c_p1 - out->theta_hat_cylinder_05_c_p1;
+    out->theta_hat_cylinder_05_c_n1 = p->cylinder_05.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_05_c_n1 - out->theta_hat_cylinder_05_c_n1;
+    out->theta_hat_cylinder_05_c_p2 = p->cylinder_05.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_05_c_p2 - out->theta_hat_cylinder_05_c_p2;
+    out->theta_hat_cylinder_05_c_n2 = p->cylinder_05.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_05_c_n2 - out->theta_hat_cylinder_05_c_n2;
+  }
+  out->u_cylinder_06 = s->buffers.cylinder_06.u;
+  out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
+  out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
+  if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_06_coulomb_positive = s->buffers.cylinder_06.friction_next[0];
+    out->theta_hat_cylinder_06_coulomb_negative = s->buffers.cylinder_06.friction_next[1];
+    out->theta_hat_cylinder_06_viscous_positive = s->buffers.cylinder_06.friction_next[2];
+    out->theta_hat_cylinder_06_viscous_negative = s->buffers.cylinder_06.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_coulomb_positive = p->cylinder_06.friction[0];
+    probe += out->theta_hat_cylinder_06_coulomb_positive - out->theta_hat_cylinder_06_coulomb_positive;
+    out->theta_hat_cylinder_06_coulomb_negative = p->cylinder_06.friction[1];
+    probe += out->theta_hat_cylinder_06_coulomb_negative - out->theta_hat_cylinder_06_coulomb_negative;
+    out->theta_hat_cylinder_06_viscous_positive = p->cylinder_06.friction[2];
+    probe += out->theta_hat_cylinder_06_viscous_positive - out->theta_hat_cylinder_06_viscous_positive;
+    out->theta_hat_cylinder_06_viscous_negative = p->cylinder_06.friction[3];
+    probe += out->theta_hat_cylinder_06_viscous_negative - out->theta_hat_cylinder_06_viscous_negative;
+  }
+  if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_06_inverse_bulk_modulus = s->buffers.cylinder_06.cylinder_next[0];
+    out->theta_hat_cylinder_06_area_a = s->buffers.cylinder_06.cylinder_next[1];
+    out->theta_hat_cylinder_06_area_b = s->buffers.cylinder_06.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_inverse_bulk_modulus = p->cylinder_06.cylinder[0];
+    probe += out->theta_hat_cylinder_06_inverse_bulk_modulus - out->theta_hat_cylinder_06_inverse_bulk_modulus;
+    out->theta_hat_cylinder_06_area_a = p->cylinder_06.cylinder[1];
+    probe += out->theta_hat_cylinder_06_area_a - out->theta_hat_cylinder_06_area_a;
+    out->theta_hat_cylinder_06_area_b = p->cylinder_06.cylinder[2];
+    probe += out->theta_hat_cylinder_06_area_b - out->theta_hat_cylinder_06_area_b;
+  }
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_06_c_p1 = s->buffers.cylinder_06.valve_coefficients_next[0];
+    out->theta_hat_cylinder_06_c_n1 = s->buffers.cylinder_06.valve_coefficients_next[1];
+    out->theta_hat_cylinder_06_c_p2 = s->buffers.cylinder_06.valve_coefficients_next[2];
+    out->theta_hat_cylinder_06_c_n2 = s->buffers.cylinder_06.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_c_p1 = p->cylinder_06.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_06_c_p1 - out->theta_hat_cylinder_06_c_p1;
+    out->theta_hat_cylinder_06_c_n1 = p->cylinder_06.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_06_c_n1 - out->theta_hat_cylinder_06_c_n1;
+    out->theta_hat_cylinder_06_c_p2 = p->cylinder_06.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_06_c_p2 - out->theta_hat_cylinder_06_c_p2;
+    out->theta_hat_cylinder_06_c_n2 = p->cylinder_06.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_06_c_n2 - out->theta_hat_cylinder_06_c_n2;
+  }
+  return probe;
+}
+
+/* Whether every estimate and result the step computed is finite: read on the failure path
+ * only, to tell a state out of range from a non-finite result (a function of its own for
+ * the compile time, as write_outputs). */
+static int results_finite(const chain_06_state_t *s, const chain_06_params_t *p) {
+  int finite = 1;
+  (void)s;
+  (void)p;
+  finite = finite && (p->link_01.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_01.theta_next, 13) : all_finite(p->link_01.theta, 13));
+  finite = finite && (p->link_02.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_02.theta_next, 13) : all_finite(p->link_02.theta, 13));
+  finite = finite && (p->link_03.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_03.theta_next, 13) : all_finite(p->link_03.theta, 13));
+  finite = finite && (p->link_04.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_04.theta_next, 13) : all_finite(p->link_04.theta, 13));
+  finite = finite && (p->link_05.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_05.theta_next, 13) : all_finite(p->link_05.theta, 13));
+  finite = finite && (p->link_06.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_06.theta_next, 13) : all_finite(p->link_06.theta, 13));
+  finite = finite && (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
+  finite = finite && (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
+  finite = finite && (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_01.valve_coefficients_next, 4) : all_finite(p->cylinder_01.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
+  finite = finite && (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
+  finite = finite && (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
+  finite = finite && (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_02.valve_coefficients_next, 4) : all_finite(p->cylinder_02.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
+  finite = finite && (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
+  finite = finite && (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
+  finite = finite && (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_03.valve_coefficients_next, 4) : all_finite(p->cylinder_03.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
+  finite = finite && (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
+  finite = finite && (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
+  finite = finite && (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_04.valve_coefficients_next, 4) : all_finite(p->cylinder_04.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
+  finite = finite && (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
+  finite = finite && (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
+  finite = finite && (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_05.valve_coefficients_next, 4) : all_finite(p->cylinder_05.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
+  finite = finite && (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
+  finite = finite && (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
+  finite = finite && (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_06.valve_coefficients_next, 4) : all_finite(p->cylinder_06.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_02.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_03.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_04.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_05.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_06.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_p);
+  return finite;
+}
+
 uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
                            const chain_06_sensors_t *in, const chain_06_references_t *ref,
                            chain_06_outputs_t *out) {
@@ -3023,561 +3657,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   status |= s->buffers.cylinder_06.flags[2] > CHAIN_06_HALF ? CHAIN_06_STATUS_DENOMINATOR : 0u;
   status |= s->buffers.cylinder_06.flags[3] > CHAIN_06_HALF ? CHAIN_06_STATUS_SATURATED : 0u;
   {
-  /* The outputs first (safe_outputs overwrites them if a check fails); x - x is 0 for a
-   * finite x and NaN otherwise, so one sum tells whether every value read is finite. */
-  VDC_REAL probe = 0;
-  probe += s->buffers.link_01.tau_r - s->buffers.link_01.tau_r;
-  probe += s->buffers.link_02.tau_r - s->buffers.link_02.tau_r;
-  probe += s->buffers.link_03.tau_r - s->buffers.link_03.tau_r;
-  probe += s->buffers.link_04.tau_r - s->buffers.link_04.tau_r;
-  probe += s->buffers.link_05.tau_r - s->buffers.link_05.tau_r;
-  probe += s->buffers.link_06.tau_r - s->buffers.link_06.tau_r;
-  probe += s->buffers.cylinder_01.u - s->buffers.cylinder_01.u;
-  probe += s->buffers.cylinder_01.f_pr - s->buffers.cylinder_01.f_pr;
-  probe += s->buffers.cylinder_01.f_p - s->buffers.cylinder_01.f_p;
-  probe += s->buffers.cylinder_02.u - s->buffers.cylinder_02.u;
-  probe += s->buffers.cylinder_02.f_pr - s->buffers.cylinder_02.f_pr;
-  probe += s->buffers.cylinder_02.f_p - s->buffers.cylinder_02.f_p;
-  probe += s->buffers.cylinder_03.u - s->buffers.cylinder_03.u;
-  probe += s->buffers.cylinder_03.f_pr - s->buffers.cylinder_03.f_pr;
-  probe += s->buffers.cylinder_03.f_p - s->buffers.cylinder_03.f_p;
-  probe += s->buffers.cylinder_04.u - s->buffers.cylinder_04.u;
-  probe += s->buffers.cylinder_04.f_pr - s->buffers.cylinder_04.f_pr;
-  probe += s->buffers.cylinder_04.f_p - s->buffers.cylinder_04.f_p;
-  probe += s->buffers.cylinder_05.u - s->buffers.cylinder_05.u;
-  probe += s->buffers.cylinder_05.f_pr - s->buffers.cylinder_05.f_pr;
-  probe += s->buffers.cylinder_05.f_p - s->buffers.cylinder_05.f_p;
-  probe += s->buffers.cylinder_06.u - s->buffers.cylinder_06.u;
-  probe += s->buffers.cylinder_06.f_pr - s->buffers.cylinder_06.f_pr;
-  probe += s->buffers.cylinder_06.f_p - s->buffers.cylinder_06.f_p;
-  out->tau_r_joint_01 = s->buffers.link_01.tau_r;
-  if (p->link_01.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_01_m = s->buffers.link_01.theta_next[0];
-    out->theta_hat_link_01_m_rx = s->buffers.link_01.theta_next[1];
-    out->theta_hat_link_01_m_ry = s->buffers.link_01.theta_next[2];
-    out->theta_hat_link_01_m_rz = s->buffers.link_01.theta_next[3];
-    out->theta_hat_link_01_m_rx2 = s->buffers.link_01.theta_next[4];
-    out->theta_hat_link_01_m_ry2 = s->buffers.link_01.theta_next[5];
-    out->theta_hat_link_01_m_rz2 = s->buffers.link_01.theta_next[6];
-    out->theta_hat_link_01_m_rxry_minus_Ixy = s->buffers.link_01.theta_next[7];
-    out->theta_hat_link_01_m_rxrz_minus_Ixz = s->buffers.link_01.theta_next[8];
-    out->theta_hat_link_01_m_ryrz_minus_Iyz = s->buffers.link_01.theta_next[9];
-    out->theta_hat_link_01_Ixx = s->buffers.link_01.theta_next[10];
-    out->theta_hat_link_01_Iyy = s->buffers.link_01.theta_next[11];
-    out->theta_hat_link_01_Izz = s->buffers.link_01.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_01_m = p->link_01.theta[0];
-    probe += out->theta_hat_link_01_m - out->theta_hat_link_01_m;
-    out->theta_hat_link_01_m_rx = p->link_01.theta[1];
-    probe += out->theta_hat_link_01_m_rx - out->theta_hat_link_01_m_rx;
-    out->theta_hat_link_01_m_ry = p->link_01.theta[2];
-    probe += out->theta_hat_link_01_m_ry - out->theta_hat_link_01_m_ry;
-    out->theta_hat_link_01_m_rz = p->link_01.theta[3];
-    probe += out->theta_hat_link_01_m_rz - out->theta_hat_link_01_m_rz;
-    out->theta_hat_link_01_m_rx2 = p->link_01.theta[4];
-    probe += out->theta_hat_link_01_m_rx2 - out->theta_hat_link_01_m_rx2;
-    out->theta_hat_link_01_m_ry2 = p->link_01.theta[5];
-    probe += out->theta_hat_link_01_m_ry2 - out->theta_hat_link_01_m_ry2;
-    out->theta_hat_link_01_m_rz2 = p->link_01.theta[6];
-    probe += out->theta_hat_link_01_m_rz2 - out->theta_hat_link_01_m_rz2;
-    out->theta_hat_link_01_m_rxry_minus_Ixy = p->link_01.theta[7];
-    probe += out->theta_hat_link_01_m_rxry_minus_Ixy - out->theta_hat_link_01_m_rxry_minus_Ixy;
-    out->theta_hat_link_01_m_rxrz_minus_Ixz = p->link_01.theta[8];
-    probe += out->theta_hat_link_01_m_rxrz_minus_Ixz - out->theta_hat_link_01_m_rxrz_minus_Ixz;
-    out->theta_hat_link_01_m_ryrz_minus_Iyz = p->link_01.theta[9];
-    probe += out->theta_hat_link_01_m_ryrz_minus_Iyz - out->theta_hat_link_01_m_ryrz_minus_Iyz;
-    out->theta_hat_link_01_Ixx = p->link_01.theta[10];
-    probe += out->theta_hat_link_01_Ixx - out->theta_hat_link_01_Ixx;
-    out->theta_hat_link_01_Iyy = p->link_01.theta[11];
-    probe += out->theta_hat_link_01_Iyy - out->theta_hat_link_01_Iyy;
-    out->theta_hat_link_01_Izz = p->link_01.theta[12];
-    probe += out->theta_hat_link_01_Izz - out->theta_hat_link_01_Izz;
-  }
-  out->tau_r_joint_02 = s->buffers.link_02.tau_r;
-  if (p->link_02.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_02_m = s->buffers.link_02.theta_next[0];
-    out->theta_hat_link_02_m_rx = s->buffers.link_02.theta_next[1];
-    out->theta_hat_link_02_m_ry = s->buffers.link_02.theta_next[2];
-    out->theta_hat_link_02_m_rz = s->buffers.link_02.theta_next[3];
-    out->theta_hat_link_02_m_rx2 = s->buffers.link_02.theta_next[4];
-    out->theta_hat_link_02_m_ry2 = s->buffers.link_02.theta_next[5];
-    out->theta_hat_link_02_m_rz2 = s->buffers.link_02.theta_next[6];
-    out->theta_hat_link_02_m_rxry_minus_Ixy = s->buffers.link_02.theta_next[7];
-    out->theta_hat_link_02_m_rxrz_minus_Ixz = s->buffers.link_02.theta_next[8];
-    out->theta_hat_link_02_m_ryrz_minus_Iyz = s->buffers.link_02.theta_next[9];
-    out->theta_hat_link_02_Ixx = s->buffers.link_02.theta_next[10];
-    out->theta_hat_link_02_Iyy = s->buffers.link_02.theta_next[11];
-    out->theta_hat_link_02_Izz = s->buffers.link_02.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_02_m = p->link_02.theta[0];
-    probe += out->theta_hat_link_02_m - out->theta_hat_link_02_m;
-    out->theta_hat_link_02_m_rx = p->link_02.theta[1];
-    probe += out->theta_hat_link_02_m_rx - out->theta_hat_link_02_m_rx;
-    out->theta_hat_link_02_m_ry = p->link_02.theta[2];
-    probe += out->theta_hat_link_02_m_ry - out->theta_hat_link_02_m_ry;
-    out->theta_hat_link_02_m_rz = p->link_02.theta[3];
-    probe += out->theta_hat_link_02_m_rz - out->theta_hat_link_02_m_rz;
-    out->theta_hat_link_02_m_rx2 = p->link_02.theta[4];
-    probe += out->theta_hat_link_02_m_rx2 - out->theta_hat_link_02_m_rx2;
-    out->theta_hat_link_02_m_ry2 = p->link_02.theta[5];
-    probe += out->theta_hat_link_02_m_ry2 - out->theta_hat_link_02_m_ry2;
-    out->theta_hat_link_02_m_rz2 = p->link_02.theta[6];
-    probe += out->theta_hat_link_02_m_rz2 - out->theta_hat_link_02_m_rz2;
-    out->theta_hat_link_02_m_rxry_minus_Ixy = p->link_02.theta[7];
-    probe += out->theta_hat_link_02_m_rxry_minus_Ixy - out->theta_hat_link_02_m_rxry_minus_Ixy;
-    out->theta_hat_link_02_m_rxrz_minus_Ixz = p->link_02.theta[8];
-    probe += out->theta_hat_link_02_m_rxrz_minus_Ixz - out->theta_hat_link_02_m_rxrz_minus_Ixz;
-    out->theta_hat_link_02_m_ryrz_minus_Iyz = p->link_02.theta[9];
-    probe += out->theta_hat_link_02_m_ryrz_minus_Iyz - out->theta_hat_link_02_m_ryrz_minus_Iyz;
-    out->theta_hat_link_02_Ixx = p->link_02.theta[10];
-    probe += out->theta_hat_link_02_Ixx - out->theta_hat_link_02_Ixx;
-    out->theta_hat_link_02_Iyy = p->link_02.theta[11];
-    probe += out->theta_hat_link_02_Iyy - out->theta_hat_link_02_Iyy;
-    out->theta_hat_link_02_Izz = p->link_02.theta[12];
-    probe += out->theta_hat_link_02_Izz - out->theta_hat_link_02_Izz;
-  }
-  out->tau_r_joint_03 = s->buffers.link_03.tau_r;
-  if (p->link_03.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_03_m = s->buffers.link_03.theta_next[0];
-    out->theta_hat_link_03_m_rx = s->buffers.link_03.theta_next[1];
-    out->theta_hat_link_03_m_ry = s->buffers.link_03.theta_next[2];
-    out->theta_hat_link_03_m_rz = s->buffers.link_03.theta_next[3];
-    out->theta_hat_link_03_m_rx2 = s->buffers.link_03.theta_next[4];
-    out->theta_hat_link_03_m_ry2 = s->buffers.link_03.theta_next[5];
-    out->theta_hat_link_03_m_rz2 = s->buffers.link_03.theta_next[6];
-    out->theta_hat_link_03_m_rxry_minus_Ixy = s->buffers.link_03.theta_next[7];
-    out->theta_hat_link_03_m_rxrz_minus_Ixz = s->buffers.link_03.theta_next[8];
-    out->theta_hat_link_03_m_ryrz_minus_Iyz = s->buffers.link_03.theta_next[9];
-    out->theta_hat_link_03_Ixx = s->buffers.link_03.theta_next[10];
-    out->theta_hat_link_03_Iyy = s->buffers.link_03.theta_next[11];
-    out->theta_hat_link_03_Izz = s->buffers.link_03.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_03_m = p->link_03.theta[0];
-    probe += out->theta_hat_link_03_m - out->theta_hat_link_03_m;
-    out->theta_hat_link_03_m_rx = p->link_03.theta[1];
-    probe += out->theta_hat_link_03_m_rx - out->theta_hat_link_03_m_rx;
-    out->theta_hat_link_03_m_ry = p->link_03.theta[2];
-    probe += out->theta_hat_link_03_m_ry - out->theta_hat_link_03_m_ry;
-    out->theta_hat_link_03_m_rz = p->link_03.theta[3];
-    probe += out->theta_hat_link_03_m_rz - out->theta_hat_link_03_m_rz;
-    out->theta_hat_link_03_m_rx2 = p->link_03.theta[4];
-    probe += out->theta_hat_link_03_m_rx2 - out->theta_hat_link_03_m_rx2;
-    out->theta_hat_link_03_m_ry2 = p->link_03.theta[5];
-    probe += out->theta_hat_link_03_m_ry2 - out->theta_hat_link_03_m_ry2;
-    out->theta_hat_link_03_m_rz2 = p->link_03.theta[6];
-    probe += out->theta_hat_link_03_m_rz2 - out->theta_hat_link_03_m_rz2;
-    out->theta_hat_link_03_m_rxry_minus_Ixy = p->link_03.theta[7];
-    probe += out->theta_hat_link_03_m_rxry_minus_Ixy - out->theta_hat_link_03_m_rxry_minus_Ixy;
-    out->theta_hat_link_03_m_rxrz_minus_Ixz = p->link_03.theta[8];
-    probe += out->theta_hat_link_03_m_rxrz_minus_Ixz - out->theta_hat_link_03_m_rxrz_minus_Ixz;
-    out->theta_hat_link_03_m_ryrz_minus_Iyz = p->link_03.theta[9];
-    probe += out->theta_hat_link_03_m_ryrz_minus_Iyz - out->theta_hat_link_03_m_ryrz_minus_Iyz;
-    out->theta_hat_link_03_Ixx = p->link_03.theta[10];
-    probe += out->theta_hat_link_03_Ixx - out->theta_hat_link_03_Ixx;
-    out->theta_hat_link_03_Iyy = p->link_03.theta[11];
-    probe += out->theta_hat_link_03_Iyy - out->theta_hat_link_03_Iyy;
-    out->theta_hat_link_03_Izz = p->link_03.theta[12];
-    probe += out->theta_hat_link_03_Izz - out->theta_hat_link_03_Izz;
-  }
-  out->tau_r_joint_04 = s->buffers.link_04.tau_r;
-  if (p->link_04.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_04_m = s->buffers.link_04.theta_next[0];
-    out->theta_hat_link_04_m_rx = s->buffers.link_04.theta_next[1];
-    out->theta_hat_link_04_m_ry = s->buffers.link_04.theta_next[2];
-    out->theta_hat_link_04_m_rz = s->buffers.link_04.theta_next[3];
-    out->theta_hat_link_04_m_rx2 = s->buffers.link_04.theta_next[4];
-    out->theta_hat_link_04_m_ry2 = s->buffers.link_04.theta_next[5];
-    out->theta_hat_link_04_m_rz2 = s->buffers.link_04.theta_next[6];
-    out->theta_hat_link_04_m_rxry_minus_Ixy = s->buffers.link_04.theta_next[7];
-    out->theta_hat_link_04_m_rxrz_minus_Ixz = s->buffers.link_04.theta_next[8];
-    out->theta_hat_link_04_m_ryrz_minus_Iyz = s->buffers.link_04.theta_next[9];
-    out->theta_hat_link_04_Ixx = s->buffers.link_04.theta_next[10];
-    out->theta_hat_link_04_Iyy = s->buffers.link_04.theta_next[11];
-    out->theta_hat_link_04_Izz = s->buffers.link_04.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_04_m = p->link_04.theta[0];
-    probe += out->theta_hat_link_04_m - out->theta_hat_link_04_m;
-    out->theta_hat_link_04_m_rx = p->link_04.theta[1];
-    probe += out->theta_hat_link_04_m_rx - out->theta_hat_link_04_m_rx;
-    out->theta_hat_link_04_m_ry = p->link_04.theta[2];
-    probe += out->theta_hat_link_04_m_ry - out->theta_hat_link_04_m_ry;
-    out->theta_hat_link_04_m_rz = p->link_04.theta[3];
-    probe += out->theta_hat_link_04_m_rz - out->theta_hat_link_04_m_rz;
-    out->theta_hat_link_04_m_rx2 = p->link_04.theta[4];
-    probe += out->theta_hat_link_04_m_rx2 - out->theta_hat_link_04_m_rx2;
-    out->theta_hat_link_04_m_ry2 = p->link_04.theta[5];
-    probe += out->theta_hat_link_04_m_ry2 - out->theta_hat_link_04_m_ry2;
-    out->theta_hat_link_04_m_rz2 = p->link_04.theta[6];
-    probe += out->theta_hat_link_04_m_rz2 - out->theta_hat_link_04_m_rz2;
-    out->theta_hat_link_04_m_rxry_minus_Ixy = p->link_04.theta[7];
-    probe += out->theta_hat_link_04_m_rxry_minus_Ixy - out->theta_hat_link_04_m_rxry_minus_Ixy;
-    out->theta_hat_link_04_m_rxrz_minus_Ixz = p->link_04.theta[8];
-    probe += out->theta_hat_link_04_m_rxrz_minus_Ixz - out->theta_hat_link_04_m_rxrz_minus_Ixz;
-    out->theta_hat_link_04_m_ryrz_minus_Iyz = p->link_04.theta[9];
-    probe += out->theta_hat_link_04_m_ryrz_minus_Iyz - out->theta_hat_link_04_m_ryrz_minus_Iyz;
-    out->theta_hat_link_04_Ixx = p->link_04.theta[10];
-    probe += out->theta_hat_link_04_Ixx - out->theta_hat_link_04_Ixx;
-    out->theta_hat_link_04_Iyy = p->link_04.theta[11];
-    probe += out->theta_hat_link_04_Iyy - out->theta_hat_link_04_Iyy;
-    out->theta_hat_link_04_Izz = p->link_04.theta[12];
-    probe += out->theta_hat_link_04_Izz - out->theta_hat_link_04_Izz;
-  }
-  out->tau_r_joint_05 = s->buffers.link_05.tau_r;
-  if (p->link_05.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_05_m = s->buffers.link_05.theta_next[0];
-    out->theta_hat_link_05_m_rx = s->buffers.link_05.theta_next[1];
-    out->theta_hat_link_05_m_ry = s->buffers.link_05.theta_next[2];
-    out->theta_hat_link_05_m_rz = s->buffers.link_05.theta_next[3];
-    out->theta_hat_link_05_m_rx2 = s->buffers.link_05.theta_next[4];
-    out->theta_hat_link_05_m_ry2 = s->buffers.link_05.theta_next[5];
-    out->theta_hat_link_05_m_rz2 = s->buffers.link_05.theta_next[6];
-    out->theta_hat_link_05_m_rxry_minus_Ixy = s->buffers.link_05.theta_next[7];
-    out->theta_hat_link_05_m_rxrz_minus_Ixz = s->buffers.link_05.theta_next[8];
-    out->theta_hat_link_05_m_ryrz_minus_Iyz = s->buffers.link_05.theta_next[9];
-    out->theta_hat_link_05_Ixx = s->buffers.link_05.theta_next[10];
-    out->theta_hat_link_05_Iyy = s->buffers.link_05.theta_next[11];
-    out->theta_hat_link_05_Izz = s->buffers.link_05.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_05_m = p->link_05.theta[0];
-    probe += out->theta_hat_link_05_m - out->theta_hat_link_05_m;
-    out->theta_hat_link_05_m_rx = p->link_05.theta[1];
-    probe += out->theta_hat_link_05_m_rx - out->theta_hat_link_05_m_rx;
-    out->theta_hat_link_05_m_ry = p->link_05.theta[2];
-    probe += out->theta_hat_link_05_m_ry - out->theta_hat_link_05_m_ry;
-    out->theta_hat_link_05_m_rz = p->link_05.theta[3];
-    probe += out->theta_hat_link_05_m_rz - out->theta_hat_link_05_m_rz;
-    out->theta_hat_link_05_m_rx2 = p->link_05.theta[4];
-    probe += out->theta_hat_link_05_m_rx2 - out->theta_hat_link_05_m_rx2;
-    out->theta_hat_link_05_m_ry2 = p->link_05.theta[5];
-    probe += out->theta_hat_link_05_m_ry2 - out->theta_hat_link_05_m_ry2;
-    out->theta_hat_link_05_m_rz2 = p->link_05.theta[6];
-    probe += out->theta_hat_link_05_m_rz2 - out->theta_hat_link_05_m_rz2;
-    out->theta_hat_link_05_m_rxry_minus_Ixy = p->link_05.theta[7];
-    probe += out->theta_hat_link_05_m_rxry_minus_Ixy - out->theta_hat_link_05_m_rxry_minus_Ixy;
-    out->theta_hat_link_05_m_rxrz_minus_Ixz = p->link_05.theta[8];
-    probe += out->theta_hat_link_05_m_rxrz_minus_Ixz - out->theta_hat_link_05_m_rxrz_minus_Ixz;
-    out->theta_hat_link_05_m_ryrz_minus_Iyz = p->link_05.theta[9];
-    probe += out->theta_hat_link_05_m_ryrz_minus_Iyz - out->theta_hat_link_05_m_ryrz_minus_Iyz;
-    out->theta_hat_link_05_Ixx = p->link_05.theta[10];
-    probe += out->theta_hat_link_05_Ixx - out->theta_hat_link_05_Ixx;
-    out->theta_hat_link_05_Iyy = p->link_05.theta[11];
-    probe += out->theta_hat_link_05_Iyy - out->theta_hat_link_05_Iyy;
-    out->theta_hat_link_05_Izz = p->link_05.theta[12];
-    probe += out->theta_hat_link_05_Izz - out->theta_hat_link_05_Izz;
-  }
-  out->tau_r_joint_06 = s->buffers.link_06.tau_r;
-  if (p->link_06.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_06_m = s->buffers.link_06.theta_next[0];
-    out->theta_hat_link_06_m_rx = s->buffers.link_06.theta_next[1];
-    out->theta_hat_link_06_m_ry = s->buffers.link_06.theta_next[2];
-    out->theta_hat_link_06_m_rz = s->buffers.link_06.theta_next[3];
-    out->theta_hat_link_06_m_rx2 = s->buffers.link_06.theta_next[4];
-    out->theta_hat_link_06_m_ry2 = s->buffers.link_06.theta_next[5];
-    out->theta_hat_link_06_m_rz2 = s->buffers.link_06.theta_next[6];
-    out->theta_hat_link_06_m_rxry_minus_Ixy = s->buffers.link_06.theta_next[7];
-    out->theta_hat_link_06_m_rxrz_minus_Ixz = s->buffers.link_06.theta_next[8];
-    out->theta_hat_link_06_m_ryrz_minus_Iyz = s->buffers.link_06.theta_next[9];
-    out->theta_hat_link_06_Ixx = s->buffers.link_06.theta_next[10];
-    out->theta_hat_link_06_Iyy = s->buffers.link_06.theta_next[11];
-    out->theta_hat_link_06_Izz = s->buffers.link_06.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_06_m = p->link_06.theta[0];
-    probe += out->theta_hat_link_06_m - out->theta_hat_link_06_m;
-    out->theta_hat_link_06_m_rx = p->link_06.theta[1];
-    probe += out->theta_hat_link_06_m_rx - out->theta_hat_link_06_m_rx;
-    out->theta_hat_link_06_m_ry = p->link_06.theta[2];
-    probe += out->theta_hat_link_06_m_ry - out->theta_hat_link_06_m_ry;
-    out->theta_hat_link_06_m_rz = p->link_06.theta[3];
-    probe += out->theta_hat_link_06_m_rz - out->theta_hat_link_06_m_rz;
-    out->theta_hat_link_06_m_rx2 = p->link_06.theta[4];
-    probe += out->theta_hat_link_06_m_rx2 - out->theta_hat_link_06_m_rx2;
-    out->theta_hat_link_06_m_ry2 = p->link_06.theta[5];
-    probe += out->theta_hat_link_06_m_ry2 - out->theta_hat_link_06_m_ry2;
-    out->theta_hat_link_06_m_rz2 = p->link_06.theta[6];
-    probe += out->theta_hat_link_06_m_rz2 - out->theta_hat_link_06_m_rz2;
-    out->theta_hat_link_06_m_rxry_minus_Ixy = p->link_06.theta[7];
-    probe += out->theta_hat_link_06_m_rxry_minus_Ixy - out->theta_hat_link_06_m_rxry_minus_Ixy;
-    out->theta_hat_link_06_m_rxrz_minus_Ixz = p->link_06.theta[8];
-    probe += out->theta_hat_link_06_m_rxrz_minus_Ixz - out->theta_hat_link_06_m_rxrz_minus_Ixz;
-    out->theta_hat_link_06_m_ryrz_minus_Iyz = p->link_06.theta[9];
-    probe += out->theta_hat_link_06_m_ryrz_minus_Iyz - out->theta_hat_link_06_m_ryrz_minus_Iyz;
-    out->theta_hat_link_06_Ixx = p->link_06.theta[10];
-    probe += out->theta_hat_link_06_Ixx - out->theta_hat_link_06_Ixx;
-    out->theta_hat_link_06_Iyy = p->link_06.theta[11];
-    probe += out->theta_hat_link_06_Iyy - out->theta_hat_link_06_Iyy;
-    out->theta_hat_link_06_Izz = p->link_06.theta[12];
-    probe += out->theta_hat_link_06_Izz - out->theta_hat_link_06_Izz;
-  }
-  out->u_cylinder_01 = s->buffers.cylinder_01.u;
-  out->f_pr_cylinder_01 = s->buffers.cylinder_01.f_pr;
-  out->f_p_cylinder_01 = s->buffers.cylinder_01.f_p;
-  if (p->cylinder_01.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_01_coulomb_positive = s->buffers.cylinder_01.friction_next[0];
-    out->theta_hat_cylinder_01_coulomb_negative = s->buffers.cylinder_01.friction_next[1];
-    out->theta_hat_cylinder_01_viscous_positive = s->buffers.cylinder_01.friction_next[2];
-    out->theta_hat_cylinder_01_viscous_negative = s->buffers.cylinder_01.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_01_coulomb_positive = p->cylinder_01.friction[0];
-    probe += out->theta_hat_cylinder_01_coulomb_positive - out->theta_hat_cylinder_01_coulomb_positive;
-    out->theta_hat_cylinder_01_coulomb_negative = p->cylinder_01.friction[1];
-    probe += out->theta_hat_cylinder_01_coulomb_negative - out->theta_hat_cylinder_01_coulomb_negative;
-    out->theta_hat_cylinder_01_viscous_positive = p->cylinder_01.friction[2];
-    probe += out->theta_hat_cylinder_01_viscous_positive - out->theta_hat_cylinder_01_viscous_positive;
-    out->theta_hat_cylinder_01_viscous_negative = p->cylinder_01.friction[3];
-    probe += out->theta_hat_cylinder_01_viscous_negative - out->theta_hat_cylinder_01_viscous_negative;
-  }
-  if (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_01_inverse_bulk_modulus = s->buffers.cylinder_01.cylinder_next[0];
-    out->theta_hat_cylinder_01_area_a = s->buffers.cylinder_01.cylinder_next[1];
-    out->theta_hat_cylinder_01_area_b = s->buffers.cylinder_01.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_01_inverse_bulk_modulus = p->cylinder_01.cylinder[0];
-    probe += out->theta_hat_cylinder_01_inverse_bulk_modulus - out->theta_hat_cylinder_01_inverse_bulk_modulus;
-    out->theta_hat_cylinder_01_area_a = p->cylinder_01.cylinder[1];
-    probe += out->theta_hat_cylinder_01_area_a - out->theta_hat_cylinder_01_area_a;
-    out->theta_hat_cylinder_01_area_b = p->cylinder_01.cylinder[2];
-    probe += out->theta_hat_cylinder_01_area_b - out->theta_hat_cylinder_01_area_b;
-  }
-  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_01_c_p1 = s->buffers.cylinder_01.valve_coefficients_next[0];
-    out->theta_hat_cylinder_01_c_n1 = s->buffers.cylinder_01.valve_coefficients_next[1];
-    out->theta_hat_cylinder_01_c_p2 = s->buffers.cylinder_01.valve_coefficients_next[2];
-    out->theta_hat_cylinder_01_c_n2 = s->buffers.cylinder_01.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_01_c_p1 = p->cylinder_01.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_01_c_p1 - out->theta_hat_cylinder_01_c_p1;
-    out->theta_hat_cylinder_01_c_n1 = p->cylinder_01.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_01_c_n1 - out->theta_hat_cylinder_01_c_n1;
-    out->theta_hat_cylinder_01_c_p2 = p->cylinder_01.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_01_c_p2 - out->theta_hat_cylinder_01_c_p2;
-    out->theta_hat_cylinder_01_c_n2 = p->cylinder_01.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_01_c_n2 - out->theta_hat_cylinder_01_c_n2;
-  }
-  out->u_cylinder_02 = s->buffers.cylinder_02.u;
-  out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
-  out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
-  if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_02_coulomb_positive = s->buffers.cylinder_02.friction_next[0];
-    out->theta_hat_cylinder_02_coulomb_negative = s->buffers.cylinder_02.friction_next[1];
-    out->theta_hat_cylinder_02_viscous_positive = s->buffers.cylinder_02.friction_next[2];
-    out->theta_hat_cylinder_02_viscous_negative = s->buffers.cylinder_02.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_02_coulomb_positive = p->cylinder_02.friction[0];
-    probe += out->theta_hat_cylinder_02_coulomb_positive - out->theta_hat_cylinder_02_coulomb_positive;
-    out->theta_hat_cylinder_02_coulomb_negative = p->cylinder_02.friction[1];
-    probe += out->theta_hat_cylinder_02_coulomb_negative - out->theta_hat_cylinder_02_coulomb_negative;
-    out->theta_hat_cylinder_02_viscous_positive = p->cylinder_02.friction[2];
-    probe += out->theta_hat_cylinder_02_viscous_positive - out->theta_hat_cylinder_02_viscous_positive;
-    out->theta_hat_cylinder_02_viscous_negative = p->cylinder_02.friction[3];
-    probe += out->theta_hat_cylinder_02_viscous_negative - out->theta_hat_cylinder_02_viscous_negative;
-  }
-  if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_02_inverse_bulk_modulus = s->buffers.cylinder_02.cylinder_next[0];
-    out->theta_hat_cylinder_02_area_a = s->buffers.cylinder_02.cylinder_next[1];
-    out->theta_hat_cylinder_02_area_b = s->buffers.cylinder_02.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_02_inverse_bulk_modulus = p->cylinder_02.cylinder[0];
-    probe += out->theta_hat_cylinder_02_inverse_bulk_modulus - out->theta_hat_cylinder_02_inverse_bulk_modulus;
-    out->theta_hat_cylinder_02_area_a = p->cylinder_02.cylinder[1];
-    probe += out->theta_hat_cylinder_02_area_a - out->theta_hat_cylinder_02_area_a;
-    out->theta_hat_cylinder_02_area_b = p->cylinder_02.cylinder[2];
-    probe += out->theta_hat_cylinder_02_area_b - out->theta_hat_cylinder_02_area_b;
-  }
-  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_02_c_p1 = s->buffers.cylinder_02.valve_coefficients_next[0];
-    out->theta_hat_cylinder_02_c_n1 = s->buffers.cylinder_02.valve_coefficients_next[1];
-    out->theta_hat_cylinder_02_c_p2 = s->buffers.cylinder_02.valve_coefficients_next[2];
-    out->theta_hat_cylinder_02_c_n2 = s->buffers.cylinder_02.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_02_c_p1 = p->cylinder_02.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_02_c_p1 - out->theta_hat_cylinder_02_c_p1;
-    out->theta_hat_cylinder_02_c_n1 = p->cylinder_02.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_02_c_n1 - out->theta_hat_cylinder_02_c_n1;
-    out->theta_hat_cylinder_02_c_p2 = p->cylinder_02.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_02_c_p2 - out->theta_hat_cylinder_02_c_p2;
-    out->theta_hat_cylinder_02_c_n2 = p->cylinder_02.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_02_c_n2 - out->theta_hat_cylinder_02_c_n2;
-  }
-  out->u_cylinder_03 = s->buffers.cylinder_03.u;
-  out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
-  out->f_p_cylinder_03 = s->buffers.cylinder_03.f_p;
-  if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_03_coulomb_positive = s->buffers.cylinder_03.friction_next[0];
-    out->theta_hat_cylinder_03_coulomb_negative = s->buffers.cylinder_03.friction_next[1];
-    out->theta_hat_cylinder_03_viscous_positive = s->buffers.cylinder_03.friction_next[2];
-    out->theta_hat_cylinder_03_viscous_negative = s->buffers.cylinder_03.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_03_coulomb_positive = p->cylinder_03.friction[0];
-    probe += out->theta_hat_cylinder_03_coulomb_positive - out->theta_hat_cylinder_03_coulomb_positive;
-    out->theta_hat_cylinder_03_coulomb_negative = p->cylinder_03.friction[1];
-    probe += out->theta_hat_cylinder_03_coulomb_negative - out->theta_hat_cylinder_03_coulomb_negative;
-    out->theta_hat_cylinder_03_viscous_positive = p->cylinder_03.friction[2];
-    probe += out->theta_hat_cylinder_03_viscous_positive - out->theta_hat_cylinder_03_viscous_positive;
-    out->theta_hat_cylinder_03_viscous_negative = p->cylinder_03.friction[3];
-    probe += out->theta_hat_cylinder_03_viscous_negative - out->theta_hat_cylinder_03_viscous_negative;
-  }
-  if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_03_inverse_bulk_modulus = s->buffers.cylinder_03.cylinder_next[0];
-    out->theta_hat_cylinder_03_area_a = s->buffers.cylinder_03.cylinder_next[1];
-    out->theta_hat_cylinder_03_area_b = s->buffers.cylinder_03.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_03_inverse_bulk_modulus = p->cylinder_03.cylinder[0];
-    probe += out->theta_hat_cylinder_03_inverse_bulk_modulus - out->theta_hat_cylinder_03_inverse_bulk_modulus;
-    out->theta_hat_cylinder_03_area_a = p->cylinder_03.cylinder[1];
-    probe += out->theta_hat_cylinder_03_area_a - out->theta_hat_cylinder_03_area_a;
-    out->theta_hat_cylinder_03_area_b = p->cylinder_03.cylinder[2];
-    probe += out->theta_hat_cylinder_03_area_b - out->theta_hat_cylinder_03_area_b;
-  }
-  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_03_c_p1 = s->buffers.cylinder_03.valve_coefficients_next[0];
-    out->theta_hat_cylinder_03_c_n1 = s->buffers.cylinder_03.valve_coefficients_next[1];
-    out->theta_hat_cylinder_03_c_p2 = s->buffers.cylinder_03.valve_coefficients_next[2];
-    out->theta_hat_cylinder_03_c_n2 = s->buffers.cylinder_03.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_03_c_p1 = p->cylinder_03.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_03_c_p1 - out->theta_hat_cylinder_03_c_p1;
-    out->theta_hat_cylinder_03_c_n1 = p->cylinder_03.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_03_c_n1 - out->theta_hat_cylinder_03_c_n1;
-    out->theta_hat_cylinder_03_c_p2 = p->cylinder_03.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_03_c_p2 - out->theta_hat_cylinder_03_c_p2;
-    out->theta_hat_cylinder_03_c_n2 = p->cylinder_03.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_03_c_n2 - out->theta_hat_cylinder_03_c_n2;
-  }
-  out->u_cylinder_04 = s->buffers.cylinder_04.u;
-  out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
-  out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
-  if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_04_coulomb_positive = s->buffers.cylinder_04.friction_next[0];
-    out->theta_hat_cylinder_04_coulomb_negative = s->buffers.cylinder_04.friction_next[1];
-    out->theta_hat_cylinder_04_viscous_positive = s->buffers.cylinder_04.friction_next[2];
-    out->theta_hat_cylinder_04_viscous_negative = s->buffers.cylinder_04.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_04_coulomb_positive = p->cylinder_04.friction[0];
-    probe += out->theta_hat_cylinder_04_coulomb_positive - out->theta_hat_cylinder_04_coulomb_positive;
-    out->theta_hat_cylinder_04_coulomb_negative = p->cylinder_04.friction[1];
-    probe += out->theta_hat_cylinder_04_coulomb_negative - out->theta_hat_cylinder_04_coulomb_negative;
-    out->theta_hat_cylinder_04_viscous_positive = p->cylinder_04.friction[2];
-    probe += out->theta_hat_cylinder_04_viscous_positive - out->theta_hat_cylinder_04_viscous_positive;
-    out->theta_hat_cylinder_04_viscous_negative = p->cylinder_04.friction[3];
-    probe += out->theta_hat_cylinder_04_viscous_negative - out->theta_hat_cylinder_04_viscous_negative;
-  }
-  if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_04_inverse_bulk_modulus = s->buffers.cylinder_04.cylinder_next[0];
-    out->theta_hat_cylinder_04_area_a = s->buffers.cylinder_04.cylinder_next[1];
-    out->theta_hat_cylinder_04_area_b = s->buffers.cylinder_04.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_04_inverse_bulk_modulus = p->cylinder_04.cylinder[0];
-    probe += out->theta_hat_cylinder_04_inverse_bulk_modulus - out->theta_hat_cylinder_04_inverse_bulk_modulus;
-    out->theta_hat_cylinder_04_area_a = p->cylinder_04.cylinder[1];
-    probe += out->theta_hat_cylinder_04_area_a - out->theta_hat_cylinder_04_area_a;
-    out->theta_hat_cylinder_04_area_b = p->cylinder_04.cylinder[2];
-    probe += out->theta_hat_cylinder_04_area_b - out->theta_hat_cylinder_04_area_b;
-  }
-  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_04_c_p1 = s->buffers.cylinder_04.valve_coefficients_next[0];
-    out->theta_hat_cylinder_04_c_n1 = s->buffers.cylinder_04.valve_coefficients_next[1];
-    out->theta_hat_cylinder_04_c_p2 = s->buffers.cylinder_04.valve_coefficients_next[2];
-    out->theta_hat_cylinder_04_c_n2 = s->buffers.cylinder_04.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_04_c_p1 = p->cylinder_04.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_04_c_p1 - out->theta_hat_cylinder_04_c_p1;
-    out->theta_hat_cylinder_04_c_n1 = p->cylinder_04.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_04_c_n1 - out->theta_hat_cylinder_04_c_n1;
-    out->theta_hat_cylinder_04_c_p2 = p->cylinder_04.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_04_c_p2 - out->theta_hat_cylinder_04_c_p2;
-    out->theta_hat_cylinder_04_c_n2 = p->cylinder_04.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_04_c_n2 - out->theta_hat_cylinder_04_c_n2;
-  }
-  out->u_cylinder_05 = s->buffers.cylinder_05.u;
-  out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
-  out->f_p_cylinder_05 = s->buffers.cylinder_05.f_p;
-  if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_05_coulomb_positive = s->buffers.cylinder_05.friction_next[0];
-    out->theta_hat_cylinder_05_coulomb_negative = s->buffers.cylinder_05.friction_next[1];
-    out->theta_hat_cylinder_05_viscous_positive = s->buffers.cylinder_05.friction_next[2];
-    out->theta_hat_cylinder_05_viscous_negative = s->buffers.cylinder_05.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_05_coulomb_positive = p->cylinder_05.friction[0];
-    probe += out->theta_hat_cylinder_05_coulomb_positive - out->theta_hat_cylinder_05_coulomb_positive;
-    out->theta_hat_cylinder_05_coulomb_negative = p->cylinder_05.friction[1];
-    probe += out->theta_hat_cylinder_05_coulomb_negative - out->theta_hat_cylinder_05_coulomb_negative;
-    out->theta_hat_cylinder_05_viscous_positive = p->cylinder_05.friction[2];
-    probe += out->theta_hat_cylinder_05_viscous_positive - out->theta_hat_cylinder_05_viscous_positive;
-    out->theta_hat_cylinder_05_viscous_negative = p->cylinder_05.friction[3];
-    probe += out->theta_hat_cylinder_05_viscous_negative - out->theta_hat_cylinder_05_viscous_negative;
-  }
-  if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_05_inverse_bulk_modulus = s->buffers.cylinder_05.cylinder_next[0];
-    out->theta_hat_cylinder_05_area_a = s->buffers.cylinder_05.cylinder_next[1];
-    out->theta_hat_cylinder_05_area_b = s->buffers.cylinder_05.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_05_inverse_bulk_modulus = p->cylinder_05.cylinder[0];
-    probe += out->theta_hat_cylinder_05_inverse_bulk_modulus - out->theta_hat_cylinder_05_inverse_bulk_modulus;
-    out->theta_hat_cylinder_05_area_a = p->cylinder_05.cylinder[1];
-    probe += out->theta_hat_cylinder_05_area_a - out->theta_hat_cylinder_05_area_a;
-    out->theta_hat_cylinder_05_area_b = p->cylinder_05.cylinder[2];
-    probe += out->theta_hat_cylinder_05_area_b - out->theta_hat_cylinder_05_area_b;
-  }
-  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_05_c_p1 = s->buffers.cylinder_05.valve_coefficients_next[0];
-    out->theta_hat_cylinder_05_c_n1 = s->buffers.cylinder_05.valve_coefficients_next[1];
-    out->theta_hat_cylinder_05_c_p2 = s->buffers.cylinder_05.valve_coefficients_next[2];
-    out->theta_hat_cylinder_05_c_n2 = s->buffers.cylinder_05.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_05_c_p1 = p->cylinder_05.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_05_c_p1 - out->theta_hat_cylinder_05_c_p1;
-    out->theta_hat_cylinder_05_c_n1 = p->cylinder_05.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_05_c_n1 - out->theta_hat_cylinder_05_c_n1;
-    out->theta_hat_cylinder_05_c_p2 = p->cylinder_05.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_05_c_p2 - out->theta_hat_cylinder_05_c_p2;
-    out->theta_hat_cylinder_05_c_n2 = p->cylinder_05.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_05_c_n2 - out->theta_hat_cylinder_05_c_n2;
-  }
-  out->u_cylinder_06 = s->buffers.cylinder_06.u;
-  out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
-  out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
-  if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_06_coulomb_positive = s->buffers.cylinder_06.friction_next[0];
-    out->theta_hat_cylinder_06_coulomb_negative = s->buffers.cylinder_06.friction_next[1];
-    out->theta_hat_cylinder_06_viscous_positive = s->buffers.cylinder_06.friction_next[2];
-    out->theta_hat_cylinder_06_viscous_negative = s->buffers.cylinder_06.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_06_coulomb_positive = p->cylinder_06.friction[0];
-    probe += out->theta_hat_cylinder_06_coulomb_positive - out->theta_hat_cylinder_06_coulomb_positive;
-    out->theta_hat_cylinder_06_coulomb_negative = p->cylinder_06.friction[1];
-    probe += out->theta_hat_cylinder_06_coulomb_negative - out->theta_hat_cylinder_06_coulomb_negative;
-    out->theta_hat_cylinder_06_viscous_positive = p->cylinder_06.friction[2];
-    probe += out->theta_hat_cylinder_06_viscous_positive - out->theta_hat_cylinder_06_viscous_positive;
-    out->theta_hat_cylinder_06_viscous_negative = p->cylinder_06.friction[3];
-    probe += out->theta_hat_cylinder_06_viscous_negative - out->theta_hat_cylinder_06_viscous_negative;
-  }
-  if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_06_inverse_bulk_modulus = s->buffers.cylinder_06.cylinder_next[0];
-    out->theta_hat_cylinder_06_area_a = s->buffers.cylinder_06.cylinder_next[1];
-    out->theta_hat_cylinder_06_area_b = s->buffers.cylinder_06.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_06_inverse_bulk_modulus = p->cylinder_06.cylinder[0];
-    probe += out->theta_hat_cylinder_06_inverse_bulk_modulus - out->theta_hat_cylinder_06_inverse_bulk_modulus;
-    out->theta_hat_cylinder_06_area_a = p->cylinder_06.cylinder[1];
-    probe += out->theta_hat_cylinder_06_area_a - out->theta_hat_cylinder_06_area_a;
-    out->theta_hat_cylinder_06_area_b = p->cylinder_06.cylinder[2];
-    probe += out->theta_hat_cylinder_06_area_b - out->theta_hat_cylinder_06_area_b;
-  }
-  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_06_c_p1 = s->buffers.cylinder_06.valve_coefficients_next[0];
-    out->theta_hat_cylinder_06_c_n1 = s->buffers.cylinder_06.valve_coefficients_next[1];
-    out->theta_hat_cylinder_06_c_p2 = s->buffers.cylinder_06.valve_coefficients_next[2];
-    out->theta_hat_cylinder_06_c_n2 = s->buffers.cylinder_06.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_06_c_p1 = p->cylinder_06.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_06_c_p1 - out->theta_hat_cylinder_06_c_p1;
-    out->theta_hat_cylinder_06_c_n1 = p->cylinder_06.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_06_c_n1 - out->theta_hat_cylinder_06_c_n1;
-    out->theta_hat_cylinder_06_c_p2 = p->cylinder_06.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_06_c_p2 - out->theta_hat_cylinder_06_c_p2;
-    out->theta_hat_cylinder_06_c_n2 = p->cylinder_06.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_06_c_n2 - out->theta_hat_cylinder_06_c_n2;
-  }
+  VDC_REAL probe = write_outputs(s, p, out);
   if (
       !(probe == 0) ||
       !(!(p->link_01.theta_adapt > CHAIN_06_HALF) || ((s->buffers.link_01.theta_next[0] >= p->link_01.theta_lower[0]) & (s->buffers.link_01.theta_next[0] <= p->link_01.theta_upper[0]) &
@@ -3737,67 +3817,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
       !all_bounded(&s->buffers.cylinder_06.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_06.df_pr_next, 1)
   ) {
-    int finite = 1;
-    finite = finite && (p->link_01.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_01.theta_next, 13) : all_finite(p->link_01.theta, 13));
-    finite = finite && (p->link_02.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_02.theta_next, 13) : all_finite(p->link_02.theta, 13));
-    finite = finite && (p->link_03.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_03.theta_next, 13) : all_finite(p->link_03.theta, 13));
-    finite = finite && (p->link_04.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_04.theta_next, 13) : all_finite(p->link_04.theta, 13));
-    finite = finite && (p->link_05.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_05.theta_next, 13) : all_finite(p->link_05.theta, 13));
-    finite = finite && (p->link_06.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_06.theta_next, 13) : all_finite(p->link_06.theta, 13));
-    finite = finite && (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
-    finite = finite && (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
-    finite = finite && (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_01.valve_coefficients_next, 4) : all_finite(p->cylinder_01.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
-    finite = finite && (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
-    finite = finite && (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
-    finite = finite && (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_02.valve_coefficients_next, 4) : all_finite(p->cylinder_02.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
-    finite = finite && (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
-    finite = finite && (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
-    finite = finite && (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_03.valve_coefficients_next, 4) : all_finite(p->cylinder_03.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
-    finite = finite && (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
-    finite = finite && (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
-    finite = finite && (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_04.valve_coefficients_next, 4) : all_finite(p->cylinder_04.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
-    finite = finite && (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
-    finite = finite && (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
-    finite = finite && (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_05.valve_coefficients_next, 4) : all_finite(p->cylinder_05.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
-    finite = finite && (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
-    finite = finite && (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
-    finite = finite && (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_06.valve_coefficients_next, 4) : all_finite(p->cylinder_06.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_02.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_03.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_04.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_05.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_06.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_p);
+    int finite = results_finite(s, p);
     reset_state(p, s);
     safe_outputs(out, status | (finite ? CHAIN_06_STATUS_STATE_RANGE : CHAIN_06_STATUS_OUTPUT_NONFINITE));
     return out->status;

@@ -9154,6 +9154,2476 @@ int chain_24_init(const chain_24_params_t *p, chain_24_state_t *s) {
   return 0;
 }
 
+/* The step's outputs, written before the end checks (safe_outputs overwrites them if one
+ * fails); returns the sum of x - x over every value read, 0 when all are finite and NaN
+ * otherwise. A function of its own so that gcc compiles it apart from the step: in a long
+ * chain the written-out copies in one function were half the glue's compile time, and the
+ * step's instruction count is unchanged (docs/performance.md, cold compose). */
+static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t *p, chain_24_outputs_t *out) {
+  VDC_REAL probe = 0;
+  (void)s;
+  (void)p;
+  probe += s->buffers.link_01.tau_r - s->buffers.link_01.tau_r;
+  probe += s->buffers.link_02.tau_r - s->buffers.link_02.tau_r;
+  probe += s->buffers.link_03.tau_r - s->buffers.link_03.tau_r;
+  probe += s->buffers.link_04.tau_r - s->buffers.link_04.tau_r;
+  probe += s->buffers.link_05.tau_r - s->buffers.link_05.tau_r;
+  probe += s->buffers.link_06.tau_r - s->buffers.link_06.tau_r;
+  probe += s->buffers.link_07.tau_r - s->buffers.link_07.tau_r;
+  probe += s->buffers.link_08.tau_r - s->buffers.link_08.tau_r;
+  probe += s->buffers.link_09.tau_r - s->buffers.link_09.tau_r;
+  probe += s->buffers.link_10.tau_r - s->buffers.link_10.tau_r;
+  probe += s->buffers.link_11.tau_r - s->buffers.link_11.tau_r;
+  probe += s->buffers.link_12.tau_r - s->buffers.link_12.tau_r;
+  probe += s->buffers.link_13.tau_r - s->buffers.link_13.tau_r;
+  probe += s->buffers.link_14.tau_r - s->buffers.link_14.tau_r;
+  probe += s->buffers.link_15.tau_r - s->buffers.link_15.tau_r;
+  probe += s->buffers.link_16.tau_r - s->buffers.link_16.tau_r;
+  probe += s->buffers.link_17.tau_r - s->buffers.link_17.tau_r;
+  probe += s->buffers.link_18.tau_r - s->buffers.link_18.tau_r;
+  probe += s->buffers.link_19.tau_r - s->buffers.link_19.tau_r;
+  probe += s->buffers.link_20.tau_r - s->buffers.link_20.tau_r;
+  probe += s->buffers.link_21.tau_r - s->buffers.link_21.tau_r;
+  probe += s->buffers.link_22.tau_r - s->buffers.link_22.tau_r;
+  probe += s->buffers.link_23.tau_r - s->buffers.link_23.tau_r;
+  probe += s->buffers.link_24.tau_r - s->buffers.link_24.tau_r;
+  probe += s->buffers.cylinder_01.u - s->buffers.cylinder_01.u;
+  probe += s->buffers.cylinder_01.f_pr - s->buffers.cylinder_01.f_pr;
+  probe += s->buffers.cylinder_01.f_p - s->buffers.cylinder_01.f_p;
+  probe += s->buffers.cylinder_02.u - s->buffers.cylinder_02.u;
+  probe += s->buffers.cylinder_02.f_pr - s->buffers.cylinder_02.f_pr;
+  probe += s->buffers.cylinder_02.f_p - s->buffers.cylinder_02.f_p;
+  probe += s->buffers.cylinder_03.u - s->buffers.cylinder_03.u;
+  probe += s->buffers.cylinder_03.f_pr - s->buffers.cylinder_03.f_pr;
+  probe += s->buffers.cylinder_03.f_p - s->buffers.cylinder_03.f_p;
+  probe += s->buffers.cylinder_04.u - s->buffers.cylinder_04.u;
+  probe += s->buffers.cylinder_04.f_pr - s->buffers.cylinder_04.f_pr;
+  probe += s->buffers.cylinder_04.f_p - s->buffers.cylinder_04.f_p;
+  probe += s->buffers.cylinder_05.u - s->buffers.cylinder_05.u;
+  probe += s->buffers.cylinder_05.f_pr - s->buffers.cylinder_05.f_pr;
+  probe += s->buffers.cylinder_05.f_p - s->buffers.cylinder_05.f_p;
+  probe += s->buffers.cylinder_06.u - s->buffers.cylinder_06.u;
+  probe += s->buffers.cylinder_06.f_pr - s->buffers.cylinder_06.f_pr;
+  probe += s->buffers.cylinder_06.f_p - s->buffers.cylinder_06.f_p;
+  probe += s->buffers.cylinder_07.u - s->buffers.cylinder_07.u;
+  probe += s->buffers.cylinder_07.f_pr - s->buffers.cylinder_07.f_pr;
+  probe += s->buffers.cylinder_07.f_p - s->buffers.cylinder_07.f_p;
+  probe += s->buffers.cylinder_08.u - s->buffers.cylinder_08.u;
+  probe += s->buffers.cylinder_08.f_pr - s->buffers.cylinder_08.f_pr;
+  probe += s->buffers.cylinder_08.f_p - s->buffers.cylinder_08.f_p;
+  probe += s->buffers.cylinder_09.u - s->buffers.cylinder_09.u;
+  probe += s->buffers.cylinder_09.f_pr - s->buffers.cylinder_09.f_pr;
+  probe += s->buffers.cylinder_09.f_p - s->buffers.cylinder_09.f_p;
+  probe += s->buffers.cylinder_10.u - s->buffers.cylinder_10.u;
+  probe += s->buffers.cylinder_10.f_pr - s->buffers.cylinder_10.f_pr;
+  probe += s->buffers.cylinder_10.f_p - s->buffers.cylinder_10.f_p;
+  probe += s->buffers.cylinder_11.u - s->buffers.cylinder_11.u;
+  probe += s->buffers.cylinder_11.f_pr - s->buffers.cylinder_11.f_pr;
+  probe += s->buffers.cylinder_11.f_p - s->buffers.cylinder_11.f_p;
+  probe += s->buffers.cylinder_12.u - s->buffers.cylinder_12.u;
+  probe += s->buffers.cylinder_12.f_pr - s->buffers.cylinder_12.f_pr;
+  probe += s->buffers.cylinder_12.f_p - s->buffers.cylinder_12.f_p;
+  probe += s->buffers.cylinder_13.u - s->buffers.cylinder_13.u;
+  probe += s->buffers.cylinder_13.f_pr - s->buffers.cylinder_13.f_pr;
+  probe += s->buffers.cylinder_13.f_p - s->buffers.cylinder_13.f_p;
+  probe += s->buffers.cylinder_14.u - s->buffers.cylinder_14.u;
+  probe += s->buffers.cylinder_14.f_pr - s->buffers.cylinder_14.f_pr;
+  probe += s->buffers.cylinder_14.f_p - s->buffers.cylinder_14.f_p;
+  probe += s->buffers.cylinder_15.u - s->buffers.cylinder_15.u;
+  probe += s->buffers.cylinder_15.f_pr - s->buffers.cylinder_15.f_pr;
+  probe += s->buffers.cylinder_15.f_p - s->buffers.cylinder_15.f_p;
+  probe += s->buffers.cylinder_16.u - s->buffers.cylinder_16.u;
+  probe += s->buffers.cylinder_16.f_pr - s->buffers.cylinder_16.f_pr;
+  probe += s->buffers.cylinder_16.f_p - s->buffers.cylinder_16.f_p;
+  probe += s->buffers.cylinder_17.u - s->buffers.cylinder_17.u;
+  probe += s->buffers.cylinder_17.f_pr - s->buffers.cylinder_17.f_pr;
+  probe += s->buffers.cylinder_17.f_p - s->buffers.cylinder_17.f_p;
+  probe += s->buffers.cylinder_18.u - s->buffers.cylinder_18.u;
+  probe += s->buffers.cylinder_18.f_pr - s->buffers.cylinder_18.f_pr;
+  probe += s->buffers.cylinder_18.f_p - s->buffers.cylinder_18.f_p;
+  probe += s->buffers.cylinder_19.u - s->buffers.cylinder_19.u;
+  probe += s->buffers.cylinder_19.f_pr - s->buffers.cylinder_19.f_pr;
+  probe += s->buffers.cylinder_19.f_p - s->buffers.cylinder_19.f_p;
+  probe += s->buffers.cylinder_20.u - s->buffers.cylinder_20.u;
+  probe += s->buffers.cylinder_20.f_pr - s->buffers.cylinder_20.f_pr;
+  probe += s->buffers.cylinder_20.f_p - s->buffers.cylinder_20.f_p;
+  probe += s->buffers.cylinder_21.u - s->buffers.cylinder_21.u;
+  probe += s->buffers.cylinder_21.f_pr - s->buffers.cylinder_21.f_pr;
+  probe += s->buffers.cylinder_21.f_p - s->buffers.cylinder_21.f_p;
+  probe += s->buffers.cylinder_22.u - s->buffers.cylinder_22.u;
+  probe += s->buffers.cylinder_22.f_pr - s->buffers.cylinder_22.f_pr;
+  probe += s->buffers.cylinder_22.f_p - s->buffers.cylinder_22.f_p;
+  probe += s->buffers.cylinder_23.u - s->buffers.cylinder_23.u;
+  probe += s->buffers.cylinder_23.f_pr - s->buffers.cylinder_23.f_pr;
+  probe += s->buffers.cylinder_23.f_p - s->buffers.cylinder_23.f_p;
+  probe += s->buffers.cylinder_24.u - s->buffers.cylinder_24.u;
+  probe += s->buffers.cylinder_24.f_pr - s->buffers.cylinder_24.f_pr;
+  probe += s->buffers.cylinder_24.f_p - s->buffers.cylinder_24.f_p;
+  out->tau_r_joint_01 = s->buffers.link_01.tau_r;
+  if (p->link_01.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_01_m = s->buffers.link_01.theta_next[0];
+    out->theta_hat_link_01_m_rx = s->buffers.link_01.theta_next[1];
+    out->theta_hat_link_01_m_ry = s->buffers.link_01.theta_next[2];
+    out->theta_hat_link_01_m_rz = s->buffers.link_01.theta_next[3];
+    out->theta_hat_link_01_m_rx2 = s->buffers.link_01.theta_next[4];
+    out->theta_hat_link_01_m_ry2 = s->buffers.link_01.theta_next[5];
+    out->theta_hat_link_01_m_rz2 = s->buffers.link_01.theta_next[6];
+    out->theta_hat_link_01_m_rxry_minus_Ixy = s->buffers.link_01.theta_next[7];
+    out->theta_hat_link_01_m_rxrz_minus_Ixz = s->buffers.link_01.theta_next[8];
+    out->theta_hat_link_01_m_ryrz_minus_Iyz = s->buffers.link_01.theta_next[9];
+    out->theta_hat_link_01_Ixx = s->buffers.link_01.theta_next[10];
+    out->theta_hat_link_01_Iyy = s->buffers.link_01.theta_next[11];
+    out->theta_hat_link_01_Izz = s->buffers.link_01.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_01_m = p->link_01.theta[0];
+    probe += out->theta_hat_link_01_m - out->theta_hat_link_01_m;
+    out->theta_hat_link_01_m_rx = p->link_01.theta[1];
+    probe += out->theta_hat_link_01_m_rx - out->theta_hat_link_01_m_rx;
+    out->theta_hat_link_01_m_ry = p->link_01.theta[2];
+    probe += out->theta_hat_link_01_m_ry - out->theta_hat_link_01_m_ry;
+    out->theta_hat_link_01_m_rz = p->link_01.theta[3];
+    probe += out->theta_hat_link_01_m_rz - out->theta_hat_link_01_m_rz;
+    out->theta_hat_link_01_m_rx2 = p->link_01.theta[4];
+    probe += out->theta_hat_link_01_m_rx2 - out->theta_hat_link_01_m_rx2;
+    out->theta_hat_link_01_m_ry2 = p->link_01.theta[5];
+    probe += out->theta_hat_link_01_m_ry2 - out->theta_hat_link_01_m_ry2;
+    out->theta_hat_link_01_m_rz2 = p->link_01.theta[6];
+    probe += out->theta_hat_link_01_m_rz2 - out->theta_hat_link_01_m_rz2;
+    out->theta_hat_link_01_m_rxry_minus_Ixy = p->link_01.theta[7];
+    probe += out->theta_hat_link_01_m_rxry_minus_Ixy - out->theta_hat_link_01_m_rxry_minus_Ixy;
+    out->theta_hat_link_01_m_rxrz_minus_Ixz = p->link_01.theta[8];
+    probe += out->theta_hat_link_01_m_rxrz_minus_Ixz - out->theta_hat_link_01_m_rxrz_minus_Ixz;
+    out->theta_hat_link_01_m_ryrz_minus_Iyz = p->link_01.theta[9];
+    probe += out->theta_hat_link_01_m_ryrz_minus_Iyz - out->theta_hat_link_01_m_ryrz_minus_Iyz;
+    out->theta_hat_link_01_Ixx = p->link_01.theta[10];
+    probe += out->theta_hat_link_01_Ixx - out->theta_hat_link_01_Ixx;
+    out->theta_hat_link_01_Iyy = p->link_01.theta[11];
+    probe += out->theta_hat_link_01_Iyy - out->theta_hat_link_01_Iyy;
+    out->theta_hat_link_01_Izz = p->link_01.theta[12];
+    probe += out->theta_hat_link_01_Izz - out->theta_hat_link_01_Izz;
+  }
+  out->tau_r_joint_02 = s->buffers.link_02.tau_r;
+  if (p->link_02.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_02_m = s->buffers.link_02.theta_next[0];
+    out->theta_hat_link_02_m_rx = s->buffers.link_02.theta_next[1];
+    out->theta_hat_link_02_m_ry = s->buffers.link_02.theta_next[2];
+    out->theta_hat_link_02_m_rz = s->buffers.link_02.theta_next[3];
+    out->theta_hat_link_02_m_rx2 = s->buffers.link_02.theta_next[4];
+    out->theta_hat_link_02_m_ry2 = s->buffers.link_02.theta_next[5];
+    out->theta_hat_link_02_m_rz2 = s->buffers.link_02.theta_next[6];
+    out->theta_hat_link_02_m_rxry_minus_Ixy = s->buffers.link_02.theta_next[7];
+    out->theta_hat_link_02_m_rxrz_minus_Ixz = s->buffers.link_02.theta_next[8];
+    out->theta_hat_link_02_m_ryrz_minus_Iyz = s->buffers.link_02.theta_next[9];
+    out->theta_hat_link_02_Ixx = s->buffers.link_02.theta_next[10];
+    out->theta_hat_link_02_Iyy = s->buffers.link_02.theta_next[11];
+    out->theta_hat_link_02_Izz = s->buffers.link_02.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_02_m = p->link_02.theta[0];
+    probe += out->theta_hat_link_02_m - out->theta_hat_link_02_m;
+    out->theta_hat_link_02_m_rx = p->link_02.theta[1];
+    probe += out->theta_hat_link_02_m_rx - out->theta_hat_link_02_m_rx;
+    out->theta_hat_link_02_m_ry = p->link_02.theta[2];
+    probe += out->theta_hat_link_02_m_ry - out->theta_hat_link_02_m_ry;
+    out->theta_hat_link_02_m_rz = p->link_02.theta[3];
+    probe += out->theta_hat_link_02_m_rz - out->theta_hat_link_02_m_rz;
+    out->theta_hat_link_02_m_rx2 = p->link_02.theta[4];
+    probe += out->theta_hat_link_02_m_rx2 - out->theta_hat_link_02_m_rx2;
+    out->theta_hat_link_02_m_ry2 = p->link_02.theta[5];
+    probe += out->theta_hat_link_02_m_ry2 - out->theta_hat_link_02_m_ry2;
+    out->theta_hat_link_02_m_rz2 = p->link_02.theta[6];
+    probe += out->theta_hat_link_02_m_rz2 - out->theta_hat_link_02_m_rz2;
+    out->theta_hat_link_02_m_rxry_minus_Ixy = p->link_02.theta[7];
+    probe += out->theta_hat_link_02_m_rxry_minus_Ixy - out->theta_hat_link_02_m_rxry_minus_Ixy;
+    out->theta_hat_link_02_m_rxrz_minus_Ixz = p->link_02.theta[8];
+    probe += out->theta_hat_link_02_m_rxrz_minus_Ixz - out->theta_hat_link_02_m_rxrz_minus_Ixz;
+    out->theta_hat_link_02_m_ryrz_minus_Iyz = p->link_02.theta[9];
+    probe += out->theta_hat_link_02_m_ryrz_minus_Iyz - out->theta_hat_link_02_m_ryrz_minus_Iyz;
+    out->theta_hat_link_02_Ixx = p->link_02.theta[10];
+    probe += out->theta_hat_link_02_Ixx - out->theta_hat_link_02_Ixx;
+    out->theta_hat_link_02_Iyy = p->link_02.theta[11];
+    probe += out->theta_hat_link_02_Iyy - out->theta_hat_link_02_Iyy;
+    out->theta_hat_link_02_Izz = p->link_02.theta[12];
+    probe += out->theta_hat_link_02_Izz - out->theta_hat_link_02_Izz;
+  }
+  out->tau_r_joint_03 = s->buffers.link_03.tau_r;
+  if (p->link_03.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_03_m = s->buffers.link_03.theta_next[0];
+    out->theta_hat_link_03_m_rx = s->buffers.link_03.theta_next[1];
+    out->theta_hat_link_03_m_ry = s->buffers.link_03.theta_next[2];
+    out->theta_hat_link_03_m_rz = s->buffers.link_03.theta_next[3];
+    out->theta_hat_link_03_m_rx2 = s->buffers.link_03.theta_next[4];
+    out->theta_hat_link_03_m_ry2 = s->buffers.link_03.theta_next[5];
+    out->theta_hat_link_03_m_rz2 = s->buffers.link_03.theta_next[6];
+    out->theta_hat_link_03_m_rxry_minus_Ixy = s->buffers.link_03.theta_next[7];
+    out->theta_hat_link_03_m_rxrz_minus_Ixz = s->buffers.link_03.theta_next[8];
+    out->theta_hat_link_03_m_ryrz_minus_Iyz = s->buffers.link_03.theta_next[9];
+    out->theta_hat_link_03_Ixx = s->buffers.link_03.theta_next[10];
+    out->theta_hat_link_03_Iyy = s->buffers.link_03.theta_next[11];
+    out->theta_hat_link_03_Izz = s->buffers.link_03.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_03_m = p->link_03.theta[0];
+    probe += out->theta_hat_link_03_m - out->theta_hat_link_03_m;
+    out->theta_hat_link_03_m_rx = p->link_03.theta[1];
+    probe += out->theta_hat_link_03_m_rx - out->theta_hat_link_03_m_rx;
+    out->theta_hat_link_03_m_ry = p->link_03.theta[2];
+    probe += out->theta_hat_link_03_m_ry - out->theta_hat_link_03_m_ry;
+    out->theta_hat_link_03_m_rz = p->link_03.theta[3];
+    probe += out->theta_hat_link_03_m_rz - out->theta_hat_link_03_m_rz;
+    out->theta_hat_link_03_m_rx2 = p->link_03.theta[4];
+    probe += out->theta_hat_link_03_m_rx2 - out->theta_hat_link_03_m_rx2;
+    out->theta_hat_link_03_m_ry2 = p->link_03.theta[5];
+    probe += out->theta_hat_link_03_m_ry2 - out->theta_hat_link_03_m_ry2;
+    out->theta_hat_link_03_m_rz2 = p->link_03.theta[6];
+    probe += out->theta_hat_link_03_m_rz2 - out->theta_hat_link_03_m_rz2;
+    out->theta_hat_link_03_m_rxry_minus_Ixy = p->link_03.theta[7];
+    probe += out->theta_hat_link_03_m_rxry_minus_Ixy - out->theta_hat_link_03_m_rxry_minus_Ixy;
+    out->theta_hat_link_03_m_rxrz_minus_Ixz = p->link_03.theta[8];
+    probe += out->theta_hat_link_03_m_rxrz_minus_Ixz - out->theta_hat_link_03_m_rxrz_minus_Ixz;
+    out->theta_hat_link_03_m_ryrz_minus_Iyz = p->link_03.theta[9];
+    probe += out->theta_hat_link_03_m_ryrz_minus_Iyz - out->theta_hat_link_03_m_ryrz_minus_Iyz;
+    out->theta_hat_link_03_Ixx = p->link_03.theta[10];
+    probe += out->theta_hat_link_03_Ixx - out->theta_hat_link_03_Ixx;
+    out->theta_hat_link_03_Iyy = p->link_03.theta[11];
+    probe += out->theta_hat_link_03_Iyy - out->theta_hat_link_03_Iyy;
+    out->theta_hat_link_03_Izz = p->link_03.theta[12];
+    probe += out->theta_hat_link_03_Izz - out->theta_hat_link_03_Izz;
+  }
+  out->tau_r_joint_04 = s->buffers.link_04.tau_r;
+  if (p->link_04.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_04_m = s->buffers.link_04.theta_next[0];
+    out->theta_hat_link_04_m_rx = s->buffers.link_04.theta_next[1];
+    out->theta_hat_link_04_m_ry = s->buffers.link_04.theta_next[2];
+    out->theta_hat_link_04_m_rz = s->buffers.link_04.theta_next[3];
+    out->theta_hat_link_04_m_rx2 = s->buffers.link_04.theta_next[4];
+    out->theta_hat_link_04_m_ry2 = s->buffers.link_04.theta_next[5];
+    out->theta_hat_link_04_m_rz2 = s->buffers.link_04.theta_next[6];
+    out->theta_hat_link_04_m_rxry_minus_Ixy = s->buffers.link_04.theta_next[7];
+    out->theta_hat_link_04_m_rxrz_minus_Ixz = s->buffers.link_04.theta_next[8];
+    out->theta_hat_link_04_m_ryrz_minus_Iyz = s->buffers.link_04.theta_next[9];
+    out->theta_hat_link_04_Ixx = s->buffers.link_04.theta_next[10];
+    out->theta_hat_link_04_Iyy = s->buffers.link_04.theta_next[11];
+    out->theta_hat_link_04_Izz = s->buffers.link_04.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_04_m = p->link_04.theta[0];
+    probe += out->theta_hat_link_04_m - out->theta_hat_link_04_m;
+    out->theta_hat_link_04_m_rx = p->link_04.theta[1];
+    probe += out->theta_hat_link_04_m_rx - out->theta_hat_link_04_m_rx;
+    out->theta_hat_link_04_m_ry = p->link_04.theta[2];
+    probe += out->theta_hat_link_04_m_ry - out->theta_hat_link_04_m_ry;
+    out->theta_hat_link_04_m_rz = p->link_04.theta[3];
+    probe += out->theta_hat_link_04_m_rz - out->theta_hat_link_04_m_rz;
+    out->theta_hat_link_04_m_rx2 = p->link_04.theta[4];
+    probe += out->theta_hat_link_04_m_rx2 - out->theta_hat_link_04_m_rx2;
+    out->theta_hat_link_04_m_ry2 = p->link_04.theta[5];
+    probe += out->theta_hat_link_04_m_ry2 - out->theta_hat_link_04_m_ry2;
+    out->theta_hat_link_04_m_rz2 = p->link_04.theta[6];
+    probe += out->theta_hat_link_04_m_rz2 - out->theta_hat_link_04_m_rz2;
+    out->theta_hat_link_04_m_rxry_minus_Ixy = p->link_04.theta[7];
+    probe += out->theta_hat_link_04_m_rxry_minus_Ixy - out->theta_hat_link_04_m_rxry_minus_Ixy;
+    out->theta_hat_link_04_m_rxrz_minus_Ixz = p->link_04.theta[8];
+    probe += out->theta_hat_link_04_m_rxrz_minus_Ixz - out->theta_hat_link_04_m_rxrz_minus_Ixz;
+    out->theta_hat_link_04_m_ryrz_minus_Iyz = p->link_04.theta[9];
+    probe += out->theta_hat_link_04_m_ryrz_minus_Iyz - out->theta_hat_link_04_m_ryrz_minus_Iyz;
+    out->theta_hat_link_04_Ixx = p->link_04.theta[10];
+    probe += out->theta_hat_link_04_Ixx - out->theta_hat_link_04_Ixx;
+    out->theta_hat_link_04_Iyy = p->link_04.theta[11];
+    probe += out->theta_hat_link_04_Iyy - out->theta_hat_link_04_Iyy;
+    out->theta_hat_link_04_Izz = p->link_04.theta[12];
+    probe += out->theta_hat_link_04_Izz - out->theta_hat_link_04_Izz;
+  }
+  out->tau_r_joint_05 = s->buffers.link_05.tau_r;
+  if (p->link_05.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_05_m = s->buffers.link_05.theta_next[0];
+    out->theta_hat_link_05_m_rx = s->buffers.link_05.theta_next[1];
+    out->theta_hat_link_05_m_ry = s->buffers.link_05.theta_next[2];
+    out->theta_hat_link_05_m_rz = s->buffers.link_05.theta_next[3];
+    out->theta_hat_link_05_m_rx2 = s->buffers.link_05.theta_next[4];
+    out->theta_hat_link_05_m_ry2 = s->buffers.link_05.theta_next[5];
+    out->theta_hat_link_05_m_rz2 = s->buffers.link_05.theta_next[6];
+    out->theta_hat_link_05_m_rxry_minus_Ixy = s->buffers.link_05.theta_next[7];
+    out->theta_hat_link_05_m_rxrz_minus_Ixz = s->buffers.link_05.theta_next[8];
+    out->theta_hat_link_05_m_ryrz_minus_Iyz = s->buffers.link_05.theta_next[9];
+    out->theta_hat_link_05_Ixx = s->buffers.link_05.theta_next[10];
+    out->theta_hat_link_05_Iyy = s->buffers.link_05.theta_next[11];
+    out->theta_hat_link_05_Izz = s->buffers.link_05.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_05_m = p->link_05.theta[0];
+    probe += out->theta_hat_link_05_m - out->theta_hat_link_05_m;
+    out->theta_hat_link_05_m_rx = p->link_05.theta[1];
+    probe += out->theta_hat_link_05_m_rx - out->theta_hat_link_05_m_rx;
+    out->theta_hat_link_05_m_ry = p->link_05.theta[2];
+    probe += out->theta_hat_link_05_m_ry - out->theta_hat_link_05_m_ry;
+    out->theta_hat_link_05_m_rz = p->link_05.theta[3];
+    probe += out->theta_hat_link_05_m_rz - out->theta_hat_link_05_m_rz;
+    out->theta_hat_link_05_m_rx2 = p->link_05.theta[4];
+    probe += out->theta_hat_link_05_m_rx2 - out->theta_hat_link_05_m_rx2;
+    out->theta_hat_link_05_m_ry2 = p->link_05.theta[5];
+    probe += out->theta_hat_link_05_m_ry2 - out->theta_hat_link_05_m_ry2;
+    out->theta_hat_link_05_m_rz2 = p->link_05.theta[6];
+    probe += out->theta_hat_link_05_m_rz2 - out->theta_hat_link_05_m_rz2;
+    out->theta_hat_link_05_m_rxry_minus_Ixy = p->link_05.theta[7];
+    probe += out->theta_hat_link_05_m_rxry_minus_Ixy - out->theta_hat_link_05_m_rxry_minus_Ixy;
+    out->theta_hat_link_05_m_rxrz_minus_Ixz = p->link_05.theta[8];
+    probe += out->theta_hat_link_05_m_rxrz_minus_Ixz - out->theta_hat_link_05_m_rxrz_minus_Ixz;
+    out->theta_hat_link_05_m_ryrz_minus_Iyz = p->link_05.theta[9];
+    probe += out->theta_hat_link_05_m_ryrz_minus_Iyz - out->theta_hat_link_05_m_ryrz_minus_Iyz;
+    out->theta_hat_link_05_Ixx = p->link_05.theta[10];
+    probe += out->theta_hat_link_05_Ixx - out->theta_hat_link_05_Ixx;
+    out->theta_hat_link_05_Iyy = p->link_05.theta[11];
+    probe += out->theta_hat_link_05_Iyy - out->theta_hat_link_05_Iyy;
+    out->theta_hat_link_05_Izz = p->link_05.theta[12];
+    probe += out->theta_hat_link_05_Izz - out->theta_hat_link_05_Izz;
+  }
+  out->tau_r_joint_06 = s->buffers.link_06.tau_r;
+  if (p->link_06.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_06_m = s->buffers.link_06.theta_next[0];
+    out->theta_hat_link_06_m_rx = s->buffers.link_06.theta_next[1];
+    out->theta_hat_link_06_m_ry = s->buffers.link_06.theta_next[2];
+    out->theta_hat_link_06_m_rz = s->buffers.link_06.theta_next[3];
+    out->theta_hat_link_06_m_rx2 = s->buffers.link_06.theta_next[4];
+    out->theta_hat_link_06_m_ry2 = s->buffers.link_06.theta_next[5];
+    out->theta_hat_link_06_m_rz2 = s->buffers.link_06.theta_next[6];
+    out->theta_hat_link_06_m_rxry_minus_Ixy = s->buffers.link_06.theta_next[7];
+    out->theta_hat_link_06_m_rxrz_minus_Ixz = s->buffers.link_06.theta_next[8];
+    out->theta_hat_link_06_m_ryrz_minus_Iyz = s->buffers.link_06.theta_next[9];
+    out->theta_hat_link_06_Ixx = s->buffers.link_06.theta_next[10];
+    out->theta_hat_link_06_Iyy = s->buffers.link_06.theta_next[11];
+    out->theta_hat_link_06_Izz = s->buffers.link_06.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_06_m = p->link_06.theta[0];
+    probe += out->theta_hat_link_06_m - out->theta_hat_link_06_m;
+    out->theta_hat_link_06_m_rx = p->link_06.theta[1];
+    probe += out->theta_hat_link_06_m_rx - out->theta_hat_link_06_m_rx;
+    out->theta_hat_link_06_m_ry = p->link_06.theta[2];
+    probe += out->theta_hat_link_06_m_ry - out->theta_hat_link_06_m_ry;
+    out->theta_hat_link_06_m_rz = p->link_06.theta[3];
+    probe += out->theta_hat_link_06_m_rz - out->theta_hat_link_06_m_rz;
+    out->theta_hat_link_06_m_rx2 = p->link_06.theta[4];
+    probe += out->theta_hat_link_06_m_rx2 - out->theta_hat_link_06_m_rx2;
+    out->theta_hat_link_06_m_ry2 = p->link_06.theta[5];
+    probe += out->theta_hat_link_06_m_ry2 - out->theta_hat_link_06_m_ry2;
+    out->theta_hat_link_06_m_rz2 = p->link_06.theta[6];
+    probe += out->theta_hat_link_06_m_rz2 - out->theta_hat_link_06_m_rz2;
+    out->theta_hat_link_06_m_rxry_minus_Ixy = p->link_06.theta[7];
+    probe += out->theta_hat_link_06_m_rxry_minus_Ixy - out->theta_hat_link_06_m_rxry_minus_Ixy;
+    out->theta_hat_link_06_m_rxrz_minus_Ixz = p->link_06.theta[8];
+    probe += out->theta_hat_link_06_m_rxrz_minus_Ixz - out->theta_hat_link_06_m_rxrz_minus_Ixz;
+    out->theta_hat_link_06_m_ryrz_minus_Iyz = p->link_06.theta[9];
+    probe += out->theta_hat_link_06_m_ryrz_minus_Iyz - out->theta_hat_link_06_m_ryrz_minus_Iyz;
+    out->theta_hat_link_06_Ixx = p->link_06.theta[10];
+    probe += out->theta_hat_link_06_Ixx - out->theta_hat_link_06_Ixx;
+    out->theta_hat_link_06_Iyy = p->link_06.theta[11];
+    probe += out->theta_hat_link_06_Iyy - out->theta_hat_link_06_Iyy;
+    out->theta_hat_link_06_Izz = p->link_06.theta[12];
+    probe += out->theta_hat_link_06_Izz - out->theta_hat_link_06_Izz;
+  }
+  out->tau_r_joint_07 = s->buffers.link_07.tau_r;
+  if (p->link_07.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_07_m = s->buffers.link_07.theta_next[0];
+    out->theta_hat_link_07_m_rx = s->buffers.link_07.theta_next[1];
+    out->theta_hat_link_07_m_ry = s->buffers.link_07.theta_next[2];
+    out->theta_hat_link_07_m_rz = s->buffers.link_07.theta_next[3];
+    out->theta_hat_link_07_m_rx2 = s->buffers.link_07.theta_next[4];
+    out->theta_hat_link_07_m_ry2 = s->buffers.link_07.theta_next[5];
+    out->theta_hat_link_07_m_rz2 = s->buffers.link_07.theta_next[6];
+    out->theta_hat_link_07_m_rxry_minus_Ixy = s->buffers.link_07.theta_next[7];
+    out->theta_hat_link_07_m_rxrz_minus_Ixz = s->buffers.link_07.theta_next[8];
+    out->theta_hat_link_07_m_ryrz_minus_Iyz = s->buffers.link_07.theta_next[9];
+    out->theta_hat_link_07_Ixx = s->buffers.link_07.theta_next[10];
+    out->theta_hat_link_07_Iyy = s->buffers.link_07.theta_next[11];
+    out->theta_hat_link_07_Izz = s->buffers.link_07.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_07_m = p->link_07.theta[0];
+    probe += out->theta_hat_link_07_m - out->theta_hat_link_07_m;
+    out->theta_hat_link_07_m_rx = p->link_07.theta[1];
+    probe += out->theta_hat_link_07_m_rx - out->theta_hat_link_07_m_rx;
+    out->theta_hat_link_07_m_ry = p->link_07.theta[2];
+    probe += out->theta_hat_link_07_m_ry - out->theta_hat_link_07_m_ry;
+    out->theta_hat_link_07_m_rz = p->link_07.theta[3];
+    probe += out->theta_hat_link_07_m_rz - out->theta_hat_link_07_m_rz;
+    out->theta_hat_link_07_m_rx2 = p->link_07.theta[4];
+    probe += out->theta_hat_link_07_m_rx2 - out->theta_hat_link_07_m_rx2;
+    out->theta_hat_link_07_m_ry2 = p->link_07.theta[5];
+    probe += out->theta_hat_link_07_m_ry2 - out->theta_hat_link_07_m_ry2;
+    out->theta_hat_link_07_m_rz2 = p->link_07.theta[6];
+    probe += out->theta_hat_link_07_m_rz2 - out->theta_hat_link_07_m_rz2;
+    out->theta_hat_link_07_m_rxry_minus_Ixy = p->link_07.theta[7];
+    probe += out->theta_hat_link_07_m_rxry_minus_Ixy - out->theta_hat_link_07_m_rxry_minus_Ixy;
+    out->theta_hat_link_07_m_rxrz_minus_Ixz = p->link_07.theta[8];
+    probe += out->theta_hat_link_07_m_rxrz_minus_Ixz - out->theta_hat_link_07_m_rxrz_minus_Ixz;
+    out->theta_hat_link_07_m_ryrz_minus_Iyz = p->link_07.theta[9];
+    probe += out->theta_hat_link_07_m_ryrz_minus_Iyz - out->theta_hat_link_07_m_ryrz_minus_Iyz;
+    out->theta_hat_link_07_Ixx = p->link_07.theta[10];
+    probe += out->theta_hat_link_07_Ixx - out->theta_hat_link_07_Ixx;
+    out->theta_hat_link_07_Iyy = p->link_07.theta[11];
+    probe += out->theta_hat_link_07_Iyy - out->theta_hat_link_07_Iyy;
+    out->theta_hat_link_07_Izz = p->link_07.theta[12];
+    probe += out->theta_hat_link_07_Izz - out->theta_hat_link_07_Izz;
+  }
+  out->tau_r_joint_08 = s->buffers.link_08.tau_r;
+  if (p->link_08.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_08_m = s->buffers.link_08.theta_next[0];
+    out->theta_hat_link_08_m_rx = s->buffers.link_08.theta_next[1];
+    out->theta_hat_link_08_m_ry = s->buffers.link_08.theta_next[2];
+    out->theta_hat_link_08_m_rz = s->buffers.link_08.theta_next[3];
+    out->theta_hat_link_08_m_rx2 = s->buffers.link_08.theta_next[4];
+    out->theta_hat_link_08_m_ry2 = s->buffers.link_08.theta_next[5];
+    out->theta_hat_link_08_m_rz2 = s->buffers.link_08.theta_next[6];
+    out->theta_hat_link_08_m_rxry_minus_Ixy = s->buffers.link_08.theta_next[7];
+    out->theta_hat_link_08_m_rxrz_minus_Ixz = s->buffers.link_08.theta_next[8];
+    out->theta_hat_link_08_m_ryrz_minus_Iyz = s->buffers.link_08.theta_next[9];
+    out->theta_hat_link_08_Ixx = s->buffers.link_08.theta_next[10];
+    out->theta_hat_link_08_Iyy = s->buffers.link_08.theta_next[11];
+    out->theta_hat_link_08_Izz = s->buffers.link_08.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_08_m = p->link_08.theta[0];
+    probe += out->theta_hat_link_08_m - out->theta_hat_link_08_m;
+    out->theta_hat_link_08_m_rx = p->link_08.theta[1];
+    probe += out->theta_hat_link_08_m_rx - out->theta_hat_link_08_m_rx;
+    out->theta_hat_link_08_m_ry = p->link_08.theta[2];
+    probe += out->theta_hat_link_08_m_ry - out->theta_hat_link_08_m_ry;
+    out->theta_hat_link_08_m_rz = p->link_08.theta[3];
+    probe += out->theta_hat_link_08_m_rz - out->theta_hat_link_08_m_rz;
+    out->theta_hat_link_08_m_rx2 = p->link_08.theta[4];
+    probe += out->theta_hat_link_08_m_rx2 - out->theta_hat_link_08_m_rx2;
+    out->theta_hat_link_08_m_ry2 = p->link_08.theta[5];
+    probe += out->theta_hat_link_08_m_ry2 - out->theta_hat_link_08_m_ry2;
+    out->theta_hat_link_08_m_rz2 = p->link_08.theta[6];
+    probe += out->theta_hat_link_08_m_rz2 - out->theta_hat_link_08_m_rz2;
+    out->theta_hat_link_08_m_rxry_minus_Ixy = p->link_08.theta[7];
+    probe += out->theta_hat_link_08_m_rxry_minus_Ixy - out->theta_hat_link_08_m_rxry_minus_Ixy;
+    out->theta_hat_link_08_m_rxrz_minus_Ixz = p->link_08.theta[8];
+    probe += out->theta_hat_link_08_m_rxrz_minus_Ixz - out->theta_hat_link_08_m_rxrz_minus_Ixz;
+    out->theta_hat_link_08_m_ryrz_minus_Iyz = p->link_08.theta[9];
+    probe += out->theta_hat_link_08_m_ryrz_minus_Iyz - out->theta_hat_link_08_m_ryrz_minus_Iyz;
+    out->theta_hat_link_08_Ixx = p->link_08.theta[10];
+    probe += out->theta_hat_link_08_Ixx - out->theta_hat_link_08_Ixx;
+    out->theta_hat_link_08_Iyy = p->link_08.theta[11];
+    probe += out->theta_hat_link_08_Iyy - out->theta_hat_link_08_Iyy;
+    out->theta_hat_link_08_Izz = p->link_08.theta[12];
+    probe += out->theta_hat_link_08_Izz - out->theta_hat_link_08_Izz;
+  }
+  out->tau_r_joint_09 = s->buffers.link_09.tau_r;
+  if (p->link_09.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_09_m = s->buffers.link_09.theta_next[0];
+    out->theta_hat_link_09_m_rx = s->buffers.link_09.theta_next[1];
+    out->theta_hat_link_09_m_ry = s->buffers.link_09.theta_next[2];
+    out->theta_hat_link_09_m_rz = s->buffers.link_09.theta_next[3];
+    out->theta_hat_link_09_m_rx2 = s->buffers.link_09.theta_next[4];
+    out->theta_hat_link_09_m_ry2 = s->buffers.link_09.theta_next[5];
+    out->theta_hat_link_09_m_rz2 = s->buffers.link_09.theta_next[6];
+    out->theta_hat_link_09_m_rxry_minus_Ixy = s->buffers.link_09.theta_next[7];
+    out->theta_hat_link_09_m_rxrz_minus_Ixz = s->buffers.link_09.theta_next[8];
+    out->theta_hat_link_09_m_ryrz_minus_Iyz = s->buffers.link_09.theta_next[9];
+    out->theta_hat_link_09_Ixx = s->buffers.link_09.theta_next[10];
+    out->theta_hat_link_09_Iyy = s->buffers.link_09.theta_next[11];
+    out->theta_hat_link_09_Izz = s->buffers.link_09.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_09_m = p->link_09.theta[0];
+    probe += out->theta_hat_link_09_m - out->theta_hat_link_09_m;
+    out->theta_hat_link_09_m_rx = p->link_09.theta[1];
+    probe += out->theta_hat_link_09_m_rx - out->theta_hat_link_09_m_rx;
+    out->theta_hat_link_09_m_ry = p->link_09.theta[2];
+    probe += out->theta_hat_link_09_m_ry - out->theta_hat_link_09_m_ry;
+    out->theta_hat_link_09_m_rz = p->link_09.theta[3];
+    probe += out->theta_hat_link_09_m_rz - out->theta_hat_link_09_m_rz;
+    out->theta_hat_link_09_m_rx2 = p->link_09.theta[4];
+    probe += out->theta_hat_link_09_m_rx2 - out->theta_hat_link_09_m_rx2;
+    out->theta_hat_link_09_m_ry2 = p->link_09.theta[5];
+    probe += out->theta_hat_link_09_m_ry2 - out->theta_hat_link_09_m_ry2;
+    out->theta_hat_link_09_m_rz2 = p->link_09.theta[6];
+    probe += out->theta_hat_link_09_m_rz2 - out->theta_hat_link_09_m_rz2;
+    out->theta_hat_link_09_m_rxry_minus_Ixy = p->link_09.theta[7];
+    probe += out->theta_hat_link_09_m_rxry_minus_Ixy - out->theta_hat_link_09_m_rxry_minus_Ixy;
+    out->theta_hat_link_09_m_rxrz_minus_Ixz = p->link_09.theta[8];
+    probe += out->theta_hat_link_09_m_rxrz_minus_Ixz - out->theta_hat_link_09_m_rxrz_minus_Ixz;
+    out->theta_hat_link_09_m_ryrz_minus_Iyz = p->link_09.theta[9];
+    probe += out->theta_hat_link_09_m_ryrz_minus_Iyz - out->theta_hat_link_09_m_ryrz_minus_Iyz;
+    out->theta_hat_link_09_Ixx = p->link_09.theta[10];
+    probe += out->theta_hat_link_09_Ixx - out->theta_hat_link_09_Ixx;
+    out->theta_hat_link_09_Iyy = p->link_09.theta[11];
+    probe += out->theta_hat_link_09_Iyy - out->theta_hat_link_09_Iyy;
+    out->theta_hat_link_09_Izz = p->link_09.theta[12];
+    probe += out->theta_hat_link_09_Izz - out->theta_hat_link_09_Izz;
+  }
+  out->tau_r_joint_10 = s->buffers.link_10.tau_r;
+  if (p->link_10.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_10_m = s->buffers.link_10.theta_next[0];
+    out->theta_hat_link_10_m_rx = s->buffers.link_10.theta_next[1];
+    out->theta_hat_link_10_m_ry = s->buffers.link_10.theta_next[2];
+    out->theta_hat_link_10_m_rz = s->buffers.link_10.theta_next[3];
+    out->theta_hat_link_10_m_rx2 = s->buffers.link_10.theta_next[4];
+    out->theta_hat_link_10_m_ry2 = s->buffers.link_10.theta_next[5];
+    out->theta_hat_link_10_m_rz2 = s->buffers.link_10.theta_next[6];
+    out->theta_hat_link_10_m_rxry_minus_Ixy = s->buffers.link_10.theta_next[7];
+    out->theta_hat_link_10_m_rxrz_minus_Ixz = s->buffers.link_10.theta_next[8];
+    out->theta_hat_link_10_m_ryrz_minus_Iyz = s->buffers.link_10.theta_next[9];
+    out->theta_hat_link_10_Ixx = s->buffers.link_10.theta_next[10];
+    out->theta_hat_link_10_Iyy = s->buffers.link_10.theta_next[11];
+    out->theta_hat_link_10_Izz = s->buffers.link_10.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_10_m = p->link_10.theta[0];
+    probe += out->theta_hat_link_10_m - out->theta_hat_link_10_m;
+    out->theta_hat_link_10_m_rx = p->link_10.theta[1];
+    probe += out->theta_hat_link_10_m_rx - out->theta_hat_link_10_m_rx;
+    out->theta_hat_link_10_m_ry = p->link_10.theta[2];
+    probe += out->theta_hat_link_10_m_ry - out->theta_hat_link_10_m_ry;
+    out->theta_hat_link_10_m_rz = p->link_10.theta[3];
+    probe += out->theta_hat_link_10_m_rz - out->theta_hat_link_10_m_rz;
+    out->theta_hat_link_10_m_rx2 = p->link_10.theta[4];
+    probe += out->theta_hat_link_10_m_rx2 - out->theta_hat_link_10_m_rx2;
+    out->theta_hat_link_10_m_ry2 = p->link_10.theta[5];
+    probe += out->theta_hat_link_10_m_ry2 - out->theta_hat_link_10_m_ry2;
+    out->theta_hat_link_10_m_rz2 = p->link_10.theta[6];
+    probe += out->theta_hat_link_10_m_rz2 - out->theta_hat_link_10_m_rz2;
+    out->theta_hat_link_10_m_rxry_minus_Ixy = p->link_10.theta[7];
+    probe += out->theta_hat_link_10_m_rxry_minus_Ixy - out->theta_hat_link_10_m_rxry_minus_Ixy;
+    out->theta_hat_link_10_m_rxrz_minus_Ixz = p->link_10.theta[8];
+    probe += out->theta_hat_link_10_m_rxrz_minus_Ixz - out->theta_hat_link_10_m_rxrz_minus_Ixz;
+    out->theta_hat_link_10_m_ryrz_minus_Iyz = p->link_10.theta[9];
+    probe += out->theta_hat_link_10_m_ryrz_minus_Iyz - out->theta_hat_link_10_m_ryrz_minus_Iyz;
+    out->theta_hat_link_10_Ixx = p->link_10.theta[10];
+    probe += out->theta_hat_link_10_Ixx - out->theta_hat_link_10_Ixx;
+    out->theta_hat_link_10_Iyy = p->link_10.theta[11];
+    probe += out->theta_hat_link_10_Iyy - out->theta_hat_link_10_Iyy;
+    out->theta_hat_link_10_Izz = p->link_10.theta[12];
+    probe += out->theta_hat_link_10_Izz - out->theta_hat_link_10_Izz;
+  }
+  out->tau_r_joint_11 = s->buffers.link_11.tau_r;
+  if (p->link_11.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_11_m = s->buffers.link_11.theta_next[0];
+    out->theta_hat_link_11_m_rx = s->buffers.link_11.theta_next[1];
+    out->theta_hat_link_11_m_ry = s->buffers.link_11.theta_next[2];
+    out->theta_hat_link_11_m_rz = s->buffers.link_11.theta_next[3];
+    out->theta_hat_link_11_m_rx2 = s->buffers.link_11.theta_next[4];
+    out->theta_hat_link_11_m_ry2 = s->buffers.link_11.theta_next[5];
+    out->theta_hat_link_11_m_rz2 = s->buffers.link_11.theta_next[6];
+    out->theta_hat_link_11_m_rxry_minus_Ixy = s->buffers.link_11.theta_next[7];
+    out->theta_hat_link_11_m_rxrz_minus_Ixz = s->buffers.link_11.theta_next[8];
+    out->theta_hat_link_11_m_ryrz_minus_Iyz = s->buffers.link_11.theta_next[9];
+    out->theta_hat_link_11_Ixx = s->buffers.link_11.theta_next[10];
+    out->theta_hat_link_11_Iyy = s->buffers.link_11.theta_next[11];
+    out->theta_hat_link_11_Izz = s->buffers.link_11.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_11_m = p->link_11.theta[0];
+    probe += out->theta_hat_link_11_m - out->theta_hat_link_11_m;
+    out->theta_hat_link_11_m_rx = p->link_11.theta[1];
+    probe += out->theta_hat_link_11_m_rx - out->theta_hat_link_11_m_rx;
+    out->theta_hat_link_11_m_ry = p->link_11.theta[2];
+    probe += out->theta_hat_link_11_m_ry - out->theta_hat_link_11_m_ry;
+    out->theta_hat_link_11_m_rz = p->link_11.theta[3];
+    probe += out->theta_hat_link_11_m_rz - out->theta_hat_link_11_m_rz;
+    out->theta_hat_link_11_m_rx2 = p->link_11.theta[4];
+    probe += out->theta_hat_link_11_m_rx2 - out->theta_hat_link_11_m_rx2;
+    out->theta_hat_link_11_m_ry2 = p->link_11.theta[5];
+    probe += out->theta_hat_link_11_m_ry2 - out->theta_hat_link_11_m_ry2;
+    out->theta_hat_link_11_m_rz2 = p->link_11.theta[6];
+    probe += out->theta_hat_link_11_m_rz2 - out->theta_hat_link_11_m_rz2;
+    out->theta_hat_link_11_m_rxry_minus_Ixy = p->link_11.theta[7];
+    probe += out->theta_hat_link_11_m_rxry_minus_Ixy - out->theta_hat_link_11_m_rxry_minus_Ixy;
+    out->theta_hat_link_11_m_rxrz_minus_Ixz = p->link_11.theta[8];
+    probe += out->theta_hat_link_11_m_rxrz_minus_Ixz - out->theta_hat_link_11_m_rxrz_minus_Ixz;
+    out->theta_hat_link_11_m_ryrz_minus_Iyz = p->link_11.theta[9];
+    probe += out->theta_hat_link_11_m_ryrz_minus_Iyz - out->theta_hat_link_11_m_ryrz_minus_Iyz;
+    out->theta_hat_link_11_Ixx = p->link_11.theta[10];
+    probe += out->theta_hat_link_11_Ixx - out->theta_hat_link_11_Ixx;
+    out->theta_hat_link_11_Iyy = p->link_11.theta[11];
+    probe += out->theta_hat_link_11_Iyy - out->theta_hat_link_11_Iyy;
+    out->theta_hat_link_11_Izz = p->link_11.theta[12];
+    probe += out->theta_hat_link_11_Izz - out->theta_hat_link_11_Izz;
+  }
+  out->tau_r_joint_12 = s->buffers.link_12.tau_r;
+  if (p->link_12.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_12_m = s->buffers.link_12.theta_next[0];
+    out->theta_hat_link_12_m_rx = s->buffers.link_12.theta_next[1];
+    out->theta_hat_link_12_m_ry = s->buffers.link_12.theta_next[2];
+    out->theta_hat_link_12_m_rz = s->buffers.link_12.theta_next[3];
+    out->theta_hat_link_12_m_rx2 = s->buffers.link_12.theta_next[4];
+    out->theta_hat_link_12_m_ry2 = s->buffers.link_12.theta_next[5];
+    out->theta_hat_link_12_m_rz2 = s->buffers.link_12.theta_next[6];
+    out->theta_hat_link_12_m_rxry_minus_Ixy = s->buffers.link_12.theta_next[7];
+    out->theta_hat_link_12_m_rxrz_minus_Ixz = s->buffers.link_12.theta_next[8];
+    out->theta_hat_link_12_m_ryrz_minus_Iyz = s->buffers.link_12.theta_next[9];
+    out->theta_hat_link_12_Ixx = s->buffers.link_12.theta_next[10];
+    out->theta_hat_link_12_Iyy = s->buffers.link_12.theta_next[11];
+    out->theta_hat_link_12_Izz = s->buffers.link_12.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_12_m = p->link_12.theta[0];
+    probe += out->theta_hat_link_12_m - out->theta_hat_link_12_m;
+    out->theta_hat_link_12_m_rx = p->link_12.theta[1];
+    probe += out->theta_hat_link_12_m_rx - out->theta_hat_link_12_m_rx;
+    out->theta_hat_link_12_m_ry = p->link_12.theta[2];
+    probe += out->theta_hat_link_12_m_ry - out->theta_hat_link_12_m_ry;
+    out->theta_hat_link_12_m_rz = p->link_12.theta[3];
+    probe += out->theta_hat_link_12_m_rz - out->theta_hat_link_12_m_rz;
+    out->theta_hat_link_12_m_rx2 = p->link_12.theta[4];
+    probe += out->theta_hat_link_12_m_rx2 - out->theta_hat_link_12_m_rx2;
+    out->theta_hat_link_12_m_ry2 = p->link_12.theta[5];
+    probe += out->theta_hat_link_12_m_ry2 - out->theta_hat_link_12_m_ry2;
+    out->theta_hat_link_12_m_rz2 = p->link_12.theta[6];
+    probe += out->theta_hat_link_12_m_rz2 - out->theta_hat_link_12_m_rz2;
+    out->theta_hat_link_12_m_rxry_minus_Ixy = p->link_12.theta[7];
+    probe += out->theta_hat_link_12_m_rxry_minus_Ixy - out->theta_hat_link_12_m_rxry_minus_Ixy;
+    out->theta_hat_link_12_m_rxrz_minus_Ixz = p->link_12.theta[8];
+    probe += out->theta_hat_link_12_m_rxrz_minus_Ixz - out->theta_hat_link_12_m_rxrz_minus_Ixz;
+    out->theta_hat_link_12_m_ryrz_minus_Iyz = p->link_12.theta[9];
+    probe += out->theta_hat_link_12_m_ryrz_minus_Iyz - out->theta_hat_link_12_m_ryrz_minus_Iyz;
+    out->theta_hat_link_12_Ixx = p->link_12.theta[10];
+    probe += out->theta_hat_link_12_Ixx - out->theta_hat_link_12_Ixx;
+    out->theta_hat_link_12_Iyy = p->link_12.theta[11];
+    probe += out->theta_hat_link_12_Iyy - out->theta_hat_link_12_Iyy;
+    out->theta_hat_link_12_Izz = p->link_12.theta[12];
+    probe += out->theta_hat_link_12_Izz - out->theta_hat_link_12_Izz;
+  }
+  out->tau_r_joint_13 = s->buffers.link_13.tau_r;
+  if (p->link_13.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_13_m = s->buffers.link_13.theta_next[0];
+    out->theta_hat_link_13_m_rx = s->buffers.link_13.theta_next[1];
+    out->theta_hat_link_13_m_ry = s->buffers.link_13.theta_next[2];
+    out->theta_hat_link_13_m_rz = s->buffers.link_13.theta_next[3];
+    out->theta_hat_link_13_m_rx2 = s->buffers.link_13.theta_next[4];
+    out->theta_hat_link_13_m_ry2 = s->buffers.link_13.theta_next[5];
+    out->theta_hat_link_13_m_rz2 = s->buffers.link_13.theta_next[6];
+    out->theta_hat_link_13_m_rxry_minus_Ixy = s->buffers.link_13.theta_next[7];
+    out->theta_hat_link_13_m_rxrz_minus_Ixz = s->buffers.link_13.theta_next[8];
+    out->theta_hat_link_13_m_ryrz_minus_Iyz = s->buffers.link_13.theta_next[9];
+    out->theta_hat_link_13_Ixx = s->buffers.link_13.theta_next[10];
+    out->theta_hat_link_13_Iyy = s->buffers.link_13.theta_next[11];
+    out->theta_hat_link_13_Izz = s->buffers.link_13.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_13_m = p->link_13.theta[0];
+    probe += out->theta_hat_link_13_m - out->theta_hat_link_13_m;
+    out->theta_hat_link_13_m_rx = p->link_13.theta[1];
+    probe += out->theta_hat_link_13_m_rx - out->theta_hat_link_13_m_rx;
+    out->theta_hat_link_13_m_ry = p->link_13.theta[2];
+    probe += out->theta_hat_link_13_m_ry - out->theta_hat_link_13_m_ry;
+    out->theta_hat_link_13_m_rz = p->link_13.theta[3];
+    probe += out->theta_hat_link_13_m_rz - out->theta_hat_link_13_m_rz;
+    out->theta_hat_link_13_m_rx2 = p->link_13.theta[4];
+    probe += out->theta_hat_link_13_m_rx2 - out->theta_hat_link_13_m_rx2;
+    out->theta_hat_link_13_m_ry2 = p->link_13.theta[5];
+    probe += out->theta_hat_link_13_m_ry2 - out->theta_hat_link_13_m_ry2;
+    out->theta_hat_link_13_m_rz2 = p->link_13.theta[6];
+    probe += out->theta_hat_link_13_m_rz2 - out->theta_hat_link_13_m_rz2;
+    out->theta_hat_link_13_m_rxry_minus_Ixy = p->link_13.theta[7];
+    probe += out->theta_hat_link_13_m_rxry_minus_Ixy - out->theta_hat_link_13_m_rxry_minus_Ixy;
+    out->theta_hat_link_13_m_rxrz_minus_Ixz = p->link_13.theta[8];
+    probe += out->theta_hat_link_13_m_rxrz_minus_Ixz - out->theta_hat_link_13_m_rxrz_minus_Ixz;
+    out->theta_hat_link_13_m_ryrz_minus_Iyz = p->link_13.theta[9];
+    probe += out->theta_hat_link_13_m_ryrz_minus_Iyz - out->theta_hat_link_13_m_ryrz_minus_Iyz;
+    out->theta_hat_link_13_Ixx = p->link_13.theta[10];
+    probe += out->theta_hat_link_13_Ixx - out->theta_hat_link_13_Ixx;
+    out->theta_hat_link_13_Iyy = p->link_13.theta[11];
+    probe += out->theta_hat_link_13_Iyy - out->theta_hat_link_13_Iyy;
+    out->theta_hat_link_13_Izz = p->link_13.theta[12];
+    probe += out->theta_hat_link_13_Izz - out->theta_hat_link_13_Izz;
+  }
+  out->tau_r_joint_14 = s->buffers.link_14.tau_r;
+  if (p->link_14.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_14_m = s->buffers.link_14.theta_next[0];
+    out->theta_hat_link_14_m_rx = s->buffers.link_14.theta_next[1];
+    out->theta_hat_link_14_m_ry = s->buffers.link_14.theta_next[2];
+    out->theta_hat_link_14_m_rz = s->buffers.link_14.theta_next[3];
+    out->theta_hat_link_14_m_rx2 = s->buffers.link_14.theta_next[4];
+    out->theta_hat_link_14_m_ry2 = s->buffers.link_14.theta_next[5];
+    out->theta_hat_link_14_m_rz2 = s->buffers.link_14.theta_next[6];
+    out->theta_hat_link_14_m_rxry_minus_Ixy = s->buffers.link_14.theta_next[7];
+    out->theta_hat_link_14_m_rxrz_minus_Ixz = s->buffers.link_14.theta_next[8];
+    out->theta_hat_link_14_m_ryrz_minus_Iyz = s->buffers.link_14.theta_next[9];
+    out->theta_hat_link_14_Ixx = s->buffers.link_14.theta_next[10];
+    out->theta_hat_link_14_Iyy = s->buffers.link_14.theta_next[11];
+    out->theta_hat_link_14_Izz = s->buffers.link_14.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_14_m = p->link_14.theta[0];
+    probe += out->theta_hat_link_14_m - out->theta_hat_link_14_m;
+    out->theta_hat_link_14_m_rx = p->link_14.theta[1];
+    probe += out->theta_hat_link_14_m_rx - out->theta_hat_link_14_m_rx;
+    out->theta_hat_link_14_m_ry = p->link_14.theta[2];
+    probe += out->theta_hat_link_14_m_ry - out->theta_hat_link_14_m_ry;
+    out->theta_hat_link_14_m_rz = p->link_14.theta[3];
+    probe += out->theta_hat_link_14_m_rz - out->theta_hat_link_14_m_rz;
+    out->theta_hat_link_14_m_rx2 = p->link_14.theta[4];
+    probe += out->theta_hat_link_14_m_rx2 - out->theta_hat_link_14_m_rx2;
+    out->theta_hat_link_14_m_ry2 = p->link_14.theta[5];
+    probe += out->theta_hat_link_14_m_ry2 - out->theta_hat_link_14_m_ry2;
+    out->theta_hat_link_14_m_rz2 = p->link_14.theta[6];
+    probe += out->theta_hat_link_14_m_rz2 - out->theta_hat_link_14_m_rz2;
+    out->theta_hat_link_14_m_rxry_minus_Ixy = p->link_14.theta[7];
+    probe += out->theta_hat_link_14_m_rxry_minus_Ixy - out->theta_hat_link_14_m_rxry_minus_Ixy;
+    out->theta_hat_link_14_m_rxrz_minus_Ixz = p->link_14.theta[8];
+    probe += out->theta_hat_link_14_m_rxrz_minus_Ixz - out->theta_hat_link_14_m_rxrz_minus_Ixz;
+    out->theta_hat_link_14_m_ryrz_minus_Iyz = p->link_14.theta[9];
+    probe += out->theta_hat_link_14_m_ryrz_minus_Iyz - out->theta_hat_link_14_m_ryrz_minus_Iyz;
+    out->theta_hat_link_14_Ixx = p->link_14.theta[10];
+    probe += out->theta_hat_link_14_Ixx - out->theta_hat_link_14_Ixx;
+    out->theta_hat_link_14_Iyy = p->link_14.theta[11];
+    probe += out->theta_hat_link_14_Iyy - out->theta_hat_link_14_Iyy;
+    out->theta_hat_link_14_Izz = p->link_14.theta[12];
+    probe += out->theta_hat_link_14_Izz - out->theta_hat_link_14_Izz;
+  }
+  out->tau_r_joint_15 = s->buffers.link_15.tau_r;
+  if (p->link_15.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_15_m = s->buffers.link_15.theta_next[0];
+    out->theta_hat_link_15_m_rx = s->buffers.link_15.theta_next[1];
+    out->theta_hat_link_15_m_ry = s->buffers.link_15.theta_next[2];
+    out->theta_hat_link_15_m_rz = s->buffers.link_15.theta_next[3];
+    out->theta_hat_link_15_m_rx2 = s->buffers.link_15.theta_next[4];
+    out->theta_hat_link_15_m_ry2 = s->buffers.link_15.theta_next[5];
+    out->theta_hat_link_15_m_rz2 = s->buffers.link_15.theta_next[6];
+    out->theta_hat_link_15_m_rxry_minus_Ixy = s->buffers.link_15.theta_next[7];
+    out->theta_hat_link_15_m_rxrz_minus_Ixz = s->buffers.link_15.theta_next[8];
+    out->theta_hat_link_15_m_ryrz_minus_Iyz = s->buffers.link_15.theta_next[9];
+    out->theta_hat_link_15_Ixx = s->buffers.link_15.theta_next[10];
+    out->theta_hat_link_15_Iyy = s->buffers.link_15.theta_next[11];
+    out->theta_hat_link_15_Izz = s->buffers.link_15.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_15_m = p->link_15.theta[0];
+    probe += out->theta_hat_link_15_m - out->theta_hat_link_15_m;
+    out->theta_hat_link_15_m_rx = p->link_15.theta[1];
+    probe += out->theta_hat_link_15_m_rx - out->theta_hat_link_15_m_rx;
+    out->theta_hat_link_15_m_ry = p->link_15.theta[2];
+    probe += out->theta_hat_link_15_m_ry - out->theta_hat_link_15_m_ry;
+    out->theta_hat_link_15_m_rz = p->link_15.theta[3];
+    probe += out->theta_hat_link_15_m_rz - out->theta_hat_link_15_m_rz;
+    out->theta_hat_link_15_m_rx2 = p->link_15.theta[4];
+    probe += out->theta_hat_link_15_m_rx2 - out->theta_hat_link_15_m_rx2;
+    out->theta_hat_link_15_m_ry2 = p->link_15.theta[5];
+    probe += out->theta_hat_link_15_m_ry2 - out->theta_hat_link_15_m_ry2;
+    out->theta_hat_link_15_m_rz2 = p->link_15.theta[6];
+    probe += out->theta_hat_link_15_m_rz2 - out->theta_hat_link_15_m_rz2;
+    out->theta_hat_link_15_m_rxry_minus_Ixy = p->link_15.theta[7];
+    probe += out->theta_hat_link_15_m_rxry_minus_Ixy - out->theta_hat_link_15_m_rxry_minus_Ixy;
+    out->theta_hat_link_15_m_rxrz_minus_Ixz = p->link_15.theta[8];
+    probe += out->theta_hat_link_15_m_rxrz_minus_Ixz - out->theta_hat_link_15_m_rxrz_minus_Ixz;
+    out->theta_hat_link_15_m_ryrz_minus_Iyz = p->link_15.theta[9];
+    probe += out->theta_hat_link_15_m_ryrz_minus_Iyz - out->theta_hat_link_15_m_ryrz_minus_Iyz;
+    out->theta_hat_link_15_Ixx = p->link_15.theta[10];
+    probe += out->theta_hat_link_15_Ixx - out->theta_hat_link_15_Ixx;
+    out->theta_hat_link_15_Iyy = p->link_15.theta[11];
+    probe += out->theta_hat_link_15_Iyy - out->theta_hat_link_15_Iyy;
+    out->theta_hat_link_15_Izz = p->link_15.theta[12];
+    probe += out->theta_hat_link_15_Izz - out->theta_hat_link_15_Izz;
+  }
+  out->tau_r_joint_16 = s->buffers.link_16.tau_r;
+  if (p->link_16.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_16_m = s->buffers.link_16.theta_next[0];
+    out->theta_hat_link_16_m_rx = s->buffers.link_16.theta_next[1];
+    out->theta_hat_link_16_m_ry = s->buffers.link_16.theta_next[2];
+    out->theta_hat_link_16_m_rz = s->buffers.link_16.theta_next[3];
+    out->theta_hat_link_16_m_rx2 = s->buffers.link_16.theta_next[4];
+    out->theta_hat_link_16_m_ry2 = s->buffers.link_16.theta_next[5];
+    out->theta_hat_link_16_m_rz2 = s->buffers.link_16.theta_next[6];
+    out->theta_hat_link_16_m_rxry_minus_Ixy = s->buffers.link_16.theta_next[7];
+    out->theta_hat_link_16_m_rxrz_minus_Ixz = s->buffers.link_16.theta_next[8];
+    out->theta_hat_link_16_m_ryrz_minus_Iyz = s->buffers.link_16.theta_next[9];
+    out->theta_hat_link_16_Ixx = s->buffers.link_16.theta_next[10];
+    out->theta_hat_link_16_Iyy = s->buffers.link_16.theta_next[11];
+    out->theta_hat_link_16_Izz = s->buffers.link_16.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_16_m = p->link_16.theta[0];
+    probe += out->theta_hat_link_16_m - out->theta_hat_link_16_m;
+    out->theta_hat_link_16_m_rx = p->link_16.theta[1];
+    probe += out->theta_hat_link_16_m_rx - out->theta_hat_link_16_m_rx;
+    out->theta_hat_link_16_m_ry = p->link_16.theta[2];
+    probe += out->theta_hat_link_16_m_ry - out->theta_hat_link_16_m_ry;
+    out->theta_hat_link_16_m_rz = p->link_16.theta[3];
+    probe += out->theta_hat_link_16_m_rz - out->theta_hat_link_16_m_rz;
+    out->theta_hat_link_16_m_rx2 = p->link_16.theta[4];
+    probe += out->theta_hat_link_16_m_rx2 - out->theta_hat_link_16_m_rx2;
+    out->theta_hat_link_16_m_ry2 = p->link_16.theta[5];
+    probe += out->theta_hat_link_16_m_ry2 - out->theta_hat_link_16_m_ry2;
+    out->theta_hat_link_16_m_rz2 = p->link_16.theta[6];
+    probe += out->theta_hat_link_16_m_rz2 - out->theta_hat_link_16_m_rz2;
+    out->theta_hat_link_16_m_rxry_minus_Ixy = p->link_16.theta[7];
+    probe += out->theta_hat_link_16_m_rxry_minus_Ixy - out->theta_hat_link_16_m_rxry_minus_Ixy;
+    out->theta_hat_link_16_m_rxrz_minus_Ixz = p->link_16.theta[8];
+    probe += out->theta_hat_link_16_m_rxrz_minus_Ixz - out->theta_hat_link_16_m_rxrz_minus_Ixz;
+    out->theta_hat_link_16_m_ryrz_minus_Iyz = p->link_16.theta[9];
+    probe += out->theta_hat_link_16_m_ryrz_minus_Iyz - out->theta_hat_link_16_m_ryrz_minus_Iyz;
+    out->theta_hat_link_16_Ixx = p->link_16.theta[10];
+    probe += out->theta_hat_link_16_Ixx - out->theta_hat_link_16_Ixx;
+    out->theta_hat_link_16_Iyy = p->link_16.theta[11];
+    probe += out->theta_hat_link_16_Iyy - out->theta_hat_link_16_Iyy;
+    out->theta_hat_link_16_Izz = p->link_16.theta[12];
+    probe += out->theta_hat_link_16_Izz - out->theta_hat_link_16_Izz;
+  }
+  out->tau_r_joint_17 = s->buffers.link_17.tau_r;
+  if (p->link_17.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_17_m = s->buffers.link_17.theta_next[0];
+    out->theta_hat_link_17_m_rx = s->buffers.link_17.theta_next[1];
+    out->theta_hat_link_17_m_ry = s->buffers.link_17.theta_next[2];
+    out->theta_hat_link_17_m_rz = s->buffers.link_17.theta_next[3];
+    out->theta_hat_link_17_m_rx2 = s->buffers.link_17.theta_next[4];
+    out->theta_hat_link_17_m_ry2 = s->buffers.link_17.theta_next[5];
+    out->theta_hat_link_17_m_rz2 = s->buffers.link_17.theta_next[6];
+    out->theta_hat_link_17_m_rxry_minus_Ixy = s->buffers.link_17.theta_next[7];
+    out->theta_hat_link_17_m_rxrz_minus_Ixz = s->buffers.link_17.theta_next[8];
+    out->theta_hat_link_17_m_ryrz_minus_Iyz = s->buffers.link_17.theta_next[9];
+    out->theta_hat_link_17_Ixx = s->buffers.link_17.theta_next[10];
+    out->theta_hat_link_17_Iyy = s->buffers.link_17.theta_next[11];
+    out->theta_hat_link_17_Izz = s->buffers.link_17.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_17_m = p->link_17.theta[0];
+    probe += out->theta_hat_link_17_m - out->theta_hat_link_17_m;
+    out->theta_hat_link_17_m_rx = p->link_17.theta[1];
+    probe += out->theta_hat_link_17_m_rx - out->theta_hat_link_17_m_rx;
+    out->theta_hat_link_17_m_ry = p->link_17.theta[2];
+    probe += out->theta_hat_link_17_m_ry - out->theta_hat_link_17_m_ry;
+    out->theta_hat_link_17_m_rz = p->link_17.theta[3];
+    probe += out->theta_hat_link_17_m_rz - out->theta_hat_link_17_m_rz;
+    out->theta_hat_link_17_m_rx2 = p->link_17.theta[4];
+    probe += out->theta_hat_link_17_m_rx2 - out->theta_hat_link_17_m_rx2;
+    out->theta_hat_link_17_m_ry2 = p->link_17.theta[5];
+    probe += out->theta_hat_link_17_m_ry2 - out->theta_hat_link_17_m_ry2;
+    out->theta_hat_link_17_m_rz2 = p->link_17.theta[6];
+    probe += out->theta_hat_link_17_m_rz2 - out->theta_hat_link_17_m_rz2;
+    out->theta_hat_link_17_m_rxry_minus_Ixy = p->link_17.theta[7];
+    probe += out->theta_hat_link_17_m_rxry_minus_Ixy - out->theta_hat_link_17_m_rxry_minus_Ixy;
+    out->theta_hat_link_17_m_rxrz_minus_Ixz = p->link_17.theta[8];
+    probe += out->theta_hat_link_17_m_rxrz_minus_Ixz - out->theta_hat_link_17_m_rxrz_minus_Ixz;
+    out->theta_hat_link_17_m_ryrz_minus_Iyz = p->link_17.theta[9];
+    probe += out->theta_hat_link_17_m_ryrz_minus_Iyz - out->theta_hat_link_17_m_ryrz_minus_Iyz;
+    out->theta_hat_link_17_Ixx = p->link_17.theta[10];
+    probe += out->theta_hat_link_17_Ixx - out->theta_hat_link_17_Ixx;
+    out->theta_hat_link_17_Iyy = p->link_17.theta[11];
+    probe += out->theta_hat_link_17_Iyy - out->theta_hat_link_17_Iyy;
+    out->theta_hat_link_17_Izz = p->link_17.theta[12];
+    probe += out->theta_hat_link_17_Izz - out->theta_hat_link_17_Izz;
+  }
+  out->tau_r_joint_18 = s->buffers.link_18.tau_r;
+  if (p->link_18.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_18_m = s->buffers.link_18.theta_next[0];
+    out->theta_hat_link_18_m_rx = s->buffers.link_18.theta_next[1];
+    out->theta_hat_link_18_m_ry = s->buffers.link_18.theta_next[2];
+    out->theta_hat_link_18_m_rz = s->buffers.link_18.theta_next[3];
+    out->theta_hat_link_18_m_rx2 = s->buffers.link_18.theta_next[4];
+    out->theta_hat_link_18_m_ry2 = s->buffers.link_18.theta_next[5];
+    out->theta_hat_link_18_m_rz2 = s->buffers.link_18.theta_next[6];
+    out->theta_hat_link_18_m_rxry_minus_Ixy = s->buffers.link_18.theta_next[7];
+    out->theta_hat_link_18_m_rxrz_minus_Ixz = s->buffers.link_18.theta_next[8];
+    out->theta_hat_link_18_m_ryrz_minus_Iyz = s->buffers.link_18.theta_next[9];
+    out->theta_hat_link_18_Ixx = s->buffers.link_18.theta_next[10];
+    out->theta_hat_link_18_Iyy = s->buffers.link_18.theta_next[11];
+    out->theta_hat_link_18_Izz = s->buffers.link_18.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_18_m = p->link_18.theta[0];
+    probe += out->theta_hat_link_18_m - out->theta_hat_link_18_m;
+    out->theta_hat_link_18_m_rx = p->link_18.theta[1];
+    probe += out->theta_hat_link_18_m_rx - out->theta_hat_link_18_m_rx;
+    out->theta_hat_link_18_m_ry = p->link_18.theta[2];
+    probe += out->theta_hat_link_18_m_ry - out->theta_hat_link_18_m_ry;
+    out->theta_hat_link_18_m_rz = p->link_18.theta[3];
+    probe += out->theta_hat_link_18_m_rz - out->theta_hat_link_18_m_rz;
+    out->theta_hat_link_18_m_rx2 = p->link_18.theta[4];
+    probe += out->theta_hat_link_18_m_rx2 - out->theta_hat_link_18_m_rx2;
+    out->theta_hat_link_18_m_ry2 = p->link_18.theta[5];
+    probe += out->theta_hat_link_18_m_ry2 - out->theta_hat_link_18_m_ry2;
+    out->theta_hat_link_18_m_rz2 = p->link_18.theta[6];
+    probe += out->theta_hat_link_18_m_rz2 - out->theta_hat_link_18_m_rz2;
+    out->theta_hat_link_18_m_rxry_minus_Ixy = p->link_18.theta[7];
+    probe += out->theta_hat_link_18_m_rxry_minus_Ixy - out->theta_hat_link_18_m_rxry_minus_Ixy;
+    out->theta_hat_link_18_m_rxrz_minus_Ixz = p->link_18.theta[8];
+    probe += out->theta_hat_link_18_m_rxrz_minus_Ixz - out->theta_hat_link_18_m_rxrz_minus_Ixz;
+    out->theta_hat_link_18_m_ryrz_minus_Iyz = p->link_18.theta[9];
+    probe += out->theta_hat_link_18_m_ryrz_minus_Iyz - out->theta_hat_link_18_m_ryrz_minus_Iyz;
+    out->theta_hat_link_18_Ixx = p->link_18.theta[10];
+    probe += out->theta_hat_link_18_Ixx - out->theta_hat_link_18_Ixx;
+    out->theta_hat_link_18_Iyy = p->link_18.theta[11];
+    probe += out->theta_hat_link_18_Iyy - out->theta_hat_link_18_Iyy;
+    out->theta_hat_link_18_Izz = p->link_18.theta[12];
+    probe += out->theta_hat_link_18_Izz - out->theta_hat_link_18_Izz;
+  }
+  out->tau_r_joint_19 = s->buffers.link_19.tau_r;
+  if (p->link_19.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_19_m = s->buffers.link_19.theta_next[0];
+    out->theta_hat_link_19_m_rx = s->buffers.link_19.theta_next[1];
+    out->theta_hat_link_19_m_ry = s->buffers.link_19.theta_next[2];
+    out->theta_hat_link_19_m_rz = s->buffers.link_19.theta_next[3];
+    out->theta_hat_link_19_m_rx2 = s->buffers.link_19.theta_next[4];
+    out->theta_hat_link_19_m_ry2 = s->buffers.link_19.theta_next[5];
+    out->theta_hat_link_19_m_rz2 = s->buffers.link_19.theta_next[6];
+    out->theta_hat_link_19_m_rxry_minus_Ixy = s->buffers.link_19.theta_next[7];
+    out->theta_hat_link_19_m_rxrz_minus_Ixz = s->buffers.link_19.theta_next[8];
+    out->theta_hat_link_19_m_ryrz_minus_Iyz = s->buffers.link_19.theta_next[9];
+    out->theta_hat_link_19_Ixx = s->buffers.link_19.theta_next[10];
+    out->theta_hat_link_19_Iyy = s->buffers.link_19.theta_next[11];
+    out->theta_hat_link_19_Izz = s->buffers.link_19.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_19_m = p->link_19.theta[0];
+    probe += out->theta_hat_link_19_m - out->theta_hat_link_19_m;
+    out->theta_hat_link_19_m_rx = p->link_19.theta[1];
+    probe += out->theta_hat_link_19_m_rx - out->theta_hat_link_19_m_rx;
+    out->theta_hat_link_19_m_ry = p->link_19.theta[2];
+    probe += out->theta_hat_link_19_m_ry - out->theta_hat_link_19_m_ry;
+    out->theta_hat_link_19_m_rz = p->link_19.theta[3];
+    probe += out->theta_hat_link_19_m_rz - out->theta_hat_link_19_m_rz;
+    out->theta_hat_link_19_m_rx2 = p->link_19.theta[4];
+    probe += out->theta_hat_link_19_m_rx2 - out->theta_hat_link_19_m_rx2;
+    out->theta_hat_link_19_m_ry2 = p->link_19.theta[5];
+    probe += out->theta_hat_link_19_m_ry2 - out->theta_hat_link_19_m_ry2;
+    out->theta_hat_link_19_m_rz2 = p->link_19.theta[6];
+    probe += out->theta_hat_link_19_m_rz2 - out->theta_hat_link_19_m_rz2;
+    out->theta_hat_link_19_m_rxry_minus_Ixy = p->link_19.theta[7];
+    probe += out->theta_hat_link_19_m_rxry_minus_Ixy - out->theta_hat_link_19_m_rxry_minus_Ixy;
+    out->theta_hat_link_19_m_rxrz_minus_Ixz = p->link_19.theta[8];
+    probe += out->theta_hat_link_19_m_rxrz_minus_Ixz - out->theta_hat_link_19_m_rxrz_minus_Ixz;
+    out->theta_hat_link_19_m_ryrz_minus_Iyz = p->link_19.theta[9];
+    probe += out->theta_hat_link_19_m_ryrz_minus_Iyz - out->theta_hat_link_19_m_ryrz_minus_Iyz;
+    out->theta_hat_link_19_Ixx = p->link_19.theta[10];
+    probe += out->theta_hat_link_19_Ixx - out->theta_hat_link_19_Ixx;
+    out->theta_hat_link_19_Iyy = p->link_19.theta[11];
+    probe += out->theta_hat_link_19_Iyy - out->theta_hat_link_19_Iyy;
+    out->theta_hat_link_19_Izz = p->link_19.theta[12];
+    probe += out->theta_hat_link_19_Izz - out->theta_hat_link_19_Izz;
+  }
+  out->tau_r_joint_20 = s->buffers.link_20.tau_r;
+  if (p->link_20.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_20_m = s->buffers.link_20.theta_next[0];
+    out->theta_hat_link_20_m_rx = s->buffers.link_20.theta_next[1];
+    out->theta_hat_link_20_m_ry = s->buffers.link_20.theta_next[2];
+    out->theta_hat_link_20_m_rz = s->buffers.link_20.theta_next[3];
+    out->theta_hat_link_20_m_rx2 = s->buffers.link_20.theta_next[4];
+    out->theta_hat_link_20_m_ry2 = s->buffers.link_20.theta_next[5];
+    out->theta_hat_link_20_m_rz2 = s->buffers.link_20.theta_next[6];
+    out->theta_hat_link_20_m_rxry_minus_Ixy = s->buffers.link_20.theta_next[7];
+    out->theta_hat_link_20_m_rxrz_minus_Ixz = s->buffers.link_20.theta_next[8];
+    out->theta_hat_link_20_m_ryrz_minus_Iyz = s->buffers.link_20.theta_next[9];
+    out->theta_hat_link_20_Ixx = s->buffers.link_20.theta_next[10];
+    out->theta_hat_link_20_Iyy = s->buffers.link_20.theta_next[11];
+    out->theta_hat_link_20_Izz = s->buffers.link_20.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_20_m = p->link_20.theta[0];
+    probe += out->theta_hat_link_20_m - out->theta_hat_link_20_m;
+    out->theta_hat_link_20_m_rx = p->link_20.theta[1];
+    probe += out->theta_hat_link_20_m_rx - out->theta_hat_link_20_m_rx;
+    out->theta_hat_link_20_m_ry = p->link_20.theta[2];
+    probe += out->theta_hat_link_20_m_ry - out->theta_hat_link_20_m_ry;
+    out->theta_hat_link_20_m_rz = p->link_20.theta[3];
+    probe += out->theta_hat_link_20_m_rz - out->theta_hat_link_20_m_rz;
+    out->theta_hat_link_20_m_rx2 = p->link_20.theta[4];
+    probe += out->theta_hat_link_20_m_rx2 - out->theta_hat_link_20_m_rx2;
+    out->theta_hat_link_20_m_ry2 = p->link_20.theta[5];
+    probe += out->theta_hat_link_20_m_ry2 - out->theta_hat_link_20_m_ry2;
+    out->theta_hat_link_20_m_rz2 = p->link_20.theta[6];
+    probe += out->theta_hat_link_20_m_rz2 - out->theta_hat_link_20_m_rz2;
+    out->theta_hat_link_20_m_rxry_minus_Ixy = p->link_20.theta[7];
+    probe += out->theta_hat_link_20_m_rxry_minus_Ixy - out->theta_hat_link_20_m_rxry_minus_Ixy;
+    out->theta_hat_link_20_m_rxrz_minus_Ixz = p->link_20.theta[8];
+    probe += out->theta_hat_link_20_m_rxrz_minus_Ixz - out->theta_hat_link_20_m_rxrz_minus_Ixz;
+    out->theta_hat_link_20_m_ryrz_minus_Iyz = p->link_20.theta[9];
+    probe += out->theta_hat_link_20_m_ryrz_minus_Iyz - out->theta_hat_link_20_m_ryrz_minus_Iyz;
+    out->theta_hat_link_20_Ixx = p->link_20.theta[10];
+    probe += out->theta_hat_link_20_Ixx - out->theta_hat_link_20_Ixx;
+    out->theta_hat_link_20_Iyy = p->link_20.theta[11];
+    probe += out->theta_hat_link_20_Iyy - out->theta_hat_link_20_Iyy;
+    out->theta_hat_link_20_Izz = p->link_20.theta[12];
+    probe += out->theta_hat_link_20_Izz - out->theta_hat_link_20_Izz;
+  }
+  out->tau_r_joint_21 = s->buffers.link_21.tau_r;
+  if (p->link_21.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_21_m = s->buffers.link_21.theta_next[0];
+    out->theta_hat_link_21_m_rx = s->buffers.link_21.theta_next[1];
+    out->theta_hat_link_21_m_ry = s->buffers.link_21.theta_next[2];
+    out->theta_hat_link_21_m_rz = s->buffers.link_21.theta_next[3];
+    out->theta_hat_link_21_m_rx2 = s->buffers.link_21.theta_next[4];
+    out->theta_hat_link_21_m_ry2 = s->buffers.link_21.theta_next[5];
+    out->theta_hat_link_21_m_rz2 = s->buffers.link_21.theta_next[6];
+    out->theta_hat_link_21_m_rxry_minus_Ixy = s->buffers.link_21.theta_next[7];
+    out->theta_hat_link_21_m_rxrz_minus_Ixz = s->buffers.link_21.theta_next[8];
+    out->theta_hat_link_21_m_ryrz_minus_Iyz = s->buffers.link_21.theta_next[9];
+    out->theta_hat_link_21_Ixx = s->buffers.link_21.theta_next[10];
+    out->theta_hat_link_21_Iyy = s->buffers.link_21.theta_next[11];
+    out->theta_hat_link_21_Izz = s->buffers.link_21.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_21_m = p->link_21.theta[0];
+    probe += out->theta_hat_link_21_m - out->theta_hat_link_21_m;
+    out->theta_hat_link_21_m_rx = p->link_21.theta[1];
+    probe += out->theta_hat_link_21_m_rx - out->theta_hat_link_21_m_rx;
+    out->theta_hat_link_21_m_ry = p->link_21.theta[2];
+    probe += out->theta_hat_link_21_m_ry - out->theta_hat_link_21_m_ry;
+    out->theta_hat_link_21_m_rz = p->link_21.theta[3];
+    probe += out->theta_hat_link_21_m_rz - out->theta_hat_link_21_m_rz;
+    out->theta_hat_link_21_m_rx2 = p->link_21.theta[4];
+    probe += out->theta_hat_link_21_m_rx2 - out->theta_hat_link_21_m_rx2;
+    out->theta_hat_link_21_m_ry2 = p->link_21.theta[5];
+    probe += out->theta_hat_link_21_m_ry2 - out->theta_hat_link_21_m_ry2;
+    out->theta_hat_link_21_m_rz2 = p->link_21.theta[6];
+    probe += out->theta_hat_link_21_m_rz2 - out->theta_hat_link_21_m_rz2;
+    out->theta_hat_link_21_m_rxry_minus_Ixy = p->link_21.theta[7];
+    probe += out->theta_hat_link_21_m_rxry_minus_Ixy - out->theta_hat_link_21_m_rxry_minus_Ixy;
+    out->theta_hat_link_21_m_rxrz_minus_Ixz = p->link_21.theta[8];
+    probe += out->theta_hat_link_21_m_rxrz_minus_Ixz - out->theta_hat_link_21_m_rxrz_minus_Ixz;
+    out->theta_hat_link_21_m_ryrz_minus_Iyz = p->link_21.theta[9];
+    probe += out->theta_hat_link_21_m_ryrz_minus_Iyz - out->theta_hat_link_21_m_ryrz_minus_Iyz;
+    out->theta_hat_link_21_Ixx = p->link_21.theta[10];
+    probe += out->theta_hat_link_21_Ixx - out->theta_hat_link_21_Ixx;
+    out->theta_hat_link_21_Iyy = p->link_21.theta[11];
+    probe += out->theta_hat_link_21_Iyy - out->theta_hat_link_21_Iyy;
+    out->theta_hat_link_21_Izz = p->link_21.theta[12];
+    probe += out->theta_hat_link_21_Izz - out->theta_hat_link_21_Izz;
+  }
+  out->tau_r_joint_22 = s->buffers.link_22.tau_r;
+  if (p->link_22.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_22_m = s->buffers.link_22.theta_next[0];
+    out->theta_hat_link_22_m_rx = s->buffers.link_22.theta_next[1];
+    out->theta_hat_link_22_m_ry = s->buffers.link_22.theta_next[2];
+    out->theta_hat_link_22_m_rz = s->buffers.link_22.theta_next[3];
+    out->theta_hat_link_22_m_rx2 = s->buffers.link_22.theta_next[4];
+    out->theta_hat_link_22_m_ry2 = s->buffers.link_22.theta_next[5];
+    out->theta_hat_link_22_m_rz2 = s->buffers.link_22.theta_next[6];
+    out->theta_hat_link_22_m_rxry_minus_Ixy = s->buffers.link_22.theta_next[7];
+    out->theta_hat_link_22_m_rxrz_minus_Ixz = s->buffers.link_22.theta_next[8];
+    out->theta_hat_link_22_m_ryrz_minus_Iyz = s->buffers.link_22.theta_next[9];
+    out->theta_hat_link_22_Ixx = s->buffers.link_22.theta_next[10];
+    out->theta_hat_link_22_Iyy = s->buffers.link_22.theta_next[11];
+    out->theta_hat_link_22_Izz = s->buffers.link_22.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_22_m = p->link_22.theta[0];
+    probe += out->theta_hat_link_22_m - out->theta_hat_link_22_m;
+    out->theta_hat_link_22_m_rx = p->link_22.theta[1];
+    probe += out->theta_hat_link_22_m_rx - out->theta_hat_link_22_m_rx;
+    out->theta_hat_link_22_m_ry = p->link_22.theta[2];
+    probe += out->theta_hat_link_22_m_ry - out->theta_hat_link_22_m_ry;
+    out->theta_hat_link_22_m_rz = p->link_22.theta[3];
+    probe += out->theta_hat_link_22_m_rz - out->theta_hat_link_22_m_rz;
+    out->theta_hat_link_22_m_rx2 = p->link_22.theta[4];
+    probe += out->theta_hat_link_22_m_rx2 - out->theta_hat_link_22_m_rx2;
+    out->theta_hat_link_22_m_ry2 = p->link_22.theta[5];
+    probe += out->theta_hat_link_22_m_ry2 - out->theta_hat_link_22_m_ry2;
+    out->theta_hat_link_22_m_rz2 = p->link_22.theta[6];
+    probe += out->theta_hat_link_22_m_rz2 - out->theta_hat_link_22_m_rz2;
+    out->theta_hat_link_22_m_rxry_minus_Ixy = p->link_22.theta[7];
+    probe += out->theta_hat_link_22_m_rxry_minus_Ixy - out->theta_hat_link_22_m_rxry_minus_Ixy;
+    out->theta_hat_link_22_m_rxrz_minus_Ixz = p->link_22.theta[8];
+    probe += out->theta_hat_link_22_m_rxrz_minus_Ixz - out->theta_hat_link_22_m_rxrz_minus_Ixz;
+    out->theta_hat_link_22_m_ryrz_minus_Iyz = p->link_22.theta[9];
+    probe += out->theta_hat_link_22_m_ryrz_minus_Iyz - out->theta_hat_link_22_m_ryrz_minus_Iyz;
+    out->theta_hat_link_22_Ixx = p->link_22.theta[10];
+    probe += out->theta_hat_link_22_Ixx - out->theta_hat_link_22_Ixx;
+    out->theta_hat_link_22_Iyy = p->link_22.theta[11];
+    probe += out->theta_hat_link_22_Iyy - out->theta_hat_link_22_Iyy;
+    out->theta_hat_link_22_Izz = p->link_22.theta[12];
+    probe += out->theta_hat_link_22_Izz - out->theta_hat_link_22_Izz;
+  }
+  out->tau_r_joint_23 = s->buffers.link_23.tau_r;
+  if (p->link_23.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_23_m = s->buffers.link_23.theta_next[0];
+    out->theta_hat_link_23_m_rx = s->buffers.link_23.theta_next[1];
+    out->theta_hat_link_23_m_ry = s->buffers.link_23.theta_next[2];
+    out->theta_hat_link_23_m_rz = s->buffers.link_23.theta_next[3];
+    out->theta_hat_link_23_m_rx2 = s->buffers.link_23.theta_next[4];
+    out->theta_hat_link_23_m_ry2 = s->buffers.link_23.theta_next[5];
+    out->theta_hat_link_23_m_rz2 = s->buffers.link_23.theta_next[6];
+    out->theta_hat_link_23_m_rxry_minus_Ixy = s->buffers.link_23.theta_next[7];
+    out->theta_hat_link_23_m_rxrz_minus_Ixz = s->buffers.link_23.theta_next[8];
+    out->theta_hat_link_23_m_ryrz_minus_Iyz = s->buffers.link_23.theta_next[9];
+    out->theta_hat_link_23_Ixx = s->buffers.link_23.theta_next[10];
+    out->theta_hat_link_23_Iyy = s->buffers.link_23.theta_next[11];
+    out->theta_hat_link_23_Izz = s->buffers.link_23.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_23_m = p->link_23.theta[0];
+    probe += out->theta_hat_link_23_m - out->theta_hat_link_23_m;
+    out->theta_hat_link_23_m_rx = p->link_23.theta[1];
+    probe += out->theta_hat_link_23_m_rx - out->theta_hat_link_23_m_rx;
+    out->theta_hat_link_23_m_ry = p->link_23.theta[2];
+    probe += out->theta_hat_link_23_m_ry - out->theta_hat_link_23_m_ry;
+    out->theta_hat_link_23_m_rz = p->link_23.theta[3];
+    probe += out->theta_hat_link_23_m_rz - out->theta_hat_link_23_m_rz;
+    out->theta_hat_link_23_m_rx2 = p->link_23.theta[4];
+    probe += out->theta_hat_link_23_m_rx2 - out->theta_hat_link_23_m_rx2;
+    out->theta_hat_link_23_m_ry2 = p->link_23.theta[5];
+    probe += out->theta_hat_link_23_m_ry2 - out->theta_hat_link_23_m_ry2;
+    out->theta_hat_link_23_m_rz2 = p->link_23.theta[6];
+    probe += out->theta_hat_link_23_m_rz2 - out->theta_hat_link_23_m_rz2;
+    out->theta_hat_link_23_m_rxry_minus_Ixy = p->link_23.theta[7];
+    probe += out->theta_hat_link_23_m_rxry_minus_Ixy - out->theta_hat_link_23_m_rxry_minus_Ixy;
+    out->theta_hat_link_23_m_rxrz_minus_Ixz = p->link_23.theta[8];
+    probe += out->theta_hat_link_23_m_rxrz_minus_Ixz - out->theta_hat_link_23_m_rxrz_minus_Ixz;
+    out->theta_hat_link_23_m_ryrz_minus_Iyz = p->link_23.theta[9];
+    probe += out->theta_hat_link_23_m_ryrz_minus_Iyz - out->theta_hat_link_23_m_ryrz_minus_Iyz;
+    out->theta_hat_link_23_Ixx = p->link_23.theta[10];
+    probe += out->theta_hat_link_23_Ixx - out->theta_hat_link_23_Ixx;
+    out->theta_hat_link_23_Iyy = p->link_23.theta[11];
+    probe += out->theta_hat_link_23_Iyy - out->theta_hat_link_23_Iyy;
+    out->theta_hat_link_23_Izz = p->link_23.theta[12];
+    probe += out->theta_hat_link_23_Izz - out->theta_hat_link_23_Izz;
+  }
+  out->tau_r_joint_24 = s->buffers.link_24.tau_r;
+  if (p->link_24.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_link_24_m = s->buffers.link_24.theta_next[0];
+    out->theta_hat_link_24_m_rx = s->buffers.link_24.theta_next[1];
+    out->theta_hat_link_24_m_ry = s->buffers.link_24.theta_next[2];
+    out->theta_hat_link_24_m_rz = s->buffers.link_24.theta_next[3];
+    out->theta_hat_link_24_m_rx2 = s->buffers.link_24.theta_next[4];
+    out->theta_hat_link_24_m_ry2 = s->buffers.link_24.theta_next[5];
+    out->theta_hat_link_24_m_rz2 = s->buffers.link_24.theta_next[6];
+    out->theta_hat_link_24_m_rxry_minus_Ixy = s->buffers.link_24.theta_next[7];
+    out->theta_hat_link_24_m_rxrz_minus_Ixz = s->buffers.link_24.theta_next[8];
+    out->theta_hat_link_24_m_ryrz_minus_Iyz = s->buffers.link_24.theta_next[9];
+    out->theta_hat_link_24_Ixx = s->buffers.link_24.theta_next[10];
+    out->theta_hat_link_24_Iyy = s->buffers.link_24.theta_next[11];
+    out->theta_hat_link_24_Izz = s->buffers.link_24.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_link_24_m = p->link_24.theta[0];
+    probe += out->theta_hat_link_24_m - out->theta_hat_link_24_m;
+    out->theta_hat_link_24_m_rx = p->link_24.theta[1];
+    probe += out->theta_hat_link_24_m_rx - out->theta_hat_link_24_m_rx;
+    out->theta_hat_link_24_m_ry = p->link_24.theta[2];
+    probe += out->theta_hat_link_24_m_ry - out->theta_hat_link_24_m_ry;
+    out->theta_hat_link_24_m_rz = p->link_24.theta[3];
+    probe += out->theta_hat_link_24_m_rz - out->theta_hat_link_24_m_rz;
+    out->theta_hat_link_24_m_rx2 = p->link_24.theta[4];
+    probe += out->theta_hat_link_24_m_rx2 - out->theta_hat_link_24_m_rx2;
+    out->theta_hat_link_24_m_ry2 = p->link_24.theta[5];
+    probe += out->theta_hat_link_24_m_ry2 - out->theta_hat_link_24_m_ry2;
+    out->theta_hat_link_24_m_rz2 = p->link_24.theta[6];
+    probe += out->theta_hat_link_24_m_rz2 - out->theta_hat_link_24_m_rz2;
+    out->theta_hat_link_24_m_rxry_minus_Ixy = p->link_24.theta[7];
+    probe += out->theta_hat_link_24_m_rxry_minus_Ixy - out->theta_hat_link_24_m_rxry_minus_Ixy;
+    out->theta_hat_link_24_m_rxrz_minus_Ixz = p->link_24.theta[8];
+    probe += out->theta_hat_link_24_m_rxrz_minus_Ixz - out->theta_hat_link_24_m_rxrz_minus_Ixz;
+    out->theta_hat_link_24_m_ryrz_minus_Iyz = p->link_24.theta[9];
+    probe += out->theta_hat_link_24_m_ryrz_minus_Iyz - out->theta_hat_link_24_m_ryrz_minus_Iyz;
+    out->theta_hat_link_24_Ixx = p->link_24.theta[10];
+    probe += out->theta_hat_link_24_Ixx - out->theta_hat_link_24_Ixx;
+    out->theta_hat_link_24_Iyy = p->link_24.theta[11];
+    probe += out->theta_hat_link_24_Iyy - out->theta_hat_link_24_Iyy;
+    out->theta_hat_link_24_Izz = p->link_24.theta[12];
+    probe += out->theta_hat_link_24_Izz - out->theta_hat_link_24_Izz;
+  }
+  out->u_cylinder_01 = s->buffers.cylinder_01.u;
+  out->f_pr_cylinder_01 = s->buffers.cylinder_01.f_pr;
+  out->f_p_cylinder_01 = s->buffers.cylinder_01.f_p;
+  if (p->cylinder_01.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_01_coulomb_positive = s->buffers.cylinder_01.friction_next[0];
+    out->theta_hat_cylinder_01_coulomb_negative = s->buffers.cylinder_01.friction_next[1];
+    out->theta_hat_cylinder_01_viscous_positive = s->buffers.cylinder_01.friction_next[2];
+    out->theta_hat_cylinder_01_viscous_negative = s->buffers.cylinder_01.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_coulomb_positive = p->cylinder_01.friction[0];
+    probe += out->theta_hat_cylinder_01_coulomb_positive - out->theta_hat_cylinder_01_coulomb_positive;
+    out->theta_hat_cylinder_01_coulomb_negative = p->cylinder_01.friction[1];
+    probe += out->theta_hat_cylinder_01_coulomb_negative - out->theta_hat_cylinder_01_coulomb_negative;
+    out->theta_hat_cylinder_01_viscous_positive = p->cylinder_01.friction[2];
+    probe += out->theta_hat_cylinder_01_viscous_positive - out->theta_hat_cylinder_01_viscous_positive;
+    out->theta_hat_cylinder_01_viscous_negative = p->cylinder_01.friction[3];
+    probe += out->theta_hat_cylinder_01_viscous_negative - out->theta_hat_cylinder_01_viscous_negative;
+  }
+  if (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_01_inverse_bulk_modulus = s->buffers.cylinder_01.cylinder_next[0];
+    out->theta_hat_cylinder_01_area_a = s->buffers.cylinder_01.cylinder_next[1];
+    out->theta_hat_cylinder_01_area_b = s->buffers.cylinder_01.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_inverse_bulk_modulus = p->cylinder_01.cylinder[0];
+    probe += out->theta_hat_cylinder_01_inverse_bulk_modulus - out->theta_hat_cylinder_01_inverse_bulk_modulus;
+    out->theta_hat_cylinder_01_area_a = p->cylinder_01.cylinder[1];
+    probe += out->theta_hat_cylinder_01_area_a - out->theta_hat_cylinder_01_area_a;
+    out->theta_hat_cylinder_01_area_b = p->cylinder_01.cylinder[2];
+    probe += out->theta_hat_cylinder_01_area_b - out->theta_hat_cylinder_01_area_b;
+  }
+  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_01_c_p1 = s->buffers.cylinder_01.valve_coefficients_next[0];
+    out->theta_hat_cylinder_01_c_n1 = s->buffers.cylinder_01.valve_coefficients_next[1];
+    out->theta_hat_cylinder_01_c_p2 = s->buffers.cylinder_01.valve_coefficients_next[2];
+    out->theta_hat_cylinder_01_c_n2 = s->buffers.cylinder_01.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_01_c_p1 = p->cylinder_01.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_01_c_p1 - out->theta_hat_cylinder_01_c_p1;
+    out->theta_hat_cylinder_01_c_n1 = p->cylinder_01.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_01_c_n1 - out->theta_hat_cylinder_01_c_n1;
+    out->theta_hat_cylinder_01_c_p2 = p->cylinder_01.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_01_c_p2 - out->theta_hat_cylinder_01_c_p2;
+    out->theta_hat_cylinder_01_c_n2 = p->cylinder_01.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_01_c_n2 - out->theta_hat_cylinder_01_c_n2;
+  }
+  out->u_cylinder_02 = s->buffers.cylinder_02.u;
+  out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
+  out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
+  if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_02_coulomb_positive = s->buffers.cylinder_02.friction_next[0];
+    out->theta_hat_cylinder_02_coulomb_negative = s->buffers.cylinder_02.friction_next[1];
+    out->theta_hat_cylinder_02_viscous_positive = s->buffers.cylinder_02.friction_next[2];
+    out->theta_hat_cylinder_02_viscous_negative = s->buffers.cylinder_02.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_coulomb_positive = p->cylinder_02.friction[0];
+    probe += out->theta_hat_cylinder_02_coulomb_positive - out->theta_hat_cylinder_02_coulomb_positive;
+    out->theta_hat_cylinder_02_coulomb_negative = p->cylinder_02.friction[1];
+    probe += out->theta_hat_cylinder_02_coulomb_negative - out->theta_hat_cylinder_02_coulomb_negative;
+    out->theta_hat_cylinder_02_viscous_positive = p->cylinder_02.friction[2];
+    probe += out->theta_hat_cylinder_02_viscous_positive - out->theta_hat_cylinder_02_viscous_positive;
+    out->theta_hat_cylinder_02_viscous_negative = p->cylinder_02.friction[3];
+    probe += out->theta_hat_cylinder_02_viscous_negative - out->theta_hat_cylinder_02_viscous_negative;
+  }
+  if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_02_inverse_bulk_modulus = s->buffers.cylinder_02.cylinder_next[0];
+    out->theta_hat_cylinder_02_area_a = s->buffers.cylinder_02.cylinder_next[1];
+    out->theta_hat_cylinder_02_area_b = s->buffers.cylinder_02.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_inverse_bulk_modulus = p->cylinder_02.cylinder[0];
+    probe += out->theta_hat_cylinder_02_inverse_bulk_modulus - out->theta_hat_cylinder_02_inverse_bulk_modulus;
+    out->theta_hat_cylinder_02_area_a = p->cylinder_02.cylinder[1];
+    probe += out->theta_hat_cylinder_02_area_a - out->theta_hat_cylinder_02_area_a;
+    out->theta_hat_cylinder_02_area_b = p->cylinder_02.cylinder[2];
+    probe += out->theta_hat_cylinder_02_area_b - out->theta_hat_cylinder_02_area_b;
+  }
+  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_02_c_p1 = s->buffers.cylinder_02.valve_coefficients_next[0];
+    out->theta_hat_cylinder_02_c_n1 = s->buffers.cylinder_02.valve_coefficients_next[1];
+    out->theta_hat_cylinder_02_c_p2 = s->buffers.cylinder_02.valve_coefficients_next[2];
+    out->theta_hat_cylinder_02_c_n2 = s->buffers.cylinder_02.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_02_c_p1 = p->cylinder_02.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_02_c_p1 - out->theta_hat_cylinder_02_c_p1;
+    out->theta_hat_cylinder_02_c_n1 = p->cylinder_02.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_02_c_n1 - out->theta_hat_cylinder_02_c_n1;
+    out->theta_hat_cylinder_02_c_p2 = p->cylinder_02.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_02_c_p2 - out->theta_hat_cylinder_02_c_p2;
+    out->theta_hat_cylinder_02_c_n2 = p->cylinder_02.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_02_c_n2 - out->theta_hat_cylinder_02_c_n2;
+  }
+  out->u_cylinder_03 = s->buffers.cylinder_03.u;
+  out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
+  out->f_p_cylinder_03 = s->buffers.cylinder_03.f_p;
+  if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_03_coulomb_positive = s->buffers.cylinder_03.friction_next[0];
+    out->theta_hat_cylinder_03_coulomb_negative = s->buffers.cylinder_03.friction_next[1];
+    out->theta_hat_cylinder_03_viscous_positive = s->buffers.cylinder_03.friction_next[2];
+    out->theta_hat_cylinder_03_viscous_negative = s->buffers.cylinder_03.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_coulomb_positive = p->cylinder_03.friction[0];
+    probe += out->theta_hat_cylinder_03_coulomb_positive - out->theta_hat_cylinder_03_coulomb_positive;
+    out->theta_hat_cylinder_03_coulomb_negative = p->cylinder_03.friction[1];
+    probe += out->theta_hat_cylinder_03_coulomb_negative - out->theta_hat_cylinder_03_coulomb_negative;
+    out->theta_hat_cylinder_03_viscous_positive = p->cylinder_03.friction[2];
+    probe += out->theta_hat_cylinder_03_viscous_positive - out->theta_hat_cylinder_03_viscous_positive;
+    out->theta_hat_cylinder_03_viscous_negative = p->cylinder_03.friction[3];
+    probe += out->theta_hat_cylinder_03_viscous_negative - out->theta_hat_cylinder_03_viscous_negative;
+  }
+  if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_03_inverse_bulk_modulus = s->buffers.cylinder_03.cylinder_next[0];
+    out->theta_hat_cylinder_03_area_a = s->buffers.cylinder_03.cylinder_next[1];
+    out->theta_hat_cylinder_03_area_b = s->buffers.cylinder_03.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_inverse_bulk_modulus = p->cylinder_03.cylinder[0];
+    probe += out->theta_hat_cylinder_03_inverse_bulk_modulus - out->theta_hat_cylinder_03_inverse_bulk_modulus;
+    out->theta_hat_cylinder_03_area_a = p->cylinder_03.cylinder[1];
+    probe += out->theta_hat_cylinder_03_area_a - out->theta_hat_cylinder_03_area_a;
+    out->theta_hat_cylinder_03_area_b = p->cylinder_03.cylinder[2];
+    probe += out->theta_hat_cylinder_03_area_b - out->theta_hat_cylinder_03_area_b;
+  }
+  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_03_c_p1 = s->buffers.cylinder_03.valve_coefficients_next[0];
+    out->theta_hat_cylinder_03_c_n1 = s->buffers.cylinder_03.valve_coefficients_next[1];
+    out->theta_hat_cylinder_03_c_p2 = s->buffers.cylinder_03.valve_coefficients_next[2];
+    out->theta_hat_cylinder_03_c_n2 = s->buffers.cylinder_03.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_03_c_p1 = p->cylinder_03.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_03_c_p1 - out->theta_hat_cylinder_03_c_p1;
+    out->theta_hat_cylinder_03_c_n1 = p->cylinder_03.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_03_c_n1 - out->theta_hat_cylinder_03_c_n1;
+    out->theta_hat_cylinder_03_c_p2 = p->cylinder_03.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_03_c_p2 - out->theta_hat_cylinder_03_c_p2;
+    out->theta_hat_cylinder_03_c_n2 = p->cylinder_03.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_03_c_n2 - out->theta_hat_cylinder_03_c_n2;
+  }
+  out->u_cylinder_04 = s->buffers.cylinder_04.u;
+  out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
+  out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
+  if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_04_coulomb_positive = s->buffers.cylinder_04.friction_next[0];
+    out->theta_hat_cylinder_04_coulomb_negative = s->buffers.cylinder_04.friction_next[1];
+    out->theta_hat_cylinder_04_viscous_positive = s->buffers.cylinder_04.friction_next[2];
+    out->theta_hat_cylinder_04_viscous_negative = s->buffers.cylinder_04.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_coulomb_positive = p->cylinder_04.friction[0];
+    probe += out->theta_hat_cylinder_04_coulomb_positive - out->theta_hat_cylinder_04_coulomb_positive;
+    out->theta_hat_cylinder_04_coulomb_negative = p->cylinder_04.friction[1];
+    probe += out->theta_hat_cylinder_04_coulomb_negative - out->theta_hat_cylinder_04_coulomb_negative;
+    out->theta_hat_cylinder_04_viscous_positive = p->cylinder_04.friction[2];
+    probe += out->theta_hat_cylinder_04_viscous_positive - out->theta_hat_cylinder_04_viscous_positive;
+    out->theta_hat_cylinder_04_viscous_negative = p->cylinder_04.friction[3];
+    probe += out->theta_hat_cylinder_04_viscous_negative - out->theta_hat_cylinder_04_viscous_negative;
+  }
+  if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_04_inverse_bulk_modulus = s->buffers.cylinder_04.cylinder_next[0];
+    out->theta_hat_cylinder_04_area_a = s->buffers.cylinder_04.cylinder_next[1];
+    out->theta_hat_cylinder_04_area_b = s->buffers.cylinder_04.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_inverse_bulk_modulus = p->cylinder_04.cylinder[0];
+    probe += out->theta_hat_cylinder_04_inverse_bulk_modulus - out->theta_hat_cylinder_04_inverse_bulk_modulus;
+    out->theta_hat_cylinder_04_area_a = p->cylinder_04.cylinder[1];
+    probe += out->theta_hat_cylinder_04_area_a - out->theta_hat_cylinder_04_area_a;
+    out->theta_hat_cylinder_04_area_b = p->cylinder_04.cylinder[2];
+    probe += out->theta_hat_cylinder_04_area_b - out->theta_hat_cylinder_04_area_b;
+  }
+  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_04_c_p1 = s->buffers.cylinder_04.valve_coefficients_next[0];
+    out->theta_hat_cylinder_04_c_n1 = s->buffers.cylinder_04.valve_coefficients_next[1];
+    out->theta_hat_cylinder_04_c_p2 = s->buffers.cylinder_04.valve_coefficients_next[2];
+    out->theta_hat_cylinder_04_c_n2 = s->buffers.cylinder_04.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_04_c_p1 = p->cylinder_04.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_04_c_p1 - out->theta_hat_cylinder_04_c_p1;
+    out->theta_hat_cylinder_04_c_n1 = p->cylinder_04.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_04_c_n1 - out->theta_hat_cylinder_04_c_n1;
+    out->theta_hat_cylinder_04_c_p2 = p->cylinder_04.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_04_c_p2 - out->theta_hat_cylinder_04_c_p2;
+    out->theta_hat_cylinder_04_c_n2 = p->cylinder_04.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_04_c_n2 - out->theta_hat_cylinder_04_c_n2;
+  }
+  out->u_cylinder_05 = s->buffers.cylinder_05.u;
+  out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
+  out->f_p_cylinder_05 = s->buffers.cylinder_05.f_p;
+  if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_05_coulomb_positive = s->buffers.cylinder_05.friction_next[0];
+    out->theta_hat_cylinder_05_coulomb_negative = s->buffers.cylinder_05.friction_next[1];
+    out->theta_hat_cylinder_05_viscous_positive = s->buffers.cylinder_05.friction_next[2];
+    out->theta_hat_cylinder_05_viscous_negative = s->buffers.cylinder_05.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_coulomb_positive = p->cylinder_05.friction[0];
+    probe += out->theta_hat_cylinder_05_coulomb_positive - out->theta_hat_cylinder_05_coulomb_positive;
+    out->theta_hat_cylinder_05_coulomb_negative = p->cylinder_05.friction[1];
+    probe += out->theta_hat_cylinder_05_coulomb_negative - out->theta_hat_cylinder_05_coulomb_negative;
+    out->theta_hat_cylinder_05_viscous_positive = p->cylinder_05.friction[2];
+    probe += out->theta_hat_cylinder_05_viscous_positive - out->theta_hat_cylinder_05_viscous_positive;
+    out->theta_hat_cylinder_05_viscous_negative = p->cylinder_05.friction[3];
+    probe += out->theta_hat_cylinder_05_viscous_negative - out->theta_hat_cylinder_05_viscous_negative;
+  }
+  if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_05_inverse_bulk_modulus = s->buffers.cylinder_05.cylinder_next[0];
+    out->theta_hat_cylinder_05_area_a = s->buffers.cylinder_05.cylinder_next[1];
+    out->theta_hat_cylinder_05_area_b = s->buffers.cylinder_05.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_inverse_bulk_modulus = p->cylinder_05.cylinder[0];
+    probe += out->theta_hat_cylinder_05_inverse_bulk_modulus - out->theta_hat_cylinder_05_inverse_bulk_modulus;
+    out->theta_hat_cylinder_05_area_a = p->cylinder_05.cylinder[1];
+    probe += out->theta_hat_cylinder_05_area_a - out->theta_hat_cylinder_05_area_a;
+    out->theta_hat_cylinder_05_area_b = p->cylinder_05.cylinder[2];
+    probe += out->theta_hat_cylinder_05_area_b - out->theta_hat_cylinder_05_area_b;
+  }
+  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_05_c_p1 = s->buffers.cylinder_05.valve_coefficients_next[0];
+    out->theta_hat_cylinder_05_c_n1 = s->buffers.cylinder_05.valve_coefficients_next[1];
+    out->theta_hat_cylinder_05_c_p2 = s->buffers.cylinder_05.valve_coefficients_next[2];
+    out->theta_hat_cylinder_05_c_n2 = s->buffers.cylinder_05.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_05_c_p1 = p->cylinder_05.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_05_c_p1 - out->theta_hat_cylinder_05_c_p1;
+    out->theta_hat_cylinder_05_c_n1 = p->cylinder_05.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_05_c_n1 - out->theta_hat_cylinder_05_c_n1;
+    out->theta_hat_cylinder_05_c_p2 = p->cylinder_05.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_05_c_p2 - out->theta_hat_cylinder_05_c_p2;
+    out->theta_hat_cylinder_05_c_n2 = p->cylinder_05.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_05_c_n2 - out->theta_hat_cylinder_05_c_n2;
+  }
+  out->u_cylinder_06 = s->buffers.cylinder_06.u;
+  out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
+  out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
+  if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_06_coulomb_positive = s->buffers.cylinder_06.friction_next[0];
+    out->theta_hat_cylinder_06_coulomb_negative = s->buffers.cylinder_06.friction_next[1];
+    out->theta_hat_cylinder_06_viscous_positive = s->buffers.cylinder_06.friction_next[2];
+    out->theta_hat_cylinder_06_viscous_negative = s->buffers.cylinder_06.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_coulomb_positive = p->cylinder_06.friction[0];
+    probe += out->theta_hat_cylinder_06_coulomb_positive - out->theta_hat_cylinder_06_coulomb_positive;
+    out->theta_hat_cylinder_06_coulomb_negative = p->cylinder_06.friction[1];
+    probe += out->theta_hat_cylinder_06_coulomb_negative - out->theta_hat_cylinder_06_coulomb_negative;
+    out->theta_hat_cylinder_06_viscous_positive = p->cylinder_06.friction[2];
+    probe += out->theta_hat_cylinder_06_viscous_positive - out->theta_hat_cylinder_06_viscous_positive;
+    out->theta_hat_cylinder_06_viscous_negative = p->cylinder_06.friction[3];
+    probe += out->theta_hat_cylinder_06_viscous_negative - out->theta_hat_cylinder_06_viscous_negative;
+  }
+  if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_06_inverse_bulk_modulus = s->buffers.cylinder_06.cylinder_next[0];
+    out->theta_hat_cylinder_06_area_a = s->buffers.cylinder_06.cylinder_next[1];
+    out->theta_hat_cylinder_06_area_b = s->buffers.cylinder_06.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_inverse_bulk_modulus = p->cylinder_06.cylinder[0];
+    probe += out->theta_hat_cylinder_06_inverse_bulk_modulus - out->theta_hat_cylinder_06_inverse_bulk_modulus;
+    out->theta_hat_cylinder_06_area_a = p->cylinder_06.cylinder[1];
+    probe += out->theta_hat_cylinder_06_area_a - out->theta_hat_cylinder_06_area_a;
+    out->theta_hat_cylinder_06_area_b = p->cylinder_06.cylinder[2];
+    probe += out->theta_hat_cylinder_06_area_b - out->theta_hat_cylinder_06_area_b;
+  }
+  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_06_c_p1 = s->buffers.cylinder_06.valve_coefficients_next[0];
+    out->theta_hat_cylinder_06_c_n1 = s->buffers.cylinder_06.valve_coefficients_next[1];
+    out->theta_hat_cylinder_06_c_p2 = s->buffers.cylinder_06.valve_coefficients_next[2];
+    out->theta_hat_cylinder_06_c_n2 = s->buffers.cylinder_06.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_06_c_p1 = p->cylinder_06.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_06_c_p1 - out->theta_hat_cylinder_06_c_p1;
+    out->theta_hat_cylinder_06_c_n1 = p->cylinder_06.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_06_c_n1 - out->theta_hat_cylinder_06_c_n1;
+    out->theta_hat_cylinder_06_c_p2 = p->cylinder_06.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_06_c_p2 - out->theta_hat_cylinder_06_c_p2;
+    out->theta_hat_cylinder_06_c_n2 = p->cylinder_06.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_06_c_n2 - out->theta_hat_cylinder_06_c_n2;
+  }
+  out->u_cylinder_07 = s->buffers.cylinder_07.u;
+  out->f_pr_cylinder_07 = s->buffers.cylinder_07.f_pr;
+  out->f_p_cylinder_07 = s->buffers.cylinder_07.f_p;
+  if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_07_coulomb_positive = s->buffers.cylinder_07.friction_next[0];
+    out->theta_hat_cylinder_07_coulomb_negative = s->buffers.cylinder_07.friction_next[1];
+    out->theta_hat_cylinder_07_viscous_positive = s->buffers.cylinder_07.friction_next[2];
+    out->theta_hat_cylinder_07_viscous_negative = s->buffers.cylinder_07.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_07_coulomb_positive = p->cylinder_07.friction[0];
+    probe += out->theta_hat_cylinder_07_coulomb_positive - out->theta_hat_cylinder_07_coulomb_positive;
+    out->theta_hat_cylinder_07_coulomb_negative = p->cylinder_07.friction[1];
+    probe += out->theta_hat_cylinder_07_coulomb_negative - out->theta_hat_cylinder_07_coulomb_negative;
+    out->theta_hat_cylinder_07_viscous_positive = p->cylinder_07.friction[2];
+    probe += out->theta_hat_cylinder_07_viscous_positive - out->theta_hat_cylinder_07_viscous_positive;
+    out->theta_hat_cylinder_07_viscous_negative = p->cylinder_07.friction[3];
+    probe += out->theta_hat_cylinder_07_viscous_negative - out->theta_hat_cylinder_07_viscous_negative;
+  }
+  if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_07_inverse_bulk_modulus = s->buffers.cylinder_07.cylinder_next[0];
+    out->theta_hat_cylinder_07_area_a = s->buffers.cylinder_07.cylinder_next[1];
+    out->theta_hat_cylinder_07_area_b = s->buffers.cylinder_07.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_07_inverse_bulk_modulus = p->cylinder_07.cylinder[0];
+    probe += out->theta_hat_cylinder_07_inverse_bulk_modulus - out->theta_hat_cylinder_07_inverse_bulk_modulus;
+    out->theta_hat_cylinder_07_area_a = p->cylinder_07.cylinder[1];
+    probe += out->theta_hat_cylinder_07_area_a - out->theta_hat_cylinder_07_area_a;
+    out->theta_hat_cylinder_07_area_b = p->cylinder_07.cylinder[2];
+    probe += out->theta_hat_cylinder_07_area_b - out->theta_hat_cylinder_07_area_b;
+  }
+  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_07_c_p1 = s->buffers.cylinder_07.valve_coefficients_next[0];
+    out->theta_hat_cylinder_07_c_n1 = s->buffers.cylinder_07.valve_coefficients_next[1];
+    out->theta_hat_cylinder_07_c_p2 = s->buffers.cylinder_07.valve_coefficients_next[2];
+    out->theta_hat_cylinder_07_c_n2 = s->buffers.cylinder_07.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_07_c_p1 = p->cylinder_07.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_07_c_p1 - out->theta_hat_cylinder_07_c_p1;
+    out->theta_hat_cylinder_07_c_n1 = p->cylinder_07.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_07_c_n1 - out->theta_hat_cylinder_07_c_n1;
+    out->theta_hat_cylinder_07_c_p2 = p->cylinder_07.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_07_c_p2 - out->theta_hat_cylinder_07_c_p2;
+    out->theta_hat_cylinder_07_c_n2 = p->cylinder_07.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_07_c_n2 - out->theta_hat_cylinder_07_c_n2;
+  }
+  out->u_cylinder_08 = s->buffers.cylinder_08.u;
+  out->f_pr_cylinder_08 = s->buffers.cylinder_08.f_pr;
+  out->f_p_cylinder_08 = s->buffers.cylinder_08.f_p;
+  if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_08_coulomb_positive = s->buffers.cylinder_08.friction_next[0];
+    out->theta_hat_cylinder_08_coulomb_negative = s->buffers.cylinder_08.friction_next[1];
+    out->theta_hat_cylinder_08_viscous_positive = s->buffers.cylinder_08.friction_next[2];
+    out->theta_hat_cylinder_08_viscous_negative = s->buffers.cylinder_08.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_08_coulomb_positive = p->cylinder_08.friction[0];
+    probe += out->theta_hat_cylinder_08_coulomb_positive - out->theta_hat_cylinder_08_coulomb_positive;
+    out->theta_hat_cylinder_08_coulomb_negative = p->cylinder_08.friction[1];
+    probe += out->theta_hat_cylinder_08_coulomb_negative - out->theta_hat_cylinder_08_coulomb_negative;
+    out->theta_hat_cylinder_08_viscous_positive = p->cylinder_08.friction[2];
+    probe += out->theta_hat_cylinder_08_viscous_positive - out->theta_hat_cylinder_08_viscous_positive;
+    out->theta_hat_cylinder_08_viscous_negative = p->cylinder_08.friction[3];
+    probe += out->theta_hat_cylinder_08_viscous_negative - out->theta_hat_cylinder_08_viscous_negative;
+  }
+  if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_08_inverse_bulk_modulus = s->buffers.cylinder_08.cylinder_next[0];
+    out->theta_hat_cylinder_08_area_a = s->buffers.cylinder_08.cylinder_next[1];
+    out->theta_hat_cylinder_08_area_b = s->buffers.cylinder_08.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_08_inverse_bulk_modulus = p->cylinder_08.cylinder[0];
+    probe += out->theta_hat_cylinder_08_inverse_bulk_modulus - out->theta_hat_cylinder_08_inverse_bulk_modulus;
+    out->theta_hat_cylinder_08_area_a = p->cylinder_08.cylinder[1];
+    probe += out->theta_hat_cylinder_08_area_a - out->theta_hat_cylinder_08_area_a;
+    out->theta_hat_cylinder_08_area_b = p->cylinder_08.cylinder[2];
+    probe += out->theta_hat_cylinder_08_area_b - out->theta_hat_cylinder_08_area_b;
+  }
+  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_08_c_p1 = s->buffers.cylinder_08.valve_coefficients_next[0];
+    out->theta_hat_cylinder_08_c_n1 = s->buffers.cylinder_08.valve_coefficients_next[1];
+    out->theta_hat_cylinder_08_c_p2 = s->buffers.cylinder_08.valve_coefficients_next[2];
+    out->theta_hat_cylinder_08_c_n2 = s->buffers.cylinder_08.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_08_c_p1 = p->cylinder_08.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_08_c_p1 - out->theta_hat_cylinder_08_c_p1;
+    out->theta_hat_cylinder_08_c_n1 = p->cylinder_08.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_08_c_n1 - out->theta_hat_cylinder_08_c_n1;
+    out->theta_hat_cylinder_08_c_p2 = p->cylinder_08.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_08_c_p2 - out->theta_hat_cylinder_08_c_p2;
+    out->theta_hat_cylinder_08_c_n2 = p->cylinder_08.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_08_c_n2 - out->theta_hat_cylinder_08_c_n2;
+  }
+  out->u_cylinder_09 = s->buffers.cylinder_09.u;
+  out->f_pr_cylinder_09 = s->buffers.cylinder_09.f_pr;
+  out->f_p_cylinder_09 = s->buffers.cylinder_09.f_p;
+  if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_09_coulomb_positive = s->buffers.cylinder_09.friction_next[0];
+    out->theta_hat_cylinder_09_coulomb_negative = s->buffers.cylinder_09.friction_next[1];
+    out->theta_hat_cylinder_09_viscous_positive = s->buffers.cylinder_09.friction_next[2];
+    out->theta_hat_cylinder_09_viscous_negative = s->buffers.cylinder_09.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_09_coulomb_positive = p->cylinder_09.friction[0];
+    probe += out->theta_hat_cylinder_09_coulomb_positive - out->theta_hat_cylinder_09_coulomb_positive;
+    out->theta_hat_cylinder_09_coulomb_negative = p->cylinder_09.friction[1];
+    probe += out->theta_hat_cylinder_09_coulomb_negative - out->theta_hat_cylinder_09_coulomb_negative;
+    out->theta_hat_cylinder_09_viscous_positive = p->cylinder_09.friction[2];
+    probe += out->theta_hat_cylinder_09_viscous_positive - out->theta_hat_cylinder_09_viscous_positive;
+    out->theta_hat_cylinder_09_viscous_negative = p->cylinder_09.friction[3];
+    probe += out->theta_hat_cylinder_09_viscous_negative - out->theta_hat_cylinder_09_viscous_negative;
+  }
+  if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_09_inverse_bulk_modulus = s->buffers.cylinder_09.cylinder_next[0];
+    out->theta_hat_cylinder_09_area_a = s->buffers.cylinder_09.cylinder_next[1];
+    out->theta_hat_cylinder_09_area_b = s->buffers.cylinder_09.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_09_inverse_bulk_modulus = p->cylinder_09.cylinder[0];
+    probe += out->theta_hat_cylinder_09_inverse_bulk_modulus - out->theta_hat_cylinder_09_inverse_bulk_modulus;
+    out->theta_hat_cylinder_09_area_a = p->cylinder_09.cylinder[1];
+    probe += out->theta_hat_cylinder_09_area_a - out->theta_hat_cylinder_09_area_a;
+    out->theta_hat_cylinder_09_area_b = p->cylinder_09.cylinder[2];
+    probe += out->theta_hat_cylinder_09_area_b - out->theta_hat_cylinder_09_area_b;
+  }
+  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_09_c_p1 = s->buffers.cylinder_09.valve_coefficients_next[0];
+    out->theta_hat_cylinder_09_c_n1 = s->buffers.cylinder_09.valve_coefficients_next[1];
+    out->theta_hat_cylinder_09_c_p2 = s->buffers.cylinder_09.valve_coefficients_next[2];
+    out->theta_hat_cylinder_09_c_n2 = s->buffers.cylinder_09.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_09_c_p1 = p->cylinder_09.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_09_c_p1 - out->theta_hat_cylinder_09_c_p1;
+    out->theta_hat_cylinder_09_c_n1 = p->cylinder_09.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_09_c_n1 - out->theta_hat_cylinder_09_c_n1;
+    out->theta_hat_cylinder_09_c_p2 = p->cylinder_09.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_09_c_p2 - out->theta_hat_cylinder_09_c_p2;
+    out->theta_hat_cylinder_09_c_n2 = p->cylinder_09.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_09_c_n2 - out->theta_hat_cylinder_09_c_n2;
+  }
+  out->u_cylinder_10 = s->buffers.cylinder_10.u;
+  out->f_pr_cylinder_10 = s->buffers.cylinder_10.f_pr;
+  out->f_p_cylinder_10 = s->buffers.cylinder_10.f_p;
+  if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_10_coulomb_positive = s->buffers.cylinder_10.friction_next[0];
+    out->theta_hat_cylinder_10_coulomb_negative = s->buffers.cylinder_10.friction_next[1];
+    out->theta_hat_cylinder_10_viscous_positive = s->buffers.cylinder_10.friction_next[2];
+    out->theta_hat_cylinder_10_viscous_negative = s->buffers.cylinder_10.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_10_coulomb_positive = p->cylinder_10.friction[0];
+    probe += out->theta_hat_cylinder_10_coulomb_positive - out->theta_hat_cylinder_10_coulomb_positive;
+    out->theta_hat_cylinder_10_coulomb_negative = p->cylinder_10.friction[1];
+    probe += out->theta_hat_cylinder_10_coulomb_negative - out->theta_hat_cylinder_10_coulomb_negative;
+    out->theta_hat_cylinder_10_viscous_positive = p->cylinder_10.friction[2];
+    probe += out->theta_hat_cylinder_10_viscous_positive - out->theta_hat_cylinder_10_viscous_positive;
+    out->theta_hat_cylinder_10_viscous_negative = p->cylinder_10.friction[3];
+    probe += out->theta_hat_cylinder_10_viscous_negative - out->theta_hat_cylinder_10_viscous_negative;
+  }
+  if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_10_inverse_bulk_modulus = s->buffers.cylinder_10.cylinder_next[0];
+    out->theta_hat_cylinder_10_area_a = s->buffers.cylinder_10.cylinder_next[1];
+    out->theta_hat_cylinder_10_area_b = s->buffers.cylinder_10.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_10_inverse_bulk_modulus = p->cylinder_10.cylinder[0];
+    probe += out->theta_hat_cylinder_10_inverse_bulk_modulus - out->theta_hat_cylinder_10_inverse_bulk_modulus;
+    out->theta_hat_cylinder_10_area_a = p->cylinder_10.cylinder[1];
+    probe += out->theta_hat_cylinder_10_area_a - out->theta_hat_cylinder_10_area_a;
+    out->theta_hat_cylinder_10_area_b = p->cylinder_10.cylinder[2];
+    probe += out->theta_hat_cylinder_10_area_b - out->theta_hat_cylinder_10_area_b;
+  }
+  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_10_c_p1 = s->buffers.cylinder_10.valve_coefficients_next[0];
+    out->theta_hat_cylinder_10_c_n1 = s->buffers.cylinder_10.valve_coefficients_next[1];
+    out->theta_hat_cylinder_10_c_p2 = s->buffers.cylinder_10.valve_coefficients_next[2];
+    out->theta_hat_cylinder_10_c_n2 = s->buffers.cylinder_10.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_10_c_p1 = p->cylinder_10.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_10_c_p1 - out->theta_hat_cylinder_10_c_p1;
+    out->theta_hat_cylinder_10_c_n1 = p->cylinder_10.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_10_c_n1 - out->theta_hat_cylinder_10_c_n1;
+    out->theta_hat_cylinder_10_c_p2 = p->cylinder_10.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_10_c_p2 - out->theta_hat_cylinder_10_c_p2;
+    out->theta_hat_cylinder_10_c_n2 = p->cylinder_10.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_10_c_n2 - out->theta_hat_cylinder_10_c_n2;
+  }
+  out->u_cylinder_11 = s->buffers.cylinder_11.u;
+  out->f_pr_cylinder_11 = s->buffers.cylinder_11.f_pr;
+  out->f_p_cylinder_11 = s->buffers.cylinder_11.f_p;
+  if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_11_coulomb_positive = s->buffers.cylinder_11.friction_next[0];
+    out->theta_hat_cylinder_11_coulomb_negative = s->buffers.cylinder_11.friction_next[1];
+    out->theta_hat_cylinder_11_viscous_positive = s->buffers.cylinder_11.friction_next[2];
+    out->theta_hat_cylinder_11_viscous_negative = s->buffers.cylinder_11.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_11_coulomb_positive = p->cylinder_11.friction[0];
+    probe += out->theta_hat_cylinder_11_coulomb_positive - out->theta_hat_cylinder_11_coulomb_positive;
+    out->theta_hat_cylinder_11_coulomb_negative = p->cylinder_11.friction[1];
+    probe += out->theta_hat_cylinder_11_coulomb_negative - out->theta_hat_cylinder_11_coulomb_negative;
+    out->theta_hat_cylinder_11_viscous_positive = p->cylinder_11.friction[2];
+    probe += out->theta_hat_cylinder_11_viscous_positive - out->theta_hat_cylinder_11_viscous_positive;
+    out->theta_hat_cylinder_11_viscous_negative = p->cylinder_11.friction[3];
+    probe += out->theta_hat_cylinder_11_viscous_negative - out->theta_hat_cylinder_11_viscous_negative;
+  }
+  if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_11_inverse_bulk_modulus = s->buffers.cylinder_11.cylinder_next[0];
+    out->theta_hat_cylinder_11_area_a = s->buffers.cylinder_11.cylinder_next[1];
+    out->theta_hat_cylinder_11_area_b = s->buffers.cylinder_11.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_11_inverse_bulk_modulus = p->cylinder_11.cylinder[0];
+    probe += out->theta_hat_cylinder_11_inverse_bulk_modulus - out->theta_hat_cylinder_11_inverse_bulk_modulus;
+    out->theta_hat_cylinder_11_area_a = p->cylinder_11.cylinder[1];
+    probe += out->theta_hat_cylinder_11_area_a - out->theta_hat_cylinder_11_area_a;
+    out->theta_hat_cylinder_11_area_b = p->cylinder_11.cylinder[2];
+    probe += out->theta_hat_cylinder_11_area_b - out->theta_hat_cylinder_11_area_b;
+  }
+  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_11_c_p1 = s->buffers.cylinder_11.valve_coefficients_next[0];
+    out->theta_hat_cylinder_11_c_n1 = s->buffers.cylinder_11.valve_coefficients_next[1];
+    out->theta_hat_cylinder_11_c_p2 = s->buffers.cylinder_11.valve_coefficients_next[2];
+    out->theta_hat_cylinder_11_c_n2 = s->buffers.cylinder_11.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_11_c_p1 = p->cylinder_11.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_11_c_p1 - out->theta_hat_cylinder_11_c_p1;
+    out->theta_hat_cylinder_11_c_n1 = p->cylinder_11.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_11_c_n1 - out->theta_hat_cylinder_11_c_n1;
+    out->theta_hat_cylinder_11_c_p2 = p->cylinder_11.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_11_c_p2 - out->theta_hat_cylinder_11_c_p2;
+    out->theta_hat_cylinder_11_c_n2 = p->cylinder_11.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_11_c_n2 - out->theta_hat_cylinder_11_c_n2;
+  }
+  out->u_cylinder_12 = s->buffers.cylinder_12.u;
+  out->f_pr_cylinder_12 = s->buffers.cylinder_12.f_pr;
+  out->f_p_cylinder_12 = s->buffers.cylinder_12.f_p;
+  if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_12_coulomb_positive = s->buffers.cylinder_12.friction_next[0];
+    out->theta_hat_cylinder_12_coulomb_negative = s->buffers.cylinder_12.friction_next[1];
+    out->theta_hat_cylinder_12_viscous_positive = s->buffers.cylinder_12.friction_next[2];
+    out->theta_hat_cylinder_12_viscous_negative = s->buffers.cylinder_12.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_12_coulomb_positive = p->cylinder_12.friction[0];
+    probe += out->theta_hat_cylinder_12_coulomb_positive - out->theta_hat_cylinder_12_coulomb_positive;
+    out->theta_hat_cylinder_12_coulomb_negative = p->cylinder_12.friction[1];
+    probe += out->theta_hat_cylinder_12_coulomb_negative - out->theta_hat_cylinder_12_coulomb_negative;
+    out->theta_hat_cylinder_12_viscous_positive = p->cylinder_12.friction[2];
+    probe += out->theta_hat_cylinder_12_viscous_positive - out->theta_hat_cylinder_12_viscous_positive;
+    out->theta_hat_cylinder_12_viscous_negative = p->cylinder_12.friction[3];
+    probe += out->theta_hat_cylinder_12_viscous_negative - out->theta_hat_cylinder_12_viscous_negative;
+  }
+  if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_12_inverse_bulk_modulus = s->buffers.cylinder_12.cylinder_next[0];
+    out->theta_hat_cylinder_12_area_a = s->buffers.cylinder_12.cylinder_next[1];
+    out->theta_hat_cylinder_12_area_b = s->buffers.cylinder_12.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_12_inverse_bulk_modulus = p->cylinder_12.cylinder[0];
+    probe += out->theta_hat_cylinder_12_inverse_bulk_modulus - out->theta_hat_cylinder_12_inverse_bulk_modulus;
+    out->theta_hat_cylinder_12_area_a = p->cylinder_12.cylinder[1];
+    probe += out->theta_hat_cylinder_12_area_a - out->theta_hat_cylinder_12_area_a;
+    out->theta_hat_cylinder_12_area_b = p->cylinder_12.cylinder[2];
+    probe += out->theta_hat_cylinder_12_area_b - out->theta_hat_cylinder_12_area_b;
+  }
+  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_12_c_p1 = s->buffers.cylinder_12.valve_coefficients_next[0];
+    out->theta_hat_cylinder_12_c_n1 = s->buffers.cylinder_12.valve_coefficients_next[1];
+    out->theta_hat_cylinder_12_c_p2 = s->buffers.cylinder_12.valve_coefficients_next[2];
+    out->theta_hat_cylinder_12_c_n2 = s->buffers.cylinder_12.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_12_c_p1 = p->cylinder_12.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_12_c_p1 - out->theta_hat_cylinder_12_c_p1;
+    out->theta_hat_cylinder_12_c_n1 = p->cylinder_12.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_12_c_n1 - out->theta_hat_cylinder_12_c_n1;
+    out->theta_hat_cylinder_12_c_p2 = p->cylinder_12.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_12_c_p2 - out->theta_hat_cylinder_12_c_p2;
+    out->theta_hat_cylinder_12_c_n2 = p->cylinder_12.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_12_c_n2 - out->theta_hat_cylinder_12_c_n2;
+  }
+  out->u_cylinder_13 = s->buffers.cylinder_13.u;
+  out->f_pr_cylinder_13 = s->buffers.cylinder_13.f_pr;
+  out->f_p_cylinder_13 = s->buffers.cylinder_13.f_p;
+  if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_13_coulomb_positive = s->buffers.cylinder_13.friction_next[0];
+    out->theta_hat_cylinder_13_coulomb_negative = s->buffers.cylinder_13.friction_next[1];
+    out->theta_hat_cylinder_13_viscous_positive = s->buffers.cylinder_13.friction_next[2];
+    out->theta_hat_cylinder_13_viscous_negative = s->buffers.cylinder_13.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_13_coulomb_positive = p->cylinder_13.friction[0];
+    probe += out->theta_hat_cylinder_13_coulomb_positive - out->theta_hat_cylinder_13_coulomb_positive;
+    out->theta_hat_cylinder_13_coulomb_negative = p->cylinder_13.friction[1];
+    probe += out->theta_hat_cylinder_13_coulomb_negative - out->theta_hat_cylinder_13_coulomb_negative;
+    out->theta_hat_cylinder_13_viscous_positive = p->cylinder_13.friction[2];
+    probe += out->theta_hat_cylinder_13_viscous_positive - out->theta_hat_cylinder_13_viscous_positive;
+    out->theta_hat_cylinder_13_viscous_negative = p->cylinder_13.friction[3];
+    probe += out->theta_hat_cylinder_13_viscous_negative - out->theta_hat_cylinder_13_viscous_negative;
+  }
+  if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_13_inverse_bulk_modulus = s->buffers.cylinder_13.cylinder_next[0];
+    out->theta_hat_cylinder_13_area_a = s->buffers.cylinder_13.cylinder_next[1];
+    out->theta_hat_cylinder_13_area_b = s->buffers.cylinder_13.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_13_inverse_bulk_modulus = p->cylinder_13.cylinder[0];
+    probe += out->theta_hat_cylinder_13_inverse_bulk_modulus - out->theta_hat_cylinder_13_inverse_bulk_modulus;
+    out->theta_hat_cylinder_13_area_a = p->cylinder_13.cylinder[1];
+    probe += out->theta_hat_cylinder_13_area_a - out->theta_hat_cylinder_13_area_a;
+    out->theta_hat_cylinder_13_area_b = p->cylinder_13.cylinder[2];
+    probe += out->theta_hat_cylinder_13_area_b - out->theta_hat_cylinder_13_area_b;
+  }
+  if (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_13_c_p1 = s->buffers.cylinder_13.valve_coefficients_next[0];
+    out->theta_hat_cylinder_13_c_n1 = s->buffers.cylinder_13.valve_coefficients_next[1];
+    out->theta_hat_cylinder_13_c_p2 = s->buffers.cylinder_13.valve_coefficients_next[2];
+    out->theta_hat_cylinder_13_c_n2 = s->buffers.cylinder_13.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_13_c_p1 = p->cylinder_13.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_13_c_p1 - out->theta_hat_cylinder_13_c_p1;
+    out->theta_hat_cylinder_13_c_n1 = p->cylinder_13.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_13_c_n1 - out->theta_hat_cylinder_13_c_n1;
+    out->theta_hat_cylinder_13_c_p2 = p->cylinder_13.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_13_c_p2 - out->theta_hat_cylinder_13_c_p2;
+    out->theta_hat_cylinder_13_c_n2 = p->cylinder_13.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_13_c_n2 - out->theta_hat_cylinder_13_c_n2;
+  }
+  out->u_cylinder_14 = s->buffers.cylinder_14.u;
+  out->f_pr_cylinder_14 = s->buffers.cylinder_14.f_pr;
+  out->f_p_cylinder_14 = s->buffers.cylinder_14.f_p;
+  if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_14_coulomb_positive = s->buffers.cylinder_14.friction_next[0];
+    out->theta_hat_cylinder_14_coulomb_negative = s->buffers.cylinder_14.friction_next[1];
+    out->theta_hat_cylinder_14_viscous_positive = s->buffers.cylinder_14.friction_next[2];
+    out->theta_hat_cylinder_14_viscous_negative = s->buffers.cylinder_14.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_14_coulomb_positive = p->cylinder_14.friction[0];
+    probe += out->theta_hat_cylinder_14_coulomb_positive - out->theta_hat_cylinder_14_coulomb_positive;
+    out->theta_hat_cylinder_14_coulomb_negative = p->cylinder_14.friction[1];
+    probe += out->theta_hat_cylinder_14_coulomb_negative - out->theta_hat_cylinder_14_coulomb_negative;
+    out->theta_hat_cylinder_14_viscous_positive = p->cylinder_14.friction[2];
+    probe += out->theta_hat_cylinder_14_viscous_positive - out->theta_hat_cylinder_14_viscous_positive;
+    out->theta_hat_cylinder_14_viscous_negative = p->cylinder_14.friction[3];
+    probe += out->theta_hat_cylinder_14_viscous_negative - out->theta_hat_cylinder_14_viscous_negative;
+  }
+  if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_14_inverse_bulk_modulus = s->buffers.cylinder_14.cylinder_next[0];
+    out->theta_hat_cylinder_14_area_a = s->buffers.cylinder_14.cylinder_next[1];
+    out->theta_hat_cylinder_14_area_b = s->buffers.cylinder_14.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_14_inverse_bulk_modulus = p->cylinder_14.cylinder[0];
+    probe += out->theta_hat_cylinder_14_inverse_bulk_modulus - out->theta_hat_cylinder_14_inverse_bulk_modulus;
+    out->theta_hat_cylinder_14_area_a = p->cylinder_14.cylinder[1];
+    probe += out->theta_hat_cylinder_14_area_a - out->theta_hat_cylinder_14_area_a;
+    out->theta_hat_cylinder_14_area_b = p->cylinder_14.cylinder[2];
+    probe += out->theta_hat_cylinder_14_area_b - out->theta_hat_cylinder_14_area_b;
+  }
+  if (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_14_c_p1 = s->buffers.cylinder_14.valve_coefficients_next[0];
+    out->theta_hat_cylinder_14_c_n1 = s->buffers.cylinder_14.valve_coefficients_next[1];
+    out->theta_hat_cylinder_14_c_p2 = s->buffers.cylinder_14.valve_coefficients_next[2];
+    out->theta_hat_cylinder_14_c_n2 = s->buffers.cylinder_14.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_14_c_p1 = p->cylinder_14.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_14_c_p1 - out->theta_hat_cylinder_14_c_p1;
+    out->theta_hat_cylinder_14_c_n1 = p->cylinder_14.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_14_c_n1 - out->theta_hat_cylinder_14_c_n1;
+    out->theta_hat_cylinder_14_c_p2 = p->cylinder_14.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_14_c_p2 - out->theta_hat_cylinder_14_c_p2;
+    out->theta_hat_cylinder_14_c_n2 = p->cylinder_14.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_14_c_n2 - out->theta_hat_cylinder_14_c_n2;
+  }
+  out->u_cylinder_15 = s->buffers.cylinder_15.u;
+  out->f_pr_cylinder_15 = s->buffers.cylinder_15.f_pr;
+  out->f_p_cylinder_15 = s->buffers.cylinder_15.f_p;
+  if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_15_coulomb_positive = s->buffers.cylinder_15.friction_next[0];
+    out->theta_hat_cylinder_15_coulomb_negative = s->buffers.cylinder_15.friction_next[1];
+    out->theta_hat_cylinder_15_viscous_positive = s->buffers.cylinder_15.friction_next[2];
+    out->theta_hat_cylinder_15_viscous_negative = s->buffers.cylinder_15.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_15_coulomb_positive = p->cylinder_15.friction[0];
+    probe += out->theta_hat_cylinder_15_coulomb_positive - out->theta_hat_cylinder_15_coulomb_positive;
+    out->theta_hat_cylinder_15_coulomb_negative = p->cylinder_15.friction[1];
+    probe += out->theta_hat_cylinder_15_coulomb_negative - out->theta_hat_cylinder_15_coulomb_negative;
+    out->theta_hat_cylinder_15_viscous_positive = p->cylinder_15.friction[2];
+    probe += out->theta_hat_cylinder_15_viscous_positive - out->theta_hat_cylinder_15_viscous_positive;
+    out->theta_hat_cylinder_15_viscous_negative = p->cylinder_15.friction[3];
+    probe += out->theta_hat_cylinder_15_viscous_negative - out->theta_hat_cylinder_15_viscous_negative;
+  }
+  if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_15_inverse_bulk_modulus = s->buffers.cylinder_15.cylinder_next[0];
+    out->theta_hat_cylinder_15_area_a = s->buffers.cylinder_15.cylinder_next[1];
+    out->theta_hat_cylinder_15_area_b = s->buffers.cylinder_15.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_15_inverse_bulk_modulus = p->cylinder_15.cylinder[0];
+    probe += out->theta_hat_cylinder_15_inverse_bulk_modulus - out->theta_hat_cylinder_15_inverse_bulk_modulus;
+    out->theta_hat_cylinder_15_area_a = p->cylinder_15.cylinder[1];
+    probe += out->theta_hat_cylinder_15_area_a - out->theta_hat_cylinder_15_area_a;
+    out->theta_hat_cylinder_15_area_b = p->cylinder_15.cylinder[2];
+    probe += out->theta_hat_cylinder_15_area_b - out->theta_hat_cylinder_15_area_b;
+  }
+  if (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_15_c_p1 = s->buffers.cylinder_15.valve_coefficients_next[0];
+    out->theta_hat_cylinder_15_c_n1 = s->buffers.cylinder_15.valve_coefficients_next[1];
+    out->theta_hat_cylinder_15_c_p2 = s->buffers.cylinder_15.valve_coefficients_next[2];
+    out->theta_hat_cylinder_15_c_n2 = s->buffers.cylinder_15.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_15_c_p1 = p->cylinder_15.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_15_c_p1 - out->theta_hat_cylinder_15_c_p1;
+    out->theta_hat_cylinder_15_c_n1 = p->cylinder_15.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_15_c_n1 - out->theta_hat_cylinder_15_c_n1;
+    out->theta_hat_cylinder_15_c_p2 = p->cylinder_15.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_15_c_p2 - out->theta_hat_cylinder_15_c_p2;
+    out->theta_hat_cylinder_15_c_n2 = p->cylinder_15.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_15_c_n2 - out->theta_hat_cylinder_15_c_n2;
+  }
+  out->u_cylinder_16 = s->buffers.cylinder_16.u;
+  out->f_pr_cylinder_16 = s->buffers.cylinder_16.f_pr;
+  out->f_p_cylinder_16 = s->buffers.cylinder_16.f_p;
+  if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_16_coulomb_positive = s->buffers.cylinder_16.friction_next[0];
+    out->theta_hat_cylinder_16_coulomb_negative = s->buffers.cylinder_16.friction_next[1];
+    out->theta_hat_cylinder_16_viscous_positive = s->buffers.cylinder_16.friction_next[2];
+    out->theta_hat_cylinder_16_viscous_negative = s->buffers.cylinder_16.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_16_coulomb_positive = p->cylinder_16.friction[0];
+    probe += out->theta_hat_cylinder_16_coulomb_positive - out->theta_hat_cylinder_16_coulomb_positive;
+    out->theta_hat_cylinder_16_coulomb_negative = p->cylinder_16.friction[1];
+    probe += out->theta_hat_cylinder_16_coulomb_negative - out->theta_hat_cylinder_16_coulomb_negative;
+    out->theta_hat_cylinder_16_viscous_positive = p->cylinder_16.friction[2];
+    probe += out->theta_hat_cylinder_16_viscous_positive - out->theta_hat_cylinder_16_viscous_positive;
+    out->theta_hat_cylinder_16_viscous_negative = p->cylinder_16.friction[3];
+    probe += out->theta_hat_cylinder_16_viscous_negative - out->theta_hat_cylinder_16_viscous_negative;
+  }
+  if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_16_inverse_bulk_modulus = s->buffers.cylinder_16.cylinder_next[0];
+    out->theta_hat_cylinder_16_area_a = s->buffers.cylinder_16.cylinder_next[1];
+    out->theta_hat_cylinder_16_area_b = s->buffers.cylinder_16.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_16_inverse_bulk_modulus = p->cylinder_16.cylinder[0];
+    probe += out->theta_hat_cylinder_16_inverse_bulk_modulus - out->theta_hat_cylinder_16_inverse_bulk_modulus;
+    out->theta_hat_cylinder_16_area_a = p->cylinder_16.cylinder[1];
+    probe += out->theta_hat_cylinder_16_area_a - out->theta_hat_cylinder_16_area_a;
+    out->theta_hat_cylinder_16_area_b = p->cylinder_16.cylinder[2];
+    probe += out->theta_hat_cylinder_16_area_b - out->theta_hat_cylinder_16_area_b;
+  }
+  if (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_16_c_p1 = s->buffers.cylinder_16.valve_coefficients_next[0];
+    out->theta_hat_cylinder_16_c_n1 = s->buffers.cylinder_16.valve_coefficients_next[1];
+    out->theta_hat_cylinder_16_c_p2 = s->buffers.cylinder_16.valve_coefficients_next[2];
+    out->theta_hat_cylinder_16_c_n2 = s->buffers.cylinder_16.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_16_c_p1 = p->cylinder_16.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_16_c_p1 - out->theta_hat_cylinder_16_c_p1;
+    out->theta_hat_cylinder_16_c_n1 = p->cylinder_16.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_16_c_n1 - out->theta_hat_cylinder_16_c_n1;
+    out->theta_hat_cylinder_16_c_p2 = p->cylinder_16.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_16_c_p2 - out->theta_hat_cylinder_16_c_p2;
+    out->theta_hat_cylinder_16_c_n2 = p->cylinder_16.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_16_c_n2 - out->theta_hat_cylinder_16_c_n2;
+  }
+  out->u_cylinder_17 = s->buffers.cylinder_17.u;
+  out->f_pr_cylinder_17 = s->buffers.cylinder_17.f_pr;
+  out->f_p_cylinder_17 = s->buffers.cylinder_17.f_p;
+  if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_17_coulomb_positive = s->buffers.cylinder_17.friction_next[0];
+    out->theta_hat_cylinder_17_coulomb_negative = s->buffers.cylinder_17.friction_next[1];
+    out->theta_hat_cylinder_17_viscous_positive = s->buffers.cylinder_17.friction_next[2];
+    out->theta_hat_cylinder_17_viscous_negative = s->buffers.cylinder_17.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_17_coulomb_positive = p->cylinder_17.friction[0];
+    probe += out->theta_hat_cylinder_17_coulomb_positive - out->theta_hat_cylinder_17_coulomb_positive;
+    out->theta_hat_cylinder_17_coulomb_negative = p->cylinder_17.friction[1];
+    probe += out->theta_hat_cylinder_17_coulomb_negative - out->theta_hat_cylinder_17_coulomb_negative;
+    out->theta_hat_cylinder_17_viscous_positive = p->cylinder_17.friction[2];
+    probe += out->theta_hat_cylinder_17_viscous_positive - out->theta_hat_cylinder_17_viscous_positive;
+    out->theta_hat_cylinder_17_viscous_negative = p->cylinder_17.friction[3];
+    probe += out->theta_hat_cylinder_17_viscous_negative - out->theta_hat_cylinder_17_viscous_negative;
+  }
+  if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_17_inverse_bulk_modulus = s->buffers.cylinder_17.cylinder_next[0];
+    out->theta_hat_cylinder_17_area_a = s->buffers.cylinder_17.cylinder_next[1];
+    out->theta_hat_cylinder_17_area_b = s->buffers.cylinder_17.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_17_inverse_bulk_modulus = p->cylinder_17.cylinder[0];
+    probe += out->theta_hat_cylinder_17_inverse_bulk_modulus - out->theta_hat_cylinder_17_inverse_bulk_modulus;
+    out->theta_hat_cylinder_17_area_a = p->cylinder_17.cylinder[1];
+    probe += out->theta_hat_cylinder_17_area_a - out->theta_hat_cylinder_17_area_a;
+    out->theta_hat_cylinder_17_area_b = p->cylinder_17.cylinder[2];
+    probe += out->theta_hat_cylinder_17_area_b - out->theta_hat_cylinder_17_area_b;
+  }
+  if (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_17_c_p1 = s->buffers.cylinder_17.valve_coefficients_next[0];
+    out->theta_hat_cylinder_17_c_n1 = s->buffers.cylinder_17.valve_coefficients_next[1];
+    out->theta_hat_cylinder_17_c_p2 = s->buffers.cylinder_17.valve_coefficients_next[2];
+    out->theta_hat_cylinder_17_c_n2 = s->buffers.cylinder_17.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_17_c_p1 = p->cylinder_17.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_17_c_p1 - out->theta_hat_cylinder_17_c_p1;
+    out->theta_hat_cylinder_17_c_n1 = p->cylinder_17.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_17_c_n1 - out->theta_hat_cylinder_17_c_n1;
+    out->theta_hat_cylinder_17_c_p2 = p->cylinder_17.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_17_c_p2 - out->theta_hat_cylinder_17_c_p2;
+    out->theta_hat_cylinder_17_c_n2 = p->cylinder_17.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_17_c_n2 - out->theta_hat_cylinder_17_c_n2;
+  }
+  out->u_cylinder_18 = s->buffers.cylinder_18.u;
+  out->f_pr_cylinder_18 = s->buffers.cylinder_18.f_pr;
+  out->f_p_cylinder_18 = s->buffers.cylinder_18.f_p;
+  if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_18_coulomb_positive = s->buffers.cylinder_18.friction_next[0];
+    out->theta_hat_cylinder_18_coulomb_negative = s->buffers.cylinder_18.friction_next[1];
+    out->theta_hat_cylinder_18_viscous_positive = s->buffers.cylinder_18.friction_next[2];
+    out->theta_hat_cylinder_18_viscous_negative = s->buffers.cylinder_18.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_18_coulomb_positive = p->cylinder_18.friction[0];
+    probe += out->theta_hat_cylinder_18_coulomb_positive - out->theta_hat_cylinder_18_coulomb_positive;
+    out->theta_hat_cylinder_18_coulomb_negative = p->cylinder_18.friction[1];
+    probe += out->theta_hat_cylinder_18_coulomb_negative - out->theta_hat_cylinder_18_coulomb_negative;
+    out->theta_hat_cylinder_18_viscous_positive = p->cylinder_18.friction[2];
+    probe += out->theta_hat_cylinder_18_viscous_positive - out->theta_hat_cylinder_18_viscous_positive;
+    out->theta_hat_cylinder_18_viscous_negative = p->cylinder_18.friction[3];
+    probe += out->theta_hat_cylinder_18_viscous_negative - out->theta_hat_cylinder_18_viscous_negative;
+  }
+  if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_18_inverse_bulk_modulus = s->buffers.cylinder_18.cylinder_next[0];
+    out->theta_hat_cylinder_18_area_a = s->buffers.cylinder_18.cylinder_next[1];
+    out->theta_hat_cylinder_18_area_b = s->buffers.cylinder_18.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_18_inverse_bulk_modulus = p->cylinder_18.cylinder[0];
+    probe += out->theta_hat_cylinder_18_inverse_bulk_modulus - out->theta_hat_cylinder_18_inverse_bulk_modulus;
+    out->theta_hat_cylinder_18_area_a = p->cylinder_18.cylinder[1];
+    probe += out->theta_hat_cylinder_18_area_a - out->theta_hat_cylinder_18_area_a;
+    out->theta_hat_cylinder_18_area_b = p->cylinder_18.cylinder[2];
+    probe += out->theta_hat_cylinder_18_area_b - out->theta_hat_cylinder_18_area_b;
+  }
+  if (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_18_c_p1 = s->buffers.cylinder_18.valve_coefficients_next[0];
+    out->theta_hat_cylinder_18_c_n1 = s->buffers.cylinder_18.valve_coefficients_next[1];
+    out->theta_hat_cylinder_18_c_p2 = s->buffers.cylinder_18.valve_coefficients_next[2];
+    out->theta_hat_cylinder_18_c_n2 = s->buffers.cylinder_18.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_18_c_p1 = p->cylinder_18.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_18_c_p1 - out->theta_hat_cylinder_18_c_p1;
+    out->theta_hat_cylinder_18_c_n1 = p->cylinder_18.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_18_c_n1 - out->theta_hat_cylinder_18_c_n1;
+    out->theta_hat_cylinder_18_c_p2 = p->cylinder_18.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_18_c_p2 - out->theta_hat_cylinder_18_c_p2;
+    out->theta_hat_cylinder_18_c_n2 = p->cylinder_18.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_18_c_n2 - out->theta_hat_cylinder_18_c_n2;
+  }
+  out->u_cylinder_19 = s->buffers.cylinder_19.u;
+  out->f_pr_cylinder_19 = s->buffers.cylinder_19.f_pr;
+  out->f_p_cylinder_19 = s->buffers.cylinder_19.f_p;
+  if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_19_coulomb_positive = s->buffers.cylinder_19.friction_next[0];
+    out->theta_hat_cylinder_19_coulomb_negative = s->buffers.cylinder_19.friction_next[1];
+    out->theta_hat_cylinder_19_viscous_positive = s->buffers.cylinder_19.friction_next[2];
+    out->theta_hat_cylinder_19_viscous_negative = s->buffers.cylinder_19.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_19_coulomb_positive = p->cylinder_19.friction[0];
+    probe += out->theta_hat_cylinder_19_coulomb_positive - out->theta_hat_cylinder_19_coulomb_positive;
+    out->theta_hat_cylinder_19_coulomb_negative = p->cylinder_19.friction[1];
+    probe += out->theta_hat_cylinder_19_coulomb_negative - out->theta_hat_cylinder_19_coulomb_negative;
+    out->theta_hat_cylinder_19_viscous_positive = p->cylinder_19.friction[2];
+    probe += out->theta_hat_cylinder_19_viscous_positive - out->theta_hat_cylinder_19_viscous_positive;
+    out->theta_hat_cylinder_19_viscous_negative = p->cylinder_19.friction[3];
+    probe += out->theta_hat_cylinder_19_viscous_negative - out->theta_hat_cylinder_19_viscous_negative;
+  }
+  if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_19_inverse_bulk_modulus = s->buffers.cylinder_19.cylinder_next[0];
+    out->theta_hat_cylinder_19_area_a = s->buffers.cylinder_19.cylinder_next[1];
+    out->theta_hat_cylinder_19_area_b = s->buffers.cylinder_19.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_19_inverse_bulk_modulus = p->cylinder_19.cylinder[0];
+    probe += out->theta_hat_cylinder_19_inverse_bulk_modulus - out->theta_hat_cylinder_19_inverse_bulk_modulus;
+    out->theta_hat_cylinder_19_area_a = p->cylinder_19.cylinder[1];
+    probe += out->theta_hat_cylinder_19_area_a - out->theta_hat_cylinder_19_area_a;
+    out->theta_hat_cylinder_19_area_b = p->cylinder_19.cylinder[2];
+    probe += out->theta_hat_cylinder_19_area_b - out->theta_hat_cylinder_19_area_b;
+  }
+  if (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_19_c_p1 = s->buffers.cylinder_19.valve_coefficients_next[0];
+    out->theta_hat_cylinder_19_c_n1 = s->buffers.cylinder_19.valve_coefficients_next[1];
+    out->theta_hat_cylinder_19_c_p2 = s->buffers.cylinder_19.valve_coefficients_next[2];
+    out->theta_hat_cylinder_19_c_n2 = s->buffers.cylinder_19.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_19_c_p1 = p->cylinder_19.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_19_c_p1 - out->theta_hat_cylinder_19_c_p1;
+    out->theta_hat_cylinder_19_c_n1 = p->cylinder_19.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_19_c_n1 - out->theta_hat_cylinder_19_c_n1;
+    out->theta_hat_cylinder_19_c_p2 = p->cylinder_19.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_19_c_p2 - out->theta_hat_cylinder_19_c_p2;
+    out->theta_hat_cylinder_19_c_n2 = p->cylinder_19.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_19_c_n2 - out->theta_hat_cylinder_19_c_n2;
+  }
+  out->u_cylinder_20 = s->buffers.cylinder_20.u;
+  out->f_pr_cylinder_20 = s->buffers.cylinder_20.f_pr;
+  out->f_p_cylinder_20 = s->buffers.cylinder_20.f_p;
+  if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_20_coulomb_positive = s->buffers.cylinder_20.friction_next[0];
+    out->theta_hat_cylinder_20_coulomb_negative = s->buffers.cylinder_20.friction_next[1];
+    out->theta_hat_cylinder_20_viscous_positive = s->buffers.cylinder_20.friction_next[2];
+    out->theta_hat_cylinder_20_viscous_negative = s->buffers.cylinder_20.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_20_coulomb_positive = p->cylinder_20.friction[0];
+    probe += out->theta_hat_cylinder_20_coulomb_positive - out->theta_hat_cylinder_20_coulomb_positive;
+    out->theta_hat_cylinder_20_coulomb_negative = p->cylinder_20.friction[1];
+    probe += out->theta_hat_cylinder_20_coulomb_negative - out->theta_hat_cylinder_20_coulomb_negative;
+    out->theta_hat_cylinder_20_viscous_positive = p->cylinder_20.friction[2];
+    probe += out->theta_hat_cylinder_20_viscous_positive - out->theta_hat_cylinder_20_viscous_positive;
+    out->theta_hat_cylinder_20_viscous_negative = p->cylinder_20.friction[3];
+    probe += out->theta_hat_cylinder_20_viscous_negative - out->theta_hat_cylinder_20_viscous_negative;
+  }
+  if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_20_inverse_bulk_modulus = s->buffers.cylinder_20.cylinder_next[0];
+    out->theta_hat_cylinder_20_area_a = s->buffers.cylinder_20.cylinder_next[1];
+    out->theta_hat_cylinder_20_area_b = s->buffers.cylinder_20.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_20_inverse_bulk_modulus = p->cylinder_20.cylinder[0];
+    probe += out->theta_hat_cylinder_20_inverse_bulk_modulus - out->theta_hat_cylinder_20_inverse_bulk_modulus;
+    out->theta_hat_cylinder_20_area_a = p->cylinder_20.cylinder[1];
+    probe += out->theta_hat_cylinder_20_area_a - out->theta_hat_cylinder_20_area_a;
+    out->theta_hat_cylinder_20_area_b = p->cylinder_20.cylinder[2];
+    probe += out->theta_hat_cylinder_20_area_b - out->theta_hat_cylinder_20_area_b;
+  }
+  if (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_20_c_p1 = s->buffers.cylinder_20.valve_coefficients_next[0];
+    out->theta_hat_cylinder_20_c_n1 = s->buffers.cylinder_20.valve_coefficients_next[1];
+    out->theta_hat_cylinder_20_c_p2 = s->buffers.cylinder_20.valve_coefficients_next[2];
+    out->theta_hat_cylinder_20_c_n2 = s->buffers.cylinder_20.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_20_c_p1 = p->cylinder_20.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_20_c_p1 - out->theta_hat_cylinder_20_c_p1;
+    out->theta_hat_cylinder_20_c_n1 = p->cylinder_20.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_20_c_n1 - out->theta_hat_cylinder_20_c_n1;
+    out->theta_hat_cylinder_20_c_p2 = p->cylinder_20.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_20_c_p2 - out->theta_hat_cylinder_20_c_p2;
+    out->theta_hat_cylinder_20_c_n2 = p->cylinder_20.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_20_c_n2 - out->theta_hat_cylinder_20_c_n2;
+  }
+  out->u_cylinder_21 = s->buffers.cylinder_21.u;
+  out->f_pr_cylinder_21 = s->buffers.cylinder_21.f_pr;
+  out->f_p_cylinder_21 = s->buffers.cylinder_21.f_p;
+  if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_21_coulomb_positive = s->buffers.cylinder_21.friction_next[0];
+    out->theta_hat_cylinder_21_coulomb_negative = s->buffers.cylinder_21.friction_next[1];
+    out->theta_hat_cylinder_21_viscous_positive = s->buffers.cylinder_21.friction_next[2];
+    out->theta_hat_cylinder_21_viscous_negative = s->buffers.cylinder_21.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_21_coulomb_positive = p->cylinder_21.friction[0];
+    probe += out->theta_hat_cylinder_21_coulomb_positive - out->theta_hat_cylinder_21_coulomb_positive;
+    out->theta_hat_cylinder_21_coulomb_negative = p->cylinder_21.friction[1];
+    probe += out->theta_hat_cylinder_21_coulomb_negative - out->theta_hat_cylinder_21_coulomb_negative;
+    out->theta_hat_cylinder_21_viscous_positive = p->cylinder_21.friction[2];
+    probe += out->theta_hat_cylinder_21_viscous_positive - out->theta_hat_cylinder_21_viscous_positive;
+    out->theta_hat_cylinder_21_viscous_negative = p->cylinder_21.friction[3];
+    probe += out->theta_hat_cylinder_21_viscous_negative - out->theta_hat_cylinder_21_viscous_negative;
+  }
+  if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_21_inverse_bulk_modulus = s->buffers.cylinder_21.cylinder_next[0];
+    out->theta_hat_cylinder_21_area_a = s->buffers.cylinder_21.cylinder_next[1];
+    out->theta_hat_cylinder_21_area_b = s->buffers.cylinder_21.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_21_inverse_bulk_modulus = p->cylinder_21.cylinder[0];
+    probe += out->theta_hat_cylinder_21_inverse_bulk_modulus - out->theta_hat_cylinder_21_inverse_bulk_modulus;
+    out->theta_hat_cylinder_21_area_a = p->cylinder_21.cylinder[1];
+    probe += out->theta_hat_cylinder_21_area_a - out->theta_hat_cylinder_21_area_a;
+    out->theta_hat_cylinder_21_area_b = p->cylinder_21.cylinder[2];
+    probe += out->theta_hat_cylinder_21_area_b - out->theta_hat_cylinder_21_area_b;
+  }
+  if (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_21_c_p1 = s->buffers.cylinder_21.valve_coefficients_next[0];
+    out->theta_hat_cylinder_21_c_n1 = s->buffers.cylinder_21.valve_coefficients_next[1];
+    out->theta_hat_cylinder_21_c_p2 = s->buffers.cylinder_21.valve_coefficients_next[2];
+    out->theta_hat_cylinder_21_c_n2 = s->buffers.cylinder_21.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_21_c_p1 = p->cylinder_21.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_21_c_p1 - out->theta_hat_cylinder_21_c_p1;
+    out->theta_hat_cylinder_21_c_n1 = p->cylinder_21.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_21_c_n1 - out->theta_hat_cylinder_21_c_n1;
+    out->theta_hat_cylinder_21_c_p2 = p->cylinder_21.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_21_c_p2 - out->theta_hat_cylinder_21_c_p2;
+    out->theta_hat_cylinder_21_c_n2 = p->cylinder_21.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_21_c_n2 - out->theta_hat_cylinder_21_c_n2;
+  }
+  out->u_cylinder_22 = s->buffers.cylinder_22.u;
+  out->f_pr_cylinder_22 = s->buffers.cylinder_22.f_pr;
+  out->f_p_cylinder_22 = s->buffers.cylinder_22.f_p;
+  if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_22_coulomb_positive = s->buffers.cylinder_22.friction_next[0];
+    out->theta_hat_cylinder_22_coulomb_negative = s->buffers.cylinder_22.friction_next[1];
+    out->theta_hat_cylinder_22_viscous_positive = s->buffers.cylinder_22.friction_next[2];
+    out->theta_hat_cylinder_22_viscous_negative = s->buffers.cylinder_22.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_22_coulomb_positive = p->cylinder_22.friction[0];
+    probe += out->theta_hat_cylinder_22_coulomb_positive - out->theta_hat_cylinder_22_coulomb_positive;
+    out->theta_hat_cylinder_22_coulomb_negative = p->cylinder_22.friction[1];
+    probe += out->theta_hat_cylinder_22_coulomb_negative - out->theta_hat_cylinder_22_coulomb_negative;
+    out->theta_hat_cylinder_22_viscous_positive = p->cylinder_22.friction[2];
+    probe += out->theta_hat_cylinder_22_viscous_positive - out->theta_hat_cylinder_22_viscous_positive;
+    out->theta_hat_cylinder_22_viscous_negative = p->cylinder_22.friction[3];
+    probe += out->theta_hat_cylinder_22_viscous_negative - out->theta_hat_cylinder_22_viscous_negative;
+  }
+  if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_22_inverse_bulk_modulus = s->buffers.cylinder_22.cylinder_next[0];
+    out->theta_hat_cylinder_22_area_a = s->buffers.cylinder_22.cylinder_next[1];
+    out->theta_hat_cylinder_22_area_b = s->buffers.cylinder_22.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_22_inverse_bulk_modulus = p->cylinder_22.cylinder[0];
+    probe += out->theta_hat_cylinder_22_inverse_bulk_modulus - out->theta_hat_cylinder_22_inverse_bulk_modulus;
+    out->theta_hat_cylinder_22_area_a = p->cylinder_22.cylinder[1];
+    probe += out->theta_hat_cylinder_22_area_a - out->theta_hat_cylinder_22_area_a;
+    out->theta_hat_cylinder_22_area_b = p->cylinder_22.cylinder[2];
+    probe += out->theta_hat_cylinder_22_area_b - out->theta_hat_cylinder_22_area_b;
+  }
+  if (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_22_c_p1 = s->buffers.cylinder_22.valve_coefficients_next[0];
+    out->theta_hat_cylinder_22_c_n1 = s->buffers.cylinder_22.valve_coefficients_next[1];
+    out->theta_hat_cylinder_22_c_p2 = s->buffers.cylinder_22.valve_coefficients_next[2];
+    out->theta_hat_cylinder_22_c_n2 = s->buffers.cylinder_22.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_22_c_p1 = p->cylinder_22.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_22_c_p1 - out->theta_hat_cylinder_22_c_p1;
+    out->theta_hat_cylinder_22_c_n1 = p->cylinder_22.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_22_c_n1 - out->theta_hat_cylinder_22_c_n1;
+    out->theta_hat_cylinder_22_c_p2 = p->cylinder_22.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_22_c_p2 - out->theta_hat_cylinder_22_c_p2;
+    out->theta_hat_cylinder_22_c_n2 = p->cylinder_22.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_22_c_n2 - out->theta_hat_cylinder_22_c_n2;
+  }
+  out->u_cylinder_23 = s->buffers.cylinder_23.u;
+  out->f_pr_cylinder_23 = s->buffers.cylinder_23.f_pr;
+  out->f_p_cylinder_23 = s->buffers.cylinder_23.f_p;
+  if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_23_coulomb_positive = s->buffers.cylinder_23.friction_next[0];
+    out->theta_hat_cylinder_23_coulomb_negative = s->buffers.cylinder_23.friction_next[1];
+    out->theta_hat_cylinder_23_viscous_positive = s->buffers.cylinder_23.friction_next[2];
+    out->theta_hat_cylinder_23_viscous_negative = s->buffers.cylinder_23.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_23_coulomb_positive = p->cylinder_23.friction[0];
+    probe += out->theta_hat_cylinder_23_coulomb_positive - out->theta_hat_cylinder_23_coulomb_positive;
+    out->theta_hat_cylinder_23_coulomb_negative = p->cylinder_23.friction[1];
+    probe += out->theta_hat_cylinder_23_coulomb_negative - out->theta_hat_cylinder_23_coulomb_negative;
+    out->theta_hat_cylinder_23_viscous_positive = p->cylinder_23.friction[2];
+    probe += out->theta_hat_cylinder_23_viscous_positive - out->theta_hat_cylinder_23_viscous_positive;
+    out->theta_hat_cylinder_23_viscous_negative = p->cylinder_23.friction[3];
+    probe += out->theta_hat_cylinder_23_viscous_negative - out->theta_hat_cylinder_23_viscous_negative;
+  }
+  if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_23_inverse_bulk_modulus = s->buffers.cylinder_23.cylinder_next[0];
+    out->theta_hat_cylinder_23_area_a = s->buffers.cylinder_23.cylinder_next[1];
+    out->theta_hat_cylinder_23_area_b = s->buffers.cylinder_23.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_23_inverse_bulk_modulus = p->cylinder_23.cylinder[0];
+    probe += out->theta_hat_cylinder_23_inverse_bulk_modulus - out->theta_hat_cylinder_23_inverse_bulk_modulus;
+    out->theta_hat_cylinder_23_area_a = p->cylinder_23.cylinder[1];
+    probe += out->theta_hat_cylinder_23_area_a - out->theta_hat_cylinder_23_area_a;
+    out->theta_hat_cylinder_23_area_b = p->cylinder_23.cylinder[2];
+    probe += out->theta_hat_cylinder_23_area_b - out->theta_hat_cylinder_23_area_b;
+  }
+  if (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_23_c_p1 = s->buffers.cylinder_23.valve_coefficients_next[0];
+    out->theta_hat_cylinder_23_c_n1 = s->buffers.cylinder_23.valve_coefficients_next[1];
+    out->theta_hat_cylinder_23_c_p2 = s->buffers.cylinder_23.valve_coefficients_next[2];
+    out->theta_hat_cylinder_23_c_n2 = s->buffers.cylinder_23.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_23_c_p1 = p->cylinder_23.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_23_c_p1 - out->theta_hat_cylinder_23_c_p1;
+    out->theta_hat_cylinder_23_c_n1 = p->cylinder_23.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_23_c_n1 - out->theta_hat_cylinder_23_c_n1;
+    out->theta_hat_cylinder_23_c_p2 = p->cylinder_23.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_23_c_p2 - out->theta_hat_cylinder_23_c_p2;
+    out->theta_hat_cylinder_23_c_n2 = p->cylinder_23.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_23_c_n2 - out->theta_hat_cylinder_23_c_n2;
+  }
+  out->u_cylinder_24 = s->buffers.cylinder_24.u;
+  out->f_pr_cylinder_24 = s->buffers.cylinder_24.f_pr;
+  out->f_p_cylinder_24 = s->buffers.cylinder_24.f_p;
+  if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_24_coulomb_positive = s->buffers.cylinder_24.friction_next[0];
+    out->theta_hat_cylinder_24_coulomb_negative = s->buffers.cylinder_24.friction_next[1];
+    out->theta_hat_cylinder_24_viscous_positive = s->buffers.cylinder_24.friction_next[2];
+    out->theta_hat_cylinder_24_viscous_negative = s->buffers.cylinder_24.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_24_coulomb_positive = p->cylinder_24.friction[0];
+    probe += out->theta_hat_cylinder_24_coulomb_positive - out->theta_hat_cylinder_24_coulomb_positive;
+    out->theta_hat_cylinder_24_coulomb_negative = p->cylinder_24.friction[1];
+    probe += out->theta_hat_cylinder_24_coulomb_negative - out->theta_hat_cylinder_24_coulomb_negative;
+    out->theta_hat_cylinder_24_viscous_positive = p->cylinder_24.friction[2];
+    probe += out->theta_hat_cylinder_24_viscous_positive - out->theta_hat_cylinder_24_viscous_positive;
+    out->theta_hat_cylinder_24_viscous_negative = p->cylinder_24.friction[3];
+    probe += out->theta_hat_cylinder_24_viscous_negative - out->theta_hat_cylinder_24_viscous_negative;
+  }
+  if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_24_inverse_bulk_modulus = s->buffers.cylinder_24.cylinder_next[0];
+    out->theta_hat_cylinder_24_area_a = s->buffers.cylinder_24.cylinder_next[1];
+    out->theta_hat_cylinder_24_area_b = s->buffers.cylinder_24.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_24_inverse_bulk_modulus = p->cylinder_24.cylinder[0];
+    probe += out->theta_hat_cylinder_24_inverse_bulk_modulus - out->theta_hat_cylinder_24_inverse_bulk_modulus;
+    out->theta_hat_cylinder_24_area_a = p->cylinder_24.cylinder[1];
+    probe += out->theta_hat_cylinder_24_area_a - out->theta_hat_cylinder_24_area_a;
+    out->theta_hat_cylinder_24_area_b = p->cylinder_24.cylinder[2];
+    probe += out->theta_hat_cylinder_24_area_b - out->theta_hat_cylinder_24_area_b;
+  }
+  if (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_cylinder_24_c_p1 = s->buffers.cylinder_24.valve_coefficients_next[0];
+    out->theta_hat_cylinder_24_c_n1 = s->buffers.cylinder_24.valve_coefficients_next[1];
+    out->theta_hat_cylinder_24_c_p2 = s->buffers.cylinder_24.valve_coefficients_next[2];
+    out->theta_hat_cylinder_24_c_n2 = s->buffers.cylinder_24.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_cylinder_24_c_p1 = p->cylinder_24.valve_coefficients[0];
+    probe += out->theta_hat_cylinder_24_c_p1 - out->theta_hat_cylinder_24_c_p1;
+    out->theta_hat_cylinder_24_c_n1 = p->cylinder_24.valve_coefficients[1];
+    probe += out->theta_hat_cylinder_24_c_n1 - out->theta_hat_cylinder_24_c_n1;
+    out->theta_hat_cylinder_24_c_p2 = p->cylinder_24.valve_coefficients[2];
+    probe += out->theta_hat_cylinder_24_c_p2 - out->theta_hat_cylinder_24_c_p2;
+    out->theta_hat_cylinder_24_c_n2 = p->cylinder_24.valve_coefficients[3];
+    probe += out->theta_hat_cylinder_24_c_n2 - out->theta_hat_cylinder_24_c_n2;
+  }
+  return probe;
+}
+
+/* Whether every estimate and result the step computed is finite: read on the failure path
+ * only, to tell a state out of range from a non-finite result (a function of its own for
+ * the compile time, as write_outputs). */
+static int results_finite(const chain_24_state_t *s, const chain_24_params_t *p) {
+  int finite = 1;
+  (void)s;
+  (void)p;
+  finite = finite && (p->link_01.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_01.theta_next, 13) : all_finite(p->link_01.theta, 13));
+  finite = finite && (p->link_02.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_02.theta_next, 13) : all_finite(p->link_02.theta, 13));
+  finite = finite && (p->link_03.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_03.theta_next, 13) : all_finite(p->link_03.theta, 13));
+  finite = finite && (p->link_04.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_04.theta_next, 13) : all_finite(p->link_04.theta, 13));
+  finite = finite && (p->link_05.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_05.theta_next, 13) : all_finite(p->link_05.theta, 13));
+  finite = finite && (p->link_06.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_06.theta_next, 13) : all_finite(p->link_06.theta, 13));
+  finite = finite && (p->link_07.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_07.theta_next, 13) : all_finite(p->link_07.theta, 13));
+  finite = finite && (p->link_08.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_08.theta_next, 13) : all_finite(p->link_08.theta, 13));
+  finite = finite && (p->link_09.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_09.theta_next, 13) : all_finite(p->link_09.theta, 13));
+  finite = finite && (p->link_10.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_10.theta_next, 13) : all_finite(p->link_10.theta, 13));
+  finite = finite && (p->link_11.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_11.theta_next, 13) : all_finite(p->link_11.theta, 13));
+  finite = finite && (p->link_12.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_12.theta_next, 13) : all_finite(p->link_12.theta, 13));
+  finite = finite && (p->link_13.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_13.theta_next, 13) : all_finite(p->link_13.theta, 13));
+  finite = finite && (p->link_14.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_14.theta_next, 13) : all_finite(p->link_14.theta, 13));
+  finite = finite && (p->link_15.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_15.theta_next, 13) : all_finite(p->link_15.theta, 13));
+  finite = finite && (p->link_16.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_16.theta_next, 13) : all_finite(p->link_16.theta, 13));
+  finite = finite && (p->link_17.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_17.theta_next, 13) : all_finite(p->link_17.theta, 13));
+  finite = finite && (p->link_18.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_18.theta_next, 13) : all_finite(p->link_18.theta, 13));
+  finite = finite && (p->link_19.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_19.theta_next, 13) : all_finite(p->link_19.theta, 13));
+  finite = finite && (p->link_20.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_20.theta_next, 13) : all_finite(p->link_20.theta, 13));
+  finite = finite && (p->link_21.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_21.theta_next, 13) : all_finite(p->link_21.theta, 13));
+  finite = finite && (p->link_22.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_22.theta_next, 13) : all_finite(p->link_22.theta, 13));
+  finite = finite && (p->link_23.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_23.theta_next, 13) : all_finite(p->link_23.theta, 13));
+  finite = finite && (p->link_24.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_24.theta_next, 13) : all_finite(p->link_24.theta, 13));
+  finite = finite && (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
+  finite = finite && (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
+  finite = finite && (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_01.valve_coefficients_next, 4) : all_finite(p->cylinder_01.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
+  finite = finite && (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
+  finite = finite && (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
+  finite = finite && (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_02.valve_coefficients_next, 4) : all_finite(p->cylinder_02.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
+  finite = finite && (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
+  finite = finite && (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
+  finite = finite && (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_03.valve_coefficients_next, 4) : all_finite(p->cylinder_03.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
+  finite = finite && (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
+  finite = finite && (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
+  finite = finite && (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_04.valve_coefficients_next, 4) : all_finite(p->cylinder_04.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
+  finite = finite && (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
+  finite = finite && (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
+  finite = finite && (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_05.valve_coefficients_next, 4) : all_finite(p->cylinder_05.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
+  finite = finite && (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
+  finite = finite && (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
+  finite = finite && (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_06.valve_coefficients_next, 4) : all_finite(p->cylinder_06.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
+  finite = finite && (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_07.friction_next, 4) : all_finite(p->cylinder_07.friction, 4));
+  finite = finite && (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_07.cylinder_next, 3) : all_finite(p->cylinder_07.cylinder, 3));
+  finite = finite && (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_07.valve_coefficients_next, 4) : all_finite(p->cylinder_07.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.df_pr_next);
+  finite = finite && (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_08.friction_next, 4) : all_finite(p->cylinder_08.friction, 4));
+  finite = finite && (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_08.cylinder_next, 3) : all_finite(p->cylinder_08.cylinder, 3));
+  finite = finite && (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_08.valve_coefficients_next, 4) : all_finite(p->cylinder_08.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.df_pr_next);
+  finite = finite && (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_09.friction_next, 4) : all_finite(p->cylinder_09.friction, 4));
+  finite = finite && (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_09.cylinder_next, 3) : all_finite(p->cylinder_09.cylinder, 3));
+  finite = finite && (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_09.valve_coefficients_next, 4) : all_finite(p->cylinder_09.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.df_pr_next);
+  finite = finite && (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_10.friction_next, 4) : all_finite(p->cylinder_10.friction, 4));
+  finite = finite && (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_10.cylinder_next, 3) : all_finite(p->cylinder_10.cylinder, 3));
+  finite = finite && (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_10.valve_coefficients_next, 4) : all_finite(p->cylinder_10.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.df_pr_next);
+  finite = finite && (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_11.friction_next, 4) : all_finite(p->cylinder_11.friction, 4));
+  finite = finite && (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_11.cylinder_next, 3) : all_finite(p->cylinder_11.cylinder, 3));
+  finite = finite && (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_11.valve_coefficients_next, 4) : all_finite(p->cylinder_11.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.df_pr_next);
+  finite = finite && (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_12.friction_next, 4) : all_finite(p->cylinder_12.friction, 4));
+  finite = finite && (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_12.cylinder_next, 3) : all_finite(p->cylinder_12.cylinder, 3));
+  finite = finite && (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_12.valve_coefficients_next, 4) : all_finite(p->cylinder_12.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.df_pr_next);
+  finite = finite && (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_13.friction_next, 4) : all_finite(p->cylinder_13.friction, 4));
+  finite = finite && (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_13.cylinder_next, 3) : all_finite(p->cylinder_13.cylinder, 3));
+  finite = finite && (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_13.valve_coefficients_next, 4) : all_finite(p->cylinder_13.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.df_pr_next);
+  finite = finite && (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_14.friction_next, 4) : all_finite(p->cylinder_14.friction, 4));
+  finite = finite && (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_14.cylinder_next, 3) : all_finite(p->cylinder_14.cylinder, 3));
+  finite = finite && (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_14.valve_coefficients_next, 4) : all_finite(p->cylinder_14.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.df_pr_next);
+  finite = finite && (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_15.friction_next, 4) : all_finite(p->cylinder_15.friction, 4));
+  finite = finite && (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_15.cylinder_next, 3) : all_finite(p->cylinder_15.cylinder, 3));
+  finite = finite && (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_15.valve_coefficients_next, 4) : all_finite(p->cylinder_15.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.df_pr_next);
+  finite = finite && (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_16.friction_next, 4) : all_finite(p->cylinder_16.friction, 4));
+  finite = finite && (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_16.cylinder_next, 3) : all_finite(p->cylinder_16.cylinder, 3));
+  finite = finite && (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_16.valve_coefficients_next, 4) : all_finite(p->cylinder_16.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.df_pr_next);
+  finite = finite && (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_17.friction_next, 4) : all_finite(p->cylinder_17.friction, 4));
+  finite = finite && (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_17.cylinder_next, 3) : all_finite(p->cylinder_17.cylinder, 3));
+  finite = finite && (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_17.valve_coefficients_next, 4) : all_finite(p->cylinder_17.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.df_pr_next);
+  finite = finite && (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_18.friction_next, 4) : all_finite(p->cylinder_18.friction, 4));
+  finite = finite && (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_18.cylinder_next, 3) : all_finite(p->cylinder_18.cylinder, 3));
+  finite = finite && (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_18.valve_coefficients_next, 4) : all_finite(p->cylinder_18.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.df_pr_next);
+  finite = finite && (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_19.friction_next, 4) : all_finite(p->cylinder_19.friction, 4));
+  finite = finite && (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_19.cylinder_next, 3) : all_finite(p->cylinder_19.cylinder, 3));
+  finite = finite && (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_19.valve_coefficients_next, 4) : all_finite(p->cylinder_19.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.df_pr_next);
+  finite = finite && (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_20.friction_next, 4) : all_finite(p->cylinder_20.friction, 4));
+  finite = finite && (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_20.cylinder_next, 3) : all_finite(p->cylinder_20.cylinder, 3));
+  finite = finite && (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_20.valve_coefficients_next, 4) : all_finite(p->cylinder_20.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.df_pr_next);
+  finite = finite && (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_21.friction_next, 4) : all_finite(p->cylinder_21.friction, 4));
+  finite = finite && (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_21.cylinder_next, 3) : all_finite(p->cylinder_21.cylinder, 3));
+  finite = finite && (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_21.valve_coefficients_next, 4) : all_finite(p->cylinder_21.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.df_pr_next);
+  finite = finite && (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_22.friction_next, 4) : all_finite(p->cylinder_22.friction, 4));
+  finite = finite && (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_22.cylinder_next, 3) : all_finite(p->cylinder_22.cylinder, 3));
+  finite = finite && (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_22.valve_coefficients_next, 4) : all_finite(p->cylinder_22.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.df_pr_next);
+  finite = finite && (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_23.friction_next, 4) : all_finite(p->cylinder_23.friction, 4));
+  finite = finite && (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_23.cylinder_next, 3) : all_finite(p->cylinder_23.cylinder, 3));
+  finite = finite && (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_23.valve_coefficients_next, 4) : all_finite(p->cylinder_23.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.df_pr_next);
+  finite = finite && (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_24.friction_next, 4) : all_finite(p->cylinder_24.friction, 4));
+  finite = finite && (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_24.cylinder_next, 3) : all_finite(p->cylinder_24.cylinder, 3));
+  finite = finite && (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_24.valve_coefficients_next, 4) : all_finite(p->cylinder_24.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.df_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_02.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_03.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_04.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_05.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_06.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_07.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_08.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_09.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_10.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_11.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_12.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_13.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_14.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_15.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_16.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_17.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_18.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_19.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_20.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_21.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_22.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_23.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.link_24.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.u);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.f_p);
+  return finite;
+}
+
 uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
                            const chain_24_sensors_t *in, const chain_24_references_t *ref,
                            chain_24_outputs_t *out) {
@@ -11303,2217 +13773,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   status |= s->buffers.cylinder_24.flags[2] > CHAIN_24_HALF ? CHAIN_24_STATUS_DENOMINATOR : 0u;
   status |= s->buffers.cylinder_24.flags[3] > CHAIN_24_HALF ? CHAIN_24_STATUS_SATURATED : 0u;
   {
-  /* The outputs first (safe_outputs overwrites them if a check fails); x - x is 0 for a
-   * finite x and NaN otherwise, so one sum tells whether every value read is finite. */
-  VDC_REAL probe = 0;
-  probe += s->buffers.link_01.tau_r - s->buffers.link_01.tau_r;
-  probe += s->buffers.link_02.tau_r - s->buffers.link_02.tau_r;
-  probe += s->buffers.link_03.tau_r - s->buffers.link_03.tau_r;
-  probe += s->buffers.link_04.tau_r - s->buffers.link_04.tau_r;
-  probe += s->buffers.link_05.tau_r - s->buffers.link_05.tau_r;
-  probe += s->buffers.link_06.tau_r - s->buffers.link_06.tau_r;
-  probe += s->buffers.link_07.tau_r - s->buffers.link_07.tau_r;
-  probe += s->buffers.link_08.tau_r - s->buffers.link_08.tau_r;
-  probe += s->buffers.link_09.tau_r - s->buffers.link_09.tau_r;
-  probe += s->buffers.link_10.tau_r - s->buffers.link_10.tau_r;
-  probe += s->buffers.link_11.tau_r - s->buffers.link_11.tau_r;
-  probe += s->buffers.link_12.tau_r - s->buffers.link_12.tau_r;
-  probe += s->buffers.link_13.tau_r - s->buffers.link_13.tau_r;
-  probe += s->buffers.link_14.tau_r - s->buffers.link_14.tau_r;
-  probe += s->buffers.link_15.tau_r - s->buffers.link_15.tau_r;
-  probe += s->buffers.link_16.tau_r - s->buffers.link_16.tau_r;
-  probe += s->buffers.link_17.tau_r - s->buffers.link_17.tau_r;
-  probe += s->buffers.link_18.tau_r - s->buffers.link_18.tau_r;
-  probe += s->buffers.link_19.tau_r - s->buffers.link_19.tau_r;
-  probe += s->buffers.link_20.tau_r - s->buffers.link_20.tau_r;
-  probe += s->buffers.link_21.tau_r - s->buffers.link_21.tau_r;
-  probe += s->buffers.link_22.tau_r - s->buffers.link_22.tau_r;
-  probe += s->buffers.link_23.tau_r - s->buffers.link_23.tau_r;
-  probe += s->buffers.link_24.tau_r - s->buffers.link_24.tau_r;
-  probe += s->buffers.cylinder_01.u - s->buffers.cylinder_01.u;
-  probe += s->buffers.cylinder_01.f_pr - s->buffers.cylinder_01.f_pr;
-  probe += s->buffers.cylinder_01.f_p - s->buffers.cylinder_01.f_p;
-  probe += s->buffers.cylinder_02.u - s->buffers.cylinder_02.u;
-  probe += s->buffers.cylinder_02.f_pr - s->buffers.cylinder_02.f_pr;
-  probe += s->buffers.cylinder_02.f_p - s->buffers.cylinder_02.f_p;
-  probe += s->buffers.cylinder_03.u - s->buffers.cylinder_03.u;
-  probe += s->buffers.cylinder_03.f_pr - s->buffers.cylinder_03.f_pr;
-  probe += s->buffers.cylinder_03.f_p - s->buffers.cylinder_03.f_p;
-  probe += s->buffers.cylinder_04.u - s->buffers.cylinder_04.u;
-  probe += s->buffers.cylinder_04.f_pr - s->buffers.cylinder_04.f_pr;
-  probe += s->buffers.cylinder_04.f_p - s->buffers.cylinder_04.f_p;
-  probe += s->buffers.cylinder_05.u - s->buffers.cylinder_05.u;
-  probe += s->buffers.cylinder_05.f_pr - s->buffers.cylinder_05.f_pr;
-  probe += s->buffers.cylinder_05.f_p - s->buffers.cylinder_05.f_p;
-  probe += s->buffers.cylinder_06.u - s->buffers.cylinder_06.u;
-  probe += s->buffers.cylinder_06.f_pr - s->buffers.cylinder_06.f_pr;
-  probe += s->buffers.cylinder_06.f_p - s->buffers.cylinder_06.f_p;
-  probe += s->buffers.cylinder_07.u - s->buffers.cylinder_07.u;
-  probe += s->buffers.cylinder_07.f_pr - s->buffers.cylinder_07.f_pr;
-  probe += s->buffers.cylinder_07.f_p - s->buffers.cylinder_07.f_p;
-  probe += s->buffers.cylinder_08.u - s->buffers.cylinder_08.u;
-  probe += s->buffers.cylinder_08.f_pr - s->buffers.cylinder_08.f_pr;
-  probe += s->buffers.cylinder_08.f_p - s->buffers.cylinder_08.f_p;
-  probe += s->buffers.cylinder_09.u - s->buffers.cylinder_09.u;
-  probe += s->buffers.cylinder_09.f_pr - s->buffers.cylinder_09.f_pr;
-  probe += s->buffers.cylinder_09.f_p - s->buffers.cylinder_09.f_p;
-  probe += s->buffers.cylinder_10.u - s->buffers.cylinder_10.u;
-  probe += s->buffers.cylinder_10.f_pr - s->buffers.cylinder_10.f_pr;
-  probe += s->buffers.cylinder_10.f_p - s->buffers.cylinder_10.f_p;
-  probe += s->buffers.cylinder_11.u - s->buffers.cylinder_11.u;
-  probe += s->buffers.cylinder_11.f_pr - s->buffers.cylinder_11.f_pr;
-  probe += s->buffers.cylinder_11.f_p - s->buffers.cylinder_11.f_p;
-  probe += s->buffers.cylinder_12.u - s->buffers.cylinder_12.u;
-  probe += s->buffers.cylinder_12.f_pr - s->buffers.cylinder_12.f_pr;
-  probe += s->buffers.cylinder_12.f_p - s->buffers.cylinder_12.f_p;
-  probe += s->buffers.cylinder_13.u - s->buffers.cylinder_13.u;
-  probe += s->buffers.cylinder_13.f_pr - s->buffers.cylinder_13.f_pr;
-  probe += s->buffers.cylinder_13.f_p - s->buffers.cylinder_13.f_p;
-  probe += s->buffers.cylinder_14.u - s->buffers.cylinder_14.u;
-  probe += s->buffers.cylinder_14.f_pr - s->buffers.cylinder_14.f_pr;
-  probe += s->buffers.cylinder_14.f_p - s->buffers.cylinder_14.f_p;
-  probe += s->buffers.cylinder_15.u - s->buffers.cylinder_15.u;
-  probe += s->buffers.cylinder_15.f_pr - s->buffers.cylinder_15.f_pr;
-  probe += s->buffers.cylinder_15.f_p - s->buffers.cylinder_15.f_p;
-  probe += s->buffers.cylinder_16.u - s->buffers.cylinder_16.u;
-  probe += s->buffers.cylinder_16.f_pr - s->buffers.cylinder_16.f_pr;
-  probe += s->buffers.cylinder_16.f_p - s->buffers.cylinder_16.f_p;
-  probe += s->buffers.cylinder_17.u - s->buffers.cylinder_17.u;
-  probe += s->buffers.cylinder_17.f_pr - s->buffers.cylinder_17.f_pr;
-  probe += s->buffers.cylinder_17.f_p - s->buffers.cylinder_17.f_p;
-  probe += s->buffers.cylinder_18.u - s->buffers.cylinder_18.u;
-  probe += s->buffers.cylinder_18.f_pr - s->buffers.cylinder_18.f_pr;
-  probe += s->buffers.cylinder_18.f_p - s->buffers.cylinder_18.f_p;
-  probe += s->buffers.cylinder_19.u - s->buffers.cylinder_19.u;
-  probe += s->buffers.cylinder_19.f_pr - s->buffers.cylinder_19.f_pr;
-  probe += s->buffers.cylinder_19.f_p - s->buffers.cylinder_19.f_p;
-  probe += s->buffers.cylinder_20.u - s->buffers.cylinder_20.u;
-  probe += s->buffers.cylinder_20.f_pr - s->buffers.cylinder_20.f_pr;
-  probe += s->buffers.cylinder_20.f_p - s->buffers.cylinder_20.f_p;
-  probe += s->buffers.cylinder_21.u - s->buffers.cylinder_21.u;
-  probe += s->buffers.cylinder_21.f_pr - s->buffers.cylinder_21.f_pr;
-  probe += s->buffers.cylinder_21.f_p - s->buffers.cylinder_21.f_p;
-  probe += s->buffers.cylinder_22.u - s->buffers.cylinder_22.u;
-  probe += s->buffers.cylinder_22.f_pr - s->buffers.cylinder_22.f_pr;
-  probe += s->buffers.cylinder_22.f_p - s->buffers.cylinder_22.f_p;
-  probe += s->buffers.cylinder_23.u - s->buffers.cylinder_23.u;
-  probe += s->buffers.cylinder_23.f_pr - s->buffers.cylinder_23.f_pr;
-  probe += s->buffers.cylinder_23.f_p - s->buffers.cylinder_23.f_p;
-  probe += s->buffers.cylinder_24.u - s->buffers.cylinder_24.u;
-  probe += s->buffers.cylinder_24.f_pr - s->buffers.cylinder_24.f_pr;
-  probe += s->buffers.cylinder_24.f_p - s->buffers.cylinder_24.f_p;
-  out->tau_r_joint_01 = s->buffers.link_01.tau_r;
-  if (p->link_01.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_01_m = s->buffers.link_01.theta_next[0];
-    out->theta_hat_link_01_m_rx = s->buffers.link_01.theta_next[1];
-    out->theta_hat_link_01_m_ry = s->buffers.link_01.theta_next[2];
-    out->theta_hat_link_01_m_rz = s->buffers.link_01.theta_next[3];
-    out->theta_hat_link_01_m_rx2 = s->buffers.link_01.theta_next[4];
-    out->theta_hat_link_01_m_ry2 = s->buffers.link_01.theta_next[5];
-    out->theta_hat_link_01_m_rz2 = s->buffers.link_01.theta_next[6];
-    out->theta_hat_link_01_m_rxry_minus_Ixy = s->buffers.link_01.theta_next[7];
-    out->theta_hat_link_01_m_rxrz_minus_Ixz = s->buffers.link_01.theta_next[8];
-    out->theta_hat_link_01_m_ryrz_minus_Iyz = s->buffers.link_01.theta_next[9];
-    out->theta_hat_link_01_Ixx = s->buffers.link_01.theta_next[10];
-    out->theta_hat_link_01_Iyy = s->buffers.link_01.theta_next[11];
-    out->theta_hat_link_01_Izz = s->buffers.link_01.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_01_m = p->link_01.theta[0];
-    probe += out->theta_hat_link_01_m - out->theta_hat_link_01_m;
-    out->theta_hat_link_01_m_rx = p->link_01.theta[1];
-    probe += out->theta_hat_link_01_m_rx - out->theta_hat_link_01_m_rx;
-    out->theta_hat_link_01_m_ry = p->link_01.theta[2];
-    probe += out->theta_hat_link_01_m_ry - out->theta_hat_link_01_m_ry;
-    out->theta_hat_link_01_m_rz = p->link_01.theta[3];
-    probe += out->theta_hat_link_01_m_rz - out->theta_hat_link_01_m_rz;
-    out->theta_hat_link_01_m_rx2 = p->link_01.theta[4];
-    probe += out->theta_hat_link_01_m_rx2 - out->theta_hat_link_01_m_rx2;
-    out->theta_hat_link_01_m_ry2 = p->link_01.theta[5];
-    probe += out->theta_hat_link_01_m_ry2 - out->theta_hat_link_01_m_ry2;
-    out->theta_hat_link_01_m_rz2 = p->link_01.theta[6];
-    probe += out->theta_hat_link_01_m_rz2 - out->theta_hat_link_01_m_rz2;
-    out->theta_hat_link_01_m_rxry_minus_Ixy = p->link_01.theta[7];
-    probe += out->theta_hat_link_01_m_rxry_minus_Ixy - out->theta_hat_link_01_m_rxry_minus_Ixy;
-    out->theta_hat_link_01_m_rxrz_minus_Ixz = p->link_01.theta[8];
-    probe += out->theta_hat_link_01_m_rxrz_minus_Ixz - out->theta_hat_link_01_m_rxrz_minus_Ixz;
-    out->theta_hat_link_01_m_ryrz_minus_Iyz = p->link_01.theta[9];
-    probe += out->theta_hat_link_01_m_ryrz_minus_Iyz - out->theta_hat_link_01_m_ryrz_minus_Iyz;
-    out->theta_hat_link_01_Ixx = p->link_01.theta[10];
-    probe += out->theta_hat_link_01_Ixx - out->theta_hat_link_01_Ixx;
-    out->theta_hat_link_01_Iyy = p->link_01.theta[11];
-    probe += out->theta_hat_link_01_Iyy - out->theta_hat_link_01_Iyy;
-    out->theta_hat_link_01_Izz = p->link_01.theta[12];
-    probe += out->theta_hat_link_01_Izz - out->theta_hat_link_01_Izz;
-  }
-  out->tau_r_joint_02 = s->buffers.link_02.tau_r;
-  if (p->link_02.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_02_m = s->buffers.link_02.theta_next[0];
-    out->theta_hat_link_02_m_rx = s->buffers.link_02.theta_next[1];
-    out->theta_hat_link_02_m_ry = s->buffers.link_02.theta_next[2];
-    out->theta_hat_link_02_m_rz = s->buffers.link_02.theta_next[3];
-    out->theta_hat_link_02_m_rx2 = s->buffers.link_02.theta_next[4];
-    out->theta_hat_link_02_m_ry2 = s->buffers.link_02.theta_next[5];
-    out->theta_hat_link_02_m_rz2 = s->buffers.link_02.theta_next[6];
-    out->theta_hat_link_02_m_rxry_minus_Ixy = s->buffers.link_02.theta_next[7];
-    out->theta_hat_link_02_m_rxrz_minus_Ixz = s->buffers.link_02.theta_next[8];
-    out->theta_hat_link_02_m_ryrz_minus_Iyz = s->buffers.link_02.theta_next[9];
-    out->theta_hat_link_02_Ixx = s->buffers.link_02.theta_next[10];
-    out->theta_hat_link_02_Iyy = s->buffers.link_02.theta_next[11];
-    out->theta_hat_link_02_Izz = s->buffers.link_02.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_02_m = p->link_02.theta[0];
-    probe += out->theta_hat_link_02_m - out->theta_hat_link_02_m;
-    out->theta_hat_link_02_m_rx = p->link_02.theta[1];
-    probe += out->theta_hat_link_02_m_rx - out->theta_hat_link_02_m_rx;
-    out->theta_hat_link_02_m_ry = p->link_02.theta[2];
-    probe += out->theta_hat_link_02_m_ry - out->theta_hat_link_02_m_ry;
-    out->theta_hat_link_02_m_rz = p->link_02.theta[3];
-    probe += out->theta_hat_link_02_m_rz - out->theta_hat_link_02_m_rz;
-    out->theta_hat_link_02_m_rx2 = p->link_02.theta[4];
-    probe += out->theta_hat_link_02_m_rx2 - out->theta_hat_link_02_m_rx2;
-    out->theta_hat_link_02_m_ry2 = p->link_02.theta[5];
-    probe += out->theta_hat_link_02_m_ry2 - out->theta_hat_link_02_m_ry2;
-    out->theta_hat_link_02_m_rz2 = p->link_02.theta[6];
-    probe += out->theta_hat_link_02_m_rz2 - out->theta_hat_link_02_m_rz2;
-    out->theta_hat_link_02_m_rxry_minus_Ixy = p->link_02.theta[7];
-    probe += out->theta_hat_link_02_m_rxry_minus_Ixy - out->theta_hat_link_02_m_rxry_minus_Ixy;
-    out->theta_hat_link_02_m_rxrz_minus_Ixz = p->link_02.theta[8];
-    probe += out->theta_hat_link_02_m_rxrz_minus_Ixz - out->theta_hat_link_02_m_rxrz_minus_Ixz;
-    out->theta_hat_link_02_m_ryrz_minus_Iyz = p->link_02.theta[9];
-    probe += out->theta_hat_link_02_m_ryrz_minus_Iyz - out->theta_hat_link_02_m_ryrz_minus_Iyz;
-    out->theta_hat_link_02_Ixx = p->link_02.theta[10];
-    probe += out->theta_hat_link_02_Ixx - out->theta_hat_link_02_Ixx;
-    out->theta_hat_link_02_Iyy = p->link_02.theta[11];
-    probe += out->theta_hat_link_02_Iyy - out->theta_hat_link_02_Iyy;
-    out->theta_hat_link_02_Izz = p->link_02.theta[12];
-    probe += out->theta_hat_link_02_Izz - out->theta_hat_link_02_Izz;
-  }
-  out->tau_r_joint_03 = s->buffers.link_03.tau_r;
-  if (p->link_03.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_03_m = s->buffers.link_03.theta_next[0];
-    out->theta_hat_link_03_m_rx = s->buffers.link_03.theta_next[1];
-    out->theta_hat_link_03_m_ry = s->buffers.link_03.theta_next[2];
-    out->theta_hat_link_03_m_rz = s->buffers.link_03.theta_next[3];
-    out->theta_hat_link_03_m_rx2 = s->buffers.link_03.theta_next[4];
-    out->theta_hat_link_03_m_ry2 = s->buffers.link_03.theta_next[5];
-    out->theta_hat_link_03_m_rz2 = s->buffers.link_03.theta_next[6];
-    out->theta_hat_link_03_m_rxry_minus_Ixy = s->buffers.link_03.theta_next[7];
-    out->theta_hat_link_03_m_rxrz_minus_Ixz = s->buffers.link_03.theta_next[8];
-    out->theta_hat_link_03_m_ryrz_minus_Iyz = s->buffers.link_03.theta_next[9];
-    out->theta_hat_link_03_Ixx = s->buffers.link_03.theta_next[10];
-    out->theta_hat_link_03_Iyy = s->buffers.link_03.theta_next[11];
-    out->theta_hat_link_03_Izz = s->buffers.link_03.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_03_m = p->link_03.theta[0];
-    probe += out->theta_hat_link_03_m - out->theta_hat_link_03_m;
-    out->theta_hat_link_03_m_rx = p->link_03.theta[1];
-    probe += out->theta_hat_link_03_m_rx - out->theta_hat_link_03_m_rx;
-    out->theta_hat_link_03_m_ry = p->link_03.theta[2];
-    probe += out->theta_hat_link_03_m_ry - out->theta_hat_link_03_m_ry;
-    out->theta_hat_link_03_m_rz = p->link_03.theta[3];
-    probe += out->theta_hat_link_03_m_rz - out->theta_hat_link_03_m_rz;
-    out->theta_hat_link_03_m_rx2 = p->link_03.theta[4];
-    probe += out->theta_hat_link_03_m_rx2 - out->theta_hat_link_03_m_rx2;
-    out->theta_hat_link_03_m_ry2 = p->link_03.theta[5];
-    probe += out->theta_hat_link_03_m_ry2 - out->theta_hat_link_03_m_ry2;
-    out->theta_hat_link_03_m_rz2 = p->link_03.theta[6];
-    probe += out->theta_hat_link_03_m_rz2 - out->theta_hat_link_03_m_rz2;
-    out->theta_hat_link_03_m_rxry_minus_Ixy = p->link_03.theta[7];
-    probe += out->theta_hat_link_03_m_rxry_minus_Ixy - out->theta_hat_link_03_m_rxry_minus_Ixy;
-    out->theta_hat_link_03_m_rxrz_minus_Ixz = p->link_03.theta[8];
-    probe += out->theta_hat_link_03_m_rxrz_minus_Ixz - out->theta_hat_link_03_m_rxrz_minus_Ixz;
-    out->theta_hat_link_03_m_ryrz_minus_Iyz = p->link_03.theta[9];
-    probe += out->theta_hat_link_03_m_ryrz_minus_Iyz - out->theta_hat_link_03_m_ryrz_minus_Iyz;
-    out->theta_hat_link_03_Ixx = p->link_03.theta[10];
-    probe += out->theta_hat_link_03_Ixx - out->theta_hat_link_03_Ixx;
-    out->theta_hat_link_03_Iyy = p->link_03.theta[11];
-    probe += out->theta_hat_link_03_Iyy - out->theta_hat_link_03_Iyy;
-    out->theta_hat_link_03_Izz = p->link_03.theta[12];
-    probe += out->theta_hat_link_03_Izz - out->theta_hat_link_03_Izz;
-  }
-  out->tau_r_joint_04 = s->buffers.link_04.tau_r;
-  if (p->link_04.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_04_m = s->buffers.link_04.theta_next[0];
-    out->theta_hat_link_04_m_rx = s->buffers.link_04.theta_next[1];
-    out->theta_hat_link_04_m_ry = s->buffers.link_04.theta_next[2];
-    out->theta_hat_link_04_m_rz = s->buffers.link_04.theta_next[3];
-    out->theta_hat_link_04_m_rx2 = s->buffers.link_04.theta_next[4];
-    out->theta_hat_link_04_m_ry2 = s->buffers.link_04.theta_next[5];
-    out->theta_hat_link_04_m_rz2 = s->buffers.link_04.theta_next[6];
-    out->theta_hat_link_04_m_rxry_minus_Ixy = s->buffers.link_04.theta_next[7];
-    out->theta_hat_link_04_m_rxrz_minus_Ixz = s->buffers.link_04.theta_next[8];
-    out->theta_hat_link_04_m_ryrz_minus_Iyz = s->buffers.link_04.theta_next[9];
-    out->theta_hat_link_04_Ixx = s->buffers.link_04.theta_next[10];
-    out->theta_hat_link_04_Iyy = s->buffers.link_04.theta_next[11];
-    out->theta_hat_link_04_Izz = s->buffers.link_04.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_04_m = p->link_04.theta[0];
-    probe += out->theta_hat_link_04_m - out->theta_hat_link_04_m;
-    out->theta_hat_link_04_m_rx = p->link_04.theta[1];
-    probe += out->theta_hat_link_04_m_rx - out->theta_hat_link_04_m_rx;
-    out->theta_hat_link_04_m_ry = p->link_04.theta[2];
-    probe += out->theta_hat_link_04_m_ry - out->theta_hat_link_04_m_ry;
-    out->theta_hat_link_04_m_rz = p->link_04.theta[3];
-    probe += out->theta_hat_link_04_m_rz - out->theta_hat_link_04_m_rz;
-    out->theta_hat_link_04_m_rx2 = p->link_04.theta[4];
-    probe += out->theta_hat_link_04_m_rx2 - out->theta_hat_link_04_m_rx2;
-    out->theta_hat_link_04_m_ry2 = p->link_04.theta[5];
-    probe += out->theta_hat_link_04_m_ry2 - out->theta_hat_link_04_m_ry2;
-    out->theta_hat_link_04_m_rz2 = p->link_04.theta[6];
-    probe += out->theta_hat_link_04_m_rz2 - out->theta_hat_link_04_m_rz2;
-    out->theta_hat_link_04_m_rxry_minus_Ixy = p->link_04.theta[7];
-    probe += out->theta_hat_link_04_m_rxry_minus_Ixy - out->theta_hat_link_04_m_rxry_minus_Ixy;
-    out->theta_hat_link_04_m_rxrz_minus_Ixz = p->link_04.theta[8];
-    probe += out->theta_hat_link_04_m_rxrz_minus_Ixz - out->theta_hat_link_04_m_rxrz_minus_Ixz;
-    out->theta_hat_link_04_m_ryrz_minus_Iyz = p->link_04.theta[9];
-    probe += out->theta_hat_link_04_m_ryrz_minus_Iyz - out->theta_hat_link_04_m_ryrz_minus_Iyz;
-    out->theta_hat_link_04_Ixx = p->link_04.theta[10];
-    probe += out->theta_hat_link_04_Ixx - out->theta_hat_link_04_Ixx;
-    out->theta_hat_link_04_Iyy = p->link_04.theta[11];
-    probe += out->theta_hat_link_04_Iyy - out->theta_hat_link_04_Iyy;
-    out->theta_hat_link_04_Izz = p->link_04.theta[12];
-    probe += out->theta_hat_link_04_Izz - out->theta_hat_link_04_Izz;
-  }
-  out->tau_r_joint_05 = s->buffers.link_05.tau_r;
-  if (p->link_05.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_05_m = s->buffers.link_05.theta_next[0];
-    out->theta_hat_link_05_m_rx = s->buffers.link_05.theta_next[1];
-    out->theta_hat_link_05_m_ry = s->buffers.link_05.theta_next[2];
-    out->theta_hat_link_05_m_rz = s->buffers.link_05.theta_next[3];
-    out->theta_hat_link_05_m_rx2 = s->buffers.link_05.theta_next[4];
-    out->theta_hat_link_05_m_ry2 = s->buffers.link_05.theta_next[5];
-    out->theta_hat_link_05_m_rz2 = s->buffers.link_05.theta_next[6];
-    out->theta_hat_link_05_m_rxry_minus_Ixy = s->buffers.link_05.theta_next[7];
-    out->theta_hat_link_05_m_rxrz_minus_Ixz = s->buffers.link_05.theta_next[8];
-    out->theta_hat_link_05_m_ryrz_minus_Iyz = s->buffers.link_05.theta_next[9];
-    out->theta_hat_link_05_Ixx = s->buffers.link_05.theta_next[10];
-    out->theta_hat_link_05_Iyy = s->buffers.link_05.theta_next[11];
-    out->theta_hat_link_05_Izz = s->buffers.link_05.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_05_m = p->link_05.theta[0];
-    probe += out->theta_hat_link_05_m - out->theta_hat_link_05_m;
-    out->theta_hat_link_05_m_rx = p->link_05.theta[1];
-    probe += out->theta_hat_link_05_m_rx - out->theta_hat_link_05_m_rx;
-    out->theta_hat_link_05_m_ry = p->link_05.theta[2];
-    probe += out->theta_hat_link_05_m_ry - out->theta_hat_link_05_m_ry;
-    out->theta_hat_link_05_m_rz = p->link_05.theta[3];
-    probe += out->theta_hat_link_05_m_rz - out->theta_hat_link_05_m_rz;
-    out->theta_hat_link_05_m_rx2 = p->link_05.theta[4];
-    probe += out->theta_hat_link_05_m_rx2 - out->theta_hat_link_05_m_rx2;
-    out->theta_hat_link_05_m_ry2 = p->link_05.theta[5];
-    probe += out->theta_hat_link_05_m_ry2 - out->theta_hat_link_05_m_ry2;
-    out->theta_hat_link_05_m_rz2 = p->link_05.theta[6];
-    probe += out->theta_hat_link_05_m_rz2 - out->theta_hat_link_05_m_rz2;
-    out->theta_hat_link_05_m_rxry_minus_Ixy = p->link_05.theta[7];
-    probe += out->theta_hat_link_05_m_rxry_minus_Ixy - out->theta_hat_link_05_m_rxry_minus_Ixy;
-    out->theta_hat_link_05_m_rxrz_minus_Ixz = p->link_05.theta[8];
-    probe += out->theta_hat_link_05_m_rxrz_minus_Ixz - out->theta_hat_link_05_m_rxrz_minus_Ixz;
-    out->theta_hat_link_05_m_ryrz_minus_Iyz = p->link_05.theta[9];
-    probe += out->theta_hat_link_05_m_ryrz_minus_Iyz - out->theta_hat_link_05_m_ryrz_minus_Iyz;
-    out->theta_hat_link_05_Ixx = p->link_05.theta[10];
-    probe += out->theta_hat_link_05_Ixx - out->theta_hat_link_05_Ixx;
-    out->theta_hat_link_05_Iyy = p->link_05.theta[11];
-    probe += out->theta_hat_link_05_Iyy - out->theta_hat_link_05_Iyy;
-    out->theta_hat_link_05_Izz = p->link_05.theta[12];
-    probe += out->theta_hat_link_05_Izz - out->theta_hat_link_05_Izz;
-  }
-  out->tau_r_joint_06 = s->buffers.link_06.tau_r;
-  if (p->link_06.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_06_m = s->buffers.link_06.theta_next[0];
-    out->theta_hat_link_06_m_rx = s->buffers.link_06.theta_next[1];
-    out->theta_hat_link_06_m_ry = s->buffers.link_06.theta_next[2];
-    out->theta_hat_link_06_m_rz = s->buffers.link_06.theta_next[3];
-    out->theta_hat_link_06_m_rx2 = s->buffers.link_06.theta_next[4];
-    out->theta_hat_link_06_m_ry2 = s->buffers.link_06.theta_next[5];
-    out->theta_hat_link_06_m_rz2 = s->buffers.link_06.theta_next[6];
-    out->theta_hat_link_06_m_rxry_minus_Ixy = s->buffers.link_06.theta_next[7];
-    out->theta_hat_link_06_m_rxrz_minus_Ixz = s->buffers.link_06.theta_next[8];
-    out->theta_hat_link_06_m_ryrz_minus_Iyz = s->buffers.link_06.theta_next[9];
-    out->theta_hat_link_06_Ixx = s->buffers.link_06.theta_next[10];
-    out->theta_hat_link_06_Iyy = s->buffers.link_06.theta_next[11];
-    out->theta_hat_link_06_Izz = s->buffers.link_06.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_06_m = p->link_06.theta[0];
-    probe += out->theta_hat_link_06_m - out->theta_hat_link_06_m;
-    out->theta_hat_link_06_m_rx = p->link_06.theta[1];
-    probe += out->theta_hat_link_06_m_rx - out->theta_hat_link_06_m_rx;
-    out->theta_hat_link_06_m_ry = p->link_06.theta[2];
-    probe += out->theta_hat_link_06_m_ry - out->theta_hat_link_06_m_ry;
-    out->theta_hat_link_06_m_rz = p->link_06.theta[3];
-    probe += out->theta_hat_link_06_m_rz - out->theta_hat_link_06_m_rz;
-    out->theta_hat_link_06_m_rx2 = p->link_06.theta[4];
-    probe += out->theta_hat_link_06_m_rx2 - out->theta_hat_link_06_m_rx2;
-    out->theta_hat_link_06_m_ry2 = p->link_06.theta[5];
-    probe += out->theta_hat_link_06_m_ry2 - out->theta_hat_link_06_m_ry2;
-    out->theta_hat_link_06_m_rz2 = p->link_06.theta[6];
-    probe += out->theta_hat_link_06_m_rz2 - out->theta_hat_link_06_m_rz2;
-    out->theta_hat_link_06_m_rxry_minus_Ixy = p->link_06.theta[7];
-    probe += out->theta_hat_link_06_m_rxry_minus_Ixy - out->theta_hat_link_06_m_rxry_minus_Ixy;
-    out->theta_hat_link_06_m_rxrz_minus_Ixz = p->link_06.theta[8];
-    probe += out->theta_hat_link_06_m_rxrz_minus_Ixz - out->theta_hat_link_06_m_rxrz_minus_Ixz;
-    out->theta_hat_link_06_m_ryrz_minus_Iyz = p->link_06.theta[9];
-    probe += out->theta_hat_link_06_m_ryrz_minus_Iyz - out->theta_hat_link_06_m_ryrz_minus_Iyz;
-    out->theta_hat_link_06_Ixx = p->link_06.theta[10];
-    probe += out->theta_hat_link_06_Ixx - out->theta_hat_link_06_Ixx;
-    out->theta_hat_link_06_Iyy = p->link_06.theta[11];
-    probe += out->theta_hat_link_06_Iyy - out->theta_hat_link_06_Iyy;
-    out->theta_hat_link_06_Izz = p->link_06.theta[12];
-    probe += out->theta_hat_link_06_Izz - out->theta_hat_link_06_Izz;
-  }
-  out->tau_r_joint_07 = s->buffers.link_07.tau_r;
-  if (p->link_07.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_07_m = s->buffers.link_07.theta_next[0];
-    out->theta_hat_link_07_m_rx = s->buffers.link_07.theta_next[1];
-    out->theta_hat_link_07_m_ry = s->buffers.link_07.theta_next[2];
-    out->theta_hat_link_07_m_rz = s->buffers.link_07.theta_next[3];
-    out->theta_hat_link_07_m_rx2 = s->buffers.link_07.theta_next[4];
-    out->theta_hat_link_07_m_ry2 = s->buffers.link_07.theta_next[5];
-    out->theta_hat_link_07_m_rz2 = s->buffers.link_07.theta_next[6];
-    out->theta_hat_link_07_m_rxry_minus_Ixy = s->buffers.link_07.theta_next[7];
-    out->theta_hat_link_07_m_rxrz_minus_Ixz = s->buffers.link_07.theta_next[8];
-    out->theta_hat_link_07_m_ryrz_minus_Iyz = s->buffers.link_07.theta_next[9];
-    out->theta_hat_link_07_Ixx = s->buffers.link_07.theta_next[10];
-    out->theta_hat_link_07_Iyy = s->buffers.link_07.theta_next[11];
-    out->theta_hat_link_07_Izz = s->buffers.link_07.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_07_m = p->link_07.theta[0];
-    probe += out->theta_hat_link_07_m - out->theta_hat_link_07_m;
-    out->theta_hat_link_07_m_rx = p->link_07.theta[1];
-    probe += out->theta_hat_link_07_m_rx - out->theta_hat_link_07_m_rx;
-    out->theta_hat_link_07_m_ry = p->link_07.theta[2];
-    probe += out->theta_hat_link_07_m_ry - out->theta_hat_link_07_m_ry;
-    out->theta_hat_link_07_m_rz = p->link_07.theta[3];
-    probe += out->theta_hat_link_07_m_rz - out->theta_hat_link_07_m_rz;
-    out->theta_hat_link_07_m_rx2 = p->link_07.theta[4];
-    probe += out->theta_hat_link_07_m_rx2 - out->theta_hat_link_07_m_rx2;
-    out->theta_hat_link_07_m_ry2 = p->link_07.theta[5];
-    probe += out->theta_hat_link_07_m_ry2 - out->theta_hat_link_07_m_ry2;
-    out->theta_hat_link_07_m_rz2 = p->link_07.theta[6];
-    probe += out->theta_hat_link_07_m_rz2 - out->theta_hat_link_07_m_rz2;
-    out->theta_hat_link_07_m_rxry_minus_Ixy = p->link_07.theta[7];
-    probe += out->theta_hat_link_07_m_rxry_minus_Ixy - out->theta_hat_link_07_m_rxry_minus_Ixy;
-    out->theta_hat_link_07_m_rxrz_minus_Ixz = p->link_07.theta[8];
-    probe += out->theta_hat_link_07_m_rxrz_minus_Ixz - out->theta_hat_link_07_m_rxrz_minus_Ixz;
-    out->theta_hat_link_07_m_ryrz_minus_Iyz = p->link_07.theta[9];
-    probe += out->theta_hat_link_07_m_ryrz_minus_Iyz - out->theta_hat_link_07_m_ryrz_minus_Iyz;
-    out->theta_hat_link_07_Ixx = p->link_07.theta[10];
-    probe += out->theta_hat_link_07_Ixx - out->theta_hat_link_07_Ixx;
-    out->theta_hat_link_07_Iyy = p->link_07.theta[11];
-    probe += out->theta_hat_link_07_Iyy - out->theta_hat_link_07_Iyy;
-    out->theta_hat_link_07_Izz = p->link_07.theta[12];
-    probe += out->theta_hat_link_07_Izz - out->theta_hat_link_07_Izz;
-  }
-  out->tau_r_joint_08 = s->buffers.link_08.tau_r;
-  if (p->link_08.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_08_m = s->buffers.link_08.theta_next[0];
-    out->theta_hat_link_08_m_rx = s->buffers.link_08.theta_next[1];
-    out->theta_hat_link_08_m_ry = s->buffers.link_08.theta_next[2];
-    out->theta_hat_link_08_m_rz = s->buffers.link_08.theta_next[3];
-    out->theta_hat_link_08_m_rx2 = s->buffers.link_08.theta_next[4];
-    out->theta_hat_link_08_m_ry2 = s->buffers.link_08.theta_next[5];
-    out->theta_hat_link_08_m_rz2 = s->buffers.link_08.theta_next[6];
-    out->theta_hat_link_08_m_rxry_minus_Ixy = s->buffers.link_08.theta_next[7];
-    out->theta_hat_link_08_m_rxrz_minus_Ixz = s->buffers.link_08.theta_next[8];
-    out->theta_hat_link_08_m_ryrz_minus_Iyz = s->buffers.link_08.theta_next[9];
-    out->theta_hat_link_08_Ixx = s->buffers.link_08.theta_next[10];
-    out->theta_hat_link_08_Iyy = s->buffers.link_08.theta_next[11];
-    out->theta_hat_link_08_Izz = s->buffers.link_08.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_08_m = p->link_08.theta[0];
-    probe += out->theta_hat_link_08_m - out->theta_hat_link_08_m;
-    out->theta_hat_link_08_m_rx = p->link_08.theta[1];
-    probe += out->theta_hat_link_08_m_rx - out->theta_hat_link_08_m_rx;
-    out->theta_hat_link_08_m_ry = p->link_08.theta[2];
-    probe += out->theta_hat_link_08_m_ry - out->theta_hat_link_08_m_ry;
-    out->theta_hat_link_08_m_rz = p->link_08.theta[3];
-    probe += out->theta_hat_link_08_m_rz - out->theta_hat_link_08_m_rz;
-    out->theta_hat_link_08_m_rx2 = p->link_08.theta[4];
-    probe += out->theta_hat_link_08_m_rx2 - out->theta_hat_link_08_m_rx2;
-    out->theta_hat_link_08_m_ry2 = p->link_08.theta[5];
-    probe += out->theta_hat_link_08_m_ry2 - out->theta_hat_link_08_m_ry2;
-    out->theta_hat_link_08_m_rz2 = p->link_08.theta[6];
-    probe += out->theta_hat_link_08_m_rz2 - out->theta_hat_link_08_m_rz2;
-    out->theta_hat_link_08_m_rxry_minus_Ixy = p->link_08.theta[7];
-    probe += out->theta_hat_link_08_m_rxry_minus_Ixy - out->theta_hat_link_08_m_rxry_minus_Ixy;
-    out->theta_hat_link_08_m_rxrz_minus_Ixz = p->link_08.theta[8];
-    probe += out->theta_hat_link_08_m_rxrz_minus_Ixz - out->theta_hat_link_08_m_rxrz_minus_Ixz;
-    out->theta_hat_link_08_m_ryrz_minus_Iyz = p->link_08.theta[9];
-    probe += out->theta_hat_link_08_m_ryrz_minus_Iyz - out->theta_hat_link_08_m_ryrz_minus_Iyz;
-    out->theta_hat_link_08_Ixx = p->link_08.theta[10];
-    probe += out->theta_hat_link_08_Ixx - out->theta_hat_link_08_Ixx;
-    out->theta_hat_link_08_Iyy = p->link_08.theta[11];
-    probe += out->theta_hat_link_08_Iyy - out->theta_hat_link_08_Iyy;
-    out->theta_hat_link_08_Izz = p->link_08.theta[12];
-    probe += out->theta_hat_link_08_Izz - out->theta_hat_link_08_Izz;
-  }
-  out->tau_r_joint_09 = s->buffers.link_09.tau_r;
-  if (p->link_09.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_09_m = s->buffers.link_09.theta_next[0];
-    out->theta_hat_link_09_m_rx = s->buffers.link_09.theta_next[1];
-    out->theta_hat_link_09_m_ry = s->buffers.link_09.theta_next[2];
-    out->theta_hat_link_09_m_rz = s->buffers.link_09.theta_next[3];
-    out->theta_hat_link_09_m_rx2 = s->buffers.link_09.theta_next[4];
-    out->theta_hat_link_09_m_ry2 = s->buffers.link_09.theta_next[5];
-    out->theta_hat_link_09_m_rz2 = s->buffers.link_09.theta_next[6];
-    out->theta_hat_link_09_m_rxry_minus_Ixy = s->buffers.link_09.theta_next[7];
-    out->theta_hat_link_09_m_rxrz_minus_Ixz = s->buffers.link_09.theta_next[8];
-    out->theta_hat_link_09_m_ryrz_minus_Iyz = s->buffers.link_09.theta_next[9];
-    out->theta_hat_link_09_Ixx = s->buffers.link_09.theta_next[10];
-    out->theta_hat_link_09_Iyy = s->buffers.link_09.theta_next[11];
-    out->theta_hat_link_09_Izz = s->buffers.link_09.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_09_m = p->link_09.theta[0];
-    probe += out->theta_hat_link_09_m - out->theta_hat_link_09_m;
-    out->theta_hat_link_09_m_rx = p->link_09.theta[1];
-    probe += out->theta_hat_link_09_m_rx - out->theta_hat_link_09_m_rx;
-    out->theta_hat_link_09_m_ry = p->link_09.theta[2];
-    probe += out->theta_hat_link_09_m_ry - out->theta_hat_link_09_m_ry;
-    out->theta_hat_link_09_m_rz = p->link_09.theta[3];
-    probe += out->theta_hat_link_09_m_rz - out->theta_hat_link_09_m_rz;
-    out->theta_hat_link_09_m_rx2 = p->link_09.theta[4];
-    probe += out->theta_hat_link_09_m_rx2 - out->theta_hat_link_09_m_rx2;
-    out->theta_hat_link_09_m_ry2 = p->link_09.theta[5];
-    probe += out->theta_hat_link_09_m_ry2 - out->theta_hat_link_09_m_ry2;
-    out->theta_hat_link_09_m_rz2 = p->link_09.theta[6];
-    probe += out->theta_hat_link_09_m_rz2 - out->theta_hat_link_09_m_rz2;
-    out->theta_hat_link_09_m_rxry_minus_Ixy = p->link_09.theta[7];
-    probe += out->theta_hat_link_09_m_rxry_minus_Ixy - out->theta_hat_link_09_m_rxry_minus_Ixy;
-    out->theta_hat_link_09_m_rxrz_minus_Ixz = p->link_09.theta[8];
-    probe += out->theta_hat_link_09_m_rxrz_minus_Ixz - out->theta_hat_link_09_m_rxrz_minus_Ixz;
-    out->theta_hat_link_09_m_ryrz_minus_Iyz = p->link_09.theta[9];
-    probe += out->theta_hat_link_09_m_ryrz_minus_Iyz - out->theta_hat_link_09_m_ryrz_minus_Iyz;
-    out->theta_hat_link_09_Ixx = p->link_09.theta[10];
-    probe += out->theta_hat_link_09_Ixx - out->theta_hat_link_09_Ixx;
-    out->theta_hat_link_09_Iyy = p->link_09.theta[11];
-    probe += out->theta_hat_link_09_Iyy - out->theta_hat_link_09_Iyy;
-    out->theta_hat_link_09_Izz = p->link_09.theta[12];
-    probe += out->theta_hat_link_09_Izz - out->theta_hat_link_09_Izz;
-  }
-  out->tau_r_joint_10 = s->buffers.link_10.tau_r;
-  if (p->link_10.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_10_m = s->buffers.link_10.theta_next[0];
-    out->theta_hat_link_10_m_rx = s->buffers.link_10.theta_next[1];
-    out->theta_hat_link_10_m_ry = s->buffers.link_10.theta_next[2];
-    out->theta_hat_link_10_m_rz = s->buffers.link_10.theta_next[3];
-    out->theta_hat_link_10_m_rx2 = s->buffers.link_10.theta_next[4];
-    out->theta_hat_link_10_m_ry2 = s->buffers.link_10.theta_next[5];
-    out->theta_hat_link_10_m_rz2 = s->buffers.link_10.theta_next[6];
-    out->theta_hat_link_10_m_rxry_minus_Ixy = s->buffers.link_10.theta_next[7];
-    out->theta_hat_link_10_m_rxrz_minus_Ixz = s->buffers.link_10.theta_next[8];
-    out->theta_hat_link_10_m_ryrz_minus_Iyz = s->buffers.link_10.theta_next[9];
-    out->theta_hat_link_10_Ixx = s->buffers.link_10.theta_next[10];
-    out->theta_hat_link_10_Iyy = s->buffers.link_10.theta_next[11];
-    out->theta_hat_link_10_Izz = s->buffers.link_10.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_10_m = p->link_10.theta[0];
-    probe += out->theta_hat_link_10_m - out->theta_hat_link_10_m;
-    out->theta_hat_link_10_m_rx = p->link_10.theta[1];
-    probe += out->theta_hat_link_10_m_rx - out->theta_hat_link_10_m_rx;
-    out->theta_hat_link_10_m_ry = p->link_10.theta[2];
-    probe += out->theta_hat_link_10_m_ry - out->theta_hat_link_10_m_ry;
-    out->theta_hat_link_10_m_rz = p->link_10.theta[3];
-    probe += out->theta_hat_link_10_m_rz - out->theta_hat_link_10_m_rz;
-    out->theta_hat_link_10_m_rx2 = p->link_10.theta[4];
-    probe += out->theta_hat_link_10_m_rx2 - out->theta_hat_link_10_m_rx2;
-    out->theta_hat_link_10_m_ry2 = p->link_10.theta[5];
-    probe += out->theta_hat_link_10_m_ry2 - out->theta_hat_link_10_m_ry2;
-    out->theta_hat_link_10_m_rz2 = p->link_10.theta[6];
-    probe += out->theta_hat_link_10_m_rz2 - out->theta_hat_link_10_m_rz2;
-    out->theta_hat_link_10_m_rxry_minus_Ixy = p->link_10.theta[7];
-    probe += out->theta_hat_link_10_m_rxry_minus_Ixy - out->theta_hat_link_10_m_rxry_minus_Ixy;
-    out->theta_hat_link_10_m_rxrz_minus_Ixz = p->link_10.theta[8];
-    probe += out->theta_hat_link_10_m_rxrz_minus_Ixz - out->theta_hat_link_10_m_rxrz_minus_Ixz;
-    out->theta_hat_link_10_m_ryrz_minus_Iyz = p->link_10.theta[9];
-    probe += out->theta_hat_link_10_m_ryrz_minus_Iyz - out->theta_hat_link_10_m_ryrz_minus_Iyz;
-    out->theta_hat_link_10_Ixx = p->link_10.theta[10];
-    probe += out->theta_hat_link_10_Ixx - out->theta_hat_link_10_Ixx;
-    out->theta_hat_link_10_Iyy = p->link_10.theta[11];
-    probe += out->theta_hat_link_10_Iyy - out->theta_hat_link_10_Iyy;
-    out->theta_hat_link_10_Izz = p->link_10.theta[12];
-    probe += out->theta_hat_link_10_Izz - out->theta_hat_link_10_Izz;
-  }
-  out->tau_r_joint_11 = s->buffers.link_11.tau_r;
-  if (p->link_11.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_11_m = s->buffers.link_11.theta_next[0];
-    out->theta_hat_link_11_m_rx = s->buffers.link_11.theta_next[1];
-    out->theta_hat_link_11_m_ry = s->buffers.link_11.theta_next[2];
-    out->theta_hat_link_11_m_rz = s->buffers.link_11.theta_next[3];
-    out->theta_hat_link_11_m_rx2 = s->buffers.link_11.theta_next[4];
-    out->theta_hat_link_11_m_ry2 = s->buffers.link_11.theta_next[5];
-    out->theta_hat_link_11_m_rz2 = s->buffers.link_11.theta_next[6];
-    out->theta_hat_link_11_m_rxry_minus_Ixy = s->buffers.link_11.theta_next[7];
-    out->theta_hat_link_11_m_rxrz_minus_Ixz = s->buffers.link_11.theta_next[8];
-    out->theta_hat_link_11_m_ryrz_minus_Iyz = s->buffers.link_11.theta_next[9];
-    out->theta_hat_link_11_Ixx = s->buffers.link_11.theta_next[10];
-    out->theta_hat_link_11_Iyy = s->buffers.link_11.theta_next[11];
-    out->theta_hat_link_11_Izz = s->buffers.link_11.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_11_m = p->link_11.theta[0];
-    probe += out->theta_hat_link_11_m - out->theta_hat_link_11_m;
-    out->theta_hat_link_11_m_rx = p->link_11.theta[1];
-    probe += out->theta_hat_link_11_m_rx - out->theta_hat_link_11_m_rx;
-    out->theta_hat_link_11_m_ry = p->link_11.theta[2];
-    probe += out->theta_hat_link_11_m_ry - out->theta_hat_link_11_m_ry;
-    out->theta_hat_link_11_m_rz = p->link_11.theta[3];
-    probe += out->theta_hat_link_11_m_rz - out->theta_hat_link_11_m_rz;
-    out->theta_hat_link_11_m_rx2 = p->link_11.theta[4];
-    probe += out->theta_hat_link_11_m_rx2 - out->theta_hat_link_11_m_rx2;
-    out->theta_hat_link_11_m_ry2 = p->link_11.theta[5];
-    probe += out->theta_hat_link_11_m_ry2 - out->theta_hat_link_11_m_ry2;
-    out->theta_hat_link_11_m_rz2 = p->link_11.theta[6];
-    probe += out->theta_hat_link_11_m_rz2 - out->theta_hat_link_11_m_rz2;
-    out->theta_hat_link_11_m_rxry_minus_Ixy = p->link_11.theta[7];
-    probe += out->theta_hat_link_11_m_rxry_minus_Ixy - out->theta_hat_link_11_m_rxry_minus_Ixy;
-    out->theta_hat_link_11_m_rxrz_minus_Ixz = p->link_11.theta[8];
-    probe += out->theta_hat_link_11_m_rxrz_minus_Ixz - out->theta_hat_link_11_m_rxrz_minus_Ixz;
-    out->theta_hat_link_11_m_ryrz_minus_Iyz = p->link_11.theta[9];
-    probe += out->theta_hat_link_11_m_ryrz_minus_Iyz - out->theta_hat_link_11_m_ryrz_minus_Iyz;
-    out->theta_hat_link_11_Ixx = p->link_11.theta[10];
-    probe += out->theta_hat_link_11_Ixx - out->theta_hat_link_11_Ixx;
-    out->theta_hat_link_11_Iyy = p->link_11.theta[11];
-    probe += out->theta_hat_link_11_Iyy - out->theta_hat_link_11_Iyy;
-    out->theta_hat_link_11_Izz = p->link_11.theta[12];
-    probe += out->theta_hat_link_11_Izz - out->theta_hat_link_11_Izz;
-  }
-  out->tau_r_joint_12 = s->buffers.link_12.tau_r;
-  if (p->link_12.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_12_m = s->buffers.link_12.theta_next[0];
-    out->theta_hat_link_12_m_rx = s->buffers.link_12.theta_next[1];
-    out->theta_hat_link_12_m_ry = s->buffers.link_12.theta_next[2];
-    out->theta_hat_link_12_m_rz = s->buffers.link_12.theta_next[3];
-    out->theta_hat_link_12_m_rx2 = s->buffers.link_12.theta_next[4];
-    out->theta_hat_link_12_m_ry2 = s->buffers.link_12.theta_next[5];
-    out->theta_hat_link_12_m_rz2 = s->buffers.link_12.theta_next[6];
-    out->theta_hat_link_12_m_rxry_minus_Ixy = s->buffers.link_12.theta_next[7];
-    out->theta_hat_link_12_m_rxrz_minus_Ixz = s->buffers.link_12.theta_next[8];
-    out->theta_hat_link_12_m_ryrz_minus_Iyz = s->buffers.link_12.theta_next[9];
-    out->theta_hat_link_12_Ixx = s->buffers.link_12.theta_next[10];
-    out->theta_hat_link_12_Iyy = s->buffers.link_12.theta_next[11];
-    out->theta_hat_link_12_Izz = s->buffers.link_12.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_12_m = p->link_12.theta[0];
-    probe += out->theta_hat_link_12_m - out->theta_hat_link_12_m;
-    out->theta_hat_link_12_m_rx = p->link_12.theta[1];
-    probe += out->theta_hat_link_12_m_rx - out->theta_hat_link_12_m_rx;
-    out->theta_hat_link_12_m_ry = p->link_12.theta[2];
-    probe += out->theta_hat_link_12_m_ry - out->theta_hat_link_12_m_ry;
-    out->theta_hat_link_12_m_rz = p->link_12.theta[3];
-    probe += out->theta_hat_link_12_m_rz - out->theta_hat_link_12_m_rz;
-    out->theta_hat_link_12_m_rx2 = p->link_12.theta[4];
-    probe += out->theta_hat_link_12_m_rx2 - out->theta_hat_link_12_m_rx2;
-    out->theta_hat_link_12_m_ry2 = p->link_12.theta[5];
-    probe += out->theta_hat_link_12_m_ry2 - out->theta_hat_link_12_m_ry2;
-    out->theta_hat_link_12_m_rz2 = p->link_12.theta[6];
-    probe += out->theta_hat_link_12_m_rz2 - out->theta_hat_link_12_m_rz2;
-    out->theta_hat_link_12_m_rxry_minus_Ixy = p->link_12.theta[7];
-    probe += out->theta_hat_link_12_m_rxry_minus_Ixy - out->theta_hat_link_12_m_rxry_minus_Ixy;
-    out->theta_hat_link_12_m_rxrz_minus_Ixz = p->link_12.theta[8];
-    probe += out->theta_hat_link_12_m_rxrz_minus_Ixz - out->theta_hat_link_12_m_rxrz_minus_Ixz;
-    out->theta_hat_link_12_m_ryrz_minus_Iyz = p->link_12.theta[9];
-    probe += out->theta_hat_link_12_m_ryrz_minus_Iyz - out->theta_hat_link_12_m_ryrz_minus_Iyz;
-    out->theta_hat_link_12_Ixx = p->link_12.theta[10];
-    probe += out->theta_hat_link_12_Ixx - out->theta_hat_link_12_Ixx;
-    out->theta_hat_link_12_Iyy = p->link_12.theta[11];
-    probe += out->theta_hat_link_12_Iyy - out->theta_hat_link_12_Iyy;
-    out->theta_hat_link_12_Izz = p->link_12.theta[12];
-    probe += out->theta_hat_link_12_Izz - out->theta_hat_link_12_Izz;
-  }
-  out->tau_r_joint_13 = s->buffers.link_13.tau_r;
-  if (p->link_13.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_13_m = s->buffers.link_13.theta_next[0];
-    out->theta_hat_link_13_m_rx = s->buffers.link_13.theta_next[1];
-    out->theta_hat_link_13_m_ry = s->buffers.link_13.theta_next[2];
-    out->theta_hat_link_13_m_rz = s->buffers.link_13.theta_next[3];
-    out->theta_hat_link_13_m_rx2 = s->buffers.link_13.theta_next[4];
-    out->theta_hat_link_13_m_ry2 = s->buffers.link_13.theta_next[5];
-    out->theta_hat_link_13_m_rz2 = s->buffers.link_13.theta_next[6];
-    out->theta_hat_link_13_m_rxry_minus_Ixy = s->buffers.link_13.theta_next[7];
-    out->theta_hat_link_13_m_rxrz_minus_Ixz = s->buffers.link_13.theta_next[8];
-    out->theta_hat_link_13_m_ryrz_minus_Iyz = s->buffers.link_13.theta_next[9];
-    out->theta_hat_link_13_Ixx = s->buffers.link_13.theta_next[10];
-    out->theta_hat_link_13_Iyy = s->buffers.link_13.theta_next[11];
-    out->theta_hat_link_13_Izz = s->buffers.link_13.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_13_m = p->link_13.theta[0];
-    probe += out->theta_hat_link_13_m - out->theta_hat_link_13_m;
-    out->theta_hat_link_13_m_rx = p->link_13.theta[1];
-    probe += out->theta_hat_link_13_m_rx - out->theta_hat_link_13_m_rx;
-    out->theta_hat_link_13_m_ry = p->link_13.theta[2];
-    probe += out->theta_hat_link_13_m_ry - out->theta_hat_link_13_m_ry;
-    out->theta_hat_link_13_m_rz = p->link_13.theta[3];
-    probe += out->theta_hat_link_13_m_rz - out->theta_hat_link_13_m_rz;
-    out->theta_hat_link_13_m_rx2 = p->link_13.theta[4];
-    probe += out->theta_hat_link_13_m_rx2 - out->theta_hat_link_13_m_rx2;
-    out->theta_hat_link_13_m_ry2 = p->link_13.theta[5];
-    probe += out->theta_hat_link_13_m_ry2 - out->theta_hat_link_13_m_ry2;
-    out->theta_hat_link_13_m_rz2 = p->link_13.theta[6];
-    probe += out->theta_hat_link_13_m_rz2 - out->theta_hat_link_13_m_rz2;
-    out->theta_hat_link_13_m_rxry_minus_Ixy = p->link_13.theta[7];
-    probe += out->theta_hat_link_13_m_rxry_minus_Ixy - out->theta_hat_link_13_m_rxry_minus_Ixy;
-    out->theta_hat_link_13_m_rxrz_minus_Ixz = p->link_13.theta[8];
-    probe += out->theta_hat_link_13_m_rxrz_minus_Ixz - out->theta_hat_link_13_m_rxrz_minus_Ixz;
-    out->theta_hat_link_13_m_ryrz_minus_Iyz = p->link_13.theta[9];
-    probe += out->theta_hat_link_13_m_ryrz_minus_Iyz - out->theta_hat_link_13_m_ryrz_minus_Iyz;
-    out->theta_hat_link_13_Ixx = p->link_13.theta[10];
-    probe += out->theta_hat_link_13_Ixx - out->theta_hat_link_13_Ixx;
-    out->theta_hat_link_13_Iyy = p->link_13.theta[11];
-    probe += out->theta_hat_link_13_Iyy - out->theta_hat_link_13_Iyy;
-    out->theta_hat_link_13_Izz = p->link_13.theta[12];
-    probe += out->theta_hat_link_13_Izz - out->theta_hat_link_13_Izz;
-  }
-  out->tau_r_joint_14 = s->buffers.link_14.tau_r;
-  if (p->link_14.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_14_m = s->buffers.link_14.theta_next[0];
-    out->theta_hat_link_14_m_rx = s->buffers.link_14.theta_next[1];
-    out->theta_hat_link_14_m_ry = s->buffers.link_14.theta_next[2];
-    out->theta_hat_link_14_m_rz = s->buffers.link_14.theta_next[3];
-    out->theta_hat_link_14_m_rx2 = s->buffers.link_14.theta_next[4];
-    out->theta_hat_link_14_m_ry2 = s->buffers.link_14.theta_next[5];
-    out->theta_hat_link_14_m_rz2 = s->buffers.link_14.theta_next[6];
-    out->theta_hat_link_14_m_rxry_minus_Ixy = s->buffers.link_14.theta_next[7];
-    out->theta_hat_link_14_m_rxrz_minus_Ixz = s->buffers.link_14.theta_next[8];
-    out->theta_hat_link_14_m_ryrz_minus_Iyz = s->buffers.link_14.theta_next[9];
-    out->theta_hat_link_14_Ixx = s->buffers.link_14.theta_next[10];
-    out->theta_hat_link_14_Iyy = s->buffers.link_14.theta_next[11];
-    out->theta_hat_link_14_Izz = s->buffers.link_14.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_14_m = p->link_14.theta[0];
-    probe += out->theta_hat_link_14_m - out->theta_hat_link_14_m;
-    out->theta_hat_link_14_m_rx = p->link_14.theta[1];
-    probe += out->theta_hat_link_14_m_rx - out->theta_hat_link_14_m_rx;
-    out->theta_hat_link_14_m_ry = p->link_14.theta[2];
-    probe += out->theta_hat_link_14_m_ry - out->theta_hat_link_14_m_ry;
-    out->theta_hat_link_14_m_rz = p->link_14.theta[3];
-    probe += out->theta_hat_link_14_m_rz - out->theta_hat_link_14_m_rz;
-    out->theta_hat_link_14_m_rx2 = p->link_14.theta[4];
-    probe += out->theta_hat_link_14_m_rx2 - out->theta_hat_link_14_m_rx2;
-    out->theta_hat_link_14_m_ry2 = p->link_14.theta[5];
-    probe += out->theta_hat_link_14_m_ry2 - out->theta_hat_link_14_m_ry2;
-    out->theta_hat_link_14_m_rz2 = p->link_14.theta[6];
-    probe += out->theta_hat_link_14_m_rz2 - out->theta_hat_link_14_m_rz2;
-    out->theta_hat_link_14_m_rxry_minus_Ixy = p->link_14.theta[7];
-    probe += out->theta_hat_link_14_m_rxry_minus_Ixy - out->theta_hat_link_14_m_rxry_minus_Ixy;
-    out->theta_hat_link_14_m_rxrz_minus_Ixz = p->link_14.theta[8];
-    probe += out->theta_hat_link_14_m_rxrz_minus_Ixz - out->theta_hat_link_14_m_rxrz_minus_Ixz;
-    out->theta_hat_link_14_m_ryrz_minus_Iyz = p->link_14.theta[9];
-    probe += out->theta_hat_link_14_m_ryrz_minus_Iyz - out->theta_hat_link_14_m_ryrz_minus_Iyz;
-    out->theta_hat_link_14_Ixx = p->link_14.theta[10];
-    probe += out->theta_hat_link_14_Ixx - out->theta_hat_link_14_Ixx;
-    out->theta_hat_link_14_Iyy = p->link_14.theta[11];
-    probe += out->theta_hat_link_14_Iyy - out->theta_hat_link_14_Iyy;
-    out->theta_hat_link_14_Izz = p->link_14.theta[12];
-    probe += out->theta_hat_link_14_Izz - out->theta_hat_link_14_Izz;
-  }
-  out->tau_r_joint_15 = s->buffers.link_15.tau_r;
-  if (p->link_15.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_15_m = s->buffers.link_15.theta_next[0];
-    out->theta_hat_link_15_m_rx = s->buffers.link_15.theta_next[1];
-    out->theta_hat_link_15_m_ry = s->buffers.link_15.theta_next[2];
-    out->theta_hat_link_15_m_rz = s->buffers.link_15.theta_next[3];
-    out->theta_hat_link_15_m_rx2 = s->buffers.link_15.theta_next[4];
-    out->theta_hat_link_15_m_ry2 = s->buffers.link_15.theta_next[5];
-    out->theta_hat_link_15_m_rz2 = s->buffers.link_15.theta_next[6];
-    out->theta_hat_link_15_m_rxry_minus_Ixy = s->buffers.link_15.theta_next[7];
-    out->theta_hat_link_15_m_rxrz_minus_Ixz = s->buffers.link_15.theta_next[8];
-    out->theta_hat_link_15_m_ryrz_minus_Iyz = s->buffers.link_15.theta_next[9];
-    out->theta_hat_link_15_Ixx = s->buffers.link_15.theta_next[10];
-    out->theta_hat_link_15_Iyy = s->buffers.link_15.theta_next[11];
-    out->theta_hat_link_15_Izz = s->buffers.link_15.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_15_m = p->link_15.theta[0];
-    probe += out->theta_hat_link_15_m - out->theta_hat_link_15_m;
-    out->theta_hat_link_15_m_rx = p->link_15.theta[1];
-    probe += out->theta_hat_link_15_m_rx - out->theta_hat_link_15_m_rx;
-    out->theta_hat_link_15_m_ry = p->link_15.theta[2];
-    probe += out->theta_hat_link_15_m_ry - out->theta_hat_link_15_m_ry;
-    out->theta_hat_link_15_m_rz = p->link_15.theta[3];
-    probe += out->theta_hat_link_15_m_rz - out->theta_hat_link_15_m_rz;
-    out->theta_hat_link_15_m_rx2 = p->link_15.theta[4];
-    probe += out->theta_hat_link_15_m_rx2 - out->theta_hat_link_15_m_rx2;
-    out->theta_hat_link_15_m_ry2 = p->link_15.theta[5];
-    probe += out->theta_hat_link_15_m_ry2 - out->theta_hat_link_15_m_ry2;
-    out->theta_hat_link_15_m_rz2 = p->link_15.theta[6];
-    probe += out->theta_hat_link_15_m_rz2 - out->theta_hat_link_15_m_rz2;
-    out->theta_hat_link_15_m_rxry_minus_Ixy = p->link_15.theta[7];
-    probe += out->theta_hat_link_15_m_rxry_minus_Ixy - out->theta_hat_link_15_m_rxry_minus_Ixy;
-    out->theta_hat_link_15_m_rxrz_minus_Ixz = p->link_15.theta[8];
-    probe += out->theta_hat_link_15_m_rxrz_minus_Ixz - out->theta_hat_link_15_m_rxrz_minus_Ixz;
-    out->theta_hat_link_15_m_ryrz_minus_Iyz = p->link_15.theta[9];
-    probe += out->theta_hat_link_15_m_ryrz_minus_Iyz - out->theta_hat_link_15_m_ryrz_minus_Iyz;
-    out->theta_hat_link_15_Ixx = p->link_15.theta[10];
-    probe += out->theta_hat_link_15_Ixx - out->theta_hat_link_15_Ixx;
-    out->theta_hat_link_15_Iyy = p->link_15.theta[11];
-    probe += out->theta_hat_link_15_Iyy - out->theta_hat_link_15_Iyy;
-    out->theta_hat_link_15_Izz = p->link_15.theta[12];
-    probe += out->theta_hat_link_15_Izz - out->theta_hat_link_15_Izz;
-  }
-  out->tau_r_joint_16 = s->buffers.link_16.tau_r;
-  if (p->link_16.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_16_m = s->buffers.link_16.theta_next[0];
-    out->theta_hat_link_16_m_rx = s->buffers.link_16.theta_next[1];
-    out->theta_hat_link_16_m_ry = s->buffers.link_16.theta_next[2];
-    out->theta_hat_link_16_m_rz = s->buffers.link_16.theta_next[3];
-    out->theta_hat_link_16_m_rx2 = s->buffers.link_16.theta_next[4];
-    out->theta_hat_link_16_m_ry2 = s->buffers.link_16.theta_next[5];
-    out->theta_hat_link_16_m_rz2 = s->buffers.link_16.theta_next[6];
-    out->theta_hat_link_16_m_rxry_minus_Ixy = s->buffers.link_16.theta_next[7];
-    out->theta_hat_link_16_m_rxrz_minus_Ixz = s->buffers.link_16.theta_next[8];
-    out->theta_hat_link_16_m_ryrz_minus_Iyz = s->buffers.link_16.theta_next[9];
-    out->theta_hat_link_16_Ixx = s->buffers.link_16.theta_next[10];
-    out->theta_hat_link_16_Iyy = s->buffers.link_16.theta_next[11];
-    out->theta_hat_link_16_Izz = s->buffers.link_16.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_16_m = p->link_16.theta[0];
-    probe += out->theta_hat_link_16_m - out->theta_hat_link_16_m;
-    out->theta_hat_link_16_m_rx = p->link_16.theta[1];
-    probe += out->theta_hat_link_16_m_rx - out->theta_hat_link_16_m_rx;
-    out->theta_hat_link_16_m_ry = p->link_16.theta[2];
-    probe += out->theta_hat_link_16_m_ry - out->theta_hat_link_16_m_ry;
-    out->theta_hat_link_16_m_rz = p->link_16.theta[3];
-    probe += out->theta_hat_link_16_m_rz - out->theta_hat_link_16_m_rz;
-    out->theta_hat_link_16_m_rx2 = p->link_16.theta[4];
-    probe += out->theta_hat_link_16_m_rx2 - out->theta_hat_link_16_m_rx2;
-    out->theta_hat_link_16_m_ry2 = p->link_16.theta[5];
-    probe += out->theta_hat_link_16_m_ry2 - out->theta_hat_link_16_m_ry2;
-    out->theta_hat_link_16_m_rz2 = p->link_16.theta[6];
-    probe += out->theta_hat_link_16_m_rz2 - out->theta_hat_link_16_m_rz2;
-    out->theta_hat_link_16_m_rxry_minus_Ixy = p->link_16.theta[7];
-    probe += out->theta_hat_link_16_m_rxry_minus_Ixy - out->theta_hat_link_16_m_rxry_minus_Ixy;
-    out->theta_hat_link_16_m_rxrz_minus_Ixz = p->link_16.theta[8];
-    probe += out->theta_hat_link_16_m_rxrz_minus_Ixz - out->theta_hat_link_16_m_rxrz_minus_Ixz;
-    out->theta_hat_link_16_m_ryrz_minus_Iyz = p->link_16.theta[9];
-    probe += out->theta_hat_link_16_m_ryrz_minus_Iyz - out->theta_hat_link_16_m_ryrz_minus_Iyz;
-    out->theta_hat_link_16_Ixx = p->link_16.theta[10];
-    probe += out->theta_hat_link_16_Ixx - out->theta_hat_link_16_Ixx;
-    out->theta_hat_link_16_Iyy = p->link_16.theta[11];
-    probe += out->theta_hat_link_16_Iyy - out->theta_hat_link_16_Iyy;
-    out->theta_hat_link_16_Izz = p->link_16.theta[12];
-    probe += out->theta_hat_link_16_Izz - out->theta_hat_link_16_Izz;
-  }
-  out->tau_r_joint_17 = s->buffers.link_17.tau_r;
-  if (p->link_17.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_17_m = s->buffers.link_17.theta_next[0];
-    out->theta_hat_link_17_m_rx = s->buffers.link_17.theta_next[1];
-    out->theta_hat_link_17_m_ry = s->buffers.link_17.theta_next[2];
-    out->theta_hat_link_17_m_rz = s->buffers.link_17.theta_next[3];
-    out->theta_hat_link_17_m_rx2 = s->buffers.link_17.theta_next[4];
-    out->theta_hat_link_17_m_ry2 = s->buffers.link_17.theta_next[5];
-    out->theta_hat_link_17_m_rz2 = s->buffers.link_17.theta_next[6];
-    out->theta_hat_link_17_m_rxry_minus_Ixy = s->buffers.link_17.theta_next[7];
-    out->theta_hat_link_17_m_rxrz_minus_Ixz = s->buffers.link_17.theta_next[8];
-    out->theta_hat_link_17_m_ryrz_minus_Iyz = s->buffers.link_17.theta_next[9];
-    out->theta_hat_link_17_Ixx = s->buffers.link_17.theta_next[10];
-    out->theta_hat_link_17_Iyy = s->buffers.link_17.theta_next[11];
-    out->theta_hat_link_17_Izz = s->buffers.link_17.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_17_m = p->link_17.theta[0];
-    probe += out->theta_hat_link_17_m - out->theta_hat_link_17_m;
-    out->theta_hat_link_17_m_rx = p->link_17.theta[1];
-    probe += out->theta_hat_link_17_m_rx - out->theta_hat_link_17_m_rx;
-    out->theta_hat_link_17_m_ry = p->link_17.theta[2];
-    probe += out->theta_hat_link_17_m_ry - out->theta_hat_link_17_m_ry;
-    out->theta_hat_link_17_m_rz = p->link_17.theta[3];
-    probe += out->theta_hat_link_17_m_rz - out->theta_hat_link_17_m_rz;
-    out->theta_hat_link_17_m_rx2 = p->link_17.theta[4];
-    probe += out->theta_hat_link_17_m_rx2 - out->theta_hat_link_17_m_rx2;
-    out->theta_hat_link_17_m_ry2 = p->link_17.theta[5];
-    probe += out->theta_hat_link_17_m_ry2 - out->theta_hat_link_17_m_ry2;
-    out->theta_hat_link_17_m_rz2 = p->link_17.theta[6];
-    probe += out->theta_hat_link_17_m_rz2 - out->theta_hat_link_17_m_rz2;
-    out->theta_hat_link_17_m_rxry_minus_Ixy = p->link_17.theta[7];
-    probe += out->theta_hat_link_17_m_rxry_minus_Ixy - out->theta_hat_link_17_m_rxry_minus_Ixy;
-    out->theta_hat_link_17_m_rxrz_minus_Ixz = p->link_17.theta[8];
-    probe += out->theta_hat_link_17_m_rxrz_minus_Ixz - out->theta_hat_link_17_m_rxrz_minus_Ixz;
-    out->theta_hat_link_17_m_ryrz_minus_Iyz = p->link_17.theta[9];
-    probe += out->theta_hat_link_17_m_ryrz_minus_Iyz - out->theta_hat_link_17_m_ryrz_minus_Iyz;
-    out->theta_hat_link_17_Ixx = p->link_17.theta[10];
-    probe += out->theta_hat_link_17_Ixx - out->theta_hat_link_17_Ixx;
-    out->theta_hat_link_17_Iyy = p->link_17.theta[11];
-    probe += out->theta_hat_link_17_Iyy - out->theta_hat_link_17_Iyy;
-    out->theta_hat_link_17_Izz = p->link_17.theta[12];
-    probe += out->theta_hat_link_17_Izz - out->theta_hat_link_17_Izz;
-  }
-  out->tau_r_joint_18 = s->buffers.link_18.tau_r;
-  if (p->link_18.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_18_m = s->buffers.link_18.theta_next[0];
-    out->theta_hat_link_18_m_rx = s->buffers.link_18.theta_next[1];
-    out->theta_hat_link_18_m_ry = s->buffers.link_18.theta_next[2];
-    out->theta_hat_link_18_m_rz = s->buffers.link_18.theta_next[3];
-    out->theta_hat_link_18_m_rx2 = s->buffers.link_18.theta_next[4];
-    out->theta_hat_link_18_m_ry2 = s->buffers.link_18.theta_next[5];
-    out->theta_hat_link_18_m_rz2 = s->buffers.link_18.theta_next[6];
-    out->theta_hat_link_18_m_rxry_minus_Ixy = s->buffers.link_18.theta_next[7];
-    out->theta_hat_link_18_m_rxrz_minus_Ixz = s->buffers.link_18.theta_next[8];
-    out->theta_hat_link_18_m_ryrz_minus_Iyz = s->buffers.link_18.theta_next[9];
-    out->theta_hat_link_18_Ixx = s->buffers.link_18.theta_next[10];
-    out->theta_hat_link_18_Iyy = s->buffers.link_18.theta_next[11];
-    out->theta_hat_link_18_Izz = s->buffers.link_18.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_18_m = p->link_18.theta[0];
-    probe += out->theta_hat_link_18_m - out->theta_hat_link_18_m;
-    out->theta_hat_link_18_m_rx = p->link_18.theta[1];
-    probe += out->theta_hat_link_18_m_rx - out->theta_hat_link_18_m_rx;
-    out->theta_hat_link_18_m_ry = p->link_18.theta[2];
-    probe += out->theta_hat_link_18_m_ry - out->theta_hat_link_18_m_ry;
-    out->theta_hat_link_18_m_rz = p->link_18.theta[3];
-    probe += out->theta_hat_link_18_m_rz - out->theta_hat_link_18_m_rz;
-    out->theta_hat_link_18_m_rx2 = p->link_18.theta[4];
-    probe += out->theta_hat_link_18_m_rx2 - out->theta_hat_link_18_m_rx2;
-    out->theta_hat_link_18_m_ry2 = p->link_18.theta[5];
-    probe += out->theta_hat_link_18_m_ry2 - out->theta_hat_link_18_m_ry2;
-    out->theta_hat_link_18_m_rz2 = p->link_18.theta[6];
-    probe += out->theta_hat_link_18_m_rz2 - out->theta_hat_link_18_m_rz2;
-    out->theta_hat_link_18_m_rxry_minus_Ixy = p->link_18.theta[7];
-    probe += out->theta_hat_link_18_m_rxry_minus_Ixy - out->theta_hat_link_18_m_rxry_minus_Ixy;
-    out->theta_hat_link_18_m_rxrz_minus_Ixz = p->link_18.theta[8];
-    probe += out->theta_hat_link_18_m_rxrz_minus_Ixz - out->theta_hat_link_18_m_rxrz_minus_Ixz;
-    out->theta_hat_link_18_m_ryrz_minus_Iyz = p->link_18.theta[9];
-    probe += out->theta_hat_link_18_m_ryrz_minus_Iyz - out->theta_hat_link_18_m_ryrz_minus_Iyz;
-    out->theta_hat_link_18_Ixx = p->link_18.theta[10];
-    probe += out->theta_hat_link_18_Ixx - out->theta_hat_link_18_Ixx;
-    out->theta_hat_link_18_Iyy = p->link_18.theta[11];
-    probe += out->theta_hat_link_18_Iyy - out->theta_hat_link_18_Iyy;
-    out->theta_hat_link_18_Izz = p->link_18.theta[12];
-    probe += out->theta_hat_link_18_Izz - out->theta_hat_link_18_Izz;
-  }
-  out->tau_r_joint_19 = s->buffers.link_19.tau_r;
-  if (p->link_19.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_19_m = s->buffers.link_19.theta_next[0];
-    out->theta_hat_link_19_m_rx = s->buffers.link_19.theta_next[1];
-    out->theta_hat_link_19_m_ry = s->buffers.link_19.theta_next[2];
-    out->theta_hat_link_19_m_rz = s->buffers.link_19.theta_next[3];
-    out->theta_hat_link_19_m_rx2 = s->buffers.link_19.theta_next[4];
-    out->theta_hat_link_19_m_ry2 = s->buffers.link_19.theta_next[5];
-    out->theta_hat_link_19_m_rz2 = s->buffers.link_19.theta_next[6];
-    out->theta_hat_link_19_m_rxry_minus_Ixy = s->buffers.link_19.theta_next[7];
-    out->theta_hat_link_19_m_rxrz_minus_Ixz = s->buffers.link_19.theta_next[8];
-    out->theta_hat_link_19_m_ryrz_minus_Iyz = s->buffers.link_19.theta_next[9];
-    out->theta_hat_link_19_Ixx = s->buffers.link_19.theta_next[10];
-    out->theta_hat_link_19_Iyy = s->buffers.link_19.theta_next[11];
-    out->theta_hat_link_19_Izz = s->buffers.link_19.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_19_m = p->link_19.theta[0];
-    probe += out->theta_hat_link_19_m - out->theta_hat_link_19_m;
-    out->theta_hat_link_19_m_rx = p->link_19.theta[1];
-    probe += out->theta_hat_link_19_m_rx - out->theta_hat_link_19_m_rx;
-    out->theta_hat_link_19_m_ry = p->link_19.theta[2];
-    probe += out->theta_hat_link_19_m_ry - out->theta_hat_link_19_m_ry;
-    out->theta_hat_link_19_m_rz = p->link_19.theta[3];
-    probe += out->theta_hat_link_19_m_rz - out->theta_hat_link_19_m_rz;
-    out->theta_hat_link_19_m_rx2 = p->link_19.theta[4];
-    probe += out->theta_hat_link_19_m_rx2 - out->theta_hat_link_19_m_rx2;
-    out->theta_hat_link_19_m_ry2 = p->link_19.theta[5];
-    probe += out->theta_hat_link_19_m_ry2 - out->theta_hat_link_19_m_ry2;
-    out->theta_hat_link_19_m_rz2 = p->link_19.theta[6];
-    probe += out->theta_hat_link_19_m_rz2 - out->theta_hat_link_19_m_rz2;
-    out->theta_hat_link_19_m_rxry_minus_Ixy = p->link_19.theta[7];
-    probe += out->theta_hat_link_19_m_rxry_minus_Ixy - out->theta_hat_link_19_m_rxry_minus_Ixy;
-    out->theta_hat_link_19_m_rxrz_minus_Ixz = p->link_19.theta[8];
-    probe += out->theta_hat_link_19_m_rxrz_minus_Ixz - out->theta_hat_link_19_m_rxrz_minus_Ixz;
-    out->theta_hat_link_19_m_ryrz_minus_Iyz = p->link_19.theta[9];
-    probe += out->theta_hat_link_19_m_ryrz_minus_Iyz - out->theta_hat_link_19_m_ryrz_minus_Iyz;
-    out->theta_hat_link_19_Ixx = p->link_19.theta[10];
-    probe += out->theta_hat_link_19_Ixx - out->theta_hat_link_19_Ixx;
-    out->theta_hat_link_19_Iyy = p->link_19.theta[11];
-    probe += out->theta_hat_link_19_Iyy - out->theta_hat_link_19_Iyy;
-    out->theta_hat_link_19_Izz = p->link_19.theta[12];
-    probe += out->theta_hat_link_19_Izz - out->theta_hat_link_19_Izz;
-  }
-  out->tau_r_joint_20 = s->buffers.link_20.tau_r;
-  if (p->link_20.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_20_m = s->buffers.link_20.theta_next[0];
-    out->theta_hat_link_20_m_rx = s->buffers.link_20.theta_next[1];
-    out->theta_hat_link_20_m_ry = s->buffers.link_20.theta_next[2];
-    out->theta_hat_link_20_m_rz = s->buffers.link_20.theta_next[3];
-    out->theta_hat_link_20_m_rx2 = s->buffers.link_20.theta_next[4];
-    out->theta_hat_link_20_m_ry2 = s->buffers.link_20.theta_next[5];
-    out->theta_hat_link_20_m_rz2 = s->buffers.link_20.theta_next[6];
-    out->theta_hat_link_20_m_rxry_minus_Ixy = s->buffers.link_20.theta_next[7];
-    out->theta_hat_link_20_m_rxrz_minus_Ixz = s->buffers.link_20.theta_next[8];
-    out->theta_hat_link_20_m_ryrz_minus_Iyz = s->buffers.link_20.theta_next[9];
-    out->theta_hat_link_20_Ixx = s->buffers.link_20.theta_next[10];
-    out->theta_hat_link_20_Iyy = s->buffers.link_20.theta_next[11];
-    out->theta_hat_link_20_Izz = s->buffers.link_20.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_20_m = p->link_20.theta[0];
-    probe += out->theta_hat_link_20_m - out->theta_hat_link_20_m;
-    out->theta_hat_link_20_m_rx = p->link_20.theta[1];
-    probe += out->theta_hat_link_20_m_rx - out->theta_hat_link_20_m_rx;
-    out->theta_hat_link_20_m_ry = p->link_20.theta[2];
-    probe += out->theta_hat_link_20_m_ry - out->theta_hat_link_20_m_ry;
-    out->theta_hat_link_20_m_rz = p->link_20.theta[3];
-    probe += out->theta_hat_link_20_m_rz - out->theta_hat_link_20_m_rz;
-    out->theta_hat_link_20_m_rx2 = p->link_20.theta[4];
-    probe += out->theta_hat_link_20_m_rx2 - out->theta_hat_link_20_m_rx2;
-    out->theta_hat_link_20_m_ry2 = p->link_20.theta[5];
-    probe += out->theta_hat_link_20_m_ry2 - out->theta_hat_link_20_m_ry2;
-    out->theta_hat_link_20_m_rz2 = p->link_20.theta[6];
-    probe += out->theta_hat_link_20_m_rz2 - out->theta_hat_link_20_m_rz2;
-    out->theta_hat_link_20_m_rxry_minus_Ixy = p->link_20.theta[7];
-    probe += out->theta_hat_link_20_m_rxry_minus_Ixy - out->theta_hat_link_20_m_rxry_minus_Ixy;
-    out->theta_hat_link_20_m_rxrz_minus_Ixz = p->link_20.theta[8];
-    probe += out->theta_hat_link_20_m_rxrz_minus_Ixz - out->theta_hat_link_20_m_rxrz_minus_Ixz;
-    out->theta_hat_link_20_m_ryrz_minus_Iyz = p->link_20.theta[9];
-    probe += out->theta_hat_link_20_m_ryrz_minus_Iyz - out->theta_hat_link_20_m_ryrz_minus_Iyz;
-    out->theta_hat_link_20_Ixx = p->link_20.theta[10];
-    probe += out->theta_hat_link_20_Ixx - out->theta_hat_link_20_Ixx;
-    out->theta_hat_link_20_Iyy = p->link_20.theta[11];
-    probe += out->theta_hat_link_20_Iyy - out->theta_hat_link_20_Iyy;
-    out->theta_hat_link_20_Izz = p->link_20.theta[12];
-    probe += out->theta_hat_link_20_Izz - out->theta_hat_link_20_Izz;
-  }
-  out->tau_r_joint_21 = s->buffers.link_21.tau_r;
-  if (p->link_21.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_21_m = s->buffers.link_21.theta_next[0];
-    out->theta_hat_link_21_m_rx = s->buffers.link_21.theta_next[1];
-    out->theta_hat_link_21_m_ry = s->buffers.link_21.theta_next[2];
-    out->theta_hat_link_21_m_rz = s->buffers.link_21.theta_next[3];
-    out->theta_hat_link_21_m_rx2 = s->buffers.link_21.theta_next[4];
-    out->theta_hat_link_21_m_ry2 = s->buffers.link_21.theta_next[5];
-    out->theta_hat_link_21_m_rz2 = s->buffers.link_21.theta_next[6];
-    out->theta_hat_link_21_m_rxry_minus_Ixy = s->buffers.link_21.theta_next[7];
-    out->theta_hat_link_21_m_rxrz_minus_Ixz = s->buffers.link_21.theta_next[8];
-    out->theta_hat_link_21_m_ryrz_minus_Iyz = s->buffers.link_21.theta_next[9];
-    out->theta_hat_link_21_Ixx = s->buffers.link_21.theta_next[10];
-    out->theta_hat_link_21_Iyy = s->buffers.link_21.theta_next[11];
-    out->theta_hat_link_21_Izz = s->buffers.link_21.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_21_m = p->link_21.theta[0];
-    probe += out->theta_hat_link_21_m - out->theta_hat_link_21_m;
-    out->theta_hat_link_21_m_rx = p->link_21.theta[1];
-    probe += out->theta_hat_link_21_m_rx - out->theta_hat_link_21_m_rx;
-    out->theta_hat_link_21_m_ry = p->link_21.theta[2];
-    probe += out->theta_hat_link_21_m_ry - out->theta_hat_link_21_m_ry;
-    out->theta_hat_link_21_m_rz = p->link_21.theta[3];
-    probe += out->theta_hat_link_21_m_rz - out->theta_hat_link_21_m_rz;
-    out->theta_hat_link_21_m_rx2 = p->link_21.theta[4];
-    probe += out->theta_hat_link_21_m_rx2 - out->theta_hat_link_21_m_rx2;
-    out->theta_hat_link_21_m_ry2 = p->link_21.theta[5];
-    probe += out->theta_hat_link_21_m_ry2 - out->theta_hat_link_21_m_ry2;
-    out->theta_hat_link_21_m_rz2 = p->link_21.theta[6];
-    probe += out->theta_hat_link_21_m_rz2 - out->theta_hat_link_21_m_rz2;
-    out->theta_hat_link_21_m_rxry_minus_Ixy = p->link_21.theta[7];
-    probe += out->theta_hat_link_21_m_rxry_minus_Ixy - out->theta_hat_link_21_m_rxry_minus_Ixy;
-    out->theta_hat_link_21_m_rxrz_minus_Ixz = p->link_21.theta[8];
-    probe += out->theta_hat_link_21_m_rxrz_minus_Ixz - out->theta_hat_link_21_m_rxrz_minus_Ixz;
-    out->theta_hat_link_21_m_ryrz_minus_Iyz = p->link_21.theta[9];
-    probe += out->theta_hat_link_21_m_ryrz_minus_Iyz - out->theta_hat_link_21_m_ryrz_minus_Iyz;
-    out->theta_hat_link_21_Ixx = p->link_21.theta[10];
-    probe += out->theta_hat_link_21_Ixx - out->theta_hat_link_21_Ixx;
-    out->theta_hat_link_21_Iyy = p->link_21.theta[11];
-    probe += out->theta_hat_link_21_Iyy - out->theta_hat_link_21_Iyy;
-    out->theta_hat_link_21_Izz = p->link_21.theta[12];
-    probe += out->theta_hat_link_21_Izz - out->theta_hat_link_21_Izz;
-  }
-  out->tau_r_joint_22 = s->buffers.link_22.tau_r;
-  if (p->link_22.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_22_m = s->buffers.link_22.theta_next[0];
-    out->theta_hat_link_22_m_rx = s->buffers.link_22.theta_next[1];
-    out->theta_hat_link_22_m_ry = s->buffers.link_22.theta_next[2];
-    out->theta_hat_link_22_m_rz = s->buffers.link_22.theta_next[3];
-    out->theta_hat_link_22_m_rx2 = s->buffers.link_22.theta_next[4];
-    out->theta_hat_link_22_m_ry2 = s->buffers.link_22.theta_next[5];
-    out->theta_hat_link_22_m_rz2 = s->buffers.link_22.theta_next[6];
-    out->theta_hat_link_22_m_rxry_minus_Ixy = s->buffers.link_22.theta_next[7];
-    out->theta_hat_link_22_m_rxrz_minus_Ixz = s->buffers.link_22.theta_next[8];
-    out->theta_hat_link_22_m_ryrz_minus_Iyz = s->buffers.link_22.theta_next[9];
-    out->theta_hat_link_22_Ixx = s->buffers.link_22.theta_next[10];
-    out->theta_hat_link_22_Iyy = s->buffers.link_22.theta_next[11];
-    out->theta_hat_link_22_Izz = s->buffers.link_22.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_22_m = p->link_22.theta[0];
-    probe += out->theta_hat_link_22_m - out->theta_hat_link_22_m;
-    out->theta_hat_link_22_m_rx = p->link_22.theta[1];
-    probe += out->theta_hat_link_22_m_rx - out->theta_hat_link_22_m_rx;
-    out->theta_hat_link_22_m_ry = p->link_22.theta[2];
-    probe += out->theta_hat_link_22_m_ry - out->theta_hat_link_22_m_ry;
-    out->theta_hat_link_22_m_rz = p->link_22.theta[3];
-    probe += out->theta_hat_link_22_m_rz - out->theta_hat_link_22_m_rz;
-    out->theta_hat_link_22_m_rx2 = p->link_22.theta[4];
-    probe += out->theta_hat_link_22_m_rx2 - out->theta_hat_link_22_m_rx2;
-    out->theta_hat_link_22_m_ry2 = p->link_22.theta[5];
-    probe += out->theta_hat_link_22_m_ry2 - out->theta_hat_link_22_m_ry2;
-    out->theta_hat_link_22_m_rz2 = p->link_22.theta[6];
-    probe += out->theta_hat_link_22_m_rz2 - out->theta_hat_link_22_m_rz2;
-    out->theta_hat_link_22_m_rxry_minus_Ixy = p->link_22.theta[7];
-    probe += out->theta_hat_link_22_m_rxry_minus_Ixy - out->theta_hat_link_22_m_rxry_minus_Ixy;
-    out->theta_hat_link_22_m_rxrz_minus_Ixz = p->link_22.theta[8];
-    probe += out->theta_hat_link_22_m_rxrz_minus_Ixz - out->theta_hat_link_22_m_rxrz_minus_Ixz;
-    out->theta_hat_link_22_m_ryrz_minus_Iyz = p->link_22.theta[9];
-    probe += out->theta_hat_link_22_m_ryrz_minus_Iyz - out->theta_hat_link_22_m_ryrz_minus_Iyz;
-    out->theta_hat_link_22_Ixx = p->link_22.theta[10];
-    probe += out->theta_hat_link_22_Ixx - out->theta_hat_link_22_Ixx;
-    out->theta_hat_link_22_Iyy = p->link_22.theta[11];
-    probe += out->theta_hat_link_22_Iyy - out->theta_hat_link_22_Iyy;
-    out->theta_hat_link_22_Izz = p->link_22.theta[12];
-    probe += out->theta_hat_link_22_Izz - out->theta_hat_link_22_Izz;
-  }
-  out->tau_r_joint_23 = s->buffers.link_23.tau_r;
-  if (p->link_23.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_23_m = s->buffers.link_23.theta_next[0];
-    out->theta_hat_link_23_m_rx = s->buffers.link_23.theta_next[1];
-    out->theta_hat_link_23_m_ry = s->buffers.link_23.theta_next[2];
-    out->theta_hat_link_23_m_rz = s->buffers.link_23.theta_next[3];
-    out->theta_hat_link_23_m_rx2 = s->buffers.link_23.theta_next[4];
-    out->theta_hat_link_23_m_ry2 = s->buffers.link_23.theta_next[5];
-    out->theta_hat_link_23_m_rz2 = s->buffers.link_23.theta_next[6];
-    out->theta_hat_link_23_m_rxry_minus_Ixy = s->buffers.link_23.theta_next[7];
-    out->theta_hat_link_23_m_rxrz_minus_Ixz = s->buffers.link_23.theta_next[8];
-    out->theta_hat_link_23_m_ryrz_minus_Iyz = s->buffers.link_23.theta_next[9];
-    out->theta_hat_link_23_Ixx = s->buffers.link_23.theta_next[10];
-    out->theta_hat_link_23_Iyy = s->buffers.link_23.theta_next[11];
-    out->theta_hat_link_23_Izz = s->buffers.link_23.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_23_m = p->link_23.theta[0];
-    probe += out->theta_hat_link_23_m - out->theta_hat_link_23_m;
-    out->theta_hat_link_23_m_rx = p->link_23.theta[1];
-    probe += out->theta_hat_link_23_m_rx - out->theta_hat_link_23_m_rx;
-    out->theta_hat_link_23_m_ry = p->link_23.theta[2];
-    probe += out->theta_hat_link_23_m_ry - out->theta_hat_link_23_m_ry;
-    out->theta_hat_link_23_m_rz = p->link_23.theta[3];
-    probe += out->theta_hat_link_23_m_rz - out->theta_hat_link_23_m_rz;
-    out->theta_hat_link_23_m_rx2 = p->link_23.theta[4];
-    probe += out->theta_hat_link_23_m_rx2 - out->theta_hat_link_23_m_rx2;
-    out->theta_hat_link_23_m_ry2 = p->link_23.theta[5];
-    probe += out->theta_hat_link_23_m_ry2 - out->theta_hat_link_23_m_ry2;
-    out->theta_hat_link_23_m_rz2 = p->link_23.theta[6];
-    probe += out->theta_hat_link_23_m_rz2 - out->theta_hat_link_23_m_rz2;
-    out->theta_hat_link_23_m_rxry_minus_Ixy = p->link_23.theta[7];
-    probe += out->theta_hat_link_23_m_rxry_minus_Ixy - out->theta_hat_link_23_m_rxry_minus_Ixy;
-    out->theta_hat_link_23_m_rxrz_minus_Ixz = p->link_23.theta[8];
-    probe += out->theta_hat_link_23_m_rxrz_minus_Ixz - out->theta_hat_link_23_m_rxrz_minus_Ixz;
-    out->theta_hat_link_23_m_ryrz_minus_Iyz = p->link_23.theta[9];
-    probe += out->theta_hat_link_23_m_ryrz_minus_Iyz - out->theta_hat_link_23_m_ryrz_minus_Iyz;
-    out->theta_hat_link_23_Ixx = p->link_23.theta[10];
-    probe += out->theta_hat_link_23_Ixx - out->theta_hat_link_23_Ixx;
-    out->theta_hat_link_23_Iyy = p->link_23.theta[11];
-    probe += out->theta_hat_link_23_Iyy - out->theta_hat_link_23_Iyy;
-    out->theta_hat_link_23_Izz = p->link_23.theta[12];
-    probe += out->theta_hat_link_23_Izz - out->theta_hat_link_23_Izz;
-  }
-  out->tau_r_joint_24 = s->buffers.link_24.tau_r;
-  if (p->link_24.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_link_24_m = s->buffers.link_24.theta_next[0];
-    out->theta_hat_link_24_m_rx = s->buffers.link_24.theta_next[1];
-    out->theta_hat_link_24_m_ry = s->buffers.link_24.theta_next[2];
-    out->theta_hat_link_24_m_rz = s->buffers.link_24.theta_next[3];
-    out->theta_hat_link_24_m_rx2 = s->buffers.link_24.theta_next[4];
-    out->theta_hat_link_24_m_ry2 = s->buffers.link_24.theta_next[5];
-    out->theta_hat_link_24_m_rz2 = s->buffers.link_24.theta_next[6];
-    out->theta_hat_link_24_m_rxry_minus_Ixy = s->buffers.link_24.theta_next[7];
-    out->theta_hat_link_24_m_rxrz_minus_Ixz = s->buffers.link_24.theta_next[8];
-    out->theta_hat_link_24_m_ryrz_minus_Iyz = s->buffers.link_24.theta_next[9];
-    out->theta_hat_link_24_Ixx = s->buffers.link_24.theta_next[10];
-    out->theta_hat_link_24_Iyy = s->buffers.link_24.theta_next[11];
-    out->theta_hat_link_24_Izz = s->buffers.link_24.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_link_24_m = p->link_24.theta[0];
-    probe += out->theta_hat_link_24_m - out->theta_hat_link_24_m;
-    out->theta_hat_link_24_m_rx = p->link_24.theta[1];
-    probe += out->theta_hat_link_24_m_rx - out->theta_hat_link_24_m_rx;
-    out->theta_hat_link_24_m_ry = p->link_24.theta[2];
-    probe += out->theta_hat_link_24_m_ry - out->theta_hat_link_24_m_ry;
-    out->theta_hat_link_24_m_rz = p->link_24.theta[3];
-    probe += out->theta_hat_link_24_m_rz - out->theta_hat_link_24_m_rz;
-    out->theta_hat_link_24_m_rx2 = p->link_24.theta[4];
-    probe += out->theta_hat_link_24_m_rx2 - out->theta_hat_link_24_m_rx2;
-    out->theta_hat_link_24_m_ry2 = p->link_24.theta[5];
-    probe += out->theta_hat_link_24_m_ry2 - out->theta_hat_link_24_m_ry2;
-    out->theta_hat_link_24_m_rz2 = p->link_24.theta[6];
-    probe += out->theta_hat_link_24_m_rz2 - out->theta_hat_link_24_m_rz2;
-    out->theta_hat_link_24_m_rxry_minus_Ixy = p->link_24.theta[7];
-    probe += out->theta_hat_link_24_m_rxry_minus_Ixy - out->theta_hat_link_24_m_rxry_minus_Ixy;
-    out->theta_hat_link_24_m_rxrz_minus_Ixz = p->link_24.theta[8];
-    probe += out->theta_hat_link_24_m_rxrz_minus_Ixz - out->theta_hat_link_24_m_rxrz_minus_Ixz;
-    out->theta_hat_link_24_m_ryrz_minus_Iyz = p->link_24.theta[9];
-    probe += out->theta_hat_link_24_m_ryrz_minus_Iyz - out->theta_hat_link_24_m_ryrz_minus_Iyz;
-    out->theta_hat_link_24_Ixx = p->link_24.theta[10];
-    probe += out->theta_hat_link_24_Ixx - out->theta_hat_link_24_Ixx;
-    out->theta_hat_link_24_Iyy = p->link_24.theta[11];
-    probe += out->theta_hat_link_24_Iyy - out->theta_hat_link_24_Iyy;
-    out->theta_hat_link_24_Izz = p->link_24.theta[12];
-    probe += out->theta_hat_link_24_Izz - out->theta_hat_link_24_Izz;
-  }
-  out->u_cylinder_01 = s->buffers.cylinder_01.u;
-  out->f_pr_cylinder_01 = s->buffers.cylinder_01.f_pr;
-  out->f_p_cylinder_01 = s->buffers.cylinder_01.f_p;
-  if (p->cylinder_01.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_01_coulomb_positive = s->buffers.cylinder_01.friction_next[0];
-    out->theta_hat_cylinder_01_coulomb_negative = s->buffers.cylinder_01.friction_next[1];
-    out->theta_hat_cylinder_01_viscous_positive = s->buffers.cylinder_01.friction_next[2];
-    out->theta_hat_cylinder_01_viscous_negative = s->buffers.cylinder_01.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_01_coulomb_positive = p->cylinder_01.friction[0];
-    probe += out->theta_hat_cylinder_01_coulomb_positive - out->theta_hat_cylinder_01_coulomb_positive;
-    out->theta_hat_cylinder_01_coulomb_negative = p->cylinder_01.friction[1];
-    probe += out->theta_hat_cylinder_01_coulomb_negative - out->theta_hat_cylinder_01_coulomb_negative;
-    out->theta_hat_cylinder_01_viscous_positive = p->cylinder_01.friction[2];
-    probe += out->theta_hat_cylinder_01_viscous_positive - out->theta_hat_cylinder_01_viscous_positive;
-    out->theta_hat_cylinder_01_viscous_negative = p->cylinder_01.friction[3];
-    probe += out->theta_hat_cylinder_01_viscous_negative - out->theta_hat_cylinder_01_viscous_negative;
-  }
-  if (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_01_inverse_bulk_modulus = s->buffers.cylinder_01.cylinder_next[0];
-    out->theta_hat_cylinder_01_area_a = s->buffers.cylinder_01.cylinder_next[1];
-    out->theta_hat_cylinder_01_area_b = s->buffers.cylinder_01.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_01_inverse_bulk_modulus = p->cylinder_01.cylinder[0];
-    probe += out->theta_hat_cylinder_01_inverse_bulk_modulus - out->theta_hat_cylinder_01_inverse_bulk_modulus;
-    out->theta_hat_cylinder_01_area_a = p->cylinder_01.cylinder[1];
-    probe += out->theta_hat_cylinder_01_area_a - out->theta_hat_cylinder_01_area_a;
-    out->theta_hat_cylinder_01_area_b = p->cylinder_01.cylinder[2];
-    probe += out->theta_hat_cylinder_01_area_b - out->theta_hat_cylinder_01_area_b;
-  }
-  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_01_c_p1 = s->buffers.cylinder_01.valve_coefficients_next[0];
-    out->theta_hat_cylinder_01_c_n1 = s->buffers.cylinder_01.valve_coefficients_next[1];
-    out->theta_hat_cylinder_01_c_p2 = s->buffers.cylinder_01.valve_coefficients_next[2];
-    out->theta_hat_cylinder_01_c_n2 = s->buffers.cylinder_01.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_01_c_p1 = p->cylinder_01.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_01_c_p1 - out->theta_hat_cylinder_01_c_p1;
-    out->theta_hat_cylinder_01_c_n1 = p->cylinder_01.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_01_c_n1 - out->theta_hat_cylinder_01_c_n1;
-    out->theta_hat_cylinder_01_c_p2 = p->cylinder_01.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_01_c_p2 - out->theta_hat_cylinder_01_c_p2;
-    out->theta_hat_cylinder_01_c_n2 = p->cylinder_01.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_01_c_n2 - out->theta_hat_cylinder_01_c_n2;
-  }
-  out->u_cylinder_02 = s->buffers.cylinder_02.u;
-  out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
-  out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
-  if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_02_coulomb_positive = s->buffers.cylinder_02.friction_next[0];
-    out->theta_hat_cylinder_02_coulomb_negative = s->buffers.cylinder_02.friction_next[1];
-    out->theta_hat_cylinder_02_viscous_positive = s->buffers.cylinder_02.friction_next[2];
-    out->theta_hat_cylinder_02_viscous_negative = s->buffers.cylinder_02.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_02_coulomb_positive = p->cylinder_02.friction[0];
-    probe += out->theta_hat_cylinder_02_coulomb_positive - out->theta_hat_cylinder_02_coulomb_positive;
-    out->theta_hat_cylinder_02_coulomb_negative = p->cylinder_02.friction[1];
-    probe += out->theta_hat_cylinder_02_coulomb_negative - out->theta_hat_cylinder_02_coulomb_negative;
-    out->theta_hat_cylinder_02_viscous_positive = p->cylinder_02.friction[2];
-    probe += out->theta_hat_cylinder_02_viscous_positive - out->theta_hat_cylinder_02_viscous_positive;
-    out->theta_hat_cylinder_02_viscous_negative = p->cylinder_02.friction[3];
-    probe += out->theta_hat_cylinder_02_viscous_negative - out->theta_hat_cylinder_02_viscous_negative;
-  }
-  if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_02_inverse_bulk_modulus = s->buffers.cylinder_02.cylinder_next[0];
-    out->theta_hat_cylinder_02_area_a = s->buffers.cylinder_02.cylinder_next[1];
-    out->theta_hat_cylinder_02_area_b = s->buffers.cylinder_02.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_02_inverse_bulk_modulus = p->cylinder_02.cylinder[0];
-    probe += out->theta_hat_cylinder_02_inverse_bulk_modulus - out->theta_hat_cylinder_02_inverse_bulk_modulus;
-    out->theta_hat_cylinder_02_area_a = p->cylinder_02.cylinder[1];
-    probe += out->theta_hat_cylinder_02_area_a - out->theta_hat_cylinder_02_area_a;
-    out->theta_hat_cylinder_02_area_b = p->cylinder_02.cylinder[2];
-    probe += out->theta_hat_cylinder_02_area_b - out->theta_hat_cylinder_02_area_b;
-  }
-  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_02_c_p1 = s->buffers.cylinder_02.valve_coefficients_next[0];
-    out->theta_hat_cylinder_02_c_n1 = s->buffers.cylinder_02.valve_coefficients_next[1];
-    out->theta_hat_cylinder_02_c_p2 = s->buffers.cylinder_02.valve_coefficients_next[2];
-    out->theta_hat_cylinder_02_c_n2 = s->buffers.cylinder_02.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_02_c_p1 = p->cylinder_02.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_02_c_p1 - out->theta_hat_cylinder_02_c_p1;
-    out->theta_hat_cylinder_02_c_n1 = p->cylinder_02.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_02_c_n1 - out->theta_hat_cylinder_02_c_n1;
-    out->theta_hat_cylinder_02_c_p2 = p->cylinder_02.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_02_c_p2 - out->theta_hat_cylinder_02_c_p2;
-    out->theta_hat_cylinder_02_c_n2 = p->cylinder_02.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_02_c_n2 - out->theta_hat_cylinder_02_c_n2;
-  }
-  out->u_cylinder_03 = s->buffers.cylinder_03.u;
-  out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
-  out->f_p_cylinder_03 = s->buffers.cylinder_03.f_p;
-  if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_03_coulomb_positive = s->buffers.cylinder_03.friction_next[0];
-    out->theta_hat_cylinder_03_coulomb_negative = s->buffers.cylinder_03.friction_next[1];
-    out->theta_hat_cylinder_03_viscous_positive = s->buffers.cylinder_03.friction_next[2];
-    out->theta_hat_cylinder_03_viscous_negative = s->buffers.cylinder_03.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_03_coulomb_positive = p->cylinder_03.friction[0];
-    probe += out->theta_hat_cylinder_03_coulomb_positive - out->theta_hat_cylinder_03_coulomb_positive;
-    out->theta_hat_cylinder_03_coulomb_negative = p->cylinder_03.friction[1];
-    probe += out->theta_hat_cylinder_03_coulomb_negative - out->theta_hat_cylinder_03_coulomb_negative;
-    out->theta_hat_cylinder_03_viscous_positive = p->cylinder_03.friction[2];
-    probe += out->theta_hat_cylinder_03_viscous_positive - out->theta_hat_cylinder_03_viscous_positive;
-    out->theta_hat_cylinder_03_viscous_negative = p->cylinder_03.friction[3];
-    probe += out->theta_hat_cylinder_03_viscous_negative - out->theta_hat_cylinder_03_viscous_negative;
-  }
-  if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_03_inverse_bulk_modulus = s->buffers.cylinder_03.cylinder_next[0];
-    out->theta_hat_cylinder_03_area_a = s->buffers.cylinder_03.cylinder_next[1];
-    out->theta_hat_cylinder_03_area_b = s->buffers.cylinder_03.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_03_inverse_bulk_modulus = p->cylinder_03.cylinder[0];
-    probe += out->theta_hat_cylinder_03_inverse_bulk_modulus - out->theta_hat_cylinder_03_inverse_bulk_modulus;
-    out->theta_hat_cylinder_03_area_a = p->cylinder_03.cylinder[1];
-    probe += out->theta_hat_cylinder_03_area_a - out->theta_hat_cylinder_03_area_a;
-    out->theta_hat_cylinder_03_area_b = p->cylinder_03.cylinder[2];
-    probe += out->theta_hat_cylinder_03_area_b - out->theta_hat_cylinder_03_area_b;
-  }
-  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_03_c_p1 = s->buffers.cylinder_03.valve_coefficients_next[0];
-    out->theta_hat_cylinder_03_c_n1 = s->buffers.cylinder_03.valve_coefficients_next[1];
-    out->theta_hat_cylinder_03_c_p2 = s->buffers.cylinder_03.valve_coefficients_next[2];
-    out->theta_hat_cylinder_03_c_n2 = s->buffers.cylinder_03.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_03_c_p1 = p->cylinder_03.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_03_c_p1 - out->theta_hat_cylinder_03_c_p1;
-    out->theta_hat_cylinder_03_c_n1 = p->cylinder_03.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_03_c_n1 - out->theta_hat_cylinder_03_c_n1;
-    out->theta_hat_cylinder_03_c_p2 = p->cylinder_03.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_03_c_p2 - out->theta_hat_cylinder_03_c_p2;
-    out->theta_hat_cylinder_03_c_n2 = p->cylinder_03.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_03_c_n2 - out->theta_hat_cylinder_03_c_n2;
-  }
-  out->u_cylinder_04 = s->buffers.cylinder_04.u;
-  out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
-  out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
-  if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_04_coulomb_positive = s->buffers.cylinder_04.friction_next[0];
-    out->theta_hat_cylinder_04_coulomb_negative = s->buffers.cylinder_04.friction_next[1];
-    out->theta_hat_cylinder_04_viscous_positive = s->buffers.cylinder_04.friction_next[2];
-    out->theta_hat_cylinder_04_viscous_negative = s->buffers.cylinder_04.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_04_coulomb_positive = p->cylinder_04.friction[0];
-    probe += out->theta_hat_cylinder_04_coulomb_positive - out->theta_hat_cylinder_04_coulomb_positive;
-    out->theta_hat_cylinder_04_coulomb_negative = p->cylinder_04.friction[1];
-    probe += out->theta_hat_cylinder_04_coulomb_negative - out->theta_hat_cylinder_04_coulomb_negative;
-    out->theta_hat_cylinder_04_viscous_positive = p->cylinder_04.friction[2];
-    probe += out->theta_hat_cylinder_04_viscous_positive - out->theta_hat_cylinder_04_viscous_positive;
-    out->theta_hat_cylinder_04_viscous_negative = p->cylinder_04.friction[3];
-    probe += out->theta_hat_cylinder_04_viscous_negative - out->theta_hat_cylinder_04_viscous_negative;
-  }
-  if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_04_inverse_bulk_modulus = s->buffers.cylinder_04.cylinder_next[0];
-    out->theta_hat_cylinder_04_area_a = s->buffers.cylinder_04.cylinder_next[1];
-    out->theta_hat_cylinder_04_area_b = s->buffers.cylinder_04.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_04_inverse_bulk_modulus = p->cylinder_04.cylinder[0];
-    probe += out->theta_hat_cylinder_04_inverse_bulk_modulus - out->theta_hat_cylinder_04_inverse_bulk_modulus;
-    out->theta_hat_cylinder_04_area_a = p->cylinder_04.cylinder[1];
-    probe += out->theta_hat_cylinder_04_area_a - out->theta_hat_cylinder_04_area_a;
-    out->theta_hat_cylinder_04_area_b = p->cylinder_04.cylinder[2];
-    probe += out->theta_hat_cylinder_04_area_b - out->theta_hat_cylinder_04_area_b;
-  }
-  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_04_c_p1 = s->buffers.cylinder_04.valve_coefficients_next[0];
-    out->theta_hat_cylinder_04_c_n1 = s->buffers.cylinder_04.valve_coefficients_next[1];
-    out->theta_hat_cylinder_04_c_p2 = s->buffers.cylinder_04.valve_coefficients_next[2];
-    out->theta_hat_cylinder_04_c_n2 = s->buffers.cylinder_04.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_04_c_p1 = p->cylinder_04.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_04_c_p1 - out->theta_hat_cylinder_04_c_p1;
-    out->theta_hat_cylinder_04_c_n1 = p->cylinder_04.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_04_c_n1 - out->theta_hat_cylinder_04_c_n1;
-    out->theta_hat_cylinder_04_c_p2 = p->cylinder_04.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_04_c_p2 - out->theta_hat_cylinder_04_c_p2;
-    out->theta_hat_cylinder_04_c_n2 = p->cylinder_04.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_04_c_n2 - out->theta_hat_cylinder_04_c_n2;
-  }
-  out->u_cylinder_05 = s->buffers.cylinder_05.u;
-  out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
-  out->f_p_cylinder_05 = s->buffers.cylinder_05.f_p;
-  if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_05_coulomb_positive = s->buffers.cylinder_05.friction_next[0];
-    out->theta_hat_cylinder_05_coulomb_negative = s->buffers.cylinder_05.friction_next[1];
-    out->theta_hat_cylinder_05_viscous_positive = s->buffers.cylinder_05.friction_next[2];
-    out->theta_hat_cylinder_05_viscous_negative = s->buffers.cylinder_05.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_05_coulomb_positive = p->cylinder_05.friction[0];
-    probe += out->theta_hat_cylinder_05_coulomb_positive - out->theta_hat_cylinder_05_coulomb_positive;
-    out->theta_hat_cylinder_05_coulomb_negative = p->cylinder_05.friction[1];
-    probe += out->theta_hat_cylinder_05_coulomb_negative - out->theta_hat_cylinder_05_coulomb_negative;
-    out->theta_hat_cylinder_05_viscous_positive = p->cylinder_05.friction[2];
-    probe += out->theta_hat_cylinder_05_viscous_positive - out->theta_hat_cylinder_05_viscous_positive;
-    out->theta_hat_cylinder_05_viscous_negative = p->cylinder_05.friction[3];
-    probe += out->theta_hat_cylinder_05_viscous_negative - out->theta_hat_cylinder_05_viscous_negative;
-  }
-  if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_05_inverse_bulk_modulus = s->buffers.cylinder_05.cylinder_next[0];
-    out->theta_hat_cylinder_05_area_a = s->buffers.cylinder_05.cylinder_next[1];
-    out->theta_hat_cylinder_05_area_b = s->buffers.cylinder_05.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_05_inverse_bulk_modulus = p->cylinder_05.cylinder[0];
-    probe += out->theta_hat_cylinder_05_inverse_bulk_modulus - out->theta_hat_cylinder_05_inverse_bulk_modulus;
-    out->theta_hat_cylinder_05_area_a = p->cylinder_05.cylinder[1];
-    probe += out->theta_hat_cylinder_05_area_a - out->theta_hat_cylinder_05_area_a;
-    out->theta_hat_cylinder_05_area_b = p->cylinder_05.cylinder[2];
-    probe += out->theta_hat_cylinder_05_area_b - out->theta_hat_cylinder_05_area_b;
-  }
-  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_05_c_p1 = s->buffers.cylinder_05.valve_coefficients_next[0];
-    out->theta_hat_cylinder_05_c_n1 = s->buffers.cylinder_05.valve_coefficients_next[1];
-    out->theta_hat_cylinder_05_c_p2 = s->buffers.cylinder_05.valve_coefficients_next[2];
-    out->theta_hat_cylinder_05_c_n2 = s->buffers.cylinder_05.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_05_c_p1 = p->cylinder_05.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_05_c_p1 - out->theta_hat_cylinder_05_c_p1;
-    out->theta_hat_cylinder_05_c_n1 = p->cylinder_05.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_05_c_n1 - out->theta_hat_cylinder_05_c_n1;
-    out->theta_hat_cylinder_05_c_p2 = p->cylinder_05.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_05_c_p2 - out->theta_hat_cylinder_05_c_p2;
-    out->theta_hat_cylinder_05_c_n2 = p->cylinder_05.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_05_c_n2 - out->theta_hat_cylinder_05_c_n2;
-  }
-  out->u_cylinder_06 = s->buffers.cylinder_06.u;
-  out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
-  out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
-  if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_06_coulomb_positive = s->buffers.cylinder_06.friction_next[0];
-    out->theta_hat_cylinder_06_coulomb_negative = s->buffers.cylinder_06.friction_next[1];
-    out->theta_hat_cylinder_06_viscous_positive = s->buffers.cylinder_06.friction_next[2];
-    out->theta_hat_cylinder_06_viscous_negative = s->buffers.cylinder_06.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_06_coulomb_positive = p->cylinder_06.friction[0];
-    probe += out->theta_hat_cylinder_06_coulomb_positive - out->theta_hat_cylinder_06_coulomb_positive;
-    out->theta_hat_cylinder_06_coulomb_negative = p->cylinder_06.friction[1];
-    probe += out->theta_hat_cylinder_06_coulomb_negative - out->theta_hat_cylinder_06_coulomb_negative;
-    out->theta_hat_cylinder_06_viscous_positive = p->cylinder_06.friction[2];
-    probe += out->theta_hat_cylinder_06_viscous_positive - out->theta_hat_cylinder_06_viscous_positive;
-    out->theta_hat_cylinder_06_viscous_negative = p->cylinder_06.friction[3];
-    probe += out->theta_hat_cylinder_06_viscous_negative - out->theta_hat_cylinder_06_viscous_negative;
-  }
-  if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_06_inverse_bulk_modulus = s->buffers.cylinder_06.cylinder_next[0];
-    out->theta_hat_cylinder_06_area_a = s->buffers.cylinder_06.cylinder_next[1];
-    out->theta_hat_cylinder_06_area_b = s->buffers.cylinder_06.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_06_inverse_bulk_modulus = p->cylinder_06.cylinder[0];
-    probe += out->theta_hat_cylinder_06_inverse_bulk_modulus - out->theta_hat_cylinder_06_inverse_bulk_modulus;
-    out->theta_hat_cylinder_06_area_a = p->cylinder_06.cylinder[1];
-    probe += out->theta_hat_cylinder_06_area_a - out->theta_hat_cylinder_06_area_a;
-    out->theta_hat_cylinder_06_area_b = p->cylinder_06.cylinder[2];
-    probe += out->theta_hat_cylinder_06_area_b - out->theta_hat_cylinder_06_area_b;
-  }
-  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_06_c_p1 = s->buffers.cylinder_06.valve_coefficients_next[0];
-    out->theta_hat_cylinder_06_c_n1 = s->buffers.cylinder_06.valve_coefficients_next[1];
-    out->theta_hat_cylinder_06_c_p2 = s->buffers.cylinder_06.valve_coefficients_next[2];
-    out->theta_hat_cylinder_06_c_n2 = s->buffers.cylinder_06.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_06_c_p1 = p->cylinder_06.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_06_c_p1 - out->theta_hat_cylinder_06_c_p1;
-    out->theta_hat_cylinder_06_c_n1 = p->cylinder_06.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_06_c_n1 - out->theta_hat_cylinder_06_c_n1;
-    out->theta_hat_cylinder_06_c_p2 = p->cylinder_06.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_06_c_p2 - out->theta_hat_cylinder_06_c_p2;
-    out->theta_hat_cylinder_06_c_n2 = p->cylinder_06.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_06_c_n2 - out->theta_hat_cylinder_06_c_n2;
-  }
-  out->u_cylinder_07 = s->buffers.cylinder_07.u;
-  out->f_pr_cylinder_07 = s->buffers.cylinder_07.f_pr;
-  out->f_p_cylinder_07 = s->buffers.cylinder_07.f_p;
-  if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_07_coulomb_positive = s->buffers.cylinder_07.friction_next[0];
-    out->theta_hat_cylinder_07_coulomb_negative = s->buffers.cylinder_07.friction_next[1];
-    out->theta_hat_cylinder_07_viscous_positive = s->buffers.cylinder_07.friction_next[2];
-    out->theta_hat_cylinder_07_viscous_negative = s->buffers.cylinder_07.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_07_coulomb_positive = p->cylinder_07.friction[0];
-    probe += out->theta_hat_cylinder_07_coulomb_positive - out->theta_hat_cylinder_07_coulomb_positive;
-    out->theta_hat_cylinder_07_coulomb_negative = p->cylinder_07.friction[1];
-    probe += out->theta_hat_cylinder_07_coulomb_negative - out->theta_hat_cylinder_07_coulomb_negative;
-    out->theta_hat_cylinder_07_viscous_positive = p->cylinder_07.friction[2];
-    probe += out->theta_hat_cylinder_07_viscous_positive - out->theta_hat_cylinder_07_viscous_positive;
-    out->theta_hat_cylinder_07_viscous_negative = p->cylinder_07.friction[3];
-    probe += out->theta_hat_cylinder_07_viscous_negative - out->theta_hat_cylinder_07_viscous_negative;
-  }
-  if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_07_inverse_bulk_modulus = s->buffers.cylinder_07.cylinder_next[0];
-    out->theta_hat_cylinder_07_area_a = s->buffers.cylinder_07.cylinder_next[1];
-    out->theta_hat_cylinder_07_area_b = s->buffers.cylinder_07.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_07_inverse_bulk_modulus = p->cylinder_07.cylinder[0];
-    probe += out->theta_hat_cylinder_07_inverse_bulk_modulus - out->theta_hat_cylinder_07_inverse_bulk_modulus;
-    out->theta_hat_cylinder_07_area_a = p->cylinder_07.cylinder[1];
-    probe += out->theta_hat_cylinder_07_area_a - out->theta_hat_cylinder_07_area_a;
-    out->theta_hat_cylinder_07_area_b = p->cylinder_07.cylinder[2];
-    probe += out->theta_hat_cylinder_07_area_b - out->theta_hat_cylinder_07_area_b;
-  }
-  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_07_c_p1 = s->buffers.cylinder_07.valve_coefficients_next[0];
-    out->theta_hat_cylinder_07_c_n1 = s->buffers.cylinder_07.valve_coefficients_next[1];
-    out->theta_hat_cylinder_07_c_p2 = s->buffers.cylinder_07.valve_coefficients_next[2];
-    out->theta_hat_cylinder_07_c_n2 = s->buffers.cylinder_07.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_07_c_p1 = p->cylinder_07.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_07_c_p1 - out->theta_hat_cylinder_07_c_p1;
-    out->theta_hat_cylinder_07_c_n1 = p->cylinder_07.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_07_c_n1 - out->theta_hat_cylinder_07_c_n1;
-    out->theta_hat_cylinder_07_c_p2 = p->cylinder_07.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_07_c_p2 - out->theta_hat_cylinder_07_c_p2;
-    out->theta_hat_cylinder_07_c_n2 = p->cylinder_07.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_07_c_n2 - out->theta_hat_cylinder_07_c_n2;
-  }
-  out->u_cylinder_08 = s->buffers.cylinder_08.u;
-  out->f_pr_cylinder_08 = s->buffers.cylinder_08.f_pr;
-  out->f_p_cylinder_08 = s->buffers.cylinder_08.f_p;
-  if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_08_coulomb_positive = s->buffers.cylinder_08.friction_next[0];
-    out->theta_hat_cylinder_08_coulomb_negative = s->buffers.cylinder_08.friction_next[1];
-    out->theta_hat_cylinder_08_viscous_positive = s->buffers.cylinder_08.friction_next[2];
-    out->theta_hat_cylinder_08_viscous_negative = s->buffers.cylinder_08.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_08_coulomb_positive = p->cylinder_08.friction[0];
-    probe += out->theta_hat_cylinder_08_coulomb_positive - out->theta_hat_cylinder_08_coulomb_positive;
-    out->theta_hat_cylinder_08_coulomb_negative = p->cylinder_08.friction[1];
-    probe += out->theta_hat_cylinder_08_coulomb_negative - out->theta_hat_cylinder_08_coulomb_negative;
-    out->theta_hat_cylinder_08_viscous_positive = p->cylinder_08.friction[2];
-    probe += out->theta_hat_cylinder_08_viscous_positive - out->theta_hat_cylinder_08_viscous_positive;
-    out->theta_hat_cylinder_08_viscous_negative = p->cylinder_08.friction[3];
-    probe += out->theta_hat_cylinder_08_viscous_negative - out->theta_hat_cylinder_08_viscous_negative;
-  }
-  if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_08_inverse_bulk_modulus = s->buffers.cylinder_08.cylinder_next[0];
-    out->theta_hat_cylinder_08_area_a = s->buffers.cylinder_08.cylinder_next[1];
-    out->theta_hat_cylinder_08_area_b = s->buffers.cylinder_08.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_08_inverse_bulk_modulus = p->cylinder_08.cylinder[0];
-    probe += out->theta_hat_cylinder_08_inverse_bulk_modulus - out->theta_hat_cylinder_08_inverse_bulk_modulus;
-    out->theta_hat_cylinder_08_area_a = p->cylinder_08.cylinder[1];
-    probe += out->theta_hat_cylinder_08_area_a - out->theta_hat_cylinder_08_area_a;
-    out->theta_hat_cylinder_08_area_b = p->cylinder_08.cylinder[2];
-    probe += out->theta_hat_cylinder_08_area_b - out->theta_hat_cylinder_08_area_b;
-  }
-  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_08_c_p1 = s->buffers.cylinder_08.valve_coefficients_next[0];
-    out->theta_hat_cylinder_08_c_n1 = s->buffers.cylinder_08.valve_coefficients_next[1];
-    out->theta_hat_cylinder_08_c_p2 = s->buffers.cylinder_08.valve_coefficients_next[2];
-    out->theta_hat_cylinder_08_c_n2 = s->buffers.cylinder_08.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_08_c_p1 = p->cylinder_08.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_08_c_p1 - out->theta_hat_cylinder_08_c_p1;
-    out->theta_hat_cylinder_08_c_n1 = p->cylinder_08.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_08_c_n1 - out->theta_hat_cylinder_08_c_n1;
-    out->theta_hat_cylinder_08_c_p2 = p->cylinder_08.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_08_c_p2 - out->theta_hat_cylinder_08_c_p2;
-    out->theta_hat_cylinder_08_c_n2 = p->cylinder_08.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_08_c_n2 - out->theta_hat_cylinder_08_c_n2;
-  }
-  out->u_cylinder_09 = s->buffers.cylinder_09.u;
-  out->f_pr_cylinder_09 = s->buffers.cylinder_09.f_pr;
-  out->f_p_cylinder_09 = s->buffers.cylinder_09.f_p;
-  if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_09_coulomb_positive = s->buffers.cylinder_09.friction_next[0];
-    out->theta_hat_cylinder_09_coulomb_negative = s->buffers.cylinder_09.friction_next[1];
-    out->theta_hat_cylinder_09_viscous_positive = s->buffers.cylinder_09.friction_next[2];
-    out->theta_hat_cylinder_09_viscous_negative = s->buffers.cylinder_09.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_09_coulomb_positive = p->cylinder_09.friction[0];
-    probe += out->theta_hat_cylinder_09_coulomb_positive - out->theta_hat_cylinder_09_coulomb_positive;
-    out->theta_hat_cylinder_09_coulomb_negative = p->cylinder_09.friction[1];
-    probe += out->theta_hat_cylinder_09_coulomb_negative - out->theta_hat_cylinder_09_coulomb_negative;
-    out->theta_hat_cylinder_09_viscous_positive = p->cylinder_09.friction[2];
-    probe += out->theta_hat_cylinder_09_viscous_positive - out->theta_hat_cylinder_09_viscous_positive;
-    out->theta_hat_cylinder_09_viscous_negative = p->cylinder_09.friction[3];
-    probe += out->theta_hat_cylinder_09_viscous_negative - out->theta_hat_cylinder_09_viscous_negative;
-  }
-  if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_09_inverse_bulk_modulus = s->buffers.cylinder_09.cylinder_next[0];
-    out->theta_hat_cylinder_09_area_a = s->buffers.cylinder_09.cylinder_next[1];
-    out->theta_hat_cylinder_09_area_b = s->buffers.cylinder_09.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_09_inverse_bulk_modulus = p->cylinder_09.cylinder[0];
-    probe += out->theta_hat_cylinder_09_inverse_bulk_modulus - out->theta_hat_cylinder_09_inverse_bulk_modulus;
-    out->theta_hat_cylinder_09_area_a = p->cylinder_09.cylinder[1];
-    probe += out->theta_hat_cylinder_09_area_a - out->theta_hat_cylinder_09_area_a;
-    out->theta_hat_cylinder_09_area_b = p->cylinder_09.cylinder[2];
-    probe += out->theta_hat_cylinder_09_area_b - out->theta_hat_cylinder_09_area_b;
-  }
-  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_09_c_p1 = s->buffers.cylinder_09.valve_coefficients_next[0];
-    out->theta_hat_cylinder_09_c_n1 = s->buffers.cylinder_09.valve_coefficients_next[1];
-    out->theta_hat_cylinder_09_c_p2 = s->buffers.cylinder_09.valve_coefficients_next[2];
-    out->theta_hat_cylinder_09_c_n2 = s->buffers.cylinder_09.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_09_c_p1 = p->cylinder_09.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_09_c_p1 - out->theta_hat_cylinder_09_c_p1;
-    out->theta_hat_cylinder_09_c_n1 = p->cylinder_09.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_09_c_n1 - out->theta_hat_cylinder_09_c_n1;
-    out->theta_hat_cylinder_09_c_p2 = p->cylinder_09.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_09_c_p2 - out->theta_hat_cylinder_09_c_p2;
-    out->theta_hat_cylinder_09_c_n2 = p->cylinder_09.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_09_c_n2 - out->theta_hat_cylinder_09_c_n2;
-  }
-  out->u_cylinder_10 = s->buffers.cylinder_10.u;
-  out->f_pr_cylinder_10 = s->buffers.cylinder_10.f_pr;
-  out->f_p_cylinder_10 = s->buffers.cylinder_10.f_p;
-  if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_10_coulomb_positive = s->buffers.cylinder_10.friction_next[0];
-    out->theta_hat_cylinder_10_coulomb_negative = s->buffers.cylinder_10.friction_next[1];
-    out->theta_hat_cylinder_10_viscous_positive = s->buffers.cylinder_10.friction_next[2];
-    out->theta_hat_cylinder_10_viscous_negative = s->buffers.cylinder_10.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_10_coulomb_positive = p->cylinder_10.friction[0];
-    probe += out->theta_hat_cylinder_10_coulomb_positive - out->theta_hat_cylinder_10_coulomb_positive;
-    out->theta_hat_cylinder_10_coulomb_negative = p->cylinder_10.friction[1];
-    probe += out->theta_hat_cylinder_10_coulomb_negative - out->theta_hat_cylinder_10_coulomb_negative;
-    out->theta_hat_cylinder_10_viscous_positive = p->cylinder_10.friction[2];
-    probe += out->theta_hat_cylinder_10_viscous_positive - out->theta_hat_cylinder_10_viscous_positive;
-    out->theta_hat_cylinder_10_viscous_negative = p->cylinder_10.friction[3];
-    probe += out->theta_hat_cylinder_10_viscous_negative - out->theta_hat_cylinder_10_viscous_negative;
-  }
-  if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_10_inverse_bulk_modulus = s->buffers.cylinder_10.cylinder_next[0];
-    out->theta_hat_cylinder_10_area_a = s->buffers.cylinder_10.cylinder_next[1];
-    out->theta_hat_cylinder_10_area_b = s->buffers.cylinder_10.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_10_inverse_bulk_modulus = p->cylinder_10.cylinder[0];
-    probe += out->theta_hat_cylinder_10_inverse_bulk_modulus - out->theta_hat_cylinder_10_inverse_bulk_modulus;
-    out->theta_hat_cylinder_10_area_a = p->cylinder_10.cylinder[1];
-    probe += out->theta_hat_cylinder_10_area_a - out->theta_hat_cylinder_10_area_a;
-    out->theta_hat_cylinder_10_area_b = p->cylinder_10.cylinder[2];
-    probe += out->theta_hat_cylinder_10_area_b - out->theta_hat_cylinder_10_area_b;
-  }
-  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_10_c_p1 = s->buffers.cylinder_10.valve_coefficients_next[0];
-    out->theta_hat_cylinder_10_c_n1 = s->buffers.cylinder_10.valve_coefficients_next[1];
-    out->theta_hat_cylinder_10_c_p2 = s->buffers.cylinder_10.valve_coefficients_next[2];
-    out->theta_hat_cylinder_10_c_n2 = s->buffers.cylinder_10.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_10_c_p1 = p->cylinder_10.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_10_c_p1 - out->theta_hat_cylinder_10_c_p1;
-    out->theta_hat_cylinder_10_c_n1 = p->cylinder_10.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_10_c_n1 - out->theta_hat_cylinder_10_c_n1;
-    out->theta_hat_cylinder_10_c_p2 = p->cylinder_10.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_10_c_p2 - out->theta_hat_cylinder_10_c_p2;
-    out->theta_hat_cylinder_10_c_n2 = p->cylinder_10.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_10_c_n2 - out->theta_hat_cylinder_10_c_n2;
-  }
-  out->u_cylinder_11 = s->buffers.cylinder_11.u;
-  out->f_pr_cylinder_11 = s->buffers.cylinder_11.f_pr;
-  out->f_p_cylinder_11 = s->buffers.cylinder_11.f_p;
-  if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_11_coulomb_positive = s->buffers.cylinder_11.friction_next[0];
-    out->theta_hat_cylinder_11_coulomb_negative = s->buffers.cylinder_11.friction_next[1];
-    out->theta_hat_cylinder_11_viscous_positive = s->buffers.cylinder_11.friction_next[2];
-    out->theta_hat_cylinder_11_viscous_negative = s->buffers.cylinder_11.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_11_coulomb_positive = p->cylinder_11.friction[0];
-    probe += out->theta_hat_cylinder_11_coulomb_positive - out->theta_hat_cylinder_11_coulomb_positive;
-    out->theta_hat_cylinder_11_coulomb_negative = p->cylinder_11.friction[1];
-    probe += out->theta_hat_cylinder_11_coulomb_negative - out->theta_hat_cylinder_11_coulomb_negative;
-    out->theta_hat_cylinder_11_viscous_positive = p->cylinder_11.friction[2];
-    probe += out->theta_hat_cylinder_11_viscous_positive - out->theta_hat_cylinder_11_viscous_positive;
-    out->theta_hat_cylinder_11_viscous_negative = p->cylinder_11.friction[3];
-    probe += out->theta_hat_cylinder_11_viscous_negative - out->theta_hat_cylinder_11_viscous_negative;
-  }
-  if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_11_inverse_bulk_modulus = s->buffers.cylinder_11.cylinder_next[0];
-    out->theta_hat_cylinder_11_area_a = s->buffers.cylinder_11.cylinder_next[1];
-    out->theta_hat_cylinder_11_area_b = s->buffers.cylinder_11.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_11_inverse_bulk_modulus = p->cylinder_11.cylinder[0];
-    probe += out->theta_hat_cylinder_11_inverse_bulk_modulus - out->theta_hat_cylinder_11_inverse_bulk_modulus;
-    out->theta_hat_cylinder_11_area_a = p->cylinder_11.cylinder[1];
-    probe += out->theta_hat_cylinder_11_area_a - out->theta_hat_cylinder_11_area_a;
-    out->theta_hat_cylinder_11_area_b = p->cylinder_11.cylinder[2];
-    probe += out->theta_hat_cylinder_11_area_b - out->theta_hat_cylinder_11_area_b;
-  }
-  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_11_c_p1 = s->buffers.cylinder_11.valve_coefficients_next[0];
-    out->theta_hat_cylinder_11_c_n1 = s->buffers.cylinder_11.valve_coefficients_next[1];
-    out->theta_hat_cylinder_11_c_p2 = s->buffers.cylinder_11.valve_coefficients_next[2];
-    out->theta_hat_cylinder_11_c_n2 = s->buffers.cylinder_11.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_11_c_p1 = p->cylinder_11.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_11_c_p1 - out->theta_hat_cylinder_11_c_p1;
-    out->theta_hat_cylinder_11_c_n1 = p->cylinder_11.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_11_c_n1 - out->theta_hat_cylinder_11_c_n1;
-    out->theta_hat_cylinder_11_c_p2 = p->cylinder_11.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_11_c_p2 - out->theta_hat_cylinder_11_c_p2;
-    out->theta_hat_cylinder_11_c_n2 = p->cylinder_11.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_11_c_n2 - out->theta_hat_cylinder_11_c_n2;
-  }
-  out->u_cylinder_12 = s->buffers.cylinder_12.u;
-  out->f_pr_cylinder_12 = s->buffers.cylinder_12.f_pr;
-  out->f_p_cylinder_12 = s->buffers.cylinder_12.f_p;
-  if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_12_coulomb_positive = s->buffers.cylinder_12.friction_next[0];
-    out->theta_hat_cylinder_12_coulomb_negative = s->buffers.cylinder_12.friction_next[1];
-    out->theta_hat_cylinder_12_viscous_positive = s->buffers.cylinder_12.friction_next[2];
-    out->theta_hat_cylinder_12_viscous_negative = s->buffers.cylinder_12.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_12_coulomb_positive = p->cylinder_12.friction[0];
-    probe += out->theta_hat_cylinder_12_coulomb_positive - out->theta_hat_cylinder_12_coulomb_positive;
-    out->theta_hat_cylinder_12_coulomb_negative = p->cylinder_12.friction[1];
-    probe += out->theta_hat_cylinder_12_coulomb_negative - out->theta_hat_cylinder_12_coulomb_negative;
-    out->theta_hat_cylinder_12_viscous_positive = p->cylinder_12.friction[2];
-    probe += out->theta_hat_cylinder_12_viscous_positive - out->theta_hat_cylinder_12_viscous_positive;
-    out->theta_hat_cylinder_12_viscous_negative = p->cylinder_12.friction[3];
-    probe += out->theta_hat_cylinder_12_viscous_negative - out->theta_hat_cylinder_12_viscous_negative;
-  }
-  if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_12_inverse_bulk_modulus = s->buffers.cylinder_12.cylinder_next[0];
-    out->theta_hat_cylinder_12_area_a = s->buffers.cylinder_12.cylinder_next[1];
-    out->theta_hat_cylinder_12_area_b = s->buffers.cylinder_12.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_12_inverse_bulk_modulus = p->cylinder_12.cylinder[0];
-    probe += out->theta_hat_cylinder_12_inverse_bulk_modulus - out->theta_hat_cylinder_12_inverse_bulk_modulus;
-    out->theta_hat_cylinder_12_area_a = p->cylinder_12.cylinder[1];
-    probe += out->theta_hat_cylinder_12_area_a - out->theta_hat_cylinder_12_area_a;
-    out->theta_hat_cylinder_12_area_b = p->cylinder_12.cylinder[2];
-    probe += out->theta_hat_cylinder_12_area_b - out->theta_hat_cylinder_12_area_b;
-  }
-  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_12_c_p1 = s->buffers.cylinder_12.valve_coefficients_next[0];
-    out->theta_hat_cylinder_12_c_n1 = s->buffers.cylinder_12.valve_coefficients_next[1];
-    out->theta_hat_cylinder_12_c_p2 = s->buffers.cylinder_12.valve_coefficients_next[2];
-    out->theta_hat_cylinder_12_c_n2 = s->buffers.cylinder_12.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_12_c_p1 = p->cylinder_12.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_12_c_p1 - out->theta_hat_cylinder_12_c_p1;
-    out->theta_hat_cylinder_12_c_n1 = p->cylinder_12.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_12_c_n1 - out->theta_hat_cylinder_12_c_n1;
-    out->theta_hat_cylinder_12_c_p2 = p->cylinder_12.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_12_c_p2 - out->theta_hat_cylinder_12_c_p2;
-    out->theta_hat_cylinder_12_c_n2 = p->cylinder_12.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_12_c_n2 - out->theta_hat_cylinder_12_c_n2;
-  }
-  out->u_cylinder_13 = s->buffers.cylinder_13.u;
-  out->f_pr_cylinder_13 = s->buffers.cylinder_13.f_pr;
-  out->f_p_cylinder_13 = s->buffers.cylinder_13.f_p;
-  if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_13_coulomb_positive = s->buffers.cylinder_13.friction_next[0];
-    out->theta_hat_cylinder_13_coulomb_negative = s->buffers.cylinder_13.friction_next[1];
-    out->theta_hat_cylinder_13_viscous_positive = s->buffers.cylinder_13.friction_next[2];
-    out->theta_hat_cylinder_13_viscous_negative = s->buffers.cylinder_13.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_13_coulomb_positive = p->cylinder_13.friction[0];
-    probe += out->theta_hat_cylinder_13_coulomb_positive - out->theta_hat_cylinder_13_coulomb_positive;
-    out->theta_hat_cylinder_13_coulomb_negative = p->cylinder_13.friction[1];
-    probe += out->theta_hat_cylinder_13_coulomb_negative - out->theta_hat_cylinder_13_coulomb_negative;
-    out->theta_hat_cylinder_13_viscous_positive = p->cylinder_13.friction[2];
-    probe += out->theta_hat_cylinder_13_viscous_positive - out->theta_hat_cylinder_13_viscous_positive;
-    out->theta_hat_cylinder_13_viscous_negative = p->cylinder_13.friction[3];
-    probe += out->theta_hat_cylinder_13_viscous_negative - out->theta_hat_cylinder_13_viscous_negative;
-  }
-  if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_13_inverse_bulk_modulus = s->buffers.cylinder_13.cylinder_next[0];
-    out->theta_hat_cylinder_13_area_a = s->buffers.cylinder_13.cylinder_next[1];
-    out->theta_hat_cylinder_13_area_b = s->buffers.cylinder_13.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_13_inverse_bulk_modulus = p->cylinder_13.cylinder[0];
-    probe += out->theta_hat_cylinder_13_inverse_bulk_modulus - out->theta_hat_cylinder_13_inverse_bulk_modulus;
-    out->theta_hat_cylinder_13_area_a = p->cylinder_13.cylinder[1];
-    probe += out->theta_hat_cylinder_13_area_a - out->theta_hat_cylinder_13_area_a;
-    out->theta_hat_cylinder_13_area_b = p->cylinder_13.cylinder[2];
-    probe += out->theta_hat_cylinder_13_area_b - out->theta_hat_cylinder_13_area_b;
-  }
-  if (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_13_c_p1 = s->buffers.cylinder_13.valve_coefficients_next[0];
-    out->theta_hat_cylinder_13_c_n1 = s->buffers.cylinder_13.valve_coefficients_next[1];
-    out->theta_hat_cylinder_13_c_p2 = s->buffers.cylinder_13.valve_coefficients_next[2];
-    out->theta_hat_cylinder_13_c_n2 = s->buffers.cylinder_13.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_13_c_p1 = p->cylinder_13.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_13_c_p1 - out->theta_hat_cylinder_13_c_p1;
-    out->theta_hat_cylinder_13_c_n1 = p->cylinder_13.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_13_c_n1 - out->theta_hat_cylinder_13_c_n1;
-    out->theta_hat_cylinder_13_c_p2 = p->cylinder_13.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_13_c_p2 - out->theta_hat_cylinder_13_c_p2;
-    out->theta_hat_cylinder_13_c_n2 = p->cylinder_13.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_13_c_n2 - out->theta_hat_cylinder_13_c_n2;
-  }
-  out->u_cylinder_14 = s->buffers.cylinder_14.u;
-  out->f_pr_cylinder_14 = s->buffers.cylinder_14.f_pr;
-  out->f_p_cylinder_14 = s->buffers.cylinder_14.f_p;
-  if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_14_coulomb_positive = s->buffers.cylinder_14.friction_next[0];
-    out->theta_hat_cylinder_14_coulomb_negative = s->buffers.cylinder_14.friction_next[1];
-    out->theta_hat_cylinder_14_viscous_positive = s->buffers.cylinder_14.friction_next[2];
-    out->theta_hat_cylinder_14_viscous_negative = s->buffers.cylinder_14.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_14_coulomb_positive = p->cylinder_14.friction[0];
-    probe += out->theta_hat_cylinder_14_coulomb_positive - out->theta_hat_cylinder_14_coulomb_positive;
-    out->theta_hat_cylinder_14_coulomb_negative = p->cylinder_14.friction[1];
-    probe += out->theta_hat_cylinder_14_coulomb_negative - out->theta_hat_cylinder_14_coulomb_negative;
-    out->theta_hat_cylinder_14_viscous_positive = p->cylinder_14.friction[2];
-    probe += out->theta_hat_cylinder_14_viscous_positive - out->theta_hat_cylinder_14_viscous_positive;
-    out->theta_hat_cylinder_14_viscous_negative = p->cylinder_14.friction[3];
-    probe += out->theta_hat_cylinder_14_viscous_negative - out->theta_hat_cylinder_14_viscous_negative;
-  }
-  if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_14_inverse_bulk_modulus = s->buffers.cylinder_14.cylinder_next[0];
-    out->theta_hat_cylinder_14_area_a = s->buffers.cylinder_14.cylinder_next[1];
-    out->theta_hat_cylinder_14_area_b = s->buffers.cylinder_14.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_14_inverse_bulk_modulus = p->cylinder_14.cylinder[0];
-    probe += out->theta_hat_cylinder_14_inverse_bulk_modulus - out->theta_hat_cylinder_14_inverse_bulk_modulus;
-    out->theta_hat_cylinder_14_area_a = p->cylinder_14.cylinder[1];
-    probe += out->theta_hat_cylinder_14_area_a - out->theta_hat_cylinder_14_area_a;
-    out->theta_hat_cylinder_14_area_b = p->cylinder_14.cylinder[2];
-    probe += out->theta_hat_cylinder_14_area_b - out->theta_hat_cylinder_14_area_b;
-  }
-  if (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_14_c_p1 = s->buffers.cylinder_14.valve_coefficients_next[0];
-    out->theta_hat_cylinder_14_c_n1 = s->buffers.cylinder_14.valve_coefficients_next[1];
-    out->theta_hat_cylinder_14_c_p2 = s->buffers.cylinder_14.valve_coefficients_next[2];
-    out->theta_hat_cylinder_14_c_n2 = s->buffers.cylinder_14.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_14_c_p1 = p->cylinder_14.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_14_c_p1 - out->theta_hat_cylinder_14_c_p1;
-    out->theta_hat_cylinder_14_c_n1 = p->cylinder_14.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_14_c_n1 - out->theta_hat_cylinder_14_c_n1;
-    out->theta_hat_cylinder_14_c_p2 = p->cylinder_14.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_14_c_p2 - out->theta_hat_cylinder_14_c_p2;
-    out->theta_hat_cylinder_14_c_n2 = p->cylinder_14.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_14_c_n2 - out->theta_hat_cylinder_14_c_n2;
-  }
-  out->u_cylinder_15 = s->buffers.cylinder_15.u;
-  out->f_pr_cylinder_15 = s->buffers.cylinder_15.f_pr;
-  out->f_p_cylinder_15 = s->buffers.cylinder_15.f_p;
-  if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_15_coulomb_positive = s->buffers.cylinder_15.friction_next[0];
-    out->theta_hat_cylinder_15_coulomb_negative = s->buffers.cylinder_15.friction_next[1];
-    out->theta_hat_cylinder_15_viscous_positive = s->buffers.cylinder_15.friction_next[2];
-    out->theta_hat_cylinder_15_viscous_negative = s->buffers.cylinder_15.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_15_coulomb_positive = p->cylinder_15.friction[0];
-    probe += out->theta_hat_cylinder_15_coulomb_positive - out->theta_hat_cylinder_15_coulomb_positive;
-    out->theta_hat_cylinder_15_coulomb_negative = p->cylinder_15.friction[1];
-    probe += out->theta_hat_cylinder_15_coulomb_negative - out->theta_hat_cylinder_15_coulomb_negative;
-    out->theta_hat_cylinder_15_viscous_positive = p->cylinder_15.friction[2];
-    probe += out->theta_hat_cylinder_15_viscous_positive - out->theta_hat_cylinder_15_viscous_positive;
-    out->theta_hat_cylinder_15_viscous_negative = p->cylinder_15.friction[3];
-    probe += out->theta_hat_cylinder_15_viscous_negative - out->theta_hat_cylinder_15_viscous_negative;
-  }
-  if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_15_inverse_bulk_modulus = s->buffers.cylinder_15.cylinder_next[0];
-    out->theta_hat_cylinder_15_area_a = s->buffers.cylinder_15.cylinder_next[1];
-    out->theta_hat_cylinder_15_area_b = s->buffers.cylinder_15.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_15_inverse_bulk_modulus = p->cylinder_15.cylinder[0];
-    probe += out->theta_hat_cylinder_15_inverse_bulk_modulus - out->theta_hat_cylinder_15_inverse_bulk_modulus;
-    out->theta_hat_cylinder_15_area_a = p->cylinder_15.cylinder[1];
-    probe += out->theta_hat_cylinder_15_area_a - out->theta_hat_cylinder_15_area_a;
-    out->theta_hat_cylinder_15_area_b = p->cylinder_15.cylinder[2];
-    probe += out->theta_hat_cylinder_15_area_b - out->theta_hat_cylinder_15_area_b;
-  }
-  if (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_15_c_p1 = s->buffers.cylinder_15.valve_coefficients_next[0];
-    out->theta_hat_cylinder_15_c_n1 = s->buffers.cylinder_15.valve_coefficients_next[1];
-    out->theta_hat_cylinder_15_c_p2 = s->buffers.cylinder_15.valve_coefficients_next[2];
-    out->theta_hat_cylinder_15_c_n2 = s->buffers.cylinder_15.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_15_c_p1 = p->cylinder_15.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_15_c_p1 - out->theta_hat_cylinder_15_c_p1;
-    out->theta_hat_cylinder_15_c_n1 = p->cylinder_15.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_15_c_n1 - out->theta_hat_cylinder_15_c_n1;
-    out->theta_hat_cylinder_15_c_p2 = p->cylinder_15.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_15_c_p2 - out->theta_hat_cylinder_15_c_p2;
-    out->theta_hat_cylinder_15_c_n2 = p->cylinder_15.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_15_c_n2 - out->theta_hat_cylinder_15_c_n2;
-  }
-  out->u_cylinder_16 = s->buffers.cylinder_16.u;
-  out->f_pr_cylinder_16 = s->buffers.cylinder_16.f_pr;
-  out->f_p_cylinder_16 = s->buffers.cylinder_16.f_p;
-  if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_16_coulomb_positive = s->buffers.cylinder_16.friction_next[0];
-    out->theta_hat_cylinder_16_coulomb_negative = s->buffers.cylinder_16.friction_next[1];
-    out->theta_hat_cylinder_16_viscous_positive = s->buffers.cylinder_16.friction_next[2];
-    out->theta_hat_cylinder_16_viscous_negative = s->buffers.cylinder_16.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_16_coulomb_positive = p->cylinder_16.friction[0];
-    probe += out->theta_hat_cylinder_16_coulomb_positive - out->theta_hat_cylinder_16_coulomb_positive;
-    out->theta_hat_cylinder_16_coulomb_negative = p->cylinder_16.friction[1];
-    probe += out->theta_hat_cylinder_16_coulomb_negative - out->theta_hat_cylinder_16_coulomb_negative;
-    out->theta_hat_cylinder_16_viscous_positive = p->cylinder_16.friction[2];
-    probe += out->theta_hat_cylinder_16_viscous_positive - out->theta_hat_cylinder_16_viscous_positive;
-    out->theta_hat_cylinder_16_viscous_negative = p->cylinder_16.friction[3];
-    probe += out->theta_hat_cylinder_16_viscous_negative - out->theta_hat_cylinder_16_viscous_negative;
-  }
-  if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_16_inverse_bulk_modulus = s->buffers.cylinder_16.cylinder_next[0];
-    out->theta_hat_cylinder_16_area_a = s->buffers.cylinder_16.cylinder_next[1];
-    out->theta_hat_cylinder_16_area_b = s->buffers.cylinder_16.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_16_inverse_bulk_modulus = p->cylinder_16.cylinder[0];
-    probe += out->theta_hat_cylinder_16_inverse_bulk_modulus - out->theta_hat_cylinder_16_inverse_bulk_modulus;
-    out->theta_hat_cylinder_16_area_a = p->cylinder_16.cylinder[1];
-    probe += out->theta_hat_cylinder_16_area_a - out->theta_hat_cylinder_16_area_a;
-    out->theta_hat_cylinder_16_area_b = p->cylinder_16.cylinder[2];
-    probe += out->theta_hat_cylinder_16_area_b - out->theta_hat_cylinder_16_area_b;
-  }
-  if (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_16_c_p1 = s->buffers.cylinder_16.valve_coefficients_next[0];
-    out->theta_hat_cylinder_16_c_n1 = s->buffers.cylinder_16.valve_coefficients_next[1];
-    out->theta_hat_cylinder_16_c_p2 = s->buffers.cylinder_16.valve_coefficients_next[2];
-    out->theta_hat_cylinder_16_c_n2 = s->buffers.cylinder_16.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_16_c_p1 = p->cylinder_16.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_16_c_p1 - out->theta_hat_cylinder_16_c_p1;
-    out->theta_hat_cylinder_16_c_n1 = p->cylinder_16.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_16_c_n1 - out->theta_hat_cylinder_16_c_n1;
-    out->theta_hat_cylinder_16_c_p2 = p->cylinder_16.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_16_c_p2 - out->theta_hat_cylinder_16_c_p2;
-    out->theta_hat_cylinder_16_c_n2 = p->cylinder_16.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_16_c_n2 - out->theta_hat_cylinder_16_c_n2;
-  }
-  out->u_cylinder_17 = s->buffers.cylinder_17.u;
-  out->f_pr_cylinder_17 = s->buffers.cylinder_17.f_pr;
-  out->f_p_cylinder_17 = s->buffers.cylinder_17.f_p;
-  if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_17_coulomb_positive = s->buffers.cylinder_17.friction_next[0];
-    out->theta_hat_cylinder_17_coulomb_negative = s->buffers.cylinder_17.friction_next[1];
-    out->theta_hat_cylinder_17_viscous_positive = s->buffers.cylinder_17.friction_next[2];
-    out->theta_hat_cylinder_17_viscous_negative = s->buffers.cylinder_17.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_17_coulomb_positive = p->cylinder_17.friction[0];
-    probe += out->theta_hat_cylinder_17_coulomb_positive - out->theta_hat_cylinder_17_coulomb_positive;
-    out->theta_hat_cylinder_17_coulomb_negative = p->cylinder_17.friction[1];
-    probe += out->theta_hat_cylinder_17_coulomb_negative - out->theta_hat_cylinder_17_coulomb_negative;
-    out->theta_hat_cylinder_17_viscous_positive = p->cylinder_17.friction[2];
-    probe += out->theta_hat_cylinder_17_viscous_positive - out->theta_hat_cylinder_17_viscous_positive;
-    out->theta_hat_cylinder_17_viscous_negative = p->cylinder_17.friction[3];
-    probe += out->theta_hat_cylinder_17_viscous_negative - out->theta_hat_cylinder_17_viscous_negative;
-  }
-  if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_17_inverse_bulk_modulus = s->buffers.cylinder_17.cylinder_next[0];
-    out->theta_hat_cylinder_17_area_a = s->buffers.cylinder_17.cylinder_next[1];
-    out->theta_hat_cylinder_17_area_b = s->buffers.cylinder_17.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_17_inverse_bulk_modulus = p->cylinder_17.cylinder[0];
-    probe += out->theta_hat_cylinder_17_inverse_bulk_modulus - out->theta_hat_cylinder_17_inverse_bulk_modulus;
-    out->theta_hat_cylinder_17_area_a = p->cylinder_17.cylinder[1];
-    probe += out->theta_hat_cylinder_17_area_a - out->theta_hat_cylinder_17_area_a;
-    out->theta_hat_cylinder_17_area_b = p->cylinder_17.cylinder[2];
-    probe += out->theta_hat_cylinder_17_area_b - out->theta_hat_cylinder_17_area_b;
-  }
-  if (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_17_c_p1 = s->buffers.cylinder_17.valve_coefficients_next[0];
-    out->theta_hat_cylinder_17_c_n1 = s->buffers.cylinder_17.valve_coefficients_next[1];
-    out->theta_hat_cylinder_17_c_p2 = s->buffers.cylinder_17.valve_coefficients_next[2];
-    out->theta_hat_cylinder_17_c_n2 = s->buffers.cylinder_17.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_17_c_p1 = p->cylinder_17.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_17_c_p1 - out->theta_hat_cylinder_17_c_p1;
-    out->theta_hat_cylinder_17_c_n1 = p->cylinder_17.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_17_c_n1 - out->theta_hat_cylinder_17_c_n1;
-    out->theta_hat_cylinder_17_c_p2 = p->cylinder_17.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_17_c_p2 - out->theta_hat_cylinder_17_c_p2;
-    out->theta_hat_cylinder_17_c_n2 = p->cylinder_17.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_17_c_n2 - out->theta_hat_cylinder_17_c_n2;
-  }
-  out->u_cylinder_18 = s->buffers.cylinder_18.u;
-  out->f_pr_cylinder_18 = s->buffers.cylinder_18.f_pr;
-  out->f_p_cylinder_18 = s->buffers.cylinder_18.f_p;
-  if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_18_coulomb_positive = s->buffers.cylinder_18.friction_next[0];
-    out->theta_hat_cylinder_18_coulomb_negative = s->buffers.cylinder_18.friction_next[1];
-    out->theta_hat_cylinder_18_viscous_positive = s->buffers.cylinder_18.friction_next[2];
-    out->theta_hat_cylinder_18_viscous_negative = s->buffers.cylinder_18.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_18_coulomb_positive = p->cylinder_18.friction[0];
-    probe += out->theta_hat_cylinder_18_coulomb_positive - out->theta_hat_cylinder_18_coulomb_positive;
-    out->theta_hat_cylinder_18_coulomb_negative = p->cylinder_18.friction[1];
-    probe += out->theta_hat_cylinder_18_coulomb_negative - out->theta_hat_cylinder_18_coulomb_negative;
-    out->theta_hat_cylinder_18_viscous_positive = p->cylinder_18.friction[2];
-    probe += out->theta_hat_cylinder_18_viscous_positive - out->theta_hat_cylinder_18_viscous_positive;
-    out->theta_hat_cylinder_18_viscous_negative = p->cylinder_18.friction[3];
-    probe += out->theta_hat_cylinder_18_viscous_negative - out->theta_hat_cylinder_18_viscous_negative;
-  }
-  if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_18_inverse_bulk_modulus = s->buffers.cylinder_18.cylinder_next[0];
-    out->theta_hat_cylinder_18_area_a = s->buffers.cylinder_18.cylinder_next[1];
-    out->theta_hat_cylinder_18_area_b = s->buffers.cylinder_18.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_18_inverse_bulk_modulus = p->cylinder_18.cylinder[0];
-    probe += out->theta_hat_cylinder_18_inverse_bulk_modulus - out->theta_hat_cylinder_18_inverse_bulk_modulus;
-    out->theta_hat_cylinder_18_area_a = p->cylinder_18.cylinder[1];
-    probe += out->theta_hat_cylinder_18_area_a - out->theta_hat_cylinder_18_area_a;
-    out->theta_hat_cylinder_18_area_b = p->cylinder_18.cylinder[2];
-    probe += out->theta_hat_cylinder_18_area_b - out->theta_hat_cylinder_18_area_b;
-  }
-  if (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_18_c_p1 = s->buffers.cylinder_18.valve_coefficients_next[0];
-    out->theta_hat_cylinder_18_c_n1 = s->buffers.cylinder_18.valve_coefficients_next[1];
-    out->theta_hat_cylinder_18_c_p2 = s->buffers.cylinder_18.valve_coefficients_next[2];
-    out->theta_hat_cylinder_18_c_n2 = s->buffers.cylinder_18.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_18_c_p1 = p->cylinder_18.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_18_c_p1 - out->theta_hat_cylinder_18_c_p1;
-    out->theta_hat_cylinder_18_c_n1 = p->cylinder_18.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_18_c_n1 - out->theta_hat_cylinder_18_c_n1;
-    out->theta_hat_cylinder_18_c_p2 = p->cylinder_18.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_18_c_p2 - out->theta_hat_cylinder_18_c_p2;
-    out->theta_hat_cylinder_18_c_n2 = p->cylinder_18.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_18_c_n2 - out->theta_hat_cylinder_18_c_n2;
-  }
-  out->u_cylinder_19 = s->buffers.cylinder_19.u;
-  out->f_pr_cylinder_19 = s->buffers.cylinder_19.f_pr;
-  out->f_p_cylinder_19 = s->buffers.cylinder_19.f_p;
-  if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_19_coulomb_positive = s->buffers.cylinder_19.friction_next[0];
-    out->theta_hat_cylinder_19_coulomb_negative = s->buffers.cylinder_19.friction_next[1];
-    out->theta_hat_cylinder_19_viscous_positive = s->buffers.cylinder_19.friction_next[2];
-    out->theta_hat_cylinder_19_viscous_negative = s->buffers.cylinder_19.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_19_coulomb_positive = p->cylinder_19.friction[0];
-    probe += out->theta_hat_cylinder_19_coulomb_positive - out->theta_hat_cylinder_19_coulomb_positive;
-    out->theta_hat_cylinder_19_coulomb_negative = p->cylinder_19.friction[1];
-    probe += out->theta_hat_cylinder_19_coulomb_negative - out->theta_hat_cylinder_19_coulomb_negative;
-    out->theta_hat_cylinder_19_viscous_positive = p->cylinder_19.friction[2];
-    probe += out->theta_hat_cylinder_19_viscous_positive - out->theta_hat_cylinder_19_viscous_positive;
-    out->theta_hat_cylinder_19_viscous_negative = p->cylinder_19.friction[3];
-    probe += out->theta_hat_cylinder_19_viscous_negative - out->theta_hat_cylinder_19_viscous_negative;
-  }
-  if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_19_inverse_bulk_modulus = s->buffers.cylinder_19.cylinder_next[0];
-    out->theta_hat_cylinder_19_area_a = s->buffers.cylinder_19.cylinder_next[1];
-    out->theta_hat_cylinder_19_area_b = s->buffers.cylinder_19.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_19_inverse_bulk_modulus = p->cylinder_19.cylinder[0];
-    probe += out->theta_hat_cylinder_19_inverse_bulk_modulus - out->theta_hat_cylinder_19_inverse_bulk_modulus;
-    out->theta_hat_cylinder_19_area_a = p->cylinder_19.cylinder[1];
-    probe += out->theta_hat_cylinder_19_area_a - out->theta_hat_cylinder_19_area_a;
-    out->theta_hat_cylinder_19_area_b = p->cylinder_19.cylinder[2];
-    probe += out->theta_hat_cylinder_19_area_b - out->theta_hat_cylinder_19_area_b;
-  }
-  if (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_19_c_p1 = s->buffers.cylinder_19.valve_coefficients_next[0];
-    out->theta_hat_cylinder_19_c_n1 = s->buffers.cylinder_19.valve_coefficients_next[1];
-    out->theta_hat_cylinder_19_c_p2 = s->buffers.cylinder_19.valve_coefficients_next[2];
-    out->theta_hat_cylinder_19_c_n2 = s->buffers.cylinder_19.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_19_c_p1 = p->cylinder_19.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_19_c_p1 - out->theta_hat_cylinder_19_c_p1;
-    out->theta_hat_cylinder_19_c_n1 = p->cylinder_19.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_19_c_n1 - out->theta_hat_cylinder_19_c_n1;
-    out->theta_hat_cylinder_19_c_p2 = p->cylinder_19.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_19_c_p2 - out->theta_hat_cylinder_19_c_p2;
-    out->theta_hat_cylinder_19_c_n2 = p->cylinder_19.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_19_c_n2 - out->theta_hat_cylinder_19_c_n2;
-  }
-  out->u_cylinder_20 = s->buffers.cylinder_20.u;
-  out->f_pr_cylinder_20 = s->buffers.cylinder_20.f_pr;
-  out->f_p_cylinder_20 = s->buffers.cylinder_20.f_p;
-  if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_20_coulomb_positive = s->buffers.cylinder_20.friction_next[0];
-    out->theta_hat_cylinder_20_coulomb_negative = s->buffers.cylinder_20.friction_next[1];
-    out->theta_hat_cylinder_20_viscous_positive = s->buffers.cylinder_20.friction_next[2];
-    out->theta_hat_cylinder_20_viscous_negative = s->buffers.cylinder_20.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_20_coulomb_positive = p->cylinder_20.friction[0];
-    probe += out->theta_hat_cylinder_20_coulomb_positive - out->theta_hat_cylinder_20_coulomb_positive;
-    out->theta_hat_cylinder_20_coulomb_negative = p->cylinder_20.friction[1];
-    probe += out->theta_hat_cylinder_20_coulomb_negative - out->theta_hat_cylinder_20_coulomb_negative;
-    out->theta_hat_cylinder_20_viscous_positive = p->cylinder_20.friction[2];
-    probe += out->theta_hat_cylinder_20_viscous_positive - out->theta_hat_cylinder_20_viscous_positive;
-    out->theta_hat_cylinder_20_viscous_negative = p->cylinder_20.friction[3];
-    probe += out->theta_hat_cylinder_20_viscous_negative - out->theta_hat_cylinder_20_viscous_negative;
-  }
-  if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_20_inverse_bulk_modulus = s->buffers.cylinder_20.cylinder_next[0];
-    out->theta_hat_cylinder_20_area_a = s->buffers.cylinder_20.cylinder_next[1];
-    out->theta_hat_cylinder_20_area_b = s->buffers.cylinder_20.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_20_inverse_bulk_modulus = p->cylinder_20.cylinder[0];
-    probe += out->theta_hat_cylinder_20_inverse_bulk_modulus - out->theta_hat_cylinder_20_inverse_bulk_modulus;
-    out->theta_hat_cylinder_20_area_a = p->cylinder_20.cylinder[1];
-    probe += out->theta_hat_cylinder_20_area_a - out->theta_hat_cylinder_20_area_a;
-    out->theta_hat_cylinder_20_area_b = p->cylinder_20.cylinder[2];
-    probe += out->theta_hat_cylinder_20_area_b - out->theta_hat_cylinder_20_area_b;
-  }
-  if (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_20_c_p1 = s->buffers.cylinder_20.valve_coefficients_next[0];
-    out->theta_hat_cylinder_20_c_n1 = s->buffers.cylinder_20.valve_coefficients_next[1];
-    out->theta_hat_cylinder_20_c_p2 = s->buffers.cylinder_20.valve_coefficients_next[2];
-    out->theta_hat_cylinder_20_c_n2 = s->buffers.cylinder_20.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_20_c_p1 = p->cylinder_20.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_20_c_p1 - out->theta_hat_cylinder_20_c_p1;
-    out->theta_hat_cylinder_20_c_n1 = p->cylinder_20.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_20_c_n1 - out->theta_hat_cylinder_20_c_n1;
-    out->theta_hat_cylinder_20_c_p2 = p->cylinder_20.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_20_c_p2 - out->theta_hat_cylinder_20_c_p2;
-    out->theta_hat_cylinder_20_c_n2 = p->cylinder_20.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_20_c_n2 - out->theta_hat_cylinder_20_c_n2;
-  }
-  out->u_cylinder_21 = s->buffers.cylinder_21.u;
-  out->f_pr_cylinder_21 = s->buffers.cylinder_21.f_pr;
-  out->f_p_cylinder_21 = s->buffers.cylinder_21.f_p;
-  if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_21_coulomb_positive = s->buffers.cylinder_21.friction_next[0];
-    out->theta_hat_cylinder_21_coulomb_negative = s->buffers.cylinder_21.friction_next[1];
-    out->theta_hat_cylinder_21_viscous_positive = s->buffers.cylinder_21.friction_next[2];
-    out->theta_hat_cylinder_21_viscous_negative = s->buffers.cylinder_21.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_21_coulomb_positive = p->cylinder_21.friction[0];
-    probe += out->theta_hat_cylinder_21_coulomb_positive - out->theta_hat_cylinder_21_coulomb_positive;
-    out->theta_hat_cylinder_21_coulomb_negative = p->cylinder_21.friction[1];
-    probe += out->theta_hat_cylinder_21_coulomb_negative - out->theta_hat_cylinder_21_coulomb_negative;
-    out->theta_hat_cylinder_21_viscous_positive = p->cylinder_21.friction[2];
-    probe += out->theta_hat_cylinder_21_viscous_positive - out->theta_hat_cylinder_21_viscous_positive;
-    out->theta_hat_cylinder_21_viscous_negative = p->cylinder_21.friction[3];
-    probe += out->theta_hat_cylinder_21_viscous_negative - out->theta_hat_cylinder_21_viscous_negative;
-  }
-  if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_21_inverse_bulk_modulus = s->buffers.cylinder_21.cylinder_next[0];
-    out->theta_hat_cylinder_21_area_a = s->buffers.cylinder_21.cylinder_next[1];
-    out->theta_hat_cylinder_21_area_b = s->buffers.cylinder_21.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_21_inverse_bulk_modulus = p->cylinder_21.cylinder[0];
-    probe += out->theta_hat_cylinder_21_inverse_bulk_modulus - out->theta_hat_cylinder_21_inverse_bulk_modulus;
-    out->theta_hat_cylinder_21_area_a = p->cylinder_21.cylinder[1];
-    probe += out->theta_hat_cylinder_21_area_a - out->theta_hat_cylinder_21_area_a;
-    out->theta_hat_cylinder_21_area_b = p->cylinder_21.cylinder[2];
-    probe += out->theta_hat_cylinder_21_area_b - out->theta_hat_cylinder_21_area_b;
-  }
-  if (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_21_c_p1 = s->buffers.cylinder_21.valve_coefficients_next[0];
-    out->theta_hat_cylinder_21_c_n1 = s->buffers.cylinder_21.valve_coefficients_next[1];
-    out->theta_hat_cylinder_21_c_p2 = s->buffers.cylinder_21.valve_coefficients_next[2];
-    out->theta_hat_cylinder_21_c_n2 = s->buffers.cylinder_21.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_21_c_p1 = p->cylinder_21.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_21_c_p1 - out->theta_hat_cylinder_21_c_p1;
-    out->theta_hat_cylinder_21_c_n1 = p->cylinder_21.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_21_c_n1 - out->theta_hat_cylinder_21_c_n1;
-    out->theta_hat_cylinder_21_c_p2 = p->cylinder_21.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_21_c_p2 - out->theta_hat_cylinder_21_c_p2;
-    out->theta_hat_cylinder_21_c_n2 = p->cylinder_21.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_21_c_n2 - out->theta_hat_cylinder_21_c_n2;
-  }
-  out->u_cylinder_22 = s->buffers.cylinder_22.u;
-  out->f_pr_cylinder_22 = s->buffers.cylinder_22.f_pr;
-  out->f_p_cylinder_22 = s->buffers.cylinder_22.f_p;
-  if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_22_coulomb_positive = s->buffers.cylinder_22.friction_next[0];
-    out->theta_hat_cylinder_22_coulomb_negative = s->buffers.cylinder_22.friction_next[1];
-    out->theta_hat_cylinder_22_viscous_positive = s->buffers.cylinder_22.friction_next[2];
-    out->theta_hat_cylinder_22_viscous_negative = s->buffers.cylinder_22.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_22_coulomb_positive = p->cylinder_22.friction[0];
-    probe += out->theta_hat_cylinder_22_coulomb_positive - out->theta_hat_cylinder_22_coulomb_positive;
-    out->theta_hat_cylinder_22_coulomb_negative = p->cylinder_22.friction[1];
-    probe += out->theta_hat_cylinder_22_coulomb_negative - out->theta_hat_cylinder_22_coulomb_negative;
-    out->theta_hat_cylinder_22_viscous_positive = p->cylinder_22.friction[2];
-    probe += out->theta_hat_cylinder_22_viscous_positive - out->theta_hat_cylinder_22_viscous_positive;
-    out->theta_hat_cylinder_22_viscous_negative = p->cylinder_22.friction[3];
-    probe += out->theta_hat_cylinder_22_viscous_negative - out->theta_hat_cylinder_22_viscous_negative;
-  }
-  if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_22_inverse_bulk_modulus = s->buffers.cylinder_22.cylinder_next[0];
-    out->theta_hat_cylinder_22_area_a = s->buffers.cylinder_22.cylinder_next[1];
-    out->theta_hat_cylinder_22_area_b = s->buffers.cylinder_22.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_22_inverse_bulk_modulus = p->cylinder_22.cylinder[0];
-    probe += out->theta_hat_cylinder_22_inverse_bulk_modulus - out->theta_hat_cylinder_22_inverse_bulk_modulus;
-    out->theta_hat_cylinder_22_area_a = p->cylinder_22.cylinder[1];
-    probe += out->theta_hat_cylinder_22_area_a - out->theta_hat_cylinder_22_area_a;
-    out->theta_hat_cylinder_22_area_b = p->cylinder_22.cylinder[2];
-    probe += out->theta_hat_cylinder_22_area_b - out->theta_hat_cylinder_22_area_b;
-  }
-  if (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_22_c_p1 = s->buffers.cylinder_22.valve_coefficients_next[0];
-    out->theta_hat_cylinder_22_c_n1 = s->buffers.cylinder_22.valve_coefficients_next[1];
-    out->theta_hat_cylinder_22_c_p2 = s->buffers.cylinder_22.valve_coefficients_next[2];
-    out->theta_hat_cylinder_22_c_n2 = s->buffers.cylinder_22.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_22_c_p1 = p->cylinder_22.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_22_c_p1 - out->theta_hat_cylinder_22_c_p1;
-    out->theta_hat_cylinder_22_c_n1 = p->cylinder_22.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_22_c_n1 - out->theta_hat_cylinder_22_c_n1;
-    out->theta_hat_cylinder_22_c_p2 = p->cylinder_22.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_22_c_p2 - out->theta_hat_cylinder_22_c_p2;
-    out->theta_hat_cylinder_22_c_n2 = p->cylinder_22.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_22_c_n2 - out->theta_hat_cylinder_22_c_n2;
-  }
-  out->u_cylinder_23 = s->buffers.cylinder_23.u;
-  out->f_pr_cylinder_23 = s->buffers.cylinder_23.f_pr;
-  out->f_p_cylinder_23 = s->buffers.cylinder_23.f_p;
-  if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_23_coulomb_positive = s->buffers.cylinder_23.friction_next[0];
-    out->theta_hat_cylinder_23_coulomb_negative = s->buffers.cylinder_23.friction_next[1];
-    out->theta_hat_cylinder_23_viscous_positive = s->buffers.cylinder_23.friction_next[2];
-    out->theta_hat_cylinder_23_viscous_negative = s->buffers.cylinder_23.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_23_coulomb_positive = p->cylinder_23.friction[0];
-    probe += out->theta_hat_cylinder_23_coulomb_positive - out->theta_hat_cylinder_23_coulomb_positive;
-    out->theta_hat_cylinder_23_coulomb_negative = p->cylinder_23.friction[1];
-    probe += out->theta_hat_cylinder_23_coulomb_negative - out->theta_hat_cylinder_23_coulomb_negative;
-    out->theta_hat_cylinder_23_viscous_positive = p->cylinder_23.friction[2];
-    probe += out->theta_hat_cylinder_23_viscous_positive - out->theta_hat_cylinder_23_viscous_positive;
-    out->theta_hat_cylinder_23_viscous_negative = p->cylinder_23.friction[3];
-    probe += out->theta_hat_cylinder_23_viscous_negative - out->theta_hat_cylinder_23_viscous_negative;
-  }
-  if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_23_inverse_bulk_modulus = s->buffers.cylinder_23.cylinder_next[0];
-    out->theta_hat_cylinder_23_area_a = s->buffers.cylinder_23.cylinder_next[1];
-    out->theta_hat_cylinder_23_area_b = s->buffers.cylinder_23.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_23_inverse_bulk_modulus = p->cylinder_23.cylinder[0];
-    probe += out->theta_hat_cylinder_23_inverse_bulk_modulus - out->theta_hat_cylinder_23_inverse_bulk_modulus;
-    out->theta_hat_cylinder_23_area_a = p->cylinder_23.cylinder[1];
-    probe += out->theta_hat_cylinder_23_area_a - out->theta_hat_cylinder_23_area_a;
-    out->theta_hat_cylinder_23_area_b = p->cylinder_23.cylinder[2];
-    probe += out->theta_hat_cylinder_23_area_b - out->theta_hat_cylinder_23_area_b;
-  }
-  if (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_23_c_p1 = s->buffers.cylinder_23.valve_coefficients_next[0];
-    out->theta_hat_cylinder_23_c_n1 = s->buffers.cylinder_23.valve_coefficients_next[1];
-    out->theta_hat_cylinder_23_c_p2 = s->buffers.cylinder_23.valve_coefficients_next[2];
-    out->theta_hat_cylinder_23_c_n2 = s->buffers.cylinder_23.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_23_c_p1 = p->cylinder_23.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_23_c_p1 - out->theta_hat_cylinder_23_c_p1;
-    out->theta_hat_cylinder_23_c_n1 = p->cylinder_23.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_23_c_n1 - out->theta_hat_cylinder_23_c_n1;
-    out->theta_hat_cylinder_23_c_p2 = p->cylinder_23.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_23_c_p2 - out->theta_hat_cylinder_23_c_p2;
-    out->theta_hat_cylinder_23_c_n2 = p->cylinder_23.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_23_c_n2 - out->theta_hat_cylinder_23_c_n2;
-  }
-  out->u_cylinder_24 = s->buffers.cylinder_24.u;
-  out->f_pr_cylinder_24 = s->buffers.cylinder_24.f_pr;
-  out->f_p_cylinder_24 = s->buffers.cylinder_24.f_p;
-  if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_24_coulomb_positive = s->buffers.cylinder_24.friction_next[0];
-    out->theta_hat_cylinder_24_coulomb_negative = s->buffers.cylinder_24.friction_next[1];
-    out->theta_hat_cylinder_24_viscous_positive = s->buffers.cylinder_24.friction_next[2];
-    out->theta_hat_cylinder_24_viscous_negative = s->buffers.cylinder_24.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_24_coulomb_positive = p->cylinder_24.friction[0];
-    probe += out->theta_hat_cylinder_24_coulomb_positive - out->theta_hat_cylinder_24_coulomb_positive;
-    out->theta_hat_cylinder_24_coulomb_negative = p->cylinder_24.friction[1];
-    probe += out->theta_hat_cylinder_24_coulomb_negative - out->theta_hat_cylinder_24_coulomb_negative;
-    out->theta_hat_cylinder_24_viscous_positive = p->cylinder_24.friction[2];
-    probe += out->theta_hat_cylinder_24_viscous_positive - out->theta_hat_cylinder_24_viscous_positive;
-    out->theta_hat_cylinder_24_viscous_negative = p->cylinder_24.friction[3];
-    probe += out->theta_hat_cylinder_24_viscous_negative - out->theta_hat_cylinder_24_viscous_negative;
-  }
-  if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_24_inverse_bulk_modulus = s->buffers.cylinder_24.cylinder_next[0];
-    out->theta_hat_cylinder_24_area_a = s->buffers.cylinder_24.cylinder_next[1];
-    out->theta_hat_cylinder_24_area_b = s->buffers.cylinder_24.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_24_inverse_bulk_modulus = p->cylinder_24.cylinder[0];
-    probe += out->theta_hat_cylinder_24_inverse_bulk_modulus - out->theta_hat_cylinder_24_inverse_bulk_modulus;
-    out->theta_hat_cylinder_24_area_a = p->cylinder_24.cylinder[1];
-    probe += out->theta_hat_cylinder_24_area_a - out->theta_hat_cylinder_24_area_a;
-    out->theta_hat_cylinder_24_area_b = p->cylinder_24.cylinder[2];
-    probe += out->theta_hat_cylinder_24_area_b - out->theta_hat_cylinder_24_area_b;
-  }
-  if (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_cylinder_24_c_p1 = s->buffers.cylinder_24.valve_coefficients_next[0];
-    out->theta_hat_cylinder_24_c_n1 = s->buffers.cylinder_24.valve_coefficients_next[1];
-    out->theta_hat_cylinder_24_c_p2 = s->buffers.cylinder_24.valve_coefficients_next[2];
-    out->theta_hat_cylinder_24_c_n2 = s->buffers.cylinder_24.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_cylinder_24_c_p1 = p->cylinder_24.valve_coefficients[0];
-    probe += out->theta_hat_cylinder_24_c_p1 - out->theta_hat_cylinder_24_c_p1;
-    out->theta_hat_cylinder_24_c_n1 = p->cylinder_24.valve_coefficients[1];
-    probe += out->theta_hat_cylinder_24_c_n1 - out->theta_hat_cylinder_24_c_n1;
-    out->theta_hat_cylinder_24_c_p2 = p->cylinder_24.valve_coefficients[2];
-    probe += out->theta_hat_cylinder_24_c_p2 - out->theta_hat_cylinder_24_c_p2;
-    out->theta_hat_cylinder_24_c_n2 = p->cylinder_24.valve_coefficients[3];
-    probe += out->theta_hat_cylinder_24_c_n2 - out->theta_hat_cylinder_24_c_n2;
-  }
+  VDC_REAL probe = write_outputs(s, p, out);
   if (
       !(probe == 0) ||
       !(!(p->link_01.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_01.theta_next[0] >= p->link_01.theta_lower[0]) & (s->buffers.link_01.theta_next[0] <= p->link_01.theta_upper[0]) &
@@ -14141,247 +14401,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
       !all_bounded(&s->buffers.cylinder_24.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_24.df_pr_next, 1)
   ) {
-    int finite = 1;
-    finite = finite && (p->link_01.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_01.theta_next, 13) : all_finite(p->link_01.theta, 13));
-    finite = finite && (p->link_02.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_02.theta_next, 13) : all_finite(p->link_02.theta, 13));
-    finite = finite && (p->link_03.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_03.theta_next, 13) : all_finite(p->link_03.theta, 13));
-    finite = finite && (p->link_04.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_04.theta_next, 13) : all_finite(p->link_04.theta, 13));
-    finite = finite && (p->link_05.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_05.theta_next, 13) : all_finite(p->link_05.theta, 13));
-    finite = finite && (p->link_06.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_06.theta_next, 13) : all_finite(p->link_06.theta, 13));
-    finite = finite && (p->link_07.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_07.theta_next, 13) : all_finite(p->link_07.theta, 13));
-    finite = finite && (p->link_08.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_08.theta_next, 13) : all_finite(p->link_08.theta, 13));
-    finite = finite && (p->link_09.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_09.theta_next, 13) : all_finite(p->link_09.theta, 13));
-    finite = finite && (p->link_10.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_10.theta_next, 13) : all_finite(p->link_10.theta, 13));
-    finite = finite && (p->link_11.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_11.theta_next, 13) : all_finite(p->link_11.theta, 13));
-    finite = finite && (p->link_12.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_12.theta_next, 13) : all_finite(p->link_12.theta, 13));
-    finite = finite && (p->link_13.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_13.theta_next, 13) : all_finite(p->link_13.theta, 13));
-    finite = finite && (p->link_14.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_14.theta_next, 13) : all_finite(p->link_14.theta, 13));
-    finite = finite && (p->link_15.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_15.theta_next, 13) : all_finite(p->link_15.theta, 13));
-    finite = finite && (p->link_16.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_16.theta_next, 13) : all_finite(p->link_16.theta, 13));
-    finite = finite && (p->link_17.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_17.theta_next, 13) : all_finite(p->link_17.theta, 13));
-    finite = finite && (p->link_18.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_18.theta_next, 13) : all_finite(p->link_18.theta, 13));
-    finite = finite && (p->link_19.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_19.theta_next, 13) : all_finite(p->link_19.theta, 13));
-    finite = finite && (p->link_20.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_20.theta_next, 13) : all_finite(p->link_20.theta, 13));
-    finite = finite && (p->link_21.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_21.theta_next, 13) : all_finite(p->link_21.theta, 13));
-    finite = finite && (p->link_22.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_22.theta_next, 13) : all_finite(p->link_22.theta, 13));
-    finite = finite && (p->link_23.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_23.theta_next, 13) : all_finite(p->link_23.theta, 13));
-    finite = finite && (p->link_24.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_24.theta_next, 13) : all_finite(p->link_24.theta, 13));
-    finite = finite && (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
-    finite = finite && (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
-    finite = finite && (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_01.valve_coefficients_next, 4) : all_finite(p->cylinder_01.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
-    finite = finite && (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
-    finite = finite && (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
-    finite = finite && (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_02.valve_coefficients_next, 4) : all_finite(p->cylinder_02.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
-    finite = finite && (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
-    finite = finite && (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
-    finite = finite && (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_03.valve_coefficients_next, 4) : all_finite(p->cylinder_03.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
-    finite = finite && (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
-    finite = finite && (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
-    finite = finite && (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_04.valve_coefficients_next, 4) : all_finite(p->cylinder_04.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
-    finite = finite && (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
-    finite = finite && (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
-    finite = finite && (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_05.valve_coefficients_next, 4) : all_finite(p->cylinder_05.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
-    finite = finite && (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
-    finite = finite && (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
-    finite = finite && (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_06.valve_coefficients_next, 4) : all_finite(p->cylinder_06.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
-    finite = finite && (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_07.friction_next, 4) : all_finite(p->cylinder_07.friction, 4));
-    finite = finite && (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_07.cylinder_next, 3) : all_finite(p->cylinder_07.cylinder, 3));
-    finite = finite && (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_07.valve_coefficients_next, 4) : all_finite(p->cylinder_07.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.df_pr_next);
-    finite = finite && (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_08.friction_next, 4) : all_finite(p->cylinder_08.friction, 4));
-    finite = finite && (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_08.cylinder_next, 3) : all_finite(p->cylinder_08.cylinder, 3));
-    finite = finite && (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_08.valve_coefficients_next, 4) : all_finite(p->cylinder_08.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.df_pr_next);
-    finite = finite && (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_09.friction_next, 4) : all_finite(p->cylinder_09.friction, 4));
-    finite = finite && (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_09.cylinder_next, 3) : all_finite(p->cylinder_09.cylinder, 3));
-    finite = finite && (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_09.valve_coefficients_next, 4) : all_finite(p->cylinder_09.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.df_pr_next);
-    finite = finite && (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_10.friction_next, 4) : all_finite(p->cylinder_10.friction, 4));
-    finite = finite && (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_10.cylinder_next, 3) : all_finite(p->cylinder_10.cylinder, 3));
-    finite = finite && (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_10.valve_coefficients_next, 4) : all_finite(p->cylinder_10.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.df_pr_next);
-    finite = finite && (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_11.friction_next, 4) : all_finite(p->cylinder_11.friction, 4));
-    finite = finite && (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_11.cylinder_next, 3) : all_finite(p->cylinder_11.cylinder, 3));
-    finite = finite && (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_11.valve_coefficients_next, 4) : all_finite(p->cylinder_11.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.df_pr_next);
-    finite = finite && (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_12.friction_next, 4) : all_finite(p->cylinder_12.friction, 4));
-    finite = finite && (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_12.cylinder_next, 3) : all_finite(p->cylinder_12.cylinder, 3));
-    finite = finite && (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_12.valve_coefficients_next, 4) : all_finite(p->cylinder_12.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.df_pr_next);
-    finite = finite && (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_13.friction_next, 4) : all_finite(p->cylinder_13.friction, 4));
-    finite = finite && (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_13.cylinder_next, 3) : all_finite(p->cylinder_13.cylinder, 3));
-    finite = finite && (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_13.valve_coefficients_next, 4) : all_finite(p->cylinder_13.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.df_pr_next);
-    finite = finite && (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_14.friction_next, 4) : all_finite(p->cylinder_14.friction, 4));
-    finite = finite && (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_14.cylinder_next, 3) : all_finite(p->cylinder_14.cylinder, 3));
-    finite = finite && (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_14.valve_coefficients_next, 4) : all_finite(p->cylinder_14.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.df_pr_next);
-    finite = finite && (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_15.friction_next, 4) : all_finite(p->cylinder_15.friction, 4));
-    finite = finite && (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_15.cylinder_next, 3) : all_finite(p->cylinder_15.cylinder, 3));
-    finite = finite && (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_15.valve_coefficients_next, 4) : all_finite(p->cylinder_15.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.df_pr_next);
-    finite = finite && (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_16.friction_next, 4) : all_finite(p->cylinder_16.friction, 4));
-    finite = finite && (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_16.cylinder_next, 3) : all_finite(p->cylinder_16.cylinder, 3));
-    finite = finite && (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_16.valve_coefficients_next, 4) : all_finite(p->cylinder_16.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.df_pr_next);
-    finite = finite && (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_17.friction_next, 4) : all_finite(p->cylinder_17.friction, 4));
-    finite = finite && (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_17.cylinder_next, 3) : all_finite(p->cylinder_17.cylinder, 3));
-    finite = finite && (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_17.valve_coefficients_next, 4) : all_finite(p->cylinder_17.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.df_pr_next);
-    finite = finite && (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_18.friction_next, 4) : all_finite(p->cylinder_18.friction, 4));
-    finite = finite && (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_18.cylinder_next, 3) : all_finite(p->cylinder_18.cylinder, 3));
-    finite = finite && (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_18.valve_coefficients_next, 4) : all_finite(p->cylinder_18.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.df_pr_next);
-    finite = finite && (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_19.friction_next, 4) : all_finite(p->cylinder_19.friction, 4));
-    finite = finite && (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_19.cylinder_next, 3) : all_finite(p->cylinder_19.cylinder, 3));
-    finite = finite && (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_19.valve_coefficients_next, 4) : all_finite(p->cylinder_19.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.df_pr_next);
-    finite = finite && (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_20.friction_next, 4) : all_finite(p->cylinder_20.friction, 4));
-    finite = finite && (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_20.cylinder_next, 3) : all_finite(p->cylinder_20.cylinder, 3));
-    finite = finite && (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_20.valve_coefficients_next, 4) : all_finite(p->cylinder_20.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.df_pr_next);
-    finite = finite && (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_21.friction_next, 4) : all_finite(p->cylinder_21.friction, 4));
-    finite = finite && (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_21.cylinder_next, 3) : all_finite(p->cylinder_21.cylinder, 3));
-    finite = finite && (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_21.valve_coefficients_next, 4) : all_finite(p->cylinder_21.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.df_pr_next);
-    finite = finite && (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_22.friction_next, 4) : all_finite(p->cylinder_22.friction, 4));
-    finite = finite && (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_22.cylinder_next, 3) : all_finite(p->cylinder_22.cylinder, 3));
-    finite = finite && (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_22.valve_coefficients_next, 4) : all_finite(p->cylinder_22.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.df_pr_next);
-    finite = finite && (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_23.friction_next, 4) : all_finite(p->cylinder_23.friction, 4));
-    finite = finite && (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_23.cylinder_next, 3) : all_finite(p->cylinder_23.cylinder, 3));
-    finite = finite && (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_23.valve_coefficients_next, 4) : all_finite(p->cylinder_23.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.df_pr_next);
-    finite = finite && (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_24.friction_next, 4) : all_finite(p->cylinder_24.friction, 4));
-    finite = finite && (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_24.cylinder_next, 3) : all_finite(p->cylinder_24.cylinder, 3));
-    finite = finite && (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_24.valve_coefficients_next, 4) : all_finite(p->cylinder_24.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.df_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_02.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_03.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_04.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_05.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_06.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_07.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_08.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_09.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_10.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_11.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_12.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_13.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_14.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_15.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_16.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_17.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_18.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_19.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_20.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_21.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_22.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_23.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.link_24.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.u);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.f_p);
+    int finite = results_finite(s, p);
     reset_state(p, s);
     safe_outputs(out, status | (finite ? CHAIN_24_STATUS_STATE_RANGE : CHAIN_24_STATUS_OUTPUT_NONFINITE));
     return out->status;

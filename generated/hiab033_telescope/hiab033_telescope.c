@@ -1644,6 +1644,443 @@ int hiab033_telescope_init(const hiab033_telescope_params_t *p, hiab033_telescop
   return 0;
 }
 
+/* The step's outputs, written before the end checks (safe_outputs overwrites them if one
+ * fails); returns the sum of x - x over every value read, 0 when all are finite and NaN
+ * otherwise. A function of its own so that gcc compiles it apart from the step: in a long
+ * chain the written-out copies in one function were half the glue's compile time, and the
+ * step's instruction count is unchanged (docs/performance.md, cold compose). */
+static VDC_REAL write_outputs(const hiab033_telescope_state_t *s, const hiab033_telescope_params_t *p, hiab033_telescope_outputs_t *out) {
+  VDC_REAL probe = 0;
+  (void)s;
+  (void)p;
+  probe += s->buffers.references.tcp_position[0] - s->buffers.references.tcp_position[0];
+  probe += s->buffers.references.tcp_position[1] - s->buffers.references.tcp_position[1];
+  probe += s->buffers.references.tcp_position[2] - s->buffers.references.tcp_position[2];
+  probe += s->buffers.column.tau_r - s->buffers.column.tau_r;
+  probe += s->buffers.lift_boom.tau_r - s->buffers.lift_boom.tau_r;
+  probe += s->buffers.tilt_boom.tau_r - s->buffers.tilt_boom.tau_r;
+  probe += s->buffers.extension.tau_r - s->buffers.extension.tau_r;
+  probe += s->buffers.slew_actuator.u - s->buffers.slew_actuator.u;
+  probe += s->buffers.slew_actuator.f_pr - s->buffers.slew_actuator.f_pr;
+  probe += s->buffers.slew_actuator.f_p - s->buffers.slew_actuator.f_p;
+  probe += s->buffers.lift_cylinder.u - s->buffers.lift_cylinder.u;
+  probe += s->buffers.lift_cylinder.f_pr - s->buffers.lift_cylinder.f_pr;
+  probe += s->buffers.lift_cylinder.f_p - s->buffers.lift_cylinder.f_p;
+  probe += s->buffers.tilt_cylinder.u - s->buffers.tilt_cylinder.u;
+  probe += s->buffers.tilt_cylinder.f_pr - s->buffers.tilt_cylinder.f_pr;
+  probe += s->buffers.tilt_cylinder.f_p - s->buffers.tilt_cylinder.f_p;
+  probe += s->buffers.extension_cylinder.u - s->buffers.extension_cylinder.u;
+  probe += s->buffers.extension_cylinder.f_pr - s->buffers.extension_cylinder.f_pr;
+  probe += s->buffers.extension_cylinder.f_p - s->buffers.extension_cylinder.f_p;
+  out->x_tcp_x = s->buffers.references.tcp_position[0];
+  out->x_tcp_y = s->buffers.references.tcp_position[1];
+  out->x_tcp_z = s->buffers.references.tcp_position[2];
+  out->tau_r_slew = s->buffers.column.tau_r;
+  if (p->column.theta_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_column_m = s->buffers.column.theta_next[0];
+    out->theta_hat_column_m_rx = s->buffers.column.theta_next[1];
+    out->theta_hat_column_m_ry = s->buffers.column.theta_next[2];
+    out->theta_hat_column_m_rz = s->buffers.column.theta_next[3];
+    out->theta_hat_column_m_rx2 = s->buffers.column.theta_next[4];
+    out->theta_hat_column_m_ry2 = s->buffers.column.theta_next[5];
+    out->theta_hat_column_m_rz2 = s->buffers.column.theta_next[6];
+    out->theta_hat_column_m_rxry_minus_Ixy = s->buffers.column.theta_next[7];
+    out->theta_hat_column_m_rxrz_minus_Ixz = s->buffers.column.theta_next[8];
+    out->theta_hat_column_m_ryrz_minus_Iyz = s->buffers.column.theta_next[9];
+    out->theta_hat_column_Ixx = s->buffers.column.theta_next[10];
+    out->theta_hat_column_Iyy = s->buffers.column.theta_next[11];
+    out->theta_hat_column_Izz = s->buffers.column.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_column_m = p->column.theta[0];
+    probe += out->theta_hat_column_m - out->theta_hat_column_m;
+    out->theta_hat_column_m_rx = p->column.theta[1];
+    probe += out->theta_hat_column_m_rx - out->theta_hat_column_m_rx;
+    out->theta_hat_column_m_ry = p->column.theta[2];
+    probe += out->theta_hat_column_m_ry - out->theta_hat_column_m_ry;
+    out->theta_hat_column_m_rz = p->column.theta[3];
+    probe += out->theta_hat_column_m_rz - out->theta_hat_column_m_rz;
+    out->theta_hat_column_m_rx2 = p->column.theta[4];
+    probe += out->theta_hat_column_m_rx2 - out->theta_hat_column_m_rx2;
+    out->theta_hat_column_m_ry2 = p->column.theta[5];
+    probe += out->theta_hat_column_m_ry2 - out->theta_hat_column_m_ry2;
+    out->theta_hat_column_m_rz2 = p->column.theta[6];
+    probe += out->theta_hat_column_m_rz2 - out->theta_hat_column_m_rz2;
+    out->theta_hat_column_m_rxry_minus_Ixy = p->column.theta[7];
+    probe += out->theta_hat_column_m_rxry_minus_Ixy - out->theta_hat_column_m_rxry_minus_Ixy;
+    out->theta_hat_column_m_rxrz_minus_Ixz = p->column.theta[8];
+    probe += out->theta_hat_column_m_rxrz_minus_Ixz - out->theta_hat_column_m_rxrz_minus_Ixz;
+    out->theta_hat_column_m_ryrz_minus_Iyz = p->column.theta[9];
+    probe += out->theta_hat_column_m_ryrz_minus_Iyz - out->theta_hat_column_m_ryrz_minus_Iyz;
+    out->theta_hat_column_Ixx = p->column.theta[10];
+    probe += out->theta_hat_column_Ixx - out->theta_hat_column_Ixx;
+    out->theta_hat_column_Iyy = p->column.theta[11];
+    probe += out->theta_hat_column_Iyy - out->theta_hat_column_Iyy;
+    out->theta_hat_column_Izz = p->column.theta[12];
+    probe += out->theta_hat_column_Izz - out->theta_hat_column_Izz;
+  }
+  out->tau_r_lift = s->buffers.lift_boom.tau_r;
+  if (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_lift_boom_m = s->buffers.lift_boom.theta_next[0];
+    out->theta_hat_lift_boom_m_rx = s->buffers.lift_boom.theta_next[1];
+    out->theta_hat_lift_boom_m_ry = s->buffers.lift_boom.theta_next[2];
+    out->theta_hat_lift_boom_m_rz = s->buffers.lift_boom.theta_next[3];
+    out->theta_hat_lift_boom_m_rx2 = s->buffers.lift_boom.theta_next[4];
+    out->theta_hat_lift_boom_m_ry2 = s->buffers.lift_boom.theta_next[5];
+    out->theta_hat_lift_boom_m_rz2 = s->buffers.lift_boom.theta_next[6];
+    out->theta_hat_lift_boom_m_rxry_minus_Ixy = s->buffers.lift_boom.theta_next[7];
+    out->theta_hat_lift_boom_m_rxrz_minus_Ixz = s->buffers.lift_boom.theta_next[8];
+    out->theta_hat_lift_boom_m_ryrz_minus_Iyz = s->buffers.lift_boom.theta_next[9];
+    out->theta_hat_lift_boom_Ixx = s->buffers.lift_boom.theta_next[10];
+    out->theta_hat_lift_boom_Iyy = s->buffers.lift_boom.theta_next[11];
+    out->theta_hat_lift_boom_Izz = s->buffers.lift_boom.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_boom_m = p->lift_boom.theta[0];
+    probe += out->theta_hat_lift_boom_m - out->theta_hat_lift_boom_m;
+    out->theta_hat_lift_boom_m_rx = p->lift_boom.theta[1];
+    probe += out->theta_hat_lift_boom_m_rx - out->theta_hat_lift_boom_m_rx;
+    out->theta_hat_lift_boom_m_ry = p->lift_boom.theta[2];
+    probe += out->theta_hat_lift_boom_m_ry - out->theta_hat_lift_boom_m_ry;
+    out->theta_hat_lift_boom_m_rz = p->lift_boom.theta[3];
+    probe += out->theta_hat_lift_boom_m_rz - out->theta_hat_lift_boom_m_rz;
+    out->theta_hat_lift_boom_m_rx2 = p->lift_boom.theta[4];
+    probe += out->theta_hat_lift_boom_m_rx2 - out->theta_hat_lift_boom_m_rx2;
+    out->theta_hat_lift_boom_m_ry2 = p->lift_boom.theta[5];
+    probe += out->theta_hat_lift_boom_m_ry2 - out->theta_hat_lift_boom_m_ry2;
+    out->theta_hat_lift_boom_m_rz2 = p->lift_boom.theta[6];
+    probe += out->theta_hat_lift_boom_m_rz2 - out->theta_hat_lift_boom_m_rz2;
+    out->theta_hat_lift_boom_m_rxry_minus_Ixy = p->lift_boom.theta[7];
+    probe += out->theta_hat_lift_boom_m_rxry_minus_Ixy - out->theta_hat_lift_boom_m_rxry_minus_Ixy;
+    out->theta_hat_lift_boom_m_rxrz_minus_Ixz = p->lift_boom.theta[8];
+    probe += out->theta_hat_lift_boom_m_rxrz_minus_Ixz - out->theta_hat_lift_boom_m_rxrz_minus_Ixz;
+    out->theta_hat_lift_boom_m_ryrz_minus_Iyz = p->lift_boom.theta[9];
+    probe += out->theta_hat_lift_boom_m_ryrz_minus_Iyz - out->theta_hat_lift_boom_m_ryrz_minus_Iyz;
+    out->theta_hat_lift_boom_Ixx = p->lift_boom.theta[10];
+    probe += out->theta_hat_lift_boom_Ixx - out->theta_hat_lift_boom_Ixx;
+    out->theta_hat_lift_boom_Iyy = p->lift_boom.theta[11];
+    probe += out->theta_hat_lift_boom_Iyy - out->theta_hat_lift_boom_Iyy;
+    out->theta_hat_lift_boom_Izz = p->lift_boom.theta[12];
+    probe += out->theta_hat_lift_boom_Izz - out->theta_hat_lift_boom_Izz;
+  }
+  out->tau_r_tilt = s->buffers.tilt_boom.tau_r;
+  if (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_tilt_boom_m = s->buffers.tilt_boom.theta_next[0];
+    out->theta_hat_tilt_boom_m_rx = s->buffers.tilt_boom.theta_next[1];
+    out->theta_hat_tilt_boom_m_ry = s->buffers.tilt_boom.theta_next[2];
+    out->theta_hat_tilt_boom_m_rz = s->buffers.tilt_boom.theta_next[3];
+    out->theta_hat_tilt_boom_m_rx2 = s->buffers.tilt_boom.theta_next[4];
+    out->theta_hat_tilt_boom_m_ry2 = s->buffers.tilt_boom.theta_next[5];
+    out->theta_hat_tilt_boom_m_rz2 = s->buffers.tilt_boom.theta_next[6];
+    out->theta_hat_tilt_boom_m_rxry_minus_Ixy = s->buffers.tilt_boom.theta_next[7];
+    out->theta_hat_tilt_boom_m_rxrz_minus_Ixz = s->buffers.tilt_boom.theta_next[8];
+    out->theta_hat_tilt_boom_m_ryrz_minus_Iyz = s->buffers.tilt_boom.theta_next[9];
+    out->theta_hat_tilt_boom_Ixx = s->buffers.tilt_boom.theta_next[10];
+    out->theta_hat_tilt_boom_Iyy = s->buffers.tilt_boom.theta_next[11];
+    out->theta_hat_tilt_boom_Izz = s->buffers.tilt_boom.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_boom_m = p->tilt_boom.theta[0];
+    probe += out->theta_hat_tilt_boom_m - out->theta_hat_tilt_boom_m;
+    out->theta_hat_tilt_boom_m_rx = p->tilt_boom.theta[1];
+    probe += out->theta_hat_tilt_boom_m_rx - out->theta_hat_tilt_boom_m_rx;
+    out->theta_hat_tilt_boom_m_ry = p->tilt_boom.theta[2];
+    probe += out->theta_hat_tilt_boom_m_ry - out->theta_hat_tilt_boom_m_ry;
+    out->theta_hat_tilt_boom_m_rz = p->tilt_boom.theta[3];
+    probe += out->theta_hat_tilt_boom_m_rz - out->theta_hat_tilt_boom_m_rz;
+    out->theta_hat_tilt_boom_m_rx2 = p->tilt_boom.theta[4];
+    probe += out->theta_hat_tilt_boom_m_rx2 - out->theta_hat_tilt_boom_m_rx2;
+    out->theta_hat_tilt_boom_m_ry2 = p->tilt_boom.theta[5];
+    probe += out->theta_hat_tilt_boom_m_ry2 - out->theta_hat_tilt_boom_m_ry2;
+    out->theta_hat_tilt_boom_m_rz2 = p->tilt_boom.theta[6];
+    probe += out->theta_hat_tilt_boom_m_rz2 - out->theta_hat_tilt_boom_m_rz2;
+    out->theta_hat_tilt_boom_m_rxry_minus_Ixy = p->tilt_boom.theta[7];
+    probe += out->theta_hat_tilt_boom_m_rxry_minus_Ixy - out->theta_hat_tilt_boom_m_rxry_minus_Ixy;
+    out->theta_hat_tilt_boom_m_rxrz_minus_Ixz = p->tilt_boom.theta[8];
+    probe += out->theta_hat_tilt_boom_m_rxrz_minus_Ixz - out->theta_hat_tilt_boom_m_rxrz_minus_Ixz;
+    out->theta_hat_tilt_boom_m_ryrz_minus_Iyz = p->tilt_boom.theta[9];
+    probe += out->theta_hat_tilt_boom_m_ryrz_minus_Iyz - out->theta_hat_tilt_boom_m_ryrz_minus_Iyz;
+    out->theta_hat_tilt_boom_Ixx = p->tilt_boom.theta[10];
+    probe += out->theta_hat_tilt_boom_Ixx - out->theta_hat_tilt_boom_Ixx;
+    out->theta_hat_tilt_boom_Iyy = p->tilt_boom.theta[11];
+    probe += out->theta_hat_tilt_boom_Iyy - out->theta_hat_tilt_boom_Iyy;
+    out->theta_hat_tilt_boom_Izz = p->tilt_boom.theta[12];
+    probe += out->theta_hat_tilt_boom_Izz - out->theta_hat_tilt_boom_Izz;
+  }
+  out->tau_r_telescope = s->buffers.extension.tau_r;
+  if (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_extension_m = s->buffers.extension.theta_next[0];
+    out->theta_hat_extension_m_rx = s->buffers.extension.theta_next[1];
+    out->theta_hat_extension_m_ry = s->buffers.extension.theta_next[2];
+    out->theta_hat_extension_m_rz = s->buffers.extension.theta_next[3];
+    out->theta_hat_extension_m_rx2 = s->buffers.extension.theta_next[4];
+    out->theta_hat_extension_m_ry2 = s->buffers.extension.theta_next[5];
+    out->theta_hat_extension_m_rz2 = s->buffers.extension.theta_next[6];
+    out->theta_hat_extension_m_rxry_minus_Ixy = s->buffers.extension.theta_next[7];
+    out->theta_hat_extension_m_rxrz_minus_Ixz = s->buffers.extension.theta_next[8];
+    out->theta_hat_extension_m_ryrz_minus_Iyz = s->buffers.extension.theta_next[9];
+    out->theta_hat_extension_Ixx = s->buffers.extension.theta_next[10];
+    out->theta_hat_extension_Iyy = s->buffers.extension.theta_next[11];
+    out->theta_hat_extension_Izz = s->buffers.extension.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_extension_m = p->extension.theta[0];
+    probe += out->theta_hat_extension_m - out->theta_hat_extension_m;
+    out->theta_hat_extension_m_rx = p->extension.theta[1];
+    probe += out->theta_hat_extension_m_rx - out->theta_hat_extension_m_rx;
+    out->theta_hat_extension_m_ry = p->extension.theta[2];
+    probe += out->theta_hat_extension_m_ry - out->theta_hat_extension_m_ry;
+    out->theta_hat_extension_m_rz = p->extension.theta[3];
+    probe += out->theta_hat_extension_m_rz - out->theta_hat_extension_m_rz;
+    out->theta_hat_extension_m_rx2 = p->extension.theta[4];
+    probe += out->theta_hat_extension_m_rx2 - out->theta_hat_extension_m_rx2;
+    out->theta_hat_extension_m_ry2 = p->extension.theta[5];
+    probe += out->theta_hat_extension_m_ry2 - out->theta_hat_extension_m_ry2;
+    out->theta_hat_extension_m_rz2 = p->extension.theta[6];
+    probe += out->theta_hat_extension_m_rz2 - out->theta_hat_extension_m_rz2;
+    out->theta_hat_extension_m_rxry_minus_Ixy = p->extension.theta[7];
+    probe += out->theta_hat_extension_m_rxry_minus_Ixy - out->theta_hat_extension_m_rxry_minus_Ixy;
+    out->theta_hat_extension_m_rxrz_minus_Ixz = p->extension.theta[8];
+    probe += out->theta_hat_extension_m_rxrz_minus_Ixz - out->theta_hat_extension_m_rxrz_minus_Ixz;
+    out->theta_hat_extension_m_ryrz_minus_Iyz = p->extension.theta[9];
+    probe += out->theta_hat_extension_m_ryrz_minus_Iyz - out->theta_hat_extension_m_ryrz_minus_Iyz;
+    out->theta_hat_extension_Ixx = p->extension.theta[10];
+    probe += out->theta_hat_extension_Ixx - out->theta_hat_extension_Ixx;
+    out->theta_hat_extension_Iyy = p->extension.theta[11];
+    probe += out->theta_hat_extension_Iyy - out->theta_hat_extension_Iyy;
+    out->theta_hat_extension_Izz = p->extension.theta[12];
+    probe += out->theta_hat_extension_Izz - out->theta_hat_extension_Izz;
+  }
+  out->u_slew_actuator = s->buffers.slew_actuator.u;
+  out->f_pr_slew_actuator = s->buffers.slew_actuator.f_pr;
+  out->f_p_slew_actuator = s->buffers.slew_actuator.f_p;
+  if (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_slew_actuator_coulomb_positive = s->buffers.slew_actuator.friction_next[0];
+    out->theta_hat_slew_actuator_coulomb_negative = s->buffers.slew_actuator.friction_next[1];
+    out->theta_hat_slew_actuator_viscous_positive = s->buffers.slew_actuator.friction_next[2];
+    out->theta_hat_slew_actuator_viscous_negative = s->buffers.slew_actuator.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_coulomb_positive = p->slew_actuator.friction[0];
+    probe += out->theta_hat_slew_actuator_coulomb_positive - out->theta_hat_slew_actuator_coulomb_positive;
+    out->theta_hat_slew_actuator_coulomb_negative = p->slew_actuator.friction[1];
+    probe += out->theta_hat_slew_actuator_coulomb_negative - out->theta_hat_slew_actuator_coulomb_negative;
+    out->theta_hat_slew_actuator_viscous_positive = p->slew_actuator.friction[2];
+    probe += out->theta_hat_slew_actuator_viscous_positive - out->theta_hat_slew_actuator_viscous_positive;
+    out->theta_hat_slew_actuator_viscous_negative = p->slew_actuator.friction[3];
+    probe += out->theta_hat_slew_actuator_viscous_negative - out->theta_hat_slew_actuator_viscous_negative;
+  }
+  if (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_slew_actuator_inverse_bulk_modulus = s->buffers.slew_actuator.cylinder_next[0];
+    out->theta_hat_slew_actuator_area_a = s->buffers.slew_actuator.cylinder_next[1];
+    out->theta_hat_slew_actuator_area_b = s->buffers.slew_actuator.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_inverse_bulk_modulus = p->slew_actuator.cylinder[0];
+    probe += out->theta_hat_slew_actuator_inverse_bulk_modulus - out->theta_hat_slew_actuator_inverse_bulk_modulus;
+    out->theta_hat_slew_actuator_area_a = p->slew_actuator.cylinder[1];
+    probe += out->theta_hat_slew_actuator_area_a - out->theta_hat_slew_actuator_area_a;
+    out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
+    probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
+  }
+  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
+    out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
+    out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
+    out->theta_hat_slew_actuator_c_n2 = s->buffers.slew_actuator.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_slew_actuator_c_p1 = p->slew_actuator.valve_coefficients[0];
+    probe += out->theta_hat_slew_actuator_c_p1 - out->theta_hat_slew_actuator_c_p1;
+    out->theta_hat_slew_actuator_c_n1 = p->slew_actuator.valve_coefficients[1];
+    probe += out->theta_hat_slew_actuator_c_n1 - out->theta_hat_slew_actuator_c_n1;
+    out->theta_hat_slew_actuator_c_p2 = p->slew_actuator.valve_coefficients[2];
+    probe += out->theta_hat_slew_actuator_c_p2 - out->theta_hat_slew_actuator_c_p2;
+    out->theta_hat_slew_actuator_c_n2 = p->slew_actuator.valve_coefficients[3];
+    probe += out->theta_hat_slew_actuator_c_n2 - out->theta_hat_slew_actuator_c_n2;
+  }
+  out->u_lift_cylinder = s->buffers.lift_cylinder.u;
+  out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
+  out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
+  if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_lift_cylinder_coulomb_positive = s->buffers.lift_cylinder.friction_next[0];
+    out->theta_hat_lift_cylinder_coulomb_negative = s->buffers.lift_cylinder.friction_next[1];
+    out->theta_hat_lift_cylinder_viscous_positive = s->buffers.lift_cylinder.friction_next[2];
+    out->theta_hat_lift_cylinder_viscous_negative = s->buffers.lift_cylinder.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_coulomb_positive = p->lift_cylinder.friction[0];
+    probe += out->theta_hat_lift_cylinder_coulomb_positive - out->theta_hat_lift_cylinder_coulomb_positive;
+    out->theta_hat_lift_cylinder_coulomb_negative = p->lift_cylinder.friction[1];
+    probe += out->theta_hat_lift_cylinder_coulomb_negative - out->theta_hat_lift_cylinder_coulomb_negative;
+    out->theta_hat_lift_cylinder_viscous_positive = p->lift_cylinder.friction[2];
+    probe += out->theta_hat_lift_cylinder_viscous_positive - out->theta_hat_lift_cylinder_viscous_positive;
+    out->theta_hat_lift_cylinder_viscous_negative = p->lift_cylinder.friction[3];
+    probe += out->theta_hat_lift_cylinder_viscous_negative - out->theta_hat_lift_cylinder_viscous_negative;
+  }
+  if (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_lift_cylinder_inverse_bulk_modulus = s->buffers.lift_cylinder.cylinder_next[0];
+    out->theta_hat_lift_cylinder_area_a = s->buffers.lift_cylinder.cylinder_next[1];
+    out->theta_hat_lift_cylinder_area_b = s->buffers.lift_cylinder.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_inverse_bulk_modulus = p->lift_cylinder.cylinder[0];
+    probe += out->theta_hat_lift_cylinder_inverse_bulk_modulus - out->theta_hat_lift_cylinder_inverse_bulk_modulus;
+    out->theta_hat_lift_cylinder_area_a = p->lift_cylinder.cylinder[1];
+    probe += out->theta_hat_lift_cylinder_area_a - out->theta_hat_lift_cylinder_area_a;
+    out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
+    probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
+  }
+  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
+    out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
+    out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
+    out->theta_hat_lift_cylinder_c_n2 = s->buffers.lift_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_lift_cylinder_c_p1 = p->lift_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_lift_cylinder_c_p1 - out->theta_hat_lift_cylinder_c_p1;
+    out->theta_hat_lift_cylinder_c_n1 = p->lift_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_lift_cylinder_c_n1 - out->theta_hat_lift_cylinder_c_n1;
+    out->theta_hat_lift_cylinder_c_p2 = p->lift_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_lift_cylinder_c_p2 - out->theta_hat_lift_cylinder_c_p2;
+    out->theta_hat_lift_cylinder_c_n2 = p->lift_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_lift_cylinder_c_n2 - out->theta_hat_lift_cylinder_c_n2;
+  }
+  out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
+  out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
+  out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
+  if (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_tilt_cylinder_coulomb_positive = s->buffers.tilt_cylinder.friction_next[0];
+    out->theta_hat_tilt_cylinder_coulomb_negative = s->buffers.tilt_cylinder.friction_next[1];
+    out->theta_hat_tilt_cylinder_viscous_positive = s->buffers.tilt_cylinder.friction_next[2];
+    out->theta_hat_tilt_cylinder_viscous_negative = s->buffers.tilt_cylinder.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_coulomb_positive = p->tilt_cylinder.friction[0];
+    probe += out->theta_hat_tilt_cylinder_coulomb_positive - out->theta_hat_tilt_cylinder_coulomb_positive;
+    out->theta_hat_tilt_cylinder_coulomb_negative = p->tilt_cylinder.friction[1];
+    probe += out->theta_hat_tilt_cylinder_coulomb_negative - out->theta_hat_tilt_cylinder_coulomb_negative;
+    out->theta_hat_tilt_cylinder_viscous_positive = p->tilt_cylinder.friction[2];
+    probe += out->theta_hat_tilt_cylinder_viscous_positive - out->theta_hat_tilt_cylinder_viscous_positive;
+    out->theta_hat_tilt_cylinder_viscous_negative = p->tilt_cylinder.friction[3];
+    probe += out->theta_hat_tilt_cylinder_viscous_negative - out->theta_hat_tilt_cylinder_viscous_negative;
+  }
+  if (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_tilt_cylinder_inverse_bulk_modulus = s->buffers.tilt_cylinder.cylinder_next[0];
+    out->theta_hat_tilt_cylinder_area_a = s->buffers.tilt_cylinder.cylinder_next[1];
+    out->theta_hat_tilt_cylinder_area_b = s->buffers.tilt_cylinder.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_inverse_bulk_modulus = p->tilt_cylinder.cylinder[0];
+    probe += out->theta_hat_tilt_cylinder_inverse_bulk_modulus - out->theta_hat_tilt_cylinder_inverse_bulk_modulus;
+    out->theta_hat_tilt_cylinder_area_a = p->tilt_cylinder.cylinder[1];
+    probe += out->theta_hat_tilt_cylinder_area_a - out->theta_hat_tilt_cylinder_area_a;
+    out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
+    probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
+  }
+  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
+    out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
+    out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
+    out->theta_hat_tilt_cylinder_c_n2 = s->buffers.tilt_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_tilt_cylinder_c_p1 = p->tilt_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_tilt_cylinder_c_p1 - out->theta_hat_tilt_cylinder_c_p1;
+    out->theta_hat_tilt_cylinder_c_n1 = p->tilt_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_tilt_cylinder_c_n1 - out->theta_hat_tilt_cylinder_c_n1;
+    out->theta_hat_tilt_cylinder_c_p2 = p->tilt_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_tilt_cylinder_c_p2 - out->theta_hat_tilt_cylinder_c_p2;
+    out->theta_hat_tilt_cylinder_c_n2 = p->tilt_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_tilt_cylinder_c_n2 - out->theta_hat_tilt_cylinder_c_n2;
+  }
+  out->u_extension_cylinder = s->buffers.extension_cylinder.u;
+  out->f_pr_extension_cylinder = s->buffers.extension_cylinder.f_pr;
+  out->f_p_extension_cylinder = s->buffers.extension_cylinder.f_p;
+  if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_extension_cylinder_coulomb_positive = s->buffers.extension_cylinder.friction_next[0];
+    out->theta_hat_extension_cylinder_coulomb_negative = s->buffers.extension_cylinder.friction_next[1];
+    out->theta_hat_extension_cylinder_viscous_positive = s->buffers.extension_cylinder.friction_next[2];
+    out->theta_hat_extension_cylinder_viscous_negative = s->buffers.extension_cylinder.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_extension_cylinder_coulomb_positive = p->extension_cylinder.friction[0];
+    probe += out->theta_hat_extension_cylinder_coulomb_positive - out->theta_hat_extension_cylinder_coulomb_positive;
+    out->theta_hat_extension_cylinder_coulomb_negative = p->extension_cylinder.friction[1];
+    probe += out->theta_hat_extension_cylinder_coulomb_negative - out->theta_hat_extension_cylinder_coulomb_negative;
+    out->theta_hat_extension_cylinder_viscous_positive = p->extension_cylinder.friction[2];
+    probe += out->theta_hat_extension_cylinder_viscous_positive - out->theta_hat_extension_cylinder_viscous_positive;
+    out->theta_hat_extension_cylinder_viscous_negative = p->extension_cylinder.friction[3];
+    probe += out->theta_hat_extension_cylinder_viscous_negative - out->theta_hat_extension_cylinder_viscous_negative;
+  }
+  if (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_extension_cylinder_inverse_bulk_modulus = s->buffers.extension_cylinder.cylinder_next[0];
+    out->theta_hat_extension_cylinder_area_a = s->buffers.extension_cylinder.cylinder_next[1];
+    out->theta_hat_extension_cylinder_area_b = s->buffers.extension_cylinder.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_extension_cylinder_inverse_bulk_modulus = p->extension_cylinder.cylinder[0];
+    probe += out->theta_hat_extension_cylinder_inverse_bulk_modulus - out->theta_hat_extension_cylinder_inverse_bulk_modulus;
+    out->theta_hat_extension_cylinder_area_a = p->extension_cylinder.cylinder[1];
+    probe += out->theta_hat_extension_cylinder_area_a - out->theta_hat_extension_cylinder_area_a;
+    out->theta_hat_extension_cylinder_area_b = p->extension_cylinder.cylinder[2];
+    probe += out->theta_hat_extension_cylinder_area_b - out->theta_hat_extension_cylinder_area_b;
+  }
+  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_extension_cylinder_c_p1 = s->buffers.extension_cylinder.valve_coefficients_next[0];
+    out->theta_hat_extension_cylinder_c_n1 = s->buffers.extension_cylinder.valve_coefficients_next[1];
+    out->theta_hat_extension_cylinder_c_p2 = s->buffers.extension_cylinder.valve_coefficients_next[2];
+    out->theta_hat_extension_cylinder_c_n2 = s->buffers.extension_cylinder.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_extension_cylinder_c_p1 = p->extension_cylinder.valve_coefficients[0];
+    probe += out->theta_hat_extension_cylinder_c_p1 - out->theta_hat_extension_cylinder_c_p1;
+    out->theta_hat_extension_cylinder_c_n1 = p->extension_cylinder.valve_coefficients[1];
+    probe += out->theta_hat_extension_cylinder_c_n1 - out->theta_hat_extension_cylinder_c_n1;
+    out->theta_hat_extension_cylinder_c_p2 = p->extension_cylinder.valve_coefficients[2];
+    probe += out->theta_hat_extension_cylinder_c_p2 - out->theta_hat_extension_cylinder_c_p2;
+    out->theta_hat_extension_cylinder_c_n2 = p->extension_cylinder.valve_coefficients[3];
+    probe += out->theta_hat_extension_cylinder_c_n2 - out->theta_hat_extension_cylinder_c_n2;
+  }
+  return probe;
+}
+
+/* Whether every estimate and result the step computed is finite: read on the failure path
+ * only, to tell a state out of range from a non-finite result (a function of its own for
+ * the compile time, as write_outputs). */
+static int results_finite(const hiab033_telescope_state_t *s, const hiab033_telescope_params_t *p) {
+  int finite = 1;
+  (void)s;
+  (void)p;
+  finite = finite && (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
+  finite = finite && (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
+  finite = finite && (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
+  finite = finite && (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension.theta_next, 13) : all_finite(p->extension.theta, 13));
+  finite = finite && (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
+  finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+  finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
+  finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
+  finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+  finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
+  finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
+  finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+  finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
+  finite = finite && (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension_cylinder.friction_next, 4) : all_finite(p->extension_cylinder.friction, 4));
+  finite = finite && (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension_cylinder.cylinder_next, 3) : all_finite(p->extension_cylinder.cylinder, 3));
+  finite = finite && (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension_cylinder.valve_coefficients_next, 4) : all_finite(p->extension_cylinder.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.df_pr_next);
+  finite = finite && all_finite(s->buffers.references.tcp_position, 3);
+  finite = finite && VDC_ISFINITE(s->buffers.column.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.lift_boom.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.tilt_boom.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.extension.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.u);
+  finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.u);
+  finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.u);
+  finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.u);
+  finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.f_p);
+  return finite;
+}
+
 uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_telescope_params_t *p,
                            const hiab033_telescope_sensors_t *in, const hiab033_telescope_references_t *ref,
                            hiab033_telescope_outputs_t *out) {
@@ -2040,383 +2477,7 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   status |= s->buffers.extension_cylinder.flags[2] > HIAB033_TELESCOPE_HALF ? HIAB033_TELESCOPE_STATUS_DENOMINATOR : 0u;
   status |= s->buffers.extension_cylinder.flags[3] > HIAB033_TELESCOPE_HALF ? HIAB033_TELESCOPE_STATUS_SATURATED : 0u;
   {
-  /* The outputs first (safe_outputs overwrites them if a check fails); x - x is 0 for a
-   * finite x and NaN otherwise, so one sum tells whether every value read is finite. */
-  VDC_REAL probe = 0;
-  probe += s->buffers.references.tcp_position[0] - s->buffers.references.tcp_position[0];
-  probe += s->buffers.references.tcp_position[1] - s->buffers.references.tcp_position[1];
-  probe += s->buffers.references.tcp_position[2] - s->buffers.references.tcp_position[2];
-  probe += s->buffers.column.tau_r - s->buffers.column.tau_r;
-  probe += s->buffers.lift_boom.tau_r - s->buffers.lift_boom.tau_r;
-  probe += s->buffers.tilt_boom.tau_r - s->buffers.tilt_boom.tau_r;
-  probe += s->buffers.extension.tau_r - s->buffers.extension.tau_r;
-  probe += s->buffers.slew_actuator.u - s->buffers.slew_actuator.u;
-  probe += s->buffers.slew_actuator.f_pr - s->buffers.slew_actuator.f_pr;
-  probe += s->buffers.slew_actuator.f_p - s->buffers.slew_actuator.f_p;
-  probe += s->buffers.lift_cylinder.u - s->buffers.lift_cylinder.u;
-  probe += s->buffers.lift_cylinder.f_pr - s->buffers.lift_cylinder.f_pr;
-  probe += s->buffers.lift_cylinder.f_p - s->buffers.lift_cylinder.f_p;
-  probe += s->buffers.tilt_cylinder.u - s->buffers.tilt_cylinder.u;
-  probe += s->buffers.tilt_cylinder.f_pr - s->buffers.tilt_cylinder.f_pr;
-  probe += s->buffers.tilt_cylinder.f_p - s->buffers.tilt_cylinder.f_p;
-  probe += s->buffers.extension_cylinder.u - s->buffers.extension_cylinder.u;
-  probe += s->buffers.extension_cylinder.f_pr - s->buffers.extension_cylinder.f_pr;
-  probe += s->buffers.extension_cylinder.f_p - s->buffers.extension_cylinder.f_p;
-  out->x_tcp_x = s->buffers.references.tcp_position[0];
-  out->x_tcp_y = s->buffers.references.tcp_position[1];
-  out->x_tcp_z = s->buffers.references.tcp_position[2];
-  out->tau_r_slew = s->buffers.column.tau_r;
-  if (p->column.theta_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_column_m = s->buffers.column.theta_next[0];
-    out->theta_hat_column_m_rx = s->buffers.column.theta_next[1];
-    out->theta_hat_column_m_ry = s->buffers.column.theta_next[2];
-    out->theta_hat_column_m_rz = s->buffers.column.theta_next[3];
-    out->theta_hat_column_m_rx2 = s->buffers.column.theta_next[4];
-    out->theta_hat_column_m_ry2 = s->buffers.column.theta_next[5];
-    out->theta_hat_column_m_rz2 = s->buffers.column.theta_next[6];
-    out->theta_hat_column_m_rxry_minus_Ixy = s->buffers.column.theta_next[7];
-    out->theta_hat_column_m_rxrz_minus_Ixz = s->buffers.column.theta_next[8];
-    out->theta_hat_column_m_ryrz_minus_Iyz = s->buffers.column.theta_next[9];
-    out->theta_hat_column_Ixx = s->buffers.column.theta_next[10];
-    out->theta_hat_column_Iyy = s->buffers.column.theta_next[11];
-    out->theta_hat_column_Izz = s->buffers.column.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_column_m = p->column.theta[0];
-    probe += out->theta_hat_column_m - out->theta_hat_column_m;
-    out->theta_hat_column_m_rx = p->column.theta[1];
-    probe += out->theta_hat_column_m_rx - out->theta_hat_column_m_rx;
-    out->theta_hat_column_m_ry = p->column.theta[2];
-    probe += out->theta_hat_column_m_ry - out->theta_hat_column_m_ry;
-    out->theta_hat_column_m_rz = p->column.theta[3];
-    probe += out->theta_hat_column_m_rz - out->theta_hat_column_m_rz;
-    out->theta_hat_column_m_rx2 = p->column.theta[4];
-    probe += out->theta_hat_column_m_rx2 - out->theta_hat_column_m_rx2;
-    out->theta_hat_column_m_ry2 = p->column.theta[5];
-    probe += out->theta_hat_column_m_ry2 - out->theta_hat_column_m_ry2;
-    out->theta_hat_column_m_rz2 = p->column.theta[6];
-    probe += out->theta_hat_column_m_rz2 - out->theta_hat_column_m_rz2;
-    out->theta_hat_column_m_rxry_minus_Ixy = p->column.theta[7];
-    probe += out->theta_hat_column_m_rxry_minus_Ixy - out->theta_hat_column_m_rxry_minus_Ixy;
-    out->theta_hat_column_m_rxrz_minus_Ixz = p->column.theta[8];
-    probe += out->theta_hat_column_m_rxrz_minus_Ixz - out->theta_hat_column_m_rxrz_minus_Ixz;
-    out->theta_hat_column_m_ryrz_minus_Iyz = p->column.theta[9];
-    probe += out->theta_hat_column_m_ryrz_minus_Iyz - out->theta_hat_column_m_ryrz_minus_Iyz;
-    out->theta_hat_column_Ixx = p->column.theta[10];
-    probe += out->theta_hat_column_Ixx - out->theta_hat_column_Ixx;
-    out->theta_hat_column_Iyy = p->column.theta[11];
-    probe += out->theta_hat_column_Iyy - out->theta_hat_column_Iyy;
-    out->theta_hat_column_Izz = p->column.theta[12];
-    probe += out->theta_hat_column_Izz - out->theta_hat_column_Izz;
-  }
-  out->tau_r_lift = s->buffers.lift_boom.tau_r;
-  if (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_lift_boom_m = s->buffers.lift_boom.theta_next[0];
-    out->theta_hat_lift_boom_m_rx = s->buffers.lift_boom.theta_next[1];
-    out->theta_hat_lift_boom_m_ry = s->buffers.lift_boom.theta_next[2];
-    out->theta_hat_lift_boom_m_rz = s->buffers.lift_boom.theta_next[3];
-    out->theta_hat_lift_boom_m_rx2 = s->buffers.lift_boom.theta_next[4];
-    out->theta_hat_lift_boom_m_ry2 = s->buffers.lift_boom.theta_next[5];
-    out->theta_hat_lift_boom_m_rz2 = s->buffers.lift_boom.theta_next[6];
-    out->theta_hat_lift_boom_m_rxry_minus_Ixy = s->buffers.lift_boom.theta_next[7];
-    out->theta_hat_lift_boom_m_rxrz_minus_Ixz = s->buffers.lift_boom.theta_next[8];
-    out->theta_hat_lift_boom_m_ryrz_minus_Iyz = s->buffers.lift_boom.theta_next[9];
-    out->theta_hat_lift_boom_Ixx = s->buffers.lift_boom.theta_next[10];
-    out->theta_hat_lift_boom_Iyy = s->buffers.lift_boom.theta_next[11];
-    out->theta_hat_lift_boom_Izz = s->buffers.lift_boom.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_lift_boom_m = p->lift_boom.theta[0];
-    probe += out->theta_hat_lift_boom_m - out->theta_hat_lift_boom_m;
-    out->theta_hat_lift_boom_m_rx = p->lift_boom.theta[1];
-    probe += out->theta_hat_lift_boom_m_rx - out->theta_hat_lift_boom_m_rx;
-    out->theta_hat_lift_boom_m_ry = p->lift_boom.theta[2];
-    probe += out->theta_hat_lift_boom_m_ry - out->theta_hat_lift_boom_m_ry;
-    out->theta_hat_lift_boom_m_rz = p->lift_boom.theta[3];
-    probe += out->theta_hat_lift_boom_m_rz - out->theta_hat_lift_boom_m_rz;
-    out->theta_hat_lift_boom_m_rx2 = p->lift_boom.theta[4];
-    probe += out->theta_hat_lift_boom_m_rx2 - out->theta_hat_lift_boom_m_rx2;
-    out->theta_hat_lift_boom_m_ry2 = p->lift_boom.theta[5];
-    probe += out->theta_hat_lift_boom_m_ry2 - out->theta_hat_lift_boom_m_ry2;
-    out->theta_hat_lift_boom_m_rz2 = p->lift_boom.theta[6];
-    probe += out->theta_hat_lift_boom_m_rz2 - out->theta_hat_lift_boom_m_rz2;
-    out->theta_hat_lift_boom_m_rxry_minus_Ixy = p->lift_boom.theta[7];
-    probe += out->theta_hat_lift_boom_m_rxry_minus_Ixy - out->theta_hat_lift_boom_m_rxry_minus_Ixy;
-    out->theta_hat_lift_boom_m_rxrz_minus_Ixz = p->lift_boom.theta[8];
-    probe += out->theta_hat_lift_boom_m_rxrz_minus_Ixz - out->theta_hat_lift_boom_m_rxrz_minus_Ixz;
-    out->theta_hat_lift_boom_m_ryrz_minus_Iyz = p->lift_boom.theta[9];
-    probe += out->theta_hat_lift_boom_m_ryrz_minus_Iyz - out->theta_hat_lift_boom_m_ryrz_minus_Iyz;
-    out->theta_hat_lift_boom_Ixx = p->lift_boom.theta[10];
-    probe += out->theta_hat_lift_boom_Ixx - out->theta_hat_lift_boom_Ixx;
-    out->theta_hat_lift_boom_Iyy = p->lift_boom.theta[11];
-    probe += out->theta_hat_lift_boom_Iyy - out->theta_hat_lift_boom_Iyy;
-    out->theta_hat_lift_boom_Izz = p->lift_boom.theta[12];
-    probe += out->theta_hat_lift_boom_Izz - out->theta_hat_lift_boom_Izz;
-  }
-  out->tau_r_tilt = s->buffers.tilt_boom.tau_r;
-  if (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_tilt_boom_m = s->buffers.tilt_boom.theta_next[0];
-    out->theta_hat_tilt_boom_m_rx = s->buffers.tilt_boom.theta_next[1];
-    out->theta_hat_tilt_boom_m_ry = s->buffers.tilt_boom.theta_next[2];
-    out->theta_hat_tilt_boom_m_rz = s->buffers.tilt_boom.theta_next[3];
-    out->theta_hat_tilt_boom_m_rx2 = s->buffers.tilt_boom.theta_next[4];
-    out->theta_hat_tilt_boom_m_ry2 = s->buffers.tilt_boom.theta_next[5];
-    out->theta_hat_tilt_boom_m_rz2 = s->buffers.tilt_boom.theta_next[6];
-    out->theta_hat_tilt_boom_m_rxry_minus_Ixy = s->buffers.tilt_boom.theta_next[7];
-    out->theta_hat_tilt_boom_m_rxrz_minus_Ixz = s->buffers.tilt_boom.theta_next[8];
-    out->theta_hat_tilt_boom_m_ryrz_minus_Iyz = s->buffers.tilt_boom.theta_next[9];
-    out->theta_hat_tilt_boom_Ixx = s->buffers.tilt_boom.theta_next[10];
-    out->theta_hat_tilt_boom_Iyy = s->buffers.tilt_boom.theta_next[11];
-    out->theta_hat_tilt_boom_Izz = s->buffers.tilt_boom.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_tilt_boom_m = p->tilt_boom.theta[0];
-    probe += out->theta_hat_tilt_boom_m - out->theta_hat_tilt_boom_m;
-    out->theta_hat_tilt_boom_m_rx = p->tilt_boom.theta[1];
-    probe += out->theta_hat_tilt_boom_m_rx - out->theta_hat_tilt_boom_m_rx;
-    out->theta_hat_tilt_boom_m_ry = p->tilt_boom.theta[2];
-    probe += out->theta_hat_tilt_boom_m_ry - out->theta_hat_tilt_boom_m_ry;
-    out->theta_hat_tilt_boom_m_rz = p->tilt_boom.theta[3];
-    probe += out->theta_hat_tilt_boom_m_rz - out->theta_hat_tilt_boom_m_rz;
-    out->theta_hat_tilt_boom_m_rx2 = p->tilt_boom.theta[4];
-    probe += out->theta_hat_tilt_boom_m_rx2 - out->theta_hat_tilt_boom_m_rx2;
-    out->theta_hat_tilt_boom_m_ry2 = p->tilt_boom.theta[5];
-    probe += out->theta_hat_tilt_boom_m_ry2 - out->theta_hat_tilt_boom_m_ry2;
-    out->theta_hat_tilt_boom_m_rz2 = p->tilt_boom.theta[6];
-    probe += out->theta_hat_tilt_boom_m_rz2 - out->theta_hat_tilt_boom_m_rz2;
-    out->theta_hat_tilt_boom_m_rxry_minus_Ixy = p->tilt_boom.theta[7];
-    probe += out->theta_hat_tilt_boom_m_rxry_minus_Ixy - out->theta_hat_tilt_boom_m_rxry_minus_Ixy;
-    out->theta_hat_tilt_boom_m_rxrz_minus_Ixz = p->tilt_boom.theta[8];
-    probe += out->theta_hat_tilt_boom_m_rxrz_minus_Ixz - out->theta_hat_tilt_boom_m_rxrz_minus_Ixz;
-    out->theta_hat_tilt_boom_m_ryrz_minus_Iyz = p->tilt_boom.theta[9];
-    probe += out->theta_hat_tilt_boom_m_ryrz_minus_Iyz - out->theta_hat_tilt_boom_m_ryrz_minus_Iyz;
-    out->theta_hat_tilt_boom_Ixx = p->tilt_boom.theta[10];
-    probe += out->theta_hat_tilt_boom_Ixx - out->theta_hat_tilt_boom_Ixx;
-    out->theta_hat_tilt_boom_Iyy = p->tilt_boom.theta[11];
-    probe += out->theta_hat_tilt_boom_Iyy - out->theta_hat_tilt_boom_Iyy;
-    out->theta_hat_tilt_boom_Izz = p->tilt_boom.theta[12];
-    probe += out->theta_hat_tilt_boom_Izz - out->theta_hat_tilt_boom_Izz;
-  }
-  out->tau_r_telescope = s->buffers.extension.tau_r;
-  if (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_extension_m = s->buffers.extension.theta_next[0];
-    out->theta_hat_extension_m_rx = s->buffers.extension.theta_next[1];
-    out->theta_hat_extension_m_ry = s->buffers.extension.theta_next[2];
-    out->theta_hat_extension_m_rz = s->buffers.extension.theta_next[3];
-    out->theta_hat_extension_m_rx2 = s->buffers.extension.theta_next[4];
-    out->theta_hat_extension_m_ry2 = s->buffers.extension.theta_next[5];
-    out->theta_hat_extension_m_rz2 = s->buffers.extension.theta_next[6];
-    out->theta_hat_extension_m_rxry_minus_Ixy = s->buffers.extension.theta_next[7];
-    out->theta_hat_extension_m_rxrz_minus_Ixz = s->buffers.extension.theta_next[8];
-    out->theta_hat_extension_m_ryrz_minus_Iyz = s->buffers.extension.theta_next[9];
-    out->theta_hat_extension_Ixx = s->buffers.extension.theta_next[10];
-    out->theta_hat_extension_Iyy = s->buffers.extension.theta_next[11];
-    out->theta_hat_extension_Izz = s->buffers.extension.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_extension_m = p->extension.theta[0];
-    probe += out->theta_hat_extension_m - out->theta_hat_extension_m;
-    out->theta_hat_extension_m_rx = p->extension.theta[1];
-    probe += out->theta_hat_extension_m_rx - out->theta_hat_extension_m_rx;
-    out->theta_hat_extension_m_ry = p->extension.theta[2];
-    probe += out->theta_hat_extension_m_ry - out->theta_hat_extension_m_ry;
-    out->theta_hat_extension_m_rz = p->extension.theta[3];
-    probe += out->theta_hat_extension_m_rz - out->theta_hat_extension_m_rz;
-    out->theta_hat_extension_m_rx2 = p->extension.theta[4];
-    probe += out->theta_hat_extension_m_rx2 - out->theta_hat_extension_m_rx2;
-    out->theta_hat_extension_m_ry2 = p->extension.theta[5];
-    probe += out->theta_hat_extension_m_ry2 - out->theta_hat_extension_m_ry2;
-    out->theta_hat_extension_m_rz2 = p->extension.theta[6];
-    probe += out->theta_hat_extension_m_rz2 - out->theta_hat_extension_m_rz2;
-    out->theta_hat_extension_m_rxry_minus_Ixy = p->extension.theta[7];
-    probe += out->theta_hat_extension_m_rxry_minus_Ixy - out->theta_hat_extension_m_rxry_minus_Ixy;
-    out->theta_hat_extension_m_rxrz_minus_Ixz = p->extension.theta[8];
-    probe += out->theta_hat_extension_m_rxrz_minus_Ixz - out->theta_hat_extension_m_rxrz_minus_Ixz;
-    out->theta_hat_extension_m_ryrz_minus_Iyz = p->extension.theta[9];
-    probe += out->theta_hat_extension_m_ryrz_minus_Iyz - out->theta_hat_extension_m_ryrz_minus_Iyz;
-    out->theta_hat_extension_Ixx = p->extension.theta[10];
-    probe += out->theta_hat_extension_Ixx - out->theta_hat_extension_Ixx;
-    out->theta_hat_extension_Iyy = p->extension.theta[11];
-    probe += out->theta_hat_extension_Iyy - out->theta_hat_extension_Iyy;
-    out->theta_hat_extension_Izz = p->extension.theta[12];
-    probe += out->theta_hat_extension_Izz - out->theta_hat_extension_Izz;
-  }
-  out->u_slew_actuator = s->buffers.slew_actuator.u;
-  out->f_pr_slew_actuator = s->buffers.slew_actuator.f_pr;
-  out->f_p_slew_actuator = s->buffers.slew_actuator.f_p;
-  if (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_slew_actuator_coulomb_positive = s->buffers.slew_actuator.friction_next[0];
-    out->theta_hat_slew_actuator_coulomb_negative = s->buffers.slew_actuator.friction_next[1];
-    out->theta_hat_slew_actuator_viscous_positive = s->buffers.slew_actuator.friction_next[2];
-    out->theta_hat_slew_actuator_viscous_negative = s->buffers.slew_actuator.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_slew_actuator_coulomb_positive = p->slew_actuator.friction[0];
-    probe += out->theta_hat_slew_actuator_coulomb_positive - out->theta_hat_slew_actuator_coulomb_positive;
-    out->theta_hat_slew_actuator_coulomb_negative = p->slew_actuator.friction[1];
-    probe += out->theta_hat_slew_actuator_coulomb_negative - out->theta_hat_slew_actuator_coulomb_negative;
-    out->theta_hat_slew_actuator_viscous_positive = p->slew_actuator.friction[2];
-    probe += out->theta_hat_slew_actuator_viscous_positive - out->theta_hat_slew_actuator_viscous_positive;
-    out->theta_hat_slew_actuator_viscous_negative = p->slew_actuator.friction[3];
-    probe += out->theta_hat_slew_actuator_viscous_negative - out->theta_hat_slew_actuator_viscous_negative;
-  }
-  if (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_slew_actuator_inverse_bulk_modulus = s->buffers.slew_actuator.cylinder_next[0];
-    out->theta_hat_slew_actuator_area_a = s->buffers.slew_actuator.cylinder_next[1];
-    out->theta_hat_slew_actuator_area_b = s->buffers.slew_actuator.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_slew_actuator_inverse_bulk_modulus = p->slew_actuator.cylinder[0];
-    probe += out->theta_hat_slew_actuator_inverse_bulk_modulus - out->theta_hat_slew_actuator_inverse_bulk_modulus;
-    out->theta_hat_slew_actuator_area_a = p->slew_actuator.cylinder[1];
-    probe += out->theta_hat_slew_actuator_area_a - out->theta_hat_slew_actuator_area_a;
-    out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
-    probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
-  }
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
-    out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
-    out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
-    out->theta_hat_slew_actuator_c_n2 = s->buffers.slew_actuator.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_slew_actuator_c_p1 = p->slew_actuator.valve_coefficients[0];
-    probe += out->theta_hat_slew_actuator_c_p1 - out->theta_hat_slew_actuator_c_p1;
-    out->theta_hat_slew_actuator_c_n1 = p->slew_actuator.valve_coefficients[1];
-    probe += out->theta_hat_slew_actuator_c_n1 - out->theta_hat_slew_actuator_c_n1;
-    out->theta_hat_slew_actuator_c_p2 = p->slew_actuator.valve_coefficients[2];
-    probe += out->theta_hat_slew_actuator_c_p2 - out->theta_hat_slew_actuator_c_p2;
-    out->theta_hat_slew_actuator_c_n2 = p->slew_actuator.valve_coefficients[3];
-    probe += out->theta_hat_slew_actuator_c_n2 - out->theta_hat_slew_actuator_c_n2;
-  }
-  out->u_lift_cylinder = s->buffers.lift_cylinder.u;
-  out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
-  out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
-  if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_lift_cylinder_coulomb_positive = s->buffers.lift_cylinder.friction_next[0];
-    out->theta_hat_lift_cylinder_coulomb_negative = s->buffers.lift_cylinder.friction_next[1];
-    out->theta_hat_lift_cylinder_viscous_positive = s->buffers.lift_cylinder.friction_next[2];
-    out->theta_hat_lift_cylinder_viscous_negative = s->buffers.lift_cylinder.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_lift_cylinder_coulomb_positive = p->lift_cylinder.friction[0];
-    probe += out->theta_hat_lift_cylinder_coulomb_positive - out->theta_hat_lift_cylinder_coulomb_positive;
-    out->theta_hat_lift_cylinder_coulomb_negative = p->lift_cylinder.friction[1];
-    probe += out->theta_hat_lift_cylinder_coulomb_negative - out->theta_hat_lift_cylinder_coulomb_negative;
-    out->theta_hat_lift_cylinder_viscous_positive = p->lift_cylinder.friction[2];
-    probe += out->theta_hat_lift_cylinder_viscous_positive - out->theta_hat_lift_cylinder_viscous_positive;
-    out->theta_hat_lift_cylinder_viscous_negative = p->lift_cylinder.friction[3];
-    probe += out->theta_hat_lift_cylinder_viscous_negative - out->theta_hat_lift_cylinder_viscous_negative;
-  }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_lift_cylinder_inverse_bulk_modulus = s->buffers.lift_cylinder.cylinder_next[0];
-    out->theta_hat_lift_cylinder_area_a = s->buffers.lift_cylinder.cylinder_next[1];
-    out->theta_hat_lift_cylinder_area_b = s->buffers.lift_cylinder.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_lift_cylinder_inverse_bulk_modulus = p->lift_cylinder.cylinder[0];
-    probe += out->theta_hat_lift_cylinder_inverse_bulk_modulus - out->theta_hat_lift_cylinder_inverse_bulk_modulus;
-    out->theta_hat_lift_cylinder_area_a = p->lift_cylinder.cylinder[1];
-    probe += out->theta_hat_lift_cylinder_area_a - out->theta_hat_lift_cylinder_area_a;
-    out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
-    probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
-  }
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
-    out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
-    out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
-    out->theta_hat_lift_cylinder_c_n2 = s->buffers.lift_cylinder.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_lift_cylinder_c_p1 = p->lift_cylinder.valve_coefficients[0];
-    probe += out->theta_hat_lift_cylinder_c_p1 - out->theta_hat_lift_cylinder_c_p1;
-    out->theta_hat_lift_cylinder_c_n1 = p->lift_cylinder.valve_coefficients[1];
-    probe += out->theta_hat_lift_cylinder_c_n1 - out->theta_hat_lift_cylinder_c_n1;
-    out->theta_hat_lift_cylinder_c_p2 = p->lift_cylinder.valve_coefficients[2];
-    probe += out->theta_hat_lift_cylinder_c_p2 - out->theta_hat_lift_cylinder_c_p2;
-    out->theta_hat_lift_cylinder_c_n2 = p->lift_cylinder.valve_coefficients[3];
-    probe += out->theta_hat_lift_cylinder_c_n2 - out->theta_hat_lift_cylinder_c_n2;
-  }
-  out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
-  out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
-  out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
-  if (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_tilt_cylinder_coulomb_positive = s->buffers.tilt_cylinder.friction_next[0];
-    out->theta_hat_tilt_cylinder_coulomb_negative = s->buffers.tilt_cylinder.friction_next[1];
-    out->theta_hat_tilt_cylinder_viscous_positive = s->buffers.tilt_cylinder.friction_next[2];
-    out->theta_hat_tilt_cylinder_viscous_negative = s->buffers.tilt_cylinder.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_tilt_cylinder_coulomb_positive = p->tilt_cylinder.friction[0];
-    probe += out->theta_hat_tilt_cylinder_coulomb_positive - out->theta_hat_tilt_cylinder_coulomb_positive;
-    out->theta_hat_tilt_cylinder_coulomb_negative = p->tilt_cylinder.friction[1];
-    probe += out->theta_hat_tilt_cylinder_coulomb_negative - out->theta_hat_tilt_cylinder_coulomb_negative;
-    out->theta_hat_tilt_cylinder_viscous_positive = p->tilt_cylinder.friction[2];
-    probe += out->theta_hat_tilt_cylinder_viscous_positive - out->theta_hat_tilt_cylinder_viscous_positive;
-    out->theta_hat_tilt_cylinder_viscous_negative = p->tilt_cylinder.friction[3];
-    probe += out->theta_hat_tilt_cylinder_viscous_negative - out->theta_hat_tilt_cylinder_viscous_negative;
-  }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_tilt_cylinder_inverse_bulk_modulus = s->buffers.tilt_cylinder.cylinder_next[0];
-    out->theta_hat_tilt_cylinder_area_a = s->buffers.tilt_cylinder.cylinder_next[1];
-    out->theta_hat_tilt_cylinder_area_b = s->buffers.tilt_cylinder.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_tilt_cylinder_inverse_bulk_modulus = p->tilt_cylinder.cylinder[0];
-    probe += out->theta_hat_tilt_cylinder_inverse_bulk_modulus - out->theta_hat_tilt_cylinder_inverse_bulk_modulus;
-    out->theta_hat_tilt_cylinder_area_a = p->tilt_cylinder.cylinder[1];
-    probe += out->theta_hat_tilt_cylinder_area_a - out->theta_hat_tilt_cylinder_area_a;
-    out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
-    probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
-  }
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
-    out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
-    out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
-    out->theta_hat_tilt_cylinder_c_n2 = s->buffers.tilt_cylinder.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_tilt_cylinder_c_p1 = p->tilt_cylinder.valve_coefficients[0];
-    probe += out->theta_hat_tilt_cylinder_c_p1 - out->theta_hat_tilt_cylinder_c_p1;
-    out->theta_hat_tilt_cylinder_c_n1 = p->tilt_cylinder.valve_coefficients[1];
-    probe += out->theta_hat_tilt_cylinder_c_n1 - out->theta_hat_tilt_cylinder_c_n1;
-    out->theta_hat_tilt_cylinder_c_p2 = p->tilt_cylinder.valve_coefficients[2];
-    probe += out->theta_hat_tilt_cylinder_c_p2 - out->theta_hat_tilt_cylinder_c_p2;
-    out->theta_hat_tilt_cylinder_c_n2 = p->tilt_cylinder.valve_coefficients[3];
-    probe += out->theta_hat_tilt_cylinder_c_n2 - out->theta_hat_tilt_cylinder_c_n2;
-  }
-  out->u_extension_cylinder = s->buffers.extension_cylinder.u;
-  out->f_pr_extension_cylinder = s->buffers.extension_cylinder.f_pr;
-  out->f_p_extension_cylinder = s->buffers.extension_cylinder.f_p;
-  if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_extension_cylinder_coulomb_positive = s->buffers.extension_cylinder.friction_next[0];
-    out->theta_hat_extension_cylinder_coulomb_negative = s->buffers.extension_cylinder.friction_next[1];
-    out->theta_hat_extension_cylinder_viscous_positive = s->buffers.extension_cylinder.friction_next[2];
-    out->theta_hat_extension_cylinder_viscous_negative = s->buffers.extension_cylinder.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_extension_cylinder_coulomb_positive = p->extension_cylinder.friction[0];
-    probe += out->theta_hat_extension_cylinder_coulomb_positive - out->theta_hat_extension_cylinder_coulomb_positive;
-    out->theta_hat_extension_cylinder_coulomb_negative = p->extension_cylinder.friction[1];
-    probe += out->theta_hat_extension_cylinder_coulomb_negative - out->theta_hat_extension_cylinder_coulomb_negative;
-    out->theta_hat_extension_cylinder_viscous_positive = p->extension_cylinder.friction[2];
-    probe += out->theta_hat_extension_cylinder_viscous_positive - out->theta_hat_extension_cylinder_viscous_positive;
-    out->theta_hat_extension_cylinder_viscous_negative = p->extension_cylinder.friction[3];
-    probe += out->theta_hat_extension_cylinder_viscous_negative - out->theta_hat_extension_cylinder_viscous_negative;
-  }
-  if (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_extension_cylinder_inverse_bulk_modulus = s->buffers.extension_cylinder.cylinder_next[0];
-    out->theta_hat_extension_cylinder_area_a = s->buffers.extension_cylinder.cylinder_next[1];
-    out->theta_hat_extension_cylinder_area_b = s->buffers.extension_cylinder.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_extension_cylinder_inverse_bulk_modulus = p->extension_cylinder.cylinder[0];
-    probe += out->theta_hat_extension_cylinder_inverse_bulk_modulus - out->theta_hat_extension_cylinder_inverse_bulk_modulus;
-    out->theta_hat_extension_cylinder_area_a = p->extension_cylinder.cylinder[1];
-    probe += out->theta_hat_extension_cylinder_area_a - out->theta_hat_extension_cylinder_area_a;
-    out->theta_hat_extension_cylinder_area_b = p->extension_cylinder.cylinder[2];
-    probe += out->theta_hat_extension_cylinder_area_b - out->theta_hat_extension_cylinder_area_b;
-  }
-  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_extension_cylinder_c_p1 = s->buffers.extension_cylinder.valve_coefficients_next[0];
-    out->theta_hat_extension_cylinder_c_n1 = s->buffers.extension_cylinder.valve_coefficients_next[1];
-    out->theta_hat_extension_cylinder_c_p2 = s->buffers.extension_cylinder.valve_coefficients_next[2];
-    out->theta_hat_extension_cylinder_c_n2 = s->buffers.extension_cylinder.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_extension_cylinder_c_p1 = p->extension_cylinder.valve_coefficients[0];
-    probe += out->theta_hat_extension_cylinder_c_p1 - out->theta_hat_extension_cylinder_c_p1;
-    out->theta_hat_extension_cylinder_c_n1 = p->extension_cylinder.valve_coefficients[1];
-    probe += out->theta_hat_extension_cylinder_c_n1 - out->theta_hat_extension_cylinder_c_n1;
-    out->theta_hat_extension_cylinder_c_p2 = p->extension_cylinder.valve_coefficients[2];
-    probe += out->theta_hat_extension_cylinder_c_p2 - out->theta_hat_extension_cylinder_c_p2;
-    out->theta_hat_extension_cylinder_c_n2 = p->extension_cylinder.valve_coefficients[3];
-    probe += out->theta_hat_extension_cylinder_c_n2 - out->theta_hat_extension_cylinder_c_n2;
-  }
+  VDC_REAL probe = write_outputs(s, p, out);
   if (
       !(probe == 0) ||
       !(!(p->column.theta_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.column.theta_next[0] >= p->column.theta_lower[0]) & (s->buffers.column.theta_next[0] <= p->column.theta_upper[0]) &
@@ -2524,48 +2585,7 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
       !all_bounded(&s->buffers.extension_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.extension_cylinder.df_pr_next, 1)
   ) {
-    int finite = 1;
-    finite = finite && (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
-    finite = finite && (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
-    finite = finite && (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
-    finite = finite && (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension.theta_next, 13) : all_finite(p->extension.theta, 13));
-    finite = finite && (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
-    finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
-    finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
-    finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
-    finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
-    finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
-    finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
-    finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
-    finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
-    finite = finite && (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension_cylinder.friction_next, 4) : all_finite(p->extension_cylinder.friction, 4));
-    finite = finite && (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension_cylinder.cylinder_next, 3) : all_finite(p->extension_cylinder.cylinder, 3));
-    finite = finite && (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension_cylinder.valve_coefficients_next, 4) : all_finite(p->extension_cylinder.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.df_pr_next);
-    finite = finite && all_finite(s->buffers.references.tcp_position, 3);
-    finite = finite && VDC_ISFINITE(s->buffers.column.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.lift_boom.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.tilt_boom.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.extension.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.u);
-    finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.u);
-    finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.u);
-    finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.u);
-    finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.f_p);
+    int finite = results_finite(s, p);
     reset_state(p, s);
     safe_outputs(out, status | (finite ? HIAB033_TELESCOPE_STATUS_STATE_RANGE : HIAB033_TELESCOPE_STATUS_OUTPUT_NONFINITE));
     return out->status;

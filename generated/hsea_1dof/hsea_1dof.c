@@ -642,6 +642,143 @@ int hsea_1dof_init(const hsea_1dof_params_t *p, hsea_1dof_state_t *s) {
   return 0;
 }
 
+/* The step's outputs, written before the end checks (safe_outputs overwrites them if one
+ * fails); returns the sum of x - x over every value read, 0 when all are finite and NaN
+ * otherwise. A function of its own so that gcc compiles it apart from the step: in a long
+ * chain the written-out copies in one function were half the glue's compile time, and the
+ * step's instruction count is unchanged (docs/performance.md, cold compose). */
+static VDC_REAL write_outputs(const hsea_1dof_state_t *s, const hsea_1dof_params_t *p, hsea_1dof_outputs_t *out) {
+  VDC_REAL probe = 0;
+  (void)s;
+  (void)p;
+  probe += s->buffers.references.f_e_load - s->buffers.references.f_e_load;
+  probe += s->buffers.load.tau_r - s->buffers.load.tau_r;
+  probe += s->buffers.hsea.u - s->buffers.hsea.u;
+  probe += s->buffers.hsea.f_pr - s->buffers.hsea.f_pr;
+  probe += s->buffers.hsea.f_p - s->buffers.hsea.f_p;
+  probe += s->buffers.hsea.f_s - s->buffers.hsea.f_s;
+  probe += s->buffers.hsea.dx_r - s->buffers.hsea.dx_r;
+  out->f_e_load = s->buffers.references.f_e_load;
+  out->tau_r_load = s->buffers.load.tau_r;
+  if (p->load.theta_adapt > HSEA_1DOF_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_load_m = s->buffers.load.theta_next[0];
+    out->theta_hat_load_m_rx = s->buffers.load.theta_next[1];
+    out->theta_hat_load_m_ry = s->buffers.load.theta_next[2];
+    out->theta_hat_load_m_rz = s->buffers.load.theta_next[3];
+    out->theta_hat_load_m_rx2 = s->buffers.load.theta_next[4];
+    out->theta_hat_load_m_ry2 = s->buffers.load.theta_next[5];
+    out->theta_hat_load_m_rz2 = s->buffers.load.theta_next[6];
+    out->theta_hat_load_m_rxry_minus_Ixy = s->buffers.load.theta_next[7];
+    out->theta_hat_load_m_rxrz_minus_Ixz = s->buffers.load.theta_next[8];
+    out->theta_hat_load_m_ryrz_minus_Iyz = s->buffers.load.theta_next[9];
+    out->theta_hat_load_Ixx = s->buffers.load.theta_next[10];
+    out->theta_hat_load_Iyy = s->buffers.load.theta_next[11];
+    out->theta_hat_load_Izz = s->buffers.load.theta_next[12];
+  } else { /* the nominal value in use */
+    out->theta_hat_load_m = p->load.theta[0];
+    probe += out->theta_hat_load_m - out->theta_hat_load_m;
+    out->theta_hat_load_m_rx = p->load.theta[1];
+    probe += out->theta_hat_load_m_rx - out->theta_hat_load_m_rx;
+    out->theta_hat_load_m_ry = p->load.theta[2];
+    probe += out->theta_hat_load_m_ry - out->theta_hat_load_m_ry;
+    out->theta_hat_load_m_rz = p->load.theta[3];
+    probe += out->theta_hat_load_m_rz - out->theta_hat_load_m_rz;
+    out->theta_hat_load_m_rx2 = p->load.theta[4];
+    probe += out->theta_hat_load_m_rx2 - out->theta_hat_load_m_rx2;
+    out->theta_hat_load_m_ry2 = p->load.theta[5];
+    probe += out->theta_hat_load_m_ry2 - out->theta_hat_load_m_ry2;
+    out->theta_hat_load_m_rz2 = p->load.theta[6];
+    probe += out->theta_hat_load_m_rz2 - out->theta_hat_load_m_rz2;
+    out->theta_hat_load_m_rxry_minus_Ixy = p->load.theta[7];
+    probe += out->theta_hat_load_m_rxry_minus_Ixy - out->theta_hat_load_m_rxry_minus_Ixy;
+    out->theta_hat_load_m_rxrz_minus_Ixz = p->load.theta[8];
+    probe += out->theta_hat_load_m_rxrz_minus_Ixz - out->theta_hat_load_m_rxrz_minus_Ixz;
+    out->theta_hat_load_m_ryrz_minus_Iyz = p->load.theta[9];
+    probe += out->theta_hat_load_m_ryrz_minus_Iyz - out->theta_hat_load_m_ryrz_minus_Iyz;
+    out->theta_hat_load_Ixx = p->load.theta[10];
+    probe += out->theta_hat_load_Ixx - out->theta_hat_load_Ixx;
+    out->theta_hat_load_Iyy = p->load.theta[11];
+    probe += out->theta_hat_load_Iyy - out->theta_hat_load_Iyy;
+    out->theta_hat_load_Izz = p->load.theta[12];
+    probe += out->theta_hat_load_Izz - out->theta_hat_load_Izz;
+  }
+  out->u_hsea = s->buffers.hsea.u;
+  out->f_pr_hsea = s->buffers.hsea.f_pr;
+  out->f_p_hsea = s->buffers.hsea.f_p;
+  out->f_s_hsea = s->buffers.hsea.f_s;
+  out->dx_cr_hsea = s->buffers.hsea.dx_r;
+  if (p->hsea.friction_adapt > HSEA_1DOF_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_hsea_coulomb_positive = s->buffers.hsea.friction_next[0];
+    out->theta_hat_hsea_coulomb_negative = s->buffers.hsea.friction_next[1];
+    out->theta_hat_hsea_viscous_positive = s->buffers.hsea.friction_next[2];
+    out->theta_hat_hsea_viscous_negative = s->buffers.hsea.friction_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_hsea_coulomb_positive = p->hsea.friction[0];
+    probe += out->theta_hat_hsea_coulomb_positive - out->theta_hat_hsea_coulomb_positive;
+    out->theta_hat_hsea_coulomb_negative = p->hsea.friction[1];
+    probe += out->theta_hat_hsea_coulomb_negative - out->theta_hat_hsea_coulomb_negative;
+    out->theta_hat_hsea_viscous_positive = p->hsea.friction[2];
+    probe += out->theta_hat_hsea_viscous_positive - out->theta_hat_hsea_viscous_positive;
+    out->theta_hat_hsea_viscous_negative = p->hsea.friction[3];
+    probe += out->theta_hat_hsea_viscous_negative - out->theta_hat_hsea_viscous_negative;
+  }
+  if (p->hsea.cylinder_adapt > HSEA_1DOF_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_hsea_inverse_bulk_modulus = s->buffers.hsea.cylinder_next[0];
+    out->theta_hat_hsea_area_a = s->buffers.hsea.cylinder_next[1];
+    out->theta_hat_hsea_area_b = s->buffers.hsea.cylinder_next[2];
+  } else { /* the nominal value in use */
+    out->theta_hat_hsea_inverse_bulk_modulus = p->hsea.cylinder[0];
+    probe += out->theta_hat_hsea_inverse_bulk_modulus - out->theta_hat_hsea_inverse_bulk_modulus;
+    out->theta_hat_hsea_area_a = p->hsea.cylinder[1];
+    probe += out->theta_hat_hsea_area_a - out->theta_hat_hsea_area_a;
+    out->theta_hat_hsea_area_b = p->hsea.cylinder[2];
+    probe += out->theta_hat_hsea_area_b - out->theta_hat_hsea_area_b;
+  }
+  if (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+    out->theta_hat_hsea_c_p1 = s->buffers.hsea.valve_coefficients_next[0];
+    out->theta_hat_hsea_c_n1 = s->buffers.hsea.valve_coefficients_next[1];
+    out->theta_hat_hsea_c_p2 = s->buffers.hsea.valve_coefficients_next[2];
+    out->theta_hat_hsea_c_n2 = s->buffers.hsea.valve_coefficients_next[3];
+  } else { /* the nominal value in use */
+    out->theta_hat_hsea_c_p1 = p->hsea.valve_coefficients[0];
+    probe += out->theta_hat_hsea_c_p1 - out->theta_hat_hsea_c_p1;
+    out->theta_hat_hsea_c_n1 = p->hsea.valve_coefficients[1];
+    probe += out->theta_hat_hsea_c_n1 - out->theta_hat_hsea_c_n1;
+    out->theta_hat_hsea_c_p2 = p->hsea.valve_coefficients[2];
+    probe += out->theta_hat_hsea_c_p2 - out->theta_hat_hsea_c_p2;
+    out->theta_hat_hsea_c_n2 = p->hsea.valve_coefficients[3];
+    probe += out->theta_hat_hsea_c_n2 - out->theta_hat_hsea_c_n2;
+  }
+  return probe;
+}
+
+/* Whether every estimate and result the step computed is finite: read on the failure path
+ * only, to tell a state out of range from a non-finite result (a function of its own for
+ * the compile time, as write_outputs). */
+static int results_finite(const hsea_1dof_state_t *s, const hsea_1dof_params_t *p) {
+  int finite = 1;
+  (void)s;
+  (void)p;
+  finite = finite && (p->load.theta_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.load.theta_next, 13) : all_finite(p->load.theta, 13));
+  finite = finite && (p->hsea.friction_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.hsea.friction_next, 4) : all_finite(p->hsea.friction, 4));
+  finite = finite && (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.hsea.cylinder_next, 3) : all_finite(p->hsea.cylinder, 3));
+  finite = finite && (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.hsea.valve_coefficients_next, 4) : all_finite(p->hsea.valve_coefficients, 4));
+  finite = finite && VDC_ISFINITE(s->buffers.hsea.f_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.hsea.df_pr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.hsea.f_sr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.hsea.df_sr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.hsea.dx_cr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.hsea.ddx_cr_next);
+  finite = finite && VDC_ISFINITE(s->buffers.references.f_e_load);
+  finite = finite && VDC_ISFINITE(s->buffers.load.tau_r);
+  finite = finite && VDC_ISFINITE(s->buffers.hsea.u);
+  finite = finite && VDC_ISFINITE(s->buffers.hsea.f_pr);
+  finite = finite && VDC_ISFINITE(s->buffers.hsea.f_p);
+  finite = finite && VDC_ISFINITE(s->buffers.hsea.f_s);
+  finite = finite && VDC_ISFINITE(s->buffers.hsea.dx_r);
+  return finite;
+}
+
 uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
                            const hsea_1dof_sensors_t *in, const hsea_1dof_references_t *ref,
                            hsea_1dof_outputs_t *out) {
@@ -769,107 +906,7 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   status |= s->buffers.hsea.flags[2] > HSEA_1DOF_HALF ? HSEA_1DOF_STATUS_DENOMINATOR : 0u;
   status |= s->buffers.hsea.flags[3] > HSEA_1DOF_HALF ? HSEA_1DOF_STATUS_SATURATED : 0u;
   {
-  /* The outputs first (safe_outputs overwrites them if a check fails); x - x is 0 for a
-   * finite x and NaN otherwise, so one sum tells whether every value read is finite. */
-  VDC_REAL probe = 0;
-  probe += s->buffers.references.f_e_load - s->buffers.references.f_e_load;
-  probe += s->buffers.load.tau_r - s->buffers.load.tau_r;
-  probe += s->buffers.hsea.u - s->buffers.hsea.u;
-  probe += s->buffers.hsea.f_pr - s->buffers.hsea.f_pr;
-  probe += s->buffers.hsea.f_p - s->buffers.hsea.f_p;
-  probe += s->buffers.hsea.f_s - s->buffers.hsea.f_s;
-  probe += s->buffers.hsea.dx_r - s->buffers.hsea.dx_r;
-  out->f_e_load = s->buffers.references.f_e_load;
-  out->tau_r_load = s->buffers.load.tau_r;
-  if (p->load.theta_adapt > HSEA_1DOF_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_load_m = s->buffers.load.theta_next[0];
-    out->theta_hat_load_m_rx = s->buffers.load.theta_next[1];
-    out->theta_hat_load_m_ry = s->buffers.load.theta_next[2];
-    out->theta_hat_load_m_rz = s->buffers.load.theta_next[3];
-    out->theta_hat_load_m_rx2 = s->buffers.load.theta_next[4];
-    out->theta_hat_load_m_ry2 = s->buffers.load.theta_next[5];
-    out->theta_hat_load_m_rz2 = s->buffers.load.theta_next[6];
-    out->theta_hat_load_m_rxry_minus_Ixy = s->buffers.load.theta_next[7];
-    out->theta_hat_load_m_rxrz_minus_Ixz = s->buffers.load.theta_next[8];
-    out->theta_hat_load_m_ryrz_minus_Iyz = s->buffers.load.theta_next[9];
-    out->theta_hat_load_Ixx = s->buffers.load.theta_next[10];
-    out->theta_hat_load_Iyy = s->buffers.load.theta_next[11];
-    out->theta_hat_load_Izz = s->buffers.load.theta_next[12];
-  } else { /* the nominal value in use */
-    out->theta_hat_load_m = p->load.theta[0];
-    probe += out->theta_hat_load_m - out->theta_hat_load_m;
-    out->theta_hat_load_m_rx = p->load.theta[1];
-    probe += out->theta_hat_load_m_rx - out->theta_hat_load_m_rx;
-    out->theta_hat_load_m_ry = p->load.theta[2];
-    probe += out->theta_hat_load_m_ry - out->theta_hat_load_m_ry;
-    out->theta_hat_load_m_rz = p->load.theta[3];
-    probe += out->theta_hat_load_m_rz - out->theta_hat_load_m_rz;
-    out->theta_hat_load_m_rx2 = p->load.theta[4];
-    probe += out->theta_hat_load_m_rx2 - out->theta_hat_load_m_rx2;
-    out->theta_hat_load_m_ry2 = p->load.theta[5];
-    probe += out->theta_hat_load_m_ry2 - out->theta_hat_load_m_ry2;
-    out->theta_hat_load_m_rz2 = p->load.theta[6];
-    probe += out->theta_hat_load_m_rz2 - out->theta_hat_load_m_rz2;
-    out->theta_hat_load_m_rxry_minus_Ixy = p->load.theta[7];
-    probe += out->theta_hat_load_m_rxry_minus_Ixy - out->theta_hat_load_m_rxry_minus_Ixy;
-    out->theta_hat_load_m_rxrz_minus_Ixz = p->load.theta[8];
-    probe += out->theta_hat_load_m_rxrz_minus_Ixz - out->theta_hat_load_m_rxrz_minus_Ixz;
-    out->theta_hat_load_m_ryrz_minus_Iyz = p->load.theta[9];
-    probe += out->theta_hat_load_m_ryrz_minus_Iyz - out->theta_hat_load_m_ryrz_minus_Iyz;
-    out->theta_hat_load_Ixx = p->load.theta[10];
-    probe += out->theta_hat_load_Ixx - out->theta_hat_load_Ixx;
-    out->theta_hat_load_Iyy = p->load.theta[11];
-    probe += out->theta_hat_load_Iyy - out->theta_hat_load_Iyy;
-    out->theta_hat_load_Izz = p->load.theta[12];
-    probe += out->theta_hat_load_Izz - out->theta_hat_load_Izz;
-  }
-  out->u_hsea = s->buffers.hsea.u;
-  out->f_pr_hsea = s->buffers.hsea.f_pr;
-  out->f_p_hsea = s->buffers.hsea.f_p;
-  out->f_s_hsea = s->buffers.hsea.f_s;
-  out->dx_cr_hsea = s->buffers.hsea.dx_r;
-  if (p->hsea.friction_adapt > HSEA_1DOF_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_hsea_coulomb_positive = s->buffers.hsea.friction_next[0];
-    out->theta_hat_hsea_coulomb_negative = s->buffers.hsea.friction_next[1];
-    out->theta_hat_hsea_viscous_positive = s->buffers.hsea.friction_next[2];
-    out->theta_hat_hsea_viscous_negative = s->buffers.hsea.friction_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_hsea_coulomb_positive = p->hsea.friction[0];
-    probe += out->theta_hat_hsea_coulomb_positive - out->theta_hat_hsea_coulomb_positive;
-    out->theta_hat_hsea_coulomb_negative = p->hsea.friction[1];
-    probe += out->theta_hat_hsea_coulomb_negative - out->theta_hat_hsea_coulomb_negative;
-    out->theta_hat_hsea_viscous_positive = p->hsea.friction[2];
-    probe += out->theta_hat_hsea_viscous_positive - out->theta_hat_hsea_viscous_positive;
-    out->theta_hat_hsea_viscous_negative = p->hsea.friction[3];
-    probe += out->theta_hat_hsea_viscous_negative - out->theta_hat_hsea_viscous_negative;
-  }
-  if (p->hsea.cylinder_adapt > HSEA_1DOF_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_hsea_inverse_bulk_modulus = s->buffers.hsea.cylinder_next[0];
-    out->theta_hat_hsea_area_a = s->buffers.hsea.cylinder_next[1];
-    out->theta_hat_hsea_area_b = s->buffers.hsea.cylinder_next[2];
-  } else { /* the nominal value in use */
-    out->theta_hat_hsea_inverse_bulk_modulus = p->hsea.cylinder[0];
-    probe += out->theta_hat_hsea_inverse_bulk_modulus - out->theta_hat_hsea_inverse_bulk_modulus;
-    out->theta_hat_hsea_area_a = p->hsea.cylinder[1];
-    probe += out->theta_hat_hsea_area_a - out->theta_hat_hsea_area_a;
-    out->theta_hat_hsea_area_b = p->hsea.cylinder[2];
-    probe += out->theta_hat_hsea_area_b - out->theta_hat_hsea_area_b;
-  }
-  if (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF) { /* adapting: the estimate, checked against its bounds below */
-    out->theta_hat_hsea_c_p1 = s->buffers.hsea.valve_coefficients_next[0];
-    out->theta_hat_hsea_c_n1 = s->buffers.hsea.valve_coefficients_next[1];
-    out->theta_hat_hsea_c_p2 = s->buffers.hsea.valve_coefficients_next[2];
-    out->theta_hat_hsea_c_n2 = s->buffers.hsea.valve_coefficients_next[3];
-  } else { /* the nominal value in use */
-    out->theta_hat_hsea_c_p1 = p->hsea.valve_coefficients[0];
-    probe += out->theta_hat_hsea_c_p1 - out->theta_hat_hsea_c_p1;
-    out->theta_hat_hsea_c_n1 = p->hsea.valve_coefficients[1];
-    probe += out->theta_hat_hsea_c_n1 - out->theta_hat_hsea_c_n1;
-    out->theta_hat_hsea_c_p2 = p->hsea.valve_coefficients[2];
-    probe += out->theta_hat_hsea_c_p2 - out->theta_hat_hsea_c_p2;
-    out->theta_hat_hsea_c_n2 = p->hsea.valve_coefficients[3];
-    probe += out->theta_hat_hsea_c_n2 - out->theta_hat_hsea_c_n2;
-  }
+  VDC_REAL probe = write_outputs(s, p, out);
   if (
       !(probe == 0) ||
       !(!(p->load.theta_adapt > HSEA_1DOF_HALF) || ((s->buffers.load.theta_next[0] >= p->load.theta_lower[0]) & (s->buffers.load.theta_next[0] <= p->load.theta_upper[0]) &
@@ -903,24 +940,7 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
       !all_bounded(&s->buffers.hsea.dx_cr_next, 1) ||
       !all_bounded(&s->buffers.hsea.ddx_cr_next, 1)
   ) {
-    int finite = 1;
-    finite = finite && (p->load.theta_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.load.theta_next, 13) : all_finite(p->load.theta, 13));
-    finite = finite && (p->hsea.friction_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.hsea.friction_next, 4) : all_finite(p->hsea.friction, 4));
-    finite = finite && (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.hsea.cylinder_next, 3) : all_finite(p->hsea.cylinder, 3));
-    finite = finite && (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.hsea.valve_coefficients_next, 4) : all_finite(p->hsea.valve_coefficients, 4));
-    finite = finite && VDC_ISFINITE(s->buffers.hsea.f_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.hsea.df_pr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.hsea.f_sr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.hsea.df_sr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.hsea.dx_cr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.hsea.ddx_cr_next);
-    finite = finite && VDC_ISFINITE(s->buffers.references.f_e_load);
-    finite = finite && VDC_ISFINITE(s->buffers.load.tau_r);
-    finite = finite && VDC_ISFINITE(s->buffers.hsea.u);
-    finite = finite && VDC_ISFINITE(s->buffers.hsea.f_pr);
-    finite = finite && VDC_ISFINITE(s->buffers.hsea.f_p);
-    finite = finite && VDC_ISFINITE(s->buffers.hsea.f_s);
-    finite = finite && VDC_ISFINITE(s->buffers.hsea.dx_r);
+    int finite = results_finite(s, p);
     reset_state(p, s);
     safe_outputs(out, status | (finite ? HSEA_1DOF_STATUS_STATE_RANGE : HSEA_1DOF_STATUS_OUTPUT_NONFINITE));
     return out->status;

@@ -212,6 +212,39 @@ int hsea_1dof_linear_init(const hsea_1dof_linear_params_t *p, hsea_1dof_linear_s
   return 0;
 }
 
+/* The step's outputs, written before the end checks (safe_outputs overwrites them if one
+ * fails); returns the sum of x - x over every value read, 0 when all are finite and NaN
+ * otherwise. A function of its own so that gcc compiles it apart from the step: in a long
+ * chain the written-out copies in one function were half the glue's compile time, and the
+ * step's instruction count is unchanged (docs/performance.md, cold compose). */
+static VDC_REAL write_outputs(const hsea_1dof_linear_state_t *s, const hsea_1dof_linear_params_t *p, hsea_1dof_linear_outputs_t *out) {
+  VDC_REAL probe = 0;
+  (void)s;
+  (void)p;
+  probe += s->buffers.hsea.u - s->buffers.hsea.u;
+  probe += s->buffers.hsea.x_ref - s->buffers.hsea.x_ref;
+  probe += s->buffers.hsea.f_e - s->buffers.hsea.f_e;
+  out->u_hsea = s->buffers.hsea.u;
+  out->x_ref_hsea = s->buffers.hsea.x_ref;
+  out->f_e_load = s->buffers.hsea.f_e;
+  return probe;
+}
+
+/* Whether every estimate and result the step computed is finite: read on the failure path
+ * only, to tell a state out of range from a non-finite result (a function of its own for
+ * the compile time, as write_outputs). */
+static int results_finite(const hsea_1dof_linear_state_t *s, const hsea_1dof_linear_params_t *p) {
+  int finite = 1;
+  (void)s;
+  (void)p;
+  finite = finite && VDC_ISFINITE(s->buffers.hsea.x_e_next);
+  finite = finite && VDC_ISFINITE(s->buffers.hsea.dx_e_next);
+  finite = finite && VDC_ISFINITE(s->buffers.hsea.u);
+  finite = finite && VDC_ISFINITE(s->buffers.hsea.x_ref);
+  finite = finite && VDC_ISFINITE(s->buffers.hsea.f_e);
+  return finite;
+}
+
 uint32_t hsea_1dof_linear_step(hsea_1dof_linear_state_t *s, const hsea_1dof_linear_params_t *p,
                            const hsea_1dof_linear_sensors_t *in, const hsea_1dof_linear_references_t *ref,
                            hsea_1dof_linear_outputs_t *out) {
@@ -264,26 +297,13 @@ uint32_t hsea_1dof_linear_step(hsea_1dof_linear_state_t *s, const hsea_1dof_line
 
   status |= s->buffers.hsea.flags[3] > HSEA_1DOF_LINEAR_HALF ? HSEA_1DOF_LINEAR_STATUS_SATURATED : 0u;
   {
-  /* The outputs first (safe_outputs overwrites them if a check fails); x - x is 0 for a
-   * finite x and NaN otherwise, so one sum tells whether every value read is finite. */
-  VDC_REAL probe = 0;
-  probe += s->buffers.hsea.u - s->buffers.hsea.u;
-  probe += s->buffers.hsea.x_ref - s->buffers.hsea.x_ref;
-  probe += s->buffers.hsea.f_e - s->buffers.hsea.f_e;
-  out->u_hsea = s->buffers.hsea.u;
-  out->x_ref_hsea = s->buffers.hsea.x_ref;
-  out->f_e_load = s->buffers.hsea.f_e;
+  VDC_REAL probe = write_outputs(s, p, out);
   if (
       !(probe == 0) ||
       !all_bounded(&s->buffers.hsea.x_e_next, 1) ||
       !all_bounded(&s->buffers.hsea.dx_e_next, 1)
   ) {
-    int finite = 1;
-    finite = finite && VDC_ISFINITE(s->buffers.hsea.x_e_next);
-    finite = finite && VDC_ISFINITE(s->buffers.hsea.dx_e_next);
-    finite = finite && VDC_ISFINITE(s->buffers.hsea.u);
-    finite = finite && VDC_ISFINITE(s->buffers.hsea.x_ref);
-    finite = finite && VDC_ISFINITE(s->buffers.hsea.f_e);
+    int finite = results_finite(s, p);
     reset_state(p, s);
     safe_outputs(out, status | (finite ? HSEA_1DOF_LINEAR_STATUS_STATE_RANGE : HSEA_1DOF_LINEAR_STATUS_OUTPUT_NONFINITE));
     return out->status;
