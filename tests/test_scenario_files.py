@@ -66,6 +66,32 @@ def test_the_example_scenario_runs_on_a_variant_written_here(my_crane, tmp_path)
     assert summary["metrics"]["rmse_deg.vdc.lift"] < 0.5 * summary["metrics"]["rmse_deg.p_baseline.lift"]
     assert {"max_error_deg.vdc.tilt", "rmse_deg.p_baseline.slew"} <= set(summary["metrics"])
     assert (out / "summary.json").is_file() and (out / "trace.csv").is_file()
+    # the example asks the tilt joint for -0.2 rad, past its upper limit -0.45: it runs, and says so
+    assert "lift_and_slew.yaml:11: references.joint_waypoints.points[1].q.tilt: -0.2 rad is outside the limits " \
+           "[-2, -0.45] rad of joint 'tilt' of variant 'forest_crane_x7'" in result.stderr
+
+
+def test_a_waypoint_outside_the_joint_limits_warns_once_per_value_and_only_then(tmp_path, caplog):
+    from vdc_compose.sim.scenario_run import bind
+    from vdc_compose.variant import load_variant
+
+    variant = load_variant(REPO / "variants" / "hiab033_arm.yaml")
+    inside = tmp_path / "inside.yaml"
+    inside.write_text("name: inside\nduration_s: 2.0\nreferences:\n  joint_waypoints:\n    points:\n"
+                      "      - {t: 0.0, q: {lift: 0.3, tilt: -0.5}}\n      - {t: 1.0, q: {lift: 1.05, tilt: -2.0}}\n"
+                      "controllers: [vdc]\nmetrics: [rmse_deg]\n")
+    with caplog.at_level("WARNING", logger="vdc_compose.input"):
+        bind(load_scenario(inside), variant)  # both limits reached exactly: no warning
+    assert caplog.records == []
+    outside = tmp_path / "outside.yaml"
+    outside.write_text(inside.read_text().replace("lift: 1.05", "lift: 1.2") + "initial_q: {slew: -4.0}\n")
+    with caplog.at_level("WARNING", logger="vdc_compose.input"):
+        bind(load_scenario(outside), variant)
+    messages = [r.getMessage() for r in caplog.records]
+    assert len(messages) == 2, messages
+    assert messages[0].startswith(f"{outside}:7: references.joint_waypoints.points[1].q.lift: 1.2 rad is outside "
+                                  "the limits [-0.5, 1.05] rad of joint 'lift'")  # fmt: skip
+    assert messages[1].startswith(f"{outside}:10: initial_q.slew: -4 rad is outside the limits")
 
 
 BROKEN = {

@@ -4,6 +4,7 @@ evaluate the acceptance expressions. Nothing here names a variant."""
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -42,6 +43,8 @@ from vdc_compose.sim.result import ScenarioResult
 from vdc_compose.sim.sensors import SensorOptions
 from vdc_compose.sim.trajectories import PointToPoint, Ramps, reference_table
 from vdc_compose.variant.format import Variant
+
+log = logging.getLogger("vdc_compose.input")
 
 IMU_AXES = (("v_base", ("vx", "vy", "vz", "wx", "wy", "wz")), ("dv_base", ("vx", "vy", "vz", "wx", "wy", "wz")),
             ("pose_base", ("x", "y", "z", "roll", "pitch", "yaw")))  # fmt: skip
@@ -239,6 +242,7 @@ def bind(scenario: Scenario, variant: Variant) -> Bound:
             isinstance(spec, Vdc) for spec in scenario.runs()):  # fmt: skip
         raise scenario_error(scenario, ("references", "joint_waypoints"), f"variant '{variant.name}' follows TCP "
                              "references (x_d.tcp.*): give tcp_waypoints instead of joint_waypoints")  # fmt: skip
+    _warn_outside_limits(scenario, variant, joint_points)
     _bind_plant_and_controllers(scenario, variant)
     kinematics = _kinematics(scenario, variant)
 
@@ -290,6 +294,29 @@ def bind(scenario: Scenario, variant: Variant) -> Bound:
     terms = _sine_terms(scenario, joints)
     return Bound(joints, q0, Sines(reference, terms) if terms else reference, kinematics, None, terms, joint_moves,
                  _payload(scenario, variant))  # fmt: skip
+
+
+def _warn_outside_limits(scenario: Scenario, variant: Variant, joint_points) -> None:
+    """A joint waypoint or initial angle outside the variant's joint limits runs as written
+    (the controller is asked for it; the plant's actuator may stop the joint short of it, at
+    its cylinder's end), with a warning naming file, line and field: a scenario written for
+    another arm often is off in one joint, and nothing else would tell."""
+    joints = {link.joint.name: link.joint for link in variant.links}
+
+    def check(name: str, value: float, path: tuple) -> None:
+        joint = joints[name]
+        low, high = joint.limits.lower, joint.limits.upper
+        if not low <= value <= high:
+            unit = "rad" if joint.type == "revolute" else "m"
+            log.warning("%s", scenario_error(scenario, path, f"{value:g} {unit} is outside the limits "
+                        f"[{low:g}, {high:g}] {unit} of joint '{name}' of variant '{variant.name}'; it runs "
+                        "as written, and the plant may stop the joint short of it"))  # fmt: skip
+
+    for k, point in enumerate(joint_points):
+        for name, value in point.q.items():
+            check(name, value, ("references", "joint_waypoints", "points", k, "q", name))
+    for name, value in scenario.initial_q.items():
+        check(name, value, ("initial_q", name))
 
 
 def _payload(scenario: Scenario, variant: Variant) -> PayloadPlan | None:
