@@ -125,6 +125,15 @@ BROKEN = {
         "controllers[1]",
         "a controller is 'vdc', 'p_baseline'",
     ),
+    # these three ran into tracebacks (an infinite angle, 131 TiB of trace) before the
+    # scenario's numbers were all required finite and its duration at most an hour
+    "infinite_waypoint": (
+        "duration_s: 8.0\nreferences:\n  joint_waypoints:\n    points:\n      - {t: 0.0, q: {lift: .inf}}\n",
+        "references.joint_waypoints.points[0].q.lift",
+        "must be a finite number",
+    ),
+    "infinite_duration": ("duration_s: .inf\n", "duration_s", "must be a finite number"),
+    "duration_of_a_decade": ("duration_s: 3.0e8\n", "duration_s", "less than or equal to 3600"),
 }
 BASE = """name: broken
 references:
@@ -174,6 +183,17 @@ def test_a_joint_the_variant_lacks_is_exit_2_and_nothing_is_written(my_crane, tm
     assert result.returncode == 2, result.stderr
     assert "wrist_only.yaml:6: references.joint_waypoints.points[1].q.wrist_roll:" in result.stderr
     assert "not a joint of variant 'forest_crane_x7' (its joints: slew, lift, tilt)" in result.stderr
+    assert "Traceback" not in result.stderr and not out.exists()
+
+
+def test_a_run_shorter_than_two_control_periods_is_exit_2_and_nothing_is_written(my_crane, tmp_path):
+    path = tmp_path / "blink.yaml"
+    path.write_text(BASE.replace("      - {t: 4.0, q: {slew: 0.4, lift: 0.6, tilt: -0.2}}\n", "") + "duration_s: 0.0012\n")
+    out = tmp_path / "out"
+    result = _cli("simulate", my_crane, "--scenario", path, "-o", out)
+    assert result.returncode == 2, result.stderr
+    assert "blink.yaml:8: duration_s: 0.0012 s is less than two control periods of variant 'forest_crane_x7' " \
+           "(1000 Hz: 0.002 s)" in result.stderr
     assert "Traceback" not in result.stderr and not out.exists()
 
 

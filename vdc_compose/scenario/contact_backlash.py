@@ -6,12 +6,23 @@ parameters). Joined into the scenario schema by ``scenario/schema.py``.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictFloat, StrictInt
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, StrictFloat, StrictInt
+
+
+def finite(value):
+    """NaN and infinity are refused before any bound is checked (NaN would read as out of
+    bounds, an infinite duration or position would run into a traceback)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ValueError("must be a finite number")
+    return value
+
 
 Name = Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]*$", max_length=40)]
-Real = StrictFloat | StrictInt
+# every number of a scenario file is finite
+Real = Annotated[StrictFloat | StrictInt, BeforeValidator(finite)]
 Positive = Annotated[Real, Field(gt=0)]
 NonNegative = Annotated[Real, Field(ge=0)]
 Window = tuple[NonNegative, NonNegative]

@@ -7,7 +7,6 @@ Units are SI (s, rad or m, Pa); metric names say their unit (``rmse_deg``).
 
 from __future__ import annotations
 
-import math
 from typing import Annotated, Literal
 
 from pydantic import (
@@ -23,6 +22,7 @@ from pydantic import (
 )
 
 from vdc_compose.scenario.contact_backlash import (
+    finite,
     PLANT_VALUES,
     WINDOW_METRIC_KEYS,
     ContactWall,
@@ -36,20 +36,14 @@ from vdc_compose.scenario.contact_backlash import (
 )
 
 Name = Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]*$", max_length=40)]
-Real = StrictFloat | StrictInt
+# every number of a scenario file is finite (contact_backlash.finite)
+Real = Annotated[StrictFloat | StrictInt, BeforeValidator(finite)]
 Positive = Annotated[Real, Field(gt=0)]
 NonNegative = Annotated[Real, Field(ge=0)]
-
-
-def _finite(value):
-    """NaN and infinity are refused before the bounds are checked (NaN would read as out of bounds)."""
-    if isinstance(value, float) and not math.isfinite(value):
-        raise ValueError(f"must be a finite number, not {value}")
-    return value
-
-
-FiniteNonNegative = Annotated[Real, Field(ge=0), BeforeValidator(_finite)]
-Finite = Annotated[Real, BeforeValidator(_finite)]
+FiniteNonNegative = NonNegative
+Finite = Real
+# An hour at a 1 kHz control rate is 3.6 million samples of every traced signal per run.
+MAX_DURATION_S = 3600.0
 
 
 class Model(BaseModel):
@@ -408,7 +402,8 @@ class Scenario(Model):
 
     name: Name = Field(description="the scenario's name: summary.json, golden traces, --scenario NAME")
     description: str = Field("", description="one line for people")
-    duration_s: Positive = Field(description="simulated time per run [s]")
+    duration_s: Annotated[Real, Field(gt=0, le=MAX_DURATION_S)] = Field(
+        description=f"simulated time per run [s], at most {MAX_DURATION_S:g}")
     initial_q: dict[Name, Real] = Field(
         default_factory=dict,
         description="start position per joint [rad or m]; default: the first waypoint, other joints 0 (inside limits)",

@@ -242,6 +242,10 @@ def bind(scenario: Scenario, variant: Variant) -> Bound:
             isinstance(spec, Vdc) for spec in scenario.runs()):  # fmt: skip
         raise scenario_error(scenario, ("references", "joint_waypoints"), f"variant '{variant.name}' follows TCP "
                              "references (x_d.tcp.*): give tcp_waypoints instead of joint_waypoints")  # fmt: skip
+    rate_hz = variant.control.rate_hz
+    if round(scenario.duration_s * rate_hz) < 2:  # closed_loop.run's tick count
+        raise scenario_error(scenario, ("duration_s",), f"{scenario.duration_s:g} s is less than two control "
+                             f"periods of variant '{variant.name}' ({rate_hz:g} Hz: {2 / rate_hz:g} s)")  # fmt: skip
     _warn_outside_limits(scenario, variant, joint_points)
     _bind_plant_and_controllers(scenario, variant)
     kinematics = _kinematics(scenario, variant)
