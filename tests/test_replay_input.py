@@ -133,6 +133,21 @@ def test_failure_keeps_the_existing_output_and_leaves_no_temporary(arm_generated
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in.csv", "out.csv"]
 
 
+@pytest.mark.parametrize("how", ["same path", "another spelling", "a link to it", "its units file"])
+def test_an_output_that_is_the_input_log_is_refused_and_the_log_kept(arm_generated, arm_controller, tmp_path, how):
+    log = tmp_path / "log.csv"
+    if how == "its units file":
+        log = tmp_path / "out.csv.units.json"  # a log unluckily named as the output's units file
+    log.write_text(csv_text(arm_controller))
+    before = log.read_bytes()
+    output = {"same path": log, "another spelling": tmp_path / "." / log.name, "a link to it": tmp_path / "link.csv",
+              "its units file": tmp_path / "out.csv"}[how]  # fmt: skip
+    if how == "a link to it":
+        output.symlink_to(log)
+    refused(run_replay(arm_generated, log, output), "is the input log", "give another -o")
+    assert log.read_bytes() == before
+
+
 _MEASURE = textwrap.dedent(
     """
     import json, resource, subprocess, sys

@@ -9,6 +9,7 @@ from __future__ import annotations
 import errno
 import json
 import logging
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -130,6 +131,22 @@ def _print_input_warnings() -> None:
 def _fail(code: int, message: str) -> None:
     typer.echo(f"error: {message}", err=True)
     raise typer.Exit(code)
+
+
+def _refuse_overwriting(output: Path, source: Path, wrong_suffixes: tuple[str, ...], what: str) -> None:
+    """Exit 2 before any work when ``output`` is the input file itself (through another spelling
+    or a link too) or ends like an input of that command (a variant or module file for a URDF,
+    a URDF for a skeleton): the write would replace a user's file with another format."""
+    try:
+        same = output.exists() and os.path.samefile(output, source)
+    except OSError:
+        same = False
+    if same:
+        _fail(EXIT_BAD_INPUT, f"{output}: is the input {source} (the same file); writing {what} would replace it: "
+              "give another -o")  # fmt: skip
+    if output.suffix.lower() in wrong_suffixes:
+        _fail(EXIT_BAD_INPUT, f"{output}: a {output.suffix} name for {what} (would an input file be replaced?); "
+              "give another -o")  # fmt: skip
 
 
 def _guarded(action: Callable[[], None]) -> None:
@@ -349,6 +366,7 @@ def urdf(
         from vdc_compose.urdf import to_urdf
         from vdc_compose.variant import load_variant
 
+        _refuse_overwriting(output, variant, (".yaml", ".yml"), "the URDF")
         model = load_variant(variant)
         build_sog(model)  # refuse graphs that are not trees before exporting them
         write_file_atomically(output, to_urdf(model).encode())
@@ -378,6 +396,7 @@ def from_urdf(
 
         if not urdf_file.is_file():
             _fail(EXIT_BAD_INPUT, f"{urdf_file}: no such file")
+        _refuse_overwriting(output, urdf_file, (".urdf", ".xml", ".xacro"), "the variant skeleton")
         write_file_atomically(output, skeleton_yaml(read_urdf(urdf_file)).encode())
         typer.echo(f"wrote {output} (add the actuators listed at its top before composing)")
 

@@ -38,11 +38,15 @@ def replay(folder: str | Path, csv_in: str | Path, csv_out: str | Path, real: st
            allow_nonfinite: bool = False) -> dict:  # fmt: skip
     """Step the controller once per row of ``csv_in``; write outputs and status to ``csv_out``.
     ``allow_nonfinite`` accepts cells spelled nan/inf/-inf (to replay sensor faults)."""
-    controller = Controller(folder, real=real)
     path = Path(csv_in)
     if not path.is_file():
         raise ReplayInputError(f"{path}: no such file")
     target = Path(csv_out)
+    for written in (target, units_path(target)):
+        if _same_file(written, path):
+            raise ReplayInputError(f"{written}: is the input log {path} (the same file); the replay would "
+                                   "overwrite it: give another -o")  # fmt: skip
+    controller = Controller(folder, real=real)
     target.parent.mkdir(parents=True, exist_ok=True)
     with path.open("rb") as source:
         rows = csv.reader(_decoded_lines(source, path))
@@ -72,6 +76,14 @@ def replay(folder: str | Path, csv_in: str | Path, csv_out: str | Path, real: st
         json.dump(column_units(controller, plan.out_header), out, indent=2)
         out.write("\n")
     return {"ticks": ticks, "flagged": flagged, "output": str(target), "units": str(units)}
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    """Whether ``a`` and ``b`` name one existing file (through links and relative paths too)."""
+    try:
+        return a.exists() and os.path.samefile(a, b)
+    except OSError:
+        return False
 
 
 def units_path(csv_out: Path) -> Path:
