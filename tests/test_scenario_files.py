@@ -81,17 +81,21 @@ def test_a_waypoint_outside_the_joint_limits_warns_once_per_value_and_only_then(
                       "      - {t: 0.0, q: {lift: 0.3, tilt: -0.5}}\n      - {t: 1.0, q: {lift: 1.05, tilt: -2.0}}\n"
                       "controllers: [vdc]\nmetrics: [rmse_deg]\n")
     with caplog.at_level("WARNING", logger="vdc_compose.input"):
-        bind(load_scenario(inside), variant)  # both limits reached exactly: no warning
+        bind(load_scenario(inside), variant, warn=True)  # both limits reached exactly: no warning
     assert caplog.records == []
     outside = tmp_path / "outside.yaml"
     outside.write_text(inside.read_text().replace("lift: 1.05", "lift: 1.2") + "initial_q: {slew: -4.0}\n")
     with caplog.at_level("WARNING", logger="vdc_compose.input"):
-        bind(load_scenario(outside), variant)
+        bind(load_scenario(outside), variant, warn=True)
     messages = [r.getMessage() for r in caplog.records]
     assert len(messages) == 2, messages
     assert messages[0].startswith(f"{outside}:7: references.joint_waypoints.points[1].q.lift: 1.2 rad is outside "
                                   "the limits [-0.5, 1.05] rad of joint 'lift'")  # fmt: skip
     assert messages[1].startswith(f"{outside}:10: initial_q.slew: -4 rad is outside the limits")
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="vdc_compose.input"):
+        bind(load_scenario(outside), variant)  # each run of a sweep binds again: silent
+    assert caplog.records == []
 
 
 BROKEN = {

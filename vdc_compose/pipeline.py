@@ -150,7 +150,7 @@ def check_testbench_request(request: TestbenchRequest, variant: Variant) -> Test
         valid = f"scenarios for {variant.name}: {', '.join(mine)}" if mine else f"no scenario fits {variant.name}"
         raise TestbenchError(f"--testbench: unknown scenario '{request.scenario}'; {valid}; or give a scenario "
                              "file (FILE.yaml)") from None  # fmt: skip
-    bind(spec, variant)  # every name it uses exists in the variant (file, line and field if not)
+    bind(spec, variant, warn=True)  # every name it uses exists in the variant (file, line and field if not)
     source = spec.__dict__["_source"].root_file
     digest = hashlib.sha256(Path(source).read_bytes()).hexdigest()
     return TestbenchRequest(spec.name, request.ticks, str(source), digest)
@@ -248,7 +248,7 @@ def simulate(variant_path: str | Path, scenario: str | Path, plant: str = "auto"
 
     spec = resolve_scenario(scenario)
     variant = load_variant(variant_path)
-    bind(spec, variant)  # every name the scenario uses exists in the variant, before any work
+    bind(spec, variant, warn=True)  # every name the scenario uses exists in the variant, before any work
     generated = compose_cached(variant_path)
     folders = _companions(spec, variant)
     token = PLANT_KIND.set(plant)

@@ -189,8 +189,11 @@ class PayloadPlan:
         return mass
 
 
-def bind(scenario: Scenario, variant: Variant) -> Bound:
-    """Check that every name the scenario uses exists in the variant; build the references."""
+def bind(scenario: Scenario, variant: Variant, warn: bool = False) -> Bound:
+    """Check that every name the scenario uses exists in the variant; build the references.
+    ``warn``: also log what runs but looks wrong (a waypoint past a joint limit); set by the
+    commands' checks before any work (simulate, compose --testbench, sweep), once, and not by
+    each run (a sweep's workers) or by the search for the scenarios that fit a variant."""
     joints = [link.joint.name for link in variant.links]
     limits = {link.joint.name: link.joint.limits for link in variant.links}
     actuators = [a.name for a in variant.actuators]
@@ -246,7 +249,8 @@ def bind(scenario: Scenario, variant: Variant) -> Bound:
     if round(scenario.duration_s * rate_hz) < 2:  # closed_loop.run's tick count
         raise scenario_error(scenario, ("duration_s",), f"{scenario.duration_s:g} s is less than two control "
                              f"periods of variant '{variant.name}' ({rate_hz:g} Hz: {2 / rate_hz:g} s)")  # fmt: skip
-    _warn_outside_limits(scenario, variant, joint_points)
+    if warn:
+        _warn_outside_limits(scenario, variant, joint_points)
     _bind_plant_and_controllers(scenario, variant)
     kinematics = _kinematics(scenario, variant)
 

@@ -92,7 +92,7 @@ def load_sweep(path: str | Path) -> SweepPlan:
             from vdc_compose.sim.scenario_run import bind
 
             try:
-                bind(scenario, variant)
+                bind(scenario, variant, warn=True)
             except VariantError as error:
                 fail(("scenarios",), f"scenario '{scenario_name}' does not fit variant '{name}': {error}")
     for path, distribution in sweep.perturb.items():
