@@ -66,9 +66,25 @@ def test_the_example_scenario_runs_on_a_variant_written_here(my_crane, tmp_path)
     assert summary["metrics"]["rmse_deg.vdc.lift"] < 0.5 * summary["metrics"]["rmse_deg.p_baseline.lift"]
     assert {"max_error_deg.vdc.tilt", "rmse_deg.p_baseline.slew"} <= set(summary["metrics"])
     assert (out / "summary.json").is_file() and (out / "trace.csv").is_file()
-    # the example asks the tilt joint for -0.2 rad, past its upper limit -0.45: it runs, and says so
+    # the example asks the tilt joint for -0.2 rad, past its upper limit -0.45: it runs, and says so,
+    # and the summary says how long the VDC's status word flagged the tilt cylinder at its end stop
+    assert summary["status_s"]["vdc"]["end_stop"] > 5.0 and "p_baseline" not in summary["status_s"]
     assert "lift_and_slew.yaml:11: references.joint_waypoints.points[1].q.tilt: -0.2 rad is outside the limits " \
            "[-2, -0.45] rad of joint 'tilt' of variant 'forest_crane_x7'" in result.stderr
+
+
+def test_status_seconds_count_each_bit_per_run():
+    from types import SimpleNamespace
+
+    from vdc_compose.pipeline import status_seconds
+
+    bits = {"status_bits": [{"name": "end_stop", "bit": 3}, {"name": "saturated", "bit": 5}]}
+    time = np.arange(10) * 1e-3
+    status = np.zeros(10, dtype=np.int64)
+    status[2:6] |= 1 << 3
+    status[5] |= 1 << 5
+    runs = {"vdc": SimpleNamespace(time=time, status=status), "quiet": SimpleNamespace(time=time, status=0 * status)}
+    assert status_seconds(SimpleNamespace(runs=runs), bits) == {"vdc": {"end_stop": 0.004, "saturated": 0.001}}
 
 
 def test_a_waypoint_outside_the_joint_limits_warns_once_per_value_and_only_then(tmp_path, caplog):

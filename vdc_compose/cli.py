@@ -621,7 +621,8 @@ def simulate(
         result = done.result
         if update_golden:
             user_files(golden / result.scenario, "golden")
-        timing = {"simulated_s": round(done.simulated_s, 3), "wall_s": round(done.wall_s, 3)}
+        timing = {"simulated_s": round(done.simulated_s, 3), "wall_s": round(done.wall_s, 3),
+                  "status_s": done.status_s}  # fmt: skip
         write_folder_atomically(out, report.files(result, **timing), command="simulate")
         if as_json:
             typer.echo(json.dumps(report.summary(result, **timing), indent=2))
@@ -630,6 +631,8 @@ def simulate(
                        f"{done.simulated_s / done.wall_s:.2f}x real time)")  # fmt: skip
             for name, value in sorted(result.metrics.items()):
                 typer.echo(f"  {name:45} {value:.6g}")
+            for run_name, bits in sorted(done.status_s.items()):  # what the controller flagged, and how long
+                typer.echo(f"  flagged  {run_name}: " + ", ".join(f"{bit} {seconds:.3g} s" for bit, seconds in bits.items()))
             for text, holds in result.acceptance.items():
                 typer.echo(f"  {'PASS' if holds else 'FAIL'}  {text}")
         if update_golden:

@@ -10,7 +10,7 @@ import json
 import os
 import shutil
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from vdc_compose.codegen import stack_usage, writer
@@ -22,6 +22,7 @@ from vdc_compose.codegen.testbench import TestbenchError, TestbenchRequest
 from vdc_compose.codegen.writer import write_folder_atomically
 from vdc_compose.derive import Derivation, derive
 from vdc_compose.prove import Certificate, prove
+from vdc_compose.runtime.controller import read_manifest
 from vdc_compose.sog import build_sog
 from vdc_compose.variant import load_variant
 from vdc_compose.variant.format import Variant
@@ -217,6 +218,9 @@ class SimulationResult:
     result: object  # sim.result.ScenarioResult
     simulated_s: float
     wall_s: float
+    # run -> status bit name -> seconds it was set (bits never set are left out): a run that sat
+    # at an end stop or saturated its valves says so beside its metrics
+    status_s: dict = field(default_factory=dict)
 
 
 def resolve_scenario(reference: str | Path):
@@ -259,7 +263,24 @@ def simulate(variant_path: str | Path, scenario: str | Path, plant: str = "auto"
         PLANT_KIND.reset(token)
     wall = time.perf_counter() - start
     simulated = sum(trace.time[-1] + trace.time[1] for trace in result.runs.values())
-    return SimulationResult(result, float(simulated), wall)
+    return SimulationResult(result, float(simulated), wall, status_seconds(result, read_manifest(generated)))
+
+
+def status_seconds(result, manifest: dict) -> dict[str, dict[str, float]]:
+    """Per run, how long each status bit of the controller's word was set [s] (manifest
+    ``status_bits``; one tick counts one control period)."""
+    import numpy as np
+
+    out = {}
+    for name, trace in result.runs.items():
+        status = np.asarray(trace.status, dtype=np.int64)
+        if status.size < 2 or not status.any():
+            continue
+        period = float(trace.time[1] - trace.time[0])
+        seen = {bit["name"]: round(float(np.count_nonzero(status & (1 << bit["bit"]))) * period, 6)
+                for bit in manifest["status_bits"]}  # fmt: skip
+        out[name] = {bit: seconds for bit, seconds in seen.items() if seconds > 0}
+    return out
 
 
 __all__ = ["ComposeResult", "ProofRefuted", "SimulationResult", "TestbenchError", "TestbenchRequest",
