@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from vdc_compose import __version__
+from vdc_compose.runtime.controller import read_manifest
 from vdc_compose.scenario.schema import Scenario
 from vdc_compose.sweep import sampling
 from vdc_compose.sweep.loader import SweepPlan
@@ -147,7 +148,7 @@ def execute_run(task: RunTask) -> tuple[dict, object]:
         generated, row["controller_hash"] = composed_controller(controller_variant, task.variant_file)
         token = PLANT_KIND.set(task.plant)
         try:
-            from vdc_compose.pipeline import _companions  # the linear HSEA baseline, composed once
+            from vdc_compose.pipeline import _companions, status_seconds  # _companions: the linear HSEA baseline
 
             result = run_scenario(scenario, controller_variant, generated, plant_variant=plant_variant,
                                   companions=_companions(scenario, controller_variant))  # fmt: skip
@@ -155,6 +156,9 @@ def execute_run(task: RunTask) -> tuple[dict, object]:
             PLANT_KIND.reset(token)
         row["simulated_s"] = float(sum(t.time[-1] + t.time[1] for t in result.runs.values()))
         row.update({f"metric.{k}": float(v) for k, v in sorted(result.metrics.items())})
+        # how long each status bit of a run's controller was set [s], as simulate's summary.json status_s
+        flagged = status_seconds(result, read_manifest(generated))
+        row.update({f"status_s.{run}.{bit}": seconds for run, bits in flagged.items() for bit, seconds in bits.items()})
         row["acceptance"] = [{"expression": e, "holds": bool(h)} for e, h in result.acceptance.items()]
         row["passed"] = all(result.acceptance.values()) if result.acceptance else None
         if task.traces:
