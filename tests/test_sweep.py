@@ -250,6 +250,16 @@ def test_cli_exit_2_for_bad_sweep_files(tmp_path):
         "glob.yaml": (ISSUE_EXAMPLE.replace("variants/hiab033_arm.yaml", "variants/nothing_*.yaml"), 2, "variants[0]"),
         "key.yaml": (ISSUE_EXAMPLE + "sample: 3\n", 9, "sample"),
         "scenario.yaml": (ISSUE_EXAMPLE.replace("[arm_tracking]", "[no_such_scenario]"), 3, "scenarios[0]"),
+        # 10^7 grid points: refused from the file's figures, before the grid is formed
+        "huge_grid.yaml": (ISSUE_EXAMPLE + "".join(f"  control.rate_hz: {{grid: {list(range(1000, 1010))}}}\n"
+                                                   .replace("control.rate_hz", path)
+                                                   for path in ("control.rate_hz", "sensors.seed",
+                                                                "hydraulics.tank_pressure", "links.column.mass",
+                                                                "links.tilt_boom.mass", "sensors.pressure_noise_std",
+                                                                "links.lift_boom.joint.limits.effort")), 7, "perturb"),
+        "huge_samples.yaml": (ISSUE_EXAMPLE.replace("samples: 4", "samples: 1000000")
+                              .replace("scenarios: [arm_tracking]", "scenarios: [arm_tracking, payload_pickup]"), 7,
+                              "perturb"),
     }
     for name, (text, line, field) in cases.items():
         (tmp_path / name).write_text(text)
@@ -258,6 +268,8 @@ def test_cli_exit_2_for_bad_sweep_files(tmp_path):
         assert done.returncode == 2, done.stderr
         assert done.stderr.startswith(f"error: {name}:{line}: {field}: "), done.stderr
         assert "Traceback" not in done.stderr and not (tmp_path / "out").exists()
+        if name.startswith("huge"):
+            assert "runs (" in done.stderr and "at most 1,000,000 in one sweep" in done.stderr, done.stderr
 
 
 def test_run_scenario_on_a_plant_variant_other_than_the_controllers(tmp_path, arm_generated, arm_variant):

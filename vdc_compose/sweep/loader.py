@@ -7,6 +7,7 @@ from __future__ import annotations
 import glob
 import hashlib
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -14,7 +15,7 @@ from pydantic import ValidationError
 
 from vdc_compose.scenario.schema import Scenario
 from vdc_compose.sweep import sampling
-from vdc_compose.sweep.schema import DISTRIBUTIONS, Normal, Sweep, Uniform
+from vdc_compose.sweep.schema import DISTRIBUTIONS, Grid, Normal, Sweep, Uniform
 from vdc_compose.variant import load_variant
 from vdc_compose.variant.format import Variant
 from vdc_compose.variant.loader import (
@@ -97,7 +98,24 @@ def load_sweep(path: str | Path) -> SweepPlan:
                 fail(("scenarios",), f"scenario '{scenario_name}' does not fit variant '{name}': {error}")
     for path, distribution in sweep.perturb.items():
         _check_path(plan, path, distribution, lambda message, p=path: fail(("perturb", p), message))
+    _check_size(sweep, plan, fail)
     return plan
+
+
+# A million runs of even a 1 s scenario are about six CPU-days; the runs are listed (and the
+# grid's points formed) before the first starts, so the count is checked from the file alone.
+MAX_RUNS = 1_000_000
+
+
+def _check_size(sweep: Sweep, plan: SweepPlan, fail) -> None:
+    grids = [(path, len(d.grid)) for path, d in sweep.perturb.items() if isinstance(d, Grid)]
+    points = math.prod(n for _, n in grids)
+    runs = points * sweep.samples * len(plan.variants) * len(plan.scenarios)
+    if runs > MAX_RUNS:
+        spelled = " x ".join([f"{n} ({path})" for path, n in grids] + [f"{sweep.samples} samples",
+                             f"{len(plan.variants)} variant(s)", f"{len(plan.scenarios)} scenario(s)"])  # fmt: skip
+        fail(("perturb",) if grids else ("samples",), f"{runs:,} runs ({spelled}); at most {MAX_RUNS:,} in one "
+             "sweep: split it into several, or draw samples instead of gridding every axis")  # fmt: skip
 
 
 def _scenario(reference: str, file: Path, at: tuple, fail) -> Scenario:
