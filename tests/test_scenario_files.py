@@ -208,7 +208,8 @@ def test_a_joint_the_variant_lacks_is_exit_2_and_nothing_is_written(my_crane, tm
 
 def test_a_run_shorter_than_two_control_periods_is_exit_2_and_nothing_is_written(my_crane, tmp_path):
     path = tmp_path / "blink.yaml"
-    path.write_text(BASE.replace("      - {t: 4.0, q: {slew: 0.4, lift: 0.6, tilt: -0.2}}\n", "") + "duration_s: 0.0012\n")
+    one_point = BASE.replace("      - {t: 4.0, q: {slew: 0.4, lift: 0.6, tilt: -0.2}}\n", "")
+    path.write_text(one_point + "duration_s: 0.0012\n")
     out = tmp_path / "out"
     result = _cli("simulate", my_crane, "--scenario", path, "-o", out)
     assert result.returncode == 2, result.stderr

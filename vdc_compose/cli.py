@@ -9,7 +9,6 @@ from __future__ import annotations
 import errno
 import json
 import logging
-import os
 import sys
 import time
 from collections.abc import Callable
@@ -137,11 +136,9 @@ def _refuse_overwriting(output: Path, source: Path, wrong_suffixes: tuple[str, .
     """Exit 2 before any work when ``output`` is the input file itself (through another spelling
     or a link too) or ends like an input of that command (a variant or module file for a URDF,
     a URDF for a skeleton): the write would replace a user's file with another format."""
-    try:
-        same = output.exists() and os.path.samefile(output, source)
-    except OSError:
-        same = False
-    if same:
+    from vdc_compose.runtime.replay import same_file
+
+    if same_file(output, source):
         _fail(EXIT_BAD_INPUT, f"{output}: is the input {source} (the same file); writing {what} would replace it: "
               "give another -o")  # fmt: skip
     if output.suffix.lower() in wrong_suffixes:
@@ -632,7 +629,8 @@ def simulate(
             for name, value in sorted(result.metrics.items()):
                 typer.echo(f"  {name:45} {value:.6g}")
             for run_name, bits in sorted(done.status_s.items()):  # what the controller flagged, and how long
-                typer.echo(f"  flagged  {run_name}: " + ", ".join(f"{bit} {seconds:.3g} s" for bit, seconds in bits.items()))
+                flagged = ", ".join(f"{bit} {seconds:.3g} s" for bit, seconds in bits.items())
+                typer.echo(f"  flagged  {run_name}: {flagged}")
             for text, holds in result.acceptance.items():
                 typer.echo(f"  {'PASS' if holds else 'FAIL'}  {text}")
         if update_golden:

@@ -43,7 +43,7 @@ def replay(folder: str | Path, csv_in: str | Path, csv_out: str | Path, real: st
         raise ReplayInputError(f"{path}: no such file")
     target = Path(csv_out)
     for written in (target, units_path(target)):
-        if _same_file(written, path):
+        if same_file(written, path):
             raise ReplayInputError(f"{written}: is the input log {path} (the same file); the replay would "
                                    "overwrite it: give another -o")  # fmt: skip
     controller = Controller(folder, real=real)
@@ -78,7 +78,7 @@ def replay(folder: str | Path, csv_in: str | Path, csv_out: str | Path, real: st
     return {"ticks": ticks, "flagged": flagged, "output": str(target), "units": str(units)}
 
 
-def _same_file(a: Path, b: Path) -> bool:
+def same_file(a: Path, b: Path) -> bool:
     """Whether ``a`` and ``b`` name one existing file (through links and relative paths too)."""
     try:
         return a.exists() and os.path.samefile(a, b)

@@ -11,18 +11,15 @@ from typing import Annotated, Literal
 
 from pydantic import (
     BaseModel,
-    BeforeValidator,
     ConfigDict,
     Discriminator,
     Field,
     StrictBool,
-    StrictFloat,
     StrictInt,
     Tag,
 )
 
-from vdc_compose.scenario.contact_backlash import (
-    finite,
+from vdc_compose.scenario.contact_backlash import (  # Real: every number of a scenario file is finite
     PLANT_VALUES,
     WINDOW_METRIC_KEYS,
     ContactWall,
@@ -31,17 +28,14 @@ from vdc_compose.scenario.contact_backlash import (
     GearBacklash,
     Learned,
     LinearBaseline,
+    Name,
+    NonNegative,
     OnJoints,
+    Positive,
+    Real,
     SteadyStateError,
 )
 
-Name = Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]*$", max_length=40)]
-# every number of a scenario file is finite (contact_backlash.finite)
-Real = Annotated[StrictFloat | StrictInt, BeforeValidator(finite)]
-Positive = Annotated[Real, Field(gt=0)]
-NonNegative = Annotated[Real, Field(ge=0)]
-FiniteNonNegative = NonNegative
-Finite = Real
 # An hour at a 1 kHz control rate is 3.6 million samples of every traced signal per run.
 MAX_DURATION_S = 3600.0
 
@@ -381,9 +375,9 @@ class PayloadEvent(Model):
     """From ``t_s`` on, the payload is a point mass of ``mass_kg`` (0: dropped) at ``offset_m``
     from the TCP; the plant changes between two control periods, the controllers are not told."""
 
-    t_s: FiniteNonNegative = Field(description="time of the change [s]; 0 is a load from the start")
-    mass_kg: FiniteNonNegative = Field(description="payload mass from t_s on [kg]; 0 drops it")
-    offset_m: tuple[Finite, Finite, Finite] = Field(
+    t_s: NonNegative = Field(description="time of the change [s]; 0 is a load from the start")
+    mass_kg: NonNegative = Field(description="payload mass from t_s on [kg]; 0 drops it")
+    offset_m: tuple[Real, Real, Real] = Field(
         (0.0, 0.0, 0.0), description="centre of mass of the payload from the TCP, in the TCP link's frame [m]"
     )
 

@@ -148,6 +148,11 @@ def sensed(plant, state: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return state[:n], state[n : 2 * n], state[2 * n : 2 * n + 4 * m].reshape(m, 4)[:, :2].ravel()
 
 
+def tick_count(duration: float, rate_hz: float) -> int:
+    """Control periods in a run of ``duration`` seconds (the trace's number of samples)."""
+    return int(round(duration * rate_hz))
+
+
 def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: float, q0,
         sensor_options: SensorOptions | None = None, seed: int = 0,
         progress: Callable[[float], None] | None = None,
@@ -165,7 +170,7 @@ def run(plant: ArmPlant, controller: Callable, reference: Callable, duration: fl
     the controller and the hook allow, else tick by tick in Python (``LOOP_KIND``)."""
     sensor_options = sensor_options or SensorOptions()
     period = 1.0 / plant.variant.control.rate_hz
-    steps = int(round(duration / period))
+    steps = tick_count(duration, plant.variant.control.rate_hz)
     state = plant.initial_state(q0)
     n = plant.n
     positions0, _, pressures0 = sensed(plant, state)

@@ -35,7 +35,7 @@ from vdc_compose.scenario.schema import (
 )
 from vdc_compose.sim import metrics as library
 from vdc_compose.sim import window_metrics
-from vdc_compose.sim.closed_loop import ProportionalController, TickSignals, VdcLoopController, run
+from vdc_compose.sim.closed_loop import ProportionalController, TickSignals, VdcLoopController, run, tick_count
 from vdc_compose.sim.kinematics import AXES, TcpKinematics
 from vdc_compose.sim.plant import PayloadMount, PlantOptions
 from vdc_compose.sim.plant_choice import arm_plant
@@ -246,7 +246,7 @@ def bind(scenario: Scenario, variant: Variant, warn: bool = False) -> Bound:
         raise scenario_error(scenario, ("references", "joint_waypoints"), f"variant '{variant.name}' follows TCP "
                              "references (x_d.tcp.*): give tcp_waypoints instead of joint_waypoints")  # fmt: skip
     rate_hz = variant.control.rate_hz
-    if round(scenario.duration_s * rate_hz) < 2:  # closed_loop.run's tick count
+    if tick_count(scenario.duration_s, rate_hz) < 2:
         raise scenario_error(scenario, ("duration_s",), f"{scenario.duration_s:g} s is less than two control "
                              f"periods of variant '{variant.name}' ({rate_hz:g} Hz: {2 / rate_hz:g} s)")  # fmt: skip
     if warn:
