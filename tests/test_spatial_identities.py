@@ -12,7 +12,9 @@ from vdc_compose.symbolic.rigid_body import (
     dynamics_rhs,
     inertial_parameters,
     mass_matrix,
+    newton_euler,
     regressor,
+    regressor_transpose,
 )
 from vdc_compose.symbolic.spatial import rot_rpy, skew, u_matrix
 
@@ -123,3 +125,54 @@ def test_dynamics_rhs_is_newton_euler_of_a_point_mass():
     acc = dv + np.cross(w, v) + np.cross(dw, com) + np.cross(w, np.cross(w, com))
     np.testing.assert_allclose(out[:3].ravel(), mass * (acc + g), rtol=1e-9)
     np.testing.assert_allclose(out[3:].ravel(), np.cross(com, mass * (acc + g)), rtol=1e-6, atol=1e-8)
+
+
+def _rigid_body_inputs():
+    vr, dvr, omega, g = (ca.SX.sym(n, k) for n, k in (("vr", 6), ("dvr", 6), ("w", 3), ("g", 3)))
+    values = [RNG.normal(size=6), RNG.normal(size=6), RNG.normal(size=3), RNG.normal(size=3) * 9.81]
+    return (vr, dvr, omega, g), values
+
+
+@pytest.mark.parametrize("trial", range(30))
+def test_newton_euler_form_equals_the_matrix_form(trial):
+    """The kernels' cross-product evaluation == M dV/dt + C(w) V + G (the prover's reference),
+    with V_r and w independent (the required and the measured angular velocity differ)."""
+    syms, values = _rigid_body_inputs()
+    theta = ca.SX.sym("theta", 13)
+    theta_value = inertial_parameters(*random_body()) * RNG.uniform(0.5, 2, 13)  # off the physical set too
+    fn = ca.Function("f", [*syms, theta], [newton_euler(theta, *syms), dynamics_rhs(theta, *syms)])
+    cheap, reference = (np.array(x).ravel() for x in fn(*values, theta_value))
+    np.testing.assert_allclose(cheap, reference, rtol=1e-12, atol=1e-10 * np.abs(reference).max())
+
+
+@pytest.mark.parametrize("trial", range(20))
+def test_regressor_transpose_equals_the_regressor_product(trial):
+    """Y^T e through the Newton-Euler form's gradient == the Jacobian-derived 6x13 Y, transposed."""
+    syms, values = _rigid_body_inputs()
+    error = ca.SX.sym("e", 6)
+    fn = ca.Function("s", [*syms, error], [regressor_transpose(*syms, error), regressor(*syms).T @ error])
+    cheap, reference = (np.array(x).ravel() for x in fn(*values, RNG.normal(size=6)))
+    np.testing.assert_allclose(cheap, reference, rtol=1e-12, atol=1e-12 * np.abs(reference).max())
+
+
+def test_newton_euler_form_costs_fewer_operations_than_the_regressor_product():
+    syms, _ = _rigid_body_inputs()
+    theta, error = ca.SX.sym("theta", 13), ca.SX.sym("e", 6)
+
+    def operations(expr, *inputs):
+        fn = ca.Function("f", list(inputs), [expr])
+        return fn.n_instructions() - fn.nnz_in() - fn.nnz_out()
+
+    assert operations(newton_euler(theta, *syms), *syms, theta) < 0.6 * operations(regressor(*syms) @ theta, *syms, theta)
+    assert operations(regressor_transpose(*syms, error), *syms, error) < 0.6 * operations(regressor(*syms).T @ error, *syms, error)
+
+
+def test_regressor_transpose_refuses_nonlinear_model(monkeypatch):
+    """Its linearity check is live: a Newton-Euler form quadratic in theta is refused."""
+    import vdc_compose.symbolic.rigid_body as rb
+
+    original = rb.newton_euler
+    monkeypatch.setattr(rb, "newton_euler", lambda theta, *args: original(theta, *args) + theta[0] ** 2)
+    v = ca.SX.sym("v", 6)
+    with pytest.raises(AssertionError, match="not linear"):
+        rb.regressor_transpose(v, v, v[3:], v[:3], v)

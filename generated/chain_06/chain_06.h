@@ -930,7 +930,7 @@ typedef struct {
   const VDC_REAL *arg[853]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[262];
   int iw[1];
-  VDC_REAL w[58];
+  VDC_REAL w[50];
 } chain_06_state_t;
 
 /* Default parameters, from the variant file (constant data). */

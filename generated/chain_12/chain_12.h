@@ -1752,7 +1752,7 @@ typedef struct {
   const VDC_REAL *arg[1705]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[520];
   int iw[1];
-  VDC_REAL w[58];
+  VDC_REAL w[50];
 } chain_12_state_t;
 
 /* Default parameters, from the variant file (constant data). */

@@ -3396,7 +3396,7 @@ typedef struct {
   const VDC_REAL *arg[3409]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[1036];
   int iw[1];
-  VDC_REAL w[58];
+  VDC_REAL w[50];
 } chain_24_state_t;
 
 /* Default parameters, from the variant file (constant data). */

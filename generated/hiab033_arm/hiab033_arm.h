@@ -515,7 +515,7 @@ typedef struct {
   const VDC_REAL *arg[417]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[133];
   int iw[1];
-  VDC_REAL w[58];
+  VDC_REAL w[50];
 } hiab033_arm_state_t;
 
 /* Default parameters, from the variant file (constant data). */

@@ -574,7 +574,7 @@ typedef struct {
   const VDC_REAL *arg[445]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[148];
   int iw[1];
-  VDC_REAL w[58];
+  VDC_REAL w[50];
 } hiab033_backlash_state_t;
 
 /* Default parameters, from the variant file (constant data). */

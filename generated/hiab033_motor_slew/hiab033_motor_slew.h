@@ -514,7 +514,7 @@ typedef struct {
   const VDC_REAL *arg[415]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[133];
   int iw[1];
-  VDC_REAL w[58];
+  VDC_REAL w[50];
 } hiab033_motor_slew_state_t;
 
 /* Default parameters, from the variant file (constant data). */

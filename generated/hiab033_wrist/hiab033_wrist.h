@@ -991,7 +991,7 @@ typedef struct {
   const VDC_REAL *arg[841]; /* every kernel call's argument pointers (bind_tables) */
   VDC_REAL *res[281];
   int iw[1];
-  VDC_REAL w[58];
+  VDC_REAL w[50];
 } hiab033_wrist_state_t;
 
 /* Default parameters, from the variant file (constant data). */

@@ -39,7 +39,8 @@ from vdc_compose.symbolic.rigid_body import (
     INERTIAL_PARAMETER_NAMES,
     N_INERTIAL,
     inertial_parameters,
-    regressor,
+    newton_euler,
+    regressor_transpose,
 )
 from vdc_compose.symbolic.spatial import (
     force_to_parent,
@@ -187,8 +188,9 @@ def _forward_kernel(link: Link, parent: str, prefix: str) -> Kernel:
     motion_rate = ca.substitute(ca.jtimes(to_body(rj), q, dq), rj, required_j)
     d_required = motion_rate + to_body(velocity_to_child(placement, pos0, dvr_p)) + z * ddq_r
     g_up = motion_rotation.T @ (placement.T @ g_p)
-    y = regressor(required, d_required, velocity[3:6], g_up)
-    f_star_r = y @ theta + gain * (required - velocity)  # P-I eq. 4 / P-II eq. 27
+    # Y theta (P-I eq. 4) evaluated in the Newton-Euler form, never forming Y
+    model_force = newton_euler(theta, required, d_required, velocity[3:6], g_up)
+    f_star_r = model_force + gain * (required - velocity)  # P-I eq. 4 / P-II eq. 27
 
     inputs = [
         ("V_parent", v_p, Ref("buffer", parent, "V", 6)),
@@ -243,8 +245,7 @@ def _adapt_kernel(link: Link, prefix: str) -> Kernel:
     theta = ca.SX.sym("theta", N_INERTIAL)
     rate_dt = ca.SX.sym("theta_rate_dt", N_INERTIAL)
     lower, upper = ca.SX.sym("theta_lower", N_INERTIAL), ca.SX.sym("theta_upper", N_INERTIAL)
-    y = regressor(required, d_required, velocity[3:6], g_up)
-    s = y.T @ (required - velocity)
+    s = regressor_transpose(required, d_required, velocity[3:6], g_up, required - velocity)
     inputs = [
         ("V", velocity, ref_buffer(name, "V", 6)),
         ("V_r", required, ref_buffer(name, "V_r", 6)),

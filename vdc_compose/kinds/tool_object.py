@@ -33,7 +33,7 @@ from vdc_compose.kinds.model import (
 )
 from vdc_compose.kinds.protocol import Kind
 from vdc_compose.kinds.rigid_link import _adapt_kernel, _kernel
-from vdc_compose.symbolic.rigid_body import INERTIAL_PARAMETER_NAMES, N_INERTIAL, inertial_parameters, regressor
+from vdc_compose.symbolic.rigid_body import INERTIAL_PARAMETER_NAMES, N_INERTIAL, inertial_parameters, newton_euler
 from vdc_compose.symbolic.spatial import force_to_parent, rot_rpy, velocity_to_child
 from vdc_compose.variant.plausible import CM, GRAMS, MM, PlausibleRange
 from vdc_compose.variant.schema import Inertial, LinkControl, Model, Name, NonNegative, Origin, Vec3
@@ -121,8 +121,8 @@ def _forward_kernel(tool: Tool, prefix: str) -> Kernel:
     required = velocity_to_child(placement, pos0, vr_p)  # P-I eq. 35
     d_required = velocity_to_child(placement, pos0, dvr_p)  # a fixed placement commutes with d/dt
     g_up = placement.T @ g_p
-    y = regressor(required, d_required, velocity[3:6], g_up)
-    f_star_r = y @ theta + gain * (required - velocity)  # P-I eq. 37
+    model_force = newton_euler(theta, required, d_required, velocity[3:6], g_up)  # Y theta
+    f_star_r = model_force + gain * (required - velocity)  # P-I eq. 37
     inputs = [
         ("V_parent", v_p, Ref("buffer", parent, "V", 6)),
         ("V_r_parent", vr_p, Ref("buffer", parent, "V_r", 6)),

@@ -96,6 +96,45 @@ def dynamics_rhs(theta: ca.SX, velocity: ca.SX, acceleration: ca.SX, omega: ca.S
     )
 
 
+def newton_euler(theta: ca.SX, velocity: ca.SX, acceleration: ca.SX, omega: ca.SX,
+                 gravity_up: ca.SX) -> ca.SX:
+    """``M dV/dt + C(w) V + G`` as ``dynamics_rhs``, evaluated with cross products.
+
+    What the kernels compute (the matrix form above stays the prover's reference, so the
+    identity ``F*_r = Y theta + K (V_r - V)`` compares two independent evaluations). With
+    ``V = [v; w_r]``, ``dV/dt = [dv; dw]``, the measured angular velocity ``w``, the first
+    moment ``c = m r`` and the inertia about the origin ``I_A`` (P-I eqs. 2-3, VDC_NOTES
+    section 2), the rows of ``M dV/dt + C(w) V + G`` are
+
+        f = m a - c x dw - w x (c x w_r),           a = dv + w x v + g_up
+        n = c x a + I_A (dw + w x w_r) + w x (I_A w_r)
+
+    126 operations against 228 for the regressor product ``Y theta``.
+    """
+    body = SpatialInertia.from_theta(theta)
+    mass, moment, inertia = body.mass, body.first_moment, body.inertia_origin
+    v, w_r = velocity[0:3], velocity[3:6]
+    dv, dw = acceleration[0:3], acceleration[3:6]
+    a = dv + ca.cross(omega, v) + gravity_up
+    force = mass * a - ca.cross(moment, dw) - ca.cross(omega, ca.cross(moment, w_r))
+    torque = ca.cross(moment, a) + inertia @ (dw + ca.cross(omega, w_r)) + ca.cross(omega, inertia @ w_r)
+    return ca.vertcat(force, torque)
+
+
+def regressor_transpose(velocity: ca.SX, acceleration: ca.SX, omega: ca.SX, gravity_up: ca.SX,
+                        error: ca.SX) -> ca.SX:
+    """``Y_A^T e`` without forming ``Y_A`` (the adaptation's ``s``, P-II eq. 30).
+
+    The gradient of ``e^T (Y theta)`` with respect to theta, taken through ``newton_euler``
+    (reverse mode): 109 operations against 208 for the 6x13 product.
+    """
+    theta = ca.SX.sym("theta", N_INERTIAL)
+    s = ca.gradient(ca.dot(error, newton_euler(theta, velocity, acceleration, omega, gravity_up)), theta)
+    if ca.depends_on(s, theta):  # a modelling slip would make the right-hand side nonlinear
+        raise AssertionError("rigid-body right-hand side is not linear in theta")
+    return s
+
+
 def regressor(velocity: ca.SX, acceleration: ca.SX, omega: ca.SX, gravity_up: ca.SX) -> ca.SX:
     """The 6x13 Y_A with ``Y_A theta = M dV_r/dt + C(w) V_r + G`` (P-I eq. 4).
 
