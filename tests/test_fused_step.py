@@ -227,3 +227,48 @@ def test_every_shipped_variant_composes_fused_and_matches_its_plan(variant_path,
         for model in derivation.subsystems:
             for copy in model.outputs:
                 assert _close(out[copy.signal.name], buffers[(copy.ref.owner, copy.ref.field)][copy.index])
+
+
+def _step_body(c_file) -> str:
+    text = c_file.read_text()
+    start = text.index("uint32_t hiab033_arm_step(")
+    return text[start:text.index("\n}\n", start)]
+
+
+def test_each_switch_is_read_once_per_tick_in_both_emissions(fused_arm):
+    """The step compares each adaptation switch with 1/2 once, in its switch block; every
+    later use (kernel conditions, pointer choices, end checks, commits, outputs) reads
+    ``glue.adapting`` (codegen/layout.read_switches_once)."""
+    derivation = derive_variant(FLAGSHIP)
+    for folder in (REPO / "generated" / "hiab033_arm", fused_arm):
+        step = _step_body(folder / "hiab033_arm.c")
+        outputs = (folder / "hiab033_arm.c").read_text().split("static VDC_REAL write_outputs(")[1].split("\n}\n")[0]
+        for owner, name in _switches(derivation):
+            assert step.count(f"p->{owner}.{name} > HIAB033_ARM_HALF") == 1, (folder.name, owner, name)
+            assert f"p->{owner}.{name} >" not in outputs
+        assert "s->glue.adapting[" in outputs
+
+
+def test_switches_flipped_live_step_alike_in_both_emissions(fused_arm):
+    """Groups switched on and off while running (a different one every third tick): the
+    modular and the fused step agree on every output and status word, tick by tick."""
+    from vdc_compose import Controller
+
+    derivation = derive_variant(FLAGSHIP)
+    switches = sorted(_switches(derivation))
+    pair = [Controller(REPO / "generated" / "hiab033_arm"), Controller(fused_arm)]
+    for controller in pair:
+        assert controller.reset() == 0
+    rng = np.random.default_rng(12)
+    on = set()
+    for tick in range(40):
+        if tick % 3 == 0:
+            group = switches[(tick // 3) % len(switches)]
+            on ^= {group}
+            for controller in pair:
+                controller.set_param(f"{group[0]}.{group[1]}", 1.0 if group in on else 0.0)
+        sensors, references = random_inputs(pair[0], derivation.sog.variant, rng)
+        a, b = (c.step(sensors, references) for c in pair)
+        assert a["status"] == b["status"], tick
+        for name, value in a.items():
+            assert _close(b[name], value, TOLERANCE if tick == 0 else 1e-9), (tick, name, value, b[name])

@@ -5,6 +5,7 @@ the C step with every group adapting equals the plan run with the generic kernel
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -66,7 +67,10 @@ def test_manifest_and_glue_name_the_fused_kernels(arm_generated):
         "hiab033_arm_lift_boom_forward", "hiab033_arm_lift_boom_adapt"]  # fmt: skip
     glue = (arm_generated / "hiab033_arm.c").read_text()
     step = glue[glue.index("uint32_t hiab033_arm_step(") :]
-    switch = "p->lift_boom.theta_adapt > HIAB033_ARM_HALF"
+    # the switch is compared once, in its block; the kernel choice reads the slot it sets
+    slot = re.search(r"if \(p->lift_boom\.theta_adapt > HIAB033_ARM_HALF\) \{\n    if \(!(s->glue\.adapting\[\d+\])\)",
+                     step).group(1)  # fmt: skip
+    switch = slot
     assert f"if ({switch}) {{\n  hiab033_arm_lift_boom_forward_adapting(" in step
     assert f"if (!({switch})) {{\n  hiab033_arm_column_forward(" in step  # lift_boom runs column's code
     assert "hiab033_arm_lift_boom_adapt(" not in step

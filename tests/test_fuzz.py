@@ -140,8 +140,12 @@ def test_fuzzer_finds_an_estimate_past_its_bound(tmp_path):
     # The step's own commit check (an estimate outside its bounds restarts the state) would
     # catch the fault before the outputs: drop it too, so that the harness must.
     step = folder / "hiab033_arm.c"
-    # (the check is "!(!(adapting) || (every element within its bounds))": adapting made false)
-    text, count = re.subn(r"!\(p->\w+\.friction_adapt > HIAB033_ARM_HALF\) \|\|", "1 ||", step.read_text())
+    # (the check is "!(!(adapting) || (every element within its bounds))", adapting read from
+    # the slot the switch block sets: adapting made false)
+    source = step.read_text()
+    slots = re.findall(r"if \(p->\w+\.friction_adapt > HIAB033_ARM_HALF\) \{\n    if \(!s->glue\.adapting\[(\d+)\]\)",
+                       source)  # fmt: skip
+    text, count = re.subn(r"!\(s->glue\.adapting\[(?:" + "|".join(slots) + r")\]\) \|\|", "1 ||", source)
     assert count == 3, "the commit check of the friction estimates changed shape"
     step.write_text(text)
     _expect_finding(folder, tmp_path, ".coulomb_positive")

@@ -2492,7 +2492,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
   probe += s->buffers.cylinder_06.f_pr - s->buffers.cylinder_06.f_pr;
   probe += s->buffers.cylinder_06.f_p - s->buffers.cylinder_06.f_p;
   out->tau_r_joint_01 = s->buffers.link_01.tau_r;
-  if (p->link_01.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[0]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_01_m = s->buffers.link_01.theta_next[0];
     out->theta_hat_link_01_m_rx = s->buffers.link_01.theta_next[1];
     out->theta_hat_link_01_m_ry = s->buffers.link_01.theta_next[2];
@@ -2535,7 +2535,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
     probe += out->theta_hat_link_01_Izz - out->theta_hat_link_01_Izz;
   }
   out->tau_r_joint_02 = s->buffers.link_02.tau_r;
-  if (p->link_02.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[1]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_02_m = s->buffers.link_02.theta_next[0];
     out->theta_hat_link_02_m_rx = s->buffers.link_02.theta_next[1];
     out->theta_hat_link_02_m_ry = s->buffers.link_02.theta_next[2];
@@ -2578,7 +2578,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
     probe += out->theta_hat_link_02_Izz - out->theta_hat_link_02_Izz;
   }
   out->tau_r_joint_03 = s->buffers.link_03.tau_r;
-  if (p->link_03.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[2]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_03_m = s->buffers.link_03.theta_next[0];
     out->theta_hat_link_03_m_rx = s->buffers.link_03.theta_next[1];
     out->theta_hat_link_03_m_ry = s->buffers.link_03.theta_next[2];
@@ -2621,7 +2621,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
     probe += out->theta_hat_link_03_Izz - out->theta_hat_link_03_Izz;
   }
   out->tau_r_joint_04 = s->buffers.link_04.tau_r;
-  if (p->link_04.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[3]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_04_m = s->buffers.link_04.theta_next[0];
     out->theta_hat_link_04_m_rx = s->buffers.link_04.theta_next[1];
     out->theta_hat_link_04_m_ry = s->buffers.link_04.theta_next[2];
@@ -2664,7 +2664,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
     probe += out->theta_hat_link_04_Izz - out->theta_hat_link_04_Izz;
   }
   out->tau_r_joint_05 = s->buffers.link_05.tau_r;
-  if (p->link_05.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[4]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_05_m = s->buffers.link_05.theta_next[0];
     out->theta_hat_link_05_m_rx = s->buffers.link_05.theta_next[1];
     out->theta_hat_link_05_m_ry = s->buffers.link_05.theta_next[2];
@@ -2707,7 +2707,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
     probe += out->theta_hat_link_05_Izz - out->theta_hat_link_05_Izz;
   }
   out->tau_r_joint_06 = s->buffers.link_06.tau_r;
-  if (p->link_06.theta_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[5]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_06_m = s->buffers.link_06.theta_next[0];
     out->theta_hat_link_06_m_rx = s->buffers.link_06.theta_next[1];
     out->theta_hat_link_06_m_ry = s->buffers.link_06.theta_next[2];
@@ -2752,7 +2752,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
   out->u_cylinder_01 = s->buffers.cylinder_01.u;
   out->f_pr_cylinder_01 = s->buffers.cylinder_01.f_pr;
   out->f_p_cylinder_01 = s->buffers.cylinder_01.f_p;
-  if (p->cylinder_01.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[6]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_01_coulomb_positive = s->buffers.cylinder_01.friction_next[0];
     out->theta_hat_cylinder_01_coulomb_negative = s->buffers.cylinder_01.friction_next[1];
     out->theta_hat_cylinder_01_viscous_positive = s->buffers.cylinder_01.friction_next[2];
@@ -2767,7 +2767,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
     out->theta_hat_cylinder_01_viscous_negative = p->cylinder_01.friction[3];
     probe += out->theta_hat_cylinder_01_viscous_negative - out->theta_hat_cylinder_01_viscous_negative;
   }
-  if (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[7]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_01_inverse_bulk_modulus = s->buffers.cylinder_01.cylinder_next[0];
     out->theta_hat_cylinder_01_area_a = s->buffers.cylinder_01.cylinder_next[1];
     out->theta_hat_cylinder_01_area_b = s->buffers.cylinder_01.cylinder_next[2];
@@ -2779,7 +2779,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
     out->theta_hat_cylinder_01_area_b = p->cylinder_01.cylinder[2];
     probe += out->theta_hat_cylinder_01_area_b - out->theta_hat_cylinder_01_area_b;
   }
-  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[8]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_01_c_p1 = s->buffers.cylinder_01.valve_coefficients_next[0];
     out->theta_hat_cylinder_01_c_n1 = s->buffers.cylinder_01.valve_coefficients_next[1];
     out->theta_hat_cylinder_01_c_p2 = s->buffers.cylinder_01.valve_coefficients_next[2];
@@ -2797,7 +2797,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
   out->u_cylinder_02 = s->buffers.cylinder_02.u;
   out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
   out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
-  if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[9]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_02_coulomb_positive = s->buffers.cylinder_02.friction_next[0];
     out->theta_hat_cylinder_02_coulomb_negative = s->buffers.cylinder_02.friction_next[1];
     out->theta_hat_cylinder_02_viscous_positive = s->buffers.cylinder_02.friction_next[2];
@@ -2812,7 +2812,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
     out->theta_hat_cylinder_02_viscous_negative = p->cylinder_02.friction[3];
     probe += out->theta_hat_cylinder_02_viscous_negative - out->theta_hat_cylinder_02_viscous_negative;
   }
-  if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[10]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_02_inverse_bulk_modulus = s->buffers.cylinder_02.cylinder_next[0];
     out->theta_hat_cylinder_02_area_a = s->buffers.cylinder_02.cylinder_next[1];
     out->theta_hat_cylinder_02_area_b = s->buffers.cylinder_02.cylinder_next[2];
@@ -2824,7 +2824,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
     out->theta_hat_cylinder_02_area_b = p->cylinder_02.cylinder[2];
     probe += out->theta_hat_cylinder_02_area_b - out->theta_hat_cylinder_02_area_b;
   }
-  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[11]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_02_c_p1 = s->buffers.cylinder_02.valve_coefficients_next[0];
     out->theta_hat_cylinder_02_c_n1 = s->buffers.cylinder_02.valve_coefficients_next[1];
     out->theta_hat_cylinder_02_c_p2 = s->buffers.cylinder_02.valve_coefficients_next[2];
@@ -2842,7 +2842,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
   out->u_cylinder_03 = s->buffers.cylinder_03.u;
   out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
   out->f_p_cylinder_03 = s->buffers.cylinder_03.f_p;
-  if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[12]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_03_coulomb_positive = s->buffers.cylinder_03.friction_next[0];
     out->theta_hat_cylinder_03_coulomb_negative = s->buffers.cylinder_03.friction_next[1];
     out->theta_hat_cylinder_03_viscous_positive = s->buffers.cylinder_03.friction_next[2];
@@ -2857,7 +2857,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
     out->theta_hat_cylinder_03_viscous_negative = p->cylinder_03.friction[3];
     probe += out->theta_hat_cylinder_03_viscous_negative - out->theta_hat_cylinder_03_viscous_negative;
   }
-  if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[13]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_03_inverse_bulk_modulus = s->buffers.cylinder_03.cylinder_next[0];
     out->theta_hat_cylinder_03_area_a = s->buffers.cylinder_03.cylinder_next[1];
     out->theta_hat_cylinder_03_area_b = s->buffers.cylinder_03.cylinder_next[2];
@@ -2869,7 +2869,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
     out->theta_hat_cylinder_03_area_b = p->cylinder_03.cylinder[2];
     probe += out->theta_hat_cylinder_03_area_b - out->theta_hat_cylinder_03_area_b;
   }
-  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[14]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_03_c_p1 = s->buffers.cylinder_03.valve_coefficients_next[0];
     out->theta_hat_cylinder_03_c_n1 = s->buffers.cylinder_03.valve_coefficients_next[1];
     out->theta_hat_cylinder_03_c_p2 = s->buffers.cylinder_03.valve_coefficients_next[2];
@@ -2887,7 +2887,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
   out->u_cylinder_04 = s->buffers.cylinder_04.u;
   out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
   out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
-  if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[15]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_04_coulomb_positive = s->buffers.cylinder_04.friction_next[0];
     out->theta_hat_cylinder_04_coulomb_negative = s->buffers.cylinder_04.friction_next[1];
     out->theta_hat_cylinder_04_viscous_positive = s->buffers.cylinder_04.friction_next[2];
@@ -2902,7 +2902,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
     out->theta_hat_cylinder_04_viscous_negative = p->cylinder_04.friction[3];
     probe += out->theta_hat_cylinder_04_viscous_negative - out->theta_hat_cylinder_04_viscous_negative;
   }
-  if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[16]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_04_inverse_bulk_modulus = s->buffers.cylinder_04.cylinder_next[0];
     out->theta_hat_cylinder_04_area_a = s->buffers.cylinder_04.cylinder_next[1];
     out->theta_hat_cylinder_04_area_b = s->buffers.cylinder_04.cylinder_next[2];
@@ -2914,7 +2914,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
     out->theta_hat_cylinder_04_area_b = p->cylinder_04.cylinder[2];
     probe += out->theta_hat_cylinder_04_area_b - out->theta_hat_cylinder_04_area_b;
   }
-  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[17]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_04_c_p1 = s->buffers.cylinder_04.valve_coefficients_next[0];
     out->theta_hat_cylinder_04_c_n1 = s->buffers.cylinder_04.valve_coefficients_next[1];
     out->theta_hat_cylinder_04_c_p2 = s->buffers.cylinder_04.valve_coefficients_next[2];
@@ -2932,7 +2932,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
   out->u_cylinder_05 = s->buffers.cylinder_05.u;
   out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
   out->f_p_cylinder_05 = s->buffers.cylinder_05.f_p;
-  if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[18]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_05_coulomb_positive = s->buffers.cylinder_05.friction_next[0];
     out->theta_hat_cylinder_05_coulomb_negative = s->buffers.cylinder_05.friction_next[1];
     out->theta_hat_cylinder_05_viscous_positive = s->buffers.cylinder_05.friction_next[2];
@@ -2947,7 +2947,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
     out->theta_hat_cylinder_05_viscous_negative = p->cylinder_05.friction[3];
     probe += out->theta_hat_cylinder_05_viscous_negative - out->theta_hat_cylinder_05_viscous_negative;
   }
-  if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[19]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_05_inverse_bulk_modulus = s->buffers.cylinder_05.cylinder_next[0];
     out->theta_hat_cylinder_05_area_a = s->buffers.cylinder_05.cylinder_next[1];
     out->theta_hat_cylinder_05_area_b = s->buffers.cylinder_05.cylinder_next[2];
@@ -2959,7 +2959,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
     out->theta_hat_cylinder_05_area_b = p->cylinder_05.cylinder[2];
     probe += out->theta_hat_cylinder_05_area_b - out->theta_hat_cylinder_05_area_b;
   }
-  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[20]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_05_c_p1 = s->buffers.cylinder_05.valve_coefficients_next[0];
     out->theta_hat_cylinder_05_c_n1 = s->buffers.cylinder_05.valve_coefficients_next[1];
     out->theta_hat_cylinder_05_c_p2 = s->buffers.cylinder_05.valve_coefficients_next[2];
@@ -2977,7 +2977,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
   out->u_cylinder_06 = s->buffers.cylinder_06.u;
   out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
   out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
-  if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[21]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_06_coulomb_positive = s->buffers.cylinder_06.friction_next[0];
     out->theta_hat_cylinder_06_coulomb_negative = s->buffers.cylinder_06.friction_next[1];
     out->theta_hat_cylinder_06_viscous_positive = s->buffers.cylinder_06.friction_next[2];
@@ -2992,7 +2992,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
     out->theta_hat_cylinder_06_viscous_negative = p->cylinder_06.friction[3];
     probe += out->theta_hat_cylinder_06_viscous_negative - out->theta_hat_cylinder_06_viscous_negative;
   }
-  if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[22]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_06_inverse_bulk_modulus = s->buffers.cylinder_06.cylinder_next[0];
     out->theta_hat_cylinder_06_area_a = s->buffers.cylinder_06.cylinder_next[1];
     out->theta_hat_cylinder_06_area_b = s->buffers.cylinder_06.cylinder_next[2];
@@ -3004,7 +3004,7 @@ static VDC_REAL write_outputs(const chain_06_state_t *s, const chain_06_params_t
     out->theta_hat_cylinder_06_area_b = p->cylinder_06.cylinder[2];
     probe += out->theta_hat_cylinder_06_area_b - out->theta_hat_cylinder_06_area_b;
   }
-  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[23]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_06_c_p1 = s->buffers.cylinder_06.valve_coefficients_next[0];
     out->theta_hat_cylinder_06_c_n1 = s->buffers.cylinder_06.valve_coefficients_next[1];
     out->theta_hat_cylinder_06_c_p2 = s->buffers.cylinder_06.valve_coefficients_next[2];
@@ -3029,40 +3029,40 @@ static int results_finite(const chain_06_state_t *s, const chain_06_params_t *p)
   int finite = 1;
   (void)s;
   (void)p;
-  finite = finite && (p->link_01.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_01.theta_next, 13) : all_finite(p->link_01.theta, 13));
-  finite = finite && (p->link_02.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_02.theta_next, 13) : all_finite(p->link_02.theta, 13));
-  finite = finite && (p->link_03.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_03.theta_next, 13) : all_finite(p->link_03.theta, 13));
-  finite = finite && (p->link_04.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_04.theta_next, 13) : all_finite(p->link_04.theta, 13));
-  finite = finite && (p->link_05.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_05.theta_next, 13) : all_finite(p->link_05.theta, 13));
-  finite = finite && (p->link_06.theta_adapt > CHAIN_06_HALF ? all_finite(s->buffers.link_06.theta_next, 13) : all_finite(p->link_06.theta, 13));
-  finite = finite && (p->cylinder_01.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
-  finite = finite && (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
-  finite = finite && (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_01.valve_coefficients_next, 4) : all_finite(p->cylinder_01.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[0] ? all_finite(s->buffers.link_01.theta_next, 13) : all_finite(p->link_01.theta, 13));
+  finite = finite && (s->glue.adapting[1] ? all_finite(s->buffers.link_02.theta_next, 13) : all_finite(p->link_02.theta, 13));
+  finite = finite && (s->glue.adapting[2] ? all_finite(s->buffers.link_03.theta_next, 13) : all_finite(p->link_03.theta, 13));
+  finite = finite && (s->glue.adapting[3] ? all_finite(s->buffers.link_04.theta_next, 13) : all_finite(p->link_04.theta, 13));
+  finite = finite && (s->glue.adapting[4] ? all_finite(s->buffers.link_05.theta_next, 13) : all_finite(p->link_05.theta, 13));
+  finite = finite && (s->glue.adapting[5] ? all_finite(s->buffers.link_06.theta_next, 13) : all_finite(p->link_06.theta, 13));
+  finite = finite && (s->glue.adapting[6] ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
+  finite = finite && (s->glue.adapting[7] ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
+  finite = finite && (s->glue.adapting[8] ? all_finite(s->buffers.cylinder_01.valve_coefficients_next, 4) : all_finite(p->cylinder_01.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
-  finite = finite && (p->cylinder_02.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
-  finite = finite && (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
-  finite = finite && (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_02.valve_coefficients_next, 4) : all_finite(p->cylinder_02.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[9] ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
+  finite = finite && (s->glue.adapting[10] ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
+  finite = finite && (s->glue.adapting[11] ? all_finite(s->buffers.cylinder_02.valve_coefficients_next, 4) : all_finite(p->cylinder_02.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
-  finite = finite && (p->cylinder_03.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
-  finite = finite && (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
-  finite = finite && (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_03.valve_coefficients_next, 4) : all_finite(p->cylinder_03.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[12] ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
+  finite = finite && (s->glue.adapting[13] ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
+  finite = finite && (s->glue.adapting[14] ? all_finite(s->buffers.cylinder_03.valve_coefficients_next, 4) : all_finite(p->cylinder_03.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
-  finite = finite && (p->cylinder_04.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
-  finite = finite && (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
-  finite = finite && (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_04.valve_coefficients_next, 4) : all_finite(p->cylinder_04.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[15] ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
+  finite = finite && (s->glue.adapting[16] ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
+  finite = finite && (s->glue.adapting[17] ? all_finite(s->buffers.cylinder_04.valve_coefficients_next, 4) : all_finite(p->cylinder_04.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
-  finite = finite && (p->cylinder_05.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
-  finite = finite && (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
-  finite = finite && (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_05.valve_coefficients_next, 4) : all_finite(p->cylinder_05.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[18] ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
+  finite = finite && (s->glue.adapting[19] ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
+  finite = finite && (s->glue.adapting[20] ? all_finite(s->buffers.cylinder_05.valve_coefficients_next, 4) : all_finite(p->cylinder_05.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
-  finite = finite && (p->cylinder_06.friction_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
-  finite = finite && (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
-  finite = finite && (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF ? all_finite(s->buffers.cylinder_06.valve_coefficients_next, 4) : all_finite(p->cylinder_06.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[21] ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
+  finite = finite && (s->glue.adapting[22] ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
+  finite = finite && (s->glue.adapting[23] ? all_finite(s->buffers.cylinder_06.valve_coefficients_next, 4) : all_finite(p->cylinder_06.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
@@ -3435,51 +3435,51 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   /* reference kernel of references_joint_06, running references_joint_01's code (identical C) */
   chain_06_references_joint_01(s->arg + 31, s->res + 14, s->iw, s->w, 0);
   /* forward+adapt kernel of link_01_forward_folded_adapting */
-  if (p->link_01.theta_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[0]) {
   chain_06_link_01_forward_folded_adapting(s->arg + 37, s->res + 16, s->iw, s->w, 0);
   }
   /* forward kernel of link_01_forward_folded */
-  if (!(p->link_01.theta_adapt > CHAIN_06_HALF)) {
+  if (!(s->glue.adapting[0])) {
   chain_06_link_01_forward_folded(s->arg + 52, s->res + 23, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_02_forward_adapting */
-  if (p->link_02.theta_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[1]) {
   chain_06_link_02_forward_adapting(s->arg + 64, s->res + 29, s->iw, s->w, 0);
   }
   /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_02.theta_adapt > CHAIN_06_HALF)) {
+  if (!(s->glue.adapting[1])) {
   chain_06_link_01_forward(s->arg + 79, s->res + 36, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_03.theta_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[2]) {
   chain_06_link_02_forward_adapting(s->arg + 91, s->res + 42, s->iw, s->w, 0);
   }
   /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_03.theta_adapt > CHAIN_06_HALF)) {
+  if (!(s->glue.adapting[2])) {
   chain_06_link_01_forward(s->arg + 106, s->res + 49, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_04.theta_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[3]) {
   chain_06_link_02_forward_adapting(s->arg + 118, s->res + 55, s->iw, s->w, 0);
   }
   /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_04.theta_adapt > CHAIN_06_HALF)) {
+  if (!(s->glue.adapting[3])) {
   chain_06_link_01_forward(s->arg + 133, s->res + 62, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_05.theta_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[4]) {
   chain_06_link_02_forward_adapting(s->arg + 145, s->res + 68, s->iw, s->w, 0);
   }
   /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_05.theta_adapt > CHAIN_06_HALF)) {
+  if (!(s->glue.adapting[4])) {
   chain_06_link_01_forward(s->arg + 160, s->res + 75, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_06.theta_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[5]) {
   chain_06_link_02_forward_adapting(s->arg + 172, s->res + 81, s->iw, s->w, 0);
   }
   /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_06.theta_adapt > CHAIN_06_HALF)) {
+  if (!(s->glue.adapting[5])) {
   chain_06_link_01_forward(s->arg + 187, s->res + 88, s->iw, s->w, 0);
   }
   /* backward kernel of link_06_backward_folded */
@@ -3500,135 +3500,135 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   /* backward kernel of link_01_backward */
   chain_06_link_01_backward(s->arg + 224, s->res + 109, s->iw, s->w, 0);
   /* control+adapt_friction kernel of cylinder_01_control_shared_trig_adapting */
-  if (p->cylinder_01.friction_adapt > CHAIN_06_HALF) {
-  s->arg[260] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  s->arg[265] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  if (s->glue.adapting[6]) {
+  s->arg[260] = (s->glue.adapting[7] ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[265] = (s->glue.adapting[8] ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
   chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 229, s->res + 112, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_01_control_shared_trig */
-  if (!(p->cylinder_01.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[307] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  s->arg[312] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  if (!(s->glue.adapting[6])) {
+  s->arg[307] = (s->glue.adapting[7] ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[312] = (s->glue.adapting[8] ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
   chain_06_cylinder_01_control_shared_trig(s->arg + 276, s->res + 124, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
-  s->arg[354] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  s->arg[359] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  if (s->glue.adapting[9]) {
+  s->arg[354] = (s->glue.adapting[10] ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  s->arg[359] = (s->glue.adapting[11] ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
   chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 323, s->res + 135, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_02.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[401] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  s->arg[406] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  if (!(s->glue.adapting[9])) {
+  s->arg[401] = (s->glue.adapting[10] ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  s->arg[406] = (s->glue.adapting[11] ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
   chain_06_cylinder_01_control_shared_trig(s->arg + 370, s->res + 147, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) {
-  s->arg[448] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  s->arg[453] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  if (s->glue.adapting[12]) {
+  s->arg[448] = (s->glue.adapting[13] ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  s->arg[453] = (s->glue.adapting[14] ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
   chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 417, s->res + 158, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_03.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[495] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  s->arg[500] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  if (!(s->glue.adapting[12])) {
+  s->arg[495] = (s->glue.adapting[13] ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  s->arg[500] = (s->glue.adapting[14] ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
   chain_06_cylinder_01_control_shared_trig(s->arg + 464, s->res + 170, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
-  s->arg[542] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  s->arg[547] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  if (s->glue.adapting[15]) {
+  s->arg[542] = (s->glue.adapting[16] ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  s->arg[547] = (s->glue.adapting[17] ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
   chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 511, s->res + 181, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_04.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[589] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  s->arg[594] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  if (!(s->glue.adapting[15])) {
+  s->arg[589] = (s->glue.adapting[16] ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  s->arg[594] = (s->glue.adapting[17] ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
   chain_06_cylinder_01_control_shared_trig(s->arg + 558, s->res + 193, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) {
-  s->arg[636] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  s->arg[641] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  if (s->glue.adapting[18]) {
+  s->arg[636] = (s->glue.adapting[19] ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  s->arg[641] = (s->glue.adapting[20] ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
   chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 605, s->res + 204, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_05.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[683] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  s->arg[688] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  if (!(s->glue.adapting[18])) {
+  s->arg[683] = (s->glue.adapting[19] ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  s->arg[688] = (s->glue.adapting[20] ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
   chain_06_cylinder_01_control_shared_trig(s->arg + 652, s->res + 216, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
-  s->arg[730] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  s->arg[735] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  if (s->glue.adapting[21]) {
+  s->arg[730] = (s->glue.adapting[22] ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  s->arg[735] = (s->glue.adapting[23] ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
   chain_06_cylinder_01_control_shared_trig_adapting(s->arg + 699, s->res + 227, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_06.friction_adapt > CHAIN_06_HALF)) {
-  s->arg[777] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  s->arg[782] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  if (!(s->glue.adapting[21])) {
+  s->arg[777] = (s->glue.adapting[22] ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  s->arg[782] = (s->glue.adapting[23] ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
   chain_06_cylinder_01_control_shared_trig(s->arg + 746, s->res + 239, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
-  if (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[793] = (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  if (s->glue.adapting[7]) {
+  s->arg[793] = (s->glue.adapting[7] ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
   chain_06_cylinder_01_adapt_cylinder(s->arg + 793, s->res + 250, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF) {
-  s->arg[798] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  if (s->glue.adapting[8]) {
+  s->arg[798] = (s->glue.adapting[8] ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
   chain_06_cylinder_01_adapt_friction(s->arg + 798, s->res + 251, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[803] = (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  if (s->glue.adapting[10]) {
+  s->arg[803] = (s->glue.adapting[10] ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
   chain_06_cylinder_01_adapt_cylinder(s->arg + 803, s->res + 252, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF) {
-  s->arg[808] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  if (s->glue.adapting[11]) {
+  s->arg[808] = (s->glue.adapting[11] ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
   chain_06_cylinder_01_adapt_friction(s->arg + 808, s->res + 253, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[813] = (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  if (s->glue.adapting[13]) {
+  s->arg[813] = (s->glue.adapting[13] ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
   chain_06_cylinder_01_adapt_cylinder(s->arg + 813, s->res + 254, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF) {
-  s->arg[818] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  if (s->glue.adapting[14]) {
+  s->arg[818] = (s->glue.adapting[14] ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
   chain_06_cylinder_01_adapt_friction(s->arg + 818, s->res + 255, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[823] = (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  if (s->glue.adapting[16]) {
+  s->arg[823] = (s->glue.adapting[16] ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
   chain_06_cylinder_01_adapt_cylinder(s->arg + 823, s->res + 256, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF) {
-  s->arg[828] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  if (s->glue.adapting[17]) {
+  s->arg[828] = (s->glue.adapting[17] ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
   chain_06_cylinder_01_adapt_friction(s->arg + 828, s->res + 257, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[833] = (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  if (s->glue.adapting[19]) {
+  s->arg[833] = (s->glue.adapting[19] ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
   chain_06_cylinder_01_adapt_cylinder(s->arg + 833, s->res + 258, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF) {
-  s->arg[838] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  if (s->glue.adapting[20]) {
+  s->arg[838] = (s->glue.adapting[20] ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
   chain_06_cylinder_01_adapt_friction(s->arg + 838, s->res + 259, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) {
-  s->arg[843] = (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  if (s->glue.adapting[22]) {
+  s->arg[843] = (s->glue.adapting[22] ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
   chain_06_cylinder_01_adapt_cylinder(s->arg + 843, s->res + 260, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF) {
-  s->arg[848] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  if (s->glue.adapting[23]) {
+  s->arg[848] = (s->glue.adapting[23] ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
   chain_06_cylinder_01_adapt_friction(s->arg + 848, s->res + 261, s->iw, s->w, 0);
   }
 
@@ -3660,7 +3660,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   VDC_REAL probe = write_outputs(s, p, out);
   if (
       !(probe == 0) ||
-      !(!(p->link_01.theta_adapt > CHAIN_06_HALF) || ((s->buffers.link_01.theta_next[0] >= p->link_01.theta_lower[0]) & (s->buffers.link_01.theta_next[0] <= p->link_01.theta_upper[0]) &
+      !(!(s->glue.adapting[0]) || ((s->buffers.link_01.theta_next[0] >= p->link_01.theta_lower[0]) & (s->buffers.link_01.theta_next[0] <= p->link_01.theta_upper[0]) &
         (s->buffers.link_01.theta_next[1] >= p->link_01.theta_lower[1]) & (s->buffers.link_01.theta_next[1] <= p->link_01.theta_upper[1]) &
         (s->buffers.link_01.theta_next[2] >= p->link_01.theta_lower[2]) & (s->buffers.link_01.theta_next[2] <= p->link_01.theta_upper[2]) &
         (s->buffers.link_01.theta_next[3] >= p->link_01.theta_lower[3]) & (s->buffers.link_01.theta_next[3] <= p->link_01.theta_upper[3]) &
@@ -3673,7 +3673,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
         (s->buffers.link_01.theta_next[10] >= p->link_01.theta_lower[10]) & (s->buffers.link_01.theta_next[10] <= p->link_01.theta_upper[10]) &
         (s->buffers.link_01.theta_next[11] >= p->link_01.theta_lower[11]) & (s->buffers.link_01.theta_next[11] <= p->link_01.theta_upper[11]) &
         (s->buffers.link_01.theta_next[12] >= p->link_01.theta_lower[12]) & (s->buffers.link_01.theta_next[12] <= p->link_01.theta_upper[12]))) ||
-      !(!(p->link_02.theta_adapt > CHAIN_06_HALF) || ((s->buffers.link_02.theta_next[0] >= p->link_02.theta_lower[0]) & (s->buffers.link_02.theta_next[0] <= p->link_02.theta_upper[0]) &
+      !(!(s->glue.adapting[1]) || ((s->buffers.link_02.theta_next[0] >= p->link_02.theta_lower[0]) & (s->buffers.link_02.theta_next[0] <= p->link_02.theta_upper[0]) &
         (s->buffers.link_02.theta_next[1] >= p->link_02.theta_lower[1]) & (s->buffers.link_02.theta_next[1] <= p->link_02.theta_upper[1]) &
         (s->buffers.link_02.theta_next[2] >= p->link_02.theta_lower[2]) & (s->buffers.link_02.theta_next[2] <= p->link_02.theta_upper[2]) &
         (s->buffers.link_02.theta_next[3] >= p->link_02.theta_lower[3]) & (s->buffers.link_02.theta_next[3] <= p->link_02.theta_upper[3]) &
@@ -3686,7 +3686,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
         (s->buffers.link_02.theta_next[10] >= p->link_02.theta_lower[10]) & (s->buffers.link_02.theta_next[10] <= p->link_02.theta_upper[10]) &
         (s->buffers.link_02.theta_next[11] >= p->link_02.theta_lower[11]) & (s->buffers.link_02.theta_next[11] <= p->link_02.theta_upper[11]) &
         (s->buffers.link_02.theta_next[12] >= p->link_02.theta_lower[12]) & (s->buffers.link_02.theta_next[12] <= p->link_02.theta_upper[12]))) ||
-      !(!(p->link_03.theta_adapt > CHAIN_06_HALF) || ((s->buffers.link_03.theta_next[0] >= p->link_03.theta_lower[0]) & (s->buffers.link_03.theta_next[0] <= p->link_03.theta_upper[0]) &
+      !(!(s->glue.adapting[2]) || ((s->buffers.link_03.theta_next[0] >= p->link_03.theta_lower[0]) & (s->buffers.link_03.theta_next[0] <= p->link_03.theta_upper[0]) &
         (s->buffers.link_03.theta_next[1] >= p->link_03.theta_lower[1]) & (s->buffers.link_03.theta_next[1] <= p->link_03.theta_upper[1]) &
         (s->buffers.link_03.theta_next[2] >= p->link_03.theta_lower[2]) & (s->buffers.link_03.theta_next[2] <= p->link_03.theta_upper[2]) &
         (s->buffers.link_03.theta_next[3] >= p->link_03.theta_lower[3]) & (s->buffers.link_03.theta_next[3] <= p->link_03.theta_upper[3]) &
@@ -3699,7 +3699,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
         (s->buffers.link_03.theta_next[10] >= p->link_03.theta_lower[10]) & (s->buffers.link_03.theta_next[10] <= p->link_03.theta_upper[10]) &
         (s->buffers.link_03.theta_next[11] >= p->link_03.theta_lower[11]) & (s->buffers.link_03.theta_next[11] <= p->link_03.theta_upper[11]) &
         (s->buffers.link_03.theta_next[12] >= p->link_03.theta_lower[12]) & (s->buffers.link_03.theta_next[12] <= p->link_03.theta_upper[12]))) ||
-      !(!(p->link_04.theta_adapt > CHAIN_06_HALF) || ((s->buffers.link_04.theta_next[0] >= p->link_04.theta_lower[0]) & (s->buffers.link_04.theta_next[0] <= p->link_04.theta_upper[0]) &
+      !(!(s->glue.adapting[3]) || ((s->buffers.link_04.theta_next[0] >= p->link_04.theta_lower[0]) & (s->buffers.link_04.theta_next[0] <= p->link_04.theta_upper[0]) &
         (s->buffers.link_04.theta_next[1] >= p->link_04.theta_lower[1]) & (s->buffers.link_04.theta_next[1] <= p->link_04.theta_upper[1]) &
         (s->buffers.link_04.theta_next[2] >= p->link_04.theta_lower[2]) & (s->buffers.link_04.theta_next[2] <= p->link_04.theta_upper[2]) &
         (s->buffers.link_04.theta_next[3] >= p->link_04.theta_lower[3]) & (s->buffers.link_04.theta_next[3] <= p->link_04.theta_upper[3]) &
@@ -3712,7 +3712,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
         (s->buffers.link_04.theta_next[10] >= p->link_04.theta_lower[10]) & (s->buffers.link_04.theta_next[10] <= p->link_04.theta_upper[10]) &
         (s->buffers.link_04.theta_next[11] >= p->link_04.theta_lower[11]) & (s->buffers.link_04.theta_next[11] <= p->link_04.theta_upper[11]) &
         (s->buffers.link_04.theta_next[12] >= p->link_04.theta_lower[12]) & (s->buffers.link_04.theta_next[12] <= p->link_04.theta_upper[12]))) ||
-      !(!(p->link_05.theta_adapt > CHAIN_06_HALF) || ((s->buffers.link_05.theta_next[0] >= p->link_05.theta_lower[0]) & (s->buffers.link_05.theta_next[0] <= p->link_05.theta_upper[0]) &
+      !(!(s->glue.adapting[4]) || ((s->buffers.link_05.theta_next[0] >= p->link_05.theta_lower[0]) & (s->buffers.link_05.theta_next[0] <= p->link_05.theta_upper[0]) &
         (s->buffers.link_05.theta_next[1] >= p->link_05.theta_lower[1]) & (s->buffers.link_05.theta_next[1] <= p->link_05.theta_upper[1]) &
         (s->buffers.link_05.theta_next[2] >= p->link_05.theta_lower[2]) & (s->buffers.link_05.theta_next[2] <= p->link_05.theta_upper[2]) &
         (s->buffers.link_05.theta_next[3] >= p->link_05.theta_lower[3]) & (s->buffers.link_05.theta_next[3] <= p->link_05.theta_upper[3]) &
@@ -3725,7 +3725,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
         (s->buffers.link_05.theta_next[10] >= p->link_05.theta_lower[10]) & (s->buffers.link_05.theta_next[10] <= p->link_05.theta_upper[10]) &
         (s->buffers.link_05.theta_next[11] >= p->link_05.theta_lower[11]) & (s->buffers.link_05.theta_next[11] <= p->link_05.theta_upper[11]) &
         (s->buffers.link_05.theta_next[12] >= p->link_05.theta_lower[12]) & (s->buffers.link_05.theta_next[12] <= p->link_05.theta_upper[12]))) ||
-      !(!(p->link_06.theta_adapt > CHAIN_06_HALF) || ((s->buffers.link_06.theta_next[0] >= p->link_06.theta_lower[0]) & (s->buffers.link_06.theta_next[0] <= p->link_06.theta_upper[0]) &
+      !(!(s->glue.adapting[5]) || ((s->buffers.link_06.theta_next[0] >= p->link_06.theta_lower[0]) & (s->buffers.link_06.theta_next[0] <= p->link_06.theta_upper[0]) &
         (s->buffers.link_06.theta_next[1] >= p->link_06.theta_lower[1]) & (s->buffers.link_06.theta_next[1] <= p->link_06.theta_upper[1]) &
         (s->buffers.link_06.theta_next[2] >= p->link_06.theta_lower[2]) & (s->buffers.link_06.theta_next[2] <= p->link_06.theta_upper[2]) &
         (s->buffers.link_06.theta_next[3] >= p->link_06.theta_lower[3]) & (s->buffers.link_06.theta_next[3] <= p->link_06.theta_upper[3]) &
@@ -3738,79 +3738,79 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
         (s->buffers.link_06.theta_next[10] >= p->link_06.theta_lower[10]) & (s->buffers.link_06.theta_next[10] <= p->link_06.theta_upper[10]) &
         (s->buffers.link_06.theta_next[11] >= p->link_06.theta_lower[11]) & (s->buffers.link_06.theta_next[11] <= p->link_06.theta_upper[11]) &
         (s->buffers.link_06.theta_next[12] >= p->link_06.theta_lower[12]) & (s->buffers.link_06.theta_next[12] <= p->link_06.theta_upper[12]))) ||
-      !(!(p->cylinder_01.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_01.friction_next[0] >= p->cylinder_01.friction_lower[0]) & (s->buffers.cylinder_01.friction_next[0] <= p->cylinder_01.friction_upper[0]) &
+      !(!(s->glue.adapting[6]) || ((s->buffers.cylinder_01.friction_next[0] >= p->cylinder_01.friction_lower[0]) & (s->buffers.cylinder_01.friction_next[0] <= p->cylinder_01.friction_upper[0]) &
         (s->buffers.cylinder_01.friction_next[1] >= p->cylinder_01.friction_lower[1]) & (s->buffers.cylinder_01.friction_next[1] <= p->cylinder_01.friction_upper[1]) &
         (s->buffers.cylinder_01.friction_next[2] >= p->cylinder_01.friction_lower[2]) & (s->buffers.cylinder_01.friction_next[2] <= p->cylinder_01.friction_upper[2]) &
         (s->buffers.cylinder_01.friction_next[3] >= p->cylinder_01.friction_lower[3]) & (s->buffers.cylinder_01.friction_next[3] <= p->cylinder_01.friction_upper[3]))) ||
-      !(!(p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_01.cylinder_next[0] >= p->cylinder_01.cylinder_lower[0]) & (s->buffers.cylinder_01.cylinder_next[0] <= p->cylinder_01.cylinder_upper[0]) &
+      !(!(s->glue.adapting[7]) || ((s->buffers.cylinder_01.cylinder_next[0] >= p->cylinder_01.cylinder_lower[0]) & (s->buffers.cylinder_01.cylinder_next[0] <= p->cylinder_01.cylinder_upper[0]) &
         (s->buffers.cylinder_01.cylinder_next[1] >= p->cylinder_01.cylinder_lower[1]) & (s->buffers.cylinder_01.cylinder_next[1] <= p->cylinder_01.cylinder_upper[1]) &
         (s->buffers.cylinder_01.cylinder_next[2] >= p->cylinder_01.cylinder_lower[2]) & (s->buffers.cylinder_01.cylinder_next[2] <= p->cylinder_01.cylinder_upper[2]))) ||
-      !(!(p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_01.valve_coefficients_next[0] >= p->cylinder_01.valve_coefficients_lower[0]) & (s->buffers.cylinder_01.valve_coefficients_next[0] <= p->cylinder_01.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[8]) || ((s->buffers.cylinder_01.valve_coefficients_next[0] >= p->cylinder_01.valve_coefficients_lower[0]) & (s->buffers.cylinder_01.valve_coefficients_next[0] <= p->cylinder_01.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_01.valve_coefficients_next[1] >= p->cylinder_01.valve_coefficients_lower[1]) & (s->buffers.cylinder_01.valve_coefficients_next[1] <= p->cylinder_01.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_01.valve_coefficients_next[2] >= p->cylinder_01.valve_coefficients_lower[2]) & (s->buffers.cylinder_01.valve_coefficients_next[2] <= p->cylinder_01.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_01.valve_coefficients_next[3] >= p->cylinder_01.valve_coefficients_lower[3]) & (s->buffers.cylinder_01.valve_coefficients_next[3] <= p->cylinder_01.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_01.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_01.df_pr_next, 1) ||
-      !(!(p->cylinder_02.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_02.friction_next[0] >= p->cylinder_02.friction_lower[0]) & (s->buffers.cylinder_02.friction_next[0] <= p->cylinder_02.friction_upper[0]) &
+      !(!(s->glue.adapting[9]) || ((s->buffers.cylinder_02.friction_next[0] >= p->cylinder_02.friction_lower[0]) & (s->buffers.cylinder_02.friction_next[0] <= p->cylinder_02.friction_upper[0]) &
         (s->buffers.cylinder_02.friction_next[1] >= p->cylinder_02.friction_lower[1]) & (s->buffers.cylinder_02.friction_next[1] <= p->cylinder_02.friction_upper[1]) &
         (s->buffers.cylinder_02.friction_next[2] >= p->cylinder_02.friction_lower[2]) & (s->buffers.cylinder_02.friction_next[2] <= p->cylinder_02.friction_upper[2]) &
         (s->buffers.cylinder_02.friction_next[3] >= p->cylinder_02.friction_lower[3]) & (s->buffers.cylinder_02.friction_next[3] <= p->cylinder_02.friction_upper[3]))) ||
-      !(!(p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_02.cylinder_next[0] >= p->cylinder_02.cylinder_lower[0]) & (s->buffers.cylinder_02.cylinder_next[0] <= p->cylinder_02.cylinder_upper[0]) &
+      !(!(s->glue.adapting[10]) || ((s->buffers.cylinder_02.cylinder_next[0] >= p->cylinder_02.cylinder_lower[0]) & (s->buffers.cylinder_02.cylinder_next[0] <= p->cylinder_02.cylinder_upper[0]) &
         (s->buffers.cylinder_02.cylinder_next[1] >= p->cylinder_02.cylinder_lower[1]) & (s->buffers.cylinder_02.cylinder_next[1] <= p->cylinder_02.cylinder_upper[1]) &
         (s->buffers.cylinder_02.cylinder_next[2] >= p->cylinder_02.cylinder_lower[2]) & (s->buffers.cylinder_02.cylinder_next[2] <= p->cylinder_02.cylinder_upper[2]))) ||
-      !(!(p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_02.valve_coefficients_next[0] >= p->cylinder_02.valve_coefficients_lower[0]) & (s->buffers.cylinder_02.valve_coefficients_next[0] <= p->cylinder_02.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[11]) || ((s->buffers.cylinder_02.valve_coefficients_next[0] >= p->cylinder_02.valve_coefficients_lower[0]) & (s->buffers.cylinder_02.valve_coefficients_next[0] <= p->cylinder_02.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_02.valve_coefficients_next[1] >= p->cylinder_02.valve_coefficients_lower[1]) & (s->buffers.cylinder_02.valve_coefficients_next[1] <= p->cylinder_02.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_02.valve_coefficients_next[2] >= p->cylinder_02.valve_coefficients_lower[2]) & (s->buffers.cylinder_02.valve_coefficients_next[2] <= p->cylinder_02.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_02.valve_coefficients_next[3] >= p->cylinder_02.valve_coefficients_lower[3]) & (s->buffers.cylinder_02.valve_coefficients_next[3] <= p->cylinder_02.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_02.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_02.df_pr_next, 1) ||
-      !(!(p->cylinder_03.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_03.friction_next[0] >= p->cylinder_03.friction_lower[0]) & (s->buffers.cylinder_03.friction_next[0] <= p->cylinder_03.friction_upper[0]) &
+      !(!(s->glue.adapting[12]) || ((s->buffers.cylinder_03.friction_next[0] >= p->cylinder_03.friction_lower[0]) & (s->buffers.cylinder_03.friction_next[0] <= p->cylinder_03.friction_upper[0]) &
         (s->buffers.cylinder_03.friction_next[1] >= p->cylinder_03.friction_lower[1]) & (s->buffers.cylinder_03.friction_next[1] <= p->cylinder_03.friction_upper[1]) &
         (s->buffers.cylinder_03.friction_next[2] >= p->cylinder_03.friction_lower[2]) & (s->buffers.cylinder_03.friction_next[2] <= p->cylinder_03.friction_upper[2]) &
         (s->buffers.cylinder_03.friction_next[3] >= p->cylinder_03.friction_lower[3]) & (s->buffers.cylinder_03.friction_next[3] <= p->cylinder_03.friction_upper[3]))) ||
-      !(!(p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_03.cylinder_next[0] >= p->cylinder_03.cylinder_lower[0]) & (s->buffers.cylinder_03.cylinder_next[0] <= p->cylinder_03.cylinder_upper[0]) &
+      !(!(s->glue.adapting[13]) || ((s->buffers.cylinder_03.cylinder_next[0] >= p->cylinder_03.cylinder_lower[0]) & (s->buffers.cylinder_03.cylinder_next[0] <= p->cylinder_03.cylinder_upper[0]) &
         (s->buffers.cylinder_03.cylinder_next[1] >= p->cylinder_03.cylinder_lower[1]) & (s->buffers.cylinder_03.cylinder_next[1] <= p->cylinder_03.cylinder_upper[1]) &
         (s->buffers.cylinder_03.cylinder_next[2] >= p->cylinder_03.cylinder_lower[2]) & (s->buffers.cylinder_03.cylinder_next[2] <= p->cylinder_03.cylinder_upper[2]))) ||
-      !(!(p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_03.valve_coefficients_next[0] >= p->cylinder_03.valve_coefficients_lower[0]) & (s->buffers.cylinder_03.valve_coefficients_next[0] <= p->cylinder_03.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[14]) || ((s->buffers.cylinder_03.valve_coefficients_next[0] >= p->cylinder_03.valve_coefficients_lower[0]) & (s->buffers.cylinder_03.valve_coefficients_next[0] <= p->cylinder_03.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_03.valve_coefficients_next[1] >= p->cylinder_03.valve_coefficients_lower[1]) & (s->buffers.cylinder_03.valve_coefficients_next[1] <= p->cylinder_03.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_03.valve_coefficients_next[2] >= p->cylinder_03.valve_coefficients_lower[2]) & (s->buffers.cylinder_03.valve_coefficients_next[2] <= p->cylinder_03.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_03.valve_coefficients_next[3] >= p->cylinder_03.valve_coefficients_lower[3]) & (s->buffers.cylinder_03.valve_coefficients_next[3] <= p->cylinder_03.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_03.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_03.df_pr_next, 1) ||
-      !(!(p->cylinder_04.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_04.friction_next[0] >= p->cylinder_04.friction_lower[0]) & (s->buffers.cylinder_04.friction_next[0] <= p->cylinder_04.friction_upper[0]) &
+      !(!(s->glue.adapting[15]) || ((s->buffers.cylinder_04.friction_next[0] >= p->cylinder_04.friction_lower[0]) & (s->buffers.cylinder_04.friction_next[0] <= p->cylinder_04.friction_upper[0]) &
         (s->buffers.cylinder_04.friction_next[1] >= p->cylinder_04.friction_lower[1]) & (s->buffers.cylinder_04.friction_next[1] <= p->cylinder_04.friction_upper[1]) &
         (s->buffers.cylinder_04.friction_next[2] >= p->cylinder_04.friction_lower[2]) & (s->buffers.cylinder_04.friction_next[2] <= p->cylinder_04.friction_upper[2]) &
         (s->buffers.cylinder_04.friction_next[3] >= p->cylinder_04.friction_lower[3]) & (s->buffers.cylinder_04.friction_next[3] <= p->cylinder_04.friction_upper[3]))) ||
-      !(!(p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_04.cylinder_next[0] >= p->cylinder_04.cylinder_lower[0]) & (s->buffers.cylinder_04.cylinder_next[0] <= p->cylinder_04.cylinder_upper[0]) &
+      !(!(s->glue.adapting[16]) || ((s->buffers.cylinder_04.cylinder_next[0] >= p->cylinder_04.cylinder_lower[0]) & (s->buffers.cylinder_04.cylinder_next[0] <= p->cylinder_04.cylinder_upper[0]) &
         (s->buffers.cylinder_04.cylinder_next[1] >= p->cylinder_04.cylinder_lower[1]) & (s->buffers.cylinder_04.cylinder_next[1] <= p->cylinder_04.cylinder_upper[1]) &
         (s->buffers.cylinder_04.cylinder_next[2] >= p->cylinder_04.cylinder_lower[2]) & (s->buffers.cylinder_04.cylinder_next[2] <= p->cylinder_04.cylinder_upper[2]))) ||
-      !(!(p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_04.valve_coefficients_next[0] >= p->cylinder_04.valve_coefficients_lower[0]) & (s->buffers.cylinder_04.valve_coefficients_next[0] <= p->cylinder_04.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[17]) || ((s->buffers.cylinder_04.valve_coefficients_next[0] >= p->cylinder_04.valve_coefficients_lower[0]) & (s->buffers.cylinder_04.valve_coefficients_next[0] <= p->cylinder_04.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_04.valve_coefficients_next[1] >= p->cylinder_04.valve_coefficients_lower[1]) & (s->buffers.cylinder_04.valve_coefficients_next[1] <= p->cylinder_04.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_04.valve_coefficients_next[2] >= p->cylinder_04.valve_coefficients_lower[2]) & (s->buffers.cylinder_04.valve_coefficients_next[2] <= p->cylinder_04.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_04.valve_coefficients_next[3] >= p->cylinder_04.valve_coefficients_lower[3]) & (s->buffers.cylinder_04.valve_coefficients_next[3] <= p->cylinder_04.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_04.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_04.df_pr_next, 1) ||
-      !(!(p->cylinder_05.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_05.friction_next[0] >= p->cylinder_05.friction_lower[0]) & (s->buffers.cylinder_05.friction_next[0] <= p->cylinder_05.friction_upper[0]) &
+      !(!(s->glue.adapting[18]) || ((s->buffers.cylinder_05.friction_next[0] >= p->cylinder_05.friction_lower[0]) & (s->buffers.cylinder_05.friction_next[0] <= p->cylinder_05.friction_upper[0]) &
         (s->buffers.cylinder_05.friction_next[1] >= p->cylinder_05.friction_lower[1]) & (s->buffers.cylinder_05.friction_next[1] <= p->cylinder_05.friction_upper[1]) &
         (s->buffers.cylinder_05.friction_next[2] >= p->cylinder_05.friction_lower[2]) & (s->buffers.cylinder_05.friction_next[2] <= p->cylinder_05.friction_upper[2]) &
         (s->buffers.cylinder_05.friction_next[3] >= p->cylinder_05.friction_lower[3]) & (s->buffers.cylinder_05.friction_next[3] <= p->cylinder_05.friction_upper[3]))) ||
-      !(!(p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_05.cylinder_next[0] >= p->cylinder_05.cylinder_lower[0]) & (s->buffers.cylinder_05.cylinder_next[0] <= p->cylinder_05.cylinder_upper[0]) &
+      !(!(s->glue.adapting[19]) || ((s->buffers.cylinder_05.cylinder_next[0] >= p->cylinder_05.cylinder_lower[0]) & (s->buffers.cylinder_05.cylinder_next[0] <= p->cylinder_05.cylinder_upper[0]) &
         (s->buffers.cylinder_05.cylinder_next[1] >= p->cylinder_05.cylinder_lower[1]) & (s->buffers.cylinder_05.cylinder_next[1] <= p->cylinder_05.cylinder_upper[1]) &
         (s->buffers.cylinder_05.cylinder_next[2] >= p->cylinder_05.cylinder_lower[2]) & (s->buffers.cylinder_05.cylinder_next[2] <= p->cylinder_05.cylinder_upper[2]))) ||
-      !(!(p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_05.valve_coefficients_next[0] >= p->cylinder_05.valve_coefficients_lower[0]) & (s->buffers.cylinder_05.valve_coefficients_next[0] <= p->cylinder_05.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[20]) || ((s->buffers.cylinder_05.valve_coefficients_next[0] >= p->cylinder_05.valve_coefficients_lower[0]) & (s->buffers.cylinder_05.valve_coefficients_next[0] <= p->cylinder_05.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_05.valve_coefficients_next[1] >= p->cylinder_05.valve_coefficients_lower[1]) & (s->buffers.cylinder_05.valve_coefficients_next[1] <= p->cylinder_05.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_05.valve_coefficients_next[2] >= p->cylinder_05.valve_coefficients_lower[2]) & (s->buffers.cylinder_05.valve_coefficients_next[2] <= p->cylinder_05.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_05.valve_coefficients_next[3] >= p->cylinder_05.valve_coefficients_lower[3]) & (s->buffers.cylinder_05.valve_coefficients_next[3] <= p->cylinder_05.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_05.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_05.df_pr_next, 1) ||
-      !(!(p->cylinder_06.friction_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_06.friction_next[0] >= p->cylinder_06.friction_lower[0]) & (s->buffers.cylinder_06.friction_next[0] <= p->cylinder_06.friction_upper[0]) &
+      !(!(s->glue.adapting[21]) || ((s->buffers.cylinder_06.friction_next[0] >= p->cylinder_06.friction_lower[0]) & (s->buffers.cylinder_06.friction_next[0] <= p->cylinder_06.friction_upper[0]) &
         (s->buffers.cylinder_06.friction_next[1] >= p->cylinder_06.friction_lower[1]) & (s->buffers.cylinder_06.friction_next[1] <= p->cylinder_06.friction_upper[1]) &
         (s->buffers.cylinder_06.friction_next[2] >= p->cylinder_06.friction_lower[2]) & (s->buffers.cylinder_06.friction_next[2] <= p->cylinder_06.friction_upper[2]) &
         (s->buffers.cylinder_06.friction_next[3] >= p->cylinder_06.friction_lower[3]) & (s->buffers.cylinder_06.friction_next[3] <= p->cylinder_06.friction_upper[3]))) ||
-      !(!(p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_06.cylinder_next[0] >= p->cylinder_06.cylinder_lower[0]) & (s->buffers.cylinder_06.cylinder_next[0] <= p->cylinder_06.cylinder_upper[0]) &
+      !(!(s->glue.adapting[22]) || ((s->buffers.cylinder_06.cylinder_next[0] >= p->cylinder_06.cylinder_lower[0]) & (s->buffers.cylinder_06.cylinder_next[0] <= p->cylinder_06.cylinder_upper[0]) &
         (s->buffers.cylinder_06.cylinder_next[1] >= p->cylinder_06.cylinder_lower[1]) & (s->buffers.cylinder_06.cylinder_next[1] <= p->cylinder_06.cylinder_upper[1]) &
         (s->buffers.cylinder_06.cylinder_next[2] >= p->cylinder_06.cylinder_lower[2]) & (s->buffers.cylinder_06.cylinder_next[2] <= p->cylinder_06.cylinder_upper[2]))) ||
-      !(!(p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF) || ((s->buffers.cylinder_06.valve_coefficients_next[0] >= p->cylinder_06.valve_coefficients_lower[0]) & (s->buffers.cylinder_06.valve_coefficients_next[0] <= p->cylinder_06.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[23]) || ((s->buffers.cylinder_06.valve_coefficients_next[0] >= p->cylinder_06.valve_coefficients_lower[0]) & (s->buffers.cylinder_06.valve_coefficients_next[0] <= p->cylinder_06.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_06.valve_coefficients_next[1] >= p->cylinder_06.valve_coefficients_lower[1]) & (s->buffers.cylinder_06.valve_coefficients_next[1] <= p->cylinder_06.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_06.valve_coefficients_next[2] >= p->cylinder_06.valve_coefficients_lower[2]) & (s->buffers.cylinder_06.valve_coefficients_next[2] <= p->cylinder_06.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_06.valve_coefficients_next[3] >= p->cylinder_06.valve_coefficients_lower[3]) & (s->buffers.cylinder_06.valve_coefficients_next[3] <= p->cylinder_06.valve_coefficients_upper[3]))) ||
@@ -3823,7 +3823,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
     return out->status;
   }
   }
-  if (p->link_01.theta_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[0]) {
   s->link_01.theta_hat[0] = s->buffers.link_01.theta_next[0];
   s->link_01.theta_hat[1] = s->buffers.link_01.theta_next[1];
   s->link_01.theta_hat[2] = s->buffers.link_01.theta_next[2];
@@ -3838,7 +3838,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->link_01.theta_hat[11] = s->buffers.link_01.theta_next[11];
   s->link_01.theta_hat[12] = s->buffers.link_01.theta_next[12];
   }
-  if (p->link_02.theta_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[1]) {
   s->link_02.theta_hat[0] = s->buffers.link_02.theta_next[0];
   s->link_02.theta_hat[1] = s->buffers.link_02.theta_next[1];
   s->link_02.theta_hat[2] = s->buffers.link_02.theta_next[2];
@@ -3853,7 +3853,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->link_02.theta_hat[11] = s->buffers.link_02.theta_next[11];
   s->link_02.theta_hat[12] = s->buffers.link_02.theta_next[12];
   }
-  if (p->link_03.theta_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[2]) {
   s->link_03.theta_hat[0] = s->buffers.link_03.theta_next[0];
   s->link_03.theta_hat[1] = s->buffers.link_03.theta_next[1];
   s->link_03.theta_hat[2] = s->buffers.link_03.theta_next[2];
@@ -3868,7 +3868,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->link_03.theta_hat[11] = s->buffers.link_03.theta_next[11];
   s->link_03.theta_hat[12] = s->buffers.link_03.theta_next[12];
   }
-  if (p->link_04.theta_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[3]) {
   s->link_04.theta_hat[0] = s->buffers.link_04.theta_next[0];
   s->link_04.theta_hat[1] = s->buffers.link_04.theta_next[1];
   s->link_04.theta_hat[2] = s->buffers.link_04.theta_next[2];
@@ -3883,7 +3883,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->link_04.theta_hat[11] = s->buffers.link_04.theta_next[11];
   s->link_04.theta_hat[12] = s->buffers.link_04.theta_next[12];
   }
-  if (p->link_05.theta_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[4]) {
   s->link_05.theta_hat[0] = s->buffers.link_05.theta_next[0];
   s->link_05.theta_hat[1] = s->buffers.link_05.theta_next[1];
   s->link_05.theta_hat[2] = s->buffers.link_05.theta_next[2];
@@ -3898,7 +3898,7 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->link_05.theta_hat[11] = s->buffers.link_05.theta_next[11];
   s->link_05.theta_hat[12] = s->buffers.link_05.theta_next[12];
   }
-  if (p->link_06.theta_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[5]) {
   s->link_06.theta_hat[0] = s->buffers.link_06.theta_next[0];
   s->link_06.theta_hat[1] = s->buffers.link_06.theta_next[1];
   s->link_06.theta_hat[2] = s->buffers.link_06.theta_next[2];
@@ -3913,18 +3913,18 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   s->link_06.theta_hat[11] = s->buffers.link_06.theta_next[11];
   s->link_06.theta_hat[12] = s->buffers.link_06.theta_next[12];
   }
-  if (p->cylinder_01.friction_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[6]) {
   s->cylinder_01.friction_hat[0] = s->buffers.cylinder_01.friction_next[0];
   s->cylinder_01.friction_hat[1] = s->buffers.cylinder_01.friction_next[1];
   s->cylinder_01.friction_hat[2] = s->buffers.cylinder_01.friction_next[2];
   s->cylinder_01.friction_hat[3] = s->buffers.cylinder_01.friction_next[3];
   }
-  if (p->cylinder_01.cylinder_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[7]) {
   s->cylinder_01.cylinder_hat[0] = s->buffers.cylinder_01.cylinder_next[0];
   s->cylinder_01.cylinder_hat[1] = s->buffers.cylinder_01.cylinder_next[1];
   s->cylinder_01.cylinder_hat[2] = s->buffers.cylinder_01.cylinder_next[2];
   }
-  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[8]) {
   s->cylinder_01.valve_coefficients_hat[0] = s->buffers.cylinder_01.valve_coefficients_next[0];
   s->cylinder_01.valve_coefficients_hat[1] = s->buffers.cylinder_01.valve_coefficients_next[1];
   s->cylinder_01.valve_coefficients_hat[2] = s->buffers.cylinder_01.valve_coefficients_next[2];
@@ -3932,18 +3932,18 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   }
   s->cylinder_01.f_pr_previous = s->buffers.cylinder_01.f_pr_next;
   s->cylinder_01.df_pr_previous = s->buffers.cylinder_01.df_pr_next;
-  if (p->cylinder_02.friction_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[9]) {
   s->cylinder_02.friction_hat[0] = s->buffers.cylinder_02.friction_next[0];
   s->cylinder_02.friction_hat[1] = s->buffers.cylinder_02.friction_next[1];
   s->cylinder_02.friction_hat[2] = s->buffers.cylinder_02.friction_next[2];
   s->cylinder_02.friction_hat[3] = s->buffers.cylinder_02.friction_next[3];
   }
-  if (p->cylinder_02.cylinder_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[10]) {
   s->cylinder_02.cylinder_hat[0] = s->buffers.cylinder_02.cylinder_next[0];
   s->cylinder_02.cylinder_hat[1] = s->buffers.cylinder_02.cylinder_next[1];
   s->cylinder_02.cylinder_hat[2] = s->buffers.cylinder_02.cylinder_next[2];
   }
-  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[11]) {
   s->cylinder_02.valve_coefficients_hat[0] = s->buffers.cylinder_02.valve_coefficients_next[0];
   s->cylinder_02.valve_coefficients_hat[1] = s->buffers.cylinder_02.valve_coefficients_next[1];
   s->cylinder_02.valve_coefficients_hat[2] = s->buffers.cylinder_02.valve_coefficients_next[2];
@@ -3951,18 +3951,18 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   }
   s->cylinder_02.f_pr_previous = s->buffers.cylinder_02.f_pr_next;
   s->cylinder_02.df_pr_previous = s->buffers.cylinder_02.df_pr_next;
-  if (p->cylinder_03.friction_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[12]) {
   s->cylinder_03.friction_hat[0] = s->buffers.cylinder_03.friction_next[0];
   s->cylinder_03.friction_hat[1] = s->buffers.cylinder_03.friction_next[1];
   s->cylinder_03.friction_hat[2] = s->buffers.cylinder_03.friction_next[2];
   s->cylinder_03.friction_hat[3] = s->buffers.cylinder_03.friction_next[3];
   }
-  if (p->cylinder_03.cylinder_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[13]) {
   s->cylinder_03.cylinder_hat[0] = s->buffers.cylinder_03.cylinder_next[0];
   s->cylinder_03.cylinder_hat[1] = s->buffers.cylinder_03.cylinder_next[1];
   s->cylinder_03.cylinder_hat[2] = s->buffers.cylinder_03.cylinder_next[2];
   }
-  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[14]) {
   s->cylinder_03.valve_coefficients_hat[0] = s->buffers.cylinder_03.valve_coefficients_next[0];
   s->cylinder_03.valve_coefficients_hat[1] = s->buffers.cylinder_03.valve_coefficients_next[1];
   s->cylinder_03.valve_coefficients_hat[2] = s->buffers.cylinder_03.valve_coefficients_next[2];
@@ -3970,18 +3970,18 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   }
   s->cylinder_03.f_pr_previous = s->buffers.cylinder_03.f_pr_next;
   s->cylinder_03.df_pr_previous = s->buffers.cylinder_03.df_pr_next;
-  if (p->cylinder_04.friction_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[15]) {
   s->cylinder_04.friction_hat[0] = s->buffers.cylinder_04.friction_next[0];
   s->cylinder_04.friction_hat[1] = s->buffers.cylinder_04.friction_next[1];
   s->cylinder_04.friction_hat[2] = s->buffers.cylinder_04.friction_next[2];
   s->cylinder_04.friction_hat[3] = s->buffers.cylinder_04.friction_next[3];
   }
-  if (p->cylinder_04.cylinder_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[16]) {
   s->cylinder_04.cylinder_hat[0] = s->buffers.cylinder_04.cylinder_next[0];
   s->cylinder_04.cylinder_hat[1] = s->buffers.cylinder_04.cylinder_next[1];
   s->cylinder_04.cylinder_hat[2] = s->buffers.cylinder_04.cylinder_next[2];
   }
-  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[17]) {
   s->cylinder_04.valve_coefficients_hat[0] = s->buffers.cylinder_04.valve_coefficients_next[0];
   s->cylinder_04.valve_coefficients_hat[1] = s->buffers.cylinder_04.valve_coefficients_next[1];
   s->cylinder_04.valve_coefficients_hat[2] = s->buffers.cylinder_04.valve_coefficients_next[2];
@@ -3989,18 +3989,18 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   }
   s->cylinder_04.f_pr_previous = s->buffers.cylinder_04.f_pr_next;
   s->cylinder_04.df_pr_previous = s->buffers.cylinder_04.df_pr_next;
-  if (p->cylinder_05.friction_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[18]) {
   s->cylinder_05.friction_hat[0] = s->buffers.cylinder_05.friction_next[0];
   s->cylinder_05.friction_hat[1] = s->buffers.cylinder_05.friction_next[1];
   s->cylinder_05.friction_hat[2] = s->buffers.cylinder_05.friction_next[2];
   s->cylinder_05.friction_hat[3] = s->buffers.cylinder_05.friction_next[3];
   }
-  if (p->cylinder_05.cylinder_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[19]) {
   s->cylinder_05.cylinder_hat[0] = s->buffers.cylinder_05.cylinder_next[0];
   s->cylinder_05.cylinder_hat[1] = s->buffers.cylinder_05.cylinder_next[1];
   s->cylinder_05.cylinder_hat[2] = s->buffers.cylinder_05.cylinder_next[2];
   }
-  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[20]) {
   s->cylinder_05.valve_coefficients_hat[0] = s->buffers.cylinder_05.valve_coefficients_next[0];
   s->cylinder_05.valve_coefficients_hat[1] = s->buffers.cylinder_05.valve_coefficients_next[1];
   s->cylinder_05.valve_coefficients_hat[2] = s->buffers.cylinder_05.valve_coefficients_next[2];
@@ -4008,18 +4008,18 @@ uint32_t chain_06_step(chain_06_state_t *s, const chain_06_params_t *p,
   }
   s->cylinder_05.f_pr_previous = s->buffers.cylinder_05.f_pr_next;
   s->cylinder_05.df_pr_previous = s->buffers.cylinder_05.df_pr_next;
-  if (p->cylinder_06.friction_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[21]) {
   s->cylinder_06.friction_hat[0] = s->buffers.cylinder_06.friction_next[0];
   s->cylinder_06.friction_hat[1] = s->buffers.cylinder_06.friction_next[1];
   s->cylinder_06.friction_hat[2] = s->buffers.cylinder_06.friction_next[2];
   s->cylinder_06.friction_hat[3] = s->buffers.cylinder_06.friction_next[3];
   }
-  if (p->cylinder_06.cylinder_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[22]) {
   s->cylinder_06.cylinder_hat[0] = s->buffers.cylinder_06.cylinder_next[0];
   s->cylinder_06.cylinder_hat[1] = s->buffers.cylinder_06.cylinder_next[1];
   s->cylinder_06.cylinder_hat[2] = s->buffers.cylinder_06.cylinder_next[2];
   }
-  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_06_HALF) {
+  if (s->glue.adapting[23]) {
   s->cylinder_06.valve_coefficients_hat[0] = s->buffers.cylinder_06.valve_coefficients_next[0];
   s->cylinder_06.valve_coefficients_hat[1] = s->buffers.cylinder_06.valve_coefficients_next[1];
   s->cylinder_06.valve_coefficients_hat[2] = s->buffers.cylinder_06.valve_coefficients_next[2];

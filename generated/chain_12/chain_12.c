@@ -4748,7 +4748,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
   probe += s->buffers.cylinder_12.f_pr - s->buffers.cylinder_12.f_pr;
   probe += s->buffers.cylinder_12.f_p - s->buffers.cylinder_12.f_p;
   out->tau_r_joint_01 = s->buffers.link_01.tau_r;
-  if (p->link_01.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[0]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_01_m = s->buffers.link_01.theta_next[0];
     out->theta_hat_link_01_m_rx = s->buffers.link_01.theta_next[1];
     out->theta_hat_link_01_m_ry = s->buffers.link_01.theta_next[2];
@@ -4791,7 +4791,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     probe += out->theta_hat_link_01_Izz - out->theta_hat_link_01_Izz;
   }
   out->tau_r_joint_02 = s->buffers.link_02.tau_r;
-  if (p->link_02.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[1]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_02_m = s->buffers.link_02.theta_next[0];
     out->theta_hat_link_02_m_rx = s->buffers.link_02.theta_next[1];
     out->theta_hat_link_02_m_ry = s->buffers.link_02.theta_next[2];
@@ -4834,7 +4834,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     probe += out->theta_hat_link_02_Izz - out->theta_hat_link_02_Izz;
   }
   out->tau_r_joint_03 = s->buffers.link_03.tau_r;
-  if (p->link_03.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[2]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_03_m = s->buffers.link_03.theta_next[0];
     out->theta_hat_link_03_m_rx = s->buffers.link_03.theta_next[1];
     out->theta_hat_link_03_m_ry = s->buffers.link_03.theta_next[2];
@@ -4877,7 +4877,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     probe += out->theta_hat_link_03_Izz - out->theta_hat_link_03_Izz;
   }
   out->tau_r_joint_04 = s->buffers.link_04.tau_r;
-  if (p->link_04.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[3]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_04_m = s->buffers.link_04.theta_next[0];
     out->theta_hat_link_04_m_rx = s->buffers.link_04.theta_next[1];
     out->theta_hat_link_04_m_ry = s->buffers.link_04.theta_next[2];
@@ -4920,7 +4920,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     probe += out->theta_hat_link_04_Izz - out->theta_hat_link_04_Izz;
   }
   out->tau_r_joint_05 = s->buffers.link_05.tau_r;
-  if (p->link_05.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[4]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_05_m = s->buffers.link_05.theta_next[0];
     out->theta_hat_link_05_m_rx = s->buffers.link_05.theta_next[1];
     out->theta_hat_link_05_m_ry = s->buffers.link_05.theta_next[2];
@@ -4963,7 +4963,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     probe += out->theta_hat_link_05_Izz - out->theta_hat_link_05_Izz;
   }
   out->tau_r_joint_06 = s->buffers.link_06.tau_r;
-  if (p->link_06.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[5]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_06_m = s->buffers.link_06.theta_next[0];
     out->theta_hat_link_06_m_rx = s->buffers.link_06.theta_next[1];
     out->theta_hat_link_06_m_ry = s->buffers.link_06.theta_next[2];
@@ -5006,7 +5006,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     probe += out->theta_hat_link_06_Izz - out->theta_hat_link_06_Izz;
   }
   out->tau_r_joint_07 = s->buffers.link_07.tau_r;
-  if (p->link_07.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[6]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_07_m = s->buffers.link_07.theta_next[0];
     out->theta_hat_link_07_m_rx = s->buffers.link_07.theta_next[1];
     out->theta_hat_link_07_m_ry = s->buffers.link_07.theta_next[2];
@@ -5049,7 +5049,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     probe += out->theta_hat_link_07_Izz - out->theta_hat_link_07_Izz;
   }
   out->tau_r_joint_08 = s->buffers.link_08.tau_r;
-  if (p->link_08.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[7]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_08_m = s->buffers.link_08.theta_next[0];
     out->theta_hat_link_08_m_rx = s->buffers.link_08.theta_next[1];
     out->theta_hat_link_08_m_ry = s->buffers.link_08.theta_next[2];
@@ -5092,7 +5092,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     probe += out->theta_hat_link_08_Izz - out->theta_hat_link_08_Izz;
   }
   out->tau_r_joint_09 = s->buffers.link_09.tau_r;
-  if (p->link_09.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[8]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_09_m = s->buffers.link_09.theta_next[0];
     out->theta_hat_link_09_m_rx = s->buffers.link_09.theta_next[1];
     out->theta_hat_link_09_m_ry = s->buffers.link_09.theta_next[2];
@@ -5135,7 +5135,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     probe += out->theta_hat_link_09_Izz - out->theta_hat_link_09_Izz;
   }
   out->tau_r_joint_10 = s->buffers.link_10.tau_r;
-  if (p->link_10.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[9]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_10_m = s->buffers.link_10.theta_next[0];
     out->theta_hat_link_10_m_rx = s->buffers.link_10.theta_next[1];
     out->theta_hat_link_10_m_ry = s->buffers.link_10.theta_next[2];
@@ -5178,7 +5178,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     probe += out->theta_hat_link_10_Izz - out->theta_hat_link_10_Izz;
   }
   out->tau_r_joint_11 = s->buffers.link_11.tau_r;
-  if (p->link_11.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[10]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_11_m = s->buffers.link_11.theta_next[0];
     out->theta_hat_link_11_m_rx = s->buffers.link_11.theta_next[1];
     out->theta_hat_link_11_m_ry = s->buffers.link_11.theta_next[2];
@@ -5221,7 +5221,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     probe += out->theta_hat_link_11_Izz - out->theta_hat_link_11_Izz;
   }
   out->tau_r_joint_12 = s->buffers.link_12.tau_r;
-  if (p->link_12.theta_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[11]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_12_m = s->buffers.link_12.theta_next[0];
     out->theta_hat_link_12_m_rx = s->buffers.link_12.theta_next[1];
     out->theta_hat_link_12_m_ry = s->buffers.link_12.theta_next[2];
@@ -5266,7 +5266,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
   out->u_cylinder_01 = s->buffers.cylinder_01.u;
   out->f_pr_cylinder_01 = s->buffers.cylinder_01.f_pr;
   out->f_p_cylinder_01 = s->buffers.cylinder_01.f_p;
-  if (p->cylinder_01.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[12]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_01_coulomb_positive = s->buffers.cylinder_01.friction_next[0];
     out->theta_hat_cylinder_01_coulomb_negative = s->buffers.cylinder_01.friction_next[1];
     out->theta_hat_cylinder_01_viscous_positive = s->buffers.cylinder_01.friction_next[2];
@@ -5281,7 +5281,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_01_viscous_negative = p->cylinder_01.friction[3];
     probe += out->theta_hat_cylinder_01_viscous_negative - out->theta_hat_cylinder_01_viscous_negative;
   }
-  if (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[13]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_01_inverse_bulk_modulus = s->buffers.cylinder_01.cylinder_next[0];
     out->theta_hat_cylinder_01_area_a = s->buffers.cylinder_01.cylinder_next[1];
     out->theta_hat_cylinder_01_area_b = s->buffers.cylinder_01.cylinder_next[2];
@@ -5293,7 +5293,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_01_area_b = p->cylinder_01.cylinder[2];
     probe += out->theta_hat_cylinder_01_area_b - out->theta_hat_cylinder_01_area_b;
   }
-  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[14]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_01_c_p1 = s->buffers.cylinder_01.valve_coefficients_next[0];
     out->theta_hat_cylinder_01_c_n1 = s->buffers.cylinder_01.valve_coefficients_next[1];
     out->theta_hat_cylinder_01_c_p2 = s->buffers.cylinder_01.valve_coefficients_next[2];
@@ -5311,7 +5311,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
   out->u_cylinder_02 = s->buffers.cylinder_02.u;
   out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
   out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
-  if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[15]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_02_coulomb_positive = s->buffers.cylinder_02.friction_next[0];
     out->theta_hat_cylinder_02_coulomb_negative = s->buffers.cylinder_02.friction_next[1];
     out->theta_hat_cylinder_02_viscous_positive = s->buffers.cylinder_02.friction_next[2];
@@ -5326,7 +5326,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_02_viscous_negative = p->cylinder_02.friction[3];
     probe += out->theta_hat_cylinder_02_viscous_negative - out->theta_hat_cylinder_02_viscous_negative;
   }
-  if (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[16]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_02_inverse_bulk_modulus = s->buffers.cylinder_02.cylinder_next[0];
     out->theta_hat_cylinder_02_area_a = s->buffers.cylinder_02.cylinder_next[1];
     out->theta_hat_cylinder_02_area_b = s->buffers.cylinder_02.cylinder_next[2];
@@ -5338,7 +5338,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_02_area_b = p->cylinder_02.cylinder[2];
     probe += out->theta_hat_cylinder_02_area_b - out->theta_hat_cylinder_02_area_b;
   }
-  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[17]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_02_c_p1 = s->buffers.cylinder_02.valve_coefficients_next[0];
     out->theta_hat_cylinder_02_c_n1 = s->buffers.cylinder_02.valve_coefficients_next[1];
     out->theta_hat_cylinder_02_c_p2 = s->buffers.cylinder_02.valve_coefficients_next[2];
@@ -5356,7 +5356,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
   out->u_cylinder_03 = s->buffers.cylinder_03.u;
   out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
   out->f_p_cylinder_03 = s->buffers.cylinder_03.f_p;
-  if (p->cylinder_03.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[18]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_03_coulomb_positive = s->buffers.cylinder_03.friction_next[0];
     out->theta_hat_cylinder_03_coulomb_negative = s->buffers.cylinder_03.friction_next[1];
     out->theta_hat_cylinder_03_viscous_positive = s->buffers.cylinder_03.friction_next[2];
@@ -5371,7 +5371,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_03_viscous_negative = p->cylinder_03.friction[3];
     probe += out->theta_hat_cylinder_03_viscous_negative - out->theta_hat_cylinder_03_viscous_negative;
   }
-  if (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[19]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_03_inverse_bulk_modulus = s->buffers.cylinder_03.cylinder_next[0];
     out->theta_hat_cylinder_03_area_a = s->buffers.cylinder_03.cylinder_next[1];
     out->theta_hat_cylinder_03_area_b = s->buffers.cylinder_03.cylinder_next[2];
@@ -5383,7 +5383,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_03_area_b = p->cylinder_03.cylinder[2];
     probe += out->theta_hat_cylinder_03_area_b - out->theta_hat_cylinder_03_area_b;
   }
-  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[20]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_03_c_p1 = s->buffers.cylinder_03.valve_coefficients_next[0];
     out->theta_hat_cylinder_03_c_n1 = s->buffers.cylinder_03.valve_coefficients_next[1];
     out->theta_hat_cylinder_03_c_p2 = s->buffers.cylinder_03.valve_coefficients_next[2];
@@ -5401,7 +5401,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
   out->u_cylinder_04 = s->buffers.cylinder_04.u;
   out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
   out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
-  if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[21]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_04_coulomb_positive = s->buffers.cylinder_04.friction_next[0];
     out->theta_hat_cylinder_04_coulomb_negative = s->buffers.cylinder_04.friction_next[1];
     out->theta_hat_cylinder_04_viscous_positive = s->buffers.cylinder_04.friction_next[2];
@@ -5416,7 +5416,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_04_viscous_negative = p->cylinder_04.friction[3];
     probe += out->theta_hat_cylinder_04_viscous_negative - out->theta_hat_cylinder_04_viscous_negative;
   }
-  if (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[22]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_04_inverse_bulk_modulus = s->buffers.cylinder_04.cylinder_next[0];
     out->theta_hat_cylinder_04_area_a = s->buffers.cylinder_04.cylinder_next[1];
     out->theta_hat_cylinder_04_area_b = s->buffers.cylinder_04.cylinder_next[2];
@@ -5428,7 +5428,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_04_area_b = p->cylinder_04.cylinder[2];
     probe += out->theta_hat_cylinder_04_area_b - out->theta_hat_cylinder_04_area_b;
   }
-  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[23]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_04_c_p1 = s->buffers.cylinder_04.valve_coefficients_next[0];
     out->theta_hat_cylinder_04_c_n1 = s->buffers.cylinder_04.valve_coefficients_next[1];
     out->theta_hat_cylinder_04_c_p2 = s->buffers.cylinder_04.valve_coefficients_next[2];
@@ -5446,7 +5446,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
   out->u_cylinder_05 = s->buffers.cylinder_05.u;
   out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
   out->f_p_cylinder_05 = s->buffers.cylinder_05.f_p;
-  if (p->cylinder_05.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[24]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_05_coulomb_positive = s->buffers.cylinder_05.friction_next[0];
     out->theta_hat_cylinder_05_coulomb_negative = s->buffers.cylinder_05.friction_next[1];
     out->theta_hat_cylinder_05_viscous_positive = s->buffers.cylinder_05.friction_next[2];
@@ -5461,7 +5461,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_05_viscous_negative = p->cylinder_05.friction[3];
     probe += out->theta_hat_cylinder_05_viscous_negative - out->theta_hat_cylinder_05_viscous_negative;
   }
-  if (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[25]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_05_inverse_bulk_modulus = s->buffers.cylinder_05.cylinder_next[0];
     out->theta_hat_cylinder_05_area_a = s->buffers.cylinder_05.cylinder_next[1];
     out->theta_hat_cylinder_05_area_b = s->buffers.cylinder_05.cylinder_next[2];
@@ -5473,7 +5473,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_05_area_b = p->cylinder_05.cylinder[2];
     probe += out->theta_hat_cylinder_05_area_b - out->theta_hat_cylinder_05_area_b;
   }
-  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[26]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_05_c_p1 = s->buffers.cylinder_05.valve_coefficients_next[0];
     out->theta_hat_cylinder_05_c_n1 = s->buffers.cylinder_05.valve_coefficients_next[1];
     out->theta_hat_cylinder_05_c_p2 = s->buffers.cylinder_05.valve_coefficients_next[2];
@@ -5491,7 +5491,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
   out->u_cylinder_06 = s->buffers.cylinder_06.u;
   out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
   out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
-  if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[27]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_06_coulomb_positive = s->buffers.cylinder_06.friction_next[0];
     out->theta_hat_cylinder_06_coulomb_negative = s->buffers.cylinder_06.friction_next[1];
     out->theta_hat_cylinder_06_viscous_positive = s->buffers.cylinder_06.friction_next[2];
@@ -5506,7 +5506,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_06_viscous_negative = p->cylinder_06.friction[3];
     probe += out->theta_hat_cylinder_06_viscous_negative - out->theta_hat_cylinder_06_viscous_negative;
   }
-  if (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[28]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_06_inverse_bulk_modulus = s->buffers.cylinder_06.cylinder_next[0];
     out->theta_hat_cylinder_06_area_a = s->buffers.cylinder_06.cylinder_next[1];
     out->theta_hat_cylinder_06_area_b = s->buffers.cylinder_06.cylinder_next[2];
@@ -5518,7 +5518,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_06_area_b = p->cylinder_06.cylinder[2];
     probe += out->theta_hat_cylinder_06_area_b - out->theta_hat_cylinder_06_area_b;
   }
-  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[29]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_06_c_p1 = s->buffers.cylinder_06.valve_coefficients_next[0];
     out->theta_hat_cylinder_06_c_n1 = s->buffers.cylinder_06.valve_coefficients_next[1];
     out->theta_hat_cylinder_06_c_p2 = s->buffers.cylinder_06.valve_coefficients_next[2];
@@ -5536,7 +5536,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
   out->u_cylinder_07 = s->buffers.cylinder_07.u;
   out->f_pr_cylinder_07 = s->buffers.cylinder_07.f_pr;
   out->f_p_cylinder_07 = s->buffers.cylinder_07.f_p;
-  if (p->cylinder_07.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[30]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_07_coulomb_positive = s->buffers.cylinder_07.friction_next[0];
     out->theta_hat_cylinder_07_coulomb_negative = s->buffers.cylinder_07.friction_next[1];
     out->theta_hat_cylinder_07_viscous_positive = s->buffers.cylinder_07.friction_next[2];
@@ -5551,7 +5551,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_07_viscous_negative = p->cylinder_07.friction[3];
     probe += out->theta_hat_cylinder_07_viscous_negative - out->theta_hat_cylinder_07_viscous_negative;
   }
-  if (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[31]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_07_inverse_bulk_modulus = s->buffers.cylinder_07.cylinder_next[0];
     out->theta_hat_cylinder_07_area_a = s->buffers.cylinder_07.cylinder_next[1];
     out->theta_hat_cylinder_07_area_b = s->buffers.cylinder_07.cylinder_next[2];
@@ -5563,7 +5563,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_07_area_b = p->cylinder_07.cylinder[2];
     probe += out->theta_hat_cylinder_07_area_b - out->theta_hat_cylinder_07_area_b;
   }
-  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[32]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_07_c_p1 = s->buffers.cylinder_07.valve_coefficients_next[0];
     out->theta_hat_cylinder_07_c_n1 = s->buffers.cylinder_07.valve_coefficients_next[1];
     out->theta_hat_cylinder_07_c_p2 = s->buffers.cylinder_07.valve_coefficients_next[2];
@@ -5581,7 +5581,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
   out->u_cylinder_08 = s->buffers.cylinder_08.u;
   out->f_pr_cylinder_08 = s->buffers.cylinder_08.f_pr;
   out->f_p_cylinder_08 = s->buffers.cylinder_08.f_p;
-  if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[33]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_08_coulomb_positive = s->buffers.cylinder_08.friction_next[0];
     out->theta_hat_cylinder_08_coulomb_negative = s->buffers.cylinder_08.friction_next[1];
     out->theta_hat_cylinder_08_viscous_positive = s->buffers.cylinder_08.friction_next[2];
@@ -5596,7 +5596,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_08_viscous_negative = p->cylinder_08.friction[3];
     probe += out->theta_hat_cylinder_08_viscous_negative - out->theta_hat_cylinder_08_viscous_negative;
   }
-  if (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[34]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_08_inverse_bulk_modulus = s->buffers.cylinder_08.cylinder_next[0];
     out->theta_hat_cylinder_08_area_a = s->buffers.cylinder_08.cylinder_next[1];
     out->theta_hat_cylinder_08_area_b = s->buffers.cylinder_08.cylinder_next[2];
@@ -5608,7 +5608,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_08_area_b = p->cylinder_08.cylinder[2];
     probe += out->theta_hat_cylinder_08_area_b - out->theta_hat_cylinder_08_area_b;
   }
-  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[35]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_08_c_p1 = s->buffers.cylinder_08.valve_coefficients_next[0];
     out->theta_hat_cylinder_08_c_n1 = s->buffers.cylinder_08.valve_coefficients_next[1];
     out->theta_hat_cylinder_08_c_p2 = s->buffers.cylinder_08.valve_coefficients_next[2];
@@ -5626,7 +5626,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
   out->u_cylinder_09 = s->buffers.cylinder_09.u;
   out->f_pr_cylinder_09 = s->buffers.cylinder_09.f_pr;
   out->f_p_cylinder_09 = s->buffers.cylinder_09.f_p;
-  if (p->cylinder_09.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[36]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_09_coulomb_positive = s->buffers.cylinder_09.friction_next[0];
     out->theta_hat_cylinder_09_coulomb_negative = s->buffers.cylinder_09.friction_next[1];
     out->theta_hat_cylinder_09_viscous_positive = s->buffers.cylinder_09.friction_next[2];
@@ -5641,7 +5641,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_09_viscous_negative = p->cylinder_09.friction[3];
     probe += out->theta_hat_cylinder_09_viscous_negative - out->theta_hat_cylinder_09_viscous_negative;
   }
-  if (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[37]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_09_inverse_bulk_modulus = s->buffers.cylinder_09.cylinder_next[0];
     out->theta_hat_cylinder_09_area_a = s->buffers.cylinder_09.cylinder_next[1];
     out->theta_hat_cylinder_09_area_b = s->buffers.cylinder_09.cylinder_next[2];
@@ -5653,7 +5653,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_09_area_b = p->cylinder_09.cylinder[2];
     probe += out->theta_hat_cylinder_09_area_b - out->theta_hat_cylinder_09_area_b;
   }
-  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[38]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_09_c_p1 = s->buffers.cylinder_09.valve_coefficients_next[0];
     out->theta_hat_cylinder_09_c_n1 = s->buffers.cylinder_09.valve_coefficients_next[1];
     out->theta_hat_cylinder_09_c_p2 = s->buffers.cylinder_09.valve_coefficients_next[2];
@@ -5671,7 +5671,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
   out->u_cylinder_10 = s->buffers.cylinder_10.u;
   out->f_pr_cylinder_10 = s->buffers.cylinder_10.f_pr;
   out->f_p_cylinder_10 = s->buffers.cylinder_10.f_p;
-  if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[39]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_10_coulomb_positive = s->buffers.cylinder_10.friction_next[0];
     out->theta_hat_cylinder_10_coulomb_negative = s->buffers.cylinder_10.friction_next[1];
     out->theta_hat_cylinder_10_viscous_positive = s->buffers.cylinder_10.friction_next[2];
@@ -5686,7 +5686,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_10_viscous_negative = p->cylinder_10.friction[3];
     probe += out->theta_hat_cylinder_10_viscous_negative - out->theta_hat_cylinder_10_viscous_negative;
   }
-  if (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[40]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_10_inverse_bulk_modulus = s->buffers.cylinder_10.cylinder_next[0];
     out->theta_hat_cylinder_10_area_a = s->buffers.cylinder_10.cylinder_next[1];
     out->theta_hat_cylinder_10_area_b = s->buffers.cylinder_10.cylinder_next[2];
@@ -5698,7 +5698,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_10_area_b = p->cylinder_10.cylinder[2];
     probe += out->theta_hat_cylinder_10_area_b - out->theta_hat_cylinder_10_area_b;
   }
-  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[41]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_10_c_p1 = s->buffers.cylinder_10.valve_coefficients_next[0];
     out->theta_hat_cylinder_10_c_n1 = s->buffers.cylinder_10.valve_coefficients_next[1];
     out->theta_hat_cylinder_10_c_p2 = s->buffers.cylinder_10.valve_coefficients_next[2];
@@ -5716,7 +5716,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
   out->u_cylinder_11 = s->buffers.cylinder_11.u;
   out->f_pr_cylinder_11 = s->buffers.cylinder_11.f_pr;
   out->f_p_cylinder_11 = s->buffers.cylinder_11.f_p;
-  if (p->cylinder_11.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[42]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_11_coulomb_positive = s->buffers.cylinder_11.friction_next[0];
     out->theta_hat_cylinder_11_coulomb_negative = s->buffers.cylinder_11.friction_next[1];
     out->theta_hat_cylinder_11_viscous_positive = s->buffers.cylinder_11.friction_next[2];
@@ -5731,7 +5731,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_11_viscous_negative = p->cylinder_11.friction[3];
     probe += out->theta_hat_cylinder_11_viscous_negative - out->theta_hat_cylinder_11_viscous_negative;
   }
-  if (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[43]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_11_inverse_bulk_modulus = s->buffers.cylinder_11.cylinder_next[0];
     out->theta_hat_cylinder_11_area_a = s->buffers.cylinder_11.cylinder_next[1];
     out->theta_hat_cylinder_11_area_b = s->buffers.cylinder_11.cylinder_next[2];
@@ -5743,7 +5743,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_11_area_b = p->cylinder_11.cylinder[2];
     probe += out->theta_hat_cylinder_11_area_b - out->theta_hat_cylinder_11_area_b;
   }
-  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[44]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_11_c_p1 = s->buffers.cylinder_11.valve_coefficients_next[0];
     out->theta_hat_cylinder_11_c_n1 = s->buffers.cylinder_11.valve_coefficients_next[1];
     out->theta_hat_cylinder_11_c_p2 = s->buffers.cylinder_11.valve_coefficients_next[2];
@@ -5761,7 +5761,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
   out->u_cylinder_12 = s->buffers.cylinder_12.u;
   out->f_pr_cylinder_12 = s->buffers.cylinder_12.f_pr;
   out->f_p_cylinder_12 = s->buffers.cylinder_12.f_p;
-  if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[45]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_12_coulomb_positive = s->buffers.cylinder_12.friction_next[0];
     out->theta_hat_cylinder_12_coulomb_negative = s->buffers.cylinder_12.friction_next[1];
     out->theta_hat_cylinder_12_viscous_positive = s->buffers.cylinder_12.friction_next[2];
@@ -5776,7 +5776,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_12_viscous_negative = p->cylinder_12.friction[3];
     probe += out->theta_hat_cylinder_12_viscous_negative - out->theta_hat_cylinder_12_viscous_negative;
   }
-  if (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[46]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_12_inverse_bulk_modulus = s->buffers.cylinder_12.cylinder_next[0];
     out->theta_hat_cylinder_12_area_a = s->buffers.cylinder_12.cylinder_next[1];
     out->theta_hat_cylinder_12_area_b = s->buffers.cylinder_12.cylinder_next[2];
@@ -5788,7 +5788,7 @@ static VDC_REAL write_outputs(const chain_12_state_t *s, const chain_12_params_t
     out->theta_hat_cylinder_12_area_b = p->cylinder_12.cylinder[2];
     probe += out->theta_hat_cylinder_12_area_b - out->theta_hat_cylinder_12_area_b;
   }
-  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[47]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_12_c_p1 = s->buffers.cylinder_12.valve_coefficients_next[0];
     out->theta_hat_cylinder_12_c_n1 = s->buffers.cylinder_12.valve_coefficients_next[1];
     out->theta_hat_cylinder_12_c_p2 = s->buffers.cylinder_12.valve_coefficients_next[2];
@@ -5813,76 +5813,76 @@ static int results_finite(const chain_12_state_t *s, const chain_12_params_t *p)
   int finite = 1;
   (void)s;
   (void)p;
-  finite = finite && (p->link_01.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_01.theta_next, 13) : all_finite(p->link_01.theta, 13));
-  finite = finite && (p->link_02.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_02.theta_next, 13) : all_finite(p->link_02.theta, 13));
-  finite = finite && (p->link_03.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_03.theta_next, 13) : all_finite(p->link_03.theta, 13));
-  finite = finite && (p->link_04.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_04.theta_next, 13) : all_finite(p->link_04.theta, 13));
-  finite = finite && (p->link_05.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_05.theta_next, 13) : all_finite(p->link_05.theta, 13));
-  finite = finite && (p->link_06.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_06.theta_next, 13) : all_finite(p->link_06.theta, 13));
-  finite = finite && (p->link_07.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_07.theta_next, 13) : all_finite(p->link_07.theta, 13));
-  finite = finite && (p->link_08.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_08.theta_next, 13) : all_finite(p->link_08.theta, 13));
-  finite = finite && (p->link_09.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_09.theta_next, 13) : all_finite(p->link_09.theta, 13));
-  finite = finite && (p->link_10.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_10.theta_next, 13) : all_finite(p->link_10.theta, 13));
-  finite = finite && (p->link_11.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_11.theta_next, 13) : all_finite(p->link_11.theta, 13));
-  finite = finite && (p->link_12.theta_adapt > CHAIN_12_HALF ? all_finite(s->buffers.link_12.theta_next, 13) : all_finite(p->link_12.theta, 13));
-  finite = finite && (p->cylinder_01.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
-  finite = finite && (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
-  finite = finite && (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_01.valve_coefficients_next, 4) : all_finite(p->cylinder_01.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[0] ? all_finite(s->buffers.link_01.theta_next, 13) : all_finite(p->link_01.theta, 13));
+  finite = finite && (s->glue.adapting[1] ? all_finite(s->buffers.link_02.theta_next, 13) : all_finite(p->link_02.theta, 13));
+  finite = finite && (s->glue.adapting[2] ? all_finite(s->buffers.link_03.theta_next, 13) : all_finite(p->link_03.theta, 13));
+  finite = finite && (s->glue.adapting[3] ? all_finite(s->buffers.link_04.theta_next, 13) : all_finite(p->link_04.theta, 13));
+  finite = finite && (s->glue.adapting[4] ? all_finite(s->buffers.link_05.theta_next, 13) : all_finite(p->link_05.theta, 13));
+  finite = finite && (s->glue.adapting[5] ? all_finite(s->buffers.link_06.theta_next, 13) : all_finite(p->link_06.theta, 13));
+  finite = finite && (s->glue.adapting[6] ? all_finite(s->buffers.link_07.theta_next, 13) : all_finite(p->link_07.theta, 13));
+  finite = finite && (s->glue.adapting[7] ? all_finite(s->buffers.link_08.theta_next, 13) : all_finite(p->link_08.theta, 13));
+  finite = finite && (s->glue.adapting[8] ? all_finite(s->buffers.link_09.theta_next, 13) : all_finite(p->link_09.theta, 13));
+  finite = finite && (s->glue.adapting[9] ? all_finite(s->buffers.link_10.theta_next, 13) : all_finite(p->link_10.theta, 13));
+  finite = finite && (s->glue.adapting[10] ? all_finite(s->buffers.link_11.theta_next, 13) : all_finite(p->link_11.theta, 13));
+  finite = finite && (s->glue.adapting[11] ? all_finite(s->buffers.link_12.theta_next, 13) : all_finite(p->link_12.theta, 13));
+  finite = finite && (s->glue.adapting[12] ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
+  finite = finite && (s->glue.adapting[13] ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
+  finite = finite && (s->glue.adapting[14] ? all_finite(s->buffers.cylinder_01.valve_coefficients_next, 4) : all_finite(p->cylinder_01.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
-  finite = finite && (p->cylinder_02.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
-  finite = finite && (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
-  finite = finite && (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_02.valve_coefficients_next, 4) : all_finite(p->cylinder_02.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[15] ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
+  finite = finite && (s->glue.adapting[16] ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
+  finite = finite && (s->glue.adapting[17] ? all_finite(s->buffers.cylinder_02.valve_coefficients_next, 4) : all_finite(p->cylinder_02.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
-  finite = finite && (p->cylinder_03.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
-  finite = finite && (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
-  finite = finite && (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_03.valve_coefficients_next, 4) : all_finite(p->cylinder_03.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[18] ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
+  finite = finite && (s->glue.adapting[19] ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
+  finite = finite && (s->glue.adapting[20] ? all_finite(s->buffers.cylinder_03.valve_coefficients_next, 4) : all_finite(p->cylinder_03.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
-  finite = finite && (p->cylinder_04.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
-  finite = finite && (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
-  finite = finite && (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_04.valve_coefficients_next, 4) : all_finite(p->cylinder_04.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[21] ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
+  finite = finite && (s->glue.adapting[22] ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
+  finite = finite && (s->glue.adapting[23] ? all_finite(s->buffers.cylinder_04.valve_coefficients_next, 4) : all_finite(p->cylinder_04.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
-  finite = finite && (p->cylinder_05.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
-  finite = finite && (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
-  finite = finite && (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_05.valve_coefficients_next, 4) : all_finite(p->cylinder_05.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[24] ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
+  finite = finite && (s->glue.adapting[25] ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
+  finite = finite && (s->glue.adapting[26] ? all_finite(s->buffers.cylinder_05.valve_coefficients_next, 4) : all_finite(p->cylinder_05.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
-  finite = finite && (p->cylinder_06.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
-  finite = finite && (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
-  finite = finite && (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_06.valve_coefficients_next, 4) : all_finite(p->cylinder_06.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[27] ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
+  finite = finite && (s->glue.adapting[28] ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
+  finite = finite && (s->glue.adapting[29] ? all_finite(s->buffers.cylinder_06.valve_coefficients_next, 4) : all_finite(p->cylinder_06.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
-  finite = finite && (p->cylinder_07.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_07.friction_next, 4) : all_finite(p->cylinder_07.friction, 4));
-  finite = finite && (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_07.cylinder_next, 3) : all_finite(p->cylinder_07.cylinder, 3));
-  finite = finite && (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_07.valve_coefficients_next, 4) : all_finite(p->cylinder_07.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[30] ? all_finite(s->buffers.cylinder_07.friction_next, 4) : all_finite(p->cylinder_07.friction, 4));
+  finite = finite && (s->glue.adapting[31] ? all_finite(s->buffers.cylinder_07.cylinder_next, 3) : all_finite(p->cylinder_07.cylinder, 3));
+  finite = finite && (s->glue.adapting[32] ? all_finite(s->buffers.cylinder_07.valve_coefficients_next, 4) : all_finite(p->cylinder_07.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.df_pr_next);
-  finite = finite && (p->cylinder_08.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_08.friction_next, 4) : all_finite(p->cylinder_08.friction, 4));
-  finite = finite && (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_08.cylinder_next, 3) : all_finite(p->cylinder_08.cylinder, 3));
-  finite = finite && (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_08.valve_coefficients_next, 4) : all_finite(p->cylinder_08.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[33] ? all_finite(s->buffers.cylinder_08.friction_next, 4) : all_finite(p->cylinder_08.friction, 4));
+  finite = finite && (s->glue.adapting[34] ? all_finite(s->buffers.cylinder_08.cylinder_next, 3) : all_finite(p->cylinder_08.cylinder, 3));
+  finite = finite && (s->glue.adapting[35] ? all_finite(s->buffers.cylinder_08.valve_coefficients_next, 4) : all_finite(p->cylinder_08.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.df_pr_next);
-  finite = finite && (p->cylinder_09.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_09.friction_next, 4) : all_finite(p->cylinder_09.friction, 4));
-  finite = finite && (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_09.cylinder_next, 3) : all_finite(p->cylinder_09.cylinder, 3));
-  finite = finite && (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_09.valve_coefficients_next, 4) : all_finite(p->cylinder_09.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[36] ? all_finite(s->buffers.cylinder_09.friction_next, 4) : all_finite(p->cylinder_09.friction, 4));
+  finite = finite && (s->glue.adapting[37] ? all_finite(s->buffers.cylinder_09.cylinder_next, 3) : all_finite(p->cylinder_09.cylinder, 3));
+  finite = finite && (s->glue.adapting[38] ? all_finite(s->buffers.cylinder_09.valve_coefficients_next, 4) : all_finite(p->cylinder_09.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.df_pr_next);
-  finite = finite && (p->cylinder_10.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_10.friction_next, 4) : all_finite(p->cylinder_10.friction, 4));
-  finite = finite && (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_10.cylinder_next, 3) : all_finite(p->cylinder_10.cylinder, 3));
-  finite = finite && (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_10.valve_coefficients_next, 4) : all_finite(p->cylinder_10.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[39] ? all_finite(s->buffers.cylinder_10.friction_next, 4) : all_finite(p->cylinder_10.friction, 4));
+  finite = finite && (s->glue.adapting[40] ? all_finite(s->buffers.cylinder_10.cylinder_next, 3) : all_finite(p->cylinder_10.cylinder, 3));
+  finite = finite && (s->glue.adapting[41] ? all_finite(s->buffers.cylinder_10.valve_coefficients_next, 4) : all_finite(p->cylinder_10.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.df_pr_next);
-  finite = finite && (p->cylinder_11.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_11.friction_next, 4) : all_finite(p->cylinder_11.friction, 4));
-  finite = finite && (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_11.cylinder_next, 3) : all_finite(p->cylinder_11.cylinder, 3));
-  finite = finite && (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_11.valve_coefficients_next, 4) : all_finite(p->cylinder_11.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[42] ? all_finite(s->buffers.cylinder_11.friction_next, 4) : all_finite(p->cylinder_11.friction, 4));
+  finite = finite && (s->glue.adapting[43] ? all_finite(s->buffers.cylinder_11.cylinder_next, 3) : all_finite(p->cylinder_11.cylinder, 3));
+  finite = finite && (s->glue.adapting[44] ? all_finite(s->buffers.cylinder_11.valve_coefficients_next, 4) : all_finite(p->cylinder_11.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.df_pr_next);
-  finite = finite && (p->cylinder_12.friction_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_12.friction_next, 4) : all_finite(p->cylinder_12.friction, 4));
-  finite = finite && (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_12.cylinder_next, 3) : all_finite(p->cylinder_12.cylinder, 3));
-  finite = finite && (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF ? all_finite(s->buffers.cylinder_12.valve_coefficients_next, 4) : all_finite(p->cylinder_12.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[45] ? all_finite(s->buffers.cylinder_12.friction_next, 4) : all_finite(p->cylinder_12.friction, 4));
+  finite = finite && (s->glue.adapting[46] ? all_finite(s->buffers.cylinder_12.cylinder_next, 3) : all_finite(p->cylinder_12.cylinder, 3));
+  finite = finite && (s->glue.adapting[47] ? all_finite(s->buffers.cylinder_12.valve_coefficients_next, 4) : all_finite(p->cylinder_12.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.df_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
@@ -6585,99 +6585,99 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   /* reference kernel of references_joint_12, running references_joint_01's code (identical C) */
   chain_12_references_joint_01(s->arg + 67, s->res + 26, s->iw, s->w, 0);
   /* forward+adapt kernel of link_01_forward_folded_adapting */
-  if (p->link_01.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[0]) {
   chain_12_link_01_forward_folded_adapting(s->arg + 73, s->res + 28, s->iw, s->w, 0);
   }
   /* forward kernel of link_01_forward_folded */
-  if (!(p->link_01.theta_adapt > CHAIN_12_HALF)) {
+  if (!(s->glue.adapting[0])) {
   chain_12_link_01_forward_folded(s->arg + 88, s->res + 35, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_02_forward_adapting */
-  if (p->link_02.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[1]) {
   chain_12_link_02_forward_adapting(s->arg + 100, s->res + 41, s->iw, s->w, 0);
   }
   /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_02.theta_adapt > CHAIN_12_HALF)) {
+  if (!(s->glue.adapting[1])) {
   chain_12_link_01_forward(s->arg + 115, s->res + 48, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_03.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[2]) {
   chain_12_link_02_forward_adapting(s->arg + 127, s->res + 54, s->iw, s->w, 0);
   }
   /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_03.theta_adapt > CHAIN_12_HALF)) {
+  if (!(s->glue.adapting[2])) {
   chain_12_link_01_forward(s->arg + 142, s->res + 61, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_04.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[3]) {
   chain_12_link_02_forward_adapting(s->arg + 154, s->res + 67, s->iw, s->w, 0);
   }
   /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_04.theta_adapt > CHAIN_12_HALF)) {
+  if (!(s->glue.adapting[3])) {
   chain_12_link_01_forward(s->arg + 169, s->res + 74, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_05.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[4]) {
   chain_12_link_02_forward_adapting(s->arg + 181, s->res + 80, s->iw, s->w, 0);
   }
   /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_05.theta_adapt > CHAIN_12_HALF)) {
+  if (!(s->glue.adapting[4])) {
   chain_12_link_01_forward(s->arg + 196, s->res + 87, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_06.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[5]) {
   chain_12_link_02_forward_adapting(s->arg + 208, s->res + 93, s->iw, s->w, 0);
   }
   /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_06.theta_adapt > CHAIN_12_HALF)) {
+  if (!(s->glue.adapting[5])) {
   chain_12_link_01_forward(s->arg + 223, s->res + 100, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_07_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_07.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[6]) {
   chain_12_link_02_forward_adapting(s->arg + 235, s->res + 106, s->iw, s->w, 0);
   }
   /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_07.theta_adapt > CHAIN_12_HALF)) {
+  if (!(s->glue.adapting[6])) {
   chain_12_link_01_forward(s->arg + 250, s->res + 113, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_08_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_08.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[7]) {
   chain_12_link_02_forward_adapting(s->arg + 262, s->res + 119, s->iw, s->w, 0);
   }
   /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_08.theta_adapt > CHAIN_12_HALF)) {
+  if (!(s->glue.adapting[7])) {
   chain_12_link_01_forward(s->arg + 277, s->res + 126, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_09_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_09.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[8]) {
   chain_12_link_02_forward_adapting(s->arg + 289, s->res + 132, s->iw, s->w, 0);
   }
   /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_09.theta_adapt > CHAIN_12_HALF)) {
+  if (!(s->glue.adapting[8])) {
   chain_12_link_01_forward(s->arg + 304, s->res + 139, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_10_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_10.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[9]) {
   chain_12_link_02_forward_adapting(s->arg + 316, s->res + 145, s->iw, s->w, 0);
   }
   /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_10.theta_adapt > CHAIN_12_HALF)) {
+  if (!(s->glue.adapting[9])) {
   chain_12_link_01_forward(s->arg + 331, s->res + 152, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_11_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_11.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[10]) {
   chain_12_link_02_forward_adapting(s->arg + 343, s->res + 158, s->iw, s->w, 0);
   }
   /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_11.theta_adapt > CHAIN_12_HALF)) {
+  if (!(s->glue.adapting[10])) {
   chain_12_link_01_forward(s->arg + 358, s->res + 165, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_12_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_12.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[11]) {
   chain_12_link_02_forward_adapting(s->arg + 370, s->res + 171, s->iw, s->w, 0);
   }
   /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_12.theta_adapt > CHAIN_12_HALF)) {
+  if (!(s->glue.adapting[11])) {
   chain_12_link_01_forward(s->arg + 385, s->res + 178, s->iw, s->w, 0);
   }
   /* backward kernel of link_12_backward_folded */
@@ -6716,267 +6716,267 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   /* backward kernel of link_01_backward */
   chain_12_link_01_backward(s->arg + 452, s->res + 217, s->iw, s->w, 0);
   /* control+adapt_friction kernel of cylinder_01_control_shared_trig_adapting */
-  if (p->cylinder_01.friction_adapt > CHAIN_12_HALF) {
-  s->arg[488] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  s->arg[493] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  if (s->glue.adapting[12]) {
+  s->arg[488] = (s->glue.adapting[13] ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[493] = (s->glue.adapting[14] ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 457, s->res + 220, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_01_control_shared_trig */
-  if (!(p->cylinder_01.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[535] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  s->arg[540] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  if (!(s->glue.adapting[12])) {
+  s->arg[535] = (s->glue.adapting[13] ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[540] = (s->glue.adapting[14] ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig(s->arg + 504, s->res + 232, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) {
-  s->arg[582] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  s->arg[587] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  if (s->glue.adapting[15]) {
+  s->arg[582] = (s->glue.adapting[16] ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  s->arg[587] = (s->glue.adapting[17] ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 551, s->res + 243, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_02.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[629] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  s->arg[634] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  if (!(s->glue.adapting[15])) {
+  s->arg[629] = (s->glue.adapting[16] ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  s->arg[634] = (s->glue.adapting[17] ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig(s->arg + 598, s->res + 255, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_03.friction_adapt > CHAIN_12_HALF) {
-  s->arg[676] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  s->arg[681] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  if (s->glue.adapting[18]) {
+  s->arg[676] = (s->glue.adapting[19] ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  s->arg[681] = (s->glue.adapting[20] ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 645, s->res + 266, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_03.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[723] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  s->arg[728] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  if (!(s->glue.adapting[18])) {
+  s->arg[723] = (s->glue.adapting[19] ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  s->arg[728] = (s->glue.adapting[20] ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig(s->arg + 692, s->res + 278, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) {
-  s->arg[770] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  s->arg[775] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  if (s->glue.adapting[21]) {
+  s->arg[770] = (s->glue.adapting[22] ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  s->arg[775] = (s->glue.adapting[23] ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 739, s->res + 289, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_04.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[817] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  s->arg[822] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  if (!(s->glue.adapting[21])) {
+  s->arg[817] = (s->glue.adapting[22] ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  s->arg[822] = (s->glue.adapting[23] ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig(s->arg + 786, s->res + 301, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_05.friction_adapt > CHAIN_12_HALF) {
-  s->arg[864] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  s->arg[869] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  if (s->glue.adapting[24]) {
+  s->arg[864] = (s->glue.adapting[25] ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  s->arg[869] = (s->glue.adapting[26] ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 833, s->res + 312, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_05.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[911] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  s->arg[916] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  if (!(s->glue.adapting[24])) {
+  s->arg[911] = (s->glue.adapting[25] ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  s->arg[916] = (s->glue.adapting[26] ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig(s->arg + 880, s->res + 324, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) {
-  s->arg[958] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  s->arg[963] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  if (s->glue.adapting[27]) {
+  s->arg[958] = (s->glue.adapting[28] ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  s->arg[963] = (s->glue.adapting[29] ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 927, s->res + 335, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_06.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[1005] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  s->arg[1010] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  if (!(s->glue.adapting[27])) {
+  s->arg[1005] = (s->glue.adapting[28] ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  s->arg[1010] = (s->glue.adapting[29] ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig(s->arg + 974, s->res + 347, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_07_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_07.friction_adapt > CHAIN_12_HALF) {
-  s->arg[1052] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  s->arg[1057] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
+  if (s->glue.adapting[30]) {
+  s->arg[1052] = (s->glue.adapting[31] ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  s->arg[1057] = (s->glue.adapting[32] ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 1021, s->res + 358, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_07_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_07.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[1099] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  s->arg[1104] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
+  if (!(s->glue.adapting[30])) {
+  s->arg[1099] = (s->glue.adapting[31] ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  s->arg[1104] = (s->glue.adapting[32] ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig(s->arg + 1068, s->res + 370, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_08_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) {
-  s->arg[1146] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  s->arg[1151] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
+  if (s->glue.adapting[33]) {
+  s->arg[1146] = (s->glue.adapting[34] ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  s->arg[1151] = (s->glue.adapting[35] ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 1115, s->res + 381, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_08_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_08.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[1193] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  s->arg[1198] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
+  if (!(s->glue.adapting[33])) {
+  s->arg[1193] = (s->glue.adapting[34] ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  s->arg[1198] = (s->glue.adapting[35] ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig(s->arg + 1162, s->res + 393, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_09_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_09.friction_adapt > CHAIN_12_HALF) {
-  s->arg[1240] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  s->arg[1245] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
+  if (s->glue.adapting[36]) {
+  s->arg[1240] = (s->glue.adapting[37] ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  s->arg[1245] = (s->glue.adapting[38] ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 1209, s->res + 404, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_09_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_09.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[1287] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  s->arg[1292] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
+  if (!(s->glue.adapting[36])) {
+  s->arg[1287] = (s->glue.adapting[37] ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  s->arg[1292] = (s->glue.adapting[38] ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig(s->arg + 1256, s->res + 416, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_10_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) {
-  s->arg[1334] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  s->arg[1339] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
+  if (s->glue.adapting[39]) {
+  s->arg[1334] = (s->glue.adapting[40] ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  s->arg[1339] = (s->glue.adapting[41] ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 1303, s->res + 427, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_10_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_10.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[1381] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  s->arg[1386] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
+  if (!(s->glue.adapting[39])) {
+  s->arg[1381] = (s->glue.adapting[40] ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  s->arg[1386] = (s->glue.adapting[41] ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig(s->arg + 1350, s->res + 439, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_11_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_11.friction_adapt > CHAIN_12_HALF) {
-  s->arg[1428] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  s->arg[1433] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
+  if (s->glue.adapting[42]) {
+  s->arg[1428] = (s->glue.adapting[43] ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  s->arg[1433] = (s->glue.adapting[44] ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 1397, s->res + 450, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_11_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_11.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[1475] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  s->arg[1480] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
+  if (!(s->glue.adapting[42])) {
+  s->arg[1475] = (s->glue.adapting[43] ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  s->arg[1480] = (s->glue.adapting[44] ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig(s->arg + 1444, s->res + 462, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_12_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) {
-  s->arg[1522] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  s->arg[1527] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
+  if (s->glue.adapting[45]) {
+  s->arg[1522] = (s->glue.adapting[46] ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  s->arg[1527] = (s->glue.adapting[47] ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig_adapting(s->arg + 1491, s->res + 473, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_12_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_12.friction_adapt > CHAIN_12_HALF)) {
-  s->arg[1569] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  s->arg[1574] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
+  if (!(s->glue.adapting[45])) {
+  s->arg[1569] = (s->glue.adapting[46] ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  s->arg[1574] = (s->glue.adapting[47] ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
   chain_12_cylinder_01_control_shared_trig(s->arg + 1538, s->res + 485, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
-  if (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1585] = (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  if (s->glue.adapting[13]) {
+  s->arg[1585] = (s->glue.adapting[13] ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
   chain_12_cylinder_01_adapt_cylinder(s->arg + 1585, s->res + 496, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF) {
-  s->arg[1590] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  if (s->glue.adapting[14]) {
+  s->arg[1590] = (s->glue.adapting[14] ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
   chain_12_cylinder_01_adapt_friction(s->arg + 1590, s->res + 497, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1595] = (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  if (s->glue.adapting[16]) {
+  s->arg[1595] = (s->glue.adapting[16] ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
   chain_12_cylinder_01_adapt_cylinder(s->arg + 1595, s->res + 498, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF) {
-  s->arg[1600] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  if (s->glue.adapting[17]) {
+  s->arg[1600] = (s->glue.adapting[17] ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
   chain_12_cylinder_01_adapt_friction(s->arg + 1600, s->res + 499, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1605] = (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  if (s->glue.adapting[19]) {
+  s->arg[1605] = (s->glue.adapting[19] ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
   chain_12_cylinder_01_adapt_cylinder(s->arg + 1605, s->res + 500, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF) {
-  s->arg[1610] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  if (s->glue.adapting[20]) {
+  s->arg[1610] = (s->glue.adapting[20] ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
   chain_12_cylinder_01_adapt_friction(s->arg + 1610, s->res + 501, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1615] = (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  if (s->glue.adapting[22]) {
+  s->arg[1615] = (s->glue.adapting[22] ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
   chain_12_cylinder_01_adapt_cylinder(s->arg + 1615, s->res + 502, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF) {
-  s->arg[1620] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  if (s->glue.adapting[23]) {
+  s->arg[1620] = (s->glue.adapting[23] ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
   chain_12_cylinder_01_adapt_friction(s->arg + 1620, s->res + 503, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1625] = (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  if (s->glue.adapting[25]) {
+  s->arg[1625] = (s->glue.adapting[25] ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
   chain_12_cylinder_01_adapt_cylinder(s->arg + 1625, s->res + 504, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF) {
-  s->arg[1630] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  if (s->glue.adapting[26]) {
+  s->arg[1630] = (s->glue.adapting[26] ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
   chain_12_cylinder_01_adapt_friction(s->arg + 1630, s->res + 505, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1635] = (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  if (s->glue.adapting[28]) {
+  s->arg[1635] = (s->glue.adapting[28] ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
   chain_12_cylinder_01_adapt_cylinder(s->arg + 1635, s->res + 506, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF) {
-  s->arg[1640] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  if (s->glue.adapting[29]) {
+  s->arg[1640] = (s->glue.adapting[29] ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
   chain_12_cylinder_01_adapt_friction(s->arg + 1640, s->res + 507, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1645] = (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  if (s->glue.adapting[31]) {
+  s->arg[1645] = (s->glue.adapting[31] ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
   chain_12_cylinder_01_adapt_cylinder(s->arg + 1645, s->res + 508, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_07_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF) {
-  s->arg[1650] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
+  if (s->glue.adapting[32]) {
+  s->arg[1650] = (s->glue.adapting[32] ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
   chain_12_cylinder_01_adapt_friction(s->arg + 1650, s->res + 509, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1655] = (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  if (s->glue.adapting[34]) {
+  s->arg[1655] = (s->glue.adapting[34] ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
   chain_12_cylinder_01_adapt_cylinder(s->arg + 1655, s->res + 510, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_08_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF) {
-  s->arg[1660] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
+  if (s->glue.adapting[35]) {
+  s->arg[1660] = (s->glue.adapting[35] ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
   chain_12_cylinder_01_adapt_friction(s->arg + 1660, s->res + 511, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1665] = (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  if (s->glue.adapting[37]) {
+  s->arg[1665] = (s->glue.adapting[37] ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
   chain_12_cylinder_01_adapt_cylinder(s->arg + 1665, s->res + 512, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_09_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF) {
-  s->arg[1670] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
+  if (s->glue.adapting[38]) {
+  s->arg[1670] = (s->glue.adapting[38] ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
   chain_12_cylinder_01_adapt_friction(s->arg + 1670, s->res + 513, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1675] = (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  if (s->glue.adapting[40]) {
+  s->arg[1675] = (s->glue.adapting[40] ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
   chain_12_cylinder_01_adapt_cylinder(s->arg + 1675, s->res + 514, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_10_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF) {
-  s->arg[1680] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
+  if (s->glue.adapting[41]) {
+  s->arg[1680] = (s->glue.adapting[41] ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
   chain_12_cylinder_01_adapt_friction(s->arg + 1680, s->res + 515, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1685] = (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  if (s->glue.adapting[43]) {
+  s->arg[1685] = (s->glue.adapting[43] ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
   chain_12_cylinder_01_adapt_cylinder(s->arg + 1685, s->res + 516, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_11_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF) {
-  s->arg[1690] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
+  if (s->glue.adapting[44]) {
+  s->arg[1690] = (s->glue.adapting[44] ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
   chain_12_cylinder_01_adapt_friction(s->arg + 1690, s->res + 517, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) {
-  s->arg[1695] = (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  if (s->glue.adapting[46]) {
+  s->arg[1695] = (s->glue.adapting[46] ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
   chain_12_cylinder_01_adapt_cylinder(s->arg + 1695, s->res + 518, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_12_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF) {
-  s->arg[1700] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
+  if (s->glue.adapting[47]) {
+  s->arg[1700] = (s->glue.adapting[47] ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
   chain_12_cylinder_01_adapt_friction(s->arg + 1700, s->res + 519, s->iw, s->w, 0);
   }
 
@@ -7032,7 +7032,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   VDC_REAL probe = write_outputs(s, p, out);
   if (
       !(probe == 0) ||
-      !(!(p->link_01.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_01.theta_next[0] >= p->link_01.theta_lower[0]) & (s->buffers.link_01.theta_next[0] <= p->link_01.theta_upper[0]) &
+      !(!(s->glue.adapting[0]) || ((s->buffers.link_01.theta_next[0] >= p->link_01.theta_lower[0]) & (s->buffers.link_01.theta_next[0] <= p->link_01.theta_upper[0]) &
         (s->buffers.link_01.theta_next[1] >= p->link_01.theta_lower[1]) & (s->buffers.link_01.theta_next[1] <= p->link_01.theta_upper[1]) &
         (s->buffers.link_01.theta_next[2] >= p->link_01.theta_lower[2]) & (s->buffers.link_01.theta_next[2] <= p->link_01.theta_upper[2]) &
         (s->buffers.link_01.theta_next[3] >= p->link_01.theta_lower[3]) & (s->buffers.link_01.theta_next[3] <= p->link_01.theta_upper[3]) &
@@ -7045,7 +7045,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
         (s->buffers.link_01.theta_next[10] >= p->link_01.theta_lower[10]) & (s->buffers.link_01.theta_next[10] <= p->link_01.theta_upper[10]) &
         (s->buffers.link_01.theta_next[11] >= p->link_01.theta_lower[11]) & (s->buffers.link_01.theta_next[11] <= p->link_01.theta_upper[11]) &
         (s->buffers.link_01.theta_next[12] >= p->link_01.theta_lower[12]) & (s->buffers.link_01.theta_next[12] <= p->link_01.theta_upper[12]))) ||
-      !(!(p->link_02.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_02.theta_next[0] >= p->link_02.theta_lower[0]) & (s->buffers.link_02.theta_next[0] <= p->link_02.theta_upper[0]) &
+      !(!(s->glue.adapting[1]) || ((s->buffers.link_02.theta_next[0] >= p->link_02.theta_lower[0]) & (s->buffers.link_02.theta_next[0] <= p->link_02.theta_upper[0]) &
         (s->buffers.link_02.theta_next[1] >= p->link_02.theta_lower[1]) & (s->buffers.link_02.theta_next[1] <= p->link_02.theta_upper[1]) &
         (s->buffers.link_02.theta_next[2] >= p->link_02.theta_lower[2]) & (s->buffers.link_02.theta_next[2] <= p->link_02.theta_upper[2]) &
         (s->buffers.link_02.theta_next[3] >= p->link_02.theta_lower[3]) & (s->buffers.link_02.theta_next[3] <= p->link_02.theta_upper[3]) &
@@ -7058,7 +7058,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
         (s->buffers.link_02.theta_next[10] >= p->link_02.theta_lower[10]) & (s->buffers.link_02.theta_next[10] <= p->link_02.theta_upper[10]) &
         (s->buffers.link_02.theta_next[11] >= p->link_02.theta_lower[11]) & (s->buffers.link_02.theta_next[11] <= p->link_02.theta_upper[11]) &
         (s->buffers.link_02.theta_next[12] >= p->link_02.theta_lower[12]) & (s->buffers.link_02.theta_next[12] <= p->link_02.theta_upper[12]))) ||
-      !(!(p->link_03.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_03.theta_next[0] >= p->link_03.theta_lower[0]) & (s->buffers.link_03.theta_next[0] <= p->link_03.theta_upper[0]) &
+      !(!(s->glue.adapting[2]) || ((s->buffers.link_03.theta_next[0] >= p->link_03.theta_lower[0]) & (s->buffers.link_03.theta_next[0] <= p->link_03.theta_upper[0]) &
         (s->buffers.link_03.theta_next[1] >= p->link_03.theta_lower[1]) & (s->buffers.link_03.theta_next[1] <= p->link_03.theta_upper[1]) &
         (s->buffers.link_03.theta_next[2] >= p->link_03.theta_lower[2]) & (s->buffers.link_03.theta_next[2] <= p->link_03.theta_upper[2]) &
         (s->buffers.link_03.theta_next[3] >= p->link_03.theta_lower[3]) & (s->buffers.link_03.theta_next[3] <= p->link_03.theta_upper[3]) &
@@ -7071,7 +7071,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
         (s->buffers.link_03.theta_next[10] >= p->link_03.theta_lower[10]) & (s->buffers.link_03.theta_next[10] <= p->link_03.theta_upper[10]) &
         (s->buffers.link_03.theta_next[11] >= p->link_03.theta_lower[11]) & (s->buffers.link_03.theta_next[11] <= p->link_03.theta_upper[11]) &
         (s->buffers.link_03.theta_next[12] >= p->link_03.theta_lower[12]) & (s->buffers.link_03.theta_next[12] <= p->link_03.theta_upper[12]))) ||
-      !(!(p->link_04.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_04.theta_next[0] >= p->link_04.theta_lower[0]) & (s->buffers.link_04.theta_next[0] <= p->link_04.theta_upper[0]) &
+      !(!(s->glue.adapting[3]) || ((s->buffers.link_04.theta_next[0] >= p->link_04.theta_lower[0]) & (s->buffers.link_04.theta_next[0] <= p->link_04.theta_upper[0]) &
         (s->buffers.link_04.theta_next[1] >= p->link_04.theta_lower[1]) & (s->buffers.link_04.theta_next[1] <= p->link_04.theta_upper[1]) &
         (s->buffers.link_04.theta_next[2] >= p->link_04.theta_lower[2]) & (s->buffers.link_04.theta_next[2] <= p->link_04.theta_upper[2]) &
         (s->buffers.link_04.theta_next[3] >= p->link_04.theta_lower[3]) & (s->buffers.link_04.theta_next[3] <= p->link_04.theta_upper[3]) &
@@ -7084,7 +7084,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
         (s->buffers.link_04.theta_next[10] >= p->link_04.theta_lower[10]) & (s->buffers.link_04.theta_next[10] <= p->link_04.theta_upper[10]) &
         (s->buffers.link_04.theta_next[11] >= p->link_04.theta_lower[11]) & (s->buffers.link_04.theta_next[11] <= p->link_04.theta_upper[11]) &
         (s->buffers.link_04.theta_next[12] >= p->link_04.theta_lower[12]) & (s->buffers.link_04.theta_next[12] <= p->link_04.theta_upper[12]))) ||
-      !(!(p->link_05.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_05.theta_next[0] >= p->link_05.theta_lower[0]) & (s->buffers.link_05.theta_next[0] <= p->link_05.theta_upper[0]) &
+      !(!(s->glue.adapting[4]) || ((s->buffers.link_05.theta_next[0] >= p->link_05.theta_lower[0]) & (s->buffers.link_05.theta_next[0] <= p->link_05.theta_upper[0]) &
         (s->buffers.link_05.theta_next[1] >= p->link_05.theta_lower[1]) & (s->buffers.link_05.theta_next[1] <= p->link_05.theta_upper[1]) &
         (s->buffers.link_05.theta_next[2] >= p->link_05.theta_lower[2]) & (s->buffers.link_05.theta_next[2] <= p->link_05.theta_upper[2]) &
         (s->buffers.link_05.theta_next[3] >= p->link_05.theta_lower[3]) & (s->buffers.link_05.theta_next[3] <= p->link_05.theta_upper[3]) &
@@ -7097,7 +7097,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
         (s->buffers.link_05.theta_next[10] >= p->link_05.theta_lower[10]) & (s->buffers.link_05.theta_next[10] <= p->link_05.theta_upper[10]) &
         (s->buffers.link_05.theta_next[11] >= p->link_05.theta_lower[11]) & (s->buffers.link_05.theta_next[11] <= p->link_05.theta_upper[11]) &
         (s->buffers.link_05.theta_next[12] >= p->link_05.theta_lower[12]) & (s->buffers.link_05.theta_next[12] <= p->link_05.theta_upper[12]))) ||
-      !(!(p->link_06.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_06.theta_next[0] >= p->link_06.theta_lower[0]) & (s->buffers.link_06.theta_next[0] <= p->link_06.theta_upper[0]) &
+      !(!(s->glue.adapting[5]) || ((s->buffers.link_06.theta_next[0] >= p->link_06.theta_lower[0]) & (s->buffers.link_06.theta_next[0] <= p->link_06.theta_upper[0]) &
         (s->buffers.link_06.theta_next[1] >= p->link_06.theta_lower[1]) & (s->buffers.link_06.theta_next[1] <= p->link_06.theta_upper[1]) &
         (s->buffers.link_06.theta_next[2] >= p->link_06.theta_lower[2]) & (s->buffers.link_06.theta_next[2] <= p->link_06.theta_upper[2]) &
         (s->buffers.link_06.theta_next[3] >= p->link_06.theta_lower[3]) & (s->buffers.link_06.theta_next[3] <= p->link_06.theta_upper[3]) &
@@ -7110,7 +7110,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
         (s->buffers.link_06.theta_next[10] >= p->link_06.theta_lower[10]) & (s->buffers.link_06.theta_next[10] <= p->link_06.theta_upper[10]) &
         (s->buffers.link_06.theta_next[11] >= p->link_06.theta_lower[11]) & (s->buffers.link_06.theta_next[11] <= p->link_06.theta_upper[11]) &
         (s->buffers.link_06.theta_next[12] >= p->link_06.theta_lower[12]) & (s->buffers.link_06.theta_next[12] <= p->link_06.theta_upper[12]))) ||
-      !(!(p->link_07.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_07.theta_next[0] >= p->link_07.theta_lower[0]) & (s->buffers.link_07.theta_next[0] <= p->link_07.theta_upper[0]) &
+      !(!(s->glue.adapting[6]) || ((s->buffers.link_07.theta_next[0] >= p->link_07.theta_lower[0]) & (s->buffers.link_07.theta_next[0] <= p->link_07.theta_upper[0]) &
         (s->buffers.link_07.theta_next[1] >= p->link_07.theta_lower[1]) & (s->buffers.link_07.theta_next[1] <= p->link_07.theta_upper[1]) &
         (s->buffers.link_07.theta_next[2] >= p->link_07.theta_lower[2]) & (s->buffers.link_07.theta_next[2] <= p->link_07.theta_upper[2]) &
         (s->buffers.link_07.theta_next[3] >= p->link_07.theta_lower[3]) & (s->buffers.link_07.theta_next[3] <= p->link_07.theta_upper[3]) &
@@ -7123,7 +7123,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
         (s->buffers.link_07.theta_next[10] >= p->link_07.theta_lower[10]) & (s->buffers.link_07.theta_next[10] <= p->link_07.theta_upper[10]) &
         (s->buffers.link_07.theta_next[11] >= p->link_07.theta_lower[11]) & (s->buffers.link_07.theta_next[11] <= p->link_07.theta_upper[11]) &
         (s->buffers.link_07.theta_next[12] >= p->link_07.theta_lower[12]) & (s->buffers.link_07.theta_next[12] <= p->link_07.theta_upper[12]))) ||
-      !(!(p->link_08.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_08.theta_next[0] >= p->link_08.theta_lower[0]) & (s->buffers.link_08.theta_next[0] <= p->link_08.theta_upper[0]) &
+      !(!(s->glue.adapting[7]) || ((s->buffers.link_08.theta_next[0] >= p->link_08.theta_lower[0]) & (s->buffers.link_08.theta_next[0] <= p->link_08.theta_upper[0]) &
         (s->buffers.link_08.theta_next[1] >= p->link_08.theta_lower[1]) & (s->buffers.link_08.theta_next[1] <= p->link_08.theta_upper[1]) &
         (s->buffers.link_08.theta_next[2] >= p->link_08.theta_lower[2]) & (s->buffers.link_08.theta_next[2] <= p->link_08.theta_upper[2]) &
         (s->buffers.link_08.theta_next[3] >= p->link_08.theta_lower[3]) & (s->buffers.link_08.theta_next[3] <= p->link_08.theta_upper[3]) &
@@ -7136,7 +7136,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
         (s->buffers.link_08.theta_next[10] >= p->link_08.theta_lower[10]) & (s->buffers.link_08.theta_next[10] <= p->link_08.theta_upper[10]) &
         (s->buffers.link_08.theta_next[11] >= p->link_08.theta_lower[11]) & (s->buffers.link_08.theta_next[11] <= p->link_08.theta_upper[11]) &
         (s->buffers.link_08.theta_next[12] >= p->link_08.theta_lower[12]) & (s->buffers.link_08.theta_next[12] <= p->link_08.theta_upper[12]))) ||
-      !(!(p->link_09.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_09.theta_next[0] >= p->link_09.theta_lower[0]) & (s->buffers.link_09.theta_next[0] <= p->link_09.theta_upper[0]) &
+      !(!(s->glue.adapting[8]) || ((s->buffers.link_09.theta_next[0] >= p->link_09.theta_lower[0]) & (s->buffers.link_09.theta_next[0] <= p->link_09.theta_upper[0]) &
         (s->buffers.link_09.theta_next[1] >= p->link_09.theta_lower[1]) & (s->buffers.link_09.theta_next[1] <= p->link_09.theta_upper[1]) &
         (s->buffers.link_09.theta_next[2] >= p->link_09.theta_lower[2]) & (s->buffers.link_09.theta_next[2] <= p->link_09.theta_upper[2]) &
         (s->buffers.link_09.theta_next[3] >= p->link_09.theta_lower[3]) & (s->buffers.link_09.theta_next[3] <= p->link_09.theta_upper[3]) &
@@ -7149,7 +7149,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
         (s->buffers.link_09.theta_next[10] >= p->link_09.theta_lower[10]) & (s->buffers.link_09.theta_next[10] <= p->link_09.theta_upper[10]) &
         (s->buffers.link_09.theta_next[11] >= p->link_09.theta_lower[11]) & (s->buffers.link_09.theta_next[11] <= p->link_09.theta_upper[11]) &
         (s->buffers.link_09.theta_next[12] >= p->link_09.theta_lower[12]) & (s->buffers.link_09.theta_next[12] <= p->link_09.theta_upper[12]))) ||
-      !(!(p->link_10.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_10.theta_next[0] >= p->link_10.theta_lower[0]) & (s->buffers.link_10.theta_next[0] <= p->link_10.theta_upper[0]) &
+      !(!(s->glue.adapting[9]) || ((s->buffers.link_10.theta_next[0] >= p->link_10.theta_lower[0]) & (s->buffers.link_10.theta_next[0] <= p->link_10.theta_upper[0]) &
         (s->buffers.link_10.theta_next[1] >= p->link_10.theta_lower[1]) & (s->buffers.link_10.theta_next[1] <= p->link_10.theta_upper[1]) &
         (s->buffers.link_10.theta_next[2] >= p->link_10.theta_lower[2]) & (s->buffers.link_10.theta_next[2] <= p->link_10.theta_upper[2]) &
         (s->buffers.link_10.theta_next[3] >= p->link_10.theta_lower[3]) & (s->buffers.link_10.theta_next[3] <= p->link_10.theta_upper[3]) &
@@ -7162,7 +7162,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
         (s->buffers.link_10.theta_next[10] >= p->link_10.theta_lower[10]) & (s->buffers.link_10.theta_next[10] <= p->link_10.theta_upper[10]) &
         (s->buffers.link_10.theta_next[11] >= p->link_10.theta_lower[11]) & (s->buffers.link_10.theta_next[11] <= p->link_10.theta_upper[11]) &
         (s->buffers.link_10.theta_next[12] >= p->link_10.theta_lower[12]) & (s->buffers.link_10.theta_next[12] <= p->link_10.theta_upper[12]))) ||
-      !(!(p->link_11.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_11.theta_next[0] >= p->link_11.theta_lower[0]) & (s->buffers.link_11.theta_next[0] <= p->link_11.theta_upper[0]) &
+      !(!(s->glue.adapting[10]) || ((s->buffers.link_11.theta_next[0] >= p->link_11.theta_lower[0]) & (s->buffers.link_11.theta_next[0] <= p->link_11.theta_upper[0]) &
         (s->buffers.link_11.theta_next[1] >= p->link_11.theta_lower[1]) & (s->buffers.link_11.theta_next[1] <= p->link_11.theta_upper[1]) &
         (s->buffers.link_11.theta_next[2] >= p->link_11.theta_lower[2]) & (s->buffers.link_11.theta_next[2] <= p->link_11.theta_upper[2]) &
         (s->buffers.link_11.theta_next[3] >= p->link_11.theta_lower[3]) & (s->buffers.link_11.theta_next[3] <= p->link_11.theta_upper[3]) &
@@ -7175,7 +7175,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
         (s->buffers.link_11.theta_next[10] >= p->link_11.theta_lower[10]) & (s->buffers.link_11.theta_next[10] <= p->link_11.theta_upper[10]) &
         (s->buffers.link_11.theta_next[11] >= p->link_11.theta_lower[11]) & (s->buffers.link_11.theta_next[11] <= p->link_11.theta_upper[11]) &
         (s->buffers.link_11.theta_next[12] >= p->link_11.theta_lower[12]) & (s->buffers.link_11.theta_next[12] <= p->link_11.theta_upper[12]))) ||
-      !(!(p->link_12.theta_adapt > CHAIN_12_HALF) || ((s->buffers.link_12.theta_next[0] >= p->link_12.theta_lower[0]) & (s->buffers.link_12.theta_next[0] <= p->link_12.theta_upper[0]) &
+      !(!(s->glue.adapting[11]) || ((s->buffers.link_12.theta_next[0] >= p->link_12.theta_lower[0]) & (s->buffers.link_12.theta_next[0] <= p->link_12.theta_upper[0]) &
         (s->buffers.link_12.theta_next[1] >= p->link_12.theta_lower[1]) & (s->buffers.link_12.theta_next[1] <= p->link_12.theta_upper[1]) &
         (s->buffers.link_12.theta_next[2] >= p->link_12.theta_lower[2]) & (s->buffers.link_12.theta_next[2] <= p->link_12.theta_upper[2]) &
         (s->buffers.link_12.theta_next[3] >= p->link_12.theta_lower[3]) & (s->buffers.link_12.theta_next[3] <= p->link_12.theta_upper[3]) &
@@ -7188,157 +7188,157 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
         (s->buffers.link_12.theta_next[10] >= p->link_12.theta_lower[10]) & (s->buffers.link_12.theta_next[10] <= p->link_12.theta_upper[10]) &
         (s->buffers.link_12.theta_next[11] >= p->link_12.theta_lower[11]) & (s->buffers.link_12.theta_next[11] <= p->link_12.theta_upper[11]) &
         (s->buffers.link_12.theta_next[12] >= p->link_12.theta_lower[12]) & (s->buffers.link_12.theta_next[12] <= p->link_12.theta_upper[12]))) ||
-      !(!(p->cylinder_01.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_01.friction_next[0] >= p->cylinder_01.friction_lower[0]) & (s->buffers.cylinder_01.friction_next[0] <= p->cylinder_01.friction_upper[0]) &
+      !(!(s->glue.adapting[12]) || ((s->buffers.cylinder_01.friction_next[0] >= p->cylinder_01.friction_lower[0]) & (s->buffers.cylinder_01.friction_next[0] <= p->cylinder_01.friction_upper[0]) &
         (s->buffers.cylinder_01.friction_next[1] >= p->cylinder_01.friction_lower[1]) & (s->buffers.cylinder_01.friction_next[1] <= p->cylinder_01.friction_upper[1]) &
         (s->buffers.cylinder_01.friction_next[2] >= p->cylinder_01.friction_lower[2]) & (s->buffers.cylinder_01.friction_next[2] <= p->cylinder_01.friction_upper[2]) &
         (s->buffers.cylinder_01.friction_next[3] >= p->cylinder_01.friction_lower[3]) & (s->buffers.cylinder_01.friction_next[3] <= p->cylinder_01.friction_upper[3]))) ||
-      !(!(p->cylinder_01.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_01.cylinder_next[0] >= p->cylinder_01.cylinder_lower[0]) & (s->buffers.cylinder_01.cylinder_next[0] <= p->cylinder_01.cylinder_upper[0]) &
+      !(!(s->glue.adapting[13]) || ((s->buffers.cylinder_01.cylinder_next[0] >= p->cylinder_01.cylinder_lower[0]) & (s->buffers.cylinder_01.cylinder_next[0] <= p->cylinder_01.cylinder_upper[0]) &
         (s->buffers.cylinder_01.cylinder_next[1] >= p->cylinder_01.cylinder_lower[1]) & (s->buffers.cylinder_01.cylinder_next[1] <= p->cylinder_01.cylinder_upper[1]) &
         (s->buffers.cylinder_01.cylinder_next[2] >= p->cylinder_01.cylinder_lower[2]) & (s->buffers.cylinder_01.cylinder_next[2] <= p->cylinder_01.cylinder_upper[2]))) ||
-      !(!(p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_01.valve_coefficients_next[0] >= p->cylinder_01.valve_coefficients_lower[0]) & (s->buffers.cylinder_01.valve_coefficients_next[0] <= p->cylinder_01.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[14]) || ((s->buffers.cylinder_01.valve_coefficients_next[0] >= p->cylinder_01.valve_coefficients_lower[0]) & (s->buffers.cylinder_01.valve_coefficients_next[0] <= p->cylinder_01.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_01.valve_coefficients_next[1] >= p->cylinder_01.valve_coefficients_lower[1]) & (s->buffers.cylinder_01.valve_coefficients_next[1] <= p->cylinder_01.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_01.valve_coefficients_next[2] >= p->cylinder_01.valve_coefficients_lower[2]) & (s->buffers.cylinder_01.valve_coefficients_next[2] <= p->cylinder_01.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_01.valve_coefficients_next[3] >= p->cylinder_01.valve_coefficients_lower[3]) & (s->buffers.cylinder_01.valve_coefficients_next[3] <= p->cylinder_01.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_01.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_01.df_pr_next, 1) ||
-      !(!(p->cylinder_02.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_02.friction_next[0] >= p->cylinder_02.friction_lower[0]) & (s->buffers.cylinder_02.friction_next[0] <= p->cylinder_02.friction_upper[0]) &
+      !(!(s->glue.adapting[15]) || ((s->buffers.cylinder_02.friction_next[0] >= p->cylinder_02.friction_lower[0]) & (s->buffers.cylinder_02.friction_next[0] <= p->cylinder_02.friction_upper[0]) &
         (s->buffers.cylinder_02.friction_next[1] >= p->cylinder_02.friction_lower[1]) & (s->buffers.cylinder_02.friction_next[1] <= p->cylinder_02.friction_upper[1]) &
         (s->buffers.cylinder_02.friction_next[2] >= p->cylinder_02.friction_lower[2]) & (s->buffers.cylinder_02.friction_next[2] <= p->cylinder_02.friction_upper[2]) &
         (s->buffers.cylinder_02.friction_next[3] >= p->cylinder_02.friction_lower[3]) & (s->buffers.cylinder_02.friction_next[3] <= p->cylinder_02.friction_upper[3]))) ||
-      !(!(p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_02.cylinder_next[0] >= p->cylinder_02.cylinder_lower[0]) & (s->buffers.cylinder_02.cylinder_next[0] <= p->cylinder_02.cylinder_upper[0]) &
+      !(!(s->glue.adapting[16]) || ((s->buffers.cylinder_02.cylinder_next[0] >= p->cylinder_02.cylinder_lower[0]) & (s->buffers.cylinder_02.cylinder_next[0] <= p->cylinder_02.cylinder_upper[0]) &
         (s->buffers.cylinder_02.cylinder_next[1] >= p->cylinder_02.cylinder_lower[1]) & (s->buffers.cylinder_02.cylinder_next[1] <= p->cylinder_02.cylinder_upper[1]) &
         (s->buffers.cylinder_02.cylinder_next[2] >= p->cylinder_02.cylinder_lower[2]) & (s->buffers.cylinder_02.cylinder_next[2] <= p->cylinder_02.cylinder_upper[2]))) ||
-      !(!(p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_02.valve_coefficients_next[0] >= p->cylinder_02.valve_coefficients_lower[0]) & (s->buffers.cylinder_02.valve_coefficients_next[0] <= p->cylinder_02.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[17]) || ((s->buffers.cylinder_02.valve_coefficients_next[0] >= p->cylinder_02.valve_coefficients_lower[0]) & (s->buffers.cylinder_02.valve_coefficients_next[0] <= p->cylinder_02.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_02.valve_coefficients_next[1] >= p->cylinder_02.valve_coefficients_lower[1]) & (s->buffers.cylinder_02.valve_coefficients_next[1] <= p->cylinder_02.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_02.valve_coefficients_next[2] >= p->cylinder_02.valve_coefficients_lower[2]) & (s->buffers.cylinder_02.valve_coefficients_next[2] <= p->cylinder_02.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_02.valve_coefficients_next[3] >= p->cylinder_02.valve_coefficients_lower[3]) & (s->buffers.cylinder_02.valve_coefficients_next[3] <= p->cylinder_02.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_02.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_02.df_pr_next, 1) ||
-      !(!(p->cylinder_03.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_03.friction_next[0] >= p->cylinder_03.friction_lower[0]) & (s->buffers.cylinder_03.friction_next[0] <= p->cylinder_03.friction_upper[0]) &
+      !(!(s->glue.adapting[18]) || ((s->buffers.cylinder_03.friction_next[0] >= p->cylinder_03.friction_lower[0]) & (s->buffers.cylinder_03.friction_next[0] <= p->cylinder_03.friction_upper[0]) &
         (s->buffers.cylinder_03.friction_next[1] >= p->cylinder_03.friction_lower[1]) & (s->buffers.cylinder_03.friction_next[1] <= p->cylinder_03.friction_upper[1]) &
         (s->buffers.cylinder_03.friction_next[2] >= p->cylinder_03.friction_lower[2]) & (s->buffers.cylinder_03.friction_next[2] <= p->cylinder_03.friction_upper[2]) &
         (s->buffers.cylinder_03.friction_next[3] >= p->cylinder_03.friction_lower[3]) & (s->buffers.cylinder_03.friction_next[3] <= p->cylinder_03.friction_upper[3]))) ||
-      !(!(p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_03.cylinder_next[0] >= p->cylinder_03.cylinder_lower[0]) & (s->buffers.cylinder_03.cylinder_next[0] <= p->cylinder_03.cylinder_upper[0]) &
+      !(!(s->glue.adapting[19]) || ((s->buffers.cylinder_03.cylinder_next[0] >= p->cylinder_03.cylinder_lower[0]) & (s->buffers.cylinder_03.cylinder_next[0] <= p->cylinder_03.cylinder_upper[0]) &
         (s->buffers.cylinder_03.cylinder_next[1] >= p->cylinder_03.cylinder_lower[1]) & (s->buffers.cylinder_03.cylinder_next[1] <= p->cylinder_03.cylinder_upper[1]) &
         (s->buffers.cylinder_03.cylinder_next[2] >= p->cylinder_03.cylinder_lower[2]) & (s->buffers.cylinder_03.cylinder_next[2] <= p->cylinder_03.cylinder_upper[2]))) ||
-      !(!(p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_03.valve_coefficients_next[0] >= p->cylinder_03.valve_coefficients_lower[0]) & (s->buffers.cylinder_03.valve_coefficients_next[0] <= p->cylinder_03.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[20]) || ((s->buffers.cylinder_03.valve_coefficients_next[0] >= p->cylinder_03.valve_coefficients_lower[0]) & (s->buffers.cylinder_03.valve_coefficients_next[0] <= p->cylinder_03.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_03.valve_coefficients_next[1] >= p->cylinder_03.valve_coefficients_lower[1]) & (s->buffers.cylinder_03.valve_coefficients_next[1] <= p->cylinder_03.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_03.valve_coefficients_next[2] >= p->cylinder_03.valve_coefficients_lower[2]) & (s->buffers.cylinder_03.valve_coefficients_next[2] <= p->cylinder_03.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_03.valve_coefficients_next[3] >= p->cylinder_03.valve_coefficients_lower[3]) & (s->buffers.cylinder_03.valve_coefficients_next[3] <= p->cylinder_03.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_03.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_03.df_pr_next, 1) ||
-      !(!(p->cylinder_04.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_04.friction_next[0] >= p->cylinder_04.friction_lower[0]) & (s->buffers.cylinder_04.friction_next[0] <= p->cylinder_04.friction_upper[0]) &
+      !(!(s->glue.adapting[21]) || ((s->buffers.cylinder_04.friction_next[0] >= p->cylinder_04.friction_lower[0]) & (s->buffers.cylinder_04.friction_next[0] <= p->cylinder_04.friction_upper[0]) &
         (s->buffers.cylinder_04.friction_next[1] >= p->cylinder_04.friction_lower[1]) & (s->buffers.cylinder_04.friction_next[1] <= p->cylinder_04.friction_upper[1]) &
         (s->buffers.cylinder_04.friction_next[2] >= p->cylinder_04.friction_lower[2]) & (s->buffers.cylinder_04.friction_next[2] <= p->cylinder_04.friction_upper[2]) &
         (s->buffers.cylinder_04.friction_next[3] >= p->cylinder_04.friction_lower[3]) & (s->buffers.cylinder_04.friction_next[3] <= p->cylinder_04.friction_upper[3]))) ||
-      !(!(p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_04.cylinder_next[0] >= p->cylinder_04.cylinder_lower[0]) & (s->buffers.cylinder_04.cylinder_next[0] <= p->cylinder_04.cylinder_upper[0]) &
+      !(!(s->glue.adapting[22]) || ((s->buffers.cylinder_04.cylinder_next[0] >= p->cylinder_04.cylinder_lower[0]) & (s->buffers.cylinder_04.cylinder_next[0] <= p->cylinder_04.cylinder_upper[0]) &
         (s->buffers.cylinder_04.cylinder_next[1] >= p->cylinder_04.cylinder_lower[1]) & (s->buffers.cylinder_04.cylinder_next[1] <= p->cylinder_04.cylinder_upper[1]) &
         (s->buffers.cylinder_04.cylinder_next[2] >= p->cylinder_04.cylinder_lower[2]) & (s->buffers.cylinder_04.cylinder_next[2] <= p->cylinder_04.cylinder_upper[2]))) ||
-      !(!(p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_04.valve_coefficients_next[0] >= p->cylinder_04.valve_coefficients_lower[0]) & (s->buffers.cylinder_04.valve_coefficients_next[0] <= p->cylinder_04.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[23]) || ((s->buffers.cylinder_04.valve_coefficients_next[0] >= p->cylinder_04.valve_coefficients_lower[0]) & (s->buffers.cylinder_04.valve_coefficients_next[0] <= p->cylinder_04.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_04.valve_coefficients_next[1] >= p->cylinder_04.valve_coefficients_lower[1]) & (s->buffers.cylinder_04.valve_coefficients_next[1] <= p->cylinder_04.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_04.valve_coefficients_next[2] >= p->cylinder_04.valve_coefficients_lower[2]) & (s->buffers.cylinder_04.valve_coefficients_next[2] <= p->cylinder_04.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_04.valve_coefficients_next[3] >= p->cylinder_04.valve_coefficients_lower[3]) & (s->buffers.cylinder_04.valve_coefficients_next[3] <= p->cylinder_04.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_04.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_04.df_pr_next, 1) ||
-      !(!(p->cylinder_05.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_05.friction_next[0] >= p->cylinder_05.friction_lower[0]) & (s->buffers.cylinder_05.friction_next[0] <= p->cylinder_05.friction_upper[0]) &
+      !(!(s->glue.adapting[24]) || ((s->buffers.cylinder_05.friction_next[0] >= p->cylinder_05.friction_lower[0]) & (s->buffers.cylinder_05.friction_next[0] <= p->cylinder_05.friction_upper[0]) &
         (s->buffers.cylinder_05.friction_next[1] >= p->cylinder_05.friction_lower[1]) & (s->buffers.cylinder_05.friction_next[1] <= p->cylinder_05.friction_upper[1]) &
         (s->buffers.cylinder_05.friction_next[2] >= p->cylinder_05.friction_lower[2]) & (s->buffers.cylinder_05.friction_next[2] <= p->cylinder_05.friction_upper[2]) &
         (s->buffers.cylinder_05.friction_next[3] >= p->cylinder_05.friction_lower[3]) & (s->buffers.cylinder_05.friction_next[3] <= p->cylinder_05.friction_upper[3]))) ||
-      !(!(p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_05.cylinder_next[0] >= p->cylinder_05.cylinder_lower[0]) & (s->buffers.cylinder_05.cylinder_next[0] <= p->cylinder_05.cylinder_upper[0]) &
+      !(!(s->glue.adapting[25]) || ((s->buffers.cylinder_05.cylinder_next[0] >= p->cylinder_05.cylinder_lower[0]) & (s->buffers.cylinder_05.cylinder_next[0] <= p->cylinder_05.cylinder_upper[0]) &
         (s->buffers.cylinder_05.cylinder_next[1] >= p->cylinder_05.cylinder_lower[1]) & (s->buffers.cylinder_05.cylinder_next[1] <= p->cylinder_05.cylinder_upper[1]) &
         (s->buffers.cylinder_05.cylinder_next[2] >= p->cylinder_05.cylinder_lower[2]) & (s->buffers.cylinder_05.cylinder_next[2] <= p->cylinder_05.cylinder_upper[2]))) ||
-      !(!(p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_05.valve_coefficients_next[0] >= p->cylinder_05.valve_coefficients_lower[0]) & (s->buffers.cylinder_05.valve_coefficients_next[0] <= p->cylinder_05.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[26]) || ((s->buffers.cylinder_05.valve_coefficients_next[0] >= p->cylinder_05.valve_coefficients_lower[0]) & (s->buffers.cylinder_05.valve_coefficients_next[0] <= p->cylinder_05.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_05.valve_coefficients_next[1] >= p->cylinder_05.valve_coefficients_lower[1]) & (s->buffers.cylinder_05.valve_coefficients_next[1] <= p->cylinder_05.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_05.valve_coefficients_next[2] >= p->cylinder_05.valve_coefficients_lower[2]) & (s->buffers.cylinder_05.valve_coefficients_next[2] <= p->cylinder_05.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_05.valve_coefficients_next[3] >= p->cylinder_05.valve_coefficients_lower[3]) & (s->buffers.cylinder_05.valve_coefficients_next[3] <= p->cylinder_05.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_05.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_05.df_pr_next, 1) ||
-      !(!(p->cylinder_06.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_06.friction_next[0] >= p->cylinder_06.friction_lower[0]) & (s->buffers.cylinder_06.friction_next[0] <= p->cylinder_06.friction_upper[0]) &
+      !(!(s->glue.adapting[27]) || ((s->buffers.cylinder_06.friction_next[0] >= p->cylinder_06.friction_lower[0]) & (s->buffers.cylinder_06.friction_next[0] <= p->cylinder_06.friction_upper[0]) &
         (s->buffers.cylinder_06.friction_next[1] >= p->cylinder_06.friction_lower[1]) & (s->buffers.cylinder_06.friction_next[1] <= p->cylinder_06.friction_upper[1]) &
         (s->buffers.cylinder_06.friction_next[2] >= p->cylinder_06.friction_lower[2]) & (s->buffers.cylinder_06.friction_next[2] <= p->cylinder_06.friction_upper[2]) &
         (s->buffers.cylinder_06.friction_next[3] >= p->cylinder_06.friction_lower[3]) & (s->buffers.cylinder_06.friction_next[3] <= p->cylinder_06.friction_upper[3]))) ||
-      !(!(p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_06.cylinder_next[0] >= p->cylinder_06.cylinder_lower[0]) & (s->buffers.cylinder_06.cylinder_next[0] <= p->cylinder_06.cylinder_upper[0]) &
+      !(!(s->glue.adapting[28]) || ((s->buffers.cylinder_06.cylinder_next[0] >= p->cylinder_06.cylinder_lower[0]) & (s->buffers.cylinder_06.cylinder_next[0] <= p->cylinder_06.cylinder_upper[0]) &
         (s->buffers.cylinder_06.cylinder_next[1] >= p->cylinder_06.cylinder_lower[1]) & (s->buffers.cylinder_06.cylinder_next[1] <= p->cylinder_06.cylinder_upper[1]) &
         (s->buffers.cylinder_06.cylinder_next[2] >= p->cylinder_06.cylinder_lower[2]) & (s->buffers.cylinder_06.cylinder_next[2] <= p->cylinder_06.cylinder_upper[2]))) ||
-      !(!(p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_06.valve_coefficients_next[0] >= p->cylinder_06.valve_coefficients_lower[0]) & (s->buffers.cylinder_06.valve_coefficients_next[0] <= p->cylinder_06.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[29]) || ((s->buffers.cylinder_06.valve_coefficients_next[0] >= p->cylinder_06.valve_coefficients_lower[0]) & (s->buffers.cylinder_06.valve_coefficients_next[0] <= p->cylinder_06.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_06.valve_coefficients_next[1] >= p->cylinder_06.valve_coefficients_lower[1]) & (s->buffers.cylinder_06.valve_coefficients_next[1] <= p->cylinder_06.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_06.valve_coefficients_next[2] >= p->cylinder_06.valve_coefficients_lower[2]) & (s->buffers.cylinder_06.valve_coefficients_next[2] <= p->cylinder_06.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_06.valve_coefficients_next[3] >= p->cylinder_06.valve_coefficients_lower[3]) & (s->buffers.cylinder_06.valve_coefficients_next[3] <= p->cylinder_06.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_06.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_06.df_pr_next, 1) ||
-      !(!(p->cylinder_07.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_07.friction_next[0] >= p->cylinder_07.friction_lower[0]) & (s->buffers.cylinder_07.friction_next[0] <= p->cylinder_07.friction_upper[0]) &
+      !(!(s->glue.adapting[30]) || ((s->buffers.cylinder_07.friction_next[0] >= p->cylinder_07.friction_lower[0]) & (s->buffers.cylinder_07.friction_next[0] <= p->cylinder_07.friction_upper[0]) &
         (s->buffers.cylinder_07.friction_next[1] >= p->cylinder_07.friction_lower[1]) & (s->buffers.cylinder_07.friction_next[1] <= p->cylinder_07.friction_upper[1]) &
         (s->buffers.cylinder_07.friction_next[2] >= p->cylinder_07.friction_lower[2]) & (s->buffers.cylinder_07.friction_next[2] <= p->cylinder_07.friction_upper[2]) &
         (s->buffers.cylinder_07.friction_next[3] >= p->cylinder_07.friction_lower[3]) & (s->buffers.cylinder_07.friction_next[3] <= p->cylinder_07.friction_upper[3]))) ||
-      !(!(p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_07.cylinder_next[0] >= p->cylinder_07.cylinder_lower[0]) & (s->buffers.cylinder_07.cylinder_next[0] <= p->cylinder_07.cylinder_upper[0]) &
+      !(!(s->glue.adapting[31]) || ((s->buffers.cylinder_07.cylinder_next[0] >= p->cylinder_07.cylinder_lower[0]) & (s->buffers.cylinder_07.cylinder_next[0] <= p->cylinder_07.cylinder_upper[0]) &
         (s->buffers.cylinder_07.cylinder_next[1] >= p->cylinder_07.cylinder_lower[1]) & (s->buffers.cylinder_07.cylinder_next[1] <= p->cylinder_07.cylinder_upper[1]) &
         (s->buffers.cylinder_07.cylinder_next[2] >= p->cylinder_07.cylinder_lower[2]) & (s->buffers.cylinder_07.cylinder_next[2] <= p->cylinder_07.cylinder_upper[2]))) ||
-      !(!(p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_07.valve_coefficients_next[0] >= p->cylinder_07.valve_coefficients_lower[0]) & (s->buffers.cylinder_07.valve_coefficients_next[0] <= p->cylinder_07.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[32]) || ((s->buffers.cylinder_07.valve_coefficients_next[0] >= p->cylinder_07.valve_coefficients_lower[0]) & (s->buffers.cylinder_07.valve_coefficients_next[0] <= p->cylinder_07.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_07.valve_coefficients_next[1] >= p->cylinder_07.valve_coefficients_lower[1]) & (s->buffers.cylinder_07.valve_coefficients_next[1] <= p->cylinder_07.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_07.valve_coefficients_next[2] >= p->cylinder_07.valve_coefficients_lower[2]) & (s->buffers.cylinder_07.valve_coefficients_next[2] <= p->cylinder_07.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_07.valve_coefficients_next[3] >= p->cylinder_07.valve_coefficients_lower[3]) & (s->buffers.cylinder_07.valve_coefficients_next[3] <= p->cylinder_07.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_07.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_07.df_pr_next, 1) ||
-      !(!(p->cylinder_08.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_08.friction_next[0] >= p->cylinder_08.friction_lower[0]) & (s->buffers.cylinder_08.friction_next[0] <= p->cylinder_08.friction_upper[0]) &
+      !(!(s->glue.adapting[33]) || ((s->buffers.cylinder_08.friction_next[0] >= p->cylinder_08.friction_lower[0]) & (s->buffers.cylinder_08.friction_next[0] <= p->cylinder_08.friction_upper[0]) &
         (s->buffers.cylinder_08.friction_next[1] >= p->cylinder_08.friction_lower[1]) & (s->buffers.cylinder_08.friction_next[1] <= p->cylinder_08.friction_upper[1]) &
         (s->buffers.cylinder_08.friction_next[2] >= p->cylinder_08.friction_lower[2]) & (s->buffers.cylinder_08.friction_next[2] <= p->cylinder_08.friction_upper[2]) &
         (s->buffers.cylinder_08.friction_next[3] >= p->cylinder_08.friction_lower[3]) & (s->buffers.cylinder_08.friction_next[3] <= p->cylinder_08.friction_upper[3]))) ||
-      !(!(p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_08.cylinder_next[0] >= p->cylinder_08.cylinder_lower[0]) & (s->buffers.cylinder_08.cylinder_next[0] <= p->cylinder_08.cylinder_upper[0]) &
+      !(!(s->glue.adapting[34]) || ((s->buffers.cylinder_08.cylinder_next[0] >= p->cylinder_08.cylinder_lower[0]) & (s->buffers.cylinder_08.cylinder_next[0] <= p->cylinder_08.cylinder_upper[0]) &
         (s->buffers.cylinder_08.cylinder_next[1] >= p->cylinder_08.cylinder_lower[1]) & (s->buffers.cylinder_08.cylinder_next[1] <= p->cylinder_08.cylinder_upper[1]) &
         (s->buffers.cylinder_08.cylinder_next[2] >= p->cylinder_08.cylinder_lower[2]) & (s->buffers.cylinder_08.cylinder_next[2] <= p->cylinder_08.cylinder_upper[2]))) ||
-      !(!(p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_08.valve_coefficients_next[0] >= p->cylinder_08.valve_coefficients_lower[0]) & (s->buffers.cylinder_08.valve_coefficients_next[0] <= p->cylinder_08.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[35]) || ((s->buffers.cylinder_08.valve_coefficients_next[0] >= p->cylinder_08.valve_coefficients_lower[0]) & (s->buffers.cylinder_08.valve_coefficients_next[0] <= p->cylinder_08.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_08.valve_coefficients_next[1] >= p->cylinder_08.valve_coefficients_lower[1]) & (s->buffers.cylinder_08.valve_coefficients_next[1] <= p->cylinder_08.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_08.valve_coefficients_next[2] >= p->cylinder_08.valve_coefficients_lower[2]) & (s->buffers.cylinder_08.valve_coefficients_next[2] <= p->cylinder_08.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_08.valve_coefficients_next[3] >= p->cylinder_08.valve_coefficients_lower[3]) & (s->buffers.cylinder_08.valve_coefficients_next[3] <= p->cylinder_08.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_08.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_08.df_pr_next, 1) ||
-      !(!(p->cylinder_09.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_09.friction_next[0] >= p->cylinder_09.friction_lower[0]) & (s->buffers.cylinder_09.friction_next[0] <= p->cylinder_09.friction_upper[0]) &
+      !(!(s->glue.adapting[36]) || ((s->buffers.cylinder_09.friction_next[0] >= p->cylinder_09.friction_lower[0]) & (s->buffers.cylinder_09.friction_next[0] <= p->cylinder_09.friction_upper[0]) &
         (s->buffers.cylinder_09.friction_next[1] >= p->cylinder_09.friction_lower[1]) & (s->buffers.cylinder_09.friction_next[1] <= p->cylinder_09.friction_upper[1]) &
         (s->buffers.cylinder_09.friction_next[2] >= p->cylinder_09.friction_lower[2]) & (s->buffers.cylinder_09.friction_next[2] <= p->cylinder_09.friction_upper[2]) &
         (s->buffers.cylinder_09.friction_next[3] >= p->cylinder_09.friction_lower[3]) & (s->buffers.cylinder_09.friction_next[3] <= p->cylinder_09.friction_upper[3]))) ||
-      !(!(p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_09.cylinder_next[0] >= p->cylinder_09.cylinder_lower[0]) & (s->buffers.cylinder_09.cylinder_next[0] <= p->cylinder_09.cylinder_upper[0]) &
+      !(!(s->glue.adapting[37]) || ((s->buffers.cylinder_09.cylinder_next[0] >= p->cylinder_09.cylinder_lower[0]) & (s->buffers.cylinder_09.cylinder_next[0] <= p->cylinder_09.cylinder_upper[0]) &
         (s->buffers.cylinder_09.cylinder_next[1] >= p->cylinder_09.cylinder_lower[1]) & (s->buffers.cylinder_09.cylinder_next[1] <= p->cylinder_09.cylinder_upper[1]) &
         (s->buffers.cylinder_09.cylinder_next[2] >= p->cylinder_09.cylinder_lower[2]) & (s->buffers.cylinder_09.cylinder_next[2] <= p->cylinder_09.cylinder_upper[2]))) ||
-      !(!(p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_09.valve_coefficients_next[0] >= p->cylinder_09.valve_coefficients_lower[0]) & (s->buffers.cylinder_09.valve_coefficients_next[0] <= p->cylinder_09.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[38]) || ((s->buffers.cylinder_09.valve_coefficients_next[0] >= p->cylinder_09.valve_coefficients_lower[0]) & (s->buffers.cylinder_09.valve_coefficients_next[0] <= p->cylinder_09.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_09.valve_coefficients_next[1] >= p->cylinder_09.valve_coefficients_lower[1]) & (s->buffers.cylinder_09.valve_coefficients_next[1] <= p->cylinder_09.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_09.valve_coefficients_next[2] >= p->cylinder_09.valve_coefficients_lower[2]) & (s->buffers.cylinder_09.valve_coefficients_next[2] <= p->cylinder_09.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_09.valve_coefficients_next[3] >= p->cylinder_09.valve_coefficients_lower[3]) & (s->buffers.cylinder_09.valve_coefficients_next[3] <= p->cylinder_09.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_09.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_09.df_pr_next, 1) ||
-      !(!(p->cylinder_10.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_10.friction_next[0] >= p->cylinder_10.friction_lower[0]) & (s->buffers.cylinder_10.friction_next[0] <= p->cylinder_10.friction_upper[0]) &
+      !(!(s->glue.adapting[39]) || ((s->buffers.cylinder_10.friction_next[0] >= p->cylinder_10.friction_lower[0]) & (s->buffers.cylinder_10.friction_next[0] <= p->cylinder_10.friction_upper[0]) &
         (s->buffers.cylinder_10.friction_next[1] >= p->cylinder_10.friction_lower[1]) & (s->buffers.cylinder_10.friction_next[1] <= p->cylinder_10.friction_upper[1]) &
         (s->buffers.cylinder_10.friction_next[2] >= p->cylinder_10.friction_lower[2]) & (s->buffers.cylinder_10.friction_next[2] <= p->cylinder_10.friction_upper[2]) &
         (s->buffers.cylinder_10.friction_next[3] >= p->cylinder_10.friction_lower[3]) & (s->buffers.cylinder_10.friction_next[3] <= p->cylinder_10.friction_upper[3]))) ||
-      !(!(p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_10.cylinder_next[0] >= p->cylinder_10.cylinder_lower[0]) & (s->buffers.cylinder_10.cylinder_next[0] <= p->cylinder_10.cylinder_upper[0]) &
+      !(!(s->glue.adapting[40]) || ((s->buffers.cylinder_10.cylinder_next[0] >= p->cylinder_10.cylinder_lower[0]) & (s->buffers.cylinder_10.cylinder_next[0] <= p->cylinder_10.cylinder_upper[0]) &
         (s->buffers.cylinder_10.cylinder_next[1] >= p->cylinder_10.cylinder_lower[1]) & (s->buffers.cylinder_10.cylinder_next[1] <= p->cylinder_10.cylinder_upper[1]) &
         (s->buffers.cylinder_10.cylinder_next[2] >= p->cylinder_10.cylinder_lower[2]) & (s->buffers.cylinder_10.cylinder_next[2] <= p->cylinder_10.cylinder_upper[2]))) ||
-      !(!(p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_10.valve_coefficients_next[0] >= p->cylinder_10.valve_coefficients_lower[0]) & (s->buffers.cylinder_10.valve_coefficients_next[0] <= p->cylinder_10.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[41]) || ((s->buffers.cylinder_10.valve_coefficients_next[0] >= p->cylinder_10.valve_coefficients_lower[0]) & (s->buffers.cylinder_10.valve_coefficients_next[0] <= p->cylinder_10.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_10.valve_coefficients_next[1] >= p->cylinder_10.valve_coefficients_lower[1]) & (s->buffers.cylinder_10.valve_coefficients_next[1] <= p->cylinder_10.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_10.valve_coefficients_next[2] >= p->cylinder_10.valve_coefficients_lower[2]) & (s->buffers.cylinder_10.valve_coefficients_next[2] <= p->cylinder_10.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_10.valve_coefficients_next[3] >= p->cylinder_10.valve_coefficients_lower[3]) & (s->buffers.cylinder_10.valve_coefficients_next[3] <= p->cylinder_10.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_10.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_10.df_pr_next, 1) ||
-      !(!(p->cylinder_11.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_11.friction_next[0] >= p->cylinder_11.friction_lower[0]) & (s->buffers.cylinder_11.friction_next[0] <= p->cylinder_11.friction_upper[0]) &
+      !(!(s->glue.adapting[42]) || ((s->buffers.cylinder_11.friction_next[0] >= p->cylinder_11.friction_lower[0]) & (s->buffers.cylinder_11.friction_next[0] <= p->cylinder_11.friction_upper[0]) &
         (s->buffers.cylinder_11.friction_next[1] >= p->cylinder_11.friction_lower[1]) & (s->buffers.cylinder_11.friction_next[1] <= p->cylinder_11.friction_upper[1]) &
         (s->buffers.cylinder_11.friction_next[2] >= p->cylinder_11.friction_lower[2]) & (s->buffers.cylinder_11.friction_next[2] <= p->cylinder_11.friction_upper[2]) &
         (s->buffers.cylinder_11.friction_next[3] >= p->cylinder_11.friction_lower[3]) & (s->buffers.cylinder_11.friction_next[3] <= p->cylinder_11.friction_upper[3]))) ||
-      !(!(p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_11.cylinder_next[0] >= p->cylinder_11.cylinder_lower[0]) & (s->buffers.cylinder_11.cylinder_next[0] <= p->cylinder_11.cylinder_upper[0]) &
+      !(!(s->glue.adapting[43]) || ((s->buffers.cylinder_11.cylinder_next[0] >= p->cylinder_11.cylinder_lower[0]) & (s->buffers.cylinder_11.cylinder_next[0] <= p->cylinder_11.cylinder_upper[0]) &
         (s->buffers.cylinder_11.cylinder_next[1] >= p->cylinder_11.cylinder_lower[1]) & (s->buffers.cylinder_11.cylinder_next[1] <= p->cylinder_11.cylinder_upper[1]) &
         (s->buffers.cylinder_11.cylinder_next[2] >= p->cylinder_11.cylinder_lower[2]) & (s->buffers.cylinder_11.cylinder_next[2] <= p->cylinder_11.cylinder_upper[2]))) ||
-      !(!(p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_11.valve_coefficients_next[0] >= p->cylinder_11.valve_coefficients_lower[0]) & (s->buffers.cylinder_11.valve_coefficients_next[0] <= p->cylinder_11.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[44]) || ((s->buffers.cylinder_11.valve_coefficients_next[0] >= p->cylinder_11.valve_coefficients_lower[0]) & (s->buffers.cylinder_11.valve_coefficients_next[0] <= p->cylinder_11.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_11.valve_coefficients_next[1] >= p->cylinder_11.valve_coefficients_lower[1]) & (s->buffers.cylinder_11.valve_coefficients_next[1] <= p->cylinder_11.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_11.valve_coefficients_next[2] >= p->cylinder_11.valve_coefficients_lower[2]) & (s->buffers.cylinder_11.valve_coefficients_next[2] <= p->cylinder_11.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_11.valve_coefficients_next[3] >= p->cylinder_11.valve_coefficients_lower[3]) & (s->buffers.cylinder_11.valve_coefficients_next[3] <= p->cylinder_11.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_11.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_11.df_pr_next, 1) ||
-      !(!(p->cylinder_12.friction_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_12.friction_next[0] >= p->cylinder_12.friction_lower[0]) & (s->buffers.cylinder_12.friction_next[0] <= p->cylinder_12.friction_upper[0]) &
+      !(!(s->glue.adapting[45]) || ((s->buffers.cylinder_12.friction_next[0] >= p->cylinder_12.friction_lower[0]) & (s->buffers.cylinder_12.friction_next[0] <= p->cylinder_12.friction_upper[0]) &
         (s->buffers.cylinder_12.friction_next[1] >= p->cylinder_12.friction_lower[1]) & (s->buffers.cylinder_12.friction_next[1] <= p->cylinder_12.friction_upper[1]) &
         (s->buffers.cylinder_12.friction_next[2] >= p->cylinder_12.friction_lower[2]) & (s->buffers.cylinder_12.friction_next[2] <= p->cylinder_12.friction_upper[2]) &
         (s->buffers.cylinder_12.friction_next[3] >= p->cylinder_12.friction_lower[3]) & (s->buffers.cylinder_12.friction_next[3] <= p->cylinder_12.friction_upper[3]))) ||
-      !(!(p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_12.cylinder_next[0] >= p->cylinder_12.cylinder_lower[0]) & (s->buffers.cylinder_12.cylinder_next[0] <= p->cylinder_12.cylinder_upper[0]) &
+      !(!(s->glue.adapting[46]) || ((s->buffers.cylinder_12.cylinder_next[0] >= p->cylinder_12.cylinder_lower[0]) & (s->buffers.cylinder_12.cylinder_next[0] <= p->cylinder_12.cylinder_upper[0]) &
         (s->buffers.cylinder_12.cylinder_next[1] >= p->cylinder_12.cylinder_lower[1]) & (s->buffers.cylinder_12.cylinder_next[1] <= p->cylinder_12.cylinder_upper[1]) &
         (s->buffers.cylinder_12.cylinder_next[2] >= p->cylinder_12.cylinder_lower[2]) & (s->buffers.cylinder_12.cylinder_next[2] <= p->cylinder_12.cylinder_upper[2]))) ||
-      !(!(p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF) || ((s->buffers.cylinder_12.valve_coefficients_next[0] >= p->cylinder_12.valve_coefficients_lower[0]) & (s->buffers.cylinder_12.valve_coefficients_next[0] <= p->cylinder_12.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[47]) || ((s->buffers.cylinder_12.valve_coefficients_next[0] >= p->cylinder_12.valve_coefficients_lower[0]) & (s->buffers.cylinder_12.valve_coefficients_next[0] <= p->cylinder_12.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_12.valve_coefficients_next[1] >= p->cylinder_12.valve_coefficients_lower[1]) & (s->buffers.cylinder_12.valve_coefficients_next[1] <= p->cylinder_12.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_12.valve_coefficients_next[2] >= p->cylinder_12.valve_coefficients_lower[2]) & (s->buffers.cylinder_12.valve_coefficients_next[2] <= p->cylinder_12.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_12.valve_coefficients_next[3] >= p->cylinder_12.valve_coefficients_lower[3]) & (s->buffers.cylinder_12.valve_coefficients_next[3] <= p->cylinder_12.valve_coefficients_upper[3]))) ||
@@ -7351,7 +7351,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
     return out->status;
   }
   }
-  if (p->link_01.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[0]) {
   s->link_01.theta_hat[0] = s->buffers.link_01.theta_next[0];
   s->link_01.theta_hat[1] = s->buffers.link_01.theta_next[1];
   s->link_01.theta_hat[2] = s->buffers.link_01.theta_next[2];
@@ -7366,7 +7366,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_01.theta_hat[11] = s->buffers.link_01.theta_next[11];
   s->link_01.theta_hat[12] = s->buffers.link_01.theta_next[12];
   }
-  if (p->link_02.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[1]) {
   s->link_02.theta_hat[0] = s->buffers.link_02.theta_next[0];
   s->link_02.theta_hat[1] = s->buffers.link_02.theta_next[1];
   s->link_02.theta_hat[2] = s->buffers.link_02.theta_next[2];
@@ -7381,7 +7381,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_02.theta_hat[11] = s->buffers.link_02.theta_next[11];
   s->link_02.theta_hat[12] = s->buffers.link_02.theta_next[12];
   }
-  if (p->link_03.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[2]) {
   s->link_03.theta_hat[0] = s->buffers.link_03.theta_next[0];
   s->link_03.theta_hat[1] = s->buffers.link_03.theta_next[1];
   s->link_03.theta_hat[2] = s->buffers.link_03.theta_next[2];
@@ -7396,7 +7396,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_03.theta_hat[11] = s->buffers.link_03.theta_next[11];
   s->link_03.theta_hat[12] = s->buffers.link_03.theta_next[12];
   }
-  if (p->link_04.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[3]) {
   s->link_04.theta_hat[0] = s->buffers.link_04.theta_next[0];
   s->link_04.theta_hat[1] = s->buffers.link_04.theta_next[1];
   s->link_04.theta_hat[2] = s->buffers.link_04.theta_next[2];
@@ -7411,7 +7411,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_04.theta_hat[11] = s->buffers.link_04.theta_next[11];
   s->link_04.theta_hat[12] = s->buffers.link_04.theta_next[12];
   }
-  if (p->link_05.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[4]) {
   s->link_05.theta_hat[0] = s->buffers.link_05.theta_next[0];
   s->link_05.theta_hat[1] = s->buffers.link_05.theta_next[1];
   s->link_05.theta_hat[2] = s->buffers.link_05.theta_next[2];
@@ -7426,7 +7426,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_05.theta_hat[11] = s->buffers.link_05.theta_next[11];
   s->link_05.theta_hat[12] = s->buffers.link_05.theta_next[12];
   }
-  if (p->link_06.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[5]) {
   s->link_06.theta_hat[0] = s->buffers.link_06.theta_next[0];
   s->link_06.theta_hat[1] = s->buffers.link_06.theta_next[1];
   s->link_06.theta_hat[2] = s->buffers.link_06.theta_next[2];
@@ -7441,7 +7441,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_06.theta_hat[11] = s->buffers.link_06.theta_next[11];
   s->link_06.theta_hat[12] = s->buffers.link_06.theta_next[12];
   }
-  if (p->link_07.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[6]) {
   s->link_07.theta_hat[0] = s->buffers.link_07.theta_next[0];
   s->link_07.theta_hat[1] = s->buffers.link_07.theta_next[1];
   s->link_07.theta_hat[2] = s->buffers.link_07.theta_next[2];
@@ -7456,7 +7456,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_07.theta_hat[11] = s->buffers.link_07.theta_next[11];
   s->link_07.theta_hat[12] = s->buffers.link_07.theta_next[12];
   }
-  if (p->link_08.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[7]) {
   s->link_08.theta_hat[0] = s->buffers.link_08.theta_next[0];
   s->link_08.theta_hat[1] = s->buffers.link_08.theta_next[1];
   s->link_08.theta_hat[2] = s->buffers.link_08.theta_next[2];
@@ -7471,7 +7471,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_08.theta_hat[11] = s->buffers.link_08.theta_next[11];
   s->link_08.theta_hat[12] = s->buffers.link_08.theta_next[12];
   }
-  if (p->link_09.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[8]) {
   s->link_09.theta_hat[0] = s->buffers.link_09.theta_next[0];
   s->link_09.theta_hat[1] = s->buffers.link_09.theta_next[1];
   s->link_09.theta_hat[2] = s->buffers.link_09.theta_next[2];
@@ -7486,7 +7486,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_09.theta_hat[11] = s->buffers.link_09.theta_next[11];
   s->link_09.theta_hat[12] = s->buffers.link_09.theta_next[12];
   }
-  if (p->link_10.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[9]) {
   s->link_10.theta_hat[0] = s->buffers.link_10.theta_next[0];
   s->link_10.theta_hat[1] = s->buffers.link_10.theta_next[1];
   s->link_10.theta_hat[2] = s->buffers.link_10.theta_next[2];
@@ -7501,7 +7501,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_10.theta_hat[11] = s->buffers.link_10.theta_next[11];
   s->link_10.theta_hat[12] = s->buffers.link_10.theta_next[12];
   }
-  if (p->link_11.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[10]) {
   s->link_11.theta_hat[0] = s->buffers.link_11.theta_next[0];
   s->link_11.theta_hat[1] = s->buffers.link_11.theta_next[1];
   s->link_11.theta_hat[2] = s->buffers.link_11.theta_next[2];
@@ -7516,7 +7516,7 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_11.theta_hat[11] = s->buffers.link_11.theta_next[11];
   s->link_11.theta_hat[12] = s->buffers.link_11.theta_next[12];
   }
-  if (p->link_12.theta_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[11]) {
   s->link_12.theta_hat[0] = s->buffers.link_12.theta_next[0];
   s->link_12.theta_hat[1] = s->buffers.link_12.theta_next[1];
   s->link_12.theta_hat[2] = s->buffers.link_12.theta_next[2];
@@ -7531,18 +7531,18 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   s->link_12.theta_hat[11] = s->buffers.link_12.theta_next[11];
   s->link_12.theta_hat[12] = s->buffers.link_12.theta_next[12];
   }
-  if (p->cylinder_01.friction_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[12]) {
   s->cylinder_01.friction_hat[0] = s->buffers.cylinder_01.friction_next[0];
   s->cylinder_01.friction_hat[1] = s->buffers.cylinder_01.friction_next[1];
   s->cylinder_01.friction_hat[2] = s->buffers.cylinder_01.friction_next[2];
   s->cylinder_01.friction_hat[3] = s->buffers.cylinder_01.friction_next[3];
   }
-  if (p->cylinder_01.cylinder_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[13]) {
   s->cylinder_01.cylinder_hat[0] = s->buffers.cylinder_01.cylinder_next[0];
   s->cylinder_01.cylinder_hat[1] = s->buffers.cylinder_01.cylinder_next[1];
   s->cylinder_01.cylinder_hat[2] = s->buffers.cylinder_01.cylinder_next[2];
   }
-  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[14]) {
   s->cylinder_01.valve_coefficients_hat[0] = s->buffers.cylinder_01.valve_coefficients_next[0];
   s->cylinder_01.valve_coefficients_hat[1] = s->buffers.cylinder_01.valve_coefficients_next[1];
   s->cylinder_01.valve_coefficients_hat[2] = s->buffers.cylinder_01.valve_coefficients_next[2];
@@ -7550,18 +7550,18 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   }
   s->cylinder_01.f_pr_previous = s->buffers.cylinder_01.f_pr_next;
   s->cylinder_01.df_pr_previous = s->buffers.cylinder_01.df_pr_next;
-  if (p->cylinder_02.friction_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[15]) {
   s->cylinder_02.friction_hat[0] = s->buffers.cylinder_02.friction_next[0];
   s->cylinder_02.friction_hat[1] = s->buffers.cylinder_02.friction_next[1];
   s->cylinder_02.friction_hat[2] = s->buffers.cylinder_02.friction_next[2];
   s->cylinder_02.friction_hat[3] = s->buffers.cylinder_02.friction_next[3];
   }
-  if (p->cylinder_02.cylinder_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[16]) {
   s->cylinder_02.cylinder_hat[0] = s->buffers.cylinder_02.cylinder_next[0];
   s->cylinder_02.cylinder_hat[1] = s->buffers.cylinder_02.cylinder_next[1];
   s->cylinder_02.cylinder_hat[2] = s->buffers.cylinder_02.cylinder_next[2];
   }
-  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[17]) {
   s->cylinder_02.valve_coefficients_hat[0] = s->buffers.cylinder_02.valve_coefficients_next[0];
   s->cylinder_02.valve_coefficients_hat[1] = s->buffers.cylinder_02.valve_coefficients_next[1];
   s->cylinder_02.valve_coefficients_hat[2] = s->buffers.cylinder_02.valve_coefficients_next[2];
@@ -7569,18 +7569,18 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   }
   s->cylinder_02.f_pr_previous = s->buffers.cylinder_02.f_pr_next;
   s->cylinder_02.df_pr_previous = s->buffers.cylinder_02.df_pr_next;
-  if (p->cylinder_03.friction_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[18]) {
   s->cylinder_03.friction_hat[0] = s->buffers.cylinder_03.friction_next[0];
   s->cylinder_03.friction_hat[1] = s->buffers.cylinder_03.friction_next[1];
   s->cylinder_03.friction_hat[2] = s->buffers.cylinder_03.friction_next[2];
   s->cylinder_03.friction_hat[3] = s->buffers.cylinder_03.friction_next[3];
   }
-  if (p->cylinder_03.cylinder_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[19]) {
   s->cylinder_03.cylinder_hat[0] = s->buffers.cylinder_03.cylinder_next[0];
   s->cylinder_03.cylinder_hat[1] = s->buffers.cylinder_03.cylinder_next[1];
   s->cylinder_03.cylinder_hat[2] = s->buffers.cylinder_03.cylinder_next[2];
   }
-  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[20]) {
   s->cylinder_03.valve_coefficients_hat[0] = s->buffers.cylinder_03.valve_coefficients_next[0];
   s->cylinder_03.valve_coefficients_hat[1] = s->buffers.cylinder_03.valve_coefficients_next[1];
   s->cylinder_03.valve_coefficients_hat[2] = s->buffers.cylinder_03.valve_coefficients_next[2];
@@ -7588,18 +7588,18 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   }
   s->cylinder_03.f_pr_previous = s->buffers.cylinder_03.f_pr_next;
   s->cylinder_03.df_pr_previous = s->buffers.cylinder_03.df_pr_next;
-  if (p->cylinder_04.friction_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[21]) {
   s->cylinder_04.friction_hat[0] = s->buffers.cylinder_04.friction_next[0];
   s->cylinder_04.friction_hat[1] = s->buffers.cylinder_04.friction_next[1];
   s->cylinder_04.friction_hat[2] = s->buffers.cylinder_04.friction_next[2];
   s->cylinder_04.friction_hat[3] = s->buffers.cylinder_04.friction_next[3];
   }
-  if (p->cylinder_04.cylinder_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[22]) {
   s->cylinder_04.cylinder_hat[0] = s->buffers.cylinder_04.cylinder_next[0];
   s->cylinder_04.cylinder_hat[1] = s->buffers.cylinder_04.cylinder_next[1];
   s->cylinder_04.cylinder_hat[2] = s->buffers.cylinder_04.cylinder_next[2];
   }
-  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[23]) {
   s->cylinder_04.valve_coefficients_hat[0] = s->buffers.cylinder_04.valve_coefficients_next[0];
   s->cylinder_04.valve_coefficients_hat[1] = s->buffers.cylinder_04.valve_coefficients_next[1];
   s->cylinder_04.valve_coefficients_hat[2] = s->buffers.cylinder_04.valve_coefficients_next[2];
@@ -7607,18 +7607,18 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   }
   s->cylinder_04.f_pr_previous = s->buffers.cylinder_04.f_pr_next;
   s->cylinder_04.df_pr_previous = s->buffers.cylinder_04.df_pr_next;
-  if (p->cylinder_05.friction_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[24]) {
   s->cylinder_05.friction_hat[0] = s->buffers.cylinder_05.friction_next[0];
   s->cylinder_05.friction_hat[1] = s->buffers.cylinder_05.friction_next[1];
   s->cylinder_05.friction_hat[2] = s->buffers.cylinder_05.friction_next[2];
   s->cylinder_05.friction_hat[3] = s->buffers.cylinder_05.friction_next[3];
   }
-  if (p->cylinder_05.cylinder_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[25]) {
   s->cylinder_05.cylinder_hat[0] = s->buffers.cylinder_05.cylinder_next[0];
   s->cylinder_05.cylinder_hat[1] = s->buffers.cylinder_05.cylinder_next[1];
   s->cylinder_05.cylinder_hat[2] = s->buffers.cylinder_05.cylinder_next[2];
   }
-  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[26]) {
   s->cylinder_05.valve_coefficients_hat[0] = s->buffers.cylinder_05.valve_coefficients_next[0];
   s->cylinder_05.valve_coefficients_hat[1] = s->buffers.cylinder_05.valve_coefficients_next[1];
   s->cylinder_05.valve_coefficients_hat[2] = s->buffers.cylinder_05.valve_coefficients_next[2];
@@ -7626,18 +7626,18 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   }
   s->cylinder_05.f_pr_previous = s->buffers.cylinder_05.f_pr_next;
   s->cylinder_05.df_pr_previous = s->buffers.cylinder_05.df_pr_next;
-  if (p->cylinder_06.friction_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[27]) {
   s->cylinder_06.friction_hat[0] = s->buffers.cylinder_06.friction_next[0];
   s->cylinder_06.friction_hat[1] = s->buffers.cylinder_06.friction_next[1];
   s->cylinder_06.friction_hat[2] = s->buffers.cylinder_06.friction_next[2];
   s->cylinder_06.friction_hat[3] = s->buffers.cylinder_06.friction_next[3];
   }
-  if (p->cylinder_06.cylinder_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[28]) {
   s->cylinder_06.cylinder_hat[0] = s->buffers.cylinder_06.cylinder_next[0];
   s->cylinder_06.cylinder_hat[1] = s->buffers.cylinder_06.cylinder_next[1];
   s->cylinder_06.cylinder_hat[2] = s->buffers.cylinder_06.cylinder_next[2];
   }
-  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[29]) {
   s->cylinder_06.valve_coefficients_hat[0] = s->buffers.cylinder_06.valve_coefficients_next[0];
   s->cylinder_06.valve_coefficients_hat[1] = s->buffers.cylinder_06.valve_coefficients_next[1];
   s->cylinder_06.valve_coefficients_hat[2] = s->buffers.cylinder_06.valve_coefficients_next[2];
@@ -7645,18 +7645,18 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   }
   s->cylinder_06.f_pr_previous = s->buffers.cylinder_06.f_pr_next;
   s->cylinder_06.df_pr_previous = s->buffers.cylinder_06.df_pr_next;
-  if (p->cylinder_07.friction_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[30]) {
   s->cylinder_07.friction_hat[0] = s->buffers.cylinder_07.friction_next[0];
   s->cylinder_07.friction_hat[1] = s->buffers.cylinder_07.friction_next[1];
   s->cylinder_07.friction_hat[2] = s->buffers.cylinder_07.friction_next[2];
   s->cylinder_07.friction_hat[3] = s->buffers.cylinder_07.friction_next[3];
   }
-  if (p->cylinder_07.cylinder_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[31]) {
   s->cylinder_07.cylinder_hat[0] = s->buffers.cylinder_07.cylinder_next[0];
   s->cylinder_07.cylinder_hat[1] = s->buffers.cylinder_07.cylinder_next[1];
   s->cylinder_07.cylinder_hat[2] = s->buffers.cylinder_07.cylinder_next[2];
   }
-  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[32]) {
   s->cylinder_07.valve_coefficients_hat[0] = s->buffers.cylinder_07.valve_coefficients_next[0];
   s->cylinder_07.valve_coefficients_hat[1] = s->buffers.cylinder_07.valve_coefficients_next[1];
   s->cylinder_07.valve_coefficients_hat[2] = s->buffers.cylinder_07.valve_coefficients_next[2];
@@ -7664,18 +7664,18 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   }
   s->cylinder_07.f_pr_previous = s->buffers.cylinder_07.f_pr_next;
   s->cylinder_07.df_pr_previous = s->buffers.cylinder_07.df_pr_next;
-  if (p->cylinder_08.friction_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[33]) {
   s->cylinder_08.friction_hat[0] = s->buffers.cylinder_08.friction_next[0];
   s->cylinder_08.friction_hat[1] = s->buffers.cylinder_08.friction_next[1];
   s->cylinder_08.friction_hat[2] = s->buffers.cylinder_08.friction_next[2];
   s->cylinder_08.friction_hat[3] = s->buffers.cylinder_08.friction_next[3];
   }
-  if (p->cylinder_08.cylinder_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[34]) {
   s->cylinder_08.cylinder_hat[0] = s->buffers.cylinder_08.cylinder_next[0];
   s->cylinder_08.cylinder_hat[1] = s->buffers.cylinder_08.cylinder_next[1];
   s->cylinder_08.cylinder_hat[2] = s->buffers.cylinder_08.cylinder_next[2];
   }
-  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[35]) {
   s->cylinder_08.valve_coefficients_hat[0] = s->buffers.cylinder_08.valve_coefficients_next[0];
   s->cylinder_08.valve_coefficients_hat[1] = s->buffers.cylinder_08.valve_coefficients_next[1];
   s->cylinder_08.valve_coefficients_hat[2] = s->buffers.cylinder_08.valve_coefficients_next[2];
@@ -7683,18 +7683,18 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   }
   s->cylinder_08.f_pr_previous = s->buffers.cylinder_08.f_pr_next;
   s->cylinder_08.df_pr_previous = s->buffers.cylinder_08.df_pr_next;
-  if (p->cylinder_09.friction_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[36]) {
   s->cylinder_09.friction_hat[0] = s->buffers.cylinder_09.friction_next[0];
   s->cylinder_09.friction_hat[1] = s->buffers.cylinder_09.friction_next[1];
   s->cylinder_09.friction_hat[2] = s->buffers.cylinder_09.friction_next[2];
   s->cylinder_09.friction_hat[3] = s->buffers.cylinder_09.friction_next[3];
   }
-  if (p->cylinder_09.cylinder_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[37]) {
   s->cylinder_09.cylinder_hat[0] = s->buffers.cylinder_09.cylinder_next[0];
   s->cylinder_09.cylinder_hat[1] = s->buffers.cylinder_09.cylinder_next[1];
   s->cylinder_09.cylinder_hat[2] = s->buffers.cylinder_09.cylinder_next[2];
   }
-  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[38]) {
   s->cylinder_09.valve_coefficients_hat[0] = s->buffers.cylinder_09.valve_coefficients_next[0];
   s->cylinder_09.valve_coefficients_hat[1] = s->buffers.cylinder_09.valve_coefficients_next[1];
   s->cylinder_09.valve_coefficients_hat[2] = s->buffers.cylinder_09.valve_coefficients_next[2];
@@ -7702,18 +7702,18 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   }
   s->cylinder_09.f_pr_previous = s->buffers.cylinder_09.f_pr_next;
   s->cylinder_09.df_pr_previous = s->buffers.cylinder_09.df_pr_next;
-  if (p->cylinder_10.friction_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[39]) {
   s->cylinder_10.friction_hat[0] = s->buffers.cylinder_10.friction_next[0];
   s->cylinder_10.friction_hat[1] = s->buffers.cylinder_10.friction_next[1];
   s->cylinder_10.friction_hat[2] = s->buffers.cylinder_10.friction_next[2];
   s->cylinder_10.friction_hat[3] = s->buffers.cylinder_10.friction_next[3];
   }
-  if (p->cylinder_10.cylinder_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[40]) {
   s->cylinder_10.cylinder_hat[0] = s->buffers.cylinder_10.cylinder_next[0];
   s->cylinder_10.cylinder_hat[1] = s->buffers.cylinder_10.cylinder_next[1];
   s->cylinder_10.cylinder_hat[2] = s->buffers.cylinder_10.cylinder_next[2];
   }
-  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[41]) {
   s->cylinder_10.valve_coefficients_hat[0] = s->buffers.cylinder_10.valve_coefficients_next[0];
   s->cylinder_10.valve_coefficients_hat[1] = s->buffers.cylinder_10.valve_coefficients_next[1];
   s->cylinder_10.valve_coefficients_hat[2] = s->buffers.cylinder_10.valve_coefficients_next[2];
@@ -7721,18 +7721,18 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   }
   s->cylinder_10.f_pr_previous = s->buffers.cylinder_10.f_pr_next;
   s->cylinder_10.df_pr_previous = s->buffers.cylinder_10.df_pr_next;
-  if (p->cylinder_11.friction_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[42]) {
   s->cylinder_11.friction_hat[0] = s->buffers.cylinder_11.friction_next[0];
   s->cylinder_11.friction_hat[1] = s->buffers.cylinder_11.friction_next[1];
   s->cylinder_11.friction_hat[2] = s->buffers.cylinder_11.friction_next[2];
   s->cylinder_11.friction_hat[3] = s->buffers.cylinder_11.friction_next[3];
   }
-  if (p->cylinder_11.cylinder_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[43]) {
   s->cylinder_11.cylinder_hat[0] = s->buffers.cylinder_11.cylinder_next[0];
   s->cylinder_11.cylinder_hat[1] = s->buffers.cylinder_11.cylinder_next[1];
   s->cylinder_11.cylinder_hat[2] = s->buffers.cylinder_11.cylinder_next[2];
   }
-  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[44]) {
   s->cylinder_11.valve_coefficients_hat[0] = s->buffers.cylinder_11.valve_coefficients_next[0];
   s->cylinder_11.valve_coefficients_hat[1] = s->buffers.cylinder_11.valve_coefficients_next[1];
   s->cylinder_11.valve_coefficients_hat[2] = s->buffers.cylinder_11.valve_coefficients_next[2];
@@ -7740,18 +7740,18 @@ uint32_t chain_12_step(chain_12_state_t *s, const chain_12_params_t *p,
   }
   s->cylinder_11.f_pr_previous = s->buffers.cylinder_11.f_pr_next;
   s->cylinder_11.df_pr_previous = s->buffers.cylinder_11.df_pr_next;
-  if (p->cylinder_12.friction_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[45]) {
   s->cylinder_12.friction_hat[0] = s->buffers.cylinder_12.friction_next[0];
   s->cylinder_12.friction_hat[1] = s->buffers.cylinder_12.friction_next[1];
   s->cylinder_12.friction_hat[2] = s->buffers.cylinder_12.friction_next[2];
   s->cylinder_12.friction_hat[3] = s->buffers.cylinder_12.friction_next[3];
   }
-  if (p->cylinder_12.cylinder_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[46]) {
   s->cylinder_12.cylinder_hat[0] = s->buffers.cylinder_12.cylinder_next[0];
   s->cylinder_12.cylinder_hat[1] = s->buffers.cylinder_12.cylinder_next[1];
   s->cylinder_12.cylinder_hat[2] = s->buffers.cylinder_12.cylinder_next[2];
   }
-  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_12_HALF) {
+  if (s->glue.adapting[47]) {
   s->cylinder_12.valve_coefficients_hat[0] = s->buffers.cylinder_12.valve_coefficients_next[0];
   s->cylinder_12.valve_coefficients_hat[1] = s->buffers.cylinder_12.valve_coefficients_next[1];
   s->cylinder_12.valve_coefficients_hat[2] = s->buffers.cylinder_12.valve_coefficients_next[2];

@@ -9260,7 +9260,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   probe += s->buffers.cylinder_24.f_pr - s->buffers.cylinder_24.f_pr;
   probe += s->buffers.cylinder_24.f_p - s->buffers.cylinder_24.f_p;
   out->tau_r_joint_01 = s->buffers.link_01.tau_r;
-  if (p->link_01.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[0]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_01_m = s->buffers.link_01.theta_next[0];
     out->theta_hat_link_01_m_rx = s->buffers.link_01.theta_next[1];
     out->theta_hat_link_01_m_ry = s->buffers.link_01.theta_next[2];
@@ -9303,7 +9303,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_01_Izz - out->theta_hat_link_01_Izz;
   }
   out->tau_r_joint_02 = s->buffers.link_02.tau_r;
-  if (p->link_02.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[1]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_02_m = s->buffers.link_02.theta_next[0];
     out->theta_hat_link_02_m_rx = s->buffers.link_02.theta_next[1];
     out->theta_hat_link_02_m_ry = s->buffers.link_02.theta_next[2];
@@ -9346,7 +9346,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_02_Izz - out->theta_hat_link_02_Izz;
   }
   out->tau_r_joint_03 = s->buffers.link_03.tau_r;
-  if (p->link_03.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[2]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_03_m = s->buffers.link_03.theta_next[0];
     out->theta_hat_link_03_m_rx = s->buffers.link_03.theta_next[1];
     out->theta_hat_link_03_m_ry = s->buffers.link_03.theta_next[2];
@@ -9389,7 +9389,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_03_Izz - out->theta_hat_link_03_Izz;
   }
   out->tau_r_joint_04 = s->buffers.link_04.tau_r;
-  if (p->link_04.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[3]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_04_m = s->buffers.link_04.theta_next[0];
     out->theta_hat_link_04_m_rx = s->buffers.link_04.theta_next[1];
     out->theta_hat_link_04_m_ry = s->buffers.link_04.theta_next[2];
@@ -9432,7 +9432,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_04_Izz - out->theta_hat_link_04_Izz;
   }
   out->tau_r_joint_05 = s->buffers.link_05.tau_r;
-  if (p->link_05.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[4]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_05_m = s->buffers.link_05.theta_next[0];
     out->theta_hat_link_05_m_rx = s->buffers.link_05.theta_next[1];
     out->theta_hat_link_05_m_ry = s->buffers.link_05.theta_next[2];
@@ -9475,7 +9475,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_05_Izz - out->theta_hat_link_05_Izz;
   }
   out->tau_r_joint_06 = s->buffers.link_06.tau_r;
-  if (p->link_06.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[5]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_06_m = s->buffers.link_06.theta_next[0];
     out->theta_hat_link_06_m_rx = s->buffers.link_06.theta_next[1];
     out->theta_hat_link_06_m_ry = s->buffers.link_06.theta_next[2];
@@ -9518,7 +9518,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_06_Izz - out->theta_hat_link_06_Izz;
   }
   out->tau_r_joint_07 = s->buffers.link_07.tau_r;
-  if (p->link_07.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[6]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_07_m = s->buffers.link_07.theta_next[0];
     out->theta_hat_link_07_m_rx = s->buffers.link_07.theta_next[1];
     out->theta_hat_link_07_m_ry = s->buffers.link_07.theta_next[2];
@@ -9561,7 +9561,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_07_Izz - out->theta_hat_link_07_Izz;
   }
   out->tau_r_joint_08 = s->buffers.link_08.tau_r;
-  if (p->link_08.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[7]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_08_m = s->buffers.link_08.theta_next[0];
     out->theta_hat_link_08_m_rx = s->buffers.link_08.theta_next[1];
     out->theta_hat_link_08_m_ry = s->buffers.link_08.theta_next[2];
@@ -9604,7 +9604,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_08_Izz - out->theta_hat_link_08_Izz;
   }
   out->tau_r_joint_09 = s->buffers.link_09.tau_r;
-  if (p->link_09.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[8]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_09_m = s->buffers.link_09.theta_next[0];
     out->theta_hat_link_09_m_rx = s->buffers.link_09.theta_next[1];
     out->theta_hat_link_09_m_ry = s->buffers.link_09.theta_next[2];
@@ -9647,7 +9647,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_09_Izz - out->theta_hat_link_09_Izz;
   }
   out->tau_r_joint_10 = s->buffers.link_10.tau_r;
-  if (p->link_10.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[9]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_10_m = s->buffers.link_10.theta_next[0];
     out->theta_hat_link_10_m_rx = s->buffers.link_10.theta_next[1];
     out->theta_hat_link_10_m_ry = s->buffers.link_10.theta_next[2];
@@ -9690,7 +9690,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_10_Izz - out->theta_hat_link_10_Izz;
   }
   out->tau_r_joint_11 = s->buffers.link_11.tau_r;
-  if (p->link_11.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[10]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_11_m = s->buffers.link_11.theta_next[0];
     out->theta_hat_link_11_m_rx = s->buffers.link_11.theta_next[1];
     out->theta_hat_link_11_m_ry = s->buffers.link_11.theta_next[2];
@@ -9733,7 +9733,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_11_Izz - out->theta_hat_link_11_Izz;
   }
   out->tau_r_joint_12 = s->buffers.link_12.tau_r;
-  if (p->link_12.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[11]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_12_m = s->buffers.link_12.theta_next[0];
     out->theta_hat_link_12_m_rx = s->buffers.link_12.theta_next[1];
     out->theta_hat_link_12_m_ry = s->buffers.link_12.theta_next[2];
@@ -9776,7 +9776,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_12_Izz - out->theta_hat_link_12_Izz;
   }
   out->tau_r_joint_13 = s->buffers.link_13.tau_r;
-  if (p->link_13.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[12]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_13_m = s->buffers.link_13.theta_next[0];
     out->theta_hat_link_13_m_rx = s->buffers.link_13.theta_next[1];
     out->theta_hat_link_13_m_ry = s->buffers.link_13.theta_next[2];
@@ -9819,7 +9819,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_13_Izz - out->theta_hat_link_13_Izz;
   }
   out->tau_r_joint_14 = s->buffers.link_14.tau_r;
-  if (p->link_14.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[13]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_14_m = s->buffers.link_14.theta_next[0];
     out->theta_hat_link_14_m_rx = s->buffers.link_14.theta_next[1];
     out->theta_hat_link_14_m_ry = s->buffers.link_14.theta_next[2];
@@ -9862,7 +9862,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_14_Izz - out->theta_hat_link_14_Izz;
   }
   out->tau_r_joint_15 = s->buffers.link_15.tau_r;
-  if (p->link_15.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[14]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_15_m = s->buffers.link_15.theta_next[0];
     out->theta_hat_link_15_m_rx = s->buffers.link_15.theta_next[1];
     out->theta_hat_link_15_m_ry = s->buffers.link_15.theta_next[2];
@@ -9905,7 +9905,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_15_Izz - out->theta_hat_link_15_Izz;
   }
   out->tau_r_joint_16 = s->buffers.link_16.tau_r;
-  if (p->link_16.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[15]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_16_m = s->buffers.link_16.theta_next[0];
     out->theta_hat_link_16_m_rx = s->buffers.link_16.theta_next[1];
     out->theta_hat_link_16_m_ry = s->buffers.link_16.theta_next[2];
@@ -9948,7 +9948,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_16_Izz - out->theta_hat_link_16_Izz;
   }
   out->tau_r_joint_17 = s->buffers.link_17.tau_r;
-  if (p->link_17.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[16]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_17_m = s->buffers.link_17.theta_next[0];
     out->theta_hat_link_17_m_rx = s->buffers.link_17.theta_next[1];
     out->theta_hat_link_17_m_ry = s->buffers.link_17.theta_next[2];
@@ -9991,7 +9991,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_17_Izz - out->theta_hat_link_17_Izz;
   }
   out->tau_r_joint_18 = s->buffers.link_18.tau_r;
-  if (p->link_18.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[17]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_18_m = s->buffers.link_18.theta_next[0];
     out->theta_hat_link_18_m_rx = s->buffers.link_18.theta_next[1];
     out->theta_hat_link_18_m_ry = s->buffers.link_18.theta_next[2];
@@ -10034,7 +10034,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_18_Izz - out->theta_hat_link_18_Izz;
   }
   out->tau_r_joint_19 = s->buffers.link_19.tau_r;
-  if (p->link_19.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[18]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_19_m = s->buffers.link_19.theta_next[0];
     out->theta_hat_link_19_m_rx = s->buffers.link_19.theta_next[1];
     out->theta_hat_link_19_m_ry = s->buffers.link_19.theta_next[2];
@@ -10077,7 +10077,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_19_Izz - out->theta_hat_link_19_Izz;
   }
   out->tau_r_joint_20 = s->buffers.link_20.tau_r;
-  if (p->link_20.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[19]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_20_m = s->buffers.link_20.theta_next[0];
     out->theta_hat_link_20_m_rx = s->buffers.link_20.theta_next[1];
     out->theta_hat_link_20_m_ry = s->buffers.link_20.theta_next[2];
@@ -10120,7 +10120,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_20_Izz - out->theta_hat_link_20_Izz;
   }
   out->tau_r_joint_21 = s->buffers.link_21.tau_r;
-  if (p->link_21.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[20]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_21_m = s->buffers.link_21.theta_next[0];
     out->theta_hat_link_21_m_rx = s->buffers.link_21.theta_next[1];
     out->theta_hat_link_21_m_ry = s->buffers.link_21.theta_next[2];
@@ -10163,7 +10163,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_21_Izz - out->theta_hat_link_21_Izz;
   }
   out->tau_r_joint_22 = s->buffers.link_22.tau_r;
-  if (p->link_22.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[21]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_22_m = s->buffers.link_22.theta_next[0];
     out->theta_hat_link_22_m_rx = s->buffers.link_22.theta_next[1];
     out->theta_hat_link_22_m_ry = s->buffers.link_22.theta_next[2];
@@ -10206,7 +10206,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_22_Izz - out->theta_hat_link_22_Izz;
   }
   out->tau_r_joint_23 = s->buffers.link_23.tau_r;
-  if (p->link_23.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[22]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_23_m = s->buffers.link_23.theta_next[0];
     out->theta_hat_link_23_m_rx = s->buffers.link_23.theta_next[1];
     out->theta_hat_link_23_m_ry = s->buffers.link_23.theta_next[2];
@@ -10249,7 +10249,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     probe += out->theta_hat_link_23_Izz - out->theta_hat_link_23_Izz;
   }
   out->tau_r_joint_24 = s->buffers.link_24.tau_r;
-  if (p->link_24.theta_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[23]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_link_24_m = s->buffers.link_24.theta_next[0];
     out->theta_hat_link_24_m_rx = s->buffers.link_24.theta_next[1];
     out->theta_hat_link_24_m_ry = s->buffers.link_24.theta_next[2];
@@ -10294,7 +10294,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_01 = s->buffers.cylinder_01.u;
   out->f_pr_cylinder_01 = s->buffers.cylinder_01.f_pr;
   out->f_p_cylinder_01 = s->buffers.cylinder_01.f_p;
-  if (p->cylinder_01.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[24]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_01_coulomb_positive = s->buffers.cylinder_01.friction_next[0];
     out->theta_hat_cylinder_01_coulomb_negative = s->buffers.cylinder_01.friction_next[1];
     out->theta_hat_cylinder_01_viscous_positive = s->buffers.cylinder_01.friction_next[2];
@@ -10309,7 +10309,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_01_viscous_negative = p->cylinder_01.friction[3];
     probe += out->theta_hat_cylinder_01_viscous_negative - out->theta_hat_cylinder_01_viscous_negative;
   }
-  if (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[25]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_01_inverse_bulk_modulus = s->buffers.cylinder_01.cylinder_next[0];
     out->theta_hat_cylinder_01_area_a = s->buffers.cylinder_01.cylinder_next[1];
     out->theta_hat_cylinder_01_area_b = s->buffers.cylinder_01.cylinder_next[2];
@@ -10321,7 +10321,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_01_area_b = p->cylinder_01.cylinder[2];
     probe += out->theta_hat_cylinder_01_area_b - out->theta_hat_cylinder_01_area_b;
   }
-  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[26]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_01_c_p1 = s->buffers.cylinder_01.valve_coefficients_next[0];
     out->theta_hat_cylinder_01_c_n1 = s->buffers.cylinder_01.valve_coefficients_next[1];
     out->theta_hat_cylinder_01_c_p2 = s->buffers.cylinder_01.valve_coefficients_next[2];
@@ -10339,7 +10339,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_02 = s->buffers.cylinder_02.u;
   out->f_pr_cylinder_02 = s->buffers.cylinder_02.f_pr;
   out->f_p_cylinder_02 = s->buffers.cylinder_02.f_p;
-  if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[27]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_02_coulomb_positive = s->buffers.cylinder_02.friction_next[0];
     out->theta_hat_cylinder_02_coulomb_negative = s->buffers.cylinder_02.friction_next[1];
     out->theta_hat_cylinder_02_viscous_positive = s->buffers.cylinder_02.friction_next[2];
@@ -10354,7 +10354,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_02_viscous_negative = p->cylinder_02.friction[3];
     probe += out->theta_hat_cylinder_02_viscous_negative - out->theta_hat_cylinder_02_viscous_negative;
   }
-  if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[28]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_02_inverse_bulk_modulus = s->buffers.cylinder_02.cylinder_next[0];
     out->theta_hat_cylinder_02_area_a = s->buffers.cylinder_02.cylinder_next[1];
     out->theta_hat_cylinder_02_area_b = s->buffers.cylinder_02.cylinder_next[2];
@@ -10366,7 +10366,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_02_area_b = p->cylinder_02.cylinder[2];
     probe += out->theta_hat_cylinder_02_area_b - out->theta_hat_cylinder_02_area_b;
   }
-  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[29]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_02_c_p1 = s->buffers.cylinder_02.valve_coefficients_next[0];
     out->theta_hat_cylinder_02_c_n1 = s->buffers.cylinder_02.valve_coefficients_next[1];
     out->theta_hat_cylinder_02_c_p2 = s->buffers.cylinder_02.valve_coefficients_next[2];
@@ -10384,7 +10384,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_03 = s->buffers.cylinder_03.u;
   out->f_pr_cylinder_03 = s->buffers.cylinder_03.f_pr;
   out->f_p_cylinder_03 = s->buffers.cylinder_03.f_p;
-  if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[30]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_03_coulomb_positive = s->buffers.cylinder_03.friction_next[0];
     out->theta_hat_cylinder_03_coulomb_negative = s->buffers.cylinder_03.friction_next[1];
     out->theta_hat_cylinder_03_viscous_positive = s->buffers.cylinder_03.friction_next[2];
@@ -10399,7 +10399,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_03_viscous_negative = p->cylinder_03.friction[3];
     probe += out->theta_hat_cylinder_03_viscous_negative - out->theta_hat_cylinder_03_viscous_negative;
   }
-  if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[31]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_03_inverse_bulk_modulus = s->buffers.cylinder_03.cylinder_next[0];
     out->theta_hat_cylinder_03_area_a = s->buffers.cylinder_03.cylinder_next[1];
     out->theta_hat_cylinder_03_area_b = s->buffers.cylinder_03.cylinder_next[2];
@@ -10411,7 +10411,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_03_area_b = p->cylinder_03.cylinder[2];
     probe += out->theta_hat_cylinder_03_area_b - out->theta_hat_cylinder_03_area_b;
   }
-  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[32]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_03_c_p1 = s->buffers.cylinder_03.valve_coefficients_next[0];
     out->theta_hat_cylinder_03_c_n1 = s->buffers.cylinder_03.valve_coefficients_next[1];
     out->theta_hat_cylinder_03_c_p2 = s->buffers.cylinder_03.valve_coefficients_next[2];
@@ -10429,7 +10429,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_04 = s->buffers.cylinder_04.u;
   out->f_pr_cylinder_04 = s->buffers.cylinder_04.f_pr;
   out->f_p_cylinder_04 = s->buffers.cylinder_04.f_p;
-  if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[33]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_04_coulomb_positive = s->buffers.cylinder_04.friction_next[0];
     out->theta_hat_cylinder_04_coulomb_negative = s->buffers.cylinder_04.friction_next[1];
     out->theta_hat_cylinder_04_viscous_positive = s->buffers.cylinder_04.friction_next[2];
@@ -10444,7 +10444,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_04_viscous_negative = p->cylinder_04.friction[3];
     probe += out->theta_hat_cylinder_04_viscous_negative - out->theta_hat_cylinder_04_viscous_negative;
   }
-  if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[34]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_04_inverse_bulk_modulus = s->buffers.cylinder_04.cylinder_next[0];
     out->theta_hat_cylinder_04_area_a = s->buffers.cylinder_04.cylinder_next[1];
     out->theta_hat_cylinder_04_area_b = s->buffers.cylinder_04.cylinder_next[2];
@@ -10456,7 +10456,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_04_area_b = p->cylinder_04.cylinder[2];
     probe += out->theta_hat_cylinder_04_area_b - out->theta_hat_cylinder_04_area_b;
   }
-  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[35]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_04_c_p1 = s->buffers.cylinder_04.valve_coefficients_next[0];
     out->theta_hat_cylinder_04_c_n1 = s->buffers.cylinder_04.valve_coefficients_next[1];
     out->theta_hat_cylinder_04_c_p2 = s->buffers.cylinder_04.valve_coefficients_next[2];
@@ -10474,7 +10474,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_05 = s->buffers.cylinder_05.u;
   out->f_pr_cylinder_05 = s->buffers.cylinder_05.f_pr;
   out->f_p_cylinder_05 = s->buffers.cylinder_05.f_p;
-  if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[36]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_05_coulomb_positive = s->buffers.cylinder_05.friction_next[0];
     out->theta_hat_cylinder_05_coulomb_negative = s->buffers.cylinder_05.friction_next[1];
     out->theta_hat_cylinder_05_viscous_positive = s->buffers.cylinder_05.friction_next[2];
@@ -10489,7 +10489,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_05_viscous_negative = p->cylinder_05.friction[3];
     probe += out->theta_hat_cylinder_05_viscous_negative - out->theta_hat_cylinder_05_viscous_negative;
   }
-  if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[37]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_05_inverse_bulk_modulus = s->buffers.cylinder_05.cylinder_next[0];
     out->theta_hat_cylinder_05_area_a = s->buffers.cylinder_05.cylinder_next[1];
     out->theta_hat_cylinder_05_area_b = s->buffers.cylinder_05.cylinder_next[2];
@@ -10501,7 +10501,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_05_area_b = p->cylinder_05.cylinder[2];
     probe += out->theta_hat_cylinder_05_area_b - out->theta_hat_cylinder_05_area_b;
   }
-  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[38]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_05_c_p1 = s->buffers.cylinder_05.valve_coefficients_next[0];
     out->theta_hat_cylinder_05_c_n1 = s->buffers.cylinder_05.valve_coefficients_next[1];
     out->theta_hat_cylinder_05_c_p2 = s->buffers.cylinder_05.valve_coefficients_next[2];
@@ -10519,7 +10519,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_06 = s->buffers.cylinder_06.u;
   out->f_pr_cylinder_06 = s->buffers.cylinder_06.f_pr;
   out->f_p_cylinder_06 = s->buffers.cylinder_06.f_p;
-  if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[39]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_06_coulomb_positive = s->buffers.cylinder_06.friction_next[0];
     out->theta_hat_cylinder_06_coulomb_negative = s->buffers.cylinder_06.friction_next[1];
     out->theta_hat_cylinder_06_viscous_positive = s->buffers.cylinder_06.friction_next[2];
@@ -10534,7 +10534,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_06_viscous_negative = p->cylinder_06.friction[3];
     probe += out->theta_hat_cylinder_06_viscous_negative - out->theta_hat_cylinder_06_viscous_negative;
   }
-  if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[40]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_06_inverse_bulk_modulus = s->buffers.cylinder_06.cylinder_next[0];
     out->theta_hat_cylinder_06_area_a = s->buffers.cylinder_06.cylinder_next[1];
     out->theta_hat_cylinder_06_area_b = s->buffers.cylinder_06.cylinder_next[2];
@@ -10546,7 +10546,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_06_area_b = p->cylinder_06.cylinder[2];
     probe += out->theta_hat_cylinder_06_area_b - out->theta_hat_cylinder_06_area_b;
   }
-  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[41]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_06_c_p1 = s->buffers.cylinder_06.valve_coefficients_next[0];
     out->theta_hat_cylinder_06_c_n1 = s->buffers.cylinder_06.valve_coefficients_next[1];
     out->theta_hat_cylinder_06_c_p2 = s->buffers.cylinder_06.valve_coefficients_next[2];
@@ -10564,7 +10564,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_07 = s->buffers.cylinder_07.u;
   out->f_pr_cylinder_07 = s->buffers.cylinder_07.f_pr;
   out->f_p_cylinder_07 = s->buffers.cylinder_07.f_p;
-  if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[42]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_07_coulomb_positive = s->buffers.cylinder_07.friction_next[0];
     out->theta_hat_cylinder_07_coulomb_negative = s->buffers.cylinder_07.friction_next[1];
     out->theta_hat_cylinder_07_viscous_positive = s->buffers.cylinder_07.friction_next[2];
@@ -10579,7 +10579,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_07_viscous_negative = p->cylinder_07.friction[3];
     probe += out->theta_hat_cylinder_07_viscous_negative - out->theta_hat_cylinder_07_viscous_negative;
   }
-  if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[43]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_07_inverse_bulk_modulus = s->buffers.cylinder_07.cylinder_next[0];
     out->theta_hat_cylinder_07_area_a = s->buffers.cylinder_07.cylinder_next[1];
     out->theta_hat_cylinder_07_area_b = s->buffers.cylinder_07.cylinder_next[2];
@@ -10591,7 +10591,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_07_area_b = p->cylinder_07.cylinder[2];
     probe += out->theta_hat_cylinder_07_area_b - out->theta_hat_cylinder_07_area_b;
   }
-  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[44]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_07_c_p1 = s->buffers.cylinder_07.valve_coefficients_next[0];
     out->theta_hat_cylinder_07_c_n1 = s->buffers.cylinder_07.valve_coefficients_next[1];
     out->theta_hat_cylinder_07_c_p2 = s->buffers.cylinder_07.valve_coefficients_next[2];
@@ -10609,7 +10609,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_08 = s->buffers.cylinder_08.u;
   out->f_pr_cylinder_08 = s->buffers.cylinder_08.f_pr;
   out->f_p_cylinder_08 = s->buffers.cylinder_08.f_p;
-  if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[45]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_08_coulomb_positive = s->buffers.cylinder_08.friction_next[0];
     out->theta_hat_cylinder_08_coulomb_negative = s->buffers.cylinder_08.friction_next[1];
     out->theta_hat_cylinder_08_viscous_positive = s->buffers.cylinder_08.friction_next[2];
@@ -10624,7 +10624,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_08_viscous_negative = p->cylinder_08.friction[3];
     probe += out->theta_hat_cylinder_08_viscous_negative - out->theta_hat_cylinder_08_viscous_negative;
   }
-  if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[46]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_08_inverse_bulk_modulus = s->buffers.cylinder_08.cylinder_next[0];
     out->theta_hat_cylinder_08_area_a = s->buffers.cylinder_08.cylinder_next[1];
     out->theta_hat_cylinder_08_area_b = s->buffers.cylinder_08.cylinder_next[2];
@@ -10636,7 +10636,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_08_area_b = p->cylinder_08.cylinder[2];
     probe += out->theta_hat_cylinder_08_area_b - out->theta_hat_cylinder_08_area_b;
   }
-  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[47]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_08_c_p1 = s->buffers.cylinder_08.valve_coefficients_next[0];
     out->theta_hat_cylinder_08_c_n1 = s->buffers.cylinder_08.valve_coefficients_next[1];
     out->theta_hat_cylinder_08_c_p2 = s->buffers.cylinder_08.valve_coefficients_next[2];
@@ -10654,7 +10654,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_09 = s->buffers.cylinder_09.u;
   out->f_pr_cylinder_09 = s->buffers.cylinder_09.f_pr;
   out->f_p_cylinder_09 = s->buffers.cylinder_09.f_p;
-  if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[48]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_09_coulomb_positive = s->buffers.cylinder_09.friction_next[0];
     out->theta_hat_cylinder_09_coulomb_negative = s->buffers.cylinder_09.friction_next[1];
     out->theta_hat_cylinder_09_viscous_positive = s->buffers.cylinder_09.friction_next[2];
@@ -10669,7 +10669,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_09_viscous_negative = p->cylinder_09.friction[3];
     probe += out->theta_hat_cylinder_09_viscous_negative - out->theta_hat_cylinder_09_viscous_negative;
   }
-  if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[49]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_09_inverse_bulk_modulus = s->buffers.cylinder_09.cylinder_next[0];
     out->theta_hat_cylinder_09_area_a = s->buffers.cylinder_09.cylinder_next[1];
     out->theta_hat_cylinder_09_area_b = s->buffers.cylinder_09.cylinder_next[2];
@@ -10681,7 +10681,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_09_area_b = p->cylinder_09.cylinder[2];
     probe += out->theta_hat_cylinder_09_area_b - out->theta_hat_cylinder_09_area_b;
   }
-  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[50]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_09_c_p1 = s->buffers.cylinder_09.valve_coefficients_next[0];
     out->theta_hat_cylinder_09_c_n1 = s->buffers.cylinder_09.valve_coefficients_next[1];
     out->theta_hat_cylinder_09_c_p2 = s->buffers.cylinder_09.valve_coefficients_next[2];
@@ -10699,7 +10699,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_10 = s->buffers.cylinder_10.u;
   out->f_pr_cylinder_10 = s->buffers.cylinder_10.f_pr;
   out->f_p_cylinder_10 = s->buffers.cylinder_10.f_p;
-  if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[51]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_10_coulomb_positive = s->buffers.cylinder_10.friction_next[0];
     out->theta_hat_cylinder_10_coulomb_negative = s->buffers.cylinder_10.friction_next[1];
     out->theta_hat_cylinder_10_viscous_positive = s->buffers.cylinder_10.friction_next[2];
@@ -10714,7 +10714,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_10_viscous_negative = p->cylinder_10.friction[3];
     probe += out->theta_hat_cylinder_10_viscous_negative - out->theta_hat_cylinder_10_viscous_negative;
   }
-  if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[52]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_10_inverse_bulk_modulus = s->buffers.cylinder_10.cylinder_next[0];
     out->theta_hat_cylinder_10_area_a = s->buffers.cylinder_10.cylinder_next[1];
     out->theta_hat_cylinder_10_area_b = s->buffers.cylinder_10.cylinder_next[2];
@@ -10726,7 +10726,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_10_area_b = p->cylinder_10.cylinder[2];
     probe += out->theta_hat_cylinder_10_area_b - out->theta_hat_cylinder_10_area_b;
   }
-  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[53]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_10_c_p1 = s->buffers.cylinder_10.valve_coefficients_next[0];
     out->theta_hat_cylinder_10_c_n1 = s->buffers.cylinder_10.valve_coefficients_next[1];
     out->theta_hat_cylinder_10_c_p2 = s->buffers.cylinder_10.valve_coefficients_next[2];
@@ -10744,7 +10744,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_11 = s->buffers.cylinder_11.u;
   out->f_pr_cylinder_11 = s->buffers.cylinder_11.f_pr;
   out->f_p_cylinder_11 = s->buffers.cylinder_11.f_p;
-  if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[54]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_11_coulomb_positive = s->buffers.cylinder_11.friction_next[0];
     out->theta_hat_cylinder_11_coulomb_negative = s->buffers.cylinder_11.friction_next[1];
     out->theta_hat_cylinder_11_viscous_positive = s->buffers.cylinder_11.friction_next[2];
@@ -10759,7 +10759,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_11_viscous_negative = p->cylinder_11.friction[3];
     probe += out->theta_hat_cylinder_11_viscous_negative - out->theta_hat_cylinder_11_viscous_negative;
   }
-  if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[55]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_11_inverse_bulk_modulus = s->buffers.cylinder_11.cylinder_next[0];
     out->theta_hat_cylinder_11_area_a = s->buffers.cylinder_11.cylinder_next[1];
     out->theta_hat_cylinder_11_area_b = s->buffers.cylinder_11.cylinder_next[2];
@@ -10771,7 +10771,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_11_area_b = p->cylinder_11.cylinder[2];
     probe += out->theta_hat_cylinder_11_area_b - out->theta_hat_cylinder_11_area_b;
   }
-  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[56]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_11_c_p1 = s->buffers.cylinder_11.valve_coefficients_next[0];
     out->theta_hat_cylinder_11_c_n1 = s->buffers.cylinder_11.valve_coefficients_next[1];
     out->theta_hat_cylinder_11_c_p2 = s->buffers.cylinder_11.valve_coefficients_next[2];
@@ -10789,7 +10789,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_12 = s->buffers.cylinder_12.u;
   out->f_pr_cylinder_12 = s->buffers.cylinder_12.f_pr;
   out->f_p_cylinder_12 = s->buffers.cylinder_12.f_p;
-  if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[57]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_12_coulomb_positive = s->buffers.cylinder_12.friction_next[0];
     out->theta_hat_cylinder_12_coulomb_negative = s->buffers.cylinder_12.friction_next[1];
     out->theta_hat_cylinder_12_viscous_positive = s->buffers.cylinder_12.friction_next[2];
@@ -10804,7 +10804,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_12_viscous_negative = p->cylinder_12.friction[3];
     probe += out->theta_hat_cylinder_12_viscous_negative - out->theta_hat_cylinder_12_viscous_negative;
   }
-  if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[58]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_12_inverse_bulk_modulus = s->buffers.cylinder_12.cylinder_next[0];
     out->theta_hat_cylinder_12_area_a = s->buffers.cylinder_12.cylinder_next[1];
     out->theta_hat_cylinder_12_area_b = s->buffers.cylinder_12.cylinder_next[2];
@@ -10816,7 +10816,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_12_area_b = p->cylinder_12.cylinder[2];
     probe += out->theta_hat_cylinder_12_area_b - out->theta_hat_cylinder_12_area_b;
   }
-  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[59]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_12_c_p1 = s->buffers.cylinder_12.valve_coefficients_next[0];
     out->theta_hat_cylinder_12_c_n1 = s->buffers.cylinder_12.valve_coefficients_next[1];
     out->theta_hat_cylinder_12_c_p2 = s->buffers.cylinder_12.valve_coefficients_next[2];
@@ -10834,7 +10834,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_13 = s->buffers.cylinder_13.u;
   out->f_pr_cylinder_13 = s->buffers.cylinder_13.f_pr;
   out->f_p_cylinder_13 = s->buffers.cylinder_13.f_p;
-  if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[60]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_13_coulomb_positive = s->buffers.cylinder_13.friction_next[0];
     out->theta_hat_cylinder_13_coulomb_negative = s->buffers.cylinder_13.friction_next[1];
     out->theta_hat_cylinder_13_viscous_positive = s->buffers.cylinder_13.friction_next[2];
@@ -10849,7 +10849,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_13_viscous_negative = p->cylinder_13.friction[3];
     probe += out->theta_hat_cylinder_13_viscous_negative - out->theta_hat_cylinder_13_viscous_negative;
   }
-  if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[61]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_13_inverse_bulk_modulus = s->buffers.cylinder_13.cylinder_next[0];
     out->theta_hat_cylinder_13_area_a = s->buffers.cylinder_13.cylinder_next[1];
     out->theta_hat_cylinder_13_area_b = s->buffers.cylinder_13.cylinder_next[2];
@@ -10861,7 +10861,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_13_area_b = p->cylinder_13.cylinder[2];
     probe += out->theta_hat_cylinder_13_area_b - out->theta_hat_cylinder_13_area_b;
   }
-  if (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[62]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_13_c_p1 = s->buffers.cylinder_13.valve_coefficients_next[0];
     out->theta_hat_cylinder_13_c_n1 = s->buffers.cylinder_13.valve_coefficients_next[1];
     out->theta_hat_cylinder_13_c_p2 = s->buffers.cylinder_13.valve_coefficients_next[2];
@@ -10879,7 +10879,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_14 = s->buffers.cylinder_14.u;
   out->f_pr_cylinder_14 = s->buffers.cylinder_14.f_pr;
   out->f_p_cylinder_14 = s->buffers.cylinder_14.f_p;
-  if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[63]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_14_coulomb_positive = s->buffers.cylinder_14.friction_next[0];
     out->theta_hat_cylinder_14_coulomb_negative = s->buffers.cylinder_14.friction_next[1];
     out->theta_hat_cylinder_14_viscous_positive = s->buffers.cylinder_14.friction_next[2];
@@ -10894,7 +10894,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_14_viscous_negative = p->cylinder_14.friction[3];
     probe += out->theta_hat_cylinder_14_viscous_negative - out->theta_hat_cylinder_14_viscous_negative;
   }
-  if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[64]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_14_inverse_bulk_modulus = s->buffers.cylinder_14.cylinder_next[0];
     out->theta_hat_cylinder_14_area_a = s->buffers.cylinder_14.cylinder_next[1];
     out->theta_hat_cylinder_14_area_b = s->buffers.cylinder_14.cylinder_next[2];
@@ -10906,7 +10906,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_14_area_b = p->cylinder_14.cylinder[2];
     probe += out->theta_hat_cylinder_14_area_b - out->theta_hat_cylinder_14_area_b;
   }
-  if (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[65]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_14_c_p1 = s->buffers.cylinder_14.valve_coefficients_next[0];
     out->theta_hat_cylinder_14_c_n1 = s->buffers.cylinder_14.valve_coefficients_next[1];
     out->theta_hat_cylinder_14_c_p2 = s->buffers.cylinder_14.valve_coefficients_next[2];
@@ -10924,7 +10924,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_15 = s->buffers.cylinder_15.u;
   out->f_pr_cylinder_15 = s->buffers.cylinder_15.f_pr;
   out->f_p_cylinder_15 = s->buffers.cylinder_15.f_p;
-  if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[66]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_15_coulomb_positive = s->buffers.cylinder_15.friction_next[0];
     out->theta_hat_cylinder_15_coulomb_negative = s->buffers.cylinder_15.friction_next[1];
     out->theta_hat_cylinder_15_viscous_positive = s->buffers.cylinder_15.friction_next[2];
@@ -10939,7 +10939,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_15_viscous_negative = p->cylinder_15.friction[3];
     probe += out->theta_hat_cylinder_15_viscous_negative - out->theta_hat_cylinder_15_viscous_negative;
   }
-  if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[67]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_15_inverse_bulk_modulus = s->buffers.cylinder_15.cylinder_next[0];
     out->theta_hat_cylinder_15_area_a = s->buffers.cylinder_15.cylinder_next[1];
     out->theta_hat_cylinder_15_area_b = s->buffers.cylinder_15.cylinder_next[2];
@@ -10951,7 +10951,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_15_area_b = p->cylinder_15.cylinder[2];
     probe += out->theta_hat_cylinder_15_area_b - out->theta_hat_cylinder_15_area_b;
   }
-  if (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[68]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_15_c_p1 = s->buffers.cylinder_15.valve_coefficients_next[0];
     out->theta_hat_cylinder_15_c_n1 = s->buffers.cylinder_15.valve_coefficients_next[1];
     out->theta_hat_cylinder_15_c_p2 = s->buffers.cylinder_15.valve_coefficients_next[2];
@@ -10969,7 +10969,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_16 = s->buffers.cylinder_16.u;
   out->f_pr_cylinder_16 = s->buffers.cylinder_16.f_pr;
   out->f_p_cylinder_16 = s->buffers.cylinder_16.f_p;
-  if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[69]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_16_coulomb_positive = s->buffers.cylinder_16.friction_next[0];
     out->theta_hat_cylinder_16_coulomb_negative = s->buffers.cylinder_16.friction_next[1];
     out->theta_hat_cylinder_16_viscous_positive = s->buffers.cylinder_16.friction_next[2];
@@ -10984,7 +10984,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_16_viscous_negative = p->cylinder_16.friction[3];
     probe += out->theta_hat_cylinder_16_viscous_negative - out->theta_hat_cylinder_16_viscous_negative;
   }
-  if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[70]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_16_inverse_bulk_modulus = s->buffers.cylinder_16.cylinder_next[0];
     out->theta_hat_cylinder_16_area_a = s->buffers.cylinder_16.cylinder_next[1];
     out->theta_hat_cylinder_16_area_b = s->buffers.cylinder_16.cylinder_next[2];
@@ -10996,7 +10996,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_16_area_b = p->cylinder_16.cylinder[2];
     probe += out->theta_hat_cylinder_16_area_b - out->theta_hat_cylinder_16_area_b;
   }
-  if (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[71]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_16_c_p1 = s->buffers.cylinder_16.valve_coefficients_next[0];
     out->theta_hat_cylinder_16_c_n1 = s->buffers.cylinder_16.valve_coefficients_next[1];
     out->theta_hat_cylinder_16_c_p2 = s->buffers.cylinder_16.valve_coefficients_next[2];
@@ -11014,7 +11014,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_17 = s->buffers.cylinder_17.u;
   out->f_pr_cylinder_17 = s->buffers.cylinder_17.f_pr;
   out->f_p_cylinder_17 = s->buffers.cylinder_17.f_p;
-  if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[72]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_17_coulomb_positive = s->buffers.cylinder_17.friction_next[0];
     out->theta_hat_cylinder_17_coulomb_negative = s->buffers.cylinder_17.friction_next[1];
     out->theta_hat_cylinder_17_viscous_positive = s->buffers.cylinder_17.friction_next[2];
@@ -11029,7 +11029,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_17_viscous_negative = p->cylinder_17.friction[3];
     probe += out->theta_hat_cylinder_17_viscous_negative - out->theta_hat_cylinder_17_viscous_negative;
   }
-  if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[73]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_17_inverse_bulk_modulus = s->buffers.cylinder_17.cylinder_next[0];
     out->theta_hat_cylinder_17_area_a = s->buffers.cylinder_17.cylinder_next[1];
     out->theta_hat_cylinder_17_area_b = s->buffers.cylinder_17.cylinder_next[2];
@@ -11041,7 +11041,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_17_area_b = p->cylinder_17.cylinder[2];
     probe += out->theta_hat_cylinder_17_area_b - out->theta_hat_cylinder_17_area_b;
   }
-  if (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[74]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_17_c_p1 = s->buffers.cylinder_17.valve_coefficients_next[0];
     out->theta_hat_cylinder_17_c_n1 = s->buffers.cylinder_17.valve_coefficients_next[1];
     out->theta_hat_cylinder_17_c_p2 = s->buffers.cylinder_17.valve_coefficients_next[2];
@@ -11059,7 +11059,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_18 = s->buffers.cylinder_18.u;
   out->f_pr_cylinder_18 = s->buffers.cylinder_18.f_pr;
   out->f_p_cylinder_18 = s->buffers.cylinder_18.f_p;
-  if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[75]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_18_coulomb_positive = s->buffers.cylinder_18.friction_next[0];
     out->theta_hat_cylinder_18_coulomb_negative = s->buffers.cylinder_18.friction_next[1];
     out->theta_hat_cylinder_18_viscous_positive = s->buffers.cylinder_18.friction_next[2];
@@ -11074,7 +11074,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_18_viscous_negative = p->cylinder_18.friction[3];
     probe += out->theta_hat_cylinder_18_viscous_negative - out->theta_hat_cylinder_18_viscous_negative;
   }
-  if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[76]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_18_inverse_bulk_modulus = s->buffers.cylinder_18.cylinder_next[0];
     out->theta_hat_cylinder_18_area_a = s->buffers.cylinder_18.cylinder_next[1];
     out->theta_hat_cylinder_18_area_b = s->buffers.cylinder_18.cylinder_next[2];
@@ -11086,7 +11086,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_18_area_b = p->cylinder_18.cylinder[2];
     probe += out->theta_hat_cylinder_18_area_b - out->theta_hat_cylinder_18_area_b;
   }
-  if (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[77]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_18_c_p1 = s->buffers.cylinder_18.valve_coefficients_next[0];
     out->theta_hat_cylinder_18_c_n1 = s->buffers.cylinder_18.valve_coefficients_next[1];
     out->theta_hat_cylinder_18_c_p2 = s->buffers.cylinder_18.valve_coefficients_next[2];
@@ -11104,7 +11104,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_19 = s->buffers.cylinder_19.u;
   out->f_pr_cylinder_19 = s->buffers.cylinder_19.f_pr;
   out->f_p_cylinder_19 = s->buffers.cylinder_19.f_p;
-  if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[78]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_19_coulomb_positive = s->buffers.cylinder_19.friction_next[0];
     out->theta_hat_cylinder_19_coulomb_negative = s->buffers.cylinder_19.friction_next[1];
     out->theta_hat_cylinder_19_viscous_positive = s->buffers.cylinder_19.friction_next[2];
@@ -11119,7 +11119,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_19_viscous_negative = p->cylinder_19.friction[3];
     probe += out->theta_hat_cylinder_19_viscous_negative - out->theta_hat_cylinder_19_viscous_negative;
   }
-  if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[79]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_19_inverse_bulk_modulus = s->buffers.cylinder_19.cylinder_next[0];
     out->theta_hat_cylinder_19_area_a = s->buffers.cylinder_19.cylinder_next[1];
     out->theta_hat_cylinder_19_area_b = s->buffers.cylinder_19.cylinder_next[2];
@@ -11131,7 +11131,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_19_area_b = p->cylinder_19.cylinder[2];
     probe += out->theta_hat_cylinder_19_area_b - out->theta_hat_cylinder_19_area_b;
   }
-  if (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[80]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_19_c_p1 = s->buffers.cylinder_19.valve_coefficients_next[0];
     out->theta_hat_cylinder_19_c_n1 = s->buffers.cylinder_19.valve_coefficients_next[1];
     out->theta_hat_cylinder_19_c_p2 = s->buffers.cylinder_19.valve_coefficients_next[2];
@@ -11149,7 +11149,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_20 = s->buffers.cylinder_20.u;
   out->f_pr_cylinder_20 = s->buffers.cylinder_20.f_pr;
   out->f_p_cylinder_20 = s->buffers.cylinder_20.f_p;
-  if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[81]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_20_coulomb_positive = s->buffers.cylinder_20.friction_next[0];
     out->theta_hat_cylinder_20_coulomb_negative = s->buffers.cylinder_20.friction_next[1];
     out->theta_hat_cylinder_20_viscous_positive = s->buffers.cylinder_20.friction_next[2];
@@ -11164,7 +11164,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_20_viscous_negative = p->cylinder_20.friction[3];
     probe += out->theta_hat_cylinder_20_viscous_negative - out->theta_hat_cylinder_20_viscous_negative;
   }
-  if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[82]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_20_inverse_bulk_modulus = s->buffers.cylinder_20.cylinder_next[0];
     out->theta_hat_cylinder_20_area_a = s->buffers.cylinder_20.cylinder_next[1];
     out->theta_hat_cylinder_20_area_b = s->buffers.cylinder_20.cylinder_next[2];
@@ -11176,7 +11176,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_20_area_b = p->cylinder_20.cylinder[2];
     probe += out->theta_hat_cylinder_20_area_b - out->theta_hat_cylinder_20_area_b;
   }
-  if (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[83]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_20_c_p1 = s->buffers.cylinder_20.valve_coefficients_next[0];
     out->theta_hat_cylinder_20_c_n1 = s->buffers.cylinder_20.valve_coefficients_next[1];
     out->theta_hat_cylinder_20_c_p2 = s->buffers.cylinder_20.valve_coefficients_next[2];
@@ -11194,7 +11194,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_21 = s->buffers.cylinder_21.u;
   out->f_pr_cylinder_21 = s->buffers.cylinder_21.f_pr;
   out->f_p_cylinder_21 = s->buffers.cylinder_21.f_p;
-  if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[84]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_21_coulomb_positive = s->buffers.cylinder_21.friction_next[0];
     out->theta_hat_cylinder_21_coulomb_negative = s->buffers.cylinder_21.friction_next[1];
     out->theta_hat_cylinder_21_viscous_positive = s->buffers.cylinder_21.friction_next[2];
@@ -11209,7 +11209,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_21_viscous_negative = p->cylinder_21.friction[3];
     probe += out->theta_hat_cylinder_21_viscous_negative - out->theta_hat_cylinder_21_viscous_negative;
   }
-  if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[85]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_21_inverse_bulk_modulus = s->buffers.cylinder_21.cylinder_next[0];
     out->theta_hat_cylinder_21_area_a = s->buffers.cylinder_21.cylinder_next[1];
     out->theta_hat_cylinder_21_area_b = s->buffers.cylinder_21.cylinder_next[2];
@@ -11221,7 +11221,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_21_area_b = p->cylinder_21.cylinder[2];
     probe += out->theta_hat_cylinder_21_area_b - out->theta_hat_cylinder_21_area_b;
   }
-  if (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[86]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_21_c_p1 = s->buffers.cylinder_21.valve_coefficients_next[0];
     out->theta_hat_cylinder_21_c_n1 = s->buffers.cylinder_21.valve_coefficients_next[1];
     out->theta_hat_cylinder_21_c_p2 = s->buffers.cylinder_21.valve_coefficients_next[2];
@@ -11239,7 +11239,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_22 = s->buffers.cylinder_22.u;
   out->f_pr_cylinder_22 = s->buffers.cylinder_22.f_pr;
   out->f_p_cylinder_22 = s->buffers.cylinder_22.f_p;
-  if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[87]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_22_coulomb_positive = s->buffers.cylinder_22.friction_next[0];
     out->theta_hat_cylinder_22_coulomb_negative = s->buffers.cylinder_22.friction_next[1];
     out->theta_hat_cylinder_22_viscous_positive = s->buffers.cylinder_22.friction_next[2];
@@ -11254,7 +11254,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_22_viscous_negative = p->cylinder_22.friction[3];
     probe += out->theta_hat_cylinder_22_viscous_negative - out->theta_hat_cylinder_22_viscous_negative;
   }
-  if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[88]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_22_inverse_bulk_modulus = s->buffers.cylinder_22.cylinder_next[0];
     out->theta_hat_cylinder_22_area_a = s->buffers.cylinder_22.cylinder_next[1];
     out->theta_hat_cylinder_22_area_b = s->buffers.cylinder_22.cylinder_next[2];
@@ -11266,7 +11266,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_22_area_b = p->cylinder_22.cylinder[2];
     probe += out->theta_hat_cylinder_22_area_b - out->theta_hat_cylinder_22_area_b;
   }
-  if (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[89]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_22_c_p1 = s->buffers.cylinder_22.valve_coefficients_next[0];
     out->theta_hat_cylinder_22_c_n1 = s->buffers.cylinder_22.valve_coefficients_next[1];
     out->theta_hat_cylinder_22_c_p2 = s->buffers.cylinder_22.valve_coefficients_next[2];
@@ -11284,7 +11284,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_23 = s->buffers.cylinder_23.u;
   out->f_pr_cylinder_23 = s->buffers.cylinder_23.f_pr;
   out->f_p_cylinder_23 = s->buffers.cylinder_23.f_p;
-  if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[90]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_23_coulomb_positive = s->buffers.cylinder_23.friction_next[0];
     out->theta_hat_cylinder_23_coulomb_negative = s->buffers.cylinder_23.friction_next[1];
     out->theta_hat_cylinder_23_viscous_positive = s->buffers.cylinder_23.friction_next[2];
@@ -11299,7 +11299,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_23_viscous_negative = p->cylinder_23.friction[3];
     probe += out->theta_hat_cylinder_23_viscous_negative - out->theta_hat_cylinder_23_viscous_negative;
   }
-  if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[91]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_23_inverse_bulk_modulus = s->buffers.cylinder_23.cylinder_next[0];
     out->theta_hat_cylinder_23_area_a = s->buffers.cylinder_23.cylinder_next[1];
     out->theta_hat_cylinder_23_area_b = s->buffers.cylinder_23.cylinder_next[2];
@@ -11311,7 +11311,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_23_area_b = p->cylinder_23.cylinder[2];
     probe += out->theta_hat_cylinder_23_area_b - out->theta_hat_cylinder_23_area_b;
   }
-  if (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[92]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_23_c_p1 = s->buffers.cylinder_23.valve_coefficients_next[0];
     out->theta_hat_cylinder_23_c_n1 = s->buffers.cylinder_23.valve_coefficients_next[1];
     out->theta_hat_cylinder_23_c_p2 = s->buffers.cylinder_23.valve_coefficients_next[2];
@@ -11329,7 +11329,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
   out->u_cylinder_24 = s->buffers.cylinder_24.u;
   out->f_pr_cylinder_24 = s->buffers.cylinder_24.f_pr;
   out->f_p_cylinder_24 = s->buffers.cylinder_24.f_p;
-  if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[93]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_24_coulomb_positive = s->buffers.cylinder_24.friction_next[0];
     out->theta_hat_cylinder_24_coulomb_negative = s->buffers.cylinder_24.friction_next[1];
     out->theta_hat_cylinder_24_viscous_positive = s->buffers.cylinder_24.friction_next[2];
@@ -11344,7 +11344,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_24_viscous_negative = p->cylinder_24.friction[3];
     probe += out->theta_hat_cylinder_24_viscous_negative - out->theta_hat_cylinder_24_viscous_negative;
   }
-  if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[94]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_24_inverse_bulk_modulus = s->buffers.cylinder_24.cylinder_next[0];
     out->theta_hat_cylinder_24_area_a = s->buffers.cylinder_24.cylinder_next[1];
     out->theta_hat_cylinder_24_area_b = s->buffers.cylinder_24.cylinder_next[2];
@@ -11356,7 +11356,7 @@ static VDC_REAL write_outputs(const chain_24_state_t *s, const chain_24_params_t
     out->theta_hat_cylinder_24_area_b = p->cylinder_24.cylinder[2];
     probe += out->theta_hat_cylinder_24_area_b - out->theta_hat_cylinder_24_area_b;
   }
-  if (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[95]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_cylinder_24_c_p1 = s->buffers.cylinder_24.valve_coefficients_next[0];
     out->theta_hat_cylinder_24_c_n1 = s->buffers.cylinder_24.valve_coefficients_next[1];
     out->theta_hat_cylinder_24_c_p2 = s->buffers.cylinder_24.valve_coefficients_next[2];
@@ -11381,148 +11381,148 @@ static int results_finite(const chain_24_state_t *s, const chain_24_params_t *p)
   int finite = 1;
   (void)s;
   (void)p;
-  finite = finite && (p->link_01.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_01.theta_next, 13) : all_finite(p->link_01.theta, 13));
-  finite = finite && (p->link_02.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_02.theta_next, 13) : all_finite(p->link_02.theta, 13));
-  finite = finite && (p->link_03.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_03.theta_next, 13) : all_finite(p->link_03.theta, 13));
-  finite = finite && (p->link_04.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_04.theta_next, 13) : all_finite(p->link_04.theta, 13));
-  finite = finite && (p->link_05.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_05.theta_next, 13) : all_finite(p->link_05.theta, 13));
-  finite = finite && (p->link_06.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_06.theta_next, 13) : all_finite(p->link_06.theta, 13));
-  finite = finite && (p->link_07.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_07.theta_next, 13) : all_finite(p->link_07.theta, 13));
-  finite = finite && (p->link_08.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_08.theta_next, 13) : all_finite(p->link_08.theta, 13));
-  finite = finite && (p->link_09.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_09.theta_next, 13) : all_finite(p->link_09.theta, 13));
-  finite = finite && (p->link_10.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_10.theta_next, 13) : all_finite(p->link_10.theta, 13));
-  finite = finite && (p->link_11.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_11.theta_next, 13) : all_finite(p->link_11.theta, 13));
-  finite = finite && (p->link_12.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_12.theta_next, 13) : all_finite(p->link_12.theta, 13));
-  finite = finite && (p->link_13.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_13.theta_next, 13) : all_finite(p->link_13.theta, 13));
-  finite = finite && (p->link_14.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_14.theta_next, 13) : all_finite(p->link_14.theta, 13));
-  finite = finite && (p->link_15.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_15.theta_next, 13) : all_finite(p->link_15.theta, 13));
-  finite = finite && (p->link_16.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_16.theta_next, 13) : all_finite(p->link_16.theta, 13));
-  finite = finite && (p->link_17.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_17.theta_next, 13) : all_finite(p->link_17.theta, 13));
-  finite = finite && (p->link_18.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_18.theta_next, 13) : all_finite(p->link_18.theta, 13));
-  finite = finite && (p->link_19.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_19.theta_next, 13) : all_finite(p->link_19.theta, 13));
-  finite = finite && (p->link_20.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_20.theta_next, 13) : all_finite(p->link_20.theta, 13));
-  finite = finite && (p->link_21.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_21.theta_next, 13) : all_finite(p->link_21.theta, 13));
-  finite = finite && (p->link_22.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_22.theta_next, 13) : all_finite(p->link_22.theta, 13));
-  finite = finite && (p->link_23.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_23.theta_next, 13) : all_finite(p->link_23.theta, 13));
-  finite = finite && (p->link_24.theta_adapt > CHAIN_24_HALF ? all_finite(s->buffers.link_24.theta_next, 13) : all_finite(p->link_24.theta, 13));
-  finite = finite && (p->cylinder_01.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
-  finite = finite && (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
-  finite = finite && (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_01.valve_coefficients_next, 4) : all_finite(p->cylinder_01.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[0] ? all_finite(s->buffers.link_01.theta_next, 13) : all_finite(p->link_01.theta, 13));
+  finite = finite && (s->glue.adapting[1] ? all_finite(s->buffers.link_02.theta_next, 13) : all_finite(p->link_02.theta, 13));
+  finite = finite && (s->glue.adapting[2] ? all_finite(s->buffers.link_03.theta_next, 13) : all_finite(p->link_03.theta, 13));
+  finite = finite && (s->glue.adapting[3] ? all_finite(s->buffers.link_04.theta_next, 13) : all_finite(p->link_04.theta, 13));
+  finite = finite && (s->glue.adapting[4] ? all_finite(s->buffers.link_05.theta_next, 13) : all_finite(p->link_05.theta, 13));
+  finite = finite && (s->glue.adapting[5] ? all_finite(s->buffers.link_06.theta_next, 13) : all_finite(p->link_06.theta, 13));
+  finite = finite && (s->glue.adapting[6] ? all_finite(s->buffers.link_07.theta_next, 13) : all_finite(p->link_07.theta, 13));
+  finite = finite && (s->glue.adapting[7] ? all_finite(s->buffers.link_08.theta_next, 13) : all_finite(p->link_08.theta, 13));
+  finite = finite && (s->glue.adapting[8] ? all_finite(s->buffers.link_09.theta_next, 13) : all_finite(p->link_09.theta, 13));
+  finite = finite && (s->glue.adapting[9] ? all_finite(s->buffers.link_10.theta_next, 13) : all_finite(p->link_10.theta, 13));
+  finite = finite && (s->glue.adapting[10] ? all_finite(s->buffers.link_11.theta_next, 13) : all_finite(p->link_11.theta, 13));
+  finite = finite && (s->glue.adapting[11] ? all_finite(s->buffers.link_12.theta_next, 13) : all_finite(p->link_12.theta, 13));
+  finite = finite && (s->glue.adapting[12] ? all_finite(s->buffers.link_13.theta_next, 13) : all_finite(p->link_13.theta, 13));
+  finite = finite && (s->glue.adapting[13] ? all_finite(s->buffers.link_14.theta_next, 13) : all_finite(p->link_14.theta, 13));
+  finite = finite && (s->glue.adapting[14] ? all_finite(s->buffers.link_15.theta_next, 13) : all_finite(p->link_15.theta, 13));
+  finite = finite && (s->glue.adapting[15] ? all_finite(s->buffers.link_16.theta_next, 13) : all_finite(p->link_16.theta, 13));
+  finite = finite && (s->glue.adapting[16] ? all_finite(s->buffers.link_17.theta_next, 13) : all_finite(p->link_17.theta, 13));
+  finite = finite && (s->glue.adapting[17] ? all_finite(s->buffers.link_18.theta_next, 13) : all_finite(p->link_18.theta, 13));
+  finite = finite && (s->glue.adapting[18] ? all_finite(s->buffers.link_19.theta_next, 13) : all_finite(p->link_19.theta, 13));
+  finite = finite && (s->glue.adapting[19] ? all_finite(s->buffers.link_20.theta_next, 13) : all_finite(p->link_20.theta, 13));
+  finite = finite && (s->glue.adapting[20] ? all_finite(s->buffers.link_21.theta_next, 13) : all_finite(p->link_21.theta, 13));
+  finite = finite && (s->glue.adapting[21] ? all_finite(s->buffers.link_22.theta_next, 13) : all_finite(p->link_22.theta, 13));
+  finite = finite && (s->glue.adapting[22] ? all_finite(s->buffers.link_23.theta_next, 13) : all_finite(p->link_23.theta, 13));
+  finite = finite && (s->glue.adapting[23] ? all_finite(s->buffers.link_24.theta_next, 13) : all_finite(p->link_24.theta, 13));
+  finite = finite && (s->glue.adapting[24] ? all_finite(s->buffers.cylinder_01.friction_next, 4) : all_finite(p->cylinder_01.friction, 4));
+  finite = finite && (s->glue.adapting[25] ? all_finite(s->buffers.cylinder_01.cylinder_next, 3) : all_finite(p->cylinder_01.cylinder, 3));
+  finite = finite && (s->glue.adapting[26] ? all_finite(s->buffers.cylinder_01.valve_coefficients_next, 4) : all_finite(p->cylinder_01.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_01.df_pr_next);
-  finite = finite && (p->cylinder_02.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
-  finite = finite && (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
-  finite = finite && (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_02.valve_coefficients_next, 4) : all_finite(p->cylinder_02.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[27] ? all_finite(s->buffers.cylinder_02.friction_next, 4) : all_finite(p->cylinder_02.friction, 4));
+  finite = finite && (s->glue.adapting[28] ? all_finite(s->buffers.cylinder_02.cylinder_next, 3) : all_finite(p->cylinder_02.cylinder, 3));
+  finite = finite && (s->glue.adapting[29] ? all_finite(s->buffers.cylinder_02.valve_coefficients_next, 4) : all_finite(p->cylinder_02.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_02.df_pr_next);
-  finite = finite && (p->cylinder_03.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
-  finite = finite && (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
-  finite = finite && (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_03.valve_coefficients_next, 4) : all_finite(p->cylinder_03.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[30] ? all_finite(s->buffers.cylinder_03.friction_next, 4) : all_finite(p->cylinder_03.friction, 4));
+  finite = finite && (s->glue.adapting[31] ? all_finite(s->buffers.cylinder_03.cylinder_next, 3) : all_finite(p->cylinder_03.cylinder, 3));
+  finite = finite && (s->glue.adapting[32] ? all_finite(s->buffers.cylinder_03.valve_coefficients_next, 4) : all_finite(p->cylinder_03.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_03.df_pr_next);
-  finite = finite && (p->cylinder_04.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
-  finite = finite && (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
-  finite = finite && (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_04.valve_coefficients_next, 4) : all_finite(p->cylinder_04.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[33] ? all_finite(s->buffers.cylinder_04.friction_next, 4) : all_finite(p->cylinder_04.friction, 4));
+  finite = finite && (s->glue.adapting[34] ? all_finite(s->buffers.cylinder_04.cylinder_next, 3) : all_finite(p->cylinder_04.cylinder, 3));
+  finite = finite && (s->glue.adapting[35] ? all_finite(s->buffers.cylinder_04.valve_coefficients_next, 4) : all_finite(p->cylinder_04.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_04.df_pr_next);
-  finite = finite && (p->cylinder_05.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
-  finite = finite && (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
-  finite = finite && (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_05.valve_coefficients_next, 4) : all_finite(p->cylinder_05.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[36] ? all_finite(s->buffers.cylinder_05.friction_next, 4) : all_finite(p->cylinder_05.friction, 4));
+  finite = finite && (s->glue.adapting[37] ? all_finite(s->buffers.cylinder_05.cylinder_next, 3) : all_finite(p->cylinder_05.cylinder, 3));
+  finite = finite && (s->glue.adapting[38] ? all_finite(s->buffers.cylinder_05.valve_coefficients_next, 4) : all_finite(p->cylinder_05.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_05.df_pr_next);
-  finite = finite && (p->cylinder_06.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
-  finite = finite && (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
-  finite = finite && (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_06.valve_coefficients_next, 4) : all_finite(p->cylinder_06.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[39] ? all_finite(s->buffers.cylinder_06.friction_next, 4) : all_finite(p->cylinder_06.friction, 4));
+  finite = finite && (s->glue.adapting[40] ? all_finite(s->buffers.cylinder_06.cylinder_next, 3) : all_finite(p->cylinder_06.cylinder, 3));
+  finite = finite && (s->glue.adapting[41] ? all_finite(s->buffers.cylinder_06.valve_coefficients_next, 4) : all_finite(p->cylinder_06.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_06.df_pr_next);
-  finite = finite && (p->cylinder_07.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_07.friction_next, 4) : all_finite(p->cylinder_07.friction, 4));
-  finite = finite && (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_07.cylinder_next, 3) : all_finite(p->cylinder_07.cylinder, 3));
-  finite = finite && (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_07.valve_coefficients_next, 4) : all_finite(p->cylinder_07.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[42] ? all_finite(s->buffers.cylinder_07.friction_next, 4) : all_finite(p->cylinder_07.friction, 4));
+  finite = finite && (s->glue.adapting[43] ? all_finite(s->buffers.cylinder_07.cylinder_next, 3) : all_finite(p->cylinder_07.cylinder, 3));
+  finite = finite && (s->glue.adapting[44] ? all_finite(s->buffers.cylinder_07.valve_coefficients_next, 4) : all_finite(p->cylinder_07.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_07.df_pr_next);
-  finite = finite && (p->cylinder_08.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_08.friction_next, 4) : all_finite(p->cylinder_08.friction, 4));
-  finite = finite && (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_08.cylinder_next, 3) : all_finite(p->cylinder_08.cylinder, 3));
-  finite = finite && (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_08.valve_coefficients_next, 4) : all_finite(p->cylinder_08.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[45] ? all_finite(s->buffers.cylinder_08.friction_next, 4) : all_finite(p->cylinder_08.friction, 4));
+  finite = finite && (s->glue.adapting[46] ? all_finite(s->buffers.cylinder_08.cylinder_next, 3) : all_finite(p->cylinder_08.cylinder, 3));
+  finite = finite && (s->glue.adapting[47] ? all_finite(s->buffers.cylinder_08.valve_coefficients_next, 4) : all_finite(p->cylinder_08.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_08.df_pr_next);
-  finite = finite && (p->cylinder_09.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_09.friction_next, 4) : all_finite(p->cylinder_09.friction, 4));
-  finite = finite && (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_09.cylinder_next, 3) : all_finite(p->cylinder_09.cylinder, 3));
-  finite = finite && (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_09.valve_coefficients_next, 4) : all_finite(p->cylinder_09.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[48] ? all_finite(s->buffers.cylinder_09.friction_next, 4) : all_finite(p->cylinder_09.friction, 4));
+  finite = finite && (s->glue.adapting[49] ? all_finite(s->buffers.cylinder_09.cylinder_next, 3) : all_finite(p->cylinder_09.cylinder, 3));
+  finite = finite && (s->glue.adapting[50] ? all_finite(s->buffers.cylinder_09.valve_coefficients_next, 4) : all_finite(p->cylinder_09.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_09.df_pr_next);
-  finite = finite && (p->cylinder_10.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_10.friction_next, 4) : all_finite(p->cylinder_10.friction, 4));
-  finite = finite && (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_10.cylinder_next, 3) : all_finite(p->cylinder_10.cylinder, 3));
-  finite = finite && (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_10.valve_coefficients_next, 4) : all_finite(p->cylinder_10.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[51] ? all_finite(s->buffers.cylinder_10.friction_next, 4) : all_finite(p->cylinder_10.friction, 4));
+  finite = finite && (s->glue.adapting[52] ? all_finite(s->buffers.cylinder_10.cylinder_next, 3) : all_finite(p->cylinder_10.cylinder, 3));
+  finite = finite && (s->glue.adapting[53] ? all_finite(s->buffers.cylinder_10.valve_coefficients_next, 4) : all_finite(p->cylinder_10.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_10.df_pr_next);
-  finite = finite && (p->cylinder_11.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_11.friction_next, 4) : all_finite(p->cylinder_11.friction, 4));
-  finite = finite && (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_11.cylinder_next, 3) : all_finite(p->cylinder_11.cylinder, 3));
-  finite = finite && (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_11.valve_coefficients_next, 4) : all_finite(p->cylinder_11.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[54] ? all_finite(s->buffers.cylinder_11.friction_next, 4) : all_finite(p->cylinder_11.friction, 4));
+  finite = finite && (s->glue.adapting[55] ? all_finite(s->buffers.cylinder_11.cylinder_next, 3) : all_finite(p->cylinder_11.cylinder, 3));
+  finite = finite && (s->glue.adapting[56] ? all_finite(s->buffers.cylinder_11.valve_coefficients_next, 4) : all_finite(p->cylinder_11.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_11.df_pr_next);
-  finite = finite && (p->cylinder_12.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_12.friction_next, 4) : all_finite(p->cylinder_12.friction, 4));
-  finite = finite && (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_12.cylinder_next, 3) : all_finite(p->cylinder_12.cylinder, 3));
-  finite = finite && (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_12.valve_coefficients_next, 4) : all_finite(p->cylinder_12.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[57] ? all_finite(s->buffers.cylinder_12.friction_next, 4) : all_finite(p->cylinder_12.friction, 4));
+  finite = finite && (s->glue.adapting[58] ? all_finite(s->buffers.cylinder_12.cylinder_next, 3) : all_finite(p->cylinder_12.cylinder, 3));
+  finite = finite && (s->glue.adapting[59] ? all_finite(s->buffers.cylinder_12.valve_coefficients_next, 4) : all_finite(p->cylinder_12.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_12.df_pr_next);
-  finite = finite && (p->cylinder_13.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_13.friction_next, 4) : all_finite(p->cylinder_13.friction, 4));
-  finite = finite && (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_13.cylinder_next, 3) : all_finite(p->cylinder_13.cylinder, 3));
-  finite = finite && (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_13.valve_coefficients_next, 4) : all_finite(p->cylinder_13.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[60] ? all_finite(s->buffers.cylinder_13.friction_next, 4) : all_finite(p->cylinder_13.friction, 4));
+  finite = finite && (s->glue.adapting[61] ? all_finite(s->buffers.cylinder_13.cylinder_next, 3) : all_finite(p->cylinder_13.cylinder, 3));
+  finite = finite && (s->glue.adapting[62] ? all_finite(s->buffers.cylinder_13.valve_coefficients_next, 4) : all_finite(p->cylinder_13.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_13.df_pr_next);
-  finite = finite && (p->cylinder_14.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_14.friction_next, 4) : all_finite(p->cylinder_14.friction, 4));
-  finite = finite && (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_14.cylinder_next, 3) : all_finite(p->cylinder_14.cylinder, 3));
-  finite = finite && (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_14.valve_coefficients_next, 4) : all_finite(p->cylinder_14.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[63] ? all_finite(s->buffers.cylinder_14.friction_next, 4) : all_finite(p->cylinder_14.friction, 4));
+  finite = finite && (s->glue.adapting[64] ? all_finite(s->buffers.cylinder_14.cylinder_next, 3) : all_finite(p->cylinder_14.cylinder, 3));
+  finite = finite && (s->glue.adapting[65] ? all_finite(s->buffers.cylinder_14.valve_coefficients_next, 4) : all_finite(p->cylinder_14.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_14.df_pr_next);
-  finite = finite && (p->cylinder_15.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_15.friction_next, 4) : all_finite(p->cylinder_15.friction, 4));
-  finite = finite && (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_15.cylinder_next, 3) : all_finite(p->cylinder_15.cylinder, 3));
-  finite = finite && (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_15.valve_coefficients_next, 4) : all_finite(p->cylinder_15.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[66] ? all_finite(s->buffers.cylinder_15.friction_next, 4) : all_finite(p->cylinder_15.friction, 4));
+  finite = finite && (s->glue.adapting[67] ? all_finite(s->buffers.cylinder_15.cylinder_next, 3) : all_finite(p->cylinder_15.cylinder, 3));
+  finite = finite && (s->glue.adapting[68] ? all_finite(s->buffers.cylinder_15.valve_coefficients_next, 4) : all_finite(p->cylinder_15.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_15.df_pr_next);
-  finite = finite && (p->cylinder_16.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_16.friction_next, 4) : all_finite(p->cylinder_16.friction, 4));
-  finite = finite && (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_16.cylinder_next, 3) : all_finite(p->cylinder_16.cylinder, 3));
-  finite = finite && (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_16.valve_coefficients_next, 4) : all_finite(p->cylinder_16.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[69] ? all_finite(s->buffers.cylinder_16.friction_next, 4) : all_finite(p->cylinder_16.friction, 4));
+  finite = finite && (s->glue.adapting[70] ? all_finite(s->buffers.cylinder_16.cylinder_next, 3) : all_finite(p->cylinder_16.cylinder, 3));
+  finite = finite && (s->glue.adapting[71] ? all_finite(s->buffers.cylinder_16.valve_coefficients_next, 4) : all_finite(p->cylinder_16.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_16.df_pr_next);
-  finite = finite && (p->cylinder_17.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_17.friction_next, 4) : all_finite(p->cylinder_17.friction, 4));
-  finite = finite && (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_17.cylinder_next, 3) : all_finite(p->cylinder_17.cylinder, 3));
-  finite = finite && (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_17.valve_coefficients_next, 4) : all_finite(p->cylinder_17.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[72] ? all_finite(s->buffers.cylinder_17.friction_next, 4) : all_finite(p->cylinder_17.friction, 4));
+  finite = finite && (s->glue.adapting[73] ? all_finite(s->buffers.cylinder_17.cylinder_next, 3) : all_finite(p->cylinder_17.cylinder, 3));
+  finite = finite && (s->glue.adapting[74] ? all_finite(s->buffers.cylinder_17.valve_coefficients_next, 4) : all_finite(p->cylinder_17.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_17.df_pr_next);
-  finite = finite && (p->cylinder_18.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_18.friction_next, 4) : all_finite(p->cylinder_18.friction, 4));
-  finite = finite && (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_18.cylinder_next, 3) : all_finite(p->cylinder_18.cylinder, 3));
-  finite = finite && (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_18.valve_coefficients_next, 4) : all_finite(p->cylinder_18.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[75] ? all_finite(s->buffers.cylinder_18.friction_next, 4) : all_finite(p->cylinder_18.friction, 4));
+  finite = finite && (s->glue.adapting[76] ? all_finite(s->buffers.cylinder_18.cylinder_next, 3) : all_finite(p->cylinder_18.cylinder, 3));
+  finite = finite && (s->glue.adapting[77] ? all_finite(s->buffers.cylinder_18.valve_coefficients_next, 4) : all_finite(p->cylinder_18.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_18.df_pr_next);
-  finite = finite && (p->cylinder_19.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_19.friction_next, 4) : all_finite(p->cylinder_19.friction, 4));
-  finite = finite && (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_19.cylinder_next, 3) : all_finite(p->cylinder_19.cylinder, 3));
-  finite = finite && (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_19.valve_coefficients_next, 4) : all_finite(p->cylinder_19.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[78] ? all_finite(s->buffers.cylinder_19.friction_next, 4) : all_finite(p->cylinder_19.friction, 4));
+  finite = finite && (s->glue.adapting[79] ? all_finite(s->buffers.cylinder_19.cylinder_next, 3) : all_finite(p->cylinder_19.cylinder, 3));
+  finite = finite && (s->glue.adapting[80] ? all_finite(s->buffers.cylinder_19.valve_coefficients_next, 4) : all_finite(p->cylinder_19.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_19.df_pr_next);
-  finite = finite && (p->cylinder_20.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_20.friction_next, 4) : all_finite(p->cylinder_20.friction, 4));
-  finite = finite && (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_20.cylinder_next, 3) : all_finite(p->cylinder_20.cylinder, 3));
-  finite = finite && (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_20.valve_coefficients_next, 4) : all_finite(p->cylinder_20.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[81] ? all_finite(s->buffers.cylinder_20.friction_next, 4) : all_finite(p->cylinder_20.friction, 4));
+  finite = finite && (s->glue.adapting[82] ? all_finite(s->buffers.cylinder_20.cylinder_next, 3) : all_finite(p->cylinder_20.cylinder, 3));
+  finite = finite && (s->glue.adapting[83] ? all_finite(s->buffers.cylinder_20.valve_coefficients_next, 4) : all_finite(p->cylinder_20.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_20.df_pr_next);
-  finite = finite && (p->cylinder_21.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_21.friction_next, 4) : all_finite(p->cylinder_21.friction, 4));
-  finite = finite && (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_21.cylinder_next, 3) : all_finite(p->cylinder_21.cylinder, 3));
-  finite = finite && (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_21.valve_coefficients_next, 4) : all_finite(p->cylinder_21.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[84] ? all_finite(s->buffers.cylinder_21.friction_next, 4) : all_finite(p->cylinder_21.friction, 4));
+  finite = finite && (s->glue.adapting[85] ? all_finite(s->buffers.cylinder_21.cylinder_next, 3) : all_finite(p->cylinder_21.cylinder, 3));
+  finite = finite && (s->glue.adapting[86] ? all_finite(s->buffers.cylinder_21.valve_coefficients_next, 4) : all_finite(p->cylinder_21.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_21.df_pr_next);
-  finite = finite && (p->cylinder_22.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_22.friction_next, 4) : all_finite(p->cylinder_22.friction, 4));
-  finite = finite && (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_22.cylinder_next, 3) : all_finite(p->cylinder_22.cylinder, 3));
-  finite = finite && (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_22.valve_coefficients_next, 4) : all_finite(p->cylinder_22.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[87] ? all_finite(s->buffers.cylinder_22.friction_next, 4) : all_finite(p->cylinder_22.friction, 4));
+  finite = finite && (s->glue.adapting[88] ? all_finite(s->buffers.cylinder_22.cylinder_next, 3) : all_finite(p->cylinder_22.cylinder, 3));
+  finite = finite && (s->glue.adapting[89] ? all_finite(s->buffers.cylinder_22.valve_coefficients_next, 4) : all_finite(p->cylinder_22.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_22.df_pr_next);
-  finite = finite && (p->cylinder_23.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_23.friction_next, 4) : all_finite(p->cylinder_23.friction, 4));
-  finite = finite && (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_23.cylinder_next, 3) : all_finite(p->cylinder_23.cylinder, 3));
-  finite = finite && (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_23.valve_coefficients_next, 4) : all_finite(p->cylinder_23.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[90] ? all_finite(s->buffers.cylinder_23.friction_next, 4) : all_finite(p->cylinder_23.friction, 4));
+  finite = finite && (s->glue.adapting[91] ? all_finite(s->buffers.cylinder_23.cylinder_next, 3) : all_finite(p->cylinder_23.cylinder, 3));
+  finite = finite && (s->glue.adapting[92] ? all_finite(s->buffers.cylinder_23.valve_coefficients_next, 4) : all_finite(p->cylinder_23.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_23.df_pr_next);
-  finite = finite && (p->cylinder_24.friction_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_24.friction_next, 4) : all_finite(p->cylinder_24.friction, 4));
-  finite = finite && (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_24.cylinder_next, 3) : all_finite(p->cylinder_24.cylinder, 3));
-  finite = finite && (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF ? all_finite(s->buffers.cylinder_24.valve_coefficients_next, 4) : all_finite(p->cylinder_24.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[93] ? all_finite(s->buffers.cylinder_24.friction_next, 4) : all_finite(p->cylinder_24.friction, 4));
+  finite = finite && (s->glue.adapting[94] ? all_finite(s->buffers.cylinder_24.cylinder_next, 3) : all_finite(p->cylinder_24.cylinder, 3));
+  finite = finite && (s->glue.adapting[95] ? all_finite(s->buffers.cylinder_24.valve_coefficients_next, 4) : all_finite(p->cylinder_24.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.cylinder_24.df_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.link_01.tau_r);
@@ -12885,195 +12885,195 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   /* reference kernel of references_joint_24, running references_joint_01's code (identical C) */
   chain_24_references_joint_01(s->arg + 139, s->res + 50, s->iw, s->w, 0);
   /* forward+adapt kernel of link_01_forward_folded_adapting */
-  if (p->link_01.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[0]) {
   chain_24_link_01_forward_folded_adapting(s->arg + 145, s->res + 52, s->iw, s->w, 0);
   }
   /* forward kernel of link_01_forward_folded */
-  if (!(p->link_01.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[0])) {
   chain_24_link_01_forward_folded(s->arg + 160, s->res + 59, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_02_forward_adapting */
-  if (p->link_02.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[1]) {
   chain_24_link_02_forward_adapting(s->arg + 172, s->res + 65, s->iw, s->w, 0);
   }
   /* forward kernel of link_02_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_02.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[1])) {
   chain_24_link_01_forward(s->arg + 187, s->res + 72, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_03_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_03.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[2]) {
   chain_24_link_02_forward_adapting(s->arg + 199, s->res + 78, s->iw, s->w, 0);
   }
   /* forward kernel of link_03_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_03.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[2])) {
   chain_24_link_01_forward(s->arg + 214, s->res + 85, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_04_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_04.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[3]) {
   chain_24_link_02_forward_adapting(s->arg + 226, s->res + 91, s->iw, s->w, 0);
   }
   /* forward kernel of link_04_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_04.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[3])) {
   chain_24_link_01_forward(s->arg + 241, s->res + 98, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_05_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_05.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[4]) {
   chain_24_link_02_forward_adapting(s->arg + 253, s->res + 104, s->iw, s->w, 0);
   }
   /* forward kernel of link_05_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_05.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[4])) {
   chain_24_link_01_forward(s->arg + 268, s->res + 111, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_06_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_06.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[5]) {
   chain_24_link_02_forward_adapting(s->arg + 280, s->res + 117, s->iw, s->w, 0);
   }
   /* forward kernel of link_06_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_06.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[5])) {
   chain_24_link_01_forward(s->arg + 295, s->res + 124, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_07_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_07.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[6]) {
   chain_24_link_02_forward_adapting(s->arg + 307, s->res + 130, s->iw, s->w, 0);
   }
   /* forward kernel of link_07_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_07.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[6])) {
   chain_24_link_01_forward(s->arg + 322, s->res + 137, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_08_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_08.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[7]) {
   chain_24_link_02_forward_adapting(s->arg + 334, s->res + 143, s->iw, s->w, 0);
   }
   /* forward kernel of link_08_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_08.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[7])) {
   chain_24_link_01_forward(s->arg + 349, s->res + 150, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_09_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_09.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[8]) {
   chain_24_link_02_forward_adapting(s->arg + 361, s->res + 156, s->iw, s->w, 0);
   }
   /* forward kernel of link_09_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_09.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[8])) {
   chain_24_link_01_forward(s->arg + 376, s->res + 163, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_10_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_10.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[9]) {
   chain_24_link_02_forward_adapting(s->arg + 388, s->res + 169, s->iw, s->w, 0);
   }
   /* forward kernel of link_10_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_10.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[9])) {
   chain_24_link_01_forward(s->arg + 403, s->res + 176, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_11_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_11.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[10]) {
   chain_24_link_02_forward_adapting(s->arg + 415, s->res + 182, s->iw, s->w, 0);
   }
   /* forward kernel of link_11_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_11.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[10])) {
   chain_24_link_01_forward(s->arg + 430, s->res + 189, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_12_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_12.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[11]) {
   chain_24_link_02_forward_adapting(s->arg + 442, s->res + 195, s->iw, s->w, 0);
   }
   /* forward kernel of link_12_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_12.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[11])) {
   chain_24_link_01_forward(s->arg + 457, s->res + 202, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_13_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_13.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[12]) {
   chain_24_link_02_forward_adapting(s->arg + 469, s->res + 208, s->iw, s->w, 0);
   }
   /* forward kernel of link_13_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_13.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[12])) {
   chain_24_link_01_forward(s->arg + 484, s->res + 215, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_14_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_14.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[13]) {
   chain_24_link_02_forward_adapting(s->arg + 496, s->res + 221, s->iw, s->w, 0);
   }
   /* forward kernel of link_14_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_14.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[13])) {
   chain_24_link_01_forward(s->arg + 511, s->res + 228, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_15_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_15.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[14]) {
   chain_24_link_02_forward_adapting(s->arg + 523, s->res + 234, s->iw, s->w, 0);
   }
   /* forward kernel of link_15_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_15.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[14])) {
   chain_24_link_01_forward(s->arg + 538, s->res + 241, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_16_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_16.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[15]) {
   chain_24_link_02_forward_adapting(s->arg + 550, s->res + 247, s->iw, s->w, 0);
   }
   /* forward kernel of link_16_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_16.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[15])) {
   chain_24_link_01_forward(s->arg + 565, s->res + 254, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_17_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_17.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[16]) {
   chain_24_link_02_forward_adapting(s->arg + 577, s->res + 260, s->iw, s->w, 0);
   }
   /* forward kernel of link_17_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_17.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[16])) {
   chain_24_link_01_forward(s->arg + 592, s->res + 267, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_18_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_18.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[17]) {
   chain_24_link_02_forward_adapting(s->arg + 604, s->res + 273, s->iw, s->w, 0);
   }
   /* forward kernel of link_18_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_18.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[17])) {
   chain_24_link_01_forward(s->arg + 619, s->res + 280, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_19_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_19.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[18]) {
   chain_24_link_02_forward_adapting(s->arg + 631, s->res + 286, s->iw, s->w, 0);
   }
   /* forward kernel of link_19_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_19.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[18])) {
   chain_24_link_01_forward(s->arg + 646, s->res + 293, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_20_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_20.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[19]) {
   chain_24_link_02_forward_adapting(s->arg + 658, s->res + 299, s->iw, s->w, 0);
   }
   /* forward kernel of link_20_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_20.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[19])) {
   chain_24_link_01_forward(s->arg + 673, s->res + 306, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_21_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_21.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[20]) {
   chain_24_link_02_forward_adapting(s->arg + 685, s->res + 312, s->iw, s->w, 0);
   }
   /* forward kernel of link_21_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_21.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[20])) {
   chain_24_link_01_forward(s->arg + 700, s->res + 319, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_22_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_22.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[21]) {
   chain_24_link_02_forward_adapting(s->arg + 712, s->res + 325, s->iw, s->w, 0);
   }
   /* forward kernel of link_22_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_22.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[21])) {
   chain_24_link_01_forward(s->arg + 727, s->res + 332, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_23_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_23.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[22]) {
   chain_24_link_02_forward_adapting(s->arg + 739, s->res + 338, s->iw, s->w, 0);
   }
   /* forward kernel of link_23_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_23.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[22])) {
   chain_24_link_01_forward(s->arg + 754, s->res + 345, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of link_24_forward_adapting, running link_02_forward_adapting's code (identical C) */
-  if (p->link_24.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[23]) {
   chain_24_link_02_forward_adapting(s->arg + 766, s->res + 351, s->iw, s->w, 0);
   }
   /* forward kernel of link_24_forward, running link_01_forward's code (identical C) */
-  if (!(p->link_24.theta_adapt > CHAIN_24_HALF)) {
+  if (!(s->glue.adapting[23])) {
   chain_24_link_01_forward(s->arg + 781, s->res + 358, s->iw, s->w, 0);
   }
   /* backward kernel of link_24_backward_folded */
@@ -13148,531 +13148,531 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   /* backward kernel of link_01_backward */
   chain_24_link_01_backward(s->arg + 908, s->res + 433, s->iw, s->w, 0);
   /* control+adapt_friction kernel of cylinder_01_control_shared_trig_adapting */
-  if (p->cylinder_01.friction_adapt > CHAIN_24_HALF) {
-  s->arg[944] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  s->arg[949] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  if (s->glue.adapting[24]) {
+  s->arg[944] = (s->glue.adapting[25] ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[949] = (s->glue.adapting[26] ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 913, s->res + 436, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_01_control_shared_trig */
-  if (!(p->cylinder_01.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[991] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
-  s->arg[996] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  if (!(s->glue.adapting[24])) {
+  s->arg[991] = (s->glue.adapting[25] ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  s->arg[996] = (s->glue.adapting[26] ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 960, s->res + 448, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_02_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1038] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  s->arg[1043] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  if (s->glue.adapting[27]) {
+  s->arg[1038] = (s->glue.adapting[28] ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  s->arg[1043] = (s->glue.adapting[29] ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1007, s->res + 459, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_02_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_02.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1085] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
-  s->arg[1090] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  if (!(s->glue.adapting[27])) {
+  s->arg[1085] = (s->glue.adapting[28] ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  s->arg[1090] = (s->glue.adapting[29] ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 1054, s->res + 471, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_03_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1132] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  s->arg[1137] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  if (s->glue.adapting[30]) {
+  s->arg[1132] = (s->glue.adapting[31] ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  s->arg[1137] = (s->glue.adapting[32] ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1101, s->res + 482, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_03_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_03.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1179] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
-  s->arg[1184] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  if (!(s->glue.adapting[30])) {
+  s->arg[1179] = (s->glue.adapting[31] ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  s->arg[1184] = (s->glue.adapting[32] ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 1148, s->res + 494, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_04_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1226] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  s->arg[1231] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  if (s->glue.adapting[33]) {
+  s->arg[1226] = (s->glue.adapting[34] ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  s->arg[1231] = (s->glue.adapting[35] ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1195, s->res + 505, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_04_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_04.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1273] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
-  s->arg[1278] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  if (!(s->glue.adapting[33])) {
+  s->arg[1273] = (s->glue.adapting[34] ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  s->arg[1278] = (s->glue.adapting[35] ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 1242, s->res + 517, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_05_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1320] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  s->arg[1325] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  if (s->glue.adapting[36]) {
+  s->arg[1320] = (s->glue.adapting[37] ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  s->arg[1325] = (s->glue.adapting[38] ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1289, s->res + 528, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_05_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_05.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1367] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
-  s->arg[1372] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  if (!(s->glue.adapting[36])) {
+  s->arg[1367] = (s->glue.adapting[37] ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  s->arg[1372] = (s->glue.adapting[38] ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 1336, s->res + 540, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_06_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1414] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  s->arg[1419] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  if (s->glue.adapting[39]) {
+  s->arg[1414] = (s->glue.adapting[40] ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  s->arg[1419] = (s->glue.adapting[41] ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1383, s->res + 551, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_06_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_06.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1461] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
-  s->arg[1466] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  if (!(s->glue.adapting[39])) {
+  s->arg[1461] = (s->glue.adapting[40] ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  s->arg[1466] = (s->glue.adapting[41] ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 1430, s->res + 563, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_07_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1508] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  s->arg[1513] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
+  if (s->glue.adapting[42]) {
+  s->arg[1508] = (s->glue.adapting[43] ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  s->arg[1513] = (s->glue.adapting[44] ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1477, s->res + 574, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_07_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_07.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1555] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
-  s->arg[1560] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
+  if (!(s->glue.adapting[42])) {
+  s->arg[1555] = (s->glue.adapting[43] ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  s->arg[1560] = (s->glue.adapting[44] ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 1524, s->res + 586, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_08_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1602] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  s->arg[1607] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
+  if (s->glue.adapting[45]) {
+  s->arg[1602] = (s->glue.adapting[46] ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  s->arg[1607] = (s->glue.adapting[47] ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1571, s->res + 597, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_08_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_08.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1649] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
-  s->arg[1654] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
+  if (!(s->glue.adapting[45])) {
+  s->arg[1649] = (s->glue.adapting[46] ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  s->arg[1654] = (s->glue.adapting[47] ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 1618, s->res + 609, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_09_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1696] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  s->arg[1701] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
+  if (s->glue.adapting[48]) {
+  s->arg[1696] = (s->glue.adapting[49] ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  s->arg[1701] = (s->glue.adapting[50] ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1665, s->res + 620, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_09_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_09.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1743] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
-  s->arg[1748] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
+  if (!(s->glue.adapting[48])) {
+  s->arg[1743] = (s->glue.adapting[49] ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  s->arg[1748] = (s->glue.adapting[50] ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 1712, s->res + 632, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_10_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1790] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  s->arg[1795] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
+  if (s->glue.adapting[51]) {
+  s->arg[1790] = (s->glue.adapting[52] ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  s->arg[1795] = (s->glue.adapting[53] ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1759, s->res + 643, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_10_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_10.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1837] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
-  s->arg[1842] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
+  if (!(s->glue.adapting[51])) {
+  s->arg[1837] = (s->glue.adapting[52] ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  s->arg[1842] = (s->glue.adapting[53] ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 1806, s->res + 655, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_11_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1884] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  s->arg[1889] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
+  if (s->glue.adapting[54]) {
+  s->arg[1884] = (s->glue.adapting[55] ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  s->arg[1889] = (s->glue.adapting[56] ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1853, s->res + 666, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_11_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_11.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[1931] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
-  s->arg[1936] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
+  if (!(s->glue.adapting[54])) {
+  s->arg[1931] = (s->glue.adapting[55] ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  s->arg[1936] = (s->glue.adapting[56] ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 1900, s->res + 678, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_12_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) {
-  s->arg[1978] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  s->arg[1983] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
+  if (s->glue.adapting[57]) {
+  s->arg[1978] = (s->glue.adapting[58] ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  s->arg[1983] = (s->glue.adapting[59] ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 1947, s->res + 689, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_12_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_12.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2025] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
-  s->arg[2030] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
+  if (!(s->glue.adapting[57])) {
+  s->arg[2025] = (s->glue.adapting[58] ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  s->arg[2030] = (s->glue.adapting[59] ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 1994, s->res + 701, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_13_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2072] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
-  s->arg[2077] = (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_13.valve_coefficients_hat : p->cylinder_13.valve_coefficients);
+  if (s->glue.adapting[60]) {
+  s->arg[2072] = (s->glue.adapting[61] ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
+  s->arg[2077] = (s->glue.adapting[62] ? s->cylinder_13.valve_coefficients_hat : p->cylinder_13.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2041, s->res + 712, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_13_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_13.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2119] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
-  s->arg[2124] = (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_13.valve_coefficients_hat : p->cylinder_13.valve_coefficients);
+  if (!(s->glue.adapting[60])) {
+  s->arg[2119] = (s->glue.adapting[61] ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
+  s->arg[2124] = (s->glue.adapting[62] ? s->cylinder_13.valve_coefficients_hat : p->cylinder_13.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 2088, s->res + 724, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_14_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2166] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
-  s->arg[2171] = (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_14.valve_coefficients_hat : p->cylinder_14.valve_coefficients);
+  if (s->glue.adapting[63]) {
+  s->arg[2166] = (s->glue.adapting[64] ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
+  s->arg[2171] = (s->glue.adapting[65] ? s->cylinder_14.valve_coefficients_hat : p->cylinder_14.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2135, s->res + 735, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_14_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_14.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2213] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
-  s->arg[2218] = (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_14.valve_coefficients_hat : p->cylinder_14.valve_coefficients);
+  if (!(s->glue.adapting[63])) {
+  s->arg[2213] = (s->glue.adapting[64] ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
+  s->arg[2218] = (s->glue.adapting[65] ? s->cylinder_14.valve_coefficients_hat : p->cylinder_14.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 2182, s->res + 747, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_15_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2260] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
-  s->arg[2265] = (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_15.valve_coefficients_hat : p->cylinder_15.valve_coefficients);
+  if (s->glue.adapting[66]) {
+  s->arg[2260] = (s->glue.adapting[67] ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
+  s->arg[2265] = (s->glue.adapting[68] ? s->cylinder_15.valve_coefficients_hat : p->cylinder_15.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2229, s->res + 758, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_15_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_15.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2307] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
-  s->arg[2312] = (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_15.valve_coefficients_hat : p->cylinder_15.valve_coefficients);
+  if (!(s->glue.adapting[66])) {
+  s->arg[2307] = (s->glue.adapting[67] ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
+  s->arg[2312] = (s->glue.adapting[68] ? s->cylinder_15.valve_coefficients_hat : p->cylinder_15.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 2276, s->res + 770, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_16_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2354] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
-  s->arg[2359] = (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_16.valve_coefficients_hat : p->cylinder_16.valve_coefficients);
+  if (s->glue.adapting[69]) {
+  s->arg[2354] = (s->glue.adapting[70] ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
+  s->arg[2359] = (s->glue.adapting[71] ? s->cylinder_16.valve_coefficients_hat : p->cylinder_16.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2323, s->res + 781, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_16_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_16.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2401] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
-  s->arg[2406] = (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_16.valve_coefficients_hat : p->cylinder_16.valve_coefficients);
+  if (!(s->glue.adapting[69])) {
+  s->arg[2401] = (s->glue.adapting[70] ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
+  s->arg[2406] = (s->glue.adapting[71] ? s->cylinder_16.valve_coefficients_hat : p->cylinder_16.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 2370, s->res + 793, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_17_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2448] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
-  s->arg[2453] = (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_17.valve_coefficients_hat : p->cylinder_17.valve_coefficients);
+  if (s->glue.adapting[72]) {
+  s->arg[2448] = (s->glue.adapting[73] ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
+  s->arg[2453] = (s->glue.adapting[74] ? s->cylinder_17.valve_coefficients_hat : p->cylinder_17.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2417, s->res + 804, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_17_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_17.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2495] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
-  s->arg[2500] = (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_17.valve_coefficients_hat : p->cylinder_17.valve_coefficients);
+  if (!(s->glue.adapting[72])) {
+  s->arg[2495] = (s->glue.adapting[73] ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
+  s->arg[2500] = (s->glue.adapting[74] ? s->cylinder_17.valve_coefficients_hat : p->cylinder_17.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 2464, s->res + 816, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_18_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2542] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
-  s->arg[2547] = (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_18.valve_coefficients_hat : p->cylinder_18.valve_coefficients);
+  if (s->glue.adapting[75]) {
+  s->arg[2542] = (s->glue.adapting[76] ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
+  s->arg[2547] = (s->glue.adapting[77] ? s->cylinder_18.valve_coefficients_hat : p->cylinder_18.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2511, s->res + 827, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_18_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_18.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2589] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
-  s->arg[2594] = (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_18.valve_coefficients_hat : p->cylinder_18.valve_coefficients);
+  if (!(s->glue.adapting[75])) {
+  s->arg[2589] = (s->glue.adapting[76] ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
+  s->arg[2594] = (s->glue.adapting[77] ? s->cylinder_18.valve_coefficients_hat : p->cylinder_18.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 2558, s->res + 839, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_19_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2636] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
-  s->arg[2641] = (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_19.valve_coefficients_hat : p->cylinder_19.valve_coefficients);
+  if (s->glue.adapting[78]) {
+  s->arg[2636] = (s->glue.adapting[79] ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
+  s->arg[2641] = (s->glue.adapting[80] ? s->cylinder_19.valve_coefficients_hat : p->cylinder_19.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2605, s->res + 850, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_19_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_19.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2683] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
-  s->arg[2688] = (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_19.valve_coefficients_hat : p->cylinder_19.valve_coefficients);
+  if (!(s->glue.adapting[78])) {
+  s->arg[2683] = (s->glue.adapting[79] ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
+  s->arg[2688] = (s->glue.adapting[80] ? s->cylinder_19.valve_coefficients_hat : p->cylinder_19.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 2652, s->res + 862, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_20_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2730] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
-  s->arg[2735] = (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_20.valve_coefficients_hat : p->cylinder_20.valve_coefficients);
+  if (s->glue.adapting[81]) {
+  s->arg[2730] = (s->glue.adapting[82] ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
+  s->arg[2735] = (s->glue.adapting[83] ? s->cylinder_20.valve_coefficients_hat : p->cylinder_20.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2699, s->res + 873, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_20_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_20.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2777] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
-  s->arg[2782] = (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_20.valve_coefficients_hat : p->cylinder_20.valve_coefficients);
+  if (!(s->glue.adapting[81])) {
+  s->arg[2777] = (s->glue.adapting[82] ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
+  s->arg[2782] = (s->glue.adapting[83] ? s->cylinder_20.valve_coefficients_hat : p->cylinder_20.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 2746, s->res + 885, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_21_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2824] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
-  s->arg[2829] = (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_21.valve_coefficients_hat : p->cylinder_21.valve_coefficients);
+  if (s->glue.adapting[84]) {
+  s->arg[2824] = (s->glue.adapting[85] ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
+  s->arg[2829] = (s->glue.adapting[86] ? s->cylinder_21.valve_coefficients_hat : p->cylinder_21.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2793, s->res + 896, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_21_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_21.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2871] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
-  s->arg[2876] = (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_21.valve_coefficients_hat : p->cylinder_21.valve_coefficients);
+  if (!(s->glue.adapting[84])) {
+  s->arg[2871] = (s->glue.adapting[85] ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
+  s->arg[2876] = (s->glue.adapting[86] ? s->cylinder_21.valve_coefficients_hat : p->cylinder_21.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 2840, s->res + 908, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_22_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) {
-  s->arg[2918] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
-  s->arg[2923] = (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_22.valve_coefficients_hat : p->cylinder_22.valve_coefficients);
+  if (s->glue.adapting[87]) {
+  s->arg[2918] = (s->glue.adapting[88] ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
+  s->arg[2923] = (s->glue.adapting[89] ? s->cylinder_22.valve_coefficients_hat : p->cylinder_22.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2887, s->res + 919, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_22_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_22.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[2965] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
-  s->arg[2970] = (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_22.valve_coefficients_hat : p->cylinder_22.valve_coefficients);
+  if (!(s->glue.adapting[87])) {
+  s->arg[2965] = (s->glue.adapting[88] ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
+  s->arg[2970] = (s->glue.adapting[89] ? s->cylinder_22.valve_coefficients_hat : p->cylinder_22.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 2934, s->res + 931, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_23_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) {
-  s->arg[3012] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
-  s->arg[3017] = (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_23.valve_coefficients_hat : p->cylinder_23.valve_coefficients);
+  if (s->glue.adapting[90]) {
+  s->arg[3012] = (s->glue.adapting[91] ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
+  s->arg[3017] = (s->glue.adapting[92] ? s->cylinder_23.valve_coefficients_hat : p->cylinder_23.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 2981, s->res + 942, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_23_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_23.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[3059] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
-  s->arg[3064] = (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_23.valve_coefficients_hat : p->cylinder_23.valve_coefficients);
+  if (!(s->glue.adapting[90])) {
+  s->arg[3059] = (s->glue.adapting[91] ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
+  s->arg[3064] = (s->glue.adapting[92] ? s->cylinder_23.valve_coefficients_hat : p->cylinder_23.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 3028, s->res + 954, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of cylinder_24_control_shared_trig_adapting, running cylinder_01_control_shared_trig_adapting's code (identical C) */
-  if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) {
-  s->arg[3106] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
-  s->arg[3111] = (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_24.valve_coefficients_hat : p->cylinder_24.valve_coefficients);
+  if (s->glue.adapting[93]) {
+  s->arg[3106] = (s->glue.adapting[94] ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
+  s->arg[3111] = (s->glue.adapting[95] ? s->cylinder_24.valve_coefficients_hat : p->cylinder_24.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig_adapting(s->arg + 3075, s->res + 965, s->iw, s->w, 0);
   }
   /* control kernel of cylinder_24_control_shared_trig, running cylinder_01_control_shared_trig's code (identical C) */
-  if (!(p->cylinder_24.friction_adapt > CHAIN_24_HALF)) {
-  s->arg[3153] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
-  s->arg[3158] = (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_24.valve_coefficients_hat : p->cylinder_24.valve_coefficients);
+  if (!(s->glue.adapting[93])) {
+  s->arg[3153] = (s->glue.adapting[94] ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
+  s->arg[3158] = (s->glue.adapting[95] ? s->cylinder_24.valve_coefficients_hat : p->cylinder_24.valve_coefficients);
   chain_24_cylinder_01_control_shared_trig(s->arg + 3122, s->res + 977, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_01_adapt_cylinder */
-  if (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3169] = (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
+  if (s->glue.adapting[25]) {
+  s->arg[3169] = (s->glue.adapting[25] ? s->cylinder_01.cylinder_hat : p->cylinder_01.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3169, s->res + 988, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_01_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3174] = (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
+  if (s->glue.adapting[26]) {
+  s->arg[3174] = (s->glue.adapting[26] ? s->cylinder_01.valve_coefficients_hat : p->cylinder_01.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3174, s->res + 989, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_02_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3179] = (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
+  if (s->glue.adapting[28]) {
+  s->arg[3179] = (s->glue.adapting[28] ? s->cylinder_02.cylinder_hat : p->cylinder_02.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3179, s->res + 990, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_02_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3184] = (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
+  if (s->glue.adapting[29]) {
+  s->arg[3184] = (s->glue.adapting[29] ? s->cylinder_02.valve_coefficients_hat : p->cylinder_02.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3184, s->res + 991, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_03_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3189] = (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
+  if (s->glue.adapting[31]) {
+  s->arg[3189] = (s->glue.adapting[31] ? s->cylinder_03.cylinder_hat : p->cylinder_03.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3189, s->res + 992, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_03_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3194] = (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
+  if (s->glue.adapting[32]) {
+  s->arg[3194] = (s->glue.adapting[32] ? s->cylinder_03.valve_coefficients_hat : p->cylinder_03.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3194, s->res + 993, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_04_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3199] = (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
+  if (s->glue.adapting[34]) {
+  s->arg[3199] = (s->glue.adapting[34] ? s->cylinder_04.cylinder_hat : p->cylinder_04.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3199, s->res + 994, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_04_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3204] = (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
+  if (s->glue.adapting[35]) {
+  s->arg[3204] = (s->glue.adapting[35] ? s->cylinder_04.valve_coefficients_hat : p->cylinder_04.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3204, s->res + 995, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_05_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3209] = (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
+  if (s->glue.adapting[37]) {
+  s->arg[3209] = (s->glue.adapting[37] ? s->cylinder_05.cylinder_hat : p->cylinder_05.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3209, s->res + 996, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_05_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3214] = (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
+  if (s->glue.adapting[38]) {
+  s->arg[3214] = (s->glue.adapting[38] ? s->cylinder_05.valve_coefficients_hat : p->cylinder_05.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3214, s->res + 997, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_06_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3219] = (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
+  if (s->glue.adapting[40]) {
+  s->arg[3219] = (s->glue.adapting[40] ? s->cylinder_06.cylinder_hat : p->cylinder_06.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3219, s->res + 998, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_06_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3224] = (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
+  if (s->glue.adapting[41]) {
+  s->arg[3224] = (s->glue.adapting[41] ? s->cylinder_06.valve_coefficients_hat : p->cylinder_06.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3224, s->res + 999, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_07_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3229] = (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
+  if (s->glue.adapting[43]) {
+  s->arg[3229] = (s->glue.adapting[43] ? s->cylinder_07.cylinder_hat : p->cylinder_07.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3229, s->res + 1000, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_07_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3234] = (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
+  if (s->glue.adapting[44]) {
+  s->arg[3234] = (s->glue.adapting[44] ? s->cylinder_07.valve_coefficients_hat : p->cylinder_07.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3234, s->res + 1001, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_08_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3239] = (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
+  if (s->glue.adapting[46]) {
+  s->arg[3239] = (s->glue.adapting[46] ? s->cylinder_08.cylinder_hat : p->cylinder_08.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3239, s->res + 1002, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_08_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3244] = (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
+  if (s->glue.adapting[47]) {
+  s->arg[3244] = (s->glue.adapting[47] ? s->cylinder_08.valve_coefficients_hat : p->cylinder_08.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3244, s->res + 1003, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_09_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3249] = (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
+  if (s->glue.adapting[49]) {
+  s->arg[3249] = (s->glue.adapting[49] ? s->cylinder_09.cylinder_hat : p->cylinder_09.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3249, s->res + 1004, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_09_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3254] = (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
+  if (s->glue.adapting[50]) {
+  s->arg[3254] = (s->glue.adapting[50] ? s->cylinder_09.valve_coefficients_hat : p->cylinder_09.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3254, s->res + 1005, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_10_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3259] = (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
+  if (s->glue.adapting[52]) {
+  s->arg[3259] = (s->glue.adapting[52] ? s->cylinder_10.cylinder_hat : p->cylinder_10.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3259, s->res + 1006, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_10_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3264] = (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
+  if (s->glue.adapting[53]) {
+  s->arg[3264] = (s->glue.adapting[53] ? s->cylinder_10.valve_coefficients_hat : p->cylinder_10.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3264, s->res + 1007, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_11_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3269] = (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
+  if (s->glue.adapting[55]) {
+  s->arg[3269] = (s->glue.adapting[55] ? s->cylinder_11.cylinder_hat : p->cylinder_11.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3269, s->res + 1008, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_11_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3274] = (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
+  if (s->glue.adapting[56]) {
+  s->arg[3274] = (s->glue.adapting[56] ? s->cylinder_11.valve_coefficients_hat : p->cylinder_11.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3274, s->res + 1009, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_12_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3279] = (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
+  if (s->glue.adapting[58]) {
+  s->arg[3279] = (s->glue.adapting[58] ? s->cylinder_12.cylinder_hat : p->cylinder_12.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3279, s->res + 1010, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_12_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3284] = (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
+  if (s->glue.adapting[59]) {
+  s->arg[3284] = (s->glue.adapting[59] ? s->cylinder_12.valve_coefficients_hat : p->cylinder_12.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3284, s->res + 1011, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_13_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3289] = (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
+  if (s->glue.adapting[61]) {
+  s->arg[3289] = (s->glue.adapting[61] ? s->cylinder_13.cylinder_hat : p->cylinder_13.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3289, s->res + 1012, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_13_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3294] = (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_13.valve_coefficients_hat : p->cylinder_13.valve_coefficients);
+  if (s->glue.adapting[62]) {
+  s->arg[3294] = (s->glue.adapting[62] ? s->cylinder_13.valve_coefficients_hat : p->cylinder_13.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3294, s->res + 1013, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_14_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3299] = (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
+  if (s->glue.adapting[64]) {
+  s->arg[3299] = (s->glue.adapting[64] ? s->cylinder_14.cylinder_hat : p->cylinder_14.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3299, s->res + 1014, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_14_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3304] = (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_14.valve_coefficients_hat : p->cylinder_14.valve_coefficients);
+  if (s->glue.adapting[65]) {
+  s->arg[3304] = (s->glue.adapting[65] ? s->cylinder_14.valve_coefficients_hat : p->cylinder_14.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3304, s->res + 1015, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_15_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3309] = (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
+  if (s->glue.adapting[67]) {
+  s->arg[3309] = (s->glue.adapting[67] ? s->cylinder_15.cylinder_hat : p->cylinder_15.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3309, s->res + 1016, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_15_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3314] = (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_15.valve_coefficients_hat : p->cylinder_15.valve_coefficients);
+  if (s->glue.adapting[68]) {
+  s->arg[3314] = (s->glue.adapting[68] ? s->cylinder_15.valve_coefficients_hat : p->cylinder_15.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3314, s->res + 1017, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_16_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3319] = (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
+  if (s->glue.adapting[70]) {
+  s->arg[3319] = (s->glue.adapting[70] ? s->cylinder_16.cylinder_hat : p->cylinder_16.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3319, s->res + 1018, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_16_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3324] = (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_16.valve_coefficients_hat : p->cylinder_16.valve_coefficients);
+  if (s->glue.adapting[71]) {
+  s->arg[3324] = (s->glue.adapting[71] ? s->cylinder_16.valve_coefficients_hat : p->cylinder_16.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3324, s->res + 1019, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_17_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3329] = (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
+  if (s->glue.adapting[73]) {
+  s->arg[3329] = (s->glue.adapting[73] ? s->cylinder_17.cylinder_hat : p->cylinder_17.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3329, s->res + 1020, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_17_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3334] = (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_17.valve_coefficients_hat : p->cylinder_17.valve_coefficients);
+  if (s->glue.adapting[74]) {
+  s->arg[3334] = (s->glue.adapting[74] ? s->cylinder_17.valve_coefficients_hat : p->cylinder_17.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3334, s->res + 1021, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_18_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3339] = (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
+  if (s->glue.adapting[76]) {
+  s->arg[3339] = (s->glue.adapting[76] ? s->cylinder_18.cylinder_hat : p->cylinder_18.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3339, s->res + 1022, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_18_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3344] = (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_18.valve_coefficients_hat : p->cylinder_18.valve_coefficients);
+  if (s->glue.adapting[77]) {
+  s->arg[3344] = (s->glue.adapting[77] ? s->cylinder_18.valve_coefficients_hat : p->cylinder_18.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3344, s->res + 1023, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_19_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3349] = (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
+  if (s->glue.adapting[79]) {
+  s->arg[3349] = (s->glue.adapting[79] ? s->cylinder_19.cylinder_hat : p->cylinder_19.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3349, s->res + 1024, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_19_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3354] = (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_19.valve_coefficients_hat : p->cylinder_19.valve_coefficients);
+  if (s->glue.adapting[80]) {
+  s->arg[3354] = (s->glue.adapting[80] ? s->cylinder_19.valve_coefficients_hat : p->cylinder_19.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3354, s->res + 1025, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_20_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3359] = (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
+  if (s->glue.adapting[82]) {
+  s->arg[3359] = (s->glue.adapting[82] ? s->cylinder_20.cylinder_hat : p->cylinder_20.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3359, s->res + 1026, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_20_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3364] = (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_20.valve_coefficients_hat : p->cylinder_20.valve_coefficients);
+  if (s->glue.adapting[83]) {
+  s->arg[3364] = (s->glue.adapting[83] ? s->cylinder_20.valve_coefficients_hat : p->cylinder_20.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3364, s->res + 1027, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_21_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3369] = (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
+  if (s->glue.adapting[85]) {
+  s->arg[3369] = (s->glue.adapting[85] ? s->cylinder_21.cylinder_hat : p->cylinder_21.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3369, s->res + 1028, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_21_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3374] = (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_21.valve_coefficients_hat : p->cylinder_21.valve_coefficients);
+  if (s->glue.adapting[86]) {
+  s->arg[3374] = (s->glue.adapting[86] ? s->cylinder_21.valve_coefficients_hat : p->cylinder_21.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3374, s->res + 1029, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_22_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3379] = (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
+  if (s->glue.adapting[88]) {
+  s->arg[3379] = (s->glue.adapting[88] ? s->cylinder_22.cylinder_hat : p->cylinder_22.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3379, s->res + 1030, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_22_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3384] = (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_22.valve_coefficients_hat : p->cylinder_22.valve_coefficients);
+  if (s->glue.adapting[89]) {
+  s->arg[3384] = (s->glue.adapting[89] ? s->cylinder_22.valve_coefficients_hat : p->cylinder_22.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3384, s->res + 1031, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_23_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3389] = (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
+  if (s->glue.adapting[91]) {
+  s->arg[3389] = (s->glue.adapting[91] ? s->cylinder_23.cylinder_hat : p->cylinder_23.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3389, s->res + 1032, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_23_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3394] = (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_23.valve_coefficients_hat : p->cylinder_23.valve_coefficients);
+  if (s->glue.adapting[92]) {
+  s->arg[3394] = (s->glue.adapting[92] ? s->cylinder_23.valve_coefficients_hat : p->cylinder_23.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3394, s->res + 1033, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of cylinder_24_adapt_cylinder, running cylinder_01_adapt_cylinder's code (identical C) */
-  if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) {
-  s->arg[3399] = (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
+  if (s->glue.adapting[94]) {
+  s->arg[3399] = (s->glue.adapting[94] ? s->cylinder_24.cylinder_hat : p->cylinder_24.cylinder);
   chain_24_cylinder_01_adapt_cylinder(s->arg + 3399, s->res + 1034, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of cylinder_24_adapt_valve_coefficients, running cylinder_01_adapt_friction's code (identical C) */
-  if (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF) {
-  s->arg[3404] = (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF ? s->cylinder_24.valve_coefficients_hat : p->cylinder_24.valve_coefficients);
+  if (s->glue.adapting[95]) {
+  s->arg[3404] = (s->glue.adapting[95] ? s->cylinder_24.valve_coefficients_hat : p->cylinder_24.valve_coefficients);
   chain_24_cylinder_01_adapt_friction(s->arg + 3404, s->res + 1035, s->iw, s->w, 0);
   }
 
@@ -13776,7 +13776,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   VDC_REAL probe = write_outputs(s, p, out);
   if (
       !(probe == 0) ||
-      !(!(p->link_01.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_01.theta_next[0] >= p->link_01.theta_lower[0]) & (s->buffers.link_01.theta_next[0] <= p->link_01.theta_upper[0]) &
+      !(!(s->glue.adapting[0]) || ((s->buffers.link_01.theta_next[0] >= p->link_01.theta_lower[0]) & (s->buffers.link_01.theta_next[0] <= p->link_01.theta_upper[0]) &
         (s->buffers.link_01.theta_next[1] >= p->link_01.theta_lower[1]) & (s->buffers.link_01.theta_next[1] <= p->link_01.theta_upper[1]) &
         (s->buffers.link_01.theta_next[2] >= p->link_01.theta_lower[2]) & (s->buffers.link_01.theta_next[2] <= p->link_01.theta_upper[2]) &
         (s->buffers.link_01.theta_next[3] >= p->link_01.theta_lower[3]) & (s->buffers.link_01.theta_next[3] <= p->link_01.theta_upper[3]) &
@@ -13789,7 +13789,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_01.theta_next[10] >= p->link_01.theta_lower[10]) & (s->buffers.link_01.theta_next[10] <= p->link_01.theta_upper[10]) &
         (s->buffers.link_01.theta_next[11] >= p->link_01.theta_lower[11]) & (s->buffers.link_01.theta_next[11] <= p->link_01.theta_upper[11]) &
         (s->buffers.link_01.theta_next[12] >= p->link_01.theta_lower[12]) & (s->buffers.link_01.theta_next[12] <= p->link_01.theta_upper[12]))) ||
-      !(!(p->link_02.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_02.theta_next[0] >= p->link_02.theta_lower[0]) & (s->buffers.link_02.theta_next[0] <= p->link_02.theta_upper[0]) &
+      !(!(s->glue.adapting[1]) || ((s->buffers.link_02.theta_next[0] >= p->link_02.theta_lower[0]) & (s->buffers.link_02.theta_next[0] <= p->link_02.theta_upper[0]) &
         (s->buffers.link_02.theta_next[1] >= p->link_02.theta_lower[1]) & (s->buffers.link_02.theta_next[1] <= p->link_02.theta_upper[1]) &
         (s->buffers.link_02.theta_next[2] >= p->link_02.theta_lower[2]) & (s->buffers.link_02.theta_next[2] <= p->link_02.theta_upper[2]) &
         (s->buffers.link_02.theta_next[3] >= p->link_02.theta_lower[3]) & (s->buffers.link_02.theta_next[3] <= p->link_02.theta_upper[3]) &
@@ -13802,7 +13802,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_02.theta_next[10] >= p->link_02.theta_lower[10]) & (s->buffers.link_02.theta_next[10] <= p->link_02.theta_upper[10]) &
         (s->buffers.link_02.theta_next[11] >= p->link_02.theta_lower[11]) & (s->buffers.link_02.theta_next[11] <= p->link_02.theta_upper[11]) &
         (s->buffers.link_02.theta_next[12] >= p->link_02.theta_lower[12]) & (s->buffers.link_02.theta_next[12] <= p->link_02.theta_upper[12]))) ||
-      !(!(p->link_03.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_03.theta_next[0] >= p->link_03.theta_lower[0]) & (s->buffers.link_03.theta_next[0] <= p->link_03.theta_upper[0]) &
+      !(!(s->glue.adapting[2]) || ((s->buffers.link_03.theta_next[0] >= p->link_03.theta_lower[0]) & (s->buffers.link_03.theta_next[0] <= p->link_03.theta_upper[0]) &
         (s->buffers.link_03.theta_next[1] >= p->link_03.theta_lower[1]) & (s->buffers.link_03.theta_next[1] <= p->link_03.theta_upper[1]) &
         (s->buffers.link_03.theta_next[2] >= p->link_03.theta_lower[2]) & (s->buffers.link_03.theta_next[2] <= p->link_03.theta_upper[2]) &
         (s->buffers.link_03.theta_next[3] >= p->link_03.theta_lower[3]) & (s->buffers.link_03.theta_next[3] <= p->link_03.theta_upper[3]) &
@@ -13815,7 +13815,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_03.theta_next[10] >= p->link_03.theta_lower[10]) & (s->buffers.link_03.theta_next[10] <= p->link_03.theta_upper[10]) &
         (s->buffers.link_03.theta_next[11] >= p->link_03.theta_lower[11]) & (s->buffers.link_03.theta_next[11] <= p->link_03.theta_upper[11]) &
         (s->buffers.link_03.theta_next[12] >= p->link_03.theta_lower[12]) & (s->buffers.link_03.theta_next[12] <= p->link_03.theta_upper[12]))) ||
-      !(!(p->link_04.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_04.theta_next[0] >= p->link_04.theta_lower[0]) & (s->buffers.link_04.theta_next[0] <= p->link_04.theta_upper[0]) &
+      !(!(s->glue.adapting[3]) || ((s->buffers.link_04.theta_next[0] >= p->link_04.theta_lower[0]) & (s->buffers.link_04.theta_next[0] <= p->link_04.theta_upper[0]) &
         (s->buffers.link_04.theta_next[1] >= p->link_04.theta_lower[1]) & (s->buffers.link_04.theta_next[1] <= p->link_04.theta_upper[1]) &
         (s->buffers.link_04.theta_next[2] >= p->link_04.theta_lower[2]) & (s->buffers.link_04.theta_next[2] <= p->link_04.theta_upper[2]) &
         (s->buffers.link_04.theta_next[3] >= p->link_04.theta_lower[3]) & (s->buffers.link_04.theta_next[3] <= p->link_04.theta_upper[3]) &
@@ -13828,7 +13828,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_04.theta_next[10] >= p->link_04.theta_lower[10]) & (s->buffers.link_04.theta_next[10] <= p->link_04.theta_upper[10]) &
         (s->buffers.link_04.theta_next[11] >= p->link_04.theta_lower[11]) & (s->buffers.link_04.theta_next[11] <= p->link_04.theta_upper[11]) &
         (s->buffers.link_04.theta_next[12] >= p->link_04.theta_lower[12]) & (s->buffers.link_04.theta_next[12] <= p->link_04.theta_upper[12]))) ||
-      !(!(p->link_05.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_05.theta_next[0] >= p->link_05.theta_lower[0]) & (s->buffers.link_05.theta_next[0] <= p->link_05.theta_upper[0]) &
+      !(!(s->glue.adapting[4]) || ((s->buffers.link_05.theta_next[0] >= p->link_05.theta_lower[0]) & (s->buffers.link_05.theta_next[0] <= p->link_05.theta_upper[0]) &
         (s->buffers.link_05.theta_next[1] >= p->link_05.theta_lower[1]) & (s->buffers.link_05.theta_next[1] <= p->link_05.theta_upper[1]) &
         (s->buffers.link_05.theta_next[2] >= p->link_05.theta_lower[2]) & (s->buffers.link_05.theta_next[2] <= p->link_05.theta_upper[2]) &
         (s->buffers.link_05.theta_next[3] >= p->link_05.theta_lower[3]) & (s->buffers.link_05.theta_next[3] <= p->link_05.theta_upper[3]) &
@@ -13841,7 +13841,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_05.theta_next[10] >= p->link_05.theta_lower[10]) & (s->buffers.link_05.theta_next[10] <= p->link_05.theta_upper[10]) &
         (s->buffers.link_05.theta_next[11] >= p->link_05.theta_lower[11]) & (s->buffers.link_05.theta_next[11] <= p->link_05.theta_upper[11]) &
         (s->buffers.link_05.theta_next[12] >= p->link_05.theta_lower[12]) & (s->buffers.link_05.theta_next[12] <= p->link_05.theta_upper[12]))) ||
-      !(!(p->link_06.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_06.theta_next[0] >= p->link_06.theta_lower[0]) & (s->buffers.link_06.theta_next[0] <= p->link_06.theta_upper[0]) &
+      !(!(s->glue.adapting[5]) || ((s->buffers.link_06.theta_next[0] >= p->link_06.theta_lower[0]) & (s->buffers.link_06.theta_next[0] <= p->link_06.theta_upper[0]) &
         (s->buffers.link_06.theta_next[1] >= p->link_06.theta_lower[1]) & (s->buffers.link_06.theta_next[1] <= p->link_06.theta_upper[1]) &
         (s->buffers.link_06.theta_next[2] >= p->link_06.theta_lower[2]) & (s->buffers.link_06.theta_next[2] <= p->link_06.theta_upper[2]) &
         (s->buffers.link_06.theta_next[3] >= p->link_06.theta_lower[3]) & (s->buffers.link_06.theta_next[3] <= p->link_06.theta_upper[3]) &
@@ -13854,7 +13854,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_06.theta_next[10] >= p->link_06.theta_lower[10]) & (s->buffers.link_06.theta_next[10] <= p->link_06.theta_upper[10]) &
         (s->buffers.link_06.theta_next[11] >= p->link_06.theta_lower[11]) & (s->buffers.link_06.theta_next[11] <= p->link_06.theta_upper[11]) &
         (s->buffers.link_06.theta_next[12] >= p->link_06.theta_lower[12]) & (s->buffers.link_06.theta_next[12] <= p->link_06.theta_upper[12]))) ||
-      !(!(p->link_07.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_07.theta_next[0] >= p->link_07.theta_lower[0]) & (s->buffers.link_07.theta_next[0] <= p->link_07.theta_upper[0]) &
+      !(!(s->glue.adapting[6]) || ((s->buffers.link_07.theta_next[0] >= p->link_07.theta_lower[0]) & (s->buffers.link_07.theta_next[0] <= p->link_07.theta_upper[0]) &
         (s->buffers.link_07.theta_next[1] >= p->link_07.theta_lower[1]) & (s->buffers.link_07.theta_next[1] <= p->link_07.theta_upper[1]) &
         (s->buffers.link_07.theta_next[2] >= p->link_07.theta_lower[2]) & (s->buffers.link_07.theta_next[2] <= p->link_07.theta_upper[2]) &
         (s->buffers.link_07.theta_next[3] >= p->link_07.theta_lower[3]) & (s->buffers.link_07.theta_next[3] <= p->link_07.theta_upper[3]) &
@@ -13867,7 +13867,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_07.theta_next[10] >= p->link_07.theta_lower[10]) & (s->buffers.link_07.theta_next[10] <= p->link_07.theta_upper[10]) &
         (s->buffers.link_07.theta_next[11] >= p->link_07.theta_lower[11]) & (s->buffers.link_07.theta_next[11] <= p->link_07.theta_upper[11]) &
         (s->buffers.link_07.theta_next[12] >= p->link_07.theta_lower[12]) & (s->buffers.link_07.theta_next[12] <= p->link_07.theta_upper[12]))) ||
-      !(!(p->link_08.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_08.theta_next[0] >= p->link_08.theta_lower[0]) & (s->buffers.link_08.theta_next[0] <= p->link_08.theta_upper[0]) &
+      !(!(s->glue.adapting[7]) || ((s->buffers.link_08.theta_next[0] >= p->link_08.theta_lower[0]) & (s->buffers.link_08.theta_next[0] <= p->link_08.theta_upper[0]) &
         (s->buffers.link_08.theta_next[1] >= p->link_08.theta_lower[1]) & (s->buffers.link_08.theta_next[1] <= p->link_08.theta_upper[1]) &
         (s->buffers.link_08.theta_next[2] >= p->link_08.theta_lower[2]) & (s->buffers.link_08.theta_next[2] <= p->link_08.theta_upper[2]) &
         (s->buffers.link_08.theta_next[3] >= p->link_08.theta_lower[3]) & (s->buffers.link_08.theta_next[3] <= p->link_08.theta_upper[3]) &
@@ -13880,7 +13880,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_08.theta_next[10] >= p->link_08.theta_lower[10]) & (s->buffers.link_08.theta_next[10] <= p->link_08.theta_upper[10]) &
         (s->buffers.link_08.theta_next[11] >= p->link_08.theta_lower[11]) & (s->buffers.link_08.theta_next[11] <= p->link_08.theta_upper[11]) &
         (s->buffers.link_08.theta_next[12] >= p->link_08.theta_lower[12]) & (s->buffers.link_08.theta_next[12] <= p->link_08.theta_upper[12]))) ||
-      !(!(p->link_09.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_09.theta_next[0] >= p->link_09.theta_lower[0]) & (s->buffers.link_09.theta_next[0] <= p->link_09.theta_upper[0]) &
+      !(!(s->glue.adapting[8]) || ((s->buffers.link_09.theta_next[0] >= p->link_09.theta_lower[0]) & (s->buffers.link_09.theta_next[0] <= p->link_09.theta_upper[0]) &
         (s->buffers.link_09.theta_next[1] >= p->link_09.theta_lower[1]) & (s->buffers.link_09.theta_next[1] <= p->link_09.theta_upper[1]) &
         (s->buffers.link_09.theta_next[2] >= p->link_09.theta_lower[2]) & (s->buffers.link_09.theta_next[2] <= p->link_09.theta_upper[2]) &
         (s->buffers.link_09.theta_next[3] >= p->link_09.theta_lower[3]) & (s->buffers.link_09.theta_next[3] <= p->link_09.theta_upper[3]) &
@@ -13893,7 +13893,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_09.theta_next[10] >= p->link_09.theta_lower[10]) & (s->buffers.link_09.theta_next[10] <= p->link_09.theta_upper[10]) &
         (s->buffers.link_09.theta_next[11] >= p->link_09.theta_lower[11]) & (s->buffers.link_09.theta_next[11] <= p->link_09.theta_upper[11]) &
         (s->buffers.link_09.theta_next[12] >= p->link_09.theta_lower[12]) & (s->buffers.link_09.theta_next[12] <= p->link_09.theta_upper[12]))) ||
-      !(!(p->link_10.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_10.theta_next[0] >= p->link_10.theta_lower[0]) & (s->buffers.link_10.theta_next[0] <= p->link_10.theta_upper[0]) &
+      !(!(s->glue.adapting[9]) || ((s->buffers.link_10.theta_next[0] >= p->link_10.theta_lower[0]) & (s->buffers.link_10.theta_next[0] <= p->link_10.theta_upper[0]) &
         (s->buffers.link_10.theta_next[1] >= p->link_10.theta_lower[1]) & (s->buffers.link_10.theta_next[1] <= p->link_10.theta_upper[1]) &
         (s->buffers.link_10.theta_next[2] >= p->link_10.theta_lower[2]) & (s->buffers.link_10.theta_next[2] <= p->link_10.theta_upper[2]) &
         (s->buffers.link_10.theta_next[3] >= p->link_10.theta_lower[3]) & (s->buffers.link_10.theta_next[3] <= p->link_10.theta_upper[3]) &
@@ -13906,7 +13906,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_10.theta_next[10] >= p->link_10.theta_lower[10]) & (s->buffers.link_10.theta_next[10] <= p->link_10.theta_upper[10]) &
         (s->buffers.link_10.theta_next[11] >= p->link_10.theta_lower[11]) & (s->buffers.link_10.theta_next[11] <= p->link_10.theta_upper[11]) &
         (s->buffers.link_10.theta_next[12] >= p->link_10.theta_lower[12]) & (s->buffers.link_10.theta_next[12] <= p->link_10.theta_upper[12]))) ||
-      !(!(p->link_11.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_11.theta_next[0] >= p->link_11.theta_lower[0]) & (s->buffers.link_11.theta_next[0] <= p->link_11.theta_upper[0]) &
+      !(!(s->glue.adapting[10]) || ((s->buffers.link_11.theta_next[0] >= p->link_11.theta_lower[0]) & (s->buffers.link_11.theta_next[0] <= p->link_11.theta_upper[0]) &
         (s->buffers.link_11.theta_next[1] >= p->link_11.theta_lower[1]) & (s->buffers.link_11.theta_next[1] <= p->link_11.theta_upper[1]) &
         (s->buffers.link_11.theta_next[2] >= p->link_11.theta_lower[2]) & (s->buffers.link_11.theta_next[2] <= p->link_11.theta_upper[2]) &
         (s->buffers.link_11.theta_next[3] >= p->link_11.theta_lower[3]) & (s->buffers.link_11.theta_next[3] <= p->link_11.theta_upper[3]) &
@@ -13919,7 +13919,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_11.theta_next[10] >= p->link_11.theta_lower[10]) & (s->buffers.link_11.theta_next[10] <= p->link_11.theta_upper[10]) &
         (s->buffers.link_11.theta_next[11] >= p->link_11.theta_lower[11]) & (s->buffers.link_11.theta_next[11] <= p->link_11.theta_upper[11]) &
         (s->buffers.link_11.theta_next[12] >= p->link_11.theta_lower[12]) & (s->buffers.link_11.theta_next[12] <= p->link_11.theta_upper[12]))) ||
-      !(!(p->link_12.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_12.theta_next[0] >= p->link_12.theta_lower[0]) & (s->buffers.link_12.theta_next[0] <= p->link_12.theta_upper[0]) &
+      !(!(s->glue.adapting[11]) || ((s->buffers.link_12.theta_next[0] >= p->link_12.theta_lower[0]) & (s->buffers.link_12.theta_next[0] <= p->link_12.theta_upper[0]) &
         (s->buffers.link_12.theta_next[1] >= p->link_12.theta_lower[1]) & (s->buffers.link_12.theta_next[1] <= p->link_12.theta_upper[1]) &
         (s->buffers.link_12.theta_next[2] >= p->link_12.theta_lower[2]) & (s->buffers.link_12.theta_next[2] <= p->link_12.theta_upper[2]) &
         (s->buffers.link_12.theta_next[3] >= p->link_12.theta_lower[3]) & (s->buffers.link_12.theta_next[3] <= p->link_12.theta_upper[3]) &
@@ -13932,7 +13932,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_12.theta_next[10] >= p->link_12.theta_lower[10]) & (s->buffers.link_12.theta_next[10] <= p->link_12.theta_upper[10]) &
         (s->buffers.link_12.theta_next[11] >= p->link_12.theta_lower[11]) & (s->buffers.link_12.theta_next[11] <= p->link_12.theta_upper[11]) &
         (s->buffers.link_12.theta_next[12] >= p->link_12.theta_lower[12]) & (s->buffers.link_12.theta_next[12] <= p->link_12.theta_upper[12]))) ||
-      !(!(p->link_13.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_13.theta_next[0] >= p->link_13.theta_lower[0]) & (s->buffers.link_13.theta_next[0] <= p->link_13.theta_upper[0]) &
+      !(!(s->glue.adapting[12]) || ((s->buffers.link_13.theta_next[0] >= p->link_13.theta_lower[0]) & (s->buffers.link_13.theta_next[0] <= p->link_13.theta_upper[0]) &
         (s->buffers.link_13.theta_next[1] >= p->link_13.theta_lower[1]) & (s->buffers.link_13.theta_next[1] <= p->link_13.theta_upper[1]) &
         (s->buffers.link_13.theta_next[2] >= p->link_13.theta_lower[2]) & (s->buffers.link_13.theta_next[2] <= p->link_13.theta_upper[2]) &
         (s->buffers.link_13.theta_next[3] >= p->link_13.theta_lower[3]) & (s->buffers.link_13.theta_next[3] <= p->link_13.theta_upper[3]) &
@@ -13945,7 +13945,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_13.theta_next[10] >= p->link_13.theta_lower[10]) & (s->buffers.link_13.theta_next[10] <= p->link_13.theta_upper[10]) &
         (s->buffers.link_13.theta_next[11] >= p->link_13.theta_lower[11]) & (s->buffers.link_13.theta_next[11] <= p->link_13.theta_upper[11]) &
         (s->buffers.link_13.theta_next[12] >= p->link_13.theta_lower[12]) & (s->buffers.link_13.theta_next[12] <= p->link_13.theta_upper[12]))) ||
-      !(!(p->link_14.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_14.theta_next[0] >= p->link_14.theta_lower[0]) & (s->buffers.link_14.theta_next[0] <= p->link_14.theta_upper[0]) &
+      !(!(s->glue.adapting[13]) || ((s->buffers.link_14.theta_next[0] >= p->link_14.theta_lower[0]) & (s->buffers.link_14.theta_next[0] <= p->link_14.theta_upper[0]) &
         (s->buffers.link_14.theta_next[1] >= p->link_14.theta_lower[1]) & (s->buffers.link_14.theta_next[1] <= p->link_14.theta_upper[1]) &
         (s->buffers.link_14.theta_next[2] >= p->link_14.theta_lower[2]) & (s->buffers.link_14.theta_next[2] <= p->link_14.theta_upper[2]) &
         (s->buffers.link_14.theta_next[3] >= p->link_14.theta_lower[3]) & (s->buffers.link_14.theta_next[3] <= p->link_14.theta_upper[3]) &
@@ -13958,7 +13958,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_14.theta_next[10] >= p->link_14.theta_lower[10]) & (s->buffers.link_14.theta_next[10] <= p->link_14.theta_upper[10]) &
         (s->buffers.link_14.theta_next[11] >= p->link_14.theta_lower[11]) & (s->buffers.link_14.theta_next[11] <= p->link_14.theta_upper[11]) &
         (s->buffers.link_14.theta_next[12] >= p->link_14.theta_lower[12]) & (s->buffers.link_14.theta_next[12] <= p->link_14.theta_upper[12]))) ||
-      !(!(p->link_15.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_15.theta_next[0] >= p->link_15.theta_lower[0]) & (s->buffers.link_15.theta_next[0] <= p->link_15.theta_upper[0]) &
+      !(!(s->glue.adapting[14]) || ((s->buffers.link_15.theta_next[0] >= p->link_15.theta_lower[0]) & (s->buffers.link_15.theta_next[0] <= p->link_15.theta_upper[0]) &
         (s->buffers.link_15.theta_next[1] >= p->link_15.theta_lower[1]) & (s->buffers.link_15.theta_next[1] <= p->link_15.theta_upper[1]) &
         (s->buffers.link_15.theta_next[2] >= p->link_15.theta_lower[2]) & (s->buffers.link_15.theta_next[2] <= p->link_15.theta_upper[2]) &
         (s->buffers.link_15.theta_next[3] >= p->link_15.theta_lower[3]) & (s->buffers.link_15.theta_next[3] <= p->link_15.theta_upper[3]) &
@@ -13971,7 +13971,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_15.theta_next[10] >= p->link_15.theta_lower[10]) & (s->buffers.link_15.theta_next[10] <= p->link_15.theta_upper[10]) &
         (s->buffers.link_15.theta_next[11] >= p->link_15.theta_lower[11]) & (s->buffers.link_15.theta_next[11] <= p->link_15.theta_upper[11]) &
         (s->buffers.link_15.theta_next[12] >= p->link_15.theta_lower[12]) & (s->buffers.link_15.theta_next[12] <= p->link_15.theta_upper[12]))) ||
-      !(!(p->link_16.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_16.theta_next[0] >= p->link_16.theta_lower[0]) & (s->buffers.link_16.theta_next[0] <= p->link_16.theta_upper[0]) &
+      !(!(s->glue.adapting[15]) || ((s->buffers.link_16.theta_next[0] >= p->link_16.theta_lower[0]) & (s->buffers.link_16.theta_next[0] <= p->link_16.theta_upper[0]) &
         (s->buffers.link_16.theta_next[1] >= p->link_16.theta_lower[1]) & (s->buffers.link_16.theta_next[1] <= p->link_16.theta_upper[1]) &
         (s->buffers.link_16.theta_next[2] >= p->link_16.theta_lower[2]) & (s->buffers.link_16.theta_next[2] <= p->link_16.theta_upper[2]) &
         (s->buffers.link_16.theta_next[3] >= p->link_16.theta_lower[3]) & (s->buffers.link_16.theta_next[3] <= p->link_16.theta_upper[3]) &
@@ -13984,7 +13984,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_16.theta_next[10] >= p->link_16.theta_lower[10]) & (s->buffers.link_16.theta_next[10] <= p->link_16.theta_upper[10]) &
         (s->buffers.link_16.theta_next[11] >= p->link_16.theta_lower[11]) & (s->buffers.link_16.theta_next[11] <= p->link_16.theta_upper[11]) &
         (s->buffers.link_16.theta_next[12] >= p->link_16.theta_lower[12]) & (s->buffers.link_16.theta_next[12] <= p->link_16.theta_upper[12]))) ||
-      !(!(p->link_17.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_17.theta_next[0] >= p->link_17.theta_lower[0]) & (s->buffers.link_17.theta_next[0] <= p->link_17.theta_upper[0]) &
+      !(!(s->glue.adapting[16]) || ((s->buffers.link_17.theta_next[0] >= p->link_17.theta_lower[0]) & (s->buffers.link_17.theta_next[0] <= p->link_17.theta_upper[0]) &
         (s->buffers.link_17.theta_next[1] >= p->link_17.theta_lower[1]) & (s->buffers.link_17.theta_next[1] <= p->link_17.theta_upper[1]) &
         (s->buffers.link_17.theta_next[2] >= p->link_17.theta_lower[2]) & (s->buffers.link_17.theta_next[2] <= p->link_17.theta_upper[2]) &
         (s->buffers.link_17.theta_next[3] >= p->link_17.theta_lower[3]) & (s->buffers.link_17.theta_next[3] <= p->link_17.theta_upper[3]) &
@@ -13997,7 +13997,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_17.theta_next[10] >= p->link_17.theta_lower[10]) & (s->buffers.link_17.theta_next[10] <= p->link_17.theta_upper[10]) &
         (s->buffers.link_17.theta_next[11] >= p->link_17.theta_lower[11]) & (s->buffers.link_17.theta_next[11] <= p->link_17.theta_upper[11]) &
         (s->buffers.link_17.theta_next[12] >= p->link_17.theta_lower[12]) & (s->buffers.link_17.theta_next[12] <= p->link_17.theta_upper[12]))) ||
-      !(!(p->link_18.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_18.theta_next[0] >= p->link_18.theta_lower[0]) & (s->buffers.link_18.theta_next[0] <= p->link_18.theta_upper[0]) &
+      !(!(s->glue.adapting[17]) || ((s->buffers.link_18.theta_next[0] >= p->link_18.theta_lower[0]) & (s->buffers.link_18.theta_next[0] <= p->link_18.theta_upper[0]) &
         (s->buffers.link_18.theta_next[1] >= p->link_18.theta_lower[1]) & (s->buffers.link_18.theta_next[1] <= p->link_18.theta_upper[1]) &
         (s->buffers.link_18.theta_next[2] >= p->link_18.theta_lower[2]) & (s->buffers.link_18.theta_next[2] <= p->link_18.theta_upper[2]) &
         (s->buffers.link_18.theta_next[3] >= p->link_18.theta_lower[3]) & (s->buffers.link_18.theta_next[3] <= p->link_18.theta_upper[3]) &
@@ -14010,7 +14010,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_18.theta_next[10] >= p->link_18.theta_lower[10]) & (s->buffers.link_18.theta_next[10] <= p->link_18.theta_upper[10]) &
         (s->buffers.link_18.theta_next[11] >= p->link_18.theta_lower[11]) & (s->buffers.link_18.theta_next[11] <= p->link_18.theta_upper[11]) &
         (s->buffers.link_18.theta_next[12] >= p->link_18.theta_lower[12]) & (s->buffers.link_18.theta_next[12] <= p->link_18.theta_upper[12]))) ||
-      !(!(p->link_19.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_19.theta_next[0] >= p->link_19.theta_lower[0]) & (s->buffers.link_19.theta_next[0] <= p->link_19.theta_upper[0]) &
+      !(!(s->glue.adapting[18]) || ((s->buffers.link_19.theta_next[0] >= p->link_19.theta_lower[0]) & (s->buffers.link_19.theta_next[0] <= p->link_19.theta_upper[0]) &
         (s->buffers.link_19.theta_next[1] >= p->link_19.theta_lower[1]) & (s->buffers.link_19.theta_next[1] <= p->link_19.theta_upper[1]) &
         (s->buffers.link_19.theta_next[2] >= p->link_19.theta_lower[2]) & (s->buffers.link_19.theta_next[2] <= p->link_19.theta_upper[2]) &
         (s->buffers.link_19.theta_next[3] >= p->link_19.theta_lower[3]) & (s->buffers.link_19.theta_next[3] <= p->link_19.theta_upper[3]) &
@@ -14023,7 +14023,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_19.theta_next[10] >= p->link_19.theta_lower[10]) & (s->buffers.link_19.theta_next[10] <= p->link_19.theta_upper[10]) &
         (s->buffers.link_19.theta_next[11] >= p->link_19.theta_lower[11]) & (s->buffers.link_19.theta_next[11] <= p->link_19.theta_upper[11]) &
         (s->buffers.link_19.theta_next[12] >= p->link_19.theta_lower[12]) & (s->buffers.link_19.theta_next[12] <= p->link_19.theta_upper[12]))) ||
-      !(!(p->link_20.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_20.theta_next[0] >= p->link_20.theta_lower[0]) & (s->buffers.link_20.theta_next[0] <= p->link_20.theta_upper[0]) &
+      !(!(s->glue.adapting[19]) || ((s->buffers.link_20.theta_next[0] >= p->link_20.theta_lower[0]) & (s->buffers.link_20.theta_next[0] <= p->link_20.theta_upper[0]) &
         (s->buffers.link_20.theta_next[1] >= p->link_20.theta_lower[1]) & (s->buffers.link_20.theta_next[1] <= p->link_20.theta_upper[1]) &
         (s->buffers.link_20.theta_next[2] >= p->link_20.theta_lower[2]) & (s->buffers.link_20.theta_next[2] <= p->link_20.theta_upper[2]) &
         (s->buffers.link_20.theta_next[3] >= p->link_20.theta_lower[3]) & (s->buffers.link_20.theta_next[3] <= p->link_20.theta_upper[3]) &
@@ -14036,7 +14036,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_20.theta_next[10] >= p->link_20.theta_lower[10]) & (s->buffers.link_20.theta_next[10] <= p->link_20.theta_upper[10]) &
         (s->buffers.link_20.theta_next[11] >= p->link_20.theta_lower[11]) & (s->buffers.link_20.theta_next[11] <= p->link_20.theta_upper[11]) &
         (s->buffers.link_20.theta_next[12] >= p->link_20.theta_lower[12]) & (s->buffers.link_20.theta_next[12] <= p->link_20.theta_upper[12]))) ||
-      !(!(p->link_21.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_21.theta_next[0] >= p->link_21.theta_lower[0]) & (s->buffers.link_21.theta_next[0] <= p->link_21.theta_upper[0]) &
+      !(!(s->glue.adapting[20]) || ((s->buffers.link_21.theta_next[0] >= p->link_21.theta_lower[0]) & (s->buffers.link_21.theta_next[0] <= p->link_21.theta_upper[0]) &
         (s->buffers.link_21.theta_next[1] >= p->link_21.theta_lower[1]) & (s->buffers.link_21.theta_next[1] <= p->link_21.theta_upper[1]) &
         (s->buffers.link_21.theta_next[2] >= p->link_21.theta_lower[2]) & (s->buffers.link_21.theta_next[2] <= p->link_21.theta_upper[2]) &
         (s->buffers.link_21.theta_next[3] >= p->link_21.theta_lower[3]) & (s->buffers.link_21.theta_next[3] <= p->link_21.theta_upper[3]) &
@@ -14049,7 +14049,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_21.theta_next[10] >= p->link_21.theta_lower[10]) & (s->buffers.link_21.theta_next[10] <= p->link_21.theta_upper[10]) &
         (s->buffers.link_21.theta_next[11] >= p->link_21.theta_lower[11]) & (s->buffers.link_21.theta_next[11] <= p->link_21.theta_upper[11]) &
         (s->buffers.link_21.theta_next[12] >= p->link_21.theta_lower[12]) & (s->buffers.link_21.theta_next[12] <= p->link_21.theta_upper[12]))) ||
-      !(!(p->link_22.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_22.theta_next[0] >= p->link_22.theta_lower[0]) & (s->buffers.link_22.theta_next[0] <= p->link_22.theta_upper[0]) &
+      !(!(s->glue.adapting[21]) || ((s->buffers.link_22.theta_next[0] >= p->link_22.theta_lower[0]) & (s->buffers.link_22.theta_next[0] <= p->link_22.theta_upper[0]) &
         (s->buffers.link_22.theta_next[1] >= p->link_22.theta_lower[1]) & (s->buffers.link_22.theta_next[1] <= p->link_22.theta_upper[1]) &
         (s->buffers.link_22.theta_next[2] >= p->link_22.theta_lower[2]) & (s->buffers.link_22.theta_next[2] <= p->link_22.theta_upper[2]) &
         (s->buffers.link_22.theta_next[3] >= p->link_22.theta_lower[3]) & (s->buffers.link_22.theta_next[3] <= p->link_22.theta_upper[3]) &
@@ -14062,7 +14062,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_22.theta_next[10] >= p->link_22.theta_lower[10]) & (s->buffers.link_22.theta_next[10] <= p->link_22.theta_upper[10]) &
         (s->buffers.link_22.theta_next[11] >= p->link_22.theta_lower[11]) & (s->buffers.link_22.theta_next[11] <= p->link_22.theta_upper[11]) &
         (s->buffers.link_22.theta_next[12] >= p->link_22.theta_lower[12]) & (s->buffers.link_22.theta_next[12] <= p->link_22.theta_upper[12]))) ||
-      !(!(p->link_23.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_23.theta_next[0] >= p->link_23.theta_lower[0]) & (s->buffers.link_23.theta_next[0] <= p->link_23.theta_upper[0]) &
+      !(!(s->glue.adapting[22]) || ((s->buffers.link_23.theta_next[0] >= p->link_23.theta_lower[0]) & (s->buffers.link_23.theta_next[0] <= p->link_23.theta_upper[0]) &
         (s->buffers.link_23.theta_next[1] >= p->link_23.theta_lower[1]) & (s->buffers.link_23.theta_next[1] <= p->link_23.theta_upper[1]) &
         (s->buffers.link_23.theta_next[2] >= p->link_23.theta_lower[2]) & (s->buffers.link_23.theta_next[2] <= p->link_23.theta_upper[2]) &
         (s->buffers.link_23.theta_next[3] >= p->link_23.theta_lower[3]) & (s->buffers.link_23.theta_next[3] <= p->link_23.theta_upper[3]) &
@@ -14075,7 +14075,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_23.theta_next[10] >= p->link_23.theta_lower[10]) & (s->buffers.link_23.theta_next[10] <= p->link_23.theta_upper[10]) &
         (s->buffers.link_23.theta_next[11] >= p->link_23.theta_lower[11]) & (s->buffers.link_23.theta_next[11] <= p->link_23.theta_upper[11]) &
         (s->buffers.link_23.theta_next[12] >= p->link_23.theta_lower[12]) & (s->buffers.link_23.theta_next[12] <= p->link_23.theta_upper[12]))) ||
-      !(!(p->link_24.theta_adapt > CHAIN_24_HALF) || ((s->buffers.link_24.theta_next[0] >= p->link_24.theta_lower[0]) & (s->buffers.link_24.theta_next[0] <= p->link_24.theta_upper[0]) &
+      !(!(s->glue.adapting[23]) || ((s->buffers.link_24.theta_next[0] >= p->link_24.theta_lower[0]) & (s->buffers.link_24.theta_next[0] <= p->link_24.theta_upper[0]) &
         (s->buffers.link_24.theta_next[1] >= p->link_24.theta_lower[1]) & (s->buffers.link_24.theta_next[1] <= p->link_24.theta_upper[1]) &
         (s->buffers.link_24.theta_next[2] >= p->link_24.theta_lower[2]) & (s->buffers.link_24.theta_next[2] <= p->link_24.theta_upper[2]) &
         (s->buffers.link_24.theta_next[3] >= p->link_24.theta_lower[3]) & (s->buffers.link_24.theta_next[3] <= p->link_24.theta_upper[3]) &
@@ -14088,313 +14088,313 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
         (s->buffers.link_24.theta_next[10] >= p->link_24.theta_lower[10]) & (s->buffers.link_24.theta_next[10] <= p->link_24.theta_upper[10]) &
         (s->buffers.link_24.theta_next[11] >= p->link_24.theta_lower[11]) & (s->buffers.link_24.theta_next[11] <= p->link_24.theta_upper[11]) &
         (s->buffers.link_24.theta_next[12] >= p->link_24.theta_lower[12]) & (s->buffers.link_24.theta_next[12] <= p->link_24.theta_upper[12]))) ||
-      !(!(p->cylinder_01.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_01.friction_next[0] >= p->cylinder_01.friction_lower[0]) & (s->buffers.cylinder_01.friction_next[0] <= p->cylinder_01.friction_upper[0]) &
+      !(!(s->glue.adapting[24]) || ((s->buffers.cylinder_01.friction_next[0] >= p->cylinder_01.friction_lower[0]) & (s->buffers.cylinder_01.friction_next[0] <= p->cylinder_01.friction_upper[0]) &
         (s->buffers.cylinder_01.friction_next[1] >= p->cylinder_01.friction_lower[1]) & (s->buffers.cylinder_01.friction_next[1] <= p->cylinder_01.friction_upper[1]) &
         (s->buffers.cylinder_01.friction_next[2] >= p->cylinder_01.friction_lower[2]) & (s->buffers.cylinder_01.friction_next[2] <= p->cylinder_01.friction_upper[2]) &
         (s->buffers.cylinder_01.friction_next[3] >= p->cylinder_01.friction_lower[3]) & (s->buffers.cylinder_01.friction_next[3] <= p->cylinder_01.friction_upper[3]))) ||
-      !(!(p->cylinder_01.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_01.cylinder_next[0] >= p->cylinder_01.cylinder_lower[0]) & (s->buffers.cylinder_01.cylinder_next[0] <= p->cylinder_01.cylinder_upper[0]) &
+      !(!(s->glue.adapting[25]) || ((s->buffers.cylinder_01.cylinder_next[0] >= p->cylinder_01.cylinder_lower[0]) & (s->buffers.cylinder_01.cylinder_next[0] <= p->cylinder_01.cylinder_upper[0]) &
         (s->buffers.cylinder_01.cylinder_next[1] >= p->cylinder_01.cylinder_lower[1]) & (s->buffers.cylinder_01.cylinder_next[1] <= p->cylinder_01.cylinder_upper[1]) &
         (s->buffers.cylinder_01.cylinder_next[2] >= p->cylinder_01.cylinder_lower[2]) & (s->buffers.cylinder_01.cylinder_next[2] <= p->cylinder_01.cylinder_upper[2]))) ||
-      !(!(p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_01.valve_coefficients_next[0] >= p->cylinder_01.valve_coefficients_lower[0]) & (s->buffers.cylinder_01.valve_coefficients_next[0] <= p->cylinder_01.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[26]) || ((s->buffers.cylinder_01.valve_coefficients_next[0] >= p->cylinder_01.valve_coefficients_lower[0]) & (s->buffers.cylinder_01.valve_coefficients_next[0] <= p->cylinder_01.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_01.valve_coefficients_next[1] >= p->cylinder_01.valve_coefficients_lower[1]) & (s->buffers.cylinder_01.valve_coefficients_next[1] <= p->cylinder_01.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_01.valve_coefficients_next[2] >= p->cylinder_01.valve_coefficients_lower[2]) & (s->buffers.cylinder_01.valve_coefficients_next[2] <= p->cylinder_01.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_01.valve_coefficients_next[3] >= p->cylinder_01.valve_coefficients_lower[3]) & (s->buffers.cylinder_01.valve_coefficients_next[3] <= p->cylinder_01.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_01.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_01.df_pr_next, 1) ||
-      !(!(p->cylinder_02.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_02.friction_next[0] >= p->cylinder_02.friction_lower[0]) & (s->buffers.cylinder_02.friction_next[0] <= p->cylinder_02.friction_upper[0]) &
+      !(!(s->glue.adapting[27]) || ((s->buffers.cylinder_02.friction_next[0] >= p->cylinder_02.friction_lower[0]) & (s->buffers.cylinder_02.friction_next[0] <= p->cylinder_02.friction_upper[0]) &
         (s->buffers.cylinder_02.friction_next[1] >= p->cylinder_02.friction_lower[1]) & (s->buffers.cylinder_02.friction_next[1] <= p->cylinder_02.friction_upper[1]) &
         (s->buffers.cylinder_02.friction_next[2] >= p->cylinder_02.friction_lower[2]) & (s->buffers.cylinder_02.friction_next[2] <= p->cylinder_02.friction_upper[2]) &
         (s->buffers.cylinder_02.friction_next[3] >= p->cylinder_02.friction_lower[3]) & (s->buffers.cylinder_02.friction_next[3] <= p->cylinder_02.friction_upper[3]))) ||
-      !(!(p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_02.cylinder_next[0] >= p->cylinder_02.cylinder_lower[0]) & (s->buffers.cylinder_02.cylinder_next[0] <= p->cylinder_02.cylinder_upper[0]) &
+      !(!(s->glue.adapting[28]) || ((s->buffers.cylinder_02.cylinder_next[0] >= p->cylinder_02.cylinder_lower[0]) & (s->buffers.cylinder_02.cylinder_next[0] <= p->cylinder_02.cylinder_upper[0]) &
         (s->buffers.cylinder_02.cylinder_next[1] >= p->cylinder_02.cylinder_lower[1]) & (s->buffers.cylinder_02.cylinder_next[1] <= p->cylinder_02.cylinder_upper[1]) &
         (s->buffers.cylinder_02.cylinder_next[2] >= p->cylinder_02.cylinder_lower[2]) & (s->buffers.cylinder_02.cylinder_next[2] <= p->cylinder_02.cylinder_upper[2]))) ||
-      !(!(p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_02.valve_coefficients_next[0] >= p->cylinder_02.valve_coefficients_lower[0]) & (s->buffers.cylinder_02.valve_coefficients_next[0] <= p->cylinder_02.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[29]) || ((s->buffers.cylinder_02.valve_coefficients_next[0] >= p->cylinder_02.valve_coefficients_lower[0]) & (s->buffers.cylinder_02.valve_coefficients_next[0] <= p->cylinder_02.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_02.valve_coefficients_next[1] >= p->cylinder_02.valve_coefficients_lower[1]) & (s->buffers.cylinder_02.valve_coefficients_next[1] <= p->cylinder_02.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_02.valve_coefficients_next[2] >= p->cylinder_02.valve_coefficients_lower[2]) & (s->buffers.cylinder_02.valve_coefficients_next[2] <= p->cylinder_02.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_02.valve_coefficients_next[3] >= p->cylinder_02.valve_coefficients_lower[3]) & (s->buffers.cylinder_02.valve_coefficients_next[3] <= p->cylinder_02.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_02.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_02.df_pr_next, 1) ||
-      !(!(p->cylinder_03.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_03.friction_next[0] >= p->cylinder_03.friction_lower[0]) & (s->buffers.cylinder_03.friction_next[0] <= p->cylinder_03.friction_upper[0]) &
+      !(!(s->glue.adapting[30]) || ((s->buffers.cylinder_03.friction_next[0] >= p->cylinder_03.friction_lower[0]) & (s->buffers.cylinder_03.friction_next[0] <= p->cylinder_03.friction_upper[0]) &
         (s->buffers.cylinder_03.friction_next[1] >= p->cylinder_03.friction_lower[1]) & (s->buffers.cylinder_03.friction_next[1] <= p->cylinder_03.friction_upper[1]) &
         (s->buffers.cylinder_03.friction_next[2] >= p->cylinder_03.friction_lower[2]) & (s->buffers.cylinder_03.friction_next[2] <= p->cylinder_03.friction_upper[2]) &
         (s->buffers.cylinder_03.friction_next[3] >= p->cylinder_03.friction_lower[3]) & (s->buffers.cylinder_03.friction_next[3] <= p->cylinder_03.friction_upper[3]))) ||
-      !(!(p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_03.cylinder_next[0] >= p->cylinder_03.cylinder_lower[0]) & (s->buffers.cylinder_03.cylinder_next[0] <= p->cylinder_03.cylinder_upper[0]) &
+      !(!(s->glue.adapting[31]) || ((s->buffers.cylinder_03.cylinder_next[0] >= p->cylinder_03.cylinder_lower[0]) & (s->buffers.cylinder_03.cylinder_next[0] <= p->cylinder_03.cylinder_upper[0]) &
         (s->buffers.cylinder_03.cylinder_next[1] >= p->cylinder_03.cylinder_lower[1]) & (s->buffers.cylinder_03.cylinder_next[1] <= p->cylinder_03.cylinder_upper[1]) &
         (s->buffers.cylinder_03.cylinder_next[2] >= p->cylinder_03.cylinder_lower[2]) & (s->buffers.cylinder_03.cylinder_next[2] <= p->cylinder_03.cylinder_upper[2]))) ||
-      !(!(p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_03.valve_coefficients_next[0] >= p->cylinder_03.valve_coefficients_lower[0]) & (s->buffers.cylinder_03.valve_coefficients_next[0] <= p->cylinder_03.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[32]) || ((s->buffers.cylinder_03.valve_coefficients_next[0] >= p->cylinder_03.valve_coefficients_lower[0]) & (s->buffers.cylinder_03.valve_coefficients_next[0] <= p->cylinder_03.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_03.valve_coefficients_next[1] >= p->cylinder_03.valve_coefficients_lower[1]) & (s->buffers.cylinder_03.valve_coefficients_next[1] <= p->cylinder_03.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_03.valve_coefficients_next[2] >= p->cylinder_03.valve_coefficients_lower[2]) & (s->buffers.cylinder_03.valve_coefficients_next[2] <= p->cylinder_03.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_03.valve_coefficients_next[3] >= p->cylinder_03.valve_coefficients_lower[3]) & (s->buffers.cylinder_03.valve_coefficients_next[3] <= p->cylinder_03.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_03.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_03.df_pr_next, 1) ||
-      !(!(p->cylinder_04.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_04.friction_next[0] >= p->cylinder_04.friction_lower[0]) & (s->buffers.cylinder_04.friction_next[0] <= p->cylinder_04.friction_upper[0]) &
+      !(!(s->glue.adapting[33]) || ((s->buffers.cylinder_04.friction_next[0] >= p->cylinder_04.friction_lower[0]) & (s->buffers.cylinder_04.friction_next[0] <= p->cylinder_04.friction_upper[0]) &
         (s->buffers.cylinder_04.friction_next[1] >= p->cylinder_04.friction_lower[1]) & (s->buffers.cylinder_04.friction_next[1] <= p->cylinder_04.friction_upper[1]) &
         (s->buffers.cylinder_04.friction_next[2] >= p->cylinder_04.friction_lower[2]) & (s->buffers.cylinder_04.friction_next[2] <= p->cylinder_04.friction_upper[2]) &
         (s->buffers.cylinder_04.friction_next[3] >= p->cylinder_04.friction_lower[3]) & (s->buffers.cylinder_04.friction_next[3] <= p->cylinder_04.friction_upper[3]))) ||
-      !(!(p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_04.cylinder_next[0] >= p->cylinder_04.cylinder_lower[0]) & (s->buffers.cylinder_04.cylinder_next[0] <= p->cylinder_04.cylinder_upper[0]) &
+      !(!(s->glue.adapting[34]) || ((s->buffers.cylinder_04.cylinder_next[0] >= p->cylinder_04.cylinder_lower[0]) & (s->buffers.cylinder_04.cylinder_next[0] <= p->cylinder_04.cylinder_upper[0]) &
         (s->buffers.cylinder_04.cylinder_next[1] >= p->cylinder_04.cylinder_lower[1]) & (s->buffers.cylinder_04.cylinder_next[1] <= p->cylinder_04.cylinder_upper[1]) &
         (s->buffers.cylinder_04.cylinder_next[2] >= p->cylinder_04.cylinder_lower[2]) & (s->buffers.cylinder_04.cylinder_next[2] <= p->cylinder_04.cylinder_upper[2]))) ||
-      !(!(p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_04.valve_coefficients_next[0] >= p->cylinder_04.valve_coefficients_lower[0]) & (s->buffers.cylinder_04.valve_coefficients_next[0] <= p->cylinder_04.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[35]) || ((s->buffers.cylinder_04.valve_coefficients_next[0] >= p->cylinder_04.valve_coefficients_lower[0]) & (s->buffers.cylinder_04.valve_coefficients_next[0] <= p->cylinder_04.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_04.valve_coefficients_next[1] >= p->cylinder_04.valve_coefficients_lower[1]) & (s->buffers.cylinder_04.valve_coefficients_next[1] <= p->cylinder_04.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_04.valve_coefficients_next[2] >= p->cylinder_04.valve_coefficients_lower[2]) & (s->buffers.cylinder_04.valve_coefficients_next[2] <= p->cylinder_04.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_04.valve_coefficients_next[3] >= p->cylinder_04.valve_coefficients_lower[3]) & (s->buffers.cylinder_04.valve_coefficients_next[3] <= p->cylinder_04.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_04.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_04.df_pr_next, 1) ||
-      !(!(p->cylinder_05.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_05.friction_next[0] >= p->cylinder_05.friction_lower[0]) & (s->buffers.cylinder_05.friction_next[0] <= p->cylinder_05.friction_upper[0]) &
+      !(!(s->glue.adapting[36]) || ((s->buffers.cylinder_05.friction_next[0] >= p->cylinder_05.friction_lower[0]) & (s->buffers.cylinder_05.friction_next[0] <= p->cylinder_05.friction_upper[0]) &
         (s->buffers.cylinder_05.friction_next[1] >= p->cylinder_05.friction_lower[1]) & (s->buffers.cylinder_05.friction_next[1] <= p->cylinder_05.friction_upper[1]) &
         (s->buffers.cylinder_05.friction_next[2] >= p->cylinder_05.friction_lower[2]) & (s->buffers.cylinder_05.friction_next[2] <= p->cylinder_05.friction_upper[2]) &
         (s->buffers.cylinder_05.friction_next[3] >= p->cylinder_05.friction_lower[3]) & (s->buffers.cylinder_05.friction_next[3] <= p->cylinder_05.friction_upper[3]))) ||
-      !(!(p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_05.cylinder_next[0] >= p->cylinder_05.cylinder_lower[0]) & (s->buffers.cylinder_05.cylinder_next[0] <= p->cylinder_05.cylinder_upper[0]) &
+      !(!(s->glue.adapting[37]) || ((s->buffers.cylinder_05.cylinder_next[0] >= p->cylinder_05.cylinder_lower[0]) & (s->buffers.cylinder_05.cylinder_next[0] <= p->cylinder_05.cylinder_upper[0]) &
         (s->buffers.cylinder_05.cylinder_next[1] >= p->cylinder_05.cylinder_lower[1]) & (s->buffers.cylinder_05.cylinder_next[1] <= p->cylinder_05.cylinder_upper[1]) &
         (s->buffers.cylinder_05.cylinder_next[2] >= p->cylinder_05.cylinder_lower[2]) & (s->buffers.cylinder_05.cylinder_next[2] <= p->cylinder_05.cylinder_upper[2]))) ||
-      !(!(p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_05.valve_coefficients_next[0] >= p->cylinder_05.valve_coefficients_lower[0]) & (s->buffers.cylinder_05.valve_coefficients_next[0] <= p->cylinder_05.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[38]) || ((s->buffers.cylinder_05.valve_coefficients_next[0] >= p->cylinder_05.valve_coefficients_lower[0]) & (s->buffers.cylinder_05.valve_coefficients_next[0] <= p->cylinder_05.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_05.valve_coefficients_next[1] >= p->cylinder_05.valve_coefficients_lower[1]) & (s->buffers.cylinder_05.valve_coefficients_next[1] <= p->cylinder_05.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_05.valve_coefficients_next[2] >= p->cylinder_05.valve_coefficients_lower[2]) & (s->buffers.cylinder_05.valve_coefficients_next[2] <= p->cylinder_05.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_05.valve_coefficients_next[3] >= p->cylinder_05.valve_coefficients_lower[3]) & (s->buffers.cylinder_05.valve_coefficients_next[3] <= p->cylinder_05.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_05.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_05.df_pr_next, 1) ||
-      !(!(p->cylinder_06.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_06.friction_next[0] >= p->cylinder_06.friction_lower[0]) & (s->buffers.cylinder_06.friction_next[0] <= p->cylinder_06.friction_upper[0]) &
+      !(!(s->glue.adapting[39]) || ((s->buffers.cylinder_06.friction_next[0] >= p->cylinder_06.friction_lower[0]) & (s->buffers.cylinder_06.friction_next[0] <= p->cylinder_06.friction_upper[0]) &
         (s->buffers.cylinder_06.friction_next[1] >= p->cylinder_06.friction_lower[1]) & (s->buffers.cylinder_06.friction_next[1] <= p->cylinder_06.friction_upper[1]) &
         (s->buffers.cylinder_06.friction_next[2] >= p->cylinder_06.friction_lower[2]) & (s->buffers.cylinder_06.friction_next[2] <= p->cylinder_06.friction_upper[2]) &
         (s->buffers.cylinder_06.friction_next[3] >= p->cylinder_06.friction_lower[3]) & (s->buffers.cylinder_06.friction_next[3] <= p->cylinder_06.friction_upper[3]))) ||
-      !(!(p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_06.cylinder_next[0] >= p->cylinder_06.cylinder_lower[0]) & (s->buffers.cylinder_06.cylinder_next[0] <= p->cylinder_06.cylinder_upper[0]) &
+      !(!(s->glue.adapting[40]) || ((s->buffers.cylinder_06.cylinder_next[0] >= p->cylinder_06.cylinder_lower[0]) & (s->buffers.cylinder_06.cylinder_next[0] <= p->cylinder_06.cylinder_upper[0]) &
         (s->buffers.cylinder_06.cylinder_next[1] >= p->cylinder_06.cylinder_lower[1]) & (s->buffers.cylinder_06.cylinder_next[1] <= p->cylinder_06.cylinder_upper[1]) &
         (s->buffers.cylinder_06.cylinder_next[2] >= p->cylinder_06.cylinder_lower[2]) & (s->buffers.cylinder_06.cylinder_next[2] <= p->cylinder_06.cylinder_upper[2]))) ||
-      !(!(p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_06.valve_coefficients_next[0] >= p->cylinder_06.valve_coefficients_lower[0]) & (s->buffers.cylinder_06.valve_coefficients_next[0] <= p->cylinder_06.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[41]) || ((s->buffers.cylinder_06.valve_coefficients_next[0] >= p->cylinder_06.valve_coefficients_lower[0]) & (s->buffers.cylinder_06.valve_coefficients_next[0] <= p->cylinder_06.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_06.valve_coefficients_next[1] >= p->cylinder_06.valve_coefficients_lower[1]) & (s->buffers.cylinder_06.valve_coefficients_next[1] <= p->cylinder_06.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_06.valve_coefficients_next[2] >= p->cylinder_06.valve_coefficients_lower[2]) & (s->buffers.cylinder_06.valve_coefficients_next[2] <= p->cylinder_06.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_06.valve_coefficients_next[3] >= p->cylinder_06.valve_coefficients_lower[3]) & (s->buffers.cylinder_06.valve_coefficients_next[3] <= p->cylinder_06.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_06.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_06.df_pr_next, 1) ||
-      !(!(p->cylinder_07.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_07.friction_next[0] >= p->cylinder_07.friction_lower[0]) & (s->buffers.cylinder_07.friction_next[0] <= p->cylinder_07.friction_upper[0]) &
+      !(!(s->glue.adapting[42]) || ((s->buffers.cylinder_07.friction_next[0] >= p->cylinder_07.friction_lower[0]) & (s->buffers.cylinder_07.friction_next[0] <= p->cylinder_07.friction_upper[0]) &
         (s->buffers.cylinder_07.friction_next[1] >= p->cylinder_07.friction_lower[1]) & (s->buffers.cylinder_07.friction_next[1] <= p->cylinder_07.friction_upper[1]) &
         (s->buffers.cylinder_07.friction_next[2] >= p->cylinder_07.friction_lower[2]) & (s->buffers.cylinder_07.friction_next[2] <= p->cylinder_07.friction_upper[2]) &
         (s->buffers.cylinder_07.friction_next[3] >= p->cylinder_07.friction_lower[3]) & (s->buffers.cylinder_07.friction_next[3] <= p->cylinder_07.friction_upper[3]))) ||
-      !(!(p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_07.cylinder_next[0] >= p->cylinder_07.cylinder_lower[0]) & (s->buffers.cylinder_07.cylinder_next[0] <= p->cylinder_07.cylinder_upper[0]) &
+      !(!(s->glue.adapting[43]) || ((s->buffers.cylinder_07.cylinder_next[0] >= p->cylinder_07.cylinder_lower[0]) & (s->buffers.cylinder_07.cylinder_next[0] <= p->cylinder_07.cylinder_upper[0]) &
         (s->buffers.cylinder_07.cylinder_next[1] >= p->cylinder_07.cylinder_lower[1]) & (s->buffers.cylinder_07.cylinder_next[1] <= p->cylinder_07.cylinder_upper[1]) &
         (s->buffers.cylinder_07.cylinder_next[2] >= p->cylinder_07.cylinder_lower[2]) & (s->buffers.cylinder_07.cylinder_next[2] <= p->cylinder_07.cylinder_upper[2]))) ||
-      !(!(p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_07.valve_coefficients_next[0] >= p->cylinder_07.valve_coefficients_lower[0]) & (s->buffers.cylinder_07.valve_coefficients_next[0] <= p->cylinder_07.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[44]) || ((s->buffers.cylinder_07.valve_coefficients_next[0] >= p->cylinder_07.valve_coefficients_lower[0]) & (s->buffers.cylinder_07.valve_coefficients_next[0] <= p->cylinder_07.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_07.valve_coefficients_next[1] >= p->cylinder_07.valve_coefficients_lower[1]) & (s->buffers.cylinder_07.valve_coefficients_next[1] <= p->cylinder_07.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_07.valve_coefficients_next[2] >= p->cylinder_07.valve_coefficients_lower[2]) & (s->buffers.cylinder_07.valve_coefficients_next[2] <= p->cylinder_07.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_07.valve_coefficients_next[3] >= p->cylinder_07.valve_coefficients_lower[3]) & (s->buffers.cylinder_07.valve_coefficients_next[3] <= p->cylinder_07.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_07.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_07.df_pr_next, 1) ||
-      !(!(p->cylinder_08.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_08.friction_next[0] >= p->cylinder_08.friction_lower[0]) & (s->buffers.cylinder_08.friction_next[0] <= p->cylinder_08.friction_upper[0]) &
+      !(!(s->glue.adapting[45]) || ((s->buffers.cylinder_08.friction_next[0] >= p->cylinder_08.friction_lower[0]) & (s->buffers.cylinder_08.friction_next[0] <= p->cylinder_08.friction_upper[0]) &
         (s->buffers.cylinder_08.friction_next[1] >= p->cylinder_08.friction_lower[1]) & (s->buffers.cylinder_08.friction_next[1] <= p->cylinder_08.friction_upper[1]) &
         (s->buffers.cylinder_08.friction_next[2] >= p->cylinder_08.friction_lower[2]) & (s->buffers.cylinder_08.friction_next[2] <= p->cylinder_08.friction_upper[2]) &
         (s->buffers.cylinder_08.friction_next[3] >= p->cylinder_08.friction_lower[3]) & (s->buffers.cylinder_08.friction_next[3] <= p->cylinder_08.friction_upper[3]))) ||
-      !(!(p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_08.cylinder_next[0] >= p->cylinder_08.cylinder_lower[0]) & (s->buffers.cylinder_08.cylinder_next[0] <= p->cylinder_08.cylinder_upper[0]) &
+      !(!(s->glue.adapting[46]) || ((s->buffers.cylinder_08.cylinder_next[0] >= p->cylinder_08.cylinder_lower[0]) & (s->buffers.cylinder_08.cylinder_next[0] <= p->cylinder_08.cylinder_upper[0]) &
         (s->buffers.cylinder_08.cylinder_next[1] >= p->cylinder_08.cylinder_lower[1]) & (s->buffers.cylinder_08.cylinder_next[1] <= p->cylinder_08.cylinder_upper[1]) &
         (s->buffers.cylinder_08.cylinder_next[2] >= p->cylinder_08.cylinder_lower[2]) & (s->buffers.cylinder_08.cylinder_next[2] <= p->cylinder_08.cylinder_upper[2]))) ||
-      !(!(p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_08.valve_coefficients_next[0] >= p->cylinder_08.valve_coefficients_lower[0]) & (s->buffers.cylinder_08.valve_coefficients_next[0] <= p->cylinder_08.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[47]) || ((s->buffers.cylinder_08.valve_coefficients_next[0] >= p->cylinder_08.valve_coefficients_lower[0]) & (s->buffers.cylinder_08.valve_coefficients_next[0] <= p->cylinder_08.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_08.valve_coefficients_next[1] >= p->cylinder_08.valve_coefficients_lower[1]) & (s->buffers.cylinder_08.valve_coefficients_next[1] <= p->cylinder_08.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_08.valve_coefficients_next[2] >= p->cylinder_08.valve_coefficients_lower[2]) & (s->buffers.cylinder_08.valve_coefficients_next[2] <= p->cylinder_08.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_08.valve_coefficients_next[3] >= p->cylinder_08.valve_coefficients_lower[3]) & (s->buffers.cylinder_08.valve_coefficients_next[3] <= p->cylinder_08.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_08.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_08.df_pr_next, 1) ||
-      !(!(p->cylinder_09.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_09.friction_next[0] >= p->cylinder_09.friction_lower[0]) & (s->buffers.cylinder_09.friction_next[0] <= p->cylinder_09.friction_upper[0]) &
+      !(!(s->glue.adapting[48]) || ((s->buffers.cylinder_09.friction_next[0] >= p->cylinder_09.friction_lower[0]) & (s->buffers.cylinder_09.friction_next[0] <= p->cylinder_09.friction_upper[0]) &
         (s->buffers.cylinder_09.friction_next[1] >= p->cylinder_09.friction_lower[1]) & (s->buffers.cylinder_09.friction_next[1] <= p->cylinder_09.friction_upper[1]) &
         (s->buffers.cylinder_09.friction_next[2] >= p->cylinder_09.friction_lower[2]) & (s->buffers.cylinder_09.friction_next[2] <= p->cylinder_09.friction_upper[2]) &
         (s->buffers.cylinder_09.friction_next[3] >= p->cylinder_09.friction_lower[3]) & (s->buffers.cylinder_09.friction_next[3] <= p->cylinder_09.friction_upper[3]))) ||
-      !(!(p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_09.cylinder_next[0] >= p->cylinder_09.cylinder_lower[0]) & (s->buffers.cylinder_09.cylinder_next[0] <= p->cylinder_09.cylinder_upper[0]) &
+      !(!(s->glue.adapting[49]) || ((s->buffers.cylinder_09.cylinder_next[0] >= p->cylinder_09.cylinder_lower[0]) & (s->buffers.cylinder_09.cylinder_next[0] <= p->cylinder_09.cylinder_upper[0]) &
         (s->buffers.cylinder_09.cylinder_next[1] >= p->cylinder_09.cylinder_lower[1]) & (s->buffers.cylinder_09.cylinder_next[1] <= p->cylinder_09.cylinder_upper[1]) &
         (s->buffers.cylinder_09.cylinder_next[2] >= p->cylinder_09.cylinder_lower[2]) & (s->buffers.cylinder_09.cylinder_next[2] <= p->cylinder_09.cylinder_upper[2]))) ||
-      !(!(p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_09.valve_coefficients_next[0] >= p->cylinder_09.valve_coefficients_lower[0]) & (s->buffers.cylinder_09.valve_coefficients_next[0] <= p->cylinder_09.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[50]) || ((s->buffers.cylinder_09.valve_coefficients_next[0] >= p->cylinder_09.valve_coefficients_lower[0]) & (s->buffers.cylinder_09.valve_coefficients_next[0] <= p->cylinder_09.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_09.valve_coefficients_next[1] >= p->cylinder_09.valve_coefficients_lower[1]) & (s->buffers.cylinder_09.valve_coefficients_next[1] <= p->cylinder_09.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_09.valve_coefficients_next[2] >= p->cylinder_09.valve_coefficients_lower[2]) & (s->buffers.cylinder_09.valve_coefficients_next[2] <= p->cylinder_09.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_09.valve_coefficients_next[3] >= p->cylinder_09.valve_coefficients_lower[3]) & (s->buffers.cylinder_09.valve_coefficients_next[3] <= p->cylinder_09.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_09.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_09.df_pr_next, 1) ||
-      !(!(p->cylinder_10.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_10.friction_next[0] >= p->cylinder_10.friction_lower[0]) & (s->buffers.cylinder_10.friction_next[0] <= p->cylinder_10.friction_upper[0]) &
+      !(!(s->glue.adapting[51]) || ((s->buffers.cylinder_10.friction_next[0] >= p->cylinder_10.friction_lower[0]) & (s->buffers.cylinder_10.friction_next[0] <= p->cylinder_10.friction_upper[0]) &
         (s->buffers.cylinder_10.friction_next[1] >= p->cylinder_10.friction_lower[1]) & (s->buffers.cylinder_10.friction_next[1] <= p->cylinder_10.friction_upper[1]) &
         (s->buffers.cylinder_10.friction_next[2] >= p->cylinder_10.friction_lower[2]) & (s->buffers.cylinder_10.friction_next[2] <= p->cylinder_10.friction_upper[2]) &
         (s->buffers.cylinder_10.friction_next[3] >= p->cylinder_10.friction_lower[3]) & (s->buffers.cylinder_10.friction_next[3] <= p->cylinder_10.friction_upper[3]))) ||
-      !(!(p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_10.cylinder_next[0] >= p->cylinder_10.cylinder_lower[0]) & (s->buffers.cylinder_10.cylinder_next[0] <= p->cylinder_10.cylinder_upper[0]) &
+      !(!(s->glue.adapting[52]) || ((s->buffers.cylinder_10.cylinder_next[0] >= p->cylinder_10.cylinder_lower[0]) & (s->buffers.cylinder_10.cylinder_next[0] <= p->cylinder_10.cylinder_upper[0]) &
         (s->buffers.cylinder_10.cylinder_next[1] >= p->cylinder_10.cylinder_lower[1]) & (s->buffers.cylinder_10.cylinder_next[1] <= p->cylinder_10.cylinder_upper[1]) &
         (s->buffers.cylinder_10.cylinder_next[2] >= p->cylinder_10.cylinder_lower[2]) & (s->buffers.cylinder_10.cylinder_next[2] <= p->cylinder_10.cylinder_upper[2]))) ||
-      !(!(p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_10.valve_coefficients_next[0] >= p->cylinder_10.valve_coefficients_lower[0]) & (s->buffers.cylinder_10.valve_coefficients_next[0] <= p->cylinder_10.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[53]) || ((s->buffers.cylinder_10.valve_coefficients_next[0] >= p->cylinder_10.valve_coefficients_lower[0]) & (s->buffers.cylinder_10.valve_coefficients_next[0] <= p->cylinder_10.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_10.valve_coefficients_next[1] >= p->cylinder_10.valve_coefficients_lower[1]) & (s->buffers.cylinder_10.valve_coefficients_next[1] <= p->cylinder_10.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_10.valve_coefficients_next[2] >= p->cylinder_10.valve_coefficients_lower[2]) & (s->buffers.cylinder_10.valve_coefficients_next[2] <= p->cylinder_10.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_10.valve_coefficients_next[3] >= p->cylinder_10.valve_coefficients_lower[3]) & (s->buffers.cylinder_10.valve_coefficients_next[3] <= p->cylinder_10.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_10.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_10.df_pr_next, 1) ||
-      !(!(p->cylinder_11.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_11.friction_next[0] >= p->cylinder_11.friction_lower[0]) & (s->buffers.cylinder_11.friction_next[0] <= p->cylinder_11.friction_upper[0]) &
+      !(!(s->glue.adapting[54]) || ((s->buffers.cylinder_11.friction_next[0] >= p->cylinder_11.friction_lower[0]) & (s->buffers.cylinder_11.friction_next[0] <= p->cylinder_11.friction_upper[0]) &
         (s->buffers.cylinder_11.friction_next[1] >= p->cylinder_11.friction_lower[1]) & (s->buffers.cylinder_11.friction_next[1] <= p->cylinder_11.friction_upper[1]) &
         (s->buffers.cylinder_11.friction_next[2] >= p->cylinder_11.friction_lower[2]) & (s->buffers.cylinder_11.friction_next[2] <= p->cylinder_11.friction_upper[2]) &
         (s->buffers.cylinder_11.friction_next[3] >= p->cylinder_11.friction_lower[3]) & (s->buffers.cylinder_11.friction_next[3] <= p->cylinder_11.friction_upper[3]))) ||
-      !(!(p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_11.cylinder_next[0] >= p->cylinder_11.cylinder_lower[0]) & (s->buffers.cylinder_11.cylinder_next[0] <= p->cylinder_11.cylinder_upper[0]) &
+      !(!(s->glue.adapting[55]) || ((s->buffers.cylinder_11.cylinder_next[0] >= p->cylinder_11.cylinder_lower[0]) & (s->buffers.cylinder_11.cylinder_next[0] <= p->cylinder_11.cylinder_upper[0]) &
         (s->buffers.cylinder_11.cylinder_next[1] >= p->cylinder_11.cylinder_lower[1]) & (s->buffers.cylinder_11.cylinder_next[1] <= p->cylinder_11.cylinder_upper[1]) &
         (s->buffers.cylinder_11.cylinder_next[2] >= p->cylinder_11.cylinder_lower[2]) & (s->buffers.cylinder_11.cylinder_next[2] <= p->cylinder_11.cylinder_upper[2]))) ||
-      !(!(p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_11.valve_coefficients_next[0] >= p->cylinder_11.valve_coefficients_lower[0]) & (s->buffers.cylinder_11.valve_coefficients_next[0] <= p->cylinder_11.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[56]) || ((s->buffers.cylinder_11.valve_coefficients_next[0] >= p->cylinder_11.valve_coefficients_lower[0]) & (s->buffers.cylinder_11.valve_coefficients_next[0] <= p->cylinder_11.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_11.valve_coefficients_next[1] >= p->cylinder_11.valve_coefficients_lower[1]) & (s->buffers.cylinder_11.valve_coefficients_next[1] <= p->cylinder_11.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_11.valve_coefficients_next[2] >= p->cylinder_11.valve_coefficients_lower[2]) & (s->buffers.cylinder_11.valve_coefficients_next[2] <= p->cylinder_11.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_11.valve_coefficients_next[3] >= p->cylinder_11.valve_coefficients_lower[3]) & (s->buffers.cylinder_11.valve_coefficients_next[3] <= p->cylinder_11.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_11.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_11.df_pr_next, 1) ||
-      !(!(p->cylinder_12.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_12.friction_next[0] >= p->cylinder_12.friction_lower[0]) & (s->buffers.cylinder_12.friction_next[0] <= p->cylinder_12.friction_upper[0]) &
+      !(!(s->glue.adapting[57]) || ((s->buffers.cylinder_12.friction_next[0] >= p->cylinder_12.friction_lower[0]) & (s->buffers.cylinder_12.friction_next[0] <= p->cylinder_12.friction_upper[0]) &
         (s->buffers.cylinder_12.friction_next[1] >= p->cylinder_12.friction_lower[1]) & (s->buffers.cylinder_12.friction_next[1] <= p->cylinder_12.friction_upper[1]) &
         (s->buffers.cylinder_12.friction_next[2] >= p->cylinder_12.friction_lower[2]) & (s->buffers.cylinder_12.friction_next[2] <= p->cylinder_12.friction_upper[2]) &
         (s->buffers.cylinder_12.friction_next[3] >= p->cylinder_12.friction_lower[3]) & (s->buffers.cylinder_12.friction_next[3] <= p->cylinder_12.friction_upper[3]))) ||
-      !(!(p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_12.cylinder_next[0] >= p->cylinder_12.cylinder_lower[0]) & (s->buffers.cylinder_12.cylinder_next[0] <= p->cylinder_12.cylinder_upper[0]) &
+      !(!(s->glue.adapting[58]) || ((s->buffers.cylinder_12.cylinder_next[0] >= p->cylinder_12.cylinder_lower[0]) & (s->buffers.cylinder_12.cylinder_next[0] <= p->cylinder_12.cylinder_upper[0]) &
         (s->buffers.cylinder_12.cylinder_next[1] >= p->cylinder_12.cylinder_lower[1]) & (s->buffers.cylinder_12.cylinder_next[1] <= p->cylinder_12.cylinder_upper[1]) &
         (s->buffers.cylinder_12.cylinder_next[2] >= p->cylinder_12.cylinder_lower[2]) & (s->buffers.cylinder_12.cylinder_next[2] <= p->cylinder_12.cylinder_upper[2]))) ||
-      !(!(p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_12.valve_coefficients_next[0] >= p->cylinder_12.valve_coefficients_lower[0]) & (s->buffers.cylinder_12.valve_coefficients_next[0] <= p->cylinder_12.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[59]) || ((s->buffers.cylinder_12.valve_coefficients_next[0] >= p->cylinder_12.valve_coefficients_lower[0]) & (s->buffers.cylinder_12.valve_coefficients_next[0] <= p->cylinder_12.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_12.valve_coefficients_next[1] >= p->cylinder_12.valve_coefficients_lower[1]) & (s->buffers.cylinder_12.valve_coefficients_next[1] <= p->cylinder_12.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_12.valve_coefficients_next[2] >= p->cylinder_12.valve_coefficients_lower[2]) & (s->buffers.cylinder_12.valve_coefficients_next[2] <= p->cylinder_12.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_12.valve_coefficients_next[3] >= p->cylinder_12.valve_coefficients_lower[3]) & (s->buffers.cylinder_12.valve_coefficients_next[3] <= p->cylinder_12.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_12.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_12.df_pr_next, 1) ||
-      !(!(p->cylinder_13.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_13.friction_next[0] >= p->cylinder_13.friction_lower[0]) & (s->buffers.cylinder_13.friction_next[0] <= p->cylinder_13.friction_upper[0]) &
+      !(!(s->glue.adapting[60]) || ((s->buffers.cylinder_13.friction_next[0] >= p->cylinder_13.friction_lower[0]) & (s->buffers.cylinder_13.friction_next[0] <= p->cylinder_13.friction_upper[0]) &
         (s->buffers.cylinder_13.friction_next[1] >= p->cylinder_13.friction_lower[1]) & (s->buffers.cylinder_13.friction_next[1] <= p->cylinder_13.friction_upper[1]) &
         (s->buffers.cylinder_13.friction_next[2] >= p->cylinder_13.friction_lower[2]) & (s->buffers.cylinder_13.friction_next[2] <= p->cylinder_13.friction_upper[2]) &
         (s->buffers.cylinder_13.friction_next[3] >= p->cylinder_13.friction_lower[3]) & (s->buffers.cylinder_13.friction_next[3] <= p->cylinder_13.friction_upper[3]))) ||
-      !(!(p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_13.cylinder_next[0] >= p->cylinder_13.cylinder_lower[0]) & (s->buffers.cylinder_13.cylinder_next[0] <= p->cylinder_13.cylinder_upper[0]) &
+      !(!(s->glue.adapting[61]) || ((s->buffers.cylinder_13.cylinder_next[0] >= p->cylinder_13.cylinder_lower[0]) & (s->buffers.cylinder_13.cylinder_next[0] <= p->cylinder_13.cylinder_upper[0]) &
         (s->buffers.cylinder_13.cylinder_next[1] >= p->cylinder_13.cylinder_lower[1]) & (s->buffers.cylinder_13.cylinder_next[1] <= p->cylinder_13.cylinder_upper[1]) &
         (s->buffers.cylinder_13.cylinder_next[2] >= p->cylinder_13.cylinder_lower[2]) & (s->buffers.cylinder_13.cylinder_next[2] <= p->cylinder_13.cylinder_upper[2]))) ||
-      !(!(p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_13.valve_coefficients_next[0] >= p->cylinder_13.valve_coefficients_lower[0]) & (s->buffers.cylinder_13.valve_coefficients_next[0] <= p->cylinder_13.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[62]) || ((s->buffers.cylinder_13.valve_coefficients_next[0] >= p->cylinder_13.valve_coefficients_lower[0]) & (s->buffers.cylinder_13.valve_coefficients_next[0] <= p->cylinder_13.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_13.valve_coefficients_next[1] >= p->cylinder_13.valve_coefficients_lower[1]) & (s->buffers.cylinder_13.valve_coefficients_next[1] <= p->cylinder_13.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_13.valve_coefficients_next[2] >= p->cylinder_13.valve_coefficients_lower[2]) & (s->buffers.cylinder_13.valve_coefficients_next[2] <= p->cylinder_13.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_13.valve_coefficients_next[3] >= p->cylinder_13.valve_coefficients_lower[3]) & (s->buffers.cylinder_13.valve_coefficients_next[3] <= p->cylinder_13.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_13.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_13.df_pr_next, 1) ||
-      !(!(p->cylinder_14.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_14.friction_next[0] >= p->cylinder_14.friction_lower[0]) & (s->buffers.cylinder_14.friction_next[0] <= p->cylinder_14.friction_upper[0]) &
+      !(!(s->glue.adapting[63]) || ((s->buffers.cylinder_14.friction_next[0] >= p->cylinder_14.friction_lower[0]) & (s->buffers.cylinder_14.friction_next[0] <= p->cylinder_14.friction_upper[0]) &
         (s->buffers.cylinder_14.friction_next[1] >= p->cylinder_14.friction_lower[1]) & (s->buffers.cylinder_14.friction_next[1] <= p->cylinder_14.friction_upper[1]) &
         (s->buffers.cylinder_14.friction_next[2] >= p->cylinder_14.friction_lower[2]) & (s->buffers.cylinder_14.friction_next[2] <= p->cylinder_14.friction_upper[2]) &
         (s->buffers.cylinder_14.friction_next[3] >= p->cylinder_14.friction_lower[3]) & (s->buffers.cylinder_14.friction_next[3] <= p->cylinder_14.friction_upper[3]))) ||
-      !(!(p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_14.cylinder_next[0] >= p->cylinder_14.cylinder_lower[0]) & (s->buffers.cylinder_14.cylinder_next[0] <= p->cylinder_14.cylinder_upper[0]) &
+      !(!(s->glue.adapting[64]) || ((s->buffers.cylinder_14.cylinder_next[0] >= p->cylinder_14.cylinder_lower[0]) & (s->buffers.cylinder_14.cylinder_next[0] <= p->cylinder_14.cylinder_upper[0]) &
         (s->buffers.cylinder_14.cylinder_next[1] >= p->cylinder_14.cylinder_lower[1]) & (s->buffers.cylinder_14.cylinder_next[1] <= p->cylinder_14.cylinder_upper[1]) &
         (s->buffers.cylinder_14.cylinder_next[2] >= p->cylinder_14.cylinder_lower[2]) & (s->buffers.cylinder_14.cylinder_next[2] <= p->cylinder_14.cylinder_upper[2]))) ||
-      !(!(p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_14.valve_coefficients_next[0] >= p->cylinder_14.valve_coefficients_lower[0]) & (s->buffers.cylinder_14.valve_coefficients_next[0] <= p->cylinder_14.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[65]) || ((s->buffers.cylinder_14.valve_coefficients_next[0] >= p->cylinder_14.valve_coefficients_lower[0]) & (s->buffers.cylinder_14.valve_coefficients_next[0] <= p->cylinder_14.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_14.valve_coefficients_next[1] >= p->cylinder_14.valve_coefficients_lower[1]) & (s->buffers.cylinder_14.valve_coefficients_next[1] <= p->cylinder_14.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_14.valve_coefficients_next[2] >= p->cylinder_14.valve_coefficients_lower[2]) & (s->buffers.cylinder_14.valve_coefficients_next[2] <= p->cylinder_14.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_14.valve_coefficients_next[3] >= p->cylinder_14.valve_coefficients_lower[3]) & (s->buffers.cylinder_14.valve_coefficients_next[3] <= p->cylinder_14.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_14.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_14.df_pr_next, 1) ||
-      !(!(p->cylinder_15.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_15.friction_next[0] >= p->cylinder_15.friction_lower[0]) & (s->buffers.cylinder_15.friction_next[0] <= p->cylinder_15.friction_upper[0]) &
+      !(!(s->glue.adapting[66]) || ((s->buffers.cylinder_15.friction_next[0] >= p->cylinder_15.friction_lower[0]) & (s->buffers.cylinder_15.friction_next[0] <= p->cylinder_15.friction_upper[0]) &
         (s->buffers.cylinder_15.friction_next[1] >= p->cylinder_15.friction_lower[1]) & (s->buffers.cylinder_15.friction_next[1] <= p->cylinder_15.friction_upper[1]) &
         (s->buffers.cylinder_15.friction_next[2] >= p->cylinder_15.friction_lower[2]) & (s->buffers.cylinder_15.friction_next[2] <= p->cylinder_15.friction_upper[2]) &
         (s->buffers.cylinder_15.friction_next[3] >= p->cylinder_15.friction_lower[3]) & (s->buffers.cylinder_15.friction_next[3] <= p->cylinder_15.friction_upper[3]))) ||
-      !(!(p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_15.cylinder_next[0] >= p->cylinder_15.cylinder_lower[0]) & (s->buffers.cylinder_15.cylinder_next[0] <= p->cylinder_15.cylinder_upper[0]) &
+      !(!(s->glue.adapting[67]) || ((s->buffers.cylinder_15.cylinder_next[0] >= p->cylinder_15.cylinder_lower[0]) & (s->buffers.cylinder_15.cylinder_next[0] <= p->cylinder_15.cylinder_upper[0]) &
         (s->buffers.cylinder_15.cylinder_next[1] >= p->cylinder_15.cylinder_lower[1]) & (s->buffers.cylinder_15.cylinder_next[1] <= p->cylinder_15.cylinder_upper[1]) &
         (s->buffers.cylinder_15.cylinder_next[2] >= p->cylinder_15.cylinder_lower[2]) & (s->buffers.cylinder_15.cylinder_next[2] <= p->cylinder_15.cylinder_upper[2]))) ||
-      !(!(p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_15.valve_coefficients_next[0] >= p->cylinder_15.valve_coefficients_lower[0]) & (s->buffers.cylinder_15.valve_coefficients_next[0] <= p->cylinder_15.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[68]) || ((s->buffers.cylinder_15.valve_coefficients_next[0] >= p->cylinder_15.valve_coefficients_lower[0]) & (s->buffers.cylinder_15.valve_coefficients_next[0] <= p->cylinder_15.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_15.valve_coefficients_next[1] >= p->cylinder_15.valve_coefficients_lower[1]) & (s->buffers.cylinder_15.valve_coefficients_next[1] <= p->cylinder_15.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_15.valve_coefficients_next[2] >= p->cylinder_15.valve_coefficients_lower[2]) & (s->buffers.cylinder_15.valve_coefficients_next[2] <= p->cylinder_15.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_15.valve_coefficients_next[3] >= p->cylinder_15.valve_coefficients_lower[3]) & (s->buffers.cylinder_15.valve_coefficients_next[3] <= p->cylinder_15.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_15.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_15.df_pr_next, 1) ||
-      !(!(p->cylinder_16.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_16.friction_next[0] >= p->cylinder_16.friction_lower[0]) & (s->buffers.cylinder_16.friction_next[0] <= p->cylinder_16.friction_upper[0]) &
+      !(!(s->glue.adapting[69]) || ((s->buffers.cylinder_16.friction_next[0] >= p->cylinder_16.friction_lower[0]) & (s->buffers.cylinder_16.friction_next[0] <= p->cylinder_16.friction_upper[0]) &
         (s->buffers.cylinder_16.friction_next[1] >= p->cylinder_16.friction_lower[1]) & (s->buffers.cylinder_16.friction_next[1] <= p->cylinder_16.friction_upper[1]) &
         (s->buffers.cylinder_16.friction_next[2] >= p->cylinder_16.friction_lower[2]) & (s->buffers.cylinder_16.friction_next[2] <= p->cylinder_16.friction_upper[2]) &
         (s->buffers.cylinder_16.friction_next[3] >= p->cylinder_16.friction_lower[3]) & (s->buffers.cylinder_16.friction_next[3] <= p->cylinder_16.friction_upper[3]))) ||
-      !(!(p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_16.cylinder_next[0] >= p->cylinder_16.cylinder_lower[0]) & (s->buffers.cylinder_16.cylinder_next[0] <= p->cylinder_16.cylinder_upper[0]) &
+      !(!(s->glue.adapting[70]) || ((s->buffers.cylinder_16.cylinder_next[0] >= p->cylinder_16.cylinder_lower[0]) & (s->buffers.cylinder_16.cylinder_next[0] <= p->cylinder_16.cylinder_upper[0]) &
         (s->buffers.cylinder_16.cylinder_next[1] >= p->cylinder_16.cylinder_lower[1]) & (s->buffers.cylinder_16.cylinder_next[1] <= p->cylinder_16.cylinder_upper[1]) &
         (s->buffers.cylinder_16.cylinder_next[2] >= p->cylinder_16.cylinder_lower[2]) & (s->buffers.cylinder_16.cylinder_next[2] <= p->cylinder_16.cylinder_upper[2]))) ||
-      !(!(p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_16.valve_coefficients_next[0] >= p->cylinder_16.valve_coefficients_lower[0]) & (s->buffers.cylinder_16.valve_coefficients_next[0] <= p->cylinder_16.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[71]) || ((s->buffers.cylinder_16.valve_coefficients_next[0] >= p->cylinder_16.valve_coefficients_lower[0]) & (s->buffers.cylinder_16.valve_coefficients_next[0] <= p->cylinder_16.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_16.valve_coefficients_next[1] >= p->cylinder_16.valve_coefficients_lower[1]) & (s->buffers.cylinder_16.valve_coefficients_next[1] <= p->cylinder_16.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_16.valve_coefficients_next[2] >= p->cylinder_16.valve_coefficients_lower[2]) & (s->buffers.cylinder_16.valve_coefficients_next[2] <= p->cylinder_16.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_16.valve_coefficients_next[3] >= p->cylinder_16.valve_coefficients_lower[3]) & (s->buffers.cylinder_16.valve_coefficients_next[3] <= p->cylinder_16.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_16.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_16.df_pr_next, 1) ||
-      !(!(p->cylinder_17.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_17.friction_next[0] >= p->cylinder_17.friction_lower[0]) & (s->buffers.cylinder_17.friction_next[0] <= p->cylinder_17.friction_upper[0]) &
+      !(!(s->glue.adapting[72]) || ((s->buffers.cylinder_17.friction_next[0] >= p->cylinder_17.friction_lower[0]) & (s->buffers.cylinder_17.friction_next[0] <= p->cylinder_17.friction_upper[0]) &
         (s->buffers.cylinder_17.friction_next[1] >= p->cylinder_17.friction_lower[1]) & (s->buffers.cylinder_17.friction_next[1] <= p->cylinder_17.friction_upper[1]) &
         (s->buffers.cylinder_17.friction_next[2] >= p->cylinder_17.friction_lower[2]) & (s->buffers.cylinder_17.friction_next[2] <= p->cylinder_17.friction_upper[2]) &
         (s->buffers.cylinder_17.friction_next[3] >= p->cylinder_17.friction_lower[3]) & (s->buffers.cylinder_17.friction_next[3] <= p->cylinder_17.friction_upper[3]))) ||
-      !(!(p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_17.cylinder_next[0] >= p->cylinder_17.cylinder_lower[0]) & (s->buffers.cylinder_17.cylinder_next[0] <= p->cylinder_17.cylinder_upper[0]) &
+      !(!(s->glue.adapting[73]) || ((s->buffers.cylinder_17.cylinder_next[0] >= p->cylinder_17.cylinder_lower[0]) & (s->buffers.cylinder_17.cylinder_next[0] <= p->cylinder_17.cylinder_upper[0]) &
         (s->buffers.cylinder_17.cylinder_next[1] >= p->cylinder_17.cylinder_lower[1]) & (s->buffers.cylinder_17.cylinder_next[1] <= p->cylinder_17.cylinder_upper[1]) &
         (s->buffers.cylinder_17.cylinder_next[2] >= p->cylinder_17.cylinder_lower[2]) & (s->buffers.cylinder_17.cylinder_next[2] <= p->cylinder_17.cylinder_upper[2]))) ||
-      !(!(p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_17.valve_coefficients_next[0] >= p->cylinder_17.valve_coefficients_lower[0]) & (s->buffers.cylinder_17.valve_coefficients_next[0] <= p->cylinder_17.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[74]) || ((s->buffers.cylinder_17.valve_coefficients_next[0] >= p->cylinder_17.valve_coefficients_lower[0]) & (s->buffers.cylinder_17.valve_coefficients_next[0] <= p->cylinder_17.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_17.valve_coefficients_next[1] >= p->cylinder_17.valve_coefficients_lower[1]) & (s->buffers.cylinder_17.valve_coefficients_next[1] <= p->cylinder_17.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_17.valve_coefficients_next[2] >= p->cylinder_17.valve_coefficients_lower[2]) & (s->buffers.cylinder_17.valve_coefficients_next[2] <= p->cylinder_17.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_17.valve_coefficients_next[3] >= p->cylinder_17.valve_coefficients_lower[3]) & (s->buffers.cylinder_17.valve_coefficients_next[3] <= p->cylinder_17.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_17.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_17.df_pr_next, 1) ||
-      !(!(p->cylinder_18.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_18.friction_next[0] >= p->cylinder_18.friction_lower[0]) & (s->buffers.cylinder_18.friction_next[0] <= p->cylinder_18.friction_upper[0]) &
+      !(!(s->glue.adapting[75]) || ((s->buffers.cylinder_18.friction_next[0] >= p->cylinder_18.friction_lower[0]) & (s->buffers.cylinder_18.friction_next[0] <= p->cylinder_18.friction_upper[0]) &
         (s->buffers.cylinder_18.friction_next[1] >= p->cylinder_18.friction_lower[1]) & (s->buffers.cylinder_18.friction_next[1] <= p->cylinder_18.friction_upper[1]) &
         (s->buffers.cylinder_18.friction_next[2] >= p->cylinder_18.friction_lower[2]) & (s->buffers.cylinder_18.friction_next[2] <= p->cylinder_18.friction_upper[2]) &
         (s->buffers.cylinder_18.friction_next[3] >= p->cylinder_18.friction_lower[3]) & (s->buffers.cylinder_18.friction_next[3] <= p->cylinder_18.friction_upper[3]))) ||
-      !(!(p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_18.cylinder_next[0] >= p->cylinder_18.cylinder_lower[0]) & (s->buffers.cylinder_18.cylinder_next[0] <= p->cylinder_18.cylinder_upper[0]) &
+      !(!(s->glue.adapting[76]) || ((s->buffers.cylinder_18.cylinder_next[0] >= p->cylinder_18.cylinder_lower[0]) & (s->buffers.cylinder_18.cylinder_next[0] <= p->cylinder_18.cylinder_upper[0]) &
         (s->buffers.cylinder_18.cylinder_next[1] >= p->cylinder_18.cylinder_lower[1]) & (s->buffers.cylinder_18.cylinder_next[1] <= p->cylinder_18.cylinder_upper[1]) &
         (s->buffers.cylinder_18.cylinder_next[2] >= p->cylinder_18.cylinder_lower[2]) & (s->buffers.cylinder_18.cylinder_next[2] <= p->cylinder_18.cylinder_upper[2]))) ||
-      !(!(p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_18.valve_coefficients_next[0] >= p->cylinder_18.valve_coefficients_lower[0]) & (s->buffers.cylinder_18.valve_coefficients_next[0] <= p->cylinder_18.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[77]) || ((s->buffers.cylinder_18.valve_coefficients_next[0] >= p->cylinder_18.valve_coefficients_lower[0]) & (s->buffers.cylinder_18.valve_coefficients_next[0] <= p->cylinder_18.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_18.valve_coefficients_next[1] >= p->cylinder_18.valve_coefficients_lower[1]) & (s->buffers.cylinder_18.valve_coefficients_next[1] <= p->cylinder_18.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_18.valve_coefficients_next[2] >= p->cylinder_18.valve_coefficients_lower[2]) & (s->buffers.cylinder_18.valve_coefficients_next[2] <= p->cylinder_18.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_18.valve_coefficients_next[3] >= p->cylinder_18.valve_coefficients_lower[3]) & (s->buffers.cylinder_18.valve_coefficients_next[3] <= p->cylinder_18.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_18.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_18.df_pr_next, 1) ||
-      !(!(p->cylinder_19.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_19.friction_next[0] >= p->cylinder_19.friction_lower[0]) & (s->buffers.cylinder_19.friction_next[0] <= p->cylinder_19.friction_upper[0]) &
+      !(!(s->glue.adapting[78]) || ((s->buffers.cylinder_19.friction_next[0] >= p->cylinder_19.friction_lower[0]) & (s->buffers.cylinder_19.friction_next[0] <= p->cylinder_19.friction_upper[0]) &
         (s->buffers.cylinder_19.friction_next[1] >= p->cylinder_19.friction_lower[1]) & (s->buffers.cylinder_19.friction_next[1] <= p->cylinder_19.friction_upper[1]) &
         (s->buffers.cylinder_19.friction_next[2] >= p->cylinder_19.friction_lower[2]) & (s->buffers.cylinder_19.friction_next[2] <= p->cylinder_19.friction_upper[2]) &
         (s->buffers.cylinder_19.friction_next[3] >= p->cylinder_19.friction_lower[3]) & (s->buffers.cylinder_19.friction_next[3] <= p->cylinder_19.friction_upper[3]))) ||
-      !(!(p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_19.cylinder_next[0] >= p->cylinder_19.cylinder_lower[0]) & (s->buffers.cylinder_19.cylinder_next[0] <= p->cylinder_19.cylinder_upper[0]) &
+      !(!(s->glue.adapting[79]) || ((s->buffers.cylinder_19.cylinder_next[0] >= p->cylinder_19.cylinder_lower[0]) & (s->buffers.cylinder_19.cylinder_next[0] <= p->cylinder_19.cylinder_upper[0]) &
         (s->buffers.cylinder_19.cylinder_next[1] >= p->cylinder_19.cylinder_lower[1]) & (s->buffers.cylinder_19.cylinder_next[1] <= p->cylinder_19.cylinder_upper[1]) &
         (s->buffers.cylinder_19.cylinder_next[2] >= p->cylinder_19.cylinder_lower[2]) & (s->buffers.cylinder_19.cylinder_next[2] <= p->cylinder_19.cylinder_upper[2]))) ||
-      !(!(p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_19.valve_coefficients_next[0] >= p->cylinder_19.valve_coefficients_lower[0]) & (s->buffers.cylinder_19.valve_coefficients_next[0] <= p->cylinder_19.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[80]) || ((s->buffers.cylinder_19.valve_coefficients_next[0] >= p->cylinder_19.valve_coefficients_lower[0]) & (s->buffers.cylinder_19.valve_coefficients_next[0] <= p->cylinder_19.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_19.valve_coefficients_next[1] >= p->cylinder_19.valve_coefficients_lower[1]) & (s->buffers.cylinder_19.valve_coefficients_next[1] <= p->cylinder_19.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_19.valve_coefficients_next[2] >= p->cylinder_19.valve_coefficients_lower[2]) & (s->buffers.cylinder_19.valve_coefficients_next[2] <= p->cylinder_19.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_19.valve_coefficients_next[3] >= p->cylinder_19.valve_coefficients_lower[3]) & (s->buffers.cylinder_19.valve_coefficients_next[3] <= p->cylinder_19.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_19.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_19.df_pr_next, 1) ||
-      !(!(p->cylinder_20.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_20.friction_next[0] >= p->cylinder_20.friction_lower[0]) & (s->buffers.cylinder_20.friction_next[0] <= p->cylinder_20.friction_upper[0]) &
+      !(!(s->glue.adapting[81]) || ((s->buffers.cylinder_20.friction_next[0] >= p->cylinder_20.friction_lower[0]) & (s->buffers.cylinder_20.friction_next[0] <= p->cylinder_20.friction_upper[0]) &
         (s->buffers.cylinder_20.friction_next[1] >= p->cylinder_20.friction_lower[1]) & (s->buffers.cylinder_20.friction_next[1] <= p->cylinder_20.friction_upper[1]) &
         (s->buffers.cylinder_20.friction_next[2] >= p->cylinder_20.friction_lower[2]) & (s->buffers.cylinder_20.friction_next[2] <= p->cylinder_20.friction_upper[2]) &
         (s->buffers.cylinder_20.friction_next[3] >= p->cylinder_20.friction_lower[3]) & (s->buffers.cylinder_20.friction_next[3] <= p->cylinder_20.friction_upper[3]))) ||
-      !(!(p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_20.cylinder_next[0] >= p->cylinder_20.cylinder_lower[0]) & (s->buffers.cylinder_20.cylinder_next[0] <= p->cylinder_20.cylinder_upper[0]) &
+      !(!(s->glue.adapting[82]) || ((s->buffers.cylinder_20.cylinder_next[0] >= p->cylinder_20.cylinder_lower[0]) & (s->buffers.cylinder_20.cylinder_next[0] <= p->cylinder_20.cylinder_upper[0]) &
         (s->buffers.cylinder_20.cylinder_next[1] >= p->cylinder_20.cylinder_lower[1]) & (s->buffers.cylinder_20.cylinder_next[1] <= p->cylinder_20.cylinder_upper[1]) &
         (s->buffers.cylinder_20.cylinder_next[2] >= p->cylinder_20.cylinder_lower[2]) & (s->buffers.cylinder_20.cylinder_next[2] <= p->cylinder_20.cylinder_upper[2]))) ||
-      !(!(p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_20.valve_coefficients_next[0] >= p->cylinder_20.valve_coefficients_lower[0]) & (s->buffers.cylinder_20.valve_coefficients_next[0] <= p->cylinder_20.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[83]) || ((s->buffers.cylinder_20.valve_coefficients_next[0] >= p->cylinder_20.valve_coefficients_lower[0]) & (s->buffers.cylinder_20.valve_coefficients_next[0] <= p->cylinder_20.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_20.valve_coefficients_next[1] >= p->cylinder_20.valve_coefficients_lower[1]) & (s->buffers.cylinder_20.valve_coefficients_next[1] <= p->cylinder_20.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_20.valve_coefficients_next[2] >= p->cylinder_20.valve_coefficients_lower[2]) & (s->buffers.cylinder_20.valve_coefficients_next[2] <= p->cylinder_20.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_20.valve_coefficients_next[3] >= p->cylinder_20.valve_coefficients_lower[3]) & (s->buffers.cylinder_20.valve_coefficients_next[3] <= p->cylinder_20.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_20.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_20.df_pr_next, 1) ||
-      !(!(p->cylinder_21.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_21.friction_next[0] >= p->cylinder_21.friction_lower[0]) & (s->buffers.cylinder_21.friction_next[0] <= p->cylinder_21.friction_upper[0]) &
+      !(!(s->glue.adapting[84]) || ((s->buffers.cylinder_21.friction_next[0] >= p->cylinder_21.friction_lower[0]) & (s->buffers.cylinder_21.friction_next[0] <= p->cylinder_21.friction_upper[0]) &
         (s->buffers.cylinder_21.friction_next[1] >= p->cylinder_21.friction_lower[1]) & (s->buffers.cylinder_21.friction_next[1] <= p->cylinder_21.friction_upper[1]) &
         (s->buffers.cylinder_21.friction_next[2] >= p->cylinder_21.friction_lower[2]) & (s->buffers.cylinder_21.friction_next[2] <= p->cylinder_21.friction_upper[2]) &
         (s->buffers.cylinder_21.friction_next[3] >= p->cylinder_21.friction_lower[3]) & (s->buffers.cylinder_21.friction_next[3] <= p->cylinder_21.friction_upper[3]))) ||
-      !(!(p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_21.cylinder_next[0] >= p->cylinder_21.cylinder_lower[0]) & (s->buffers.cylinder_21.cylinder_next[0] <= p->cylinder_21.cylinder_upper[0]) &
+      !(!(s->glue.adapting[85]) || ((s->buffers.cylinder_21.cylinder_next[0] >= p->cylinder_21.cylinder_lower[0]) & (s->buffers.cylinder_21.cylinder_next[0] <= p->cylinder_21.cylinder_upper[0]) &
         (s->buffers.cylinder_21.cylinder_next[1] >= p->cylinder_21.cylinder_lower[1]) & (s->buffers.cylinder_21.cylinder_next[1] <= p->cylinder_21.cylinder_upper[1]) &
         (s->buffers.cylinder_21.cylinder_next[2] >= p->cylinder_21.cylinder_lower[2]) & (s->buffers.cylinder_21.cylinder_next[2] <= p->cylinder_21.cylinder_upper[2]))) ||
-      !(!(p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_21.valve_coefficients_next[0] >= p->cylinder_21.valve_coefficients_lower[0]) & (s->buffers.cylinder_21.valve_coefficients_next[0] <= p->cylinder_21.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[86]) || ((s->buffers.cylinder_21.valve_coefficients_next[0] >= p->cylinder_21.valve_coefficients_lower[0]) & (s->buffers.cylinder_21.valve_coefficients_next[0] <= p->cylinder_21.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_21.valve_coefficients_next[1] >= p->cylinder_21.valve_coefficients_lower[1]) & (s->buffers.cylinder_21.valve_coefficients_next[1] <= p->cylinder_21.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_21.valve_coefficients_next[2] >= p->cylinder_21.valve_coefficients_lower[2]) & (s->buffers.cylinder_21.valve_coefficients_next[2] <= p->cylinder_21.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_21.valve_coefficients_next[3] >= p->cylinder_21.valve_coefficients_lower[3]) & (s->buffers.cylinder_21.valve_coefficients_next[3] <= p->cylinder_21.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_21.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_21.df_pr_next, 1) ||
-      !(!(p->cylinder_22.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_22.friction_next[0] >= p->cylinder_22.friction_lower[0]) & (s->buffers.cylinder_22.friction_next[0] <= p->cylinder_22.friction_upper[0]) &
+      !(!(s->glue.adapting[87]) || ((s->buffers.cylinder_22.friction_next[0] >= p->cylinder_22.friction_lower[0]) & (s->buffers.cylinder_22.friction_next[0] <= p->cylinder_22.friction_upper[0]) &
         (s->buffers.cylinder_22.friction_next[1] >= p->cylinder_22.friction_lower[1]) & (s->buffers.cylinder_22.friction_next[1] <= p->cylinder_22.friction_upper[1]) &
         (s->buffers.cylinder_22.friction_next[2] >= p->cylinder_22.friction_lower[2]) & (s->buffers.cylinder_22.friction_next[2] <= p->cylinder_22.friction_upper[2]) &
         (s->buffers.cylinder_22.friction_next[3] >= p->cylinder_22.friction_lower[3]) & (s->buffers.cylinder_22.friction_next[3] <= p->cylinder_22.friction_upper[3]))) ||
-      !(!(p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_22.cylinder_next[0] >= p->cylinder_22.cylinder_lower[0]) & (s->buffers.cylinder_22.cylinder_next[0] <= p->cylinder_22.cylinder_upper[0]) &
+      !(!(s->glue.adapting[88]) || ((s->buffers.cylinder_22.cylinder_next[0] >= p->cylinder_22.cylinder_lower[0]) & (s->buffers.cylinder_22.cylinder_next[0] <= p->cylinder_22.cylinder_upper[0]) &
         (s->buffers.cylinder_22.cylinder_next[1] >= p->cylinder_22.cylinder_lower[1]) & (s->buffers.cylinder_22.cylinder_next[1] <= p->cylinder_22.cylinder_upper[1]) &
         (s->buffers.cylinder_22.cylinder_next[2] >= p->cylinder_22.cylinder_lower[2]) & (s->buffers.cylinder_22.cylinder_next[2] <= p->cylinder_22.cylinder_upper[2]))) ||
-      !(!(p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_22.valve_coefficients_next[0] >= p->cylinder_22.valve_coefficients_lower[0]) & (s->buffers.cylinder_22.valve_coefficients_next[0] <= p->cylinder_22.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[89]) || ((s->buffers.cylinder_22.valve_coefficients_next[0] >= p->cylinder_22.valve_coefficients_lower[0]) & (s->buffers.cylinder_22.valve_coefficients_next[0] <= p->cylinder_22.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_22.valve_coefficients_next[1] >= p->cylinder_22.valve_coefficients_lower[1]) & (s->buffers.cylinder_22.valve_coefficients_next[1] <= p->cylinder_22.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_22.valve_coefficients_next[2] >= p->cylinder_22.valve_coefficients_lower[2]) & (s->buffers.cylinder_22.valve_coefficients_next[2] <= p->cylinder_22.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_22.valve_coefficients_next[3] >= p->cylinder_22.valve_coefficients_lower[3]) & (s->buffers.cylinder_22.valve_coefficients_next[3] <= p->cylinder_22.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_22.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_22.df_pr_next, 1) ||
-      !(!(p->cylinder_23.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_23.friction_next[0] >= p->cylinder_23.friction_lower[0]) & (s->buffers.cylinder_23.friction_next[0] <= p->cylinder_23.friction_upper[0]) &
+      !(!(s->glue.adapting[90]) || ((s->buffers.cylinder_23.friction_next[0] >= p->cylinder_23.friction_lower[0]) & (s->buffers.cylinder_23.friction_next[0] <= p->cylinder_23.friction_upper[0]) &
         (s->buffers.cylinder_23.friction_next[1] >= p->cylinder_23.friction_lower[1]) & (s->buffers.cylinder_23.friction_next[1] <= p->cylinder_23.friction_upper[1]) &
         (s->buffers.cylinder_23.friction_next[2] >= p->cylinder_23.friction_lower[2]) & (s->buffers.cylinder_23.friction_next[2] <= p->cylinder_23.friction_upper[2]) &
         (s->buffers.cylinder_23.friction_next[3] >= p->cylinder_23.friction_lower[3]) & (s->buffers.cylinder_23.friction_next[3] <= p->cylinder_23.friction_upper[3]))) ||
-      !(!(p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_23.cylinder_next[0] >= p->cylinder_23.cylinder_lower[0]) & (s->buffers.cylinder_23.cylinder_next[0] <= p->cylinder_23.cylinder_upper[0]) &
+      !(!(s->glue.adapting[91]) || ((s->buffers.cylinder_23.cylinder_next[0] >= p->cylinder_23.cylinder_lower[0]) & (s->buffers.cylinder_23.cylinder_next[0] <= p->cylinder_23.cylinder_upper[0]) &
         (s->buffers.cylinder_23.cylinder_next[1] >= p->cylinder_23.cylinder_lower[1]) & (s->buffers.cylinder_23.cylinder_next[1] <= p->cylinder_23.cylinder_upper[1]) &
         (s->buffers.cylinder_23.cylinder_next[2] >= p->cylinder_23.cylinder_lower[2]) & (s->buffers.cylinder_23.cylinder_next[2] <= p->cylinder_23.cylinder_upper[2]))) ||
-      !(!(p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_23.valve_coefficients_next[0] >= p->cylinder_23.valve_coefficients_lower[0]) & (s->buffers.cylinder_23.valve_coefficients_next[0] <= p->cylinder_23.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[92]) || ((s->buffers.cylinder_23.valve_coefficients_next[0] >= p->cylinder_23.valve_coefficients_lower[0]) & (s->buffers.cylinder_23.valve_coefficients_next[0] <= p->cylinder_23.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_23.valve_coefficients_next[1] >= p->cylinder_23.valve_coefficients_lower[1]) & (s->buffers.cylinder_23.valve_coefficients_next[1] <= p->cylinder_23.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_23.valve_coefficients_next[2] >= p->cylinder_23.valve_coefficients_lower[2]) & (s->buffers.cylinder_23.valve_coefficients_next[2] <= p->cylinder_23.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_23.valve_coefficients_next[3] >= p->cylinder_23.valve_coefficients_lower[3]) & (s->buffers.cylinder_23.valve_coefficients_next[3] <= p->cylinder_23.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.cylinder_23.f_pr_next, 1) ||
       !all_bounded(&s->buffers.cylinder_23.df_pr_next, 1) ||
-      !(!(p->cylinder_24.friction_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_24.friction_next[0] >= p->cylinder_24.friction_lower[0]) & (s->buffers.cylinder_24.friction_next[0] <= p->cylinder_24.friction_upper[0]) &
+      !(!(s->glue.adapting[93]) || ((s->buffers.cylinder_24.friction_next[0] >= p->cylinder_24.friction_lower[0]) & (s->buffers.cylinder_24.friction_next[0] <= p->cylinder_24.friction_upper[0]) &
         (s->buffers.cylinder_24.friction_next[1] >= p->cylinder_24.friction_lower[1]) & (s->buffers.cylinder_24.friction_next[1] <= p->cylinder_24.friction_upper[1]) &
         (s->buffers.cylinder_24.friction_next[2] >= p->cylinder_24.friction_lower[2]) & (s->buffers.cylinder_24.friction_next[2] <= p->cylinder_24.friction_upper[2]) &
         (s->buffers.cylinder_24.friction_next[3] >= p->cylinder_24.friction_lower[3]) & (s->buffers.cylinder_24.friction_next[3] <= p->cylinder_24.friction_upper[3]))) ||
-      !(!(p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_24.cylinder_next[0] >= p->cylinder_24.cylinder_lower[0]) & (s->buffers.cylinder_24.cylinder_next[0] <= p->cylinder_24.cylinder_upper[0]) &
+      !(!(s->glue.adapting[94]) || ((s->buffers.cylinder_24.cylinder_next[0] >= p->cylinder_24.cylinder_lower[0]) & (s->buffers.cylinder_24.cylinder_next[0] <= p->cylinder_24.cylinder_upper[0]) &
         (s->buffers.cylinder_24.cylinder_next[1] >= p->cylinder_24.cylinder_lower[1]) & (s->buffers.cylinder_24.cylinder_next[1] <= p->cylinder_24.cylinder_upper[1]) &
         (s->buffers.cylinder_24.cylinder_next[2] >= p->cylinder_24.cylinder_lower[2]) & (s->buffers.cylinder_24.cylinder_next[2] <= p->cylinder_24.cylinder_upper[2]))) ||
-      !(!(p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF) || ((s->buffers.cylinder_24.valve_coefficients_next[0] >= p->cylinder_24.valve_coefficients_lower[0]) & (s->buffers.cylinder_24.valve_coefficients_next[0] <= p->cylinder_24.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[95]) || ((s->buffers.cylinder_24.valve_coefficients_next[0] >= p->cylinder_24.valve_coefficients_lower[0]) & (s->buffers.cylinder_24.valve_coefficients_next[0] <= p->cylinder_24.valve_coefficients_upper[0]) &
         (s->buffers.cylinder_24.valve_coefficients_next[1] >= p->cylinder_24.valve_coefficients_lower[1]) & (s->buffers.cylinder_24.valve_coefficients_next[1] <= p->cylinder_24.valve_coefficients_upper[1]) &
         (s->buffers.cylinder_24.valve_coefficients_next[2] >= p->cylinder_24.valve_coefficients_lower[2]) & (s->buffers.cylinder_24.valve_coefficients_next[2] <= p->cylinder_24.valve_coefficients_upper[2]) &
         (s->buffers.cylinder_24.valve_coefficients_next[3] >= p->cylinder_24.valve_coefficients_lower[3]) & (s->buffers.cylinder_24.valve_coefficients_next[3] <= p->cylinder_24.valve_coefficients_upper[3]))) ||
@@ -14407,7 +14407,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
     return out->status;
   }
   }
-  if (p->link_01.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[0]) {
   s->link_01.theta_hat[0] = s->buffers.link_01.theta_next[0];
   s->link_01.theta_hat[1] = s->buffers.link_01.theta_next[1];
   s->link_01.theta_hat[2] = s->buffers.link_01.theta_next[2];
@@ -14422,7 +14422,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_01.theta_hat[11] = s->buffers.link_01.theta_next[11];
   s->link_01.theta_hat[12] = s->buffers.link_01.theta_next[12];
   }
-  if (p->link_02.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[1]) {
   s->link_02.theta_hat[0] = s->buffers.link_02.theta_next[0];
   s->link_02.theta_hat[1] = s->buffers.link_02.theta_next[1];
   s->link_02.theta_hat[2] = s->buffers.link_02.theta_next[2];
@@ -14437,7 +14437,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_02.theta_hat[11] = s->buffers.link_02.theta_next[11];
   s->link_02.theta_hat[12] = s->buffers.link_02.theta_next[12];
   }
-  if (p->link_03.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[2]) {
   s->link_03.theta_hat[0] = s->buffers.link_03.theta_next[0];
   s->link_03.theta_hat[1] = s->buffers.link_03.theta_next[1];
   s->link_03.theta_hat[2] = s->buffers.link_03.theta_next[2];
@@ -14452,7 +14452,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_03.theta_hat[11] = s->buffers.link_03.theta_next[11];
   s->link_03.theta_hat[12] = s->buffers.link_03.theta_next[12];
   }
-  if (p->link_04.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[3]) {
   s->link_04.theta_hat[0] = s->buffers.link_04.theta_next[0];
   s->link_04.theta_hat[1] = s->buffers.link_04.theta_next[1];
   s->link_04.theta_hat[2] = s->buffers.link_04.theta_next[2];
@@ -14467,7 +14467,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_04.theta_hat[11] = s->buffers.link_04.theta_next[11];
   s->link_04.theta_hat[12] = s->buffers.link_04.theta_next[12];
   }
-  if (p->link_05.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[4]) {
   s->link_05.theta_hat[0] = s->buffers.link_05.theta_next[0];
   s->link_05.theta_hat[1] = s->buffers.link_05.theta_next[1];
   s->link_05.theta_hat[2] = s->buffers.link_05.theta_next[2];
@@ -14482,7 +14482,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_05.theta_hat[11] = s->buffers.link_05.theta_next[11];
   s->link_05.theta_hat[12] = s->buffers.link_05.theta_next[12];
   }
-  if (p->link_06.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[5]) {
   s->link_06.theta_hat[0] = s->buffers.link_06.theta_next[0];
   s->link_06.theta_hat[1] = s->buffers.link_06.theta_next[1];
   s->link_06.theta_hat[2] = s->buffers.link_06.theta_next[2];
@@ -14497,7 +14497,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_06.theta_hat[11] = s->buffers.link_06.theta_next[11];
   s->link_06.theta_hat[12] = s->buffers.link_06.theta_next[12];
   }
-  if (p->link_07.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[6]) {
   s->link_07.theta_hat[0] = s->buffers.link_07.theta_next[0];
   s->link_07.theta_hat[1] = s->buffers.link_07.theta_next[1];
   s->link_07.theta_hat[2] = s->buffers.link_07.theta_next[2];
@@ -14512,7 +14512,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_07.theta_hat[11] = s->buffers.link_07.theta_next[11];
   s->link_07.theta_hat[12] = s->buffers.link_07.theta_next[12];
   }
-  if (p->link_08.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[7]) {
   s->link_08.theta_hat[0] = s->buffers.link_08.theta_next[0];
   s->link_08.theta_hat[1] = s->buffers.link_08.theta_next[1];
   s->link_08.theta_hat[2] = s->buffers.link_08.theta_next[2];
@@ -14527,7 +14527,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_08.theta_hat[11] = s->buffers.link_08.theta_next[11];
   s->link_08.theta_hat[12] = s->buffers.link_08.theta_next[12];
   }
-  if (p->link_09.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[8]) {
   s->link_09.theta_hat[0] = s->buffers.link_09.theta_next[0];
   s->link_09.theta_hat[1] = s->buffers.link_09.theta_next[1];
   s->link_09.theta_hat[2] = s->buffers.link_09.theta_next[2];
@@ -14542,7 +14542,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_09.theta_hat[11] = s->buffers.link_09.theta_next[11];
   s->link_09.theta_hat[12] = s->buffers.link_09.theta_next[12];
   }
-  if (p->link_10.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[9]) {
   s->link_10.theta_hat[0] = s->buffers.link_10.theta_next[0];
   s->link_10.theta_hat[1] = s->buffers.link_10.theta_next[1];
   s->link_10.theta_hat[2] = s->buffers.link_10.theta_next[2];
@@ -14557,7 +14557,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_10.theta_hat[11] = s->buffers.link_10.theta_next[11];
   s->link_10.theta_hat[12] = s->buffers.link_10.theta_next[12];
   }
-  if (p->link_11.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[10]) {
   s->link_11.theta_hat[0] = s->buffers.link_11.theta_next[0];
   s->link_11.theta_hat[1] = s->buffers.link_11.theta_next[1];
   s->link_11.theta_hat[2] = s->buffers.link_11.theta_next[2];
@@ -14572,7 +14572,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_11.theta_hat[11] = s->buffers.link_11.theta_next[11];
   s->link_11.theta_hat[12] = s->buffers.link_11.theta_next[12];
   }
-  if (p->link_12.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[11]) {
   s->link_12.theta_hat[0] = s->buffers.link_12.theta_next[0];
   s->link_12.theta_hat[1] = s->buffers.link_12.theta_next[1];
   s->link_12.theta_hat[2] = s->buffers.link_12.theta_next[2];
@@ -14587,7 +14587,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_12.theta_hat[11] = s->buffers.link_12.theta_next[11];
   s->link_12.theta_hat[12] = s->buffers.link_12.theta_next[12];
   }
-  if (p->link_13.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[12]) {
   s->link_13.theta_hat[0] = s->buffers.link_13.theta_next[0];
   s->link_13.theta_hat[1] = s->buffers.link_13.theta_next[1];
   s->link_13.theta_hat[2] = s->buffers.link_13.theta_next[2];
@@ -14602,7 +14602,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_13.theta_hat[11] = s->buffers.link_13.theta_next[11];
   s->link_13.theta_hat[12] = s->buffers.link_13.theta_next[12];
   }
-  if (p->link_14.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[13]) {
   s->link_14.theta_hat[0] = s->buffers.link_14.theta_next[0];
   s->link_14.theta_hat[1] = s->buffers.link_14.theta_next[1];
   s->link_14.theta_hat[2] = s->buffers.link_14.theta_next[2];
@@ -14617,7 +14617,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_14.theta_hat[11] = s->buffers.link_14.theta_next[11];
   s->link_14.theta_hat[12] = s->buffers.link_14.theta_next[12];
   }
-  if (p->link_15.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[14]) {
   s->link_15.theta_hat[0] = s->buffers.link_15.theta_next[0];
   s->link_15.theta_hat[1] = s->buffers.link_15.theta_next[1];
   s->link_15.theta_hat[2] = s->buffers.link_15.theta_next[2];
@@ -14632,7 +14632,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_15.theta_hat[11] = s->buffers.link_15.theta_next[11];
   s->link_15.theta_hat[12] = s->buffers.link_15.theta_next[12];
   }
-  if (p->link_16.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[15]) {
   s->link_16.theta_hat[0] = s->buffers.link_16.theta_next[0];
   s->link_16.theta_hat[1] = s->buffers.link_16.theta_next[1];
   s->link_16.theta_hat[2] = s->buffers.link_16.theta_next[2];
@@ -14647,7 +14647,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_16.theta_hat[11] = s->buffers.link_16.theta_next[11];
   s->link_16.theta_hat[12] = s->buffers.link_16.theta_next[12];
   }
-  if (p->link_17.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[16]) {
   s->link_17.theta_hat[0] = s->buffers.link_17.theta_next[0];
   s->link_17.theta_hat[1] = s->buffers.link_17.theta_next[1];
   s->link_17.theta_hat[2] = s->buffers.link_17.theta_next[2];
@@ -14662,7 +14662,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_17.theta_hat[11] = s->buffers.link_17.theta_next[11];
   s->link_17.theta_hat[12] = s->buffers.link_17.theta_next[12];
   }
-  if (p->link_18.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[17]) {
   s->link_18.theta_hat[0] = s->buffers.link_18.theta_next[0];
   s->link_18.theta_hat[1] = s->buffers.link_18.theta_next[1];
   s->link_18.theta_hat[2] = s->buffers.link_18.theta_next[2];
@@ -14677,7 +14677,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_18.theta_hat[11] = s->buffers.link_18.theta_next[11];
   s->link_18.theta_hat[12] = s->buffers.link_18.theta_next[12];
   }
-  if (p->link_19.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[18]) {
   s->link_19.theta_hat[0] = s->buffers.link_19.theta_next[0];
   s->link_19.theta_hat[1] = s->buffers.link_19.theta_next[1];
   s->link_19.theta_hat[2] = s->buffers.link_19.theta_next[2];
@@ -14692,7 +14692,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_19.theta_hat[11] = s->buffers.link_19.theta_next[11];
   s->link_19.theta_hat[12] = s->buffers.link_19.theta_next[12];
   }
-  if (p->link_20.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[19]) {
   s->link_20.theta_hat[0] = s->buffers.link_20.theta_next[0];
   s->link_20.theta_hat[1] = s->buffers.link_20.theta_next[1];
   s->link_20.theta_hat[2] = s->buffers.link_20.theta_next[2];
@@ -14707,7 +14707,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_20.theta_hat[11] = s->buffers.link_20.theta_next[11];
   s->link_20.theta_hat[12] = s->buffers.link_20.theta_next[12];
   }
-  if (p->link_21.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[20]) {
   s->link_21.theta_hat[0] = s->buffers.link_21.theta_next[0];
   s->link_21.theta_hat[1] = s->buffers.link_21.theta_next[1];
   s->link_21.theta_hat[2] = s->buffers.link_21.theta_next[2];
@@ -14722,7 +14722,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_21.theta_hat[11] = s->buffers.link_21.theta_next[11];
   s->link_21.theta_hat[12] = s->buffers.link_21.theta_next[12];
   }
-  if (p->link_22.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[21]) {
   s->link_22.theta_hat[0] = s->buffers.link_22.theta_next[0];
   s->link_22.theta_hat[1] = s->buffers.link_22.theta_next[1];
   s->link_22.theta_hat[2] = s->buffers.link_22.theta_next[2];
@@ -14737,7 +14737,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_22.theta_hat[11] = s->buffers.link_22.theta_next[11];
   s->link_22.theta_hat[12] = s->buffers.link_22.theta_next[12];
   }
-  if (p->link_23.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[22]) {
   s->link_23.theta_hat[0] = s->buffers.link_23.theta_next[0];
   s->link_23.theta_hat[1] = s->buffers.link_23.theta_next[1];
   s->link_23.theta_hat[2] = s->buffers.link_23.theta_next[2];
@@ -14752,7 +14752,7 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_23.theta_hat[11] = s->buffers.link_23.theta_next[11];
   s->link_23.theta_hat[12] = s->buffers.link_23.theta_next[12];
   }
-  if (p->link_24.theta_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[23]) {
   s->link_24.theta_hat[0] = s->buffers.link_24.theta_next[0];
   s->link_24.theta_hat[1] = s->buffers.link_24.theta_next[1];
   s->link_24.theta_hat[2] = s->buffers.link_24.theta_next[2];
@@ -14767,18 +14767,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   s->link_24.theta_hat[11] = s->buffers.link_24.theta_next[11];
   s->link_24.theta_hat[12] = s->buffers.link_24.theta_next[12];
   }
-  if (p->cylinder_01.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[24]) {
   s->cylinder_01.friction_hat[0] = s->buffers.cylinder_01.friction_next[0];
   s->cylinder_01.friction_hat[1] = s->buffers.cylinder_01.friction_next[1];
   s->cylinder_01.friction_hat[2] = s->buffers.cylinder_01.friction_next[2];
   s->cylinder_01.friction_hat[3] = s->buffers.cylinder_01.friction_next[3];
   }
-  if (p->cylinder_01.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[25]) {
   s->cylinder_01.cylinder_hat[0] = s->buffers.cylinder_01.cylinder_next[0];
   s->cylinder_01.cylinder_hat[1] = s->buffers.cylinder_01.cylinder_next[1];
   s->cylinder_01.cylinder_hat[2] = s->buffers.cylinder_01.cylinder_next[2];
   }
-  if (p->cylinder_01.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[26]) {
   s->cylinder_01.valve_coefficients_hat[0] = s->buffers.cylinder_01.valve_coefficients_next[0];
   s->cylinder_01.valve_coefficients_hat[1] = s->buffers.cylinder_01.valve_coefficients_next[1];
   s->cylinder_01.valve_coefficients_hat[2] = s->buffers.cylinder_01.valve_coefficients_next[2];
@@ -14786,18 +14786,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_01.f_pr_previous = s->buffers.cylinder_01.f_pr_next;
   s->cylinder_01.df_pr_previous = s->buffers.cylinder_01.df_pr_next;
-  if (p->cylinder_02.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[27]) {
   s->cylinder_02.friction_hat[0] = s->buffers.cylinder_02.friction_next[0];
   s->cylinder_02.friction_hat[1] = s->buffers.cylinder_02.friction_next[1];
   s->cylinder_02.friction_hat[2] = s->buffers.cylinder_02.friction_next[2];
   s->cylinder_02.friction_hat[3] = s->buffers.cylinder_02.friction_next[3];
   }
-  if (p->cylinder_02.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[28]) {
   s->cylinder_02.cylinder_hat[0] = s->buffers.cylinder_02.cylinder_next[0];
   s->cylinder_02.cylinder_hat[1] = s->buffers.cylinder_02.cylinder_next[1];
   s->cylinder_02.cylinder_hat[2] = s->buffers.cylinder_02.cylinder_next[2];
   }
-  if (p->cylinder_02.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[29]) {
   s->cylinder_02.valve_coefficients_hat[0] = s->buffers.cylinder_02.valve_coefficients_next[0];
   s->cylinder_02.valve_coefficients_hat[1] = s->buffers.cylinder_02.valve_coefficients_next[1];
   s->cylinder_02.valve_coefficients_hat[2] = s->buffers.cylinder_02.valve_coefficients_next[2];
@@ -14805,18 +14805,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_02.f_pr_previous = s->buffers.cylinder_02.f_pr_next;
   s->cylinder_02.df_pr_previous = s->buffers.cylinder_02.df_pr_next;
-  if (p->cylinder_03.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[30]) {
   s->cylinder_03.friction_hat[0] = s->buffers.cylinder_03.friction_next[0];
   s->cylinder_03.friction_hat[1] = s->buffers.cylinder_03.friction_next[1];
   s->cylinder_03.friction_hat[2] = s->buffers.cylinder_03.friction_next[2];
   s->cylinder_03.friction_hat[3] = s->buffers.cylinder_03.friction_next[3];
   }
-  if (p->cylinder_03.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[31]) {
   s->cylinder_03.cylinder_hat[0] = s->buffers.cylinder_03.cylinder_next[0];
   s->cylinder_03.cylinder_hat[1] = s->buffers.cylinder_03.cylinder_next[1];
   s->cylinder_03.cylinder_hat[2] = s->buffers.cylinder_03.cylinder_next[2];
   }
-  if (p->cylinder_03.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[32]) {
   s->cylinder_03.valve_coefficients_hat[0] = s->buffers.cylinder_03.valve_coefficients_next[0];
   s->cylinder_03.valve_coefficients_hat[1] = s->buffers.cylinder_03.valve_coefficients_next[1];
   s->cylinder_03.valve_coefficients_hat[2] = s->buffers.cylinder_03.valve_coefficients_next[2];
@@ -14824,18 +14824,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_03.f_pr_previous = s->buffers.cylinder_03.f_pr_next;
   s->cylinder_03.df_pr_previous = s->buffers.cylinder_03.df_pr_next;
-  if (p->cylinder_04.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[33]) {
   s->cylinder_04.friction_hat[0] = s->buffers.cylinder_04.friction_next[0];
   s->cylinder_04.friction_hat[1] = s->buffers.cylinder_04.friction_next[1];
   s->cylinder_04.friction_hat[2] = s->buffers.cylinder_04.friction_next[2];
   s->cylinder_04.friction_hat[3] = s->buffers.cylinder_04.friction_next[3];
   }
-  if (p->cylinder_04.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[34]) {
   s->cylinder_04.cylinder_hat[0] = s->buffers.cylinder_04.cylinder_next[0];
   s->cylinder_04.cylinder_hat[1] = s->buffers.cylinder_04.cylinder_next[1];
   s->cylinder_04.cylinder_hat[2] = s->buffers.cylinder_04.cylinder_next[2];
   }
-  if (p->cylinder_04.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[35]) {
   s->cylinder_04.valve_coefficients_hat[0] = s->buffers.cylinder_04.valve_coefficients_next[0];
   s->cylinder_04.valve_coefficients_hat[1] = s->buffers.cylinder_04.valve_coefficients_next[1];
   s->cylinder_04.valve_coefficients_hat[2] = s->buffers.cylinder_04.valve_coefficients_next[2];
@@ -14843,18 +14843,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_04.f_pr_previous = s->buffers.cylinder_04.f_pr_next;
   s->cylinder_04.df_pr_previous = s->buffers.cylinder_04.df_pr_next;
-  if (p->cylinder_05.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[36]) {
   s->cylinder_05.friction_hat[0] = s->buffers.cylinder_05.friction_next[0];
   s->cylinder_05.friction_hat[1] = s->buffers.cylinder_05.friction_next[1];
   s->cylinder_05.friction_hat[2] = s->buffers.cylinder_05.friction_next[2];
   s->cylinder_05.friction_hat[3] = s->buffers.cylinder_05.friction_next[3];
   }
-  if (p->cylinder_05.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[37]) {
   s->cylinder_05.cylinder_hat[0] = s->buffers.cylinder_05.cylinder_next[0];
   s->cylinder_05.cylinder_hat[1] = s->buffers.cylinder_05.cylinder_next[1];
   s->cylinder_05.cylinder_hat[2] = s->buffers.cylinder_05.cylinder_next[2];
   }
-  if (p->cylinder_05.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[38]) {
   s->cylinder_05.valve_coefficients_hat[0] = s->buffers.cylinder_05.valve_coefficients_next[0];
   s->cylinder_05.valve_coefficients_hat[1] = s->buffers.cylinder_05.valve_coefficients_next[1];
   s->cylinder_05.valve_coefficients_hat[2] = s->buffers.cylinder_05.valve_coefficients_next[2];
@@ -14862,18 +14862,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_05.f_pr_previous = s->buffers.cylinder_05.f_pr_next;
   s->cylinder_05.df_pr_previous = s->buffers.cylinder_05.df_pr_next;
-  if (p->cylinder_06.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[39]) {
   s->cylinder_06.friction_hat[0] = s->buffers.cylinder_06.friction_next[0];
   s->cylinder_06.friction_hat[1] = s->buffers.cylinder_06.friction_next[1];
   s->cylinder_06.friction_hat[2] = s->buffers.cylinder_06.friction_next[2];
   s->cylinder_06.friction_hat[3] = s->buffers.cylinder_06.friction_next[3];
   }
-  if (p->cylinder_06.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[40]) {
   s->cylinder_06.cylinder_hat[0] = s->buffers.cylinder_06.cylinder_next[0];
   s->cylinder_06.cylinder_hat[1] = s->buffers.cylinder_06.cylinder_next[1];
   s->cylinder_06.cylinder_hat[2] = s->buffers.cylinder_06.cylinder_next[2];
   }
-  if (p->cylinder_06.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[41]) {
   s->cylinder_06.valve_coefficients_hat[0] = s->buffers.cylinder_06.valve_coefficients_next[0];
   s->cylinder_06.valve_coefficients_hat[1] = s->buffers.cylinder_06.valve_coefficients_next[1];
   s->cylinder_06.valve_coefficients_hat[2] = s->buffers.cylinder_06.valve_coefficients_next[2];
@@ -14881,18 +14881,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_06.f_pr_previous = s->buffers.cylinder_06.f_pr_next;
   s->cylinder_06.df_pr_previous = s->buffers.cylinder_06.df_pr_next;
-  if (p->cylinder_07.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[42]) {
   s->cylinder_07.friction_hat[0] = s->buffers.cylinder_07.friction_next[0];
   s->cylinder_07.friction_hat[1] = s->buffers.cylinder_07.friction_next[1];
   s->cylinder_07.friction_hat[2] = s->buffers.cylinder_07.friction_next[2];
   s->cylinder_07.friction_hat[3] = s->buffers.cylinder_07.friction_next[3];
   }
-  if (p->cylinder_07.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[43]) {
   s->cylinder_07.cylinder_hat[0] = s->buffers.cylinder_07.cylinder_next[0];
   s->cylinder_07.cylinder_hat[1] = s->buffers.cylinder_07.cylinder_next[1];
   s->cylinder_07.cylinder_hat[2] = s->buffers.cylinder_07.cylinder_next[2];
   }
-  if (p->cylinder_07.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[44]) {
   s->cylinder_07.valve_coefficients_hat[0] = s->buffers.cylinder_07.valve_coefficients_next[0];
   s->cylinder_07.valve_coefficients_hat[1] = s->buffers.cylinder_07.valve_coefficients_next[1];
   s->cylinder_07.valve_coefficients_hat[2] = s->buffers.cylinder_07.valve_coefficients_next[2];
@@ -14900,18 +14900,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_07.f_pr_previous = s->buffers.cylinder_07.f_pr_next;
   s->cylinder_07.df_pr_previous = s->buffers.cylinder_07.df_pr_next;
-  if (p->cylinder_08.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[45]) {
   s->cylinder_08.friction_hat[0] = s->buffers.cylinder_08.friction_next[0];
   s->cylinder_08.friction_hat[1] = s->buffers.cylinder_08.friction_next[1];
   s->cylinder_08.friction_hat[2] = s->buffers.cylinder_08.friction_next[2];
   s->cylinder_08.friction_hat[3] = s->buffers.cylinder_08.friction_next[3];
   }
-  if (p->cylinder_08.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[46]) {
   s->cylinder_08.cylinder_hat[0] = s->buffers.cylinder_08.cylinder_next[0];
   s->cylinder_08.cylinder_hat[1] = s->buffers.cylinder_08.cylinder_next[1];
   s->cylinder_08.cylinder_hat[2] = s->buffers.cylinder_08.cylinder_next[2];
   }
-  if (p->cylinder_08.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[47]) {
   s->cylinder_08.valve_coefficients_hat[0] = s->buffers.cylinder_08.valve_coefficients_next[0];
   s->cylinder_08.valve_coefficients_hat[1] = s->buffers.cylinder_08.valve_coefficients_next[1];
   s->cylinder_08.valve_coefficients_hat[2] = s->buffers.cylinder_08.valve_coefficients_next[2];
@@ -14919,18 +14919,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_08.f_pr_previous = s->buffers.cylinder_08.f_pr_next;
   s->cylinder_08.df_pr_previous = s->buffers.cylinder_08.df_pr_next;
-  if (p->cylinder_09.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[48]) {
   s->cylinder_09.friction_hat[0] = s->buffers.cylinder_09.friction_next[0];
   s->cylinder_09.friction_hat[1] = s->buffers.cylinder_09.friction_next[1];
   s->cylinder_09.friction_hat[2] = s->buffers.cylinder_09.friction_next[2];
   s->cylinder_09.friction_hat[3] = s->buffers.cylinder_09.friction_next[3];
   }
-  if (p->cylinder_09.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[49]) {
   s->cylinder_09.cylinder_hat[0] = s->buffers.cylinder_09.cylinder_next[0];
   s->cylinder_09.cylinder_hat[1] = s->buffers.cylinder_09.cylinder_next[1];
   s->cylinder_09.cylinder_hat[2] = s->buffers.cylinder_09.cylinder_next[2];
   }
-  if (p->cylinder_09.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[50]) {
   s->cylinder_09.valve_coefficients_hat[0] = s->buffers.cylinder_09.valve_coefficients_next[0];
   s->cylinder_09.valve_coefficients_hat[1] = s->buffers.cylinder_09.valve_coefficients_next[1];
   s->cylinder_09.valve_coefficients_hat[2] = s->buffers.cylinder_09.valve_coefficients_next[2];
@@ -14938,18 +14938,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_09.f_pr_previous = s->buffers.cylinder_09.f_pr_next;
   s->cylinder_09.df_pr_previous = s->buffers.cylinder_09.df_pr_next;
-  if (p->cylinder_10.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[51]) {
   s->cylinder_10.friction_hat[0] = s->buffers.cylinder_10.friction_next[0];
   s->cylinder_10.friction_hat[1] = s->buffers.cylinder_10.friction_next[1];
   s->cylinder_10.friction_hat[2] = s->buffers.cylinder_10.friction_next[2];
   s->cylinder_10.friction_hat[3] = s->buffers.cylinder_10.friction_next[3];
   }
-  if (p->cylinder_10.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[52]) {
   s->cylinder_10.cylinder_hat[0] = s->buffers.cylinder_10.cylinder_next[0];
   s->cylinder_10.cylinder_hat[1] = s->buffers.cylinder_10.cylinder_next[1];
   s->cylinder_10.cylinder_hat[2] = s->buffers.cylinder_10.cylinder_next[2];
   }
-  if (p->cylinder_10.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[53]) {
   s->cylinder_10.valve_coefficients_hat[0] = s->buffers.cylinder_10.valve_coefficients_next[0];
   s->cylinder_10.valve_coefficients_hat[1] = s->buffers.cylinder_10.valve_coefficients_next[1];
   s->cylinder_10.valve_coefficients_hat[2] = s->buffers.cylinder_10.valve_coefficients_next[2];
@@ -14957,18 +14957,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_10.f_pr_previous = s->buffers.cylinder_10.f_pr_next;
   s->cylinder_10.df_pr_previous = s->buffers.cylinder_10.df_pr_next;
-  if (p->cylinder_11.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[54]) {
   s->cylinder_11.friction_hat[0] = s->buffers.cylinder_11.friction_next[0];
   s->cylinder_11.friction_hat[1] = s->buffers.cylinder_11.friction_next[1];
   s->cylinder_11.friction_hat[2] = s->buffers.cylinder_11.friction_next[2];
   s->cylinder_11.friction_hat[3] = s->buffers.cylinder_11.friction_next[3];
   }
-  if (p->cylinder_11.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[55]) {
   s->cylinder_11.cylinder_hat[0] = s->buffers.cylinder_11.cylinder_next[0];
   s->cylinder_11.cylinder_hat[1] = s->buffers.cylinder_11.cylinder_next[1];
   s->cylinder_11.cylinder_hat[2] = s->buffers.cylinder_11.cylinder_next[2];
   }
-  if (p->cylinder_11.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[56]) {
   s->cylinder_11.valve_coefficients_hat[0] = s->buffers.cylinder_11.valve_coefficients_next[0];
   s->cylinder_11.valve_coefficients_hat[1] = s->buffers.cylinder_11.valve_coefficients_next[1];
   s->cylinder_11.valve_coefficients_hat[2] = s->buffers.cylinder_11.valve_coefficients_next[2];
@@ -14976,18 +14976,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_11.f_pr_previous = s->buffers.cylinder_11.f_pr_next;
   s->cylinder_11.df_pr_previous = s->buffers.cylinder_11.df_pr_next;
-  if (p->cylinder_12.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[57]) {
   s->cylinder_12.friction_hat[0] = s->buffers.cylinder_12.friction_next[0];
   s->cylinder_12.friction_hat[1] = s->buffers.cylinder_12.friction_next[1];
   s->cylinder_12.friction_hat[2] = s->buffers.cylinder_12.friction_next[2];
   s->cylinder_12.friction_hat[3] = s->buffers.cylinder_12.friction_next[3];
   }
-  if (p->cylinder_12.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[58]) {
   s->cylinder_12.cylinder_hat[0] = s->buffers.cylinder_12.cylinder_next[0];
   s->cylinder_12.cylinder_hat[1] = s->buffers.cylinder_12.cylinder_next[1];
   s->cylinder_12.cylinder_hat[2] = s->buffers.cylinder_12.cylinder_next[2];
   }
-  if (p->cylinder_12.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[59]) {
   s->cylinder_12.valve_coefficients_hat[0] = s->buffers.cylinder_12.valve_coefficients_next[0];
   s->cylinder_12.valve_coefficients_hat[1] = s->buffers.cylinder_12.valve_coefficients_next[1];
   s->cylinder_12.valve_coefficients_hat[2] = s->buffers.cylinder_12.valve_coefficients_next[2];
@@ -14995,18 +14995,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_12.f_pr_previous = s->buffers.cylinder_12.f_pr_next;
   s->cylinder_12.df_pr_previous = s->buffers.cylinder_12.df_pr_next;
-  if (p->cylinder_13.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[60]) {
   s->cylinder_13.friction_hat[0] = s->buffers.cylinder_13.friction_next[0];
   s->cylinder_13.friction_hat[1] = s->buffers.cylinder_13.friction_next[1];
   s->cylinder_13.friction_hat[2] = s->buffers.cylinder_13.friction_next[2];
   s->cylinder_13.friction_hat[3] = s->buffers.cylinder_13.friction_next[3];
   }
-  if (p->cylinder_13.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[61]) {
   s->cylinder_13.cylinder_hat[0] = s->buffers.cylinder_13.cylinder_next[0];
   s->cylinder_13.cylinder_hat[1] = s->buffers.cylinder_13.cylinder_next[1];
   s->cylinder_13.cylinder_hat[2] = s->buffers.cylinder_13.cylinder_next[2];
   }
-  if (p->cylinder_13.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[62]) {
   s->cylinder_13.valve_coefficients_hat[0] = s->buffers.cylinder_13.valve_coefficients_next[0];
   s->cylinder_13.valve_coefficients_hat[1] = s->buffers.cylinder_13.valve_coefficients_next[1];
   s->cylinder_13.valve_coefficients_hat[2] = s->buffers.cylinder_13.valve_coefficients_next[2];
@@ -15014,18 +15014,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_13.f_pr_previous = s->buffers.cylinder_13.f_pr_next;
   s->cylinder_13.df_pr_previous = s->buffers.cylinder_13.df_pr_next;
-  if (p->cylinder_14.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[63]) {
   s->cylinder_14.friction_hat[0] = s->buffers.cylinder_14.friction_next[0];
   s->cylinder_14.friction_hat[1] = s->buffers.cylinder_14.friction_next[1];
   s->cylinder_14.friction_hat[2] = s->buffers.cylinder_14.friction_next[2];
   s->cylinder_14.friction_hat[3] = s->buffers.cylinder_14.friction_next[3];
   }
-  if (p->cylinder_14.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[64]) {
   s->cylinder_14.cylinder_hat[0] = s->buffers.cylinder_14.cylinder_next[0];
   s->cylinder_14.cylinder_hat[1] = s->buffers.cylinder_14.cylinder_next[1];
   s->cylinder_14.cylinder_hat[2] = s->buffers.cylinder_14.cylinder_next[2];
   }
-  if (p->cylinder_14.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[65]) {
   s->cylinder_14.valve_coefficients_hat[0] = s->buffers.cylinder_14.valve_coefficients_next[0];
   s->cylinder_14.valve_coefficients_hat[1] = s->buffers.cylinder_14.valve_coefficients_next[1];
   s->cylinder_14.valve_coefficients_hat[2] = s->buffers.cylinder_14.valve_coefficients_next[2];
@@ -15033,18 +15033,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_14.f_pr_previous = s->buffers.cylinder_14.f_pr_next;
   s->cylinder_14.df_pr_previous = s->buffers.cylinder_14.df_pr_next;
-  if (p->cylinder_15.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[66]) {
   s->cylinder_15.friction_hat[0] = s->buffers.cylinder_15.friction_next[0];
   s->cylinder_15.friction_hat[1] = s->buffers.cylinder_15.friction_next[1];
   s->cylinder_15.friction_hat[2] = s->buffers.cylinder_15.friction_next[2];
   s->cylinder_15.friction_hat[3] = s->buffers.cylinder_15.friction_next[3];
   }
-  if (p->cylinder_15.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[67]) {
   s->cylinder_15.cylinder_hat[0] = s->buffers.cylinder_15.cylinder_next[0];
   s->cylinder_15.cylinder_hat[1] = s->buffers.cylinder_15.cylinder_next[1];
   s->cylinder_15.cylinder_hat[2] = s->buffers.cylinder_15.cylinder_next[2];
   }
-  if (p->cylinder_15.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[68]) {
   s->cylinder_15.valve_coefficients_hat[0] = s->buffers.cylinder_15.valve_coefficients_next[0];
   s->cylinder_15.valve_coefficients_hat[1] = s->buffers.cylinder_15.valve_coefficients_next[1];
   s->cylinder_15.valve_coefficients_hat[2] = s->buffers.cylinder_15.valve_coefficients_next[2];
@@ -15052,18 +15052,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_15.f_pr_previous = s->buffers.cylinder_15.f_pr_next;
   s->cylinder_15.df_pr_previous = s->buffers.cylinder_15.df_pr_next;
-  if (p->cylinder_16.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[69]) {
   s->cylinder_16.friction_hat[0] = s->buffers.cylinder_16.friction_next[0];
   s->cylinder_16.friction_hat[1] = s->buffers.cylinder_16.friction_next[1];
   s->cylinder_16.friction_hat[2] = s->buffers.cylinder_16.friction_next[2];
   s->cylinder_16.friction_hat[3] = s->buffers.cylinder_16.friction_next[3];
   }
-  if (p->cylinder_16.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[70]) {
   s->cylinder_16.cylinder_hat[0] = s->buffers.cylinder_16.cylinder_next[0];
   s->cylinder_16.cylinder_hat[1] = s->buffers.cylinder_16.cylinder_next[1];
   s->cylinder_16.cylinder_hat[2] = s->buffers.cylinder_16.cylinder_next[2];
   }
-  if (p->cylinder_16.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[71]) {
   s->cylinder_16.valve_coefficients_hat[0] = s->buffers.cylinder_16.valve_coefficients_next[0];
   s->cylinder_16.valve_coefficients_hat[1] = s->buffers.cylinder_16.valve_coefficients_next[1];
   s->cylinder_16.valve_coefficients_hat[2] = s->buffers.cylinder_16.valve_coefficients_next[2];
@@ -15071,18 +15071,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_16.f_pr_previous = s->buffers.cylinder_16.f_pr_next;
   s->cylinder_16.df_pr_previous = s->buffers.cylinder_16.df_pr_next;
-  if (p->cylinder_17.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[72]) {
   s->cylinder_17.friction_hat[0] = s->buffers.cylinder_17.friction_next[0];
   s->cylinder_17.friction_hat[1] = s->buffers.cylinder_17.friction_next[1];
   s->cylinder_17.friction_hat[2] = s->buffers.cylinder_17.friction_next[2];
   s->cylinder_17.friction_hat[3] = s->buffers.cylinder_17.friction_next[3];
   }
-  if (p->cylinder_17.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[73]) {
   s->cylinder_17.cylinder_hat[0] = s->buffers.cylinder_17.cylinder_next[0];
   s->cylinder_17.cylinder_hat[1] = s->buffers.cylinder_17.cylinder_next[1];
   s->cylinder_17.cylinder_hat[2] = s->buffers.cylinder_17.cylinder_next[2];
   }
-  if (p->cylinder_17.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[74]) {
   s->cylinder_17.valve_coefficients_hat[0] = s->buffers.cylinder_17.valve_coefficients_next[0];
   s->cylinder_17.valve_coefficients_hat[1] = s->buffers.cylinder_17.valve_coefficients_next[1];
   s->cylinder_17.valve_coefficients_hat[2] = s->buffers.cylinder_17.valve_coefficients_next[2];
@@ -15090,18 +15090,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_17.f_pr_previous = s->buffers.cylinder_17.f_pr_next;
   s->cylinder_17.df_pr_previous = s->buffers.cylinder_17.df_pr_next;
-  if (p->cylinder_18.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[75]) {
   s->cylinder_18.friction_hat[0] = s->buffers.cylinder_18.friction_next[0];
   s->cylinder_18.friction_hat[1] = s->buffers.cylinder_18.friction_next[1];
   s->cylinder_18.friction_hat[2] = s->buffers.cylinder_18.friction_next[2];
   s->cylinder_18.friction_hat[3] = s->buffers.cylinder_18.friction_next[3];
   }
-  if (p->cylinder_18.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[76]) {
   s->cylinder_18.cylinder_hat[0] = s->buffers.cylinder_18.cylinder_next[0];
   s->cylinder_18.cylinder_hat[1] = s->buffers.cylinder_18.cylinder_next[1];
   s->cylinder_18.cylinder_hat[2] = s->buffers.cylinder_18.cylinder_next[2];
   }
-  if (p->cylinder_18.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[77]) {
   s->cylinder_18.valve_coefficients_hat[0] = s->buffers.cylinder_18.valve_coefficients_next[0];
   s->cylinder_18.valve_coefficients_hat[1] = s->buffers.cylinder_18.valve_coefficients_next[1];
   s->cylinder_18.valve_coefficients_hat[2] = s->buffers.cylinder_18.valve_coefficients_next[2];
@@ -15109,18 +15109,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_18.f_pr_previous = s->buffers.cylinder_18.f_pr_next;
   s->cylinder_18.df_pr_previous = s->buffers.cylinder_18.df_pr_next;
-  if (p->cylinder_19.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[78]) {
   s->cylinder_19.friction_hat[0] = s->buffers.cylinder_19.friction_next[0];
   s->cylinder_19.friction_hat[1] = s->buffers.cylinder_19.friction_next[1];
   s->cylinder_19.friction_hat[2] = s->buffers.cylinder_19.friction_next[2];
   s->cylinder_19.friction_hat[3] = s->buffers.cylinder_19.friction_next[3];
   }
-  if (p->cylinder_19.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[79]) {
   s->cylinder_19.cylinder_hat[0] = s->buffers.cylinder_19.cylinder_next[0];
   s->cylinder_19.cylinder_hat[1] = s->buffers.cylinder_19.cylinder_next[1];
   s->cylinder_19.cylinder_hat[2] = s->buffers.cylinder_19.cylinder_next[2];
   }
-  if (p->cylinder_19.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[80]) {
   s->cylinder_19.valve_coefficients_hat[0] = s->buffers.cylinder_19.valve_coefficients_next[0];
   s->cylinder_19.valve_coefficients_hat[1] = s->buffers.cylinder_19.valve_coefficients_next[1];
   s->cylinder_19.valve_coefficients_hat[2] = s->buffers.cylinder_19.valve_coefficients_next[2];
@@ -15128,18 +15128,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_19.f_pr_previous = s->buffers.cylinder_19.f_pr_next;
   s->cylinder_19.df_pr_previous = s->buffers.cylinder_19.df_pr_next;
-  if (p->cylinder_20.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[81]) {
   s->cylinder_20.friction_hat[0] = s->buffers.cylinder_20.friction_next[0];
   s->cylinder_20.friction_hat[1] = s->buffers.cylinder_20.friction_next[1];
   s->cylinder_20.friction_hat[2] = s->buffers.cylinder_20.friction_next[2];
   s->cylinder_20.friction_hat[3] = s->buffers.cylinder_20.friction_next[3];
   }
-  if (p->cylinder_20.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[82]) {
   s->cylinder_20.cylinder_hat[0] = s->buffers.cylinder_20.cylinder_next[0];
   s->cylinder_20.cylinder_hat[1] = s->buffers.cylinder_20.cylinder_next[1];
   s->cylinder_20.cylinder_hat[2] = s->buffers.cylinder_20.cylinder_next[2];
   }
-  if (p->cylinder_20.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[83]) {
   s->cylinder_20.valve_coefficients_hat[0] = s->buffers.cylinder_20.valve_coefficients_next[0];
   s->cylinder_20.valve_coefficients_hat[1] = s->buffers.cylinder_20.valve_coefficients_next[1];
   s->cylinder_20.valve_coefficients_hat[2] = s->buffers.cylinder_20.valve_coefficients_next[2];
@@ -15147,18 +15147,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_20.f_pr_previous = s->buffers.cylinder_20.f_pr_next;
   s->cylinder_20.df_pr_previous = s->buffers.cylinder_20.df_pr_next;
-  if (p->cylinder_21.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[84]) {
   s->cylinder_21.friction_hat[0] = s->buffers.cylinder_21.friction_next[0];
   s->cylinder_21.friction_hat[1] = s->buffers.cylinder_21.friction_next[1];
   s->cylinder_21.friction_hat[2] = s->buffers.cylinder_21.friction_next[2];
   s->cylinder_21.friction_hat[3] = s->buffers.cylinder_21.friction_next[3];
   }
-  if (p->cylinder_21.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[85]) {
   s->cylinder_21.cylinder_hat[0] = s->buffers.cylinder_21.cylinder_next[0];
   s->cylinder_21.cylinder_hat[1] = s->buffers.cylinder_21.cylinder_next[1];
   s->cylinder_21.cylinder_hat[2] = s->buffers.cylinder_21.cylinder_next[2];
   }
-  if (p->cylinder_21.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[86]) {
   s->cylinder_21.valve_coefficients_hat[0] = s->buffers.cylinder_21.valve_coefficients_next[0];
   s->cylinder_21.valve_coefficients_hat[1] = s->buffers.cylinder_21.valve_coefficients_next[1];
   s->cylinder_21.valve_coefficients_hat[2] = s->buffers.cylinder_21.valve_coefficients_next[2];
@@ -15166,18 +15166,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_21.f_pr_previous = s->buffers.cylinder_21.f_pr_next;
   s->cylinder_21.df_pr_previous = s->buffers.cylinder_21.df_pr_next;
-  if (p->cylinder_22.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[87]) {
   s->cylinder_22.friction_hat[0] = s->buffers.cylinder_22.friction_next[0];
   s->cylinder_22.friction_hat[1] = s->buffers.cylinder_22.friction_next[1];
   s->cylinder_22.friction_hat[2] = s->buffers.cylinder_22.friction_next[2];
   s->cylinder_22.friction_hat[3] = s->buffers.cylinder_22.friction_next[3];
   }
-  if (p->cylinder_22.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[88]) {
   s->cylinder_22.cylinder_hat[0] = s->buffers.cylinder_22.cylinder_next[0];
   s->cylinder_22.cylinder_hat[1] = s->buffers.cylinder_22.cylinder_next[1];
   s->cylinder_22.cylinder_hat[2] = s->buffers.cylinder_22.cylinder_next[2];
   }
-  if (p->cylinder_22.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[89]) {
   s->cylinder_22.valve_coefficients_hat[0] = s->buffers.cylinder_22.valve_coefficients_next[0];
   s->cylinder_22.valve_coefficients_hat[1] = s->buffers.cylinder_22.valve_coefficients_next[1];
   s->cylinder_22.valve_coefficients_hat[2] = s->buffers.cylinder_22.valve_coefficients_next[2];
@@ -15185,18 +15185,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_22.f_pr_previous = s->buffers.cylinder_22.f_pr_next;
   s->cylinder_22.df_pr_previous = s->buffers.cylinder_22.df_pr_next;
-  if (p->cylinder_23.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[90]) {
   s->cylinder_23.friction_hat[0] = s->buffers.cylinder_23.friction_next[0];
   s->cylinder_23.friction_hat[1] = s->buffers.cylinder_23.friction_next[1];
   s->cylinder_23.friction_hat[2] = s->buffers.cylinder_23.friction_next[2];
   s->cylinder_23.friction_hat[3] = s->buffers.cylinder_23.friction_next[3];
   }
-  if (p->cylinder_23.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[91]) {
   s->cylinder_23.cylinder_hat[0] = s->buffers.cylinder_23.cylinder_next[0];
   s->cylinder_23.cylinder_hat[1] = s->buffers.cylinder_23.cylinder_next[1];
   s->cylinder_23.cylinder_hat[2] = s->buffers.cylinder_23.cylinder_next[2];
   }
-  if (p->cylinder_23.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[92]) {
   s->cylinder_23.valve_coefficients_hat[0] = s->buffers.cylinder_23.valve_coefficients_next[0];
   s->cylinder_23.valve_coefficients_hat[1] = s->buffers.cylinder_23.valve_coefficients_next[1];
   s->cylinder_23.valve_coefficients_hat[2] = s->buffers.cylinder_23.valve_coefficients_next[2];
@@ -15204,18 +15204,18 @@ uint32_t chain_24_step(chain_24_state_t *s, const chain_24_params_t *p,
   }
   s->cylinder_23.f_pr_previous = s->buffers.cylinder_23.f_pr_next;
   s->cylinder_23.df_pr_previous = s->buffers.cylinder_23.df_pr_next;
-  if (p->cylinder_24.friction_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[93]) {
   s->cylinder_24.friction_hat[0] = s->buffers.cylinder_24.friction_next[0];
   s->cylinder_24.friction_hat[1] = s->buffers.cylinder_24.friction_next[1];
   s->cylinder_24.friction_hat[2] = s->buffers.cylinder_24.friction_next[2];
   s->cylinder_24.friction_hat[3] = s->buffers.cylinder_24.friction_next[3];
   }
-  if (p->cylinder_24.cylinder_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[94]) {
   s->cylinder_24.cylinder_hat[0] = s->buffers.cylinder_24.cylinder_next[0];
   s->cylinder_24.cylinder_hat[1] = s->buffers.cylinder_24.cylinder_next[1];
   s->cylinder_24.cylinder_hat[2] = s->buffers.cylinder_24.cylinder_next[2];
   }
-  if (p->cylinder_24.valve_coefficients_adapt > CHAIN_24_HALF) {
+  if (s->glue.adapting[95]) {
   s->cylinder_24.valve_coefficients_hat[0] = s->buffers.cylinder_24.valve_coefficients_next[0];
   s->cylinder_24.valve_coefficients_hat[1] = s->buffers.cylinder_24.valve_coefficients_next[1];
   s->cylinder_24.valve_coefficients_hat[2] = s->buffers.cylinder_24.valve_coefficients_next[2];

@@ -1343,7 +1343,7 @@ static VDC_REAL write_outputs(const hiab033_arm_state_t *s, const hiab033_arm_pa
   probe += s->buffers.tilt_cylinder.f_pr - s->buffers.tilt_cylinder.f_pr;
   probe += s->buffers.tilt_cylinder.f_p - s->buffers.tilt_cylinder.f_p;
   out->tau_r_slew = s->buffers.column.tau_r;
-  if (p->column.theta_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[0]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_column_m = s->buffers.column.theta_next[0];
     out->theta_hat_column_m_rx = s->buffers.column.theta_next[1];
     out->theta_hat_column_m_ry = s->buffers.column.theta_next[2];
@@ -1386,7 +1386,7 @@ static VDC_REAL write_outputs(const hiab033_arm_state_t *s, const hiab033_arm_pa
     probe += out->theta_hat_column_Izz - out->theta_hat_column_Izz;
   }
   out->tau_r_lift = s->buffers.lift_boom.tau_r;
-  if (p->lift_boom.theta_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[1]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_boom_m = s->buffers.lift_boom.theta_next[0];
     out->theta_hat_lift_boom_m_rx = s->buffers.lift_boom.theta_next[1];
     out->theta_hat_lift_boom_m_ry = s->buffers.lift_boom.theta_next[2];
@@ -1429,7 +1429,7 @@ static VDC_REAL write_outputs(const hiab033_arm_state_t *s, const hiab033_arm_pa
     probe += out->theta_hat_lift_boom_Izz - out->theta_hat_lift_boom_Izz;
   }
   out->tau_r_tilt = s->buffers.tilt_boom.tau_r;
-  if (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[2]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_boom_m = s->buffers.tilt_boom.theta_next[0];
     out->theta_hat_tilt_boom_m_rx = s->buffers.tilt_boom.theta_next[1];
     out->theta_hat_tilt_boom_m_ry = s->buffers.tilt_boom.theta_next[2];
@@ -1474,7 +1474,7 @@ static VDC_REAL write_outputs(const hiab033_arm_state_t *s, const hiab033_arm_pa
   out->u_slew_actuator = s->buffers.slew_actuator.u;
   out->f_pr_slew_actuator = s->buffers.slew_actuator.f_pr;
   out->f_p_slew_actuator = s->buffers.slew_actuator.f_p;
-  if (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[3]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_coulomb_positive = s->buffers.slew_actuator.friction_next[0];
     out->theta_hat_slew_actuator_coulomb_negative = s->buffers.slew_actuator.friction_next[1];
     out->theta_hat_slew_actuator_viscous_positive = s->buffers.slew_actuator.friction_next[2];
@@ -1489,7 +1489,7 @@ static VDC_REAL write_outputs(const hiab033_arm_state_t *s, const hiab033_arm_pa
     out->theta_hat_slew_actuator_viscous_negative = p->slew_actuator.friction[3];
     probe += out->theta_hat_slew_actuator_viscous_negative - out->theta_hat_slew_actuator_viscous_negative;
   }
-  if (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[4]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_inverse_bulk_modulus = s->buffers.slew_actuator.cylinder_next[0];
     out->theta_hat_slew_actuator_area_a = s->buffers.slew_actuator.cylinder_next[1];
     out->theta_hat_slew_actuator_area_b = s->buffers.slew_actuator.cylinder_next[2];
@@ -1501,7 +1501,7 @@ static VDC_REAL write_outputs(const hiab033_arm_state_t *s, const hiab033_arm_pa
     out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
     probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
   }
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[5]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
     out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
     out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
@@ -1519,7 +1519,7 @@ static VDC_REAL write_outputs(const hiab033_arm_state_t *s, const hiab033_arm_pa
   out->u_lift_cylinder = s->buffers.lift_cylinder.u;
   out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
   out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
-  if (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[6]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_coulomb_positive = s->buffers.lift_cylinder.friction_next[0];
     out->theta_hat_lift_cylinder_coulomb_negative = s->buffers.lift_cylinder.friction_next[1];
     out->theta_hat_lift_cylinder_viscous_positive = s->buffers.lift_cylinder.friction_next[2];
@@ -1534,7 +1534,7 @@ static VDC_REAL write_outputs(const hiab033_arm_state_t *s, const hiab033_arm_pa
     out->theta_hat_lift_cylinder_viscous_negative = p->lift_cylinder.friction[3];
     probe += out->theta_hat_lift_cylinder_viscous_negative - out->theta_hat_lift_cylinder_viscous_negative;
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[7]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_inverse_bulk_modulus = s->buffers.lift_cylinder.cylinder_next[0];
     out->theta_hat_lift_cylinder_area_a = s->buffers.lift_cylinder.cylinder_next[1];
     out->theta_hat_lift_cylinder_area_b = s->buffers.lift_cylinder.cylinder_next[2];
@@ -1546,7 +1546,7 @@ static VDC_REAL write_outputs(const hiab033_arm_state_t *s, const hiab033_arm_pa
     out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
     probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
   }
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[8]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
     out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
     out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
@@ -1564,7 +1564,7 @@ static VDC_REAL write_outputs(const hiab033_arm_state_t *s, const hiab033_arm_pa
   out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
   out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
   out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
-  if (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[9]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_coulomb_positive = s->buffers.tilt_cylinder.friction_next[0];
     out->theta_hat_tilt_cylinder_coulomb_negative = s->buffers.tilt_cylinder.friction_next[1];
     out->theta_hat_tilt_cylinder_viscous_positive = s->buffers.tilt_cylinder.friction_next[2];
@@ -1579,7 +1579,7 @@ static VDC_REAL write_outputs(const hiab033_arm_state_t *s, const hiab033_arm_pa
     out->theta_hat_tilt_cylinder_viscous_negative = p->tilt_cylinder.friction[3];
     probe += out->theta_hat_tilt_cylinder_viscous_negative - out->theta_hat_tilt_cylinder_viscous_negative;
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[10]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_inverse_bulk_modulus = s->buffers.tilt_cylinder.cylinder_next[0];
     out->theta_hat_tilt_cylinder_area_a = s->buffers.tilt_cylinder.cylinder_next[1];
     out->theta_hat_tilt_cylinder_area_b = s->buffers.tilt_cylinder.cylinder_next[2];
@@ -1591,7 +1591,7 @@ static VDC_REAL write_outputs(const hiab033_arm_state_t *s, const hiab033_arm_pa
     out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
     probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
   }
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[11]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
     out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
     out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
@@ -1616,22 +1616,22 @@ static int results_finite(const hiab033_arm_state_t *s, const hiab033_arm_params
   int finite = 1;
   (void)s;
   (void)p;
-  finite = finite && (p->column.theta_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
-  finite = finite && (p->lift_boom.theta_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
-  finite = finite && (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
-  finite = finite && (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
-  finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
-  finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[0] ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
+  finite = finite && (s->glue.adapting[1] ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
+  finite = finite && (s->glue.adapting[2] ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
+  finite = finite && (s->glue.adapting[3] ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
+  finite = finite && (s->glue.adapting[4] ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+  finite = finite && (s->glue.adapting[5] ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
-  finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
-  finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
-  finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[6] ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
+  finite = finite && (s->glue.adapting[7] ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+  finite = finite && (s->glue.adapting[8] ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
-  finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
-  finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
-  finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[9] ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
+  finite = finite && (s->glue.adapting[10] ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+  finite = finite && (s->glue.adapting[11] ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.column.tau_r);
@@ -1834,27 +1834,27 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   /* reference kernel of references_tilt, running references_slew's code (identical C) */
   hiab033_arm_references_slew(s->arg + 13, s->res + 8, s->iw, s->w, 0);
   /* forward+adapt kernel of column_forward_folded_adapting */
-  if (p->column.theta_adapt > HIAB033_ARM_HALF) {
+  if (s->glue.adapting[0]) {
   hiab033_arm_column_forward_folded_adapting(s->arg + 19, s->res + 10, s->iw, s->w, 0);
   }
   /* forward kernel of column_forward_folded */
-  if (!(p->column.theta_adapt > HIAB033_ARM_HALF)) {
+  if (!(s->glue.adapting[0])) {
   hiab033_arm_column_forward_folded(s->arg + 34, s->res + 17, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of lift_boom_forward_adapting */
-  if (p->lift_boom.theta_adapt > HIAB033_ARM_HALF) {
+  if (s->glue.adapting[1]) {
   hiab033_arm_lift_boom_forward_adapting(s->arg + 46, s->res + 23, s->iw, s->w, 0);
   }
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  if (!(p->lift_boom.theta_adapt > HIAB033_ARM_HALF)) {
+  if (!(s->glue.adapting[1])) {
   hiab033_arm_column_forward(s->arg + 61, s->res + 30, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
-  if (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF) {
+  if (s->glue.adapting[2]) {
   hiab033_arm_lift_boom_forward_adapting(s->arg + 73, s->res + 36, s->iw, s->w, 0);
   }
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  if (!(p->tilt_boom.theta_adapt > HIAB033_ARM_HALF)) {
+  if (!(s->glue.adapting[2])) {
   hiab033_arm_column_forward(s->arg + 88, s->res + 43, s->iw, s->w, 0);
   }
   /* backward kernel of tilt_boom_backward_folded */
@@ -1866,69 +1866,69 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   /* backward kernel of column_backward */
   hiab033_arm_column_backward(s->arg + 110, s->res + 55, s->iw, s->w, 0);
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
-  if (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF) {
-  s->arg[143] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[148] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (s->glue.adapting[3]) {
+  s->arg[143] = (s->glue.adapting[4] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[148] = (s->glue.adapting[5] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_arm_slew_actuator_control_adapting(s->arg + 115, s->res + 58, s->iw, s->w, 0);
   }
   /* control kernel of slew_actuator_control */
-  if (!(p->slew_actuator.friction_adapt > HIAB033_ARM_HALF)) {
-  s->arg[185] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[190] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (!(s->glue.adapting[3])) {
+  s->arg[185] = (s->glue.adapting[4] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[190] = (s->glue.adapting[5] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_arm_slew_actuator_control(s->arg + 157, s->res + 70, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  if (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) {
-  s->arg[230] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[235] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (s->glue.adapting[6]) {
+  s->arg[230] = (s->glue.adapting[7] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[235] = (s->glue.adapting[8] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_arm_lift_cylinder_control_shared_trig_adapting(s->arg + 199, s->res + 81, s->iw, s->w, 0);
   }
   /* control kernel of lift_cylinder_control_shared_trig */
-  if (!(p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF)) {
-  s->arg[277] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[282] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (!(s->glue.adapting[6])) {
+  s->arg[277] = (s->glue.adapting[7] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[282] = (s->glue.adapting[8] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_arm_lift_cylinder_control_shared_trig(s->arg + 246, s->res + 93, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  if (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) {
-  s->arg[324] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[329] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (s->glue.adapting[9]) {
+  s->arg[324] = (s->glue.adapting[10] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[329] = (s->glue.adapting[11] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_arm_lift_cylinder_control_shared_trig_adapting(s->arg + 293, s->res + 104, s->iw, s->w, 0);
   }
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  if (!(p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF)) {
-  s->arg[371] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[376] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (!(s->glue.adapting[9])) {
+  s->arg[371] = (s->glue.adapting[10] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[376] = (s->glue.adapting[11] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_arm_lift_cylinder_control_shared_trig(s->arg + 340, s->res + 116, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  if (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF) {
-  s->arg[387] = (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  if (s->glue.adapting[4]) {
+  s->arg[387] = (s->glue.adapting[4] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 387, s->res + 127, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF) {
-  s->arg[392] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (s->glue.adapting[5]) {
+  s->arg[392] = (s->glue.adapting[5] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_arm_slew_actuator_adapt_friction(s->arg + 392, s->res + 128, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
-  s->arg[397] = (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  if (s->glue.adapting[7]) {
+  s->arg[397] = (s->glue.adapting[7] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
   hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 397, s->res + 129, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) {
-  s->arg[402] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (s->glue.adapting[8]) {
+  s->arg[402] = (s->glue.adapting[8] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_arm_slew_actuator_adapt_friction(s->arg + 402, s->res + 130, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
-  s->arg[407] = (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  if (s->glue.adapting[10]) {
+  s->arg[407] = (s->glue.adapting[10] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
   hiab033_arm_slew_actuator_adapt_cylinder(s->arg + 407, s->res + 131, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) {
-  s->arg[412] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (s->glue.adapting[11]) {
+  s->arg[412] = (s->glue.adapting[11] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_arm_slew_actuator_adapt_friction(s->arg + 412, s->res + 132, s->iw, s->w, 0);
   }
 
@@ -1948,7 +1948,7 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   VDC_REAL probe = write_outputs(s, p, out);
   if (
       !(probe == 0) ||
-      !(!(p->column.theta_adapt > HIAB033_ARM_HALF) || ((s->buffers.column.theta_next[0] >= p->column.theta_lower[0]) & (s->buffers.column.theta_next[0] <= p->column.theta_upper[0]) &
+      !(!(s->glue.adapting[0]) || ((s->buffers.column.theta_next[0] >= p->column.theta_lower[0]) & (s->buffers.column.theta_next[0] <= p->column.theta_upper[0]) &
         (s->buffers.column.theta_next[1] >= p->column.theta_lower[1]) & (s->buffers.column.theta_next[1] <= p->column.theta_upper[1]) &
         (s->buffers.column.theta_next[2] >= p->column.theta_lower[2]) & (s->buffers.column.theta_next[2] <= p->column.theta_upper[2]) &
         (s->buffers.column.theta_next[3] >= p->column.theta_lower[3]) & (s->buffers.column.theta_next[3] <= p->column.theta_upper[3]) &
@@ -1961,7 +1961,7 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
         (s->buffers.column.theta_next[10] >= p->column.theta_lower[10]) & (s->buffers.column.theta_next[10] <= p->column.theta_upper[10]) &
         (s->buffers.column.theta_next[11] >= p->column.theta_lower[11]) & (s->buffers.column.theta_next[11] <= p->column.theta_upper[11]) &
         (s->buffers.column.theta_next[12] >= p->column.theta_lower[12]) & (s->buffers.column.theta_next[12] <= p->column.theta_upper[12]))) ||
-      !(!(p->lift_boom.theta_adapt > HIAB033_ARM_HALF) || ((s->buffers.lift_boom.theta_next[0] >= p->lift_boom.theta_lower[0]) & (s->buffers.lift_boom.theta_next[0] <= p->lift_boom.theta_upper[0]) &
+      !(!(s->glue.adapting[1]) || ((s->buffers.lift_boom.theta_next[0] >= p->lift_boom.theta_lower[0]) & (s->buffers.lift_boom.theta_next[0] <= p->lift_boom.theta_upper[0]) &
         (s->buffers.lift_boom.theta_next[1] >= p->lift_boom.theta_lower[1]) & (s->buffers.lift_boom.theta_next[1] <= p->lift_boom.theta_upper[1]) &
         (s->buffers.lift_boom.theta_next[2] >= p->lift_boom.theta_lower[2]) & (s->buffers.lift_boom.theta_next[2] <= p->lift_boom.theta_upper[2]) &
         (s->buffers.lift_boom.theta_next[3] >= p->lift_boom.theta_lower[3]) & (s->buffers.lift_boom.theta_next[3] <= p->lift_boom.theta_upper[3]) &
@@ -1974,7 +1974,7 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
         (s->buffers.lift_boom.theta_next[10] >= p->lift_boom.theta_lower[10]) & (s->buffers.lift_boom.theta_next[10] <= p->lift_boom.theta_upper[10]) &
         (s->buffers.lift_boom.theta_next[11] >= p->lift_boom.theta_lower[11]) & (s->buffers.lift_boom.theta_next[11] <= p->lift_boom.theta_upper[11]) &
         (s->buffers.lift_boom.theta_next[12] >= p->lift_boom.theta_lower[12]) & (s->buffers.lift_boom.theta_next[12] <= p->lift_boom.theta_upper[12]))) ||
-      !(!(p->tilt_boom.theta_adapt > HIAB033_ARM_HALF) || ((s->buffers.tilt_boom.theta_next[0] >= p->tilt_boom.theta_lower[0]) & (s->buffers.tilt_boom.theta_next[0] <= p->tilt_boom.theta_upper[0]) &
+      !(!(s->glue.adapting[2]) || ((s->buffers.tilt_boom.theta_next[0] >= p->tilt_boom.theta_lower[0]) & (s->buffers.tilt_boom.theta_next[0] <= p->tilt_boom.theta_upper[0]) &
         (s->buffers.tilt_boom.theta_next[1] >= p->tilt_boom.theta_lower[1]) & (s->buffers.tilt_boom.theta_next[1] <= p->tilt_boom.theta_upper[1]) &
         (s->buffers.tilt_boom.theta_next[2] >= p->tilt_boom.theta_lower[2]) & (s->buffers.tilt_boom.theta_next[2] <= p->tilt_boom.theta_upper[2]) &
         (s->buffers.tilt_boom.theta_next[3] >= p->tilt_boom.theta_lower[3]) & (s->buffers.tilt_boom.theta_next[3] <= p->tilt_boom.theta_upper[3]) &
@@ -1987,40 +1987,40 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
         (s->buffers.tilt_boom.theta_next[10] >= p->tilt_boom.theta_lower[10]) & (s->buffers.tilt_boom.theta_next[10] <= p->tilt_boom.theta_upper[10]) &
         (s->buffers.tilt_boom.theta_next[11] >= p->tilt_boom.theta_lower[11]) & (s->buffers.tilt_boom.theta_next[11] <= p->tilt_boom.theta_upper[11]) &
         (s->buffers.tilt_boom.theta_next[12] >= p->tilt_boom.theta_lower[12]) & (s->buffers.tilt_boom.theta_next[12] <= p->tilt_boom.theta_upper[12]))) ||
-      !(!(p->slew_actuator.friction_adapt > HIAB033_ARM_HALF) || ((s->buffers.slew_actuator.friction_next[0] >= p->slew_actuator.friction_lower[0]) & (s->buffers.slew_actuator.friction_next[0] <= p->slew_actuator.friction_upper[0]) &
+      !(!(s->glue.adapting[3]) || ((s->buffers.slew_actuator.friction_next[0] >= p->slew_actuator.friction_lower[0]) & (s->buffers.slew_actuator.friction_next[0] <= p->slew_actuator.friction_upper[0]) &
         (s->buffers.slew_actuator.friction_next[1] >= p->slew_actuator.friction_lower[1]) & (s->buffers.slew_actuator.friction_next[1] <= p->slew_actuator.friction_upper[1]) &
         (s->buffers.slew_actuator.friction_next[2] >= p->slew_actuator.friction_lower[2]) & (s->buffers.slew_actuator.friction_next[2] <= p->slew_actuator.friction_upper[2]) &
         (s->buffers.slew_actuator.friction_next[3] >= p->slew_actuator.friction_lower[3]) & (s->buffers.slew_actuator.friction_next[3] <= p->slew_actuator.friction_upper[3]))) ||
-      !(!(p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
+      !(!(s->glue.adapting[4]) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
         (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
         (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
-      !(!(p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[5]) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
         (s->buffers.slew_actuator.valve_coefficients_next[1] >= p->slew_actuator.valve_coefficients_lower[1]) & (s->buffers.slew_actuator.valve_coefficients_next[1] <= p->slew_actuator.valve_coefficients_upper[1]) &
         (s->buffers.slew_actuator.valve_coefficients_next[2] >= p->slew_actuator.valve_coefficients_lower[2]) & (s->buffers.slew_actuator.valve_coefficients_next[2] <= p->slew_actuator.valve_coefficients_upper[2]) &
         (s->buffers.slew_actuator.valve_coefficients_next[3] >= p->slew_actuator.valve_coefficients_lower[3]) & (s->buffers.slew_actuator.valve_coefficients_next[3] <= p->slew_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
-      !(!(p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
+      !(!(s->glue.adapting[6]) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
         (s->buffers.lift_cylinder.friction_next[1] >= p->lift_cylinder.friction_lower[1]) & (s->buffers.lift_cylinder.friction_next[1] <= p->lift_cylinder.friction_upper[1]) &
         (s->buffers.lift_cylinder.friction_next[2] >= p->lift_cylinder.friction_lower[2]) & (s->buffers.lift_cylinder.friction_next[2] <= p->lift_cylinder.friction_upper[2]) &
         (s->buffers.lift_cylinder.friction_next[3] >= p->lift_cylinder.friction_lower[3]) & (s->buffers.lift_cylinder.friction_next[3] <= p->lift_cylinder.friction_upper[3]))) ||
-      !(!(p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
+      !(!(s->glue.adapting[7]) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
         (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
         (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
-      !(!(p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[8]) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[1] >= p->lift_cylinder.valve_coefficients_lower[1]) & (s->buffers.lift_cylinder.valve_coefficients_next[1] <= p->lift_cylinder.valve_coefficients_upper[1]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[2] >= p->lift_cylinder.valve_coefficients_lower[2]) & (s->buffers.lift_cylinder.valve_coefficients_next[2] <= p->lift_cylinder.valve_coefficients_upper[2]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[3] >= p->lift_cylinder.valve_coefficients_lower[3]) & (s->buffers.lift_cylinder.valve_coefficients_next[3] <= p->lift_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
-      !(!(p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
+      !(!(s->glue.adapting[9]) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
         (s->buffers.tilt_cylinder.friction_next[1] >= p->tilt_cylinder.friction_lower[1]) & (s->buffers.tilt_cylinder.friction_next[1] <= p->tilt_cylinder.friction_upper[1]) &
         (s->buffers.tilt_cylinder.friction_next[2] >= p->tilt_cylinder.friction_lower[2]) & (s->buffers.tilt_cylinder.friction_next[2] <= p->tilt_cylinder.friction_upper[2]) &
         (s->buffers.tilt_cylinder.friction_next[3] >= p->tilt_cylinder.friction_lower[3]) & (s->buffers.tilt_cylinder.friction_next[3] <= p->tilt_cylinder.friction_upper[3]))) ||
-      !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
+      !(!(s->glue.adapting[10]) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
         (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
         (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
-      !(!(p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[11]) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[1] >= p->tilt_cylinder.valve_coefficients_lower[1]) & (s->buffers.tilt_cylinder.valve_coefficients_next[1] <= p->tilt_cylinder.valve_coefficients_upper[1]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[2] >= p->tilt_cylinder.valve_coefficients_lower[2]) & (s->buffers.tilt_cylinder.valve_coefficients_next[2] <= p->tilt_cylinder.valve_coefficients_upper[2]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[3] >= p->tilt_cylinder.valve_coefficients_lower[3]) & (s->buffers.tilt_cylinder.valve_coefficients_next[3] <= p->tilt_cylinder.valve_coefficients_upper[3]))) ||
@@ -2033,7 +2033,7 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
     return out->status;
   }
   }
-  if (p->column.theta_adapt > HIAB033_ARM_HALF) {
+  if (s->glue.adapting[0]) {
   s->column.theta_hat[0] = s->buffers.column.theta_next[0];
   s->column.theta_hat[1] = s->buffers.column.theta_next[1];
   s->column.theta_hat[2] = s->buffers.column.theta_next[2];
@@ -2048,7 +2048,7 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->column.theta_hat[11] = s->buffers.column.theta_next[11];
   s->column.theta_hat[12] = s->buffers.column.theta_next[12];
   }
-  if (p->lift_boom.theta_adapt > HIAB033_ARM_HALF) {
+  if (s->glue.adapting[1]) {
   s->lift_boom.theta_hat[0] = s->buffers.lift_boom.theta_next[0];
   s->lift_boom.theta_hat[1] = s->buffers.lift_boom.theta_next[1];
   s->lift_boom.theta_hat[2] = s->buffers.lift_boom.theta_next[2];
@@ -2063,7 +2063,7 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->lift_boom.theta_hat[11] = s->buffers.lift_boom.theta_next[11];
   s->lift_boom.theta_hat[12] = s->buffers.lift_boom.theta_next[12];
   }
-  if (p->tilt_boom.theta_adapt > HIAB033_ARM_HALF) {
+  if (s->glue.adapting[2]) {
   s->tilt_boom.theta_hat[0] = s->buffers.tilt_boom.theta_next[0];
   s->tilt_boom.theta_hat[1] = s->buffers.tilt_boom.theta_next[1];
   s->tilt_boom.theta_hat[2] = s->buffers.tilt_boom.theta_next[2];
@@ -2078,18 +2078,18 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   s->tilt_boom.theta_hat[11] = s->buffers.tilt_boom.theta_next[11];
   s->tilt_boom.theta_hat[12] = s->buffers.tilt_boom.theta_next[12];
   }
-  if (p->slew_actuator.friction_adapt > HIAB033_ARM_HALF) {
+  if (s->glue.adapting[3]) {
   s->slew_actuator.friction_hat[0] = s->buffers.slew_actuator.friction_next[0];
   s->slew_actuator.friction_hat[1] = s->buffers.slew_actuator.friction_next[1];
   s->slew_actuator.friction_hat[2] = s->buffers.slew_actuator.friction_next[2];
   s->slew_actuator.friction_hat[3] = s->buffers.slew_actuator.friction_next[3];
   }
-  if (p->slew_actuator.cylinder_adapt > HIAB033_ARM_HALF) {
+  if (s->glue.adapting[4]) {
   s->slew_actuator.cylinder_hat[0] = s->buffers.slew_actuator.cylinder_next[0];
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
   }
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_ARM_HALF) {
+  if (s->glue.adapting[5]) {
   s->slew_actuator.valve_coefficients_hat[0] = s->buffers.slew_actuator.valve_coefficients_next[0];
   s->slew_actuator.valve_coefficients_hat[1] = s->buffers.slew_actuator.valve_coefficients_next[1];
   s->slew_actuator.valve_coefficients_hat[2] = s->buffers.slew_actuator.valve_coefficients_next[2];
@@ -2097,18 +2097,18 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
-  if (p->lift_cylinder.friction_adapt > HIAB033_ARM_HALF) {
+  if (s->glue.adapting[6]) {
   s->lift_cylinder.friction_hat[0] = s->buffers.lift_cylinder.friction_next[0];
   s->lift_cylinder.friction_hat[1] = s->buffers.lift_cylinder.friction_next[1];
   s->lift_cylinder.friction_hat[2] = s->buffers.lift_cylinder.friction_next[2];
   s->lift_cylinder.friction_hat[3] = s->buffers.lift_cylinder.friction_next[3];
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
+  if (s->glue.adapting[7]) {
   s->lift_cylinder.cylinder_hat[0] = s->buffers.lift_cylinder.cylinder_next[0];
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
   }
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) {
+  if (s->glue.adapting[8]) {
   s->lift_cylinder.valve_coefficients_hat[0] = s->buffers.lift_cylinder.valve_coefficients_next[0];
   s->lift_cylinder.valve_coefficients_hat[1] = s->buffers.lift_cylinder.valve_coefficients_next[1];
   s->lift_cylinder.valve_coefficients_hat[2] = s->buffers.lift_cylinder.valve_coefficients_next[2];
@@ -2116,18 +2116,18 @@ uint32_t hiab033_arm_step(hiab033_arm_state_t *s, const hiab033_arm_params_t *p,
   }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
-  if (p->tilt_cylinder.friction_adapt > HIAB033_ARM_HALF) {
+  if (s->glue.adapting[9]) {
   s->tilt_cylinder.friction_hat[0] = s->buffers.tilt_cylinder.friction_next[0];
   s->tilt_cylinder.friction_hat[1] = s->buffers.tilt_cylinder.friction_next[1];
   s->tilt_cylinder.friction_hat[2] = s->buffers.tilt_cylinder.friction_next[2];
   s->tilt_cylinder.friction_hat[3] = s->buffers.tilt_cylinder.friction_next[3];
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_ARM_HALF) {
+  if (s->glue.adapting[10]) {
   s->tilt_cylinder.cylinder_hat[0] = s->buffers.tilt_cylinder.cylinder_next[0];
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
   }
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_ARM_HALF) {
+  if (s->glue.adapting[11]) {
   s->tilt_cylinder.valve_coefficients_hat[0] = s->buffers.tilt_cylinder.valve_coefficients_next[0];
   s->tilt_cylinder.valve_coefficients_hat[1] = s->buffers.tilt_cylinder.valve_coefficients_next[1];
   s->tilt_cylinder.valve_coefficients_hat[2] = s->buffers.tilt_cylinder.valve_coefficients_next[2];

@@ -1461,7 +1461,7 @@ static VDC_REAL write_outputs(const hiab033_backlash_state_t *s, const hiab033_b
   out->theta_hat_backlash_slew_right_offset = s->buffers.references.backlash_slew_next[1];
   out->theta_hat_backlash_slew_left_offset = s->buffers.references.backlash_slew_next[2];
   out->tau_r_slew = s->buffers.column.tau_r;
-  if (p->column.theta_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[0]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_column_m = s->buffers.column.theta_next[0];
     out->theta_hat_column_m_rx = s->buffers.column.theta_next[1];
     out->theta_hat_column_m_ry = s->buffers.column.theta_next[2];
@@ -1504,7 +1504,7 @@ static VDC_REAL write_outputs(const hiab033_backlash_state_t *s, const hiab033_b
     probe += out->theta_hat_column_Izz - out->theta_hat_column_Izz;
   }
   out->tau_r_lift = s->buffers.lift_boom.tau_r;
-  if (p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[1]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_boom_m = s->buffers.lift_boom.theta_next[0];
     out->theta_hat_lift_boom_m_rx = s->buffers.lift_boom.theta_next[1];
     out->theta_hat_lift_boom_m_ry = s->buffers.lift_boom.theta_next[2];
@@ -1547,7 +1547,7 @@ static VDC_REAL write_outputs(const hiab033_backlash_state_t *s, const hiab033_b
     probe += out->theta_hat_lift_boom_Izz - out->theta_hat_lift_boom_Izz;
   }
   out->tau_r_tilt = s->buffers.tilt_boom.tau_r;
-  if (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[2]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_boom_m = s->buffers.tilt_boom.theta_next[0];
     out->theta_hat_tilt_boom_m_rx = s->buffers.tilt_boom.theta_next[1];
     out->theta_hat_tilt_boom_m_ry = s->buffers.tilt_boom.theta_next[2];
@@ -1589,7 +1589,7 @@ static VDC_REAL write_outputs(const hiab033_backlash_state_t *s, const hiab033_b
     out->theta_hat_tilt_boom_Izz = p->tilt_boom.theta[12];
     probe += out->theta_hat_tilt_boom_Izz - out->theta_hat_tilt_boom_Izz;
   }
-  if (p->gripper.theta_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[3]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_gripper_m = s->buffers.gripper.theta_next[0];
     out->theta_hat_gripper_m_rx = s->buffers.gripper.theta_next[1];
     out->theta_hat_gripper_m_ry = s->buffers.gripper.theta_next[2];
@@ -1634,7 +1634,7 @@ static VDC_REAL write_outputs(const hiab033_backlash_state_t *s, const hiab033_b
   out->u_slew_actuator = s->buffers.slew_actuator.u;
   out->f_pr_slew_actuator = s->buffers.slew_actuator.f_pr;
   out->f_p_slew_actuator = s->buffers.slew_actuator.f_p;
-  if (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[4]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_coulomb_positive = s->buffers.slew_actuator.friction_next[0];
     out->theta_hat_slew_actuator_coulomb_negative = s->buffers.slew_actuator.friction_next[1];
     out->theta_hat_slew_actuator_viscous_positive = s->buffers.slew_actuator.friction_next[2];
@@ -1649,7 +1649,7 @@ static VDC_REAL write_outputs(const hiab033_backlash_state_t *s, const hiab033_b
     out->theta_hat_slew_actuator_viscous_negative = p->slew_actuator.friction[3];
     probe += out->theta_hat_slew_actuator_viscous_negative - out->theta_hat_slew_actuator_viscous_negative;
   }
-  if (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[5]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_inverse_bulk_modulus = s->buffers.slew_actuator.cylinder_next[0];
     out->theta_hat_slew_actuator_area_a = s->buffers.slew_actuator.cylinder_next[1];
     out->theta_hat_slew_actuator_area_b = s->buffers.slew_actuator.cylinder_next[2];
@@ -1661,7 +1661,7 @@ static VDC_REAL write_outputs(const hiab033_backlash_state_t *s, const hiab033_b
     out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
     probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
   }
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[6]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
     out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
     out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
@@ -1679,7 +1679,7 @@ static VDC_REAL write_outputs(const hiab033_backlash_state_t *s, const hiab033_b
   out->u_lift_cylinder = s->buffers.lift_cylinder.u;
   out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
   out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
-  if (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[7]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_coulomb_positive = s->buffers.lift_cylinder.friction_next[0];
     out->theta_hat_lift_cylinder_coulomb_negative = s->buffers.lift_cylinder.friction_next[1];
     out->theta_hat_lift_cylinder_viscous_positive = s->buffers.lift_cylinder.friction_next[2];
@@ -1694,7 +1694,7 @@ static VDC_REAL write_outputs(const hiab033_backlash_state_t *s, const hiab033_b
     out->theta_hat_lift_cylinder_viscous_negative = p->lift_cylinder.friction[3];
     probe += out->theta_hat_lift_cylinder_viscous_negative - out->theta_hat_lift_cylinder_viscous_negative;
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[8]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_inverse_bulk_modulus = s->buffers.lift_cylinder.cylinder_next[0];
     out->theta_hat_lift_cylinder_area_a = s->buffers.lift_cylinder.cylinder_next[1];
     out->theta_hat_lift_cylinder_area_b = s->buffers.lift_cylinder.cylinder_next[2];
@@ -1706,7 +1706,7 @@ static VDC_REAL write_outputs(const hiab033_backlash_state_t *s, const hiab033_b
     out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
     probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
   }
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[9]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
     out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
     out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
@@ -1724,7 +1724,7 @@ static VDC_REAL write_outputs(const hiab033_backlash_state_t *s, const hiab033_b
   out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
   out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
   out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
-  if (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[10]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_coulomb_positive = s->buffers.tilt_cylinder.friction_next[0];
     out->theta_hat_tilt_cylinder_coulomb_negative = s->buffers.tilt_cylinder.friction_next[1];
     out->theta_hat_tilt_cylinder_viscous_positive = s->buffers.tilt_cylinder.friction_next[2];
@@ -1739,7 +1739,7 @@ static VDC_REAL write_outputs(const hiab033_backlash_state_t *s, const hiab033_b
     out->theta_hat_tilt_cylinder_viscous_negative = p->tilt_cylinder.friction[3];
     probe += out->theta_hat_tilt_cylinder_viscous_negative - out->theta_hat_tilt_cylinder_viscous_negative;
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[11]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_inverse_bulk_modulus = s->buffers.tilt_cylinder.cylinder_next[0];
     out->theta_hat_tilt_cylinder_area_a = s->buffers.tilt_cylinder.cylinder_next[1];
     out->theta_hat_tilt_cylinder_area_b = s->buffers.tilt_cylinder.cylinder_next[2];
@@ -1751,7 +1751,7 @@ static VDC_REAL write_outputs(const hiab033_backlash_state_t *s, const hiab033_b
     out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
     probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
   }
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[12]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
     out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
     out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
@@ -1777,23 +1777,23 @@ static int results_finite(const hiab033_backlash_state_t *s, const hiab033_backl
   (void)s;
   (void)p;
   finite = finite && all_finite(s->buffers.references.backlash_slew_next, 3);
-  finite = finite && (p->column.theta_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
-  finite = finite && (p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
-  finite = finite && (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
-  finite = finite && (p->gripper.theta_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.gripper.theta_next, 13) : all_finite(p->gripper.theta, 13));
-  finite = finite && (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
-  finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
-  finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[0] ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
+  finite = finite && (s->glue.adapting[1] ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
+  finite = finite && (s->glue.adapting[2] ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
+  finite = finite && (s->glue.adapting[3] ? all_finite(s->buffers.gripper.theta_next, 13) : all_finite(p->gripper.theta, 13));
+  finite = finite && (s->glue.adapting[4] ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
+  finite = finite && (s->glue.adapting[5] ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+  finite = finite && (s->glue.adapting[6] ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
-  finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
-  finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
-  finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[7] ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
+  finite = finite && (s->glue.adapting[8] ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+  finite = finite && (s->glue.adapting[9] ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
-  finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
-  finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
-  finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[10] ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
+  finite = finite && (s->glue.adapting[11] ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+  finite = finite && (s->glue.adapting[12] ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.column.tau_r);
@@ -2005,35 +2005,35 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   /* reference kernel of references_tilt, running references_lift's code (identical C) */
   hiab033_backlash_references_lift(s->arg + 19, s->res + 10, s->iw, s->w, 0);
   /* forward+adapt kernel of column_forward_folded_adapting */
-  if (p->column.theta_adapt > HIAB033_BACKLASH_HALF) {
+  if (s->glue.adapting[0]) {
   hiab033_backlash_column_forward_folded_adapting(s->arg + 25, s->res + 12, s->iw, s->w, 0);
   }
   /* forward kernel of column_forward_folded */
-  if (!(p->column.theta_adapt > HIAB033_BACKLASH_HALF)) {
+  if (!(s->glue.adapting[0])) {
   hiab033_backlash_column_forward_folded(s->arg + 40, s->res + 19, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of lift_boom_forward_adapting */
-  if (p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF) {
+  if (s->glue.adapting[1]) {
   hiab033_backlash_lift_boom_forward_adapting(s->arg + 52, s->res + 25, s->iw, s->w, 0);
   }
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  if (!(p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF)) {
+  if (!(s->glue.adapting[1])) {
   hiab033_backlash_column_forward(s->arg + 67, s->res + 32, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
-  if (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF) {
+  if (s->glue.adapting[2]) {
   hiab033_backlash_lift_boom_forward_adapting(s->arg + 79, s->res + 38, s->iw, s->w, 0);
   }
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  if (!(p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF)) {
+  if (!(s->glue.adapting[2])) {
   hiab033_backlash_column_forward(s->arg + 94, s->res + 45, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of gripper_forward_adapting */
-  if (p->gripper.theta_adapt > HIAB033_BACKLASH_HALF) {
+  if (s->glue.adapting[3]) {
   hiab033_backlash_gripper_forward_adapting(s->arg + 106, s->res + 51, s->iw, s->w, 0);
   }
   /* forward kernel of gripper_forward */
-  if (!(p->gripper.theta_adapt > HIAB033_BACKLASH_HALF)) {
+  if (!(s->glue.adapting[3])) {
   hiab033_backlash_gripper_forward(s->arg + 117, s->res + 57, s->iw, s->w, 0);
   }
   /* backward kernel of gripper_backward */
@@ -2048,69 +2048,69 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   /* backward kernel of column_backward */
   hiab033_backlash_column_backward(s->arg + 138, s->res + 70, s->iw, s->w, 0);
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
-  if (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[171] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[176] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (s->glue.adapting[4]) {
+  s->arg[171] = (s->glue.adapting[5] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[176] = (s->glue.adapting[6] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_backlash_slew_actuator_control_adapting(s->arg + 143, s->res + 73, s->iw, s->w, 0);
   }
   /* control kernel of slew_actuator_control */
-  if (!(p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF)) {
-  s->arg[213] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[218] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (!(s->glue.adapting[4])) {
+  s->arg[213] = (s->glue.adapting[5] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[218] = (s->glue.adapting[6] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_backlash_slew_actuator_control(s->arg + 185, s->res + 85, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  if (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[258] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[263] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (s->glue.adapting[7]) {
+  s->arg[258] = (s->glue.adapting[8] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[263] = (s->glue.adapting[9] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_backlash_lift_cylinder_control_shared_trig_adapting(s->arg + 227, s->res + 96, s->iw, s->w, 0);
   }
   /* control kernel of lift_cylinder_control_shared_trig */
-  if (!(p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF)) {
-  s->arg[305] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[310] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (!(s->glue.adapting[7])) {
+  s->arg[305] = (s->glue.adapting[8] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[310] = (s->glue.adapting[9] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_backlash_lift_cylinder_control_shared_trig(s->arg + 274, s->res + 108, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  if (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[352] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[357] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (s->glue.adapting[10]) {
+  s->arg[352] = (s->glue.adapting[11] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[357] = (s->glue.adapting[12] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_backlash_lift_cylinder_control_shared_trig_adapting(s->arg + 321, s->res + 119, s->iw, s->w, 0);
   }
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  if (!(p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF)) {
-  s->arg[399] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[404] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (!(s->glue.adapting[10])) {
+  s->arg[399] = (s->glue.adapting[11] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[404] = (s->glue.adapting[12] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_backlash_lift_cylinder_control_shared_trig(s->arg + 368, s->res + 131, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  if (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[415] = (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  if (s->glue.adapting[5]) {
+  s->arg[415] = (s->glue.adapting[5] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 415, s->res + 142, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[420] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (s->glue.adapting[6]) {
+  s->arg[420] = (s->glue.adapting[6] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_backlash_slew_actuator_adapt_friction(s->arg + 420, s->res + 143, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[425] = (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  if (s->glue.adapting[8]) {
+  s->arg[425] = (s->glue.adapting[8] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
   hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 425, s->res + 144, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[430] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (s->glue.adapting[9]) {
+  s->arg[430] = (s->glue.adapting[9] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_backlash_slew_actuator_adapt_friction(s->arg + 430, s->res + 145, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[435] = (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  if (s->glue.adapting[11]) {
+  s->arg[435] = (s->glue.adapting[11] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
   hiab033_backlash_slew_actuator_adapt_cylinder(s->arg + 435, s->res + 146, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
-  s->arg[440] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (s->glue.adapting[12]) {
+  s->arg[440] = (s->glue.adapting[12] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_backlash_slew_actuator_adapt_friction(s->arg + 440, s->res + 147, s->iw, s->w, 0);
   }
 
@@ -2133,7 +2133,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
       !((s->buffers.references.backlash_slew_next[0] >= p->references.backlash_slew_lower[0]) & (s->buffers.references.backlash_slew_next[0] <= p->references.backlash_slew_upper[0]) &
         (s->buffers.references.backlash_slew_next[1] >= p->references.backlash_slew_lower[1]) & (s->buffers.references.backlash_slew_next[1] <= p->references.backlash_slew_upper[1]) &
         (s->buffers.references.backlash_slew_next[2] >= p->references.backlash_slew_lower[2]) & (s->buffers.references.backlash_slew_next[2] <= p->references.backlash_slew_upper[2])) ||
-      !(!(p->column.theta_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.column.theta_next[0] >= p->column.theta_lower[0]) & (s->buffers.column.theta_next[0] <= p->column.theta_upper[0]) &
+      !(!(s->glue.adapting[0]) || ((s->buffers.column.theta_next[0] >= p->column.theta_lower[0]) & (s->buffers.column.theta_next[0] <= p->column.theta_upper[0]) &
         (s->buffers.column.theta_next[1] >= p->column.theta_lower[1]) & (s->buffers.column.theta_next[1] <= p->column.theta_upper[1]) &
         (s->buffers.column.theta_next[2] >= p->column.theta_lower[2]) & (s->buffers.column.theta_next[2] <= p->column.theta_upper[2]) &
         (s->buffers.column.theta_next[3] >= p->column.theta_lower[3]) & (s->buffers.column.theta_next[3] <= p->column.theta_upper[3]) &
@@ -2146,7 +2146,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
         (s->buffers.column.theta_next[10] >= p->column.theta_lower[10]) & (s->buffers.column.theta_next[10] <= p->column.theta_upper[10]) &
         (s->buffers.column.theta_next[11] >= p->column.theta_lower[11]) & (s->buffers.column.theta_next[11] <= p->column.theta_upper[11]) &
         (s->buffers.column.theta_next[12] >= p->column.theta_lower[12]) & (s->buffers.column.theta_next[12] <= p->column.theta_upper[12]))) ||
-      !(!(p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.lift_boom.theta_next[0] >= p->lift_boom.theta_lower[0]) & (s->buffers.lift_boom.theta_next[0] <= p->lift_boom.theta_upper[0]) &
+      !(!(s->glue.adapting[1]) || ((s->buffers.lift_boom.theta_next[0] >= p->lift_boom.theta_lower[0]) & (s->buffers.lift_boom.theta_next[0] <= p->lift_boom.theta_upper[0]) &
         (s->buffers.lift_boom.theta_next[1] >= p->lift_boom.theta_lower[1]) & (s->buffers.lift_boom.theta_next[1] <= p->lift_boom.theta_upper[1]) &
         (s->buffers.lift_boom.theta_next[2] >= p->lift_boom.theta_lower[2]) & (s->buffers.lift_boom.theta_next[2] <= p->lift_boom.theta_upper[2]) &
         (s->buffers.lift_boom.theta_next[3] >= p->lift_boom.theta_lower[3]) & (s->buffers.lift_boom.theta_next[3] <= p->lift_boom.theta_upper[3]) &
@@ -2159,7 +2159,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
         (s->buffers.lift_boom.theta_next[10] >= p->lift_boom.theta_lower[10]) & (s->buffers.lift_boom.theta_next[10] <= p->lift_boom.theta_upper[10]) &
         (s->buffers.lift_boom.theta_next[11] >= p->lift_boom.theta_lower[11]) & (s->buffers.lift_boom.theta_next[11] <= p->lift_boom.theta_upper[11]) &
         (s->buffers.lift_boom.theta_next[12] >= p->lift_boom.theta_lower[12]) & (s->buffers.lift_boom.theta_next[12] <= p->lift_boom.theta_upper[12]))) ||
-      !(!(p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.tilt_boom.theta_next[0] >= p->tilt_boom.theta_lower[0]) & (s->buffers.tilt_boom.theta_next[0] <= p->tilt_boom.theta_upper[0]) &
+      !(!(s->glue.adapting[2]) || ((s->buffers.tilt_boom.theta_next[0] >= p->tilt_boom.theta_lower[0]) & (s->buffers.tilt_boom.theta_next[0] <= p->tilt_boom.theta_upper[0]) &
         (s->buffers.tilt_boom.theta_next[1] >= p->tilt_boom.theta_lower[1]) & (s->buffers.tilt_boom.theta_next[1] <= p->tilt_boom.theta_upper[1]) &
         (s->buffers.tilt_boom.theta_next[2] >= p->tilt_boom.theta_lower[2]) & (s->buffers.tilt_boom.theta_next[2] <= p->tilt_boom.theta_upper[2]) &
         (s->buffers.tilt_boom.theta_next[3] >= p->tilt_boom.theta_lower[3]) & (s->buffers.tilt_boom.theta_next[3] <= p->tilt_boom.theta_upper[3]) &
@@ -2172,7 +2172,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
         (s->buffers.tilt_boom.theta_next[10] >= p->tilt_boom.theta_lower[10]) & (s->buffers.tilt_boom.theta_next[10] <= p->tilt_boom.theta_upper[10]) &
         (s->buffers.tilt_boom.theta_next[11] >= p->tilt_boom.theta_lower[11]) & (s->buffers.tilt_boom.theta_next[11] <= p->tilt_boom.theta_upper[11]) &
         (s->buffers.tilt_boom.theta_next[12] >= p->tilt_boom.theta_lower[12]) & (s->buffers.tilt_boom.theta_next[12] <= p->tilt_boom.theta_upper[12]))) ||
-      !(!(p->gripper.theta_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.gripper.theta_next[0] >= p->gripper.theta_lower[0]) & (s->buffers.gripper.theta_next[0] <= p->gripper.theta_upper[0]) &
+      !(!(s->glue.adapting[3]) || ((s->buffers.gripper.theta_next[0] >= p->gripper.theta_lower[0]) & (s->buffers.gripper.theta_next[0] <= p->gripper.theta_upper[0]) &
         (s->buffers.gripper.theta_next[1] >= p->gripper.theta_lower[1]) & (s->buffers.gripper.theta_next[1] <= p->gripper.theta_upper[1]) &
         (s->buffers.gripper.theta_next[2] >= p->gripper.theta_lower[2]) & (s->buffers.gripper.theta_next[2] <= p->gripper.theta_upper[2]) &
         (s->buffers.gripper.theta_next[3] >= p->gripper.theta_lower[3]) & (s->buffers.gripper.theta_next[3] <= p->gripper.theta_upper[3]) &
@@ -2185,40 +2185,40 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
         (s->buffers.gripper.theta_next[10] >= p->gripper.theta_lower[10]) & (s->buffers.gripper.theta_next[10] <= p->gripper.theta_upper[10]) &
         (s->buffers.gripper.theta_next[11] >= p->gripper.theta_lower[11]) & (s->buffers.gripper.theta_next[11] <= p->gripper.theta_upper[11]) &
         (s->buffers.gripper.theta_next[12] >= p->gripper.theta_lower[12]) & (s->buffers.gripper.theta_next[12] <= p->gripper.theta_upper[12]))) ||
-      !(!(p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.slew_actuator.friction_next[0] >= p->slew_actuator.friction_lower[0]) & (s->buffers.slew_actuator.friction_next[0] <= p->slew_actuator.friction_upper[0]) &
+      !(!(s->glue.adapting[4]) || ((s->buffers.slew_actuator.friction_next[0] >= p->slew_actuator.friction_lower[0]) & (s->buffers.slew_actuator.friction_next[0] <= p->slew_actuator.friction_upper[0]) &
         (s->buffers.slew_actuator.friction_next[1] >= p->slew_actuator.friction_lower[1]) & (s->buffers.slew_actuator.friction_next[1] <= p->slew_actuator.friction_upper[1]) &
         (s->buffers.slew_actuator.friction_next[2] >= p->slew_actuator.friction_lower[2]) & (s->buffers.slew_actuator.friction_next[2] <= p->slew_actuator.friction_upper[2]) &
         (s->buffers.slew_actuator.friction_next[3] >= p->slew_actuator.friction_lower[3]) & (s->buffers.slew_actuator.friction_next[3] <= p->slew_actuator.friction_upper[3]))) ||
-      !(!(p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
+      !(!(s->glue.adapting[5]) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
         (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
         (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
-      !(!(p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[6]) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
         (s->buffers.slew_actuator.valve_coefficients_next[1] >= p->slew_actuator.valve_coefficients_lower[1]) & (s->buffers.slew_actuator.valve_coefficients_next[1] <= p->slew_actuator.valve_coefficients_upper[1]) &
         (s->buffers.slew_actuator.valve_coefficients_next[2] >= p->slew_actuator.valve_coefficients_lower[2]) & (s->buffers.slew_actuator.valve_coefficients_next[2] <= p->slew_actuator.valve_coefficients_upper[2]) &
         (s->buffers.slew_actuator.valve_coefficients_next[3] >= p->slew_actuator.valve_coefficients_lower[3]) & (s->buffers.slew_actuator.valve_coefficients_next[3] <= p->slew_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
-      !(!(p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
+      !(!(s->glue.adapting[7]) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
         (s->buffers.lift_cylinder.friction_next[1] >= p->lift_cylinder.friction_lower[1]) & (s->buffers.lift_cylinder.friction_next[1] <= p->lift_cylinder.friction_upper[1]) &
         (s->buffers.lift_cylinder.friction_next[2] >= p->lift_cylinder.friction_lower[2]) & (s->buffers.lift_cylinder.friction_next[2] <= p->lift_cylinder.friction_upper[2]) &
         (s->buffers.lift_cylinder.friction_next[3] >= p->lift_cylinder.friction_lower[3]) & (s->buffers.lift_cylinder.friction_next[3] <= p->lift_cylinder.friction_upper[3]))) ||
-      !(!(p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
+      !(!(s->glue.adapting[8]) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
         (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
         (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
-      !(!(p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[9]) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[1] >= p->lift_cylinder.valve_coefficients_lower[1]) & (s->buffers.lift_cylinder.valve_coefficients_next[1] <= p->lift_cylinder.valve_coefficients_upper[1]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[2] >= p->lift_cylinder.valve_coefficients_lower[2]) & (s->buffers.lift_cylinder.valve_coefficients_next[2] <= p->lift_cylinder.valve_coefficients_upper[2]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[3] >= p->lift_cylinder.valve_coefficients_lower[3]) & (s->buffers.lift_cylinder.valve_coefficients_next[3] <= p->lift_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
-      !(!(p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
+      !(!(s->glue.adapting[10]) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
         (s->buffers.tilt_cylinder.friction_next[1] >= p->tilt_cylinder.friction_lower[1]) & (s->buffers.tilt_cylinder.friction_next[1] <= p->tilt_cylinder.friction_upper[1]) &
         (s->buffers.tilt_cylinder.friction_next[2] >= p->tilt_cylinder.friction_lower[2]) & (s->buffers.tilt_cylinder.friction_next[2] <= p->tilt_cylinder.friction_upper[2]) &
         (s->buffers.tilt_cylinder.friction_next[3] >= p->tilt_cylinder.friction_lower[3]) & (s->buffers.tilt_cylinder.friction_next[3] <= p->tilt_cylinder.friction_upper[3]))) ||
-      !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
+      !(!(s->glue.adapting[11]) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
         (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
         (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
-      !(!(p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[12]) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[1] >= p->tilt_cylinder.valve_coefficients_lower[1]) & (s->buffers.tilt_cylinder.valve_coefficients_next[1] <= p->tilt_cylinder.valve_coefficients_upper[1]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[2] >= p->tilt_cylinder.valve_coefficients_lower[2]) & (s->buffers.tilt_cylinder.valve_coefficients_next[2] <= p->tilt_cylinder.valve_coefficients_upper[2]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[3] >= p->tilt_cylinder.valve_coefficients_lower[3]) & (s->buffers.tilt_cylinder.valve_coefficients_next[3] <= p->tilt_cylinder.valve_coefficients_upper[3]))) ||
@@ -2234,7 +2234,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->references.backlash_slew_hat[0] = s->buffers.references.backlash_slew_next[0];
   s->references.backlash_slew_hat[1] = s->buffers.references.backlash_slew_next[1];
   s->references.backlash_slew_hat[2] = s->buffers.references.backlash_slew_next[2];
-  if (p->column.theta_adapt > HIAB033_BACKLASH_HALF) {
+  if (s->glue.adapting[0]) {
   s->column.theta_hat[0] = s->buffers.column.theta_next[0];
   s->column.theta_hat[1] = s->buffers.column.theta_next[1];
   s->column.theta_hat[2] = s->buffers.column.theta_next[2];
@@ -2249,7 +2249,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->column.theta_hat[11] = s->buffers.column.theta_next[11];
   s->column.theta_hat[12] = s->buffers.column.theta_next[12];
   }
-  if (p->lift_boom.theta_adapt > HIAB033_BACKLASH_HALF) {
+  if (s->glue.adapting[1]) {
   s->lift_boom.theta_hat[0] = s->buffers.lift_boom.theta_next[0];
   s->lift_boom.theta_hat[1] = s->buffers.lift_boom.theta_next[1];
   s->lift_boom.theta_hat[2] = s->buffers.lift_boom.theta_next[2];
@@ -2264,7 +2264,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->lift_boom.theta_hat[11] = s->buffers.lift_boom.theta_next[11];
   s->lift_boom.theta_hat[12] = s->buffers.lift_boom.theta_next[12];
   }
-  if (p->tilt_boom.theta_adapt > HIAB033_BACKLASH_HALF) {
+  if (s->glue.adapting[2]) {
   s->tilt_boom.theta_hat[0] = s->buffers.tilt_boom.theta_next[0];
   s->tilt_boom.theta_hat[1] = s->buffers.tilt_boom.theta_next[1];
   s->tilt_boom.theta_hat[2] = s->buffers.tilt_boom.theta_next[2];
@@ -2279,7 +2279,7 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->tilt_boom.theta_hat[11] = s->buffers.tilt_boom.theta_next[11];
   s->tilt_boom.theta_hat[12] = s->buffers.tilt_boom.theta_next[12];
   }
-  if (p->gripper.theta_adapt > HIAB033_BACKLASH_HALF) {
+  if (s->glue.adapting[3]) {
   s->gripper.theta_hat[0] = s->buffers.gripper.theta_next[0];
   s->gripper.theta_hat[1] = s->buffers.gripper.theta_next[1];
   s->gripper.theta_hat[2] = s->buffers.gripper.theta_next[2];
@@ -2294,18 +2294,18 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   s->gripper.theta_hat[11] = s->buffers.gripper.theta_next[11];
   s->gripper.theta_hat[12] = s->buffers.gripper.theta_next[12];
   }
-  if (p->slew_actuator.friction_adapt > HIAB033_BACKLASH_HALF) {
+  if (s->glue.adapting[4]) {
   s->slew_actuator.friction_hat[0] = s->buffers.slew_actuator.friction_next[0];
   s->slew_actuator.friction_hat[1] = s->buffers.slew_actuator.friction_next[1];
   s->slew_actuator.friction_hat[2] = s->buffers.slew_actuator.friction_next[2];
   s->slew_actuator.friction_hat[3] = s->buffers.slew_actuator.friction_next[3];
   }
-  if (p->slew_actuator.cylinder_adapt > HIAB033_BACKLASH_HALF) {
+  if (s->glue.adapting[5]) {
   s->slew_actuator.cylinder_hat[0] = s->buffers.slew_actuator.cylinder_next[0];
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
   }
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+  if (s->glue.adapting[6]) {
   s->slew_actuator.valve_coefficients_hat[0] = s->buffers.slew_actuator.valve_coefficients_next[0];
   s->slew_actuator.valve_coefficients_hat[1] = s->buffers.slew_actuator.valve_coefficients_next[1];
   s->slew_actuator.valve_coefficients_hat[2] = s->buffers.slew_actuator.valve_coefficients_next[2];
@@ -2313,18 +2313,18 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
-  if (p->lift_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
+  if (s->glue.adapting[7]) {
   s->lift_cylinder.friction_hat[0] = s->buffers.lift_cylinder.friction_next[0];
   s->lift_cylinder.friction_hat[1] = s->buffers.lift_cylinder.friction_next[1];
   s->lift_cylinder.friction_hat[2] = s->buffers.lift_cylinder.friction_next[2];
   s->lift_cylinder.friction_hat[3] = s->buffers.lift_cylinder.friction_next[3];
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
+  if (s->glue.adapting[8]) {
   s->lift_cylinder.cylinder_hat[0] = s->buffers.lift_cylinder.cylinder_next[0];
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
   }
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+  if (s->glue.adapting[9]) {
   s->lift_cylinder.valve_coefficients_hat[0] = s->buffers.lift_cylinder.valve_coefficients_next[0];
   s->lift_cylinder.valve_coefficients_hat[1] = s->buffers.lift_cylinder.valve_coefficients_next[1];
   s->lift_cylinder.valve_coefficients_hat[2] = s->buffers.lift_cylinder.valve_coefficients_next[2];
@@ -2332,18 +2332,18 @@ uint32_t hiab033_backlash_step(hiab033_backlash_state_t *s, const hiab033_backla
   }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
-  if (p->tilt_cylinder.friction_adapt > HIAB033_BACKLASH_HALF) {
+  if (s->glue.adapting[10]) {
   s->tilt_cylinder.friction_hat[0] = s->buffers.tilt_cylinder.friction_next[0];
   s->tilt_cylinder.friction_hat[1] = s->buffers.tilt_cylinder.friction_next[1];
   s->tilt_cylinder.friction_hat[2] = s->buffers.tilt_cylinder.friction_next[2];
   s->tilt_cylinder.friction_hat[3] = s->buffers.tilt_cylinder.friction_next[3];
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_BACKLASH_HALF) {
+  if (s->glue.adapting[11]) {
   s->tilt_cylinder.cylinder_hat[0] = s->buffers.tilt_cylinder.cylinder_next[0];
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
   }
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_BACKLASH_HALF) {
+  if (s->glue.adapting[12]) {
   s->tilt_cylinder.valve_coefficients_hat[0] = s->buffers.tilt_cylinder.valve_coefficients_next[0];
   s->tilt_cylinder.valve_coefficients_hat[1] = s->buffers.tilt_cylinder.valve_coefficients_next[1];
   s->tilt_cylinder.valve_coefficients_hat[2] = s->buffers.tilt_cylinder.valve_coefficients_next[2];

@@ -1350,7 +1350,7 @@ static VDC_REAL write_outputs(const hiab033_floating_state_t *s, const hiab033_f
   out->x_tcp_y = s->buffers.references.tcp_position[1];
   out->x_tcp_z = s->buffers.references.tcp_position[2];
   out->tau_r_slew = s->buffers.column.tau_r;
-  if (p->column.theta_adapt > HIAB033_FLOATING_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[0]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_column_m = s->buffers.column.theta_next[0];
     out->theta_hat_column_m_rx = s->buffers.column.theta_next[1];
     out->theta_hat_column_m_ry = s->buffers.column.theta_next[2];
@@ -1393,7 +1393,7 @@ static VDC_REAL write_outputs(const hiab033_floating_state_t *s, const hiab033_f
     probe += out->theta_hat_column_Izz - out->theta_hat_column_Izz;
   }
   out->tau_r_lift = s->buffers.lift_boom.tau_r;
-  if (p->lift_boom.theta_adapt > HIAB033_FLOATING_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[1]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_boom_m = s->buffers.lift_boom.theta_next[0];
     out->theta_hat_lift_boom_m_rx = s->buffers.lift_boom.theta_next[1];
     out->theta_hat_lift_boom_m_ry = s->buffers.lift_boom.theta_next[2];
@@ -1436,7 +1436,7 @@ static VDC_REAL write_outputs(const hiab033_floating_state_t *s, const hiab033_f
     probe += out->theta_hat_lift_boom_Izz - out->theta_hat_lift_boom_Izz;
   }
   out->tau_r_tilt = s->buffers.tilt_boom.tau_r;
-  if (p->tilt_boom.theta_adapt > HIAB033_FLOATING_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[2]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_boom_m = s->buffers.tilt_boom.theta_next[0];
     out->theta_hat_tilt_boom_m_rx = s->buffers.tilt_boom.theta_next[1];
     out->theta_hat_tilt_boom_m_ry = s->buffers.tilt_boom.theta_next[2];
@@ -1481,7 +1481,7 @@ static VDC_REAL write_outputs(const hiab033_floating_state_t *s, const hiab033_f
   out->u_slew_actuator = s->buffers.slew_actuator.u;
   out->f_pr_slew_actuator = s->buffers.slew_actuator.f_pr;
   out->f_p_slew_actuator = s->buffers.slew_actuator.f_p;
-  if (p->slew_actuator.friction_adapt > HIAB033_FLOATING_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[3]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_coulomb_positive = s->buffers.slew_actuator.friction_next[0];
     out->theta_hat_slew_actuator_coulomb_negative = s->buffers.slew_actuator.friction_next[1];
     out->theta_hat_slew_actuator_viscous_positive = s->buffers.slew_actuator.friction_next[2];
@@ -1496,7 +1496,7 @@ static VDC_REAL write_outputs(const hiab033_floating_state_t *s, const hiab033_f
     out->theta_hat_slew_actuator_viscous_negative = p->slew_actuator.friction[3];
     probe += out->theta_hat_slew_actuator_viscous_negative - out->theta_hat_slew_actuator_viscous_negative;
   }
-  if (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[4]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_inverse_bulk_modulus = s->buffers.slew_actuator.cylinder_next[0];
     out->theta_hat_slew_actuator_area_a = s->buffers.slew_actuator.cylinder_next[1];
     out->theta_hat_slew_actuator_area_b = s->buffers.slew_actuator.cylinder_next[2];
@@ -1508,7 +1508,7 @@ static VDC_REAL write_outputs(const hiab033_floating_state_t *s, const hiab033_f
     out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
     probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
   }
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_FLOATING_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[5]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
     out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
     out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
@@ -1526,7 +1526,7 @@ static VDC_REAL write_outputs(const hiab033_floating_state_t *s, const hiab033_f
   out->u_lift_cylinder = s->buffers.lift_cylinder.u;
   out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
   out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
-  if (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[6]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_coulomb_positive = s->buffers.lift_cylinder.friction_next[0];
     out->theta_hat_lift_cylinder_coulomb_negative = s->buffers.lift_cylinder.friction_next[1];
     out->theta_hat_lift_cylinder_viscous_positive = s->buffers.lift_cylinder.friction_next[2];
@@ -1541,7 +1541,7 @@ static VDC_REAL write_outputs(const hiab033_floating_state_t *s, const hiab033_f
     out->theta_hat_lift_cylinder_viscous_negative = p->lift_cylinder.friction[3];
     probe += out->theta_hat_lift_cylinder_viscous_negative - out->theta_hat_lift_cylinder_viscous_negative;
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[7]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_inverse_bulk_modulus = s->buffers.lift_cylinder.cylinder_next[0];
     out->theta_hat_lift_cylinder_area_a = s->buffers.lift_cylinder.cylinder_next[1];
     out->theta_hat_lift_cylinder_area_b = s->buffers.lift_cylinder.cylinder_next[2];
@@ -1553,7 +1553,7 @@ static VDC_REAL write_outputs(const hiab033_floating_state_t *s, const hiab033_f
     out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
     probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
   }
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[8]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
     out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
     out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
@@ -1571,7 +1571,7 @@ static VDC_REAL write_outputs(const hiab033_floating_state_t *s, const hiab033_f
   out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
   out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
   out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
-  if (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[9]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_coulomb_positive = s->buffers.tilt_cylinder.friction_next[0];
     out->theta_hat_tilt_cylinder_coulomb_negative = s->buffers.tilt_cylinder.friction_next[1];
     out->theta_hat_tilt_cylinder_viscous_positive = s->buffers.tilt_cylinder.friction_next[2];
@@ -1586,7 +1586,7 @@ static VDC_REAL write_outputs(const hiab033_floating_state_t *s, const hiab033_f
     out->theta_hat_tilt_cylinder_viscous_negative = p->tilt_cylinder.friction[3];
     probe += out->theta_hat_tilt_cylinder_viscous_negative - out->theta_hat_tilt_cylinder_viscous_negative;
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[10]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_inverse_bulk_modulus = s->buffers.tilt_cylinder.cylinder_next[0];
     out->theta_hat_tilt_cylinder_area_a = s->buffers.tilt_cylinder.cylinder_next[1];
     out->theta_hat_tilt_cylinder_area_b = s->buffers.tilt_cylinder.cylinder_next[2];
@@ -1598,7 +1598,7 @@ static VDC_REAL write_outputs(const hiab033_floating_state_t *s, const hiab033_f
     out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
     probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
   }
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[11]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
     out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
     out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
@@ -1623,22 +1623,22 @@ static int results_finite(const hiab033_floating_state_t *s, const hiab033_float
   int finite = 1;
   (void)s;
   (void)p;
-  finite = finite && (p->column.theta_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
-  finite = finite && (p->lift_boom.theta_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
-  finite = finite && (p->tilt_boom.theta_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
-  finite = finite && (p->slew_actuator.friction_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
-  finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
-  finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[0] ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
+  finite = finite && (s->glue.adapting[1] ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
+  finite = finite && (s->glue.adapting[2] ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
+  finite = finite && (s->glue.adapting[3] ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
+  finite = finite && (s->glue.adapting[4] ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+  finite = finite && (s->glue.adapting[5] ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
-  finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
-  finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
-  finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[6] ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
+  finite = finite && (s->glue.adapting[7] ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+  finite = finite && (s->glue.adapting[8] ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
-  finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
-  finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
-  finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[9] ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
+  finite = finite && (s->glue.adapting[10] ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+  finite = finite && (s->glue.adapting[11] ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
   finite = finite && all_finite(s->buffers.references.tcp_position, 3);
@@ -1913,27 +1913,27 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->buffers.references.ddq_r_lift = s->buffers.references.tcp_ddq_r[1];
   s->buffers.references.ddq_r_tilt = s->buffers.references.tcp_ddq_r[2];
   /* forward+adapt kernel of column_forward_adapting */
-  if (p->column.theta_adapt > HIAB033_FLOATING_HALF) {
+  if (s->glue.adapting[0]) {
   hiab033_floating_column_forward_adapting(s->arg + 22, s->res + 8, s->iw, s->w, 0);
   }
   /* forward kernel of column_forward */
-  if (!(p->column.theta_adapt > HIAB033_FLOATING_HALF)) {
+  if (!(s->glue.adapting[0])) {
   hiab033_floating_column_forward(s->arg + 37, s->res + 15, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of lift_boom_forward_adapting, running column_forward_adapting's code (identical C) */
-  if (p->lift_boom.theta_adapt > HIAB033_FLOATING_HALF) {
+  if (s->glue.adapting[1]) {
   hiab033_floating_column_forward_adapting(s->arg + 49, s->res + 21, s->iw, s->w, 0);
   }
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  if (!(p->lift_boom.theta_adapt > HIAB033_FLOATING_HALF)) {
+  if (!(s->glue.adapting[1])) {
   hiab033_floating_column_forward(s->arg + 64, s->res + 28, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of tilt_boom_forward_adapting, running column_forward_adapting's code (identical C) */
-  if (p->tilt_boom.theta_adapt > HIAB033_FLOATING_HALF) {
+  if (s->glue.adapting[2]) {
   hiab033_floating_column_forward_adapting(s->arg + 76, s->res + 34, s->iw, s->w, 0);
   }
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  if (!(p->tilt_boom.theta_adapt > HIAB033_FLOATING_HALF)) {
+  if (!(s->glue.adapting[2])) {
   hiab033_floating_column_forward(s->arg + 91, s->res + 41, s->iw, s->w, 0);
   }
   /* backward kernel of tilt_boom_backward_folded */
@@ -1945,69 +1945,69 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   /* backward kernel of column_backward */
   hiab033_floating_column_backward(s->arg + 113, s->res + 53, s->iw, s->w, 0);
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
-  if (p->slew_actuator.friction_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[146] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[151] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (s->glue.adapting[3]) {
+  s->arg[146] = (s->glue.adapting[4] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[151] = (s->glue.adapting[5] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_floating_slew_actuator_control_adapting(s->arg + 118, s->res + 56, s->iw, s->w, 0);
   }
   /* control kernel of slew_actuator_control */
-  if (!(p->slew_actuator.friction_adapt > HIAB033_FLOATING_HALF)) {
-  s->arg[188] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[193] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (!(s->glue.adapting[3])) {
+  s->arg[188] = (s->glue.adapting[4] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[193] = (s->glue.adapting[5] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_floating_slew_actuator_control(s->arg + 160, s->res + 68, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  if (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[233] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[238] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (s->glue.adapting[6]) {
+  s->arg[233] = (s->glue.adapting[7] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[238] = (s->glue.adapting[8] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_floating_lift_cylinder_control_shared_trig_adapting(s->arg + 202, s->res + 79, s->iw, s->w, 0);
   }
   /* control kernel of lift_cylinder_control_shared_trig */
-  if (!(p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF)) {
-  s->arg[280] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[285] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (!(s->glue.adapting[6])) {
+  s->arg[280] = (s->glue.adapting[7] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[285] = (s->glue.adapting[8] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_floating_lift_cylinder_control_shared_trig(s->arg + 249, s->res + 91, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  if (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[327] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[332] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (s->glue.adapting[9]) {
+  s->arg[327] = (s->glue.adapting[10] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[332] = (s->glue.adapting[11] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_floating_lift_cylinder_control_shared_trig_adapting(s->arg + 296, s->res + 102, s->iw, s->w, 0);
   }
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  if (!(p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF)) {
-  s->arg[374] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[379] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (!(s->glue.adapting[9])) {
+  s->arg[374] = (s->glue.adapting[10] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[379] = (s->glue.adapting[11] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_floating_lift_cylinder_control_shared_trig(s->arg + 343, s->res + 114, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  if (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[390] = (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  if (s->glue.adapting[4]) {
+  s->arg[390] = (s->glue.adapting[4] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 390, s->res + 125, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[395] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (s->glue.adapting[5]) {
+  s->arg[395] = (s->glue.adapting[5] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_floating_slew_actuator_adapt_friction(s->arg + 395, s->res + 126, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[400] = (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  if (s->glue.adapting[7]) {
+  s->arg[400] = (s->glue.adapting[7] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
   hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 400, s->res + 127, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[405] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (s->glue.adapting[8]) {
+  s->arg[405] = (s->glue.adapting[8] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_floating_slew_actuator_adapt_friction(s->arg + 405, s->res + 128, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[410] = (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  if (s->glue.adapting[10]) {
+  s->arg[410] = (s->glue.adapting[10] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
   hiab033_floating_slew_actuator_adapt_cylinder(s->arg + 410, s->res + 129, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) {
-  s->arg[415] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (s->glue.adapting[11]) {
+  s->arg[415] = (s->glue.adapting[11] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_floating_slew_actuator_adapt_friction(s->arg + 415, s->res + 130, s->iw, s->w, 0);
   }
 
@@ -2028,7 +2028,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   VDC_REAL probe = write_outputs(s, p, out);
   if (
       !(probe == 0) ||
-      !(!(p->column.theta_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.column.theta_next[0] >= p->column.theta_lower[0]) & (s->buffers.column.theta_next[0] <= p->column.theta_upper[0]) &
+      !(!(s->glue.adapting[0]) || ((s->buffers.column.theta_next[0] >= p->column.theta_lower[0]) & (s->buffers.column.theta_next[0] <= p->column.theta_upper[0]) &
         (s->buffers.column.theta_next[1] >= p->column.theta_lower[1]) & (s->buffers.column.theta_next[1] <= p->column.theta_upper[1]) &
         (s->buffers.column.theta_next[2] >= p->column.theta_lower[2]) & (s->buffers.column.theta_next[2] <= p->column.theta_upper[2]) &
         (s->buffers.column.theta_next[3] >= p->column.theta_lower[3]) & (s->buffers.column.theta_next[3] <= p->column.theta_upper[3]) &
@@ -2041,7 +2041,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
         (s->buffers.column.theta_next[10] >= p->column.theta_lower[10]) & (s->buffers.column.theta_next[10] <= p->column.theta_upper[10]) &
         (s->buffers.column.theta_next[11] >= p->column.theta_lower[11]) & (s->buffers.column.theta_next[11] <= p->column.theta_upper[11]) &
         (s->buffers.column.theta_next[12] >= p->column.theta_lower[12]) & (s->buffers.column.theta_next[12] <= p->column.theta_upper[12]))) ||
-      !(!(p->lift_boom.theta_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.lift_boom.theta_next[0] >= p->lift_boom.theta_lower[0]) & (s->buffers.lift_boom.theta_next[0] <= p->lift_boom.theta_upper[0]) &
+      !(!(s->glue.adapting[1]) || ((s->buffers.lift_boom.theta_next[0] >= p->lift_boom.theta_lower[0]) & (s->buffers.lift_boom.theta_next[0] <= p->lift_boom.theta_upper[0]) &
         (s->buffers.lift_boom.theta_next[1] >= p->lift_boom.theta_lower[1]) & (s->buffers.lift_boom.theta_next[1] <= p->lift_boom.theta_upper[1]) &
         (s->buffers.lift_boom.theta_next[2] >= p->lift_boom.theta_lower[2]) & (s->buffers.lift_boom.theta_next[2] <= p->lift_boom.theta_upper[2]) &
         (s->buffers.lift_boom.theta_next[3] >= p->lift_boom.theta_lower[3]) & (s->buffers.lift_boom.theta_next[3] <= p->lift_boom.theta_upper[3]) &
@@ -2054,7 +2054,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
         (s->buffers.lift_boom.theta_next[10] >= p->lift_boom.theta_lower[10]) & (s->buffers.lift_boom.theta_next[10] <= p->lift_boom.theta_upper[10]) &
         (s->buffers.lift_boom.theta_next[11] >= p->lift_boom.theta_lower[11]) & (s->buffers.lift_boom.theta_next[11] <= p->lift_boom.theta_upper[11]) &
         (s->buffers.lift_boom.theta_next[12] >= p->lift_boom.theta_lower[12]) & (s->buffers.lift_boom.theta_next[12] <= p->lift_boom.theta_upper[12]))) ||
-      !(!(p->tilt_boom.theta_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.tilt_boom.theta_next[0] >= p->tilt_boom.theta_lower[0]) & (s->buffers.tilt_boom.theta_next[0] <= p->tilt_boom.theta_upper[0]) &
+      !(!(s->glue.adapting[2]) || ((s->buffers.tilt_boom.theta_next[0] >= p->tilt_boom.theta_lower[0]) & (s->buffers.tilt_boom.theta_next[0] <= p->tilt_boom.theta_upper[0]) &
         (s->buffers.tilt_boom.theta_next[1] >= p->tilt_boom.theta_lower[1]) & (s->buffers.tilt_boom.theta_next[1] <= p->tilt_boom.theta_upper[1]) &
         (s->buffers.tilt_boom.theta_next[2] >= p->tilt_boom.theta_lower[2]) & (s->buffers.tilt_boom.theta_next[2] <= p->tilt_boom.theta_upper[2]) &
         (s->buffers.tilt_boom.theta_next[3] >= p->tilt_boom.theta_lower[3]) & (s->buffers.tilt_boom.theta_next[3] <= p->tilt_boom.theta_upper[3]) &
@@ -2067,40 +2067,40 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
         (s->buffers.tilt_boom.theta_next[10] >= p->tilt_boom.theta_lower[10]) & (s->buffers.tilt_boom.theta_next[10] <= p->tilt_boom.theta_upper[10]) &
         (s->buffers.tilt_boom.theta_next[11] >= p->tilt_boom.theta_lower[11]) & (s->buffers.tilt_boom.theta_next[11] <= p->tilt_boom.theta_upper[11]) &
         (s->buffers.tilt_boom.theta_next[12] >= p->tilt_boom.theta_lower[12]) & (s->buffers.tilt_boom.theta_next[12] <= p->tilt_boom.theta_upper[12]))) ||
-      !(!(p->slew_actuator.friction_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.slew_actuator.friction_next[0] >= p->slew_actuator.friction_lower[0]) & (s->buffers.slew_actuator.friction_next[0] <= p->slew_actuator.friction_upper[0]) &
+      !(!(s->glue.adapting[3]) || ((s->buffers.slew_actuator.friction_next[0] >= p->slew_actuator.friction_lower[0]) & (s->buffers.slew_actuator.friction_next[0] <= p->slew_actuator.friction_upper[0]) &
         (s->buffers.slew_actuator.friction_next[1] >= p->slew_actuator.friction_lower[1]) & (s->buffers.slew_actuator.friction_next[1] <= p->slew_actuator.friction_upper[1]) &
         (s->buffers.slew_actuator.friction_next[2] >= p->slew_actuator.friction_lower[2]) & (s->buffers.slew_actuator.friction_next[2] <= p->slew_actuator.friction_upper[2]) &
         (s->buffers.slew_actuator.friction_next[3] >= p->slew_actuator.friction_lower[3]) & (s->buffers.slew_actuator.friction_next[3] <= p->slew_actuator.friction_upper[3]))) ||
-      !(!(p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
+      !(!(s->glue.adapting[4]) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
         (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
         (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
-      !(!(p->slew_actuator.valve_coefficients_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[5]) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
         (s->buffers.slew_actuator.valve_coefficients_next[1] >= p->slew_actuator.valve_coefficients_lower[1]) & (s->buffers.slew_actuator.valve_coefficients_next[1] <= p->slew_actuator.valve_coefficients_upper[1]) &
         (s->buffers.slew_actuator.valve_coefficients_next[2] >= p->slew_actuator.valve_coefficients_lower[2]) & (s->buffers.slew_actuator.valve_coefficients_next[2] <= p->slew_actuator.valve_coefficients_upper[2]) &
         (s->buffers.slew_actuator.valve_coefficients_next[3] >= p->slew_actuator.valve_coefficients_lower[3]) & (s->buffers.slew_actuator.valve_coefficients_next[3] <= p->slew_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
-      !(!(p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
+      !(!(s->glue.adapting[6]) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
         (s->buffers.lift_cylinder.friction_next[1] >= p->lift_cylinder.friction_lower[1]) & (s->buffers.lift_cylinder.friction_next[1] <= p->lift_cylinder.friction_upper[1]) &
         (s->buffers.lift_cylinder.friction_next[2] >= p->lift_cylinder.friction_lower[2]) & (s->buffers.lift_cylinder.friction_next[2] <= p->lift_cylinder.friction_upper[2]) &
         (s->buffers.lift_cylinder.friction_next[3] >= p->lift_cylinder.friction_lower[3]) & (s->buffers.lift_cylinder.friction_next[3] <= p->lift_cylinder.friction_upper[3]))) ||
-      !(!(p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
+      !(!(s->glue.adapting[7]) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
         (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
         (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
-      !(!(p->lift_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[8]) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[1] >= p->lift_cylinder.valve_coefficients_lower[1]) & (s->buffers.lift_cylinder.valve_coefficients_next[1] <= p->lift_cylinder.valve_coefficients_upper[1]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[2] >= p->lift_cylinder.valve_coefficients_lower[2]) & (s->buffers.lift_cylinder.valve_coefficients_next[2] <= p->lift_cylinder.valve_coefficients_upper[2]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[3] >= p->lift_cylinder.valve_coefficients_lower[3]) & (s->buffers.lift_cylinder.valve_coefficients_next[3] <= p->lift_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
-      !(!(p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
+      !(!(s->glue.adapting[9]) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
         (s->buffers.tilt_cylinder.friction_next[1] >= p->tilt_cylinder.friction_lower[1]) & (s->buffers.tilt_cylinder.friction_next[1] <= p->tilt_cylinder.friction_upper[1]) &
         (s->buffers.tilt_cylinder.friction_next[2] >= p->tilt_cylinder.friction_lower[2]) & (s->buffers.tilt_cylinder.friction_next[2] <= p->tilt_cylinder.friction_upper[2]) &
         (s->buffers.tilt_cylinder.friction_next[3] >= p->tilt_cylinder.friction_lower[3]) & (s->buffers.tilt_cylinder.friction_next[3] <= p->tilt_cylinder.friction_upper[3]))) ||
-      !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
+      !(!(s->glue.adapting[10]) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
         (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
         (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
-      !(!(p->tilt_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[11]) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[1] >= p->tilt_cylinder.valve_coefficients_lower[1]) & (s->buffers.tilt_cylinder.valve_coefficients_next[1] <= p->tilt_cylinder.valve_coefficients_upper[1]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[2] >= p->tilt_cylinder.valve_coefficients_lower[2]) & (s->buffers.tilt_cylinder.valve_coefficients_next[2] <= p->tilt_cylinder.valve_coefficients_upper[2]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[3] >= p->tilt_cylinder.valve_coefficients_lower[3]) & (s->buffers.tilt_cylinder.valve_coefficients_next[3] <= p->tilt_cylinder.valve_coefficients_upper[3]))) ||
@@ -2113,7 +2113,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
     return out->status;
   }
   }
-  if (p->column.theta_adapt > HIAB033_FLOATING_HALF) {
+  if (s->glue.adapting[0]) {
   s->column.theta_hat[0] = s->buffers.column.theta_next[0];
   s->column.theta_hat[1] = s->buffers.column.theta_next[1];
   s->column.theta_hat[2] = s->buffers.column.theta_next[2];
@@ -2128,7 +2128,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->column.theta_hat[11] = s->buffers.column.theta_next[11];
   s->column.theta_hat[12] = s->buffers.column.theta_next[12];
   }
-  if (p->lift_boom.theta_adapt > HIAB033_FLOATING_HALF) {
+  if (s->glue.adapting[1]) {
   s->lift_boom.theta_hat[0] = s->buffers.lift_boom.theta_next[0];
   s->lift_boom.theta_hat[1] = s->buffers.lift_boom.theta_next[1];
   s->lift_boom.theta_hat[2] = s->buffers.lift_boom.theta_next[2];
@@ -2143,7 +2143,7 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->lift_boom.theta_hat[11] = s->buffers.lift_boom.theta_next[11];
   s->lift_boom.theta_hat[12] = s->buffers.lift_boom.theta_next[12];
   }
-  if (p->tilt_boom.theta_adapt > HIAB033_FLOATING_HALF) {
+  if (s->glue.adapting[2]) {
   s->tilt_boom.theta_hat[0] = s->buffers.tilt_boom.theta_next[0];
   s->tilt_boom.theta_hat[1] = s->buffers.tilt_boom.theta_next[1];
   s->tilt_boom.theta_hat[2] = s->buffers.tilt_boom.theta_next[2];
@@ -2158,18 +2158,18 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   s->tilt_boom.theta_hat[11] = s->buffers.tilt_boom.theta_next[11];
   s->tilt_boom.theta_hat[12] = s->buffers.tilt_boom.theta_next[12];
   }
-  if (p->slew_actuator.friction_adapt > HIAB033_FLOATING_HALF) {
+  if (s->glue.adapting[3]) {
   s->slew_actuator.friction_hat[0] = s->buffers.slew_actuator.friction_next[0];
   s->slew_actuator.friction_hat[1] = s->buffers.slew_actuator.friction_next[1];
   s->slew_actuator.friction_hat[2] = s->buffers.slew_actuator.friction_next[2];
   s->slew_actuator.friction_hat[3] = s->buffers.slew_actuator.friction_next[3];
   }
-  if (p->slew_actuator.cylinder_adapt > HIAB033_FLOATING_HALF) {
+  if (s->glue.adapting[4]) {
   s->slew_actuator.cylinder_hat[0] = s->buffers.slew_actuator.cylinder_next[0];
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
   }
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_FLOATING_HALF) {
+  if (s->glue.adapting[5]) {
   s->slew_actuator.valve_coefficients_hat[0] = s->buffers.slew_actuator.valve_coefficients_next[0];
   s->slew_actuator.valve_coefficients_hat[1] = s->buffers.slew_actuator.valve_coefficients_next[1];
   s->slew_actuator.valve_coefficients_hat[2] = s->buffers.slew_actuator.valve_coefficients_next[2];
@@ -2177,18 +2177,18 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
-  if (p->lift_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
+  if (s->glue.adapting[6]) {
   s->lift_cylinder.friction_hat[0] = s->buffers.lift_cylinder.friction_next[0];
   s->lift_cylinder.friction_hat[1] = s->buffers.lift_cylinder.friction_next[1];
   s->lift_cylinder.friction_hat[2] = s->buffers.lift_cylinder.friction_next[2];
   s->lift_cylinder.friction_hat[3] = s->buffers.lift_cylinder.friction_next[3];
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) {
+  if (s->glue.adapting[7]) {
   s->lift_cylinder.cylinder_hat[0] = s->buffers.lift_cylinder.cylinder_next[0];
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
   }
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) {
+  if (s->glue.adapting[8]) {
   s->lift_cylinder.valve_coefficients_hat[0] = s->buffers.lift_cylinder.valve_coefficients_next[0];
   s->lift_cylinder.valve_coefficients_hat[1] = s->buffers.lift_cylinder.valve_coefficients_next[1];
   s->lift_cylinder.valve_coefficients_hat[2] = s->buffers.lift_cylinder.valve_coefficients_next[2];
@@ -2196,18 +2196,18 @@ uint32_t hiab033_floating_step(hiab033_floating_state_t *s, const hiab033_floati
   }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
-  if (p->tilt_cylinder.friction_adapt > HIAB033_FLOATING_HALF) {
+  if (s->glue.adapting[9]) {
   s->tilt_cylinder.friction_hat[0] = s->buffers.tilt_cylinder.friction_next[0];
   s->tilt_cylinder.friction_hat[1] = s->buffers.tilt_cylinder.friction_next[1];
   s->tilt_cylinder.friction_hat[2] = s->buffers.tilt_cylinder.friction_next[2];
   s->tilt_cylinder.friction_hat[3] = s->buffers.tilt_cylinder.friction_next[3];
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_FLOATING_HALF) {
+  if (s->glue.adapting[10]) {
   s->tilt_cylinder.cylinder_hat[0] = s->buffers.tilt_cylinder.cylinder_next[0];
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
   }
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_FLOATING_HALF) {
+  if (s->glue.adapting[11]) {
   s->tilt_cylinder.valve_coefficients_hat[0] = s->buffers.tilt_cylinder.valve_coefficients_next[0];
   s->tilt_cylinder.valve_coefficients_hat[1] = s->buffers.tilt_cylinder.valve_coefficients_next[1];
   s->tilt_cylinder.valve_coefficients_hat[2] = s->buffers.tilt_cylinder.valve_coefficients_next[2];

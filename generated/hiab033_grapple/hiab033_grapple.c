@@ -1991,7 +1991,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
   out->x_tcp_y = s->buffers.references.tcp_position[1];
   out->x_tcp_z = s->buffers.references.tcp_position[2];
   out->tau_r_slew = s->buffers.column.tau_r;
-  if (p->column.theta_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[0]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_column_m = s->buffers.column.theta_next[0];
     out->theta_hat_column_m_rx = s->buffers.column.theta_next[1];
     out->theta_hat_column_m_ry = s->buffers.column.theta_next[2];
@@ -2034,7 +2034,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
     probe += out->theta_hat_column_Izz - out->theta_hat_column_Izz;
   }
   out->tau_r_lift = s->buffers.lift_boom.tau_r;
-  if (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[1]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_boom_m = s->buffers.lift_boom.theta_next[0];
     out->theta_hat_lift_boom_m_rx = s->buffers.lift_boom.theta_next[1];
     out->theta_hat_lift_boom_m_ry = s->buffers.lift_boom.theta_next[2];
@@ -2077,7 +2077,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
     probe += out->theta_hat_lift_boom_Izz - out->theta_hat_lift_boom_Izz;
   }
   out->tau_r_tilt = s->buffers.tilt_boom.tau_r;
-  if (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[2]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_boom_m = s->buffers.tilt_boom.theta_next[0];
     out->theta_hat_tilt_boom_m_rx = s->buffers.tilt_boom.theta_next[1];
     out->theta_hat_tilt_boom_m_ry = s->buffers.tilt_boom.theta_next[2];
@@ -2120,7 +2120,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
     probe += out->theta_hat_tilt_boom_Izz - out->theta_hat_tilt_boom_Izz;
   }
   out->tau_r_telescope = s->buffers.extension.tau_r;
-  if (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[3]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_extension_m = s->buffers.extension.theta_next[0];
     out->theta_hat_extension_m_rx = s->buffers.extension.theta_next[1];
     out->theta_hat_extension_m_ry = s->buffers.extension.theta_next[2];
@@ -2163,7 +2163,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
     probe += out->theta_hat_extension_Izz - out->theta_hat_extension_Izz;
   }
   out->tau_r_sway_1 = s->buffers.grapple_link1.tau_r;
-  if (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[4]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_grapple_link1_m = s->buffers.grapple_link1.theta_next[0];
     out->theta_hat_grapple_link1_m_rx = s->buffers.grapple_link1.theta_next[1];
     out->theta_hat_grapple_link1_m_ry = s->buffers.grapple_link1.theta_next[2];
@@ -2206,7 +2206,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
     probe += out->theta_hat_grapple_link1_Izz - out->theta_hat_grapple_link1_Izz;
   }
   out->tau_r_sway_2 = s->buffers.grapple_link2.tau_r;
-  if (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[5]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_grapple_link2_m = s->buffers.grapple_link2.theta_next[0];
     out->theta_hat_grapple_link2_m_rx = s->buffers.grapple_link2.theta_next[1];
     out->theta_hat_grapple_link2_m_ry = s->buffers.grapple_link2.theta_next[2];
@@ -2248,7 +2248,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
     out->theta_hat_grapple_link2_Izz = p->grapple_link2.theta[12];
     probe += out->theta_hat_grapple_link2_Izz - out->theta_hat_grapple_link2_Izz;
   }
-  if (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[6]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_gripper_m = s->buffers.gripper.theta_next[0];
     out->theta_hat_gripper_m_rx = s->buffers.gripper.theta_next[1];
     out->theta_hat_gripper_m_ry = s->buffers.gripper.theta_next[2];
@@ -2293,7 +2293,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
   out->u_slew_actuator = s->buffers.slew_actuator.u;
   out->f_pr_slew_actuator = s->buffers.slew_actuator.f_pr;
   out->f_p_slew_actuator = s->buffers.slew_actuator.f_p;
-  if (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[7]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_coulomb_positive = s->buffers.slew_actuator.friction_next[0];
     out->theta_hat_slew_actuator_coulomb_negative = s->buffers.slew_actuator.friction_next[1];
     out->theta_hat_slew_actuator_viscous_positive = s->buffers.slew_actuator.friction_next[2];
@@ -2308,7 +2308,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
     out->theta_hat_slew_actuator_viscous_negative = p->slew_actuator.friction[3];
     probe += out->theta_hat_slew_actuator_viscous_negative - out->theta_hat_slew_actuator_viscous_negative;
   }
-  if (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[8]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_inverse_bulk_modulus = s->buffers.slew_actuator.cylinder_next[0];
     out->theta_hat_slew_actuator_area_a = s->buffers.slew_actuator.cylinder_next[1];
     out->theta_hat_slew_actuator_area_b = s->buffers.slew_actuator.cylinder_next[2];
@@ -2320,7 +2320,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
     out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
     probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
   }
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[9]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
     out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
     out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
@@ -2338,7 +2338,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
   out->u_lift_cylinder = s->buffers.lift_cylinder.u;
   out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
   out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
-  if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[10]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_coulomb_positive = s->buffers.lift_cylinder.friction_next[0];
     out->theta_hat_lift_cylinder_coulomb_negative = s->buffers.lift_cylinder.friction_next[1];
     out->theta_hat_lift_cylinder_viscous_positive = s->buffers.lift_cylinder.friction_next[2];
@@ -2353,7 +2353,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
     out->theta_hat_lift_cylinder_viscous_negative = p->lift_cylinder.friction[3];
     probe += out->theta_hat_lift_cylinder_viscous_negative - out->theta_hat_lift_cylinder_viscous_negative;
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[11]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_inverse_bulk_modulus = s->buffers.lift_cylinder.cylinder_next[0];
     out->theta_hat_lift_cylinder_area_a = s->buffers.lift_cylinder.cylinder_next[1];
     out->theta_hat_lift_cylinder_area_b = s->buffers.lift_cylinder.cylinder_next[2];
@@ -2365,7 +2365,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
     out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
     probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
   }
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[12]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
     out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
     out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
@@ -2383,7 +2383,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
   out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
   out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
   out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
-  if (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[13]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_coulomb_positive = s->buffers.tilt_cylinder.friction_next[0];
     out->theta_hat_tilt_cylinder_coulomb_negative = s->buffers.tilt_cylinder.friction_next[1];
     out->theta_hat_tilt_cylinder_viscous_positive = s->buffers.tilt_cylinder.friction_next[2];
@@ -2398,7 +2398,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
     out->theta_hat_tilt_cylinder_viscous_negative = p->tilt_cylinder.friction[3];
     probe += out->theta_hat_tilt_cylinder_viscous_negative - out->theta_hat_tilt_cylinder_viscous_negative;
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[14]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_inverse_bulk_modulus = s->buffers.tilt_cylinder.cylinder_next[0];
     out->theta_hat_tilt_cylinder_area_a = s->buffers.tilt_cylinder.cylinder_next[1];
     out->theta_hat_tilt_cylinder_area_b = s->buffers.tilt_cylinder.cylinder_next[2];
@@ -2410,7 +2410,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
     out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
     probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
   }
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[15]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
     out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
     out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
@@ -2428,7 +2428,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
   out->u_extension_cylinder = s->buffers.extension_cylinder.u;
   out->f_pr_extension_cylinder = s->buffers.extension_cylinder.f_pr;
   out->f_p_extension_cylinder = s->buffers.extension_cylinder.f_p;
-  if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[16]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_extension_cylinder_coulomb_positive = s->buffers.extension_cylinder.friction_next[0];
     out->theta_hat_extension_cylinder_coulomb_negative = s->buffers.extension_cylinder.friction_next[1];
     out->theta_hat_extension_cylinder_viscous_positive = s->buffers.extension_cylinder.friction_next[2];
@@ -2443,7 +2443,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
     out->theta_hat_extension_cylinder_viscous_negative = p->extension_cylinder.friction[3];
     probe += out->theta_hat_extension_cylinder_viscous_negative - out->theta_hat_extension_cylinder_viscous_negative;
   }
-  if (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[17]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_extension_cylinder_inverse_bulk_modulus = s->buffers.extension_cylinder.cylinder_next[0];
     out->theta_hat_extension_cylinder_area_a = s->buffers.extension_cylinder.cylinder_next[1];
     out->theta_hat_extension_cylinder_area_b = s->buffers.extension_cylinder.cylinder_next[2];
@@ -2455,7 +2455,7 @@ static VDC_REAL write_outputs(const hiab033_grapple_state_t *s, const hiab033_gr
     out->theta_hat_extension_cylinder_area_b = p->extension_cylinder.cylinder[2];
     probe += out->theta_hat_extension_cylinder_area_b - out->theta_hat_extension_cylinder_area_b;
   }
-  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[18]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_extension_cylinder_c_p1 = s->buffers.extension_cylinder.valve_coefficients_next[0];
     out->theta_hat_extension_cylinder_c_n1 = s->buffers.extension_cylinder.valve_coefficients_next[1];
     out->theta_hat_extension_cylinder_c_p2 = s->buffers.extension_cylinder.valve_coefficients_next[2];
@@ -2480,31 +2480,31 @@ static int results_finite(const hiab033_grapple_state_t *s, const hiab033_grappl
   int finite = 1;
   (void)s;
   (void)p;
-  finite = finite && (p->column.theta_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
-  finite = finite && (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
-  finite = finite && (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
-  finite = finite && (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.extension.theta_next, 13) : all_finite(p->extension.theta, 13));
-  finite = finite && (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.grapple_link1.theta_next, 13) : all_finite(p->grapple_link1.theta, 13));
-  finite = finite && (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.grapple_link2.theta_next, 13) : all_finite(p->grapple_link2.theta, 13));
-  finite = finite && (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.gripper.theta_next, 13) : all_finite(p->gripper.theta, 13));
-  finite = finite && (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
-  finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
-  finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[0] ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
+  finite = finite && (s->glue.adapting[1] ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
+  finite = finite && (s->glue.adapting[2] ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
+  finite = finite && (s->glue.adapting[3] ? all_finite(s->buffers.extension.theta_next, 13) : all_finite(p->extension.theta, 13));
+  finite = finite && (s->glue.adapting[4] ? all_finite(s->buffers.grapple_link1.theta_next, 13) : all_finite(p->grapple_link1.theta, 13));
+  finite = finite && (s->glue.adapting[5] ? all_finite(s->buffers.grapple_link2.theta_next, 13) : all_finite(p->grapple_link2.theta, 13));
+  finite = finite && (s->glue.adapting[6] ? all_finite(s->buffers.gripper.theta_next, 13) : all_finite(p->gripper.theta, 13));
+  finite = finite && (s->glue.adapting[7] ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
+  finite = finite && (s->glue.adapting[8] ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+  finite = finite && (s->glue.adapting[9] ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
-  finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
-  finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
-  finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[10] ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
+  finite = finite && (s->glue.adapting[11] ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+  finite = finite && (s->glue.adapting[12] ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
-  finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
-  finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
-  finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[13] ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
+  finite = finite && (s->glue.adapting[14] ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+  finite = finite && (s->glue.adapting[15] ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
-  finite = finite && (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.extension_cylinder.friction_next, 4) : all_finite(p->extension_cylinder.friction, 4));
-  finite = finite && (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.extension_cylinder.cylinder_next, 3) : all_finite(p->extension_cylinder.cylinder, 3));
-  finite = finite && (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? all_finite(s->buffers.extension_cylinder.valve_coefficients_next, 4) : all_finite(p->extension_cylinder.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[16] ? all_finite(s->buffers.extension_cylinder.friction_next, 4) : all_finite(p->extension_cylinder.friction, 4));
+  finite = finite && (s->glue.adapting[17] ? all_finite(s->buffers.extension_cylinder.cylinder_next, 3) : all_finite(p->extension_cylinder.cylinder, 3));
+  finite = finite && (s->glue.adapting[18] ? all_finite(s->buffers.extension_cylinder.valve_coefficients_next, 4) : all_finite(p->extension_cylinder.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.df_pr_next);
   finite = finite && all_finite(s->buffers.references.tcp_position, 3);
@@ -2814,64 +2814,64 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->buffers.references.ddq_r_tilt = s->buffers.references.tcp_ddq_r[2];
   s->buffers.references.ddq_r_telescope = s->buffers.references.tcp_ddq_r[3];
   /* forward+adapt kernel of column_forward_folded_adapting */
-  if (p->column.theta_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[0]) {
   hiab033_grapple_column_forward_folded_adapting(s->arg + 26, s->res + 8, s->iw, s->w, 0);
   }
   /* forward kernel of column_forward_folded */
-  if (!(p->column.theta_adapt > HIAB033_GRAPPLE_HALF)) {
+  if (!(s->glue.adapting[0])) {
   hiab033_grapple_column_forward_folded(s->arg + 41, s->res + 15, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of lift_boom_forward_adapting */
-  if (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[1]) {
   hiab033_grapple_lift_boom_forward_adapting(s->arg + 53, s->res + 21, s->iw, s->w, 0);
   }
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  if (!(p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF)) {
+  if (!(s->glue.adapting[1])) {
   hiab033_grapple_column_forward(s->arg + 68, s->res + 28, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
-  if (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[2]) {
   hiab033_grapple_lift_boom_forward_adapting(s->arg + 80, s->res + 34, s->iw, s->w, 0);
   }
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  if (!(p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF)) {
+  if (!(s->glue.adapting[2])) {
   hiab033_grapple_column_forward(s->arg + 95, s->res + 41, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of extension_forward_adapting */
-  if (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[3]) {
   hiab033_grapple_extension_forward_adapting(s->arg + 107, s->res + 47, s->iw, s->w, 0);
   }
   /* forward kernel of extension_forward */
-  if (!(p->extension.theta_adapt > HIAB033_GRAPPLE_HALF)) {
+  if (!(s->glue.adapting[3])) {
   hiab033_grapple_extension_forward(s->arg + 122, s->res + 54, s->iw, s->w, 0);
   }
   /* passive_chain kernel of grapple_link1_passive_chain */
-  s->arg[143] = (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link1.theta_hat : p->grapple_link1.theta);
-  s->arg[149] = (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF ? s->grapple_link2.theta_hat : p->grapple_link2.theta);
-  s->arg[153] = (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF ? s->gripper.theta_hat : p->gripper.theta);
+  s->arg[143] = (s->glue.adapting[4] ? s->grapple_link1.theta_hat : p->grapple_link1.theta);
+  s->arg[149] = (s->glue.adapting[5] ? s->grapple_link2.theta_hat : p->grapple_link2.theta);
+  s->arg[153] = (s->glue.adapting[6] ? s->gripper.theta_hat : p->gripper.theta);
   hiab033_grapple_grapple_link1_passive_chain(s->arg + 134, s->res + 60, s->iw, s->w, 0);
   /* forward+adapt kernel of grapple_link1_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
-  if (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[4]) {
   hiab033_grapple_lift_boom_forward_adapting(s->arg + 154, s->res + 62, s->iw, s->w, 0);
   }
   /* forward kernel of grapple_link1_forward, running column_forward's code (identical C) */
-  if (!(p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF)) {
+  if (!(s->glue.adapting[4])) {
   hiab033_grapple_column_forward(s->arg + 169, s->res + 69, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of grapple_link2_forward_adapting */
-  if (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[5]) {
   hiab033_grapple_grapple_link2_forward_adapting(s->arg + 181, s->res + 75, s->iw, s->w, 0);
   }
   /* forward kernel of grapple_link2_forward */
-  if (!(p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF)) {
+  if (!(s->glue.adapting[5])) {
   hiab033_grapple_grapple_link2_forward(s->arg + 196, s->res + 82, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of gripper_forward_adapting */
-  if (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[6]) {
   hiab033_grapple_gripper_forward_adapting(s->arg + 208, s->res + 88, s->iw, s->w, 0);
   }
   /* forward kernel of gripper_forward */
-  if (!(p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF)) {
+  if (!(s->glue.adapting[6])) {
   hiab033_grapple_gripper_forward(s->arg + 219, s->res + 94, s->iw, s->w, 0);
   }
   /* backward kernel of gripper_backward */
@@ -2895,91 +2895,91 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   /* backward kernel of column_backward */
   hiab033_grapple_column_backward(s->arg + 256, s->res + 116, s->iw, s->w, 0);
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
-  if (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[289] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[294] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (s->glue.adapting[7]) {
+  s->arg[289] = (s->glue.adapting[8] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[294] = (s->glue.adapting[9] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_grapple_slew_actuator_control_adapting(s->arg + 261, s->res + 119, s->iw, s->w, 0);
   }
   /* control kernel of slew_actuator_control */
-  if (!(p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF)) {
-  s->arg[331] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[336] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (!(s->glue.adapting[7])) {
+  s->arg[331] = (s->glue.adapting[8] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[336] = (s->glue.adapting[9] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_grapple_slew_actuator_control(s->arg + 303, s->res + 131, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[376] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[381] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (s->glue.adapting[10]) {
+  s->arg[376] = (s->glue.adapting[11] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[381] = (s->glue.adapting[12] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_grapple_lift_cylinder_control_shared_trig_adapting(s->arg + 345, s->res + 142, s->iw, s->w, 0);
   }
   /* control kernel of lift_cylinder_control_shared_trig */
-  if (!(p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF)) {
-  s->arg[423] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[428] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (!(s->glue.adapting[10])) {
+  s->arg[423] = (s->glue.adapting[11] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[428] = (s->glue.adapting[12] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_grapple_lift_cylinder_control_shared_trig(s->arg + 392, s->res + 154, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  if (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[470] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[475] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (s->glue.adapting[13]) {
+  s->arg[470] = (s->glue.adapting[14] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[475] = (s->glue.adapting[15] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_grapple_lift_cylinder_control_shared_trig_adapting(s->arg + 439, s->res + 165, s->iw, s->w, 0);
   }
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  if (!(p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF)) {
-  s->arg[517] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[522] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (!(s->glue.adapting[13])) {
+  s->arg[517] = (s->glue.adapting[14] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[522] = (s->glue.adapting[15] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_grapple_lift_cylinder_control_shared_trig(s->arg + 486, s->res + 177, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of extension_cylinder_control_adapting */
-  if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[559] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  s->arg[564] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
+  if (s->glue.adapting[16]) {
+  s->arg[559] = (s->glue.adapting[17] ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  s->arg[564] = (s->glue.adapting[18] ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
   hiab033_grapple_extension_cylinder_control_adapting(s->arg + 533, s->res + 188, s->iw, s->w, 0);
   }
   /* control kernel of extension_cylinder_control */
-  if (!(p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF)) {
-  s->arg[599] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  s->arg[604] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
+  if (!(s->glue.adapting[16])) {
+  s->arg[599] = (s->glue.adapting[17] ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  s->arg[604] = (s->glue.adapting[18] ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
   hiab033_grapple_extension_cylinder_control(s->arg + 573, s->res + 200, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  if (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[613] = (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  if (s->glue.adapting[8]) {
+  s->arg[613] = (s->glue.adapting[8] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 613, s->res + 211, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[618] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (s->glue.adapting[9]) {
+  s->arg[618] = (s->glue.adapting[9] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_grapple_slew_actuator_adapt_friction(s->arg + 618, s->res + 212, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[623] = (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  if (s->glue.adapting[11]) {
+  s->arg[623] = (s->glue.adapting[11] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
   hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 623, s->res + 213, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[628] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (s->glue.adapting[12]) {
+  s->arg[628] = (s->glue.adapting[12] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_grapple_slew_actuator_adapt_friction(s->arg + 628, s->res + 214, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[633] = (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  if (s->glue.adapting[14]) {
+  s->arg[633] = (s->glue.adapting[14] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
   hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 633, s->res + 215, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[638] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (s->glue.adapting[15]) {
+  s->arg[638] = (s->glue.adapting[15] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_grapple_slew_actuator_adapt_friction(s->arg + 638, s->res + 216, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  if (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[643] = (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  if (s->glue.adapting[17]) {
+  s->arg[643] = (s->glue.adapting[17] ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
   hiab033_grapple_slew_actuator_adapt_cylinder(s->arg + 643, s->res + 217, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of extension_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
-  s->arg[648] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
+  if (s->glue.adapting[18]) {
+  s->arg[648] = (s->glue.adapting[18] ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
   hiab033_grapple_slew_actuator_adapt_friction(s->arg + 648, s->res + 218, s->iw, s->w, 0);
   }
 
@@ -3004,7 +3004,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   VDC_REAL probe = write_outputs(s, p, out);
   if (
       !(probe == 0) ||
-      !(!(p->column.theta_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.column.theta_next[0] >= p->column.theta_lower[0]) & (s->buffers.column.theta_next[0] <= p->column.theta_upper[0]) &
+      !(!(s->glue.adapting[0]) || ((s->buffers.column.theta_next[0] >= p->column.theta_lower[0]) & (s->buffers.column.theta_next[0] <= p->column.theta_upper[0]) &
         (s->buffers.column.theta_next[1] >= p->column.theta_lower[1]) & (s->buffers.column.theta_next[1] <= p->column.theta_upper[1]) &
         (s->buffers.column.theta_next[2] >= p->column.theta_lower[2]) & (s->buffers.column.theta_next[2] <= p->column.theta_upper[2]) &
         (s->buffers.column.theta_next[3] >= p->column.theta_lower[3]) & (s->buffers.column.theta_next[3] <= p->column.theta_upper[3]) &
@@ -3017,7 +3017,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
         (s->buffers.column.theta_next[10] >= p->column.theta_lower[10]) & (s->buffers.column.theta_next[10] <= p->column.theta_upper[10]) &
         (s->buffers.column.theta_next[11] >= p->column.theta_lower[11]) & (s->buffers.column.theta_next[11] <= p->column.theta_upper[11]) &
         (s->buffers.column.theta_next[12] >= p->column.theta_lower[12]) & (s->buffers.column.theta_next[12] <= p->column.theta_upper[12]))) ||
-      !(!(p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.lift_boom.theta_next[0] >= p->lift_boom.theta_lower[0]) & (s->buffers.lift_boom.theta_next[0] <= p->lift_boom.theta_upper[0]) &
+      !(!(s->glue.adapting[1]) || ((s->buffers.lift_boom.theta_next[0] >= p->lift_boom.theta_lower[0]) & (s->buffers.lift_boom.theta_next[0] <= p->lift_boom.theta_upper[0]) &
         (s->buffers.lift_boom.theta_next[1] >= p->lift_boom.theta_lower[1]) & (s->buffers.lift_boom.theta_next[1] <= p->lift_boom.theta_upper[1]) &
         (s->buffers.lift_boom.theta_next[2] >= p->lift_boom.theta_lower[2]) & (s->buffers.lift_boom.theta_next[2] <= p->lift_boom.theta_upper[2]) &
         (s->buffers.lift_boom.theta_next[3] >= p->lift_boom.theta_lower[3]) & (s->buffers.lift_boom.theta_next[3] <= p->lift_boom.theta_upper[3]) &
@@ -3030,7 +3030,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
         (s->buffers.lift_boom.theta_next[10] >= p->lift_boom.theta_lower[10]) & (s->buffers.lift_boom.theta_next[10] <= p->lift_boom.theta_upper[10]) &
         (s->buffers.lift_boom.theta_next[11] >= p->lift_boom.theta_lower[11]) & (s->buffers.lift_boom.theta_next[11] <= p->lift_boom.theta_upper[11]) &
         (s->buffers.lift_boom.theta_next[12] >= p->lift_boom.theta_lower[12]) & (s->buffers.lift_boom.theta_next[12] <= p->lift_boom.theta_upper[12]))) ||
-      !(!(p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.tilt_boom.theta_next[0] >= p->tilt_boom.theta_lower[0]) & (s->buffers.tilt_boom.theta_next[0] <= p->tilt_boom.theta_upper[0]) &
+      !(!(s->glue.adapting[2]) || ((s->buffers.tilt_boom.theta_next[0] >= p->tilt_boom.theta_lower[0]) & (s->buffers.tilt_boom.theta_next[0] <= p->tilt_boom.theta_upper[0]) &
         (s->buffers.tilt_boom.theta_next[1] >= p->tilt_boom.theta_lower[1]) & (s->buffers.tilt_boom.theta_next[1] <= p->tilt_boom.theta_upper[1]) &
         (s->buffers.tilt_boom.theta_next[2] >= p->tilt_boom.theta_lower[2]) & (s->buffers.tilt_boom.theta_next[2] <= p->tilt_boom.theta_upper[2]) &
         (s->buffers.tilt_boom.theta_next[3] >= p->tilt_boom.theta_lower[3]) & (s->buffers.tilt_boom.theta_next[3] <= p->tilt_boom.theta_upper[3]) &
@@ -3043,7 +3043,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
         (s->buffers.tilt_boom.theta_next[10] >= p->tilt_boom.theta_lower[10]) & (s->buffers.tilt_boom.theta_next[10] <= p->tilt_boom.theta_upper[10]) &
         (s->buffers.tilt_boom.theta_next[11] >= p->tilt_boom.theta_lower[11]) & (s->buffers.tilt_boom.theta_next[11] <= p->tilt_boom.theta_upper[11]) &
         (s->buffers.tilt_boom.theta_next[12] >= p->tilt_boom.theta_lower[12]) & (s->buffers.tilt_boom.theta_next[12] <= p->tilt_boom.theta_upper[12]))) ||
-      !(!(p->extension.theta_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.extension.theta_next[0] >= p->extension.theta_lower[0]) & (s->buffers.extension.theta_next[0] <= p->extension.theta_upper[0]) &
+      !(!(s->glue.adapting[3]) || ((s->buffers.extension.theta_next[0] >= p->extension.theta_lower[0]) & (s->buffers.extension.theta_next[0] <= p->extension.theta_upper[0]) &
         (s->buffers.extension.theta_next[1] >= p->extension.theta_lower[1]) & (s->buffers.extension.theta_next[1] <= p->extension.theta_upper[1]) &
         (s->buffers.extension.theta_next[2] >= p->extension.theta_lower[2]) & (s->buffers.extension.theta_next[2] <= p->extension.theta_upper[2]) &
         (s->buffers.extension.theta_next[3] >= p->extension.theta_lower[3]) & (s->buffers.extension.theta_next[3] <= p->extension.theta_upper[3]) &
@@ -3056,7 +3056,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
         (s->buffers.extension.theta_next[10] >= p->extension.theta_lower[10]) & (s->buffers.extension.theta_next[10] <= p->extension.theta_upper[10]) &
         (s->buffers.extension.theta_next[11] >= p->extension.theta_lower[11]) & (s->buffers.extension.theta_next[11] <= p->extension.theta_upper[11]) &
         (s->buffers.extension.theta_next[12] >= p->extension.theta_lower[12]) & (s->buffers.extension.theta_next[12] <= p->extension.theta_upper[12]))) ||
-      !(!(p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.grapple_link1.theta_next[0] >= p->grapple_link1.theta_lower[0]) & (s->buffers.grapple_link1.theta_next[0] <= p->grapple_link1.theta_upper[0]) &
+      !(!(s->glue.adapting[4]) || ((s->buffers.grapple_link1.theta_next[0] >= p->grapple_link1.theta_lower[0]) & (s->buffers.grapple_link1.theta_next[0] <= p->grapple_link1.theta_upper[0]) &
         (s->buffers.grapple_link1.theta_next[1] >= p->grapple_link1.theta_lower[1]) & (s->buffers.grapple_link1.theta_next[1] <= p->grapple_link1.theta_upper[1]) &
         (s->buffers.grapple_link1.theta_next[2] >= p->grapple_link1.theta_lower[2]) & (s->buffers.grapple_link1.theta_next[2] <= p->grapple_link1.theta_upper[2]) &
         (s->buffers.grapple_link1.theta_next[3] >= p->grapple_link1.theta_lower[3]) & (s->buffers.grapple_link1.theta_next[3] <= p->grapple_link1.theta_upper[3]) &
@@ -3069,7 +3069,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
         (s->buffers.grapple_link1.theta_next[10] >= p->grapple_link1.theta_lower[10]) & (s->buffers.grapple_link1.theta_next[10] <= p->grapple_link1.theta_upper[10]) &
         (s->buffers.grapple_link1.theta_next[11] >= p->grapple_link1.theta_lower[11]) & (s->buffers.grapple_link1.theta_next[11] <= p->grapple_link1.theta_upper[11]) &
         (s->buffers.grapple_link1.theta_next[12] >= p->grapple_link1.theta_lower[12]) & (s->buffers.grapple_link1.theta_next[12] <= p->grapple_link1.theta_upper[12]))) ||
-      !(!(p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.grapple_link2.theta_next[0] >= p->grapple_link2.theta_lower[0]) & (s->buffers.grapple_link2.theta_next[0] <= p->grapple_link2.theta_upper[0]) &
+      !(!(s->glue.adapting[5]) || ((s->buffers.grapple_link2.theta_next[0] >= p->grapple_link2.theta_lower[0]) & (s->buffers.grapple_link2.theta_next[0] <= p->grapple_link2.theta_upper[0]) &
         (s->buffers.grapple_link2.theta_next[1] >= p->grapple_link2.theta_lower[1]) & (s->buffers.grapple_link2.theta_next[1] <= p->grapple_link2.theta_upper[1]) &
         (s->buffers.grapple_link2.theta_next[2] >= p->grapple_link2.theta_lower[2]) & (s->buffers.grapple_link2.theta_next[2] <= p->grapple_link2.theta_upper[2]) &
         (s->buffers.grapple_link2.theta_next[3] >= p->grapple_link2.theta_lower[3]) & (s->buffers.grapple_link2.theta_next[3] <= p->grapple_link2.theta_upper[3]) &
@@ -3082,7 +3082,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
         (s->buffers.grapple_link2.theta_next[10] >= p->grapple_link2.theta_lower[10]) & (s->buffers.grapple_link2.theta_next[10] <= p->grapple_link2.theta_upper[10]) &
         (s->buffers.grapple_link2.theta_next[11] >= p->grapple_link2.theta_lower[11]) & (s->buffers.grapple_link2.theta_next[11] <= p->grapple_link2.theta_upper[11]) &
         (s->buffers.grapple_link2.theta_next[12] >= p->grapple_link2.theta_lower[12]) & (s->buffers.grapple_link2.theta_next[12] <= p->grapple_link2.theta_upper[12]))) ||
-      !(!(p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.gripper.theta_next[0] >= p->gripper.theta_lower[0]) & (s->buffers.gripper.theta_next[0] <= p->gripper.theta_upper[0]) &
+      !(!(s->glue.adapting[6]) || ((s->buffers.gripper.theta_next[0] >= p->gripper.theta_lower[0]) & (s->buffers.gripper.theta_next[0] <= p->gripper.theta_upper[0]) &
         (s->buffers.gripper.theta_next[1] >= p->gripper.theta_lower[1]) & (s->buffers.gripper.theta_next[1] <= p->gripper.theta_upper[1]) &
         (s->buffers.gripper.theta_next[2] >= p->gripper.theta_lower[2]) & (s->buffers.gripper.theta_next[2] <= p->gripper.theta_upper[2]) &
         (s->buffers.gripper.theta_next[3] >= p->gripper.theta_lower[3]) & (s->buffers.gripper.theta_next[3] <= p->gripper.theta_upper[3]) &
@@ -3095,53 +3095,53 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
         (s->buffers.gripper.theta_next[10] >= p->gripper.theta_lower[10]) & (s->buffers.gripper.theta_next[10] <= p->gripper.theta_upper[10]) &
         (s->buffers.gripper.theta_next[11] >= p->gripper.theta_lower[11]) & (s->buffers.gripper.theta_next[11] <= p->gripper.theta_upper[11]) &
         (s->buffers.gripper.theta_next[12] >= p->gripper.theta_lower[12]) & (s->buffers.gripper.theta_next[12] <= p->gripper.theta_upper[12]))) ||
-      !(!(p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.slew_actuator.friction_next[0] >= p->slew_actuator.friction_lower[0]) & (s->buffers.slew_actuator.friction_next[0] <= p->slew_actuator.friction_upper[0]) &
+      !(!(s->glue.adapting[7]) || ((s->buffers.slew_actuator.friction_next[0] >= p->slew_actuator.friction_lower[0]) & (s->buffers.slew_actuator.friction_next[0] <= p->slew_actuator.friction_upper[0]) &
         (s->buffers.slew_actuator.friction_next[1] >= p->slew_actuator.friction_lower[1]) & (s->buffers.slew_actuator.friction_next[1] <= p->slew_actuator.friction_upper[1]) &
         (s->buffers.slew_actuator.friction_next[2] >= p->slew_actuator.friction_lower[2]) & (s->buffers.slew_actuator.friction_next[2] <= p->slew_actuator.friction_upper[2]) &
         (s->buffers.slew_actuator.friction_next[3] >= p->slew_actuator.friction_lower[3]) & (s->buffers.slew_actuator.friction_next[3] <= p->slew_actuator.friction_upper[3]))) ||
-      !(!(p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
+      !(!(s->glue.adapting[8]) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
         (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
         (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
-      !(!(p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[9]) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
         (s->buffers.slew_actuator.valve_coefficients_next[1] >= p->slew_actuator.valve_coefficients_lower[1]) & (s->buffers.slew_actuator.valve_coefficients_next[1] <= p->slew_actuator.valve_coefficients_upper[1]) &
         (s->buffers.slew_actuator.valve_coefficients_next[2] >= p->slew_actuator.valve_coefficients_lower[2]) & (s->buffers.slew_actuator.valve_coefficients_next[2] <= p->slew_actuator.valve_coefficients_upper[2]) &
         (s->buffers.slew_actuator.valve_coefficients_next[3] >= p->slew_actuator.valve_coefficients_lower[3]) & (s->buffers.slew_actuator.valve_coefficients_next[3] <= p->slew_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
-      !(!(p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
+      !(!(s->glue.adapting[10]) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
         (s->buffers.lift_cylinder.friction_next[1] >= p->lift_cylinder.friction_lower[1]) & (s->buffers.lift_cylinder.friction_next[1] <= p->lift_cylinder.friction_upper[1]) &
         (s->buffers.lift_cylinder.friction_next[2] >= p->lift_cylinder.friction_lower[2]) & (s->buffers.lift_cylinder.friction_next[2] <= p->lift_cylinder.friction_upper[2]) &
         (s->buffers.lift_cylinder.friction_next[3] >= p->lift_cylinder.friction_lower[3]) & (s->buffers.lift_cylinder.friction_next[3] <= p->lift_cylinder.friction_upper[3]))) ||
-      !(!(p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
+      !(!(s->glue.adapting[11]) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
         (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
         (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
-      !(!(p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[12]) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[1] >= p->lift_cylinder.valve_coefficients_lower[1]) & (s->buffers.lift_cylinder.valve_coefficients_next[1] <= p->lift_cylinder.valve_coefficients_upper[1]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[2] >= p->lift_cylinder.valve_coefficients_lower[2]) & (s->buffers.lift_cylinder.valve_coefficients_next[2] <= p->lift_cylinder.valve_coefficients_upper[2]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[3] >= p->lift_cylinder.valve_coefficients_lower[3]) & (s->buffers.lift_cylinder.valve_coefficients_next[3] <= p->lift_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
-      !(!(p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
+      !(!(s->glue.adapting[13]) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
         (s->buffers.tilt_cylinder.friction_next[1] >= p->tilt_cylinder.friction_lower[1]) & (s->buffers.tilt_cylinder.friction_next[1] <= p->tilt_cylinder.friction_upper[1]) &
         (s->buffers.tilt_cylinder.friction_next[2] >= p->tilt_cylinder.friction_lower[2]) & (s->buffers.tilt_cylinder.friction_next[2] <= p->tilt_cylinder.friction_upper[2]) &
         (s->buffers.tilt_cylinder.friction_next[3] >= p->tilt_cylinder.friction_lower[3]) & (s->buffers.tilt_cylinder.friction_next[3] <= p->tilt_cylinder.friction_upper[3]))) ||
-      !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
+      !(!(s->glue.adapting[14]) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
         (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
         (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
-      !(!(p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[15]) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[1] >= p->tilt_cylinder.valve_coefficients_lower[1]) & (s->buffers.tilt_cylinder.valve_coefficients_next[1] <= p->tilt_cylinder.valve_coefficients_upper[1]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[2] >= p->tilt_cylinder.valve_coefficients_lower[2]) & (s->buffers.tilt_cylinder.valve_coefficients_next[2] <= p->tilt_cylinder.valve_coefficients_upper[2]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[3] >= p->tilt_cylinder.valve_coefficients_lower[3]) & (s->buffers.tilt_cylinder.valve_coefficients_next[3] <= p->tilt_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1) ||
-      !(!(p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.extension_cylinder.friction_next[0] >= p->extension_cylinder.friction_lower[0]) & (s->buffers.extension_cylinder.friction_next[0] <= p->extension_cylinder.friction_upper[0]) &
+      !(!(s->glue.adapting[16]) || ((s->buffers.extension_cylinder.friction_next[0] >= p->extension_cylinder.friction_lower[0]) & (s->buffers.extension_cylinder.friction_next[0] <= p->extension_cylinder.friction_upper[0]) &
         (s->buffers.extension_cylinder.friction_next[1] >= p->extension_cylinder.friction_lower[1]) & (s->buffers.extension_cylinder.friction_next[1] <= p->extension_cylinder.friction_upper[1]) &
         (s->buffers.extension_cylinder.friction_next[2] >= p->extension_cylinder.friction_lower[2]) & (s->buffers.extension_cylinder.friction_next[2] <= p->extension_cylinder.friction_upper[2]) &
         (s->buffers.extension_cylinder.friction_next[3] >= p->extension_cylinder.friction_lower[3]) & (s->buffers.extension_cylinder.friction_next[3] <= p->extension_cylinder.friction_upper[3]))) ||
-      !(!(p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.extension_cylinder.cylinder_next[0] >= p->extension_cylinder.cylinder_lower[0]) & (s->buffers.extension_cylinder.cylinder_next[0] <= p->extension_cylinder.cylinder_upper[0]) &
+      !(!(s->glue.adapting[17]) || ((s->buffers.extension_cylinder.cylinder_next[0] >= p->extension_cylinder.cylinder_lower[0]) & (s->buffers.extension_cylinder.cylinder_next[0] <= p->extension_cylinder.cylinder_upper[0]) &
         (s->buffers.extension_cylinder.cylinder_next[1] >= p->extension_cylinder.cylinder_lower[1]) & (s->buffers.extension_cylinder.cylinder_next[1] <= p->extension_cylinder.cylinder_upper[1]) &
         (s->buffers.extension_cylinder.cylinder_next[2] >= p->extension_cylinder.cylinder_lower[2]) & (s->buffers.extension_cylinder.cylinder_next[2] <= p->extension_cylinder.cylinder_upper[2]))) ||
-      !(!(p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) || ((s->buffers.extension_cylinder.valve_coefficients_next[0] >= p->extension_cylinder.valve_coefficients_lower[0]) & (s->buffers.extension_cylinder.valve_coefficients_next[0] <= p->extension_cylinder.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[18]) || ((s->buffers.extension_cylinder.valve_coefficients_next[0] >= p->extension_cylinder.valve_coefficients_lower[0]) & (s->buffers.extension_cylinder.valve_coefficients_next[0] <= p->extension_cylinder.valve_coefficients_upper[0]) &
         (s->buffers.extension_cylinder.valve_coefficients_next[1] >= p->extension_cylinder.valve_coefficients_lower[1]) & (s->buffers.extension_cylinder.valve_coefficients_next[1] <= p->extension_cylinder.valve_coefficients_upper[1]) &
         (s->buffers.extension_cylinder.valve_coefficients_next[2] >= p->extension_cylinder.valve_coefficients_lower[2]) & (s->buffers.extension_cylinder.valve_coefficients_next[2] <= p->extension_cylinder.valve_coefficients_upper[2]) &
         (s->buffers.extension_cylinder.valve_coefficients_next[3] >= p->extension_cylinder.valve_coefficients_lower[3]) & (s->buffers.extension_cylinder.valve_coefficients_next[3] <= p->extension_cylinder.valve_coefficients_upper[3]))) ||
@@ -3154,7 +3154,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
     return out->status;
   }
   }
-  if (p->column.theta_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[0]) {
   s->column.theta_hat[0] = s->buffers.column.theta_next[0];
   s->column.theta_hat[1] = s->buffers.column.theta_next[1];
   s->column.theta_hat[2] = s->buffers.column.theta_next[2];
@@ -3169,7 +3169,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->column.theta_hat[11] = s->buffers.column.theta_next[11];
   s->column.theta_hat[12] = s->buffers.column.theta_next[12];
   }
-  if (p->lift_boom.theta_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[1]) {
   s->lift_boom.theta_hat[0] = s->buffers.lift_boom.theta_next[0];
   s->lift_boom.theta_hat[1] = s->buffers.lift_boom.theta_next[1];
   s->lift_boom.theta_hat[2] = s->buffers.lift_boom.theta_next[2];
@@ -3184,7 +3184,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->lift_boom.theta_hat[11] = s->buffers.lift_boom.theta_next[11];
   s->lift_boom.theta_hat[12] = s->buffers.lift_boom.theta_next[12];
   }
-  if (p->tilt_boom.theta_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[2]) {
   s->tilt_boom.theta_hat[0] = s->buffers.tilt_boom.theta_next[0];
   s->tilt_boom.theta_hat[1] = s->buffers.tilt_boom.theta_next[1];
   s->tilt_boom.theta_hat[2] = s->buffers.tilt_boom.theta_next[2];
@@ -3199,7 +3199,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->tilt_boom.theta_hat[11] = s->buffers.tilt_boom.theta_next[11];
   s->tilt_boom.theta_hat[12] = s->buffers.tilt_boom.theta_next[12];
   }
-  if (p->extension.theta_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[3]) {
   s->extension.theta_hat[0] = s->buffers.extension.theta_next[0];
   s->extension.theta_hat[1] = s->buffers.extension.theta_next[1];
   s->extension.theta_hat[2] = s->buffers.extension.theta_next[2];
@@ -3214,7 +3214,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->extension.theta_hat[11] = s->buffers.extension.theta_next[11];
   s->extension.theta_hat[12] = s->buffers.extension.theta_next[12];
   }
-  if (p->grapple_link1.theta_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[4]) {
   s->grapple_link1.theta_hat[0] = s->buffers.grapple_link1.theta_next[0];
   s->grapple_link1.theta_hat[1] = s->buffers.grapple_link1.theta_next[1];
   s->grapple_link1.theta_hat[2] = s->buffers.grapple_link1.theta_next[2];
@@ -3229,7 +3229,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->grapple_link1.theta_hat[11] = s->buffers.grapple_link1.theta_next[11];
   s->grapple_link1.theta_hat[12] = s->buffers.grapple_link1.theta_next[12];
   }
-  if (p->grapple_link2.theta_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[5]) {
   s->grapple_link2.theta_hat[0] = s->buffers.grapple_link2.theta_next[0];
   s->grapple_link2.theta_hat[1] = s->buffers.grapple_link2.theta_next[1];
   s->grapple_link2.theta_hat[2] = s->buffers.grapple_link2.theta_next[2];
@@ -3244,7 +3244,7 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->grapple_link2.theta_hat[11] = s->buffers.grapple_link2.theta_next[11];
   s->grapple_link2.theta_hat[12] = s->buffers.grapple_link2.theta_next[12];
   }
-  if (p->gripper.theta_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[6]) {
   s->gripper.theta_hat[0] = s->buffers.gripper.theta_next[0];
   s->gripper.theta_hat[1] = s->buffers.gripper.theta_next[1];
   s->gripper.theta_hat[2] = s->buffers.gripper.theta_next[2];
@@ -3259,18 +3259,18 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   s->gripper.theta_hat[11] = s->buffers.gripper.theta_next[11];
   s->gripper.theta_hat[12] = s->buffers.gripper.theta_next[12];
   }
-  if (p->slew_actuator.friction_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[7]) {
   s->slew_actuator.friction_hat[0] = s->buffers.slew_actuator.friction_next[0];
   s->slew_actuator.friction_hat[1] = s->buffers.slew_actuator.friction_next[1];
   s->slew_actuator.friction_hat[2] = s->buffers.slew_actuator.friction_next[2];
   s->slew_actuator.friction_hat[3] = s->buffers.slew_actuator.friction_next[3];
   }
-  if (p->slew_actuator.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[8]) {
   s->slew_actuator.cylinder_hat[0] = s->buffers.slew_actuator.cylinder_next[0];
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
   }
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[9]) {
   s->slew_actuator.valve_coefficients_hat[0] = s->buffers.slew_actuator.valve_coefficients_next[0];
   s->slew_actuator.valve_coefficients_hat[1] = s->buffers.slew_actuator.valve_coefficients_next[1];
   s->slew_actuator.valve_coefficients_hat[2] = s->buffers.slew_actuator.valve_coefficients_next[2];
@@ -3278,18 +3278,18 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
-  if (p->lift_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[10]) {
   s->lift_cylinder.friction_hat[0] = s->buffers.lift_cylinder.friction_next[0];
   s->lift_cylinder.friction_hat[1] = s->buffers.lift_cylinder.friction_next[1];
   s->lift_cylinder.friction_hat[2] = s->buffers.lift_cylinder.friction_next[2];
   s->lift_cylinder.friction_hat[3] = s->buffers.lift_cylinder.friction_next[3];
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[11]) {
   s->lift_cylinder.cylinder_hat[0] = s->buffers.lift_cylinder.cylinder_next[0];
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
   }
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[12]) {
   s->lift_cylinder.valve_coefficients_hat[0] = s->buffers.lift_cylinder.valve_coefficients_next[0];
   s->lift_cylinder.valve_coefficients_hat[1] = s->buffers.lift_cylinder.valve_coefficients_next[1];
   s->lift_cylinder.valve_coefficients_hat[2] = s->buffers.lift_cylinder.valve_coefficients_next[2];
@@ -3297,18 +3297,18 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
-  if (p->tilt_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[13]) {
   s->tilt_cylinder.friction_hat[0] = s->buffers.tilt_cylinder.friction_next[0];
   s->tilt_cylinder.friction_hat[1] = s->buffers.tilt_cylinder.friction_next[1];
   s->tilt_cylinder.friction_hat[2] = s->buffers.tilt_cylinder.friction_next[2];
   s->tilt_cylinder.friction_hat[3] = s->buffers.tilt_cylinder.friction_next[3];
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[14]) {
   s->tilt_cylinder.cylinder_hat[0] = s->buffers.tilt_cylinder.cylinder_next[0];
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
   }
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[15]) {
   s->tilt_cylinder.valve_coefficients_hat[0] = s->buffers.tilt_cylinder.valve_coefficients_next[0];
   s->tilt_cylinder.valve_coefficients_hat[1] = s->buffers.tilt_cylinder.valve_coefficients_next[1];
   s->tilt_cylinder.valve_coefficients_hat[2] = s->buffers.tilt_cylinder.valve_coefficients_next[2];
@@ -3316,18 +3316,18 @@ uint32_t hiab033_grapple_step(hiab033_grapple_state_t *s, const hiab033_grapple_
   }
   s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
   s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;
-  if (p->extension_cylinder.friction_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[16]) {
   s->extension_cylinder.friction_hat[0] = s->buffers.extension_cylinder.friction_next[0];
   s->extension_cylinder.friction_hat[1] = s->buffers.extension_cylinder.friction_next[1];
   s->extension_cylinder.friction_hat[2] = s->buffers.extension_cylinder.friction_next[2];
   s->extension_cylinder.friction_hat[3] = s->buffers.extension_cylinder.friction_next[3];
   }
-  if (p->extension_cylinder.cylinder_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[17]) {
   s->extension_cylinder.cylinder_hat[0] = s->buffers.extension_cylinder.cylinder_next[0];
   s->extension_cylinder.cylinder_hat[1] = s->buffers.extension_cylinder.cylinder_next[1];
   s->extension_cylinder.cylinder_hat[2] = s->buffers.extension_cylinder.cylinder_next[2];
   }
-  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_GRAPPLE_HALF) {
+  if (s->glue.adapting[18]) {
   s->extension_cylinder.valve_coefficients_hat[0] = s->buffers.extension_cylinder.valve_coefficients_next[0];
   s->extension_cylinder.valve_coefficients_hat[1] = s->buffers.extension_cylinder.valve_coefficients_next[1];
   s->extension_cylinder.valve_coefficients_hat[2] = s->buffers.extension_cylinder.valve_coefficients_next[2];

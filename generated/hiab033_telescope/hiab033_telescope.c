@@ -1676,7 +1676,7 @@ static VDC_REAL write_outputs(const hiab033_telescope_state_t *s, const hiab033_
   out->x_tcp_y = s->buffers.references.tcp_position[1];
   out->x_tcp_z = s->buffers.references.tcp_position[2];
   out->tau_r_slew = s->buffers.column.tau_r;
-  if (p->column.theta_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[0]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_column_m = s->buffers.column.theta_next[0];
     out->theta_hat_column_m_rx = s->buffers.column.theta_next[1];
     out->theta_hat_column_m_ry = s->buffers.column.theta_next[2];
@@ -1719,7 +1719,7 @@ static VDC_REAL write_outputs(const hiab033_telescope_state_t *s, const hiab033_
     probe += out->theta_hat_column_Izz - out->theta_hat_column_Izz;
   }
   out->tau_r_lift = s->buffers.lift_boom.tau_r;
-  if (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[1]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_boom_m = s->buffers.lift_boom.theta_next[0];
     out->theta_hat_lift_boom_m_rx = s->buffers.lift_boom.theta_next[1];
     out->theta_hat_lift_boom_m_ry = s->buffers.lift_boom.theta_next[2];
@@ -1762,7 +1762,7 @@ static VDC_REAL write_outputs(const hiab033_telescope_state_t *s, const hiab033_
     probe += out->theta_hat_lift_boom_Izz - out->theta_hat_lift_boom_Izz;
   }
   out->tau_r_tilt = s->buffers.tilt_boom.tau_r;
-  if (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[2]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_boom_m = s->buffers.tilt_boom.theta_next[0];
     out->theta_hat_tilt_boom_m_rx = s->buffers.tilt_boom.theta_next[1];
     out->theta_hat_tilt_boom_m_ry = s->buffers.tilt_boom.theta_next[2];
@@ -1805,7 +1805,7 @@ static VDC_REAL write_outputs(const hiab033_telescope_state_t *s, const hiab033_
     probe += out->theta_hat_tilt_boom_Izz - out->theta_hat_tilt_boom_Izz;
   }
   out->tau_r_telescope = s->buffers.extension.tau_r;
-  if (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[3]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_extension_m = s->buffers.extension.theta_next[0];
     out->theta_hat_extension_m_rx = s->buffers.extension.theta_next[1];
     out->theta_hat_extension_m_ry = s->buffers.extension.theta_next[2];
@@ -1850,7 +1850,7 @@ static VDC_REAL write_outputs(const hiab033_telescope_state_t *s, const hiab033_
   out->u_slew_actuator = s->buffers.slew_actuator.u;
   out->f_pr_slew_actuator = s->buffers.slew_actuator.f_pr;
   out->f_p_slew_actuator = s->buffers.slew_actuator.f_p;
-  if (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[4]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_coulomb_positive = s->buffers.slew_actuator.friction_next[0];
     out->theta_hat_slew_actuator_coulomb_negative = s->buffers.slew_actuator.friction_next[1];
     out->theta_hat_slew_actuator_viscous_positive = s->buffers.slew_actuator.friction_next[2];
@@ -1865,7 +1865,7 @@ static VDC_REAL write_outputs(const hiab033_telescope_state_t *s, const hiab033_
     out->theta_hat_slew_actuator_viscous_negative = p->slew_actuator.friction[3];
     probe += out->theta_hat_slew_actuator_viscous_negative - out->theta_hat_slew_actuator_viscous_negative;
   }
-  if (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[5]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_inverse_bulk_modulus = s->buffers.slew_actuator.cylinder_next[0];
     out->theta_hat_slew_actuator_area_a = s->buffers.slew_actuator.cylinder_next[1];
     out->theta_hat_slew_actuator_area_b = s->buffers.slew_actuator.cylinder_next[2];
@@ -1877,7 +1877,7 @@ static VDC_REAL write_outputs(const hiab033_telescope_state_t *s, const hiab033_
     out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
     probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
   }
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[6]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
     out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
     out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
@@ -1895,7 +1895,7 @@ static VDC_REAL write_outputs(const hiab033_telescope_state_t *s, const hiab033_
   out->u_lift_cylinder = s->buffers.lift_cylinder.u;
   out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
   out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
-  if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[7]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_coulomb_positive = s->buffers.lift_cylinder.friction_next[0];
     out->theta_hat_lift_cylinder_coulomb_negative = s->buffers.lift_cylinder.friction_next[1];
     out->theta_hat_lift_cylinder_viscous_positive = s->buffers.lift_cylinder.friction_next[2];
@@ -1910,7 +1910,7 @@ static VDC_REAL write_outputs(const hiab033_telescope_state_t *s, const hiab033_
     out->theta_hat_lift_cylinder_viscous_negative = p->lift_cylinder.friction[3];
     probe += out->theta_hat_lift_cylinder_viscous_negative - out->theta_hat_lift_cylinder_viscous_negative;
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[8]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_inverse_bulk_modulus = s->buffers.lift_cylinder.cylinder_next[0];
     out->theta_hat_lift_cylinder_area_a = s->buffers.lift_cylinder.cylinder_next[1];
     out->theta_hat_lift_cylinder_area_b = s->buffers.lift_cylinder.cylinder_next[2];
@@ -1922,7 +1922,7 @@ static VDC_REAL write_outputs(const hiab033_telescope_state_t *s, const hiab033_
     out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
     probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
   }
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[9]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
     out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
     out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
@@ -1940,7 +1940,7 @@ static VDC_REAL write_outputs(const hiab033_telescope_state_t *s, const hiab033_
   out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
   out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
   out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
-  if (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[10]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_coulomb_positive = s->buffers.tilt_cylinder.friction_next[0];
     out->theta_hat_tilt_cylinder_coulomb_negative = s->buffers.tilt_cylinder.friction_next[1];
     out->theta_hat_tilt_cylinder_viscous_positive = s->buffers.tilt_cylinder.friction_next[2];
@@ -1955,7 +1955,7 @@ static VDC_REAL write_outputs(const hiab033_telescope_state_t *s, const hiab033_
     out->theta_hat_tilt_cylinder_viscous_negative = p->tilt_cylinder.friction[3];
     probe += out->theta_hat_tilt_cylinder_viscous_negative - out->theta_hat_tilt_cylinder_viscous_negative;
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[11]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_inverse_bulk_modulus = s->buffers.tilt_cylinder.cylinder_next[0];
     out->theta_hat_tilt_cylinder_area_a = s->buffers.tilt_cylinder.cylinder_next[1];
     out->theta_hat_tilt_cylinder_area_b = s->buffers.tilt_cylinder.cylinder_next[2];
@@ -1967,7 +1967,7 @@ static VDC_REAL write_outputs(const hiab033_telescope_state_t *s, const hiab033_
     out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
     probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
   }
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[12]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
     out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
     out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
@@ -1985,7 +1985,7 @@ static VDC_REAL write_outputs(const hiab033_telescope_state_t *s, const hiab033_
   out->u_extension_cylinder = s->buffers.extension_cylinder.u;
   out->f_pr_extension_cylinder = s->buffers.extension_cylinder.f_pr;
   out->f_p_extension_cylinder = s->buffers.extension_cylinder.f_p;
-  if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[13]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_extension_cylinder_coulomb_positive = s->buffers.extension_cylinder.friction_next[0];
     out->theta_hat_extension_cylinder_coulomb_negative = s->buffers.extension_cylinder.friction_next[1];
     out->theta_hat_extension_cylinder_viscous_positive = s->buffers.extension_cylinder.friction_next[2];
@@ -2000,7 +2000,7 @@ static VDC_REAL write_outputs(const hiab033_telescope_state_t *s, const hiab033_
     out->theta_hat_extension_cylinder_viscous_negative = p->extension_cylinder.friction[3];
     probe += out->theta_hat_extension_cylinder_viscous_negative - out->theta_hat_extension_cylinder_viscous_negative;
   }
-  if (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[14]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_extension_cylinder_inverse_bulk_modulus = s->buffers.extension_cylinder.cylinder_next[0];
     out->theta_hat_extension_cylinder_area_a = s->buffers.extension_cylinder.cylinder_next[1];
     out->theta_hat_extension_cylinder_area_b = s->buffers.extension_cylinder.cylinder_next[2];
@@ -2012,7 +2012,7 @@ static VDC_REAL write_outputs(const hiab033_telescope_state_t *s, const hiab033_
     out->theta_hat_extension_cylinder_area_b = p->extension_cylinder.cylinder[2];
     probe += out->theta_hat_extension_cylinder_area_b - out->theta_hat_extension_cylinder_area_b;
   }
-  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[15]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_extension_cylinder_c_p1 = s->buffers.extension_cylinder.valve_coefficients_next[0];
     out->theta_hat_extension_cylinder_c_n1 = s->buffers.extension_cylinder.valve_coefficients_next[1];
     out->theta_hat_extension_cylinder_c_p2 = s->buffers.extension_cylinder.valve_coefficients_next[2];
@@ -2037,28 +2037,28 @@ static int results_finite(const hiab033_telescope_state_t *s, const hiab033_tele
   int finite = 1;
   (void)s;
   (void)p;
-  finite = finite && (p->column.theta_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
-  finite = finite && (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
-  finite = finite && (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
-  finite = finite && (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension.theta_next, 13) : all_finite(p->extension.theta, 13));
-  finite = finite && (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
-  finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
-  finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[0] ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
+  finite = finite && (s->glue.adapting[1] ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
+  finite = finite && (s->glue.adapting[2] ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
+  finite = finite && (s->glue.adapting[3] ? all_finite(s->buffers.extension.theta_next, 13) : all_finite(p->extension.theta, 13));
+  finite = finite && (s->glue.adapting[4] ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
+  finite = finite && (s->glue.adapting[5] ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+  finite = finite && (s->glue.adapting[6] ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
-  finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
-  finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
-  finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[7] ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
+  finite = finite && (s->glue.adapting[8] ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+  finite = finite && (s->glue.adapting[9] ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
-  finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
-  finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
-  finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[10] ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
+  finite = finite && (s->glue.adapting[11] ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+  finite = finite && (s->glue.adapting[12] ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
-  finite = finite && (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension_cylinder.friction_next, 4) : all_finite(p->extension_cylinder.friction, 4));
-  finite = finite && (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension_cylinder.cylinder_next, 3) : all_finite(p->extension_cylinder.cylinder, 3));
-  finite = finite && (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? all_finite(s->buffers.extension_cylinder.valve_coefficients_next, 4) : all_finite(p->extension_cylinder.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[13] ? all_finite(s->buffers.extension_cylinder.friction_next, 4) : all_finite(p->extension_cylinder.friction, 4));
+  finite = finite && (s->glue.adapting[14] ? all_finite(s->buffers.extension_cylinder.cylinder_next, 3) : all_finite(p->extension_cylinder.cylinder, 3));
+  finite = finite && (s->glue.adapting[15] ? all_finite(s->buffers.extension_cylinder.valve_coefficients_next, 4) : all_finite(p->extension_cylinder.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.extension_cylinder.df_pr_next);
   finite = finite && all_finite(s->buffers.references.tcp_position, 3);
@@ -2328,35 +2328,35 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->buffers.references.ddq_r_tilt = s->buffers.references.tcp_ddq_r[2];
   s->buffers.references.ddq_r_telescope = s->buffers.references.tcp_ddq_r[3];
   /* forward+adapt kernel of column_forward_folded_adapting */
-  if (p->column.theta_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[0]) {
   hiab033_telescope_column_forward_folded_adapting(s->arg + 18, s->res + 8, s->iw, s->w, 0);
   }
   /* forward kernel of column_forward_folded */
-  if (!(p->column.theta_adapt > HIAB033_TELESCOPE_HALF)) {
+  if (!(s->glue.adapting[0])) {
   hiab033_telescope_column_forward_folded(s->arg + 33, s->res + 15, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of lift_boom_forward_adapting */
-  if (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[1]) {
   hiab033_telescope_lift_boom_forward_adapting(s->arg + 45, s->res + 21, s->iw, s->w, 0);
   }
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  if (!(p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF)) {
+  if (!(s->glue.adapting[1])) {
   hiab033_telescope_column_forward(s->arg + 60, s->res + 28, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
-  if (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[2]) {
   hiab033_telescope_lift_boom_forward_adapting(s->arg + 72, s->res + 34, s->iw, s->w, 0);
   }
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  if (!(p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF)) {
+  if (!(s->glue.adapting[2])) {
   hiab033_telescope_column_forward(s->arg + 87, s->res + 41, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of extension_forward_adapting */
-  if (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[3]) {
   hiab033_telescope_extension_forward_adapting(s->arg + 99, s->res + 47, s->iw, s->w, 0);
   }
   /* forward kernel of extension_forward */
-  if (!(p->extension.theta_adapt > HIAB033_TELESCOPE_HALF)) {
+  if (!(s->glue.adapting[3])) {
   hiab033_telescope_extension_forward(s->arg + 114, s->res + 54, s->iw, s->w, 0);
   }
   /* backward kernel of extension_backward_folded */
@@ -2371,91 +2371,91 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   /* backward kernel of column_backward */
   hiab033_telescope_column_backward(s->arg + 142, s->res + 69, s->iw, s->w, 0);
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
-  if (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[175] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[180] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (s->glue.adapting[4]) {
+  s->arg[175] = (s->glue.adapting[5] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[180] = (s->glue.adapting[6] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_telescope_slew_actuator_control_adapting(s->arg + 147, s->res + 72, s->iw, s->w, 0);
   }
   /* control kernel of slew_actuator_control */
-  if (!(p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF)) {
-  s->arg[217] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[222] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (!(s->glue.adapting[4])) {
+  s->arg[217] = (s->glue.adapting[5] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[222] = (s->glue.adapting[6] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_telescope_slew_actuator_control(s->arg + 189, s->res + 84, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[262] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[267] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (s->glue.adapting[7]) {
+  s->arg[262] = (s->glue.adapting[8] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[267] = (s->glue.adapting[9] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_telescope_lift_cylinder_control_shared_trig_adapting(s->arg + 231, s->res + 95, s->iw, s->w, 0);
   }
   /* control kernel of lift_cylinder_control_shared_trig */
-  if (!(p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF)) {
-  s->arg[309] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[314] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (!(s->glue.adapting[7])) {
+  s->arg[309] = (s->glue.adapting[8] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[314] = (s->glue.adapting[9] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_telescope_lift_cylinder_control_shared_trig(s->arg + 278, s->res + 107, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  if (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[356] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[361] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (s->glue.adapting[10]) {
+  s->arg[356] = (s->glue.adapting[11] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[361] = (s->glue.adapting[12] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_telescope_lift_cylinder_control_shared_trig_adapting(s->arg + 325, s->res + 118, s->iw, s->w, 0);
   }
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  if (!(p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF)) {
-  s->arg[403] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[408] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (!(s->glue.adapting[10])) {
+  s->arg[403] = (s->glue.adapting[11] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[408] = (s->glue.adapting[12] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_telescope_lift_cylinder_control_shared_trig(s->arg + 372, s->res + 130, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of extension_cylinder_control_adapting */
-  if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[445] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  s->arg[450] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
+  if (s->glue.adapting[13]) {
+  s->arg[445] = (s->glue.adapting[14] ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  s->arg[450] = (s->glue.adapting[15] ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
   hiab033_telescope_extension_cylinder_control_adapting(s->arg + 419, s->res + 141, s->iw, s->w, 0);
   }
   /* control kernel of extension_cylinder_control */
-  if (!(p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF)) {
-  s->arg[485] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
-  s->arg[490] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
+  if (!(s->glue.adapting[13])) {
+  s->arg[485] = (s->glue.adapting[14] ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  s->arg[490] = (s->glue.adapting[15] ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
   hiab033_telescope_extension_cylinder_control(s->arg + 459, s->res + 153, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  if (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[499] = (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  if (s->glue.adapting[5]) {
+  s->arg[499] = (s->glue.adapting[5] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 499, s->res + 164, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[504] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (s->glue.adapting[6]) {
+  s->arg[504] = (s->glue.adapting[6] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_telescope_slew_actuator_adapt_friction(s->arg + 504, s->res + 165, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[509] = (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  if (s->glue.adapting[8]) {
+  s->arg[509] = (s->glue.adapting[8] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
   hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 509, s->res + 166, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[514] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (s->glue.adapting[9]) {
+  s->arg[514] = (s->glue.adapting[9] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_telescope_slew_actuator_adapt_friction(s->arg + 514, s->res + 167, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[519] = (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  if (s->glue.adapting[11]) {
+  s->arg[519] = (s->glue.adapting[11] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
   hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 519, s->res + 168, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[524] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (s->glue.adapting[12]) {
+  s->arg[524] = (s->glue.adapting[12] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_telescope_slew_actuator_adapt_friction(s->arg + 524, s->res + 169, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of extension_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  if (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[529] = (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
+  if (s->glue.adapting[14]) {
+  s->arg[529] = (s->glue.adapting[14] ? s->extension_cylinder.cylinder_hat : p->extension_cylinder.cylinder);
   hiab033_telescope_slew_actuator_adapt_cylinder(s->arg + 529, s->res + 170, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of extension_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
-  s->arg[534] = (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
+  if (s->glue.adapting[15]) {
+  s->arg[534] = (s->glue.adapting[15] ? s->extension_cylinder.valve_coefficients_hat : p->extension_cylinder.valve_coefficients);
   hiab033_telescope_slew_actuator_adapt_friction(s->arg + 534, s->res + 171, s->iw, s->w, 0);
   }
 
@@ -2480,7 +2480,7 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   VDC_REAL probe = write_outputs(s, p, out);
   if (
       !(probe == 0) ||
-      !(!(p->column.theta_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.column.theta_next[0] >= p->column.theta_lower[0]) & (s->buffers.column.theta_next[0] <= p->column.theta_upper[0]) &
+      !(!(s->glue.adapting[0]) || ((s->buffers.column.theta_next[0] >= p->column.theta_lower[0]) & (s->buffers.column.theta_next[0] <= p->column.theta_upper[0]) &
         (s->buffers.column.theta_next[1] >= p->column.theta_lower[1]) & (s->buffers.column.theta_next[1] <= p->column.theta_upper[1]) &
         (s->buffers.column.theta_next[2] >= p->column.theta_lower[2]) & (s->buffers.column.theta_next[2] <= p->column.theta_upper[2]) &
         (s->buffers.column.theta_next[3] >= p->column.theta_lower[3]) & (s->buffers.column.theta_next[3] <= p->column.theta_upper[3]) &
@@ -2493,7 +2493,7 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
         (s->buffers.column.theta_next[10] >= p->column.theta_lower[10]) & (s->buffers.column.theta_next[10] <= p->column.theta_upper[10]) &
         (s->buffers.column.theta_next[11] >= p->column.theta_lower[11]) & (s->buffers.column.theta_next[11] <= p->column.theta_upper[11]) &
         (s->buffers.column.theta_next[12] >= p->column.theta_lower[12]) & (s->buffers.column.theta_next[12] <= p->column.theta_upper[12]))) ||
-      !(!(p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.lift_boom.theta_next[0] >= p->lift_boom.theta_lower[0]) & (s->buffers.lift_boom.theta_next[0] <= p->lift_boom.theta_upper[0]) &
+      !(!(s->glue.adapting[1]) || ((s->buffers.lift_boom.theta_next[0] >= p->lift_boom.theta_lower[0]) & (s->buffers.lift_boom.theta_next[0] <= p->lift_boom.theta_upper[0]) &
         (s->buffers.lift_boom.theta_next[1] >= p->lift_boom.theta_lower[1]) & (s->buffers.lift_boom.theta_next[1] <= p->lift_boom.theta_upper[1]) &
         (s->buffers.lift_boom.theta_next[2] >= p->lift_boom.theta_lower[2]) & (s->buffers.lift_boom.theta_next[2] <= p->lift_boom.theta_upper[2]) &
         (s->buffers.lift_boom.theta_next[3] >= p->lift_boom.theta_lower[3]) & (s->buffers.lift_boom.theta_next[3] <= p->lift_boom.theta_upper[3]) &
@@ -2506,7 +2506,7 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
         (s->buffers.lift_boom.theta_next[10] >= p->lift_boom.theta_lower[10]) & (s->buffers.lift_boom.theta_next[10] <= p->lift_boom.theta_upper[10]) &
         (s->buffers.lift_boom.theta_next[11] >= p->lift_boom.theta_lower[11]) & (s->buffers.lift_boom.theta_next[11] <= p->lift_boom.theta_upper[11]) &
         (s->buffers.lift_boom.theta_next[12] >= p->lift_boom.theta_lower[12]) & (s->buffers.lift_boom.theta_next[12] <= p->lift_boom.theta_upper[12]))) ||
-      !(!(p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.tilt_boom.theta_next[0] >= p->tilt_boom.theta_lower[0]) & (s->buffers.tilt_boom.theta_next[0] <= p->tilt_boom.theta_upper[0]) &
+      !(!(s->glue.adapting[2]) || ((s->buffers.tilt_boom.theta_next[0] >= p->tilt_boom.theta_lower[0]) & (s->buffers.tilt_boom.theta_next[0] <= p->tilt_boom.theta_upper[0]) &
         (s->buffers.tilt_boom.theta_next[1] >= p->tilt_boom.theta_lower[1]) & (s->buffers.tilt_boom.theta_next[1] <= p->tilt_boom.theta_upper[1]) &
         (s->buffers.tilt_boom.theta_next[2] >= p->tilt_boom.theta_lower[2]) & (s->buffers.tilt_boom.theta_next[2] <= p->tilt_boom.theta_upper[2]) &
         (s->buffers.tilt_boom.theta_next[3] >= p->tilt_boom.theta_lower[3]) & (s->buffers.tilt_boom.theta_next[3] <= p->tilt_boom.theta_upper[3]) &
@@ -2519,7 +2519,7 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
         (s->buffers.tilt_boom.theta_next[10] >= p->tilt_boom.theta_lower[10]) & (s->buffers.tilt_boom.theta_next[10] <= p->tilt_boom.theta_upper[10]) &
         (s->buffers.tilt_boom.theta_next[11] >= p->tilt_boom.theta_lower[11]) & (s->buffers.tilt_boom.theta_next[11] <= p->tilt_boom.theta_upper[11]) &
         (s->buffers.tilt_boom.theta_next[12] >= p->tilt_boom.theta_lower[12]) & (s->buffers.tilt_boom.theta_next[12] <= p->tilt_boom.theta_upper[12]))) ||
-      !(!(p->extension.theta_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.extension.theta_next[0] >= p->extension.theta_lower[0]) & (s->buffers.extension.theta_next[0] <= p->extension.theta_upper[0]) &
+      !(!(s->glue.adapting[3]) || ((s->buffers.extension.theta_next[0] >= p->extension.theta_lower[0]) & (s->buffers.extension.theta_next[0] <= p->extension.theta_upper[0]) &
         (s->buffers.extension.theta_next[1] >= p->extension.theta_lower[1]) & (s->buffers.extension.theta_next[1] <= p->extension.theta_upper[1]) &
         (s->buffers.extension.theta_next[2] >= p->extension.theta_lower[2]) & (s->buffers.extension.theta_next[2] <= p->extension.theta_upper[2]) &
         (s->buffers.extension.theta_next[3] >= p->extension.theta_lower[3]) & (s->buffers.extension.theta_next[3] <= p->extension.theta_upper[3]) &
@@ -2532,53 +2532,53 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
         (s->buffers.extension.theta_next[10] >= p->extension.theta_lower[10]) & (s->buffers.extension.theta_next[10] <= p->extension.theta_upper[10]) &
         (s->buffers.extension.theta_next[11] >= p->extension.theta_lower[11]) & (s->buffers.extension.theta_next[11] <= p->extension.theta_upper[11]) &
         (s->buffers.extension.theta_next[12] >= p->extension.theta_lower[12]) & (s->buffers.extension.theta_next[12] <= p->extension.theta_upper[12]))) ||
-      !(!(p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.slew_actuator.friction_next[0] >= p->slew_actuator.friction_lower[0]) & (s->buffers.slew_actuator.friction_next[0] <= p->slew_actuator.friction_upper[0]) &
+      !(!(s->glue.adapting[4]) || ((s->buffers.slew_actuator.friction_next[0] >= p->slew_actuator.friction_lower[0]) & (s->buffers.slew_actuator.friction_next[0] <= p->slew_actuator.friction_upper[0]) &
         (s->buffers.slew_actuator.friction_next[1] >= p->slew_actuator.friction_lower[1]) & (s->buffers.slew_actuator.friction_next[1] <= p->slew_actuator.friction_upper[1]) &
         (s->buffers.slew_actuator.friction_next[2] >= p->slew_actuator.friction_lower[2]) & (s->buffers.slew_actuator.friction_next[2] <= p->slew_actuator.friction_upper[2]) &
         (s->buffers.slew_actuator.friction_next[3] >= p->slew_actuator.friction_lower[3]) & (s->buffers.slew_actuator.friction_next[3] <= p->slew_actuator.friction_upper[3]))) ||
-      !(!(p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
+      !(!(s->glue.adapting[5]) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
         (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
         (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
-      !(!(p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[6]) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
         (s->buffers.slew_actuator.valve_coefficients_next[1] >= p->slew_actuator.valve_coefficients_lower[1]) & (s->buffers.slew_actuator.valve_coefficients_next[1] <= p->slew_actuator.valve_coefficients_upper[1]) &
         (s->buffers.slew_actuator.valve_coefficients_next[2] >= p->slew_actuator.valve_coefficients_lower[2]) & (s->buffers.slew_actuator.valve_coefficients_next[2] <= p->slew_actuator.valve_coefficients_upper[2]) &
         (s->buffers.slew_actuator.valve_coefficients_next[3] >= p->slew_actuator.valve_coefficients_lower[3]) & (s->buffers.slew_actuator.valve_coefficients_next[3] <= p->slew_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
-      !(!(p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
+      !(!(s->glue.adapting[7]) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
         (s->buffers.lift_cylinder.friction_next[1] >= p->lift_cylinder.friction_lower[1]) & (s->buffers.lift_cylinder.friction_next[1] <= p->lift_cylinder.friction_upper[1]) &
         (s->buffers.lift_cylinder.friction_next[2] >= p->lift_cylinder.friction_lower[2]) & (s->buffers.lift_cylinder.friction_next[2] <= p->lift_cylinder.friction_upper[2]) &
         (s->buffers.lift_cylinder.friction_next[3] >= p->lift_cylinder.friction_lower[3]) & (s->buffers.lift_cylinder.friction_next[3] <= p->lift_cylinder.friction_upper[3]))) ||
-      !(!(p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
+      !(!(s->glue.adapting[8]) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
         (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
         (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
-      !(!(p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[9]) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[1] >= p->lift_cylinder.valve_coefficients_lower[1]) & (s->buffers.lift_cylinder.valve_coefficients_next[1] <= p->lift_cylinder.valve_coefficients_upper[1]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[2] >= p->lift_cylinder.valve_coefficients_lower[2]) & (s->buffers.lift_cylinder.valve_coefficients_next[2] <= p->lift_cylinder.valve_coefficients_upper[2]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[3] >= p->lift_cylinder.valve_coefficients_lower[3]) & (s->buffers.lift_cylinder.valve_coefficients_next[3] <= p->lift_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
-      !(!(p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
+      !(!(s->glue.adapting[10]) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
         (s->buffers.tilt_cylinder.friction_next[1] >= p->tilt_cylinder.friction_lower[1]) & (s->buffers.tilt_cylinder.friction_next[1] <= p->tilt_cylinder.friction_upper[1]) &
         (s->buffers.tilt_cylinder.friction_next[2] >= p->tilt_cylinder.friction_lower[2]) & (s->buffers.tilt_cylinder.friction_next[2] <= p->tilt_cylinder.friction_upper[2]) &
         (s->buffers.tilt_cylinder.friction_next[3] >= p->tilt_cylinder.friction_lower[3]) & (s->buffers.tilt_cylinder.friction_next[3] <= p->tilt_cylinder.friction_upper[3]))) ||
-      !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
+      !(!(s->glue.adapting[11]) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
         (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
         (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
-      !(!(p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[12]) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[1] >= p->tilt_cylinder.valve_coefficients_lower[1]) & (s->buffers.tilt_cylinder.valve_coefficients_next[1] <= p->tilt_cylinder.valve_coefficients_upper[1]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[2] >= p->tilt_cylinder.valve_coefficients_lower[2]) & (s->buffers.tilt_cylinder.valve_coefficients_next[2] <= p->tilt_cylinder.valve_coefficients_upper[2]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[3] >= p->tilt_cylinder.valve_coefficients_lower[3]) & (s->buffers.tilt_cylinder.valve_coefficients_next[3] <= p->tilt_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1) ||
-      !(!(p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.extension_cylinder.friction_next[0] >= p->extension_cylinder.friction_lower[0]) & (s->buffers.extension_cylinder.friction_next[0] <= p->extension_cylinder.friction_upper[0]) &
+      !(!(s->glue.adapting[13]) || ((s->buffers.extension_cylinder.friction_next[0] >= p->extension_cylinder.friction_lower[0]) & (s->buffers.extension_cylinder.friction_next[0] <= p->extension_cylinder.friction_upper[0]) &
         (s->buffers.extension_cylinder.friction_next[1] >= p->extension_cylinder.friction_lower[1]) & (s->buffers.extension_cylinder.friction_next[1] <= p->extension_cylinder.friction_upper[1]) &
         (s->buffers.extension_cylinder.friction_next[2] >= p->extension_cylinder.friction_lower[2]) & (s->buffers.extension_cylinder.friction_next[2] <= p->extension_cylinder.friction_upper[2]) &
         (s->buffers.extension_cylinder.friction_next[3] >= p->extension_cylinder.friction_lower[3]) & (s->buffers.extension_cylinder.friction_next[3] <= p->extension_cylinder.friction_upper[3]))) ||
-      !(!(p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.extension_cylinder.cylinder_next[0] >= p->extension_cylinder.cylinder_lower[0]) & (s->buffers.extension_cylinder.cylinder_next[0] <= p->extension_cylinder.cylinder_upper[0]) &
+      !(!(s->glue.adapting[14]) || ((s->buffers.extension_cylinder.cylinder_next[0] >= p->extension_cylinder.cylinder_lower[0]) & (s->buffers.extension_cylinder.cylinder_next[0] <= p->extension_cylinder.cylinder_upper[0]) &
         (s->buffers.extension_cylinder.cylinder_next[1] >= p->extension_cylinder.cylinder_lower[1]) & (s->buffers.extension_cylinder.cylinder_next[1] <= p->extension_cylinder.cylinder_upper[1]) &
         (s->buffers.extension_cylinder.cylinder_next[2] >= p->extension_cylinder.cylinder_lower[2]) & (s->buffers.extension_cylinder.cylinder_next[2] <= p->extension_cylinder.cylinder_upper[2]))) ||
-      !(!(p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) || ((s->buffers.extension_cylinder.valve_coefficients_next[0] >= p->extension_cylinder.valve_coefficients_lower[0]) & (s->buffers.extension_cylinder.valve_coefficients_next[0] <= p->extension_cylinder.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[15]) || ((s->buffers.extension_cylinder.valve_coefficients_next[0] >= p->extension_cylinder.valve_coefficients_lower[0]) & (s->buffers.extension_cylinder.valve_coefficients_next[0] <= p->extension_cylinder.valve_coefficients_upper[0]) &
         (s->buffers.extension_cylinder.valve_coefficients_next[1] >= p->extension_cylinder.valve_coefficients_lower[1]) & (s->buffers.extension_cylinder.valve_coefficients_next[1] <= p->extension_cylinder.valve_coefficients_upper[1]) &
         (s->buffers.extension_cylinder.valve_coefficients_next[2] >= p->extension_cylinder.valve_coefficients_lower[2]) & (s->buffers.extension_cylinder.valve_coefficients_next[2] <= p->extension_cylinder.valve_coefficients_upper[2]) &
         (s->buffers.extension_cylinder.valve_coefficients_next[3] >= p->extension_cylinder.valve_coefficients_lower[3]) & (s->buffers.extension_cylinder.valve_coefficients_next[3] <= p->extension_cylinder.valve_coefficients_upper[3]))) ||
@@ -2591,7 +2591,7 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
     return out->status;
   }
   }
-  if (p->column.theta_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[0]) {
   s->column.theta_hat[0] = s->buffers.column.theta_next[0];
   s->column.theta_hat[1] = s->buffers.column.theta_next[1];
   s->column.theta_hat[2] = s->buffers.column.theta_next[2];
@@ -2606,7 +2606,7 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->column.theta_hat[11] = s->buffers.column.theta_next[11];
   s->column.theta_hat[12] = s->buffers.column.theta_next[12];
   }
-  if (p->lift_boom.theta_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[1]) {
   s->lift_boom.theta_hat[0] = s->buffers.lift_boom.theta_next[0];
   s->lift_boom.theta_hat[1] = s->buffers.lift_boom.theta_next[1];
   s->lift_boom.theta_hat[2] = s->buffers.lift_boom.theta_next[2];
@@ -2621,7 +2621,7 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->lift_boom.theta_hat[11] = s->buffers.lift_boom.theta_next[11];
   s->lift_boom.theta_hat[12] = s->buffers.lift_boom.theta_next[12];
   }
-  if (p->tilt_boom.theta_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[2]) {
   s->tilt_boom.theta_hat[0] = s->buffers.tilt_boom.theta_next[0];
   s->tilt_boom.theta_hat[1] = s->buffers.tilt_boom.theta_next[1];
   s->tilt_boom.theta_hat[2] = s->buffers.tilt_boom.theta_next[2];
@@ -2636,7 +2636,7 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->tilt_boom.theta_hat[11] = s->buffers.tilt_boom.theta_next[11];
   s->tilt_boom.theta_hat[12] = s->buffers.tilt_boom.theta_next[12];
   }
-  if (p->extension.theta_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[3]) {
   s->extension.theta_hat[0] = s->buffers.extension.theta_next[0];
   s->extension.theta_hat[1] = s->buffers.extension.theta_next[1];
   s->extension.theta_hat[2] = s->buffers.extension.theta_next[2];
@@ -2651,18 +2651,18 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   s->extension.theta_hat[11] = s->buffers.extension.theta_next[11];
   s->extension.theta_hat[12] = s->buffers.extension.theta_next[12];
   }
-  if (p->slew_actuator.friction_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[4]) {
   s->slew_actuator.friction_hat[0] = s->buffers.slew_actuator.friction_next[0];
   s->slew_actuator.friction_hat[1] = s->buffers.slew_actuator.friction_next[1];
   s->slew_actuator.friction_hat[2] = s->buffers.slew_actuator.friction_next[2];
   s->slew_actuator.friction_hat[3] = s->buffers.slew_actuator.friction_next[3];
   }
-  if (p->slew_actuator.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[5]) {
   s->slew_actuator.cylinder_hat[0] = s->buffers.slew_actuator.cylinder_next[0];
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
   }
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[6]) {
   s->slew_actuator.valve_coefficients_hat[0] = s->buffers.slew_actuator.valve_coefficients_next[0];
   s->slew_actuator.valve_coefficients_hat[1] = s->buffers.slew_actuator.valve_coefficients_next[1];
   s->slew_actuator.valve_coefficients_hat[2] = s->buffers.slew_actuator.valve_coefficients_next[2];
@@ -2670,18 +2670,18 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
-  if (p->lift_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[7]) {
   s->lift_cylinder.friction_hat[0] = s->buffers.lift_cylinder.friction_next[0];
   s->lift_cylinder.friction_hat[1] = s->buffers.lift_cylinder.friction_next[1];
   s->lift_cylinder.friction_hat[2] = s->buffers.lift_cylinder.friction_next[2];
   s->lift_cylinder.friction_hat[3] = s->buffers.lift_cylinder.friction_next[3];
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[8]) {
   s->lift_cylinder.cylinder_hat[0] = s->buffers.lift_cylinder.cylinder_next[0];
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
   }
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[9]) {
   s->lift_cylinder.valve_coefficients_hat[0] = s->buffers.lift_cylinder.valve_coefficients_next[0];
   s->lift_cylinder.valve_coefficients_hat[1] = s->buffers.lift_cylinder.valve_coefficients_next[1];
   s->lift_cylinder.valve_coefficients_hat[2] = s->buffers.lift_cylinder.valve_coefficients_next[2];
@@ -2689,18 +2689,18 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
-  if (p->tilt_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[10]) {
   s->tilt_cylinder.friction_hat[0] = s->buffers.tilt_cylinder.friction_next[0];
   s->tilt_cylinder.friction_hat[1] = s->buffers.tilt_cylinder.friction_next[1];
   s->tilt_cylinder.friction_hat[2] = s->buffers.tilt_cylinder.friction_next[2];
   s->tilt_cylinder.friction_hat[3] = s->buffers.tilt_cylinder.friction_next[3];
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[11]) {
   s->tilt_cylinder.cylinder_hat[0] = s->buffers.tilt_cylinder.cylinder_next[0];
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
   }
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[12]) {
   s->tilt_cylinder.valve_coefficients_hat[0] = s->buffers.tilt_cylinder.valve_coefficients_next[0];
   s->tilt_cylinder.valve_coefficients_hat[1] = s->buffers.tilt_cylinder.valve_coefficients_next[1];
   s->tilt_cylinder.valve_coefficients_hat[2] = s->buffers.tilt_cylinder.valve_coefficients_next[2];
@@ -2708,18 +2708,18 @@ uint32_t hiab033_telescope_step(hiab033_telescope_state_t *s, const hiab033_tele
   }
   s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
   s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;
-  if (p->extension_cylinder.friction_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[13]) {
   s->extension_cylinder.friction_hat[0] = s->buffers.extension_cylinder.friction_next[0];
   s->extension_cylinder.friction_hat[1] = s->buffers.extension_cylinder.friction_next[1];
   s->extension_cylinder.friction_hat[2] = s->buffers.extension_cylinder.friction_next[2];
   s->extension_cylinder.friction_hat[3] = s->buffers.extension_cylinder.friction_next[3];
   }
-  if (p->extension_cylinder.cylinder_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[14]) {
   s->extension_cylinder.cylinder_hat[0] = s->buffers.extension_cylinder.cylinder_next[0];
   s->extension_cylinder.cylinder_hat[1] = s->buffers.extension_cylinder.cylinder_next[1];
   s->extension_cylinder.cylinder_hat[2] = s->buffers.extension_cylinder.cylinder_next[2];
   }
-  if (p->extension_cylinder.valve_coefficients_adapt > HIAB033_TELESCOPE_HALF) {
+  if (s->glue.adapting[15]) {
   s->extension_cylinder.valve_coefficients_hat[0] = s->buffers.extension_cylinder.valve_coefficients_next[0];
   s->extension_cylinder.valve_coefficients_hat[1] = s->buffers.extension_cylinder.valve_coefficients_next[1];
   s->extension_cylinder.valve_coefficients_hat[2] = s->buffers.extension_cylinder.valve_coefficients_next[2];

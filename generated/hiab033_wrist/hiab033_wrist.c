@@ -2564,7 +2564,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
   out->theta_hat_backlash_wrist_rotate_right_offset = s->buffers.references.backlash_wrist_rotate_next[1];
   out->theta_hat_backlash_wrist_rotate_left_offset = s->buffers.references.backlash_wrist_rotate_next[2];
   out->tau_r_slew = s->buffers.column.tau_r;
-  if (p->column.theta_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[0]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_column_m = s->buffers.column.theta_next[0];
     out->theta_hat_column_m_rx = s->buffers.column.theta_next[1];
     out->theta_hat_column_m_ry = s->buffers.column.theta_next[2];
@@ -2607,7 +2607,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     probe += out->theta_hat_column_Izz - out->theta_hat_column_Izz;
   }
   out->tau_r_lift = s->buffers.lift_boom.tau_r;
-  if (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[1]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_boom_m = s->buffers.lift_boom.theta_next[0];
     out->theta_hat_lift_boom_m_rx = s->buffers.lift_boom.theta_next[1];
     out->theta_hat_lift_boom_m_ry = s->buffers.lift_boom.theta_next[2];
@@ -2650,7 +2650,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     probe += out->theta_hat_lift_boom_Izz - out->theta_hat_lift_boom_Izz;
   }
   out->tau_r_tilt = s->buffers.tilt_boom.tau_r;
-  if (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[2]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_boom_m = s->buffers.tilt_boom.theta_next[0];
     out->theta_hat_tilt_boom_m_rx = s->buffers.tilt_boom.theta_next[1];
     out->theta_hat_tilt_boom_m_ry = s->buffers.tilt_boom.theta_next[2];
@@ -2693,7 +2693,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     probe += out->theta_hat_tilt_boom_Izz - out->theta_hat_tilt_boom_Izz;
   }
   out->tau_r_wrist_roll = s->buffers.wrist_link1.tau_r;
-  if (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[3]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_wrist_link1_m = s->buffers.wrist_link1.theta_next[0];
     out->theta_hat_wrist_link1_m_rx = s->buffers.wrist_link1.theta_next[1];
     out->theta_hat_wrist_link1_m_ry = s->buffers.wrist_link1.theta_next[2];
@@ -2736,7 +2736,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     probe += out->theta_hat_wrist_link1_Izz - out->theta_hat_wrist_link1_Izz;
   }
   out->tau_r_wrist_pitch = s->buffers.wrist_link2.tau_r;
-  if (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[4]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_wrist_link2_m = s->buffers.wrist_link2.theta_next[0];
     out->theta_hat_wrist_link2_m_rx = s->buffers.wrist_link2.theta_next[1];
     out->theta_hat_wrist_link2_m_ry = s->buffers.wrist_link2.theta_next[2];
@@ -2779,7 +2779,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     probe += out->theta_hat_wrist_link2_Izz - out->theta_hat_wrist_link2_Izz;
   }
   out->tau_r_wrist_rotate = s->buffers.wrist_link3.tau_r;
-  if (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[5]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_wrist_link3_m = s->buffers.wrist_link3.theta_next[0];
     out->theta_hat_wrist_link3_m_rx = s->buffers.wrist_link3.theta_next[1];
     out->theta_hat_wrist_link3_m_ry = s->buffers.wrist_link3.theta_next[2];
@@ -2821,7 +2821,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     out->theta_hat_wrist_link3_Izz = p->wrist_link3.theta[12];
     probe += out->theta_hat_wrist_link3_Izz - out->theta_hat_wrist_link3_Izz;
   }
-  if (p->gripper.theta_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[6]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_gripper_m = s->buffers.gripper.theta_next[0];
     out->theta_hat_gripper_m_rx = s->buffers.gripper.theta_next[1];
     out->theta_hat_gripper_m_ry = s->buffers.gripper.theta_next[2];
@@ -2866,7 +2866,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
   out->u_slew_actuator = s->buffers.slew_actuator.u;
   out->f_pr_slew_actuator = s->buffers.slew_actuator.f_pr;
   out->f_p_slew_actuator = s->buffers.slew_actuator.f_p;
-  if (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[7]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_coulomb_positive = s->buffers.slew_actuator.friction_next[0];
     out->theta_hat_slew_actuator_coulomb_negative = s->buffers.slew_actuator.friction_next[1];
     out->theta_hat_slew_actuator_viscous_positive = s->buffers.slew_actuator.friction_next[2];
@@ -2881,7 +2881,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     out->theta_hat_slew_actuator_viscous_negative = p->slew_actuator.friction[3];
     probe += out->theta_hat_slew_actuator_viscous_negative - out->theta_hat_slew_actuator_viscous_negative;
   }
-  if (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[8]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_inverse_bulk_modulus = s->buffers.slew_actuator.cylinder_next[0];
     out->theta_hat_slew_actuator_area_a = s->buffers.slew_actuator.cylinder_next[1];
     out->theta_hat_slew_actuator_area_b = s->buffers.slew_actuator.cylinder_next[2];
@@ -2893,7 +2893,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     out->theta_hat_slew_actuator_area_b = p->slew_actuator.cylinder[2];
     probe += out->theta_hat_slew_actuator_area_b - out->theta_hat_slew_actuator_area_b;
   }
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[9]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_slew_actuator_c_p1 = s->buffers.slew_actuator.valve_coefficients_next[0];
     out->theta_hat_slew_actuator_c_n1 = s->buffers.slew_actuator.valve_coefficients_next[1];
     out->theta_hat_slew_actuator_c_p2 = s->buffers.slew_actuator.valve_coefficients_next[2];
@@ -2911,7 +2911,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
   out->u_lift_cylinder = s->buffers.lift_cylinder.u;
   out->f_pr_lift_cylinder = s->buffers.lift_cylinder.f_pr;
   out->f_p_lift_cylinder = s->buffers.lift_cylinder.f_p;
-  if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[10]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_coulomb_positive = s->buffers.lift_cylinder.friction_next[0];
     out->theta_hat_lift_cylinder_coulomb_negative = s->buffers.lift_cylinder.friction_next[1];
     out->theta_hat_lift_cylinder_viscous_positive = s->buffers.lift_cylinder.friction_next[2];
@@ -2926,7 +2926,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     out->theta_hat_lift_cylinder_viscous_negative = p->lift_cylinder.friction[3];
     probe += out->theta_hat_lift_cylinder_viscous_negative - out->theta_hat_lift_cylinder_viscous_negative;
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[11]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_inverse_bulk_modulus = s->buffers.lift_cylinder.cylinder_next[0];
     out->theta_hat_lift_cylinder_area_a = s->buffers.lift_cylinder.cylinder_next[1];
     out->theta_hat_lift_cylinder_area_b = s->buffers.lift_cylinder.cylinder_next[2];
@@ -2938,7 +2938,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     out->theta_hat_lift_cylinder_area_b = p->lift_cylinder.cylinder[2];
     probe += out->theta_hat_lift_cylinder_area_b - out->theta_hat_lift_cylinder_area_b;
   }
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[12]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_lift_cylinder_c_p1 = s->buffers.lift_cylinder.valve_coefficients_next[0];
     out->theta_hat_lift_cylinder_c_n1 = s->buffers.lift_cylinder.valve_coefficients_next[1];
     out->theta_hat_lift_cylinder_c_p2 = s->buffers.lift_cylinder.valve_coefficients_next[2];
@@ -2956,7 +2956,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
   out->u_tilt_cylinder = s->buffers.tilt_cylinder.u;
   out->f_pr_tilt_cylinder = s->buffers.tilt_cylinder.f_pr;
   out->f_p_tilt_cylinder = s->buffers.tilt_cylinder.f_p;
-  if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[13]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_coulomb_positive = s->buffers.tilt_cylinder.friction_next[0];
     out->theta_hat_tilt_cylinder_coulomb_negative = s->buffers.tilt_cylinder.friction_next[1];
     out->theta_hat_tilt_cylinder_viscous_positive = s->buffers.tilt_cylinder.friction_next[2];
@@ -2971,7 +2971,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     out->theta_hat_tilt_cylinder_viscous_negative = p->tilt_cylinder.friction[3];
     probe += out->theta_hat_tilt_cylinder_viscous_negative - out->theta_hat_tilt_cylinder_viscous_negative;
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[14]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_inverse_bulk_modulus = s->buffers.tilt_cylinder.cylinder_next[0];
     out->theta_hat_tilt_cylinder_area_a = s->buffers.tilt_cylinder.cylinder_next[1];
     out->theta_hat_tilt_cylinder_area_b = s->buffers.tilt_cylinder.cylinder_next[2];
@@ -2983,7 +2983,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     out->theta_hat_tilt_cylinder_area_b = p->tilt_cylinder.cylinder[2];
     probe += out->theta_hat_tilt_cylinder_area_b - out->theta_hat_tilt_cylinder_area_b;
   }
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[15]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_tilt_cylinder_c_p1 = s->buffers.tilt_cylinder.valve_coefficients_next[0];
     out->theta_hat_tilt_cylinder_c_n1 = s->buffers.tilt_cylinder.valve_coefficients_next[1];
     out->theta_hat_tilt_cylinder_c_p2 = s->buffers.tilt_cylinder.valve_coefficients_next[2];
@@ -3001,7 +3001,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
   out->u_wrist_roll_actuator = s->buffers.wrist_roll_actuator.u;
   out->f_pr_wrist_roll_actuator = s->buffers.wrist_roll_actuator.f_pr;
   out->f_p_wrist_roll_actuator = s->buffers.wrist_roll_actuator.f_p;
-  if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[16]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_wrist_roll_actuator_coulomb_positive = s->buffers.wrist_roll_actuator.friction_next[0];
     out->theta_hat_wrist_roll_actuator_coulomb_negative = s->buffers.wrist_roll_actuator.friction_next[1];
     out->theta_hat_wrist_roll_actuator_viscous_positive = s->buffers.wrist_roll_actuator.friction_next[2];
@@ -3016,7 +3016,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     out->theta_hat_wrist_roll_actuator_viscous_negative = p->wrist_roll_actuator.friction[3];
     probe += out->theta_hat_wrist_roll_actuator_viscous_negative - out->theta_hat_wrist_roll_actuator_viscous_negative;
   }
-  if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[17]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_wrist_roll_actuator_inverse_bulk_modulus = s->buffers.wrist_roll_actuator.cylinder_next[0];
     out->theta_hat_wrist_roll_actuator_area_a = s->buffers.wrist_roll_actuator.cylinder_next[1];
     out->theta_hat_wrist_roll_actuator_area_b = s->buffers.wrist_roll_actuator.cylinder_next[2];
@@ -3028,7 +3028,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     out->theta_hat_wrist_roll_actuator_area_b = p->wrist_roll_actuator.cylinder[2];
     probe += out->theta_hat_wrist_roll_actuator_area_b - out->theta_hat_wrist_roll_actuator_area_b;
   }
-  if (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[18]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_wrist_roll_actuator_c_p1 = s->buffers.wrist_roll_actuator.valve_coefficients_next[0];
     out->theta_hat_wrist_roll_actuator_c_n1 = s->buffers.wrist_roll_actuator.valve_coefficients_next[1];
     out->theta_hat_wrist_roll_actuator_c_p2 = s->buffers.wrist_roll_actuator.valve_coefficients_next[2];
@@ -3046,7 +3046,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
   out->u_wrist_pitch_actuator = s->buffers.wrist_pitch_actuator.u;
   out->f_pr_wrist_pitch_actuator = s->buffers.wrist_pitch_actuator.f_pr;
   out->f_p_wrist_pitch_actuator = s->buffers.wrist_pitch_actuator.f_p;
-  if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[19]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_wrist_pitch_actuator_coulomb_positive = s->buffers.wrist_pitch_actuator.friction_next[0];
     out->theta_hat_wrist_pitch_actuator_coulomb_negative = s->buffers.wrist_pitch_actuator.friction_next[1];
     out->theta_hat_wrist_pitch_actuator_viscous_positive = s->buffers.wrist_pitch_actuator.friction_next[2];
@@ -3061,7 +3061,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     out->theta_hat_wrist_pitch_actuator_viscous_negative = p->wrist_pitch_actuator.friction[3];
     probe += out->theta_hat_wrist_pitch_actuator_viscous_negative - out->theta_hat_wrist_pitch_actuator_viscous_negative;
   }
-  if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[20]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_wrist_pitch_actuator_inverse_bulk_modulus = s->buffers.wrist_pitch_actuator.cylinder_next[0];
     out->theta_hat_wrist_pitch_actuator_area_a = s->buffers.wrist_pitch_actuator.cylinder_next[1];
     out->theta_hat_wrist_pitch_actuator_area_b = s->buffers.wrist_pitch_actuator.cylinder_next[2];
@@ -3073,7 +3073,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     out->theta_hat_wrist_pitch_actuator_area_b = p->wrist_pitch_actuator.cylinder[2];
     probe += out->theta_hat_wrist_pitch_actuator_area_b - out->theta_hat_wrist_pitch_actuator_area_b;
   }
-  if (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[21]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_wrist_pitch_actuator_c_p1 = s->buffers.wrist_pitch_actuator.valve_coefficients_next[0];
     out->theta_hat_wrist_pitch_actuator_c_n1 = s->buffers.wrist_pitch_actuator.valve_coefficients_next[1];
     out->theta_hat_wrist_pitch_actuator_c_p2 = s->buffers.wrist_pitch_actuator.valve_coefficients_next[2];
@@ -3091,7 +3091,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
   out->u_wrist_rotate_actuator = s->buffers.wrist_rotate_actuator.u;
   out->f_pr_wrist_rotate_actuator = s->buffers.wrist_rotate_actuator.f_pr;
   out->f_p_wrist_rotate_actuator = s->buffers.wrist_rotate_actuator.f_p;
-  if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[22]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_wrist_rotate_actuator_coulomb_positive = s->buffers.wrist_rotate_actuator.friction_next[0];
     out->theta_hat_wrist_rotate_actuator_coulomb_negative = s->buffers.wrist_rotate_actuator.friction_next[1];
     out->theta_hat_wrist_rotate_actuator_viscous_positive = s->buffers.wrist_rotate_actuator.friction_next[2];
@@ -3106,7 +3106,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     out->theta_hat_wrist_rotate_actuator_viscous_negative = p->wrist_rotate_actuator.friction[3];
     probe += out->theta_hat_wrist_rotate_actuator_viscous_negative - out->theta_hat_wrist_rotate_actuator_viscous_negative;
   }
-  if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[23]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_wrist_rotate_actuator_inverse_bulk_modulus = s->buffers.wrist_rotate_actuator.cylinder_next[0];
     out->theta_hat_wrist_rotate_actuator_area_a = s->buffers.wrist_rotate_actuator.cylinder_next[1];
     out->theta_hat_wrist_rotate_actuator_area_b = s->buffers.wrist_rotate_actuator.cylinder_next[2];
@@ -3118,7 +3118,7 @@ static VDC_REAL write_outputs(const hiab033_wrist_state_t *s, const hiab033_wris
     out->theta_hat_wrist_rotate_actuator_area_b = p->wrist_rotate_actuator.cylinder[2];
     probe += out->theta_hat_wrist_rotate_actuator_area_b - out->theta_hat_wrist_rotate_actuator_area_b;
   }
-  if (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[24]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_wrist_rotate_actuator_c_p1 = s->buffers.wrist_rotate_actuator.valve_coefficients_next[0];
     out->theta_hat_wrist_rotate_actuator_c_n1 = s->buffers.wrist_rotate_actuator.valve_coefficients_next[1];
     out->theta_hat_wrist_rotate_actuator_c_p2 = s->buffers.wrist_rotate_actuator.valve_coefficients_next[2];
@@ -3146,41 +3146,41 @@ static int results_finite(const hiab033_wrist_state_t *s, const hiab033_wrist_pa
   finite = finite && all_finite(s->buffers.references.backlash_wrist_roll_next, 3);
   finite = finite && all_finite(s->buffers.references.backlash_wrist_pitch_next, 3);
   finite = finite && all_finite(s->buffers.references.backlash_wrist_rotate_next, 3);
-  finite = finite && (p->column.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
-  finite = finite && (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
-  finite = finite && (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
-  finite = finite && (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_link1.theta_next, 13) : all_finite(p->wrist_link1.theta, 13));
-  finite = finite && (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_link2.theta_next, 13) : all_finite(p->wrist_link2.theta, 13));
-  finite = finite && (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_link3.theta_next, 13) : all_finite(p->wrist_link3.theta, 13));
-  finite = finite && (p->gripper.theta_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.gripper.theta_next, 13) : all_finite(p->gripper.theta, 13));
-  finite = finite && (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
-  finite = finite && (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
-  finite = finite && (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[0] ? all_finite(s->buffers.column.theta_next, 13) : all_finite(p->column.theta, 13));
+  finite = finite && (s->glue.adapting[1] ? all_finite(s->buffers.lift_boom.theta_next, 13) : all_finite(p->lift_boom.theta, 13));
+  finite = finite && (s->glue.adapting[2] ? all_finite(s->buffers.tilt_boom.theta_next, 13) : all_finite(p->tilt_boom.theta, 13));
+  finite = finite && (s->glue.adapting[3] ? all_finite(s->buffers.wrist_link1.theta_next, 13) : all_finite(p->wrist_link1.theta, 13));
+  finite = finite && (s->glue.adapting[4] ? all_finite(s->buffers.wrist_link2.theta_next, 13) : all_finite(p->wrist_link2.theta, 13));
+  finite = finite && (s->glue.adapting[5] ? all_finite(s->buffers.wrist_link3.theta_next, 13) : all_finite(p->wrist_link3.theta, 13));
+  finite = finite && (s->glue.adapting[6] ? all_finite(s->buffers.gripper.theta_next, 13) : all_finite(p->gripper.theta, 13));
+  finite = finite && (s->glue.adapting[7] ? all_finite(s->buffers.slew_actuator.friction_next, 4) : all_finite(p->slew_actuator.friction, 4));
+  finite = finite && (s->glue.adapting[8] ? all_finite(s->buffers.slew_actuator.cylinder_next, 3) : all_finite(p->slew_actuator.cylinder, 3));
+  finite = finite && (s->glue.adapting[9] ? all_finite(s->buffers.slew_actuator.valve_coefficients_next, 4) : all_finite(p->slew_actuator.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.slew_actuator.df_pr_next);
-  finite = finite && (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
-  finite = finite && (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
-  finite = finite && (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[10] ? all_finite(s->buffers.lift_cylinder.friction_next, 4) : all_finite(p->lift_cylinder.friction, 4));
+  finite = finite && (s->glue.adapting[11] ? all_finite(s->buffers.lift_cylinder.cylinder_next, 3) : all_finite(p->lift_cylinder.cylinder, 3));
+  finite = finite && (s->glue.adapting[12] ? all_finite(s->buffers.lift_cylinder.valve_coefficients_next, 4) : all_finite(p->lift_cylinder.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.lift_cylinder.df_pr_next);
-  finite = finite && (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
-  finite = finite && (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
-  finite = finite && (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[13] ? all_finite(s->buffers.tilt_cylinder.friction_next, 4) : all_finite(p->tilt_cylinder.friction, 4));
+  finite = finite && (s->glue.adapting[14] ? all_finite(s->buffers.tilt_cylinder.cylinder_next, 3) : all_finite(p->tilt_cylinder.cylinder, 3));
+  finite = finite && (s->glue.adapting[15] ? all_finite(s->buffers.tilt_cylinder.valve_coefficients_next, 4) : all_finite(p->tilt_cylinder.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.tilt_cylinder.df_pr_next);
-  finite = finite && (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_roll_actuator.friction_next, 4) : all_finite(p->wrist_roll_actuator.friction, 4));
-  finite = finite && (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_roll_actuator.cylinder_next, 3) : all_finite(p->wrist_roll_actuator.cylinder, 3));
-  finite = finite && (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_roll_actuator.valve_coefficients_next, 4) : all_finite(p->wrist_roll_actuator.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[16] ? all_finite(s->buffers.wrist_roll_actuator.friction_next, 4) : all_finite(p->wrist_roll_actuator.friction, 4));
+  finite = finite && (s->glue.adapting[17] ? all_finite(s->buffers.wrist_roll_actuator.cylinder_next, 3) : all_finite(p->wrist_roll_actuator.cylinder, 3));
+  finite = finite && (s->glue.adapting[18] ? all_finite(s->buffers.wrist_roll_actuator.valve_coefficients_next, 4) : all_finite(p->wrist_roll_actuator.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.wrist_roll_actuator.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.wrist_roll_actuator.df_pr_next);
-  finite = finite && (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_pitch_actuator.friction_next, 4) : all_finite(p->wrist_pitch_actuator.friction, 4));
-  finite = finite && (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_pitch_actuator.cylinder_next, 3) : all_finite(p->wrist_pitch_actuator.cylinder, 3));
-  finite = finite && (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_pitch_actuator.valve_coefficients_next, 4) : all_finite(p->wrist_pitch_actuator.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[19] ? all_finite(s->buffers.wrist_pitch_actuator.friction_next, 4) : all_finite(p->wrist_pitch_actuator.friction, 4));
+  finite = finite && (s->glue.adapting[20] ? all_finite(s->buffers.wrist_pitch_actuator.cylinder_next, 3) : all_finite(p->wrist_pitch_actuator.cylinder, 3));
+  finite = finite && (s->glue.adapting[21] ? all_finite(s->buffers.wrist_pitch_actuator.valve_coefficients_next, 4) : all_finite(p->wrist_pitch_actuator.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.wrist_pitch_actuator.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.wrist_pitch_actuator.df_pr_next);
-  finite = finite && (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_rotate_actuator.friction_next, 4) : all_finite(p->wrist_rotate_actuator.friction, 4));
-  finite = finite && (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_rotate_actuator.cylinder_next, 3) : all_finite(p->wrist_rotate_actuator.cylinder, 3));
-  finite = finite && (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? all_finite(s->buffers.wrist_rotate_actuator.valve_coefficients_next, 4) : all_finite(p->wrist_rotate_actuator.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[22] ? all_finite(s->buffers.wrist_rotate_actuator.friction_next, 4) : all_finite(p->wrist_rotate_actuator.friction, 4));
+  finite = finite && (s->glue.adapting[23] ? all_finite(s->buffers.wrist_rotate_actuator.cylinder_next, 3) : all_finite(p->wrist_rotate_actuator.cylinder, 3));
+  finite = finite && (s->glue.adapting[24] ? all_finite(s->buffers.wrist_rotate_actuator.valve_coefficients_next, 4) : all_finite(p->wrist_rotate_actuator.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.wrist_rotate_actuator.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.wrist_rotate_actuator.df_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.column.tau_r);
@@ -3544,59 +3544,59 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->arg[49] = (p->references.backlash_wrist_rotate_adapt > HIAB033_WRIST_HALF ? s->references.backlash_wrist_rotate_hat : p->references.backlash_wrist_rotate);
   hiab033_wrist_references_wrist_roll_backlash(s->arg + 43, s->res + 18, s->iw, s->w, 0);
   /* forward+adapt kernel of column_forward_folded_adapting */
-  if (p->column.theta_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[0]) {
   hiab033_wrist_column_forward_folded_adapting(s->arg + 55, s->res + 22, s->iw, s->w, 0);
   }
   /* forward kernel of column_forward_folded */
-  if (!(p->column.theta_adapt > HIAB033_WRIST_HALF)) {
+  if (!(s->glue.adapting[0])) {
   hiab033_wrist_column_forward_folded(s->arg + 70, s->res + 29, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of lift_boom_forward_adapting */
-  if (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[1]) {
   hiab033_wrist_lift_boom_forward_adapting(s->arg + 82, s->res + 35, s->iw, s->w, 0);
   }
   /* forward kernel of lift_boom_forward, running column_forward's code (identical C) */
-  if (!(p->lift_boom.theta_adapt > HIAB033_WRIST_HALF)) {
+  if (!(s->glue.adapting[1])) {
   hiab033_wrist_column_forward(s->arg + 97, s->res + 42, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of tilt_boom_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
-  if (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[2]) {
   hiab033_wrist_lift_boom_forward_adapting(s->arg + 109, s->res + 48, s->iw, s->w, 0);
   }
   /* forward kernel of tilt_boom_forward, running column_forward's code (identical C) */
-  if (!(p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF)) {
+  if (!(s->glue.adapting[2])) {
   hiab033_wrist_column_forward(s->arg + 124, s->res + 55, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of wrist_link1_forward_adapting */
-  if (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[3]) {
   hiab033_wrist_wrist_link1_forward_adapting(s->arg + 136, s->res + 61, s->iw, s->w, 0);
   }
   /* forward kernel of wrist_link1_forward */
-  if (!(p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF)) {
+  if (!(s->glue.adapting[3])) {
   hiab033_wrist_wrist_link1_forward(s->arg + 151, s->res + 68, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of wrist_link2_forward_adapting, running lift_boom_forward_adapting's code (identical C) */
-  if (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[4]) {
   hiab033_wrist_lift_boom_forward_adapting(s->arg + 163, s->res + 74, s->iw, s->w, 0);
   }
   /* forward kernel of wrist_link2_forward, running column_forward's code (identical C) */
-  if (!(p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF)) {
+  if (!(s->glue.adapting[4])) {
   hiab033_wrist_column_forward(s->arg + 178, s->res + 81, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of wrist_link3_forward_adapting, running wrist_link1_forward_adapting's code (identical C) */
-  if (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[5]) {
   hiab033_wrist_wrist_link1_forward_adapting(s->arg + 190, s->res + 87, s->iw, s->w, 0);
   }
   /* forward kernel of wrist_link3_forward, running wrist_link1_forward's code (identical C) */
-  if (!(p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF)) {
+  if (!(s->glue.adapting[5])) {
   hiab033_wrist_wrist_link1_forward(s->arg + 205, s->res + 94, s->iw, s->w, 0);
   }
   /* forward+adapt kernel of gripper_forward_adapting */
-  if (p->gripper.theta_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[6]) {
   hiab033_wrist_gripper_forward_adapting(s->arg + 217, s->res + 100, s->iw, s->w, 0);
   }
   /* forward kernel of gripper_forward */
-  if (!(p->gripper.theta_adapt > HIAB033_WRIST_HALF)) {
+  if (!(s->glue.adapting[6])) {
   hiab033_wrist_gripper_forward(s->arg + 228, s->res + 106, s->iw, s->w, 0);
   }
   /* backward kernel of gripper_backward */
@@ -3620,135 +3620,135 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   /* backward kernel of column_backward */
   hiab033_wrist_column_backward(s->arg + 264, s->res + 128, s->iw, s->w, 0);
   /* control+adapt_friction kernel of slew_actuator_control_adapting */
-  if (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[297] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[302] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (s->glue.adapting[7]) {
+  s->arg[297] = (s->glue.adapting[8] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[302] = (s->glue.adapting[9] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_wrist_slew_actuator_control_adapting(s->arg + 269, s->res + 131, s->iw, s->w, 0);
   }
   /* control kernel of slew_actuator_control */
-  if (!(p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
-  s->arg[339] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
-  s->arg[344] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (!(s->glue.adapting[7])) {
+  s->arg[339] = (s->glue.adapting[8] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  s->arg[344] = (s->glue.adapting[9] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_wrist_slew_actuator_control(s->arg + 311, s->res + 143, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of lift_cylinder_control_shared_trig_adapting */
-  if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[384] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[389] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (s->glue.adapting[10]) {
+  s->arg[384] = (s->glue.adapting[11] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[389] = (s->glue.adapting[12] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_wrist_lift_cylinder_control_shared_trig_adapting(s->arg + 353, s->res + 154, s->iw, s->w, 0);
   }
   /* control kernel of lift_cylinder_control_shared_trig */
-  if (!(p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF)) {
-  s->arg[431] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
-  s->arg[436] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (!(s->glue.adapting[10])) {
+  s->arg[431] = (s->glue.adapting[11] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  s->arg[436] = (s->glue.adapting[12] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_wrist_lift_cylinder_control_shared_trig(s->arg + 400, s->res + 166, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of tilt_cylinder_control_shared_trig_adapting, running lift_cylinder_control_shared_trig_adapting's code (identical C) */
-  if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[478] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[483] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (s->glue.adapting[13]) {
+  s->arg[478] = (s->glue.adapting[14] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[483] = (s->glue.adapting[15] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_wrist_lift_cylinder_control_shared_trig_adapting(s->arg + 447, s->res + 177, s->iw, s->w, 0);
   }
   /* control kernel of tilt_cylinder_control_shared_trig, running lift_cylinder_control_shared_trig's code (identical C) */
-  if (!(p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF)) {
-  s->arg[525] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
-  s->arg[530] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (!(s->glue.adapting[13])) {
+  s->arg[525] = (s->glue.adapting[14] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  s->arg[530] = (s->glue.adapting[15] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_wrist_lift_cylinder_control_shared_trig(s->arg + 494, s->res + 189, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of wrist_roll_actuator_control_adapting */
-  if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[567] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  s->arg[572] = (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.valve_coefficients_hat : p->wrist_roll_actuator.valve_coefficients);
+  if (s->glue.adapting[16]) {
+  s->arg[567] = (s->glue.adapting[17] ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  s->arg[572] = (s->glue.adapting[18] ? s->wrist_roll_actuator.valve_coefficients_hat : p->wrist_roll_actuator.valve_coefficients);
   hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 541, s->res + 200, s->iw, s->w, 0);
   }
   /* control kernel of wrist_roll_actuator_control */
-  if (!(p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
-  s->arg[607] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
-  s->arg[612] = (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.valve_coefficients_hat : p->wrist_roll_actuator.valve_coefficients);
+  if (!(s->glue.adapting[16])) {
+  s->arg[607] = (s->glue.adapting[17] ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  s->arg[612] = (s->glue.adapting[18] ? s->wrist_roll_actuator.valve_coefficients_hat : p->wrist_roll_actuator.valve_coefficients);
   hiab033_wrist_wrist_roll_actuator_control(s->arg + 581, s->res + 212, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of wrist_pitch_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
-  if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[647] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  s->arg[652] = (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.valve_coefficients_hat : p->wrist_pitch_actuator.valve_coefficients);
+  if (s->glue.adapting[19]) {
+  s->arg[647] = (s->glue.adapting[20] ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  s->arg[652] = (s->glue.adapting[21] ? s->wrist_pitch_actuator.valve_coefficients_hat : p->wrist_pitch_actuator.valve_coefficients);
   hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 621, s->res + 223, s->iw, s->w, 0);
   }
   /* control kernel of wrist_pitch_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  if (!(p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
-  s->arg[687] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
-  s->arg[692] = (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.valve_coefficients_hat : p->wrist_pitch_actuator.valve_coefficients);
+  if (!(s->glue.adapting[19])) {
+  s->arg[687] = (s->glue.adapting[20] ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  s->arg[692] = (s->glue.adapting[21] ? s->wrist_pitch_actuator.valve_coefficients_hat : p->wrist_pitch_actuator.valve_coefficients);
   hiab033_wrist_wrist_roll_actuator_control(s->arg + 661, s->res + 235, s->iw, s->w, 0);
   }
   /* control+adapt_friction kernel of wrist_rotate_actuator_control_adapting, running wrist_roll_actuator_control_adapting's code (identical C) */
-  if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
-  s->arg[727] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  s->arg[732] = (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.valve_coefficients_hat : p->wrist_rotate_actuator.valve_coefficients);
+  if (s->glue.adapting[22]) {
+  s->arg[727] = (s->glue.adapting[23] ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  s->arg[732] = (s->glue.adapting[24] ? s->wrist_rotate_actuator.valve_coefficients_hat : p->wrist_rotate_actuator.valve_coefficients);
   hiab033_wrist_wrist_roll_actuator_control_adapting(s->arg + 701, s->res + 246, s->iw, s->w, 0);
   }
   /* control kernel of wrist_rotate_actuator_control, running wrist_roll_actuator_control's code (identical C) */
-  if (!(p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF)) {
-  s->arg[767] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
-  s->arg[772] = (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.valve_coefficients_hat : p->wrist_rotate_actuator.valve_coefficients);
+  if (!(s->glue.adapting[22])) {
+  s->arg[767] = (s->glue.adapting[23] ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  s->arg[772] = (s->glue.adapting[24] ? s->wrist_rotate_actuator.valve_coefficients_hat : p->wrist_rotate_actuator.valve_coefficients);
   hiab033_wrist_wrist_roll_actuator_control(s->arg + 741, s->res + 258, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of slew_actuator_adapt_cylinder */
-  if (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[781] = (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
+  if (s->glue.adapting[8]) {
+  s->arg[781] = (s->glue.adapting[8] ? s->slew_actuator.cylinder_hat : p->slew_actuator.cylinder);
   hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 781, s->res + 269, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of slew_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
-  s->arg[786] = (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
+  if (s->glue.adapting[9]) {
+  s->arg[786] = (s->glue.adapting[9] ? s->slew_actuator.valve_coefficients_hat : p->slew_actuator.valve_coefficients);
   hiab033_wrist_slew_actuator_adapt_friction(s->arg + 786, s->res + 270, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of lift_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[791] = (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
+  if (s->glue.adapting[11]) {
+  s->arg[791] = (s->glue.adapting[11] ? s->lift_cylinder.cylinder_hat : p->lift_cylinder.cylinder);
   hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 791, s->res + 271, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of lift_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
-  s->arg[796] = (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
+  if (s->glue.adapting[12]) {
+  s->arg[796] = (s->glue.adapting[12] ? s->lift_cylinder.valve_coefficients_hat : p->lift_cylinder.valve_coefficients);
   hiab033_wrist_slew_actuator_adapt_friction(s->arg + 796, s->res + 272, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of tilt_cylinder_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[801] = (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
+  if (s->glue.adapting[14]) {
+  s->arg[801] = (s->glue.adapting[14] ? s->tilt_cylinder.cylinder_hat : p->tilt_cylinder.cylinder);
   hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 801, s->res + 273, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of tilt_cylinder_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
-  s->arg[806] = (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
+  if (s->glue.adapting[15]) {
+  s->arg[806] = (s->glue.adapting[15] ? s->tilt_cylinder.valve_coefficients_hat : p->tilt_cylinder.valve_coefficients);
   hiab033_wrist_slew_actuator_adapt_friction(s->arg + 806, s->res + 274, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_roll_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[811] = (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
+  if (s->glue.adapting[17]) {
+  s->arg[811] = (s->glue.adapting[17] ? s->wrist_roll_actuator.cylinder_hat : p->wrist_roll_actuator.cylinder);
   hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 811, s->res + 275, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of wrist_roll_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
-  s->arg[816] = (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_roll_actuator.valve_coefficients_hat : p->wrist_roll_actuator.valve_coefficients);
+  if (s->glue.adapting[18]) {
+  s->arg[816] = (s->glue.adapting[18] ? s->wrist_roll_actuator.valve_coefficients_hat : p->wrist_roll_actuator.valve_coefficients);
   hiab033_wrist_slew_actuator_adapt_friction(s->arg + 816, s->res + 276, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_pitch_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[821] = (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
+  if (s->glue.adapting[20]) {
+  s->arg[821] = (s->glue.adapting[20] ? s->wrist_pitch_actuator.cylinder_hat : p->wrist_pitch_actuator.cylinder);
   hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 821, s->res + 277, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of wrist_pitch_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
-  s->arg[826] = (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_pitch_actuator.valve_coefficients_hat : p->wrist_pitch_actuator.valve_coefficients);
+  if (s->glue.adapting[21]) {
+  s->arg[826] = (s->glue.adapting[21] ? s->wrist_pitch_actuator.valve_coefficients_hat : p->wrist_pitch_actuator.valve_coefficients);
   hiab033_wrist_slew_actuator_adapt_friction(s->arg + 826, s->res + 278, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of wrist_rotate_actuator_adapt_cylinder, running slew_actuator_adapt_cylinder's code (identical C) */
-  if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
-  s->arg[831] = (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
+  if (s->glue.adapting[23]) {
+  s->arg[831] = (s->glue.adapting[23] ? s->wrist_rotate_actuator.cylinder_hat : p->wrist_rotate_actuator.cylinder);
   hiab033_wrist_slew_actuator_adapt_cylinder(s->arg + 831, s->res + 279, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of wrist_rotate_actuator_adapt_valve_coefficients, running slew_actuator_adapt_friction's code (identical C) */
-  if (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
-  s->arg[836] = (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF ? s->wrist_rotate_actuator.valve_coefficients_hat : p->wrist_rotate_actuator.valve_coefficients);
+  if (s->glue.adapting[24]) {
+  s->arg[836] = (s->glue.adapting[24] ? s->wrist_rotate_actuator.valve_coefficients_hat : p->wrist_rotate_actuator.valve_coefficients);
   hiab033_wrist_slew_actuator_adapt_friction(s->arg + 836, s->res + 280, s->iw, s->w, 0);
   }
 
@@ -3789,7 +3789,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
       !((s->buffers.references.backlash_wrist_rotate_next[0] >= p->references.backlash_wrist_rotate_lower[0]) & (s->buffers.references.backlash_wrist_rotate_next[0] <= p->references.backlash_wrist_rotate_upper[0]) &
         (s->buffers.references.backlash_wrist_rotate_next[1] >= p->references.backlash_wrist_rotate_lower[1]) & (s->buffers.references.backlash_wrist_rotate_next[1] <= p->references.backlash_wrist_rotate_upper[1]) &
         (s->buffers.references.backlash_wrist_rotate_next[2] >= p->references.backlash_wrist_rotate_lower[2]) & (s->buffers.references.backlash_wrist_rotate_next[2] <= p->references.backlash_wrist_rotate_upper[2])) ||
-      !(!(p->column.theta_adapt > HIAB033_WRIST_HALF) || ((s->buffers.column.theta_next[0] >= p->column.theta_lower[0]) & (s->buffers.column.theta_next[0] <= p->column.theta_upper[0]) &
+      !(!(s->glue.adapting[0]) || ((s->buffers.column.theta_next[0] >= p->column.theta_lower[0]) & (s->buffers.column.theta_next[0] <= p->column.theta_upper[0]) &
         (s->buffers.column.theta_next[1] >= p->column.theta_lower[1]) & (s->buffers.column.theta_next[1] <= p->column.theta_upper[1]) &
         (s->buffers.column.theta_next[2] >= p->column.theta_lower[2]) & (s->buffers.column.theta_next[2] <= p->column.theta_upper[2]) &
         (s->buffers.column.theta_next[3] >= p->column.theta_lower[3]) & (s->buffers.column.theta_next[3] <= p->column.theta_upper[3]) &
@@ -3802,7 +3802,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
         (s->buffers.column.theta_next[10] >= p->column.theta_lower[10]) & (s->buffers.column.theta_next[10] <= p->column.theta_upper[10]) &
         (s->buffers.column.theta_next[11] >= p->column.theta_lower[11]) & (s->buffers.column.theta_next[11] <= p->column.theta_upper[11]) &
         (s->buffers.column.theta_next[12] >= p->column.theta_lower[12]) & (s->buffers.column.theta_next[12] <= p->column.theta_upper[12]))) ||
-      !(!(p->lift_boom.theta_adapt > HIAB033_WRIST_HALF) || ((s->buffers.lift_boom.theta_next[0] >= p->lift_boom.theta_lower[0]) & (s->buffers.lift_boom.theta_next[0] <= p->lift_boom.theta_upper[0]) &
+      !(!(s->glue.adapting[1]) || ((s->buffers.lift_boom.theta_next[0] >= p->lift_boom.theta_lower[0]) & (s->buffers.lift_boom.theta_next[0] <= p->lift_boom.theta_upper[0]) &
         (s->buffers.lift_boom.theta_next[1] >= p->lift_boom.theta_lower[1]) & (s->buffers.lift_boom.theta_next[1] <= p->lift_boom.theta_upper[1]) &
         (s->buffers.lift_boom.theta_next[2] >= p->lift_boom.theta_lower[2]) & (s->buffers.lift_boom.theta_next[2] <= p->lift_boom.theta_upper[2]) &
         (s->buffers.lift_boom.theta_next[3] >= p->lift_boom.theta_lower[3]) & (s->buffers.lift_boom.theta_next[3] <= p->lift_boom.theta_upper[3]) &
@@ -3815,7 +3815,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
         (s->buffers.lift_boom.theta_next[10] >= p->lift_boom.theta_lower[10]) & (s->buffers.lift_boom.theta_next[10] <= p->lift_boom.theta_upper[10]) &
         (s->buffers.lift_boom.theta_next[11] >= p->lift_boom.theta_lower[11]) & (s->buffers.lift_boom.theta_next[11] <= p->lift_boom.theta_upper[11]) &
         (s->buffers.lift_boom.theta_next[12] >= p->lift_boom.theta_lower[12]) & (s->buffers.lift_boom.theta_next[12] <= p->lift_boom.theta_upper[12]))) ||
-      !(!(p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF) || ((s->buffers.tilt_boom.theta_next[0] >= p->tilt_boom.theta_lower[0]) & (s->buffers.tilt_boom.theta_next[0] <= p->tilt_boom.theta_upper[0]) &
+      !(!(s->glue.adapting[2]) || ((s->buffers.tilt_boom.theta_next[0] >= p->tilt_boom.theta_lower[0]) & (s->buffers.tilt_boom.theta_next[0] <= p->tilt_boom.theta_upper[0]) &
         (s->buffers.tilt_boom.theta_next[1] >= p->tilt_boom.theta_lower[1]) & (s->buffers.tilt_boom.theta_next[1] <= p->tilt_boom.theta_upper[1]) &
         (s->buffers.tilt_boom.theta_next[2] >= p->tilt_boom.theta_lower[2]) & (s->buffers.tilt_boom.theta_next[2] <= p->tilt_boom.theta_upper[2]) &
         (s->buffers.tilt_boom.theta_next[3] >= p->tilt_boom.theta_lower[3]) & (s->buffers.tilt_boom.theta_next[3] <= p->tilt_boom.theta_upper[3]) &
@@ -3828,7 +3828,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
         (s->buffers.tilt_boom.theta_next[10] >= p->tilt_boom.theta_lower[10]) & (s->buffers.tilt_boom.theta_next[10] <= p->tilt_boom.theta_upper[10]) &
         (s->buffers.tilt_boom.theta_next[11] >= p->tilt_boom.theta_lower[11]) & (s->buffers.tilt_boom.theta_next[11] <= p->tilt_boom.theta_upper[11]) &
         (s->buffers.tilt_boom.theta_next[12] >= p->tilt_boom.theta_lower[12]) & (s->buffers.tilt_boom.theta_next[12] <= p->tilt_boom.theta_upper[12]))) ||
-      !(!(p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_link1.theta_next[0] >= p->wrist_link1.theta_lower[0]) & (s->buffers.wrist_link1.theta_next[0] <= p->wrist_link1.theta_upper[0]) &
+      !(!(s->glue.adapting[3]) || ((s->buffers.wrist_link1.theta_next[0] >= p->wrist_link1.theta_lower[0]) & (s->buffers.wrist_link1.theta_next[0] <= p->wrist_link1.theta_upper[0]) &
         (s->buffers.wrist_link1.theta_next[1] >= p->wrist_link1.theta_lower[1]) & (s->buffers.wrist_link1.theta_next[1] <= p->wrist_link1.theta_upper[1]) &
         (s->buffers.wrist_link1.theta_next[2] >= p->wrist_link1.theta_lower[2]) & (s->buffers.wrist_link1.theta_next[2] <= p->wrist_link1.theta_upper[2]) &
         (s->buffers.wrist_link1.theta_next[3] >= p->wrist_link1.theta_lower[3]) & (s->buffers.wrist_link1.theta_next[3] <= p->wrist_link1.theta_upper[3]) &
@@ -3841,7 +3841,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
         (s->buffers.wrist_link1.theta_next[10] >= p->wrist_link1.theta_lower[10]) & (s->buffers.wrist_link1.theta_next[10] <= p->wrist_link1.theta_upper[10]) &
         (s->buffers.wrist_link1.theta_next[11] >= p->wrist_link1.theta_lower[11]) & (s->buffers.wrist_link1.theta_next[11] <= p->wrist_link1.theta_upper[11]) &
         (s->buffers.wrist_link1.theta_next[12] >= p->wrist_link1.theta_lower[12]) & (s->buffers.wrist_link1.theta_next[12] <= p->wrist_link1.theta_upper[12]))) ||
-      !(!(p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_link2.theta_next[0] >= p->wrist_link2.theta_lower[0]) & (s->buffers.wrist_link2.theta_next[0] <= p->wrist_link2.theta_upper[0]) &
+      !(!(s->glue.adapting[4]) || ((s->buffers.wrist_link2.theta_next[0] >= p->wrist_link2.theta_lower[0]) & (s->buffers.wrist_link2.theta_next[0] <= p->wrist_link2.theta_upper[0]) &
         (s->buffers.wrist_link2.theta_next[1] >= p->wrist_link2.theta_lower[1]) & (s->buffers.wrist_link2.theta_next[1] <= p->wrist_link2.theta_upper[1]) &
         (s->buffers.wrist_link2.theta_next[2] >= p->wrist_link2.theta_lower[2]) & (s->buffers.wrist_link2.theta_next[2] <= p->wrist_link2.theta_upper[2]) &
         (s->buffers.wrist_link2.theta_next[3] >= p->wrist_link2.theta_lower[3]) & (s->buffers.wrist_link2.theta_next[3] <= p->wrist_link2.theta_upper[3]) &
@@ -3854,7 +3854,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
         (s->buffers.wrist_link2.theta_next[10] >= p->wrist_link2.theta_lower[10]) & (s->buffers.wrist_link2.theta_next[10] <= p->wrist_link2.theta_upper[10]) &
         (s->buffers.wrist_link2.theta_next[11] >= p->wrist_link2.theta_lower[11]) & (s->buffers.wrist_link2.theta_next[11] <= p->wrist_link2.theta_upper[11]) &
         (s->buffers.wrist_link2.theta_next[12] >= p->wrist_link2.theta_lower[12]) & (s->buffers.wrist_link2.theta_next[12] <= p->wrist_link2.theta_upper[12]))) ||
-      !(!(p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_link3.theta_next[0] >= p->wrist_link3.theta_lower[0]) & (s->buffers.wrist_link3.theta_next[0] <= p->wrist_link3.theta_upper[0]) &
+      !(!(s->glue.adapting[5]) || ((s->buffers.wrist_link3.theta_next[0] >= p->wrist_link3.theta_lower[0]) & (s->buffers.wrist_link3.theta_next[0] <= p->wrist_link3.theta_upper[0]) &
         (s->buffers.wrist_link3.theta_next[1] >= p->wrist_link3.theta_lower[1]) & (s->buffers.wrist_link3.theta_next[1] <= p->wrist_link3.theta_upper[1]) &
         (s->buffers.wrist_link3.theta_next[2] >= p->wrist_link3.theta_lower[2]) & (s->buffers.wrist_link3.theta_next[2] <= p->wrist_link3.theta_upper[2]) &
         (s->buffers.wrist_link3.theta_next[3] >= p->wrist_link3.theta_lower[3]) & (s->buffers.wrist_link3.theta_next[3] <= p->wrist_link3.theta_upper[3]) &
@@ -3867,7 +3867,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
         (s->buffers.wrist_link3.theta_next[10] >= p->wrist_link3.theta_lower[10]) & (s->buffers.wrist_link3.theta_next[10] <= p->wrist_link3.theta_upper[10]) &
         (s->buffers.wrist_link3.theta_next[11] >= p->wrist_link3.theta_lower[11]) & (s->buffers.wrist_link3.theta_next[11] <= p->wrist_link3.theta_upper[11]) &
         (s->buffers.wrist_link3.theta_next[12] >= p->wrist_link3.theta_lower[12]) & (s->buffers.wrist_link3.theta_next[12] <= p->wrist_link3.theta_upper[12]))) ||
-      !(!(p->gripper.theta_adapt > HIAB033_WRIST_HALF) || ((s->buffers.gripper.theta_next[0] >= p->gripper.theta_lower[0]) & (s->buffers.gripper.theta_next[0] <= p->gripper.theta_upper[0]) &
+      !(!(s->glue.adapting[6]) || ((s->buffers.gripper.theta_next[0] >= p->gripper.theta_lower[0]) & (s->buffers.gripper.theta_next[0] <= p->gripper.theta_upper[0]) &
         (s->buffers.gripper.theta_next[1] >= p->gripper.theta_lower[1]) & (s->buffers.gripper.theta_next[1] <= p->gripper.theta_upper[1]) &
         (s->buffers.gripper.theta_next[2] >= p->gripper.theta_lower[2]) & (s->buffers.gripper.theta_next[2] <= p->gripper.theta_upper[2]) &
         (s->buffers.gripper.theta_next[3] >= p->gripper.theta_lower[3]) & (s->buffers.gripper.theta_next[3] <= p->gripper.theta_upper[3]) &
@@ -3880,79 +3880,79 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
         (s->buffers.gripper.theta_next[10] >= p->gripper.theta_lower[10]) & (s->buffers.gripper.theta_next[10] <= p->gripper.theta_upper[10]) &
         (s->buffers.gripper.theta_next[11] >= p->gripper.theta_lower[11]) & (s->buffers.gripper.theta_next[11] <= p->gripper.theta_upper[11]) &
         (s->buffers.gripper.theta_next[12] >= p->gripper.theta_lower[12]) & (s->buffers.gripper.theta_next[12] <= p->gripper.theta_upper[12]))) ||
-      !(!(p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.slew_actuator.friction_next[0] >= p->slew_actuator.friction_lower[0]) & (s->buffers.slew_actuator.friction_next[0] <= p->slew_actuator.friction_upper[0]) &
+      !(!(s->glue.adapting[7]) || ((s->buffers.slew_actuator.friction_next[0] >= p->slew_actuator.friction_lower[0]) & (s->buffers.slew_actuator.friction_next[0] <= p->slew_actuator.friction_upper[0]) &
         (s->buffers.slew_actuator.friction_next[1] >= p->slew_actuator.friction_lower[1]) & (s->buffers.slew_actuator.friction_next[1] <= p->slew_actuator.friction_upper[1]) &
         (s->buffers.slew_actuator.friction_next[2] >= p->slew_actuator.friction_lower[2]) & (s->buffers.slew_actuator.friction_next[2] <= p->slew_actuator.friction_upper[2]) &
         (s->buffers.slew_actuator.friction_next[3] >= p->slew_actuator.friction_lower[3]) & (s->buffers.slew_actuator.friction_next[3] <= p->slew_actuator.friction_upper[3]))) ||
-      !(!(p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
+      !(!(s->glue.adapting[8]) || ((s->buffers.slew_actuator.cylinder_next[0] >= p->slew_actuator.cylinder_lower[0]) & (s->buffers.slew_actuator.cylinder_next[0] <= p->slew_actuator.cylinder_upper[0]) &
         (s->buffers.slew_actuator.cylinder_next[1] >= p->slew_actuator.cylinder_lower[1]) & (s->buffers.slew_actuator.cylinder_next[1] <= p->slew_actuator.cylinder_upper[1]) &
         (s->buffers.slew_actuator.cylinder_next[2] >= p->slew_actuator.cylinder_lower[2]) & (s->buffers.slew_actuator.cylinder_next[2] <= p->slew_actuator.cylinder_upper[2]))) ||
-      !(!(p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[9]) || ((s->buffers.slew_actuator.valve_coefficients_next[0] >= p->slew_actuator.valve_coefficients_lower[0]) & (s->buffers.slew_actuator.valve_coefficients_next[0] <= p->slew_actuator.valve_coefficients_upper[0]) &
         (s->buffers.slew_actuator.valve_coefficients_next[1] >= p->slew_actuator.valve_coefficients_lower[1]) & (s->buffers.slew_actuator.valve_coefficients_next[1] <= p->slew_actuator.valve_coefficients_upper[1]) &
         (s->buffers.slew_actuator.valve_coefficients_next[2] >= p->slew_actuator.valve_coefficients_lower[2]) & (s->buffers.slew_actuator.valve_coefficients_next[2] <= p->slew_actuator.valve_coefficients_upper[2]) &
         (s->buffers.slew_actuator.valve_coefficients_next[3] >= p->slew_actuator.valve_coefficients_lower[3]) & (s->buffers.slew_actuator.valve_coefficients_next[3] <= p->slew_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.slew_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.slew_actuator.df_pr_next, 1) ||
-      !(!(p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
+      !(!(s->glue.adapting[10]) || ((s->buffers.lift_cylinder.friction_next[0] >= p->lift_cylinder.friction_lower[0]) & (s->buffers.lift_cylinder.friction_next[0] <= p->lift_cylinder.friction_upper[0]) &
         (s->buffers.lift_cylinder.friction_next[1] >= p->lift_cylinder.friction_lower[1]) & (s->buffers.lift_cylinder.friction_next[1] <= p->lift_cylinder.friction_upper[1]) &
         (s->buffers.lift_cylinder.friction_next[2] >= p->lift_cylinder.friction_lower[2]) & (s->buffers.lift_cylinder.friction_next[2] <= p->lift_cylinder.friction_upper[2]) &
         (s->buffers.lift_cylinder.friction_next[3] >= p->lift_cylinder.friction_lower[3]) & (s->buffers.lift_cylinder.friction_next[3] <= p->lift_cylinder.friction_upper[3]))) ||
-      !(!(p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
+      !(!(s->glue.adapting[11]) || ((s->buffers.lift_cylinder.cylinder_next[0] >= p->lift_cylinder.cylinder_lower[0]) & (s->buffers.lift_cylinder.cylinder_next[0] <= p->lift_cylinder.cylinder_upper[0]) &
         (s->buffers.lift_cylinder.cylinder_next[1] >= p->lift_cylinder.cylinder_lower[1]) & (s->buffers.lift_cylinder.cylinder_next[1] <= p->lift_cylinder.cylinder_upper[1]) &
         (s->buffers.lift_cylinder.cylinder_next[2] >= p->lift_cylinder.cylinder_lower[2]) & (s->buffers.lift_cylinder.cylinder_next[2] <= p->lift_cylinder.cylinder_upper[2]))) ||
-      !(!(p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[12]) || ((s->buffers.lift_cylinder.valve_coefficients_next[0] >= p->lift_cylinder.valve_coefficients_lower[0]) & (s->buffers.lift_cylinder.valve_coefficients_next[0] <= p->lift_cylinder.valve_coefficients_upper[0]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[1] >= p->lift_cylinder.valve_coefficients_lower[1]) & (s->buffers.lift_cylinder.valve_coefficients_next[1] <= p->lift_cylinder.valve_coefficients_upper[1]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[2] >= p->lift_cylinder.valve_coefficients_lower[2]) & (s->buffers.lift_cylinder.valve_coefficients_next[2] <= p->lift_cylinder.valve_coefficients_upper[2]) &
         (s->buffers.lift_cylinder.valve_coefficients_next[3] >= p->lift_cylinder.valve_coefficients_lower[3]) & (s->buffers.lift_cylinder.valve_coefficients_next[3] <= p->lift_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.lift_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.lift_cylinder.df_pr_next, 1) ||
-      !(!(p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
+      !(!(s->glue.adapting[13]) || ((s->buffers.tilt_cylinder.friction_next[0] >= p->tilt_cylinder.friction_lower[0]) & (s->buffers.tilt_cylinder.friction_next[0] <= p->tilt_cylinder.friction_upper[0]) &
         (s->buffers.tilt_cylinder.friction_next[1] >= p->tilt_cylinder.friction_lower[1]) & (s->buffers.tilt_cylinder.friction_next[1] <= p->tilt_cylinder.friction_upper[1]) &
         (s->buffers.tilt_cylinder.friction_next[2] >= p->tilt_cylinder.friction_lower[2]) & (s->buffers.tilt_cylinder.friction_next[2] <= p->tilt_cylinder.friction_upper[2]) &
         (s->buffers.tilt_cylinder.friction_next[3] >= p->tilt_cylinder.friction_lower[3]) & (s->buffers.tilt_cylinder.friction_next[3] <= p->tilt_cylinder.friction_upper[3]))) ||
-      !(!(p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
+      !(!(s->glue.adapting[14]) || ((s->buffers.tilt_cylinder.cylinder_next[0] >= p->tilt_cylinder.cylinder_lower[0]) & (s->buffers.tilt_cylinder.cylinder_next[0] <= p->tilt_cylinder.cylinder_upper[0]) &
         (s->buffers.tilt_cylinder.cylinder_next[1] >= p->tilt_cylinder.cylinder_lower[1]) & (s->buffers.tilt_cylinder.cylinder_next[1] <= p->tilt_cylinder.cylinder_upper[1]) &
         (s->buffers.tilt_cylinder.cylinder_next[2] >= p->tilt_cylinder.cylinder_lower[2]) & (s->buffers.tilt_cylinder.cylinder_next[2] <= p->tilt_cylinder.cylinder_upper[2]))) ||
-      !(!(p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[15]) || ((s->buffers.tilt_cylinder.valve_coefficients_next[0] >= p->tilt_cylinder.valve_coefficients_lower[0]) & (s->buffers.tilt_cylinder.valve_coefficients_next[0] <= p->tilt_cylinder.valve_coefficients_upper[0]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[1] >= p->tilt_cylinder.valve_coefficients_lower[1]) & (s->buffers.tilt_cylinder.valve_coefficients_next[1] <= p->tilt_cylinder.valve_coefficients_upper[1]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[2] >= p->tilt_cylinder.valve_coefficients_lower[2]) & (s->buffers.tilt_cylinder.valve_coefficients_next[2] <= p->tilt_cylinder.valve_coefficients_upper[2]) &
         (s->buffers.tilt_cylinder.valve_coefficients_next[3] >= p->tilt_cylinder.valve_coefficients_lower[3]) & (s->buffers.tilt_cylinder.valve_coefficients_next[3] <= p->tilt_cylinder.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.tilt_cylinder.f_pr_next, 1) ||
       !all_bounded(&s->buffers.tilt_cylinder.df_pr_next, 1) ||
-      !(!(p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_roll_actuator.friction_next[0] >= p->wrist_roll_actuator.friction_lower[0]) & (s->buffers.wrist_roll_actuator.friction_next[0] <= p->wrist_roll_actuator.friction_upper[0]) &
+      !(!(s->glue.adapting[16]) || ((s->buffers.wrist_roll_actuator.friction_next[0] >= p->wrist_roll_actuator.friction_lower[0]) & (s->buffers.wrist_roll_actuator.friction_next[0] <= p->wrist_roll_actuator.friction_upper[0]) &
         (s->buffers.wrist_roll_actuator.friction_next[1] >= p->wrist_roll_actuator.friction_lower[1]) & (s->buffers.wrist_roll_actuator.friction_next[1] <= p->wrist_roll_actuator.friction_upper[1]) &
         (s->buffers.wrist_roll_actuator.friction_next[2] >= p->wrist_roll_actuator.friction_lower[2]) & (s->buffers.wrist_roll_actuator.friction_next[2] <= p->wrist_roll_actuator.friction_upper[2]) &
         (s->buffers.wrist_roll_actuator.friction_next[3] >= p->wrist_roll_actuator.friction_lower[3]) & (s->buffers.wrist_roll_actuator.friction_next[3] <= p->wrist_roll_actuator.friction_upper[3]))) ||
-      !(!(p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_roll_actuator.cylinder_next[0] >= p->wrist_roll_actuator.cylinder_lower[0]) & (s->buffers.wrist_roll_actuator.cylinder_next[0] <= p->wrist_roll_actuator.cylinder_upper[0]) &
+      !(!(s->glue.adapting[17]) || ((s->buffers.wrist_roll_actuator.cylinder_next[0] >= p->wrist_roll_actuator.cylinder_lower[0]) & (s->buffers.wrist_roll_actuator.cylinder_next[0] <= p->wrist_roll_actuator.cylinder_upper[0]) &
         (s->buffers.wrist_roll_actuator.cylinder_next[1] >= p->wrist_roll_actuator.cylinder_lower[1]) & (s->buffers.wrist_roll_actuator.cylinder_next[1] <= p->wrist_roll_actuator.cylinder_upper[1]) &
         (s->buffers.wrist_roll_actuator.cylinder_next[2] >= p->wrist_roll_actuator.cylinder_lower[2]) & (s->buffers.wrist_roll_actuator.cylinder_next[2] <= p->wrist_roll_actuator.cylinder_upper[2]))) ||
-      !(!(p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_roll_actuator.valve_coefficients_next[0] >= p->wrist_roll_actuator.valve_coefficients_lower[0]) & (s->buffers.wrist_roll_actuator.valve_coefficients_next[0] <= p->wrist_roll_actuator.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[18]) || ((s->buffers.wrist_roll_actuator.valve_coefficients_next[0] >= p->wrist_roll_actuator.valve_coefficients_lower[0]) & (s->buffers.wrist_roll_actuator.valve_coefficients_next[0] <= p->wrist_roll_actuator.valve_coefficients_upper[0]) &
         (s->buffers.wrist_roll_actuator.valve_coefficients_next[1] >= p->wrist_roll_actuator.valve_coefficients_lower[1]) & (s->buffers.wrist_roll_actuator.valve_coefficients_next[1] <= p->wrist_roll_actuator.valve_coefficients_upper[1]) &
         (s->buffers.wrist_roll_actuator.valve_coefficients_next[2] >= p->wrist_roll_actuator.valve_coefficients_lower[2]) & (s->buffers.wrist_roll_actuator.valve_coefficients_next[2] <= p->wrist_roll_actuator.valve_coefficients_upper[2]) &
         (s->buffers.wrist_roll_actuator.valve_coefficients_next[3] >= p->wrist_roll_actuator.valve_coefficients_lower[3]) & (s->buffers.wrist_roll_actuator.valve_coefficients_next[3] <= p->wrist_roll_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.wrist_roll_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.wrist_roll_actuator.df_pr_next, 1) ||
-      !(!(p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_pitch_actuator.friction_next[0] >= p->wrist_pitch_actuator.friction_lower[0]) & (s->buffers.wrist_pitch_actuator.friction_next[0] <= p->wrist_pitch_actuator.friction_upper[0]) &
+      !(!(s->glue.adapting[19]) || ((s->buffers.wrist_pitch_actuator.friction_next[0] >= p->wrist_pitch_actuator.friction_lower[0]) & (s->buffers.wrist_pitch_actuator.friction_next[0] <= p->wrist_pitch_actuator.friction_upper[0]) &
         (s->buffers.wrist_pitch_actuator.friction_next[1] >= p->wrist_pitch_actuator.friction_lower[1]) & (s->buffers.wrist_pitch_actuator.friction_next[1] <= p->wrist_pitch_actuator.friction_upper[1]) &
         (s->buffers.wrist_pitch_actuator.friction_next[2] >= p->wrist_pitch_actuator.friction_lower[2]) & (s->buffers.wrist_pitch_actuator.friction_next[2] <= p->wrist_pitch_actuator.friction_upper[2]) &
         (s->buffers.wrist_pitch_actuator.friction_next[3] >= p->wrist_pitch_actuator.friction_lower[3]) & (s->buffers.wrist_pitch_actuator.friction_next[3] <= p->wrist_pitch_actuator.friction_upper[3]))) ||
-      !(!(p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_pitch_actuator.cylinder_next[0] >= p->wrist_pitch_actuator.cylinder_lower[0]) & (s->buffers.wrist_pitch_actuator.cylinder_next[0] <= p->wrist_pitch_actuator.cylinder_upper[0]) &
+      !(!(s->glue.adapting[20]) || ((s->buffers.wrist_pitch_actuator.cylinder_next[0] >= p->wrist_pitch_actuator.cylinder_lower[0]) & (s->buffers.wrist_pitch_actuator.cylinder_next[0] <= p->wrist_pitch_actuator.cylinder_upper[0]) &
         (s->buffers.wrist_pitch_actuator.cylinder_next[1] >= p->wrist_pitch_actuator.cylinder_lower[1]) & (s->buffers.wrist_pitch_actuator.cylinder_next[1] <= p->wrist_pitch_actuator.cylinder_upper[1]) &
         (s->buffers.wrist_pitch_actuator.cylinder_next[2] >= p->wrist_pitch_actuator.cylinder_lower[2]) & (s->buffers.wrist_pitch_actuator.cylinder_next[2] <= p->wrist_pitch_actuator.cylinder_upper[2]))) ||
-      !(!(p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_pitch_actuator.valve_coefficients_next[0] >= p->wrist_pitch_actuator.valve_coefficients_lower[0]) & (s->buffers.wrist_pitch_actuator.valve_coefficients_next[0] <= p->wrist_pitch_actuator.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[21]) || ((s->buffers.wrist_pitch_actuator.valve_coefficients_next[0] >= p->wrist_pitch_actuator.valve_coefficients_lower[0]) & (s->buffers.wrist_pitch_actuator.valve_coefficients_next[0] <= p->wrist_pitch_actuator.valve_coefficients_upper[0]) &
         (s->buffers.wrist_pitch_actuator.valve_coefficients_next[1] >= p->wrist_pitch_actuator.valve_coefficients_lower[1]) & (s->buffers.wrist_pitch_actuator.valve_coefficients_next[1] <= p->wrist_pitch_actuator.valve_coefficients_upper[1]) &
         (s->buffers.wrist_pitch_actuator.valve_coefficients_next[2] >= p->wrist_pitch_actuator.valve_coefficients_lower[2]) & (s->buffers.wrist_pitch_actuator.valve_coefficients_next[2] <= p->wrist_pitch_actuator.valve_coefficients_upper[2]) &
         (s->buffers.wrist_pitch_actuator.valve_coefficients_next[3] >= p->wrist_pitch_actuator.valve_coefficients_lower[3]) & (s->buffers.wrist_pitch_actuator.valve_coefficients_next[3] <= p->wrist_pitch_actuator.valve_coefficients_upper[3]))) ||
       !all_bounded(&s->buffers.wrist_pitch_actuator.f_pr_next, 1) ||
       !all_bounded(&s->buffers.wrist_pitch_actuator.df_pr_next, 1) ||
-      !(!(p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_rotate_actuator.friction_next[0] >= p->wrist_rotate_actuator.friction_lower[0]) & (s->buffers.wrist_rotate_actuator.friction_next[0] <= p->wrist_rotate_actuator.friction_upper[0]) &
+      !(!(s->glue.adapting[22]) || ((s->buffers.wrist_rotate_actuator.friction_next[0] >= p->wrist_rotate_actuator.friction_lower[0]) & (s->buffers.wrist_rotate_actuator.friction_next[0] <= p->wrist_rotate_actuator.friction_upper[0]) &
         (s->buffers.wrist_rotate_actuator.friction_next[1] >= p->wrist_rotate_actuator.friction_lower[1]) & (s->buffers.wrist_rotate_actuator.friction_next[1] <= p->wrist_rotate_actuator.friction_upper[1]) &
         (s->buffers.wrist_rotate_actuator.friction_next[2] >= p->wrist_rotate_actuator.friction_lower[2]) & (s->buffers.wrist_rotate_actuator.friction_next[2] <= p->wrist_rotate_actuator.friction_upper[2]) &
         (s->buffers.wrist_rotate_actuator.friction_next[3] >= p->wrist_rotate_actuator.friction_lower[3]) & (s->buffers.wrist_rotate_actuator.friction_next[3] <= p->wrist_rotate_actuator.friction_upper[3]))) ||
-      !(!(p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_rotate_actuator.cylinder_next[0] >= p->wrist_rotate_actuator.cylinder_lower[0]) & (s->buffers.wrist_rotate_actuator.cylinder_next[0] <= p->wrist_rotate_actuator.cylinder_upper[0]) &
+      !(!(s->glue.adapting[23]) || ((s->buffers.wrist_rotate_actuator.cylinder_next[0] >= p->wrist_rotate_actuator.cylinder_lower[0]) & (s->buffers.wrist_rotate_actuator.cylinder_next[0] <= p->wrist_rotate_actuator.cylinder_upper[0]) &
         (s->buffers.wrist_rotate_actuator.cylinder_next[1] >= p->wrist_rotate_actuator.cylinder_lower[1]) & (s->buffers.wrist_rotate_actuator.cylinder_next[1] <= p->wrist_rotate_actuator.cylinder_upper[1]) &
         (s->buffers.wrist_rotate_actuator.cylinder_next[2] >= p->wrist_rotate_actuator.cylinder_lower[2]) & (s->buffers.wrist_rotate_actuator.cylinder_next[2] <= p->wrist_rotate_actuator.cylinder_upper[2]))) ||
-      !(!(p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) || ((s->buffers.wrist_rotate_actuator.valve_coefficients_next[0] >= p->wrist_rotate_actuator.valve_coefficients_lower[0]) & (s->buffers.wrist_rotate_actuator.valve_coefficients_next[0] <= p->wrist_rotate_actuator.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[24]) || ((s->buffers.wrist_rotate_actuator.valve_coefficients_next[0] >= p->wrist_rotate_actuator.valve_coefficients_lower[0]) & (s->buffers.wrist_rotate_actuator.valve_coefficients_next[0] <= p->wrist_rotate_actuator.valve_coefficients_upper[0]) &
         (s->buffers.wrist_rotate_actuator.valve_coefficients_next[1] >= p->wrist_rotate_actuator.valve_coefficients_lower[1]) & (s->buffers.wrist_rotate_actuator.valve_coefficients_next[1] <= p->wrist_rotate_actuator.valve_coefficients_upper[1]) &
         (s->buffers.wrist_rotate_actuator.valve_coefficients_next[2] >= p->wrist_rotate_actuator.valve_coefficients_lower[2]) & (s->buffers.wrist_rotate_actuator.valve_coefficients_next[2] <= p->wrist_rotate_actuator.valve_coefficients_upper[2]) &
         (s->buffers.wrist_rotate_actuator.valve_coefficients_next[3] >= p->wrist_rotate_actuator.valve_coefficients_lower[3]) & (s->buffers.wrist_rotate_actuator.valve_coefficients_next[3] <= p->wrist_rotate_actuator.valve_coefficients_upper[3]))) ||
@@ -3974,7 +3974,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->references.backlash_wrist_rotate_hat[0] = s->buffers.references.backlash_wrist_rotate_next[0];
   s->references.backlash_wrist_rotate_hat[1] = s->buffers.references.backlash_wrist_rotate_next[1];
   s->references.backlash_wrist_rotate_hat[2] = s->buffers.references.backlash_wrist_rotate_next[2];
-  if (p->column.theta_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[0]) {
   s->column.theta_hat[0] = s->buffers.column.theta_next[0];
   s->column.theta_hat[1] = s->buffers.column.theta_next[1];
   s->column.theta_hat[2] = s->buffers.column.theta_next[2];
@@ -3989,7 +3989,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->column.theta_hat[11] = s->buffers.column.theta_next[11];
   s->column.theta_hat[12] = s->buffers.column.theta_next[12];
   }
-  if (p->lift_boom.theta_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[1]) {
   s->lift_boom.theta_hat[0] = s->buffers.lift_boom.theta_next[0];
   s->lift_boom.theta_hat[1] = s->buffers.lift_boom.theta_next[1];
   s->lift_boom.theta_hat[2] = s->buffers.lift_boom.theta_next[2];
@@ -4004,7 +4004,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->lift_boom.theta_hat[11] = s->buffers.lift_boom.theta_next[11];
   s->lift_boom.theta_hat[12] = s->buffers.lift_boom.theta_next[12];
   }
-  if (p->tilt_boom.theta_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[2]) {
   s->tilt_boom.theta_hat[0] = s->buffers.tilt_boom.theta_next[0];
   s->tilt_boom.theta_hat[1] = s->buffers.tilt_boom.theta_next[1];
   s->tilt_boom.theta_hat[2] = s->buffers.tilt_boom.theta_next[2];
@@ -4019,7 +4019,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->tilt_boom.theta_hat[11] = s->buffers.tilt_boom.theta_next[11];
   s->tilt_boom.theta_hat[12] = s->buffers.tilt_boom.theta_next[12];
   }
-  if (p->wrist_link1.theta_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[3]) {
   s->wrist_link1.theta_hat[0] = s->buffers.wrist_link1.theta_next[0];
   s->wrist_link1.theta_hat[1] = s->buffers.wrist_link1.theta_next[1];
   s->wrist_link1.theta_hat[2] = s->buffers.wrist_link1.theta_next[2];
@@ -4034,7 +4034,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->wrist_link1.theta_hat[11] = s->buffers.wrist_link1.theta_next[11];
   s->wrist_link1.theta_hat[12] = s->buffers.wrist_link1.theta_next[12];
   }
-  if (p->wrist_link2.theta_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[4]) {
   s->wrist_link2.theta_hat[0] = s->buffers.wrist_link2.theta_next[0];
   s->wrist_link2.theta_hat[1] = s->buffers.wrist_link2.theta_next[1];
   s->wrist_link2.theta_hat[2] = s->buffers.wrist_link2.theta_next[2];
@@ -4049,7 +4049,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->wrist_link2.theta_hat[11] = s->buffers.wrist_link2.theta_next[11];
   s->wrist_link2.theta_hat[12] = s->buffers.wrist_link2.theta_next[12];
   }
-  if (p->wrist_link3.theta_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[5]) {
   s->wrist_link3.theta_hat[0] = s->buffers.wrist_link3.theta_next[0];
   s->wrist_link3.theta_hat[1] = s->buffers.wrist_link3.theta_next[1];
   s->wrist_link3.theta_hat[2] = s->buffers.wrist_link3.theta_next[2];
@@ -4064,7 +4064,7 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->wrist_link3.theta_hat[11] = s->buffers.wrist_link3.theta_next[11];
   s->wrist_link3.theta_hat[12] = s->buffers.wrist_link3.theta_next[12];
   }
-  if (p->gripper.theta_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[6]) {
   s->gripper.theta_hat[0] = s->buffers.gripper.theta_next[0];
   s->gripper.theta_hat[1] = s->buffers.gripper.theta_next[1];
   s->gripper.theta_hat[2] = s->buffers.gripper.theta_next[2];
@@ -4079,18 +4079,18 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   s->gripper.theta_hat[11] = s->buffers.gripper.theta_next[11];
   s->gripper.theta_hat[12] = s->buffers.gripper.theta_next[12];
   }
-  if (p->slew_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[7]) {
   s->slew_actuator.friction_hat[0] = s->buffers.slew_actuator.friction_next[0];
   s->slew_actuator.friction_hat[1] = s->buffers.slew_actuator.friction_next[1];
   s->slew_actuator.friction_hat[2] = s->buffers.slew_actuator.friction_next[2];
   s->slew_actuator.friction_hat[3] = s->buffers.slew_actuator.friction_next[3];
   }
-  if (p->slew_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[8]) {
   s->slew_actuator.cylinder_hat[0] = s->buffers.slew_actuator.cylinder_next[0];
   s->slew_actuator.cylinder_hat[1] = s->buffers.slew_actuator.cylinder_next[1];
   s->slew_actuator.cylinder_hat[2] = s->buffers.slew_actuator.cylinder_next[2];
   }
-  if (p->slew_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[9]) {
   s->slew_actuator.valve_coefficients_hat[0] = s->buffers.slew_actuator.valve_coefficients_next[0];
   s->slew_actuator.valve_coefficients_hat[1] = s->buffers.slew_actuator.valve_coefficients_next[1];
   s->slew_actuator.valve_coefficients_hat[2] = s->buffers.slew_actuator.valve_coefficients_next[2];
@@ -4098,18 +4098,18 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   }
   s->slew_actuator.f_pr_previous = s->buffers.slew_actuator.f_pr_next;
   s->slew_actuator.df_pr_previous = s->buffers.slew_actuator.df_pr_next;
-  if (p->lift_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[10]) {
   s->lift_cylinder.friction_hat[0] = s->buffers.lift_cylinder.friction_next[0];
   s->lift_cylinder.friction_hat[1] = s->buffers.lift_cylinder.friction_next[1];
   s->lift_cylinder.friction_hat[2] = s->buffers.lift_cylinder.friction_next[2];
   s->lift_cylinder.friction_hat[3] = s->buffers.lift_cylinder.friction_next[3];
   }
-  if (p->lift_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[11]) {
   s->lift_cylinder.cylinder_hat[0] = s->buffers.lift_cylinder.cylinder_next[0];
   s->lift_cylinder.cylinder_hat[1] = s->buffers.lift_cylinder.cylinder_next[1];
   s->lift_cylinder.cylinder_hat[2] = s->buffers.lift_cylinder.cylinder_next[2];
   }
-  if (p->lift_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[12]) {
   s->lift_cylinder.valve_coefficients_hat[0] = s->buffers.lift_cylinder.valve_coefficients_next[0];
   s->lift_cylinder.valve_coefficients_hat[1] = s->buffers.lift_cylinder.valve_coefficients_next[1];
   s->lift_cylinder.valve_coefficients_hat[2] = s->buffers.lift_cylinder.valve_coefficients_next[2];
@@ -4117,18 +4117,18 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   }
   s->lift_cylinder.f_pr_previous = s->buffers.lift_cylinder.f_pr_next;
   s->lift_cylinder.df_pr_previous = s->buffers.lift_cylinder.df_pr_next;
-  if (p->tilt_cylinder.friction_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[13]) {
   s->tilt_cylinder.friction_hat[0] = s->buffers.tilt_cylinder.friction_next[0];
   s->tilt_cylinder.friction_hat[1] = s->buffers.tilt_cylinder.friction_next[1];
   s->tilt_cylinder.friction_hat[2] = s->buffers.tilt_cylinder.friction_next[2];
   s->tilt_cylinder.friction_hat[3] = s->buffers.tilt_cylinder.friction_next[3];
   }
-  if (p->tilt_cylinder.cylinder_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[14]) {
   s->tilt_cylinder.cylinder_hat[0] = s->buffers.tilt_cylinder.cylinder_next[0];
   s->tilt_cylinder.cylinder_hat[1] = s->buffers.tilt_cylinder.cylinder_next[1];
   s->tilt_cylinder.cylinder_hat[2] = s->buffers.tilt_cylinder.cylinder_next[2];
   }
-  if (p->tilt_cylinder.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[15]) {
   s->tilt_cylinder.valve_coefficients_hat[0] = s->buffers.tilt_cylinder.valve_coefficients_next[0];
   s->tilt_cylinder.valve_coefficients_hat[1] = s->buffers.tilt_cylinder.valve_coefficients_next[1];
   s->tilt_cylinder.valve_coefficients_hat[2] = s->buffers.tilt_cylinder.valve_coefficients_next[2];
@@ -4136,18 +4136,18 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   }
   s->tilt_cylinder.f_pr_previous = s->buffers.tilt_cylinder.f_pr_next;
   s->tilt_cylinder.df_pr_previous = s->buffers.tilt_cylinder.df_pr_next;
-  if (p->wrist_roll_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[16]) {
   s->wrist_roll_actuator.friction_hat[0] = s->buffers.wrist_roll_actuator.friction_next[0];
   s->wrist_roll_actuator.friction_hat[1] = s->buffers.wrist_roll_actuator.friction_next[1];
   s->wrist_roll_actuator.friction_hat[2] = s->buffers.wrist_roll_actuator.friction_next[2];
   s->wrist_roll_actuator.friction_hat[3] = s->buffers.wrist_roll_actuator.friction_next[3];
   }
-  if (p->wrist_roll_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[17]) {
   s->wrist_roll_actuator.cylinder_hat[0] = s->buffers.wrist_roll_actuator.cylinder_next[0];
   s->wrist_roll_actuator.cylinder_hat[1] = s->buffers.wrist_roll_actuator.cylinder_next[1];
   s->wrist_roll_actuator.cylinder_hat[2] = s->buffers.wrist_roll_actuator.cylinder_next[2];
   }
-  if (p->wrist_roll_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[18]) {
   s->wrist_roll_actuator.valve_coefficients_hat[0] = s->buffers.wrist_roll_actuator.valve_coefficients_next[0];
   s->wrist_roll_actuator.valve_coefficients_hat[1] = s->buffers.wrist_roll_actuator.valve_coefficients_next[1];
   s->wrist_roll_actuator.valve_coefficients_hat[2] = s->buffers.wrist_roll_actuator.valve_coefficients_next[2];
@@ -4155,18 +4155,18 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   }
   s->wrist_roll_actuator.f_pr_previous = s->buffers.wrist_roll_actuator.f_pr_next;
   s->wrist_roll_actuator.df_pr_previous = s->buffers.wrist_roll_actuator.df_pr_next;
-  if (p->wrist_pitch_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[19]) {
   s->wrist_pitch_actuator.friction_hat[0] = s->buffers.wrist_pitch_actuator.friction_next[0];
   s->wrist_pitch_actuator.friction_hat[1] = s->buffers.wrist_pitch_actuator.friction_next[1];
   s->wrist_pitch_actuator.friction_hat[2] = s->buffers.wrist_pitch_actuator.friction_next[2];
   s->wrist_pitch_actuator.friction_hat[3] = s->buffers.wrist_pitch_actuator.friction_next[3];
   }
-  if (p->wrist_pitch_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[20]) {
   s->wrist_pitch_actuator.cylinder_hat[0] = s->buffers.wrist_pitch_actuator.cylinder_next[0];
   s->wrist_pitch_actuator.cylinder_hat[1] = s->buffers.wrist_pitch_actuator.cylinder_next[1];
   s->wrist_pitch_actuator.cylinder_hat[2] = s->buffers.wrist_pitch_actuator.cylinder_next[2];
   }
-  if (p->wrist_pitch_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[21]) {
   s->wrist_pitch_actuator.valve_coefficients_hat[0] = s->buffers.wrist_pitch_actuator.valve_coefficients_next[0];
   s->wrist_pitch_actuator.valve_coefficients_hat[1] = s->buffers.wrist_pitch_actuator.valve_coefficients_next[1];
   s->wrist_pitch_actuator.valve_coefficients_hat[2] = s->buffers.wrist_pitch_actuator.valve_coefficients_next[2];
@@ -4174,18 +4174,18 @@ uint32_t hiab033_wrist_step(hiab033_wrist_state_t *s, const hiab033_wrist_params
   }
   s->wrist_pitch_actuator.f_pr_previous = s->buffers.wrist_pitch_actuator.f_pr_next;
   s->wrist_pitch_actuator.df_pr_previous = s->buffers.wrist_pitch_actuator.df_pr_next;
-  if (p->wrist_rotate_actuator.friction_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[22]) {
   s->wrist_rotate_actuator.friction_hat[0] = s->buffers.wrist_rotate_actuator.friction_next[0];
   s->wrist_rotate_actuator.friction_hat[1] = s->buffers.wrist_rotate_actuator.friction_next[1];
   s->wrist_rotate_actuator.friction_hat[2] = s->buffers.wrist_rotate_actuator.friction_next[2];
   s->wrist_rotate_actuator.friction_hat[3] = s->buffers.wrist_rotate_actuator.friction_next[3];
   }
-  if (p->wrist_rotate_actuator.cylinder_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[23]) {
   s->wrist_rotate_actuator.cylinder_hat[0] = s->buffers.wrist_rotate_actuator.cylinder_next[0];
   s->wrist_rotate_actuator.cylinder_hat[1] = s->buffers.wrist_rotate_actuator.cylinder_next[1];
   s->wrist_rotate_actuator.cylinder_hat[2] = s->buffers.wrist_rotate_actuator.cylinder_next[2];
   }
-  if (p->wrist_rotate_actuator.valve_coefficients_adapt > HIAB033_WRIST_HALF) {
+  if (s->glue.adapting[24]) {
   s->wrist_rotate_actuator.valve_coefficients_hat[0] = s->buffers.wrist_rotate_actuator.valve_coefficients_next[0];
   s->wrist_rotate_actuator.valve_coefficients_hat[1] = s->buffers.wrist_rotate_actuator.valve_coefficients_next[1];
   s->wrist_rotate_actuator.valve_coefficients_hat[2] = s->buffers.wrist_rotate_actuator.valve_coefficients_next[2];

@@ -660,7 +660,7 @@ static VDC_REAL write_outputs(const hsea_1dof_state_t *s, const hsea_1dof_params
   probe += s->buffers.hsea.dx_r - s->buffers.hsea.dx_r;
   out->f_e_load = s->buffers.references.f_e_load;
   out->tau_r_load = s->buffers.load.tau_r;
-  if (p->load.theta_adapt > HSEA_1DOF_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[0]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_load_m = s->buffers.load.theta_next[0];
     out->theta_hat_load_m_rx = s->buffers.load.theta_next[1];
     out->theta_hat_load_m_ry = s->buffers.load.theta_next[2];
@@ -707,7 +707,7 @@ static VDC_REAL write_outputs(const hsea_1dof_state_t *s, const hsea_1dof_params
   out->f_p_hsea = s->buffers.hsea.f_p;
   out->f_s_hsea = s->buffers.hsea.f_s;
   out->dx_cr_hsea = s->buffers.hsea.dx_r;
-  if (p->hsea.friction_adapt > HSEA_1DOF_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[1]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_hsea_coulomb_positive = s->buffers.hsea.friction_next[0];
     out->theta_hat_hsea_coulomb_negative = s->buffers.hsea.friction_next[1];
     out->theta_hat_hsea_viscous_positive = s->buffers.hsea.friction_next[2];
@@ -722,7 +722,7 @@ static VDC_REAL write_outputs(const hsea_1dof_state_t *s, const hsea_1dof_params
     out->theta_hat_hsea_viscous_negative = p->hsea.friction[3];
     probe += out->theta_hat_hsea_viscous_negative - out->theta_hat_hsea_viscous_negative;
   }
-  if (p->hsea.cylinder_adapt > HSEA_1DOF_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[2]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_hsea_inverse_bulk_modulus = s->buffers.hsea.cylinder_next[0];
     out->theta_hat_hsea_area_a = s->buffers.hsea.cylinder_next[1];
     out->theta_hat_hsea_area_b = s->buffers.hsea.cylinder_next[2];
@@ -734,7 +734,7 @@ static VDC_REAL write_outputs(const hsea_1dof_state_t *s, const hsea_1dof_params
     out->theta_hat_hsea_area_b = p->hsea.cylinder[2];
     probe += out->theta_hat_hsea_area_b - out->theta_hat_hsea_area_b;
   }
-  if (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF) { /* adapting: the estimate, checked against its bounds in the step */
+  if (s->glue.adapting[3]) { /* adapting: the estimate, checked against its bounds in the step */
     out->theta_hat_hsea_c_p1 = s->buffers.hsea.valve_coefficients_next[0];
     out->theta_hat_hsea_c_n1 = s->buffers.hsea.valve_coefficients_next[1];
     out->theta_hat_hsea_c_p2 = s->buffers.hsea.valve_coefficients_next[2];
@@ -759,10 +759,10 @@ static int results_finite(const hsea_1dof_state_t *s, const hsea_1dof_params_t *
   int finite = 1;
   (void)s;
   (void)p;
-  finite = finite && (p->load.theta_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.load.theta_next, 13) : all_finite(p->load.theta, 13));
-  finite = finite && (p->hsea.friction_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.hsea.friction_next, 4) : all_finite(p->hsea.friction, 4));
-  finite = finite && (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.hsea.cylinder_next, 3) : all_finite(p->hsea.cylinder, 3));
-  finite = finite && (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF ? all_finite(s->buffers.hsea.valve_coefficients_next, 4) : all_finite(p->hsea.valve_coefficients, 4));
+  finite = finite && (s->glue.adapting[0] ? all_finite(s->buffers.load.theta_next, 13) : all_finite(p->load.theta, 13));
+  finite = finite && (s->glue.adapting[1] ? all_finite(s->buffers.hsea.friction_next, 4) : all_finite(p->hsea.friction, 4));
+  finite = finite && (s->glue.adapting[2] ? all_finite(s->buffers.hsea.cylinder_next, 3) : all_finite(p->hsea.cylinder, 3));
+  finite = finite && (s->glue.adapting[3] ? all_finite(s->buffers.hsea.valve_coefficients_next, 4) : all_finite(p->hsea.valve_coefficients, 4));
   finite = finite && VDC_ISFINITE(s->buffers.hsea.f_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.hsea.df_pr_next);
   finite = finite && VDC_ISFINITE(s->buffers.hsea.f_sr_next);
@@ -866,11 +866,11 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   /* reference kernel of references_load_impedance */
   hsea_1dof_references_load_impedance(s->arg + 1, s->res + 4, s->iw, s->w, 0);
   /* forward+adapt kernel of load_forward_folded_adapting */
-  if (p->load.theta_adapt > HSEA_1DOF_HALF) {
+  if (s->glue.adapting[0]) {
   hsea_1dof_load_forward_folded_adapting(s->arg + 12, s->res + 7, s->iw, s->w, 0);
   }
   /* forward kernel of load_forward_folded */
-  if (!(p->load.theta_adapt > HSEA_1DOF_HALF)) {
+  if (!(s->glue.adapting[0])) {
   hsea_1dof_load_forward_folded(s->arg + 27, s->res + 14, s->iw, s->w, 0);
   }
   /* backward kernel of load_environment_backward */
@@ -879,25 +879,25 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   /* backward kernel of load_backward_folded */
   hsea_1dof_load_backward_folded(s->arg + 40, s->res + 22, s->iw, s->w, 0);
   /* control+adapt_friction kernel of hsea_control_adapting */
-  if (p->hsea.friction_adapt > HSEA_1DOF_HALF) {
-  s->arg[83] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
-  s->arg[88] = (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF ? s->hsea.valve_coefficients_hat : p->hsea.valve_coefficients);
+  if (s->glue.adapting[1]) {
+  s->arg[83] = (s->glue.adapting[2] ? s->hsea.cylinder_hat : p->hsea.cylinder);
+  s->arg[88] = (s->glue.adapting[3] ? s->hsea.valve_coefficients_hat : p->hsea.valve_coefficients);
   hsea_1dof_hsea_control_adapting(s->arg + 46, s->res + 25, s->iw, s->w, 0);
   }
   /* control kernel of hsea_control */
-  if (!(p->hsea.friction_adapt > HSEA_1DOF_HALF)) {
-  s->arg[134] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
-  s->arg[139] = (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF ? s->hsea.valve_coefficients_hat : p->hsea.valve_coefficients);
+  if (!(s->glue.adapting[1])) {
+  s->arg[134] = (s->glue.adapting[2] ? s->hsea.cylinder_hat : p->hsea.cylinder);
+  s->arg[139] = (s->glue.adapting[3] ? s->hsea.valve_coefficients_hat : p->hsea.valve_coefficients);
   hsea_1dof_hsea_control(s->arg + 97, s->res + 44, s->iw, s->w, 0);
   }
   /* adapt_cylinder kernel of hsea_adapt_cylinder */
-  if (p->hsea.cylinder_adapt > HSEA_1DOF_HALF) {
-  s->arg[148] = (p->hsea.cylinder_adapt > HSEA_1DOF_HALF ? s->hsea.cylinder_hat : p->hsea.cylinder);
+  if (s->glue.adapting[2]) {
+  s->arg[148] = (s->glue.adapting[2] ? s->hsea.cylinder_hat : p->hsea.cylinder);
   hsea_1dof_hsea_adapt_cylinder(s->arg + 148, s->res + 62, s->iw, s->w, 0);
   }
   /* adapt_valve_coefficients kernel of hsea_adapt_valve_coefficients, running hsea_adapt_friction's code (identical C) */
-  if (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF) {
-  s->arg[153] = (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF ? s->hsea.valve_coefficients_hat : p->hsea.valve_coefficients);
+  if (s->glue.adapting[3]) {
+  s->arg[153] = (s->glue.adapting[3] ? s->hsea.valve_coefficients_hat : p->hsea.valve_coefficients);
   hsea_1dof_hsea_adapt_friction(s->arg + 153, s->res + 63, s->iw, s->w, 0);
   }
 
@@ -909,7 +909,7 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   VDC_REAL probe = write_outputs(s, p, out);
   if (
       !(probe == 0) ||
-      !(!(p->load.theta_adapt > HSEA_1DOF_HALF) || ((s->buffers.load.theta_next[0] >= p->load.theta_lower[0]) & (s->buffers.load.theta_next[0] <= p->load.theta_upper[0]) &
+      !(!(s->glue.adapting[0]) || ((s->buffers.load.theta_next[0] >= p->load.theta_lower[0]) & (s->buffers.load.theta_next[0] <= p->load.theta_upper[0]) &
         (s->buffers.load.theta_next[1] >= p->load.theta_lower[1]) & (s->buffers.load.theta_next[1] <= p->load.theta_upper[1]) &
         (s->buffers.load.theta_next[2] >= p->load.theta_lower[2]) & (s->buffers.load.theta_next[2] <= p->load.theta_upper[2]) &
         (s->buffers.load.theta_next[3] >= p->load.theta_lower[3]) & (s->buffers.load.theta_next[3] <= p->load.theta_upper[3]) &
@@ -922,14 +922,14 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
         (s->buffers.load.theta_next[10] >= p->load.theta_lower[10]) & (s->buffers.load.theta_next[10] <= p->load.theta_upper[10]) &
         (s->buffers.load.theta_next[11] >= p->load.theta_lower[11]) & (s->buffers.load.theta_next[11] <= p->load.theta_upper[11]) &
         (s->buffers.load.theta_next[12] >= p->load.theta_lower[12]) & (s->buffers.load.theta_next[12] <= p->load.theta_upper[12]))) ||
-      !(!(p->hsea.friction_adapt > HSEA_1DOF_HALF) || ((s->buffers.hsea.friction_next[0] >= p->hsea.friction_lower[0]) & (s->buffers.hsea.friction_next[0] <= p->hsea.friction_upper[0]) &
+      !(!(s->glue.adapting[1]) || ((s->buffers.hsea.friction_next[0] >= p->hsea.friction_lower[0]) & (s->buffers.hsea.friction_next[0] <= p->hsea.friction_upper[0]) &
         (s->buffers.hsea.friction_next[1] >= p->hsea.friction_lower[1]) & (s->buffers.hsea.friction_next[1] <= p->hsea.friction_upper[1]) &
         (s->buffers.hsea.friction_next[2] >= p->hsea.friction_lower[2]) & (s->buffers.hsea.friction_next[2] <= p->hsea.friction_upper[2]) &
         (s->buffers.hsea.friction_next[3] >= p->hsea.friction_lower[3]) & (s->buffers.hsea.friction_next[3] <= p->hsea.friction_upper[3]))) ||
-      !(!(p->hsea.cylinder_adapt > HSEA_1DOF_HALF) || ((s->buffers.hsea.cylinder_next[0] >= p->hsea.cylinder_lower[0]) & (s->buffers.hsea.cylinder_next[0] <= p->hsea.cylinder_upper[0]) &
+      !(!(s->glue.adapting[2]) || ((s->buffers.hsea.cylinder_next[0] >= p->hsea.cylinder_lower[0]) & (s->buffers.hsea.cylinder_next[0] <= p->hsea.cylinder_upper[0]) &
         (s->buffers.hsea.cylinder_next[1] >= p->hsea.cylinder_lower[1]) & (s->buffers.hsea.cylinder_next[1] <= p->hsea.cylinder_upper[1]) &
         (s->buffers.hsea.cylinder_next[2] >= p->hsea.cylinder_lower[2]) & (s->buffers.hsea.cylinder_next[2] <= p->hsea.cylinder_upper[2]))) ||
-      !(!(p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF) || ((s->buffers.hsea.valve_coefficients_next[0] >= p->hsea.valve_coefficients_lower[0]) & (s->buffers.hsea.valve_coefficients_next[0] <= p->hsea.valve_coefficients_upper[0]) &
+      !(!(s->glue.adapting[3]) || ((s->buffers.hsea.valve_coefficients_next[0] >= p->hsea.valve_coefficients_lower[0]) & (s->buffers.hsea.valve_coefficients_next[0] <= p->hsea.valve_coefficients_upper[0]) &
         (s->buffers.hsea.valve_coefficients_next[1] >= p->hsea.valve_coefficients_lower[1]) & (s->buffers.hsea.valve_coefficients_next[1] <= p->hsea.valve_coefficients_upper[1]) &
         (s->buffers.hsea.valve_coefficients_next[2] >= p->hsea.valve_coefficients_lower[2]) & (s->buffers.hsea.valve_coefficients_next[2] <= p->hsea.valve_coefficients_upper[2]) &
         (s->buffers.hsea.valve_coefficients_next[3] >= p->hsea.valve_coefficients_lower[3]) & (s->buffers.hsea.valve_coefficients_next[3] <= p->hsea.valve_coefficients_upper[3]))) ||
@@ -946,7 +946,7 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
     return out->status;
   }
   }
-  if (p->load.theta_adapt > HSEA_1DOF_HALF) {
+  if (s->glue.adapting[0]) {
   s->load.theta_hat[0] = s->buffers.load.theta_next[0];
   s->load.theta_hat[1] = s->buffers.load.theta_next[1];
   s->load.theta_hat[2] = s->buffers.load.theta_next[2];
@@ -961,18 +961,18 @@ uint32_t hsea_1dof_step(hsea_1dof_state_t *s, const hsea_1dof_params_t *p,
   s->load.theta_hat[11] = s->buffers.load.theta_next[11];
   s->load.theta_hat[12] = s->buffers.load.theta_next[12];
   }
-  if (p->hsea.friction_adapt > HSEA_1DOF_HALF) {
+  if (s->glue.adapting[1]) {
   s->hsea.friction_hat[0] = s->buffers.hsea.friction_next[0];
   s->hsea.friction_hat[1] = s->buffers.hsea.friction_next[1];
   s->hsea.friction_hat[2] = s->buffers.hsea.friction_next[2];
   s->hsea.friction_hat[3] = s->buffers.hsea.friction_next[3];
   }
-  if (p->hsea.cylinder_adapt > HSEA_1DOF_HALF) {
+  if (s->glue.adapting[2]) {
   s->hsea.cylinder_hat[0] = s->buffers.hsea.cylinder_next[0];
   s->hsea.cylinder_hat[1] = s->buffers.hsea.cylinder_next[1];
   s->hsea.cylinder_hat[2] = s->buffers.hsea.cylinder_next[2];
   }
-  if (p->hsea.valve_coefficients_adapt > HSEA_1DOF_HALF) {
+  if (s->glue.adapting[3]) {
   s->hsea.valve_coefficients_hat[0] = s->buffers.hsea.valve_coefficients_next[0];
   s->hsea.valve_coefficients_hat[1] = s->buffers.hsea.valve_coefficients_next[1];
   s->hsea.valve_coefficients_hat[2] = s->buffers.hsea.valve_coefficients_next[2];

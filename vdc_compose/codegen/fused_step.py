@@ -32,7 +32,7 @@ from vdc_compose import __version__
 from vdc_compose.codegen import rnea, tables
 from vdc_compose.codegen.emit import Emission, _environment, _variant_file_label
 from vdc_compose.codegen.kernels import MATH_FUNCTIONS, generate_subsystem_source
-from vdc_compose.codegen.layout import SAFE_BITS, Call, CLayout, _expr, _pointer, build_layout
+from vdc_compose.codegen.layout import SAFE_BITS, Call, CLayout, _expr, _pointer, build_layout, read_switches_once
 from vdc_compose.codegen.names import check_generated_names
 from vdc_compose.codegen.trigonometry import share_trigonometry
 from vdc_compose.sog.picture import to_dot, to_svg
@@ -259,8 +259,9 @@ def fused_layout(layout: CLayout, derivation: Derivation, functions: list[FusedF
         sz_res += max(f.sz_res(), 1)
         sz_iw, sz_w = max(sz_iw, f.sz_iw()), max(sz_w, f.sz_w())
     read = {f"s->buffers.{o}.{f}" for o, f in glue_reads(derivation)}
-    return dataclasses.replace(layout, steps=steps, sz_arg=sz_arg, sz_res=sz_res, sz_iw=sz_iw, sz_w=sz_w,
-                               zero_buffers=[z for z in layout.zero_buffers if z[0] in read])  # fmt: skip
+    return read_switches_once(dataclasses.replace(
+        layout, steps=steps, sz_arg=sz_arg, sz_res=sz_res, sz_iw=sz_iw, sz_w=sz_w,
+        zero_buffers=[z for z in layout.zero_buffers if z[0] in read]))  # fmt: skip
 
 
 def manifest_section(functions: list[FusedFunction], prefix: str) -> dict:

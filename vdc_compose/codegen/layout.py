@@ -6,6 +6,9 @@ All decisions are made here in Python; the templates only print what this comput
 
 from __future__ import annotations
 
+import dataclasses
+import re
+
 from dataclasses import dataclass, field
 
 from vdc_compose.codegen.fusion import Alternative
@@ -411,4 +414,29 @@ def build_layout(derivation: Derivation, caches: tuple = ()) -> CLayout:
             layout.output_blocks.append((switch, [(name, source, nominal)]))
     nominal_of = {f"s->buffers.{o}.{f}": n for (o, f), (_, n) in switched.items()}
     layout.finite_checks = [(buf, size, switch, nominal_of.get(buf)) for buf, (size, switch) in checked.items()]
-    return layout
+    return read_switches_once(layout)
+
+
+def read_switches_once(layout: CLayout) -> CLayout:
+    """The layout with every test of an adaptation switch after the step's switch block read
+    from ``glue.adapting[index]``, which that block sets on every tick to the switch's value:
+    one compare of the parameter per switch and tick instead of one per use (kernel
+    conditions, argument choices, end checks, output blocks, commits; up to five uses each).
+    A switch without an ``adapting`` slot keeps its parameter test."""
+    slots = {switch: f"s->glue.adapting[{index}]" for index, switch, *_ in layout.adapt_switches}
+    if not slots:
+        return layout
+    pattern = re.compile("|".join(re.escape(switch) for switch in sorted(slots, key=len, reverse=True)))
+
+    def sub(text):
+        return None if text is None else pattern.sub(lambda m: slots[m.group(0)], text)
+
+    steps = [dataclasses.replace(step, condition=sub(step.condition), args=tuple(sub(a) for a in step.args))
+             if isinstance(step, Call) else step for step in layout.steps]  # fmt: skip
+    return dataclasses.replace(
+        layout, steps=steps, end_checks=[sub(c) for c in layout.end_checks],
+        commits=[(state, buf, size, sub(switch)) for state, buf, size, switch in layout.commits],
+        output_copies=[(name, src, sub(switch), nominal) for name, src, switch, nominal in layout.output_copies],
+        output_blocks=[(sub(switch), copies) for switch, copies in layout.output_blocks],
+        finite_checks=[(buf, size, sub(switch), nominal) for buf, size, switch, nominal in layout.finite_checks],
+    )  # fmt: skip
