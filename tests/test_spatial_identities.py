@@ -163,8 +163,10 @@ def test_newton_euler_form_costs_fewer_operations_than_the_regressor_product():
         fn = ca.Function("f", list(inputs), [expr])
         return fn.n_instructions() - fn.nnz_in() - fn.nnz_out()
 
-    assert operations(newton_euler(theta, *syms), *syms, theta) < 0.6 * operations(regressor(*syms) @ theta, *syms, theta)
-    assert operations(regressor_transpose(*syms, error), *syms, error) < 0.6 * operations(regressor(*syms).T @ error, *syms, error)
+    product = operations(regressor(*syms) @ theta, *syms, theta)
+    assert operations(newton_euler(theta, *syms), *syms, theta) < 0.6 * product
+    transpose = operations(regressor(*syms).T @ error, *syms, error)
+    assert operations(regressor_transpose(*syms, error), *syms, error) < 0.6 * transpose
 
 
 def test_regressor_transpose_refuses_nonlinear_model(monkeypatch):

@@ -35,9 +35,9 @@ from vdc_compose.codegen.kernels import MATH_FUNCTIONS, generate_subsystem_sourc
 from vdc_compose.codegen.layout import SAFE_BITS, Call, CLayout, _expr, _pointer, build_layout, read_switches_once
 from vdc_compose.codegen.names import check_generated_names
 from vdc_compose.codegen.trigonometry import share_trigonometry
-from vdc_compose.sog.picture import to_dot, to_svg
 from vdc_compose.derive import Accumulate, Derivation
 from vdc_compose.kinds.model import Copy, Kernel, Ref
+from vdc_compose.sog.picture import to_dot, to_svg
 
 FOLDER_SUFFIX = "-fused"  # OUT/<prefix>-fused/: never the modular folder
 EMISSION = "fused"

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import dataclasses
 import re
-
 from dataclasses import dataclass, field
 
 from vdc_compose.codegen.fusion import Alternative
