@@ -51,7 +51,8 @@ acceptance:
   # P-IV: the trajectory is designed so that the controller's peak command is about 70 %
   - 0.6 <= max(vdc.valve_peak.wrist_roll_actuator, vdc.valve_peak.wrist_rotate_actuator) <= 0.8
   - vdc.valve_saturation_s.wrist_roll_actuator == 0 and vdc.valve_saturation_s.wrist_rotate_actuator == 0
-  # the adaptive inverse from [1, 0, 0] tracks the wrist a little better than without it (1-4 %)
-  - ratio.vdc_over_uncompensated.worst_wrist < 1.0
+  # No acceptance on the backlash inverse: over eight sensor-noise seeds its worst wrist joint
+  # is 0.95-1.18x the uncompensated run's RMSE (docs/results.md, P-IV), so "compensated below
+  # uncompensated" held for one seed only; the ratio stays a metric.
 notes:
   - wrist peak speeds 60, 20, 60 deg/s; baseline k_p 5, 10, 12, 25, 14, 40

@@ -47,7 +47,8 @@ acceptance:
   - ratio.vdc_over_baseline.worst_wrist < 1.0
   # slower wrist moves than Fig. 5 (40, 20, 30 deg/s): the same valves peak lower, never saturate
   - vdc.valve_saturation_s.wrist_roll_actuator == 0 and vdc.valve_saturation_s.wrist_rotate_actuator == 0
-  # the adaptive inverse from [1, 0, 0] tracks the wrist a little better than without it (1-4 %)
-  - ratio.vdc_over_uncompensated.worst_wrist < 1.0
+  # No acceptance on the backlash inverse: over eight sensor-noise seeds its worst wrist joint
+  # is 0.95-1.18x the uncompensated run's RMSE (docs/results.md, P-IV), so "compensated below
+  # uncompensated" held for one seed only; the ratio stays a metric.
 notes:
   - wrist peak speeds 40, 20, 30 deg/s; baseline k_p 5, 10, 12, 15, 8, 15

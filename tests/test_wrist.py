@@ -310,7 +310,7 @@ def test_wrist_scenarios_match_golden_and_half_the_baseline_error(tmp_path, scen
     assert result.returncode == 0, result.stderr
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     metrics = summary["metrics"]
-    assert summary["accepted"] is True  # incl. compensated below uncompensated, valve peaks
+    assert summary["accepted"] is True  # VDC below P, valve peaks, no wrist valve saturated
     for joint in WRIST_JOINTS:
         assert metrics[f"rmse_deg.vdc.{joint}"] < 0.5 * metrics[f"rmse_deg.baseline.{joint}"], joint
         assert metrics[f"rmse_deg.vdc.{joint}"] < 0.1, joint  # P-IV: the error does not grow with speed
