@@ -258,11 +258,14 @@ def _wrist_ratios(result):
     return {j: result.metrics[f"ratio.vdc_over_baseline.{j}"] for j in WRIST_JOINTS}
 
 
-def test_wrist_fixed_tip_short_run_beats_the_p_baseline(wrist_generated):
+@pytest.mark.parametrize("seed", [1, 4, 7])
+def test_wrist_fixed_tip_short_run_beats_the_p_baseline(wrist_generated, seed):
     """The first 2.5 s of wrist_fixed_tip (the outward move up to full speed, gear gaps on the
     wrist), its VDC and P runs: VDC's error on every wrist joint is below the tuned P
     baseline's; the wrist valves peak at about 70 % (P-IV) and never saturate; every wrist
-    gear opens its gap and loads its mesh (|theta_m - q| beyond half the 2.7 mrad gap)."""
+    gear opens its gap and loads its mesh (|theta_m - q| beyond half the 2.7 mrad gap). For
+    three sensor-noise seeds (1: the file's): these hold whatever the noise draws, unlike the
+    backlash inverse's effect (docs/results.md, P-IV)."""
     pytest.importorskip("pinocchio")
     from vdc_compose.scenario import load_scenario, shipped_scenarios
     from vdc_compose.sim.scenario_run import run_scenario
@@ -270,7 +273,8 @@ def test_wrist_fixed_tip_short_run_beats_the_p_baseline(wrist_generated):
     scenario = load_scenario(shipped_scenarios()["wrist_fixed_tip"])
     assert [c if isinstance(c, str) else c.name for c in scenario.controllers] == ["vdc", "uncompensated", "baseline"]
     keep = [m for m in scenario.metrics if "uncompensated" not in str(m) and "theta_hat" not in str(m)]
-    short = scenario.model_copy(update={"duration_s": 2.5, "controllers": scenario.controllers[::2],
+    plant = scenario.plant.model_copy(update={"sensors": scenario.plant.sensors.model_copy(update={"seed": seed})})
+    short = scenario.model_copy(update={"duration_s": 2.5, "controllers": scenario.controllers[::2], "plant": plant,
                                         "metrics": tuple(keep), "acceptance": ()})  # fmt: skip
     result = run_scenario(short, load_variant(WRIST), wrist_generated)
     ratios = _wrist_ratios(result)
