@@ -375,14 +375,13 @@ def _required_force_identity(ctx, link: Link):
 def _adaptation_law_identity(ctx, link: Link):
     """theta+ - theta = rho Ts Y^T (V_r - V) away from the bounds (P-II eqs. 30, 33)."""
     from vdc_compose.proof_terms import Identity, call, identity_function, symbols_for
-    from vdc_compose.symbolic.rigid_body import dynamics_rhs
+    from vdc_compose.symbolic.rigid_body import regressor
 
     adapt = ctx.kernel(link.name, "adapt")
     sym = symbols_for(adapt, link.name)
     wide = {**sym, "theta_lower": sym["theta"] - 1e9, "theta_upper": sym["theta"] + 1e9}
     out = call(adapt, wide)
-    y = ca.jacobian(dynamics_rhs(sym["theta"], sym["V_r"], sym["dV_r"], sym["V"][3:6], sym["g_up"]),
-                    sym["theta"])  # fmt: skip
+    y = regressor(sym["V_r"], sym["dV_r"], sym["V"][3:6], sym["g_up"])  # the matrix form's Jacobian
     step = sym["theta_rate_dt"] * (y.T @ (sym["V_r"] - sym["V"]))
     residual = (out["theta_next"] - sym["theta"]) - step
     free = list(sym.values())
